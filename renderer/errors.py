@@ -1,0 +1,41 @@
+"""Project errors: every failure a user can see is one of these.
+
+InputError is bad input (exit 2) and knows where it came from: file, line, key.
+RenderError is an internal or device failure (exit 1). The CLI prints either as
+one line, `error: FILE:LINE: message`, and never a traceback.
+"""
+
+from __future__ import annotations
+
+
+class RendererError(Exception):
+    """Base of all project errors; `exit_code` is what the CLI returns."""
+
+    exit_code = 1
+
+
+class InputError(RendererError):
+    """The user's input is wrong: a scene, a mesh, an image, a flag."""
+
+    exit_code = 2
+
+    def __init__(self, message: str, file: str | None = None, line: int | None = None,
+                 key: str | None = None):
+        self.message = message
+        self.file = None if file is None else str(file)
+        self.line = line
+        self.key = key
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        where = ""
+        if self.file is not None:
+            where = self.file + (f":{self.line}" if self.line is not None else "") + ": "
+        key = f"{self.key}: " if self.key else ""
+        return f"{where}{key}{self.message}"
+
+
+class RenderError(RendererError):
+    """The renderer itself failed (Vulkan error, missing tool, internal bug)."""
+
+    exit_code = 1

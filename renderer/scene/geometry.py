@@ -1,0 +1,106 @@
+"""Geometry preparation: a scene object's mesh -> the vertex arrays a backend draws.
+
+Takes a `SceneObject`, hands on a `DrawGeometry` holding exactly the attributes its
+shading uses (no normals for unlit objects, no colors for lit ones), in float32 as
+the GPU receives them. Both backends draw the same arrays, so their inputs agree
+bit for bit. Normals missing from a lit triangle mesh are computed here (area
+weighted, float64); flat shading expands the mesh to a triangle list with one face
+normal per triangle, keeping Vulkan's vertex order for strips and fans.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import SceneObject
+
+
+@dataclass(eq=False)
+class DrawGeometry:
+    positions: np.ndarray  # (N, 3) float32
+    normals: np.ndarray | None  # (N, 3) float32
+    colors: np.ndarray | None  # (N, 4) float32
+    indices: np.ndarray | None  # (M,) uint32
+    topology: str
+
+    @property
+    def vertex_count(self) -> int:
+        return len(self.indices) if self.indices is not None else len(self.positions)
+
+
+def triangle_vertex_indices(topology: str, count: int) -> np.ndarray:
+    """(T, 3) positions in the vertex stream of each triangle, in Vulkan's order.
+
+    Strips: triangle i is (i, i+1, i+2) for even i and (i, i+2, i+1) for odd i;
+    fans: (i+1, i+2, 0). The first vertex of each is the provoking vertex.
+    """
+    if topology == "triangle_list":
+        return np.arange(count - count % 3).reshape(-1, 3)
+    i = np.arange(max(count - 2, 0))
+    if topology == "triangle_strip":
+        odd = i % 2
+        return np.stack([i, i + 1 + odd, i + 2 - odd], axis=-1)
+    if topology == "triangle_fan":
+        return np.stack([i + 1, i + 2, np.zeros_like(i)], axis=-1)
+    raise ValueError(f"{topology} has no triangles")
+
+
+def prepare(obj: SceneObject) -> DrawGeometry:
+    mesh = obj.mesh
+    triangles = mesh.topology.startswith("triangle")
+    if obj.shading == "flat":
+        return _flat(mesh)
+    normals = None
+    if obj.lit:
+        normals = mesh.normals
+        if normals is None and triangles:
+            normals = smooth_normals(mesh.positions, _triangles(mesh))
+    colors = mesh.colors if obj.shading == "unlit" else None
+    return DrawGeometry(
+        np.ascontiguousarray(mesh.positions, dtype=np.float32),
+        None if normals is None else np.ascontiguousarray(normals, dtype=np.float32),
+        None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
+        None if mesh.indices is None else np.ascontiguousarray(mesh.indices, dtype=np.uint32),
+        mesh.topology,
+    )
+
+
+def _triangles(mesh) -> np.ndarray:
+    """(T, 3) vertex indices of every triangle of a triangle topology."""
+    count = len(mesh.indices) if mesh.indices is not None else len(mesh.positions)
+    stream = triangle_vertex_indices(mesh.topology, count)
+    return mesh.indices[stream] if mesh.indices is not None else stream
+
+
+def smooth_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Per-vertex normals: the area-weighted sum of adjacent face normals, normalized."""
+    p = positions[triangles]
+    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # length = 2 * area
+    normals = np.zeros_like(positions)
+    for corner in range(3):
+        np.add.at(normals, triangles[:, corner], face)
+    return _normalize_or_z(normals)
+
+
+def _normalize_or_z(v: np.ndarray) -> np.ndarray:
+    # A vertex of only degenerate faces has no direction; +z is arbitrary but finite
+    # (normalize(0) would be NaN in GLSL).
+    length = np.linalg.norm(v, axis=1, keepdims=True)
+    out = np.divide(v, length, out=np.zeros_like(v), where=length > 0)
+    out[length[:, 0] == 0] = (0.0, 0.0, 1.0)
+    return out
+
+
+def _flat(mesh) -> DrawGeometry:
+    tris = _triangles(mesh)
+    p = mesh.positions[tris]  # (T, 3, 3)
+    face = _normalize_or_z(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
+    return DrawGeometry(
+        np.ascontiguousarray(p.reshape(-1, 3), dtype=np.float32),
+        np.ascontiguousarray(np.repeat(face, 3, axis=0), dtype=np.float32),
+        None,
+        None,
+        "triangle_list",
+    )

@@ -1,0 +1,494 @@
+"""Scene loading: a TOML file in, a validated `Scene` out.
+
+Every key is checked for type, range and spelling; anything wrong raises one
+`InputError` naming the file, the line and the key (`objects[1].shading`). Mesh
+files are read here too, so a missing or broken mesh is reported against the scene
+line that names it. The result is the neutral model of `renderer.scene.model`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from . import meshes, transforms
+from .locate import KeyLines
+from .model import (
+    CULL_MODES,
+    DEFAULT_MATERIAL,
+    FORMATS,
+    IMPLEMENTED_PRECISIONS,
+    LIT_SHADINGS,
+    MAX_LIGHTS,
+    PRECISIONS,
+    PROJECTIONS,
+    SHADINGS,
+    Camera,
+    Light,
+    Material,
+    Origin,
+    Output,
+    RenderSettings,
+    Scene,
+    SceneObject,
+)
+
+MAX_DIMENSION = 16384  # Vulkan backend re-checks against the device's maxImageDimension2D
+MAX_ATTACHMENT_BYTES = 4 << 30  # all render targets of one frame; beyond this is not a sane offscreen render
+_BYTES_PER_PIXEL = {"rgba8": 4, "rgba16f": 8, "rgba32f": 16}
+_MISSING = object()
+
+
+def load_scene(path: str | Path, overrides: dict | None = None) -> Scene:
+    """Read and validate the scene at `path`; `overrides` replaces values by dotted key path."""
+    path = Path(path)
+    shown = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("scene file not found", file=shown) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read scene file: {exc}", file=shown) from None
+    return parse_scene(text, shown, base_dir=path.parent, overrides=overrides)
+
+
+def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
+                overrides: dict | None = None) -> Scene:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        message = str(exc)
+        match = re.search(r"\(at line (\d+), column \d+\)", message)
+        line = int(match.group(1)) if match else None
+        message = re.sub(r"\s*\(at line \d+, column \d+\)", "", message)
+        raise InputError(f"malformed TOML: {message}", file=file, line=line) from None
+    ctx = _Context(file, KeyLines(text), base_dir or Path("."))
+    for dotted, value in (overrides or {}).items():
+        _apply_override(ctx, data, dotted, value)
+    return _build_scene(ctx, data)
+
+
+class _Context:
+    def __init__(self, file: str, lines: KeyLines, base_dir: Path):
+        self.file = file
+        self.lines = lines
+        self.base_dir = base_dir
+
+    def error(self, path: tuple, message: str):
+        raise InputError(message, file=self.file, line=self.lines.line_of(path), key=_dotted(path))
+
+    def origin(self, path: tuple) -> Origin:
+        return Origin(self.file, self.lines.line_of(path))
+
+
+def _dotted(path: tuple) -> str:
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else part)
+    return out
+
+
+def _apply_override(ctx: _Context, data: dict, dotted: str, value):
+    parts: list = [int(p) if p.isdigit() else p for p in dotted.split(".")]
+    node = data
+    for i, part in enumerate(parts[:-1]):
+        nxt = parts[i + 1]
+        if isinstance(node, list):
+            if not isinstance(part, int) or part >= len(node):
+                raise InputError(f"--set {dotted}: no element {part}", key=dotted)
+            node = node[part]
+        else:
+            node = node.setdefault(part, [] if isinstance(nxt, int) else {})
+    last = parts[-1]
+    if isinstance(node, list):
+        if not isinstance(last, int) or last >= len(node):
+            raise InputError(f"--set {dotted}: no element {last}", key=dotted)
+    node[last] = value
+
+
+class _Table:
+    """One TOML table being validated: `take` each known key, then `finish` rejects the rest."""
+
+    def __init__(self, ctx: _Context, data, path: tuple):
+        self.ctx = ctx
+        self.path = path
+        if not isinstance(data, dict):
+            ctx.error(path, f"must be a table, not {_type_name(data)}")
+        self.data = data
+        self.taken: set[str] = set()
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def take(self, key: str, kind: str, default=_MISSING, choices=None, minimum=None, maximum=None,
+             above=None, below=None):
+        self.taken.add(key)
+        path = self.path + (key,)
+        if key not in self.data:
+            if default is _MISSING:
+                self.ctx.error(path, "required key is missing")
+            return default
+        value = _check_kind(self.ctx, path, self.data[key], kind)
+        if choices is not None and value not in choices:
+            hint = _suggest(value, choices)
+            self.ctx.error(path, f"'{value}' is not one of {', '.join(choices)}{hint}")
+        for v in np.ravel(value) if kind.startswith("vec") else [value]:
+            if minimum is not None and v < minimum:
+                self.ctx.error(path, f"must be >= {minimum}, got {v}")
+            if maximum is not None and v > maximum:
+                self.ctx.error(path, f"must be <= {maximum}, got {v}")
+            if above is not None and not v > above:
+                self.ctx.error(path, f"must be > {above}, got {v}")
+            if below is not None and not v < below:
+                self.ctx.error(path, f"must be < {below}, got {v}")
+        return value
+
+    def reject(self, key: str, why: str):
+        if key in self.data:
+            self.ctx.error(self.path + (key,), why)
+        self.taken.add(key)
+
+    def finish(self):
+        for key in self.data:
+            if key not in self.taken:
+                hint = _suggest(key, sorted(self.taken))
+                self.ctx.error(self.path + (key,), f"unknown key{hint}")
+
+
+def _suggest(word, choices) -> str:
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def _type_name(value) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
+            dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def _check_number(ctx, path, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        ctx.error(path, f"must be a number, not {_type_name(value)}")
+    if not math.isfinite(value):
+        ctx.error(path, f"must be finite, got {value}")
+    return float(value)
+
+
+def _check_kind(ctx: _Context, path: tuple, value, kind: str):
+    if kind == "str":
+        if not isinstance(value, str):
+            ctx.error(path, f"must be a string, not {_type_name(value)}")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            ctx.error(path, f"must be true or false, not {_type_name(value)}")
+        return value
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            ctx.error(path, f"must be an integer, not {_type_name(value)}")
+        return value
+    if kind == "float":
+        return _check_number(ctx, path, value)
+    if kind in ("vec3", "vec4"):
+        n = int(kind[-1])
+        if not isinstance(value, list) or len(value) != n:
+            ctx.error(path, f"must be an array of {n} numbers")
+        return tuple(_check_number(ctx, path + (i,), v) for i, v in enumerate(value))
+    if kind == "list":
+        if not isinstance(value, list):
+            ctx.error(path, f"must be an array, not {_type_name(value)}")
+        return value
+    raise AssertionError(kind)
+
+
+def _number_rows(ctx: _Context, path: tuple, rows, widths: tuple[int, ...]) -> np.ndarray:
+    """An array of equal-length number arrays -> float64 (N, width); every element checked."""
+    if not isinstance(rows, list) or not rows:
+        ctx.error(path, "must be a non-empty array of arrays")
+    width = None
+    for i, row in enumerate(rows):
+        if not isinstance(row, list) or len(row) not in widths or (width is not None and len(row) != width):
+            want = " or ".join(str(w) for w in widths) if width is None else str(width)
+            ctx.error(path + (i,), f"must be an array of {want} numbers")
+        width = len(row)
+        for j, v in enumerate(row):
+            _check_number(ctx, path + (i, j), v)
+    return np.asarray(rows, dtype=np.float64)
+
+
+# ---------------------------------------------------------------- sections
+
+
+def _build_scene(ctx: _Context, data: dict) -> Scene:
+    top = _Table(ctx, data, ())
+    output = _build_output(ctx, _section(top, "output", required=True))
+    camera = _build_camera(ctx, _section(top, "camera", required=True))
+    render = _build_render(ctx, _section(top, "render"))
+    lights = tuple(_build_light(ctx, t, ("lights", i)) for i, t in enumerate(_array(top, "lights")))
+    if len(lights) > MAX_LIGHTS:
+        ctx.error(("lights", MAX_LIGHTS), f"{len(lights)} lights; the shaders support at most {MAX_LIGHTS}")
+    materials = tuple(_build_material(ctx, t, ("materials", i)) for i, t in enumerate(_array(top, "materials")))
+    by_name: dict[str, Material] = {}
+    for i, m in enumerate(materials):
+        if m.name in by_name:
+            ctx.error(("materials", i, "name"), f"material '{m.name}' is defined twice")
+        by_name[m.name] = m
+    objects = tuple(_build_object(ctx, t, ("objects", i), by_name, camera, i)
+                    for i, t in enumerate(_array(top, "objects")))
+    top.finish()
+    return Scene(ctx.file, output, camera, lights, materials, objects, render)
+
+
+def _section(top: _Table, key: str, required: bool = False) -> _Table:
+    top.taken.add(key)
+    if key not in top.data:
+        if required:
+            top.ctx.error((key,), f"required table [{key}] is missing")
+        return _Table(top.ctx, {}, (key,))
+    return _Table(top.ctx, top.data[key], (key,))
+
+
+def _array(top: _Table, key: str) -> list[dict]:
+    top.taken.add(key)
+    value = top.data.get(key, [])
+    if not isinstance(value, list):
+        top.ctx.error((key,), f"must be an array of tables ([[{key}]]), not {_type_name(value)}")
+    return value
+
+
+def _build_output(ctx: _Context, t: _Table) -> Output:
+    width = t.take("width", "int", minimum=1, maximum=MAX_DIMENSION)
+    height = t.take("height", "int", minimum=1, maximum=MAX_DIMENSION)
+    background = t.take("background", "vec4", default=(0.0, 0.0, 0.0, 1.0))
+    samples = t.take("samples", "int", default=1, choices=(1, 4))
+    fmt = t.take("format", "str", default="rgba8", choices=FORMATS)
+    t.finish()
+    # Color (+ resolve at 4x) and D32 depth, per sample.
+    per_pixel = _BYTES_PER_PIXEL[fmt] * (samples + (1 if samples > 1 else 0)) + 4 * samples
+    if width * height * per_pixel > MAX_ATTACHMENT_BYTES:
+        ctx.error(("output", "width"), f"{width}x{height} at {samples} sample(s) of {fmt} needs "
+                  f"{width * height * per_pixel / 2**30:.1f} GiB of render targets "
+                  f"(limit {MAX_ATTACHMENT_BYTES / 2**30:.0f} GiB)")
+    return Output(width, height, background, samples, fmt)
+
+
+def _build_camera(ctx: _Context, t: _Table) -> Camera:
+    projection = t.take("projection", "str", choices=PROJECTIONS)
+    if projection == "screen":
+        for key in ("eye", "target", "up", "fov_y", "near", "far", "left", "right", "bottom", "top"):
+            t.reject(key, "the screen projection applies no camera transform; remove this key")
+        t.finish()
+        return Camera("screen")
+    eye = t.take("eye", "vec3")
+    target = t.take("target", "vec3")
+    up = t.take("up", "vec3", default=(0.0, 1.0, 0.0))
+    near = t.take("near", "float", above=0.0 if projection == "perspective" else None)
+    far = t.take("far", "float", above=near)
+    kwargs = {}
+    if projection == "perspective":
+        kwargs["fov_y"] = t.take("fov_y", "float", above=0.0, below=180.0)
+        for key in ("left", "right", "bottom", "top"):
+            t.reject(key, "only the orthographic projection takes left/right/bottom/top")
+    else:
+        t.reject("fov_y", "only the perspective projection takes fov_y")
+        kwargs["left"] = t.take("left", "float")
+        kwargs["right"] = t.take("right", "float", above=kwargs["left"])
+        kwargs["bottom"] = t.take("bottom", "float")
+        kwargs["top"] = t.take("top", "float", above=kwargs["bottom"])
+    t.finish()
+    camera = Camera(projection, eye, target, up, near=near, far=far, **kwargs)
+    try:
+        camera.view_from_world()
+    except ValueError as exc:
+        key = "target" if "coincide" in str(exc) else "up"
+        ctx.error(("camera", key), str(exc))
+    return camera
+
+
+def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
+    precision = t.take("precision", "str", default="fp32", choices=PRECISIONS)
+    if precision not in IMPLEMENTED_PRECISIONS:
+        ctx.error(("render", "precision"), f"precision '{precision}' is not implemented yet "
+                  f"(implemented: {', '.join(IMPLEMENTED_PRECISIONS)})")
+    cull = t.take("cull", "str", default="none", choices=CULL_MODES)
+    depth_test = t.take("depth_test", "bool", default=True)
+    t.finish()
+    return RenderSettings(precision, cull, depth_test)
+
+
+def _build_light(ctx: _Context, raw, path: tuple) -> Light:
+    t = _Table(ctx, raw, path)
+    kind = t.take("type", "str", choices=("point", "directional"))
+    kwargs = {}
+    if kind == "point":
+        kwargs["position"] = t.take("position", "vec3")
+        t.reject("direction", "a point light has a position, not a direction")
+        kwargs["attenuation"] = t.take("attenuation", "str", default="none", choices=("none", "inverse_square"))
+    else:
+        direction = t.take("direction", "vec3")
+        if not any(direction):
+            ctx.error(path + ("direction",), "must be a non-zero vector")
+        kwargs["direction"] = direction
+        t.reject("position", "a directional light has a direction, not a position")
+        kwargs["attenuation"] = t.take("attenuation", "str", default="none", choices=("none",))
+    kwargs["color"] = t.take("color", "vec3", default=(1.0, 1.0, 1.0), minimum=0.0)
+    kwargs["intensity"] = t.take("intensity", "float", default=1.0, minimum=0.0)
+    t.finish()
+    return Light(kind, origin=ctx.origin(path), **kwargs)
+
+
+def _build_material(ctx: _Context, raw, path: tuple) -> Material:
+    t = _Table(ctx, raw, path)
+    material = Material(
+        name=t.take("name", "str"),
+        ambient=t.take("ambient", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
+        diffuse=t.take("diffuse", "vec3", default=(0.8, 0.8, 0.8), minimum=0.0),
+        specular=t.take("specular", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
+        shininess=t.take("shininess", "float", default=32.0, minimum=0.0),
+        origin=ctx.origin(path),
+    )
+    t.finish()
+    return material
+
+
+def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material], camera: Camera,
+                  index: int) -> SceneObject:
+    t = _Table(ctx, raw, path)
+    name = t.take("name", "str", default=f"object{index}")
+    screen = camera.projection == "screen"
+    if t.has("mesh") and t.has("vertices"):
+        ctx.error(path + ("vertices",), "an object has either `mesh` or `vertices`, not both")
+    if t.has("mesh"):
+        mesh = _build_mesh(ctx, t, path)
+    elif t.has("vertices"):
+        mesh = _build_raw_geometry(ctx, t, path)
+    else:
+        ctx.error(path, "an object needs `mesh` (a built-in or a file) or `vertices`")
+
+    shading = t.take("shading", "str", default="unlit" if screen else "phong", choices=SHADINGS)
+    if screen and shading != "unlit":
+        ctx.error(path + ("shading",), "the screen projection has no lighting space; use shading = \"unlit\"")
+    triangles = mesh.topology.startswith("triangle")
+    if shading == "flat" and not triangles:
+        ctx.error(path + ("shading",), f"flat shading needs triangles, not {mesh.topology}")
+    if shading in LIT_SHADINGS and not triangles and mesh.normals is None:
+        ctx.error(path + ("shading",), f"lit shading of {mesh.topology} needs `normals` "
+                  "(or use shading = \"unlit\")")
+
+    material = DEFAULT_MATERIAL
+    if t.has("material"):
+        mname = t.take("material", "str")
+        if mname not in materials:
+            known = ", ".join(materials) or "none defined"
+            ctx.error(path + ("material",), f"unknown material '{mname}' (materials: {known})"
+                      f"{_suggest(mname, list(materials))}")
+        material = materials[mname]
+
+    world_from_object = np.eye(4)
+    if t.has("transform"):
+        if screen:
+            ctx.error(path + ("transform",), "the screen projection applies no transforms")
+        world_from_object = _build_transform(ctx, t.take("transform", "list"), path + ("transform",))
+    t.finish()
+    return SceneObject(name, mesh, material, shading, world_from_object, ctx.origin(path))
+
+
+def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
+    value = t.take("mesh", "str")
+    t.reject("topology", "`topology` applies to raw `vertices`; meshes are triangle lists")
+    if value in meshes.BUILTIN_PARAMETERS:
+        params = {}
+        for key, (kind, default, lo, hi) in meshes.BUILTIN_PARAMETERS[value].items():
+            params[key] = t.take(key, "int" if kind is int else "float", default=default,
+                                 minimum=lo if kind is int else None, maximum=hi,
+                                 above=lo if kind is float else None)
+        return meshes.builtin(value, params)
+    if Path(value).suffix.lower() not in meshes.MESH_FILE_SUFFIXES:
+        ctx.error(path + ("mesh",), f"unknown built-in mesh '{value}' (built-ins: "
+                  f"{', '.join(meshes.BUILTIN_PARAMETERS)}; or a path to an .obj, .ply or .stl file)"
+                  f"{_suggest(value, list(meshes.BUILTIN_PARAMETERS))}")
+    try:
+        return meshes.load_mesh_file(ctx.base_dir / value)
+    except meshes.MeshFileError as exc:
+        ctx.error(path + ("mesh",), str(exc))
+
+
+def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
+    positions = _number_rows(ctx, path + ("vertices",), t.take("vertices", "list"), (3,))
+    n = len(positions)
+    topology = t.take("topology", "str", default="triangle_list", choices=meshes.TOPOLOGIES)
+    colors = normals = indices = None
+    if t.has("colors"):
+        colors = _number_rows(ctx, path + ("colors",), t.take("colors", "list"), (3, 4))
+        if len(colors) != n:
+            ctx.error(path + ("colors",), f"{len(colors)} colors for {n} vertices")
+        if colors.shape[1] == 3:
+            colors = np.concatenate([colors, np.ones((n, 1))], axis=1)
+    if t.has("normals"):
+        normals = _number_rows(ctx, path + ("normals",), t.take("normals", "list"), (3,))
+        if len(normals) != n:
+            ctx.error(path + ("normals",), f"{len(normals)} normals for {n} vertices")
+        lengths = np.linalg.norm(normals, axis=1)
+        if np.any(lengths == 0):
+            ctx.error(path + ("normals", int(np.argmin(lengths))), "a normal must be non-zero")
+        normals = normals / lengths[:, None]
+    if t.has("indices"):
+        raw = t.take("indices", "list")
+        for i, v in enumerate(raw):
+            if isinstance(v, bool) or not isinstance(v, int):
+                ctx.error(path + ("indices", i), f"must be an integer, not {_type_name(v)}")
+            if not 0 <= v < n:
+                ctx.error(path + ("indices", i), f"index {v} is out of range for {n} vertices")
+        indices = np.asarray(raw, dtype=np.uint32)
+    count = len(indices) if indices is not None else n
+    need = {"triangle_list": 3, "line_list": 2}.get(topology)
+    if need and count % need:
+        ctx.error(path + ("indices" if indices is not None else "vertices",),
+                  f"{topology} needs a multiple of {need} vertices, got {count}")
+    minimum = {"triangle_strip": 3, "triangle_fan": 3, "line_strip": 2, "point_list": 1}.get(topology, need)
+    if count < minimum:
+        ctx.error(path + ("vertices",), f"{topology} needs at least {minimum} vertices, got {count}")
+    return meshes.Mesh(positions, normals, colors, indices, topology)
+
+
+def _build_transform(ctx: _Context, steps: list, path: tuple) -> np.ndarray:
+    result = []
+    for i, step in enumerate(steps):
+        here = path + (i,)
+        if not isinstance(step, dict) or len(step) != 1:
+            ctx.error(here, "each transform step is a table with one key: translate, rotate, scale or matrix")
+        (kind, value), = step.items()
+        if kind == "translate":
+            result.append(transforms.translate(_check_kind(ctx, here + (kind,), value, "vec3")))
+        elif kind == "scale":
+            if isinstance(value, list):
+                s = _check_kind(ctx, here + (kind,), value, "vec3")
+            else:
+                s = (_check_number(ctx, here + (kind,), value),) * 3
+            if any(c == 0 for c in s):
+                ctx.error(here + (kind,), "a zero scale flattens the object (its normal matrix is singular)")
+            result.append(transforms.scale(s))
+        elif kind == "rotate":
+            r = _Table(ctx, value, here + (kind,))
+            axis = r.take("axis", "vec3")
+            degrees = r.take("degrees", "float")
+            r.finish()
+            if not any(axis):
+                ctx.error(here + (kind, "axis"), "must be a non-zero vector")
+            result.append(transforms.rotate(axis, degrees))
+        elif kind == "matrix":
+            m = _number_rows(ctx, here + (kind,), value, (4,))
+            if m.shape != (4, 4):
+                ctx.error(here + (kind,), "must be 4 rows of 4 numbers")
+            if abs(np.linalg.det(m[:3, :3])) < 1e-300:
+                ctx.error(here + (kind,), "the upper 3x3 is singular (normals cannot be transformed)")
+            result.append(m)
+        else:
+            ctx.error(here + (kind,), f"unknown transform step '{kind}'"
+                      f"{_suggest(kind, ['translate', 'rotate', 'scale', 'matrix'])}")
+    return transforms.compose(*result)

@@ -1,0 +1,191 @@
+"""Built-in meshes and mesh files: the object geometry of the scene model.
+
+Each built-in is a function of its documented parameters that returns a `Mesh`
+(float64 positions and normals, uint32 triangle-list indices, counter-clockwise
+when seen from outside). Mesh files (OBJ, PLY, STL) are read with trimesh, lazily
+imported so scenes without files never pay for it. The loader hands Meshes to the
+scene model; `renderer.scene.geometry` turns them into what a backend draws.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+TOPOLOGIES = ("triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list")
+MESH_FILE_SUFFIXES = (".obj", ".ply", ".stl")
+
+
+@dataclass(eq=False)
+class Mesh:
+    """Vertex arrays of one object, in object space."""
+
+    positions: np.ndarray  # (N, 3) float64
+    normals: np.ndarray | None = None  # (N, 3) float64, unit length
+    colors: np.ndarray | None = None  # (N, 4) float64
+    indices: np.ndarray | None = None  # (M,) uint32
+    topology: str = "triangle_list"
+
+    @property
+    def triangle_count(self) -> int:
+        n = len(self.indices) if self.indices is not None else len(self.positions)
+        if self.topology == "triangle_list":
+            return n // 3
+        if self.topology in ("triangle_strip", "triangle_fan"):
+            return max(n - 2, 0)
+        return 0
+
+
+# Each built-in: parameter name -> (type, default, minimum, maximum).
+BUILTIN_PARAMETERS: dict[str, dict[str, tuple]] = {
+    "sphere": {"radius": (float, 1.0, 0.0, None), "subdivisions": (int, 32, 3, 2048)},
+    "cube": {"size": (float, 2.0, 0.0, None), "subdivisions": (int, 1, 1, 1024)},
+    "plane": {"size": (float, 2.0, 0.0, None), "subdivisions": (int, 1, 1, 4096)},
+    "torus": {"major_radius": (float, 1.0, 0.0, None), "minor_radius": (float, 0.25, 0.0, None),
+              "subdivisions": (int, 32, 3, 2048)},
+    "teapot": {"size": (float, 1.0, 0.0, None)},
+}
+
+
+def builtin(name: str, params: dict) -> Mesh:
+    return _BUILDERS[name](**params)
+
+
+def sphere(radius: float = 1.0, subdivisions: int = 32) -> Mesh:
+    """UV sphere: `subdivisions` rings from pole to pole, twice as many segments around y."""
+    rings, segments = subdivisions, 2 * subdivisions
+    theta = np.linspace(0.0, np.pi, rings + 1)  # from +y down to -y
+    phi = np.linspace(0.0, 2 * np.pi, segments + 1)
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    normals = np.stack([np.sin(t) * np.sin(p), np.cos(t), np.sin(t) * np.cos(p)], axis=-1).reshape(-1, 3)
+    # Seam and pole vertices are duplicated so every ring has segments+1 vertices;
+    # exact pole normals avoid sin(pi) = 1.2e-16 leaking into x and z.
+    normals[: segments + 1] = (0.0, 1.0, 0.0)
+    normals[-(segments + 1):] = (0.0, -1.0, 0.0)
+    row = segments + 1
+    r, s = np.meshgrid(np.arange(rings), np.arange(segments), indexing="ij")
+    a = (r * row + s).ravel()
+    b, c, d = a + row, a + row + 1, a + 1
+    quads = []
+    # Skip the degenerate halves of the pole quads.
+    top = r.ravel() == 0
+    bottom = r.ravel() == rings - 1
+    quads.append(np.stack([a, b, c], axis=-1)[~bottom])
+    quads.append(np.stack([a, c, d], axis=-1)[~top])
+    indices = np.concatenate(quads).astype(np.uint32).ravel()
+    return Mesh(normals * radius, normals.copy(), None, indices)
+
+
+def cube(size: float = 2.0, subdivisions: int = 1) -> Mesh:
+    """Axis-aligned cube centered at the origin, each face its own grid with a face normal."""
+    faces = []
+    half = size / 2
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u = np.zeros(3)
+            u[(axis + 1) % 3] = 1.0
+            v = np.cross(n, u)
+            faces.append(_grid(n * half, u * size, v * size, n, subdivisions))
+    return _concat(faces)
+
+
+def plane(size: float = 2.0, subdivisions: int = 1) -> Mesh:
+    """Square in the xz plane at y = 0, normal +y, side `size`."""
+    return _grid(np.zeros(3), np.array([0.0, 0.0, size]), np.array([size, 0.0, 0.0]),
+                 np.array([0.0, 1.0, 0.0]), subdivisions)
+
+
+def torus(major_radius: float = 1.0, minor_radius: float = 0.25, subdivisions: int = 32) -> Mesh:
+    """Torus around y: 2*subdivisions segments around the ring, subdivisions around the tube."""
+    around, tube = 2 * subdivisions, subdivisions
+    u = np.linspace(0.0, 2 * np.pi, around + 1)
+    v = np.linspace(0.0, 2 * np.pi, tube + 1)
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    center = np.stack([np.sin(uu), np.zeros_like(uu), np.cos(uu)], axis=-1)
+    normal = np.cos(vv)[..., None] * center + np.sin(vv)[..., None] * np.array([0.0, 1.0, 0.0])
+    positions = major_radius * center + minor_radius * normal
+    row = tube + 1
+    i, j = np.meshgrid(np.arange(around), np.arange(tube), indexing="ij")
+    a = (i * row + j).ravel()
+    b, c, d = a + row, a + row + 1, a + 1
+    indices = np.stack([a, c, d, a, b, c], axis=-1).astype(np.uint32).ravel()
+    return Mesh(positions.reshape(-1, 3), normal.reshape(-1, 3), None, indices)
+
+
+def teapot(size: float = 1.0) -> Mesh:
+    """Newell's Utah teapot (the bundled OBJ, see renderer/data/PROVENANCE.md), scaled to height `size`."""
+    mesh = load_mesh_file(Path(__file__).resolve().parent.parent / "data" / "teapot.obj")
+    lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+    centre = (lo + hi) / 2
+    mesh.positions = (mesh.positions - centre) * (size / (hi[1] - lo[1]))
+    return mesh
+
+
+def _grid(center, u, v, normal, n) -> Mesh:
+    """An n x n grid spanning center +- u/2 +- v/2, wound counter-clockwise around `normal`."""
+    s = np.linspace(-0.5, 0.5, n + 1)
+    a, b = np.meshgrid(s, s, indexing="ij")
+    positions = center + a[..., None] * u + b[..., None] * v
+    row = n + 1
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    p0 = (i * row + j).ravel()
+    p1, p2, p3 = p0 + row, p0 + row + 1, p0 + 1
+    if np.dot(np.cross(u, v), normal) > 0:
+        tris = np.stack([p0, p1, p2, p0, p2, p3], axis=-1)
+    else:
+        tris = np.stack([p0, p2, p1, p0, p3, p2], axis=-1)
+    count = row * row
+    return Mesh(positions.reshape(-1, 3), np.tile(normal, (count, 1)).astype(np.float64), None,
+                tris.astype(np.uint32).ravel())
+
+
+def _concat(meshes: list[Mesh]) -> Mesh:
+    offsets = np.cumsum([0] + [len(m.positions) for m in meshes[:-1]])
+    return Mesh(np.concatenate([m.positions for m in meshes]),
+                np.concatenate([m.normals for m in meshes]), None,
+                np.concatenate([m.indices + o for m, o in zip(meshes, offsets, strict=True)]).astype(np.uint32))
+
+
+_BUILDERS = {"sphere": sphere, "cube": cube, "plane": plane, "torus": torus, "teapot": teapot}
+
+
+class MeshFileError(Exception):
+    """A mesh file could not be read; the loader adds file and line of the scene key."""
+
+
+def load_mesh_file(path: Path) -> Mesh:
+    """Triangles of an OBJ, PLY or STL file; normals from the file when it has them."""
+    path = Path(path)
+    if path.suffix.lower() not in MESH_FILE_SUFFIXES:
+        raise MeshFileError(f"unsupported mesh format '{path.suffix}' (supported: OBJ, PLY, STL)")
+    if not path.is_file():
+        raise MeshFileError(f"mesh file not found: {path}")
+    import trimesh  # noqa: PLC0415 - heavy import, only for scenes that use mesh files
+
+    try:
+        # process=False keeps the file's vertices as written; merging would change normals.
+        loaded = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
+    except Exception as exc:  # trimesh raises many kinds; each means "unreadable"
+        raise MeshFileError(f"cannot read mesh {path}: {exc}") from None
+    faces = getattr(loaded, "faces", None)
+    vertices = getattr(loaded, "vertices", None)
+    if faces is None or vertices is None or len(faces) == 0 or len(vertices) == 0:
+        raise MeshFileError(f"mesh {path} has no triangles")
+    positions = np.asarray(vertices, dtype=np.float64)
+    if not np.all(np.isfinite(positions)):
+        raise MeshFileError(f"mesh {path} has NaN or Inf vertex positions")
+    indices = np.asarray(faces, dtype=np.int64).ravel()
+    if indices.min() < 0 or indices.max() >= len(positions):
+        raise MeshFileError(f"mesh {path} has face indices out of range")
+    normals = None
+    # trimesh exposes file normals only when the file had them (cached); never recompute here.
+    cached = loaded._cache.cache.get("vertex_normals") if hasattr(loaded, "_cache") else None
+    if cached is not None and len(cached) == len(positions):
+        normals = np.asarray(cached, dtype=np.float64)
+        if not np.all(np.isfinite(normals)):
+            normals = None
+    return Mesh(positions, normals, None, indices.astype(np.uint32))

@@ -1,0 +1,150 @@
+"""The neutral scene model: what a scene file means, with no backend in it.
+
+`renderer.scene.load` builds these frozen objects from a TOML file; the Vulkan
+backend (`renderer.vulkan`) and the numpy reference (`reference`) both consume
+them unchanged. Host math is float64; each backend converts once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import transforms
+from .meshes import Mesh
+
+SHADINGS = ("phong", "blinn", "gouraud", "flat", "unlit")
+LIT_SHADINGS = ("phong", "blinn", "gouraud", "flat")
+FORMATS = ("rgba8", "rgba16f", "rgba32f")
+PRECISIONS = ("fp32", "fp16", "fp64")
+IMPLEMENTED_PRECISIONS = ("fp32",)
+CULL_MODES = ("none", "back", "front")
+PROJECTIONS = ("perspective", "orthographic", "screen")
+MAX_LIGHTS = 16
+
+
+@dataclass(frozen=True)
+class Origin:
+    """Where an entity was written: file and line, for error messages."""
+
+    file: str
+    line: int | None
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}" if self.line is not None else self.file
+
+
+@dataclass(frozen=True)
+class Output:
+    width: int
+    height: int
+    background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    samples: int = 1
+    format: str = "rgba8"
+
+
+@dataclass(frozen=True)
+class Camera:
+    projection: str
+    eye: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    target: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov_y: float = 45.0
+    left: float = -1.0
+    right: float = 1.0
+    bottom: float = -1.0
+    top: float = 1.0
+    near: float = 0.1
+    far: float = 100.0
+
+    def view_from_world(self) -> np.ndarray:
+        if self.projection == "screen":
+            return np.eye(4)
+        return transforms.look_at(self.eye, self.target, self.up)
+
+    def clip_from_view(self, width: int, height: int) -> np.ndarray:
+        if self.projection == "perspective":
+            return transforms.perspective(self.fov_y, width / height, self.near, self.far)
+        if self.projection == "orthographic":
+            return transforms.orthographic(self.left, self.right, self.bottom, self.top, self.near, self.far)
+        return transforms.clip_from_screen(width, height)
+
+    def position(self) -> np.ndarray:
+        """The eye in world space; for "screen" the viewer looks down +z from z = -inf (unused: unlit only)."""
+        return np.asarray(self.eye, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class Light:
+    type: str  # "point" | "directional"
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    direction: tuple[float, float, float] = (0.0, -1.0, 0.0)  # the way the light travels
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+    attenuation: str = "none"  # "none" | "inverse_square"
+    origin: Origin | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True)
+class Material:
+    name: str
+    ambient: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    diffuse: tuple[float, float, float] = (0.8, 0.8, 0.8)
+    specular: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shininess: float = 32.0
+    origin: Origin | None = field(default=None, compare=False)
+
+    @property
+    def has_specular(self) -> bool:
+        return any(c != 0.0 for c in self.specular)
+
+
+# Used by objects that name no material: a plain matte grey.
+DEFAULT_MATERIAL = Material("default", ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8),
+                            specular=(0.0, 0.0, 0.0), shininess=1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class SceneObject:
+    name: str
+    mesh: Mesh
+    material: Material
+    shading: str
+    world_from_object: np.ndarray  # (4, 4) float64
+    origin: Origin
+
+    @property
+    def lit(self) -> bool:
+        return self.shading in LIT_SHADINGS
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    precision: str = "fp32"
+    cull: str = "none"
+    depth_test: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    path: str
+    output: Output
+    camera: Camera
+    lights: tuple[Light, ...]
+    materials: tuple[Material, ...]
+    objects: tuple[SceneObject, ...]
+    render: RenderSettings
+
+    def view_from_world(self) -> np.ndarray:
+        return self.camera.view_from_world()
+
+    def clip_from_world(self) -> np.ndarray:
+        clip_from_view = self.camera.clip_from_view(self.output.width, self.output.height)
+        return clip_from_view @ self.view_from_world()
+
+    def with_output(self, **changes) -> Scene:
+        """The same scene with output settings overridden (CLI --width/--height/--samples)."""
+        from dataclasses import replace
+
+        return replace(self, output=replace(self.output, **changes))

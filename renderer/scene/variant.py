@@ -1,0 +1,98 @@
+"""Variant keys: the frozen part of a scene that decides what is compiled, allocated and computed.
+
+`frame_key(scene)` holds the render-target choices (format, samples, depth) and one
+`PipelineKey` per distinct kind of draw. A `ProgramKey` (the part that changes the
+shader interface: shading model, vertex attributes) selects the SPIR-V, compiled
+with #defines; light count and specular on/off are specialization constants of the
+pipeline. Both backends derive their work from these keys, and `explain` says in
+words what a scene left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .geometry import DrawGeometry
+from .model import Scene, SceneObject
+
+
+@dataclass(frozen=True, order=True)
+class ProgramKey:
+    """What changes the GLSL interface, hence the SPIR-V."""
+
+    shading: str
+    vertex_normals: bool
+    vertex_colors: bool
+
+    def defines(self) -> dict[str, str]:
+        d = {"SHADING_" + self.shading.upper(): "1"}
+        if self.vertex_normals:
+            d["HAS_NORMALS"] = "1"
+        if self.vertex_colors:
+            d["HAS_COLORS"] = "1"
+        return d
+
+
+@dataclass(frozen=True, order=True)
+class PipelineKey:
+    program: ProgramKey
+    topology: str
+    light_count: int  # specialization constant 0
+    specular: bool  # specialization constant 1
+    indexed: bool
+
+
+@dataclass(frozen=True)
+class FrameKey:
+    color_format: str
+    samples: int
+    depth_test: bool
+    cull: str
+    precision: str
+    pipelines: tuple[PipelineKey, ...]
+
+
+def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry) -> PipelineKey:
+    lit = obj.lit
+    return PipelineKey(
+        program=ProgramKey(obj.shading, geometry.normals is not None, geometry.colors is not None),
+        topology=geometry.topology,
+        light_count=len(scene.lights) if lit else 0,
+        specular=lit and obj.material.has_specular and bool(scene.lights),
+        indexed=geometry.indices is not None,
+    )
+
+
+def frame_key(scene: Scene, pipelines) -> FrameKey:
+    return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
+                    scene.render.precision, tuple(sorted(set(pipelines))))
+
+
+def explain(key: FrameKey) -> list[str]:
+    """The key, then each thing the scene does not need and so is not built."""
+    lines = [f"frame: format={key.color_format} samples={key.samples} depth_test={key.depth_test} "
+             f"cull={key.cull} precision={key.precision}"]
+    for p in key.pipelines:
+        prog = p.program
+        lines.append(f"pipeline: shading={prog.shading} topology={p.topology} normals={prog.vertex_normals} "
+                     f"colors={prog.vertex_colors} lights={p.light_count} specular={p.specular} "
+                     f"indexed={p.indexed}")
+    left_out = []
+    if not key.depth_test:
+        left_out.append("depth buffer (depth_test = false)")
+    if key.samples == 1:
+        left_out.append("multisample image and resolve (samples = 1)")
+    if not any(p.program.vertex_normals for p in key.pipelines):
+        left_out.append("normal attribute (no lit object)")
+    elif any(not p.program.vertex_normals for p in key.pipelines):
+        left_out.append("normal attribute of unlit objects")
+    if not any(p.program.vertex_colors for p in key.pipelines):
+        left_out.append("color attribute (no unlit object with vertex colors)")
+    if not any(p.specular for p in key.pipelines):
+        left_out.append("specular code (every specular term is zero, or no lights)")
+    elif any(not p.specular and p.light_count for p in key.pipelines):
+        left_out.append("specular code of objects whose specular is zero")
+    if all(p.light_count == 0 for p in key.pipelines):
+        left_out.append("light loop (no lights or no lit objects)")
+    lines += [f"left out: {item}" for item in left_out]
+    return lines

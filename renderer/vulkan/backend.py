@@ -1,0 +1,336 @@
+"""The Vulkan executor: a scene in, an (H, W, 4) image out, rendered by lavapipe.
+
+`VulkanRenderer.prepare(scene)` builds a `Frame`: the targets its variant key asks
+for (color; a 4x image and resolve only at 4 samples; D32 depth only with the depth
+test), uniform and vertex buffers, one descriptor set, and a command buffer recorded
+once. `Frame.submit()` runs it and reads the color target back into numpy;
+resubmitting costs one queue submit. Stage by stage this mirrors the reference
+pipeline in reference/: vertex (mesh.vert), assembly, clipping, rasterization,
+interpolation, depth test, fragment (mesh.frag), output conversion.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import layouts
+from ..errors import InputError, RenderError
+from ..scene.geometry import DrawGeometry, prepare
+from ..scene.model import Scene
+from ..scene.variant import FrameKey, PipelineKey, frame_key, pipeline_key
+from .context import VulkanContext, vk, vk_call
+from .pipelines import PipelineCache, attributes_of
+from .resources import DEPTH_FORMAT, FORMATS, Resources
+from .spirv import ShaderCompiler
+
+
+@dataclass
+class RenderResult:
+    image: np.ndarray  # (H, W, 4): uint8 for rgba8, float16 / float32 for the float formats
+    key: FrameKey
+    stats: dict = field(default_factory=dict)
+
+
+@dataclass
+class _Draw:
+    key: PipelineKey
+    geometry: DrawGeometry
+    buffers: list
+    index_buffer: object
+    object_offset: int
+
+
+class VulkanRenderer:
+    """A device, a shader compiler and a pipeline cache, reused across frames."""
+
+    def __init__(self, validation: bool = False):
+        t0 = time.perf_counter()
+        self.ctx = VulkanContext(validation=validation)
+        self.compiler = ShaderCompiler()
+        with vk_call("creating the pipeline layout"):
+            self.pipelines = PipelineCache(self.ctx, self.compiler)
+        self.setup_ms = (time.perf_counter() - t0) * 1e3
+
+    @property
+    def validation_messages(self) -> list[str]:
+        return self.ctx.messages
+
+    def prepare(self, scene: Scene, timestamps: bool = False) -> Frame:
+        return Frame(self, scene, timestamps)
+
+    def render(self, scene: Scene, timestamps: bool = False) -> RenderResult:
+        frame = self.prepare(scene, timestamps)
+        try:
+            return frame.submit()
+        finally:
+            frame.destroy()
+
+    def close(self):
+        if self.ctx.device is not None:
+            with vk_call("destroying the device"):
+                self.pipelines.destroy()
+                self.ctx.destroy()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class Frame:
+    def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool):
+        self.renderer = renderer
+        self.ctx = ctx = renderer.ctx
+        self.scene = scene
+        self.resources = Resources(ctx)
+        self.query_pool = None
+        self.fence = None
+        self.descriptor_pool = None
+        self.command_buffer = None
+        t0 = time.perf_counter()
+        out = scene.output
+        limit = ctx.limits.maxImageDimension2D
+        for name, size in (("width", out.width), ("height", out.height)):
+            if size > limit:
+                raise InputError(f"{size} exceeds the device's maxImageDimension2D ({limit})",
+                                 file=scene.path, key=f"output.{name}")
+        geometries = [prepare(obj) for obj in scene.objects]
+        keys = [pipeline_key(scene, obj, g) for obj, g in zip(scene.objects, geometries, strict=True)]
+        self.key = frame_key(scene, keys)
+        try:
+            with vk_call("building the frame"):
+                pipeline_ms0 = time.perf_counter()
+                built0, compiled0 = renderer.pipelines.built, renderer.compiler.compiled
+                for k in self.key.pipelines:
+                    renderer.pipelines.get(k, self.key)
+                self.pipeline_ms = (time.perf_counter() - pipeline_ms0) * 1e3
+                self.pipelines_built = renderer.pipelines.built - built0
+                self.spirv_compiled = renderer.compiler.compiled - compiled0
+                self._create_targets()
+                self._create_uniforms(geometries, keys)
+                self._record(timestamps)
+        except BaseException:
+            self.destroy()
+            raise
+        self.prepare_ms = (time.perf_counter() - t0) * 1e3
+
+    # ------------------------------------------------------------ building
+
+    def _create_targets(self):
+        out, res = self.scene.output, self.resources
+        fmt, self.dtype = FORMATS[out.format]
+        w, h = out.width, out.height
+        color_usage = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
+        if out.samples > 1:
+            self.color = res.image(w, h, fmt, color_usage, samples=out.samples)
+            self.resolve = res.image(w, h, fmt, color_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
+        else:
+            self.color = res.image(w, h, fmt, color_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
+            self.resolve = None
+        self.depth = None
+        if self.scene.render.depth_test:
+            self.depth = res.image(w, h, DEPTH_FORMAT, vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
+                                   samples=out.samples, aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
+        self.pixel_bytes = 4 * np.dtype(self.dtype).itemsize
+        self.readback = res.buffer(w * h * self.pixel_bytes, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+
+    def _create_uniforms(self, geometries, keys):
+        ctx, res, scene = self.ctx, self.resources, self.scene
+        frame_block = layouts.pack_frame(scene)
+        self.frame_ubo = res.array_buffer(frame_block, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
+        object_size = layouts.OBJECT_BLOCK.dtype().itemsize
+        align = max(int(ctx.limits.minUniformBufferOffsetAlignment), 16)
+        stride = -(-object_size // align) * align
+        self.object_ubo = res.buffer(stride * max(len(scene.objects), 1), vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
+        self.draws: list[_Draw] = []
+        for i, (obj, geometry, key) in enumerate(zip(scene.objects, geometries, keys, strict=True)):
+            self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * stride)
+            arrays = {"position": geometry.positions, "normal": geometry.normals, "color": geometry.colors}
+            buffers = [res.array_buffer(arrays[name], vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+                       for name in attributes_of(key)]
+            index_buffer = None
+            if geometry.indices is not None:
+                index_buffer = res.array_buffer(geometry.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
+            self.draws.append(_Draw(key, geometry, buffers, index_buffer, i * stride))
+
+        device = ctx.device
+        sizes = [vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, descriptorCount=1),
+                 vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC, descriptorCount=1)]
+        self.descriptor_pool = vk.vkCreateDescriptorPool(
+            device, vk.VkDescriptorPoolCreateInfo(maxSets=1, pPoolSizes=sizes), None)
+        set_layouts = [self.renderer.pipelines.set_layout]
+        self.descriptor_set = vk.vkAllocateDescriptorSets(device, vk.VkDescriptorSetAllocateInfo(
+            descriptorPool=self.descriptor_pool, pSetLayouts=set_layouts))[0]
+        frame_info = [vk.VkDescriptorBufferInfo(buffer=self.frame_ubo.handle, offset=0,
+                                                range=frame_block.nbytes)]
+        object_info = [vk.VkDescriptorBufferInfo(buffer=self.object_ubo.handle, offset=0, range=object_size)]
+        writes = [
+            vk.VkWriteDescriptorSet(dstSet=self.descriptor_set, dstBinding=0, descriptorCount=1,
+                                    descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, pBufferInfo=frame_info),
+            vk.VkWriteDescriptorSet(dstSet=self.descriptor_set, dstBinding=1, descriptorCount=1,
+                                    descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
+                                    pBufferInfo=object_info),
+        ]
+        vk.vkUpdateDescriptorSets(device, len(writes), writes, 0, None)
+
+    def _barrier(self, cb, image, old, new, src_stage, dst_stage, src_access, dst_access):
+        barrier = vk.VkImageMemoryBarrier(
+            srcAccessMask=src_access, dstAccessMask=dst_access, oldLayout=old, newLayout=new,
+            srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
+            image=image.handle, subresourceRange=image.range)
+        barriers = [barrier]
+        vk.vkCmdPipelineBarrier(cb, src_stage, dst_stage, 0, 0, None, 0, None, 1, barriers)
+
+    def _record(self, timestamps: bool):
+        ctx, out, device = self.ctx, self.scene.output, self.ctx.device
+        self.command_buffer = vk.vkAllocateCommandBuffers(device, vk.VkCommandBufferAllocateInfo(
+            commandPool=ctx.command_pool, level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY, commandBufferCount=1))[0]
+        self.fence = vk.vkCreateFence(device, vk.VkFenceCreateInfo(), None)
+        if timestamps:
+            self.query_pool = vk.vkCreateQueryPool(device, vk.VkQueryPoolCreateInfo(
+                queryType=vk.VK_QUERY_TYPE_TIMESTAMP, queryCount=2), None)
+        cb = self.command_buffer
+        vk.vkBeginCommandBuffer(cb, vk.VkCommandBufferBeginInfo())
+        if self.query_pool is not None:
+            vk.vkCmdResetQueryPool(cb, self.query_pool, 0, 2)
+            vk.vkCmdWriteTimestamp(cb, vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, self.query_pool, 0)
+        color_stage = vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT
+        color_write = vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT
+        attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
+        for image in (self.color, self.resolve):
+            if image is not None:
+                self._barrier(cb, image, vk.VK_IMAGE_LAYOUT_UNDEFINED, attachment_layout,
+                              vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, color_stage, 0, color_write)
+        if self.depth is not None:
+            depth_stages = (vk.VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT
+                            | vk.VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT)
+            self._barrier(cb, self.depth, vk.VK_IMAGE_LAYOUT_UNDEFINED,
+                          vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT,
+                          depth_stages, 0, vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT
+                          | vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT)
+
+        clear = vk.VkClearValue(color=vk.VkClearColorValue(float32=list(out.background)))
+        resolve_kwargs = {}
+        if self.resolve is not None:
+            resolve_kwargs = {"resolveMode": vk.VK_RESOLVE_MODE_AVERAGE_BIT, "resolveImageView": self.resolve.view,
+                              "resolveImageLayout": attachment_layout}
+        color_attachment = vk.VkRenderingAttachmentInfo(
+            imageView=self.color.view, imageLayout=attachment_layout, loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR,
+            storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE, clearValue=clear, **resolve_kwargs)
+        color_attachments = [color_attachment]
+        depth_attachment = None
+        if self.depth is not None:
+            depth_clear = vk.VkClearValue(depthStencil=vk.VkClearDepthStencilValue(depth=1.0, stencil=0))
+            depth_attachment = vk.VkRenderingAttachmentInfo(
+                imageView=self.depth.view, imageLayout=vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
+                loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR, storeOp=vk.VK_ATTACHMENT_STORE_OP_DONT_CARE,
+                clearValue=depth_clear)
+        area = vk.VkRect2D(offset=vk.VkOffset2D(0, 0), extent=vk.VkExtent2D(out.width, out.height))
+        rendering = vk.VkRenderingInfo(renderArea=area, layerCount=1, pColorAttachments=color_attachments,
+                                       pDepthAttachment=depth_attachment)
+        vk.vkCmdBeginRendering(cb, rendering)
+        viewports = [vk.VkViewport(x=0.0, y=0.0, width=float(out.width), height=float(out.height),
+                                   minDepth=0.0, maxDepth=1.0)]
+        vk.vkCmdSetViewport(cb, 0, 1, viewports)
+        scissors = [area]
+        vk.vkCmdSetScissor(cb, 0, 1, scissors)
+        bound = None
+        layout = self.renderer.pipelines.layout
+        for draw in self.draws:
+            pipeline = self.renderer.pipelines.get(draw.key, self.key)
+            if pipeline is not bound:
+                vk.vkCmdBindPipeline(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline)
+                bound = pipeline
+            sets = [self.descriptor_set]
+            vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, 1, sets, 1,
+                                       [draw.object_offset])
+            handles = [b.handle for b in draw.buffers]
+            vk.vkCmdBindVertexBuffers(cb, 0, len(handles), handles, [0] * len(handles))
+            if draw.index_buffer is not None:
+                vk.vkCmdBindIndexBuffer(cb, draw.index_buffer.handle, 0, vk.VK_INDEX_TYPE_UINT32)
+                vk.vkCmdDrawIndexed(cb, draw.geometry.vertex_count, 1, 0, 0, 0)
+            else:
+                vk.vkCmdDraw(cb, draw.geometry.vertex_count, 1, 0, 0)
+        vk.vkCmdEndRendering(cb)
+
+        final = self.resolve or self.color
+        self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, color_stage,
+                      vk.VK_PIPELINE_STAGE_TRANSFER_BIT, color_write, vk.VK_ACCESS_TRANSFER_READ_BIT)
+        region = vk.VkBufferImageCopy(
+            bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
+            imageSubresource=vk.VkImageSubresourceLayers(aspectMask=vk.VK_IMAGE_ASPECT_COLOR_BIT, mipLevel=0,
+                                                         baseArrayLayer=0, layerCount=1),
+            imageOffset=vk.VkOffset3D(0, 0, 0), imageExtent=vk.VkExtent3D(out.width, out.height, 1))
+        regions = [region]
+        vk.vkCmdCopyImageToBuffer(cb, final.handle, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                                  self.readback.handle, 1, regions)
+        host_barrier = vk.VkBufferMemoryBarrier(
+            srcAccessMask=vk.VK_ACCESS_TRANSFER_WRITE_BIT, dstAccessMask=vk.VK_ACCESS_HOST_READ_BIT,
+            srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
+            buffer=self.readback.handle, offset=0, size=self.readback.size)
+        buffer_barriers = [host_barrier]
+        vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT, vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0, None,
+                                1, buffer_barriers, 0, None)
+        if self.query_pool is not None:
+            vk.vkCmdWriteTimestamp(cb, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, self.query_pool, 1)
+        vk.vkEndCommandBuffer(cb)
+        self._command_buffers = [cb]
+        self._submit_info = vk.VkSubmitInfo(pCommandBuffers=self._command_buffers)
+
+    # ------------------------------------------------------------ running
+
+    def submit(self) -> RenderResult:
+        device = self.ctx.device
+        out = self.scene.output
+        t0 = time.perf_counter()
+        with vk_call("rendering"):
+            vk.vkResetFences(device, 1, [self.fence])
+            vk.vkQueueSubmit(self.ctx.queue, 1, [self._submit_info], self.fence)
+            vk.vkWaitForFences(device, 1, [self.fence], vk.VK_TRUE, 60_000_000_000)
+        t1 = time.perf_counter()
+        image = self.readback.read(self.dtype, out.width * out.height * 4).reshape(out.height, out.width, 4)
+        stats = {
+            "prepare_ms": self.prepare_ms,
+            "pipeline_ms": self.pipeline_ms,
+            "submit_ms": (t1 - t0) * 1e3,
+            "readback_ms": (time.perf_counter() - t1) * 1e3,
+            "pipelines_built": self.pipelines_built,
+            "spirv_compiled": self.spirv_compiled,
+            "triangles": sum(obj.mesh.triangle_count for obj in self.scene.objects),
+        }
+        if self.query_pool is not None:
+            stats["device_ms"] = self._device_ms()
+        return RenderResult(image, self.key, stats)
+
+    def _device_ms(self) -> float:
+        data = vk.ffi.new("uint64_t[2]")
+        with vk_call("reading timestamps"):
+            vk.vkGetQueryPoolResults(self.ctx.device, self.query_pool, 0, 2, 16, data, 8,
+                                     vk.VK_QUERY_RESULT_64_BIT | vk.VK_QUERY_RESULT_WAIT_BIT)
+        return (data[1] - data[0]) * self.ctx.limits.timestampPeriod / 1e6
+
+    def destroy(self):
+        device = self.ctx.device
+        if device is None:
+            return
+        try:
+            vk.vkDeviceWaitIdle(device)
+            if self.command_buffer is not None:
+                vk.vkFreeCommandBuffers(device, self.ctx.command_pool, 1, [self.command_buffer])
+                self.command_buffer = None
+            if self.fence is not None:
+                vk.vkDestroyFence(device, self.fence, None)
+                self.fence = None
+            if self.query_pool is not None:
+                vk.vkDestroyQueryPool(device, self.query_pool, None)
+                self.query_pool = None
+            if self.descriptor_pool is not None:
+                vk.vkDestroyDescriptorPool(device, self.descriptor_pool, None)
+                self.descriptor_pool = None
+            self.resources.destroy()
+        except (vk.VkException, vk.VkError) as exc:
+            raise RenderError(f"Vulkan failed while freeing a frame: {exc}") from None

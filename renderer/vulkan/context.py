@@ -1,0 +1,214 @@
+"""Vulkan context: instance, lavapipe device, queue, command pool, and the validation record.
+
+The only package that imports the `vulkan` binding is this one (renderer.vulkan).
+`VulkanContext` opens lavapipe (the loader is pointed at its ICD alone, which also
+makes instance creation ~3x faster), optionally with VK_LAYER_KHRONOS_validation,
+recording every message so tests can demand zero. `vk_call` turns any binding
+failure into one `RenderError`. Frames, pipelines and targets hang off a context.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import platform
+from pathlib import Path
+
+from ..errors import RenderError
+
+_LAVAPIPE_ICD = Path("/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
+VALIDATION_LAYER = "VK_LAYER_KHRONOS_validation"
+
+
+def _prepare_environment():
+    # Both are read when the loader and lavapipe start, so they must be set before import.
+    if "VK_ICD_FILENAMES" not in os.environ and "VK_DRIVER_FILES" not in os.environ:
+        icd = _LAVAPIPE_ICD if _LAVAPIPE_ICD.exists() else next(
+            iter(sorted(Path("/usr/share/vulkan/icd.d").glob("lvp_icd.*.json"))), None)
+        if icd is not None:
+            os.environ["VK_ICD_FILENAMES"] = str(icd)
+    os.environ.setdefault("LP_NUM_THREADS", str(os.cpu_count() or 1))
+
+
+_prepare_environment()
+try:
+    import vulkan as vk  # noqa: E402
+except (ImportError, OSError) as exc:  # libvulkan1 missing
+    raise RenderError(f"cannot load Vulkan (is libvulkan1 installed?): {exc}") from None
+
+
+@contextlib.contextmanager
+def vk_call(what: str):
+    """Any failure of the binding inside this block becomes one RenderError naming `what`."""
+    try:
+        yield
+    except RenderError:
+        raise
+    except (vk.VkException, vk.VkError) as exc:
+        raise RenderError(f"Vulkan failed while {what}: {type(exc).__name__} {exc}".rstrip()) from None
+    except KeyError as exc:
+        # The binding's table has some error codes with the wrong sign: a real code surfaces as KeyError.
+        raise RenderError(f"Vulkan failed while {what}: unknown result code {exc}") from None
+
+
+class VulkanContext:
+    """One lavapipe device and everything needed to submit work to it."""
+
+    def __init__(self, validation: bool = False):
+        self.validation = validation
+        self.messages: list[str] = []
+        self._messenger = None
+        self.instance = None
+        self.device = None
+        self.command_pool = None
+        with vk_call("creating the instance"):
+            self._create_instance()
+        with vk_call("opening the device"):
+            self._open_device()
+
+    # ------------------------------------------------------------ setup
+
+    def _create_instance(self):
+        layers = []
+        extensions = []
+        if self.validation:
+            available = [layer.layerName for layer in vk.vkEnumerateInstanceLayerProperties()]
+            if VALIDATION_LAYER not in available:
+                raise RenderError(f"{VALIDATION_LAYER} is not installed (Debian: vulkan-validationlayers)")
+            layers.append(VALIDATION_LAYER)
+            extensions.append(vk.VK_EXT_DEBUG_UTILS_EXTENSION_NAME)
+        app_info = vk.VkApplicationInfo(pApplicationName="renderer", applicationVersion=1,
+                                        pEngineName="renderer", engineVersion=1,
+                                        apiVersion=vk.VK_MAKE_VERSION(1, 3, 0))
+        messenger_info = None
+        if self.validation:
+            # Chained into the instance too, so creation and destruction are validated.
+            messenger_info = vk.VkDebugUtilsMessengerCreateInfoEXT(
+                messageSeverity=vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT
+                | vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT,
+                messageType=vk.VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT
+                | vk.VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT
+                | vk.VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT,
+                pfnUserCallback=self._on_message,
+            )
+        info = vk.VkInstanceCreateInfo(pApplicationInfo=app_info, pNext=messenger_info,
+                                       ppEnabledLayerNames=layers or None,
+                                       ppEnabledExtensionNames=extensions or None)
+        try:
+            self.instance = vk.vkCreateInstance(info, None)
+        except vk.VkErrorIncompatibleDriver:
+            raise RenderError("no Vulkan driver found (is mesa-vulkan-drivers installed?)") from None
+        if self.validation:
+            create = vk.vkGetInstanceProcAddr(self.instance, "vkCreateDebugUtilsMessengerEXT")
+            self._messenger = create(self.instance, messenger_info, None)
+
+    def _on_message(self, severity, types, data, user_data):
+        # Exceptions here would be swallowed by cffi: only record.
+        message = vk.ffi.string(data.pMessage).decode(errors="replace") if data.pMessage else "?"
+        self.messages.append(message)
+        return 0
+
+    def _open_device(self):
+        devices = list(vk.vkEnumeratePhysicalDevices(self.instance))
+        if not devices:
+            raise RenderError("no Vulkan device (is mesa-vulkan-drivers installed?)")
+        chosen = None
+        for device in devices:
+            props = vk.vkGetPhysicalDeviceProperties(device)
+            if props.deviceType == vk.VK_PHYSICAL_DEVICE_TYPE_CPU or "llvmpipe" in props.deviceName:
+                chosen = device
+                break
+        if chosen is None:
+            raise RenderError("lavapipe (llvmpipe) Vulkan device not found")
+        self.physical_device = chosen
+        self.properties = vk.vkGetPhysicalDeviceProperties(chosen)
+        self.limits = self.properties.limits
+        self.memory_properties = vk.vkGetPhysicalDeviceMemoryProperties(chosen)
+        families = vk.vkGetPhysicalDeviceQueueFamilyProperties(chosen)
+        self.queue_family = next(i for i, f in enumerate(families) if f.queueFlags & vk.VK_QUEUE_GRAPHICS_BIT)
+        priorities = [1.0]
+        queue_info = vk.VkDeviceQueueCreateInfo(queueFamilyIndex=self.queue_family, queueCount=1,
+                                                pQueuePriorities=priorities)
+        features13 = vk.VkPhysicalDeviceVulkan13Features(dynamicRendering=vk.VK_TRUE)
+        queue_infos = [queue_info]
+        info = vk.VkDeviceCreateInfo(pNext=features13, pQueueCreateInfos=queue_infos)
+        self.device = vk.vkCreateDevice(chosen, info, None)
+        self.queue = vk.vkGetDeviceQueue(self.device, self.queue_family, 0)
+        pool_info = vk.VkCommandPoolCreateInfo(queueFamilyIndex=self.queue_family,
+                                               flags=vk.VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT)
+        self.command_pool = vk.vkCreateCommandPool(self.device, pool_info, None)
+
+    # ------------------------------------------------------------ helpers
+
+    def memory_type(self, type_bits: int, flags: int) -> int:
+        for i in range(self.memory_properties.memoryTypeCount):
+            if type_bits & (1 << i) and (self.memory_properties.memoryTypes[i].propertyFlags & flags) == flags:
+                return i
+        raise RenderError("no suitable Vulkan memory type")
+
+    def device_info(self) -> dict:
+        """Device and driver identity, recorded beside goldens and reports."""
+        driver = vk.VkPhysicalDeviceDriverProperties()
+        props2 = vk.VkPhysicalDeviceProperties2(pNext=driver)
+        vk.vkGetPhysicalDeviceProperties2(self.physical_device, props2)
+        p = self.properties
+        api = p.apiVersion
+        return {
+            "device": p.deviceName,
+            "driver_name": vk.ffi.string(driver.driverName).decode(),
+            "driver_info": vk.ffi.string(driver.driverInfo).decode(),
+            "api_version": f"{api >> 22}.{(api >> 12) & 0x3FF}.{api & 0xFFF}",
+            "binding_version": getattr(vk, "__version__", _binding_version()),
+            "lp_num_threads": os.environ.get("LP_NUM_THREADS"),
+            "cpu": platform.processor() or platform.machine(),
+            "cpu_flags": _cpu_flags(),
+            "max_image_dimension_2d": self.limits.maxImageDimension2D,
+            "max_uniform_buffer_range": self.limits.maxUniformBufferRange,
+            "min_uniform_buffer_offset_alignment": self.limits.minUniformBufferOffsetAlignment,
+            "sub_pixel_precision_bits": self.limits.subPixelPrecisionBits,
+            "framebuffer_color_sample_counts": self.limits.framebufferColorSampleCounts,
+            "strict_lines": bool(self.limits.strictLines),
+            "standard_sample_locations": bool(self.limits.standardSampleLocations),
+            "timestamp_period_ns": self.limits.timestampPeriod,
+        }
+
+    def destroy(self):
+        if self.device is not None:
+            vk.vkDeviceWaitIdle(self.device)
+            if self.command_pool is not None:
+                vk.vkDestroyCommandPool(self.device, self.command_pool, None)
+            vk.vkDestroyDevice(self.device, None)
+            self.device = None
+        if self.instance is not None:
+            if self._messenger is not None:
+                destroy = vk.vkGetInstanceProcAddr(self.instance, "vkDestroyDebugUtilsMessengerEXT")
+                destroy(self.instance, self._messenger, None)
+                self._messenger = None
+            vk.vkDestroyInstance(self.instance, None)
+            self.instance = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.destroy()
+
+
+def _binding_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("vulkan")
+    except Exception:  # metadata missing in an odd install: the version is informational only
+        return "unknown"
+
+
+def _cpu_flags() -> list[str]:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                wanted = {"sse4_1", "sse4_2", "avx", "avx2", "fma", "f16c", "avx512f"}
+                return sorted(set(line.split(":", 1)[1].split()) & wanted)
+    except OSError:
+        pass
+    return []

@@ -1,0 +1,139 @@
+"""Pipelines: a `PipelineKey` and the frame's target formats -> a VkPipeline, built once and counted.
+
+One descriptor-set layout serves every program (binding 0: frame block, binding 1:
+object block with a dynamic offset). SPIR-V comes from `spirv.ShaderCompiler` by
+the key's `ProgramKey`; light count and specular on/off go in as specialization
+constants. `PipelineCache.built` counts pipelines actually created.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..scene.variant import FrameKey, PipelineKey
+from .context import VulkanContext, vk
+from .resources import DEPTH_FORMAT, FORMATS
+from .spirv import ShaderCompiler
+
+TOPOLOGIES = {
+    "triangle_list": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST,
+    "triangle_strip": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_STRIP,
+    "triangle_fan": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_FAN,
+    "line_list": vk.VK_PRIMITIVE_TOPOLOGY_LINE_LIST,
+    "line_strip": vk.VK_PRIMITIVE_TOPOLOGY_LINE_STRIP,
+    "point_list": vk.VK_PRIMITIVE_TOPOLOGY_POINT_LIST,
+}
+CULL = {"none": vk.VK_CULL_MODE_NONE, "back": vk.VK_CULL_MODE_BACK_BIT, "front": vk.VK_CULL_MODE_FRONT_BIT}
+# Vertex attributes: (location, binding, format, stride); one tightly packed buffer each.
+ATTRIBUTES = {
+    "position": (0, vk.VK_FORMAT_R32G32B32_SFLOAT, 12),
+    "normal": (1, vk.VK_FORMAT_R32G32B32_SFLOAT, 12),
+    "color": (2, vk.VK_FORMAT_R32G32B32A32_SFLOAT, 16),
+}
+
+
+def attributes_of(key: PipelineKey) -> list[str]:
+    names = ["position"]
+    if key.program.vertex_normals:
+        names.append("normal")
+    if key.program.vertex_colors:
+        names.append("color")
+    return names
+
+
+class PipelineCache:
+    def __init__(self, ctx: VulkanContext, compiler: ShaderCompiler):
+        self.ctx = ctx
+        self.compiler = compiler
+        self.built = 0
+        self._pipelines: dict[tuple, object] = {}
+        self._modules: dict = {}
+        device = ctx.device
+        stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
+        bindings = [
+            vk.VkDescriptorSetLayoutBinding(binding=0, descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
+                                            descriptorCount=1, stageFlags=stages),
+            vk.VkDescriptorSetLayoutBinding(binding=1,
+                                            descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
+                                            descriptorCount=1, stageFlags=stages),
+        ]
+        self.set_layout = vk.vkCreateDescriptorSetLayout(
+            device, vk.VkDescriptorSetLayoutCreateInfo(pBindings=bindings), None)
+        set_layouts = [self.set_layout]
+        self.layout = vk.vkCreatePipelineLayout(
+            device, vk.VkPipelineLayoutCreateInfo(pSetLayouts=set_layouts), None)
+
+    def _module(self, code: bytes):
+        if code not in self._modules:
+            info = vk.VkShaderModuleCreateInfo(codeSize=len(code), pCode=code)
+            self._modules[code] = vk.vkCreateShaderModule(self.ctx.device, info, None)
+        return self._modules[code]
+
+    def get(self, key: PipelineKey, frame: FrameKey):
+        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.cull)
+        if full not in self._pipelines:
+            self._pipelines[full] = self._build(key, frame)
+            self.built += 1
+        return self._pipelines[full]
+
+    def _build(self, key: PipelineKey, frame: FrameKey):
+        spirv = self.compiler.program("mesh", key.program.defines())
+        vert, frag = self._module(spirv["vert"]), self._module(spirv["frag"])
+        spec_values = np.array([key.light_count, 1 if key.specular else 0], dtype=np.int32)
+        spec_data = vk.ffi.from_buffer(spec_values)
+        entries = [vk.VkSpecializationMapEntry(constantID=0, offset=0, size=4),
+                   vk.VkSpecializationMapEntry(constantID=1, offset=4, size=4)]
+        spec = vk.VkSpecializationInfo(pMapEntries=entries, dataSize=spec_values.nbytes, pData=spec_data)
+        # Stage structs held in names: the binding does not keep list members' strings alive.
+        vert_stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_VERTEX_BIT, module=vert,
+                                                        pName="main", pSpecializationInfo=spec)
+        frag_stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_FRAGMENT_BIT, module=frag,
+                                                        pName="main", pSpecializationInfo=spec)
+        stages = [vert_stage, frag_stage]
+        names = attributes_of(key)
+        bindings = [vk.VkVertexInputBindingDescription(binding=i, stride=ATTRIBUTES[n][2],
+                                                       inputRate=vk.VK_VERTEX_INPUT_RATE_VERTEX)
+                    for i, n in enumerate(names)]
+        attributes = [vk.VkVertexInputAttributeDescription(location=ATTRIBUTES[n][0], binding=i,
+                                                           format=ATTRIBUTES[n][1], offset=0)
+                      for i, n in enumerate(names)]
+        vertex_input = vk.VkPipelineVertexInputStateCreateInfo(pVertexBindingDescriptions=bindings,
+                                                               pVertexAttributeDescriptions=attributes)
+        assembly = vk.VkPipelineInputAssemblyStateCreateInfo(topology=TOPOLOGIES[key.topology],
+                                                             primitiveRestartEnable=vk.VK_FALSE)
+        viewport = vk.VkPipelineViewportStateCreateInfo(viewportCount=1, scissorCount=1)
+        raster = vk.VkPipelineRasterizationStateCreateInfo(
+            polygonMode=vk.VK_POLYGON_MODE_FILL, cullMode=CULL[frame.cull],
+            frontFace=vk.VK_FRONT_FACE_COUNTER_CLOCKWISE, lineWidth=1.0)
+        multisample = vk.VkPipelineMultisampleStateCreateInfo(rasterizationSamples=frame.samples)
+        depth = vk.VkPipelineDepthStencilStateCreateInfo(
+            depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_TRUE, depthCompareOp=vk.VK_COMPARE_OP_LESS)
+        blend_attachment = vk.VkPipelineColorBlendAttachmentState(
+            blendEnable=vk.VK_FALSE, colorWriteMask=vk.VK_COLOR_COMPONENT_R_BIT | vk.VK_COLOR_COMPONENT_G_BIT
+            | vk.VK_COLOR_COMPONENT_B_BIT | vk.VK_COLOR_COMPONENT_A_BIT)
+        blend_attachments = [blend_attachment]
+        blend = vk.VkPipelineColorBlendStateCreateInfo(pAttachments=blend_attachments)
+        dynamic_states = [vk.VK_DYNAMIC_STATE_VIEWPORT, vk.VK_DYNAMIC_STATE_SCISSOR]
+        dynamic = vk.VkPipelineDynamicStateCreateInfo(pDynamicStates=dynamic_states)
+        color_formats = [FORMATS[frame.color_format][0]]
+        rendering = vk.VkPipelineRenderingCreateInfo(
+            pColorAttachmentFormats=color_formats,
+            depthAttachmentFormat=DEPTH_FORMAT if frame.depth_test else vk.VK_FORMAT_UNDEFINED)
+        info = vk.VkGraphicsPipelineCreateInfo(
+            pNext=rendering, pStages=stages, pVertexInputState=vertex_input, pInputAssemblyState=assembly,
+            pViewportState=viewport, pRasterizationState=raster, pMultisampleState=multisample,
+            pDepthStencilState=depth if frame.depth_test else None, pColorBlendState=blend,
+            pDynamicState=dynamic, layout=self.layout, renderPass=None, subpass=0)
+        pipelines = [info]
+        return vk.vkCreateGraphicsPipelines(self.ctx.device, None, 1, pipelines, None)[0]
+
+    def destroy(self):
+        device = self.ctx.device
+        for pipeline in self._pipelines.values():
+            vk.vkDestroyPipeline(device, pipeline, None)
+        self._pipelines.clear()
+        for module in self._modules.values():
+            vk.vkDestroyShaderModule(device, module, None)
+        self._modules.clear()
+        vk.vkDestroyPipelineLayout(device, self.layout, None)
+        vk.vkDestroyDescriptorSetLayout(device, self.set_layout, None)

@@ -1,0 +1,98 @@
+"""GPU resources: host-visible buffers and render-target images, each destroyed exactly once.
+
+lavapipe has one memory type that is device-local and host-visible at once, so
+buffers are filled through a persistent mapping with no staging copy. `Resources`
+owns everything it creates and frees it in reverse order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .context import VulkanContext, vk
+
+FORMATS = {
+    "rgba8": (vk.VK_FORMAT_R8G8B8A8_UNORM, np.uint8),
+    "rgba16f": (vk.VK_FORMAT_R16G16B16A16_SFLOAT, np.float16),
+    "rgba32f": (vk.VK_FORMAT_R32G32B32A32_SFLOAT, np.float32),
+}
+DEPTH_FORMAT = vk.VK_FORMAT_D32_SFLOAT
+
+
+class Buffer:
+    def __init__(self, ctx: VulkanContext, size: int, usage: int):
+        self.size = max(int(size), 4)
+        device = ctx.device
+        self.handle = vk.vkCreateBuffer(device, vk.VkBufferCreateInfo(
+            size=self.size, usage=usage, sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE), None)
+        req = vk.vkGetBufferMemoryRequirements(device, self.handle)
+        flags = vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | vk.VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+        self.memory = vk.vkAllocateMemory(device, vk.VkMemoryAllocateInfo(
+            allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, flags)), None)
+        vk.vkBindBufferMemory(device, self.handle, self.memory, 0)
+        self.mapped = vk.vkMapMemory(device, self.memory, 0, self.size, 0)
+
+    def write(self, data: np.ndarray, offset: int = 0):
+        raw = np.ascontiguousarray(data).view(np.uint8).ravel()
+        np.frombuffer(self.mapped, dtype=np.uint8, count=raw.size, offset=offset)[:] = raw
+
+    def read(self, dtype, count: int) -> np.ndarray:
+        return np.frombuffer(self.mapped, dtype=dtype, count=count).copy()
+
+    def destroy(self, device):
+        vk.vkUnmapMemory(device, self.memory)
+        vk.vkDestroyBuffer(device, self.handle, None)
+        vk.vkFreeMemory(device, self.memory, None)
+
+
+class Image:
+    def __init__(self, ctx: VulkanContext, width: int, height: int, fmt: int, usage: int, samples: int,
+                 aspect: int):
+        device = ctx.device
+        info = vk.VkImageCreateInfo(
+            imageType=vk.VK_IMAGE_TYPE_2D, format=fmt, extent=vk.VkExtent3D(width, height, 1), mipLevels=1,
+            arrayLayers=1, samples=samples, tiling=vk.VK_IMAGE_TILING_OPTIMAL, usage=usage,
+            sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE, initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED)
+        self.handle = vk.vkCreateImage(device, info, None)
+        req = vk.vkGetImageMemoryRequirements(device, self.handle)
+        self.memory = vk.vkAllocateMemory(device, vk.VkMemoryAllocateInfo(
+            allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, 0)), None)
+        vk.vkBindImageMemory(device, self.handle, self.memory, 0)
+        self.aspect = aspect
+        self.range = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=0, levelCount=1,
+                                                baseArrayLayer=0, layerCount=1)
+        self.view = vk.vkCreateImageView(device, vk.VkImageViewCreateInfo(
+            image=self.handle, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt, subresourceRange=self.range), None)
+
+    def destroy(self, device):
+        vk.vkDestroyImageView(device, self.view, None)
+        vk.vkDestroyImage(device, self.handle, None)
+        vk.vkFreeMemory(device, self.memory, None)
+
+
+class Resources:
+    """Owner of a frame's buffers and images."""
+
+    def __init__(self, ctx: VulkanContext):
+        self.ctx = ctx
+        self._owned: list = []
+
+    def buffer(self, size: int, usage: int) -> Buffer:
+        b = Buffer(self.ctx, size, usage)
+        self._owned.append(b)
+        return b
+
+    def array_buffer(self, array: np.ndarray, usage: int) -> Buffer:
+        b = self.buffer(array.nbytes, usage)
+        b.write(array)
+        return b
+
+    def image(self, width, height, fmt, usage, samples=1, aspect=vk.VK_IMAGE_ASPECT_COLOR_BIT) -> Image:
+        img = Image(self.ctx, width, height, fmt, usage, samples, aspect)
+        self._owned.append(img)
+        return img
+
+    def destroy(self):
+        device = self.ctx.device
+        while self._owned:
+            self._owned.pop().destroy(device)

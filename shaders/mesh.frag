@@ -1,0 +1,30 @@
+#version 450
+// Fragment stage: the color of each covered sample.
+// Phong and Blinn light here with the interpolated normal renormalized; Gouraud, flat and
+// unlit-with-colors write the interpolated (or flat) vertex color; unlit without colors
+// writes the material's diffuse color. Hands one color to the color attachment.
+// Numpy twin: reference/shaders.py:mesh_frag.
+#extension GL_GOOGLE_include_directive : require
+#include "uniforms.glsl"
+#include "lighting.glsl"
+
+#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
+layout(location = 0) in vec3 world_position;
+layout(location = 1) in vec3 world_normal;
+#elif defined(SHADING_GOURAUD) || (defined(SHADING_UNLIT) && defined(HAS_COLORS))
+layout(location = 2) in vec4 vertex_color;
+#elif defined(SHADING_FLAT)
+layout(location = 2) flat in vec4 vertex_color;
+#endif
+
+layout(location = 0) out vec4 out_color;
+
+void main() {
+#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
+    out_color = vec4(shade(world_position, normalize(world_normal)), 1.0);
+#elif defined(SHADING_GOURAUD) || defined(SHADING_FLAT) || defined(HAS_COLORS)
+    out_color = vertex_color;
+#else
+    out_color = vec4(object.diffuse.rgb, 1.0);
+#endif
+}

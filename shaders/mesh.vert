@@ -1,0 +1,44 @@
+#version 450
+// Vertex stage: object space -> clip space, and the varyings each shading model needs.
+// Takes position (+ normal for lit objects, + color for unlit objects that have colors);
+// hands gl_Position and the varyings below to the rasterizer. Gouraud and flat shading light
+// here, once per vertex; Phong and Blinn pass world position and normal on to mesh.frag.
+// Exactly one SHADING_* is defined by the host (renderer/scene/variant.py:ProgramKey).
+// Numpy twin: reference/shaders.py:mesh_vert.
+#extension GL_GOOGLE_include_directive : require
+#include "uniforms.glsl"
+#include "lighting.glsl"
+
+layout(location = 0) in vec3 position;
+#ifdef HAS_NORMALS
+layout(location = 1) in vec3 normal;
+#endif
+#ifdef HAS_COLORS
+layout(location = 2) in vec4 color;
+#endif
+
+#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
+layout(location = 0) out vec3 world_position;
+layout(location = 1) out vec3 world_normal;
+#elif defined(SHADING_GOURAUD) || (defined(SHADING_UNLIT) && defined(HAS_COLORS))
+layout(location = 2) out vec4 vertex_color;
+#elif defined(SHADING_FLAT)
+// The provoking (first) vertex's value is used for the whole triangle.
+layout(location = 2) flat out vec4 vertex_color;
+#endif
+
+void main() {
+    vec4 object_position = vec4(position, 1.0);
+    gl_Position = object.clip_from_object * object_position;
+    gl_PointSize = 1.0;
+#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
+    world_position = (object.world_from_object * object_position).xyz;
+    world_normal = mat3(object.normal_from_object) * normal;
+#elif defined(SHADING_GOURAUD) || defined(SHADING_FLAT)
+    vec3 p = (object.world_from_object * object_position).xyz;
+    vec3 n = normalize(mat3(object.normal_from_object) * normal);
+    vertex_color = vec4(shade(p, n), 1.0);
+#elif defined(SHADING_UNLIT) && defined(HAS_COLORS)
+    vertex_color = color;
+#endif
+}
