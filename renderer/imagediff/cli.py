@@ -1,0 +1,150 @@
+"""The `renderer diff A B` subcommand: compare two images for CI.
+
+Takes command-line options (see add_parser, and docs/diff.md). Hands on an
+exit code — 0 equal within tolerance, 1 different (a size or channel-count
+mismatch included), 2 unreadable or unsupported input or an unwritable
+output — a one-line verdict on stdout, and the optional heatmap/JSON/HTML
+reports, each written atomically. Errors are one line `error: FILE: message`
+on stderr, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+
+from renderer.atomic import write_bytes_atomic
+from renderer.errors import InputError
+from renderer.imagediff import compare as cmp
+from renderer.imagediff import report
+from renderer.imagediff.io import png_bytes, read_image
+
+EXIT_EQUAL = 0
+EXIT_DIFFERENT = 1
+EXIT_ERROR = 2
+
+
+def _argtype(parse, what: str):
+    def convert(text: str):
+        try:
+            return parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    convert.__name__ = what  # argparse names the type in its error messages
+    return convert
+
+
+DESCRIPTION = """\
+Compare image B against reference image A (PNG 1-16 bit, or .npy float/uint8/uint16
+arrays of shape (H,W), (H,W,3) or (H,W,4)). Differences are in 8-bit levels:
+|a-b|*255 on values normalised to [0,1], the same for every input format.
+A pixel is bad when its largest channel difference exceeds the threshold.
+Exit status: 0 equal within tolerance, 1 different, 2 unreadable input or other error."""
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the `diff` subcommand to an argparse subparsers object; returns its parser."""
+    p = subparsers.add_parser(
+        "diff", help="compare two images (exit 0 equal, 1 different, 2 error)",
+        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("a", metavar="A", help="reference image")
+    p.add_argument("b", metavar="B", help="image to check")
+    p.add_argument("--threshold", type=_argtype(cmp.parse_levels, "levels"), default=0.0, metavar="LEVELS",
+                   help="per-pixel tolerance in levels (default 0: any difference is bad); "
+                        "with --metric rmse, the RMSE limit")
+    p.add_argument("--max-bad", type=_argtype(cmp.parse_max_bad, "max-bad"), default=cmp.MaxBad(count=0),
+                   metavar="N|P%", help="bad pixels allowed: a count or a percentage of compared pixels "
+                                        "(default 0)")
+    p.add_argument("--mask", metavar="MASK", help="image (PNG or .npy) whose nonzero pixels get "
+                                                   "--mask-threshold instead of --threshold")
+    p.add_argument("--mask-threshold", type=_argtype(cmp.parse_levels, "levels"), default=255.0,
+                   metavar="LEVELS", help="tolerance inside the mask (default 255: masked pixels of "
+                                          "[0,1] images never count as bad)")
+    p.add_argument("--ignore", type=_argtype(cmp.parse_rect, "rectangle"), action="append", default=[],
+                   metavar="X,Y,W,H", help="exclude a rectangle entirely (repeatable)")
+    p.add_argument("--metric", choices=cmp.METRICS, default="abs",
+                   help="abs: largest channel difference per pixel (default); rmse: whole-image RMSE "
+                        "<= threshold; flip: NVIDIA FLIP per pixel, x255 (needs renderer[flip])")
+    p.add_argument("--heatmap", metavar="OUT.png", help="write a PNG showing where and how much")
+    p.add_argument("--json", metavar="OUT.json", help="write the statistics as JSON")
+    p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML report")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on stdout")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run a parsed `diff` command; returns the exit code and never raises for bad input."""
+    try:
+        return _run(args)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    except Exception as exc:
+        # Exit 1 means "different" here, so even our own bugs must exit 2.
+        if os.environ.get("RENDERER_DEBUG"):
+            raise
+        print(f"error: internal failure ({type(exc).__name__}: {exc}); "
+              "rerun with RENDERER_DEBUG=1 for a traceback", file=sys.stderr)
+        return EXIT_ERROR
+
+
+def _run(args: argparse.Namespace) -> int:
+    a = read_image(args.a)
+    b = read_image(args.b)
+    mask = None
+    if args.mask:
+        mask = cmp.mask_from_image(read_image(args.mask))
+    options = cmp.DiffOptions(threshold=args.threshold, max_bad=args.max_bad,
+                              mask_threshold=args.mask_threshold, metric=args.metric,
+                              ignore=tuple(args.ignore))
+    result = cmp.compare(a, b, options, mask=mask, mask_source=args.mask)
+
+    data = report.result_dict(result, a, b, mask_file=args.mask)
+    heat = report.heatmap(a, result)
+    # Render everything before writing anything, so a late failure cannot leave a partial set.
+    outputs: list[tuple[str, bytes]] = []
+    notes: list[str] = []
+    if args.heatmap:
+        if heat is None:
+            notes.append(f"note: {args.heatmap} not written: {result.reason}")
+        else:
+            outputs.append((args.heatmap, png_bytes(heat)))
+    if args.json:
+        outputs.append((args.json, report.json_text(data).encode("utf-8")))
+    if args.html:
+        outputs.append((args.html, report.html_page(data, a, b, heat).encode("utf-8")))
+    for path, blob in outputs:
+        try:
+            write_bytes_atomic(path, blob)
+        except OSError as exc:
+            raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
+
+    if not getattr(args, "quiet", False):
+        print(f"{result.summary()}  [{a.source} vs {b.source}]")
+    for note in notes:
+        print(note, file=sys.stderr)
+    return EXIT_EQUAL if result.equal else EXIT_DIFFERENT
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="renderer")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Stand-alone entry: `main(["diff", "a.png", "b.png", ...])`; the leading "diff" is optional."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] != "diff":
+        argv.insert(0, "diff")
+    args = build_parser().parse_args(argv)
+    return run(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,220 @@
+"""Reading and writing the images the differ compares.
+
+Takes a PNG (1-16 bit, grey/grey+alpha/RGB/RGBA/palette) or a `.npy` array of
+shape (H,W), (H,W,1..4) — float, uint8, uint16 or bool — or an in-memory numpy
+array. Hands on an `Image`: the pixels as float64 in *levels* (1 level = 1/255
+of full scale; 8-bit 0..255 stay 0..255, 16-bit v becomes v/257, floats v
+become v*255, unclipped), shape (H,W,C), plus what the source was.
+
+Pillow reads 16-bit RGB/RGBA PNGs as 8 bit (it drops the low byte), so every
+16-bit PNG goes through pypng instead; Pillow handles everything of 8 bits or
+fewer. Anything unreadable raises InputError naming the file.
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from renderer.errors import InputError
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+NPY_MAGIC = b"\x93NUMPY"
+
+# Scale from a source's native units to levels.
+_LEVELS_PER_UNIT = {"8": 1.0, "16": 255.0 / 65535.0, "float": 255.0, "bool": 255.0}
+
+
+@dataclass
+class Image:
+    """An image in levels: `levels` is float64 (H,W,C), C in 1..4.
+
+    `depth` is "8", "16", "float" or "bool": the source's sample format, used
+    to write artifacts back in the same format and to describe the input.
+    """
+
+    levels: np.ndarray
+    depth: str
+    source: str
+
+    @property
+    def height(self) -> int:
+        return int(self.levels.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.levels.shape[1])
+
+    @property
+    def channels(self) -> int:
+        return int(self.levels.shape[2])
+
+    @property
+    def has_alpha(self) -> bool:
+        return self.channels in (2, 4)
+
+    def describe(self) -> str:
+        kinds = {1: "grey", 2: "grey+alpha", 3: "RGB", 4: "RGBA"}
+        depth = {"8": "8-bit", "16": "16-bit", "float": "float", "bool": "bool"}[self.depth]
+        return f"{self.width}x{self.height} {kinds[self.channels]} {depth}"
+
+
+def image_from_array(array: np.ndarray, source: str = "<array>") -> Image:
+    """Wrap a numpy image array as an Image; InputError if its shape or dtype won't do."""
+    arr = np.asarray(array)
+    if arr.ndim == 2:
+        arr = arr[:, :, None]
+    if arr.ndim != 3 or arr.shape[2] not in (1, 2, 3, 4):
+        raise InputError(f"image array must have shape (H,W) or (H,W,1..4), not {arr.shape}", file=source)
+    if arr.shape[0] == 0 or arr.shape[1] == 0:
+        raise InputError(f"image array is empty (shape {arr.shape})", file=source)
+    if arr.dtype == np.bool_:
+        depth = "bool"
+    elif arr.dtype == np.uint8:
+        depth = "8"
+    elif arr.dtype == np.uint16:
+        depth = "16"
+    elif np.issubdtype(arr.dtype, np.floating):
+        depth = "float"
+    else:
+        raise InputError(f"unsupported image dtype {arr.dtype} (use float, uint8, uint16 or bool)",
+                         file=source)
+    levels = arr.astype(np.float64) * _LEVELS_PER_UNIT[depth]
+    return Image(levels=levels, depth=depth, source=source)
+
+
+def read_image(path: str | Path) -> Image:
+    """Read a PNG or .npy file, deciding by content rather than by name."""
+    path = Path(path)
+    label = str(path)
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except IsADirectoryError:
+        raise InputError("is a directory, not an image", file=label) from None
+    except FileNotFoundError:
+        raise InputError("no such file", file=label) from None
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", file=label) from None
+    if head.startswith(PNG_SIGNATURE):
+        return _read_png(path, label)
+    if head.startswith(NPY_MAGIC):
+        return _read_npy(path, label)
+    if not head:
+        raise InputError("file is empty", file=label)
+    raise InputError("not a PNG or .npy file (unsupported image format)", file=label)
+
+
+def _read_npy(path: Path, label: str) -> Image:
+    try:
+        # allow_pickle=False: an image file must never be able to run code.
+        arr = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as exc:
+        raise InputError(f"cannot read .npy: {exc}", file=label) from None
+    return image_from_array(arr, source=label)
+
+
+def _png_bit_depth(data: bytes, label: str) -> int:
+    # IHDR must be the first chunk: length(4) type(4) width(4) height(4) depth(1).
+    if len(data) < 33 or data[12:16] != b"IHDR":
+        raise InputError("truncated or malformed PNG (no IHDR chunk)", file=label)
+    return data[24]
+
+
+def _read_png(path: Path, label: str) -> Image:
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", file=label) from None
+    if _png_bit_depth(data, label) == 16:
+        return _read_png16(data, label)
+    return _read_png8(data, label)
+
+
+def _read_png8(data: bytes, label: str) -> Image:
+    from PIL import Image as PILImage
+
+    try:
+        with PILImage.open(io.BytesIO(data)) as im:
+            im.load()
+            mode = im.mode
+            if mode == "P":
+                im = im.convert("RGBA" if "transparency" in im.info else "RGB")
+            elif mode == "PA":
+                im = im.convert("RGBA")
+            elif mode == "1":
+                im = im.convert("L")
+            elif mode not in ("L", "LA", "RGB", "RGBA"):
+                raise InputError(f"unsupported PNG pixel mode {mode}", file=label)
+            arr = np.asarray(im, dtype=np.uint8)
+    except InputError:
+        raise
+    except (OSError, ValueError, SyntaxError, zlib.error) as exc:
+        raise InputError(f"cannot decode PNG: {exc}", file=label) from None
+    return image_from_array(arr, source=label)
+
+
+def _read_png16(data: bytes, label: str) -> Image:
+    png = _import_pypng(label)
+    try:
+        reader = png.Reader(bytes=data)
+        width, height, rows, info = reader.asDirect()
+        arr = np.vstack([np.asarray(row, dtype=np.uint16) for row in rows])
+    except (png.Error, ValueError, zlib.error, struct.error) as exc:
+        raise InputError(f"cannot decode 16-bit PNG: {exc}", file=label) from None
+    planes = int(info["planes"])
+    arr = arr.reshape(height, width, planes)
+    # asDirect rescales to the sBIT depth when one is given; normalise by what it reports.
+    maxval = float(2 ** int(info["bitdepth"]) - 1)
+    levels = arr.astype(np.float64) * (255.0 / maxval)
+    return Image(levels=levels, depth="16", source=label)
+
+
+def _import_pypng(label: str):
+    try:
+        import png
+    except ImportError:
+        raise InputError("reading 16-bit PNGs needs the pypng package (pip install pypng)",
+                         file=label) from None
+    return png
+
+
+# ---- writing -------------------------------------------------------------
+
+
+def to_uint8(image: Image) -> np.ndarray:
+    """Display version of an image: uint8 (H,W,C), floats clipped to [0,255] levels."""
+    return np.clip(np.rint(image.levels), 0, 255).astype(np.uint8)
+
+
+def png_bytes(array: np.ndarray) -> bytes:
+    """Encode a uint8 or uint16 (H,W[,C]) array as PNG bytes (16-bit through pypng)."""
+    arr = np.asarray(array)
+    if arr.ndim == 2:
+        arr = arr[:, :, None]
+    height, width, planes = arr.shape
+    if arr.dtype == np.uint8:
+        from PIL import Image as PILImage
+
+        buf = io.BytesIO()
+        # fromarray picks L/LA/RGB/RGBA from the shape of a uint8 array.
+        PILImage.fromarray(np.ascontiguousarray(arr[:, :, 0] if planes == 1 else arr)).save(buf, format="PNG")
+        return buf.getvalue()
+    if arr.dtype == np.uint16:
+        png = _import_pypng("<png writer>")
+        writer = png.Writer(width, height, greyscale=planes < 3, alpha=planes in (2, 4), bitdepth=16)
+        buf = io.BytesIO()
+        writer.write(buf, arr.reshape(height, width * planes))
+        return buf.getvalue()
+    raise ValueError(f"png_bytes wants uint8 or uint16, not {arr.dtype}")
+
+
+def npy_bytes(array: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, np.asarray(array), allow_pickle=False)
+    return buf.getvalue()

@@ -1,0 +1,237 @@
+"""Turning a DiffResult into things people and CI read: heatmap PNG, JSON, HTML.
+
+Takes the two compared `Image`s and their `DiffResult`. Hands on a heatmap
+(RGB uint8 array or PNG bytes), a JSON-ready dict of the statistics, and a
+self-contained HTML page (every image embedded as a base64 data URI). The
+`write_*` helpers write each file atomically, so a failure leaves no
+half-written report behind.
+
+Heatmap colours: the reference A as dim grey; pixels that differ but within
+tolerance in blue-green; masked pixels within tolerance tinted violet; bad
+pixels on a yellow -> orange -> red -> magenta ramp by log-magnitude (from
+the pixel's tolerance up to 255 levels); NaN/inf mismatches white; ignored rectangles striped navy.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from renderer.atomic import write_bytes_atomic, write_text_atomic
+from renderer.imagediff.compare import PEAK_LEVELS, DiffResult
+from renderer.imagediff.io import Image, png_bytes, to_uint8
+
+JSON_VERSION = 1
+LEVELS_NOTE = "8-bit levels: |a-b|*255 on values normalised to [0,1]"
+
+_RAMP_STOPS = np.array([0.0, 1 / 3, 2 / 3, 1.0])
+_RAMP_RGB = np.array([[255, 255, 0], [255, 140, 0], [230, 0, 0], [255, 0, 255]], dtype=np.float64)
+WITHIN_RGB = (40, 150, 160)
+MASKED_RGB = (130, 80, 180)
+NONFINITE_RGB = (255, 255, 255)
+
+
+def ramp(t: np.ndarray) -> np.ndarray:
+    """Colour ramp for t in [0,1] -> (..., 3) float RGB 0..255."""
+    t = np.clip(t, 0.0, 1.0)
+    return np.stack([np.interp(t, _RAMP_STOPS, _RAMP_RGB[:, c]) for c in range(3)], axis=-1)
+
+
+def _grey(image: Image) -> np.ndarray:
+    lv = np.nan_to_num(image.levels, nan=0.0, posinf=PEAK_LEVELS, neginf=0.0)
+    lv = np.clip(lv, 0.0, PEAK_LEVELS)
+    if image.channels >= 3:
+        # Rec. 709 luma: the heatmap background only needs to be recognisable.
+        return lv[:, :, 0] * 0.2126 + lv[:, :, 1] * 0.7152 + lv[:, :, 2] * 0.0722
+    return lv[:, :, 0]
+
+
+def heatmap(a: Image, result: DiffResult) -> np.ndarray | None:
+    """RGB uint8 (H,W,3) heatmap over A, or None when the images could not be compared."""
+    if not result.comparable or result.diff is None:
+        return None
+    base = 25.0 + 0.35 * _grey(a)
+    out = np.repeat(base[:, :, None], 3, axis=2)
+    diff, bad, ignored, masked = result.diff, result.bad, result.ignored, result.masked
+
+    within = (diff > 0) & ~bad & ~ignored
+    out[within] = 0.45 * out[within] + 0.55 * np.array(WITHIN_RGB)
+    masked_ok = masked & ~bad
+    out[masked_ok] = 0.6 * out[masked_ok] + 0.4 * np.array(MASKED_RGB)
+
+    finite_bad = bad & np.isfinite(diff)
+    # Log scale from the pixel's own tolerance up to full scale: a slip just past
+    # the threshold and a 255-level hole must both be visible and distinct.
+    o = result.options
+    tol = np.where(masked, o.mask_threshold, o.threshold)[finite_bad]
+    lo = np.log1p(np.minimum(tol, PEAK_LEVELS - 1.0))
+    t = (np.log1p(diff[finite_bad]) - lo) / np.maximum(math.log1p(PEAK_LEVELS) - lo, 1e-9)
+    out[finite_bad] = ramp(t)
+    out[bad & ~np.isfinite(diff)] = NONFINITE_RGB
+
+    if ignored.any():
+        yy, xx = np.indices(ignored.shape)
+        stripes = ((xx + yy) // 4) % 2 == 0
+        out[ignored] = 0.3 * out[ignored]
+        out[ignored & stripes] = (20, 20, 70)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def _num(value: float | None) -> float | None:
+    # JSON has no inf/NaN: they become null (see docs/diff.md for what null means per field).
+    if value is None or not math.isfinite(value):
+        return None
+    return float(value)
+
+
+def result_dict(result: DiffResult, a: Image, b: Image, mask_file: str | None = None) -> dict:
+    """The JSON report: every field documented in docs/diff.md."""
+    o = result.options
+    return {
+        "version": JSON_VERSION,
+        "equal": bool(result.equal),
+        "comparable": bool(result.comparable),
+        "reason": result.reason,
+        "summary": result.summary(),
+        "files": {"a": a.source, "b": b.source, "mask": mask_file},
+        "size": {"a": list(result.size_a), "b": list(result.size_b)},
+        "channels": {"a": result.channels_a, "b": result.channels_b},
+        "formats": {"a": a.describe(), "b": b.describe()},
+        "units": LEVELS_NOTE,
+        "metric": o.metric,
+        "thresholds": {
+            "threshold": o.threshold,
+            "mask_threshold": o.mask_threshold,
+            "max_bad": str(o.max_bad),
+            "allowed_bad": result.allowed_bad,
+            "ignore": [str(r) for r in o.ignore],
+        },
+        "pixels": result.pixels,
+        "compared_pixels": result.compared_pixels,
+        "ignored_pixels": result.ignored_pixels,
+        "masked_pixels": result.masked_pixels,
+        "bad_pixels": result.bad_pixels,
+        "bad_fraction": result.bad_fraction,
+        "max_abs": _num(result.max_abs),
+        "mean_abs": _num(result.mean_abs),
+        "rmse": _num(result.rmse),
+        "psnr": _num(result.psnr),
+        "flip_mean": _num(result.flip_mean),
+        "gate": {"value": _num(result.gate_value), "limit": _num(result.gate_limit)},
+    }
+
+
+def json_text(data: dict) -> str:
+    return json.dumps(data, indent=2, allow_nan=False) + "\n"
+
+
+def _data_uri(png: bytes) -> str:
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
+def _stat_rows(data: dict) -> list[tuple[str, str]]:
+    def f(v, unit=""):
+        if v is None:
+            return "—"
+        if isinstance(v, float):
+            return f"{v:.6g}{unit}"
+        return f"{v}{unit}"
+
+    th = data["thresholds"]
+    rows = [
+        ("result", "EQUAL" if data["equal"] else "DIFFERENT"),
+        ("reason", data["reason"]),
+        ("A", f'{data["files"]["a"]} ({data["formats"]["a"]})'),
+        ("B", f'{data["files"]["b"]} ({data["formats"]["b"]})'),
+        ("metric", data["metric"]),
+        ("threshold", f'{th["threshold"]:g} levels'),
+    ]
+    if data["files"]["mask"]:
+        rows.append(("mask", f'{data["files"]["mask"]} (tolerance {th["mask_threshold"]:g} levels)'))
+    if th["ignore"]:
+        rows.append(("ignored rectangles", " ".join(th["ignore"])))
+    if data["comparable"]:
+        rows += [
+            ("max bad", f'{th["max_bad"]} (= {th["allowed_bad"]} pixels)'),
+            ("bad pixels", f'{data["bad_pixels"]} of {data["compared_pixels"]} compared '
+                           f'({100 * data["bad_fraction"]:.4g}%)'),
+            ("ignored / masked pixels", f'{data["ignored_pixels"]} / {data["masked_pixels"]}'),
+            ("max abs", f(data["max_abs"], " levels")),
+            ("mean abs", f(data["mean_abs"], " levels")),
+            ("RMSE", f(data["rmse"], " levels")),
+            ("PSNR", "∞ (identical)" if data["psnr"] is None and data["rmse"] == 0 else f(data["psnr"], " dB")),
+        ]
+        if data["flip_mean"] is not None:
+            rows.append(("mean FLIP", f(data["flip_mean"])))
+    return rows
+
+
+_CSS = """
+body{font-family:system-ui,sans-serif;margin:1.5em;color:#222;background:#fafafa}
+h1{font-size:1.3em} .equal{color:#176f2c} .different{color:#b3141b}
+.images{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}
+figure{margin:0;background:#fff;border:1px solid #ddd;padding:.5em}
+figcaption{font-size:.85em;margin-bottom:.3em;word-break:break-all;max-width:24em}
+img{image-rendering:pixelated;max-width:24em;min-width:8em;display:block;
+background-color:#ccc;background-image:linear-gradient(45deg,#999 25%,transparent 25%),
+linear-gradient(-45deg,#999 25%,transparent 25%),linear-gradient(45deg,transparent 75%,#999 75%),
+linear-gradient(-45deg,transparent 75%,#999 75%);background-size:16px 16px;
+background-position:0 0,0 8px,8px -8px,-8px 0}
+table{border-collapse:collapse;margin-top:1em;background:#fff} td{border:1px solid #ddd;padding:.25em .6em;
+vertical-align:top} td:first-child{font-weight:600;white-space:nowrap}
+.legend span{display:inline-block;width:1em;height:1em;vertical-align:middle;margin:0 .3em 0 1em;
+border:1px solid #888}
+"""
+
+
+def _swatch(rgb) -> str:
+    return f'<span style="background:rgb{tuple(int(c) for c in rgb)}"></span>'
+
+
+def html_page(data: dict, a: Image, b: Image, heat: np.ndarray | None, title: str | None = None) -> str:
+    """Self-contained HTML: A, B and the heatmap side by side, then the statistics."""
+    esc = html.escape
+    verdict = "equal" if data["equal"] else "different"
+    title = title or f'diff: {data["files"]["a"]} vs {data["files"]["b"]}'
+    figures = [("A (reference): " + a.source, png_bytes(to_uint8(a))),
+               ("B: " + b.source, png_bytes(to_uint8(b)))]
+    if heat is not None:
+        figures.append(("heatmap (over A)", png_bytes(heat)))
+    figs = "\n".join(
+        f'<figure><figcaption>{esc(cap)}</figcaption><img alt="{esc(cap)}" src="{_data_uri(png)}"></figure>'
+        for cap, png in figures)
+    rows = "\n".join(f"<tr><td>{esc(k)}</td><td>{esc(v)}</td></tr>" for k, v in _stat_rows(data))
+    legend = ""
+    if heat is not None:
+        ramp_css = ",".join(f"rgb{tuple(int(c) for c in rgb)}" for rgb in _RAMP_RGB)
+        legend = (
+            '<p class="legend">heatmap:'
+            f'{_swatch(WITHIN_RGB)}differs within tolerance'
+            f'{_swatch(MASKED_RGB)}masked, within mask tolerance'
+            f'<span style="width:6em;background:linear-gradient(90deg,{ramp_css})"></span>'
+            'bad, threshold → 255 levels (log scale)'
+            f'{_swatch(NONFINITE_RGB)}NaN/inf mismatch'
+            f'{_swatch((20, 20, 70))}ignored</p>')
+    return (
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+        f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>\n"
+        f'<h1 class="{verdict}">{esc(verdict.upper())}: {esc(title)}</h1>\n'
+        f'<div class="images">{figs}</div>\n{legend}\n<table>{rows}</table>\n'
+        f'<p><small>Differences in {esc(LEVELS_NOTE)}.</small></p>\n</body></html>\n')
+
+
+def write_heatmap(path: str | Path, heat: np.ndarray) -> None:
+    write_bytes_atomic(path, png_bytes(heat))
+
+
+def write_json(path: str | Path, data: dict) -> None:
+    write_text_atomic(path, json_text(data))
+
+
+def write_html(path: str | Path, text: str) -> None:
+    write_text_atomic(path, text)
