@@ -70,7 +70,7 @@ def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
         raise InputError(f"malformed TOML: {message}", file=file, line=line) from None
     ctx = _Context(file, KeyLines(text), base_dir or Path("."))
     for dotted, value in (overrides or {}).items():
-        _apply_override(ctx, data, dotted, value)
+        ctx.overridden.append(_apply_override(data, dotted, value))
     return _build_scene(ctx, data)
 
 
@@ -79,8 +79,12 @@ class _Context:
         self.file = file
         self.lines = lines
         self.base_dir = base_dir
+        self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
 
     def error(self, path: tuple, message: str):
+        path = tuple(path)
+        if any(path[:len(o)] == o for o in self.overridden):
+            raise InputError(message, file="command line", key=_dotted(path))
         raise InputError(message, file=self.file, line=self.lines.line_of(path), key=_dotted(path))
 
     def origin(self, path: tuple) -> Origin:
@@ -94,22 +98,29 @@ def _dotted(path: tuple) -> str:
     return out
 
 
-def _apply_override(ctx: _Context, data: dict, dotted: str, value):
+def _apply_override(data: dict, dotted: str, value) -> tuple:
+    """Set `value` at the dotted key path (`materials.0.shininess`) before validation; return the path."""
     parts: list = [int(p) if p.isdigit() else p for p in dotted.split(".")]
+    if not dotted or any(p == "" for p in parts):
+        raise InputError(f"--set {dotted}: not a key path", file="command line")
     node = data
     for i, part in enumerate(parts[:-1]):
         nxt = parts[i + 1]
         if isinstance(node, list):
             if not isinstance(part, int) or part >= len(node):
-                raise InputError(f"--set {dotted}: no element {part}", key=dotted)
+                raise InputError(f"the scene has no element {part} here", file="command line", key=dotted)
             node = node[part]
-        else:
+        elif isinstance(node, dict):
             node = node.setdefault(part, [] if isinstance(nxt, int) else {})
+        else:
+            raise InputError("this key holds a value, not a table", file="command line", key=dotted)
     last = parts[-1]
-    if isinstance(node, list):
-        if not isinstance(last, int) or last >= len(node):
-            raise InputError(f"--set {dotted}: no element {last}", key=dotted)
+    if isinstance(node, list) and (not isinstance(last, int) or last >= len(node)):
+        raise InputError(f"the scene has no element {last} here", file="command line", key=dotted)
+    if not isinstance(node, list | dict):
+        raise InputError("this key holds a value, not a table", file="command line", key=dotted)
     node[last] = value
+    return tuple(parts)
 
 
 class _Table:
@@ -132,12 +143,16 @@ class _Table:
         path = self.path + (key,)
         if key not in self.data:
             if default is _MISSING:
+                # A misspelling of this key is the likelier story than a forgotten one.
+                close = difflib.get_close_matches(key, [str(k) for k in self.data], n=1)
+                if close:
+                    self.ctx.error(self.path + (close[0],), f"unknown key (did you mean '{key}'?)")
                 self.ctx.error(path, "required key is missing")
             return default
         value = _check_kind(self.ctx, path, self.data[key], kind)
         if choices is not None and value not in choices:
             hint = _suggest(value, choices)
-            self.ctx.error(path, f"'{value}' is not one of {', '.join(choices)}{hint}")
+            self.ctx.error(path, f"'{value}' is not one of {', '.join(map(str, choices))}{hint}")
         for v in np.ravel(value) if kind.startswith("vec") else [value]:
             if minimum is not None and v < minimum:
                 self.ctx.error(path, f"must be >= {minimum}, got {v}")

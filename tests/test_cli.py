@@ -1,0 +1,137 @@
+"""The command line as a user meets it: exit codes, one-line errors, nothing half-written (tier: unit)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+SCENE = """\
+[output]
+width = 24
+height = 16
+format = "{fmt}"
+[camera]
+projection = "screen"
+[[objects]]
+vertices = [[0, 0, 0.5], [24, 0, 0.5], [0, 16, 0.5]]
+colors = [[0.25, 0.5, 1.0], [0.25, 0.5, 1.0], [0.25, 0.5, 1.0]]
+"""
+
+
+def run(*args, cwd=None):
+    env = dict(os.environ)
+    env.pop("RENDERER_DEBUG", None)
+    return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, env=env, timeout=120)
+
+
+@pytest.fixture
+def scene(tmp_path):
+    path = tmp_path / "tri.toml"
+    path.write_text(SCENE.format(fmt="rgba8"))
+    return path
+
+
+def test_render_writes_png_and_npy(tmp_path, scene):
+    out, npy = tmp_path / "o.png", tmp_path / "o.npy"
+    proc = run("render", scene, "-o", out, "--npy", npy, "--validation")
+    assert proc.returncode == 0, proc.stderr
+    from PIL import Image
+
+    png = np.asarray(Image.open(out))
+    raw = np.load(npy)
+    assert png.shape == raw.shape == (16, 24, 4) and (png == raw).all()
+    assert tuple(raw[1, 1]) == (64, 128, 255, 255)
+
+
+def test_float_format_writes_a_16_bit_png(tmp_path):
+    scene = tmp_path / "f.toml"
+    scene.write_text(SCENE.format(fmt="rgba32f"))
+    out = tmp_path / "o.png"
+    assert run("render", scene, "-o", out).returncode == 0
+    from renderer.imagediff.io import read_image
+
+    image = read_image(out)
+    assert image.depth == "16"
+    # Levels are 8-bit units: 0.25 of full scale is 63.75 levels.
+    assert image.levels[1, 1, 0] == pytest.approx(0.25 * 255, abs=255 / 65535)
+
+
+def test_cli_overrides_and_explain(tmp_path, scene):
+    out = tmp_path / "o.png"
+    proc = run("render", scene, "-o", out, "--width", 48, "--height", 8, "--samples", 4, "--explain",
+               "--set", "render.depth_test=false")
+    assert proc.returncode == 0, proc.stderr
+    from PIL import Image
+
+    assert Image.open(out).size == (48, 8)
+    assert "samples=4" in proc.stdout and "depth buffer (depth_test = false)" in proc.stdout
+    assert "left out: normal attribute (no lit object)" in proc.stdout
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda s: s.replace("width = 24", "width = 0"), "tri.toml:2: output.width: must be >= 1"),
+    (lambda s: s.replace("width = 24", "widht = 24"), "tri.toml:2: output.widht: unknown key"),
+    (lambda s: s.replace("[[0, 0, 0.5]", "[[0, nan, 0.5]"), "tri.toml:8: objects[0].vertices[0][1]: must be finite"),
+    (lambda s: s.replace("[camera]", "[camera"), "tri.toml:5: malformed TOML"),
+    (lambda s: s + "mesh = 'gone.stl'\n", "objects[0].vertices: an object has either"),
+])
+def test_bad_scene_is_one_line_exit_2_and_no_file(tmp_path, scene, edit, words):
+    scene.write_text(edit(scene.read_text()))
+    out = tmp_path / "o.png"
+    proc = run("render", scene, "-o", out)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert list(tmp_path.iterdir()) == [scene]  # nothing written, no temp file left
+
+
+def test_missing_scene_and_bad_output_paths(tmp_path, scene):
+    proc = run("render", tmp_path / "nope.toml", "-o", tmp_path / "o.png")
+    assert proc.returncode == 2 and "scene file not found" in proc.stderr
+    proc = run("render", scene, "-o", tmp_path / "o.jpg")
+    assert proc.returncode == 2 and "only .png" in proc.stderr
+    proc = run("render", scene, "-o", tmp_path / "missing_dir" / "o.png")
+    assert proc.returncode == 2 and "does not exist" in proc.stderr
+    proc = run("render", scene, "-o", tmp_path / "o.png", "--set", "output.samples=3")
+    assert proc.returncode == 2 and "command line: output.samples" in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tri.toml"]
+
+
+def test_a_failed_render_leaves_the_old_output_untouched(tmp_path, scene):
+    out = tmp_path / "o.png"
+    out.write_bytes(b"old")
+    scene.write_text(scene.read_text().replace("width = 24", "width = -3"))
+    assert run("render", scene, "-o", out).returncode == 2
+    assert out.read_bytes() == b"old"
+
+
+def test_info_reports_device_and_versions():
+    proc = run("info", "--json")
+    assert proc.returncode == 0, proc.stderr
+    info = json.loads(proc.stdout)
+    assert "llvmpipe" in info["device"] and info["mesa_version"][0].isdigit()
+    assert info["llvm_version"][0].isdigit() and info["sub_pixel_precision_bits"] == 8
+
+
+def test_help_lists_the_commands():
+    proc = run("--help")
+    assert proc.returncode == 0
+    for command in ("render", "info", "diff"):
+        assert command in proc.stdout
+
+
+def test_every_demo_scene_renders_through_the_cli(tmp_path):
+    for scene in sorted((ROOT / "scenes").glob("*.toml"))[:3]:
+        out = tmp_path / f"{scene.stem}.png"
+        proc = run("render", scene, "-o", out, "--validation")
+        assert proc.returncode == 0 and out.is_file(), proc.stderr

@@ -1,0 +1,306 @@
+"""Vulkan renders against results worked out on paper (tier: analytic).
+
+Each scene here is small and chosen so the expected pixel values follow from the
+lighting formula or the rasterization rules alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from renderer.scene import parse_scene
+
+SCREEN = """
+[output]
+width = {w}
+height = {h}
+background = [0, 0, 0, 1]
+samples = {samples}
+format = "{fmt}"
+[camera]
+projection = "screen"
+[render]
+depth_test = {depth}
+cull = "{cull}"
+"""
+
+
+def screen(objects: str, w=32, h=32, samples=1, fmt="rgba8", depth="true", cull="none") -> str:
+    return SCREEN.format(w=w, h=h, samples=samples, fmt=fmt, depth=depth, cull=cull) + objects
+
+
+def tri(vertices, color=(1, 1, 1), **extra) -> str:
+    lines = ["[[objects]]", f"vertices = {[list(v) for v in vertices]}",
+             f"colors = {[list(color)] * len(vertices)}"]
+    lines += [f"{k} = {v!r}".replace("'", '"') for k, v in extra.items()]
+    return "\n".join(lines) + "\n"
+
+
+def test_device_is_lavapipe(vulkan):
+    assert "llvmpipe" in vulkan.ctx.properties.deviceName
+
+
+def test_flat_quad_pixels_equal_the_expected_color(render):
+    quad = [(4, 4, 0.5), (28, 4, 0.5), (28, 20, 0.5), (4, 4, 0.5), (28, 20, 0.5), (4, 20, 0.5)]
+    img = render(screen(tri(quad, (0.2, 0.4, 0.6))))
+    inside = img[4:20, 4:28]
+    # UNORM8 conversion rounds x * 255 to nearest: 51, 102, 153 exactly.
+    assert (inside == [51, 102, 153, 255]).all()
+    outside = np.ones(img.shape[:2], bool)
+    outside[4:20, 4:28] = False
+    assert (img[outside] == [0, 0, 0, 255]).all()
+
+
+def test_float_formats_keep_the_shader_values(render):
+    quad = [(0, 0, 0.5), (16, 0, 0.5), (0, 16, 0.5)]
+    img32 = render(screen(tri(quad, (0.3, 1.7, -0.25)), w=16, h=16, fmt="rgba32f"))
+    assert img32.dtype == np.float32
+    assert (img32[2, 2] == np.float32([0.3, 1.7, -0.25, 1.0])).all()  # unlit colors are not clamped
+    img16 = render(screen(tri(quad, (0.3, 1.7, -0.25)), w=16, h=16, fmt="rgba16f"))
+    # Measured: lavapipe converts float32 to a float16 attachment rounding toward zero (the spec
+    # allows it), so 0.3 becomes 0.2998 where numpy's round-to-nearest gives 0.3.
+    expected = f16_toward_zero(np.float32([0.3, 1.7, -0.25, 1.0]))
+    assert img16.dtype == np.float16 and (img16[2, 2] == expected).all()
+    assert (expected != np.float16([0.3, 1.7, -0.25, 1.0])).any()
+
+
+def f16_toward_zero(x: np.ndarray) -> np.ndarray:
+    nearest = x.astype(np.float16)
+    overshoot = np.abs(nearest.astype(np.float32)) > np.abs(x)
+    return np.where(overshoot, np.nextafter(nearest, np.float16(0)), nearest)
+
+
+def test_y_points_down_in_screen_space_and_up_in_world(render):
+    img = render(screen(tri([(0, 0, 0.5), (32, 0, 0.5), (0, 8, 0.5)])))
+    assert img[1, 1, 0] == 255 and img[30, 1, 0] == 0
+    world = f"""
+[output]
+width = 32
+height = 32
+[camera]
+projection = "orthographic"
+eye = [0, 0, 5]
+target = [0, 0, 0]
+left = -1.0
+right = 1.0
+bottom = -1.0
+top = 1.0
+near = 1
+far = 10
+{tri([(-1, 0.5, 0), (1, 0.5, 0), (-1, 1, 0)], shading="unlit")}
+"""
+    img = render(world)
+    assert img[1, 1, 0] == 255 and img[30, 1, 0] == 0  # world +y is the top of the image
+
+
+def lit_plane(light: str, material: str, w=16, h=16) -> str:
+    # Orthographic camera looking straight down at a 2x2 plane (normal +y) filling the frame.
+    return f"""
+[output]
+width = {w}
+height = {h}
+[camera]
+projection = "orthographic"
+eye = [0, 5, 0]
+target = [0, 0, 0]
+up = [0, 0, -1]
+left = -1.0
+right = 1.0
+bottom = -1.0
+top = 1.0
+near = 1
+far = 10
+{light}
+[[materials]]
+name = "m"
+{material}
+[[objects]]
+mesh = "plane"
+size = 2.0
+material = "m"
+shading = "phong"
+"""
+
+
+@pytest.mark.parametrize("theta", [0, 30, 45, 60, 80, 90, 120])
+def test_diffuse_brightness_is_proportional_to_cos_theta(render, theta):
+    t = math.radians(theta)
+    light = f"[[lights]]\ntype = 'directional'\ndirection = [{-math.sin(t)!r}, {-math.cos(t)!r}, 0.0]\n"
+    img = render(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]\nspecular = [0, 0, 0]"))
+    expected = max(math.cos(t), 0.0) * 255
+    assert np.abs(img[..., :3].astype(float) - expected).max() <= 0.5 + 1e-6
+
+
+def test_inverse_square_falloff(render):
+    values = {}
+    for height in (1.0, 2.0, 4.0):
+        light = (f"[[lights]]\ntype = 'point'\nposition = [0.0, {height}, 0.0]\nintensity = 0.9\n"
+                 "attenuation = 'inverse_square'\n")
+        img = render(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]", w=64, h=64))
+        # The four pixels around the image center see the light almost straight above.
+        values[height] = img[31:33, 31:33, 0].astype(float).mean()
+    for height, value in values.items():
+        r2 = height**2 + 2 * (1 / 64) ** 2  # pixel centers sit half a pixel off the axis
+        n_dot_l = height / math.sqrt(r2)
+        assert value == pytest.approx(0.9 * n_dot_l / r2 * 255, abs=0.51)
+    assert values[1.0] / values[2.0] == pytest.approx(4.0, rel=0.01)
+
+
+def test_no_attenuation_is_distance_independent(render):
+    img = render(lit_plane("[[lights]]\ntype = 'point'\nposition = [0.0, 100.0, 0.0]\nintensity = 0.5\n",
+                           "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]"))
+    assert np.abs(img[..., 0].astype(int) - 128).max() <= 1  # 0.5 * 255 = 127.5, n.l ~ 1
+
+
+def test_ambient_is_added_once_and_the_sum_clamps(render):
+    light = "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n" * 2
+    img = render(lit_plane(light, "ambient = [0.1, 0.1, 0.1]\ndiffuse = [0.3, 0.6, 0.0]"))
+    # 0.1 + 2 * 0.3 = 0.7; 0.1 + 2 * 0.6 = 1.3 -> clamps to 1; 0.1 + 0 = 0.1.
+    assert np.abs(img[8, 8, :3].astype(int) - [round(0.7 * 255), 255, round(0.1 * 255)]).max() <= 1
+
+
+def test_phong_specular_peak_matches_the_formula(render):
+    # Light and eye both straight above: r = v at the center, so s = 1 there; elsewhere below.
+    light = "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n"
+    img = render(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [0, 0, 0]\nspecular = [0.5, 0.5, 0.5]\n"
+                           "shininess = 10"))
+    # Orthographic: v is the direction to the eye (0,5,0) from each point; near the center ~ straight up.
+    p = np.array([1 / 16, 0, 1 / 16])  # center-most pixel center offset
+    v = (np.array([0, 5, 0]) - p) / np.linalg.norm(np.array([0, 5, 0]) - p)
+    expected = 0.5 * v[1] ** 10 * 255
+    assert abs(int(img[8, 8, 0]) - expected) <= 1
+    assert img[0, 0, 0] < img[8, 8, 0]
+
+
+def test_depth_test_keeps_the_nearer_triangle_in_either_order(render):
+    near = tri([(0, 0, 0.2), (32, 0, 0.2), (0, 32, 0.2)], (1, 0, 0))
+    far = tri([(0, 0, 0.8), (32, 0, 0.8), (0, 32, 0.8)], (0, 1, 0))
+    for objects in (near + far, far + near):
+        assert tuple(render(screen(objects))[4, 4, :3]) == (255, 0, 0)
+    # Without the depth test the last one drawn wins.
+    assert tuple(render(screen(near + far, depth="false"))[4, 4, :3]) == (0, 255, 0)
+
+
+@pytest.mark.parametrize("cull, ccw_drawn, cw_drawn", [("none", True, True), ("back", True, False),
+                                                        ("front", False, True)])
+def test_culling_by_winding_as_seen_on_screen(render, cull, ccw_drawn, cw_drawn):
+    # On the screen (y down) (0,0) -> (0,16) -> (16,0) turns counter-clockwise: a front face.
+    ccw = tri([(0, 0, 0.5), (0, 16, 0.5), (16, 0, 0.5)])
+    cw = tri([(32, 32, 0.5), (16, 32, 0.5), (32, 16, 0.5)])
+    img = render(screen(ccw + cw, cull=cull))
+    assert (img[2, 2, 0] == 255) == ccw_drawn
+    assert (img[29, 29, 0] == 255) == cw_drawn
+
+
+def test_pixel_centers_and_top_left_rule(render):
+    # A 4x4 square whose edges run exactly through pixel centers (x = 2.5 .. 6.5): the left and
+    # top edges are included, the right and bottom ones not, so exactly pixels 2..5 are covered.
+    square = [(2.5, 2.5, 0.5), (2.5, 6.5, 0.5), (6.5, 6.5, 0.5), (2.5, 2.5, 0.5), (6.5, 6.5, 0.5),
+              (6.5, 2.5, 0.5)]
+    img = render(screen(tri(square), w=10, h=10))
+    covered = img[..., 0] == 255
+    expected = np.zeros((10, 10), bool)
+    expected[2:6, 2:6] = True
+    assert (covered == expected).all()
+
+
+def test_msaa_resolves_partial_coverage_at_edges(render):
+    diagonal = tri([(0, 0, 0.5), (32, 0, 0.5), (0, 32, 0.5)])
+    one = render(screen(diagonal, samples=1))[..., 0]
+    four = render(screen(diagonal, samples=4))[..., 0]
+    assert set(np.unique(one)) == {0, 255}
+    partial = set(np.unique(four)) - {0, 255}
+    assert partial and partial <= {64, 128, 191}  # 1, 2 or 3 of 4 samples: k/4 * 255 rounded
+    assert (four[2, 2] == 255) and (four[30, 30] == 0)
+
+
+def test_points_and_lines_cover_the_expected_pixels(render):
+    objs = ("[[objects]]\ntopology = 'point_list'\nvertices = [[3.5, 4.5, 0]]\n"
+            "[[objects]]\ntopology = 'line_list'\nvertices = [[8, 10.5, 0], [20, 10.5, 0]]\n")
+    img = render(screen(objs, depth="false"))[..., 0] > 0
+    assert img[4, 3] and img[:, :6].sum() == 1  # a 1-pixel point at its pixel
+    row = np.nonzero(img[10])[0]
+    assert img[:, 6:].sum() == len(row) == 12 and row[0] == 8  # a horizontal line: pixels 8..19
+
+
+def test_gouraud_and_phong_differ_on_a_coarse_sphere(render):
+    base = """
+[output]
+width = 64
+height = 64
+[camera]
+projection = "perspective"
+eye = [0, 0, 3]
+target = [0, 0, 0]
+fov_y = 50
+near = 0.1
+far = 10
+[[lights]]
+type = "directional"
+direction = [-0.3, -0.3, -1]
+[[materials]]
+name = "m"
+specular = [1, 1, 1]
+shininess = 30
+[[objects]]
+mesh = "sphere"
+subdivisions = 6
+material = "m"
+"""
+    phong = render(base + "shading = 'phong'").astype(int)
+    gouraud = render(base + "shading = 'gouraud'").astype(int)
+    blinn = render(base + "shading = 'blinn'").astype(int)
+    flat = render(base + "shading = 'flat'").astype(int)
+    for other in (gouraud, blinn, flat):
+        assert np.abs(phong - other).max() > 20
+    # Same silhouette: coverage is the same whatever the shading.
+    assert ((phong[..., :3].sum(-1) > 0) == (gouraud[..., :3].sum(-1) > 0)).mean() > 0.995
+
+
+def test_variant_key_leaves_out_what_the_scene_does_not_use(vulkan):
+    unlit = parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)]), depth="false"))
+    frame = vulkan.prepare(unlit)
+    try:
+        assert frame.depth is None and frame.resolve is None
+        (draw,) = frame.draws
+        assert len(draw.buffers) == 2  # position and color; no normal buffer
+        assert draw.key.light_count == 0 and not draw.key.specular
+    finally:
+        frame.destroy()
+    lit = parse_scene(lit_plane("[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n",
+                                "diffuse = [1, 1, 1]").replace("[output]", "[output]\nsamples = 4"))
+    frame = vulkan.prepare(lit)
+    try:
+        assert frame.depth is not None and frame.resolve is not None
+        (draw,) = frame.draws
+        assert len(draw.buffers) == 2  # position and normal; no color buffer
+        assert draw.key.light_count == 1 and not draw.key.specular  # specular is zero
+    finally:
+        frame.destroy()
+
+
+def test_pipelines_are_cached_by_key(vulkan):
+    scene = parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)], (0.5, 0.5, 0.5))))
+    vulkan.render(scene)
+    again = vulkan.render(scene)
+    assert again.stats["pipelines_built"] == 0 and again.stats["spirv_compiled"] == 0
+    other = vulkan.render(parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)],
+                                                 topology="triangle_fan"))))
+    assert other.stats["pipelines_built"] == 1
+
+
+def test_device_limit_is_checked(vulkan, monkeypatch):
+    from renderer.errors import InputError
+
+    scene = parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)]), w=64, h=64), "small.toml")
+
+    class Limits:
+        maxImageDimension2D = 32
+
+    monkeypatch.setattr(vulkan.ctx, "limits", Limits())
+    with pytest.raises(InputError) as info:
+        vulkan.prepare(scene)
+    assert info.value.key == "output.width" and "maxImageDimension2D" in str(info.value)
