@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 import platform
+import time
 from pathlib import Path
 
 from ..errors import RenderError
@@ -61,10 +62,13 @@ class VulkanContext:
         self.instance = None
         self.device = None
         self.command_pool = None
+        t0 = time.perf_counter()
         with vk_call("creating the instance"):
             self._create_instance()
+        t1 = time.perf_counter()
         with vk_call("opening the device"):
             self._open_device()
+        self.timings = {"instance_ms": (t1 - t0) * 1e3, "device_ms": (time.perf_counter() - t1) * 1e3}
 
     # ------------------------------------------------------------ setup
 
@@ -195,11 +199,11 @@ class VulkanContext:
 
 
 def _binding_version() -> str:
-    try:
-        from importlib.metadata import version
+    from importlib.metadata import PackageNotFoundError, version
 
+    try:
         return version("vulkan")
-    except Exception:  # metadata missing in an odd install: the version is informational only
+    except PackageNotFoundError:
         return "unknown"
 
 
