@@ -178,3 +178,22 @@ def test_overrides_are_validated_and_attributed_to_the_command_line():
     assert info.value.file == "command line" and info.value.key == "camera.fov_y"
     with pytest.raises(InputError):
         parse_scene(BASE, "s.toml", overrides={"materials.3.shininess": 1.0})
+
+
+def test_mesh_formats_obj_ply_stl(tmp_path):
+    import trimesh
+
+    from renderer.scene.meshes import load_mesh_file
+
+    box = trimesh.creation.box()
+    box.export(tmp_path / "box.ply")
+    box.export(tmp_path / "box.stl")
+    for name in ("box.ply", "box.stl"):
+        mesh = load_mesh_file(tmp_path / name)
+        assert len(mesh.indices) == 36 and mesh.positions.shape[1] == 3
+        p = mesh.positions[mesh.indices.reshape(-1, 3)]
+        assert np.abs(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])).sum() > 0
+    (tmp_path / "n.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0.6 0.8\nvn 0 0 1\nvn 0 0 1\n"
+                                    "f 1//1 2//2 3//3\n")
+    mesh = load_mesh_file(tmp_path / "n.obj")
+    assert mesh.normals is not None and mesh.normals[0] == pytest.approx([0, 0.6, 0.8])

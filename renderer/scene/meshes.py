@@ -168,7 +168,10 @@ def load_mesh_file(path: Path) -> Mesh:
 
     try:
         # process=False keeps the file's vertices as written; merging would change normals.
-        loaded = trimesh.load(str(path), force="mesh", process=False, skip_materials=True)
+        loaded = trimesh.load(str(path), process=False, skip_materials=True)
+        if isinstance(loaded, trimesh.Scene):  # several objects in one file: draw them as one mesh
+            parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
+            loaded = trimesh.util.concatenate(parts) if parts else None
     except Exception as exc:  # trimesh raises many kinds; each means "unreadable"
         raise MeshFileError(f"cannot read mesh {path}: {exc}") from None
     faces = getattr(loaded, "faces", None)
