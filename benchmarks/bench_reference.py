@@ -1,0 +1,106 @@
+"""Benchmark: the numpy reference against lavapipe on the same scenes, in one run (figures, not a test).
+
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_reference.py [--quick]
+
+Prints wall time of each backend (Vulkan: prepare + submit, pipelines warmed first), their ratio, and the
+reference's peak Python heap (tracemalloc) and process max RSS.
+"""
+
+from __future__ import annotations
+
+import resource
+import sys
+import time
+import tracemalloc
+
+import reference
+from renderer.scene import parse_scene
+from renderer.vulkan import VulkanRenderer
+
+SPHERE = """
+[output]
+width = {w}
+height = {w}
+[camera]
+projection = "perspective"
+eye = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+fov_y = 45.0
+near = 0.1
+far = 10.0
+[[lights]]
+type = "point"
+position = [2.0, 2.0, 3.0]
+[[materials]]
+name = "m"
+ambient = [0.05, 0.05, 0.05]
+diffuse = [0.7, 0.4, 0.3]
+specular = [0.5, 0.5, 0.5]
+shininess = 32.0
+[[objects]]
+mesh = "sphere"
+subdivisions = {sub}
+shading = "phong"
+material = "m"
+"""
+
+BIG = """
+[output]
+width = {w}
+height = {w}
+[camera]
+projection = "screen"
+[[objects]]
+vertices = [[0.0, 0.0, 0.5], [{w}.0, 0.0, 0.5], [0.0, {w}.0, 0.5],
+            [{w}.0, {w}.0, 0.4], [{w}.0, 0.0, 0.4], [0.0, {w}.0, 0.4],
+            [10.0, 10.0, 0.3], [{w}.0, 100.0, 0.3], [100.0, {w}.0, 0.3]]
+colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1], [1, 1, 1], [0, 0, 0], [0.5, 0.5, 0.5]]
+"""
+
+
+def _time_ref(scene):
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    reference.render(scene)
+    dt = time.perf_counter() - t0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return dt, peak
+
+
+def _time_vk(r, scene):
+    r.render(scene)  # warm: pipelines and SPIR-V cached
+    t0 = time.perf_counter()
+    r.render(scene)
+    return time.perf_counter() - t0
+
+
+def row(r, name, scene, triangles):
+    vk = _time_vk(r, scene)
+    ref, peak = _time_ref(scene)
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"{name:34s} tris={triangles:7d} ref={ref:8.3f}s vk={vk:7.3f}s ratio={ref / vk:6.1f}x "
+          f"ref_peak_heap={peak / 2**20:7.1f}MiB max_rss={rss:7.0f}MiB", flush=True)
+
+
+def main():
+    quick = "--quick" in sys.argv
+    with VulkanRenderer() as r:
+        print(f"device: {r.ctx.properties.deviceName}")
+        sub = 40 if quick else 158
+        s = parse_scene(SPHERE.format(w=256 if quick else 1024, sub=sub))
+        row(r, f"phong sphere sub={sub}", s, s.objects[0].mesh.triangle_count)
+        w = 1024 if quick else 4096
+        row(r, f"3 large triangles {w}x{w}", parse_scene(BIG.format(w=w)), 3)
+        print("-- growth with triangle count (phong sphere, 512x512)")
+        for sub in (20, 40, 80, 158):
+            s = parse_scene(SPHERE.format(w=512, sub=sub))
+            row(r, f"  sub={sub}", s, s.objects[0].mesh.triangle_count)
+        print("-- growth with pixel count (phong sphere sub=40)")
+        for w in (256, 512, 1024, 2048):
+            s = parse_scene(SPHERE.format(w=w, sub=40))
+            row(r, f"  {w}x{w}", s, s.objects[0].mesh.triangle_count)
+
+
+if __name__ == "__main__":
+    main()

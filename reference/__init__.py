@@ -1,0 +1,27 @@
+"""The numpy reference pipeline: the same stages as the Vulkan backend, as executable spec.
+
+`render(scene)` returns the (H, W, 4) image the Vulkan backend would (uint8 for rgba8, float16 for
+rgba16f, float32 for rgba32f); `render_stages(scene)` also returns the intermediates a stage-by-stage
+comparison needs: `vertex` (the vertex twin's outputs and clipped window coordinates per object),
+`coverage` (source primitive per sample), `depth`, `varyings`, `color` (fragment twin's output per
+sample) and `image`.
+
+One module per stage, named as on the Vulkan side: shaders (mesh.vert / mesh.frag / lighting.glsl
+twins), assembly, clipping, viewport, rasterize, interpolate, output; pipeline runs them in order.
+Only the Vulkan package imports the Vulkan binding; this package needs numpy alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from renderer.scene.model import Scene
+
+from .pipeline import Stages, render_stages
+
+__all__ = ["Stages", "render", "render_stages"]
+
+
+def render(scene: Scene, precision: str = "fp32") -> np.ndarray:
+    """The final image; the shader twins compute in float32 ("fp32") or float64 ("fp64")."""
+    return render_stages(scene, precision, keep=False).image

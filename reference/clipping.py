@@ -1,0 +1,265 @@
+"""Clipping stage: primitives in homogeneous clip space -> primitives inside the view volume.
+
+Takes clip-space positions (P, k, 4) float32 with their smooth varyings (P, k, C) in the twins' dtype
+(k = 3 triangles, 2 lines, 1 point); hands on a `Clipped` set: clip positions, window coordinates
+(viewport.py), varyings, and for each output primitive the input primitive it came from (`source`) and
+its rank among that primitive's pieces (`piece`), so that API order survives clipping. Flat varyings are
+not carried: the clipper copies the provoking vertex's flat values onto the fan, so the caller looks
+them up through `source`.
+
+Vulkan spec (vertexpostproc.adoc, "Primitive Clipping"): the view volume is -w <= x <= w, -w <= y <= w,
+0 <= z <= w; attributes of a new vertex are c = t c1 + (1 - t) c2 in clip space. The spec does not
+say how the clipped polygon is cut into triangles; everything below that is lavapipe's choice (Mesa
+src/gallium/auxiliary/draw: draw_llvm.c generate_clipmask, draw_pipe_clip.c do_clip_tri/do_clip_line):
+
+* Outcodes per vertex use strict tests: x > w, x + w < 0, y > w, y + w < 0, z < 0, z > w, with unordered
+  comparisons (a NaN coordinate sets the bit). A vertex exactly on a plane is inside.
+* All vertices inside: passed on untouched. All outside one common plane: dropped. Otherwise the
+  triangle is clipped for real, in float32, with no guard band: Sutherland-Hodgman over the planes set
+  in the OR of the outcodes, lowest bit first (x<=w, x>=-w, y<=w, y>=-w, z>=0, z<=w).
+* Distance d = dot4(clip, plane) summed left to right in float32. A vertex is kept when d >= 0; a new
+  vertex is made when the signs differ (d*d_prev <= 0 and d != d_prev), always interpolated from the
+  outside vertex: t = d_out / (d_out - d_in), v = v_out + t (v_in - v_out), for position and varyings.
+  A non-finite distance discards the whole triangle.
+* The polygon is emitted as a fan anchored at its first vertex, (p0, p_{i-1}, p_i) (flatshade_first:
+  Vulkan's provoking vertex is the first); fan triangles whose window-space cross product is exactly
+  zero are skipped after the first non-null one (emit_poly's is_tri_null rule).
+* Lines and points skip x/y clipping (llvmpipe rasterizes them against a guard band and scissors to
+  the framebuffer; anything outside x/y lands off-screen either way) and are clipped in z only: lines
+  by parametric t0/t1 (do_clip_line), points dropped when outside 0 <= z <= w.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import assembly, viewport
+
+# Plane i in lavapipe's order: distance = dot(clip, PLANES[i]) >= 0 is inside.
+PLANES = np.array([[-1, 0, 0, 1], [1, 0, 0, 1], [0, -1, 0, 1], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, -1, 1]],
+                  dtype=np.float32)
+XY_BITS = 0b001111
+Z_BITS = 0b110000
+MAX_POLY = 3 + 6  # each plane adds at most one vertex to a convex polygon
+PRECULL = False  # measured: see clip_triangles
+
+
+@dataclass
+class Clipped:
+    clip: np.ndarray  # (P, k, 4) float32
+    window: np.ndarray  # (P, k, 4) float32: x_f, y_f, z_f, 1/w
+    varyings: np.ndarray  # (P, k, C)
+    source: np.ndarray  # (P,) int64: input primitive
+    piece: np.ndarray  # (P,) int64: fan index within the input primitive
+    stats: dict
+
+
+def outcodes(clip: np.ndarray) -> np.ndarray:
+    """(...,) int bit mask of the planes a vertex is strictly outside (NaN counts as outside)."""
+    x, y, z, w = (clip[..., i] for i in range(4))
+    with np.errstate(invalid="ignore", over="ignore"):
+        bits = [~(x <= w), ~(x + w >= 0), ~(y <= w), ~(y + w >= 0), ~(z >= 0), ~(z <= w)]
+    mask = np.zeros(clip.shape[:-1], np.int64)
+    for i, b in enumerate(bits):
+        mask |= b.astype(np.int64) << i
+    return mask
+
+
+def plane_distance(clip: np.ndarray, plane: int) -> np.ndarray:
+    """dot4(clip, plane) exactly as draw_pipe_clip.c's dot4: ((a0 b0 + a1 b1) + a2 b2) + a3 b3 in float32."""
+    p = PLANES[plane]
+    c = clip.astype(np.float32)
+    with np.errstate(invalid="ignore", over="ignore"):
+        return ((c[..., 0] * p[0] + c[..., 1] * p[1]) + c[..., 2] * p[2]) + c[..., 3] * p[3]
+
+
+def _lerp(t, out, inside):
+    # LINTERP(t, out, in) = out + t * (in - out)
+    with np.errstate(invalid="ignore", over="ignore"):
+        return out + t[:, None] * (inside - out)
+
+
+def clip_triangles(clip: np.ndarray, varyings: np.ndarray, width: int, height: int,
+                   cull: str = "none") -> Clipped:
+    clip = np.asarray(clip, np.float32)
+    count, c_dim = len(clip), varyings.shape[-1]
+    codes = outcodes(clip)
+    any_out = codes[:, 0] | codes[:, 1] | codes[:, 2]
+    all_out = codes[:, 0] & codes[:, 1] & codes[:, 2]
+    inside = any_out == 0
+    straddle = (any_out != 0) & (all_out == 0)
+
+    # Untouched triangles: window coordinates from the vertex stage's fused viewport transform.
+    keep = np.flatnonzero(inside)
+    parts = [(clip[keep], viewport.to_window(clip[keep], width, height), varyings[keep], keep,
+              np.zeros(len(keep), np.int64))]
+
+    todo = np.flatnonzero(straddle)
+    stats = {"triangles_in": count, "trivially_accepted": len(keep), "trivially_rejected":
+             int(np.count_nonzero(all_out != 0)), "clipped": len(todo), "precull_dropped": 0}
+    if len(todo) and cull != "none" and PRECULL:
+        # lavapipe's draw pipeline culls triangles that need clipping before clipping them.
+        win = viewport.to_window(clip[todo], width, height)
+        kept = assembly.precull_mask(win, cull)
+        stats["precull_dropped"] = int(np.count_nonzero(~kept))
+        todo = todo[kept]
+    if len(todo):
+        parts.append(_clip_polygons(clip[todo], varyings[todo], any_out[todo], todo, width, height))
+
+    out_clip = np.concatenate([p[0] for p in parts])
+    out_win = np.concatenate([p[1] for p in parts])
+    out_var = np.concatenate([p[2] for p in parts]) if parts else np.zeros((0, 3, c_dim), varyings.dtype)
+    source = np.concatenate([p[3] for p in parts])
+    piece = np.concatenate([p[4] for p in parts])
+    order = np.lexsort((piece, source))
+    stats["triangles_out"] = len(order)
+    return Clipped(out_clip[order], out_win[order], out_var[order], source[order], piece[order], stats)
+
+
+def _clip_polygons(clip, varyings, masks, source, width, height):
+    """Sutherland-Hodgman on B triangles at once; loops run over planes and polygon slots, never rows."""
+    b_count = len(clip)
+    c_dim = varyings.shape[-1]
+    # Vertex record: clip xyzw, varyings, "made by the clipper" flag (decides the window transform).
+    poly_clip = np.zeros((b_count, MAX_POLY + 1, 4), np.float32)
+    poly_var = np.zeros((b_count, MAX_POLY + 1, c_dim), varyings.dtype)
+    poly_new = np.zeros((b_count, MAX_POLY + 1), bool)
+    poly_clip[:, :3] = clip
+    poly_var[:, :3] = varyings
+    n = np.full(b_count, 3, np.int64)
+    for plane in range(6):
+        active = np.flatnonzero(((masks >> plane) & 1).astype(bool) & (n >= 3))
+        if not len(active):
+            continue
+        pc, pv, pn, na = poly_clip[active], poly_var[active], poly_new[active], n[active]
+        d = plane_distance(pc, plane)  # (A, MAX_POLY+1)
+        valid = np.arange(MAX_POLY + 1)[None, :] < na[:, None]
+        bad = np.any(~np.isfinite(d) & valid, axis=1)
+        oc = np.zeros(len(active), np.int64)
+        out_clip = np.zeros_like(pc)
+        out_var = np.zeros_like(pv)
+        out_new = np.zeros_like(pn)
+        r = np.arange(len(active))
+        for i in range(1, MAX_POLY + 1):
+            live = (i <= na) & ~bad
+            if not live.any():
+                break
+            cur = np.where(i == na, 0, i)  # inlist[n] = inlist[0]
+            prev = i - 1
+            d_prev, d_cur = d[:, prev], d[r, cur]
+            emit_prev = live & ~(d_prev < 0)
+            lr = np.flatnonzero(emit_prev)
+            out_clip[lr, oc[lr]] = pc[lr, prev]
+            out_var[lr, oc[lr]] = pv[lr, prev]
+            out_new[lr, oc[lr]] = pn[lr, prev]
+            oc[lr] += 1
+            with np.errstate(invalid="ignore", over="ignore"):
+                differ = live & (d_cur * d_prev <= 0) & (d_cur - d_prev != 0)
+            lr = np.flatnonzero(differ)
+            if len(lr):
+                dc, dp = d_cur[lr], d_prev[lr]
+                going_out = dc < 0
+                with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                    t = np.where(going_out, dc / (dc - dp), dp / (dp - dc)).astype(np.float32)
+                v_cur_c, v_prev_c = pc[lr, cur[lr]], pc[lr, prev]
+                v_cur_v, v_prev_v = pv[lr, cur[lr]], pv[lr, prev]
+                g = going_out[:, None]
+                out_c = np.where(g, v_cur_c, v_prev_c)  # the outside vertex
+                in_c = np.where(g, v_prev_c, v_cur_c)
+                out_v = np.where(g, v_cur_v, v_prev_v)
+                in_v = np.where(g, v_prev_v, v_cur_v)
+                out_clip[lr, oc[lr]] = _lerp(t, out_c, in_c)
+                out_var[lr, oc[lr]] = _lerp(t.astype(pv.dtype), out_v, in_v)
+                out_new[lr, oc[lr]] = True
+                oc[lr] += 1
+        oc[bad] = 0
+        out_clip[:, MAX_POLY:] = 0
+        poly_clip[active], poly_var[active], poly_new[active] = out_clip, out_var, out_new
+        n[active] = np.minimum(oc, MAX_POLY)
+    # Window coordinates: fused for the vertex stage's own vertices, unfused for clipper-made ones.
+    win = np.where(poly_new[..., None], viewport.to_window(poly_clip, width, height, fused=False),
+                   viewport.to_window(poly_clip, width, height, fused=True))
+    # Fan (p0, p_{i-1}, p_i) with emit_poly's null-triangle skipping.
+    tris_c, tris_w, tris_v, src, piece = [], [], [], [], []
+    last_null = np.zeros(b_count, bool)
+    was_not_null = np.zeros(b_count, bool)
+    for i in range(2, MAX_POLY):
+        live = i < n
+        if not live.any():
+            break
+        idx = np.array([0, i - 1, i])
+        w = win[:, idx]
+        with np.errstate(invalid="ignore", over="ignore"):
+            e1 = w[:, 1, :3] - w[:, 0, :3]
+            e2 = w[:, 2, :3] - w[:, 0, :3]
+            vx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+            vy = e1[:, 0] * e2[:, 2] - e1[:, 2] * e2[:, 0]
+            vz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+            null = (vx * vx + vy * vy + vz * vz) == 0
+        skip = (was_not_null & null) | (last_null & null)
+        emit = live & ~skip
+        last_null = np.where(live, null, last_null)
+        was_not_null |= live & ~skip & ~null
+        sel = np.flatnonzero(emit)
+        tris_c.append(poly_clip[sel][:, idx])
+        tris_w.append(w[sel])
+        tris_v.append(poly_var[sel][:, idx])
+        src.append(source[sel])
+        piece.append(np.full(len(sel), i - 2, np.int64))
+    if not tris_c:
+        return (np.zeros((0, 3, 4), np.float32), np.zeros((0, 3, 4), np.float32),
+                np.zeros((0, 3, c_dim), varyings.dtype), np.zeros(0, np.int64), np.zeros(0, np.int64))
+    return (np.concatenate(tris_c), np.concatenate(tris_w), np.concatenate(tris_v), np.concatenate(src),
+            np.concatenate(piece))
+
+
+def clip_lines(clip: np.ndarray, varyings: np.ndarray, width: int, height: int) -> Clipped:
+    """do_clip_line against z >= 0 and z <= w only; t0/t1 from the outside end of each segment."""
+    clip = np.asarray(clip, np.float32)
+    codes = outcodes(clip) & Z_BITS
+    any_out = codes[:, 0] | codes[:, 1]
+    all_out = codes[:, 0] & codes[:, 1]
+    finite = np.all(np.isfinite(clip), axis=(1, 2))
+    keep = finite & (all_out == 0)
+    c, v, mask = clip[keep].copy(), varyings[keep].copy(), any_out[keep]
+    src = np.flatnonzero(keep)
+    new0 = np.zeros(len(c), bool)
+    new1 = np.zeros(len(c), bool)
+    t0 = np.zeros(len(c), np.float32)
+    t1 = np.zeros(len(c), np.float32)
+    alive = np.ones(len(c), bool)
+    for plane in (4, 5):
+        act = ((mask >> plane) & 1).astype(bool) & alive
+        d0 = plane_distance(c[:, 0], plane)
+        d1 = plane_distance(c[:, 1], plane)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ta = np.where(d1 < 0, d1 / (d1 - d0), 0).astype(np.float32)
+            tb = np.where(d0 < 0, d0 / (d0 - d1), 0).astype(np.float32)
+        t1 = np.where(act & (d1 < 0), np.maximum(t1, ta), t1)
+        t0 = np.where(act & (d0 < 0), np.maximum(t0, tb), t0)
+        alive &= ~(act & (t0 + t1 >= 1))
+    new0 = (codes[keep][:, 0] != 0) & alive
+    new1 = (codes[keep][:, 1] != 0) & alive
+    c0 = np.where(new0[:, None], _lerp(t0, c[:, 0], c[:, 1]), c[:, 0])
+    c1 = np.where(new1[:, None], _lerp(t1, c[:, 1], c[:, 0]), c[:, 1])
+    v0 = np.where(new0[:, None], _lerp(t0.astype(v.dtype), v[:, 0], v[:, 1]), v[:, 0])
+    v1 = np.where(new1[:, None], _lerp(t1.astype(v.dtype), v[:, 1], v[:, 0]), v[:, 1])
+    out_c = np.stack([c0, c1], axis=1)[alive]
+    out_v = np.stack([v0, v1], axis=1)[alive]
+    made = np.stack([new0, new1], axis=1)[alive]
+    win = np.where(made[..., None], viewport.to_window(out_c, width, height, fused=False),
+                   viewport.to_window(out_c, width, height, fused=True))
+    src = src[alive]
+    return Clipped(out_c, win, out_v, src, np.zeros(len(src), np.int64),
+                   {"lines_in": len(clip), "lines_out": len(src)})
+
+
+def clip_points(clip: np.ndarray, varyings: np.ndarray, width: int, height: int) -> Clipped:
+    clip = np.asarray(clip, np.float32)
+    codes = outcodes(clip[:, 0]) & Z_BITS
+    keep = np.flatnonzero((codes == 0) & np.all(np.isfinite(clip[:, 0]), axis=1))
+    c = clip[keep]
+    return Clipped(c, viewport.to_window(c, width, height), varyings[keep], keep, np.zeros(len(keep), np.int64),
+                   {"points_in": len(clip), "points_out": len(keep)})

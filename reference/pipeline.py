@@ -1,0 +1,223 @@
+"""The reference frame: every stage in order, over framebuffer tiles, for every object of a scene.
+
+Takes a `Scene`; hands on a `Stages` record (vertex, coverage, depth, varyings, color, image). The
+per-draw work (vertex twin, assembly, clipping, viewport, setup of edges and planes) runs once per
+object; the per-pixel work (coverage, depth test, fragment twin, write) runs tile by tile so memory
+stays bounded whatever the image size, and for each tile the draws run in scene order, as the GPU
+executes them. Only samples that win the depth test (or, with the test off, the last write) are shaded:
+the fragment shader has no side effects, so shading the losers could not change the image.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from renderer.errors import InputError
+from renderer.scene.geometry import prepare
+from renderer.scene.model import Scene
+from renderer.scene.variant import pipeline_key
+
+from . import assembly, clipping, interpolate, output, rasterize, shaders
+
+TILE = 512
+
+
+@dataclass
+class Draw:
+    """Everything about one object that does not depend on the pixel being drawn."""
+
+    index: int
+    key: object
+    uniforms: shaders.Uniforms
+    kind: str
+    vertex: dict  # the vertex twin's outputs: gl_Position and varyings, per vertex
+    primitives: np.ndarray  # (P, k) vertex numbers, API order
+    clipped: clipping.Clipped
+    edges: rasterize.Edges
+    planes: interpolate.Planes
+    smooth: tuple[tuple[str, int, int], ...]  # (name, first column, width) in the interpolated block
+    flat: dict  # name -> (rows, C) provoking-vertex values per rasterized row
+    fragment_twin: object = None  # the custom fragment shader's numpy twin, if any
+    order_base: int = 0
+
+
+@dataclass
+class Stages:
+    vertex: list  # per object: dict of the vertex twin's outputs (+ "window" of the clipped primitives)
+    coverage: np.ndarray | None  # (H, W, S) int32: source primitive of the sample's winner, -1 = none
+    object: np.ndarray | None  # (H, W, S) int16: object index of the winner, -1 = none
+    depth: np.ndarray | None  # (H, W, S) float32: depth buffer (winner's depth with the test off)
+    varyings: dict  # name -> (H, W, S, C) float32 at the winner's pixel center, NaN elsewhere
+    color: np.ndarray | None  # (H, W, S, 4) float32: fragment twin's out_color, background elsewhere
+    samples: np.ndarray | None  # (H, W, S, 4) stored sample values
+    image: np.ndarray  # (H, W, 4) in the Vulkan image's dtype
+    stats: dict = field(default_factory=dict)
+
+
+def _check(scene: Scene, precision: str):
+    out = scene.output
+    output.storage_dtype(out.format)
+    rasterize.sample_offsets(out.samples)
+    if scene.render.cull not in ("none", "back", "front"):
+        raise InputError(f"the reference does not model cull mode '{scene.render.cull}'", file=scene.path)
+    return shaders.dtype_of(precision)
+
+
+def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
+    obj = scene.objects[index]
+    out = scene.output
+    w, h = out.width, out.height
+    geometry = prepare(obj)
+    key = pipeline_key(scene, obj, geometry)
+    u = shaders.Uniforms.of(scene, obj, dtype)
+    twins = {}
+    for stage, source in (("vertex", key.program.vertex_shader), ("fragment", key.program.fragment_shader)):
+        if source is not None:
+            if obj.shader.twin is None:
+                raise InputError(f"the custom {stage} shader {source} has no numpy twin (`twin` = a .py file "
+                                 "with vertex()/fragment()): the reference cannot render it",
+                                 file=scene.path, line=obj.origin.line, key=f"objects[{index}].twin")
+            twins[stage] = shaders.load_twin(obj.shader.twin, stage)
+    vertex = shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors,
+                               twins.get("vertex"))
+    smooth_names, flat_names = shaders.varying_names(key)
+    columns, smooth = [], []
+    col = 0
+    for name in smooth_names:
+        width = vertex[name].shape[1]
+        smooth.append((name, col, width))
+        columns.append(vertex[name])
+        col += width
+    per_vertex = (np.concatenate(columns, axis=1) if columns
+                  else np.zeros((len(geometry.positions), 0), dtype))
+    kind, prims = assembly.assemble(geometry)
+    # The fixed-function stages are float32 on the GPU whatever the shaders' precision.
+    clip_pos = vertex["gl_Position"].astype(np.float32)[prims]
+    attrs = per_vertex[prims]
+    samples = out.samples
+    if kind == "triangle":
+        clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull)
+        edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
+        planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
+                                             edges.flipped)
+    elif kind == "line":
+        clipped = clipping.clip_lines(clip_pos, attrs, w, h)
+        edges = rasterize.setup_lines(clipped.window, samples)
+        planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim])
+    else:
+        clipped = clipping.clip_points(clip_pos, attrs, w, h)
+        edges = rasterize.setup_points(clipped.window, samples)
+        planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim])
+    provoking = prims[clipped.source[edges.prim], 0]
+    flat = {name: vertex[name][provoking] for name in flat_names}
+    vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window)
+    return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
+                twins.get("fragment"))
+
+
+def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile: int = TILE) -> Stages:
+    """Run the reference pipeline; `keep` records the per-sample stage images (small images only)."""
+    dtype = _check(scene, precision)
+    out = scene.output
+    width, height, samples, fmt = out.width, out.height, out.samples, out.format
+    depth_test = scene.render.depth_test
+    draws = [prepare_draw(scene, i, dtype) for i in range(len(scene.objects))]
+    base = 0
+    for d in draws:
+        d.order_base = base
+        base += len(d.edges.a)
+    background = output.encode(np.asarray([out.background], np.float32), fmt)[0]
+    image = np.empty((height, width, 4), output.storage_dtype(fmt))
+    st = None
+    if keep:
+        names = {}
+        for d in draws:
+            for name, _, c in d.smooth:
+                names[name] = c
+            for name, v in d.flat.items():
+                names[name] = v.shape[1]
+        st = dict(
+            coverage=np.full((height, width, samples), -1, np.int32),
+            object=np.full((height, width, samples), -1, np.int16),
+            depth=np.ones((height, width, samples), np.float32),
+            varyings={n: np.full((height, width, samples, c), np.nan, np.float32) for n, c in names.items()},
+            color=np.broadcast_to(np.asarray(out.background, np.float32),
+                                  (height, width, samples, 4)).copy(),
+            samples=np.empty((height, width, samples, 4), image.dtype),
+        )
+    stats = {"fragments": 0, "shaded": 0, "tiles": 0}
+    for ty0 in range(0, height, tile):
+        for tx0 in range(0, width, tile):
+            tw, th = min(tile, width - tx0), min(tile, height - ty0)
+            region = (tx0, ty0, tx0 + tw, ty0 + th)
+            zbuf = np.ones(tw * th * samples, np.float32) if depth_test else None
+            cbuf = np.empty((tw * th * samples, 4), image.dtype)
+            cbuf[:] = background
+            for d in draws:
+                _draw_tile(d, region, samples, fmt, zbuf, cbuf, st, stats)
+            stats["tiles"] += 1
+            tile_samples = cbuf.reshape(th, tw, samples, 4)
+            image[ty0:ty0 + th, tx0:tx0 + tw] = output.resolve(tile_samples, fmt)
+            if st is not None:
+                st["samples"][ty0:ty0 + th, tx0:tx0 + tw] = tile_samples
+                if zbuf is not None:
+                    st["depth"][ty0:ty0 + th, tx0:tx0 + tw] = zbuf.reshape(th, tw, samples)
+    if st is None:
+        return Stages([d.vertex for d in draws], None, None, None, {}, None, None, image, stats)
+    return Stages([d.vertex for d in draws], st["coverage"], st["object"], st["depth"], st["varyings"],
+                  st["color"], st["samples"], image, stats)
+
+
+def _draw_tile(d: Draw, region, samples, fmt, zbuf, cbuf, st, stats):
+    tx0, ty0, tx1, ty1 = region
+    tw = tx1 - tx0
+    box = d.edges.bbox
+    rows = np.flatnonzero((box[:, 0] < tx1) & (box[:, 2] > tx0) & (box[:, 1] < ty1) & (box[:, 3] > ty0))
+    if not len(rows):
+        return
+    frags = rasterize.cover(d.edges, region, samples, rows)
+    if not len(frags.prim):
+        return
+    stats["fragments"] += len(frags.prim)
+    depth = interpolate.at_samples(d.planes, frags.prim, frags.x, frags.y, samples)  # (F, S)
+    pixel = (frags.y - ty0) * tw + (frags.x - tx0)
+    cand_frag, cand_sample, cand_depth = [], [], []
+    for s in range(samples):
+        f = np.flatnonzero((frags.mask >> s) & 1)
+        cand_frag.append(f)
+        cand_sample.append(pixel[f] * samples + s)
+        cand_depth.append(depth[f, s])
+    cand_frag = np.concatenate(cand_frag)
+    cand_sample = np.concatenate(cand_sample)
+    cand_depth = np.concatenate(cand_depth)
+    win = output.resolve_samples(cand_sample, cand_depth, frags.prim[cand_frag], zbuf)
+    if not len(win):
+        return
+    win_frag, win_sample = cand_frag[win], cand_sample[win]
+    if zbuf is not None:
+        zbuf[win_sample] = cand_depth[win]
+    # Fragment stage, once per winning pixel.
+    shaded, inverse = np.unique(win_frag, return_inverse=True)
+    stats["shaded"] += len(shaded)
+    prim, x, y = frags.prim[shaded], frags.x[shaded], frags.y[shaded]
+    interpolated = interpolate.at_centers(d.planes, prim, x, y)
+    varyings = {name: interpolated[:, c:c + n] for name, c, n in d.smooth}
+    for name, values in d.flat.items():
+        varyings[name] = values[prim]
+    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin)
+    cbuf[win_sample] = output.encode(color, fmt)[inverse]
+    if st is not None:
+        th_pixel = win_sample // samples
+        s = win_sample % samples
+        yy = ty0 + th_pixel // tw
+        xx = tx0 + th_pixel % tw
+        st["coverage"][yy, xx, s] = d.clipped.source[d.edges.prim[frags.prim[win_frag]]]
+        st["object"][yy, xx, s] = d.index
+        st["color"][yy, xx, s] = color[inverse]
+        if zbuf is None:
+            st["depth"][yy, xx, s] = cand_depth[win]
+        for name, v in varyings.items():
+            arr = st["varyings"][name]
+            arr[yy, xx, s] = v[inverse].astype(np.float32)

@@ -1,0 +1,276 @@
+"""Shader stage twins: numpy versions of shaders/mesh.vert, shaders/mesh.frag and lighting.glsl `shade`.
+
+Takes the float32 uniform values `renderer.layouts.pack_frame` / `pack_object` produce (the very bytes
+the Vulkan side uploads) and the vertex arrays of `renderer.scene.geometry.prepare`; hands on
+`gl_Position` plus the named varyings (vertex stage) and `out_color` per fragment (fragment stage).
+
+Names and order of operations follow the GLSL line by line so the two can be read side by side. Every
+value is held in `dtype` (float32 by default, float64 with precision="fp64"); numpy rounds each add and
+multiply like the GPU does, but the GPU compiler may fuse a*b+c and reorder dot products, and its pow,
+inversesqrt and division are approximate (Vulkan spec, SPIR-V precision appendix: inversesqrt 2 ulp,
+division 2.5 ulp, pow via exp2(y*log2(x))). Those are the documented reasons a shaded color may differ
+from lavapipe by one output level; nothing here tries to imitate a particular polynomial.
+
+The rows are vertices (vertex stage) or fragments (fragment stage): every function is vectorized over
+the leading axis, so a "vec3" here is an (N, 3) array.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from renderer import layouts
+from renderer.errors import InputError
+from renderer.scene.variant import PipelineKey
+
+DTYPES = {"fp32": np.float32, "fp64": np.float64}
+
+
+def dtype_of(precision: str):
+    if precision not in DTYPES:
+        raise InputError(f"the reference twins implement precision fp32 and fp64, not '{precision}'",
+                         key="precision")
+    return DTYPES[precision]
+
+
+@dataclass(frozen=True)
+class Uniforms:
+    """The two uniform blocks as the shaders see them (`frame.*`, `object.*`), in the twins' dtype.
+
+    Built from the packed float32 std140 blocks, so the twins read exactly the GPU's values; fp64
+    widens those float32 values (it does not recompute them from the float64 scene).
+    """
+
+    camera_position: np.ndarray  # vec4
+    frame_info: np.ndarray  # vec4: frame number, time, framebuffer size
+    light_vector: np.ndarray  # vec4[MAX_LIGHTS]
+    light_radiance: np.ndarray  # vec4[MAX_LIGHTS]
+    clip_from_object: np.ndarray  # mat4, row-major (math order)
+    world_from_object: np.ndarray
+    normal_from_object: np.ndarray
+    ambient: np.ndarray  # vec4
+    diffuse: np.ndarray
+    specular: np.ndarray  # rgb, w = shininess
+
+    @classmethod
+    def from_blocks(cls, frame: np.ndarray, obj: np.ndarray, dtype=np.float32) -> Uniforms:
+        def f(a):
+            return np.asarray(a, dtype=np.float32).astype(dtype)
+
+        return cls(
+            camera_position=f(frame["camera_position"][0]),
+            frame_info=f(frame["frame_info"][0]),
+            light_vector=f(frame["light_vector"][0]),
+            light_radiance=f(frame["light_radiance"][0]),
+            clip_from_object=f(layouts.matrix(obj, "clip_from_object")),
+            world_from_object=f(layouts.matrix(obj, "world_from_object")),
+            normal_from_object=f(layouts.matrix(obj, "normal_from_object")),
+            ambient=f(obj["ambient"][0]),
+            diffuse=f(obj["diffuse"][0]),
+            specular=f(obj["specular"][0]),
+        )
+
+    @classmethod
+    def of(cls, scene, obj, dtype=np.float32) -> Uniforms:
+        return cls.from_blocks(layouts.pack_frame(scene), layouts.pack_object(scene, obj), dtype)
+
+
+# ------------------------------------------------------------------ GLSL built-ins, row-vectorized
+
+
+def dot(a, b):
+    # GLSL dot(a, b) = a.x*b.x + a.y*b.y + a.z*b.z, summed left to right (the compiler may fuse).
+    out = a[..., 0] * b[..., 0]
+    for i in range(1, a.shape[-1]):
+        out = out + a[..., i] * b[..., i]
+    return out
+
+
+def inversesqrt(x):
+    one = np.ones((), dtype=x.dtype)
+    return one / np.sqrt(x)
+
+
+def normalize(v):
+    # GLSL normalize(v) = v * inversesqrt(dot(v, v)); normalize(0) is NaN on the GPU as here.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return v * inversesqrt(dot(v, v))[..., None]
+
+
+def reflect(i, n):
+    # GLSL reflect(I, N) = I - 2 * dot(N, I) * N.
+    two = np.asarray(2.0, dtype=i.dtype)
+    return i - (two * dot(n, i))[..., None] * n
+
+
+def mat_vec(m, v):
+    """mat4 * vec4 (or mat3 * vec3) for row vectors: column j of m times v.j, summed in column order."""
+    out = m[None, :, 0] * v[:, 0:1]
+    for j in range(1, m.shape[1]):
+        out = out + m[None, :, j] * v[:, j:j + 1]
+    return out
+
+
+# ------------------------------------------------------------------ lighting.glsl
+
+
+def specular_power(cos_angle, shininess):
+    """s = max(x, 0)^shininess; shininess == 0 gives 1 (pow(0, 0) is undefined in GLSL)."""
+    dt = cos_angle.dtype
+    if shininess == 0.0:
+        return np.ones_like(cos_angle)
+    base = np.maximum(cos_angle, np.asarray(0.0, dt))
+    with np.errstate(divide="ignore"):
+        return np.power(base, np.asarray(shininess, dt)).astype(dt)
+
+
+def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, blinn: bool):
+    """lighting.glsl `shade`: L = clamp(ambient + sum_i (kd max(n.l,0) + ks s) radiance_i att_i, 0, 1)."""
+    dt = world_position.dtype
+    zero = np.asarray(0.0, dt)
+    one = np.asarray(1.0, dt)
+    v = normalize(u.camera_position[None, :3] - world_position)
+    total = np.zeros_like(world_position)  # GLSL `sum`
+    shininess = float(u.specular[3])
+    for i in range(light_count):  # LIGHT_COUNT is a specialization constant: a loop over lights, not pixels
+        light = u.light_vector[i]
+        radiance = u.light_radiance[i]
+        l = np.broadcast_to(light[None, :3], world_position.shape)
+        att = one
+        if light[3] != 0.0:
+            to_light = light[None, :3] - world_position
+            distance_squared = dot(to_light, to_light)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                l = to_light * inversesqrt(distance_squared)[..., None]
+                if radiance[3] != 0.0:
+                    att = (one / distance_squared)[..., None]
+        n_dot_l = dot(n, l)
+        s = np.zeros_like(n_dot_l)
+        if has_specular:
+            lit = n_dot_l > zero
+            if blinn:
+                h = normalize(l + v)
+                cos_angle = dot(n, h)
+            else:
+                r = reflect(-l, n)
+                cos_angle = dot(r, v)
+            s = np.where(lit, specular_power(np.where(lit, cos_angle, zero), shininess), zero)
+        term = (u.diffuse[None, :3] * np.maximum(n_dot_l, zero)[..., None]
+                + u.specular[None, :3] * s[..., None])
+        total = total + term * radiance[None, :3] * att
+    return np.clip(u.ambient[None, :3] + total, zero, one)
+
+
+# ------------------------------------------------------------------ mesh.vert / mesh.frag
+
+
+def varying_names(key: PipelineKey) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(smooth, flat) varyings the program passes from mesh.vert to mesh.frag, by GLSL name."""
+    if key.program.custom:
+        return key.program.consumed_varyings(), ()
+    shading = key.program.shading
+    if shading in ("phong", "blinn"):
+        return ("world_position", "world_normal"), ()
+    if shading == "gouraud" or (shading == "unlit" and key.program.vertex_colors):
+        return ("vertex_color",), ()
+    if shading == "flat":
+        return (), ("vertex_color",)
+    return (), ()
+
+
+def load_twin(path: Path, stage: str):
+    """The `vertex` or `fragment` function of a custom shader's numpy twin module."""
+    module = _TWINS.get(path)
+    if module is None:
+        spec = importlib.util.spec_from_file_location(f"renderer_twin_{len(_TWINS)}", path)
+        module = importlib.util.module_from_spec(spec)
+        try:
+            spec.loader.exec_module(module)
+        except Exception as exc:  # the user's module: any failure to import is their input error
+            raise InputError(f"the numpy twin does not import: {type(exc).__name__}: {exc}", file=str(path)) from None
+        _TWINS[path] = module
+    fn = getattr(module, stage, None)
+    if not callable(fn):
+        raise InputError(f"the numpy twin has no {stage}() function for the custom {stage} shader", file=str(path))
+    return fn
+
+
+_TWINS: dict = {}
+
+
+def _call_twin(twin, stage: str, key: PipelineKey, *args):
+    try:
+        return twin(*args, key=key, defines=dict(key.program.user_defines))
+    except InputError:
+        raise
+    except Exception as exc:  # the user's code failed: say where, never a traceback
+        raise InputError(f"the numpy twin's {stage}() failed: {type(exc).__name__}: {exc}",
+                         file=twin.__code__.co_filename) from None
+
+
+def mesh_vert(key: PipelineKey, u: Uniforms, position, normal=None, color=None, twin=None) -> dict[str, np.ndarray]:
+    """mesh.vert main(): returns {"gl_Position": (N, 4), <varying name>: (N, C)}.
+
+    With a custom vertex shader, `twin` is its numpy twin's vertex(u, attributes, key=, defines=).
+    """
+    dt = u.clip_from_object.dtype
+    shading = key.program.shading
+    position = np.asarray(position).astype(dt)
+    if key.program.vertex_shader is not None:
+        attributes = {"position": position}
+        if normal is not None:
+            attributes["normal"] = np.asarray(normal).astype(dt)
+        if color is not None:
+            attributes["color"] = np.asarray(color).astype(dt)
+        return _call_twin(twin, "vertex", key, u, attributes)
+    one = np.ones((len(position), 1), dt)
+    object_position = np.concatenate([position, one], axis=1)
+    out = {"gl_Position": mat_vec(u.clip_from_object, object_position)}
+    if shading == "custom":  # every varying of interface_frag.glsl, for the user's fragment shader
+        out["world_position"] = mat_vec(u.world_from_object, object_position)[:, :3]
+        out["world_normal"] = (mat_vec(u.normal_from_object[:3, :3], np.asarray(normal).astype(dt))
+                               if normal is not None else np.zeros((len(position), 3), dt))
+        out["vertex_color"] = (np.asarray(color).astype(dt) if color is not None
+                               else np.concatenate([np.broadcast_to(u.diffuse[None, :3], (len(position), 3)),
+                                                    one], axis=1))
+    elif shading in ("phong", "blinn"):
+        out["world_position"] = mat_vec(u.world_from_object, object_position)[:, :3]
+        out["world_normal"] = mat_vec(u.normal_from_object[:3, :3], np.asarray(normal).astype(dt))
+    elif shading in ("gouraud", "flat"):
+        p = mat_vec(u.world_from_object, object_position)[:, :3]
+        n = normalize(mat_vec(u.normal_from_object[:3, :3], np.asarray(normal).astype(dt)))
+        rgb = shade(u, p, n, key.light_count, key.specular, blinn=False)
+        out["vertex_color"] = np.concatenate([rgb, one], axis=1)
+    elif shading == "unlit" and key.program.vertex_colors:
+        out["vertex_color"] = np.asarray(color).astype(dt)
+    return out
+
+
+def mesh_frag(key: PipelineKey, u: Uniforms, varyings: dict[str, np.ndarray], count: int,
+              twin=None) -> np.ndarray:
+    """mesh.frag main(): `out_color` (count, 4) from the interpolated (or flat) varyings.
+
+    With a custom fragment shader, `twin` is its numpy twin's fragment(u, varyings, key=, defines=).
+    """
+    dt = u.diffuse.dtype
+    shading = key.program.shading
+    if key.program.fragment_shader is not None:
+        out = np.asarray(_call_twin(twin, "fragment", key, u, varyings), dtype=dt)
+        if out.shape != (count, 4):
+            raise InputError(f"the numpy twin's fragment() returned shape {out.shape}, not ({count}, 4)",
+                             file=twin.__code__.co_filename)
+        return out
+    if shading in ("phong", "blinn"):
+        n = normalize(varyings["world_normal"])
+        rgb = shade(u, varyings["world_position"], n, key.light_count, key.specular, blinn=shading == "blinn")
+        return np.concatenate([rgb, np.ones((count, 1), dt)], axis=1)
+    if "vertex_color" in varyings:
+        return varyings["vertex_color"]
+    out = np.empty((count, 4), dt)
+    out[:, :3] = u.diffuse[:3]
+    out[:, 3] = 1.0
+    return out

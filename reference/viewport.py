@@ -1,0 +1,42 @@
+"""Viewport stage: clip-space positions -> window coordinates (x_f, y_f, z_f) and 1/w.
+
+Takes (..., 4) clip-space positions; hands on (..., 4) float32 [x_f, y_f, z_f, 1/w], the layout lavapipe's
+setup reads (its vertex position slot holds 1/w in w).
+
+Vulkan spec (vertexpostproc.adoc, "Controlling the Viewport"): x_f = (p_x/2) x_d + o_x with o_x = x + p_x/2,
+y likewise (y grows downwards), z_f = p_z z_d + o_z with p_z = maxDepth - minDepth, o_z = minDepth. The
+backend's viewport is (0, 0, W, H), depth [0, 1], so scale = (W/2, H/2, 1) and translate = (W/2, H/2, 0).
+
+lavapipe's choice of arithmetic (draw_llvm.c generate_viewport): oow = 1/w (an IEEE division), then
+x_d = x * oow and x_f = fmuladd(x_d, scale, translate). `llvm.fmuladd` becomes one fused multiply-add on
+a CPU with FMA (this host has it), so `fused=True` rounds once, emulated exactly enough in float64 (the
+float32 product is exact in float64; the sum rounds twice, which differs from a true FMA only when the
+float64 sum lands exactly on a float32 tie: not observed). Vertices *made* by the clipper go through
+draw_pipe_clip.c `interp()` instead: plain C `x * oow * scale + trans`, unfused: `fused=False`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def viewport_transform(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    scale = np.array([width / 2, height / 2, 1.0], dtype=np.float32)
+    translate = np.array([width / 2, height / 2, 0.0], dtype=np.float32)
+    return scale, translate
+
+
+def to_window(clip: np.ndarray, width: int, height: int, fused: bool = True) -> np.ndarray:
+    """Perspective divide and viewport transform of (..., 4) float32 clip positions."""
+    clip = np.asarray(clip, dtype=np.float32)
+    scale, translate = viewport_transform(width, height)
+    out = np.empty(clip.shape, np.float32)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        oow = np.float32(1.0) / clip[..., 3]
+        ndc = clip[..., :3] * oow[..., None]
+        if fused:
+            out[..., :3] = (ndc.astype(np.float64) * scale + translate.astype(np.float64)).astype(np.float32)
+        else:
+            out[..., :3] = ndc * scale + translate
+    out[..., 3] = oow
+    return out

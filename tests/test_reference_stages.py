@@ -1,0 +1,219 @@
+"""Analytic tests of the reference stages: each worked out on paper, no GPU needed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from reference import clipping, interpolate, output, rasterize, render, render_stages, shaders
+from renderer.errors import InputError
+from renderer.scene import parse_scene
+
+W = H = 16
+
+
+def _tri(*v):
+    return np.asarray([v], np.float32)
+
+
+def test_clip_straddles_each_plane():
+    # One vertex outside each plane in turn: the triangle becomes a quad (4 vertices -> 2 fan triangles).
+    inside = np.array([[0.0, 0.0, 0.5, 1.0], [0.5, 0.0, 0.5, 1.0], [0.0, 0.5, 0.5, 1.0]], np.float32)
+    for plane, (axis, value) in enumerate([(0, 2.0), (0, -2.0), (1, 2.0), (1, -2.0), (2, -0.5), (2, 2.0)]):
+        tri = inside.copy()
+        tri[0, axis] = value
+        out = clipping.clip_triangles(tri[None], np.zeros((1, 3, 0), np.float32), W, H)
+        assert len(out.clip) == 2, plane
+        assert np.all(out.piece == [0, 1]) and np.all(out.source == 0)
+        c = out.clip.reshape(-1, 4)
+        d = clipping.plane_distance(c, plane)
+        assert np.all(d >= -1e-6), plane  # every output vertex inside the plane
+        assert np.any(np.abs(d) < 1e-6), plane  # new vertices lie on it
+
+
+def test_clip_new_vertex_position_and_varyings():
+    # x runs from 0 to 2 along edge v0 -> v1 with w = 1: the x = w plane cuts it at t = 1/2.
+    tri = np.array([[[0, 0, 0.5, 1], [2, 0, 0.5, 1], [0, 0.5, 0.5, 1]]], np.float32)
+    var = np.array([[[0.0], [1.0], [0.0]]], np.float32)
+    out = clipping.clip_triangles(tri, var, W, H)
+    verts = {tuple(v[:2]): a[0] for v, a in zip(out.clip.reshape(-1, 4), out.varyings.reshape(-1, 1), strict=True)}
+    assert verts[(1.0, 0.0)] == pytest.approx(0.5)
+    assert (1.0, 0.25) in verts  # the cut of edge v1 -> v2 (x = 2 - 4y hits x = 1 at y = 1/4)
+
+
+def test_vertex_on_plane_is_not_clipped():
+    tri = np.array([[[1, 0, 0.5, 1], [0, 1, 0, 1], [-1, -1, 1, 1]]], np.float32)  # x = w, z = 0, z = w
+    out = clipping.clip_triangles(tri, np.zeros((1, 3, 0), np.float32), W, H)
+    assert out.stats["clipped"] == 0 and len(out.clip) == 1
+    assert np.array_equal(out.clip[0], tri[0])
+
+
+def test_triangle_behind_the_eye_is_dropped_and_nan_discards():
+    behind = np.array([[[0, 0, -1, -1], [1, 0, -1, -1], [0, 1, -1, -1]]], np.float32)
+    assert len(clipping.clip_triangles(behind, np.zeros((1, 3, 0), np.float32), W, H).clip) == 0
+    nan = np.array([[[np.nan, 0, 0.5, 1], [3, 0, 0.5, 1], [0, 1, 0.5, 1]]], np.float32)
+    assert len(clipping.clip_triangles(nan, np.zeros((1, 3, 0), np.float32), W, H).clip) == 0
+
+
+def test_triangle_partly_behind_the_eye_is_clipped_at_near():
+    tri = np.array([[[0, 0, 0.5, 1], [0.5, 0, 0.5, 1], [0, 0.5, -2, -1]]], np.float32)
+    out = clipping.clip_triangles(tri, np.zeros((1, 3, 0), np.float32), W, H)
+    assert len(out.clip) == 2
+    assert np.all(out.clip[..., 2] >= 0) and np.all(out.clip[..., 3] > 0)
+
+
+def _coverage(window, samples=1, cull="none"):
+    e = rasterize.setup_triangles(np.asarray(window, np.float32), cull, samples)
+    f = rasterize.cover(e, (0, 0, W, H), samples)
+    return e, f
+
+
+def _win(xy):
+    xy = np.asarray(xy, np.float32)
+    return np.concatenate([xy, np.full(xy.shape[:-1] + (2,), 0.5, np.float32)], axis=-1)
+
+
+@pytest.mark.parametrize("shift", [0.0, 1 / 256, -1 / 256])
+def test_fill_rule_shared_edges_cover_exactly_once(shift):
+    # A 2x2 grid of squares, each split on a diagonal, corners at pixel centers (x.5) moved by `shift`:
+    # edges run exactly through pixel centers; every center inside the union is covered exactly once.
+    pts = np.array([2.5, 7.5, 12.5], np.float32) + np.float32(shift)
+    tris = []
+    for i in range(2):
+        for j in range(2):
+            a, b = (pts[i], pts[j]), (pts[i + 1], pts[j])
+            c, d = (pts[i + 1], pts[j + 1]), (pts[i], pts[j + 1])
+            tris += [[a, b, c], [a, c, d]] if (i + j) % 2 else [[a, b, d], [b, c, d]]
+    _, f = _coverage(_win(tris))
+    counts = np.zeros((H, W), int)
+    np.add.at(counts, (f.y, f.x), 1)
+    assert counts.max() == 1  # no pixel twice
+    lo, hi = pts[0], pts[2]
+    cx = np.arange(W) + 0.5
+    inside = ((cx[None, :] > lo) | (cx[None, :] == lo)) & (cx[None, :] < hi)
+    inside = inside & (((cx[:, None] > lo) | (cx[:, None] == lo)) & (cx[:, None] < hi))
+    assert np.array_equal(counts == 1, inside)  # no hole; top/left boundary in, bottom/right out
+
+
+def test_top_left_rule_single_square():
+    # Square [2.5, 5.5]^2 in two triangles: centers on the left/top edges are in, right/bottom out.
+    sq = [[(2.5, 2.5), (5.5, 2.5), (5.5, 5.5)], [(2.5, 2.5), (5.5, 5.5), (2.5, 5.5)]]
+    _, f = _coverage(_win(sq))
+    assert sorted(set(f.x.tolist())) == [2, 3, 4] and sorted(set(f.y.tolist())) == [2, 3, 4]
+    assert len(f.x) == 9
+
+
+def test_snapping_round_half_even():
+    # x_f - 0.5 = k + 1/512: half a sub-pixel, rounds to even sub-pixel.
+    v = np.array([0.5 + 1 / 512, 0.5 + 3 / 512], np.float32)
+    assert rasterize.snap(v).tolist() == [0, 2]
+
+
+def test_zero_area_and_culling():
+    ccw = [(2.0, 2.0), (2.0, 10.0), (10.0, 2.0)]  # y down: (2,2) -> (2,10) -> (10,2) is counter-clockwise
+    e, _ = _coverage(_win([ccw]), cull="back")
+    assert len(e.a) == 1 and e.area2[0] > 0
+    assert len(_coverage(_win([ccw]), cull="front")[0].a) == 0
+    assert len(_coverage(_win([[(1, 1), (5, 5), (9, 9)]]))[0].a) == 0
+
+
+def test_msaa_sample_counts():
+    # Right half-plane x >= 8 (a big triangle): samples left of x = 8 are out; the column at x = 7.5 center...
+    tri = _win([[(8.0, -40.0), (8.0, 40.0), (60.0, 0.0)]])
+    _, f = _coverage(tri, samples=4)
+    m = {int(x): bin(int(k)).count("1") for x, k in zip(f.x, f.mask, strict=True) if f.y[0] == f.y[0]}
+    assert m[8] == 4 and 7 not in m
+
+
+def test_perspective_correct_interpolation_closed_form():
+    # A triangle with w = 1 and w = 3 at its ends: a linear in 1/w-space, known closed form.
+    window = np.array([[[0.0, 0.0, 0.2, 1.0], [16.0, 0.0, 0.8, 1 / 3], [0.0, 16.0, 0.2, 1.0]]], np.float32)
+    attr = np.array([[[0.0], [1.0], [0.0]]], np.float32)
+    planes = interpolate.setup_triangles(window, attr, np.zeros(1, bool))
+    x = np.arange(0, 8)
+    v = interpolate.at_centers(planes, np.zeros(len(x), int), x, np.zeros(len(x), int))[:, 0]
+    s = (x + 0.5) / 16  # screen-space fraction towards v1 along y = 0.5 (v2's weight is 1/32 there)
+    b1, b0 = s, 1 - s - 0.5 / 16
+    expected = (b1 * 1 / 3) / (b0 * 1 + b1 * 1 / 3 + (0.5 / 16) * 1)
+    assert np.allclose(v, expected, rtol=1e-5)
+    z = interpolate.at_samples(planes, np.zeros(len(x), int), x, np.zeros(len(x), int), 1)[:, 0]
+    assert np.allclose(z, 0.2 + 0.6 * s, atol=1e-6)  # depth: linear in screen space
+
+
+def test_depth_matches_inverse_z_theory():
+    # Perspective depth z_f = f/(f-n) (1 - n/d) for view distance d: a plane at d = 2 everywhere.
+    scene = parse_scene("""
+[output]
+width = 8
+height = 8
+[camera]
+projection = "perspective"
+eye = [0.0, 0.0, 0.0]
+target = [0.0, 0.0, -1.0]
+fov_y = 90.0
+near = 1.0
+far = 10.0
+[[objects]]
+vertices = [[-10.0, -10.0, -2.0], [10.0, -10.0, -2.0], [0.0, 10.0, -2.0]]
+shading = "unlit"
+""")
+    st = render_stages(scene)
+    n, f, d = 1.0, 10.0, 2.0
+    assert np.allclose(st.depth[st.coverage >= 0], f / (f - n) * (1 - n / d), atol=1e-6)
+
+
+def test_output_conversion_and_resolve():
+    c = np.array([[0.5 / 255, 1.5 / 255, -1.0, 2.0]], np.float32)
+    assert output.encode(c, "rgba8").tolist() == [[0, 2, 0, 255]]
+    assert output.encode(np.array([[0.3, 0, 0, 1]], np.float32), "rgba16f").view(np.uint16)[0, 0] == 0x34CC
+    s = np.array([[[0, 0, 0, 0], [255, 255, 255, 255], [0, 0, 0, 0], [255, 255, 255, 255]]], np.uint8)
+    assert output.resolve(s, "rgba8").tolist() == [[128, 128, 128, 128]]
+
+
+def test_depth_resolution_first_of_the_nearest_wins():
+    sample = np.array([0, 0, 0, 1])
+    depth = np.array([0.5, 0.3, 0.3, 1.0], np.float32)
+    order = np.array([0, 1, 2, 3])
+    win = output.resolve_samples(sample, depth, order, np.ones(2, np.float32))
+    assert win.tolist() == [1]  # equal depth later fails LESS; depth 1.0 fails against the clear
+    assert output.resolve_samples(sample, depth, order, None).tolist() == [2, 3]
+
+
+def test_shade_analytic():
+    # Unit normal facing a directional light head on, kd = 0.5: L = ambient + 0.5.
+    scene = parse_scene("""
+[output]
+width = 4
+height = 4
+[camera]
+projection = "perspective"
+eye = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+near = 0.1
+far = 10.0
+fov_y = 45.0
+[[lights]]
+type = "directional"
+direction = [0.0, 0.0, -1.0]
+[[materials]]
+name = "m"
+ambient = [0.1, 0.1, 0.1]
+diffuse = [0.5, 0.5, 0.5]
+[[objects]]
+mesh = "plane"
+material = "m"
+""")
+    u = shaders.Uniforms.of(scene, scene.objects[0])
+    rgb = shaders.shade(u, np.zeros((1, 3), np.float32), np.array([[0, 0, 1]], np.float32), 1, False, False)
+    assert np.allclose(rgb, 0.6)
+    assert shaders.specular_power(np.array([0.0], np.float32), 0.0)[0] == 1.0  # pow(0, 0) guard
+
+
+def test_bad_input_raises():
+    scene = parse_scene("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = \"screen\"\n")
+    with pytest.raises(InputError):
+        render(scene, precision="fp16")
+    assert render(scene).shape == (4, 4, 4)
+    huge = np.array([[[1e30, 0, 0.5, 1]] * 3], np.float32)
+    with pytest.raises(InputError):
+        rasterize.setup_triangles(huge, "none", 1)
