@@ -1,12 +1,13 @@
-"""Python entry points: render a scene file to an array, and describe the rendering environment.
+"""Python entry points: render scenes to arrays, and describe the rendering environment.
 
-`render_file` is what the CLI, the pytest plugin and the benchmarks call. The
-backend is chosen by name; the Vulkan package is imported only when used, and the
-reference only when asked for.
+`RenderSession` keeps one backend open across renders (sequences, `renderer watch`,
+the pytest plugin); `render_scene` and `render_file` are the one-shot forms. The
+Vulkan package is imported only when used, and the reference only when asked for.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -17,33 +18,80 @@ from .scene import Scene, load_scene
 BACKENDS = ("vulkan", "reference")
 
 
-def render_scene(scene: Scene, backend: str = "vulkan", validation: bool = False):
-    """Render `scene`; returns (image, details) where details has the variant key and stats."""
-    if backend == "vulkan":
-        from .vulkan import VulkanRenderer
+class RenderSession:
+    def __init__(self, backend: str = "vulkan", validation: bool = False):
+        if backend not in BACKENDS:
+            raise InputError(f"unknown backend '{backend}' (backends: {', '.join(BACKENDS)})")
+        self.backend = backend
+        self.validation = validation
+        self._vulkan = None
 
-        with VulkanRenderer(validation=validation) as renderer:
-            result = renderer.render(scene)
+    def render(self, scene: Scene) -> tuple[np.ndarray, dict]:
+        """(image, details): details holds the variant key, stats, validation messages, shader files."""
+        t0 = time.perf_counter()
+        if self.backend == "vulkan":
+            if self._vulkan is None:
+                from .vulkan import VulkanRenderer
+
+                self._vulkan = VulkanRenderer(validation=self.validation)
+            before = len(self._vulkan.validation_messages)
+            frame = self._vulkan.prepare(scene)
+            try:
+                result = frame.submit()
+            finally:
+                frame.destroy()
             details = {"key": result.key, "stats": result.stats,
-                       "validation_messages": list(renderer.validation_messages)}
-        return result.image, details
-    if backend == "reference":
-        try:
-            import reference
-        except ImportError as exc:
-            raise InputError(f"the reference backend is not available: {exc}") from None
-        from .scene.geometry import prepare
-        from .scene.variant import frame_key, pipeline_key
+                       "validation_messages": self._vulkan.validation_messages[before:],
+                       "shader_files": frame.shader_dependencies}
+            image = result.image
+        else:
+            try:
+                import reference
+            except ImportError as exc:
+                raise InputError(f"the reference backend is not available: {exc}") from None
+            from .scene.geometry import prepare
+            from .scene.variant import frame_key, pipeline_key
 
-        keys = [pipeline_key(scene, obj, prepare(obj)) for obj in scene.objects]
-        return reference.render(scene), {"key": frame_key(scene, keys), "stats": {}, "validation_messages": []}
-    raise InputError(f"unknown backend '{backend}' (backends: {', '.join(BACKENDS)})")
+            keys = [pipeline_key(scene, obj, prepare(obj)) for obj in scene.objects]
+            image = reference.render(scene)
+            details = {"key": frame_key(scene, keys), "stats": {}, "validation_messages": [],
+                       "shader_files": set()}
+        details["ms"] = (time.perf_counter() - t0) * 1e3
+        return image, details
+
+    def close(self):
+        if self._vulkan is not None:
+            self._vulkan.close()
+            self._vulkan = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def render_scene(scene: Scene, backend: str = "vulkan", validation: bool = False):
+    """Render `scene` once; returns (image, details)."""
+    with RenderSession(backend, validation) as session:
+        return session.render(scene)
 
 
 def render_file(path: str | Path, backend: str = "vulkan", overrides: dict | None = None) -> np.ndarray:
     """The image of the scene file at `path`: (H, W, 4) uint8 for rgba8, float16/float32 otherwise."""
     image, _ = render_scene(load_scene(path, overrides), backend)
     return image
+
+
+def scene_files(scene: Scene) -> set[Path]:
+    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
+    files = {Path(scene.path).resolve()}
+    for obj in scene.objects:
+        if obj.mesh.source is not None:
+            files.add(obj.mesh.source)
+        if obj.shader is not None:
+            files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
+    return files
 
 
 def environment() -> dict:

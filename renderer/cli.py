@@ -35,6 +35,43 @@ def _assignment(text: str) -> tuple[str, object]:
     return key.strip(), value
 
 
+def _define(text: str) -> tuple[str, str]:
+    name, _, value = text.partition("=")
+    return name.strip(), value if value else "1"
+
+
+def _scene_options(p: argparse.ArgumentParser):
+    p.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
+                   metavar="KEY=VALUE", help="override any scene value, e.g. materials.0.shininess=64")
+    p.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]",
+                   help="a #define for custom shaders")
+    p.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR",
+                   help="an include directory for custom shaders")
+    p.add_argument("--backend", choices=("vulkan", "reference"), default="vulkan")
+    p.add_argument("--validation", action="store_true",
+                   help="run with the Vulkan validation layer; any message is an error")
+
+
+def _load(args):
+    from .scene import load_scene
+
+    overrides = dict(args.overrides)
+    for name in ("width", "height", "samples"):
+        if getattr(args, name, None) is not None:
+            overrides[f"output.{name}"] = getattr(args, name)
+    return load_scene(args.scene, overrides, dict(args.defines), args.include_dirs)
+
+
+def _checked_render(session, scene):
+    from .errors import RenderError
+
+    image, details = session.render(scene)
+    if details["validation_messages"]:
+        first = details["validation_messages"][0]
+        raise RenderError(f"{len(details['validation_messages'])} validation message(s); first: {first}")
+    return image, details
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="renderer", description="Offscreen Vulkan/GLSL renderer on lavapipe, "
                                      "with a numpy reference pipeline.")
@@ -47,13 +84,22 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--width", type=_positive_int, help="override output.width")
     render.add_argument("--height", type=_positive_int, help="override output.height")
     render.add_argument("--samples", type=_positive_int, help="override output.samples (1 or 4)")
-    render.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
-                        metavar="KEY=VALUE", help="override any scene value, e.g. materials.0.shininess=64")
-    render.add_argument("--backend", choices=("vulkan", "reference"), default="vulkan")
+    _scene_options(render)
     render.add_argument("--explain", action="store_true", help="print the variant key and what was left out")
-    render.add_argument("--validation", action="store_true",
-                        help="run with the Vulkan validation layer; any message is an error")
+    render.add_argument("--frames", type=_positive_int, default=1,
+                        help="render a sequence of N frames; -o needs a %%d pattern (out/frame_%%04d.png)")
+    render.add_argument("--orbit", type=float, default=0.0, metavar="DEGREES",
+                        help="turn the camera about its up axis by DEGREES over the sequence")
+    render.add_argument("--fps", type=float, default=30.0, help="frames per second: time = frame / fps")
     render.set_defaults(func=cmd_render)
+
+    watch = sub.add_parser("watch", help="re-render whenever the scene, a mesh or a shader it uses changes")
+    watch.add_argument("scene", help="scene file (TOML)")
+    watch.add_argument("-o", "--output", metavar="OUT.png", required=True)
+    watch.add_argument("--count", type=_positive_int, default=None,
+                       help="stop after N renders (successful or not), for scripts")
+    _scene_options(watch)
+    watch.set_defaults(func=cmd_watch)
 
     info = sub.add_parser("info", help="device, driver, Mesa and LLVM versions, limits, CPU flags")
     info.add_argument("--json", action="store_true", help="print as JSON")
@@ -66,31 +112,37 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_render(args) -> int:
-    from .errors import InputError, RenderError
+    from .errors import InputError
     from .output import check_output_path, write_npy, write_png
 
     if not args.output and not args.npy and not args.explain:
         raise InputError("nothing to write: give -o OUT.png and/or --npy OUT.npy", file="command line")
-    png = check_output_path(args.output, "-o") if args.output else None
-    npy = check_output_path(args.npy, "--npy") if args.npy else None
-    overrides = dict(args.overrides)
-    for name in ("width", "height", "samples"):
-        if getattr(args, name) is not None:
-            overrides[f"output.{name}"] = getattr(args, name)
+    sequence = args.frames > 1
+    paths = {}
+    for option, value in (("-o", args.output), ("--npy", args.npy)):
+        if value:
+            if sequence:
+                value = _frame_pattern(value, option)
+            paths[option] = value
+            check_output_path(value % 0 if sequence else value, option)
 
-    from .api import render_scene
-    from .scene import load_scene
+    from .api import RenderSession
 
     t0 = time.perf_counter()
-    scene = load_scene(args.scene, overrides)
-    image, details = render_scene(scene, args.backend, validation=args.validation)
-    if details["validation_messages"]:
-        first = details["validation_messages"][0]
-        raise RenderError(f"{len(details['validation_messages'])} validation message(s); first: {first}")
-    if png is not None:
-        write_png(png, image)
-    if npy is not None:
-        write_npy(npy, image)
+    scene = _load(args)
+    with RenderSession(args.backend, args.validation) as session:
+        frames = range(args.frames)
+        if sequence:
+            from tqdm import tqdm
+
+            frames = tqdm(frames, desc="rendering", unit="frame", file=sys.stderr, disable=None)
+        for frame in frames:
+            current = scene.at_frame(frame, args.frames, args.orbit, args.fps) if sequence else scene
+            image, details = _checked_render(session, current)
+            if "-o" in paths:
+                write_png(paths["-o"] % frame if sequence else paths["-o"], image)
+            if "--npy" in paths:
+                write_npy(paths["--npy"] % frame if sequence else paths["--npy"], image)
     if args.explain:
         from .scene.variant import explain
 
@@ -101,6 +153,61 @@ def cmd_render(args) -> int:
             print(f"built: {stats['pipelines_built']} pipeline(s), {stats['spirv_compiled']} SPIR-V module(s) "
                   f"compiled (others from cache); render {(time.perf_counter() - t0) * 1e3:.0f} ms")
     return 0
+
+
+def _frame_pattern(path: str, option: str) -> str:
+    from .errors import InputError
+
+    try:
+        if path % 1 == path % 2:
+            raise TypeError
+    except (TypeError, ValueError):
+        raise InputError(f"{option} {path}: a sequence needs a frame-number pattern such as frame_%04d.png",
+                         file="command line") from None
+    return path
+
+
+def cmd_watch(args) -> int:
+    from pathlib import Path
+
+    import watchfiles
+
+    from .api import RenderSession, scene_files
+    from .errors import RendererError
+    from .output import check_output_path, write_png
+
+    out = check_output_path(args.output, "-o")
+    files = {Path(args.scene).resolve()}
+    renders = 0
+    with RenderSession(args.backend, args.validation) as session:
+        while True:
+            try:
+                scene = _load(args)
+                files = scene_files(scene)
+                image, details = _checked_render(session, scene)
+                files |= details["shader_files"]
+                write_png(out, image)
+                pipelines = "; ".join(_variant_summary(p) for p in details["key"].pipelines)
+                print(f"rendered {out} in {details['ms']:.0f} ms  [{pipelines}]", flush=True)
+            except RendererError as exc:
+                # Keep watching: the fix to the scene or shader will trigger the next render.
+                print(f"error: {exc}", file=sys.stderr, flush=True)
+            renders += 1
+            if args.count is not None and renders >= args.count:
+                return 0
+            watched = {str(f) for f in files}
+            directories = sorted({str(Path(f).parent) for f in files if Path(f).parent.is_dir()})
+            for _ in watchfiles.watch(*directories, watch_filter=lambda _c, path, watched=watched: path in watched,
+                                      debounce=100, step=20, raise_interrupt=False):
+                break
+            else:
+                return 0
+
+
+def _variant_summary(p) -> str:
+    prog = p.program
+    custom = "".join(f" {os.path.basename(path)}" for path in (prog.vertex_shader, prog.fragment_shader) if path)
+    return f"{prog.shading}{custom} {p.topology} lights={p.light_count} specular={p.specular}"
 
 
 def cmd_info(args) -> int:

@@ -50,6 +50,7 @@ class Block:
 
 FRAME_BLOCK = Block("FrameUniforms", "frame", 0, (
     ("camera_position", "vec4", 0),  # xyz: the eye in world space
+    ("frame_info", "vec4", 0),  # x: frame number, y: time in seconds (frame / fps), zw: framebuffer size
     ("light_vector", "vec4", MAX_LIGHTS),  # w = 1: point light position; w = 0: unit vector towards the light
     ("light_radiance", "vec4", MAX_LIGHTS),  # rgb: color * intensity; w = 1: inverse-square falloff
 ))
@@ -81,6 +82,7 @@ def pack_frame(scene: Scene) -> np.ndarray:
     block = np.zeros(1, FRAME_BLOCK.dtype())
     block["camera_position"][0, :3] = scene.camera.position()
     block["camera_position"][0, 3] = 1.0
+    block["frame_info"][0] = (scene.frame, scene.time, scene.output.width, scene.output.height)
     for i, light in enumerate(scene.lights):
         if light.type == "point":
             block["light_vector"][0, i] = (*light.position, 1.0)

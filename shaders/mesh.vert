@@ -17,7 +17,12 @@ layout(location = 1) in vec3 normal;
 layout(location = 2) in vec4 color;
 #endif
 
-#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
+#if defined(SHADING_CUSTOM)
+// For a custom fragment shader: every varying of interface_frag.glsl.
+layout(location = 0) out vec3 world_position;
+layout(location = 1) out vec3 world_normal;
+layout(location = 2) out vec4 vertex_color;
+#elif defined(SHADING_PHONG) || defined(SHADING_BLINN)
 layout(location = 0) out vec3 world_position;
 layout(location = 1) out vec3 world_normal;
 #elif defined(SHADING_GOURAUD) || (defined(SHADING_UNLIT) && defined(HAS_COLORS))
@@ -31,7 +36,19 @@ void main() {
     vec4 object_position = vec4(position, 1.0);
     gl_Position = object.clip_from_object * object_position;
     gl_PointSize = 1.0;
-#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
+#if defined(SHADING_CUSTOM)
+    world_position = (object.world_from_object * object_position).xyz;
+#ifdef HAS_NORMALS
+    world_normal = mat3(object.normal_from_object) * normal;
+#else
+    world_normal = vec3(0.0);
+#endif
+#ifdef HAS_COLORS
+    vertex_color = color;
+#else
+    vertex_color = vec4(object.diffuse.rgb, 1.0);
+#endif
+#elif defined(SHADING_PHONG) || defined(SHADING_BLINN)
     world_position = (object.world_from_object * object_position).xyz;
     world_normal = mat3(object.normal_from_object) * normal;
 #elif defined(SHADING_GOURAUD) || defined(SHADING_FLAT)

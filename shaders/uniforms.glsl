@@ -2,6 +2,7 @@
 // Matrices are column-major (GLSL's default); the host uploads numpy matrices transposed.
 layout(std140, set = 0, binding = 0) uniform FrameUniforms {
     vec4 camera_position;
+    vec4 frame_info;
     vec4 light_vector[16];
     vec4 light_radiance[16];
 } frame;

@@ -282,14 +282,18 @@ def test_variant_key_leaves_out_what_the_scene_does_not_use(vulkan):
         frame.destroy()
 
 
-def test_pipelines_are_cached_by_key(vulkan):
+def test_pipelines_are_cached_by_key():
+    from renderer.vulkan import VulkanRenderer
+
     scene = parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)], (0.5, 0.5, 0.5))))
-    vulkan.render(scene)
-    again = vulkan.render(scene)
-    assert again.stats["pipelines_built"] == 0 and again.stats["spirv_compiled"] == 0
-    other = vulkan.render(parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)],
-                                                 topology="triangle_fan"))))
-    assert other.stats["pipelines_built"] == 1
+    with VulkanRenderer(validation=True) as fresh:
+        assert fresh.render(scene).stats["pipelines_built"] == 1
+        again = fresh.render(scene)
+        assert again.stats["pipelines_built"] == 0 and again.stats["spirv_compiled"] == 0
+        other = fresh.render(parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)],
+                                                    topology="triangle_fan"))))
+        assert other.stats["pipelines_built"] == 1 and other.stats["spirv_compiled"] == 0  # same program
+        assert fresh.validation_messages == []
 
 
 def test_device_limit_is_checked(vulkan, monkeypatch):

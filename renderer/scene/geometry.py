@@ -50,14 +50,16 @@ def triangle_vertex_indices(topology: str, count: int) -> np.ndarray:
 def prepare(obj: SceneObject) -> DrawGeometry:
     mesh = obj.mesh
     triangles = mesh.topology.startswith("triangle")
-    if obj.shading == "flat":
+    custom = obj.shader is not None  # a custom program gets every attribute the mesh has or can have
+    if obj.shading == "flat" and not custom:
         return _flat(mesh)
-    normals = None
-    if obj.lit:
+    normals = colors = None
+    if obj.lit or custom:
         normals = mesh.normals
         if normals is None and triangles:
             normals = smooth_normals(mesh.positions, _triangles(mesh))
-    colors = mesh.colors if obj.shading == "unlit" else None
+    if obj.shading == "unlit" or custom:
+        colors = mesh.colors
     return DrawGeometry(
         np.ascontiguousarray(mesh.positions, dtype=np.float32),
         None if normals is None else np.ascontiguousarray(normals, dtype=np.float32),

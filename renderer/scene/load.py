@@ -30,6 +30,7 @@ from .model import (
     PROJECTIONS,
     SHADINGS,
     Camera,
+    CustomShader,
     Light,
     Material,
     Origin,
@@ -45,8 +46,12 @@ _BYTES_PER_PIXEL = {"rgba8": 4, "rgba16f": 8, "rgba32f": 16}
 _MISSING = object()
 
 
-def load_scene(path: str | Path, overrides: dict | None = None) -> Scene:
-    """Read and validate the scene at `path`; `overrides` replaces values by dotted key path."""
+def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | None = None,
+               include_dirs: list | None = None) -> Scene:
+    """Read and validate the scene at `path`.
+
+    `overrides` replaces values by dotted key path (--set); `defines` and `include_dirs` add to the
+    [shaders] table's (-D, -I)."""
     path = Path(path)
     shown = str(path)
     try:
@@ -55,11 +60,13 @@ def load_scene(path: str | Path, overrides: dict | None = None) -> Scene:
         raise InputError("scene file not found", file=shown) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read scene file: {exc}", file=shown) from None
-    return parse_scene(text, shown, base_dir=path.parent, overrides=overrides)
+    return parse_scene(text, shown, base_dir=path.parent, overrides=overrides, defines=defines,
+                       include_dirs=include_dirs)
 
 
 def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
-                overrides: dict | None = None) -> Scene:
+                overrides: dict | None = None, defines: dict | None = None,
+                include_dirs: list | None = None) -> Scene:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -71,7 +78,29 @@ def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
     ctx = _Context(file, KeyLines(text), base_dir or Path("."))
     for dotted, value in (overrides or {}).items():
         ctx.overridden.append(_apply_override(data, dotted, value))
-    return _build_scene(ctx, data)
+    scene = _build_scene(ctx, data)
+    if defines or include_dirs:
+        from dataclasses import replace
+
+        merged = dict(scene.defines)
+        for name, value in (defines or {}).items():
+            merged[_check_define(name, value, None)] = str(value)
+        dirs = list(scene.include_dirs)
+        for d in include_dirs or []:
+            if not Path(d).is_dir():
+                raise InputError(f"-I {d}: not a directory", file="command line")
+            dirs.append(Path(d).resolve())
+        scene = replace(scene, defines=tuple(sorted(merged.items())), include_dirs=tuple(dirs))
+    return scene
+
+
+def _check_define(name: str, value, ctx_error) -> str:
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("SHADING_", "HAS_", "GL_")):
+        message = f"'{name}' is not a usable macro name (letters, digits, _; not SHADING_*, HAS_*, GL_*)"
+        if ctx_error is None:
+            raise InputError(f"-D {name}: {message}", file="command line")
+        ctx_error(message)
+    return name
 
 
 class _Context:
@@ -248,15 +277,61 @@ def _build_scene(ctx: _Context, data: dict) -> Scene:
     if len(lights) > MAX_LIGHTS:
         ctx.error(("lights", MAX_LIGHTS), f"{len(lights)} lights; the shaders support at most {MAX_LIGHTS}")
     materials = tuple(_build_material(ctx, t, ("materials", i)) for i, t in enumerate(_array(top, "materials")))
+    shader_defaults, defines, include_dirs = _build_shaders(ctx, _section(top, "shaders"))
     by_name: dict[str, Material] = {}
     for i, m in enumerate(materials):
         if m.name in by_name:
             ctx.error(("materials", i, "name"), f"material '{m.name}' is defined twice")
         by_name[m.name] = m
-    objects = tuple(_build_object(ctx, t, ("objects", i), by_name, camera, i)
+    objects = tuple(_build_object(ctx, t, ("objects", i), by_name, camera, i, shader_defaults)
                     for i, t in enumerate(_array(top, "objects")))
     top.finish()
-    return Scene(ctx.file, output, camera, lights, materials, objects, render)
+    return Scene(ctx.file, output, camera, lights, materials, objects, render, defines, include_dirs)
+
+
+_SHADER_KEYS = ("vertex", "fragment", "twin")
+
+
+def _shader_file(ctx: _Context, t: _Table, key: str) -> Path | None:
+    if not t.has(key):
+        t.taken.add(key)
+        return None
+    value = t.take(key, "str")
+    path = (ctx.base_dir / value).resolve()
+    if key == "twin" and path.suffix != ".py":
+        ctx.error(t.path + (key,), "a numpy twin is a Python file (.py)")
+    if not path.is_file():
+        ctx.error(t.path + (key,), f"file not found: {value}")
+    return path
+
+
+def _build_shaders(ctx: _Context, t: _Table):
+    """The scene-wide [shaders] table: default custom shaders, #defines, include directories."""
+    files = {key: _shader_file(ctx, t, key) for key in _SHADER_KEYS}
+    defines = {}
+    raw = _table_value(t, "defines")
+    for name, value in raw.items():
+        here = t.path + ("defines", name)
+        _check_define(name, value, lambda message, here=here: ctx.error(here, message))
+        if isinstance(value, bool) or not isinstance(value, int | float | str):
+            ctx.error(here, "a define's value is a string or a number")
+        defines[name] = str(value)
+    include_dirs = []
+    for i, d in enumerate(t.take("include", "list", default=[])):
+        here = t.path + ("include", i)
+        if not isinstance(d, str) or not (ctx.base_dir / d).is_dir():
+            ctx.error(here, f"not a directory: {d}")
+        include_dirs.append((ctx.base_dir / d).resolve())
+    t.finish()
+    return files, tuple(sorted(defines.items())), tuple(include_dirs)
+
+
+def _table_value(t: _Table, key: str) -> dict:
+    t.taken.add(key)
+    value = t.data.get(key, {})
+    if not isinstance(value, dict):
+        t.ctx.error(t.path + (key,), f"must be a table, not {_type_name(value)}")
+    return value
 
 
 def _section(top: _Table, key: str, required: bool = False) -> _Table:
@@ -372,8 +447,13 @@ def _build_material(ctx: _Context, raw, path: tuple) -> Material:
 
 
 def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material], camera: Camera,
-                  index: int) -> SceneObject:
+                  index: int, shader_defaults: dict) -> SceneObject:
     t = _Table(ctx, raw, path)
+    own = {key: _shader_file(ctx, t, key) for key in _SHADER_KEYS}
+    files = {key: own[key] or shader_defaults[key] for key in _SHADER_KEYS}
+    shader = CustomShader(**files) if files["vertex"] or files["fragment"] else None
+    if files["twin"] and shader is None:
+        ctx.error(path + ("twin",), "a numpy twin belongs to a custom `vertex` or `fragment` shader")
     name = t.take("name", "str", default=f"object{index}")
     screen = camera.projection == "screen"
     if t.has("mesh") and t.has("vertices"):
@@ -385,13 +465,17 @@ def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material
     else:
         ctx.error(path, "an object needs `mesh` (a built-in or a file) or `vertices`")
 
+    if shader is not None and shader.fragment is not None:
+        t.reject("shading", "a custom fragment shader replaces the shading model; remove `shading`")
     shading = t.take("shading", "str", default="unlit" if screen else "phong", choices=SHADINGS)
-    if screen and shading != "unlit":
+    if shader is not None and shader.vertex is not None and shading == "flat":
+        ctx.error(path + ("shading",), "flat shading needs the built-in vertex shader")
+    if screen and shading != "unlit" and shader is None:
         ctx.error(path + ("shading",), "the screen projection has no lighting space; use shading = \"unlit\"")
     triangles = mesh.topology.startswith("triangle")
     if shading == "flat" and not triangles:
         ctx.error(path + ("shading",), f"flat shading needs triangles, not {mesh.topology}")
-    if shading in LIT_SHADINGS and not triangles and mesh.normals is None:
+    if shading in LIT_SHADINGS and not triangles and mesh.normals is None and shader is None:
         ctx.error(path + ("shading",), f"lit shading of {mesh.topology} needs `normals` "
                   "(or use shading = \"unlit\")")
 
@@ -410,7 +494,7 @@ def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material
             ctx.error(path + ("transform",), "the screen projection applies no transforms")
         world_from_object = _build_transform(ctx, t.take("transform", "list"), path + ("transform",))
     t.finish()
-    return SceneObject(name, mesh, material, shading, world_from_object, ctx.origin(path))
+    return SceneObject(name, mesh, material, shading, world_from_object, ctx.origin(path), shader)
 
 
 def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:

@@ -27,6 +27,7 @@ class Mesh:
     colors: np.ndarray | None = None  # (N, 4) float64
     indices: np.ndarray | None = None  # (M,) uint32
     topology: str = "triangle_list"
+    source: Path | None = None  # the mesh file, if it came from one
 
     @property
     def triangle_count(self) -> int:
@@ -191,4 +192,4 @@ def load_mesh_file(path: Path) -> Mesh:
         normals = np.asarray(cached, dtype=np.float64)
         if not np.all(np.isfinite(normals)):
             normals = None
-    return Mesh(positions, normals, None, indices.astype(np.uint32))
+    return Mesh(positions, normals, None, indices.astype(np.uint32), source=path.resolve())

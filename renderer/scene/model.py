@@ -8,6 +8,7 @@ them unchanged. Host math is float64; each backend converts once.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -105,6 +106,15 @@ DEFAULT_MATERIAL = Material("default", ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.
                             specular=(0.0, 0.0, 0.0), shininess=1.0)
 
 
+@dataclass(frozen=True)
+class CustomShader:
+    """The user's GLSL replacing mesh.vert and/or mesh.frag, and its optional numpy twin."""
+
+    vertex: Path | None = None
+    fragment: Path | None = None
+    twin: Path | None = None  # a Python module with vertex() and/or fragment() over arrays
+
+
 @dataclass(frozen=True, eq=False)
 class SceneObject:
     name: str
@@ -113,6 +123,7 @@ class SceneObject:
     shading: str
     world_from_object: np.ndarray  # (4, 4) float64
     origin: Origin
+    shader: CustomShader | None = None
 
     @property
     def lit(self) -> bool:
@@ -135,6 +146,10 @@ class Scene:
     materials: tuple[Material, ...]
     objects: tuple[SceneObject, ...]
     render: RenderSettings
+    defines: tuple[tuple[str, str], ...] = ()  # for custom shaders: [shaders] defines, then -D
+    include_dirs: tuple[Path, ...] = ()  # for custom shaders: [shaders] include, then -I
+    frame: int = 0  # of a sequence; shaders see it, and time = frame / fps, as frame_info
+    time: float = 0.0
 
     def view_from_world(self) -> np.ndarray:
         return self.camera.view_from_world()
@@ -143,8 +158,17 @@ class Scene:
         clip_from_view = self.camera.clip_from_view(self.output.width, self.output.height)
         return clip_from_view @ self.view_from_world()
 
-    def with_output(self, **changes) -> Scene:
-        """The same scene with output settings overridden (CLI --width/--height/--samples)."""
+    def at_frame(self, frame: int, frames: int, orbit_degrees: float = 0.0, fps: float = 30.0) -> Scene:
+        """Frame `frame` of a turntable: the eye turned about `up` through the target by
+        orbit_degrees * frame / frames. Derived from the frame number alone, never the clock."""
         from dataclasses import replace
 
-        return replace(self, output=replace(self.output, **changes))
+        from . import transforms
+
+        camera = self.camera
+        if orbit_degrees and camera.projection != "screen":
+            turn = transforms.rotate(camera.up, orbit_degrees * frame / frames)
+            target = np.asarray(camera.target, dtype=np.float64)
+            offset = transforms.transform_directions(turn, [np.asarray(camera.eye) - target])[0]
+            camera = replace(camera, eye=tuple(float(c) for c in target + offset))
+        return replace(self, camera=camera, frame=frame, time=frame / fps)

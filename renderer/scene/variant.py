@@ -20,9 +20,13 @@ from .model import Scene, SceneObject
 class ProgramKey:
     """What changes the GLSL interface, hence the SPIR-V."""
 
-    shading: str
+    shading: str  # a built-in model, or "custom" when the user's fragment shader replaces mesh.frag
     vertex_normals: bool
     vertex_colors: bool
+    vertex_shader: str | None = None  # the user's GLSL files, absolute paths
+    fragment_shader: str | None = None
+    user_defines: tuple[tuple[str, str], ...] = ()
+    include_dirs: tuple[str, ...] = ()
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
@@ -30,7 +34,26 @@ class ProgramKey:
             d["HAS_NORMALS"] = "1"
         if self.vertex_colors:
             d["HAS_COLORS"] = "1"
+        if self.vertex_shader is not None:
+            # Outputs the fragment stage does not read become plain variables in interface_vert.glsl:
+            # an unconsumed output is a validation warning.
+            d.update({"CONSUMES_" + name.upper(): "1" for name in self.consumed_varyings()})
+        d.update(self.user_defines)
         return d
+
+    def consumed_varyings(self) -> tuple[str, ...]:
+        """The varyings the fragment stage reads."""
+        if self.fragment_shader is not None:
+            return ("world_position", "world_normal", "vertex_color")
+        if self.shading in ("phong", "blinn"):
+            return ("world_position", "world_normal")
+        if self.shading == "gouraud" or (self.shading == "unlit" and self.vertex_colors):
+            return ("vertex_color",)
+        return ()
+
+    @property
+    def custom(self) -> bool:
+        return self.vertex_shader is not None or self.fragment_shader is not None
 
 
 @dataclass(frozen=True, order=True)
@@ -53,9 +76,16 @@ class FrameKey:
 
 
 def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry) -> PipelineKey:
-    lit = obj.lit
+    shader = obj.shader
+    lit = obj.lit or shader is not None  # a custom shader may light: it gets every light
+    program = ProgramKey(
+        "custom" if shader is not None and shader.fragment is not None else obj.shading,
+        geometry.normals is not None, geometry.colors is not None,
+        None if shader is None or shader.vertex is None else str(shader.vertex),
+        None if shader is None or shader.fragment is None else str(shader.fragment),
+        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs))
     return PipelineKey(
-        program=ProgramKey(obj.shading, geometry.normals is not None, geometry.colors is not None),
+        program=program,
         topology=geometry.topology,
         light_count=len(scene.lights) if lit else 0,
         specular=lit and obj.material.has_specular and bool(scene.lights),
@@ -74,9 +104,12 @@ def explain(key: FrameKey) -> list[str]:
              f"cull={key.cull} precision={key.precision}"]
     for p in key.pipelines:
         prog = p.program
+        custom = "".join(f" {stage}={path}" for stage, path in (("vertex", prog.vertex_shader),
+                                                                 ("fragment", prog.fragment_shader)) if path)
+        defines = "".join(f" -D{k}={v}" for k, v in prog.user_defines)
         lines.append(f"pipeline: shading={prog.shading} topology={p.topology} normals={prog.vertex_normals} "
                      f"colors={prog.vertex_colors} lights={p.light_count} specular={p.specular} "
-                     f"indexed={p.indexed}")
+                     f"indexed={p.indexed}{custom}{defines}")
     left_out = []
     if not key.depth_test:
         left_out.append("depth buffer (depth_test = false)")

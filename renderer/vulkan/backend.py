@@ -105,8 +105,11 @@ class Frame:
             with vk_call("building the frame"):
                 pipeline_ms0 = time.perf_counter()
                 built0, compiled0 = renderer.pipelines.built, renderer.compiler.compiled
+                self.pipeline_handles = {}
+                self.shader_dependencies: set = set()  # every GLSL file compiled in, for renderer watch
                 for k in self.key.pipelines:
-                    renderer.pipelines.get(k, self.key)
+                    self.pipeline_handles[k] = renderer.pipelines.get(k, self.key)
+                    self.shader_dependencies |= renderer.compiler.last_dependencies
                 self.pipeline_ms = (time.perf_counter() - pipeline_ms0) * 1e3
                 self.pipelines_built = renderer.pipelines.built - built0
                 self.spirv_compiled = renderer.compiler.compiled - compiled0
@@ -241,7 +244,7 @@ class Frame:
         bound = None
         layout = self.renderer.pipelines.layout
         for draw in self.draws:
-            pipeline = self.renderer.pipelines.get(draw.key, self.key)
+            pipeline = self.pipeline_handles[draw.key]
             if pipeline is not bound:
                 vk.vkCmdBindPipeline(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline)
                 bound = pipeline

@@ -70,14 +70,15 @@ class PipelineCache:
         return self._modules[code]
 
     def get(self, key: PipelineKey, frame: FrameKey):
-        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.cull)
+        # The SPIR-V is part of the key: an edited shader file (renderer watch) makes a new pipeline.
+        spirv = self.compiler.program(key.program)
+        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.cull, spirv["vert"], spirv["frag"])
         if full not in self._pipelines:
-            self._pipelines[full] = self._build(key, frame)
+            self._pipelines[full] = self._build(key, frame, spirv)
             self.built += 1
         return self._pipelines[full]
 
-    def _build(self, key: PipelineKey, frame: FrameKey):
-        spirv = self.compiler.program("mesh", key.program.defines())
+    def _build(self, key: PipelineKey, frame: FrameKey, spirv: dict[str, bytes]):
         vert, frag = self._module(spirv["vert"]), self._module(spirv["frag"])
         spec_values = np.array([key.light_count, 1 if key.specular else 0], dtype=np.int32)
         spec_data = vk.ffi.from_buffer(spec_values)

@@ -1,24 +1,37 @@
-"""Shader compilation: GLSL program variant -> SPIR-V, through glslangValidator, cached on disk.
+"""Shader compilation: a program variant -> SPIR-V per stage, through glslangValidator, cached on disk.
 
-Takes a `ProgramKey` (its #defines) and the GLSL files in shaders/; hands SPIR-V
-bytes to the pipeline builder. The cache key is a hash of every source file the
-program includes, the defines, and the compiler's identity, so an edit to any of
-them recompiles and nothing else does. Both stages compile in parallel processes.
+Takes a `ProgramKey` (built-in shading model or the user's GLSL files, #defines,
+include directories); hands SPIR-V bytes to the pipeline builder. A user's shader
+file is a GLSL body without `#version`: it is compiled through a two-line wrapper
+that includes the project's interface header (shaders/interface_<stage>.glsl) and
+then the user's file, so glslang reports errors against the user's own file and
+line, and against included files by their path. Those errors become one
+`InputError` (exit 2).
+
+Cache: an entry is keyed by the compiler, the main source text, the defines and
+the include path, and it stores the files the compile read (glslang's depfile)
+with their hashes; a hit re-hashes them, so an edit to any include recompiles and
+nothing else does. Both stages compile in parallel processes.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
+import re
 import shutil
 import subprocess
 import tempfile
 from pathlib import Path
 
-from ..errors import RenderError
+from ..errors import InputError, RenderError
+from ..scene.variant import ProgramKey
 
 SHADER_DIR = Path(__file__).resolve().parent.parent.parent / "shaders"
-STAGES = {"vert": "vert", "frag": "frag"}
+STAGES = ("vert", "frag")
+_STAGE_NAMES = {"vert": "vertex", "frag": "fragment"}
+_ERROR = re.compile(r"^ERROR: (.+?):(\d+): (.*)$")
 
 
 def cache_dir() -> Path:
@@ -28,6 +41,13 @@ def cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "renderer"
 
 
+def _digest(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
 class ShaderCompiler:
     """Compiles and caches; `compiled` and `cache_hits` count what actually happened."""
 
@@ -35,8 +55,9 @@ class ShaderCompiler:
         self.shader_dir = Path(shader_dir)
         self.compiled = 0
         self.cache_hits = 0
-        self._memory: dict[str, bytes] = {}
+        self._memory: dict[str, tuple[bytes, list]] = {}
         self._glslang = shutil.which("glslangValidator")
+        self.last_dependencies: set[Path] = set()
 
     def _compiler_id(self) -> str:
         if self._glslang is None:
@@ -44,70 +65,141 @@ class ShaderCompiler:
         st = os.stat(self._glslang)
         return f"{self._glslang}:{st.st_size}:{int(st.st_mtime)}"
 
-    def _sources_digest(self) -> bytes:
-        # Every .glsl/.vert/.frag of the shader dir: includes are few and small, and hashing them
-        # all is simpler and safer than parsing #include chains.
-        h = hashlib.sha256()
-        for path in sorted(self.shader_dir.glob("*")):
-            if path.suffix in (".glsl", ".vert", ".frag"):
-                h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-        return h.digest()
+    # ------------------------------------------------------------ sources
 
-    def program(self, name: str, defines: dict[str, str]) -> dict[str, bytes]:
-        """SPIR-V for `name`.vert and `name`.frag with `defines`."""
-        base = hashlib.sha256()
-        base.update(self._compiler_id().encode())
-        base.update(self._sources_digest())
-        base.update(repr(sorted(defines.items())).encode())
+    def _stage_plan(self, program: ProgramKey, stage: str) -> tuple[Path | None, str, list[str], dict]:
+        """(user file or None, main source text, include dirs, defines) of one stage."""
+        user = program.vertex_shader if stage == "vert" else program.fragment_shader
+        defines = dict(program.defines())
+        includes = [str(d) for d in program.include_dirs] + [str(self.shader_dir)]
+        if user is None:
+            return None, (self.shader_dir / f"mesh.{stage}").read_text(), includes, defines
+        user = Path(user)
+        wrapper = ("#version 450\n#extension GL_GOOGLE_include_directive : require\n"
+                   f'#include "interface_{stage}.glsl"\n#include "{user.name}"\n')
+        return user, wrapper, [str(user.parent)] + includes, defines
+
+    def program(self, program: ProgramKey) -> dict[str, bytes]:
+        """SPIR-V of both stages of `program`."""
         out: dict[str, bytes] = {}
         pending = {}
-        directory = cache_dir() / "spirv"
+        self.last_dependencies = set()
         for stage in STAGES:
-            key = hashlib.sha256(base.digest() + f"{name}.{stage}".encode()).hexdigest()
-            if key in self._memory:
-                out[stage] = self._memory[key]
+            user, text, includes, defines = self._stage_plan(program, stage)
+            key = hashlib.sha256(json.dumps([self._compiler_id(), stage, text, str(user), includes,
+                                             sorted(defines.items())]).encode()).hexdigest()
+            hit = self._lookup(key)
+            if hit is not None:
+                out[stage], deps = hit
+                self.last_dependencies.update(Path(p) for p, _ in deps)
                 self.cache_hits += 1
-                continue
-            cached = directory / f"{key}.spv"
-            if cached.is_file():
-                out[stage] = self._memory[key] = cached.read_bytes()
-                self.cache_hits += 1
-                continue
-            pending[stage] = (key, cached)
+            else:
+                pending[stage] = (key, user, text, includes, defines)
         if pending:
-            results = self._compile({stage: self.shader_dir / f"{name}.{stage}" for stage in pending}, defines)
-            directory.mkdir(parents=True, exist_ok=True)
-            for stage, spv in results.items():
-                key, cached = pending[stage]
-                _write_atomic(cached, spv)
-                out[stage] = self._memory[key] = spv
+            for stage, (spv, deps) in self._compile(pending).items():
+                key = pending[stage][0]
+                self._store(key, spv, deps)
+                self.last_dependencies.update(Path(p) for p, _ in deps)
+                out[stage] = spv
                 self.compiled += 1
         return out
 
-    def _compile(self, sources: dict[str, Path], defines: dict[str, str]) -> dict[str, bytes]:
-        self._compiler_id()
+    def _lookup(self, key: str):
+        entry = self._memory.get(key)
+        if entry is None:
+            spv_path = cache_dir() / "spirv" / f"{key}.spv"
+            deps_path = spv_path.with_suffix(".deps")
+            try:
+                entry = (spv_path.read_bytes(), json.loads(deps_path.read_text()))
+            except (OSError, ValueError):
+                return None
+        spv, deps = entry
+        if any(_digest(Path(path)) != digest for path, digest in deps):
+            return None
+        self._memory[key] = entry
+        return entry
+
+    def _store(self, key: str, spv: bytes, deps: list):
+        self._memory[key] = (spv, deps)
+        directory = cache_dir() / "spirv"
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            _write_atomic(directory / f"{key}.deps", json.dumps(deps).encode())
+            _write_atomic(directory / f"{key}.spv", spv)
+        except OSError:
+            pass  # an unwritable cache costs speed, never correctness
+
+    # ------------------------------------------------------------ compiling
+
+    def _compile(self, pending: dict) -> dict[str, tuple[bytes, list]]:
         with tempfile.TemporaryDirectory(prefix="renderer-spv-") as tmp:
             procs = {}
-            for stage, source in sources.items():
-                target = Path(tmp) / f"{stage}.spv"
-                cmd = [self._glslang, "-V", "--target-env", "vulkan1.3", "-S", STAGES[stage],
-                       "-I" + str(self.shader_dir), "-o", str(target)]
+            for stage, (_key, user, text, includes, defines) in pending.items():
+                if user is None:
+                    source = self.shader_dir / f"mesh.{stage}"
+                else:
+                    source = Path(tmp) / f"main.{stage}"
+                    source.write_text(text)
+                target, depfile = Path(tmp) / f"{stage}.spv", Path(tmp) / f"{stage}.d"
+                cmd = [self._glslang, "-V", "--target-env", "vulkan1.3", "-S", stage, "-o", str(target),
+                       "--depfile", str(depfile)]
+                cmd += ["-I" + d for d in includes]
                 cmd += [f"-D{k}={v}" for k, v in sorted(defines.items())]
                 cmd.append(str(source))
                 procs[stage] = (subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                                 text=True), target, source)
+                                                 text=True, cwd=tmp), target, depfile, user, defines)
             results = {}
-            for stage, (proc, target, source) in procs.items():
+            failure = None
+            for stage, (proc, target, depfile, user, defines) in procs.items():
                 log, _ = proc.communicate()
                 if proc.returncode != 0:
-                    raise RenderError(f"{source}: shader does not compile:\n{_errors_only(log)}")
-                results[stage] = target.read_bytes()
+                    failure = failure or (stage, log, user, defines)
+                    continue
+                deps = [p for p in _parse_depfile(depfile.read_text()) if Path(p).name != f"main.{stage}"]
+                if user is not None:
+                    deps.append(str(user))
+                deps = sorted({str(Path(p).resolve()) for p in deps})
+                results[stage] = (target.read_bytes(), [(p, _digest(Path(p))) for p in deps])
+            if failure:
+                raise _compile_error(*failure, self.shader_dir)
             return results
 
 
-def _errors_only(log: str) -> str:
-    lines = [line for line in log.splitlines() if line.startswith(("ERROR", "WARNING"))]
-    return "\n".join(lines or log.splitlines())
+def _parse_depfile(text: str) -> list[str]:
+    _, _, deps = text.partition(":")
+    return deps.replace("\\\n", " ").split()
+
+
+def _compile_error(stage: str, log: str, user: Path | None, defines: dict, shader_dir: Path) -> Exception:
+    errors = [m for m in (_ERROR.match(line) for line in log.splitlines()) if m]
+    errors = [m for m in errors if "compilation terminated" not in m.group(3)]
+    if not errors:
+        return RenderError(f"{stage} shader does not compile:\n{log.strip()}")
+    first = errors[0]
+    file, line, message = first.group(1), int(first.group(2)), first.group(3).strip()
+    path = Path(file)
+    if path.name == f"main.{stage}" and user is not None:
+        # The wrapper itself: only the include of the user's file can fail there.
+        file, line = str(user), None
+    elif not path.is_absolute():
+        file = str(Path(file))
+    try:
+        file = os.path.relpath(file)
+    except ValueError:
+        pass
+    try:
+        text = Path(first.group(1)).read_text().splitlines()[line - 1] if line else ""
+    except (OSError, IndexError):
+        text = ""
+    used = [k for k in defines if re.search(rf"\b{re.escape(k)}\b", text)]
+    note = "".join(f" (in the expansion of -D {k}={defines[k]})" for k in used if not k.startswith(
+        ("SHADING_", "HAS_")))
+    more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
+    in_project = Path(first.group(1)).resolve().is_relative_to(shader_dir.resolve()) and user is None
+    message = f"{message.rstrip()}{note}{more}"
+    if in_project:
+        return RenderError(f"{file}:{line}: the project's own shader does not compile: {message}")
+    return InputError(f"{_STAGE_NAMES[stage]} shader does not compile: {message}", file=file, line=line)
 
 
 def _write_atomic(path: Path, data: bytes):

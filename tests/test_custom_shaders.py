@@ -1,0 +1,237 @@
+"""Custom GLSL: expected pixels, compile errors mapped to the user's file and line, watch, sequences."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderer.errors import InputError
+from renderer.scene import load_scene, parse_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+
+PLANE = """
+[output]
+width = 16
+height = 16
+[camera]
+projection = "orthographic"
+eye = [0, 5, 0]
+target = [0, 0, 0]
+up = [0, 0, -1]
+left = -1.0
+right = 1.0
+bottom = -1.0
+top = 1.0
+near = 1
+far = 10
+[[materials]]
+name = "m"
+diffuse = [0.2, 0.4, 0.6]
+[[objects]]
+mesh = "plane"
+material = "m"
+{object}
+"""
+
+
+def scene_in(tmp_path, shaders: dict, object_keys: str, text: str = PLANE, **kwargs):
+    for name, source in shaders.items():
+        (tmp_path / name).write_text(source)
+    path = tmp_path / "scene.toml"
+    path.write_text(text.replace("{object}", object_keys))
+    return load_scene(path, **kwargs)
+
+
+def test_custom_fragment_sees_the_documented_varyings(tmp_path, render):
+    scene = scene_in(tmp_path, {"n.frag": "void main() { out_color = vec4(normalize(world_normal) * 0.5 + 0.5, "
+                                           "vertex_color.g); }"}, 'fragment = "n.frag"')
+    img = render(scene)
+    # The plane's normal is +y: (0.5, 1, 0.5); vertex_color is the material diffuse: g = 0.4 -> 102.
+    assert (img[2:14, 2:14] == [128, 255, 128, 102]).all()
+
+
+def test_defines_from_the_scene_and_the_command_line(tmp_path, render):
+    shader = {"c.frag": "void main() { out_color = vec4(RED, GREEN, 0.0, 1.0); }"}
+    text = PLANE.replace("[[materials]]", "[shaders]\ndefines = { RED = 1.0, GREEN = \"0.0\" }\n[[materials]]")
+    img = render(scene_in(tmp_path, shader, 'fragment = "c.frag"', text=text))
+    assert tuple(img[8, 8]) == (255, 0, 0, 255)
+    img = render(scene_in(tmp_path, shader, 'fragment = "c.frag"', text=text, defines={"GREEN": "0.6"}))
+    assert tuple(img[8, 8]) == (255, 153, 0, 255)  # -D overrides the scene's define
+
+
+def test_include_path_and_the_lighting_library(tmp_path, render):
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "tint.glsl").write_text("vec3 tint(vec3 c) { return c * 0.5; }\n")
+    shader = {"l.frag": '#include "lighting.glsl"\n#include "tint.glsl"\n'
+                        "void main() { out_color = vec4(tint(phong(world_position, normalize(world_normal))), 1.0); }"}
+    text = PLANE.replace("[[materials]]", "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n[[materials]]")
+    img = render(scene_in(tmp_path, shader, 'fragment = "l.frag"', text=text, include_dirs=[tmp_path / "lib"]))
+    # phong = ambient 0 + diffuse * 1 -> (0.2, 0.4, 0.6), halved.
+    assert np.abs(img[8, 8, :3].astype(int) - [26, 51, 77]).max() <= 1
+
+
+def test_frame_uniform_comes_from_the_frame_number(tmp_path, render):
+    scene = scene_in(tmp_path, {"f.frag": "void main() { out_color = vec4(frame.frame_info.x / 255.0, "
+                                          "frame.frame_info.y, frame.frame_info.z / 255.0, 1.0); }"},
+                     'fragment = "f.frag"')
+    img = render(scene.at_frame(7, 30, fps=10))
+    assert tuple(img[8, 8]) == (7, round(0.7 * 255), 16, 255)
+
+
+def test_custom_vertex_shader_with_builtin_shading(tmp_path, render):
+    vert = ("void main() { vec4 p = vec4(position * SCALE, 1.0); gl_Position = object.clip_from_object * p;\n"
+            "world_position = (object.world_from_object * p).xyz; world_normal = vec3(0, 1, 0);\n"
+            "vertex_color = vec4(1.0); }\n")
+    text = PLANE.replace("[[materials]]", "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n[[materials]]")
+    for shading in ("unlit", "phong", "gouraud", "blinn"):
+        scene = scene_in(tmp_path, {"v.vert": vert}, f'vertex = "v.vert"\nshading = "{shading}"', text=text,
+                         defines={"SCALE": "0.5"})
+        img = render(scene)
+        # Scaled by half, the plane covers the middle 8x8 pixels; lit straight on or unlit it shows
+        # the material diffuse (0.2, 0.4, 0.6) there. Gouraud lights in the vertex stage, which is now
+        # the user's: its vertex_color (white) is what the fragment stage interpolates.
+        drawn = img[..., :3].sum(-1) > 0
+        assert drawn.sum() == 64 and drawn[4:12, 4:12].all(), shading
+        expected = [255, 255, 255] if shading == "gouraud" else [51, 102, 153]
+        assert np.abs(img[8, 8, :3].astype(int) - expected).max() <= 1, shading
+
+
+def compile_error(tmp_path, vulkan, shaders, keys, **kwargs) -> InputError:
+    scene = scene_in(tmp_path, shaders, keys, **kwargs)
+    with pytest.raises(InputError) as info:
+        vulkan.render(scene)
+    return info.value
+
+
+def test_error_in_the_users_file_names_its_line(tmp_path, vulkan):
+    err = compile_error(tmp_path, vulkan, {"e.frag": "void main() {\n    out_color = vec4(1.0);\n    oops;\n}\n"},
+                        'fragment = "e.frag"')
+    assert Path(err.file).name == "e.frag" and err.line == 3 and "oops" in err.message
+    assert str(err).startswith(f"{err.file}:3: fragment shader does not compile")
+
+
+def test_error_in_an_include_names_the_include(tmp_path, vulkan):
+    shaders = {"i.frag": '#include "helper.glsl"\nvoid main() { out_color = vec4(helper(), 1.0); }\n',
+               "helper.glsl": "vec3 helper() {\n    return vec3(1.0)\n}\n"}
+    err = compile_error(tmp_path, vulkan, shaders, 'fragment = "i.frag"')
+    assert Path(err.file).name == "helper.glsl" and err.line == 3
+
+
+def test_error_in_a_define_names_the_use_and_the_define(tmp_path, vulkan):
+    shaders = {"d.frag": "void main() {\n    out_color = vec4(COLOR, 1.0);\n}\n"}
+    err = compile_error(tmp_path, vulkan, shaders, 'fragment = "d.frag"', defines={"COLOR": "vec3(1, 0"})
+    assert Path(err.file).name == "d.frag" and err.line == 2 and "-D COLOR=vec3(1, 0" in err.message
+
+
+def test_cli_compile_error_exit_2_and_no_image(tmp_path):
+    (tmp_path / "e.frag").write_text("void main() { out_color = vec4(nope); }\n")
+    (tmp_path / "scene.toml").write_text(PLANE.format(object='fragment = "e.frag"'))
+    out = tmp_path / "o.png"
+    proc = subprocess.run([sys.executable, "-m", "renderer", "render", tmp_path / "scene.toml", "-o", out],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and not out.exists()
+    line = proc.stderr.strip()
+    assert line.count("\n") == 0 and line.startswith("error: ") and "e.frag:1: fragment shader" in line
+
+
+def test_scene_errors_for_custom_shaders(tmp_path):
+    base = PLANE
+    cases = [('fragment = "missing.frag"', "objects[0].fragment", "not found"),
+             ('fragment = "x.frag"\nshading = "phong"', "objects[0].shading", "replaces the shading"),
+             ('twin = "t.py"', "objects[0].twin", "belongs to a custom"),
+             ('vertex = "x.frag"\nshading = "flat"', "objects[0].shading", "built-in vertex")]
+    (tmp_path / "x.frag").write_text("void main() {}\n")
+    (tmp_path / "t.py").write_text("")
+    for keys, key, words in cases:
+        with pytest.raises(InputError) as info:
+            parse_scene(base.replace("{object}", keys), "s.toml", base_dir=tmp_path)
+        assert info.value.key == key and words in info.value.message, str(info.value)
+    with pytest.raises(InputError) as info:
+        parse_scene(base.replace("{object}", ""), "s.toml", defines={"9BAD": "1"})
+    assert "macro name" in str(info.value)
+
+
+def test_shader_edit_recompiles_through_the_cache(tmp_path, vulkan):
+    shader = tmp_path / "c.frag"
+    scene = scene_in(tmp_path, {"c.frag": "void main() { out_color = vec4(1.0, 0.0, 0.0, 1.0); }"},
+                     'fragment = "c.frag"')
+    assert tuple(vulkan.render(scene).image[8, 8]) == (255, 0, 0, 255)
+    again = vulkan.render(scene)
+    assert again.stats["spirv_compiled"] == 0
+    shader.write_text("void main() { out_color = vec4(0.0, 0.0, 1.0, 1.0); }")
+    edited = vulkan.render(scene)
+    assert tuple(edited.image[8, 8]) == (0, 0, 255, 255) and edited.stats["spirv_compiled"] == 1
+
+
+def test_sequence_is_bit_identical_when_rendered_twice(tmp_path):
+    scene = ROOT / "scenes" / "wobble.toml"
+    outputs = []
+    for run in ("a", "b"):
+        (tmp_path / run).mkdir()
+        proc = subprocess.run([sys.executable, "-m", "renderer", "render", scene, "--frames", "4", "--orbit", "40",
+                               "--width", "64", "--height", "64", "-o", tmp_path / run / "f_%02d.png"],
+                              capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        outputs.append([(tmp_path / run / f"f_{i:02d}.png").read_bytes() for i in range(4)])
+    assert outputs[0] == outputs[1]
+    assert len(set(outputs[0])) == 4  # the orbit and the frame uniform change every frame
+
+
+def test_sequence_needs_a_frame_pattern(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "renderer", "render", ROOT / "scenes" / "wobble.toml",
+                           "--frames", "3", "-o", tmp_path / "f.png"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "pattern" in proc.stderr and not list(tmp_path.iterdir())
+
+
+def _wait_for(proc, stream_lines, predicate, timeout=60):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if any(predicate(line) for line in stream_lines):
+            return True
+        if proc.poll() is not None:
+            return False
+        time.sleep(0.05)
+    return False
+
+
+def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
+    import threading
+
+    shader = tmp_path / "w.frag"
+    shader.write_text("void main() { out_color = vec4(1.0, 0.0, 0.0, 1.0); }\n")
+    scene = tmp_path / "scene.toml"
+    scene.write_text(PLANE.format(object='fragment = "w.frag"'))
+    out = tmp_path / "o.png"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "renderer", "watch", scene, "-o", out, "--count", "4"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    lines: list[str] = []
+    for stream in (proc.stdout, proc.stderr):
+        threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
+    from PIL import Image
+
+    try:
+        assert _wait_for(proc, lines, lambda s: s.startswith("rendered")), lines
+        assert tuple(np.asarray(Image.open(out))[8, 8]) == (255, 0, 0, 255)
+        time.sleep(0.3)
+        shader.write_text("void main() { out_color = vec4(broken); }\n")  # a compile error: keeps watching
+        assert _wait_for(proc, lines, lambda s: s.startswith("error:") and "w.frag:1" in s), lines
+        time.sleep(0.3)
+        shader.write_text("void main() { out_color = vec4(0.0, 1.0, 0.0, 1.0); }\n")
+        assert _wait_for(proc, lines, lambda s: sum(x.startswith("rendered") for x in lines) >= 2), lines
+        assert tuple(np.asarray(Image.open(out))[8, 8]) == (0, 255, 0, 255)
+        time.sleep(0.3)
+        scene.write_text(scene.read_text().replace("diffuse = [0.2, 0.4, 0.6]", "diffuse = [0.2, 0.4, 0.7]"))
+        proc.wait(timeout=60)  # the scene edit is the fourth render
+        assert proc.returncode == 0
+        assert sum(x.startswith("rendered") for x in lines) == 3 and "custom w.frag" in lines[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()

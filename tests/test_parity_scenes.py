@@ -1,0 +1,50 @@
+"""Parity: the numpy reference against lavapipe on every demo scene (tier: parity).
+
+Coverage (which object wins each sample, via an unlit probe render) must be identical; colors may differ
+by at most one 8-bit level, the documented cost of the GPU's fused and reordered float arithmetic and
+its pow/inversesqrt approximations.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from reference.parity import compare_backends
+from renderer.errors import InputError
+from renderer.scene import load_scene, parse_scene
+
+SCENES = sorted((Path(__file__).resolve().parent.parent / "scenes").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
+def test_reference_matches_lavapipe_on_every_scene(vulkan, path):
+    result = compare_backends(load_scene(path), vulkan)
+    assert result["coverage_mismatches"] == 0, result["coverage_mismatch_pixels"][:10]
+    assert result["max_level_difference"] <= 1
+    assert result["fraction_exact"] >= 0.99
+
+
+def test_custom_shader_without_a_twin_is_a_clear_error(tmp_path):
+    import reference
+
+    (tmp_path / "c.frag").write_text("void main() { out_color = vec4(1.0); }\n")
+    scene = parse_scene("""
+[output]
+width = 8
+height = 8
+[camera]
+projection = "perspective"
+eye = [0, 0, 3]
+target = [0, 0, 0]
+fov_y = 45
+near = 0.1
+far = 10
+[[objects]]
+mesh = "cube"
+fragment = "c.frag"
+""", "s.toml", base_dir=tmp_path)
+    with pytest.raises(InputError) as info:
+        reference.render(scene)
+    assert info.value.key == "objects[0].twin" and "no numpy twin" in info.value.message
