@@ -72,7 +72,7 @@ def _checked_render(session, scene):
     return image, details
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv=None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="renderer", description="Offscreen Vulkan/GLSL renderer on lavapipe, "
                                      "with a numpy reference pipeline.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -105,9 +105,18 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--json", action="store_true", help="print as JSON")
     info.set_defaults(func=cmd_info)
 
-    from .imagediff.cli import add_parser as add_diff
-
-    add_diff(sub)
+    # Commands with heavy parsers are built only when asked for (or for --help), so `render` starts fast.
+    wanted = next((a for a in (argv or []) if not a.startswith("-")), None)
+    for name, summary in (("diff", "compare two images (PNG 8/16-bit, .npy) with tolerances"),
+                          ("bench", "benchmarks: against peer renderers (--peers), speed vs accuracy (--ladder)")):
+        if wanted in (None, name):
+            if name == "diff":
+                from .imagediff.cli import add_parser
+            else:
+                from .bench.cli import add_parser
+            add_parser(sub)
+        else:
+            sub.add_parser(name, help=summary)
     return parser
 
 
@@ -232,7 +241,8 @@ def cmd_info(args) -> int:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     from .errors import RendererError
 
