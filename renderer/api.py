@@ -94,9 +94,19 @@ def scene_files(scene: Scene) -> set[Path]:
     return files
 
 
-def environment() -> dict:
-    """Where images come from: device, driver (Mesa, LLVM), binding, CPU. Recorded beside goldens."""
-    from .vulkan.context import VulkanContext
+def environment(device_info: dict | None = None) -> dict:
+    """Where images come from: device, driver (Mesa and LLVM versions), binding, CPU. Recorded beside
+    goldens and in comparison reports. Pass a context's device_info() to avoid opening another device."""
+    import re
 
-    with VulkanContext() as ctx:
-        return ctx.device_info()
+    if device_info is None:
+        from .vulkan.context import VulkanContext
+
+        with VulkanContext() as ctx:
+            device_info = ctx.device_info()
+    env = dict(device_info)
+    mesa = re.search(r"Mesa ([\w.\-]+)", env["driver_info"])
+    llvm = re.search(r"LLVM ([\w.\-]+)", env["driver_info"] + " " + env["device"])
+    env["mesa_version"] = mesa.group(1) if mesa else "unknown"
+    env["llvm_version"] = llvm.group(1) if llvm else "unknown"
+    return env

@@ -101,6 +101,18 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     _scene_options(watch)
     watch.set_defaults(func=cmd_watch)
 
+    compare = sub.add_parser("compare", help="stage-by-stage equivalence of lavapipe and the numpy reference "
+                             "(exit 0 equivalent, 1 not, 2 bad input)")
+    compare.add_argument("scene", help="scene file (TOML)")
+    compare.add_argument("--report", metavar="OUT.json", help="write the per-stage report as JSON")
+    compare.add_argument("--diff", metavar="OUT.png", help="write the render dimmed, differing pixels colored by cause")
+    compare.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
+                         metavar="KEY=VALUE", help="override any scene value")
+    compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]")
+    compare.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR")
+    compare.add_argument("--validation", action="store_true", help="with the Vulkan validation layer")
+    compare.set_defaults(func=cmd_compare)
+
     info = sub.add_parser("info", help="device, driver, Mesa and LLVM versions, limits, CPU flags")
     info.add_argument("--json", action="store_true", help="print as JSON")
     info.set_defaults(func=cmd_info)
@@ -219,17 +231,42 @@ def _variant_summary(p) -> str:
     return f"{prog.shading}{custom} {p.topology} lights={p.light_count} specular={p.specular}"
 
 
+def cmd_compare(args) -> int:
+    import json
+
+    from .atomic import write_text_atomic
+    from .compare import check_comparable, compare_scene
+    from .output import check_output_path, write_png
+
+    report_path = check_output_path(args.report, "--report") if args.report else None
+    diff_path = check_output_path(args.diff, "-o") if args.diff else None
+    scene = _load(args)
+    check_comparable(scene)
+    from .vulkan import VulkanRenderer
+
+    with VulkanRenderer(validation=args.validation) as renderer:
+        result = compare_scene(scene, renderer)
+        messages = list(renderer.validation_messages)
+    if messages:
+        from .errors import RenderError
+
+        raise RenderError(f"{len(messages)} validation message(s); first: {messages[0]}")
+    print(result.table())
+    if report_path is not None:
+        report = result.report()
+        report["scene"] = scene.path
+        write_text_atomic(report_path, json.dumps(report, indent=2) + "\n")
+    if diff_path is not None:
+        write_png(diff_path, result.diff_image())
+    return 0 if result.equivalent else 1
+
+
 def cmd_info(args) -> int:
     import json
-    import re
 
     from .api import environment
 
     env = environment()
-    match = re.search(r"Mesa ([\w.\-]+)", env["driver_info"])
-    llvm = re.search(r"LLVM ([\w.\-]+)", env["driver_info"] + " " + env["device"])
-    env["mesa_version"] = match.group(1) if match else "unknown"
-    env["llvm_version"] = llvm.group(1) if llvm else "unknown"
     if args.json:
         print(json.dumps(env, indent=2))
     else:

@@ -28,6 +28,8 @@ def check_output_path(path: str | Path, option: str) -> Path:
         raise InputError(f"{option} {path}: only .png output is supported (use --npy for raw values)")
     if option == "--npy" and path.suffix.lower() != ".npy":
         raise InputError(f"{option} {path}: the file name must end in .npy")
+    if option == "--report" and path.suffix.lower() != ".json":
+        raise InputError(f"{option} {path}: the file name must end in .json")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(f"{option} {path}: directory {parent} does not exist")

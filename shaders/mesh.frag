@@ -7,6 +7,9 @@
 #extension GL_GOOGLE_include_directive : require
 #include "uniforms.glsl"
 #include "lighting.glsl"
+#ifdef CAPTURE
+#include "capture_frag.glsl"
+#endif
 
 #if defined(SHADING_PHONG) || defined(SHADING_BLINN)
 layout(location = 0) in vec3 world_position;
@@ -26,5 +29,14 @@ void main() {
     out_color = vertex_color;
 #else
     out_color = vec4(object.diffuse.rgb, 1.0);
+#endif
+#ifdef CAPTURE
+#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
+    capture_fragment(vec4(world_position, 0.0), vec4(world_normal, 0.0), vec4(0.0));
+#elif defined(SHADING_GOURAUD) || defined(SHADING_FLAT) || defined(HAS_COLORS)
+    capture_fragment(vec4(0.0), vec4(0.0), vertex_color);
+#else
+    capture_fragment(vec4(0.0), vec4(0.0), vec4(0.0));
+#endif
 #endif
 }

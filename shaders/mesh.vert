@@ -8,6 +8,9 @@
 #extension GL_GOOGLE_include_directive : require
 #include "uniforms.glsl"
 #include "lighting.glsl"
+#ifdef CAPTURE
+#include "capture_vert.glsl"
+#endif
 
 layout(location = 0) in vec3 position;
 #ifdef HAS_NORMALS
@@ -57,5 +60,18 @@ void main() {
     vertex_color = vec4(shade(p, n), 1.0);
 #elif defined(SHADING_UNLIT) && defined(HAS_COLORS)
     vertex_color = color;
+#endif
+#ifdef CAPTURE
+#if defined(SHADING_CUSTOM) || defined(SHADING_PHONG) || defined(SHADING_BLINN)
+    vec4 captured_position = vec4(world_position, 0.0), captured_normal = vec4(world_normal, 0.0);
+#else
+    vec4 captured_position = vec4(0.0), captured_normal = vec4(0.0);
+#endif
+#if defined(SHADING_CUSTOM) || defined(SHADING_GOURAUD) || defined(SHADING_FLAT) || \
+    (defined(SHADING_UNLIT) && defined(HAS_COLORS))
+    capture_vertex(gl_Position, captured_position, captured_normal, vertex_color);
+#else
+    capture_vertex(gl_Position, captured_position, captured_normal, vec4(0.0));
+#endif
 #endif
 }

@@ -27,6 +27,7 @@ class ProgramKey:
     fragment_shader: str | None = None
     user_defines: tuple[tuple[str, str], ...] = ()
     include_dirs: tuple[str, ...] = ()
+    capture: bool = False  # renderer compare: also write every stage's values out (capture_*.glsl)
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
@@ -38,6 +39,8 @@ class ProgramKey:
             # Outputs the fragment stage does not read become plain variables in interface_vert.glsl:
             # an unconsumed output is a validation warning.
             d.update({"CONSUMES_" + name.upper(): "1" for name in self.consumed_varyings()})
+        if self.capture:
+            d["CAPTURE"] = "1"
         d.update(self.user_defines)
         return d
 
@@ -73,9 +76,10 @@ class FrameKey:
     cull: str
     precision: str
     pipelines: tuple[PipelineKey, ...]
+    capture: bool = False
 
 
-def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry) -> PipelineKey:
+def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False) -> PipelineKey:
     shader = obj.shader
     lit = obj.lit or shader is not None  # a custom shader may light: it gets every light
     program = ProgramKey(
@@ -83,7 +87,7 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry) -> Pipe
         geometry.normals is not None, geometry.colors is not None,
         None if shader is None or shader.vertex is None else str(shader.vertex),
         None if shader is None or shader.fragment is None else str(shader.fragment),
-        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs))
+        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture)
     return PipelineKey(
         program=program,
         topology=geometry.topology,
@@ -93,9 +97,9 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry) -> Pipe
     )
 
 
-def frame_key(scene: Scene, pipelines) -> FrameKey:
+def frame_key(scene: Scene, pipelines, capture: bool = False) -> FrameKey:
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
-                    scene.render.precision, tuple(sorted(set(pipelines))))
+                    scene.render.precision, tuple(sorted(set(pipelines))), capture)
 
 
 def explain(key: FrameKey) -> list[str]:

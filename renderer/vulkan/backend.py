@@ -22,7 +22,7 @@ from ..scene.geometry import DrawGeometry, prepare
 from ..scene.model import Scene
 from ..scene.variant import FrameKey, PipelineKey, frame_key, pipeline_key
 from .context import VulkanContext, vk, vk_call
-from .pipelines import PipelineCache, attributes_of
+from .pipelines import CAPTURE_FORMATS, CAPTURE_NAMES, PipelineCache, attributes_of
 from .resources import DEPTH_FORMAT, FORMATS, Resources
 from .spirv import ShaderCompiler
 
@@ -58,8 +58,9 @@ class VulkanRenderer:
     def validation_messages(self) -> list[str]:
         return self.ctx.messages
 
-    def prepare(self, scene: Scene, timestamps: bool = False) -> Frame:
-        return Frame(self, scene, timestamps)
+    def prepare(self, scene: Scene, timestamps: bool = False, capture: bool = False) -> Frame:
+        """A recorded frame; `capture` also writes every stage out (renderer compare; costs a lot more)."""
+        return Frame(self, scene, timestamps, capture)
 
     def render(self, scene: Scene, timestamps: bool = False) -> RenderResult:
         frame = self.prepare(scene, timestamps)
@@ -82,7 +83,7 @@ class VulkanRenderer:
 
 
 class Frame:
-    def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool):
+    def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool, capture: bool = False):
         self.renderer = renderer
         self.ctx = ctx = renderer.ctx
         self.scene = scene
@@ -98,9 +99,13 @@ class Frame:
             if size > limit:
                 raise InputError(f"{size} exceeds the device's maxImageDimension2D ({limit})",
                                  file=scene.path, key=f"output.{name}")
+        if capture and not ctx.can_capture:
+            raise RenderError("this device cannot capture stages (needs geometryShader and "
+                              "vertexPipelineStoresAndAtomics)")
+        self.capture = capture
         geometries = [prepare(obj) for obj in scene.objects]
-        keys = [pipeline_key(scene, obj, g) for obj, g in zip(scene.objects, geometries, strict=True)]
-        self.key = frame_key(scene, keys)
+        keys = [pipeline_key(scene, obj, g, capture) for obj, g in zip(scene.objects, geometries, strict=True)]
+        self.key = frame_key(scene, keys, capture)
         try:
             with vk_call("building the frame"):
                 pipeline_ms0 = time.perf_counter()
@@ -134,12 +139,33 @@ class Frame:
         else:
             self.color = res.image(w, h, fmt, color_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
             self.resolve = None
-        self.depth = None
+        self.depth = self.depth_resolve = None
+        depth_usage = vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT
         if self.scene.render.depth_test:
-            self.depth = res.image(w, h, DEPTH_FORMAT, vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
-                                   samples=out.samples, aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
+            self.depth = res.image(w, h, DEPTH_FORMAT, depth_usage | (
+                vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT if self.capture and out.samples == 1 else 0),
+                samples=out.samples, aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
         self.pixel_bytes = 4 * np.dtype(self.dtype).itemsize
         self.readback = res.buffer(w * h * self.pixel_bytes, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+        # Capture targets (renderer compare): images, their SAMPLE_ZERO resolves at 4x, readback buffers.
+        self.captures = []  # (name, attachment image, image read back, buffer, numpy dtype, channels)
+        if self.capture:
+            transfer = vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT
+            for name, fmt_c in zip(CAPTURE_NAMES, CAPTURE_FORMATS, strict=True):
+                # Varyings travel as float bits in uint attachments: read them back as float32.
+                dtype, channels = (np.uint32, 2) if name == "primitive" else (np.float32, 4)
+                if out.samples > 1:
+                    image = res.image(w, h, fmt_c, color_usage, samples=out.samples)
+                    final = res.image(w, h, fmt_c, color_usage | transfer)
+                else:
+                    image = final = res.image(w, h, fmt_c, color_usage | transfer)
+                buffer = res.buffer(w * h * channels * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+                self.captures.append((name, image, final, buffer, dtype, channels))
+            if self.depth is not None:
+                if out.samples > 1:
+                    self.depth_resolve = res.image(w, h, DEPTH_FORMAT, depth_usage | transfer,
+                                                   aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
+                self.depth_readback = res.buffer(w * h * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
 
     def _create_uniforms(self, geometries, keys):
         ctx, res, scene = self.ctx, self.resources, self.scene
@@ -150,6 +176,10 @@ class Frame:
         stride = -(-object_size // align) * align
         self.object_ubo = res.buffer(stride * max(len(scene.objects), 1), vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
         self.draws: list[_Draw] = []
+        # Capture: 4 vec4 records per vertex of each object, at 64-byte-aligned offsets.
+        self.record_offsets = np.cumsum([0] + [len(g.positions) * 64 for g in geometries]).tolist()
+        if self.capture:
+            self.vertex_records = res.buffer(self.record_offsets[-1], vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)
         for i, (obj, geometry, key) in enumerate(zip(scene.objects, geometries, keys, strict=True)):
             self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * stride)
             arrays = {"position": geometry.positions, "normal": geometry.normals, "color": geometry.colors}
@@ -163,9 +193,14 @@ class Frame:
         device = ctx.device
         sizes = [vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, descriptorCount=1),
                  vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC, descriptorCount=1)]
+        if self.capture:
+            sizes.append(vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC,
+                                                 descriptorCount=1))
         self.descriptor_pool = vk.vkCreateDescriptorPool(
             device, vk.VkDescriptorPoolCreateInfo(maxSets=1, pPoolSizes=sizes), None)
-        set_layouts = [self.renderer.pipelines.set_layout]
+        pipelines = self.renderer.pipelines
+        self.layout = pipelines.capture_layouts()[1] if self.capture else pipelines.layout
+        set_layouts = [pipelines.capture_layouts()[0] if self.capture else pipelines.set_layout]
         self.descriptor_set = vk.vkAllocateDescriptorSets(device, vk.VkDescriptorSetAllocateInfo(
             descriptorPool=self.descriptor_pool, pSetLayouts=set_layouts))[0]
         frame_info = [vk.VkDescriptorBufferInfo(buffer=self.frame_ubo.handle, offset=0,
@@ -178,6 +213,12 @@ class Frame:
                                     descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
                                     pBufferInfo=object_info),
         ]
+        if self.capture:
+            largest = max(np.diff(self.record_offsets).max(initial=0), 64)
+            record_info = [vk.VkDescriptorBufferInfo(buffer=self.vertex_records.handle, offset=0, range=int(largest))]
+            writes.append(vk.VkWriteDescriptorSet(
+                dstSet=self.descriptor_set, dstBinding=2, descriptorCount=1,
+                descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC, pBufferInfo=record_info))
         vk.vkUpdateDescriptorSets(device, len(writes), writes, 0, None)
 
     def _barrier(self, cb, image, old, new, src_stage, dst_stage, src_access, dst_access):
@@ -204,17 +245,20 @@ class Frame:
         color_stage = vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT
         color_write = vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT
         attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
-        for image in (self.color, self.resolve):
+        capture_images = []
+        for _, image, final, *_ in self.captures:
+            capture_images += [image] if final is image else [image, final]
+        for image in [self.color, self.resolve] + capture_images:
             if image is not None:
                 self._barrier(cb, image, vk.VK_IMAGE_LAYOUT_UNDEFINED, attachment_layout,
                               vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, color_stage, 0, color_write)
-        if self.depth is not None:
-            depth_stages = (vk.VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT
-                            | vk.VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT)
-            self._barrier(cb, self.depth, vk.VK_IMAGE_LAYOUT_UNDEFINED,
-                          vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT,
-                          depth_stages, 0, vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT
-                          | vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT)
+        depth_stages = vk.VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT | vk.VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT
+        for image in (self.depth, self.depth_resolve):
+            if image is not None:
+                self._barrier(cb, image, vk.VK_IMAGE_LAYOUT_UNDEFINED,
+                              vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT,
+                              depth_stages | color_stage, 0, vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT
+                              | vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT)
 
         clear = vk.VkClearValue(color=vk.VkClearColorValue(float32=list(out.background)))
         resolve_kwargs = {}
@@ -225,13 +269,27 @@ class Frame:
             imageView=self.color.view, imageLayout=attachment_layout, loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR,
             storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE, clearValue=clear, **resolve_kwargs)
         color_attachments = [color_attachment]
+        for _name, image, final, *_ in self.captures:
+            zero = vk.VkClearValue(color=vk.VkClearColorValue(uint32=[0, 0, 0, 0]))
+            extra = {}
+            if final is not image:
+                extra = {"resolveMode": vk.VK_RESOLVE_MODE_SAMPLE_ZERO_BIT, "resolveImageView": final.view,
+                         "resolveImageLayout": attachment_layout}
+            color_attachments.append(vk.VkRenderingAttachmentInfo(
+                imageView=image.view, imageLayout=attachment_layout, loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR,
+                storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE, clearValue=zero, **extra))
         depth_attachment = None
         if self.depth is not None:
             depth_clear = vk.VkClearValue(depthStencil=vk.VkClearDepthStencilValue(depth=1.0, stencil=0))
+            extra = {}
+            if self.depth_resolve is not None:
+                extra = {"resolveMode": vk.VK_RESOLVE_MODE_SAMPLE_ZERO_BIT,
+                         "resolveImageView": self.depth_resolve.view,
+                         "resolveImageLayout": vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL}
             depth_attachment = vk.VkRenderingAttachmentInfo(
                 imageView=self.depth.view, imageLayout=vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
-                loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR, storeOp=vk.VK_ATTACHMENT_STORE_OP_DONT_CARE,
-                clearValue=depth_clear)
+                loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR, storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE
+                if self.capture else vk.VK_ATTACHMENT_STORE_OP_DONT_CARE, clearValue=depth_clear, **extra)
         area = vk.VkRect2D(offset=vk.VkOffset2D(0, 0), extent=vk.VkExtent2D(out.width, out.height))
         rendering = vk.VkRenderingInfo(renderArea=area, layerCount=1, pColorAttachments=color_attachments,
                                        pDepthAttachment=depth_attachment)
@@ -242,15 +300,20 @@ class Frame:
         scissors = [area]
         vk.vkCmdSetScissor(cb, 0, 1, scissors)
         bound = None
-        layout = self.renderer.pipelines.layout
-        for draw in self.draws:
+        layout = self.layout
+        for index, draw in enumerate(self.draws):
             pipeline = self.pipeline_handles[draw.key]
             if pipeline is not bound:
                 vk.vkCmdBindPipeline(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline)
                 bound = pipeline
             sets = [self.descriptor_set]
-            vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, 1, sets, 1,
-                                       [draw.object_offset])
+            offsets = [draw.object_offset] + ([self.record_offsets[index]] if self.capture else [])
+            vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, 1, sets, len(offsets),
+                                       offsets)
+            if self.capture:
+                object_index = np.array([index], np.uint32)
+                vk.vkCmdPushConstants(cb, layout, vk.VK_SHADER_STAGE_FRAGMENT_BIT, 0, 4,
+                                      vk.ffi.from_buffer(object_index))
             handles = [b.handle for b in draw.buffers]
             vk.vkCmdBindVertexBuffers(cb, 0, len(handles), handles, [0] * len(handles))
             if draw.index_buffer is not None:
@@ -276,13 +339,67 @@ class Frame:
             srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
             buffer=self.readback.handle, offset=0, size=self.readback.size)
         buffer_barriers = [host_barrier]
-        vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT, vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0, None,
-                                1, buffer_barriers, 0, None)
+        if self.capture:
+            self._record_capture_copies(cb, region, buffer_barriers)
+        vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT | vk.VK_PIPELINE_STAGE_VERTEX_SHADER_BIT,
+                                vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0, None, len(buffer_barriers), buffer_barriers,
+                                0, None)
         if self.query_pool is not None:
             vk.vkCmdWriteTimestamp(cb, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, self.query_pool, 1)
         vk.vkEndCommandBuffer(cb)
         self._command_buffers = [cb]
         self._submit_info = vk.VkSubmitInfo(pCommandBuffers=self._command_buffers)
+
+    def _record_capture_copies(self, cb, color_region, buffer_barriers):
+        attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
+        src = vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL
+        for _, _, final, buffer, *_ in self.captures:
+            self._barrier(cb, final, attachment_layout, src, vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
+                          vk.VK_PIPELINE_STAGE_TRANSFER_BIT, vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT,
+                          vk.VK_ACCESS_TRANSFER_READ_BIT)
+            regions = [color_region]
+            vk.vkCmdCopyImageToBuffer(cb, final.handle, src, buffer.handle, 1, regions)
+            buffer_barriers.append(self._host_read_barrier(buffer, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
+        depth = self.depth_resolve or self.depth
+        if depth is not None:
+            # A resolve writes in the color-output stage; the depth tests write in the late-test stage.
+            self._barrier(cb, depth, vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, src,
+                          vk.VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT
+                          | vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
+                          vk.VK_PIPELINE_STAGE_TRANSFER_BIT,
+                          vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT,
+                          vk.VK_ACCESS_TRANSFER_READ_BIT)
+            out = self.scene.output
+            region = vk.VkBufferImageCopy(
+                bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
+                imageSubresource=vk.VkImageSubresourceLayers(aspectMask=vk.VK_IMAGE_ASPECT_DEPTH_BIT, mipLevel=0,
+                                                             baseArrayLayer=0, layerCount=1),
+                imageOffset=vk.VkOffset3D(0, 0, 0), imageExtent=vk.VkExtent3D(out.width, out.height, 1))
+            regions = [region]
+            vk.vkCmdCopyImageToBuffer(cb, depth.handle, src, self.depth_readback.handle, 1, regions)
+            buffer_barriers.append(self._host_read_barrier(self.depth_readback, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
+        buffer_barriers.append(self._host_read_barrier(self.vertex_records, vk.VK_ACCESS_SHADER_WRITE_BIT))
+
+    @staticmethod
+    def _host_read_barrier(buffer, src_access):
+        return vk.VkBufferMemoryBarrier(
+            srcAccessMask=src_access, dstAccessMask=vk.VK_ACCESS_HOST_READ_BIT,
+            srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
+            buffer=buffer.handle, offset=0, size=buffer.size)
+
+    def read_captures(self) -> dict:
+        """After submit(): every stage's values as numpy arrays (see capture_vert.glsl, capture_frag.glsl)."""
+        out = self.scene.output
+        h, w = out.height, out.width
+        stages = {}
+        for name, _, _, buffer, dtype, channels in self.captures:
+            stages[name] = buffer.read(dtype, h * w * channels).reshape(h, w, channels)
+        if self.depth is not None:
+            stages["depth"] = self.depth_readback.read(np.float32, h * w).reshape(h, w)
+        records = self.vertex_records.read(np.float32, self.record_offsets[-1] // 4).reshape(-1, 4, 4)
+        starts = [o // 64 for o in self.record_offsets]
+        stages["vertex"] = [records[a:b] for a, b in zip(starts[:-1], starts[1:], strict=True)]
+        return stages
 
     # ------------------------------------------------------------ running
 

@@ -134,8 +134,13 @@ class VulkanContext:
         queue_info = vk.VkDeviceQueueCreateInfo(queueFamilyIndex=self.queue_family, queueCount=1,
                                                 pQueuePriorities=priorities)
         features13 = vk.VkPhysicalDeviceVulkan13Features(dynamicRendering=vk.VK_TRUE)
+        # For stage capture (renderer compare): vertex-stage stores and gl_PrimitiveID in fragments.
+        available = vk.vkGetPhysicalDeviceFeatures(chosen)
+        self.can_capture = bool(available.geometryShader and available.vertexPipelineStoresAndAtomics)
+        features = vk.VkPhysicalDeviceFeatures(geometryShader=available.geometryShader,
+                                               vertexPipelineStoresAndAtomics=available.vertexPipelineStoresAndAtomics)
         queue_infos = [queue_info]
-        info = vk.VkDeviceCreateInfo(pNext=features13, pQueueCreateInfos=queue_infos)
+        info = vk.VkDeviceCreateInfo(pNext=features13, pQueueCreateInfos=queue_infos, pEnabledFeatures=features)
         self.device = vk.vkCreateDevice(chosen, info, None)
         self.queue = vk.vkGetDeviceQueue(self.device, self.queue_family, 0)
         pool_info = vk.VkCommandPoolCreateInfo(queueFamilyIndex=self.queue_family,

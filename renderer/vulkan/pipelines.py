@@ -23,6 +23,9 @@ TOPOLOGIES = {
     "line_strip": vk.VK_PRIMITIVE_TOPOLOGY_LINE_STRIP,
     "point_list": vk.VK_PRIMITIVE_TOPOLOGY_POINT_LIST,
 }
+# Capture attachments after the color (locations 1..4): primitive ids, then three varyings, raw.
+CAPTURE_NAMES = ("primitive", "world_position", "world_normal", "vertex_color")
+CAPTURE_FORMATS = [vk.VK_FORMAT_R32G32_UINT] + [vk.VK_FORMAT_R32G32B32A32_UINT] * 3  # varyings as float bits
 CULL = {"none": vk.VK_CULL_MODE_NONE, "back": vk.VK_CULL_MODE_BACK_BIT, "front": vk.VK_CULL_MODE_FRONT_BIT}
 # Vertex attributes: (location, binding, format, stride); one tightly packed buffer each.
 ATTRIBUTES = {
@@ -62,6 +65,31 @@ class PipelineCache:
         set_layouts = [self.set_layout]
         self.layout = vk.vkCreatePipelineLayout(
             device, vk.VkPipelineLayoutCreateInfo(pSetLayouts=set_layouts), None)
+        self._capture_layouts = None
+
+    def capture_layouts(self):
+        """(set layout, pipeline layout) of capture pipelines: + the vertex record buffer, + the object index."""
+        if self._capture_layouts is None:
+            device = self.ctx.device
+            stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
+            bindings = [
+                vk.VkDescriptorSetLayoutBinding(binding=0, descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
+                                                descriptorCount=1, stageFlags=stages),
+                vk.VkDescriptorSetLayoutBinding(binding=1,
+                                                descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
+                                                descriptorCount=1, stageFlags=stages),
+                vk.VkDescriptorSetLayoutBinding(binding=2,
+                                                descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC,
+                                                descriptorCount=1, stageFlags=vk.VK_SHADER_STAGE_VERTEX_BIT),
+            ]
+            set_layout = vk.vkCreateDescriptorSetLayout(
+                device, vk.VkDescriptorSetLayoutCreateInfo(pBindings=bindings), None)
+            set_layouts = [set_layout]
+            ranges = [vk.VkPushConstantRange(stageFlags=vk.VK_SHADER_STAGE_FRAGMENT_BIT, offset=0, size=4)]
+            layout = vk.vkCreatePipelineLayout(device, vk.VkPipelineLayoutCreateInfo(
+                pSetLayouts=set_layouts, pPushConstantRanges=ranges), None)
+            self._capture_layouts = (set_layout, layout)
+        return self._capture_layouts
 
     def _module(self, code: bytes):
         if code not in self._modules:
@@ -112,11 +140,11 @@ class PipelineCache:
         blend_attachment = vk.VkPipelineColorBlendAttachmentState(
             blendEnable=vk.VK_FALSE, colorWriteMask=vk.VK_COLOR_COMPONENT_R_BIT | vk.VK_COLOR_COMPONENT_G_BIT
             | vk.VK_COLOR_COMPONENT_B_BIT | vk.VK_COLOR_COMPONENT_A_BIT)
-        blend_attachments = [blend_attachment]
+        color_formats = [FORMATS[frame.color_format][0]] + (CAPTURE_FORMATS if key.program.capture else [])
+        blend_attachments = [blend_attachment] * len(color_formats)
         blend = vk.VkPipelineColorBlendStateCreateInfo(pAttachments=blend_attachments)
         dynamic_states = [vk.VK_DYNAMIC_STATE_VIEWPORT, vk.VK_DYNAMIC_STATE_SCISSOR]
         dynamic = vk.VkPipelineDynamicStateCreateInfo(pDynamicStates=dynamic_states)
-        color_formats = [FORMATS[frame.color_format][0]]
         rendering = vk.VkPipelineRenderingCreateInfo(
             pColorAttachmentFormats=color_formats,
             depthAttachmentFormat=DEPTH_FORMAT if frame.depth_test else vk.VK_FORMAT_UNDEFINED)
@@ -124,7 +152,8 @@ class PipelineCache:
             pNext=rendering, pStages=stages, pVertexInputState=vertex_input, pInputAssemblyState=assembly,
             pViewportState=viewport, pRasterizationState=raster, pMultisampleState=multisample,
             pDepthStencilState=depth if frame.depth_test else None, pColorBlendState=blend,
-            pDynamicState=dynamic, layout=self.layout, renderPass=None, subpass=0)
+            pDynamicState=dynamic, layout=self.capture_layouts()[1] if key.program.capture else self.layout,
+            renderPass=None, subpass=0)
         pipelines = [info]
         return vk.vkCreateGraphicsPipelines(self.ctx.device, None, 1, pipelines, None)[0]
 
@@ -138,3 +167,7 @@ class PipelineCache:
         self._modules.clear()
         vk.vkDestroyPipelineLayout(device, self.layout, None)
         vk.vkDestroyDescriptorSetLayout(device, self.set_layout, None)
+        if self._capture_layouts is not None:
+            vk.vkDestroyPipelineLayout(device, self._capture_layouts[1], None)
+            vk.vkDestroyDescriptorSetLayout(device, self._capture_layouts[0], None)
+            self._capture_layouts = None

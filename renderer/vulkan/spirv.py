@@ -76,7 +76,16 @@ class ShaderCompiler:
             return None, (self.shader_dir / f"mesh.{stage}").read_text(), includes, defines
         user = Path(user)
         wrapper = ("#version 450\n#extension GL_GOOGLE_include_directive : require\n"
-                   f'#include "interface_{stage}.glsl"\n#include "{user.name}"\n')
+                   f'#include "interface_{stage}.glsl"\n')
+        if not program.capture:
+            wrapper += f'#include "{user.name}"\n'
+        else:
+            # The user's main() becomes user_main(), run before the capture writes.
+            wrapper += f'#include "capture_{stage}.glsl"\n#define main user_main\n#include "{user.name}"\n#undef main\n'
+            wrapper += ("void main() {\n    user_main();\n    capture_vertex(gl_Position, vec4(world_position, 0.0), "
+                        "vec4(world_normal, 0.0), vertex_color);\n}\n" if stage == "vert" else
+                        "void main() {\n    user_main();\n    capture_fragment(vec4(world_position, 0.0), "
+                        "vec4(world_normal, 0.0), vertex_color);\n}\n")
         return user, wrapper, [str(user.parent)] + includes, defines
 
     def program(self, program: ProgramKey) -> dict[str, bytes]:

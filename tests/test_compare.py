@@ -1,0 +1,187 @@
+"""renderer compare: stage-by-stage equivalence, every difference explained (tier: parity).
+
+Every demo scene must come out equivalent (no "unknown" cause in any stage); a fault injected into the
+reference must be caught as unknown; thousands of random triangles, piglit-style, must rasterize with
+zero coverage mismatches; clipping cases must be explained.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderer.compare import CAUSES, STAGES, compare_scene
+from renderer.scene import load_scene, parse_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = sorted((ROOT / "scenes").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
+def test_every_demo_scene_is_equivalent(vulkan, path):
+    result = compare_scene(load_scene(path), vulkan)
+    assert result.equivalent, result.table()
+    # Coverage may differ only where a sample sits on an edge within the two sides' vertex difference
+    # (the vertex stage differs by float32 ulps: lavapipe fuses the matrix product its own way).
+    assert set(result.stages["coverage"].causes) <= {"edge tie", "clip-generated vertex"}, result.table()
+    assert result.stages["coverage"].mismatches <= 1e-4 * result.stages["coverage"].elements
+    for name, stage in result.stages.items():
+        explained = sum(stage.causes.values())
+        assert explained == stage.mismatches or name == "color", (name, stage)  # color counts channels
+        assert set(stage.causes) <= set(CAUSES)
+
+
+def test_report_shape(vulkan):
+    report = compare_scene(load_scene(ROOT / "scenes" / "shading_models.toml"), vulkan).report()
+    assert report["equivalent"] is True
+    assert set(report["stages"]) == set(STAGES)
+    for stage in report["stages"].values():
+        assert set(stage) >= {"max_abs", "max_ulp", "mismatches", "elements", "causes"}
+        assert stage["elements"] > 0
+    env = report["environment"]
+    assert env["mesa_version"][0].isdigit() and env["llvm_version"][0].isdigit()
+    assert "llvmpipe" in env["device"] and env["binding_version"] and env["cpu_flags"]
+
+
+def test_a_wrong_reference_shader_is_caught_as_unknown(vulkan, monkeypatch):
+    import reference.shaders as twins
+
+    original = twins.mesh_frag
+
+    def off_by_a_little(*args, **kwargs):
+        return original(*args, **kwargs) * np.float32(0.98)
+
+    monkeypatch.setattr(twins, "mesh_frag", off_by_a_little)
+    result = compare_scene(load_scene(ROOT / "scenes" / "shading_models.toml"), vulkan)
+    assert not result.equivalent
+    assert result.stages["color"].causes.get("unknown", 0) > 1000
+
+
+def test_a_moved_vertex_is_caught_as_unknown(vulkan, monkeypatch):
+    import reference.pipeline as pipeline
+
+    original = pipeline.shaders.mesh_vert
+
+    def nudged(*args, **kwargs):
+        out = original(*args, **kwargs)
+        out["gl_Position"] = out["gl_Position"] * np.float32(1.001)
+        return out
+
+    monkeypatch.setattr(pipeline.shaders, "mesh_vert", nudged)
+    result = compare_scene(load_scene(ROOT / "scenes" / "cubes_perspective.toml"), vulkan)
+    assert not result.equivalent and result.stages["vertex"].causes.get("unknown", 0) > 0
+
+
+def random_triangles(seed: int, count: int, topology: str, samples: int, cull: str, snapped: bool) -> str:
+    """Screen-space triangles of 1 to 256 pixels, on the 1/256 sub-pixel grid or off it."""
+    rng = np.random.default_rng(seed)
+    size = 256
+    objects = []
+    per_object = 30
+    for start in range(0, count, per_object):
+        n = min(per_object, count - start)
+        k = {"triangle_list": 3 * n, "triangle_strip": n + 2, "triangle_fan": n + 2}[topology]
+        scale = np.exp(rng.uniform(np.log(1.0), np.log(256.0)))
+        center = rng.uniform(0, size, 2)
+        xy = center + rng.uniform(-0.5, 0.5, (k, 2)) * scale
+        if topology == "triangle_fan":
+            xy[0] = center
+        if snapped:
+            xy = np.round(xy * 256) / 256
+        z = rng.uniform(0.05, 0.95, (k, 1))
+        vertices = np.concatenate([xy, z], axis=1)
+        colors = rng.uniform(0, 1, (k, 3))
+        objects.append(f"[[objects]]\ntopology = '{topology}'\nvertices = {vertices.tolist()}\n"
+                       f"colors = {colors.tolist()}\n")
+    return (f"[output]\nwidth = {size}\nheight = {size}\nsamples = {samples}\n[camera]\nprojection = 'screen'\n"
+            f"[render]\ncull = '{cull}'\ndepth_test = {'true' if seed % 2 else 'false'}\n" + "".join(objects))
+
+
+@pytest.mark.parametrize("topology", ["triangle_list", "triangle_strip", "triangle_fan"])
+@pytest.mark.parametrize("cull, samples", [("none", 1), ("back", 1), ("front", 4), ("none", 4)])
+def test_random_triangles_have_zero_coverage_mismatches(vulkan, topology, cull, samples):
+    for seed, snapped in ((1, True), (2, False)):
+        scene = parse_scene(random_triangles(seed, 300, topology, samples, cull, snapped), "random.toml")
+        result = compare_scene(scene, vulkan)
+        assert result.stages["coverage"].mismatches == 0, result.table()
+        assert result.equivalent, result.table()
+
+
+PERSPECTIVE = """
+[output]
+width = 96
+height = 64
+[camera]
+projection = "perspective"
+eye = [0, 0.5, 0]
+target = [0, 0.5, -1]
+fov_y = 60
+near = 0.5
+far = 50
+[[lights]]
+type = "directional"
+direction = [0, -1, -0.3]
+[[materials]]
+name = "m"
+diffuse = [0.7, 0.6, 0.5]
+specular = [0.3, 0.3, 0.3]
+"""
+
+
+def test_ground_plane_through_the_near_plane_and_behind_the_eye(vulkan):
+    # A plane under the camera extends behind the eye: its triangles cross w = 0 and the near plane.
+    scene = parse_scene(PERSPECTIVE + "[[objects]]\nmesh = 'plane'\nsize = 40\nsubdivisions = 4\nmaterial = 'm'\n")
+    result = compare_scene(scene, vulkan)
+    assert result.equivalent, result.table()
+    assert result.stages["depth"].elements > 0
+
+
+def test_vertices_exactly_on_the_clip_planes(vulkan):
+    # Orthographic box [-1, 1]: vertices at x = +-1 and y = +-1 land exactly on x = +-w, y = +-w,
+    # which lavapipe's strict outside test does not clip.
+    text = """
+[output]
+width = 64
+height = 64
+[camera]
+projection = "orthographic"
+eye = [0, 0, 5]
+target = [0, 0, 0]
+left = -1.0
+right = 1.0
+bottom = -1.0
+top = 1.0
+near = 1
+far = 9
+[[objects]]
+shading = "unlit"
+vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, -1, 4], [1, 1, -4], [-1, 1, 0]]
+colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1]]
+"""
+    result = compare_scene(parse_scene(text), vulkan)
+    assert result.equivalent, result.table()
+    assert result.stages["coverage"].mismatches == 0
+
+
+def test_cli_compare_exit_codes_report_and_diff(tmp_path):
+    report, diff = tmp_path / "r.json", tmp_path / "d.png"
+    proc = subprocess.run([sys.executable, "-m", "renderer", "compare", ROOT / "scenes" / "cubes_perspective.toml",
+                           "--report", report, "--diff", diff, "--validation"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert "coverage" in proc.stdout and proc.stdout.strip().endswith("equivalent")
+    data = json.loads(report.read_text())
+    assert data["equivalent"] is True and data["figures"]["coverage_mismatches"] == 0
+    from PIL import Image
+
+    assert Image.open(diff).size == (320, 240)
+    proc = subprocess.run([sys.executable, "-m", "renderer", "compare", tmp_path / "missing.toml"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stderr.startswith("error: ")
+    proc = subprocess.run([sys.executable, "-m", "renderer", "compare", ROOT / "scenes" / "teapot.toml",
+                           "--report", tmp_path / "r.txt"], capture_output=True, text=True)
+    assert proc.returncode == 2 and ".json" in proc.stderr
