@@ -71,14 +71,19 @@ class StageResult:
     max_abs: float = 0.0
     max_ulp: int = 0
     causes: dict = field(default_factory=dict)
+    max_ulp_by_cause: dict = field(default_factory=dict)
 
-    def add(self, cause: str, count: int = 1):
+    def add(self, cause: str, count: int = 1, ulps: np.ndarray | None = None):
         if count:
             self.causes[cause] = self.causes.get(cause, 0) + int(count)
+            if ulps is not None and np.size(ulps):
+                worst = int(np.max(ulps))
+                self.max_ulp_by_cause[cause] = max(self.max_ulp_by_cause.get(cause, 0), worst)
 
     def as_dict(self) -> dict:
         return {"elements": int(self.elements), "mismatches": int(self.mismatches), "max_abs": float(self.max_abs),
-                "max_ulp": int(self.max_ulp), "causes": dict(sorted(self.causes.items()))}
+                "max_ulp": int(self.max_ulp), "causes": dict(sorted(self.causes.items())),
+                "max_ulp_by_cause": dict(sorted(self.max_ulp_by_cause.items()))}
 
 
 @dataclass
@@ -125,7 +130,9 @@ def figures(c: Comparison) -> dict:
     return {
         "coverage_mismatches": c.stages["coverage"].mismatches,
         "depth_max_ulp": c.stages["depth"].max_ulp,
+        "depth_max_ulp_unclipped": c.stages["depth"].max_ulp_by_cause.get("interpolation ulp", 0),
         "varyings_max_ulp": c.stages["varyings"].max_ulp,
+        "varyings_max_ulp_unclipped": c.stages["varyings"].max_ulp_by_cause.get("interpolation ulp", 0),
         "color_max_level_difference": float(levels.max(initial=0)),
         "color_fraction_exact": float((levels == 0).mean()),
         "color_mismatches": color.mismatches,
@@ -420,7 +427,8 @@ def _judge_depth(objects, vk_depth, ref_depth, matched, obj_at, prim_at, r: Stag
         return
     diff = np.abs(vk_values.astype(np.float64) - ref_values)
     r.max_abs = float(diff[differ].max())
-    r.max_ulp = int(float_ulps(vk_values, ref_values)[differ].max())  # depth in [0, 1]: plain ulps
+    ulps = float_ulps(vk_values, ref_values)  # depth in [0, 1]: plain ulps
+    r.max_ulp = int(ulps[differ].max())
     for o in np.unique(obj_at[ys, xs][differ]):
         sel = differ & (obj_at[ys, xs] == o)
         info = objects[o]
@@ -432,10 +440,13 @@ def _judge_depth(objects, vk_depth, ref_depth, matched, obj_at, prim_at, r: Stag
         budget = 2 * ROUNDINGS_PLANE * U * _plane_scale(info, prims, z, sx, sy)
         budget += info.vertex_error_px * _depth_gradient(info, prims)
         within = diff[sel] <= budget
+        # A clipped primitive's plane comes from the clipper's new vertices: that is the cause there,
+        # within budget or not; elsewhere the budget decides.
         clipped = info.clipped[prims]
-        r.add("interpolation ulp", int(within.sum()))
-        r.add("clip-generated vertex", int((~within & clipped).sum()))
-        r.add("unknown", int((~within & ~clipped).sum()))
+        u = ulps[sel]
+        r.add("interpolation ulp", int((within & ~clipped).sum()), u[within & ~clipped])
+        r.add("clip-generated vertex", int(clipped.sum()), u[clipped])
+        r.add("unknown", int((~within & ~clipped).sum()), u[~within & ~clipped])
 
 
 def _depth_gradient(info: _ObjectInfo, prims: np.ndarray) -> np.ndarray:
@@ -478,7 +489,8 @@ def _judge_varyings(objects, captured, ref_varyings, matched, obj_at, prim_at, r
             diff = np.abs(vk_values.astype(np.float64) - ref_values)
             r.max_abs = max(r.max_abs, float(diff[differ].max()))
             floor = _floor(np.asarray(info.ref_vertex[name])[..., :c])
-            r.max_ulp = max(r.max_ulp, int(float_ulps(vk_values, ref_values, floor)[differ].max()))
+            ulps = float_ulps(vk_values, ref_values, floor)
+            r.max_ulp = max(r.max_ulp, int(ulps[differ].max()))
             per_vertex = np.asarray(info.ref_vertex[name], np.float64)[info.primitives[p2]][..., :c]  # (N, k, c)
             if name in flat:
                 # Not interpolated: the provoking vertex's value, as lit (or passed) in the vertex stage.
@@ -493,9 +505,11 @@ def _judge_varyings(objects, captured, ref_varyings, matched, obj_at, prim_at, r
             budget = budget + info.twin_tolerance.get("varyings", 0.0)
             within = diff <= budget
             clipped = np.repeat(info.clipped[p2][:, None], c, axis=1)
-            r.add(kind, int((differ & within).sum()))
-            r.add("clip-generated vertex", int((differ & ~within & clipped).sum()))
-            r.add("unknown", int((differ & ~within & ~clipped).sum()))
+            if name in flat:
+                clipped = np.zeros_like(clipped)  # a flat value is the provoking vertex's, clipped or not
+            r.add(kind, int((differ & within & ~clipped).sum()), ulps[differ & within & ~clipped])
+            r.add("clip-generated vertex", int((differ & clipped).sum()), ulps[differ & clipped])
+            r.add("unknown", int((differ & ~within & ~clipped).sum()), ulps[differ & ~within & ~clipped])
             rows = differ.any(axis=1)
             differ_map[yy[ok][rows], xx[ok][rows]] = True
     return differ_map

@@ -22,9 +22,12 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENES = sorted((ROOT / "scenes").glob("*.toml"))
 
 
+_RESULTS: dict = {}  # scene stem -> Comparison, shared with the figures test at the end of this file
+
+
 @pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
 def test_every_demo_scene_is_equivalent(vulkan, path):
-    result = compare_scene(load_scene(path), vulkan)
+    result = _RESULTS[path.stem] = compare_scene(load_scene(path), vulkan)
     assert result.equivalent, result.table()
     # Coverage may differ only where a sample sits on an edge within the two sides' vertex difference
     # (the vertex stage differs by float32 ulps: lavapipe fuses the matrix product its own way).
@@ -185,3 +188,37 @@ def test_cli_compare_exit_codes_report_and_diff(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "renderer", "compare", ROOT / "scenes" / "teapot.toml",
                            "--report", tmp_path / "r.txt"], capture_output=True, text=True)
     assert proc.returncode == 2 and ".json" in proc.stderr
+
+
+def test_figures_over_every_demo_scene(vulkan):
+    """The figures the README reports, written to tests/results/equivalence.json by every test run."""
+    per_scene = {}
+    causes: dict = {}
+    differing = pixels = 0
+    for path in SCENES:
+        result = _RESULTS.get(path.stem) or compare_scene(load_scene(path), vulkan)
+        per_scene[path.stem] = result.report()["figures"]
+        for stage in result.stages.values():
+            for cause, n in stage.causes.items():
+                causes[cause] = causes.get(cause, 0) + n
+        levels = np.abs(result.vulkan_image.astype(float) - result.reference_image.astype(float)).max(axis=-1)
+        differing += int((levels > 0).sum())
+        pixels += levels.size
+    figures = {
+        "scenes": len(per_scene),
+        "coverage_mismatches": sum(f["coverage_mismatches"] for f in per_scene.values()),
+        "depth_max_ulp": max(f["depth_max_ulp"] for f in per_scene.values()),
+        "depth_max_ulp_unclipped": max(f["depth_max_ulp_unclipped"] for f in per_scene.values()),
+        "varyings_max_ulp": max(f["varyings_max_ulp"] for f in per_scene.values()),
+        "varyings_max_ulp_unclipped": max(f["varyings_max_ulp_unclipped"] for f in per_scene.values()),
+        "color_max_level_difference": max(f["color_max_level_difference"] for f in per_scene.values()),
+        "color_fraction_exact_all_pixels": 1 - differing / pixels,
+        "color_fraction_exact_worst_scene": min(f["color_fraction_exact"] for f in per_scene.values()),
+        "causes": dict(sorted(causes.items())),
+        "per_scene": per_scene,
+    }
+    out = ROOT / "tests" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "equivalence.json").write_text(json.dumps(figures, indent=2) + "\n")
+    assert "unknown" not in causes
+    assert figures["color_max_level_difference"] <= 1  # the goal: at most one level on every pixel
