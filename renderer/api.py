@@ -53,7 +53,7 @@ class RenderSession:
             from .scene.variant import frame_key, pipeline_key
 
             keys = [pipeline_key(scene, obj, prepare(obj)) for obj in scene.objects]
-            image = reference.render(scene)
+            image = reference.render(scene, scene.render.precision)
             details = {"key": frame_key(scene, keys), "stats": {}, "validation_messages": [],
                        "shader_files": set()}
         details["ms"] = (time.perf_counter() - t0) * 1e3

@@ -59,6 +59,8 @@ def _load(args):
     for name in ("width", "height", "samples"):
         if getattr(args, name, None) is not None:
             overrides[f"output.{name}"] = getattr(args, name)
+    if getattr(args, "precision", None) is not None:
+        overrides["render.precision"] = args.precision
     return load_scene(args.scene, overrides, dict(args.defines), args.include_dirs)
 
 
@@ -84,6 +86,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     render.add_argument("--width", type=_positive_int, help="override output.width")
     render.add_argument("--height", type=_positive_int, help="override output.height")
     render.add_argument("--samples", type=_positive_int, help="override output.samples (1 or 4)")
+    render.add_argument("--precision", choices=("fp16", "fp32", "fp64"), help="override render.precision")
     _scene_options(render)
     render.add_argument("--explain", action="store_true", help="print the variant key and what was left out")
     render.add_argument("--frames", type=_positive_int, default=1,
@@ -291,6 +294,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (`renderer ... | head`): stop quietly, as other command-line tools do.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except Exception as exc:  # a bug of ours: one line for the user, the traceback on request
         if os.environ.get("RENDERER_DEBUG"):
             raise

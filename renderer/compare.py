@@ -170,7 +170,7 @@ def compare_scene(scene: Scene, renderer=None) -> Comparison:
     finally:
         if own:
             renderer.close()
-    stages = reference.render_stages(scene)
+    stages = reference.render_stages(scene, scene.render.precision)
     return judge(scene, captured, vk_image, stages, environment)
 
 
@@ -571,3 +571,7 @@ def check_comparable(scene: Scene):
     """Refuse what the comparison cannot judge, before any work."""
     if not scene.objects:
         raise InputError("the scene has no objects: nothing to compare", file=scene.path)
+    if scene.render.precision != "fp32":
+        # The budgets are float32's; fp16 and fp64 are measured against a ground truth instead.
+        raise InputError(f"compare judges fp32 scenes; for {scene.render.precision} use renderer bench --ladder",
+                         file=scene.path, key="render.precision")

@@ -6,6 +6,7 @@
 // for objects without normals), vertex_color (the object's vertex colors, else its material diffuse
 // with alpha 1). Uniforms and lighting functions: as for vertex shaders (see interface_vert.glsl).
 #include "uniforms.glsl"
+#include "precision.glsl"
 
 layout(location = 0) in vec3 world_position;
 layout(location = 1) in vec3 world_normal;

@@ -11,6 +11,7 @@
 // color when HAS_COLORS is defined (the object has vertex colors).
 // #include "lighting.glsl" for phong(p, n) and blinn(p, n) over the scene's lights.
 #include "uniforms.glsl"
+#include "precision.glsl"
 
 layout(location = 0) in vec3 position;
 #ifdef HAS_NORMALS

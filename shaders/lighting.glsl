@@ -10,44 +10,47 @@ layout(constant_id = 0) const int LIGHT_COUNT = 0;
 layout(constant_id = 1) const bool HAS_SPECULAR = false;
 
 // s = max(x, 0)^shininess, with pow's undefined case (0^0) defined as 1 and x < 0 never reached.
-float specular_power(float cos_angle, float shininess) {
-    if (shininess == 0.0) {
-        return 1.0;
+real specular_power(real cos_angle, real shininess) {
+    if (shininess == real(0.0)) {
+        return real(1.0);
     }
-    return pow(max(cos_angle, 0.0), shininess);
+    return REAL_POW(max(cos_angle, real(0.0)), shininess);
 }
 
 // The lit color at world_position with unit normal n; blinn selects the half-vector model.
-vec3 shade_model(vec3 world_position, vec3 n, bool blinn) {
-    vec3 v = normalize(frame.camera_position.xyz - world_position);
-    vec3 sum = vec3(0.0);
+// Computed in `real` (precision.glsl); float in and out.
+vec3 shade_model(vec3 world_position_in, vec3 n_in, bool blinn) {
+    real3 world_position = real3(world_position_in);
+    real3 n = real3(n_in);
+    real3 v = normalize(real3(frame.camera_position.xyz) - world_position);
+    real3 sum = real3(0.0);
     for (int i = 0; i < LIGHT_COUNT; ++i) {
-        vec4 light = frame.light_vector[i];
-        vec4 radiance = frame.light_radiance[i];
-        vec3 l = light.xyz;
-        float att = 1.0;
-        if (light.w != 0.0) {
-            vec3 to_light = light.xyz - world_position;
-            float distance_squared = dot(to_light, to_light);
+        real4 light = real4(frame.light_vector[i]);
+        real3 radiance = real3(frame.light_radiance[i].rgb);
+        real3 l = light.xyz;
+        real att = real(1.0);
+        if (light.w != real(0.0)) {
+            real3 to_light = light.xyz - world_position;
+            real distance_squared = dot(to_light, to_light);
             l = to_light * inversesqrt(distance_squared);
-            if (radiance.w != 0.0) {
-                att = 1.0 / distance_squared;
+            if (frame.light_radiance[i].w != 0.0) {
+                att = real(1.0) / distance_squared;
             }
         }
-        float n_dot_l = dot(n, l);
-        float s = 0.0;
-        if (HAS_SPECULAR && n_dot_l > 0.0) {
+        real n_dot_l = dot(n, l);
+        real s = real(0.0);
+        if (HAS_SPECULAR && n_dot_l > real(0.0)) {
             if (blinn) {
-                vec3 h = normalize(l + v);
-                s = specular_power(dot(n, h), object.specular.w);
+                real3 h = normalize(l + v);
+                s = specular_power(dot(n, h), real(object.specular.w));
             } else {
-                vec3 r = reflect(-l, n);
-                s = specular_power(dot(r, v), object.specular.w);
+                real3 r = reflect(-l, n);
+                s = specular_power(dot(r, v), real(object.specular.w));
             }
         }
-        sum += (object.diffuse.rgb * max(n_dot_l, 0.0) + object.specular.rgb * s) * radiance.rgb * att;
+        sum += (real3(object.diffuse.rgb) * max(n_dot_l, real(0.0)) + real3(object.specular.rgb) * s) * radiance * att;
     }
-    return clamp(object.ambient.rgb + sum, 0.0, 1.0);
+    return vec3(clamp(real3(object.ambient.rgb) + sum, real(0.0), real(1.0)));
 }
 
 vec3 phong(vec3 world_position, vec3 n) {

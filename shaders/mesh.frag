@@ -6,6 +6,7 @@
 // Numpy twin: reference/shaders.py:mesh_frag.
 #extension GL_GOOGLE_include_directive : require
 #include "uniforms.glsl"
+#include "precision.glsl"
 #include "lighting.glsl"
 #ifdef CAPTURE
 #include "capture_frag.glsl"

@@ -7,6 +7,7 @@
 // Numpy twin: reference/shaders.py:mesh_vert.
 #extension GL_GOOGLE_include_directive : require
 #include "uniforms.glsl"
+#include "precision.glsl"
 #include "lighting.glsl"
 #ifdef CAPTURE
 #include "capture_vert.glsl"
@@ -37,7 +38,7 @@ layout(location = 2) flat out vec4 vertex_color;
 
 void main() {
     vec4 object_position = vec4(position, 1.0);
-    gl_Position = object.clip_from_object * object_position;
+    gl_Position = vec4(real4x4(object.clip_from_object) * real4(object_position));
     gl_PointSize = 1.0;
 #if defined(SHADING_CUSTOM)
     world_position = (object.world_from_object * object_position).xyz;
@@ -55,8 +56,8 @@ void main() {
     world_position = (object.world_from_object * object_position).xyz;
     world_normal = mat3(object.normal_from_object) * normal;
 #elif defined(SHADING_GOURAUD) || defined(SHADING_FLAT)
-    vec3 p = (object.world_from_object * object_position).xyz;
-    vec3 n = normalize(mat3(object.normal_from_object) * normal);
+    vec3 p = vec3((real4x4(object.world_from_object) * real4(object_position)).xyz);
+    vec3 n = vec3(normalize(real3x3(mat3(object.normal_from_object)) * real3(normal)));
     vertex_color = vec4(shade(p, n), 1.0);
 #elif defined(SHADING_UNLIT) && defined(HAS_COLORS)
     vertex_color = color;

@@ -7,6 +7,7 @@ lighting formula or the rasterization rules alone.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -308,3 +309,28 @@ def test_device_limit_is_checked(vulkan, monkeypatch):
     with pytest.raises(InputError) as info:
         vulkan.prepare(scene)
     assert info.value.key == "output.width" and "maxImageDimension2D" in str(info.value)
+
+
+def test_shader_precision_variants(vulkan):
+    """fp64 arithmetic lands within a level of fp32 on a lit scene; fp16 compiles, runs, and costs accuracy."""
+    from renderer.scene import load_scene
+
+    path = Path(__file__).resolve().parent.parent / "scenes" / "shading_models.toml"
+    images = {}
+    for precision in ("fp16", "fp32", "fp64"):
+        scene = load_scene(path, {"render.precision": precision, "output.samples": 1})
+        result = vulkan.render(scene)
+        assert result.key.precision == precision
+        assert all(p.program.precision == precision for p in result.key.pipelines)
+        images[precision] = result.image.astype(int)
+    assert np.abs(images["fp64"] - images["fp32"]).max() <= 1
+    # fp16 also transforms the vertices in half precision (~1/2048 relative): silhouettes move by a
+    # fraction of a pixel, so compare shading where both cover, and coverage separately.
+    background = np.array([13, 13, 20])
+    both = (np.abs(images["fp16"][..., :3] - background).max(-1) > 0) & (
+        np.abs(images["fp64"][..., :3] - background).max(-1) > 0)
+    fp16_error = np.abs(images["fp16"] - images["fp64"]).max(-1)[both].max()
+    assert 1 < fp16_error < 64  # half precision: visibly coarser, but still the same picture
+    drawn16 = np.abs(images["fp16"][..., :3] - background).max(-1) > 0
+    drawn64 = np.abs(images["fp64"][..., :3] - background).max(-1) > 0
+    assert (drawn16 != drawn64).sum() < 0.001 * drawn64.size

@@ -124,9 +124,11 @@ def test_lit_lines_need_normals():
     assert err.key == "objects[0].shading" and "normals" in err.message
 
 
-def test_unimplemented_precision_is_an_error_not_a_silent_fallback():
-    err = error_of(BASE + "\n[render]\nprecision = 'fp64'\n")
-    assert err.key == "render.precision" and "not implemented" in err.message
+def test_precision_choices():
+    for precision in ("fp16", "fp32", "fp64"):
+        assert parse_scene(BASE + f"\n[render]\nprecision = '{precision}'\n").render.precision == precision
+    err = error_of(BASE + "\n[render]\nprecision = 'fp128'\n")
+    assert err.key == "render.precision" and "fp16, fp32, fp64" in err.message
 
 
 def test_impossible_image_size():

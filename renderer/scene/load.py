@@ -23,7 +23,6 @@ from .model import (
     CULL_MODES,
     DEFAULT_MATERIAL,
     FORMATS,
-    IMPLEMENTED_PRECISIONS,
     LIT_SHADINGS,
     MAX_LIGHTS,
     PRECISIONS,
@@ -402,9 +401,6 @@ def _build_camera(ctx: _Context, t: _Table) -> Camera:
 
 def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
     precision = t.take("precision", "str", default="fp32", choices=PRECISIONS)
-    if precision not in IMPLEMENTED_PRECISIONS:
-        ctx.error(("render", "precision"), f"precision '{precision}' is not implemented yet "
-                  f"(implemented: {', '.join(IMPLEMENTED_PRECISIONS)})")
     cull = t.take("cull", "str", default="none", choices=CULL_MODES)
     depth_test = t.take("depth_test", "bool", default=True)
     t.finish()

@@ -18,8 +18,8 @@ from .meshes import Mesh
 SHADINGS = ("phong", "blinn", "gouraud", "flat", "unlit")
 LIT_SHADINGS = ("phong", "blinn", "gouraud", "flat")
 FORMATS = ("rgba8", "rgba16f", "rgba32f")
-PRECISIONS = ("fp32", "fp16", "fp64")
-IMPLEMENTED_PRECISIONS = ("fp32",)
+PRECISIONS = ("fp16", "fp32", "fp64")
+IMPLEMENTED_PRECISIONS = ("fp16", "fp32", "fp64")
 CULL_MODES = ("none", "back", "front")
 PROJECTIONS = ("perspective", "orthographic", "screen")
 MAX_LIGHTS = 16

@@ -28,6 +28,7 @@ class ProgramKey:
     user_defines: tuple[tuple[str, str], ...] = ()
     include_dirs: tuple[str, ...] = ()
     capture: bool = False  # renderer compare: also write every stage's values out (capture_*.glsl)
+    precision: str = "fp32"  # the built-in shaders' arithmetic type (precision.glsl)
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
@@ -41,6 +42,8 @@ class ProgramKey:
             d.update({"CONSUMES_" + name.upper(): "1" for name in self.consumed_varyings()})
         if self.capture:
             d["CAPTURE"] = "1"
+        if self.precision != "fp32":
+            d["PRECISION_" + self.precision.upper()] = "1"
         d.update(self.user_defines)
         return d
 
@@ -87,7 +90,7 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         geometry.normals is not None, geometry.colors is not None,
         None if shader is None or shader.vertex is None else str(shader.vertex),
         None if shader is None or shader.fragment is None else str(shader.fragment),
-        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture)
+        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture, scene.render.precision)
     return PipelineKey(
         program=program,
         topology=geometry.topology,

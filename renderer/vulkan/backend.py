@@ -99,6 +99,9 @@ class Frame:
             if size > limit:
                 raise InputError(f"{size} exceeds the device's maxImageDimension2D ({limit})",
                                  file=scene.path, key=f"output.{name}")
+        if scene.render.precision not in ctx.precisions:
+            raise InputError(f"this device has no {scene.render.precision} shader arithmetic "
+                             f"(it has {', '.join(ctx.precisions)})", file=scene.path, key="render.precision")
         if capture and not ctx.can_capture:
             raise RenderError("this device cannot capture stages (needs geometryShader and "
                               "vertexPipelineStoresAndAtomics)")

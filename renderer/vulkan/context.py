@@ -133,12 +133,20 @@ class VulkanContext:
         priorities = [1.0]
         queue_info = vk.VkDeviceQueueCreateInfo(queueFamilyIndex=self.queue_family, queueCount=1,
                                                 pQueuePriorities=priorities)
-        features13 = vk.VkPhysicalDeviceVulkan13Features(dynamicRendering=vk.VK_TRUE)
-        # For stage capture (renderer compare): vertex-stage stores and gl_PrimitiveID in fragments.
+        # fp16 shader arithmetic ([render] precision = "fp16") needs shaderFloat16.
+        supported12 = vk.VkPhysicalDeviceVulkan12Features()
+        vk.vkGetPhysicalDeviceFeatures2(chosen, vk.VkPhysicalDeviceFeatures2(pNext=supported12))
+        features12 = vk.VkPhysicalDeviceVulkan12Features(shaderFloat16=supported12.shaderFloat16)
+        features13 = vk.VkPhysicalDeviceVulkan13Features(pNext=features12, dynamicRendering=vk.VK_TRUE)
+        # For stage capture (renderer compare): vertex-stage stores and gl_PrimitiveID in fragments;
+        # for fp64 arithmetic: shaderFloat64.
         available = vk.vkGetPhysicalDeviceFeatures(chosen)
         self.can_capture = bool(available.geometryShader and available.vertexPipelineStoresAndAtomics)
+        self.precisions = ("fp32",) + (("fp16",) if supported12.shaderFloat16 else ()) + (
+            ("fp64",) if available.shaderFloat64 else ())
         features = vk.VkPhysicalDeviceFeatures(geometryShader=available.geometryShader,
-                                               vertexPipelineStoresAndAtomics=available.vertexPipelineStoresAndAtomics)
+                                               vertexPipelineStoresAndAtomics=available.vertexPipelineStoresAndAtomics,
+                                               shaderFloat64=available.shaderFloat64)
         queue_infos = [queue_info]
         info = vk.VkDeviceCreateInfo(pNext=features13, pQueueCreateInfos=queue_infos, pEnabledFeatures=features)
         self.device = vk.vkCreateDevice(chosen, info, None)
