@@ -2,8 +2,10 @@
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_reference.py [--quick]
 
-Prints wall time of each backend (Vulkan: prepare + submit, pipelines warmed first), their ratio, and the
-reference's peak Python heap (tracemalloc) and process max RSS.
+Prints wall time of each backend (Vulkan: prepare + submit, pipelines warmed first; the reference: its
+first, cold render), their ratio, and the reference's peak Python heap and process max RSS. The peak heap
+comes from a second, traced render: tracemalloc charges every allocation (numpy's included) a traceback,
+which slowed the timed render by up to ~2x on many-tile scenes and is no cost of the reference's own.
 """
 
 from __future__ import annotations
@@ -59,10 +61,11 @@ colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1], [1, 
 
 
 def _time_ref(scene):
-    tracemalloc.start()
     t0 = time.perf_counter()
     reference.render(scene)
     dt = time.perf_counter() - t0
+    tracemalloc.start()  # a separate render: tracing must not slow the timed one
+    reference.render(scene)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return dt, peak

@@ -24,9 +24,13 @@ src/gallium/auxiliary/draw: draw_llvm.c generate_clipmask, draw_pipe_clip.c do_c
 * The polygon is emitted as a fan anchored at its first vertex, (p0, p_{i-1}, p_i) (flatshade_first:
   Vulkan's provoking vertex is the first); fan triangles whose window-space cross product is exactly
   zero are skipped after the first non-null one (emit_poly's is_tri_null rule).
-* Lines and points skip x/y clipping (llvmpipe rasterizes them against a guard band and scissors to
-  the framebuffer; anything outside x/y lands off-screen either way) and are clipped in z only: lines
-  by parametric t0/t1 (do_clip_line), points dropped when outside 0 <= z <= w.
+* Lines are clipped against all six planes by parametric t0/t1 (do_clip_line), in outcode bit order.
+  Measured: clipping them in z only (as if a guard band applied to lines) leaves the rectangle's
+  corners past the framebuffer edge; lavapipe's lines end exactly at the edge with a square cut
+  perpendicular to the line, which drops samples near the border (most 4x line mismatches).
+* Points skip x/y clipping (llvmpipe rasterizes them against a guard band and scissors to the
+  framebuffer; a point's square is axis-aligned, so anything outside x/y lands off-screen either way)
+  and are dropped when outside 0 <= z <= w.
 """
 
 from __future__ import annotations
@@ -216,9 +220,9 @@ def _clip_polygons(clip, varyings, masks, source, width, height):
 
 
 def clip_lines(clip: np.ndarray, varyings: np.ndarray, width: int, height: int) -> Clipped:
-    """do_clip_line against z >= 0 and z <= w only; t0/t1 from the outside end of each segment."""
+    """do_clip_line against all six planes; t0/t1 from the outside end of each segment."""
     clip = np.asarray(clip, np.float32)
-    codes = outcodes(clip) & Z_BITS
+    codes = outcodes(clip)
     any_out = codes[:, 0] | codes[:, 1]
     all_out = codes[:, 0] & codes[:, 1]
     finite = np.all(np.isfinite(clip), axis=(1, 2))
@@ -230,7 +234,7 @@ def clip_lines(clip: np.ndarray, varyings: np.ndarray, width: int, height: int) 
     t0 = np.zeros(len(c), np.float32)
     t1 = np.zeros(len(c), np.float32)
     alive = np.ones(len(c), bool)
-    for plane in (4, 5):
+    for plane in range(6):
         act = ((mask >> plane) & 1).astype(bool) & alive
         d0 = plane_distance(c[:, 0], plane)
         d1 = plane_distance(c[:, 1], plane)

@@ -21,7 +21,9 @@ lp_bld_interp.c):
   and multiplies.
 * Without sample shading the fragment shader runs once per pixel with varyings at the pixel center;
   depth is evaluated at every covered sample's location.
-* Lines: a = a1 + (da21 dx (x - x1) + da21 dy (y - y1)) / |d|^2 (projection on the segment).
+* Lines: a = a1 + (da21 dx (x - x1) + da21 dy (y - y1)) / |d|^2 (projection on the segment); with
+  multisampling evaluated at (x + 1/2, y + 1/2) of the asked position (lavapipe's half-pixel slip, see
+  setup_lines).
 * Points: every value is constant (the vertex's).
 
 The order of float operations in lavapipe's JIT code may differ (it may fuse a*b+c); that is a source
@@ -30,7 +32,7 @@ of last-bit differences in varyings, hence of at most one output level in the co
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -44,6 +46,14 @@ class Planes:
     a0: np.ndarray
     dadx: np.ndarray
     dady: np.ndarray
+    _columns: tuple | None = field(default=None, repr=False, compare=False)
+
+    def columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(K, P) contiguous copies: a fragment gathers one column at a time with a 1-D take, which is
+        several times faster than gathering (F, K) rows."""
+        if self._columns is None:
+            self._columns = tuple(np.ascontiguousarray(v.T) for v in (self.a0, self.dadx, self.dady))
+        return self._columns
 
 
 def _values(window, varyings):
@@ -76,10 +86,14 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
     return Planes(a0, dadx, dady)
 
 
-def setup_lines(window: np.ndarray, varyings: np.ndarray) -> Planes:
+def setup_lines(window: np.ndarray, varyings: np.ndarray, samples: int = 1) -> Planes:
     a = _values(window, varyings)
     dt = a.dtype
-    half = dt.type(0.5)
+    # lp_setup_line.c's linear_coef subtracts setup->pixel_offset (0.5) even with multisampling, where
+    # llvmpipe's interpolation then adds 0.5 for the pixel center (the triangle setup uses 0 there):
+    # at 4x a line's varyings and depth are those of the point half a pixel right and down of where
+    # they are asked for. Measured: a red ramp along a line at 4x reads exactly dadx * 0.5 high.
+    half = dt.type(0.5 if samples == 1 else 1.0)
     x1, y1 = window[:, 0, 0:1].astype(dt), window[:, 0, 1:2].astype(dt)
     dx = x1 - window[:, 1, 0:1].astype(dt)
     dy = y1 - window[:, 1, 1:2].astype(dt)
@@ -98,27 +112,36 @@ def setup_points(window: np.ndarray, varyings: np.ndarray) -> Planes:
     return Planes(a, zero, zero)
 
 
-def _eval(planes: Planes, prim, x, y, cols=slice(None)):
-    dt = planes.a0.dtype
-    xs = np.asarray(x, dt)[:, None]
-    ys = np.asarray(y, dt)[:, None]
-    return planes.a0[prim, cols] + planes.dadx[prim, cols] * xs + planes.dady[prim, cols] * ys
+def _column(planes: Planes, k: int, prim, xs, ys):
+    """a0 + dadx x + dady y for column k, in that order of float operations (left to right)."""
+    a0, dadx, dady = planes.columns()
+    return a0[k].take(prim) + dadx[k].take(prim) * xs + dady[k].take(prim) * ys
 
 
 def at_samples(planes: Planes, prim, x, y, samples: int) -> np.ndarray:
     """(F, S) float32 depth z_f at each sample location of each fragment, clamped to [0, 1]."""
+    dt = planes.a0.dtype
     loc = SAMPLE_LOCATIONS[samples] - 0.5
+    a0, dadx, dady = (c[0].take(prim) for c in planes.columns())  # gathered once for all samples
     out = np.empty((len(prim), samples), np.float32)
     for s, (ox, oy) in enumerate(loc):
-        z = _eval(planes, prim, x + ox, y + oy, slice(0, 1))[:, 0]
-        out[:, s] = np.clip(z.astype(np.float32), 0.0, 1.0)
+        # x + ox in float64 is exact, and so is its conversion (pixel + k/8); at 1x ox = 0.
+        xs = np.asarray(x + ox if ox else x, dt)
+        ys = np.asarray(y + oy if oy else y, dt)
+        z = a0 + dadx * xs + dady * ys
+        out[:, s] = np.clip(z.astype(np.float32, copy=False), 0.0, 1.0)
     return out
 
 
 def at_centers(planes: Planes, prim, x, y) -> np.ndarray:
     """(F, C) perspective-correct varyings at the pixel centers: (a/w)(x, y) * (1 / (1/w)(x, y))."""
-    v = _eval(planes, prim, x, y)
-    dt = v.dtype
+    dt = planes.a0.dtype
+    xs = np.asarray(x, dt)
+    ys = np.asarray(y, dt)
+    k = planes.a0.shape[1]
+    out = np.empty((len(prim), k - 2), dt)
     with np.errstate(divide="ignore", invalid="ignore"):
-        w = dt.type(1.0) / v[:, 1:2]
-        return v[:, 2:] * w
+        w = dt.type(1.0) / _column(planes, 1, prim, xs, ys)
+        for c in range(2, k):
+            out[:, c - 2] = _column(planes, c, prim, xs, ys) * w
+    return out

@@ -75,27 +75,43 @@ def resolve(samples: np.ndarray, fmt: str) -> np.ndarray:
     return encode(total * np.float32(1.0 / n), fmt)
 
 
-def resolve_samples(sample_id: np.ndarray, depth: np.ndarray, order: np.ndarray, stored: np.ndarray | None):
+def resolve_samples(sample_id: np.ndarray, depth: np.ndarray, order: np.ndarray, stored: np.ndarray | None,
+                    greater: bool = False):
     """Which candidate each sample keeps.
 
     sample_id (N,) sample index in the tile, depth (N,) float32, order (N,) API order of the fragment
-    (ascending = earlier). `stored` is the tile's depth buffer, or None when the depth test is off.
-    Returns the indices of the winning candidates (one per written sample).
+    (ascending = earlier, < 2^31; one primitive covers a sample at most once, so (sample, order) is
+    unique). `stored` is the tile's depth buffer, or None when the depth test is off. `greater` is the
+    reversed-Z test (VK_COMPARE_OP_GREATER, buffer cleared to 0).
+    Returns the indices of the winning candidates (one per written sample), in candidate order.
+
+    No sort: the winner is the minimum (or maximum) of one int64 key per sample, found with a scattered
+    np.minimum.at / np.maximum.at over the tile's samples, then every candidate equal to its sample's
+    extreme key is the winner.
     """
     if not len(sample_id):
         return np.zeros(0, np.int64)
+    order = np.asarray(order, np.int64)
     if stored is None:
-        # Last fragment wins: sort by (sample, order) and take the last of each run.
-        o = np.lexsort((order, sample_id))
-        s = sample_id[o]
-        last = np.ones(len(o), bool)
-        last[:-1] = s[1:] != s[:-1]
-        return o[last]
-    passing = np.flatnonzero(depth < stored[sample_id])
-    if not len(passing):
-        return passing
-    o = passing[np.lexsort((order[passing], depth[passing], sample_id[passing]))]
-    s = sample_id[o]
-    first = np.ones(len(o), bool)
-    first[1:] = s[1:] != s[:-1]
-    return o[first]
+        # Last fragment wins.
+        best = np.full(int(sample_id.max()) + 1, -1, np.int64)
+        np.maximum.at(best, sample_id, order)
+        return np.flatnonzero(best[sample_id] == order)
+    # The first fragment with the smallest depth: key = (depth, order), minimum per sample. Depth is a
+    # float32 in [0, 1] here (clamped) or NaN, so once the sign bit is cleared (-0.0 -> +0.0, -NaN ->
+    # NaN) its bit pattern orders like its value and NaN sorts above 1.0. The minimum's candidate wins
+    # iff it passes LESS: every other candidate of its sample has a depth >= it (NaN never passes).
+    key = np.abs(np.asarray(depth, np.float32)).view(np.int32).astype(np.int64)
+    key <<= 32
+    if greater:
+        # The first fragment with the LARGEST depth: maximize depth, then minimize order. NaN never
+        # passes GREATER either, so it must not be the maximum: its key goes below every real one.
+        key |= (1 << 31) - 1 - order
+        key[np.isnan(depth)] = -1
+        best = np.full(len(stored), -2, np.int64)
+        np.maximum.at(best, sample_id, key)
+        return np.flatnonzero((best[sample_id] == key) & (depth > stored[sample_id]))
+    key |= order
+    best = np.full(len(stored), np.iinfo(np.int64).max, np.int64)
+    np.minimum.at(best, sample_id, key)
+    return np.flatnonzero((best[sample_id] == key) & (depth < stored[sample_id]))

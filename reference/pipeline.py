@@ -21,7 +21,7 @@ from renderer.scene.variant import pipeline_key
 
 from . import assembly, clipping, interpolate, output, rasterize, shaders
 
-TILE = 512
+TILE = 256  # pixels; small enough that a tile's per-fragment arrays stay in cache
 
 
 @dataclass
@@ -40,6 +40,7 @@ class Draw:
     smooth: tuple[tuple[str, int, int], ...]  # (name, first column, width) in the interpolated block
     flat: dict  # name -> (rows, C) provoking-vertex values per rasterized row
     fragment_twin: object = None  # the custom fragment shader's numpy twin, if any
+    greater: bool = False  # reversed Z: the depth test is GREATER
     order_base: int = 0
 
 
@@ -104,8 +105,9 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
                                              edges.flipped)
     elif kind == "line":
         clipped = clipping.clip_lines(clip_pos, attrs, w, h)
-        edges = rasterize.setup_lines(clipped.window, samples)
-        planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim])
+        edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h))
+        planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim],
+                                         samples)
     else:
         clipped = clipping.clip_points(clip_pos, attrs, w, h)
         edges = rasterize.setup_points(clipped.window, samples)
@@ -114,7 +116,7 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
     flat = {name: vertex[name][provoking] for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
-                twins.get("fragment"))
+                twins.get("fragment"), scene.render.reversed_z)
 
 
 def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile: int = TILE) -> Stages:
@@ -123,6 +125,9 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
     out = scene.output
     width, height, samples, fmt = out.width, out.height, out.samples, out.format
     depth_test = scene.render.depth_test
+    # Reversed Z: the clear value (the far plane) is 0 and the test is GREATER (Scene.clip_from_world
+    # already flips the projection).
+    far = np.float32(0.0 if scene.render.reversed_z else 1.0)
     draws = [prepare_draw(scene, i, dtype) for i in range(len(scene.objects))]
     base = 0
     for d in draws:
@@ -141,7 +146,7 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
         st = dict(
             coverage=np.full((height, width, samples), -1, np.int32),
             object=np.full((height, width, samples), -1, np.int16),
-            depth=np.ones((height, width, samples), np.float32),
+            depth=np.full((height, width, samples), far, np.float32),
             varyings={n: np.full((height, width, samples, c), np.nan, np.float32) for n, c in names.items()},
             color=np.broadcast_to(np.asarray(out.background, np.float32),
                                   (height, width, samples, 4)).copy(),
@@ -152,9 +157,9 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
         for tx0 in range(0, width, tile):
             tw, th = min(tile, width - tx0), min(tile, height - ty0)
             region = (tx0, ty0, tx0 + tw, ty0 + th)
-            zbuf = np.ones(tw * th * samples, np.float32) if depth_test else None
+            zbuf = np.full(tw * th * samples, far, np.float32) if depth_test else None
             cbuf = np.empty((tw * th * samples, 4), image.dtype)
-            cbuf[:] = background
+            _fill_rows(cbuf, background)
             for d in draws:
                 _draw_tile(d, region, samples, fmt, zbuf, cbuf, st, stats)
             stats["tiles"] += 1
@@ -170,6 +175,27 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
                   st["color"], st["samples"], image, stats)
 
 
+def _row_type(dst: np.ndarray):
+    return {4: np.uint32, 8: np.uint64}.get(dst.dtype.itemsize * 4)
+
+
+def _fill_rows(dst: np.ndarray, value: np.ndarray):
+    row = _row_type(dst)
+    if row is None:
+        dst[:] = value
+    else:
+        dst.view(row)[:] = np.ascontiguousarray(value).view(row)
+
+
+def _scatter_rows(dst: np.ndarray, at: np.ndarray, values: np.ndarray):
+    """dst[at] = values for (N, 4) rows; rows of 4 bytes / 8 bytes move as one uint32 / uint64 each."""
+    row = _row_type(dst)
+    if row is None:
+        dst[at] = values
+        return
+    dst.view(row)[at, 0] = np.ascontiguousarray(values).view(row)[:, 0]
+
+
 def _draw_tile(d: Draw, region, samples, fmt, zbuf, cbuf, st, stats):
     tx0, ty0, tx1, ty1 = region
     tw = tx1 - tx0
@@ -183,23 +209,35 @@ def _draw_tile(d: Draw, region, samples, fmt, zbuf, cbuf, st, stats):
     stats["fragments"] += len(frags.prim)
     depth = interpolate.at_samples(d.planes, frags.prim, frags.x, frags.y, samples)  # (F, S)
     pixel = (frags.y - ty0) * tw + (frags.x - tx0)
-    cand_frag, cand_sample, cand_depth = [], [], []
-    for s in range(samples):
-        f = np.flatnonzero((frags.mask >> s) & 1)
-        cand_frag.append(f)
-        cand_sample.append(pixel[f] * samples + s)
-        cand_depth.append(depth[f, s])
-    cand_frag = np.concatenate(cand_frag)
-    cand_sample = np.concatenate(cand_sample)
-    cand_depth = np.concatenate(cand_depth)
-    win = output.resolve_samples(cand_sample, cand_depth, frags.prim[cand_frag], zbuf)
+    if samples == 1:  # every fragment covers its one sample: the candidates are the fragments
+        cand_frag = None
+        cand_sample, cand_depth, cand_order = pixel, depth[:, 0], frags.prim
+    else:
+        cand_frag, cand_sample, cand_depth = [], [], []
+        for s in range(samples):
+            f = np.flatnonzero((frags.mask >> s) & 1)
+            cand_frag.append(f)
+            cand_sample.append(pixel[f] * samples + s)
+            cand_depth.append(depth[f, s])
+        cand_frag = np.concatenate(cand_frag)
+        cand_sample = np.concatenate(cand_sample)
+        cand_depth = np.concatenate(cand_depth)
+        cand_order = frags.prim[cand_frag]
+    win = output.resolve_samples(cand_sample, cand_depth, cand_order, zbuf, d.greater)
     if not len(win):
         return
-    win_frag, win_sample = cand_frag[win], cand_sample[win]
+    win_frag = win if cand_frag is None else cand_frag[win]
+    win_sample = cand_sample[win]
     if zbuf is not None:
         zbuf[win_sample] = cand_depth[win]
-    # Fragment stage, once per winning pixel.
-    shaded, inverse = np.unique(win_frag, return_inverse=True)
+    # Fragment stage, once per winning pixel (at 1x each winner is its own fragment).
+    if cand_frag is None:
+        shaded, inverse = win_frag, None
+    else:
+        won = np.zeros(len(frags.prim), bool)
+        won[win_frag] = True
+        shaded = np.flatnonzero(won)
+        inverse = (np.cumsum(won) - 1)[win_frag]
     stats["shaded"] += len(shaded)
     prim, x, y = frags.prim[shaded], frags.x[shaded], frags.y[shaded]
     interpolated = interpolate.at_centers(d.planes, prim, x, y)
@@ -207,8 +245,11 @@ def _draw_tile(d: Draw, region, samples, fmt, zbuf, cbuf, st, stats):
     for name, values in d.flat.items():
         varyings[name] = values[prim]
     color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin)
-    cbuf[win_sample] = output.encode(color, fmt)[inverse]
+    encoded = output.encode(color, fmt)
+    _scatter_rows(cbuf, win_sample, encoded if inverse is None else encoded[inverse])
     if st is not None:
+        if inverse is None:
+            inverse = slice(None)
         th_pixel = win_sample // samples
         s = win_sample % samples
         yy = ty0 + th_pixel // tw

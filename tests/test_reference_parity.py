@@ -1,7 +1,6 @@
 """Parity: the reference against lavapipe on small inline scenes. Needs Vulkan (skipped without it).
 
 Coverage (the probe images of reference.parity) must be identical; colors within one output level.
-Known gaps, marked xfail: lines (a few pixels per scene at 1x, more at 4x).
 """
 
 from __future__ import annotations
@@ -117,27 +116,58 @@ def _screen(topology, samples, n, seed, depth="false", size=32):
                        f"[camera]\nprojection = \"screen\"\n[render]\ndepth_test = {depth}\n" + "\n".join(objs))
 
 
-# Strict: the day the line rasterizer matches, these fail and the marks must go.
-_LINES_DIFFER = pytest.mark.xfail(strict=True, reason="lines: a few pixels per scene differ (1x: 1 of 3 seeds "
-                                  "exact; 4x: multisample line rasterization not modelled yet)")
-TOPOLOGIES = ["triangle_list", "triangle_strip", "triangle_fan", pytest.param("line_list", marks=_LINES_DIFFER),
-              pytest.param("line_strip", marks=_LINES_DIFFER), "point_list"]
+TOPOLOGIES = ["triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list"]
 
 
 @pytest.mark.parametrize("samples", [1, 4])
 @pytest.mark.parametrize("topology", TOPOLOGIES)
 def test_screen_topologies(vulkan, topology, samples):
-    lines = topology.startswith("line")
     for seed in range(3):
-        depth = "true" if seed and not lines else "false"
+        depth = "true" if seed else "false"
         r = compare_backends(_screen(topology, samples, 20, seed, depth=depth), vulkan)
         assert r["coverage_mismatches"] == 0, (seed, r["coverage_mismatch_pixels"])
         assert r["max_level_difference"] <= 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="lines with the depth test: a few pixels differ (line depth plane or "
-                                        "tie order); "
-                          "not yet explained")
-def test_lines_with_depth(vulkan):
-    r = compare_backends(_screen("line_list", 1, 20, 2, depth="true"), vulkan)
+@pytest.mark.parametrize("samples", [1, 4])
+def test_lines_with_depth(vulkan, samples):
+    r = compare_backends(_screen("line_list", samples, 20, 2, depth="true"), vulkan)
     assert r["coverage_mismatches"] == 0
+    assert r["max_level_difference"] <= 1.0
+
+
+def _line(p0, p1, samples, width=32, height=32):
+    return parse_scene(f"[output]\nwidth = {width}\nheight = {height}\nsamples = {samples}\nformat = \"rgba32f\"\n"
+                       f"[camera]\nprojection = \"screen\"\n[[objects]]\ntopology = \"line_list\"\n"
+                       f"vertices = [[{p0[0]}, {p0[1]}, 0.5], [{p1[0]}, {p1[1]}, 0.5]]\n"
+                       f"colors = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]]\n")
+
+
+# Each case isolates one of lavapipe's line rules (see reference/rasterize.py): clipping at the frame edge,
+# the multisampled bounding box (a line wholly in the last column / row or in the last column of a 64-px
+# tile draws nothing at 4x), half-away rounding at sub-pixel ties, the half-pixel plane slip at 4x.
+LINE_CASES = [
+    ((20.0, 10.0), (40.0, 12.0)), ((31.5357, 21.2558), (35.3295, 29.4780)), ((-3.2, 5.0), (12.0, -6.0)),
+    ((31.625, 2.0), (31.625, 30.0)), ((2.0, 31.625), (30.0, 31.625)), ((31.6, 10.0), (33.9, 12.0)),
+    ((25.061243, 31.376953125), (-3.968969, 20.501762)), ((7.078125, 7.259765625), (17.85546875, 18.455078125)),
+    ((2.3, 4.1), (29.7, 4.6)),
+]
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+@pytest.mark.parametrize("p0,p1", LINE_CASES)
+def test_line_rules(vulkan, p0, p1, samples):
+    scene = _line(p0, p1, samples)
+    vk = vulkan.render(scene).image
+    from reference import render
+    ref = render(scene)
+    assert np.array_equal(ref[..., 3], vk[..., 3])  # coverage: alpha is k/S
+    assert np.max(np.abs(ref - vk)) <= 1.0 / 255
+
+
+def test_line_in_the_last_column_of_a_tile(vulkan):
+    # lavapipe bins a 4x line by its (one pixel too far right) box: all its samples in column 63 -> none.
+    for x, samples in ((63.625, 4), (63.625, 1), (63.5, 4)):
+        scene = _line((x, 2.0), (x, 30.0), samples, width=128)
+        from reference import render
+        assert np.array_equal(render(scene)[..., 3], vulkan.render(scene).image[..., 3]), (x, samples)

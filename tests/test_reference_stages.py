@@ -217,3 +217,77 @@ def test_bad_input_raises():
     huge = np.array([[[1e30, 0, 0.5, 1]] * 3], np.float32)
     with pytest.raises(InputError):
         rasterize.setup_triangles(huge, "none", 1)
+
+
+def _brute_cover(edges, region, samples):
+    """Every pixel of the region, every sample, every edge: the definition `cover` must reproduce."""
+    x0, y0, x1, y1 = region
+    px, py = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
+    out = set()
+    for p in range(len(edges.a)):
+        mask = np.zeros(px.shape, np.int64)
+        for s, (ox, oy) in enumerate(rasterize.sample_offsets(samples)):
+            e = (edges.a[p][:, None, None] * (px * rasterize.ONE + ox) + edges.b[p][:, None, None]
+                 * (py * rasterize.ONE + oy) + edges.c[p][:, None, None])
+            mask |= np.all(e > 0, axis=0).astype(np.int64) << s
+        out |= {(p, int(x), int(y), int(m)) for x, y, m in zip(px[mask > 0], py[mask > 0], mask[mask > 0],
+                                                                strict=True)}
+    return out
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_cover_trivial_accept_and_reject_match_brute_force(samples):
+    # Large and small triangles, straddling the BLOCK grid and the region: the block classification
+    # (trivial accept / reject) must give exactly the per-sample result.
+    rng = np.random.default_rng(3)
+    v = rng.uniform(-20, 90, (12, 3, 2)).astype(np.float32)
+    v[:4] = rng.uniform(10, 14, (4, 3, 2))  # small ones
+    e = rasterize.setup_triangles(_win(v), "none", samples)
+    region = (5, 3, 70, 61)
+    f = rasterize.cover(e, region, samples)
+    got = {(int(p), int(x), int(y), int(m)) for p, x, y, m in zip(f.prim, f.x, f.y, f.mask, strict=True)}
+    assert len(got) == len(f.prim)  # no fragment twice
+    assert got == _brute_cover(e, region, samples)
+
+
+def test_depth_resolution_matches_a_sort():
+    # The sort-free winner (minimum of (depth bits, order) per sample) against lexsort, with ties,
+    # -0.0 and NaN among the candidates.
+    rng = np.random.default_rng(7)
+    n = 5000
+    sample = rng.integers(0, 300, n)
+    order = rng.permutation(n)
+    depth = rng.choice(np.array([0.0, -0.0, 0.25, 0.5, 1.0, np.nan], np.float32), n)
+    depth[::7] = rng.uniform(0, 1, len(depth[::7]))
+    stored = rng.choice(np.array([1.0, 0.5, 0.3], np.float32), 300)
+    got = output.resolve_samples(sample, depth, order, stored)
+    passing = np.flatnonzero(depth < stored[sample])
+    o = passing[np.lexsort((order[passing], depth[passing], sample[passing]))]
+    first = np.ones(len(o), bool)
+    first[1:] = sample[o][1:] != sample[o][:-1]
+    assert sorted(got.tolist()) == sorted(o[first].tolist())
+    o = np.lexsort((order, sample))
+    last = np.ones(n, bool)
+    last[:-1] = sample[o][1:] != sample[o][:-1]
+    assert sorted(output.resolve_samples(sample, depth, order, None).tolist()) == sorted(o[last].tolist())
+
+
+def test_line_and_point_snapping_rounds_half_away_from_zero():
+    # util_iround: (int)(f + 0.5f) / (int)(f - 0.5f); triangles' cvtps rounds the same ties to even.
+    v = np.array([0.5 + 1 / 512, 0.5 + 3 / 512, 0.5 - 1 / 512], np.float32)
+    assert rasterize.subpixel_snap(v).tolist() == [1, 2, -1]
+    assert rasterize.snap(v).tolist() == [0, 2, 0]
+    assert rasterize.subpixel_snap(np.float32(0.25 + 1 / 512), 0.0) - rasterize.subpixel_snap(
+        np.float32(0.25 + 1 / 512)) == 1  # from the corner: 64.5 -> 65, from the center: -63.5 -> -64
+
+
+def test_lines_clip_to_the_frame_and_4x_bins():
+    # A line leaving the frame ends at its edge; at 4x a vertical line whose samples all lie in the
+    # last column is dropped (lavapipe's one-pixel-right bounding box misses the frame).
+    clip = np.array([[[0.0, 0.0, 0.5, 1.0], [3.0, 0.0, 0.5, 1.0]]], np.float32)
+    out = clipping.clip_lines(clip, np.zeros((1, 2, 0), np.float32), W, H)
+    assert out.window[0, 1, 0] == W
+    x = np.float32(W - 0.375)
+    win = np.array([[[x, 2.0, 0.5, 1.0], [x, 12.0, 0.5, 1.0]]], np.float32)
+    assert len(rasterize.setup_lines(win, 4, framebuffer=(W, H)).a) == 0
+    assert len(rasterize.setup_lines(win, 1, framebuffer=(W, H)).a) == 1
