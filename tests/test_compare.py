@@ -222,3 +222,11 @@ def test_figures_over_every_demo_scene(vulkan):
     (out / "equivalence.json").write_text(json.dumps(figures, indent=2) + "\n")
     assert "unknown" not in causes
     assert figures["color_max_level_difference"] <= 1  # the goal: at most one level on every pixel
+
+
+def test_reversed_z_scenes_are_equivalent(vulkan):
+    for name in ("teapot", "near_plane", "cubes_perspective"):
+        scene = load_scene(ROOT / "scenes" / f"{name}.toml", {"render.reversed_z": True})
+        result = compare_scene(scene, vulkan)
+        assert result.equivalent, (name, result.table())
+        assert result.stages["coverage"].mismatches == 0

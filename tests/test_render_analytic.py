@@ -334,3 +334,23 @@ def test_shader_precision_variants(vulkan):
     drawn16 = np.abs(images["fp16"][..., :3] - background).max(-1) > 0
     drawn64 = np.abs(images["fp64"][..., :3] - background).max(-1) > 0
     assert (drawn16 != drawn64).sum() < 0.001 * drawn64.size
+
+
+def test_reversed_z_separates_planes_that_standard_depth_cannot(render):
+    """Two parallel quads 0.05 apart at distance 500 (near 0.01, far 1000), the farther drawn first.
+
+    Standard depth: d = f/(f-n) (1 - n/z) puts both near 1, where float32 steps are 6e-8, while the
+    planes differ by n dz / z^2 = 2e-9: they quantize to the same depth and the far one, drawn first,
+    keeps the pixels. Reversed: d ~ n/z = 2e-5, where the steps are 1.8e-12: the near one wins.
+    """
+    def quad(z, color):
+        s = 300.0
+        return (f"[[objects]]\nshading = 'unlit'\nvertices = [[-{s}, -{s}, {z}], [{s}, -{s}, {z}], [{s}, {s}, {z}], "
+                f"[-{s}, -{s}, {z}], [{s}, {s}, {z}], [-{s}, {s}, {z}]]\ncolors = {[list(color)] * 6}\n")
+    text = ("[output]\nwidth = 32\nheight = 32\n[camera]\nprojection = 'perspective'\neye = [0, 0, 0]\n"
+            "target = [0, 0, -1]\nfov_y = 30\nnear = 0.01\nfar = 1000\n[render]\nreversed_z = {rz}\n"
+            + quad(-500.05, (1, 0, 0)) + quad(-500.0, (0, 1, 0)))
+    standard = render(text.format(rz="false"))
+    reversed_ = render(text.format(rz="true"))
+    assert (reversed_[..., 1] == 255).all() and (reversed_[..., 0] == 0).all()
+    assert (standard[..., 0] == 255).mean() > 0.5  # the far plane shows through: z-fighting

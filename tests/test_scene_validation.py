@@ -199,3 +199,15 @@ def test_mesh_formats_obj_ply_stl(tmp_path):
                                     "f 1//1 2//2 3//3\n")
     mesh = load_mesh_file(tmp_path / "n.obj")
     assert mesh.normals is not None and mesh.normals[0] == pytest.approx([0, 0.6, 0.8])
+
+
+def test_reversed_z_rules():
+    assert parse_scene(BASE + "\n[render]\nreversed_z = true\n").render.reversed_z
+    err = error_of(BASE + "\n[render]\nreversed_z = true\ndepth_test = false\n")
+    assert err.key == "render.reversed_z" and "depth_test" in err.message
+    screen = "[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = 'screen'\n[render]\nreversed_z = true\n"
+    assert error_of(screen).key == "render.reversed_z"
+    # The projection really flips: the near plane maps to depth 1, the far plane to 0.
+    scene = parse_scene(BASE + "\n[render]\nreversed_z = true\n")
+    near, far = scene.clip_from_world() @ [0, 0, 3 - 0.1, 1], scene.clip_from_world() @ [0, 0, 3 - 10, 1]
+    assert near[2] / near[3] == pytest.approx(1.0) and far[2] / far[3] == pytest.approx(0.0, abs=1e-12)

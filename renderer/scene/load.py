@@ -272,6 +272,8 @@ def _build_scene(ctx: _Context, data: dict) -> Scene:
     output = _build_output(ctx, _section(top, "output", required=True))
     camera = _build_camera(ctx, _section(top, "camera", required=True))
     render = _build_render(ctx, _section(top, "render"))
+    if render.reversed_z and camera.projection == "screen":
+        ctx.error(("render", "reversed_z"), "the screen projection takes depth as given; reversed_z does not apply")
     lights = tuple(_build_light(ctx, t, ("lights", i)) for i, t in enumerate(_array(top, "lights")))
     if len(lights) > MAX_LIGHTS:
         ctx.error(("lights", MAX_LIGHTS), f"{len(lights)} lights; the shaders support at most {MAX_LIGHTS}")
@@ -403,8 +405,11 @@ def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
     precision = t.take("precision", "str", default="fp32", choices=PRECISIONS)
     cull = t.take("cull", "str", default="none", choices=CULL_MODES)
     depth_test = t.take("depth_test", "bool", default=True)
+    reversed_z = t.take("reversed_z", "bool", default=False)
+    if reversed_z and not depth_test:
+        ctx.error(("render", "reversed_z"), "reversed_z needs depth_test = true")
     t.finish()
-    return RenderSettings(precision, cull, depth_test)
+    return RenderSettings(precision, cull, depth_test, reversed_z)
 
 
 def _build_light(ctx: _Context, raw, path: tuple) -> Light:

@@ -135,6 +135,12 @@ class RenderSettings:
     precision: str = "fp32"
     cull: str = "none"
     depth_test: bool = True
+    reversed_z: bool = False  # near -> depth 1, far -> 0, test GREATER, clear 0: float32 spends its
+    # exponent range where 1/z needs it (see docs/extremes.md for the measured gain)
+
+
+# z' = w - z: depth 1 - d for every point, so the near plane lands on 1 and the far plane on 0.
+REVERSE_Z = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, -1.0, 1.0], [0, 0, 0, 1.0]])
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,6 +162,8 @@ class Scene:
 
     def clip_from_world(self) -> np.ndarray:
         clip_from_view = self.camera.clip_from_view(self.output.width, self.output.height)
+        if self.render.reversed_z:
+            clip_from_view = REVERSE_Z @ clip_from_view
         return clip_from_view @ self.view_from_world()
 
     def at_frame(self, frame: int, frames: int, orbit_degrees: float = 0.0, fps: float = 30.0) -> Scene:

@@ -80,6 +80,7 @@ class FrameKey:
     precision: str
     pipelines: tuple[PipelineKey, ...]
     capture: bool = False
+    reversed_z: bool = False
 
 
 def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False) -> PipelineKey:
@@ -102,13 +103,13 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
 
 def frame_key(scene: Scene, pipelines, capture: bool = False) -> FrameKey:
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
-                    scene.render.precision, tuple(sorted(set(pipelines))), capture)
+                    scene.render.precision, tuple(sorted(set(pipelines))), capture, scene.render.reversed_z)
 
 
 def explain(key: FrameKey) -> list[str]:
     """The key, then each thing the scene does not need and so is not built."""
     lines = [f"frame: format={key.color_format} samples={key.samples} depth_test={key.depth_test} "
-             f"cull={key.cull} precision={key.precision}"]
+             f"cull={key.cull} precision={key.precision}" + (" reversed_z" if key.reversed_z else "")]
     for p in key.pipelines:
         prog = p.program
         custom = "".join(f" {stage}={path}" for stage, path in (("vertex", prog.vertex_shader),

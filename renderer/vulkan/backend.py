@@ -283,7 +283,8 @@ class Frame:
                 storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE, clearValue=zero, **extra))
         depth_attachment = None
         if self.depth is not None:
-            depth_clear = vk.VkClearValue(depthStencil=vk.VkClearDepthStencilValue(depth=1.0, stencil=0))
+            far = 0.0 if self.scene.render.reversed_z else 1.0
+            depth_clear = vk.VkClearValue(depthStencil=vk.VkClearDepthStencilValue(depth=far, stencil=0))
             extra = {}
             if self.depth_resolve is not None:
                 extra = {"resolveMode": vk.VK_RESOLVE_MODE_SAMPLE_ZERO_BIT,

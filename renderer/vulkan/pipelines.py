@@ -100,7 +100,8 @@ class PipelineCache:
     def get(self, key: PipelineKey, frame: FrameKey):
         # The SPIR-V is part of the key: an edited shader file (renderer watch) makes a new pipeline.
         spirv = self.compiler.program(key.program)
-        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.cull, spirv["vert"], spirv["frag"])
+        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.reversed_z, frame.cull,
+                spirv["vert"], spirv["frag"])
         if full not in self._pipelines:
             self._pipelines[full] = self._build(key, frame, spirv)
             self.built += 1
@@ -136,7 +137,8 @@ class PipelineCache:
             frontFace=vk.VK_FRONT_FACE_COUNTER_CLOCKWISE, lineWidth=1.0)
         multisample = vk.VkPipelineMultisampleStateCreateInfo(rasterizationSamples=frame.samples)
         depth = vk.VkPipelineDepthStencilStateCreateInfo(
-            depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_TRUE, depthCompareOp=vk.VK_COMPARE_OP_LESS)
+            depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_TRUE,
+            depthCompareOp=vk.VK_COMPARE_OP_GREATER if frame.reversed_z else vk.VK_COMPARE_OP_LESS)
         blend_attachment = vk.VkPipelineColorBlendAttachmentState(
             blendEnable=vk.VK_FALSE, colorWriteMask=vk.VK_COLOR_COMPONENT_R_BIT | vk.VK_COLOR_COMPONENT_G_BIT
             | vk.VK_COLOR_COMPONENT_B_BIT | vk.VK_COLOR_COMPONENT_A_BIT)
