@@ -193,14 +193,17 @@ def test_reference_peer_needs_render(monkeypatch):
     assert peer.prepare(None).render().shape == (2, 2, 4)
 
 
-def test_cli_adds_bench_and_refuses_ladder_for_now(capsys):
+def test_cli_adds_bench_and_routes_ladder(monkeypatch):
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="command")
     cli.add_parser(sub)
     args = parser.parse_args(["bench", "--peers", "--quick", "--json", "x.json", "--plot", "x.png"])
     assert args.peers and args.quick and args.json == "x.json" and args.plot == "x.png" and args.func is cli.run
-    assert cli.run(parser.parse_args(["bench", "--ladder"])) == 2
-    assert "--ladder is not available yet" in capsys.readouterr().err
+    import renderer.accuracy.cli as accuracy_cli
+
+    seen = []
+    monkeypatch.setattr(accuracy_cli, "run", lambda a: seen.append(a.ladder) or 7)
+    assert cli.run(parser.parse_args(["bench", "--ladder", "--quick"])) == 7 and seen == [True]
 
 
 def test_peer_shaders_declare_the_project_uniform_blocks():

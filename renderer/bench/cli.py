@@ -31,14 +31,16 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="fewer repetitions and ladder points (under 2 minutes)")
     parser.add_argument("--json", metavar="OUT.json", help="write every figure as JSON")
     parser.add_argument("--plot", metavar="OUT.png", help="plot the ladders and ratios (needs matplotlib)")
-    # Reserved for the issue that adds it; accepted here so it can fail with a clear message.
-    parser.add_argument("--ladder", action="store_true", help=argparse.SUPPRESS)
+    from ..accuracy.cli import add_arguments as add_ladder_arguments
+
+    add_ladder_arguments(parser)  # --ladder: speed against accuracy (renderer/accuracy)
 
 
 def run(args) -> int:
     if getattr(args, "ladder", False):
-        print("error: renderer bench --ladder is not available yet (it belongs to another issue)", file=sys.stderr)
-        return 2
+        from ..accuracy.cli import run as run_ladder
+
+        return run_ladder(args)
     if args.plot:
         try:
             import matplotlib  # noqa: F401

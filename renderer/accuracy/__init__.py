@@ -1,0 +1,9 @@
+"""Accuracy: analytic ground truth, the speed-accuracy ladder, and the extreme cases.
+
+`groundtruth` ray-casts the built-in sphere and plane in float64 and shades them with the project's
+lighting formula, supersampled, so a rendered image can be scored in 8-bit levels against what the
+scene means rather than against another rasterizer. `ladder` renders a fixed analytic scene over
+shading x precision x tessellation x samples and reports frame time against error (and what each
+feature costs); `extremes` probes depth precision, far-from-origin coordinates, degenerate geometry and
+input limits, and writes docs/extremes.md. `cli` is `renderer bench --ladder`.
+"""

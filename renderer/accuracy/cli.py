@@ -1,0 +1,76 @@
+"""`renderer bench --ladder`: the speed-accuracy ladder and the feature costs, as a table, JSON and a plot.
+
+`add_arguments(parser)` declares --ladder, --json, --plot and --quick on a parser (skipping any the
+bench subcommand already declares, so both can share one parser); `run(args)` runs
+`renderer.accuracy.ladder` (the full ladder, or --quick's smaller one), prints the Markdown tables and
+writes what was asked. Exit codes: 0 done, 2 bad usage (e.g. --plot without matplotlib), 1 the run
+failed. Before the lead wires it in: `python -m renderer.accuracy.cli --ladder --json OUT.json`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    def once(flag, **kwargs):
+        if flag not in parser._option_string_actions:  # the bench subcommand may declare it already
+            parser.add_argument(flag, **kwargs)
+
+    once("--ladder", action="store_true",
+         help="speed against accuracy: shading x precision x tessellation x samples vs analytic ground truth")
+    once("--json", metavar="OUT.json", help="write every figure as JSON")
+    once("--plot", metavar="OUT.png", help="plot frame time against error, Pareto front highlighted (matplotlib)")
+    once("--quick", action="store_true", help="fewer ladder points, smaller images (under 2 minutes)")
+
+
+def run(args) -> int:
+    if not getattr(args, "ladder", False):
+        print("error: nothing to do (use --ladder)", file=sys.stderr)
+        return 2
+    if args.plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            print("error: --plot needs matplotlib: pip install matplotlib (or .[bench])", file=sys.stderr)
+            return 2
+    from ..errors import RendererError
+    from . import ladder
+
+    config = ladder.QUICK if args.quick else ladder.FULL
+    try:
+        result = ladder.run_ladder(config, log=lambda line: print(line, flush=True))
+    except RendererError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    print()
+    print(ladder.format_table(result))
+    if args.json:
+        from ..atomic import atomic_path
+
+        with atomic_path(args.json) as tmp:
+            with open(tmp, "w") as f:
+                json.dump(result, f, indent=1, default=str)
+        print(f"wrote {args.json}")
+    if args.plot:
+        from ..atomic import atomic_path
+
+        with atomic_path(args.plot) as tmp:
+            ladder.plot(result, str(tmp))
+        print(f"wrote {args.plot}")
+    failed = [f for f in result["features"] if not f["ok"]]
+    if failed:
+        print(f"warning: {len(failed)} feature check(s) failed: an unused feature is being built", file=sys.stderr)
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="renderer bench", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,301 @@
+"""The extremes, asserted: behavior at the edges of the renderer, Vulkan against the reference and theory.
+
+Every test renders with the session renderer (validation on) through renderer/accuracy/extremes.py's
+scenes; docs/extremes.md is the same cases as a measured report. Assertions are on behavior (coverage,
+levels, errors raised), never on timings. Where lavapipe and the reference part ways, the test names the
+cause and pins the measured bound.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from renderer.accuracy import extremes as ex
+from renderer.accuracy.groundtruth import error_levels, ground_truth
+from renderer.errors import InputError
+from renderer.scene import parse_scene
+
+# ------------------------------------------------------------------ depth precision
+
+@pytest.mark.parametrize("ratio", [1e2, 1e5, 1e7])
+def test_depth_separation_follows_the_float32_one_over_z_theory(vulkan, ratio):
+    near, far = 1.0, ratio
+    z0 = math.sqrt(near * far)
+    lo, hi = ex.min_separation(vulkan, near, far, z0, step=1.25)
+    theory = ex.theory_separation(near, far, z0)
+    # Measured 0.8x..2.7x of the one-ulp bound on this machine (float32 transform and interpolation
+    # add their own rounding to the buffer's); an order of magnitude either way would be a change.
+    assert theory / 4 < hi < 4 * theory
+    assert not ex.near_wins(vulkan.render(ex.depth_scene(near, far, z0, lo)).image)
+
+
+def test_depth_theory_formula_and_reversed_z_gain():
+    near, far = 1.0, 1e7
+    z = far / 2
+    # dz ~ 2^-24 z^2 / n for d in [0.5, 1); reversed-Z ~ 2^-23 z: a gain of about z / (2 n).
+    assert ex.theory_separation(near, far, z, tilt=0) == pytest.approx(2 ** -24 * z * z / near, rel=0.01)
+    assert ex.theory_separation(near, far, z, reversed_z=True, tilt=0) <= 2 ** -23 * z
+    gain = ex.theory_separation(near, far, z, tilt=0) / ex.theory_separation(near, far, z, reversed_z=True, tilt=0)
+    assert gain > z / (4 * near)
+
+
+def test_reference_fights_and_resolves_where_lavapipe_does(vulkan):
+    near, far, z0 = 1.0, 1e4, 100.0
+    lo, hi = ex.min_separation(vulkan, near, far, z0)
+    resolved = ex.compare(ex.depth_scene(near, far, z0, hi), vulkan)
+    fighting = ex.compare(ex.depth_scene(near, far, z0, lo), vulkan)
+    assert ex.near_wins(resolved["reference_image"]) and resolved["max_level_difference"] == 0
+    assert not ex.near_wins(fighting["reference_image"])
+
+
+# ------------------------------------------------------------------ far from the origin
+
+@pytest.mark.parametrize("offset", [1e3, 1e5, 1e7])
+def test_host_float64_composition_removes_vertex_jitter(offset):
+    j = ex.vertex_jitter(ex.far_scene(offset))
+    assert j["host max px"] < 1e-4  # float32 rounding of one matrix-vector product, whatever the offset
+    # GPU-style float32 composition: measured 0.0019 / 0.29 / 36 px at 1e3 / 1e5 / 1e7.
+    assert j["gpu-style max px"] > {1e3: 1e-3, 1e5: 0.1, 1e7: 10}[offset]
+
+
+def test_far_geometry_is_unchanged_on_lavapipe_but_gpu_style_is_not(vulkan):
+    from reference.parity import coverage_probe
+
+    origin, far = ex.far_scene(0.0), ex.far_scene(1e7)
+    base = vulkan.render(coverage_probe(origin)).image
+    host = vulkan.render(coverage_probe(far)).image
+    gpu = vulkan.render(coverage_probe(ex.gpu_style_scene(far))).image
+    assert np.array_equal(host, base)
+    assert np.count_nonzero(np.any(gpu != base, axis=-1)) > 500  # measured 1306 of 4096
+
+
+def test_far_lighting_loses_precision_in_world_space_float32(vulkan):
+    """A known gap, not a geometry bug: world_position and camera_position are float32 world coordinates
+    (ulp 1 at 1e7), so v = normalize(eye - p) is garbage there and the highlight breaks up; a directional
+    light's diffuse term does not read p and stays exact."""
+    base = vulkan.render(ex.far_scene(0.0)).image.astype(int)
+    far = vulkan.render(ex.far_scene(1e7)).image.astype(int)
+    assert np.abs(far - base).max() > 50  # measured 104 levels
+    base_d = vulkan.render(ex.far_scene(0.0, specular=0.0)).image
+    far_d = vulkan.render(ex.far_scene(1e7, specular=0.0)).image
+    assert np.array_equal(base_d, far_d)
+    # The reference twins do the same float32 arithmetic but round differently (no FMA, exact pow):
+    # geometry agrees exactly, the broken highlight does not (measured 135 levels).
+    r = ex.compare(ex.far_scene(1e7), vulkan)
+    assert r["coverage_mismatches"] == 0
+    assert r["max_level_difference"] > 50
+
+
+def test_camera_relative_shading_restores_the_far_highlight(vulkan):
+    """The fix for the gap above: [render] camera_relative shades in eye-relative coordinates composed in
+    float64 on the host; at 1e7 the image then matches the one at the origin, and the reference agrees."""
+    from dataclasses import replace
+
+    def relative(scene):
+        return replace(scene, render=replace(scene.render, camera_relative=True))
+
+    base = vulkan.render(ex.far_scene(0.0)).image.astype(int)
+    far = vulkan.render(relative(ex.far_scene(1e7))).image.astype(int)
+    assert np.abs(far - base).max() <= 1
+    r = ex.compare(relative(ex.far_scene(1e7)), vulkan)
+    assert r["coverage_mismatches"] == 0 and r["max_level_difference"] <= 1
+
+
+# ------------------------------------------------------------------ shading singularities
+
+@pytest.mark.parametrize("shading", ["phong", "blinn"])
+@pytest.mark.parametrize("shininess", [0.0, 1.0, 1e3, 1e5])
+def test_shininess_extremes_agree_with_the_reference(vulkan, shading, shininess):
+    r = ex.compare(ex.sphere_scene(shading, shininess, subdivisions=64, size=32), vulkan)
+    assert r["coverage_mismatches"] == 0
+    assert r["max_level_difference"] <= 1
+
+
+def test_zero_to_the_zero_is_one(vulkan):
+    case = ex.case_pow_zero_zero(vulkan)
+    assert case.measured["vulkan"] == case.measured["reference"] == case.measured["expected"]
+
+
+@pytest.mark.parametrize("elevation", [1e-2, 1e-7, 0.0, -1e-4])
+def test_grazing_light_matches_the_formula(vulkan, elevation):
+    scene = ex.plane_scene(light_direction=(math.cos(elevation), -math.sin(elevation), 0.0), specular=0.5,
+                           shininess=8, size=17)
+    r = ex.compare(scene, vulkan)
+    truth = ground_truth(scene, 1)
+    assert r["max_level_difference"] <= 1
+    assert error_levels(r["vulkan_image"], truth.image, truth.interior)["max"] <= 1
+
+
+@pytest.mark.parametrize("height", [1e-3, 1e-6, 0.0])
+def test_point_light_at_the_surface(vulkan, height):
+    scene = ex.plane_scene(light_position=(0.0, height, 0.0), attenuation="inverse_square", size=33)
+    r = ex.compare(scene, vulkan)
+    assert r["max_level_difference"] <= 1
+    center = r["vulkan_image"][16, 16, 0]
+    if height > 0:
+        assert center == 255  # 1/d^2 saturates under the light
+    else:
+        # The light lies in the plane: n.l = 0 everywhere, ambient (0.05 -> 13) only, no NaN pixel.
+        assert np.all(r["vulkan_image"][..., 0] == 13)
+
+
+def test_zero_length_normal_is_refused_at_load():
+    with pytest.raises(InputError) as err:
+        parse_scene(ex.normals_scene((0, 0, 0)), "n.toml")
+    assert err.value.file == "n.toml" and err.value.line == 20 and err.value.key == "objects[0].normals[0]"
+
+
+def test_non_unit_normals_are_renormalized(vulkan):
+    unit = vulkan.render(parse_scene(ex.normals_scene((0, 0, 1)), "n.toml")).image
+    long = vulkan.render(parse_scene(ex.normals_scene((0, 0, 5)), "n.toml")).image
+    assert np.array_equal(unit, long)
+
+
+def test_non_uniform_scale_uses_the_normal_matrix(vulkan):
+    transform = 'transform = [{scale = [1.4, 0.6, 1.0]}, {rotate = {axis = [0, 0, 1], degrees = 30}}]'
+    scene = ex.sphere_scene("phong", 32.0, subdivisions=128, size=48, transform=transform)
+    r = ex.compare(scene, vulkan)
+    assert r["coverage_mismatches"] == 0 and r["max_level_difference"] <= 1
+    truth = ground_truth(scene, 2)
+    err = error_levels(r["vulkan_image"], truth.image, truth.interior)
+    naive = error_levels(ex._naive_normal_truth(scene), truth.image, truth.interior)
+    assert err["rmse"] < 1.5 and naive["rmse"] > 10 * err["rmse"]
+
+
+# ------------------------------------------------------------------ geometry
+
+NONE = np.zeros((32, 32), bool)
+
+
+@pytest.mark.parametrize("vertices", [
+    [[2, 2, 0.5], [10, 10, 0.5], [20, 20, 0.5]],  # collinear
+    [[2, 2, 0.5], [2, 2, 0.5], [20, 5, 0.5]],  # repeated vertex
+    [[2.0, 10.5, 0.5], [30.0, 10.5, 0.5], [30.0, 10.501, 0.5]],  # under half a sub-pixel step: snaps flat
+    [[2.0, 10.6, 0.5], [30.0, 10.6, 0.5], [30.0, 10.62, 0.5]],  # sliver between pixel centers
+], ids=["collinear", "repeated", "sub-step sliver", "sliver between centers"])
+def test_degenerate_and_sliver_triangles_cover_nothing(vulkan, vertices):
+    r = ex.compare(ex.screen_scene(vertices), vulkan)
+    assert r["coverage_mismatches"] == 0
+    assert not ex.covered(r["vulkan_image"]).any()
+
+
+def test_sliver_on_a_row_of_centers_covers_that_row(vulkan):
+    r = ex.compare(ex.screen_scene([[2.0, 10.5, 0.5], [30.0, 10.5, 0.5], [30.0, 10.52, 0.5]]), vulkan)
+    expected = NONE.copy()
+    expected[10, 2:30] = True  # the top edge is the row of centers: top-left rule covers them
+    assert r["coverage_mismatches"] == 0
+    assert np.array_equal(ex.covered(r["vulkan_image"]), expected)
+
+
+def test_sub_pixel_triangles(vulkan):
+    r = ex.compare(ex.screen_scene(ex.sub_pixel_triangles()), vulkan)
+    assert r["coverage_mismatches"] == 0
+    assert 0 < ex.covered(r["vulkan_image"]).sum() < 100  # only those containing a pixel center
+
+
+@pytest.mark.parametrize("extent", [1e5, 1e7, 1e8])
+def test_huge_triangles_clip_exactly(vulkan, extent):
+    v = ex.huge_triangle(extent)
+    r = ex.compare(ex.screen_scene(v), vulkan)
+    assert r["coverage_mismatches"] == 0
+    assert np.array_equal(ex.covered(r["vulkan_image"]), ex.exact_coverage_below(v))
+
+
+@pytest.mark.parametrize("extent", [3e8, 1e9])
+def test_huge_triangles_beyond_float32_clipping_are_refused(vulkan, extent):
+    """Cause: lavapipe clips in float32 with no guard band; at |x_clip| >= 2^24 (ulp 2) the intersection
+    points of the clipped edge are off by whole clip units (measured before the check: lavapipe kept exactly
+    the left half of the expected coverage, 256 of 512 px, the reference's clipper lost it all). Both
+    backends now refuse such geometry with one clear error instead of drawing wrong pixels."""
+    import reference
+    from renderer.errors import InputError
+
+    scene = ex.screen_scene(ex.huge_triangle(extent))
+    for render in (vulkan.render, reference.render):
+        with pytest.raises(InputError) as info:
+            render(scene)
+        assert info.value.key == "objects[0]" and "2^24" in info.value.message
+
+
+@pytest.mark.parametrize("z, depth_test, expect", [
+    (0.0, True, 300),  # on the near plane: kept (the clip test is strict)
+    (1.0, True, 0),  # on the far plane: kept by the clipper, but 1.0 < 1.0 fails LESS against the clear
+    (1.0, False, 300),
+    (1.001, False, 0),  # beyond: clipped
+])
+def test_triangles_on_the_depth_clip_planes(vulkan, z, depth_test, expect):
+    r = ex.compare(ex.screen_scene([[4, 4, z], [28, 4, z], [28, 28, z]], depth_test=depth_test), vulkan)
+    assert r["coverage_mismatches"] == 0
+    assert ex.covered(r["vulkan_image"]).sum() == expect
+
+
+def test_triangle_on_the_right_clip_plane_and_through_w0(vulkan):
+    on_plane = ex.compare(ex.screen_scene([[16, 4, 0.5], [32, 4, 0.5], [32, 28, 0.5]]), vulkan)
+    assert on_plane["coverage_mismatches"] == 0 and ex.covered(on_plane["vulkan_image"]).sum() == 192
+    w0 = ex.compare(ex.w_crossing_scene(), vulkan)
+    assert w0["coverage_mismatches"] == 0 and w0["max_level_difference"] <= 1
+    assert ex.covered(w0["vulkan_image"]).sum() > 200
+
+
+# ------------------------------------------------------------------ limits
+
+def test_one_by_one_image(vulkan):
+    scene = ex.sphere_scene(size=1, subdivisions=32)
+    r = ex.compare(scene, vulkan)
+    assert r["coverage_mismatches"] == 0 and r["max_level_difference"] == 0
+    # One sample at the pixel center: the sphere's center, exactly the analytic center ray.
+    assert np.array_equal(r["vulkan_image"][0, 0, :3], ground_truth(scene, 1).image[0, 0, :3])
+
+
+def test_maximum_width_renders(vulkan):
+    from dataclasses import replace
+
+    scene = ex.screen_scene([[0, 0, 0.5], [16384, 0, 0.5], [0, 1, 0.5]], size=1)
+    scene = replace(scene, output=replace(scene.output, width=16384, height=1))
+    r = ex.compare(scene, vulkan)
+    assert r["coverage_mismatches"] == 0
+    assert ex.covered(r["vulkan_image"]).sum() == 8192
+
+
+@pytest.mark.parametrize("dimension", ["width", "height"])
+def test_16385_is_refused_naming_the_key(dimension):
+    with pytest.raises(InputError) as err:
+        parse_scene(ex.limit_scene(dimension, 16385), "big.toml")
+    assert err.value.key == f"output.{dimension}" and err.value.file == "big.toml"
+    assert "16384" in str(err.value)
+
+
+def test_backend_rechecks_the_device_limit(vulkan):
+    from dataclasses import replace
+
+    scene = ex.screen_scene([[0, 0, 0.5], [1, 0, 0.5], [0, 1, 0.5]], size=1)
+    limit = vulkan.ctx.limits.maxImageDimension2D
+    scene = replace(scene, output=replace(scene.output, width=limit + 1))
+    with pytest.raises(InputError) as err:
+        vulkan.prepare(scene)
+    assert err.value.key == "output.width"
+
+
+@pytest.mark.parametrize("key", list(ex.nan_inf_cases()))
+def test_nan_and_inf_are_refused_at_load(key):
+    text = ex.nan_inf_cases()[key]
+    with pytest.raises(InputError) as err:
+        parse_scene(text, "bad.toml")
+    e = err.value
+    assert e.file == "bad.toml" and e.key == key and "finite" in e.message
+    line = text.splitlines()[e.line - 1]
+    assert "nan" in line or "inf" in line
+
+
+@pytest.mark.skipif(not ex.reversed_z_available(), reason="scenes do not accept [render] reversed_z yet")
+def test_reversed_z_gains_what_the_theory_says(vulkan):
+    near, far = 1.0, 1e7
+    z0 = far / 2
+    _, standard = ex.min_separation(vulkan, near, far, z0)
+    _, reversed_dz = ex.min_separation(vulkan, near, far, z0, reversed_z=True)
+    theory = ex.theory_separation(near, far, z0, reversed_z=True)
+    assert theory / 4 < reversed_dz < 4 * theory  # measured 1.8x of the one-ulp bound
+    assert standard / reversed_dz > 1e5  # measured 4.2e6: the standard mapping keeps 45% of z0 apart
