@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from renderer.errors import InputError
-from renderer.scene.geometry import prepare
+from renderer.scene.geometry import check_clip_range, prepare
 from renderer.scene.model import Scene
 from renderer.scene.variant import pipeline_key
 
@@ -128,6 +128,7 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
     # Reversed Z: the clear value (the far plane) is 0 and the test is GREATER (Scene.clip_from_world
     # already flips the projection).
     far = np.float32(0.0 if scene.render.reversed_z else 1.0)
+    check_clip_range(scene, [prepare(obj) for obj in scene.objects])  # the same refusal as the Vulkan side
     draws = [prepare_draw(scene, i, dtype) for i in range(len(scene.objects))]
     base = 0
     for d in draws:

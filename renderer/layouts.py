@@ -80,12 +80,13 @@ def _column_major(m: np.ndarray) -> np.ndarray:
 def pack_frame(scene: Scene) -> np.ndarray:
     """The frame block for `scene`, as a 1-element structured array."""
     block = np.zeros(1, FRAME_BLOCK.dtype())
-    block["camera_position"][0, :3] = scene.camera.position()
+    origin = scene.shading_origin()  # camera_relative: subtracted in float64, before the float32 cast
+    block["camera_position"][0, :3] = scene.camera.position() - origin
     block["camera_position"][0, 3] = 1.0
     block["frame_info"][0] = (scene.frame, scene.time, scene.output.width, scene.output.height)
     for i, light in enumerate(scene.lights):
         if light.type == "point":
-            block["light_vector"][0, i] = (*light.position, 1.0)
+            block["light_vector"][0, i] = (*(np.asarray(light.position, dtype=np.float64) - origin), 1.0)
         else:
             d = -np.asarray(light.direction, dtype=np.float64)
             block["light_vector"][0, i] = (*(d / np.linalg.norm(d)), 0.0)
@@ -101,7 +102,8 @@ def pack_object(scene: Scene, obj: SceneObject) -> np.ndarray:
     normal = np.eye(4)
     normal[:3, :3] = transforms.normal_matrix(obj.world_from_object)
     block["clip_from_object"][0] = _column_major(clip_from_object)
-    block["world_from_object"][0] = _column_major(obj.world_from_object)
+    shading_from_world = transforms.translate(-scene.shading_origin())
+    block["world_from_object"][0] = _column_major(shading_from_world @ obj.world_from_object)
     block["normal_from_object"][0] = _column_major(normal)
     m = obj.material
     block["ambient"][0] = (*m.ambient, 0.0)

@@ -14,7 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import SceneObject
+from ..errors import InputError
+from .model import Scene, SceneObject
+
+# Beyond 2^24 float32 clip coordinates are no longer exact integers (ulp >= 2): lavapipe's float32
+# clipper then misplaces the intersection points by whole clip units (measured: a triangle at 3e8 px keeps
+# half its coverage). Refused rather than drawn wrong.
+CLIP_RANGE = float(2**24)
 
 
 @dataclass(eq=False)
@@ -106,3 +112,16 @@ def _flat(mesh) -> DrawGeometry:
         None,
         "triangle_list",
     )
+
+
+def check_clip_range(scene: Scene, geometries: list[DrawGeometry]):
+    """Refuse geometry whose clip-space x or y exceeds CLIP_RANGE: both backends would draw wrong pixels."""
+    clip_from_world = scene.clip_from_world()
+    for i, (obj, geometry) in enumerate(zip(scene.objects, geometries, strict=True)):
+        m = clip_from_world @ obj.world_from_object
+        clip = geometry.positions.astype(np.float64) @ m[:2, :3].T + m[:2, 3]
+        worst = float(np.abs(clip).max(initial=0.0))
+        if worst > CLIP_RANGE:
+            raise InputError(f"clip-space coordinates reach {worst:.3g}, beyond float32's exact range (2^24): "
+                             "the rasterizer's float32 clipping would misplace edges; split or scale the geometry",
+                             file=scene.path, line=obj.origin.line, key=f"objects[{i}]")

@@ -406,10 +406,11 @@ def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
     cull = t.take("cull", "str", default="none", choices=CULL_MODES)
     depth_test = t.take("depth_test", "bool", default=True)
     reversed_z = t.take("reversed_z", "bool", default=False)
+    camera_relative = t.take("camera_relative", "bool", default=False)
     if reversed_z and not depth_test:
         ctx.error(("render", "reversed_z"), "reversed_z needs depth_test = true")
     t.finish()
-    return RenderSettings(precision, cull, depth_test, reversed_z)
+    return RenderSettings(precision, cull, depth_test, reversed_z, camera_relative)
 
 
 def _build_light(ctx: _Context, raw, path: tuple) -> Light:

@@ -137,6 +137,8 @@ class RenderSettings:
     depth_test: bool = True
     reversed_z: bool = False  # near -> depth 1, far -> 0, test GREATER, clear 0: float32 spends its
     # exponent range where 1/z needs it (see docs/extremes.md for the measured gain)
+    camera_relative: bool = False  # shade in world space translated to the eye (composed in float64 on
+    # the host): far from the origin float32 world coordinates cannot hold eye - p
 
 
 # z' = w - z: depth 1 - d for every point, so the near plane lands on 1 and the far plane on 0.
@@ -159,6 +161,12 @@ class Scene:
 
     def view_from_world(self) -> np.ndarray:
         return self.camera.view_from_world()
+
+    def shading_origin(self) -> np.ndarray:
+        """Where the shaders' "world" space has its origin: the eye with camera_relative, else (0, 0, 0)."""
+        if self.render.camera_relative and self.camera.projection != "screen":
+            return self.camera.position()
+        return np.zeros(3)
 
     def clip_from_world(self) -> np.ndarray:
         clip_from_view = self.camera.clip_from_view(self.output.width, self.output.height)

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import layouts
 from ..errors import InputError, RenderError
-from ..scene.geometry import DrawGeometry, prepare
+from ..scene.geometry import DrawGeometry, check_clip_range, prepare
 from ..scene.model import Scene
 from ..scene.variant import FrameKey, PipelineKey, frame_key, pipeline_key
 from .context import VulkanContext, vk, vk_call
@@ -107,6 +107,7 @@ class Frame:
                               "vertexPipelineStoresAndAtomics)")
         self.capture = capture
         geometries = [prepare(obj) for obj in scene.objects]
+        check_clip_range(scene, geometries)
         keys = [pipeline_key(scene, obj, g, capture) for obj, g in zip(scene.objects, geometries, strict=True)]
         self.key = frame_key(scene, keys, capture)
         try:
