@@ -114,7 +114,7 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim])
     provoking = prims[clipped.source[edges.prim], 0]
     flat = {name: vertex[name][provoking] for name in flat_names}
-    vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window)
+    vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
                 twins.get("fragment"), scene.render.reversed_z)
 

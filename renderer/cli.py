@@ -83,6 +83,8 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     render.add_argument("scene", help="scene file (TOML)")
     render.add_argument("-o", "--output", metavar="OUT.png", help="PNG to write (16-bit for float formats)")
     render.add_argument("--npy", metavar="OUT.npy", help="also write the raw (H, W, 4) array")
+    render.add_argument("--edges", metavar="EDGES.png", help="also write the mask of pixels where correct "
+                        "rasterizers may differ (an edge within 3 sub-pixels of the center), for diff --mask")
     render.add_argument("--width", type=_positive_int, help="override output.width")
     render.add_argument("--height", type=_positive_int, help="override output.height")
     render.add_argument("--samples", type=_positive_int, help="override output.samples (1 or 4)")
@@ -139,8 +141,11 @@ def cmd_render(args) -> int:
     from .errors import InputError
     from .output import check_output_path, write_npy, write_png
 
-    if not args.output and not args.npy and not args.explain:
+    if not args.output and not args.npy and not args.explain and not args.edges:
         raise InputError("nothing to write: give -o OUT.png and/or --npy OUT.npy", file="command line")
+    edges_path = check_output_path(args.edges, "--edges") if args.edges else None
+    if edges_path is not None and args.frames > 1:
+        raise InputError("--edges applies to a single frame, not a sequence", file="command line")
     sequence = args.frames > 1
     paths = {}
     for option, value in (("-o", args.output), ("--npy", args.npy)):
@@ -149,6 +154,8 @@ def cmd_render(args) -> int:
                 value = _frame_pattern(value, option)
             paths[option] = value
             check_output_path(value % 0 if sequence else value, option)
+
+    import numpy as np
 
     from .api import RenderSession
 
@@ -167,6 +174,10 @@ def cmd_render(args) -> int:
                 write_png(paths["-o"] % frame if sequence else paths["-o"], image)
             if "--npy" in paths:
                 write_npy(paths["--npy"] % frame if sequence else paths["--npy"], image)
+        if edges_path is not None:
+            from .edges import edge_mask
+
+            write_png(edges_path, np.where(edge_mask(scene)[..., None], 255, 0).astype(np.uint8).repeat(3, -1))
     if args.explain:
         from .scene.variant import explain
 

@@ -24,7 +24,7 @@ IMAGE_SUFFIXES = (".png", ".npy")
 def check_output_path(path: str | Path, option: str) -> Path:
     """Refuse an output path we could not write, before any rendering starts."""
     path = Path(path)
-    if path.suffix.lower() not in (".png",) and option == "-o":
+    if path.suffix.lower() not in (".png",) and option in ("-o", "--edges"):
         raise InputError(f"{option} {path}: only .png output is supported (use --npy for raw values)")
     if option == "--npy" and path.suffix.lower() != ".npy":
         raise InputError(f"{option} {path}: the file name must end in .npy")

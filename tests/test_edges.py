@@ -1,0 +1,72 @@
+"""Edge masks: pixels where correct rasterizers may differ, and `diff --mask` relaxing them (tier: unit)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+
+from renderer.edges import edge_mask
+from renderer.scene import parse_scene
+
+SQUARE = """
+[output]
+width = 10
+height = 10
+[camera]
+projection = "screen"
+[[objects]]
+vertices = [[{a}, {a}, 0.5], [{a}, {b}, 0.5], [{b}, {b}, 0.5], [{a}, {a}, 0.5], [{b}, {b}, 0.5], [{b}, {a}, 0.5]]
+"""
+
+
+def square(a: float, b: float, extra: str = ""):
+    return parse_scene(SQUARE.format(a=a, b=b) + extra)
+
+
+def test_edges_through_pixel_centers_are_marked_and_the_interior_is_not():
+    mask = edge_mask(square(2.5, 6.5))
+    for i in range(2, 7):
+        assert mask[2, i] and mask[i, 2] and mask[i, 6]  # top, left and right edges through centers
+    assert mask[6, 2:5].all()  # the bottom edge, where the diagonal's neighbor leaves it visible
+    assert not mask[3, 4] and not mask[4, 3]  # interior, away from the diagonal
+    assert not mask[0].any() and not mask[:, 9].any()
+
+
+def test_within_three_sub_pixels_counts_and_beyond_does_not():
+    assert edge_mask(square(2.5 + 2 / 256, 6.5))[4, 2]
+    assert edge_mask(square(2.5 - 3 / 256, 6.5))[4, 2]
+    assert not edge_mask(square(2.5 + 4 / 256, 6.5))[4, 2]
+    far = edge_mask(square(2.3, 6.7))  # axis edges 0.2 px from the centers; the diagonal still hits them
+    assert not far[4, 2] and not far[2, 4] and not far[4, 6] and far[4, 4]
+
+
+def test_an_edge_hidden_behind_a_nearer_surface_is_not_a_tie():
+    cover = "[[objects]]\nvertices = [[0, 0, 0.1], [10, 0, 0.1], [0, 10, 0.1], [10, 0, 0.1], [10, 10, 0.1], [0, 10, 0.1]]\n"
+    hidden = edge_mask(square(2.5, 6.5, cover))
+    assert not hidden[4, 2] and not hidden[2, 4] and not hidden[3, 3]  # the square's edges, covered
+    assert hidden[5, 4]  # the cover's own diagonal x + y = 10 runs through (4.5, 5.5): a visible edge
+    assert edge_mask(square(2.5, 6.5, cover.replace("0.1", "0.9")))[4, 2]  # behind the square: visible
+
+
+def test_diff_with_the_edge_mask_accepts_a_sub_pixel_shift(tmp_path):
+    # The same triangle fan rendered twice, the second shifted by 1/256 px: only pixels whose centers the
+    # edges pass within a sub-pixel step of can change, and the mask holds exactly those.
+    scene = tmp_path / "s.toml"
+    base = ("[output]\nwidth = 64\nheight = 64\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+            "topology = 'triangle_fan'\nvertices = {v}\ncolors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1]]\n")
+    vertices = np.array([[32, 32, 0.5], [2.5, 2.5, 0.5], [61.5, 10.5, 0.5], [50.5, 61.5, 0.5], [4.5, 40.5, 0.5]])
+    shifted = vertices + [1 / 256, 1 / 256, 0]
+    scene.write_text(base.format(v=vertices.tolist()))
+    (tmp_path / "t.toml").write_text(base.format(v=shifted.tolist()))
+
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True)
+
+    assert run("render", scene, "-o", tmp_path / "a.png", "--edges", tmp_path / "edges.png").returncode == 0
+    assert run("render", tmp_path / "t.toml", "-o", tmp_path / "b.png").returncode == 0
+    plain = run("diff", tmp_path / "a.png", tmp_path / "b.png", "--threshold", "2")
+    masked = run("diff", tmp_path / "a.png", tmp_path / "b.png", "--threshold", "2", "--mask", tmp_path / "edges.png")
+    assert plain.returncode == 1, plain.stdout
+    assert masked.returncode == 0, masked.stdout + masked.stderr
