@@ -6,7 +6,8 @@ an edge of a primitive that is visible there (or in a 4-neighbour) passes within
 steps (1/256 px each, lavapipe's 8 bits) of the pixel center — the conformance suite's PARTIAL class,
 where the spec lets coverage go either way — unless the primitive is hidden there: its depth at the
 center (from its plane) lies behind what the depth buffer holds. Lines and points mark their whole footprint grown by a pixel.
-`renderer render --edges EDGES.png` writes it; `renderer diff --mask EDGES.png` relaxes the tolerance there.
+`renderer render --edges EDGES.png` writes it; `renderer diff --mask EDGES.png` relaxes the tolerance
+there.
 """
 
 from __future__ import annotations

@@ -43,7 +43,8 @@ def test_within_three_sub_pixels_counts_and_beyond_does_not():
 
 
 def test_an_edge_hidden_behind_a_nearer_surface_is_not_a_tie():
-    cover = "[[objects]]\nvertices = [[0, 0, 0.1], [10, 0, 0.1], [0, 10, 0.1], [10, 0, 0.1], [10, 10, 0.1], [0, 10, 0.1]]\n"
+    cover = ("[[objects]]\nvertices = [[0, 0, 0.1], [10, 0, 0.1], [0, 10, 0.1], [10, 0, 0.1], [10, 10, 0.1], "
+             "[0, 10, 0.1]]\n")
     hidden = edge_mask(square(2.5, 6.5, cover))
     assert not hidden[4, 2] and not hidden[2, 4] and not hidden[3, 3]  # the square's edges, covered
     assert hidden[5, 4]  # the cover's own diagonal x + y = 10 runs through (4.5, 5.5): a visible edge
@@ -55,7 +56,8 @@ def test_diff_with_the_edge_mask_accepts_a_sub_pixel_shift(tmp_path):
     # edges pass within a sub-pixel step of can change, and the mask holds exactly those.
     scene = tmp_path / "s.toml"
     base = ("[output]\nwidth = 64\nheight = 64\n[camera]\nprojection = 'screen'\n[[objects]]\n"
-            "topology = 'triangle_fan'\nvertices = {v}\ncolors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1]]\n")
+            "topology = 'triangle_fan'\nvertices = {v}\n"
+            "colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1]]\n")
     vertices = np.array([[32, 32, 0.5], [2.5, 2.5, 0.5], [61.5, 10.5, 0.5], [50.5, 61.5, 0.5], [4.5, 40.5, 0.5]])
     shifted = vertices + [1 / 256, 1 / 256, 0]
     scene.write_text(base.format(v=vertices.tolist()))
