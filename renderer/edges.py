@@ -1,13 +1,12 @@
 """Edge masks for CI diffing: the pixels where two correct rasterizers may legitimately differ.
 
 Takes a scene; runs the reference pipeline to get every rasterized primitive's window coordinates (after
-clipping) and the winning primitive of each sample; hands on a boolean (H, W) mask. A pixel is marked when
-an edge of a primitive that is visible there (or in a 4-neighbour) passes within `subpixels` sub-pixel
-steps (1/256 px each, lavapipe's 8 bits) of the pixel center — the conformance suite's PARTIAL class,
-where the spec lets coverage go either way — unless the primitive is hidden there: its depth at the
-center (from its plane) lies behind what the depth buffer holds. Lines and points mark their whole footprint grown by a pixel.
-`renderer render --edges EDGES.png` writes it; `renderer diff --mask EDGES.png` relaxes the tolerance
-there.
+clipping) and the depth buffer; hands on a boolean (H, W) mask. A pixel is marked when an edge of a
+primitive passes within `subpixels` sub-pixel steps (1/256 px each, lavapipe's 8 bits) of the pixel
+center — the conformance suite's PARTIAL class, where the spec lets coverage go either way — unless the
+primitive is hidden there: its depth at the center (from its plane) lies behind what the depth buffer
+holds. Lines and points mark their whole footprint grown by a pixel. `renderer render --edges EDGES.png`
+writes it; `renderer diff --mask EDGES.png` relaxes the tolerance there.
 """
 
 from __future__ import annotations
