@@ -7,37 +7,9 @@ renderer/bench/peers.py), and hands on an 8-bit RGBA PNG. Exit 0 done, 2 unsuppo
 Run: python benchmarks/peers/wgpu_render.py scenes/x.toml -o out.png
 """
 
-from __future__ import annotations
-
-import argparse
 import sys
 
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scene")
-    parser.add_argument("-o", "--output", required=True)
-    args = parser.parse_args(argv)
-    from renderer.bench.peers import Unavailable, Unsupported, WgpuPeer, prepare_environment
-    from renderer.output import write_png
-    from renderer.scene import load_scene
-
-    prepare_environment()
-    scene = load_scene(args.scene)
-    peer = WgpuPeer()
-    try:
-        peer.open()
-        frame = peer.prepare(scene)
-        write_png(args.output, frame.render())
-        frame.close()
-    except (Unsupported, Unavailable) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if hasattr(peer, "device"):
-            peer.close()
-    return 0
-
+from renderer.bench.peers import render_scene_file
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(render_scene_file("wgpu"))

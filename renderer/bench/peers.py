@@ -1237,3 +1237,32 @@ def plot(results: dict, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def render_scene_file(peer_name: str, argv=None) -> int:
+    """`renderer render SCENE -o OUT.png` done by a peer, for the whole-process start figures
+    (benchmarks/peers/*_render.py). Exit 0 done, 2 unsupported scene or missing peer."""
+    import argparse
+
+    from ..output import write_png
+    from ..scene import load_scene
+
+    parser = argparse.ArgumentParser(description=f"{peer_name}'s equivalent of renderer render")
+    parser.add_argument("scene")
+    parser.add_argument("-o", "--output", required=True)
+    args = parser.parse_args(argv)
+    prepare_environment()
+    scene = load_scene(args.scene)
+    peer = {"moderngl": ModernglPeer, "wgpu": WgpuPeer}[peer_name]()
+    try:
+        peer.open()
+        frame = peer.prepare(scene)
+        write_png(args.output, frame.render())
+        frame.close()
+    except (Unsupported, Unavailable) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if hasattr(peer, "ctx"):
+            peer.close()
+    return 0
