@@ -354,3 +354,17 @@ def test_reversed_z_separates_planes_that_standard_depth_cannot(render):
     reversed_ = render(text.format(rz="true"))
     assert (reversed_[..., 1] == 255).all() and (reversed_[..., 0] == 0).all()
     assert (standard[..., 0] == 255).mean() > 0.5  # the far plane shows through: z-fighting
+
+
+def test_submit_into_a_reused_array(vulkan):
+    scene = parse_scene(screen(tri([(0, 0, 0.5), (32, 0, 0.5), (0, 32, 0.5)], (0.2, 0.4, 0.6))))
+    frame = vulkan.prepare(scene)
+    try:
+        first = frame.submit().image
+        out = np.zeros_like(first)
+        again = frame.submit(out=out)
+        assert again.image is out and (out == first).all()
+        with pytest.raises(ValueError):
+            frame.submit(out=np.zeros((2, 2, 4), np.uint8))
+    finally:
+        frame.destroy()

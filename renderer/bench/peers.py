@@ -135,11 +135,13 @@ class _OursFrame:
     def __init__(self, frame):
         self.frame = frame
         self.device_ms = None
+        self._out = None  # one image array reused by every frame: no per-frame allocation
 
     def render(self) -> np.ndarray:
-        result = self.frame.submit()
+        result = self.frame.submit(out=self._out)
+        self._out = result.image
         self.device_ms = result.stats.get("device_ms")
-        return result.image
+        return result.image  # overwritten by the next frame: callers that keep an image copy it
 
     def close(self):
         self.frame.destroy()
@@ -788,7 +790,7 @@ def measure_case(case: Case, peers: dict, reps: int, budget_ms: float, tolerance
             try:
                 e.frame = e.peer.prepare(case.scene)
                 t0 = time.perf_counter()
-                e.image = e.frame.render()  # first draw: LLVM compiles the shaders here, for every peer
+                e.image = np.array(e.frame.render())  # first draw: LLVM compiles the shaders here, for every peer
                 e.first_ms = (time.perf_counter() - t0) * 1e3
             except Unsupported as exc:
                 e.status, e.detail = "unsupported", str(exc)
@@ -831,7 +833,7 @@ def measure_case(case: Case, peers: dict, reps: int, budget_ms: float, tolerance
                         e.device.append(e.frame.device_ms)
                 e.reps.append(times)
         # The last frame of each peer is checked again: a timing of frames that went wrong is no timing.
-        ours_last = entries["ours"].frame.render()
+        ours_last = np.array(entries["ours"].frame.render())
         for name in active:
             if name == "ours":
                 continue

@@ -408,16 +408,21 @@ class Frame:
 
     # ------------------------------------------------------------ running
 
-    def submit(self) -> RenderResult:
+    def submit(self, out: np.ndarray | None = None) -> RenderResult:
+        """Run the recorded frame; the image is a new array, or `out` (H, W, 4) of the format's dtype,
+        overwritten, for loops that must not allocate per frame."""
         device = self.ctx.device
-        out = self.scene.output
+        shape = (self.scene.output.height, self.scene.output.width, 4)
+        if out is not None and (out.shape != shape or out.dtype != self.dtype or not out.flags.c_contiguous):
+            raise ValueError(f"out must be a contiguous {shape} {np.dtype(self.dtype)} array")
         t0 = time.perf_counter()
         with vk_call("rendering"):
             vk.vkResetFences(device, 1, [self.fence])
             vk.vkQueueSubmit(self.ctx.queue, 1, [self._submit_info], self.fence)
             vk.vkWaitForFences(device, 1, [self.fence], vk.VK_TRUE, 60_000_000_000)
         t1 = time.perf_counter()
-        image = self.readback.read(self.dtype, out.width * out.height * 4).reshape(out.height, out.width, 4)
+        image = self.readback.read(self.dtype, shape[0] * shape[1] * 4, out)
+        image = out if out is not None else image.reshape(shape)
         stats = {
             "prepare_ms": self.prepare_ms,
             "pipeline_ms": self.pipeline_ms,

@@ -36,8 +36,13 @@ class Buffer:
         raw = np.ascontiguousarray(data).view(np.uint8).ravel()
         np.frombuffer(self.mapped, dtype=np.uint8, count=raw.size, offset=offset)[:] = raw
 
-    def read(self, dtype, count: int) -> np.ndarray:
-        return np.frombuffer(self.mapped, dtype=dtype, count=count).copy()
+    def read(self, dtype, count: int, out: np.ndarray | None = None) -> np.ndarray:
+        """A copy of the first `count` values; into `out` (reused across frames: no page faults) if given."""
+        view = np.frombuffer(self.mapped, dtype=dtype, count=count)
+        if out is None:
+            return view.copy()
+        np.copyto(out.reshape(-1), view)
+        return out
 
     def destroy(self, device):
         vk.vkUnmapMemory(device, self.memory)
