@@ -198,10 +198,6 @@ def test_plot_without_matplotlib_says_so(monkeypatch, tmp_path, capsys):
 
 
 def test_ground_truth_is_the_same_with_reversed_z():
-    from renderer.accuracy.extremes import reversed_z_available
-
-    if not reversed_z_available():
-        pytest.skip("scenes do not accept [render] reversed_z yet")
     plain = ladder.make_scene(width=32, height=32)
     rev = ladder.make_scene(width=32, height=32, reversed_z=True)
     assert rev.render.reversed_z

@@ -290,7 +290,6 @@ def test_nan_and_inf_are_refused_at_load(key):
     assert "nan" in line or "inf" in line
 
 
-@pytest.mark.skipif(not ex.reversed_z_available(), reason="scenes do not accept [render] reversed_z yet")
 def test_reversed_z_gains_what_the_theory_says(vulkan):
     near, far = 1.0, 1e7
     z0 = far / 2

@@ -1,4 +1,5 @@
-"""Parity: the reference against lavapipe on small inline scenes. Needs Vulkan (skipped without it).
+"""Parity: the reference against lavapipe on small inline scenes, through the shared `vulkan` fixture
+(tests/conftest.py: validation on, zero messages).
 
 Coverage (the probe images of reference.parity) must be identical; colors within one output level.
 """
@@ -12,18 +13,6 @@ from reference.parity import compare_backends
 from renderer.scene import parse_scene
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
-
-
-@pytest.fixture(scope="module")
-def vulkan():
-    try:
-        from renderer.vulkan import VulkanRenderer
-        r = VulkanRenderer(validation=True)
-    except Exception as exc:  # no loader, no lavapipe: these tests need the GPU side
-        pytest.skip(f"Vulkan unavailable: {exc}")
-    yield r
-    assert r.validation_messages == []
-    r.close()
 
 
 LIT = """

@@ -71,16 +71,6 @@ def _summary(r: dict) -> str:
 TILT = 0.05  # the planes span view depths z0 (1 - TILT) .. z0 (1 + TILT) from bottom to top of the image
 
 
-def reversed_z_available() -> bool:
-    """Whether this checkout's scenes accept `[render] reversed_z` (the measurement plugs in when it does)."""
-    try:
-        parse_scene("[output]\nwidth = 1\nheight = 1\n[camera]\nprojection = \"perspective\"\neye = [0, 0, 1]\n"
-                    "target = [0, 0, 0]\nfov_y = 40\nnear = 0.1\nfar = 10\n[render]\nreversed_z = true\n", "<probe>")
-    except InputError:
-        return False
-    return True
-
-
 def depth_scene(near: float, far: float, z0: float, separation: float, size: int = 32,
                 reversed_z: bool = False) -> Scene:
     """Two parallel planes, tilted so that their 32 x 32 pixels sample view depths across
@@ -179,7 +169,6 @@ def case_depth_precision(renderer, ratios=RATIOS, near: float = 1.0, positions=(
                          check_reference: bool = True) -> Case:
     rows = []
     agree = True
-    measure_reversed = reversed_z_available()
     for ratio in ratios:
         far = near * ratio
         for where in positions:
@@ -190,10 +179,9 @@ def case_depth_precision(renderer, ratios=RATIOS, near: float = 1.0, positions=(
             row = {"near/far": f"1e{round(math.log10(ratio))}", "z": where, "z0": z0, "measured dz": hi,
                    "theory dz": theory, "measured / theory": hi / theory, "dz / z0": hi / z0,
                    "reversed-Z theory dz": rev, "reversed-Z theory gain": theory / rev}
-            if measure_reversed:
-                _, rev_hi = min_separation(renderer, near, far, z0, reversed_z=True)
-                row["reversed-Z measured dz"] = rev_hi
-                row["reversed-Z measured gain"] = hi / rev_hi
+            _, rev_hi = min_separation(renderer, near, far, z0, reversed_z=True)
+            row["reversed-Z measured dz"] = rev_hi
+            row["reversed-Z measured gain"] = hi / rev_hi
             if check_reference and math.isfinite(lo) and math.isfinite(hi):
                 ok_hi = compare(depth_scene(near, far, z0, hi), renderer)
                 ok_lo = compare(depth_scene(near, far, z0, lo), renderer)
@@ -217,13 +205,8 @@ def case_depth_precision(renderer, ratios=RATIOS, near: float = 1.0, positions=(
         agree=agree if check_reference else None,
         action=("Nothing to fix: the behavior is the float32 depth buffer's. Advice: keep near as large as the "
                 "scene allows (dz grows as z^2 / near; the far plane hardly matters), or use reversed-Z. "
-                + ("`[render] reversed_z = true` (depth 1 at near, GREATER, cleared to 0) is measured in the "
-                   "table: its gain follows the theory, capped by the float32 clip-space arithmetic."
-                   if measure_reversed else
-                   "Reversed-Z (depth 1 at near, GREATER, cleared to 0) is not implemented; its theoretical gain "
-                   "is in the table — the clip-space transform in float32 would bound it, so a real gain needs "
-                   "measuring once it exists (this case measures it as soon as scenes accept "
-                   "`[render] reversed_z`).")),
+                "`[render] reversed_z = true` (depth 1 at near, GREATER, cleared to 0) is measured in the "
+                "table: its gain follows the theory, capped by the float32 clip-space arithmetic."),
         measured={"worst measured/theory": worst}, table=rows,
         notes=DEPTH_THEORY)
 

@@ -255,10 +255,7 @@ def feature_costs(renderer, config: LadderConfig = FULL, log=None) -> list[dict]
     variants += [("lights", str(n), {"lights": n}) for n in config.light_counts]
     variants += [("specular", "on", {}), ("specular", "off", {"specular": 0.0})]
     variants += [("MSAA", "1", {}), ("MSAA", "4", {"samples": 4})]
-    from .extremes import reversed_z_available
-
-    if reversed_z_available():  # plugs in once scenes accept [render] reversed_z
-        variants += [("reversed-Z", "off", {}), ("reversed-Z", "on", {"reversed_z": True})]
+    variants += [("reversed-Z", "off", {}), ("reversed-Z", "on", {"reversed_z": True})]
     # All variants are prepared first and submitted round-robin, so load from other processes on this
     # shared machine drifts over all of them alike instead of biasing whichever ran during it.
     frames = []
