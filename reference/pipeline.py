@@ -63,7 +63,10 @@ def _check(scene: Scene, precision: str):
     rasterize.sample_offsets(out.samples)
     if scene.render.cull not in ("none", "back", "front"):
         raise InputError(f"the reference does not model cull mode '{scene.render.cull}'", file=scene.path)
-    return shaders.dtype_of(precision)
+    try:
+        return shaders.dtype_of(precision)
+    except InputError as exc:
+        raise InputError(exc.message, file=scene.path, key="render.precision") from None
 
 
 def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
