@@ -46,6 +46,7 @@ ROUNDINGS_MATRIX_ROW = 4  # dot of a matrix row with (x, y, z, 1): 3 multiplies 
 ROUNDINGS_PLANE = 12  # plane setup: 2 differences, 2 products, a difference, a division (2.5 ulp) ...
 ROUNDINGS_PERSPECTIVE = 6  # ... and for varyings a/w, 1/w, and the final division (2.5 ulp)
 ROUNDINGS_SHADE_PER_LIGHT = 40  # three normalize (dot, inversesqrt 2 ulp, scale), dots, products, sums
+ROUNDINGS_POW = 100  # pow = exp2(y log2 x), relative (see _shading_budget)
 
 
 def float_ulps(a: np.ndarray, b: np.ndarray, floor: float = 0.0) -> np.ndarray:
@@ -304,9 +305,14 @@ def _judge_vertex(scene, objects, vk_records, ref_vertex, r: StageResult):
 
 
 def _shading_budget(info: _ObjectInfo, magnitude: np.ndarray) -> np.ndarray:
-    """A lit value's budget: the op count per light, both sides; pow adds |y| * 4 ulp of relative error."""
+    """A lit value's budget: the op count per light, both sides, plus pow's when specular is on.
+
+    pow(x, y) = exp2(y log2 x): log2's 3 ulp scaled by |y log2 x| = |log2 s| <= 24 for any s that
+    matters in float32, plus exp2's 3 + 2|x| ulp, is at most ~100 ulp relative; both sides, 200."""
     per_light = 2 * ROUNDINGS_SHADE_PER_LIGHT * U
     budget = per_light * max(info.key.light_count, 1) * (magnitude + 1e-3)
+    if info.key.specular:
+        budget = budget + 2 * ROUNDINGS_POW * U * (magnitude + 1e-3) * info.key.light_count
     return budget
 
 
