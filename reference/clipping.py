@@ -18,8 +18,12 @@ src/gallium/auxiliary/draw: draw_llvm.c generate_clipmask, draw_pipe_clip.c do_c
   triangle is clipped for real, in float32, with no guard band: Sutherland-Hodgman over the planes set
   in the OR of the outcodes, lowest bit first (x<=w, x>=-w, y<=w, y>=-w, z>=0, z<=w).
 * Distance d = dot4(clip, plane) summed left to right in float32. A vertex is kept when d >= 0; a new
-  vertex is made when the signs differ (d*d_prev <= 0 and d != d_prev), always interpolated from the
-  outside vertex: t = d_out / (d_out - d_in), v = v_out + t (v_in - v_out), for position and varyings.
+  vertex is made on each edge from a kept vertex to one with d < 0 or back (different_sign: d_prev >= 0
+  ? d < 0 : !(d < 0)), interpolated from whichever end is nearer the plane: t = |d_a| / (d - d_prev)
+  with the matching sign, v = v_a + t (v_b - v_a), for position and varyings (a going-out tie
+  -d == d_prev starts from the inside vertex, a coming-in tie from the outside one). Measured: every
+  depth and varying of the clipped triangles of the near-plane and point-light scenes bit-identical
+  (interpolating always from the outside vertex, as older Mesa did, missed by up to 736 ulps).
   A non-finite distance discards the whole triangle.
 * The polygon is emitted as a fan anchored at its first vertex, (p0, p_{i-1}, p_i) (flatshade_first:
   Vulkan's provoking vertex is the first); fan triangles whose window-space cross product is exactly
@@ -159,18 +163,22 @@ def _clip_polygons(clip, varyings, masks, source, width, height):
             out_var[lr, oc[lr]] = pv[lr, prev]
             out_new[lr, oc[lr]] = pn[lr, prev]
             oc[lr] += 1
-            with np.errstate(invalid="ignore", over="ignore"):
-                differ = live & (d_cur * d_prev <= 0) & (d_cur - d_prev != 0)
+            # different_sign: dp_prev >= 0 ? dp < 0 : !(dp < 0)
+            differ = live & np.where(d_prev >= 0, d_cur < 0, ~(d_cur < 0))
             lr = np.flatnonzero(differ)
             if len(lr):
                 dc, dp = d_cur[lr], d_prev[lr]
                 going_out = dc < 0
-                with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                    t = np.where(going_out, dc / (dc - dp), dp / (dp - dc)).astype(np.float32)
                 v_cur_c, v_prev_c = pc[lr, cur[lr]], pc[lr, prev]
                 v_cur_v, v_prev_v = pv[lr, cur[lr]], pv[lr, prev]
-                g = going_out[:, None]
-                out_c = np.where(g, v_cur_c, v_prev_c)  # the outside vertex
+                with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                    # Interpolate from the vertex nearer the plane (ties: going out, from the
+                    # inside vertex; coming in, from the outside one).
+                    denom = dc - dp
+                    from_cur = np.where(going_out, -dc < dp, ~(-dp < dc))
+                    t = np.where(from_cur, dc / denom, -dp / denom).astype(np.float32)
+                    g = from_cur[:, None]
+                out_c = np.where(g, v_cur_c, v_prev_c)  # the vertex interpolated from
                 in_c = np.where(g, v_prev_c, v_cur_c)
                 out_v = np.where(g, v_cur_v, v_prev_v)
                 in_v = np.where(g, v_prev_v, v_cur_v)

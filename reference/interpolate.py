@@ -1,7 +1,7 @@
 """Interpolation stage: per-primitive plane equations, evaluated at fragments.
 
 Takes a primitive's *unsnapped* window coordinates (x_f, y_f, z_f, 1/w) and its per-vertex varyings;
-`setup_*` build float32 planes a(x, y) = a0 + dadx x + dady y once per primitive, `at_samples` /
+`setup_*` build float32 planes a(X, Y) = a0 + dadx X + dady Y once per primitive, `at_samples` /
 `at_centers` evaluate them for fragments from rasterize.py, and hand on depth per sample and
 perspective-correct varyings per fragment to output.py and the fragment-shader twin.
 
@@ -13,21 +13,32 @@ viewport's [minDepth, maxDepth] before the test. Where a fragment is evaluated i
 choice within the pixel; lavapipe's (llvmpipe lp_setup_tri.c / lp_state_setup.c / lp_setup_line.c /
 lp_bld_interp.c):
 
-* Plane equations are float32, built from the unsnapped vertices in the coordinate system whose origin
-  is the first pixel's center (x_f - 0.5): dadx = (da01 dy20 - dy01 da20) / area, dady = (dx01 da20 -
-  da01 dx20) / area, a0 = a_v0 - (dadx (x0 - 0.5) + dady (y0 - 0.5)); the vertex order is the one the
-  rasterizer used (v1/v2 swapped for negative areas).
-* Perspective: each vertex value is premultiplied by its 1/w; the fragment computes w = 1 / (1/w)(x, y)
-  and multiplies.
+* Plane equations are float32, built from the unsnapped vertices in the vertex order the rasterizer used
+  (v1/v2 swapped for negative areas), by lp_state_setup.c's generated setup function (init_args,
+  calc_coef4), each step a separately rounded float32 LLVM fsub/fmul/fdiv (gallivm sets no fast-math
+  or contract flags, and LLVM's default fusion contracts only llvm.fmuladd):
+  ooa = 1 / (dx01 dy20 - dy01 dx20); the four edge terms are scaled by ooa *first*
+  (dy20_ooa = dy20 ooa, ...); dadx = da01 dy20_ooa - da20 dy01_ooa, dady = da20 dx01_ooa - da01
+  dx20_ooa; a0 = a_v0 - (dadx x0_center + dady y0_center) with x0_center = x0 - pixel_center, where
+  pixel_center is 0.5 at 1x and 0 with multisampling (the origin is then the framebuffer corner).
+* Fragments (lp_bld_interp.c interp_attrib_linear, attribs_update_simple): a = fmuladd(dady, Y,
+  fmuladd(dadx, X, a0)), two fused multiply-adds on this FMA3 host, with X, Y the pixel's integer
+  coordinates at 1x; with multisampling X = x + 0.5 for varyings (pixel center) and x + the sample
+  position for depth (lp_state_fs.c re-interpolates z at each sample for the test).
+* Perspective: each vertex value is premultiplied by its 1/w in the setup; the fragment computes
+  w = 1 / (1/w)(X, Y) (lp_build_rcp is an IEEE division, not rcpps) and multiplies.
 * Without sample shading the fragment shader runs once per pixel with varyings at the pixel center;
   depth is evaluated at every covered sample's location.
-* Lines: a = a1 + (da21 dx (x - x1) + da21 dy (y - y1)) / |d|^2 (projection on the segment); with
-  multisampling evaluated at (x + 1/2, y + 1/2) of the asked position (lavapipe's half-pixel slip, see
-  setup_lines).
+* Lines (lp_setup_line.c, plain C): a = a1 + (da21 dx (x - x1) + da21 dy (y - y1)) / |d|^2 (projection
+  on the segment), a0 at the first pixel's center even with multisampling, where the fragment code
+  still adds 0.5 (lavapipe's half-pixel slip, see setup_lines). Fragments evaluate as for triangles.
 * Points: every value is constant (the vertex's).
 
-The order of float operations in lavapipe's JIT code may differ (it may fuse a*b+c); that is a source
-of last-bit differences in varyings, hence of at most one output level in the color.
+Measured against lavapipe's captures (renderer compare) on all 12 demo scenes, 1x and 4x, clipped
+triangles included: depth bit-identical at every pixel both sides cover, and every perspective-correct
+varying too wherever the vertex values agree (all but some Gouraud vertex colors, whose per-vertex
+lighting is not bit-exact: see shaders.py). The float64 emulation of the fused multiply-add (_fma)
+rounds twice; see there why that cannot be told from one rounding here.
 """
 
 from __future__ import annotations
@@ -41,11 +52,15 @@ from .rasterize import SAMPLE_LOCATIONS
 
 @dataclass
 class Planes:
-    """a(x, y) = a0 + dadx x + dady y with x, y relative to pixel (0, 0)'s center; (P, K) each."""
+    """a = a0 + dadx X + dady Y per primitive, (P, K) each, in llvmpipe's coordinates: at 1x X, Y are the
+    pixel's integer coordinates (the planes' origin is pixel (0, 0)'s center); with multisampling X is
+    x + the sample's position, or x + 0.5 for the pixel center (the triangle planes' origin is then
+    the framebuffer corner; a line's stays at the first pixel's center: lavapipe's half-pixel slip)."""
 
     a0: np.ndarray
     dadx: np.ndarray
     dady: np.ndarray
+    samples: int = 1
     _columns: tuple | None = field(default=None, repr=False, compare=False)
 
     def columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -64,7 +79,10 @@ def _values(window, varyings):
         return np.concatenate([window[..., 2:3].astype(dt), oow, varyings * oow], axis=-1)
 
 
-def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarray) -> Planes:
+def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarray, samples: int = 1) -> Planes:
+    """lp_state_setup.c init_args + calc_coef4, operation for operation (each a separately rounded
+    float32 LLVM fsub / fmul / fdiv; nothing here is fused: gallivm emits no contract flags, and LLVM's
+    default fusion only contracts llvm.fmuladd)."""
     window = window.copy()
     varyings = varyings.copy()
     window[flipped] = window[flipped][:, [0, 2, 1]]
@@ -73,27 +91,33 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
     dt = a.dtype
     x = window[..., 0].astype(dt)
     y = window[..., 1].astype(dt)
-    half = dt.type(0.5)
+    # pixel_center: 0.5 without multisampling (half-pixel centers), else 0 (the plane's origin is then
+    # the framebuffer corner and the fragment code adds the sample or center position).
+    origin = dt.type(0.5 if samples == 1 else 0.0)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        dx01, dy01 = (x[:, 0] - x[:, 1])[:, None], (y[:, 0] - y[:, 1])[:, None]
-        dx20, dy20 = (x[:, 2] - x[:, 0])[:, None], (y[:, 2] - y[:, 0])[:, None]
-        oneoverarea = dt.type(1.0) / (dx01 * dy20 - dx20 * dy01)
+        x0_center, y0_center = (x[:, 0] - origin)[:, None], (y[:, 0] - origin)[:, None]
+        dx01, dy01 = x[:, 0] - x[:, 1], y[:, 0] - y[:, 1]
+        dx20, dy20 = x[:, 2] - x[:, 0], y[:, 2] - y[:, 0]
+        ooa = dt.type(1.0) / (dx01 * dy20 - dy01 * dx20)  # e - f, e = dx01 dy20, f = dy01 dx20
+        dy20_ooa, dy01_ooa = (dy20 * ooa)[:, None], (dy01 * ooa)[:, None]
+        dx20_ooa, dx01_ooa = (dx20 * ooa)[:, None], (dx01 * ooa)[:, None]
         da01 = a[:, 0] - a[:, 1]
         da20 = a[:, 2] - a[:, 0]
-        dadx = (da01 * dy20 - dy01 * da20) * oneoverarea
-        dady = (dx01 * da20 - da01 * dx20) * oneoverarea
-        a0 = a[:, 0] - (dadx * (x[:, 0:1] - half) + dady * (y[:, 0:1] - half))
-    return Planes(a0, dadx, dady)
+        dadx = da01 * dy20_ooa - da20 * dy01_ooa
+        dady = da20 * dx01_ooa - da01 * dx20_ooa
+        a0 = a[:, 0] - (dadx * x0_center + dady * y0_center)
+    return Planes(a0, dadx, dady, samples)
 
 
 def setup_lines(window: np.ndarray, varyings: np.ndarray, samples: int = 1) -> Planes:
+    """lp_setup_line.c linear_coef / perspective_coef (plain C float arithmetic): dadx = da21 dx / |d|^2,
+    a0 = a1 - (dadx (x1 - 0.5) + dady (y1 - 0.5)). The 0.5 is setup->pixel_offset, subtracted even with
+    multisampling, where the fragment code then evaluates at x + 0.5 (the triangle setup uses an origin
+    of 0 there): at 4x a line's varyings and depth are those of the point half a pixel right and down
+    of where they are asked for. Measured: a red ramp along a line at 4x reads exactly dadx * 0.5 high."""
     a = _values(window, varyings)
     dt = a.dtype
-    # lp_setup_line.c's linear_coef subtracts setup->pixel_offset (0.5) even with multisampling, where
-    # llvmpipe's interpolation then adds 0.5 for the pixel center (the triangle setup uses 0 there):
-    # at 4x a line's varyings and depth are those of the point half a pixel right and down of where
-    # they are asked for. Measured: a red ramp along a line at 4x reads exactly dadx * 0.5 high.
-    half = dt.type(0.5 if samples == 1 else 1.0)
+    half = dt.type(0.5)
     x1, y1 = window[:, 0, 0:1].astype(dt), window[:, 0, 1:2].astype(dt)
     dx = x1 - window[:, 1, 0:1].astype(dt)
     dy = y1 - window[:, 1, 1:2].astype(dt)
@@ -103,41 +127,64 @@ def setup_lines(window: np.ndarray, varyings: np.ndarray, samples: int = 1) -> P
         dadx = da21 * dx * oneoverarea
         dady = da21 * dy * oneoverarea
         a0 = a[:, 0] - (dadx * (x1 - half) + dady * (y1 - half))
-    return Planes(a0, dadx, dady)
+    return Planes(a0, dadx, dady, samples)
 
 
-def setup_points(window: np.ndarray, varyings: np.ndarray) -> Planes:
+def setup_points(window: np.ndarray, varyings: np.ndarray, samples: int = 1) -> Planes:
     a = _values(window, varyings)[:, 0]
     zero = np.zeros_like(a)
-    return Planes(a, zero, zero)
+    return Planes(a, zero, zero, samples)
+
+
+def _fma(a, b, c):
+    """float32 fma(a, b, c) for float32 a, b, c: the product is exact in float64, the float64 sum rounds
+    once more before the float32 rounding. That double rounding differs from one true FMA rounding only
+    when the float64 sum lands exactly on a float32 halfway point while the exact sum does not - with
+    29 extra bits, roughly once in 2^28 evaluations (not observed in any measured scene)."""
+    return (a.astype(np.float64) * b + c).astype(np.float32)
+
+
+def _evaluate(a0, dadx, dady, xs, ys):
+    """lp_bld_interp.c interp_attrib_linear: a = fmuladd(dady, Y, fmuladd(dadx, X, a0)); llvm.fmuladd is
+    one fused multiply-add on this host (FMA3)."""
+    if a0.dtype == np.float32:
+        with np.errstate(invalid="ignore", over="ignore"):
+            return _fma(dady, ys, _fma(dadx, xs, a0))
+    return a0 + dadx * xs + dady * ys  # fp64 twins: plain float64 arithmetic
 
 
 def _column(planes: Planes, k: int, prim, xs, ys):
-    """a0 + dadx x + dady y for column k, in that order of float operations (left to right)."""
     a0, dadx, dady = planes.columns()
-    return a0[k].take(prim) + dadx[k].take(prim) * xs + dady[k].take(prim) * ys
+    return _evaluate(a0[k].take(prim), dadx[k].take(prim), dady[k].take(prim), xs, ys)
+
+
+def _offsets(planes: Planes, samples: int) -> np.ndarray:
+    """(S, 2) positions added to the integer pixel for depth: the sample positions with multisampling."""
+    if planes.samples == 1:
+        return np.zeros((samples, 2))
+    return SAMPLE_LOCATIONS[samples]
 
 
 def at_samples(planes: Planes, prim, x, y, samples: int) -> np.ndarray:
-    """(F, S) float32 depth z_f at each sample location of each fragment, clamped to [0, 1]."""
-    dt = planes.a0.dtype
-    loc = SAMPLE_LOCATIONS[samples] - 0.5
+    """(F, S) float32 depth z_f at each sample location of each fragment, clamped to [0, 1]
+    (lp_state_fs.c: with multisampling depth is interpolated at each sample position for the test)."""
     a0, dadx, dady = (c[0].take(prim) for c in planes.columns())  # gathered once for all samples
     out = np.empty((len(prim), samples), np.float32)
-    for s, (ox, oy) in enumerate(loc):
-        # x + ox in float64 is exact, and so is its conversion (pixel + k/8); at 1x ox = 0.
-        xs = np.asarray(x + ox if ox else x, dt)
-        ys = np.asarray(y + oy if oy else y, dt)
-        z = a0 + dadx * xs + dady * ys
+    # x + ox in float64 is exact (pixel + k/8), as is its use in the fused product.
+    xf, yf = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    for s, (ox, oy) in enumerate(_offsets(planes, samples)):
+        z = _evaluate(a0, dadx, dady, xf + ox, yf + oy)
         out[:, s] = np.clip(z.astype(np.float32, copy=False), 0.0, 1.0)
     return out
 
 
 def at_centers(planes: Planes, prim, x, y) -> np.ndarray:
-    """(F, C) perspective-correct varyings at the pixel centers: (a/w)(x, y) * (1 / (1/w)(x, y))."""
+    """(F, C) perspective-correct varyings at the pixel centers: (a/w)(x, y) * (1 / (1/w)(x, y))
+    (lp_bld_interp.c: lp_build_rcp is an IEEE division, then one multiply)."""
     dt = planes.a0.dtype
-    xs = np.asarray(x, dt)
-    ys = np.asarray(y, dt)
+    center = 0.5 if planes.samples > 1 else 0.0
+    xs = np.asarray(x, np.float64) + center
+    ys = np.asarray(y, np.float64) + center
     k = planes.a0.shape[1]
     out = np.empty((len(prim), k - 2), dt)
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -105,7 +105,7 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
         clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull)
         edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
         planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
-                                             edges.flipped)
+                                             edges.flipped, samples)
     elif kind == "line":
         clipped = clipping.clip_lines(clip_pos, attrs, w, h)
         edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h))
@@ -114,7 +114,7 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
     else:
         clipped = clipping.clip_points(clip_pos, attrs, w, h)
         edges = rasterize.setup_points(clipped.window, samples)
-        planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim])
+        planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
     provoking = prims[clipped.source[edges.prim], 0]
     flat = {name: vertex[name][provoking] for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)

@@ -6,10 +6,14 @@ the Vulkan side uploads) and the vertex arrays of `renderer.scene.geometry.prepa
 
 Names and order of operations follow the GLSL line by line so the two can be read side by side. Every
 value is held in `dtype` (float32 by default, float64 with precision="fp64"); numpy rounds each add and
-multiply like the GPU does, but the GPU compiler may fuse a*b+c and reorder dot products, and its pow,
-inversesqrt and division are approximate (Vulkan spec, SPIR-V precision appendix: inversesqrt 2 ulp,
-division 2.5 ulp, pow via exp2(y*log2(x))). Those are the documented reasons a shaded color may differ
-from lavapipe by one output level; nothing here tries to imitate a particular polynomial.
+multiply like the GPU does. lavapipe fuses nothing in shader code: llvmpipe asks NIR to lower every
+ffma to fmul + fadd (lp_screen.c gallivm_nir_options, lower_ffma32), and gallivm emits no contract
+flags. Matrix products follow Mesa's SPIR-V front end (mat_vec: last column first) and are bit-identical
+to lavapipe's (gl_Position, world position and normal on every demo scene). Not imitated: lavapipe's
+inversesqrt, pow (exp2/log2 polynomials) and the order its NIR gives dot products, so lit colors - the
+Gouraud vertex colors and the fragment colors - may still differ in the last bits (Vulkan spec, SPIR-V
+precision appendix: inversesqrt 2 ulp, division 2.5 ulp, pow via exp2(y*log2(x))), hence by at most
+one output level after rounding.
 
 The rows are vertices (vertex stage) or fragments (fragment stage): every function is vectorized over
 the leading axis, so a "vec3" here is an (N, 3) array.
@@ -108,10 +112,19 @@ def reflect(i, n):
 
 
 def mat_vec(m, v):
-    """mat4 * vec4 (or mat3 * vec3) for row vectors: column j of m times v.j, summed in column order."""
-    out = m[None, :, 0] * v[:, 0:1]
-    for j in range(1, m.shape[1]):
-        out = out + m[None, :, j] * v[:, j:j + 1]
+    """mat4 * vec4 (or mat3 * vec3) for row vectors, in lavapipe's order: the last column first,
+    out = m.c0 v.x + (m.c1 v.y + (m.c2 v.z + m.c3 v.w)), every product and sum rounded on its own.
+
+    Mesa's SPIR-V front end (vtn_alu.c matrix_multiply) builds a column-major matrix times a vector as
+    fmul(c[n-1], v[n-1]) followed by ffma(c[j], v[j], acc) for j = n-2 down to 0, and llvmpipe asks
+    NIR to lower every ffma back to fmul + fadd (lp_screen.c: lower_ffma32), so nothing is fused; the
+    multiply by vec4(position, 1.0).w = 1 is exact. Measured: identical to lavapipe's gl_Position,
+    world position and normal on every vertex the demo scenes draw.
+    """
+    n = m.shape[1]
+    out = m[None, :, n - 1] * v[:, n - 1:n]
+    for j in range(n - 2, -1, -1):
+        out = m[None, :, j] * v[:, j:j + 1] + out
     return out
 
 

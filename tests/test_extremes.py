@@ -82,11 +82,11 @@ def test_far_lighting_loses_precision_in_world_space_float32(vulkan):
     base_d = vulkan.render(ex.far_scene(0.0, specular=0.0)).image
     far_d = vulkan.render(ex.far_scene(1e7, specular=0.0)).image
     assert np.array_equal(base_d, far_d)
-    # The reference twins do the same float32 arithmetic but round differently (no FMA, exact pow):
-    # geometry agrees exactly, the broken highlight does not (measured 135 levels).
+    # The reference twins do the same float32 arithmetic in lavapipe's order, so they reproduce even the
+    # broken highlight (before the reference matched llvmpipe's arithmetic they differed by 135 levels).
     r = ex.compare(ex.far_scene(1e7), vulkan)
     assert r["coverage_mismatches"] == 0
-    assert r["max_level_difference"] > 50
+    assert r["max_level_difference"] <= 1
 
 
 def test_camera_relative_shading_restores_the_far_highlight(vulkan):

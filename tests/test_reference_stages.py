@@ -291,3 +291,80 @@ def test_lines_clip_to_the_frame_and_4x_bins():
     win = np.array([[[x, 2.0, 0.5, 1.0], [x, 12.0, 0.5, 1.0]]], np.float32)
     assert len(rasterize.setup_lines(win, 4, framebuffer=(W, H)).a) == 0
     assert len(rasterize.setup_lines(win, 1, framebuffer=(W, H)).a) == 1
+
+
+def test_mat_vec_sums_the_last_column_first():
+    # vtn's matrix_multiply builds c3 v.w, then ffma(c2, v.z, .), ..., ffma(c0, v.x, .), and llvmpipe lowers
+    # each ffma to a separately rounded multiply and add: 2^-24 + 2^-24 + 1 = 1 + 2^-23, not 1.
+    m = np.zeros((4, 4), np.float32)
+    m[0, :] = [1.0, 0.0, 2.0**-24, 2.0**-24]
+    v = np.array([[1.0, 0.0, 1.0, 1.0]], np.float32)
+    assert shaders.mat_vec(m, v)[0, 0] == np.float32(1 + 2.0**-23)
+
+
+def test_plane_evaluation_is_two_fused_multiply_adds():
+    # a = fma(dady, Y, fma(dadx, X, a0)): with dadx = 1 + 2^-23 at X = 1 + 2^-23 the unfused product
+    # would round 1 + 2^-22 + 2^-46 to 1 + 2^-22 and the sum with a0 = -(1 + 2^-22) to 0.
+    e = np.float32(2.0**-23)
+    planes = interpolate.Planes(np.array([[-(1 + 2 * e)]], np.float32), np.array([[1 + e]], np.float32),
+                                np.zeros((1, 1), np.float32))
+    got = interpolate._evaluate(planes.a0[:, 0], planes.dadx[:, 0], planes.dady[:, 0],
+                                np.array([1 + 2.0**-23]), np.zeros(1))
+    assert got[0] == np.float32(2.0**-46)
+
+
+# The plane comes first: the capture variant's vertex buffer binding takes one range for every object,
+# and validation reports a later object with fewer vertices than an earlier one (a renderer issue).
+_BIT_EXACT_SCENE = """
+[output]
+width = 48
+height = 40
+samples = {samples}
+[camera]
+projection = "perspective"
+eye = [0.3, 0.4, 2.2]
+target = [0.0, 0.0, 0.0]
+fov_y = 50.0
+near = 0.5
+far = 20.0
+[[lights]]
+type = "point"
+position = [2.0, 3.0, 4.0]
+[[objects]]
+mesh = "plane"
+size = 6
+shading = "blinn"
+transform = [{{rotate = {{axis = [1, 0, 0], degrees = 70}}}}, {{translate = [0.0, -0.5, 0.0]}}]
+[[objects]]
+mesh = "sphere"
+subdivisions = 10
+shading = "phong"
+transform = [{{translate = [0.2, 0.0, -0.5]}}]
+"""
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_depth_varyings_and_positions_bit_identical_to_lavapipe(vulkan, samples):
+    # llvmpipe's setup order (edges scaled by 1/area first, a0 at the pixel-(0, 0) center at 1x, the
+    # framebuffer corner at 4x), two fused multiply-adds per fragment, the matrix product last column
+    # first and the clipper interpolating from the nearer vertex (the plane crosses the near plane):
+    # every value both sides produce for the same pixel and primitive has the same bits.
+    scene = parse_scene(_BIT_EXACT_SCENE.format(samples=samples))
+    frame = vulkan.prepare(scene, capture=True)
+    try:
+        frame.submit()
+        cap = frame.read_captures()
+    finally:
+        frame.destroy()
+    st = render_stages(scene)
+    assert st.vertex[0]["window"].shape[0] > 2  # the plane was clipped into more triangles
+    for i, records in enumerate(cap["vertex"]):
+        used = np.unique(st.vertex[i]["primitives"])
+        assert np.array_equal(records[used, 0], np.asarray(st.vertex[i]["gl_Position"], np.float32)[used])
+    obj = cap["primitive"][..., 0].astype(int) - 1
+    same = (obj >= 0) & (obj == st.object[..., 0]) & (cap["primitive"][..., 1] == st.coverage[..., 0])
+    assert same.sum() > 0.5 * same.size
+    assert np.array_equal(cap["depth"][same].view(np.uint32), st.depth[..., 0][same].view(np.uint32))
+    for name in ("world_position", "world_normal"):
+        assert np.array_equal(cap[name][..., :3][same].view(np.uint32),
+                              st.varyings[name][..., 0, :3][same].view(np.uint32)), name
