@@ -230,3 +230,13 @@ def test_reversed_z_scenes_are_equivalent(vulkan):
         result = compare_scene(scene, vulkan)
         assert result.equivalent, (name, result.table())
         assert result.stages["coverage"].mismatches == 0
+
+
+def test_capture_with_a_smaller_later_object_stays_in_bounds(vulkan):
+    # One storage-buffer range serves every object's dynamic offset: the buffer must leave room for it
+    # after the last (smaller) object, or validation reports VUID-vkCmdBindDescriptorSets-01979.
+    text = PERSPECTIVE + ("[[objects]]\nmesh = 'sphere'\nsubdivisions = 16\nmaterial = 'm'\n"
+                          "transform = [{translate = [0, 0.5, -4]}]\n"
+                          "[[objects]]\nmesh = 'cube'\nmaterial = 'm'\ntransform = [{translate = [1.5, 0.5, -5]}]\n")
+    result = compare_scene(parse_scene(text), vulkan)
+    assert result.equivalent, result.table()

@@ -183,7 +183,11 @@ class Frame:
         # Capture: 4 vec4 records per vertex of each object, at 64-byte-aligned offsets.
         self.record_offsets = np.cumsum([0] + [len(g.positions) * 64 for g in geometries]).tolist()
         if self.capture:
-            self.vertex_records = res.buffer(self.record_offsets[-1], vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)
+            # One descriptor range (the largest object's) serves every dynamic offset, so the buffer has
+            # that much tail room: offset + range must stay inside it for every object.
+            self.record_range = int(max(np.diff(self.record_offsets).max(initial=0), 64))
+            self.vertex_records = res.buffer(self.record_offsets[-1] + self.record_range,
+                                             vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)
         for i, (obj, geometry, key) in enumerate(zip(scene.objects, geometries, keys, strict=True)):
             self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * stride)
             arrays = {"position": geometry.positions, "normal": geometry.normals, "color": geometry.colors}
@@ -218,8 +222,8 @@ class Frame:
                                     pBufferInfo=object_info),
         ]
         if self.capture:
-            largest = max(np.diff(self.record_offsets).max(initial=0), 64)
-            record_info = [vk.VkDescriptorBufferInfo(buffer=self.vertex_records.handle, offset=0, range=int(largest))]
+            record_info = [vk.VkDescriptorBufferInfo(buffer=self.vertex_records.handle, offset=0,
+                                                     range=self.record_range)]
             writes.append(vk.VkWriteDescriptorSet(
                 dstSet=self.descriptor_set, dstBinding=2, descriptorCount=1,
                 descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC, pBufferInfo=record_info))
