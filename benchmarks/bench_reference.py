@@ -2,10 +2,11 @@
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_reference.py [--quick]
 
-Prints wall time of each backend (Vulkan: prepare + submit, pipelines warmed first; the reference: its
-first, cold render), their ratio, and the reference's peak Python heap and process max RSS. The peak heap
-comes from a second, traced render: tracemalloc charges every allocation (numpy's included) a traceback,
-which slowed the timed render by up to ~2x on many-tile scenes and is no cost of the reference's own.
+Prints wall time of each backend, both warm (Vulkan: prepare + submit, pipelines warmed first; the
+reference: the faster of two renders after a first, cold one, which is printed too), their ratio, and
+the reference's peak Python heap and process max RSS. The peak heap comes from a separate, traced
+render: tracemalloc charges every allocation (numpy's included) a traceback, which slowed the timed
+render by up to ~2x on many-tile scenes and is no cost of the reference's own.
 """
 
 from __future__ import annotations
@@ -61,14 +62,18 @@ colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1], [1, 
 
 
 def _time_ref(scene):
-    t0 = time.perf_counter()
-    reference.render(scene)
-    dt = time.perf_counter() - t0
-    tracemalloc.start()  # a separate render: tracing must not slow the timed one
+    """(cold, warm, peak heap): the first render, then the median of two more (as the Vulkan side is timed
+    warm), and a separate traced render for the heap."""
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        reference.render(scene)
+        times.append(time.perf_counter() - t0)
+    tracemalloc.start()  # a separate render: tracing must not slow the timed ones
     reference.render(scene)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    return dt, peak
+    return times[0], sorted(times[1:])[0], peak
 
 
 def _time_vk(r, scene):
@@ -80,9 +85,10 @@ def _time_vk(r, scene):
 
 def row(r, name, scene, triangles):
     vk = _time_vk(r, scene)
-    ref, peak = _time_ref(scene)
+    cold, ref, peak = _time_ref(scene)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"{name:34s} tris={triangles:7d} ref={ref:8.3f}s vk={vk:7.3f}s ratio={ref / vk:6.1f}x "
+    print(f"{name:34s} tris={triangles:7d} ref={ref:8.3f}s (cold {cold:.3f}s) vk={vk:7.3f}s "
+          f"ratio={ref / vk:6.1f}x "
           f"ref_peak_heap={peak / 2**20:7.1f}MiB max_rss={rss:7.0f}MiB", flush=True)
 
 
