@@ -19,58 +19,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from renderer.bench.peers import SMALL_SCENE, sphere_scene
+
 ROOT = Path(__file__).resolve().parent.parent
 
-SMALL = """
-[output]
-width = 128
-height = 128
-[camera]
-projection = "perspective"
-eye = [0, 0, 3]
-target = [0, 0, 0]
-fov_y = 45
-near = 0.1
-far = 10
-[[lights]]
-type = "point"
-position = [2, 2, 3]
-[[materials]]
-name = "m"
-diffuse = [0.8, 0.3, 0.2]
-specular = [0.5, 0.5, 0.5]
-[[objects]]
-mesh = "sphere"
-subdivisions = 16
-material = "m"
-shading = "phong"
-"""
-
-BIG = """
-[output]
-width = 1024
-height = 1024
-[camera]
-projection = "perspective"
-eye = [0, 0, 2.6]
-target = [0, 0, 0]
-fov_y = 45
-near = 0.1
-far = 10
-[[lights]]
-type = "point"
-position = [2, 2, 3]
-[[materials]]
-name = "m"
-diffuse = [0.8, 0.3, 0.2]
-specular = [0.5, 0.5, 0.5]
-shininess = 32
-[[objects]]
-mesh = "sphere"
-subdivisions = 158
-material = "m"
-shading = "phong"
-"""
+# The same scenes as the peer harness: its small start-up scene and the 100k-triangle Phong sphere.
+SMALL = SMALL_SCENE
+BIG = sphere_scene(subdivisions=158, size=1024, lights=1)
 
 
 def median_ms(samples):

@@ -14,7 +14,7 @@ import sys
 import time
 
 
-def _positive_int(text: str) -> int:
+def _int(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
@@ -85,13 +85,13 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     render.add_argument("--npy", metavar="OUT.npy", help="also write the raw (H, W, 4) array")
     render.add_argument("--edges", metavar="EDGES.png", help="also write the mask of pixels where correct "
                         "rasterizers may differ (an edge within 3 sub-pixels of the center), for diff --mask")
-    render.add_argument("--width", type=_positive_int, help="override output.width")
-    render.add_argument("--height", type=_positive_int, help="override output.height")
-    render.add_argument("--samples", type=_positive_int, help="override output.samples (1 or 4)")
+    render.add_argument("--width", type=_int, help="override output.width")
+    render.add_argument("--height", type=_int, help="override output.height")
+    render.add_argument("--samples", type=_int, help="override output.samples (1 or 4)")
     render.add_argument("--precision", choices=("fp16", "fp32", "fp64"), help="override render.precision")
     _scene_options(render)
     render.add_argument("--explain", action="store_true", help="print the variant key and what was left out")
-    render.add_argument("--frames", type=_positive_int, default=1,
+    render.add_argument("--frames", type=_int, default=1,
                         help="render a sequence of N frames; -o needs a %%d pattern (out/frame_%%04d.png)")
     render.add_argument("--orbit", type=float, default=0.0, metavar="DEGREES",
                         help="turn the camera about its up axis by DEGREES over the sequence")
@@ -101,7 +101,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     watch = sub.add_parser("watch", help="re-render whenever the scene, a mesh or a shader it uses changes")
     watch.add_argument("scene", help="scene file (TOML)")
     watch.add_argument("-o", "--output", metavar="OUT.png", required=True)
-    watch.add_argument("--count", type=_positive_int, default=None,
+    watch.add_argument("--count", type=_int, default=None,
                        help="stop after N renders (successful or not), for scripts")
     _scene_options(watch)
     watch.set_defaults(func=cmd_watch)

@@ -180,7 +180,7 @@ class _ObjectInfo:
 
     def __init__(self, scene: Scene, index: int, ref_vertex: dict):
         obj = scene.objects[index]
-        geometry = prepare(obj)
+        self.geometry = geometry = prepare(obj)
         self.key = pipeline_key(scene, obj, geometry)
         self.kind = ref_vertex["kind"]
         self.primitives = np.asarray(ref_vertex["primitives"])
@@ -265,7 +265,7 @@ def _judge_vertex(scene, objects, vk_records, ref_vertex, r: StageResult):
             continue
         obj = scene.objects[index]
         u = Uniforms.of(scene, obj, np.float64)
-        position = np.asarray(prepare(obj).positions, np.float64)[used]
+        position = np.asarray(info.geometry.positions, np.float64)[used]
         homogeneous = np.concatenate([position, np.ones((len(used), 1))], axis=1)
         checks = [("gl_Position", records[used, 0], np.asarray(ref["gl_Position"])[used],
                    _linear_budget(u.clip_from_object, homogeneous))]
@@ -277,7 +277,7 @@ def _judge_vertex(scene, objects, vk_records, ref_vertex, r: StageResult):
             if name == "world_position":
                 budget = _linear_budget(u.world_from_object, homogeneous)[:, :3]
             elif name == "world_normal":
-                normal = np.asarray(prepare(obj).normals, np.float64)[used]
+                normal = np.asarray(info.geometry.normals, np.float64)[used]
                 budget = _linear_budget(u.normal_from_object[:3, :3], normal)
             else:  # lit per vertex (Gouraud, flat) or passed through (unlit colors)
                 budget = _shading_budget(info, np.abs(refv)) if info.key.light_count else np.zeros_like(refv)

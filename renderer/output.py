@@ -18,8 +18,6 @@ import numpy as np
 from .atomic import atomic_path
 from .errors import InputError
 
-IMAGE_SUFFIXES = (".png", ".npy")
-
 
 def check_output_path(path: str | Path, option: str) -> Path:
     """Refuse an output path we could not write, before any rendering starts."""

@@ -25,6 +25,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from ..atomic import write_bytes_atomic
 from ..errors import InputError, RenderError
 from ..scene.variant import ProgramKey
 
@@ -133,8 +134,8 @@ class ShaderCompiler:
         directory = cache_dir() / "spirv"
         try:
             directory.mkdir(parents=True, exist_ok=True)
-            _write_atomic(directory / f"{key}.deps", json.dumps(deps).encode())
-            _write_atomic(directory / f"{key}.spv", spv)
+            write_bytes_atomic(directory / f"{key}.deps", json.dumps(deps).encode())
+            write_bytes_atomic(directory / f"{key}.spv", spv)
         except OSError:
             pass  # an unwritable cache costs speed, never correctness
 
@@ -209,14 +210,3 @@ def _compile_error(stage: str, log: str, user: Path | None, defines: dict, shade
     if in_project:
         return RenderError(f"{file}:{line}: the project's own shader does not compile: {message}")
     return InputError(f"{_STAGE_NAMES[stage]} shader does not compile: {message}", file=file, line=line)
-
-
-def _write_atomic(path: Path, data: bytes):
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
