@@ -4,16 +4,19 @@ Takes a destination path (and bytes, or a block of code that writes a temp
 file). Hands on nothing but the finished file: data goes to a temp file in the
 destination's own directory (so the final rename never crosses a filesystem),
 which is flushed and renamed over the destination with os.replace on success,
-and removed on any failure.
+and removed on any failure. Temp names carry the writer's pid
+(`.NAME.renderer-PID-XXXX.tmp.png`, see renderer/tempfiles.py): the first write
+into a folder removes the temp files of writers that were killed.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-import secrets
 from collections.abc import Iterator
 from pathlib import Path
+
+from . import tempfiles
 
 
 @contextlib.contextmanager
@@ -29,8 +32,9 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     parent = dest.parent if str(dest.parent) else Path(".")
     # Created by hand rather than with mkstemp: mode 0666 filtered by the umask
     # gives the file the permissions a plain open() would (mkstemp makes 0600).
+    tempfiles.sweep(parent, tempfiles.OUTPUT_TEMP)
     while True:
-        tmp = parent / f".{dest.name}.{secrets.token_hex(4)}.tmp{dest.suffix}"
+        tmp = parent / f".{dest.name}.{tempfiles.tag()}.tmp{dest.suffix}"
         try:
             os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
             break

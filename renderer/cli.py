@@ -32,6 +32,10 @@ def _assignment(text: str) -> tuple[str, object]:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw  # a bare word is a string: --set objects.0.shading=blinn
+    except RecursionError:
+        raise argparse.ArgumentTypeError(f"{key.strip()}: the value is nested too deeply") from None
+    except ValueError as exc:  # an integer beyond Python's 4,300-digit conversion limit
+        raise argparse.ArgumentTypeError(f"{key.strip()}: {exc}") from None
     return key.strip(), value
 
 
@@ -50,6 +54,25 @@ def _scene_options(p: argparse.ArgumentParser):
     p.add_argument("--backend", choices=("vulkan", "reference"), default="vulkan")
     p.add_argument("--validation", action="store_true",
                    help="run with the Vulkan validation layer; any message is an error")
+    _timeout_option(p)
+
+
+def _timeout_option(p: argparse.ArgumentParser):
+    from .deadline import DEFAULT_TIMEOUT
+
+    p.add_argument("--timeout", type=_seconds, metavar="SECONDS",
+                   help=f"give up a frame still running after SECONDS (default: $RENDERER_TIMEOUT, else "
+                        f"{DEFAULT_TIMEOUT:g}); Ctrl-C also ends the render within a second")
+
+
+def _seconds(text: str) -> float:
+    from .deadline import parse_seconds
+    from .errors import InputError
+
+    try:
+        return parse_seconds(text, "--timeout")
+    except InputError:
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got '{text}'") from None
 
 
 def _load(args):
@@ -75,8 +98,13 @@ def _checked_render(session, scene):
 
 
 def build_parser(argv=None) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="renderer", description="Offscreen Vulkan/GLSL renderer on lavapipe, "
-                                     "with a numpy reference pipeline.")
+    from .cliargs import OneLineParser
+
+    parser = OneLineParser(prog="renderer", description="Offscreen Vulkan/GLSL renderer on lavapipe, "
+                           "with a numpy reference pipeline.")
+    parser.add_argument("--version", action="store_true", help="print the version (with -v: also the driver's "
+                        "and the Vulkan binding's) and exit")
+    parser.add_argument("-v", "--verbose", action="store_true", help="with --version: more detail")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     render = sub.add_parser("render", help="render a scene file to an image")
@@ -116,6 +144,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]")
     compare.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR")
     compare.add_argument("--validation", action="store_true", help="with the Vulkan validation layer")
+    _timeout_option(compare)
     compare.set_defaults(func=cmd_compare)
 
     info = sub.add_parser("info", help="device, driver, Mesa and LLVM versions, limits, CPU flags")
@@ -138,9 +167,11 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
 
 
 def cmd_render(args) -> int:
+    from .cliargs import check_render_options, refuse_overwriting_scene
     from .errors import InputError
     from .output import check_output_path, write_npy, write_png
 
+    check_render_options(args)
     if not args.output and not args.npy and not args.explain and not args.edges:
         raise InputError("nothing to write: give -o OUT.png and/or --npy OUT.npy", file="command line")
     edges_path = check_output_path(args.edges, "--edges") if args.edges else None
@@ -154,6 +185,7 @@ def cmd_render(args) -> int:
                 value = _frame_pattern(value, option)
             paths[option] = value
             check_output_path(value % 0 if sequence else value, option)
+    refuse_overwriting_scene(args.scene, [edges_path, *(p % 0 if sequence else p for p in paths.values())])
 
     import numpy as np
 
@@ -208,10 +240,13 @@ def cmd_watch(args) -> int:
     import watchfiles
 
     from .api import RenderSession, scene_files
-    from .errors import RendererError
+    from .errors import RendererError, one_line
     from .output import check_output_path, write_png
 
     out = check_output_path(args.output, "-o")
+    from .cliargs import refuse_overwriting_scene
+
+    refuse_overwriting_scene(args.scene, [out])
     files = {Path(args.scene).resolve()}
     renders = 0
     with RenderSession(args.backend, args.validation) as session:
@@ -226,7 +261,7 @@ def cmd_watch(args) -> int:
                 print(f"rendered {out} in {details['ms']:.0f} ms  [{pipelines}]", flush=True)
             except RendererError as exc:
                 # Keep watching: the fix to the scene or shader will trigger the next render.
-                print(f"error: {exc}", file=sys.stderr, flush=True)
+                print(f"error: {one_line(str(exc))}", file=sys.stderr, flush=True)
             renders += 1
             if args.count is not None and renders >= args.count:
                 return 0
@@ -254,6 +289,9 @@ def cmd_compare(args) -> int:
 
     report_path = check_output_path(args.report, "--report") if args.report else None
     diff_path = check_output_path(args.diff, "-o") if args.diff else None
+    from .cliargs import refuse_overwriting_scene
+
+    refuse_overwriting_scene(args.scene, [report_path, diff_path])
     scene = _load(args)
     check_comparable(scene)
     from .vulkan import VulkanRenderer
@@ -293,28 +331,69 @@ def cmd_info(args) -> int:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser(argv)
-    args = parser.parse_args(argv)
-    from .errors import RendererError
+    import warnings
 
+    from .cliargs import version_text, wants_version
+    from .errors import RendererError, one_line
+
+    if not os.environ.get("RENDERER_DEBUG"):
+        # numpy's overflow/invalid warnings are not for the user: what they flag is refused with one
+        # error line (values beyond float32, non-finite clip coordinates) or is harmless.
+        warnings.filterwarnings("ignore", category=RuntimeWarning)
+    verbose = wants_version(argv)
     try:
+        if verbose is not None:
+            print(version_text(verbose))
+            return 0
+        parser = build_parser(argv)
+        args = parser.parse_args(argv)
+        if getattr(args, "timeout", None) is not None:
+            from .deadline import set_timeout
+
+            set_timeout(args.timeout)
+        from .deadline import timeout
+
+        timeout()  # a bad RENDERER_TIMEOUT is refused before any work
         return args.func(args)
     except RendererError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        _abandon_if_busy(f"error: {one_line(str(exc))}", exc.exit_code)
+        print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
+        _abandon_if_busy("error: interrupted", 130)
         print("error: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         # The reader went away (`renderer ... | head`): stop quietly, as other command-line tools do.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except RecursionError:
+        print("error: input nested too deeply", file=sys.stderr)
+        return 2
     except Exception as exc:  # a bug of ours: one line for the user, the traceback on request
+        import errno
+
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):  # the disk, not us
+            from .files import write_failure
+
+            print(f"error: {write_failure(exc.filename or 'output', exc)}", file=sys.stderr)
+            return 2
         if os.environ.get("RENDERER_DEBUG"):
             raise
-        print(f"error: internal failure ({type(exc).__name__}: {exc}); "
-              "rerun with RENDERER_DEBUG=1 for a traceback", file=sys.stderr)
+        print(one_line(f"error: internal failure ({type(exc).__name__}: {exc}); "
+                       "rerun with RENDERER_DEBUG=1 for a traceback"), file=sys.stderr)
         return 1
+
+
+def _abandon_if_busy(line: str, code: int):
+    """After a timeout or Ctrl-C during a frame lavapipe is still running the shader: print, and end the
+    process now. A normal exit would wait for lavapipe's threads (a vkDeviceWaitIdle sat out the shader)."""
+    waits = sys.modules.get("renderer.vulkan.waits")
+    if waits is not None and waits.abandoned():
+        print(line, file=sys.stderr)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
 
 
 if __name__ == "__main__":

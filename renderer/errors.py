@@ -2,10 +2,19 @@
 
 InputError is bad input (exit 2) and knows where it came from: file, line, key.
 RenderError is an internal or device failure (exit 1). The CLI prints either as
-one line, `error: FILE:LINE: message`, and never a traceback.
+one line, `error: FILE:LINE: message`, and never a traceback. `one_line` escapes
+what a message echoes from the input, so a key cannot write terminal escapes or a
+forged second line.
 """
 
 from __future__ import annotations
+
+
+def one_line(text: str) -> str:
+    """`text` with every non-printable character (newlines, ESC, BEL, U+2028...) escaped as Python does."""
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
 
 
 class RendererError(Exception):
@@ -32,7 +41,7 @@ class InputError(RendererError):
         if self.file is not None:
             where = self.file + (f":{self.line}" if self.line is not None else "") + ": "
         key = f"{self.key}: " if self.key else ""
-        return f"{where}{key}{self.message}"
+        return one_line(f"{where}{key}{self.message}")
 
 
 class RenderError(RendererError):

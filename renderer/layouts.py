@@ -88,8 +88,8 @@ def pack_frame(scene: Scene) -> np.ndarray:
         if light.type == "point":
             block["light_vector"][0, i] = (*(np.asarray(light.position, dtype=np.float64) - origin), 1.0)
         else:
-            d = -np.asarray(light.direction, dtype=np.float64)
-            block["light_vector"][0, i] = (*(d / np.linalg.norm(d)), 0.0)
+            # Normalized in float64 before the float32 cast; the loader refused a zero direction.
+            block["light_vector"][0, i] = (*transforms.unit(-np.asarray(light.direction, dtype=np.float64)), 0.0)
         radiance = np.asarray(light.color, dtype=np.float64) * light.intensity
         block["light_radiance"][0, i] = (*radiance, 1.0 if light.attenuation == "inverse_square" else 0.0)
     return block

@@ -4,11 +4,13 @@ rgba8 images become 8-bit RGBA PNGs (Pillow). Float images (rgba16f, rgba32f)
 become 16-bit RGBA PNGs of clamp(x, 0, 1) * 65535, rounded to nearest even —
 Pillow cannot write 16-bit RGBA, so that encoder is written out here (PNG is
 zlib-compressed scanlines with a filter byte each). `.npy` keeps the exact values.
-A failed write leaves no file behind.
+A failed write leaves no file behind; an output's folder is checked writable (and
+not full) before rendering, and a full disk while writing is reported as such.
 """
 
 from __future__ import annotations
 
+import contextlib
 import struct
 import zlib
 from pathlib import Path
@@ -17,6 +19,7 @@ import numpy as np
 
 from .atomic import atomic_path
 from .errors import InputError
+from .files import check_writable, os_reason, write_failure
 
 
 def check_output_path(path: str | Path, option: str) -> Path:
@@ -29,14 +32,28 @@ def check_output_path(path: str | Path, option: str) -> Path:
     if option == "--report" and path.suffix.lower() != ".json":
         raise InputError(f"{option} {path}: the file name must end in .json")
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
+    try:
+        exists = parent.is_dir()
+    except OSError as exc:
+        raise InputError(f"{option} {path}: {os_reason(exc)}") from None
+    if not exists:
         raise InputError(f"{option} {path}: directory {parent} does not exist")
+    check_writable(path, option)
     return path
+
+
+@contextlib.contextmanager
+def _reported(path):
+    # A full disk or a folder gone read-only since the check: one line, and atomic_path removed the temp file.
+    try:
+        yield
+    except OSError as exc:
+        raise write_failure(path, exc) from None
 
 
 def write_png(path: str | Path, image: np.ndarray) -> None:
     image = np.asarray(image)
-    with atomic_path(path) as tmp:
+    with _reported(path), atomic_path(path) as tmp:
         if image.dtype == np.uint8:
             from PIL import Image
 
@@ -47,7 +64,7 @@ def write_png(path: str | Path, image: np.ndarray) -> None:
 
 
 def write_npy(path: str | Path, image: np.ndarray) -> None:
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+    with _reported(path), atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.save(f, image)
 
 

@@ -114,14 +114,49 @@ def _flat(mesh) -> DrawGeometry:
     )
 
 
+def check_float32(scene: Scene, geometries: list[DrawGeometry]):
+    """Refuse values that are finite in the scene (float64) but not in the float32 the GPU receives
+    (beyond +-3.4e38): a vertex of 1e39 became inf and drew wrong pixels with exit 0."""
+    for i, (obj, geometry) in enumerate(zip(scene.objects, geometries, strict=True)):
+        for name, array in (("position", geometry.positions), ("normal", geometry.normals),
+                            ("color", geometry.colors)):
+            if array is None:
+                continue
+            bad = ~np.isfinite(array).all(axis=1)
+            if bad.any():
+                vertex = int(np.argmax(bad))
+                raise InputError(f"vertex {vertex}: its {name} is not finite in float32 (beyond +-3.4e38, the "
+                                 "GPU's range)", file=scene.path, line=obj.origin.line,
+                                 key=f"objects[{i}] ({obj.name})")
+    for i, light in enumerate(scene.lights):
+        values = np.array([*light.position, *light.color, light.intensity,
+                           *(np.asarray(light.color) * light.intensity)])
+        with np.errstate(over="ignore"):
+            finite = np.isfinite(values.astype(np.float32)).all()
+        if not finite:
+            raise InputError("position, color or color * intensity is not finite in float32 (beyond +-3.4e38)",
+                             file=scene.path, line=light.origin.line if light.origin else None, key=f"lights[{i}]")
+    for material in scene.materials:
+        values = np.array([*material.ambient, *material.diffuse, *material.specular, material.shininess])
+        with np.errstate(over="ignore"):
+            finite = np.isfinite(values.astype(np.float32)).all()
+        if not finite:
+            raise InputError("a value is not finite in float32 (beyond +-3.4e38)", file=scene.path,
+                             line=material.origin.line if material.origin else None,
+                             key=f"materials ({material.name})")
+
+
 def check_clip_range(scene: Scene, geometries: list[DrawGeometry]):
-    """Refuse geometry whose clip-space x or y exceeds CLIP_RANGE: both backends would draw wrong pixels."""
+    """Refuse geometry whose clip-space x or y exceeds CLIP_RANGE: both backends would draw wrong pixels.
+    Values beyond float32 are refused first (check_float32)."""
+    check_float32(scene, geometries)
     clip_from_world = scene.clip_from_world()
     for i, (obj, geometry) in enumerate(zip(scene.objects, geometries, strict=True)):
         m = clip_from_world @ obj.world_from_object
-        clip = geometry.positions.astype(np.float64) @ m[:2, :3].T + m[:2, 3]
-        worst = float(np.abs(clip).max(initial=0.0))
-        if worst > CLIP_RANGE:
+        with np.errstate(over="ignore", invalid="ignore"):
+            clip = geometry.positions.astype(np.float64) @ m[:2, :3].T + m[:2, 3]
+            worst = float(np.abs(clip).max(initial=0.0))
+        if not worst <= CLIP_RANGE:  # NaN (inf - inf) is refused too
             raise InputError(f"clip-space coordinates reach {worst:.3g}, beyond float32's exact range (2^24): "
                              "the rasterizer's float32 clipping would misplace edges; split or scale the geometry",
                              file=scene.path, line=obj.origin.line, key=f"objects[{i}]")

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import files
 from ..errors import InputError
 from . import meshes, transforms
 from .locate import KeyLines
@@ -54,11 +55,15 @@ def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | 
     path = Path(path)
     shown = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        # Regular files only, within a size limit: a FIFO would block, /dev/zero would fill memory.
+        text = files.read_regular(path, "scene").decode("utf-8")
     except FileNotFoundError:
         raise InputError("scene file not found", file=shown) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read scene file: {exc}", file=shown) from None
+    except OSError as exc:
+        raise InputError(f"cannot read scene file: {files.refusal(exc)}", file=shown) from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"cannot read scene file: not UTF-8 text ({exc.reason} at byte {exc.start})",
+                         file=shown) from None
     return parse_scene(text, shown, base_dir=path.parent, overrides=overrides, defines=defines,
                        include_dirs=include_dirs)
 
@@ -74,6 +79,11 @@ def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
         line = int(match.group(1)) if match else None
         message = re.sub(r"\s*\(at line \d+, column \d+\)", "", message)
         raise InputError(f"malformed TOML: {message}", file=file, line=line) from None
+    except RecursionError:
+        raise InputError("malformed TOML: arrays or tables nested too deeply", file=file) from None
+    except ValueError as exc:  # an integer of more than 4,300 digits (Python's conversion limit)
+        message = "an integer has more than 4,300 digits" if "digits" in str(exc) else str(exc)
+        raise InputError(f"malformed TOML: {message}", file=file) from None
     ctx = _Context(file, KeyLines(text), base_dir or Path("."))
     for dotted, value in (overrides or {}).items():
         ctx.overridden.append(_apply_override(data, dotted, value))
@@ -86,16 +96,38 @@ def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
             merged[_check_define(name, value, None)] = str(value)
         dirs = list(scene.include_dirs)
         for d in include_dirs or []:
-            if not Path(d).is_dir():
+            if not _is_dir(Path(d)):
                 raise InputError(f"-I {d}: not a directory", file="command line")
             dirs.append(Path(d).resolve())
         scene = replace(scene, defines=tuple(sorted(merged.items())), include_dirs=tuple(dirs))
+    _check_shader_includes(scene)
     return scene
 
 
+def _is_dir(path: Path) -> bool:
+    try:
+        return path.is_dir()
+    except (OSError, ValueError):  # a name too long, a NUL byte
+        return False
+
+
+def _check_shader_includes(scene: Scene):
+    # glslang would block forever on a FIFO #included by a custom shader: check what they include first.
+    project_shaders = Path(__file__).resolve().parent.parent.parent / "shaders"  # as renderer/vulkan/spirv.py
+    checked: set = set()
+    for obj in scene.objects:
+        for source in (obj.shader.vertex, obj.shader.fragment) if obj.shader is not None else ():
+            if source is not None:
+                files.check_includes(source, [*scene.include_dirs, project_shaders], checked)
+
+
 def _check_define(name: str, value, ctx_error) -> str:
+    message = None
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("SHADING_", "HAS_", "GL_")):
         message = f"'{name}' is not a usable macro name (letters, digits, _; not SHADING_*, HAS_*, GL_*)"
+    elif isinstance(value, str) and not (value.isascii() and value.isprintable()):
+        message = f"the value {value!r} is not printable ASCII (GLSL source is ASCII)"
+    if message is not None:
         if ctx_error is None:
             raise InputError(f"-D {name}: {message}", file="command line")
         ctx_error(message)
@@ -122,6 +154,8 @@ class _Context:
 def _dotted(path: tuple) -> str:
     out = ""
     for part in path:
+        if isinstance(part, str) and len(part) > 64:  # echo a key, not a megabyte
+            part = f"{part[:40]}...({len(part)} characters)"
         out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else part)
     return out
 
@@ -217,9 +251,13 @@ def _type_name(value) -> str:
 def _check_number(ctx, path, value) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         ctx.error(path, f"must be a number, not {_type_name(value)}")
-    if not math.isfinite(value):
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond float64's range (~1.8e308)
+        ctx.error(path, f"must be finite, got an integer of {len(str(abs(value)))} digits (too large for a number)")
+    if not math.isfinite(number):
         ctx.error(path, f"must be finite, got {value}")
-    return float(value)
+    return number
 
 
 def _check_kind(ctx: _Context, path: tuple, value, kind: str):
@@ -298,11 +336,15 @@ def _shader_file(ctx: _Context, t: _Table, key: str) -> Path | None:
         t.taken.add(key)
         return None
     value = t.take(key, "str")
-    path = (ctx.base_dir / value).resolve()
+    try:
+        path = (ctx.base_dir / value).resolve()
+    except (OSError, ValueError, RuntimeError) as exc:
+        ctx.error(t.path + (key,), f"{value}: {exc}")
     if key == "twin" and path.suffix != ".py":
         ctx.error(t.path + (key,), "a numpy twin is a Python file (.py)")
-    if not path.is_file():
-        ctx.error(t.path + (key,), f"file not found: {value}")
+    reason = files.problem(path, "shader")
+    if reason is not None:
+        ctx.error(t.path + (key,), f"file not found: {value}" if reason == "file not found" else f"{value}: {reason}")
     return path
 
 
@@ -320,7 +362,7 @@ def _build_shaders(ctx: _Context, t: _Table):
     include_dirs = []
     for i, d in enumerate(t.take("include", "list", default=[])):
         here = t.path + ("include", i)
-        if not isinstance(d, str) or not (ctx.base_dir / d).is_dir():
+        if not isinstance(d, str) or not _is_dir(ctx.base_dir / d):
             ctx.error(here, f"not a directory: {d}")
         include_dirs.append((ctx.base_dir / d).resolve())
     t.finish()

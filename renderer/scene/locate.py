@@ -13,7 +13,9 @@ import re
 
 _HEADER = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.\-\" ]+?)\s*\]\]?\s*(#.*)?$")
 _KEY = re.compile(r"^\s*([A-Za-z0-9_\-\"]+(?:\s*\.\s*[A-Za-z0-9_\-\"]+)*)\s*=")
-_INNER_KEY = re.compile(r"([A-Za-z_][A-Za-z0-9_\-]*)\s*=")
+# A key starts where no key character precedes it: without the look-behind the scan restarts inside every
+# long word and takes quadratic time (a 40,000-letter string took 12-21 s).
+_INNER_KEY = re.compile(r"(?<![A-Za-z0-9_\-])([A-Za-z_][A-Za-z0-9_\-]*)\s*=")
 
 
 def _split_dotted(text: str) -> tuple[str, ...]:

@@ -3,16 +3,20 @@
 Each built-in is a function of its documented parameters that returns a `Mesh`
 (float64 positions and normals, uint32 triangle-list indices, counter-clockwise
 when seen from outside). Mesh files (OBJ, PLY, STL) are read with trimesh, lazily
-imported so scenes without files never pay for it. The loader hands Meshes to the
+imported so scenes without files never pay for it; only regular files within the
+mesh size limit (renderer/files.py, RENDERER_MAX_MESH_BYTES) are read. The loader hands Meshes to the
 scene model; `renderer.scene.geometry` turns them into what a backend draws.
 """
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .. import files
 
 TOPOLOGIES = ("triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list")
 MESH_FILE_SUFFIXES = (".obj", ".ply", ".stl")
@@ -154,6 +158,22 @@ def _concat(meshes: list[Mesh]) -> Mesh:
 _BUILDERS = {"sphere": sphere, "cube": cube, "plane": plane, "torus": torus, "teapot": teapot}
 
 
+def _mesh_source(path: Path):
+    """What trimesh reads: OBJ text decoded here, UTF-8 else Latin-1 (an OBJ's numbers are ASCII; a comment in
+    another encoding must not refuse the file, and trimesh's own fallback needs charset_normalizer)."""
+    if path.suffix.lower() != ".obj":
+        return str(path)
+    try:
+        data = files.read_regular(path, "mesh")
+    except OSError as exc:
+        raise MeshFileError(f"mesh {path}: {files.refusal(exc)}") from None
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        data = data.decode("latin-1").encode("utf-8")
+    return io.BytesIO(data)
+
+
 class MeshFileError(Exception):
     """A mesh file could not be read; the loader adds file and line of the scene key."""
 
@@ -163,13 +183,15 @@ def load_mesh_file(path: Path) -> Mesh:
     path = Path(path)
     if path.suffix.lower() not in MESH_FILE_SUFFIXES:
         raise MeshFileError(f"unsupported mesh format '{path.suffix}' (supported: OBJ, PLY, STL)")
-    if not path.is_file():
-        raise MeshFileError(f"mesh file not found: {path}")
+    reason = files.problem(path, "mesh")  # regular files within RENDERER_MAX_MESH_BYTES only
+    if reason is not None:
+        raise MeshFileError(f"mesh file not found: {path}" if reason == "file not found" else f"mesh {path}: {reason}")
     import trimesh  # noqa: PLC0415 - heavy import, only for scenes that use mesh files
 
     try:
         # process=False keeps the file's vertices as written; merging would change normals.
-        loaded = trimesh.load(str(path), process=False, skip_materials=True)
+        loaded = trimesh.load(_mesh_source(path), file_type=path.suffix.lower()[1:], process=False,
+                              skip_materials=True)
         if isinstance(loaded, trimesh.Scene):  # several objects in one file: draw them as one mesh
             parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
             loaded = trimesh.util.concatenate(parts) if parts else None

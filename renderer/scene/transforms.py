@@ -44,13 +44,27 @@ def rotate_z(degrees: float) -> np.ndarray:
     return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=np.float64)
 
 
+def unit(v) -> np.ndarray:
+    """`v` / |v| in float64, exact in direction for any finite non-zero `v`: scaled by its largest component
+    first, since |v|^2 underflows to 0 for [1e-300, 0, -1e-300] (NaN) and overflows for 1e200."""
+    v = np.asarray(v, dtype=np.float64)
+    with np.errstate(over="ignore", under="ignore"):
+        length = np.linalg.norm(v)
+    if 1e-150 < length < 1e150:  # |v|^2 is exact enough here: the plain quotient, as it always was
+        return v / length
+    scale = np.abs(v).max(initial=0.0)
+    if not (scale > 0 and np.isfinite(scale)):
+        raise ValueError("must be a finite non-zero vector")
+    v = v / scale
+    return v / np.sqrt(np.dot(v, v))
+
+
 def rotate(axis, degrees: float) -> np.ndarray:
     """Right-handed rotation about an arbitrary axis (Rodrigues' formula)."""
-    k = np.asarray(axis, dtype=np.float64)
-    length = np.linalg.norm(k)
-    if not length > 0:
-        raise ValueError("rotation axis must be non-zero")
-    k = k / length
+    try:
+        k = unit(axis)
+    except ValueError:
+        raise ValueError("rotation axis must be non-zero") from None
     c, s = _cos_sin(degrees)
     # K is the cross-product matrix: K @ v == cross(k, v).
     kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])

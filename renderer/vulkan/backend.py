@@ -25,6 +25,7 @@ from .context import VulkanContext, vk, vk_call
 from .pipelines import CAPTURE_FORMATS, CAPTURE_NAMES, PipelineCache, attributes_of
 from .resources import DEPTH_FORMAT, FORMATS, Resources
 from .spirv import ShaderCompiler
+from .waits import wait_for_fence
 
 
 @dataclass
@@ -70,7 +71,7 @@ class VulkanRenderer:
             frame.destroy()
 
     def close(self):
-        if self.ctx.device is not None:
+        if self.ctx.device is not None and not self.ctx.abandoned:
             with vk_call("destroying the device"):
                 self.pipelines.destroy()
                 self.ctx.destroy()
@@ -423,7 +424,7 @@ class Frame:
         with vk_call("rendering"):
             vk.vkResetFences(device, 1, [self.fence])
             vk.vkQueueSubmit(self.ctx.queue, 1, [self._submit_info], self.fence)
-            vk.vkWaitForFences(device, 1, [self.fence], vk.VK_TRUE, 60_000_000_000)
+            wait_for_fence(self.ctx, self.fence)  # in slices: --timeout and Ctrl-C end the wait
         t1 = time.perf_counter()
         image = self.readback.read(self.dtype, shape[0] * shape[1] * 4, out)
         image = out if out is not None else image.reshape(shape)
@@ -449,10 +450,13 @@ class Frame:
 
     def destroy(self):
         device = self.ctx.device
-        if device is None:
+        if device is None or self.ctx.abandoned:  # abandoned: still running a shader; the process ends
             return
         try:
             vk.vkDeviceWaitIdle(device)
+            # Only now may the bounded pipeline cache destroy what this frame's commands used.
+            self.renderer.pipelines.release(getattr(self, "pipeline_handles", {}).values())
+            self.pipeline_handles = {}
             if self.command_buffer is not None:
                 vk.vkFreeCommandBuffers(device, self.ctx.command_pool, 1, [self.command_buffer])
                 self.command_buffer = None

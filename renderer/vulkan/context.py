@@ -62,6 +62,7 @@ class VulkanContext:
         self.instance = None
         self.device = None
         self.command_pool = None
+        self.abandoned = False  # set when a wait was given up (timeout, Ctrl-C): never wait on the device again
         t0 = time.perf_counter()
         with vk_call("creating the instance"):
             self._create_instance()
@@ -190,6 +191,8 @@ class VulkanContext:
         }
 
     def destroy(self):
+        if self.abandoned:
+            return
         if self.device is not None:
             vk.vkDeviceWaitIdle(self.device)
             if self.command_pool is not None:

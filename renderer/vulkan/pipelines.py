@@ -4,9 +4,17 @@ One descriptor-set layout serves every program (binding 0: frame block, binding 
 object block with a dynamic offset). SPIR-V comes from `spirv.ShaderCompiler` by
 the key's `ProgramKey`; light count and specular on/off go in as specialization
 constants. `PipelineCache.built` counts pipelines actually created.
+
+The cache is bounded (least recently used first out, MAX_PIPELINES) so that a long
+process rendering many variants (`-D` values, scenes) keeps a steady memory. A
+pipeline a live frame still records with is counted in use (`get` .. `release`)
+and never evicted; shader modules are bounded the same way (a pipeline does not need
+its modules after creation, so they can go at any time).
 """
 
 from __future__ import annotations
+
+from collections import OrderedDict
 
 import numpy as np
 
@@ -35,6 +43,10 @@ ATTRIBUTES = {
 }
 
 
+MAX_PIPELINES = 64  # each holds lavapipe's compiled code (~0.1-1 MiB); a frame's own pipelines may exceed it
+MAX_MODULES = 64
+
+
 def attributes_of(key: PipelineKey) -> list[str]:
     names = ["position"]
     if key.program.vertex_normals:
@@ -49,8 +61,11 @@ class PipelineCache:
         self.ctx = ctx
         self.compiler = compiler
         self.built = 0
-        self._pipelines: dict[tuple, object] = {}
-        self._modules: dict = {}
+        self.evicted = 0
+        self._pipelines: OrderedDict[tuple, object] = OrderedDict()  # least recently used first
+        self._in_use: dict[tuple, int] = {}  # key -> frames holding the pipeline
+        self._key_of: dict = {}  # pipeline handle -> key
+        self._modules: OrderedDict = OrderedDict()
         device = ctx.device
         stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
         bindings = [
@@ -95,6 +110,10 @@ class PipelineCache:
         if code not in self._modules:
             info = vk.VkShaderModuleCreateInfo(codeSize=len(code), pCode=code)
             self._modules[code] = vk.vkCreateShaderModule(self.ctx.device, info, None)
+            while len(self._modules) > MAX_MODULES:
+                _, module = self._modules.popitem(last=False)
+                vk.vkDestroyShaderModule(self.ctx.device, module, None)
+        self._modules.move_to_end(code)
         return self._modules[code]
 
     def get(self, key: PipelineKey, frame: FrameKey):
@@ -103,9 +122,37 @@ class PipelineCache:
         full = (key, frame.color_format, frame.samples, frame.depth_test, frame.reversed_z, frame.cull,
                 spirv["vert"], spirv["frag"])
         if full not in self._pipelines:
-            self._pipelines[full] = self._build(key, frame, spirv)
+            pipeline = self._build(key, frame, spirv)
+            self._pipelines[full] = pipeline
+            self._key_of[pipeline] = full
             self.built += 1
+        self._pipelines.move_to_end(full)
+        self._in_use[full] = self._in_use.get(full, 0) + 1
+        self._evict()
         return self._pipelines[full]
+
+    def release(self, pipelines):
+        """A frame no longer records with these pipelines (each handle as often as `get` returned it)."""
+        for pipeline in pipelines:
+            full = self._key_of.get(pipeline)
+            if full is not None and self._in_use.get(full, 0) > 0:
+                self._in_use[full] -= 1
+        self._evict()
+
+    def __len__(self) -> int:
+        return len(self._pipelines)
+
+    def _evict(self):
+        excess = len(self._pipelines) - MAX_PIPELINES
+        if excess <= 0:
+            return
+        idle = [k for k in self._pipelines if not self._in_use.get(k)][:excess]  # oldest first
+        for full in idle:
+            pipeline = self._pipelines.pop(full)
+            self._in_use.pop(full, None)
+            del self._key_of[pipeline]
+            vk.vkDestroyPipeline(self.ctx.device, pipeline, None)
+            self.evicted += 1
 
     def _build(self, key: PipelineKey, frame: FrameKey, spirv: dict[str, bytes]):
         vert, frag = self._module(spirv["vert"]), self._module(spirv["frag"])
@@ -164,6 +211,8 @@ class PipelineCache:
         for pipeline in self._pipelines.values():
             vk.vkDestroyPipeline(device, pipeline, None)
         self._pipelines.clear()
+        self._in_use.clear()
+        self._key_of.clear()
         for module in self._modules.values():
             vk.vkDestroyShaderModule(device, module, None)
         self._modules.clear()

@@ -23,15 +23,18 @@ import re
 import shutil
 import subprocess
 import tempfile
+from collections import OrderedDict
 from pathlib import Path
 
-from ..atomic import write_bytes_atomic
+from .. import tempfiles
 from ..errors import InputError, RenderError
 from ..scene.variant import ProgramKey
+from . import spirvcache
 
 SHADER_DIR = Path(__file__).resolve().parent.parent.parent / "shaders"
 STAGES = ("vert", "frag")
 _STAGE_NAMES = {"vert": "vertex", "frag": "fragment"}
+MEMORY_ENTRIES = 256  # SPIR-V modules kept in memory per compiler
 _ERROR = re.compile(r"^ERROR: (.+?):(\d+): (.*)$")
 
 
@@ -56,7 +59,7 @@ class ShaderCompiler:
         self.shader_dir = Path(shader_dir)
         self.compiled = 0
         self.cache_hits = 0
-        self._memory: dict[str, tuple[bytes, list]] = {}
+        self._memory: OrderedDict[str, tuple[bytes, list]] = OrderedDict()  # bounded, least recent first
         self._glslang = shutil.which("glslangValidator")
         self.last_dependencies: set[Path] = set()
 
@@ -117,32 +120,30 @@ class ShaderCompiler:
     def _lookup(self, key: str):
         entry = self._memory.get(key)
         if entry is None:
-            spv_path = cache_dir() / "spirv" / f"{key}.spv"
-            deps_path = spv_path.with_suffix(".deps")
-            try:
-                entry = (spv_path.read_bytes(), json.loads(deps_path.read_text()))
-            except (OSError, ValueError):
+            entry = spirvcache.read(cache_dir() / "spirv", key)  # checksummed: a corrupted entry is a miss
+            if entry is None:
                 return None
         spv, deps = entry
         if any(_digest(Path(path)) != digest for path, digest in deps):
             return None
-        self._memory[key] = entry
+        self._remember(key, entry)
         return entry
 
+    def _remember(self, key: str, entry):
+        self._memory[key] = entry
+        self._memory.move_to_end(key)
+        while len(self._memory) > MEMORY_ENTRIES:
+            self._memory.popitem(last=False)
+
     def _store(self, key: str, spv: bytes, deps: list):
-        self._memory[key] = (spv, deps)
-        directory = cache_dir() / "spirv"
-        try:
-            directory.mkdir(parents=True, exist_ok=True)
-            write_bytes_atomic(directory / f"{key}.deps", json.dumps(deps).encode())
-            write_bytes_atomic(directory / f"{key}.spv", spv)
-        except OSError:
-            pass  # an unwritable cache costs speed, never correctness
+        self._remember(key, (spv, deps))
+        spirvcache.write(cache_dir() / "spirv", key, spv, deps)
 
     # ------------------------------------------------------------ compiling
 
     def _compile(self, pending: dict) -> dict[str, tuple[bytes, list]]:
-        with tempfile.TemporaryDirectory(prefix="renderer-spv-") as tmp:
+        tempfiles.sweep(tempfile.gettempdir(), tempfiles.COMPILE_DIR)  # folders of killed compiles
+        with tempfile.TemporaryDirectory(prefix=f"renderer-spv-{os.getpid()}-") as tmp:
             procs = {}
             for stage, (_key, user, text, includes, defines) in pending.items():
                 if user is None:

@@ -1,0 +1,83 @@
+"""Command-line plumbing shared by every subcommand: one-line argparse errors, --version, option checks.
+
+Takes raw arguments and parsed namespaces from renderer/cli.py; hands on either the
+namespace or one `error: command line: ...` line with exit 2. `OneLineParser`
+replaces argparse's usage block (subparsers inherit the class, so `diff`'s and
+`bench`'s options are covered too); `check_render_options` refuses what argparse's
+types let through (--fps 0, --frames 0, --orbit without a sequence).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from .errors import InputError, one_line
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with the project's error format: one line on stderr, exit 2."""
+
+    def error(self, message: str):
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        where = f"{command}: " if command else ""
+        sys.stderr.write(f"error: command line: {where}{one_line(message)}\n")
+        sys.exit(2)
+
+
+def version_text(verbose: bool) -> str:
+    """`renderer --version`: the package version; verbose adds the driver and the binding."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        text = f"renderer {version('renderer')}"
+    except PackageNotFoundError:
+        text = "renderer (not installed)"
+    if not verbose:
+        return text
+    from .api import environment
+
+    env = environment()
+    lines = [text, f"driver: {env['driver_name']} {env['driver_info']} ({env['device']}, Vulkan {env['api_version']})",
+             f"mesa: {env['mesa_version']}, llvm: {env['llvm_version']}",
+             f"vulkan binding: {env['binding_version']}"]
+    return "\n".join(lines)
+
+
+def wants_version(argv: list[str]) -> bool | None:
+    """None unless the options before any command ask for --version; else whether -v was given too."""
+    head = []
+    for arg in argv:
+        if not arg.startswith("-"):
+            break
+        head.append(arg)
+    if "--version" not in head:
+        return None
+    return any(a in ("-v", "--verbose") for a in head)
+
+
+def check_render_options(args):
+    """The sequence options, checked before anything is loaded or written."""
+    def refuse(message):
+        raise InputError(message, file="command line")
+
+    if args.frames < 1:
+        refuse(f"--frames: must be >= 1, got {args.frames}")
+    if not math.isfinite(args.fps) or args.fps <= 0:
+        refuse(f"--fps: must be a positive number of frames per second, got {args.fps:g}")
+    if not math.isfinite(args.orbit):
+        refuse(f"--orbit: must be a finite number of degrees, got {args.orbit:g}")
+    if args.orbit and args.frames < 2:
+        refuse("--orbit turns the camera over a sequence: give --frames N (N >= 2) and an -o pattern "
+               "such as frame_%04d.png")
+
+
+def refuse_overwriting_scene(scene: str, outputs):
+    """An output naming the scene file itself (`render same.png -o same.png`) would overwrite the input."""
+    from .files import same_file
+
+    for out in outputs:
+        if out is not None and same_file(scene, out):
+            raise InputError(f"{out}: is the scene file itself; writing it would destroy the input",
+                             file="command line")
