@@ -78,6 +78,8 @@ class KeyLines:
 
 
 def _bracket_balance(text: str) -> int:
+    if '"' not in text and "'" not in text:  # no strings: count directly (a 60,000-vertex line is common)
+        return text.count("[") + text.count("{") - text.count("]") - text.count("}")
     balance = 0
     quote = None
     for ch in text:
@@ -94,6 +96,8 @@ def _bracket_balance(text: str) -> int:
 
 
 def _strip_comment(line: str) -> str:
+    if '"' not in line and "'" not in line:
+        return line.partition("#")[0]
     out = []
     quote = None
     for ch in line:
