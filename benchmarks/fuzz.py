@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import os
 import signal
 import sys
 import tempfile
@@ -38,7 +39,9 @@ def _alarm(_signum, _frame):
     raise Hang()
 
 
-def hostile_loads() -> list[tuple[str, float, str]]:
+def hostile_loads() -> list[tuple[str, float, float, str]]:
+    """(case, wall seconds, CPU seconds, verdict): CPU time, since wall time on a shared machine is mostly
+    the other processes' (load average 9 on 2 cores made the wall figures 3-4x the CPU ones)."""
     from renderer.errors import InputError
     from renderer.scene import parse_scene
 
@@ -56,13 +59,13 @@ def hostile_loads() -> list[tuple[str, float, str]]:
     }
     out = []
     for name, text in cases.items():
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             parse_scene(text, "big.toml")
             verdict = "loaded"
         except InputError as exc:
             verdict = "refused: " + str(exc)[:70]
-        out.append((name, time.perf_counter() - t0, verdict))
+        out.append((name, time.perf_counter() - t0, time.process_time() - c0, verdict))
     return out
 
 
@@ -164,9 +167,9 @@ def main(argv=None) -> int:
           f"validation messages {validation}; slowest scene {slowest[0] * 1e3:.0f} ms ({slowest[1]})")
     for line in crashes[:20]:
         print("  " + line.replace("\n", "\n    "))
-    print("hostile loads (goal: well under a second each):")
-    for name, secs, verdict in hostile_loads():
-        print(f"  {name:28s} {secs * 1e3:6.0f} ms  {verdict}")
+    print(f"hostile loads (goal: well under a second each), load average {os.getloadavg()[0]:.1f}:")
+    for name, secs, cpu, verdict in hostile_loads():
+        print(f"  {name:28s} CPU {cpu * 1e3:5.0f} ms, wall {secs * 1e3:5.0f} ms  {verdict}")
     return 0
 
 
