@@ -179,9 +179,9 @@ def cmd_render(args) -> int:
 
             write_png(edges_path, np.where(edge_mask(scene)[..., None], 255, 0).astype(np.uint8).repeat(3, -1))
     if args.explain:
-        from .scene.variant import explain
+        from .scene.variant import explain, explain_meshes
 
-        for line in explain(details["key"]):
+        for line in explain(details["key"]) + explain_meshes(scene):
             print(line)
         stats = details["stats"]
         if stats:

@@ -3,8 +3,10 @@
 Each built-in is a function of its documented parameters that returns a `Mesh`
 (float64 positions and normals, uint32 triangle-list indices, counter-clockwise
 when seen from outside). Mesh files (OBJ, PLY, STL) are read with trimesh, lazily
-imported so scenes without files never pay for it. The loader hands Meshes to the
-scene model; `renderer.scene.geometry` turns them into what a backend draws.
+imported so scenes without files never pay for it. A file's vertices are welded on
+load (see `weld`): splits made for texture coordinates would otherwise crease the
+smooth normals. The loader hands Meshes to the scene model; `renderer.scene.geometry`
+turns them into what a backend draws.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ class Mesh:
     indices: np.ndarray | None = None  # (M,) uint32
     topology: str = "triangle_list"
     source: Path | None = None  # the mesh file, if it came from one
+    welded: str | None = None  # what loading welded, for --explain (mesh files only)
 
     @property
     def triangle_count(self) -> int:
@@ -192,4 +195,32 @@ def load_mesh_file(path: Path) -> Mesh:
         normals = np.asarray(cached, dtype=np.float64)
         if not np.all(np.isfinite(normals)):
             normals = None
-    return Mesh(positions, normals, None, indices.astype(np.uint32), source=path.resolve())
+    mesh = Mesh(positions, normals, None, indices.astype(np.uint32), source=path.resolve())
+    return weld(mesh, path.name)
+
+
+def weld(mesh: Mesh, name: str) -> Mesh:
+    """Merge the vertices a file split for attributes no renderer here uses (texture coordinates).
+
+    OBJ keeps one vertex per (v, vt, vn) triple and STL one per triangle corner, so a seam of the
+    texture atlas, or every edge of an STL, is a split: smooth normals computed per split vertex
+    crease the shading there. Without normals in the file, vertices at the same position become one
+    (the normals computed afterwards are smooth across the seam, as for the file without `vt`); with
+    the file's own normals, only vertices with the same position AND normal merge, so a split where
+    the normals differ (a crease the file means) stays. Exact equality: nothing near is moved.
+    The welded vertices keep the order in which the file first uses them.
+    """
+    keys = mesh.positions if mesh.normals is None else np.concatenate([mesh.positions, mesh.normals], axis=1)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    if len(first) == len(keys):
+        return mesh
+    order = np.argsort(first, kind="stable")
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    kept = first[order]
+    indices = rank[np.ravel(inverse)][mesh.indices].astype(np.uint32)
+    by = "position" if mesh.normals is None else "position and the file's normal"
+    note = (f"{name}: welded {len(keys):,} vertices to {len(kept):,} by {by}"
+            + (" before computing smooth normals" if mesh.normals is None else ""))
+    return Mesh(mesh.positions[kept], None if mesh.normals is None else mesh.normals[kept], None, indices,
+                mesh.topology, mesh.source, note)

@@ -137,3 +137,8 @@ def explain(key: FrameKey) -> list[str]:
         left_out.append("light loop (no lights or no lit objects)")
     lines += [f"left out: {item}" for item in left_out]
     return lines
+
+
+def explain_meshes(scene) -> list[str]:
+    """What loading did to each object's mesh file (welding), for --explain."""
+    return [f"mesh: {obj.name}: {obj.mesh.welded}" for obj in scene.objects if obj.mesh.welded]
