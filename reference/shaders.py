@@ -22,6 +22,7 @@ the leading axis, so a "vec3" here is an (N, 3) array.
 from __future__ import annotations
 
 import importlib.util
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -225,6 +226,29 @@ def _call_twin(twin, stage: str, key: PipelineKey, *args):
                          file=twin.__code__.co_filename) from None
 
 
+_VARYING_WIDTHS = {"gl_Position": 4, "world_position": 3, "world_normal": 3, "vertex_color": 4}
+
+
+def _checked_vertex_outputs(out, twin, key: PipelineKey, count: int) -> dict[str, np.ndarray]:
+    """A vertex twin's result, checked: a dict with gl_Position and every varying the fragment stage reads,
+    each (count, width). A mistake names the twin's file, its vertex() function and the key."""
+    code = twin.__code__
+    where = {"file": os.path.relpath(code.co_filename), "line": code.co_firstlineno, "key": f"{twin.__name__}()"}
+    needed = ("gl_Position",) + varying_names(key)[0]
+    promise = f"a vertex twin returns a dict of {', '.join(needed)} (the fragment stage reads the varyings)"
+    if not isinstance(out, dict):
+        raise InputError(f"returned {type(out).__name__}, not a dict; {promise}", **where)
+    checked = dict(out)
+    for name in needed:
+        if name not in out:
+            raise InputError(f"returned no '{name}'; {promise}", **where)
+        value = np.asarray(out[name])
+        if value.shape != (count, _VARYING_WIDTHS[name]):
+            raise InputError(f"'{name}' has shape {value.shape}, not ({count}, {_VARYING_WIDTHS[name]})", **where)
+        checked[name] = value
+    return checked
+
+
 def mesh_vert(key: PipelineKey, u: Uniforms, position, normal=None, color=None, twin=None) -> dict[str, np.ndarray]:
     """mesh.vert main(): returns {"gl_Position": (N, 4), <varying name>: (N, C)}.
 
@@ -239,7 +263,7 @@ def mesh_vert(key: PipelineKey, u: Uniforms, position, normal=None, color=None, 
             attributes["normal"] = np.asarray(normal).astype(dt)
         if color is not None:
             attributes["color"] = np.asarray(color).astype(dt)
-        return _call_twin(twin, "vertex", key, u, attributes)
+        return _checked_vertex_outputs(_call_twin(twin, "vertex", key, u, attributes), twin, key, len(position))
     one = np.ones((len(position), 1), dt)
     object_position = np.concatenate([position, one], axis=1)
     out = {"gl_Position": mat_vec(u.clip_from_object, object_position)}

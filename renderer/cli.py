@@ -113,8 +113,10 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     compare.add_argument("--diff", metavar="OUT.png", help="write the render dimmed, differing pixels colored by cause")
     compare.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
                          metavar="KEY=VALUE", help="override any scene value")
-    compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]")
-    compare.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR")
+    compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]",
+                         help="a #define for custom shaders (adds to the scene's [shaders] defines, and wins)")
+    compare.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR",
+                         help="an include directory for custom shaders (after the scene's [shaders] include)")
     compare.add_argument("--validation", action="store_true", help="with the Vulkan validation layer")
     compare.set_defaults(func=cmd_compare)
 
@@ -291,11 +293,30 @@ def cmd_info(args) -> int:
     return 0
 
 
+def _warnings_as_lines():
+    """The project's warnings (a shader that never writes out_color) as one `warning:` line on stderr."""
+    import warnings
+
+    from .errors import ShaderWarning
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ShaderWarning):
+            print(f"warning: {message}", file=sys.stderr, flush=True)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
     args = parser.parse_args(argv)
     from .errors import RendererError
+
+    _warnings_as_lines()
 
     try:
         return args.func(args)

@@ -39,3 +39,7 @@ class RenderError(RendererError):
     """The renderer itself failed (Vulkan error, missing tool, internal bug)."""
 
     exit_code = 1
+
+
+class ShaderWarning(UserWarning):
+    """A shader compiled but will not draw what its author meant (e.g. never writes out_color)."""

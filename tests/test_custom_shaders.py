@@ -235,3 +235,121 @@ def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+# ---------------------------------------------------------------- errors that point at the right thing
+
+
+def test_a_define_is_blamed_only_for_what_its_expansion_brings(tmp_path, vulkan):
+    # A plain typo on a line that also uses a define: the define is innocent.
+    shaders = {"t.frag": "void main() {\n    float x = BANDS + undefined_thing;\n    out_color = vec4(x);\n}\n"}
+    err = compile_error(tmp_path, vulkan, shaders, 'fragment = "t.frag"', defines={"BANDS": "4"})
+    assert err.line == 2 and "'undefined_thing' : undeclared identifier" in err.message
+    assert "expansion" not in err.message
+    # The same identifier brought in by a define's expansion: that define is named.
+    shaders = {"u.frag": "void main() {\n    float x = BANDS + OTHER;\n    out_color = vec4(x);\n}\n"}
+    err = compile_error(tmp_path, vulkan, shaders, 'fragment = "u.frag"',
+                        defines={"BANDS": "4", "OTHER": "undefined_thing"})
+    assert err.line == 2 and err.message.endswith("(in the expansion of -D OTHER=undefined_thing)")
+    # A syntax error names no token: blamed when it goes away with the define out of the way, not otherwise.
+    shaders = {"s.frag": "void main() {\n    out_color = vec4(COLOR);\n}\n"}
+    err = compile_error(tmp_path, vulkan, shaders, 'fragment = "s.frag"', defines={"COLOR": "1.0 +"})
+    assert "syntax error" in err.message and err.message.endswith("(in the expansion of -D COLOR=1.0 +)")
+    shaders = {"p.frag": "void main() {\n    out_color = vec4(BANDS) +;\n}\n"}
+    err = compile_error(tmp_path, vulkan, shaders, 'fragment = "p.frag"', defines={"BANDS": "4"})
+    assert "syntax error" in err.message and "expansion" not in err.message
+
+
+def test_every_compile_error_is_shown_with_its_file_and_line(tmp_path, vulkan):
+    (tmp_path / "lib").mkdir()
+    shaders = {"m.frag": '#include "bad.glsl"\nvoid main() {\n    float x = a;\n    float y = b;\n'
+                         "    out_color = vec4(x, y, 0.0, 1.0);\n}\n",
+               "lib/bad.glsl": "float helper() {\n    return nope;\n}\n"}
+    err = compile_error(tmp_path, vulkan, shaders, 'fragment = "m.frag"', include_dirs=[tmp_path / "lib"])
+    assert Path(err.file).name == "bad.glsl" and err.line == 2 and "'nope'" in err.message
+    assert "m.frag:3: 'a' : undeclared identifier" in err.message
+    assert "m.frag:4: 'b' : undeclared identifier" in err.message
+    assert "\n" not in str(err)
+    # Capped: a shader with many errors lists the first ones and counts the rest.
+    many = "void main() {\n" + "".join(f"    float v{i} = u{i};\n" for i in range(20)) + "    out_color = vec4(1);\n}\n"
+    err = compile_error(tmp_path, vulkan, {"n.frag": many}, 'fragment = "n.frag"')
+    assert err.line == 2 and "n.frag:9: 'u7'" in err.message and "'u8'" not in err.message
+    assert err.message.endswith("(and 12 more error(s))")
+
+
+def test_a_version_line_gets_the_rule_and_its_line(tmp_path, vulkan):
+    shaders = {"v.frag": "// my shader\n#version 450\nvoid main() { out_color = vec4(1.0); }\n"}
+    err = compile_error(tmp_path, vulkan, shaders, 'fragment = "v.frag"')
+    assert Path(err.file).name == "v.frag" and err.line == 2
+    assert "the renderer supplies #version and the interface header (shaders/interface_frag.glsl)" in err.message
+
+
+def test_a_fragment_shader_that_never_writes_out_color_warns(tmp_path):
+    (tmp_path / "w.frag").write_text("void main() {\n    float unused = 1.0;\n}\n")
+    (tmp_path / "ok.frag").write_text("void main() {\n    out_color.rg = vec2(1.0);\n"
+                                      "    out_color.ba = vec2(1.0);\n}\n")
+    results = {}
+    for name in ("w", "ok"):
+        (tmp_path / f"{name}.toml").write_text(PLANE.replace("{object}", f'fragment = "{name}.frag"'))
+        proc = subprocess.run([sys.executable, "-m", "renderer", "render", tmp_path / f"{name}.toml",
+                               "-o", tmp_path / f"{name}.png"], capture_output=True, text=True, cwd=tmp_path)
+        results[name] = proc
+    assert results["w"].returncode == 0
+    assert results["w"].stderr == ("warning: w.frag: the fragment shader never writes out_color; "
+                                   "its pixels come out transparent black\n")
+    assert results["ok"].returncode == 0 and results["ok"].stderr == ""
+
+
+def test_spirv_reflection_sees_stores_through_access_chains(vulkan):
+    from renderer.scene.variant import ProgramKey
+    from renderer.vulkan.reflect import writes_output
+
+    frag = ProgramKey("phong", True, False)
+    spirv = vulkan.compiler.program(frag)  # mesh.frag writes out_color
+    assert writes_output(spirv["frag"], "out_color")
+    assert writes_output(spirv["frag"], "no_such_output")  # absent: never a false alarm
+    with pytest.raises(ValueError):
+        writes_output(b"\x00" * 20)
+
+
+_TWIN_VERT = "void main() {\n    gl_Position = object.clip_from_object * vec4(position, 1.0);\n" \
+             "    world_position = position; world_normal = vec3(0, 1, 0); vertex_color = vec4(1.0);\n}\n"
+_TWIN = """import numpy as np
+from reference.shaders import mat_vec
+
+
+def vertex(u, attributes, *, key, defines):
+    p = np.concatenate([attributes["position"], np.ones((len(attributes["position"]), 1), np.float32)], axis=1)
+    return {RETURNED}
+"""
+
+
+@pytest.mark.parametrize("returned, words", [
+    ('{"gl_Position": mat_vec(u.clip_from_object, p), "world_position": p[:, :3]}',
+     "returned no 'world_normal'; a vertex twin returns a dict of gl_Position, world_position, world_normal"),
+    ('{"world_position": p[:, :3], "world_normal": p[:, :3]}', "returned no 'gl_Position'"),
+    ('[p]', "returned list, not a dict"),
+    ('{"gl_Position": p[:, :3], "world_position": p[:, :3], "world_normal": p[:, :3]}',
+     "'gl_Position' has shape"),
+])
+def test_a_vertex_twin_missing_a_varying_names_file_function_and_key(tmp_path, returned, words):
+    from renderer.api import render_scene
+
+    (tmp_path / "v.vert").write_text(_TWIN_VERT)
+    (tmp_path / "v_twin.py").write_text(_TWIN.replace("{RETURNED}", returned))
+    text = PLANE.replace("[[materials]]", "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n[[materials]]")
+    scene = scene_in(tmp_path, {}, 'vertex = "v.vert"\ntwin = "v_twin.py"\nshading = "phong"', text=text)
+    with pytest.raises(InputError) as info:
+        render_scene(scene, backend="reference")
+    err = info.value
+    assert Path(err.file).name == "v_twin.py" and err.line == 5 and err.key == "vertex()"
+    assert words in err.message, err.message
+    assert err.exit_code == 2
+
+
+def test_compare_explains_its_define_and_include_options():
+    proc = subprocess.run([sys.executable, "-m", "renderer", "compare", "--help"], capture_output=True, text=True)
+    assert proc.returncode == 0
+    text = " ".join(proc.stdout.split())
+    assert "-D NAME[=VALUE] a #define for custom shaders" in text
+    assert "-I DIR an include directory for custom shaders" in text

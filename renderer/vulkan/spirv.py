@@ -6,7 +6,7 @@ file is a GLSL body without `#version`: it is compiled through a two-line wrappe
 that includes the project's interface header (shaders/interface_<stage>.glsl) and
 then the user's file, so glslang reports errors against the user's own file and
 line, and against included files by their path. Those errors become one
-`InputError` (exit 2).
+`InputError` (exit 2), mapped by compile_errors.py.
 
 Cache: an entry is keyed by the compiler, the main source text, the defines and
 the include path, and it stores the files the compile read (glslang's depfile)
@@ -19,20 +19,18 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import shutil
 import subprocess
 import tempfile
 from pathlib import Path
 
 from ..atomic import write_bytes_atomic
-from ..errors import InputError, RenderError
+from ..errors import RenderError
 from ..scene.variant import ProgramKey
+from .compile_errors import compile_error
 
 SHADER_DIR = Path(__file__).resolve().parent.parent.parent / "shaders"
 STAGES = ("vert", "frag")
-_STAGE_NAMES = {"vert": "vertex", "frag": "fragment"}
-_ERROR = re.compile(r"^ERROR: (.+?):(\d+): (.*)$")
 
 
 def cache_dir() -> Path:
@@ -112,6 +110,8 @@ class ShaderCompiler:
                 self.last_dependencies.update(Path(p) for p, _ in deps)
                 out[stage] = spv
                 self.compiled += 1
+        if program.fragment_shader is not None and not program.capture:
+            _check_writes_out_color(out["frag"], Path(program.fragment_shader))
         return out
 
     def _lookup(self, key: str):
@@ -163,7 +163,7 @@ class ShaderCompiler:
             for stage, (proc, target, depfile, user, defines) in procs.items():
                 log, _ = proc.communicate()
                 if proc.returncode != 0:
-                    failure = failure or (stage, log, user, defines)
+                    failure = failure or (stage, log, user, defines, procs[stage][0].args)
                     continue
                 deps = [p for p in _parse_depfile(depfile.read_text()) if Path(p).name != f"main.{stage}"]
                 if user is not None:
@@ -171,8 +171,23 @@ class ShaderCompiler:
                 deps = sorted({str(Path(p).resolve()) for p in deps})
                 results[stage] = (target.read_bytes(), [(p, _digest(Path(p))) for p in deps])
             if failure:
-                raise _compile_error(*failure, self.shader_dir)
+                stage, log, user, defines, cmd = failure
+                raise compile_error(stage, log, user, defines, self.shader_dir,
+                                    lambda d, cascade, cmd=cmd, tmp=tmp: _rerun(cmd, d, cascade, tmp))
             return results
+
+
+def _check_writes_out_color(spirv: bytes, user: Path):
+    from .reflect import writes_output
+
+    if not writes_output(spirv, "out_color"):
+        import warnings
+
+        from ..errors import ShaderWarning
+
+        shown = os.path.relpath(user) if user.is_absolute() else str(user)
+        warnings.warn(ShaderWarning(f"{shown}: the fragment shader never writes out_color; "
+                                    "its pixels come out transparent black"), stacklevel=2)
 
 
 def _parse_depfile(text: str) -> list[str]:
@@ -180,33 +195,12 @@ def _parse_depfile(text: str) -> list[str]:
     return deps.replace("\\\n", " ").split()
 
 
-def _compile_error(stage: str, log: str, user: Path | None, defines: dict, shader_dir: Path) -> Exception:
-    errors = [m for m in (_ERROR.match(line) for line in log.splitlines()) if m]
-    errors = [m for m in errors if "compilation terminated" not in m.group(3)]
-    if not errors:
-        return RenderError(f"{stage} shader does not compile:\n{log.strip()}")
-    first = errors[0]
-    file, line, message = first.group(1), int(first.group(2)), first.group(3).strip()
-    path = Path(file)
-    if path.name == f"main.{stage}" and user is not None:
-        # The wrapper itself: only the include of the user's file can fail there.
-        file, line = str(user), None
-    elif not path.is_absolute():
-        file = str(Path(file))
+def _rerun(cmd: list, defines: dict, cascade: bool, cwd: str) -> str:
+    """glslang's log for the failed compile again, with other defines and/or cascading errors (-C)."""
+    *options, source = cmd  # the source file is the last argument (see _compile)
+    cmd = (options[:1] + (["-C"] if cascade else []) + [a for a in options[1:] if not a.startswith("-D")]
+           + [f"-D{k}={v}" for k, v in sorted(defines.items())] + [source])
     try:
-        file = os.path.relpath(file)
-    except ValueError:
-        pass
-    try:
-        text = Path(first.group(1)).read_text().splitlines()[line - 1] if line else ""
-    except (OSError, IndexError):
-        text = ""
-    used = [k for k in defines if re.search(rf"\b{re.escape(k)}\b", text)]
-    note = "".join(f" (in the expansion of -D {k}={defines[k]})" for k in used if not k.startswith(
-        ("SHADING_", "HAS_")))
-    more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
-    in_project = Path(first.group(1)).resolve().is_relative_to(shader_dir.resolve()) and user is None
-    message = f"{message.rstrip()}{note}{more}"
-    if in_project:
-        return RenderError(f"{file}:{line}: the project's own shader does not compile: {message}")
-    return InputError(f"{_STAGE_NAMES[stage]} shader does not compile: {message}", file=file, line=line)
+        return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=60).stdout
+    except (OSError, subprocess.SubprocessError):
+        return ""

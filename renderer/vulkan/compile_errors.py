@@ -1,0 +1,116 @@
+"""Compile-error mapping: glslang's log of a failed stage -> one error naming the user's files and lines.
+
+Takes the stage, glslang's log, the user's shader file (None for the project's own shaders), the
+defines, and a `rerun(defines, cascade)` that compiles the same source again; hands back an InputError
+(the user's shader, exit 2) or a RenderError (the project's own shader, exit 1). Used by spirv.py on
+the error path only, so a successful compile pays nothing for it.
+
+- All errors, not only the first: glslang stops at the first error unless asked to cascade (-C), so
+  the stage is compiled again with -C and every error of the user's files is listed (capped), each as
+  FILE:LINE. -C can crash glslang on some inputs ("risks crash from accumulation of error
+  recoveries"), so the first log is kept when the cascade yields nothing usable.
+- A -D define is blamed only when the error comes from its expansion: the error's token is part of
+  the expansion and not written on the line itself, or (a syntax error names no token) the error
+  goes away when that define alone expands to `0`.
+- `#version` in a user file: the renderer supplies it with the interface header, so say that.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Callable
+from pathlib import Path
+
+from ..errors import InputError, RenderError
+
+MAX_SHOWN = 8  # errors listed in the one error line; the rest are counted
+_ERROR = re.compile(r"^ERROR: (.+?):(\d+): (.*)$")
+_TOKEN = re.compile(r"^'(.*?)' :")
+_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+\.?\d*(?:[eE][-+]?\d+)?|\S")
+_STAGE_NAMES = {"vert": "vertex", "frag": "fragment"}
+# Macros the renderer itself defines for a program (variant.ProgramKey.defines), never the user's.
+_BUILTIN_DEFINE = re.compile(r"^(SHADING_|HAS_|CONSUMES_|PRECISION_)|^CAPTURE$")
+
+
+def parse_errors(log: str) -> list[tuple[str, int, str]]:
+    """(file, line, message) of each error glslang reported, in order, without its summary lines."""
+    out = []
+    for match in (_ERROR.match(line) for line in log.splitlines()):
+        if match and "compilation terminated" not in match.group(3):
+            out.append((match.group(1), int(match.group(2)), match.group(3).strip()))
+    return out
+
+
+def compile_error(stage: str, log: str, user: Path | None, defines: dict, shader_dir: Path,
+                  rerun: Callable[[dict, bool], str] | None = None) -> Exception:
+    errors = parse_errors(log)
+    if not errors:
+        return RenderError(f"{stage} shader does not compile:\n{log.strip()}")
+    if user is None:
+        file, line, message = errors[0]
+        more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
+        return RenderError(f"{_shown(file)}:{line}: the project's own shader does not compile: {message}{more}")
+    if rerun is not None:
+        cascaded = parse_errors(rerun(defines, True))
+        if cascaded and cascaded[0] == errors[0]:
+            errors = cascaded
+    wrapper = f"main.{stage}"
+    own = [e for e in errors if Path(e[0]).name != wrapper]
+    # The wrapper's own lines fail only as a follow-on of an error in the user's file (or when the
+    # include of the user's file itself fails): show them only when nothing else is there.
+    errors = own or [(str(user), None, errors[0][2])]
+    seen, shown = set(), []
+    for file, line, message in errors:
+        item = (_shown(file), line, _explain(file, line, message, stage, defines, rerun))
+        if item not in seen:
+            seen.add(item)
+            shown.append(item)
+    first_file, first_line, first_message = shown[0]
+    rest = "".join(f"; {f}:{n}: {m}" if n is not None else f"; {f}: {m}" for f, n, m in shown[1:MAX_SHOWN])
+    if len(shown) > MAX_SHOWN:
+        rest += f"; (and {len(shown) - MAX_SHOWN} more error(s))"
+    return InputError(f"{_STAGE_NAMES[stage]} shader does not compile: {first_message}{rest}",
+                      file=first_file, line=first_line)
+
+
+def _shown(file: str) -> str:
+    try:
+        return os.path.relpath(file)
+    except ValueError:
+        return file
+
+
+def _explain(file: str, line: int | None, message: str, stage: str, defines: dict, rerun) -> str:
+    """The message, with what the user needs to know added: the #version rule, the define to blame."""
+    message = message.rstrip()
+    if message.startswith("'#version'"):
+        return (f"'#version' : the renderer supplies #version and the interface header "
+                f"(shaders/interface_{stage}.glsl) before this file; remove this line")
+    if not line:
+        return message
+    try:
+        text = Path(file).read_text().splitlines()[line - 1]
+    except (OSError, IndexError, UnicodeDecodeError):
+        return message
+    blamed = [name for name in defines if not _BUILTIN_DEFINE.search(name)
+              and re.search(rf"\b{re.escape(name)}\b", text)
+              and _from_expansion(name, defines, text, file, line, message, rerun)]
+    return message + "".join(f" (in the expansion of -D {name}={defines[name]})" for name in blamed)
+
+
+def _from_expansion(name: str, defines: dict, text: str, file: str, line: int, message: str, rerun) -> bool:
+    match = _TOKEN.match(message)
+    token = match.group(1) if match else ""
+    if token:
+        if token not in _WORD.findall(str(defines[name])):
+            return False
+        # Written on the line itself (outside the macro's name)? Then the expansion may be innocent.
+        if token not in _WORD.findall(re.sub(rf"\b{re.escape(name)}\b", " ", text)):
+            return True
+    if rerun is None:
+        return False
+    # Undecided by the token: the error is the define's when it vanishes with the define expanding to 0.
+    again = parse_errors(rerun({**defines, name: "0"}, False))
+    return not any(Path(f).resolve() == Path(file).resolve() and n == line and m == message
+                   for f, n, m in again)
