@@ -74,7 +74,18 @@ def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
         line = int(match.group(1)) if match else None
         message = re.sub(r"\s*\(at line \d+, column \d+\)", "", message)
         raise InputError(f"malformed TOML: {message}", file=file, line=line) from None
-    ctx = _Context(file, KeyLines(text), base_dir or Path("."))
+    lines = KeyLines(text)
+    return validate_scene(data, file, lambda path: (file, lines.line_of(path)), base_dir, overrides, defines,
+                          include_dirs)
+
+
+def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, overrides: dict | None = None,
+                   defines: dict | None = None, include_dirs: list | None = None) -> Scene:
+    """The one validation of every scene, whoever wrote it: `data` holds TOML's types (tables as dicts,
+    arrays as lists), `locate(key_path) -> (file, line)` says where each key was written, for errors
+    and origins. parse_scene (TOML text) and SceneBuilder (code) are its two clients. `data` is
+    modified by `overrides`: pass a copy you want to keep."""
+    ctx = _Context(file, locate, base_dir or Path("."))
     for dotted, value in (overrides or {}).items():
         ctx.overridden.append(_apply_override(data, dotted, value))
     scene = _build_scene(ctx, data)
@@ -103,9 +114,9 @@ def _check_define(name: str, value, ctx_error) -> str:
 
 
 class _Context:
-    def __init__(self, file: str, lines: KeyLines, base_dir: Path):
+    def __init__(self, file: str, locate, base_dir: Path):
         self.file = file
-        self.lines = lines
+        self.locate = locate  # key path -> (file, line) where it was written
         self.base_dir = base_dir
         self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
 
@@ -113,10 +124,11 @@ class _Context:
         path = tuple(path)
         if any(path[:len(o)] == o for o in self.overridden):
             raise InputError(message, file="command line", key=_dotted(path))
-        raise InputError(message, file=self.file, line=self.lines.line_of(path), key=_dotted(path))
+        file, line = self.locate(path)
+        raise InputError(message, file=file, line=line, key=_dotted(path))
 
     def origin(self, path: tuple) -> Origin:
-        return Origin(self.file, self.lines.line_of(path))
+        return Origin(*self.locate(path))
 
 
 def _dotted(path: tuple) -> str:
