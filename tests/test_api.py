@@ -194,3 +194,12 @@ def test_the_documented_examples_run_as_written(doc, tmp_path):
     script.write_text("\n\n".join(blocks))
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_the_readmes_scene_examples_are_valid_scenes():
+    blocks = re.findall(r"^```toml\n(.*?)^```", (ROOT / "README.md").read_text(), flags=re.S | re.M)
+    scenes = [b for b in blocks if "[output]" in b]
+    assert scenes
+    for text in scenes:
+        scene = parse_scene(text, "README.md", base_dir=ROOT / "scenes")
+        assert scene.output.width > 0 and scene.objects

@@ -353,3 +353,24 @@ def test_compare_explains_its_define_and_include_options():
     text = " ".join(proc.stdout.split())
     assert "-D NAME[=VALUE] a #define for custom shaders" in text
     assert "-I DIR an include directory for custom shaders" in text
+
+
+def test_the_readmes_minimal_vertex_twin_matches_its_shader(tmp_path, vulkan):
+    import re
+
+    import reference
+
+    readme = (ROOT / "README.md").read_text()
+    twin = re.search(r"A minimal vertex\s+twin.*?```python\n(.*?)```", readme, flags=re.S).group(1)
+    (tmp_path / "lift_twin.py").write_text(twin)
+    vert = ("void main() {\n    vec4 p = vec4(position + vec3(0.0, LIFT, 0.0), 1.0);\n"
+            "    gl_Position = object.clip_from_object * p;\n    world_position = (object.world_from_object * p).xyz;\n"
+            "    world_normal = mat3(object.normal_from_object) * normal;\n}\n")
+    text = PLANE.replace("[[materials]]", "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n[[materials]]")
+    text = text.replace('mesh = "plane"', 'mesh = "sphere"\nsubdivisions = 8')
+    scene = scene_in(tmp_path, {"lift.vert": vert}, 'vertex = "lift.vert"\ntwin = "lift_twin.py"',
+                     text=text.replace("eye = [0, 5, 0]", "eye = [0, 5, 0.001]"), defines={"LIFT": "0.5"})
+    gpu = vulkan.render(scene).image
+    ref = reference.render(scene, "fp32")
+    assert (gpu[..., :3].sum(-1) > 0).sum() > 50
+    assert np.abs(gpu.astype(int) - ref).max() <= 1
