@@ -299,6 +299,7 @@ def _warnings_as_lines():
 
     from .errors import ShaderWarning
 
+    warnings.simplefilter("always", ShaderWarning)  # the compiler says each once per module: watch repeats it
     shown = warnings.showwarning
 
     def show(message, category, filename, lineno, file=None, line=None):

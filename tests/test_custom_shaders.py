@@ -284,20 +284,30 @@ def test_a_version_line_gets_the_rule_and_its_line(tmp_path, vulkan):
     assert "the renderer supplies #version and the interface header (shaders/interface_frag.glsl)" in err.message
 
 
-def test_a_fragment_shader_that_never_writes_out_color_warns(tmp_path):
+def test_a_fragment_shader_that_never_writes_out_color_warns(tmp_path, vulkan):
+    import warnings
+
+    from renderer.errors import ShaderWarning
+
     (tmp_path / "w.frag").write_text("void main() {\n    float unused = 1.0;\n}\n")
-    (tmp_path / "ok.frag").write_text("void main() {\n    out_color.rg = vec2(1.0);\n"
-                                      "    out_color.ba = vec2(1.0);\n}\n")
-    results = {}
+    (tmp_path / "ok.frag").write_text("void main() {\n    out_color.r = 1.0;\n"
+                                      "    out_color.gba = vec3(1.0);\n}\n")
     for name in ("w", "ok"):
         (tmp_path / f"{name}.toml").write_text(PLANE.replace("{object}", f'fragment = "{name}.frag"'))
-        proc = subprocess.run([sys.executable, "-m", "renderer", "render", tmp_path / f"{name}.toml",
-                               "-o", tmp_path / f"{name}.png"], capture_output=True, text=True, cwd=tmp_path)
-        results[name] = proc
-    assert results["w"].returncode == 0
-    assert results["w"].stderr == ("warning: w.frag: the fragment shader never writes out_color; "
-                                   "its pixels come out transparent black\n")
-    assert results["ok"].returncode == 0 and results["ok"].stderr == ""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        vulkan.render(load_scene(tmp_path / "ok.toml"))  # writes out_color through swizzles: no warning
+        assert caught == []
+        vulkan.render(load_scene(tmp_path / "w.toml"))
+        vulkan.render(load_scene(tmp_path / "w.toml"))  # said once per module, not per frame
+    assert [w.category for w in caught] == [ShaderWarning]
+    assert "w.frag: the fragment shader never writes out_color" in str(caught[0].message)
+    # On the command line: one warning line, exit 0, the image written.
+    proc = subprocess.run([sys.executable, "-m", "renderer", "render", tmp_path / "w.toml", "-o", tmp_path / "w.png"],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0 and (tmp_path / "w.png").is_file()
+    assert proc.stderr == "warning: w.frag: the fragment shader never writes out_color; its pixels come out " \
+                          "transparent black\n"
 
 
 def test_spirv_reflection_sees_stores_through_access_chains(vulkan):

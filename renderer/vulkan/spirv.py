@@ -57,6 +57,7 @@ class ShaderCompiler:
         self._memory: dict[str, tuple[bytes, list]] = {}
         self._glslang = shutil.which("glslangValidator")
         self.last_dependencies: set[Path] = set()
+        self._checked_outputs: set[tuple] = set()  # fragment modules checked for writing out_color
 
     def _compiler_id(self) -> str:
         if self._glslang is None:
@@ -111,7 +112,10 @@ class ShaderCompiler:
                 out[stage] = spv
                 self.compiled += 1
         if program.fragment_shader is not None and not program.capture:
-            _check_writes_out_color(out["frag"], Path(program.fragment_shader))
+            checked = (program.fragment_shader, hashlib.sha256(out["frag"]).digest())
+            if checked not in self._checked_outputs:  # once per module, not once per frame
+                self._checked_outputs.add(checked)
+                _check_writes_out_color(out["frag"], Path(program.fragment_shader))
         return out
 
     def _lookup(self, key: str):
