@@ -82,7 +82,7 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
             if obj.shader.twin is None:
                 raise InputError(f"the custom {stage} shader {source} has no numpy twin (`twin` = a .py file "
                                  "with vertex()/fragment()): the reference cannot render it",
-                                 file=scene.path, line=obj.origin.line, key=f"objects[{index}].twin")
+                                 file=obj.origin.file, line=obj.origin.line, key=f"objects[{index}].twin")
             twins[stage] = shaders.load_twin(obj.shader.twin, stage)
     vertex = shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors,
                                twins.get("vertex"))

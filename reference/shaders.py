@@ -22,14 +22,13 @@ the leading axis, so a "vec3" here is an (N, 3) array.
 from __future__ import annotations
 
 import importlib.util
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from renderer import layouts
-from renderer.errors import InputError
+from renderer.errors import InputError, shown_path
 from renderer.scene.variant import PipelineKey
 
 DTYPES = {"fp32": np.float32, "fp64": np.float64}
@@ -233,7 +232,7 @@ def _checked_vertex_outputs(out, twin, key: PipelineKey, count: int) -> dict[str
     """A vertex twin's result, checked: a dict with gl_Position and every varying the fragment stage reads,
     each (count, width). A mistake names the twin's file, its vertex() function and the key."""
     code = twin.__code__
-    where = {"file": os.path.relpath(code.co_filename), "line": code.co_firstlineno, "key": f"{twin.__name__}()"}
+    where = {"file": shown_path(code.co_filename), "line": code.co_firstlineno, "key": f"{twin.__name__}()"}
     needed = ("gl_Position",) + varying_names(key)[0]
     promise = f"a vertex twin returns a dict of {', '.join(needed)} (the fragment stage reads the varyings)"
     if not isinstance(out, dict):

@@ -43,3 +43,15 @@ class RenderError(RendererError):
 
 class ShaderWarning(UserWarning):
     """A shader compiled but will not draw what its author meant (e.g. never writes out_color)."""
+
+
+def shown_path(path) -> str:
+    """A path as error messages show it: relative to the current directory when inside it, else as given."""
+    import os
+
+    path = os.fspath(path)
+    try:
+        relative = os.path.relpath(path)
+    except ValueError:  # another drive (Windows)
+        return path
+    return path if relative.startswith("..") else relative

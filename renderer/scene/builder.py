@@ -19,6 +19,7 @@ import os
 import sys
 from pathlib import Path
 
+from ..errors import shown_path
 from .load import validate_scene
 from .model import Scene
 
@@ -26,21 +27,14 @@ _HERE = os.path.normcase(os.path.abspath(__file__))
 
 
 def _caller() -> tuple[str, int]:
-    """File and line of the first frame outside this module and the API wrappers around it."""
+    """File and line of the first frame outside this module: the user's call."""
     frame = sys._getframe(1)
-    skip = {_HERE, os.path.normcase(os.path.join(os.path.dirname(os.path.dirname(_HERE)), "api.py"))}
-    while frame is not None and os.path.normcase(os.path.abspath(frame.f_code.co_filename)) in skip:
+    while frame is not None and os.path.normcase(os.path.abspath(frame.f_code.co_filename)) == _HERE:
         frame = frame.f_back
     if frame is None:
         return "<code>", None
     name = frame.f_code.co_filename
-    if not name.startswith("<"):
-        try:
-            relative = os.path.relpath(name)
-            name = name if relative.startswith("..") else relative
-        except ValueError:
-            pass
-    return name, frame.f_lineno
+    return (name if name.startswith("<") else shown_path(name)), frame.f_lineno
 
 
 def _plain(value):

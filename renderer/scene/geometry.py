@@ -124,4 +124,4 @@ def check_clip_range(scene: Scene, geometries: list[DrawGeometry]):
         if worst > CLIP_RANGE:
             raise InputError(f"clip-space coordinates reach {worst:.3g}, beyond float32's exact range (2^24): "
                              "the rasterizer's float32 clipping would misplace edges; split or scale the geometry",
-                             file=scene.path, line=obj.origin.line, key=f"objects[{i}]")
+                             file=obj.origin.file, line=obj.origin.line, key=f"objects[{i}]")

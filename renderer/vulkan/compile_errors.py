@@ -17,12 +17,11 @@ the error path only, so a successful compile pays nothing for it.
 
 from __future__ import annotations
 
-import os
 import re
 from collections.abc import Callable
 from pathlib import Path
 
-from ..errors import InputError, RenderError
+from ..errors import InputError, RenderError, shown_path
 
 MAX_SHOWN = 8  # errors listed in the one error line; the rest are counted
 _ERROR = re.compile(r"^ERROR: (.+?):(\d+): (.*)$")
@@ -50,7 +49,7 @@ def compile_error(stage: str, log: str, user: Path | None, defines: dict, shader
     if user is None:
         file, line, message = errors[0]
         more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
-        return RenderError(f"{_shown(file)}:{line}: the project's own shader does not compile: {message}{more}")
+        return RenderError(f"{shown_path(file)}:{line}: the project's own shader does not compile: {message}{more}")
     if rerun is not None:
         cascaded = parse_errors(rerun(defines, True))
         if cascaded and cascaded[0] == errors[0]:
@@ -62,7 +61,7 @@ def compile_error(stage: str, log: str, user: Path | None, defines: dict, shader
     errors = own or [(str(user), None, errors[0][2])]
     seen, shown = set(), []
     for file, line, message in errors:
-        item = (_shown(file), line, _explain(file, line, message, stage, defines, rerun))
+        item = (shown_path(file), line, _explain(file, line, message, stage, defines, rerun))
         if item not in seen:
             seen.add(item)
             shown.append(item)
@@ -72,13 +71,6 @@ def compile_error(stage: str, log: str, user: Path | None, defines: dict, shader
         rest += f"; (and {len(shown) - MAX_SHOWN} more error(s))"
     return InputError(f"{_STAGE_NAMES[stage]} shader does not compile: {first_message}{rest}",
                       file=first_file, line=first_line)
-
-
-def _shown(file: str) -> str:
-    try:
-        return os.path.relpath(file)
-    except ValueError:
-        return file
 
 
 def _explain(file: str, line: int | None, message: str, stage: str, defines: dict, rerun) -> str:

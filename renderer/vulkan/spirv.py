@@ -187,10 +187,9 @@ def _check_writes_out_color(spirv: bytes, user: Path):
     if not writes_output(spirv, "out_color"):
         import warnings
 
-        from ..errors import ShaderWarning
+        from ..errors import ShaderWarning, shown_path
 
-        shown = os.path.relpath(user) if user.is_absolute() else str(user)
-        warnings.warn(ShaderWarning(f"{shown}: the fragment shader never writes out_color; "
+        warnings.warn(ShaderWarning(f"{shown_path(user)}: the fragment shader never writes out_color; "
                                     "its pixels come out transparent black"), stacklevel=2)
 
 
