@@ -293,32 +293,13 @@ def cmd_info(args) -> int:
     return 0
 
 
-def _warnings_as_lines():
-    """The project's warnings (a shader that never writes out_color) as one `warning:` line on stderr."""
-    import warnings
-
-    from .errors import ShaderWarning
-
-    warnings.simplefilter("always", ShaderWarning)  # the compiler says each once per module: watch repeats it
-    shown = warnings.showwarning
-
-    def show(message, category, filename, lineno, file=None, line=None):
-        if issubclass(category, ShaderWarning):
-            print(f"warning: {message}", file=sys.stderr, flush=True)
-        else:
-            shown(message, category, filename, lineno, file, line)
-
-    warnings.showwarning = show
-
-
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
     args = parser.parse_args(argv)
-    from .errors import RendererError
+    from .errors import RendererError, warnings_as_lines
 
-    _warnings_as_lines()
-
+    warnings_as_lines()  # ShaderWarning (a shader that never writes out_color) -> one `warning:` line
     try:
         return args.func(args)
     except RendererError as exc:

@@ -55,3 +55,20 @@ def shown_path(path) -> str:
     except ValueError:  # another drive (Windows)
         return path
     return path if relative.startswith("..") else relative
+
+
+def warnings_as_lines():
+    """Show the project's warnings (ShaderWarning) as one `warning: message` line on stderr, each time."""
+    import sys
+    import warnings
+
+    warnings.simplefilter("always", ShaderWarning)  # the compiler says each once per module: watch repeats it
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ShaderWarning):
+            print(f"warning: {message}", file=sys.stderr, flush=True)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
