@@ -46,10 +46,11 @@ def compile_error(stage: str, log: str, user: Path | None, defines: dict, shader
     errors = parse_errors(log)
     if not errors:
         return RenderError(f"{stage} shader does not compile:\n{log.strip()}")
-    if user is None:
-        file, line, message = errors[0]
+    file, line, message = errors[0]
+    if user is None and Path(file).resolve().is_relative_to(shader_dir.resolve()):
         more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
         return RenderError(f"{shown_path(file)}:{line}: the project's own shader does not compile: {message}{more}")
+    # Otherwise the user's: their shader, or a file of theirs that an include directory put first.
     if rerun is not None:
         cascaded = parse_errors(rerun(defines, True))
         if cascaded and cascaded[0] == errors[0]:
@@ -58,7 +59,7 @@ def compile_error(stage: str, log: str, user: Path | None, defines: dict, shader
     own = [e for e in errors if Path(e[0]).name != wrapper]
     # The wrapper's own lines fail only as a follow-on of an error in the user's file (or when the
     # include of the user's file itself fails): show them only when nothing else is there.
-    errors = own or [(str(user), None, errors[0][2])]
+    errors = own or [(str(user or file), None, errors[0][2])]
     seen, shown = set(), []
     for file, line, message in errors:
         item = (shown_path(file), line, _explain(file, line, message, stage, defines, rerun))
