@@ -39,53 +39,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..scene import parse_scene
+from ..scene.builder import SceneBuilder
 from ..scene.model import IMPLEMENTED_PRECISIONS, Scene
 from .groundtruth import error_levels, ground_truth
 
 SHADINGS = ("gouraud", "phong", "blinn")
-
-SCENE = """
-[output]
-width = {width}
-height = {height}
-background = [0.1, 0.1, 0.12, 1]
-samples = {samples}
-[camera]
-projection = "perspective"
-eye = [0, 1.2, 4]
-target = [0, 0.15, 0]
-fov_y = 40
-near = 0.5
-far = 20
-[render]
-precision = "{precision}"
-depth_test = {depth_test}{reversed_z}
-{lights}
-[[materials]]
-name = "plastic"
-ambient = [0.05, 0.04, 0.04]
-diffuse = [0.65, 0.2, 0.18]
-specular = [{specular}, {specular}, {specular}]
-shininess = 40
-[[materials]]
-name = "floor"
-ambient = [0.05, 0.05, 0.05]
-diffuse = [0.45, 0.45, 0.42]
-[[objects]]
-name = "sphere"
-mesh = "sphere"
-subdivisions = {subdivisions}
-material = "plastic"
-shading = "{shading}"
-[[objects]]
-name = "floor"
-mesh = "plane"
-size = 6
-material = "floor"
-shading = "phong"
-transform = [{{translate = [0, -1, 0]}}]
-"""
 
 # The ladder's two lights; extra lights for the feature costs are dim and spread around.
 _LIGHTS = [((-0.5, -0.8, -0.6), 1.0), ((0.7, -0.3, -0.4), 0.3)]
@@ -110,10 +68,10 @@ FULL = LadderConfig()
 QUICK = LadderConfig(subdivisions=(8, 32, 128), width=160, height=160, repeats=5, rounds=1, feature_subdivisions=32)
 
 
-def scene_text(shading: str = "phong", precision: str = "fp32", subdivisions: int = 32, samples: int = 1,
+def make_scene(shading: str = "phong", precision: str = "fp32", subdivisions: int = 32, samples: int = 1,
                width: int = 256, height: int = 256, lights: int | None = None, specular: float = 0.6,
-               depth_test: bool = True, reversed_z: bool = False) -> str:
-    """The ladder scene as TOML; `lights` = None gives its two lights, n gives n lights."""
+               depth_test: bool = True, reversed_z: bool = False) -> Scene:
+    """The ladder scene: a sphere over a floor; `lights` = None gives its two lights, n gives n lights."""
     if lights is None:
         chosen = _LIGHTS
     else:
@@ -121,16 +79,19 @@ def scene_text(shading: str = "phong", precision: str = "fp32", subdivisions: in
         for i in range(len(chosen), lights):  # dim extra lights, evenly around the sphere
             a = 2 * np.pi * i / lights
             chosen.append(((round(float(np.cos(a)), 6), -0.5, round(float(np.sin(a)), 6)), 0.05))
-    light_text = "".join(f"[[lights]]\ntype = \"directional\"\ndirection = [{d[0]}, {d[1]}, {d[2]}]\n"
-                         f"intensity = {i}\n" for d, i in chosen)
-    return SCENE.format(shading=shading, precision=precision, subdivisions=subdivisions, samples=samples,
-                        width=width, height=height, lights=light_text, specular=specular,
-                        depth_test="true" if depth_test else "false",
-                        reversed_z="\nreversed_z = true" if reversed_z else "")
-
-
-def make_scene(**kwargs) -> Scene:
-    return parse_scene(scene_text(**kwargs), "<ladder>")
+    b = SceneBuilder()
+    b.output(width=width, height=height, background=[0.1, 0.1, 0.12, 1], samples=samples)
+    b.camera(projection="perspective", eye=[0, 1.2, 4], target=[0, 0.15, 0], fov_y=40, near=0.5, far=20)
+    b.settings(precision=precision, depth_test=depth_test, reversed_z=reversed_z)
+    for direction, intensity in chosen:
+        b.light(type="directional", direction=direction, intensity=intensity)
+    b.material(name="plastic", ambient=[0.05, 0.04, 0.04], diffuse=[0.65, 0.2, 0.18], specular=[specular] * 3,
+               shininess=40)
+    b.material(name="floor", ambient=[0.05, 0.05, 0.05], diffuse=[0.45, 0.45, 0.42])
+    b.object(name="sphere", mesh="sphere", subdivisions=subdivisions, material="plastic", shading=shading)
+    b.object(name="floor", mesh="plane", size=6, material="floor", shading="phong",
+             transform=[{"translate": [0, -1, 0]}])
+    return b.build()
 
 
 def time_frame(renderer, scene: Scene, repeats: int) -> dict:
