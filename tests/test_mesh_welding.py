@@ -112,15 +112,22 @@ f 1/1/2 4/2/2 2/3/2
     assert "by position and the file's normal" in mesh.welded
 
 
-def test_stl_is_welded(tmp_path):
+@pytest.mark.parametrize("suffix", ["stl", "ply"])
+def test_stl_and_ply_are_welded(tmp_path, suffix):
     import trimesh
 
     sphere = trimesh.creation.icosphere(subdivisions=2)
-    path = tmp_path / "ball.stl"
-    sphere.export(path)  # STL: every triangle corner is its own vertex
+    corners = sphere.vertices[sphere.faces].reshape(-1, 3)  # every triangle corner its own vertex, as STL stores
+    split = trimesh.Trimesh(corners, np.arange(len(corners)).reshape(-1, 3), process=False)
+    path = tmp_path / f"ball.{suffix}"
+    split.export(path)
     mesh = meshes.load_mesh_file(path)
     assert len(mesh.positions) == len(sphere.vertices)
-    assert mesh.welded.startswith(f"ball.stl: welded {3 * len(sphere.faces):,} vertices")
+    assert mesh.welded.startswith(f"ball.{suffix}: welded {len(corners):,} vertices to {len(sphere.vertices):,}")
+    # Welded, each corner's smooth normal points outward along the sphere's radius (to within the facets).
+    normals = prepare(_scene(path).objects[0]).normals.astype(np.float64)
+    radial = mesh.positions / np.linalg.norm(mesh.positions, axis=1, keepdims=True)
+    assert np.min(np.sum(normals * radial, axis=1)) > 0.99
 
 
 def test_seams_render_like_the_mesh_without_them(render, spot_without_vt):
