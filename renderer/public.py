@@ -9,6 +9,7 @@ Built on `renderer.api.RenderSession`; the Vulkan package is imported on the fir
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterator
 
@@ -65,8 +66,10 @@ class Session:
         DEGREES --fps F` renders them (the camera turns by orbit * frame / frames about its up axis)."""
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise InputError(f"frames must be a positive integer, got {frames!r}")
-        if not fps > 0:
-            raise InputError(f"fps must be > 0, got {fps!r}")
+        for name, value, low in (("orbit", orbit, None), ("fps", fps, 0.0)):
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or (
+                    low is not None and not value > low):
+                raise InputError(f"{name} must be a finite number{'' if low is None else ' > 0'}, got {value!r}")
         base = resolve_scene(scene, **options)
         for frame in range(frames):
             yield self._render(base.at_frame(frame, frames, orbit, fps))

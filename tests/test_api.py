@@ -160,8 +160,11 @@ def test_a_session_renders_a_turntable_like_the_cli(tmp_path):
     from PIL import Image
 
     np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / "f_2.png")), frames[2])
-    with pytest.raises(InputError, match="positive integer"):
-        next(renderer.Session().frames(b, 0))
+    with renderer.Session() as session:
+        for frames, options, words in ((0, {}, "positive integer"), (2, {"fps": 0}, "fps must be a finite number > 0"),
+                                       (2, {"orbit": "90"}, "orbit must be a finite number")):
+            with pytest.raises(InputError, match=words):
+                next(session.frames(b, frames, **options))
 
 
 def test_compare_returns_the_report():
