@@ -113,8 +113,10 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     compare.add_argument("--diff", metavar="OUT.png", help="write the render dimmed, differing pixels colored by cause")
     compare.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
                          metavar="KEY=VALUE", help="override any scene value")
-    compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]")
-    compare.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR")
+    compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]",
+                         help="a #define for custom shaders (adds to the scene's [shaders] defines, and wins)")
+    compare.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR",
+                         help="an include directory for custom shaders (after the scene's [shaders] include)")
     compare.add_argument("--validation", action="store_true", help="with the Vulkan validation layer")
     compare.set_defaults(func=cmd_compare)
 
@@ -179,9 +181,9 @@ def cmd_render(args) -> int:
 
             write_png(edges_path, np.where(edge_mask(scene)[..., None], 255, 0).astype(np.uint8).repeat(3, -1))
     if args.explain:
-        from .scene.variant import explain
+        from .scene.variant import explain, explain_meshes
 
-        for line in explain(details["key"]):
+        for line in explain(details["key"]) + explain_meshes(scene):
             print(line)
         stats = details["stats"]
         if stats:
@@ -295,8 +297,9 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
     args = parser.parse_args(argv)
-    from .errors import RendererError
+    from .errors import RendererError, warnings_as_lines
 
+    warnings_as_lines()  # ShaderWarning (a shader that never writes out_color) -> one `warning:` line
     try:
         return args.func(args)
     except RendererError as exc:

@@ -39,3 +39,36 @@ class RenderError(RendererError):
     """The renderer itself failed (Vulkan error, missing tool, internal bug)."""
 
     exit_code = 1
+
+
+class ShaderWarning(UserWarning):
+    """A shader compiled but will not draw what its author meant (e.g. never writes out_color)."""
+
+
+def shown_path(path) -> str:
+    """A path as error messages show it: relative to the current directory when inside it, else as given."""
+    import os
+
+    path = os.fspath(path)
+    try:
+        relative = os.path.relpath(path)
+    except ValueError:  # another drive (Windows)
+        return path
+    return path if relative.startswith("..") else relative
+
+
+def warnings_as_lines():
+    """Show the project's warnings (ShaderWarning) as one `warning: message` line on stderr, each time."""
+    import sys
+    import warnings
+
+    warnings.simplefilter("always", ShaderWarning)  # the compiler says each once per module: watch repeats it
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ShaderWarning):
+            print(f"warning: {message}", file=sys.stderr, flush=True)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
