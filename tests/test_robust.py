@@ -374,6 +374,15 @@ def test_values_beyond_float32_are_refused_naming_object_and_vertex(capsys, tmp_
     assert code == 2 and words in one_error_line(err)
 
 
+def test_numpy_runtime_warnings_stay_off_stderr(tmp_path):
+    # In a real process (pytest would catch the warning in-process): the float32 cast of 1e39 warns.
+    path = tmp_path / "s.toml"
+    path.write_text(TRIANGLE.replace("[16, 0, 0.5]", "[1e39, 0, 0.5]"))
+    proc = run_process("render", path, "-o", tmp_path / "o.png")
+    assert proc.returncode == 2 and "vertex 1: its position is not finite" in one_error_line(proc.stderr)
+    assert "RuntimeWarning" not in proc.stderr
+
+
 # ---------------------------------------------------------------- temporaries
 
 
@@ -430,6 +439,36 @@ def test_ctrl_c_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
     assert time.monotonic() - t0 < 1.0  # 66 s before: the fence wait, then lavapipe's threads
     assert proc.returncode == 130 and one_error_line(err) == "error: interrupted"
     assert written(tmp_path, "heavy.toml", "heavy.frag") == []
+
+
+def test_a_renderer_that_gave_up_a_frame_refuses_to_render_again(heavy):
+    # In-process API users: after the timeout the device is still busy; the renderer says so.
+    script = f"""
+import os
+from renderer import deadline
+from renderer.errors import RenderError
+from renderer.scene import load_scene
+from renderer.vulkan import VulkanRenderer
+deadline.set_timeout(0.3)
+renderer = VulkanRenderer()
+scene = load_scene({str(heavy)!r})
+try:
+    renderer.render(scene)
+except deadline.DeadlineExceeded as exc:
+    print("timed out:", exc)
+try:
+    renderer.prepare(scene)
+except RenderError as exc:
+    print("refused:", exc)
+renderer.close()  # returns at once: nothing waits for the busy device
+print("closed", flush=True)
+os._exit(0)
+"""
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith("timed out: the frame was still running after 0.")
+    assert lines[1].startswith("refused: this renderer gave up a frame") and lines[2] == "closed"
 
 
 # ---------------------------------------------------------------- lavapipe's loop cap

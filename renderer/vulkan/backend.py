@@ -61,6 +61,9 @@ class VulkanRenderer:
 
     def prepare(self, scene: Scene, timestamps: bool = False, capture: bool = False) -> Frame:
         """A recorded frame; `capture` also writes every stage out (renderer compare; costs a lot more)."""
+        if self.ctx.abandoned:
+            raise RenderError("this renderer gave up a frame that was still running (timeout or Ctrl-C) and "
+                              "cannot render again; open a new one")
         return Frame(self, scene, timestamps, capture)
 
     def render(self, scene: Scene, timestamps: bool = False) -> RenderResult:
