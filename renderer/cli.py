@@ -170,7 +170,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
 
 def cmd_render(args) -> int:
     from .cliargs import check_render_options, refuse_overwriting_scene
-    from .errors import InputError
+    from .errors import InputError, one_line
     from .output import check_output_path, write_npy, write_png
 
     check_render_options(args)
@@ -216,7 +216,7 @@ def cmd_render(args) -> int:
         from .scene.variant import explain, explain_meshes
 
         for line in explain(details["key"]) + explain_meshes(scene):
-            print(line)
+            print(one_line(line))  # it names the user's shader files: escape what they hold
         stats = details["stats"]
         if stats:
             print(f"built: {stats['pipelines_built']} pipeline(s), {stats['spirv_compiled']} SPIR-V module(s) "
@@ -260,7 +260,7 @@ def cmd_watch(args) -> int:
                 files |= details["shader_files"]
                 write_png(out, image)
                 pipelines = "; ".join(_variant_summary(p) for p in details["key"].pipelines)
-                print(f"rendered {out} in {details['ms']:.0f} ms  [{pipelines}]", flush=True)
+                print(one_line(f"rendered {out} in {details['ms']:.0f} ms  [{pipelines}]"), flush=True)
             except RendererError as exc:
                 # Keep watching: the fix to the scene or shader will trigger the next render.
                 print(f"error: {one_line(str(exc))}", file=sys.stderr, flush=True)
@@ -379,7 +379,7 @@ def main(argv=None) -> int:
         if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):  # the disk, not us
             from .files import write_failure
 
-            print(f"error: {write_failure(exc.filename or 'output', exc)}", file=sys.stderr)
+            print(f"error: {write_failure(exc.filename or 'output', exc)}", file=sys.stderr)  # escaped (InputError)
             return 2
         if os.environ.get("RENDERER_DEBUG"):
             raise

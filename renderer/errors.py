@@ -76,7 +76,7 @@ def warnings_as_lines():
 
     def show(message, category, filename, lineno, file=None, line=None):
         if issubclass(category, ShaderWarning):
-            print(f"warning: {message}", file=sys.stderr, flush=True)
+            print(f"warning: {one_line(str(message))}", file=sys.stderr, flush=True)
         else:
             shown(message, category, filename, lineno, file, line)
 

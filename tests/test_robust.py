@@ -405,6 +405,28 @@ def test_stale_temporaries_of_killed_writers_are_removed(tmp_path):
     assert tempfiles.sweep(spv.parent, tempfiles.COMPILE_DIR, force=True) >= 1 and not spv.exists()
 
 
+def test_a_temporary_left_by_kill_9_is_removed_by_the_next_run(tmp_path):
+    big = tmp_path / "big.toml"
+    big.write_text(TRIANGLE.replace("width = 16\nheight = 16", 'width = 2048\nheight = 2048\nformat = "rgba32f"'))
+    proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(big), "-o", str(tmp_path / "o.png")],
+                            stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while not list(tmp_path.glob(".o.png.renderer-*.tmp.png")) and proc.poll() is None:
+            assert time.monotonic() < deadline
+            time.sleep(0.005)
+        proc.send_signal(signal.SIGKILL)  # while the 16-bit PNG is being encoded into its temporary
+    finally:
+        proc.wait()
+    left = list(tmp_path.glob(".o.png.renderer-*.tmp.png"))
+    if not left:
+        pytest.skip("the writer finished before it could be killed")  # the machine was too fast this time
+    assert not (tmp_path / "o.png").exists()
+    assert run_process("render", tmp_path / "big.toml", "-o", tmp_path / "small.png", "--width", "4",
+                       "--height", "4").returncode == 0
+    assert written(tmp_path, "big.toml") == ["small.png"]  # the killed writer's temporary is gone
+
+
 # ---------------------------------------------------------------- GPU work that does not end
 
 
