@@ -242,6 +242,7 @@ def cmd_watch(args) -> int:
     import watchfiles
 
     from .api import RenderSession, scene_files
+    from .deadline import DeadlineExceeded
     from .errors import RendererError, one_line
     from .output import check_output_path, write_png
 
@@ -262,6 +263,8 @@ def cmd_watch(args) -> int:
                 pipelines = "; ".join(_variant_summary(p) for p in details["key"].pipelines)
                 print(one_line(f"rendered {out} in {details['ms']:.0f} ms  [{pipelines}]"), flush=True)
             except RendererError as exc:
+                if isinstance(exc, DeadlineExceeded):
+                    raise  # lavapipe is still running that shader: the process must end (see main)
                 # Keep watching: the fix to the scene or shader will trigger the next render.
                 print(f"error: {one_line(str(exc))}", file=sys.stderr, flush=True)
             renders += 1

@@ -447,6 +447,10 @@ def test_timeout_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
                                               r"RENDERER_TIMEOUT\)", line), line
     # 1 s of frame + start-up and compile (~0.5 s); it took 78 s before (the 60 s fence wait + an idle wait)
     assert elapsed < 5.0 and written(tmp_path, "heavy.toml", "heavy.frag") == []
+    # watch does not go on watching with a device that is still running the shader: it ends the same way
+    proc = run_process("watch", heavy, "-o", tmp_path / "w.png", "--timeout", "1", "--count", "3")
+    assert proc.returncode == 2 and "still running after 1." in one_error_line(proc.stderr)
+    assert written(tmp_path, "heavy.toml", "heavy.frag") == []
 
 
 def test_ctrl_c_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
