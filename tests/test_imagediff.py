@@ -322,14 +322,248 @@ def test_size_mismatch_is_a_plain_difference(tmp_path, capsys):
     assert "size differs" in html.read_text()
 
 
-def test_channel_mismatch_is_a_plain_difference(tmp_path, capsys):
-    rgb = base_image(5, 5)
-    rgba = np.dstack([rgb, np.full((5, 5), 255, np.uint8)])
-    a = save_png(tmp_path / "a.png", rgb)
-    b = save_png(tmp_path / "b.png", rgba)
-    rc, out, err = run_diff(capsys, a, b)
-    assert rc == 1
-    assert "channel count differs" in out and "RGBA" in out
+# ---- channel layouts: compared by value ------------------------------------------
+
+
+def opaque_rgba(h=12, w=16, seed=3) -> np.ndarray:
+    rgba = np.dstack([base_image(h, w, seed), np.full((h, w), 255, np.uint8)])
+    rgba[:, :4, :3] = 77  # a grey stripe
+    return rgba
+
+
+def test_what_png_tools_write_for_an_opaque_rgba_compares_equal(tmp_path, capsys):
+    rgba = opaque_rgba()
+    a = save_png(tmp_path / "rgba.png", rgba)
+    few = rgba.copy()
+    few[..., :3] //= 64  # at most 64 colours, so a palette holds them exactly
+    pa = save_png(tmp_path / "few.png", few)
+    colours, index = np.unique(few[..., :3].reshape(-1, 3), axis=0, return_inverse=True)
+    palette = PILImage.fromarray(index.reshape(few.shape[:2]).astype(np.uint8), mode="P")
+    palette.putpalette(colours.astype(np.uint8).ravel().tolist())
+    palette.save(tmp_path / "palette.png")
+    assert PILImage.open(tmp_path / "palette.png").mode == "P"
+    rgb = save_png(tmp_path / "rgb.png", rgba[..., :3])
+    rgb16 = tmp_path / "rgb16.png"
+    rgb16.write_bytes(png16_by_hand(rgba[..., :3].astype(np.uint16) * 257))
+    j = tmp_path / "r.json"
+    for other in (rgb, rgb16):
+        rc, out, err = run_diff(capsys, a, other, "--json", j)
+        assert rc == 0, out + err
+        data = read_json(j)
+        assert data["compared_channels"] == ["R", "G", "B"] and data["channels"] == {"a": 4, "b": 3}
+    assert run_diff(capsys, pa, tmp_path / "palette.png")[0] == 0
+
+    grey = np.full((12, 16), 77, np.uint8)
+    grey[3, 5] = 200
+    g = save_png(tmp_path / "grey.png", grey)
+    ga = save_png(tmp_path / "grey_alpha.png", np.dstack([grey, np.full_like(grey, 255)]))
+    as_rgba = save_png(tmp_path / "grey_as_rgba.png", np.dstack([grey, grey, grey, np.full_like(grey, 255)]))
+    for x, y in ((g, ga), (g, as_rgba), (ga, as_rgba), (as_rgba, g)):
+        rc, out, err = run_diff(capsys, x, y)
+        assert rc == 0, (x.name, y.name, out + err)
+
+
+def test_layouts_that_differ_by_value_are_counted_per_pixel(tmp_path, capsys):
+    rgba = opaque_rgba()
+    rgba[2:4, 6:9, 3] = 128  # six translucent pixels
+    a = save_png(tmp_path / "rgba.png", rgba)
+    b = save_png(tmp_path / "rgb.png", rgba[..., :3])  # alpha dropped: opaque by value
+    j = tmp_path / "r.json"
+    rc, _, _ = run_diff(capsys, a, b, "--json", j)
+    data = read_json(j)
+    assert rc == 1 and data["bad_pixels"] == 6 and data["max_abs"] == 127
+    assert data["compared_channels"] == ["R", "G", "B", "A"]
+
+    # Grey against RGB: bad wherever the RGB pixel is not the grey value in all three channels.
+    grey = np.full((12, 16), 77, np.uint8)
+    g = save_png(tmp_path / "g.png", grey)
+    rc, _, _ = run_diff(capsys, g, b, "--json", j)
+    expect = int((np.abs(rgba[..., :3].astype(int) - 77).max(axis=2) > 0).sum())
+    assert rc == 1 and read_json(j)["bad_pixels"] == expect and expect < 12 * 16
+
+
+def test_a_grey_png_with_a_transparent_colour_key_has_alpha(tmp_path, capsys):
+    grey = np.full((6, 6), 90, np.uint8)
+    grey[0, 0] = 0
+    key = tmp_path / "key.png"
+    PILImage.fromarray(grey).save(key, transparency=0)  # tRNS: value 0 is transparent
+    opaque = save_png(tmp_path / "opaque.png", np.dstack([grey, np.full_like(grey, 255)]))
+    clear = np.dstack([grey, np.full_like(grey, 255)])
+    clear[0, 0, 1] = 0
+    transparent = save_png(tmp_path / "transparent.png", clear)
+    assert read_image(key).channels == 2
+    assert run_diff(capsys, key, transparent)[0] == 0
+    assert run_diff(capsys, key, opaque)[0] == 1
+
+
+def test_statistics_leave_out_alpha_only_when_both_are_opaque(tmp_path, capsys):
+    a_arr = opaque_rgba(20, 20)
+    b_arr = perturbed(a_arr[..., :3], count=60)
+    a = save_png(tmp_path / "a.png", a_arr)
+    b = save_png(tmp_path / "b.png", np.dstack([b_arr, a_arr[..., 3]]))
+    j = tmp_path / "r.json"
+    run_diff(capsys, a, b, "--json", j)
+    data = read_json(j)
+    d = a_arr[..., :3].astype(float) - b_arr
+    rmse = float(np.sqrt(np.mean(d ** 2)))
+    assert data["compared_channels"] == ["R", "G", "B"]
+    assert data["rmse"] == pytest.approx(rmse, rel=1e-12)
+    assert data["mean_abs"] == pytest.approx(float(np.abs(d).mean()), rel=1e-12)
+    assert data["psnr"] == pytest.approx(20 * np.log10(255 / rmse), rel=1e-12)
+
+    translucent = a_arr.copy()
+    translucent[0, 0, 3] = 254
+    a2 = save_png(tmp_path / "a2.png", translucent)
+    run_diff(capsys, a2, b, "--json", j)
+    data = read_json(j)
+    d4 = translucent.astype(float) - np.dstack([b_arr, a_arr[..., 3]])
+    assert data["compared_channels"] == ["R", "G", "B", "A"]
+    assert data["rmse"] == pytest.approx(float(np.sqrt(np.mean(d4 ** 2))), rel=1e-12)
+
+
+def test_banded_work_gives_the_same_answer_as_one_band(tmp_path, capsys, monkeypatch):
+    from renderer.imagediff import bands
+
+    rng = np.random.default_rng(11)
+    a_arr = rng.integers(0, 256, (37, 23, 4), dtype=np.uint8)
+    b_arr = perturbed(a_arr, count=150)
+    b16 = tmp_path / "b16.png"
+    b16.write_bytes(png16_by_hand(b_arr.astype(np.uint16) * 257))
+    mask = np.zeros((37, 23), np.uint8)
+    mask[5:20, 3:9] = 255
+    a, m = save_png(tmp_path / "a.png", a_arr), save_png(tmp_path / "m.png", mask)
+    argv = ["--threshold", "7", "--mask", m, "--mask-threshold", "30", "--ignore", "0,30,23,4", "--shift", "1"]
+    results = []
+    for samples in (1 << 20, 23, 50):  # one band; one row per band; two rows per band
+        monkeypatch.setattr(bands, "BAND_SAMPLES", samples)
+        for b in (save_png(tmp_path / "b.png", b_arr), b16, None):
+            j = tmp_path / "r.json"
+            if b is None:  # float .npy against the 8-bit PNG
+                b = tmp_path / "b.npy"
+                np.save(b, b_arr.astype(np.float32) / 255)
+            run_diff(capsys, a, b, *argv, "--json", j)
+            data = read_json(j)
+            results.append({k: data[k] for k in ("bad_pixels", "unshifted_bad_pixels", "masked_pixels")}
+                           | {k: round(data[k], 4) for k in ("rmse", "mean_abs", "max_abs")})
+    assert all(r == results[0] for r in results), results
+    assert results[0]["bad_pixels"] > 0
+
+
+# ---- --fail-above ------------------------------------------------------------------
+
+
+def test_fail_above_caps_what_max_bad_allows(tmp_path, capsys):
+    a_arr = np.full((100, 100, 3), 60, np.uint8)  # 10,000 pixels: 0.1% allows 10
+    b_arr = a_arr.copy()
+    b_arr[7, 7] = 255 - 60  # one pixel far off
+    b_arr[20, 20:25, 1] = 100  # five pixels 40 levels off
+    a, b = save_png(tmp_path / "a.png", a_arr), save_png(tmp_path / "b.png", b_arr)
+    j = tmp_path / "r.json"
+    assert run_diff(capsys, a, b, "--threshold", "2", "--max-bad", "0.1%")[0] == 0
+    rc, out, _ = run_diff(capsys, a, b, "--threshold", "2", "--max-bad", "0.1%", "--fail-above", "100",
+                          "--json", j)
+    data = read_json(j)
+    assert rc == 1 and data["fail_above_pixels"] == 1 and data["thresholds"]["fail_above"] == 100
+    assert "fail-above" in data["reason"] and out.startswith("different")
+    assert run_diff(capsys, a, b, "--threshold", "2", "--max-bad", "0.1%", "--fail-above", "135")[0] == 0
+    rc, _, _ = run_diff(capsys, a, b, "--threshold", "2", "--max-bad", "0.1%", "--fail-above", "39",
+                        "--json", j)
+    assert rc == 1 and read_json(j)["fail_above_pixels"] == 6
+    # A mask tolerance that covers a pixel still covers it.
+    mask = np.zeros((100, 100), np.uint8)
+    mask[7, 7] = 1
+    m = save_png(tmp_path / "m.png", mask)
+    assert run_diff(capsys, a, b, "--threshold", "2", "--max-bad", "0.1%", "--fail-above", "100",
+                    "--mask", m)[0] == 0
+    assert run_diff(capsys, a, b, "--threshold", "2", "--max-bad", "0.1%", "--fail-above", "100",
+                    "--mask", m, "--mask-threshold", "120")[0] == 1
+    # Under --metric rmse too.
+    assert run_diff(capsys, a, b, "--metric", "rmse", "--threshold", "10", "--fail-above", "100")[0] == 1
+    with pytest.raises(SystemExit):
+        run_diff(capsys, a, b, "--fail-above", "-3")
+
+
+# ---- --shift -------------------------------------------------------------------------
+
+
+def shift_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """The position-deviation map pixel by pixel: independent of shift.py's offset planes."""
+    h, w = a.shape[:2]
+    a, b = a.astype(int), b.astype(int)
+    out = np.zeros((h, w), int)
+    for y in range(h):
+        for x in range(w):
+            win_b = b[max(0, y - n):y + n + 1, max(0, x - n):x + n + 1]
+            win_a = a[max(0, y - n):y + n + 1, max(0, x - n):x + n + 1]
+            ab = np.abs(win_b - a[y, x]).max(axis=2).min()
+            ba = np.abs(win_a - b[y, x]).max(axis=2).min()
+            out[y, x] = max(ab, ba)
+    return out
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_shift_matches_a_brute_force_position_deviation(tmp_path, capsys, monkeypatch, n):
+    from renderer.imagediff import bands
+
+    monkeypatch.setattr(bands, "BAND_SAMPLES", 40)  # many bands: the halo must make no difference
+    rng = np.random.default_rng(n)
+    a_arr = (rng.integers(0, 4, (19, 17, 3)) * 60).astype(np.uint8)
+    b_arr = np.roll(a_arr, 1, axis=1)
+    b_arr[5, 5] = 17
+    a, b = save_png(tmp_path / "a.png", a_arr), save_png(tmp_path / "b.png", b_arr)
+    ref = shift_by_brute_force(a_arr, b_arr, n)
+    for threshold in (0, 16, 60):
+        j = tmp_path / "r.json"
+        run_diff(capsys, a, b, "--shift", n, "--threshold", threshold, "--json", j)
+        data = read_json(j)
+        assert data["bad_pixels"] == int((ref > threshold).sum()), threshold
+        direct = np.abs(a_arr.astype(int) - b_arr).max(axis=2)
+        assert data["unshifted_bad_pixels"] == int((direct > threshold).sum())
+        assert data["thresholds"]["shift"] == n
+
+
+def test_shift_is_checked_both_ways(tmp_path, capsys):
+    a_arr = np.full((9, 9, 3), 200, np.uint8)
+    b_arr = a_arr.copy()
+    b_arr[4, 4] = 0  # a dot that B has and A has not
+    a, b = save_png(tmp_path / "a.png", a_arr), save_png(tmp_path / "b.png", b_arr)
+    j = tmp_path / "r.json"
+    for x, y in ((a, b), (b, a)):  # A against B finds a vanished dot, B against A an appeared one
+        rc, _, _ = run_diff(capsys, x, y, "--shift", "1", "--json", j)
+        assert rc == 1 and read_json(j)["bad_pixels"] == 1
+    moved = np.roll(b_arr, 1, axis=0)  # the dot one pixel lower: within the shift
+    assert run_diff(capsys, b, save_png(tmp_path / "m.png", moved), "--shift", "1")[0] == 0
+    assert run_diff(capsys, b, save_png(tmp_path / "m.png", np.roll(b_arr, 2, axis=0)), "--shift", "1")[0] == 1
+
+
+def test_shift_refuses_other_metrics_and_bad_values(tmp_path, capsys):
+    a = save_png(tmp_path / "a.png", base_image())
+    rc, _, err = run_diff(capsys, a, a, "--shift", "1", "--metric", "rmse")
+    assert rc == 2 and err.startswith("error: shift: ") and len(err.splitlines()) == 1
+    for bad in ("-1", "1.5", "x", "999"):
+        with pytest.raises(SystemExit) as exc:
+            run_diff(capsys, a, a, "--shift", bad)
+        assert exc.value.code == 2
+
+
+def test_shift_passes_a_sub_pixel_camera_nudge_but_not_a_colour_change(tmp_path, capsys, vulkan):
+    # The issue's case: a 0.1 degree fov nudge moves every silhouette by a fraction of a pixel.
+    from renderer.imagediff.io import png_bytes as encode
+    from renderer.scene import load_scene
+
+    scene = Path(__file__).resolve().parent.parent / "scenes" / "cubes_perspective.toml"
+    paths = {}
+    for label, overrides in (("base", {}), ("nudge", {"camera.fov_y": 40.1}),
+                             ("colour", {"materials.0.diffuse": [0.8, 0.5, 0.34]})):
+        paths[label] = tmp_path / f"{label}.png"
+        paths[label].write_bytes(encode(vulkan.render(load_scene(scene, overrides)).image))
+    j = tmp_path / "r.json"
+    rc, _, _ = run_diff(capsys, paths["base"], paths["nudge"], "--threshold", "2", "--json", j)
+    assert rc == 1 and read_json(j)["bad_pixels"] > 100
+    rc, _, _ = run_diff(capsys, paths["base"], paths["nudge"], "--threshold", "2", "--shift", "1", "--json", j)
+    assert rc == 0 and read_json(j)["unshifted_bad_pixels"] > 100
+    rc, _, _ = run_diff(capsys, paths["base"], paths["colour"], "--threshold", "2", "--shift", "1", "--json", j)
+    assert rc == 1 and read_json(j)["bad_pixels"] > 1000
 
 
 @pytest.mark.parametrize("content", [b"", b"hello, not an image\n", b"\x89PNG\r\n\x1a\n\x00\x00",

@@ -20,6 +20,7 @@ from renderer.errors import InputError
 from renderer.imagediff import compare as cmp
 from renderer.imagediff import report
 from renderer.imagediff.io import png_bytes, read_image
+from renderer.imagediff.shift import MAX_SHIFT
 
 EXIT_EQUAL = 0
 EXIT_DIFFERENT = 1
@@ -37,10 +38,17 @@ def _argtype(parse, what: str):
     return convert
 
 
+def _parse_shift(text: str) -> int:
+    if not text.strip().isdigit() or int(text) > MAX_SHIFT:
+        raise ValueError(f"shift must be a whole number of pixels from 0 to {MAX_SHIFT}, not {text!r}")
+    return int(text)
+
+
 DESCRIPTION = """\
 Compare image B against reference image A (PNG 1-16 bit, or .npy float/uint8/uint16
-arrays of shape (H,W), (H,W,3) or (H,W,4)). Differences are in 8-bit levels:
+arrays of shape (H,W), (H,W,1..4)). Differences are in 8-bit levels:
 |a-b|*255 on values normalised to [0,1], the same for every input format.
+Layouts are compared by value: grey = RGB with equal channels, no alpha = opaque.
 A pixel is bad when its largest channel difference exceeds the threshold.
 Exit status: 0 equal within tolerance, 1 different, 2 unreadable input or other error."""
 
@@ -58,6 +66,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--max-bad", type=_argtype(cmp.parse_max_bad, "max-bad"), default=cmp.MaxBad(count=0),
                    metavar="N|P%", help="bad pixels allowed: a count or a percentage of compared pixels "
                                         "(default 0)")
+    p.add_argument("--fail-above", type=_argtype(cmp.parse_levels, "levels"), default=None, metavar="LEVELS",
+                   help="any pixel more than this many levels off fails, whatever --max-bad allows")
+    p.add_argument("--shift", type=_argtype(_parse_shift, "pixels"), default=0, metavar="N",
+                   help="position deviation: a pixel passes if it is within the threshold of some pixel "
+                        "of the other image at most N pixels away, checked both ways (default 0)")
     p.add_argument("--mask", metavar="MASK", help="image (PNG or .npy) whose nonzero pixels get "
                                                    "--mask-threshold instead of --threshold")
     p.add_argument("--mask-threshold", type=_argtype(cmp.parse_levels, "levels"), default=255.0,
@@ -93,18 +106,17 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    a = read_image(args.a)
-    b = read_image(args.b)
+    a, b = _read_pair(args.a, args.b)
     mask = None
     if args.mask:
         mask = cmp.mask_from_image(read_image(args.mask))
     options = cmp.DiffOptions(threshold=args.threshold, max_bad=args.max_bad,
                               mask_threshold=args.mask_threshold, metric=args.metric,
-                              ignore=tuple(args.ignore))
+                              ignore=tuple(args.ignore), fail_above=args.fail_above, shift=args.shift)
     result = cmp.compare(a, b, options, mask=mask, mask_source=args.mask)
 
     data = report.result_dict(result, a, b, mask_file=args.mask)
-    heat = report.heatmap(a, result)
+    heat = report.heatmap(a, result) if (args.heatmap or args.html) else None
     # Render everything before writing anything, so a late failure cannot leave a partial set.
     outputs: list[tuple[str, bytes]] = []
     notes: list[str] = []
@@ -128,6 +140,16 @@ def _run(args: argparse.Namespace) -> int:
     for note in notes:
         print(note, file=sys.stderr)
     return EXIT_EQUAL if result.equal else EXIT_DIFFERENT
+
+
+def _read_pair(path_a: str, path_b: str):
+    """Decode A and B on two threads (zlib and Pillow's decoder release the GIL): on a big pair
+    decoding is most of the time. A's error is reported first, as if read in order."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as pool:
+        fa, fb = pool.submit(read_image, path_a), pool.submit(read_image, path_b)
+        return fa.result(), fb.result()
 
 
 def build_parser() -> argparse.ArgumentParser:

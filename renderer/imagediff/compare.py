@@ -1,16 +1,18 @@
 """Image difference statistics and the pass/fail gate, in plain numpy.
 
-Takes two `Image`s (in levels, see io.py), `DiffOptions` (threshold, max-bad,
-metric, ignore rectangles, mask tolerance) and an optional boolean mask.
+Takes two `Image`s (see io.py), `DiffOptions` (threshold, max-bad, fail-above,
+shift, metric, ignore rectangles, mask tolerance) and an optional boolean mask.
 Hands on a `DiffResult`: whether the images are equal within tolerance, the
 counts and statistics that decided it, and the per-pixel maps (difference,
 bad, ignored, masked) the report draws from.
 
 All differences are in 8-bit levels: |a-b|*255 on values normalised to [0,1],
 so a threshold of 1 means "one 8-bit step" whether the inputs are 8-bit PNGs,
-16-bit PNGs or float arrays. A pixel's difference is its largest channel
-difference (alpha included). A size or channel-count mismatch is not an error
-but a difference: the result is unequal with a plain `reason`.
+16-bit PNGs or float arrays. Channel layouts are compared by value (grey is RGB
+with equal channels, no alpha is opaque; bands.py). A pixel's difference is its
+largest channel difference (alpha included); the statistics leave alpha out
+when both images are opaque. A size mismatch is not an error but a
+difference: the result is unequal with a plain `reason`.
 """
 
 from __future__ import annotations
@@ -22,7 +24,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from renderer.errors import InputError
+from renderer.imagediff import bands, shift
 from renderer.imagediff.io import Image
+from renderer.imagediff.shift import MAX_SHIFT
 
 METRICS = ("abs", "rmse", "flip")
 PEAK_LEVELS = 255.0
@@ -69,6 +73,8 @@ class DiffOptions:
     mask_threshold: float = 255.0
     metric: str = "abs"
     ignore: tuple[Rect, ...] = ()
+    fail_above: float | None = None  # levels; any pixel beyond fails, whatever max_bad allows
+    shift: int = 0  # position deviation in pixels (see shift.py)
 
 
 def parse_max_bad(text: str | int | float) -> MaxBad:
@@ -142,10 +148,22 @@ class DiffResult:
     gate_value: float | None = None
     gate_limit: float | None = None
     flip_mean: float | None = None
-    diff: np.ndarray | None = field(default=None, repr=False)
+    compared_channels: tuple[str, ...] = ()
+    fail_above_pixels: int = 0
+    unshifted_bad_pixels: int | None = None
+    pixel_map: np.ndarray | None = field(default=None, repr=False)
+    levels_per_unit: float = 1.0
     bad: np.ndarray | None = field(default=None, repr=False)
     ignored: np.ndarray | None = field(default=None, repr=False)
     masked: np.ndarray | None = field(default=None, repr=False)
+    _diff: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def diff(self) -> np.ndarray | None:
+        """The judged per-pixel difference in levels, float64 (H,W); built on first use."""
+        if self._diff is None and self.pixel_map is not None:
+            self._diff = self.pixel_map.astype(np.float64) * self.levels_per_unit
+        return self._diff
 
     @property
     def bad_fraction(self) -> float:
@@ -164,7 +182,10 @@ class DiffResult:
             gate = f"rmse {_fmt(self.gate_value)} levels (limit {o.threshold:g})"
         else:
             gate = (f"{self.bad_pixels} bad pixels of {self.compared_pixels} "
-                    f"(allowed {self.allowed_bad}, threshold {o.threshold:g} levels)")
+                    f"(allowed {self.allowed_bad}, threshold {o.threshold:g} levels"
+                    + (f", shift {o.shift}" if o.shift else "") + ")")
+        if o.fail_above is not None:
+            gate += f", {self.fail_above_pixels} above fail-above {o.fail_above:g}"
         extra = f", flip mean {self.flip_mean:.4f}" if self.flip_mean is not None else ""
         return (f"{gate}; max {_fmt(self.max_abs)} levels, rmse {_fmt(self.rmse)}, "
                 f"psnr {_fmt(self.psnr, 'inf')} dB{extra}")
@@ -198,89 +219,163 @@ def ignore_map(shape: tuple[int, int], rects: tuple[Rect, ...] | list[Rect]) -> 
     return ignored
 
 
-def channel_differences(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """|a-b| per channel in levels; equal values (even infinite) give 0, a NaN mismatch gives inf."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        d = np.abs(a - b)
-    same = (a == b) | (np.isnan(a) & np.isnan(b))
-    d[same] = 0.0
-    d[np.isnan(d)] = np.inf
-    return d
+def _cut(levels: float, c: bands.Common):
+    """The largest value in the common unit that is still within `levels` (+ EPSILON)."""
+    limit = (levels + EPSILON) / c.levels_per_unit
+    if c.dtype.kind == "f":
+        return limit
+    return min(math.floor(limit), int(np.iinfo(c.dtype).max))
 
 
 def compare(a: Image, b: Image, options: DiffOptions | None = None,
             mask: np.ndarray | None = None, mask_source: str | None = None) -> DiffResult:
-    """Compare A (the reference) with B under `options`; `mask` is boolean (H,W) or None."""
+    """Compare A (the reference) with B under `options`; `mask` is boolean (H,W) or None.
+
+    Works band by band in the images' own integer unit when it can (see bands.py);
+    floats only for float inputs and for the final statistics.
+    """
     o = options or DiffOptions()
     if o.metric not in METRICS:
         raise InputError(f"unknown metric {o.metric!r} (choose from {', '.join(METRICS)})", key="metric")
+    if o.shift and o.metric != "abs":
+        raise InputError(f"--shift works with metric abs, not {o.metric}", key="shift")
+    if not 0 <= o.shift <= MAX_SHIFT:
+        raise InputError(f"must be between 0 and {MAX_SHIFT} pixels, not {o.shift}", key="shift")
     base = dict(options=o, size_a=(a.width, a.height), size_b=(b.width, b.height),
                 channels_a=a.channels, channels_b=b.channels)
     if (a.width, a.height) != (b.width, b.height):
         return DiffResult(equal=False, comparable=False,
                           reason=f"size differs: A is {a.width}x{a.height}, B is {b.width}x{b.height}",
                           **base)
-    if a.channels != b.channels:
-        return DiffResult(equal=False, comparable=False,
-                          reason=f"channel count differs: A is {a.describe()}, B is {b.describe()}",
-                          **base)
-    shape = (a.height, a.width)
+    height, width = a.height, a.width
+    shape = (height, width)
     if mask is not None:
         mask = np.asarray(mask, dtype=bool)
         if mask.shape != shape:
             raise InputError(f"mask is {mask.shape[1]}x{mask.shape[0]} but the images are "
                              f"{a.width}x{a.height}", file=mask_source, key=None if mask_source else "mask")
+    c = bands.common(a, b)
     ignored = ignore_map(shape, o.ignore)
     judged = ~ignored
     masked = (mask & judged) if mask is not None else np.zeros(shape, dtype=bool)
+    n_judged = int(np.count_nonzero(judged))
 
-    per_channel = channel_differences(a.levels, b.levels)
-    abs_map = per_channel.max(axis=2)
-    n_judged = int(judged.sum())
+    # Per compared channel: sum, sum of squares, and the same over masked pixels (for the rmse gate).
+    nch = len(c.names)
+    sums = [0.0] * nch
+    squares = [0.0] * nch
+    m_sums = [0.0] * nch
+    m_squares = [0.0] * nch
+    translucent = 0  # judged pixels where either alpha is not full scale
+    direct = np.empty(shape, dtype=c.dtype)
+    for y0 in range(0, height, c.rows_per_band(width)):
+        y1 = min(height, y0 + c.rows_per_band(width))
+        pa, pb = bands.planes(a, c, y0, y1), bands.planes(b, c, y0, y1)
+        pm, diffs = bands.pixel_max(pa, pb, c.dtype)
+        direct[y0:y1] = pm
+        jb = judged[y0:y1]
+        if c.alpha:
+            for p in (pa[-1], pb[-1]):
+                if not np.isscalar(p):
+                    translucent += int(np.count_nonzero((p != c.dtype.type(c.full)) & jb))
+        # Only pixels that differ add to the sums: usually a small share of a golden.
+        nz = (pm != 0) & jb
+        if not nz.any():
+            continue
+        mz = nz & masked[y0:y1]
+        for k, d in enumerate(diffs):
+            g = d[nz].astype(np.float64 if c.dtype.kind == "f" else np.int64)
+            sums[k] += float(g.sum())
+            squares[k] += float(np.square(g).sum())
+            if mz.any():
+                gm = d[mz].astype(np.float64 if c.dtype.kind == "f" else np.int64)
+                m_sums[k] += float(gm.sum())
+                m_squares[k] += float(np.square(gm).sum())
+
+    # Statistics over RGB (or grey) only when both alphas are opaque: a constant alpha
+    # would only dilute RMSE and mean.
+    stat_ch = nch if (c.alpha and translucent) else (nch - 1 if c.alpha else nch)
+    compared_channels = c.names[:stat_ch]
+    lpu = c.levels_per_unit
+    with np.errstate(invalid="ignore", over="ignore"):
+        if n_judged:
+            count = n_judged * stat_ch
+            max_abs = float(direct[judged].max()) * lpu
+            mean_abs = sum(sums[:stat_ch]) / count * lpu
+            rmse = math.sqrt(sum(squares[:stat_ch]) / count) * lpu
+        else:
+            max_abs = mean_abs = rmse = 0.0
+    if math.isnan(rmse):
+        rmse = math.inf
+    # PSNR is infinite for identical images (and meaningless for non-finite RMSE): None then.
+    psnr = float(20.0 * math.log10(PEAK_LEVELS / rmse)) if 0.0 < rmse < math.inf else None
 
     flip_mean = None
+    unshifted_bad = None
+    cut_t, cut_m = _cut(o.threshold, c), _cut(o.mask_threshold, c)
     if o.metric == "flip":
         pixel_map = flip_map(a, b)
         flip_mean = float(pixel_map[judged].mean() / PEAK_LEVELS) if n_judged else 0.0
+        pixel_lpu = 1.0
+        cut_t, cut_m = o.threshold + EPSILON, o.mask_threshold + EPSILON
+    elif o.shift:
+        unshifted_bad = int(np.count_nonzero(_over(direct, masked, judged, cut_t, cut_m)))
+        pixel_map, pixel_lpu = shift.shifted_map(a, b, c, o.shift), lpu
     else:
-        pixel_map = abs_map
+        pixel_map, pixel_lpu = direct, lpu
+    bad = _over(pixel_map, masked, judged, cut_t, cut_m)
+    n_bad = int(np.count_nonzero(bad))
 
-    tolerance = np.where(masked, o.mask_threshold, o.threshold)
-    bad = (pixel_map > tolerance + EPSILON) & judged
-    n_bad = int(bad.sum())
-
-    if n_judged:
-        sel = per_channel[judged]
-        max_abs = float(abs_map[judged].max())
-        mean_abs = float(sel.mean())
-        rmse = float(np.sqrt(np.mean(np.square(sel))))
-    else:
-        max_abs = mean_abs = rmse = 0.0
-    # PSNR is infinite for identical images (and meaningless for non-finite RMSE): None then.
-    psnr = float(20.0 * math.log10(PEAK_LEVELS / rmse)) if 0.0 < rmse < math.inf else None
+    n_fatal = 0
+    if o.fail_above is not None:
+        # Above the cap a pixel fails whatever --max-bad allows; the mask tolerance, where
+        # it is higher, still covers its pixels.
+        cap = o.fail_above + EPSILON if o.metric == "flip" else _cut(o.fail_above, c)
+        n_fatal = int(np.count_nonzero(_over(pixel_map, masked, judged, cap, max(cap, cut_m))))
 
     allowed = o.max_bad.allowed(n_judged)
     if o.metric == "rmse":
         # The mask relaxes the RMSE gate by leaving masked pixels out of it.
-        gate_sel = judged & ~masked
-        gate_value = float(np.sqrt(np.mean(np.square(per_channel[gate_sel])))) if gate_sel.any() else 0.0
+        gate_n = (n_judged - int(np.count_nonzero(masked))) * stat_ch
+        gate_sq = sum(squares[:stat_ch]) - sum(m_squares[:stat_ch])
+        with np.errstate(invalid="ignore"):
+            gate_value = math.sqrt(max(gate_sq, 0.0) / gate_n) * lpu if gate_n else 0.0
+        if math.isnan(gate_value):
+            gate_value = math.inf
         gate_limit = o.threshold
         equal = gate_value <= gate_limit + EPSILON
     else:
         gate_value, gate_limit = float(n_bad), float(allowed)
         equal = n_bad <= allowed
+    if n_fatal:
+        equal = False
 
-    reason = "within tolerance" if equal else (
-        f"rmse {gate_value:.4g} exceeds {gate_limit:g} levels" if o.metric == "rmse"
-        else f"{n_bad} bad pixels, {allowed} allowed")
+    if equal:
+        reason = "within tolerance"
+    elif n_fatal:
+        reason = f"{n_fatal} pixels more than {o.fail_above:g} levels off (fail-above)"
+    elif o.metric == "rmse":
+        reason = f"rmse {gate_value:.4g} exceeds {gate_limit:g} levels"
+    else:
+        reason = f"{n_bad} bad pixels, {allowed} allowed"
     return DiffResult(
         equal=equal, comparable=True, reason=reason, **base,
-        pixels=a.width * a.height, compared_pixels=n_judged, ignored_pixels=int(ignored.sum()),
-        masked_pixels=int(masked.sum()), bad_pixels=n_bad, allowed_bad=allowed,
+        pixels=a.width * a.height, compared_pixels=n_judged, ignored_pixels=int(np.count_nonzero(ignored)),
+        masked_pixels=int(np.count_nonzero(masked)), bad_pixels=n_bad, allowed_bad=allowed,
         max_abs=max_abs, mean_abs=mean_abs, rmse=rmse, psnr=psnr,
         gate_value=gate_value, gate_limit=gate_limit, flip_mean=flip_mean,
-        diff=pixel_map, bad=bad, ignored=ignored, masked=masked,
+        compared_channels=compared_channels, fail_above_pixels=n_fatal, unshifted_bad_pixels=unshifted_bad,
+        pixel_map=pixel_map, levels_per_unit=pixel_lpu, bad=bad, ignored=ignored, masked=masked,
     )
+
+
+def _over(pixel_map: np.ndarray, masked: np.ndarray, judged: np.ndarray, cut, mask_cut) -> np.ndarray:
+    """Judged pixels above their tolerance: `cut` outside the mask, `mask_cut` inside it."""
+    over = pixel_map > cut
+    if masked.any():
+        over &= ~masked | (pixel_map > mask_cut)
+    over &= judged
+    return over
 
 
 def flip_map(a: Image, b: Image) -> np.ndarray:

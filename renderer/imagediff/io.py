@@ -2,9 +2,12 @@
 
 Takes a PNG (1-16 bit, grey/grey+alpha/RGB/RGBA/palette) or a `.npy` array of
 shape (H,W), (H,W,1..4) — float, uint8, uint16 or bool — or an in-memory numpy
-array. Hands on an `Image`: the pixels as float64 in *levels* (1 level = 1/255
-of full scale; 8-bit 0..255 stay 0..255, 16-bit v becomes v/257, floats v
-become v*255, unclipped), shape (H,W,C), plus what the source was.
+array. Hands on an `Image`: the pixels as they were stored (uint8, uint16 or
+float, shape (H,W,C)) with the scale to *levels* (1 level = 1/255 of full
+scale; 8-bit 0..255 stay 0..255, 16-bit v becomes v/257, floats v become v*255,
+unclipped), plus what the source was. The differ works on the stored integers
+(a float64 copy of a 4096x4096 RGBA pair alone is 1 GB); `Image.levels` gives
+the float64 view for code that wants it.
 
 Pillow reads 16-bit RGB/RGBA PNGs as 8 bit (it drops the low byte), so every
 16-bit PNG goes through pypng instead; Pillow handles everything of 8 bits or
@@ -16,7 +19,7 @@ from __future__ import annotations
 import io
 import struct
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -26,33 +29,48 @@ from renderer.errors import InputError
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 NPY_MAGIC = b"\x93NUMPY"
 
-# Scale from a source's native units to levels.
-_LEVELS_PER_UNIT = {"8": 1.0, "16": 255.0 / 65535.0, "float": 255.0, "bool": 255.0}
-
-
 @dataclass
 class Image:
-    """An image in levels: `levels` is float64 (H,W,C), C in 1..4.
+    """An image: `data` (H,W,C), C in 1..4, as stored; `maxval` is full scale in data units.
 
     `depth` is "8", "16", "float" or "bool": the source's sample format, used
     to write artifacts back in the same format and to describe the input.
+    Bool images are held as uint8 0/255. Channels: 1 grey, 2 grey+alpha,
+    3 RGB, 4 RGBA.
     """
 
-    levels: np.ndarray
+    data: np.ndarray
     depth: str
     source: str
+    maxval: float = 255.0
+    _levels: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def levels(self) -> np.ndarray:
+        """float64 (H,W,C) in levels, computed on first use (8 bytes per sample: avoid on big images)."""
+        if self._levels is None:
+            self._levels = self.data.astype(np.float64) * self.levels_per_unit
+        return self._levels
+
+    @property
+    def levels_per_unit(self) -> float:
+        return 255.0 / self.maxval
+
+    @property
+    def is_integer(self) -> bool:
+        return self.data.dtype.kind == "u"
 
     @property
     def height(self) -> int:
-        return int(self.levels.shape[0])
+        return int(self.data.shape[0])
 
     @property
     def width(self) -> int:
-        return int(self.levels.shape[1])
+        return int(self.data.shape[1])
 
     @property
     def channels(self) -> int:
-        return int(self.levels.shape[2])
+        return int(self.data.shape[2])
 
     @property
     def has_alpha(self) -> bool:
@@ -74,18 +92,17 @@ def image_from_array(array: np.ndarray, source: str = "<array>") -> Image:
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise InputError(f"image array is empty (shape {arr.shape})", file=source)
     if arr.dtype == np.bool_:
-        depth = "bool"
-    elif arr.dtype == np.uint8:
-        depth = "8"
-    elif arr.dtype == np.uint16:
-        depth = "16"
-    elif np.issubdtype(arr.dtype, np.floating):
-        depth = "float"
-    else:
-        raise InputError(f"unsupported image dtype {arr.dtype} (use float, uint8, uint16 or bool)",
-                         file=source)
-    levels = arr.astype(np.float64) * _LEVELS_PER_UNIT[depth]
-    return Image(levels=levels, depth=depth, source=source)
+        return Image(data=arr.astype(np.uint8) * np.uint8(255), depth="bool", source=source)
+    if arr.dtype == np.uint8:
+        return Image(data=arr, depth="8", source=source)
+    if arr.dtype == np.uint16:
+        return Image(data=arr, depth="16", source=source, maxval=65535.0)
+    if np.issubdtype(arr.dtype, np.floating):
+        # float16 is widened so sums and differences are not done at half precision.
+        data = arr if arr.dtype in (np.float32, np.float64) else arr.astype(np.float32)
+        return Image(data=data, depth="float", source=source, maxval=1.0)
+    raise InputError(f"unsupported image dtype {arr.dtype} (use float, uint8, uint16 or bool)",
+                     file=source)
 
 
 def read_image(path: str | Path) -> Image:
@@ -149,6 +166,9 @@ def _read_png8(data: bytes, label: str) -> Image:
                 im = im.convert("RGBA")
             elif mode == "1":
                 im = im.convert("L")
+            elif mode in ("L", "RGB") and "transparency" in im.info:
+                # A tRNS colour key: that colour is transparent, so by value the image has alpha.
+                im = im.convert("LA" if mode == "L" else "RGBA")
             elif mode not in ("L", "LA", "RGB", "RGBA"):
                 raise InputError(f"unsupported PNG pixel mode {mode}", file=label)
             arr = np.asarray(im, dtype=np.uint8)
@@ -171,8 +191,7 @@ def _read_png16(data: bytes, label: str) -> Image:
     arr = arr.reshape(height, width, planes)
     # asDirect rescales to the sBIT depth when one is given; normalise by what it reports.
     maxval = float(2 ** int(info["bitdepth"]) - 1)
-    levels = arr.astype(np.float64) * (255.0 / maxval)
-    return Image(levels=levels, depth="16", source=label)
+    return Image(data=arr, depth="16", source=label, maxval=maxval)
 
 
 def _import_pypng(label: str):
@@ -189,6 +208,8 @@ def _import_pypng(label: str):
 
 def to_uint8(image: Image) -> np.ndarray:
     """Display version of an image: uint8 (H,W,C), floats clipped to [0,255] levels."""
+    if image.depth in ("8", "bool"):
+        return image.data
     return np.clip(np.rint(image.levels), 0, 255).astype(np.uint8)
 
 

@@ -1,0 +1,120 @@
+"""Two images in one channel layout and one unit, a band of rows at a time.
+
+Takes two `Image`s of the same size, in any of the layouts a PNG tool may
+write (grey, grey+alpha, RGB, RGBA; palettes arrive as RGB/RGBA from io.py).
+Hands on a `Common` description — which channels are compared, in which
+integer or float unit — and, per band of rows, one 2-D plane per compared
+channel of each image, so the differ never builds a float64 copy of a whole
+image and never runs numpy along a short channel axis (slow: ~5x).
+
+Layouts are compared by value: grey is RGB with three equal channels, and an
+image without alpha is opaque. Units: two 8-bit images stay uint8; 8-bit
+against 16-bit goes to uint16 with the 8-bit side times 257 (v*257/65535 =
+v/255 exactly); floats, and 16-bit images with an unusual sBIT scale, go to
+float64 levels band by band.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from renderer.imagediff.io import Image
+
+# Samples per band: a few MB per plane keeps the temporaries in cache-sized pieces
+# and the peak memory of a 4096x4096 pair far below one image's float64 copy.
+BAND_SAMPLES = 1 << 20
+
+
+@dataclass(frozen=True)
+class Common:
+    """The layout and unit two images are compared in."""
+
+    colour: int  # 1 (both grey) or 3
+    alpha: bool  # either image has alpha
+    dtype: np.dtype  # uint8, uint16 or float64
+    levels_per_unit: float
+    full: float  # full scale (opaque alpha) in the unit
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        colour = ("grey",) if self.colour == 1 else ("R", "G", "B")
+        return colour + (("A",) if self.alpha else ())
+
+    def rows_per_band(self, width: int) -> int:
+        return max(1, BAND_SAMPLES // max(1, width))
+
+
+def common(a: Image, b: Image) -> Common:
+    colour = 3 if max(a.channels, b.channels) >= 3 else 1
+    alpha = a.has_alpha or b.has_alpha
+    if a.is_integer and b.is_integer:
+        if a.maxval == b.maxval:
+            dtype = np.uint8 if a.maxval <= 255 else np.uint16
+            return Common(colour, alpha, np.dtype(dtype), 255.0 / a.maxval, a.maxval)
+        if {a.maxval, b.maxval} == {255.0, 65535.0}:
+            return Common(colour, alpha, np.dtype(np.uint16), 255.0 / 65535.0, 65535.0)
+    return Common(colour, alpha, np.dtype(np.float64), 1.0, 255.0)
+
+
+def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
+    """One (rows, W) plane per compared channel of `img`, rows y0:y1, in the common unit.
+
+    A grey image gives its one plane three times; a missing alpha is the scalar
+    `c.full` (opaque), which numpy broadcasts without building a plane.
+    """
+    band = img.data[y0:y1]
+    if c.dtype == np.float64:
+        scale = img.levels_per_unit
+
+        def get(k):
+            return band[:, :, k].astype(np.float64) * scale
+    elif band.dtype != c.dtype:
+        factor = int(round(c.full / img.maxval))  # 257: 8-bit into 16-bit
+
+        def get(k):
+            return band[:, :, k].astype(c.dtype) * c.dtype.type(factor)
+    else:
+        def get(k):
+            return band[:, :, k]
+
+    if img.channels >= 3:
+        out: list[np.ndarray | float] = [get(0), get(1), get(2)]
+    else:
+        grey = get(0)
+        out = [grey] * c.colour
+    if c.alpha:
+        out.append(get(img.channels - 1) if img.has_alpha else c.full)
+    return out
+
+
+def absdiff(x, y, dtype: np.dtype) -> np.ndarray:
+    """|x - y| of two planes (or a plane and a scalar) in the unit's dtype.
+
+    Integers: max - min, exact without widening. Floats: equal values (even
+    infinite) give 0, a NaN on one side only gives inf.
+    """
+    if dtype.kind == "u":
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=dtype), np.asarray(y, dtype=dtype))
+        d = np.maximum(x, y)
+        d -= np.minimum(x, y)
+        return d
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    with np.errstate(invalid="ignore", over="ignore"):
+        d = np.abs(x - y)
+    d = np.broadcast_to(d, np.broadcast_shapes(x.shape, y.shape)).copy()
+    same = (x == y) | (np.isnan(x) & np.isnan(y))
+    d[np.broadcast_to(same, d.shape)] = 0.0
+    d[np.isnan(d)] = np.inf
+    return d
+
+
+def pixel_max(a_planes, b_planes, dtype: np.dtype) -> tuple[np.ndarray, list[np.ndarray]]:
+    """(per-pixel largest channel difference, the per-channel difference planes)."""
+    diffs = [absdiff(x, y, dtype) for x, y in zip(a_planes, b_planes, strict=True)]
+    out = diffs[0].copy()
+    for d in diffs[1:]:
+        np.maximum(out, d, out=out)
+    return out, diffs
