@@ -42,9 +42,11 @@ def ramp(t: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(t, _RAMP_STOPS, _RAMP_RGB[:, c]) for c in range(3)], axis=-1)
 
 
-def _grey(image: Image) -> np.ndarray:
-    lv = np.nan_to_num(image.levels, nan=0.0, posinf=PEAK_LEVELS, neginf=0.0)
-    lv = np.clip(lv, 0.0, PEAK_LEVELS)
+def _grey(image: Image, y0: int = 0, y1: int | None = None) -> np.ndarray:
+    """Rows y0:y1 of the image as float32 grey levels in [0, 255] (the heatmap's background)."""
+    band = image.data[y0:y1]
+    lv = band.astype(np.float32) * np.float32(image.levels_per_unit)
+    lv = np.clip(np.nan_to_num(lv, nan=0.0, posinf=PEAK_LEVELS, neginf=0.0), 0.0, PEAK_LEVELS)
     if image.channels >= 3:
         # Rec. 709 luma: the heatmap background only needs to be recognisable.
         return lv[:, :, 0] * 0.2126 + lv[:, :, 1] * 0.7152 + lv[:, :, 2] * 0.0722
@@ -52,12 +54,26 @@ def _grey(image: Image) -> np.ndarray:
 
 
 def heatmap(a: Image, result: DiffResult) -> np.ndarray | None:
-    """RGB uint8 (H,W,3) heatmap over A, or None when the images could not be compared."""
-    if not result.comparable or result.diff is None:
+    """RGB uint8 (H,W,3) heatmap over A, or None when the images could not be compared.
+
+    Drawn in bands of rows, in float32, so a 4096x4096 map stays well under a GB.
+    """
+    if not result.comparable or result.pixel_map is None:
         return None
-    base = 25.0 + 0.35 * _grey(a)
+    height, width = result.pixel_map.shape
+    out = np.empty((height, width, 3), np.uint8)
+    rows = max(1, (1 << 20) // width)
+    for y0 in range(0, height, rows):
+        y1 = min(height, y0 + rows)
+        out[y0:y1] = _heat_band(a, result, y0, y1)
+    return out
+
+
+def _heat_band(a: Image, result: DiffResult, y0: int, y1: int) -> np.ndarray:
+    base = 25.0 + 0.35 * _grey(a, y0, y1)
     out = np.repeat(base[:, :, None], 3, axis=2)
-    diff, bad, ignored, masked = result.diff, result.bad, result.ignored, result.masked
+    diff = result.pixel_map[y0:y1].astype(np.float64) * result.levels_per_unit
+    bad, ignored, masked = result.bad[y0:y1], result.ignored[y0:y1], result.masked[y0:y1]
 
     within = (diff > 0) & ~bad & ~ignored
     out[within] = 0.45 * out[within] + 0.55 * np.array(WITHIN_RGB)
@@ -76,6 +92,7 @@ def heatmap(a: Image, result: DiffResult) -> np.ndarray | None:
 
     if ignored.any():
         yy, xx = np.indices(ignored.shape)
+        yy += y0
         stripes = ((xx + yy) // 4) % 2 == 0
         out[ignored] = 0.3 * out[ignored]
         out[ignored & stripes] = (20, 20, 70)
