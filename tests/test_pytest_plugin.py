@@ -2,7 +2,9 @@
 
 Each test builds a small project with pytester and runs pytest inside it: the
 missing-golden, update, pass and fail paths, the options, the artifacts and
-the index.html summary, and (when pytest-xdist is installed) a -n 2 run.
+the index.html summary, and (when pytest-xdist is installed) -n 2 runs. The
+downstream-project tests lay out two test folders, each with a `test_same`
+rendering its own scene, as a project using the plugin would.
 """
 
 from __future__ import annotations
@@ -71,14 +73,16 @@ def test_missing_golden_fails_and_says_how_to_create_it(pytester):
     results = pytester.path / "tests" / "results"
     assert (results / "sphere.actual.png").is_file()
     assert "missing" in (results / "index.html").read_text()
-    assert not (pytester.path / "tests" / "goldens").exists()
+    assert not (pytester.path / "goldens").exists()
+    assert not (results / ".run").exists()  # the per-check records are merged and removed
+    assert json.loads((results / "results.json").read_text())["checks"][0]["status"] == "missing"
 
 
 def test_update_then_pass_then_fail(pytester):
     make_project(pytester)
     result = run(pytester, "--update-goldens")
     result.assert_outcomes(passed=1)
-    golden = pytester.path / "tests" / "goldens" / "sphere.png"
+    golden = pytester.path / "goldens" / "sphere.png"
     arr = np.asarray(PILImage.open(golden))
     assert arr.shape == (16, 20, 4) and arr[5, 6, 0] == 200
     meta = json.loads((golden.parent / "sphere.json").read_text())
@@ -117,10 +121,11 @@ def test_update_then_pass_then_fail(pytester):
 def test_update_overwrites_only_what_is_out_of_tolerance(pytester):
     make_project(pytester, threshold=5)
     run(pytester, "--update-goldens").assert_outcomes(passed=1)
-    golden = pytester.path / "tests" / "goldens" / "sphere.png"
-    set_pixels(pytester, [[0, 0, 4]])  # within tolerance: golden kept as it was
+    golden = pytester.path / "goldens" / "sphere.png"
+    before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in golden.parent.iterdir()}
+    set_pixels(pytester, [[0, 0, 4]])  # within tolerance: golden and its record kept as they were
     run(pytester, "--update-goldens").assert_outcomes(passed=1)
-    assert np.asarray(PILImage.open(golden))[0, 0, 1] == 0
+    assert {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in golden.parent.iterdir()} == before
     set_pixels(pytester, [[0, 0, 40]])
     run(pytester).assert_outcomes(failed=1)
     run(pytester, "--update-goldens").assert_outcomes(passed=1)
@@ -143,7 +148,7 @@ def test_golden_dir_ini_and_results_option(pytester):
     make_project(pytester, ini="golden_dir = refs/images\n")
     run(pytester, "--update-goldens").assert_outcomes(passed=1)
     assert (pytester.path / "refs" / "images" / "sphere.png").is_file()
-    assert not (pytester.path / "tests" / "goldens").exists()
+    assert not (pytester.path / "goldens").exists()
     set_pixels(pytester, [[3, 3, 1]])
     run(pytester, "--golden-results", "out/res").assert_outcomes(failed=1)
     assert (pytester.path / "out" / "res" / "sphere.diff.png").is_file()
@@ -171,7 +176,7 @@ def test_u16(golden_image):
 """)
     (pytester.path / "delta.txt").write_text("0")
     run(pytester, "--update-goldens").assert_outcomes(passed=2)
-    goldens = pytester.path / "tests" / "goldens"
+    goldens = pytester.path / "goldens"
     stored = np.load(goldens / "hdr" / "float.npy")
     assert stored.dtype == np.float32 and stored[3, 3, 2] == np.float32(1.0)
     (pytester.path / "delta.txt").write_text(str(1 / 65535))  # far below one 8-bit level
@@ -180,32 +185,20 @@ def test_u16(golden_image):
     assert (pytester.path / "tests" / "results" / "hdr" / "float.actual.npy").is_file()
 
 
-def test_scene_path_uses_render_file_and_environment_hook(pytester, monkeypatch):
+def test_environment_hook_is_recorded_beside_the_golden(pytester, monkeypatch):
     fake = types.ModuleType("renderer.api")
-    calls = []
-
-    def render_file(path):
-        calls.append(Path(path).name)
-        a = np.zeros((8, 8, 4), np.uint8)
-        a[2:6, 2:6] = 255
-        return a
-
-    fake.render_file = render_file
     fake.environment = lambda: {"device": "lavapipe (fake)", "vulkan": "1.3"}
     monkeypatch.setitem(sys.modules, "renderer.api", fake)
     pytester.makeini("[pytest]\n")
-    (pytester.path / "box.toml").write_text("# a scene\n")
-    pytester.makepyfile(test_scene="""
-import pathlib
+    pytester.makepyfile(test_env="""
+import numpy as np
 
 def test_box(golden_image):
-    golden_image.check(pathlib.Path(__file__).parent / "box.toml", name="box")
+    golden_image.check(np.zeros((4, 4, 3), np.uint8), name="box")
 """)
     run(pytester, "--update-goldens").assert_outcomes(passed=1)
-    meta = json.loads((pytester.path / "tests" / "goldens" / "box.json").read_text())
+    meta = json.loads((pytester.path / "goldens" / "box.json").read_text())
     assert meta["environment"]["renderer"] == {"device": "lavapipe (fake)", "vulkan": "1.3"}
-    run(pytester).assert_outcomes(passed=1)
-    assert calls == ["box.toml", "box.toml"]
 
 
 def test_duplicate_golden_names_are_rejected(pytester):
@@ -221,7 +214,7 @@ def test_b(golden_image):
 """)
     result = run(pytester, "--update-goldens")
     result.assert_outcomes(passed=1, failed=1)
-    result.stdout.fnmatch_lines(["*golden name 'same' is used twice*"])
+    result.stdout.fnmatch_lines(["*error: golden name 'same' is used twice*"])
 
 
 def test_under_xdist_the_controller_merges_worker_records(pytester, monkeypatch):
@@ -254,3 +247,185 @@ def test_img(golden_image, i):
     assert "2 failed, 2 passed" in index
     assert (results / "img1.diff.png").is_file() and (results / "img3.diff.png").is_file()
     assert not (results / "img0.diff.png").exists()
+    assert not (results / ".run").exists()
+
+
+# ---- a downstream project: two test folders, each with a test_same ---------------------------
+
+SCENE = """
+[output]
+width = 12
+height = 10
+background = [0.1, 0.1, 0.1, 1.0]
+[camera]
+projection = "screen"
+[[objects]]
+vertices = [[0, 0, 0.5], [12, 0, 0.5], [0, 10, 0.5]]
+colors = [[{c}], [{c}], [{c}]]
+"""
+
+SAME = """
+import pathlib
+
+OPTIONS = {options}
+
+def test_same(golden_image):
+    golden_image.check(pathlib.Path(__file__).parent / "scene.toml", render_options=OPTIONS{extra})
+"""
+
+
+def downstream(pytester: pytest.Pytester, options="{'backend': 'reference'}", extra="", folders=None) -> Path:
+    """proj/tests/{alpha,beta}/test_render.py (packages, same module name), each rendering its own scene."""
+    tests = pytester.path / "proj" / "tests"
+    for folder, colour in (folders or {"alpha": "1, 0, 0", "beta": "0, 0, 1"}).items():
+        d = tests / folder
+        d.mkdir(parents=True)
+        (d / "__init__.py").write_text("")
+        (d / "scene.toml").write_text(SCENE.format(c=colour))
+        (d / "test_render.py").write_text(SAME.format(options=options, extra=extra))
+    return tests
+
+
+def run_in(pytester: pytest.Pytester, where: Path, *args) -> pytest.RunResult:
+    os.chdir(where)
+    return run(pytester, *args)
+
+
+def test_downstream_goldens_are_qualified_and_found_beside_each_test(pytester):
+    tests = downstream(pytester)
+    run_in(pytester, tests.parent, "tests", "--update-goldens").assert_outcomes(passed=2)
+    alpha = tests / "alpha" / "goldens" / "test_render.test_same.png"
+    beta = tests / "beta" / "goldens" / "test_render.test_same.png"
+    assert np.asarray(PILImage.open(alpha))[1, 1, 0] == 255 and np.asarray(PILImage.open(beta))[1, 1, 2] == 255
+    meta = json.loads(alpha.with_suffix(".json").read_text())
+    assert meta["test"] == "tests/alpha/test_render.py::test_same" and len(meta["pixel_sha256"]) == 64
+    # From the parent folder, and from inside one test folder: the same goldens, found beside the tests.
+    run_in(pytester, pytester.path, "proj/tests").assert_outcomes(passed=2)
+    run_in(pytester, tests / "alpha", ".").assert_outcomes(passed=1)
+    # One shared folder instead: default names carry the folder, so they still do not clash.
+    run_in(pytester, tests.parent, "tests", "--golden-dir", "shared", "--update-goldens").assert_outcomes(passed=2)
+    shared = tests.parent / "shared" / "tests"
+    assert sorted(p.name for p in (shared / "alpha").iterdir()) == ["test_render.test_same.json",
+                                                                    "test_render.test_same.png"]
+    assert (shared / "beta" / "test_render.test_same.png").is_file()
+
+
+def test_downstream_under_xdist_updates_are_stable_and_a_clash_is_an_error(pytester, monkeypatch):
+    pytest.importorskip("xdist")
+    tests = downstream(pytester)
+    gamma = tests / "gamma"  # two modules of one folder giving the same explicit name
+    gamma.mkdir()
+    for module, value in (("test_one", 10), ("test_two", 200)):
+        (gamma / f"{module}.py").write_text(
+            "import numpy as np\n\ndef test_it(golden_image):\n"
+            f"    golden_image.check(np.full((4, 4, 3), {value}, np.uint8), name='one')\n")
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])))
+    os.chdir(tests.parent)
+    args = [*PLUGIN_ARGS, "-p", "no:cacheprovider", "-n", "2", "tests", "--update-goldens"]
+    result = pytester.runpytest_subprocess(*args)
+    result.assert_outcomes(passed=3, failed=1)
+    result.stdout.fnmatch_lines(["*error: golden name 'one' is used twice*"])
+    first = {p: p.read_bytes() for p in sorted(tests.glob("*/goldens/*"))}
+    assert len(first) == 6  # alpha, beta and gamma's one golden, each with its record
+
+    # Again: nothing churns, whichever of the clashing tests a worker runs first.
+    result = pytester.runpytest_subprocess(*args)
+    outcomes = result.parseoutcomes()
+    assert outcomes.get("passed", 0) >= 2 and outcomes.get("failed", 0) >= 1
+    assert outcomes.get("passed", 0) + outcomes.get("failed", 0) == 4
+    result.stdout.fnmatch_lines(["*error: golden name 'one' is used twice*"])
+    assert {p: p.read_bytes() for p in sorted(tests.glob("*/goldens/*"))} == first
+    assert not (tests.parent / "tests" / "results" / ".run").exists()
+
+
+def test_hash_mode_passes_on_the_recorded_hash_without_decoding_the_golden(pytester):
+    make_project(pytester, threshold=2)
+    run(pytester, "--update-goldens").assert_outcomes(passed=1)
+    golden = pytester.path / "goldens" / "sphere.png"
+    golden.write_bytes(b"\x89PNG\r\n\x1a\n not a png any more")  # decoding it now fails
+    run(pytester, "--golden-hash").assert_outcomes(passed=1)
+    run(pytester).assert_outcomes(failed=1)
+    run(pytester, "--update-goldens").assert_outcomes(passed=1)  # rewrites the unreadable golden
+    set_pixels(pytester, [[0, 0, 2]])  # another hash: falls back to comparing, within tolerance
+    result = run(pytester, "--golden-hash")
+    result.assert_outcomes(passed=1)
+    records = json.loads((pytester.path / "tests" / "results" / "results.json").read_text())["checks"]
+    assert records[0]["hash_matched"] is False and "0 bad pixels" in records[0]["summary"]
+    set_pixels(pytester, [[0, 0, 3]])
+    run(pytester, "--golden-hash").assert_outcomes(failed=1)
+
+
+def test_run_wide_default_tolerance_and_per_check_values_win(pytester):
+    pytester.makeini("[pytest]\n")
+    pytester.makepyfile(test_tol="""
+import json, pathlib
+import numpy as np
+
+def image():
+    a = np.full((10, 10, 3), 50, np.uint8)
+    for x, y, v in json.loads((pathlib.Path(__file__).parent / "delta.json").read_text())["pixels"]:
+        a[y, x, 0] = v
+    return a
+
+def test_default(golden_image):
+    golden_image.check(image())
+
+def test_own(golden_image):
+    golden_image.check(image(), threshold=0, max_bad=0)
+""")
+    set_pixels(pytester, [])
+    run(pytester, "--update-goldens").assert_outcomes(passed=2)
+    assert (pytester.path / "goldens" / "test_tol.test_default.png").is_file()
+    set_pixels(pytester, [[0, 0, 53], [1, 0, 53]])  # two pixels 3 levels off
+    result = run(pytester, "--golden-threshold", "3")
+    result.assert_outcomes(passed=1, failed=1)
+    result.stdout.fnmatch_lines(["*test_own*"])
+    run(pytester, "--golden-threshold", "2").assert_outcomes(failed=2)
+    run(pytester, "--golden-threshold", "2", "--golden-max-bad", "2%").assert_outcomes(passed=1, failed=1)
+    result = run(pytester, "--golden-max-bad", "lots")
+    assert result.ret == pytest.ExitCode.USAGE_ERROR
+    result.stderr.fnmatch_lines(["*error: command line: max-bad must be a count N or a percentage P%*"])
+
+
+def test_a_broken_scene_fails_its_test_with_the_one_error_line(pytester):
+    tests = downstream(pytester, folders={"alpha": "1, 0, 0"})
+    scene = tests / "alpha" / "scene.toml"
+    scene.write_text(scene.read_text().replace("projection = \"screen\"", "projection = \"screen\"\nfov = 3"))
+    result = run_in(pytester, tests.parent, "tests", "--update-goldens")
+    result.assert_outcomes(failed=1)
+    text = result.stdout.str()
+    assert f"error: {scene}:8: camera.fov: unknown key" in text
+    assert "Traceback" not in text and "renderer/scene" not in text and "During handling" not in text
+    assert json.loads((tests.parent / "tests" / "results" / "results.json").read_text())["checks"][0]["status"] \
+        == "error"
+    assert not (tests / "alpha" / "goldens").exists()
+
+
+def test_render_options_accept_what_the_cli_accepts(pytester):
+    tests = downstream(pytester, options="{'width': 6, 'height': 4, 'set': ['output.background=[0, 1, 0, 1]'], "
+                                         "'overrides': {'objects.0.colors': [[1, 1, 1]] * 3, "
+                                         "'objects.0.vertices': [[0, 0, 0.5], [3, 0, 0.5], [0, 3, 0.5]]}, "
+                                         "'backend': 'reference'}", folders={"alpha": "1, 0, 0"})
+    d = tests / "alpha"
+    (d / "inc").mkdir()
+    (d / "inc" / "tint.glsl").write_text("#define TINT vec3(RED, 0.0, 0.5)\n")
+    (d / "tint.frag").write_text('#include "tint.glsl"\nvoid main() { out_color = vec4(TINT, 1.0); }\n')
+    (d / "test_shader.py").write_text(
+        "import pathlib\n\nHERE = pathlib.Path(__file__).parent\n\n"
+        "def test_tint(golden_image):\n"
+        "    golden_image.check(HERE / 'scene.toml', render_options={'defines': {'RED': '1.0'}, "
+        "'include_dirs': [HERE / 'inc'], 'set': ['objects.0.fragment=\"tint.frag\"'], 'backend': 'vulkan'})\n\n"
+        "def test_driver(golden_image):\n"
+        "    golden_image.check(HERE / 'scene.toml', render_options={'driver': 'no-such-driver'})\n\n"
+        "def test_unknown(golden_image):\n"
+        "    golden_image.check(HERE / 'scene.toml', render_options={'colour': 'red'})\n")
+    result = run_in(pytester, tests.parent, "tests", "--update-goldens")
+    result.assert_outcomes(passed=2, failed=2)
+    same = np.asarray(PILImage.open(d / "goldens" / "test_render.test_same.png"))
+    assert same.shape == (4, 6, 4) and tuple(same[0, 0]) == (255, 255, 255, 255)
+    assert tuple(same[3, 5]) == (0, 255, 0, 255)  # outside the triangle: the --set background
+    tint = np.asarray(PILImage.open(d / "goldens" / "test_shader.test_tint.png"))
+    assert tuple(tint[1, 1]) == (255, 0, 128, 255)
+    errors = [line for line in result.stdout.lines if line.startswith("error: ")]  # one line per failed test
+    assert len(errors) == 2 and errors[1].startswith("error: render_options: unknown option 'colour'")
+    assert "unknown option" not in errors[0]  # driver is accepted and handed to the session
