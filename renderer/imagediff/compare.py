@@ -238,7 +238,7 @@ def compare(a: Image, b: Image, options: DiffOptions | None = None,
     if o.metric not in METRICS:
         raise InputError(f"unknown metric {o.metric!r} (choose from {', '.join(METRICS)})", key="metric")
     if o.shift and o.metric != "abs":
-        raise InputError(f"--shift works with metric abs, not {o.metric}", key="shift")
+        raise InputError(f"works only with metric abs, not {o.metric}", key="shift")
     if not 0 <= o.shift <= MAX_SHIFT:
         raise InputError(f"must be between 0 and {MAX_SHIFT} pixels, not {o.shift}", key="shift")
     base = dict(options=o, size_a=(a.width, a.height), size_b=(b.width, b.height),
