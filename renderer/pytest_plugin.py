@@ -115,10 +115,13 @@ def pytest_configure(config: pytest.Config) -> None:
     override = (Path(config.invocation_params.dir, dir_opt) if dir_opt
                 else root / config.getini("golden_dir") if config.getini("golden_dir") else None)
     try:
-        threshold = cmp.parse_levels(config.getoption("--golden-threshold") or 0, "--golden-threshold")
+        threshold = cmp.parse_levels(config.getoption("--golden-threshold") or 0, "threshold")
+    except ValueError as exc:
+        raise pytest.UsageError(f"command line: --golden-threshold: {exc}") from None
+    try:
         max_bad = cmp.parse_max_bad(config.getoption("--golden-max-bad") or "0")
     except ValueError as exc:
-        raise pytest.UsageError(f"error: command line: {exc}") from None
+        raise pytest.UsageError(f"command line: --golden-max-bad: {exc}") from None
     state = _State(golden_dir=override or f"{GOLDENS_BESIDE_TESTS}/ beside each test file",
                    override_dir=override, results_dir=results, root=root,
                    update=bool(config.getoption("--update-goldens")),
@@ -256,6 +259,7 @@ class GoldenImage:
         self._node = node
         self._count = 0
         self._used: set[str] = set()
+        self._current: _Place | None = None  # the check in progress, for its error record
 
     def check(self, image, name: str | None = None, *, threshold: float | None = None,
               max_bad: int | str | None = None, metric: str = "abs", mask=None, mask_threshold: float = 255.0,
@@ -278,7 +282,7 @@ class GoldenImage:
             return self._check(image, name, threshold, max_bad, metric, mask, mask_threshold, ignore,
                                fail_above, shift, render_options)
         except _CheckError as exc:
-            line, place = exc.line, exc.place
+            line, place = exc.line, exc.place or self._current
         # Failed outside the except block, so the report shows the one line and no chained exception.
         if place is not None:
             self._record(place, "error", line, None)
@@ -287,9 +291,15 @@ class GoldenImage:
     def _check(self, image, name, threshold, max_bad, metric, mask, mask_threshold, ignore, fail_above, shift,
                render_options) -> cmp.DiffResult | None:
         __tracebackhide__ = True
+        self._current = None
         place = self._claim(name)
+        self._current = place
         self._pixel_hash = None
         try:
+            if metric not in cmp.METRICS:
+                raise ValueError(f"unknown metric {metric!r} (choose from {', '.join(cmp.METRICS)})")
+            if shift and metric != "abs":
+                raise ValueError(f"shift works only with metric abs, not {metric}")
             options = cmp.DiffOptions(
                 threshold=self._state.threshold if threshold is None else cmp.parse_levels(threshold),
                 max_bad=self._state.max_bad if max_bad is None else cmp.parse_max_bad(max_bad),
@@ -300,11 +310,7 @@ class GoldenImage:
         except (ValueError, TypeError) as exc:
             raise _CheckError(f"error: golden_image.check({place.name!r}): {exc}") from None
         self._options = options
-        try:
-            actual, native = self._load(image, render_options or {})
-        except _CheckError as exc:
-            exc.place = place
-            raise
+        actual, native = self._load(image, render_options or {})
         mask_arr = _load_mask(mask)
         stored = _stored(actual, native)
         pixel_hash = _pixel_hash(stored)

@@ -384,7 +384,7 @@ def test_own(golden_image):
     run(pytester, "--golden-threshold", "2", "--golden-max-bad", "2%").assert_outcomes(passed=1, failed=1)
     result = run(pytester, "--golden-max-bad", "lots")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
-    result.stderr.fnmatch_lines(["*error: command line: max-bad must be a count N or a percentage P%*"])
+    result.stderr.fnmatch_lines(["*command line: --golden-max-bad: max-bad must be a count N or a percentage P%*"])
 
 
 def test_a_broken_scene_fails_its_test_with_the_one_error_line(pytester):
