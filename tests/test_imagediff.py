@@ -361,6 +361,8 @@ def test_what_png_tools_write_for_an_opaque_rgba_compares_equal(tmp_path, capsys
     for x, y in ((g, ga), (g, as_rgba), (ga, as_rgba), (as_rgba, g)):
         rc, out, err = run_diff(capsys, x, y)
         assert rc == 0, (x.name, y.name, out + err)
+    run_diff(capsys, g, ga, "--json", j)
+    assert read_json(j)["compared_channels"] == ["grey"]
 
 
 def test_layouts_that_differ_by_value_are_counted_per_pixel(tmp_path, capsys):
