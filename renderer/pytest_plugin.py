@@ -82,6 +82,8 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                                 "(default: goldens/ beside each test file)", default="")
     parser.addini("golden_results", "directory for failure artifacts, relative to the rootdir",
                   default="tests/results")
+    parser.addini("golden_threshold", "default threshold in 8-bit levels (--golden-threshold wins)", default="")
+    parser.addini("golden_max_bad", "default allowed bad pixels, N or P% (--golden-max-bad wins)", default="")
 
 
 @dataclass
@@ -114,20 +116,29 @@ def pytest_configure(config: pytest.Config) -> None:
     dir_opt = config.getoption("--golden-dir")
     override = (Path(config.invocation_params.dir, dir_opt) if dir_opt
                 else root / config.getini("golden_dir") if config.getini("golden_dir") else None)
-    try:
-        threshold = cmp.parse_levels(config.getoption("--golden-threshold") or 0, "threshold")
-    except ValueError as exc:
-        raise pytest.UsageError(f"command line: --golden-threshold: {exc}") from None
-    try:
-        max_bad = cmp.parse_max_bad(config.getoption("--golden-max-bad") or "0")
-    except ValueError as exc:
-        raise pytest.UsageError(f"command line: --golden-max-bad: {exc}") from None
+    threshold = _run_default(config, "threshold", lambda v: cmp.parse_levels(v, "threshold"), 0.0)
+    max_bad = _run_default(config, "max_bad", cmp.parse_max_bad, cmp.MaxBad(count=0))
     state = _State(golden_dir=override or f"{GOLDENS_BESIDE_TESTS}/ beside each test file",
                    override_dir=override, results_dir=results, root=root,
                    update=bool(config.getoption("--update-goldens")),
                    is_worker=hasattr(config, "workerinput"),
                    hash_mode=bool(config.getoption("--golden-hash")), threshold=threshold, max_bad=max_bad)
     config.stash[_STATE] = state
+
+
+def _run_default(config: pytest.Config, what: str, parse, default):
+    """A run-wide tolerance: --golden-THING, else ini golden_THING, else `default`; a bad value is a usage error."""
+    option = "--golden-" + what.replace("_", "-")
+    given = config.getoption(option)
+    where = f"command line: {option}"
+    if given is None and config.getini("golden_" + what):
+        given, where = config.getini("golden_" + what), f"ini golden_{what}"
+    if given is None:
+        return default
+    try:
+        return parse(given)
+    except ValueError as exc:
+        raise pytest.UsageError(f"{where}: {exc}") from None
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
@@ -374,7 +385,10 @@ class GoldenImage:
         owner = state.root if state.override_dir else test_file.parent
         if name is None:
             module = _relative(test_file.with_suffix(""), owner)
+            cls = getattr(self._node, "cls", None)
             test = _sanitize(self._node.name) or "image"
+            if cls is not None:  # TestA::test_x and TestB::test_x in one module stay apart
+                test = f"{_sanitize(cls.__name__)}.{test}"
             name = f"{module}.{test}" if self._count == 0 else f"{module}.{test}_{self._count}"
         self._count += 1
         if not _NAME_RE.fullmatch(name) or ".." in name.split("/"):

@@ -382,9 +382,30 @@ def test_own(golden_image):
     result.stdout.fnmatch_lines(["*test_own*"])
     run(pytester, "--golden-threshold", "2").assert_outcomes(failed=2)
     run(pytester, "--golden-threshold", "2", "--golden-max-bad", "2%").assert_outcomes(passed=1, failed=1)
+    pytester.makeini("[pytest]\ngolden_threshold = 3\n")  # the ini gives the default, the option wins
+    run(pytester).assert_outcomes(passed=1, failed=1)
+    run(pytester, "--golden-threshold", "2").assert_outcomes(failed=2)
     result = run(pytester, "--golden-max-bad", "lots")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
     result.stderr.fnmatch_lines(["*command line: --golden-max-bad: max-bad must be a count N or a percentage P%*"])
+
+
+def test_default_names_keep_classes_apart(pytester):
+    pytester.makeini("[pytest]\n")
+    pytester.makepyfile(test_cls="""
+import numpy as np
+
+class TestA:
+    def test_x(self, golden_image):
+        golden_image.check(np.zeros((2, 2), np.uint8))
+
+class TestB:
+    def test_x(self, golden_image):
+        golden_image.check(np.ones((2, 2), np.uint8))
+""")
+    run(pytester, "--update-goldens").assert_outcomes(passed=2)
+    assert sorted(p.name for p in (pytester.path / "goldens").glob("*.png")) == [
+        "test_cls.TestA.test_x.png", "test_cls.TestB.test_x.png"]
 
 
 def test_a_broken_scene_fails_its_test_with_the_one_error_line(pytester):
