@@ -322,7 +322,7 @@ class GoldenImage:
             data["test"] = self._node.nodeid
             data["golden"] = str(golden)
             put("json", f"{name}.json", report.json_text(data).encode("utf-8"))
-            page = report.html_page(data, expected, actual, heat, title=f"{self._node.nodeid}: {name}")
+            page = report.html_page(data, expected, actual, heat, title=f"{self._node.nodeid}: {name}", result=result)
             put("html", f"{name}.html", page.encode("utf-8"))
         return arts
 

@@ -116,7 +116,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         outputs.append((args.json, report.json_text(data).encode("utf-8")))
     if args.html:
-        outputs.append((args.html, report.html_page(data, a, b, heat).encode("utf-8")))
+        outputs.append((args.html, report.html_page(data, a, b, heat, result=result).encode("utf-8")))
     for path, blob in outputs:
         try:
             write_bytes_atomic(path, blob)

@@ -14,8 +14,6 @@ the pixel's tolerance up to 255 levels); NaN/inf mismatches white; ignored recta
 
 from __future__ import annotations
 
-import base64
-import html
 import json
 import math
 from pathlib import Path
@@ -24,7 +22,7 @@ import numpy as np
 
 from renderer.atomic import write_bytes_atomic, write_text_atomic
 from renderer.imagediff.compare import PEAK_LEVELS, DiffResult
-from renderer.imagediff.io import Image, png_bytes, to_uint8
+from renderer.imagediff.io import Image, png_bytes
 
 JSON_VERSION = 1
 LEVELS_NOTE = "8-bit levels: |a-b|*255 on values normalised to [0,1]"
@@ -130,10 +128,6 @@ def json_text(data: dict) -> str:
     return json.dumps(data, indent=2, allow_nan=False) + "\n"
 
 
-def _data_uri(png: bytes) -> str:
-    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
-
-
 def _stat_rows(data: dict) -> list[tuple[str, str]]:
     def f(v, unit=""):
         if v is None:
@@ -171,58 +165,33 @@ def _stat_rows(data: dict) -> list[tuple[str, str]]:
     return rows
 
 
-_CSS = """
-body{font-family:system-ui,sans-serif;margin:1.5em;color:#222;background:#fafafa}
-h1{font-size:1.3em} .equal{color:#176f2c} .different{color:#b3141b}
-.images{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}
-figure{margin:0;background:#fff;border:1px solid #ddd;padding:.5em}
-figcaption{font-size:.85em;margin-bottom:.3em;word-break:break-all;max-width:24em}
-img{image-rendering:pixelated;max-width:24em;min-width:8em;display:block;
-background-color:#ccc;background-image:linear-gradient(45deg,#999 25%,transparent 25%),
-linear-gradient(-45deg,#999 25%,transparent 25%),linear-gradient(45deg,transparent 75%,#999 75%),
-linear-gradient(-45deg,transparent 75%,#999 75%);background-size:16px 16px;
-background-position:0 0,0 8px,8px -8px,-8px 0}
-table{border-collapse:collapse;margin-top:1em;background:#fff} td{border:1px solid #ddd;padding:.25em .6em;
-vertical-align:top} td:first-child{font-weight:600;white-space:nowrap}
-.legend span{display:inline-block;width:1em;height:1em;vertical-align:middle;margin:0 .3em 0 1em;
-border:1px solid #888}
-"""
-
-
 def _swatch(rgb) -> str:
-    return f'<span style="background:rgb{tuple(int(c) for c in rgb)}"></span>'
+    return f'<span class="swatch" style="background:rgb{tuple(int(c) for c in rgb)}"></span>'
 
 
-def html_page(data: dict, a: Image, b: Image, heat: np.ndarray | None, title: str | None = None) -> str:
-    """Self-contained HTML: A, B and the heatmap side by side, then the statistics."""
-    esc = html.escape
-    verdict = "equal" if data["equal"] else "different"
-    title = title or f'diff: {data["files"]["a"]} vs {data["files"]["b"]}'
-    figures = [("A (reference): " + a.source, png_bytes(to_uint8(a))),
-               ("B: " + b.source, png_bytes(to_uint8(b)))]
-    if heat is not None:
-        figures.append(("heatmap (over A)", png_bytes(heat)))
-    figs = "\n".join(
-        f'<figure><figcaption>{esc(cap)}</figcaption><img alt="{esc(cap)}" src="{_data_uri(png)}"></figure>'
-        for cap, png in figures)
-    rows = "\n".join(f"<tr><td>{esc(k)}</td><td>{esc(v)}</td></tr>" for k, v in _stat_rows(data))
-    legend = ""
-    if heat is not None:
-        ramp_css = ",".join(f"rgb{tuple(int(c) for c in rgb)}" for rgb in _RAMP_RGB)
-        legend = (
-            '<p class="legend">heatmap:'
-            f'{_swatch(WITHIN_RGB)}differs within tolerance'
-            f'{_swatch(MASKED_RGB)}masked, within mask tolerance'
-            f'<span style="width:6em;background:linear-gradient(90deg,{ramp_css})"></span>'
-            'bad, threshold → 255 levels (log scale)'
-            f'{_swatch(NONFINITE_RGB)}NaN/inf mismatch'
-            f'{_swatch((20, 20, 70))}ignored</p>')
+def legend_html() -> str:
+    """The heatmap's colours explained, as one HTML paragraph."""
+    ramp_css = ",".join(f"rgb{tuple(int(c) for c in rgb)}" for rgb in _RAMP_RGB)
     return (
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-        f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>\n"
-        f'<h1 class="{verdict}">{esc(verdict.upper())}: {esc(title)}</h1>\n'
-        f'<div class="images">{figs}</div>\n{legend}\n<table>{rows}</table>\n'
-        f'<p><small>Differences in {esc(LEVELS_NOTE)}.</small></p>\n</body></html>\n')
+        '<p class="legend">heatmap:'
+        f'{_swatch(WITHIN_RGB)}differs within tolerance'
+        f'{_swatch(MASKED_RGB)}masked, within mask tolerance'
+        f'<span class="swatch" style="width:6em;background:linear-gradient(90deg,{ramp_css})"></span>'
+        'bad, threshold → 255 levels (log scale)'
+        f'{_swatch(NONFINITE_RGB)}NaN/inf mismatch'
+        f'{_swatch((20, 20, 70))}ignored</p>')
+
+
+def html_page(data: dict, a: Image, b: Image, heat: np.ndarray | None, title: str | None = None,
+              result: DiffResult | None = None) -> str:
+    """Self-contained HTML (renderer/reports/diff_page.py): verdict, A, B, heatmap, crops, flip, statistics.
+
+    `result` ranks the crops bad pixels first; without it they follow |A - B| alone.
+    """
+    from renderer.reports.diff_page import page
+
+    return page(data, a, b, heat, result, rows=_stat_rows(data), legend=legend_html() if heat is not None else "",
+                title=title)
 
 
 def write_heatmap(path: str | Path, heat: np.ndarray) -> None:

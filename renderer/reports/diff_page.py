@@ -1,0 +1,131 @@
+"""The diff page (`renderer diff --html`, and each golden failure's page): A, B, heatmap, crops, flip.
+
+Takes the two compared `Image`s, the report dict of `imagediff.report.result_dict`, the heatmap, the
+`DiffResult` (for which pixels are bad; without it the crops rank |A - B| alone), the statistics rows and
+the heatmap legend that imagediff/report.py formats. Hands on one self-contained HTML page (images as
+data URIs): the verdict and summary first, A, B and the heatmap side by side, then nearest-neighbour
+crops (8x) around the largest differences — bad pixels first — each with an A/B flip and the heatmap
+crop with the spot outlined, then the whole image as a flip, then the statistics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from renderer.imagediff.io import Image, png_bytes, to_uint8
+from renderer.reports.page import (
+    CROP_SIZE,
+    FLIP_SCRIPT,
+    ZOOM,
+    crop_box,
+    data_uri,
+    esc,
+    flip_button,
+    shell,
+    worst_spots,
+    zoom,
+)
+
+_CSS = """
+.images img{max-width:22em;min-width:8em} .flipwhole img{max-width:100%}
+"""
+# A bad pixel outranks every pixel within tolerance; among each kind the larger difference comes first.
+_BAD_RANK = 1e7
+_DIFF_CAP = 1e6
+
+
+def diff_score(a: Image, b: Image, result=None, ignore=()) -> np.ndarray | None:
+    """Per-pixel rank for the crops, or None when A and B cannot be laid over each other."""
+    if a.levels.shape != b.levels.shape:
+        return None
+    if result is not None and result.diff is not None:
+        diff = np.array(result.diff, dtype=np.float64)
+        bad, ignored = result.bad, result.ignored
+    else:
+        from renderer.imagediff.compare import channel_differences, ignore_map
+
+        diff = channel_differences(a.levels, b.levels).max(axis=2)
+        bad, ignored = np.zeros(diff.shape, bool), ignore_map(diff.shape, tuple(ignore))
+    diff = np.minimum(np.nan_to_num(diff, nan=_DIFF_CAP, posinf=_DIFF_CAP), _DIFF_CAP)
+    score = np.where(bad, _BAD_RANK + diff, diff)
+    score[ignored] = 0.0
+    return score
+
+
+def _img(png: bytes, alt: str, cls: str = "") -> str:
+    klass = f' class="{cls}"' if cls else ""
+    return f'<img{klass} alt="{esc(alt)}" src="{data_uri(png)}">'
+
+
+def _flip(a_png: bytes, b_png: bytes, what: str) -> str:
+    return (f'<span class="flip checker" title="click or press F to flip">{_img(a_png, f"A {what}", "fa")}'
+            f'{_img(b_png, f"B {what}", "fb")}</span>')
+
+
+def crops_html(a: Image, b: Image, heat: np.ndarray | None, result=None, ignore=()) -> str:
+    """The crops section: one row per spot, or a sentence saying why there is none."""
+    score = diff_score(a, b, result, ignore)
+    if score is None:
+        return "<p>No crops: the images are not the same size and shape.</p>"
+    spots = worst_spots(score)
+    if not spots:
+        return "<p>No crops: no pixel differs.</p>"
+    a8, b8 = to_uint8(a), to_uint8(b)
+    diff = None if result is None else result.diff
+    rows = []
+    for n, (x, y) in enumerate(spots, start=1):
+        box = crop_box(score.shape, x, y)
+        x0, y0, x1, y1 = box
+        bad_here = int((score[y0:y1, x0:x1] >= _BAD_RANK).sum())
+        value = score[y, x] - (_BAD_RANK if score[y, x] >= _BAD_RANK else 0.0)
+        if diff is not None and not np.isfinite(diff[y, x]):
+            shown = "NaN/inf mismatch"
+        else:
+            shown = f"{value:.4g} levels"
+        kind = "bad" if score[y, x] >= _BAD_RANK else ("within tolerance" if result is not None else "")
+        what = f"crop {n} at ({x}, {y})"
+        figs = [f"<figure><figcaption>A &#8644; B (<span class=\"side-a\">A</span>"
+                f"<span class=\"side-b\">B</span>)</figcaption>"
+                f"{_flip(png_bytes(zoom(a8, box)), png_bytes(zoom(b8, box)), what)}</figure>"]
+        if heat is not None:
+            figs.append(f"<figure><figcaption>heatmap</figcaption>"
+                        f"{_img(png_bytes(zoom(heat, box, (x, y))), f'heatmap {what}', 'crop-heat')}</figure>")
+        about = (f'<div class="about"><b>{n}. pixel ({x}, {y})</b>: {esc(shown)}'
+                 f'{" (" + esc(kind) + ")" if kind else ""}<br>window x {x0}..{x1 - 1}, y {y0}..{y1 - 1}'
+                 f"{f'<br>{bad_here} bad pixel(s) in this window' if result is not None else ''}</div>")
+        rows.append(f'<div class="crop" data-x="{x}" data-y="{y}">{"".join(figs)}{about}</div>')
+    return (f"<p>{flip_button()} &middot; each crop is {CROP_SIZE}x{CROP_SIZE} pixels at {ZOOM}x, nearest "
+            "neighbour; the spot is outlined in the heatmap.</p>"
+            f'<div class="crops">{"".join(rows)}</div>')
+
+
+def page(data: dict, a: Image, b: Image, heat: np.ndarray | None, result=None, *,
+         rows: list[tuple[str, str]], legend: str, title: str | None = None) -> str:
+    """The whole diff page; `rows` are (name, value) statistics, `legend` ready HTML for the heatmap."""
+    equal = bool(data["equal"])
+    title = title or f'diff: {data["files"]["a"]} vs {data["files"]["b"]}'
+    a_png, b_png = png_bytes(to_uint8(a)), png_bytes(to_uint8(b))
+    figures = [("A (reference): " + a.source, a_png), ("B: " + b.source, b_png)]
+    if heat is not None:
+        figures.append(("heatmap (over A)", png_bytes(heat)))
+    figs = "\n".join(f'<figure><figcaption>{esc(cap)}</figcaption>{_img(png, cap, "checker")}</figure>'
+                     for cap, png in figures)
+    stats = "\n".join(f"<tr><td>{esc(k)}</td><td>{esc(str(v))}</td></tr>" for k, v in rows)
+    ignore = []
+    if result is None:
+        from renderer.imagediff.compare import parse_rect
+
+        ignore = [parse_rect(r) for r in data.get("thresholds", {}).get("ignore", [])]
+    crops = crops_html(a, b, heat, result, ignore)
+    whole = ""
+    if a.levels.shape == b.levels.shape:
+        whole = (f'<h2>Flip A &#8644; B</h2><p>{flip_button()}</p>'
+                 f'<figure class="flipwhole">{_flip(a_png, b_png, "whole image")}</figure>')
+    verdict = "good" if equal else "bad"
+    body = (f'<h1><span class="verdict {verdict}">{"EQUAL" if equal else "DIFFERENT"}</span> {esc(title)}</h1>\n'
+            f'<p class="summary">{esc(data.get("summary", ""))}</p>\n'
+            f'<div class="images">{figs}</div>\n{legend}\n'
+            f"<h2>Largest differences</h2>\n{crops}\n{whole}\n"
+            f"<h2>Figures</h2><table>{stats}</table>\n"
+            f'<p><small>Differences in {esc(data.get("units", "8-bit levels"))}.</small></p>')
+    return shell(title, body, _CSS, FLIP_SCRIPT)
