@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import datetime
 import hashlib
-import html
 import json
 import os
 import platform
@@ -133,7 +132,9 @@ def pytest_sessionfinish(session: pytest.Session) -> None:
         return
     records = _load_records(state.results_dir)
     if records:
-        write_text_atomic(state.results_dir / INDEX, _index_html(records, state))
+        from renderer.reports.golden_summary import write_summary
+
+        write_summary(state.results_dir / INDEX, records, state.golden_dir, _environment)
 
 
 def pytest_terminal_summary(terminalreporter, config: pytest.Config) -> None:
@@ -426,31 +427,3 @@ def _environment() -> dict:
     except Exception as exc:  # an optional diagnostic must never fail the golden update
         env["renderer_error"] = f"{type(exc).__name__}: {exc}"
     return env
-
-
-def _index_html(records: list[dict], state: _State) -> str:
-    esc = html.escape
-    rows = []
-    for r in records:
-        arts = r.get("artifacts", {})
-        link = f'<a href="{esc(arts["html"])}">report</a>' if "html" in arts else ""
-        thumb = ""
-        for key in ("heatmap", "actual"):
-            if key in arts and arts[key].endswith(".png"):
-                thumb = f'<img src="{esc(arts[key])}" alt="{esc(key)}">'
-                break
-        rows.append(f'<tr class="{esc(r["status"])}"><td>{esc(r["status"])}</td><td>{esc(r["nodeid"])}</td>'
-                    f'<td>{esc(r["name"])}</td><td>{esc(r["summary"])}</td><td>{link}</td><td>{thumb}</td></tr>')
-    counts: dict[str, int] = {}
-    for r in records:
-        counts[r["status"]] = counts.get(r["status"], 0) + 1
-    head = ", ".join(f"{n} {esc(s)}" for s, n in sorted(counts.items()))
-    css = ("body{font-family:system-ui,sans-serif;margin:1.5em}table{border-collapse:collapse}"
-           "td,th{border:1px solid #ccc;padding:.3em .6em;vertical-align:top;text-align:left}"
-           ".failed td:first-child,.missing td:first-child{color:#b3141b;font-weight:600}"
-           ".passed td:first-child{color:#176f2c}img{max-width:12em;image-rendering:pixelated}")
-    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<title>golden images</title><style>{css}</style></head><body>\n"
-            f"<h1>Golden images: {head}</h1>\n<p>goldens: {esc(str(state.golden_dir))}</p>\n"
-            "<table><tr><th>status</th><th>test</th><th>name</th><th>summary</th><th></th><th></th></tr>\n"
-            + "\n".join(rows) + "\n</table>\n</body></html>\n")

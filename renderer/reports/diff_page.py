@@ -31,6 +31,12 @@ _CSS = """
 """
 # A bad pixel outranks every pixel within tolerance; among each kind the larger difference comes first.
 _BAD_RANK = 1e7
+# Embedded in the golden summary (which shows A, B and the heatmap already), open at the crops. Scrolling the
+# frame's own document, unlike a #fragment, leaves the summary page where it is.
+_EMBEDDED_SCRIPT = """
+if(window.top!==window.self){var c=document.getElementById('crops');
+  if(c){document.scrollingElement.scrollTop=c.offsetTop;}}
+"""
 _DIFF_CAP = 1e6
 
 
@@ -125,7 +131,7 @@ def page(data: dict, a: Image, b: Image, heat: np.ndarray | None, result=None, *
     body = (f'<h1><span class="verdict {verdict}">{"EQUAL" if equal else "DIFFERENT"}</span> {esc(title)}</h1>\n'
             f'<p class="summary">{esc(data.get("summary", ""))}</p>\n'
             f'<div class="images">{figs}</div>\n{legend}\n'
-            f"<h2>Largest differences</h2>\n{crops}\n{whole}\n"
+            f'<h2 id="crops">Largest differences</h2>\n{crops}\n{whole}\n'
             f"<h2>Figures</h2><table>{stats}</table>\n"
             f'<p><small>Differences in {esc(data.get("units", "8-bit levels"))}.</small></p>')
-    return shell(title, body, _CSS, FLIP_SCRIPT)
+    return shell(title, body, _CSS, FLIP_SCRIPT + _EMBEDDED_SCRIPT)
