@@ -111,6 +111,8 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     compare.add_argument("scene", help="scene file (TOML)")
     compare.add_argument("--report", metavar="OUT.json", help="write the per-stage report as JSON")
     compare.add_argument("--diff", metavar="OUT.png", help="write the render dimmed, differing pixels colored by cause")
+    compare.add_argument("--html", metavar="OUT.html", help="write a page: stages, causes with budgets, the "
+                         "cause-colored image with its legend, crops of the worst pixels")
     compare.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
                          metavar="KEY=VALUE", help="override any scene value")
     compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]")
@@ -254,6 +256,7 @@ def cmd_compare(args) -> int:
 
     report_path = check_output_path(args.report, "--report") if args.report else None
     diff_path = check_output_path(args.diff, "-o") if args.diff else None
+    html_path = check_output_path(args.html, "--html") if args.html else None
     scene = _load(args)
     check_comparable(scene)
     from .vulkan import VulkanRenderer
@@ -266,12 +269,19 @@ def cmd_compare(args) -> int:
 
         raise RenderError(f"{len(messages)} validation message(s); first: {messages[0]}")
     print(result.table())
-    if report_path is not None:
+    if report_path is not None or html_path is not None:
         report = result.report()
         report["scene"] = scene.path
+    if html_path is not None:
+        from .reports.compare_page import compare_html
+
+        page = compare_html(report, result.diff_image(), result.cause_map)  # built before anything is written
+    if report_path is not None:
         write_text_atomic(report_path, json.dumps(report, indent=2) + "\n")
     if diff_path is not None:
         write_png(diff_path, result.diff_image())
+    if html_path is not None:
+        write_text_atomic(html_path, page)
     return 0 if result.equivalent else 1
 
 
