@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages="mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers"
+packages="mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers chromium chromium-driver"
 python3 -c 'import venv, ensurepip' 2>/dev/null || packages="$packages python3-venv"
 missing=""
 for p in $packages; do
