@@ -308,3 +308,18 @@ def test_compare_page_reads_the_per_cause_report_form(tmp_path):
     assert "NOT EQUIVALENT" in page and "rgb(1, 2, 3)" in page
     assert "3.5" in page and "0.25" in page and 'data-x="40" data-y="30"' in page
     assert "stage color" in page
+
+
+def test_golden_summary_sets_the_golden_driver_beside_the_run(tmp_path):
+    from renderer.reports.golden_summary import summary_html
+
+    golden_env = {"python": "3.11.7", "renderer": {"driver_info": "Mesa 25.0.7 (LLVM 19.1.7)", "device": "llvmpipe"}}
+    run_env = {"python": "3.11.7", "renderer": {"driver_info": "Mesa 22.3.6 (LLVM 15.0.6)", "device": "llvmpipe",
+                                                "mesa_version": "22.3.6"}}
+    records = [{"nodeid": "t.py::a", "name": "a", "status": "failed", "summary": "different",
+                "golden_environment": golden_env}]
+    page = summary_html(records, tmp_path, None, run_env)
+    assert '<tr><td class="differs">driver</td>' in page  # recorded on both sides, and not the same
+    assert "<tr><td>device</td>" in page and "<tr><td>python</td>" in page
+    assert "<tr><td>Mesa</td>" in page  # the golden did not record it: unknown, not a difference
+    assert "Mesa 25.0.7 (LLVM 19.1.7) on llvmpipe" in page and '<b class="bad">differs</b>' in page

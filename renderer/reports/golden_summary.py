@@ -196,7 +196,7 @@ def _card(n: int, record: dict, results: Path, run_env: dict, meta: dict) -> str
 
 
 def _environment_table(run_env: dict, metas: list[dict]) -> str:
-    """This run beside each distinct golden environment; rows where they differ are highlighted."""
+    """This run beside each distinct golden environment; rows where recorded values differ are highlighted."""
     distinct: list[tuple[dict, int]] = []
     for meta in metas:
         env = _flatten(meta.get("environment"))
@@ -214,7 +214,8 @@ def _environment_table(run_env: dict, metas: list[dict]) -> str:
         if all(env.get(key) is None for _, env in columns):
             continue
         values = [_shown(env.get(key)) for _, env in columns]
-        klass = ' class="differs"' if len(set(values)) > 1 else ""
+        # A value one side did not record (older goldens lack some keys) is unknown, not a difference.
+        klass = ' class="differs"' if len({_shown(env[key]) for _, env in columns if key in env}) > 1 else ""
         html_rows.append(f"<tr><td{klass}>{esc(label)}</td>" + "".join(f"<td{klass}>{esc(v)}</td>" for v in values)
                          + "</tr>")
     head = "<tr><th></th>" + "".join(f"<th>{esc(name)}</th>" for name, _ in columns) + "</tr>"
