@@ -439,8 +439,9 @@ def test_heatmap_json_and_html_outputs(tmp_path, capsys):
     assert heat[0, 0, 0] == heat[0, 0, 1] == heat[0, 0, 2]  # unchanged pixel stays grey
     assert not (heat[1, 1, 0] == heat[1, 1, 1] == heat[1, 1, 2])  # within tolerance but marked
     page = html.read_text()
-    # A, B, heatmap; one crop (the image is smaller than a crop window): A/B flip + heatmap; the whole flip A/B
-    assert page.count("data:image/png;base64,") == 8
+    # A, B, heatmap; one crop (the image is smaller than a crop window): A/B flip + heatmap. The whole-image
+    # flip borrows the data URIs of A and B.
+    assert page.count("data:image/png;base64,") == 6
     assert "src=\"http" not in page and "href=" not in page  # self-contained
     assert "DIFFERENT" in page and "122 levels" in page
     data = read_json(j)

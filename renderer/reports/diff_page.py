@@ -31,13 +31,17 @@ _CSS = """
 """
 # A bad pixel outranks every pixel within tolerance; among each kind the larger difference comes first.
 _BAD_RANK = 1e7
-# Embedded in the golden summary (which shows A, B and the heatmap already), open at the crops. Scrolling the
-# frame's own document, unlike a #fragment, leaves the summary page where it is.
-_EMBEDDED_SCRIPT = """
+_DIFF_CAP = 1e6
+# Embedded in the golden summary (which shows A, B and the heatmap already), the page opens at the crops:
+# scrolling the frame's own document, unlike a #fragment, leaves the summary page where it is.
+# The whole-image flip shows the images of the top row again: its <img>s take their data URIs from those
+# rather than holding a second copy (a 4096x4096 page would otherwise carry A and B twice).
+_SCRIPT = """
+document.querySelectorAll('img[data-src-of]').forEach(function(i){
+  i.src=document.getElementById(i.dataset.srcOf).src;});
 if(window.top!==window.self){var c=document.getElementById('crops');
   if(c){document.scrollingElement.scrollTop=c.offsetTop;}}
 """
-_DIFF_CAP = 1e6
 
 
 def diff_score(a: Image, b: Image, result=None, ignore=()) -> np.ndarray | None:
@@ -58,8 +62,10 @@ def diff_score(a: Image, b: Image, result=None, ignore=()) -> np.ndarray | None:
     return score
 
 
-def _img(png: bytes, alt: str, cls: str = "") -> str:
+def _img(png: bytes, alt: str, cls: str = "", ident: str = "") -> str:
     klass = f' class="{cls}"' if cls else ""
+    if ident:
+        klass += f' id="{ident}"'
     return f'<img{klass} alt="{esc(alt)}" src="{data_uri(png)}">'
 
 
@@ -114,8 +120,9 @@ def page(data: dict, a: Image, b: Image, heat: np.ndarray | None, result=None, *
     figures = [("A (reference): " + a.source, a_png), ("B: " + b.source, b_png)]
     if heat is not None:
         figures.append(("heatmap (over A)", png_bytes(heat)))
-    figs = "\n".join(f'<figure><figcaption>{esc(cap)}</figcaption>{_img(png, cap, "checker")}</figure>'
-                     for cap, png in figures)
+    ids = ("image-a", "image-b", "image-heat")
+    figs = "\n".join(f'<figure><figcaption>{esc(cap)}</figcaption>{_img(png, cap, "checker", ident)}</figure>'
+                     for (cap, png), ident in zip(figures, ids, strict=False))
     stats = "\n".join(f"<tr><td>{esc(k)}</td><td>{esc(str(v))}</td></tr>" for k, v in rows)
     ignore = []
     if result is None:
@@ -126,7 +133,9 @@ def page(data: dict, a: Image, b: Image, heat: np.ndarray | None, result=None, *
     whole = ""
     if a.levels.shape == b.levels.shape:
         whole = (f'<h2>Flip A &#8644; B</h2><p>{flip_button()}</p>'
-                 f'<figure class="flipwhole">{_flip(a_png, b_png, "whole image")}</figure>')
+                 '<figure class="flipwhole"><span class="flip checker" title="click or press F to flip">'
+                 '<img class="fa" alt="A whole image" data-src-of="image-a">'
+                 '<img class="fb" alt="B whole image" data-src-of="image-b"></span></figure>')
     verdict = "good" if equal else "bad"
     body = (f'<h1><span class="verdict {verdict}">{"EQUAL" if equal else "DIFFERENT"}</span> {esc(title)}</h1>\n'
             f'<p class="summary">{esc(data.get("summary", ""))}</p>\n'
@@ -134,4 +143,4 @@ def page(data: dict, a: Image, b: Image, heat: np.ndarray | None, result=None, *
             f'<h2 id="crops">Largest differences</h2>\n{crops}\n{whole}\n'
             f"<h2>Figures</h2><table>{stats}</table>\n"
             f'<p><small>Differences in {esc(data.get("units", "8-bit levels"))}.</small></p>')
-    return shell(title, body, _CSS, FLIP_SCRIPT + _EMBEDDED_SCRIPT)
+    return shell(title, body, _CSS, FLIP_SCRIPT + _SCRIPT)
