@@ -249,11 +249,12 @@ def test_golden_summary_failures_first_filter_embedded_page_and_copied_folder(br
 def test_golden_summary_tolerates_records_without_optional_fields(tmp_path):
     from renderer.reports.golden_summary import summary_html
 
-    records = [{"nodeid": "t.py::a", "name": "a", "status": "passed", "summary": "equal"},
+    records = [{"nodeid": "t.py::a[<script>x</script>]", "name": "a", "status": "passed", "summary": "equal"},
                {"nodeid": "t.py::b", "name": "b", "status": "failed", "summary": "different",
                 "artifacts": {"actual": "../outside.png", "heatmap": "/etc/x.png", "html": "b.html"}}]
     page = summary_html(records, tmp_path, None, None)
     assert page.index("t.py::b") < page.index("t.py::a")
+    assert "<script>x" not in page and "&lt;script&gt;x" in page
     assert "outside.png" not in page and "/etc/x.png" not in page  # never a link out of the folder
     assert 'src="b.html"' in page and "not recorded" in page
 
@@ -323,3 +324,13 @@ def test_golden_summary_sets_the_golden_driver_beside_the_run(tmp_path):
     assert "<tr><td>device</td>" in page and "<tr><td>python</td>" in page
     assert "<tr><td>Mesa</td>" in page  # the golden did not record it: unknown, not a difference
     assert "Mesa 25.0.7 (LLVM 19.1.7) on llvmpipe" in page and '<b class="bad">differs</b>' in page
+
+
+def test_compare_html_to_a_missing_directory_is_one_line_and_nothing_rendered(tmp_path, capsys):
+    from renderer.cli import main
+
+    out = tmp_path / "no" / "such" / "page.html"
+    assert main(["compare", str(ROOT / "scenes" / "shading_models.toml"), "--html", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1 and "--html" in err and "does not exist" in err
+    assert not out.parent.exists()
