@@ -287,8 +287,9 @@ def test_compare_page_of_a_wrong_reference(browser, tmp_path, monkeypatch):
     causes = browser.find_element(By.XPATH, "//h2[starts-with(., 'Causes')]/following-sibling::table[1]").text
     assert "unknown" in causes and "budget" in causes
     crops = browser.find_elements(By.CSS_SELECTOR, ".crop")
-    assert crops and "unknown" in crops[0].text
-    crop = crops[0].find_element(By.TAG_NAME, "img")
+    unknown = [c for c in crops if "unknown" in c.text.split("\n")[0]]  # the report's "worst" list may lead
+    assert unknown                                                        # with another cause; one is unknown
+    crop = unknown[0].find_element(By.TAG_NAME, "img")
     browser.execute_script("arguments[0].scrollIntoView()", crop)
     assert browser.save_screenshot(str(tmp_path / "compare_crop.png"))
     shot = np.asarray(PILImage.open(tmp_path / "compare_crop.png").convert("RGB"))

@@ -27,7 +27,7 @@ from renderer.reports.page import (
 )
 
 _CSS = """
-.images img{max-width:22em;min-width:8em} .flipwhole img{max-width:100%}
+.images img{max-width:22em;min-width:8em} .flipwhole{display:inline-block} .flipwhole img{max-width:100%;min-width:24em}
 """
 # A bad pixel outranks every pixel within tolerance; among each kind the larger difference comes first.
 _BAD_RANK = 1e7

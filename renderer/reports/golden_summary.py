@@ -186,10 +186,11 @@ def _card(n: int, record: dict, results: Path, run_env: dict, meta: dict) -> str
         hint = "<p>No golden yet: run pytest with <code>--update-goldens</code> to create it from this result.</p>"
     page = _href(arts.get("html"))
     embedded = ""
+    lazy = ' loading="lazy"' if n else ""  # the first failure's page at once, the others when scrolled to
     if page:
         embedded = (f'<details open><summary>diff page: crops of the largest differences, flip A &#8644; B '
                     f'(<a href="{esc(page)}">open alone</a>)</summary>'
-                    f'<iframe src="{esc(page)}" title="diff page of {esc(str(record.get("name", "")))}"></iframe>'
+                    f'<iframe src="{esc(page)}"{lazy} title="diff page of {esc(str(record.get("name", "")))}"></iframe>'
                     "</details>")
     return (f'<section class="check {esc(status)}" id="check-{n}"><h3>{head}</h3>{reason}{hint}'
             f'<div class="thumbs">{thumbs}{fig_table}</div>{_driver_line(meta, run_env)}{embedded}</section>')
@@ -256,7 +257,7 @@ def summary_html(records: list[dict], results: Path, golden_dir: Path | None, ru
             f"<h2>Environment: this run and the goldens</h2>\n{where}{_environment_table(run_env, metas)}\n"
             "<h2>All checks</h2>\n<table><tr><th>status</th><th>name</th><th>test</th><th>summary</th></tr>\n"
             + "\n".join(overview) + "\n</table>")
-    return shell("golden images", body, _CSS, _FILTER_SCRIPT)
+    return shell(f"golden images: {'FAILED' if n_bad else 'passed'} ({head})", body, _CSS, _FILTER_SCRIPT)
 
 
 _PROBED: dict = {}
