@@ -1,7 +1,7 @@
 """The diff page (`renderer diff --html`, and each golden failure's page): A, B, heatmap, crops, flip.
 
 Takes the two compared `Image`s, the report dict of `imagediff.report.result_dict`, the heatmap, the
-`DiffResult` (for which pixels are bad; without it the crops rank |A - B| alone), the statistics rows and
+`DiffResult` (its per-pixel difference, bad, ignored maps choose the crops), the statistics rows and
 the heatmap legend that imagediff/report.py formats. Hands on one self-contained HTML page (images as
 data URIs): the verdict and summary first, A, B and the heatmap side by side, then nearest-neighbour
 crops (8x) around the largest differences — bad pixels first — each with an A/B flip and the heatmap
@@ -16,6 +16,7 @@ from renderer.imagediff.io import Image, png_bytes, to_uint8
 from renderer.reports.page import (
     CROP_SIZE,
     FLIP_SCRIPT,
+    MAX_SPOTS,
     ZOOM,
     crop_box,
     data_uri,
@@ -29,9 +30,6 @@ from renderer.reports.page import (
 _CSS = """
 .images img{max-width:22em;min-width:8em} .flipwhole{display:inline-block} .flipwhole img{max-width:100%;min-width:24em}
 """
-# A bad pixel outranks every pixel within tolerance; among each kind the larger difference comes first.
-_BAD_RANK = 1e7
-_DIFF_CAP = 1e6
 # Embedded in the golden summary (which shows A, B and the heatmap already), the page opens at the crops:
 # scrolling the frame's own document, unlike a #fragment, leaves the summary page where it is.
 # The whole-image flip shows the images of the top row again: its <img>s take their data URIs from those
@@ -44,22 +42,16 @@ if(window.top!==window.self){var c=document.getElementById('crops');
 """
 
 
-def diff_score(a: Image, b: Image, result=None, ignore=()) -> np.ndarray | None:
-    """Per-pixel rank for the crops, or None when A and B cannot be laid over each other."""
-    if a.levels.shape != b.levels.shape:
-        return None
-    if result is not None and result.diff is not None:
-        diff = np.array(result.diff, dtype=np.float64)
-        bad, ignored = result.bad, result.ignored
-    else:
-        from renderer.imagediff.compare import channel_differences, ignore_map
-
-        diff = channel_differences(a.levels, b.levels).max(axis=2)
-        bad, ignored = np.zeros(diff.shape, bool), ignore_map(diff.shape, tuple(ignore))
-    diff = np.minimum(np.nan_to_num(diff, nan=_DIFF_CAP, posinf=_DIFF_CAP), _DIFF_CAP)
-    score = np.where(bad, _BAD_RANK + diff, diff)
-    score[ignored] = 0.0
-    return score
+def crop_spots(result) -> list[tuple[int, int, bool]]:
+    """(x, y, bad) of up to MAX_SPOTS pixels to crop: the largest bad differences, then (if room is left) the
+    largest within tolerance; ignored pixels never. Works on the result's (H, W) maps alone."""
+    diff, bad, ignored = result.diff, result.bad, result.ignored
+    spots = [(x, y, True) for x, y in worst_spots(np.where(bad, diff, 0.0))]
+    if len(spots) < MAX_SPOTS:
+        taken = [crop_box(diff.shape, x, y) for x, y, _ in spots]
+        rest = worst_spots(np.where(bad | ignored, 0.0, diff), MAX_SPOTS - len(spots), taken=taken)
+        spots += [(x, y, False) for x, y in rest]
+    return spots
 
 
 def _img(png: bytes, alt: str, cls: str = "", ident: str = "") -> str:
@@ -74,27 +66,24 @@ def _flip(a_png: bytes, b_png: bytes, what: str) -> str:
             f'{_img(b_png, f"B {what}", "fb")}</span>')
 
 
-def crops_html(a: Image, b: Image, heat: np.ndarray | None, result=None, ignore=()) -> str:
+def crops_html(a: Image, b: Image, heat: np.ndarray | None, result=None) -> str:
     """The crops section: one row per spot, or a sentence saying why there is none."""
-    score = diff_score(a, b, result, ignore)
-    if score is None:
-        return "<p>No crops: the images are not the same size and shape.</p>"
-    spots = worst_spots(score)
+    if result is None or not result.comparable or result.diff is None:
+        reason = result.reason if result is not None else "the comparison result was not handed to the page"
+        return f"<p>No crops: {esc(reason)}.</p>"
+    spots = crop_spots(result)
     if not spots:
         return "<p>No crops: no pixel differs.</p>"
     a8, b8 = to_uint8(a), to_uint8(b)
-    diff = None if result is None else result.diff
+    shape = (a.height, a.width)
     rows = []
-    for n, (x, y) in enumerate(spots, start=1):
-        box = crop_box(score.shape, x, y)
+    for n, (x, y, bad) in enumerate(spots, start=1):
+        box = crop_box(shape, x, y)
         x0, y0, x1, y1 = box
-        bad_here = int((score[y0:y1, x0:x1] >= _BAD_RANK).sum())
-        value = score[y, x] - (_BAD_RANK if score[y, x] >= _BAD_RANK else 0.0)
-        if diff is not None and not np.isfinite(diff[y, x]):
-            shown = "NaN/inf mismatch"
-        else:
-            shown = f"{value:.4g} levels"
-        kind = "bad" if score[y, x] >= _BAD_RANK else ("within tolerance" if result is not None else "")
+        bad_here = int(np.count_nonzero(result.bad[y0:y1, x0:x1]))
+        value = float(result.diff[y, x])
+        shown = f"{value:.4g} levels" if np.isfinite(value) else "NaN/inf mismatch"
+        kind = "bad" if bad else "within tolerance"
         what = f"crop {n} at ({x}, {y})"
         figs = [f"<figure><figcaption>A &#8644; B (<span class=\"side-a\">A</span>"
                 f"<span class=\"side-b\">B</span>)</figcaption>"
@@ -102,9 +91,8 @@ def crops_html(a: Image, b: Image, heat: np.ndarray | None, result=None, ignore=
         if heat is not None:
             figs.append(f"<figure><figcaption>heatmap</figcaption>"
                         f"{_img(png_bytes(zoom(heat, box, (x, y))), f'heatmap {what}', 'crop-heat')}</figure>")
-        about = (f'<div class="about"><b>{n}. pixel ({x}, {y})</b>: {esc(shown)}'
-                 f'{" (" + esc(kind) + ")" if kind else ""}<br>window x {x0}..{x1 - 1}, y {y0}..{y1 - 1}'
-                 f"{f'<br>{bad_here} bad pixel(s) in this window' if result is not None else ''}</div>")
+        about = (f'<div class="about"><b>{n}. pixel ({x}, {y})</b>: {esc(shown)} ({kind})'
+                 f"<br>window x {x0}..{x1 - 1}, y {y0}..{y1 - 1}<br>{bad_here} bad pixel(s) in this window</div>")
         rows.append(f'<div class="crop" data-x="{x}" data-y="{y}">{"".join(figs)}{about}</div>')
     return (f"<p>{flip_button()} &middot; each crop is {CROP_SIZE}x{CROP_SIZE} pixels at {ZOOM}x, nearest "
             "neighbour; the spot is outlined in the heatmap.</p>"
@@ -124,14 +112,9 @@ def page(data: dict, a: Image, b: Image, heat: np.ndarray | None, result=None, *
     figs = "\n".join(f'<figure><figcaption>{esc(cap)}</figcaption>{_img(png, cap, "checker", ident)}</figure>'
                      for (cap, png), ident in zip(figures, ids, strict=False))
     stats = "\n".join(f"<tr><td>{esc(k)}</td><td>{esc(str(v))}</td></tr>" for k, v in rows)
-    ignore = []
-    if result is None:
-        from renderer.imagediff.compare import parse_rect
-
-        ignore = [parse_rect(r) for r in data.get("thresholds", {}).get("ignore", [])]
-    crops = crops_html(a, b, heat, result, ignore)
+    crops = crops_html(a, b, heat, result)
     whole = ""
-    if a.levels.shape == b.levels.shape:
+    if (a.height, a.width, a.channels) == (b.height, b.width, b.channels):
         whole = (f'<h2>Flip A &#8644; B</h2><p>{flip_button()}</p>'
                  '<figure class="flipwhole"><span class="flip checker" title="click or press F to flip">'
                  '<img class="fa" alt="A whole image" data-src-of="image-a">'

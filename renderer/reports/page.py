@@ -97,10 +97,14 @@ def crop_box(shape: tuple[int, int], x: int, y: int, size: int = CROP_SIZE) -> t
     return x0, y0, x0 + sw, y0 + sh
 
 
-def worst_spots(score: np.ndarray, count: int = MAX_SPOTS, size: int = CROP_SIZE) -> list[tuple[int, int]]:
-    """Up to `count` (x, y) of the highest positive scores, each outside the windows of those before it."""
-    s = np.nan_to_num(np.asarray(score, dtype=np.float64), nan=0.0, posinf=np.finfo(np.float64).max, neginf=0.0)
-    s = s.copy()
+def worst_spots(score: np.ndarray, count: int = MAX_SPOTS, size: int = CROP_SIZE,
+                taken: list[tuple[int, int, int, int]] = ()) -> list[tuple[int, int]]:
+    """Up to `count` (x, y) of the highest positive scores, each outside the windows of those before it
+    and outside the boxes already `taken`. NaN and +inf rank highest (a NaN/inf mismatch is the worst)."""
+    top = np.finfo(np.float64).max
+    s = np.nan_to_num(np.asarray(score, dtype=np.float64), nan=top, posinf=top, neginf=0.0)  # a copy
+    for x0, y0, x1, y1 in taken:
+        s[y0:y1, x0:x1] = 0.0
     spots = []
     for _ in range(count):
         i = int(np.argmax(s))
