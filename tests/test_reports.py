@@ -297,10 +297,11 @@ def test_compare_page_of_a_wrong_reference(browser, tmp_path, monkeypatch):
 
 
 def test_compare_page_reads_the_per_cause_report_form(tmp_path):
+    from renderer.compare import CAUSES
     from renderer.reports.compare_page import compare_html
 
     cause_map = np.zeros((40, 50), np.int8)
-    cause_map[30, 40] = 7
+    cause_map[30, 40] = CAUSES.index("unknown") + 1
     report = {"equivalent": False, "scene": "s.toml",
               "stages": {"color": {"elements": 2000, "mismatches": 1, "max_abs": 3.0, "max_ulp": 0,
                                    "causes": {"unknown": {"elements": 1, "max_diff": 3.5, "budget": 0.25}}}},

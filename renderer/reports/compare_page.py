@@ -79,14 +79,18 @@ def _cause_table(stages: dict, legend: dict) -> str:
 
 
 def _legend_table(cause_map: np.ndarray, legend: dict) -> str:
+    import renderer.compare
+
     causes = _causes()
+    meaning = getattr(renderer.compare, "CAUSE_MEANING", {})  # the causes' words, where compare has them
     counts = np.bincount(np.asarray(cause_map, dtype=np.int64).ravel(), minlength=len(causes) + 1)
     rows = []
     for cause, rgb in legend.items():
         idx = causes.index(cause) + 1 if cause in causes else None
         n = int(counts[idx]) if idx is not None and idx < counts.size else 0
-        rows.append([f"{swatch(rgb)}{esc(cause)}", str(n)])
-    return f'<div class="legend-table">{table(["color: cause", "pixels"], rows, numeric={1})}</div>'
+        rows.append([f"{swatch(rgb)}{esc(cause)}", str(n), esc(meaning.get(cause, ""))])
+    header = ["color: cause", "pixels", "meaning" if meaning else ""]
+    return f'<div class="legend-table">{table(header, rows, numeric={1})}</div>'
 
 
 def worst_pixels(report: dict, cause_map: np.ndarray) -> list[dict]:
