@@ -195,7 +195,9 @@ def test_golden_summary_failures_first_filter_embedded_page_and_copied_folder(br
     # Copied as a CI artifact would be: the goldens are not beside it, and every link must still work.
     artifact = tmp_path / "artifact"
     shutil.copytree(results, artifact)
-    shutil.rmtree(pytester.path / "tests" / "goldens")
+    for image in pytester.path.rglob("*.png"):  # the goldens, wherever the plugin keeps them
+        if results not in image.parents:
+            image.unlink()
     shot = open_page(browser, artifact / "index.html", tmp_path / "summary.png")
     verdict = browser.find_element(By.CSS_SELECTOR, "h1 .verdict")
     assert verdict.text == "FAILED" and on_first_screen(browser, verdict)

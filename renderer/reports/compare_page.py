@@ -51,6 +51,10 @@ def _num(value) -> str:
         return "—"
     if isinstance(value, float):
         return f"{value:.4g}"
+    if isinstance(value, dict):
+        return ", ".join(f"{esc(str(k))}: {_num(v)}" for k, v in value.items())
+    if isinstance(value, list):
+        return " ".join(_num(v) for v in value)
     return esc(str(value))
 
 
