@@ -322,12 +322,13 @@ def test_golden_summary_sets_the_golden_driver_beside_the_run(tmp_path):
     run_env = {"python": "3.11.7", "renderer": {"driver_info": "Mesa 22.3.6 (LLVM 15.0.6)", "device": "llvmpipe",
                                                 "mesa_version": "22.3.6"}}
     records = [{"nodeid": "t.py::a", "name": "a", "status": "failed", "summary": "different",
-                "golden_environment": golden_env}]
+                "golden_environment": golden_env, "tolerance": {"threshold": 1.0, "max_bad": "0", "shift": None}}]
     page = summary_html(records, tmp_path, None, run_env)
     assert '<tr><td class="differs">driver</td>' in page  # recorded on both sides, and not the same
     assert "<tr><td>device</td>" in page and "<tr><td>python</td>" in page
     assert "<tr><td>Mesa</td>" in page  # the golden did not record it: unknown, not a difference
     assert "Mesa 25.0.7 (LLVM 19.1.7) on llvmpipe" in page and '<b class="bad">differs</b>' in page
+    assert "<p>tolerance: threshold 1.0, max bad 0</p>" in page
 
 
 def test_compare_html_to_a_missing_directory_is_one_line_and_nothing_rendered(tmp_path, capsys):

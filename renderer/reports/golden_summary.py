@@ -168,6 +168,15 @@ def _driver_line(meta: dict, run_env: dict) -> str:
     return f"<p>driver: golden {esc(golden)}{when}; this run {esc(run)} — {note}</p>"
 
 
+def _tolerance_line(record: dict) -> str:
+    """The check's tolerance, when the record carries one (newer plugins do)."""
+    tol = record.get("tolerance")
+    if not isinstance(tol, dict):
+        return ""
+    parts = [f"{k.replace('_', ' ')} {_shown(v)}" for k, v in tol.items() if v not in (None, [], "")]
+    return f"<p>tolerance: {esc(', '.join(parts))}</p>" if parts else ""
+
+
 def _card(n: int, record: dict, results: Path, run_env: dict, meta: dict) -> str:
     status = str(record.get("status", "unknown"))
     arts = record.get("artifacts", {}) or {}
@@ -176,7 +185,7 @@ def _card(n: int, record: dict, results: Path, run_env: dict, meta: dict) -> str
     reason = f'<p class="reason">{esc(str(record.get("summary", "")))}</p>'
     if status in OK:
         return (f'<details class="check {esc(status)}" id="check-{n}"><summary>{head}</summary>'
-                f"{reason}{_driver_line(meta, run_env)}</details>")
+                f"{reason}{_tolerance_line(record)}{_driver_line(meta, run_env)}</details>")
     thumbs = "".join(_thumb(label, arts.get(key)) for key, label in
                      (("expected", "expected (golden)"), ("actual", "actual (this run)"), ("heatmap", "heatmap")))
     figures = _figure_rows(_figures(results, record))
@@ -193,7 +202,8 @@ def _card(n: int, record: dict, results: Path, run_env: dict, meta: dict) -> str
                     f'<iframe src="{esc(page)}"{lazy} title="diff page of {esc(str(record.get("name", "")))}"></iframe>'
                     "</details>")
     return (f'<section class="check {esc(status)}" id="check-{n}"><h3>{head}</h3>{reason}{hint}'
-            f'<div class="thumbs">{thumbs}{fig_table}</div>{_driver_line(meta, run_env)}{embedded}</section>')
+            f'<div class="thumbs">{thumbs}{fig_table}</div>{_tolerance_line(record)}{_driver_line(meta, run_env)}'
+            f"{embedded}</section>")
 
 
 def _environment_table(run_env: dict, metas: list[dict]) -> str:
