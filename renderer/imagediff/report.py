@@ -165,12 +165,10 @@ def _stat_rows(data: dict) -> list[tuple[str, str]]:
     return rows
 
 
-def _swatch(rgb) -> str:
-    return f'<span class="swatch" style="background:rgb{tuple(int(c) for c in rgb)}"></span>'
-
-
 def legend_html() -> str:
     """The heatmap's colours explained, as one HTML paragraph."""
+    from renderer.reports.page import swatch as _swatch
+
     ramp_css = ",".join(f"rgb{tuple(int(c) for c in rgb)}" for rgb in _RAMP_RGB)
     return (
         '<p class="legend">heatmap:'
@@ -186,7 +184,7 @@ def html_page(data: dict, a: Image, b: Image, heat: np.ndarray | None, title: st
               result: DiffResult | None = None) -> str:
     """Self-contained HTML (renderer/reports/diff_page.py): verdict, A, B, heatmap, crops, flip, statistics.
 
-    `result` ranks the crops bad pixels first; without it they follow |A - B| alone.
+    The crops need `result` (which pixels are bad, by how much); without it the page says there are none.
     """
     from renderer.reports.diff_page import page
 

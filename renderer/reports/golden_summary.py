@@ -47,7 +47,6 @@ iframe{width:100%;height:560px;border:1px solid #ccc;background:#fff}
 details.check>summary{cursor:pointer}
 body[data-filter=failed] .passed,body[data-filter=failed] .created,body[data-filter=failed] .updated,
 body[data-filter=passed] .failed,body[data-filter=passed] .missing{display:none}
-body[data-filter=failed] .status,body[data-filter=passed] .status{display:inline}
 """
 
 _FILTER_SCRIPT = """
