@@ -42,6 +42,18 @@ if(window.top!==window.self){var c=document.getElementById('crops');
 """
 
 
+def _window8(image: Image, box: tuple[int, int, int, int]) -> np.ndarray:
+    """The uint8 display pixels of one window only: converting a whole 4096x4096 image for a 24x24 crop
+    would cost seconds. (Images that hold their stored samples as `data` are sliced before scaling.)"""
+    x0, y0, x1, y1 = box
+    data = getattr(image, "data", None)
+    if isinstance(data, np.ndarray):
+        window = data[y0:y1, x0:x1].astype(np.float64) * image.levels_per_unit
+    else:
+        window = image.levels[y0:y1, x0:x1]
+    return np.clip(np.rint(np.nan_to_num(window, nan=0.0)), 0, 255).astype(np.uint8)
+
+
 def crop_spots(result) -> list[tuple[int, int, bool]]:
     """(x, y, bad) of up to MAX_SPOTS pixels to crop: the largest bad differences, then (if room is left) the
     largest within tolerance; ignored pixels never. Works on the result's (H, W) maps alone."""
@@ -74,7 +86,6 @@ def crops_html(a: Image, b: Image, heat: np.ndarray | None, result=None) -> str:
     spots = crop_spots(result)
     if not spots:
         return "<p>No crops: no pixel differs.</p>"
-    a8, b8 = to_uint8(a), to_uint8(b)
     shape = (a.height, a.width)
     rows = []
     for n, (x, y, bad) in enumerate(spots, start=1):
@@ -85,9 +96,9 @@ def crops_html(a: Image, b: Image, heat: np.ndarray | None, result=None) -> str:
         shown = f"{value:.4g} levels" if np.isfinite(value) else "NaN/inf mismatch"
         kind = "bad" if bad else "within tolerance"
         what = f"crop {n} at ({x}, {y})"
+        a_crop, b_crop = (png_bytes(zoom(_window8(img, box), None)) for img in (a, b))
         figs = [f"<figure><figcaption>A &#8644; B (<span class=\"side-a\">A</span>"
-                f"<span class=\"side-b\">B</span>)</figcaption>"
-                f"{_flip(png_bytes(zoom(a8, box)), png_bytes(zoom(b8, box)), what)}</figure>"]
+                f"<span class=\"side-b\">B</span>)</figcaption>{_flip(a_crop, b_crop, what)}</figure>"]
         if heat is not None:
             figs.append(f"<figure><figcaption>heatmap</figcaption>"
                         f"{_img(png_bytes(zoom(heat, box, (x, y))), f'heatmap {what}', 'crop-heat')}</figure>")

@@ -101,8 +101,10 @@ def worst_spots(score: np.ndarray, count: int = MAX_SPOTS, size: int = CROP_SIZE
                 taken: list[tuple[int, int, int, int]] = ()) -> list[tuple[int, int]]:
     """Up to `count` (x, y) of the highest positive scores, each outside the windows of those before it
     and outside the boxes already `taken`. NaN and +inf rank highest (a NaN/inf mismatch is the worst)."""
-    top = np.finfo(np.float64).max
-    s = np.nan_to_num(np.asarray(score, dtype=np.float64), nan=top, posinf=top, neginf=0.0)  # a copy
+    s = np.array(score, dtype=np.float64)  # a copy: windows are zeroed in it below
+    nonfinite = ~np.isfinite(s)
+    if nonfinite.any():  # (np.nan_to_num is several times slower on a 4096x4096 map)
+        s[nonfinite] = np.where(np.isneginf(s[nonfinite]), 0.0, np.finfo(np.float64).max)
     for x0, y0, x1, y1 in taken:
         s[y0:y1, x0:x1] = 0.0
     spots = []
@@ -117,15 +119,16 @@ def worst_spots(score: np.ndarray, count: int = MAX_SPOTS, size: int = CROP_SIZE
     return spots
 
 
-def zoom(pixels: np.ndarray, box: tuple[int, int, int, int], spot: tuple[int, int] | None = None,
+def zoom(pixels: np.ndarray, box: tuple[int, int, int, int] | None, spot: tuple[int, int] | None = None,
          factor: int = ZOOM) -> np.ndarray:
-    """The window `box` of a uint8 (H, W[, C]) array enlarged `factor` times, nearest neighbour.
+    """The window `box` of a uint8 (H, W[, C]) array (None: `pixels` is the window) enlarged `factor` times,
+    nearest neighbour.
 
     With `spot`, that pixel's block is outlined (black inside white) so it can be found in a crop
     whose other pixels look alike; the outline is drawn over the spot's own block only.
     """
-    x0, y0, x1, y1 = box
     arr = np.asarray(pixels)
+    x0, y0, x1, y1 = box if box is not None else (0, 0, arr.shape[1], arr.shape[0])
     crop = arr[y0:y1, x0:x1]
     if crop.ndim == 2:
         crop = crop[:, :, None]
