@@ -92,8 +92,8 @@ def _legend_table(cause_map: np.ndarray, legend: dict) -> str:
     for cause, rgb in legend.items():
         idx = causes.index(cause) + 1 if cause in causes else None
         n = int(counts[idx]) if idx is not None and idx < counts.size else 0
-        rows.append([f"{swatch(rgb)}{esc(cause)}", str(n), esc(meaning.get(cause, ""))])
-    header = ["color: cause", "pixels", "meaning" if meaning else ""]
+        rows.append([f"{swatch(rgb)}{esc(cause)}", str(n)] + ([esc(meaning.get(cause, ""))] if meaning else []))
+    header = ["color: cause", "pixels"] + (["meaning"] if meaning else [])
     return f'<div class="legend-table">{table(header, rows, numeric={1})}</div>'
 
 
