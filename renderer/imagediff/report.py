@@ -14,8 +14,6 @@ the pixel's tolerance up to 255 levels); NaN/inf mismatches white; ignored recta
 
 from __future__ import annotations
 
-import base64
-import html
 import json
 import math
 from pathlib import Path
@@ -24,7 +22,7 @@ import numpy as np
 
 from renderer.atomic import write_bytes_atomic, write_text_atomic
 from renderer.imagediff.compare import PEAK_LEVELS, DiffResult
-from renderer.imagediff.io import Image, png_bytes, to_uint8
+from renderer.imagediff.io import Image, png_bytes
 
 JSON_VERSION = 1
 LEVELS_NOTE = "8-bit levels: |a-b|*255 on values normalised to [0,1]"
@@ -42,9 +40,11 @@ def ramp(t: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(t, _RAMP_STOPS, _RAMP_RGB[:, c]) for c in range(3)], axis=-1)
 
 
-def _grey(image: Image) -> np.ndarray:
-    lv = np.nan_to_num(image.levels, nan=0.0, posinf=PEAK_LEVELS, neginf=0.0)
-    lv = np.clip(lv, 0.0, PEAK_LEVELS)
+def _grey(image: Image, y0: int = 0, y1: int | None = None) -> np.ndarray:
+    """Rows y0:y1 of the image as float32 grey levels in [0, 255] (the heatmap's background)."""
+    band = image.data[y0:y1]
+    lv = band.astype(np.float32) * np.float32(image.levels_per_unit)
+    lv = np.clip(np.nan_to_num(lv, nan=0.0, posinf=PEAK_LEVELS, neginf=0.0), 0.0, PEAK_LEVELS)
     if image.channels >= 3:
         # Rec. 709 luma: the heatmap background only needs to be recognisable.
         return lv[:, :, 0] * 0.2126 + lv[:, :, 1] * 0.7152 + lv[:, :, 2] * 0.0722
@@ -52,12 +52,26 @@ def _grey(image: Image) -> np.ndarray:
 
 
 def heatmap(a: Image, result: DiffResult) -> np.ndarray | None:
-    """RGB uint8 (H,W,3) heatmap over A, or None when the images could not be compared."""
-    if not result.comparable or result.diff is None:
+    """RGB uint8 (H,W,3) heatmap over A, or None when the images could not be compared.
+
+    Drawn in bands of rows, in float32, so a 4096x4096 map stays well under a GB.
+    """
+    if not result.comparable or result.pixel_map is None:
         return None
-    base = 25.0 + 0.35 * _grey(a)
+    height, width = result.pixel_map.shape
+    out = np.empty((height, width, 3), np.uint8)
+    rows = max(1, (1 << 20) // width)
+    for y0 in range(0, height, rows):
+        y1 = min(height, y0 + rows)
+        out[y0:y1] = _heat_band(a, result, y0, y1)
+    return out
+
+
+def _heat_band(a: Image, result: DiffResult, y0: int, y1: int) -> np.ndarray:
+    base = 25.0 + 0.35 * _grey(a, y0, y1)
     out = np.repeat(base[:, :, None], 3, axis=2)
-    diff, bad, ignored, masked = result.diff, result.bad, result.ignored, result.masked
+    diff = result.pixel_map[y0:y1].astype(np.float64) * result.levels_per_unit
+    bad, ignored, masked = result.bad[y0:y1], result.ignored[y0:y1], result.masked[y0:y1]
 
     within = (diff > 0) & ~bad & ~ignored
     out[within] = 0.45 * out[within] + 0.55 * np.array(WITHIN_RGB)
@@ -76,6 +90,7 @@ def heatmap(a: Image, result: DiffResult) -> np.ndarray | None:
 
     if ignored.any():
         yy, xx = np.indices(ignored.shape)
+        yy += y0
         stripes = ((xx + yy) // 4) % 2 == 0
         out[ignored] = 0.3 * out[ignored]
         out[ignored & stripes] = (20, 20, 70)
@@ -110,13 +125,18 @@ def result_dict(result: DiffResult, a: Image, b: Image, mask_file: str | None = 
             "max_bad": str(o.max_bad),
             "allowed_bad": result.allowed_bad,
             "ignore": [str(r) for r in o.ignore],
+            "fail_above": o.fail_above,
+            "shift": o.shift,
         },
+        "compared_channels": list(result.compared_channels),
         "pixels": result.pixels,
         "compared_pixels": result.compared_pixels,
         "ignored_pixels": result.ignored_pixels,
         "masked_pixels": result.masked_pixels,
         "bad_pixels": result.bad_pixels,
         "bad_fraction": result.bad_fraction,
+        "fail_above_pixels": result.fail_above_pixels,
+        "unshifted_bad_pixels": result.unshifted_bad_pixels,
         "max_abs": _num(result.max_abs),
         "mean_abs": _num(result.mean_abs),
         "rmse": _num(result.rmse),
@@ -128,10 +148,6 @@ def result_dict(result: DiffResult, a: Image, b: Image, mask_file: str | None = 
 
 def json_text(data: dict) -> str:
     return json.dumps(data, indent=2, allow_nan=False) + "\n"
-
-
-def _data_uri(png: bytes) -> str:
-    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
 def _stat_rows(data: dict) -> list[tuple[str, str]]:
@@ -171,58 +187,31 @@ def _stat_rows(data: dict) -> list[tuple[str, str]]:
     return rows
 
 
-_CSS = """
-body{font-family:system-ui,sans-serif;margin:1.5em;color:#222;background:#fafafa}
-h1{font-size:1.3em} .equal{color:#176f2c} .different{color:#b3141b}
-.images{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}
-figure{margin:0;background:#fff;border:1px solid #ddd;padding:.5em}
-figcaption{font-size:.85em;margin-bottom:.3em;word-break:break-all;max-width:24em}
-img{image-rendering:pixelated;max-width:24em;min-width:8em;display:block;
-background-color:#ccc;background-image:linear-gradient(45deg,#999 25%,transparent 25%),
-linear-gradient(-45deg,#999 25%,transparent 25%),linear-gradient(45deg,transparent 75%,#999 75%),
-linear-gradient(-45deg,transparent 75%,#999 75%);background-size:16px 16px;
-background-position:0 0,0 8px,8px -8px,-8px 0}
-table{border-collapse:collapse;margin-top:1em;background:#fff} td{border:1px solid #ddd;padding:.25em .6em;
-vertical-align:top} td:first-child{font-weight:600;white-space:nowrap}
-.legend span{display:inline-block;width:1em;height:1em;vertical-align:middle;margin:0 .3em 0 1em;
-border:1px solid #888}
-"""
+def legend_html() -> str:
+    """The heatmap's colours explained, as one HTML paragraph."""
+    from renderer.reports.page import swatch as _swatch
 
-
-def _swatch(rgb) -> str:
-    return f'<span style="background:rgb{tuple(int(c) for c in rgb)}"></span>'
-
-
-def html_page(data: dict, a: Image, b: Image, heat: np.ndarray | None, title: str | None = None) -> str:
-    """Self-contained HTML: A, B and the heatmap side by side, then the statistics."""
-    esc = html.escape
-    verdict = "equal" if data["equal"] else "different"
-    title = title or f'diff: {data["files"]["a"]} vs {data["files"]["b"]}'
-    figures = [("A (reference): " + a.source, png_bytes(to_uint8(a))),
-               ("B: " + b.source, png_bytes(to_uint8(b)))]
-    if heat is not None:
-        figures.append(("heatmap (over A)", png_bytes(heat)))
-    figs = "\n".join(
-        f'<figure><figcaption>{esc(cap)}</figcaption><img alt="{esc(cap)}" src="{_data_uri(png)}"></figure>'
-        for cap, png in figures)
-    rows = "\n".join(f"<tr><td>{esc(k)}</td><td>{esc(v)}</td></tr>" for k, v in _stat_rows(data))
-    legend = ""
-    if heat is not None:
-        ramp_css = ",".join(f"rgb{tuple(int(c) for c in rgb)}" for rgb in _RAMP_RGB)
-        legend = (
-            '<p class="legend">heatmap:'
-            f'{_swatch(WITHIN_RGB)}differs within tolerance'
-            f'{_swatch(MASKED_RGB)}masked, within mask tolerance'
-            f'<span style="width:6em;background:linear-gradient(90deg,{ramp_css})"></span>'
-            'bad, threshold → 255 levels (log scale)'
-            f'{_swatch(NONFINITE_RGB)}NaN/inf mismatch'
-            f'{_swatch((20, 20, 70))}ignored</p>')
+    ramp_css = ",".join(f"rgb{tuple(int(c) for c in rgb)}" for rgb in _RAMP_RGB)
     return (
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-        f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>\n"
-        f'<h1 class="{verdict}">{esc(verdict.upper())}: {esc(title)}</h1>\n'
-        f'<div class="images">{figs}</div>\n{legend}\n<table>{rows}</table>\n'
-        f'<p><small>Differences in {esc(LEVELS_NOTE)}.</small></p>\n</body></html>\n')
+        '<p class="legend">heatmap:'
+        f'{_swatch(WITHIN_RGB)}differs within tolerance'
+        f'{_swatch(MASKED_RGB)}masked, within mask tolerance'
+        f'<span class="swatch" style="width:6em;background:linear-gradient(90deg,{ramp_css})"></span>'
+        'bad, threshold → 255 levels (log scale)'
+        f'{_swatch(NONFINITE_RGB)}NaN/inf mismatch'
+        f'{_swatch((20, 20, 70))}ignored</p>')
+
+
+def html_page(data: dict, a: Image, b: Image, heat: np.ndarray | None, title: str | None = None,
+              result: DiffResult | None = None) -> str:
+    """Self-contained HTML (renderer/reports/diff_page.py): verdict, A, B, heatmap, crops, flip, statistics.
+
+    The crops need `result` (which pixels are bad, by how much); without it the page says there are none.
+    """
+    from renderer.reports.diff_page import page
+
+    return page(data, a, b, heat, result, rows=_stat_rows(data), legend=legend_html() if heat is not None else "",
+                title=title)
 
 
 def write_heatmap(path: str | Path, heat: np.ndarray) -> None:
