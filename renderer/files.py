@@ -84,8 +84,17 @@ def problem(path: str | os.PathLike[str], kind: str) -> str | None:
     return None
 
 
+class _Refused(OSError):
+    """A file that exists but must not be read; its text is the reason."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
 def read_regular(path: str | os.PathLike[str], kind: str) -> bytes:
-    """The bytes of a regular file no larger than the `kind` limit; else OSError-free InputError-ready text."""
+    """The bytes of a regular file no larger than the `kind` limit. Raises OSError: FileNotFoundError and the
+    like from the system, or a refusal (not a regular file, too big); `refusal(exc)` words either for the user."""
     cap = limit(kind)
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO opens at once instead of waiting for a writer
     try:
@@ -102,14 +111,6 @@ def read_regular(path: str | os.PathLike[str], kind: str) -> bytes:
         return data
     finally:
         os.close(fd)
-
-
-class _Refused(OSError):
-    """A file that exists but must not be read; its text is the reason."""
-
-    def __init__(self, reason: str):
-        super().__init__(reason)
-        self.reason = reason
 
 
 def refusal(exc: OSError) -> str:

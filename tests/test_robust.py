@@ -210,13 +210,19 @@ def test_non_ascii_define_values_are_refused(capsys, scene, tmp_path):
     assert code == 2 and "shaders.defines.A: the value 'é' is not printable ASCII" in one_error_line(err)
 
 
+def with_mesh(name: str) -> str:
+    """TRIANGLE with its object drawing the mesh file `name` instead of raw vertices."""
+    return TRIANGLE.replace("[[objects]]\nvertices", f'[[objects]]\nmesh = "{name}"\n# vertices').replace(
+        "colors =", "# colors =")
+
+
 @pytest.mark.parametrize("key", ["mesh", "fragment"])
 def test_paths_over_255_characters_are_input_errors(capsys, tmp_path, key):
-    name = "m" * 300 + (".obj" if key == "mesh" else ".frag")
     path = tmp_path / "s.toml"
-    path.write_text(TRIANGLE.replace("vertices =", f'{key} = "{name}"\nvertices =') if key == "fragment" else
-                    TRIANGLE.replace("[[objects]]\nvertices", f'[[objects]]\nmesh = "{name}"\n#').replace(
-                        "colors =", "# colors ="))
+    if key == "mesh":
+        path.write_text(with_mesh("m" * 300 + ".obj"))
+    else:
+        path.write_text(TRIANGLE.replace("vertices =", f'fragment = "{"m" * 300}.frag"\nvertices ='))
     code, _, err = run_cli(capsys, "render", path, "-o", tmp_path / "o.png")
     assert code == 2 and "path is too long" in one_error_line(err)
     code, _, err = run_cli(capsys, "render", tmp_path / ("s" * 300 + ".toml"), "-o", tmp_path / "o.png")
@@ -287,8 +293,7 @@ def test_fifos_and_devices_are_refused_at_once(tmp_path):
     inc = tmp_path / "inc.toml"
     inc.write_text(TRIANGLE.replace("vertices =", 'fragment = "inc.frag"\nvertices ='))
     zero = tmp_path / "z.toml"
-    zero.write_text(TRIANGLE.replace("[[objects]]\nvertices", '[[objects]]\nmesh = "zero.obj"\n#').replace(
-        "colors =", "# colors ="))
+    zero.write_text(with_mesh("zero.obj"))
     for scene, words in [(fifo, "a FIFO (named pipe), not a regular file"), ("/dev/zero", "a device, not a"),
                          (inc, 'inc.frag:1: #include "pipe.glsl"'), (zero, "a device, not a regular file")]:
         proc = run_process("render", scene, "-o", tmp_path / "o.png", timeout=30)  # blocked forever before
@@ -300,8 +305,7 @@ def test_size_limits_are_named_and_overridable(capsys, tmp_path, monkeypatch):
     with open(sparse, "wb") as fh:
         fh.truncate(2 << 30)  # 2 GiB, sparse: refused from its size, never read (it peaked at 4.2 GB)
     path = tmp_path / "s.toml"
-    path.write_text(TRIANGLE.replace("[[objects]]\nvertices", '[[objects]]\nmesh = "huge.obj"\n#').replace(
-        "colors =", "# colors ="))
+    path.write_text(with_mesh("huge.obj"))
     code, _, err = run_cli(capsys, "render", path, "-o", tmp_path / "o.png")
     line = one_error_line(err)
     assert code == 2 and "2.0 GiB, over the mesh size limit of 512.0 MiB (raise it with RENDERER_MAX_MESH_BYTES)" \
