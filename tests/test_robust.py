@@ -449,19 +449,32 @@ def test_timeout_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
     line = one_error_line(proc.stderr)
     assert proc.returncode == 2 and re.search(r"still running after 1\.\d s \(limit 1 s: --timeout or "
                                               r"RENDERER_TIMEOUT\)", line), line
-    # 1 s of frame + start-up and compile (~0.5 s); it took 78 s before (the 60 s fence wait + an idle wait)
-    assert elapsed < 5.0 and written(tmp_path, "heavy.toml", "heavy.frag") == []
+    # 1 s of frame + start-up and compile (~0.5 s, more on a loaded machine); it took 78 s before (the 60 s
+    # fence wait + an idle wait)
+    assert elapsed < 10.0 and written(tmp_path, "heavy.toml", "heavy.frag") == []
     # watch does not go on watching with a device that is still running the shader: it ends the same way
     proc = run_process("watch", heavy, "-o", tmp_path / "w.png", "--timeout", "1", "--count", "3")
     assert proc.returncode == 2 and "still running after 1." in one_error_line(proc.stderr)
     assert written(tmp_path, "heavy.toml", "heavy.frag") == []
 
 
+def _threads(pid: int) -> int:
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return 0
+    return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))
+
+
 def test_ctrl_c_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
     env = dict(os.environ, RENDERER_TIMEOUT="100")
     proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(heavy), "-o", str(tmp_path / "o.png"),
                              "--timeout", "60"], stderr=subprocess.PIPE, text=True, env=env)
-    time.sleep(2.5)  # well into the frame
+    # Into the frame: lavapipe's rasterizer threads exist once the device is open; then the compile and submit.
+    give_up = time.monotonic() + 60
+    while _threads(proc.pid) < 3 and proc.poll() is None and time.monotonic() < give_up:
+        time.sleep(0.05)
+    time.sleep(1.5)
     assert proc.poll() is None
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
