@@ -458,6 +458,18 @@ def test_timeout_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
     assert written(tmp_path, "heavy.toml", "heavy.frag") == []
 
 
+def test_timeout_ends_a_compile_that_does_not_end(tmp_path):
+    # A preprocessor bomb: 2^40 tokens; glslang ran forever, and --timeout did not apply to it.
+    lines = ["#define X0 1.0"] + [f"#define X{i} (X{i - 1} + X{i - 1})" for i in range(1, 41)]
+    (tmp_path / "bomb.frag").write_text("\n".join(lines) + "\nvoid main() { out_color = vec4(X40); }\n")
+    path = tmp_path / "bomb.toml"
+    path.write_text(TRIANGLE.replace("vertices =", 'fragment = "bomb.frag"\nvertices ='))
+    t0 = time.monotonic()
+    proc = run_process("render", path, "-o", tmp_path / "o.png", "--timeout", "1")
+    assert proc.returncode == 2 and "bomb.frag: glslang was still compiling after 1 s" in one_error_line(proc.stderr)
+    assert time.monotonic() - t0 < 10.0 and written(tmp_path, "bomb.frag", "bomb.toml") == []
+
+
 def _threads(pid: int) -> int:
     try:
         status = Path(f"/proc/{pid}/status").read_text()

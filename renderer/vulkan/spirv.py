@@ -162,11 +162,12 @@ class ShaderCompiler:
                 cmd += [f"-D{k}={v}" for k, v in sorted(defines.items())]
                 cmd.append(str(source))
                 procs[stage] = (subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                                 text=True, cwd=tmp), target, depfile, user, defines)
+                                                 text=True, errors="replace", cwd=tmp), target, depfile, user,
+                                defines)
             results = {}
             failure = None
             for stage, (proc, target, depfile, user, defines) in procs.items():
-                log, _ = proc.communicate()
+                log = _communicate(proc, [p[0] for p in procs.values()], user or f"the {stage} shader")
                 if proc.returncode != 0:
                     failure = failure or (stage, log, user, defines, procs[stage][0].args)
                     continue
@@ -192,6 +193,23 @@ def _check_writes_out_color(spirv: bytes, user: Path):
 
         warnings.warn(ShaderWarning(f"{shown_path(user)}: the fragment shader never writes out_color; "
                                     "its pixels come out transparent black"), stacklevel=2)
+
+
+def _communicate(proc, all_procs, shown) -> str:
+    """glslang's output; a compile still running at the --timeout (a preprocessor bomb: 2^40 tokens) is
+    killed, with its sibling, and refused like a runaway shader."""
+    from .. import deadline
+    from ..errors import shown_path
+
+    try:
+        return proc.communicate(timeout=deadline.timeout())[0]
+    except subprocess.TimeoutExpired:
+        for other in all_procs:
+            other.kill()
+            other.wait()
+        raise deadline.DeadlineExceeded(f"{shown_path(shown)}: glslang was still compiling after "
+                                        f"{deadline.timeout():g} s (--timeout or {deadline.ENV}); a macro "
+                                        "expanding exponentially?") from None
 
 
 def _parse_depfile(text: str) -> list[str]:
