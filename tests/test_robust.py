@@ -550,7 +550,7 @@ def fragment(u, varyings, *, key, defines):
 '''
 
 
-def test_the_65535_iteration_cap_is_not_equivalent_to_its_twin(tmp_path, vulkan):
+def test_the_65535_iteration_cap_of_mesa_22_is_not_equivalent_to_its_twin(tmp_path, vulkan):
     from renderer.compare import compare_scene
 
     (tmp_path / "count.frag").write_text(COUNT_FRAG)
@@ -562,8 +562,16 @@ def test_the_65535_iteration_cap_is_not_equivalent_to_its_twin(tmp_path, vulkan)
         scene = parse_scene(text, str(tmp_path / "count.toml"), base_dir=tmp_path, defines={"COUNT": count})
         image = vulkan.render(scene).image
         results[count] = (round(float(image[1, 1, 0]) * 100000), compare_scene(scene, vulkan).equivalent)
-    # lavapipe stops the loop at 65,535 iterations; the twin counts to COUNT: a real difference.
-    assert results == {1000: (1000, True), 100000: (65535, False)}
+    from renderer.api import environment
+
+    mesa = int(environment(vulkan.ctx.device_info())["mesa_version"].split(".")[0])
+    if mesa < 23:
+        # Mesa 22.3's lavapipe stops the loop at 65,535 iterations; the twin counts to COUNT: a real
+        # difference, and compare must say so.
+        assert results == {1000: (1000, True), 100000: (65535, False)}
+    else:
+        # Mesa 25.0 has no such cap: the loop runs as written, and the twin agrees.
+        assert results == {1000: (1000, True), 100000: (100000, True)}
 
 
 # ---------------------------------------------------------------- caches

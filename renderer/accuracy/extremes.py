@@ -906,22 +906,26 @@ def markdown_table(rows: list[dict]) -> str:
 
 
 # Measured by tests/test_robust.py (not re-run by this report): kept here so that regenerating the report keeps it.
-LOOP_CAP = """## Loops: lavapipe stops every loop at 65,535 iterations
+LOOP_CAP = """## Loops: Mesa 22.3's lavapipe stops every loop at 65,535 iterations
 
-**Vulkan (lavapipe).** A fragment shader counting `for (int i = 0; i < COUNT; i++) n += 1;` gives n = 1,000
-with `-D COUNT=1000` and n = 65,535 with `-D COUNT=100000`; a `while (true)` loop ends after 65,536 passes,
-in under a second, exit 0, with whatever the cut-off loop left. That is llvmpipe's guard against runaway
-loops, not GLSL's semantics: the image is silently what the shader did not ask for.
+**Vulkan (lavapipe).** On Mesa 22.3.6 a fragment shader counting `for (int i = 0; i < COUNT; i++) n += 1;`
+gives n = 1,000 with `-D COUNT=1000` and n = 65,535 with `-D COUNT=100000` (also with a bound read from a
+uniform); a `while (true)` loop ends after 65,536 passes, in under a second, exit 0, with whatever the
+cut-off loop left. That is llvmpipe's guard against runaway loops, not GLSL's semantics: the image is
+silently what the shader did not ask for. Mesa 25.0.7 has no such cap: it counts 100,000, and the
+`while (true)` loop runs until `--timeout` ends it.
 
 **Reference.** A numpy twin runs the loop as written (n = 100,000).
 
-**Agree.** no, and that is the point: `renderer compare` reports such a scene NOT equivalent (an `unknown`
-color difference, exit 1); tests/test_robust.py::test_the_65535_iteration_cap_is_not_equivalent_to_its_twin
-checks both counts and both verdicts.
+**Agree.** On 22.3 no, and that is the point: `renderer compare` reports such a scene NOT equivalent (an
+`unknown` color difference, exit 1); on 25.0 yes.
+tests/test_robust.py::test_the_65535_iteration_cap_of_mesa_22_is_not_equivalent_to_its_twin checks both
+counts and both verdicts on either driver.
 
-**What the project does.** Documents it (here and in the README). A shader needing more iterations nests
-its loops (each level has its own cap); a shader that runs too long is stopped by `--timeout SECONDS` /
-`RENDERER_TIMEOUT` (default 60 s per frame): one `error:` line, exit 2, no output, within 50 ms of the limit.
+**What the project does.** Documents it (here and in the README). On 22.3 a shader needing more iterations
+nests its loops (each level has its own cap); a shader that runs too long is stopped by `--timeout SECONDS`
+/ `RENDERER_TIMEOUT` (default 60 s per frame): one `error:` line, exit 2, no output, within 50 ms of the
+limit.
 """
 
 
