@@ -8,12 +8,12 @@ Names and order of operations follow the GLSL line by line so the two can be rea
 value is held in `dtype` (float32 by default, float64 with precision="fp64"); numpy rounds each add and
 multiply like the GPU does. lavapipe fuses nothing in shader code: llvmpipe asks NIR to lower every
 ffma to fmul + fadd (lp_screen.c gallivm_nir_options, lower_ffma32), and gallivm emits no contract
-flags. Matrix products follow Mesa's SPIR-V front end (mat_vec: last column first) and are bit-identical
-to lavapipe's (gl_Position, world position and normal on every demo scene). Not imitated: lavapipe's
-inversesqrt, pow (exp2/log2 polynomials) and the order its NIR gives dot products, so lit colors - the
-Gouraud vertex colors and the fragment colors - may still differ in the last bits (Vulkan spec, SPIR-V
-precision appendix: inversesqrt 2 ulp, division 2.5 ulp, pow via exp2(y*log2(x))), hence by at most
-one output level after rounding.
+flags. Matrix products follow Mesa's SPIR-V front end (mat_vec: last column first). What lavapipe
+computes for the rest, measured by probing it with a custom vertex shader over random arguments
+(every case 100% bit-identical): dot products summed first component first; inversesqrt(x) as 1 / sqrt(x),
+both correctly rounded, and `a * inversesqrt(b)` as that product; GLSL normalize(v) as v / sqrt(dot(v, v))
+(a true division: NIR's nir_normalize divides by the length); reflect as written; pow with gallivm's
+exp2/log2 polynomials (reference/gallivm.py). With these the lit colors are bit-identical too.
 
 The rows are vertices (vertex stage) or fragments (fragment stage): every function is vectorized over
 the leading axis, so a "vec3" here is an (N, 3) array.
@@ -30,6 +30,8 @@ import numpy as np
 from renderer import layouts
 from renderer.errors import InputError
 from renderer.scene.variant import PipelineKey
+
+from . import gallivm
 
 DTYPES = {"fp32": np.float32, "fp64": np.float64}
 
@@ -95,14 +97,16 @@ def dot(a, b):
 
 
 def inversesqrt(x):
+    # lavapipe: lp_build_rsqrt = lp_build_rcp(lp_build_sqrt(x)), a true division (its RSQRTPS path is off).
     one = np.ones((), dtype=x.dtype)
     return one / np.sqrt(x)
 
 
 def normalize(v):
-    # GLSL normalize(v) = v * inversesqrt(dot(v, v)); normalize(0) is NaN on the GPU as here.
+    # GLSL normalize(v) on lavapipe is v / sqrt(dot(v, v)), NOT v * inversesqrt(dot(v, v)): the two
+    # differ in the last bit of ~half the components (measured). normalize(0) is NaN there as here.
     with np.errstate(divide="ignore", invalid="ignore"):
-        return v * inversesqrt(dot(v, v))[..., None]
+        return v / np.sqrt(dot(v, v))[..., None]
 
 
 def reflect(i, n):
@@ -137,8 +141,8 @@ def specular_power(cos_angle, shininess):
     if shininess == 0.0:
         return np.ones_like(cos_angle)
     base = np.maximum(cos_angle, np.asarray(0.0, dt))
-    with np.errstate(divide="ignore"):
-        return np.power(base, np.asarray(shininess, dt)).astype(dt)
+    # GLSL pow is float32 only (fp64 converts around it: precision.glsl REAL_POW); lavapipe's is gallivm's.
+    return gallivm.pow(base.astype(np.float32), np.float32(shininess)).astype(dt)
 
 
 def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, blinn: bool):

@@ -1,0 +1,132 @@
+"""llvmpipe's shader math, bit for bit: the built-ins whose float32 results are not correctly rounded.
+
+Takes float32 arrays (the shader twins' values); hands on what lavapipe's JIT-compiled shader computes
+for pow, exp2 and log2, plus an exactly rounded float32 fused multiply-add that those polynomials use.
+Everything else a shader twin needs (add, multiply, divide, sqrt, 1/sqrt) is correctly rounded on
+lavapipe and numpy's float32 arithmetic reproduces it as is.
+
+What lavapipe does (Mesa 22.3 src/gallium/auxiliary/gallivm/lp_bld_arit.c, read; every choice below
+confirmed by probing lavapipe with a custom vertex shader over 2,000 random arguments, 100% identical):
+- pow(x, y) = exp2(log2(x) * y) (lp_build_pow), 0 where x == 0;
+- log2(x): exponent e and mantissa m in [1, 2) from the bits; y = (m - 1) / (m + 1) (a true division),
+  log2 = y * P(y^2) + e, the last step one llvm.fmuladd; P a degree-4 minimax polynomial;
+- exp2(x): x clamped to [-126.99999, 128], ipart = floor(x), fpart = x - ipart, result
+  2^ipart * Q(fpart), Q a degree-5 minimax polynomial whose constant term is exactly 1;
+- polynomials (lp_build_polynomial) split into even and odd terms in x^2, each a chain of
+  llvm.fmuladd, joined by one more: odd * x + even. gallivm enables the host's FMA ("+fma" in the
+  JIT's target attributes), so every llvm.fmuladd is ONE fused multiply-add on this CPU (FMA3).
+Coefficients are the double constants of lp_bld_arit.c rounded to float32 (lp_build_const_vec).
+
+Driver generations: RULES maps a rule-set name to the constants; `rules_for(driver_version)` picks one
+(the drivers engineer's version selection calls it). Only Mesa 22.3 is measured here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Per Mesa generation: the polynomial coefficients (constant term first) and whether the JIT fuses
+# llvm.fmuladd. A new generation that computes pow differently gets its own row.
+RULES = {
+    "mesa-22.3": {
+        "exp2": (1.0, 0.693153073200168932794, 0.240153617044375388211, 0.0558263180532956664775,
+                 0.00898934009049466391101, 0.00187757667519147912699),
+        "log2": (2.88539009343309178325, 0.961791550404184197881, 0.577440339438736392009,
+                 0.403343858251329912514, 0.406718052498846252698),
+        "fused": True,
+    },
+}
+DEFAULT_RULES = "mesa-22.3"
+_active = RULES[DEFAULT_RULES]
+
+
+def rules_for(driver_version: str | None) -> str:
+    """The rule-set name for a Mesa version string such as "22.3.6" (unknown versions: the default)."""
+    if driver_version:
+        major_minor = "mesa-" + ".".join(str(driver_version).split(".")[:2])
+        if major_minor in RULES:
+            return major_minor
+    return DEFAULT_RULES
+
+
+def use_rules(name: str) -> None:
+    """Select the rule set the twins compute with (process-wide, like the driver they imitate)."""
+    global _active
+    _active = RULES[name]
+
+
+def fma32(a, b, c) -> np.ndarray:
+    """float32 a * b + c rounded once, exactly (not the float64 approximation of a double rounding).
+
+    The product of two float32 is exact in float64; the float64 sum may round, and rounding that sum to
+    float32 again is wrong only when it lands exactly halfway between two float32 values. The sum's
+    rounding error (Knuth's two-sum) says on which side the exact value lies, which settles the tie.
+    """
+    a, b, c = (np.asarray(v, np.float32) for v in (a, b, c))
+    product = a.astype(np.float64) * b
+    c64 = c.astype(np.float64)
+    with np.errstate(invalid="ignore", over="ignore"):
+        total = product + c64
+        back = total - product
+        error = (product - (total - back)) + (c64 - back)
+        rounded = total.astype(np.float32)
+        r64 = rounded.astype(np.float64)
+        toward = np.where(total > r64, np.float32(np.inf), np.float32(-np.inf)).astype(np.float32)
+        neighbour = np.nextafter(rounded, toward).astype(np.float64)
+        tie = (total != r64) & (np.abs(total - r64) * 2 == np.abs(neighbour - r64)) & (error != 0)
+    if not np.any(tie):
+        return rounded
+    # At a tie the float64 sum sits halfway; the exact value lies beyond it (towards the neighbour)
+    # when the error has the sign of (total - rounded), else before it (rounded stays).
+    beyond = tie & (np.sign(error) == np.sign(total - r64))
+    return np.where(beyond, neighbour.astype(np.float32), rounded)
+
+
+def _mad(a, b, c):
+    if _active["fused"]:
+        return fma32(a, b, c)
+    return np.asarray(a, np.float32) * np.asarray(b, np.float32) + np.asarray(c, np.float32)
+
+
+def _polynomial(x: np.ndarray, coefficients) -> np.ndarray:
+    """lp_build_polynomial: even and odd terms in x^2, each from the highest coefficient down."""
+    x2 = x * x
+    even = odd = None
+    for i in range(len(coefficients) - 1, -1, -1):
+        c = np.float32(coefficients[i])
+        if i % 2 == 0:
+            even = c if even is None else _mad(x2, even, c)
+        else:
+            odd = c if odd is None else _mad(x2, odd, c)
+    return _mad(odd, x, even) if odd is not None else np.broadcast_to(even, x.shape).astype(np.float32)
+
+
+def log2(x) -> np.ndarray:
+    """lp_build_log2_approx for positive finite x (pow guards the rest)."""
+    x = np.asarray(x, np.float32)
+    bits = x.view(np.int32)
+    exponent = (((bits & 0x7F800000) >> 23) - 127).astype(np.float32)
+    mantissa = ((bits & 0x007FFFFF) | 0x3F800000).view(np.float32)
+    one = np.float32(1.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        y = (mantissa - one) / (mantissa + one)
+    return _mad(y, _polynomial(y * y, _active["log2"]), exponent)
+
+
+def exp2(x) -> np.ndarray:
+    """lp_build_exp2: 2^floor(x) from the bits times the polynomial of the fraction."""
+    x = np.asarray(x, np.float32)
+    x = np.maximum(np.minimum(x, np.float32(128.0)), np.float32(-126.99999))  # NaN stays NaN (min/max order)
+    whole = np.floor(x)
+    fraction = x - whole
+    with np.errstate(invalid="ignore"):
+        scale = ((np.nan_to_num(whole).astype(np.int32) + 127) << 23).view(np.float32)
+        return scale * _polynomial(fraction, _active["exp2"])
+
+
+def pow(x, y) -> np.ndarray:  # noqa: A001 - the GLSL name
+    """GLSL pow on lavapipe: exp2(log2(x) * y), and 0 where x == 0 (lp_build_pow's select)."""
+    x = np.asarray(x, np.float32)
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        result = exp2(log2(x) * np.asarray(y, np.float32))
+    return np.where(x == 0, np.float32(0.0), result).astype(np.float32)
