@@ -69,7 +69,7 @@ def _check(scene: Scene, precision: str):
         raise InputError(exc.message, file=scene.path, key="render.precision") from None
 
 
-def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
+def prepare_draw(scene: Scene, index: int, dtype, vertex_outputs: dict | None = None) -> Draw:
     obj = scene.objects[index]
     out = scene.output
     w, h = out.width, out.height
@@ -84,8 +84,11 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
                                  "with vertex()/fragment()): the reference cannot render it",
                                  file=scene.path, line=obj.origin.line, key=f"objects[{index}].twin")
             twins[stage] = shaders.load_twin(obj.shader.twin, stage)
-    vertex = shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors,
-                               twins.get("vertex"))
+    if vertex_outputs is None:
+        vertex = shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors,
+                                   twins.get("vertex"))
+    else:  # renderer compare: the downstream stages re-run from the other implementation's vertex outputs
+        vertex = vertex_outputs
     smooth_names, flat_names = shaders.varying_names(key)
     columns, smooth = [], []
     col = 0
@@ -122,8 +125,10 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
                 twins.get("fragment"), scene.render.reversed_z)
 
 
-def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile: int = TILE) -> Stages:
-    """Run the reference pipeline; `keep` records the per-sample stage images (small images only)."""
+def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile: int = TILE,
+                  vertex_outputs: list | None = None) -> Stages:
+    """Run the reference pipeline; `keep` records the per-sample stage images (small images only).
+    `vertex_outputs` (per object, the vertex stage's dict) replaces the vertex twins' results."""
     dtype = _check(scene, precision)
     out = scene.output
     width, height, samples, fmt = out.width, out.height, out.samples, out.format
@@ -132,7 +137,8 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
     # already flips the projection).
     far = np.float32(0.0 if scene.render.reversed_z else 1.0)
     check_clip_range(scene, [prepare(obj) for obj in scene.objects])  # the same refusal as the Vulkan side
-    draws = [prepare_draw(scene, i, dtype) for i in range(len(scene.objects))]
+    draws = [prepare_draw(scene, i, dtype, vertex_outputs[i] if vertex_outputs else None)
+             for i in range(len(scene.objects))]
     base = 0
     for d in draws:
         d.order_base = base

@@ -132,6 +132,88 @@ def mat_vec(m, v):
     return out
 
 
+def pow(x, y):  # noqa: A001 - the GLSL name
+    """GLSL pow as lavapipe computes it (float32 only, like GLSL): bit-exact, no error bound needed."""
+    return gallivm.pow(np.asarray(x, np.float32), np.asarray(y, np.float32))
+
+
+# GLSL built-ins that lavapipe does NOT compute like numpy may, each with its Vulkan precision bound
+# (Vulkan spec, "Precision and Operation of SPIR-V Instructions"). A twin calls these instead of
+# np.sin etc.; `renderer compare` then re-runs the twin with every such result moved by +bound and
+# by -bound (`perturbed`), and a difference is the built-in's only where that element's own interval
+# covers it. Outside [-pi, pi] Vulkan gives sin and cos no bound; we add the argument's own rounding
+# (|x| ulp) to the 2^-11, so a twin should reduce large arguments itself.
+_PERTURBATION = [0]  # the direction (-1, 0, +1) the bounds are applied in
+CALLED: set = set()  # (stage, built-in) pairs called by twins since the last clear (the stage: _call_twin's)
+_STAGE = ["vertex"]
+
+
+def _bounded(name: str, value, bound):
+    CALLED.add((_STAGE[0], name))
+    value = np.asarray(value)
+    if _PERTURBATION[0]:
+        return (value + _PERTURBATION[0] * bound).astype(value.dtype)
+    return value
+
+
+def _trig_bound(x):
+    x = np.asarray(x)
+    return np.float64(2.0 ** -11) + np.where(np.abs(x) <= np.pi, 0.0, np.abs(x) * np.finfo(np.float32).eps)
+
+
+def _exp_bound(x, value):
+    return (3 + 2 * np.abs(np.asarray(x, np.float64))) * np.spacing(np.abs(np.asarray(value, np.float32)))
+
+
+def _log_bound(x, value):
+    inside = (np.asarray(x) >= 0.5) & (np.asarray(x) <= 2.0)
+    return np.where(inside, 2.0 ** -21, 3 * np.spacing(np.abs(np.asarray(value, np.float32))))
+
+
+def sin(x):
+    return _bounded("sin", np.sin(x), _trig_bound(x))
+
+
+def cos(x):
+    return _bounded("cos", np.cos(x), _trig_bound(x))
+
+
+def exp(x):
+    value = np.exp(x)
+    return _bounded("exp", value, _exp_bound(x, value))
+
+
+def exp2(x):
+    value = np.exp2(x)
+    return _bounded("exp2", value, _exp_bound(x, value))
+
+
+def log(x):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = np.log(x)
+    return _bounded("log", value, _log_bound(x, value))
+
+
+def log2(x):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = np.log2(x)
+    return _bounded("log2", value, _log_bound(x, value))
+
+
+class perturbed:
+    """with perturbed(+1): every bounded built-in returns value + bound (compare's interval runs)."""
+
+    def __init__(self, direction: int):
+        self.direction = direction
+
+    def __enter__(self):
+        self.saved = _PERTURBATION[0]
+        _PERTURBATION[0] = self.direction
+
+    def __exit__(self, *exc):
+        _PERTURBATION[0] = self.saved
+
+
 # ------------------------------------------------------------------ lighting.glsl
 
 
@@ -220,6 +302,7 @@ _TWINS: dict = {}
 
 
 def _call_twin(twin, stage: str, key: PipelineKey, *args):
+    _STAGE[0] = stage
     try:
         return twin(*args, key=key, defines=dict(key.program.user_defines))
     except InputError:

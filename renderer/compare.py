@@ -2,18 +2,27 @@
 
 Takes a scene; renders it on lavapipe with the capture variant (renderer/vulkan: vertex records from a
 storage buffer, the primitive id, raw varyings and the D32 depth from extra attachments) and with the
-reference (`reference.render_stages`); hands on a `Comparison`: per stage (vertex, coverage, depth,
-varyings, color) the largest difference, in absolute terms and in float32 ulps, the number of differing
-elements, and the cause of every one of them. A difference is explained only when it fits a budget
-derived from the arithmetic (Vulkan's SPIR-V precision rules: add and multiply correctly rounded,
-division 2.5 ulp, inversesqrt 2 ulp, exp2/log2 3 + 2|x| ulp, pow as exp2(y log2 x)) or a rasterization
-rule; the rest is "unknown", and one unknown makes the scene not equivalent.
+reference (`reference.render_stages`); hands on a `Comparison` (alias `CompareResult`): per stage
+(vertex, coverage, depth, varyings, color) the number of elements, the differing ones, the largest
+difference, and for every differing element its cause with the budget computed for that element.
 
-Causes: "arithmetic ulp" (a chain of correctly rounded operations, fused or reordered by the compiler),
-"clip-generated vertex" (the primitive was clipped: the clipper's new vertices are computed in float32
-in lavapipe's order), "edge tie" (a sample within the vertex difference plus half a sub-pixel step of
-an edge), "interpolation ulp" (plane-equation setup and evaluation), "transcendental approximation
-(pow)", "output rounding" (a value within its error budget of a UNORM rounding boundary), "unknown".
+Exact by default. The reference reproduces lavapipe bit for bit - vertex outputs, coverage, depth,
+varyings and the final color (reference/shaders.py, reference/gallivm.py) - so any difference is
+"unknown", and fails the comparison, unless one of these per-element explanations holds:
+
+- "built-in precision": a custom shader's numpy twin called a GLSL built-in whose Vulkan precision is
+  bounded, not exact (reference.shaders.sin, cos, exp, exp2, log, log2). The twin is re-run with every
+  such result moved by +bound and by -bound at that element's own arguments; the element is explained
+  when the captured value lies within the interval the three runs span (its budget: the interval's
+  half-width). A twin with no such call has budget 0: it must be exact.
+- "upstream difference": an element of a later stage that differs from the reference but is reproduced
+  exactly when the reference's later stages are re-run from lavapipe's own captured vertex outputs.
+  Budget 0: the recomputation must match bit for bit. (It explains nothing by itself: the vertex
+  differences that caused it are judged in the vertex stage.)
+
+There are no category-based causes and no slack: no "edge tie" (the fill rule is reproduced, so a tie
+decided the other way is a bug), no "interpolation ulp" (interpolation is reproduced), no output
+rounding allowance (the UNORM conversion is reproduced).
 
 At 4x MSAA coverage, depth and varyings are compared at sample 0 (what a SAMPLE_ZERO resolve keeps)
 and the varyings at the pixel center (where lavapipe evaluates them); color is the resolved image.
@@ -31,22 +40,17 @@ from .scene.model import Scene
 from .scene.variant import pipeline_key
 
 STAGES = ("vertex", "coverage", "depth", "varyings", "color")
-CAUSES = ("arithmetic ulp", "clip-generated vertex", "edge tie", "interpolation ulp",
-          "transcendental approximation (pow)", "output rounding", "unknown")
-CAUSE_COLORS = {  # diff image: each differing pixel colored by its cause
-    "clip-generated vertex": (255, 140, 0), "edge tie": (0, 200, 255), "interpolation ulp": (80, 220, 80),
-    "transcendental approximation (pow)": (200, 80, 255), "output rounding": (255, 255, 0),
-    "arithmetic ulp": (160, 160, 255), "unknown": (255, 0, 0),
+CAUSES = ("built-in precision", "upstream difference", "unknown")
+CAUSE_COLORS = {  # the --diff image's legend: each differing pixel colored by its cause
+    "built-in precision": (200, 80, 255), "upstream difference": (0, 200, 255), "unknown": (255, 0, 0),
 }
-U = 2.0 ** -24  # unit roundoff of float32
+CAUSE_MEANING = {  # the legend's words (README, HTML report)
+    "built-in precision": "a twin's GLSL built-in within its Vulkan precision bound at that element",
+    "upstream difference": "reproduced exactly by the reference re-run from lavapipe's vertex outputs",
+    "unknown": "no computed budget explains it: the comparison fails",
+}
 VARYING_WIDTH = {"world_position": 3, "world_normal": 3, "vertex_color": 4}
-# Roundings on the longest path of each computation, on ONE side; a difference between two
-# implementations may use twice the budget. Counted from the shaders and lavapipe's setup code:
-ROUNDINGS_MATRIX_ROW = 4  # dot of a matrix row with (x, y, z, 1): 3 multiplies + 3 adds, fused to 4
-ROUNDINGS_PLANE = 12  # plane setup: 2 differences, 2 products, a difference, a division (2.5 ulp) ...
-ROUNDINGS_PERSPECTIVE = 6  # ... and for varyings a/w, 1/w, and the final division (2.5 ulp)
-ROUNDINGS_SHADE_PER_LIGHT = 40  # three normalize (dot, inversesqrt 2 ulp, scale), dots, products, sums
-ROUNDINGS_POW = 100  # pow = exp2(y log2 x), relative (see _shading_budget)
+WORST = 16  # the report's list of the largest differences
 
 
 def float_ulps(a: np.ndarray, b: np.ndarray, floor: float = 0.0) -> np.ndarray:
@@ -57,7 +61,9 @@ def float_ulps(a: np.ndarray, b: np.ndarray, floor: float = 0.0) -> np.ndarray:
     """
     a64, b64 = np.asarray(a, np.float64), np.asarray(b, np.float64)
     magnitude = np.maximum(np.maximum(np.abs(a64), np.abs(b64)), floor).astype(np.float32)
-    return np.rint(np.abs(a64 - b64) / np.spacing(magnitude)).astype(np.int64)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ulps = np.abs(a64 - b64) / np.spacing(magnitude)
+    return np.rint(np.nan_to_num(ulps, nan=2.0**62, posinf=2.0**62)).astype(np.int64)
 
 
 def _floor(values: np.ndarray) -> float:
@@ -66,25 +72,51 @@ def _floor(values: np.ndarray) -> float:
 
 
 @dataclass
+class CauseStat:
+    """One cause in one stage: how many elements, the largest difference, the largest budget used."""
+
+    elements: int = 0
+    max_diff: float = 0.0
+    budget: float = 0.0
+
+    def as_dict(self) -> dict:
+        return {"elements": int(self.elements), "max_diff": float(self.max_diff), "budget": float(self.budget)}
+
+
+@dataclass
 class StageResult:
     elements: int = 0
     mismatches: int = 0
     max_abs: float = 0.0
     max_ulp: int = 0
-    causes: dict = field(default_factory=dict)
-    max_ulp_by_cause: dict = field(default_factory=dict)
+    causes: dict = field(default_factory=dict)  # cause -> CauseStat
+    worst: list = field(default_factory=list)  # candidate entries for Comparison.worst
 
-    def add(self, cause: str, count: int = 1, ulps: np.ndarray | None = None):
-        if count:
-            self.causes[cause] = self.causes.get(cause, 0) + int(count)
-            if ulps is not None and np.size(ulps):
-                worst = int(np.max(ulps))
-                self.max_ulp_by_cause[cause] = max(self.max_ulp_by_cause.get(cause, 0), worst)
+    def add(self, cause: str, diffs, budgets=0.0, xs=None, ys=None, stage: str = ""):
+        """Record differing elements of one cause: their differences, budgets and positions."""
+        diffs = np.atleast_1d(np.asarray(diffs, np.float64))
+        if not diffs.size:
+            return
+        budgets = np.broadcast_to(np.asarray(budgets, np.float64), diffs.shape)
+        stat = self.causes.setdefault(cause, CauseStat())
+        stat.elements += int(diffs.size)
+        stat.max_diff = max(stat.max_diff, float(np.nanmax(diffs, initial=0.0)))
+        stat.budget = max(stat.budget, float(np.nanmax(budgets, initial=0.0)))
+        if xs is not None:
+            xs = np.broadcast_to(np.asarray(xs), diffs.shape)
+            ys = np.broadcast_to(np.asarray(ys), diffs.shape)
+            top = np.argsort(-np.nan_to_num(diffs, nan=np.inf), kind="stable")[:WORST]
+            self.worst.extend({"x": int(xs[i]), "y": int(ys[i]), "stage": stage, "cause": cause,
+                               "diff": float(diffs[i]), "budget": float(budgets[i])} for i in top)
+
+    def count(self, cause: str) -> int:
+        stat = self.causes.get(cause)
+        return stat.elements if stat else 0
 
     def as_dict(self) -> dict:
         return {"elements": int(self.elements), "mismatches": int(self.mismatches), "max_abs": float(self.max_abs),
-                "max_ulp": int(self.max_ulp), "causes": dict(sorted(self.causes.items())),
-                "max_ulp_by_cause": dict(sorted(self.max_ulp_by_cause.items()))}
+                "max_ulp": int(self.max_ulp),
+                "causes": {c: s.as_dict() for c, s in sorted(self.causes.items())}}
 
 
 @dataclass
@@ -98,17 +130,28 @@ class Comparison:
 
     @property
     def equivalent(self) -> bool:
-        return all("unknown" not in s.causes for s in self.stages.values())
+        return self.unknown == 0
+
+    @property
+    def unknown(self) -> int:
+        return sum(s.count("unknown") for s in self.stages.values())
+
+    @property
+    def worst(self) -> list:
+        """Up to 16 differences: unknown ones first, then by size."""
+        entries = [e for s in self.stages.values() for e in s.worst]
+        entries.sort(key=lambda e: (e["cause"] != "unknown", -e["diff"]))
+        return entries[:WORST]
 
     def report(self) -> dict:
         return {"equivalent": self.equivalent, "stages": {k: v.as_dict() for k, v in self.stages.items()},
-                "environment": self.environment, "notes": self.notes,
-                "figures": figures(self)}
+                "legend": {c: list(CAUSE_COLORS[c]) for c in CAUSES}, "worst": self.worst,
+                "environment": self.environment, "notes": self.notes, "figures": figures(self)}
 
     def table(self) -> str:
         rows = [f"{'stage':<10} {'elements':>10} {'mismatches':>10} {'max_abs':>10} {'max_ulp':>9}  causes"]
         for name, s in self.stages.items():
-            causes = ", ".join(f"{c}: {n}" for c, n in sorted(s.causes.items())) or "-"
+            causes = ", ".join(f"{c}: {st.elements}" for c, st in sorted(s.causes.items())) or "-"
             rows.append(f"{name:<10} {s.elements:>10} {s.mismatches:>10} {s.max_abs:>10.3g} {s.max_ulp:>9}  {causes}")
         rows.append("equivalent" if self.equivalent else "NOT equivalent: some differences have no known cause")
         return "\n".join(rows)
@@ -124,19 +167,21 @@ class Comparison:
         return np.clip(np.rint(rgba), 0, 255).astype(np.uint8)
 
 
+CompareResult = Comparison
+
+
 def figures(c: Comparison) -> dict:
     """The numbers the README reports."""
-    color = c.stages["color"]
     levels = np.abs(_to_levels(c.vulkan_image) - _to_levels(c.reference_image)).max(axis=-1)
     return {
+        "mismatches": {name: s.mismatches for name, s in c.stages.items()},
         "coverage_mismatches": c.stages["coverage"].mismatches,
         "depth_max_ulp": c.stages["depth"].max_ulp,
-        "depth_max_ulp_unclipped": c.stages["depth"].max_ulp_by_cause.get("interpolation ulp", 0),
         "varyings_max_ulp": c.stages["varyings"].max_ulp,
-        "varyings_max_ulp_unclipped": c.stages["varyings"].max_ulp_by_cause.get("interpolation ulp", 0),
         "color_max_level_difference": float(levels.max(initial=0)),
         "color_fraction_exact": float((levels == 0).mean()),
-        "color_mismatches": color.mismatches,
+        "color_mismatches": c.stages["color"].mismatches,
+        "unknown": c.unknown,
     }
 
 
@@ -171,406 +216,282 @@ def compare_scene(scene: Scene, renderer=None) -> Comparison:
     finally:
         if own:
             renderer.close()
+    from reference import shaders
+
+    shaders.CALLED.clear()
     stages = reference.render_stages(scene, scene.render.precision)
     return judge(scene, captured, vk_image, stages, environment)
 
 
-class _ObjectInfo:
-    """Per object: its pipeline key, the reference's primitives and vertex positions, clipping, twins."""
+class _Side:
+    """What the judge needs of one reference run: per-sample stage images at sample 0, and the image."""
 
-    def __init__(self, scene: Scene, index: int, ref_vertex: dict):
-        obj = scene.objects[index]
-        self.geometry = geometry = prepare(obj)
-        self.key = pipeline_key(scene, obj, geometry)
-        self.kind = ref_vertex["kind"]
-        self.primitives = np.asarray(ref_vertex["primitives"])
-        self.clip = np.asarray(ref_vertex["gl_Position"], np.float64)
-        w = self.clip[:, 3:4]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ndc = self.clip[:, :3] / w
-        width, height = scene.output.width, scene.output.height
-        self.window = np.stack([(ndc[:, 0] + 1) * width / 2, (ndc[:, 1] + 1) * height / 2, ndc[:, 2]], axis=-1)
-        x, y, z, ww = (self.clip[:, i] for i in range(4))
-        outside = (x > ww) | (x < -ww) | (y > ww) | (y < -ww) | (z < 0) | (z > ww) | ~np.isfinite(self.clip).all(-1)
-        self.clipped = outside[self.primitives].any(axis=1) if len(self.primitives) else np.zeros(0, bool)
-        used = np.unique(self.primitives) if len(self.primitives) else np.zeros(0, np.int64)
-        self.used_vertices = used
-        self.ref_vertex = ref_vertex  # the reference's per-vertex outputs, by GLSL name
-        self.vertex_error_px = 0.0  # set by the vertex stage: how far the two sides' vertices are apart
-        self.twin_tolerance = _twin_tolerance(obj)
-
-
-def _twin_tolerance(obj) -> dict:
-    """A custom shader's twin may declare absolute budgets per stage (TOLERANCE = {"vertex": 1e-6})."""
-    if obj.shader is None or obj.shader.twin is None:
-        return {}
-    from reference.shaders import _TWINS
-
-    module = _TWINS.get(obj.shader.twin)
-    return dict(getattr(module, "TOLERANCE", {}) or {})
+    def __init__(self, stages):
+        self.stages = stages
+        self.obj = stages.object[..., 0].astype(np.int64)
+        self.prim = np.where(stages.coverage[..., 0] < 0, 0, stages.coverage[..., 0]).astype(np.int64)
+        self.depth = stages.depth[..., 0] if stages.depth is not None else None
+        self.image = stages.image
 
 
 def judge(scene: Scene, captured: dict, vk_image: np.ndarray, stages, environment: dict) -> Comparison:
-    # Clipped primitives may have vertices at w <= 0 whose window coordinates are infinite: their
-    # budgets come out NaN, fail every test, and fall to "clip-generated vertex", as they should.
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        return _judge(scene, captured, vk_image, stages, environment)
+        return _Judge(scene, captured, vk_image, stages).run(environment)
 
 
-def _judge(scene: Scene, captured: dict, vk_image: np.ndarray, stages, environment: dict) -> Comparison:
-    out = scene.output
-    height, width = out.height, out.width
-    objects = [_ObjectInfo(scene, i, stages.vertex[i]) for i in range(len(scene.objects))]
-    result = {name: StageResult() for name in STAGES}
-    cause_map = np.zeros((height, width), np.int8)
-    notes = []
-    if out.samples > 1:
-        notes.append("4x MSAA: coverage, depth and varyings compared at sample 0; color after resolve")
+class _Judge:
+    def __init__(self, scene: Scene, captured: dict, vk_image: np.ndarray, stages):
+        from reference import shaders
 
-    _judge_vertex(scene, objects, captured["vertex"], stages.vertex, result["vertex"])
-    coverage_ok, cov_cause = _judge_coverage(scene, objects, captured["primitive"], stages, result["coverage"])
-    for i, cause in enumerate(CAUSES, start=1):
-        cause_map[cov_cause == cause] = i
-    matched = coverage_ok & (captured["primitive"][..., 0] > 0)
-    obj_at = captured["primitive"][..., 0].astype(np.int64) - 1
-    prim_at = captured["primitive"][..., 1].astype(np.int64)
-    if "depth" in captured and stages.depth is not None:
-        _judge_depth(objects, captured["depth"], stages.depth[..., 0], matched, obj_at, prim_at, result["depth"],
-                     out.samples)
-    else:
-        notes.append("depth: not compared (depth_test = false: there is no depth buffer)")
-    varyings_differ = _judge_varyings(objects, captured, stages.varyings, matched, obj_at, prim_at,
-                                      result["varyings"])
-    color_cause = _judge_color(objects, vk_image, stages, obj_at, varyings_differ, cov_cause, result["color"])
-    for i, cause in enumerate(CAUSES, start=1):
-        cause_map[(cause_map == 0) & (color_cause == cause)] = i
-    return Comparison(result, cause_map, vk_image, stages.image, environment, notes)
+        self.scene, self.captured, self.vk_image = scene, captured, vk_image
+        self.a = _Side(stages)
+        self.b = None  # the reference re-run from lavapipe's vertex outputs, when those differ
+        self.called = set(shaders.CALLED)  # (stage, built-in) pairs the twins used
+        self.result = {name: StageResult() for name in STAGES}
+        out = scene.output
+        self.cause_map = np.zeros((out.height, out.width), np.int8)
+        self.vk_obj = captured["primitive"][..., 0].astype(np.int64) - 1
+        self.vk_prim = captured["primitive"][..., 1].astype(np.int64)
 
+    def run(self, environment: dict) -> Comparison:
+        scene = self.scene
+        notes = []
+        if scene.output.samples > 1:
+            notes.append("4x MSAA: coverage, depth and varyings compared at sample 0; color after resolve")
+        if self._vertex():
+            notes.append("the vertex stages differ: later stages also judged against the reference re-run "
+                         "from lavapipe's own vertex outputs")
+            self.b = _Side(_rerun(scene, self.captured["vertex"], self.a.stages))
+        same = self._coverage()
+        if "depth" in self.captured and self.a.depth is not None:
+            self._depth(same)
+        else:
+            notes.append("depth: not compared (depth_test = false: there is no depth buffer)")
+        self._varyings(same)
+        self._color()
+        return Comparison(self.result, self.cause_map, self.vk_image, self.a.image, environment, notes)
 
-# ------------------------------------------------------------------ the stages
+    def _mark(self, ys, xs, cause: str):
+        """Pixel map for the diff image: unknown wins over the explained causes."""
+        index = CAUSES.index(cause) + 1
+        current = self.cause_map[ys, xs]
+        self.cause_map[ys, xs] = np.where((current == 0) | (index == len(CAUSES)), index, current)
 
+    # -------------------------------------------------------------- vertex
 
-def _linear_budget(matrix: np.ndarray, vectors: np.ndarray) -> np.ndarray:
-    """Both sides' rounding of M @ v, per component: 2 * gamma_n * sum_j |m_ij v_j| (Higham's dot bound)."""
-    gamma = ROUNDINGS_MATRIX_ROW * U / (1 - ROUNDINGS_MATRIX_ROW * U)
-    return 2 * gamma * (np.abs(vectors) @ np.abs(matrix).T) + np.finfo(np.float32).tiny
-
-
-def _judge_vertex(scene, objects, vk_records, ref_vertex, r: StageResult):
-    from reference.shaders import Uniforms
-
-    for index, (info, records, ref) in enumerate(zip(objects, vk_records, ref_vertex, strict=True)):
-        used = info.used_vertices
-        if not len(used):
-            continue
-        obj = scene.objects[index]
-        u = Uniforms.of(scene, obj, np.float64)
-        position = np.asarray(info.geometry.positions, np.float64)[used]
-        homogeneous = np.concatenate([position, np.ones((len(used), 1))], axis=1)
-        checks = [("gl_Position", records[used, 0], np.asarray(ref["gl_Position"])[used],
-                   _linear_budget(u.clip_from_object, homogeneous))]
-        for slot, name in ((1, "world_position"), (2, "world_normal"), (3, "vertex_color")):
-            if name not in ref:
+    def _vertex(self) -> bool:
+        """Per vertex and component, bit equality; a twin's bounded built-ins may explain a difference."""
+        r = self.result["vertex"]
+        any_differ = False
+        for index, ref in enumerate(self.a.stages.vertex):
+            used = np.unique(np.asarray(ref["primitives"])) if len(ref["primitives"]) else np.zeros(0, np.int64)
+            if not len(used):
                 continue
-            c = VARYING_WIDTH[name]
-            refv = np.asarray(ref[name])[used][:, :c]
-            if name == "world_position":
-                budget = _linear_budget(u.world_from_object, homogeneous)[:, :3]
-            elif name == "world_normal":
-                normal = np.asarray(info.geometry.normals, np.float64)[used]
-                budget = _linear_budget(u.normal_from_object[:3, :3], normal)
-            else:  # lit per vertex (Gouraud, flat) or passed through (unlit colors)
-                budget = _shading_budget(info, np.abs(refv)) if info.key.light_count else np.zeros_like(refv)
-            checks.append((name, records[used, slot, :c], refv, budget))
-        window_error = 0.0
-        for name, vk_values, ref_values, budget in checks:
-            vk_values = np.asarray(vk_values, np.float32)
-            ref_values = np.asarray(ref_values, np.float32)
-            diff = np.abs(vk_values.astype(np.float64) - ref_values)
-            differ = vk_values != ref_values
-            r.elements += vk_values.size
-            r.mismatches += int(differ.sum())
-            if differ.any():
+            records = self.captured["vertex"][index]
+            window = _window(np.asarray(ref["gl_Position"], np.float64)[used], self.scene.output)
+            interval = None
+            for slot, name in enumerate(("gl_Position", "world_position", "world_normal", "vertex_color")):
+                if name not in ref:
+                    continue
+                refv = np.asarray(ref[name], np.float32)[used]
+                c = refv.shape[1]
+                vk = records[used, slot, :c]
+                differ = vk != refv
+                r.elements += refv.size
+                if not differ.any():
+                    continue
+                any_differ = True
+                diff = np.abs(vk.astype(np.float64) - refv)
+                r.mismatches += int(differ.sum())
                 r.max_abs = max(r.max_abs, float(diff[differ].max()))
-                r.max_ulp = max(r.max_ulp, int(float_ulps(vk_values, ref_values, _floor(ref_values))[differ].max()))
-            budget = budget + info.twin_tolerance.get("vertex", 0.0)
-            within = diff <= budget
-            r.add("arithmetic ulp", int((differ & within).sum()))
-            r.add("unknown", int((differ & ~within).sum()))
-            if name == "gl_Position" and differ.any():
-                w = np.maximum(np.abs(ref_values[:, 3:4]), 1e-30)
-                px = diff[:, :2] / w * (np.array([scene.output.width, scene.output.height]) / 2)
-                window_error = float(np.nanmax(px))
-        info.vertex_error_px = window_error
+                r.max_ulp = max(r.max_ulp, int(float_ulps(vk, refv, _floor(refv))[differ].max()))
+                if interval is None:
+                    interval = self._vertex_interval(index)
+                within = np.zeros_like(differ)
+                budget = np.zeros(diff.shape)
+                if interval is not None and name in interval[0]:
+                    lo, hi = interval[0][name][used], interval[1][name][used]
+                    within = (vk >= lo) & (vk <= hi)
+                    budget = (hi.astype(np.float64) - lo) / 2
+                vi, ci = np.nonzero(differ)
+                wx, wy = window[vi, 0], window[vi, 1]
+                ok = within[vi, ci]
+                r.add("built-in precision", diff[vi, ci][ok], budget[vi, ci][ok], wx[ok], wy[ok], "vertex")
+                r.add("unknown", diff[vi, ci][~ok], budget[vi, ci][~ok], wx[~ok], wy[~ok], "vertex")
+        return any_differ
 
+    def _vertex_interval(self, index: int):
+        """(low, high) per output name: the vertex twin re-run with its bounded built-ins at -bound and +bound
+        (with the nominal run inside), or None when the object's vertex stage calls none."""
+        if not any(stage == "vertex" for stage, _ in self.called):
+            return None
+        from reference import shaders
 
-def _shading_budget(info: _ObjectInfo, magnitude: np.ndarray) -> np.ndarray:
-    """A lit value's budget: the op count per light, both sides, plus pow's when specular is on.
+        scene = self.scene
+        obj = scene.objects[index]
+        if obj.shader is None or obj.shader.vertex is None or obj.shader.twin is None:
+            return None
+        geometry = prepare(obj)
+        key = pipeline_key(scene, obj, geometry)
+        u = shaders.Uniforms.of(scene, obj, np.float32)
+        twin = shaders.load_twin(obj.shader.twin, "vertex")
+        runs = [self.a.stages.vertex[index]]
+        for direction in (-1, 1):
+            with shaders.perturbed(direction):
+                runs.append(shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors, twin))
+        names = [n for n in runs[0] if n in VARYING_WIDTH or n == "gl_Position"]
+        stack = {n: np.stack([np.asarray(run[n], np.float32) for run in runs]) for n in names}
+        return {n: v.min(axis=0) for n, v in stack.items()}, {n: v.max(axis=0) for n, v in stack.items()}
 
-    pow(x, y) = exp2(y log2 x): log2's 3 ulp scaled by |y log2 x| = |log2 s| <= 24 for any s that
-    matters in float32, plus exp2's 3 + 2|x| ulp, is at most ~100 ulp relative; both sides, 200."""
-    per_light = 2 * ROUNDINGS_SHADE_PER_LIGHT * U
-    budget = per_light * max(info.key.light_count, 1) * (magnitude + 1e-3)
-    if info.key.specular:
-        budget = budget + 2 * ROUNDINGS_POW * U * (magnitude + 1e-3) * info.key.light_count
-    return budget
+    # -------------------------------------------------------------- coverage, depth, varyings
 
+    def _explain(self, r: StageResult, stage: str, diff, ys, xs, reproduced):
+        """Differing elements: "upstream difference" where the re-run reproduces lavapipe, else unknown."""
+        reproduced = np.asarray(reproduced, bool) if self.b is not None else np.zeros(np.shape(diff), bool)
+        r.add("upstream difference", diff[reproduced], 0.0, xs[reproduced], ys[reproduced], stage)
+        r.add("unknown", diff[~reproduced], 0.0, xs[~reproduced], ys[~reproduced], stage)
+        self._mark(ys[reproduced], xs[reproduced], "upstream difference")
+        self._mark(ys[~reproduced], xs[~reproduced], "unknown")
 
-def _judge_coverage(scene, objects, vk_primitive, stages, r: StageResult):
-    height, width = vk_primitive.shape[:2]
-    ref_obj = stages.object[..., 0].astype(np.int64)
-    ref_prim = np.where(stages.coverage[..., 0] < 0, 0, stages.coverage[..., 0]).astype(np.int64)
-    vk_obj = vk_primitive[..., 0].astype(np.int64) - 1
-    vk_prim = vk_primitive[..., 1].astype(np.int64)
-    same = (vk_obj == ref_obj) & ((vk_obj < 0) | (vk_prim == ref_prim))
-    r.elements = height * width
-    r.mismatches = int((~same).sum())
-    causes = np.full((height, width), "", dtype=object)
-    offset = _sample0_offset(scene.output.samples)
-    ys, xs = np.nonzero(~same)
-    for y, x in zip(ys.tolist(), xs.tolist(), strict=True):
-        px, py = x + offset[0], y + offset[1]
-        cause = "unknown"
-        candidates = [(vk_obj[y, x], vk_prim[y, x]), (ref_obj[y, x], ref_prim[y, x])]
-        candidates = [(o, p) for o, p in candidates if o >= 0]
-        if any(objects[o].clipped[p] for o, p in candidates if p < len(objects[o].clipped)):
-            cause = "clip-generated vertex"
-        elif candidates and all(objects[o].kind == "triangle" for o, _ in candidates):
-            slack = max(objects[o].vertex_error_px for o, _ in candidates) + 0.5 / 256
-            if any(_edge_distance(objects[o], p, px, py) <= slack for o, p in candidates):
-                cause = "edge tie"
-        causes[y, x] = cause
-        r.add(cause)
-    if r.mismatches:
-        r.max_abs = 1.0
-    return same, causes
+    def _coverage(self) -> np.ndarray:
+        r = self.result["coverage"]
+        same = _same_primitive(self.vk_obj, self.vk_prim, self.a)
+        r.elements = same.size
+        r.mismatches = int((~same).sum())
+        if r.mismatches:
+            r.max_abs = 1.0
+            ys, xs = np.nonzero(~same)
+            reproduced = _same_primitive(self.vk_obj, self.vk_prim, self.b)[ys, xs] if self.b else None
+            self._explain(r, "coverage", np.ones(len(ys)), ys, xs, reproduced)
+        return same & (self.vk_obj >= 0)
 
+    def _depth(self, matched: np.ndarray):
+        r = self.result["depth"]
+        ys, xs = np.nonzero(matched)
+        vk, ref = self.captured["depth"][ys, xs], self.a.depth[ys, xs]
+        r.elements = len(ys)
+        differ = vk != ref
+        r.mismatches = int(differ.sum())
+        if not r.mismatches:
+            return
+        diff = np.abs(vk.astype(np.float64) - ref)
+        r.max_abs = float(diff[differ].max())
+        r.max_ulp = int(float_ulps(vk, ref)[differ].max())
+        reproduced = None
+        if self.b is not None:
+            reproduced = (self.b.depth[ys, xs] == vk)[differ] & _same_primitive(
+                self.vk_obj, self.vk_prim, self.b)[ys, xs][differ]
+        self._explain(r, "depth", diff[differ], ys[differ], xs[differ], reproduced)
 
-def _sample0_offset(samples: int) -> tuple[float, float]:
-    # Vulkan's standard sample locations: sample 0 of 4 sits at (0.375, 0.125) in the pixel.
-    return (0.375, 0.125) if samples == 4 else (0.5, 0.5)
-
-
-def _edge_distance(info: _ObjectInfo, prim: int, px: float, py: float) -> float:
-    """Distance in pixels from (px, py) to the nearest edge of triangle `prim` (window coordinates)."""
-    v = info.window[info.primitives[prim]][:, :2]
-    best = np.inf
-    for a, b in ((v[0], v[1]), (v[1], v[2]), (v[2], v[0])):
-        d = b - a
-        length = np.hypot(*d)
-        if length == 0:
-            continue
-        t = np.clip(np.dot([px - a[0], py - a[1]], d) / length**2, 0, 1)
-        best = min(best, float(np.hypot(px - (a[0] + t * d[0]), py - (a[1] + t * d[1]))))
-    return best
-
-
-def _barycentric(info: _ObjectInfo, prims: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
-    """(N, 3) screen-space barycentric coordinates of (px, py) in each triangle; outside [0, 1] when the
-    point is outside (at 4x MSAA varyings are evaluated at the pixel center, which may be)."""
-    w = info.window[info.primitives[prims]][..., :2]
-    e1, e2 = w[:, 1] - w[:, 0], w[:, 2] - w[:, 0]
-    area2 = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    dx, dy = px - w[:, 0, 0], py - w[:, 0, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        b1 = (dx * e2[:, 1] - dy * e2[:, 0]) / area2
-        b2 = (e1[:, 0] * dy - e1[:, 1] * dx) / area2
-    return np.nan_to_num(np.stack([1 - b1 - b2, b1, b2], axis=-1), nan=1e6, posinf=1e6, neginf=-1e6)
-
-
-def _plane_scale(info: _ObjectInfo, prims: np.ndarray, values: np.ndarray, px=None, py=None,
-                 perspective: bool = False) -> np.ndarray:
-    """Per element: the magnitude the plane arithmetic works at, times the setup's condition.
-
-    The evaluated value is sum_i b_i v_i (screen-space barycentrics b, or b_i / w_i normalized for
-    perspective-correct varyings); rounding errors scale with sum_i |b_i| |v_i|, which exceeds max |v|
-    when the point lies outside the triangle (extrapolation), and the plane setup divides by the
-    area, so slivers (extent much larger than height) amplify it.
-    """
-    window = info.window[info.primitives[prims]][..., :2]  # (N, 3, 2) for triangles, (N, 2, 2) lines
-    extent = np.ptp(window, axis=1).max(axis=-1)
-    values = values if values.ndim == 3 else values[..., None]  # (N, k, channels)
-    value_range = np.ptp(values, axis=1).max(axis=-1)  # the largest per-channel range over the vertices
-    magnitude = np.abs(values).max(axis=-1)
-    if window.shape[1] != 3:
-        return magnitude.max(axis=1) * (1 + extent)
-    e1, e2 = window[:, 1] - window[:, 0], window[:, 2] - window[:, 0]
-    area2 = np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
-    longest = np.max([np.hypot(*e1.T), np.hypot(*e2.T), np.hypot(*(window[:, 2] - window[:, 1]).T)], axis=0)
-    height = np.where(longest > 0, area2 / np.maximum(longest, 1e-30), 0)
-    condition = 1 + extent / np.maximum(height, 1e-6)
-    if px is None:
-        return magnitude.max(axis=1) * condition
-    b = _barycentric(info, prims, px, py)
-    # llvmpipe's planes hold a0 at the framebuffer origin: v = a0 + dv/dx x + dv/dy y with absolute x, y,
-    # so the terms (and their rounding) grow with the gradient times the distance from the origin.
-    # |grad v| <= (range of v over the vertices) / (the triangle's smallest height).
-    distance = np.abs(px) + np.abs(py)
-    at_origin = value_range / np.maximum(height, 1e-6) * distance
-    if perspective:
-        # v = N / D with planes N = v/w and D = 1/w: dv = (dN - v dD) w, and grad N = grad v / w + v grad(1/w),
-        # so the origin terms add 2 |v| w |grad(1/w)| (x + y) on top of |grad v| (x + y).
-        w = np.abs(info.clip[info.primitives[prims]][..., 3])
-        q = b / np.maximum(w, 1e-30)
-        b = q / np.maximum(np.abs(q.sum(axis=1, keepdims=True)), 1e-30)
-        inv_w = 1 / np.maximum(w, 1e-30)
-        at_origin = at_origin + 2 * magnitude.max(axis=1) * w.max(axis=1) * np.ptp(inv_w, axis=1) / np.maximum(
-            height, 1e-6) * distance
-    return magnitude.max(axis=1) * np.abs(b).sum(axis=1) * condition + at_origin
-
-
-def _judge_depth(objects, vk_depth, ref_depth, matched, obj_at, prim_at, r: StageResult, samples: int):
-    ys, xs = np.nonzero(matched)
-    if not len(ys):
-        return
-    offset = _sample0_offset(samples)
-    sample_x, sample_y = xs + offset[0], ys + offset[1]
-    vk_values, ref_values = vk_depth[ys, xs], ref_depth[ys, xs]
-    r.elements = len(ys)
-    differ = vk_values != ref_values
-    r.mismatches = int(differ.sum())
-    if not differ.any():
-        return
-    diff = np.abs(vk_values.astype(np.float64) - ref_values)
-    r.max_abs = float(diff[differ].max())
-    ulps = float_ulps(vk_values, ref_values)  # depth in [0, 1]: plain ulps
-    r.max_ulp = int(ulps[differ].max())
-    for o in np.unique(obj_at[ys, xs][differ]):
-        sel = differ & (obj_at[ys, xs] == o)
-        info = objects[o]
-        prims = prim_at[ys, xs][sel]
-        z = info.window[info.primitives[prims]][..., 2]
-        # Both sides' plane arithmetic, plus the depth change the measured vertex difference causes.
-        # Depth is evaluated at the sample (sample 0 at 4x), inside the triangle.
-        sx, sy = sample_x[sel], sample_y[sel]
-        budget = 2 * ROUNDINGS_PLANE * U * _plane_scale(info, prims, z, sx, sy)
-        budget += info.vertex_error_px * _depth_gradient(info, prims)
-        within = diff[sel] <= budget
-        # A clipped primitive's plane comes from the clipper's new vertices: that is the cause there,
-        # within budget or not; elsewhere the budget decides.
-        clipped = info.clipped[prims]
-        u = ulps[sel]
-        r.add("interpolation ulp", int((within & ~clipped).sum()), u[within & ~clipped])
-        r.add("clip-generated vertex", int(clipped.sum()), u[clipped])
-        r.add("unknown", int((~within & ~clipped).sum()), u[~within & ~clipped])
-
-
-def _depth_gradient(info: _ObjectInfo, prims: np.ndarray) -> np.ndarray:
-    """|grad z| per pixel of each triangle: how much depth moves when the vertices move by one pixel."""
-    w = info.window[info.primitives[prims]]
-    if w.shape[1] != 3:
-        return np.zeros(len(prims))
-    e1, e2 = w[:, 1] - w[:, 0], w[:, 2] - w[:, 0]
-    area2 = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dzdx = (e1[:, 2] * e2[:, 1] - e2[:, 2] * e1[:, 1]) / area2
-        dzdy = (e2[:, 2] * e1[:, 0] - e1[:, 2] * e2[:, 0]) / area2
-    return np.nan_to_num(np.abs(dzdx) + np.abs(dzdy), nan=0.0, posinf=0.0)
-
-
-def _judge_varyings(objects, captured, ref_varyings, matched, obj_at, prim_at, r: StageResult) -> np.ndarray:
-    differ_map = np.zeros(matched.shape, bool)
-    ys, xs = np.nonzero(matched)
-    if not len(ys):
-        return differ_map
-    objs, prims = obj_at[ys, xs], prim_at[ys, xs]
-    for o in np.unique(objs):
-        info = objects[o]
-        sel = objs == o
-        yy, xx, pp = ys[sel], xs[sel], prims[sel]
-        smooth, flat = _varying_names(info)
-        for name in smooth + flat:
-            if name not in ref_varyings or name not in captured:
+    def _varyings(self, matched: np.ndarray):
+        r = self.result["varyings"]
+        ys, xs = np.nonzero(matched)
+        if not len(ys):
+            return
+        ref_all = self.a.stages.varyings
+        for name in sorted(ref_all):
+            if name not in self.captured:
                 continue
             c = VARYING_WIDTH[name]
-            ref_values = ref_varyings[name][yy, xx, 0, :c]
-            vk_values = captured[name][yy, xx, :c]
-            ok = np.isfinite(ref_values).all(-1)
-            ref_values, vk_values, p2 = ref_values[ok], vk_values[ok], pp[ok]
-            r.elements += ref_values.size
-            differ = vk_values != ref_values
+            ref = ref_all[name][ys, xs, 0, :c]
+            ok = np.isfinite(ref).all(-1)  # NaN: the winning object has no such varying
+            y2, x2, ref = ys[ok], xs[ok], ref[ok]
+            vk = self.captured[name][y2, x2, :c]
+            r.elements += ref.size
+            differ = vk != ref
             if not differ.any():
                 continue
             r.mismatches += int(differ.sum())
-            diff = np.abs(vk_values.astype(np.float64) - ref_values)
+            diff = np.abs(vk.astype(np.float64) - ref)
             r.max_abs = max(r.max_abs, float(diff[differ].max()))
-            floor = _floor(np.asarray(info.ref_vertex[name])[..., :c])
-            ulps = float_ulps(vk_values, ref_values, floor)
-            r.max_ulp = max(r.max_ulp, int(ulps[differ].max()))
-            per_vertex = np.asarray(info.ref_vertex[name], np.float64)[info.primitives[p2]][..., :c]  # (N, k, c)
-            if name in flat:
-                # Not interpolated: the provoking vertex's value, as lit (or passed) in the vertex stage.
-                budget = _shading_budget(info, np.abs(ref_values)) if info.key.light_count else 0 * diff
-                kind = "arithmetic ulp"
-            else:
-                # Varyings are evaluated at the pixel center, perspective-correct.
-                cx, cy = xx[ok] + 0.5, yy[ok] + 0.5
-                scale = _plane_scale(info, p2, per_vertex, cx, cy, perspective=True)
-                budget = (2 * (ROUNDINGS_PLANE + ROUNDINGS_PERSPECTIVE) * U * scale)[:, None]
-                kind = "interpolation ulp"
-            budget = budget + info.twin_tolerance.get("varyings", 0.0)
-            within = diff <= budget
-            clipped = np.repeat(info.clipped[p2][:, None], c, axis=1)
-            if name in flat:
-                clipped = np.zeros_like(clipped)  # a flat value is the provoking vertex's, clipped or not
-            r.add(kind, int((differ & within & ~clipped).sum()), ulps[differ & within & ~clipped])
-            r.add("clip-generated vertex", int((differ & clipped).sum()), ulps[differ & clipped])
-            r.add("unknown", int((differ & ~within & ~clipped).sum()), ulps[differ & ~within & ~clipped])
-            rows = differ.any(axis=1)
-            differ_map[yy[ok][rows], xx[ok][rows]] = True
-    return differ_map
+            r.max_ulp = max(r.max_ulp, int(float_ulps(vk, ref, _floor(ref))[differ].max()))
+            pi, ci = np.nonzero(differ)
+            reproduced = None
+            if self.b is not None:
+                rerun = self.b.stages.varyings[name][y2, x2, 0, :c]
+                same_prim = _same_primitive(self.vk_obj, self.vk_prim, self.b)[y2, x2]
+                reproduced = ((rerun == vk) & same_prim[:, None])[pi, ci]
+            self._explain(r, "varyings", diff[pi, ci], y2[pi], x2[pi], reproduced)
+
+    # -------------------------------------------------------------- color
+
+    def _color(self):
+        r = self.result["color"]
+        vk = _to_levels(self.vk_image)
+        diff = np.abs(vk - _to_levels(self.a.image))
+        differ = diff > 0
+        r.elements = differ.size
+        r.mismatches = int(differ.sum())
+        if not r.mismatches:
+            return
+        r.max_abs = float(diff.max())
+        if self.vk_image.dtype != np.uint8:
+            r.max_ulp = int(float_ulps(self.vk_image, self.a.image, 1 / 256)[differ].max())
+        ys, xs, cs = np.nonzero(differ)
+        d = diff[ys, xs, cs]
+        explained = np.zeros(len(ys), bool)
+        if self.b is not None:
+            explained = (self.b.image[ys, xs] == self.vk_image[ys, xs]).all(axis=-1)
+            r.add("upstream difference", d[explained], 0.0, xs[explained], ys[explained], "color")
+            self._mark(ys[explained], xs[explained], "upstream difference")
+        rest = ~explained
+        builtin = np.zeros(len(ys), bool)
+        budget = np.zeros(len(ys))
+        if rest.any() and any(stage == "fragment" for stage, _ in self.called):
+            lo, hi = self._color_interval()
+            v = vk[ys, xs, cs]
+            builtin = rest & (v >= lo[ys, xs, cs]) & (v <= hi[ys, xs, cs])
+            budget = (hi[ys, xs, cs] - lo[ys, xs, cs]) / 2
+            r.add("built-in precision", d[builtin], budget[builtin], xs[builtin], ys[builtin], "color")
+            self._mark(ys[builtin], xs[builtin], "built-in precision")
+        unknown = rest & ~builtin
+        r.add("unknown", d[unknown], budget[unknown], xs[unknown], ys[unknown], "color")
+        self._mark(ys[unknown], xs[unknown], "unknown")
+
+    def _color_interval(self):
+        """Per pixel and channel, the level interval of the fragment twins' bounded built-ins: the reference
+        re-run (from lavapipe's vertex outputs when they differ) with every such result at -bound and +bound."""
+        from reference import shaders
+
+        base = self.b if self.b is not None else self.a
+        vertex = self.captured["vertex"] if self.b is not None else None
+        images = [_to_levels(base.image)]
+        for direction in (-1, 1):
+            with shaders.perturbed(direction):
+                images.append(_to_levels(_rerun(self.scene, vertex, self.a.stages).image))
+        stack = np.stack(images)
+        return stack.min(axis=0), stack.max(axis=0)
 
 
-def _varying_names(info: _ObjectInfo) -> tuple[tuple, tuple]:
-    from reference.shaders import varying_names
-
-    return varying_names(info.key)
+def _same_primitive(vk_obj, vk_prim, side: _Side | None) -> np.ndarray:
+    return (vk_obj == side.obj) & ((vk_obj < 0) | (vk_prim == side.prim))
 
 
-def _judge_color(objects, vk_image, stages, obj_at, varyings_differ, cov_cause, r: StageResult) -> np.ndarray:
-    vk_levels, ref_levels = _to_levels(vk_image), _to_levels(stages.image)
-    diff = np.abs(vk_levels - ref_levels)
-    differ = diff > 0
-    r.elements = differ.size
-    r.mismatches = int(differ.sum())
-    causes = np.full(vk_image.shape[:2], "", dtype=object)
-    if not differ.any():
-        return causes
-    r.max_abs = float(diff.max())
-    if vk_image.dtype != np.uint8:
-        r.max_ulp = int(float_ulps(vk_image, stages.image, 1 / 256)[differ].max())
-    else:
-        r.max_ulp = 0
-    # The reference's float color before conversion: how close each channel is to a rounding boundary.
-    float_color = stages.color.astype(np.float64).mean(axis=2)[..., :4] * 255.0
-    frac_to_half = np.abs(np.abs(float_color - np.floor(float_color)) - 0.5)
-    ys, xs = np.nonzero(differ.any(axis=-1))
-    for y, x in zip(ys.tolist(), xs.tolist(), strict=True):
-        channels = np.nonzero(differ[y, x])[0]
-        big = diff[y, x].max() > 1.0
-        if cov_cause[y, x]:
-            cause = cov_cause[y, x]
-        elif big:
-            cause = "unknown"
-        else:
-            # The object at sample 0, else (an MSAA edge pixel) whichever object covers another sample.
-            covering = [int(o) for o in stages.object[y, x] if o >= 0]
-            o = int(obj_at[y, x]) if obj_at[y, x] >= 0 else (covering[0] if covering else -1)
-            info = objects[o] if o >= 0 else None
-            magnitude = np.abs(float_color[y, x, channels]).max()
-            budget_levels = 2 * ROUNDINGS_SHADE_PER_LIGHT * U * magnitude * max(
-                info.key.light_count if info else 1, 1)
-            if (frac_to_half[y, x, channels] <= budget_levels + 1e-6).all():
-                cause = "output rounding"
-            elif info is not None and info.key.specular:
-                cause = "transcendental approximation (pow)"
-            elif varyings_differ[y, x] or (info is not None and info.key.light_count):
-                cause = "interpolation ulp"
-            else:
-                cause = "unknown"
-        causes[y, x] = cause
-        r.add(cause, len(channels))
-    return causes
+def _window(clip: np.ndarray, out) -> np.ndarray:
+    """Integer pixel position of each vertex (for the report's list), -1 where it has none (w <= 0)."""
+    w = clip[:, 3:4]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = clip[:, :2] / w
+    xy = np.stack([(ndc[:, 0] + 1) * out.width / 2, (ndc[:, 1] + 1) * out.height / 2], axis=-1)
+    good = np.isfinite(xy).all(axis=-1) & (w[:, 0] > 0)
+    return np.where(good[:, None], np.clip(np.floor(np.nan_to_num(xy)), -1, 1 << 30), -1).astype(np.int64)
+
+
+def _rerun(scene: Scene, records, stages):
+    """The reference again, its vertex stage replaced by lavapipe's captured records (None: its own twins)."""
+    import reference
+
+    outputs = None
+    if records is not None:
+        outputs = []
+        for index, ref in enumerate(stages.vertex):
+            vertex = {}
+            for slot, name in enumerate(("gl_Position", "world_position", "world_normal", "vertex_color")):
+                if name in ref:
+                    own = np.asarray(ref[name])
+                    vertex[name] = records[index][:, slot, :own.shape[1]].astype(own.dtype)
+            outputs.append(vertex)
+    return reference.render_stages(scene, scene.render.precision, vertex_outputs=outputs)
 
 
 def check_comparable(scene: Scene):
@@ -578,6 +499,6 @@ def check_comparable(scene: Scene):
     if not scene.objects:
         raise InputError("the scene has no objects: nothing to compare", file=scene.path)
     if scene.render.precision != "fp32":
-        # The budgets are float32's; fp16 and fp64 are measured against a ground truth instead.
+        # The reference is bit-exact in float32 only; fp16 and fp64 are measured against a ground truth instead.
         raise InputError(f"compare judges fp32 scenes; for {scene.render.precision} use renderer bench --ladder",
                          file=scene.path, key="render.precision")

@@ -1,19 +1,20 @@
 """Numpy twin of wobble.vert: the same push along the normal, in the twins' dtype.
 
-GLSL's sin is only accurate to 2^-11 absolute on lavapipe (Vulkan's precision table), so a vertex may
-land a hair away from where numpy puts it: edge pixels can differ, for a named reason.
+GLSL's sin is only bounded to 2^-11 absolute by Vulkan's precision table, so the twin calls
+reference.shaders.sin: `renderer compare` then knows that bound at each vertex's argument (on lavapipe
+22.3 the result is in fact numpy's, bit for bit).
 """
 
 import numpy as np
 
-from reference.shaders import mat_vec
+from reference.shaders import mat_vec, sin
 
 
 def vertex(u, attributes, *, key, defines):
     dt = u.clip_from_object.dtype.type
     amplitude = dt(float(defines["AMPLITUDE"]))
     position, normal = attributes["position"], attributes["normal"]
-    push = amplitude * np.sin(position[:, 1] * dt(8.0) + u.frame_info[1] * dt(6.2831853))
+    push = amplitude * sin(position[:, 1] * dt(8.0) + u.frame_info[1] * dt(6.2831853))
     p = np.concatenate([position + normal * push[:, None], np.ones((len(position), 1), dt)], axis=1)
     return {
         "gl_Position": mat_vec(u.clip_from_object, p),
