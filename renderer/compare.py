@@ -312,7 +312,7 @@ class _Judge:
                 if interval is not None and name in interval[0]:
                     lo, hi = interval[0][name][used], interval[1][name][used]
                     within = (vk >= lo) & (vk <= hi)
-                    budget = (hi.astype(np.float64) - lo) / 2
+                    budget = np.maximum(hi - refv, refv - lo)
                 vi, ci = np.nonzero(differ)
                 wx, wy = window[vi, 0], window[vi, 1]
                 ok = within[vi, ci]
@@ -321,8 +321,14 @@ class _Judge:
         return any_differ
 
     def _vertex_interval(self, index: int):
-        """(low, high) per output name: the vertex twin re-run with its bounded built-ins at -bound and +bound
-        (with the nominal run inside), or None when the object's vertex stage calls none."""
+        """(low, high) per output name, or None when the object's vertex twin calls no bounded built-in.
+
+        The twin re-run with every bounded built-in at -bound and at +bound spans the values the exact
+        arithmetic can take; the float32 evaluation adds its own rounding, which the re-runs do not
+        span (it is not monotonic at the ulp level): that element's rounding is measured as the
+        distance of its float32 result from a float64 run of the same twin, and the interval widened
+        by twice that plus one ulp.
+        """
         if not any(stage == "vertex" for stage, _ in self.called):
             return None
         from reference import shaders
@@ -333,15 +339,26 @@ class _Judge:
             return None
         geometry = prepare(obj)
         key = pipeline_key(scene, obj, geometry)
-        u = shaders.Uniforms.of(scene, obj, np.float32)
         twin = shaders.load_twin(obj.shader.twin, "vertex")
-        runs = [self.a.stages.vertex[index]]
-        for direction in (-1, 1):
+
+        def run(dtype, direction=0):
             with shaders.perturbed(direction):
-                runs.append(shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors, twin))
-        names = [n for n in runs[0] if n in VARYING_WIDTH or n == "gl_Position"]
-        stack = {n: np.stack([np.asarray(run[n], np.float32) for run in runs]) for n in names}
-        return {n: v.min(axis=0) for n, v in stack.items()}, {n: v.max(axis=0) for n, v in stack.items()}
+                return shaders.mesh_vert(key, shaders.Uniforms.of(scene, obj, dtype), geometry.positions,
+                                         geometry.normals, geometry.colors, twin)
+
+        runs = [self.a.stages.vertex[index], run(np.float32, -1), run(np.float32, 1)]
+        exact = run(np.float64)
+        low, high = {}, {}
+        for name in runs[0]:
+            if name not in VARYING_WIDTH and name != "gl_Position":
+                continue
+            stack = np.stack([np.asarray(r[name], np.float32) for r in runs]).astype(np.float64)
+            nominal = stack[0]
+            rounding = 2 * np.abs(nominal - np.asarray(exact[name], np.float64)) + np.spacing(
+                np.abs(nominal).astype(np.float32))
+            low[name] = stack.min(axis=0) - rounding
+            high[name] = stack.max(axis=0) + rounding
+        return low, high
 
     # -------------------------------------------------------------- coverage, depth, varyings
 

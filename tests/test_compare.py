@@ -1,8 +1,9 @@
-"""renderer compare: stage-by-stage equivalence, every difference explained (tier: parity).
+"""renderer compare: stage-by-stage equivalence, exact by default (tier: parity).
 
-Every demo scene must come out equivalent (no "unknown" cause in any stage); a fault injected into the
-reference must be caught as unknown; thousands of random triangles, piglit-style, must rasterize with
-zero coverage mismatches; clipping cases must be explained.
+Every demo scene must come out bit-identical in all five stages (the reference reproduces lavapipe);
+a fault injected into the reference must be caught as unknown; thousands of random triangles,
+piglit-style, must rasterize with zero coverage mismatches; clipping cases must be exact too.
+The mutation catalog is tests/test_compare_mutations.py, the twin injections tests/test_compare_twins.py.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer.compare import CAUSES, STAGES, compare_scene
+from renderer.compare import CAUSE_COLORS, CAUSES, STAGES, compare_scene
 from renderer.scene import load_scene, parse_scene
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,13 +30,10 @@ _RESULTS: dict = {}  # scene stem -> Comparison, shared with the figures test at
 def test_every_demo_scene_is_equivalent(vulkan, path):
     result = _RESULTS[path.stem] = compare_scene(load_scene(path), vulkan)
     assert result.equivalent, result.table()
-    # Coverage may differ only where a sample sits on an edge within the two sides' vertex difference
-    # (the vertex stage differs by float32 ulps: lavapipe fuses the matrix product its own way).
-    assert set(result.stages["coverage"].causes) <= {"edge tie", "clip-generated vertex"}, result.table()
-    assert result.stages["coverage"].mismatches <= 1e-4 * result.stages["coverage"].elements
     for name, stage in result.stages.items():
-        explained = sum(stage.causes.values())
-        assert explained == stage.mismatches or name == "color", (name, stage)  # color counts channels
+        # Bit-exact: not one differing element in any stage, the final color included.
+        assert stage.mismatches == 0, (name, result.table())
+        assert stage.elements > 0 or name in ("depth",), (name, stage)
         assert set(stage.causes) <= set(CAUSES)
 
 
@@ -46,6 +44,9 @@ def test_report_shape(vulkan):
     for stage in report["stages"].values():
         assert set(stage) >= {"max_abs", "max_ulp", "mismatches", "elements", "causes"}
         assert stage["elements"] > 0
+    assert report["legend"] == {c: list(CAUSE_COLORS[c]) for c in CAUSES}
+    assert report["worst"] == []
+    json.dumps(report)  # serializable as is
     env = report["environment"]
     assert env["mesa_version"][0].isdigit() and env["llvm_version"][0].isdigit()
     assert "llvmpipe" in env["device"] and env["binding_version"] and env["cpu_flags"]
@@ -62,7 +63,17 @@ def test_a_wrong_reference_shader_is_caught_as_unknown(vulkan, monkeypatch):
     monkeypatch.setattr(twins, "mesh_frag", off_by_a_little)
     result = compare_scene(load_scene(ROOT / "scenes" / "shading_models.toml"), vulkan)
     assert not result.equivalent
-    assert result.stages["color"].causes.get("unknown", 0) > 1000
+    unknown = result.stages["color"].causes["unknown"]
+    assert unknown.elements > 1000 and unknown.budget == 0 and unknown.max_diff >= 2
+    report = result.report()
+    assert report["stages"]["color"]["causes"]["unknown"]["elements"] == unknown.elements
+    worst = report["worst"]
+    assert 0 < len(worst) <= 16 and all(set(w) == {"x", "y", "stage", "cause", "diff", "budget"} for w in worst)
+    assert worst[0]["cause"] == "unknown" and worst[0]["diff"] == unknown.max_diff
+    assert [w["diff"] for w in worst] == sorted((w["diff"] for w in worst), reverse=True)
+    diff = result.diff_image()
+    w = worst[0]
+    assert tuple(diff[w["y"], w["x"], :3]) == CAUSE_COLORS["unknown"]
 
 
 def test_a_moved_vertex_is_caught_as_unknown(vulkan, monkeypatch):
@@ -77,7 +88,12 @@ def test_a_moved_vertex_is_caught_as_unknown(vulkan, monkeypatch):
 
     monkeypatch.setattr(pipeline.shaders, "mesh_vert", nudged)
     result = compare_scene(load_scene(ROOT / "scenes" / "cubes_perspective.toml"), vulkan)
-    assert not result.equivalent and result.stages["vertex"].causes.get("unknown", 0) > 0
+    assert not result.equivalent and result.stages["vertex"].count("unknown") > 0
+    # Later stages are re-run from lavapipe's own vertices: what they reproduce there is "upstream".
+    for name in ("coverage", "depth", "varyings", "color"):
+        stage = result.stages[name]
+        assert stage.count("unknown") == 0, (name, result.table())
+        assert stage.count("upstream difference") == stage.mismatches or name == "color"
 
 
 def random_triangles(seed: int, count: int, topology: str, samples: int, cull: str, snapped: bool) -> str:
@@ -142,6 +158,7 @@ def test_ground_plane_through_the_near_plane_and_behind_the_eye(vulkan):
     result = compare_scene(scene, vulkan)
     assert result.equivalent, result.table()
     assert result.stages["depth"].elements > 0
+    assert all(s.mismatches == 0 for s in result.stages.values()), result.table()
 
 
 def test_vertices_exactly_on_the_clip_planes(vulkan):
@@ -193,35 +210,28 @@ def test_cli_compare_exit_codes_report_and_diff(tmp_path):
 def test_figures_over_every_demo_scene(vulkan):
     """The figures the README reports, written to tests/results/equivalence.json by every test run."""
     per_scene = {}
-    causes: dict = {}
-    differing = pixels = 0
+    mismatches = dict.fromkeys(STAGES, 0)
+    elements = dict.fromkeys(STAGES, 0)
     for path in SCENES:
         result = _RESULTS.get(path.stem) or compare_scene(load_scene(path), vulkan)
         per_scene[path.stem] = result.report()["figures"]
-        for stage in result.stages.values():
-            for cause, n in stage.causes.items():
-                causes[cause] = causes.get(cause, 0) + n
-        levels = np.abs(result.vulkan_image.astype(float) - result.reference_image.astype(float)).max(axis=-1)
-        differing += int((levels > 0).sum())
-        pixels += levels.size
+        for name, stage in result.stages.items():
+            mismatches[name] += stage.mismatches
+            elements[name] += stage.elements
     figures = {
         "scenes": len(per_scene),
-        "coverage_mismatches": sum(f["coverage_mismatches"] for f in per_scene.values()),
-        "depth_max_ulp": max(f["depth_max_ulp"] for f in per_scene.values()),
-        "depth_max_ulp_unclipped": max(f["depth_max_ulp_unclipped"] for f in per_scene.values()),
-        "varyings_max_ulp": max(f["varyings_max_ulp"] for f in per_scene.values()),
-        "varyings_max_ulp_unclipped": max(f["varyings_max_ulp_unclipped"] for f in per_scene.values()),
+        "equivalent": sum(f["unknown"] == 0 for f in per_scene.values()),
+        "elements": elements,
+        "mismatches": mismatches,
         "color_max_level_difference": max(f["color_max_level_difference"] for f in per_scene.values()),
-        "color_fraction_exact_all_pixels": 1 - differing / pixels,
         "color_fraction_exact_worst_scene": min(f["color_fraction_exact"] for f in per_scene.values()),
-        "causes": dict(sorted(causes.items())),
         "per_scene": per_scene,
     }
     out = ROOT / "tests" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "equivalence.json").write_text(json.dumps(figures, indent=2) + "\n")
-    assert "unknown" not in causes
-    assert figures["color_max_level_difference"] <= 1  # the goal: at most one level on every pixel
+    assert figures["equivalent"] == len(SCENES)
+    assert mismatches == dict.fromkeys(STAGES, 0)  # the goal: 100% exact, color included
 
 
 def test_reversed_z_scenes_are_equivalent(vulkan):

@@ -1,0 +1,118 @@
+"""renderer compare on custom shaders: an independent plain-numpy twin, exact and with injected bugs,
+and a twin's bounded GLSL built-in (sin) judged by its bound at each element (tier: parity).
+
+The issue's table: with the injections below the tool used to call the scene equivalent; each must now
+be NOT equivalent with unknown differences in the stage the bug is in, and the exact twin equivalent.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderer.compare import compare_scene
+from renderer.scene import load_scene, parse_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+SHADERS = ROOT / "tests" / "shaders"
+
+SCENE = """
+[output]
+width = 128
+height = 96
+[camera]
+projection = "perspective"
+eye = [0, 0.6, 4]
+target = [0, 0, 0]
+fov_y = 40
+near = 0.5
+far = 20
+[[lights]]
+type = "directional"
+direction = [-0.4, -0.6, -1.0]
+[[materials]]
+name = "m"
+ambient = [0.05, 0.05, 0.08]
+diffuse = [0.7, 0.55, 0.3]
+[[objects]]
+mesh = "sphere"
+subdivisions = 24
+material = "m"
+vertex = "lambert.vert"
+fragment = "lambert.frag"
+twin = "lambert_twin.py"
+[[objects]]
+mesh = "cube"
+material = "m"
+vertex = "lambert.vert"
+fragment = "lambert.frag"
+twin = "lambert_twin.py"
+transform = [{scale = [3, 0.1, 3]}, {translate = [0, -1.2, 0]}]
+"""
+
+
+@pytest.fixture
+def twin_module():
+    from reference.shaders import load_twin
+
+    module_globals = load_twin(SHADERS / "lambert_twin.py", "fragment").__globals__
+    yield module_globals
+    module_globals["MUTATION"] = None
+
+
+def _compare(vulkan):
+    return compare_scene(parse_scene(SCENE, str(SHADERS / "lambert.toml"), base_dir=SHADERS), vulkan)
+
+
+def test_the_exact_independent_twin_is_equivalent_with_zero_mismatches(vulkan, twin_module):
+    result = _compare(vulkan)
+    assert result.equivalent, result.table()
+    assert all(s.mismatches == 0 for s in result.stages.values()), result.table()
+    assert result.stages["color"].elements > 0 and result.stages["varyings"].elements > 0
+
+
+@pytest.mark.parametrize("mutation, stage", [("diffuse", "color"), ("red", "color"), ("depth", "vertex"),
+                                             ("x", "vertex")])
+def test_each_injection_into_the_twin_is_unknown_in_its_stage(vulkan, twin_module, mutation, stage):
+    twin_module["MUTATION"] = mutation
+    result = _compare(vulkan)
+    assert not result.equivalent, result.table()
+    assert result.stages[stage].count("unknown") > 0, result.table()
+    if stage == "color":  # the bug is in the fragment twin: everything before it stays bit-identical
+        assert all(result.stages[s].mismatches == 0 for s in ("vertex", "coverage", "depth", "varyings"))
+
+
+def _wobble_sin(monkeypatch, error: float):
+    """Make the wobble twin's sin off by `error` (as if lavapipe's sin differed from numpy's by that)."""
+    from reference import shaders
+
+    twin_globals = shaders.load_twin(ROOT / "scenes" / "shaders" / "wobble_twin.py", "vertex").__globals__
+    real = twin_globals["sin"]
+    monkeypatch.setitem(twin_globals, "sin", lambda x: real(x) + np.float32(error))
+
+
+def _wobble():
+    return load_scene(ROOT / "scenes" / "wobble.toml", {"output.width": 160, "output.height": 120})
+
+
+def test_a_builtin_within_its_bound_is_explained_per_element(vulkan, monkeypatch):
+    _wobble_sin(monkeypatch, 1e-4)  # inside sin's 2^-11 = 4.9e-4 bound
+    result = compare_scene(_wobble(), vulkan)
+    assert result.equivalent, result.table()
+    vertex = result.stages["vertex"]
+    stat = vertex.causes["built-in precision"]
+    assert stat.elements == vertex.mismatches > 0
+    assert 0 < stat.max_diff <= stat.budget
+    # Coverage, depth, varyings and color follow from the moved vertices: the re-run reproduces them.
+    for name in ("coverage", "depth", "varyings", "color"):
+        stage = result.stages[name]
+        assert set(stage.causes) <= {"upstream difference"}, (name, result.table())
+
+
+def test_a_builtin_beyond_its_bound_is_unknown(vulkan, monkeypatch):
+    _wobble_sin(monkeypatch, 2e-3)  # four times sin's bound
+    result = compare_scene(_wobble(), vulkan)
+    assert not result.equivalent
+    assert result.stages["vertex"].count("unknown") > 0, result.table()
