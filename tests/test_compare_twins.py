@@ -116,3 +116,39 @@ def test_a_builtin_beyond_its_bound_is_unknown(vulkan, monkeypatch):
     result = compare_scene(_wobble(), vulkan)
     assert not result.equivalent
     assert result.stages["vertex"].count("unknown") > 0, result.table()
+
+
+STRIPES = SCENE.replace('fragment = "lambert.frag"\ntwin = "lambert_twin.py"',
+                        'fragment = "stripes.frag"\ntwin = "stripes_twin.py"')
+
+
+@pytest.fixture
+def stripes():
+    from reference.shaders import load_twin
+
+    module_globals = load_twin(SHADERS / "stripes_twin.py", "fragment").__globals__
+    yield module_globals
+    module_globals["ERROR"] = 0.0
+
+
+def _stripes(vulkan):
+    return compare_scene(parse_scene(STRIPES, str(SHADERS / "stripes.toml"), base_dir=SHADERS), vulkan)
+
+
+@pytest.mark.parametrize("error", [0.0, 1e-4])
+def test_a_fragment_builtin_within_its_bound_is_explained(vulkan, stripes, error):
+    stripes["ERROR"] = error  # as if lavapipe's sin differed from numpy's by this (bound: 2^-11)
+    result = _stripes(vulkan)
+    assert result.equivalent, result.table()
+    color = result.stages["color"]
+    assert set(color.causes) <= {"built-in precision"}
+    if error:
+        stat = color.causes["built-in precision"]
+        assert stat.elements == color.mismatches > 0 and stat.max_diff == 1
+    assert all(result.stages[s].mismatches == 0 for s in ("vertex", "coverage", "depth", "varyings"))
+
+
+def test_a_fragment_builtin_beyond_its_bound_is_unknown(vulkan, stripes):
+    stripes["ERROR"] = 4e-3  # eight times the bound: half a level
+    result = _stripes(vulkan)
+    assert not result.equivalent and result.stages["color"].count("unknown") > 0, result.table()
