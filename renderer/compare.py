@@ -51,6 +51,7 @@ CAUSE_MEANING = {  # the legend's words (README, HTML report)
 }
 VARYING_WIDTH = {"world_position": 3, "world_normal": 3, "vertex_color": 4}
 WORST = 16  # the report's list of the largest differences
+NOT_A_NUMBER = float(np.finfo(np.float32).max)  # the difference of a NaN or infinity against a number (JSON-safe)
 
 
 def float_ulps(a: np.ndarray, b: np.ndarray, floor: float = 0.0) -> np.ndarray:
@@ -64,6 +65,18 @@ def float_ulps(a: np.ndarray, b: np.ndarray, floor: float = 0.0) -> np.ndarray:
     with np.errstate(invalid="ignore", over="ignore"):
         ulps = np.abs(a64 - b64) / np.spacing(magnitude)
     return np.rint(np.nan_to_num(ulps, nan=2.0**62, posinf=2.0**62)).astype(np.int64)
+
+
+def _differ(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Elementwise a != b, where two NaNs are the same value and a NaN against a number differs."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype.kind != "f" and b.dtype.kind != "f":
+        return a != b
+    return (a != b) & ~(np.isnan(a) & np.isnan(b))
+
+
+def _json_float(value: float) -> float:
+    return float(min(np.nan_to_num(value, nan=NOT_A_NUMBER), NOT_A_NUMBER))
 
 
 def _floor(values: np.ndarray) -> float:
@@ -80,7 +93,8 @@ class CauseStat:
     budget: float = 0.0
 
     def as_dict(self) -> dict:
-        return {"elements": int(self.elements), "max_diff": float(self.max_diff), "budget": float(self.budget)}
+        return {"elements": int(self.elements), "max_diff": _json_float(self.max_diff),
+                "budget": _json_float(self.budget)}
 
 
 @dataclass
@@ -105,9 +119,9 @@ class StageResult:
         if xs is not None:
             xs = np.broadcast_to(np.asarray(xs), diffs.shape)
             ys = np.broadcast_to(np.asarray(ys), diffs.shape)
-            top = np.argsort(-np.nan_to_num(diffs, nan=np.inf), kind="stable")[:WORST]
+            top = np.argsort(-np.nan_to_num(diffs, nan=NOT_A_NUMBER, posinf=NOT_A_NUMBER), kind="stable")[:WORST]
             self.worst.extend({"x": int(xs[i]), "y": int(ys[i]), "stage": stage, "cause": cause,
-                               "diff": float(diffs[i]), "budget": float(budgets[i])} for i in top)
+                               "diff": _json_float(diffs[i]), "budget": _json_float(budgets[i])} for i in top)
 
     def count(self, cause: str) -> int:
         stat = self.causes.get(cause)
@@ -172,7 +186,9 @@ CompareResult = Comparison
 
 def figures(c: Comparison) -> dict:
     """The numbers the README reports."""
-    levels = np.abs(_to_levels(c.vulkan_image) - _to_levels(c.reference_image)).max(axis=-1)
+    vk, ref = _to_levels(c.vulkan_image), _to_levels(c.reference_image)
+    levels = np.where(_differ(vk, ref), np.nan_to_num(np.abs(vk - ref), nan=NOT_A_NUMBER, posinf=NOT_A_NUMBER),
+                      0.0).max(axis=-1)
     return {
         "mismatches": {name: s.mismatches for name, s in c.stages.items()},
         "coverage_mismatches": c.stages["coverage"].mismatches,
@@ -296,12 +312,12 @@ class _Judge:
                 refv = np.asarray(ref[name], np.float32)[used]
                 c = refv.shape[1]
                 vk = records[used, slot, :c]
-                differ = vk != refv
+                differ = _differ(vk, refv)
                 r.elements += refv.size
                 if not differ.any():
                     continue
                 any_differ = True
-                diff = np.abs(vk.astype(np.float64) - refv)
+                diff = np.nan_to_num(np.abs(vk.astype(np.float64) - refv), nan=NOT_A_NUMBER, posinf=NOT_A_NUMBER)
                 r.mismatches += int(differ.sum())
                 r.max_abs = max(r.max_abs, float(diff[differ].max()))
                 r.max_ulp = max(r.max_ulp, int(float_ulps(vk, refv, _floor(refv))[differ].max()))
@@ -347,7 +363,10 @@ class _Judge:
                                          geometry.normals, geometry.colors, twin)
 
         runs = [self.a.stages.vertex[index], run(np.float32, -1), run(np.float32, 1)]
-        exact = run(np.float64)
+        try:
+            exact = run(np.float64)
+        except InputError:  # a twin written for float32 only: no measured rounding, one ulp remains
+            exact = runs[0]
         low, high = {}, {}
         for name in runs[0]:
             if name not in VARYING_WIDTH and name != "gl_Position":
@@ -387,16 +406,16 @@ class _Judge:
         ys, xs = np.nonzero(matched)
         vk, ref = self.captured["depth"][ys, xs], self.a.depth[ys, xs]
         r.elements = len(ys)
-        differ = vk != ref
+        differ = _differ(vk, ref)
         r.mismatches = int(differ.sum())
         if not r.mismatches:
             return
-        diff = np.abs(vk.astype(np.float64) - ref)
+        diff = np.nan_to_num(np.abs(vk.astype(np.float64) - ref), nan=NOT_A_NUMBER, posinf=NOT_A_NUMBER)
         r.max_abs = float(diff[differ].max())
         r.max_ulp = int(float_ulps(vk, ref)[differ].max())
         reproduced = None
         if self.b is not None:
-            reproduced = (self.b.depth[ys, xs] == vk)[differ] & _same_primitive(
+            reproduced = ~_differ(self.b.depth[ys, xs], vk)[differ] & _same_primitive(
                 self.vk_obj, self.vk_prim, self.b)[ys, xs][differ]
         self._explain(r, "depth", diff[differ], ys[differ], xs[differ], reproduced)
 
@@ -415,11 +434,11 @@ class _Judge:
             y2, x2, ref = ys[ok], xs[ok], ref[ok]
             vk = self.captured[name][y2, x2, :c]
             r.elements += ref.size
-            differ = vk != ref
+            differ = _differ(vk, ref)
             if not differ.any():
                 continue
             r.mismatches += int(differ.sum())
-            diff = np.abs(vk.astype(np.float64) - ref)
+            diff = np.nan_to_num(np.abs(vk.astype(np.float64) - ref), nan=NOT_A_NUMBER, posinf=NOT_A_NUMBER)
             r.max_abs = max(r.max_abs, float(diff[differ].max()))
             r.max_ulp = max(r.max_ulp, int(float_ulps(vk, ref, _floor(ref))[differ].max()))
             pi, ci = np.nonzero(differ)
@@ -427,7 +446,7 @@ class _Judge:
             if self.b is not None:
                 rerun = self.b.stages.varyings[name][y2, x2, 0, :c]
                 same_prim = _same_primitive(self.vk_obj, self.vk_prim, self.b)[y2, x2]
-                reproduced = ((rerun == vk) & same_prim[:, None])[pi, ci]
+                reproduced = (~_differ(rerun, vk) & same_prim[:, None])[pi, ci]
             self._explain(r, "varyings", diff[pi, ci], y2[pi], x2[pi], reproduced)
 
     # -------------------------------------------------------------- color
@@ -435,8 +454,9 @@ class _Judge:
     def _color(self):
         r = self.result["color"]
         vk = _to_levels(self.vk_image)
-        diff = np.abs(vk - _to_levels(self.a.image))
-        differ = diff > 0
+        ref = _to_levels(self.a.image)
+        differ = _differ(vk, ref)
+        diff = np.where(differ, np.nan_to_num(np.abs(vk - ref), nan=NOT_A_NUMBER, posinf=NOT_A_NUMBER), 0.0)
         r.elements = differ.size
         r.mismatches = int(differ.sum())
         if not r.mismatches:
@@ -448,7 +468,7 @@ class _Judge:
         d = diff[ys, xs, cs]
         explained = np.zeros(len(ys), bool)
         if self.b is not None:
-            explained = (self.b.image[ys, xs] == self.vk_image[ys, xs]).all(axis=-1)
+            explained = ~_differ(self.b.image[ys, xs], self.vk_image[ys, xs]).any(axis=-1)
             r.add("upstream difference", d[explained], 0.0, xs[explained], ys[explained], "color")
             self._mark(ys[explained], xs[explained], "upstream difference")
         rest = ~explained

@@ -7,6 +7,7 @@ be NOT equivalent with unknown differences in the stage the bug is in, and the e
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +83,15 @@ def test_each_injection_into_the_twin_is_unknown_in_its_stage(vulkan, twin_modul
     assert result.stages[stage].count("unknown") > 0, result.table()
     if stage == "color":  # the bug is in the fragment twin: everything before it stays bit-identical
         assert all(result.stages[s].mismatches == 0 for s in ("vertex", "coverage", "depth", "varyings"))
+
+
+def test_a_nan_against_a_number_is_unknown_in_a_float_image(vulkan, twin_module):
+    twin_module["MUTATION"] = "nan"
+    scene = parse_scene(SCENE.replace("height = 96", "height = 96\nformat = 'rgba32f'"),
+                        str(SHADERS / "lambert.toml"), base_dir=SHADERS)
+    result = compare_scene(scene, vulkan)
+    assert not result.equivalent and result.stages["color"].count("unknown") > 0, result.table()
+    json.dumps(result.report(), allow_nan=False)  # strict JSON even then
 
 
 def _wobble_sin(monkeypatch, error: float):

@@ -42,4 +42,6 @@ def fragment(u, varyings, *, key, defines):
     rgb = u.ambient[None, :3] + diffuse[None, :] * d[:, None]
     if MUTATION == "red":  # +1 level of red on every 10th fragment
         rgb[::10, 0] = rgb[::10, 0] + f32(1.0 / 255.0)
+    if MUTATION == "nan":  # NaN in every 7th fragment's green
+        rgb[::7, 1] = np.nan
     return np.concatenate([rgb, np.ones((len(rgb), 1), f32)], axis=1)
