@@ -8,6 +8,9 @@ be NOT equivalent with unknown differences in the stage the bug is in, and the e
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -162,3 +165,22 @@ def test_a_fragment_builtin_beyond_its_bound_is_unknown(vulkan, stripes):
     stripes["ERROR"] = 4e-3  # eight times the bound: half a level
     result = _stripes(vulkan)
     assert not result.equivalent and result.stages["color"].count("unknown") > 0, result.table()
+
+
+@pytest.mark.parametrize("mutation, code", [(None, 0), ("diffuse", 1)])
+def test_cli_exit_code_and_report_for_a_mutated_twin(tmp_path, mutation, code):
+    for name in ("lambert.vert", "lambert.frag", "lambert_twin.py"):
+        shutil.copy(SHADERS / name, tmp_path / name)
+    twin = tmp_path / "lambert_twin.py"
+    twin.write_text(twin.read_text().replace("MUTATION = None", f"MUTATION = {mutation!r}"))
+    (tmp_path / "scene.toml").write_text(SCENE)
+    report = tmp_path / "r.json"
+    proc = subprocess.run([sys.executable, "-m", "renderer", "compare", tmp_path / "scene.toml", "--report", report],
+                          capture_output=True, text=True)
+    assert proc.returncode == code, proc.stdout + proc.stderr
+    data = json.loads(report.read_text())
+    assert data["equivalent"] is (code == 0)
+    unknown = data["stages"]["color"]["causes"].get("unknown", {"elements": 0})
+    assert (unknown["elements"] > 0) is (code == 1)
+    assert set(data["legend"]) == {"built-in precision", "upstream difference", "unknown"}
+    assert len(data["worst"]) == (16 if code else 0)
