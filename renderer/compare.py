@@ -334,6 +334,10 @@ class _Judge:
                 ok = within[vi, ci]
                 r.add("built-in precision", diff[vi, ci][ok], budget[vi, ci][ok], wx[ok], wy[ok], "vertex")
                 r.add("unknown", diff[vi, ci][~ok], budget[vi, ci][~ok], wx[~ok], wy[~ok], "vertex")
+                out = self.scene.output
+                on_screen = (wx >= 0) & (wx < out.width) & (wy >= 0) & (wy < out.height)
+                self._mark(wy[on_screen & ok], wx[on_screen & ok], "built-in precision")
+                self._mark(wy[on_screen & ~ok], wx[on_screen & ~ok], "unknown")
         return any_differ
 
     def _vertex_interval(self, index: int):
@@ -487,15 +491,15 @@ class _Judge:
 
     def _color_interval(self):
         """Per pixel and channel, the level interval of the fragment twins' bounded built-ins: the reference
-        re-run (from lavapipe's vertex outputs when they differ) with every such result at -bound and +bound."""
+        re-run from lavapipe's vertex outputs with every such result at -bound and +bound."""
         from reference import shaders
 
         base = self.b if self.b is not None else self.a
-        vertex = self.captured["vertex"] if self.b is not None else None
         images = [_to_levels(base.image)]
         for direction in (-1, 1):
+            # From lavapipe's vertex outputs: the vertex twin's built-ins must not move the geometry here.
             with shaders.perturbed(direction):
-                images.append(_to_levels(_rerun(self.scene, vertex, self.a.stages).image))
+                images.append(_to_levels(_rerun(self.scene, self.captured["vertex"], self.a.stages).image))
         stack = np.stack(images)
         return stack.min(axis=0), stack.max(axis=0)
 

@@ -89,6 +89,7 @@ def test_a_moved_vertex_is_caught_as_unknown(vulkan, monkeypatch):
     monkeypatch.setattr(pipeline.shaders, "mesh_vert", nudged)
     result = compare_scene(load_scene(ROOT / "scenes" / "cubes_perspective.toml"), vulkan)
     assert not result.equivalent and result.stages["vertex"].count("unknown") > 0
+    assert (result.cause_map == CAUSES.index("unknown") + 1).any()  # the moved vertices show red
     # Later stages are re-run from lavapipe's own vertices: what they reproduce there is "upstream".
     for name in ("coverage", "depth", "varyings", "color"):
         stage = result.stages[name]
