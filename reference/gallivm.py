@@ -18,7 +18,7 @@ confirmed by probing lavapipe with a custom vertex shader over 2,000 random argu
 Coefficients are the double constants of lp_bld_arit.c rounded to float32 (lp_build_const_vec).
 
 Driver generations: RULES maps a rule-set name to the constants; `rules_for(driver_version)` picks one
-(the drivers engineer's version selection calls it). Only Mesa 22.3 is measured here.
+and `use_rules(name)` selects it (for a driver-version switch). Measured: Mesa 22.3.6 and 25.0.7 agree.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ RULES = {
         "fused": True,
     },
 }
+RULES["mesa-25.0"] = RULES["mesa-22.3"]  # measured: 25.0.7 computes pow, exp2, log2 bit-identically
 DEFAULT_RULES = "mesa-22.3"
 _active = RULES[DEFAULT_RULES]
 
