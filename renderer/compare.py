@@ -30,6 +30,7 @@ and the varyings at the pixel center (where lavapipe evaluates them); color is t
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -235,8 +236,16 @@ def compare_scene(scene: Scene, renderer=None) -> Comparison:
     from reference import shaders
 
     shaders.CALLED.clear()
-    stages = reference.render_stages(scene, scene.render.precision)
-    return judge(scene, captured, vk_image, stages, environment)
+    with reference_context(environment):  # every reference run: the first, and the judge's re-runs
+        stages = reference.render_stages(scene, scene.render.precision)
+        return judge(scene, captured, vk_image, stages, environment)
+
+
+def reference_context(environment: dict):
+    """The context all of a comparison's reference runs happen in. Today none is needed (Mesa 22.3 and
+    25.0 compute the shader math alike); per-generation reference rules selected from `environment`
+    (the device's driver version) go here, so that the judge's re-runs follow them too."""
+    return contextlib.nullcontext()
 
 
 class _Side:
