@@ -153,9 +153,10 @@ class Comparison:
 
     @property
     def worst(self) -> list:
-        """Up to 16 differences: unknown ones first, then by size."""
+        """The (up to) 16 largest differences over all stages, largest first (unknown first among equals).
+        Units are each stage's own: absolute for vertex, depth and varyings, 8-bit levels for color."""
         entries = [e for s in self.stages.values() for e in s.worst]
-        entries.sort(key=lambda e: (e["cause"] != "unknown", -e["diff"]))
+        entries.sort(key=lambda e: (-e["diff"], e["cause"] != "unknown"))
         return entries[:WORST]
 
     def report(self) -> dict:
