@@ -7,14 +7,15 @@ lavapipe and numpy's float32 arithmetic reproduces it as is.
 
 What lavapipe does (Mesa 22.3 src/gallium/auxiliary/gallivm/lp_bld_arit.c, read; every choice below
 confirmed by probing lavapipe with a custom vertex shader over 2,000 random arguments, 100% identical):
-- pow(x, y) = exp2(log2(x) * y) (lp_build_pow), 0 where x == 0;
+- pow(x, y) = exp2(log2(x) * y) (lp_build_pow), and 0 where x == 0 (measured);
 - log2(x): exponent e and mantissa m in [1, 2) from the bits; y = (m - 1) / (m + 1) (a true division),
   log2 = y * P(y^2) + e, the last step one llvm.fmuladd; P a degree-4 minimax polynomial;
 - exp2(x): x clamped to [-126.99999, 128], ipart = floor(x), fpart = x - ipart, result
   2^ipart * Q(fpart), Q a degree-5 minimax polynomial whose constant term is exactly 1;
 - polynomials (lp_build_polynomial) split into even and odd terms in x^2, each a chain of
-  llvm.fmuladd, joined by one more: odd * x + even. gallivm enables the host's FMA ("+fma" in the
-  JIT's target attributes), so every llvm.fmuladd is ONE fused multiply-add on this CPU (FMA3).
+  llvm.fmuladd, joined by one more: odd * x + even. On a CPU with FMA3 every llvm.fmuladd is ONE fused
+  multiply-add (measured: the fused evaluation matches lavapipe on every probe, the unfused one on
+  70-85%); `fused` in RULES says so, for a host without FMA.
 Coefficients are the double constants of lp_bld_arit.c rounded to float32 (lp_build_const_vec).
 
 Driver generations: RULES maps a rule-set name to the constants; `rules_for(driver_version)` picks one

@@ -12,8 +12,10 @@ flags. Matrix products follow Mesa's SPIR-V front end (mat_vec: last column firs
 computes for the rest, measured by probing it with a custom vertex shader over random arguments
 (every case 100% bit-identical): dot products summed first component first; inversesqrt(x) as 1 / sqrt(x),
 both correctly rounded, and `a * inversesqrt(b)` as that product; GLSL normalize(v) as v / sqrt(dot(v, v))
-(a true division: NIR's nir_normalize divides by the length); reflect as written; pow with gallivm's
-exp2/log2 polynomials (reference/gallivm.py). With these the lit colors are bit-identical too.
+(a true division, as measured: consistent with NIR building normalize as v / length(v)); reflect as
+written; pow with gallivm's exp2/log2 polynomials (reference/gallivm.py). With these the lit colors are
+bit-identical too. Built-ins Vulkan only bounds (sin, cos, exp, exp2, log, log2) are offered to twins
+with their bound, which `renderer compare` applies per element.
 
 The rows are vertices (vertex stage) or fragments (fragment stage): every function is vectorized over
 the leading axis, so a "vec3" here is an (N, 3) array.
