@@ -167,7 +167,8 @@ class Comparison:
     def table(self) -> str:
         rows = [f"{'stage':<10} {'elements':>10} {'mismatches':>10} {'max_abs':>10} {'max_ulp':>9}  causes"]
         for name, s in self.stages.items():
-            causes = ", ".join(f"{c}: {st.elements}" for c, st in sorted(s.causes.items())) or "-"
+            causes = ", ".join(f"{c}: {st.elements} (max {st.max_diff:.3g}, budget {st.budget:.3g})"
+                               for c, st in sorted(s.causes.items())) or "-"
             rows.append(f"{name:<10} {s.elements:>10} {s.mismatches:>10} {s.max_abs:>10.3g} {s.max_ulp:>9}  {causes}")
         rows.append("equivalent" if self.equivalent else "NOT equivalent: some differences have no known cause")
         return "\n".join(rows)
