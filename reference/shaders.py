@@ -23,6 +23,7 @@ the leading axis, so a "vec3" here is an (N, 3) array.
 
 from __future__ import annotations
 
+import contextvars
 import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
@@ -145,16 +146,27 @@ def pow(x, y):  # noqa: A001 - the GLSL name
 # by -bound (`perturbed`), and a difference is the built-in's only where that element's own interval
 # covers it. Outside [-pi, pi] Vulkan gives sin and cos no bound; we add the argument's own rounding
 # (|x| ulp) to the 2^-11, so a twin should reduce large arguments itself.
-_PERTURBATION = [0]  # the direction (-1, 0, +1) the bounds are applied in
-CALLED: set = set()  # (stage, built-in) pairs called by twins since the last clear (the stage: _call_twin's)
-_STAGE = ["vertex"]
+# Per thread (context variables): comparisons may run side by side (renderer batch).
+_PERTURBATION = contextvars.ContextVar("perturbation", default=0)  # the direction (-1, 0, +1) of the bounds
+_CALLED = contextvars.ContextVar("called", default=None)  # set of (stage, built-in) pairs twins called
+_STAGE = contextvars.ContextVar("stage", default="vertex")  # the twin stage running (_call_twin)
+
+
+def record_calls() -> set:
+    """Start recording which bounded built-ins the twins call (in this context); returns the live set."""
+    called = set()
+    _CALLED.set(called)
+    return called
 
 
 def _bounded(name: str, value, bound):
-    CALLED.add((_STAGE[0], name))
+    called = _CALLED.get()
+    if called is not None:
+        called.add((_STAGE.get(), name))
     value = np.asarray(value)
-    if _PERTURBATION[0]:
-        return (value + _PERTURBATION[0] * bound).astype(value.dtype)
+    direction = _PERTURBATION.get()
+    if direction:
+        return (value + direction * bound).astype(value.dtype)
     return value
 
 
@@ -209,11 +221,10 @@ class perturbed:
         self.direction = direction
 
     def __enter__(self):
-        self.saved = _PERTURBATION[0]
-        _PERTURBATION[0] = self.direction
+        self.token = _PERTURBATION.set(self.direction)
 
     def __exit__(self, *exc):
-        _PERTURBATION[0] = self.saved
+        _PERTURBATION.reset(self.token)
 
 
 # ------------------------------------------------------------------ lighting.glsl
@@ -304,7 +315,7 @@ _TWINS: dict = {}
 
 
 def _call_twin(twin, stage: str, key: PipelineKey, *args):
-    _STAGE[0] = stage
+    _STAGE.set(stage)
     try:
         return twin(*args, key=key, defines=dict(key.program.user_defines))
     except InputError:

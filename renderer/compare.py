@@ -237,10 +237,10 @@ def compare_scene(scene: Scene, renderer=None) -> Comparison:
             renderer.close()
     from reference import shaders
 
-    shaders.CALLED.clear()
+    called = shaders.record_calls()
     with reference_context(environment):  # every reference run: the first, and the judge's re-runs
         stages = reference.render_stages(scene, scene.render.precision)
-        return judge(scene, captured, vk_image, stages, environment)
+        return judge(scene, captured, vk_image, stages, environment, called)
 
 
 def reference_context(environment: dict):
@@ -261,19 +261,19 @@ class _Side:
         self.image = stages.image
 
 
-def judge(scene: Scene, captured: dict, vk_image: np.ndarray, stages, environment: dict) -> Comparison:
+def judge(scene: Scene, captured: dict, vk_image: np.ndarray, stages, environment: dict,
+          called: set = frozenset()) -> Comparison:
+    """`called`: the (stage, built-in) pairs the twins called while `stages` was rendered."""
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        return _Judge(scene, captured, vk_image, stages).run(environment)
+        return _Judge(scene, captured, vk_image, stages, called).run(environment)
 
 
 class _Judge:
-    def __init__(self, scene: Scene, captured: dict, vk_image: np.ndarray, stages):
-        from reference import shaders
-
+    def __init__(self, scene: Scene, captured: dict, vk_image: np.ndarray, stages, called):
         self.scene, self.captured, self.vk_image = scene, captured, vk_image
         self.a = _Side(stages)
         self.b = None  # the reference re-run from lavapipe's vertex outputs, when those differ
-        self.called = set(shaders.CALLED)  # (stage, built-in) pairs the twins used
+        self.called = set(called)  # (stage, built-in) pairs the twins used
         self.result = {name: StageResult() for name in STAGES}
         out = scene.output
         self.cause_map = np.zeros((out.height, out.width), np.int8)
