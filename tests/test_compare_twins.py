@@ -1,0 +1,186 @@
+"""renderer compare on custom shaders: an independent plain-numpy twin, exact and with injected bugs,
+and a twin's bounded GLSL built-in (sin) judged by its bound at each element (tier: parity).
+
+The issue's table: with the injections below the tool used to call the scene equivalent; each must now
+be NOT equivalent with unknown differences in the stage the bug is in, and the exact twin equivalent.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderer.compare import compare_scene
+from renderer.scene import load_scene, parse_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+SHADERS = ROOT / "tests" / "shaders"
+
+SCENE = """
+[output]
+width = 128
+height = 96
+[camera]
+projection = "perspective"
+eye = [0, 0.6, 4]
+target = [0, 0, 0]
+fov_y = 40
+near = 0.5
+far = 20
+[[lights]]
+type = "directional"
+direction = [-0.4, -0.6, -1.0]
+[[materials]]
+name = "m"
+ambient = [0.05, 0.05, 0.08]
+diffuse = [0.7, 0.55, 0.3]
+[[objects]]
+mesh = "sphere"
+subdivisions = 24
+material = "m"
+vertex = "lambert.vert"
+fragment = "lambert.frag"
+twin = "lambert_twin.py"
+[[objects]]
+mesh = "cube"
+material = "m"
+vertex = "lambert.vert"
+fragment = "lambert.frag"
+twin = "lambert_twin.py"
+transform = [{scale = [3, 0.1, 3]}, {translate = [0, -1.2, 0]}]
+"""
+
+
+@pytest.fixture
+def twin_module():
+    from reference.shaders import load_twin
+
+    module_globals = load_twin(SHADERS / "lambert_twin.py", "fragment").__globals__
+    yield module_globals
+    module_globals["MUTATION"] = None
+
+
+def _compare(vulkan):
+    return compare_scene(parse_scene(SCENE, str(SHADERS / "lambert.toml"), base_dir=SHADERS), vulkan)
+
+
+def test_the_exact_independent_twin_is_equivalent_with_zero_mismatches(vulkan, twin_module):
+    result = _compare(vulkan)
+    assert result.equivalent, result.table()
+    assert all(s.mismatches == 0 for s in result.stages.values()), result.table()
+    assert result.stages["color"].elements > 0 and result.stages["varyings"].elements > 0
+
+
+@pytest.mark.parametrize("mutation, stage", [("diffuse", "color"), ("red", "color"), ("depth", "vertex"),
+                                             ("x", "vertex")])
+def test_each_injection_into_the_twin_is_unknown_in_its_stage(vulkan, twin_module, mutation, stage):
+    twin_module["MUTATION"] = mutation
+    result = _compare(vulkan)
+    assert not result.equivalent, result.table()
+    assert result.stages[stage].count("unknown") > 0, result.table()
+    if stage == "color":  # the bug is in the fragment twin: everything before it stays bit-identical
+        assert all(result.stages[s].mismatches == 0 for s in ("vertex", "coverage", "depth", "varyings"))
+
+
+def test_a_nan_against_a_number_is_unknown_in_a_float_image(vulkan, twin_module):
+    twin_module["MUTATION"] = "nan"
+    scene = parse_scene(SCENE.replace("height = 96", "height = 96\nformat = 'rgba32f'"),
+                        str(SHADERS / "lambert.toml"), base_dir=SHADERS)
+    result = compare_scene(scene, vulkan)
+    assert not result.equivalent and result.stages["color"].count("unknown") > 0, result.table()
+    json.dumps(result.report(), allow_nan=False)  # strict JSON even then
+
+
+def _wobble_sin(monkeypatch, error: float):
+    """Make the wobble twin's sin off by `error` (as if lavapipe's sin differed from numpy's by that)."""
+    from reference import shaders
+
+    twin_globals = shaders.load_twin(ROOT / "scenes" / "shaders" / "wobble_twin.py", "vertex").__globals__
+    real = twin_globals["sin"]
+    monkeypatch.setitem(twin_globals, "sin", lambda x: real(x) + np.float32(error))
+
+
+def _wobble():
+    return load_scene(ROOT / "scenes" / "wobble.toml", {"output.width": 160, "output.height": 120})
+
+
+def test_a_builtin_within_its_bound_is_explained_per_element(vulkan, monkeypatch):
+    _wobble_sin(monkeypatch, 1e-4)  # inside sin's 2^-11 = 4.9e-4 bound
+    result = compare_scene(_wobble(), vulkan)
+    assert result.equivalent, result.table()
+    vertex = result.stages["vertex"]
+    stat = vertex.causes["built-in precision"]
+    assert stat.elements == vertex.mismatches > 0
+    assert 0 < stat.max_diff <= stat.budget
+    # Coverage, depth, varyings and color follow from the moved vertices: the re-run reproduces them.
+    for name in ("coverage", "depth", "varyings", "color"):
+        stage = result.stages[name]
+        assert set(stage.causes) <= {"upstream difference"}, (name, result.table())
+
+
+def test_a_builtin_beyond_its_bound_is_unknown(vulkan, monkeypatch):
+    _wobble_sin(monkeypatch, 2e-3)  # four times sin's bound
+    result = compare_scene(_wobble(), vulkan)
+    assert not result.equivalent
+    assert result.stages["vertex"].count("unknown") > 0, result.table()
+
+
+STRIPES = SCENE.replace('fragment = "lambert.frag"\ntwin = "lambert_twin.py"',
+                        'fragment = "stripes.frag"\ntwin = "stripes_twin.py"')
+
+
+@pytest.fixture
+def stripes():
+    from reference.shaders import load_twin
+
+    module_globals = load_twin(SHADERS / "stripes_twin.py", "fragment").__globals__
+    yield module_globals
+    module_globals["ERROR"] = 0.0
+
+
+def _stripes(vulkan):
+    return compare_scene(parse_scene(STRIPES, str(SHADERS / "stripes.toml"), base_dir=SHADERS), vulkan)
+
+
+@pytest.mark.parametrize("error", [0.0, 1e-4])
+def test_a_fragment_builtin_within_its_bound_is_explained(vulkan, stripes, error):
+    stripes["ERROR"] = error  # as if lavapipe's sin differed from numpy's by this (bound: 2^-11)
+    result = _stripes(vulkan)
+    assert result.equivalent, result.table()
+    color = result.stages["color"]
+    assert set(color.causes) <= {"built-in precision"}
+    if error:
+        stat = color.causes["built-in precision"]
+        assert stat.elements == color.mismatches > 0 and stat.max_diff == 1
+    assert all(result.stages[s].mismatches == 0 for s in ("vertex", "coverage", "depth", "varyings"))
+
+
+def test_a_fragment_builtin_beyond_its_bound_is_unknown(vulkan, stripes):
+    stripes["ERROR"] = 4e-3  # eight times the bound: half a level
+    result = _stripes(vulkan)
+    assert not result.equivalent and result.stages["color"].count("unknown") > 0, result.table()
+
+
+@pytest.mark.parametrize("mutation, code", [(None, 0), ("diffuse", 1)])
+def test_cli_exit_code_and_report_for_a_mutated_twin(tmp_path, mutation, code):
+    for name in ("lambert.vert", "lambert.frag", "lambert_twin.py"):
+        shutil.copy(SHADERS / name, tmp_path / name)
+    twin = tmp_path / "lambert_twin.py"
+    twin.write_text(twin.read_text().replace("MUTATION = None", f"MUTATION = {mutation!r}"))
+    (tmp_path / "scene.toml").write_text(SCENE)
+    report = tmp_path / "r.json"
+    proc = subprocess.run([sys.executable, "-m", "renderer", "compare", tmp_path / "scene.toml", "--report", report],
+                          capture_output=True, text=True)
+    assert proc.returncode == code, proc.stdout + proc.stderr
+    data = json.loads(report.read_text())
+    assert data["equivalent"] is (code == 0)
+    unknown = data["stages"]["color"]["causes"].get("unknown", {"elements": 0})
+    assert (unknown["elements"] > 0) is (code == 1)
+    assert set(data["legend"]) == {"built-in precision", "upstream difference", "unknown"}
+    assert len(data["worst"]) == (16 if code else 0)
