@@ -105,8 +105,12 @@ def environment(device_info: dict | None = None) -> dict:
         with VulkanContext() as ctx:
             device_info = ctx.device_info()
     env = dict(device_info)
-    mesa = re.search(r"Mesa ([\w.\-]+)", env["driver_info"])
+    # "Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)": the upstream version, without the Debian revision.
+    mesa = re.search(r"Mesa (\d+(?:\.\d+)*(?:-devel|-rc\d+)?)", env["driver_info"])
     llvm = re.search(r"LLVM ([\w.\-]+)", env["driver_info"] + " " + env["device"])
     env["mesa_version"] = mesa.group(1) if mesa else "unknown"
     env["llvm_version"] = llvm.group(1) if llvm else "unknown"
+    from .drivers import describe
+
+    env.update(describe())
     return env

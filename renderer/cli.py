@@ -13,6 +13,8 @@ import os
 import sys
 import time
 
+from .drivers import add_option as add_driver_option
+
 
 def _int(text: str) -> int:
     try:
@@ -50,6 +52,7 @@ def _scene_options(p: argparse.ArgumentParser):
     p.add_argument("--backend", choices=("vulkan", "reference"), default="vulkan")
     p.add_argument("--validation", action="store_true",
                    help="run with the Vulkan validation layer; any message is an error")
+    add_driver_option(p)
 
 
 def _load(args):
@@ -116,10 +119,12 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]")
     compare.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR")
     compare.add_argument("--validation", action="store_true", help="with the Vulkan validation layer")
+    add_driver_option(compare)
     compare.set_defaults(func=cmd_compare)
 
     info = sub.add_parser("info", help="device, driver, Mesa and LLVM versions, limits, CPU flags")
     info.add_argument("--json", action="store_true", help="print as JSON")
+    add_driver_option(info)
     info.set_defaults(func=cmd_info)
 
     # Commands with heavy parsers are built only when asked for (or for --help), so `render` starts fast.
@@ -279,14 +284,18 @@ def cmd_info(args) -> int:
     import json
 
     from .api import environment
+    from .drivers import installed
 
     env = environment()
+    env["project_drivers"] = {name: str(icd) for name, icd in installed().items()}
     if args.json:
         print(json.dumps(env, indent=2))
     else:
         width = max(len(k) for k in env)
         for key, value in env.items():
             shown = " ".join(value) if isinstance(value, list) else value
+            if isinstance(value, dict):
+                shown = ", ".join(f"{k} ({v})" for k, v in value.items()) or "none (scripts/drivers.sh installs them)"
             print(f"{key:<{width}}  {shown}")
     return 0
 
@@ -298,6 +307,10 @@ def main(argv=None) -> int:
     from .errors import RendererError
 
     try:
+        if getattr(args, "driver", None) is not None:
+            from .drivers import select
+
+            select(args.driver)
         return args.func(args)
     except RendererError as exc:
         print(f"error: {exc}", file=sys.stderr)

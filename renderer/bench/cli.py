@@ -34,6 +34,9 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     from ..accuracy.cli import add_arguments as add_ladder_arguments
 
     add_ladder_arguments(parser)  # --ladder: speed against accuracy (renderer/accuracy)
+    from ..drivers import add_option as add_driver_option
+
+    add_driver_option(parser)
 
 
 def run(args) -> int:

@@ -55,8 +55,9 @@ def prepare_environment() -> None:
     Set before any driver loads: our Vulkan side, wgpu's Vulkan backend and moderngl's llvmpipe all
     read these at device creation, so all peers run on the same CPU rasterizer with the same threads.
     """
-    if "VK_ICD_FILENAMES" not in os.environ and "VK_DRIVER_FILES" not in os.environ and LAVAPIPE_ICD.exists():
-        os.environ["VK_ICD_FILENAMES"] = str(LAVAPIPE_ICD)
+    from ..drivers import select
+
+    select(None)  # RENDERER_DRIVER / --driver, else the loader's variables, else the system's lavapipe
     os.environ.setdefault("LP_NUM_THREADS", str(os.cpu_count() or 1))
     # wgpu enables the Wayland surface extension, whose loader complains on stderr without this
     # directory; an empty private one silences it (no compositor is ever contacted).
@@ -121,8 +122,10 @@ class OursPeer:
 
         self.renderer = VulkanRenderer()
         info = self.renderer.ctx.device_info()
+        from ..drivers import describe
+
         return {"device": info["device"], "driver_info": info["driver_info"], "api": info["api_version"],
-                "binding": info["binding_version"], "setup_ms": self.renderer.setup_ms}
+                "binding": info["binding_version"], "setup_ms": self.renderer.setup_ms, **describe()}
 
     def prepare(self, scene):
         return _OursFrame(self.renderer.prepare(scene, timestamps=True))

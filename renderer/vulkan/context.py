@@ -17,17 +17,15 @@ from pathlib import Path
 
 from ..errors import RenderError
 
-_LAVAPIPE_ICD = Path("/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
 VALIDATION_LAYER = "VK_LAYER_KHRONOS_validation"
 
 
 def _prepare_environment():
-    # Both are read when the loader and lavapipe start, so they must be set before import.
-    if "VK_ICD_FILENAMES" not in os.environ and "VK_DRIVER_FILES" not in os.environ:
-        icd = _LAVAPIPE_ICD if _LAVAPIPE_ICD.exists() else next(
-            iter(sorted(Path("/usr/share/vulkan/icd.d").glob("lvp_icd.*.json"))), None)
-        if icd is not None:
-            os.environ["VK_ICD_FILENAMES"] = str(icd)
+    # Both are read when the loader and lavapipe start, so they must be set before import:
+    # RENDERER_DRIVER, else the loader's own variables, else the system's lavapipe ICD alone.
+    from ..drivers import select
+
+    select(None)
     os.environ.setdefault("LP_NUM_THREADS", str(os.cpu_count() or 1))
 
 
