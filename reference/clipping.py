@@ -28,10 +28,11 @@ src/gallium/auxiliary/draw: draw_llvm.c generate_clipmask, draw_pipe_clip.c do_c
 * The polygon is emitted as a fan anchored at its first vertex, (p0, p_{i-1}, p_i) (flatshade_first:
   Vulkan's provoking vertex is the first); fan triangles whose window-space cross product is exactly
   zero are skipped after the first non-null one (emit_poly's is_tri_null rule).
-* Lines are clipped against all six planes by parametric t0/t1 (do_clip_line), in outcode bit order.
-  Measured: clipping them in z only (as if a guard band applied to lines) leaves the rectangle's
-  corners past the framebuffer edge; lavapipe's lines end exactly at the edge with a square cut
-  perpendicular to the line, which drops samples near the border (most 4x line mismatches).
+* Lines (Mesa 22.3) are clipped against all six planes by parametric t0/t1 (do_clip_line), in outcode
+  bit order. Measured: clipping them in z only (as if a guard band applied to lines) leaves the
+  rectangle's corners past the framebuffer edge; lavapipe 22.3's lines end exactly at the edge with a
+  square cut perpendicular to the line, which drops samples near the border (most 4x line mismatches).
+  From Mesa 23 (rules.py: line_clip_xy False) lines get the points' guard band: z planes only.
 * Points skip x/y clipping (llvmpipe rasterizes them against a guard band and scissors to the
   framebuffer; a point's square is axis-aligned, so anything outside x/y lands off-screen either way)
   and are dropped when outside 0 <= z <= w.
@@ -227,14 +228,25 @@ def _clip_polygons(clip, varyings, masks, source, width, height):
             np.concatenate(piece))
 
 
-def clip_lines(clip: np.ndarray, varyings: np.ndarray, width: int, height: int) -> Clipped:
-    """do_clip_line against all six planes; t0/t1 from the outside end of each segment."""
+def clip_lines(clip: np.ndarray, varyings: np.ndarray, width: int, height: int, clip_xy: bool = True) -> Clipped:
+    """do_clip_line against all six planes; t0/t1 from the outside end of each segment.
+
+    With `clip_xy` False (rules.line_clip_xy, Mesa 23 and later: draw_pipe_clip.c clip_line_guard_xy),
+    a line outside only x/y planes passes unclipped (dropped only when both ends have w <= 0), one
+    outside a z plane is clipped against the z planes alone, and one with both ends outside a common
+    plane (x/y included) is dropped."""
     clip = np.asarray(clip, np.float32)
     codes = outcodes(clip)
     any_out = codes[:, 0] | codes[:, 1]
     all_out = codes[:, 0] & codes[:, 1]
     finite = np.all(np.isfinite(clip), axis=(1, 2))
     keep = finite & (all_out == 0)
+    if not clip_xy:
+        xy_only = (any_out != 0) & ((any_out & ~XY_BITS) == 0)
+        behind = (clip[:, 0, 3] <= 0) & (clip[:, 1, 3] <= 0)
+        keep = finite & np.where(xy_only, ~behind, all_out == 0)
+        any_out = np.where(xy_only, 0, any_out & ~XY_BITS)
+        codes = np.where(xy_only[:, None], 0, codes & ~XY_BITS)
     c, v, mask = clip[keep].copy(), varyings[keep].copy(), any_out[keep]
     src = np.flatnonzero(keep)
     new0 = np.zeros(len(c), bool)

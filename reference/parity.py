@@ -17,7 +17,7 @@ import numpy as np
 from renderer.scene.meshes import Mesh
 from renderer.scene.model import Material, Scene
 
-from . import render
+from . import render, rules
 
 
 def coverage_probe(scene: Scene) -> Scene:
@@ -65,17 +65,20 @@ def compare_backends(scene: Scene, renderer=None, precision: str = "fp32") -> di
         vk = renderer.render(scene).image
         probe = coverage_probe(scene)
         vk_probe = renderer.render(probe).image
+        generation = rules.for_renderer(renderer)  # the reference follows the device's generation
     finally:
         if own:
             renderer.close()
-    ref = render(scene, precision)
-    ref_probe = render(probe, precision)
+    with rules.using(generation):
+        ref = render(scene, precision)
+        ref_probe = render(probe, precision)
     probe_diff = np.any(ref_probe != vk_probe, axis=-1)
     result = compare_images(ref, vk, scene.output.format)
     result.update({
         "coverage_mismatches": int(np.count_nonzero(probe_diff)),
         "coverage_mismatch_pixels": np.argwhere(probe_diff)[:20].tolist(),
         "pixels": int(ref.shape[0] * ref.shape[1]),
+        "rules": generation.name,
         "images": {"reference": ref, "vulkan": vk, "reference_probe": ref_probe, "vulkan_probe": vk_probe},
     })
     return result

@@ -19,7 +19,7 @@ from renderer.scene.geometry import check_clip_range, prepare
 from renderer.scene.model import Scene
 from renderer.scene.variant import pipeline_key
 
-from . import assembly, clipping, interpolate, output, rasterize, shaders
+from . import assembly, clipping, interpolate, output, rasterize, rules, shaders
 
 TILE = 256  # pixels; small enough that a tile's per-fragment arrays stay in cache
 
@@ -101,19 +101,21 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
     clip_pos = vertex["gl_Position"].astype(np.float32)[prims]
     attrs = per_vertex[prims]
     samples = out.samples
+    generation = rules.active()  # where lavapipe generations differ (reference/rules.py)
     if kind == "triangle":
         clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull)
         edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
         planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                              edges.flipped, samples)
     elif kind == "line":
-        clipped = clipping.clip_lines(clip_pos, attrs, w, h)
-        edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h))
+        clipped = clipping.clip_lines(clip_pos, attrs, w, h, clip_xy=generation.line_clip_xy)
+        edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h),
+                                      half_even=generation.iround_half_even)
         planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                          samples)
     else:
         clipped = clipping.clip_points(clip_pos, attrs, w, h)
-        edges = rasterize.setup_points(clipped.window, samples)
+        edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
     provoking = prims[clipped.source[edges.prim], 0]
     flat = {name: vertex[name][provoking] for name in flat_names}

@@ -27,8 +27,9 @@ lavapipe's choices (llvmpipe lp_setup_tri.c, lp_setup_line.c, lp_setup_point.c, 
   rendering single lines with lavapipe and confirmed in the source:
   - Lines are clipped to the view volume in x and y too (clipping.py), so a line leaving the frame ends
     there with a square cut.
-  - Snapping is util_iround (round half away from zero, float32 (int)(f + 0.5)), not cvtps: at a
-    half-sub-pixel tie lines round differently from triangles (10 of 120 tie lines differ otherwise).
+  - Snapping is util_iround (Mesa 22.3: round half away from zero, float32 (int)(f + 0.5)), not cvtps:
+    at a half-sub-pixel tie lines round differently from triangles (10 of 120 tie lines differ
+    otherwise). Mesa 23+ made util_iround lrintf: half to even, like triangles (rules.py).
   - With multisampling the ends are snapped from the pixel corner (pixel_offset 0), which matters only
     through that rounding, and the bounding box is computed with the pixel-center formula, one pixel
     too far right/down: a line whose box then misses the framebuffer is dropped, and it is rasterized
@@ -90,15 +91,19 @@ def snap(v: np.ndarray) -> np.ndarray:
     return np.rint(s).astype(np.int64)
 
 
-def _iround(f: np.ndarray) -> np.ndarray:
-    """Mesa's util_iround on x86-64 (the generic branch): (int)(f + 0.5f) for f >= 0, (int)(f - 0.5f)
-    below, in float32 - round half away from zero, unlike the SSE cvtps of the triangle setup."""
+def _iround(f: np.ndarray, half_even: bool = False) -> np.ndarray:
+    """Mesa 22.3's util_iround on x86-64 (the generic branch): (int)(f + 0.5f) for f >= 0, (int)(f - 0.5f)
+    below, in float32 - round half away from zero, unlike the SSE cvtps of the triangle setup. Mesa 23+
+    made util_iround lrintf (src/util/u_math.h), round half to even like cvtps: `half_even`
+    (rules.iround_half_even)."""
     f = np.asarray(f, np.float32)
+    if half_even:
+        return np.rint(f).astype(np.int64)
     half = np.float32(0.5)
     return np.trunc(np.where(f >= 0, f + half, f - half)).astype(np.int64)
 
 
-def subpixel_snap(v: np.ndarray, pixel_offset: float = 0.5) -> np.ndarray:
+def subpixel_snap(v: np.ndarray, pixel_offset: float = 0.5, half_even: bool = False) -> np.ndarray:
     """lp_setup_line.c / lp_setup_point.c subpixel_snap(v - pixel_offset) = util_iround(256 (v - offset)),
     as int64 in the reference's coordinates (origin at pixel (0, 0)'s center: ours = theirs - 128 when
     llvmpipe snaps from the pixel corner, pixel_offset = 0)."""
@@ -106,11 +111,11 @@ def subpixel_snap(v: np.ndarray, pixel_offset: float = 0.5) -> np.ndarray:
     if np.any(~np.isfinite(a)) or np.any(np.abs(a) >= _FIXED_LIMIT):
         raise InputError("a primitive's window coordinates are non-finite or beyond lavapipe's fixed-point "
                          "range (|x| >= 2^22 pixels); the reference cannot model that")
-    return _iround(a) - int(round((0.5 - pixel_offset) * ONE))
+    return _iround(a, half_even) - int(round((0.5 - pixel_offset) * ONE))
 
 
-def _snap_one(v: np.ndarray) -> np.ndarray:
-    return _iround(np.asarray(v, np.float32) * np.float32(ONE))
+def _snap_one(v: np.ndarray, half_even: bool = False) -> np.ndarray:
+    return _iround(np.asarray(v, np.float32) * np.float32(ONE), half_even)
 
 
 @dataclass
@@ -201,8 +206,10 @@ def _line_bins(x, y, framebuffer):
     return keep, bins
 
 
-def setup_lines(window: np.ndarray, samples: int, line_width: float = 1.0, framebuffer=None) -> Edges:
-    """lp_setup_line.c, rectangular lines: corners v1 -+ t, v2 -+ t with t = snap(half-width normal)."""
+def setup_lines(window: np.ndarray, samples: int, line_width: float = 1.0, framebuffer=None,
+                half_even: bool = False) -> Edges:
+    """lp_setup_line.c, rectangular lines: corners v1 -+ t, v2 -+ t with t = snap(half-width normal);
+    `half_even`: the generation's util_iround (rules.iround_half_even)."""
     v1, v2 = window[:, 0].astype(np.float32), window[:, 1].astype(np.float32)
     dx = v1[:, 0] - v2[:, 0]
     dy = v1[:, 1] - v2[:, 1]
@@ -210,13 +217,13 @@ def setup_lines(window: np.ndarray, samples: int, line_width: float = 1.0, frame
     keep = np.flatnonzero(area != 0)
     v1, v2, dx, dy, area = v1[keep], v2[keep], dx[keep], dy[keep], area[keep]
     scale = (np.float32(line_width) * np.float32(0.5)) / np.sqrt(area)
-    tx = _snap_one(-dy * scale)
-    ty = _snap_one(dx * scale)
+    tx = _snap_one(-dy * scale, half_even)
+    ty = _snap_one(dx * scale, half_even)
     # With multisampling lp_setup_line.c snaps from the pixel corner (pixel_offset 0); half-away rounding
     # makes that differ from snapping from the center at ties of negative coordinates.
     offset = 0.5 if samples == 1 else 0.0
-    s1x, s1y = subpixel_snap(v1[:, 0], offset), subpixel_snap(v1[:, 1], offset)
-    s2x, s2y = subpixel_snap(v2[:, 0], offset), subpixel_snap(v2[:, 1], offset)
+    s1x, s1y = subpixel_snap(v1[:, 0], offset, half_even), subpixel_snap(v1[:, 1], offset, half_even)
+    s2x, s2y = subpixel_snap(v2[:, 0], offset, half_even), subpixel_snap(v2[:, 1], offset, half_even)
     x = np.stack([s1x - tx, s2x - tx, s2x + tx, s1x + tx], axis=1)
     y = np.stack([s1y - ty, s2y - ty, s2y + ty, s1y + ty], axis=1)
     if samples == 1 or framebuffer is None:
@@ -225,11 +232,12 @@ def setup_lines(window: np.ndarray, samples: int, line_width: float = 1.0, frame
     return _oriented(x[binned], y[binned], keep[binned], samples, bins[binned])
 
 
-def setup_points(window: np.ndarray, samples: int, size: float = 1.0) -> Edges:
-    """lp_setup_point.c, non-legacy points: [x0, x0 + w) x [y0, y0 + w), x0 = snap(x) - w/2, w = 256."""
-    fixed_width = max(ONE, int(_iround(np.float32(size) * ONE)))
-    x0 = subpixel_snap(window[:, 0, 0]) - fixed_width // 2
-    y0 = subpixel_snap(window[:, 0, 1]) - fixed_width // 2
+def setup_points(window: np.ndarray, samples: int, size: float = 1.0, half_even: bool = False) -> Edges:
+    """lp_setup_point.c, non-legacy points: [x0, x0 + w) x [y0, y0 + w), x0 = snap(x) - w/2, w = 256;
+    `half_even`: the generation's util_iround (rules.iround_half_even)."""
+    fixed_width = max(ONE, int(_iround(np.float32(size) * ONE, half_even)))
+    x0 = subpixel_snap(window[:, 0, 0], half_even=half_even) - fixed_width // 2
+    y0 = subpixel_snap(window[:, 0, 1], half_even=half_even) - fixed_width // 2
     x1, y1 = x0 + fixed_width, y0 + fixed_width
     x = np.stack([x0, x1, x1, x0], axis=1)
     y = np.stack([y0, y0, y1, y1], axis=1)

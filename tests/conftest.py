@@ -25,6 +25,15 @@ def _session_renderer():
     assert renderer.validation_messages == [], renderer.validation_messages
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _reference_rules(_session_renderer):
+    """Every reference render of the run (subprocesses too) follows the rules of the generation of the
+    driver under test (reference/rules.py), as renderer compare does by itself."""
+    from reference import rules
+
+    os.environ["RENDERER_REFERENCE_RULES"] = rules.for_renderer(_session_renderer).name
+
+
 @pytest.fixture
 def vulkan(_session_renderer):
     """The session's VulkanRenderer; the test fails on any validation message it caused."""

@@ -1,0 +1,108 @@
+"""Rule sets: where lavapipe generations rasterize differently, and which generation the reference follows.
+
+Takes a device's driver version (the "Mesa X.Y.Z" of VkPhysicalDeviceDriverProperties.driverInfo, or
+renderer.api.environment()'s mesa_version); hands on a `RuleSet`, the switches that the stages
+(clipping.py, rasterize.py, interpolate.py) read through `active()`. Only rules where the generations
+were measured to differ are switches; everything else is common to all of them (see docs/drivers.md for
+each difference, how it was measured and the Mesa source that causes it).
+
+Selection: `for_version("25.0.7")` picks the newest rule set whose first Mesa version is <= the device's
+and whose last measured version's major.minor is >= it; a version outside every known range is refused
+(`UnknownGeneration`, an InputError: one line, exit 2), never guessed. `using(rules)` makes a rule set
+active for a block (a context variable: threads and async tasks each see their own); without one the
+reference follows RENDERER_REFERENCE_RULES if set, else the default (Debian 12's own 22.3).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import os
+import re
+from dataclasses import dataclass
+
+from renderer.errors import InputError
+
+
+@dataclass(frozen=True)
+class RuleSet:
+    name: str
+    first: tuple[int, int]  # the first Mesa major.minor these rules hold for
+    last: tuple[int, int]  # the last major.minor measured (a newer one is refused: not measured)
+    measured: str  # the exact build the rules were measured on
+    # Lines are clipped against the x/y planes of the view volume (22.3). From 23.x lavapipe sets
+    # point_line_tri_clip, so draw_pipe_clip.c's clip_line_guard_xy clips lines in z only and the
+    # rasterizer's scissor (the framebuffer) cuts them: their rectangle reaches past the frame edge.
+    line_clip_xy: bool
+    # util_iround, which snaps line ends, line offsets and points: 22.3 rounds half away from zero
+    # ((int)(f + 0.5f)); 23+ is lrintf (src/util/u_math.h), half to even like the triangles' cvtps.
+    iround_half_even: bool
+
+
+MESA_22_3 = RuleSet("mesa-22.3", (22, 0), (22, 3), "Mesa 22.3.6 (Debian 12)", line_clip_xy=True,
+                    iround_half_even=False)
+MESA_25_0 = RuleSet("mesa-25.0", (23, 0), (25, 0), "Mesa 25.0.7 (Debian 12 backports)",
+                    line_clip_xy=False, iround_half_even=True)
+RULE_SETS = (MESA_22_3, MESA_25_0)
+DEFAULT = MESA_22_3
+
+_active: contextvars.ContextVar[RuleSet | None] = contextvars.ContextVar("reference_rules", default=None)
+
+
+class UnknownGeneration(InputError):
+    pass
+
+
+def parse_version(text: str) -> tuple[int, int, int] | None:
+    m = re.search(r"(\d+)\.(\d+)(?:\.(\d+))?", text or "")
+    return (int(m.group(1)), int(m.group(2)), int(m.group(3) or 0)) if m else None
+
+
+def by_name(name: str) -> RuleSet:
+    for rules in RULE_SETS:
+        if rules.name == name:
+            return rules
+    raise UnknownGeneration(f"no reference rule set named '{name}' (known: "
+                            f"{', '.join(r.name for r in RULE_SETS)})", file="command line")
+
+
+def for_version(version: str) -> RuleSet:
+    """The rule set of Mesa `version` ("25.0.7", "Mesa 22.3.6 (LLVM 15.0.6)"); refuses an unknown one."""
+    parsed = parse_version(version)
+    if parsed is not None:
+        major_minor = parsed[:2]
+        for rules in sorted(RULE_SETS, key=lambda r: r.first, reverse=True):
+            if rules.first <= major_minor <= rules.last:
+                return rules
+    known = "; ".join(f"{r.name} for Mesa {r.first[0]}.{r.first[1]} to {r.last[0]}.{r.last[1]}"
+                      for r in RULE_SETS)
+    raise UnknownGeneration(f"the reference has no rasterization rules for lavapipe Mesa {version or '?'} "
+                            f"(it has {known}): measure that generation before trusting a comparison",
+                            file="command line")
+
+
+def for_device(device_info: dict) -> RuleSet:
+    """The rule set of a Vulkan context's device_info() (or an environment() record)."""
+    return for_version(device_info.get("mesa_version") or device_info.get("driver_info", ""))
+
+
+def for_renderer(renderer) -> RuleSet:
+    """The rule set of a VulkanRenderer's device."""
+    return for_device(renderer.ctx.device_info())
+
+
+def active() -> RuleSet:
+    rules = _active.get()
+    if rules is not None:
+        return rules
+    name = os.environ.get("RENDERER_REFERENCE_RULES")
+    return by_name(name) if name else DEFAULT
+
+
+@contextlib.contextmanager
+def using(rules: RuleSet):
+    token = _active.set(rules)
+    try:
+        yield rules
+    finally:
+        _active.reset(token)
