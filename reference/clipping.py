@@ -91,10 +91,13 @@ def _lerp(t, out, inside):
 
 
 def clip_triangles(clip: np.ndarray, varyings: np.ndarray, width: int, height: int,
-                   cull: str = "none") -> Clipped:
+                   cull: str = "none", clip_xy: bool = True) -> Clipped:
+    """With `clip_xy` False only the z planes clip (see rules.triangle_guard_band)."""
     clip = np.asarray(clip, np.float32)
     count, c_dim = len(clip), varyings.shape[-1]
     codes = outcodes(clip)
+    if not clip_xy:
+        codes = codes & ~XY_BITS
     any_out = codes[:, 0] | codes[:, 1] | codes[:, 2]
     all_out = codes[:, 0] & codes[:, 1] & codes[:, 2]
     inside = any_out == 0

@@ -103,7 +103,8 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
     samples = out.samples
     generation = rules.active()  # where lavapipe generations differ (reference/rules.py)
     if kind == "triangle":
-        clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull)
+        clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull,
+                                          clip_xy=rules.triangles_clip_xy(scene))
         edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
         planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                              edges.flipped, samples)

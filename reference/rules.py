@@ -37,16 +37,25 @@ class RuleSet:
     # util_iround, which snaps line ends, line offsets and points: 22.3 rounds half away from zero
     # ((int)(f + 0.5f)); 23+ is lrintf (src/util/u_math.h), half to even like the triangles' cvtps.
     iround_half_even: bool
+    # llvmpipe's "linear" mode (lp_state_derived.c check_linear_rasterizer: one single-sample 2D color
+    # attachment in a format it lists, no depth/stencil attachment, one viewport) gives triangles the
+    # guard band: draw clips them in z only and the framebuffer scissor does the rest. 22.3 lists only
+    # B8G8R8A8/X8 (never used here); 25.0 adds R8G8B8A8/X8_UNORM, so our plain rgba8 1x renders
+    # without depth test are not clipped in x/y there. A capture render (several attachments) never is.
+    linear_rgba8: bool
 
 
 MESA_22_3 = RuleSet("mesa-22.3", (22, 0), (22, 3), "Mesa 22.3.6 (Debian 12)", line_clip_xy=True,
-                    iround_half_even=False)
+                    iround_half_even=False, linear_rgba8=False)
 MESA_25_0 = RuleSet("mesa-25.0", (23, 0), (25, 0), "Mesa 25.0.7 (Debian 12 backports)",
-                    line_clip_xy=False, iround_half_even=True)
+                    line_clip_xy=False, iround_half_even=True, linear_rgba8=True)
 RULE_SETS = (MESA_22_3, MESA_25_0)
 DEFAULT = MESA_22_3
 
 _active: contextvars.ContextVar[RuleSet | None] = contextvars.ContextVar("reference_rules", default=None)
+# True while the reference stands in for a capture render (renderer compare's variant with its extra
+# integer attachments), whose framebuffer never qualifies for llvmpipe's linear mode.
+_capture: contextvars.ContextVar[bool] = contextvars.ContextVar("reference_capture", default=False)
 
 
 class UnknownGeneration(InputError):
@@ -99,10 +108,22 @@ def active() -> RuleSet:
     return by_name(name) if name else DEFAULT
 
 
+def triangles_clip_xy(scene) -> bool:
+    """Whether the active generation clips this scene's triangles against the x/y planes (see
+    RuleSet.linear_rgba8): False only in llvmpipe's linear mode."""
+    out = scene.output
+    linear = (active().linear_rgba8 and not _capture.get() and out.format == "rgba8" and out.samples == 1
+              and not scene.render.depth_test)
+    return not linear
+
+
 @contextlib.contextmanager
-def using(rules: RuleSet):
+def using(rules: RuleSet, capture: bool = False):
+    """Make `rules` active for the block; `capture`: the Vulkan side is renderer compare's capture variant."""
     token = _active.set(rules)
+    capture_token = _capture.set(capture)
     try:
         yield rules
     finally:
+        _capture.reset(capture_token)
         _active.reset(token)

@@ -106,7 +106,12 @@ class Comparison:
                 "figures": figures(self)}
 
     def table(self) -> str:
-        rows = [f"{'stage':<10} {'elements':>10} {'mismatches':>10} {'max_abs':>10} {'max_ulp':>9}  causes"]
+        rows = []
+        if "reference_rules" in self.environment:  # which generation's rules the reference followed
+            env = self.environment
+            rows.append(f"reference rules: {env['reference_rules']} (lavapipe Mesa {env.get('mesa_version', '?')}, "
+                        f"driver {env.get('driver', '?')})")
+        rows.append(f"{'stage':<10} {'elements':>10} {'mismatches':>10} {'max_abs':>10} {'max_ulp':>9}  causes")
         for name, s in self.stages.items():
             causes = ", ".join(f"{c}: {n}" for c, n in sorted(s.causes.items())) or "-"
             rows.append(f"{name:<10} {s.elements:>10} {s.mismatches:>10} {s.max_abs:>10.3g} {s.max_ulp:>9}  {causes}")
@@ -171,7 +176,13 @@ def compare_scene(scene: Scene, renderer=None) -> Comparison:
     finally:
         if own:
             renderer.close()
-    stages = reference.render_stages(scene, scene.render.precision)
+    from reference import rules
+
+    # The reference follows the rules of the device's lavapipe generation (refused when unknown).
+    generation = rules.for_device(environment)
+    environment["reference_rules"] = generation.name
+    with rules.using(generation, capture=True):
+        stages = reference.render_stages(scene, scene.render.precision)
     return judge(scene, captured, vk_image, stages, environment)
 
 
