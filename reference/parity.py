@@ -53,9 +53,10 @@ def compare_images(ref: np.ndarray, vk: np.ndarray, fmt: str) -> dict:
     }
 
 
-def compare_backends(scene: Scene, renderer=None, precision: str = "fp32") -> dict:
+def compare_backends(scene: Scene, renderer=None, precision: str = "fp32", generation=None) -> dict:
     """Reference vs Vulkan: coverage mismatches (probe pixels that differ), max level difference,
-    fraction of exactly equal pixels, and the images themselves under "images"."""
+    fraction of exactly equal pixels, and the images themselves under "images". The reference follows
+    the rules of the device's generation, or `generation` (a rules.RuleSet) when given."""
     own = renderer is None
     if own:
         from renderer.vulkan import VulkanRenderer  # noqa: PLC0415 - only parity needs the GPU side
@@ -65,7 +66,8 @@ def compare_backends(scene: Scene, renderer=None, precision: str = "fp32") -> di
         vk = renderer.render(scene).image
         probe = coverage_probe(scene)
         vk_probe = renderer.render(probe).image
-        generation = rules.for_renderer(renderer)  # the reference follows the device's generation
+        if generation is None:
+            generation = rules.for_renderer(renderer)  # the reference follows the device's generation
     finally:
         if own:
             renderer.close()

@@ -6,11 +6,12 @@ renderer.api.environment()'s mesa_version); hands on a `RuleSet`, the switches t
 were measured to differ are switches; everything else is common to all of them (see docs/drivers.md for
 each difference, how it was measured and the Mesa source that causes it).
 
-Selection: `for_version("25.0.7")` picks the newest rule set whose first Mesa version is <= the device's
-and whose last measured version's major.minor is >= it; a version outside every known range is refused
-(`UnknownGeneration`, an InputError: one line, exit 2), never guessed. `using(rules)` makes a rule set
-active for a block (a context variable: threads and async tasks each see their own); without one the
-reference follows RENDERER_REFERENCE_RULES if set, else the default (Debian 12's own 22.3).
+Selection: `for_version("25.0.7")` picks the rule set of the device's Mesa major.minor; a series that
+was not measured (23.x, 24.x, 25.1, ...) is refused (`UnknownGeneration`, an InputError: one line,
+exit 2), never guessed: Mesa changed these rules between 22.3 and 25.0 at versions not measured here.
+`using(rules)` makes a rule set active for a block (a context variable: threads and async tasks each
+see their own); without one the reference follows RENDERER_REFERENCE_RULES (a rule set's name) if
+set, else the default, Debian 12's own 22.3: a reference render alone has no device to ask.
 """
 
 from __future__ import annotations
@@ -27,8 +28,7 @@ from renderer.errors import InputError
 @dataclass(frozen=True)
 class RuleSet:
     name: str
-    first: tuple[int, int]  # the first Mesa major.minor these rules hold for
-    last: tuple[int, int]  # the last major.minor measured (a newer one is refused: not measured)
+    series: tuple[int, int]  # the Mesa major.minor measured; any other is refused, never guessed
     measured: str  # the exact build the rules were measured on
     # Lines are clipped against the x/y planes of the view volume (22.3). From 23.x lavapipe sets
     # point_line_tri_clip, so draw_pipe_clip.c's clip_line_guard_xy clips lines in z only and the
@@ -45,9 +45,9 @@ class RuleSet:
     linear_rgba8: bool
 
 
-MESA_22_3 = RuleSet("mesa-22.3", (22, 0), (22, 3), "Mesa 22.3.6 (Debian 12)", line_clip_xy=True,
+MESA_22_3 = RuleSet("mesa-22.3", (22, 3), "Mesa 22.3.6 (Debian 12)", line_clip_xy=True,
                     iround_half_even=False, linear_rgba8=False)
-MESA_25_0 = RuleSet("mesa-25.0", (23, 0), (25, 0), "Mesa 25.0.7 (Debian 12 backports)",
+MESA_25_0 = RuleSet("mesa-25.0", (25, 0), "Mesa 25.0.7 (Debian 12 backports)",
                     line_clip_xy=False, iround_half_even=True, linear_rgba8=True)
 RULE_SETS = (MESA_22_3, MESA_25_0)
 DEFAULT = MESA_22_3
@@ -79,12 +79,10 @@ def for_version(version: str) -> RuleSet:
     """The rule set of Mesa `version` ("25.0.7", "Mesa 22.3.6 (LLVM 15.0.6)"); refuses an unknown one."""
     parsed = parse_version(version)
     if parsed is not None:
-        major_minor = parsed[:2]
-        for rules in sorted(RULE_SETS, key=lambda r: r.first, reverse=True):
-            if rules.first <= major_minor <= rules.last:
+        for rules in RULE_SETS:
+            if rules.series == parsed[:2]:
                 return rules
-    known = "; ".join(f"{r.name} for Mesa {r.first[0]}.{r.first[1]} to {r.last[0]}.{r.last[1]}"
-                      for r in RULE_SETS)
+    known = ", ".join(f"{r.name} (Mesa {r.series[0]}.{r.series[1]}.x)" for r in RULE_SETS)
     raise UnknownGeneration(f"the reference has no rasterization rules for lavapipe Mesa {version or '?'} "
                             f"(it has {known}): measure that generation before trusting a comparison",
                             file="command line")

@@ -1,0 +1,170 @@
+"""Two lavapipe generations: choosing the driver, recording it, and the reference's rules per generation.
+
+Runs on whichever driver the suite runs on (scripts/test.sh runs it on Mesa 22.3.6 and on 25.0.x):
+the rule-set tests check that the device's own rules reproduce it exactly where the other generation's
+rules do not, so each rule is shown to be needed and right on both drivers.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from reference import rules
+from reference.parity import compare_backends
+from renderer import drivers
+from renderer.errors import InputError
+from renderer.scene import parse_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+PROJECT_25 = drivers.installed().get("mesa-25.0")
+needs_25 = pytest.mark.skipif(PROJECT_25 is None, reason="scripts/drivers.sh has not installed mesa-25.0")
+
+
+def _cli(*args, env=None):
+    full = dict(os.environ, **(env or {}))
+    for name in ("RENDERER_DRIVER", "VK_DRIVER_FILES"):
+        if env is None or name not in env:
+            full.pop(name, None)
+    return subprocess.run([sys.executable, "-m", "renderer", *args], capture_output=True, text=True, env=full,
+                          cwd=ROOT, timeout=60)
+
+
+def test_resolve_names_paths_and_folders(tmp_path):
+    system = drivers.system_icd()
+    assert drivers.resolve("system") == system
+    assert drivers.resolve(str(system)) == system.resolve()
+    folder = tmp_path / "custom"
+    folder.mkdir()
+    (folder / "lvp_icd.x86_64.json").write_text("{}")
+    assert drivers.resolve(str(folder)) == (folder / "lvp_icd.x86_64.json").resolve()
+    with pytest.raises(InputError, match="'nope' is neither a driver name"):
+        drivers.resolve("nope")
+
+
+def test_a_partial_unpack_is_no_driver(tmp_path, monkeypatch):
+    (tmp_path / "mesa-9.9").mkdir()
+    (tmp_path / "mesa-9.9" / "lvp_icd.x86_64.json").write_text("{}")
+    monkeypatch.setenv("RENDERER_DRIVERS_DIR", str(tmp_path))
+    assert drivers.installed() == {}
+    (tmp_path / "mesa-9.9" / ".complete").touch()
+    assert list(drivers.installed()) == ["mesa-9.9"]
+
+
+@pytest.mark.parametrize("args, env, where", [(["info", "--driver", "nope"], None, "--driver"),
+                                              (["info"], {"RENDERER_DRIVER": "nope"}, "RENDERER_DRIVER")])
+def test_an_unknown_driver_is_one_line_and_exit_2(args, env, where):
+    proc = _cli(*args, env=env)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: command line: {where}: 'nope'"), proc.stderr
+    assert proc.stdout == ""
+
+
+def test_info_names_the_driver_and_lists_project_drivers():
+    proc = _cli("info", "--json", "--driver", "system")
+    assert proc.returncode == 0, proc.stderr
+    info = json.loads(proc.stdout)
+    assert info["driver"] == "system" and info["driver_icd"] == str(drivers.system_icd())
+    assert info["project_drivers"] == {name: str(icd) for name, icd in drivers.installed().items()}
+
+
+@needs_25
+@pytest.mark.parametrize("how", ["--driver", "RENDERER_DRIVER", "VK_ICD_FILENAMES"])
+def test_the_project_driver_is_selected_three_ways(how):
+    env = {"VK_ICD_FILENAMES": str(drivers.system_icd())}
+    args = ["info", "--json"]
+    if how == "--driver":
+        args += ["--driver", "mesa-25.0"]
+    elif how == "RENDERER_DRIVER":
+        env["RENDERER_DRIVER"] = "mesa-25.0"
+    else:
+        env["VK_ICD_FILENAMES"] = str(PROJECT_25)
+    proc = _cli(*args, env=env)
+    assert proc.returncode == 0, proc.stderr
+    info = json.loads(proc.stdout)
+    assert info["driver"] == "mesa-25.0" and info["mesa_version"].startswith("25.0."), info
+    assert rules.for_device(info) is rules.MESA_25_0
+
+
+def test_rule_sets_are_chosen_by_version_and_unknown_ones_refused():
+    assert rules.for_version("22.3.6") is rules.MESA_22_3
+    assert rules.for_version("Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)") is rules.MESA_25_0
+    for unmeasured in ("24.2.8", "25.1.0", "Mesa 23.0.4", "", "llvmpipe"):
+        with pytest.raises(rules.UnknownGeneration, match="no rasterization rules for lavapipe"):
+            rules.for_version(unmeasured)
+
+
+def test_reports_record_the_driver_and_the_rule_set(vulkan):
+    from renderer.api import environment
+    from renderer.bench.peers import OursPeer
+    from renderer.compare import compare_scene
+
+    env = environment(vulkan.ctx.device_info())
+    assert env["driver"] in ("system", *drivers.installed(), "custom") and env["driver_icd"]
+    scene = parse_scene(LINE.format(samples=1, p0=(3.0, 4.0), p1=(20.0, 9.0)), "line.toml")
+    result = compare_scene(scene, vulkan)
+    own = rules.for_renderer(vulkan)
+    assert result.report()["environment"]["reference_rules"] == own.name
+    assert result.table().splitlines()[0].startswith(f"reference rules: {own.name} ")
+    peer = OursPeer()
+    try:
+        assert peer.open()["driver"] == env["driver"]
+    finally:
+        peer.close()
+
+
+LINE = """
+[output]
+width = 32
+height = 32
+samples = {samples}
+[camera]
+projection = "screen"
+[[objects]]
+topology = "line_list"
+vertices = [[{p0[0]}, {p0[1]}, 0.5], [{p1[0]}, {p1[1]}, 0.5]]
+colors = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]]
+"""
+
+# The unclipped fan edge passes exactly through pixel (9, 29)'s center: clipped at y = 32 (22.3, and any
+# render with a depth buffer or several attachments) the snapped edge misses it; in 25.0's linear mode
+# the triangle is not clipped in x/y and the tie is covered by the top-left rule.
+FAN = """
+[output]
+width = 32
+height = 32
+[camera]
+projection = "screen"
+[render]
+depth_test = false
+[[objects]]
+topology = "triangle_fan"
+vertices = [[4.0, 23.5, 0.87], [-1.0, 11.0, 0.44], [19.0, 22.0, 0.88], [15.0, 35.5, 0.58], [11.0, 9.5, 0.42]]
+colors = [[1, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1], [1, 1, 0, 1], [0, 1, 1, 1]]
+"""
+
+CASES = {
+    # rule: scene whose coverage depends on it
+    "linear_rgba8": FAN,
+    "line_clip_xy": LINE.format(samples=4, p0=(-3.2, 5.0), p1=(12.0, -6.0)),
+    "iround_half_even": LINE.format(samples=4, p0=(7.078125, 7.259765625), p1=(17.85546875, 18.455078125)),
+}
+
+
+@pytest.mark.parametrize("rule", sorted(CASES))
+def test_each_rule_is_needed_and_right_on_this_driver(vulkan, rule):
+    from dataclasses import replace
+
+    own = rules.for_renderer(vulkan)
+    scene = parse_scene(CASES[rule], f"{rule}.toml")
+    exact = compare_backends(scene, vulkan, generation=own)
+    assert exact["coverage_mismatches"] == 0 and exact["max_level_difference"] == 0, exact["coverage_mismatch_pixels"]
+    flipped = replace(own, **{rule: not getattr(own, rule)})
+    wrong = compare_backends(scene, vulkan, generation=flipped)
+    assert wrong["coverage_mismatches"] > 0, f"{rule} flipped still reproduces {own.name} here"
