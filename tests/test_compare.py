@@ -220,6 +220,10 @@ def test_figures_over_every_demo_scene(vulkan):
     out = ROOT / "tests" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "equivalence.json").write_text(json.dumps(figures, indent=2) + "\n")
+    # One copy per lavapipe generation: scripts/test.sh runs the suite on each (docs/drivers.md).
+    from reference import rules
+
+    (out / f"equivalence-{rules.for_renderer(vulkan).name}.json").write_text(json.dumps(figures, indent=2) + "\n")
     assert "unknown" not in causes
     assert figures["color_max_level_difference"] <= 1  # the goal: at most one level on every pixel
 
