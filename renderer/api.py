@@ -110,7 +110,4 @@ def environment(device_info: dict | None = None) -> dict:
     llvm = re.search(r"LLVM ([\w.\-]+)", env["driver_info"] + " " + env["device"])
     env["mesa_version"] = mesa.group(1) if mesa else "unknown"
     env["llvm_version"] = llvm.group(1) if llvm else "unknown"
-    from .drivers import describe
-
-    env.update(describe())
     return env

@@ -122,10 +122,9 @@ class OursPeer:
 
         self.renderer = VulkanRenderer()
         info = self.renderer.ctx.device_info()
-        from ..drivers import describe
-
         return {"device": info["device"], "driver_info": info["driver_info"], "api": info["api_version"],
-                "binding": info["binding_version"], "setup_ms": self.renderer.setup_ms, **describe()}
+                "binding": info["binding_version"], "setup_ms": self.renderer.setup_ms, "driver": info["driver"],
+                "driver_icd": info["driver_icd"]}
 
     def prepare(self, scene):
         return _OursFrame(self.renderer.prepare(scene, timestamps=True))

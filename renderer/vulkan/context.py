@@ -54,7 +54,10 @@ class VulkanContext:
     """One lavapipe device and everything needed to submit work to it."""
 
     def __init__(self, validation: bool = False):
+        from ..drivers import describe as describe_driver
+
         self.validation = validation
+        self.driver = describe_driver()  # the ICD the loader reads for this instance (renderer/drivers.py)
         self.messages: list[str] = []
         self._messenger = None
         self.instance = None
@@ -185,6 +188,7 @@ class VulkanContext:
             "strict_lines": bool(self.limits.strictLines),
             "standard_sample_locations": bool(self.limits.standardSampleLocations),
             "timestamp_period_ns": self.limits.timestampPeriod,
+            **self.driver,  # which ICD the loader opened: "system", a project driver, or "custom"
         }
 
     def destroy(self):
