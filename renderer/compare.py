@@ -30,7 +30,6 @@ and the varyings at the pixel center (where lavapipe evaluates them); color is t
 
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -165,7 +164,12 @@ class Comparison:
                 "environment": self.environment, "notes": self.notes, "figures": figures(self)}
 
     def table(self) -> str:
-        rows = [f"{'stage':<10} {'elements':>10} {'mismatches':>10} {'max_abs':>10} {'max_ulp':>9}  causes"]
+        rows = []
+        if "reference_rules" in self.environment:  # which generation's rules the reference followed
+            env = self.environment
+            rows.append(f"reference rules: {env['reference_rules']} (lavapipe Mesa {env.get('mesa_version', '?')}, "
+                        f"driver {env.get('driver', '?')})")
+        rows.append(f"{'stage':<10} {'elements':>10} {'mismatches':>10} {'max_abs':>10} {'max_ulp':>9}  causes")
         for name, s in self.stages.items():
             causes = ", ".join(f"{c}: {st.elements} (max {st.max_diff:.3g}, budget {st.budget:.3g})"
                                for c, st in sorted(s.causes.items())) or "-"
@@ -244,10 +248,15 @@ def compare_scene(scene: Scene, renderer=None) -> Comparison:
 
 
 def reference_context(environment: dict):
-    """The context all of a comparison's reference runs happen in. Today none is needed (Mesa 22.3 and
-    25.0 compute the shader math alike); per-generation reference rules selected from `environment`
-    (the device's driver version) go here, so that the judge's re-runs follow them too."""
-    return contextlib.nullcontext()
+    """The context all of a comparison's reference runs happen in (the first, and the judge's re-runs):
+    the rasterization rules of the device's lavapipe generation, selected from `environment` (the
+    driver version; a generation without measured rules is refused) and recorded in it. The capture
+    variant has several attachments, so llvmpipe never takes its linear path (capture=True)."""
+    from reference import rules
+
+    generation = rules.for_device(environment)
+    environment["reference_rules"] = generation.name
+    return rules.using(generation, capture=True)
 
 
 class _Side:

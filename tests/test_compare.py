@@ -231,6 +231,10 @@ def test_figures_over_every_demo_scene(vulkan):
     out = ROOT / "tests" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "equivalence.json").write_text(json.dumps(figures, indent=2) + "\n")
+    # One copy per lavapipe generation: scripts/test.sh runs the suite on each (docs/drivers.md).
+    from reference import rules
+
+    (out / f"equivalence-{rules.for_renderer(vulkan).name}.json").write_text(json.dumps(figures, indent=2) + "\n")
     assert figures["equivalent"] == len(SCENES)
     assert mismatches == dict.fromkeys(STAGES, 0)  # the goal: 100% exact, color included
 
