@@ -19,7 +19,7 @@ from renderer.scene.geometry import check_clip_range, prepare
 from renderer.scene.model import Scene
 from renderer.scene.variant import pipeline_key
 
-from . import assembly, clipping, interpolate, output, rasterize, shaders
+from . import assembly, clipping, interpolate, output, rasterize, rules, shaders
 
 TILE = 256  # pixels; small enough that a tile's per-fragment arrays stay in cache
 
@@ -69,7 +69,7 @@ def _check(scene: Scene, precision: str):
         raise InputError(exc.message, file=scene.path, key="render.precision") from None
 
 
-def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
+def prepare_draw(scene: Scene, index: int, dtype, vertex_outputs: dict | None = None) -> Draw:
     obj = scene.objects[index]
     out = scene.output
     w, h = out.width, out.height
@@ -84,8 +84,11 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
                                  "with vertex()/fragment()): the reference cannot render it",
                                  file=obj.origin.file, line=obj.origin.line, key=f"objects[{index}].twin")
             twins[stage] = shaders.load_twin(obj.shader.twin, stage)
-    vertex = shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors,
-                               twins.get("vertex"))
+    if vertex_outputs is None:
+        vertex = shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors,
+                                   twins.get("vertex"))
+    else:  # renderer compare: the downstream stages re-run from the other implementation's vertex outputs
+        vertex = vertex_outputs
     smooth_names, flat_names = shaders.varying_names(key)
     columns, smooth = [], []
     col = 0
@@ -101,19 +104,22 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
     clip_pos = vertex["gl_Position"].astype(np.float32)[prims]
     attrs = per_vertex[prims]
     samples = out.samples
+    generation = rules.active()  # where lavapipe generations differ (reference/rules.py)
     if kind == "triangle":
-        clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull)
+        clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull,
+                                          clip_xy=rules.triangles_clip_xy(scene))
         edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
         planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                              edges.flipped, samples)
     elif kind == "line":
-        clipped = clipping.clip_lines(clip_pos, attrs, w, h)
-        edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h))
+        clipped = clipping.clip_lines(clip_pos, attrs, w, h, clip_xy=generation.line_clip_xy)
+        edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h),
+                                      half_even=generation.iround_half_even)
         planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                          samples)
     else:
         clipped = clipping.clip_points(clip_pos, attrs, w, h)
-        edges = rasterize.setup_points(clipped.window, samples)
+        edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
     provoking = prims[clipped.source[edges.prim], 0]
     flat = {name: vertex[name][provoking] for name in flat_names}
@@ -122,8 +128,10 @@ def prepare_draw(scene: Scene, index: int, dtype) -> Draw:
                 twins.get("fragment"), scene.render.reversed_z)
 
 
-def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile: int = TILE) -> Stages:
-    """Run the reference pipeline; `keep` records the per-sample stage images (small images only)."""
+def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile: int = TILE,
+                  vertex_outputs: list | None = None) -> Stages:
+    """Run the reference pipeline; `keep` records the per-sample stage images (small images only).
+    `vertex_outputs` (per object, the vertex stage's dict) replaces the vertex twins' results."""
     dtype = _check(scene, precision)
     out = scene.output
     width, height, samples, fmt = out.width, out.height, out.samples, out.format
@@ -132,7 +140,8 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
     # already flips the projection).
     far = np.float32(0.0 if scene.render.reversed_z else 1.0)
     check_clip_range(scene, [prepare(obj) for obj in scene.objects])  # the same refusal as the Vulkan side
-    draws = [prepare_draw(scene, i, dtype) for i in range(len(scene.objects))]
+    draws = [prepare_draw(scene, i, dtype, vertex_outputs[i] if vertex_outputs else None)
+             for i in range(len(scene.objects))]
     base = 0
     for d in draws:
         d.order_base = base

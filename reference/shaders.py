@@ -8,12 +8,14 @@ Names and order of operations follow the GLSL line by line so the two can be rea
 value is held in `dtype` (float32 by default, float64 with precision="fp64"); numpy rounds each add and
 multiply like the GPU does. lavapipe fuses nothing in shader code: llvmpipe asks NIR to lower every
 ffma to fmul + fadd (lp_screen.c gallivm_nir_options, lower_ffma32), and gallivm emits no contract
-flags. Matrix products follow Mesa's SPIR-V front end (mat_vec: last column first) and are bit-identical
-to lavapipe's (gl_Position, world position and normal on every demo scene). Not imitated: lavapipe's
-inversesqrt, pow (exp2/log2 polynomials) and the order its NIR gives dot products, so lit colors - the
-Gouraud vertex colors and the fragment colors - may still differ in the last bits (Vulkan spec, SPIR-V
-precision appendix: inversesqrt 2 ulp, division 2.5 ulp, pow via exp2(y*log2(x))), hence by at most
-one output level after rounding.
+flags. Matrix products follow Mesa's SPIR-V front end (mat_vec: last column first). What lavapipe
+computes for the rest, measured by probing it with a custom vertex shader over random arguments
+(every case 100% bit-identical): dot products summed first component first; inversesqrt(x) as 1 / sqrt(x),
+both correctly rounded, and `a * inversesqrt(b)` as that product; GLSL normalize(v) as v / sqrt(dot(v, v))
+(a true division, as measured: consistent with NIR building normalize as v / length(v)); reflect as
+written; pow with gallivm's exp2/log2 polynomials (reference/gallivm.py). With these the lit colors are
+bit-identical too. Built-ins Vulkan only bounds (sin, cos, exp, exp2, log, log2) are offered to twins
+with their bound, which `renderer compare` applies per element.
 
 The rows are vertices (vertex stage) or fragments (fragment stage): every function is vectorized over
 the leading axis, so a "vec3" here is an (N, 3) array.
@@ -21,6 +23,7 @@ the leading axis, so a "vec3" here is an (N, 3) array.
 
 from __future__ import annotations
 
+import contextvars
 import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +33,8 @@ import numpy as np
 from renderer import layouts
 from renderer.errors import InputError, shown_path
 from renderer.scene.variant import PipelineKey
+
+from . import gallivm
 
 DTYPES = {"fp32": np.float32, "fp64": np.float64}
 
@@ -95,14 +100,16 @@ def dot(a, b):
 
 
 def inversesqrt(x):
+    # lavapipe: lp_build_rsqrt = lp_build_rcp(lp_build_sqrt(x)), a true division (its RSQRTPS path is off).
     one = np.ones((), dtype=x.dtype)
     return one / np.sqrt(x)
 
 
 def normalize(v):
-    # GLSL normalize(v) = v * inversesqrt(dot(v, v)); normalize(0) is NaN on the GPU as here.
+    # GLSL normalize(v) on lavapipe is v / sqrt(dot(v, v)), NOT v * inversesqrt(dot(v, v)): the two
+    # differ in the last bit of ~half the components (measured). normalize(0) is NaN there as here.
     with np.errstate(divide="ignore", invalid="ignore"):
-        return v * inversesqrt(dot(v, v))[..., None]
+        return v / np.sqrt(dot(v, v))[..., None]
 
 
 def reflect(i, n):
@@ -128,6 +135,98 @@ def mat_vec(m, v):
     return out
 
 
+def pow(x, y):  # noqa: A001 - the GLSL name
+    """GLSL pow as lavapipe computes it (float32 only, like GLSL): bit-exact, no error bound needed."""
+    return gallivm.pow(np.asarray(x, np.float32), np.asarray(y, np.float32))
+
+
+# GLSL built-ins that lavapipe does NOT compute like numpy may, each with its Vulkan precision bound
+# (Vulkan spec, "Precision and Operation of SPIR-V Instructions"). A twin calls these instead of
+# np.sin etc.; `renderer compare` then re-runs the twin with every such result moved by +bound and
+# by -bound (`perturbed`), and a difference is the built-in's only where that element's own interval
+# covers it. Outside [-pi, pi] Vulkan gives sin and cos no bound; we add the argument's own rounding
+# (|x| ulp) to the 2^-11, so a twin should reduce large arguments itself.
+# Per thread (context variables): comparisons may run side by side (renderer batch).
+_PERTURBATION = contextvars.ContextVar("perturbation", default=0)  # the direction (-1, 0, +1) of the bounds
+_CALLED = contextvars.ContextVar("called", default=None)  # set of (stage, built-in) pairs twins called
+_STAGE = contextvars.ContextVar("stage", default="vertex")  # the twin stage running (_call_twin)
+
+
+def record_calls() -> set:
+    """Start recording which bounded built-ins the twins call (in this context); returns the live set."""
+    called = set()
+    _CALLED.set(called)
+    return called
+
+
+def _bounded(name: str, value, bound):
+    called = _CALLED.get()
+    if called is not None:
+        called.add((_STAGE.get(), name))
+    value = np.asarray(value)
+    direction = _PERTURBATION.get()
+    if direction:
+        return (value + direction * bound).astype(value.dtype)
+    return value
+
+
+def _trig_bound(x):
+    x = np.asarray(x)
+    return np.float64(2.0 ** -11) + np.where(np.abs(x) <= np.pi, 0.0, np.abs(x) * np.finfo(np.float32).eps)
+
+
+def _exp_bound(x, value):
+    return (3 + 2 * np.abs(np.asarray(x, np.float64))) * np.spacing(np.abs(np.asarray(value, np.float32)))
+
+
+def _log_bound(x, value):
+    inside = (np.asarray(x) >= 0.5) & (np.asarray(x) <= 2.0)
+    return np.where(inside, 2.0 ** -21, 3 * np.spacing(np.abs(np.asarray(value, np.float32))))
+
+
+def sin(x):
+    return _bounded("sin", np.sin(x), _trig_bound(x))
+
+
+def cos(x):
+    return _bounded("cos", np.cos(x), _trig_bound(x))
+
+
+def exp(x):
+    value = np.exp(x)
+    return _bounded("exp", value, _exp_bound(x, value))
+
+
+def exp2(x):
+    value = np.exp2(x)
+    return _bounded("exp2", value, _exp_bound(x, value))
+
+
+def log(x):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = np.log(x)
+    return _bounded("log", value, _log_bound(x, value))
+
+
+def log2(x):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = np.log2(x)
+    return _bounded("log2", value, _log_bound(x, value))
+
+
+class perturbed:
+    """with perturbed(+1): every bounded built-in returns value + bound (compare's interval runs)."""
+
+    def __init__(self, direction: int):
+        self.direction = direction
+
+    def __enter__(self):
+        self.token = _PERTURBATION.set(self.direction)
+
+    def __exit__(self, *exc):
+        _PERTURBATION.reset(self.token)
+
+
 # ------------------------------------------------------------------ lighting.glsl
 
 
@@ -137,8 +236,8 @@ def specular_power(cos_angle, shininess):
     if shininess == 0.0:
         return np.ones_like(cos_angle)
     base = np.maximum(cos_angle, np.asarray(0.0, dt))
-    with np.errstate(divide="ignore"):
-        return np.power(base, np.asarray(shininess, dt)).astype(dt)
+    # GLSL pow is float32 only (fp64 converts around it: precision.glsl REAL_POW); lavapipe's is gallivm's.
+    return gallivm.pow(base.astype(np.float32), np.float32(shininess)).astype(dt)
 
 
 def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, blinn: bool):
@@ -216,6 +315,7 @@ _TWINS: dict = {}
 
 
 def _call_twin(twin, stage: str, key: PipelineKey, *args):
+    _STAGE.set(stage)
     try:
         return twin(*args, key=key, defines=dict(key.program.user_defines))
     except InputError:

@@ -17,17 +17,15 @@ from pathlib import Path
 
 from ..errors import RenderError
 
-_LAVAPIPE_ICD = Path("/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
 VALIDATION_LAYER = "VK_LAYER_KHRONOS_validation"
 
 
 def _prepare_environment():
-    # Both are read when the loader and lavapipe start, so they must be set before import.
-    if "VK_ICD_FILENAMES" not in os.environ and "VK_DRIVER_FILES" not in os.environ:
-        icd = _LAVAPIPE_ICD if _LAVAPIPE_ICD.exists() else next(
-            iter(sorted(Path("/usr/share/vulkan/icd.d").glob("lvp_icd.*.json"))), None)
-        if icd is not None:
-            os.environ["VK_ICD_FILENAMES"] = str(icd)
+    # Both are read when the loader and lavapipe start, so they must be set before import:
+    # RENDERER_DRIVER, else the loader's own variables, else the system's lavapipe ICD alone.
+    from ..drivers import select
+
+    select(None)
     os.environ.setdefault("LP_NUM_THREADS", str(os.cpu_count() or 1))
 
 
@@ -56,7 +54,10 @@ class VulkanContext:
     """One lavapipe device and everything needed to submit work to it."""
 
     def __init__(self, validation: bool = False):
+        from ..drivers import describe as describe_driver
+
         self.validation = validation
+        self.driver = describe_driver()  # the ICD the loader reads for this instance (renderer/drivers.py)
         self.messages: list[str] = []
         self._messenger = None
         self.instance = None
@@ -188,6 +189,7 @@ class VulkanContext:
             "strict_lines": bool(self.limits.strictLines),
             "standard_sample_locations": bool(self.limits.standardSampleLocations),
             "timestamp_period_ns": self.limits.timestampPeriod,
+            **self.driver,  # which ICD the loader opened: "system", a project driver, or "custom"
         }
 
     def destroy(self):

@@ -1,0 +1,127 @@
+"""Rule sets: where lavapipe generations rasterize differently, and which generation the reference follows.
+
+Takes a device's driver version (the "Mesa X.Y.Z" of VkPhysicalDeviceDriverProperties.driverInfo, or
+renderer.api.environment()'s mesa_version); hands on a `RuleSet`, the switches that the stages
+(clipping.py, rasterize.py, interpolate.py) read through `active()`. Only rules where the generations
+were measured to differ are switches; everything else is common to all of them (see docs/drivers.md for
+each difference, how it was measured and the Mesa source that causes it).
+
+Selection: `for_version("25.0.7")` picks the rule set of the device's Mesa major.minor; a series that
+was not measured (23.x, 24.x, 25.1, ...) is refused (`UnknownGeneration`, an InputError: one line,
+exit 2), never guessed: Mesa changed these rules between 22.3 and 25.0 at versions not measured here.
+`using(rules)` makes a rule set active for a block (a context variable: threads and async tasks each
+see their own); without one the reference follows RENDERER_REFERENCE_RULES (a rule set's name) if
+set, else the default, Debian 12's own 22.3: a reference render alone has no device to ask.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import os
+import re
+from dataclasses import dataclass
+
+from renderer.errors import InputError
+
+
+@dataclass(frozen=True)
+class RuleSet:
+    name: str
+    series: tuple[int, int]  # the Mesa major.minor measured; any other is refused, never guessed
+    measured: str  # the exact build the rules were measured on
+    # Lines are clipped against the x/y planes of the view volume (22.3). From 23.x lavapipe sets
+    # point_line_tri_clip, so draw_pipe_clip.c's clip_line_guard_xy clips lines in z only and the
+    # rasterizer's scissor (the framebuffer) cuts them: their rectangle reaches past the frame edge.
+    line_clip_xy: bool
+    # util_iround, which snaps line ends, line offsets and points: 22.3 rounds half away from zero
+    # ((int)(f + 0.5f)); 23+ is lrintf (src/util/u_math.h), half to even like the triangles' cvtps.
+    iround_half_even: bool
+    # llvmpipe's "linear" mode (lp_state_derived.c check_linear_rasterizer: one single-sample 2D color
+    # attachment in a format it lists, no depth/stencil attachment, one viewport) gives triangles the
+    # guard band: draw clips them in z only and the framebuffer scissor does the rest. 22.3 lists only
+    # B8G8R8A8/X8 (never used here); 25.0 adds R8G8B8A8/X8_UNORM, so our plain rgba8 1x renders
+    # without depth test are not clipped in x/y there. A capture render (several attachments) never is.
+    linear_rgba8: bool
+
+
+MESA_22_3 = RuleSet("mesa-22.3", (22, 3), "Mesa 22.3.6 (Debian 12)", line_clip_xy=True,
+                    iround_half_even=False, linear_rgba8=False)
+MESA_25_0 = RuleSet("mesa-25.0", (25, 0), "Mesa 25.0.7 (Debian 12 backports)",
+                    line_clip_xy=False, iround_half_even=True, linear_rgba8=True)
+RULE_SETS = (MESA_22_3, MESA_25_0)
+DEFAULT = MESA_22_3
+
+_active: contextvars.ContextVar[RuleSet | None] = contextvars.ContextVar("reference_rules", default=None)
+# True while the reference stands in for a capture render (renderer compare's variant with its extra
+# integer attachments), whose framebuffer never qualifies for llvmpipe's linear mode.
+_capture: contextvars.ContextVar[bool] = contextvars.ContextVar("reference_capture", default=False)
+
+
+class UnknownGeneration(InputError):
+    pass
+
+
+def parse_version(text: str) -> tuple[int, int, int] | None:
+    m = re.search(r"(\d+)\.(\d+)(?:\.(\d+))?", text or "")
+    return (int(m.group(1)), int(m.group(2)), int(m.group(3) or 0)) if m else None
+
+
+def by_name(name: str) -> RuleSet:
+    for rules in RULE_SETS:
+        if rules.name == name:
+            return rules
+    raise UnknownGeneration(f"no reference rule set named '{name}' (known: "
+                            f"{', '.join(r.name for r in RULE_SETS)})", file="command line")
+
+
+def for_version(version: str) -> RuleSet:
+    """The rule set of Mesa `version` ("25.0.7", "Mesa 22.3.6 (LLVM 15.0.6)"); refuses an unknown one."""
+    parsed = parse_version(version)
+    if parsed is not None:
+        for rules in RULE_SETS:
+            if rules.series == parsed[:2]:
+                return rules
+    known = ", ".join(f"{r.name} (Mesa {r.series[0]}.{r.series[1]}.x)" for r in RULE_SETS)
+    raise UnknownGeneration(f"the reference has no rasterization rules for lavapipe Mesa {version or '?'} "
+                            f"(it has {known}): measure that generation before trusting a comparison",
+                            file="command line")
+
+
+def for_device(device_info: dict) -> RuleSet:
+    """The rule set of a Vulkan context's device_info() (or an environment() record)."""
+    return for_version(device_info.get("mesa_version") or device_info.get("driver_info", ""))
+
+
+def for_renderer(renderer) -> RuleSet:
+    """The rule set of a VulkanRenderer's device."""
+    return for_device(renderer.ctx.device_info())
+
+
+def active() -> RuleSet:
+    rules = _active.get()
+    if rules is not None:
+        return rules
+    name = os.environ.get("RENDERER_REFERENCE_RULES")
+    return by_name(name) if name else DEFAULT
+
+
+def triangles_clip_xy(scene) -> bool:
+    """Whether the active generation clips this scene's triangles against the x/y planes (see
+    RuleSet.linear_rgba8): False only in llvmpipe's linear mode."""
+    out = scene.output
+    linear = (active().linear_rgba8 and not _capture.get() and out.format == "rgba8" and out.samples == 1
+              and not scene.render.depth_test)
+    return not linear
+
+
+@contextlib.contextmanager
+def using(rules: RuleSet, capture: bool = False):
+    """Make `rules` active for the block; `capture`: the Vulkan side is renderer compare's capture variant."""
+    token = _active.set(rules)
+    capture_token = _capture.set(capture)
+    try:
+        yield rules
+    finally:
+        _capture.reset(capture_token)
+        _active.reset(token)
