@@ -74,13 +74,16 @@ def problem(path: str | os.PathLike[str], kind: str) -> str | None:
         return "file not found"
     except OSError as exc:
         return os_reason(exc)
+    return _refusal_of(st, kind)
+
+
+def _refusal_of(st: os.stat_result, kind: str) -> str | None:
     if not stat.S_ISREG(st.st_mode):
         return f"{_type_name(st.st_mode)}, not a regular file"
     cap = limit(kind)
     if st.st_size > cap:
-        name = LIMITS[kind][0]
         return (f"the file is {_size_text(st.st_size)}, over the {kind} size limit of {_size_text(cap)} "
-                f"(raise it with {name})")
+                f"(raise it with {LIMITS[kind][0]})")
     return None
 
 
@@ -98,12 +101,9 @@ def read_regular(path: str | os.PathLike[str], kind: str) -> bytes:
     cap = limit(kind)
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO opens at once instead of waiting for a writer
     try:
-        st = os.fstat(fd)
-        if not stat.S_ISREG(st.st_mode):
-            raise _Refused(f"{_type_name(st.st_mode)}, not a regular file")
-        if st.st_size > cap:
-            raise _Refused(f"the file is {_size_text(st.st_size)}, over the {kind} size limit of "
-                           f"{_size_text(cap)} (raise it with {LIMITS[kind][0]})")
+        reason = _refusal_of(os.fstat(fd), kind)
+        if reason is not None:
+            raise _Refused(reason)
         with os.fdopen(fd, "rb", closefd=False) as fh:
             data = fh.read(cap + 1)
         if len(data) > cap:  # grew while we read
