@@ -5,7 +5,7 @@ file). Hands on nothing but the finished file: data goes to a temp file in the
 destination's own directory (so the final rename never crosses a filesystem),
 which is flushed and renamed over the destination with os.replace on success,
 and removed on any failure. Temp names carry the writer's pid
-(`.NAME.renderer-PID-XXXX.tmp.png`, see renderer/tempfiles.py): the first write
+(`.NAME.renderer-HOST-PID-XXXX.tmp.png`, see renderer/tempfiles.py): the first write
 into a folder removes the temp files of writers that were killed.
 """
 

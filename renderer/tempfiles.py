@@ -1,10 +1,11 @@
 """Temporary files and folders named after the process that owns them, so stale ones can be removed.
 
 A process killed with SIGKILL cannot clean up. Every temporary the renderer makes (an
-output being written, a SPIR-V compile folder) therefore carries `renderer-<pid>-`
-in its name; `sweep` removes those of a pid that no longer runs on this machine.
-Takes a folder (and the name prefix to look for); hands on nothing but a cleaner
-folder. Each folder is swept at most once per process, so writing a 1,000-frame
+output being written, a SPIR-V compile folder) therefore carries
+`renderer-<machine>-<pid>-` in its name; `sweep` removes those of this machine whose
+pid no longer runs (another machine's, or another container's sharing the folder, are
+left alone). Takes a folder (and the kind of temporary to look for); hands on nothing
+but a cleaner folder. Each folder is swept at most once per process, so writing a 1,000-frame
 sequence lists its folder once, not 1,000 times.
 """
 
@@ -15,17 +16,24 @@ import os
 import re
 import secrets
 import shutil
+import socket
 
 TAG = "renderer"
-# What each kind of temporary looks like; group 1 is the owner's pid.
-OUTPUT_TEMP = re.compile(rf"^\..+\.{TAG}-(\d+)-[0-9a-f]{{8}}\.tmp(\.[^.]*)?$")  # renderer/atomic.py
-COMPILE_DIR = re.compile(rf"^{TAG}-spv-(\d+)-")  # renderer/vulkan/spirv.py, in the system temp folder
+HOST = re.sub(r"[^A-Za-z0-9]", "", socket.gethostname())[:16] or "host"
+# What each kind of temporary looks like; group 1 is the owner's machine, group 2 its pid.
+OUTPUT_TEMP = re.compile(rf"^\..+\.{TAG}-([A-Za-z0-9]+)-(\d+)-[0-9a-f]{{8}}\.tmp(\.[^.]*)?$")  # atomic.py
+COMPILE_DIR = re.compile(rf"^{TAG}-spv-([A-Za-z0-9]+)-(\d+)-")  # renderer/vulkan/spirv.py, in the temp folder
 _swept: set[tuple[str, str]] = set()
 
 
 def tag() -> str:
-    """The owner part of a temporary's name: `renderer-<pid>-<8 hex digits>`."""
-    return f"{TAG}-{os.getpid()}-{secrets.token_hex(4)}"
+    """The owner part of a temporary's name: `renderer-<machine>-<pid>-<8 hex digits>`."""
+    return f"{TAG}-{HOST}-{os.getpid()}-{secrets.token_hex(4)}"
+
+
+def compile_prefix() -> str:
+    """The prefix of a SPIR-V compile folder (tempfile adds the random part)."""
+    return f"{TAG}-spv-{HOST}-{os.getpid()}-"
 
 
 def _alive(pid: int) -> bool:
@@ -43,9 +51,9 @@ def _alive(pid: int) -> bool:
 def stale_owner(name: str, pattern: re.Pattern) -> int | None:
     """The dead pid that owned the temporary `name` of the kind `pattern`, else None."""
     match = pattern.match(name)
-    if match is None:
+    if match is None or match.group(1) != HOST:
         return None
-    pid = int(match.group(1))
+    pid = int(match.group(2))
     return None if _alive(pid) else pid
 
 

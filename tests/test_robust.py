@@ -393,19 +393,21 @@ def test_numpy_runtime_warnings_stay_off_stderr(tmp_path):
 def test_stale_temporaries_of_killed_writers_are_removed(tmp_path):
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()  # a pid that no longer runs
-    stale = tmp_path / f".o.png.renderer-{dead.pid}-0123abcd.tmp.png"
-    live = tmp_path / f".o.png.renderer-{os.getppid()}-0123abcd.tmp.png"
-    other = tmp_path / f".o.png.someone-{dead.pid}-0123abcd.tmp.png"
-    for p in (stale, live, other):
+    host = tempfiles.HOST
+    stale = tmp_path / f".o.png.renderer-{host}-{dead.pid}-0123abcd.tmp.png"
+    live = tmp_path / f".o.png.renderer-{host}-{os.getppid()}-0123abcd.tmp.png"
+    other = tmp_path / f".o.png.someone-{host}-{dead.pid}-0123abcd.tmp.png"
+    elsewhere = tmp_path / f".o.png.renderer-{host}x-{dead.pid}-0123abcd.tmp.png"  # another machine's
+    for p in (stale, live, other, elsewhere):
         p.write_bytes(b"partial")
-    spv = Path(__import__("tempfile").gettempdir()) / f"renderer-spv-{dead.pid}-test"
+    spv = Path(__import__("tempfile").gettempdir()) / f"renderer-spv-{host}-{dead.pid}-test"
     spv.mkdir(exist_ok=True)
     (spv / "vert.spv").write_bytes(b"x")
     from renderer.output import write_png
 
     tempfiles._swept.clear()
     write_png(tmp_path / "o.png", np.zeros((2, 2, 4), np.uint8))
-    assert written(tmp_path) == sorted([live.name, other.name, "o.png"])
+    assert written(tmp_path) == sorted([live.name, other.name, elsewhere.name, "o.png"])
     assert tempfiles.sweep(spv.parent, tempfiles.COMPILE_DIR, force=True) >= 1 and not spv.exists()
 
 

@@ -147,7 +147,7 @@ class ShaderCompiler:
 
     def _compile(self, pending: dict) -> dict[str, tuple[bytes, list]]:
         tempfiles.sweep(tempfile.gettempdir(), tempfiles.COMPILE_DIR)  # folders of killed compiles
-        with tempfile.TemporaryDirectory(prefix=f"renderer-spv-{os.getpid()}-") as tmp:
+        with tempfile.TemporaryDirectory(prefix=tempfiles.compile_prefix()) as tmp:
             procs = {}
             for stage, (_key, user, text, includes, defines) in pending.items():
                 if user is None:
