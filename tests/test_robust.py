@@ -168,6 +168,36 @@ def test_loading_is_linear_in_the_scene_size(text):
     assert time.perf_counter() - t0 < 5.0
 
 
+LIT = """\
+[output]
+width = 8
+height = 8
+[camera]
+projection = "perspective"
+eye = [0, 0, 5]
+target = [0, 0, 0]
+fov_y = 40
+near = 0.1
+far = 10
+"""
+
+
+def test_a_mesh_named_by_many_objects_is_built_once():
+    # 34,000 teapots in a 1 MB scene read the OBJ 34,000 times: 289 s. Now once; a hang detector, 20x margin.
+    t0 = time.perf_counter()
+    scene = parse_scene(LIT + '[[objects]]\nmesh = "teapot"\n' * 20_000, "many.toml")
+    assert time.perf_counter() - t0 < 10.0
+    first, last = scene.objects[0].mesh, scene.objects[-1].mesh
+    assert first is not last and first.positions is last.positions  # shared arrays, own Mesh objects
+    with pytest.raises(ValueError, match="read-only"):
+        first.positions[0, 0] = 1.0  # no object can change another's geometry
+
+
+def test_a_transform_that_overflows_is_refused():
+    with pytest.raises(InputError, match=r"objects\[0\]\.transform: the composed transform is not finite"):
+        parse_scene(LIT + '[[objects]]\nmesh = "plane"\ntransform = [{scale = 1e300}, {scale = 1e300}]\n')
+
+
 def test_long_keys_are_echoed_shortened():
     with pytest.raises(InputError) as info:
         parse_scene(TRIANGLE + "b" * 5000 + " = 1\n", "k.toml")

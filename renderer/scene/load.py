@@ -12,6 +12,7 @@ import difflib
 import math
 import re
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -100,8 +101,6 @@ def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, 
         ctx.overridden.append(_apply_override(data, dotted, value))
     scene = _build_scene(ctx, data)
     if defines or include_dirs:
-        from dataclasses import replace
-
         merged = dict(scene.defines)
         for name, value in (defines or {}).items():
             merged[_check_define(name, value, None)] = str(value)
@@ -151,6 +150,19 @@ class _Context:
         self.locate = locate  # key path -> (file, line) where it was written
         self.base_dir = base_dir
         self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
+        self._meshes: dict = {}  # one build or read per distinct mesh of the scene
+
+    def shared_mesh(self, key, make) -> meshes.Mesh:
+        """The mesh `key` names, made once per scene: 34,000 teapots in a 1 MB scene read the OBJ 34,000
+        times (289 s). Objects get their own Mesh sharing the arrays, which are read-only so that no
+        object can change another's geometry."""
+        if key not in self._meshes:
+            mesh = make()
+            for array in (mesh.positions, mesh.normals, mesh.colors, mesh.indices):
+                if array is not None:
+                    array.setflags(write=False)
+            self._meshes[key] = mesh
+        return replace(self._meshes[key])
 
     def error(self, path: tuple, message: str):
         path = tuple(path)
@@ -562,13 +574,13 @@ def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
             params[key] = t.take(key, "int" if kind is int else "float", default=default,
                                  minimum=lo if kind is int else None, maximum=hi,
                                  above=lo if kind is float else None)
-        return meshes.builtin(value, params)
+        return ctx.shared_mesh((value, tuple(sorted(params.items()))), lambda: meshes.builtin(value, params))
     if Path(value).suffix.lower() not in meshes.MESH_FILE_SUFFIXES:
         ctx.error(path + ("mesh",), f"unknown built-in mesh '{value}' (built-ins: "
                   f"{', '.join(meshes.BUILTIN_PARAMETERS)}; or a path to an .obj, .ply or .stl file)"
                   f"{_suggest(value, list(meshes.BUILTIN_PARAMETERS))}")
     try:
-        return meshes.load_mesh_file(ctx.base_dir / value)
+        return ctx.shared_mesh(("file", value), lambda: meshes.load_mesh_file(ctx.base_dir / value))
     except meshes.MeshFileError as exc:
         ctx.error(path + ("mesh",), str(exc))
 
@@ -646,4 +658,8 @@ def _build_transform(ctx: _Context, steps: list, path: tuple) -> np.ndarray:
         else:
             ctx.error(here + (kind,), f"unknown transform step '{kind}'"
                       f"{_suggest(kind, ['translate', 'rotate', 'scale', 'matrix'])}")
-    return transforms.compose(*result)
+    with np.errstate(over="ignore", invalid="ignore"):
+        composed = transforms.compose(*result)
+    if not np.isfinite(composed).all():  # 60,000 steps of scale 1.5, or 1e300 twice: inf, then NaN pixels
+        ctx.error(path, "the composed transform is not finite (its entries overflow float64)")
+    return composed
