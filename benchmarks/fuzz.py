@@ -46,6 +46,8 @@ def hostile_loads() -> list[tuple[str, float, float, str]]:
     from renderer.scene import parse_scene
 
     base = '[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = "screen"\n'
+    lit = ('[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = "perspective"\neye = [0, 0, 5]\n'
+           'target = [0, 0, 0]\nfov_y = 40\nnear = 0.1\nfar = 10\n')
     cases = {
         "one 1 MB string": base + 'x = "' + "a" * 1_000_000 + '"\n',
         "one 1 MB key": base + "a" * 1_000_000 + " = 1\n",
@@ -56,6 +58,10 @@ def hostile_loads() -> list[tuple[str, float, float, str]]:
         "1,000-deep arrays": base + "x = " + "[" * 1000 + "]" * 1000 + "\n",
         "60,000 vertices (1 MB)": base + "[[objects]]\nvertices = ["
         + ",".join("[1.5, 2.5, 0.5]" for _ in range(60_000)) + "]\n",
+        "35,000 objects (1 MB)": lit + '[[objects]]\nmesh = "plane"\n' * 35_000,
+        "34,000 teapots (1 MB)": lit + '[[objects]]\nmesh = "teapot"\n' * 34_000,
+        "60,000 transform steps": lit + '[[objects]]\nmesh = "plane"\ntransform = ['
+        + ",".join(["{scale = 1.5}"] * 60_000) + "]\n",
     }
     out = []
     for name, text in cases.items():

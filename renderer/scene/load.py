@@ -8,6 +8,7 @@ line that names it. The result is the neutral model of `renderer.scene.model`.
 
 from __future__ import annotations
 
+import copy
 import difflib
 import math
 import re
@@ -162,7 +163,7 @@ class _Context:
                 if array is not None:
                     array.setflags(write=False)
             self._meshes[key] = mesh
-        return replace(self._meshes[key])
+        return copy.copy(self._meshes[key])  # a shallow copy: dataclasses.replace costs 5x more
 
     def error(self, path: tuple, message: str):
         path = tuple(path)
