@@ -372,13 +372,11 @@ def main(argv=None) -> int:
             return 0
         parser = build_parser(argv)
         args = parser.parse_args(argv)
-        if getattr(args, "timeout", None) is not None:
-            from .deadline import set_timeout
+        if hasattr(args, "timeout"):  # the commands that render
+            from .deadline import set_timeout, timeout
 
             set_timeout(args.timeout)
-        from .deadline import timeout
-
-        timeout()  # a bad RENDERER_TIMEOUT is refused before any work
+            timeout()  # a bad RENDERER_TIMEOUT is refused before any work
         if getattr(args, "driver", None) is not None:
             from .drivers import select
 
