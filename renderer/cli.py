@@ -122,6 +122,10 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     info.add_argument("--json", action="store_true", help="print as JSON")
     info.set_defaults(func=cmd_info)
 
+    from .batch.cli import add_parser as add_batch_parser
+
+    add_batch_parser(sub)
+
     # Commands with heavy parsers are built only when asked for (or for --help), so `render` starts fast.
     wanted = next((a for a in (argv or []) if not a.startswith("-")), None)
     for name, summary in (("diff", "compare two images (PNG 8/16-bit, .npy) with tolerances"),

@@ -1,0 +1,246 @@
+"""The batch driver: SPEC + OUTDIR in, PNGs and OUTDIR/batch.json out, on a Dask cluster.
+
+Validates the SPEC (exit 2 before anything runs), gathers each job's inputs on the
+client (inputs.py), ships every distinct file once (scattered by content hash), submits
+one task per job (worker.py) to a LocalCluster of worker processes or to the cluster at
+--scheduler, and writes each PNG atomically as its job completes; batch.json is rewritten
+atomically as results arrive, so an interrupted batch can be --resume'd. A worker lost
+mid-job costs nothing: the scheduler runs the job again elsewhere (Dask's
+`distributed.scheduler.allowed-failures`), and each job's `attempts` / `lost_workers`
+come from the start events the workers log. Exit 0 all ok, 1 any job failed (or, with
+--compare, any not equivalent), 2 invalid SPEC or command line.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import logging
+import os
+import secrets
+import sys
+import time
+from pathlib import Path
+
+from ..atomic import write_bytes_atomic, write_text_atomic
+from ..errors import InputError
+from .inputs import Bundle, InputGatherer
+from .spec import Job, load_spec
+
+CONNECT_TIMEOUT_S = 10
+WRITE_INTERVAL_S = 1.0  # batch.json is rewritten at most this often while jobs complete
+
+
+def run_batch(spec: str, outdir: str, scheduler: str | None = None, workers: int | None = None,
+              resume: bool = False, compare: bool = False, validation: bool = False) -> int:
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers {workers}: must be at least 1", file="command line")
+    if workers is not None and scheduler:
+        raise InputError("--workers sizes the local cluster; an existing cluster (--scheduler) has its own workers",
+                         file="command line")
+    jobs = load_spec(spec)
+    out = Path(outdir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"-o {outdir}: exists and is not a directory", file="command line")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"-o {outdir}: directory {parent} does not exist", file="command line")
+    previous = _previous(out / "batch.json") if resume else {}
+
+    t0 = time.perf_counter()
+    gatherer = InputGatherer()
+    bundles = [gatherer.bundle(job) for job in jobs]
+    out.mkdir(exist_ok=True)
+    batch = _Batch(out, jobs, bundles, compare, scheduler)
+    todo = []
+    for job, bundle in zip(jobs, bundles, strict=True):
+        old = previous.get(job.id)
+        if resume and _reusable(old, job, bundle, out, compare):
+            batch.records[job.index] = old | {"skipped": True}
+        elif bundle.error is not None:
+            batch.finish(job, {"status": "error", "error": bundle.error, "worker": None, "seconds": 0.0})
+        else:
+            todo.append(job)
+    progress = _progress(len(jobs), len(jobs) - len(todo), batch.failed)
+    try:
+        if todo:
+            with _client(scheduler, workers) as client:
+                batch.scheduler = client.scheduler.address
+                batch.run(client, todo, gatherer.store, validation, progress)
+    except BaseException:
+        batch.write(time.perf_counter() - t0, interrupted=True)
+        raise
+    finally:
+        progress.close()
+    summary = batch.write(time.perf_counter() - t0)
+    print(f"{summary['jobs']} jobs: {summary['ok']} ok, {summary['failed']} failed, {summary['skipped']} skipped"
+          f"{_compare_note(summary)} in {summary['seconds']:.1f} s -> {out / 'batch.json'}")
+    return 0 if summary["failed"] == 0 and summary.get("not_equivalent", 0) == 0 else 1
+
+
+def _compare_note(summary: dict) -> str:
+    if "not_equivalent" not in summary:
+        return ""
+    return f", {summary['not_equivalent']} not equivalent"
+
+
+class _Batch:
+    """The records of one batch, in SPEC order, and their batch.json."""
+
+    def __init__(self, out: Path, jobs: list[Job], bundles: list[Bundle], compare: bool, scheduler: str | None):
+        self.out = out
+        self.jobs = jobs
+        self.bundles = bundles
+        self.compare = compare
+        self.scheduler = scheduler or "local"
+        self.records: list[dict | None] = [None] * len(jobs)
+        self.environments: dict = {}
+        self.starts: dict[str, list[str]] = {}
+        self.failed = 0
+        self._written = 0.0
+
+    def finish(self, job: Job, result: dict):
+        record = {"id": job.id, "scene": job.scene, "set": job.overrides, "frame": job.frame, "output": None,
+                  "status": result["status"], "error": result.get("error"), "sha256": None,
+                  "seconds": result.get("seconds"), "worker": result.get("worker")}
+        png = result.get("png")
+        if png is not None:
+            write_bytes_atomic(self.out / job.output, png)
+            record["output"] = job.output
+            record["sha256"] = hashlib.sha256(png).hexdigest()
+        if self.compare and "equivalent" in result:
+            record["equivalent"] = result["equivalent"]
+            record["compare"] = result["compare"]
+            if result.get("environment") is not None:
+                self.environments[str(result["worker"])] = result["environment"]
+        record["attempts"] = 1
+        record["lost_workers"] = []
+        record["inputs_sha256"] = self.bundles[job.index].digest
+        self.records[job.index] = record
+        self.failed += record["status"] != "ok"
+
+    def run(self, client, todo: list[Job], store: dict, validation: bool, progress):
+        from distributed import as_completed
+
+        from .worker import run_job
+
+        token = secrets.token_hex(6)
+        topic = f"renderer-batch-{token}"
+        needed = sorted({digest for job in todo for _, digest in self.bundles[job.index].files})
+        # Each distinct file once, keyed by its content: Dask moves it to a worker once, not per job.
+        scattered = client.scatter({f"renderer-file-{d}": store[d] for d in needed}) if needed else {}
+        futures = {}
+        for job in todo:
+            bundle = self.bundles[job.index]
+            task = {"id": job.id, "topic": topic, "text": bundle.text, "shown": job.shown,
+                    "scene_dir": bundle.scene_dir, "dirs": list(bundle.dirs),
+                    "absolute_keys": list(bundle.absolute_keys), "overrides": job.overrides, "frame": job.frame,
+                    "frames": job.frames, "orbit": job.orbit,
+                    "fps": job.fps, "compare": self.compare, "validation": validation, "client_cwd": os.getcwd()}
+            files = [(path, digest, scattered[f"renderer-file-{digest}"]) for path, digest in bundle.files]
+            future = client.submit(run_job, task, files, key=f"{topic}-{job.index}", pure=False)
+            futures[future.key] = (future, job)
+        for future in as_completed([f for f, _ in futures.values()]):
+            _, job = futures.pop(future.key)
+            try:
+                result = future.result()
+            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: the job killed every worker it ran on
+                result = {"status": "error", "error": f"error: internal failure ({type(exc).__name__}: {exc})",
+                          "worker": None}
+            future.release()
+            self.finish(job, result)
+            if self.records[job.index]["status"] != "ok":
+                progress.write(f"{job.id}: {self.records[job.index]['error']}", file=sys.stderr)
+            progress.set_postfix(failed=self.failed, refresh=False)
+            progress.update(1)
+            if time.monotonic() - self._written > WRITE_INTERVAL_S:
+                self.write(None, partial=True)
+        for _, event in client.get_events(topic):
+            self.starts.setdefault(event["job"], []).append(event["worker"])
+        for record in self.records:
+            if record is not None and record["id"] in self.starts and not record.get("skipped"):
+                starts = self.starts[record["id"]]
+                record["attempts"] = max(1, len(starts))
+                lost = list(starts)
+                if record["worker"] in lost:
+                    lost.remove(record["worker"])
+                record["lost_workers"] = lost
+
+    def write(self, seconds: float | None, partial: bool = False, interrupted: bool = False) -> dict:
+        done = [r for r in self.records if r is not None]
+        summary = {"jobs": len(self.jobs), "ok": sum(r["status"] == "ok" for r in done),
+                   "failed": sum(r["status"] != "ok" for r in done),
+                   "skipped": sum(bool(r.get("skipped")) for r in done),
+                   "pending": len(self.jobs) - len(done), "retried": sum(r.get("attempts", 1) > 1 for r in done),
+                   "seconds": None if seconds is None else round(seconds, 3), "scheduler": self.scheduler,
+                   "compare": self.compare}
+        if seconds:
+            summary["jobs_per_second"] = round(len(done) / seconds, 3)
+        if self.compare:
+            summary["equivalent"] = sum(r.get("equivalent") is True for r in done)
+            summary["not_equivalent"] = sum(r.get("equivalent") is False for r in done)
+            summary["environments"] = self.environments
+        if partial or interrupted:
+            summary["complete"] = False
+        write_text_atomic(self.out / "batch.json", json.dumps({"jobs": done, "summary": summary}, indent=1) + "\n")
+        self._written = time.monotonic()
+        return summary
+
+
+def _previous(path: Path) -> dict:
+    """id -> record of the last run's batch.json (none there: nothing to resume)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return {}
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot resume from it: {exc}", file=str(path)) from None
+    jobs = data.get("jobs") if isinstance(data, dict) else None
+    if not isinstance(jobs, list) or not all(isinstance(r, dict) and isinstance(r.get("id"), str) for r in jobs):
+        raise InputError("cannot resume from it: not a batch.json (no list of jobs with ids)", file=str(path))
+    return {r["id"]: r for r in jobs}
+
+
+def _reusable(old: dict | None, job: Job, bundle: Bundle, out: Path, compare: bool) -> bool:
+    """The last run's PNG stands only if it is the same job of the same inputs and the file is untouched."""
+    if old is None or old.get("status") != "ok" or old.get("output") != job.output:
+        return False
+    if (old.get("scene"), old.get("set"), old.get("frame")) != (job.scene, job.overrides, job.frame):
+        return False
+    if old.get("inputs_sha256") != bundle.digest or (compare and "equivalent" not in old):
+        return False
+    try:
+        return hashlib.sha256((out / job.output).read_bytes()).hexdigest() == old.get("sha256")
+    except OSError:
+        return False
+
+
+def _progress(total: int, initial: int, failed: int):
+    from tqdm import tqdm
+
+    # disable=None: a bar on a terminal only, nothing in logs and pipes.
+    bar = tqdm(total=total, initial=initial, desc="batch", unit="job", file=sys.stderr, disable=None)
+    bar.set_postfix(failed=failed, refresh=False)
+    return bar
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int | None):
+    from distributed import Client, LocalCluster
+
+    # A lost worker is handled (its job runs again); Dask's own warnings about it are not the user's business.
+    for name in ("distributed", "tornado"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+    with contextlib.ExitStack() as stack:
+        if scheduler:
+            try:
+                client = stack.enter_context(Client(scheduler, timeout=CONNECT_TIMEOUT_S))
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})", file="command line") from None
+        else:
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                dashboard_address=None, silence_logs=logging.ERROR))
+            client = stack.enter_context(Client(cluster))
+        yield client

@@ -1,0 +1,135 @@
+"""The batch SPEC: a TOML file of [[jobs]] in, the list of single renders (`Job`) out.
+
+Validated like a scene file (the loader's own table checks, so errors read
+`error: SPEC:LINE: jobs[1].sweep: ...`); anything wrong with the SPEC itself is one
+InputError (exit 2) before anything runs. What a job's scene and overrides mean is
+not judged here: a bad scene or override is a failed job, reported by the worker with
+the line `renderer render` would print. Each job is one PNG: a `sweep` expands into
+every combination, `frames` into one job per frame.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import InputError
+from ..scene.load import _array, _Context, _Table
+from ..scene.locate import KeyLines
+
+_NAME = re.compile(r"[^/\\\x00]+")
+
+
+@dataclass(frozen=True)
+class Job:
+    index: int  # position in the expanded SPEC order
+    id: str  # unique in the batch; the PNG is OUTDIR/<id>.png
+    scene: str  # as written in the SPEC
+    shown: str  # the scene path `renderer render` would be given from here (SPEC dir joined), as it prints it
+    overrides: dict = field(default_factory=dict)  # key path -> value: set and sweep merged
+    frame: int | None = None
+    frames: int = 1
+    orbit: float = 0.0
+    fps: float = 30.0
+
+    @property
+    def output(self) -> str:
+        return f"{self.id}.png"
+
+
+def load_spec(path: str | os.PathLike) -> list[Job]:
+    shown = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("SPEC file not found", file=shown) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read SPEC file: {exc}", file=shown) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        match = re.search(r"\(at line (\d+), column \d+\)", str(exc))
+        message = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
+        line = int(match.group(1)) if match else None
+        raise InputError(f"malformed TOML: {message}", file=shown, line=line) from None
+    ctx = _Context(shown, KeyLines(text), Path(shown).parent)
+    top = _Table(ctx, data, ())
+    raw_jobs = _array(top, "jobs")
+    top.finish()
+    if not raw_jobs:
+        ctx.error(("jobs",), "the SPEC has no jobs: add [[jobs]] tables with a `scene`")
+    jobs: list[Job] = []
+    seen: dict[str, tuple] = {}
+    for i, raw in enumerate(raw_jobs):
+        for job in _expand(ctx, raw, ("jobs", i), os.path.dirname(shown), start=len(jobs)):
+            if job.id in seen:
+                ctx.error(("jobs", i, "name"), f"job '{job.id}' would overwrite the output of {_where(seen[job.id])}; "
+                          "give the jobs distinct names")
+            seen[job.id] = ("jobs", i)
+            jobs.append(job)
+    return jobs
+
+
+def _where(path: tuple) -> str:
+    return f"jobs[{path[1]}]"
+
+
+def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int) -> list[Job]:
+    t = _Table(ctx, raw, path)
+    scene = t.take("scene", "str")
+    if not scene:
+        ctx.error(path + ("scene",), "must name a scene file")
+    name = t.take("name", "str", default=None)
+    if name is None:
+        name = Path(scene).stem
+    elif not _NAME.fullmatch(name) or name.startswith("."):
+        ctx.error(path + ("name",), f"'{name}' is not a file name (no '/', not starting with '.')")
+    overrides = _key_paths(ctx, t, "set", path)
+    sweep = _key_paths(ctx, t, "sweep", path)
+    for key, values in sweep.items():
+        if not isinstance(values, list) or not values:
+            ctx.error(path + ("sweep",), f"'{key}': a sweep is a non-empty array of values")
+        if key in overrides:
+            ctx.error(path + ("sweep",), f"'{key}' is both in `set` and in `sweep`")
+    frames = t.take("frames", "int", default=None, minimum=1)
+    orbit = t.take("orbit", "float", default=None)
+    fps = t.take("fps", "float", default=None, above=0.0)
+    if frames is None and (orbit is not None or fps is not None):
+        ctx.error(path + ("orbit" if orbit is not None else "fps",), "applies to a turntable: add `frames`")
+    t.finish()
+    shown = str(Path(os.path.join(spec_dir, scene)))
+    combos = list(itertools.product(*sweep.values())) if sweep else [()]
+    width = len(str(len(combos) - 1))
+    jobs = []
+    for c, values in enumerate(combos):
+        merged = dict(overrides) | dict(zip(sweep, values, strict=True))
+        base = f"{name}_{c:0{width}d}" if sweep else name
+        for frame in range(frames) if frames is not None else [None]:
+            job_id = base if frame is None else f"{base}_{frame:04d}"
+            jobs.append(Job(start + len(jobs), job_id, scene, shown, merged, frame, frames or 1,
+                            orbit or 0.0, 30.0 if fps is None else fps))
+    return jobs
+
+
+def _key_paths(ctx: _Context, t: _Table, key: str, path: tuple) -> dict:
+    """`set` / `sweep` as key path -> value; dotted bare keys (output.width = 1) nest tables, so flatten them."""
+    table = t.data.get(key, {})
+    t.taken.add(key)
+    if not isinstance(table, dict):
+        ctx.error(path + (key,), "must be a table of key paths, e.g. { \"output.width\" = 200 }")
+    flat: dict = {}
+
+    def walk(prefix: str, node: dict):
+        for k, v in node.items():
+            dotted = f"{prefix}.{k}" if prefix else str(k)
+            if isinstance(v, dict):
+                walk(dotted, v)
+            else:
+                flat[dotted] = v
+
+    walk("", table)
+    return flat
