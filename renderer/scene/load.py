@@ -514,7 +514,7 @@ def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
                   f"{', '.join(meshes.BUILTIN_PARAMETERS)}; or a path to an .obj, .ply or .stl file)"
                   f"{_suggest(value, list(meshes.BUILTIN_PARAMETERS))}")
     try:
-        return meshes.load_mesh_file(ctx.base_dir / value)
+        return meshes.load_mesh_file_cached(ctx.base_dir / value)
     except meshes.MeshFileError as exc:
         ctx.error(path + ("mesh",), str(exc))
 

@@ -9,7 +9,9 @@ scene model; `renderer.scene.geometry` turns them into what a backend draws.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+import threading
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -193,3 +195,37 @@ def load_mesh_file(path: Path) -> Mesh:
         if not np.all(np.isfinite(normals)):
             normals = None
     return Mesh(positions, normals, None, indices.astype(np.uint32), source=path.resolve())
+
+
+# Parsed mesh files by content: a batch worker or `renderer watch` loads the same file again and again,
+# and parsing (trimesh) is what costs. Keyed by the bytes' SHA-256 and the suffix (the format), bounded.
+_PARSED: dict[tuple[str, str], Mesh] = {}
+_PARSED_MAX_BYTES = 256 << 20
+_parsed_lock = threading.Lock()
+
+
+def load_mesh_file_cached(path: Path) -> Mesh:
+    """`load_mesh_file`, parsed once per file content (arrays shared, read-only); errors exactly as uncached."""
+    path = Path(path)
+    try:
+        key = (path.suffix.lower(), hashlib.sha256(path.read_bytes()).hexdigest())
+    except OSError:
+        return load_mesh_file(path)  # missing or unreadable: its own message
+    with _parsed_lock:
+        hit = _PARSED.pop(key, None)
+        if hit is not None:
+            _PARSED[key] = hit  # most recently used last
+    if hit is None:
+        hit = load_mesh_file(path)
+        for array in (hit.positions, hit.normals, hit.colors, hit.indices):
+            if array is not None:
+                array.setflags(write=False)
+        with _parsed_lock:
+            _PARSED[key] = hit
+            while len(_PARSED) > 1 and sum(_mesh_bytes(m) for m in _PARSED.values()) > _PARSED_MAX_BYTES:
+                _PARSED.pop(next(iter(_PARSED)))
+    return replace(hit, source=path.resolve())
+
+
+def _mesh_bytes(mesh: Mesh) -> int:
+    return sum(a.nbytes for a in (mesh.positions, mesh.normals, mesh.colors, mesh.indices) if a is not None)

@@ -1,0 +1,429 @@
+"""renderer batch: SPEC validation, jobs on a LocalCluster and on a real `dask scheduler` + `dask worker`
+cluster, every image against a sequential render, error lines against `renderer render`'s, a worker
+killed mid-batch, --resume, --compare, and the shipped inputs sufficing without the user's files."""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from renderer.cli import main
+
+VALIDATION = os.environ.get("RENDERER_VALIDATION", "1") != "0"
+BIN = Path(sys.executable).parent
+
+SPHERE = """
+[output]
+width = 32
+height = 24
+[camera]
+projection = "perspective"
+eye = [0, 0, 4]
+target = [0, 0, 0]
+fov_y = 40
+near = 0.5
+far = 10
+[[lights]]
+type = "directional"
+direction = [-0.3, -0.5, -1.0]
+[[materials]]
+name = "m"
+diffuse = [0.8, 0.4, 0.2]
+specular = [0.5, 0.5, 0.5]
+shininess = 16
+[[objects]]
+mesh = "sphere"
+subdivisions = 12
+material = "m"
+"""
+
+# A mesh file, a custom fragment shader that includes a file from an include directory, a define, a twin.
+CUSTOM = """
+[output]
+width = 24
+height = 24
+[camera]
+projection = "perspective"
+eye = [0.5, 0.8, 3]
+target = [0, 0, 0]
+fov_y = 45
+near = 0.5
+far = 10
+[shaders]
+include = ["lib"]
+defines = { TINT = 0.75 }
+[[objects]]
+mesh = "meshes/tetra.obj"
+fragment = "shaders/tint.frag"
+twin = "shaders/tint_twin.py"
+"""
+
+TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+
+
+def make_project(root: Path) -> Path:
+    (root / "scenes" / "meshes").mkdir(parents=True)
+    (root / "scenes" / "shaders").mkdir()
+    (root / "scenes" / "lib").mkdir()
+    (root / "scenes" / "sphere.toml").write_text(SPHERE)
+    (root / "scenes" / "custom.toml").write_text(CUSTOM)
+    (root / "scenes" / "meshes" / "tetra.obj").write_text(TETRA)
+    (root / "scenes" / "shaders" / "tint.frag").write_text(
+        '#include "tint.glsl"\nvoid main() { out_color = vec4(tint(normalize(world_normal) * 0.5 + 0.5), 1.0); }\n')
+    (root / "scenes" / "shaders" / "broken.frag").write_text(
+        '#include "broken.glsl"\nvoid main() { out_color = vec4(broken(), 1.0); }\n')
+    (root / "scenes" / "shaders" / "tint_twin.py").write_text("def fragment(u, varyings, *, key, defines):\n"
+                                                              "    raise NotImplementedError\n")
+    (root / "scenes" / "lib" / "tint.glsl").write_text("vec3 tint(vec3 c) { return c * TINT; }\n")
+    (root / "scenes" / "lib" / "broken.glsl").write_text("vec3 broken() {\n    return vec3(1.0)\n}\n")
+    return root
+
+
+SPEC = """
+[[jobs]]
+scene = "scenes/sphere.toml"
+sweep = { "materials.0.shininess" = [4.0, 64.0], "camera.fov_y" = [30.0, 50.0] }
+
+[[jobs]]
+scene = "scenes/custom.toml"
+frames = 3
+orbit = 120.0
+
+[[jobs]]
+scene = "scenes/sphere.toml"
+name = "bad_override"
+set = { "materials.0.shininess" = -1.0 }
+
+[[jobs]]
+scene = "scenes/custom.toml"
+name = "compile_error"
+set = { "objects.0.fragment" = "shaders/broken.frag" }
+
+[[jobs]]
+scene = "scenes/custom.toml"
+name = "missing_mesh"
+set = { "objects.0.mesh" = "meshes/nowhere.obj", "output.width" = 16 }
+"""
+
+
+def cli(args, capsys) -> tuple[int, str, str]:
+    code = main([str(a) for a in args])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def flags(record: dict) -> list[str]:
+    """The `renderer render` options of a batch.json record."""
+    out = []
+    for key, value in record["set"].items():
+        out += ["--set", f"{key}={json.dumps(value)}"]
+    return out
+
+
+def sequential_image(record: dict, frames: int | None = None, orbit: float = 0.0) -> np.ndarray:
+    """The record's image as `renderer render` makes it, one after the other, in this process."""
+    from renderer.api import RenderSession
+    from renderer.scene import load_scene
+
+    scene = load_scene(record["scene"], record["set"])
+    if frames:
+        scene = scene.at_frame(record["frame"], frames, orbit, 30.0)
+    with RenderSession("vulkan", VALIDATION) as session:
+        image, details = session.render(scene)
+    assert details["validation_messages"] == []
+    return image
+
+
+def read_png(path: Path) -> np.ndarray:
+    return np.asarray(Image.open(path))
+
+
+def check_records(out: Path, records: list[dict]):
+    for record in records:
+        if record["status"] == "ok":
+            data = (out / record["output"]).read_bytes()
+            assert hashlib.sha256(data).hexdigest() == record["sha256"]
+            assert record["error"] is None and record["worker"]
+
+
+# ------------------------------------------------------------------ the SPEC
+
+
+@pytest.mark.parametrize("text, where", [
+    ("[[jobs]]\nscene = 'a.toml'\nsweep = { 'camera.fov_y' = [] }\n", "spec.toml:3: jobs[0].sweep:"),
+    ("[[jobs]]\nscene = 'a.toml'\nframs = 3\n", "spec.toml:3: jobs[0].frams: unknown key (did you mean 'frames'?)"),
+    ("[[jobs]]\nscene = 'a.toml'\norbit = 90.0\n", "spec.toml:3: jobs[0].orbit: applies to a turntable"),
+    ("[[jobs]]\nscene = 'a.toml'\nframes = 0\n", "spec.toml:3: jobs[0].frames: must be >= 1, got 0"),
+    ("[[jobs]]\nname = 'x'\n", "spec.toml:1: jobs[0].scene: required key is missing"),
+    ("[[jobs]]\nscene = 'a.toml'\nname = 'x'\n[[jobs]]\nscene = 'b.toml'\nname = 'x'\n",
+     "spec.toml:6: jobs[1].name: job 'x' would overwrite the output of jobs[0]"),
+    ("[[jobs]]\nscene = 'a.toml'\nset = { 'a.b' = 1 }\nsweep = { 'a.b' = [1, 2] }\n",
+     "is both in `set` and in `sweep`"),
+    ("jobs = 3\n", "spec.toml:1: jobs: must be an array of tables"),
+    ("[[jobs]]\nscene = = 'a.toml'\n", "spec.toml:2: malformed TOML"),
+    ("[job]\nscene = 'a.toml'\n", "spec.toml:1: job: unknown key (did you mean 'jobs'?)"),
+])
+def test_invalid_spec_is_one_line_exit_2_and_nothing_written(tmp_path, monkeypatch, capsys, text, where):
+    monkeypatch.chdir(tmp_path)
+    Path("spec.toml").write_text(text)
+    code, out, err = cli(["batch", "spec.toml", "-o", "out"], capsys)
+    assert code == 2 and err.count("\n") == 1 and err.startswith("error: ") and where in err, err
+    assert not Path("out").exists()
+
+
+def test_expansion_names_and_merged_overrides(tmp_path):
+    from renderer.batch.spec import load_spec
+
+    spec = tmp_path / "sub" / "spec.toml"
+    spec.parent.mkdir()
+    spec.write_text('[[jobs]]\nscene = "scenes/t.toml"\nset = { output.width = 8 }\n'
+                    'sweep = { "a.b" = [1, 2, 3], "c" = ["x", "y"] }\nframes = 2\n')
+    jobs = load_spec(spec)
+    assert len(jobs) == 12 and len({j.id for j in jobs}) == 12
+    assert jobs[0].id == "t_0_0000" and jobs[-1].id == "t_5_0001"
+    assert jobs[7].overrides == {"output.width": 8, "a.b": 2, "c": "y"} and jobs[7].frame == 1
+    assert jobs[7].id == "t_3_0001"
+    assert jobs[0].shown == str(tmp_path / "sub" / "scenes" / "t.toml") and jobs[0].scene == "scenes/t.toml"
+
+
+# ------------------------------------------------------------------ shipping
+
+
+def test_shipped_inputs_suffice_without_the_users_files(tmp_path, monkeypatch, capsys):
+    """The client's bundle is all a worker needs: the job renders (and fails) the same with the files gone."""
+    from renderer.batch.inputs import InputGatherer
+    from renderer.batch.spec import load_spec
+    from renderer.batch.worker import run_job
+
+    monkeypatch.chdir(make_project(tmp_path / "p"))
+    Path("spec.toml").write_text(SPEC)
+    jobs = {j.id: j for j in load_spec("spec.toml")}
+    gatherer = InputGatherer()
+    bundles = {name: gatherer.bundle(jobs[name]) for name in ("custom_0001", "compile_error", "missing_mesh")}
+    shipped = {os.path.relpath(p) for b in bundles.values() for p, _ in b.files}
+    assert shipped == {"scenes/meshes/tetra.obj", "scenes/shaders/tint.frag", "scenes/lib/tint.glsl",
+                       "scenes/shaders/tint_twin.py", "scenes/shaders/broken.frag", "scenes/lib/broken.glsl"}
+    expected_lines = {}
+    for name in ("compile_error", "missing_mesh"):
+        code, _, err = cli(["render", "scenes/custom.toml", "-o", "x.png", *flags({"set": jobs[name].overrides})],
+                           capsys)
+        assert code == 2
+        expected_lines[name] = err.strip()
+    assert "scenes/lib/broken.glsl:3: fragment shader does not compile" in expected_lines["compile_error"]
+    assert "mesh file not found: scenes/meshes/nowhere.obj" in expected_lines["missing_mesh"]
+    expected = sequential_image({"scene": "scenes/custom.toml", "set": {}, "frame": 1}, frames=3, orbit=120.0)
+
+    shutil.move("scenes", "gone")  # the user's files are no longer where the scene names them
+    for name, bundle in bundles.items():
+        job = jobs[name]
+        task = {"id": job.id, "topic": "t", "text": bundle.text, "shown": job.shown, "scene_dir": bundle.scene_dir,
+                "dirs": list(bundle.dirs), "absolute_keys": list(bundle.absolute_keys), "overrides": job.overrides,
+                "frame": job.frame, "frames": job.frames, "orbit": job.orbit, "fps": job.fps, "compare": False,
+                "validation": VALIDATION, "client_cwd": os.getcwd()}
+        files = [(p, d, gatherer.store[d]) for p, d in bundle.files]
+        result = run_job(task, files)
+        if name == "custom_0001":
+            assert result["status"] == "ok", result["error"]
+            png = tmp_path / "got.png"
+            png.write_bytes(result["png"])
+            assert np.array_equal(read_png(png), expected)
+        else:
+            assert result["status"] == "error" and result["error"] == expected_lines[name]
+
+
+# ------------------------------------------------------------------ a local cluster
+
+
+def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(make_project(tmp_path))
+    Path("spec.toml").write_text(SPEC)
+    args = ["batch", "spec.toml", "-o", "out", "--workers", "2"] + (["--validation"] if VALIDATION else [])
+    code, out, err = cli(args, capsys)
+    assert code == 1, err  # three jobs fail, all the others rendered
+    batch = json.loads(Path("out/batch.json").read_text())
+    records = {r["id"]: r for r in batch["jobs"]}
+    assert list(records) == ["sphere_0", "sphere_1", "sphere_2", "sphere_3", "custom_0000", "custom_0001",
+                             "custom_0002", "bad_override", "compile_error", "missing_mesh"]
+    for record in batch["jobs"]:
+        assert set(record) >= {"id", "scene", "set", "frame", "output", "status", "error", "sha256", "seconds",
+                               "worker"}
+    assert records["sphere_3"]["set"] == {"materials.0.shininess": 64.0, "camera.fov_y": 50.0}
+    assert records["custom_0002"]["frame"] == 2 and records["sphere_0"]["frame"] is None
+    assert batch["summary"]["ok"] == 7 and batch["summary"]["failed"] == 3
+    assert len({r["worker"] for r in batch["jobs"] if r["status"] == "ok"}) == 2  # both workers took jobs
+    check_records(Path("out"), batch["jobs"])
+    for record in batch["jobs"]:
+        if record["status"] == "ok":
+            frames = 3 if record["frame"] is not None else None
+            got = read_png(Path("out") / record["output"])
+            assert np.array_equal(got, sequential_image(record, frames, 120.0)), record["id"]
+        else:
+            # The very line `renderer render` prints for that scene and those overrides.
+            code, _, render_err = cli(["render", record["scene"], "-o", "x.png", *flags(record)], capsys)
+            assert code == 2 and record["error"] == render_err.strip()
+            assert record["output"] is None and not Path("out", f"{record['id']}.png").exists()
+    assert "command line: materials[0].shininess: must be >= 0.0" in records["bad_override"]["error"]
+
+    # --resume: untouched PNGs are kept, a damaged one is rendered again.
+    damaged = Path("out/sphere_1.png")
+    damaged.write_bytes(b"not a png")
+    kept = Path("out/sphere_2.png").stat().st_mtime_ns
+    code, out, err = cli(args + ["--resume"], capsys)
+    assert code == 1
+    again = {r["id"]: r for r in json.loads(Path("out/batch.json").read_text())["jobs"]}
+    assert again["sphere_2"].get("skipped") and Path("out/sphere_2.png").stat().st_mtime_ns == kept
+    assert not again["sphere_1"].get("skipped") and again["sphere_1"]["sha256"] == records["sphere_1"]["sha256"]
+    assert hashlib.sha256(damaged.read_bytes()).hexdigest() == records["sphere_1"]["sha256"]
+    assert not again["bad_override"].get("skipped")
+
+
+# ------------------------------------------------------------------ a real cluster
+
+
+@contextlib.contextmanager
+def dask_cluster(directory: Path, workers: int = 2):
+    """`dask scheduler` and `dask worker` processes on 127.0.0.1, all stopped afterwards, even on failure."""
+    directory.mkdir()
+    scheduler_file = directory / "scheduler.json"
+    procs = []
+    env = dict(os.environ)
+    try:
+        procs.append(subprocess.Popen([BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
+                                       "--no-dashboard", "--scheduler-file", scheduler_file], cwd=directory,
+                                      env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        for i in range(workers):
+            # The workers run elsewhere (their own directory): what they read must come from the client.
+            cwd = directory / f"w{i}"
+            cwd.mkdir()
+            procs.append(subprocess.Popen([BIN / "dask", "worker", "--scheduler-file", scheduler_file, "--host",
+                                           "127.0.0.1", "--nthreads", "1", "--no-nanny", "--no-dashboard",
+                                           "--name", f"w{i}", "--death-timeout", "30"], cwd=cwd, env=env,
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+
+        deadline = time.monotonic() + 30
+        while not scheduler_file.exists():
+            assert time.monotonic() < deadline, "dask scheduler did not start"
+            time.sleep(0.05)
+        address = json.loads(scheduler_file.read_text())["address"]
+        with Client(address, timeout=30) as client:
+            client.wait_for_workers(workers, timeout=30)
+            info = client.scheduler_info()["workers"]
+            pids = client.run(os.getpid)
+        yield address, {w["name"]: (addr, pids[addr]) for addr, w in info.items()}
+    finally:
+        # Workers first (they say goodbye to a scheduler that is still there), then the scheduler.
+        for group in (procs[1:], procs[:1]):
+            for proc in group:
+                if proc.poll() is None:
+                    proc.terminate()
+            for proc in group:
+                try:
+                    proc.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+
+
+def test_real_cluster_batch_with_compare(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(make_project(tmp_path / "p"))
+    Path("spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\n'
+                                 'sweep = { "materials.0.shininess" = [8.0, 32.0, 96.0] }\n'
+                                 '[[jobs]]\nscene = "scenes/sphere.toml"\nname = "bad"\n'
+                                 'set = { "output.samples" = 3 }\n')
+    with dask_cluster(tmp_path / "cluster") as (address, workers):
+        code, out, err = cli(["batch", "spec.toml", "-o", "out", "--scheduler", address, "--compare"]
+                             + (["--validation"] if VALIDATION else []), capsys)
+    assert code == 1, err
+    batch = json.loads(Path("out/batch.json").read_text())
+    records = {r["id"]: r for r in batch["jobs"]}
+    assert records["bad"]["error"] == "error: command line: output.samples: '3' is not one of 1, 4"
+    assert "bad: error: command line: output.samples" in err
+    check_records(Path("out"), batch["jobs"])
+    worker_addresses = {addr for addr, _ in workers.values()}
+    for name in ("sphere_0", "sphere_1", "sphere_2"):
+        record = records[name]
+        assert record["status"] == "ok" and record["worker"] in worker_addresses
+        assert np.array_equal(read_png(Path("out") / record["output"]), sequential_image(record))
+        assert record["equivalent"] is True and "color" in record["compare"]["stages"]
+    assert batch["summary"]["equivalent"] == 3 and set(batch["summary"]["environments"]) <= worker_addresses
+
+
+SLOW_FRAG = """void main() {
+    float a = world_position.x + world_position.z * 0.5;
+    for (int i = 0; i < ITER; i++) { a = fract(a * 1.37 + sin(float(i) * 0.001 + a)); }
+    out_color = vec4(vec3(a), 1.0);
+}
+"""
+
+SLOW = """
+[output]
+width = 48
+height = 48
+[camera]
+projection = "orthographic"
+eye = [0, 5, 0]
+target = [0, 0, 0]
+up = [0, 0, -1]
+left = -1.0
+right = 1.0
+bottom = -1.0
+top = 1.0
+near = 1
+far = 10
+[shaders]
+defines = { ITER = 30000 }
+[[objects]]
+mesh = "plane"
+fragment = "slow.frag"
+"""
+
+
+def test_a_worker_killed_mid_batch_loses_nothing(tmp_path):
+    project = tmp_path / "p"
+    project.mkdir()
+    (project / "slow.frag").write_text(SLOW_FRAG)
+    (project / "slow.toml").write_text(SLOW)
+    # Six jobs of a few tenths of a second each (one program: the sweep changes only a uniform), so both
+    # workers are always mid-job.
+    (project / "spec.toml").write_text('[[jobs]]\nscene = "slow.toml"\n'
+                                       'sweep = { "camera.left" = [-1.0, -1.1, -1.2, -1.3, -1.4, -1.5] }\n')
+    out = project / "out"
+    with dask_cluster(tmp_path / "cluster") as (address, workers):
+        proc = subprocess.Popen([BIN / "renderer", "batch", "spec.toml", "-o", out, "--scheduler", address]
+                                + (["--validation"] if VALIDATION else []), cwd=project,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 40
+            while not list(out.glob("*.png")):  # the first job is done: the next ones are running
+                assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+                time.sleep(0.02)
+            killed, pid = workers["w0"]
+            os.kill(pid, signal.SIGKILL)
+            stdout, stderr = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert proc.returncode == 0, stderr
+    batch = json.loads((out / "batch.json").read_text())
+    assert batch["summary"]["ok"] == 6 and batch["summary"]["failed"] == 0
+    check_records(out, batch["jobs"])
+    retried = [r for r in batch["jobs"] if r["attempts"] > 1]
+    assert retried and all(killed in r["lost_workers"] and r["worker"] != killed for r in retried)
+    assert batch["summary"]["retried"] == len(retried)
+    for record in batch["jobs"]:
+        record = dict(record, scene=str(project / record["scene"]))
+        assert np.array_equal(read_png(out / record["output"]), sequential_image(record)), record["id"]
