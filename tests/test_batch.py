@@ -243,6 +243,23 @@ def test_shipped_inputs_suffice_without_the_users_files(tmp_path, monkeypatch, c
             assert result["status"] == "error" and result["error"] == expected_lines[name]
 
 
+def test_mesh_files_are_parsed_once_per_content(tmp_path):
+    from renderer.scene import meshes
+
+    first, twin = tmp_path / "a.obj", tmp_path / "b.obj"
+    first.write_text(TETRA)
+    twin.write_text(TETRA)
+    a = meshes.load_mesh_file_cached(first)
+    assert meshes.load_mesh_file_cached(first).positions is a.positions and not a.positions.flags.writeable
+    b = meshes.load_mesh_file_cached(twin)  # another path, the same bytes: the same parse
+    assert b.positions is a.positions and b.source == twin.resolve() and a.source == first.resolve()
+    first.write_text(TETRA.replace("v 1 0 0", "v 2 0 0"))  # an edit is new content: parsed again
+    edited = meshes.load_mesh_file_cached(first)
+    assert edited.positions[1, 0] == 2 and np.array_equal(edited.positions, meshes.load_mesh_file(first).positions)
+    with pytest.raises(meshes.MeshFileError, match="mesh file not found"):
+        meshes.load_mesh_file_cached(tmp_path / "none.obj")
+
+
 # ------------------------------------------------------------------ a local cluster
 
 

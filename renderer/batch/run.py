@@ -51,7 +51,6 @@ def run_batch(spec: str, outdir: str, scheduler: str | None = None, workers: int
     t0 = time.perf_counter()
     gatherer = InputGatherer()
     bundles = [gatherer.bundle(job) for job in jobs]
-    out.mkdir(exist_ok=True)
     batch = _Batch(out, jobs, bundles, compare, scheduler)
     todo = []
     for job, bundle in zip(jobs, bundles, strict=True):
@@ -62,17 +61,18 @@ def run_batch(spec: str, outdir: str, scheduler: str | None = None, workers: int
             batch.finish(job, {"status": "error", "error": bundle.error, "worker": None, "seconds": 0.0})
         else:
             todo.append(job)
-    progress = _progress(len(jobs), len(jobs) - len(todo), batch.failed)
-    try:
-        if todo:
-            with _client(scheduler, workers) as client:
+    with contextlib.ExitStack() as stack:
+        # The cluster first: an unreachable --scheduler is bad input, and then nothing is written.
+        client = stack.enter_context(_client(scheduler, workers)) if todo else None
+        out.mkdir(exist_ok=True)
+        progress = stack.enter_context(_progress(len(jobs), len(jobs) - len(todo), batch.failed))
+        try:
+            if client is not None:
                 batch.scheduler = client.scheduler.address
                 batch.run(client, todo, gatherer.store, validation, progress)
-    except BaseException:
-        batch.write(time.perf_counter() - t0, interrupted=True)
-        raise
-    finally:
-        progress.close()
+        except BaseException:
+            batch.write(time.perf_counter() - t0, interrupted=True)
+            raise
     summary = batch.write(time.perf_counter() - t0)
     print(f"{summary['jobs']} jobs: {summary['ok']} ok, {summary['failed']} failed, {summary['skipped']} skipped"
           f"{_compare_note(summary)} in {summary['seconds']:.1f} s -> {out / 'batch.json'}")
@@ -222,7 +222,7 @@ def _progress(total: int, initial: int, failed: int):
     # disable=None: a bar on a terminal only, nothing in logs and pipes.
     bar = tqdm(total=total, initial=initial, desc="batch", unit="job", file=sys.stderr, disable=None)
     bar.set_postfix(failed=failed, refresh=False)
-    return bar
+    return bar  # a context manager: closed when the batch ends
 
 
 @contextlib.contextmanager
@@ -238,6 +238,11 @@ def _client(scheduler: str | None, workers: int | None):
                 client = stack.enter_context(Client(scheduler, timeout=CONNECT_TIMEOUT_S))
             except (OSError, TimeoutError, ValueError) as exc:
                 raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})", file="command line") from None
+            try:
+                client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
+            except TimeoutError:
+                raise InputError(f"--scheduler {scheduler}: the cluster has no workers (waited "
+                                 f"{CONNECT_TIMEOUT_S} s)", file="command line") from None
         else:
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
