@@ -115,6 +115,9 @@ set = { "objects.0.fragment" = "shaders/broken.frag" }
 scene = "scenes/custom.toml"
 name = "missing_mesh"
 set = { "objects.0.mesh" = "meshes/nowhere.obj", "output.width" = 16 }
+
+[[jobs]]
+scene = "scenes/nowhere.toml"
 """
 
 
@@ -268,17 +271,17 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
     Path("spec.toml").write_text(SPEC)
     args = ["batch", "spec.toml", "-o", "out", "--workers", "2"] + (["--validation"] if VALIDATION else [])
     code, out, err = cli(args, capsys)
-    assert code == 1, err  # three jobs fail, all the others rendered
+    assert code == 1, err  # four jobs fail, all the others rendered
     batch = json.loads(Path("out/batch.json").read_text())
     records = {r["id"]: r for r in batch["jobs"]}
     assert list(records) == ["sphere_0", "sphere_1", "sphere_2", "sphere_3", "custom_0000", "custom_0001",
-                             "custom_0002", "bad_override", "compile_error", "missing_mesh"]
+                             "custom_0002", "bad_override", "compile_error", "missing_mesh", "nowhere"]
     for record in batch["jobs"]:
         assert set(record) >= {"id", "scene", "set", "frame", "output", "status", "error", "sha256", "seconds",
                                "worker"}
     assert records["sphere_3"]["set"] == {"materials.0.shininess": 64.0, "camera.fov_y": 50.0}
     assert records["custom_0002"]["frame"] == 2 and records["sphere_0"]["frame"] is None
-    assert batch["summary"]["ok"] == 7 and batch["summary"]["failed"] == 3
+    assert batch["summary"]["ok"] == 7 and batch["summary"]["failed"] == 4
     assert len({r["worker"] for r in batch["jobs"] if r["status"] == "ok"}) == 2  # both workers took jobs
     check_records(Path("out"), batch["jobs"])
     for record in batch["jobs"]:
@@ -292,6 +295,7 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
             assert code == 2 and record["error"] == render_err.strip()
             assert record["output"] is None and not Path("out", f"{record['id']}.png").exists()
     assert "command line: materials[0].shininess: must be >= 0.0" in records["bad_override"]["error"]
+    assert records["nowhere"]["error"] == "error: scenes/nowhere.toml: scene file not found"
 
     # --resume: untouched PNGs are kept, a damaged one is rendered again.
     damaged = Path("out/sphere_1.png")

@@ -59,6 +59,7 @@ def run_batch(spec: str, outdir: str, scheduler: str | None = None, workers: int
             batch.records[job.index] = old | {"skipped": True}
         elif bundle.error is not None:
             batch.finish(job, {"status": "error", "error": bundle.error, "worker": None, "seconds": 0.0})
+            print(f"{job.id}: {bundle.error}", file=sys.stderr)
         else:
             todo.append(job)
     with contextlib.ExitStack() as stack:
