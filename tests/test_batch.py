@@ -284,6 +284,10 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
     assert batch["summary"]["ok"] == 7 and batch["summary"]["failed"] == 4
     assert len({r["worker"] for r in batch["jobs"] if r["status"] == "ok"}) == 2  # both workers took jobs
     check_records(Path("out"), batch["jobs"])
+    for worker in {r["worker"] for r in batch["jobs"] if r["status"] == "ok"}:
+        # A warm renderer per worker: the sphere's pipeline is built at most once on each, whatever the sweep.
+        built = [r["pipelines_built"] for r in batch["jobs"] if r["worker"] == worker and r["id"].startswith("sphere")]
+        assert sum(built) <= 1, built
     for record in batch["jobs"]:
         if record["status"] == "ok":
             frames = 3 if record["frame"] is not None else None

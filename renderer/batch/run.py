@@ -110,6 +110,9 @@ class _Batch:
             write_bytes_atomic(self.out / job.output, png)
             record["output"] = job.output
             record["sha256"] = hashlib.sha256(png).hexdigest()
+        for key in ("pipelines_built", "spirv_compiled"):
+            if key in result:
+                record[key] = result[key]
         if self.compare and "equivalent" in result:
             record["equivalent"] = result["equivalent"]
             record["compare"] = result["compare"]

@@ -58,13 +58,16 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
     scene = parse_scene(task["text"], task["shown"], base_dir=base_dir, overrides=overrides)
     if task["frames"] > 1:  # as `renderer render --frames N --orbit D --fps F` renders frame i
         scene = scene.at_frame(task["frame"], task["frames"], task["orbit"], task["fps"])
-    image, _ = _checked_render(_session(task["validation"]), scene)
+    image, details = _checked_render(_session(task["validation"]), scene)
     # Encoded by the very function `renderer render` uses, so the bytes are what it would write.
     png_path = root / "png" / f"{secrets.token_hex(8)}.png"
     png_path.parent.mkdir(parents=True, exist_ok=True)
     try:
         write_png(png_path, image)
-        out = {"status": "ok", "png": png_path.read_bytes()}
+        # What the warm renderer had to build for this job (0 and 0 once it has seen the variant).
+        out = {"status": "ok", "png": png_path.read_bytes(),
+               "pipelines_built": details["stats"].get("pipelines_built"),
+               "spirv_compiled": details["stats"].get("spirv_compiled")}
     finally:
         with contextlib.suppress(OSError):
             png_path.unlink()
