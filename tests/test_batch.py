@@ -367,7 +367,9 @@ def test_real_cluster_batch_with_compare(tmp_path, monkeypatch, capsys):
     Path("spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\n'
                                  'sweep = { "materials.0.shininess" = [8.0, 32.0, 96.0] }\n'
                                  '[[jobs]]\nscene = "scenes/sphere.toml"\nname = "bad"\n'
-                                 'set = { "output.samples" = 3 }\n')
+                                 'set = { "output.samples" = 3 }\n'
+                                 '[[jobs]]\nscene = "scenes/sphere.toml"\nname = "fp64"\n'
+                                 'set = { "render.precision" = "fp64" }\n')
     with dask_cluster(tmp_path / "cluster") as (address, workers):
         code, out, err = cli(["batch", "spec.toml", "-o", "out", "--scheduler", address, "--compare"]
                              + (["--validation"] if VALIDATION else []), capsys)
@@ -376,6 +378,9 @@ def test_real_cluster_batch_with_compare(tmp_path, monkeypatch, capsys):
     records = {r["id"]: r for r in batch["jobs"]}
     assert records["bad"]["error"] == "error: command line: output.samples: '3' is not one of 1, 4"
     assert "bad: error: command line: output.samples" in err
+    # What `renderer compare` refuses fails the job with compare's own line.
+    code, _, compare_err = cli(["compare", "scenes/sphere.toml", *flags(records["fp64"])], capsys)
+    assert code == 2 and records["fp64"]["error"] == compare_err.strip() and records["fp64"]["output"] is None
     check_records(Path("out"), batch["jobs"])
     worker_addresses = {addr for addr, _ in workers.values()}
     for name in ("sphere_0", "sphere_1", "sphere_2"):

@@ -58,6 +58,10 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
     scene = parse_scene(task["text"], task["shown"], base_dir=base_dir, overrides=overrides)
     if task["frames"] > 1:  # as `renderer render --frames N --orbit D --fps F` renders frame i
         scene = scene.at_frame(task["frame"], task["frames"], task["orbit"], task["fps"])
+    if task["compare"]:
+        from ..compare import check_comparable
+
+        check_comparable(scene)  # what `renderer compare` refuses (fp16/fp64, no objects) fails the job first
     image, details = _checked_render(_session(task["validation"]), scene)
     # Encoded by the very function `renderer render` uses, so the bytes are what it would write.
     png_path = root / "png" / f"{secrets.token_hex(8)}.png"
