@@ -317,17 +317,30 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
 # ------------------------------------------------------------------ a real cluster
 
 
+# `dask scheduler`, run where this package cannot be imported: a stock scheduler must do (only workers need it).
+SCHEDULER_WITHOUT_RENDERER = """
+import importlib.abc, sys
+class Hide(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("renderer", "reference"):
+            raise ImportError(f"{name} is not installed on this scheduler")
+sys.meta_path.insert(0, Hide())
+from distributed.cli.dask_scheduler import main
+sys.argv = ["dask scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", sys.argv[1]]
+main()
+"""
+
+
 @contextlib.contextmanager
 def dask_cluster(directory: Path, workers: int = 2):
-    """`dask scheduler` and `dask worker` processes on 127.0.0.1, all stopped afterwards, even on failure."""
+    """A scheduler and `dask worker` processes on 127.0.0.1, all stopped afterwards, even on failure."""
     directory.mkdir()
     scheduler_file = directory / "scheduler.json"
     procs = []
     env = dict(os.environ)
     try:
-        procs.append(subprocess.Popen([BIN / "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
-                                       "--no-dashboard", "--scheduler-file", scheduler_file], cwd=directory,
-                                      env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        procs.append(subprocess.Popen([sys.executable, "-c", SCHEDULER_WITHOUT_RENDERER, scheduler_file],
+                                      cwd=directory, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         for i in range(workers):
             # The workers run elsewhere (their own directory): what they read must come from the client.
             cwd = directory / f"w{i}"

@@ -127,8 +127,7 @@ class _Batch:
     def run(self, client, todo: list[Job], store: dict, validation: bool, progress):
         from distributed import as_completed
 
-        from .worker import run_job
-
+        run_job = _task_function()
         token = secrets.token_hex(6)
         topic = f"renderer-batch-{token}"
         needed = sorted({digest for job in todo for _, digest in self.bundles[job.index].files})
@@ -190,6 +189,19 @@ class _Batch:
         write_text_atomic(self.out / "batch.json", json.dumps({"jobs": done, "summary": summary}, indent=1) + "\n")
         self._written = time.monotonic()
         return summary
+
+
+def _task_function():
+    """The function Dask runs for a job. Defined inside a function so that cloudpickle ships it by value: the
+    scheduler deserializes the task graph, and a stock `dask scheduler` need not have this package installed;
+    the worker, which must have it, imports the real work when the task runs."""
+
+    def renderer_batch_job(task, files):
+        import importlib
+
+        return importlib.import_module("renderer.batch.worker").run_job(task, files)
+
+    return renderer_batch_job
 
 
 def _previous(path: Path) -> dict:

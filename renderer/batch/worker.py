@@ -46,6 +46,10 @@ def run_job(task: dict, files: list) -> dict:
         result |= _render(task, root, Path(tree + task["scene_dir"]), overrides)
     except Exception as exc:  # noqa: BLE001 - every failure becomes the job's one error line
         result["error"] = _error_line(exc, tree, task)
+        from ..errors import InputError
+
+        if not isinstance(exc, InputError):
+            _drop_renderers()  # a device or internal failure: the next job starts from a fresh renderer
     result["seconds"] = round(time.perf_counter() - t0, 4)
     return result
 
@@ -115,6 +119,15 @@ def _session(validation: bool):
             session.close()
         session = _local.session = RenderSession("vulkan", validation)
     return session
+
+
+def _drop_renderers():
+    for name in ("session", "compare_renderer"):
+        renderer = getattr(_local, name, None)
+        setattr(_local, name, None)
+        if renderer is not None:
+            with contextlib.suppress(Exception):
+                renderer.close()
 
 
 def _worker():
