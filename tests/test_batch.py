@@ -208,7 +208,7 @@ def test_shipped_inputs_suffice_without_the_users_files(tmp_path, monkeypatch, c
     """The client's bundle is all a worker needs: the job renders (and fails) the same with the files gone."""
     from renderer.batch.inputs import InputGatherer
     from renderer.batch.spec import load_spec
-    from renderer.batch.worker import run_job
+    from renderer.batch.worker import _drop_renderers, run_job
 
     monkeypatch.chdir(make_project(tmp_path / "p"))
     Path("spec.toml").write_text(SPEC)
@@ -236,7 +236,10 @@ def test_shipped_inputs_suffice_without_the_users_files(tmp_path, monkeypatch, c
                 "frame": job.frame, "frames": job.frames, "orbit": job.orbit, "fps": job.fps, "compare": False,
                 "validation": VALIDATION, "client_cwd": os.getcwd()}
         files = [(p, d, gatherer.store[d]) for p, d in bundle.files]
-        result = run_job(task, files)
+        try:
+            result = run_job(task, files)
+        finally:
+            _drop_renderers()  # this thread's warm renderer: not kept past the test
         if name == "custom_0001":
             assert result["status"] == "ok", result["error"]
             png = tmp_path / "got.png"
@@ -272,6 +275,7 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
     args = ["batch", "spec.toml", "-o", "out", "--workers", "2"] + (["--validation"] if VALIDATION else [])
     code, out, err = cli(args, capsys)
     assert code == 1, err  # four jobs fail, all the others rendered
+    assert "\r" not in err  # no progress bar when stderr is not a terminal
     batch = json.loads(Path("out/batch.json").read_text())
     records = {r["id"]: r for r in batch["jobs"]}
     assert list(records) == ["sphere_0", "sphere_1", "sphere_2", "sphere_3", "custom_0000", "custom_0001",
