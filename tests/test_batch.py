@@ -103,6 +103,11 @@ orbit = 120.0
 
 [[jobs]]
 scene = "scenes/sphere.toml"
+name = "float16"
+set = { "output.format" = "rgba16f", "output.samples" = 4 }
+
+[[jobs]]
+scene = "scenes/sphere.toml"
 name = "bad_override"
 set = { "materials.0.shininess" = -1.0 }
 
@@ -279,24 +284,33 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
     batch = json.loads(Path("out/batch.json").read_text())
     records = {r["id"]: r for r in batch["jobs"]}
     assert list(records) == ["sphere_0", "sphere_1", "sphere_2", "sphere_3", "custom_0000", "custom_0001",
-                             "custom_0002", "bad_override", "compile_error", "missing_mesh", "nowhere"]
+                             "custom_0002", "float16", "bad_override", "compile_error", "missing_mesh", "nowhere"]
     for record in batch["jobs"]:
         assert set(record) >= {"id", "scene", "set", "frame", "output", "status", "error", "sha256", "seconds",
                                "worker"}
     assert records["sphere_3"]["set"] == {"materials.0.shininess": 64.0, "camera.fov_y": 50.0}
     assert records["custom_0002"]["frame"] == 2 and records["sphere_0"]["frame"] is None
-    assert batch["summary"]["ok"] == 7 and batch["summary"]["failed"] == 4
+    assert batch["summary"]["ok"] == 8 and batch["summary"]["failed"] == 4
     assert len({r["worker"] for r in batch["jobs"] if r["status"] == "ok"}) == 2  # both workers took jobs
     check_records(Path("out"), batch["jobs"])
     for worker in {r["worker"] for r in batch["jobs"] if r["status"] == "ok"}:
         # A warm renderer per worker: the sphere's pipeline is built at most once on each, whatever the sweep.
         built = [r["pipelines_built"] for r in batch["jobs"] if r["worker"] == worker and r["id"].startswith("sphere")]
         assert sum(built) <= 1, built
+    sequences = {}
     for record in batch["jobs"]:
         if record["status"] == "ok":
-            frames = 3 if record["frame"] is not None else None
-            got = read_png(Path("out") / record["output"])
-            assert np.array_equal(got, sequential_image(record, frames, 120.0)), record["id"]
+            # The very file `renderer render SCENE --set K=V ... [--frames 3 --orbit 120]` writes.
+            single = ["-o", "single.png"] if record["frame"] is None else ["--frames", "3", "--orbit", "120",
+                                                                            "-o", "frame_%04d.png"]
+            key = (record["scene"], json.dumps(record["set"]), record["frame"] is None)
+            if key not in sequences or record["frame"] is None:
+                code, _, render_err = cli(["render", record["scene"], *flags(record), *single]
+                                          + (["--validation"] if VALIDATION else []), capsys)
+                assert code == 0, render_err
+                sequences[key] = True
+            expected = Path("single.png" if record["frame"] is None else f"frame_{record['frame']:04d}.png")
+            assert (Path("out") / record["output"]).read_bytes() == expected.read_bytes(), record["id"]
         else:
             # The very line `renderer render` prints for that scene and those overrides.
             code, _, render_err = cli(["render", record["scene"], "-o", "x.png", *flags(record)], capsys)
