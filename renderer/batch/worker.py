@@ -55,7 +55,6 @@ def run_job(task: dict, files: list) -> dict:
 
 
 def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
-    from ..cli import _checked_render
     from ..output import write_png
     from ..scene import parse_scene
 
@@ -66,7 +65,8 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
         from ..compare import check_comparable
 
         check_comparable(scene)  # what `renderer compare` refuses (fp16/fp64, no objects) fails the job first
-    image, details = _checked_render(_session(task["validation"]), scene)
+    image, details = _session(task["validation"]).render(scene)
+    _refuse_validation_messages(details["validation_messages"])
     # Encoded by the very function `renderer render` uses, so the bytes are what it would write.
     png_path = root / "png" / f"{secrets.token_hex(8)}.png"
     png_path.parent.mkdir(parents=True, exist_ok=True)
@@ -86,7 +86,6 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
 
 def _compare(scene, validation: bool) -> dict:
     from ..compare import compare_scene
-    from ..errors import RenderError
 
     renderer = getattr(_local, "compare_renderer", None)
     if renderer is None:
@@ -95,12 +94,18 @@ def _compare(scene, validation: bool) -> dict:
         renderer = _local.compare_renderer = VulkanRenderer(validation=validation)
     before = len(renderer.validation_messages)
     result = compare_scene(scene, renderer)
-    messages = renderer.validation_messages[before:]
-    if messages:
-        raise RenderError(f"{len(messages)} validation message(s); first: {messages[0]}")
+    _refuse_validation_messages(renderer.validation_messages[before:])
     report = json.loads(json.dumps(result.report(), default=_plain))
     environment = report.pop("environment", None)
     return {"equivalent": bool(result.equivalent), "compare": report, "environment": environment}
+
+
+def _refuse_validation_messages(messages: list):
+    """As `renderer render --validation` and `renderer compare --validation` fail on any message."""
+    from ..errors import RenderError
+
+    if messages:
+        raise RenderError(f"{len(messages)} validation message(s); first: {messages[0]}")
 
 
 def _plain(value):
