@@ -186,7 +186,9 @@ class _Batch:
             summary["environments"] = self.environments
         if partial or interrupted:
             summary["complete"] = False
-        write_text_atomic(self.out / "batch.json", json.dumps({"jobs": done, "summary": summary}, indent=1) + "\n")
+        # default=str: a TOML date in an override is shown, not a reason to lose the whole record.
+        text = json.dumps({"jobs": done, "summary": summary}, indent=1, default=str)
+        write_text_atomic(self.out / "batch.json", text + "\n")
         self._written = time.monotonic()
         return summary
 
