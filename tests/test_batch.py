@@ -319,10 +319,12 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
     assert "command line: materials[0].shininess: must be >= 0.0" in records["bad_override"]["error"]
     assert records["nowhere"]["error"] == "error: scenes/nowhere.toml: scene file not found"
 
-    # --resume: untouched PNGs are kept, a damaged one is rendered again.
+    # --resume: untouched PNGs are kept, a damaged one is rendered again, and so is every job whose inputs
+    # changed since, down to a file a shader includes.
     damaged = Path("out/sphere_1.png")
     damaged.write_bytes(b"not a png")
     kept = Path("out/sphere_2.png").stat().st_mtime_ns
+    Path("scenes/lib/tint.glsl").write_text("vec3 tint(vec3 c) { return c * TINT * 0.5; }\n")
     code, out, err = cli(args + ["--resume"], capsys)
     assert code == 1
     again = {r["id"]: r for r in json.loads(Path("out/batch.json").read_text())["jobs"]}
@@ -330,6 +332,10 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
     assert not again["sphere_1"].get("skipped") and again["sphere_1"]["sha256"] == records["sphere_1"]["sha256"]
     assert hashlib.sha256(damaged.read_bytes()).hexdigest() == records["sphere_1"]["sha256"]
     assert not again["bad_override"].get("skipped")
+    for name in ("custom_0000", "custom_0001", "custom_0002"):
+        assert not again[name].get("skipped") and again[name]["sha256"] != records[name]["sha256"], name
+        assert again[name]["inputs_sha256"] != records[name]["inputs_sha256"]
+    assert sum(bool(r.get("skipped")) for r in again.values()) == 4  # sphere_0, _2, _3 and float16
 
 
 # ------------------------------------------------------------------ a real cluster
