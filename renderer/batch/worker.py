@@ -88,9 +88,11 @@ def _compare(scene, validation: bool) -> dict:
     from ..compare import compare_scene
 
     renderer = getattr(_local, "compare_renderer", None)
-    if renderer is None:
+    if renderer is None or renderer.ctx.validation != validation:
         from ..vulkan import VulkanRenderer
 
+        if renderer is not None:
+            renderer.close()
         renderer = _local.compare_renderer = VulkanRenderer(validation=validation)
     before = len(renderer.validation_messages)
     result = compare_scene(scene, renderer)
