@@ -191,6 +191,22 @@ def test_invalid_spec_is_one_line_exit_2_and_nothing_written(tmp_path, monkeypat
     assert not Path("out").exists()
 
 
+@pytest.mark.parametrize("extra, message", [
+    (["--workers", "0"], "error: command line: --workers 0: must be at least 1"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "error: command line: --workers sizes the local"),
+    (["--resume"], "error: out/batch.json: cannot resume from it:"),
+])
+def test_bad_command_line_is_one_line_exit_2(tmp_path, monkeypatch, capsys, extra, message):
+    monkeypatch.chdir(tmp_path)
+    Path("spec.toml").write_text("[[jobs]]\nscene = 'a.toml'\n")
+    Path("out").mkdir()
+    Path("out/batch.json").write_text("{not json")
+    code, out, err = cli(["batch", "spec.toml", "-o", "out", *extra], capsys)
+    assert code == 2 and err.count("\n") == 1 and err.startswith(message), err
+    assert sorted(p.name for p in Path("out").iterdir()) == ["batch.json"]
+    assert Path("out/batch.json").read_text() == "{not json"
+
+
 def test_expansion_names_and_merged_overrides(tmp_path):
     from renderer.batch.spec import load_spec
 
