@@ -56,7 +56,8 @@ def load_spec(path: str | os.PathLike) -> list[Job]:
         message = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
         line = int(match.group(1)) if match else None
         raise InputError(f"malformed TOML: {message}", file=shown, line=line) from None
-    ctx = _Context(shown, KeyLines(text), Path(shown).parent)
+    lines = KeyLines(text)
+    ctx = _Context(shown, lambda path: (shown, lines.line_of(path)), Path(shown).parent)
     top = _Table(ctx, data, ())
     raw_jobs = _array(top, "jobs")
     top.finish()
