@@ -49,6 +49,10 @@ class Block:
 
 
 FRAME_BLOCK = Block("FrameUniforms", "frame", 0, (
+    # Never read by any shader. On lavapipe 22.3 a fragment shader that reads a vector at byte 0 of this
+    # block (it used to be camera_position, read by every specular term) makes every re-submit of a
+    # recorded frame leak ~0.5 MiB and cost ~1 ms more (measured; 0 KiB at byte 16). Keep byte 0 unread.
+    ("lavapipe_guard", "vec4", 0),
     ("camera_position", "vec4", 0),  # xyz: the eye in world space
     ("frame_info", "vec4", 0),  # x: frame number, y: time in seconds (frame / fps), zw: framebuffer size
     ("light_vector", "vec4", MAX_LIGHTS),  # w = 1: point light position; w = 0: unit vector towards the light
