@@ -59,6 +59,28 @@ class RenderSession:
         details["ms"] = (time.perf_counter() - t0) * 1e3
         return image, details
 
+    def render_sequence(self, scenes):
+        """(image, details) for each scene of the iterable `scenes`, in order. On Vulkan, frames of one
+        scene (a turntable: `scene.at_frame(i, ...)`) are prepared once and rewrite only their uniforms,
+        two in flight; each image is a new array the caller may keep."""
+        if self.backend != "vulkan":
+            for scene in scenes:
+                yield self.render(scene)
+            return
+        if self._vulkan is None:
+            from .vulkan import VulkanRenderer
+
+            self._vulkan = VulkanRenderer(validation=self.validation)
+        messages = self._vulkan.validation_messages
+        t0 = time.perf_counter()
+        seen = len(messages)
+        for result in self._vulkan.sequence(scenes):
+            details = {"key": result.key, "stats": result.stats, "validation_messages": messages[seen:],
+                       "shader_files": set(), "ms": (time.perf_counter() - t0) * 1e3}
+            seen = len(messages)
+            t0 = time.perf_counter()
+            yield result.image, details
+
     def close(self):
         if self._vulkan is not None:
             self._vulkan.close()

@@ -96,6 +96,10 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     render.add_argument("--orbit", type=float, default=0.0, metavar="DEGREES",
                         help="turn the camera about its up axis by DEGREES over the sequence")
     render.add_argument("--fps", type=float, default=30.0, help="frames per second: time = frame / fps")
+    render.add_argument("--png-level", type=_int, choices=range(10), default=None, metavar="0-9",
+                        help="PNG zlib level: 0 fastest and largest, 9 smallest and slowest (default 1)")
+    render.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="a sequence's progress bar (frames/s) on stderr; default: only on a terminal")
     render.set_defaults(func=cmd_render)
 
     watch = sub.add_parser("watch", help="re-render whenever the scene, a mesh or a shader it uses changes")
@@ -139,7 +143,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
 
 def cmd_render(args) -> int:
     from .errors import InputError
-    from .output import check_output_path, write_npy, write_png
+    from .output import DEFAULT_PNG_LEVEL, check_output_path, write_npy, write_png
 
     if not args.output and not args.npy and not args.explain and not args.edges:
         raise InputError("nothing to write: give -o OUT.png and/or --npy OUT.npy", file="command line")
@@ -159,21 +163,20 @@ def cmd_render(args) -> int:
 
     from .api import RenderSession
 
+    level = DEFAULT_PNG_LEVEL if args.png_level is None else args.png_level
     t0 = time.perf_counter()
     scene = _load(args)
     with RenderSession(args.backend, args.validation) as session:
-        frames = range(args.frames)
         if sequence:
-            from tqdm import tqdm
+            from .sequence import render_frames
 
-            frames = tqdm(frames, desc="rendering", unit="frame", file=sys.stderr, disable=None)
-        for frame in frames:
-            current = scene.at_frame(frame, args.frames, args.orbit, args.fps) if sequence else scene
-            image, details = _checked_render(session, current)
+            details = render_frames(session, scene, args.frames, args.orbit, args.fps, paths, level, args.progress)
+        else:
+            image, details = _checked_render(session, scene)
             if "-o" in paths:
-                write_png(paths["-o"] % frame if sequence else paths["-o"], image)
+                write_png(paths["-o"], image, level)
             if "--npy" in paths:
-                write_npy(paths["--npy"] % frame if sequence else paths["--npy"], image)
+                write_npy(paths["--npy"], image)
         if edges_path is not None:
             from .edges import edge_mask
 

@@ -4,7 +4,9 @@ rgba8 images become 8-bit RGBA PNGs (Pillow). Float images (rgba16f, rgba32f)
 become 16-bit RGBA PNGs of clamp(x, 0, 1) * 65535, rounded to nearest even —
 Pillow cannot write 16-bit RGBA, so that encoder is written out here (PNG is
 zlib-compressed scanlines with a filter byte each). `.npy` keeps the exact values.
-A failed write leaves no file behind.
+A failed write leaves no file behind. zlib level `DEFAULT_PNG_LEVEL` unless told
+(`--png-level`): measured on a 512x512 bunny frame, level 1 takes 9.6 ms of CPU for 140 KiB,
+Pillow's usual 6 takes 30 ms for 117 KiB, 9 takes 136 ms for 114 KiB; the pixels are the same.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import numpy as np
 
 from .atomic import atomic_path
 from .errors import InputError
+
+DEFAULT_PNG_LEVEL = 1  # 3.1x less encoding CPU than level 6 for ~1.2x the bytes (see above)
 
 
 def check_output_path(path: str | Path, option: str) -> Path:
@@ -34,16 +38,18 @@ def check_output_path(path: str | Path, option: str) -> Path:
     return path
 
 
-def write_png(path: str | Path, image: np.ndarray) -> None:
+def write_png(path: str | Path, image: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> None:
+    """`level`: zlib compression 0 (none, fastest) to 9 (smallest, slowest); the pixels do not depend on it."""
     image = np.asarray(image)
     with atomic_path(path) as tmp:
         if image.dtype == np.uint8:
             from PIL import Image
 
-            Image.fromarray(image, mode="RGBA" if image.shape[2] == 4 else "RGB").save(tmp, format="PNG")
+            Image.fromarray(image, mode="RGBA" if image.shape[2] == 4 else "RGB").save(
+                tmp, format="PNG", compress_level=level)
         else:
             levels = np.rint(np.clip(image.astype(np.float32), 0.0, 1.0) * np.float32(65535.0)).astype(">u2")
-            Path(tmp).write_bytes(encode_png16(levels))
+            Path(tmp).write_bytes(encode_png16(levels, level))
 
 
 def write_npy(path: str | Path, image: np.ndarray) -> None:
@@ -51,7 +57,7 @@ def write_npy(path: str | Path, image: np.ndarray) -> None:
         np.save(f, image)
 
 
-def encode_png16(levels: np.ndarray) -> bytes:
+def encode_png16(levels: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> bytes:
     """A 16-bit-per-channel RGBA PNG from a big-endian (H, W, 4) uint16 array."""
     h, w, c = levels.shape
     color_type = {1: 0, 3: 2, 4: 6}[c]
@@ -63,4 +69,4 @@ def encode_png16(levels: np.ndarray) -> bytes:
 
     header = struct.pack(">IIBBBBB", w, h, 16, color_type, 0, 0, 0)
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
-            + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6)) + chunk(b"IEND", b""))
+            + chunk(b"IDAT", zlib.compress(raw.tobytes(), level)) + chunk(b"IEND", b""))

@@ -7,12 +7,18 @@ renders, images handed back stay valid.
 
 from __future__ import annotations
 
+import os
+import pty
 import re
+import subprocess
+import sys
 
 import numpy as np
+import pytest
 
 from renderer.scene import parse_scene
 from tests.conftest import ROOT
+from tests.test_cli import run
 
 SPECULAR_SCENE = """
 [output]
@@ -73,3 +79,104 @@ def test_no_shader_reads_the_guard_member():
     assert sources
     for path in sources:
         assert not re.search(r"\blavapipe_guard\b", path.read_text()), path
+
+
+def test_a_sequence_gives_the_images_of_single_renders(vulkan):
+    """Prepared once, uniforms rewritten, two frames in flight: every frame bit-identical to a fresh render,
+    every image its own array (kept by the caller while later frames render), a changed scene re-prepared."""
+    scene = parse_scene(SPECULAR_SCENE.format(shading="blinn"), "<test>")
+    other = parse_scene(SPECULAR_SCENE.format(shading="phong").replace("width = 64", "width = 48"), "<test>")
+    scenes = [scene.at_frame(i, 5, 120.0) for i in range(5)] + [other, other.at_frame(1, 4, 90.0)]
+    images = [r.image for r in vulkan.sequence(iter(scenes))]
+    assert len(images) == len(scenes)
+    for i, (s, image) in enumerate(zip(scenes, images, strict=True)):
+        expected = vulkan.render(s).image
+        assert image.shape == expected.shape
+        assert np.array_equal(image, expected), f"frame {i}"
+    assert not np.array_equal(images[0], images[2])  # the camera did turn
+    assert len({id(image) for image in images}) == len(images)
+    assert all(image.base is None or image.base is not images[0].base for image in images[1:])
+
+
+def test_frame_update_refuses_what_uniforms_cannot_change(vulkan):
+    scene = parse_scene(SPECULAR_SCENE.format(shading="phong"), "<test>")
+    frame = vulkan.prepare(scene)
+    try:
+        assert frame.update(scene.at_frame(2, 4, 90.0))
+        assert not frame.update(parse_scene(SPECULAR_SCENE.format(shading="gouraud"), "<test>"))
+        bigger = parse_scene(SPECULAR_SCENE.format(shading="phong").replace("height = 64", "height = 32"), "<t>")
+        assert not frame.update(bigger)
+        frame.start()
+        with pytest.raises(RuntimeError):
+            frame.update(scene)
+        first = frame.finish().image
+        assert np.array_equal(first, vulkan.render(scene.at_frame(2, 4, 90.0)).image)
+    finally:
+        frame.destroy()
+
+
+def _spin_scene(tmp_path):
+    (tmp_path / "spin.toml").write_text(SPECULAR_SCENE.format(shading="phong"))
+    return tmp_path / "spin.toml"
+
+
+def test_progress_bar_on_a_terminal_only_unless_asked(tmp_path):
+    turntable = _spin_scene(tmp_path)
+    args = ("render", turntable, "--frames", 3, "--orbit", 30, "-o", tmp_path / "f_%d.png")
+    piped = run(*args)
+    assert piped.returncode == 0 and piped.stderr == ""
+    asked = run(*args, "--progress")
+    assert asked.returncode == 0 and "3/3" in asked.stderr and "frame/s" in asked.stderr
+    assert run(*args, "--no-progress").stderr == ""
+    # A pseudo-terminal nobody sized (0x0, as CI runners and `script` make) still shows the bar.
+    leader, follower = pty.openpty()
+    shown = b""
+    try:
+        on_tty = subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], stderr=follower,
+                                stdout=subprocess.DEVNULL, timeout=120)
+        os.close(follower)
+        while True:
+            try:
+                chunk = os.read(leader, 65536)
+            except OSError:  # EIO: the terminal's other end is closed and everything was read
+                break
+            if not chunk:
+                break
+            shown += chunk
+    finally:
+        os.close(leader)
+    assert on_tty.returncode == 0 and b"3/3" in shown and b"frame/s" in shown
+
+
+def test_png_level_changes_bytes_not_pixels(tmp_path):
+    turntable = _spin_scene(tmp_path)
+    from PIL import Image
+
+    sizes = {}
+    for level in (0, 9):
+        out = tmp_path / f"level{level}.png"
+        done = run("render", turntable, "-o", out, "--npy", tmp_path / f"level{level}.npy", "--png-level", level)
+        assert done.returncode == 0, done.stderr
+        sizes[level] = out.stat().st_size
+        assert np.array_equal(np.asarray(Image.open(out)), np.load(tmp_path / f"level{level}.npy"))
+    assert sizes[0] > 2 * sizes[9]
+    bad = run("render", turntable, "-o", tmp_path / "x.png", "--png-level", 10)
+    assert bad.returncode == 2 and not (tmp_path / "x.png").exists()
+
+
+def test_turntable_frames_match_single_renders(tmp_path):
+    """The CLI's sequence path (prepared once, two in flight, PNG on a thread) writes each frame's image."""
+    turntable = _spin_scene(tmp_path)
+    from PIL import Image
+
+    from renderer.api import render_scene
+    from renderer.scene import load_scene
+
+    done = run("render", turntable, "--frames", 4, "--orbit", 90, "-o", tmp_path / "f_%02d.png",
+               "--npy", tmp_path / "f_%02d.npy")
+    assert done.returncode == 0, done.stderr
+    scene = load_scene(turntable)
+    for i in range(4):
+        expected, _ = render_scene(scene.at_frame(i, 4, 90.0))
+        assert np.array_equal(np.load(tmp_path / f"f_{i:02d}.npy"), expected), i
+        assert np.array_equal(np.asarray(Image.open(tmp_path / f"f_{i:02d}.png")), expected), i

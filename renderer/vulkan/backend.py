@@ -4,7 +4,11 @@
 for (color; a 4x image and resolve only at 4 samples; D32 depth only with the depth
 test), uniform and vertex buffers, one descriptor set, and a command buffer recorded
 once. `Frame.submit()` runs it and reads the color target back into numpy;
-resubmitting costs one queue submit. Stage by stage this mirrors the reference
+resubmitting costs one queue submit. `Frame.update(scene)` rewrites only the uniforms
+for another frame of the same scene (a turntable's camera, the frame number), and
+`VulkanRenderer.sequence(scenes)` renders many such frames with two `Frame`s in
+flight: the device renders one while the other is read back and handed on. Stage by
+stage this mirrors the reference
 pipeline in reference/: vertex (mesh.vert), assembly, clipping, rasterization,
 interpolation, depth test, fragment (mesh.frag), output conversion.
 """
@@ -12,6 +16,8 @@ interpolation, depth test, fragment (mesh.frag), output conversion.
 from __future__ import annotations
 
 import time
+from collections import deque
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,6 +68,48 @@ class VulkanRenderer:
         """A recorded frame; `capture` also writes every stage out (renderer compare; costs a lot more)."""
         return Frame(self, scene, timestamps, capture)
 
+    def sequence(self, scenes: Iterable[Scene], in_flight: int = 2) -> Iterator[RenderResult]:
+        """Render every scene of `scenes`, in order, yielding one result each.
+
+        Scenes that differ from the previous one only in what the uniforms hold (camera, lights'
+        positions and colors, materials' values, transforms, frame number and time) reuse its prepared
+        frames: geometry, normals, buffers, pipelines and the recorded commands are made once, and a
+        frame rewrites only its uniforms. Up to `in_flight` frames are submitted at once, so the device
+        renders frame i + 1 while frame i is read back and the caller (a PNG encoder, say) works on it.
+        Each yielded image is a new array, valid for as long as the caller keeps it.
+        """
+        free: list[Frame] = []
+        pending: deque[Frame] = deque()
+        geometries = None
+        try:
+            for scene in scenes:
+                frame = None
+                while free and frame is None:
+                    candidate = free.pop()
+                    if candidate.update(scene):
+                        frame = candidate
+                    else:  # another scene (new objects, another variant): its frames are of no more use
+                        candidate.destroy()
+                if frame is None:
+                    reusable = geometries is not None and geometries[0] is scene.objects
+                    frame = Frame(self, scene, False, geometries=geometries[1] if reusable else None)
+                    geometries = (scene.objects, frame.geometries)
+                frame.start()
+                pending.append(frame)
+                if len(pending) >= in_flight:
+                    done = pending.popleft()
+                    result = done.finish()
+                    free.append(done)
+                    yield result
+            while pending:
+                done = pending.popleft()
+                result = done.finish()
+                free.append(done)
+                yield result
+        finally:
+            for frame in list(pending) + free:
+                frame.destroy()
+
     def render(self, scene: Scene, timestamps: bool = False) -> RenderResult:
         frame = self.prepare(scene, timestamps)
         try:
@@ -83,10 +131,13 @@ class VulkanRenderer:
 
 
 class Frame:
-    def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool, capture: bool = False):
+    def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool, capture: bool = False,
+                 geometries: list[DrawGeometry] | None = None):
+        """`geometries`: the scene's prepared geometry when the caller has it (another frame of a sequence)."""
         self.renderer = renderer
         self.ctx = ctx = renderer.ctx
         self.scene = scene
+        self._submitted = False
         self.resources = Resources(ctx)
         self.query_pool = None
         self.fence = None
@@ -106,7 +157,9 @@ class Frame:
             raise RenderError("this device cannot capture stages (needs geometryShader and "
                               "vertexPipelineStoresAndAtomics)")
         self.capture = capture
-        geometries = [prepare(obj) for obj in scene.objects]
+        if geometries is None:
+            geometries = [prepare(obj) for obj in scene.objects]
+        self.geometries = geometries
         check_clip_range(scene, geometries)
         keys = [pipeline_key(scene, obj, g, capture) for obj, g in zip(scene.objects, geometries, strict=True)]
         self.key = frame_key(scene, keys, capture)
@@ -177,7 +230,7 @@ class Frame:
         self.frame_ubo = res.array_buffer(frame_block, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
         object_size = layouts.OBJECT_BLOCK.dtype().itemsize
         align = max(int(ctx.limits.minUniformBufferOffsetAlignment), 16)
-        stride = -(-object_size // align) * align
+        stride = self.object_stride = -(-object_size // align) * align
         self.object_ubo = res.buffer(stride * max(len(scene.objects), 1), vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
         self.draws: list[_Draw] = []
         # Capture: 4 vec4 records per vertex of each object, at 64-byte-aligned offsets.
@@ -412,17 +465,61 @@ class Frame:
 
     # ------------------------------------------------------------ running
 
-    def submit(self, out: np.ndarray | None = None) -> RenderResult:
-        """Run the recorded frame; the image is a new array, or `out` (H, W, 4) of the format's dtype,
-        overwritten, for loops that must not allocate per frame."""
+    def update(self, scene: Scene) -> bool:
+        """Make this frame render `scene` by rewriting its uniforms only; False (nothing changed) when
+        `scene` needs more than that: other objects or geometry, another variant, another output.
+        Only between frames: never while a submit of this frame is running."""
+        if self._submitted:
+            raise RuntimeError("Frame.update while the frame is in flight: finish() it first")
+        if scene is self.scene:
+            return True
+        if self.capture or scene.objects is not self.scene.objects and (
+                len(scene.objects) != len(self.scene.objects)
+                or any(a.mesh is not b.mesh or a.shading != b.shading or a.shader != b.shader
+                       for a, b in zip(scene.objects, self.scene.objects, strict=True))):
+            return False
+        keys = [pipeline_key(scene, obj, g) for obj, g in zip(scene.objects, self.geometries, strict=True)]
+        if (frame_key(scene, keys) != self.key or scene.output != self.scene.output
+                or scene.render != self.scene.render):
+            return False
+        check_clip_range(scene, self.geometries)
+        self.frame_ubo.write(layouts.pack_frame(scene))
+        for i, obj in enumerate(scene.objects):
+            self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * self.object_stride)
+        self.scene = scene
+        return True
+
+    def start(self):
+        """Submit the recorded frame and return at once; finish() waits for it and reads the image."""
         device = self.ctx.device
-        shape = (self.scene.output.height, self.scene.output.width, 4)
-        if out is not None and (out.shape != shape or out.dtype != self.dtype or not out.flags.c_contiguous):
-            raise ValueError(f"out must be a contiguous {shape} {np.dtype(self.dtype)} array")
-        t0 = time.perf_counter()
+        self._t0 = time.perf_counter()
         with vk_call("rendering"):
             vk.vkResetFences(device, 1, [self.fence])
             vk.vkQueueSubmit(self.ctx.queue, 1, [self._submit_info], self.fence)
+        self._submitted = True
+
+    def submit(self, out: np.ndarray | None = None) -> RenderResult:
+        """Run the recorded frame; the image is a new array, or `out` (H, W, 4) of the format's dtype,
+        overwritten, for loops that must not allocate per frame."""
+        self._check_out(out)
+        self.start()
+        return self.finish(out)
+
+    def _check_out(self, out):
+        shape = (self.scene.output.height, self.scene.output.width, 4)
+        if out is not None and (out.shape != shape or out.dtype != self.dtype or not out.flags.c_contiguous):
+            raise ValueError(f"out must be a contiguous {shape} {np.dtype(self.dtype)} array")
+
+    def finish(self, out: np.ndarray | None = None) -> RenderResult:
+        """Wait for the frame start() submitted; the image as in submit()."""
+        if not self._submitted:
+            raise RuntimeError("Frame.finish without start()")
+        self._check_out(out)
+        device = self.ctx.device
+        shape = (self.scene.output.height, self.scene.output.width, 4)
+        t0 = self._t0
+        with vk_call("rendering"):
+            self._submitted = False
             vk.vkWaitForFences(device, 1, [self.fence], vk.VK_TRUE, 60_000_000_000)
         t1 = time.perf_counter()
         image = self.readback.read(self.dtype, shape[0] * shape[1] * 4, out)
