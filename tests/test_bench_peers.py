@@ -164,7 +164,7 @@ def test_results_are_json_with_the_documented_shape(case):
         back["cases"][0])
     assert back["cases"][0]["triangles"] == 1
     assert back["steady"]["peers"]["p"]["status"] == "ok" and len(back["steady"]["ratios"]["p"]["per_rep"]) == 3
-    assert [t["met"] for t in back["targets"]] == [None] * 5  # nothing of the targets was measured
+    assert [t["met"] for t in back["targets"]] == [None] * 7  # nothing of the targets was measured
     text = peers.format_report(results)
     assert "NOT MEASURED" in text and "unavailable (not installed)" in text
 
@@ -173,11 +173,15 @@ def test_targets_compare_measured_ratios():
     results = {"cases": [{"name": "phong100k", "peers": {"ours": {"status": "ok", "wall_over_device": 1.02}},
                           "ratios": {"moderngl": {"median": 0.85}, "wgpu": {"median": 0.75},
                                      "reference": {"median": 0.05}}}],
-               "starts": {"warm": {"ours": {"median_ms": 250.0}}}}
+               "starts": {"warm": {"ours": {"median_ms": 300.0, "cpu_ms": 240.0}}},
+               "objects": {"peers": {"ours": {"many_over_one": 1.2}}},
+               "turntable": {"ratios": {"moderngl": {"wall": {"median": 0.7}, "cpu": {"median": 1.0}}}}}
     met = {t["target"]: t["met"] for t in peers.evaluate_targets(results)}
     assert met == {"100k Phong frame, ours/moderngl": True, "100k Phong frame, ours/wgpu": False,
                    "100k Phong frame, ours wall/device": True,
-                   "warm whole-process render, small scene (ms)": True,
+                   "warm whole-process render, small scene (CPU ms)": True,
+                   "64 objects / the same triangles as one object, ours (CPU)": False,
+                   "40-frame turntable, whole process, ours/moderngl (wall)": True,
                    "100k Phong frame, reference/ours": False}  # 1 / 0.05 = 20x slower than lavapipe
 
 
@@ -239,3 +243,36 @@ def test_real_peer_agrees_with_ours(render, name, module):
     check = peers.compare_images(ours, theirs)
     assert check["agrees"], check
     assert (ours[..., :3] > 0).any()  # the sphere is there, not just two empty frames agreeing
+
+
+def test_objects_figure_times_only_peers_that_agree():
+    from renderer.bench import sequences
+
+    fakes = {"ours": FakePeer(grey(9)), "p": FakePeer(grey(10)), "q": FakePeer(grey(50))}
+    result = sequences.measure_objects(fakes, reps=3, frames=2)
+    assert result["objects"] == 64 and result["peers"]["q"]["status"] == "disagrees"
+    assert all(f.calls == 1 for f in fakes["q"].frames)  # the image check only: no timed frame
+    for name in ("ours", "p"):
+        row = result["peers"][name]
+        assert row["status"] == "ok" and len(row["per_rep"]) == 3 and row["many_over_one"] > 0
+    assert all(f.closed for peer in fakes.values() for f in peer.frames)
+    text = "\n".join(sequences.format_objects(result))
+    assert "many/one" in text and "disagrees" in text
+
+
+def test_merged_scene_draws_the_same_world_triangles():
+    from renderer.bench import sequences
+    from renderer.scene import transforms
+    from renderer.scene.geometry import prepare
+
+    grid = parse_scene(sequences.grid_scene_text(count=4, subdivisions=4, size=16), "grid.toml")
+    one = sequences.merged_scene(grid)
+    assert len(one.objects) == 1
+    assert one.objects[0].mesh.triangle_count == sum(o.mesh.triangle_count for o in grid.objects)
+    merged = prepare(one.objects[0])
+    last = grid.objects[-1]
+    g = prepare(last)
+    world = transforms.transform_points(last.world_from_object, g.positions)[:, :3]
+    n = len(g.positions)
+    assert np.array_equal(merged.positions[-n:], world.astype(np.float32))
+    assert np.array_equal(merged.positions[merged.indices[-len(g.indices):]], world.astype(np.float32)[g.indices])

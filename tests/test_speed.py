@@ -16,34 +16,14 @@ import sys
 import numpy as np
 import pytest
 
+from renderer.bench.peers import SMALL_SCENE
 from renderer.scene import parse_scene
 from tests.conftest import ROOT
 from tests.test_cli import run
 
-SPECULAR_SCENE = """
-[output]
-width = 64
-height = 64
-[camera]
-projection = "perspective"
-eye = [0, 0, 3]
-target = [0, 0, 0]
-fov_y = 45
-near = 0.1
-far = 10
-[[lights]]
-type = "point"
-position = [2, 2, 3]
-[[materials]]
-name = "m"
-diffuse = [0.8, 0.3, 0.2]
-specular = [0.5, 0.5, 0.5]
-[[objects]]
-mesh = "sphere"
-subdivisions = 8
-material = "m"
-shading = "{shading}"
-"""
+# The benchmarks' small specular sphere at 64x64, with the shading model left open.
+SPECULAR_SCENE = (SMALL_SCENE.replace("= 128", "= 64").replace("subdivisions = 16", "subdivisions = 8")
+                  .replace('shading = "phong"', 'shading = "{shading}"'))
 
 
 def _rss_kib() -> float:

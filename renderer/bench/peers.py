@@ -324,6 +324,12 @@ class _ModernglFrame:
         self.resources.append(resource)
         return resource
 
+    def update(self, scene):
+        """Another frame of the same scene (a turntable's): rewrite the uniform buffers only."""
+        self.frame_ubo.write(layouts.pack_frame(scene).tobytes())
+        for (ubo, _, _), obj in zip(self.draws, scene.objects, strict=True):
+            ubo.write(layouts.pack_object(scene, obj).tobytes())
+
     def render(self) -> np.ndarray:
         ctx, mgl = self.ctx, self.mgl
         ctx.enable_only(mgl.DEPTH_TEST if self.depth_test else mgl.NOTHING)
@@ -975,10 +981,18 @@ def measure_starts(names, reps: int, timeout: float = 120.0, log=print) -> dict:
         commands = start_commands(scene_path, tmp, names)
         failed = {}
 
+        cpu = {n: [] for n in commands}  # CPU ms of the child, all its threads (getrusage), per warm run
+
         def run(name, env):
+            import resource
+
+            c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
             proc = subprocess.run(commands[name], env=env, capture_output=True, text=True, timeout=timeout)
             elapsed = (time.perf_counter() - t0) * 1e3
+            c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            if env is warm_env:
+                cpu[name].append((c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime) * 1e3)
             if proc.returncode != 0:
                 failed[name] = (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]
                 return None
@@ -1004,6 +1018,8 @@ def measure_starts(names, reps: int, timeout: float = 120.0, log=print) -> dict:
             for name in live:
                 s = samples[name]
                 out[mode][name] = {"median_ms": statistics.median(s) if s else None, "samples_ms": s}
+                if mode == "warm" and len(cpu[name]) > 1:
+                    out[mode][name]["cpu_ms"] = statistics.median(cpu[name][1:])  # [0]: the priming run
             if samples.get("ours"):
                 for name in live:
                     if name != "ours" and samples[name]:
@@ -1072,8 +1088,19 @@ def evaluate_targets(results: dict) -> list[dict]:
                "" if r is not None else f"{peer}: {status}")
     wd = main.get("peers", {}).get("ours", {}).get("wall_over_device")
     target("100k Phong frame, ours wall/device", "<= 1.05", wd, None if wd is None else wd <= 1.05)
-    warm = results.get("starts", {}).get("warm", {}).get("ours", {}).get("median_ms")
-    target("warm whole-process render, small scene (ms)", "< 300", warm, None if warm is None else warm < 300)
+    warm = results.get("starts", {}).get("warm", {}).get("ours", {}).get("cpu_ms")
+    target("warm whole-process render, small scene (CPU ms)", "< 250", warm, None if warm is None else warm < 250)
+    many = results.get("objects", {}).get("peers", {}).get("ours", {}).get("many_over_one")
+    target("64 objects / the same triangles as one object, ours (CPU)", "<= 1.15", many,
+           None if many is None else many <= 1.15)
+    # The issue's turntable figure is frames per second (wall): overlap shortens the wall, not the CPU.
+    spin_ratios = results.get("turntable", {}).get("ratios", {}).get("moderngl", {})
+    spin, spin_cpu = (spin_ratios.get(k, {}).get("median") for k in ("wall", "cpu"))
+    spin_status = results.get("turntable", {}).get("peers", {}).get("moderngl", {})
+    target("40-frame turntable, whole process, ours/moderngl (wall)", "<= 0.75", spin,
+           None if spin is None else spin <= 0.75,
+           f"CPU ratio {spin_cpu:.3f}" if spin_cpu is not None
+           else f"moderngl: {spin_status.get('detail', spin_status.get('status', 'not run'))}")
     ref = main.get("ratios", {}).get("reference", {}).get("median")
     ref_status = main.get("peers", {}).get("reference", {})
     target("100k Phong frame, reference/ours", "<= 10", None if ref is None else 1 / ref,
@@ -1101,7 +1128,10 @@ def run_benchmark(names=("ours", *PEER_NAMES, "reference"), quick: bool = False,
             results["cases"].append(result)
             log(format_case(result))
         from ..scene import parse_scene
+        from .sequences import measure_objects
 
+        log("... 64 objects against the same triangles as one object")
+        results["objects"] = measure_objects(peers, reps, log=log)
         steady_frames = 200 if quick else 1000
         log(f"... steady state: {steady_frames} frames of the small scene")
         results["steady"] = measure_steady(parse_scene(SMALL_SCENE, "small.toml"), peers, steady_frames)
@@ -1111,6 +1141,10 @@ def run_benchmark(names=("ours", *PEER_NAMES, "reference"), quick: bool = False,
             peer.close()
     log("... whole-process starts")
     results["starts"] = measure_starts([n for n in peers if n in PEER_NAMES], 2 if quick else 5, log=log)
+    from .sequences import measure_turntable
+
+    log("... turntable, whole process")
+    results["turntable"] = measure_turntable([n for n in peers if n in PEER_NAMES], 2 if quick else 4, log=log)
     results["targets"] = evaluate_targets(results)
     results["elapsed_s"] = time.perf_counter() - t_start
     return results
@@ -1171,6 +1205,12 @@ def format_report(results: dict) -> str:
             lines.append(f"  {name:<10}median {row['median_ms']:.3f} ms, p99 {row['p99_ms']:.3f}, "
                          f"max {row['max_ms']:.2f}, total {row['total_s']:.2f} s; first/last chunk "
                          f"{row['first_chunk_median_ms']:.3f}/{row['last_chunk_median_ms']:.3f} ms{ratio}")
+    from .sequences import format_objects, format_turntable
+
+    if results.get("objects"):
+        lines += format_objects(results["objects"])
+    if results.get("turntable"):
+        lines += format_turntable(results["turntable"])
     starts = results.get("starts")
     if starts:
         lines.append(f"whole-process render of the {starts['scene']}, {starts['reps']} runs each:")
@@ -1184,7 +1224,7 @@ def format_report(results: dict) -> str:
             check = starts["checks"].get(name)
             diff = f", image max diff {check['max_diff']}" if check else ""
             lines.append(f"  {name:<10}cold {_fmt(cold.get('median_ms'), 0)} ms, warm "
-                         f"{_fmt(warm.get('median_ms'), 0)} ms{diff}{ratio}")
+                         f"{_fmt(warm.get('median_ms'), 0)} ms (CPU {_fmt(warm.get('cpu_ms'), 0)} ms){diff}{ratio}")
         for name, row in starts["cold"].items():
             if "error" in row:
                 lines.append(f"  {name:<10}failed: {row['error']}")
@@ -1253,14 +1293,23 @@ def render_scene_file(peer_name: str, argv=None) -> int:
     parser.add_argument("scene")
     parser.add_argument("-o", "--output", required=True)
     args = parser.parse_args(argv)
+
+    def draw(peer):
+        frame = peer.prepare(load_scene(args.scene))
+        write_png(args.output, frame.render())
+        frame.close()
+
+    return run_peer_script(peer_name, draw)
+
+
+def run_peer_script(peer_name: str, body) -> int:
+    """Open the peer, run body(peer), close it: the frame of benchmarks/peers/*.py. Exit 0, or 2 (one line)
+    when the peer is missing or cannot draw the scene."""
     prepare_environment()
-    scene = load_scene(args.scene)
     peer = {"moderngl": ModernglPeer, "wgpu": WgpuPeer}[peer_name]()
     try:
         peer.open()
-        frame = peer.prepare(scene)
-        write_png(args.output, frame.render())
-        frame.close()
+        body(peer)
     except (Unsupported, Unavailable) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

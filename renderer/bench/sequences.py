@@ -1,0 +1,272 @@
+"""Peer figures where the time is the host's: many draws per frame, and many frames per process.
+
+Two measurements beside renderer/bench/peers.py's per-frame cases, each checking images first:
+- `measure_objects`: 64 small spheres (one draw each) against the same world-space triangles merged
+  into one object, per peer, CPU time (all threads of this process: lavapipe's and llvmpipe's too)
+  of a few frames, the two scenes alternating within each repetition; the figure is the per-peer
+  ratio many/one, taken per repetition, median printed.
+- `measure_turntable`: the 40-frame turntable of the bunny at 512x512 as whole processes writing a PNG
+  per frame: `renderer render --frames 40 --orbit 360` against `benchmarks/peers/moderngl_turntable.py`,
+  a plain moderngl loop (buffers made once, uniforms rewritten, draw, glReadPixels, the same PNG writer at
+  the same zlib level, one frame after another). CPU time of the child (getrusage, all its threads) and
+  wall, alternating; every frame of the two is compared within the harness tolerance.
+Hands JSON-ready dicts to run_benchmark; format_* print them.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from .peers import PEER_SCRIPTS, ROOT, SMALL_SCENE, TOLERANCE, Unsupported, compare_images, ratios, rotation
+
+TURNTABLE_FRAMES = 40
+TURNTABLE_SIZE = 512
+# Over 40 views of the bunny, a handful of pixels where its surfaces overlap within depth precision differ:
+# moderngl's depth buffer is 24-bit, ours 32-bit float. A frame agrees when at most this share of its pixels
+# is beyond the tolerance (26 of 512x512); every frame's count and the worst difference are reported.
+TURNTABLE_BAD_SHARE = 1e-4
+
+
+def grid_scene_text(count: int = 64, subdivisions: int = 20, size: int = 1024) -> str:
+    """`count` Phong spheres of 4 s^2 - 4 s triangles each on a square grid (64 x 1,520 = 97,280)."""
+    side = round(count ** 0.5)
+    objects = ""
+    for i in range(count):
+        x, y = (i % side - (side - 1) / 2) * 0.3, (i // side - (side - 1) / 2) * 0.3
+        objects += (f'[[objects]]\nmesh = "sphere"\nradius = 0.13\nsubdivisions = {subdivisions}\n'
+                    f'material = "m"\nshading = "phong"\ntransform = [{{translate = [{x}, {y}, 0]}}]\n')
+    header = SMALL_SCENE.split("[[objects]]")[0]  # the small scene's camera, light and material
+    return header.replace("width = 128", f"width = {size}").replace("height = 128", f"height = {size}") + objects
+
+
+def merged_scene(scene):
+    """The same triangles as one object: every object's vertices taken to world space (float64), one mesh."""
+    from ..scene import transforms
+    from ..scene.geometry import prepare
+    from ..scene.meshes import Mesh
+
+    positions, normals, indices, base = [], [], [], 0
+    for obj in scene.objects:
+        g = prepare(obj)
+        m = obj.world_from_object
+        positions.append(transforms.transform_points(m, g.positions)[:, :3])
+        normals.append(transforms.transform_directions(transforms.normal_matrix(m), g.normals))
+        indices.append(g.indices.astype(np.int64) + base)
+        base += len(g.positions)
+    mesh = Mesh(np.concatenate(positions), np.concatenate(normals), None,
+                np.concatenate(indices).astype(np.uint32))
+    one = replace(scene.objects[0], mesh=mesh, world_from_object=np.eye(4))
+    return replace(scene, objects=(one,))
+
+
+def measure_objects(peers: dict, reps: int, frames: int = 4, log=print) -> dict:
+    from ..scene import parse_scene
+
+    grid = parse_scene(grid_scene_text(), "objects64.toml")
+    scenes = {"many": grid, "one": merged_scene(grid)}
+    out = {"objects": len(grid.objects), "triangles": int(sum(o.mesh.triangle_count for o in grid.objects)),
+           "width": grid.output.width, "height": grid.output.height, "frames_per_rep": frames, "reps": reps,
+           "peers": {}}
+    prepared, ours_images = {}, {}
+    try:
+        for name, peer in peers.items():
+            if name == "reference":
+                continue
+            try:
+                prepared[name] = {k: peer.prepare(s) for k, s in scenes.items()}
+                images = {k: np.array(f.render()) for k, f in prepared[name].items()}
+            except Unsupported as exc:
+                out["peers"][name] = {"status": "unsupported", "detail": str(exc)}
+                continue
+            except Exception as exc:
+                if name == "ours":
+                    raise
+                out["peers"][name] = {"status": "error", "detail": f"{type(exc).__name__}: {exc}"}
+                continue
+            if name == "ours":
+                ours_images = images
+                continue
+            for k in scenes:
+                check = compare_images(ours_images[k], images[k], TOLERANCE)
+                if not check["agrees"]:
+                    out["peers"][name] = {"status": "disagrees", "detail": f"{k}: {check['reason']}"}
+                    break
+        active = [n for n in prepared if n not in out["peers"]]
+        cpu = {n: {"many": [], "one": []} for n in active}
+        for rep in range(reps):
+            for name in rotation(active, rep):
+                for kind in ("many", "one") if rep % 2 == 0 else ("one", "many"):
+                    frame = prepared[name][kind]
+                    c0 = time.process_time()
+                    for _ in range(frames):
+                        frame.render()
+                    cpu[name][kind].append((time.process_time() - c0) / frames * 1e3)
+        for name in active:
+            r = ratios(cpu[name]["many"], cpu[name]["one"])
+            out["peers"][name] = {"status": "ok", "many_cpu_ms": statistics.median(cpu[name]["many"]),
+                                  "one_cpu_ms": statistics.median(cpu[name]["one"]),
+                                  "many_over_one": r["median"], "per_rep": r["per_rep"]}
+    finally:
+        for frames_of in prepared.values():
+            for f in frames_of.values():
+                f.close()
+    return out
+
+
+def turntable_commands(scene: Path, out_dir: Path, names, frames: int = TURNTABLE_FRAMES,
+                       size: int = TURNTABLE_SIZE) -> dict:
+    python = sys.executable
+    console = Path(python).parent / "renderer"
+    ours = [str(console)] if console.exists() else [python, "-m", "renderer"]
+    common = [str(scene), "--width", str(size), "--height", str(size), "--frames", str(frames),
+              "--orbit", "360"]
+    commands = {"ours": ours + ["render", *common, "-o", str(out_dir / "ours" / "f_%04d.png")]}
+    for name in names:
+        script = PEER_SCRIPTS / f"{name}_turntable.py"
+        if script.exists():
+            commands[name] = [python, str(script), *common, "-o", str(out_dir / name / "f_%04d.png")]
+    return commands
+
+
+def _child_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def measure_turntable(names, reps: int, timeout: float = 300.0, log=print) -> dict:
+    from PIL import Image
+
+    from .peers import prepare_environment
+
+    prepare_environment()
+    scene = ROOT / "scenes" / "bunny.toml"
+    out = {"scene": f"bunny (69k triangles), {TURNTABLE_SIZE}x{TURNTABLE_SIZE}, {TURNTABLE_FRAMES} frames, "
+                    "PNG per frame", "reps": reps, "peers": {}, "ratios": {}}
+    with tempfile.TemporaryDirectory(prefix="renderer-bench-turntable-") as tmp:
+        tmp = Path(tmp)
+        commands = turntable_commands(scene, tmp, names)
+        samples = {n: {"cpu_ms": [], "wall_ms": []} for n in commands}
+        failed = {}
+        for rep in range(reps + 1):  # run 0 primes every cache (SPIR-V, Mesa's) and gives the images
+            for name in rotation([n for n in commands if n not in failed], rep):
+                (tmp / name).mkdir(exist_ok=True)
+                c0, t0 = _child_cpu_s(), time.perf_counter()
+                proc = subprocess.run(commands[name], capture_output=True, text=True, timeout=timeout,
+                                      env=dict(os.environ))
+                wall, cpu = time.perf_counter() - t0, _child_cpu_s() - c0
+                if proc.returncode != 0:
+                    failed[name] = (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]
+                    continue
+                if rep > 0:
+                    samples[name]["cpu_ms"].append(cpu * 1e3)
+                    samples[name]["wall_ms"].append(wall * 1e3)
+        checks = {}
+        for name in commands:
+            if name == "ours" or name in failed or "ours" in failed:
+                continue
+            worst = {"agrees": True, "max_diff": 0, "bad_pixels": 0}
+            for i in range(TURNTABLE_FRAMES):
+                a = np.asarray(Image.open(tmp / "ours" / f"f_{i:04d}.png").convert("RGBA"))
+                b = np.asarray(Image.open(tmp / name / f"f_{i:04d}.png").convert("RGBA"))
+                check = compare_images(a, b, TOLERANCE)
+                check["agrees"] = check["bad_pixels"] is not None and check["bad_pixels"] <= (
+                    TURNTABLE_BAD_SHARE * a.shape[0] * a.shape[1])
+                worst["bad_pixels"] = max(worst["bad_pixels"], check["bad_pixels"] or 0)
+                if not check["agrees"] or check["max_diff"] > worst["max_diff"]:
+                    worst = dict(check, frame=i, bad_pixels=worst["bad_pixels"])
+                if not check["agrees"]:
+                    break
+            checks[name] = worst
+        for name in commands:
+            if name in failed:
+                out["peers"][name] = {"status": "error", "detail": failed[name]}
+            elif name in checks and not checks[name]["agrees"]:
+                out["peers"][name] = {"status": "disagrees", "detail": checks[name]["reason"],
+                                      "frame": checks[name]["frame"]}
+            else:
+                s = samples[name]
+                out["peers"][name] = {"status": "ok", "cpu_ms": statistics.median(s["cpu_ms"]),
+                                      "wall_ms": statistics.median(s["wall_ms"]),
+                                      "frames_per_s_wall": TURNTABLE_FRAMES / statistics.median(s["wall_ms"]) * 1e3,
+                                      "cpu_samples_ms": [round(x) for x in s["cpu_ms"]],
+                                      "max_diff": checks.get(name, {}).get("max_diff"),
+                                      "most_bad_pixels": checks.get(name, {}).get("bad_pixels")}
+        if out["peers"].get("ours", {}).get("status") == "ok":
+            for name, row in out["peers"].items():
+                if name != "ours" and row["status"] == "ok":
+                    out["ratios"][name] = {
+                        "cpu": ratios(samples["ours"]["cpu_ms"], samples[name]["cpu_ms"]),
+                        "wall": ratios(samples["ours"]["wall_ms"], samples[name]["wall_ms"])}
+        out["commands"] = {n: " ".join(Path(c).name if i == 0 else c for i, c in enumerate(cmd))
+                           for n, cmd in commands.items()}
+    return out
+
+
+def format_objects(result: dict) -> list[str]:
+    lines = [f"{result['objects']} objects ({result['triangles']:,} triangles, {result['width']}x{result['height']}) "
+             f"against the same triangles as one object, CPU ms per frame (all threads), {result['reps']} reps:"]
+    for name, row in result["peers"].items():
+        if row["status"] != "ok":
+            lines.append(f"  {name:<10}{row['status']}: {row.get('detail', '')}")
+            continue
+        lines.append(f"  {name:<10}many {row['many_cpu_ms']:.1f}, one {row['one_cpu_ms']:.1f}, many/one "
+                     f"{row['many_over_one']:.3f}  ({' '.join(f'{x:.2f}' for x in row['per_rep'])})")
+    return lines
+
+
+def format_turntable(result: dict) -> list[str]:
+    lines = [f"turntable, whole process: {result['scene']}, {result['reps']} runs each:"]
+    for name, row in result["peers"].items():
+        if row["status"] != "ok":
+            lines.append(f"  {name:<10}{row['status']}: {row.get('detail', '')}")
+            continue
+        r = result["ratios"].get(name)
+        ratio = ""
+        if r:
+            ratio = f"  ours/peer CPU {r['cpu']['median']:.3f}, wall {r['wall']['median']:.3f}"
+        diff = "" if row.get("max_diff") is None else (
+            f", max diff {row['max_diff']}, at most {row['most_bad_pixels']} pixel(s) of a frame beyond {TOLERANCE}")
+        lines.append(f"  {name:<10}CPU {row['cpu_ms']:.0f} ms, wall {row['wall_ms']:.0f} ms "
+                     f"({row['frames_per_s_wall']:.1f} frames/s){diff}{ratio}")
+    return lines
+
+
+def turntable_loop(peer_name: str, argv=None) -> int:
+    """A peer's plain turntable loop (benchmarks/peers/<peer>_turntable.py): the scene prepared once, then per
+    frame the uniforms rewritten, one draw and readback, and the PNG written, one frame after another."""
+    import argparse
+
+    from ..output import DEFAULT_PNG_LEVEL, write_png
+    from ..scene import load_scene
+    from .peers import run_peer_script
+
+    parser = argparse.ArgumentParser(description=f"{peer_name}'s turntable loop")
+    parser.add_argument("scene")
+    parser.add_argument("-o", "--output", required=True, help="a %%d pattern")
+    parser.add_argument("--width", type=int)
+    parser.add_argument("--height", type=int)
+    parser.add_argument("--frames", type=int, default=TURNTABLE_FRAMES)
+    parser.add_argument("--orbit", type=float, default=360.0)
+    parser.add_argument("--png-level", type=int, default=DEFAULT_PNG_LEVEL)
+    args = parser.parse_args(argv)
+    overrides = {f"output.{k}": getattr(args, k) for k in ("width", "height") if getattr(args, k) is not None}
+
+    def loop(peer):
+        scene = load_scene(args.scene, overrides)
+        frame = peer.prepare(scene)
+        for i in range(args.frames):
+            frame.update(scene.at_frame(i, args.frames, args.orbit))
+            write_png(args.output % i, frame.render(), args.png_level)
+        frame.close()
+
+    return run_peer_script(peer_name, loop)
