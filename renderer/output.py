@@ -1,12 +1,16 @@
 """Image output: a rendered (H, W, 4) array -> PNG or .npy on disk, written atomically.
 
-rgba8 images become 8-bit RGBA PNGs (Pillow). Float images (rgba16f, rgba32f)
-become 16-bit RGBA PNGs of clamp(x, 0, 1) * 65535, rounded to nearest even —
-Pillow cannot write 16-bit RGBA, so that encoder is written out here (PNG is
-zlib-compressed scanlines with a filter byte each). `.npy` keeps the exact values.
-A failed write leaves no file behind. zlib level `DEFAULT_PNG_LEVEL` unless told
-(`--png-level`): measured on a 512x512 bunny frame, level 1 takes 9.6 ms of CPU for 140 KiB,
-Pillow's usual 6 takes 30 ms for 117 KiB, 9 takes 136 ms for 114 KiB; the pixels are the same.
+rgba8 images become 8-bit RGBA PNGs. Float images (rgba16f, rgba32f) become 16-bit
+RGBA PNGs of clamp(x, 0, 1) * 65535, rounded to nearest even. Both go through the
+encoder here (PNG is zlib-compressed scanlines, each with a filter byte; every row
+uses the "Up" filter, one numpy subtraction): Pillow cannot write 16-bit RGBA, and
+for 8-bit, measured on a 512x512 bunny frame at zlib level 1, Pillow took 10.0 ms of
+CPU for 140 KiB, this encoder 6.5 ms for 137 KiB, and importing Pillow with its
+plugins costs every process ~28 ms more. `.npy` keeps the exact values. A failed
+write leaves no file behind. zlib level `DEFAULT_PNG_LEVEL` unless told
+(`--png-level`): on that frame, level 1 takes 3.1x less encoding CPU than level 6
+for 1.2x the bytes (Pillow: 9.6 ms / 140 KiB against 30 ms / 117 KiB; 9: 136 ms /
+114 KiB); the pixels do not depend on it.
 """
 
 from __future__ import annotations
@@ -41,15 +45,15 @@ def check_output_path(path: str | Path, option: str) -> Path:
 def write_png(path: str | Path, image: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> None:
     """`level`: zlib compression 0 (none, fastest) to 9 (smallest, slowest); the pixels do not depend on it."""
     image = np.asarray(image)
+    if image.ndim == 2:
+        image = image[..., None]
+    if image.dtype == np.uint8:
+        data = encode_png(image, level)
+    else:
+        data = encode_png(np.rint(np.clip(image.astype(np.float32), 0.0, 1.0) * np.float32(65535.0)).astype(">u2"),
+                          level)
     with atomic_path(path) as tmp:
-        if image.dtype == np.uint8:
-            from PIL import Image
-
-            Image.fromarray(image, mode="RGBA" if image.shape[2] == 4 else "RGB").save(
-                tmp, format="PNG", compress_level=level)
-        else:
-            levels = np.rint(np.clip(image.astype(np.float32), 0.0, 1.0) * np.float32(65535.0)).astype(">u2")
-            Path(tmp).write_bytes(encode_png16(levels, level))
+        Path(tmp).write_bytes(data)
 
 
 def write_npy(path: str | Path, image: np.ndarray) -> None:
@@ -57,16 +61,21 @@ def write_npy(path: str | Path, image: np.ndarray) -> None:
         np.save(f, image)
 
 
-def encode_png16(levels: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> bytes:
-    """A 16-bit-per-channel RGBA PNG from a big-endian (H, W, 4) uint16 array."""
+def encode_png(levels: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> bytes:
+    """A PNG from an (H, W, C) array, C = 1 (grey), 3 (RGB) or 4 (RGBA): uint8 gives 8 bits per channel,
+    (big-endian) uint16 16 bits."""
     h, w, c = levels.shape
     color_type = {1: 0, 3: 2, 4: 6}[c]
-    rows = levels.astype(">u2").reshape(h, w * c).view(np.uint8)
-    raw = np.concatenate([np.zeros((h, 1), np.uint8), rows], axis=1)  # filter type 0 per row
+    depth = 8 if levels.dtype == np.uint8 else 16
+    rows = (levels if depth == 8 else levels.astype(">u2")).reshape(h, w * c).view(np.uint8)
+    raw = np.empty((h, 1 + rows.shape[1]), np.uint8)
+    raw[:, 0] = 2  # filter "Up": each byte minus the byte above it, modulo 256 (the first row: minus 0)
+    raw[0, 1:] = rows[0]
+    np.subtract(rows[1:], rows[:-1], out=raw[1:, 1:])
 
     def chunk(kind: bytes, data: bytes) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
-    header = struct.pack(">IIBBBBB", w, h, 16, color_type, 0, 0, 0)
+    header = struct.pack(">IIBBBBB", w, h, depth, color_type, 0, 0, 0)
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
             + chunk(b"IDAT", zlib.compress(raw.tobytes(), level)) + chunk(b"IEND", b""))

@@ -160,3 +160,24 @@ def test_turntable_frames_match_single_renders(tmp_path):
         expected, _ = render_scene(scene.at_frame(i, 4, 90.0))
         assert np.array_equal(np.load(tmp_path / f"f_{i:02d}.npy"), expected), i
         assert np.array_equal(np.asarray(Image.open(tmp_path / f"f_{i:02d}.png")), expected), i
+
+
+def test_png_writer_round_trips_every_layout(tmp_path):
+    """The project's PNG encoder ("Up"-filtered rows, zlib) against independent decoders: Pillow, pypng."""
+    import png
+    from PIL import Image
+
+    from renderer.output import write_png
+
+    rng = np.random.default_rng(7)
+    for shape in ((7, 5, 4), (1, 9, 3), (6, 6, 1), (33, 17, 4)):
+        image = rng.integers(0, 256, shape, dtype=np.uint8)
+        for level in (0, 1, 9):
+            write_png(tmp_path / "a.png", image, level)
+            assert np.array_equal(np.asarray(Image.open(tmp_path / "a.png")).reshape(shape), image), (shape, level)
+    values = rng.random((9, 11, 4)).astype(np.float32) * 1.2 - 0.1
+    write_png(tmp_path / "b.png", values)
+    width, height, rows, info = png.Reader(filename=str(tmp_path / "b.png")).read()
+    assert info["bitdepth"] == 16 and (width, height) == (11, 9)
+    expected = np.rint(np.clip(values, 0, 1) * np.float32(65535)).astype(np.uint16)
+    assert np.array_equal(np.array([np.asarray(r) for r in rows]).reshape(9, 11, 4), expected)
