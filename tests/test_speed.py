@@ -181,3 +181,24 @@ def test_png_writer_round_trips_every_layout(tmp_path):
     assert info["bitdepth"] == 16 and (width, height) == (11, 9)
     expected = np.rint(np.clip(values, 0, 1) * np.float32(65535)).astype(np.uint16)
     assert np.array_equal(np.array([np.asarray(r) for r in rows]).reshape(9, 11, 4), expected)
+
+
+def test_images_read_in_place_outlive_their_frame(vulkan):
+    """The color target is linear and read by the host in place (no image-to-buffer copy); the array handed
+    back is the caller's own: re-rendering the frame or destroying it does not change it."""
+    for samples in (1, 4):
+        scene = parse_scene(SPECULAR_SCENE.format(shading="phong").replace("[camera]", f"samples = {samples}\n"
+                                                                                      "[camera]"), "<test>")
+        frame = vulkan.prepare(scene)
+        try:
+            assert frame.linear and frame.readback is None
+            image = frame.submit().image
+            kept = image.copy()
+            assert frame.update(scene.at_frame(1, 2, 180.0))
+            moved = frame.submit().image
+            assert not np.array_equal(moved, kept)
+        finally:
+            frame.destroy()
+        vulkan.render(scene.at_frame(1, 3, 90.0))  # new frames may reuse the freed memory
+        assert np.array_equal(image, kept)
+        assert np.array_equal(kept, vulkan.render(scene).image)

@@ -29,7 +29,7 @@ from ..scene.model import Scene
 from ..scene.variant import FrameKey, PipelineKey, frame_key, pipeline_key
 from .context import VulkanContext, vk, vk_call
 from .pipelines import CAPTURE_FORMATS, CAPTURE_NAMES, PipelineCache, attributes_of
-from .resources import DEPTH_FORMAT, FORMATS, Resources
+from .resources import DEPTH_FORMAT, FORMATS, Resources, linear_target_supported
 from .spirv import ShaderCompiler
 
 
@@ -190,11 +190,16 @@ class Frame:
         fmt, self.dtype = FORMATS[out.format]
         w, h = out.width, out.height
         color_usage = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
+        # The image the host reads is rendered (or resolved) in linear tiling and read in place: no
+        # image-to-buffer copy on the device (llvmpipe keeps render targets linear anyway). Capture
+        # frames keep the copies: their stage images are read the same way as always.
+        self.linear = not self.capture and linear_target_supported(self.ctx, fmt)
+        final_usage = color_usage | (0 if self.linear else vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
         if out.samples > 1:
             self.color = res.image(w, h, fmt, color_usage, samples=out.samples)
-            self.resolve = res.image(w, h, fmt, color_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
+            self.resolve = res.image(w, h, fmt, final_usage, linear=self.linear)
         else:
-            self.color = res.image(w, h, fmt, color_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
+            self.color = res.image(w, h, fmt, final_usage, linear=self.linear)
             self.resolve = None
         self.depth = self.depth_resolve = None
         depth_usage = vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT
@@ -203,7 +208,8 @@ class Frame:
                 vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT if self.capture and out.samples == 1 else 0),
                 samples=out.samples, aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
         self.pixel_bytes = 4 * np.dtype(self.dtype).itemsize
-        self.readback = res.buffer(w * h * self.pixel_bytes, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+        self.readback = None if self.linear else res.buffer(w * h * self.pixel_bytes,
+                                                            vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
         # Capture targets (renderer compare): images, their SAMPLE_ZERO resolves at 4x, readback buffers.
         self.captures = []  # (name, attachment image, image read back, buffer, numpy dtype, channels)
         if self.capture:
@@ -386,6 +392,12 @@ class Frame:
         vk.vkCmdEndRendering(cb)
 
         final = self.resolve or self.color
+        if self.linear:
+            # Host reads of an image need the GENERAL layout; the next frame starts from UNDEFINED again.
+            self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_GENERAL, color_stage,
+                          vk.VK_PIPELINE_STAGE_HOST_BIT, color_write, vk.VK_ACCESS_HOST_READ_BIT)
+            self._end_record(cb)
+            return
         self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, color_stage,
                       vk.VK_PIPELINE_STAGE_TRANSFER_BIT, color_write, vk.VK_ACCESS_TRANSFER_READ_BIT)
         region = vk.VkBufferImageCopy(
@@ -406,6 +418,9 @@ class Frame:
         vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT | vk.VK_PIPELINE_STAGE_VERTEX_SHADER_BIT,
                                 vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0, None, len(buffer_barriers), buffer_barriers,
                                 0, None)
+        self._end_record(cb)
+
+    def _end_record(self, cb):
         if self.query_pool is not None:
             vk.vkCmdWriteTimestamp(cb, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, self.query_pool, 1)
         vk.vkEndCommandBuffer(cb)
@@ -522,8 +537,11 @@ class Frame:
             self._submitted = False
             vk.vkWaitForFences(device, 1, [self.fence], vk.VK_TRUE, 60_000_000_000)
         t1 = time.perf_counter()
-        image = self.readback.read(self.dtype, shape[0] * shape[1] * 4, out)
-        image = out if out is not None else image.reshape(shape)
+        if self.linear:
+            image = (self.resolve or self.color).read(self.dtype, shape[1], out)
+        else:
+            image = self.readback.read(self.dtype, shape[0] * shape[1] * 4, out)
+            image = out if out is not None else image.reshape(shape)
         stats = {
             "prepare_ms": self.prepare_ms,
             "pipeline_ms": self.pipeline_ms,

@@ -1,8 +1,10 @@
 """GPU resources: host-visible buffers and render-target images, each destroyed exactly once.
 
 lavapipe has one memory type that is device-local and host-visible at once, so
-buffers are filled through a persistent mapping with no staging copy. `Resources`
-owns everything it creates and frees it in reverse order.
+buffers are filled through a persistent mapping with no staging copy, and a
+linear image (`Image(linear=True)`) can be rendered into and read by the host in
+place, with no image-to-buffer copy. `Resources` owns everything it creates and
+frees it in reverse order.
 """
 
 from __future__ import annotations
@@ -50,26 +52,54 @@ class Buffer:
         vk.vkFreeMemory(device, self.memory, None)
 
 
+def linear_target_supported(ctx: VulkanContext, fmt: int) -> bool:
+    """Whether `fmt` can be a color attachment in linear tiling (then the host reads it in place)."""
+    props = vk.vkGetPhysicalDeviceFormatProperties(ctx.physical_device, fmt)
+    return bool(props.linearTilingFeatures & vk.VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT)
+
+
 class Image:
     def __init__(self, ctx: VulkanContext, width: int, height: int, fmt: int, usage: int, samples: int,
-                 aspect: int):
+                 aspect: int, linear: bool = False):
         device = ctx.device
         info = vk.VkImageCreateInfo(
             imageType=vk.VK_IMAGE_TYPE_2D, format=fmt, extent=vk.VkExtent3D(width, height, 1), mipLevels=1,
-            arrayLayers=1, samples=samples, tiling=vk.VK_IMAGE_TILING_OPTIMAL, usage=usage,
-            sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE, initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED)
+            arrayLayers=1, samples=samples, tiling=vk.VK_IMAGE_TILING_LINEAR if linear else vk.VK_IMAGE_TILING_OPTIMAL,
+            usage=usage, sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE, initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED)
         self.handle = vk.vkCreateImage(device, info, None)
         req = vk.vkGetImageMemoryRequirements(device, self.handle)
+        flags = vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | vk.VK_MEMORY_PROPERTY_HOST_COHERENT_BIT if linear else 0
         self.memory = vk.vkAllocateMemory(device, vk.VkMemoryAllocateInfo(
-            allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, 0)), None)
+            allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, flags)), None)
         vk.vkBindImageMemory(device, self.handle, self.memory, 0)
+        self.mapped = None
+        if linear:
+            layout = vk.vkGetImageSubresourceLayout(device, self.handle, vk.VkImageSubresource(
+                aspectMask=aspect, mipLevel=0, arrayLayer=0))
+            self.row_pitch, self.offset = int(layout.rowPitch), int(layout.offset)
+            self.mapped = vk.vkMapMemory(device, self.memory, 0, req.size, 0)
+            self.height = height
         self.aspect = aspect
         self.range = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=0, levelCount=1,
                                                 baseArrayLayer=0, layerCount=1)
         self.view = vk.vkCreateImageView(device, vk.VkImageViewCreateInfo(
             image=self.handle, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt, subresourceRange=self.range), None)
 
+    def read(self, dtype, width: int, out: np.ndarray | None = None) -> np.ndarray:
+        """A linear image's (H, W, 4) pixels copied out of the mapping (into `out` if given): the array
+        handed back owns its memory, so it stays valid after this image is re-rendered or destroyed."""
+        itemsize = np.dtype(dtype).itemsize
+        rows = np.frombuffer(self.mapped, dtype=np.uint8, count=self.row_pitch * self.height, offset=self.offset)
+        view = rows.reshape(self.height, self.row_pitch)[:, :width * 4 * itemsize].view(dtype)
+        view = view.reshape(self.height, width, 4)
+        if out is None:
+            return view.copy()
+        np.copyto(out, view)
+        return out
+
     def destroy(self, device):
+        if self.mapped is not None:
+            vk.vkUnmapMemory(device, self.memory)
         vk.vkDestroyImageView(device, self.view, None)
         vk.vkDestroyImage(device, self.handle, None)
         vk.vkFreeMemory(device, self.memory, None)
@@ -92,8 +122,9 @@ class Resources:
         b.write(array)
         return b
 
-    def image(self, width, height, fmt, usage, samples=1, aspect=vk.VK_IMAGE_ASPECT_COLOR_BIT) -> Image:
-        img = Image(self.ctx, width, height, fmt, usage, samples, aspect)
+    def image(self, width, height, fmt, usage, samples=1, aspect=vk.VK_IMAGE_ASPECT_COLOR_BIT,
+              linear: bool = False) -> Image:
+        img = Image(self.ctx, width, height, fmt, usage, samples, aspect, linear)
         self._owned.append(img)
         return img
 
