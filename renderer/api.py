@@ -19,11 +19,15 @@ BACKENDS = ("vulkan", "reference")
 
 
 class RenderSession:
-    def __init__(self, backend: str = "vulkan", validation: bool = False):
+    def __init__(self, backend: str = "vulkan", validation: bool = False, keep_frame: bool = False):
+        """`keep_frame`: keep the last prepared frame, and reuse it (rewriting only uniforms) when the next
+        scene, even one loaded again from its files, has the same geometry and variant (renderer watch)."""
         if backend not in BACKENDS:
             raise InputError(f"unknown backend '{backend}' (backends: {', '.join(BACKENDS)})")
         self.backend = backend
         self.validation = validation
+        self.keep_frame = keep_frame
+        self._frame = None
         self._vulkan = None
 
     def render(self, scene: Scene) -> tuple[np.ndarray, dict]:
@@ -35,11 +39,19 @@ class RenderSession:
 
                 self._vulkan = VulkanRenderer(validation=self.validation)
             before = len(self._vulkan.validation_messages)
-            frame = self._vulkan.prepare(scene)
+            frame = self._frame
+            if frame is not None and not frame.update(scene, reloaded=True):
+                self._drop_frame()
+                frame = None
+            if frame is None:
+                frame = self._vulkan.prepare(scene)
             try:
                 result = frame.submit()
             finally:
-                frame.destroy()
+                if self.keep_frame:
+                    self._frame = frame
+                else:
+                    frame.destroy()
             details = {"key": result.key, "stats": result.stats,
                        "validation_messages": self._vulkan.validation_messages[before:],
                        "shader_files": frame.shader_dependencies}
@@ -81,7 +93,13 @@ class RenderSession:
             t0 = time.perf_counter()
             yield result.image, details
 
+    def _drop_frame(self):
+        frame, self._frame = self._frame, None
+        if frame is not None:
+            frame.destroy()
+
     def close(self):
+        self._drop_frame()
         if self._vulkan is not None:
             self._vulkan.close()
             self._vulkan = None

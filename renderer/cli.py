@@ -217,7 +217,7 @@ def cmd_watch(args) -> int:
     out = check_output_path(args.output, "-o")
     files = {Path(args.scene).resolve()}
     renders = 0
-    with RenderSession(args.backend, args.validation) as session:
+    with RenderSession(args.backend, args.validation, keep_frame=True) as session:
         while True:
             try:
                 scene = _load(args)

@@ -202,3 +202,31 @@ def test_images_read_in_place_outlive_their_frame(vulkan):
         vulkan.render(scene.at_frame(1, 3, 90.0))  # new frames may reuse the freed memory
         assert np.array_equal(image, kept)
         assert np.array_equal(kept, vulkan.render(scene).image)
+
+
+def test_a_kept_frame_is_reused_only_when_uniforms_suffice(tmp_path):
+    """renderer watch's session: a scene loaded again with another material value reuses the prepared frame;
+    new geometry or an edited shader file prepares anew. Every image is that of a fresh render."""
+    from renderer.api import RenderSession, render_scene
+    from renderer.scene import load_scene
+
+    path = tmp_path / "w.toml"
+    text = SPECULAR_SCENE.replace('shading = "{shading}"', 'fragment = "flat.frag"')
+    shader = tmp_path / "flat.frag"
+    shader.write_text("void main() { out_color = vec4(object.diffuse.rgb, 1.0); }\n")
+    with RenderSession(keep_frame=True) as session:
+        steps = [("first", text, None, True),
+                 ("material", text.replace("[0.8, 0.3, 0.2]", "[0.1, 0.7, 0.2]"), None, False),
+                 ("geometry", text.replace("subdivisions = 8", "subdivisions = 9"), None, True),
+                 ("shader", text.replace("subdivisions = 8", "subdivisions = 9"),
+                  "void main() { out_color = vec4(1.0, object.diffuse.gb, 1.0); }\n", True)]
+        previous = None
+        for name, scene_text, shader_text, fresh in steps:
+            path.write_text(scene_text)
+            if shader_text:
+                shader.write_text(shader_text)
+            scene = load_scene(path)
+            image, _ = session.render(scene)
+            assert (session._frame is not previous) == fresh, name
+            previous = session._frame
+            assert np.array_equal(image, render_scene(scene)[0]), name

@@ -130,6 +130,16 @@ class VulkanRenderer:
         self.close()
 
 
+def _same_mesh(a, b, by_content: bool) -> bool:
+    if a is b:
+        return True
+    if not by_content or a.topology != b.topology:
+        return False
+    return all((x is None and y is None) or (x is not None and y is not None and np.array_equal(x, y))
+               for x, y in ((a.positions, b.positions), (a.normals, b.normals), (a.colors, b.colors),
+                            (a.indices, b.indices)))
+
+
 class Frame:
     def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool, capture: bool = False,
                  geometries: list[DrawGeometry] | None = None):
@@ -480,23 +490,30 @@ class Frame:
 
     # ------------------------------------------------------------ running
 
-    def update(self, scene: Scene) -> bool:
+    def update(self, scene: Scene, reloaded: bool = False) -> bool:
         """Make this frame render `scene` by rewriting its uniforms only; False (nothing changed) when
         `scene` needs more than that: other objects or geometry, another variant, another output.
+        `reloaded`: `scene` was loaded again from its files (renderer watch): meshes are compared by
+        content, and the shaders are looked up again, so that an edited shader file is rebuilt.
         Only between frames: never while a submit of this frame is running."""
         if self._submitted:
             raise RuntimeError("Frame.update while the frame is in flight: finish() it first")
-        if scene is self.scene:
+        if scene is self.scene and not reloaded:
             return True
         if self.capture or scene.objects is not self.scene.objects and (
                 len(scene.objects) != len(self.scene.objects)
-                or any(a.mesh is not b.mesh or a.shading != b.shading or a.shader != b.shader
+                or any(not _same_mesh(a.mesh, b.mesh, reloaded) or a.shading != b.shading or a.shader != b.shader
                        for a, b in zip(scene.objects, self.scene.objects, strict=True))):
             return False
         keys = [pipeline_key(scene, obj, g) for obj, g in zip(scene.objects, self.geometries, strict=True)]
         if (frame_key(scene, keys) != self.key or scene.output != self.scene.output
                 or scene.render != self.scene.render):
             return False
+        if reloaded:
+            with vk_call("building the frame"):
+                handles = {k: self.renderer.pipelines.get(k, self.key) for k in self.key.pipelines}
+            if any(handles[k] is not self.pipeline_handles[k] for k in handles):
+                return False
         check_clip_range(scene, self.geometries)
         self.frame_ubo.write(layouts.pack_frame(scene))
         for i, obj in enumerate(scene.objects):
