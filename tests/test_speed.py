@@ -230,3 +230,19 @@ def test_a_kept_frame_is_reused_only_when_uniforms_suffice(tmp_path):
             assert (session._frame is not previous) == fresh, name
             previous = session._frame
             assert np.array_equal(image, render_scene(scene)[0]), name
+
+
+def test_a_sequence_stops_at_bad_input_and_frees_its_frames(vulkan):
+    from dataclasses import replace
+
+    from renderer.errors import InputError
+
+    scene = parse_scene(SPECULAR_SCENE.format(shading="phong"), "<test>")
+    # The same meshes, scaled beyond float32's exact clip range: Frame.update must refuse it as prepare does.
+    far = replace(scene, objects=tuple(replace(o, world_from_object=np.diag([1e9, 1e9, 1.0, 1.0]))
+                                       for o in scene.objects))
+    seen = []
+    with pytest.raises(InputError, match="clip-space"):
+        for result in vulkan.sequence(iter([scene, scene.at_frame(1, 4), far, scene])):
+            seen.append(result.image)
+    assert len(seen) == 1 and np.array_equal(seen[0], vulkan.render(scene).image)  # and the renderer goes on

@@ -85,17 +85,16 @@ class VulkanRenderer:
             for scene in scenes:
                 frame = None
                 while free and frame is None:
-                    candidate = free.pop()
-                    if candidate.update(scene):
-                        frame = candidate
+                    if free[-1].update(scene):
+                        frame = free.pop()
                     else:  # another scene (new objects, another variant): its frames are of no more use
-                        candidate.destroy()
+                        free.pop().destroy()
                 if frame is None:
                     reusable = geometries is not None and geometries[0] is scene.objects
                     frame = Frame(self, scene, False, geometries=geometries[1] if reusable else None)
                     geometries = (scene.objects, frame.geometries)
+                pending.append(frame)  # before start(): whatever fails from here on, `finally` frees it
                 frame.start()
-                pending.append(frame)
                 if len(pending) >= in_flight:
                     done = pending.popleft()
                     result = done.finish()
