@@ -246,3 +246,22 @@ def test_a_sequence_stops_at_bad_input_and_frees_its_frames(vulkan):
         for result in vulkan.sequence(iter([scene, scene.at_frame(1, 4), far, scene])):
             seen.append(result.image)
     assert len(seen) == 1 and np.array_equal(seen[0], vulkan.render(scene).image)  # and the renderer goes on
+
+
+def test_copy_path_where_linear_targets_are_not_supported(vulkan, monkeypatch):
+    """A device (or size) without linear color attachments renders optimal-tiled and copies: same image."""
+    import renderer.vulkan.backend as backend
+
+    for samples in (1, 4):
+        scene = parse_scene(SPECULAR_SCENE.format(shading="blinn").replace("[camera]", f"samples = {samples}\n"
+                                                                                      "[camera]"), "<test>")
+        linear = vulkan.render(scene).image
+        with monkeypatch.context() as m:
+            m.setattr(backend, "linear_target_supported", lambda *args: False)
+            frame = vulkan.prepare(scene)
+            try:
+                assert not frame.linear and frame.readback is not None
+                copied = frame.submit().image
+            finally:
+                frame.destroy()
+        assert np.array_equal(copied, linear)

@@ -202,7 +202,8 @@ class Frame:
         # The image the host reads is rendered (or resolved) in linear tiling and read in place: no
         # image-to-buffer copy on the device (llvmpipe keeps render targets linear anyway). Capture
         # frames keep the copies: their stage images are read the same way as always.
-        self.linear = not self.capture and linear_target_supported(self.ctx, fmt)
+        self.linear = not self.capture and linear_target_supported(
+            self.ctx, fmt, w, h, 4 * np.dtype(self.dtype).itemsize)
         final_usage = color_usage | (0 if self.linear else vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
         if out.samples > 1:
             self.color = res.image(w, h, fmt, color_usage, samples=out.samples)

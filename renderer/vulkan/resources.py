@@ -52,10 +52,20 @@ class Buffer:
         vk.vkFreeMemory(device, self.memory, None)
 
 
-def linear_target_supported(ctx: VulkanContext, fmt: int) -> bool:
-    """Whether `fmt` can be a color attachment in linear tiling (then the host reads it in place)."""
+def linear_target_supported(ctx: VulkanContext, fmt: int, width: int, height: int, pixel_bytes: int) -> bool:
+    """Whether a width x height `fmt` image can be a color attachment in linear tiling (then the host
+    reads it in place); otherwise the frame renders optimal-tiled and copies to a buffer."""
     props = vk.vkGetPhysicalDeviceFormatProperties(ctx.physical_device, fmt)
-    return bool(props.linearTilingFeatures & vk.VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT)
+    if not props.linearTilingFeatures & vk.VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT:
+        return False
+    try:
+        limits = vk.vkGetPhysicalDeviceImageFormatProperties(
+            ctx.physical_device, fmt, vk.VK_IMAGE_TYPE_2D, vk.VK_IMAGE_TILING_LINEAR,
+            vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT, 0)
+    except vk.VkErrorFormatNotSupported:
+        return False
+    return (width <= limits.maxExtent.width and height <= limits.maxExtent.height
+            and width * height * pixel_bytes <= limits.maxResourceSize)
 
 
 class Image:
