@@ -7,6 +7,7 @@
 // Uniforms (uniforms.glsl): frame.camera_position, frame.frame_info (x frame, y time in s, zw size),
 // frame.light_vector[i], frame.light_radiance[i]; object.clip_from_object, object.world_from_object,
 // object.normal_from_object (use mat3() of it), object.ambient, object.diffuse, object.specular (w: shininess).
+// frame.lavapipe_guard is reserved: never read it (on Mesa 22.3 a fragment read there leaks per submit).
 // Inputs: position always; normal when HAS_NORMALS is defined (triangle meshes always have normals);
 // color when HAS_COLORS is defined (the object has vertex colors).
 // #include "lighting.glsl" for phong(p, n) and blinn(p, n) over the scene's lights.

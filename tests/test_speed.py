@@ -58,7 +58,8 @@ def test_no_shader_reads_the_guard_member():
     sources += list((ROOT / "shaders").glob("mesh.*")) + list((ROOT / "scenes" / "shaders").glob("*"))
     assert sources
     for path in sources:
-        assert not re.search(r"\blavapipe_guard\b", path.read_text()), path
+        code = re.sub(r"//[^\n]*|/\*.*?\*/", "", path.read_text(), flags=re.S)  # comments may name it
+        assert not re.search(r"\blavapipe_guard\b", code), path
 
 
 def test_a_sequence_gives_the_images_of_single_renders(vulkan):
