@@ -1099,7 +1099,7 @@ def evaluate_targets(results: dict) -> list[dict]:
     spin_status = results.get("turntable", {}).get("peers", {}).get("moderngl", {})
     target("40-frame turntable, whole process, ours/moderngl (wall)", "<= 0.75", spin,
            None if spin is None else spin <= 0.75,
-           f"CPU ratio {spin_cpu:.3f}" if spin_cpu is not None
+           f"CPU ratio {spin_cpu:.3f}" + _same_png_note(results) if spin_cpu is not None
            else f"moderngl: {spin_status.get('detail', spin_status.get('status', 'not run'))}")
     ref = main.get("ratios", {}).get("reference", {}).get("median")
     ref_status = main.get("peers", {}).get("reference", {})
@@ -1107,6 +1107,14 @@ def evaluate_targets(results: dict) -> list[dict]:
            None if ref is None else 1 / ref <= 10,
            "" if ref is not None else f"reference: {ref_status.get('detail', ref_status.get('status', 'not run'))}")
     return targets
+
+
+def _same_png_note(results: dict) -> str:
+    same = results.get("turntable", {}).get("ratios", {}).get("moderngl_same_png", {})
+    wall, cpu = (same.get(k, {}).get("median") for k in ("wall", "cpu"))
+    if wall is None:
+        return ""
+    return f"; against moderngl with our PNG writer: wall {wall:.3f}, CPU {cpu:.3f}"
 
 
 def run_benchmark(names=("ours", *PEER_NAMES, "reference"), quick: bool = False, log=print) -> dict:

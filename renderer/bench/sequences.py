@@ -7,9 +7,11 @@ Two measurements beside renderer/bench/peers.py's per-frame cases, each checking
   ratio many/one, taken per repetition, median printed.
 - `measure_turntable`: the 40-frame turntable of the bunny at 512x512 as whole processes writing a PNG
   per frame: `renderer render --frames 40 --orbit 360` against `benchmarks/peers/moderngl_turntable.py`,
-  a plain moderngl loop (buffers made once, uniforms rewritten, draw, glReadPixels, the same PNG writer at
-  the same zlib level, one frame after another). CPU time of the child (getrusage, all its threads) and
-  wall, alternating; every frame of the two is compared within the harness tolerance.
+  a plain moderngl loop (buffers made once, uniforms rewritten, draw, glReadPixels, PNG written, one frame
+  after another), twice: as a user would write it ("moderngl": Pillow's `Image.save`, its default zlib
+  level 6) and with this project's PNG writer at our default level ("moderngl_same_png"), which leaves
+  only the rendering pipeline and the overlap to compare. CPU time of the child (getrusage, all its
+  threads) and wall, alternating; every frame is compared with ours within the harness tolerance.
 Hands JSON-ready dicts to run_benchmark; format_* print them.
 """
 
@@ -135,6 +137,9 @@ def turntable_commands(scene: Path, out_dir: Path, names, frames: int = TURNTABL
         script = PEER_SCRIPTS / f"{name}_turntable.py"
         if script.exists():
             commands[name] = [python, str(script), *common, "-o", str(out_dir / name / "f_%04d.png")]
+            same = f"{name}_same_png"
+            commands[same] = [python, str(script), *common, "--writer", "project", "-o",
+                              str(out_dir / same / "f_%04d.png")]
     return commands
 
 
@@ -228,7 +233,7 @@ def format_turntable(result: dict) -> list[str]:
     lines = [f"turntable, whole process: {result['scene']}, {result['reps']} runs each:"]
     for name, row in result["peers"].items():
         if row["status"] != "ok":
-            lines.append(f"  {name:<10}{row['status']}: {row.get('detail', '')}")
+            lines.append(f"  {name:<19}{row['status']}: {row.get('detail', '')}")
             continue
         r = result["ratios"].get(name)
         ratio = ""
@@ -236,7 +241,7 @@ def format_turntable(result: dict) -> list[str]:
             ratio = f"  ours/peer CPU {r['cpu']['median']:.3f}, wall {r['wall']['median']:.3f}"
         diff = "" if row.get("max_diff") is None else (
             f", max diff {row['max_diff']}, at most {row['most_bad_pixels']} pixel(s) of a frame beyond {TOLERANCE}")
-        lines.append(f"  {name:<10}CPU {row['cpu_ms']:.0f} ms, wall {row['wall_ms']:.0f} ms "
+        lines.append(f"  {name:<19}CPU {row['cpu_ms']:.0f} ms, wall {row['wall_ms']:.0f} ms "
                      f"({row['frames_per_s_wall']:.1f} frames/s){diff}{ratio}")
     return lines
 
@@ -257,8 +262,18 @@ def turntable_loop(peer_name: str, argv=None) -> int:
     parser.add_argument("--height", type=int)
     parser.add_argument("--frames", type=int, default=TURNTABLE_FRAMES)
     parser.add_argument("--orbit", type=float, default=360.0)
-    parser.add_argument("--png-level", type=int, default=DEFAULT_PNG_LEVEL)
+    parser.add_argument("--writer", choices=("pillow", "project"), default="pillow",
+                        help="pillow: Image.save with its defaults, as a plain loop would; project: ours")
+    parser.add_argument("--png-level", type=int, default=DEFAULT_PNG_LEVEL, help="for --writer project")
     args = parser.parse_args(argv)
+
+    def save(path, image):
+        if args.writer == "project":
+            write_png(path, image, args.png_level)
+        else:
+            from PIL import Image
+
+            Image.fromarray(image).save(path)
     overrides = {f"output.{k}": getattr(args, k) for k in ("width", "height") if getattr(args, k) is not None}
 
     def loop(peer):
@@ -266,7 +281,7 @@ def turntable_loop(peer_name: str, argv=None) -> int:
         frame = peer.prepare(scene)
         for i in range(args.frames):
             frame.update(scene.at_frame(i, args.frames, args.orbit))
-            write_png(args.output % i, frame.render(), args.png_level)
+            save(args.output % i, frame.render())
         frame.close()
 
     return run_peer_script(peer_name, loop)
