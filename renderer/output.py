@@ -62,10 +62,10 @@ def write_npy(path: str | Path, image: np.ndarray) -> None:
 
 
 def encode_png(levels: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> bytes:
-    """A PNG from an (H, W, C) array, C = 1 (grey), 3 (RGB) or 4 (RGBA): uint8 gives 8 bits per channel,
+    """A PNG from an (H, W, C) array, C = 1 (grey), 2 (grey, alpha), 3 (RGB) or 4 (RGBA): uint8 gives 8 bits,
     (big-endian) uint16 16 bits."""
     h, w, c = levels.shape
-    color_type = {1: 0, 3: 2, 4: 6}[c]
+    color_type = {1: 0, 2: 4, 3: 2, 4: 6}[c]  # grey, grey + alpha, RGB, RGBA
     depth = 8 if levels.dtype == np.uint8 else 16
     rows = (levels if depth == 8 else levels.astype(">u2")).reshape(h, w * c).view(np.uint8)
     raw = np.empty((h, 1 + rows.shape[1]), np.uint8)

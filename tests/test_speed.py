@@ -171,7 +171,7 @@ def test_png_writer_round_trips_every_layout(tmp_path):
     from renderer.output import write_png
 
     rng = np.random.default_rng(7)
-    for shape in ((7, 5, 4), (1, 9, 3), (6, 6, 1), (33, 17, 4)):
+    for shape in ((7, 5, 4), (1, 9, 3), (6, 6, 1), (5, 3, 2), (33, 17, 4)):
         image = rng.integers(0, 256, shape, dtype=np.uint8)
         for level in (0, 1, 9):
             write_png(tmp_path / "a.png", image, level)
