@@ -295,7 +295,8 @@ def cmd_info(args) -> int:
 
 
 def main(argv=None) -> int:
-    # Before numpy loads: OpenBLAS would start a thread per core for 4x4 matrix products (-13% start-up CPU).
+    # Before numpy loads: OpenBLAS would start a thread per core for 4x4 matrix products (a small render:
+    # 262 -> 238 ms CPU with one).
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
