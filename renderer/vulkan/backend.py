@@ -4,7 +4,11 @@
 for (color; a 4x image and resolve only at 4 samples; D32 depth only with the depth
 test), uniform and vertex buffers, one descriptor set, and a command buffer recorded
 once. `Frame.submit()` runs it and reads the color target back into numpy;
-resubmitting costs one queue submit. Stage by stage this mirrors the reference
+resubmitting costs one queue submit. `Frame.update(scene)` rewrites only the uniforms
+for another frame of the same scene (a turntable's camera, the frame number), and
+`VulkanRenderer.sequence(scenes)` renders many such frames with two `Frame`s in
+flight: the device renders one while the other is read back and handed on. Stage by
+stage this mirrors the reference
 pipeline in reference/: vertex (mesh.vert), assembly, clipping, rasterization,
 interpolation, depth test, fragment (mesh.frag), output conversion.
 """
@@ -12,6 +16,8 @@ interpolation, depth test, fragment (mesh.frag), output conversion.
 from __future__ import annotations
 
 import time
+from collections import deque
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +29,7 @@ from ..scene.model import Scene
 from ..scene.variant import FrameKey, PipelineKey, frame_key, pipeline_key
 from .context import VulkanContext, vk, vk_call
 from .pipelines import CAPTURE_FORMATS, CAPTURE_NAMES, PipelineCache, attributes_of
-from .resources import DEPTH_FORMAT, FORMATS, Resources
+from .resources import DEPTH_FORMAT, FORMATS, Resources, linear_target_supported
 from .spirv import ShaderCompiler
 
 
@@ -62,6 +68,47 @@ class VulkanRenderer:
         """A recorded frame; `capture` also writes every stage out (renderer compare; costs a lot more)."""
         return Frame(self, scene, timestamps, capture)
 
+    def sequence(self, scenes: Iterable[Scene], in_flight: int = 2) -> Iterator[RenderResult]:
+        """Render every scene of `scenes`, in order, yielding one result each.
+
+        Scenes that differ from the previous one only in what the uniforms hold (camera, lights'
+        positions and colors, materials' values, transforms, frame number and time) reuse its prepared
+        frames: geometry, normals, buffers, pipelines and the recorded commands are made once, and a
+        frame rewrites only its uniforms. Up to `in_flight` frames are submitted at once, so the device
+        renders frame i + 1 while frame i is read back and the caller (a PNG encoder, say) works on it.
+        Each yielded image is a new array, valid for as long as the caller keeps it.
+        """
+        free: list[Frame] = []
+        pending: deque[Frame] = deque()
+        geometries = None
+        try:
+            for scene in scenes:
+                frame = None
+                while free and frame is None:
+                    if free[-1].update(scene):
+                        frame = free.pop()
+                    else:  # another scene (new objects, another variant): its frames are of no more use
+                        free.pop().destroy()
+                if frame is None:
+                    reusable = geometries is not None and geometries[0] is scene.objects
+                    frame = Frame(self, scene, False, geometries=geometries[1] if reusable else None)
+                    geometries = (scene.objects, frame.geometries)
+                pending.append(frame)  # before start(): whatever fails from here on, `finally` frees it
+                frame.start()
+                if len(pending) >= in_flight:
+                    done = pending.popleft()
+                    result = done.finish()
+                    free.append(done)
+                    yield result
+            while pending:
+                done = pending.popleft()
+                result = done.finish()
+                free.append(done)
+                yield result
+        finally:
+            for frame in list(pending) + free:
+                frame.destroy()
+
     def render(self, scene: Scene, timestamps: bool = False) -> RenderResult:
         frame = self.prepare(scene, timestamps)
         try:
@@ -82,11 +129,24 @@ class VulkanRenderer:
         self.close()
 
 
+def _same_mesh(a, b, by_content: bool) -> bool:
+    if a is b:
+        return True
+    if not by_content or a.topology != b.topology:
+        return False
+    return all((x is None and y is None) or (x is not None and y is not None and np.array_equal(x, y))
+               for x, y in ((a.positions, b.positions), (a.normals, b.normals), (a.colors, b.colors),
+                            (a.indices, b.indices)))
+
+
 class Frame:
-    def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool, capture: bool = False):
+    def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool, capture: bool = False,
+                 geometries: list[DrawGeometry] | None = None):
+        """`geometries`: the scene's prepared geometry when the caller has it (another frame of a sequence)."""
         self.renderer = renderer
         self.ctx = ctx = renderer.ctx
         self.scene = scene
+        self._submitted = False
         self.resources = Resources(ctx)
         self.query_pool = None
         self.fence = None
@@ -106,7 +166,9 @@ class Frame:
             raise RenderError("this device cannot capture stages (needs geometryShader and "
                               "vertexPipelineStoresAndAtomics)")
         self.capture = capture
-        geometries = [prepare(obj) for obj in scene.objects]
+        if geometries is None:
+            geometries = [prepare(obj) for obj in scene.objects]
+        self.geometries = geometries
         check_clip_range(scene, geometries)
         keys = [pipeline_key(scene, obj, g, capture) for obj, g in zip(scene.objects, geometries, strict=True)]
         self.key = frame_key(scene, keys, capture)
@@ -137,11 +199,17 @@ class Frame:
         fmt, self.dtype = FORMATS[out.format]
         w, h = out.width, out.height
         color_usage = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
+        # The image the host reads is rendered (or resolved) in linear tiling and read in place: no
+        # image-to-buffer copy on the device (llvmpipe keeps render targets linear anyway). Capture
+        # frames keep the copies: their stage images are read the same way as always.
+        self.linear = not self.capture and linear_target_supported(
+            self.ctx, fmt, w, h, 4 * np.dtype(self.dtype).itemsize)
+        final_usage = color_usage | (0 if self.linear else vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
         if out.samples > 1:
             self.color = res.image(w, h, fmt, color_usage, samples=out.samples)
-            self.resolve = res.image(w, h, fmt, color_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
+            self.resolve = res.image(w, h, fmt, final_usage, linear=self.linear)
         else:
-            self.color = res.image(w, h, fmt, color_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
+            self.color = res.image(w, h, fmt, final_usage, linear=self.linear)
             self.resolve = None
         self.depth = self.depth_resolve = None
         depth_usage = vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT
@@ -150,7 +218,8 @@ class Frame:
                 vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT if self.capture and out.samples == 1 else 0),
                 samples=out.samples, aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
         self.pixel_bytes = 4 * np.dtype(self.dtype).itemsize
-        self.readback = res.buffer(w * h * self.pixel_bytes, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+        self.readback = None if self.linear else res.buffer(w * h * self.pixel_bytes,
+                                                            vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
         # Capture targets (renderer compare): images, their SAMPLE_ZERO resolves at 4x, readback buffers.
         self.captures = []  # (name, attachment image, image read back, buffer, numpy dtype, channels)
         if self.capture:
@@ -177,7 +246,7 @@ class Frame:
         self.frame_ubo = res.array_buffer(frame_block, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
         object_size = layouts.OBJECT_BLOCK.dtype().itemsize
         align = max(int(ctx.limits.minUniformBufferOffsetAlignment), 16)
-        stride = -(-object_size // align) * align
+        stride = self.object_stride = -(-object_size // align) * align
         self.object_ubo = res.buffer(stride * max(len(scene.objects), 1), vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
         self.draws: list[_Draw] = []
         # Capture: 4 vec4 records per vertex of each object, at 64-byte-aligned offsets.
@@ -333,6 +402,12 @@ class Frame:
         vk.vkCmdEndRendering(cb)
 
         final = self.resolve or self.color
+        if self.linear:
+            # Host reads of an image need the GENERAL layout; the next frame starts from UNDEFINED again.
+            self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_GENERAL, color_stage,
+                          vk.VK_PIPELINE_STAGE_HOST_BIT, color_write, vk.VK_ACCESS_HOST_READ_BIT)
+            self._end_record(cb)
+            return
         self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, color_stage,
                       vk.VK_PIPELINE_STAGE_TRANSFER_BIT, color_write, vk.VK_ACCESS_TRANSFER_READ_BIT)
         region = vk.VkBufferImageCopy(
@@ -353,6 +428,9 @@ class Frame:
         vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT | vk.VK_PIPELINE_STAGE_VERTEX_SHADER_BIT,
                                 vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0, None, len(buffer_barriers), buffer_barriers,
                                 0, None)
+        self._end_record(cb)
+
+    def _end_record(self, cb):
         if self.query_pool is not None:
             vk.vkCmdWriteTimestamp(cb, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, self.query_pool, 1)
         vk.vkEndCommandBuffer(cb)
@@ -412,21 +490,75 @@ class Frame:
 
     # ------------------------------------------------------------ running
 
-    def submit(self, out: np.ndarray | None = None) -> RenderResult:
-        """Run the recorded frame; the image is a new array, or `out` (H, W, 4) of the format's dtype,
-        overwritten, for loops that must not allocate per frame."""
+    def update(self, scene: Scene, reloaded: bool = False) -> bool:
+        """Make this frame render `scene` by rewriting its uniforms only; False (nothing changed) when
+        `scene` needs more than that: other objects or geometry, another variant, another output.
+        `reloaded`: `scene` was loaded again from its files (renderer watch): meshes are compared by
+        content, and the shaders are looked up again, so that an edited shader file is rebuilt.
+        Only between frames: never while a submit of this frame is running."""
+        if self._submitted:
+            raise RuntimeError("Frame.update while the frame is in flight: finish() it first")
+        if scene is self.scene and not reloaded:
+            return True
+        if self.capture or scene.objects is not self.scene.objects and (
+                len(scene.objects) != len(self.scene.objects)
+                or any(not _same_mesh(a.mesh, b.mesh, reloaded) or a.shading != b.shading or a.shader != b.shader
+                       for a, b in zip(scene.objects, self.scene.objects, strict=True))):
+            return False
+        keys = [pipeline_key(scene, obj, g) for obj, g in zip(scene.objects, self.geometries, strict=True)]
+        if (frame_key(scene, keys) != self.key or scene.output != self.scene.output
+                or scene.render != self.scene.render):
+            return False
+        if reloaded:
+            with vk_call("building the frame"):
+                handles = {k: self.renderer.pipelines.get(k, self.key) for k in self.key.pipelines}
+            if any(handles[k] is not self.pipeline_handles[k] for k in handles):
+                return False
+        check_clip_range(scene, self.geometries)
+        self.frame_ubo.write(layouts.pack_frame(scene))
+        for i, obj in enumerate(scene.objects):
+            self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * self.object_stride)
+        self.scene = scene
+        return True
+
+    def start(self):
+        """Submit the recorded frame and return at once; finish() waits for it and reads the image."""
         device = self.ctx.device
-        shape = (self.scene.output.height, self.scene.output.width, 4)
-        if out is not None and (out.shape != shape or out.dtype != self.dtype or not out.flags.c_contiguous):
-            raise ValueError(f"out must be a contiguous {shape} {np.dtype(self.dtype)} array")
-        t0 = time.perf_counter()
+        self._t0 = time.perf_counter()
         with vk_call("rendering"):
             vk.vkResetFences(device, 1, [self.fence])
             vk.vkQueueSubmit(self.ctx.queue, 1, [self._submit_info], self.fence)
+        self._submitted = True
+
+    def submit(self, out: np.ndarray | None = None) -> RenderResult:
+        """Run the recorded frame; the image is a new array, or `out` (H, W, 4) of the format's dtype,
+        overwritten, for loops that must not allocate per frame."""
+        self._check_out(out)
+        self.start()
+        return self.finish(out)
+
+    def _check_out(self, out):
+        shape = (self.scene.output.height, self.scene.output.width, 4)
+        if out is not None and (out.shape != shape or out.dtype != self.dtype or not out.flags.c_contiguous):
+            raise ValueError(f"out must be a contiguous {shape} {np.dtype(self.dtype)} array")
+
+    def finish(self, out: np.ndarray | None = None) -> RenderResult:
+        """Wait for the frame start() submitted; the image as in submit()."""
+        if not self._submitted:
+            raise RuntimeError("Frame.finish without start()")
+        self._check_out(out)
+        device = self.ctx.device
+        shape = (self.scene.output.height, self.scene.output.width, 4)
+        t0 = self._t0
+        with vk_call("rendering"):
+            self._submitted = False
             vk.vkWaitForFences(device, 1, [self.fence], vk.VK_TRUE, 60_000_000_000)
         t1 = time.perf_counter()
-        image = self.readback.read(self.dtype, shape[0] * shape[1] * 4, out)
-        image = out if out is not None else image.reshape(shape)
+        if self.linear:
+            image = (self.resolve or self.color).read(self.dtype, shape[1], out)
+        else:
+            image = self.readback.read(self.dtype, shape[0] * shape[1] * 4, out)
+            image = out if out is not None else image.reshape(shape)
         stats = {
             "prepare_ms": self.prepare_ms,
             "pipeline_ms": self.pipeline_ms,
