@@ -12,8 +12,10 @@ otherwise crease the smooth normals. The loader hands Meshes to the scene model;
 
 from __future__ import annotations
 
+import hashlib
 import io
-from dataclasses import dataclass
+import threading
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -246,3 +248,38 @@ def weld(mesh: Mesh, name: str) -> Mesh:
             + (" before computing smooth normals" if mesh.normals is None else ""))
     return Mesh(mesh.positions[kept], None if mesh.normals is None else mesh.normals[kept], None, indices,
                 mesh.topology, mesh.source, note)
+
+
+# Parsed mesh files by content: a batch worker or `renderer watch` loads the same file again and again,
+# and parsing (trimesh) is what costs. Keyed by the bytes' SHA-256 and the suffix (the format), bounded.
+_PARSED: dict[tuple[str, str], Mesh] = {}
+_PARSED_MAX_BYTES = 256 << 20
+_parsed_lock = threading.Lock()
+
+
+def load_mesh_file_cached(path: Path) -> Mesh:
+    """`load_mesh_file`, parsed once per file content (arrays shared, read-only); errors exactly as uncached."""
+    path = Path(path)
+    try:
+        # read_regular: a FIFO, /dev/zero or a file over the mesh limit must not be read to be hashed
+        key = (path.suffix.lower(), hashlib.sha256(files.read_regular(path, "mesh")).hexdigest())
+    except OSError:
+        return load_mesh_file(path)  # missing, unreadable, not regular or too big: its own message
+    with _parsed_lock:
+        hit = _PARSED.pop(key, None)
+        if hit is not None:
+            _PARSED[key] = hit  # most recently used last
+    if hit is None:
+        hit = load_mesh_file(path)
+        for array in (hit.positions, hit.normals, hit.colors, hit.indices):
+            if array is not None:
+                array.setflags(write=False)
+        with _parsed_lock:
+            _PARSED[key] = hit
+            while len(_PARSED) > 1 and sum(_mesh_bytes(m) for m in _PARSED.values()) > _PARSED_MAX_BYTES:
+                _PARSED.pop(next(iter(_PARSED)))
+    return replace(hit, source=path.resolve())
+
+
+def _mesh_bytes(mesh: Mesh) -> int:
+    return sum(a.nbytes for a in (mesh.positions, mesh.normals, mesh.colors, mesh.indices) if a is not None)
