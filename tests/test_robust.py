@@ -296,7 +296,7 @@ def test_a_disk_filling_up_while_writing_leaves_nothing(tmp_path, monkeypatch):
     def no_space(*_a, **_k):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(output, "encode_png16", no_space)
+    monkeypatch.setattr(output.Path, "write_bytes", no_space)  # the write into the temporary
     with pytest.raises(InputError, match="the disk is full"):
         output.write_png(tmp_path / "o.png", np.zeros((2, 2, 4), np.float32))
     assert written(tmp_path) == []
@@ -442,25 +442,19 @@ def test_stale_temporaries_of_killed_writers_are_removed(tmp_path):
 
 
 def test_a_temporary_left_by_kill_9_is_removed_by_the_next_run(tmp_path):
-    big = tmp_path / "big.toml"
-    big.write_text(TRIANGLE.replace("width = 16\nheight = 16", 'width = 2048\nheight = 2048\nformat = "rgba32f"'))
-    proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(big), "-o", str(tmp_path / "o.png")],
-                            stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 60
-        while not list(tmp_path.glob(".o.png.renderer-*.tmp.png")) and proc.poll() is None:
-            assert time.monotonic() < deadline
-            time.sleep(0.005)
-        proc.send_signal(signal.SIGKILL)  # while the 16-bit PNG is being encoded into its temporary
-    finally:
-        proc.wait()
-    left = list(tmp_path.glob(".o.png.renderer-*.tmp.png"))
-    if not left:
-        pytest.skip("the writer finished before it could be killed")  # the machine was too fast this time
-    assert not (tmp_path / "o.png").exists()
-    assert run_process("render", tmp_path / "big.toml", "-o", tmp_path / "small.png", "--width", "4",
-                       "--height", "4").returncode == 0
-    assert written(tmp_path, "big.toml") == ["small.png"]  # the killed writer's temporary is gone
+    # A writer killed with SIGKILL in the middle of its write (it kills itself there: no timing games).
+    killed = subprocess.run([sys.executable, "-c", f"""
+import os, signal
+from renderer.atomic import atomic_path
+with atomic_path({str(tmp_path / "o.png")!r}) as tmp:
+    open(tmp, "wb").write(b"half a PNG")
+    os.kill(os.getpid(), signal.SIGKILL)
+"""], capture_output=True)
+    assert killed.returncode == -signal.SIGKILL
+    assert len(list(tmp_path.glob(".o.png.renderer-*.tmp.png"))) == 1 and not (tmp_path / "o.png").exists()
+    (tmp_path / "s.toml").write_text(TRIANGLE)
+    assert run_process("render", tmp_path / "s.toml", "-o", tmp_path / "small.png").returncode == 0
+    assert written(tmp_path, "s.toml") == ["small.png"]  # the killed writer's temporary is gone
 
 
 # ---------------------------------------------------------------- GPU work that does not end
