@@ -6,13 +6,14 @@ with a custom fragment shader whose `-D SHADE=value` takes one of V values (a SP
 pipeline per value). RSS is read from /proc/self/statm after a warm-up (every variant seen at least
 once) and at the end; the goal is growth < 5 MB after warm-up. Phases:
 - plain: no specular term, V = 40 (the working set fits the bounded pipeline cache);
-- specular: the same with a specular term — Mesa 22.3's lavapipe leaks native memory on each submit
-  of a pipeline with the specular term (issue #18, fixed separately), so this phase shows that leak;
+- specular: the same with a specular term — Mesa 22.3's lavapipe leaked native memory on each submit
+  of a pipeline with the specular term (issue #18; avoided by the speed work): this phase shows it;
 - churn: no specular, V = 100, more than the cache's MAX_PIPELINES (64): pipelines are evicted and
   rebuilt all along, which shows what lavapipe itself keeps per pipeline rebuilt;
 - unbounded (with --unbounded): churn with the bound lifted, i.e. what the cache held before.
 
-Run: .venv/bin/python benchmarks/soak.py [--renders 1000] [--warmup 300] [--phase specular|plain]
+Run: .venv/bin/python benchmarks/soak.py [--renders 1000] [--warmup 300] [--unbounded]
+(another driver: VK_ICD_FILENAMES=.drivers/mesa-25.0/lvp_icd.x86_64.json, or RENDERER_DRIVER)
 """
 
 from __future__ import annotations
