@@ -7,14 +7,16 @@ uses the "Up" filter, one numpy subtraction): Pillow cannot write 16-bit RGBA, a
 for 8-bit, measured on a 512x512 bunny frame at zlib level 1, Pillow took 10.0 ms of
 CPU for 140 KiB, this encoder 6.5 ms for 137 KiB, and importing Pillow with its
 plugins costs every process ~28 ms more. `.npy` keeps the exact values. A failed
-write leaves no file behind. zlib level `DEFAULT_PNG_LEVEL` unless told
-(`--png-level`): on that frame, level 1 takes 3.1x less encoding CPU than level 6
-for 1.2x the bytes (Pillow: 9.6 ms / 140 KiB against 30 ms / 117 KiB; 9: 136 ms /
-114 KiB); the pixels do not depend on it.
+write leaves no file behind; an output's folder is checked writable (and not full)
+before rendering, and a full disk while writing is reported as such. zlib level
+`DEFAULT_PNG_LEVEL` unless told (`--png-level`): on that frame, level 1 takes 3.1x
+less encoding CPU than level 6 for 1.2x the bytes (Pillow: 9.6 ms / 140 KiB against
+30 ms / 117 KiB; 9: 136 ms / 114 KiB); the pixels do not depend on it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import struct
 import zlib
 from pathlib import Path
@@ -23,6 +25,7 @@ import numpy as np
 
 from .atomic import atomic_path
 from .errors import InputError
+from .files import check_writable, os_reason, write_failure
 
 DEFAULT_PNG_LEVEL = 1  # 3.1x less encoding CPU than level 6 for ~1.2x the bytes (see above)
 
@@ -37,9 +40,23 @@ def check_output_path(path: str | Path, option: str) -> Path:
     if option == "--report" and path.suffix.lower() != ".json":
         raise InputError(f"{option} {path}: the file name must end in .json")
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
+    try:
+        exists = parent.is_dir()
+    except OSError as exc:
+        raise InputError(f"{option} {path}: {os_reason(exc)}") from None
+    if not exists:
         raise InputError(f"{option} {path}: directory {parent} does not exist")
+    check_writable(path, option)
     return path
+
+
+@contextlib.contextmanager
+def _reported(path):
+    # A full disk or a folder gone read-only since the check: one line, and atomic_path removed the temp file.
+    try:
+        yield
+    except OSError as exc:
+        raise write_failure(path, exc) from None
 
 
 def write_png(path: str | Path, image: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> None:
@@ -52,12 +69,12 @@ def write_png(path: str | Path, image: np.ndarray, level: int = DEFAULT_PNG_LEVE
     else:
         data = encode_png(np.rint(np.clip(image.astype(np.float32), 0.0, 1.0) * np.float32(65535.0)).astype(">u2"),
                           level)
-    with atomic_path(path) as tmp:
+    with _reported(path), atomic_path(path) as tmp:
         Path(tmp).write_bytes(data)
 
 
 def write_npy(path: str | Path, image: np.ndarray) -> None:
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+    with _reported(path), atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.save(f, image)
 
 

@@ -13,7 +13,9 @@ import re
 
 _HEADER = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.\-\" ]+?)\s*\]\]?\s*(#.*)?$")
 _KEY = re.compile(r"^\s*([A-Za-z0-9_\-\"]+(?:\s*\.\s*[A-Za-z0-9_\-\"]+)*)\s*=")
-_INNER_KEY = re.compile(r"([A-Za-z_][A-Za-z0-9_\-]*)\s*=")
+# A key starts where no key character precedes it: without the look-behind the scan restarts inside every
+# long word and takes quadratic time (a 40,000-letter string took 12-21 s).
+_INNER_KEY = re.compile(r"(?<![A-Za-z0-9_\-])([A-Za-z_][A-Za-z0-9_\-]*)\s*=")
 
 
 def _split_dotted(text: str) -> tuple[str, ...]:
@@ -76,6 +78,8 @@ class KeyLines:
 
 
 def _bracket_balance(text: str) -> int:
+    if '"' not in text and "'" not in text:  # no strings: count directly (a 60,000-vertex line is common)
+        return text.count("[") + text.count("{") - text.count("]") - text.count("}")
     balance = 0
     quote = None
     for ch in text:
@@ -92,6 +96,8 @@ def _bracket_balance(text: str) -> int:
 
 
 def _strip_comment(line: str) -> str:
+    if '"' not in line and "'" not in line:
+        return line.partition("#")[0]
     out = []
     quote = None
     for ch in line:

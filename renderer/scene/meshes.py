@@ -3,20 +3,24 @@
 Each built-in is a function of its documented parameters that returns a `Mesh`
 (float64 positions and normals, uint32 triangle-list indices, counter-clockwise
 when seen from outside). Mesh files (OBJ, PLY, STL) are read with trimesh, lazily
-imported so scenes without files never pay for it. A file's vertices are welded on
-load (see `weld`): splits made for texture coordinates would otherwise crease the
-smooth normals. The loader hands Meshes to the scene model; `renderer.scene.geometry`
-turns them into what a backend draws.
+imported so scenes without files never pay for it; only regular files within the
+mesh size limit (renderer/files.py, RENDERER_MAX_MESH_BYTES) are read. A file's
+vertices are welded on load (see `weld`): splits made for texture coordinates would
+otherwise crease the smooth normals. The loader hands Meshes to the scene model;
+`renderer.scene.geometry` turns them into what a backend draws.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import threading
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+
+from .. import files
 
 TOPOLOGIES = ("triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list")
 MESH_FILE_SUFFIXES = (".obj", ".ply", ".stl")
@@ -159,6 +163,22 @@ def _concat(meshes: list[Mesh]) -> Mesh:
 _BUILDERS = {"sphere": sphere, "cube": cube, "plane": plane, "torus": torus, "teapot": teapot}
 
 
+def _mesh_source(path: Path):
+    """What trimesh reads: OBJ text decoded here, UTF-8 else Latin-1 (an OBJ's numbers are ASCII; a comment in
+    another encoding must not refuse the file, and trimesh's own fallback needs charset_normalizer)."""
+    if path.suffix.lower() != ".obj":
+        return str(path)
+    try:
+        data = files.read_regular(path, "mesh")
+    except OSError as exc:
+        raise MeshFileError(f"mesh {path}: {files.refusal(exc)}") from None
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        data = data.decode("latin-1").encode("utf-8")
+    return io.BytesIO(data)
+
+
 class MeshFileError(Exception):
     """A mesh file could not be read; the loader adds file and line of the scene key."""
 
@@ -168,13 +188,15 @@ def load_mesh_file(path: Path) -> Mesh:
     path = Path(path)
     if path.suffix.lower() not in MESH_FILE_SUFFIXES:
         raise MeshFileError(f"unsupported mesh format '{path.suffix}' (supported: OBJ, PLY, STL)")
-    if not path.is_file():
-        raise MeshFileError(f"mesh file not found: {path}")
+    reason = files.problem(path, "mesh")  # regular files within RENDERER_MAX_MESH_BYTES only
+    if reason is not None:
+        raise MeshFileError(f"mesh file not found: {path}" if reason == "file not found" else f"mesh {path}: {reason}")
     import trimesh  # noqa: PLC0415 - heavy import, only for scenes that use mesh files
 
     try:
         # process=False keeps the file's vertices as written; merging would change normals.
-        loaded = trimesh.load(str(path), process=False, skip_materials=True)
+        loaded = trimesh.load(_mesh_source(path), file_type=path.suffix.lower()[1:], process=False,
+                              skip_materials=True)
         if isinstance(loaded, trimesh.Scene):  # several objects in one file: draw them as one mesh
             parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
             loaded = trimesh.util.concatenate(parts) if parts else None
@@ -239,9 +261,10 @@ def load_mesh_file_cached(path: Path) -> Mesh:
     """`load_mesh_file`, parsed once per file content (arrays shared, read-only); errors exactly as uncached."""
     path = Path(path)
     try:
-        key = (path.suffix.lower(), hashlib.sha256(path.read_bytes()).hexdigest())
+        # read_regular: a FIFO, /dev/zero or a file over the mesh limit must not be read to be hashed
+        key = (path.suffix.lower(), hashlib.sha256(files.read_regular(path, "mesh")).hexdigest())
     except OSError:
-        return load_mesh_file(path)  # missing or unreadable: its own message
+        return load_mesh_file(path)  # missing, unreadable, not regular or too big: its own message
     with _parsed_lock:
         hit = _PARSED.pop(key, None)
         if hit is not None:

@@ -31,6 +31,7 @@ from .context import VulkanContext, vk, vk_call
 from .pipelines import CAPTURE_FORMATS, CAPTURE_NAMES, PipelineCache, attributes_of
 from .resources import DEPTH_FORMAT, FORMATS, Resources, linear_target_supported
 from .spirv import ShaderCompiler
+from .waits import wait_for_fence
 
 
 @dataclass
@@ -66,6 +67,9 @@ class VulkanRenderer:
 
     def prepare(self, scene: Scene, timestamps: bool = False, capture: bool = False) -> Frame:
         """A recorded frame; `capture` also writes every stage out (renderer compare; costs a lot more)."""
+        if self.ctx.abandoned:
+            raise RenderError("this renderer gave up a frame that was still running (timeout or Ctrl-C) and "
+                              "cannot render again; open a new one")
         return Frame(self, scene, timestamps, capture)
 
     def sequence(self, scenes: Iterable[Scene], in_flight: int = 2) -> Iterator[RenderResult]:
@@ -117,7 +121,7 @@ class VulkanRenderer:
             frame.destroy()
 
     def close(self):
-        if self.ctx.device is not None:
+        if self.ctx.device is not None and not self.ctx.abandoned:
             with vk_call("destroying the device"):
                 self.pipelines.destroy()
                 self.ctx.destroy()
@@ -547,12 +551,11 @@ class Frame:
         if not self._submitted:
             raise RuntimeError("Frame.finish without start()")
         self._check_out(out)
-        device = self.ctx.device
         shape = (self.scene.output.height, self.scene.output.width, 4)
         t0 = self._t0
         with vk_call("rendering"):
             self._submitted = False
-            vk.vkWaitForFences(device, 1, [self.fence], vk.VK_TRUE, 60_000_000_000)
+            wait_for_fence(self.ctx, self.fence)  # in slices: --timeout and Ctrl-C end the wait
         t1 = time.perf_counter()
         if self.linear:
             image = (self.resolve or self.color).read(self.dtype, shape[1], out)
@@ -581,10 +584,13 @@ class Frame:
 
     def destroy(self):
         device = self.ctx.device
-        if device is None:
+        if device is None or self.ctx.abandoned:  # abandoned: still running a shader; the process ends
             return
         try:
             vk.vkDeviceWaitIdle(device)
+            # Only now may the bounded pipeline cache destroy what this frame's commands used.
+            self.renderer.pipelines.release(getattr(self, "pipeline_handles", {}).values())
+            self.pipeline_handles = {}
             if self.command_buffer is not None:
                 vk.vkFreeCommandBuffers(device, self.ctx.command_pool, 1, [self.command_buffer])
                 self.command_buffer = None

@@ -22,15 +22,18 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections import OrderedDict
 from pathlib import Path
 
-from ..atomic import write_bytes_atomic
+from .. import tempfiles
 from ..errors import RenderError
 from ..scene.variant import ProgramKey
+from . import spirvcache
 from .compile_errors import compile_error
 
 SHADER_DIR = Path(__file__).resolve().parent.parent.parent / "shaders"
 STAGES = ("vert", "frag")
+MEMORY_ENTRIES = 256  # SPIR-V modules kept in memory per compiler
 
 
 def cache_dir() -> Path:
@@ -54,7 +57,7 @@ class ShaderCompiler:
         self.shader_dir = Path(shader_dir)
         self.compiled = 0
         self.cache_hits = 0
-        self._memory: dict[str, tuple[bytes, list]] = {}
+        self._memory: OrderedDict[str, tuple[bytes, list]] = OrderedDict()  # bounded, least recent first
         self._glslang = shutil.which("glslangValidator")
         self.last_dependencies: set[Path] = set()
         self._checked_outputs: set[tuple] = set()  # fragment modules checked for writing out_color
@@ -121,32 +124,30 @@ class ShaderCompiler:
     def _lookup(self, key: str):
         entry = self._memory.get(key)
         if entry is None:
-            spv_path = cache_dir() / "spirv" / f"{key}.spv"
-            deps_path = spv_path.with_suffix(".deps")
-            try:
-                entry = (spv_path.read_bytes(), json.loads(deps_path.read_text()))
-            except (OSError, ValueError):
+            entry = spirvcache.read(cache_dir() / "spirv", key)  # checksummed: a corrupted entry is a miss
+            if entry is None:
                 return None
         spv, deps = entry
         if any(_digest(Path(path)) != digest for path, digest in deps):
             return None
-        self._memory[key] = entry
+        self._remember(key, entry)
         return entry
 
+    def _remember(self, key: str, entry):
+        self._memory[key] = entry
+        self._memory.move_to_end(key)
+        while len(self._memory) > MEMORY_ENTRIES:
+            self._memory.popitem(last=False)
+
     def _store(self, key: str, spv: bytes, deps: list):
-        self._memory[key] = (spv, deps)
-        directory = cache_dir() / "spirv"
-        try:
-            directory.mkdir(parents=True, exist_ok=True)
-            write_bytes_atomic(directory / f"{key}.deps", json.dumps(deps).encode())
-            write_bytes_atomic(directory / f"{key}.spv", spv)
-        except OSError:
-            pass  # an unwritable cache costs speed, never correctness
+        self._remember(key, (spv, deps))
+        spirvcache.write(cache_dir() / "spirv", key, spv, deps)
 
     # ------------------------------------------------------------ compiling
 
     def _compile(self, pending: dict) -> dict[str, tuple[bytes, list]]:
-        with tempfile.TemporaryDirectory(prefix="renderer-spv-") as tmp:
+        tempfiles.sweep(tempfile.gettempdir(), tempfiles.COMPILE_DIR)  # folders of killed compiles
+        with tempfile.TemporaryDirectory(prefix=tempfiles.compile_prefix()) as tmp:
             procs = {}
             for stage, (_key, user, text, includes, defines) in pending.items():
                 if user is None:
@@ -161,11 +162,12 @@ class ShaderCompiler:
                 cmd += [f"-D{k}={v}" for k, v in sorted(defines.items())]
                 cmd.append(str(source))
                 procs[stage] = (subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                                 text=True, cwd=tmp), target, depfile, user, defines)
+                                                 text=True, errors="replace", cwd=tmp), target, depfile, user,
+                                defines)
             results = {}
             failure = None
             for stage, (proc, target, depfile, user, defines) in procs.items():
-                log, _ = proc.communicate()
+                log = _communicate(proc, [p[0] for p in procs.values()], user or f"the {stage} shader")
                 if proc.returncode != 0:
                     failure = failure or (stage, log, user, defines, procs[stage][0].args)
                     continue
@@ -191,6 +193,23 @@ def _check_writes_out_color(spirv: bytes, user: Path):
 
         warnings.warn(ShaderWarning(f"{shown_path(user)}: the fragment shader never writes out_color; "
                                     "its pixels come out transparent black"), stacklevel=2)
+
+
+def _communicate(proc, all_procs, shown) -> str:
+    """glslang's output; a compile still running at the --timeout (a preprocessor bomb: 2^40 tokens) is
+    killed, with its sibling, and refused like a runaway shader."""
+    from .. import deadline
+    from ..errors import shown_path
+
+    try:
+        return proc.communicate(timeout=deadline.timeout())[0]
+    except subprocess.TimeoutExpired:
+        for other in all_procs:
+            other.kill()
+            other.wait()
+        raise deadline.DeadlineExceeded(f"{shown_path(shown)}: glslang was still compiling after "
+                                        f"{deadline.timeout():g} s (--timeout or {deadline.ENV}); a macro "
+                                        "expanding exponentially?") from None
 
 
 def _parse_depfile(text: str) -> list[str]:
