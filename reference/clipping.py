@@ -1,11 +1,13 @@
-"""Clipping stage: primitives in homogeneous clip space -> primitives inside the view volume.
+"""Clip stage: primitives in homogeneous clip space -> primitives inside the view volume.
 
 Takes clip-space positions (P, k, 4) float32 with their smooth varyings (P, k, C) in the twins' dtype
-(k = 3 triangles, 2 lines, 1 point); hands on a `Clipped` set: clip positions, window coordinates
-(viewport.py), varyings, and for each output primitive the input primitive it came from (`source`) and
-its rank among that primitive's pieces (`piece`), so that API order survives clipping. Flat varyings are
-not carried: the clipper copies the provoking vertex's flat values onto the fan, so the caller looks
-them up through `source`.
+(k = 3 triangles, 2 lines, 1 point); hands on a `Clipped` set in clip space: positions, varyings, which
+vertices the clipper made (`made`: the viewport stage transforms those differently), and for each output
+primitive the input primitive it came from (`source`) and its rank among that primitive's pieces
+(`piece`), so that API order survives clipping. The viewport stage (viewport.py) then fills in the window
+coordinates; `skip_null_fan_triangles` runs after it, because lavapipe's clipper tests its fan triangles
+in window space. Flat varyings are not carried: the clipper copies the provoking vertex's flat values onto
+the fan, so the caller looks them up through `source`.
 
 Vulkan spec (vertexpostproc.adoc, "Primitive Clipping"): the view volume is -w <= x <= w, -w <= y <= w,
 0 <= z <= w; attributes of a new vertex are c = t c1 + (1 - t) c2 in clip space. The spec does not
@@ -27,7 +29,9 @@ src/gallium/auxiliary/draw: draw_llvm.c generate_clipmask, draw_pipe_clip.c do_c
   A non-finite distance discards the whole triangle.
 * The polygon is emitted as a fan anchored at its first vertex, (p0, p_{i-1}, p_i) (flatshade_first:
   Vulkan's provoking vertex is the first); fan triangles whose window-space cross product is exactly
-  zero are skipped after the first non-null one (emit_poly's is_tri_null rule).
+  zero are skipped, except the fan's first (emit_poly's is_tri_null rule: it skips a null triangle after
+  a non-null one or after a null one, so only piece 0 survives being null). It reads the window
+  coordinates lavapipe computed for the new vertices, hence `skip_null_fan_triangles` after the viewport.
 * Lines (Mesa 22.3) are clipped against all six planes by parametric t0/t1 (do_clip_line), in outcode
   bit order. Measured: clipping them in z only (as if a guard band applied to lines) leaves the
   rectangle's corners past the framebuffer edge; lavapipe 22.3's lines end exactly at the edge with a
@@ -44,25 +48,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import assembly, viewport
-
 # Plane i in lavapipe's order: distance = dot(clip, PLANES[i]) >= 0 is inside.
 PLANES = np.array([[-1, 0, 0, 1], [1, 0, 0, 1], [0, -1, 0, 1], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, -1, 1]],
                   dtype=np.float32)
 XY_BITS = 0b001111
 Z_BITS = 0b110000
 MAX_POLY = 3 + 6  # each plane adds at most one vertex to a convex polygon
-PRECULL = False  # measured: see clip_triangles
 
 
 @dataclass
 class Clipped:
     clip: np.ndarray  # (P, k, 4) float32
-    window: np.ndarray  # (P, k, 4) float32: x_f, y_f, z_f, 1/w
     varyings: np.ndarray  # (P, k, C)
+    made: np.ndarray  # (P, k) bool: a vertex the clipper made (not one of the vertex stage's)
     source: np.ndarray  # (P,) int64: input primitive
     piece: np.ndarray  # (P,) int64: fan index within the input primitive
     stats: dict
+    fanned: np.ndarray | None = None  # (P,) bool: a triangle of a clipped polygon's fan (triangles only)
+    window: np.ndarray | None = None  # (P, k, 4) float32 x_f, y_f, z_f, 1/w: filled by viewport.transform
 
 
 def outcodes(clip: np.ndarray) -> np.ndarray:
@@ -90,9 +93,8 @@ def _lerp(t, out, inside):
         return out + t[:, None] * (inside - out)
 
 
-def clip_triangles(clip: np.ndarray, varyings: np.ndarray, width: int, height: int,
-                   cull: str = "none", clip_xy: bool = True) -> Clipped:
-    """With `clip_xy` False only the z planes clip (see rules.triangle_guard_band)."""
+def clip_triangles(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> Clipped:
+    """With `clip_xy` False only the z planes clip (see rules.triangles_clip_xy)."""
     clip = np.asarray(clip, np.float32)
     count, c_dim = len(clip), varyings.shape[-1]
     codes = outcodes(clip)
@@ -103,34 +105,46 @@ def clip_triangles(clip: np.ndarray, varyings: np.ndarray, width: int, height: i
     inside = any_out == 0
     straddle = (any_out != 0) & (all_out == 0)
 
-    # Untouched triangles: window coordinates from the vertex stage's fused viewport transform.
+    # Untouched triangles: the vertex stage's own vertices.
     keep = np.flatnonzero(inside)
-    parts = [(clip[keep], viewport.to_window(clip[keep], width, height), varyings[keep], keep,
-              np.zeros(len(keep), np.int64))]
+    parts = [(clip[keep], varyings[keep], np.zeros((len(keep), 3), bool), keep, np.zeros(len(keep), np.int64))]
 
     todo = np.flatnonzero(straddle)
     stats = {"triangles_in": count, "trivially_accepted": len(keep), "trivially_rejected":
-             int(np.count_nonzero(all_out != 0)), "clipped": len(todo), "precull_dropped": 0}
-    if len(todo) and cull != "none" and PRECULL:
-        # lavapipe's draw pipeline culls triangles that need clipping before clipping them.
-        win = viewport.to_window(clip[todo], width, height)
-        kept = assembly.precull_mask(win, cull)
-        stats["precull_dropped"] = int(np.count_nonzero(~kept))
-        todo = todo[kept]
+             int(np.count_nonzero(all_out != 0)), "clipped": len(todo)}
     if len(todo):
-        parts.append(_clip_polygons(clip[todo], varyings[todo], any_out[todo], todo, width, height))
+        parts.append(_clip_polygons(clip[todo], varyings[todo], any_out[todo], todo))
 
     out_clip = np.concatenate([p[0] for p in parts])
-    out_win = np.concatenate([p[1] for p in parts])
-    out_var = np.concatenate([p[2] for p in parts]) if parts else np.zeros((0, 3, c_dim), varyings.dtype)
+    out_var = np.concatenate([p[1] for p in parts]) if parts else np.zeros((0, 3, c_dim), varyings.dtype)
+    made = np.concatenate([p[2] for p in parts])
     source = np.concatenate([p[3] for p in parts])
     piece = np.concatenate([p[4] for p in parts])
+    fanned = np.concatenate([np.zeros(len(keep), bool)] + [np.ones(len(p[3]), bool) for p in parts[1:]])
     order = np.lexsort((piece, source))
-    stats["triangles_out"] = len(order)
-    return Clipped(out_clip[order], out_win[order], out_var[order], source[order], piece[order], stats)
+    return Clipped(out_clip[order], out_var[order], made[order], source[order], piece[order], stats,
+                   fanned=fanned[order])
 
 
-def _clip_polygons(clip, varyings, masks, source, width, height):
+def skip_null_fan_triangles(clipped: Clipped) -> Clipped:
+    """emit_poly's is_tri_null rule on window coordinates (after viewport.transform): a fan triangle
+    whose window-space cross product is exactly zero is skipped unless it is its polygon's first piece.
+    Triangles the clipper did not touch are never tested (they do not pass through emit_poly)."""
+    w = clipped.window
+    with np.errstate(invalid="ignore", over="ignore"):
+        e1 = w[:, 1, :3] - w[:, 0, :3]
+        e2 = w[:, 2, :3] - w[:, 0, :3]
+        vx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+        vy = e1[:, 0] * e2[:, 2] - e1[:, 2] * e2[:, 0]
+        vz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        null = (vx * vx + vy * vy + vz * vz) == 0
+    keep = ~(clipped.fanned & (clipped.piece > 0) & null)
+    stats = dict(clipped.stats, triangles_out=int(np.count_nonzero(keep)))
+    return Clipped(clipped.clip[keep], clipped.varyings[keep], clipped.made[keep], clipped.source[keep],
+                   clipped.piece[keep], stats, clipped.fanned[keep], w[keep])
+
+
+def _clip_polygons(clip, varyings, masks, source):
     """Sutherland-Hodgman on B triangles at once; loops run over planes and polygon slots, never rows."""
     b_count = len(clip)
     c_dim = varyings.shape[-1]
@@ -194,44 +208,26 @@ def _clip_polygons(clip, varyings, masks, source, width, height):
         out_clip[:, MAX_POLY:] = 0
         poly_clip[active], poly_var[active], poly_new[active] = out_clip, out_var, out_new
         n[active] = np.minimum(oc, MAX_POLY)
-    # Window coordinates: fused for the vertex stage's own vertices, unfused for clipper-made ones.
-    win = np.where(poly_new[..., None], viewport.to_window(poly_clip, width, height, fused=False),
-                   viewport.to_window(poly_clip, width, height, fused=True))
-    # Fan (p0, p_{i-1}, p_i) with emit_poly's null-triangle skipping.
-    tris_c, tris_w, tris_v, src, piece = [], [], [], [], []
-    last_null = np.zeros(b_count, bool)
-    was_not_null = np.zeros(b_count, bool)
+    # The polygon as a fan (p0, p_{i-1}, p_i); skip_null_fan_triangles drops its null pieces later.
+    tris_c, tris_v, tris_new, src, piece = [], [], [], [], []
     for i in range(2, MAX_POLY):
-        live = i < n
-        if not live.any():
+        sel = np.flatnonzero(i < n)
+        if not len(sel):
             break
         idx = np.array([0, i - 1, i])
-        w = win[:, idx]
-        with np.errstate(invalid="ignore", over="ignore"):
-            e1 = w[:, 1, :3] - w[:, 0, :3]
-            e2 = w[:, 2, :3] - w[:, 0, :3]
-            vx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-            vy = e1[:, 0] * e2[:, 2] - e1[:, 2] * e2[:, 0]
-            vz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-            null = (vx * vx + vy * vy + vz * vz) == 0
-        skip = (was_not_null & null) | (last_null & null)
-        emit = live & ~skip
-        last_null = np.where(live, null, last_null)
-        was_not_null |= live & ~skip & ~null
-        sel = np.flatnonzero(emit)
         tris_c.append(poly_clip[sel][:, idx])
-        tris_w.append(w[sel])
         tris_v.append(poly_var[sel][:, idx])
+        tris_new.append(poly_new[sel][:, idx])
         src.append(source[sel])
         piece.append(np.full(len(sel), i - 2, np.int64))
     if not tris_c:
-        return (np.zeros((0, 3, 4), np.float32), np.zeros((0, 3, 4), np.float32),
-                np.zeros((0, 3, c_dim), varyings.dtype), np.zeros(0, np.int64), np.zeros(0, np.int64))
-    return (np.concatenate(tris_c), np.concatenate(tris_w), np.concatenate(tris_v), np.concatenate(src),
+        return (np.zeros((0, 3, 4), np.float32), np.zeros((0, 3, c_dim), varyings.dtype), np.zeros((0, 3), bool),
+                np.zeros(0, np.int64), np.zeros(0, np.int64))
+    return (np.concatenate(tris_c), np.concatenate(tris_v), np.concatenate(tris_new), np.concatenate(src),
             np.concatenate(piece))
 
 
-def clip_lines(clip: np.ndarray, varyings: np.ndarray, width: int, height: int, clip_xy: bool = True) -> Clipped:
+def clip_lines(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> Clipped:
     """do_clip_line against all six planes; t0/t1 from the outside end of each segment.
 
     With `clip_xy` False (rules.line_clip_xy, Mesa 23 and later: draw_pipe_clip.c clip_line_guard_xy),
@@ -276,17 +272,15 @@ def clip_lines(clip: np.ndarray, varyings: np.ndarray, width: int, height: int, 
     out_c = np.stack([c0, c1], axis=1)[alive]
     out_v = np.stack([v0, v1], axis=1)[alive]
     made = np.stack([new0, new1], axis=1)[alive]
-    win = np.where(made[..., None], viewport.to_window(out_c, width, height, fused=False),
-                   viewport.to_window(out_c, width, height, fused=True))
     src = src[alive]
-    return Clipped(out_c, win, out_v, src, np.zeros(len(src), np.int64),
+    return Clipped(out_c, out_v, made, src, np.zeros(len(src), np.int64),
                    {"lines_in": len(clip), "lines_out": len(src)})
 
 
-def clip_points(clip: np.ndarray, varyings: np.ndarray, width: int, height: int) -> Clipped:
+def clip_points(clip: np.ndarray, varyings: np.ndarray) -> Clipped:
     clip = np.asarray(clip, np.float32)
     codes = outcodes(clip[:, 0]) & Z_BITS
     keep = np.flatnonzero((codes == 0) & np.all(np.isfinite(clip[:, 0]), axis=1))
     c = clip[keep]
-    return Clipped(c, viewport.to_window(c, width, height), varyings[keep], keep, np.zeros(len(keep), np.int64),
+    return Clipped(c, varyings[keep], np.zeros((len(keep), 1), bool), keep, np.zeros(len(keep), np.int64),
                    {"points_in": len(clip), "points_out": len(keep)})

@@ -19,7 +19,7 @@ from renderer.scene.geometry import check_clip_range, prepare
 from renderer.scene.model import Scene
 from renderer.scene.variant import pipeline_key
 
-from . import assembly, clipping, interpolate, output, rasterize, rules, shaders
+from . import assembly, clipping, depth_test, interpolate, output, rasterize, resolve, rules, shaders, viewport
 
 TILE = 256  # pixels; small enough that a tile's per-fragment arrays stay in cache
 
@@ -106,19 +106,19 @@ def prepare_draw(scene: Scene, index: int, dtype, vertex_outputs: dict | None = 
     samples = out.samples
     generation = rules.active()  # where lavapipe generations differ (reference/rules.py)
     if kind == "triangle":
-        clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull,
-                                          clip_xy=rules.triangles_clip_xy(scene))
+        clipped = clipping.clip_triangles(clip_pos, attrs, clip_xy=rules.triangles_clip_xy(scene))
+        clipped = clipping.skip_null_fan_triangles(viewport.transform(clipped, w, h))
         edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
         planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                              edges.flipped, samples)
     elif kind == "line":
-        clipped = clipping.clip_lines(clip_pos, attrs, w, h, clip_xy=generation.line_clip_xy)
+        clipped = viewport.transform(clipping.clip_lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h)
         edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h),
                                       half_even=generation.iround_half_even)
         planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                          samples)
     else:
-        clipped = clipping.clip_points(clip_pos, attrs, w, h)
+        clipped = viewport.transform(clipping.clip_points(clip_pos, attrs), w, h)
         edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
     provoking = prims[clipped.source[edges.prim], 0]
@@ -177,7 +177,7 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
                 _draw_tile(d, region, samples, fmt, zbuf, cbuf, st, stats)
             stats["tiles"] += 1
             tile_samples = cbuf.reshape(th, tw, samples, 4)
-            image[ty0:ty0 + th, tx0:tx0 + tw] = output.resolve(tile_samples, fmt)
+            image[ty0:ty0 + th, tx0:tx0 + tw] = resolve.average(tile_samples, fmt)
             if st is not None:
                 st["samples"][ty0:ty0 + th, tx0:tx0 + tw] = tile_samples
                 if zbuf is not None:
@@ -236,7 +236,7 @@ def _draw_tile(d: Draw, region, samples, fmt, zbuf, cbuf, st, stats):
         cand_sample = np.concatenate(cand_sample)
         cand_depth = np.concatenate(cand_depth)
         cand_order = frags.prim[cand_frag]
-    win = output.resolve_samples(cand_sample, cand_depth, cand_order, zbuf, d.greater)
+    win = depth_test.winners(cand_sample, cand_depth, cand_order, zbuf, d.greater)
     if not len(win):
         return
     win_frag = win if cand_frag is None else cand_frag[win]

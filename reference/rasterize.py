@@ -1,9 +1,10 @@
-"""Rasterization stage: window-space primitives -> fragments (primitive, pixel, sample mask).
+"""Rasterize stage (with culling): window-space primitives -> fragments (primitive, pixel, sample mask).
 
-Takes window coordinates (P, k, 4) float32 from clipping/viewport (k = 3 triangles, 2 lines, 1 point);
-`setup_*` turn them into fixed-point edge functions once per draw, `cover` evaluates those edges over a
-framebuffer region and hands on fragments: primitive number, pixel x and y, and a bit mask of the
-covered samples (bit s = sample s). Attribute interpolation is interpolate.py's; depth testing output.py's.
+Takes window coordinates (P, k, 4) float32 from the viewport stage (k = 3 triangles, 2 lines, 1 point);
+`setup_*` cull and turn them into fixed-point edge functions once per draw, `cover` evaluates those edges
+over a framebuffer region and hands on fragments: primitive number, pixel x and y, and a bit mask of the
+covered samples (bit s = sample s). Attribute interpolation is interpolate.py's; the depth test
+depth_test.py's.
 
 Vulkan spec (primsrast.adoc) decides: a sample is covered when it lies inside the primitive; the 1x
 sample is the pixel center (0.5, 0.5); 4x uses the standard locations (0.375, 0.125), (0.875, 0.375),
@@ -17,7 +18,12 @@ lavapipe's choices (llvmpipe lp_setup_tri.c, lp_setup_line.c, lp_setup_point.c, 
   dcdy = x_i - x_j, on the polygon oriented so the inside is E > 0 (triangles with negative area have
   vertices 1 and 2 swapped, as llvmpipe's triangle_both does). Fill rule: top-left in y-down space, +1
   on the constant of left edges (dcdx < 0) and top edges (dcdx == 0, dcdy > 0), so E >= 0 counts there.
-* Culling: by the sign of the fixed-point area (assembly.cull_mask), per post-clip triangle.
+* Culling (primsrast.adoc, "Basic Polygon Rasterization"): a = -1/2 sum_i (x_i y_{i+1} - x_{i+1} y_i) in
+  framebuffer coordinates; a > 0 is counter-clockwise, which is front-facing for the backend's
+  frontFace = COUNTER_CLOCKWISE. lavapipe (llvmpipe lp_setup_tri.c) evaluates that sign on the *snapped*
+  fixed-point vertices (its `position.area` equals 2a), per post-clip triangle, and drops area == 0:
+  `signed_area_fixed` and `cull_mask`, called by `setup_triangles`. Measured while building the
+  reference: culling applies to the triangles the clipper emits, not to the unclipped triangles.
 * Lines (strictLines = true, lineWidth 1): lavapipe sets line_rectangular whenever the pipeline has no
   VkPipelineRasterizationLineStateCreateInfoEXT (lvp_pipeline.c), so lp_setup_line.c's rectangular
   branch runs, not its diamond-exit / x-major / y-major branch (that one is for Bresenham lines):
@@ -61,8 +67,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from renderer.errors import InputError
-
-from . import assembly
 
 SUBPIXEL_BITS = 8
 ONE = 1 << SUBPIXEL_BITS
@@ -153,11 +157,33 @@ def _edges(x: np.ndarray, y: np.ndarray, prim, flipped, area2, samples, bins=Non
     return Edges(a, b, c, box, prim, flipped, area2)
 
 
+def signed_area_fixed(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """2a (Vulkan's a times two) for (P, 3) int64 snapped framebuffer coordinates: > 0 is counter-clockwise.
+
+    Exact in int64: coordinates are below 2^31 sub-pixels, so each product is below 2^63.
+    """
+    x0, x1, x2 = x[:, 0], x[:, 1], x[:, 2]
+    y0, y1, y2 = y[:, 0], y[:, 1], y[:, 2]
+    # -(sum x_i y_{i+1} - x_{i+1} y_i) == (x0-x1)(y2-y0) - (x2-x0)(y0-y1)  (llvmpipe's form)
+    return (x0 - x1) * (y2 - y0) - (x2 - x0) * (y0 - y1)
+
+
+def cull_mask(area2: np.ndarray, cull: str) -> np.ndarray:
+    """Which triangles survive: area == 0 never; front = counter-clockwise (a > 0)."""
+    if cull == "none":
+        return area2 != 0
+    if cull == "back":
+        return area2 > 0
+    if cull == "front":
+        return area2 < 0
+    raise InputError(f"the reference does not model cull mode '{cull}'")
+
+
 def setup_triangles(window: np.ndarray, cull: str, samples: int) -> Edges:
     """Snap, cull by the fixed-point area, orient (swap v1/v2 when the area is negative)."""
     x, y = snap(window[:, :, 0]), snap(window[:, :, 1])
-    area2 = assembly.signed_area_fixed(x, y)
-    keep = np.flatnonzero(assembly.cull_mask(area2, cull))
+    area2 = signed_area_fixed(x, y)
+    keep = np.flatnonzero(cull_mask(area2, cull))
     x, y, area2 = x[keep], y[keep], area2[keep]
     flipped = area2 < 0
     x[flipped] = x[flipped][:, [0, 2, 1]]
@@ -306,7 +332,7 @@ def cover(edges: Edges, region: tuple[int, int, int, int], samples: int,
           rows: np.ndarray | None = None) -> Fragments:
     """Fragments of `edges` (optionally only `rows`) inside region (x0, y0, x1, y1).
 
-    The fragments come grouped by item class, not in primitive order: downstream (output.resolve_samples)
+    The fragments come grouped by item class, not in primitive order: downstream (depth_test.winners)
     orders by the primitive number explicitly, so no sort is needed here."""
     rx0, ry0, rx1, ry1 = region
     if rows is None:

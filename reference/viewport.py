@@ -1,7 +1,8 @@
 """Viewport stage: clip-space positions -> window coordinates (x_f, y_f, z_f) and 1/w.
 
-Takes (..., 4) clip-space positions; hands on (..., 4) float32 [x_f, y_f, z_f, 1/w], the layout lavapipe's
-setup reads (its vertex position slot holds 1/w in w).
+Takes the clip stage's `Clipped` set (clipping.py), or any (..., 4) clip-space positions; hands on
+(..., 4) float32 [x_f, y_f, z_f, 1/w], the layout lavapipe's setup reads (its vertex position slot holds
+1/w in w), to the rasterize and interpolate stages.
 
 Vulkan spec (vertexpostproc.adoc, "Controlling the Viewport"): x_f = (p_x/2) x_d + o_x with o_x = x + p_x/2,
 y likewise (y grows downwards), z_f = p_z z_d + o_z with p_z = maxDepth - minDepth, o_z = minDepth. The
@@ -13,9 +14,13 @@ a CPU with FMA (this host has it), so `fused=True` rounds once, emulated exactly
 float32 product is exact in float64; the sum rounds twice, which differs from a true FMA only when the
 float64 sum lands exactly on a float32 tie: not observed). Vertices *made* by the clipper go through
 draw_pipe_clip.c `interp()` instead: plain C `x * oow * scale + trans`, unfused: `fused=False`.
+(lavapipe runs the first inside its vertex stage and the second inside its clipper; the spec's order,
+clip then viewport, gives the same values because clipping reads clip coordinates only.)
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -40,3 +45,14 @@ def to_window(clip: np.ndarray, width: int, height: int, fused: bool = True) -> 
             out[..., :3] = ndc * scale + translate
     out[..., 3] = oow
     return out
+
+
+def transform(clipped, width: int, height: int):
+    """The clip stage's `Clipped` with its window coordinates: fused for the vertex stage's own vertices,
+    unfused for the ones the clipper made (`clipped.made`)."""
+    window = to_window(clipped.clip, width, height, fused=True)
+    rows = np.flatnonzero(clipped.made.any(axis=-1))
+    if len(rows):
+        window[rows] = np.where(clipped.made[rows, :, None], to_window(clipped.clip[rows], width, height, fused=False),
+                                window[rows])
+    return dataclasses.replace(clipped, window=window)

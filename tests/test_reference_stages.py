@@ -5,7 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import clipping, interpolate, output, rasterize, render, render_stages, shaders
+from reference import (
+    clipping,
+    depth_test,
+    interpolate,
+    output,
+    rasterize,
+    render,
+    render_stages,
+    resolve,
+    shaders,
+    viewport,
+)
 from renderer.errors import InputError
 from renderer.scene import parse_scene
 
@@ -22,7 +33,7 @@ def test_clip_straddles_each_plane():
     for plane, (axis, value) in enumerate([(0, 2.0), (0, -2.0), (1, 2.0), (1, -2.0), (2, -0.5), (2, 2.0)]):
         tri = inside.copy()
         tri[0, axis] = value
-        out = clipping.clip_triangles(tri[None], np.zeros((1, 3, 0), np.float32), W, H)
+        out = clipping.clip_triangles(tri[None], np.zeros((1, 3, 0), np.float32))
         assert len(out.clip) == 2, plane
         assert np.all(out.piece == [0, 1]) and np.all(out.source == 0)
         c = out.clip.reshape(-1, 4)
@@ -35,7 +46,7 @@ def test_clip_new_vertex_position_and_varyings():
     # x runs from 0 to 2 along edge v0 -> v1 with w = 1: the x = w plane cuts it at t = 1/2.
     tri = np.array([[[0, 0, 0.5, 1], [2, 0, 0.5, 1], [0, 0.5, 0.5, 1]]], np.float32)
     var = np.array([[[0.0], [1.0], [0.0]]], np.float32)
-    out = clipping.clip_triangles(tri, var, W, H)
+    out = clipping.clip_triangles(tri, var)
     verts = {tuple(v[:2]): a[0] for v, a in zip(out.clip.reshape(-1, 4), out.varyings.reshape(-1, 1), strict=True)}
     assert verts[(1.0, 0.0)] == pytest.approx(0.5)
     assert (1.0, 0.25) in verts  # the cut of edge v1 -> v2 (x = 2 - 4y hits x = 1 at y = 1/4)
@@ -43,21 +54,21 @@ def test_clip_new_vertex_position_and_varyings():
 
 def test_vertex_on_plane_is_not_clipped():
     tri = np.array([[[1, 0, 0.5, 1], [0, 1, 0, 1], [-1, -1, 1, 1]]], np.float32)  # x = w, z = 0, z = w
-    out = clipping.clip_triangles(tri, np.zeros((1, 3, 0), np.float32), W, H)
+    out = clipping.clip_triangles(tri, np.zeros((1, 3, 0), np.float32))
     assert out.stats["clipped"] == 0 and len(out.clip) == 1
     assert np.array_equal(out.clip[0], tri[0])
 
 
 def test_triangle_behind_the_eye_is_dropped_and_nan_discards():
     behind = np.array([[[0, 0, -1, -1], [1, 0, -1, -1], [0, 1, -1, -1]]], np.float32)
-    assert len(clipping.clip_triangles(behind, np.zeros((1, 3, 0), np.float32), W, H).clip) == 0
+    assert len(clipping.clip_triangles(behind, np.zeros((1, 3, 0), np.float32)).clip) == 0
     nan = np.array([[[np.nan, 0, 0.5, 1], [3, 0, 0.5, 1], [0, 1, 0.5, 1]]], np.float32)
-    assert len(clipping.clip_triangles(nan, np.zeros((1, 3, 0), np.float32), W, H).clip) == 0
+    assert len(clipping.clip_triangles(nan, np.zeros((1, 3, 0), np.float32)).clip) == 0
 
 
 def test_triangle_partly_behind_the_eye_is_clipped_at_near():
     tri = np.array([[[0, 0, 0.5, 1], [0.5, 0, 0.5, 1], [0, 0.5, -2, -1]]], np.float32)
-    out = clipping.clip_triangles(tri, np.zeros((1, 3, 0), np.float32), W, H)
+    out = clipping.clip_triangles(tri, np.zeros((1, 3, 0), np.float32))
     assert len(out.clip) == 2
     assert np.all(out.clip[..., 2] >= 0) and np.all(out.clip[..., 3] > 0)
 
@@ -167,16 +178,16 @@ def test_output_conversion_and_resolve():
     assert output.encode(c, "rgba8").tolist() == [[0, 2, 0, 255]]
     assert output.encode(np.array([[0.3, 0, 0, 1]], np.float32), "rgba16f").view(np.uint16)[0, 0] == 0x34CC
     s = np.array([[[0, 0, 0, 0], [255, 255, 255, 255], [0, 0, 0, 0], [255, 255, 255, 255]]], np.uint8)
-    assert output.resolve(s, "rgba8").tolist() == [[128, 128, 128, 128]]
+    assert resolve.average(s, "rgba8").tolist() == [[128, 128, 128, 128]]
 
 
 def test_depth_resolution_first_of_the_nearest_wins():
     sample = np.array([0, 0, 0, 1])
     depth = np.array([0.5, 0.3, 0.3, 1.0], np.float32)
     order = np.array([0, 1, 2, 3])
-    win = output.resolve_samples(sample, depth, order, np.ones(2, np.float32))
+    win = depth_test.winners(sample, depth, order, np.ones(2, np.float32))
     assert win.tolist() == [1]  # equal depth later fails LESS; depth 1.0 fails against the clear
-    assert output.resolve_samples(sample, depth, order, None).tolist() == [2, 3]
+    assert depth_test.winners(sample, depth, order, None).tolist() == [2, 3]
 
 
 def test_shade_analytic():
@@ -260,7 +271,7 @@ def test_depth_resolution_matches_a_sort():
     depth = rng.choice(np.array([0.0, -0.0, 0.25, 0.5, 1.0, np.nan], np.float32), n)
     depth[::7] = rng.uniform(0, 1, len(depth[::7]))
     stored = rng.choice(np.array([1.0, 0.5, 0.3], np.float32), 300)
-    got = output.resolve_samples(sample, depth, order, stored)
+    got = depth_test.winners(sample, depth, order, stored)
     passing = np.flatnonzero(depth < stored[sample])
     o = passing[np.lexsort((order[passing], depth[passing], sample[passing]))]
     first = np.ones(len(o), bool)
@@ -269,7 +280,7 @@ def test_depth_resolution_matches_a_sort():
     o = np.lexsort((order, sample))
     last = np.ones(n, bool)
     last[:-1] = sample[o][1:] != sample[o][:-1]
-    assert sorted(output.resolve_samples(sample, depth, order, None).tolist()) == sorted(o[last].tolist())
+    assert sorted(depth_test.winners(sample, depth, order, None).tolist()) == sorted(o[last].tolist())
 
 
 def test_line_and_point_snapping_rounds_half_away_from_zero():
@@ -285,7 +296,7 @@ def test_lines_clip_to_the_frame_and_4x_bins():
     # A line leaving the frame ends at its edge; at 4x a vertical line whose samples all lie in the
     # last column is dropped (lavapipe's one-pixel-right bounding box misses the frame).
     clip = np.array([[[0.0, 0.0, 0.5, 1.0], [3.0, 0.0, 0.5, 1.0]]], np.float32)
-    out = clipping.clip_lines(clip, np.zeros((1, 2, 0), np.float32), W, H)
+    out = viewport.transform(clipping.clip_lines(clip, np.zeros((1, 2, 0), np.float32)), W, H)
     assert out.window[0, 1, 0] == W
     x = np.float32(W - 0.375)
     win = np.array([[[x, 2.0, 0.5, 1.0], [x, 12.0, 0.5, 1.0]]], np.float32)

@@ -1,0 +1,58 @@
+"""Per-sample operations stage: the depth test decides which fragment each sample keeps.
+
+Takes, per draw and framebuffer tile, the candidate fragments' per-sample depths (interpolate.py) in API
+order and the tile's depth buffer; `winners` hands on the candidates that are written, whose colors the
+pipeline then shades (fragment stage) and writes in the attachment's format (output.encode).
+
+Vulkan spec (fragops.adoc): with the depth test on (D32_SFLOAT, compare LESS, writes on, cleared to 1.0)
+fragments are tested and written in primitive order, so the sample keeps the *first* fragment with the
+smallest depth below the stored one (a later equal depth fails LESS); with the test off (no depth
+attachment) the *last* fragment wins. No blending: the color is the winner's. The D32 buffer stores
+float32, so the comparison is exactly float32's. Reversed Z: GREATER, cleared to 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def winners(sample_id: np.ndarray, depth: np.ndarray, order: np.ndarray, stored: np.ndarray | None,
+            greater: bool = False):
+    """Which candidate each sample keeps.
+
+    sample_id (N,) sample index in the tile, depth (N,) float32, order (N,) API order of the fragment
+    (ascending = earlier, < 2^31; one primitive covers a sample at most once, so (sample, order) is
+    unique). `stored` is the tile's depth buffer, or None when the depth test is off. `greater` is the
+    reversed-Z test (VK_COMPARE_OP_GREATER, buffer cleared to 0).
+    Returns the indices of the winning candidates (one per written sample), in candidate order.
+
+    No sort: the winner is the minimum (or maximum) of one int64 key per sample, found with a scattered
+    np.minimum.at / np.maximum.at over the tile's samples, then every candidate equal to its sample's
+    extreme key is the winner.
+    """
+    if not len(sample_id):
+        return np.zeros(0, np.int64)
+    order = np.asarray(order, np.int64)
+    if stored is None:
+        # Last fragment wins.
+        best = np.full(int(sample_id.max()) + 1, -1, np.int64)
+        np.maximum.at(best, sample_id, order)
+        return np.flatnonzero(best[sample_id] == order)
+    # The first fragment with the smallest depth: key = (depth, order), minimum per sample. Depth is a
+    # float32 in [0, 1] here (clamped) or NaN, so once the sign bit is cleared (-0.0 -> +0.0, -NaN ->
+    # NaN) its bit pattern orders like its value and NaN sorts above 1.0. The minimum's candidate wins
+    # iff it passes LESS: every other candidate of its sample has a depth >= it (NaN never passes).
+    key = np.abs(np.asarray(depth, np.float32)).view(np.int32).astype(np.int64)
+    key <<= 32
+    if greater:
+        # The first fragment with the LARGEST depth: maximize depth, then minimize order. NaN never
+        # passes GREATER either, so it must not be the maximum: its key goes below every real one.
+        key |= (1 << 31) - 1 - order
+        key[np.isnan(depth)] = -1
+        best = np.full(len(stored), -2, np.int64)
+        np.maximum.at(best, sample_id, key)
+        return np.flatnonzero((best[sample_id] == key) & (depth > stored[sample_id]))
+    key |= order
+    best = np.full(len(stored), np.iinfo(np.int64).max, np.int64)
+    np.minimum.at(best, sample_id, key)
+    return np.flatnonzero((best[sample_id] == key) & (depth < stored[sample_id]))
