@@ -2,13 +2,15 @@
 
 `render(scene)` returns the (H, W, 4) image the Vulkan backend would (uint8 for rgba8, float16 for
 rgba16f, float32 for rgba32f); `render_stages(scene)` also returns the intermediates a stage-by-stage
-comparison needs: `vertex` (the vertex twin's outputs and clipped window coordinates per object),
-`coverage` (source primitive per sample), `depth`, `varyings`, `color` (fragment twin's output per
-sample) and `image`.
+comparison needs (`Stages`: vertex outputs and clipped window coordinates per object, coverage,
+varyings, fragment color, depth, stored samples, image).
 
-One module per stage, named as on the Vulkan side: shaders (mesh.vert / mesh.frag / lighting.glsl
-twins), assembly, clipping, viewport, rasterize, interpolate, output; pipeline runs them in order.
-Only the Vulkan package imports the Vulkan binding; this package needs numpy alone.
+One module per stage of renderer/stages.py, in the spec's order: vertex and fragment are the shader
+twins (shaders.py: mesh.vert, mesh.frag, lighting.glsl), assembly, clipping (clip), viewport, rasterize
+(with culling), interpolate, depth_test (the per-sample operations), resolve, output (the attachment's
+format); pipeline runs them in order. rules.py holds where lavapipe generations differ, gallivm.py
+lavapipe's built-in functions. Only the Vulkan package imports the Vulkan binding; this package needs
+numpy alone.
 """
 
 from __future__ import annotations

@@ -1,10 +1,11 @@
 """The reference frame: every stage in order, over framebuffer tiles, for every object of a scene.
 
-Takes a `Scene`; hands on a `Stages` record (vertex, coverage, depth, varyings, color, image). The
-per-draw work (vertex twin, assembly, clipping, viewport, setup of edges and planes) runs once per
-object; the per-pixel work (coverage, depth test, fragment twin, write) runs tile by tile so memory
-stays bounded whatever the image size, and for each tile the draws run in scene order, as the GPU
-executes them. Only samples that win the depth test (or, with the test off, the last write) are shaded:
+Takes a `Scene`; hands on a `Stages` record. The stages are renderer/stages.py's, in the spec's order:
+the per-draw ones (vertex twin, assembly, clip, viewport, and the setup halves of rasterize - culling,
+edges - and interpolate - planes) run once per object in `prepare_draw`; the per-pixel ones (rasterize's
+coverage, interpolate, the depth test, the fragment twin, the color write, then the resolve) run tile by
+tile so memory stays bounded whatever the image size, and for each tile the draws run in scene order, as
+the GPU executes them. Only samples that win the depth test (or, with the test off, the last write) are shaded:
 the fragment shader has no side effects, so shading the losers could not change the image.
 """
 
@@ -46,14 +47,19 @@ class Draw:
 
 @dataclass
 class Stages:
-    vertex: list  # per object: dict of the vertex twin's outputs (+ "window" of the clipped primitives)
-    coverage: np.ndarray | None  # (H, W, S) int32: source primitive of the sample's winner, -1 = none
-    object: np.ndarray | None  # (H, W, S) int16: object index of the winner, -1 = none
-    depth: np.ndarray | None  # (H, W, S) float32: depth buffer (winner's depth with the test off)
-    varyings: dict  # name -> (H, W, S, C) float32 at the winner's pixel center, NaN elsewhere
-    color: np.ndarray | None  # (H, W, S, 4) float32: fragment twin's out_color, background elsewhere
-    samples: np.ndarray | None  # (H, W, S, 4) stored sample values
-    image: np.ndarray  # (H, W, 4) in the Vulkan image's dtype
+    """What each stage hands on (renderer/stages.py's names), in the pipeline's order. The per-sample
+    images hold the sample's final winner: the fragment that passed the depth test last."""
+
+    # vertex (+ assembly, clip, viewport): per object, the vertex twin's outputs, "primitives" (assembly),
+    # "window" (the clipped primitives' window coordinates) and "source" (their input primitive)
+    vertex: list
+    coverage: np.ndarray | None  # rasterize: (H, W, S) int32 source primitive of the sample's winner, -1 = none
+    object: np.ndarray | None  # rasterize: (H, W, S) int16 object index of the winner, -1 = none
+    varyings: dict  # interpolate: name -> (H, W, S, C) float32 at the winner's pixel center, NaN elsewhere
+    color: np.ndarray | None  # fragment: (H, W, S, 4) float32 out_color, background elsewhere
+    depth: np.ndarray | None  # depth: (H, W, S) float32 depth buffer (the winner's depth with the test off)
+    samples: np.ndarray | None  # depth (the color write): (H, W, S, 4) stored sample values
+    image: np.ndarray  # resolve, output: (H, W, 4) in the Vulkan image's dtype
     stats: dict = field(default_factory=dict)
 
 
@@ -183,9 +189,9 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
                 if zbuf is not None:
                     st["depth"][ty0:ty0 + th, tx0:tx0 + tw] = zbuf.reshape(th, tw, samples)
     if st is None:
-        return Stages([d.vertex for d in draws], None, None, None, {}, None, None, image, stats)
-    return Stages([d.vertex for d in draws], st["coverage"], st["object"], st["depth"], st["varyings"],
-                  st["color"], st["samples"], image, stats)
+        return Stages([d.vertex for d in draws], None, None, {}, None, None, None, image, stats)
+    return Stages([d.vertex for d in draws], st["coverage"], st["object"], st["varyings"], st["color"],
+                  st["depth"], st["samples"], image, stats)
 
 
 def _row_type(dst: np.ndarray):

@@ -2,8 +2,9 @@
 
 Takes a scene; renders it on lavapipe with the capture variant (renderer/vulkan: vertex records from a
 storage buffer, the primitive id, raw varyings and the D32 depth from extra attachments) and with the
-reference (`reference.render_stages`); hands on a `Comparison` (alias `CompareResult`): per stage
-(vertex, coverage, depth, varyings, color) the number of elements, the differing ones, the largest
+reference (`reference.render_stages`); hands on a `Comparison` (alias `CompareResult`): per compared
+stage (vertex, coverage, depth, varyings, color: the outputs of the pipeline stages vertex, rasterize,
+depth, interpolate and output, see STAGE_OF) the number of elements, the differing ones, the largest
 difference, and for every differing element its cause with the budget computed for that element.
 
 Exact by default. The reference reproduces lavapipe bit for bit - vertex outputs, coverage, depth,
@@ -39,7 +40,12 @@ from .scene.geometry import prepare
 from .scene.model import Scene
 from .scene.variant import pipeline_key
 
-STAGES = ("vertex", "coverage", "depth", "varyings", "color")
+# The report's stage names (JSON keys: a user contract, kept) and the pipeline stage (renderer/stages.py)
+# whose output each one judges: coverage is what rasterize decides, varyings what interpolate hands the
+# fragment stage, depth the per-sample test's buffer, color the output image (after the resolve).
+STAGE_OF = {"vertex": "vertex", "coverage": "rasterize", "depth": "depth", "varyings": "interpolate",
+            "color": "output"}
+STAGES = tuple(STAGE_OF)  # the report's order
 CAUSES = ("built-in precision", "upstream difference", "unknown")
 CAUSE_COLORS = {  # the --diff image's legend: each differing pixel colored by its cause
     "built-in precision": (200, 80, 255), "upstream difference": (0, 200, 255), "unknown": (255, 0, 0),

@@ -379,3 +379,18 @@ def test_depth_varyings_and_positions_bit_identical_to_lavapipe(vulkan, samples)
     for name in ("world_position", "world_normal"):
         assert np.array_equal(cap[name][..., :3][same].view(np.uint32),
                               st.varyings[name][..., 0, :3][same].view(np.uint32)), name
+
+
+def test_stage_vocabulary_names_the_reference_modules_and_the_compared_stages():
+    # renderer/stages.py is the one list of stage names: each names a reference module (or twin) that
+    # exists, and every stage `renderer compare` reports judges one of them, in the pipeline's order.
+    import importlib
+
+    from renderer import compare, stages
+    for _name, _chapter, where in stages.PIPELINE:
+        module, _, attribute = where.partition(".")
+        implementation = importlib.import_module(f"reference.{module}")
+        assert not attribute or callable(getattr(implementation, attribute)), where
+    assert len(set(stages.STAGES)) == len(stages.STAGES) == 10
+    judged = [stages.STAGES.index(compare.STAGE_OF[name]) for name in compare.STAGES]
+    assert sorted(set(judged)) == sorted(judged)  # no pipeline stage judged twice

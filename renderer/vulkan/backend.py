@@ -7,10 +7,12 @@ once. `Frame.submit()` runs it and reads the color target back into numpy;
 resubmitting costs one queue submit. `Frame.update(scene)` rewrites only the uniforms
 for another frame of the same scene (a turntable's camera, the frame number), and
 `VulkanRenderer.sequence(scenes)` renders many such frames with two `Frame`s in
-flight: the device renders one while the other is read back and handed on. Stage by
-stage this mirrors the reference
-pipeline in reference/: vertex (mesh.vert), assembly, clipping, rasterization,
-interpolation, depth test, fragment (mesh.frag), output conversion.
+flight: the device renders one while the other is read back and handed on.
+
+Stage by stage this mirrors the reference pipeline in reference/, in the vocabulary of
+renderer/stages.py: vertex (mesh.vert), assembly, clip, viewport, rasterize (with
+culling), interpolate, fragment (mesh.frag), depth (the per-sample operations), resolve,
+output. `Frame._record` records them in phases named so, with a comment on each barrier.
 """
 
 from __future__ import annotations
@@ -195,6 +197,9 @@ class Frame:
     # ------------------------------------------------------------ building
 
     def _create_targets(self):
+        """The images of the last stages: the color attachment the per-sample operations write (multisampled
+        at 4x), the resolve target, the D32 depth attachment of the depth test, the output's readback buffer;
+        with capture, the stage images and their readback buffers."""
         out, res = self.scene.output, self.resources
         fmt, self.dtype = FORMATS[out.format]
         w, h = out.width, out.height
@@ -241,6 +246,8 @@ class Frame:
                 self.depth_readback = res.buffer(w * h * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
 
     def _create_uniforms(self, geometries, keys):
+        """What the vertex and fragment stages read: the frame and per-object uniform blocks, the vertex
+        stage's attribute buffers and the assembly's index buffers, one descriptor set."""
         ctx, res, scene = self.ctx, self.resources, self.scene
         frame_block = layouts.pack_frame(scene)
         self.frame_ubo = res.array_buffer(frame_block, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
@@ -307,7 +314,11 @@ class Frame:
         vk.vkCmdPipelineBarrier(cb, src_stage, dst_stage, 0, 0, None, 0, None, 1, barriers)
 
     def _record(self, timestamps: bool):
-        ctx, out, device = self.ctx, self.scene.output, self.ctx.device
+        """Record the frame's command buffer once, in phases named after the stages (renderer/stages.py):
+        the attachments made ready for the per-sample operations and the resolve; the draws, in which
+        lavapipe runs vertex, assembly, clip, viewport, rasterize, interpolate, fragment, the depth test
+        and the resolve; the output made readable by the host."""
+        ctx, device = self.ctx, self.ctx.device
         self.command_buffer = vk.vkAllocateCommandBuffers(device, vk.VkCommandBufferAllocateInfo(
             commandPool=ctx.command_pool, level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY, commandBufferCount=1))[0]
         self.fence = vk.vkCreateFence(device, vk.VkFenceCreateInfo(), None)
@@ -319,16 +330,30 @@ class Frame:
         if self.query_pool is not None:
             vk.vkCmdResetQueryPool(cb, self.query_pool, 0, 2)
             vk.vkCmdWriteTimestamp(cb, vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, self.query_pool, 0)
+        self._record_attachment_layouts(cb)
+        self._record_draws(cb)
+        self._record_output(cb)
+        self._end_record(cb)
+
+    def _record_attachment_layouts(self, cb):
+        """Per-sample operations and resolve: every attachment from UNDEFINED (its old contents are
+        cleared anyway) to the layout the rendering writes it in."""
         color_stage = vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT
-        color_write = vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT
         attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
         capture_images = []
         for _, image, final, *_ in self.captures:
             capture_images += [image] if final is image else [image, final]
+        # Image memory barrier: color, resolve and capture images UNDEFINED -> COLOR_ATTACHMENT_OPTIMAL.
+        # Nothing earlier to wait for (TOP_OF_PIPE, no source access); the clears, color writes and the
+        # resolve in the color-attachment-output stage wait for the transition.
         for image in [self.color, self.resolve] + capture_images:
             if image is not None:
                 self._barrier(cb, image, vk.VK_IMAGE_LAYOUT_UNDEFINED, attachment_layout,
-                              vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, color_stage, 0, color_write)
+                              vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, color_stage, 0,
+                              vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT)
+        # Image memory barrier: the depth image (and its SAMPLE_ZERO resolve when capturing at 4x)
+        # UNDEFINED -> DEPTH_ATTACHMENT_OPTIMAL, before the depth test reads and writes it in the early and
+        # late fragment-test stages (and a depth resolve writes it in color-attachment output).
         depth_stages = vk.VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT | vk.VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT
         for image in (self.depth, self.depth_resolve):
             if image is not None:
@@ -337,6 +362,12 @@ class Frame:
                               depth_stages | color_stage, 0, vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT
                               | vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT)
 
+    def _rendering_info(self):
+        """The dynamic rendering's attachments: what the per-sample operations start from (the clears:
+        background color, far depth) and where the resolve stage writes (AVERAGE for color, SAMPLE_ZERO for
+        the capture images and the captured depth)."""
+        out = self.scene.output
+        attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
         clear = vk.VkClearValue(color=vk.VkClearColorValue(float32=list(out.background)))
         resolve_kwargs = {}
         if self.resolve is not None:
@@ -364,6 +395,7 @@ class Frame:
                 extra = {"resolveMode": vk.VK_RESOLVE_MODE_SAMPLE_ZERO_BIT,
                          "resolveImageView": self.depth_resolve.view,
                          "resolveImageLayout": vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL}
+            # The depth values are needed after the frame only when they are captured.
             depth_attachment = vk.VkRenderingAttachmentInfo(
                 imageView=self.depth.view, imageLayout=vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                 loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR, storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE
@@ -371,19 +403,30 @@ class Frame:
         area = vk.VkRect2D(offset=vk.VkOffset2D(0, 0), extent=vk.VkExtent2D(out.width, out.height))
         rendering = vk.VkRenderingInfo(renderArea=area, layerCount=1, pColorAttachments=color_attachments,
                                        pDepthAttachment=depth_attachment)
+        return rendering, area
+
+    def _record_draws(self, cb):
+        """Vertex through resolve: one dynamic rendering, one draw per object in scene order."""
+        out = self.scene.output
+        rendering, area = self._rendering_info()
         vk.vkCmdBeginRendering(cb, rendering)
+        # Viewport stage: (0, 0, W, H), depth [0, 1] (reference/viewport.py's transform).
         viewports = [vk.VkViewport(x=0.0, y=0.0, width=float(out.width), height=float(out.height),
                                    minDepth=0.0, maxDepth=1.0)]
         vk.vkCmdSetViewport(cb, 0, 1, viewports)
+        # Rasterize stage: the scissor is the whole framebuffer.
         scissors = [area]
         vk.vkCmdSetScissor(cb, 0, 1, scissors)
         bound = None
         layout = self.layout
         for index, draw in enumerate(self.draws):
+            # The pipeline holds the fixed-function state of every stage: topology (assembly), cull mode
+            # (rasterize), the depth test, the sample count; the shaders are the vertex and fragment stages.
             pipeline = self.pipeline_handles[draw.key]
             if pipeline is not bound:
                 vk.vkCmdBindPipeline(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline)
                 bound = pipeline
+            # Uniforms: the frame block, this object's block (a dynamic offset), its capture records.
             sets = [self.descriptor_set]
             offsets = [draw.object_offset] + ([self.record_offsets[index]] if self.capture else [])
             vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, 1, sets, len(offsets),
@@ -392,6 +435,7 @@ class Frame:
                 object_index = np.array([index], np.uint32)
                 vk.vkCmdPushConstants(cb, layout, vk.VK_SHADER_STAGE_FRAGMENT_BIT, 0, 4,
                                       vk.ffi.from_buffer(object_index))
+            # Vertex stage input: one buffer per attribute the pipeline reads; assembly reads the indices.
             handles = [b.handle for b in draw.buffers]
             vk.vkCmdBindVertexBuffers(cb, 0, len(handles), handles, [0] * len(handles))
             if draw.index_buffer is not None:
@@ -401,13 +445,23 @@ class Frame:
                 vk.vkCmdDraw(cb, draw.geometry.vertex_count, 1, 0, 0)
         vk.vkCmdEndRendering(cb)
 
+    def _record_output(self, cb):
+        """Output: the final image (the resolve target at 4x) made readable by the host, in place when it is
+        linear, else copied to the readback buffer; with capture, every stage image and buffer too."""
+        out = self.scene.output
+        color_stage = vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT
+        color_write = vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT
+        attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
         final = self.resolve or self.color
         if self.linear:
-            # Host reads of an image need the GENERAL layout; the next frame starts from UNDEFINED again.
+            # Image memory barrier: COLOR_ATTACHMENT_OPTIMAL -> GENERAL, the layout host reads need; the
+            # host read waits for the color writes and the resolve of the color-attachment-output stage.
+            # The next frame starts from UNDEFINED again.
             self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_GENERAL, color_stage,
                           vk.VK_PIPELINE_STAGE_HOST_BIT, color_write, vk.VK_ACCESS_HOST_READ_BIT)
-            self._end_record(cb)
             return
+        # Image memory barrier: COLOR_ATTACHMENT_OPTIMAL -> TRANSFER_SRC_OPTIMAL; the copy (transfer stage)
+        # waits for the color writes and the resolve.
         self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, color_stage,
                       vk.VK_PIPELINE_STAGE_TRANSFER_BIT, color_write, vk.VK_ACCESS_TRANSFER_READ_BIT)
         region = vk.VkBufferImageCopy(
@@ -418,6 +472,7 @@ class Frame:
         regions = [region]
         vk.vkCmdCopyImageToBuffer(cb, final.handle, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                                   self.readback.handle, 1, regions)
+        # Buffer memory barrier: the copy's transfer writes made visible to the host's reads (after the fence).
         host_barrier = vk.VkBufferMemoryBarrier(
             srcAccessMask=vk.VK_ACCESS_TRANSFER_WRITE_BIT, dstAccessMask=vk.VK_ACCESS_HOST_READ_BIT,
             srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
@@ -425,10 +480,11 @@ class Frame:
         buffer_barriers = [host_barrier]
         if self.capture:
             self._record_capture_copies(cb, region, buffer_barriers)
+        # One barrier for every buffer the host reads: transfer writes, and the vertex stage's storage
+        # writes of the capture records.
         vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT | vk.VK_PIPELINE_STAGE_VERTEX_SHADER_BIT,
                                 vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0, None, len(buffer_barriers), buffer_barriers,
                                 0, None)
-        self._end_record(cb)
 
     def _end_record(self, cb):
         if self.query_pool is not None:
@@ -441,6 +497,8 @@ class Frame:
         attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
         src = vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL
         for _, _, final, buffer, *_ in self.captures:
+            # Image memory barrier: a capture image COLOR_ATTACHMENT_OPTIMAL -> TRANSFER_SRC_OPTIMAL; its copy
+            # waits for the fragment stage's writes (and the SAMPLE_ZERO resolve).
             self._barrier(cb, final, attachment_layout, src, vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
                           vk.VK_PIPELINE_STAGE_TRANSFER_BIT, vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT,
                           vk.VK_ACCESS_TRANSFER_READ_BIT)
@@ -449,7 +507,8 @@ class Frame:
             buffer_barriers.append(self._host_read_barrier(buffer, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
         depth = self.depth_resolve or self.depth
         if depth is not None:
-            # A resolve writes in the color-output stage; the depth tests write in the late-test stage.
+            # Image memory barrier: the depth image DEPTH_ATTACHMENT_OPTIMAL -> TRANSFER_SRC_OPTIMAL. A resolve
+            # writes in the color-output stage; the depth tests write in the late-test stage.
             self._barrier(cb, depth, vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, src,
                           vk.VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT
                           | vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,

@@ -1,0 +1,23 @@
+"""The pipeline's stages in the Vulkan spec's order: one vocabulary for both executors, compare and the docs.
+
+Nothing runs here; the names are what reference/'s modules, `reference.Stages`, the Vulkan backend's
+recording phases (renderer/vulkan/backend.py `Frame._record`) and `renderer compare` (compare.STAGE_OF)
+call the stages. Each entry: name, the spec's chapter, the reference module (or the shader twin, the
+mesh.vert / mesh.frag twins of reference/shaders.py) that implements it.
+"""
+
+from __future__ import annotations
+
+PIPELINE = (
+    ("vertex", "Shaders: vertex shader", "shaders.mesh_vert"),
+    ("assembly", "Drawing: primitive topologies", "assembly"),
+    ("clip", "Fixed-function vertex post-processing: primitive clipping", "clipping"),
+    ("viewport", "Fixed-function vertex post-processing: controlling the viewport", "viewport"),
+    ("rasterize", "Rasterization (with basic polygon culling)", "rasterize"),
+    ("interpolate", "Rasterization: barycentric interpolation", "interpolate"),
+    ("fragment", "Shaders: fragment shader", "shaders.mesh_frag"),
+    ("depth", "Fragment operations: the per-sample depth test and color write", "depth_test"),
+    ("resolve", "Render pass: multisample resolve", "resolve"),
+    ("output", "The color attachment's format; the image read back", "output"),
+)
+STAGES = tuple(name for name, _, _ in PIPELINE)
