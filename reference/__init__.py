@@ -6,8 +6,8 @@ comparison needs (`Stages`: vertex outputs and clipped window coordinates per ob
 varyings, fragment color, depth, stored samples, image).
 
 One module per stage of renderer/stages.py, in the spec's order: vertex and fragment are the shader
-twins (shaders.py: mesh.vert, mesh.frag, lighting.glsl), assembly, clipping (clip), viewport, rasterize
-(with culling), interpolate, depth_test (the per-sample operations), resolve, output (the attachment's
+twins (shaders.py: mesh.vert, mesh.frag, lighting.glsl), assembly, clip, viewport, rasterize (with
+culling), interpolate, depth (the per-sample operations), resolve, output (the attachment's
 format); pipeline runs them in order. rules.py holds where lavapipe generations differ, gallivm.py
 lavapipe's built-in functions. Only the Vulkan package imports the Vulkan binding; this package needs
 numpy alone.

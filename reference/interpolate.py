@@ -3,7 +3,7 @@
 Takes a primitive's *unsnapped* window coordinates (x_f, y_f, z_f, 1/w) and its per-vertex varyings;
 `setup_*` build float32 planes a(X, Y) = a0 + dadx X + dady Y once per primitive, `at_samples` /
 `at_centers` evaluate them for fragments from rasterize.py, and hand on depth per sample and
-perspective-correct varyings per fragment to depth_test.py and the fragment-shader twin.
+perspective-correct varyings per fragment to depth.py and the fragment-shader twin.
 
 Vulkan spec (primsrast.adoc, "Barycentric Interpolation"; fragops.adoc, "Depth Test"): smooth varyings
 are perspective-correct, i.e. a/w and 1/w vary linearly in screen space and a = (a/w) / (1/w); flat

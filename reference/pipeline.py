@@ -20,7 +20,7 @@ from renderer.scene.geometry import check_clip_range, prepare
 from renderer.scene.model import Scene
 from renderer.scene.variant import pipeline_key
 
-from . import assembly, clipping, depth_test, interpolate, output, rasterize, resolve, rules, shaders, viewport
+from . import assembly, clip, depth, interpolate, output, rasterize, resolve, rules, shaders, viewport
 
 TILE = 256  # pixels; small enough that a tile's per-fragment arrays stay in cache
 
@@ -35,7 +35,7 @@ class Draw:
     kind: str
     vertex: dict  # the vertex twin's outputs: gl_Position and varyings, per vertex
     primitives: np.ndarray  # (P, k) vertex numbers, API order
-    clipped: clipping.Clipped
+    clipped: clip.Clipped
     edges: rasterize.Edges
     planes: interpolate.Planes
     smooth: tuple[tuple[str, int, int], ...]  # (name, first column, width) in the interpolated block
@@ -112,19 +112,19 @@ def prepare_draw(scene: Scene, index: int, dtype, vertex_outputs: dict | None = 
     samples = out.samples
     generation = rules.active()  # where lavapipe generations differ (reference/rules.py)
     if kind == "triangle":
-        clipped = clipping.clip_triangles(clip_pos, attrs, clip_xy=rules.triangles_clip_xy(scene))
-        clipped = clipping.skip_null_fan_triangles(viewport.transform(clipped, w, h))
+        clipped = clip.triangles(clip_pos, attrs, clip_xy=rules.triangles_clip_xy(scene))
+        clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h))
         edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
         planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                              edges.flipped, samples)
     elif kind == "line":
-        clipped = viewport.transform(clipping.clip_lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h)
+        clipped = viewport.transform(clip.lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h)
         edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h),
                                       half_even=generation.iround_half_even)
         planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                          samples)
     else:
-        clipped = viewport.transform(clipping.clip_points(clip_pos, attrs), w, h)
+        clipped = viewport.transform(clip.points(clip_pos, attrs), w, h)
         edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
     provoking = prims[clipped.source[edges.prim], 0]
@@ -226,23 +226,23 @@ def _draw_tile(d: Draw, region, samples, fmt, zbuf, cbuf, st, stats):
     if not len(frags.prim):
         return
     stats["fragments"] += len(frags.prim)
-    depth = interpolate.at_samples(d.planes, frags.prim, frags.x, frags.y, samples)  # (F, S)
+    sample_depth = interpolate.at_samples(d.planes, frags.prim, frags.x, frags.y, samples)  # (F, S)
     pixel = (frags.y - ty0) * tw + (frags.x - tx0)
     if samples == 1:  # every fragment covers its one sample: the candidates are the fragments
         cand_frag = None
-        cand_sample, cand_depth, cand_order = pixel, depth[:, 0], frags.prim
+        cand_sample, cand_depth, cand_order = pixel, sample_depth[:, 0], frags.prim
     else:
         cand_frag, cand_sample, cand_depth = [], [], []
         for s in range(samples):
             f = np.flatnonzero((frags.mask >> s) & 1)
             cand_frag.append(f)
             cand_sample.append(pixel[f] * samples + s)
-            cand_depth.append(depth[f, s])
+            cand_depth.append(sample_depth[f, s])
         cand_frag = np.concatenate(cand_frag)
         cand_sample = np.concatenate(cand_sample)
         cand_depth = np.concatenate(cand_depth)
         cand_order = frags.prim[cand_frag]
-    win = depth_test.winners(cand_sample, cand_depth, cand_order, zbuf, d.greater)
+    win = depth.winners(cand_sample, cand_depth, cand_order, zbuf, d.greater)
     if not len(win):
         return
     win_frag = win if cand_frag is None else cand_frag[win]

@@ -4,7 +4,7 @@ Takes window coordinates (P, k, 4) float32 from the viewport stage (k = 3 triang
 `setup_*` cull and turn them into fixed-point edge functions once per draw, `cover` evaluates those edges
 over a framebuffer region and hands on fragments: primitive number, pixel x and y, and a bit mask of the
 covered samples (bit s = sample s). Attribute interpolation is interpolate.py's; the depth test
-depth_test.py's.
+depth.py's.
 
 Vulkan spec (primsrast.adoc) decides: a sample is covered when it lies inside the primitive; the 1x
 sample is the pixel center (0.5, 0.5); 4x uses the standard locations (0.375, 0.125), (0.875, 0.375),
@@ -31,7 +31,7 @@ lavapipe's choices (llvmpipe lp_setup_tri.c, lp_setup_line.c, lp_setup_point.c, 
   t = snap(-dy, dx) * (width / 2) / |d|, ends and t snapped separately, rasterized with the same edge
   functions and fill rule as triangles. What makes it differ from a plain rectangle, each found by
   rendering single lines with lavapipe and confirmed in the source:
-  - Lines are clipped to the view volume in x and y too (clipping.py), so a line leaving the frame ends
+  - Lines are clipped to the view volume in x and y too (clip.py), so a line leaving the frame ends
     there with a square cut.
   - Snapping is util_iround (Mesa 22.3: round half away from zero, float32 (int)(f + 0.5)), not cvtps:
     at a half-sub-pixel tie lines round differently from triangles (10 of 120 tie lines differ
@@ -332,7 +332,7 @@ def cover(edges: Edges, region: tuple[int, int, int, int], samples: int,
           rows: np.ndarray | None = None) -> Fragments:
     """Fragments of `edges` (optionally only `rows`) inside region (x0, y0, x1, y1).
 
-    The fragments come grouped by item class, not in primitive order: downstream (depth_test.winners)
+    The fragments come grouped by item class, not in primitive order: downstream (depth.winners)
     orders by the primitive number explicitly, so no sort is needed here."""
     rx0, ry0, rx1, ry1 = region
     if rows is None:

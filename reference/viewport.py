@@ -1,6 +1,6 @@
 """Viewport stage: clip-space positions -> window coordinates (x_f, y_f, z_f) and 1/w.
 
-Takes the clip stage's `Clipped` set (clipping.py), or any (..., 4) clip-space positions; hands on
+Takes the clip stage's `Clipped` set (clip.py), or any (..., 4) clip-space positions; hands on
 (..., 4) float32 [x_f, y_f, z_f, 1/w], the layout lavapipe's setup reads (its vertex position slot holds
 1/w in w), to the rasterize and interpolate stages.
 

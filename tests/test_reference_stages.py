@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from reference import (
-    clipping,
-    depth_test,
+    clip,
+    depth,
     interpolate,
     output,
     rasterize,
@@ -33,11 +33,11 @@ def test_clip_straddles_each_plane():
     for plane, (axis, value) in enumerate([(0, 2.0), (0, -2.0), (1, 2.0), (1, -2.0), (2, -0.5), (2, 2.0)]):
         tri = inside.copy()
         tri[0, axis] = value
-        out = clipping.clip_triangles(tri[None], np.zeros((1, 3, 0), np.float32))
+        out = clip.triangles(tri[None], np.zeros((1, 3, 0), np.float32))
         assert len(out.clip) == 2, plane
         assert np.all(out.piece == [0, 1]) and np.all(out.source == 0)
         c = out.clip.reshape(-1, 4)
-        d = clipping.plane_distance(c, plane)
+        d = clip.plane_distance(c, plane)
         assert np.all(d >= -1e-6), plane  # every output vertex inside the plane
         assert np.any(np.abs(d) < 1e-6), plane  # new vertices lie on it
 
@@ -46,7 +46,7 @@ def test_clip_new_vertex_position_and_varyings():
     # x runs from 0 to 2 along edge v0 -> v1 with w = 1: the x = w plane cuts it at t = 1/2.
     tri = np.array([[[0, 0, 0.5, 1], [2, 0, 0.5, 1], [0, 0.5, 0.5, 1]]], np.float32)
     var = np.array([[[0.0], [1.0], [0.0]]], np.float32)
-    out = clipping.clip_triangles(tri, var)
+    out = clip.triangles(tri, var)
     verts = {tuple(v[:2]): a[0] for v, a in zip(out.clip.reshape(-1, 4), out.varyings.reshape(-1, 1), strict=True)}
     assert verts[(1.0, 0.0)] == pytest.approx(0.5)
     assert (1.0, 0.25) in verts  # the cut of edge v1 -> v2 (x = 2 - 4y hits x = 1 at y = 1/4)
@@ -54,21 +54,21 @@ def test_clip_new_vertex_position_and_varyings():
 
 def test_vertex_on_plane_is_not_clipped():
     tri = np.array([[[1, 0, 0.5, 1], [0, 1, 0, 1], [-1, -1, 1, 1]]], np.float32)  # x = w, z = 0, z = w
-    out = clipping.clip_triangles(tri, np.zeros((1, 3, 0), np.float32))
+    out = clip.triangles(tri, np.zeros((1, 3, 0), np.float32))
     assert out.stats["clipped"] == 0 and len(out.clip) == 1
     assert np.array_equal(out.clip[0], tri[0])
 
 
 def test_triangle_behind_the_eye_is_dropped_and_nan_discards():
     behind = np.array([[[0, 0, -1, -1], [1, 0, -1, -1], [0, 1, -1, -1]]], np.float32)
-    assert len(clipping.clip_triangles(behind, np.zeros((1, 3, 0), np.float32)).clip) == 0
+    assert len(clip.triangles(behind, np.zeros((1, 3, 0), np.float32)).clip) == 0
     nan = np.array([[[np.nan, 0, 0.5, 1], [3, 0, 0.5, 1], [0, 1, 0.5, 1]]], np.float32)
-    assert len(clipping.clip_triangles(nan, np.zeros((1, 3, 0), np.float32)).clip) == 0
+    assert len(clip.triangles(nan, np.zeros((1, 3, 0), np.float32)).clip) == 0
 
 
 def test_triangle_partly_behind_the_eye_is_clipped_at_near():
     tri = np.array([[[0, 0, 0.5, 1], [0.5, 0, 0.5, 1], [0, 0.5, -2, -1]]], np.float32)
-    out = clipping.clip_triangles(tri, np.zeros((1, 3, 0), np.float32))
+    out = clip.triangles(tri, np.zeros((1, 3, 0), np.float32))
     assert len(out.clip) == 2
     assert np.all(out.clip[..., 2] >= 0) and np.all(out.clip[..., 3] > 0)
 
@@ -183,11 +183,11 @@ def test_output_conversion_and_resolve():
 
 def test_depth_resolution_first_of_the_nearest_wins():
     sample = np.array([0, 0, 0, 1])
-    depth = np.array([0.5, 0.3, 0.3, 1.0], np.float32)
+    z = np.array([0.5, 0.3, 0.3, 1.0], np.float32)
     order = np.array([0, 1, 2, 3])
-    win = depth_test.winners(sample, depth, order, np.ones(2, np.float32))
+    win = depth.winners(sample, z, order, np.ones(2, np.float32))
     assert win.tolist() == [1]  # equal depth later fails LESS; depth 1.0 fails against the clear
-    assert depth_test.winners(sample, depth, order, None).tolist() == [2, 3]
+    assert depth.winners(sample, z, order, None).tolist() == [2, 3]
 
 
 def test_shade_analytic():
@@ -268,19 +268,19 @@ def test_depth_resolution_matches_a_sort():
     n = 5000
     sample = rng.integers(0, 300, n)
     order = rng.permutation(n)
-    depth = rng.choice(np.array([0.0, -0.0, 0.25, 0.5, 1.0, np.nan], np.float32), n)
-    depth[::7] = rng.uniform(0, 1, len(depth[::7]))
+    z = rng.choice(np.array([0.0, -0.0, 0.25, 0.5, 1.0, np.nan], np.float32), n)
+    z[::7] = rng.uniform(0, 1, len(z[::7]))
     stored = rng.choice(np.array([1.0, 0.5, 0.3], np.float32), 300)
-    got = depth_test.winners(sample, depth, order, stored)
-    passing = np.flatnonzero(depth < stored[sample])
-    o = passing[np.lexsort((order[passing], depth[passing], sample[passing]))]
+    got = depth.winners(sample, z, order, stored)
+    passing = np.flatnonzero(z < stored[sample])
+    o = passing[np.lexsort((order[passing], z[passing], sample[passing]))]
     first = np.ones(len(o), bool)
     first[1:] = sample[o][1:] != sample[o][:-1]
     assert sorted(got.tolist()) == sorted(o[first].tolist())
     o = np.lexsort((order, sample))
     last = np.ones(n, bool)
     last[:-1] = sample[o][1:] != sample[o][:-1]
-    assert sorted(depth_test.winners(sample, depth, order, None).tolist()) == sorted(o[last].tolist())
+    assert sorted(depth.winners(sample, z, order, None).tolist()) == sorted(o[last].tolist())
 
 
 def test_line_and_point_snapping_rounds_half_away_from_zero():
@@ -295,8 +295,8 @@ def test_line_and_point_snapping_rounds_half_away_from_zero():
 def test_lines_clip_to_the_frame_and_4x_bins():
     # A line leaving the frame ends at its edge; at 4x a vertical line whose samples all lie in the
     # last column is dropped (lavapipe's one-pixel-right bounding box misses the frame).
-    clip = np.array([[[0.0, 0.0, 0.5, 1.0], [3.0, 0.0, 0.5, 1.0]]], np.float32)
-    out = viewport.transform(clipping.clip_lines(clip, np.zeros((1, 2, 0), np.float32)), W, H)
+    line = np.array([[[0.0, 0.0, 0.5, 1.0], [3.0, 0.0, 0.5, 1.0]]], np.float32)
+    out = viewport.transform(clip.lines(line, np.zeros((1, 2, 0), np.float32)), W, H)
     assert out.window[0, 1, 0] == W
     x = np.float32(W - 0.375)
     win = np.array([[[x, 2.0, 0.5, 1.0], [x, 12.0, 0.5, 1.0]]], np.float32)

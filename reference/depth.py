@@ -1,4 +1,4 @@
-"""Per-sample operations stage: the depth test decides which fragment each sample keeps.
+"""Depth stage (the per-sample operations): the depth test decides which fragment each sample keeps.
 
 Takes, per draw and framebuffer tile, the candidate fragments' per-sample depths (interpolate.py) in API
 order and the tile's depth buffer; `winners` hands on the candidates that are written, whose colors the

@@ -93,7 +93,7 @@ def _lerp(t, out, inside):
         return out + t[:, None] * (inside - out)
 
 
-def clip_triangles(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> Clipped:
+def triangles(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> Clipped:
     """With `clip_xy` False only the z planes clip (see rules.triangles_clip_xy)."""
     clip = np.asarray(clip, np.float32)
     count, c_dim = len(clip), varyings.shape[-1]
@@ -227,7 +227,7 @@ def _clip_polygons(clip, varyings, masks, source):
             np.concatenate(piece))
 
 
-def clip_lines(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> Clipped:
+def lines(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> Clipped:
     """do_clip_line against all six planes; t0/t1 from the outside end of each segment.
 
     With `clip_xy` False (rules.line_clip_xy, Mesa 23 and later: draw_pipe_clip.c clip_line_guard_xy),
@@ -277,7 +277,7 @@ def clip_lines(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> 
                    {"lines_in": len(clip), "lines_out": len(src)})
 
 
-def clip_points(clip: np.ndarray, varyings: np.ndarray) -> Clipped:
+def points(clip: np.ndarray, varyings: np.ndarray) -> Clipped:
     clip = np.asarray(clip, np.float32)
     codes = outcodes(clip[:, 0]) & Z_BITS
     keep = np.flatnonzero((codes == 0) & np.all(np.isfinite(clip[:, 0]), axis=1))
