@@ -44,6 +44,7 @@ src/gallium/auxiliary/draw: draw_llvm.c generate_clipmask, draw_pipe_clip.c do_c
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -131,14 +132,19 @@ def skip_null_fan_triangles(clipped: Clipped) -> Clipped:
     whose window-space cross product is exactly zero is skipped unless it is its polygon's first piece.
     Triangles the clipper did not touch are never tested (they do not pass through emit_poly)."""
     w = clipped.window
+    tested = np.flatnonzero(clipped.fanned & (clipped.piece > 0))
+    t = w[tested]
     with np.errstate(invalid="ignore", over="ignore"):
-        e1 = w[:, 1, :3] - w[:, 0, :3]
-        e2 = w[:, 2, :3] - w[:, 0, :3]
+        e1 = t[:, 1, :3] - t[:, 0, :3]
+        e2 = t[:, 2, :3] - t[:, 0, :3]
         vx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
         vy = e1[:, 0] * e2[:, 2] - e1[:, 2] * e2[:, 0]
         vz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
         null = (vx * vx + vy * vy + vz * vz) == 0
-    keep = ~(clipped.fanned & (clipped.piece > 0) & null)
+    if not null.any():  # the usual case: nothing to drop, nothing to copy
+        return dataclasses.replace(clipped, stats=dict(clipped.stats, triangles_out=len(w)))
+    keep = np.ones(len(w), bool)
+    keep[tested[null]] = False
     stats = dict(clipped.stats, triangles_out=int(np.count_nonzero(keep)))
     return Clipped(clipped.clip[keep], clipped.varyings[keep], clipped.made[keep], clipped.source[keep],
                    clipped.piece[keep], stats, clipped.fanned[keep], w[keep])
