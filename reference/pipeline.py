@@ -111,6 +111,7 @@ def prepare_draw(scene: Scene, index: int, dtype, vertex_outputs: dict | None = 
     attrs = per_vertex[prims]
     samples = out.samples
     generation = rules.active()  # where lavapipe generations differ (reference/rules.py)
+    # clip, viewport, then the per-draw halves of rasterize (culling, edge functions) and interpolate (planes)
     if kind == "triangle":
         clipped = clip.triangles(clip_pos, attrs, clip_xy=rules.triangles_clip_xy(scene))
         clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h))

@@ -129,16 +129,22 @@ class PipelineCache:
                       for i, n in enumerate(names)]
         vertex_input = vk.VkPipelineVertexInputStateCreateInfo(pVertexBindingDescriptions=bindings,
                                                                pVertexAttributeDescriptions=attributes)
+        # The fixed-function state of each stage (renderer/stages.py), in the pipeline's order.
+        # assembly: the topology, no primitive restart (reference/assembly.py).
         assembly = vk.VkPipelineInputAssemblyStateCreateInfo(topology=TOPOLOGIES[key.topology],
                                                              primitiveRestartEnable=vk.VK_FALSE)
+        # clip and viewport: one viewport and scissor, set when recording (Frame._record_draws).
         viewport = vk.VkPipelineViewportStateCreateInfo(viewportCount=1, scissorCount=1)
+        # rasterize, with culling: counter-clockwise is front (reference/rasterize.py).
         raster = vk.VkPipelineRasterizationStateCreateInfo(
             polygonMode=vk.VK_POLYGON_MODE_FILL, cullMode=CULL[frame.cull],
             frontFace=vk.VK_FRONT_FACE_COUNTER_CLOCKWISE, lineWidth=1.0)
         multisample = vk.VkPipelineMultisampleStateCreateInfo(rasterizationSamples=frame.samples)
+        # depth, the per-sample test (reference/depth.py); no depth state without a depth attachment.
         depth = vk.VkPipelineDepthStencilStateCreateInfo(
             depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_TRUE,
             depthCompareOp=vk.VK_COMPARE_OP_GREATER if frame.reversed_z else vk.VK_COMPARE_OP_LESS)
+        # The color write: no blending, the winner's color (then resolve and output: the attachments).
         blend_attachment = vk.VkPipelineColorBlendAttachmentState(
             blendEnable=vk.VK_FALSE, colorWriteMask=vk.VK_COLOR_COMPONENT_R_BIT | vk.VK_COLOR_COMPONENT_G_BIT
             | vk.VK_COLOR_COMPONENT_B_BIT | vk.VK_COLOR_COMPONENT_A_BIT)
