@@ -448,7 +448,6 @@ class Frame:
     def _record_output(self, cb):
         """Output: the final image (the resolve target at 4x) made readable by the host, in place when it is
         linear, else copied to the readback buffer; with capture, every stage image and buffer too."""
-        out = self.scene.output
         color_stage = vk.VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT
         color_write = vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT
         attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
@@ -464,20 +463,12 @@ class Frame:
         # waits for the color writes and the resolve.
         self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, color_stage,
                       vk.VK_PIPELINE_STAGE_TRANSFER_BIT, color_write, vk.VK_ACCESS_TRANSFER_READ_BIT)
-        region = vk.VkBufferImageCopy(
-            bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
-            imageSubresource=vk.VkImageSubresourceLayers(aspectMask=vk.VK_IMAGE_ASPECT_COLOR_BIT, mipLevel=0,
-                                                         baseArrayLayer=0, layerCount=1),
-            imageOffset=vk.VkOffset3D(0, 0, 0), imageExtent=vk.VkExtent3D(out.width, out.height, 1))
+        region = self._whole_image(vk.VK_IMAGE_ASPECT_COLOR_BIT)
         regions = [region]
         vk.vkCmdCopyImageToBuffer(cb, final.handle, vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                                   self.readback.handle, 1, regions)
         # Buffer memory barrier: the copy's transfer writes made visible to the host's reads (after the fence).
-        host_barrier = vk.VkBufferMemoryBarrier(
-            srcAccessMask=vk.VK_ACCESS_TRANSFER_WRITE_BIT, dstAccessMask=vk.VK_ACCESS_HOST_READ_BIT,
-            srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
-            buffer=self.readback.handle, offset=0, size=self.readback.size)
-        buffer_barriers = [host_barrier]
+        buffer_barriers = [self._host_read_barrier(self.readback, vk.VK_ACCESS_TRANSFER_WRITE_BIT)]
         if self.capture:
             self._record_capture_copies(cb, region, buffer_barriers)
         # One barrier for every buffer the host reads: transfer writes, and the vertex stage's storage
@@ -515,16 +506,19 @@ class Frame:
                           vk.VK_PIPELINE_STAGE_TRANSFER_BIT,
                           vk.VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | vk.VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT,
                           vk.VK_ACCESS_TRANSFER_READ_BIT)
-            out = self.scene.output
-            region = vk.VkBufferImageCopy(
-                bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
-                imageSubresource=vk.VkImageSubresourceLayers(aspectMask=vk.VK_IMAGE_ASPECT_DEPTH_BIT, mipLevel=0,
-                                                             baseArrayLayer=0, layerCount=1),
-                imageOffset=vk.VkOffset3D(0, 0, 0), imageExtent=vk.VkExtent3D(out.width, out.height, 1))
-            regions = [region]
+            regions = [self._whole_image(vk.VK_IMAGE_ASPECT_DEPTH_BIT)]
             vk.vkCmdCopyImageToBuffer(cb, depth.handle, src, self.depth_readback.handle, 1, regions)
             buffer_barriers.append(self._host_read_barrier(self.depth_readback, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
         buffer_barriers.append(self._host_read_barrier(self.vertex_records, vk.VK_ACCESS_SHADER_WRITE_BIT))
+
+    def _whole_image(self, aspect):
+        """The copy region of a whole framebuffer-sized image into a tightly packed buffer."""
+        out = self.scene.output
+        return vk.VkBufferImageCopy(
+            bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
+            imageSubresource=vk.VkImageSubresourceLayers(aspectMask=aspect, mipLevel=0, baseArrayLayer=0,
+                                                         layerCount=1),
+            imageOffset=vk.VkOffset3D(0, 0, 0), imageExtent=vk.VkExtent3D(out.width, out.height, 1))
 
     @staticmethod
     def _host_read_barrier(buffer, src_access):
