@@ -1,10 +1,11 @@
 """The reference frame: every stage in order, over framebuffer tiles, for every object of a scene.
 
-Takes a `Scene`; hands on a `Stages` record (vertex, coverage, depth, varyings, color, image). The
-per-draw work (vertex twin, assembly, clipping, viewport, setup of edges and planes) runs once per
-object; the per-pixel work (coverage, depth test, fragment twin, write) runs tile by tile so memory
-stays bounded whatever the image size, and for each tile the draws run in scene order, as the GPU
-executes them. Only samples that win the depth test (or, with the test off, the last write) are shaded:
+Takes a `Scene`; hands on a `Stages` record. The stages are renderer/stages.py's, in the spec's order:
+the per-draw ones (vertex twin, assembly, clip, viewport, and the setup halves of rasterize - culling,
+edges - and interpolate - planes) run once per object in `prepare_draw`; the per-pixel ones (rasterize's
+coverage, interpolate, the depth test, the fragment twin, the color write, then the resolve) run tile by
+tile so memory stays bounded whatever the image size, and for each tile the draws run in scene order, as
+the GPU executes them. Only samples that win the depth test (or, with the test off, the last write) are shaded:
 the fragment shader has no side effects, so shading the losers could not change the image.
 """
 
@@ -19,7 +20,7 @@ from renderer.scene.geometry import check_clip_range, prepare
 from renderer.scene.model import Scene
 from renderer.scene.variant import pipeline_key
 
-from . import assembly, clipping, interpolate, output, rasterize, rules, shaders
+from . import assembly, clip, depth, interpolate, output, rasterize, resolve, rules, shaders, viewport
 
 TILE = 256  # pixels; small enough that a tile's per-fragment arrays stay in cache
 
@@ -34,7 +35,7 @@ class Draw:
     kind: str
     vertex: dict  # the vertex twin's outputs: gl_Position and varyings, per vertex
     primitives: np.ndarray  # (P, k) vertex numbers, API order
-    clipped: clipping.Clipped
+    clipped: clip.Clipped
     edges: rasterize.Edges
     planes: interpolate.Planes
     smooth: tuple[tuple[str, int, int], ...]  # (name, first column, width) in the interpolated block
@@ -46,14 +47,19 @@ class Draw:
 
 @dataclass
 class Stages:
-    vertex: list  # per object: dict of the vertex twin's outputs (+ "window" of the clipped primitives)
-    coverage: np.ndarray | None  # (H, W, S) int32: source primitive of the sample's winner, -1 = none
-    object: np.ndarray | None  # (H, W, S) int16: object index of the winner, -1 = none
-    depth: np.ndarray | None  # (H, W, S) float32: depth buffer (winner's depth with the test off)
-    varyings: dict  # name -> (H, W, S, C) float32 at the winner's pixel center, NaN elsewhere
-    color: np.ndarray | None  # (H, W, S, 4) float32: fragment twin's out_color, background elsewhere
-    samples: np.ndarray | None  # (H, W, S, 4) stored sample values
-    image: np.ndarray  # (H, W, 4) in the Vulkan image's dtype
+    """What each stage hands on (renderer/stages.py's names), in the pipeline's order. The per-sample
+    images hold the sample's final winner: the fragment that passed the depth test last."""
+
+    # vertex (+ assembly, clip, viewport): per object, the vertex twin's outputs, "primitives" (assembly),
+    # "window" (the clipped primitives' window coordinates) and "source" (their input primitive)
+    vertex: list
+    coverage: np.ndarray | None  # rasterize: (H, W, S) int32 source primitive of the sample's winner, -1 = none
+    object: np.ndarray | None  # rasterize: (H, W, S) int16 object index of the winner, -1 = none
+    varyings: dict  # interpolate: name -> (H, W, S, C) float32 at the winner's pixel center, NaN elsewhere
+    color: np.ndarray | None  # fragment: (H, W, S, 4) float32 out_color, background elsewhere
+    depth: np.ndarray | None  # depth: (H, W, S) float32 depth buffer (the winner's depth with the test off)
+    samples: np.ndarray | None  # depth (the color write): (H, W, S, 4) stored sample values
+    image: np.ndarray  # resolve, output: (H, W, 4) in the Vulkan image's dtype
     stats: dict = field(default_factory=dict)
 
 
@@ -105,20 +111,21 @@ def prepare_draw(scene: Scene, index: int, dtype, vertex_outputs: dict | None = 
     attrs = per_vertex[prims]
     samples = out.samples
     generation = rules.active()  # where lavapipe generations differ (reference/rules.py)
+    # clip, viewport, then the per-draw halves of rasterize (culling, edge functions) and interpolate (planes)
     if kind == "triangle":
-        clipped = clipping.clip_triangles(clip_pos, attrs, w, h, scene.render.cull,
-                                          clip_xy=rules.triangles_clip_xy(scene))
+        clipped = clip.triangles(clip_pos, attrs, clip_xy=rules.triangles_clip_xy(scene))
+        clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h))
         edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
         planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                              edges.flipped, samples)
     elif kind == "line":
-        clipped = clipping.clip_lines(clip_pos, attrs, w, h, clip_xy=generation.line_clip_xy)
+        clipped = viewport.transform(clip.lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h)
         edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h),
                                       half_even=generation.iround_half_even)
         planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim],
                                          samples)
     else:
-        clipped = clipping.clip_points(clip_pos, attrs, w, h)
+        clipped = viewport.transform(clip.points(clip_pos, attrs), w, h)
         edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
     provoking = prims[clipped.source[edges.prim], 0]
@@ -177,15 +184,15 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
                 _draw_tile(d, region, samples, fmt, zbuf, cbuf, st, stats)
             stats["tiles"] += 1
             tile_samples = cbuf.reshape(th, tw, samples, 4)
-            image[ty0:ty0 + th, tx0:tx0 + tw] = output.resolve(tile_samples, fmt)
+            image[ty0:ty0 + th, tx0:tx0 + tw] = resolve.average(tile_samples, fmt)
             if st is not None:
                 st["samples"][ty0:ty0 + th, tx0:tx0 + tw] = tile_samples
                 if zbuf is not None:
                     st["depth"][ty0:ty0 + th, tx0:tx0 + tw] = zbuf.reshape(th, tw, samples)
     if st is None:
-        return Stages([d.vertex for d in draws], None, None, None, {}, None, None, image, stats)
-    return Stages([d.vertex for d in draws], st["coverage"], st["object"], st["depth"], st["varyings"],
-                  st["color"], st["samples"], image, stats)
+        return Stages([d.vertex for d in draws], None, None, {}, None, None, None, image, stats)
+    return Stages([d.vertex for d in draws], st["coverage"], st["object"], st["varyings"], st["color"],
+                  st["depth"], st["samples"], image, stats)
 
 
 def _row_type(dst: np.ndarray):
@@ -220,23 +227,23 @@ def _draw_tile(d: Draw, region, samples, fmt, zbuf, cbuf, st, stats):
     if not len(frags.prim):
         return
     stats["fragments"] += len(frags.prim)
-    depth = interpolate.at_samples(d.planes, frags.prim, frags.x, frags.y, samples)  # (F, S)
+    sample_depth = interpolate.at_samples(d.planes, frags.prim, frags.x, frags.y, samples)  # (F, S)
     pixel = (frags.y - ty0) * tw + (frags.x - tx0)
     if samples == 1:  # every fragment covers its one sample: the candidates are the fragments
         cand_frag = None
-        cand_sample, cand_depth, cand_order = pixel, depth[:, 0], frags.prim
+        cand_sample, cand_depth, cand_order = pixel, sample_depth[:, 0], frags.prim
     else:
         cand_frag, cand_sample, cand_depth = [], [], []
         for s in range(samples):
             f = np.flatnonzero((frags.mask >> s) & 1)
             cand_frag.append(f)
             cand_sample.append(pixel[f] * samples + s)
-            cand_depth.append(depth[f, s])
+            cand_depth.append(sample_depth[f, s])
         cand_frag = np.concatenate(cand_frag)
         cand_sample = np.concatenate(cand_sample)
         cand_depth = np.concatenate(cand_depth)
         cand_order = frags.prim[cand_frag]
-    win = output.resolve_samples(cand_sample, cand_depth, cand_order, zbuf, d.greater)
+    win = depth.winners(cand_sample, cand_depth, cand_order, zbuf, d.greater)
     if not len(win):
         return
     win_frag = win if cand_frag is None else cand_frag[win]
