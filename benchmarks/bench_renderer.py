@@ -19,13 +19,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from renderer.bench.peers import SMALL_SCENE, sphere_scene
+from renderer.bench.cases import SMALL_SCENE_FILE, sphere_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# The same scenes as the peer harness: its small start-up scene and the 100k-triangle Phong sphere.
-SMALL = SMALL_SCENE
-BIG = sphere_scene(subdivisions=158, size=1024, lights=1)
+# The same scenes as the peer harness: its small start-up scene (a file) and the 100k-triangle Phong sphere.
+SMALL = SMALL_SCENE_FILE
 
 
 def median_ms(samples):
@@ -34,10 +33,8 @@ def median_ms(samples):
 
 def whole_process(repeat: int) -> list[float]:
     with tempfile.TemporaryDirectory() as tmp:
-        scene = Path(tmp) / "small.toml"
-        scene.write_text(SMALL)
         out = Path(tmp) / "small.png"
-        cmd = [str(ROOT / ".venv" / "bin" / "renderer"), "render", str(scene), "-o", str(out)]
+        cmd = [str(ROOT / ".venv" / "bin" / "renderer"), "render", str(SMALL), "-o", str(out)]
         subprocess.run(cmd, check=True)  # warms the SPIR-V cache
         times = []
         for _ in range(repeat):
@@ -62,7 +59,6 @@ def main():
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--frames", type=int, default=15)
     args = parser.parse_args()
-    from renderer.scene import parse_scene
     from renderer.vulkan import VulkanRenderer
 
     print(f"# renderer benchmark, {time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, "
@@ -75,7 +71,7 @@ def main():
     with tempfile.TemporaryDirectory() as cold_cache:
         os.environ["RENDERER_CACHE_DIR"] = cold_cache
         renderer = VulkanRenderer()
-        scene = parse_scene(BIG, "big.toml")
+        scene = sphere_scene(subdivisions=158, size=1024, lights=1)
         frame = renderer.prepare(scene, timestamps=True)
         cold_pipeline_ms = frame.pipeline_ms
         first = frame.submit()

@@ -14,8 +14,7 @@ import types
 import numpy as np
 import pytest
 
-from renderer.bench import cli, peers
-from renderer.scene import parse_scene
+from renderer.bench import base, cases, cli, harness, peer_moderngl, peer_reference, peer_wgpu, peers, report
 
 SIZE = 8
 
@@ -57,54 +56,54 @@ def grey(level):
 
 @pytest.fixture
 def case():
-    return peers.Case("triangle", "one triangle", parse_scene(peers.TRIANGLE_SCENE, "triangle.toml"))
+    return cases.Case("triangle", "one triangle", cases.triangle_scene())
 
 
-def test_compare_images_within_and_beyond_tolerance():
+def test_check_images_within_and_beyond_tolerance():
     a = np.full((4, 4, 4), 100, np.uint8)
     b = a.copy()
     b[1, 2, 0] = 102
-    assert peers.compare_images(a, b, tolerance=2) == {"agrees": True, "max_diff": 2, "bad_pixels": 0}
+    assert harness.check_images(a, b, tolerance=2) == {"agrees": True, "max_diff": 2, "bad_pixels": 0}
     b[3, 3, 1] = 97
-    result = peers.compare_images(a, b, tolerance=2)
+    result = harness.check_images(a, b, tolerance=2)
     assert not result["agrees"] and result["max_diff"] == 3 and result["bad_pixels"] == 1
     assert "1 pixel(s)" in result["reason"]
     # uint8 wrap-around must not hide a difference: 0 vs 255 is 255 levels, not 1.
-    assert peers.compare_images(np.zeros((1, 1, 4), np.uint8), np.full((1, 1, 4), 255, np.uint8))["max_diff"] == 255
+    assert harness.check_images(np.zeros((1, 1, 4), np.uint8), np.full((1, 1, 4), 255, np.uint8))["max_diff"] == 255
 
 
-def test_compare_images_shape_mismatch_disagrees():
-    result = peers.compare_images(np.zeros((4, 4, 4), np.uint8), np.zeros((4, 5, 4), np.uint8))
+def test_check_images_shape_mismatch_disagrees():
+    result = harness.check_images(np.zeros((4, 4, 4), np.uint8), np.zeros((4, 5, 4), np.uint8))
     assert not result["agrees"] and "shape" in result["reason"]
 
 
 def test_ratios_pair_by_pair():
-    r = peers.ratios([2.0, 4.0, 6.0], [4.0, 4.0, 3.0])
+    r = harness.ratios([2.0, 4.0, 6.0], [4.0, 4.0, 3.0])
     assert r["per_rep"] == [0.5, 1.0, 2.0]
     assert r["median"] == 1.0
     assert r["ratio_of_medians"] == 1.0
     # Drift between repetitions cancels in the pairwise ratios, not in the ratio of medians.
-    r = peers.ratios([10.0, 20.0, 40.0], [20.0, 40.0, 80.0])
+    r = harness.ratios([10.0, 20.0, 40.0], [20.0, 40.0, 80.0])
     assert r["median"] == 0.5 and r["ratio_of_medians"] == 0.5
-    assert peers.ratios([], [])["median"] is None
+    assert harness.ratios([], [])["median"] is None
 
 
 def test_rotation_alternates_who_goes_first():
     names = ["ours", "moderngl", "wgpu"]
-    firsts = [peers.rotation(names, rep)[0] for rep in range(6)]
+    firsts = [harness.rotation(names, rep)[0] for rep in range(6)]
     assert firsts == ["ours", "moderngl", "wgpu", "ours", "moderngl", "wgpu"]
-    assert sorted(peers.rotation(names, 4)) == sorted(names)
+    assert sorted(harness.rotation(names, 4)) == sorted(names)
 
 
 def test_frames_for_fills_the_budget():
-    assert peers.frames_for(50.0, 400.0) == 8
-    assert peers.frames_for(1000.0, 400.0) == 1
-    assert peers.frames_for(0.01, 400.0, limit=20) == 20
+    assert harness.frames_for(50.0, 400.0) == 8
+    assert harness.frames_for(1000.0, 400.0) == 1
+    assert harness.frames_for(0.01, 400.0, limit=20) == 20
 
 
 def test_disagreeing_peer_gets_no_timing(case):
     fakes = {"ours": FakePeer(grey(100), device_ms=1.0), "good": FakePeer(grey(101)), "bad": FakePeer(grey(110))}
-    result = peers.measure_case(case, fakes, reps=3, budget_ms=1.0, log=lambda _: None)
+    result = harness.measure_case(case, fakes, reps=3, budget_ms=1.0, log=lambda _: None)
     bad = result["peers"]["bad"]
     assert bad["status"] == "disagrees" and bad["max_diff"] == 10
     assert "median_ms" not in bad and "bad" not in result["ratios"]
@@ -120,7 +119,7 @@ def test_disagreeing_peer_gets_no_timing(case):
 def test_peer_that_goes_wrong_while_timed_is_refused(case):
     # Agrees on its first frames, then draws something else: the final check catches it.
     drifting = FakePeer(lambda calls: np.full((SIZE, SIZE, 4), 100 if calls <= 2 else 200, np.uint8))
-    result = peers.measure_case(case, {"ours": FakePeer(grey(100)), "drift": drifting}, reps=2, budget_ms=1.0,
+    result = harness.measure_case(case, {"ours": FakePeer(grey(100)), "drift": drifting}, reps=2, budget_ms=1.0,
                                 log=lambda _: None)
     row = result["peers"]["drift"]
     assert row["status"] == "disagrees" and row["detail"].startswith("after timing")
@@ -130,7 +129,7 @@ def test_peer_that_goes_wrong_while_timed_is_refused(case):
 def test_repetitions_alternate_the_peers(case):
     log = []
     fakes = {name: FakePeer(grey(50), log=log, name=name) for name in ("ours", "a", "b")}
-    peers.measure_case(case, fakes, reps=3, budget_ms=0.0, log=lambda _: None)
+    harness.measure_case(case, fakes, reps=3, budget_ms=0.0, log=lambda _: None)
     # Skip the check and estimate frames (two per peer, in dict order); frames_for(…, 0 ms) gives 1 frame.
     timed = log[6:15]
     assert timed == ["ours", "a", "b", "a", "b", "ours", "b", "ours", "a"]
@@ -139,33 +138,33 @@ def test_repetitions_alternate_the_peers(case):
 def test_unsupported_and_failing_peers_are_reported_not_raised(case):
     class Refuses(FakePeer):
         def prepare(self, scene):
-            raise peers.Unsupported("no such thing")
+            raise base.Unsupported("no such thing")
 
     class Breaks(FakePeer):
         def prepare(self, scene):
             raise RuntimeError("driver fell over")
 
-    result = peers.measure_case(case, {"ours": FakePeer(grey(1)), "r": Refuses(grey(1)), "x": Breaks(grey(1))},
+    result = harness.measure_case(case, {"ours": FakePeer(grey(1)), "r": Refuses(grey(1)), "x": Breaks(grey(1))},
                                 reps=1, budget_ms=1.0, log=lambda _: None)
     assert result["peers"]["r"] == {"status": "unsupported", "detail": "no such thing"}
     assert result["peers"]["x"]["status"] == "error" and "driver fell over" in result["peers"]["x"]["detail"]
 
 
 def test_results_are_json_with_the_documented_shape(case):
-    result = peers.measure_case(case, {"ours": FakePeer(grey(9), device_ms=0.5), "p": FakePeer(grey(9))},
+    result = harness.measure_case(case, {"ours": FakePeer(grey(9), device_ms=0.5), "p": FakePeer(grey(9))},
                                 reps=2, budget_ms=1.0, log=lambda _: None)
-    steady = peers.measure_steady(case.scene, {"ours": FakePeer(grey(9)), "p": FakePeer(grey(9))}, 30, chunk=10)
-    results = {"machine": peers.machine_info(), "mode": "quick", "reps": 2, "tolerance_levels": 2,
+    steady = harness.measure_steady(case.scene, {"ours": FakePeer(grey(9)), "p": FakePeer(grey(9))}, 30, chunk=10)
+    results = {"machine": harness.machine_info(), "mode": "quick", "reps": 2, "tolerance_levels": 2,
                "peers": {"ours": {}, "p": {"unavailable": "not installed"}}, "cases": [result], "steady": steady,
                "starts": {"scene": "small", "reps": 1, "cold": {}, "warm": {}, "ratios": {}, "checks": {}}}
-    results["targets"] = peers.evaluate_targets(results)
+    results["targets"] = harness.evaluate_targets(results)
     back = json.loads(json.dumps(results))
     assert {"name", "title", "group", "width", "height", "triangles", "frames_per_rep", "peers", "ratios"} <= set(
         back["cases"][0])
     assert back["cases"][0]["triangles"] == 1
     assert back["steady"]["peers"]["p"]["status"] == "ok" and len(back["steady"]["ratios"]["p"]["per_rep"]) == 3
     assert [t["met"] for t in back["targets"]] == [None] * 7  # nothing of the targets was measured
-    text = peers.format_report(results)
+    text = report.format_report(results)
     assert "NOT MEASURED" in text and "unavailable (not installed)" in text
 
 
@@ -176,7 +175,7 @@ def test_targets_compare_measured_ratios():
                "starts": {"warm": {"ours": {"median_ms": 300.0, "cpu_ms": 240.0}}},
                "objects": {"peers": {"ours": {"many_over_one": 1.2}}},
                "turntable": {"ratios": {"moderngl": {"wall": {"median": 0.7}, "cpu": {"median": 1.0}}}}}
-    met = {t["target"]: t["met"] for t in peers.evaluate_targets(results)}
+    met = {t["target"]: t["met"] for t in harness.evaluate_targets(results)}
     assert met == {"100k Phong frame, ours/moderngl": True, "100k Phong frame, ours/wgpu": False,
                    "100k Phong frame, ours wall/device": True,
                    "warm whole-process render, small scene (CPU ms)": True,
@@ -187,12 +186,12 @@ def test_targets_compare_measured_ratios():
 
 def test_reference_peer_needs_render(monkeypatch):
     monkeypatch.setitem(__import__("sys").modules, "reference", types.ModuleType("reference"))
-    with pytest.raises(peers.Unavailable, match="no render"):
-        peers.ReferencePeer().open()
+    with pytest.raises(base.Unavailable, match="no render"):
+        peer_reference.ReferencePeer().open()
     fake = types.ModuleType("reference")
     fake.render = lambda scene: np.zeros((2, 2, 4), np.uint8)
     monkeypatch.setitem(__import__("sys").modules, "reference", fake)
-    peer = peers.ReferencePeer()
+    peer = peer_reference.ReferencePeer()
     peer.open()
     assert peer.prepare(None).render().shape == (2, 2, 4)
 
@@ -213,34 +212,34 @@ def test_cli_adds_bench_and_routes_ladder(monkeypatch):
 def test_peer_shaders_declare_the_project_uniform_blocks():
     from renderer import layouts
 
-    vertex, fragment = peers.glsl_sources(16, True, False)
-    wgsl = peers.wgsl_source(16, True, False)
+    vertex, fragment = peer_moderngl.glsl_sources(16, True, False)
+    wgsl = peer_wgpu.wgsl_source(16, True, False)
     for block in layouts.BLOCKS:
         for name, _, _ in block.members:
             assert f" {name}" in vertex and f"{name}:" in wgsl
     assert "#define LIGHT_COUNT 16" in fragment and "const LIGHT_COUNT: i32 = 16;" in wgsl
 
 
-SMALL = peers.sphere_scene(subdivisions=12, size=48, lights=2)
+SMALL = cases.sphere_scene(subdivisions=12, size=48, lights=2)
 
 
 @pytest.mark.parametrize("name,module", [("moderngl", "moderngl"), ("wgpu", "wgpu")])
 def test_real_peer_agrees_with_ours(render, name, module):
     pytest.importorskip(module, reason=f"{module} is an optional bench extra (pip install .[bench])")
-    peers.prepare_environment()
+    base.prepare_environment()
     peer = peers.PEERS[name]()
     try:
         peer.open()
-    except peers.Unavailable as exc:
+    except base.Unavailable as exc:
         pytest.skip(str(exc))
     try:
-        frame = peer.prepare(parse_scene(SMALL, "small.toml"))
+        frame = peer.prepare(SMALL)
         theirs = frame.render()
         frame.close()
     finally:
         peer.close()
     ours = render(SMALL)
-    check = peers.compare_images(ours, theirs)
+    check = harness.check_images(ours, theirs)
     assert check["agrees"], check
     assert (ours[..., :3] > 0).any()  # the sphere is there, not just two empty frames agreeing
 
@@ -256,7 +255,7 @@ def test_objects_figure_times_only_peers_that_agree():
         row = result["peers"][name]
         assert row["status"] == "ok" and len(row["per_rep"]) == 3 and row["many_over_one"] > 0
     assert all(f.closed for peer in fakes.values() for f in peer.frames)
-    text = "\n".join(sequences.format_objects(result))
+    text = "\n".join(report.format_objects(result))
     assert "many/one" in text and "disagrees" in text
 
 
@@ -265,7 +264,7 @@ def test_merged_scene_draws_the_same_world_triangles():
     from renderer.scene import transforms
     from renderer.scene.geometry import prepare
 
-    grid = parse_scene(sequences.grid_scene_text(count=4, subdivisions=4, size=16), "grid.toml")
+    grid = sequences.grid_scene(count=4, subdivisions=4, size=16)
     one = sequences.merged_scene(grid)
     assert len(one.objects) == 1
     assert one.objects[0].mesh.triangle_count == sum(o.mesh.triangle_count for o in grid.objects)

@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from renderer.bench.peers import SMALL_SCENE
+from renderer.bench.cases import SMALL_SCENE
 from renderer.scene import parse_scene
 from tests.conftest import ROOT
 from tests.test_cli import run

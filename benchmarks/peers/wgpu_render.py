@@ -3,7 +3,7 @@
 Takes a scene file (phong or blinn objects, triangle lists, rgba8) and an output path; loads it with
 the project's scene model (the same host work as `renderer render`: TOML, mesh, uniform packing),
 draws it once with wgpu-py on its Vulkan backend, lavapipe (the WGSL twin of shaders/ in
-renderer/bench/peers.py), and hands on an 8-bit RGBA PNG. Exit 0 done, 2 unsupported scene, 1 failure.
+renderer/bench/shaders/), and hands on an 8-bit RGBA PNG. Exit 0 done, 2 unsupported scene, 1 failure.
 Run: python benchmarks/peers/wgpu_render.py scenes/x.toml -o out.png
 """
 

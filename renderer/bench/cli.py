@@ -1,11 +1,11 @@
 """`renderer bench`: the benchmark subcommand; `--peers` adds moderngl and wgpu-py beside ours.
 
 Takes the parsed arguments (`add_parser` declares them on the `renderer` command's subparsers);
-hands them to renderer/bench/peers.py, prints the report (medians, and the ratios ours/peer pair by
-pair), and optionally writes the results as JSON and a plot. Without `--peers` the same cases run
-with ours alone (and the numpy reference when `import reference` has `render`). Exit codes: 0 done
-(a target not met is a finding, not a failure), 2 bad usage, 1 the run itself failed.
-Also runnable before the lead wires it in: `python -m renderer.bench.cli --peers`.
+hands them to renderer/bench/harness.py, prints the report (renderer/bench/report.py: medians, and
+the ratios ours/peer pair by pair), and optionally writes the results as JSON and a plot. Without
+`--peers` the same cases run with ours alone (and the numpy reference when `import reference` has
+`render`). Exit codes: 0 done (a target not met is a finding, not a failure), 2 bad usage, 1 the run
+itself failed. Also runnable before the lead wires it in: `python -m renderer.bench.cli --peers`.
 """
 
 from __future__ import annotations
@@ -50,16 +50,17 @@ def run(args) -> int:
         except ImportError:
             print("error: --plot needs matplotlib: pip install .[bench]", file=sys.stderr)
             return 2
-    from . import peers
+    from . import harness, report
+    from .peers import PEER_NAMES
 
-    names = ["ours", *(peers.PEER_NAMES if args.peers else ()), "reference"]
+    names = ["ours", *(PEER_NAMES if args.peers else ()), "reference"]
 
     def log(line):
         print(line, flush=True)
 
-    results = peers.run_benchmark(names, quick=args.quick, log=log)
+    results = harness.run_benchmark(names, quick=args.quick, log=log)
     print()
-    print(peers.format_report(results))
+    print(report.format_report(results))
     if args.json:
         from ..atomic import atomic_path
 
@@ -68,7 +69,7 @@ def run(args) -> int:
                 json.dump(results, f, indent=1, default=float)
         print(f"wrote {args.json}")
     if args.plot:
-        peers.plot(results, args.plot)
+        report.plot(results, args.plot)
         print(f"wrote {args.plot}")
     return 0
 

@@ -1,6 +1,6 @@
 """Peer figures where the time is the host's: many draws per frame, and many frames per process.
 
-Two measurements beside renderer/bench/peers.py's per-frame cases, each checking images first:
+Two measurements beside renderer/bench/harness.py's per-frame cases, each checking images first:
 - `measure_objects`: 64 small spheres (one draw each) against the same world-space triangles merged
   into one object, per peer, CPU time (all threads of this process: lavapipe's and llvmpipe's too)
   of a few frames, the two scenes alternating within each repetition; the figure is the per-peer
@@ -12,7 +12,7 @@ Two measurements beside renderer/bench/peers.py's per-frame cases, each checking
   level 6) and with this project's PNG writer at our default level ("moderngl_same_png"), which leaves
   only the rendering pipeline and the overlap to compare. CPU time of the child (getrusage, all its
   threads) and wall, alternating; every frame is compared with ours within the harness tolerance.
-Hands JSON-ready dicts to run_benchmark; format_* print them.
+Hands JSON-ready dicts to run_benchmark (renderer/bench/harness.py); report.format_* print them.
 """
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .peers import PEER_SCRIPTS, ROOT, SMALL_SCENE, TOLERANCE, Unsupported, compare_images, ratios, rotation
+from .base import PEER_SCRIPTS, ROOT, TOLERANCE, Unsupported
+from .harness import check_images, ratios, rotation
 
 TURNTABLE_FRAMES = 40
 TURNTABLE_SIZE = 512
@@ -39,16 +40,24 @@ TURNTABLE_SIZE = 512
 TURNTABLE_BAD_SHARE = 1e-4
 
 
-def grid_scene_text(count: int = 64, subdivisions: int = 20, size: int = 1024) -> str:
-    """`count` Phong spheres of 4 s^2 - 4 s triangles each on a square grid (64 x 1,520 = 97,280)."""
+def grid_scene(count: int = 64, subdivisions: int = 20, size: int = 1024):
+    """`count` Phong spheres of 4 s^2 - 4 s triangles each on a square grid (64 x 1,520 = 97,280), under
+    the small scene's camera, light and material."""
+    from ..scene.builder import SceneBuilder
+    from .cases import small_tables
+
+    small = small_tables()
+    b = SceneBuilder().output(**{**small["output"], "width": size, "height": size}).camera(**small["camera"])
+    for light in small["lights"]:
+        b.light(**light)
+    for material in small["materials"]:
+        b.material(**material)
     side = round(count ** 0.5)
-    objects = ""
     for i in range(count):
         x, y = (i % side - (side - 1) / 2) * 0.3, (i // side - (side - 1) / 2) * 0.3
-        objects += (f'[[objects]]\nmesh = "sphere"\nradius = 0.13\nsubdivisions = {subdivisions}\n'
-                    f'material = "m"\nshading = "phong"\ntransform = [{{translate = [{x}, {y}, 0]}}]\n')
-    header = SMALL_SCENE.split("[[objects]]")[0]  # the small scene's camera, light and material
-    return header.replace("width = 128", f"width = {size}").replace("height = 128", f"height = {size}") + objects
+        b.object(mesh="sphere", radius=0.13, subdivisions=subdivisions, material="m", shading="phong",
+                 transform=[{"translate": [x, y, 0]}])
+    return b.build()
 
 
 def merged_scene(scene):
@@ -72,9 +81,7 @@ def merged_scene(scene):
 
 
 def measure_objects(peers: dict, reps: int, frames: int = 4, log=print) -> dict:
-    from ..scene import parse_scene
-
-    grid = parse_scene(grid_scene_text(), "objects64.toml")
+    grid = grid_scene()
     scenes = {"many": grid, "one": merged_scene(grid)}
     out = {"objects": len(grid.objects), "triangles": int(sum(o.mesh.triangle_count for o in grid.objects)),
            "width": grid.output.width, "height": grid.output.height, "frames_per_rep": frames, "reps": reps,
@@ -99,7 +106,7 @@ def measure_objects(peers: dict, reps: int, frames: int = 4, log=print) -> dict:
                 ours_images = images
                 continue
             for k in scenes:
-                check = compare_images(ours_images[k], images[k], TOLERANCE)
+                check = check_images(ours_images[k], images[k], TOLERANCE)
                 if not check["agrees"]:
                     out["peers"][name] = {"status": "disagrees", "detail": f"{k}: {check['reason']}"}
                     break
@@ -151,7 +158,7 @@ def _child_cpu_s() -> float:
 def measure_turntable(names, reps: int, timeout: float = 300.0, log=print) -> dict:
     from PIL import Image
 
-    from .peers import prepare_environment
+    from .base import prepare_environment
 
     prepare_environment()
     scene = ROOT / "scenes" / "bunny.toml"
@@ -183,7 +190,7 @@ def measure_turntable(names, reps: int, timeout: float = 300.0, log=print) -> di
             for i in range(TURNTABLE_FRAMES):
                 a = np.asarray(Image.open(tmp / "ours" / f"f_{i:04d}.png").convert("RGBA"))
                 b = np.asarray(Image.open(tmp / name / f"f_{i:04d}.png").convert("RGBA"))
-                check = compare_images(a, b, TOLERANCE)
+                check = check_images(a, b, TOLERANCE)
                 check["agrees"] = check["bad_pixels"] is not None and check["bad_pixels"] <= (
                     TURNTABLE_BAD_SHARE * a.shape[0] * a.shape[1])
                 worst["bad_pixels"] = max(worst["bad_pixels"], check["bad_pixels"] or 0)
@@ -215,35 +222,6 @@ def measure_turntable(names, reps: int, timeout: float = 300.0, log=print) -> di
         out["commands"] = {n: " ".join(Path(c).name if i == 0 else c for i, c in enumerate(cmd))
                            for n, cmd in commands.items()}
     return out
-
-
-def format_objects(result: dict) -> list[str]:
-    lines = [f"{result['objects']} objects ({result['triangles']:,} triangles, {result['width']}x{result['height']}) "
-             f"against the same triangles as one object, CPU ms per frame (all threads), {result['reps']} reps:"]
-    for name, row in result["peers"].items():
-        if row["status"] != "ok":
-            lines.append(f"  {name:<10}{row['status']}: {row.get('detail', '')}")
-            continue
-        lines.append(f"  {name:<10}many {row['many_cpu_ms']:.1f}, one {row['one_cpu_ms']:.1f}, many/one "
-                     f"{row['many_over_one']:.3f}  ({' '.join(f'{x:.2f}' for x in row['per_rep'])})")
-    return lines
-
-
-def format_turntable(result: dict) -> list[str]:
-    lines = [f"turntable, whole process: {result['scene']}, {result['reps']} runs each:"]
-    for name, row in result["peers"].items():
-        if row["status"] != "ok":
-            lines.append(f"  {name:<19}{row['status']}: {row.get('detail', '')}")
-            continue
-        r = result["ratios"].get(name)
-        ratio = ""
-        if r:
-            ratio = f"  ours/peer CPU {r['cpu']['median']:.3f}, wall {r['wall']['median']:.3f}"
-        diff = "" if row.get("max_diff") is None else (
-            f", max diff {row['max_diff']}, at most {row['most_bad_pixels']} pixel(s) of a frame beyond {TOLERANCE}")
-        lines.append(f"  {name:<19}CPU {row['cpu_ms']:.0f} ms, wall {row['wall_ms']:.0f} ms "
-                     f"({row['frames_per_s_wall']:.1f} frames/s){diff}{ratio}")
-    return lines
 
 
 def turntable_loop(peer_name: str, argv=None) -> int:

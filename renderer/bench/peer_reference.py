@@ -1,0 +1,46 @@
+"""The reference peer: the numpy reference pipeline, `reference.render(scene)`, timed beside the others.
+
+Takes a parsed `Scene`; hands on its RGBA8 image (seconds per frame: the harness times it on the main cases
+only). Unavailable when `import reference` has no render().
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Unavailable
+
+
+class ReferencePeer:
+    """The numpy reference pipeline, `reference.render(scene)`, if it exists yet."""
+    name = "reference"
+
+    def open(self) -> dict:
+        try:
+            import reference
+        except ImportError as exc:
+            raise Unavailable(f"import reference failed ({exc})") from None
+        if not callable(getattr(reference, "render", None)):
+            raise Unavailable("reference has no render(scene) yet")
+        self.module = reference
+        return {"version": getattr(reference, "__version__", "checkout"), "device": "numpy " + np.__version__}
+
+    def prepare(self, scene):
+        return _ReferenceFrame(self.module, scene)
+
+    def close(self):
+        pass
+
+
+class _ReferenceFrame:
+    device_ms = None
+
+    def __init__(self, module, scene):
+        self.module, self.scene = module, scene
+
+    def render(self) -> np.ndarray:
+        return np.asarray(self.module.render(self.scene))
+
+    def close(self):
+        pass
+
