@@ -1,9 +1,9 @@
 """The extremes, asserted: behavior at the edges of the renderer, Vulkan against the reference and theory.
 
-Every test renders with the session renderer (validation on) through renderer/accuracy/extremes.py's
-scenes; docs/extremes.md is the same cases as a measured report. Assertions are on behavior (coverage,
-levels, errors raised), never on timings. Where lavapipe and the reference part ways, the test names the
-cause and pins the measured bound.
+Every test renders with the session renderer (validation on) through renderer/accuracy/extremes_scenes.py's
+scenes and extremes.py's measurements; docs/extremes.md is the same cases as a measured report. Assertions
+are on behavior (coverage, levels, errors raised), never on timings. Where lavapipe and the reference part
+ways, the test names the cause and pins the measured bound.
 """
 
 from __future__ import annotations
@@ -14,9 +14,11 @@ import numpy as np
 import pytest
 
 from renderer.accuracy import extremes as ex
+from renderer.accuracy import extremes_scenes as sc
 from renderer.accuracy.groundtruth import error_levels, ground_truth
 from renderer.errors import InputError
 from renderer.scene import parse_scene
+from tests.conftest import ROOT
 
 # ------------------------------------------------------------------ depth precision
 
@@ -29,7 +31,7 @@ def test_depth_separation_follows_the_float32_one_over_z_theory(vulkan, ratio):
     # Measured 0.8x..2.7x of the one-ulp bound on this machine (float32 transform and interpolation
     # add their own rounding to the buffer's); an order of magnitude either way would be a change.
     assert theory / 4 < hi < 4 * theory
-    assert not ex.near_wins(vulkan.render(ex.depth_scene(near, far, z0, lo)).image)
+    assert not ex.near_wins(vulkan.render(sc.depth_scene(near, far, z0, lo)).image)
 
 
 def test_depth_theory_formula_and_reversed_z_gain():
@@ -45,8 +47,8 @@ def test_depth_theory_formula_and_reversed_z_gain():
 def test_reference_fights_and_resolves_where_lavapipe_does(vulkan):
     near, far, z0 = 1.0, 1e4, 100.0
     lo, hi = ex.min_separation(vulkan, near, far, z0)
-    resolved = ex.compare(ex.depth_scene(near, far, z0, hi), vulkan)
-    fighting = ex.compare(ex.depth_scene(near, far, z0, lo), vulkan)
+    resolved = ex.compare(sc.depth_scene(near, far, z0, hi), vulkan)
+    fighting = ex.compare(sc.depth_scene(near, far, z0, lo), vulkan)
     assert ex.near_wins(resolved["reference_image"]) and resolved["max_level_difference"] == 0
     assert not ex.near_wins(fighting["reference_image"])
 
@@ -55,7 +57,7 @@ def test_reference_fights_and_resolves_where_lavapipe_does(vulkan):
 
 @pytest.mark.parametrize("offset", [1e3, 1e5, 1e7])
 def test_host_float64_composition_removes_vertex_jitter(offset):
-    j = ex.vertex_jitter(ex.far_scene(offset))
+    j = ex.vertex_jitter(sc.far_scene(offset))
     assert j["host max px"] < 1e-4  # float32 rounding of one matrix-vector product, whatever the offset
     # GPU-style float32 composition: measured 0.0019 / 0.29 / 36 px at 1e3 / 1e5 / 1e7.
     assert j["gpu-style max px"] > {1e3: 1e-3, 1e5: 0.1, 1e7: 10}[offset]
@@ -64,7 +66,7 @@ def test_host_float64_composition_removes_vertex_jitter(offset):
 def test_far_geometry_is_unchanged_on_lavapipe_but_gpu_style_is_not(vulkan):
     from reference.parity import coverage_probe
 
-    origin, far = ex.far_scene(0.0), ex.far_scene(1e7)
+    origin, far = sc.far_scene(0.0), sc.far_scene(1e7)
     base = vulkan.render(coverage_probe(origin)).image
     host = vulkan.render(coverage_probe(far)).image
     gpu = vulkan.render(coverage_probe(ex.gpu_style_scene(far))).image
@@ -76,15 +78,15 @@ def test_far_lighting_loses_precision_in_world_space_float32(vulkan):
     """A known gap, not a geometry bug: world_position and camera_position are float32 world coordinates
     (ulp 1 at 1e7), so v = normalize(eye - p) is garbage there and the highlight breaks up; a directional
     light's diffuse term does not read p and stays exact."""
-    base = vulkan.render(ex.far_scene(0.0)).image.astype(int)
-    far = vulkan.render(ex.far_scene(1e7)).image.astype(int)
+    base = vulkan.render(sc.far_scene(0.0)).image.astype(int)
+    far = vulkan.render(sc.far_scene(1e7)).image.astype(int)
     assert np.abs(far - base).max() > 50  # measured 104 levels
-    base_d = vulkan.render(ex.far_scene(0.0, specular=0.0)).image
-    far_d = vulkan.render(ex.far_scene(1e7, specular=0.0)).image
+    base_d = vulkan.render(sc.far_scene(0.0, specular=0.0)).image
+    far_d = vulkan.render(sc.far_scene(1e7, specular=0.0)).image
     assert np.array_equal(base_d, far_d)
     # The reference twins do the same float32 arithmetic in lavapipe's order, so they reproduce even the
     # broken highlight (before the reference matched llvmpipe's arithmetic they differed by 135 levels).
-    r = ex.compare(ex.far_scene(1e7), vulkan)
+    r = ex.compare(sc.far_scene(1e7), vulkan)
     assert r["coverage_mismatches"] == 0
     assert r["max_level_difference"] <= 1
 
@@ -97,10 +99,10 @@ def test_camera_relative_shading_restores_the_far_highlight(vulkan):
     def relative(scene):
         return replace(scene, render=replace(scene.render, camera_relative=True))
 
-    base = vulkan.render(ex.far_scene(0.0)).image.astype(int)
-    far = vulkan.render(relative(ex.far_scene(1e7))).image.astype(int)
+    base = vulkan.render(sc.far_scene(0.0)).image.astype(int)
+    far = vulkan.render(relative(sc.far_scene(1e7))).image.astype(int)
     assert np.abs(far - base).max() <= 1
-    r = ex.compare(relative(ex.far_scene(1e7)), vulkan)
+    r = ex.compare(relative(sc.far_scene(1e7)), vulkan)
     assert r["coverage_mismatches"] == 0 and r["max_level_difference"] <= 1
 
 
@@ -109,7 +111,7 @@ def test_camera_relative_shading_restores_the_far_highlight(vulkan):
 @pytest.mark.parametrize("shading", ["phong", "blinn"])
 @pytest.mark.parametrize("shininess", [0.0, 1.0, 1e3, 1e5])
 def test_shininess_extremes_agree_with_the_reference(vulkan, shading, shininess):
-    r = ex.compare(ex.sphere_scene(shading, shininess, subdivisions=64, size=32), vulkan)
+    r = ex.compare(sc.sphere_scene(shading, shininess, subdivisions=64, size=32), vulkan)
     assert r["coverage_mismatches"] == 0
     assert r["max_level_difference"] <= 1
 
@@ -121,7 +123,7 @@ def test_zero_to_the_zero_is_one(vulkan):
 
 @pytest.mark.parametrize("elevation", [1e-2, 1e-7, 0.0, -1e-4])
 def test_grazing_light_matches_the_formula(vulkan, elevation):
-    scene = ex.plane_scene(light_direction=(math.cos(elevation), -math.sin(elevation), 0.0), specular=0.5,
+    scene = sc.plane_scene(light_direction=(math.cos(elevation), -math.sin(elevation), 0.0), specular=0.5,
                            shininess=8, size=17)
     r = ex.compare(scene, vulkan)
     truth = ground_truth(scene, 1)
@@ -131,7 +133,7 @@ def test_grazing_light_matches_the_formula(vulkan, elevation):
 
 @pytest.mark.parametrize("height", [1e-3, 1e-6, 0.0])
 def test_point_light_at_the_surface(vulkan, height):
-    scene = ex.plane_scene(light_position=(0.0, height, 0.0), attenuation="inverse_square", size=33)
+    scene = sc.plane_scene(light_position=(0.0, height, 0.0), attenuation="inverse_square", size=33)
     r = ex.compare(scene, vulkan)
     assert r["max_level_difference"] <= 1
     center = r["vulkan_image"][16, 16, 0]
@@ -144,19 +146,19 @@ def test_point_light_at_the_surface(vulkan, height):
 
 def test_zero_length_normal_is_refused_at_load():
     with pytest.raises(InputError) as err:
-        parse_scene(ex.normals_scene((0, 0, 0)), "n.toml")
+        parse_scene(sc.normals_scene((0, 0, 0)), "n.toml")
     assert err.value.file == "n.toml" and err.value.line == 20 and err.value.key == "objects[0].normals[0]"
 
 
 def test_non_unit_normals_are_renormalized(vulkan):
-    unit = vulkan.render(parse_scene(ex.normals_scene((0, 0, 1)), "n.toml")).image
-    long = vulkan.render(parse_scene(ex.normals_scene((0, 0, 5)), "n.toml")).image
+    unit = vulkan.render(parse_scene(sc.normals_scene((0, 0, 1)), "n.toml")).image
+    long = vulkan.render(parse_scene(sc.normals_scene((0, 0, 5)), "n.toml")).image
     assert np.array_equal(unit, long)
 
 
 def test_non_uniform_scale_uses_the_normal_matrix(vulkan):
-    transform = 'transform = [{scale = [1.4, 0.6, 1.0]}, {rotate = {axis = [0, 0, 1], degrees = 30}}]'
-    scene = ex.sphere_scene("phong", 32.0, subdivisions=128, size=48, transform=transform)
+    transform = [{"scale": [1.4, 0.6, 1.0]}, {"rotate": {"axis": [0, 0, 1], "degrees": 30}}]
+    scene = sc.sphere_scene("phong", 32.0, subdivisions=128, size=48, transform=transform)
     r = ex.compare(scene, vulkan)
     assert r["coverage_mismatches"] == 0 and r["max_level_difference"] <= 1
     truth = ground_truth(scene, 2)
@@ -177,13 +179,13 @@ NONE = np.zeros((32, 32), bool)
     [[2.0, 10.6, 0.5], [30.0, 10.6, 0.5], [30.0, 10.62, 0.5]],  # sliver between pixel centers
 ], ids=["collinear", "repeated", "sub-step sliver", "sliver between centers"])
 def test_degenerate_and_sliver_triangles_cover_nothing(vulkan, vertices):
-    r = ex.compare(ex.screen_scene(vertices), vulkan)
+    r = ex.compare(sc.screen_scene(vertices), vulkan)
     assert r["coverage_mismatches"] == 0
     assert not ex.covered(r["vulkan_image"]).any()
 
 
 def test_sliver_on_a_row_of_centers_covers_that_row(vulkan):
-    r = ex.compare(ex.screen_scene([[2.0, 10.5, 0.5], [30.0, 10.5, 0.5], [30.0, 10.52, 0.5]]), vulkan)
+    r = ex.compare(sc.screen_scene([[2.0, 10.5, 0.5], [30.0, 10.5, 0.5], [30.0, 10.52, 0.5]]), vulkan)
     expected = NONE.copy()
     expected[10, 2:30] = True  # the top edge is the row of centers: top-left rule covers them
     assert r["coverage_mismatches"] == 0
@@ -191,7 +193,7 @@ def test_sliver_on_a_row_of_centers_covers_that_row(vulkan):
 
 
 def test_sub_pixel_triangles(vulkan):
-    r = ex.compare(ex.screen_scene(ex.sub_pixel_triangles()), vulkan)
+    r = ex.compare(sc.screen_scene(ex.sub_pixel_triangles()), vulkan)
     assert r["coverage_mismatches"] == 0
     assert 0 < ex.covered(r["vulkan_image"]).sum() < 100  # only those containing a pixel center
 
@@ -199,7 +201,7 @@ def test_sub_pixel_triangles(vulkan):
 @pytest.mark.parametrize("extent", [1e5, 1e7, 1e8])
 def test_huge_triangles_clip_exactly(vulkan, extent):
     v = ex.huge_triangle(extent)
-    r = ex.compare(ex.screen_scene(v), vulkan)
+    r = ex.compare(sc.screen_scene(v), vulkan)
     assert r["coverage_mismatches"] == 0
     assert np.array_equal(ex.covered(r["vulkan_image"]), ex.exact_coverage_below(v))
 
@@ -213,7 +215,7 @@ def test_huge_triangles_beyond_float32_clipping_are_refused(vulkan, extent):
     import reference
     from renderer.errors import InputError
 
-    scene = ex.screen_scene(ex.huge_triangle(extent))
+    scene = sc.screen_scene(ex.huge_triangle(extent))
     for render in (vulkan.render, reference.render):
         with pytest.raises(InputError) as info:
             render(scene)
@@ -227,15 +229,15 @@ def test_huge_triangles_beyond_float32_clipping_are_refused(vulkan, extent):
     (1.001, False, 0),  # beyond: clipped
 ])
 def test_triangles_on_the_depth_clip_planes(vulkan, z, depth_test, expect):
-    r = ex.compare(ex.screen_scene([[4, 4, z], [28, 4, z], [28, 28, z]], depth_test=depth_test), vulkan)
+    r = ex.compare(sc.screen_scene([[4, 4, z], [28, 4, z], [28, 28, z]], depth_test=depth_test), vulkan)
     assert r["coverage_mismatches"] == 0
     assert ex.covered(r["vulkan_image"]).sum() == expect
 
 
 def test_triangle_on_the_right_clip_plane_and_through_w0(vulkan):
-    on_plane = ex.compare(ex.screen_scene([[16, 4, 0.5], [32, 4, 0.5], [32, 28, 0.5]]), vulkan)
+    on_plane = ex.compare(sc.screen_scene([[16, 4, 0.5], [32, 4, 0.5], [32, 28, 0.5]]), vulkan)
     assert on_plane["coverage_mismatches"] == 0 and ex.covered(on_plane["vulkan_image"]).sum() == 192
-    w0 = ex.compare(ex.w_crossing_scene(), vulkan)
+    w0 = ex.compare(sc.w_crossing_scene(), vulkan)
     assert w0["coverage_mismatches"] == 0 and w0["max_level_difference"] <= 1
     assert ex.covered(w0["vulkan_image"]).sum() > 200
 
@@ -243,7 +245,7 @@ def test_triangle_on_the_right_clip_plane_and_through_w0(vulkan):
 # ------------------------------------------------------------------ limits
 
 def test_one_by_one_image(vulkan):
-    scene = ex.sphere_scene(size=1, subdivisions=32)
+    scene = sc.sphere_scene(size=1, subdivisions=32)
     r = ex.compare(scene, vulkan)
     assert r["coverage_mismatches"] == 0 and r["max_level_difference"] == 0
     # One sample at the pixel center: the sphere's center, exactly the analytic center ray.
@@ -253,7 +255,7 @@ def test_one_by_one_image(vulkan):
 def test_maximum_width_renders(vulkan):
     from dataclasses import replace
 
-    scene = ex.screen_scene([[0, 0, 0.5], [16384, 0, 0.5], [0, 1, 0.5]], size=1)
+    scene = sc.screen_scene([[0, 0, 0.5], [16384, 0, 0.5], [0, 1, 0.5]], size=1)
     scene = replace(scene, output=replace(scene.output, width=16384, height=1))
     r = ex.compare(scene, vulkan)
     assert r["coverage_mismatches"] == 0
@@ -263,7 +265,7 @@ def test_maximum_width_renders(vulkan):
 @pytest.mark.parametrize("dimension", ["width", "height"])
 def test_16385_is_refused_naming_the_key(dimension):
     with pytest.raises(InputError) as err:
-        parse_scene(ex.limit_scene(dimension, 16385), "big.toml")
+        parse_scene(sc.limit_scene(dimension, 16385), "big.toml")
     assert err.value.key == f"output.{dimension}" and err.value.file == "big.toml"
     assert "16384" in str(err.value)
 
@@ -271,7 +273,7 @@ def test_16385_is_refused_naming_the_key(dimension):
 def test_backend_rechecks_the_device_limit(vulkan):
     from dataclasses import replace
 
-    scene = ex.screen_scene([[0, 0, 0.5], [1, 0, 0.5], [0, 1, 0.5]], size=1)
+    scene = sc.screen_scene([[0, 0, 0.5], [1, 0, 0.5], [0, 1, 0.5]], size=1)
     limit = vulkan.ctx.limits.maxImageDimension2D
     scene = replace(scene, output=replace(scene.output, width=limit + 1))
     with pytest.raises(InputError) as err:
@@ -279,9 +281,9 @@ def test_backend_rechecks_the_device_limit(vulkan):
     assert err.value.key == "output.width"
 
 
-@pytest.mark.parametrize("key", list(ex.nan_inf_cases()))
+@pytest.mark.parametrize("key", list(sc.nan_inf_cases()))
 def test_nan_and_inf_are_refused_at_load(key):
-    text = ex.nan_inf_cases()[key]
+    text = sc.nan_inf_cases()[key]
     with pytest.raises(InputError) as err:
         parse_scene(text, "bad.toml")
     e = err.value
@@ -298,3 +300,49 @@ def test_reversed_z_gains_what_the_theory_says(vulkan):
     theory = ex.theory_separation(near, far, z0, reversed_z=True)
     assert theory / 4 < reversed_dz < 4 * theory  # measured 1.8x of the one-ulp bound
     assert standard / reversed_dz > 1e5  # measured 4.2e6: the standard mapping keeps 45% of z0 apart
+
+
+# ------------------------------------------------------------------ the report
+
+def _figures(exact=1.0):
+    return {"coverage_mismatches": 0, "max_level_difference": 0.0, "fraction_exact": exact}
+
+
+def test_report_template_places_every_case_s_figures_and_keeps_the_loop_cap():
+    from renderer.accuracy.extremes_report import report
+
+    Case = ex.Case
+    cases = [
+        Case("depth_precision", "Depth", False, {"worst measured/theory": 2.5, "reference agrees": False},
+             [{"near/far": "1e2", "measured dz": 0.5}]),
+        Case("far_coordinates", "Far", True, {"offset": 1e7, "host max px": 3e-6, "gpu-style max px": 36.2,
+                                              "host: coverage px changed": 0, "gpu-style: coverage px changed": 1306,
+                                              "camera_relative: max level change": 0, "parity": _figures(0.5),
+                                              "parity camera_relative": _figures()}),
+        Case("shininess", "Shininess", True, {"worst vk/ref": 1.0}),
+        Case("pow_zero_zero", "Pow", True, {"vulkan": 140, "reference": 140, "expected": 140,
+                                            "expected value": 0.55, "parity": _figures()}),
+        Case("grazing", "Grazing", True, {"worst vk/ref": 0.0}),
+        Case("point_light_on_surface", "Point", True, {"worst vk/ref": 0.0},
+             [{"height": 0.0, "vulkan center": 13, "reference center": 13}]),
+        Case("normals", "Normals", True, {"error": "n.toml:19: no", "identical": False, "parity": _figures()}),
+        Case("nonuniform_scale", "Scale", True, {"vk vs truth interior": {"max": 3.0, "rmse": 0.5},
+                                                 "naive normal vs truth": {"max": 60.0, "rmse": 20.0},
+                                                 "parity": _figures()}),
+        Case("geometry", "Geometry", True, {"refused": ["huge: vertices 1e+08 px off-screen"],
+                                            "huge exact up to": 1e7, "disagreeing": []}),
+        Case("limits", "Limits", None, {"parity 1x1": _figures(), "parity 16384x1": _figures()}),
+    ]
+    text = report(cases, {"date": "today", "driver_info": "Mesa 1.2.3", "device": "llvmpipe"})
+    for c in cases:
+        assert f"\n## {c.name}\n" in text and f"| {c.name} |" in text
+    assert "| Depth | **no** |" in text and "| Limits | n/a |" in text and "not compared" in text
+    assert "2.50x of the one-ulp theory" in text.replace("\n", " ")
+    assert "Disagrees on the threshold" in text and "| 1e2 | 0.5 |" in text
+    assert "50.00% exact" in text and "1306 px" in text and "DIFFERENTLY from" in text
+    assert "exact up to 1e+07 px off-screen;" in text.replace("\n", " ")
+    assert "naming the object: huge: vertices 1e+08 px off-screen." in text
+    assert "## Loops: Mesa 22.3's lavapipe stops every loop at 65,535 iterations" in text
+    assert "\n\n\n" not in text and text.endswith("limit.\n")
+    with open(ROOT / "docs" / "extremes.md") as f:
+        assert "65,535 iterations" in f.read()  # the generated report carries it

@@ -1,15 +1,16 @@
 """The extremes: what the Vulkan backend and the numpy reference do at the edges, measured.
 
-Takes a `VulkanRenderer` (the tests pass the session one, validation on) and runs small scenes at the
-edges of what the renderer accepts: depth precision against near/far ratio (bisection on the
-separation of two parallel planes, against the 1/z theory for a float32 D32 buffer; reversed-Z is
-theory only, not implemented), coordinates far from the origin (the host's float64 composition of
-clip_from_object against an emulated float32 "GPU-style" composition), shading singularities
-(shininess 0 to 1e5 and pow's 0^0, grazing light, a point light on the surface, zero and non-unit
-normals, non-uniform scale), degenerate, sliver, sub-pixel, w = 0 crossing, on-clip-plane and huge
-triangles, and the input limits (1x1, 16384 x 1, 16385, NaN and Inf). Each case function hands on a
-`Case`: what Vulkan does, what the reference does, whether they agree
-(reference.parity.compare_backends), the measured figures, and what the project does about it.
+Takes a `VulkanRenderer` (the tests pass the session one, validation on) and runs small scenes
+(renderer/accuracy/extremes_scenes.py) at the edges of what the renderer accepts: depth precision against
+the near/far ratio (a scan of the separation of two parallel planes, against the 1/z theory for a float32
+D32 buffer, with and without `[render] reversed_z`), coordinates far from the origin (the host's float64
+composition of clip_from_object against an emulated float32 "GPU-style" composition, and
+`camera_relative`), shading singularities (shininess 0 to 1e5 and pow's 0^0, grazing light, a point light
+on the surface, zero and non-unit normals, non-uniform scale), degenerate, sliver, sub-pixel, w = 0
+crossing, on-clip-plane and huge triangles, and the input limits (1x1, 16384 x 1, 16385, NaN and Inf).
+Each case function hands on a `Case` of data only: its key and title, whether Vulkan and the reference
+agree (reference.parity.compare_backends), the measured figures and a table of rows. The prose is the
+report template's (extremes.md.j2, rendered by extremes_report.py).
 
 `python -m renderer.accuracy.extremes --report docs/extremes.md` runs every case and writes the report;
 tests/test_extremes.py asserts the behaviors (never timings) with the helpers below.
@@ -29,6 +30,19 @@ from ..errors import InputError
 from ..scene import parse_scene
 from ..scene.meshes import Mesh
 from ..scene.model import Scene
+from .extremes_scenes import (
+    TILT,
+    depth_scene,
+    far_scene,
+    limit_scene,
+    nan_inf_cases,
+    normals_scene,
+    plane_scene,
+    screen_scene,
+    sphere_scene,
+    w_crossing_scene,
+    zero_zero_scene,
+)
 from .groundtruth import error_levels, ground_truth
 
 HUGE_EXTENTS = (1e5, 1e7, 1e8, 3e8, 1e9)
@@ -39,14 +53,12 @@ EPS32 = 2.0 ** -24  # half an ulp of 1 in float32: the spacing just below 1.0
 
 @dataclass
 class Case:
+    """What one case measured: the template (extremes.md.j2) finds it by `key` and writes the prose."""
+    key: str
     name: str
-    vulkan: str
-    reference: str
-    agree: bool | None
-    action: str
+    agree: bool | None  # None: not compared
     measured: dict = field(default_factory=dict)
     table: list[dict] = field(default_factory=list)
-    notes: str = ""
 
 
 def compare(scene: Scene, renderer) -> dict:
@@ -61,59 +73,13 @@ def compare(scene: Scene, renderer) -> dict:
     return r
 
 
-def _summary(r: dict) -> str:
-    return (f"coverage mismatches {r['coverage_mismatches']}, max difference {r['max_level_difference']:.0f} "
-            f"levels, {100 * r['fraction_exact']:.2f}% exact")
+def _figures(r: dict) -> dict:
+    """What the report says of one comparison: coverage mismatches, max level difference, share exact."""
+    return {k: r[k] for k in ("coverage_mismatches", "max_level_difference", "fraction_exact")}
 
 
 # ------------------------------------------------------------------ depth precision
 
-TILT = 0.05  # the planes span view depths z0 (1 - TILT) .. z0 (1 + TILT) from bottom to top of the image
-
-
-def depth_scene(near: float, far: float, z0: float, separation: float, size: int = 32,
-                reversed_z: bool = False) -> Scene:
-    """Two parallel planes, tilted so that their 32 x 32 pixels sample view depths across
-    z0 (1 +- TILT) (a camera-facing plane would test one depth value only, which may sit luckily
-    near a float32 rounding boundary), separated by `separation` along the view axis: red at
-    + sep/2 drawn first, green at - sep/2 second.
-
-    With the depth test LESS an equal stored depth keeps the first (far, red) fragment, so the near
-    plane shows everywhere only once the two depths differ in float32 at every pixel."""
-
-    def quad(dz, material, margin, other_diagonal):
-        # The plane z = z0 + dz + slope * y (view distance growing towards the top of the image), the
-        # same for both; the two differ in extent and triangulation, as two meshes would, so their
-        # depth plane equations round independently per pixel (identical triangles would round alike).
-        tan = math.tan(math.radians(30))  # fov 60
-        slope = TILT / tan
-        y_top, y_bottom = z0 * (1 + TILT) * tan * margin, -z0 * (1 - TILT) * tan * margin
-        zt, zb = z0 + dz + slope * y_top, z0 + dz + slope * y_bottom
-        xt, xb = zt * tan * margin, zb * tan * margin
-        a, b, c, d = [-xt, y_top, -zt], [-xb, y_bottom, -zb], [xb, y_bottom, -zb], [xt, y_top, -zt]
-        v = [a, b, d, b, c, d] if other_diagonal else [a, b, c, a, c, d]
-        return f"[[objects]]\nvertices = {v!r}\nmaterial = \"{material}\"\nshading = \"unlit\"\n"
-
-    text = f"""
-[output]
-width = {size}
-height = {size}
-[camera]
-projection = "perspective"
-eye = [0, 0, 0]
-target = [0, 0, -1]
-fov_y = 60
-near = {near!r}
-far = {far!r}
-{"[render]" + chr(10) + "reversed_z = true" if reversed_z else ""}
-[[materials]]
-name = "far"
-diffuse = [1, 0, 0]
-[[materials]]
-name = "near"
-diffuse = [0, 1, 0]
-""" + quad(separation / 2, "far", 1.45, True) + quad(-separation / 2, "near", 1.25, False)
-    return parse_scene(text, "<depth>")
 
 
 def near_wins(image: np.ndarray) -> bool:
@@ -193,99 +159,14 @@ def case_depth_precision(renderer, ratios=RATIOS, near: float = 1.0, positions=(
                 agree &= row["reference resolves at dz"] and row["reference fights below"]
             rows.append(row)
     worst = max(r["measured / theory"] for r in rows)
-    return Case(
-        "Depth precision against the near/far ratio",
-        vulkan=("D32_SFLOAT, LESS, cleared to 1.0; depth = z_clip / w_clip from the float32 vertex transform, "
-                "interpolated in float32. The near plane wins everywhere once the separation is at least "
-                f"the measured dz, within {worst:.2f}x of the one-ulp theory."),
-        reference=("The same float32 arithmetic (clip in float32, z/w, D32 compare): at every ratio it resolves "
-                   "at lavapipe's threshold and fights one step below it; which pixels win while fighting "
-                   "differs (the depth plane equations are not bit-identical), as the last column counts."
-                   if agree else "Disagrees on the threshold at some ratio: see the table."),
-        agree=agree if check_reference else None,
-        action=("Nothing to fix: the behavior is the float32 depth buffer's. Advice: keep near as large as the "
-                "scene allows (dz grows as z^2 / near; the far plane hardly matters), or use reversed-Z. "
-                "`[render] reversed_z = true` (depth 1 at near, GREATER, cleared to 0) is measured in the "
-                "table: its gain follows the theory, capped by the float32 clip-space arithmetic."),
-        measured={"worst measured/theory": worst}, table=rows,
-        notes=DEPTH_THEORY)
+    return Case("depth_precision", "Depth precision against the near/far ratio",
+                agree=agree if check_reference else None,
+                measured={"worst measured/theory": worst, "reference agrees": agree}, table=rows)
 
-
-DEPTH_THEORY = r"""
-Measurement. Two parallel planes, tilted so the 32 x 32 image spans view distances z0 (1 +- 0.05) (a
-camera-facing plane would test a single depth value, which may sit luckily near a rounding boundary),
-with different extents and triangulations (as two meshes would have; identical triangles round alike
-and never fight). The far plane (red) is drawn first, the near (green) second; LESS keeps the first of
-equal depths. Separations are scanned downward from 0.9 z0 (halving, then steps of 1.1): "measured dz" is
-the last separation at which every pixel is green before the first at which one is not. A scan, not a
-bisection: below the threshold the outcome is not monotonic (a lucky separation can resolve while a
-larger one fights). z = "mid" is sqrt(near far), "far/2" half the far distance; near = 1 throughout.
-
-Theory. The project's projection (renderer/scene/transforms.py `frustum`) maps view distance z (> 0 in
-front of the eye) to clip z_c = (f z - n f) / (f - n) and w_c = z, so the stored depth is
-
-    d(z) = z_c / w_c = f / (f - n) * (1 - n / z),      d'(z) = f n / ((f - n) z^2).
-
-D32_SFLOAT keeps d as a float32; two surfaces at z and z + dz get different stored values (so LESS
-can order them) once d(z + dz) - d(z) >= ulp(d(z)). Hence the smallest resolvable separation
-
-    dz(z) = ulp(d(z)) / d'(z) = ulp(d(z)) (f - n) z^2 / (f n)  ~  2^-24 z^2 / n     (f >> n, d in [0.5, 1)).
-
-It grows with the square of the distance and only with 1/near: the far plane barely matters. At
-z = sqrt(n f) (the "middle" in 1/z), d = (1 - sqrt(n/f)) f/(f-n), still in [0.5, 1) for f/n >= 4.
-
-Reversed-Z stores 1 - d instead (near -> 1, far -> 0): the slope is the same, but the values the far
-part of the scene uses sit near 0, where float32 is dense (ulp(x) ~ x 2^-23), so
-
-    dz_rev(z) = ulp(1 - d(z)) / d'(z)  ~  2^-23 (n/z) z^2 / n = 2^-23 z    (relative precision constant),
-
-a gain of ulp(d) / ulp(1 - d) ~ z / (2 n) over the standard mapping. The table evaluates both
-formulas with the exact float32 ulp (numpy.spacing), taking the largest over the depths the planes
-span. The measured dz is 0.5x to 4x that one-ulp bound: the float32 vertex transform, the z / w division
-and the float32 plane-equation interpolation add rounding of the same order. The "reversed-Z" columns
-are the same formula for depth 1 - d; where the renderer has `[render] reversed_z`, the "measured"
-reversed-Z columns come from the same scan with it on (a GREATER test keeps the first of equal depths,
-so the red-first setup is unchanged).
-"""
 
 
 # ------------------------------------------------------------------ far from the origin
 
-_DIRECTION = np.array([1.0, 0.61, -0.37])  # not along an axis, so no coordinate stays exact
-
-
-def far_scene(offset: float, subdivisions: int = 16, size: int = 64, shininess: float = 40.0,
-              specular: float = 0.6) -> Scene:
-    """A unit sphere at offset * _DIRECTION, seen from 4 units away: the same picture for every offset."""
-    o = [float(c) for c in offset * _DIRECTION]
-    eye = [float(c) for c in np.array(o) + np.array([0.0, 0.8, 4.0])]
-    text = f"""
-[output]
-width = {size}
-height = {size}
-[camera]
-projection = "perspective"
-eye = [{eye[0]!r}, {eye[1]!r}, {eye[2]!r}]
-target = [{o[0]!r}, {o[1]!r}, {o[2]!r}]
-fov_y = 40
-near = 0.5
-far = 20
-[[lights]]
-type = "directional"
-direction = [-0.4, -0.7, -0.6]
-[[materials]]
-name = "m"
-ambient = [0.05, 0.05, 0.05]
-diffuse = [0.6, 0.3, 0.2]
-specular = [{specular}, {specular}, {specular}]
-shininess = {shininess}
-[[objects]]
-mesh = "sphere"
-subdivisions = {subdivisions}
-material = "m"
-transform = [{{translate = [{o[0]!r}, {o[1]!r}, {o[2]!r}]}}]
-"""
-    return parse_scene(text, "<far>")
 
 
 def _window(clip: np.ndarray, width: int, height: int) -> np.ndarray:
@@ -371,65 +252,14 @@ def case_far_coordinates(renderer, offsets=OFFSETS, size: int = 64) -> Case:
     big = max(offsets)
     par = compare(far_scene(big, size=size), renderer)
     par_relative = compare(_camera_relative(far_scene(big, size=size)), renderer)
-    return Case(
-        "Coordinates far from the origin",
-        vulkan=("Geometry: clip_from_object is composed in float64 on the host and converted once, so the "
-                f"vertex positions do not jitter: at {big:.0e} the host path's worst vertex is "
-                f"{at[big]['host max px']:.3g} px off, the emulated GPU-style float32 composition "
-                f"{at[big]['gpu-style max px']:.3g} px; lavapipe's coverage is unchanged from the origin render "
-                f"up to {big:.0e} ({at[big]['host: coverage px changed']} px) while the GPU-style render changes "
-                f"{at[big]['gpu-style: coverage px changed']} px. Lighting is a different story: world_position "
-                "and camera_position are float32 world coordinates, so v = normalize(eye - p) loses its digits "
-                "far out and the specular highlight breaks up (the 'host: max level change' column); diffuse "
-                "lighting from a directional light does not depend on p and stays put. With "
-                "`[render] camera_relative = true` the host subtracts the eye in float64 from the world matrix, "
-                "the lights and the camera before the float32 cast, and the image at "
-                f"{big:.0e} differs from the origin render by {at[big]['camera_relative: max level change']} "
-                "level(s)."),
-        reference=("Reads the same float32 uniforms and computes world_position and v in float32 too: in world "
-                   "space the geometry matches exactly, but the broken highlight is float32 noise that the two "
-                   f"round differently (no FMA, exact pow): at {big:.0e}, {_summary(par)}. Camera-relative: "
-                   f"{_summary(par_relative)}."),
-        agree=par_relative["coverage_mismatches"] == 0 and par_relative["max_level_difference"] <= 1,
-        action=("Geometry: solved by design (float64 host composition). Lighting: `[render] camera_relative = "
-                "true` (camera-relative shading composed in float64 on the host), measured gain in the last "
-                "column; off by default because custom shaders see world_position relative to the eye then."),
-        measured={"offset": big, **at[big]}, table=rows)
+    return Case("far_coordinates", "Coordinates far from the origin",
+                agree=par_relative["coverage_mismatches"] == 0 and par_relative["max_level_difference"] <= 1,
+                measured={"offset": big, **at[big], "parity": _figures(par),
+                          "parity camera_relative": _figures(par_relative)}, table=rows)
 
 
 # ------------------------------------------------------------------ shading singularities
 
-def sphere_scene(shading="phong", shininess=32.0, subdivisions=64, size=64, transform="", samples=1,
-                 specular=0.6) -> Scene:
-    text = f"""
-[output]
-width = {size}
-height = {size}
-samples = {samples}
-[camera]
-projection = "perspective"
-eye = [0, 0, 4]
-target = [0, 0, 0]
-fov_y = 40
-near = 0.5
-far = 20
-[[lights]]
-type = "directional"
-direction = [-0.3, -0.4, -1]
-[[materials]]
-name = "m"
-ambient = [0.05, 0.05, 0.05]
-diffuse = [0.5, 0.25, 0.2]
-specular = [{specular}, {specular}, {specular}]
-shininess = {shininess!r}
-[[objects]]
-mesh = "sphere"
-subdivisions = {subdivisions}
-material = "m"
-shading = "{shading}"
-{transform}
-"""
-    return parse_scene(text, "<sphere>")
 
 
 def case_shininess(renderer, values=(0.0, 1.0, 1e3, 1e5), size=64) -> Case:
@@ -447,64 +277,13 @@ def case_shininess(renderer, values=(0.0, 1.0, 1e3, 1e5), size=64) -> Case:
                          "vk vs truth interior rmse": error_levels(r["vulkan_image"], truth.image,
                                                                    interior)["rmse"]})
     worst = max(r["max difference vk/ref"] for r in rows)
-    return Case(
-        "Shininess 0, 1, 1e3, 1e5",
-        vulkan=("specular_power: shininess 0 returns 1 (0^0 := 1, so the specular color is added wherever "
-                "n.l > 0), otherwise pow(max(x, 0), shininess), which lavapipe evaluates as exp2(y log2 x); at "
-                "1e3 and 1e5 the highlight shrinks to a few pixels or none. Against the box-filtered truth "
-                "the interior error is large only where the shading itself is discontinuous or sub-pixel — at "
-                "shininess 0 the specular jumps by its full color at the terminator (n.l = 0), at 1e3 / 1e5 "
-                "the highlight is about a pixel wide — which is point sampling, not arithmetic."),
-        reference=f"numpy's exact power in float32; agrees within {worst:.0f} level(s) for every value.",
-        agree=worst <= 1 and all(r["coverage mismatches"] == 0 for r in rows),
-        action="0^0 is defined in the shader and the twin alike (README). Nothing else needed.",
-        measured={"worst vk/ref": worst}, table=rows)
+    return Case("shininess", "Shininess 0, 1, 1e3, 1e5",
+                agree=worst <= 1 and all(r["coverage mismatches"] == 0 for r in rows),
+                measured={"worst vk/ref": worst}, table=rows)
 
 
-def plane_scene(light_direction=None, light_position=None, attenuation="none", eye=(0, 3, 0.001),
-                size=33, ambient=0.05, diffuse=0.8, specular=0.0, shininess=32.0, ortho=True) -> Scene:
-    """A 2 x 2 plane at y = 0 seen from above (orthographic by default), one light."""
-    if light_direction is not None:
-        light = f'type = "directional"\ndirection = {list(map(float, light_direction))!r}'
-    else:
-        light = (f'type = "point"\nposition = {list(map(float, light_position))!r}\n'
-                 f'attenuation = "{attenuation}"')
-    camera = ('projection = "orthographic"\nleft = -1\nright = 1\nbottom = -1\ntop = 1' if ortho
-              else 'projection = "perspective"\nfov_y = 50')
-    text = f"""
-[output]
-width = {size}
-height = {size}
-[camera]
-{camera}
-eye = {list(map(float, eye))!r}
-target = [0, 0, 0]
-up = [0, 0, -1]
-near = 0.5
-far = 10
-[[lights]]
-{light}
-[[materials]]
-name = "m"
-ambient = [{ambient}, {ambient}, {ambient}]
-diffuse = [{diffuse}, {diffuse}, {diffuse}]
-specular = [{specular}, {specular}, {specular}]
-shininess = {shininess!r}
-[[objects]]
-mesh = "plane"
-size = 2.2
-material = "m"
-"""
-    return parse_scene(text, "<plane>")
 
 
-def zero_zero_scene() -> Scene:
-    """r.v < 0 where n.l > 0, shininess 0: the case pow leaves undefined (0^0), defined here as 1.
-
-    Light 60 degrees off the normal from +x, so r leaves towards -x; the eye sits low on the +x side,
-    so v points back towards +x and r.v < 0 at the center: max(r.v, 0)^0 is 0^0."""
-    return plane_scene(light_direction=(-math.sin(math.radians(60)), -math.cos(math.radians(60)), 0.0),
-                       eye=(3.0, 0.4, 0.0), specular=0.3, shininess=0.0, ortho=False, diffuse=0.4)
 
 
 def case_pow_zero_zero(renderer) -> Case:
@@ -514,13 +293,10 @@ def case_pow_zero_zero(renderer) -> Case:
     expected = 0.05 + 0.4 * 0.5 + 0.3  # ambient + diffuse cos 60 + specular * 1
     level = round(expected * 255)
     vk, ref = int(r["vulkan_image"][c, c, 0]), int(r["reference_image"][c, c, 0])
-    return Case(
-        "pow(0, 0): r.v <= 0 with shininess 0",
-        vulkan=f"center pixel {vk} (expected ambient + diffuse cos 60 + specular = {expected:.3f} -> {level}).",
-        reference=f"center pixel {ref}; {_summary(r)}.",
-        agree=vk == ref == level and r["max_level_difference"] <= 1,
-        action="Defined as 1 in lighting.glsl and the twin; the GLSL pow is never called with 0^0.",
-        measured={"vulkan": vk, "reference": ref, "expected": level})
+    return Case("pow_zero_zero", "pow(0, 0): r.v <= 0 with shininess 0",
+                agree=vk == ref == level and r["max_level_difference"] <= 1,
+                measured={"vulkan": vk, "reference": ref, "expected": level, "expected value": expected,
+                          "parity": _figures(r)})
 
 
 def case_grazing(renderer, angles=(0.1, 1e-2, 1e-4, 1e-7, 0.0, -1e-4)) -> Case:
@@ -536,12 +312,8 @@ def case_grazing(renderer, angles=(0.1, 1e-2, 1e-4, 1e-7, 0.0, -1e-4)) -> Case:
                      "max difference vk/ref": r["max_level_difference"],
                      "vk vs truth max": error_levels(r["vulkan_image"], truth.image, truth.interior)["max"]})
     worst = max(r["max difference vk/ref"] for r in rows)
-    return Case(
-        "Grazing light (n.l -> 0)",
-        vulkan=("The diffuse term goes smoothly to ambient; the specular term is cut where n.l <= 0, so there "
-                "is no highlight from a light below the horizon."),
-        reference=f"Same values; worst difference {worst:.0f} level(s).",
-        agree=worst <= 1, action="Nothing needed.", table=rows, measured={"worst vk/ref": worst})
+    return Case("grazing", "Grazing light (n.l -> 0)", agree=worst <= 1, table=rows,
+                measured={"worst vk/ref": worst})
 
 
 def case_point_light_on_surface(renderer, heights=(1.0, 0.1, 1e-3, 1e-6, 0.0)) -> Case:
@@ -558,44 +330,10 @@ def case_point_light_on_surface(renderer, heights=(1.0, 0.1, 1e-3, 1e-6, 0.0)) -
                      "reference saturated px": int(np.count_nonzero(ref[..., 0] == 255)),
                      "max difference vk/ref": r["max_level_difference"]})
     worst = max(r["max difference vk/ref"] for r in rows)
-    zero = rows[-1]
-    return Case(
-        "A point light at the surface (d -> 0, inverse square)",
-        vulkan=("1/d^2 saturates a disc under the light (clamped to 1; its size is in the table); at d = 0 "
-                "exactly n.l = 0 for every point (the light lies in the plane) so the "
-                f"plane is ambient only; no pixel sample lands exactly on the light (the center pixel reads "
-                f"{zero['vulkan center']}, ambient); one that did would get to_light = 0, inversesqrt(0) = inf "
-                "and l = NaN."),
-        reference=f"At d = 0 the center reads {zero['reference center']}; worst difference {worst:.0f} level(s).",
-        agree=worst <= 1,
-        action=("No guard: a light exactly on a shaded point is a singularity of the model (NaN there). "
-                "Documented; a scene check could refuse point lights on surfaces but cannot in general."),
-        table=rows, measured={"worst vk/ref": worst})
+    return Case("point_light_on_surface", "A point light at the surface (d -> 0, inverse square)",
+                agree=worst <= 1, table=rows, measured={"worst vk/ref": worst})
 
 
-def normals_scene(normal) -> str:
-    return f"""
-[output]
-width = 16
-height = 16
-[camera]
-projection = "orthographic"
-eye = [0, 0, 2]
-target = [0, 0, 0]
-left = -1
-right = 1
-bottom = -1
-top = 1
-near = 0.1
-far = 5
-[[lights]]
-type = "directional"
-direction = [0, -0.6, -0.8]
-[[objects]]
-vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0]]
-normals = [{list(normal)!r}, [0, 0, 1], [0, 0, 1]]
-shading = "gouraud"
-"""
 
 
 def case_normals(renderer) -> Case:
@@ -608,19 +346,14 @@ def case_normals(renderer) -> Case:
     long = renderer.render(parse_scene(normals_scene((0, 0, 5)), "n.toml")).image
     skew = parse_scene(normals_scene((0, 3, 4)), "n.toml")
     r = compare(skew, renderer)
-    return Case(
-        "Zero-length and non-unit normals",
-        vulkan=("A zero normal never reaches the GPU: the loader refuses it "
-                f"(`{refused}`). A non-unit normal is renormalized at load: (0, 0, 5) renders "
-                f"{'identically to' if np.array_equal(unit, long) else 'DIFFERENTLY from'} (0, 0, 1)."),
-        reference=f"Reads the same normalized arrays; for a tilted (0, 3, 4) normal {_summary(r)}.",
-        agree=refused is not None and np.array_equal(unit, long) and r["max_level_difference"] <= 1,
-        action="Refused at load (file:line:key); non-unit normals normalized in float64 on load.",
-        measured={"error": str(refused), "identical": bool(np.array_equal(unit, long))})
+    return Case("normals", "Zero-length and non-unit normals",
+                agree=refused is not None and np.array_equal(unit, long) and r["max_level_difference"] <= 1,
+                measured={"error": str(refused), "identical": bool(np.array_equal(unit, long)),
+                          "parity": _figures(r)})
 
 
 def case_nonuniform_scale(renderer, size=64) -> Case:
-    transform = 'transform = [{scale = [1.4, 0.6, 1.0]}, {rotate = {axis = [0, 0, 1], degrees = 30}}]'
+    transform = [{"scale": [1.4, 0.6, 1.0]}, {"rotate": {"axis": [0, 0, 1], "degrees": 30}}]
     scene = sphere_scene("phong", 32.0, subdivisions=128, size=size, transform=transform)
     r = compare(scene, renderer)
     truth = ground_truth(scene, 4)
@@ -628,16 +361,9 @@ def case_nonuniform_scale(renderer, size=64) -> Case:
     # What an unadjusted normal (world_from_object instead of its inverse transpose) would have given.
     naive = _naive_normal_truth(scene)
     wrong = error_levels(naive, truth.image, truth.interior)
-    return Case(
-        "Non-uniform scale (the normal matrix)",
-        vulkan=(f"normal_from_object = inverse transpose of the upper 3x3 (host float64): against the analytic "
-                f"ellipsoid the interior error is max {err['max']:.0f}, RMSE {err['rmse']:.2f} levels. Transforming "
-                f"normals by the world matrix itself would be off by max {wrong['max']:.0f}, RMSE "
-                f"{wrong['rmse']:.2f} levels."),
-        reference=f"Same normal matrix in float32: {_summary(r)}.",
-        agree=r["coverage_mismatches"] == 0 and r["max_level_difference"] <= 1,
-        action="Correct by construction (transforms.normal_matrix); kept by this test.",
-        measured={"vk vs truth interior": err, "naive normal vs truth": wrong})
+    return Case("nonuniform_scale", "Non-uniform scale (the normal matrix)",
+                agree=r["coverage_mismatches"] == 0 and r["max_level_difference"] <= 1,
+                measured={"vk vs truth interior": err, "naive normal vs truth": wrong, "parity": _figures(r)})
 
 
 def _naive_normal_truth(scene: Scene) -> np.ndarray:
@@ -655,24 +381,6 @@ def _naive_normal_truth(scene: Scene) -> np.ndarray:
 
 # ------------------------------------------------------------------ geometry
 
-def screen_scene(vertices, size=32, depth_test=True, topology="triangle_list", samples=1, colors=None) -> Scene:
-    n = len(vertices)
-    colors = colors or [[1, 1, 1]] * n
-    text = f"""
-[output]
-width = {size}
-height = {size}
-samples = {samples}
-[camera]
-projection = "screen"
-[render]
-depth_test = {"true" if depth_test else "false"}
-[[objects]]
-vertices = {[list(map(float, v)) for v in vertices]!r}
-colors = {colors!r}
-topology = "{topology}"
-"""
-    return parse_scene(text, "<screen>")
 
 
 def covered(image: np.ndarray) -> np.ndarray:
@@ -762,49 +470,13 @@ def case_geometry(renderer) -> Case:
         np.zeros((32, 32), bool))
     add("crossing w = 0", w_crossing_scene())
     bad = [r for r in rows if r["coverage mismatches"] or r.get("vulkan vs expected px")]
-    huge_ok = [r["case"] for r in rows if r["case"].startswith("huge") and r["case"] not in {b["case"] for b in bad}
-               and r["case"] not in refused]
-    return Case(
-        "Degenerate, sliver, sub-pixel, clip-plane and huge triangles",
-        vulkan=("Zero-area triangles are dropped, including slivers thinner than half a sub-pixel step (8 bits: "
-                "1/512 px) which snap to zero area; a sliver covers the pixel centers its top edge passes "
-                "through (top-left rule) and nothing else; sub-pixel triangles cover a pixel only when they "
-                "contain its center; a vertex exactly on a clip plane is kept; depth exactly 1.0 fails LESS "
-                "against the 1.0 clear; a triangle through w = 0 is clipped at the near plane. Triangles with "
-                "vertices off-screen are clipped in float32 (no guard band): exact up to "
-                f"{huge_ok[-1].split(': vertices ')[1] if huge_ok else '-'}; beyond, at |x_clip| ~ 2e7 and more, "
-                "the clipper's float32 intersection points lose the edge (measured: lavapipe covered half the "
-                "expected pixels), so geometry with clip-space |x| or |y| above 2^24 is refused with one clear "
-                "error naming the object: " + (", ".join(refused) or "none") + "."),
-        reference=("Coverage identical to lavapipe in every case but " + (", ".join(b["case"] for b in bad) or "none")
-                   + ": there the reference's float32 clipper loses the whole triangle where lavapipe keeps half "
-                   "(neither matches the exact coverage)." if bad else "Coverage identical in every case."),
-        agree=not bad,
-        action=("Pinned by tests/test_extremes.py. Beyond float32's exact range the renderer and the reference "
-                "refuse the geometry (renderer/scene/geometry.py check_clip_range) rather than draw wrong "
-                "pixels: the user splits or scales it."),
-        table=rows)
+    failed = {b["case"] for b in bad} | set(refused)
+    huge_ok = [extent for extent in HUGE_EXTENTS if f"huge: vertices {extent:.0e} px off-screen" not in failed]
+    return Case("geometry", "Degenerate, sliver, sub-pixel, clip-plane and huge triangles", agree=not bad,
+                measured={"refused": refused, "huge exact up to": huge_ok[-1] if huge_ok else None,
+                          "disagreeing": [b["case"] for b in bad]}, table=rows)
 
 
-def w_crossing_scene() -> Scene:
-    """A triangle from in front of the eye to behind it: clipping at the near plane, w goes through 0."""
-    text = """
-[output]
-width = 32
-height = 32
-[camera]
-projection = "perspective"
-eye = [0, 0, 0]
-target = [0, 0, -1]
-fov_y = 60
-near = 0.1
-far = 10
-[[objects]]
-vertices = [[-1, -0.5, -2], [1, -0.5, -2], [0, -0.5, 3]]
-colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
-shading = "unlit"
-"""
-    return parse_scene(text, "<w0>")
 
 
 # ------------------------------------------------------------------ limits
@@ -837,33 +509,13 @@ def case_limits(renderer) -> Case:
             {"case": "16384 x 1", "vulkan px covered": int(covered(r2["vulkan_image"]).sum()),
              "coverage mismatches": r2["coverage_mismatches"], "seconds (both backends)": round(seconds, 2)}]
     rows += [{"case": k, "error": v} for k, v in errors.items()]
-    return Case(
-        "Image-size limits, NaN and Inf",
-        vulkan=("1x1 renders the pixel-center sample; 16384 x 1 renders (cheap); 16385 is refused at load "
-                "naming output.width / output.height; NaN and Inf are refused at load with file:line:key."),
-        reference=(f"1x1: {_summary(r1)}; 16384 x 1: {_summary(r2)}."),
-        agree=r1["max_level_difference"] <= 1 and r2["coverage_mismatches"] == 0,
-        action="Validated at load (renderer/scene/load.py); the backend re-checks maxImageDimension2D.",
-        table=rows)
+    return Case("limits", "Image-size limits, NaN and Inf",
+                agree=r1["max_level_difference"] <= 1 and r2["coverage_mismatches"] == 0,
+                measured={"parity 1x1": _figures(r1), "parity 16384x1": _figures(r2)}, table=rows)
 
 
-def limit_scene(dimension: str, value: int) -> str:
-    w, h = (value, 1) if dimension == "width" else (1, value)
-    return f"[output]\nwidth = {w}\nheight = {h}\n[camera]\nprojection = \"screen\"\n"
 
 
-def nan_inf_cases() -> dict[str, str]:
-    """Scenes with a NaN or Inf in one value, by the key the error must name."""
-    base = ("[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = \"perspective\"\neye = {eye}\n"
-            "target = [0, 0, 0]\nfov_y = 40\nnear = 0.1\nfar = 10\n")
-    return {
-        "camera.eye[1]": base.format(eye="[0, nan, 5]"),
-        "materials[0].shininess": base.format(eye="[0, 0, 5]") + "[[materials]]\nname = \"m\"\nshininess = inf\n",
-        "objects[0].vertices[1][2]": base.format(eye="[0, 0, 5]")
-        + "[[objects]]\nvertices = [[0, 0, 0], [1, 0, -inf], [0, 1, 0]]\n",
-        "lights[0].intensity": base.format(eye="[0, 0, 5]")
-        + "[[lights]]\ntype = \"point\"\nposition = [1, 1, 1]\nintensity = nan\n",
-    }
 
 
 # ------------------------------------------------------------------ report
@@ -883,48 +535,6 @@ def run_all(renderer, log=None) -> list[Case]:
     return cases
 
 
-def _fmt(v) -> str:
-    if isinstance(v, bool):
-        return "yes" if v else "**no**"
-    if isinstance(v, float):
-        if v == 0 or not math.isfinite(v):
-            return str(v)
-        if abs(v) >= 1e5 or abs(v) < 1e-3:
-            return f"{v:.3g}"
-        return f"{v:.4g}"
-    return str(v).replace("|", "\\|")
-
-
-def markdown_table(rows: list[dict]) -> str:
-    keys = []
-    for r in rows:
-        keys += [k for k in r if k not in keys]
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    for r in rows:
-        lines.append("| " + " | ".join(_fmt(r.get(k, "")) for k in keys) + " |")
-    return "\n".join(lines)
-
-
-def report(cases: list[Case], environment: dict) -> str:
-    out = ["# The extremes: Vulkan backend and numpy reference at the edges", "",
-           "Generated by `python -m renderer.accuracy.extremes --report docs/extremes.md` "
-           f"({environment.get('date', '')}, {environment.get('driver_info', '')}, "
-           f"{environment.get('device', '')}). Every figure below is measured by that run; "
-           "tests/test_extremes.py asserts the behaviors. Agreement uses "
-           "`reference.parity.compare_backends` (coverage probe, level differences).", "",
-           "| case | agree |", "|---|:-:|"]
-    out += [f"| {c.name} | {_fmt(c.agree) if c.agree is not None else 'n/a'} |" for c in cases]
-    for c in cases:
-        out += ["", f"## {c.name}", "", f"**Vulkan (lavapipe).** {c.vulkan}", "",
-                f"**Reference.** {c.reference}", "",
-                f"**Agree.** {_fmt(c.agree) if c.agree is not None else 'not compared'}", "",
-                f"**What the project does.** {c.action}", ""]
-        if c.table:
-            out += [markdown_table(c.table), ""]
-        if c.notes:
-            out += [c.notes.strip(), ""]
-    return "\n".join(out) + "\n"
-
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m renderer.accuracy.extremes", description=__doc__.splitlines()[0])
@@ -932,6 +542,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     from ..atomic import atomic_path
     from ..vulkan import VulkanRenderer
+    from .extremes_report import report
     from .ladder import environment
 
     with VulkanRenderer() as renderer:
