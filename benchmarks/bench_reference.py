@@ -17,48 +17,30 @@ import time
 import tracemalloc
 
 import reference
-from renderer.scene import parse_scene
+from renderer.scene.builder import SceneBuilder
 from renderer.vulkan import VulkanRenderer
 
-SPHERE = """
-[output]
-width = {w}
-height = {w}
-[camera]
-projection = "perspective"
-eye = [0.0, 0.0, 3.0]
-target = [0.0, 0.0, 0.0]
-fov_y = 45.0
-near = 0.1
-far = 10.0
-[[lights]]
-type = "point"
-position = [2.0, 2.0, 3.0]
-[[materials]]
-name = "m"
-ambient = [0.05, 0.05, 0.05]
-diffuse = [0.7, 0.4, 0.3]
-specular = [0.5, 0.5, 0.5]
-shininess = 32.0
-[[objects]]
-mesh = "sphere"
-subdivisions = {sub}
-shading = "phong"
-material = "m"
-"""
 
-BIG = """
-[output]
-width = {w}
-height = {w}
-[camera]
-projection = "screen"
-[[objects]]
-vertices = [[0.0, 0.0, 0.5], [{w}.0, 0.0, 0.5], [0.0, {w}.0, 0.5],
-            [{w}.0, {w}.0, 0.4], [{w}.0, 0.0, 0.4], [0.0, {w}.0, 0.4],
-            [10.0, 10.0, 0.3], [{w}.0, 100.0, 0.3], [100.0, {w}.0, 0.3]]
-colors = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1], [1, 1, 1], [0, 0, 0], [0.5, 0.5, 0.5]]
-"""
+def sphere(w: int, sub: int):
+    """A Phong sphere of 4 sub^2 - 4 sub triangles at w x w."""
+    b = SceneBuilder().output(width=w, height=w)
+    b.camera(projection="perspective", eye=[0.0, 0.0, 3.0], target=[0.0, 0.0, 0.0], fov_y=45.0, near=0.1, far=10.0)
+    b.light(type="point", position=[2.0, 2.0, 3.0])
+    b.material(name="m", ambient=[0.05, 0.05, 0.05], diffuse=[0.7, 0.4, 0.3], specular=[0.5, 0.5, 0.5],
+               shininess=32.0)
+    return b.object(mesh="sphere", subdivisions=sub, shading="phong", material="m").build()
+
+
+def big(w: int):
+    """Three large screen-space triangles covering the w x w image, overlapping in depth."""
+    b = SceneBuilder().output(width=w, height=w).camera(projection="screen")
+    w = float(w)
+    b.object(vertices=[[0.0, 0.0, 0.5], [w, 0.0, 0.5], [0.0, w, 0.5],
+                       [w, w, 0.4], [w, 0.0, 0.4], [0.0, w, 0.4],
+                       [10.0, 10.0, 0.3], [w, 100.0, 0.3], [100.0, w, 0.3]],
+             colors=[[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1], [1, 1, 1], [0, 0, 0],
+                     [0.5, 0.5, 0.5]])
+    return b.build()
 
 
 def _time_ref(scene):
@@ -97,17 +79,17 @@ def main():
     with VulkanRenderer() as r:
         print(f"device: {r.ctx.properties.deviceName}")
         sub = 40 if quick else 158
-        s = parse_scene(SPHERE.format(w=256 if quick else 1024, sub=sub))
+        s = sphere(256 if quick else 1024, sub)
         row(r, f"phong sphere sub={sub}", s, s.objects[0].mesh.triangle_count)
         w = 1024 if quick else 4096
-        row(r, f"3 large triangles {w}x{w}", parse_scene(BIG.format(w=w)), 3)
+        row(r, f"3 large triangles {w}x{w}", big(w), 3)
         print("-- growth with triangle count (phong sphere, 512x512)")
         for sub in (20, 40, 80, 158):
-            s = parse_scene(SPHERE.format(w=512, sub=sub))
+            s = sphere(512, sub)
             row(r, f"  sub={sub}", s, s.objects[0].mesh.triangle_count)
         print("-- growth with pixel count (phong sphere sub=40)")
         for w in (256, 512, 1024, 2048):
-            s = parse_scene(SPHERE.format(w=w, sub=40))
+            s = sphere(w, 40)
             row(r, f"  {w}x{w}", s, s.objects[0].mesh.triangle_count)
 
 

@@ -26,11 +26,15 @@ KINDS = {"triangle_list": 3, "triangle_strip": 5, "triangle_fan": 5, "quad": 6, 
          "point_list": 1}
 
 
-def scene_text(kind: str, samples: int, depth: bool, clipped: bool, seed: int, n: int = 20, size: int = 32) -> str:
+def sweep_scene(kind: str, samples: int, depth: bool, clipped: bool, seed: int, n: int = 20, size: int = 32):
+    """`n` random primitives of `kind` in screen space, on and off pixel centers and sub-pixel ties."""
+    from renderer.scene.builder import SceneBuilder
+
     rng = np.random.default_rng(seed)
+    b = SceneBuilder().output(width=size, height=size, samples=samples).camera(projection="screen")
+    b.settings(depth_test=depth)
     k = KINDS[kind]
     margin = 4.0 if clipped else -0.5
-    objects = []
     for _ in range(n):
         if kind == "quad":  # two triangles of an axis-aligned rectangle, as a list
             x0, x1 = np.sort(rng.uniform(-margin, size + margin, 2))
@@ -46,10 +50,8 @@ def scene_text(kind: str, samples: int, depth: bool, clipped: bool, seed: int, n
             xy = np.round(xy * 256) / 256 + rng.choice([-1, 1]) / 512
         v = np.concatenate([xy, rng.uniform(0, 1, (k, 1))], axis=1)
         topology = "triangle_list" if kind == "quad" else kind
-        objects.append(f"[[objects]]\ntopology = \"{topology}\"\nvertices = {v.tolist()}\n"
-                       f"colors = {rng.uniform(0, 1, (k, 4)).tolist()}\n")
-    return (f"[output]\nwidth = {size}\nheight = {size}\nsamples = {samples}\n[camera]\nprojection = \"screen\"\n"
-            f"[render]\ndepth_test = {'true' if depth else 'false'}\n" + "\n".join(objects))
+        b.object(topology=topology, vertices=v.tolist(), colors=rng.uniform(0, 1, (k, 4)).tolist())
+    return b.build()
 
 
 def main(argv=None) -> int:
@@ -67,7 +69,6 @@ def main(argv=None) -> int:
     from reference import rules
     from reference.parity import compare_backends
     from renderer.api import environment
-    from renderer.scene import parse_scene
     from renderer.vulkan import VulkanRenderer
 
     renderer = VulkanRenderer()
@@ -95,7 +96,7 @@ def main(argv=None) -> int:
                     for generation in candidates:
                         mismatches, levels = 0, 0.0
                         for seed in range(args.seeds):
-                            scene = parse_scene(scene_text(kind, samples, depth, clipped, seed), "sweep.toml")
+                            scene = sweep_scene(kind, samples, depth, clipped, seed)
                             r = compare_backends(scene, renderer, generation=generation)
                             mismatches += r["coverage_mismatches"]
                             levels = max(levels, r["max_level_difference"])
