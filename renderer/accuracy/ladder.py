@@ -263,10 +263,14 @@ def feature_costs(renderer, config: LadderConfig = FULL, log=None) -> list[dict]
 
 
 def environment(renderer) -> dict:
+    """The run's host (Python, platform, numpy, date) and the project's device record
+    (renderer.api.environment: device, driver, Mesa and LLVM versions) of the renderer's context."""
+    from ..api import environment as device_environment
+
     env = {"python": sys.version.split()[0], "platform": platform.platform(), "numpy": np.__version__,
            "date": time.strftime("%Y-%m-%d")}
     try:
-        env.update(renderer.ctx.device_info())
+        env.update(device_environment(renderer.ctx.device_info()))
     except Exception as exc:  # an optional diagnostic never fails the run
         env["device_info_error"] = f"{type(exc).__name__}: {exc}"
     return env
