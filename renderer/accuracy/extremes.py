@@ -213,14 +213,21 @@ def gpu_style_scene(scene: Scene) -> Scene:
     return replace(scene, objects=(replace(obj, mesh=mesh, world_from_object=np.eye(4)),))
 
 
+def _difference(image: np.ndarray, base: np.ndarray):
+    """renderer.imagediff of two renders, nothing tolerated: max_abs is the largest level change over every
+    channel, bad_pixels the pixels that changed at all."""
+    from ..imagediff import compare_images, image_from_array
+
+    return compare_images(image_from_array(base), image_from_array(image))
+
+
 def _image_change(renderer, scene: Scene, base: np.ndarray, base_probe: np.ndarray) -> dict:
     from reference.parity import coverage_probe  # noqa: PLC0415
 
-    img = renderer.render(scene).image
+    diff = _difference(renderer.render(scene).image, base)
     probe = renderer.render(coverage_probe(scene)).image
-    diff = np.abs(img.astype(int) - base.astype(int)).max(axis=-1)
     return {"coverage px changed": int(np.count_nonzero(np.any(probe != base_probe, axis=-1))),
-            "max level change": int(diff.max()), "px changed": int(np.count_nonzero(diff))}
+            "max level change": round(diff.max_abs), "px changed": diff.bad_pixels}
 
 
 def case_far_coordinates(renderer, offsets=OFFSETS, size: int = 64) -> Case:
@@ -238,14 +245,14 @@ def case_far_coordinates(renderer, offsets=OFFSETS, size: int = 64) -> Case:
         gpu = _image_change(renderer, gpu_style_scene(scene), base, base_probe)
         diffuse = renderer.render(far_scene(offset, size=size, specular=0.0)).image
         relative = _camera_relative(scene)
-        relative_change = int(np.abs(renderer.render(relative).image.astype(int) - base).max())
+        relative_change = round(_difference(renderer.render(relative).image, base).max_abs)
         rows.append({
             "offset": offset, "host max px": j["host max px"], "gpu-style max px": j["gpu-style max px"],
             "gain": (j["gpu-style max px"] / j["host max px"]) if j["host max px"] > 0 else math.inf,
             "host: coverage px changed": host["coverage px changed"],
             "gpu-style: coverage px changed": gpu["coverage px changed"],
             "host: max level change": host["max level change"],
-            "host diffuse-only: max level change": int(np.abs(diffuse.astype(int) - base_diffuse).max()),
+            "host diffuse-only: max level change": round(_difference(diffuse, base_diffuse).max_abs),
             "camera_relative: max level change": relative_change,
         })
     at = {r["offset"]: r for r in rows}
