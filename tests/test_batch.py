@@ -391,11 +391,15 @@ def dask_cluster(directory: Path, workers: int = 2):
                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         from distributed import Client
 
+        # The scheduler writes its file in place, so it may exist before it parses: wait for a whole one.
         deadline = time.monotonic() + 30
-        while not scheduler_file.exists():
+        address = None
+        while address is None:
             assert time.monotonic() < deadline, "dask scheduler did not start"
-            time.sleep(0.05)
-        address = json.loads(scheduler_file.read_text())["address"]
+            try:
+                address = json.loads(scheduler_file.read_text())["address"]
+            except (OSError, ValueError, KeyError):
+                time.sleep(0.05)
         with Client(address, timeout=30) as client:
             client.wait_for_workers(workers, timeout=30)
             info = client.scheduler_info()["workers"]
