@@ -1,8 +1,11 @@
-"""Shader stage twins: numpy versions of shaders/mesh.vert, shaders/mesh.frag and lighting.glsl `shade`.
+"""Shader stage twins: numpy versions of shaders/mesh.vert, shaders/mesh.frag and lighting.glsl.
 
 Takes the float32 uniform values `renderer.layouts.pack_frame` / `pack_object` produce (the very bytes
 the Vulkan side uploads) and the vertex arrays of `renderer.scene.geometry.prepare`; hands on
 `gl_Position` plus the named varyings (vertex stage) and `out_color` per fragment (fragment stage).
+The built-in programs have the interface of a custom shader's twin - `vertex(u, attributes, *, key,
+defines)`, `fragment(u, varyings, *, key, defines)` - and lighting.glsl's `phong`/`blinn` are here for
+custom twins to call; `Uniforms` has one field per uniform-block member of renderer/layouts.py.
 
 Names and order of operations follow the GLSL line by line so the two can be read side by side. Every
 value is held in `dtype` (float32 by default, float64 with precision="fp64"); numpy rounds each add and
@@ -25,12 +28,12 @@ from __future__ import annotations
 
 import contextvars
 import importlib.util
-from dataclasses import dataclass
+from dataclasses import make_dataclass
 from pathlib import Path
 
 import numpy as np
 
-from renderer import layouts
+from renderer import interfaces, layouts
 from renderer.errors import InputError, shown_path
 from renderer.scene.variant import PipelineKey
 
@@ -46,46 +49,28 @@ def dtype_of(precision: str):
     return DTYPES[precision]
 
 
-@dataclass(frozen=True)
-class Uniforms:
-    """The two uniform blocks as the shaders see them (`frame.*`, `object.*`), in the twins' dtype.
+def _from_blocks(cls, frame: np.ndarray, obj: np.ndarray, dtype=np.float32):
+    """From the packed float32 std140 blocks, so the twins read exactly the GPU's values; fp64 widens
+    those float32 values (it does not recompute them from the float64 scene). Matrices: row-major."""
+    blocks = {"frame": frame, "object": obj}
+    values = {}
+    for block, name, kind in layouts.twin_members():
+        packed = blocks[block.instance]
+        value = layouts.matrix(packed, name) if kind == "mat4" else packed[name][0]
+        values[name] = np.asarray(value, dtype=np.float32).astype(dtype)
+    return cls(**values)
 
-    Built from the packed float32 std140 blocks, so the twins read exactly the GPU's values; fp64
-    widens those float32 values (it does not recompute them from the float64 scene).
-    """
 
-    camera_position: np.ndarray  # vec4
-    frame_info: np.ndarray  # vec4: frame number, time, framebuffer size
-    light_vector: np.ndarray  # vec4[MAX_LIGHTS]
-    light_radiance: np.ndarray  # vec4[MAX_LIGHTS]
-    clip_from_object: np.ndarray  # mat4, row-major (math order)
-    world_from_object: np.ndarray
-    normal_from_object: np.ndarray
-    ambient: np.ndarray  # vec4
-    diffuse: np.ndarray
-    specular: np.ndarray  # rgb, w = shininess
+def _of(cls, scene, obj, dtype=np.float32):
+    return cls.from_blocks(layouts.pack_frame(scene), layouts.pack_object(scene, obj), dtype)
 
-    @classmethod
-    def from_blocks(cls, frame: np.ndarray, obj: np.ndarray, dtype=np.float32) -> Uniforms:
-        def f(a):
-            return np.asarray(a, dtype=np.float32).astype(dtype)
 
-        return cls(
-            camera_position=f(frame["camera_position"][0]),
-            frame_info=f(frame["frame_info"][0]),
-            light_vector=f(frame["light_vector"][0]),
-            light_radiance=f(frame["light_radiance"][0]),
-            clip_from_object=f(layouts.matrix(obj, "clip_from_object")),
-            world_from_object=f(layouts.matrix(obj, "world_from_object")),
-            normal_from_object=f(layouts.matrix(obj, "normal_from_object")),
-            ambient=f(obj["ambient"][0]),
-            diffuse=f(obj["diffuse"][0]),
-            specular=f(obj["specular"][0]),
-        )
-
-    @classmethod
-    def of(cls, scene, obj, dtype=np.float32) -> Uniforms:
-        return cls.from_blocks(layouts.pack_frame(scene), layouts.pack_object(scene, obj), dtype)
+# The uniform blocks as the shaders see them (`frame.*`, `object.*`: u.camera_position, u.clip_from_object,
+# ...), one field per member of renderer/layouts.py's blocks (the reserved guard left out), in the twins'
+# dtype: vec4 -> (4,), vec4[n] -> (n, 4), mat4 -> (4, 4) in row-major (math) order.
+Uniforms = make_dataclass(
+    "Uniforms", [(name, np.ndarray) for _, name, _ in layouts.twin_members()], frozen=True,
+    namespace={"from_blocks": classmethod(_from_blocks), "of": classmethod(_of), "__module__": __name__})
 
 
 # ------------------------------------------------------------------ GLSL built-ins, row-vectorized
@@ -277,21 +262,64 @@ def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, 
     return np.clip(u.ambient[None, :3] + total, zero, one)
 
 
+def phong(u: Uniforms, world_position, n, *, key: PipelineKey):
+    """lighting.glsl phong(p, n): for custom twins too (LIGHT_COUNT and HAS_SPECULAR come from `key`)."""
+    return shade(u, world_position, n, key.light_count, key.specular, blinn=False)
+
+
+def blinn(u: Uniforms, world_position, n, *, key: PipelineKey):
+    """lighting.glsl blinn(p, n)."""
+    return shade(u, world_position, n, key.light_count, key.specular, blinn=True)
+
+
 # ------------------------------------------------------------------ mesh.vert / mesh.frag
+# The built-in programs are twins like a custom shader's: vertex(u, attributes, *, key, defines) returns
+# {"gl_Position": (N, 4), <varying>: (N, width)}; fragment(u, varyings, *, key, defines) returns out_color.
+
+
+def vertex(u: Uniforms, attributes: dict, *, key: PipelineKey, defines: dict | None = None) -> dict:
+    """mesh.vert main(), over the rows of `attributes` (position; normal, color when the object has them)."""
+    position = attributes["position"]
+    normal, color = attributes.get("normal"), attributes.get("color")
+    dt = position.dtype
+    shading = key.program.shading
+    one = np.ones((len(position), 1), dt)
+    object_position = np.concatenate([position, one], axis=1)
+    out = {"gl_Position": mat_vec(u.clip_from_object, object_position)}
+    if shading == "custom":  # every varying of interface_frag.glsl, for the user's fragment shader
+        out["world_position"] = mat_vec(u.world_from_object, object_position)[:, :3]
+        out["world_normal"] = (mat_vec(u.normal_from_object[:3, :3], normal) if normal is not None
+                               else np.zeros((len(position), 3), dt))
+        out["vertex_color"] = (color if color is not None
+                               else np.concatenate([np.broadcast_to(u.diffuse[None, :3], (len(position), 3)),
+                                                    one], axis=1))
+    elif shading in ("phong", "blinn"):
+        out["world_position"] = mat_vec(u.world_from_object, object_position)[:, :3]
+        out["world_normal"] = mat_vec(u.normal_from_object[:3, :3], normal)
+    elif shading in ("gouraud", "flat"):
+        p = mat_vec(u.world_from_object, object_position)[:, :3]
+        n = normalize(mat_vec(u.normal_from_object[:3, :3], normal))
+        out["vertex_color"] = np.concatenate([phong(u, p, n, key=key), one], axis=1)
+    elif shading == "unlit" and key.program.vertex_colors:
+        out["vertex_color"] = color
+    return out
+
+
+def fragment(u: Uniforms, varyings: dict, *, key: PipelineKey, defines: dict | None = None):
+    """mesh.frag main(): out_color per fragment row; unlit without colors: one color, (4,), for all."""
+    shading = key.program.shading
+    if shading in ("phong", "blinn"):
+        model = blinn if shading == "blinn" else phong
+        rgb = model(u, varyings["world_position"], normalize(varyings["world_normal"]), key=key)
+        return np.concatenate([rgb, np.ones((len(rgb), 1), rgb.dtype)], axis=1)
+    if "vertex_color" in varyings:
+        return varyings["vertex_color"]
+    return np.concatenate([u.diffuse[:3], np.ones(1, u.diffuse.dtype)])
 
 
 def varying_names(key: PipelineKey) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """(smooth, flat) varyings the program passes from mesh.vert to mesh.frag, by GLSL name."""
-    if key.program.custom:
-        return key.program.consumed_varyings(), ()
-    shading = key.program.shading
-    if shading in ("phong", "blinn"):
-        return ("world_position", "world_normal"), ()
-    if shading == "gouraud" or (shading == "unlit" and key.program.vertex_colors):
-        return ("vertex_color",), ()
-    if shading == "flat":
-        return (), ("vertex_color",)
-    return (), ()
+    """(smooth, flat) varyings the program passes from its vertex to its fragment stage, by GLSL name."""
+    return key.program.varyings()
 
 
 def load_twin(path: Path, stage: str):
@@ -325,15 +353,13 @@ def _call_twin(twin, stage: str, key: PipelineKey, *args):
                          file=twin.__code__.co_filename) from None
 
 
-_VARYING_WIDTHS = {"gl_Position": 4, "world_position": 3, "world_normal": 3, "vertex_color": 4}
-
-
 def _checked_vertex_outputs(out, twin, key: PipelineKey, count: int) -> dict[str, np.ndarray]:
     """A vertex twin's result, checked: a dict with gl_Position and every varying the fragment stage reads,
     each (count, width). A mistake names the twin's file, its vertex() function and the key."""
     code = twin.__code__
     where = {"file": shown_path(code.co_filename), "line": code.co_firstlineno, "key": f"{twin.__name__}()"}
-    needed = ("gl_Position",) + varying_names(key)[0]
+    smooth, flat = varying_names(key)
+    needed = ("gl_Position",) + smooth + flat
     promise = f"a vertex twin returns a dict of {', '.join(needed)} (the fragment stage reads the varyings)"
     if not isinstance(out, dict):
         raise InputError(f"returned {type(out).__name__}, not a dict; {promise}", **where)
@@ -342,71 +368,40 @@ def _checked_vertex_outputs(out, twin, key: PipelineKey, count: int) -> dict[str
         if name not in out:
             raise InputError(f"returned no '{name}'; {promise}", **where)
         value = np.asarray(out[name])
-        if value.shape != (count, _VARYING_WIDTHS[name]):
-            raise InputError(f"'{name}' has shape {value.shape}, not ({count}, {_VARYING_WIDTHS[name]})", **where)
+        width = interfaces.OUTPUT_WIDTH[name]
+        if value.shape != (count, width):
+            raise InputError(f"'{name}' has shape {value.shape}, not ({count}, {width})", **where)
         checked[name] = value
     return checked
 
 
 def mesh_vert(key: PipelineKey, u: Uniforms, position, normal=None, color=None, twin=None) -> dict[str, np.ndarray]:
-    """mesh.vert main(): returns {"gl_Position": (N, 4), <varying name>: (N, C)}.
-
-    With a custom vertex shader, `twin` is its numpy twin's vertex(u, attributes, key=, defines=).
-    """
+    """The vertex stage: the built-in `vertex` twin, or with a custom vertex shader its numpy twin's
+    vertex(u, attributes, key=, defines=) (`twin`), whose result is checked. Returns {"gl_Position": (N, 4),
+    <varying name>: (N, C)}."""
     dt = u.clip_from_object.dtype
-    shading = key.program.shading
-    position = np.asarray(position).astype(dt)
-    if key.program.vertex_shader is not None:
-        attributes = {"position": position}
-        if normal is not None:
-            attributes["normal"] = np.asarray(normal).astype(dt)
-        if color is not None:
-            attributes["color"] = np.asarray(color).astype(dt)
-        return _checked_vertex_outputs(_call_twin(twin, "vertex", key, u, attributes), twin, key, len(position))
-    one = np.ones((len(position), 1), dt)
-    object_position = np.concatenate([position, one], axis=1)
-    out = {"gl_Position": mat_vec(u.clip_from_object, object_position)}
-    if shading == "custom":  # every varying of interface_frag.glsl, for the user's fragment shader
-        out["world_position"] = mat_vec(u.world_from_object, object_position)[:, :3]
-        out["world_normal"] = (mat_vec(u.normal_from_object[:3, :3], np.asarray(normal).astype(dt))
-                               if normal is not None else np.zeros((len(position), 3), dt))
-        out["vertex_color"] = (np.asarray(color).astype(dt) if color is not None
-                               else np.concatenate([np.broadcast_to(u.diffuse[None, :3], (len(position), 3)),
-                                                    one], axis=1))
-    elif shading in ("phong", "blinn"):
-        out["world_position"] = mat_vec(u.world_from_object, object_position)[:, :3]
-        out["world_normal"] = mat_vec(u.normal_from_object[:3, :3], np.asarray(normal).astype(dt))
-    elif shading in ("gouraud", "flat"):
-        p = mat_vec(u.world_from_object, object_position)[:, :3]
-        n = normalize(mat_vec(u.normal_from_object[:3, :3], np.asarray(normal).astype(dt)))
-        rgb = shade(u, p, n, key.light_count, key.specular, blinn=False)
-        out["vertex_color"] = np.concatenate([rgb, one], axis=1)
-    elif shading == "unlit" and key.program.vertex_colors:
-        out["vertex_color"] = np.asarray(color).astype(dt)
-    return out
+    attributes = {"position": np.asarray(position).astype(dt)}
+    if normal is not None:
+        attributes["normal"] = np.asarray(normal).astype(dt)
+    if color is not None:
+        attributes["color"] = np.asarray(color).astype(dt)
+    if key.program.vertex_shader is None:
+        return vertex(u, attributes, key=key)
+    out = _call_twin(twin, "vertex", key, u, attributes)
+    return _checked_vertex_outputs(out, twin, key, len(position))
 
 
 def mesh_frag(key: PipelineKey, u: Uniforms, varyings: dict[str, np.ndarray], count: int,
               twin=None) -> np.ndarray:
-    """mesh.frag main(): `out_color` (count, 4) from the interpolated (or flat) varyings.
-
-    With a custom fragment shader, `twin` is its numpy twin's fragment(u, varyings, key=, defines=).
-    """
+    """The fragment stage: `out_color` (count, 4) from the interpolated (or flat) varyings, by the
+    built-in `fragment` twin or, with a custom fragment shader, its numpy twin's fragment(u, varyings,
+    key=, defines=) (`twin`)."""
     dt = u.diffuse.dtype
-    shading = key.program.shading
-    if key.program.fragment_shader is not None:
-        out = np.asarray(_call_twin(twin, "fragment", key, u, varyings), dtype=dt)
-        if out.shape != (count, 4):
-            raise InputError(f"the numpy twin's fragment() returned shape {out.shape}, not ({count}, 4)",
-                             file=twin.__code__.co_filename)
-        return out
-    if shading in ("phong", "blinn"):
-        n = normalize(varyings["world_normal"])
-        rgb = shade(u, varyings["world_position"], n, key.light_count, key.specular, blinn=shading == "blinn")
-        return np.concatenate([rgb, np.ones((count, 1), dt)], axis=1)
-    if "vertex_color" in varyings:
-        return varyings["vertex_color"]
-    out = np.empty((count, 4), dt)
-    out[:, :3] = u.diffuse[:3]
-    out[:, 3] = 1.0
+    if key.program.fragment_shader is None:
+        color = fragment(u, varyings, key=key)
+        return color if color.ndim == 2 else np.repeat(color.astype(dt)[None], count, axis=0)
+    out = np.asarray(_call_twin(twin, "fragment", key, u, varyings), dtype=dt)
+    if out.shape != (count, 4):
+        raise InputError(f"the numpy twin's fragment() returned shape {out.shape}, not ({count}, 4)",
+                         file=twin.__code__.co_filename)
     return out

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import interfaces
 from .errors import InputError
 from .scene.geometry import prepare
 from .scene.model import Scene
@@ -49,7 +50,6 @@ CAUSE_MEANING = {  # the legend's words (README, HTML report)
     "upstream difference": "reproduced exactly by the reference re-run from lavapipe's vertex outputs",
     "unknown": "no computed budget explains it: the comparison fails",
 }
-VARYING_WIDTH = {"world_position": 3, "world_normal": 3, "vertex_color": 4}
 WORST = 16  # the report's list of the largest differences
 NOT_A_NUMBER = float(np.finfo(np.float32).max)  # the difference of a NaN or infinity against a number (JSON-safe)
 
@@ -326,12 +326,12 @@ class _Judge:
             records = self.captured["vertex"][index]
             window = _window(np.asarray(ref["gl_Position"], np.float64)[used], self.scene.output)
             interval = None
-            for slot, name in enumerate(("gl_Position", "world_position", "world_normal", "vertex_color")):
+            for name in interfaces.VERTEX_RECORDS:
                 if name not in ref:
                     continue
                 refv = np.asarray(ref[name], np.float32)[used]
                 c = refv.shape[1]
-                vk = records[used, slot, :c]
+                vk = records[name][used, :c]
                 differ = _differ(vk, refv)
                 r.elements += refv.size
                 if not differ.any():
@@ -393,7 +393,7 @@ class _Judge:
             exact = runs[0]
         low, high = {}, {}
         for name in runs[0]:
-            if name not in VARYING_WIDTH and name != "gl_Position":
+            if name not in interfaces.OUTPUT_WIDTH:
                 continue
             stack = np.stack([np.asarray(r[name], np.float32) for r in runs]).astype(np.float64)
             nominal = stack[0]
@@ -452,7 +452,7 @@ class _Judge:
         for name in sorted(ref_all):
             if name not in self.captured:
                 continue
-            c = VARYING_WIDTH[name]
+            c = interfaces.VARYING[name].width
             ref = ref_all[name][ys, xs, 0, :c]
             ok = np.isfinite(ref).all(-1)  # NaN: the winning object has no such varying
             y2, x2, ref = ys[ok], xs[ok], ref[ok]
@@ -547,10 +547,10 @@ def _rerun(scene: Scene, records, stages):
         outputs = []
         for index, ref in enumerate(stages.vertex):
             vertex = {}
-            for slot, name in enumerate(("gl_Position", "world_position", "world_normal", "vertex_color")):
+            for name in interfaces.VERTEX_RECORDS:
                 if name in ref:
                     own = np.asarray(ref[name])
-                    vertex[name] = records[index][:, slot, :own.shape[1]].astype(own.dtype)
+                    vertex[name] = records[index][name][:, :own.shape[1]].astype(own.dtype)
             outputs.append(vertex)
     return reference.render_stages(scene, scene.render.precision, vertex_outputs=outputs)
 

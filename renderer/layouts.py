@@ -1,9 +1,11 @@
 """Uniform block layouts: one definition each, generating the numpy dtype and the GLSL block.
 
 A `Block` lists its members once; `dtype()` gives the std140 numpy structured
-dtype the host fills, `glsl()` the block declaration the shaders include. The
-committed `shaders/uniforms.glsl` is this module's output (`python -m
-renderer.layouts > shaders/uniforms.glsl`); a test keeps the two in step.
+dtype the host fills, `glsl()` the block declaration the shaders include, and
+`twin_members()` the fields of the twins' `Uniforms` (reference/shaders.py). The
+committed `shaders/uniforms.glsl` and the interface and capture headers of
+renderer/interfaces.py are this module's output (`python -m renderer.layouts`
+writes them all into shaders/); a test keeps them in step.
 `pack_frame` and `pack_object` turn the scene model into the bytes both
 backends read: the Vulkan side uploads them, the reference's shader twins read
 the same float32 values.
@@ -69,6 +71,12 @@ OBJECT_BLOCK = Block("ObjectUniforms", "object", 1, (
 ))
 
 BLOCKS = (FRAME_BLOCK, OBJECT_BLOCK)
+RESERVED = ("lavapipe_guard",)  # in the block, never read: not offered to the twins
+
+
+def twin_members() -> tuple[tuple[Block, str, str], ...]:
+    """(block, member, glsl type) of every member the shaders (and so their twins) may read."""
+    return tuple((b, name, kind) for b in BLOCKS for name, kind, _ in b.members if name not in RESERVED)
 
 
 def glsl_source() -> str:
@@ -121,5 +129,19 @@ def matrix(block: np.ndarray, name: str) -> np.ndarray:
     return block[name][0].T
 
 
+def generated() -> dict[str, str]:
+    """Every generated shader header by file name (in shaders/): the uniform blocks and the interfaces."""
+    from . import interfaces
+
+    return {"uniforms.glsl": glsl_source(), **{name: make() for name, make in interfaces.HEADERS.items()}}
+
+
 if __name__ == "__main__":
-    print(glsl_source(), end="")
+    from pathlib import Path
+
+    from .atomic import write_text_atomic
+
+    shaders = Path(__file__).resolve().parent.parent / "shaders"
+    for name, text in generated().items():
+        write_text_atomic(shaders / name, text)
+        print(shaders / name)

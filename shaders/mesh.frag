@@ -5,23 +5,12 @@
 // writes the material's diffuse color. Hands one color to the color attachment.
 // Numpy twin: reference/shaders.py:mesh_frag.
 #extension GL_GOOGLE_include_directive : require
-#include "uniforms.glsl"
-#include "precision.glsl"
+// Varyings (those this model reads: CONSUMES_*, FLAT_*), out_color, uniforms: renderer/interfaces.py.
+#include "interface_frag.glsl"
 #include "lighting.glsl"
 #ifdef CAPTURE
 #include "capture_frag.glsl"
 #endif
-
-#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
-layout(location = 0) in vec3 world_position;
-layout(location = 1) in vec3 world_normal;
-#elif defined(SHADING_GOURAUD) || (defined(SHADING_UNLIT) && defined(HAS_COLORS))
-layout(location = 2) in vec4 vertex_color;
-#elif defined(SHADING_FLAT)
-layout(location = 2) flat in vec4 vertex_color;
-#endif
-
-layout(location = 0) out vec4 out_color;
 
 void main() {
 #if defined(SHADING_PHONG) || defined(SHADING_BLINN)
@@ -32,12 +21,6 @@ void main() {
     out_color = vec4(object.diffuse.rgb, 1.0);
 #endif
 #ifdef CAPTURE
-#if defined(SHADING_PHONG) || defined(SHADING_BLINN)
-    capture_fragment(vec4(world_position, 0.0), vec4(world_normal, 0.0), vec4(0.0));
-#elif defined(SHADING_GOURAUD) || defined(SHADING_FLAT) || defined(HAS_COLORS)
-    capture_fragment(vec4(0.0), vec4(0.0), vertex_color);
-#else
-    capture_fragment(vec4(0.0), vec4(0.0), vec4(0.0));
-#endif
+    capture_fragment();
 #endif
 }

@@ -1,39 +1,16 @@
 #version 450
 // Vertex stage: object space -> clip space, and the varyings each shading model needs.
 // Takes position (+ normal for lit objects, + color for unlit objects that have colors);
-// hands gl_Position and the varyings below to the rasterizer. Gouraud and flat shading light
+// hands gl_Position and the varyings of interface_vert.glsl to the rasterizer. Gouraud and flat shading light
 // here, once per vertex; Phong and Blinn pass world position and normal on to mesh.frag.
 // Exactly one SHADING_* is defined by the host (renderer/scene/variant.py:ProgramKey).
 // Numpy twin: reference/shaders.py:mesh_vert.
 #extension GL_GOOGLE_include_directive : require
-#include "uniforms.glsl"
-#include "precision.glsl"
+// Attributes, varyings (those the fragment stage reads: CONSUMES_*, FLAT_*), uniforms: renderer/interfaces.py.
+#include "interface_vert.glsl"
 #include "lighting.glsl"
 #ifdef CAPTURE
 #include "capture_vert.glsl"
-#endif
-
-layout(location = 0) in vec3 position;
-#ifdef HAS_NORMALS
-layout(location = 1) in vec3 normal;
-#endif
-#ifdef HAS_COLORS
-layout(location = 2) in vec4 color;
-#endif
-
-#if defined(SHADING_CUSTOM)
-// For a custom fragment shader: every varying of interface_frag.glsl.
-layout(location = 0) out vec3 world_position;
-layout(location = 1) out vec3 world_normal;
-layout(location = 2) out vec4 vertex_color;
-#elif defined(SHADING_PHONG) || defined(SHADING_BLINN)
-layout(location = 0) out vec3 world_position;
-layout(location = 1) out vec3 world_normal;
-#elif defined(SHADING_GOURAUD) || (defined(SHADING_UNLIT) && defined(HAS_COLORS))
-layout(location = 2) out vec4 vertex_color;
-#elif defined(SHADING_FLAT)
-// The provoking (first) vertex's value is used for the whole triangle.
-layout(location = 2) flat out vec4 vertex_color;
 #endif
 
 void main() {
@@ -63,16 +40,6 @@ void main() {
     vertex_color = color;
 #endif
 #ifdef CAPTURE
-#if defined(SHADING_CUSTOM) || defined(SHADING_PHONG) || defined(SHADING_BLINN)
-    vec4 captured_position = vec4(world_position, 0.0), captured_normal = vec4(world_normal, 0.0);
-#else
-    vec4 captured_position = vec4(0.0), captured_normal = vec4(0.0);
-#endif
-#if defined(SHADING_CUSTOM) || defined(SHADING_GOURAUD) || defined(SHADING_FLAT) || \
-    (defined(SHADING_UNLIT) && defined(HAS_COLORS))
-    capture_vertex(gl_Position, captured_position, captured_normal, vertex_color);
-#else
-    capture_vertex(gl_Position, captured_position, captured_normal, vec4(0.0));
-#endif
+    capture_vertex();
 #endif
 }

@@ -83,8 +83,7 @@ CATALOG = [
                "    out_color = vec4(object.diffuse.rgb, 1.0);\n#endif\n"
                "    if (int(gl_FragCoord.x + gl_FragCoord.y) % 13 == 0) out_color.g += 1.0 / 255.0;\n"),)),
     Mutation("Gouraud lit per fragment", "glsl", "shading_models", V + "," + F,
-             (GOURAUD_PER_FRAGMENT, ("defined(SHADING_CUSTOM) || defined(SHADING_GOURAUD) || defined(SHADING_FLAT)",
-                                     "defined(SHADING_CUSTOM) || defined(SHADING_FLAT)"))),
+             (GOURAUD_PER_FRAGMENT,)),
     # ---- the numpy reference
     Mutation("fill rule flipped", "reference", "triangle_strip_fan", "reference.rasterize",
              (("top_left = (dcdx < 0) | ((dcdx == 0) & (dcdy > 0))",
@@ -123,17 +122,18 @@ CATALOG = [
     Mutation("Blinn half-vector unnormalized", "reference", "shading_models", "reference.shaders",
              (("h = normalize(l + v)", "h = (l + v) * np.asarray(0.5, dt)"),)),
     Mutation("normal by the model matrix", "reference", "shininess_sweep", "reference.shaders",
-             (('        out["world_normal"] = mat_vec(u.normal_from_object[:3, :3], np.asarray(normal).astype(dt))\n'
+             (('        out["world_normal"] = mat_vec(u.normal_from_object[:3, :3], normal)\n'
                '    elif shading in ("gouraud", "flat"):',
-               '        out["world_normal"] = mat_vec(u.world_from_object[:3, :3], np.asarray(normal).astype(dt))\n'
+               '        out["world_normal"] = mat_vec(u.world_from_object[:3, :3], normal)\n'
                '    elif shading in ("gouraud", "flat"):'),)),
     Mutation("Gouraud lit per fragment", "reference", "shading_models", "reference.shaders",
-             (('    if shading in ("phong", "blinn"):\n        return ("world_position",',
-               '    if shading in ("phong", "blinn", "gouraud"):\n        return ("world_position",'),
+             (('    return key.program.varyings()',
+               '    return (("world_position", "world_normal"), ()) if key.program.shading == "gouraud" '
+               'else key.program.varyings()'),
               ('    elif shading in ("phong", "blinn"):\n        out["world_position"]',
                '    elif shading in ("phong", "blinn", "gouraud"):\n        out["world_position"]'),
-              ('    if shading in ("phong", "blinn"):\n        n = normalize(varyings["world_normal"])',
-               '    if shading in ("phong", "blinn", "gouraud"):\n        n = normalize(varyings["world_normal"])'))),
+              ('    if shading in ("phong", "blinn"):\n        model = ',
+               '    if shading in ("phong", "blinn", "gouraud"):\n        model = '))),
     Mutation("perspective-incorrect varyings", "reference", "near_plane", "reference.interpolate",
              (("return np.concatenate([window[..., 2:3].astype(dt), oow, varyings * oow], axis=-1)",
                "return np.concatenate([window[..., 2:3].astype(dt), oow * 0 + 1, varyings], axis=-1)"),)),

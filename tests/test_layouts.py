@@ -15,9 +15,9 @@ from renderer.scene import parse_scene
 SHADERS = Path(__file__).resolve().parent.parent / "shaders"
 
 
-def test_committed_glsl_is_the_generated_one():
-    assert (SHADERS / "uniforms.glsl").read_text() == layouts.glsl_source(), \
-        "run: python -m renderer.layouts > shaders/uniforms.glsl"
+@pytest.mark.parametrize("name", sorted(layouts.generated()))
+def test_committed_glsl_is_the_generated_one(name):
+    assert (SHADERS / name).read_text() == layouts.generated()[name], "run: python -m renderer.layouts"
 
 
 def reflected(stage: str, defines: list[str], tmp_path) -> tuple[dict, dict]:

@@ -360,7 +360,7 @@ def test_depth_varyings_and_positions_bit_identical_to_lavapipe(vulkan, samples)
     assert st.vertex[0]["window"].shape[0] > 2  # the plane was clipped into more triangles
     for i, records in enumerate(cap["vertex"]):
         used = np.unique(st.vertex[i]["primitives"])
-        assert np.array_equal(records[used, 0], np.asarray(st.vertex[i]["gl_Position"], np.float32)[used])
+        assert np.array_equal(records["gl_Position"][used], np.asarray(st.vertex[i]["gl_Position"], np.float32)[used])
     obj = cap["primitive"][..., 0].astype(int) - 1
     same = (obj >= 0) & (obj == st.object[..., 0]) & (cap["primitive"][..., 1] == st.coverage[..., 0])
     assert same.sum() > 0.5 * same.size

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .. import interfaces
 from .geometry import DrawGeometry
 from .model import Scene, SceneObject
 
@@ -36,10 +37,9 @@ class ProgramKey:
             d["HAS_NORMALS"] = "1"
         if self.vertex_colors:
             d["HAS_COLORS"] = "1"
-        if self.vertex_shader is not None:
-            # Outputs the fragment stage does not read become plain variables in interface_vert.glsl:
-            # an unconsumed output is a validation warning.
-            d.update({"CONSUMES_" + name.upper(): "1" for name in self.consumed_varyings()})
+        # Varyings the fragment stage does not read become plain variables in interface_*.glsl (an
+        # unconsumed output is a validation warning); flat ones get the qualifier on both sides.
+        d.update(interfaces.varying_defines(*self.varyings()))
         if self.capture:
             d["CAPTURE"] = "1"
         if self.precision != "fp32":
@@ -47,15 +47,9 @@ class ProgramKey:
         d.update(self.user_defines)
         return d
 
-    def consumed_varyings(self) -> tuple[str, ...]:
-        """The varyings the fragment stage reads."""
-        if self.fragment_shader is not None:
-            return ("world_position", "world_normal", "vertex_color")
-        if self.shading in ("phong", "blinn"):
-            return ("world_position", "world_normal")
-        if self.shading == "gouraud" or (self.shading == "unlit" and self.vertex_colors):
-            return ("vertex_color",)
-        return ()
+    def varyings(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """(smooth, flat) varyings the fragment stage reads (renderer/interfaces.py)."""
+        return interfaces.model_varyings(self.shading, self.vertex_colors, self.fragment_shader is not None)
 
     @property
     def custom(self) -> bool:

@@ -22,13 +22,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import layouts
+from .. import interfaces, layouts
 from ..errors import InputError, RenderError
 from ..scene.geometry import DrawGeometry, check_clip_range, prepare
 from ..scene.model import Scene
 from ..scene.variant import FrameKey, PipelineKey, frame_key, pipeline_key
 from .context import VulkanContext, vk, vk_call
-from .pipelines import CAPTURE_FORMATS, CAPTURE_NAMES, PipelineCache, attributes_of
+from .pipelines import CAPTURE_FORMATS, PipelineCache, attributes_of
 from .resources import DEPTH_FORMAT, FORMATS, Resources, linear_target_supported
 from .spirv import ShaderCompiler
 
@@ -221,19 +221,18 @@ class Frame:
         self.readback = None if self.linear else res.buffer(w * h * self.pixel_bytes,
                                                             vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
         # Capture targets (renderer compare): images, their SAMPLE_ZERO resolves at 4x, readback buffers.
-        self.captures = []  # (name, attachment image, image read back, buffer, numpy dtype, channels)
+        self.captures = []  # (interfaces.Capture, attachment image, image read back, buffer)
         if self.capture:
             transfer = vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT
-            for name, fmt_c in zip(CAPTURE_NAMES, CAPTURE_FORMATS, strict=True):
-                # Varyings travel as float bits in uint attachments: read them back as float32.
-                dtype, channels = (np.uint32, 2) if name == "primitive" else (np.float32, 4)
+            for capture, fmt_c in zip(interfaces.CAPTURES, CAPTURE_FORMATS, strict=True):
+                channels = capture.channels
                 if out.samples > 1:
                     image = res.image(w, h, fmt_c, color_usage, samples=out.samples)
                     final = res.image(w, h, fmt_c, color_usage | transfer)
                 else:
                     image = final = res.image(w, h, fmt_c, color_usage | transfer)
                 buffer = res.buffer(w * h * channels * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
-                self.captures.append((name, image, final, buffer, dtype, channels))
+                self.captures.append((capture, image, final, buffer))
             if self.depth is not None:
                 if out.samples > 1:
                     self.depth_resolve = res.image(w, h, DEPTH_FORMAT, depth_usage | transfer,
@@ -249,19 +248,20 @@ class Frame:
         stride = self.object_stride = -(-object_size // align) * align
         self.object_ubo = res.buffer(stride * max(len(scene.objects), 1), vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
         self.draws: list[_Draw] = []
-        # Capture: 4 vec4 records per vertex of each object, at 64-byte-aligned offsets.
-        self.record_offsets = np.cumsum([0] + [len(g.positions) * 64 for g in geometries]).tolist()
+        # Capture: the vertex records (renderer/interfaces.py) of each object, one after the other.
+        record = interfaces.VERTEX_RECORD_BYTES
+        self.record_offsets = np.cumsum([0] + [len(g.positions) * record for g in geometries]).tolist()
         if self.capture:
             # One descriptor range (the largest object's) serves every dynamic offset, so the buffer has
             # that much tail room: offset + range must stay inside it for every object.
-            self.record_range = int(max(np.diff(self.record_offsets).max(initial=0), 64))
+            self.record_range = int(max(np.diff(self.record_offsets).max(initial=0), record))
             self.vertex_records = res.buffer(self.record_offsets[-1] + self.record_range,
                                              vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)
         for i, (obj, geometry, key) in enumerate(zip(scene.objects, geometries, keys, strict=True)):
             self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * stride)
             arrays = {"position": geometry.positions, "normal": geometry.normals, "color": geometry.colors}
             buffers = [res.array_buffer(arrays[name], vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
-                       for name in attributes_of(key)]
+                       for name in (a.name for a in attributes_of(key))]
             index_buffer = None
             if geometry.indices is not None:
                 index_buffer = res.array_buffer(geometry.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
@@ -475,17 +475,19 @@ class Frame:
             buffer=buffer.handle, offset=0, size=buffer.size)
 
     def read_captures(self) -> dict:
-        """After submit(): every stage's values as numpy arrays (see capture_vert.glsl, capture_frag.glsl)."""
+        """After submit(): every stage's values as numpy arrays, named as in renderer/interfaces.py: per
+        attachment (H, W, width); "depth" (H, W); "vertex" per object {output name: (N, width)}."""
         out = self.scene.output
         h, w = out.height, out.width
         stages = {}
-        for name, _, _, buffer, dtype, channels in self.captures:
-            stages[name] = buffer.read(dtype, h * w * channels).reshape(h, w, channels)
+        for capture, _, _, buffer in self.captures:
+            words = buffer.read(np.uint32, h * w * capture.channels)
+            stages[capture.name] = interfaces.read_attachment(capture, words, h, w)
         if self.depth is not None:
             stages["depth"] = self.depth_readback.read(np.float32, h * w).reshape(h, w)
-        records = self.vertex_records.read(np.float32, self.record_offsets[-1] // 4).reshape(-1, 4, 4)
-        starts = [o // 64 for o in self.record_offsets]
-        stages["vertex"] = [records[a:b] for a, b in zip(starts[:-1], starts[1:], strict=True)]
+        words = self.vertex_records.read(np.float32, self.record_offsets[-1] // 4)
+        stages["vertex"] = [interfaces.read_vertex_records(words[a // 4:b // 4])
+                            for a, b in zip(self.record_offsets[:-1], self.record_offsets[1:], strict=True)]
         return stages
 
     # ------------------------------------------------------------ running

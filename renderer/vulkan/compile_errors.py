@@ -29,7 +29,7 @@ _TOKEN = re.compile(r"^'(.*?)' :")
 _WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+\.?\d*(?:[eE][-+]?\d+)?|\S")
 _STAGE_NAMES = {"vert": "vertex", "frag": "fragment"}
 # Macros the renderer itself defines for a program (variant.ProgramKey.defines), never the user's.
-_BUILTIN_DEFINE = re.compile(r"^(SHADING_|HAS_|CONSUMES_|PRECISION_)|^CAPTURE$")
+_BUILTIN_DEFINE = re.compile(r"^(SHADING_|HAS_|CONSUMES_|FLAT_|PRECISION_)|^CAPTURE$")
 
 
 def parse_errors(log: str) -> list[tuple[str, int, str]]:

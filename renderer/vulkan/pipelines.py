@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import interfaces
 from ..scene.variant import FrameKey, PipelineKey
 from .context import VulkanContext, vk
 from .resources import DEPTH_FORMAT, FORMATS
@@ -23,26 +24,14 @@ TOPOLOGIES = {
     "line_strip": vk.VK_PRIMITIVE_TOPOLOGY_LINE_STRIP,
     "point_list": vk.VK_PRIMITIVE_TOPOLOGY_POINT_LIST,
 }
-# Capture attachments after the color (locations 1..4): primitive ids, then three varyings, raw.
-CAPTURE_NAMES = ("primitive", "world_position", "world_normal", "vertex_color")
-CAPTURE_FORMATS = [vk.VK_FORMAT_R32G32_UINT] + [vk.VK_FORMAT_R32G32B32A32_UINT] * 3  # varyings as float bits
+# Capture attachments after the color (renderer/interfaces.py CAPTURES): primitive ids, then the varyings, raw.
+CAPTURE_FORMATS = [getattr(vk, "VK_FORMAT_" + c.vk_format) for c in interfaces.CAPTURES]  # varyings as float bits
 CULL = {"none": vk.VK_CULL_MODE_NONE, "back": vk.VK_CULL_MODE_BACK_BIT, "front": vk.VK_CULL_MODE_FRONT_BIT}
-# Vertex attributes: (location, binding, format, stride); one tightly packed buffer each.
-ATTRIBUTES = {
-    "position": (0, vk.VK_FORMAT_R32G32B32_SFLOAT, 12),
-    "normal": (1, vk.VK_FORMAT_R32G32B32_SFLOAT, 12),
-    "color": (2, vk.VK_FORMAT_R32G32B32A32_SFLOAT, 16),
-}
 
 
-def attributes_of(key: PipelineKey) -> list[str]:
-    names = ["position"]
-    if key.program.vertex_normals:
-        names.append("normal")
-    if key.program.vertex_colors:
-        names.append("color")
-    return names
-
+def attributes_of(key: PipelineKey) -> tuple[interfaces.Attribute, ...]:
+    """The vertex attributes the program reads, in binding order (one tightly packed buffer each)."""
+    return interfaces.attributes_of(key.program.vertex_normals, key.program.vertex_colors)
 
 class PipelineCache:
     def __init__(self, ctx: VulkanContext, compiler: ShaderCompiler):
@@ -120,13 +109,13 @@ class PipelineCache:
         frag_stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_FRAGMENT_BIT, module=frag,
                                                         pName="main", pSpecializationInfo=spec)
         stages = [vert_stage, frag_stage]
-        names = attributes_of(key)
-        bindings = [vk.VkVertexInputBindingDescription(binding=i, stride=ATTRIBUTES[n][2],
+        inputs = attributes_of(key)
+        bindings = [vk.VkVertexInputBindingDescription(binding=i, stride=a.stride,
                                                        inputRate=vk.VK_VERTEX_INPUT_RATE_VERTEX)
-                    for i, n in enumerate(names)]
-        attributes = [vk.VkVertexInputAttributeDescription(location=ATTRIBUTES[n][0], binding=i,
-                                                           format=ATTRIBUTES[n][1], offset=0)
-                      for i, n in enumerate(names)]
+                    for i, a in enumerate(inputs)]
+        attributes = [vk.VkVertexInputAttributeDescription(location=a.location, binding=i,
+                                                           format=getattr(vk, "VK_FORMAT_" + a.vk_format), offset=0)
+                      for i, a in enumerate(inputs)]
         vertex_input = vk.VkPipelineVertexInputStateCreateInfo(pVertexBindingDescriptions=bindings,
                                                                pVertexAttributeDescriptions=attributes)
         assembly = vk.VkPipelineInputAssemblyStateCreateInfo(topology=TOPOLOGIES[key.topology],

@@ -82,10 +82,8 @@ class ShaderCompiler:
         else:
             # The user's main() becomes user_main(), run before the capture writes.
             wrapper += f'#include "capture_{stage}.glsl"\n#define main user_main\n#include "{user.name}"\n#undef main\n'
-            wrapper += ("void main() {\n    user_main();\n    capture_vertex(gl_Position, vec4(world_position, 0.0), "
-                        "vec4(world_normal, 0.0), vertex_color);\n}\n" if stage == "vert" else
-                        "void main() {\n    user_main();\n    capture_fragment(vec4(world_position, 0.0), "
-                        "vec4(world_normal, 0.0), vertex_color);\n}\n")
+            capture = "capture_vertex" if stage == "vert" else "capture_fragment"
+            wrapper += f"void main() {{\n    user_main();\n    {capture}();\n}}\n"
         return user, wrapper, [str(user.parent)] + includes, defines
 
     def program(self, program: ProgramKey) -> dict[str, bytes]:

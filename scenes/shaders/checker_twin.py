@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from reference.shaders import normalize, shade
+from reference.shaders import normalize, phong
 
 
 def fragment(u, varyings, *, key, defines):
@@ -11,6 +11,6 @@ def fragment(u, varyings, *, key, defines):
     world_position = varyings["world_position"]
     cell = np.floor(world_position / cell_size).astype(np.int64)
     odd = ((cell[:, 0] + cell[:, 1] + cell[:, 2]) & 1) != 0
-    lit = shade(u, world_position, normalize(varyings["world_normal"]), key.light_count, key.specular, blinn=False)
+    lit = phong(u, world_position, normalize(varyings["world_normal"]), key=key)
     rgb = np.where(odd[:, None], lit, lit * dt(0.35))
     return np.concatenate([rgb, np.ones((len(rgb), 1), dt)], axis=1)
