@@ -3,7 +3,7 @@
 // Takes a world-space point and unit normal, reads the frame and object uniform blocks, and
 // returns the clamped color L = ambient + sum_i (kd max(n.l, 0) + ks s) * radiance_i * att_i.
 // Included by mesh.vert (Gouraud, flat: evaluated per vertex) and mesh.frag (Phong, Blinn:
-// per fragment). Its numpy twin is reference/shaders.py:shade.
+// per fragment). Its numpy twins are reference/shaders.py:shade, phong and blinn.
 
 // Specialization constants: the light loop and the specular code exist only if a scene needs them.
 layout(constant_id = 0) const int LIGHT_COUNT = 0;

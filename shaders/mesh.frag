@@ -3,7 +3,7 @@
 // Phong and Blinn light here with the interpolated normal renormalized; Gouraud, flat and
 // unlit-with-colors write the interpolated (or flat) vertex color; unlit without colors
 // writes the material's diffuse color. Hands one color to the color attachment.
-// Numpy twin: reference/shaders.py:mesh_frag.
+// Numpy twin: reference/shaders.py:fragment.
 #extension GL_GOOGLE_include_directive : require
 // Varyings (those this model reads: CONSUMES_*, FLAT_*), out_color, uniforms: renderer/interfaces.py.
 #include "interface_frag.glsl"

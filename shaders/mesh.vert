@@ -4,7 +4,7 @@
 // hands gl_Position and the varyings of interface_vert.glsl to the rasterizer. Gouraud and flat shading light
 // here, once per vertex; Phong and Blinn pass world position and normal on to mesh.frag.
 // Exactly one SHADING_* is defined by the host (renderer/scene/variant.py:ProgramKey).
-// Numpy twin: reference/shaders.py:mesh_vert.
+// Numpy twin: reference/shaders.py:vertex.
 #extension GL_GOOGLE_include_directive : require
 // Attributes, varyings (those the fragment stage reads: CONSUMES_*, FLAT_*), uniforms: renderer/interfaces.py.
 #include "interface_vert.glsl"
