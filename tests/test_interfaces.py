@@ -10,7 +10,7 @@ import pytest
 
 from renderer import interfaces
 from renderer.compare import compare_scene
-from renderer.scene import load_scene
+from renderer.scene.builder import SceneBuilder
 from renderer.scene.variant import ProgramKey
 
 _OP_NAME, _OP_VARIABLE, _OP_DECORATE = 5, 59, 71
@@ -84,41 +84,18 @@ def fragment(u, varyings, *, key, defines):
     rgb = shaders.MODEL(u, varyings["world_position"], shaders.normalize(varyings["world_normal"]), key=key)
     return np.concatenate([rgb, np.ones((len(rgb), 1), rgb.dtype)], axis=1)
 """
-SCENE = """
-[output]
-width = 48
-height = 32
-[camera]
-projection = "perspective"
-eye = [0, 0.5, 4]
-target = [0, 0, 0]
-fov_y = 40
-near = 0.5
-far = 10
-[[lights]]
-type = "point"
-position = [2, 3, 3]
-[[materials]]
-name = "shiny"
-diffuse = [0.6, 0.3, 0.2]
-specular = [0.8, 0.8, 0.8]
-shininess = 24
-[[objects]]
-mesh = "sphere"
-subdivisions = 10
-material = "shiny"
-shading = "phong"
-vertex = "lift.vert"
-twin = "twin.py"
-transform = [{translate = [-0.8, 0, 0]}]
-[[objects]]
-mesh = "sphere"
-subdivisions = 10
-material = "shiny"
-fragment = "blinn.frag"
-twin = "twin.py"
-transform = [{translate = [0.8, 0, 0]}]
-"""
+
+
+def two_spheres(base_dir: Path):
+    """A custom vertex shader over the built-in phong (left) and a custom blinn fragment shader (right)."""
+    b = SceneBuilder(base_dir).output(width=48, height=32)
+    b.camera(projection="perspective", eye=[0, 0.5, 4], target=[0, 0, 0], fov_y=40, near=0.5, far=10)
+    b.light(type="point", position=[2, 3, 3])
+    b.material(name="shiny", diffuse=[0.6, 0.3, 0.2], specular=[0.8, 0.8, 0.8], shininess=24)
+    sphere = {"mesh": "sphere", "subdivisions": 10, "material": "shiny", "twin": "twin.py"}
+    b.object(**sphere, shading="phong", vertex="lift.vert", transform=[{"translate": [-0.8, 0, 0]}])
+    b.object(**sphere, fragment="blinn.frag", transform=[{"translate": [0.8, 0, 0]}])
+    return b.build()
 
 
 @pytest.mark.parametrize("model, equivalent", [("blinn", True), ("phong", False)])
@@ -126,9 +103,9 @@ def test_custom_twins_built_on_the_builtin_twins_match_lavapipe(vulkan, tmp_path
     # The same GLSL each time; the twin's fragment() calls reference.shaders.blinn (exact) or phong (the
     # wrong model: must be caught, so the comparison has teeth here).
     for name, text in {"lift.vert": LIFT_VERT, "blinn.frag": BLINN_FRAG,
-                       "twin.py": TWIN.replace("MODEL", model), "scene.toml": SCENE}.items():
+                       "twin.py": TWIN.replace("MODEL", model)}.items():
         (tmp_path / name).write_text(text)
-    result = compare_scene(load_scene(tmp_path / "scene.toml"), vulkan)
+    result = compare_scene(two_spheres(tmp_path), vulkan)
     assert result.stages["coverage"].elements > 0 and result.stages["varyings"].elements > 0
     assert result.equivalent is equivalent, result.table()
     if equivalent:
