@@ -21,6 +21,7 @@ class Attribute:
     location: int
     width: int  # float32 components, tightly packed, one vertex buffer per attribute
     define: str | None  # the #define under which it exists (None: always)
+    geometry: str  # its array in renderer.scene.geometry.DrawGeometry
 
     @property
     def glsl(self) -> str:
@@ -47,9 +48,9 @@ class Varying:
 
 
 ATTRIBUTES = (
-    Attribute("position", 0, 3, None),
-    Attribute("normal", 1, 3, "HAS_NORMALS"),
-    Attribute("color", 2, 4, "HAS_COLORS"),
+    Attribute("position", 0, 3, None, "positions"),
+    Attribute("normal", 1, 3, "HAS_NORMALS", "normals"),
+    Attribute("color", 2, 4, "HAS_COLORS", "colors"),
 )
 VARYINGS = (
     Varying("world_position", 0, 3),

@@ -259,9 +259,8 @@ class Frame:
                                              vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)
         for i, (obj, geometry, key) in enumerate(zip(scene.objects, geometries, keys, strict=True)):
             self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * stride)
-            arrays = {"position": geometry.positions, "normal": geometry.normals, "color": geometry.colors}
-            buffers = [res.array_buffer(arrays[name], vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
-                       for name in (a.name for a in attributes_of(key))]
+            buffers = [res.array_buffer(getattr(geometry, a.geometry), vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
+                       for a in attributes_of(key)]
             index_buffer = None
             if geometry.indices is not None:
                 index_buffer = res.array_buffer(geometry.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
