@@ -189,6 +189,8 @@ def interface_vert() -> str:
 
 def interface_frag() -> str:
     lines = [_FRAG_PROSE.rstrip("\n"), '#include "uniforms.glsl"', '#include "precision.glsl"', ""]
+    lines += ["// A custom fragment shader reads every varying; mesh.frag those of its model (CONSUMES_*, flat under",
+              "// FLAT_*), the others being plain zero variables."]
     lines += _varying_declarations("in")
     lines += ["", "layout(location = 0) out vec4 out_color;"]
     return _GENERATED + "\n".join(lines) + "\n"
@@ -200,9 +202,9 @@ def capture_vert() -> str:
     lines = [
         "// Stage capture, vertex side (renderer compare only; compiled in with -DCAPTURE=1, never otherwise).",
         "// Included after interface_vert.glsl. Each vertex writes its clip-space position and its varyings to",
-        f"// a storage buffer at its vertex index: record k of vertex i is records[{n} i + k]: gl_Position, {names}",
-        "// (zero where the program has no such varying). Indexed draws write a vertex once per use, always the",
-        "// same values, so the race is benign.",
+        f"// a storage buffer at its vertex index: record k of vertex i is records[{n} i + k]:",
+        f"// gl_Position, {names} (zero where the program has no such varying).",
+        "// Indexed draws write a vertex once per use, always the same values, so the race is benign.",
         "layout(std430, set = 0, binding = 2) writeonly buffer VertexCapture {",
         "    vec4 records[];",
         "} vertex_capture;",

@@ -10,6 +10,8 @@
 #include "uniforms.glsl"
 #include "precision.glsl"
 
+// A custom fragment shader reads every varying; mesh.frag those of its model (CONSUMES_*, flat under
+// FLAT_*), the others being plain zero variables.
 #if defined(CONSUMES_WORLD_POSITION) && defined(FLAT_WORLD_POSITION)
 layout(location = 0) flat in vec3 world_position;
 #elif defined(CONSUMES_WORLD_POSITION)
