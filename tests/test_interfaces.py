@@ -6,6 +6,7 @@ from __future__ import annotations
 import array
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from renderer import interfaces
@@ -61,11 +62,13 @@ def test_builtin_programs_have_the_tables_locations(program):
     assert located_variables(spirv["frag"], _OUTPUT) == outputs
 
 
-LIFT_VERT = """void main() {
+LIFT_VERT = """#include "lighting.glsl"
+void main() {
     vec4 p = vec4(position + vec3(0.0, 0.25, 0.0), 1.0);
     gl_Position = object.clip_from_object * p;
     world_position = (object.world_from_object * p).xyz;
     world_normal = mat3(object.normal_from_object) * normal;
+    vertex_color = vec4(phong(world_position, normalize(world_normal)), 1.0);
 }
 """
 BLINN_FRAG = """#include "lighting.glsl"
@@ -86,15 +89,17 @@ def fragment(u, varyings, *, key, defines):
 """
 
 
-def two_spheres(base_dir: Path):
-    """A custom vertex shader over the built-in phong (left) and a custom blinn fragment shader (right)."""
+def three_spheres(base_dir: Path):
+    """A custom vertex shader over the built-in phong (left) and gouraud (middle) fragment stages, and a
+    custom blinn fragment shader (right)."""
     b = SceneBuilder(base_dir).output(width=48, height=32)
     b.camera(projection="perspective", eye=[0, 0.5, 4], target=[0, 0, 0], fov_y=40, near=0.5, far=10)
     b.light(type="point", position=[2, 3, 3])
     b.material(name="shiny", diffuse=[0.6, 0.3, 0.2], specular=[0.8, 0.8, 0.8], shininess=24)
     sphere = {"mesh": "sphere", "subdivisions": 10, "material": "shiny", "twin": "twin.py"}
-    b.object(**sphere, shading="phong", vertex="lift.vert", transform=[{"translate": [-0.8, 0, 0]}])
-    b.object(**sphere, fragment="blinn.frag", transform=[{"translate": [0.8, 0, 0]}])
+    for x, keys in ((-1.1, {"shading": "phong", "vertex": "lift.vert"}),
+                    (0.0, {"shading": "gouraud", "vertex": "lift.vert"}), (1.1, {"fragment": "blinn.frag"})):
+        b.object(**sphere, **keys, transform=[{"scale": [0.5, 0.5, 0.5]}, {"translate": [x, 0, 0]}])
     return b.build()
 
 
@@ -105,8 +110,14 @@ def test_custom_twins_built_on_the_builtin_twins_match_lavapipe(vulkan, tmp_path
     for name, text in {"lift.vert": LIFT_VERT, "blinn.frag": BLINN_FRAG,
                        "twin.py": TWIN.replace("MODEL", model)}.items():
         (tmp_path / name).write_text(text)
-    result = compare_scene(two_spheres(tmp_path), vulkan)
+    scene = three_spheres(tmp_path)
+    result = compare_scene(scene, vulkan)
     assert result.stages["coverage"].elements > 0 and result.stages["varyings"].elements > 0
+    if equivalent:  # each object drew
+        import reference
+
+        stages = reference.render_stages(scene, "fp32")
+        assert set(np.unique(stages.object[..., 0])) >= {0, 1, 2}
     assert result.equivalent is equivalent, result.table()
     if equivalent:
         assert all(s.mismatches == 0 for s in result.stages.values()), result.table()

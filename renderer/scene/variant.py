@@ -33,10 +33,7 @@ class ProgramKey:
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
-        if self.vertex_normals:
-            d["HAS_NORMALS"] = "1"
-        if self.vertex_colors:
-            d["HAS_COLORS"] = "1"
+        d.update({a.define: "1" for a in interfaces.attributes_of(self.vertex_normals, self.vertex_colors) if a.define})
         # Varyings the fragment stage does not read become plain variables in interface_*.glsl (an
         # unconsumed output is a validation warning); flat ones get the qualifier on both sides.
         d.update(interfaces.varying_defines(*self.varyings()))
