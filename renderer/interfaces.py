@@ -113,6 +113,7 @@ CAPTURES = (Capture("primitive", 1, 2, np.uint32),) + tuple(
     Capture(v.name, 2 + i, 4, np.float32) for i, v in enumerate(VARYINGS))
 # Per vertex: gl_Position, then each varying in a vec4, in a storage buffer.
 VERTEX_RECORDS = ("gl_Position",) + tuple(v.name for v in VARYINGS)
+VERTEX_CAPTURE_BINDING = 2  # the record buffer's binding in set 0, after the uniform blocks
 VERTEX_RECORD_BYTES = 16 * len(VERTEX_RECORDS)
 
 
@@ -205,7 +206,7 @@ def capture_vert() -> str:
         f"// a storage buffer at its vertex index: record k of vertex i is records[{n} i + k]:",
         f"// gl_Position, {names} (zero where the program has no such varying).",
         "// Indexed draws write a vertex once per use, always the same values, so the race is benign.",
-        "layout(std430, set = 0, binding = 2) writeonly buffer VertexCapture {",
+        f"layout(std430, set = 0, binding = {VERTEX_CAPTURE_BINDING}) writeonly buffer VertexCapture {{",
         "    vec4 records[];",
         "} vertex_capture;",
         "",

@@ -293,7 +293,7 @@ class Frame:
             record_info = [vk.VkDescriptorBufferInfo(buffer=self.vertex_records.handle, offset=0,
                                                      range=self.record_range)]
             writes.append(vk.VkWriteDescriptorSet(
-                dstSet=self.descriptor_set, dstBinding=2, descriptorCount=1,
+                dstSet=self.descriptor_set, dstBinding=interfaces.VERTEX_CAPTURE_BINDING, descriptorCount=1,
                 descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC, pBufferInfo=record_info))
         vk.vkUpdateDescriptorSets(device, len(writes), writes, 0, None)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import interfaces
+from .. import interfaces, layouts
 from ..scene.variant import FrameKey, PipelineKey
 from .context import VulkanContext, vk
 from .resources import DEPTH_FORMAT, FORMATS
@@ -33,6 +33,20 @@ def attributes_of(key: PipelineKey) -> tuple[interfaces.Attribute, ...]:
     """The vertex attributes the program reads, in binding order (one tightly packed buffer each)."""
     return interfaces.attributes_of(key.program.vertex_normals, key.program.vertex_colors)
 
+
+def _uniform_bindings() -> list:
+    """The frame block and the object block (renderer/layouts.py; dynamic offset: one per draw)."""
+    stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
+    return [
+        vk.VkDescriptorSetLayoutBinding(binding=layouts.FRAME_BLOCK.binding,
+                                        descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
+                                        descriptorCount=1, stageFlags=stages),
+        vk.VkDescriptorSetLayoutBinding(binding=layouts.OBJECT_BLOCK.binding,
+                                        descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
+                                        descriptorCount=1, stageFlags=stages),
+    ]
+
+
 class PipelineCache:
     def __init__(self, ctx: VulkanContext, compiler: ShaderCompiler):
         self.ctx = ctx
@@ -41,14 +55,7 @@ class PipelineCache:
         self._pipelines: dict[tuple, object] = {}
         self._modules: dict = {}
         device = ctx.device
-        stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
-        bindings = [
-            vk.VkDescriptorSetLayoutBinding(binding=0, descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
-                                            descriptorCount=1, stageFlags=stages),
-            vk.VkDescriptorSetLayoutBinding(binding=1,
-                                            descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
-                                            descriptorCount=1, stageFlags=stages),
-        ]
+        bindings = _uniform_bindings()
         self.set_layout = vk.vkCreateDescriptorSetLayout(
             device, vk.VkDescriptorSetLayoutCreateInfo(pBindings=bindings), None)
         set_layouts = [self.set_layout]
@@ -60,14 +67,8 @@ class PipelineCache:
         """(set layout, pipeline layout) of capture pipelines: + the vertex record buffer, + the object index."""
         if self._capture_layouts is None:
             device = self.ctx.device
-            stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
-            bindings = [
-                vk.VkDescriptorSetLayoutBinding(binding=0, descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
-                                                descriptorCount=1, stageFlags=stages),
-                vk.VkDescriptorSetLayoutBinding(binding=1,
-                                                descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
-                                                descriptorCount=1, stageFlags=stages),
-                vk.VkDescriptorSetLayoutBinding(binding=2,
+            bindings = _uniform_bindings() + [
+                vk.VkDescriptorSetLayoutBinding(binding=interfaces.VERTEX_CAPTURE_BINDING,
                                                 descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC,
                                                 descriptorCount=1, stageFlags=vk.VK_SHADER_STAGE_VERTEX_BIT),
             ]
