@@ -18,6 +18,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+from .. import interfaces, layouts
 from ..scene.variant import FrameKey, PipelineKey
 from .context import VulkanContext, vk
 from .resources import DEPTH_FORMAT, FORMATS
@@ -31,29 +32,31 @@ TOPOLOGIES = {
     "line_strip": vk.VK_PRIMITIVE_TOPOLOGY_LINE_STRIP,
     "point_list": vk.VK_PRIMITIVE_TOPOLOGY_POINT_LIST,
 }
-# Capture attachments after the color (locations 1..4): primitive ids, then three varyings, raw.
-CAPTURE_NAMES = ("primitive", "world_position", "world_normal", "vertex_color")
-CAPTURE_FORMATS = [vk.VK_FORMAT_R32G32_UINT] + [vk.VK_FORMAT_R32G32B32A32_UINT] * 3  # varyings as float bits
+# Capture attachments after the color (renderer/interfaces.py CAPTURES): primitive ids, then the varyings, raw.
+CAPTURE_FORMATS = [getattr(vk, "VK_FORMAT_" + c.vk_format) for c in interfaces.CAPTURES]  # varyings as float bits
 CULL = {"none": vk.VK_CULL_MODE_NONE, "back": vk.VK_CULL_MODE_BACK_BIT, "front": vk.VK_CULL_MODE_FRONT_BIT}
-# Vertex attributes: (location, binding, format, stride); one tightly packed buffer each.
-ATTRIBUTES = {
-    "position": (0, vk.VK_FORMAT_R32G32B32_SFLOAT, 12),
-    "normal": (1, vk.VK_FORMAT_R32G32B32_SFLOAT, 12),
-    "color": (2, vk.VK_FORMAT_R32G32B32A32_SFLOAT, 16),
-}
 
 
 MAX_PIPELINES = 64  # each holds lavapipe's compiled code (~0.1-1 MiB); a frame's own pipelines may exceed it
 MAX_MODULES = 64
 
 
-def attributes_of(key: PipelineKey) -> list[str]:
-    names = ["position"]
-    if key.program.vertex_normals:
-        names.append("normal")
-    if key.program.vertex_colors:
-        names.append("color")
-    return names
+def attributes_of(key: PipelineKey) -> tuple[interfaces.Attribute, ...]:
+    """The vertex attributes the program reads, in binding order (one tightly packed buffer each)."""
+    return interfaces.attributes_of(key.program.vertex_normals, key.program.vertex_colors)
+
+
+def _uniform_bindings() -> list:
+    """The frame block and the object block (renderer/layouts.py; dynamic offset: one per draw)."""
+    stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
+    return [
+        vk.VkDescriptorSetLayoutBinding(binding=layouts.FRAME_BLOCK.binding,
+                                        descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
+                                        descriptorCount=1, stageFlags=stages),
+        vk.VkDescriptorSetLayoutBinding(binding=layouts.OBJECT_BLOCK.binding,
+                                        descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
+                                        descriptorCount=1, stageFlags=stages),
+    ]
 
 
 class PipelineCache:
@@ -67,14 +70,7 @@ class PipelineCache:
         self._key_of: dict = {}  # pipeline handle -> key
         self._modules: OrderedDict = OrderedDict()
         device = ctx.device
-        stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
-        bindings = [
-            vk.VkDescriptorSetLayoutBinding(binding=0, descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
-                                            descriptorCount=1, stageFlags=stages),
-            vk.VkDescriptorSetLayoutBinding(binding=1,
-                                            descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
-                                            descriptorCount=1, stageFlags=stages),
-        ]
+        bindings = _uniform_bindings()
         self.set_layout = vk.vkCreateDescriptorSetLayout(
             device, vk.VkDescriptorSetLayoutCreateInfo(pBindings=bindings), None)
         set_layouts = [self.set_layout]
@@ -86,14 +82,8 @@ class PipelineCache:
         """(set layout, pipeline layout) of capture pipelines: + the vertex record buffer, + the object index."""
         if self._capture_layouts is None:
             device = self.ctx.device
-            stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
-            bindings = [
-                vk.VkDescriptorSetLayoutBinding(binding=0, descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
-                                                descriptorCount=1, stageFlags=stages),
-                vk.VkDescriptorSetLayoutBinding(binding=1,
-                                                descriptorType=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
-                                                descriptorCount=1, stageFlags=stages),
-                vk.VkDescriptorSetLayoutBinding(binding=2,
+            bindings = _uniform_bindings() + [
+                vk.VkDescriptorSetLayoutBinding(binding=interfaces.VERTEX_CAPTURE_BINDING,
                                                 descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC,
                                                 descriptorCount=1, stageFlags=vk.VK_SHADER_STAGE_VERTEX_BIT),
             ]
@@ -167,13 +157,13 @@ class PipelineCache:
         frag_stage = vk.VkPipelineShaderStageCreateInfo(stage=vk.VK_SHADER_STAGE_FRAGMENT_BIT, module=frag,
                                                         pName="main", pSpecializationInfo=spec)
         stages = [vert_stage, frag_stage]
-        names = attributes_of(key)
-        bindings = [vk.VkVertexInputBindingDescription(binding=i, stride=ATTRIBUTES[n][2],
+        inputs = attributes_of(key)
+        bindings = [vk.VkVertexInputBindingDescription(binding=i, stride=a.stride,
                                                        inputRate=vk.VK_VERTEX_INPUT_RATE_VERTEX)
-                    for i, n in enumerate(names)]
-        attributes = [vk.VkVertexInputAttributeDescription(location=ATTRIBUTES[n][0], binding=i,
-                                                           format=ATTRIBUTES[n][1], offset=0)
-                      for i, n in enumerate(names)]
+                    for i, a in enumerate(inputs)]
+        attributes = [vk.VkVertexInputAttributeDescription(location=a.location, binding=i,
+                                                           format=getattr(vk, "VK_FORMAT_" + a.vk_format), offset=0)
+                      for i, a in enumerate(inputs)]
         vertex_input = vk.VkPipelineVertexInputStateCreateInfo(pVertexBindingDescriptions=bindings,
                                                                pVertexAttributeDescriptions=attributes)
         # The fixed-function state of each stage (renderer/stages.py), in the pipeline's order.
