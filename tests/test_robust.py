@@ -530,9 +530,10 @@ from renderer import deadline
 from renderer.errors import RenderError
 from renderer.scene import load_scene
 from renderer.vulkan import VulkanRenderer
-deadline.set_timeout(0.3)
 renderer = VulkanRenderer()
 scene = load_scene({str(heavy)!r})
+renderer.prepare(scene).destroy()  # compile first: the 0.3 s below is for the frame, not for a cold glslang
+deadline.set_timeout(0.3)
 try:
     renderer.render(scene)
 except deadline.DeadlineExceeded as exc:
