@@ -16,12 +16,14 @@ from __future__ import annotations
 import numpy as np
 
 from renderer.scene.model import Scene
+from renderer.scene.prepared import PreparedScene
 
 from .pipeline import Stages, render_stages
 
 __all__ = ["Stages", "render", "render_stages"]
 
 
-def render(scene: Scene, precision: str = "fp32") -> np.ndarray:
-    """The final image; the shader twins compute in float32 ("fp32") or float64 ("fp64")."""
+def render(scene: Scene | PreparedScene, precision: str = "fp32") -> np.ndarray:
+    """The final image of a scene or a prepared scene; the shader twins compute in float32 ("fp32") or
+    float64 ("fp64")."""
     return render_stages(scene, precision, keep=False).image

@@ -15,9 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from renderer.errors import InputError
-from renderer.scene.geometry import check_clip_range, prepare
 from renderer.scene.model import Scene
-from renderer.scene.variant import pipeline_key
+from renderer.scene.prepared import PreparedScene, as_prepared
 
 from . import assembly, clipping, interpolate, output, rasterize, rules, shaders
 
@@ -69,13 +68,14 @@ def _check(scene: Scene, precision: str):
         raise InputError(exc.message, file=scene.path, key="render.precision") from None
 
 
-def prepare_draw(scene: Scene, index: int, dtype, vertex_outputs: dict | None = None) -> Draw:
+def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dict | None = None) -> Draw:
+    """The per-draw stages of object `index` of a prepared scene (its geometry, key and uniform bytes)."""
+    scene = prepared.scene
     obj = scene.objects[index]
     out = scene.output
     w, h = out.width, out.height
-    geometry = prepare(obj)
-    key = pipeline_key(scene, obj, geometry)
-    u = shaders.Uniforms.of(scene, obj, dtype)
+    geometry, key = prepared.objects[index].geometry, prepared.objects[index].key
+    u = shaders.Uniforms.from_blocks(prepared.frame_block, prepared.objects[index].block, dtype)
     twins = {}
     for stage, source in (("vertex", key.program.vertex_shader), ("fragment", key.program.fragment_shader)):
         if source is not None:
@@ -128,10 +128,13 @@ def prepare_draw(scene: Scene, index: int, dtype, vertex_outputs: dict | None = 
                 twins.get("fragment"), scene.render.reversed_z)
 
 
-def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile: int = TILE,
+def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: bool = True, tile: int = TILE,
                   vertex_outputs: list | None = None) -> Stages:
-    """Run the reference pipeline; `keep` records the per-sample stage images (small images only).
+    """Run the reference pipeline on a scene or a prepared scene (renderer/scene/prepared.py: its geometry
+    is not prepared again); `keep` records the per-sample stage images (small images only).
     `vertex_outputs` (per object, the vertex stage's dict) replaces the vertex twins' results."""
+    prepared = scene if isinstance(scene, PreparedScene) else None
+    scene = scene.scene if prepared is not None else scene
     dtype = _check(scene, precision)
     out = scene.output
     width, height, samples, fmt = out.width, out.height, out.samples, out.format
@@ -139,8 +142,8 @@ def render_stages(scene: Scene, precision: str = "fp32", keep: bool = True, tile
     # Reversed Z: the clear value (the far plane) is 0 and the test is GREATER (Scene.clip_from_world
     # already flips the projection).
     far = np.float32(0.0 if scene.render.reversed_z else 1.0)
-    check_clip_range(scene, [prepare(obj) for obj in scene.objects])  # the same refusal as the Vulkan side
-    draws = [prepare_draw(scene, i, dtype, vertex_outputs[i] if vertex_outputs else None)
+    prepared = as_prepared(prepared or scene)  # the same refusals as the Vulkan side (check_clip_range)
+    draws = [prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None)
              for i in range(len(scene.objects))]
     base = 0
     for d in draws:

@@ -13,6 +13,10 @@ a CPU with FMA (this host has it), so `fused=True` rounds once, emulated exactly
 float32 product is exact in float64; the sum rounds twice, which differs from a true FMA only when the
 float64 sum lands exactly on a float32 tie: not observed). Vertices *made* by the clipper go through
 draw_pipe_clip.c `interp()` instead: plain C `x * oow * scale + trans`, unfused: `fused=False`.
+
+This is the project's one window transform: with `dtype=np.float64` it is the exact one the measurements
+use as their yardstick (renderer compare's pixel positions, renderer/accuracy), x_f = (x/w + 1) W/2 in
+float64, the same spec formula without lavapipe's float32 rounding.
 """
 
 from __future__ import annotations
@@ -26,8 +30,11 @@ def viewport_transform(width: int, height: int) -> tuple[np.ndarray, np.ndarray]
     return scale, translate
 
 
-def to_window(clip: np.ndarray, width: int, height: int, fused: bool = True) -> np.ndarray:
-    """Perspective divide and viewport transform of (..., 4) float32 clip positions."""
+def to_window(clip: np.ndarray, width: int, height: int, fused: bool = True, dtype=np.float32) -> np.ndarray:
+    """Perspective divide and viewport transform of (..., 4) clip positions: window [x_f, y_f, z_f, 1/w].
+    float32 (the default): lavapipe's arithmetic, bit for bit; float64: the exact transform."""
+    if np.dtype(dtype) == np.float64:
+        return _exact_window(np.asarray(clip, np.float64), width, height)
     clip = np.asarray(clip, dtype=np.float32)
     scale, translate = viewport_transform(width, height)
     out = np.empty(clip.shape, np.float32)
@@ -39,4 +46,15 @@ def to_window(clip: np.ndarray, width: int, height: int, fused: bool = True) -> 
         else:
             out[..., :3] = ndc * scale + translate
     out[..., 3] = oow
+    return out
+
+
+def _exact_window(clip: np.ndarray, width: int, height: int) -> np.ndarray:
+    out = np.empty(clip.shape, np.float64)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ndc = clip[..., :3] / clip[..., 3:4]
+        out[..., 0] = (ndc[..., 0] + 1) * width / 2
+        out[..., 1] = (ndc[..., 1] + 1) * height / 2
+        out[..., 2] = ndc[..., 2]
+        out[..., 3] = 1 / clip[..., 3]
     return out

@@ -15,6 +15,7 @@ _EXPORTS = {
     "render": ("renderer.public", "render"),
     "Session": ("renderer.public", "Session"),
     "SceneBuilder": ("renderer.scene.builder", "SceneBuilder"),
+    "prepare": ("renderer.public", "prepare"),
     "InputError": ("renderer.errors", "InputError"),
     "RenderError": ("renderer.errors", "RenderError"),
 }

@@ -14,6 +14,7 @@ import numpy as np
 
 from .errors import InputError
 from .scene import Scene, load_scene
+from .scene.prepared import PreparedScene
 
 BACKENDS = ("vulkan", "reference")
 
@@ -30,9 +31,12 @@ class RenderSession:
         self._frame = None
         self._vulkan = None
 
-    def render(self, scene: Scene) -> tuple[np.ndarray, dict]:
-        """(image, details): details holds the variant key, stats, validation messages, shader files."""
+    def render(self, scene: Scene | PreparedScene) -> tuple[np.ndarray, dict]:
+        """(image, details): details holds the variant key, stats, validation messages, shader files, and
+        the `prepared` scene (renderer/scene/prepared.py) for more work on the same geometry (edge masks)."""
         t0 = time.perf_counter()
+        prepared = scene if isinstance(scene, PreparedScene) else None  # its geometry is not prepared again
+        scene = prepared.scene if prepared is not None else scene
         if self.backend == "vulkan":
             if self._vulkan is None:
                 from .vulkan import VulkanRenderer
@@ -44,7 +48,7 @@ class RenderSession:
                 self._drop_frame()
                 frame = None
             if frame is None:
-                frame = self._vulkan.prepare(scene)
+                frame = self._vulkan.prepare(prepared or scene)
             try:
                 result = frame.submit()
             finally:
@@ -54,20 +58,19 @@ class RenderSession:
                     frame.destroy()
             details = {"key": result.key, "stats": result.stats,
                        "validation_messages": self._vulkan.validation_messages[before:],
-                       "shader_files": frame.shader_dependencies}
+                       "shader_files": frame.shader_dependencies, "prepared": frame.prepared}
             image = result.image
         else:
             try:
                 import reference
             except ImportError as exc:
                 raise InputError(f"the reference backend is not available: {exc}") from None
-            from .scene.geometry import prepare
-            from .scene.variant import frame_key, pipeline_key
+            from .scene.prepared import prepare_scene
 
-            keys = [pipeline_key(scene, obj, prepare(obj)) for obj in scene.objects]
-            image = reference.render(scene, scene.render.precision)
-            details = {"key": frame_key(scene, keys), "stats": {}, "validation_messages": [],
-                       "shader_files": set()}
+            prepared = (prepared or prepare_scene(scene)).with_capture(False)
+            image = reference.render(prepared, scene.render.precision)
+            details = {"key": prepared.key, "stats": {}, "validation_messages": [],
+                       "shader_files": set(), "prepared": prepared}
         details["ms"] = (time.perf_counter() - t0) * 1e3
         return image, details
 

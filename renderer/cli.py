@@ -225,7 +225,8 @@ def cmd_render(args) -> int:
         if edges_path is not None:
             from .edges import edge_mask
 
-            write_png(edges_path, np.where(edge_mask(scene)[..., None], 255, 0).astype(np.uint8).repeat(3, -1))
+            prepared = scene if sequence else details["prepared"]  # the render's geometry, not prepared again
+            write_png(edges_path, np.where(edge_mask(prepared)[..., None], 255, 0).astype(np.uint8).repeat(3, -1))
     if args.explain:
         from .scene.variant import explain, explain_meshes
 

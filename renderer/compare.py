@@ -35,9 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InputError
-from .scene.geometry import prepare
 from .scene.model import Scene
-from .scene.variant import pipeline_key
+from .scene.prepared import PreparedScene, as_prepared
 
 STAGES = ("vertex", "coverage", "depth", "varyings", "color")
 CAUSES = ("built-in precision", "upstream difference", "unknown")
@@ -218,8 +217,12 @@ def _to_levels(image: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------ running both sides
 
 
-def compare_scene(scene: Scene, renderer=None) -> Comparison:
-    """Render `scene` with capture on lavapipe and with the reference, and judge every stage."""
+def compare_scene(scene: Scene | PreparedScene, renderer=None) -> Comparison:
+    """Render `scene` with capture on lavapipe and with the reference, and judge every stage. The scene is
+    prepared once (renderer/scene/prepared.py): the capture frame, every reference run and the judge share
+    its geometry and uniform blocks."""
+    source = scene
+    scene = scene.scene if isinstance(scene, PreparedScene) else scene
     import reference
 
     from .vulkan import VulkanRenderer
@@ -227,7 +230,8 @@ def compare_scene(scene: Scene, renderer=None) -> Comparison:
     own = renderer is None
     renderer = renderer or VulkanRenderer()
     try:
-        frame = renderer.prepare(scene, capture=True)
+        frame = renderer.prepare(source, capture=True)
+        prepared = frame.prepared.with_capture(False)  # the reference's keys: the same geometry
         try:
             vk_image = frame.submit().image
             captured = frame.read_captures()
@@ -243,8 +247,8 @@ def compare_scene(scene: Scene, renderer=None) -> Comparison:
 
     called = shaders.record_calls()
     with reference_context(environment):  # every reference run: the first, and the judge's re-runs
-        stages = reference.render_stages(scene, scene.render.precision)
-        return judge(scene, captured, vk_image, stages, environment, called)
+        stages = reference.render_stages(prepared, scene.render.precision)
+        return judge(prepared, captured, vk_image, stages, environment, called)
 
 
 def reference_context(environment: dict):
@@ -270,21 +274,21 @@ class _Side:
         self.image = stages.image
 
 
-def judge(scene: Scene, captured: dict, vk_image: np.ndarray, stages, environment: dict,
+def judge(scene: Scene | PreparedScene, captured: dict, vk_image: np.ndarray, stages, environment: dict,
           called: set = frozenset()) -> Comparison:
     """`called`: the (stage, built-in) pairs the twins called while `stages` was rendered."""
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        return _Judge(scene, captured, vk_image, stages, called).run(environment)
+        return _Judge(as_prepared(scene), captured, vk_image, stages, called).run(environment)
 
 
 class _Judge:
-    def __init__(self, scene: Scene, captured: dict, vk_image: np.ndarray, stages, called):
-        self.scene, self.captured, self.vk_image = scene, captured, vk_image
+    def __init__(self, prepared: PreparedScene, captured: dict, vk_image: np.ndarray, stages, called):
+        self.prepared, self.scene, self.captured, self.vk_image = prepared, prepared.scene, captured, vk_image
         self.a = _Side(stages)
         self.b = None  # the reference re-run from lavapipe's vertex outputs, when those differ
         self.called = set(called)  # (stage, built-in) pairs the twins used
         self.result = {name: StageResult() for name in STAGES}
-        out = scene.output
+        out = self.scene.output
         self.cause_map = np.zeros((out.height, out.width), np.int8)
         self.vk_obj = captured["primitive"][..., 0].astype(np.int64) - 1
         self.vk_prim = captured["primitive"][..., 1].astype(np.int64)
@@ -297,7 +301,7 @@ class _Judge:
         if self._vertex():
             notes.append("the vertex stages differ: later stages also judged against the reference re-run "
                          "from lavapipe's own vertex outputs")
-            self.b = _Side(_rerun(scene, self.captured["vertex"], self.a.stages))
+            self.b = _Side(_rerun(self.prepared, self.captured["vertex"], self.a.stages))
         same = self._coverage()
         if "depth" in self.captured and self.a.depth is not None:
             self._depth(same)
@@ -324,7 +328,7 @@ class _Judge:
             if not len(used):
                 continue
             records = self.captured["vertex"][index]
-            window = _window(np.asarray(ref["gl_Position"], np.float64)[used], self.scene.output)
+            window = _pixel(np.asarray(ref["gl_Position"], np.float64)[used], self.scene.output)
             interval = None
             for slot, name in enumerate(("gl_Position", "world_position", "world_normal", "vertex_color")):
                 if name not in ref:
@@ -377,14 +381,14 @@ class _Judge:
         obj = scene.objects[index]
         if obj.shader is None or obj.shader.vertex is None or obj.shader.twin is None:
             return None
-        geometry = prepare(obj)
-        key = pipeline_key(scene, obj, geometry)
+        prepared = self.prepared.objects[index]
+        geometry, key = prepared.geometry, prepared.key
         twin = shaders.load_twin(obj.shader.twin, "vertex")
 
         def run(dtype, direction=0):
             with shaders.perturbed(direction):
-                return shaders.mesh_vert(key, shaders.Uniforms.of(scene, obj, dtype), geometry.positions,
-                                         geometry.normals, geometry.colors, twin)
+                uniforms = shaders.Uniforms.from_blocks(self.prepared.frame_block, prepared.block, dtype)
+                return shaders.mesh_vert(key, uniforms, geometry.positions, geometry.normals, geometry.colors, twin)
 
         runs = [self.a.stages.vertex[index], run(np.float32, -1), run(np.float32, 1)]
         try:
@@ -519,7 +523,7 @@ class _Judge:
         for direction in (-1, 1):
             # From lavapipe's vertex outputs: the vertex twin's built-ins must not move the geometry here.
             with shaders.perturbed(direction):
-                images.append(_to_levels(_rerun(self.scene, self.captured["vertex"], self.a.stages).image))
+                images.append(_to_levels(_rerun(self.prepared, self.captured["vertex"], self.a.stages).image))
         stack = np.stack(images)
         return stack.min(axis=0), stack.max(axis=0)
 
@@ -528,17 +532,16 @@ def _same_primitive(vk_obj, vk_prim, side: _Side | None) -> np.ndarray:
     return (vk_obj == side.obj) & ((vk_obj < 0) | (vk_prim == side.prim))
 
 
-def _window(clip: np.ndarray, out) -> np.ndarray:
+def _pixel(clip: np.ndarray, out) -> np.ndarray:
     """Integer pixel position of each vertex (for the report's list), -1 where it has none (w <= 0)."""
-    w = clip[:, 3:4]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ndc = clip[:, :2] / w
-    xy = np.stack([(ndc[:, 0] + 1) * out.width / 2, (ndc[:, 1] + 1) * out.height / 2], axis=-1)
-    good = np.isfinite(xy).all(axis=-1) & (w[:, 0] > 0)
+    from reference.viewport import to_window
+
+    xy = to_window(clip, out.width, out.height, dtype=np.float64)[:, :2]  # the exact transform
+    good = np.isfinite(xy).all(axis=-1) & (clip[:, 3] > 0)
     return np.where(good[:, None], np.clip(np.floor(np.nan_to_num(xy)), -1, 1 << 30), -1).astype(np.int64)
 
 
-def _rerun(scene: Scene, records, stages):
+def _rerun(prepared: PreparedScene, records, stages):
     """The reference again, its vertex stage replaced by lavapipe's captured records (None: its own twins)."""
     import reference
 
@@ -552,7 +555,7 @@ def _rerun(scene: Scene, records, stages):
                     own = np.asarray(ref[name])
                     vertex[name] = records[index][:, slot, :own.shape[1]].astype(own.dtype)
             outputs.append(vertex)
-    return reference.render_stages(scene, scene.render.precision, vertex_outputs=outputs)
+    return reference.render_stages(prepared, prepared.scene.render.precision, vertex_outputs=outputs)
 
 
 def check_comparable(scene: Scene):

@@ -1,7 +1,8 @@
 """Edge masks for CI diffing: the pixels where two correct rasterizers may legitimately differ.
 
-Takes a scene; runs the reference pipeline to get every rasterized primitive's window coordinates (after
-clipping) and the depth buffer; hands on a boolean (H, W) mask. A pixel is marked when an edge of a
+Takes a scene or a prepared scene (renderer/scene/prepared.py: the render's own, not prepared again); runs
+the reference pipeline to get every rasterized primitive's window coordinates (after clipping) and the
+depth buffer; hands on a boolean (H, W) mask. A pixel is marked when an edge of a
 primitive passes within `subpixels` sub-pixel steps (1/256 px each, lavapipe's 8 bits) of the pixel
 center — the conformance suite's PARTIAL class, where the spec lets coverage go either way — unless the
 primitive is hidden there: its depth at the center (from its plane) lies behind what the depth buffer
@@ -14,12 +15,15 @@ from __future__ import annotations
 import numpy as np
 
 from .scene import Scene
+from .scene.prepared import PreparedScene
 
 
-def edge_mask(scene: Scene, subpixels: float = 3.0, stages=None) -> np.ndarray:
+def edge_mask(scene: Scene | PreparedScene, subpixels: float = 3.0, stages=None) -> np.ndarray:
     import reference
 
-    stages = stages if stages is not None else reference.render_stages(scene, scene.render.precision)
+    source = scene
+    scene = scene.scene if isinstance(scene, PreparedScene) else scene
+    stages = stages if stages is not None else reference.render_stages(source, scene.render.precision)
     out = scene.output
     height, width = out.height, out.width
     tolerance = subpixels / 256.0

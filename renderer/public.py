@@ -1,6 +1,8 @@
-"""The documented Python API: `renderer.render`, `renderer.Session`, `renderer.compare`, `renderer.SceneBuilder`.
+"""The documented Python API: `renderer.render`, `renderer.Session`, `renderer.compare`, `renderer.SceneBuilder`,
+`renderer.prepare`.
 
-Takes a scene as a path to a TOML file, a `SceneBuilder` (a scene built in code) or a built `Scene`,
+Takes a scene as a path to a TOML file, a `SceneBuilder` (a scene built in code), a built `Scene` or a
+`PreparedScene` (`renderer.prepare`: its geometry, keys and uniform blocks made once, for many renders),
 plus the command line's options as keyword arguments; hands back numpy arrays (H, W, 4: uint8 for
 rgba8, float16 / float32 for the float formats) or, for `compare`, the comparison's JSON report as a
 dict. Errors are the CLI's: `InputError` (bad input, with file, line and key) and `RenderError`.
@@ -20,9 +22,10 @@ def resolve_scene(scene, overrides: dict | None = None, defines: dict | None = N
                   include_dirs: list | None = None, width: int | None = None, height: int | None = None,
                   samples: int | None = None, precision: str | None = None):
     """A path, a SceneBuilder or a Scene -> a validated Scene, with the options applied as the CLI applies
-    them (--set, -D, -I, --width, --height, --samples, --precision)."""
+    them (--set, -D, -I, --width, --height, --samples, --precision); a PreparedScene is taken as it is."""
     from .scene import Scene, load_scene
     from .scene.builder import SceneBuilder
+    from .scene.prepared import PreparedScene
 
     overrides = dict(overrides or {})
     for name, value in (("output.width", width), ("output.height", height), ("output.samples", samples),
@@ -33,12 +36,21 @@ def resolve_scene(scene, overrides: dict | None = None, defines: dict | None = N
         return load_scene(scene, overrides, dict(defines or {}), list(include_dirs or []))
     if isinstance(scene, SceneBuilder):
         return scene.build(overrides, defines, include_dirs)
-    if isinstance(scene, Scene):
+    if isinstance(scene, Scene | PreparedScene):
         if overrides or defines or include_dirs:
             raise InputError("a built Scene is already validated: pass the path or the SceneBuilder to change it "
                              "with overrides, defines, include_dirs, width, height, samples or precision")
         return scene
-    raise InputError(f"a scene is a path, a SceneBuilder or a Scene, not {type(scene).__name__}")
+    raise InputError(f"a scene is a path, a SceneBuilder, a Scene or a PreparedScene, not {type(scene).__name__}")
+
+
+def prepare(scene, **options):
+    """The scene (as `render` takes it) prepared once: per object its geometry, pipeline key and packed
+    uniform block, and the frame's key and block (renderer/scene/prepared.py). `render`, `Session.render`
+    and `compare` take it and do not prepare the geometry again."""
+    from .scene.prepared import as_prepared
+
+    return as_prepared(resolve_scene(scene, **options))
 
 
 class Session:
@@ -58,7 +70,8 @@ class Session:
         self.details: dict = {}
 
     def render(self, scene, **options):
-        """The image of `scene` (a path, a SceneBuilder or a Scene); options as `renderer.render`'s."""
+        """The image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene); options as
+        `renderer.render`'s."""
         return self._render(resolve_scene(scene, **options))
 
     def frames(self, scene, frames: int, orbit: float = 0.0, fps: float = 30.0, **options) -> Iterator:
@@ -71,6 +84,7 @@ class Session:
                     low is not None and not value > low):
                 raise InputError(f"{name} must be a finite number{'' if low is None else ' > 0'}, got {value!r}")
         base = resolve_scene(scene, **options)
+        base = getattr(base, "scene", base)  # a PreparedScene: each frame is another scene (other uniforms)
         for frame in range(frames):
             yield self._render(base.at_frame(frame, frames, orbit, fps))
 
@@ -109,7 +123,7 @@ def compare(scene, *, validation: bool = False, **options) -> dict:
     from .vulkan import VulkanRenderer
 
     resolved = resolve_scene(scene, **options)
-    check_comparable(resolved)
+    check_comparable(getattr(resolved, "scene", resolved))  # a PreparedScene holds its Scene
     with VulkanRenderer(validation=validation) as vulkan:
         result = compare_scene(resolved, vulkan)
         messages = list(vulkan.validation_messages)
@@ -117,5 +131,5 @@ def compare(scene, *, validation: bool = False, **options) -> dict:
         raise RenderError(f"{len(messages)} validation message(s); first: {messages[0]}")
     report = result.report()
     report["equivalent"] = result.equivalent
-    report["scene"] = resolved.path
+    report["scene"] = getattr(resolved, "scene", resolved).path
     return report

@@ -289,8 +289,9 @@ transform = [{{translate = [{o[0]!r}, {o[1]!r}, {o[2]!r}]}}]
 
 
 def _window(clip: np.ndarray, width: int, height: int) -> np.ndarray:
-    ndc = clip[:, :2] / clip[:, 3:4]
-    return np.stack([(ndc[:, 0] + 1) * width / 2, (ndc[:, 1] + 1) * height / 2], axis=-1)
+    from reference.viewport import to_window  # noqa: PLC0415 - the one window transform, exact in float64
+
+    return to_window(clip, width, height, dtype=np.float64)[:, :2]
 
 
 def vertex_jitter(scene: Scene) -> dict:

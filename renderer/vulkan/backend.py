@@ -24,9 +24,10 @@ import numpy as np
 
 from .. import layouts
 from ..errors import InputError, RenderError
-from ..scene.geometry import DrawGeometry, check_clip_range, prepare
+from ..scene.geometry import DrawGeometry
 from ..scene.model import Scene
-from ..scene.variant import FrameKey, PipelineKey, frame_key, pipeline_key
+from ..scene.prepared import PreparedScene, as_prepared
+from ..scene.variant import FrameKey, PipelineKey
 from .context import VulkanContext, vk, vk_call
 from .pipelines import CAPTURE_FORMATS, CAPTURE_NAMES, PipelineCache, attributes_of
 from .resources import DEPTH_FORMAT, FORMATS, Resources, linear_target_supported
@@ -65,8 +66,9 @@ class VulkanRenderer:
     def validation_messages(self) -> list[str]:
         return self.ctx.messages
 
-    def prepare(self, scene: Scene, timestamps: bool = False, capture: bool = False) -> Frame:
-        """A recorded frame; `capture` also writes every stage out (renderer compare; costs a lot more)."""
+    def prepare(self, scene: Scene | PreparedScene, timestamps: bool = False, capture: bool = False) -> Frame:
+        """A recorded frame of a scene or a prepared scene (renderer/scene/prepared.py; its geometry is not
+        prepared again); `capture` also writes every stage out (renderer compare; costs a lot more)."""
         if self.ctx.abandoned:
             raise RenderError("this renderer gave up a frame that was still running (timeout or Ctrl-C) and "
                               "cannot render again; open a new one")
@@ -84,7 +86,7 @@ class VulkanRenderer:
         """
         free: list[Frame] = []
         pending: deque[Frame] = deque()
-        geometries = None
+        previous = None  # the last new frame's PreparedScene: its geometry serves scenes of the same objects
         try:
             for scene in scenes:
                 frame = None
@@ -94,9 +96,9 @@ class VulkanRenderer:
                     else:  # another scene (new objects, another variant): its frames are of no more use
                         free.pop().destroy()
                 if frame is None:
-                    reusable = geometries is not None and geometries[0] is scene.objects
-                    frame = Frame(self, scene, False, geometries=geometries[1] if reusable else None)
-                    geometries = (scene.objects, frame.geometries)
+                    reusable = previous is not None and previous.scene.objects is scene.objects
+                    frame = Frame(self, scene, False, prepared=previous if reusable else None)
+                    previous = frame.prepared
                 pending.append(frame)  # before start(): whatever fails from here on, `finally` frees it
                 frame.start()
                 if len(pending) >= in_flight:
@@ -144,9 +146,12 @@ def _same_mesh(a, b, by_content: bool) -> bool:
 
 
 class Frame:
-    def __init__(self, renderer: VulkanRenderer, scene: Scene, timestamps: bool, capture: bool = False,
-                 geometries: list[DrawGeometry] | None = None):
-        """`geometries`: the scene's prepared geometry when the caller has it (another frame of a sequence)."""
+    def __init__(self, renderer: VulkanRenderer, scene: Scene | PreparedScene, timestamps: bool,
+                 capture: bool = False, prepared: PreparedScene | None = None):
+        """`prepared`: a PreparedScene of the same objects' geometry (another frame of a sequence), made
+        again for `scene` without preparing the geometry again."""
+        if isinstance(scene, PreparedScene):
+            prepared, scene = scene, scene.scene
         self.renderer = renderer
         self.ctx = ctx = renderer.ctx
         self.scene = scene
@@ -170,12 +175,13 @@ class Frame:
             raise RenderError("this device cannot capture stages (needs geometryShader and "
                               "vertexPipelineStoresAndAtomics)")
         self.capture = capture
-        if geometries is None:
-            geometries = [prepare(obj) for obj in scene.objects]
-        self.geometries = geometries
-        check_clip_range(scene, geometries)
-        keys = [pipeline_key(scene, obj, g, capture) for obj, g in zip(scene.objects, geometries, strict=True)]
-        self.key = frame_key(scene, keys, capture)
+        if prepared is None:
+            prepared = as_prepared(scene, capture)
+        elif prepared.scene is not scene:
+            prepared = prepared.with_scene(scene)
+        self.prepared = prepared = prepared.with_capture(capture)
+        self.geometries = prepared.geometries
+        self.key = prepared.key
         try:
             with vk_call("building the frame"):
                 pipeline_ms0 = time.perf_counter()
@@ -189,7 +195,7 @@ class Frame:
                 self.pipelines_built = renderer.pipelines.built - built0
                 self.spirv_compiled = renderer.compiler.compiled - compiled0
                 self._create_targets()
-                self._create_uniforms(geometries, keys)
+                self._create_uniforms()
                 self._record(timestamps)
         except BaseException:
             self.destroy()
@@ -244,10 +250,10 @@ class Frame:
                                                    aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
                 self.depth_readback = res.buffer(w * h * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
 
-    def _create_uniforms(self, geometries, keys):
-        ctx, res, scene = self.ctx, self.resources, self.scene
-        frame_block = layouts.pack_frame(scene)
-        self.frame_ubo = res.array_buffer(frame_block, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
+    def _create_uniforms(self):
+        ctx, res, scene, prepared = self.ctx, self.resources, self.scene, self.prepared
+        geometries = prepared.geometries
+        self.frame_ubo = res.array_buffer(prepared.frame_block, vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)
         object_size = layouts.OBJECT_BLOCK.dtype().itemsize
         align = max(int(ctx.limits.minUniformBufferOffsetAlignment), 16)
         stride = self.object_stride = -(-object_size // align) * align
@@ -261,8 +267,9 @@ class Frame:
             self.record_range = int(max(np.diff(self.record_offsets).max(initial=0), 64))
             self.vertex_records = res.buffer(self.record_offsets[-1] + self.record_range,
                                              vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)
-        for i, (obj, geometry, key) in enumerate(zip(scene.objects, geometries, keys, strict=True)):
-            self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * stride)
+        for i, prepared_object in enumerate(prepared.objects):
+            geometry, key = prepared_object.geometry, prepared_object.key
+            self.object_ubo.write(prepared_object.block, offset=i * stride)
             arrays = {"position": geometry.positions, "normal": geometry.normals, "color": geometry.colors}
             buffers = [res.array_buffer(arrays[name], vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
                        for name in attributes_of(key)]
@@ -285,7 +292,7 @@ class Frame:
         self.descriptor_set = vk.vkAllocateDescriptorSets(device, vk.VkDescriptorSetAllocateInfo(
             descriptorPool=self.descriptor_pool, pSetLayouts=set_layouts))[0]
         frame_info = [vk.VkDescriptorBufferInfo(buffer=self.frame_ubo.handle, offset=0,
-                                                range=frame_block.nbytes)]
+                                                range=prepared.frame_block.nbytes)]
         object_info = [vk.VkDescriptorBufferInfo(buffer=self.object_ubo.handle, offset=0, range=object_size)]
         writes = [
             vk.VkWriteDescriptorSet(dstSet=self.descriptor_set, dstBinding=0, descriptorCount=1,
@@ -509,8 +516,8 @@ class Frame:
                 or any(not _same_mesh(a.mesh, b.mesh, reloaded) or a.shading != b.shading or a.shader != b.shader
                        for a, b in zip(scene.objects, self.scene.objects, strict=True))):
             return False
-        keys = [pipeline_key(scene, obj, g) for obj, g in zip(scene.objects, self.geometries, strict=True)]
-        if (frame_key(scene, keys) != self.key or scene.output != self.scene.output
+        prepared = self.prepared.with_scene(scene)  # refuses geometry out of range as a new frame would
+        if (prepared.key != self.key or scene.output != self.scene.output
                 or scene.render != self.scene.render):
             return False
         if reloaded:
@@ -518,11 +525,10 @@ class Frame:
                 handles = {k: self.renderer.pipelines.get(k, self.key) for k in self.key.pipelines}
             if any(handles[k] is not self.pipeline_handles[k] for k in handles):
                 return False
-        check_clip_range(scene, self.geometries)
-        self.frame_ubo.write(layouts.pack_frame(scene))
-        for i, obj in enumerate(scene.objects):
-            self.object_ubo.write(layouts.pack_object(scene, obj), offset=i * self.object_stride)
-        self.scene = scene
+        self.frame_ubo.write(prepared.frame_block)
+        for i, prepared_object in enumerate(prepared.objects):
+            self.object_ubo.write(prepared_object.block, offset=i * self.object_stride)
+        self.scene, self.prepared = scene, prepared
         return True
 
     def start(self):
