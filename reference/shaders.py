@@ -296,6 +296,16 @@ def varying_names(key: PipelineKey) -> tuple[tuple[str, ...], tuple[str, ...]]:
 
 def load_twin(path: Path, stage: str):
     """The `vertex` or `fragment` function of a custom shader's numpy twin module."""
+    module = twin_module(path)
+    fn = getattr(module, stage, None)
+    if not callable(fn):
+        raise InputError(f"the numpy twin has no {stage}() function for the custom {stage} shader", file=str(path))
+    return fn
+
+
+def twin_module(path: Path):
+    """The numpy twin module at `path`, imported once per path and shared by every run of the process (the
+    reference, renderer compare's re-runs; tests set its globals to inject bugs)."""
     module = _TWINS.get(path)
     if module is None:
         spec = importlib.util.spec_from_file_location(f"renderer_twin_{len(_TWINS)}", path)
@@ -305,10 +315,7 @@ def load_twin(path: Path, stage: str):
         except Exception as exc:  # the user's module: any failure to import is their input error
             raise InputError(f"the numpy twin does not import: {type(exc).__name__}: {exc}", file=str(path)) from None
         _TWINS[path] = module
-    fn = getattr(module, stage, None)
-    if not callable(fn):
-        raise InputError(f"the numpy twin has no {stage}() function for the custom {stage} shader", file=str(path))
-    return fn
+    return module
 
 
 _TWINS: dict = {}

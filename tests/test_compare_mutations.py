@@ -190,11 +190,10 @@ def _namespace(m: Mutation) -> tuple[dict, Path]:
     if m.side == "reference":
         module = importlib.import_module(m.target)
         return module.__dict__, Path(module.__file__)
-    from reference.shaders import load_twin
+    from reference.shaders import twin_module
 
     path = ROOT / "scenes" / "shaders" / m.target
-    stage = "vertex" if m.target.startswith("wobble") else "fragment"
-    return load_twin(path, stage).__globals__, path
+    return vars(twin_module(path)), path
 
 
 def _scene(stem: str):

@@ -59,9 +59,9 @@ transform = [{scale = [3, 0.1, 3]}, {translate = [0, -1.2, 0]}]
 
 @pytest.fixture
 def twin_module():
-    from reference.shaders import load_twin
+    from reference.shaders import twin_module
 
-    module_globals = load_twin(SHADERS / "lambert_twin.py", "fragment").__globals__
+    module_globals = vars(twin_module(SHADERS / "lambert_twin.py"))
     yield module_globals
     module_globals["MUTATION"] = None
 
@@ -101,7 +101,7 @@ def _wobble_sin(monkeypatch, error: float):
     """Make the wobble twin's sin off by `error` (as if lavapipe's sin differed from numpy's by that)."""
     from reference import shaders
 
-    twin_globals = shaders.load_twin(ROOT / "scenes" / "shaders" / "wobble_twin.py", "vertex").__globals__
+    twin_globals = vars(shaders.twin_module(ROOT / "scenes" / "shaders" / "wobble_twin.py"))
     real = twin_globals["sin"]
     monkeypatch.setitem(twin_globals, "sin", lambda x: real(x) + np.float32(error))
 
@@ -137,9 +137,9 @@ STRIPES = SCENE.replace('fragment = "lambert.frag"\ntwin = "lambert_twin.py"',
 
 @pytest.fixture
 def stripes():
-    from reference.shaders import load_twin
+    from reference.shaders import twin_module
 
-    module_globals = load_twin(SHADERS / "stripes_twin.py", "fragment").__globals__
+    module_globals = vars(twin_module(SHADERS / "stripes_twin.py"))
     yield module_globals
     module_globals["ERROR"] = 0.0
 

@@ -35,7 +35,7 @@ def prepared_objects(monkeypatch):
 def _wobble_sin(monkeypatch, error: float):
     from reference import shaders
 
-    twin_globals = shaders.load_twin(ROOT / "scenes" / "shaders" / "wobble_twin.py", "vertex").__globals__
+    twin_globals = vars(shaders.twin_module(ROOT / "scenes" / "shaders" / "wobble_twin.py"))
     real = twin_globals["sin"]
     monkeypatch.setitem(twin_globals, "sin", lambda x: real(x) + np.float32(error))
 
@@ -127,3 +127,14 @@ def test_the_exact_window_transform_is_the_spec_formula_in_float64():
     # lavapipe's float32 arithmetic lands within float32 rounding of it
     near = to_window(clip.astype(np.float32), 100, 50)
     assert near.dtype == np.float32 and np.allclose(near, window, rtol=1e-6)
+
+
+def test_the_api_compare_prepares_once_and_takes_a_prepared_scene(prepared_objects):
+    path = ROOT / "scenes" / "cubes_perspective.toml"
+    report = renderer.compare(path, width=64, height=48)
+    names = Counter({obj.name: 1 for obj in load_scene(path, SMALL).objects})
+    assert report["equivalent"] and prepared_objects == names
+    prepared = renderer.prepare(path, width=64, height=48)
+    again = renderer.compare(prepared)
+    assert again["equivalent"] and again["scene"] == report["scene"] and again["figures"] == report["figures"]
+    assert prepared_objects == names + names

@@ -80,7 +80,7 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
         with contextlib.suppress(OSError):
             png_path.unlink()
     if task["compare"]:
-        out |= _compare(scene, task["validation"])
+        out |= _compare(details["prepared"], task["validation"])  # the render's geometry: not prepared again
     return out
 
 
