@@ -180,7 +180,6 @@ class Frame:
         elif prepared.scene is not scene:
             prepared = prepared.with_scene(scene)
         self.prepared = prepared = prepared.with_capture(capture)
-        self.geometries = prepared.geometries
         self.key = prepared.key
         try:
             with vk_call("building the frame"):
