@@ -4,6 +4,7 @@ the API; each object's geometry prepared exactly once per use (tier: analytic + 
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -81,11 +82,10 @@ def test_the_capture_keys_share_the_geometry_and_blocks():
     plain = prepare_scene(scene)
     capture = plain.with_capture(True)
     assert capture.capture and not plain.capture and capture.key.capture
-    assert capture.with_capture(False) is plain and plain.with_capture(True) is capture
+    assert plain.with_capture(False) is plain and capture.with_capture(False).key == plain.key
     for a, b in zip(plain.objects, capture.objects, strict=True):
         assert a.geometry is b.geometry and a.block is b.block
-        assert b.key.program.capture and a.key.program == b.key.program.__class__(
-            **{**b.key.program.__dict__, "capture": False})
+        assert b.key.program.capture and a.key.program == replace(b.key.program, capture=False)
     assert plain.frame_block is capture.frame_block
 
 

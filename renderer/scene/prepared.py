@@ -15,7 +15,7 @@ is kept.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -44,7 +44,6 @@ class PreparedScene:
     frame_block: np.ndarray  # layouts.FRAME_BLOCK, 1-element structured array
     key: FrameKey
     capture: bool = False
-    _variants: dict = field(default_factory=dict, repr=False)  # capture flag -> the other PreparedScene
 
     @property
     def geometries(self) -> list[DrawGeometry]:
@@ -55,16 +54,12 @@ class PreparedScene:
         return [o.key for o in self.objects]
 
     def with_capture(self, capture: bool) -> PreparedScene:
-        """The same geometry and uniform blocks with the keys of a capture (or a plain) frame."""
+        """The same geometry and uniform blocks (shared, not copied) with the keys of a capture (or a plain)
+        frame."""
         if capture == self.capture:
             return self
-        other = self._variants.get(capture)
-        if other is None:
-            other = _build(self.scene, self.geometries, capture, self.frame_block,
-                           [o.block for o in self.objects], checked=True)
-            other._variants[self.capture] = self
-            self._variants[capture] = other
-        return other
+        return _build(self.scene, self.geometries, capture, self.frame_block, [o.block for o in self.objects],
+                      checked=True)
 
     def with_scene(self, scene: Scene) -> PreparedScene:
         """Another frame of this geometry: `scene` must have objects of the same meshes and shading."""
