@@ -2,7 +2,7 @@
 
 Takes a `Scene`; hands on a `PreparedScene`: per object the `DrawGeometry` (geometry.prepare), its
 `PipelineKey` and its packed object uniform block, plus the packed frame block and the `FrameKey`. The
-Vulkan executor (renderer/vulkan), the reference (reference/), `renderer compare`, the edge masks and the
+Vulkan executor (renderer/vulkan), the reference (reference/), `renderer compare`, the edge masks, batch and the
 API all take it, so one `renderer compare` prepares each object's geometry exactly once, and both sides
 read the very same arrays and uniform bytes. The refusals of geometry the GPU cannot draw right
 (geometry.check_clip_range) run here, once.
