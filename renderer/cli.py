@@ -46,13 +46,18 @@ def _define(text: str) -> tuple[str, str]:
     return name.strip(), value if value else "1"
 
 
-def _scene_options(p: argparse.ArgumentParser):
+def _scene_inputs(p: argparse.ArgumentParser):
+    """What every command that loads a scene takes besides the file: overrides, defines, include dirs."""
     p.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
                    metavar="KEY=VALUE", help="override any scene value, e.g. materials.0.shininess=64")
     p.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]",
-                   help="a #define for custom shaders")
+                   help="a #define for custom shaders (adds to the scene's [shaders] defines, and wins)")
     p.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR",
-                   help="an include directory for custom shaders")
+                   help="an include directory for custom shaders (after the scene's [shaders] include)")
+
+
+def _scene_options(p: argparse.ArgumentParser):
+    _scene_inputs(p)
     p.add_argument("--backend", choices=("vulkan", "reference"), default="vulkan")
     p.add_argument("--validation", action="store_true",
                    help="run with the Vulkan validation layer; any message is an error")
@@ -148,12 +153,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     compare.add_argument("--diff", metavar="OUT.png", help="write the render dimmed, differing pixels colored by cause")
     compare.add_argument("--html", metavar="OUT.html", help="write a page: stages, causes with budgets, the "
                          "cause-colored image with its legend, crops of the worst pixels")
-    compare.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
-                         metavar="KEY=VALUE", help="override any scene value")
-    compare.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]",
-                         help="a #define for custom shaders (adds to the scene's [shaders] defines, and wins)")
-    compare.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR",
-                         help="an include directory for custom shaders (after the scene's [shaders] include)")
+    _scene_inputs(compare)
     compare.add_argument("--validation", action="store_true", help="with the Vulkan validation layer")
     _timeout_option(compare)
     add_driver_option(compare)

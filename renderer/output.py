@@ -78,6 +78,21 @@ def write_npy(path: str | Path, image: np.ndarray) -> None:
         np.save(f, image)
 
 
+def write_bench_outputs(data, json_path: str | None, plot_path: str | None, plot, json_default=str) -> None:
+    """A benchmark's --json and --plot files, each written atomically, each announced on stdout."""
+    if json_path:
+        import json
+
+        from .atomic import write_text_atomic
+
+        write_text_atomic(json_path, json.dumps(data, indent=1, default=json_default))
+        print(f"wrote {json_path}")
+    if plot_path:
+        with atomic_path(plot_path) as tmp:
+            plot(data, str(tmp))
+        print(f"wrote {plot_path}")
+
+
 def encode_png(levels: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> bytes:
     """A PNG from an (H, W, C) array, C = 1 (grey), 2 (grey, alpha), 3 (RGB) or 4 (RGBA): uint8 gives 8 bits,
     (big-endian) uint16 16 bits."""

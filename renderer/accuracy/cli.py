@@ -10,7 +10,6 @@ failed. Before the lead wires it in: `python -m renderer.accuracy.cli --ladder -
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 
@@ -47,19 +46,9 @@ def run(args) -> int:
         return exc.exit_code
     print()
     print(ladder.format_table(result))
-    if args.json:
-        from ..atomic import atomic_path
+    from ..output import write_bench_outputs
 
-        with atomic_path(args.json) as tmp:
-            with open(tmp, "w") as f:
-                json.dump(result, f, indent=1, default=str)
-        print(f"wrote {args.json}")
-    if args.plot:
-        from ..atomic import atomic_path
-
-        with atomic_path(args.plot) as tmp:
-            ladder.plot(result, str(tmp))
-        print(f"wrote {args.plot}")
+    write_bench_outputs(result, args.json, args.plot, ladder.plot, json_default=str)
     failed = [f for f in result["features"] if not f["ok"]]
     if failed:
         print(f"warning: {len(failed)} feature check(s) failed: an unused feature is being built", file=sys.stderr)

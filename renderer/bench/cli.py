@@ -11,7 +11,6 @@ itself failed. Also runnable before the lead wires it in: `python -m renderer.be
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 
@@ -61,16 +60,9 @@ def run(args) -> int:
     results = harness.run_benchmark(names, quick=args.quick, log=log)
     print()
     print(report.format_report(results))
-    if args.json:
-        from ..atomic import atomic_path
+    from ..output import write_bench_outputs
 
-        with atomic_path(args.json) as tmp:
-            with open(tmp, "w") as f:
-                json.dump(results, f, indent=1, default=float)
-        print(f"wrote {args.json}")
-    if args.plot:
-        report.plot(results, args.plot)
-        print(f"wrote {args.plot}")
+    write_bench_outputs(results, args.json, args.plot, report.plot, json_default=float)
     return 0
 
 
