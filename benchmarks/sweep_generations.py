@@ -2,7 +2,7 @@
 
 Renders random screen-space scenes on the driver this process selects (VK_ICD_FILENAMES, RENDERER_DRIVER
 or --driver NAME|PATH) and compares each with the numpy reference under EVERY known rule set
-(reference/rules.py), through reference.parity.compare_backends (a normal render plus a coverage probe,
+(reference/rules.py), through renderer.parity.compare_backends (a normal render plus a coverage probe,
 so linear-mode effects of plain rgba8 renders are included). Cases: triangle lists, strips and fans,
 axis-aligned quads (llvmpipe's rectangle path), line lists and strips, points; 1x and 4x; depth test on
 and off; vertices up to 4 px outside the frame (clipped) or inside it (unclipped); half of them on pixel
@@ -65,8 +65,8 @@ def main(argv=None) -> int:
 
     select(args.driver)
     from reference import rules
-    from reference.parity import compare_backends
     from renderer.api import environment
+    from renderer.parity import compare_backends
     from renderer.scene import parse_scene
     from renderer.vulkan import VulkanRenderer
 

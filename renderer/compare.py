@@ -209,10 +209,10 @@ def figures(c: Comparison) -> dict:
 
 
 def _to_levels(image: np.ndarray) -> np.ndarray:
-    image = np.asarray(image)
-    if image.dtype == np.uint8:
-        return image.astype(np.float64)
-    return image.astype(np.float64) * 255.0
+    """float64 levels (1 = 1/255 of full scale), as the image comparison (renderer.imagediff) reads them."""
+    from .imagediff import image_from_array
+
+    return image_from_array(image).levels
 
 
 # ------------------------------------------------------------------ running both sides

@@ -16,9 +16,9 @@ from pathlib import Path
 import pytest
 
 from reference import rules
-from reference.parity import compare_backends
 from renderer import drivers
 from renderer.errors import InputError
+from renderer.parity import compare_backends
 from renderer.scene import parse_scene
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -62,7 +62,7 @@ def test_host_float64_composition_removes_vertex_jitter(offset):
 
 
 def test_far_geometry_is_unchanged_on_lavapipe_but_gpu_style_is_not(vulkan):
-    from reference.parity import coverage_probe
+    from renderer.parity import coverage_probe
 
     origin, far = ex.far_scene(0.0), ex.far_scene(1e7)
     base = vulkan.render(coverage_probe(origin)).image

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from reference.parity import compare_backends
 from renderer.errors import InputError
+from renderer.parity import compare_backends
 from renderer.scene import load_scene, parse_scene
 
 SCENES = sorted((Path(__file__).resolve().parent.parent / "scenes").glob("*.toml"))

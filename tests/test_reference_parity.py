@@ -1,7 +1,7 @@
 """Parity: the reference against lavapipe on small inline scenes, through the shared `vulkan` fixture
 (tests/conftest.py: validation on, zero messages).
 
-Coverage (the probe images of reference.parity) must be identical; colors within one output level.
+Coverage (the probe images of renderer.parity) must be identical; colors within one output level.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference.parity import compare_backends
+from renderer.parity import compare_backends
 from renderer.scene import parse_scene
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")

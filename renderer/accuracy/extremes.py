@@ -9,7 +9,7 @@ clip_from_object against an emulated float32 "GPU-style" composition), shading s
 normals, non-uniform scale), degenerate, sliver, sub-pixel, w = 0 crossing, on-clip-plane and huge
 triangles, and the input limits (1x1, 16384 x 1, 16385, NaN and Inf). Each case function hands on a
 `Case`: what Vulkan does, what the reference does, whether they agree
-(reference.parity.compare_backends), the measured figures, and what the project does about it.
+(renderer.parity.compare_backends), the measured figures, and what the project does about it.
 
 `python -m renderer.accuracy.extremes --report docs/extremes.md` runs every case and writes the report;
 tests/test_extremes.py asserts the behaviors (never timings) with the helpers below.
@@ -50,8 +50,8 @@ class Case:
 
 
 def compare(scene: Scene, renderer) -> dict:
-    """reference.parity.compare_backends without the images: the figures a report needs."""
-    from reference.parity import compare_backends  # noqa: PLC0415 - numpy reference, only when comparing
+    """renderer.parity.compare_backends without the images: the figures a report needs."""
+    from renderer.parity import compare_backends  # noqa: PLC0415 - numpy reference, only when comparing
 
     r = compare_backends(scene, renderer)
     images = r.pop("images")
@@ -333,7 +333,7 @@ def gpu_style_scene(scene: Scene) -> Scene:
 
 
 def _image_change(renderer, scene: Scene, base: np.ndarray, base_probe: np.ndarray) -> dict:
-    from reference.parity import coverage_probe  # noqa: PLC0415
+    from renderer.parity import coverage_probe  # noqa: PLC0415
 
     img = renderer.render(scene).image
     probe = renderer.render(coverage_probe(scene)).image
@@ -343,7 +343,7 @@ def _image_change(renderer, scene: Scene, base: np.ndarray, base_probe: np.ndarr
 
 
 def case_far_coordinates(renderer, offsets=OFFSETS, size: int = 64) -> Case:
-    from reference.parity import coverage_probe  # noqa: PLC0415
+    from renderer.parity import coverage_probe  # noqa: PLC0415
 
     origin = far_scene(0.0, size=size)
     base = renderer.render(origin).image
@@ -935,7 +935,7 @@ def report(cases: list[Case], environment: dict) -> str:
            f"({environment.get('date', '')}, {environment.get('driver_info', '')}, "
            f"{environment.get('device', '')}). Every figure below is measured by that run; "
            "tests/test_extremes.py asserts the behaviors. Agreement uses "
-           "`reference.parity.compare_backends` (coverage probe, level differences).", "",
+           "`renderer.parity.compare_backends` (coverage probe, level differences).", "",
            "| case | agree |", "|---|:-:|"]
     out += [f"| {c.name} | {_fmt(c.agree) if c.agree is not None else 'n/a'} |" for c in cases]
     for c in cases:

@@ -5,7 +5,9 @@ probe, a copy in which every object is unlit in a color that encodes its index, 
 background, in rgba8. The probe's alpha counts the covered samples of each pixel (k/S after the
 resolve) and its red/green encode which object won, so comparing probe images compares coverage and
 visibility exactly, independent of shading and of objects that happen to match the background color.
-Imports the Vulkan backend lazily: only callers of compare_backends need it.
+The color figures come from the project's one image comparison (renderer.imagediff). Lives beside
+compare, above both executors: the reference package does not import the Vulkan one. Imports the Vulkan
+backend lazily: only callers of compare_backends need it.
 """
 
 from __future__ import annotations
@@ -14,10 +16,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from renderer.scene.meshes import Mesh
-from renderer.scene.model import Material, Scene
+from reference import render, rules
 
-from . import render, rules
+from .scene.meshes import Mesh
+from .scene.model import Material, Scene
 
 
 def coverage_probe(scene: Scene) -> Scene:
@@ -36,18 +38,17 @@ def coverage_probe(scene: Scene) -> Scene:
     return replace(scene, objects=tuple(objects), output=out)
 
 
-def _levels(a: np.ndarray, fmt: str) -> np.ndarray:
-    a = a.astype(np.float64)
-    return a if fmt == "rgba8" else a * 255.0
+def compare_images(ref: np.ndarray, vk: np.ndarray) -> dict:
+    """Level figures of two renders (uint8 or float arrays), from renderer.imagediff: a pixel's difference
+    is its largest channel difference in levels, alpha included (a NaN on one side counts as infinite)."""
+    from .imagediff import compare_images as diff  # noqa: PLC0415
+    from .imagediff import image_from_array
 
-
-def compare_images(ref: np.ndarray, vk: np.ndarray, fmt: str) -> dict:
-    diff = np.abs(_levels(ref, fmt) - _levels(vk, fmt))
-    diff = np.where(np.isnan(diff), np.inf, diff)
-    per_pixel = diff.max(axis=-1)
+    result = diff(image_from_array(ref, "reference"), image_from_array(vk, "vulkan"))
+    per_pixel = result.diff
     return {
-        "max_level_difference": float(per_pixel.max()) if per_pixel.size else 0.0,
-        "fraction_exact": float(np.mean(np.all(ref == vk, axis=-1))) if per_pixel.size else 1.0,
+        "max_level_difference": float(result.max_abs),
+        "fraction_exact": float(np.mean(per_pixel == 0)),
         "pixels_differing": int(np.count_nonzero(per_pixel > 0)),
         "pixels_over_one_level": int(np.count_nonzero(per_pixel > 1)),
     }
@@ -75,7 +76,7 @@ def compare_backends(scene: Scene, renderer=None, precision: str = "fp32", gener
         ref = render(scene, precision)
         ref_probe = render(probe, precision)
     probe_diff = np.any(ref_probe != vk_probe, axis=-1)
-    result = compare_images(ref, vk, scene.output.format)
+    result = compare_images(ref, vk)
     result.update({
         "coverage_mismatches": int(np.count_nonzero(probe_diff)),
         "coverage_mismatch_pixels": np.argwhere(probe_diff)[:20].tolist(),
