@@ -134,9 +134,20 @@ def scene_files(scene: Scene) -> set[Path]:
     return files
 
 
-def environment(device_info: dict | None = None) -> dict:
+def host_environment() -> dict:
+    """The Python side of where images come from: interpreter, platform, numpy. Recorded beside goldens
+    (with environment() under "renderer") and in benchmark and accuracy reports."""
+    import platform
+    import sys
+
+    return {"python": sys.version.split()[0], "implementation": platform.python_implementation(),
+            "platform": platform.platform(), "machine": platform.machine(), "numpy": np.__version__}
+
+
+def environment(device_info: dict | None = None, *, host: bool = False) -> dict:
     """Where images come from: device, driver (Mesa and LLVM versions), binding, CPU. Recorded beside
-    goldens and in comparison reports. Pass a context's device_info() to avoid opening another device."""
+    goldens and in comparison reports. Pass a context's device_info() to avoid opening another device;
+    `host` adds host_environment()'s keys in front. The project's one environment collector."""
     import re
 
     if device_info is None:
@@ -150,4 +161,4 @@ def environment(device_info: dict | None = None) -> dict:
     llvm = re.search(r"LLVM ([\w.\-]+)", env["driver_info"] + " " + env["device"])
     env["mesa_version"] = mesa.group(1) if mesa else "unknown"
     env["llvm_version"] = llvm.group(1) if llvm else "unknown"
-    return env
+    return {**host_environment(), **env} if host else env

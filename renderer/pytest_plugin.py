@@ -32,10 +32,8 @@ import datetime
 import hashlib
 import json
 import os
-import platform
 import re
 import shutil
-import sys
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -717,19 +715,11 @@ def _encode(img: Image, stored: np.ndarray) -> bytes:
 
 
 def _environment() -> dict:
-    env: dict = {
-        "python": sys.version.split()[0],
-        "implementation": platform.python_implementation(),
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "numpy": np.__version__,
-    }
+    from renderer import api
+
+    env = api.host_environment()
     try:
-        from renderer.api import environment
-    except ImportError:
-        return env
-    try:
-        env["renderer"] = environment()
+        env["renderer"] = api.environment()
     except Exception as exc:  # an optional diagnostic must never fail the golden update
         env["renderer_error"] = f"{type(exc).__name__}: {exc}"
     return env

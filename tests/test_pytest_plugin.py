@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import os
 import sys
-import types
 from importlib import metadata
 from pathlib import Path
 
@@ -186,9 +185,9 @@ def test_u16(golden_image):
 
 
 def test_environment_hook_is_recorded_beside_the_golden(pytester, monkeypatch):
-    fake = types.ModuleType("renderer.api")
-    fake.environment = lambda: {"device": "lavapipe (fake)", "vulkan": "1.3"}
-    monkeypatch.setitem(sys.modules, "renderer.api", fake)
+    from renderer import api
+
+    monkeypatch.setattr(api, "environment", lambda: {"device": "lavapipe (fake)", "vulkan": "1.3"})
     pytester.makeini("[pytest]\n")
     pytester.makepyfile(test_env="""
 import numpy as np

@@ -11,7 +11,8 @@ the float64 view for code that wants it.
 
 Pillow reads 16-bit RGB/RGBA PNGs as 8 bit (it drops the low byte), so every
 16-bit PNG goes through pypng instead; Pillow handles everything of 8 bits or
-fewer. Anything unreadable raises InputError naming the file.
+fewer. Anything unreadable raises InputError naming the file. PNGs are written
+by the project's one encoder (renderer.output.encode_png), 8 and 16 bit alike.
 """
 
 from __future__ import annotations
@@ -213,26 +214,21 @@ def to_uint8(image: Image) -> np.ndarray:
     return np.clip(np.rint(image.levels), 0, 255).astype(np.uint8)
 
 
+# Artifacts and goldens are kept and compared for long: Pillow's default zlib level, not the render default.
+PNG_LEVEL = 6
+
+
 def png_bytes(array: np.ndarray) -> bytes:
-    """Encode a uint8 or uint16 (H,W[,C]) array as PNG bytes (16-bit through pypng)."""
+    """Encode a uint8 or uint16 (H,W[,C]) array as PNG bytes, through the project's one PNG writer
+    (renderer.output.encode_png: 8 or 16 bits, grey, grey+alpha, RGB or RGBA)."""
+    from renderer.output import encode_png
+
     arr = np.asarray(array)
     if arr.ndim == 2:
         arr = arr[:, :, None]
-    height, width, planes = arr.shape
-    if arr.dtype == np.uint8:
-        from PIL import Image as PILImage
-
-        buf = io.BytesIO()
-        # fromarray picks L/LA/RGB/RGBA from the shape of a uint8 array.
-        PILImage.fromarray(np.ascontiguousarray(arr[:, :, 0] if planes == 1 else arr)).save(buf, format="PNG")
-        return buf.getvalue()
-    if arr.dtype == np.uint16:
-        png = _import_pypng("<png writer>")
-        writer = png.Writer(width, height, greyscale=planes < 3, alpha=planes in (2, 4), bitdepth=16)
-        buf = io.BytesIO()
-        writer.write(buf, arr.reshape(height, width * planes))
-        return buf.getvalue()
-    raise ValueError(f"png_bytes wants uint8 or uint16, not {arr.dtype}")
+    if arr.dtype not in (np.uint8, np.uint16):
+        raise ValueError(f"png_bytes wants uint8 or uint16, not {arr.dtype}")
+    return encode_png(arr, PNG_LEVEL)
 
 
 def npy_bytes(array: np.ndarray) -> bytes:
