@@ -1,7 +1,8 @@
 """Shared fixtures: one lavapipe renderer per test session, validation on, zero messages demanded.
 
 RENDERER_VALIDATION=1 (set by scripts/test.sh) turns the validation layer on; every test
-that renders through `vulkan` fails if the layer said anything during it.
+that renders through `vulkan` fails if the layer said anything during it. `backend` runs a test
+on both executors (the analytic tier). Every test has a tier marker (pyproject.toml lists them).
 """
 
 from __future__ import annotations
@@ -13,6 +14,14 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 VALIDATION = os.environ.get("RENDERER_VALIDATION", "1") != "0"
+TIERS = ("unit", "analytic", "parity", "goldens", "fuzz")
+
+
+def pytest_collection_modifyitems(items):
+    """A test without a tier would escape every `-m TIER` run: refuse it."""
+    untiered = [item.nodeid for item in items if not any(item.get_closest_marker(t) for t in TIERS)]
+    if untiered:
+        raise pytest.UsageError(f"tests without a tier marker ({', '.join(TIERS)}): {', '.join(untiered[:5])}")
 
 
 @pytest.fixture(scope="session")
@@ -43,14 +52,28 @@ def vulkan(_session_renderer):
     assert new == [], f"validation messages: {new}"
 
 
+def _scene(scene):
+    from renderer.scene import Scene, parse_scene
+
+    return scene if isinstance(scene, Scene) else parse_scene(scene, "<test>", base_dir=ROOT / "scenes")
+
+
 @pytest.fixture
 def render(vulkan):
     """render(toml_text or Scene) -> image, with the session renderer."""
-    from renderer.scene import Scene, parse_scene
+    return lambda scene, **kwargs: vulkan.render(_scene(scene), **kwargs).image
 
-    def _render(scene, **kwargs):
-        if not isinstance(scene, Scene):
-            scene = parse_scene(scene, "<test>", base_dir=ROOT / "scenes")
-        return vulkan.render(scene, **kwargs).image
+
+@pytest.fixture(params=["vulkan", "reference"])
+def backend(request):
+    """backend(toml_text or Scene) -> image, on each executor in turn: the session's VulkanRenderer
+    (validation checked) and the numpy reference (at the scene's precision, the device's rules)."""
+    if request.param == "vulkan":
+        return request.getfixturevalue("render")
+    import reference
+
+    def _render(scene):
+        scene = _scene(scene)
+        return reference.render(scene, scene.render.precision)
 
     return _render

@@ -19,6 +19,8 @@ from renderer.accuracy import cli, ladder
 from renderer.accuracy.groundtruth import UnsupportedScene, error_levels, ground_truth, to_unorm8
 from renderer.scene import parse_scene
 
+pytestmark = pytest.mark.analytic  # the test tier (tests/conftest.py: every test has one)
+
 SPHERE = """
 [output]
 width = {size}

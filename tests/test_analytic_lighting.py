@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.analytic  # the test tier (tests/conftest.py: every test has one)
+
 EYE = np.array([0.0, 5.0, 0.0])
 
 
@@ -59,13 +61,13 @@ def levels(img) -> np.ndarray:
     return img[..., :3].astype(np.float64)
 
 
-def test_blinn_half_vector_per_pixel(render):
+def test_blinn_half_vector_per_pixel(backend):
     size = 32
     light_dir = np.array([-1.0, -1.0, 0.3])  # the way the light travels
     shininess = 8
     lights = f"[[lights]]\ntype = 'directional'\ndirection = {light_dir.tolist()}\n"
     material = f"ambient = [0, 0, 0]\ndiffuse = [0, 0, 0]\nspecular = [1, 1, 1]\nshininess = {shininess}"
-    img = levels(render(top_view(size, lights, material, PLANE.format(shading="blinn"))))
+    img = levels(backend(top_view(size, lights, material, PLANE.format(shading="blinn"))))
     p = pixel_points(size)
     n = np.array([0.0, 1.0, 0.0])
     l = unit(-light_dir)
@@ -77,13 +79,13 @@ def test_blinn_half_vector_per_pixel(render):
     assert np.abs(img[..., 0] - phong).max() > 40  # Phong's model would fail this test
 
 
-def test_point_light_inverse_square_per_pixel(render):
+def test_point_light_inverse_square_per_pixel(backend):
     size = 32
     light = np.array([0.3, 1.2, -0.2])
     lights = (f"[[lights]]\ntype = 'point'\nposition = {light.tolist()}\nintensity = 1.2\n"
               "attenuation = 'inverse_square'\n")
     material = "ambient = [0, 0, 0]\ndiffuse = [0.8, 0.8, 0.8]\nspecular = [0, 0, 0]"
-    img = levels(render(top_view(size, lights, material, PLANE.format(shading="phong"))))
+    img = levels(backend(top_view(size, lights, material, PLANE.format(shading="phong"))))
     to_light = light - pixel_points(size)
     d2 = np.sum(to_light**2, axis=-1)
     n_dot_l = to_light[..., 1] / np.sqrt(d2)
@@ -93,7 +95,7 @@ def test_point_light_inverse_square_per_pixel(render):
     assert np.abs(img[..., 0] - inverse).max() > 20  # 1/d would fail
 
 
-def test_gouraud_interpolates_the_vertex_colors(render):
+def test_gouraud_interpolates_the_vertex_colors(backend):
     size = 48
     vertices = np.array([[-0.9, 0.0, -0.9], [0.9, 0.0, -0.8], [0.1, 0.0, 0.9]])
     normals = unit(np.array([[-0.6, 1.0, 0.0], [0.7, 1.0, -0.2], [0.0, 1.0, 0.8]]))
@@ -103,7 +105,7 @@ def test_gouraud_interpolates_the_vertex_colors(render):
                "shading = 'gouraud'\n")
     lights = f"[[lights]]\ntype = 'point'\nposition = {light.tolist()}\n"
     material = f"ambient = [0.05, 0.05, 0.05]\ndiffuse = [{kd}, {kd}, {kd}]\nspecular = [0, 0, 0]"
-    img = levels(render(top_view(size, lights, material, objects)))
+    img = levels(backend(top_view(size, lights, material, objects)))
 
     def lit(points, n):
         return 0.05 + kd * np.maximum(np.sum(n * unit(light - points), axis=-1), 0)
@@ -124,7 +126,7 @@ def test_gouraud_interpolates_the_vertex_colors(render):
 
 
 @pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
-def test_non_uniform_scale_uses_the_normal_matrix(render, shading):
+def test_non_uniform_scale_uses_the_normal_matrix(backend, shading):
     # A plane (normal +y) rotated 45 degrees about z, then stretched 2x along x: its true normal is
     # (-1, 2, 0) / sqrt(5) (the inverse transpose), so under light straight down n.l = 2 / sqrt(5);
     # the model matrix would give (-2, 1, 0) / sqrt(5), n.l = 1 / sqrt(5).
@@ -133,7 +135,7 @@ def test_non_uniform_scale_uses_the_normal_matrix(render, shading):
                'transform = [{rotate = {axis = [0, 0, 1], degrees = 45}}, {scale = [2, 1, 1]}]\n')
     lights = "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n"
     material = "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]\nspecular = [0, 0, 0]"
-    img = levels(render(top_view(32, lights, material, objects)))
+    img = levels(backend(top_view(32, lights, material, objects)))
     covered = img[..., 0] > 0
     assert covered.sum() > 100
     assert np.abs(img[covered] - 2 / np.sqrt(5) * 255).max() <= 1.0

@@ -18,6 +18,8 @@ from renderer.public import resolve_scene
 from renderer.scene import parse_scene
 from renderer.scene.builder import SceneBuilder
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 HERE = Path(__file__).name
 

@@ -21,6 +21,8 @@ from PIL import Image
 
 from renderer.cli import main
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 VALIDATION = os.environ.get("RENDERER_VALIDATION", "1") != "0"
 BIN = Path(sys.executable).parent
 

@@ -17,6 +17,8 @@ import pytest
 from renderer.bench import cli, peers
 from renderer.scene import parse_scene
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 SIZE = 8
 
 

@@ -19,6 +19,8 @@ import pytest
 from renderer.compare import CAUSE_COLORS, CAUSES, STAGES, compare_scene
 from renderer.scene import load_scene, parse_scene
 
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = sorted((ROOT / "scenes").glob("*.toml"))
 

@@ -22,6 +22,8 @@ import pytest
 from renderer.compare import compare_scene
 from renderer.scene import load_scene
 
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 VALIDATION = os.environ.get("RENDERER_VALIDATION", "1") != "0"  # as tests/conftest.py
 SMALL = {"output.width": 96, "output.height": 64}

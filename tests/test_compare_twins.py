@@ -19,6 +19,8 @@ import pytest
 from renderer.compare import compare_scene
 from renderer.scene import load_scene, parse_scene
 
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 SHADERS = ROOT / "tests" / "shaders"
 

@@ -14,6 +14,8 @@ import pytest
 from renderer.errors import InputError
 from renderer.scene import load_scene, parse_scene
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 
 PLANE = """

@@ -21,6 +21,8 @@ from renderer.errors import InputError
 from renderer.parity import compare_backends
 from renderer.scene import parse_scene
 
+pytestmark = [pytest.mark.unit, pytest.mark.parity]  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 PROJECT_25 = drivers.installed().get("mesa-25.0")
 needs_25 = pytest.mark.skipif(PROJECT_25 is None, reason="scripts/drivers.sh has not installed mesa-25.0")

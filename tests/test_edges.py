@@ -6,9 +6,12 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from renderer.edges import edge_mask
 from renderer.scene import parse_scene
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
 SQUARE = """
 [output]

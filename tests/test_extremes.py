@@ -18,6 +18,8 @@ from renderer.accuracy.groundtruth import error_levels, ground_truth
 from renderer.errors import InputError
 from renderer.scene import parse_scene
 
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
 # ------------------------------------------------------------------ depth precision
 
 @pytest.mark.parametrize("ratio", [1e2, 1e5, 1e7])

@@ -10,8 +10,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from fuzzing import check_outcome, mutated_scenes, structured_scenes
 from hypothesis import HealthCheck, given, settings
+
+pytestmark = pytest.mark.fuzz  # the test tier (tests/conftest.py: every test has one)
 
 ROOT = Path(__file__).resolve().parent.parent
 BASE = (ROOT / "scenes" / "triangle_strip_fan.toml").read_text()

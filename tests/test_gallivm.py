@@ -10,10 +10,13 @@ from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from reference import gallivm
 from renderer.compare import compare_scene
 from renderer.scene import parse_scene
+
+pytestmark = [pytest.mark.unit, pytest.mark.parity]  # the test tier (tests/conftest.py: every test has one)
 
 SHADERS = Path(__file__).resolve().parent / "shaders"
 

@@ -24,6 +24,8 @@ from renderer.atomic import atomic_path, write_bytes_atomic
 from renderer.imagediff import cli
 from renderer.imagediff.io import png_bytes, read_image
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 # ---- helpers ---------------------------------------------------------------
 
 

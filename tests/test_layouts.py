@@ -12,6 +12,8 @@ import pytest
 from renderer import layouts
 from renderer.scene import parse_scene
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 SHADERS = Path(__file__).resolve().parent.parent / "shaders"
 
 

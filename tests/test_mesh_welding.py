@@ -16,6 +16,8 @@ import pytest
 from renderer.scene import meshes, parse_scene
 from renderer.scene.geometry import prepare
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 SPOT = ROOT / "tests" / "data" / "meshes" / "spot.obj"
 

@@ -1,8 +1,8 @@
 """Parity: the numpy reference against lavapipe on every demo scene (tier: parity).
 
-Coverage (which object wins each sample, via an unlit probe render) must be identical; colors may differ
-by at most one 8-bit level, the documented cost of the GPU's fused and reordered float arithmetic and
-its pow/inversesqrt approximations.
+Coverage (which object wins each sample, via an unlit probe render) must be identical, and so must every
+pixel's color: the README's claim (the reference follows lavapipe's float32 order, pow, inversesqrt and
+UNORM conversion, on both Mesa generations).
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ from renderer.errors import InputError
 from renderer.parity import compare_backends
 from renderer.scene import load_scene, parse_scene
 
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
 SCENES = sorted((Path(__file__).resolve().parent.parent / "scenes").glob("*.toml"))
 
 
@@ -22,8 +24,8 @@ SCENES = sorted((Path(__file__).resolve().parent.parent / "scenes").glob("*.toml
 def test_reference_matches_lavapipe_on_every_scene(vulkan, path):
     result = compare_backends(load_scene(path), vulkan)
     assert result["coverage_mismatches"] == 0, result["coverage_mismatch_pixels"][:10]
-    assert result["max_level_difference"] <= 1
-    assert result["fraction_exact"] >= 0.99
+    assert result["max_level_difference"] == 0 and result["pixels_differing"] == 0
+    assert result["fraction_exact"] == 1.0
 
 
 def test_custom_shader_without_a_twin_is_a_clear_error(tmp_path):

@@ -19,6 +19,8 @@ import numpy as np
 import pytest
 from PIL import Image as PILImage
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 pytest_plugins = ["pytester"]
 
 

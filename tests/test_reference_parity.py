@@ -12,7 +12,7 @@ import pytest
 from renderer.parity import compare_backends
 from renderer.scene import parse_scene
 
-pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+pytestmark = [pytest.mark.parity, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
 
 
 LIT = """

@@ -9,6 +9,8 @@ from reference import clipping, interpolate, output, rasterize, render, render_s
 from renderer.errors import InputError
 from renderer.scene import parse_scene
 
+pytestmark = pytest.mark.analytic  # the test tier (tests/conftest.py: every test has one)
+
 W = H = 16
 
 

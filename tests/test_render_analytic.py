@@ -14,6 +14,8 @@ import pytest
 
 from renderer.scene import parse_scene
 
+pytestmark = pytest.mark.analytic  # the test tier (tests/conftest.py: every test has one)
+
 SCREEN = """
 [output]
 width = {w}
@@ -44,9 +46,9 @@ def test_device_is_lavapipe(vulkan):
     assert "llvmpipe" in vulkan.ctx.properties.deviceName
 
 
-def test_flat_quad_pixels_equal_the_expected_color(render):
+def test_flat_quad_pixels_equal_the_expected_color(backend):
     quad = [(4, 4, 0.5), (28, 4, 0.5), (28, 20, 0.5), (4, 4, 0.5), (28, 20, 0.5), (4, 20, 0.5)]
-    img = render(screen(tri(quad, (0.2, 0.4, 0.6))))
+    img = backend(screen(tri(quad, (0.2, 0.4, 0.6))))
     inside = img[4:20, 4:28]
     # UNORM8 conversion rounds x * 255 to nearest: 51, 102, 153 exactly.
     assert (inside == [51, 102, 153, 255]).all()
@@ -55,12 +57,12 @@ def test_flat_quad_pixels_equal_the_expected_color(render):
     assert (img[outside] == [0, 0, 0, 255]).all()
 
 
-def test_float_formats_keep_the_shader_values(render):
+def test_float_formats_keep_the_shader_values(backend):
     quad = [(0, 0, 0.5), (16, 0, 0.5), (0, 16, 0.5)]
-    img32 = render(screen(tri(quad, (0.3, 1.7, -0.25)), w=16, h=16, fmt="rgba32f"))
+    img32 = backend(screen(tri(quad, (0.3, 1.7, -0.25)), w=16, h=16, fmt="rgba32f"))
     assert img32.dtype == np.float32
     assert (img32[2, 2] == np.float32([0.3, 1.7, -0.25, 1.0])).all()  # unlit colors are not clamped
-    img16 = render(screen(tri(quad, (0.3, 1.7, -0.25)), w=16, h=16, fmt="rgba16f"))
+    img16 = backend(screen(tri(quad, (0.3, 1.7, -0.25)), w=16, h=16, fmt="rgba16f"))
     # Measured: lavapipe converts float32 to a float16 attachment rounding toward zero (the spec
     # allows it), so 0.3 becomes 0.2998 where numpy's round-to-nearest gives 0.3.
     expected = f16_toward_zero(np.float32([0.3, 1.7, -0.25, 1.0]))
@@ -74,8 +76,8 @@ def f16_toward_zero(x: np.ndarray) -> np.ndarray:
     return np.where(overshoot, np.nextafter(nearest, np.float16(0)), nearest)
 
 
-def test_y_points_down_in_screen_space_and_up_in_world(render):
-    img = render(screen(tri([(0, 0, 0.5), (32, 0, 0.5), (0, 8, 0.5)])))
+def test_y_points_down_in_screen_space_and_up_in_world(backend):
+    img = backend(screen(tri([(0, 0, 0.5), (32, 0, 0.5), (0, 8, 0.5)])))
     assert img[1, 1, 0] == 255 and img[30, 1, 0] == 0
     world = f"""
 [output]
@@ -93,7 +95,7 @@ near = 1
 far = 10
 {tri([(-1, 0.5, 0), (1, 0.5, 0), (-1, 1, 0)], shading="unlit")}
 """
-    img = render(world)
+    img = backend(world)
     assert img[1, 1, 0] == 255 and img[30, 1, 0] == 0  # world +y is the top of the image
 
 
@@ -127,20 +129,20 @@ shading = "phong"
 
 
 @pytest.mark.parametrize("theta", [0, 30, 45, 60, 80, 90, 120])
-def test_diffuse_brightness_is_proportional_to_cos_theta(render, theta):
+def test_diffuse_brightness_is_proportional_to_cos_theta(backend, theta):
     t = math.radians(theta)
     light = f"[[lights]]\ntype = 'directional'\ndirection = [{-math.sin(t)!r}, {-math.cos(t)!r}, 0.0]\n"
-    img = render(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]\nspecular = [0, 0, 0]"))
+    img = backend(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]\nspecular = [0, 0, 0]"))
     expected = max(math.cos(t), 0.0) * 255
     assert np.abs(img[..., :3].astype(float) - expected).max() <= 0.5 + 1e-6
 
 
-def test_inverse_square_falloff(render):
+def test_inverse_square_falloff(backend):
     values = {}
     for height in (1.0, 2.0, 4.0):
         light = (f"[[lights]]\ntype = 'point'\nposition = [0.0, {height}, 0.0]\nintensity = 0.9\n"
                  "attenuation = 'inverse_square'\n")
-        img = render(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]", w=64, h=64))
+        img = backend(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]", w=64, h=64))
         # The four pixels around the image center see the light almost straight above.
         values[height] = img[31:33, 31:33, 0].astype(float).mean()
     for height, value in values.items():
@@ -150,23 +152,23 @@ def test_inverse_square_falloff(render):
     assert values[1.0] / values[2.0] == pytest.approx(4.0, rel=0.01)
 
 
-def test_no_attenuation_is_distance_independent(render):
-    img = render(lit_plane("[[lights]]\ntype = 'point'\nposition = [0.0, 100.0, 0.0]\nintensity = 0.5\n",
+def test_no_attenuation_is_distance_independent(backend):
+    img = backend(lit_plane("[[lights]]\ntype = 'point'\nposition = [0.0, 100.0, 0.0]\nintensity = 0.5\n",
                            "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]"))
     assert np.abs(img[..., 0].astype(int) - 128).max() <= 1  # 0.5 * 255 = 127.5, n.l ~ 1
 
 
-def test_ambient_is_added_once_and_the_sum_clamps(render):
+def test_ambient_is_added_once_and_the_sum_clamps(backend):
     light = "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n" * 2
-    img = render(lit_plane(light, "ambient = [0.1, 0.1, 0.1]\ndiffuse = [0.3, 0.6, 0.0]"))
+    img = backend(lit_plane(light, "ambient = [0.1, 0.1, 0.1]\ndiffuse = [0.3, 0.6, 0.0]"))
     # 0.1 + 2 * 0.3 = 0.7; 0.1 + 2 * 0.6 = 1.3 -> clamps to 1; 0.1 + 0 = 0.1.
     assert np.abs(img[8, 8, :3].astype(int) - [round(0.7 * 255), 255, round(0.1 * 255)]).max() <= 1
 
 
-def test_phong_specular_peak_matches_the_formula(render):
+def test_phong_specular_peak_matches_the_formula(backend):
     # Light and eye both straight above: r = v at the center, so s = 1 there; elsewhere below.
     light = "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n"
-    img = render(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [0, 0, 0]\nspecular = [0.5, 0.5, 0.5]\n"
+    img = backend(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [0, 0, 0]\nspecular = [0.5, 0.5, 0.5]\n"
                            "shininess = 10"))
     # Orthographic: v is the direction to the eye (0,5,0) from each point; near the center ~ straight up.
     p = np.array([1 / 16, 0, 1 / 16])  # center-most pixel center offset
@@ -176,58 +178,58 @@ def test_phong_specular_peak_matches_the_formula(render):
     assert img[0, 0, 0] < img[8, 8, 0]
 
 
-def test_depth_test_keeps_the_nearer_triangle_in_either_order(render):
+def test_depth_test_keeps_the_nearer_triangle_in_either_order(backend):
     near = tri([(0, 0, 0.2), (32, 0, 0.2), (0, 32, 0.2)], (1, 0, 0))
     far = tri([(0, 0, 0.8), (32, 0, 0.8), (0, 32, 0.8)], (0, 1, 0))
     for objects in (near + far, far + near):
-        assert tuple(render(screen(objects))[4, 4, :3]) == (255, 0, 0)
+        assert tuple(backend(screen(objects))[4, 4, :3]) == (255, 0, 0)
     # Without the depth test the last one drawn wins.
-    assert tuple(render(screen(near + far, depth="false"))[4, 4, :3]) == (0, 255, 0)
+    assert tuple(backend(screen(near + far, depth="false"))[4, 4, :3]) == (0, 255, 0)
 
 
 @pytest.mark.parametrize("cull, ccw_drawn, cw_drawn", [("none", True, True), ("back", True, False),
                                                         ("front", False, True)])
-def test_culling_by_winding_as_seen_on_screen(render, cull, ccw_drawn, cw_drawn):
+def test_culling_by_winding_as_seen_on_screen(backend, cull, ccw_drawn, cw_drawn):
     # On the screen (y down) (0,0) -> (0,16) -> (16,0) turns counter-clockwise: a front face.
     ccw = tri([(0, 0, 0.5), (0, 16, 0.5), (16, 0, 0.5)])
     cw = tri([(32, 32, 0.5), (16, 32, 0.5), (32, 16, 0.5)])
-    img = render(screen(ccw + cw, cull=cull))
+    img = backend(screen(ccw + cw, cull=cull))
     assert (img[2, 2, 0] == 255) == ccw_drawn
     assert (img[29, 29, 0] == 255) == cw_drawn
 
 
-def test_pixel_centers_and_top_left_rule(render):
+def test_pixel_centers_and_top_left_rule(backend):
     # A 4x4 square whose edges run exactly through pixel centers (x = 2.5 .. 6.5): the left and
     # top edges are included, the right and bottom ones not, so exactly pixels 2..5 are covered.
     square = [(2.5, 2.5, 0.5), (2.5, 6.5, 0.5), (6.5, 6.5, 0.5), (2.5, 2.5, 0.5), (6.5, 6.5, 0.5),
               (6.5, 2.5, 0.5)]
-    img = render(screen(tri(square), w=10, h=10))
+    img = backend(screen(tri(square), w=10, h=10))
     covered = img[..., 0] == 255
     expected = np.zeros((10, 10), bool)
     expected[2:6, 2:6] = True
     assert (covered == expected).all()
 
 
-def test_msaa_resolves_partial_coverage_at_edges(render):
+def test_msaa_resolves_partial_coverage_at_edges(backend):
     diagonal = tri([(0, 0, 0.5), (32, 0, 0.5), (0, 32, 0.5)])
-    one = render(screen(diagonal, samples=1))[..., 0]
-    four = render(screen(diagonal, samples=4))[..., 0]
+    one = backend(screen(diagonal, samples=1))[..., 0]
+    four = backend(screen(diagonal, samples=4))[..., 0]
     assert set(np.unique(one)) == {0, 255}
     partial = set(np.unique(four)) - {0, 255}
     assert partial and partial <= {64, 128, 191}  # 1, 2 or 3 of 4 samples: k/4 * 255 rounded
     assert (four[2, 2] == 255) and (four[30, 30] == 0)
 
 
-def test_points_and_lines_cover_the_expected_pixels(render):
+def test_points_and_lines_cover_the_expected_pixels(backend):
     objs = ("[[objects]]\ntopology = 'point_list'\nvertices = [[3.5, 4.5, 0]]\n"
             "[[objects]]\ntopology = 'line_list'\nvertices = [[8, 10.5, 0], [20, 10.5, 0]]\n")
-    img = render(screen(objs, depth="false"))[..., 0] > 0
+    img = backend(screen(objs, depth="false"))[..., 0] > 0
     assert img[4, 3] and img[:, :6].sum() == 1  # a 1-pixel point at its pixel
     row = np.nonzero(img[10])[0]
     assert img[:, 6:].sum() == len(row) == 12 and row[0] == 8  # a horizontal line: pixels 8..19
 
 
-def test_gouraud_and_phong_differ_on_a_coarse_sphere(render):
+def test_gouraud_and_phong_differ_on_a_coarse_sphere(backend):
     base = """
 [output]
 width = 64
@@ -251,10 +253,10 @@ mesh = "sphere"
 subdivisions = 6
 material = "m"
 """
-    phong = render(base + "shading = 'phong'").astype(int)
-    gouraud = render(base + "shading = 'gouraud'").astype(int)
-    blinn = render(base + "shading = 'blinn'").astype(int)
-    flat = render(base + "shading = 'flat'").astype(int)
+    phong = backend(base + "shading = 'phong'").astype(int)
+    gouraud = backend(base + "shading = 'gouraud'").astype(int)
+    blinn = backend(base + "shading = 'blinn'").astype(int)
+    flat = backend(base + "shading = 'flat'").astype(int)
     for other in (gouraud, blinn, flat):
         assert np.abs(phong - other).max() > 20
     # Same silhouette: coverage is the same whatever the shading.
@@ -336,7 +338,7 @@ def test_shader_precision_variants(vulkan):
     assert (drawn16 != drawn64).sum() < 0.001 * drawn64.size
 
 
-def test_reversed_z_separates_planes_that_standard_depth_cannot(render):
+def test_reversed_z_separates_planes_that_standard_depth_cannot(backend):
     """Two parallel quads 0.05 apart at distance 500 (near 0.01, far 1000), the farther drawn first.
 
     Standard depth: d = f/(f-n) (1 - n/z) puts both near 1, where float32 steps are 6e-8, while the
@@ -350,8 +352,8 @@ def test_reversed_z_separates_planes_that_standard_depth_cannot(render):
     text = ("[output]\nwidth = 32\nheight = 32\n[camera]\nprojection = 'perspective'\neye = [0, 0, 0]\n"
             "target = [0, 0, -1]\nfov_y = 30\nnear = 0.01\nfar = 1000\n[render]\nreversed_z = {rz}\n"
             + quad(-500.05, (1, 0, 0)) + quad(-500.0, (0, 1, 0)))
-    standard = render(text.format(rz="false"))
-    reversed_ = render(text.format(rz="true"))
+    standard = backend(text.format(rz="false"))
+    reversed_ = backend(text.format(rz="true"))
     assert (reversed_[..., 1] == 255).all() and (reversed_[..., 0] == 0).all()
     assert (standard[..., 0] == 255).mean() > 0.5  # the far plane shows through: z-fighting
 

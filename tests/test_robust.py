@@ -23,6 +23,8 @@ from renderer import cli, files, tempfiles
 from renderer.errors import InputError
 from renderer.scene import parse_scene
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 
 TRIANGLE = """\

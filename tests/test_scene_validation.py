@@ -10,6 +10,8 @@ import pytest
 from renderer.errors import InputError
 from renderer.scene import load_scene, parse_scene
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 BASE = """\
 [output]
 width = 64

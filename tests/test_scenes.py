@@ -14,6 +14,8 @@ import pytest
 
 from renderer.scene import load_scene
 
+pytestmark = pytest.mark.goldens  # the test tier (tests/conftest.py: every test has one)
+
 SCENES = sorted((Path(__file__).resolve().parent.parent / "scenes").glob("*.toml"))
 
 

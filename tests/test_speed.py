@@ -21,6 +21,8 @@ from renderer.scene import parse_scene
 from tests.conftest import ROOT
 from tests.test_cli import run
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 # The benchmarks' small specular sphere at 64x64, with the shading model left open.
 SPECULAR_SCENE = (SMALL_SCENE.replace("= 128", "= 64").replace("subdivisions = 16", "subdivisions = 8")
                   .replace('shading = "phong"', 'shading = "{shading}"'))

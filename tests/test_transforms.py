@@ -5,6 +5,8 @@ import pytest
 
 from renderer.scene import transforms as T
 
+pytestmark = pytest.mark.analytic  # the test tier (tests/conftest.py: every test has one)
+
 
 def test_scale_then_translate_differs_from_translate_then_scale():
     p = np.array([[1.0, 0.0, 0.0]])
