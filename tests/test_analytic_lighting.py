@@ -13,37 +13,24 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from renderer.scene.builder import SceneBuilder
+
 pytestmark = pytest.mark.analytic  # the test tier (tests/conftest.py: every test has one)
 
 EYE = np.array([0.0, 5.0, 0.0])
 
 
-def top_view(size: int, lights: str, material: str, objects: str) -> str:
-    """Orthographic camera straight down at y = 0: pixel (i, j) sees x = -1 + (i + .5) 2 / size, z likewise."""
-    return f"""
-[output]
-width = {size}
-height = {size}
-[camera]
-projection = "orthographic"
-eye = [0, 5, 0]
-target = [0, 0, 0]
-up = [0, 0, -1]
-left = -1.0
-right = 1.0
-bottom = -1.0
-top = 1.0
-near = 1
-far = 10
-{lights}
-[[materials]]
-name = "m"
-{material}
-{objects}
-"""
+def top_view(size: int, light: dict, material: dict, obj: dict):
+    """Orthographic camera straight down at y = 0: pixel (i, j) sees x = -1 + (i + .5) 2 / size, z likewise.
+    One light, one material "m" and one object, each given by its scene-format keys."""
+    return (SceneBuilder().output(width=size, height=size)
+            .camera(projection="orthographic", eye=[0, 5, 0], target=[0, 0, 0], up=[0, 0, -1],
+                    left=-1.0, right=1.0, bottom=-1.0, top=1.0, near=1, far=10)
+            .light(**light).material(name="m", **material).object(**obj).build())
 
 
-PLANE = '[[objects]]\nmesh = "plane"\nsize = 2.0\nmaterial = "m"\nshading = "{shading}"\n'
+def plane(shading: str) -> dict:
+    return {"mesh": "plane", "size": 2.0, "material": "m", "shading": shading}
 
 
 def pixel_points(size: int) -> np.ndarray:
@@ -65,9 +52,9 @@ def test_blinn_half_vector_per_pixel(backend):
     size = 32
     light_dir = np.array([-1.0, -1.0, 0.3])  # the way the light travels
     shininess = 8
-    lights = f"[[lights]]\ntype = 'directional'\ndirection = {light_dir.tolist()}\n"
-    material = f"ambient = [0, 0, 0]\ndiffuse = [0, 0, 0]\nspecular = [1, 1, 1]\nshininess = {shininess}"
-    img = levels(backend(top_view(size, lights, material, PLANE.format(shading="blinn"))))
+    light = {"type": "directional", "direction": light_dir}
+    material = {"ambient": [0, 0, 0], "diffuse": [0, 0, 0], "specular": [1, 1, 1], "shininess": shininess}
+    img = levels(backend(top_view(size, light, material, plane("blinn"))))
     p = pixel_points(size)
     n = np.array([0.0, 1.0, 0.0])
     l = unit(-light_dir)
@@ -82,10 +69,9 @@ def test_blinn_half_vector_per_pixel(backend):
 def test_point_light_inverse_square_per_pixel(backend):
     size = 32
     light = np.array([0.3, 1.2, -0.2])
-    lights = (f"[[lights]]\ntype = 'point'\nposition = {light.tolist()}\nintensity = 1.2\n"
-              "attenuation = 'inverse_square'\n")
-    material = "ambient = [0, 0, 0]\ndiffuse = [0.8, 0.8, 0.8]\nspecular = [0, 0, 0]"
-    img = levels(backend(top_view(size, lights, material, PLANE.format(shading="phong"))))
+    lights = {"type": "point", "position": light, "intensity": 1.2, "attenuation": "inverse_square"}
+    material = {"ambient": [0, 0, 0], "diffuse": [0.8, 0.8, 0.8], "specular": [0, 0, 0]}
+    img = levels(backend(top_view(size, lights, material, plane("phong"))))
     to_light = light - pixel_points(size)
     d2 = np.sum(to_light**2, axis=-1)
     n_dot_l = to_light[..., 1] / np.sqrt(d2)
@@ -101,11 +87,9 @@ def test_gouraud_interpolates_the_vertex_colors(backend):
     normals = unit(np.array([[-0.6, 1.0, 0.0], [0.7, 1.0, -0.2], [0.0, 1.0, 0.8]]))
     light = np.array([-0.5, 1.0, 0.4])
     kd = 0.9
-    objects = (f"[[objects]]\nvertices = {vertices.tolist()}\nnormals = {normals.tolist()}\nmaterial = 'm'\n"
-               "shading = 'gouraud'\n")
-    lights = f"[[lights]]\ntype = 'point'\nposition = {light.tolist()}\n"
-    material = f"ambient = [0.05, 0.05, 0.05]\ndiffuse = [{kd}, {kd}, {kd}]\nspecular = [0, 0, 0]"
-    img = levels(backend(top_view(size, lights, material, objects)))
+    obj = {"vertices": vertices, "normals": normals, "material": "m", "shading": "gouraud"}
+    material = {"ambient": [0.05, 0.05, 0.05], "diffuse": [kd, kd, kd], "specular": [0, 0, 0]}
+    img = levels(backend(top_view(size, {"type": "point", "position": light}, material, obj)))
 
     def lit(points, n):
         return 0.05 + kd * np.maximum(np.sum(n * unit(light - points), axis=-1), 0)
@@ -130,12 +114,11 @@ def test_non_uniform_scale_uses_the_normal_matrix(backend, shading):
     # A plane (normal +y) rotated 45 degrees about z, then stretched 2x along x: its true normal is
     # (-1, 2, 0) / sqrt(5) (the inverse transpose), so under light straight down n.l = 2 / sqrt(5);
     # the model matrix would give (-2, 1, 0) / sqrt(5), n.l = 1 / sqrt(5).
-    objects = ('[[objects]]\nmesh = "plane"\nsize = 0.6\nmaterial = "m"\n'
-               f'shading = "{shading}"\n'
-               'transform = [{rotate = {axis = [0, 0, 1], degrees = 45}}, {scale = [2, 1, 1]}]\n')
-    lights = "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n"
-    material = "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]\nspecular = [0, 0, 0]"
-    img = levels(backend(top_view(32, lights, material, objects)))
+    obj = {**plane(shading), "size": 0.6,
+           "transform": [{"rotate": {"axis": [0, 0, 1], "degrees": 45}}, {"scale": [2, 1, 1]}]}
+    light = {"type": "directional", "direction": [0, -1, 0]}
+    material = {"ambient": [0, 0, 0], "diffuse": [1, 1, 1], "specular": [0, 0, 0]}
+    img = levels(backend(top_view(32, light, material, obj)))
     covered = img[..., 0] > 0
     assert covered.sum() > 100
     assert np.abs(img[covered] - 2 / np.sqrt(5) * 255).max() <= 1.0

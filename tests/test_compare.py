@@ -18,6 +18,7 @@ import pytest
 
 from renderer.compare import CAUSE_COLORS, CAUSES, STAGES, compare_scene
 from renderer.scene import load_scene, parse_scene
+from renderer.scene.builder import SceneBuilder
 
 pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
 
@@ -99,11 +100,12 @@ def test_a_moved_vertex_is_caught_as_unknown(vulkan, monkeypatch):
         assert stage.count("upstream difference") == stage.mismatches or name == "color"
 
 
-def random_triangles(seed: int, count: int, topology: str, samples: int, cull: str, snapped: bool) -> str:
-    """Screen-space triangles of 1 to 256 pixels, on the 1/256 sub-pixel grid or off it."""
+def random_triangles(seed: int, count: int, topology: str, samples: int, cull: str, snapped: bool):
+    """A Scene of screen-space triangles of 1 to 256 pixels, on the 1/256 sub-pixel grid or off it."""
     rng = np.random.default_rng(seed)
     size = 256
-    objects = []
+    builder = (SceneBuilder().output(width=size, height=size, samples=samples).camera(projection="screen")
+               .settings(cull=cull, depth_test=bool(seed % 2)))
     per_object = 30
     for start in range(0, count, per_object):
         n = min(per_object, count - start)
@@ -118,17 +120,15 @@ def random_triangles(seed: int, count: int, topology: str, samples: int, cull: s
         z = rng.uniform(0.05, 0.95, (k, 1))
         vertices = np.concatenate([xy, z], axis=1)
         colors = rng.uniform(0, 1, (k, 3))
-        objects.append(f"[[objects]]\ntopology = '{topology}'\nvertices = {vertices.tolist()}\n"
-                       f"colors = {colors.tolist()}\n")
-    return (f"[output]\nwidth = {size}\nheight = {size}\nsamples = {samples}\n[camera]\nprojection = 'screen'\n"
-            f"[render]\ncull = '{cull}'\ndepth_test = {'true' if seed % 2 else 'false'}\n" + "".join(objects))
+        builder.object(topology=topology, vertices=vertices, colors=colors)
+    return builder.build()
 
 
 @pytest.mark.parametrize("topology", ["triangle_list", "triangle_strip", "triangle_fan"])
 @pytest.mark.parametrize("cull, samples", [("none", 1), ("back", 1), ("front", 4), ("none", 4)])
 def test_random_triangles_have_zero_coverage_mismatches(vulkan, topology, cull, samples):
     for seed, snapped in ((1, True), (2, False)):
-        scene = parse_scene(random_triangles(seed, 300, topology, samples, cull, snapped), "random.toml")
+        scene = random_triangles(seed, 300, topology, samples, cull, snapped)
         result = compare_scene(scene, vulkan)
         assert result.stages["coverage"].mismatches == 0, result.table()
         assert result.equivalent, result.table()

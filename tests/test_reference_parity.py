@@ -11,6 +11,7 @@ import pytest
 
 from renderer.parity import compare_backends
 from renderer.scene import parse_scene
+from renderer.scene.builder import SceneBuilder
 
 pytestmark = [pytest.mark.parity, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
 
@@ -87,11 +88,12 @@ def test_lit_scene(vulkan, shading, cull, depth, samples, fmt):
     assert r["max_level_difference"] <= 1.0
 
 
-def _screen(topology, samples, n, seed, depth="false", size=32):
+def _screen(topology, samples, n, seed, depth=False, size=32):
     rng = np.random.default_rng(seed)
     k = {"triangle_list": 3, "triangle_strip": 5, "triangle_fan": 5, "line_list": 2, "line_strip": 4,
          "point_list": 1}[topology]
-    objs = []
+    builder = (SceneBuilder().output(width=size, height=size, samples=samples).camera(projection="screen")
+               .settings(depth_test=depth))
     for _ in range(n):
         v = rng.uniform(-4, size + 4, (k, 3))
         v[:, 2] = rng.uniform(0, 1, k)
@@ -99,10 +101,8 @@ def _screen(topology, samples, n, seed, depth="false", size=32):
             v[:, :2] = np.round(v[:, :2] * 2) / 2  # on pixel centers and pixel edges
         if rng.random() < 0.3:
             v[:, :2] += rng.choice([-1, 1]) / 256
-        objs.append(f"[[objects]]\ntopology = \"{topology}\"\nvertices = {v.tolist()}\n"
-                    f"colors = {rng.uniform(0, 1, (k, 4)).tolist()}\n")
-    return parse_scene(f"[output]\nwidth = {size}\nheight = {size}\nsamples = {samples}\n"
-                       f"[camera]\nprojection = \"screen\"\n[render]\ndepth_test = {depth}\n" + "\n".join(objs))
+        builder.object(topology=topology, vertices=v, colors=rng.uniform(0, 1, (k, 4)))
+    return builder.build()
 
 
 TOPOLOGIES = ["triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list"]
@@ -112,24 +112,23 @@ TOPOLOGIES = ["triangle_list", "triangle_strip", "triangle_fan", "line_list", "l
 @pytest.mark.parametrize("topology", TOPOLOGIES)
 def test_screen_topologies(vulkan, topology, samples):
     for seed in range(3):
-        depth = "true" if seed else "false"
-        r = compare_backends(_screen(topology, samples, 20, seed, depth=depth), vulkan)
+        r = compare_backends(_screen(topology, samples, 20, seed, depth=bool(seed)), vulkan)
         assert r["coverage_mismatches"] == 0, (seed, r["coverage_mismatch_pixels"])
         assert r["max_level_difference"] <= 1.0
 
 
 @pytest.mark.parametrize("samples", [1, 4])
 def test_lines_with_depth(vulkan, samples):
-    r = compare_backends(_screen("line_list", samples, 20, 2, depth="true"), vulkan)
+    r = compare_backends(_screen("line_list", samples, 20, 2, depth=True), vulkan)
     assert r["coverage_mismatches"] == 0
     assert r["max_level_difference"] <= 1.0
 
 
 def _line(p0, p1, samples, width=32, height=32):
-    return parse_scene(f"[output]\nwidth = {width}\nheight = {height}\nsamples = {samples}\nformat = \"rgba32f\"\n"
-                       f"[camera]\nprojection = \"screen\"\n[[objects]]\ntopology = \"line_list\"\n"
-                       f"vertices = [[{p0[0]}, {p0[1]}, 0.5], [{p1[0]}, {p1[1]}, 0.5]]\n"
-                       f"colors = [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]]\n")
+    return (SceneBuilder().output(width=width, height=height, samples=samples, format="rgba32f")
+            .camera(projection="screen")
+            .object(topology="line_list", vertices=[[p0[0], p0[1], 0.5], [p1[0], p1[1], 0.5]],
+                    colors=[[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]]).build())
 
 
 # Each case isolates one of lavapipe's line rules (see reference/rasterize.py): clipping at the frame edge,
