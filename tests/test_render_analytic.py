@@ -12,34 +12,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer.scene import parse_scene
+from renderer.scene.builder import SceneBuilder
 
 pytestmark = pytest.mark.analytic  # the test tier (tests/conftest.py: every test has one)
 
-SCREEN = """
-[output]
-width = {w}
-height = {h}
-background = [0, 0, 0, 1]
-samples = {samples}
-format = "{fmt}"
-[camera]
-projection = "screen"
-[render]
-depth_test = {depth}
-cull = "{cull}"
-"""
+def screen(objects: list[dict], w=32, h=32, samples=1, fmt="rgba8", depth=True, cull="none"):
+    """A screen-space scene (camera "screen": vertices in pixels) of `objects` on black."""
+    builder = (SceneBuilder().output(width=w, height=h, background=[0, 0, 0, 1], samples=samples, format=fmt)
+               .camera(projection="screen").settings(depth_test=depth, cull=cull))
+    for obj in objects:
+        builder.object(**obj)
+    return builder.build()
 
 
-def screen(objects: str, w=32, h=32, samples=1, fmt="rgba8", depth="true", cull="none") -> str:
-    return SCREEN.format(w=w, h=h, samples=samples, fmt=fmt, depth=depth, cull=cull) + objects
-
-
-def tri(vertices, color=(1, 1, 1), **extra) -> str:
-    lines = ["[[objects]]", f"vertices = {[list(v) for v in vertices]}",
-             f"colors = {[list(color)] * len(vertices)}"]
-    lines += [f"{k} = {v!r}".replace("'", '"') for k, v in extra.items()]
-    return "\n".join(lines) + "\n"
+def tri(vertices, color=(1, 1, 1), **extra) -> list[dict]:
+    """One object of raw vertices in one color, as a list so that objects add up with +."""
+    return [{"vertices": [list(v) for v in vertices], "colors": [list(color)] * len(vertices), **extra}]
 
 
 def test_device_is_lavapipe(vulkan):
@@ -79,60 +67,30 @@ def f16_toward_zero(x: np.ndarray) -> np.ndarray:
 def test_y_points_down_in_screen_space_and_up_in_world(backend):
     img = backend(screen(tri([(0, 0, 0.5), (32, 0, 0.5), (0, 8, 0.5)])))
     assert img[1, 1, 0] == 255 and img[30, 1, 0] == 0
-    world = f"""
-[output]
-width = 32
-height = 32
-[camera]
-projection = "orthographic"
-eye = [0, 0, 5]
-target = [0, 0, 0]
-left = -1.0
-right = 1.0
-bottom = -1.0
-top = 1.0
-near = 1
-far = 10
-{tri([(-1, 0.5, 0), (1, 0.5, 0), (-1, 1, 0)], shading="unlit")}
-"""
+    (obj,) = tri([(-1, 0.5, 0), (1, 0.5, 0), (-1, 1, 0)], shading="unlit")
+    world = (SceneBuilder().output(width=32, height=32)
+             .camera(projection="orthographic", eye=[0, 0, 5], target=[0, 0, 0], left=-1.0, right=1.0,
+                     bottom=-1.0, top=1.0, near=1, far=10).object(**obj).build())
     img = backend(world)
     assert img[1, 1, 0] == 255 and img[30, 1, 0] == 0  # world +y is the top of the image
 
 
-def lit_plane(light: str, material: str, w=16, h=16) -> str:
-    # Orthographic camera looking straight down at a 2x2 plane (normal +y) filling the frame.
-    return f"""
-[output]
-width = {w}
-height = {h}
-[camera]
-projection = "orthographic"
-eye = [0, 5, 0]
-target = [0, 0, 0]
-up = [0, 0, -1]
-left = -1.0
-right = 1.0
-bottom = -1.0
-top = 1.0
-near = 1
-far = 10
-{light}
-[[materials]]
-name = "m"
-{material}
-[[objects]]
-mesh = "plane"
-size = 2.0
-material = "m"
-shading = "phong"
-"""
+def lit_plane(lights: list[dict], material: dict, w=16, h=16, samples=1):
+    """Orthographic camera looking straight down at a 2x2 plane (normal +y) filling the frame."""
+    builder = (SceneBuilder().output(width=w, height=h, samples=samples)
+               .camera(projection="orthographic", eye=[0, 5, 0], target=[0, 0, 0], up=[0, 0, -1],
+                       left=-1.0, right=1.0, bottom=-1.0, top=1.0, near=1, far=10))
+    for light in lights:
+        builder.light(**light)
+    return (builder.material(name="m", **material)
+            .object(mesh="plane", size=2.0, material="m", shading="phong").build())
 
 
 @pytest.mark.parametrize("theta", [0, 30, 45, 60, 80, 90, 120])
 def test_diffuse_brightness_is_proportional_to_cos_theta(backend, theta):
     t = math.radians(theta)
-    light = f"[[lights]]\ntype = 'directional'\ndirection = [{-math.sin(t)!r}, {-math.cos(t)!r}, 0.0]\n"
-    img = backend(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]\nspecular = [0, 0, 0]"))
+    light = {"type": "directional", "direction": [-math.sin(t), -math.cos(t), 0.0]}
+    img = backend(lit_plane([light], {"ambient": [0, 0, 0], "diffuse": [1, 1, 1], "specular": [0, 0, 0]}))
     expected = max(math.cos(t), 0.0) * 255
     assert np.abs(img[..., :3].astype(float) - expected).max() <= 0.5 + 1e-6
 
@@ -140,9 +98,8 @@ def test_diffuse_brightness_is_proportional_to_cos_theta(backend, theta):
 def test_inverse_square_falloff(backend):
     values = {}
     for height in (1.0, 2.0, 4.0):
-        light = (f"[[lights]]\ntype = 'point'\nposition = [0.0, {height}, 0.0]\nintensity = 0.9\n"
-                 "attenuation = 'inverse_square'\n")
-        img = backend(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]", w=64, h=64))
+        light = {"type": "point", "position": [0.0, height, 0.0], "intensity": 0.9, "attenuation": "inverse_square"}
+        img = backend(lit_plane([light], {"ambient": [0, 0, 0], "diffuse": [1, 1, 1]}, w=64, h=64))
         # The four pixels around the image center see the light almost straight above.
         values[height] = img[31:33, 31:33, 0].astype(float).mean()
     for height, value in values.items():
@@ -153,23 +110,23 @@ def test_inverse_square_falloff(backend):
 
 
 def test_no_attenuation_is_distance_independent(backend):
-    img = backend(lit_plane("[[lights]]\ntype = 'point'\nposition = [0.0, 100.0, 0.0]\nintensity = 0.5\n",
-                           "ambient = [0, 0, 0]\ndiffuse = [1, 1, 1]"))
+    img = backend(lit_plane([{"type": "point", "position": [0.0, 100.0, 0.0], "intensity": 0.5}],
+                            {"ambient": [0, 0, 0], "diffuse": [1, 1, 1]}))
     assert np.abs(img[..., 0].astype(int) - 128).max() <= 1  # 0.5 * 255 = 127.5, n.l ~ 1
 
 
 def test_ambient_is_added_once_and_the_sum_clamps(backend):
-    light = "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n" * 2
-    img = backend(lit_plane(light, "ambient = [0.1, 0.1, 0.1]\ndiffuse = [0.3, 0.6, 0.0]"))
+    light = {"type": "directional", "direction": [0, -1, 0]}
+    img = backend(lit_plane([light] * 2, {"ambient": [0.1, 0.1, 0.1], "diffuse": [0.3, 0.6, 0.0]}))
     # 0.1 + 2 * 0.3 = 0.7; 0.1 + 2 * 0.6 = 1.3 -> clamps to 1; 0.1 + 0 = 0.1.
     assert np.abs(img[8, 8, :3].astype(int) - [round(0.7 * 255), 255, round(0.1 * 255)]).max() <= 1
 
 
 def test_phong_specular_peak_matches_the_formula(backend):
     # Light and eye both straight above: r = v at the center, so s = 1 there; elsewhere below.
-    light = "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n"
-    img = backend(lit_plane(light, "ambient = [0, 0, 0]\ndiffuse = [0, 0, 0]\nspecular = [0.5, 0.5, 0.5]\n"
-                           "shininess = 10"))
+    light = {"type": "directional", "direction": [0, -1, 0]}
+    img = backend(lit_plane([light], {"ambient": [0, 0, 0], "diffuse": [0, 0, 0], "specular": [0.5, 0.5, 0.5],
+                                      "shininess": 10}))
     # Orthographic: v is the direction to the eye (0,5,0) from each point; near the center ~ straight up.
     p = np.array([1 / 16, 0, 1 / 16])  # center-most pixel center offset
     v = (np.array([0, 5, 0]) - p) / np.linalg.norm(np.array([0, 5, 0]) - p)
@@ -184,7 +141,7 @@ def test_depth_test_keeps_the_nearer_triangle_in_either_order(backend):
     for objects in (near + far, far + near):
         assert tuple(backend(screen(objects))[4, 4, :3]) == (255, 0, 0)
     # Without the depth test the last one drawn wins.
-    assert tuple(backend(screen(near + far, depth="false"))[4, 4, :3]) == (0, 255, 0)
+    assert tuple(backend(screen(near + far, depth=False))[4, 4, :3]) == (0, 255, 0)
 
 
 @pytest.mark.parametrize("cull, ccw_drawn, cw_drawn", [("none", True, True), ("back", True, False),
@@ -221,9 +178,9 @@ def test_msaa_resolves_partial_coverage_at_edges(backend):
 
 
 def test_points_and_lines_cover_the_expected_pixels(backend):
-    objs = ("[[objects]]\ntopology = 'point_list'\nvertices = [[3.5, 4.5, 0]]\n"
-            "[[objects]]\ntopology = 'line_list'\nvertices = [[8, 10.5, 0], [20, 10.5, 0]]\n")
-    img = backend(screen(objs, depth="false"))[..., 0] > 0
+    objs = [{"topology": "point_list", "vertices": [[3.5, 4.5, 0]]},
+            {"topology": "line_list", "vertices": [[8, 10.5, 0], [20, 10.5, 0]]}]
+    img = backend(screen(objs, depth=False))[..., 0] > 0
     assert img[4, 3] and img[:, :6].sum() == 1  # a 1-pixel point at its pixel
     row = np.nonzero(img[10])[0]
     assert img[:, 6:].sum() == len(row) == 12 and row[0] == 8  # a horizontal line: pixels 8..19
@@ -264,7 +221,7 @@ material = "m"
 
 
 def test_variant_key_leaves_out_what_the_scene_does_not_use(vulkan):
-    unlit = parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)]), depth="false"))
+    unlit = screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)]), depth=False)
     frame = vulkan.prepare(unlit)
     try:
         assert frame.depth is None and frame.resolve is None
@@ -273,8 +230,7 @@ def test_variant_key_leaves_out_what_the_scene_does_not_use(vulkan):
         assert draw.key.light_count == 0 and not draw.key.specular
     finally:
         frame.destroy()
-    lit = parse_scene(lit_plane("[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n",
-                                "diffuse = [1, 1, 1]").replace("[output]", "[output]\nsamples = 4"))
+    lit = lit_plane([{"type": "directional", "direction": [0, -1, 0]}], {"diffuse": [1, 1, 1]}, samples=4)
     frame = vulkan.prepare(lit)
     try:
         assert frame.depth is not None and frame.resolve is not None
@@ -288,13 +244,12 @@ def test_variant_key_leaves_out_what_the_scene_does_not_use(vulkan):
 def test_pipelines_are_cached_by_key():
     from renderer.vulkan import VulkanRenderer
 
-    scene = parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)], (0.5, 0.5, 0.5))))
+    scene = screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)], (0.5, 0.5, 0.5)))
     with VulkanRenderer(validation=True) as fresh:
         assert fresh.render(scene).stats["pipelines_built"] == 1
         again = fresh.render(scene)
         assert again.stats["pipelines_built"] == 0 and again.stats["spirv_compiled"] == 0
-        other = fresh.render(parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)],
-                                                    topology="triangle_fan"))))
+        other = fresh.render(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)], topology="triangle_fan")))
         assert other.stats["pipelines_built"] == 1 and other.stats["spirv_compiled"] == 0  # same program
         assert fresh.validation_messages == []
 
@@ -302,7 +257,7 @@ def test_pipelines_are_cached_by_key():
 def test_device_limit_is_checked(vulkan, monkeypatch):
     from renderer.errors import InputError
 
-    scene = parse_scene(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)]), w=64, h=64), "small.toml")
+    scene = screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)]), w=64, h=64)
 
     class Limits:
         maxImageDimension2D = 32
@@ -345,21 +300,24 @@ def test_reversed_z_separates_planes_that_standard_depth_cannot(backend):
     planes differ by n dz / z^2 = 2e-9: they quantize to the same depth and the far one, drawn first,
     keeps the pixels. Reversed: d ~ n/z = 2e-5, where the steps are 1.8e-12: the near one wins.
     """
-    def quad(z, color):
+    def scene(reversed_z):
         s = 300.0
-        return (f"[[objects]]\nshading = 'unlit'\nvertices = [[-{s}, -{s}, {z}], [{s}, -{s}, {z}], [{s}, {s}, {z}], "
-                f"[-{s}, -{s}, {z}], [{s}, {s}, {z}], [-{s}, {s}, {z}]]\ncolors = {[list(color)] * 6}\n")
-    text = ("[output]\nwidth = 32\nheight = 32\n[camera]\nprojection = 'perspective'\neye = [0, 0, 0]\n"
-            "target = [0, 0, -1]\nfov_y = 30\nnear = 0.01\nfar = 1000\n[render]\nreversed_z = {rz}\n"
-            + quad(-500.05, (1, 0, 0)) + quad(-500.0, (0, 1, 0)))
-    standard = backend(text.format(rz="false"))
-    reversed_ = backend(text.format(rz="true"))
+        builder = (SceneBuilder().output(width=32, height=32)
+                   .camera(projection="perspective", eye=[0, 0, 0], target=[0, 0, -1], fov_y=30, near=0.01, far=1000)
+                   .settings(reversed_z=reversed_z))
+        for z, color in ((-500.05, (1, 0, 0)), (-500.0, (0, 1, 0))):
+            (obj,) = tri([(-s, -s, z), (s, -s, z), (s, s, z), (-s, -s, z), (s, s, z), (-s, s, z)], color,
+                         shading="unlit")
+            builder.object(**obj)
+        return builder.build()
+    standard = backend(scene(False))
+    reversed_ = backend(scene(True))
     assert (reversed_[..., 1] == 255).all() and (reversed_[..., 0] == 0).all()
     assert (standard[..., 0] == 255).mean() > 0.5  # the far plane shows through: z-fighting
 
 
 def test_submit_into_a_reused_array(vulkan):
-    scene = parse_scene(screen(tri([(0, 0, 0.5), (32, 0, 0.5), (0, 32, 0.5)], (0.2, 0.4, 0.6))))
+    scene = screen(tri([(0, 0, 0.5), (32, 0, 0.5), (0, 32, 0.5)], (0.2, 0.4, 0.6)))
     frame = vulkan.prepare(scene)
     try:
         first = frame.submit().image
