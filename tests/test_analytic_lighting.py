@@ -1,4 +1,4 @@
-"""Vulkan against the lighting formulas worked out on paper, per pixel (tier: analytic).
+"""Both executors against the lighting formulas worked out on paper, per pixel (tier: analytic).
 
 `renderer compare` cannot see a bug made the same way on both sides (GLSL and its numpy twin): these
 tests can. Each renders a small scene whose every pixel follows from the README's lighting formula in

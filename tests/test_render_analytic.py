@@ -1,4 +1,5 @@
-"""Vulkan renders against results worked out on paper (tier: analytic).
+"""Renders, on Vulkan and on the reference (the `backend` fixture), against results worked out on paper
+(tier: analytic).
 
 Each scene here is small and chosen so the expected pixel values follow from the
 lighting formula or the rasterization rules alone.
