@@ -16,6 +16,8 @@ import pytest
 
 from renderer.bench import base, cases, cli, harness, peer_moderngl, peer_reference, peer_wgpu, peers, report
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 SIZE = 8
 
 

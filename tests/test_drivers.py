@@ -16,10 +16,12 @@ from pathlib import Path
 import pytest
 
 from reference import rules
-from reference.parity import compare_backends
 from renderer import drivers
 from renderer.errors import InputError
+from renderer.parity import compare_backends
 from renderer.scene import parse_scene
+
+pytestmark = [pytest.mark.unit, pytest.mark.parity]  # the test tier (tests/conftest.py: every test has one)
 
 ROOT = Path(__file__).resolve().parent.parent
 PROJECT_25 = drivers.installed().get("mesa-25.0")

@@ -20,6 +20,8 @@ from renderer.errors import InputError
 from renderer.scene import parse_scene
 from tests.conftest import ROOT
 
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
 # ------------------------------------------------------------------ depth precision
 
 @pytest.mark.parametrize("ratio", [1e2, 1e5, 1e7])
@@ -64,7 +66,7 @@ def test_host_float64_composition_removes_vertex_jitter(offset):
 
 
 def test_far_geometry_is_unchanged_on_lavapipe_but_gpu_style_is_not(vulkan):
-    from reference.parity import coverage_probe
+    from renderer.parity import coverage_probe
 
     origin, far = sc.far_scene(0.0), sc.far_scene(1e7)
     base = vulkan.render(coverage_probe(origin)).image

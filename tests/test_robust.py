@@ -23,6 +23,8 @@ from renderer import cli, files, tempfiles
 from renderer.errors import InputError
 from renderer.scene import parse_scene
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 
 TRIANGLE = """\
@@ -507,7 +509,10 @@ def _threads(pid: int) -> int:
 def test_ctrl_c_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
     env = dict(os.environ, RENDERER_TIMEOUT="100")
     proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(heavy), "-o", str(tmp_path / "o.png"),
-                             "--timeout", "60"], stderr=subprocess.PIPE, text=True, env=env)
+                             "--timeout", "60"], stderr=subprocess.PIPE, text=True, env=env,
+                            # A job started in the background by a non-interactive shell inherits SIGINT
+                            # ignored (POSIX); the user's terminal never does: give the child the default.
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     # Into the frame: lavapipe's rasterizer threads exist once the device is open; then the compile and submit.
     give_up = time.monotonic() + 60
     while _threads(proc.pid) < 3 and proc.poll() is None and time.monotonic() < give_up:

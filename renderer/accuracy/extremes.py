@@ -9,7 +9,7 @@ composition of clip_from_object against an emulated float32 "GPU-style" composit
 on the surface, zero and non-unit normals, non-uniform scale), degenerate, sliver, sub-pixel, w = 0
 crossing, on-clip-plane and huge triangles, and the input limits (1x1, 16384 x 1, 16385, NaN and Inf).
 Each case function hands on a `Case` of data only: its key and title, whether Vulkan and the reference
-agree (reference.parity.compare_backends), the measured figures and a table of rows. The prose is the
+agree (renderer.parity.compare_backends), the measured figures and a table of rows. The prose is the
 report template's (extremes.md.j2, rendered by extremes_report.py).
 
 `python -m renderer.accuracy.extremes --report docs/extremes.md` runs every case and writes the report;
@@ -62,8 +62,8 @@ class Case:
 
 
 def compare(scene: Scene, renderer) -> dict:
-    """reference.parity.compare_backends without the images: the figures a report needs."""
-    from reference.parity import compare_backends  # noqa: PLC0415 - numpy reference, only when comparing
+    """renderer.parity.compare_backends without the images: the figures a report needs."""
+    from renderer.parity import compare_backends  # noqa: PLC0415 - numpy reference, only when comparing
 
     r = compare_backends(scene, renderer)
     images = r.pop("images")
@@ -223,7 +223,7 @@ def _difference(image: np.ndarray, base: np.ndarray):
 
 
 def _image_change(renderer, scene: Scene, base: np.ndarray, base_probe: np.ndarray) -> dict:
-    from reference.parity import coverage_probe  # noqa: PLC0415
+    from renderer.parity import coverage_probe  # noqa: PLC0415
 
     diff = _difference(renderer.render(scene).image, base)
     probe = renderer.render(coverage_probe(scene)).image
@@ -232,7 +232,7 @@ def _image_change(renderer, scene: Scene, base: np.ndarray, base_probe: np.ndarr
 
 
 def case_far_coordinates(renderer, offsets=OFFSETS, size: int = 64) -> Case:
-    from reference.parity import coverage_probe  # noqa: PLC0415
+    from renderer.parity import coverage_probe  # noqa: PLC0415
 
     origin = far_scene(0.0, size=size)
     base = renderer.render(origin).image
