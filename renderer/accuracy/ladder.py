@@ -31,9 +31,7 @@ when the specular color is zero, the light count as a specialization constant.
 
 from __future__ import annotations
 
-import platform
 import statistics
-import sys
 import time
 from dataclasses import asdict, dataclass
 
@@ -266,9 +264,9 @@ def environment(renderer) -> dict:
     """The run's host (Python, platform, numpy, date) and the project's device record
     (renderer.api.environment: device, driver, Mesa and LLVM versions) of the renderer's context."""
     from ..api import environment as device_environment
+    from ..api import host_environment
 
-    env = {"python": sys.version.split()[0], "platform": platform.platform(), "numpy": np.__version__,
-           "date": time.strftime("%Y-%m-%d")}
+    env = {**host_environment(), "date": time.strftime("%Y-%m-%d")}
     try:
         env.update(device_environment(renderer.ctx.device_info()))
     except Exception as exc:  # an optional diagnostic never fails the run

@@ -364,9 +364,12 @@ def machine_info() -> dict:
                 break
     except OSError:
         pass
+    from ..api import host_environment
+
+    host = host_environment()
     return {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": cpu, "cores": os.cpu_count(),
-            "python": platform.python_version(), "numpy": np.__version__,
-            "lp_num_threads": os.environ.get("LP_NUM_THREADS"), "os": platform.platform(),
+            "python": host["python"], "numpy": host["numpy"],
+            "lp_num_threads": os.environ.get("LP_NUM_THREADS"), "os": host["platform"],
             "kernel": re.sub(r"\s+", " ", platform.release())}
 
 
