@@ -14,6 +14,8 @@ from renderer.compare import compare_scene
 from renderer.scene.builder import SceneBuilder
 from renderer.scene.variant import ProgramKey
 
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
 _OP_NAME, _OP_VARIABLE, _OP_DECORATE = 5, 59, 71
 _LOCATION, _FLAT = 30, 14
 _INPUT, _OUTPUT = 1, 3

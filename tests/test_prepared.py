@@ -15,6 +15,8 @@ from renderer.compare import compare_scene
 from renderer.scene import geometry, load_scene
 from renderer.scene.prepared import PreparedScene, prepare_scene
 
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = {"output.width": 64, "output.height": 48}
 
