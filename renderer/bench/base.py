@@ -34,6 +34,16 @@ class Unavailable(Exception):
     """The peer's package or driver is missing on this machine."""
 
 
+def import_peer(module: str, hint: str):
+    """The peer's package, or Unavailable naming what to install (`hint`)."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise Unavailable(f"{hint} ({exc})") from None
+
+
 def prepare_environment() -> None:
     """Point every Vulkan user of this process at lavapipe and give llvmpipe and lavapipe the same threads.
 

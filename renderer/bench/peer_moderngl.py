@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from .. import layouts
-from .base import Unavailable, peer_objects, shader_text
+from .base import Unavailable, import_peer, peer_objects, shader_text
 
 
 def glsl_blocks() -> str:
@@ -44,10 +44,7 @@ class ModernglPeer:
     name = "moderngl"
 
     def open(self) -> dict:
-        try:
-            import moderngl
-        except ImportError as exc:
-            raise Unavailable(f"moderngl is not installed ({exc}); pip install .[bench]") from None
+        moderngl = import_peer("moderngl", "moderngl is not installed; pip install .[bench]")
         self.mgl = moderngl
         t0 = time.perf_counter()
         try:

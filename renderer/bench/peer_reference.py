@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Unavailable
+from .base import Unavailable, import_peer
 
 
 class ReferencePeer:
@@ -16,10 +16,7 @@ class ReferencePeer:
     name = "reference"
 
     def open(self) -> dict:
-        try:
-            import reference
-        except ImportError as exc:
-            raise Unavailable(f"import reference failed ({exc})") from None
+        reference = import_peer("reference", "import reference failed")
         if not callable(getattr(reference, "render", None)):
             raise Unavailable("reference has no render(scene) yet")
         self.module = reference

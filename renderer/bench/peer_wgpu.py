@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import layouts
-from .base import PeerObject, Unavailable, peer_objects, shader_text
+from .base import PeerObject, Unavailable, import_peer, peer_objects, shader_text
 
 LAVAPIPE_ICD = Path("/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
 
@@ -46,10 +46,7 @@ class WgpuPeer:
     name = "wgpu"
 
     def open(self) -> dict:
-        try:
-            import wgpu
-        except ImportError as exc:
-            raise Unavailable(f"wgpu is not installed ({exc}); pip install .[bench]") from None
+        wgpu = import_peer("wgpu", "wgpu is not installed; pip install .[bench]")
         self.wgpu = wgpu
         t0 = time.perf_counter()
         adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
