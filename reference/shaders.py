@@ -264,12 +264,12 @@ def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, 
 
 def phong(u: Uniforms, world_position, n, *, key: PipelineKey):
     """lighting.glsl phong(p, n): for custom twins too (LIGHT_COUNT and HAS_SPECULAR come from `key`)."""
-    return shade(u, world_position, n, key.light_count, key.specular, blinn=False)
+    return shade(u, world_position, n, key.light_count, key.has_specular, blinn=False)
 
 
 def blinn(u: Uniforms, world_position, n, *, key: PipelineKey):
     """lighting.glsl blinn(p, n)."""
-    return shade(u, world_position, n, key.light_count, key.specular, blinn=True)
+    return shade(u, world_position, n, key.light_count, key.has_specular, blinn=True)
 
 
 # ------------------------------------------------------------------ mesh.vert / mesh.frag

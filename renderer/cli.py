@@ -297,7 +297,7 @@ def cmd_watch(args) -> int:
 def _variant_summary(p) -> str:
     prog = p.program
     custom = "".join(f" {os.path.basename(path)}" for path in (prog.vertex_shader, prog.fragment_shader) if path)
-    return f"{prog.shading}{custom} {p.topology} lights={p.light_count} specular={p.specular}"
+    return f"{prog.shading}{custom} {p.topology} lights={p.light_count} specular={p.has_specular}"
 
 
 def cmd_compare(args) -> int:

@@ -228,7 +228,7 @@ def test_variant_key_leaves_out_what_the_scene_does_not_use(vulkan):
         assert frame.depth is None and frame.resolve is None
         (draw,) = frame.draws
         assert len(draw.buffers) == 2  # position and color; no normal buffer
-        assert draw.key.light_count == 0 and not draw.key.specular
+        assert draw.key.light_count == 0 and not draw.key.has_specular
     finally:
         frame.destroy()
     lit = lit_plane([{"type": "directional", "direction": [0, -1, 0]}], {"diffuse": [1, 1, 1]}, samples=4)
@@ -237,7 +237,7 @@ def test_variant_key_leaves_out_what_the_scene_does_not_use(vulkan):
         assert frame.depth is not None and frame.resolve is not None
         (draw,) = frame.draws
         assert len(draw.buffers) == 2  # position and normal; no color buffer
-        assert draw.key.light_count == 1 and not draw.key.specular  # specular is zero
+        assert draw.key.light_count == 1 and not draw.key.has_specular  # specular is zero
     finally:
         frame.destroy()
 

@@ -244,7 +244,7 @@ def feature_costs(renderer, config: LadderConfig = FULL, log=None) -> list[dict]
             ok = counts == [int(setting)]
         elif feature == "specular":
             # The floor never has specular; the sphere's pipeline has it only when its color is non-zero.
-            specular = any(p.specular for p in pipelines)
+            specular = any(p.has_specular for p in pipelines)
             checks = {"specular (specialization constant)": specular}
             ok = specular == (setting == "on")
         elif feature == "reversed-Z":

@@ -58,7 +58,7 @@ class PipelineKey:
     program: ProgramKey
     topology: str
     light_count: int  # specialization constant 0
-    specular: bool  # specialization constant 1
+    has_specular: bool  # specialization constant 1 (HAS_SPECULAR in lighting.glsl)
     indexed: bool
 
 
@@ -87,7 +87,7 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         program=program,
         topology=geometry.topology,
         light_count=len(scene.lights) if lit else 0,
-        specular=lit and obj.material.has_specular and bool(scene.lights),
+        has_specular=lit and obj.material.has_specular and bool(scene.lights),
         indexed=geometry.indices is not None,
     )
 
@@ -107,7 +107,7 @@ def explain(key: FrameKey) -> list[str]:
                                                                  ("fragment", prog.fragment_shader)) if path)
         defines = "".join(f" -D{k}={v}" for k, v in prog.user_defines)
         lines.append(f"pipeline: shading={prog.shading} topology={p.topology} normals={prog.vertex_normals} "
-                     f"colors={prog.vertex_colors} lights={p.light_count} specular={p.specular} "
+                     f"colors={prog.vertex_colors} lights={p.light_count} specular={p.has_specular} "
                      f"indexed={p.indexed}{custom}{defines}")
     left_out = []
     if not key.depth_test:
@@ -120,9 +120,9 @@ def explain(key: FrameKey) -> list[str]:
         left_out.append("normal attribute of unlit objects")
     if not any(p.program.vertex_colors for p in key.pipelines):
         left_out.append("color attribute (no unlit object with vertex colors)")
-    if not any(p.specular for p in key.pipelines):
+    if not any(p.has_specular for p in key.pipelines):
         left_out.append("specular code (every specular term is zero, or no lights)")
-    elif any(not p.specular and p.light_count for p in key.pipelines):
+    elif any(not p.has_specular and p.light_count for p in key.pipelines):
         left_out.append("specular code of objects whose specular is zero")
     if all(p.light_count == 0 for p in key.pipelines):
         left_out.append("light loop (no lights or no lit objects)")

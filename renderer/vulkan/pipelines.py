@@ -146,7 +146,7 @@ class PipelineCache:
 
     def _build(self, key: PipelineKey, frame: FrameKey, spirv: dict[str, bytes]):
         vert, frag = self._module(spirv["vert"]), self._module(spirv["frag"])
-        spec_values = np.array([key.light_count, 1 if key.specular else 0], dtype=np.int32)
+        spec_values = np.array([key.light_count, 1 if key.has_specular else 0], dtype=np.int32)
         spec_data = vk.ffi.from_buffer(spec_values)
         entries = [vk.VkSpecializationMapEntry(constantID=0, offset=0, size=4),
                    vk.VkSpecializationMapEntry(constantID=1, offset=4, size=4)]
