@@ -61,10 +61,36 @@ def fma32(a, b, c) -> np.ndarray:
     """float32 a * b + c rounded once, exactly (not the float64 approximation of a double rounding).
 
     The product of two float32 is exact in float64; the float64 sum may round, and rounding that sum to
-    float32 again is wrong only when it lands exactly halfway between two float32 values. The sum's
-    rounding error (Knuth's two-sum) says on which side the exact value lies, which settles the tie.
+    float32 again can be wrong only where the sum lands exactly halfway between two float32 values. For a
+    float32-normal result that is visible in the bits: the 29 mantissa bits float32 drops read 1000...0.
+    Only those elements (and the float32-subnormal or overflow range, where the dropped bits are others)
+    go through the exact tie-break of `_fma32_ties`; the rest is the plain rounding, a few passes cheaper.
     """
     a, b, c = (np.asarray(v, np.float32) for v in (a, b, c))
+    a, b, c = np.broadcast_arrays(a, b, c)
+    with np.errstate(invalid="ignore", over="ignore"):
+        total = a.astype(np.float64) * b
+        total += c
+        rounded = total.astype(np.float32)
+    bits = total.view(np.uint64)
+    suspect = (bits & np.uint64(0x1FFFFFFF)) == np.uint64(0x10000000)
+    # |total| in [2^-126, 2^127) (exponent field 897..1149) has a float32-normal, finite rounding; zero is exact.
+    exponent = (bits >> np.uint64(52)) & np.uint64(0x7FF)
+    suspect |= (exponent - np.uint64(897)) >= np.uint64(1150 - 897)
+    suspect &= bits != 0
+    suspect &= bits != np.uint64(0x8000000000000000)
+    where = np.flatnonzero(suspect)
+    if not len(where):
+        return rounded
+    rounded = np.array(rounded, copy=True)
+    flat = rounded.reshape(-1)
+    flat[where] = _fma32_ties(a.reshape(-1)[where], b.reshape(-1)[where], c.reshape(-1)[where])
+    return rounded
+
+
+def _fma32_ties(a, b, c) -> np.ndarray:
+    """fma32 for any float32 arguments: the float64 sum's rounding error (Knuth's two-sum) says on which
+    side of a float32 halfway point the exact value lies, which settles the tie."""
     product = a.astype(np.float64) * b
     c64 = c.astype(np.float64)
     with np.errstate(invalid="ignore", over="ignore"):
