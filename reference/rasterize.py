@@ -388,34 +388,36 @@ def _accept_exact(row, x0, y0, sw, sh, all_samples):
 
 def _cover_group(edges: Edges, row, x0, y0, w, h, sw, sh, offsets, test=True):
     """Items padded to sw x sh. With `test`, E(p) = base + a ONE gx + b ONE gy > 0 is evaluated as the
-    broadcast comparison (base + b ONE gy) > -(a ONE gx) of an (n, sh, 1) and an (n, 1, sw) term: one
-    full-size pass per edge and sample instead of four. Padding columns/rows are forced false in the
-    first edge's terms. Without `test` (trivially accepted items) only the padding is masked."""
+    broadcast comparison (base + b ONE gy) > -(a ONE gx) of an (sh, 1, n) and a (1, sw, n) term: one
+    full-size pass per edge and sample instead of four. The item axis is the last (contiguous) one: with
+    items of 4 x 4 pixels a per-item inner axis would make numpy loop 4 elements at a time (measured ~5x
+    slower). Padding columns/rows are forced false in the first edge's terms. Without `test` (trivially
+    accepted items) only the padding is masked."""
     gx = np.arange(sw, dtype=np.int64) * ONE
     gy = np.arange(sh, dtype=np.int64) * ONE
-    pad_x = gx[None, :] >= (w * ONE)[:, None]  # (n, sw)
-    pad_y = gy[None, :] >= (h * ONE)[:, None]  # (n, sh)
+    pad_x = gx[:, None] >= (w * ONE)[None, :]  # (sw, n)
+    pad_y = gy[:, None] >= (h * ONE)[None, :]  # (sh, n)
     if not test:
-        flat = np.flatnonzero(~pad_y[:, :, None] & ~pad_x[:, None, :])
-        return _unflatten(flat, row, x0, y0, sw, sh) + (np.full(len(flat), (1 << len(offsets)) - 1, np.uint8),)
-    a, b, c = edges.a[row], edges.b[row], edges.c[row]  # (n, E)
+        flat = np.flatnonzero(~pad_y[:, None, :] & ~pad_x[None, :, :])
+        return _unflatten(flat, row, x0, y0, sw) + (np.full(len(flat), (1 << len(offsets)) - 1, np.uint8),)
+    a, b, c = edges.a[row].T, edges.b[row].T, edges.c[row].T  # (E, n)
     fx0 = x0 * ONE
     fy0 = y0 * ONE
     big = np.iinfo(np.int64).max
     mask = None
     for s, (ox, oy) in enumerate(offsets):
         inside = None
-        for e in range(a.shape[1]):
-            ae, be = a[:, e], b[:, e]
-            base = ae * (fx0 + ox) + be * (fy0 + oy) + c[:, e]
-            row_term = base[:, None] + be[:, None] * gy[None, :]  # (n, sh)
-            col_term = -(ae[:, None] * gx[None, :])  # (n, sw)
+        for e in range(a.shape[0]):
+            ae, be = a[e], b[e]
+            base = ae * (fx0 + ox) + be * (fy0 + oy) + c[e]
+            row_term = base[None, :] + gy[:, None] * be[None, :]  # (sh, n)
+            col_term = -(gx[:, None] * ae[None, :])  # (sw, n)
             if inside is None:
                 col_term[pad_x] = big
                 row_term[pad_y] = -big
-                inside = row_term[:, :, None] > col_term[:, None, :]
+                inside = row_term[:, None, :] > col_term[None, :, :]
             else:
-                inside &= row_term[:, :, None] > col_term[:, None, :]
+                inside &= row_term[:, None, :] > col_term[None, :, :]
         if len(offsets) == 1:
             mask = inside
         elif mask is None:
@@ -424,12 +426,13 @@ def _cover_group(edges: Edges, row, x0, y0, w, h, sw, sh, offsets, test=True):
             mask |= inside.view(np.uint8) << np.uint8(s)
     flat = np.flatnonzero(mask)
     bits = np.ones(len(flat), np.uint8) if len(offsets) == 1 else mask.ravel()[flat]
-    return _unflatten(flat, row, x0, y0, sw, sh) + (bits,)
+    return _unflatten(flat, row, x0, y0, sw) + (bits,)
 
 
-def _unflatten(flat, row, x0, y0, sw, sh):
-    # sw and sh are powers of two: a flat index into (n, sh, sw) splits with shifts and masks, which is
-    # much cheaper than np.nonzero's three index arrays.
-    lx, ly = sw.bit_length() - 1, sh.bit_length() - 1
-    nn = flat >> (lx + ly)
-    return row[nn], x0[nn] + (flat & (sw - 1)), y0[nn] + ((flat >> lx) & (sh - 1))
+def _unflatten(flat, row, x0, y0, sw):
+    # A flat index into (sh, sw, n): the item is its remainder by n; sw is a power of two, so the pixel
+    # inside the item splits with a shift and a mask.
+    n = len(row)
+    nn = flat % n
+    pixel = flat // n
+    return row[nn], x0[nn] + (pixel & (sw - 1)), y0[nn] + (pixel >> (sw.bit_length() - 1))
