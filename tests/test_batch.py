@@ -197,6 +197,7 @@ def test_invalid_spec_is_one_line_exit_2_and_nothing_written(tmp_path, monkeypat
     (["--workers", "0"], "error: command line: --workers 0: must be at least 1"),
     (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "error: command line: --workers sizes the local"),
     (["--resume"], "error: out/batch.json: cannot resume from it:"),
+    (["--driver", "nosuch"], "error: command line: --driver: 'nosuch' is neither a driver name"),
 ])
 def test_bad_command_line_is_one_line_exit_2(tmp_path, monkeypatch, capsys, extra, message):
     monkeypatch.chdir(tmp_path)

@@ -22,6 +22,10 @@ def add_parser(sub):
                    help="also run renderer compare for each job; records `equivalent` and the stage figures")
     p.add_argument("--validation", action="store_true",
                    help="workers render with the Vulkan validation layer; any message fails the job")
+    from ..drivers import add_option as add_driver_option
+
+    # main() selects the driver before anything runs; the local cluster's worker processes inherit it.
+    add_driver_option(p)
     p.set_defaults(func=cmd_batch)
 
 
