@@ -94,11 +94,14 @@ def _lerp(t, out, inside):
         return out + t[:, None] * (inside - out)
 
 
-def triangles(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> Clipped:
-    """With `clip_xy` False only the z planes clip (see rules.triangles_clip_xy)."""
+def triangles(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True,
+              codes: np.ndarray | None = None) -> Clipped:
+    """With `clip_xy` False only the z planes clip (see rules.triangles_clip_xy). `codes`: the (P, 3)
+    outcodes of `clip` when the caller has them (a vertex's outcode is a function of the vertex alone, so
+    the pipeline computes it once per vertex instead of once per triangle corner)."""
     clip = np.asarray(clip, np.float32)
     count, c_dim = len(clip), varyings.shape[-1]
-    codes = outcodes(clip)
+    codes = outcodes(clip) if codes is None else codes
     if not clip_xy:
         codes = codes & ~XY_BITS
     any_out = codes[:, 0] | codes[:, 1] | codes[:, 2]
@@ -108,13 +111,16 @@ def triangles(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> C
 
     # Untouched triangles: the vertex stage's own vertices.
     keep = np.flatnonzero(inside)
-    parts = [(clip[keep], varyings[keep], np.zeros((len(keep), 3), bool), keep, np.zeros(len(keep), np.int64))]
-
     todo = np.flatnonzero(straddle)
     stats = {"triangles_in": count, "trivially_accepted": len(keep), "trivially_rejected":
              int(np.count_nonzero(all_out != 0)), "clipped": len(todo)}
-    if len(todo):
-        parts.append(_clip_polygons(clip[todo], varyings[todo], any_out[todo], todo))
+    if not len(todo):  # nothing clipped for real: the kept rows are already in API order, one piece each
+        if len(keep) < count:
+            clip, varyings = clip[keep], varyings[keep]
+        return Clipped(clip, varyings, np.zeros((len(keep), 3), bool), keep, np.zeros(len(keep), np.int64), stats,
+                       fanned=np.zeros(len(keep), bool))
+    parts = [(clip[keep], varyings[keep], np.zeros((len(keep), 3), bool), keep, np.zeros(len(keep), np.int64)),
+             _clip_polygons(clip[todo], varyings[todo], any_out[todo], todo)]
 
     out_clip = np.concatenate([p[0] for p in parts])
     out_var = np.concatenate([p[1] for p in parts]) if parts else np.zeros((0, 3, c_dim), varyings.dtype)

@@ -11,6 +11,11 @@ the fragment shader has no side effects, so shading the losers could not change 
 
 from __future__ import annotations
 
+import contextvars
+import itertools
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -107,19 +112,26 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
                   else np.zeros((len(geometry.positions), 0), dtype))
     kind, prims = assembly.assemble(geometry)
     # The fixed-function stages are float32 on the GPU whatever the shaders' precision.
-    clip_pos = vertex["gl_Position"].astype(np.float32)[prims]
-    attrs = per_vertex[prims]
+    vertex_clip = vertex["gl_Position"].astype(np.float32, copy=False)
+    # take(axis=0), not [prims]: numpy's fancy indexing of rows with a 2-D index is ~9x slower (measured).
+    clip_pos = vertex_clip.take(prims, axis=0)
+    attrs = per_vertex.take(prims, axis=0)
     samples = out.samples
     generation = rules.active()  # where lavapipe generations differ (reference/rules.py)
     # clip, viewport, then the per-draw halves of rasterize (culling, edge functions) and interpolate (planes)
     if kind == "triangle":
-        clipped = clip.triangles(clip_pos, attrs, clip_xy=rules.triangles_clip_xy(scene))
-        clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h))
+        clip_xy = rules.triangles_clip_xy(scene)
+        # Outcodes and window coordinates are functions of the vertex: computed per vertex, then gathered.
+        clipped = clip.triangles(clip_pos, attrs, clip_xy=clip_xy, codes=clip.outcodes(vertex_clip).take(prims))
+        clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h, vertex_clip, prims))
         edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
-        planes = interpolate.setup_triangles(clipped.window[edges.prim], clipped.varyings[edges.prim],
-                                             edges.flipped, samples)
+        window, varyings = clipped.window, clipped.varyings
+        if len(edges.prim) < len(window):  # some culled (else edges.prim is 0..P-1)
+            window, varyings = window.take(edges.prim, axis=0), varyings.take(edges.prim, axis=0)
+        planes = interpolate.setup_triangles(window, varyings, edges.flipped, samples)
     elif kind == "line":
-        clipped = viewport.transform(clip.lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h)
+        clipped = viewport.transform(clip.lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h,
+                                     vertex_clip, prims)
         edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h),
                                       half_even=generation.iround_half_even)
         planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim],
@@ -128,8 +140,8 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         clipped = viewport.transform(clip.points(clip_pos, attrs), w, h)
         edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
-    provoking = prims[clipped.source[edges.prim], 0]
-    flat = {name: vertex[name][provoking] for name in flat_names}
+    provoking = prims[:, 0].take(clipped.source.take(edges.prim))
+    flat = {name: vertex[name].take(provoking, axis=0) for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
                 twins.get("fragment"), scene.render.reversed_z)
@@ -150,8 +162,8 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
     # already flips the projection).
     far = np.float32(0.0 if scene.render.reversed_z else 1.0)
     prepared = as_prepared(prepared or scene)  # the same refusals as the Vulkan side (check_clip_range)
-    draws = [prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None)
-             for i in range(len(scene.objects))]
+    draws = list(_parallel(lambda i: prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None),
+                           range(len(scene.objects))))
     base = 0
     for d in draws:
         d.order_base = base
@@ -175,27 +187,110 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
                                   (height, width, samples, 4)).copy(),
             samples=np.empty((height, width, samples, 4), image.dtype),
         )
+    def draw_tile(region):
+        tx0, ty0, tx1, ty1 = region
+        tw, th = tx1 - tx0, ty1 - ty0
+        tile_stats = {"fragments": 0, "shaded": 0, "tiles": 1}
+        zbuf = np.full(tw * th * samples, far, np.float32) if depth_test else None
+        cbuf = np.empty((tw * th * samples, 4), image.dtype)
+        _fill_rows(cbuf, background)
+        for d in draws:
+            _draw_tile(d, region, samples, fmt, zbuf, cbuf, st, tile_stats)
+        tile_samples = cbuf.reshape(th, tw, samples, 4)
+        image[ty0:ty1, tx0:tx1] = resolve.average(tile_samples, fmt)
+        if st is not None:
+            st["samples"][ty0:ty1, tx0:tx1] = tile_samples
+            if zbuf is not None:
+                st["depth"][ty0:ty1, tx0:tx1] = zbuf.reshape(th, tw, samples)
+        return tile_stats
+
+    regions = [(tx0, ty0, min(tx0 + tile, width), min(ty0 + tile, height))
+               for ty0 in range(0, height, tile) for tx0 in range(0, width, tile)]
     stats = {"fragments": 0, "shaded": 0, "tiles": 0}
-    for ty0 in range(0, height, tile):
-        for tx0 in range(0, width, tile):
-            tw, th = min(tile, width - tx0), min(tile, height - ty0)
-            region = (tx0, ty0, tx0 + tw, ty0 + th)
-            zbuf = np.full(tw * th * samples, far, np.float32) if depth_test else None
-            cbuf = np.empty((tw * th * samples, 4), image.dtype)
-            _fill_rows(cbuf, background)
-            for d in draws:
-                _draw_tile(d, region, samples, fmt, zbuf, cbuf, st, stats)
-            stats["tiles"] += 1
-            tile_samples = cbuf.reshape(th, tw, samples, 4)
-            image[ty0:ty0 + th, tx0:tx0 + tw] = resolve.average(tile_samples, fmt)
-            if st is not None:
-                st["samples"][ty0:ty0 + th, tx0:tx0 + tw] = tile_samples
-                if zbuf is not None:
-                    st["depth"][ty0:ty0 + th, tx0:tx0 + tw] = zbuf.reshape(th, tw, samples)
+    for tile_stats in _parallel(draw_tile, regions):
+        for name, value in tile_stats.items():
+            stats[name] += value
     if st is None:
         return Stages([d.vertex for d in draws], None, None, {}, None, None, None, image, stats)
     return Stages([d.vertex for d in draws], st["coverage"], st["object"], st["varyings"], st["color"],
                   st["depth"], st["samples"], image, stats)
+
+
+def threads() -> int:
+    """How many threads draw tiles and prepare objects: RENDERER_REFERENCE_THREADS, else the CPUs this
+    process may run on, at most 8 (lavapipe rasterizes on as many threads as there are CPUs)."""
+    value = os.environ.get("RENDERER_REFERENCE_THREADS", "")
+    if value.strip():
+        try:
+            count = int(value)
+        except ValueError:
+            raise InputError(f"must be a whole number, not '{value}'", file="environment",
+                             key="RENDERER_REFERENCE_THREADS") from None
+        if count < 1:
+            raise InputError(f"must be at least 1, not {count}", file="environment",
+                             key="RENDERER_REFERENCE_THREADS")
+        return count
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return max(1, min(8, cpus))
+
+
+_POOL: ThreadPoolExecutor | None = None
+_POOL_SIZE = 0
+_POOL_LOCK = threading.Lock()
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    global _POOL, _POOL_SIZE
+    with _POOL_LOCK:
+        if _POOL is None or _POOL_SIZE < workers:
+            _POOL, _POOL_SIZE = ThreadPoolExecutor(workers, thread_name_prefix="reference"), workers
+        return _POOL
+
+
+def _parallel(job, items) -> list:
+    """job(item) for every item (a framebuffer tile, an object), on up to threads() threads; returns the
+    results in item order, or raises what a serial loop would: the first failing item's exception.
+
+    Jobs share nothing they write: a tile owns its part of every output array, an object its Draw. numpy
+    releases the GIL inside its loops, so two threads overlap on two cores. Each job runs in a copy of
+    the caller's context: the active rule set and compare's perturbation direction (context variables)
+    must reach the twins. The calling thread runs jobs too and withdraws helpers that have not started,
+    so renders started side by side (renderer batch) never wait on each other's queued helpers."""
+    items = list(items)
+    count = min(threads(), len(items))
+    if count <= 1:
+        return [job(item) for item in items]
+    results = [None] * len(items)
+    next_index = itertools.count()
+    failures = {}  # item index -> exception; -1: the caller was interrupted
+
+    def worker():
+        for i in iter(lambda: next(next_index), None):
+            # Indices are handed out in order, so every item before a failed one is already being run:
+            # stopping at later ones still raises the first failing item's exception.
+            if i >= len(items) or any(f < i for f in list(failures)):
+                return
+            try:
+                results[i] = job(items[i])
+            except BaseException as exc:  # re-raised in the caller
+                failures[i] = exc
+
+    pool = _pool(count - 1)
+    helpers = [pool.submit(contextvars.copy_context().run, worker) for _ in range(count - 1)]
+    try:
+        worker()
+        for helper in helpers:
+            if not helper.cancel():
+                helper.result()
+    except BaseException:  # Ctrl-C while waiting: the helpers stop at their next item
+        failures[-1] = None
+        raise
+    if failures:
+        raise failures[min(failures)]
+    return results
 
 
 def _row_type(dst: np.ndarray):

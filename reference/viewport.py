@@ -54,11 +54,28 @@ def to_window(clip: np.ndarray, width: int, height: int, fused: bool = True, dty
     return out
 
 
-def transform(clipped, width: int, height: int):
+def transform(clipped, width: int, height: int, vertex_clip: np.ndarray | None = None,
+              primitives: np.ndarray | None = None):
     """The clip stage's `Clipped` with its window coordinates: fused for the vertex stage's own vertices,
-    unfused for the ones the clipper made (`clipped.made`)."""
-    window = to_window(clipped.clip, width, height, fused=True)
-    rows = np.flatnonzero(clipped.made.any(axis=-1))
+    unfused for the ones the clipper made (`clipped.made`).
+
+    With `vertex_clip` (the vertex stage's (N, 4) float32 positions) and `primitives` (the (P, k) vertex
+    numbers the clip stage's input rows were assembled from), the untouched primitives' window coordinates
+    are computed once per vertex and gathered: the transform is a function of the vertex alone, so this
+    is the same value for a fraction of the work (a mesh's vertex is a corner of ~6 triangles)."""
+    made = clipped.made.any(axis=-1)
+    if vertex_clip is None:
+        window = to_window(clipped.clip, width, height, fused=True)
+    else:
+        source = clipped.source
+        identity = len(source) == len(primitives) and np.array_equal(source, np.arange(len(source)))
+        corners = primitives if identity else primitives.take(source, axis=0)
+        window = to_window(vertex_clip, width, height, fused=True).take(corners, axis=0)
+        # Fan pieces of clipped triangles hold the polygon's vertices in fan order: computed from their rows.
+        redo = np.flatnonzero(made | clipped.fanned) if clipped.fanned is not None else np.flatnonzero(made)
+        if len(redo):
+            window[redo] = to_window(clipped.clip[redo], width, height, fused=True)
+    rows = np.flatnonzero(made)
     if len(rows):
         window[rows] = np.where(clipped.made[rows, :, None], to_window(clipped.clip[rows], width, height, fused=False),
                                 window[rows])
