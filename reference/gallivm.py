@@ -116,17 +116,53 @@ def _mad(a, b, c):
     return np.asarray(a, np.float32) * np.asarray(b, np.float32) + np.asarray(c, np.float32)
 
 
+_LOW29, _HALF29 = np.uint64(0x1FFFFFFF), np.uint64(0x10000000)
+
+
+def _fma32_normal(a64: np.ndarray, b, c) -> np.ndarray:
+    """fma32(a, b, c) where the result is known to be float32-normal, zero or NaN (never subnormal, never
+    overflowing): `a64` is the float32 `a` widened once by the caller. Then only the halfway ties of the
+    float64 sum (the dropped 29 bits read 1000...0) can round wrongly, so that is the one check made;
+    fma32 also checks the exponent range, which the polynomials below provably never leave (see there)."""
+    total = np.multiply(a64, b)  # exact: float32 x float32 fits float64's mantissa
+    total += c
+    rounded = total.astype(np.float32)
+    low = np.bitwise_and(total.view(np.uint64), _LOW29)
+    where = np.flatnonzero(low == _HALF29)
+    if len(where):
+        b, c = (np.broadcast_to(np.asarray(v, np.float32), total.shape).reshape(-1)[where] for v in (b, c))
+        rounded.reshape(-1)[where] = _fma32_ties(a64.reshape(-1)[where].astype(np.float32), b, c)
+    return rounded
+
+
 def _polynomial(x: np.ndarray, coefficients) -> np.ndarray:
-    """lp_build_polynomial: even and odd terms in x^2, each from the highest coefficient down."""
+    """lp_build_polynomial: even and odd terms in x^2, each from the highest coefficient down.
+
+    Fused, every multiply-add goes through `_fma32_normal`, whose precondition holds for any x the two
+    callers pass: x in [0, 1) (exp2's fraction, log2's y^2) or NaN, and every coefficient is positive, so
+    each chain's value is a sum of non-negative terms at least its smallest coefficient (> 2^-10), and
+    below 6: normal. (x^2 itself may be subnormal or zero; only the results matter.)"""
     x2 = x * x
+    if not _active["fused"]:
+        even = odd = None
+        for i in range(len(coefficients) - 1, -1, -1):
+            c = np.float32(coefficients[i])
+            if i % 2 == 0:
+                even = c if even is None else _mad(x2, even, c)
+            else:
+                odd = c if odd is None else _mad(x2, odd, c)
+        return _mad(odd, x, even) if odd is not None else np.broadcast_to(even, x.shape).astype(np.float32)
+    x2 = x2.astype(np.float64)
     even = odd = None
     for i in range(len(coefficients) - 1, -1, -1):
         c = np.float32(coefficients[i])
         if i % 2 == 0:
-            even = c if even is None else _mad(x2, even, c)
+            even = c if even is None else _fma32_normal(x2, even, c)
         else:
-            odd = c if odd is None else _mad(x2, odd, c)
-    return _mad(odd, x, even) if odd is not None else np.broadcast_to(even, x.shape).astype(np.float32)
+            odd = c if odd is None else _fma32_normal(x2, odd, c)
+    if odd is None:
+        return np.broadcast_to(even, x.shape).astype(np.float32)
+    return _fma32_normal(x.astype(np.float64), odd, even)
 
 
 def log2(x) -> np.ndarray:
@@ -138,7 +174,12 @@ def log2(x) -> np.ndarray:
     one = np.float32(1.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         y = (mantissa - one) / (mantissa + one)
-    return _mad(y, _polynomial(y * y, _active["log2"]), exponent)
+    if not _active["fused"]:
+        return _mad(y, _polynomial(y * y, _active["log2"]), exponent)
+    # y * P + e is float32-normal or exactly 0 for every x (x's bits always give m in [1, 2), so y in
+    # [0, 1/3], P in [2.8, 3.3] and e an integer in [-127, 128]): y is 0 or above 2^-25, so the exact
+    # sum is a multiple of 2^-72 (ulp(y) ulp(P)), 0 or at least that, and below 2^8.
+    return _fma32_normal(y.astype(np.float64), _polynomial(y * y, _active["log2"]), exponent)
 
 
 def exp2(x) -> np.ndarray:
@@ -153,8 +194,18 @@ def exp2(x) -> np.ndarray:
 
 
 def pow(x, y) -> np.ndarray:  # noqa: A001 - the GLSL name
-    """GLSL pow on lavapipe: exp2(log2(x) * y), and 0 where x == 0 (lp_build_pow's select)."""
+    """GLSL pow on lavapipe: exp2(log2(x) * y), and 0 where x == 0 (lp_build_pow's select).
+
+    Elementwise, so the polynomials run over the x != 0 elements only (gathered, then scattered into
+    zeros): a specular power's base is 0 wherever the light or the highlight faces away."""
     x = np.asarray(x, np.float32)
-    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        result = exp2(log2(x) * np.asarray(y, np.float32))
-    return np.where(x == 0, np.float32(0.0), result).astype(np.float32)
+    y = np.asarray(y, np.float32)
+    shape = np.broadcast_shapes(x.shape, y.shape)
+    flat_x = np.broadcast_to(x, shape).reshape(-1)
+    where = np.flatnonzero(flat_x)
+    result = np.zeros(shape, np.float32)
+    if len(where):
+        flat_y = y.reshape(()) if y.size == 1 else np.broadcast_to(y, shape).reshape(-1)[where]
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            result.reshape(-1)[where] = exp2(log2(flat_x[where]) * flat_y)
+    return result

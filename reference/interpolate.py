@@ -62,6 +62,7 @@ class Planes:
     dady: np.ndarray
     samples: int = 1
     _columns: tuple | None = field(default=None, repr=False, compare=False)
+    _wide: tuple | None = field(default=None, repr=False, compare=False)
 
     def columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(K, P) contiguous copies: a fragment gathers one column at a time with a 1-D take, which is
@@ -69,6 +70,13 @@ class Planes:
         if self._columns is None:
             self._columns = tuple(np.ascontiguousarray(v.T) for v in (self.a0, self.dadx, self.dady))
         return self._columns
+
+    def wide_columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """columns() in float64 (exactly the float32 values): the fragments' fused multiply-adds are float64
+        arithmetic (_fma), so the planes are widened once per draw rather than at every gather."""
+        if self._wide is None:
+            self._wide = tuple(v.astype(np.float64) for v in self.columns())
+        return self._wide
 
 
 def _values(window, varyings):
@@ -153,9 +161,24 @@ def _evaluate(a0, dadx, dady, xs, ys):
     return a0 + dadx * xs + dady * ys  # fp64 twins: plain float64 arithmetic
 
 
-def _column(planes: Planes, k: int, prim, xs, ys):
+def _gathered(planes: Planes, k: int, prim, xs, ys):
+    """Column k's plane at the fragments: _evaluate's fmuladd(dady, Y, fmuladd(dadx, X, a0)) with the same
+    roundings (float32) or the same float64 sum (fp64 twins), in place on the gathered float64 values.
+    Each column is gathered with a 1-D take (mode "clip": the rows are valid, and the bounds check costs)."""
     a0, dadx, dady = planes.columns()
-    return _evaluate(a0[k].take(prim), dadx[k].take(prim), dady[k].take(prim), xs, ys)
+    with np.errstate(invalid="ignore", over="ignore"):
+        t = dadx[k].take(prim, mode="clip").astype(np.float64, copy=False)
+        t *= xs
+        if planes.a0.dtype != np.float32:  # fp64 twins: plain float64 arithmetic, a0 + dadx X + dady Y
+            t = a0[k].take(prim, mode="clip") + t
+            t += dady[k].take(prim, mode="clip") * ys
+            return t
+        t += a0[k].take(prim, mode="clip")
+        inner = t.astype(np.float32)  # the first fused multiply-add's rounding
+        t = dady[k].take(prim, mode="clip").astype(np.float64)
+        t *= ys
+        t += inner
+        return t.astype(np.float32)
 
 
 def _offsets(planes: Planes, samples: int) -> np.ndarray:
@@ -168,10 +191,14 @@ def _offsets(planes: Planes, samples: int) -> np.ndarray:
 def at_samples(planes: Planes, prim, x, y, samples: int) -> np.ndarray:
     """(F, S) float32 depth z_f at each sample location of each fragment, clamped to [0, 1]
     (lp_state_fs.c: with multisampling depth is interpolated at each sample position for the test)."""
-    a0, dadx, dady = (c[0].take(prim) for c in planes.columns())  # gathered once for all samples
     out = np.empty((len(prim), samples), np.float32)
     # x + ox in float64 is exact (pixel + k/8), as is its use in the fused product.
     xf, yf = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    if samples == 1 and planes.samples == 1:
+        z = _gathered(planes, 0, prim, xf, yf)
+        np.clip(z.astype(np.float32, copy=False), 0.0, 1.0, out=out[:, 0])
+        return out
+    a0, dadx, dady = (c[0].take(prim) for c in planes.columns())  # gathered once for all samples
     for s, (ox, oy) in enumerate(_offsets(planes, samples)):
         z = _evaluate(a0, dadx, dady, xf + ox, yf + oy)
         out[:, s] = np.clip(z.astype(np.float32, copy=False), 0.0, 1.0)
@@ -180,15 +207,16 @@ def at_samples(planes: Planes, prim, x, y, samples: int) -> np.ndarray:
 
 def at_centers(planes: Planes, prim, x, y) -> np.ndarray:
     """(F, C) perspective-correct varyings at the pixel centers: (a/w)(x, y) * (1 / (1/w)(x, y))
-    (lp_bld_interp.c: lp_build_rcp is an IEEE division, then one multiply)."""
+    (lp_bld_interp.c: lp_build_rcp is an IEEE division, then one multiply). The result is a transposed
+    (C, F) array: each varying component is contiguous, as the fragment twin reads them."""
     dt = planes.a0.dtype
     center = 0.5 if planes.samples > 1 else 0.0
     xs = np.asarray(x, np.float64) + center
     ys = np.asarray(y, np.float64) + center
     k = planes.a0.shape[1]
-    out = np.empty((len(prim), k - 2), dt)
+    out = np.empty((k - 2, len(prim)), dt)
     with np.errstate(divide="ignore", invalid="ignore"):
-        w = dt.type(1.0) / _column(planes, 1, prim, xs, ys)
+        w = dt.type(1.0) / _gathered(planes, 1, prim, xs, ys)
         for c in range(2, k):
-            out[:, c - 2] = _column(planes, c, prim, xs, ys) * w
-    return out
+            np.multiply(_gathered(planes, c, prim, xs, ys), w, out=out[c - 2])
+    return out.T
