@@ -119,20 +119,24 @@ def _mad(a, b, c):
 _LOW29, _HALF29 = np.uint64(0x1FFFFFFF), np.uint64(0x10000000)
 
 
-def _fma32_normal(a64: np.ndarray, b, c) -> np.ndarray:
-    """fma32(a, b, c) where the result is known to be float32-normal, zero or NaN (never subnormal, never
-    overflowing): `a64` is the float32 `a` widened once by the caller. Then only the halfway ties of the
-    float64 sum (the dropped 29 bits read 1000...0) can round wrongly, so that is the one check made;
-    fma32 also checks the exponent range, which the polynomials below provably never leave (see there)."""
-    total = np.multiply(a64, b)  # exact: float32 x float32 fits float64's mantissa
+def _fma32_normal(a64: np.ndarray, b, c, total: np.ndarray, low: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """fma32(a, b, c) into `out` where the result is known to be float32-normal, zero or NaN (never subnormal,
+    never overflowing): `a64` is the float32 `a` widened once by the caller. Then only the halfway ties of
+    the float64 sum (the dropped 29 bits read 1000...0) can round wrongly, so that is the one check made;
+    fma32 also checks the exponent range, which the polynomials below provably never leave (see there).
+    `total` (float64) and `low` (uint64) are scratch of the result's shape; `out` may be `b` (in place):
+    temporaries this large would each be fresh pages from the OS, several times the arithmetic's cost."""
+    np.multiply(a64, b, out=total)  # exact: float32 x float32 fits float64's mantissa
     total += c
-    rounded = total.astype(np.float32)
-    low = np.bitwise_and(total.view(np.uint64), _LOW29)
-    where = np.flatnonzero(low == _HALF29)
-    if len(where):
+    np.bitwise_and(total.view(np.uint64), _LOW29, out=low)
+    tie = low == _HALF29
+    where = np.flatnonzero(tie) if tie.any() else None
+    if where is not None:
         b, c = (np.broadcast_to(np.asarray(v, np.float32), total.shape).reshape(-1)[where] for v in (b, c))
-        rounded.reshape(-1)[where] = _fma32_ties(a64.reshape(-1)[where].astype(np.float32), b, c)
-    return rounded
+    np.copyto(out, total, casting="same_kind")  # float64 -> float32 rounds to nearest, like astype
+    if where is not None:
+        out.reshape(-1)[where] = _fma32_ties(a64.reshape(-1)[where].astype(np.float32), b, c)
+    return out
 
 
 def _polynomial(x: np.ndarray, coefficients) -> np.ndarray:
@@ -153,16 +157,23 @@ def _polynomial(x: np.ndarray, coefficients) -> np.ndarray:
                 odd = c if odd is None else _mad(x2, odd, c)
         return _mad(odd, x, even) if odd is not None else np.broadcast_to(even, x.shape).astype(np.float32)
     x2 = x2.astype(np.float64)
+    shape = x.shape
+    total, low = np.empty(shape, np.float64), np.empty(shape, np.uint64)
     even = odd = None
     for i in range(len(coefficients) - 1, -1, -1):
         c = np.float32(coefficients[i])
         if i % 2 == 0:
-            even = c if even is None else _fma32_normal(x2, even, c)
+            even = c if even is None else _fma32_normal(x2, even, c, total, low, _into(even, shape))
         else:
-            odd = c if odd is None else _fma32_normal(x2, odd, c)
+            odd = c if odd is None else _fma32_normal(x2, odd, c, total, low, _into(odd, shape))
     if odd is None:
         return np.broadcast_to(even, x.shape).astype(np.float32)
-    return _fma32_normal(x.astype(np.float64), odd, even)
+    return _fma32_normal(x.astype(np.float64), odd, even, total, low, _into(odd, shape))
+
+
+def _into(value, shape) -> np.ndarray:
+    """Where a multiply-add may write its result: over its own float32 input array, else a new one."""
+    return value if isinstance(value, np.ndarray) and value.shape == shape else np.empty(shape, np.float32)
 
 
 def log2(x) -> np.ndarray:
@@ -179,7 +190,9 @@ def log2(x) -> np.ndarray:
     # y * P + e is float32-normal or exactly 0 for every x (x's bits always give m in [1, 2), so y in
     # [0, 1/3], P in [2.8, 3.3] and e an integer in [-127, 128]): y is 0 or above 2^-25, so the exact
     # sum is a multiple of 2^-72 (ulp(y) ulp(P)), 0 or at least that, and below 2^8.
-    return _fma32_normal(y.astype(np.float64), _polynomial(y * y, _active["log2"]), exponent)
+    p = _polynomial(y * y, _active["log2"])
+    return _fma32_normal(y.astype(np.float64), p, exponent, np.empty(y.shape, np.float64),
+                         np.empty(y.shape, np.uint64), p)
 
 
 def exp2(x) -> np.ndarray:

@@ -62,7 +62,6 @@ class Planes:
     dady: np.ndarray
     samples: int = 1
     _columns: tuple | None = field(default=None, repr=False, compare=False)
-    _wide: tuple | None = field(default=None, repr=False, compare=False)
 
     def columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(K, P) contiguous copies: a fragment gathers one column at a time with a 1-D take, which is
@@ -70,13 +69,6 @@ class Planes:
         if self._columns is None:
             self._columns = tuple(np.ascontiguousarray(v.T) for v in (self.a0, self.dadx, self.dady))
         return self._columns
-
-    def wide_columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """columns() in float64 (exactly the float32 values): the fragments' fused multiply-adds are float64
-        arithmetic (_fma), so the planes are widened once per draw rather than at every gather."""
-        if self._wide is None:
-            self._wide = tuple(v.astype(np.float64) for v in self.columns())
-        return self._wide
 
 
 def _values(window, varyings):
@@ -90,31 +82,43 @@ def _values(window, varyings):
 def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarray, samples: int = 1) -> Planes:
     """lp_state_setup.c init_args + calc_coef4, operation for operation (each a separately rounded
     float32 LLVM fsub / fmul / fdiv; nothing here is fused: gallivm emits no contract flags, and LLVM's
-    default fusion only contracts llvm.fmuladd)."""
-    window = window.copy()
-    varyings = varyings.copy()
-    window[flipped] = window[flipped][:, [0, 2, 1]]
-    varyings[flipped] = varyings[flipped][:, [0, 2, 1]]
+    default fusion only contracts llvm.fmuladd).
+
+    Computed per quantity: the values are transposed once to (vertex, K, P) rows, v1 and v2 swapped by a
+    select where `flipped`, and the planes come out as (K, P) rows (Planes holds their (P, K) transposes),
+    which columns() then hands on without a copy."""
     a = _values(window, varyings)
     dt = a.dtype
-    x = window[..., 0].astype(dt)
-    y = window[..., 1].astype(dt)
+    rows = np.ascontiguousarray(a.transpose(1, 2, 0))  # (3, K, P)
+    a_v0 = rows[0]
+    a_v1 = np.where(flipped, rows[2], rows[1])
+    a_v2 = np.where(flipped, rows[1], rows[2])
+    xy = window[..., :2].astype(dt)
+    x0, y0 = xy[:, 0, 0], xy[:, 0, 1]
+    x1 = np.where(flipped, xy[:, 2, 0], xy[:, 1, 0])
+    y1 = np.where(flipped, xy[:, 2, 1], xy[:, 1, 1])
+    x2 = np.where(flipped, xy[:, 1, 0], xy[:, 2, 0])
+    y2 = np.where(flipped, xy[:, 1, 1], xy[:, 2, 1])
     # pixel_center: 0.5 without multisampling (half-pixel centers), else 0 (the plane's origin is then
     # the framebuffer corner and the fragment code adds the sample or center position).
     origin = dt.type(0.5 if samples == 1 else 0.0)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        x0_center, y0_center = (x[:, 0] - origin)[:, None], (y[:, 0] - origin)[:, None]
-        dx01, dy01 = x[:, 0] - x[:, 1], y[:, 0] - y[:, 1]
-        dx20, dy20 = x[:, 2] - x[:, 0], y[:, 2] - y[:, 0]
+        x0_center, y0_center = x0 - origin, y0 - origin
+        dx01, dy01 = x0 - x1, y0 - y1
+        dx20, dy20 = x2 - x0, y2 - y0
         ooa = dt.type(1.0) / (dx01 * dy20 - dy01 * dx20)  # e - f, e = dx01 dy20, f = dy01 dx20
-        dy20_ooa, dy01_ooa = (dy20 * ooa)[:, None], (dy01 * ooa)[:, None]
-        dx20_ooa, dx01_ooa = (dx20 * ooa)[:, None], (dx01 * ooa)[:, None]
-        da01 = a[:, 0] - a[:, 1]
-        da20 = a[:, 2] - a[:, 0]
-        dadx = da01 * dy20_ooa - da20 * dy01_ooa
-        dady = da20 * dx01_ooa - da01 * dx20_ooa
-        a0 = a[:, 0] - (dadx * x0_center + dady * y0_center)
-    return Planes(a0, dadx, dady, samples)
+        dy20_ooa, dy01_ooa = dy20 * ooa, dy01 * ooa
+        dx20_ooa, dx01_ooa = dx20 * ooa, dx01 * ooa
+        da01 = a_v0 - a_v1
+        da20 = np.subtract(a_v2, a_v0, out=a_v2)
+        dadx = da01 * dy20_ooa
+        dadx -= da20 * dy01_ooa
+        dady = da20 * dx01_ooa
+        dady -= np.multiply(da01, dx20_ooa, out=da01)
+        a0 = dadx * x0_center
+        a0 += np.multiply(dady, y0_center, out=a_v1)
+        a0 = np.subtract(a_v0, a0, out=a0)
+    return Planes(a0.T, dadx.T, dady.T, samples)
 
 
 def setup_lines(window: np.ndarray, varyings: np.ndarray, samples: int = 1) -> Planes:

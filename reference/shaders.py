@@ -256,8 +256,8 @@ def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, 
                 r = reflect(-l, n)
                 cos_angle = dot(r, v)
             s = np.where(lit, specular_power(np.where(lit, cos_angle, zero), shininess), zero)
-        term = (u.diffuse[None, :3] * np.maximum(n_dot_l, zero)[..., None]
-                + u.specular[None, :3] * s[..., None])
+        # Built as (3, N) rows, transposed: per component the same two products and one sum, contiguous.
+        term = (u.diffuse[:3, None] * np.maximum(n_dot_l, zero)[None, :] + u.specular[:3, None] * s[None, :]).T
         total = total + term * radiance[None, :3] * att
     return np.clip(u.ambient[None, :3] + total, zero, one)
 
