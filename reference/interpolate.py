@@ -165,24 +165,35 @@ def _evaluate(a0, dadx, dady, xs, ys):
     return a0 + dadx * xs + dady * ys  # fp64 twins: plain float64 arithmetic
 
 
-def _gathered(planes: Planes, k: int, prim, xs, ys):
+class _Gather:
     """Column k's plane at the fragments: _evaluate's fmuladd(dady, Y, fmuladd(dadx, X, a0)) with the same
-    roundings (float32) or the same float64 sum (fp64 twins), in place on the gathered float64 values.
-    Each column is gathered with a 1-D take (mode "clip": the rows are valid, and the bounds check costs)."""
-    a0, dadx, dady = planes.columns()
-    with np.errstate(invalid="ignore", over="ignore"):
-        t = dadx[k].take(prim, mode="clip").astype(np.float64, copy=False)
-        t *= xs
-        if planes.a0.dtype != np.float32:  # fp64 twins: plain float64 arithmetic, a0 + dadx X + dady Y
-            t = a0[k].take(prim, mode="clip") + t
-            t += dady[k].take(prim, mode="clip") * ys
-            return t
-        t += a0[k].take(prim, mode="clip")
-        inner = t.astype(np.float32)  # the first fused multiply-add's rounding
-        t = dady[k].take(prim, mode="clip").astype(np.float64)
-        t *= ys
-        t += inner
-        return t.astype(np.float32)
+    roundings (float32) or the same float64 sum (fp64 twins), each column gathered with a 1-D take (mode
+    "clip": the rows are valid, and the bounds check costs) into scratch reused across columns - arrays
+    this large would each be fresh pages from the OS, a good part of the arithmetic's cost."""
+
+    def __init__(self, planes: Planes, prim, xs, ys):
+        self.columns, self.prim, self.xs, self.ys = planes.columns(), prim, xs, ys
+        self.dt = planes.a0.dtype
+        self.g = np.empty(len(prim), self.dt)
+        self.t = np.empty(len(prim), np.float64)
+        self.inner = np.empty(len(prim), np.float32) if self.dt == np.float32 else None
+
+    def __call__(self, k: int, out: np.ndarray | None = None) -> np.ndarray:
+        """The column's values, in `out` (a new array if None; else g, the scratch, when out is g)."""
+        a0, dadx, dady = self.columns
+        g, t, prim = self.g, self.t, self.prim
+        with np.errstate(invalid="ignore", over="ignore"):
+            np.multiply(dadx[k].take(prim, out=g, mode="clip"), self.xs, out=t)
+            t += a0[k].take(prim, out=g, mode="clip")
+            if self.inner is not None:
+                np.copyto(self.inner, t, casting="same_kind")  # the first fused multiply-add's rounding
+                np.multiply(dady[k].take(prim, out=g, mode="clip"), self.ys, out=t)
+                t += self.inner
+            else:  # fp64 twins: plain float64 arithmetic, a0 + dadx X + dady Y
+                t += np.multiply(dady[k].take(prim, out=g, mode="clip"), self.ys)
+        out = np.empty(len(prim), self.dt) if out is None else out
+        np.copyto(out, t, casting="same_kind")
+        return out
 
 
 def _offsets(planes: Planes, samples: int) -> np.ndarray:
@@ -199,7 +210,8 @@ def at_samples(planes: Planes, prim, x, y, samples: int) -> np.ndarray:
     # x + ox in float64 is exact (pixel + k/8), as is its use in the fused product.
     xf, yf = np.asarray(x, np.float64), np.asarray(y, np.float64)
     if samples == 1 and planes.samples == 1:
-        z = _gathered(planes, 0, prim, xf, yf)
+        gather = _Gather(planes, prim, xf, yf)
+        z = gather(0, gather.g)
         np.clip(z.astype(np.float32, copy=False), 0.0, 1.0, out=out[:, 0])
         return out
     a0, dadx, dady = (c[0].take(prim) for c in planes.columns())  # gathered once for all samples
@@ -219,8 +231,10 @@ def at_centers(planes: Planes, prim, x, y) -> np.ndarray:
     ys = np.asarray(y, np.float64) + center
     k = planes.a0.shape[1]
     out = np.empty((k - 2, len(prim)), dt)
+    gather = _Gather(planes, prim, xs, ys)
     with np.errstate(divide="ignore", invalid="ignore"):
-        w = dt.type(1.0) / _gathered(planes, 1, prim, xs, ys)
+        w = gather(1)
+        np.divide(dt.type(1.0), w, out=w)
         for c in range(2, k):
-            np.multiply(_gathered(planes, c, prim, xs, ys), w, out=out[c - 2])
+            np.multiply(gather(c, gather.g), w, out=out[c - 2])
     return out.T

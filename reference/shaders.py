@@ -112,12 +112,17 @@ def mat_vec(m, v):
     NIR to lower every ffma back to fmul + fadd (lp_screen.c: lower_ffma32), so nothing is fused; the
     multiply by vec4(position, 1.0).w = 1 is exact. Measured: identical to lavapipe's gl_Position,
     world position and normal on every vertex the demo scenes draw.
+
+    Computed on component rows: m as (R, C, 1) and v as (1, C, N), so each product is a (1, R, N) block
+    of long rows instead of (N, R) rows of R (several times faster); the indexing reads as for row vectors.
+    The result is handed on as (N, R) rows.
     """
     n = m.shape[1]
+    m, v = m[:, :, None], v.T[None]
     out = m[None, :, n - 1] * v[:, n - 1:n]
     for j in range(n - 2, -1, -1):
         out = m[None, :, j] * v[:, j:j + 1] + out
-    return out
+    return np.ascontiguousarray(out[0].T)
 
 
 def pow(x, y):  # noqa: A001 - the GLSL name
