@@ -24,6 +24,8 @@ and `use_rules(name)` selects it (for a driver-version switch). Measured: Mesa 2
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 # Per Mesa generation: the polynomial coefficients (constant term first) and whether the JIT fuses
@@ -117,6 +119,17 @@ def _mad(a, b, c):
 
 
 _LOW29, _HALF29 = np.uint64(0x1FFFFFFF), np.uint64(0x10000000)
+_SCRATCH = threading.local()  # per thread: the reference may shade tiles on several threads
+
+
+def _scratch(shape, count: int) -> list[np.ndarray]:
+    """`count` float64 scratch arrays of `shape`, reused from call to call (this thread's): temporaries this
+    large would each be fresh pages from the OS, several times the cost of the arithmetic done in them."""
+    n = int(np.prod(shape, dtype=np.int64))
+    buffer = getattr(_SCRATCH, "buffer", None)
+    if buffer is None or len(buffer) < count * n:
+        buffer = _SCRATCH.buffer = np.empty(count * n, np.float64)
+    return [buffer[i * n:(i + 1) * n].reshape(shape) for i in range(count)]
 
 
 def _fma32_normal(a64: np.ndarray, b, c, total: np.ndarray, low: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -124,8 +137,8 @@ def _fma32_normal(a64: np.ndarray, b, c, total: np.ndarray, low: np.ndarray, out
     never overflowing): `a64` is the float32 `a` widened once by the caller. Then only the halfway ties of
     the float64 sum (the dropped 29 bits read 1000...0) can round wrongly, so that is the one check made;
     fma32 also checks the exponent range, which the polynomials below provably never leave (see there).
-    `total` (float64) and `low` (uint64) are scratch of the result's shape; `out` may be `b` (in place):
-    temporaries this large would each be fresh pages from the OS, several times the arithmetic's cost."""
+    `total` (float64) and `low` (uint64) are scratch of the result's shape (see _scratch); `out` may be
+    `b` (in place)."""
     np.multiply(a64, b, out=total)  # exact: float32 x float32 fits float64's mantissa
     total += c
     np.bitwise_and(total.view(np.uint64), _LOW29, out=low)
@@ -156,9 +169,12 @@ def _polynomial(x: np.ndarray, coefficients) -> np.ndarray:
             else:
                 odd = c if odd is None else _mad(x2, odd, c)
         return _mad(odd, x, even) if odd is not None else np.broadcast_to(even, x.shape).astype(np.float32)
-    x2 = x2.astype(np.float64)
     shape = x.shape
-    total, low = np.empty(shape, np.float64), np.empty(shape, np.uint64)
+    total, low, x2_wide, x_wide = _scratch(shape, 4)
+    low = low.view(np.uint64)
+    np.copyto(x2_wide, x2)  # exact widenings
+    np.copyto(x_wide, x)
+    x2 = x2_wide
     even = odd = None
     for i in range(len(coefficients) - 1, -1, -1):
         c = np.float32(coefficients[i])
@@ -168,7 +184,7 @@ def _polynomial(x: np.ndarray, coefficients) -> np.ndarray:
             odd = c if odd is None else _fma32_normal(x2, odd, c, total, low, _into(odd, shape))
     if odd is None:
         return np.broadcast_to(even, x.shape).astype(np.float32)
-    return _fma32_normal(x.astype(np.float64), odd, even, total, low, _into(odd, shape))
+    return _fma32_normal(x_wide, odd, even, total, low, _into(odd, shape))
 
 
 def _into(value, shape) -> np.ndarray:
@@ -191,8 +207,9 @@ def log2(x) -> np.ndarray:
     # [0, 1/3], P in [2.8, 3.3] and e an integer in [-127, 128]): y is 0 or above 2^-25, so the exact
     # sum is a multiple of 2^-72 (ulp(y) ulp(P)), 0 or at least that, and below 2^8.
     p = _polynomial(y * y, _active["log2"])
-    return _fma32_normal(y.astype(np.float64), p, exponent, np.empty(y.shape, np.float64),
-                         np.empty(y.shape, np.uint64), p)
+    total, low, y_wide = _scratch(y.shape, 3)
+    np.copyto(y_wide, y)
+    return _fma32_normal(y_wide, p, exponent, total, low.view(np.uint64), p)
 
 
 def exp2(x) -> np.ndarray:

@@ -90,9 +90,10 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
     a = _values(window, varyings)
     dt = a.dtype
     rows = np.ascontiguousarray(a.transpose(1, 2, 0))  # (3, K, P)
-    a_v0 = rows[0]
+    a_v0, a_v2 = rows[0], rows[2]
     a_v1 = np.where(flipped, rows[2], rows[1])
-    a_v2 = np.where(flipped, rows[1], rows[2])
+    np.copyto(a_v2, rows[1], where=flipped)  # v2 := v1 where flipped; rows[1] is scratch from here on
+    scratch = rows[1]
     xy = window[..., :2].astype(dt)
     x0, y0 = xy[:, 0, 0], xy[:, 0, 1]
     x1 = np.where(flipped, xy[:, 2, 0], xy[:, 1, 0])
@@ -102,6 +103,7 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
     # pixel_center: 0.5 without multisampling (half-pixel centers), else 0 (the plane's origin is then
     # the framebuffer corner and the fragment code adds the sample or center position).
     origin = dt.type(0.5 if samples == 1 else 0.0)
+    # In place where an input is not needed again: each (K, P) temporary is fresh memory from the OS.
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         x0_center, y0_center = x0 - origin, y0 - origin
         dx01, dy01 = x0 - x1, y0 - y1
@@ -109,14 +111,15 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
         ooa = dt.type(1.0) / (dx01 * dy20 - dy01 * dx20)  # e - f, e = dx01 dy20, f = dy01 dx20
         dy20_ooa, dy01_ooa = dy20 * ooa, dy01 * ooa
         dx20_ooa, dx01_ooa = dx20 * ooa, dx01 * ooa
-        da01 = a_v0 - a_v1
+        da01 = np.subtract(a_v0, a_v1, out=scratch)
         da20 = np.subtract(a_v2, a_v0, out=a_v2)
+        product = a_v1  # scratch too
         dadx = da01 * dy20_ooa
-        dadx -= da20 * dy01_ooa
+        dadx -= np.multiply(da20, dy01_ooa, out=product)
         dady = da20 * dx01_ooa
-        dady -= np.multiply(da01, dx20_ooa, out=da01)
+        dady -= np.multiply(da01, dx20_ooa, out=product)
         a0 = dadx * x0_center
-        a0 += np.multiply(dady, y0_center, out=a_v1)
+        a0 += np.multiply(dady, y0_center, out=product)
         a0 = np.subtract(a_v0, a0, out=a0)
     return Planes(a0.T, dadx.T, dady.T, samples)
 
