@@ -120,6 +120,7 @@ def _mad(a, b, c):
 
 _LOW29, _HALF29 = np.uint64(0x1FFFFFFF), np.uint64(0x10000000)
 _SCRATCH = threading.local()  # per thread: the reference may shade tiles on several threads
+_SCRATCH_KEPT = 1 << 22  # float64 elements (32 MiB) a thread keeps between calls
 
 
 def _scratch(shape, count: int) -> list[np.ndarray]:
@@ -128,7 +129,9 @@ def _scratch(shape, count: int) -> list[np.ndarray]:
     n = int(np.prod(shape, dtype=np.int64))
     buffer = getattr(_SCRATCH, "buffer", None)
     if buffer is None or len(buffer) < count * n:
-        buffer = _SCRATCH.buffer = np.empty(count * n, np.float64)
+        buffer = np.empty(count * n, np.float64)
+        if count * n <= _SCRATCH_KEPT:  # a tile's worth is kept; a huge one-off call's is not
+            _SCRATCH.buffer = buffer
     return [buffer[i * n:(i + 1) * n].reshape(shape) for i in range(count)]
 
 

@@ -169,10 +169,11 @@ def _evaluate(a0, dadx, dady, xs, ys):
 
 
 class _Gather:
-    """Column k's plane at the fragments: _evaluate's fmuladd(dady, Y, fmuladd(dadx, X, a0)) with the same
-    roundings (float32) or the same float64 sum (fp64 twins), each column gathered with a 1-D take (mode
-    "clip": the rows are valid, and the bounds check costs) into scratch reused across columns - arrays
-    this large would each be fresh pages from the OS, a good part of the arithmetic's cost."""
+    """The planes at the fragments (`prim`: their rows, as rasterize hands them on), column by column:
+    _evaluate's fmuladd(dady, Y, fmuladd(dadx, X, a0)) with the same roundings (float32) or the same
+    float64 sum (fp64 twins). Each column is gathered with a 1-D take (mode "clip" for valid rows: "raise"
+    would buffer the output) into scratch reused across columns - arrays this large would each be fresh
+    pages from the OS, a good part of the arithmetic's cost."""
 
     def __init__(self, planes: Planes, prim, xs, ys):
         self.columns, self.prim, self.xs, self.ys = planes.columns(), prim, xs, ys
