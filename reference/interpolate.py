@@ -67,8 +67,21 @@ class Planes:
         """(K, P) contiguous copies: a fragment gathers one column at a time with a 1-D take, which is
         several times faster than gathering (F, K) rows."""
         if self._columns is None:
-            self._columns = tuple(np.ascontiguousarray(v.T) for v in (self.a0, self.dadx, self.dady))
+            self._columns = tuple(_rows(v) for v in (self.a0, self.dadx, self.dady))
         return self._columns
+
+
+def _rows(a: np.ndarray, block: int = 1024) -> np.ndarray:
+    """(P, ...) -> (..., P) contiguous: one row per quantity. Copied a block of P at a time, whose source
+    stays in cache while each of its rows is written (a few times faster than one strided copy)."""
+    n = a.shape[0]
+    moved = np.moveaxis(a, 0, -1)
+    if moved.flags.c_contiguous:
+        return moved
+    out = np.empty(moved.shape, a.dtype)
+    for p0 in range(0, n, block):
+        out[..., p0:p0 + block] = moved[..., p0:p0 + block]
+    return out
 
 
 def _values(window, varyings):
@@ -89,7 +102,7 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
     which columns() then hands on without a copy."""
     a = _values(window, varyings)
     dt = a.dtype
-    rows = np.ascontiguousarray(a.transpose(1, 2, 0))  # (3, K, P)
+    rows = _rows(a)  # (3, K, P)
     a_v0, a_v2 = rows[0], rows[2]
     a_v1 = np.where(flipped, rows[2], rows[1])
     np.copyto(a_v2, rows[1], where=flipped)  # v2 := v1 where flipped; rows[1] is scratch from here on

@@ -21,7 +21,9 @@ bit-identical too. Built-ins Vulkan only bounds (sin, cos, exp, exp2, log, log2)
 with their bound, which `renderer compare` applies per element.
 
 The rows are vertices (vertex stage) or fragments (fragment stage): every function is vectorized over
-the leading axis, so a "vec3" here is an (N, 3) array.
+the leading axis, so a "vec3" here is an (N, 3) array. The interpolated varyings come as transposes of
+(3, N) arrays (interpolate.at_centers), so each component is one contiguous row and the element-wise
+arithmetic below runs along long rows; the values do not depend on the layout.
 """
 
 from __future__ import annotations
