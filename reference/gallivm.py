@@ -208,7 +208,7 @@ def log2(x) -> np.ndarray:
         return _mad(y, _polynomial(y * y, _active["log2"]), exponent)
     # y * P + e is float32-normal or exactly 0 for every x (x's bits always give m in [1, 2), so y in
     # [0, 1/3], P in [2.8, 3.3] and e an integer in [-127, 128]): y is 0 or above 2^-25, so the exact
-    # sum is a multiple of 2^-72 (ulp(y) ulp(P)), 0 or at least that, and below 2^8.
+    # sum is a multiple of 2^-70 (ulp(y) ulp(P) at least), hence 0 or at least that, and below 2^8.
     p = _polynomial(y * y, _active["log2"])
     total, low, y_wide = _scratch(y.shape, 3)
     np.copyto(y_wide, y)
