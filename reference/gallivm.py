@@ -24,6 +24,8 @@ and `use_rules(name)` selects it (for a driver-version switch). Measured: Mesa 2
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 # Per Mesa generation: the polynomial coefficients (constant term first) and whether the JIT fuses
@@ -116,17 +118,81 @@ def _mad(a, b, c):
     return np.asarray(a, np.float32) * np.asarray(b, np.float32) + np.asarray(c, np.float32)
 
 
+_LOW29, _HALF29 = np.uint64(0x1FFFFFFF), np.uint64(0x10000000)
+_SCRATCH = threading.local()  # per thread: the reference may shade tiles on several threads
+_SCRATCH_KEPT = 1 << 22  # float64 elements (32 MiB) a thread keeps between calls
+
+
+def _scratch(shape, count: int) -> list[np.ndarray]:
+    """`count` float64 scratch arrays of `shape`, reused from call to call (this thread's): temporaries this
+    large would each be fresh pages from the OS, several times the cost of the arithmetic done in them."""
+    n = int(np.prod(shape, dtype=np.int64))
+    buffer = getattr(_SCRATCH, "buffer", None)
+    if buffer is None or len(buffer) < count * n:
+        buffer = np.empty(count * n, np.float64)
+        if count * n <= _SCRATCH_KEPT:  # a tile's worth is kept; a huge one-off call's is not
+            _SCRATCH.buffer = buffer
+    return [buffer[i * n:(i + 1) * n].reshape(shape) for i in range(count)]
+
+
+def _fma32_normal(a64: np.ndarray, b, c, total: np.ndarray, low: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """fma32(a, b, c) into `out` where the result is known to be float32-normal, zero or NaN (never subnormal,
+    never overflowing): `a64` is the float32 `a` widened once by the caller. Then only the halfway ties of
+    the float64 sum (the dropped 29 bits read 1000...0) can round wrongly, so that is the one check made;
+    fma32 also checks the exponent range, which the polynomials below provably never leave (see there).
+    `total` (float64) and `low` (uint64) are scratch of the result's shape (see _scratch); `out` may be
+    `b` (in place)."""
+    np.multiply(a64, b, out=total)  # exact: float32 x float32 fits float64's mantissa
+    total += c
+    np.bitwise_and(total.view(np.uint64), _LOW29, out=low)
+    tie = low == _HALF29
+    where = np.flatnonzero(tie) if tie.any() else None
+    if where is not None:
+        b, c = (np.broadcast_to(np.asarray(v, np.float32), total.shape).reshape(-1)[where] for v in (b, c))
+    np.copyto(out, total, casting="same_kind")  # float64 -> float32 rounds to nearest, like astype
+    if where is not None:
+        out.reshape(-1)[where] = _fma32_ties(a64.reshape(-1)[where].astype(np.float32), b, c)
+    return out
+
+
 def _polynomial(x: np.ndarray, coefficients) -> np.ndarray:
-    """lp_build_polynomial: even and odd terms in x^2, each from the highest coefficient down."""
+    """lp_build_polynomial: even and odd terms in x^2, each from the highest coefficient down.
+
+    Fused, every multiply-add goes through `_fma32_normal`, whose precondition holds for any x the two
+    callers pass: x in [0, 1) (exp2's fraction, log2's y^2) or NaN, and every coefficient is positive, so
+    each chain's value is a sum of non-negative terms at least its smallest coefficient (> 2^-10), and
+    below 6: normal. (x^2 itself may be subnormal or zero; only the results matter.)"""
     x2 = x * x
+    if not _active["fused"]:
+        even = odd = None
+        for i in range(len(coefficients) - 1, -1, -1):
+            c = np.float32(coefficients[i])
+            if i % 2 == 0:
+                even = c if even is None else _mad(x2, even, c)
+            else:
+                odd = c if odd is None else _mad(x2, odd, c)
+        return _mad(odd, x, even) if odd is not None else np.broadcast_to(even, x.shape).astype(np.float32)
+    shape = x.shape
+    total, low, x2_wide, x_wide = _scratch(shape, 4)
+    low = low.view(np.uint64)
+    np.copyto(x2_wide, x2)  # exact widenings
+    np.copyto(x_wide, x)
+    x2 = x2_wide
     even = odd = None
     for i in range(len(coefficients) - 1, -1, -1):
         c = np.float32(coefficients[i])
         if i % 2 == 0:
-            even = c if even is None else _mad(x2, even, c)
+            even = c if even is None else _fma32_normal(x2, even, c, total, low, _into(even, shape))
         else:
-            odd = c if odd is None else _mad(x2, odd, c)
-    return _mad(odd, x, even) if odd is not None else np.broadcast_to(even, x.shape).astype(np.float32)
+            odd = c if odd is None else _fma32_normal(x2, odd, c, total, low, _into(odd, shape))
+    if odd is None:
+        return np.broadcast_to(even, x.shape).astype(np.float32)
+    return _fma32_normal(x_wide, odd, even, total, low, _into(odd, shape))
+
+
+def _into(value, shape) -> np.ndarray:
+    """Where a multiply-add may write its result: over its own float32 input array, else a new one."""
+    return value if isinstance(value, np.ndarray) and value.shape == shape else np.empty(shape, np.float32)
 
 
 def log2(x) -> np.ndarray:
@@ -138,7 +204,15 @@ def log2(x) -> np.ndarray:
     one = np.float32(1.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         y = (mantissa - one) / (mantissa + one)
-    return _mad(y, _polynomial(y * y, _active["log2"]), exponent)
+    if not _active["fused"]:
+        return _mad(y, _polynomial(y * y, _active["log2"]), exponent)
+    # y * P + e is float32-normal or exactly 0 for every x (x's bits always give m in [1, 2), so y in
+    # [0, 1/3], P in [2.8, 3.3] and e an integer in [-127, 128]): y is 0 or above 2^-25, so the exact
+    # sum is a multiple of 2^-70 (ulp(y) ulp(P) at least), hence 0 or at least that, and below 2^8.
+    p = _polynomial(y * y, _active["log2"])
+    total, low, y_wide = _scratch(y.shape, 3)
+    np.copyto(y_wide, y)
+    return _fma32_normal(y_wide, p, exponent, total, low.view(np.uint64), p)
 
 
 def exp2(x) -> np.ndarray:
@@ -153,8 +227,18 @@ def exp2(x) -> np.ndarray:
 
 
 def pow(x, y) -> np.ndarray:  # noqa: A001 - the GLSL name
-    """GLSL pow on lavapipe: exp2(log2(x) * y), and 0 where x == 0 (lp_build_pow's select)."""
+    """GLSL pow on lavapipe: exp2(log2(x) * y), and 0 where x == 0 (lp_build_pow's select).
+
+    Elementwise, so the polynomials run over the x != 0 elements only (gathered, then scattered into
+    zeros): a specular power's base is 0 wherever the light or the highlight faces away."""
     x = np.asarray(x, np.float32)
-    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        result = exp2(log2(x) * np.asarray(y, np.float32))
-    return np.where(x == 0, np.float32(0.0), result).astype(np.float32)
+    y = np.asarray(y, np.float32)
+    shape = np.broadcast_shapes(x.shape, y.shape)
+    flat_x = np.broadcast_to(x, shape).reshape(-1)
+    where = np.flatnonzero(flat_x)
+    result = np.zeros(shape, np.float32)
+    if len(where):
+        flat_y = y.reshape(()) if y.size == 1 else np.broadcast_to(y, shape).reshape(-1)[where]
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            result.reshape(-1)[where] = exp2(log2(flat_x[where]) * flat_y)
+    return result

@@ -67,8 +67,21 @@ class Planes:
         """(K, P) contiguous copies: a fragment gathers one column at a time with a 1-D take, which is
         several times faster than gathering (F, K) rows."""
         if self._columns is None:
-            self._columns = tuple(np.ascontiguousarray(v.T) for v in (self.a0, self.dadx, self.dady))
+            self._columns = tuple(_rows(v) for v in (self.a0, self.dadx, self.dady))
         return self._columns
+
+
+def _rows(a: np.ndarray, block: int = 1024) -> np.ndarray:
+    """(P, ...) -> (..., P) contiguous: one row per quantity. Copied a block of P at a time, whose source
+    stays in cache while each of its rows is written (a few times faster than one strided copy)."""
+    n = a.shape[0]
+    moved = np.moveaxis(a, 0, -1)
+    if moved.flags.c_contiguous:
+        return moved
+    out = np.empty(moved.shape, a.dtype)
+    for p0 in range(0, n, block):
+        out[..., p0:p0 + block] = moved[..., p0:p0 + block]
+    return out
 
 
 def _values(window, varyings):
@@ -82,31 +95,46 @@ def _values(window, varyings):
 def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarray, samples: int = 1) -> Planes:
     """lp_state_setup.c init_args + calc_coef4, operation for operation (each a separately rounded
     float32 LLVM fsub / fmul / fdiv; nothing here is fused: gallivm emits no contract flags, and LLVM's
-    default fusion only contracts llvm.fmuladd)."""
-    window = window.copy()
-    varyings = varyings.copy()
-    window[flipped] = window[flipped][:, [0, 2, 1]]
-    varyings[flipped] = varyings[flipped][:, [0, 2, 1]]
+    default fusion only contracts llvm.fmuladd).
+
+    Computed per quantity: the values are transposed once to (vertex, K, P) rows, v1 and v2 swapped by a
+    select where `flipped`, and the planes come out as (K, P) rows (Planes holds their (P, K) transposes),
+    which columns() then hands on without a copy."""
     a = _values(window, varyings)
     dt = a.dtype
-    x = window[..., 0].astype(dt)
-    y = window[..., 1].astype(dt)
+    rows = _rows(a)  # (3, K, P)
+    a_v0, a_v2 = rows[0], rows[2]
+    a_v1 = np.where(flipped, rows[2], rows[1])
+    np.copyto(a_v2, rows[1], where=flipped)  # v2 := v1 where flipped; rows[1] is scratch from here on
+    scratch = rows[1]
+    xy = window[..., :2].astype(dt)
+    x0, y0 = xy[:, 0, 0], xy[:, 0, 1]
+    x1 = np.where(flipped, xy[:, 2, 0], xy[:, 1, 0])
+    y1 = np.where(flipped, xy[:, 2, 1], xy[:, 1, 1])
+    x2 = np.where(flipped, xy[:, 1, 0], xy[:, 2, 0])
+    y2 = np.where(flipped, xy[:, 1, 1], xy[:, 2, 1])
     # pixel_center: 0.5 without multisampling (half-pixel centers), else 0 (the plane's origin is then
     # the framebuffer corner and the fragment code adds the sample or center position).
     origin = dt.type(0.5 if samples == 1 else 0.0)
+    # In place where an input is not needed again: each (K, P) temporary is fresh memory from the OS.
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        x0_center, y0_center = (x[:, 0] - origin)[:, None], (y[:, 0] - origin)[:, None]
-        dx01, dy01 = x[:, 0] - x[:, 1], y[:, 0] - y[:, 1]
-        dx20, dy20 = x[:, 2] - x[:, 0], y[:, 2] - y[:, 0]
+        x0_center, y0_center = x0 - origin, y0 - origin
+        dx01, dy01 = x0 - x1, y0 - y1
+        dx20, dy20 = x2 - x0, y2 - y0
         ooa = dt.type(1.0) / (dx01 * dy20 - dy01 * dx20)  # e - f, e = dx01 dy20, f = dy01 dx20
-        dy20_ooa, dy01_ooa = (dy20 * ooa)[:, None], (dy01 * ooa)[:, None]
-        dx20_ooa, dx01_ooa = (dx20 * ooa)[:, None], (dx01 * ooa)[:, None]
-        da01 = a[:, 0] - a[:, 1]
-        da20 = a[:, 2] - a[:, 0]
-        dadx = da01 * dy20_ooa - da20 * dy01_ooa
-        dady = da20 * dx01_ooa - da01 * dx20_ooa
-        a0 = a[:, 0] - (dadx * x0_center + dady * y0_center)
-    return Planes(a0, dadx, dady, samples)
+        dy20_ooa, dy01_ooa = dy20 * ooa, dy01 * ooa
+        dx20_ooa, dx01_ooa = dx20 * ooa, dx01 * ooa
+        da01 = np.subtract(a_v0, a_v1, out=scratch)
+        da20 = np.subtract(a_v2, a_v0, out=a_v2)
+        product = a_v1  # scratch too
+        dadx = da01 * dy20_ooa
+        dadx -= np.multiply(da20, dy01_ooa, out=product)
+        dady = da20 * dx01_ooa
+        dady -= np.multiply(da01, dx20_ooa, out=product)
+        a0 = dadx * x0_center
+        a0 += np.multiply(dady, y0_center, out=product)
+        a0 = np.subtract(a_v0, a0, out=a0)
+    return Planes(a0.T, dadx.T, dady.T, samples)
 
 
 def setup_lines(window: np.ndarray, varyings: np.ndarray, samples: int = 1) -> Planes:
@@ -153,9 +181,36 @@ def _evaluate(a0, dadx, dady, xs, ys):
     return a0 + dadx * xs + dady * ys  # fp64 twins: plain float64 arithmetic
 
 
-def _column(planes: Planes, k: int, prim, xs, ys):
-    a0, dadx, dady = planes.columns()
-    return _evaluate(a0[k].take(prim), dadx[k].take(prim), dady[k].take(prim), xs, ys)
+class _Gather:
+    """The planes at the fragments (`prim`: their rows, as rasterize hands them on), column by column:
+    _evaluate's fmuladd(dady, Y, fmuladd(dadx, X, a0)) with the same roundings (float32) or the same
+    float64 sum (fp64 twins). Each column is gathered with a 1-D take (mode "clip" for valid rows: "raise"
+    would buffer the output) into scratch reused across columns - arrays this large would each be fresh
+    pages from the OS, a good part of the arithmetic's cost."""
+
+    def __init__(self, planes: Planes, prim, xs, ys):
+        self.columns, self.prim, self.xs, self.ys = planes.columns(), prim, xs, ys
+        self.dt = planes.a0.dtype
+        self.g = np.empty(len(prim), self.dt)
+        self.t = np.empty(len(prim), np.float64)
+        self.inner = np.empty(len(prim), np.float32) if self.dt == np.float32 else None
+
+    def __call__(self, k: int, out: np.ndarray | None = None) -> np.ndarray:
+        """The column's values, in `out` (a new array if None; else g, the scratch, when out is g)."""
+        a0, dadx, dady = self.columns
+        g, t, prim = self.g, self.t, self.prim
+        with np.errstate(invalid="ignore", over="ignore"):
+            np.multiply(dadx[k].take(prim, out=g, mode="clip"), self.xs, out=t)
+            t += a0[k].take(prim, out=g, mode="clip")
+            if self.inner is not None:
+                np.copyto(self.inner, t, casting="same_kind")  # the first fused multiply-add's rounding
+                np.multiply(dady[k].take(prim, out=g, mode="clip"), self.ys, out=t)
+                t += self.inner
+            else:  # fp64 twins: plain float64 arithmetic, a0 + dadx X + dady Y
+                t += np.multiply(dady[k].take(prim, out=g, mode="clip"), self.ys)
+        out = np.empty(len(prim), self.dt) if out is None else out
+        np.copyto(out, t, casting="same_kind")
+        return out
 
 
 def _offsets(planes: Planes, samples: int) -> np.ndarray:
@@ -168,10 +223,15 @@ def _offsets(planes: Planes, samples: int) -> np.ndarray:
 def at_samples(planes: Planes, prim, x, y, samples: int) -> np.ndarray:
     """(F, S) float32 depth z_f at each sample location of each fragment, clamped to [0, 1]
     (lp_state_fs.c: with multisampling depth is interpolated at each sample position for the test)."""
-    a0, dadx, dady = (c[0].take(prim) for c in planes.columns())  # gathered once for all samples
     out = np.empty((len(prim), samples), np.float32)
     # x + ox in float64 is exact (pixel + k/8), as is its use in the fused product.
     xf, yf = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    if samples == 1 and planes.samples == 1:
+        gather = _Gather(planes, prim, xf, yf)
+        z = gather(0, gather.g)
+        np.clip(z.astype(np.float32, copy=False), 0.0, 1.0, out=out[:, 0])
+        return out
+    a0, dadx, dady = (c[0].take(prim) for c in planes.columns())  # gathered once for all samples
     for s, (ox, oy) in enumerate(_offsets(planes, samples)):
         z = _evaluate(a0, dadx, dady, xf + ox, yf + oy)
         out[:, s] = np.clip(z.astype(np.float32, copy=False), 0.0, 1.0)
@@ -180,15 +240,18 @@ def at_samples(planes: Planes, prim, x, y, samples: int) -> np.ndarray:
 
 def at_centers(planes: Planes, prim, x, y) -> np.ndarray:
     """(F, C) perspective-correct varyings at the pixel centers: (a/w)(x, y) * (1 / (1/w)(x, y))
-    (lp_bld_interp.c: lp_build_rcp is an IEEE division, then one multiply)."""
+    (lp_bld_interp.c: lp_build_rcp is an IEEE division, then one multiply). The result is a transposed
+    (C, F) array: each varying component is contiguous, as the fragment twin reads them."""
     dt = planes.a0.dtype
     center = 0.5 if planes.samples > 1 else 0.0
     xs = np.asarray(x, np.float64) + center
     ys = np.asarray(y, np.float64) + center
     k = planes.a0.shape[1]
-    out = np.empty((len(prim), k - 2), dt)
+    out = np.empty((k - 2, len(prim)), dt)
+    gather = _Gather(planes, prim, xs, ys)
     with np.errstate(divide="ignore", invalid="ignore"):
-        w = dt.type(1.0) / _column(planes, 1, prim, xs, ys)
+        w = gather(1)
+        np.divide(dt.type(1.0), w, out=w)
         for c in range(2, k):
-            out[:, c - 2] = _column(planes, c, prim, xs, ys) * w
-    return out
+            np.multiply(gather(c, gather.g), w, out=out[c - 2])
+    return out.T

@@ -21,7 +21,9 @@ bit-identical too. Built-ins Vulkan only bounds (sin, cos, exp, exp2, log, log2)
 with their bound, which `renderer compare` applies per element.
 
 The rows are vertices (vertex stage) or fragments (fragment stage): every function is vectorized over
-the leading axis, so a "vec3" here is an (N, 3) array.
+the leading axis, so a "vec3" here is an (N, 3) array. The interpolated varyings come as transposes of
+(3, N) arrays (interpolate.at_centers), so each component is one contiguous row and the element-wise
+arithmetic below runs along long rows; the values do not depend on the layout.
 """
 
 from __future__ import annotations
@@ -112,12 +114,17 @@ def mat_vec(m, v):
     NIR to lower every ffma back to fmul + fadd (lp_screen.c: lower_ffma32), so nothing is fused; the
     multiply by vec4(position, 1.0).w = 1 is exact. Measured: identical to lavapipe's gl_Position,
     world position and normal on every vertex the demo scenes draw.
+
+    Computed on component rows: m as (R, C, 1) and v as (1, C, N), so each product is a (1, R, N) block
+    of long rows instead of (N, R) rows of R (several times faster); the indexing reads as for row vectors.
+    The result is handed on as (N, R) rows.
     """
     n = m.shape[1]
+    m, v = m[:, :, None], v.T[None]
     out = m[None, :, n - 1] * v[:, n - 1:n]
     for j in range(n - 2, -1, -1):
         out = m[None, :, j] * v[:, j:j + 1] + out
-    return out
+    return np.ascontiguousarray(out[0].T)
 
 
 def pow(x, y):  # noqa: A001 - the GLSL name
@@ -256,8 +263,8 @@ def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, 
                 r = reflect(-l, n)
                 cos_angle = dot(r, v)
             s = np.where(lit, specular_power(np.where(lit, cos_angle, zero), shininess), zero)
-        term = (u.diffuse[None, :3] * np.maximum(n_dot_l, zero)[..., None]
-                + u.specular[None, :3] * s[..., None])
+        # Built as (3, N) rows, transposed: per component the same two products and one sum, contiguous.
+        term = (u.diffuse[:3, None] * np.maximum(n_dot_l, zero)[None, :] + u.specular[:3, None] * s[None, :]).T
         total = total + term * radiance[None, :3] * att
     return np.clip(u.ambient[None, :3] + total, zero, one)
 
