@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextvars
 import importlib.util
+import threading
 from dataclasses import make_dataclass
 from pathlib import Path
 
@@ -341,19 +342,22 @@ def load_twin(path: Path, stage: str):
 def twin_module(path: Path):
     """The numpy twin module at `path`, imported once per path and shared by every run of the process (the
     reference, renderer compare's re-runs; tests set its globals to inject bugs)."""
-    module = _TWINS.get(path)
-    if module is None:
-        spec = importlib.util.spec_from_file_location(f"renderer_twin_{len(_TWINS)}", path)
-        module = importlib.util.module_from_spec(spec)
-        try:
-            spec.loader.exec_module(module)
-        except Exception as exc:  # the user's module: any failure to import is their input error
-            raise InputError(f"the numpy twin does not import: {type(exc).__name__}: {exc}", file=str(path)) from None
-        _TWINS[path] = module
+    with _TWINS_LOCK:  # objects are prepared on several threads (pipeline._parallel): import each path once
+        module = _TWINS.get(path)
+        if module is None:
+            spec = importlib.util.spec_from_file_location(f"renderer_twin_{len(_TWINS)}", path)
+            module = importlib.util.module_from_spec(spec)
+            try:
+                spec.loader.exec_module(module)
+            except Exception as exc:  # the user's module: any failure to import is their input error
+                raise InputError(f"the numpy twin does not import: {type(exc).__name__}: {exc}",
+                                 file=str(path)) from None
+            _TWINS[path] = module
     return module
 
 
 _TWINS: dict = {}
+_TWINS_LOCK = threading.RLock()
 
 
 def _call_twin(twin, stage: str, key: PipelineKey, *args):
