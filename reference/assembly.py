@@ -46,5 +46,5 @@ def assemble(geometry: DrawGeometry) -> tuple[str, np.ndarray]:
         if len(indices) and indices.max() >= len(geometry.positions):
             raise InputError(f"index {int(indices.max())} is out of range for {len(geometry.positions)} "
                              "vertices (primitive restart is disabled)")
-        stream = indices[stream]
+        stream = indices.take(stream)  # take: several times faster than fancy indexing with a 2-D index
     return KINDS[topology], stream.astype(np.int64)
