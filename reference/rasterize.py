@@ -51,17 +51,21 @@ lavapipe's choices (llvmpipe lp_setup_tri.c, lp_setup_line.c, lp_setup_point.c, 
   right/bottom exclusive.
 * Scissor: the framebuffer rectangle (the backend sets a full-size viewport and scissor).
 
-Vectorization: every primitive's bounding box (clipped to the requested region) becomes "items", the
-cells of a global BLOCK x BLOCK grid it touches. Each item is first classified from its corners, as
-llvmpipe's block hierarchy does: wholly inside every edge (trivial accept: all pixels, all samples, no
-per-sample test), wholly outside one edge (trivial reject), or partial. Partial items are grouped by
-their power-of-two size and each group is evaluated as one (n, h, w) comparison per edge and sample,
-chunked to bound memory. No Python loop runs over pixels or primitives, only over size classes, edges
-and samples.
+Vectorization: no per-pixel test. For each pixel row of a primitive's bounding box (clipped to the
+requested region) and each sample, the covered pixels are one run [lo, hi): a sample is inside edge e
+iff A i > N (i the pixel column, A = ONE a, N linear in the row), so each edge bounds the run on one
+side at N / A, floored or ceiled (`_spans`); a horizontal edge (a == 0) accepts or rejects the whole
+row. The division is done in float64 where it is provably exact (|N| < 2^50 over the box: then the
+correctly rounded quotient floors like the exact one) and in int64 otherwise. Primitives are grouped
+by their row count rounded up to a power of two, and each group is one (rows, primitives) array per
+edge and sample; the runs then expand to fragments with one repeat. No Python loop runs over pixels or
+primitives, only over row-count classes, edges and samples. Same coverage as evaluating every
+sample (tests/test_reference_stages.py checks it against that brute force).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,8 +78,7 @@ SAMPLE_LOCATIONS = {
     1: np.array([[0.5, 0.5]]),
     4: np.array([[0.375, 0.125], [0.875, 0.375], [0.125, 0.625], [0.625, 0.875]]),
 }
-BLOCK = 16  # item edge, pixels: the unit of trivial accept / reject
-CHUNK = 1 << 20  # candidate samples evaluated per numpy operation
+SPAN_CHUNK = 1 << 14  # (row, primitive) pairs per numpy operation: bounds the temporaries' memory
 _FIXED_LIMIT = float(1 << 30)  # |snapped| must stay inside int32 (cvtps overflow = 0x80000000)
 
 
@@ -133,28 +136,57 @@ class Edges:
     prim: np.ndarray  # (P,) int64: the setup input each row came from
     flipped: np.ndarray  # (P,) bool: vertices 1 and 2 swapped (negative-area triangles)
     area2: np.ndarray  # (P,) int64 fixed-point area (triangles), 0 for lines and points
+    runs: Runs | None = None  # the edges rearranged for `cover` (made by _edges)
+
+
+@dataclass
+class Runs:
+    """`cover`'s view of the edges, made once per draw: per primitive its edges in run-bound order (the
+    left bounds first, see _slots) as float64 rows of (slots, P) arrays, exact where `exact`."""
+
+    n_left: int
+    samples: int
+    cols: np.ndarray  # (P, slots) edge number of each slot
+    # (P, slots (2 + S)) float64, per slot: ONE a, -ONE b, then per sample s a ox + b oy + c (- 1/2 on
+    # horizontal edges, see _spans). Rows: one gather per group of primitives.
+    table: np.ndarray
+    exact: np.ndarray  # (P,) bool: every |E| over the primitive's box < 2^50, so float64 is exact
 
 
 def _edges(x: np.ndarray, y: np.ndarray, prim, flipped, area2, samples, bins=None) -> Edges:
     """Edge functions of convex polygons (P, V) already oriented so the inside is E > 0."""
-    xj, yj = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
-    dcdx = y - yj
-    dcdy = x - xj
-    # E(p) = dcdx (x_i - px) - dcdy (y_i - py) = -dcdx px + dcdy py + (dcdx x_i - dcdy y_i)
-    a = -dcdx
-    b = dcdy
-    c = dcdx * x - dcdy * y
-    top_left = (dcdx < 0) | ((dcdx == 0) & (dcdy > 0))
-    c = c + top_left  # E > 0 or (E == 0 on a top/left edge)  <=>  E + 1 > 0
+    n, v = x.shape
+    xs, ys = [x[:, i] for i in range(v)], [y[:, i] for i in range(v)]  # columns: long 1-D loops
+    a, b, c = (np.empty((n, v), np.int64) for _ in range(3))
+    for i in range(v):
+        j = (i + 1) % v
+        dcdx = ys[i] - ys[j]
+        dcdy = xs[i] - xs[j]
+        # E(p) = dcdx (x_i - px) - dcdy (y_i - py) = -dcdx px + dcdy py + (dcdx x_i - dcdy y_i)
+        np.negative(dcdx, out=a[:, i])
+        b[:, i] = dcdy
+        top_left = (dcdx < 0) | ((dcdx == 0) & (dcdy > 0))
+        # E > 0 or (E == 0 on a top/left edge)  <=>  E + 1 > 0
+        c[:, i] = dcdx * xs[i] - dcdy * ys[i] + top_left
     reach = int(np.max(np.abs(sample_offsets(samples)))) if samples > 1 else 0
-    x0 = (x.min(axis=1) - reach) // ONE
-    y0 = (y.min(axis=1) - reach) // ONE
-    x1 = -((-(x.max(axis=1) + reach)) // ONE) + 1
-    y1 = -((-(y.max(axis=1) + reach)) // ONE) + 1
-    box = np.stack([x0, y0, x1, y1], axis=1)
+    lo_x, hi_x = functools.reduce(np.minimum, xs), functools.reduce(np.maximum, xs)
+    lo_y, hi_y = functools.reduce(np.minimum, ys), functools.reduce(np.maximum, ys)
+    box = np.empty((n, 4), np.int64)
+    box[:, 0] = (lo_x - reach) // ONE
+    box[:, 1] = (lo_y - reach) // ONE
+    box[:, 2] = -((-(hi_x + reach)) // ONE) + 1
+    box[:, 3] = -((-(hi_y + reach)) // ONE) + 1
     if bins is not None:  # (P, 4) pixel range the primitive is binned to (see _line_bins)
         box = np.concatenate([np.maximum(box[:, :2], bins[:, :2]), np.minimum(box[:, 2:], bins[:, 2:])], axis=1)
-    return Edges(a, b, c, box, prim, flipped, area2)
+    # |E| < 2^50 at every sample of the box (so `cover` may evaluate it in float64): |a| <= the vertices'
+    # y extent, |b| <= their x extent, |c| <= |a| max|x_i| + |b| max|y_i| + 1 and |p| <= the box's
+    # farthest pixel plus one. In float64, which cannot overflow.
+    px = np.maximum(np.abs(box[:, 0]), np.abs(box[:, 2])) * float(ONE) + ONE
+    py = np.maximum(np.abs(box[:, 1]), np.abs(box[:, 3])) * float(ONE) + ONE
+    vx = np.maximum(np.abs(lo_x), np.abs(hi_x))
+    vy = np.maximum(np.abs(lo_y), np.abs(hi_y))
+    bound = (hi_y - lo_y).astype(np.float64) * (px + vx) + (hi_x - lo_x).astype(np.float64) * (py + vy)
+    return Edges(a, b, c, box, prim, flipped, area2, _runs(a, b, c, samples, bound < _EXACT * 0.5))
 
 
 def signed_area_fixed(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -287,52 +319,49 @@ def _pow2(n: np.ndarray) -> np.ndarray:
     return (1 << np.ceil(np.log2(np.maximum(n, 1))).astype(np.int64)).astype(np.int64)
 
 
-def _items(rows, x0, y0, x1, y1):
-    """Split pixel boxes [x0, x1) x [y0, y1) into items on the global BLOCK grid (aligned like llvmpipe's
-    blocks, so the interior items of a large primitive all have the full BLOCK x BLOCK size)."""
-    gx0, gy0 = x0 // BLOCK, y0 // BLOCK
-    nbx = -(-x1 // BLOCK) - gx0
-    nby = -(-y1 // BLOCK) - gy0
-    # A box that fits in one item stays one item wherever it lies: splitting it on the grid would only
-    # add padding.
-    small = (x1 - x0 <= BLOCK) & (y1 - y0 <= BLOCK)
-    nbx[small] = 1
-    nby[small] = 1
-    counts = nbx * nby
-    item = np.repeat(np.arange(len(rows)), counts)
-    k = np.arange(len(item)) - np.repeat(np.cumsum(counts) - counts, counts)
-    bx = np.where(small[item], x0[item], (gx0[item] + k % nbx[item]) * BLOCK)
-    by = np.where(small[item], y0[item], (gy0[item] + k // nbx[item]) * BLOCK)
-    ix0 = np.maximum(bx, x0[item])
-    iy0 = np.maximum(by, y0[item])
-    iw = np.minimum(bx + BLOCK, x1[item]) - ix0
-    ih = np.minimum(by + BLOCK, y1[item]) - iy0
-    return rows[item], ix0, iy0, iw, ih
+_EXACT = float(1 << 51)  # |numerator| bound under which float64 floor(N / A) is exact (see _spans)
 
 
-def _classify(edges: Edges, row, x0, y0, w, h, offsets):
-    """Per item: 2 = every sample inside every edge (trivial accept), 0 = some edge has every sample
-    outside (trivial reject), 1 = partial. E is linear, so its extremes over the item's sample positions
-    lie at the corners of their bounding rectangle."""
-    a, b, c = edges.a[row], edges.b[row], edges.c[row]  # (n, E)
-    px_lo = (x0 * ONE + offsets[:, 0].min())[:, None]
-    px_hi = ((x0 + w - 1) * ONE + offsets[:, 0].max())[:, None]
-    py_lo = (y0 * ONE + offsets[:, 1].min())[:, None]
-    py_hi = ((y0 + h - 1) * ONE + offsets[:, 1].max())[:, None]
-    ax_lo, ax_hi = a * px_lo, a * px_hi
-    by_lo, by_hi = b * py_lo, b * py_hi
-    e_min = c + np.minimum(ax_lo, ax_hi) + np.minimum(by_lo, by_hi)
-    e_max = c + np.maximum(ax_lo, ax_hi) + np.maximum(by_lo, by_hi)
-    full = np.all(e_min > 0, axis=1)
-    empty = np.any(e_max <= 0, axis=1)
-    return np.where(full, 2, np.where(empty, 0, 1))
+def _slots(a: np.ndarray):
+    """Which edge of each primitive bounds its runs on the left and on the right: (slots, P) edge numbers,
+    the n_left left ones first. A pixel row crosses an edge with a > 0 (E grows with x) at its run's left
+    end, one with a < 0 at its right end; an edge with a == 0 (horizontal) bounds no x, it accepts or
+    rejects the whole row and is evaluated with the left ones (see _spans). A primitive with fewer edges
+    of a side than the widest repeats its first one (max / min of a value twice is the value). Every
+    primitive has edges of both sides: the setups drop zero-area ones."""
+    n, e = a.shape
+    code = functools.reduce(np.add, [(a[:, j] < 0) << j for j in range(e)])  # bit j: edge j is a right bound
+    present = np.flatnonzero(np.bincount(code, minlength=1 << e))
+    sides = [([j for j in range(e) if not (c >> j) & 1], [j for j in range(e) if (c >> j) & 1]) for c in present]
+    n_left = max(len(lo) for lo, _ in sides)
+    n_right = max(len(hi) for _, hi in sides)
+    lut = np.zeros((1 << e, n_left + n_right), np.int64)
+    for c, (lo, hi) in zip(present, sides, strict=True):
+        hi = hi or lo[:1]  # unreachable (no right edge means zero area); keeps the table defined
+        lut[c] = lo + lo[:1] * (n_left - len(lo)) + hi + hi[:1] * (n_right - len(hi))
+    return n_left, lut[code]
+
+
+def _runs(a, b, c, samples, exact) -> Runs:
+    if not len(a):
+        return Runs(1, samples, np.zeros((0, 2), np.int64), np.zeros((0, 2 * (2 + samples))), exact)
+    n_left, cols = _slots(a)
+    flat = cols + (np.arange(len(a)) * a.shape[1])[:, None]
+    # float64 holds a and b exactly, c and the constants where `exact` (elsewhere _int_table redoes
+    # them in int64). Contiguous (P, slots) arrays: numpy runs them as one long loop.
+    sa, sb, sc = (v.astype(np.float64).ravel()[flat] for v in (a, b, c))
+    sc -= (sa == 0) * 0.5
+    parts = [sa * ONE, sb * -ONE]
+    for ox, oy in sample_offsets(samples):
+        parts.append(sa * float(ox) + sb * float(oy) + sc if ox or oy else sc)
+    return Runs(n_left, samples, cols, np.concatenate(parts, axis=1), exact)
 
 
 def cover(edges: Edges, region: tuple[int, int, int, int], samples: int,
           rows: np.ndarray | None = None) -> Fragments:
     """Fragments of `edges` (optionally only `rows`) inside region (x0, y0, x1, y1).
 
-    The fragments come grouped by item class, not in primitive order: downstream (depth.winners)
+    The fragments come grouped by row-count class, not in primitive order: downstream (depth.winners)
     orders by the primitive number explicitly, so no sort is needed here."""
     rx0, ry0, rx1, ry1 = region
     if rows is None:
@@ -343,94 +372,151 @@ def cover(edges: Edges, region: tuple[int, int, int, int], samples: int,
     x1 = np.minimum(box[:, 2], rx1)
     y1 = np.minimum(box[:, 3], ry1)
     ok = (x1 > x0) & (y1 > y0)
-    rows, x0, y0, x1, y1 = rows[ok], x0[ok], y0[ok], x1[ok], y1[ok]
+    if not ok.all():
+        rows, x0, y0, x1, y1 = rows[ok], x0[ok], y0[ok], x1[ok], y1[ok]
     if not len(rows):
         return Fragments.empty()
-    irow, ix0, iy0, iw, ih = _items(rows, x0, y0, x1, y1)
-    offsets = sample_offsets(samples)
-    kind = _classify(edges, irow, ix0, iy0, iw, ih, offsets)
-    keep = np.flatnonzero(kind)
-    irow, ix0, iy0, iw, ih, kind = irow[keep], ix0[keep], iy0[keep], iw[keep], ih[keep], kind[keep]
-    if not len(irow):
-        return Fragments.empty()
-    # Size classes of at least 4 x 4: tiny items padded a little, in fewer groups (fewer numpy calls).
-    cw, ch = np.maximum(_pow2(iw), 4), np.maximum(_pow2(ih), 4)
-    exact = (cw == iw) & (ch == ih)
-    # Groups: size class x (partial | accepted, padded | accepted, exact size).
-    kind = np.where((kind == 2) & exact, 3, kind)
-    classes = (cw * (BLOCK * 2) + ch) * 4 + kind
-    order = np.argsort(classes, kind="stable")
-    bounds = np.flatnonzero(np.diff(classes[order])) + 1
-    out = []
-    all_samples = np.uint8((1 << samples) - 1)
-    for group in np.split(order, bounds):
-        sw, sh, k = int(cw[group[0]]), int(ch[group[0]]), int(kind[group[0]])
-        per = max(1, CHUNK // (sw * sh))
-        for start in range(0, len(group), per):
-            g = group[start:start + per]
-            if k == 3:
-                out.append(_accept_exact(irow[g], ix0[g], iy0[g], sw, sh, all_samples))
-            else:
-                out.append(_cover_group(edges, irow[g], ix0[g], iy0[g], iw[g], ih[g], sw, sh, offsets,
-                                        test=k == 1))
-    if len(out) == 1:
-        return Fragments(*out[0])
-    return Fragments(*(np.concatenate([f[i] for f in out]) for i in range(4)))
+    runs = edges.runs
+    if runs is None or runs.samples != samples:
+        runs = _runs(edges.a, edges.b, edges.c, samples, np.zeros(len(edges.a), bool))
+    w, h = x1 - x0, y1 - y0
+    # Row-count classes: a primitive's rows are padded to a power of two, so each class is one
+    # (rows, primitives) array per slot.
+    rh_of = _pow2(h)
+    cls = rh_of * 2 + ~runs.exact[rows]
+    order = np.argsort(cls, kind="stable")
+    bounds = np.flatnonzero(np.diff(cls[order])) + 1
+    parts = []
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for group in np.split(order, bounds):
+            rh, fast = int(rh_of[group[0]]), bool(runs.exact[rows[group[0]]])
+            per = max(1, SPAN_CHUNK // rh)
+            for start in range(0, len(group), per):
+                g = group[start:start + per]
+                gr = rows[g]
+                if fast:
+                    t = np.ascontiguousarray(runs.table[gr].T)  # (columns, primitives)
+                    ns = t.shape[0] // (2 + samples)
+                    big_a, neg_b = t[:ns], t[ns:2 * ns]
+                    # N at row 0 of sample s: -(E at pixel (x0, y0)) = -(A x0 + B y0 + const_s)
+                    at0 = big_a * x0[g].astype(np.float64)
+                    at0 -= neg_b * y0[g].astype(np.float64)
+                    num = [-(at0 + t[(2 + s) * ns:(3 + s) * ns]) for s in range(samples)]
+                else:
+                    big_a, neg_b, num = _int_table(edges, runs, gr, x0[g], y0[g], samples)
+                parts.append(_spans(gr, x0[g], y0[g], w[g], h[g], big_a, neg_b, num, runs.n_left, rh, fast))
+    return _expand(parts, samples)
 
 
-def _accept_exact(row, x0, y0, sw, sh, all_samples):
-    """Items wholly inside their primitive and exactly sw x sh: every pixel, every sample."""
-    n = len(row)
-    x = np.broadcast_to(x0[:, None, None] + np.arange(sw), (n, sh, sw)).ravel()
-    y = np.broadcast_to(y0[:, None, None] + np.arange(sh)[:, None], (n, sh, sw)).ravel()
-    return np.repeat(row, sw * sh), x, y, np.full(len(x), all_samples, np.uint8)
+def _int_table(edges, runs, rows, x0, y0, samples):
+    """_spans' inputs in int64, for primitives too large for float64 to be exact."""
+    e = edges.a.shape[1]
+    flat = (runs.cols[rows] + (rows * e)[:, None]).T
+    sa, sb, sc = (v.ravel()[flat] for v in (edges.a, edges.b, edges.c))  # (slots, n)
+    num = [-(sa * (x0 * ONE + ox) + sb * (y0 * ONE + oy) + sc) for ox, oy in sample_offsets(samples)]
+    return sa * ONE, sb * -ONE, num
 
 
-def _cover_group(edges: Edges, row, x0, y0, w, h, sw, sh, offsets, test=True):
-    """Items padded to sw x sh. With `test`, E(p) = base + a ONE gx + b ONE gy > 0 is evaluated as the
-    broadcast comparison (base + b ONE gy) > -(a ONE gx) of an (sh, 1, n) and a (1, sw, n) term: one
-    full-size pass per edge and sample instead of four. The item axis is the last (contiguous) one: with
-    items of 4 x 4 pixels a per-item inner axis would make numpy loop 4 elements at a time (measured ~5x
-    slower). Padding columns/rows are forced false in the first edge's terms. Without `test` (trivially
-    accepted items) only the padding is masked."""
-    gx = np.arange(sw, dtype=np.int64) * ONE
-    gy = np.arange(sh, dtype=np.int64) * ONE
-    pad_x = gx[:, None] >= (w * ONE)[None, :]  # (sw, n)
-    pad_y = gy[:, None] >= (h * ONE)[None, :]  # (sh, n)
-    if not test:
-        flat = np.flatnonzero(~pad_y[:, None, :] & ~pad_x[None, :, :])
-        return _unflatten(flat, row, x0, y0, sw) + (np.full(len(flat), (1 << len(offsets)) - 1, np.uint8),)
-    a, b, c = edges.a[row].T, edges.b[row].T, edges.c[row].T  # (E, n)
-    fx0 = x0 * ONE
-    fy0 = y0 * ONE
-    big = np.iinfo(np.int64).max
-    mask = None
-    for s, (ox, oy) in enumerate(offsets):
-        inside = None
-        for e in range(a.shape[0]):
-            ae, be = a[e], b[e]
-            base = ae * (fx0 + ox) + be * (fy0 + oy) + c[e]
-            row_term = base[None, :] + gy[:, None] * be[None, :]  # (sh, n)
-            col_term = -(gx[:, None] * ae[None, :])  # (sw, n)
-            if inside is None:
-                col_term[pad_x] = big
-                row_term[pad_y] = -big
-                inside = row_term[:, None, :] > col_term[None, :, :]
-            else:
-                inside &= row_term[:, None, :] > col_term[None, :, :]
-        if len(offsets) == 1:
-            mask = inside
-        elif mask is None:
-            mask = inside.view(np.uint8).copy()
+def _spans(row, x0, y0, w, h, big_a, neg_b, nums, n_left, rh, fast):
+    """Per primitive, pixel row k (< rh, padded) and sample: the covered run [lo, hi) of pixel columns.
+
+    Sample s of pixel (x0 + i, y0 + k) is inside edge e iff E = A i + B k - nb > 0 (A = ONE a, B =
+    ONE b), i.e. A i > N with N = nb - B k: i > N / A on a left edge (A > 0), i < N / A on a right one
+    (A < 0), so lo = floor(max N / A) + 1 and hi = ceil(min N / A) (floor and ceil are monotone, so
+    rounding once after the max is the same as per edge). A horizontal edge (A == 0) passes the row iff
+    N < 0: with N + 1/2 (never 0) and A = +0.0 the quotient is -inf (no bound) or +inf (empty row).
+    `fast`: in float64, exact because |N| < 2^51: a correctly rounded N / A lies strictly between the
+    same integers as the exact quotient, which is at least 1 / |A| away from any integer it is not
+    (1 / |A| > |N / A| 2^-53). Otherwise in int64 with floor division (huge coordinates).
+    Arrays are (rows, primitives): the long primitive axis innermost keeps numpy's loops long.
+    Returns row, y, lo, hi of the non-empty runs (lo, hi absolute pixel x, (m, S))."""
+    k = np.arange(rh, dtype=np.float64 if fast else np.int64)[:, None]
+    n_slots, n_samples = len(big_a), len(nums)
+    wf = w.astype(big_a.dtype)
+    los, his = [], []
+    for num in nums:
+        if fast:
+            q = None
+            for j in range(n_slots):
+                t = k * neg_b[j]
+                t += num[j]
+                t /= big_a[j]
+                if q is None:
+                    q = t
+                elif j < n_left:
+                    np.maximum(q, t, out=q)
+                elif j == n_left:
+                    lo, q = q, t
+                else:
+                    np.minimum(q, t, out=q)
+            np.floor(lo, out=lo)
+            lo += 1
+            hi = np.ceil(q, out=q)
         else:
-            mask |= inside.view(np.uint8) << np.uint8(s)
-    flat = np.flatnonzero(mask)
-    bits = np.ones(len(flat), np.uint8) if len(offsets) == 1 else mask.ravel()[flat]
-    return _unflatten(flat, row, x0, y0, sw) + (bits,)
+            lo, hi = _spans_int(big_a, neg_b, num, k, n_left)
+        np.maximum(lo, 0, out=lo)
+        np.minimum(hi, wf, out=hi)
+        if n_samples > 1:
+            np.minimum(lo, wf, out=lo)
+            np.maximum(hi, 0, out=hi)
+        los.append(lo)
+        his.append(hi)
+    live = k < h.astype(k.dtype)  # padding rows beyond the primitive's own cover nothing
+    if n_samples == 1:
+        lo, hi = los[0], his[0]
+        kk, rr = np.nonzero((hi > lo) & live)
+        return (row[rr], y0[rr] + kk, (x0[rr] + lo[kk, rr].astype(np.int64))[:, None],
+                (x0[rr] + hi[kk, rr].astype(np.int64))[:, None])
+    lo, hi = np.stack(los, axis=-1), np.stack(his, axis=-1)  # (rh, n, S)
+    kk, rr = np.nonzero((hi > lo).any(axis=-1) & live)
+    lo = lo[kk, rr].astype(np.int64) + x0[rr][:, None]
+    hi = hi[kk, rr].astype(np.int64) + x0[rr][:, None]
+    return row[rr], y0[rr] + kk, lo, hi
 
 
-def _unflatten(flat, row, x0, y0, sw):
-    # A flat index into (sh, sw, n): the item is its remainder by n; sw is a power of two, so the pixel
-    # inside the item splits with a shift and a mask.
-    pixel, nn = np.divmod(flat, len(row))  # one pass for both (measured ~20% cheaper than // and %)
-    return row[nn], x0[nn] + (pixel & (sw - 1)), y0[nn] + (pixel >> (sw.bit_length() - 1))
+def _spans_int(big_a, neg_b, num, k, n_left):
+    """_spans' bounds in int64 (exact for any coordinates the setup accepts); empty rows come out as
+    lo >= hi after the caller's clamping."""
+    huge = np.int64(1 << 62)
+    lo = hi = None
+    for j in range(len(big_a)):
+        t = num[j] + neg_b[j] * k  # (rh, n)
+        if j < n_left:
+            flat = big_a[j] == 0
+            t = np.where(flat, np.where(t < 0, -huge, huge), t // np.where(flat, 1, big_a[j]) + 1)
+            lo = t if lo is None else np.maximum(lo, t)
+        else:
+            t = -((-t) // big_a[j])
+            hi = t if hi is None else np.minimum(hi, t)
+    return lo, hi
+
+
+def _expand(parts, samples):
+    """Runs -> fragments: one per pixel of each run, the sample mask from the per-sample runs."""
+    if len(parts) == 1:
+        row, y, lo, hi = parts[0]
+    else:
+        row, y, lo, hi = (np.concatenate([p[i] for p in parts]) for i in range(4))
+    if samples == 1:
+        start, count = lo[:, 0], hi[:, 0] - lo[:, 0]
+    else:
+        start, stop = lo.min(axis=1), hi.max(axis=1)
+        count = stop - start
+    if not len(count):
+        return Fragments.empty()
+    total = int(count.sum())
+    run = np.repeat(np.arange(len(count)), count)  # one repeat, then gathers (each ~3x cheaper)
+    x = np.arange(total, dtype=np.int64)
+    x += (start - (np.cumsum(count) - count))[run]
+    prim = row[run]
+    yy = y[run]
+    if samples == 1:
+        return Fragments(prim, x, yy, np.ones(total, np.uint8))
+    lo_f, hi_f = lo[run], hi[run]
+    mask = np.zeros(total, np.uint8)
+    for s in range(samples):
+        mask |= ((x >= lo_f[:, s]) & (x < hi_f[:, s])).view(np.uint8) << np.uint8(s)
+    keep = np.flatnonzero(mask)
+    if len(keep) == total:
+        return Fragments(prim, x, yy, mask)
+    return Fragments(prim[keep], x[keep], yy[keep], mask[keep])

@@ -263,6 +263,34 @@ def test_cover_trivial_accept_and_reject_match_brute_force(samples):
     assert got == _brute_cover(e, region, samples)
 
 
+@pytest.mark.parametrize("samples", [1, 4])
+def test_cover_runs_match_brute_force_on_huge_horizontal_lines_and_points(samples):
+    # The run bounds in float64 (exact below 2^50) and in int64 (guard-band-sized primitives), horizontal
+    # edges (a == 0, whole-row accept/reject), lines' quads and points' squares: all against the definition.
+    rng = np.random.default_rng(5)
+    huge = np.float32(3e6)  # |E| far beyond 2^50 sub-pixel units: the int64 path
+    tris = [[(10.3, -huge), (12.7, huge), (-huge, 0.0)], [(25.3, -huge), (27.9, huge), (huge, 3.0)],
+            [(-huge, 5.3), (huge, 30.7), (20.0, -huge)], [(-huge, 20.5), (huge, 20.5), (0.0, -huge)],
+            [(2.0, 3.5), (20.0, 3.5), (9.0, 17.0)], [(4.5, 12.5), (30.0, 12.5), (8.0, 1.5)],
+            [(1.0, 1.0), (1.0 + 1 / 256, 30.0), (1.5, 2.0)]]
+    tris += rng.uniform(-5, 45, (6, 3, 2)).tolist()
+    e = rasterize.setup_triangles(_win(tris), "none", samples)
+    assert not e.runs.exact.all() and e.runs.exact.any()
+    region = (0, 0, 40, 37)
+    f = rasterize.cover(e, region, samples)
+    got = {(int(p), int(x), int(y), int(m)) for p, x, y, m in zip(f.prim, f.x, f.y, f.mask, strict=True)}
+    assert len(got) == len(f.prim)
+    assert got == _brute_cover(e, region, samples)
+    seg = rng.uniform(-3, 43, (12, 2, 2)).astype(np.float32)
+    seg[0, :, 1] = 7.5  # horizontal and vertical lines
+    seg[1, :, 0] = 9.5
+    for edges in (rasterize.setup_lines(_win(seg), samples, framebuffer=(40, 37)),
+                  rasterize.setup_points(_win(rng.uniform(-1, 41, (20, 1, 2))), samples)):
+        f = rasterize.cover(edges, region, samples)
+        got = {(int(p), int(x), int(y), int(m)) for p, x, y, m in zip(f.prim, f.x, f.y, f.mask, strict=True)}
+        assert len(got) == len(f.prim) and got == _brute_cover(edges, region, samples)
+
+
 def test_depth_resolution_matches_a_sort():
     # The sort-free winner (minimum of (depth bits, order) per sample) against lexsort, with ties,
     # -0.0 and NaN among the candidates.
