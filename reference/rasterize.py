@@ -92,7 +92,7 @@ def sample_offsets(samples: int) -> np.ndarray:
 def snap(v: np.ndarray) -> np.ndarray:
     """round((v - 0.5) * 256) in float32 with round-half-even, as int64."""
     s = (np.asarray(v, np.float32) - np.float32(0.5)) * np.float32(ONE)
-    if np.any(~np.isfinite(s)) or np.any(np.abs(s) >= _FIXED_LIMIT):
+    if not (np.abs(s) < _FIXED_LIMIT).all():  # also false for NaN and inf
         raise InputError("a primitive's window coordinates are non-finite or beyond lavapipe's fixed-point "
                          "range (|x| >= 2^22 pixels); the reference cannot model that")
     return np.rint(s).astype(np.int64)
@@ -115,7 +115,7 @@ def subpixel_snap(v: np.ndarray, pixel_offset: float = 0.5, half_even: bool = Fa
     as int64 in the reference's coordinates (origin at pixel (0, 0)'s center: ours = theirs - 128 when
     llvmpipe snaps from the pixel corner, pixel_offset = 0)."""
     a = (np.asarray(v, np.float32) - np.float32(pixel_offset)) * np.float32(ONE)
-    if np.any(~np.isfinite(a)) or np.any(np.abs(a) >= _FIXED_LIMIT):
+    if not (np.abs(a) < _FIXED_LIMIT).all():  # also false for NaN and inf
         raise InputError("a primitive's window coordinates are non-finite or beyond lavapipe's fixed-point "
                          "range (|x| >= 2^22 pixels); the reference cannot model that")
     return _iround(a, half_even) - int(round((0.5 - pixel_offset) * ONE))
@@ -153,10 +153,10 @@ class Runs:
     exact: np.ndarray  # (P,) bool: every |E| over the primitive's box < 2^50, so float64 is exact
 
 
-def _edges(x: np.ndarray, y: np.ndarray, prim, flipped, area2, samples, bins=None) -> Edges:
-    """Edge functions of convex polygons (P, V) already oriented so the inside is E > 0."""
-    n, v = x.shape
-    xs, ys = [x[:, i] for i in range(v)], [y[:, i] for i in range(v)]  # columns: long 1-D loops
+def _edges(xs: list, ys: list, prim, flipped, area2, samples, bins=None) -> Edges:
+    """Edge functions of convex polygons, given as V columns (P,) of vertex x and y (1-D arrays keep
+    numpy's loops long), already oriented so the inside is E > 0."""
+    n, v = len(prim), len(xs)
     a, b, c = (np.empty((n, v), np.int64) for _ in range(3))
     for i in range(v):
         j = (i + 1) % v
@@ -172,10 +172,11 @@ def _edges(x: np.ndarray, y: np.ndarray, prim, flipped, area2, samples, bins=Non
     lo_x, hi_x = functools.reduce(np.minimum, xs), functools.reduce(np.maximum, xs)
     lo_y, hi_y = functools.reduce(np.minimum, ys), functools.reduce(np.maximum, ys)
     box = np.empty((n, 4), np.int64)
-    box[:, 0] = (lo_x - reach) // ONE
-    box[:, 1] = (lo_y - reach) // ONE
-    box[:, 2] = -((-(hi_x + reach)) // ONE) + 1
-    box[:, 3] = -((-(hi_y + reach)) // ONE) + 1
+    # floor / ceil of v / ONE as shifts (ONE = 2^8; >> floors negative values too)
+    box[:, 0] = (lo_x - reach) >> SUBPIXEL_BITS
+    box[:, 1] = (lo_y - reach) >> SUBPIXEL_BITS
+    box[:, 2] = -((-(hi_x + reach)) >> SUBPIXEL_BITS) + 1
+    box[:, 3] = -((-(hi_y + reach)) >> SUBPIXEL_BITS) + 1
     if bins is not None:  # (P, 4) pixel range the primitive is binned to (see _line_bins)
         box = np.concatenate([np.maximum(box[:, :2], bins[:, :2]), np.minimum(box[:, 2:], bins[:, 2:])], axis=1)
     # |E| < 2^50 at every sample of the box (so `cover` may evaluate it in float64): |a| <= the vertices'
@@ -215,12 +216,16 @@ def setup_triangles(window: np.ndarray, cull: str, samples: int) -> Edges:
     """Snap, cull by the fixed-point area, orient (swap v1/v2 when the area is negative)."""
     x, y = snap(window[:, :, 0]), snap(window[:, :, 1])
     area2 = signed_area_fixed(x, y)
-    keep = np.flatnonzero(cull_mask(area2, cull))
-    x, y, area2 = x[keep], y[keep], area2[keep]
+    survive = cull_mask(area2, cull)
+    if survive.all():
+        keep = np.arange(len(area2))
+    else:
+        keep = np.flatnonzero(survive)
+        x, y, area2 = x[keep], y[keep], area2[keep]
     flipped = area2 < 0
-    x[flipped] = x[flipped][:, [0, 2, 1]]
-    y[flipped] = y[flipped][:, [0, 2, 1]]
-    return _edges(x, y, keep, flipped, area2, samples)
+    xs = [x[:, 0], np.where(flipped, x[:, 2], x[:, 1]), np.where(flipped, x[:, 1], x[:, 2])]
+    ys = [y[:, 0], np.where(flipped, y[:, 2], y[:, 1]), np.where(flipped, y[:, 1], y[:, 2])]
+    return _edges(xs, ys, keep, flipped, area2, samples)
 
 
 def _oriented(x, y, prim, samples, bins=None):
@@ -234,7 +239,8 @@ def _oriented(x, y, prim, samples, bins=None):
     neg = area < 0
     x[neg] = x[neg][:, ::-1]
     y[neg] = y[neg][:, ::-1]
-    return _edges(x, y, prim, np.zeros(len(prim), bool), np.zeros(len(prim), np.int64), samples, bins)
+    return _edges([x[:, i] for i in range(x.shape[1])], [y[:, i] for i in range(y.shape[1])], prim,
+                  np.zeros(len(prim), bool), np.zeros(len(prim), np.int64), samples, bins)
 
 
 LP_TILE = 64  # llvmpipe's binning tile, pixels
