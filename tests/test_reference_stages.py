@@ -250,8 +250,8 @@ def _brute_cover(edges, region, samples):
 
 @pytest.mark.parametrize("samples", [1, 4])
 def test_cover_trivial_accept_and_reject_match_brute_force(samples):
-    # Large and small triangles, straddling the BLOCK grid and the region: the block classification
-    # (trivial accept / reject) must give exactly the per-sample result.
+    # Large and small triangles, straddling the region and in several row-count classes: the per-row runs
+    # must give exactly the per-sample result.
     rng = np.random.default_rng(3)
     v = rng.uniform(-20, 90, (12, 3, 2)).astype(np.float32)
     v[:4] = rng.uniform(10, 14, (4, 3, 2))  # small ones
