@@ -158,36 +158,45 @@ def _edges(xs: list, ys: list, prim, flipped, area2, samples, bins=None) -> Edge
     numpy's loops long), already oriented so the inside is E > 0."""
     n, v = len(prim), len(xs)
     a, b, c = (np.empty((n, v), np.int64) for _ in range(3))
-    for i in range(v):
-        j = (i + 1) % v
-        dcdx = ys[i] - ys[j]
-        dcdy = xs[i] - xs[j]
-        # E(p) = dcdx (x_i - px) - dcdy (y_i - py) = -dcdx px + dcdy py + (dcdx x_i - dcdy y_i)
-        np.negative(dcdx, out=a[:, i])
-        b[:, i] = dcdy
-        top_left = (dcdx < 0) | ((dcdx == 0) & (dcdy > 0))
-        # E > 0 or (E == 0 on a top/left edge)  <=>  E + 1 > 0
-        c[:, i] = dcdx * xs[i] - dcdy * ys[i] + top_left
-    reach = int(np.max(np.abs(sample_offsets(samples)))) if samples > 1 else 0
-    lo_x, hi_x = functools.reduce(np.minimum, xs), functools.reduce(np.maximum, xs)
-    lo_y, hi_y = functools.reduce(np.minimum, ys), functools.reduce(np.maximum, ys)
     box = np.empty((n, 4), np.int64)
-    # floor / ceil of v / ONE as shifts (ONE = 2^8; >> floors negative values too)
-    box[:, 0] = (lo_x - reach) >> SUBPIXEL_BITS
-    box[:, 1] = (lo_y - reach) >> SUBPIXEL_BITS
-    box[:, 2] = -((-(hi_x + reach)) >> SUBPIXEL_BITS) + 1
-    box[:, 3] = -((-(hi_y + reach)) >> SUBPIXEL_BITS) + 1
-    if bins is not None:  # (P, 4) pixel range the primitive is binned to (see _line_bins)
-        box = np.concatenate([np.maximum(box[:, :2], bins[:, :2]), np.minimum(box[:, 2:], bins[:, 2:])], axis=1)
-    # |E| < 2^50 at every sample of the box (so `cover` may evaluate it in float64): |a| <= the vertices'
-    # y extent, |b| <= their x extent, |c| <= |a| max|x_i| + |b| max|y_i| + 1 and |p| <= the box's
-    # farthest pixel plus one. In float64, which cannot overflow.
-    px = np.maximum(np.abs(box[:, 0]), np.abs(box[:, 2])) * float(ONE) + ONE
-    py = np.maximum(np.abs(box[:, 1]), np.abs(box[:, 3])) * float(ONE) + ONE
-    vx = np.maximum(np.abs(lo_x), np.abs(hi_x))
-    vy = np.maximum(np.abs(lo_y), np.abs(hi_y))
-    bound = (hi_y - lo_y).astype(np.float64) * (px + vx) + (hi_x - lo_x).astype(np.float64) * (py + vy)
-    return Edges(a, b, c, box, prim, flipped, area2, _runs(a, b, c, samples, bound < _EXACT * 0.5))
+    exact = np.empty(n, bool)
+    reach = int(np.max(np.abs(sample_offsets(samples)))) if samples > 1 else 0
+    # In chunks: small temporaries are reused from the allocator's cache instead of fresh pages.
+    for lo in range(0, n, _SETUP_CHUNK):
+        part = slice(lo, min(n, lo + _SETUP_CHUNK))
+        cx, cy = [x[part] for x in xs], [y[part] for y in ys]
+        for i in range(v):
+            j = (i + 1) % v
+            dcdx = cy[i] - cy[j]
+            dcdy = cx[i] - cx[j]
+            # E(p) = dcdx (x_i - px) - dcdy (y_i - py) = -dcdx px + dcdy py + (dcdx x_i - dcdy y_i)
+            np.negative(dcdx, out=a[part, i])
+            b[part, i] = dcdy
+            top_left = (dcdx < 0) | ((dcdx == 0) & (dcdy > 0))
+            # E > 0 or (E == 0 on a top/left edge)  <=>  E + 1 > 0
+            c[part, i] = dcdx * cx[i] - dcdy * cy[i] + top_left
+        lo_x, hi_x = functools.reduce(np.minimum, cx), functools.reduce(np.maximum, cx)
+        lo_y, hi_y = functools.reduce(np.minimum, cy), functools.reduce(np.maximum, cy)
+        # floor / ceil of v / ONE as shifts (ONE = 2^8; >> floors negative values too)
+        bx = box[part]
+        bx[:, 0] = (lo_x - reach) >> SUBPIXEL_BITS
+        bx[:, 1] = (lo_y - reach) >> SUBPIXEL_BITS
+        bx[:, 2] = -((-(hi_x + reach)) >> SUBPIXEL_BITS) + 1
+        bx[:, 3] = -((-(hi_y + reach)) >> SUBPIXEL_BITS) + 1
+        if bins is not None:  # (P, 4) pixel range the primitive is binned to (see _line_bins)
+            bn = bins[part]
+            bx[:, :2] = np.maximum(bx[:, :2], bn[:, :2])
+            bx[:, 2:] = np.minimum(bx[:, 2:], bn[:, 2:])
+        # |E| < 2^50 at every sample of the box (so `cover` may evaluate it in float64): |a| <= the
+        # vertices' y extent, |b| <= their x extent, |c| <= |a| max|x_i| + |b| max|y_i| + 1 and |p| <= the
+        # box's farthest pixel plus one. In float64, which cannot overflow.
+        px = np.maximum(np.abs(bx[:, 0]), np.abs(bx[:, 2])) * float(ONE) + ONE
+        py = np.maximum(np.abs(bx[:, 1]), np.abs(bx[:, 3])) * float(ONE) + ONE
+        vx = np.maximum(np.abs(lo_x), np.abs(hi_x))
+        vy = np.maximum(np.abs(lo_y), np.abs(hi_y))
+        bound = (hi_y - lo_y).astype(np.float64) * (px + vx) + (hi_x - lo_x).astype(np.float64) * (py + vy)
+        np.less(bound, _EXACT * 0.5, out=exact[part])
+    return Edges(a, b, c, box, prim, flipped, area2, _runs(a, b, c, samples, exact))
 
 
 def signed_area_fixed(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -325,6 +334,7 @@ def _pow2(n: np.ndarray) -> np.ndarray:
     return (1 << np.ceil(np.log2(np.maximum(n, 1))).astype(np.int64)).astype(np.int64)
 
 
+_SETUP_CHUNK = 4096  # primitives per numpy operation in _runs
 _EXACT = float(1 << 51)  # |numerator| bound under which float64 floor(N / A) is exact (see _spans)
 
 
@@ -352,15 +362,23 @@ def _runs(a, b, c, samples, exact) -> Runs:
     if not len(a):
         return Runs(1, samples, np.zeros((0, 2), np.int64), np.zeros((0, 2 * (2 + samples))), exact)
     n_left, cols = _slots(a)
-    flat = cols + (np.arange(len(a)) * a.shape[1])[:, None]
-    # float64 holds a and b exactly, c and the constants where `exact` (elsewhere _int_table redoes
-    # them in int64). Contiguous (P, slots) arrays: numpy runs them as one long loop.
-    sa, sb, sc = (v.astype(np.float64).ravel()[flat] for v in (a, b, c))
-    sc -= (sa == 0) * 0.5
-    parts = [sa * ONE, sb * -ONE]
-    for ox, oy in sample_offsets(samples):
-        parts.append(sa * float(ox) + sb * float(oy) + sc if ox or oy else sc)
-    return Runs(n_left, samples, cols, np.concatenate(parts, axis=1), exact)
+    n, ns = cols.shape
+    offsets = sample_offsets(samples)
+    table = np.empty((n, ns * (2 + samples)))
+    # In chunks: small temporaries are reused from the allocator's cache instead of fresh pages.
+    for lo in range(0, n, _SETUP_CHUNK):
+        hi = min(n, lo + _SETUP_CHUNK)
+        flat = cols[lo:hi] + (np.arange(lo, hi) * a.shape[1])[:, None]
+        # float64 holds a and b exactly, c and the constants where `exact` (elsewhere _int_table redoes
+        # them in int64). Contiguous (P, slots) arrays: numpy runs them as one long loop.
+        sa, sb, sc = (v.ravel()[flat].astype(np.float64) for v in (a, b, c))
+        sc -= (sa == 0) * 0.5
+        rows = table[lo:hi]
+        np.multiply(sa, ONE, out=rows[:, :ns])
+        np.multiply(sb, -ONE, out=rows[:, ns:2 * ns])
+        for s, (ox, oy) in enumerate(offsets):
+            rows[:, (2 + s) * ns:(3 + s) * ns] = sa * float(ox) + sb * float(oy) + sc if ox or oy else sc
+    return Runs(n_left, samples, cols, table, exact)
 
 
 def cover(edges: Edges, region: tuple[int, int, int, int], samples: int,
