@@ -491,10 +491,12 @@ def _spans(row, x0, y0, w, h, big_a, neg_b, nums, n_left, rh, fast):
         kk, rr = np.nonzero((hi > lo) & live)
         return (row[rr], y0[rr] + kk, (x0[rr] + lo[kk, rr].astype(np.int64))[:, None],
                 (x0[rr] + hi[kk, rr].astype(np.int64))[:, None])
-    lo, hi = np.stack(los, axis=-1), np.stack(his, axis=-1)  # (rh, n, S)
-    kk, rr = np.nonzero((hi > lo).any(axis=-1) & live)
-    lo = lo[kk, rr].astype(np.int64) + x0[rr][:, None]
-    hi = hi[kk, rr].astype(np.int64) + x0[rr][:, None]
+    some = functools.reduce(np.logical_or, [hi > lo for lo, hi in zip(los, his, strict=True)])
+    kk, rr = np.nonzero(some & live)
+    flat = kk * len(row) + rr
+    xr = x0[rr]
+    lo = np.stack([v.ravel()[flat].astype(np.int64) + xr for v in los], axis=1)
+    hi = np.stack([v.ravel()[flat].astype(np.int64) + xr for v in his], axis=1)
     return row[rr], y0[rr] + kk, lo, hi
 
 
@@ -524,7 +526,8 @@ def _expand(parts, samples):
     if samples == 1:
         start, count = lo[:, 0], hi[:, 0] - lo[:, 0]
     else:
-        start, stop = lo.min(axis=1), hi.max(axis=1)
+        start = functools.reduce(np.minimum, [lo[:, s] for s in range(samples)])
+        stop = functools.reduce(np.maximum, [hi[:, s] for s in range(samples)])
         count = stop - start
     if not len(count):
         return Fragments.empty()
@@ -536,7 +539,7 @@ def _expand(parts, samples):
     yy = y[run]
     if samples == 1:
         return Fragments(prim, x, yy, np.ones(total, np.uint8))
-    lo_f, hi_f = lo[run], hi[run]
+    lo_f, hi_f = lo[run], hi[run]  # (F, S) rows: one gather each
     mask = np.zeros(total, np.uint8)
     for s in range(samples):
         mask |= ((x >= lo_f[:, s]) & (x < hi_f[:, s])).view(np.uint8) << np.uint8(s)
