@@ -489,8 +489,10 @@ def _spans(row, x0, y0, w, h, big_a, neg_b, nums, n_left, rh, fast):
     if n_samples == 1:
         lo, hi = los[0], his[0]
         kk, rr = np.nonzero((hi > lo) & live)
-        return (row[rr], y0[rr] + kk, (x0[rr] + lo[kk, rr].astype(np.int64))[:, None],
-                (x0[rr] + hi[kk, rr].astype(np.int64))[:, None])
+        flat = kk * len(row) + rr
+        xr = x0[rr]
+        return (row[rr], y0[rr] + kk, (lo.ravel()[flat].astype(np.int64) + xr)[:, None],
+                (hi.ravel()[flat].astype(np.int64) + xr)[:, None])
     some = functools.reduce(np.logical_or, [hi > lo for lo, hi in zip(los, his, strict=True)])
     kk, rr = np.nonzero(some & live)
     flat = kk * len(row) + rr
