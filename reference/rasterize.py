@@ -359,6 +359,7 @@ def _slots(a: np.ndarray):
 
 
 def _runs(a, b, c, samples, exact) -> Runs:
+    """The Runs table of (P, E) edges for `samples` samples; `exact` from _edges' bound."""
     if not len(a):
         return Runs(1, samples, np.zeros((0, 2), np.int64), np.zeros((0, 2 * (2 + samples))), exact)
     n_left, cols = _slots(a)
