@@ -26,7 +26,7 @@ from renderer.scene.prepared import PreparedScene, as_prepared
 
 from . import assembly, clip, depth, interpolate, output, rasterize, resolve, rules, shaders, viewport
 
-TILE = 256  # pixels; small enough that a tile's per-fragment arrays stay in cache
+TILES = (512, 256)  # tile sizes, pixels, largest first: see _tile_size
 
 
 @dataclass
@@ -47,6 +47,7 @@ class Draw:
     fragment_twin: object = None  # the custom fragment shader's numpy twin, if any
     greater: bool = False  # reversed Z: the depth test is GREATER
     order_base: int = 0
+    tile_rows: dict = field(default_factory=dict)  # (tile row, tile column) -> the rows to draw there (_bin)
 
 
 @dataclass
@@ -147,7 +148,21 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
                 twins.get("fragment"), scene.render.reversed_z)
 
 
-def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: bool = True, tile: int = TILE,
+def _tile_size(width: int, height: int) -> int:
+    """The largest of TILES that still gives every thread two tiles (the last size otherwise).
+
+    Large tiles make each numpy call long: two threads overlap only inside numpy's loops, and a call on
+    ~40k elements is too short to repay the hand-over of the GIL (measured on the 100k sphere at 1024²,
+    two threads: 0.27 s with 256-pixel tiles, 0.24 s with 512). Small ones keep both threads busy on a
+    small image and bound the per-tile arrays (memory grows with the tile, not the image)."""
+    workers = threads()
+    for size in TILES:
+        if -(-width // size) * -(-height // size) >= 2 * workers:
+            return size
+    return TILES[-1]
+
+
+def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: bool = True, tile: int | None = None,
                   vertex_outputs: list | None = None) -> Stages:
     """Run the reference pipeline on a scene or a prepared scene (renderer/scene/prepared.py: its geometry
     is not prepared again); `keep` records the per-sample stage images (small images only).
@@ -157,6 +172,7 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
     dtype = _check(scene, precision)
     out = scene.output
     width, height, samples, fmt = out.width, out.height, out.samples, out.format
+    tile = tile or _tile_size(width, height)
     depth_test = scene.render.depth_test
     # Reversed Z: the clear value (the far plane) is 0 and the test is GREATER (Scene.clip_from_world
     # already flips the projection).
@@ -168,6 +184,7 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
     for d in draws:
         d.order_base = base
         base += len(d.edges.a)
+        d.tile_rows = _bin(d.edges.bbox, width, height, tile)
     background = output.encode(np.asarray([out.background], np.float32), fmt)[0]
     image = np.empty((height, width, 4), output.storage_dtype(fmt))
     st = None
@@ -189,13 +206,16 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
         )
     def draw_tile(region):
         tx0, ty0, tx1, ty1 = region
+        index = (ty0 // tile, tx0 // tile)
         tw, th = tx1 - tx0, ty1 - ty0
         tile_stats = {"fragments": 0, "shaded": 0, "tiles": 1}
         zbuf = np.full(tw * th * samples, far, np.float32) if depth_test else None
         cbuf = np.empty((tw * th * samples, 4), image.dtype)
         _fill_rows(cbuf, background)
         for d in draws:
-            _draw_tile(d, region, samples, fmt, zbuf, cbuf, st, tile_stats)
+            rows = d.tile_rows.get(index)
+            if rows is not None:
+                _draw_tile(d, region, rows, samples, fmt, zbuf, cbuf, st, tile_stats)
         tile_samples = cbuf.reshape(th, tw, samples, 4)
         image[ty0:ty1, tx0:tx1] = resolve.average(tile_samples, fmt)
         if st is not None:
@@ -314,13 +334,39 @@ def _scatter_rows(dst: np.ndarray, at: np.ndarray, values: np.ndarray):
     dst.view(row)[at, 0] = np.ascontiguousarray(values).view(row)[:, 0]
 
 
-def _draw_tile(d: Draw, region, samples, fmt, zbuf, cbuf, st, stats):
+def _bin(box: np.ndarray, width: int, height: int, tile: int) -> dict:
+    """{(tile row, tile column): ascending rows of the primitives whose pixel box [x0, x1) x [y0, y1)
+    overlaps that tile}, once per draw: the tiles then need no test over every primitive each."""
+    inside = (box[:, 0] < width) & (box[:, 2] > 0) & (box[:, 1] < height) & (box[:, 3] > 0)
+    inside &= (box[:, 2] > box[:, 0]) & (box[:, 3] > box[:, 1])
+    rows = np.flatnonzero(inside)
+    b = box.take(rows, axis=0)
+    tx_lo, ty_lo = np.maximum(b[:, 0], 0) // tile, np.maximum(b[:, 1], 0) // tile
+    tx_n = (np.minimum(b[:, 2], width) - 1) // tile - tx_lo + 1
+    ty_n = (np.minimum(b[:, 3], height) - 1) // tile - ty_lo + 1
+    counts = tx_n * ty_n
+    if len(counts) and counts.max() > 1:  # boxes over several tiles: one entry per tile they touch
+        entry = np.repeat(np.arange(len(rows)), counts)
+        k = np.arange(len(entry)) - np.repeat(np.cumsum(counts) - counts, counts)
+        rows = rows[entry]
+        tx = tx_lo[entry] + k % tx_n[entry]
+        ty = ty_lo[entry] + k // tx_n[entry]
+    else:
+        tx, ty = tx_lo, ty_lo
+    if not len(rows):
+        return {}
+    columns = -(-width // tile)
+    key = ty * columns + tx
+    order = np.argsort(key, kind="stable")  # stable: each tile's rows stay ascending
+    key, rows = key[order], rows[order]
+    starts = np.flatnonzero(np.diff(key, prepend=-1))
+    ends = np.append(starts[1:], len(key))
+    return {divmod(int(key[i]), columns): rows[i:j] for i, j in zip(starts, ends, strict=True)}
+
+
+def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
     tx0, ty0, tx1, ty1 = region
     tw = tx1 - tx0
-    box = d.edges.bbox
-    rows = np.flatnonzero((box[:, 0] < tx1) & (box[:, 2] > tx0) & (box[:, 1] < ty1) & (box[:, 3] > ty0))
-    if not len(rows):
-        return
     frags = rasterize.cover(d.edges, region, samples, rows)
     if not len(frags.prim):
         return

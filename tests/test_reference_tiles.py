@@ -1,5 +1,6 @@
-"""The reference's threads (reference/pipeline.py `_parallel`): tiles and objects drawn on several threads
-give the serial result bit for bit, raise the serial loop's error, and see the caller's context."""
+"""How the reference splits a frame (reference/pipeline.py): tiles and objects drawn on several threads
+(`_parallel`) give the serial result bit for bit, raise the serial loop's error and see the caller's
+context; primitives are binned to the tiles their boxes overlap (`_bin`) exactly as a per-tile test would."""
 
 from __future__ import annotations
 
@@ -76,3 +77,34 @@ def test_a_bad_thread_count_is_one_input_error(monkeypatch, value):
     monkeypatch.setenv("RENDERER_REFERENCE_THREADS", value)
     with pytest.raises(InputError, match="RENDERER_REFERENCE_THREADS"):
         render_stages(_scene())
+
+
+@pytest.mark.parametrize("width,height,tile", [(100, 70, 16), (512, 512, 256), (37, 300, 64)])
+def test_bins_are_the_per_tile_box_test(width, height, tile):
+    rng = np.random.default_rng(width)
+    x0 = rng.integers(-2 * width, 2 * width, 3000)
+    y0 = rng.integers(-2 * height, 2 * height, 3000)
+    # mostly small boxes, some huge, some empty or inverted
+    box = np.stack([x0, y0, x0 + rng.integers(-3, 40, 3000) * rng.integers(1, 5, 3000),
+                    y0 + rng.integers(-3, 40, 3000)], axis=1)
+    box[:50, 2:] = box[:50, :2] + 10 * max(width, height)
+    bins = pipeline._bin(box, width, height, tile)
+    expected = {}
+    for ty0 in range(0, height, tile):
+        for tx0 in range(0, width, tile):
+            tx1, ty1 = min(tx0 + tile, width), min(ty0 + tile, height)
+            rows = np.flatnonzero((box[:, 0] < tx1) & (box[:, 2] > tx0) & (box[:, 1] < ty1) & (box[:, 3] > ty0)
+                                  & (box[:, 2] > box[:, 0]) & (box[:, 3] > box[:, 1]))
+            if len(rows):
+                expected[(ty0 // tile, tx0 // tile)] = rows
+    assert bins.keys() == expected.keys()
+    for key, rows in expected.items():
+        assert np.array_equal(bins[key], rows), key
+    assert pipeline._bin(box[:0], width, height, tile) == {}
+
+
+def test_tile_size_gives_every_thread_two_tiles(monkeypatch):
+    monkeypatch.setenv("RENDERER_REFERENCE_THREADS", "2")
+    assert pipeline._tile_size(1024, 1024) == 512  # 4 tiles
+    assert pipeline._tile_size(512, 512) == 256  # 512 would be one tile
+    assert pipeline._tile_size(64, 64) == 256
