@@ -2,22 +2,29 @@
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_reference.py [--quick]
 
-Prints wall time of each backend, both warm (Vulkan: prepare + submit, pipelines warmed first; the
-reference: the faster of two renders after a first, cold one, which is printed too), their ratio, and
-the reference's peak Python heap and process max RSS. The peak heap comes from a separate, traced
-render: tracemalloc charges every allocation (numpy's included) a traceback, which slowed the timed
-render by up to ~2x on many-tile scenes and is no cost of the reference's own.
+Both sides render the same PreparedScene (the scene model's geometry is made once, as a sequence or
+`renderer.prepare` does), so each time is that executor's whole per-render work: Vulkan prepares and
+records a frame, submits it and reads the image back (pipelines warmed first); the reference runs every
+stage. Prints the load average before and after, each backend's wall time (Vulkan: the fastest of 3
+renders; the reference: the fastest of 2 after a first, cold one, printed too), their ratio, and the
+reference's peak Python heap and process max RSS. The peak heap comes from a separate, traced render:
+tracemalloc charges every allocation (numpy's included) a traceback, which slowed the timed render by up
+to ~2x on many-tile scenes and is no cost of the reference's own. The reference's threads:
+RENDERER_REFERENCE_THREADS (default: the CPUs, at most 8).
 """
 
 from __future__ import annotations
 
+import os
 import resource
 import sys
 import time
 import tracemalloc
 
 import reference
+from reference.pipeline import threads
 from renderer.scene.builder import SceneBuilder
+from renderer.scene.prepared import as_prepared
 from renderer.vulkan import VulkanRenderer
 
 
@@ -44,7 +51,7 @@ def big(w: int):
 
 
 def _time_ref(scene):
-    """(cold, warm, peak heap): the first render, then the median of two more (as the Vulkan side is timed
+    """(cold, warm, peak heap): the first render, then the faster of two more (as the Vulkan side is timed
     warm), and a separate traced render for the heap."""
     times = []
     for _ in range(3):
@@ -60,12 +67,16 @@ def _time_ref(scene):
 
 def _time_vk(r, scene):
     r.render(scene)  # warm: pipelines and SPIR-V cached
-    t0 = time.perf_counter()
-    r.render(scene)
-    return time.perf_counter() - t0
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        r.render(scene)
+        times.append(time.perf_counter() - t0)
+    return min(times)
 
 
 def row(r, name, scene, triangles):
+    scene = as_prepared(scene)
     vk = _time_vk(r, scene)
     cold, ref, peak = _time_ref(scene)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -77,7 +88,8 @@ def row(r, name, scene, triangles):
 def main():
     quick = "--quick" in sys.argv
     with VulkanRenderer() as r:
-        print(f"device: {r.ctx.properties.deviceName}")
+        print(f"device: {r.ctx.properties.deviceName}; reference threads: {threads()}; "
+              f"load average {os.getloadavg()[0]:.2f}")
         sub = 40 if quick else 158
         s = sphere(256 if quick else 1024, sub)
         row(r, f"phong sphere sub={sub}", s, s.objects[0].mesh.triangle_count)
@@ -91,6 +103,7 @@ def main():
         for w in (256, 512, 1024, 2048):
             s = sphere(w, 40)
             row(r, f"  {w}x{w}", s, s.objects[0].mesh.triangle_count)
+        print(f"load average {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

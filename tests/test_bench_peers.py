@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from renderer.bench import base, cases, cli, harness, peer_moderngl, peer_reference, peer_wgpu, peers, report
+from renderer.scene.prepared import PreparedScene
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
@@ -191,11 +192,15 @@ def test_reference_peer_needs_render(monkeypatch):
     with pytest.raises(base.Unavailable, match="no render"):
         peer_reference.ReferencePeer().open()
     fake = types.ModuleType("reference")
-    fake.render = lambda scene: np.zeros((2, 2, 4), np.uint8)
+    seen = []
+    fake.render = lambda scene: seen.append(scene) or np.zeros((2, 2, 4), np.uint8)
     monkeypatch.setitem(__import__("sys").modules, "reference", fake)
     peer = peer_reference.ReferencePeer()
     peer.open()
-    assert peer.prepare(None).render().shape == (2, 2, 4)
+    frame = peer.prepare(cases.small_scene())
+    assert frame.render().shape == (2, 2, 4) and frame.render().shape == (2, 2, 4)
+    # prepared once, like our Vulkan frame: every frame renders the same PreparedScene
+    assert isinstance(seen[0], PreparedScene) and seen[1] is seen[0]
 
 
 def test_cli_adds_bench_and_routes_ladder(monkeypatch):

@@ -404,8 +404,8 @@ def evaluate_targets(results: dict) -> list[dict]:
            else f"moderngl: {spin_status.get('detail', spin_status.get('status', 'not run'))}")
     ref = main.get("ratios", {}).get("reference", {}).get("median")
     ref_status = main.get("peers", {}).get("reference", {})
-    target("100k Phong frame, reference/ours", "<= 10", None if ref is None else 1 / ref,
-           None if ref is None else 1 / ref <= 10,
+    target("100k Phong frame, reference/ours", "<= 5", None if ref is None else 1 / ref,
+           None if ref is None else 1 / ref <= 5,
            "" if ref is not None else f"reference: {ref_status.get('detail', ref_status.get('status', 'not run'))}")
     return targets
 

@@ -1,7 +1,9 @@
-"""The reference peer: the numpy reference pipeline, `reference.render(scene)`, timed beside the others.
+"""The reference peer: the numpy reference pipeline, `reference.render(prepared)`, timed beside the others.
 
-Takes a parsed `Scene`; hands on its RGBA8 image (seconds per frame: the harness times it on the main cases
-only). Unavailable when `import reference` has no render().
+Takes a parsed `Scene`, prepared once (renderer/scene/prepared.py: geometry, keys, uniform blocks) as our
+Vulkan frame is, so a frame times what the reference does per frame - every pipeline stage - and not the
+scene model's geometry preparation, which no peer repeats per frame; hands on its RGBA8 image (the
+harness times it on the main cases only). Unavailable when `import reference` has no render().
 """
 
 from __future__ import annotations
@@ -33,10 +35,12 @@ class _ReferenceFrame:
     device_ms = None
 
     def __init__(self, module, scene):
-        self.module, self.scene = module, scene
+        from ..scene.prepared import as_prepared
+
+        self.module, self.prepared = module, as_prepared(scene)
 
     def render(self) -> np.ndarray:
-        return np.asarray(self.module.render(self.scene))
+        return np.asarray(self.module.render(self.prepared))
 
     def close(self):
         pass
