@@ -125,11 +125,15 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         # Outcodes and window coordinates are functions of the vertex: computed per vertex, then gathered.
         clipped = clip.triangles(clip_pos, attrs, clip_xy=clip_xy, codes=clip.outcodes(vertex_clip).take(prims))
         clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h, vertex_clip, prims))
-        edges = rasterize.setup_triangles(clipped.window, scene.render.cull, samples)
+        oriented = rasterize.orient_triangles(clipped.window, scene.render.cull)
+        keep, flipped = oriented[2], oriented[3]
         window, varyings = clipped.window, clipped.varyings
-        if len(edges.prim) < len(window):  # some culled (else edges.prim is 0..P-1)
-            window, varyings = window.take(edges.prim, axis=0), varyings.take(edges.prim, axis=0)
-        planes = interpolate.setup_triangles(window, varyings, edges.flipped, samples)
+        if len(keep) < len(window):  # some culled (else keep is 0..P-1)
+            window, varyings = window.take(keep, axis=0), varyings.take(keep, axis=0)
+        # The edge functions and the planes need only the orientation: built side by side.
+        edges, planes = _parallel(lambda job: job(), [
+            lambda: rasterize.triangle_edges(oriented, samples),
+            lambda: interpolate.setup_triangles(window, varyings, flipped, samples)])
     elif kind == "line":
         clipped = viewport.transform(clip.lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h,
                                      vertex_clip, prims)

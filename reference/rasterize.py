@@ -223,6 +223,19 @@ def cull_mask(area2: np.ndarray, cull: str) -> np.ndarray:
 
 def setup_triangles(window: np.ndarray, cull: str, samples: int) -> Edges:
     """Snap, cull by the fixed-point area, orient (swap v1/v2 when the area is negative)."""
+    return triangle_edges(orient_triangles(window, cull), samples)
+
+
+def triangle_edges(oriented: tuple, samples: int) -> Edges:
+    """The edge functions of orient_triangles' result (the costly half of the set-up: reference/pipeline.py
+    runs it beside the interpolation set-up, which needs only the orientation)."""
+    return _edges(*oriented, samples)
+
+
+def orient_triangles(window: np.ndarray, cull: str) -> tuple:
+    """Snap, cull by the fixed-point area, orient: (xs, ys, keep, flipped, area2) with xs, ys the three
+    vertex columns of the kept triangles (v1/v2 swapped where `flipped`: the area is negative) and
+    `keep` the input rows they came from."""
     x, y = snap(window[:, :, 0]), snap(window[:, :, 1])
     area2 = signed_area_fixed(x, y)
     survive = cull_mask(area2, cull)
@@ -234,7 +247,7 @@ def setup_triangles(window: np.ndarray, cull: str, samples: int) -> Edges:
     flipped = area2 < 0
     xs = [x[:, 0], np.where(flipped, x[:, 2], x[:, 1]), np.where(flipped, x[:, 1], x[:, 2])]
     ys = [y[:, 0], np.where(flipped, y[:, 2], y[:, 1]), np.where(flipped, y[:, 1], y[:, 2])]
-    return _edges(xs, ys, keep, flipped, area2, samples)
+    return xs, ys, keep, flipped, area2
 
 
 def _oriented(x, y, prim, samples, bins=None):
