@@ -26,8 +26,14 @@ class FakeFrame:
     def __init__(self, image_fn, device_ms=None):
         self.image_fn = image_fn
         self.calls = 0
-        self.device_ms = device_ms
+        self.device_calls = 0
         self.closed = False
+        if device_ms is not None:
+            self.device_time = lambda: self._device(device_ms)
+
+    def _device(self, ms):
+        self.device_calls += 1
+        return ms
 
     def render(self):
         self.calls += 1
@@ -116,6 +122,7 @@ def test_disagreeing_peer_gets_no_timing(case):
     assert set(result["ratios"]["good"]) == {"per_rep", "median", "ratio_of_medians"}
     assert len(result["ratios"]["good"]["per_rep"]) == 3
     assert result["peers"]["ours"]["device_ms"] == 1.0
+    assert fakes["ours"].frames[0].device_calls == 3  # once per repetition, outside the timed frames
     assert all(f.closed for p in fakes.values() for f in p.frames)
 
 

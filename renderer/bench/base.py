@@ -5,7 +5,8 @@ and hands on, per object, the scene's exact float32 geometry (renderer.scene.geo
 uniform bytes (renderer.layouts.pack_frame / pack_object) with the shader's constants, which every peer
 module (peer_ours, peer_moderngl, peer_wgpu, peer_reference) turns into its own buffers and draws.
 A peer is an object with open() -> info dict, prepare(scene) -> frame, close(); a frame has render() ->
-RGBA8 array (top row first), close(), and device_ms (None unless the peer measures its device time).
+RGBA8 array (top row first), close(), and, if the peer measures its device time, device_time() -> the ms
+of one more frame, which the harness calls outside the timed frames.
 """
 
 from __future__ import annotations

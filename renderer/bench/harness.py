@@ -144,9 +144,11 @@ def measure_case(case: Case, peers: dict, reps: int, budget_ms: float, tolerance
                     t0 = time.perf_counter()
                     e.frame.render()
                     times.append((time.perf_counter() - t0) * 1e3)
-                    if e.frame.device_ms is not None:
-                        e.device.append(e.frame.device_ms)
                 e.reps.append(times)
+                # Device time from a separate, untimed frame: the queries would slow the timed ones.
+                device_time = getattr(e.frame, "device_time", None)
+                if device_time is not None:
+                    e.device.append(device_time())
         # The last frame of each peer is checked again: a timing of frames that went wrong is no timing.
         ours_last = np.array(entries["ours"].frame.render())
         for name in active:

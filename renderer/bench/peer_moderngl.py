@@ -77,7 +77,6 @@ class ModernglPeer:
 
 
 class _ModernglFrame:
-    device_ms = None
 
     def __init__(self, peer: ModernglPeer, scene):
         frame_block, objects = peer_objects(scene)

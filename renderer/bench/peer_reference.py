@@ -32,7 +32,6 @@ class ReferencePeer:
 
 
 class _ReferenceFrame:
-    device_ms = None
 
     def __init__(self, module, scene):
         from ..scene.prepared import as_prepared

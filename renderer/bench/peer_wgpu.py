@@ -90,7 +90,6 @@ class WgpuPeer:
 
 
 class _WgpuFrame:
-    device_ms = None
 
     def __init__(self, peer: WgpuPeer, scene):
         frame_block, objects = peer_objects(scene)
