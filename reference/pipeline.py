@@ -7,6 +7,10 @@ coverage, interpolate, the depth test, the fragment twin, the color write, then 
 tile so memory stays bounded whatever the image size, and for each tile the draws run in scene order, as
 the GPU executes them. Only samples that win the depth test (or, with the test off, the last write) are shaded:
 the fragment shader has no side effects, so shading the losers could not change the image.
+
+Threads (`_parallel`, RENDERER_REFERENCE_THREADS): objects are prepared, and tiles drawn, on several threads;
+each tile owns its part of every output array and each object its Draw, so the result is the serial one bit
+for bit, in any order. Primitives are binned to the tiles their boxes overlap once per draw (`_bin`).
 """
 
 from __future__ import annotations
