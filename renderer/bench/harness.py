@@ -268,8 +268,12 @@ def start_commands(scene_path: Path, out_dir: Path, names) -> dict:
 
 
 def _cache_env(cache_dir: Path) -> dict:
-    """Every shader cache of every peer in `cache_dir`: ours (SPIR-V) and Mesa's (GL and Vulkan)."""
+    """Every shader cache of every peer in `cache_dir`: ours (SPIR-V) and Mesa's (GL and Vulkan). Python's
+    bytecode is cached as an installation caches it: a PYTHONDONTWRITEBYTECODE in the benchmark's own
+    environment would make every start recompile the project's ~30 modules (~40-50 ms, measured), which no
+    installed copy does."""
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     env["RENDERER_CACHE_DIR"] = str(cache_dir / "renderer")
     env["MESA_SHADER_CACHE_DIR"] = str(cache_dir / "mesa")
     env["XDG_CACHE_HOME"] = str(cache_dir / "xdg")
