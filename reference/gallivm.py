@@ -163,31 +163,28 @@ def _polynomial(x: np.ndarray, coefficients) -> np.ndarray:
     each chain's value is a sum of non-negative terms at least its smallest coefficient (> 2^-10), and
     below 6: normal. (x^2 itself may be subnormal or zero; only the results matter.)"""
     x2 = x * x
-    if not _active["fused"]:
-        even = odd = None
-        for i in range(len(coefficients) - 1, -1, -1):
-            c = np.float32(coefficients[i])
-            if i % 2 == 0:
-                even = c if even is None else _mad(x2, even, c)
-            else:
-                odd = c if odd is None else _mad(x2, odd, c)
-        return _mad(odd, x, even) if odd is not None else np.broadcast_to(even, x.shape).astype(np.float32)
     shape = x.shape
-    total, low, x2_wide, x_wide = _scratch(shape, 4)
-    low = low.view(np.uint64)
-    np.copyto(x2_wide, x2)  # exact widenings
-    np.copyto(x_wide, x)
-    x2 = x2_wide
+    if _active["fused"]:
+        total, low, x2_wide, x_wide = _scratch(shape, 4)
+        low = low.view(np.uint64)
+        np.copyto(x2_wide, x2)  # exact widenings
+        np.copyto(x_wide, x)
+        x2, x = x2_wide, x_wide
+
+        def mad(a, acc, c):
+            return _fma32_normal(a, acc, c, total, low, _into(acc, shape))
+    else:
+        mad = _mad
     even = odd = None
     for i in range(len(coefficients) - 1, -1, -1):
         c = np.float32(coefficients[i])
         if i % 2 == 0:
-            even = c if even is None else _fma32_normal(x2, even, c, total, low, _into(even, shape))
+            even = c if even is None else mad(x2, even, c)
         else:
-            odd = c if odd is None else _fma32_normal(x2, odd, c, total, low, _into(odd, shape))
+            odd = c if odd is None else mad(x2, odd, c)
     if odd is None:
-        return np.broadcast_to(even, x.shape).astype(np.float32)
-    return _fma32_normal(x_wide, odd, even, total, low, _into(odd, shape))
+        return np.broadcast_to(even, shape).astype(np.float32)
+    return mad(x, odd, even)  # x * odd: the same product as lp_build_polynomial's odd * x
 
 
 def _into(value, shape) -> np.ndarray:
