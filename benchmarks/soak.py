@@ -27,75 +27,33 @@ import tempfile
 import time
 from pathlib import Path
 
+from renderer.scene.builder import SceneBuilder
+
 PHASES = {"plain": (False, 40), "specular": (True, 40), "churn": (False, 100), "unbounded": (False, 100)}
 
-SPHERE = """
-[output]
-width = 64
-height = 64
-[camera]
-projection = "perspective"
-eye = [0, 0, 4]
-target = [0, 0, 0]
-fov_y = 40
-near = 0.5
-far = 10
-[[lights]]
-type = "point"
-position = [2, 3, 4]
-[[materials]]
-name = "m"
-diffuse = [0.8, 0.3, 0.2]
-specular = [{s}, {s}, {s}]
-shininess = 24
-[[objects]]
-mesh = "sphere"
-subdivisions = 12
-material = "m"
-shading = "{shading}"
-"""
+def _sphere(folder: Path, s: float, shading: str):
+    b = SceneBuilder(folder).output(width=64, height=64)
+    b.camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40, near=0.5, far=10)
+    b.light(type="point", position=[2, 3, 4])
+    b.material(name="m", diffuse=[0.8, 0.3, 0.2], specular=[s, s, s], shininess=24)
+    return b.object(mesh="sphere", subdivisions=12, material="m", shading=shading).build()
 
-CUBE = """
-[output]
-width = 64
-height = 48
-[camera]
-projection = "perspective"
-eye = [3, 2, 4]
-target = [0, 0, 0]
-fov_y = 45
-near = 0.5
-far = 20
-{lights}
-[[materials]]
-name = "m"
-diffuse = [0.2, 0.6, 0.9]
-specular = [{s}, {s}, {s}]
-[[objects]]
-mesh = "cube"
-material = "m"
-shading = "gouraud"
-"""
 
-CUSTOM = """
-[output]
-width = 48
-height = 48
-[camera]
-projection = "perspective"
-eye = [0, 0, 4]
-target = [0, 0, 0]
-fov_y = 40
-near = 0.5
-far = 10
-[[lights]]
-type = "directional"
-direction = [-1, -1, -1]
-[[objects]]
-mesh = "torus"
-subdivisions = 8
-fragment = "shade.frag"
-"""
+def _cube(folder: Path, s: float, lights: int):
+    b = SceneBuilder(folder).output(width=64, height=48)
+    b.camera(projection="perspective", eye=[3, 2, 4], target=[0, 0, 0], fov_y=45, near=0.5, far=20)
+    for x in range(lights):
+        b.light(type="point", position=[x, 3, 4])
+    b.material(name="m", diffuse=[0.2, 0.6, 0.9], specular=[s, s, s])
+    return b.object(mesh="cube", material="m", shading="gouraud").build()
+
+
+def _custom(folder: Path, shade: str):
+    b = SceneBuilder(folder).output(width=48, height=48)
+    b.camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40, near=0.5, far=10)
+    b.light(type="directional", direction=[-1, -1, -1])
+    return b.object(mesh="torus", subdivisions=8, fragment="shade.frag").build(defines={"SHADE": shade})
+
 
 FRAGMENT = """
 #ifndef SHADE
@@ -116,7 +74,6 @@ def rss_mib() -> float:
 
 def phase(name: str, renders: int, warmup: int) -> dict:
     from renderer.api import RenderSession
-    from renderer.scene import parse_scene
     from renderer.vulkan import pipelines
 
     specular, variants = PHASES[name]
@@ -126,14 +83,8 @@ def phase(name: str, renders: int, warmup: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         (folder / "shade.frag").write_text(FRAGMENT)
-        light = '[[lights]]\ntype = "point"\nposition = [{x}, 3, 4]\n'
-        fixed = [
-            parse_scene(SPHERE.format(s=s, shading="phong"), "sphere.toml", base_dir=folder),
-            parse_scene(SPHERE.format(s=s, shading="blinn"), "sphere.toml", base_dir=folder),
-        ] + [parse_scene(CUBE.format(s=s, lights="".join(light.format(x=i) for i in range(n))), "cube.toml",
-                         base_dir=folder) for n in (1, 2, 3)]
-        custom = [parse_scene(CUSTOM, "custom.toml", base_dir=folder, defines={"SHADE": f"{v / variants:.3f}"})
-                  for v in range(variants)]
+        fixed = [_sphere(folder, s, "phong"), _sphere(folder, s, "blinn")] + [_cube(folder, s, n) for n in (1, 2, 3)]
+        custom = [_custom(folder, f"{v / variants:.3f}") for v in range(variants)]
         samples = []
         t0 = time.perf_counter()
         with RenderSession("vulkan") as session:

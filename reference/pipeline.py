@@ -50,7 +50,6 @@ class Draw:
     flat: dict  # name -> (rows, C) provoking-vertex values per rasterized row
     fragment_twin: object = None  # the custom fragment shader's numpy twin, if any
     greater: bool = False  # reversed Z: the depth test is GREATER
-    order_base: int = 0
     tile_rows: dict = field(default_factory=dict)  # (tile row, tile column) -> the rows to draw there (_bin)
 
 
@@ -188,10 +187,7 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
     prepared = as_prepared(prepared or scene)  # the same refusals as the Vulkan side (check_clip_range)
     draws = list(_parallel(lambda i: prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None),
                            range(len(scene.objects))))
-    base = 0
     for d in draws:
-        d.order_base = base
-        base += len(d.edges.a)
         d.tile_rows = _bin(d.edges.bbox, width, height, tile)
     background = output.encode(np.asarray([out.background], np.float32), fmt)[0]
     image = np.empty((height, width, 4), output.storage_dtype(fmt))
@@ -296,7 +292,8 @@ def _parallel(job, items) -> list:
     failures = {}  # item index -> exception; -1: the caller was interrupted
 
     def worker():
-        for i in iter(lambda: next(next_index), None):
+        while True:
+            i = next(next_index)  # atomic under the GIL: each index goes to one thread
             # Indices are handed out in order, so every item before a failed one is already being run:
             # stopping at later ones still raises the first failing item's exception.
             if i >= len(items) or any(f < i for f in list(failures)):
