@@ -89,6 +89,7 @@ class _Entry:
     check: dict = field(default_factory=dict)
     reps: list = field(default_factory=list)  # per repetition: list of frame times (ms)
     device: list = field(default_factory=list)  # ours only: device ms per frame
+    faults: list = field(default_factory=list)  # per repetition: the process's minor page faults per timed frame
 
 
 def measure_case(case: Case, peers: dict, reps: int, budget_ms: float, tolerance: int = TOLERANCE,
@@ -140,10 +141,12 @@ def measure_case(case: Case, peers: dict, reps: int, budget_ms: float, tolerance
                     continue  # seconds per frame: three single frames are enough for a 10x question
                 count = 1 if name == "reference" else frames
                 times = []
+                faults0 = _minor_faults()
                 for _ in range(count):
                     t0 = time.perf_counter()
                     e.frame.render()
                     times.append((time.perf_counter() - t0) * 1e3)
+                e.faults.append((_minor_faults() - faults0) / count)
                 e.reps.append(times)
                 # Device time from a separate, untimed frame: the queries would slow the timed ones.
                 device_time = getattr(e.frame, "device_time", None)
@@ -167,6 +170,12 @@ def measure_case(case: Case, peers: dict, reps: int, budget_ms: float, tolerance
     return _case_result(case, entries, frames if "frames" in locals() else 0)
 
 
+def _minor_faults() -> int:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
 def _case_result(case: Case, entries: dict, frames: int) -> dict:
     scene = case.scene
     result = {"name": case.name, "title": case.title, "group": case.group, "x": case.x,
@@ -188,6 +197,8 @@ def _case_result(case: Case, entries: dict, frames: int) -> dict:
             rep_medians[name] = medians
             row["median_ms"] = statistics.median([x for t in e.reps for x in t])
             row["rep_medians_ms"] = [round(m, 3) for m in medians]
+            # Memory the frame maps afresh (freed and faulted in again): ~1 us of kernel time per fault.
+            row["faults_per_frame"] = statistics.median(e.faults) if e.faults else None
             if e.device:
                 row["device_ms"] = statistics.median(e.device)
                 row["wall_over_device"] = row["median_ms"] / row["device_ms"]

@@ -33,6 +33,8 @@ def format_case(case: dict) -> str:
         r = case["ratios"].get(name)
         if r and r["median"] is not None:
             extra = f"  {r['median']:.3f}      ({' '.join(f'{x:.2f}' for x in r['per_rep'])})"
+        if row.get("faults_per_frame") is not None:
+            extra += f"  page faults/frame {row['faults_per_frame']:.0f}"
         lines.append(f"  {name:<10}{_fmt(row.get('median_ms'), 2):>10}{_fmt(row.get('first_ms')):>10}{diff:>9}"
                      + extra)
     return "\n".join(lines)

@@ -55,7 +55,10 @@ class VulkanContext:
 
     def __init__(self, validation: bool = False):
         from ..drivers import describe as describe_driver
+        from .heap import keep_freed_memory
 
+        # Before the device exists, so lavapipe's queue thread never sees glibc's default trimming.
+        self.heap = keep_freed_memory()
         self.validation = validation
         self.driver = describe_driver()  # the ICD the loader reads for this instance (renderer/drivers.py)
         self.messages: list[str] = []
@@ -179,6 +182,7 @@ class VulkanContext:
             "api_version": f"{api >> 22}.{(api >> 12) & 0x3FF}.{api & 0xFFF}",
             "binding_version": getattr(vk, "__version__", _binding_version()),
             "lp_num_threads": os.environ.get("LP_NUM_THREADS"),
+            "heap": self.heap["policy"],  # renderer/vulkan/heap.py: freed memory kept mapped, or glibc's default
             "cpu": platform.processor() or platform.machine(),
             "cpu_flags": _cpu_flags(),
             "max_image_dimension_2d": self.limits.maxImageDimension2D,

@@ -1,0 +1,93 @@
+"""Unit and behavior tests of renderer/vulkan/heap.py: freed memory stays mapped across resubmitted frames."""
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+# A thread that does what lavapipe's queue thread does per frame (five ~4.6 MB work blocks, written, freed),
+# four times; prints the page faults of its last round.
+_THREAD_ROUNDS = textwrap.dedent("""
+    import ctypes, os, resource, sys, threading
+    from renderer.vulkan.heap import keep_freed_memory
+    print(keep_freed_memory()["policy"])
+    libc = ctypes.CDLL(None)
+    libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, (ctypes.c_size_t,)
+    libc.free.argtypes = (ctypes.c_void_p,)
+    SIZE = 4_653_056
+    faults = []
+    def rounds():
+        for _ in range(4):
+            before = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+            blocks = [libc.malloc(SIZE) for _ in range(5)]
+            for b in blocks:
+                ctypes.memset(b, 1, SIZE)
+            for b in blocks:
+                libc.free(b)
+            faults.append(resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - before)
+    t = threading.Thread(target=rounds)
+    t.start(); t.join()
+    print(faults[-1])
+""")
+
+
+def _last_round_faults(env_policy: str) -> tuple[str, int]:
+    import os
+
+    env = dict(os.environ, RENDERER_MALLOPT=env_policy)
+    for name in ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_TOP_PAD_", "GLIBC_TUNABLES"):
+        env.pop(name, None)
+    out = subprocess.run([sys.executable, "-c", _THREAD_ROUNDS], env=env, capture_output=True, text=True,
+                         timeout=60, check=True).stdout.split()
+    return out[0], int(out[1])
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's allocator")
+def test_kept_policy_stops_the_per_frame_refaults_that_glibc_defaults_cause():
+    policy, faults = _last_round_faults("1")
+    assert policy == "kept"
+    assert faults < 200, faults  # 23 MB written again: no fresh pages
+    # The same rounds under glibc's defaults: the thread arena is trimmed each round and faulted in again
+    # (5 x 4.6 MB = 5,680 pages); this is what makes the test able to fail.
+    policy, faults = _last_round_faults("0")
+    assert policy == "default"
+    assert faults > 4000, faults
+
+
+def test_policy_is_applied_once_and_reported(monkeypatch):
+    from renderer.vulkan import heap
+
+    monkeypatch.setattr(heap, "_applied", None)
+    monkeypatch.setenv("RENDERER_MALLOPT", "0")
+    assert heap.keep_freed_memory() == {"policy": "default", "reason": "RENDERER_MALLOPT=0"}
+    monkeypatch.setenv("RENDERER_MALLOPT", "1")
+    assert heap.keep_freed_memory()["policy"] == "default"  # decided once per process
+
+
+def test_resubmitted_frame_maps_no_fresh_memory(vulkan):
+    import resource
+
+    from renderer.scene.builder import SceneBuilder
+
+    b = SceneBuilder().output(width=512, height=512)
+    b.camera(projection="perspective", eye=[0, 0, 2.6], target=[0, 0, 0], fov_y=45, near=0.1, far=10)
+    b.light(type="point", position=[2, 2, 3])
+    b.material(name="m", diffuse=[0.8, 0.3, 0.2], specular=[0.5, 0.5, 0.5], shininess=32)
+    scene = b.object(mesh="sphere", subdivisions=100, material="m", shading="phong").build()
+    assert vulkan.ctx.heap["policy"] == "kept"
+    frame = vulkan.prepare(scene)
+    try:
+        image = None
+        for _ in range(3):
+            image = frame.submit(out=image).image
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        for _ in range(3):
+            image = frame.submit(out=image).image
+        per_frame = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 3
+    finally:
+        frame.destroy()
+    # 39,600 triangles: lavapipe's work blocks for them are ~9 MB (2,300 pages) a frame if trimmed.
+    assert per_frame < 500, per_frame
