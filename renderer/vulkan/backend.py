@@ -44,6 +44,49 @@ class RenderResult:
     stats: dict = field(default_factory=dict)
 
 
+# lavapipe bins every draw of a batch before its rasterizer threads start on the batch, and hands a batch
+# over only at a flush. A timestamp write is the one command allowed inside a rendering that makes it flush
+# without waiting, so the draws are recorded in pieces of about this many primitives with a timestamp after
+# each (never read): lavapipe bins the next piece while its threads rasterize the last. The same primitives
+# in the same order, so the same image. 0 records every draw whole.
+FLUSH_PRIMITIVES = 16384
+# A piece must start on a primitive: the vertices per primitive of the list topologies. Strips and fans
+# are drawn whole (a piece of a strip would start a new strip).
+_LIST_VERTICES = {"triangle_list": 3, "line_list": 2, "point_list": 1}
+
+
+def draw_pieces(draws: list[tuple[int, str, bool]], flush_primitives: int) -> list[list[tuple[int, int, bool]]]:
+    """Per draw ((vertex count, topology, may be split)), its pieces (first vertex or index, count, flush after).
+
+    A flush follows each ~`flush_primitives` primitives of the frame, counted across draws, never after the
+    last piece. A draw that may not be split (a custom shader may read gl_PrimitiveID, which restarts at
+    every draw) is drawn whole, and a flush may still follow it."""
+    pieces, since_flush = [], 0
+    for count, topology, splittable in draws:
+        per = _LIST_VERTICES.get(topology, 0)
+        primitives = count // per if per else count
+        if not flush_primitives or not splittable or not per:
+            since_flush += primitives
+            flush = bool(flush_primitives) and since_flush >= flush_primitives
+            since_flush = 0 if flush else since_flush
+            pieces.append([(0, count, flush)])
+            continue
+        own, first = [], 0
+        while first < count:
+            take = min(flush_primitives - since_flush, (count - first) // per) * per
+            take = count - first if take <= 0 or count - first - take < per else take
+            since_flush += take // per
+            flush = since_flush >= flush_primitives
+            since_flush = 0 if flush else since_flush
+            own.append((first, take, flush))
+            first += take
+        pieces.append(own)
+    if pieces and pieces[-1]:
+        first, count, _ = pieces[-1][-1]
+        pieces[-1][-1] = (first, count, False)  # the frame's end flushes anyway
+    return pieces
+
+
 @dataclass
 class _Draw:
     key: PipelineKey
@@ -160,6 +203,7 @@ class Frame:
         self._submitted = False
         self.resources = Resources(ctx)
         self.query_pool = None
+        self.flush_pool = None  # the timestamps that only make lavapipe flush (FLUSH_PRIMITIVES)
         self.fence = None
         self.descriptor_pool = None
         self.command_buffer = None
@@ -334,8 +378,18 @@ class Frame:
         if timestamps:
             self.query_pool = vk.vkCreateQueryPool(device, vk.VkQueryPoolCreateInfo(
                 queryType=vk.VK_QUERY_TYPE_TIMESTAMP, queryCount=2), None)
+        # Capture frames stay one batch: they are read stage by stage, not timed.
+        self.pieces = draw_pieces([(d.geometry.vertex_count, d.key.topology,
+                                    d.key.program.vertex_shader is None and d.key.program.fragment_shader is None)
+                                   for d in self.draws], 0 if self.capture else FLUSH_PRIMITIVES)
+        self.flushes = sum(flush for own in self.pieces for _, _, flush in own)
+        if self.flushes:
+            self.flush_pool = vk.vkCreateQueryPool(device, vk.VkQueryPoolCreateInfo(
+                queryType=vk.VK_QUERY_TYPE_TIMESTAMP, queryCount=self.flushes), None)
         cb = self.command_buffer
         vk.vkBeginCommandBuffer(cb, vk.VkCommandBufferBeginInfo())
+        if self.flush_pool is not None:
+            vk.vkCmdResetQueryPool(cb, self.flush_pool, 0, self.flushes)
         if self.query_pool is not None:
             vk.vkCmdResetQueryPool(cb, self.query_pool, 0, 2)
             vk.vkCmdWriteTimestamp(cb, vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, self.query_pool, 0)
@@ -428,7 +482,8 @@ class Frame:
         vk.vkCmdSetScissor(cb, 0, 1, scissors)
         bound = None
         layout = self.layout
-        for index, draw in enumerate(self.draws):
+        flush_query = 0
+        for index, (draw, pieces) in enumerate(zip(self.draws, self.pieces, strict=True)):
             # The pipeline holds the fixed-function state of every stage: topology (assembly), cull mode
             # (rasterize), the depth test, the sample count; the shaders are the vertex and fragment stages.
             pipeline = self.pipeline_handles[draw.key]
@@ -449,9 +504,14 @@ class Frame:
             vk.vkCmdBindVertexBuffers(cb, 0, len(handles), handles, [0] * len(handles))
             if draw.index_buffer is not None:
                 vk.vkCmdBindIndexBuffer(cb, draw.index_buffer.handle, 0, vk.VK_INDEX_TYPE_UINT32)
-                vk.vkCmdDrawIndexed(cb, draw.geometry.vertex_count, 1, 0, 0, 0)
-            else:
-                vk.vkCmdDraw(cb, draw.geometry.vertex_count, 1, 0, 0)
+            for first, count, flush in pieces:
+                if draw.index_buffer is not None:
+                    vk.vkCmdDrawIndexed(cb, count, 1, first, 0, 0)
+                else:
+                    vk.vkCmdDraw(cb, count, 1, first, 0)
+                if flush:
+                    vk.vkCmdWriteTimestamp(cb, vk.VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, self.flush_pool, flush_query)
+                    flush_query += 1
         vk.vkCmdEndRendering(cb)
 
     def _record_output(self, cb):
@@ -659,6 +719,9 @@ class Frame:
             if self.query_pool is not None:
                 vk.vkDestroyQueryPool(device, self.query_pool, None)
                 self.query_pool = None
+            if self.flush_pool is not None:
+                vk.vkDestroyQueryPool(device, self.flush_pool, None)
+                self.flush_pool = None
             if self.descriptor_pool is not None:
                 vk.vkDestroyDescriptorPool(device, self.descriptor_pool, None)
                 self.descriptor_pool = None
