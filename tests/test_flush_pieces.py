@@ -50,6 +50,17 @@ def test_flushes_follow_every_batch_of_primitives_across_draws():
     assert draw_pieces([], 100) == []
 
 
+def test_pieces_grow_with_the_tiles_every_batch_passes_over(monkeypatch):
+    monkeypatch.setattr(backend, "FLUSH_PRIMITIVES", 16384)
+    monkeypatch.setattr(backend, "FLUSH_PRIMITIVES_PER_TILE", 128)
+    assert backend.flush_primitives(512, 512) == 16384  # 64 tiles: the floor
+    assert backend.flush_primitives(1024, 1024) == 128 * 256
+    assert backend.flush_primitives(1000, 1030) == 128 * 16 * 17  # partial tiles count
+    assert backend.flush_primitives(4096, 4096) == 128 * 4096
+    monkeypatch.setattr(backend, "FLUSH_PRIMITIVES", 0)
+    assert backend.flush_primitives(1024, 1024) == 0  # off
+
+
 def _sphere_scene(samples=1):
     b = SceneBuilder().output(width=160, height=120, samples=samples)
     b.camera(projection="perspective", eye=[0, 0, 2.6], target=[0, 0, 0], fov_y=45, near=0.1, far=10)
@@ -73,6 +84,7 @@ def test_pieces_render_the_image_of_whole_draws(vulkan, monkeypatch, scene):
     monkeypatch.setattr(backend, "FLUSH_PRIMITIVES", 0)
     whole = vulkan.prepare(scene)
     monkeypatch.setattr(backend, "FLUSH_PRIMITIVES", 5)
+    monkeypatch.setattr(backend, "FLUSH_PRIMITIVES_PER_TILE", 0)
     pieces = vulkan.prepare(scene)
     try:
         assert whole.flushes == 0 and pieces.flushes > 0
@@ -87,6 +99,7 @@ def test_pieces_render_the_image_of_whole_draws(vulkan, monkeypatch, scene):
 
 def test_capture_frames_are_one_batch(vulkan, monkeypatch):
     monkeypatch.setattr(backend, "FLUSH_PRIMITIVES", 5)
+    monkeypatch.setattr(backend, "FLUSH_PRIMITIVES_PER_TILE", 0)
     frame = vulkan.prepare(_sphere_scene(), capture=True)
     try:
         assert frame.flushes == 0 and all(len(own) == 1 for own in frame.pieces)

@@ -48,8 +48,20 @@ class RenderResult:
 # over only at a flush. A timestamp write is the one command allowed inside a rendering that makes it flush
 # without waiting, so the draws are recorded in pieces of about this many primitives with a timestamp after
 # each (never read): lavapipe bins the next piece while its threads rasterize the last. The same primitives
-# in the same order, so the same image. 0 records every draw whole.
+# in the same order, so the same image. But every batch costs its rasterizer threads a pass over all of
+# llvmpipe's 64x64 tiles (measured ~2 us a tile: 7 batches at 4096x4096 were slower than 1), so a piece
+# also has at least FLUSH_PRIMITIVES_PER_TILE primitives per tile. 0 records every draw whole.
 FLUSH_PRIMITIVES = 16384
+FLUSH_PRIMITIVES_PER_TILE = 128
+LLVMPIPE_TILE = 64
+
+
+def flush_primitives(width: int, height: int) -> int:
+    """Primitives per piece for a width x height target (0: draws whole)."""
+    if not FLUSH_PRIMITIVES:
+        return 0
+    tiles = -(-width // LLVMPIPE_TILE) * -(-height // LLVMPIPE_TILE)
+    return max(FLUSH_PRIMITIVES, FLUSH_PRIMITIVES_PER_TILE * tiles)
 # A piece must start on a primitive: the vertices per primitive of the list topologies. Strips and fans
 # are drawn whole (a piece of a strip would start a new strip).
 _LIST_VERTICES = {"triangle_list": 3, "line_list": 2, "point_list": 1}
@@ -381,7 +393,9 @@ class Frame:
         # Capture frames stay one batch: they are read stage by stage, not timed.
         self.pieces = draw_pieces([(d.geometry.vertex_count, d.key.topology,
                                     d.key.program.vertex_shader is None and d.key.program.fragment_shader is None)
-                                   for d in self.draws], 0 if self.capture else FLUSH_PRIMITIVES)
+                                   for d in self.draws],
+                                  0 if self.capture else flush_primitives(self.scene.output.width,
+                                                                          self.scene.output.height))
         self.flushes = sum(flush for own in self.pieces for _, _, flush in own)
         if self.flushes:
             self.flush_pool = vk.vkCreateQueryPool(device, vk.VkQueryPoolCreateInfo(
