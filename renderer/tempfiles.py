@@ -14,12 +14,11 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-import secrets
-import shutil
-import socket
 
 TAG = "renderer"
-HOST = re.sub(r"[^A-Za-z0-9]", "", socket.gethostname())[:16] or "host"
+# os.uname() rather than socket.gethostname() (the same name on Linux) and os.urandom rather than
+# secrets: importing socket and secrets (hmac, random) cost every start ~5 ms.
+HOST = re.sub(r"[^A-Za-z0-9]", "", os.uname().nodename)[:16] or "host"
 # What each kind of temporary looks like; group 1 is the owner's machine, group 2 its pid.
 OUTPUT_TEMP = re.compile(rf"^\..+\.{TAG}-([A-Za-z0-9]+)-(\d+)-[0-9a-f]{{8}}\.tmp(\.[^.]*)?$")  # atomic.py
 COMPILE_DIR = re.compile(rf"^{TAG}-spv-([A-Za-z0-9]+)-(\d+)-")  # renderer/vulkan/spirv.py, in the temp folder
@@ -28,7 +27,7 @@ _swept: set[tuple[str, str]] = set()
 
 def tag() -> str:
     """The owner part of a temporary's name: `renderer-<machine>-<pid>-<8 hex digits>`."""
-    return f"{TAG}-{HOST}-{os.getpid()}-{secrets.token_hex(4)}"
+    return f"{TAG}-{HOST}-{os.getpid()}-{os.urandom(4).hex()}"
 
 
 def compile_prefix() -> str:
@@ -76,6 +75,8 @@ def sweep(folder: str | os.PathLike[str], pattern: re.Pattern, force: bool = Fal
             continue
         with contextlib.suppress(OSError):
             if entry.is_dir(follow_symlinks=False):
+                import shutil
+
                 shutil.rmtree(entry.path)
             else:
                 os.unlink(entry.path)

@@ -9,7 +9,6 @@ line that names it. The result is the neutral model of `renderer.scene.model`.
 from __future__ import annotations
 
 import copy
-import difflib
 import math
 import re
 import tomllib
@@ -231,6 +230,8 @@ class _Table:
         if key not in self.data:
             if default is _MISSING:
                 # A misspelling of this key is the likelier story than a forgotten one.
+                import difflib  # only for the message of a refused key
+
                 close = difflib.get_close_matches(key, [str(k) for k in self.data], n=1)
                 if close:
                     self.ctx.error(self.path + (close[0],), f"unknown key (did you mean '{key}'?)")
@@ -264,6 +265,8 @@ class _Table:
 
 
 def _suggest(word, choices) -> str:
+    import difflib
+
     close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
     return f" (did you mean '{close[0]}'?)" if close else ""
 

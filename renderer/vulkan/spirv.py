@@ -20,8 +20,6 @@ import hashlib
 import json
 import os
 import shutil
-import subprocess
-import tempfile
 from collections import OrderedDict
 from pathlib import Path
 
@@ -29,7 +27,8 @@ from .. import tempfiles
 from ..errors import RenderError
 from ..scene.variant import ProgramKey
 from . import spirvcache
-from .compile_errors import compile_error
+
+# subprocess, tempfile and compile_errors are imported where a cache miss compiles: a warm start never does.
 
 SHADER_DIR = Path(__file__).resolve().parent.parent.parent / "shaders"
 STAGES = ("vert", "frag")
@@ -144,6 +143,9 @@ class ShaderCompiler:
     # ------------------------------------------------------------ compiling
 
     def _compile(self, pending: dict) -> dict[str, tuple[bytes, list]]:
+        import subprocess
+        import tempfile
+
         tempfiles.sweep(tempfile.gettempdir(), tempfiles.COMPILE_DIR)  # folders of killed compiles
         with tempfile.TemporaryDirectory(prefix=tempfiles.compile_prefix()) as tmp:
             procs = {}
@@ -175,6 +177,8 @@ class ShaderCompiler:
                 deps = sorted({str(Path(p).resolve()) for p in deps})
                 results[stage] = (target.read_bytes(), [(p, _digest(Path(p))) for p in deps])
             if failure:
+                from .compile_errors import compile_error
+
                 stage, log, user, defines, cmd = failure
                 raise compile_error(stage, log, user, defines, self.shader_dir,
                                     lambda d, cascade, cmd=cmd, tmp=tmp: _rerun(cmd, d, cascade, tmp))
@@ -196,6 +200,8 @@ def _check_writes_out_color(spirv: bytes, user: Path):
 def _communicate(proc, all_procs, shown) -> str:
     """glslang's output; a compile still running at the --timeout (a preprocessor bomb: 2^40 tokens) is
     killed, with its sibling, and refused like a runaway shader."""
+    import subprocess
+
     from .. import deadline
     from ..errors import shown_path
 
@@ -217,6 +223,8 @@ def _parse_depfile(text: str) -> list[str]:
 
 def _rerun(cmd: list, defines: dict, cascade: bool, cwd: str) -> str:
     """glslang's log for the failed compile again, with other defines and/or cascading errors (-C)."""
+    import subprocess
+
     *options, source = cmd  # the source file is the last argument (see _compile)
     cmd = (options[:1] + (["-C"] if cascade else []) + [a for a in options[1:] if not a.startswith("-D")]
            + [f"-D{k}={v}" for k, v in sorted(defines.items())] + [source])
