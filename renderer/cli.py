@@ -14,6 +14,7 @@ import sys
 import time
 
 from .drivers import add_option as add_driver_option
+from .process import started
 
 
 def _int(text: str) -> int:
@@ -211,6 +212,9 @@ def cmd_render(args) -> int:
     level = DEFAULT_PNG_LEVEL if args.png_level is None else args.png_level
     t0 = time.perf_counter()
     scene = _load(args)
+    if args.backend == "vulkan":
+        from . import vulkan  # noqa: F401 -- the session's first render would import it: before started()
+    started()
     with RenderSession(args.backend, args.validation) as session:
         if sequence:
             from .sequence import render_frames
@@ -392,6 +396,8 @@ def main(argv=None) -> int:
             from .drivers import select
 
             select(args.driver)
+        if args.func is not cmd_render:
+            started()  # render calls it itself, once its heavy modules are in (renderer/process.py)
         return args.func(args)
     except RendererError as exc:
         _abandon_if_busy(f"error: {one_line(str(exc))}", exc.exit_code)

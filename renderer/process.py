@@ -1,0 +1,63 @@
+"""The command-line process around renderer.cli.main: what `renderer` and `python -m renderer` run.
+
+Takes the command line (main reads it); hands main's exit code to the OS. Two costs of a short process
+are not the command's work, and both are cut here (measured on `renderer render` of the 128x128 small
+scene with warm caches; figures in docs/performance.md, "Start-up"):
+- the cyclic garbage collector, which the start-up's ~200 imports (numpy, the Vulkan binding) run ~60
+  times although what they make lives to the end: `run` turns collection off, and `started` (called once
+  the command's heavy modules are loaded) freezes everything alive into the permanent generation, so it
+  is never scanned again, and turns collection back on for the command's own work;
+- the interpreter's finalization, which tears down every module and object one by one just before the
+  kernel frees the whole process anyway: once main has returned, the atexit handlers run, stdout and
+  stderr are flushed and the process ends with os._exit, unless another Python thread is still running
+  or a flush fails; then the normal exit does what it always did.
+main() called in-process (the tests, a user's program) goes through neither.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import sys
+
+_collection_deferred = False  # set by run(): collection is off until started()
+
+
+def run() -> int:
+    """The console script's entry: main(), then the quick exit. Returns only when the normal exit must run."""
+    global _collection_deferred
+    if gc.isenabled():
+        gc.disable()
+        _collection_deferred = True
+    from .cli import main
+
+    code = main()
+    _end(code)
+    return code
+
+
+def started():
+    """The command's heavy modules are in: freeze what exists and collect again from here on. Once, and
+    only if run() deferred collection."""
+    global _collection_deferred
+    if _collection_deferred:
+        _collection_deferred = False
+        gc.freeze()
+        gc.enable()
+
+
+def _end(code):
+    import threading
+
+    if not isinstance(code, int) or any(t.is_alive() and not t.daemon for t in threading.enumerate()
+                                        if t is not threading.main_thread()):
+        return  # a thread the normal exit would wait for
+    import atexit
+
+    atexit._run_exitfuncs()  # what the normal exit runs first (weakref.finalize, tempfile cleanups, ...)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        return  # the normal exit reports an unflushable stream as it always did
+    os._exit(code)
