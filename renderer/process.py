@@ -47,10 +47,9 @@ def started():
 
 
 def _end(code):
-    import threading
-
-    if not isinstance(code, int) or any(t.is_alive() and not t.daemon for t in threading.enumerate()
-                                        if t is not threading.main_thread()):
+    threading = sys.modules.get("threading")  # not imported: no thread was started through it
+    if not isinstance(code, int) or (threading is not None and any(
+            t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread())):
         return  # a thread the normal exit would wait for
     import atexit
 

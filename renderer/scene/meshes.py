@@ -12,9 +12,9 @@ otherwise crease the smooth normals. The loader hands Meshes to the scene model;
 
 from __future__ import annotations
 
+import _thread
 import hashlib
 import io
-import threading
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -254,7 +254,7 @@ def weld(mesh: Mesh, name: str) -> Mesh:
 # and parsing (trimesh) is what costs. Keyed by the bytes' SHA-256 and the suffix (the format), bounded.
 _PARSED: dict[tuple[str, str], Mesh] = {}
 _PARSED_MAX_BYTES = 256 << 20
-_parsed_lock = threading.Lock()
+_parsed_lock = _thread.allocate_lock()  # threading.Lock itself; importing threading cost every start ~1 ms
 
 
 def load_mesh_file_cached(path: Path) -> Mesh:
