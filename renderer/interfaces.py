@@ -17,6 +17,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Attribute:
+    """A vertex attribute: name, location, float32 width, the define it exists under, its geometry array."""
+
     name: str
     location: int
     width: int  # float32 components, tightly packed, one vertex buffer per attribute
@@ -38,6 +40,8 @@ class Attribute:
 
 @dataclass(frozen=True)
 class Varying:
+    """A vertex-to-fragment varying: name, location, float32 width."""
+
     name: str
     location: int
     width: int

@@ -25,6 +25,8 @@ _STD140 = {"vec4": (16, 16, (4,)), "mat4": (16, 64, (4, 4))}  # alignment, size,
 
 @dataclass(frozen=True)
 class Block:
+    """A std140 uniform block: GLSL name, instance name, binding and members."""
+
     name: str
     instance: str
     binding: int

@@ -25,6 +25,8 @@ CLIP_RANGE = float(2**24)
 
 @dataclass(eq=False)
 class DrawGeometry:
+    """The vertex arrays of one draw, as the backends bind them."""
+
     positions: np.ndarray  # (N, 3) float32
     normals: np.ndarray | None  # (N, 3) float32
     colors: np.ndarray | None  # (N, 4) float32

@@ -38,6 +38,8 @@ class Origin:
 
 @dataclass(frozen=True)
 class Output:
+    """[output]: the image's size, background, samples per pixel and format."""
+
     width: int
     height: int
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
@@ -47,6 +49,8 @@ class Output:
 
 @dataclass(frozen=True)
 class Camera:
+    """[camera]: the view (eye, target, up) and the projection with its parameters."""
+
     projection: str
     eye: tuple[float, float, float] = (0.0, 0.0, 0.0)
     target: tuple[float, float, float] = (0.0, 0.0, -1.0)
@@ -78,6 +82,8 @@ class Camera:
 
 @dataclass(frozen=True)
 class Light:
+    """One [[lights]] entry: a point or directional light."""
+
     type: str  # "point" | "directional"
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
     direction: tuple[float, float, float] = (0.0, -1.0, 0.0)  # the way the light travels
@@ -89,6 +95,8 @@ class Light:
 
 @dataclass(frozen=True)
 class Material:
+    """One [[materials]] entry: the Phong/Blinn coefficients, referred to by name."""
+
     name: str
     ambient: tuple[float, float, float] = (0.0, 0.0, 0.0)
     diffuse: tuple[float, float, float] = (0.8, 0.8, 0.8)
@@ -117,6 +125,8 @@ class CustomShader:
 
 @dataclass(frozen=True, eq=False)
 class SceneObject:
+    """One [[objects]] entry: a mesh, its material, shading, placement and optional custom shader."""
+
     name: str
     mesh: Mesh
     material: Material
@@ -132,6 +142,8 @@ class SceneObject:
 
 @dataclass(frozen=True)
 class RenderSettings:
+    """[render]: arithmetic precision, culling and depth options."""
+
     precision: str = "fp32"
     cull: str = "none"
     depth_test: bool = True
@@ -147,6 +159,8 @@ REVERSE_Z = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, -1.0, 1.0], [0, 0, 
 
 @dataclass(frozen=True, eq=False)
 class Scene:
+    """A whole scene file, validated: what both executors render."""
+
     path: str
     output: Output
     camera: Camera

@@ -39,6 +39,8 @@ class PreparedObject:
 
 @dataclass(eq=False)
 class PreparedScene:
+    """A scene ready to draw: its objects prepared, the frame block filled, the frame key."""
+
     scene: Scene
     objects: tuple[PreparedObject, ...]
     frame_block: np.ndarray  # layouts.FRAME_BLOCK, 1-element structured array

@@ -55,6 +55,8 @@ class ProgramKey:
 
 @dataclass(frozen=True, order=True)
 class PipelineKey:
+    """What changes the pipeline: the program, topology and specialization constants."""
+
     program: ProgramKey
     topology: str
     light_count: int  # specialization constant 0
@@ -64,6 +66,8 @@ class PipelineKey:
 
 @dataclass(frozen=True)
 class FrameKey:
+    """What changes the frame's targets and passes, with the pipelines it draws with."""
+
     color_format: str
     samples: int
     depth_test: bool
