@@ -1,16 +1,17 @@
 """The command-line process around renderer.cli.main: what `renderer` and `python -m renderer` run.
 
 Takes the command line (main reads it); hands main's exit code to the OS. Two costs of a short process
-are not the command's work, and both are cut here (measured on `renderer render` of the 128x128 small
-scene with warm caches; figures in docs/performance.md, "Start-up"):
-- the cyclic garbage collector, which the start-up's ~200 imports (numpy, the Vulkan binding) run ~60
-  times although what they make lives to the end: `run` turns collection off, and `started` (called once
-  the command's heavy modules are loaded) freezes everything alive into the permanent generation, so it
-  is never scanned again, and turns collection back on for the command's own work;
-- the interpreter's finalization, which tears down every module and object one by one just before the
+are not the command's work, and both are cut here (`renderer render` of the small scene, warm caches,
+alternating runs; docs/performance.md, "Start-up", has the figures):
+- the cyclic garbage collector, which the start-up's ~250 imports (numpy, the Vulkan binding) run dozens
+  of times although what they make lives to the end, and which the interpreter's exit runs once more over
+  everything: `run` turns collection off, and `started` (called once the command's heavy modules are
+  loaded) freezes everything alive into the permanent generation, never scanned again (that final
+  collection included), and turns collection back on for the command's own work;
+- the rest of the interpreter's finalization, which tears down every module one by one just before the
   kernel frees the whole process anyway: once main has returned, the atexit handlers run, stdout and
-  stderr are flushed and the process ends with os._exit, unless another Python thread is still running
-  or a flush fails; then the normal exit does what it always did.
+  stderr are flushed and the process ends with os._exit, unless another (non-daemon) Python thread is
+  still running or a flush fails; then the normal exit does what it always did.
 main() called in-process (the tests, a user's program) goes through neither.
 """
 
