@@ -56,8 +56,9 @@ def _end(code):
 
     atexit._run_exitfuncs()  # what the normal exit runs first (weakref.finalize, tempfile cleanups, ...)
     try:
-        sys.stdout.flush()
-        sys.stderr.flush()
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:  # None: the process was started with that descriptor closed
+                stream.flush()
     except (OSError, ValueError):
         return  # the normal exit reports an unflushable stream as it always did
     os._exit(code)

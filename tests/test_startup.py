@@ -139,3 +139,8 @@ def test_exit_codes_and_output_survive_the_quick_exit(tmp_path):
     assert proc.stdout.splitlines()[-1].startswith("built: ")
     bad = _renderer(tmp_path, "render", tmp_path / "missing.toml", "-o", out)
     assert bad.returncode == 2 and bad.stderr.startswith("error: ") and len(bad.stderr.splitlines()) == 1
+    # Started with stdout closed (sys.stdout is None): nothing to flush there, and no traceback.
+    closed = subprocess.run(["sh", "-c", 'exec "$0" "$@" >&-', sys.executable, "-m", "renderer", "render", str(SMALL),
+                             "-o", str(out), "--explain"], capture_output=False, stderr=subprocess.PIPE, text=True,
+                            env=_env(tmp_path), timeout=120)
+    assert (closed.returncode, closed.stderr) == (0, "")
