@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import contextlib
 import os
+import platform
 import re
 
 TAG = "renderer"
-# os.uname() rather than socket.gethostname() (the same name on Linux) and os.urandom rather than
-# secrets: importing socket and secrets (hmac, random) cost every start ~5 ms.
-HOST = re.sub(r"[^A-Za-z0-9]", "", os.uname().nodename)[:16] or "host"
+# platform.node() rather than socket.gethostname() (the same name; platform is loaded anyway, by numpy and
+# renderer/vulkan/context.py) and os.urandom rather than secrets: importing socket and secrets (hmac,
+# random) cost every start ~5 ms.
+HOST = re.sub(r"[^A-Za-z0-9]", "", platform.node())[:16] or "host"
 # What each kind of temporary looks like; group 1 is the owner's machine, group 2 its pid.
 OUTPUT_TEMP = re.compile(rf"^\..+\.{TAG}-([A-Za-z0-9]+)-(\d+)-[0-9a-f]{{8}}\.tmp(\.[^.]*)?$")  # atomic.py
 COMPILE_DIR = re.compile(rf"^{TAG}-spv-([A-Za-z0-9]+)-(\d+)-")  # renderer/vulkan/spirv.py, in the temp folder

@@ -23,7 +23,7 @@ SMALL = ROOT / "renderer" / "bench" / "scenes" / "small.toml"  # the scene of th
 # Modules a warm single-frame render has no use for, with who needs them instead. Each was measured on the
 # start (python -X importtime): together ~15 ms of CPU, or much more for the packages.
 NOT_FOR_A_WARM_RENDER = {
-    "socket": "nothing: temp names use os.uname()",
+    "socket": "nothing: temp names use platform.node()",
     "secrets": "nothing: temp names use os.urandom()",
     "hmac": "secrets",
     "subprocess": "glslangValidator, on a SPIR-V cache miss",
