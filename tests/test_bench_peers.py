@@ -173,7 +173,7 @@ def test_results_are_json_with_the_documented_shape(case):
         back["cases"][0])
     assert back["cases"][0]["triangles"] == 1
     assert back["steady"]["peers"]["p"]["status"] == "ok" and len(back["steady"]["ratios"]["p"]["per_rep"]) == 3
-    assert [t["met"] for t in back["targets"]] == [None] * 7  # nothing of the issue's targets was measured
+    assert [t["met"] for t in back["targets"]] == [None] * 8  # nothing of the issue's targets was measured
     text = report.format_report(results)
     assert "NOT MEASURED" in text and "unavailable (not installed)" in text
 
@@ -187,11 +187,25 @@ def test_targets_compare_measured_ratios():
                "turntable": {"ratios": {"moderngl": {"wall": {"median": 0.7}, "cpu": {"median": 1.0}}}}}
     met = {t["target"]: t["met"] for t in harness.evaluate_targets(results)}
     assert met == {"100k Phong frame, ours/moderngl": True, "100k Phong frame, ours/wgpu": False,
+                   "100k Phong frame, ours/moderngl, within noise (issue 14)": True,
                    "100k Phong frame, ours wall/device": True,
                    "warm whole-process render, small scene (CPU ms)": True,
                    "64 objects / the same triangles as one object, ours (CPU)": False,
                    "40-frame turntable, whole process, ours/moderngl (wall)": True,
                    "100k Phong frame, reference/ours": False}  # 1 / 0.05 = 20x slower than lavapipe
+
+
+@pytest.mark.parametrize("median, per_rep, met", [
+    (0.99, [0.9, 1.0, 1.1, 0.95], True),  # the median at most 1
+    (1.04, [0.94, 1.35, 0.99, 1.00, 0.81, 1.04, 1.08], True),  # 1 inside the quartiles: within the spread
+    (1.09, [1.05, 1.09, 1.12, 1.07, 1.10], False),  # every repetition slower: not noise
+    (1.02, [1.02, 1.03], False),  # too few repetitions for quartiles: the median decides
+])
+def test_single_draw_within_noise_is_computed_from_the_repetitions(median, per_rep, met):
+    results = {"cases": [{"name": "phong100k", "peers": {"ours": {"status": "ok"}},
+                          "ratios": {"moderngl": {"median": median, "per_rep": per_rep}}}]}
+    target = next(t for t in harness.evaluate_targets(results) if "within noise" in t["target"])
+    assert target["met"] is met and target["measured"] == median
 
 
 def test_reference_peer_needs_render(monkeypatch):

@@ -404,6 +404,16 @@ def evaluate_targets(results: dict) -> list[dict]:
         status = main.get("peers", {}).get(peer, {}).get("status", "not run")
         target(f"100k Phong frame, ours/{peer}", f"<= {limit}", r, None if r is None else r <= limit,
                "" if r is not None else f"{peer}: {status}")
+    # Issue 14: the single draw no slower than moderngl's within noise: the median at most 1, or 1 inside
+    # the interquartile range of the per-repetition ratios (the difference smaller than their spread).
+    single = main.get("ratios", {}).get("moderngl", {})
+    r, per_rep = single.get("median"), sorted(single.get("per_rep") or [])
+    q1 = q3 = None
+    if len(per_rep) >= 4:
+        q1, _, q3 = statistics.quantiles(per_rep, n=4)
+    within = None if r is None else (r <= 1.0 or (q1 is not None and q1 <= 1.0 <= q3))
+    target("100k Phong frame, ours/moderngl, within noise (issue 14)", "<= 1.0", r, within,
+           "" if q1 is None else f"per-repetition quartiles {q1:.3f}-{q3:.3f}")
     wd = main.get("peers", {}).get("ours", {}).get("wall_over_device")
     target("100k Phong frame, ours wall/device", "<= 1.05", wd, None if wd is None else wd <= 1.05)
     warm = results.get("starts", {}).get("warm", {}).get("ours", {}).get("cpu_ms")
