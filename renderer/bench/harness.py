@@ -137,8 +137,10 @@ def measure_case(case: Case, peers: dict, reps: int, budget_ms: float, tolerance
         for rep in range(reps):
             for name in rotation(active, rep):
                 e = entries[name]
-                if name == "reference" and rep >= min(reps, 3):
-                    continue  # seconds per frame: three single frames are enough for a 10x question
+                if name == "reference" and rep >= min(reps, 5):
+                    # A quarter second per frame: five single frames, each beside that repetition's own
+                    # frames, for a 5x question (three swung 3.8-5.9x in one run).
+                    continue
                 count = 1 if name == "reference" else frames
                 times = []
                 faults0 = _minor_faults()
