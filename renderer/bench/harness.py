@@ -451,7 +451,8 @@ def run_benchmark(names=("ours", *PEER_NAMES, "reference"), quick: bool = False,
     prepare_environment()
     reps = 3 if quick else 7
     budget_ms = 150.0 if quick else 400.0
-    results = {"machine": machine_info(), "mode": "quick" if quick else "full", "reps": reps,
+    results = {"machine": dict(machine_info(), load_start=round(os.getloadavg()[0], 2)),
+               "mode": "quick" if quick else "full", "reps": reps,
                "tolerance_levels": TOLERANCE, "cases": []}
     t_start = time.perf_counter()
     peers, info = open_peers(names, log)
@@ -486,5 +487,7 @@ def run_benchmark(names=("ours", *PEER_NAMES, "reference"), quick: bool = False,
     results["turntable"] = measure_turntable([n for n in peers if n in PEER_NAMES], 2 if quick else 4, log=log)
     results["targets"] = evaluate_targets(results)
     results["elapsed_s"] = time.perf_counter() - t_start
+    # The machine is shared: the 1-minute load average at the start and at the end says how much.
+    results["machine"]["load_end"] = round(os.getloadavg()[0], 2)
     return results
 

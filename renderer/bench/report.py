@@ -43,7 +43,9 @@ def format_case(case: dict) -> str:
 def format_report(results: dict) -> str:
     m = results["machine"]
     lines = [f"# renderer bench --peers, {m['date']}, {m['cpu']}, {m['cores']} cores, "
-             f"LP_NUM_THREADS={m['lp_num_threads']}, {results['mode']} run"]
+             f"LP_NUM_THREADS={m['lp_num_threads']}, {results['mode']} run"
+             + (f", load average {m['load_start']} at the start" if "load_start" in m else "")
+             + (f", {m['load_end']} at the end" if "load_end" in m else "")]
     for name, info in results["peers"].items():
         if "unavailable" in info:
             lines.append(f"  {name}: unavailable ({info['unavailable']})")
