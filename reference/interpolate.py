@@ -92,23 +92,6 @@ def _values(window, varyings):
         return np.concatenate([window[..., 2:3].astype(dt), oow, varyings * oow], axis=-1)
 
 
-def _value_rows(window, varyings, block: int = 1024):
-    """_values' quantities as (vertex, K, P) rows: the same conversions and products, written a block of P
-    at a time straight into the transposed layout (one pass instead of a concatenation and a transpose;
-    the block's source stays in cache while its rows are written)."""
-    dt = varyings.dtype if varyings.size else np.dtype(np.float32)
-    n, v, c = varyings.shape
-    out = np.empty((v, 2 + c, n), dt)
-    zw = np.moveaxis(window[..., 2:4], 0, -1)  # (vertex, 2, P): z_f, 1/w
-    vary = np.moveaxis(varyings, 0, -1)  # (vertex, C, P)
-    with np.errstate(invalid="ignore", over="ignore"):
-        for p0 in range(0, n, block):
-            part = out[..., p0:p0 + block]
-            np.copyto(part[:, :2], zw[..., p0:p0 + block], casting="unsafe")
-            np.multiply(vary[..., p0:p0 + block], part[:, 1:2], out=part[:, 2:])
-    return out
-
-
 def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarray, samples: int = 1) -> Planes:
     """lp_state_setup.c init_args + calc_coef4, operation for operation (each a separately rounded
     float32 LLVM fsub / fmul / fdiv; nothing here is fused: gallivm emits no contract flags, and LLVM's
@@ -117,8 +100,9 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
     Computed per quantity: the values are transposed once to (vertex, K, P) rows, v1 and v2 swapped by a
     select where `flipped`, and the planes come out as (K, P) rows (Planes holds their (P, K) transposes),
     which columns() then hands on without a copy."""
-    rows = _value_rows(window, varyings)  # (3, K, P)
-    dt = rows.dtype
+    a = _values(window, varyings)
+    dt = a.dtype
+    rows = _rows(a)  # (3, K, P)
     a_v0, a_v2 = rows[0], rows[2]
     a_v1 = np.where(flipped, rows[2], rows[1])
     np.copyto(a_v2, rows[1], where=flipped)  # v2 := v1 where flipped; rows[1] is scratch from here on
