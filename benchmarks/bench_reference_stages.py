@@ -9,6 +9,12 @@ function returns equal arrays (dtype, shape, NaN positions and zero signs includ
 new alternately in this one process (the machine is shared: only the ratio means much) and prints the
 median of N rounds of each, and old/new. Last the whole render, with REV's three modules swapped into
 reference.pipeline.
+
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_reference_stages.py [REV] --whole [--rounds N]
+
+Instead: the whole render with REV's entire reference package (a copy imported as `reference_rev`)
+against this checkout's, images checked equal, alternating, on 1 and on 2 threads
+(RENDERER_REFERENCE_THREADS), with the load average before and after.
 """
 
 from __future__ import annotations
@@ -112,6 +118,36 @@ def side_by_side(label: str, old, new, rounds: int):
     print(f"{label:28s} old={o * 1e3:8.1f}ms new={n * 1e3:8.1f}ms old/new={o / n:5.2f}", flush=True)
 
 
+def whole(rev: str, scene, rounds: int):
+    """REV's whole reference package against this one, alternating, on 1 and 2 threads."""
+    import importlib
+    import os
+    root = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True,
+                          check=True).stdout.strip()
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "-C", root, "archive", rev, "reference"], capture_output=True,
+                                 check=True).stdout
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        Path(tmp, "reference").rename(Path(tmp, "reference_rev"))
+        sys.path.insert(0, tmp)
+        old = importlib.import_module("reference_rev")
+        print(f"whole render (100k sphere): {rev} (old) against this checkout (new), median of {rounds} rounds; "
+              f"load {os.getloadavg()[0]:.2f}")
+        saved = os.environ.get("RENDERER_REFERENCE_THREADS")
+        try:
+            for count in (1, 2):
+                os.environ["RENDERER_REFERENCE_THREADS"] = str(count)
+                assert same(old.render(scene), reference.render(scene)), "the images differ"
+                side_by_side(f"{count} thread(s)", lambda: old.render(scene), lambda: reference.render(scene),
+                             rounds)
+        finally:
+            if saved is None:
+                os.environ.pop("RENDERER_REFERENCE_THREADS", None)
+            else:
+                os.environ["RENDERER_REFERENCE_THREADS"] = saved
+        print(f"load {os.getloadavg()[0]:.2f}")
+
+
 def main():
     argv = [a for a in sys.argv[1:]]
     rounds = 9
@@ -119,8 +155,14 @@ def main():
         i = argv.index("--rounds")
         rounds = int(argv[i + 1])
         del argv[i:i + 2]
+    full = "--whole" in argv
+    if full:
+        argv.remove("--whole")
     rev = argv[0] if argv else "main"
     scene = sphere(1024, 158)
+    if full:
+        whole(rev, scene, rounds)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         old = old_modules(rev, Path(tmp))
         calls = capture(scene)

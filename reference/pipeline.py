@@ -10,7 +10,8 @@ the fragment shader has no side effects, so shading the losers could not change 
 
 Threads (`_parallel`, RENDERER_REFERENCE_THREADS): objects are prepared, and tiles drawn, on several threads;
 each tile owns its part of every output array and each object its Draw, so the result is the serial one bit
-for bit, in any order. Primitives are binned to the tiles their boxes overlap once per draw (`_bin`).
+for bit, in any order. Primitives are binned to the tiles their boxes overlap once per draw (`_bin`, in
+prepare_draw: for triangles beside the planes' set-up, after the edge functions on the same thread).
 """
 
 from __future__ import annotations
@@ -83,8 +84,10 @@ def _check(scene: Scene, precision: str):
         raise InputError(exc.message, file=scene.path, key="render.precision") from None
 
 
-def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dict | None = None) -> Draw:
-    """The per-draw stages of object `index` of a prepared scene (its geometry, key and uniform bytes)."""
+def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dict | None = None,
+                 tile: int | None = None) -> Draw:
+    """The per-draw stages of object `index` of a prepared scene (its geometry, key and uniform bytes);
+    with `tile`, the primitives binned to the tiles of that size too (Draw.tile_rows)."""
     scene = prepared.scene
     obj = scene.objects[index]
     out = scene.output
@@ -133,10 +136,13 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         window, varyings = clipped.window, clipped.varyings
         if len(keep) < len(window):  # some culled (else keep is 0..P-1)
             window, varyings = window.take(keep, axis=0), varyings.take(keep, axis=0)
-        # The edge functions and the planes need only the orientation: built side by side.
-        edges, planes = _parallel(lambda job: job(), [
-            lambda: rasterize.triangle_edges(oriented, samples),
-            lambda: interpolate.setup_triangles(window, varyings, flipped, samples)])
+        # The edge functions (then the binning, which needs their boxes) and the planes need only the
+        # orientation: built side by side, two jobs of about the same length.
+        def edges_and_bins():
+            e = rasterize.triangle_edges(oriented, samples)
+            return e, _bin(e.bbox, w, h, tile) if tile else {}
+        (edges, tile_rows), planes = _parallel(lambda job: job(), [
+            edges_and_bins, lambda: interpolate.setup_triangles(window, varyings, flipped, samples)])
     elif kind == "line":
         clipped = viewport.transform(clip.lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h,
                                      vertex_clip, prims)
@@ -148,11 +154,13 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         clipped = viewport.transform(clip.points(clip_pos, attrs), w, h)
         edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
+    if kind != "triangle":
+        tile_rows = _bin(edges.bbox, w, h, tile) if tile else {}
     provoking = prims[:, 0].take(clipped.source.take(edges.prim))
     flat = {name: vertex[name].take(provoking, axis=0) for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
-                twins.get("fragment"), scene.render.reversed_z)
+                twins.get("fragment"), scene.render.reversed_z, tile_rows)
 
 
 def _tile_size(width: int, height: int) -> int:
@@ -185,10 +193,8 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
     # already flips the projection).
     far = np.float32(0.0 if scene.render.reversed_z else 1.0)
     prepared = as_prepared(prepared or scene)  # the same refusals as the Vulkan side (check_clip_range)
-    draws = list(_parallel(lambda i: prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None),
-                           range(len(scene.objects))))
-    for d in draws:
-        d.tile_rows = _bin(d.edges.bbox, width, height, tile)
+    draws = list(_parallel(lambda i: prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None,
+                                                  tile), range(len(scene.objects))))
     background = output.encode(np.asarray([out.background], np.float32), fmt)[0]
     image = np.empty((height, width, 4), output.storage_dtype(fmt))
     st = None
