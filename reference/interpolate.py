@@ -100,19 +100,22 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
     Computed per quantity: the values are transposed once to (vertex, K, P) rows, v1 and v2 swapped by a
     select where `flipped`, and the planes come out as (K, P) rows (Planes holds their (P, K) transposes),
     which columns() then hands on without a copy."""
-    a = _values(window, varyings)
+    # The inputs as (P, 3, .) views of (3, ., P) rows (one blocked transpose each): _values' products and
+    # its concatenation then run along P (numpy keeps its inputs' memory order), and hand on (3, K, P) rows.
+    window_rows = _rows(window)  # (3, 4, P)
+    a = _values(np.moveaxis(window_rows, -1, 0), np.moveaxis(_rows(varyings), -1, 0))
     dt = a.dtype
-    rows = _rows(a)  # (3, K, P)
+    rows = _rows(a)  # (3, K, P), no copy
     a_v0, a_v2 = rows[0], rows[2]
     a_v1 = np.where(flipped, rows[2], rows[1])
     np.copyto(a_v2, rows[1], where=flipped)  # v2 := v1 where flipped; rows[1] is scratch from here on
     scratch = rows[1]
-    xy = window[..., :2].astype(dt)
-    x0, y0 = xy[:, 0, 0], xy[:, 0, 1]
-    x1 = np.where(flipped, xy[:, 2, 0], xy[:, 1, 0])
-    y1 = np.where(flipped, xy[:, 2, 1], xy[:, 1, 1])
-    x2 = np.where(flipped, xy[:, 1, 0], xy[:, 2, 0])
-    y2 = np.where(flipped, xy[:, 1, 1], xy[:, 2, 1])
+    xy = window_rows[:, :2].astype(dt)  # (3, 2, P)
+    x0, y0 = xy[0, 0], xy[0, 1]
+    x1 = np.where(flipped, xy[2, 0], xy[1, 0])
+    y1 = np.where(flipped, xy[2, 1], xy[1, 1])
+    x2 = np.where(flipped, xy[1, 0], xy[2, 0])
+    y2 = np.where(flipped, xy[1, 1], xy[2, 1])
     # pixel_center: 0.5 without multisampling (half-pixel centers), else 0 (the plane's origin is then
     # the framebuffer corner and the fragment code adds the sample or center position).
     origin = dt.type(0.5 if samples == 1 else 0.0)
@@ -243,9 +246,10 @@ def at_centers(planes: Planes, prim, x, y) -> np.ndarray:
     (lp_bld_interp.c: lp_build_rcp is an IEEE division, then one multiply). The result is a transposed
     (C, F) array: each varying component is contiguous, as the fragment twin reads them."""
     dt = planes.a0.dtype
-    center = 0.5 if planes.samples > 1 else 0.0
-    xs = np.asarray(x, np.float64) + center
-    ys = np.asarray(y, np.float64) + center
+    xs, ys = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    if planes.samples > 1 or np.asarray(x).dtype.kind not in "iu" or np.asarray(y).dtype.kind not in "iu":
+        center = 0.5 if planes.samples > 1 else 0.0  # + 0.0 changes no integer pixel's value: skipped then
+        xs, ys = xs + center, ys + center
     k = planes.a0.shape[1]
     out = np.empty((k - 2, len(prim)), dt)
     gather = _Gather(planes, prim, xs, ys)
