@@ -383,7 +383,9 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
         return
     stats["fragments"] += len(frags.prim)
     sample_depth = interpolate.at_samples(d.planes, frags.prim, frags.x, frags.y, samples)  # (F, S)
-    pixel = (frags.y - ty0) * tw + (frags.x - tx0)
+    pixel = frags.y * tw  # (y - ty0) tw + (x - tx0), in place
+    pixel += frags.x
+    pixel -= ty0 * tw + tx0
     if samples == 1:  # every fragment covers its one sample: the candidates are the fragments
         cand_frag = None
         cand_sample, cand_depth, cand_order = pixel, sample_depth[:, 0], frags.prim
