@@ -11,7 +11,7 @@ the fragment shader has no side effects, so shading the losers could not change 
 Threads (`_parallel`, RENDERER_REFERENCE_THREADS): objects are prepared, and tiles drawn, on several threads;
 each tile owns its part of every output array and each object its Draw, so the result is the serial one bit
 for bit, in any order. Primitives are binned to the tiles their boxes overlap once per draw (`_bin`, in
-prepare_draw: for triangles beside the planes' set-up, after the edge functions on the same thread).
+prepare_draw: for triangles beside the planes' set-up and the edges' run table).
 """
 
 from __future__ import annotations
@@ -136,11 +136,14 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         window, varyings = clipped.window, clipped.varyings
         if len(keep) < len(window):  # some culled (else keep is 0..P-1)
             window, varyings = window.take(keep, axis=0), varyings.take(keep, axis=0)
-        # The edge functions (then the binning, which needs their boxes) and the planes need only the
-        # orientation: built side by side, two jobs of about the same length.
+        # The edge functions and the planes need only the orientation: built side by side. The binning
+        # needs the edges' boxes: it runs beside their run table (a thread is free by then: the planes
+        # are the shorter job).
         def edges_and_bins():
-            e = rasterize.triangle_edges(oriented, samples)
-            return e, _bin(e.bbox, w, h, tile) if tile else {}
+            if not tile:
+                return rasterize.triangle_edges(oriented, samples), {}
+            return rasterize.triangle_edges(oriented, samples, lambda box: _bin(box, w, h, tile),
+                                            lambda jobs: _parallel(lambda job: job(), jobs))
         (edges, tile_rows), planes = _parallel(lambda job: job(), [
             edges_and_bins, lambda: interpolate.setup_triangles(window, varyings, flipped, samples)])
     elif kind == "line":

@@ -153,9 +153,10 @@ class Runs:
     exact: np.ndarray  # (P,) bool: every |E| over the primitive's box < 2^50, so float64 is exact
 
 
-def _edges(xs: list, ys: list, prim, flipped, area2, samples, bins=None) -> Edges:
+def _edges(xs: list, ys: list, prim, flipped, area2, samples, bins=None, box_job=None, parallel=None):
     """Edge functions of convex polygons, given as V columns (P,) of vertex x and y (1-D arrays keep
-    numpy's loops long), already oriented so the inside is E > 0."""
+    numpy's loops long), already oriented so the inside is E > 0. With `box_job`: (Edges, box_job(boxes)),
+    that job run beside the run table's set-up by `parallel` (a list of jobs -> their results)."""
     n, v = len(prim), len(xs)
     a, b, c = (np.empty((n, v), np.int64) for _ in range(3))
     box = np.empty((n, 4), np.int64)
@@ -196,7 +197,10 @@ def _edges(xs: list, ys: list, prim, flipped, area2, samples, bins=None) -> Edge
         vy = np.maximum(np.abs(lo_y), np.abs(hi_y))
         bound = (hi_y - lo_y).astype(np.float64) * (px + vx) + (hi_x - lo_x).astype(np.float64) * (py + vy)
         np.less(bound, _EXACT * 0.5, out=exact[part])
-    return Edges(a, b, c, box, prim, flipped, area2, _runs(a, b, c, samples, exact))
+    if box_job is None:
+        return Edges(a, b, c, box, prim, flipped, area2, _runs(a, b, c, samples, exact))
+    runs, result = parallel([lambda: _runs(a, b, c, samples, exact), lambda: box_job(box)])
+    return Edges(a, b, c, box, prim, flipped, area2, runs), result
 
 
 def signed_area_fixed(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -226,10 +230,11 @@ def setup_triangles(window: np.ndarray, cull: str, samples: int) -> Edges:
     return triangle_edges(orient_triangles(window, cull), samples)
 
 
-def triangle_edges(oriented: tuple, samples: int) -> Edges:
+def triangle_edges(oriented: tuple, samples: int, box_job=None, parallel=None):
     """The edge functions of orient_triangles' result (the costly half of the set-up: reference/pipeline.py
-    runs it beside the interpolation set-up, which needs only the orientation)."""
-    return _edges(*oriented, samples)
+    runs it beside the interpolation set-up, which needs only the orientation). With `box_job` (a function
+    of the (P, 4) boxes: the pipeline's tile binning): (Edges, its result), see _edges."""
+    return _edges(*oriented, samples, box_job=box_job, parallel=parallel)
 
 
 def orient_triangles(window: np.ndarray, cull: str) -> tuple:
@@ -385,7 +390,7 @@ def _runs(a, b, c, samples, exact) -> Runs:
         flat = cols[lo:hi] + (np.arange(lo, hi) * a.shape[1])[:, None]
         # float64 holds a and b exactly, c and the constants where `exact` (elsewhere _int_table redoes
         # them in int64). Contiguous (P, slots) arrays: numpy runs them as one long loop.
-        sa, sb, sc = (v.ravel()[flat].astype(np.float64) for v in (a, b, c))
+        sa, sb, sc = (v.ravel().take(flat).astype(np.float64) for v in (a, b, c))  # take: ~3x faster than []
         sc -= (sa == 0) * 0.5
         rows = table[lo:hi]
         np.multiply(sa, ONE, out=rows[:, :ns])
