@@ -351,13 +351,19 @@ def _scatter_rows(dst: np.ndarray, at: np.ndarray, values: np.ndarray):
 def _bin(box: np.ndarray, width: int, height: int, tile: int) -> dict:
     """{(tile row, tile column): ascending rows of the primitives whose pixel box [x0, x1) x [y0, y1)
     overlaps that tile}, once per draw: the tiles then need no test over every primitive each."""
-    inside = (box[:, 0] < width) & (box[:, 2] > 0) & (box[:, 1] < height) & (box[:, 3] > 0)
-    inside &= (box[:, 2] > box[:, 0]) & (box[:, 3] > box[:, 1])
+    x0, y0, x1, y1 = np.ascontiguousarray(box.T)  # one transposing copy: the tests below read rows
+    inside = (x0 < width) & (x1 > 0) & (y0 < height) & (y1 > 0)
+    inside &= (x1 > x0) & (y1 > y0)
     rows = np.flatnonzero(inside)
-    b = box.take(rows, axis=0)
-    tx_lo, ty_lo = np.maximum(b[:, 0], 0) // tile, np.maximum(b[:, 1], 0) // tile
-    tx_n = (np.minimum(b[:, 2], width) - 1) // tile - tx_lo + 1
-    ty_n = (np.minimum(b[:, 3], height) - 1) // tile - ty_lo + 1
+    if len(rows) < len(box):
+        x0, y0, x1, y1 = (v.take(rows) for v in (x0, y0, x1, y1))
+    shift = int(tile).bit_length() - 1
+
+    def tiles(v):  # v // tile for v >= 0 (every value below is): a shift for a power-of-two tile
+        return v >> shift if tile == 1 << shift else v // tile
+    tx_lo, ty_lo = tiles(np.maximum(x0, 0)), tiles(np.maximum(y0, 0))
+    tx_n = tiles(np.minimum(x1, width) - 1) - tx_lo + 1
+    ty_n = tiles(np.minimum(y1, height) - 1) - ty_lo + 1
     counts = tx_n * ty_n
     if len(counts) and counts.max() > 1:  # boxes over several tiles: one entry per tile they touch
         entry = np.repeat(np.arange(len(rows)), counts)
