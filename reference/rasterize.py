@@ -78,7 +78,8 @@ SAMPLE_LOCATIONS = {
     1: np.array([[0.5, 0.5]]),
     4: np.array([[0.375, 0.125], [0.875, 0.375], [0.125, 0.625], [0.625, 0.875]]),
 }
-SPAN_CHUNK = 1 << 14  # (row, primitive) pairs per numpy operation: bounds the temporaries' memory
+SPAN_CHUNK = 1 << 16  # (row, primitive) pairs per numpy operation: bounds the temporaries' memory (0.5 MiB
+# each); fewer, longer calls (1 << 14 measured 5-20% slower on the 100k sphere: ~4x the calls)
 _FIXED_LIMIT = float(1 << 30)  # |snapped| must stay inside int32 (cvtps overflow = 0x80000000)
 
 
