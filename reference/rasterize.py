@@ -353,7 +353,8 @@ def _pow2(n: np.ndarray) -> np.ndarray:
     return (1 << np.ceil(np.log2(np.maximum(n, 1))).astype(np.int64)).astype(np.int64)
 
 
-_SETUP_CHUNK = 4096  # primitives per numpy operation in _runs
+_SETUP_CHUNK = 16384  # primitives per numpy operation in _edges and _runs (4096 measured 6-20% slower in
+# prepare_draw on two threads, where the set-up jobs run side by side: fewer, longer calls; equal on one)
 _EXACT = float(1 << 51)  # |numerator| bound under which float64 floor(N / A) is exact (see _spans)
 
 
