@@ -10,7 +10,8 @@ the fragment shader has no side effects, so shading the losers could not change 
 
 Threads (`_parallel`, RENDERER_REFERENCE_THREADS): objects are prepared, and tiles drawn, on several threads;
 each tile owns its part of every output array and each object its Draw, so the result is the serial one bit
-for bit, in any order. Primitives are binned to the tiles their boxes overlap once per draw (`_bin`).
+for bit, in any order. Primitives are binned to the tiles their boxes overlap once per draw (`_bin`, in
+prepare_draw: for triangles beside the planes' set-up and the edges' run table).
 """
 
 from __future__ import annotations
@@ -83,8 +84,10 @@ def _check(scene: Scene, precision: str):
         raise InputError(exc.message, file=scene.path, key="render.precision") from None
 
 
-def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dict | None = None) -> Draw:
-    """The per-draw stages of object `index` of a prepared scene (its geometry, key and uniform bytes)."""
+def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dict | None = None,
+                 tile: int | None = None) -> Draw:
+    """The per-draw stages of object `index` of a prepared scene (its geometry, key and uniform bytes);
+    with `tile`, the primitives binned to the tiles of that size too (Draw.tile_rows)."""
     scene = prepared.scene
     obj = scene.objects[index]
     out = scene.output
@@ -133,10 +136,16 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         window, varyings = clipped.window, clipped.varyings
         if len(keep) < len(window):  # some culled (else keep is 0..P-1)
             window, varyings = window.take(keep, axis=0), varyings.take(keep, axis=0)
-        # The edge functions and the planes need only the orientation: built side by side.
-        edges, planes = _parallel(lambda job: job(), [
-            lambda: rasterize.triangle_edges(oriented, samples),
-            lambda: interpolate.setup_triangles(window, varyings, flipped, samples)])
+        # The edge functions and the planes need only the orientation: built side by side. The binning
+        # needs the edges' boxes: it runs beside their run table (a thread is free by then: the planes
+        # are the shorter job).
+        def edges_and_bins():
+            if not tile:
+                return rasterize.triangle_edges(oriented, samples), {}
+            return rasterize.triangle_edges(oriented, samples, lambda box: _bin(box, w, h, tile),
+                                            lambda jobs: _parallel(lambda job: job(), jobs))
+        (edges, tile_rows), planes = _parallel(lambda job: job(), [
+            edges_and_bins, lambda: interpolate.setup_triangles(window, varyings, flipped, samples)])
     elif kind == "line":
         clipped = viewport.transform(clip.lines(clip_pos, attrs, clip_xy=generation.line_clip_xy), w, h,
                                      vertex_clip, prims)
@@ -148,11 +157,13 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         clipped = viewport.transform(clip.points(clip_pos, attrs), w, h)
         edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
+    if kind != "triangle":
+        tile_rows = _bin(edges.bbox, w, h, tile) if tile else {}
     provoking = prims[:, 0].take(clipped.source.take(edges.prim))
     flat = {name: vertex[name].take(provoking, axis=0) for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
-                twins.get("fragment"), scene.render.reversed_z)
+                twins.get("fragment"), scene.render.reversed_z, tile_rows)
 
 
 def _tile_size(width: int, height: int) -> int:
@@ -185,10 +196,8 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
     # already flips the projection).
     far = np.float32(0.0 if scene.render.reversed_z else 1.0)
     prepared = as_prepared(prepared or scene)  # the same refusals as the Vulkan side (check_clip_range)
-    draws = list(_parallel(lambda i: prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None),
-                           range(len(scene.objects))))
-    for d in draws:
-        d.tile_rows = _bin(d.edges.bbox, width, height, tile)
+    draws = list(_parallel(lambda i: prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None,
+                                                  tile), range(len(scene.objects))))
     background = output.encode(np.asarray([out.background], np.float32), fmt)[0]
     image = np.empty((height, width, 4), output.storage_dtype(fmt))
     st = None
@@ -342,13 +351,19 @@ def _scatter_rows(dst: np.ndarray, at: np.ndarray, values: np.ndarray):
 def _bin(box: np.ndarray, width: int, height: int, tile: int) -> dict:
     """{(tile row, tile column): ascending rows of the primitives whose pixel box [x0, x1) x [y0, y1)
     overlaps that tile}, once per draw: the tiles then need no test over every primitive each."""
-    inside = (box[:, 0] < width) & (box[:, 2] > 0) & (box[:, 1] < height) & (box[:, 3] > 0)
-    inside &= (box[:, 2] > box[:, 0]) & (box[:, 3] > box[:, 1])
+    x0, y0, x1, y1 = np.ascontiguousarray(box.T)  # one transposing copy: the tests below read rows
+    inside = (x0 < width) & (x1 > 0) & (y0 < height) & (y1 > 0)
+    inside &= (x1 > x0) & (y1 > y0)
     rows = np.flatnonzero(inside)
-    b = box.take(rows, axis=0)
-    tx_lo, ty_lo = np.maximum(b[:, 0], 0) // tile, np.maximum(b[:, 1], 0) // tile
-    tx_n = (np.minimum(b[:, 2], width) - 1) // tile - tx_lo + 1
-    ty_n = (np.minimum(b[:, 3], height) - 1) // tile - ty_lo + 1
+    if len(rows) < len(box):
+        x0, y0, x1, y1 = (v.take(rows) for v in (x0, y0, x1, y1))
+    shift = int(tile).bit_length() - 1
+
+    def tiles(v):  # v // tile for v >= 0 (every value below is): a shift for a power-of-two tile
+        return v >> shift if tile == 1 << shift else v // tile
+    tx_lo, ty_lo = tiles(np.maximum(x0, 0)), tiles(np.maximum(y0, 0))
+    tx_n = tiles(np.minimum(x1, width) - 1) - tx_lo + 1
+    ty_n = tiles(np.minimum(y1, height) - 1) - ty_lo + 1
     counts = tx_n * ty_n
     if len(counts) and counts.max() > 1:  # boxes over several tiles: one entry per tile they touch
         entry = np.repeat(np.arange(len(rows)), counts)
@@ -377,7 +392,9 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
         return
     stats["fragments"] += len(frags.prim)
     sample_depth = interpolate.at_samples(d.planes, frags.prim, frags.x, frags.y, samples)  # (F, S)
-    pixel = (frags.y - ty0) * tw + (frags.x - tx0)
+    pixel = frags.y * tw  # (y - ty0) tw + (x - tx0), in place
+    pixel += frags.x
+    pixel -= ty0 * tw + tx0
     if samples == 1:  # every fragment covers its one sample: the candidates are the fragments
         cand_frag = None
         cand_sample, cand_depth, cand_order = pixel, sample_depth[:, 0], frags.prim
