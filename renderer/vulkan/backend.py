@@ -46,11 +46,11 @@ class RenderResult:
 
 # lavapipe bins every draw of a batch before its rasterizer threads start on the batch, and hands a batch
 # over only at a flush. A timestamp write is the one command allowed inside a rendering that makes it flush
-# without waiting, so the draws are recorded in pieces of about this many primitives with a timestamp after
-# each (never read): lavapipe bins the next piece while its threads rasterize the last. The same primitives
-# in the same order, so the same image. But every batch costs its rasterizer threads a pass over all of
-# llvmpipe's 64x64 tiles (measured ~2 us a tile: 7 batches at 4096x4096 were slower than 1), so a piece
-# also has at least FLUSH_PRIMITIVES_PER_TILE primitives per tile. 0 records every draw whole.
+# without waiting, so the draws are recorded in pieces of at least FLUSH_PRIMITIVES primitives with a
+# timestamp after each (never read): lavapipe bins the next piece while its threads rasterize the last. The
+# same primitives in the same order, so the same image. But every batch costs its rasterizer threads a pass
+# over all of llvmpipe's 64x64 tiles (measured ~2 us a tile: 7 batches at 4096x4096 were slower than 1), so
+# a piece also has at least FLUSH_PRIMITIVES_PER_TILE primitives per tile. 0 records every draw whole.
 FLUSH_PRIMITIVES = 16384
 FLUSH_PRIMITIVES_PER_TILE = 128
 LLVMPIPE_TILE = 64
@@ -62,6 +62,8 @@ def flush_primitives(width: int, height: int) -> int:
         return 0
     tiles = -(-width // LLVMPIPE_TILE) * -(-height // LLVMPIPE_TILE)
     return max(FLUSH_PRIMITIVES, FLUSH_PRIMITIVES_PER_TILE * tiles)
+
+
 # A piece must start on a primitive: the vertices per primitive of the list topologies. Strips and fans
 # are drawn whole (a piece of a strip would start a new strip).
 _LIST_VERTICES = {"triangle_list": 3, "line_list": 2, "point_list": 1}
