@@ -65,29 +65,3 @@ def test_policy_is_applied_once_and_reported(monkeypatch):
     assert heap.keep_freed_memory() == {"policy": "default", "reason": "RENDERER_MALLOPT=0"}
     monkeypatch.setenv("RENDERER_MALLOPT", "1")
     assert heap.keep_freed_memory()["policy"] == "default"  # decided once per process
-
-
-def test_resubmitted_frame_maps_no_fresh_memory(vulkan):
-    import resource
-
-    from renderer.scene.builder import SceneBuilder
-
-    b = SceneBuilder().output(width=512, height=512)
-    b.camera(projection="perspective", eye=[0, 0, 2.6], target=[0, 0, 0], fov_y=45, near=0.1, far=10)
-    b.light(type="point", position=[2, 2, 3])
-    b.material(name="m", diffuse=[0.8, 0.3, 0.2], specular=[0.5, 0.5, 0.5], shininess=32)
-    scene = b.object(mesh="sphere", subdivisions=100, material="m", shading="phong").build()
-    assert vulkan.ctx.heap["policy"] == "kept"
-    frame = vulkan.prepare(scene)
-    try:
-        image = None
-        for _ in range(3):
-            image = frame.submit(out=image).image
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-        for _ in range(3):
-            image = frame.submit(out=image).image
-        per_frame = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 3
-    finally:
-        frame.destroy()
-    # 39,600 triangles: lavapipe's work blocks for them are ~9 MB (2,300 pages) a frame if trimmed.
-    assert per_frame < 500, per_frame

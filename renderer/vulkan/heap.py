@@ -3,18 +3,19 @@
 Takes nothing; `keep_freed_memory()` is called once when a VulkanContext opens and hands on a dict of what it
 set (the context's `heap` attribute, shown by `renderer info`).
 
-Why: lavapipe executes a command buffer on its own queue thread, so its per-draw work buffers (the draw
-module's vertex buffers: ~23 MB in five blocks for the 100k-triangle sphere) come from that thread's malloc
-arena. glibc trims a thread arena's free top with madvise(MADV_DONTNEED) as soon as it exceeds the trim
-threshold, and whether those blocks come from the arena or from mmap depends on glibc's sliding mmap
-threshold, i.e. on what the process freed before. Measured on the 100k frame at 1024x1024 (Mesa 22.3.6): in
-some processes every resubmission took ~6,000 page faults (the memory freed by the previous frame, zeroed and
-mapped again by the kernel), about 15% of the frame's CPU time, in others none. Fixing both thresholds makes
-it none in every process: blocks under 32 MiB (glibc's largest mmap threshold) come from the arenas, and an
-arena keeps up to 128 MiB of free top. The cost is that a process keeps up to that much freed heap mapped
-instead of returning it; blocks of 32 MiB and more (4096x4096 images, big meshes) are mapped and unmapped as
-before. RENDERER_MALLOPT=0 leaves glibc's defaults alone (the policy is process-wide: an application that
-embeds the renderer may want its own).
+Why: lavapipe executes a command buffer on its own queue thread, so its per-draw work buffers (the draw module's
+vertex buffers: ~23 MB in five blocks for the 100k-triangle sphere) come from that thread's malloc arena. glibc
+trims a thread arena's free top with madvise(MADV_DONTNEED) as soon as it exceeds the trim threshold, and
+whether those blocks come from the arena or from mmap depends on glibc's sliding mmap threshold, i.e. on what
+the process freed before. Measured on the 100k frame at 1024x1024 (Mesa 22.3.6): in some processes every
+resubmission took ~6,000 page faults (the memory freed by the previous frame, zeroed and mapped again by the
+kernel), about 15% of the frame's CPU time, in others none. With both thresholds fixed, blocks under 32 MiB
+(glibc's largest mmap threshold) come from the arenas and an arena keeps up to 128 MiB of free top: a whole 100k
+draw then faulted 0-520 pages per frame in fresh processes, and a whole 40k draw 0 or ~830 in pytest's process
+(from lavapipe's queue thread; not traced further), against ~5,700 and ~2,250. The cost is that a process keeps
+up to that much freed heap mapped instead of returning it; blocks of 32 MiB and more (4096x4096 images, big
+meshes) are mapped and unmapped as before. RENDERER_MALLOPT=0 leaves glibc's defaults alone (the policy is
+process-wide: an application that embeds the renderer may want its own).
 """
 
 from __future__ import annotations
