@@ -69,28 +69,28 @@ def flush_primitives(width: int, height: int) -> int:
 _LIST_VERTICES = {"triangle_list": 3, "line_list": 2, "point_list": 1}
 
 
-def draw_pieces(draws: list[tuple[int, str, bool]], flush_primitives: int) -> list[list[tuple[int, int, bool]]]:
+def draw_pieces(draws: list[tuple[int, str, bool]], per_batch: int) -> list[list[tuple[int, int, bool]]]:
     """Per draw ((vertex count, topology, may be split)), its pieces (first vertex or index, count, flush after).
 
-    A flush follows each ~`flush_primitives` primitives of the frame, counted across draws, never after the
+    A flush follows each ~`per_batch` primitives of the frame, counted across draws, never after the
     last piece. A draw that may not be split (a custom shader may read gl_PrimitiveID, which restarts at
     every draw) is drawn whole, and a flush may still follow it."""
     pieces, since_flush = [], 0
     for count, topology, splittable in draws:
         per = _LIST_VERTICES.get(topology, 0)
         primitives = count // per if per else count
-        if not flush_primitives or not splittable or not per:
+        if not per_batch or not splittable or not per:
             since_flush += primitives
-            flush = bool(flush_primitives) and since_flush >= flush_primitives
+            flush = bool(per_batch) and since_flush >= per_batch
             since_flush = 0 if flush else since_flush
             pieces.append([(0, count, flush)])
             continue
         own, first = [], 0
         while first < count:
-            take = min(flush_primitives - since_flush, (count - first) // per) * per
+            take = min(per_batch - since_flush, (count - first) // per) * per
             take = count - first if take <= 0 or count - first - take < per else take
             since_flush += take // per
-            flush = since_flush >= flush_primitives
+            flush = since_flush >= per_batch
             since_flush = 0 if flush else since_flush
             own.append((first, take, flush))
             first += take
