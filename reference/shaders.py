@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextvars
 import importlib.util
+import sys
 import threading
 from dataclasses import make_dataclass
 from pathlib import Path
@@ -347,11 +348,15 @@ def twin_module(path: Path):
         if module is None:
             spec = importlib.util.spec_from_file_location(f"renderer_twin_{len(_TWINS)}", path)
             module = importlib.util.module_from_spec(spec)
+            # No __pycache__ in the user's scene folder: a render writes only the outputs it was asked for.
+            writes_bytecode, sys.dont_write_bytecode = sys.dont_write_bytecode, True
             try:
                 spec.loader.exec_module(module)
             except Exception as exc:  # the user's module: any failure to import is their input error
                 raise InputError(f"the numpy twin does not import: {type(exc).__name__}: {exc}",
                                  file=str(path)) from None
+            finally:
+                sys.dont_write_bytecode = writes_bytecode
             _TWINS[path] = module
     return module
 

@@ -5,7 +5,9 @@ loader's own `VK_DRIVER_FILES` / `VK_ICD_FILENAMES`, in that order of precedence
 json path that the loader must read, set in both loader variables before the first Vulkan instance,
 and `describe()`, the name and path recorded in `renderer info`, compare reports, bench reports and
 golden metadata. Project drivers are folders under `.drivers/` (made by scripts/drivers.sh), each
-with one `lvp_icd.*.json`; "system" is the driver of the Debian package mesa-vulkan-drivers.
+with one `lvp_icd*.json`; "system" is the driver of the Debian package mesa-vulkan-drivers, whose ICD json
+is named `lvp_icd.x86_64.json` on Debian 12 and `lvp_icd.json` on Debian 13: every lavapipe ICD is found by
+`lvp_icd*.json` here, and only here (scripts/test.sh asks `python -m renderer.drivers --suite-icds`).
 No Vulkan import here: selection must happen before the loader starts.
 """
 
@@ -28,17 +30,30 @@ def drivers_dir() -> Path:
     return Path(os.environ.get("RENDERER_DRIVERS_DIR") or PROJECT_DRIVERS)
 
 
+def lavapipe_icd(folder: Path) -> Path | None:
+    """The lavapipe ICD json in `folder`, by any `lvp_icd*.json` name: this machine's architecture's
+    (`lvp_icd.x86_64.json`) first, then one that names none (`lvp_icd.json`), then any other."""
+    try:
+        found = sorted(p for p in folder.glob("lvp_icd*.json") if p.is_file())
+    except OSError:
+        return None
+    machine = os.uname().machine if hasattr(os, "uname") else ""
+
+    def rank(path: Path) -> int:
+        middle = path.name[len("lvp_icd"):-len(".json")]
+        return 0 if machine and middle == f".{machine}" else 1 if middle == "" else 2
+
+    return min(found, key=rank) if found else None
+
+
 def system_icd() -> Path | None:
-    preferred = SYSTEM_ICD_DIR / "lvp_icd.x86_64.json"
-    if preferred.exists():
-        return preferred
-    return next(iter(sorted(SYSTEM_ICD_DIR.glob("lvp_icd.*.json"))), None)
+    return lavapipe_icd(SYSTEM_ICD_DIR)
 
 
 def _icd_in(folder: Path) -> Path | None:
     if not (folder / ".complete").exists():  # scripts/drivers.sh writes it last: a partial unpack is no driver
         return None
-    return next(iter(sorted(folder.glob("lvp_icd.*.json"))), None)
+    return lavapipe_icd(folder)
 
 
 def installed() -> dict[str, Path]:
@@ -67,7 +82,7 @@ def resolve(spec: str, where: str = "--driver") -> Path:
         return project[spec]
     path = Path(spec).expanduser()
     if path.is_dir():
-        icd = _icd_in(path) or next(iter(sorted(path.glob("lvp_icd*.json"))), None)
+        icd = _icd_in(path) or lavapipe_icd(path)
         if icd is not None:
             return icd.resolve()
     elif path.is_file() and path.suffix == ".json":
@@ -129,3 +144,26 @@ def add_option(parser) -> None:
     parser.add_argument("--driver", metavar="NAME|PATH",
                         help="lavapipe to use: 'system' (default), a project driver from .drivers/ "
                              "(renderer info lists them), or an ICD json; also RENDERER_DRIVER")
+
+
+def suite_icds() -> list[Path]:
+    """The ICDs the whole suite runs on (scripts/test.sh): the system's lavapipe, then each project driver."""
+    system = system_icd()
+    return ([system] if system is not None else []) + list(installed().values())
+
+
+def main(argv=None) -> int:
+    """`python -m renderer.drivers --suite-icds`: one ICD path a line, for shell scripts."""
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    if args != ["--suite-icds"]:
+        print("usage: python -m renderer.drivers --suite-icds", file=sys.stderr)
+        return 2
+    for icd in suite_icds():
+        print(icd)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

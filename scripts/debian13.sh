@@ -16,7 +16,7 @@ cd "$(dirname "$0")/.."
 
 root_dir="$PWD/.drivers/debian-13"
 root="$root_dir/root"
-stamp="$root_dir/.complete"
+stamp="$root_dir/.root-complete"
 suite=trixie
 
 make_root() {

@@ -1,53 +1,38 @@
 #!/usr/bin/env bash
-# Project-local second lavapipe: Mesa 25.0.x from Debian 12's backports suite, unpacked into
-# .drivers/mesa-25.0/ (git-ignored) with its own ICD json. The system's driver is never touched:
-# apt runs with a private source list, private package lists and a private cache under .drivers/apt/,
-# so neither /etc/apt nor the installed packages change. The suite's URI and keyring are read from the
-# system's own Debian source entry (no host is written here). Idempotent: once the stamp is there
-# (a complete unpack and ICD json), this costs a few file tests and no apt-get update.
+# Project-local second lavapipe: the other Mesa generation that this Debian release's archive offers, from its
+# backports suite, unpacked into .drivers/mesa-X.Y/ (git-ignored) with its own ICD json:
+#   Debian 12 (bookworm): Mesa 25.0.x from bookworm-backports, with the backported libdrm it needs;
+#   Debian 13 (trixie):   Mesa 26.1.x from trixie-backports (trixie's own libraries suffice);
+#   any other release:    nothing (one line says so); the suite then runs on the system's lavapipe alone.
+# The system's driver is never touched: apt runs with a private source list, private package lists and a
+# private cache under .drivers/apt/, so neither /etc/apt nor the installed packages change. The suite's URI and
+# keyring are read from the system's own Debian source entry (no host is written here). Idempotent: once the
+# stamp is there (a complete unpack and ICD json), this costs a few file tests and no apt-get update.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-name=mesa-25.0
-series=25.0.
+. scripts/debian-sources.sh
+
+codename="$(. /etc/os-release 2>/dev/null && echo "${VERSION_CODENAME:-}")" || codename=""
+case "$codename" in
+    # packages: lavapipe, then the libraries whose backports versions it needs (private copies beside it).
+    bookworm) name=mesa-25.0 series=25.0. packages="mesa-vulkan-drivers libdrm2 libdrm-amdgpu1" ;;
+    trixie) name=mesa-26.1 series=26.1. packages="mesa-vulkan-drivers" ;;
+    *) echo "drivers: no second lavapipe is known for '${codename:-this system}' (Debian 12 and 13 have one);" \
+            "the suite runs on the system's lavapipe alone"
+       exit 0 ;;
+esac
 root="$PWD/.drivers"
 dest="$root/$name"
-icd="$dest/lvp_icd.x86_64.json"
 stamp="$dest/.complete"
+# The ICD json keeps the package's own name (lvp_icd.x86_64.json in Debian 12's, lvp_icd.json in 13's).
+icd="$(find "$dest" -maxdepth 1 -name 'lvp_icd*.json' 2>/dev/null | sort | head -n 1)"
 # Complete, and still where its ICD json says (a moved checkout is unpacked again).
-if [ -f "$stamp" ] && [ -f "$icd" ] && [ -f "$(awk -F'"' '/library_path/ { print $4 }' "$icd")" ]; then
+if [ -f "$stamp" ] && [ -n "$icd" ] && [ -f "$(awk -F'"' '/library_path/ { print $4 }' "$icd")" ]; then
     exit 0
 fi
 
-codename="$(. /etc/os-release && echo "${VERSION_CODENAME:-}")"
-[ -n "$codename" ] || { echo "drivers: no VERSION_CODENAME in /etc/os-release"; exit 1; }
-
-# The URI and keyring of the system's entry for the release's main suite ("bookworm"):
-# deb822 files first (Debian 12's default), then the one-line sources.list format.
-uri="" keyring=""
-for f in /etc/apt/sources.list.d/*.sources; do
-    [ -f "$f" ] || continue
-    read -r uri keyring < <(awk -v want="$codename" '
-        function flush() {
-            if (!done && uris != "" && types ~ /(^| )deb( |$)/ && (" " suites " ") ~ (" " want " ")) {
-                split(uris, u, " "); print u[1], (signed == "" ? "-" : signed); done = 1
-            }
-            uris = ""; suites = ""; types = ""; signed = ""
-        }
-        /^[ \t]*$/ { flush(); next }
-        /^[ \t]*#/ { next }
-        { key = $1; sub(/:$/, "", key); $1 = ""; sub(/^ +/, "")
-          if (key == "URIs") uris = $0; else if (key == "Suites") suites = $0
-          else if (key == "Types") types = $0; else if (key == "Signed-By") signed = $0 }
-        END { flush() }' "$f") || true
-    [ -n "$uri" ] && break
-done
-if [ -z "$uri" ] && [ -f /etc/apt/sources.list ]; then
-    # "deb [options] URI SUITE COMPONENTS...": the URI is the field before the suite.
-    uri="$(awk -v want="$codename" '$1 == "deb" { for (i = 2; i < NF; i++) if ($(i + 1) == want) { print $i; exit } }' \
-        /etc/apt/sources.list)"
-    keyring="-"
-fi
+read -r uri keyring < <(debian_source "$codename") || true
 [ -n "$uri" ] || { echo "drivers: no Debian source entry for $codename in /etc/apt"; exit 1; }
 [ "$keyring" != "-" ] || keyring=/usr/share/keyrings/debian-archive-keyring.gpg
 
@@ -62,9 +47,7 @@ apt_opts=(-q -o "Dir::Etc::SourceList=$apt_dir/sources.list" -o "Dir::Etc::Sourc
           -o "APT::Sandbox::User=root")
 apt-get "${apt_opts[@]}" update > "$apt_dir/update.log" 2>&1 || { cat "$apt_dir/update.log"; exit 1; }
 
-# lavapipe itself and the two libraries whose backports versions it needs (libdrm 2.4.123);
-# every other dependency is satisfied by bookworm's own libraries (checked below with ldd).
-packages="mesa-vulkan-drivers libdrm2 libdrm-amdgpu1"
+# Every dependency beyond $packages must be satisfied by the release's own libraries (checked below with ldd).
 rm -f "$apt_dir/debs/"*.deb
 for p in $packages; do
     (cd "$apt_dir/debs" && apt-get "${apt_opts[@]}" download "$p/$codename-backports") \
@@ -85,23 +68,31 @@ lib="$(find "$tmp/root" -name libvulkan_lvp.so | head -n 1)"
 [ -n "$lib" ] || { echo "drivers: libvulkan_lvp.so not found in the packages"; exit 1; }
 libdir="$(dirname "$lib")"
 final_libdir="$dest/${libdir#"$tmp/"}"
-# The private libdrm (2.4.123, which 25.0 is built against) must win over the system's 2.4.114:
+# Private libraries (Debian 12: libdrm 2.4.123, which 25.0 is built against) must win over the system's:
 # a RUNPATH of $ORIGIN on the private copy of libvulkan_lvp.so makes the dynamic linker look beside it
-# first, so any program that loads this ICD gets it, without LD_LIBRARY_PATH.
-if ! command -v patchelf > /dev/null; then
-    echo "drivers: installing the Debian package patchelf"
-    sudo=""
-    [ "$(id -u)" = 0 ] || sudo="sudo"
-    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends patchelf > /dev/null 2>&1 ||
-        { $sudo apt-get update -q > /dev/null && DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends patchelf; }
+# first, so any program that loads this ICD gets them, without LD_LIBRARY_PATH.
+if [ "$packages" != mesa-vulkan-drivers ]; then
+    if ! command -v patchelf > /dev/null; then
+        echo "drivers: installing the Debian package patchelf"
+        sudo=""
+        [ "$(id -u)" = 0 ] || sudo="sudo"
+        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends patchelf > /dev/null 2>&1 ||
+            { $sudo apt-get update -q > /dev/null && DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends patchelf; }
+    fi
+    patchelf --set-rpath '$ORIGIN' "$lib"
 fi
-patchelf --set-rpath '$ORIGIN' "$lib"
 missing="$(ldd "$lib" | awk '/not found/ { print $1 }')"
 [ -z "$missing" ] || { echo "drivers: $lib needs libraries that are not installed: $missing"; exit 1; }
-ldd "$lib" | grep -q "libdrm.so.2 => $libdir/" || { echo "drivers: $lib does not pick up the private libdrm"; exit 1; }
-api="$(awk -F'"' '/api_version/ { print $4 }' "$(find "$tmp/root" -name 'lvp_icd*.json' | head -n 1)")"
+case "$packages" in
+    *libdrm2*) ldd "$lib" | grep -q "libdrm.so.2 => $libdir/" ||
+        { echo "drivers: $lib does not pick up the private libdrm"; exit 1; } ;;
+esac
+package_icd="$(find "$tmp/root" -name 'lvp_icd*.json' | sort | head -n 1)"
+[ -n "$package_icd" ] || { echo "drivers: no lvp_icd*.json in the package"; exit 1; }
+api="$(awk -F'"' '/api_version/ { print $4 }' "$package_icd")"
 [ -n "$api" ] || { echo "drivers: no api_version in the package's ICD json"; exit 1; }
-cat > "$tmp/lvp_icd.x86_64.json" <<EOF
+icd="$dest/$(basename "$package_icd")"
+cat > "$tmp/$(basename "$package_icd")" <<EOF
 {
     "ICD": {
         "api_version": "$api",

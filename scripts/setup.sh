@@ -1,16 +1,32 @@
 #!/usr/bin/env bash
-# Set-up on a fresh Debian 12 machine, idempotent and quick when already done:
+# Set-up on a fresh Debian 12 (bookworm) or 13 (trixie) machine, idempotent and quick when already done:
 # Debian packages (lavapipe, the Vulkan loader, glslang, the validation layer), a .venv, the project.
+# On another apt-based system it asks apt-get for the same package names and says so; without apt-get it
+# installs nothing from the system and says which programs the project needs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+codename="$(. /etc/os-release 2>/dev/null && echo "${VERSION_CODENAME:-}")" || codename=""
+case "$codename" in
+    bookworm | trixie) ;;
+    *) if command -v apt-get > /dev/null; then
+           echo "setup: '${codename:-unknown}' is not Debian 12 or 13: asking apt-get for Debian's package names"
+       else
+           echo "setup: no apt-get here: install lavapipe (Mesa's Vulkan on the CPU), the Vulkan loader,"\
+                "glslangValidator and the Khronos validation layer yourself; setting up .venv only"
+       fi ;;
+esac
+
 packages="mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers chromium chromium-driver"
-python3 -c 'import venv, ensurepip' 2>/dev/null || packages="$packages python3-venv"
+# Debian's python3 imports ensurepip without python3-venv but cannot make a venv with it: ask dpkg, where
+# the system python is Debian's; a python3 of its own (pyenv, /usr/local) brings venv and ensurepip itself.
+if [ "$(command -v python3)" = /usr/bin/python3 ]; then packages="$packages python3-venv"
+else python3 -c 'import venv, ensurepip' 2>/dev/null || packages="$packages python3-venv"; fi
 missing=""
 for p in $packages; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
-if [ -n "$missing" ]; then
+if [ -n "$missing" ] && command -v apt-get > /dev/null; then
     sudo=""
     [ "$(id -u)" = 0 ] || sudo="sudo"
     echo "setup: installing Debian packages:$missing"

@@ -1,6 +1,6 @@
 """Two lavapipe generations: choosing the driver, recording it, and the reference's rules per generation.
 
-Runs on whichever driver the suite runs on (scripts/test.sh runs it on Mesa 22.3.6 and on 25.0.x):
+Runs on whichever driver the suite runs on (scripts/test.sh runs it on every lavapipe it can select):
 the rule-set tests check that the device's own rules reproduce it exactly where the other generation's
 rules do not, so each rule is shown to be needed and right on both drivers.
 """
@@ -24,8 +24,9 @@ from renderer.scene import parse_scene
 pytestmark = [pytest.mark.unit, pytest.mark.parity]  # the test tier (tests/conftest.py: every test has one)
 
 ROOT = Path(__file__).resolve().parent.parent
-PROJECT_25 = drivers.installed().get("mesa-25.0")
-needs_25 = pytest.mark.skipif(PROJECT_25 is None, reason="scripts/drivers.sh has not installed mesa-25.0")
+# The release's second generation (scripts/drivers.sh: mesa-25.0 on Debian 12, mesa-26.1 on Debian 13).
+PROJECT = next(iter(drivers.installed().items()), None)
+needs_project = pytest.mark.skipif(PROJECT is None, reason="scripts/drivers.sh has installed no second lavapipe")
 
 
 def _cli(*args, env=None):
@@ -47,6 +48,39 @@ def test_resolve_names_paths_and_folders(tmp_path):
     assert drivers.resolve(str(folder)) == (folder / "lvp_icd.x86_64.json").resolve()
     with pytest.raises(InputError, match="'nope' is neither a driver name"):
         drivers.resolve("nope")
+
+
+@pytest.mark.parametrize("names, found", [
+    (["lvp_icd.x86_64.json"], "lvp_icd.x86_64.json"),  # Debian 12's package
+    (["lvp_icd.json"], "lvp_icd.json"),  # Debian 13's package
+    (["lvp_icd.i686.json", "lvp_icd.json"], "lvp_icd.json"),  # another architecture's is last
+    (["lvp_icd.i686.json", "lvp_icd.json", "lvp_icd.x86_64.json"], "lvp_icd.x86_64.json"),
+    (["radeon_icd.json"], None),
+])
+def test_the_system_icd_is_found_by_any_lavapipe_name(tmp_path, monkeypatch, names, found):
+    if os.uname().machine != "x86_64" and found == "lvp_icd.x86_64.json":
+        found = "lvp_icd.json"
+    for name in names:
+        (tmp_path / name).write_text("{}")
+    monkeypatch.setattr(drivers, "SYSTEM_ICD_DIR", tmp_path)
+    assert drivers.system_icd() == (tmp_path / found if found else None)
+    monkeypatch.setenv("RENDERER_DRIVERS_DIR", str(tmp_path / "none"))
+    assert drivers.suite_icds() == ([tmp_path / found] if found else [])
+    if found:
+        assert drivers.resolve("system") == tmp_path / found
+
+
+def test_the_suite_runs_on_the_system_driver_then_each_project_driver(tmp_path, monkeypatch):
+    for name in ("mesa-26.1", "mesa-25.0"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "lvp_icd.json").write_text("{}")
+        (tmp_path / name / ".complete").touch()
+    monkeypatch.setenv("RENDERER_DRIVERS_DIR", str(tmp_path))
+    proc = subprocess.run([sys.executable, "-m", "renderer.drivers", "--suite-icds"], capture_output=True,
+                          text=True, env=dict(os.environ), timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == [str(p) for p in (drivers.system_icd(), tmp_path / "mesa-25.0" / "lvp_icd.json",
+                                                         tmp_path / "mesa-26.1" / "lvp_icd.json") if p is not None]
 
 
 def test_a_partial_unpack_is_no_driver(tmp_path, monkeypatch):
@@ -76,22 +110,23 @@ def test_info_names_the_driver_and_lists_project_drivers():
     assert info["project_drivers"] == {name: str(icd) for name, icd in drivers.installed().items()}
 
 
-@needs_25
+@needs_project
 @pytest.mark.parametrize("how", ["--driver", "RENDERER_DRIVER", "VK_ICD_FILENAMES"])
 def test_the_project_driver_is_selected_three_ways(how):
+    name, icd = PROJECT
     env = {"VK_ICD_FILENAMES": str(drivers.system_icd())}
     args = ["info", "--json"]
     if how == "--driver":
-        args += ["--driver", "mesa-25.0"]
+        args += ["--driver", name]
     elif how == "RENDERER_DRIVER":
-        env["RENDERER_DRIVER"] = "mesa-25.0"
+        env["RENDERER_DRIVER"] = name
     else:
-        env["VK_ICD_FILENAMES"] = str(PROJECT_25)
+        env["VK_ICD_FILENAMES"] = str(icd)
     proc = _cli(*args, env=env)
     assert proc.returncode == 0, proc.stderr
     info = json.loads(proc.stdout)
-    assert info["driver"] == "mesa-25.0" and info["mesa_version"].startswith("25.0."), info
-    assert rules.for_device(info) is rules.MESA_25_0
+    assert info["driver"] == name and info["mesa_version"].startswith(name.removeprefix("mesa-") + "."), info
+    assert rules.for_device(info).name == name
 
 
 def test_rule_sets_are_chosen_by_version_and_unknown_ones_refused():

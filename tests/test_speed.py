@@ -57,7 +57,10 @@ def test_no_shader_reads_the_guard_member():
 
     assert layouts.FRAME_BLOCK.members[0][0] == "lavapipe_guard"
     sources = [p for p in (ROOT / "shaders").glob("*.glsl") if p.name != "uniforms.glsl"]
-    sources += list((ROOT / "shaders").glob("mesh.*")) + list((ROOT / "scenes" / "shaders").glob("*"))
+    sources += list((ROOT / "shaders").glob("mesh.*"))
+    # The shipped custom shaders by their stage suffixes: the folder also holds twins (and whatever else a
+    # checkout may leave there, a __pycache__ among them).
+    sources += [p for p in (ROOT / "scenes" / "shaders").iterdir() if p.suffix in {".vert", ".frag", ".glsl"}]
     assert sources
     for path in sources:
         code = re.sub(r"//[^\n]*|/\*.*?\*/", "", path.read_text(), flags=re.S)  # comments may name it

@@ -9,14 +9,11 @@ images copied back from a mapped buffer, top row first as ours.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 
-from .. import layouts
+from .. import drivers, layouts
 from .base import PeerObject, Unavailable, import_peer, peer_objects, shader_text
-
-LAVAPIPE_ICD = Path("/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
 
 _WGSL_TYPES = {"vec4": "vec4<f32>", "mat4": "mat4x4<f32>"}
 
@@ -56,7 +53,7 @@ class WgpuPeer:
         if info["backend_type"] != "Vulkan" or "llvmpipe" not in info["device"]:
             # A timing on another driver would compare nothing with ours.
             raise Unavailable(f"wgpu picked {info['device']} on {info['backend_type']}, not lavapipe; "
-                              f"set VK_ICD_FILENAMES={LAVAPIPE_ICD}")
+                              f"set VK_ICD_FILENAMES={drivers.system_icd() or 'to a lavapipe ICD json'}")
         self.device = adapter.request_device_sync()
         self.pipelines = {}
         return {"version": wgpu.__version__, "device": info["device"], "api": info["backend_type"],
