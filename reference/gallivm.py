@@ -40,6 +40,7 @@ RULES = {
     },
 }
 RULES["mesa-25.0"] = RULES["mesa-22.3"]  # measured: 25.0.7 computes pow, exp2, log2 bit-identically
+RULES["mesa-26.1"] = RULES["mesa-22.3"]
 DEFAULT_RULES = "mesa-22.3"
 _active = RULES[DEFAULT_RULES]
 

@@ -43,13 +43,19 @@ class RuleSet:
     # B8G8R8A8/X8 (never used here); 25.0 adds R8G8B8A8/X8_UNORM, so our plain rgba8 1x renders
     # without depth test are not clipped in x/y there. A capture render (several attachments) never is.
     linear_rgba8: bool
+    # GLSL dot (and so length, distance, normalize, reflect, the lighting): 22.3 and 25.0 sum the
+    # products first component first, ((x + y) + z) + w; 26.1 last component first, x + (y + (z + w))
+    # (measured on 3,000 random vec2/vec3/vec4 arguments, every one bit-identical; reference/shaders.py dot).
+    dot_last_first: bool = False
 
 
 MESA_22_3 = RuleSet("mesa-22.3", (22, 3), "Mesa 22.3.6 (Debian 12)", line_clip_xy=True,
                     iround_half_even=False, linear_rgba8=False)
 MESA_25_0 = RuleSet("mesa-25.0", (25, 0), "Mesa 25.0.7 (Debian 12 backports)",
                     line_clip_xy=False, iround_half_even=True, linear_rgba8=True)
-RULE_SETS = (MESA_22_3, MESA_25_0)
+MESA_26_1 = RuleSet("mesa-26.1", (26, 1), "Mesa 26.1.6 (Debian 13 backports)",
+                    line_clip_xy=False, iround_half_even=True, linear_rgba8=True, dot_last_first=True)
+RULE_SETS = (MESA_22_3, MESA_25_0, MESA_26_1)
 DEFAULT = MESA_22_3
 
 _active: contextvars.ContextVar[RuleSet | None] = contextvars.ContextVar("reference_rules", default=None)

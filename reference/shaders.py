@@ -41,7 +41,7 @@ from renderer import interfaces, layouts
 from renderer.errors import InputError, shown_path
 from renderer.scene.variant import PipelineKey
 
-from . import gallivm
+from . import gallivm, rules
 
 DTYPES = {"fp32": np.float32, "fp64": np.float64}
 
@@ -81,9 +81,17 @@ Uniforms = make_dataclass(
 
 
 def dot(a, b):
-    # GLSL dot(a, b) = a.x*b.x + a.y*b.y + a.z*b.z, summed left to right (the compiler may fuse).
+    # GLSL dot(a, b) = a.x*b.x + a.y*b.y + a.z*b.z, each product and sum rounded on its own, in the order
+    # of the generation (rules.RuleSet.dot_last_first): 22.3 and 25.0 sum the first component first,
+    # ((x + y) + z) + w; 26.1 the last first, x + (y + (z + w)). length and distance follow, measured.
+    n = a.shape[-1]
+    if rules.active().dot_last_first:
+        out = a[..., n - 1] * b[..., n - 1]
+        for i in range(n - 2, -1, -1):
+            out = a[..., i] * b[..., i] + out
+        return out
     out = a[..., 0] * b[..., 0]
-    for i in range(1, a.shape[-1]):
+    for i in range(1, n):
         out = out + a[..., i] * b[..., i]
     return out
 

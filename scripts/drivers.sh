@@ -2,7 +2,7 @@
 # Project-local second lavapipe: the other Mesa generation that this Debian release's archive offers, from its
 # backports suite, unpacked into .drivers/mesa-X.Y/ (git-ignored) with its own ICD json:
 #   Debian 12 (bookworm): Mesa 25.0.x from bookworm-backports, with the backported libdrm it needs;
-#   Debian 13 (trixie):   Mesa 26.1.x from trixie-backports (trixie's own libraries suffice);
+#   Debian 13 (trixie):   Mesa 26.1.x from trixie-backports, with trixie's libdisplay-info if not installed;
 #   any other release:    nothing (one line says so); the suite then runs on the system's lavapipe alone.
 # The system's driver is never touched: apt runs with a private source list, private package lists and a
 # private cache under .drivers/apt/, so neither /etc/apt nor the installed packages change. The suite's URI and
@@ -15,9 +15,10 @@ cd "$(dirname "$0")/.."
 
 codename="$(. /etc/os-release 2>/dev/null && echo "${VERSION_CODENAME:-}")" || codename=""
 case "$codename" in
-    # packages: lavapipe, then the libraries whose backports versions it needs (private copies beside it).
-    bookworm) name=mesa-25.0 series=25.0. packages="mesa-vulkan-drivers libdrm2 libdrm-amdgpu1" ;;
-    trixie) name=mesa-26.1 series=26.1. packages="mesa-vulkan-drivers" ;;
+    # packages: lavapipe, then the libraries whose backports versions it needs; release_libs: libraries of the
+    # release itself that it needs and a default install lacks. Both become private copies beside it.
+    bookworm) name=mesa-25.0 series=25.0. packages="mesa-vulkan-drivers libdrm2 libdrm-amdgpu1" release_libs="" ;;
+    trixie) name=mesa-26.1 series=26.1. packages="mesa-vulkan-drivers" release_libs="libdisplay-info2" ;;
     *) echo "drivers: no second lavapipe is known for '${codename:-this system}' (Debian 12 and 13 have one);" \
             "the suite runs on the system's lavapipe alone"
        exit 0 ;;
@@ -26,7 +27,7 @@ root="$PWD/.drivers"
 dest="$root/$name"
 stamp="$dest/.complete"
 # The ICD json keeps the package's own name (lvp_icd.x86_64.json in Debian 12's, lvp_icd.json in 13's).
-icd="$(find "$dest" -maxdepth 1 -name 'lvp_icd*.json' 2>/dev/null | sort | head -n 1)"
+icd="$(find "$dest" -maxdepth 1 -name 'lvp_icd*.json' 2>/dev/null | sort | head -n 1)" || icd=""
 # Complete, and still where its ICD json says (a moved checkout is unpacked again).
 if [ -f "$stamp" ] && [ -n "$icd" ] && [ -f "$(awk -F'"' '/library_path/ { print $4 }' "$icd")" ]; then
     exit 0
@@ -39,9 +40,10 @@ read -r uri keyring < <(debian_source "$codename") || true
 echo "drivers: fetching $name lavapipe from $codename-backports into .drivers/ (the system driver stays)"
 apt_dir="$root/apt"
 mkdir -p "$apt_dir/lists/partial" "$apt_dir/cache/archives/partial" "$apt_dir/parts" "$apt_dir/debs"
-cat > "$apt_dir/sources.list" <<EOF
-deb [signed-by=$keyring] $uri $codename-backports main
-EOF
+{
+    echo "deb [signed-by=$keyring] $uri $codename-backports main"
+    [ -z "$release_libs" ] || echo "deb [signed-by=$keyring] $uri $codename main"
+} > "$apt_dir/sources.list"
 apt_opts=(-q -o "Dir::Etc::SourceList=$apt_dir/sources.list" -o "Dir::Etc::SourceParts=$apt_dir/parts"
           -o "Dir::State::Lists=$apt_dir/lists" -o "Dir::Cache=$apt_dir/cache"
           -o "APT::Sandbox::User=root")
@@ -51,6 +53,12 @@ apt-get "${apt_opts[@]}" update > "$apt_dir/update.log" 2>&1 || { cat "$apt_dir/
 rm -f "$apt_dir/debs/"*.deb
 for p in $packages; do
     (cd "$apt_dir/debs" && apt-get "${apt_opts[@]}" download "$p/$codename-backports") \
+        > "$apt_dir/download.log" 2>&1 || { cat "$apt_dir/download.log"; exit 1; }
+done
+for p in $release_libs; do
+    # Already installed on this machine: the system's copy serves.
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" && continue
+    (cd "$apt_dir/debs" && apt-get "${apt_opts[@]}" download "$p/$codename") \
         > "$apt_dir/download.log" 2>&1 || { cat "$apt_dir/download.log"; exit 1; }
 done
 version="$(dpkg-deb -f "$apt_dir/debs/"mesa-vulkan-drivers_*.deb Version)"
@@ -68,10 +76,11 @@ lib="$(find "$tmp/root" -name libvulkan_lvp.so | head -n 1)"
 [ -n "$lib" ] || { echo "drivers: libvulkan_lvp.so not found in the packages"; exit 1; }
 libdir="$(dirname "$lib")"
 final_libdir="$dest/${libdir#"$tmp/"}"
-# Private libraries (Debian 12: libdrm 2.4.123, which 25.0 is built against) must win over the system's:
+# Private libraries (Debian 12: libdrm 2.4.123, which 25.0 is built against; Debian 13: libdisplay-info)
+# must win over the system's (or stand in for a missing one):
 # a RUNPATH of $ORIGIN on the private copy of libvulkan_lvp.so makes the dynamic linker look beside it
 # first, so any program that loads this ICD gets them, without LD_LIBRARY_PATH.
-if [ "$packages" != mesa-vulkan-drivers ]; then
+if [ "$(ls "$apt_dir/debs/"*.deb | wc -l)" -gt 1 ]; then
     if ! command -v patchelf > /dev/null; then
         echo "drivers: installing the Debian package patchelf"
         sudo=""
