@@ -6,9 +6,11 @@ renderer.api.environment()'s mesa_version); hands on a `RuleSet`, the switches t
 were measured to differ are switches; everything else is common to all of them (see docs/drivers.md for
 each difference, how it was measured and the Mesa source that causes it).
 
-Selection: `for_version("25.0.7")` picks the rule set of the device's Mesa major.minor; a series that
-was not measured (23.x, 24.x, 25.1, ...) is refused (`UnknownGeneration`, an InputError: one line,
-exit 2), never guessed: Mesa changed these rules between 22.3 and 25.0 at versions not measured here.
+Selection: `for_version("25.0.7")` picks the rule set of the device's Mesa major.minor; `for_device` also
+takes a rule set that `renderer calibrate` found for that very driver (renderer/calibration). A series
+that was neither measured nor calibrated (23.x, 24.x, 25.1, ...) is refused (`UnknownGeneration`, an
+InputError: one line, exit 2), never guessed: Mesa changed these rules between 22.3 and 26.1 at versions
+not measured here.
 `using(rules)` makes a rule set active for a block (a context variable: threads and async tasks each
 see their own); without one the reference follows RENDERER_REFERENCE_RULES (a rule set's name) if
 set, else the default, Debian 12's own 22.3: a reference render alone has no device to ask.
@@ -47,6 +49,9 @@ class RuleSet:
     # products first component first, ((x + y) + z) + w; 26.1 last component first, x + (y + (z + w))
     # (measured on 3,000 random vec2/vec3/vec4 arguments, every one bit-identical; reference/shaders.py dot).
     dot_last_first: bool = False
+    # Set on a rule set that `renderer calibrate` found for a generation that was not measured: what it
+    # was calibrated from (shown in compare's first line and report). Not a switch.
+    calibrated: str = ""
 
 
 MESA_22_3 = RuleSet("mesa-22.3", (22, 3), "Mesa 22.3.6 (Debian 12)", line_clip_xy=True,
@@ -74,29 +79,56 @@ def parse_version(text: str) -> tuple[int, int, int] | None:
 
 
 def by_name(name: str) -> RuleSet:
-    for rules in RULE_SETS:
+    for rules in measured_rule_sets():
         if rules.name == name:
             return rules
     raise UnknownGeneration(f"no reference rule set named '{name}' (known: "
                             f"{', '.join(r.name for r in RULE_SETS)})", file="command line")
 
 
-def for_version(version: str) -> RuleSet:
-    """The rule set of Mesa `version` ("25.0.7", "Mesa 22.3.6 (LLVM 15.0.6)"); refuses an unknown one."""
+def measured_rule_sets() -> tuple[RuleSet, ...]:
+    """The measured generations, less those RENDERER_RULES_UNMEASURED names (comma-separated): a way to
+    treat a measured driver as a new one, to check what `renderer calibrate` finds on it."""
+    hidden = {name.strip() for name in os.environ.get("RENDERER_RULES_UNMEASURED", "").split(",") if name.strip()}
+    return tuple(r for r in RULE_SETS if r.name not in hidden)
+
+
+def _measured(version: str) -> RuleSet | None:
     parsed = parse_version(version)
     if parsed is not None:
-        for rules in RULE_SETS:
+        for rules in measured_rule_sets():
             if rules.series == parsed[:2]:
                 return rules
-    known = ", ".join(f"{r.name} (Mesa {r.series[0]}.{r.series[1]}.x)" for r in RULE_SETS)
-    raise UnknownGeneration(f"the reference has no rasterization rules for lavapipe Mesa {version or '?'} "
-                            f"(it has {known}): measure that generation before trusting a comparison",
-                            file="command line")
+    return None
+
+
+def _refusal(version: str) -> UnknownGeneration:
+    known = ", ".join(f"{r.name} (Mesa {r.series[0]}.{r.series[1]}.x)" for r in measured_rule_sets())
+    return UnknownGeneration(f"the reference has no rasterization rules for lavapipe Mesa {version or '?'} "
+                             f"(it has {known}): run `renderer calibrate` on this driver, or measure that "
+                             "generation, before trusting a comparison", file="command line")
+
+
+def for_version(version: str) -> RuleSet:
+    """The rule set of Mesa `version` ("25.0.7", "Mesa 22.3.6 (LLVM 15.0.6)"); refuses an unknown one."""
+    found = _measured(version)
+    if found is None:
+        raise _refusal(version)
+    return found
 
 
 def for_device(device_info: dict) -> RuleSet:
-    """The rule set of a Vulkan context's device_info() (or an environment() record)."""
-    return for_version(device_info.get("mesa_version") or device_info.get("driver_info", ""))
+    """The rule set of a Vulkan context's device_info() (or an environment() record): the measured one of its
+    generation, else the one `renderer calibrate` recorded for this very driver; refuses otherwise."""
+    version = device_info.get("mesa_version") or device_info.get("driver_info", "")
+    found = _measured(version)
+    if found is None:
+        from renderer import calibration
+
+        found = calibration.load(device_info)
+    if found is None:
+        raise _refusal(version)
+    return found
 
 
 def for_renderer(renderer) -> RuleSet:

@@ -168,6 +168,9 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     from .batch.cli import add_parser as add_batch_parser
 
     add_batch_parser(sub)
+    from .calibration.cli import add_parser as add_calibrate_parser
+
+    add_calibrate_parser(sub)
 
     # Commands with heavy parsers are built only when asked for (or for --help), so `render` starts fast.
     wanted = next((a for a in (argv or []) if not a.startswith("-")), None)

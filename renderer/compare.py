@@ -174,8 +174,9 @@ class Comparison:
         rows = []
         if "reference_rules" in self.environment:  # which generation's rules the reference followed
             env = self.environment
+            calibrated = f"; {env['reference_rules_calibrated']}" if env.get("reference_rules_calibrated") else ""
             rows.append(f"reference rules: {env['reference_rules']} (lavapipe Mesa {env.get('mesa_version', '?')}, "
-                        f"driver {env.get('driver', '?')})")
+                        f"driver {env.get('driver', '?')}{calibrated})")
         rows.append(f"{'stage':<10} {'elements':>10} {'mismatches':>10} {'max_abs':>10} {'max_ulp':>9}  causes")
         for name, s in self.stages.items():
             causes = ", ".join(f"{c}: {st.elements} (max {st.max_diff:.3g}, budget {st.budget:.3g})"
@@ -268,6 +269,8 @@ def reference_context(environment: dict):
 
     generation = rules.for_device(environment)
     environment["reference_rules"] = generation.name
+    if generation.calibrated:
+        environment["reference_rules_calibrated"] = generation.calibrated
     return rules.using(generation, capture=True)
 
 

@@ -17,7 +17,7 @@ status=0
 bytecode=(-u PYTHONDONTWRITEBYTECODE)
 for icd in "${icds[@]}"; do
     echo "test: the whole suite on $icd"
-    env "${bytecode[@]}" -u VK_DRIVER_FILES -u RENDERER_DRIVER VK_ICD_FILENAMES="$icd" RENDERER_VALIDATION=1 \
+    env -u VK_DRIVER_FILES -u RENDERER_DRIVER "${bytecode[@]}" VK_ICD_FILENAMES="$icd" RENDERER_VALIDATION=1 \
         .venv/bin/python -m pytest "$@" || status=$?
     bytecode=(PYTHONDONTWRITEBYTECODE=1)
 done

@@ -108,11 +108,9 @@ CATALOG = [
                "return np.power(base.astype(np.float32), np.float32(shininess)).astype(dt)"),)),
     Mutation("normalize as v * inversesqrt", "reference", "shading_models", "reference.shaders",
              (("return v / np.sqrt(dot(v, v))[..., None]", "return v * inversesqrt(dot(v, v))[..., None]"),)),
-    Mutation("dot products summed backwards", "reference", "shading_models", "reference.shaders",
-             (("    out = a[..., 0] * b[..., 0]\n    for i in range(1, a.shape[-1]):\n"
-               "        out = out + a[..., i] * b[..., i]",
-               "    n = a.shape[-1]\n    out = a[..., n - 1] * b[..., n - 1]\n    for i in range(n - 2, -1, -1):\n"
-               "        out = out + a[..., i] * b[..., i]"),)),
+    Mutation("dot products summed in the other generation's order", "reference", "shading_models",
+             "reference.shaders",
+             (("    if rules.active().dot_last_first:", "    if not rules.active().dot_last_first:"),)),
     Mutation("matrix product first column first", "reference", "cubes_perspective", "reference.shaders",
              (("    out = m[None, :, n - 1] * v[:, n - 1:n]\n    for j in range(n - 2, -1, -1):",
                "    out = m[None, :, 0] * v[:, 0:1]\n    for j in range(1, n):"),)),

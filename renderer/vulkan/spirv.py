@@ -24,6 +24,7 @@ from collections import OrderedDict
 from pathlib import Path
 
 from .. import tempfiles
+from ..cachedir import cache_dir  # noqa: F401 - spirvcache and callers use it from here
 from ..errors import RenderError
 from ..scene.variant import ProgramKey
 from . import spirvcache
@@ -35,11 +36,6 @@ STAGES = ("vert", "frag")
 MEMORY_ENTRIES = 256  # SPIR-V modules kept in memory per compiler
 
 
-def cache_dir() -> Path:
-    root = os.environ.get("RENDERER_CACHE_DIR")
-    if root:
-        return Path(root)
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "renderer"
 
 
 def _digest(path: Path) -> str | None:

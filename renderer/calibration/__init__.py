@@ -1,0 +1,290 @@
+"""`renderer calibrate`: the reference's rules for a lavapipe generation that was not measured.
+
+Takes the driver this process selects (`--driver`, RENDERER_DRIVER or the loader's variables). Renders a set
+of probes once on it:
+- rasterization: the generation sweep's random screen-space scenes (triangle lists, strips, fans,
+  axis-aligned quads, line lists and strips, points; 1x and 4x; depth test on and off; clipped or inside;
+  vertices on pixel centres, edges and sub-pixel ties), each as written and as a coverage probe
+  (renderer.parity.coverage_probe);
+- shader math: one custom vertex shader (probe.vert beside this file) evaluating dot products of every
+  width, length, distance, normalize, reflect, inversesqrt, pow, exp2 and log2 on random arguments,
+  captured per vertex;
+- scenes: the shipped demo scenes, as written and as coverage probes;
+then runs the reference on each under every combination of the switches of `reference.rules.RuleSet`.
+Hands on the combination that reproduces every probe exactly (images, coverage and vertex records, bit for
+bit), recorded in the cache keyed by the driver's identity, where `reference.rules.for_device` finds it;
+or, when no combination does, the probes that differ under the closest one, with their stage.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import time
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from reference import rules
+
+HERE = Path(__file__).resolve().parent
+SWEEP_KINDS = {"triangle_list": 3, "triangle_strip": 5, "triangle_fan": 5, "quad": 6, "line_list": 2,
+               "line_strip": 4, "point_list": 1}
+
+
+def sweep_scene(kind: str, samples: int, depth: bool, clipped: bool, seed: int, n: int = 20, size: int = 32):
+    """`n` random primitives of `kind` in screen space, on and off pixel centers and sub-pixel ties."""
+    from renderer.scene.builder import SceneBuilder
+
+    rng = np.random.default_rng(seed)
+    b = SceneBuilder().output(width=size, height=size, samples=samples).camera(projection="screen")
+    b.settings(depth_test=depth)
+    k = SWEEP_KINDS[kind]
+    margin = 4.0 if clipped else -0.5
+    for _ in range(n):
+        if kind == "quad":  # two triangles of an axis-aligned rectangle, as a list
+            x0, x1 = np.sort(rng.uniform(-margin, size + margin, 2))
+            y0, y1 = np.sort(rng.uniform(-margin, size + margin, 2))
+            xy = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y0], [x1, y1], [x0, y1]])
+        else:
+            xy = rng.uniform(-margin, size + margin, (k, 2))
+        if rng.random() < 0.5:
+            xy = np.round(xy * 2) / 2  # on pixel centers and pixel edges
+        if rng.random() < 0.3:
+            xy = xy + rng.choice([-1, 1]) / 256
+        if rng.random() < 0.3:  # half a sub-pixel step: a rounding tie for the snap
+            xy = np.round(xy * 256) / 256 + rng.choice([-1, 1]) / 512
+        v = np.concatenate([xy, rng.uniform(0, 1, (k, 1))], axis=1)
+        topology = "triangle_list" if kind == "quad" else kind
+        b.object(topology=topology, vertices=v.tolist(), colors=rng.uniform(0, 1, (k, 4)).tolist())
+    return b.build()
+
+
+def sweep_cases():
+    """(label, kind, samples, depth, clipped) of every sweep case."""
+    for kind in SWEEP_KINDS:
+        for samples in (1, 4):
+            for depth in (False, True):
+                for clipped in (True, False):
+                    label = f"{kind} {samples}x {'depth' if depth else 'no-depth'} {'clip' if clipped else 'in'}"
+                    yield label, kind, samples, depth, clipped
+
+
+def math_probe_scene(count: int = 3000, seed: int = 11):
+    """Points whose custom vertex shader (probe.vert) evaluates the shader built-ins on random arguments."""
+    from renderer.scene import parse_scene
+
+    rng = np.random.default_rng(seed)
+    position = np.stack([rng.uniform(0.01, 1, count), rng.uniform(0.01, 1, count), rng.uniform(-20, 20, count)], 1)
+    normal = rng.uniform(-1, 1, (count, 3))
+    text = ("[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = 'orthographic'\neye = [0, 0, 5]\n"
+            "target = [0, 0, 0]\nleft = -1\nright = 1\nbottom = -1\ntop = 1\nnear = 1\nfar = 9\n"
+            "[[lights]]\ntype = 'directional'\ndirection = [0, 0, -1]\n"
+            "[[objects]]\ntopology = 'point_list'\nvertex = 'probe.vert'\nfragment = 'probe.frag'\n"
+            f"twin = 'probe_twin.py'\nvertices = {position.tolist()}\nnormals = {normal.tolist()}\n")
+    return parse_scene(text, str(HERE / "probe.toml"), base_dir=HERE)
+
+
+def switches() -> list[str]:
+    """The RuleSet fields a calibration searches: every boolean switch."""
+    return [f.name for f in fields(rules.RuleSet) if f.type in ("bool", bool)]
+
+
+def candidates(series: tuple[int, int]) -> list[rules.RuleSet]:
+    names = switches()
+    out = []
+    for values in itertools.product((False, True), repeat=len(names)):
+        label = ",".join(n for n, v in zip(names, values, strict=True) if v) or "none"
+        out.append(rules.RuleSet(f"candidate[{label}]", series, "calibration candidate",
+                                 **dict(zip(names, values, strict=True))))
+    return out
+
+
+@dataclass
+class Probe:
+    """One probe's lavapipe results, rendered once; `mismatches(rule_set)` runs the reference under it."""
+    label: str
+    stage: str  # where it can differ: "rasterization" (image + coverage probe) or "vertex" (records)
+    scene: object
+    vulkan: dict = field(default_factory=dict)
+
+    def mismatches(self, rule_set: rules.RuleSet) -> int:
+        import reference
+        from renderer.parity import coverage_probe
+
+        if self.stage == "vertex":
+            prepared = self.vulkan["prepared"]
+            with rules.using(rule_set, capture=True):
+                stages = reference.render_stages(prepared, self.scene.render.precision)
+            count = 0
+            for index, ref in enumerate(stages.vertex):
+                for name, values in ref.items():
+                    if name == "primitives" or name not in self.vulkan["records"][index]:
+                        continue
+                    refv = np.asarray(values, np.float32)
+                    vk = self.vulkan["records"][index][name][:, :refv.shape[1]]
+                    count += int(np.count_nonzero((vk != refv) & ~(np.isnan(vk) & np.isnan(refv))))
+            return count
+        with rules.using(rule_set):
+            image = reference.render(self.scene, "fp32")
+            probe = reference.render(coverage_probe(self.scene), "fp32")
+        return (int(np.count_nonzero(np.any(image != self.vulkan["image"], axis=-1)))
+                + int(np.count_nonzero(np.any(probe != self.vulkan["probe"], axis=-1))))
+
+
+def render_probes(renderer, seeds: int = 2, scenes=()) -> list[Probe]:
+    """Every probe, rendered once on `renderer`'s lavapipe."""
+    from renderer.parity import coverage_probe
+
+    probes = []
+    for label, kind, samples, depth, clipped in sweep_cases():
+        for seed in range(seeds):
+            scene = sweep_scene(kind, samples, depth, clipped, seed)
+            probes.append(Probe(f"sweep {label} seed {seed}", "rasterization", scene))
+    for path in scenes:
+        from renderer.scene import load_scene
+
+        probes.append(Probe(f"scene {Path(path).name}", "rasterization", load_scene(path)))
+    for probe in probes:
+        probe.vulkan = {"image": renderer.render(probe.scene).image,
+                        "probe": renderer.render(coverage_probe(probe.scene)).image}
+    scene = math_probe_scene()
+    frame = renderer.prepare(scene, capture=True)
+    try:
+        frame.submit()
+        records = frame.read_captures()["vertex"]
+    finally:
+        frame.destroy()
+    probes.append(Probe("shader math (probe.vert: dot, length, distance, normalize, reflect, pow, exp2, log2)",
+                        "vertex", scene, {"prepared": frame.prepared.with_capture(False), "records": records}))
+    return probes
+
+
+def identity(device_info: dict) -> dict:
+    """What makes two lavapipes compute alike: the build (Mesa and LLVM), the vector width, the CPU's flags."""
+    return {key: device_info.get(key) for key in ("driver_name", "driver_info", "device", "cpu", "cpu_flags")}
+
+
+def identity_key(device_info: dict) -> str:
+    import hashlib
+
+    return hashlib.sha256(json.dumps(identity(device_info), sort_keys=True).encode()).hexdigest()[:24]
+
+
+def _nearest_measured(series: tuple[int, int]) -> rules.RuleSet:
+    """The measured generation a calibration prefers among equally exact candidates: the newest one not
+    newer than the device, else the oldest."""
+    older = [r for r in rules.measured_rule_sets() if r.series <= series]
+    return max(older, key=lambda r: r.series) if older else min(rules.measured_rule_sets(), key=lambda r: r.series)
+
+
+@dataclass
+class Calibration:
+    device_info: dict
+    probes: list
+    table: dict  # candidate name -> {probe label: mismatches}
+    chosen: rules.RuleSet | None
+    exact: list
+    seconds: float
+
+    def closest(self) -> tuple[str, dict]:
+        """The candidate with the fewest differing probes, and its row of probe -> mismatching elements."""
+        complete = {name: row for name, row in self.table.items() if len(row) == len(self.probes)}
+        name = min(complete, key=lambda n: sum(1 for v in complete[n].values() if v))
+        return name, complete[name]
+
+    def record(self) -> dict:
+        counts = {"rasterization": sum(p.stage == "rasterization" for p in self.probes),
+                  "shader_math": sum(p.stage == "vertex" for p in self.probes)}
+        return {"schema": 1, "key": identity_key(self.device_info), "identity": identity(self.device_info),
+                "mesa_version": self.device_info.get("mesa_version"),
+                "rules": {name: getattr(self.chosen, name) for name in switches()} if self.chosen else None,
+                "probes": counts, "exact_candidates": len(self.exact),
+                "preferred": _nearest_measured(self.series).name, "seconds": round(self.seconds, 1)}
+
+    @property
+    def series(self) -> tuple[int, int]:
+        parsed = rules.parse_version(self.device_info.get("mesa_version") or self.device_info.get("driver_info", ""))
+        return parsed[:2] if parsed else (0, 0)
+
+
+def calibrate(renderer, seeds: int = 2, scenes=(), progress=None) -> Calibration:
+    """Render the probes on `renderer`'s lavapipe and try every switch combination on them."""
+    from renderer.api import environment
+
+    t0 = time.perf_counter()
+    info = environment(renderer.ctx.device_info())
+    parsed = rules.parse_version(info.get("mesa_version") or info.get("driver_info", ""))
+    series = parsed[:2] if parsed else (0, 0)
+    probes = render_probes(renderer, seeds, scenes)
+    table = {}
+    preferred = _nearest_measured(series)
+    pool = candidates(series)
+    # The preferred generation's own switches first: the likely answer is found, and reported, early.
+    pool.sort(key=lambda c: sum(getattr(c, n) != getattr(preferred, n) for n in switches()))
+    passed = {}
+    for candidate in pool:
+        # A candidate is out at its first probe that differs; the shader-math probe (one render, most
+        # telling for arithmetic) goes first, then the rasterization probes.
+        row = {}
+        for probe in sorted(probes, key=lambda p: p.stage != "vertex"):
+            row[probe.label] = probe.mismatches(candidate)
+            if row[probe.label]:
+                break
+        table[candidate.name] = row
+        passed[candidate.name] = sum(1 for v in row.values() if v == 0)
+        if progress:
+            progress(candidate, row)
+    exact = [c for c in pool if len(table[c.name]) == len(probes) and not any(table[c.name].values())]
+    chosen = None
+    if exact:
+        chosen = replace(exact[0], name=f"calibrated-mesa-{series[0]}.{series[1]}",
+                         measured=f"calibrated on {info.get('driver_info')}")
+    else:
+        # None reproduces the driver: every probe under the candidate that got furthest, for the report.
+        closest = max(pool, key=lambda c: passed[c.name])
+        table[closest.name] = {probe.label: probe.mismatches(closest) for probe in probes}
+    return Calibration(info, probes, table, chosen, exact, time.perf_counter() - t0)
+
+
+def calibrations_dir() -> Path:
+    from renderer.cachedir import cache_dir
+
+    return cache_dir() / "calibrations"
+
+
+def save(calibration: Calibration) -> Path:
+    from renderer.atomic import write_text_atomic
+
+    path = calibrations_dir() / f"{identity_key(calibration.device_info)}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(path, json.dumps(calibration.record(), indent=1, sort_keys=True) + "\n")
+    return path
+
+
+def forget(device_info: dict) -> None:
+    path = calibrations_dir() / f"{identity_key(device_info)}.json"
+    path.unlink(missing_ok=True)
+
+
+def load(device_info: dict) -> rules.RuleSet | None:
+    """The calibrated rule set of this exact driver, if `renderer calibrate` recorded one; a record that
+    does not parse, or names another identity or other switches, is not used."""
+    path = calibrations_dir() / f"{identity_key(device_info)}.json"
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("schema") != 1 or record.get("key") != identity_key(device_info):
+        return None
+    values = record.get("rules")
+    if not isinstance(values, dict) or set(values) != set(switches()) or not all(
+            isinstance(v, bool) for v in values.values()):
+        return None
+    parsed = rules.parse_version(device_info.get("mesa_version") or device_info.get("driver_info", ""))
+    series = parsed[:2] if parsed else (0, 0)
+    probes = record.get("probes") or {}
+    note = (f"calibrated on this driver from {probes.get('rasterization', '?')} rasterization probes and "
+            f"{probes.get('shader_math', '?')} shader-math probe")
+    return rules.RuleSet(f"calibrated-mesa-{series[0]}.{series[1]}", series, note, calibrated=note, **values)
