@@ -140,15 +140,17 @@ def setup_triangles(window: np.ndarray, varyings: np.ndarray, flipped: np.ndarra
     return Planes(a0.T, dadx.T, dady.T, samples)
 
 
-def setup_lines(window: np.ndarray, varyings: np.ndarray, samples: int = 1) -> Planes:
+def setup_lines(window: np.ndarray, varyings: np.ndarray, samples: int = 1, slip: bool = True) -> Planes:
     """lp_setup_line.c linear_coef / perspective_coef (plain C float arithmetic): dadx = da21 dx / |d|^2,
-    a0 = a1 - (dadx (x1 - 0.5) + dady (y1 - 0.5)). The 0.5 is setup->pixel_offset, subtracted even with
-    multisampling, where the fragment code then evaluates at x + 0.5 (the triangle setup uses an origin
-    of 0 there): at 4x a line's varyings and depth are those of the point half a pixel right and down
-    of where they are asked for. Measured: a red ramp along a line at 4x reads exactly dadx * 0.5 high."""
+    a0 = a1 - (dadx (x1 - 0.5) + dady (y1 - 0.5)). The 0.5 is setup->pixel_offset, which 22.3 and 25.0
+    subtract even with multisampling, where the fragment code then evaluates at x + 0.5 (the triangle
+    setup uses an origin of 0 there): at 4x a line's varyings and depth are those of the point half a
+    pixel right and down of where they are asked for (`slip`, rules.RuleSet.msaa_line_plane_slip).
+    Measured: a red ramp along a line at 4x reads exactly dadx * 0.5 high on 22.3 and 25.0; on 26.1
+    the multisampled planes have origin 0 (no slip), every 4x sweep line exact that way."""
     a = _values(window, varyings)
     dt = a.dtype
-    half = dt.type(0.5)
+    half = dt.type(0.5) if samples == 1 or slip else dt.type(0.0)
     x1, y1 = window[:, 0, 0:1].astype(dt), window[:, 0, 1:2].astype(dt)
     dx = x1 - window[:, 1, 0:1].astype(dt)
     dy = y1 - window[:, 1, 1:2].astype(dt)

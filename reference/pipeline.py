@@ -152,7 +152,7 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         edges = rasterize.setup_lines(clipped.window, samples, framebuffer=(w, h),
                                       half_even=generation.iround_half_even)
         planes = interpolate.setup_lines(clipped.window[edges.prim], clipped.varyings[edges.prim],
-                                         samples)
+                                         samples, slip=generation.msaa_line_plane_slip)
     else:
         clipped = viewport.transform(clip.points(clip_pos, attrs), w, h)
         edges = rasterize.setup_points(clipped.window, samples, half_even=generation.iround_half_even)

@@ -49,6 +49,9 @@ class RuleSet:
     # products first component first, ((x + y) + z) + w; 26.1 last component first, x + (y + (z + w))
     # (measured on 3,000 random vec2/vec3/vec4 arguments, every one bit-identical; reference/shaders.py dot).
     dot_last_first: bool = False
+    # Multisampled lines: 22.3 and 25.0 build the interpolation planes with the 1x pixel offset of 0.5, so
+    # at 4x varyings and depth are read half a pixel right and down (interpolate.setup_lines); 26.1 does not.
+    msaa_line_plane_slip: bool = True
     # Set on a rule set that `renderer calibrate` found for a generation that was not measured: what it
     # was calibrated from (shown in compare's first line and report). Not a switch.
     calibrated: str = ""
@@ -59,7 +62,8 @@ MESA_22_3 = RuleSet("mesa-22.3", (22, 3), "Mesa 22.3.6 (Debian 12)", line_clip_x
 MESA_25_0 = RuleSet("mesa-25.0", (25, 0), "Mesa 25.0.7 (Debian 12 backports)",
                     line_clip_xy=False, iround_half_even=True, linear_rgba8=True)
 MESA_26_1 = RuleSet("mesa-26.1", (26, 1), "Mesa 26.1.6 (Debian 13 backports)",
-                    line_clip_xy=False, iround_half_even=True, linear_rgba8=True, dot_last_first=True)
+                    line_clip_xy=False, iround_half_even=True, linear_rgba8=True, dot_last_first=True,
+                    msaa_line_plane_slip=False)
 RULE_SETS = (MESA_22_3, MESA_25_0, MESA_26_1)
 DEFAULT = MESA_22_3
 

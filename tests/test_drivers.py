@@ -191,6 +191,8 @@ CASES = {
     "linear_rgba8": FAN,
     "line_clip_xy": LINE.format(samples=4, p0=(-3.2, 5.0), p1=(12.0, -6.0)),
     "iround_half_even": LINE.format(samples=4, p0=(7.078125, 7.259765625), p1=(17.85546875, 18.455078125)),
+    # A color ramp along a 4x line: read half a pixel along it, or not (its coverage is the same).
+    "msaa_line_plane_slip": LINE.format(samples=4, p0=(3.0, 4.0), p1=(20.0, 9.0)),
 }
 
 
@@ -204,4 +206,5 @@ def test_each_rule_is_needed_and_right_on_this_driver(vulkan, rule):
     assert exact["coverage_mismatches"] == 0 and exact["max_level_difference"] == 0, exact["coverage_mismatch_pixels"]
     flipped = replace(own, **{rule: not getattr(own, rule)})
     wrong = compare_backends(scene, vulkan, generation=flipped)
-    assert wrong["coverage_mismatches"] > 0, f"{rule} flipped still reproduces {own.name} here"
+    assert wrong["coverage_mismatches"] > 0 or wrong["max_level_difference"] > 0, \
+        f"{rule} flipped still reproduces {own.name} here"

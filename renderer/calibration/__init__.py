@@ -149,6 +149,12 @@ def render_probes(renderer, seeds: int = 2, scenes=()) -> list[Probe]:
     for probe in probes:
         probe.vulkan = {"image": renderer.render(probe.scene).image,
                         "probe": renderer.render(coverage_probe(probe.scene)).image}
+    probes.append(math_probe(renderer))
+    return probes
+
+
+def math_probe(renderer) -> Probe:
+    """The shader-math probe, rendered on `renderer`'s lavapipe with its vertex records captured."""
     scene = math_probe_scene()
     frame = renderer.prepare(scene, capture=True)
     try:
@@ -156,9 +162,8 @@ def render_probes(renderer, seeds: int = 2, scenes=()) -> list[Probe]:
         records = frame.read_captures()["vertex"]
     finally:
         frame.destroy()
-    probes.append(Probe("shader math (probe.vert: dot, length, distance, normalize, reflect, pow, exp2, log2)",
-                        "vertex", scene, {"prepared": frame.prepared.with_capture(False), "records": records}))
-    return probes
+    return Probe("shader math (probe.vert: dot, length, distance, normalize, reflect, pow, exp2, log2)",
+                 "vertex", scene, {"prepared": frame.prepared.with_capture(False), "records": records})
 
 
 def identity(device_info: dict) -> dict:
