@@ -1,0 +1,387 @@
+"""Random valid scenes over the whole scene format, for the exactness tier and benchmark.
+
+`generate(seed, scene_dir)` hands on the TOML text of one scene that loads (tests/test_exactness.py
+checks it over many seeds): 0-16 lights of both types with and without attenuation, materials with
+ambient, specular zero or not and shininess 0, integer or not, every shading model mixed in one
+scene, the built-in meshes and the shipped mesh files, raw vertices of every topology (with colors,
+normals, indices), transforms with non-uniform scale, mirroring and matrices, perspective,
+orthographic and screen cameras, near- and far-plane cuts, sizes from 1x1 to 2048 (mostly small),
+1x/4x, every output format, culling, reversed-Z, camera-relative, no depth test, custom shaders
+with their twins. Paths to meshes and shaders are written relative to `scene_dir`, where the scene
+file is to live. The same seed gives the same text. Used by tests/test_exactness.py and
+benchmarks/exactness.py; the scene's cost is kept small on average (a reference render and a
+capture render of it should take well under a second): large images and the 70k-triangle bunny are
+a thin tail.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+from pathlib import Path
+
+from fuzzing import dumps
+
+ROOT = Path(__file__).resolve().parent.parent
+MESH_FILES = (ROOT / "tests" / "data" / "meshes" / "spot.obj", ROOT / "scenes" / "meshes" / "stanford-bunny.obj")
+SCENE_SHADERS = ROOT / "scenes" / "shaders"
+TEST_SHADERS = ROOT / "tests" / "shaders"
+# (vertex, fragment, twin): custom shaders that ship with a twin. A vertex-only program feeds the built-in
+# fragment stage of the object's shading model; a fragment-only one replaces the shading model.
+CUSTOM_PROGRAMS = (
+    (None, SCENE_SHADERS / "toon.frag", SCENE_SHADERS / "toon_twin.py"),
+    (None, SCENE_SHADERS / "normals.frag", SCENE_SHADERS / "normals_twin.py"),
+    (None, SCENE_SHADERS / "checker.frag", SCENE_SHADERS / "checker_twin.py"),
+    (None, TEST_SHADERS / "stripes.frag", TEST_SHADERS / "stripes_twin.py"),
+    (TEST_SHADERS / "lambert.vert", TEST_SHADERS / "stripes.frag", TEST_SHADERS / "stripes_twin.py"),
+    (TEST_SHADERS / "lambert.vert", TEST_SHADERS / "lambert.frag", TEST_SHADERS / "lambert_twin.py"),
+    (SCENE_SHADERS / "wobble.vert", None, SCENE_SHADERS / "wobble_twin.py"),
+    (TEST_SHADERS / "lambert.vert", None, TEST_SHADERS / "lambert_twin.py"),
+)
+TOPOLOGIES = ("triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list")
+LIT = ("phong", "blinn", "gouraud", "flat")
+
+
+def generate(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
+    """The TOML text of scene number `seed`, its file paths relative to `scene_dir`."""
+    return dumps(generate_document(seed, scene_dir))
+
+
+def generate_document(seed: int, scene_dir: str | os.PathLike = ROOT) -> dict:
+    """The scene as TOML's data (tables as dicts), before it is written out."""
+    return _Scene(random.Random(seed), Path(scene_dir)).document()
+
+
+class _Scene:
+    def __init__(self, rng: random.Random, scene_dir: Path):
+        self.rng = rng
+        self.scene_dir = scene_dir
+        self.defines: dict = {}
+
+    # ------------------------------------------------------------ small draws
+
+    def chance(self, p: float) -> bool:
+        return self.rng.random() < p
+
+    def uniform(self, lo: float, hi: float, digits: int = 4) -> float:
+        return round(self.rng.uniform(lo, hi), digits)
+
+    def vec(self, n: int, lo: float, hi: float) -> list[float]:
+        return [self.uniform(lo, hi) for _ in range(n)]
+
+    def nonzero_vec(self, lo: float = -1.0, hi: float = 1.0) -> list[float]:
+        while True:
+            v = self.vec(3, lo, hi)
+            if math.dist(v, (0, 0, 0)) > 0.05:
+                return v
+
+    def path(self, target: Path) -> str:
+        return os.path.relpath(target, self.scene_dir)
+
+    def size(self) -> int:
+        """Mostly small (quick), a tail up to 2048; 1 itself now and then."""
+        r = self.rng.random()
+        if r < 0.04:
+            return 1
+        if r < 0.88:
+            return int(round(math.exp(self.rng.uniform(math.log(2), math.log(96)))))
+        if r < 0.98:
+            return self.rng.randint(97, 400)
+        return self.rng.randint(401, 2048)
+
+    # ------------------------------------------------------------ sections
+
+    def document(self) -> dict:
+        rng = self.rng
+        doc: dict = {}
+        width, height = self.size(), self.size()
+        if width * height > 600 * 600:  # a large image stays one long dimension, not a large area
+            height = min(height, 96)
+        output: dict = {"width": width, "height": height}
+        if self.chance(0.25):
+            output["samples"] = 4
+        elif self.chance(0.1):
+            output["samples"] = 1
+        fmt = rng.choice(["rgba8", "rgba8", "rgba8", "rgba16f", "rgba32f", None])
+        if fmt:
+            output["format"] = fmt
+        if self.chance(0.5):
+            output["background"] = self.vec(4, 0.0, 1.0)
+        doc["output"] = output
+        projection = rng.choice(["perspective", "perspective", "perspective", "orthographic", "orthographic",
+                                 "screen"])
+        doc["camera"] = self.camera(projection)
+        render = self.render(projection)
+        if render:
+            doc["render"] = render
+        screen = projection == "screen"
+        if not screen:
+            lights = self.lights()
+            if lights:
+                doc["lights"] = lights
+        materials = self.materials()
+        if materials:
+            doc["materials"] = materials
+        names = [m["name"] for m in materials]
+        count = rng.choice([1, 1, 2, 2, 3, 3, 4, 5, 6])
+        objects = [self.screen_object(width, height) if screen else self.object(names) for _ in range(count)]
+        if self.defines or self.chance(0.1):
+            doc["shaders"] = {"defines": self.defines or {"UNUSED": 1}}
+        doc["objects"] = objects
+        return doc
+
+    def camera(self, projection: str) -> dict:
+        if projection == "screen":
+            return {"projection": "screen"}
+        rng = self.rng
+        target = self.vec(3, -0.3, 0.3) if self.chance(0.5) else [0.0, 0.0, 0.0]
+        distance = self.uniform(2.0, 8.0)
+        direction = self.nonzero_vec()
+        norm = math.dist(direction, (0, 0, 0))
+        eye = [round(t + distance * d / norm, 4) for t, d in zip(target, direction, strict=True)]
+        camera: dict = {"projection": projection, "eye": eye, "target": target}
+        up = [0.0, 1.0, 0.0]
+        if self.chance(0.3):
+            up = self.nonzero_vec()
+        # up must not be parallel to the view direction
+        view = [t - e for t, e in zip(target, eye, strict=True)]
+        cross = (up[1] * view[2] - up[2] * view[1], up[2] * view[0] - up[0] * view[2],
+                 up[0] * view[1] - up[1] * view[0])
+        if math.dist(cross, (0, 0, 0)) < 0.1 * math.dist(up, (0, 0, 0)) * math.dist(view, (0, 0, 0)):
+            up = [1.0, 0.0, 0.0] if abs(view[0]) < abs(view[1]) else [0.0, 1.0, 0.0]
+        if up != [0.0, 1.0, 0.0] or self.chance(0.2):
+            camera["up"] = up
+        r = rng.random()
+        if r < 0.15:  # the near plane cuts through the objects
+            near = self.uniform(max(distance - 1.6, 0.05), distance - 0.2)
+        elif r < 0.25:
+            near = self.uniform(0.001, 0.05)
+        else:
+            near = self.uniform(0.05, 1.0)
+        if projection == "orthographic" and self.chance(0.2):
+            near = -self.uniform(0.0, 3.0)
+        r = rng.random()
+        if r < 0.1:  # the far plane cuts through them
+            far = max(near + 0.1, self.uniform(distance - 1.0, distance + 1.0))
+        elif r < 0.15:
+            far = self.uniform(1e3, 1e5, 1)
+        else:
+            far = near + self.uniform(distance + 2.0, 40.0)
+        camera["near"], camera["far"] = near, round(far, 4)
+        if projection == "perspective":
+            camera["fov_y"] = self.uniform(10.0, 120.0, 2)
+        else:
+            half = self.uniform(0.8, 4.0)
+            aspect = self.uniform(0.5, 2.0)
+            cx, cy = self.vec(2, -0.5, 0.5)
+            camera.update(left=round(cx - half * aspect, 4), right=round(cx + half * aspect, 4),
+                          bottom=round(cy - half, 4), top=round(cy + half, 4))
+        return camera
+
+    def render(self, projection: str) -> dict:
+        render: dict = {}
+        if self.chance(0.4):
+            render["cull"] = self.rng.choice(["none", "back", "front"])
+        if self.chance(0.15):
+            render["depth_test"] = False
+        elif self.chance(0.1):
+            render["depth_test"] = True
+        if projection != "screen" and render.get("depth_test", True) and self.chance(0.25):
+            render["reversed_z"] = True
+        if projection != "screen" and self.chance(0.2):
+            render["camera_relative"] = True
+        if self.chance(0.05):
+            render["precision"] = "fp32"
+        return render
+
+    def lights(self) -> list[dict]:
+        r = self.rng.random()
+        count = 0 if r < 0.1 else self.rng.randint(1, 3) if r < 0.7 else self.rng.randint(4, 16)
+        lights = []
+        for _ in range(count):
+            if self.chance(0.5):
+                light: dict = {"type": "point", "position": self.vec(3, -5.0, 5.0)}
+                if self.chance(0.3):
+                    light["attenuation"] = "inverse_square"
+                elif self.chance(0.1):
+                    light["attenuation"] = "none"
+            else:
+                light = {"type": "directional", "direction": self.nonzero_vec()}
+            if self.chance(0.4):
+                light["color"] = self.vec(3, 0.0, 1.0)
+            if self.chance(0.4):
+                light["intensity"] = self.rng.choice([0.0, self.uniform(0.0, 3.0), self.uniform(5.0, 30.0)])
+            lights.append(light)
+        return lights
+
+    def materials(self) -> list[dict]:
+        materials = []
+        for i in range(self.rng.choice([0, 1, 1, 2, 3, 4])):
+            m: dict = {"name": f"m{i}"}
+            if self.chance(0.6):
+                m["ambient"] = self.vec(3, 0.0, 0.3)
+            if self.chance(0.8):
+                m["diffuse"] = self.vec(3, 0.0, 1.0)
+            if self.chance(0.6):
+                m["specular"] = self.vec(3, 0.0, 1.0) if self.chance(0.85) else [0.0, 0.0, 0.0]
+            r = self.rng.random()
+            if r < 0.1:
+                m["shininess"] = 0.0
+            elif r < 0.45:
+                m["shininess"] = float(self.rng.choice([1, 2, 4, 5, 8, 10, 16, 20, 32, 50, 64, 100, 128]))
+            elif r < 0.85:
+                m["shininess"] = self.uniform(0.05, 200.0, 3)
+            materials.append(m)
+        return materials
+
+    # ------------------------------------------------------------ objects
+
+    def transform(self) -> list[dict]:
+        steps = []
+        for _ in range(self.rng.choice([0, 1, 1, 2, 3, 4])):
+            kind = self.rng.choice(["translate", "rotate", "rotate", "scale", "scale3", "mirror", "matrix"])
+            if kind == "translate":
+                steps.append({"translate": self.vec(3, -1.2, 1.2)})
+            elif kind == "rotate":
+                steps.append({"rotate": {"axis": self.nonzero_vec(), "degrees": self.uniform(-360.0, 360.0, 2)}})
+            elif kind == "scale":
+                steps.append({"scale": self.uniform(0.3, 1.6)})
+            elif kind == "scale3":
+                steps.append({"scale": [self.uniform(0.2, 2.0) * self.rng.choice([1, 1, 1, -1]) for _ in range(3)]})
+            elif kind == "mirror":
+                axis = self.rng.randrange(3)
+                steps.append({"scale": [-1.0 if a == axis else 1.0 for a in range(3)]})
+            else:
+                rows = [[round(self.uniform(-1.0, 1.0) + (1.0 if i == j else 0.0), 4) for j in range(3)]
+                        + [self.uniform(-1, 1)] for i in range(3)]
+                if abs(_det3(rows)) < 0.05:
+                    rows = [[1.0 if i == j else 0.0 for j in range(3)] + [rows[i][3]] for i in range(3)]
+                steps.append({"matrix": rows + [[0.0, 0.0, 0.0, 1.0]]})
+        return steps
+
+    def mesh(self, obj: dict):
+        rng = self.rng
+        r = rng.random()
+        if r < 0.04:
+            obj["mesh"] = self.path(MESH_FILES[0])
+            obj["_scale"] = 1.0
+            return
+        if r < 0.05:
+            obj["mesh"] = self.path(MESH_FILES[1])
+            obj["_scale"] = 8.0  # the bunny is 0.15 across
+            return
+        name = rng.choice(["sphere", "sphere", "cube", "plane", "torus", "teapot"])
+        obj["mesh"] = name
+        if name in ("sphere", "torus") and self.chance(0.8):
+            obj["subdivisions"] = rng.randint(3, 24)
+        elif name == "cube" and self.chance(0.5):
+            obj["subdivisions"] = rng.randint(1, 4)
+        elif name == "plane" and self.chance(0.5):
+            obj["subdivisions"] = rng.randint(1, 8)
+        if name == "sphere" and self.chance(0.4):
+            obj["radius"] = self.uniform(0.2, 1.5)
+        elif name in ("cube", "plane") and self.chance(0.4):
+            obj["size"] = self.uniform(0.3, 3.0)
+        elif name == "torus" and self.chance(0.4):
+            obj["major_radius"] = self.uniform(0.4, 1.2)
+            obj["minor_radius"] = self.uniform(0.05, 0.4)
+        elif name == "teapot" and self.chance(0.4):
+            obj["size"] = self.uniform(0.3, 1.5)
+
+    def raw(self, obj: dict, *, lo: list[float], hi: list[float], zrange=None) -> str:
+        rng = self.rng
+        topology = rng.choice(TOPOLOGIES)
+        n = rng.randint(1, 12)
+        minimum = {"triangle_list": 3, "triangle_strip": 3, "triangle_fan": 3, "line_list": 2, "line_strip": 2,
+                   "point_list": 1}[topology]
+        n = max(n, minimum)
+        use_indices = self.chance(0.3)
+        count = rng.randint(minimum, 15) if use_indices else n
+        multiple = {"triangle_list": 3, "line_list": 2}.get(topology, 1)
+        count -= count % multiple
+        if not use_indices:
+            n = count
+        vertices = []
+        for _ in range(n):
+            v = [self.uniform(lo[a], hi[a], 3) for a in range(3)]
+            if zrange is not None:
+                v[2] = self.uniform(*zrange, 3)
+            vertices.append(v)
+        obj["vertices"] = vertices
+        if topology != "triangle_list" or self.chance(0.5):
+            obj["topology"] = topology
+        if self.chance(0.5):
+            width = rng.choice([3, 4])
+            obj["colors"] = [self.vec(width, 0.0, 1.0) for _ in range(n)]
+        if use_indices:
+            obj["indices"] = [rng.randrange(n) for _ in range(count)]
+        return topology
+
+    def object(self, materials: list[str]) -> dict:
+        rng = self.rng
+        obj: dict = {}
+        if self.chance(0.7):
+            self.mesh(obj)
+            triangles, has_normals = True, True
+        else:
+            topology = self.raw(obj, lo=[-1.5] * 3, hi=[1.5] * 3)
+            triangles = topology.startswith("triangle")
+            has_normals = self.chance(0.5)
+            if has_normals:
+                obj["normals"] = [self.nonzero_vec() for _ in obj["vertices"]]
+        program = None
+        if obj.get("mesh") and self.chance(0.25):
+            program = rng.choice(CUSTOM_PROGRAMS)
+            vertex, fragment, twin = program
+            if vertex is not None:
+                obj["vertex"] = self.path(vertex)
+            if fragment is not None:
+                obj["fragment"] = self.path(fragment)
+            obj["twin"] = self.path(twin)
+            if vertex is not None and vertex.name == "wobble.vert":
+                self.defines.setdefault("AMPLITUDE", self.uniform(0.01, 0.2))
+            if fragment is not None and fragment.name == "toon.frag" and self.chance(0.5):
+                self.defines.setdefault("BANDS", rng.randint(2, 6))
+            if fragment is not None and fragment.name == "checker.frag" and self.chance(0.5):
+                self.defines.setdefault("CELL", self.uniform(0.05, 0.5))
+        if program is None or program[1] is None:
+            choices = ["phong", "blinn", "gouraud", "unlit"]
+            if triangles and program is None:
+                choices.append("flat")
+            if not triangles and not has_normals:
+                choices = ["unlit"]
+            shading = rng.choice(choices)
+            if shading != "phong" or self.chance(0.3):
+                obj["shading"] = shading
+        if materials and self.chance(0.8):
+            obj["material"] = rng.choice(materials)
+        scale = obj.pop("_scale", None)
+        steps = self.transform()
+        if scale is not None and scale != 1.0:
+            steps.insert(0, {"scale": scale})
+        if steps:
+            obj["transform"] = steps
+        if self.chance(0.2):
+            obj["name"] = f"o{rng.randrange(1000)}"
+        return _ordered(obj)
+
+    def screen_object(self, width: int, height: int) -> dict:
+        obj: dict = {}
+        self.raw(obj, lo=[-0.2 * width, -0.2 * height, 0.0], hi=[1.2 * width, 1.2 * height, 1.0], zrange=(0.0, 1.0))
+        if self.chance(0.5):
+            obj["shading"] = "unlit"
+        return _ordered(obj)
+
+
+_ORDER = ("name", "mesh", "vertices", "topology", "colors", "normals", "indices")
+
+
+def _ordered(obj: dict) -> dict:
+    """Keys in a readable order: geometry first."""
+    return {k: obj[k] for k in sorted(obj, key=lambda k: (_ORDER.index(k) if k in _ORDER else len(_ORDER)))}
+
+
+def _det3(rows) -> float:
+    (a, b, c), (d, e, f), (g, h, i) = (r[:3] for r in rows)
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
