@@ -386,3 +386,20 @@ def test_the_readmes_minimal_vertex_twin_matches_its_shader(tmp_path, vulkan):
     ref = reference.render(scene, "fp32")
     assert (gpu[..., :3].sum(-1) > 0).sum() > 50
     assert np.abs(gpu.astype(int) - ref).max() <= 1
+
+
+def test_custom_fragment_shaders_with_and_without_a_custom_vertex_shader_in_one_scene(tmp_path, render):
+    """Two programs whose keys differ first in a shader path that one of them has not: the frame key sorts them
+    (this scene was an internal failure)."""
+    frag = "void main() { out_color = vec4(object.diffuse.rgb, 1.0); }\n"
+    vert = ("void main() { vec4 p = vec4(position, 1.0); gl_Position = object.clip_from_object * p;\n"
+            "world_position = vec3(0.0); world_normal = vec3(0.0); vertex_color = vec4(0.0); }\n")
+    (tmp_path / "f.frag").write_text(frag)
+    (tmp_path / "v.vert").write_text(vert)
+    text = PLANE.replace("{object}", 'fragment = "f.frag"\ntransform = [{scale = 0.5}]') + (
+        '[[objects]]\nmesh = "plane"\nmaterial = "m"\nvertex = "v.vert"\nfragment = "f.frag"\n'
+        'transform = [{translate = [0, 1, 0]}]\n')
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    img = render(load_scene(path))
+    assert (img[..., :3] == [51, 102, 153]).all(axis=-1).sum() == 16 * 16  # the second plane covers the view

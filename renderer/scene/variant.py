@@ -10,7 +10,7 @@ words what a scene left out.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass
 
 from .. import interfaces
 from .geometry import DrawGeometry
@@ -98,7 +98,16 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
 
 def frame_key(scene: Scene, pipelines, capture: bool = False) -> FrameKey:
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
-                    scene.render.precision, tuple(sorted(set(pipelines))), capture, scene.render.reversed_z)
+                    scene.render.precision, tuple(sorted(set(pipelines), key=_order)), capture,
+                    scene.render.reversed_z)
+
+
+def _order(key):
+    """A key's fields as a sortable tuple: a shader path may be None beside a path (a custom fragment shader
+    with and without a custom vertex shader in one scene), which the dataclass order cannot compare."""
+    if is_dataclass(key):
+        return tuple(_order(getattr(key, f.name)) for f in fields(key))
+    return (key is not None, "" if key is None else key)
 
 
 def explain(key: FrameKey) -> list[str]:
