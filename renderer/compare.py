@@ -15,7 +15,8 @@ varyings and the final color (reference/shaders.py, reference/gallivm.py) - so a
   bounded, not exact (reference.shaders.sin, cos, exp, exp2, log, log2). The twin is re-run with every
   such result moved by +bound and by -bound at that element's own arguments; the element is explained
   when the captured value lies within the interval the three runs span (its budget: the interval's
-  half-width). A twin with no such call has budget 0: it must be exact.
+  half-width). An element those re-runs do not move has budget 0, as has every element of a twin
+  with no such call: it must be exact.
 - "upstream difference": an element of a later stage that differs from the reference but is reproduced
   exactly when the reference's later stages are re-run from lavapipe's own captured vertex outputs.
   Budget 0: the recomputation must match bit for bit. (It explains nothing by itself: the vertex
@@ -379,7 +380,10 @@ class _Judge:
         arithmetic can take; the float32 evaluation adds its own rounding, which the re-runs do not
         span (it is not monotonic at the ulp level): that element's rounding is measured as the
         distance of its float32 result from a float64 run of the same twin, and the interval widened
-        by twice that plus one ulp.
+        by twice that plus one ulp. An element that the re-runs at -bound and +bound leave where it
+        was, in float32 and in float64, does not depend on any bounded built-in: its interval is its
+        own value (budget 0), so a twin that is off there is unknown however many built-ins it calls
+        elsewhere.
         """
         if not any(stage == "vertex" for stage, _ in self.called):
             return None
@@ -400,19 +404,23 @@ class _Judge:
 
         runs = [self.a.stages.vertex[index], run(np.float32, -1), run(np.float32, 1)]
         try:
-            exact = run(np.float64)
+            exact = [run(np.float64, direction) for direction in (0, -1, 1)]
         except InputError:  # a twin written for float32 only: no measured rounding, one ulp remains
-            exact = runs[0]
+            exact = [runs[0]] * 3
         low, high = {}, {}
         for name in runs[0]:
             if name not in interfaces.OUTPUT_WIDTH:
                 continue
             stack = np.stack([np.asarray(r[name], np.float32) for r in runs]).astype(np.float64)
             nominal = stack[0]
-            rounding = 2 * np.abs(nominal - np.asarray(exact[name], np.float64)) + np.spacing(
-                np.abs(nominal).astype(np.float32))
-            low[name] = stack.min(axis=0) - rounding
-            high[name] = stack.max(axis=0) + rounding
+            exact_stack = np.stack([np.asarray(r[name], np.float64) for r in exact])
+            # Moved in float32, or in float64 where float32's rounding happens to hide it at both
+            # bounds (a silhouette vertex's w: the push along the normal cancels to within an ulp).
+            moved = (_differ(stack[1], nominal) | _differ(stack[2], nominal)
+                     | _differ(exact_stack[1], exact_stack[0]) | _differ(exact_stack[2], exact_stack[0]))
+            rounding = 2 * np.abs(nominal - exact_stack[0]) + np.spacing(np.abs(nominal).astype(np.float32))
+            low[name] = np.where(moved, stack.min(axis=0) - rounding, nominal)
+            high[name] = np.where(moved, stack.max(axis=0) + rounding, nominal)
         return low, high
 
     # -------------------------------------------------------------- coverage, depth, varyings

@@ -186,3 +186,58 @@ def test_cli_exit_code_and_report_for_a_mutated_twin(tmp_path, mutation, code):
     assert (unknown["elements"] > 0) is (code == 1)
     assert set(data["legend"]) == {"built-in precision", "upstream difference", "unknown"}
     assert len(data["worst"]) == (16 if code else 0)
+
+
+EXP2 = SCENE.replace('vertex = "lambert.vert"\nfragment = "lambert.frag"\ntwin = "lambert_twin.py"',
+                     'vertex = "exp2.vert"\nshading = "gouraud"\ntwin = "exp2_twin.py"')
+
+
+@pytest.fixture
+def exp2_twin():
+    from reference.shaders import twin_module
+
+    module_globals = vars(twin_module(SHADERS / "exp2_twin.py"))
+    yield module_globals
+    module_globals["Z_ULPS"] = 0
+
+
+def _exp2(vulkan):
+    return compare_scene(parse_scene(EXP2, str(SHADERS / "exp2.toml"), base_dir=SHADERS), vulkan)
+
+
+def test_a_twin_calling_exp2_is_equivalent_when_exact(vulkan, exp2_twin):
+    result = _exp2(vulkan)
+    assert result.equivalent, result.table()
+    assert result.stages["color"].elements > 0
+
+
+@pytest.mark.parametrize("ulps", [1, 2])
+def test_an_output_that_does_not_depend_on_the_builtin_gets_no_budget(vulkan, exp2_twin, ulps):
+    """gl_Position.z a few ulps high in a twin whose exp2 feeds vertex_color only: the exp2 re-runs do
+    not move z, so z's budget is 0 and the differences are unknown (they used to pass on the rounding
+    allowance every output of such a twin got)."""
+    exp2_twin["Z_ULPS"] = ulps
+    result = _exp2(vulkan)
+    assert not result.equivalent, result.table()
+    vertex = result.stages["vertex"]
+    assert vertex.count("unknown") > 0 and vertex.causes["unknown"].budget == 0, result.table()
+    assert vertex.causes["unknown"].max_diff > 0
+
+
+def test_the_wobble_twin_with_world_normal_one_ulp_high_is_not_equivalent(vulkan, monkeypatch):
+    """world_normal does not depend on the wobble's sin: no budget, however close."""
+    from reference import shaders
+
+    twin_globals = vars(shaders.twin_module(ROOT / "scenes" / "shaders" / "wobble_twin.py"))
+    real = twin_globals["vertex"]
+
+    def one_ulp_high(u, attributes, **kwargs):
+        out = real(u, attributes, **kwargs)
+        normal = np.asarray(out["world_normal"])
+        return out | {"world_normal": np.nextafter(normal, np.asarray(np.inf, normal.dtype))}
+
+    monkeypatch.setitem(twin_globals, "vertex", one_ulp_high)
+    result = compare_scene(_wobble(), vulkan)
+    assert not result.equivalent, result.table()
+    vertex = result.stages["vertex"]
+    assert vertex.count("unknown") == vertex.mismatches > 0, result.table()
