@@ -349,6 +349,8 @@ class _Scene:
             choices = ["phong", "blinn", "gouraud", "unlit"]
             if triangles and program is None:
                 choices.append("flat")
+            if program is not None and program[2].name == "wobble_twin.py":
+                choices = ["phong", "blinn"]  # its twin hands on no vertex_color, which gouraud and unlit read
             if not triangles and not has_normals:
                 choices = ["unlit"]
             shading = rng.choice(choices)

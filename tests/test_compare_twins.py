@@ -192,32 +192,29 @@ EXP2 = SCENE.replace('vertex = "lambert.vert"\nfragment = "lambert.frag"\ntwin =
                      'vertex = "exp2.vert"\nshading = "gouraud"\ntwin = "exp2_twin.py"')
 
 
-@pytest.fixture
-def exp2_twin():
+def _exp2(vulkan, monkeypatch, z_ulps: int = 0):
     from reference.shaders import twin_module
 
-    module_globals = vars(twin_module(SHADERS / "exp2_twin.py"))
-    yield module_globals
-    module_globals["Z_ULPS"] = 0
+    monkeypatch.setitem(vars(twin_module(SHADERS / "exp2_twin.py")), "Z_ULPS", z_ulps)  # restored after the test
+    return _compare_text(vulkan, EXP2, "exp2.toml")
 
 
-def _exp2(vulkan):
-    return compare_scene(parse_scene(EXP2, str(SHADERS / "exp2.toml"), base_dir=SHADERS), vulkan)
+def _compare_text(vulkan, text: str, name: str):
+    return compare_scene(parse_scene(text, str(SHADERS / name), base_dir=SHADERS), vulkan)
 
 
-def test_a_twin_calling_exp2_is_equivalent_when_exact(vulkan, exp2_twin):
-    result = _exp2(vulkan)
+def test_a_twin_calling_exp2_is_equivalent_when_exact(vulkan, monkeypatch):
+    result = _exp2(vulkan, monkeypatch)
     assert result.equivalent, result.table()
     assert result.stages["color"].elements > 0
 
 
 @pytest.mark.parametrize("ulps", [1, 2])
-def test_an_output_that_does_not_depend_on_the_builtin_gets_no_budget(vulkan, exp2_twin, ulps):
+def test_an_output_that_does_not_depend_on_the_builtin_gets_no_budget(vulkan, monkeypatch, ulps):
     """gl_Position.z a few ulps high in a twin whose exp2 feeds vertex_color only: the exp2 re-runs do
     not move z, so z's budget is 0 and the differences are unknown (they used to pass on the rounding
     allowance every output of such a twin got)."""
-    exp2_twin["Z_ULPS"] = ulps
-    result = _exp2(vulkan)
+    result = _exp2(vulkan, monkeypatch, ulps)
     assert not result.equivalent, result.table()
     vertex = result.stages["vertex"]
     assert vertex.count("unknown") > 0 and vertex.causes["unknown"].budget == 0, result.table()
