@@ -96,7 +96,7 @@ class _Scene:
     def document(self) -> dict:
         rng = self.rng
         doc: dict = {}
-        width, height = self.size(), self.size()
+        width, height = (1, 1) if self.chance(0.02) else (self.size(), self.size())
         if width * height > 600 * 600:  # a large image stays one long dimension, not a large area
             height = min(height, 96)
         output: dict = {"width": width, "height": height}
