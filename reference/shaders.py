@@ -266,7 +266,12 @@ def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, 
             s = np.where(lit, specular_power(np.where(lit, cos_angle, zero), shininess), zero)
         # Built as (3, N) rows, transposed: per component the same two products and one sum, contiguous.
         term = (u.diffuse[:3, None] * np.maximum(n_dot_l, zero)[None, :] + u.specular[:3, None] * s[None, :]).T
+        if i == 0 and light_count == 2:  # the ambient joins first: docs/exactness.md, "Light sum order"
+            total = u.ambient[None, :3] + term * radiance[None, :3] * att
+            continue
         total = total + term * radiance[None, :3] * att
+    if light_count == 2:
+        return np.clip(total, zero, one)
     return np.clip(u.ambient[None, :3] + total, zero, one)
 
 

@@ -1,0 +1,71 @@
+"""Parity: the exactness rules of docs/exactness.md, each on scenes generated over the space it covers.
+
+Every test renders generated scenes on lavapipe and with the reference and demands `renderer compare`'s
+verdict equivalent with 0 mismatches in every stage. The scenes write rgba32f where a rule is about the
+last bit of a shader result (an 8-bit image would hide most one-ulp differences). Removing a rule from the
+reference makes its test fail (measured for each).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from renderer.compare import compare_scene
+from renderer.scene import parse_scene
+
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
+MODELS = ("gouraud", "phong", "blinn", "flat")
+
+
+def _vector(rng, low=-1.0, high=1.0):
+    return "[" + ", ".join(f"{v:.6g}" for v in rng.uniform(low, high, 3)) + "]"
+
+
+def _lights(rng, count: int) -> str:
+    out = []
+    for _ in range(count):
+        color = _vector(rng, 0.2, 1.0)
+        intensity = f"{rng.uniform(0.2, 1.5):.5g}"
+        if rng.random() < 0.5:
+            direction = _vector(rng)
+            out.append(f'[[lights]]\ntype = "directional"\ndirection = {direction}\ncolor = {color}\n'
+                       f"intensity = {intensity}\n")
+        else:
+            position = _vector(rng, -3.0, 3.0)
+            attenuation = "inverse_square" if rng.random() < 0.5 else "none"
+            out.append(f'[[lights]]\ntype = "point"\nposition = {position}\ncolor = {color}\n'
+                       f'intensity = {intensity}\nattenuation = "{attenuation}"\n')
+    return "\n".join(out)
+
+
+def scene_text(rng, *, lights: int, models, width=160, height=120, fmt="rgba32f", samples=1,
+               shininess=None, specular=None, mesh="sphere") -> str:
+    """A scene of `models` side by side, one object each, lit by `lights` random lights."""
+    ambient = _vector(rng, 0.0, 0.2)
+    specular = _vector(rng, 0.0, 0.8) if specular is None else specular
+    shininess = f"{rng.uniform(1, 80):.4g}" if shininess is None else shininess
+    text = [f'[output]\nwidth = {width}\nheight = {height}\nformat = "{fmt}"\nsamples = {samples}\n',
+            '[camera]\nprojection = "perspective"\neye = [0, 1, 4]\ntarget = [0, 0, 0]\nfov_y = 45\n'
+            'near = 0.5\nfar = 20\n', _lights(rng, lights),
+            f'[[materials]]\nname = "m"\nambient = {ambient}\ndiffuse = {_vector(rng, 0.1, 0.9)}\n'
+            f"specular = {specular}\nshininess = {shininess}\n"]
+    for k, model in enumerate(models):
+        x = 1.3 * (k - (len(models) - 1) / 2)
+        text.append(f'[[objects]]\nmesh = "{mesh}"\nsubdivisions = 16\nmaterial = "m"\nshading = "{model}"\n'
+                    f"transform = [{{scale = 0.6}}, {{translate = [{x:.3f}, 0, 0]}}]\n")
+    return "\n".join(text)
+
+
+def assert_exact(result):
+    stages = {name: (stage.mismatches, stage.max_ulp) for name, stage in result.stages.items() if stage.mismatches}
+    assert result.equivalent and not stages, stages
+
+
+@pytest.mark.parametrize("lights", [1, 2, 3, 4, 6, 16])
+@pytest.mark.parametrize("model", MODELS)
+def test_light_sum_order(vulkan, model, lights):
+    """docs/exactness.md "Light sum order": with two lights the ambient joins the first light's term."""
+    rng = np.random.default_rng([lights, MODELS.index(model)])
+    assert_exact(compare_scene(parse_scene(scene_text(rng, lights=lights, models=(model,))), vulkan))
