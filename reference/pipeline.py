@@ -445,6 +445,7 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
         st["color"][yy, xx, s] = color[inverse]
         if zbuf is None:
             st["depth"][yy, xx, s] = cand_depth[win]
-        for name, v in varyings.items():
-            arr = st["varyings"][name]
-            arr[yy, xx, s] = v[inverse].astype(np.float32)
+        for name, arr in st["varyings"].items():
+            # A varying this object's program lacks is NaN where it wins ("none"), also over an earlier
+            # object's value there: docs/exactness.md, "Varyings of mixed programs".
+            arr[yy, xx, s] = varyings[name][inverse].astype(np.float32) if name in varyings else np.nan

@@ -41,8 +41,10 @@ def _lights(rng, count: int) -> str:
 
 
 def scene_text(rng, *, lights: int, models, width=160, height=120, fmt="rgba32f", samples=1,
-               shininess=None, specular=None, mesh="sphere") -> str:
-    """A scene of `models` side by side, one object each, lit by `lights` random lights."""
+               shininess=None, specular=None, mesh="sphere", spacing=1.3) -> str:
+    """A scene of `models` side by side, one object each, lit by `lights` random lights; each object a
+    little nearer the eye than the one before, so with `spacing` below 1.2 each later one hides part of
+    the earlier."""
     ambient = _vector(rng, 0.0, 0.2)
     specular = _vector(rng, 0.0, 0.8) if specular is None else specular
     shininess = f"{rng.uniform(1, 80):.4g}" if shininess is None else shininess
@@ -52,9 +54,9 @@ def scene_text(rng, *, lights: int, models, width=160, height=120, fmt="rgba32f"
             f'[[materials]]\nname = "m"\nambient = {ambient}\ndiffuse = {_vector(rng, 0.1, 0.9)}\n'
             f"specular = {specular}\nshininess = {shininess}\n"]
     for k, model in enumerate(models):
-        x = 1.3 * (k - (len(models) - 1) / 2)
+        x = spacing * (k - (len(models) - 1) / 2)
         text.append(f'[[objects]]\nmesh = "{mesh}"\nsubdivisions = 16\nmaterial = "m"\nshading = "{model}"\n'
-                    f"transform = [{{scale = 0.6}}, {{translate = [{x:.3f}, 0, 0]}}]\n")
+                    f"transform = [{{scale = 0.6}}, {{translate = [{x:.3f}, 0, {0.2 * k:.3f}]}}]\n")
     return "\n".join(text)
 
 
@@ -69,3 +71,13 @@ def test_light_sum_order(vulkan, model, lights):
     """docs/exactness.md "Light sum order": with two lights the ambient joins the first light's term."""
     rng = np.random.default_rng([lights, MODELS.index(model)])
     assert_exact(compare_scene(parse_scene(scene_text(rng, lights=lights, models=(model,))), vulkan))
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+@pytest.mark.parametrize("seed", range(4))
+def test_mixed_models_in_one_scene(vulkan, seed, samples):
+    """docs/exactness.md "Varyings of mixed programs": every model, unlit too, overlapping in random order."""
+    rng = np.random.default_rng([seed, samples, 7])
+    models = tuple(rng.permutation(MODELS + ("unlit",)))
+    text = scene_text(rng, lights=int(rng.integers(1, 4)), models=models, spacing=0.7, samples=samples)
+    assert_exact(compare_scene(parse_scene(text), vulkan))
