@@ -257,7 +257,10 @@ def lines(clip: np.ndarray, varyings: np.ndarray, clip_xy: bool = True) -> Clipp
         behind = (clip[:, 0, 3] <= 0) & (clip[:, 1, 3] <= 0)
         keep = finite & np.where(xy_only, ~behind, all_out == 0)
         any_out = np.where(xy_only, 0, any_out & ~XY_BITS)
-        codes = np.where(xy_only[:, None], 0, codes & ~XY_BITS)
+        # A clipped line keeps its ends' whole outcodes: do_clip_line re-interpolates every end with a
+        # non-zero clipmask, x/y bits included, even at t = 0 (docs/exactness.md, "Line ends the clipper
+        # rewrites").
+        codes = np.where(xy_only[:, None], 0, codes)
     c, v, mask = clip[keep].copy(), varyings[keep].copy(), any_out[keep]
     src = np.flatnonzero(keep)
     new0 = np.zeros(len(c), bool)

@@ -81,3 +81,34 @@ def test_mixed_models_in_one_scene(vulkan, seed, samples):
     models = tuple(rng.permutation(MODELS + ("unlit",)))
     text = scene_text(rng, lights=int(rng.integers(1, 4)), models=models, spacing=0.7, samples=samples)
     assert_exact(compare_scene(parse_scene(text), vulkan))
+
+
+def line_scene_text(rng, *, topology: str, reversed_z: bool, samples: int) -> str:
+    """Random lines around a camera whose near plane cuts through them, many with an end outside the frame:
+    lines clipped in z whose other end lies outside x/y only."""
+    count = 40
+    vertices = rng.uniform(-3.0, 3.0, (count, 3)) * np.array([1.0, 1.0, 1.3])
+    normals = rng.uniform(-1.0, 1.0, (count, 3))
+    rows = ", ".join("[" + ", ".join(f"{v:.4f}" for v in row) + "]" for row in vertices)
+    normal_rows = ", ".join("[" + ", ".join(f"{v:.4f}" for v in row) + "]" for row in normals)
+    if rng.random() < 0.5:
+        camera = 'projection = "perspective"\nfov_y = 50\n'
+    else:
+        camera = 'projection = "orthographic"\nleft = -1.5\nright = 1.5\nbottom = -1.2\ntop = 1.2\n'
+    return (f'[output]\nwidth = {int(rng.integers(8, 96))}\nheight = {int(rng.integers(8, 96))}\n'
+            f'format = "rgba32f"\nsamples = {samples}\n'
+            f'[camera]\n{camera}eye = {_vector(rng, -0.5, 0.5)}\ntarget = [0, 0, -3]\nnear = 1.0\nfar = 6.0\n'
+            f"[render]\nreversed_z = {'true' if reversed_z else 'false'}\n"
+            f"{_lights(rng, 1)}\n"
+            f'[[objects]]\nvertices = [{rows}]\nnormals = [{normal_rows}]\ntopology = "{topology}"\n'
+            f'shading = "{rng.choice(["phong", "gouraud"])}"\n')
+
+
+@pytest.mark.parametrize("reversed_z", [False, True])
+@pytest.mark.parametrize("topology", ["line_list", "line_strip"])
+@pytest.mark.parametrize("seed", range(6))
+def test_line_ends_the_clipper_rewrites(vulkan, seed, topology, reversed_z):
+    """docs/exactness.md "Line ends the clipper rewrites": lines clipped in z, an end outside x/y only."""
+    rng = np.random.default_rng([seed, reversed_z, len(topology), 11])
+    text = line_scene_text(rng, topology=topology, reversed_z=reversed_z, samples=int(rng.choice([1, 4])))
+    assert_exact(compare_scene(parse_scene(text), vulkan))
