@@ -8,6 +8,8 @@ reference makes its test fail (measured for each).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -112,3 +114,22 @@ def test_line_ends_the_clipper_rewrites(vulkan, seed, topology, reversed_z):
     rng = np.random.default_rng([seed, reversed_z, len(topology), 11])
     text = line_scene_text(rng, topology=topology, reversed_z=reversed_z, samples=int(rng.choice([1, 4])))
     assert_exact(compare_scene(parse_scene(text), vulkan))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_two_products_plus_a_term(vulkan, seed, monkeypatch):
+    """docs/exactness.md "Two products plus a term": a twin that follows the rule is exact; one that
+    computes x1*y1 + x2*y2 + g as written is not."""
+    from reference import shaders
+
+    rng = np.random.default_rng([seed, 13])
+    shader_dir = Path(__file__).resolve().parent / "shaders"
+    text = scene_text(rng, lights=1, models=("gouraud",))
+    text = text.replace('shading = "gouraud"\n', f'shading = "gouraud"\nvertex = "{shader_dir / "two_products.vert"}"\n'
+                        f'twin = "{shader_dir / "two_products_twin.py"}"\n')
+    text = text.replace("subdivisions = 16", f"subdivisions = {int(rng.integers(12, 40))}")
+    assert_exact(compare_scene(parse_scene(text), vulkan))
+    twin = shaders.twin_module(shader_dir / "two_products_twin.py")
+    monkeypatch.setattr(twin, "MUTATION", "as written")
+    result = compare_scene(parse_scene(text), vulkan)
+    assert not result.equivalent and result.stages["vertex"].causes["unknown"].elements > 0
