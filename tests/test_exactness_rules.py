@@ -133,3 +133,13 @@ def test_two_products_plus_a_term(vulkan, seed, monkeypatch):
     monkeypatch.setattr(twin, "MUTATION", "as written")
     result = compare_scene(parse_scene(text), vulkan)
     assert not result.equivalent and result.stages["vertex"].causes["unknown"].elements > 0
+
+
+@pytest.mark.parametrize("shininess", [0, 0.25, 1, 3.7, 16, 17.3, 64, 100.25, 1000, 1e5])
+def test_specular_power_at_any_shininess(vulkan, shininess):
+    """reference/gallivm.py's pow (lavapipe's exp2/log2 polynomials) at shininess 0, below 1, non-integer,
+    powers of two and large, with 1 to 3 lights, every lit model in one scene."""
+    rng = np.random.default_rng([int(shininess * 100), 17])
+    text = scene_text(rng, lights=int(rng.integers(1, 4)), models=MODELS, spacing=0.7, shininess=shininess,
+                      specular="[0.8, 0.7, 0.6]")
+    assert_exact(compare_scene(parse_scene(text), vulkan))
