@@ -93,6 +93,10 @@ copy_checkout() {
 }
 
 run_inside() {
+    # One run at a time: runs share the root's /project and its mounts.
+    mkdir -p "$root_dir"
+    exec 9> "$root_dir/.lock"
+    flock -n 9 || { echo "debian13: waiting for another run inside the root to finish"; flock 9; }
     make_root
     host_config
     copy_checkout
