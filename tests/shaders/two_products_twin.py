@@ -8,7 +8,7 @@ MUTATION = "as written" (set by tests/test_exactness_rules.py) computes the firs
 import numpy as np
 
 from reference import rules
-from reference.shaders import mat_vec
+from reference.shaders import dot, mat_vec
 
 MUTATION = None
 f32 = np.float32
@@ -32,7 +32,7 @@ def vertex(u, attributes, *, key, defines):
     g = u.ambient[0]
     xx, yy, zz = a[:, 0] * b[:, 0], a[:, 1] * b[:, 1], a[:, 2] * b[:, 2]
     world_position = np.stack([_dot2_plus(xx, yy, g), _two_products_plus(xx, yy, f32(0.37)),
-                               ((xx + yy) + zz) + g], axis=1)
+                               dot(a, b) + g], axis=1)  # the generation's dot order, then g
     world_normal = np.stack([(g + xx) + yy, (xx + yy) - g, (xx + yy) + g * b[:, 2]], axis=1)
     color = np.stack([a[:, 0] * b[:, 1] + g, _two_products_plus(zz, u.diffuse[1] * b[:, 0], u.diffuse[0]),
                       np.zeros(len(a), f32), np.ones(len(a), f32)], axis=1)
