@@ -88,7 +88,7 @@ copy_checkout() {
     mkdir -p "$root/project"
     # The root keeps its own .venv, .drivers and caches; everything else is this checkout as it is now.
     rsync -a --delete --exclude=/.venv/ --exclude=/.drivers/ --exclude=/.cache/ --exclude=/out/ \
-        --exclude=/tests/results/ --exclude=__pycache__/ --exclude=/.pytest_cache/ --exclude=/.ruff_cache/ \
+        --exclude=/tests/results/ --exclude=__pycache__/ --exclude=/.pytest_cache/ --exclude=/.ruff_cache/ --exclude=*.egg-info/ \
         ./ "$root/project/"
 }
 
