@@ -246,7 +246,7 @@ def test_16bit_png_is_read_at_full_precision(tmp_path, capsys):
     b.write_bytes(png_bytes(b_arr))  # round trip through the project's own 16-bit writer
     np.testing.assert_array_equal(np.rint(read_image(b).levels * 257).astype(np.uint16), b_arr)
     j = tmp_path / "r.json"
-    rc, _, _ = run_diff(capsys, a, b, "--json", j)
+    rc, _, _ = run_diff(capsys, a, b, "--json", j, "--alpha", "straight")  # random alpha: stored values
     data = read_json(j)
     assert rc == 1 and data["bad_pixels"] == 1
     assert data["max_abs"] == pytest.approx(1 / 257)
@@ -418,7 +418,7 @@ def test_statistics_leave_out_alpha_only_when_both_are_opaque(tmp_path, capsys):
     translucent = a_arr.copy()
     translucent[0, 0, 3] = 254
     a2 = save_png(tmp_path / "a2.png", translucent)
-    run_diff(capsys, a2, b, "--json", j)
+    run_diff(capsys, a2, b, "--json", j, "--alpha", "straight")  # the stored values, alpha as a channel
     data = read_json(j)
     d4 = translucent.astype(float) - np.dstack([b_arr, a_arr[..., 3]])
     assert data["compared_channels"] == ["R", "G", "B", "A"]
@@ -468,7 +468,7 @@ def test_fail_above_caps_what_max_bad_allows(tmp_path, capsys):
                           "--json", j)
     data = read_json(j)
     assert rc == 1 and data["fail_above_pixels"] == 1 and data["thresholds"]["fail_above"] == 100
-    assert "fail-above" in data["reason"] and out.startswith("different")
+    assert "fail-above" in data["detail"] and data["reason"] == "pixels" and out.startswith("different")
     assert run_diff(capsys, a, b, "--threshold", "2", "--max-bad", "0.1%", "--fail-above", "135")[0] == 0
     rc, _, _ = run_diff(capsys, a, b, "--threshold", "2", "--max-bad", "0.1%", "--fail-above", "39",
                         "--json", j)
@@ -490,7 +490,7 @@ def test_fail_above_caps_what_max_bad_allows(tmp_path, capsys):
 # ---- --shift -------------------------------------------------------------------------
 
 
-def shift_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+def offset_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     """The position-deviation map pixel by pixel: independent of shift.py's offset planes."""
     h, w = a.shape[:2]
     a, b = a.astype(int), b.astype(int)
@@ -506,7 +506,7 @@ def shift_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 
 
 @pytest.mark.parametrize("n", [1, 2])
-def test_shift_matches_a_brute_force_position_deviation(tmp_path, capsys, monkeypatch, n):
+def test_offset_match_is_a_brute_force_position_deviation(tmp_path, capsys, monkeypatch, n):
     from renderer.imagediff import bands
 
     monkeypatch.setattr(bands, "BAND_SAMPLES", 40)  # many bands: the halo must make no difference
@@ -515,10 +515,10 @@ def test_shift_matches_a_brute_force_position_deviation(tmp_path, capsys, monkey
     b_arr = np.roll(a_arr, 1, axis=1)
     b_arr[5, 5] = 17
     a, b = save_png(tmp_path / "a.png", a_arr), save_png(tmp_path / "b.png", b_arr)
-    ref = shift_by_brute_force(a_arr, b_arr, n)
+    ref = offset_by_brute_force(a_arr, b_arr, n)
     for threshold in (0, 16, 60):
         j = tmp_path / "r.json"
-        run_diff(capsys, a, b, "--shift", n, "--threshold", threshold, "--json", j)
+        run_diff(capsys, a, b, "--offset-match", n, "--threshold", threshold, "--json", j)
         data = read_json(j)
         assert data["bad_pixels"] == int((ref > threshold).sum()), threshold
         direct = np.abs(a_arr.astype(int) - b_arr).max(axis=2)

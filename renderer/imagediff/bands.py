@@ -8,10 +8,14 @@ channel of each image, so the differ never builds a float64 copy of a whole
 image and never runs numpy along a short channel axis (slow: ~5x).
 
 Layouts are compared by value: grey is RGB with three equal channels, and an
-image without alpha is opaque. Units: two 8-bit images stay uint8; 8-bit
-against 16-bit goes to uint16 with the 8-bit side times 257 (v*257/65535 =
-v/255 exactly); floats, and 16-bit images with an unusual sBIT scale, go to
-float64 levels band by band.
+image without alpha is opaque. Alpha is handled as the caller says: `premultiplied`
+(colour weighted by alpha, plus alpha: a fully transparent pixel's colour never
+counts), `straight` (the stored colour and alpha as they are) or `ignore` (colour
+only). Units: two 8-bit images stay uint8 (premultiplied: uint16 products c*a,
+exact, full scale 255*255); 8-bit against 16-bit goes to uint16 with the 8-bit
+side times 257 (v*257/65535 = v/255 exactly); floats, 16-bit images with an
+unusual sBIT scale, and premultiplied colour of anything but two 8-bit images go
+to float64 levels band by band.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from renderer.imagediff.io import Image
 # Samples per band: a few MB per plane keeps the temporaries in cache-sized pieces
 # and the peak memory of a 4096x4096 pair far below one image's float64 copy.
 BAND_SAMPLES = 1 << 20
+ALPHA_MODES = ("premultiplied", "straight", "ignore")
 
 
 @dataclass(frozen=True)
@@ -36,6 +41,7 @@ class Common:
     dtype: np.dtype  # uint8, uint16 or float64
     levels_per_unit: float
     full: float  # full scale (opaque alpha) in the unit
+    premultiplied: bool = False  # colour planes are colour * alpha
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -46,16 +52,21 @@ class Common:
         return max(1, BAND_SAMPLES // max(1, width))
 
 
-def common(a: Image, b: Image) -> Common:
+def common(a: Image, b: Image, alpha: str = "premultiplied") -> Common:
+    """The layout and unit of a pair under an alpha mode (ALPHA_MODES)."""
     colour = 3 if max(a.channels, b.channels) >= 3 else 1
-    alpha = a.has_alpha or b.has_alpha
+    has_alpha = (a.has_alpha or b.has_alpha) and alpha != "ignore"
+    if has_alpha and alpha == "premultiplied":
+        if a.is_integer and b.is_integer and a.maxval == b.maxval == 255.0:
+            return Common(colour, True, np.dtype(np.uint16), 1.0 / 255.0, 65025.0, premultiplied=True)
+        return Common(colour, True, np.dtype(np.float64), 1.0, 255.0, premultiplied=True)
     if a.is_integer and b.is_integer:
         if a.maxval == b.maxval:
             dtype = np.uint8 if a.maxval <= 255 else np.uint16
-            return Common(colour, alpha, np.dtype(dtype), 255.0 / a.maxval, a.maxval)
+            return Common(colour, has_alpha, np.dtype(dtype), 255.0 / a.maxval, a.maxval)
         if {a.maxval, b.maxval} == {255.0, 65535.0}:
-            return Common(colour, alpha, np.dtype(np.uint16), 255.0 / 65535.0, 65535.0)
-    return Common(colour, alpha, np.dtype(np.float64), 1.0, 255.0)
+            return Common(colour, has_alpha, np.dtype(np.uint16), 255.0 / 65535.0, 65535.0)
+    return Common(colour, has_alpha, np.dtype(np.float64), 1.0, 255.0)
 
 
 def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
@@ -65,6 +76,26 @@ def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
     `c.full` (opaque), which numpy broadcasts without building a plane.
     """
     band = img.data[y0:y1]
+    ncolour = 3 if img.channels >= 3 else 1
+    if c.premultiplied:
+        if c.dtype == np.uint16:  # two 8-bit images: c*a and a*255, both exact in uint16
+            alpha = band[:, :, -1].astype(np.uint16) if img.has_alpha else np.uint16(255)
+
+            def get(k):
+                return band[:, :, k].astype(np.uint16) * alpha
+            alpha_plane = band[:, :, -1].astype(np.uint16) * np.uint16(255) if img.has_alpha else c.full
+        else:
+            scale = img.levels_per_unit
+            alpha_lv = band[:, :, -1].astype(np.float64) * scale if img.has_alpha else None
+            weight = alpha_lv / 255.0 if alpha_lv is not None else 1.0
+
+            def get(k):
+                return band[:, :, k].astype(np.float64) * (scale * weight)
+            alpha_plane = alpha_lv if alpha_lv is not None else c.full
+        colour = [get(k) for k in range(ncolour)]
+        out: list[np.ndarray | float] = colour if ncolour == 3 else colour * c.colour
+        out.append(alpha_plane)
+        return out
     if c.dtype == np.float64:
         scale = img.levels_per_unit
 
@@ -79,8 +110,8 @@ def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
         def get(k):
             return band[:, :, k]
 
-    if img.channels >= 3:
-        out: list[np.ndarray | float] = [get(0), get(1), get(2)]
+    if ncolour == 3:
+        out = [get(0), get(1), get(2)]
     else:
         grey = get(0)
         out = [grey] * c.colour

@@ -1,9 +1,9 @@
 """The `renderer diff A B` subcommand: compare two images for CI.
 
 Takes command-line options (see add_parser, and docs/diff.md). Hands on an
-exit code — 0 equal within tolerance, 1 different (a size or channel-count
-mismatch included), 2 unreadable or unsupported input or an unwritable
-output — a one-line verdict on stdout, and the optional heatmap/JSON/HTML
+exit code — 0 equal within tolerance, 1 different (pixels, size, layout or
+frame count: the JSON's `reason` says which), 2 unreadable, damaged or
+unsupported input or an unwritable output — a one-line verdict on stdout, and the optional heatmap/JSON/HTML
 reports, each written atomically. Errors are one line `error: FILE: message`
 on stderr, never a traceback.
 """
@@ -19,6 +19,7 @@ from renderer.atomic import write_bytes_atomic
 from renderer.errors import InputError
 from renderer.imagediff import compare as cmp
 from renderer.imagediff import report
+from renderer.imagediff.bands import ALPHA_MODES
 from renderer.imagediff.io import png_bytes, read_image
 from renderer.imagediff.shift import MAX_SHIFT
 
@@ -48,9 +49,11 @@ DESCRIPTION = """\
 Compare image B against reference image A (PNG 1-16 bit, or .npy float/uint8/uint16
 arrays of shape (H,W), (H,W,1..4)). Differences are in 8-bit levels:
 |a-b|*255 on values normalised to [0,1], the same for every input format.
-Layouts are compared by value: grey = RGB with equal channels, no alpha = opaque.
-A pixel is bad when its largest channel difference exceeds the threshold.
-Exit status: 0 equal within tolerance, 1 different, 2 unreadable input or other error."""
+Layouts are compared by value: grey = RGB with equal channels, no alpha = opaque;
+colour is weighted by alpha unless --alpha says otherwise. Animated PNGs are compared
+frame by frame. A pixel is bad when its largest channel difference exceeds the threshold.
+Exit status: 0 equal within tolerance, 1 different (the JSON's reason: pixels, size,
+layout or frames), 2 unreadable or damaged input or other error."""
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -68,9 +71,18 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                                         "(default 0)")
     p.add_argument("--fail-above", type=_argtype(cmp.parse_levels, "levels"), default=None, metavar="LEVELS",
                    help="any pixel more than this many levels off fails, whatever --max-bad allows")
-    p.add_argument("--shift", type=_argtype(_parse_shift, "pixels"), default=0, metavar="N",
-                   help="position deviation: a pixel passes if it is within the threshold of some pixel "
-                        "of the other image at most N pixels away, checked both ways (default 0)")
+    motion = p.add_mutually_exclusive_group()
+    motion.add_argument("--shift", type=_argtype(_parse_shift, "pixels"), default=0, metavar="N",
+                        help="motion tolerance: a pixel passes if each channel lies within the range (min..max, "
+                             "± threshold) of the other image's pixels at most N pixels away, checked both "
+                             "ways; absorbs sub-pixel moves (default 0)")
+    motion.add_argument("--offset-match", type=_argtype(_parse_shift, "pixels"), default=0, metavar="N",
+                        help="strict position deviation: a pixel passes if one pixel of the other image at most "
+                             "N pixels away matches it within the threshold on every channel, checked both ways")
+    p.add_argument("--alpha", choices=ALPHA_MODES, default="premultiplied",
+                   help="premultiplied: compare colour weighted by alpha, plus alpha, so the colour of a fully "
+                        "transparent pixel never counts (default); straight: stored colour and alpha as they "
+                        "are; ignore: colour only")
     p.add_argument("--mask", metavar="MASK", help="image (PNG or .npy) whose nonzero pixels get "
                                                    "--mask-threshold instead of --threshold")
     p.add_argument("--mask-threshold", type=_argtype(cmp.parse_levels, "levels"), default=255.0,
@@ -110,9 +122,11 @@ def _run(args: argparse.Namespace) -> int:
     mask = None
     if args.mask:
         mask = cmp.mask_from_image(read_image(args.mask))
+    shift, shift_mode = (args.offset_match, "offset") if args.offset_match else (args.shift, "range")
     options = cmp.DiffOptions(threshold=args.threshold, max_bad=args.max_bad,
                               mask_threshold=args.mask_threshold, metric=args.metric,
-                              ignore=tuple(args.ignore), fail_above=args.fail_above, shift=args.shift)
+                              ignore=tuple(args.ignore), fail_above=args.fail_above, shift=shift,
+                              shift_mode=shift_mode, alpha=args.alpha)
     result = cmp.compare(a, b, options, mask=mask, mask_source=args.mask)
 
     data = report.result_dict(result, a, b, mask_file=args.mask)

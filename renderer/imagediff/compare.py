@@ -1,7 +1,7 @@
 """Image difference statistics and the pass/fail gate, in plain numpy.
 
 Takes two `Image`s (see io.py), `DiffOptions` (threshold, max-bad, fail-above,
-shift, metric, ignore rectangles, mask tolerance) and an optional boolean mask.
+shift, metric, alpha mode, ignore rectangles, mask tolerance) and an optional boolean mask.
 Hands on a `DiffResult`: whether the images are equal within tolerance, the
 counts and statistics that decided it, and the per-pixel maps (difference,
 bad, ignored, masked) the report draws from.
@@ -9,26 +9,34 @@ bad, ignored, masked) the report draws from.
 All differences are in 8-bit levels: |a-b|*255 on values normalised to [0,1],
 so a threshold of 1 means "one 8-bit step" whether the inputs are 8-bit PNGs,
 16-bit PNGs or float arrays. Channel layouts are compared by value (grey is RGB
-with equal channels, no alpha is opaque; bands.py). A pixel's difference is its
-largest channel difference (alpha included); the statistics leave alpha out
-when both images are opaque. A size mismatch is not an error but a
-difference: the result is unequal with a plain `reason`.
+with equal channels, no alpha is opaque; bands.py); by default colour is
+weighted by alpha (premultiplied), so the colour of a fully transparent pixel
+never counts. A pixel's difference is its largest channel difference (alpha
+included); the statistics leave alpha out when both images are opaque. The
+frames of animated PNGs are compared one by one. A size or frame-count mismatch
+is not an error but a difference. Every unequal result names its `kind`, what a
+CI script branches on: `pixels`, `size`, `layout` (only the alpha channel that
+one image does not store differs) or `frames`.
 """
 
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from renderer.errors import InputError
 from renderer.imagediff import bands, shift
+from renderer.imagediff.bands import ALPHA_MODES
 from renderer.imagediff.io import Image
-from renderer.imagediff.shift import MAX_SHIFT
+from renderer.imagediff.shift import MAX_SHIFT, SHIFT_MODES
 
 METRICS = ("abs", "rmse", "flip")
+REASONS = ("pixels", "size", "layout", "frames")
+# FLIP sees colour only: translucent images are composited over each of these, and the larger error counts.
+FLIP_BACKGROUNDS = ((0.0, "black"), (1.0, "white"))
 PEAK_LEVELS = 255.0
 # A difference this close above the threshold counts as within it. It absorbs
 # float rounding: a float32 image holding k/255 exactly as well as float32 can
@@ -74,7 +82,9 @@ class DiffOptions:
     metric: str = "abs"
     ignore: tuple[Rect, ...] = ()
     fail_above: float | None = None  # levels; any pixel beyond fails, whatever max_bad allows
-    shift: int = 0  # position deviation in pixels (see shift.py)
+    shift: int = 0  # motion tolerance in pixels (see shift.py)
+    shift_mode: str = "range"  # "range" (--shift) or "offset" (--offset-match)
+    alpha: str = "premultiplied"  # bands.ALPHA_MODES
 
 
 def parse_max_bad(text: str | int | float) -> MaxBad:
@@ -129,7 +139,7 @@ class DiffResult:
 
     equal: bool
     comparable: bool
-    reason: str
+    reason: str  # the verdict in words
     options: DiffOptions
     size_a: tuple[int, int]
     size_b: tuple[int, int]
@@ -156,6 +166,10 @@ class DiffResult:
     bad: np.ndarray | None = field(default=None, repr=False)
     ignored: np.ndarray | None = field(default=None, repr=False)
     masked: np.ndarray | None = field(default=None, repr=False)
+    kind: str | None = None  # REASONS: what made it unequal; None when equal
+    frames: int = 1  # frames compared (animated PNGs)
+    frame: int = 0  # the frame these statistics are of (the first unequal one, else the one with most bad)
+    frame_bad_pixels: tuple[int, ...] = ()  # bad pixels per frame, when there are several
     _diff: np.ndarray | None = field(default=None, repr=False)
 
     @property
@@ -181,9 +195,15 @@ class DiffResult:
         if o.metric == "rmse":
             gate = f"rmse {_fmt(self.gate_value)} levels (limit {o.threshold:g})"
         else:
+            motion = ""
+            if o.shift:
+                motion = f", {'shift' if o.shift_mode == 'range' else 'offset-match'} {o.shift}"
             gate = (f"{self.bad_pixels} bad pixels of {self.compared_pixels} "
-                    f"(allowed {self.allowed_bad}, threshold {o.threshold:g} levels"
-                    + (f", shift {o.shift}" if o.shift else "") + ")")
+                    f"(allowed {self.allowed_bad}, threshold {o.threshold:g} levels{motion})")
+        if self.kind == "layout":
+            gate = f"{self.reason}: {gate}"
+        if self.frames > 1:
+            gate = f"frame {self.frame + 1} of {self.frames}: {gate}"
         if o.fail_above is not None:
             gate += f", {self.fail_above_pixels} above fail-above {o.fail_above:g}"
         extra = f", flip mean {self.flip_mean:.4f}" if self.flip_mean is not None else ""
@@ -232,11 +252,17 @@ def compare(a: Image, b: Image, options: DiffOptions | None = None,
     """Compare A (the reference) with B under `options`; `mask` is boolean (H,W) or None.
 
     Works band by band in the images' own integer unit when it can (see bands.py);
-    floats only for float inputs and for the final statistics.
+    floats only for float inputs and for the final statistics. Animated images are
+    compared frame by frame; the result holds the first unequal frame's statistics.
     """
     o = options or DiffOptions()
     if o.metric not in METRICS:
         raise InputError(f"unknown metric {o.metric!r} (choose from {', '.join(METRICS)})", key="metric")
+    if o.alpha not in ALPHA_MODES:
+        raise InputError(f"unknown alpha mode {o.alpha!r} (choose from {', '.join(ALPHA_MODES)})", key="alpha")
+    if o.shift_mode not in SHIFT_MODES:
+        raise InputError(f"unknown shift mode {o.shift_mode!r} (choose from {', '.join(SHIFT_MODES)})",
+                         key="shift")
     if o.shift and o.metric != "abs":
         raise InputError(f"works only with metric abs, not {o.metric}", key="shift")
     if not 0 <= o.shift <= MAX_SHIFT:
@@ -244,9 +270,29 @@ def compare(a: Image, b: Image, options: DiffOptions | None = None,
     base = dict(options=o, size_a=(a.width, a.height), size_b=(b.width, b.height),
                 channels_a=a.channels, channels_b=b.channels)
     if (a.width, a.height) != (b.width, b.height):
-        return DiffResult(equal=False, comparable=False,
+        return DiffResult(equal=False, comparable=False, kind="size",
                           reason=f"size differs: A is {a.width}x{a.height}, B is {b.width}x{b.height}",
                           **base)
+    if a.frame_count != b.frame_count:
+        def frames(img):
+            return f"{img.frame_count} frame{'s' if img.frame_count > 1 else ''}"
+        return DiffResult(equal=False, comparable=False, kind="frames", frames=min(a.frame_count, b.frame_count),
+                          reason=f"frame count differs: A has {frames(a)}, B has {frames(b)}", **base)
+    if a.frame_count > 1:
+        results = [_compare_one(a.frame(i), b.frame(i), o, mask, mask_source) for i in range(a.frame_count)]
+        unequal = [i for i, r in enumerate(results) if not r.equal]
+        pick = unequal[0] if unequal else max(range(len(results)), key=lambda i: results[i].bad_pixels)
+        chosen = results[pick]
+        chosen.frames, chosen.frame = len(results), pick
+        chosen.frame_bad_pixels = tuple(r.bad_pixels for r in results)
+        return chosen
+    return _compare_one(a, b, o, mask, mask_source)
+
+
+def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffResult:
+    """One frame of A against the same frame of B (same size)."""
+    base = dict(options=o, size_a=(a.width, a.height), size_b=(b.width, b.height),
+                channels_a=a.channels, channels_b=b.channels)
     height, width = a.height, a.width
     shape = (height, width)
     if mask is not None:
@@ -254,7 +300,7 @@ def compare(a: Image, b: Image, options: DiffOptions | None = None,
         if mask.shape != shape:
             raise InputError(f"mask is {mask.shape[1]}x{mask.shape[0]} but the images are "
                              f"{a.width}x{a.height}", file=mask_source, key=None if mask_source else "mask")
-    c = bands.common(a, b)
+    c = bands.common(a, b, o.alpha)
     ignored = ignore_map(shape, o.ignore)
     judged = ~ignored
     masked = (mask & judged) if mask is not None else np.zeros(shape, dtype=bool)
@@ -314,13 +360,13 @@ def compare(a: Image, b: Image, options: DiffOptions | None = None,
     unshifted_bad = None
     cut_t, cut_m = _cut(o.threshold, c), _cut(o.mask_threshold, c)
     if o.metric == "flip":
-        pixel_map = flip_map(a, b)
+        pixel_map = flip_map(a, b, o.alpha)
         flip_mean = float(pixel_map[judged].mean() / PEAK_LEVELS) if n_judged else 0.0
         pixel_lpu = 1.0
         cut_t, cut_m = o.threshold + EPSILON, o.mask_threshold + EPSILON
     elif o.shift:
         unshifted_bad = int(np.count_nonzero(_over(direct, masked, judged, cut_t, cut_m)))
-        pixel_map, pixel_lpu = shift.shifted_map(a, b, c, o.shift), lpu
+        pixel_map, pixel_lpu = shift.shifted_map(a, b, c, o.shift, o.shift_mode), lpu
     else:
         pixel_map, pixel_lpu = direct, lpu
     bad = _over(pixel_map, masked, judged, cut_t, cut_m)
@@ -350,8 +396,16 @@ def compare(a: Image, b: Image, options: DiffOptions | None = None,
     if n_fatal:
         equal = False
 
+    kind = None if equal else "pixels"
     if equal:
         reason = "within tolerance"
+    elif a.has_alpha != b.has_alpha and o.alpha != "ignore" and _compare_one(
+            a, b, replace(o, alpha="ignore"), mask, mask_source).equal:
+        # Computed, not assumed: the colour alone is within tolerance, so what differs is the alpha
+        # channel that one image does not store (it counts as opaque).
+        kind = "layout"
+        without, having = ("B", "A") if a.has_alpha else ("A", "B")
+        reason = f"{without} has no alpha channel (opaque) and {having}'s alpha differs from it"
     elif n_fatal:
         reason = f"{n_fatal} pixels more than {o.fail_above:g} levels off (fail-above)"
     elif o.metric == "rmse":
@@ -359,7 +413,7 @@ def compare(a: Image, b: Image, options: DiffOptions | None = None,
     else:
         reason = f"{n_bad} bad pixels, {allowed} allowed"
     return DiffResult(
-        equal=equal, comparable=True, reason=reason, **base,
+        equal=equal, comparable=True, reason=reason, kind=kind, **base,
         pixels=a.width * a.height, compared_pixels=n_judged, ignored_pixels=int(np.count_nonzero(ignored)),
         masked_pixels=int(np.count_nonzero(masked)), bad_pixels=n_bad, allowed_bad=allowed,
         max_abs=max_abs, mean_abs=mean_abs, rmse=rmse, psnr=psnr,
@@ -378,11 +432,14 @@ def _over(pixel_map: np.ndarray, masked: np.ndarray, judged: np.ndarray, cut, ma
     return over
 
 
-def flip_map(a: Image, b: Image) -> np.ndarray:
+def flip_map(a: Image, b: Image, alpha: str = "premultiplied") -> np.ndarray:
     """Per-pixel NVIDIA FLIP error scaled to levels (FLIP's 0..1 times 255), A as reference.
 
-    FLIP judges colour only: grey is spread to RGB and alpha is dropped. Inputs
-    within [0,1] are treated as sRGB LDR; anything brighter as linear HDR.
+    FLIP judges colour only: grey is spread to RGB. Unless alpha is ignored, images
+    with alpha are composited over black and over white (FLIP_BACKGROUNDS) and the
+    larger error of the two counts, so a change is seen whatever it is shown over.
+    With `alpha="ignore"`, the stored colour as it is. Inputs within [0,1] are
+    treated as sRGB LDR; anything brighter as linear HDR.
     """
     try:
         import flip_evaluator
@@ -390,15 +447,25 @@ def flip_map(a: Image, b: Image) -> np.ndarray:
         raise InputError("metric flip needs the flip-evaluator package: install renderer[flip] "
                          "(pip install flip-evaluator)", key="metric") from None
 
-    def prepare(img: Image) -> np.ndarray:
-        lv = img.levels[:, :, :-1] if img.has_alpha else img.levels
-        if lv.shape[2] == 1:
-            lv = np.repeat(lv, 3, axis=2)
-        rgb = np.nan_to_num(lv / PEAK_LEVELS, nan=0.0, posinf=0.0, neginf=0.0)
+    composite = alpha != "ignore" and (a.has_alpha or b.has_alpha)
+
+    def prepare(img: Image, background: float) -> np.ndarray:
+        lv = img.levels / PEAK_LEVELS
+        rgb = lv[:, :, :-1] if img.has_alpha else lv
+        if rgb.shape[2] == 1:
+            rgb = np.repeat(rgb, 3, axis=2)
+        if composite and img.has_alpha:
+            weight = np.clip(lv[:, :, -1:], 0.0, 1.0)
+            rgb = rgb * weight + background * (1.0 - weight)
+        rgb = np.nan_to_num(rgb, nan=0.0, posinf=0.0, neginf=0.0)
         return np.ascontiguousarray(np.maximum(rgb, 0.0), dtype=np.float32)
 
-    ref, test = prepare(a), prepare(b)
-    hdr = bool(ref.max(initial=0.0) > 1.0 or test.max(initial=0.0) > 1.0)
-    error_map, _mean, _params = flip_evaluator.evaluate(ref, test, "HDR" if hdr else "LDR",
-                                                        applyMagma=False)
-    return np.asarray(error_map, dtype=np.float64).reshape(a.height, a.width) * PEAK_LEVELS
+    worst = None
+    for background, _name in FLIP_BACKGROUNDS if composite else ((0.0, "none"),):
+        ref, test = prepare(a, background), prepare(b, background)
+        hdr = bool(ref.max(initial=0.0) > 1.0 or test.max(initial=0.0) > 1.0)
+        error_map, _mean, _params = flip_evaluator.evaluate(ref, test, "HDR" if hdr else "LDR",
+                                                            applyMagma=False)
+        err = np.asarray(error_map, dtype=np.float64).reshape(a.height, a.width)
+        worst = err if worst is None else np.maximum(worst, err)
+    return worst * PEAK_LEVELS

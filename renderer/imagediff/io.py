@@ -9,9 +9,13 @@ unclipped), plus what the source was. The differ works on the stored integers
 (a float64 copy of a 4096x4096 RGBA pair alone is 1 GB); `Image.levels` gives
 the float64 view for code that wants it.
 
-Pillow reads 16-bit RGB/RGBA PNGs as 8 bit (it drops the low byte), so every
-16-bit PNG goes through pypng instead; Pillow handles everything of 8 bits or
-fewer. Anything unreadable raises InputError naming the file. PNGs are written
+Every PNG is checked byte for byte before it is decoded: each chunk's CRC, an
+IEND chunk at the end and nothing after it (decoders forgive all three, so a
+damaged golden would otherwise compare equal). An animated PNG (acTL chunk)
+hands on every frame as the decoder composes it (`Image.frames`). Pillow reads
+16-bit RGB/RGBA PNGs as 8 bit (it drops the low byte), so every 16-bit PNG goes
+through pypng instead; Pillow handles everything of 8 bits or fewer. Anything
+unreadable raises InputError naming the file. PNGs are written
 by the project's one encoder (renderer.output.encode_png), 8 and 16 bit alike.
 """
 
@@ -44,6 +48,8 @@ class Image:
     depth: str
     source: str
     maxval: float = 255.0
+    # The frames of an animated PNG after the first (which is `data`), each shaped like `data`.
+    frames: tuple[np.ndarray, ...] = ()
     _levels: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -77,10 +83,22 @@ class Image:
     def has_alpha(self) -> bool:
         return self.channels in (2, 4)
 
+    @property
+    def frame_count(self) -> int:
+        return 1 + len(self.frames)
+
+    def frame(self, index: int) -> Image:
+        """Frame `index` (0 is this image) as an Image of its own."""
+        if index == 0:
+            return Image(data=self.data, depth=self.depth, source=self.source, maxval=self.maxval)
+        return Image(data=self.frames[index - 1], depth=self.depth, source=f"{self.source} frame {index + 1}",
+                     maxval=self.maxval)
+
     def describe(self) -> str:
         kinds = {1: "grey", 2: "grey+alpha", 3: "RGB", 4: "RGBA"}
         depth = {"8": "8-bit", "16": "16-bit", "float": "float", "bool": "bool"}[self.depth]
-        return f"{self.width}x{self.height} {kinds[self.channels]} {depth}"
+        frames = f", {self.frame_count} frames" if self.frames else ""
+        return f"{self.width}x{self.height} {kinds[self.channels]} {depth}{frames}"
 
 
 def image_from_array(array: np.ndarray, source: str = "<array>") -> Image:
@@ -144,40 +162,107 @@ def _png_bit_depth(data: bytes, label: str) -> int:
     return data[24]
 
 
+def png_chunks(data: bytes, label: str) -> list[bytes]:
+    """The chunk types of a PNG in order, after checking its structure: every chunk whole and its CRC
+    right, IEND last and nothing after it. InputError naming the chunk and byte offset otherwise."""
+    pos, kinds = len(PNG_SIGNATURE), []
+    while True:
+        if pos + 8 > len(data):
+            raise InputError(f"truncated PNG: no IEND chunk (the file ends at byte {len(data)})", file=label)
+        (length,) = struct.unpack(">I", data[pos:pos + 4])
+        kind = data[pos + 4:pos + 8]
+        end = pos + 12 + length
+        if end > len(data):
+            name = kind.decode("latin-1")
+            raise InputError(f"truncated PNG: chunk {name} at byte {pos} needs {length} bytes, "
+                             f"the file ends at byte {len(data)}", file=label)
+        (crc,) = struct.unpack(">I", data[end - 4:end])
+        if zlib.crc32(data[pos + 4:end - 4]) != crc:
+            name = kind.decode("latin-1")
+            raise InputError(f"damaged PNG: CRC mismatch in chunk {name} at byte {pos}", file=label)
+        kinds.append(kind)
+        pos = end
+        if kind == b"IEND":
+            break
+    if pos != len(data):
+        raise InputError(f"damaged PNG: {len(data) - pos} bytes of trailing data after IEND (byte {pos})",
+                         file=label)
+    return kinds
+
+
 def _read_png(path: Path, label: str) -> Image:
     try:
         data = path.read_bytes()
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror or exc}", file=label) from None
-    if _png_bit_depth(data, label) == 16:
+    depth = _png_bit_depth(data, label)
+    animated = b"acTL" in png_chunks(data, label)
+    if depth == 16:
+        if animated:
+            raise InputError("16-bit animated PNGs are not supported (no decoder keeps their precision)",
+                             file=label)
         return _read_png16(data, label)
-    return _read_png8(data, label)
+    return _read_png8(data, label, animated)
 
 
-def _read_png8(data: bytes, label: str) -> Image:
+def _mode_array(im, label: str) -> np.ndarray:
+    """The current frame of a Pillow image as uint8 (H,W,C), palettes and colour keys expanded."""
+    mode = im.mode
+    if mode == "P":
+        im = im.convert("RGBA" if "transparency" in im.info else "RGB")
+    elif mode == "PA":
+        im = im.convert("RGBA")
+    elif mode == "1":
+        im = im.convert("L")
+    elif mode in ("L", "RGB") and "transparency" in im.info:
+        # A tRNS colour key: that colour is transparent, so by value the image has alpha.
+        im = im.convert("LA" if mode == "L" else "RGBA")
+    elif mode not in ("L", "LA", "RGB", "RGBA"):
+        raise InputError(f"unsupported PNG pixel mode {mode}", file=label)
+    arr = np.asarray(im, dtype=np.uint8)
+    return arr[:, :, None] if arr.ndim == 2 else arr
+
+
+def _read_png8(data: bytes, label: str, animated: bool = False) -> Image:
     from PIL import Image as PILImage
 
     try:
         with PILImage.open(io.BytesIO(data)) as im:
             im.load()
-            mode = im.mode
-            if mode == "P":
-                im = im.convert("RGBA" if "transparency" in im.info else "RGB")
-            elif mode == "PA":
-                im = im.convert("RGBA")
-            elif mode == "1":
-                im = im.convert("L")
-            elif mode in ("L", "RGB") and "transparency" in im.info:
-                # A tRNS colour key: that colour is transparent, so by value the image has alpha.
-                im = im.convert("LA" if mode == "L" else "RGBA")
-            elif mode not in ("L", "LA", "RGB", "RGBA"):
-                raise InputError(f"unsupported PNG pixel mode {mode}", file=label)
-            arr = np.asarray(im, dtype=np.uint8)
+            first = _mode_array(im, label)
+            frames = []
+            for index in range(1, getattr(im, "n_frames", 1) if animated else 1):
+                im.seek(index)
+                im.load()
+                frame = _mode_array(im, label)
+                if frame.shape != first.shape:
+                    # Frames may switch layout (a later frame adds alpha): compare them all in the widest.
+                    frame, first, frames = _widen(frame, first, frames)
+                frames.append(frame)
     except InputError:
         raise
-    except (OSError, ValueError, SyntaxError, zlib.error) as exc:
+    except (OSError, ValueError, SyntaxError, EOFError, zlib.error) as exc:
         raise InputError(f"cannot decode PNG: {exc}", file=label) from None
-    return image_from_array(arr, source=label)
+    image = image_from_array(first, source=label)
+    image.frames = tuple(frames)
+    return image
+
+
+def _widen(frame: np.ndarray, first: np.ndarray, frames: list[np.ndarray]):
+    """Frame arrays brought to one channel count (grey -> RGB, no alpha -> opaque), by value."""
+    def to(arr: np.ndarray, colour: int, alpha: bool) -> np.ndarray:
+        col = arr[:, :, :3] if arr.shape[2] >= 3 else arr[:, :, :1]
+        if colour == 3 and col.shape[2] == 1:
+            col = np.repeat(col, 3, axis=2)
+        if not alpha:
+            return col
+        a = arr[:, :, -1:] if arr.shape[2] in (2, 4) else np.full(arr.shape[:2] + (1,), 255, np.uint8)
+        return np.concatenate([col, a], axis=2)
+
+    every = [first, *frames, frame]
+    colour = 3 if any(f.shape[2] >= 3 for f in every) else 1
+    alpha = any(f.shape[2] in (2, 4) for f in every)
+    return to(frame, colour, alpha), to(first, colour, alpha), [to(f, colour, alpha) for f in frames]
 
 
 def _read_png16(data: bytes, label: str) -> Image:

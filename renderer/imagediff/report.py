@@ -111,7 +111,8 @@ def result_dict(result: DiffResult, a: Image, b: Image, mask_file: str | None = 
         "version": JSON_VERSION,
         "equal": bool(result.equal),
         "comparable": bool(result.comparable),
-        "reason": result.reason,
+        "reason": result.kind,
+        "detail": result.reason,
         "summary": result.summary(),
         "files": {"a": a.source, "b": b.source, "mask": mask_file},
         "size": {"a": list(result.size_a), "b": list(result.size_b)},
@@ -119,6 +120,7 @@ def result_dict(result: DiffResult, a: Image, b: Image, mask_file: str | None = 
         "formats": {"a": a.describe(), "b": b.describe()},
         "units": LEVELS_NOTE,
         "metric": o.metric,
+        "alpha": o.alpha,
         "thresholds": {
             "threshold": o.threshold,
             "mask_threshold": o.mask_threshold,
@@ -127,7 +129,10 @@ def result_dict(result: DiffResult, a: Image, b: Image, mask_file: str | None = 
             "ignore": [str(r) for r in o.ignore],
             "fail_above": o.fail_above,
             "shift": o.shift,
+            "shift_mode": o.shift_mode if o.shift else None,
         },
+        "frames": {"a": a.frame_count, "b": b.frame_count, "compared": result.frames if result.comparable else 0,
+                   "reported": result.frame, "bad_pixels": list(result.frame_bad_pixels) or None},
         "compared_channels": list(result.compared_channels),
         "pixels": result.pixels,
         "compared_pixels": result.compared_pixels,
@@ -161,16 +166,26 @@ def _stat_rows(data: dict) -> list[tuple[str, str]]:
     th = data["thresholds"]
     rows = [
         ("result", "EQUAL" if data["equal"] else "DIFFERENT"),
-        ("reason", data["reason"]),
+        ("reason", data["detail"] if data["reason"] is None else f'{data["reason"]}: {data["detail"]}'),
         ("A", f'{data["files"]["a"]} ({data["formats"]["a"]})'),
         ("B", f'{data["files"]["b"]} ({data["formats"]["b"]})'),
         ("metric", data["metric"]),
+        ("alpha", {"premultiplied": "premultiplied: colour weighted by alpha, plus alpha",
+                   "straight": "straight: stored colour and alpha as they are",
+                   "ignore": "ignored: colour only"}[data["alpha"]]),
         ("threshold", f'{th["threshold"]:g} levels'),
     ]
     if data["files"]["mask"]:
         rows.append(("mask", f'{data["files"]["mask"]} (tolerance {th["mask_threshold"]:g} levels)'))
     if th["ignore"]:
         rows.append(("ignored rectangles", " ".join(th["ignore"])))
+    if th["shift"]:
+        rows.append(("motion", f'{"--shift" if th["shift_mode"] == "range" else "--offset-match"} {th["shift"]}'
+                               f' ({data["unshifted_bad_pixels"]} bad pixels without it)'))
+    fr = data["frames"]
+    if max(fr["a"], fr["b"]) > 1:
+        rows.append(("frames", f'A {fr["a"]}, B {fr["b"]}; figures of frame {fr["reported"] + 1}'
+                               + (f'; bad pixels per frame {fr["bad_pixels"]}' if fr["bad_pixels"] else "")))
     if data["comparable"]:
         rows += [
             ("max bad", f'{th["max_bad"]} (= {th["allowed_bad"]} pixels)'),

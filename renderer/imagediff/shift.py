@@ -1,17 +1,23 @@
-"""Position deviation: how far each pixel is from the best match within N pixels of the other image.
+"""Tolerating motion: how far each pixel is from what the other image has within N pixels of it.
 
 Takes two images in a common layout and unit (bands.py) and N. Hands on the
-(H, W) map the differ judges under `--shift N`: at each pixel the larger of
-  min over |o| <= N of  max_c |A_c(p) - B_c(p + o)|   (A against B) and
-  min over |o| <= N of  max_c |B_c(p) - A_c(p + o)|   (B against A),
-with o ranging over the (2N+1)^2 offsets of a square window clipped to the
-image: the conformance suite's position-deviation comparison, checked both
-ways so that an edge that moved passes while a line or dot that vanished (or
-appeared) does not.
+(H, W) map the differ judges under `--shift N` or `--offset-match N`, checked
+both ways (A against B and B against A), so that an edge that moved passes while
+a line or dot that vanished (or appeared) does not:
 
-One difference plane per offset serves both directions: D_o(p) = |A(p) -
-B(p+o)| is A's candidate at p and B's candidate at p+o. Bands of rows carry N
-rows of halo so the result is the same as on the whole image.
+* `range_map` (`--shift`): per channel, how far A_c(p) lies outside
+  [min, max] of B_c over the (2N+1)^2 window around p (clipped to the image),
+  the largest over channels and both directions. A sub-pixel move of smooth
+  shading or of an edge gives values between those of the neighbours, so it
+  lies inside the range; a changed shade, or a dot or line missing from the
+  other image, lies outside.
+* `offset_map` (`--offset-match`): the larger of
+    min over |o| <= N of  max_c |A_c(p) - B_c(p + o)|   and the same B against A,
+  a match at one whole-pixel offset for all channels at once: the conformance
+  suite's position deviation, strict (a sub-pixel move of a gradient leaves no
+  offset that matches).
+
+Bands of rows carry N rows of halo so the result is the same as on the whole image.
 """
 
 from __future__ import annotations
@@ -22,22 +28,74 @@ from renderer.imagediff import bands
 from renderer.imagediff.io import Image
 
 MAX_SHIFT = 16
+SHIFT_MODES = ("range", "offset")
 
 
-def shifted_map(a: Image, b: Image, c: bands.Common, n: int) -> np.ndarray:
-    """(H, W) position-deviation difference map in the common unit (see the module docstring)."""
+def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range") -> np.ndarray:
+    """(H, W) difference map in the common unit under motion tolerance `mode` (SHIFT_MODES)."""
+    band_fn, cost = (_range_band, 6) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)
     height, width = a.height, a.width
     out = np.empty((height, width), dtype=c.dtype)
-    rows = max(c.rows_per_band(width) // ((2 * n + 1) ** 2 // 4 + 1), 4 * n + 1)
+    rows = max(c.rows_per_band(width) // cost, 4 * n + 1)
     for y0 in range(0, height, rows):
         y1 = min(height, y0 + rows)
         e0, e1 = max(0, y0 - n), min(height, y1 + n)
-        out[y0:y1] = _band(bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1), c, n,
-                           e1 - e0, width)[y0 - e0:y1 - e0]
+        out[y0:y1] = band_fn(bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1), c, n,
+                             e1 - e0, width)[y0 - e0:y1 - e0]
     return out
 
 
-def _band(pa, pb, c: bands.Common, n: int, rows: int, width: int) -> np.ndarray:
+def _window(p: np.ndarray, n: int, fn) -> np.ndarray:
+    """fn (np.minimum or np.maximum) over the (2n+1)^2 window around each pixel, clipped to the plane."""
+    rows = p.copy()
+    for d in range(1, n + 1):
+        fn(rows[d:], p[:-d], out=rows[d:])
+        fn(rows[:-d], p[d:], out=rows[:-d])
+    out = rows.copy()
+    for d in range(1, n + 1):
+        fn(out[:, d:], rows[:, :-d], out=out[:, d:])
+        fn(out[:, :-d], rows[:, d:], out=out[:, :-d])
+    return out
+
+
+def _outside(v, other, n: int, dtype: np.dtype, shape) -> np.ndarray:
+    """How far plane `v` lies outside the window range of plane `other` (0 inside), in the unit."""
+    if np.isscalar(other):
+        return bands.absdiff(v, other, dtype)
+    if dtype.kind == "u":
+        v = np.broadcast_to(np.asarray(v, dtype=dtype), shape)
+        lo = _window(other, n, np.minimum)
+        hi = _window(other, n, np.maximum)
+        below = lo - np.minimum(lo, v)  # max(0, lo - v) without wrapping
+        above = np.maximum(v, hi)
+        above -= hi
+        np.maximum(below, above, out=below)
+        return below
+    v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape)
+    lo = _window(other, n, np.fmin)  # NaNs in the window do not widen or void the range
+    hi = _window(other, n, np.fmax)
+    with np.errstate(invalid="ignore"):
+        d = np.where(v < lo, lo - v, 0.0)
+        d = np.maximum(d, np.where(v > hi, v - hi, 0.0))
+    # A NaN matches only a NaN at the same pixel; a window of NaNs matches nothing finite.
+    d[np.isnan(v) & ~np.isnan(other)] = np.inf
+    d[np.isnan(lo) & ~np.isnan(v)] = np.inf
+    return d
+
+
+def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int) -> np.ndarray:
+    worst = np.zeros((rows, width), dtype=c.dtype)
+    for x, y in zip(pa, pb, strict=True):
+        if np.isscalar(x) and np.isscalar(y):
+            d = bands.absdiff(x, y, c.dtype)
+            np.maximum(worst, d, out=worst)
+            continue
+        np.maximum(worst, _outside(x, y, n, c.dtype, (rows, width)), out=worst)
+        np.maximum(worst, _outside(y, x, n, c.dtype, (rows, width)), out=worst)
+    return worst
+
+
+def _offset_band(pa, pb, c: bands.Common, n: int, rows: int, width: int) -> np.ndarray:
     worst = np.inf if c.dtype.kind == "f" else np.iinfo(c.dtype).max
     m_ab = np.full((rows, width), worst, dtype=c.dtype)
     m_ba = np.full((rows, width), worst, dtype=c.dtype)
