@@ -4,13 +4,19 @@ Takes, per test, an image through the `golden_image` fixture —
 `golden_image.check(image, name="sphere", threshold=1, max_bad="0.1%")` where
 image is a numpy array (H,W[,C]), a PNG/.npy path, or a scene `.toml` path
 rendered with `render_options` (what `renderer render` accepts) — and the options
-`--update-goldens`, `--golden-dir`, `--golden-hash`, `--golden-threshold`,
+`--update-goldens`, `--golden-dir`, `--golden-hash-library FILE`,
+`--golden-generate-hash-library FILE`, `--golden-pass-on-hash`, `--golden-threshold`,
 `--golden-max-bad`, `--golden-results DIR` and ini `golden_dir` / `golden_results`.
 Hands on a pass, or a failure naming the artifacts (actual, expected, heatmap,
 JSON, HTML) it wrote to the results folder; at the end of the run an
 `index.html` summary of every check there. With --update-goldens it (re)writes
 goldens that are missing or out of tolerance, each with `NAME.json` recording
-the environment that rendered it and the pixel hash that --golden-hash uses.
+the environment that rendered it and the pixel hash that --golden-pass-on-hash uses.
+
+Hash library mode (pytest-mpl's --mpl-hash-library): the pixel hash in the library
+decides, no golden image is needed; a mismatch saves the actual image and, when a
+golden image exists (the hybrid mode), the diff against it. The library is written
+by --golden-generate-hash-library from the hashes of the run's checks.
 
 Goldens live in `goldens/` beside each test file unless ini `golden_dir` or
 --golden-dir names one folder for all; default names are qualified by the test's
@@ -65,9 +71,15 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption("--golden-dir", metavar="DIR", default=None,
                     help="one folder for every golden, relative to the current directory (default: ini "
                          "golden_dir, else goldens/ beside each test file)")
-    group.addoption("--golden-hash", action="store_true", default=False,
-                    help="pass a check when the image's pixel hash equals the one recorded beside the golden, "
-                         "without decoding the golden; otherwise compare the images")
+    group.addoption("--golden-hash-library", metavar="FILE", default=None,
+                    help="JSON of pixel hashes by golden key: the hash decides each check, no golden image is "
+                         "needed; on a mismatch the actual image is saved, and the diff against the golden "
+                         "image when there is one (hybrid mode)")
+    group.addoption("--golden-generate-hash-library", metavar="FILE", default=None,
+                    help="write the pixel hashes of this run's checks to FILE (a hash library)")
+    group.addoption("--golden-pass-on-hash", action="store_true", default=False,
+                    help="pass a check at once when the image's pixel hash equals the one recorded beside the "
+                         "golden (the golden is not decoded); otherwise compare the images within tolerance")
     group.addoption("--golden-threshold", metavar="LEVELS", default=None,
                     help="default threshold (8-bit levels) for checks that give none (default 0)")
     group.addoption("--golden-max-bad", metavar="N|P%", default=None,
@@ -91,7 +103,10 @@ class _State:
     root: Path
     update: bool
     is_worker: bool
-    hash_mode: bool = False
+    hash_mode: bool = False  # --golden-pass-on-hash
+    hash_library: dict[str, str] | None = None
+    hash_library_path: Path | None = None
+    generate_hash_library: Path | None = None
     threshold: float = 0.0
     max_bad: cmp.MaxBad = field(default_factory=cmp.MaxBad)
     names: dict[str, str] = field(default_factory=dict)
@@ -119,8 +134,30 @@ def pytest_configure(config: pytest.Config) -> None:
                    override_dir=override, results_dir=results, root=root,
                    update=bool(config.getoption("--update-goldens")),
                    is_worker=hasattr(config, "workerinput"),
-                   hash_mode=bool(config.getoption("--golden-hash")), threshold=threshold, max_bad=max_bad)
+                   hash_mode=bool(config.getoption("--golden-pass-on-hash")), threshold=threshold, max_bad=max_bad)
+    library = config.getoption("--golden-hash-library")
+    if library:
+        state.hash_library_path = Path(config.invocation_params.dir, library)
+        state.hash_library = _read_hash_library(state.hash_library_path)
+    generate = config.getoption("--golden-generate-hash-library")
+    if generate:
+        state.generate_hash_library = Path(config.invocation_params.dir, generate)
     config.stash[_STATE] = state
+
+
+def _read_hash_library(path: Path) -> dict[str, str]:
+    """{golden key: pixel sha256}; a missing or malformed library is a usage error naming the file."""
+    where = f"--golden-hash-library {path}"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise pytest.UsageError(f"{where}: no such file (write one with --golden-generate-hash-library)") from None
+    except (OSError, ValueError) as exc:
+        raise pytest.UsageError(f"{where}: not a JSON hash library: {exc}") from None
+    if not isinstance(data, dict) or not all(isinstance(k, str) and isinstance(v, str) and
+                                             re.fullmatch(r"[0-9a-f]{64}", v) for k, v in data.items()):
+        raise pytest.UsageError(f"{where}: must be one JSON object of golden key -> 64-digit sha256 hex")
+    return data
 
 
 def _run_default(config: pytest.Config, what: str, parse, default):
@@ -211,6 +248,11 @@ def pytest_sessionfinish(session: pytest.Session) -> None:
         # One manifest instead of the per-check records: the next run deletes what it names.
         write_text_atomic(state.results_dir / MANIFEST, json.dumps({"version": 1, "checks": records}, indent=1)
                           + "\n")
+    if state.generate_hash_library is not None:
+        library = {r["key"]: r["pixel_sha256"] for r in records
+                   if r.get("pixel_sha256") and r.get("status") != "error"}
+        state.generate_hash_library.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(state.generate_hash_library, json.dumps(dict(sorted(library.items())), indent=1) + "\n")
     shutil.rmtree(state.results_dir / RUN_DIR, ignore_errors=True)
     state.final_records = records
 
@@ -273,8 +315,8 @@ class GoldenImage:
 
     def check(self, image, name: str | None = None, *, threshold: float | None = None,
               max_bad: int | str | None = None, metric: str = "abs", mask=None, mask_threshold: float = 255.0,
-              ignore=(), fail_above: float | None = None, shift: int = 0,
-              render_options: dict | None = None) -> cmp.DiffResult | None:
+              ignore=(), fail_above: float | None = None, shift: int = 0, offset_match: int = 0,
+              alpha: str = "premultiplied", render_options: dict | None = None) -> cmp.DiffResult | None:
         """Compare `image` with golden `name`; fail the test if it is missing or differs.
 
         image: numpy array (H,W[,C]) uint8/uint16/float/bool, a PNG or .npy path,
@@ -282,15 +324,16 @@ class GoldenImage:
         backend, driver, validation, overrides / set, defines, include_dirs, width,
         height, samples, precision). threshold, mask_threshold and fail_above are in
         8-bit levels, max_bad is a count or "P%" (threshold and max_bad default to
-        --golden-threshold / --golden-max-bad), shift is `renderer diff --shift`,
+        --golden-threshold / --golden-max-bad), shift, offset_match and alpha are
+        `renderer diff --shift`, `--offset-match` and `--alpha`,
         mask an array or image path, ignore a list of (x,y,w,h) or "x,y,w,h".
-        Returns the DiffResult, or None when a golden was just created or its pixel
-        hash matched (--golden-hash).
+        Returns the DiffResult, or None when a golden was just created or a pixel
+        hash decided (--golden-pass-on-hash, --golden-hash-library).
         """
         __tracebackhide__ = True
         try:
             return self._check(image, name, threshold, max_bad, metric, mask, mask_threshold, ignore,
-                               fail_above, shift, render_options)
+                               fail_above, (shift, offset_match, alpha), render_options)
         except _CheckError as exc:
             line, place = exc.line, exc.place or self._current
         # Failed outside the except block, so the report shows the one line and no chained exception.
@@ -298,7 +341,7 @@ class GoldenImage:
             self._record(place, "error", line, None)
         pytest.fail(line, pytrace=False)
 
-    def _check(self, image, name, threshold, max_bad, metric, mask, mask_threshold, ignore, fail_above, shift,
+    def _check(self, image, name, threshold, max_bad, metric, mask, mask_threshold, ignore, fail_above, motion,
                render_options) -> cmp.DiffResult | None:
         __tracebackhide__ = True
         self._current = None
@@ -308,15 +351,20 @@ class GoldenImage:
         try:
             if metric not in cmp.METRICS:
                 raise ValueError(f"unknown metric {metric!r} (choose from {', '.join(cmp.METRICS)})")
-            if shift and metric != "abs":
-                raise ValueError(f"shift works only with metric abs, not {metric}")
+            shift, offset_match, alpha = motion
+            if shift and offset_match:
+                raise ValueError("give shift or offset_match, not both")
+            if (shift or offset_match) and metric != "abs":
+                raise ValueError(f"{'shift' if shift else 'offset_match'} works only with metric abs, not {metric}")
+            if alpha not in cmp.ALPHA_MODES:
+                raise ValueError(f"unknown alpha {alpha!r} (choose from {', '.join(cmp.ALPHA_MODES)})")
             options = cmp.DiffOptions(
                 threshold=self._state.threshold if threshold is None else cmp.parse_levels(threshold),
                 max_bad=self._state.max_bad if max_bad is None else cmp.parse_max_bad(max_bad),
                 mask_threshold=cmp.parse_levels(mask_threshold, "mask_threshold"), metric=metric,
                 ignore=tuple(_rect(r) for r in ignore),
                 fail_above=None if fail_above is None else cmp.parse_levels(fail_above, "fail_above"),
-                shift=_shift(shift))
+                shift=_shift(offset_match or shift), shift_mode="offset" if offset_match else "range", alpha=alpha)
         except (ValueError, TypeError) as exc:
             raise _CheckError(f"error: golden_image.check({place.name!r}): {exc}") from None
         self._options = options
@@ -332,6 +380,14 @@ class GoldenImage:
             # Another test of this run recorded the golden: whichever test claims first in a run,
             # the other one fails, and neither overwrites the other's image.
             self._clash(place, owner)
+
+        if self._state.generate_hash_library is not None and not self._state.update:
+            # Generating a library: the check's hash is what is wanted of it (written at the session's end).
+            self._record(place, "hashed", f"pixel hash {pixel_hash[:12]}... recorded for the hash library",
+                         golden)
+            return None
+        if self._state.hash_library is not None:
+            return self._check_hash(place, actual, stored, pixel_hash, golden, options, mask_arr)
 
         if golden is not None and self._state.hash_mode and meta.get("pixel_sha256") == pixel_hash:
             self._record(place, "passed", f"pixel hash matches {_show(golden)}", golden, hash_matched=True)
@@ -374,6 +430,33 @@ class GoldenImage:
                     f"artifacts: {_show(self._state.results_dir / arts['html'])} "
                     f"(and {', '.join(sorted(k for k in arts if k != 'html'))}); "
                     f"run with --update-goldens to accept the new image", pytrace=False)
+
+    def _check_hash(self, place: _Place, actual: Image, stored: np.ndarray, pixel_hash: str,
+                    golden: Path | None, options: cmp.DiffOptions, mask_arr) -> None:
+        """Hash library mode: the library's hash decides; a golden image, if any, only explains a mismatch."""
+        __tracebackhide__ = True
+        state = self._state
+        library = _show(state.hash_library_path)
+        expected_hash = state.hash_library.get(place.key)
+        if expected_hash == pixel_hash:
+            self._record(place, "passed", f"pixel hash matches {library}", golden, hash_matched=True)
+            return None
+        expected = result = None
+        if golden is not None:  # hybrid: a diff against the golden image shows what changed
+            try:
+                expected = read_image(golden)
+                result = cmp.compare(expected, actual, options, mask=mask_arr)
+            except InputError:
+                expected = result = None
+        arts = self._write_artifacts(place, actual, stored, expected, golden, result)
+        said = (f"{library} has no hash for {place.key!r}" if expected_hash is None
+                else f"pixel hash {pixel_hash[:12]}... is not {expected_hash[:12]}... in {library}")
+        compared = f"; against {_show(golden)}: {result.details()}" if result is not None else ""
+        self._record(place, "failed", said + compared, golden, arts)
+        shown = arts.get("html", arts["actual"])
+        pytest.fail(f"golden image {place.name!r}: {said}{compared}\n"
+                    f"artifacts: {_show(state.results_dir / shown)}; if the new image is right, regenerate "
+                    f"the library with --golden-generate-hash-library", pytrace=False)
 
     # ---- names and files ------------------------------------------------
 
@@ -637,7 +720,8 @@ def _define(item) -> tuple[str, str]:
 def _tolerance(options: cmp.DiffOptions) -> dict:
     return {"metric": options.metric, "threshold": options.threshold, "max_bad": str(options.max_bad),
             "mask_threshold": options.mask_threshold, "ignore": [str(r) for r in options.ignore],
-            "fail_above": options.fail_above, "shift": options.shift}
+            "fail_above": options.fail_above, "shift": options.shift,
+            "shift_mode": options.shift_mode if options.shift else None, "alpha": options.alpha}
 
 
 def _meta_path(golden: Path) -> Path:

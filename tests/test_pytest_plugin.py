@@ -344,16 +344,16 @@ def test_hash_mode_passes_on_the_recorded_hash_without_decoding_the_golden(pytes
     run(pytester, "--update-goldens").assert_outcomes(passed=1)
     golden = pytester.path / "goldens" / "sphere.png"
     golden.write_bytes(b"\x89PNG\r\n\x1a\n not a png any more")  # decoding it now fails
-    run(pytester, "--golden-hash").assert_outcomes(passed=1)
+    run(pytester, "--golden-pass-on-hash").assert_outcomes(passed=1)
     run(pytester).assert_outcomes(failed=1)
     run(pytester, "--update-goldens").assert_outcomes(passed=1)  # rewrites the unreadable golden
     set_pixels(pytester, [[0, 0, 2]])  # another hash: falls back to comparing, within tolerance
-    result = run(pytester, "--golden-hash")
+    result = run(pytester, "--golden-pass-on-hash")
     result.assert_outcomes(passed=1)
     records = json.loads((pytester.path / "tests" / "results" / "results.json").read_text())["checks"]
     assert records[0]["hash_matched"] is False and "0 bad pixels" in records[0]["summary"]
     set_pixels(pytester, [[0, 0, 3]])
-    run(pytester, "--golden-hash").assert_outcomes(failed=1)
+    run(pytester, "--golden-pass-on-hash").assert_outcomes(failed=1)
 
 
 def test_run_wide_default_tolerance_and_per_check_values_win(pytester):
@@ -451,3 +451,49 @@ def test_render_options_accept_what_the_cli_accepts(pytester):
     errors = [line for line in result.stdout.lines if line.startswith("error: ")]  # one line per failed test
     assert len(errors) == 2 and errors[1].startswith("error: render_options: unknown option 'colour'")
     assert "unknown option" not in errors[0]  # driver is accepted and handed to the session
+
+
+def test_hash_library_decides_and_needs_no_golden_images(pytester):
+    make_project(pytester, threshold=2)
+    library = pytester.path / "hashes.json"
+    run(pytester, "--golden-generate-hash-library", library).assert_outcomes(passed=1)
+    hashes = json.loads(library.read_text())
+    assert list(hashes) == ["sphere"] and len(hashes["sphere"]) == 64
+    assert not (pytester.path / "goldens").exists()  # hashes only
+    run(pytester, "--golden-hash-library", library).assert_outcomes(passed=1)
+
+    set_pixels(pytester, [[0, 0, 1]])  # one level: within the tolerance, but the hash decides
+    result = run(pytester, "--golden-hash-library", library)
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*golden image 'sphere': pixel hash * is not * in hashes.json*"])
+    results = pytester.path / "tests" / "results"
+    assert sorted(p.name for p in results.iterdir() if p.suffix == ".png") == ["sphere.actual.png"]
+
+    # Hybrid: with a golden image beside the library, a mismatch also gets the diff against it.
+    set_pixels(pytester, [])
+    run(pytester, "--update-goldens").assert_outcomes(passed=1)
+    set_pixels(pytester, [[0, 0, 1]])
+    result = run(pytester, "--golden-hash-library", library)
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*against goldens*sphere.png: 0 bad pixels*"])  # within tolerance, yet failed
+    assert {"sphere.actual.png", "sphere.expected.png", "sphere.diff.png", "sphere.html"} <= {
+        p.name for p in results.iterdir()}
+    run(pytester, "--golden-pass-on-hash").assert_outcomes(passed=1)  # the tolerance still rules there
+
+    library.write_text(json.dumps({"other": "0" * 64}))
+    result = run(pytester, "--golden-hash-library", library)
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*hashes.json has no hash for 'sphere'*"])
+
+
+def test_a_bad_hash_library_is_a_usage_error(pytester):
+    make_project(pytester)
+    for content, said in ((None, "no such file"), ("{not json", "not a JSON hash library"),
+                          ('{"sphere": "abc"}', "64-digit sha256")):
+        library = pytester.path / "lib.json"
+        library.unlink(missing_ok=True)
+        if content is not None:
+            library.write_text(content)
+        result = run(pytester, "--golden-hash-library", library)
+        assert result.ret == pytest.ExitCode.USAGE_ERROR
+        result.stderr.fnmatch_lines([f"*--golden-hash-library *lib.json: *{said}*"])
