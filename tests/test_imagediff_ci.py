@@ -344,3 +344,40 @@ def test_reason_says_size(tmp_path, capsys):
     assert rc == 1 and data["reason"] == "size" and not data["comparable"]
     rc, data = diff_json(capsys, tmp_path, a, a)
     assert rc == 0 and data["reason"] is None
+
+
+# ---- reports: every spot findable ------------------------------------------------------------------
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), count=st.integers(1, 60))
+def test_every_bad_pixel_lies_in_exactly_one_listed_spot(tmp_path, capsys, seed, count):
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(30, 130)), int(rng.integers(30, 130))
+    a_arr = np.full((h, w, 3), 90, np.uint8)
+    b_arr = a_arr.copy()
+    ys, xs = rng.integers(0, h, count), rng.integers(0, w, count)
+    b_arr[ys, xs, rng.integers(0, 3, count)] = rng.integers(100, 256, count)
+    a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
+    html = tmp_path / "r.html"
+    _, data = diff_json(capsys, tmp_path, a, b, "--html", html)
+    bad = np.abs(a_arr.astype(int) - b_arr).max(axis=2) > 0
+    covered = np.zeros_like(bad, dtype=int)
+    for s in data["spots"]:
+        tile = bad[s["y"]:s["y"] + s["h"], s["x"]:s["x"] + s["w"]]
+        assert s["bad_pixels"] == int(tile.sum()) > 0
+        assert s["x"] % 24 == 0 and s["y"] % 24 == 0 and bad[s["worst"][1], s["worst"][0]]
+        assert s["max_abs"] == float(np.abs(a_arr.astype(int) - b_arr)[tile.nonzero()[0] + s["y"],
+                                                                         tile.nonzero()[1] + s["x"]].max())
+        covered[s["y"]:s["y"] + s["h"], s["x"]:s["x"] + s["w"]] += 1
+    assert (covered[bad] == 1).all() and sum(s["bad_pixels"] for s in data["spots"]) == data["bad_pixels"]
+    assert [s["max_abs"] for s in data["spots"]] == sorted((s["max_abs"] for s in data["spots"]), reverse=True)
+    page = html.read_text()
+    shown = min(len(data["spots"]), 24)
+    assert page.count('class="crop"') == shown
+    more = len(data["spots"]) - shown
+    assert (f"and {more:,} more spots" in page) == (more > 0)
+    for s in data["spots"][shown:]:  # each listed with its tile and count
+        assert f'x {s["x"]}..{s["x"] + s["w"] - 1}, y {s["y"]}..{s["y"] + s["h"] - 1}</td><td class="num">' \
+               f'{s["bad_pixels"]:,}' in page
+    assert f'bad, threshold → 255 levels (log scale) ({data["bad_pixels"]:,} px)' in page

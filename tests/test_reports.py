@@ -113,11 +113,13 @@ def test_diff_page_crops_the_worst_pixel_and_flips(browser, tmp_path):
     verdict = browser.find_element(By.CSS_SELECTOR, "h1 .verdict")
     assert verdict.text == "DIFFERENT" and on_first_screen(browser, verdict)
     crops = browser.find_elements(By.CSS_SELECTOR, ".crop")
-    assert 1 < len(crops) <= 4
-    # Bad pixels first, the largest first: the white pixel, then crops on the disc's edge.
+    # One crop per 24x24 tile holding bad pixels, the largest first: the white pixel, then the disc's edge.
     spots = [(int(c.get_attribute("data-x")), int(c.get_attribute("data-y"))) for c in crops]
     assert spots[0] == (30, 20)
-    assert len(spots) == 4 and all(edge[y, x] for x, y in spots[1:])
+    assert all(edge[y, x] for x, y in spots[1:])
+    tiles = {(y // 24, x // 24) for y, x in zip(*np.nonzero(edge & (mask == 0)), strict=True)} | {(0, 1)}
+    assert len(crops) == len(tiles)
+    assert sum(int(c.get_attribute("data-bad")) for c in crops) == int((edge & (mask == 0)).sum()) + 1
     heat = crops[0].find_element(By.CSS_SELECTOR, "img.crop-heat")
     assert browser.execute_script("return arguments[0].naturalWidth", heat) == 24 * 8
     assert on_first_screen(browser, heat)

@@ -97,6 +97,65 @@ def _heat_band(a: Image, result: DiffResult, y0: int, y1: int) -> np.ndarray:
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
+# Spots: the image is cut into SPOT_SIZE x SPOT_SIZE tiles (a crop's window), and every tile holding bad
+# pixels is one spot, so each bad pixel lies in exactly one spot and every spot can be listed and cropped.
+SPOT_SIZE = 24
+
+
+def find_spots(result: DiffResult, size: int = SPOT_SIZE) -> list[dict]:
+    """Every tile with bad pixels: its box, bad-pixel count and worst pixel, the worst tiles first.
+
+    Works on the (H, W) maps in tile rows, so a 4096x4096 map with millions of bad pixels takes well
+    under a second and no float copy of the map."""
+    if not result.comparable or result.bad is None or not result.bad_pixels:
+        return []
+    bad, pm = result.bad, result.pixel_map
+    height, width = bad.shape
+    tiles_x = -(-width // size)
+    padded = tiles_x * size
+    spots = []
+    for y0 in range(0, height, size):
+        y1 = min(height, y0 + size)
+        rows = y1 - y0
+        band = np.zeros((rows, padded), bool)
+        band[:, :width] = bad[y0:y1]
+        counts = band.reshape(rows, tiles_x, size).sum(axis=(0, 2))
+        hit = np.nonzero(counts)[0]
+        if not hit.size:
+            continue
+        values = np.zeros((rows, padded), np.float64)
+        values[:, :width] = np.where(bad[y0:y1], pm[y0:y1], 0)
+        values[np.isnan(values)] = np.inf  # a NaN/inf mismatch is the worst
+        # (tile, pixel in tile) for the tiles hit: row-major inside each tile.
+        per_tile = values.reshape(rows, tiles_x, size).transpose(1, 0, 2)[hit].reshape(hit.size, rows * size)
+        worst = np.argmax(per_tile, axis=1)
+        top = per_tile[np.arange(hit.size), worst]
+        for tx, k, count, value in zip(hit.tolist(), worst.tolist(), counts[hit].tolist(), top.tolist(),
+                                       strict=True):
+            wy, wx = divmod(k, size)
+            x0 = tx * size
+            spots.append({"x": x0, "y": y0, "w": min(width, x0 + size) - x0, "h": rows, "bad_pixels": count,
+                          "worst": [x0 + wx, y0 + wy],
+                          "max_abs": value * result.levels_per_unit})
+    spots.sort(key=lambda s: (-s["max_abs"], -s["bad_pixels"], s["y"], s["x"]))
+    return spots
+
+
+def legend_counts(result: DiffResult) -> dict[str, int]:
+    """Pixels of each heatmap colour (the legend's counts): the classes the heatmap draws, in pixels."""
+    if not result.comparable or result.pixel_map is None:
+        return {}
+    bad, ignored, masked = result.bad, result.ignored, result.masked
+    differs = result.pixel_map != 0
+    nonfinite = 0
+    if result.pixel_map.dtype.kind == "f":
+        nonfinite = int(np.count_nonzero(bad & ~np.isfinite(result.pixel_map)))
+    return {"within": int(np.count_nonzero(differs & ~bad & ~ignored & ~masked)),
+            "masked": int(np.count_nonzero(masked & ~bad)),
+            "bad": int(result.bad_pixels) - nonfinite, "nonfinite": nonfinite,
+            "ignored": int(result.ignored_pixels)}
+
+
 def _num(value: float | None) -> float | None:
     # JSON has no inf/NaN: they become null (see docs/diff.md for what null means per field).
     if value is None or not math.isfinite(value):
@@ -148,6 +207,8 @@ def result_dict(result: DiffResult, a: Image, b: Image, mask_file: str | None = 
         "psnr": _num(result.psnr),
         "flip_mean": _num(result.flip_mean),
         "gate": {"value": _num(result.gate_value), "limit": _num(result.gate_limit)},
+        "spot_size": SPOT_SIZE,
+        "spots": [dict(s, max_abs=_num(s["max_abs"])) for s in find_spots(result)],
     }
 
 
@@ -202,19 +263,24 @@ def _stat_rows(data: dict) -> list[tuple[str, str]]:
     return rows
 
 
-def legend_html() -> str:
-    """The heatmap's colours explained, as one HTML paragraph."""
+def legend_html(counts: dict[str, int] | None = None) -> str:
+    """The heatmap's colours explained, each with its count of pixels, as one HTML paragraph."""
     from renderer.reports.page import swatch as _swatch
+
+    counts = counts or {}
+
+    def n(key: str) -> str:
+        return f" ({counts[key]:,} px)" if key in counts else ""
 
     ramp_css = ",".join(f"rgb{tuple(int(c) for c in rgb)}" for rgb in _RAMP_RGB)
     return (
         '<p class="legend">heatmap:'
-        f'{_swatch(WITHIN_RGB)}differs within tolerance'
-        f'{_swatch(MASKED_RGB)}masked, within mask tolerance'
+        f'{_swatch(WITHIN_RGB)}differs within tolerance{n("within")}'
+        f'{_swatch(MASKED_RGB)}masked, within mask tolerance{n("masked")}'
         f'<span class="swatch" style="width:6em;background:linear-gradient(90deg,{ramp_css})"></span>'
-        'bad, threshold → 255 levels (log scale)'
-        f'{_swatch(NONFINITE_RGB)}NaN/inf mismatch'
-        f'{_swatch((20, 20, 70))}ignored</p>')
+        f'bad, threshold → 255 levels (log scale){n("bad")}'
+        f'{_swatch(NONFINITE_RGB)}NaN/inf mismatch{n("nonfinite")}'
+        f'{_swatch((20, 20, 70))}ignored{n("ignored")}</p>')
 
 
 def html_page(data: dict, a: Image, b: Image, heat: np.ndarray | None, title: str | None = None,
@@ -225,8 +291,8 @@ def html_page(data: dict, a: Image, b: Image, heat: np.ndarray | None, title: st
     """
     from renderer.reports.diff_page import page
 
-    return page(data, a, b, heat, result, rows=_stat_rows(data), legend=legend_html() if heat is not None else "",
-                title=title)
+    legend = legend_html(legend_counts(result) if result is not None else None) if heat is not None else ""
+    return page(data, a, b, heat, result, rows=_stat_rows(data), legend=legend, title=title)
 
 
 def write_heatmap(path: str | Path, heat: np.ndarray) -> None:
