@@ -2,16 +2,19 @@
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_diff.py [--size N] [--repeat R] [--keep DIR]
 
-Needs ImageMagick (`apt-get install imagemagick`). Two pairs, written as PNG first: the teapot scene
+Needs ImageMagick (`apt-get install imagemagick`). Three pairs, written as PNG first: the teapot scene
 rendered by lavapipe at N x N and again with the field of view nudged by 0.1 degree (a real golden and a
-real regression: flat background, shaded surfaces, moved silhouettes), and a synthetic pair of gradients
-and sine waves with 20,000 scattered changed pixels (much harder to decode). Each tool runs as its own
+real regression: flat background, shaded surfaces, moved silhouettes), the same over a transparent
+background (`alpha`: translucent edges, compared premultiplied; ImageMagick's counts are not comparable
+there), and a synthetic pair of gradients and sine waves with 20,000 scattered changed pixels (much
+harder to decode). Each tool runs as its own
 process, R times alternating with the other; the best wall time and the peak resident memory (the
 child's ru_maxrss, from wait4; the pairs are made in another process so that this one is small when it
 forks: a child's ru_maxrss starts from its parent's resident size) are printed side by side, with the
-ratio against ImageMagick and the goals (<= 1.5x its time, <= 1 GB). The counts are checked too:
-renderer's bad pixels at threshold 0 must equal ImageMagick's AE, and its RMSE (over RGB, both images
-being opaque) ImageMagick's RMSE.
+ratio against ImageMagick and the goals (<= 1.5x its time, <= 1 GB), for `renderer diff` as it is and with
+`--shift 1` (the window range test, which reads every pixel's 3x3 neighbourhood in both images). The
+counts are checked too: renderer's bad pixels at threshold 0 must equal ImageMagick's AE, and its RMSE
+(over RGB, both images being opaque) ImageMagick's RMSE.
 """
 
 from __future__ import annotations
@@ -54,6 +57,10 @@ def rendered_pair(size: int, folder: Path) -> tuple[Path, Path]:
     a, b = folder / "teapot_a.png", folder / "teapot_b.png"
     write_png(a, render_file(scene, overrides=over))
     write_png(b, render_file(scene, overrides=over | {"camera.fov_y": 35.1}))
+    # The same over a transparent background: translucent edges, so colour is compared premultiplied.
+    clear = over | {"output.background": [0.12, 0.12, 0.14, 0.0]}
+    write_png(folder / "alpha_a.png", render_file(scene, overrides=clear))
+    write_png(folder / "alpha_b.png", render_file(scene, overrides=clear | {"camera.fov_y": 35.1}))
     return a, b
 
 
@@ -101,12 +108,13 @@ def main() -> int:
     failed = False
     try:
         subprocess.run([sys.executable, __file__, "--make", str(folder), "--size", str(args.size)], check=True)
-        for label in ("teapot", "synthetic"):
+        for label in ("teapot", "alpha", "synthetic"):
             a, b = folder / f"{label}_a.png", folder / f"{label}_b.png"
             report = folder / f"{label}.json"
-            ours, theirs = [], []
+            ours, shifted, theirs = [], [], []
             for _ in range(args.repeat):
                 ours.append(run([*env_python, str(a), str(b), "-q", "--json", str(report)]))
+                shifted.append(run([*env_python, str(a), str(b), "-q", "--shift", "1"]))
                 theirs.append(run([magick, "-precision", "12", "-metric", "AE", str(a), str(b), "null:"]))
             data = json.loads(report.read_text())
             rmse_out = run([magick, "-precision", "12", "-metric", "RMSE", str(a), str(b), "null:"])[3]
@@ -115,11 +123,16 @@ def main() -> int:
             t_ours, t_im = min(r[0] for r in ours), min(r[0] for r in theirs)
             m_ours, m_im = max(r[1] for r in ours), max(r[1] for r in theirs)
             same = data["bad_pixels"] == im_ae and abs(data["rmse"] - im_rmse) <= 1e-4 * max(im_rmse, 1)
+            if label == "alpha":  # premultiplied against ImageMagick's own alpha handling: times only
+                same = True
             print(f"{label:<10} {'renderer':<12} {t_ours:7.2f} {m_ours:8.0f} {t_ours / t_im:7.2f}x  "
                   f"bad {data['bad_pixels']}, rmse {data['rmse']:.4f} ({data['compared_channels']})")
             print(f"{'':<10} {'ImageMagick':<12} {t_im:7.2f} {m_im:8.0f} {1:7.2f}x  "
-                  f"AE {im_ae}, rmse {im_rmse:.4f}  {'(agree)' if same else '(DISAGREE)'}")
-            ok = t_ours <= GOAL_RATIO * t_im and m_ours <= GOAL_MB
+                  f"AE {im_ae}, rmse {im_rmse:.4f}  "
+                  f"{'(not compared)' if label == 'alpha' else '(agree)' if same else '(DISAGREE)'}")
+            t_shift, m_shift = min(r[0] for r in shifted), max(r[1] for r in shifted)
+            print(f"{'':<10} {'--shift 1':<12} {t_shift:7.2f} {m_shift:8.0f} {t_shift / t_im:7.2f}x")
+            ok = max(t_ours, t_shift) <= GOAL_RATIO * t_im and max(m_ours, m_shift) <= GOAL_MB
             failed |= not (ok and same)
             print(f"{'':<10} goal <= {GOAL_RATIO}x and <= {GOAL_MB} MB: {'met' if ok else 'NOT met'}")
     finally:

@@ -56,7 +56,7 @@ def common(a: Image, b: Image, alpha: str = "premultiplied") -> Common:
     """The layout and unit of a pair under an alpha mode (ALPHA_MODES)."""
     colour = 3 if max(a.channels, b.channels) >= 3 else 1
     has_alpha = (a.has_alpha or b.has_alpha) and alpha != "ignore"
-    if has_alpha and alpha == "premultiplied":
+    if has_alpha and alpha == "premultiplied" and not (_opaque(a) and _opaque(b)):
         if a.is_integer and b.is_integer and a.maxval == b.maxval == 255.0:
             return Common(colour, True, np.dtype(np.uint16), 1.0 / 255.0, 65025.0, premultiplied=True)
         return Common(colour, True, np.dtype(np.float64), 1.0, 255.0, premultiplied=True)
@@ -67,6 +67,17 @@ def common(a: Image, b: Image, alpha: str = "premultiplied") -> Common:
         if {a.maxval, b.maxval} == {255.0, 65535.0}:
             return Common(colour, has_alpha, np.dtype(np.uint16), 255.0 / 65535.0, 65535.0)
     return Common(colour, has_alpha, np.dtype(np.float64), 1.0, 255.0)
+
+
+def _opaque(img: Image) -> bool:
+    """Every stored alpha at full scale (or no alpha): then premultiplied colour is the stored colour,
+    and the cheaper straight unit gives the same differences."""
+    if not img.has_alpha:
+        return True
+    alpha = img.data[:, :, -1]
+    if img.is_integer:
+        return bool((alpha == img.data.dtype.type(img.maxval)).all())
+    return bool((alpha == img.maxval).all())
 
 
 def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
