@@ -428,8 +428,10 @@ def test_statistics_leave_out_alpha_only_when_both_are_opaque(tmp_path, capsys):
 def test_banded_work_gives_the_same_answer_as_one_band(tmp_path, capsys, monkeypatch):
     from renderer.imagediff import bands
 
-    rng = np.random.default_rng(11)
-    a_arr = rng.integers(0, 256, (37, 23, 4), dtype=np.uint8)
+    y, x = np.mgrid[0:37, 0:23]
+    # Smooth colour (so that --shift leaves the perturbations bad), opaque but for a translucent block.
+    a_arr = np.dstack([x * 9, y * 5, x * 3 + y * 4, np.full((37, 23), 255)]).astype(np.uint8)
+    a_arr[10:20, 10:20, 3] = 128
     b_arr = perturbed(a_arr, count=150)
     b16 = tmp_path / "b16.png"
     b16.write_bytes(png16_by_hand(b_arr.astype(np.uint16) * 257))

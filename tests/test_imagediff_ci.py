@@ -166,16 +166,27 @@ def test_flip_composites_alpha_so_an_invisible_change_scores_zero(tmp_path, caps
 
 
 def range_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
-    """Per pixel and channel, how far each image's value lies outside the other's window range."""
+    """Per pixel and channel, how far each image's value lies outside the other's window range widened
+    by the window's largest second differences (along x plus along y) / 8, pixel by pixel."""
     h, w, _ = a.shape
     a, b = a.astype(int), b.astype(int)
-    out = np.zeros((h, w), int)
+
+    def second(img, y, x):  # (|d2/dx2|, |d2/dy2|) per channel at a sample; 0 on the image's border
+        dxx = abs(img[y, x + 1] - 2 * img[y, x] + img[y, x - 1]) if 0 < x < w - 1 else 0 * img[y, x]
+        dyy = abs(img[y + 1, x] - 2 * img[y, x] + img[y - 1, x]) if 0 < y < h - 1 else 0 * img[y, x]
+        return dxx, dyy
+
+    out = np.zeros((h, w))
     for y in range(h):
         for x in range(w):
-            ys, xs = slice(max(0, y - n), y + n + 1), slice(max(0, x - n), x + n + 1)
-            for v, other in ((a[y, x], b[ys, xs]), (b[y, x], a[ys, xs])):
-                lo, hi = other.min(axis=(0, 1)), other.max(axis=(0, 1))
-                out[y, x] = max(out[y, x], int(np.maximum(np.maximum(lo - v, v - hi), 0).max()))
+            near = [(j, i) for j in range(max(0, y - n), min(h, y + n + 1))
+                    for i in range(max(0, x - n), min(w, x + n + 1))]
+            for v, other in ((a[y, x], b), (b[y, x], a)):
+                values = np.array([other[j, i] for j, i in near])
+                curv = [second(other, j, i) for j, i in near]
+                slack = (np.max([c[0] for c in curv], axis=0) + np.max([c[1] for c in curv], axis=0)) / 8
+                excess = np.maximum(np.maximum(values.min(axis=0) - v, v - values.max(axis=0)) - slack, 0)
+                out[y, x] = max(out[y, x], float(excess.max()))
     return out
 
 
@@ -186,12 +197,18 @@ def test_shift_is_the_window_range_test_both_ways(tmp_path, capsys, monkeypatch,
 
     monkeypatch.setattr(bands, "BAND_SAMPLES", 60)  # many bands: the halo must make no difference
     rng = np.random.default_rng(seed)
-    a_arr = rng.integers(0, 256, (15, 11, 3), dtype=np.uint8)
+    y, x = np.mgrid[0:15, 0:11]
+    # Gradients with noisy pixels: some windows smooth (a small allowance), some rough (a large one).
+    a_arr = np.dstack([x * rng.integers(0, 20), y * rng.integers(0, 15), x * y]).astype(np.uint8)
+    noisy = rng.random((15, 11)) < 0.2
+    a_arr[noisy] = rng.integers(0, 256, (int(noisy.sum()), 3))
     b_arr = np.roll(a_arr, int(rng.integers(-1, 2)), axis=int(rng.integers(0, 2)))
-    b_arr[rng.integers(0, 15), rng.integers(0, 11)] = rng.integers(0, 256, 3)
+    dot = rng.integers(0, 15), rng.integers(0, 11)
+    b_arr[dot] = (b_arr[dot].astype(int) + 128) % 256
     a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
     _, data = diff_json(capsys, tmp_path, a, b, "--shift", n, "--threshold", threshold)
-    assert data["bad_pixels"] == int((range_by_brute_force(a_arr, b_arr, n) > threshold).sum())
+    expected = range_by_brute_force(a_arr, b_arr, n)
+    assert data["bad_pixels"] == int((expected > threshold + 1e-4).sum())
     assert data["thresholds"]["shift_mode"] == "range"
 
 
@@ -230,19 +247,20 @@ def test_a_sub_pixel_move_of_smooth_shading_passes_and_a_dot_does_not(tmp_path, 
     a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
     rc, data = diff_json(capsys, tmp_path, a, b, "--shift", "1", "--threshold", tolerance, *FRAME)
     assert rc == 0, (data["bad_pixels"], tolerance)
-    # A dot that is not in A: brighter than all of A's window by more than the tolerance.
+    # A dot that is not in A: brighter than all of A's window by more than the tolerance plus the window's
+    # own curvature allowance (at most bound/4, and 0.5 more from rounding: under 2 * tolerance).
     y, x = int(rng.integers(1, 39)), int(rng.integers(1, 47))
     window = a_arr[y - 1:y + 2, x - 1:x + 2].astype(int)
     dot = b_arr.copy()
-    dot[y, x] = np.clip(window.max(axis=(0, 1)) + math.ceil(tolerance) + 1, 0, 255)
-    if (dot[y, x].astype(int) - window.max(axis=(0, 1)) > tolerance).any():
+    dot[y, x] = np.clip(window.max(axis=(0, 1)) + math.ceil(2 * tolerance) + 1, 0, 255)
+    if (dot[y, x].astype(int) - window.max(axis=(0, 1)) > 2 * tolerance).any():
         rc, data = diff_json(capsys, tmp_path, a, save(tmp_path / "d.png", dot), "--shift", "1",
                              "--threshold", tolerance, *FRAME)
         assert rc == 1 and data["bad_pixels"] >= 1  # (its neighbours may lose the value it replaced)
-    # ... and so does a vanished one (the same pair the other way round).
-    rc, _ = diff_json(capsys, tmp_path, save(tmp_path / "d.png", dot), a, "--shift", "1", "--threshold", tolerance,
-                      *FRAME)
-    assert rc == 1 or not (dot[y, x].astype(int) - window.max(axis=(0, 1)) > tolerance).any()
+        # ... and so does a vanished one (the same pair the other way round).
+        rc, _ = diff_json(capsys, tmp_path, save(tmp_path / "d.png", dot), a, "--shift", "1",
+                          "--threshold", tolerance, *FRAME)
+        assert rc == 1
 
 
 def test_a_sub_pixel_move_fails_the_strict_offset_match(tmp_path, capsys):

@@ -239,10 +239,11 @@ def ignore_map(shape: tuple[int, int], rects: tuple[Rect, ...] | list[Rect]) -> 
     return ignored
 
 
-def _cut(levels: float, c: bands.Common):
-    """The largest value in the common unit that is still within `levels` (+ EPSILON)."""
+def _cut(levels: float, c: bands.Common, exact: bool = False):
+    """The largest value in the common unit that is still within `levels` (+ EPSILON); `exact` for a
+    map that holds fractions of an integer unit."""
     limit = (levels + EPSILON) / c.levels_per_unit
-    if c.dtype.kind == "f":
+    if c.dtype.kind == "f" or exact:
         return limit
     return min(math.floor(limit), int(np.iinfo(c.dtype).max))
 
@@ -367,6 +368,9 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
     elif o.shift:
         unshifted_bad = int(np.count_nonzero(_over(direct, masked, judged, cut_t, cut_m)))
         pixel_map, pixel_lpu = shift.shifted_map(a, b, c, o.shift, o.shift_mode), lpu
+        if pixel_map.dtype.kind == "f" and c.dtype.kind == "u":
+            # The range test's map holds fractions of a unit (its curvature allowance is in eighths).
+            cut_t, cut_m = _cut(o.threshold, c, exact=True), _cut(o.mask_threshold, c, exact=True)
     else:
         pixel_map, pixel_lpu = direct, lpu
     bad = _over(pixel_map, masked, judged, cut_t, cut_m)
@@ -376,7 +380,8 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
     if o.fail_above is not None:
         # Above the cap a pixel fails whatever --max-bad allows; the mask tolerance, where
         # it is higher, still covers its pixels.
-        cap = o.fail_above + EPSILON if o.metric == "flip" else _cut(o.fail_above, c)
+        cap = (o.fail_above + EPSILON if o.metric == "flip"
+               else _cut(o.fail_above, c, exact=pixel_map.dtype.kind == "f"))
         n_fatal = int(np.count_nonzero(_over(pixel_map, masked, judged, cap, max(cap, cut_m))))
 
     allowed = o.max_bad.allowed(n_judged)
