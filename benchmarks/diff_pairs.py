@@ -197,9 +197,10 @@ def motion_rows(r: Renders) -> None:
                 b = r.png(f"m_{scene}_{samples}_b", scene, camera_move(scene, pixels, axis, base))
                 res = diff(a, b, "--threshold", "2", "--shift", "1")
                 offset = diff(a, b, "--threshold", "2", "--offset-match", "1")
+                wider = diff(a, b, "--threshold", "2", "--shift", "2")
                 row(f"{what}, {samples}x, camera {pixels} px along {axis}", "--threshold 2 --shift 1", res,
-                    f"no shift {res[1]['unshifted_bad_pixels']:,}; `--offset-match 1` {offset[1]['bad_pixels']:,}",
-                    "equal", res[0] == 0)
+                    f"no shift {res[1]['unshifted_bad_pixels']:,}; `--offset-match 1` {offset[1]['bad_pixels']:,}; "
+                    f"`--shift 2` {wider[1]['bad_pixels']:,}", "equal", res[0] == 0)
 
 
 REGRESSIONS = (
@@ -207,7 +208,8 @@ REGRESSIONS = (
     ("teapot.toml", "material: diffuse x0.98 (teapot)", {"materials.0.diffuse": [0.833, 0.804, 0.735]}),
     ("teapot.toml", "light: intensity 0.9 -> 0.88", {"lights.0.intensity": 0.88}),
     ("shininess_sweep.toml", "material: shininess 64 -> 60", {"materials.3.shininess": 60}),
-    ("cubes_perspective.toml", "geometry: one cube scaled x1.01", {"objects.0.size": 1.515}),
+    ("shading_models.toml", "geometry: Gouraud sphere at 11 subdivisions, not 10", {"objects.2.subdivisions": 11}),
+    ("shininess_sweep.toml", "geometry: one sphere at 28 subdivisions, not 32", {"objects.3.subdivisions": 28}),
     ("teapot.toml", "geometry: teapot rotated 0.5 degrees",
      {"objects.0.transform": [{"rotate": {"axis": [0, 1, 0], "degrees": -30.5}}]}),
 )
@@ -219,9 +221,10 @@ def regression_rows(r: Renders) -> None:
             a = r.png("reg_a", scene, {"output.samples": samples})
             b = r.png("reg_b", scene, {"output.samples": samples} | change)
             res = diff(a, b, "--threshold", "2", "--shift", "1")
+            wider = diff(a, b, "--threshold", "2", "--shift", "2")
             direct = np.abs(np.asarray(PILImage.open(a), int) - np.asarray(PILImage.open(b), int)).max()
-            row(f"{what}, {samples}x", "--threshold 2 --shift 1", res, f"largest change {direct} levels",
-                "different", res[0] == 1)
+            row(f"{what}, {samples}x", "--threshold 2 --shift 1", res,
+                f"largest change {direct} levels; `--shift 2` {wider[1]['bad_pixels']:,}", "different", res[0] == 1)
 
 
 def spot_rows(folder: Path) -> None:
