@@ -71,13 +71,14 @@ def common(a: Image, b: Image, alpha: str = "premultiplied") -> Common:
 
 def _opaque(img: Image) -> bool:
     """Every stored alpha at full scale (or no alpha): then premultiplied colour is the stored colour,
-    and the cheaper straight unit gives the same differences."""
+    and the alpha plane is the constant full scale. Computed once per image."""
     if not img.has_alpha:
         return True
-    alpha = img.data[:, :, -1]
-    if img.is_integer:
-        return bool((alpha == img.data.dtype.type(img.maxval)).all())
-    return bool((alpha == img.maxval).all())
+    if img._opaque is None:
+        alpha = img.data[:, :, -1]
+        full = img.data.dtype.type(img.maxval) if img.is_integer else img.maxval
+        img._opaque = bool((alpha == full).all())
+    return img._opaque
 
 
 def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
@@ -88,16 +89,18 @@ def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
     """
     band = img.data[y0:y1]
     ncolour = 3 if img.channels >= 3 else 1
+    # An alpha that is full scale everywhere is handed on as the scalar: no plane to build or compare.
+    has_alpha = img.has_alpha and not _opaque(img)
     if c.premultiplied:
         if c.dtype == np.uint16:  # two 8-bit images: c*a and a*255, both exact in uint16
-            alpha = band[:, :, -1].astype(np.uint16) if img.has_alpha else np.uint16(255)
+            alpha = band[:, :, -1].astype(np.uint16) if has_alpha else np.uint16(255)
 
             def get(k):
                 return band[:, :, k].astype(np.uint16) * alpha
-            alpha_plane = band[:, :, -1].astype(np.uint16) * np.uint16(255) if img.has_alpha else c.full
+            alpha_plane = band[:, :, -1].astype(np.uint16) * np.uint16(255) if has_alpha else c.full
         else:
             scale = img.levels_per_unit
-            alpha_lv = band[:, :, -1].astype(np.float64) * scale if img.has_alpha else None
+            alpha_lv = band[:, :, -1].astype(np.float64) * scale if has_alpha else None
             weight = alpha_lv / 255.0 if alpha_lv is not None else 1.0
 
             def get(k):
@@ -127,7 +130,7 @@ def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
         grey = get(0)
         out = [grey] * c.colour
     if c.alpha:
-        out.append(get(img.channels - 1) if img.has_alpha else c.full)
+        out.append(get(img.channels - 1) if has_alpha else c.full)
     return out
 
 
@@ -155,7 +158,9 @@ def absdiff(x, y, dtype: np.dtype) -> np.ndarray:
 
 def pixel_max(a_planes, b_planes, dtype: np.dtype) -> tuple[np.ndarray, list[np.ndarray]]:
     """(per-pixel largest channel difference, the per-channel difference planes)."""
-    diffs = [absdiff(x, y, dtype) for x, y in zip(a_planes, b_planes, strict=True)]
+    shape = np.broadcast_shapes(*(np.shape(p) for p in (*a_planes, *b_planes)))
+    # Two constant planes (both alphas opaque) give a constant: broadcast, never built.
+    diffs = [np.broadcast_to(absdiff(x, y, dtype), shape) for x, y in zip(a_planes, b_planes, strict=True)]
     out = diffs[0].copy()
     for d in diffs[1:]:
         np.maximum(out, d, out=out)

@@ -367,7 +367,11 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
         cut_t, cut_m = o.threshold + EPSILON, o.mask_threshold + EPSILON
     elif o.shift:
         unshifted_bad = int(np.count_nonzero(_over(direct, masked, judged, cut_t, cut_m)))
-        pixel_map, pixel_lpu = shift.shifted_map(a, b, c, o.shift, o.shift_mode), lpu
+        smallest = min([o.threshold] + ([o.mask_threshold] if masked.any() else [])
+                       + ([o.fail_above] if o.fail_above is not None else []))
+        pixel_map = shift.shifted_map(a, b, c, o.shift, o.shift_mode,
+                                      cut=_cut(smallest, c) if c.dtype.kind == "u" else None)
+        pixel_lpu = lpu
         if pixel_map.dtype.kind == "f" and c.dtype.kind == "u":
             # The range test's map holds fractions of a unit (its curvature allowance is in eighths).
             cut_t, cut_m = _cut(o.threshold, c, exact=True), _cut(o.mask_threshold, c, exact=True)

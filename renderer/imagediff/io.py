@@ -51,6 +51,7 @@ class Image:
     # The frames of an animated PNG after the first (which is `data`), each shaped like `data`.
     frames: tuple[np.ndarray, ...] = ()
     _levels: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _opaque: bool | None = field(default=None, repr=False, compare=False)  # cache of bands.opaque
 
     @property
     def levels(self) -> np.ndarray:

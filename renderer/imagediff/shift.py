@@ -36,8 +36,9 @@ MAX_SHIFT = 16
 SHIFT_MODES = ("range", "offset")
 
 
-def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range") -> np.ndarray:
-    """(H, W) difference map in the common unit under motion tolerance `mode` (SHIFT_MODES)."""
+def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range", cut=None) -> np.ndarray:
+    """(H, W) difference map in the common unit under motion tolerance `mode` (SHIFT_MODES); `cut` (the
+    smallest tolerance in the unit, for the range test's shortcut) may be None."""
     band_fn, cost = (_range_band, 8) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)
     # The range's curvature allowance needs second differences at the window's rows: one row more of halo.
     halo = n + 1 if mode == "range" else n
@@ -47,63 +48,80 @@ def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range"
     for y0 in range(0, height, rows):
         y1 = min(height, y0 + rows)
         e0, e1 = max(0, y0 - halo), min(height, y1 + halo)
+        extra = {"cut": cut} if mode == "range" else {}
         out[y0:y1] = band_fn(bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1), c, n,
-                             e1 - e0, width)[y0 - e0:y1 - e0]
+                             e1 - e0, width, **extra)[y0 - e0:y1 - e0]
     return out
 
 
 def _window(p: np.ndarray, n: int, fn) -> np.ndarray:
-    """fn (np.minimum or np.maximum) over the (2n+1)^2 window around each pixel, clipped to the plane."""
-    rows = p.copy()
-    for d in range(1, n + 1):
-        fn(rows[d:], p[:-d], out=rows[d:])
-        fn(rows[:-d], p[d:], out=rows[:-d])
-    out = rows.copy()
-    for d in range(1, n + 1):
-        fn(out[:, d:], rows[:, :-d], out=out[:, d:])
-        fn(out[:, :-d], rows[:, d:], out=out[:, :-d])
+    """fn (np.minimum or np.maximum) over the (2n+1)^2 window around each pixel, clipped to the plane:
+    n passes of the 3x3 window, each separable, each line of three as two overlapping pairs."""
+    out = p
+    for _ in range(n):
+        out = _lines3(_lines3(out, fn, 0), fn, 1)
     return out
 
 
-def _curvature(p: np.ndarray, n: int, wide) -> np.ndarray:
-    """The interpolation allowance of plane p around each pixel: (max |second difference along x| + max
-    |along y|) over the window, / 8; in `wide` (a signed dtype holding 4x p's range, or float64)."""
-    q = p.astype(wide)
-    dxx = np.zeros_like(q)
-    dyy = np.zeros_like(q)
-    dxx[:, 1:-1] = np.abs(q[:, 2:] - 2 * q[:, 1:-1] + q[:, :-2])
-    dyy[1:-1] = np.abs(q[2:] - 2 * q[1:-1] + q[:-2])
-    total = _window(dxx, n, np.maximum).astype(np.float64 if wide == np.float64 else np.float32)
-    total += _window(dyy, n, np.maximum)
-    total *= 0.125
+def _lines3(p: np.ndarray, fn, axis: int) -> np.ndarray:
+    """fn over each sample and its two neighbours along `axis` (one at the ends)."""
+    if p.shape[axis] < 2:
+        return p.copy()
+    out = np.empty_like(p)
+    if axis == 0:
+        pairs = fn(p[:-1], p[1:])
+        fn(pairs[:-1], pairs[1:], out=out[1:-1])
+        out[0], out[-1] = pairs[0], pairs[-1]
+    else:
+        pairs = fn(p[:, :-1], p[:, 1:])
+        fn(pairs[:, :-1], pairs[:, 1:], out=out[:, 1:-1])
+        out[:, 0], out[:, -1] = pairs[:, 0], pairs[:, -1]
+    return out
+
+
+def _curvature8(p: np.ndarray, n: int, dtype) -> np.ndarray:
+    """8 x the interpolation allowance of plane p around each pixel: max |second difference along x| +
+    max |along y| over the window (0 on the plane's border), in `dtype` (unsigned with room for 4x p's
+    range, or float64)."""
+    total = None
+    for axis in (0, 1):
+        d2 = np.zeros(p.shape, dtype)
+        if p.shape[axis] >= 3:
+            if axis == 0:
+                lo_, mid_, hi_, inner = p[:-2], p[1:-1], p[2:], d2[1:-1]
+            else:
+                lo_, mid_, hi_, inner = p[:, :-2], p[:, 1:-1], p[:, 2:], d2[:, 1:-1]
+            ends = np.add(lo_, hi_, dtype=dtype)
+            mid = np.multiply(mid_, 2, dtype=dtype)
+            np.maximum(ends, mid, out=inner)
+            inner -= np.minimum(ends, mid)
+        d2 = _window(d2, n, np.maximum)
+        total = d2 if total is None else np.add(total, d2, out=total)
     return total
 
 
-def _outside(v, other, n: int, dtype: np.dtype, shape) -> np.ndarray:
-    """How far plane `v` lies outside the window range of plane `other`, less the curvature allowance
-    (0 inside), in the unit: float32 for integer units (eighths of a unit are exact), else float64."""
+def _excess(v, lo, hi, dtype: np.dtype) -> np.ndarray:
+    """How far v lies outside [lo, hi] (0 inside), unsigned, without wrapping."""
+    v, lo = np.broadcast_arrays(np.asarray(v, dtype=dtype), lo)
+    below = lo - np.minimum(lo, v)
+    above = np.maximum(v, hi)
+    above -= hi
+    np.maximum(below, above, out=below)
+    return below
+
+
+def _float_outside(v, other, n: int, shape) -> np.ndarray:
+    """Float planes: how far v lies outside the widened window range of `other` (0 inside), float64."""
     if np.isscalar(other):
-        d = bands.absdiff(v, other, dtype)
-        return d.astype(np.float32) if dtype.kind == "u" else d
-    if dtype.kind == "u":
-        v = np.broadcast_to(np.asarray(v, dtype=dtype), shape)
-        lo = _window(other, n, np.minimum)
-        hi = _window(other, n, np.maximum)
-        below = lo - np.minimum(lo, v)  # max(0, lo - v) without wrapping
-        above = np.maximum(v, hi)
-        above -= hi
-        np.maximum(below, above, out=below)
-        d = below.astype(np.float32)
-        d -= _curvature(other, n, np.int16 if dtype == np.uint8 else np.int32)
-        np.maximum(d, 0.0, out=d)
-        return d
+        return np.broadcast_to(bands.absdiff(v, other, np.dtype(np.float64)), shape)
     v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape)
     lo = _window(other, n, np.fmin)  # NaNs in the window do not widen or void the range
     hi = _window(other, n, np.fmax)
+    finite = np.where(np.isfinite(other), other, 0.0)
     with np.errstate(invalid="ignore", over="ignore"):
         d = np.where(v < lo, lo - v, 0.0)
         d = np.maximum(d, np.where(v > hi, v - hi, 0.0))
-        slack = _curvature(np.where(np.isfinite(other), other, 0.0), n, np.float64)
+        slack = _curvature8(finite, n, np.float64) * 0.125
         d = np.where(d > slack, d - slack, 0.0)
     # A NaN matches only a NaN at the same pixel; a window of NaNs matches nothing finite.
     d[np.isnan(v) & ~np.isnan(other)] = np.inf
@@ -111,15 +129,54 @@ def _outside(v, other, n: int, dtype: np.dtype, shape) -> np.ndarray:
     return d
 
 
-def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int) -> np.ndarray:
-    worst = np.zeros((rows, width), dtype=np.float32 if c.dtype.kind == "u" else np.float64)
+def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None) -> np.ndarray:
+    """The range map of one band: float32 in eighths of an integer unit, or float64 for float units.
+    `cut`: the largest integer excess that is within every tolerance; at or below it the curvature
+    allowance cannot change the verdict, so a plane with no excess above it skips computing it (the
+    map then holds the plain excess there, which is also within tolerance)."""
+    shape = (rows, width)
+    if c.dtype.kind == "f":
+        worst = np.zeros(shape, np.float64)
+        for x, y in zip(pa, pb, strict=True):
+            np.maximum(worst, _float_outside(x, y, n, shape), out=worst)
+            np.maximum(worst, _float_outside(y, x, n, shape), out=worst)
+        return worst
+    wide = np.dtype(np.uint16) if c.dtype == np.uint8 else np.dtype(np.uint32)
+    worst8 = np.zeros(shape, wide)  # 8 x the excess beyond the widened range
+    stats = {}
+
+    def window_stats(p):
+        key = id(p)
+        if key not in stats:  # a grey image hands the same plane three times
+            stats[key] = (_window(p, n, np.minimum), _window(p, n, np.maximum))
+        return stats[key]
+
+    curv = {}
     for x, y in zip(pa, pb, strict=True):
         if np.isscalar(x) and np.isscalar(y):
-            np.maximum(worst, float(bands.absdiff(x, y, c.dtype).max()), out=worst)
+            np.maximum(worst8, wide.type(int(bands.absdiff(x, y, c.dtype).max()) * 8), out=worst8)
             continue
-        np.maximum(worst, _outside(x, y, n, c.dtype, (rows, width)), out=worst)
-        np.maximum(worst, _outside(y, x, n, c.dtype, (rows, width)), out=worst)
-    return worst
+        for v, other in ((x, y), (y, x)):
+            if np.isscalar(other):  # a constant window: its range is itself, its curvature 0
+                e = bands.absdiff(v, other, c.dtype).astype(wide)
+                e <<= 3
+                np.maximum(worst8, e, out=worst8)
+                continue
+            lo, hi = window_stats(other)
+            e = _excess(v, lo, hi, c.dtype).astype(wide)
+            e <<= 3
+            if cut is not None and not (e > (cut * 8)).any():
+                np.maximum(worst8, e, out=worst8)
+                continue
+            if id(other) not in curv:
+                curv[id(other)] = _curvature8(other, n, wide)
+            s8 = curv[id(other)]
+            np.maximum(e, s8, out=e)
+            e -= s8
+            np.maximum(worst8, e, out=worst8)
+    out = worst8.astype(np.float32)
+    out *= np.float32(0.125)
+    return out
 
 
 def _offset_band(pa, pb, c: bands.Common, n: int, rows: int, width: int) -> np.ndarray:
