@@ -132,8 +132,8 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
 def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None) -> np.ndarray:
     """The range map of one band: float32 in eighths of an integer unit, or float64 for float units.
     `cut`: the largest integer excess that is within every tolerance; at or below it the curvature
-    allowance cannot change the verdict, so a plane with no excess above it skips computing it (the
-    map then holds the plain excess there, which is also within tolerance)."""
+    allowance cannot change the verdict, so it is computed only in the box around the pixels above it
+    (elsewhere the map holds the plain excess, which is within tolerance too)."""
     shape = (rows, width)
     if c.dtype.kind == "f":
         worst = np.zeros(shape, np.float64)
@@ -165,14 +165,22 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
             lo, hi = window_stats(other)
             e = _excess(v, lo, hi, c.dtype).astype(wide)
             e <<= 3
-            if cut is not None and not (e > (cut * 8)).any():
-                np.maximum(worst8, e, out=worst8)
-                continue
-            if id(other) not in curv:
-                curv[id(other)] = _curvature8(other, n, wide)
-            s8 = curv[id(other)]
-            np.maximum(e, s8, out=e)
-            e -= s8
+            over = e > (0 if cut is None else cut * 8)
+            rows_over, cols_over = np.flatnonzero(over.any(axis=1)), np.flatnonzero(over.any(axis=0))
+            if rows_over.size:
+                # The allowance only where it can change the verdict: the box around those pixels, with the
+                # window and the second differences' reach (n + 1) around it.
+                r0, r1 = max(0, rows_over[0] - n - 1), min(rows, rows_over[-1] + n + 2)
+                c0, c1 = max(0, cols_over[0] - n - 1), min(width, cols_over[-1] + n + 2)
+                key = (id(other), r0, r1, c0, c1)
+                if key not in curv:
+                    curv[key] = _curvature8(other[r0:r1, c0:c1], n, wide)
+                s8 = curv[key]
+                box = e[r0:r1, c0:c1]
+                np.maximum(box, s8, out=box)
+                box -= s8
+                # (Pixels near the box's edge see a clipped allowance; none of them is over the tolerance,
+                # so they stay within it either way.)
             np.maximum(worst8, e, out=worst8)
     out = worst8.astype(np.float32)
     out *= np.float32(0.125)
