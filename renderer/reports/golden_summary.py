@@ -22,7 +22,7 @@ from renderer.atomic import write_text_atomic
 from renderer.reports.page import esc, shell, table
 
 BAD = ("failed", "missing")
-OK = ("passed", "created", "updated")
+OK = ("passed", "created", "updated", "hashed")
 # What the environment table shows, in this order: (label, key in the flattened environment).
 ENV_ROWS = (
     ("driver", "driver_info"), ("device", "device"), ("driver name", "driver_name"),
@@ -36,16 +36,18 @@ _CSS = """
 .filter{margin:.6em 0} .filter label{margin-right:1em}
 .check{background:#fff;border:1px solid #ddd;margin:.6em 0;padding:.5em .8em}
 .check.failed,.check.missing{border-left:.35em solid #b3141b}
-.check.passed,.check.created,.check.updated{border-left:.35em solid #176f2c}
+.check.passed,.check.created,.check.updated,.check.hashed{border-left:.35em solid #176f2c}
 .check h3{font-size:1em;margin:.1em 0 .4em} .check h3 small{font-weight:normal;color:#555}
 .status{text-transform:uppercase;font-size:.8em;font-weight:700;padding:.05em .4em;border-radius:.2em;color:#fff}
-.status.failed,.status.missing{background:#b3141b} .status.passed,.status.created,.status.updated{background:#176f2c}
+.status.failed,.status.missing{background:#b3141b}
+.status.passed,.status.created,.status.updated,.status.hashed{background:#176f2c}
 .thumbs{display:flex;flex-wrap:wrap;gap:.8em;align-items:flex-start;margin:.4em 0}
 .thumbs img{max-width:13em;max-height:13em;min-width:4em}
 .figures td{font-size:.85em} td.differs{background:#fff2cc}
 iframe{width:100%;height:560px;border:1px solid #ccc;background:#fff}
 details.check>summary{cursor:pointer}
 body[data-filter=failed] .passed,body[data-filter=failed] .created,body[data-filter=failed] .updated,
+body[data-filter=failed] .hashed,
 body[data-filter=passed] .failed,body[data-filter=passed] .missing{display:none}
 """
 
