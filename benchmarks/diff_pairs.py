@@ -236,7 +236,10 @@ def spot_rows(folder: Path) -> None:
     rng = np.random.default_rng(4)
     for count, radius in ((6, 0), (26, 3)):
         b = a.copy()
-        for cy, cx in rng.integers(100, size - 100, (count, 2)) // 200 * 200:  # far apart: one tile each
+        centres = rng.choice(np.arange(1, size // 200) * 200, (count, 2))  # at least 200 pixels apart
+        while len({tuple(c) for c in centres}) < count:
+            centres = rng.choice(np.arange(1, size // 200) * 200, (count, 2))
+        for cy, cx in centres:
             b[cy - radius:cy + radius + 1, cx - radius:cx + radius + 1, 0] ^= 0x80
         pb = folder / f"big_b{count}.png"
         PILImage.fromarray(b).save(pb)
@@ -244,11 +247,17 @@ def spot_rows(folder: Path) -> None:
         res = diff(pa, pb, "--html", str(html))
         page = html.read_text()
         crops = page.count('class="crop"')
-        listed = len(res[1]["spots"])
+        spots = res[1]["spots"]
+        listed = len(spots)
         more = f"and {listed - crops} more spots" in page if listed > crops else True
-        row(f"{count} {'isolated bad pixels' if radius == 0 else 'spots'} at 4096²", "--html", res,
-            f"{listed} spots in the JSON, {crops} crops" + (f" + {listed - crops} listed" if listed > crops else ""),
-            "every spot findable", listed == count and more)
+        # Every planted blemish lies in a listed spot (one on a tile border is split between tiles).
+        found = all(any(s["x"] <= cx + radius and cx - radius < s["x"] + s["w"] and s["y"] <= cy + radius
+                        and cy - radius < s["y"] + s["h"] for s in spots) for cy, cx in centres)
+        whole = sum(s["bad_pixels"] for s in spots) == res[1]["bad_pixels"]
+        row(f"{count} {'isolated bad pixels' if radius == 0 else '7x7 spots'} at 4096²", "--html", res,
+            f"{listed} tiles with bad pixels in the JSON, {crops} crops"
+            + (f" + {listed - crops} listed" if listed > crops else ""), "every spot findable",
+            found and whole and more and crops == min(listed, 24))
 
 
 def main() -> int:
