@@ -158,13 +158,11 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
             continue
         for v, other in ((x, y), (y, x)):
             if np.isscalar(other):  # a constant window: its range is itself, its curvature 0
-                e = bands.absdiff(v, other, c.dtype).astype(wide)
-                e <<= 3
+                e = np.left_shift(bands.absdiff(v, other, c.dtype), 3, dtype=wide)
                 np.maximum(worst8, e, out=worst8)
                 continue
             lo, hi = window_stats(other)
-            e = _excess(v, lo, hi, c.dtype).astype(wide)
-            e <<= 3
+            e = np.left_shift(_excess(v, lo, hi, c.dtype), 3, dtype=wide)  # widened and x8 in one pass
             over = e > (0 if cut is None else cut * 8)
             rows_over, cols_over = np.flatnonzero(over.any(axis=1)), np.flatnonzero(over.any(axis=0))
             if rows_over.size:
