@@ -41,10 +41,11 @@ def coverage_probe(scene: Scene) -> Scene:
 def compare_images(ref: np.ndarray, vk: np.ndarray) -> dict:
     """Level figures of two renders (uint8 or float arrays), from renderer.imagediff: a pixel's difference
     is its largest channel difference in levels, alpha included (a NaN on one side counts as infinite)."""
+    from .imagediff import DiffOptions, image_from_array
     from .imagediff import compare_images as diff  # noqa: PLC0415
-    from .imagediff import image_from_array
 
-    result = diff(image_from_array(ref, "reference"), image_from_array(vk, "vulkan"))
+    # Stored values, colour under alpha 0 included: the two executors must agree on every sample.
+    result = diff(image_from_array(ref, "reference"), image_from_array(vk, "vulkan"), DiffOptions(alpha="straight"))
     per_pixel = result.diff
     return {
         "max_level_difference": float(result.max_abs),

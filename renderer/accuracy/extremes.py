@@ -217,9 +217,10 @@ def gpu_style_scene(scene: Scene) -> Scene:
 def _difference(image: np.ndarray, base: np.ndarray):
     """renderer.imagediff of two renders, nothing tolerated: max_abs is the largest level change over every
     channel, bad_pixels the pixels that changed at all."""
-    from ..imagediff import compare_images, image_from_array
+    from ..imagediff import DiffOptions, compare_images, image_from_array
 
-    return compare_images(image_from_array(base), image_from_array(image))
+    # Every stored sample counts (alpha "straight"): a change under alpha 0 is a change of the render.
+    return compare_images(image_from_array(base), image_from_array(image), DiffOptions(alpha="straight"))
 
 
 def _image_change(renderer, scene: Scene, base: np.ndarray, base_probe: np.ndarray) -> dict:

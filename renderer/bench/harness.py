@@ -44,7 +44,9 @@ def check_images(ours: np.ndarray, theirs: np.ndarray, tolerance: int = TOLERANC
     if ours.shape != theirs.shape:
         return {"agrees": False, "max_diff": None, "bad_pixels": None,
                 "reason": f"shape {theirs.shape} != ours {ours.shape}"}
-    diff = compare_images(image_from_array(ours), image_from_array(theirs), DiffOptions(threshold=tolerance))
+    # Stored samples as they are (alpha "straight"): peers must agree on every channel, alpha included.
+    diff = compare_images(image_from_array(ours), image_from_array(theirs),
+                          DiffOptions(threshold=tolerance, alpha="straight"))
     max_diff, bad = round(diff.max_abs), diff.bad_pixels
     result = {"agrees": max_diff <= tolerance, "max_diff": max_diff, "bad_pixels": bad}
     if bad:
