@@ -1,17 +1,28 @@
-"""Position deviation: how far each pixel is from the best match within N pixels of the other image.
+"""Tolerating motion: how far each pixel is from what the other image has within N pixels of it.
 
 Takes two images in a common layout and unit (bands.py) and N. Hands on the
-(H, W) map the differ judges under `--shift N`: at each pixel the larger of
-  min over |o| <= N of  max_c |A_c(p) - B_c(p + o)|   (A against B) and
-  min over |o| <= N of  max_c |B_c(p) - A_c(p + o)|   (B against A),
-with o ranging over the (2N+1)^2 offsets of a square window clipped to the
-image: the conformance suite's position-deviation comparison, checked both
-ways so that an edge that moved passes while a line or dot that vanished (or
-appeared) does not.
+(H, W) map the differ judges under `--shift N` or `--offset-match N`, checked
+both ways (A against B and B against A), so that an edge that moved passes while
+a line or dot that vanished (or appeared) does not:
 
-One difference plane per offset serves both directions: D_o(p) = |A(p) -
-B(p+o)| is A's candidate at p and B's candidate at p+o. Bands of rows carry N
-rows of halo so the result is the same as on the whole image.
+* range (`--shift`): per channel, how far A_c(p) lies outside
+  [min - s, max + s] of B_c over the (2N+1)^2 window around p (clipped to the
+  image), the largest over channels and both directions. A sub-pixel move
+  samples the picture between the other image's samples: bilinear interpolation
+  of the four around the new position stays within their range, and the
+  picture itself differs from that interpolation by at most (|f_xx| + |f_yy|)/8
+  (the linear-interpolation error over a unit cell), so s is that bound with
+  the second derivatives taken as the largest second differences of B_c in the
+  window. A moved edge, gradient or highlight lies inside; a changed shade, or
+  a dot or line missing from the other image (where the other image is smooth,
+  s is small), lies outside.
+* `offset_map` (`--offset-match`): the larger of
+    min over |o| <= N of  max_c |A_c(p) - B_c(p + o)|   and the same B against A,
+  a match at one whole-pixel offset for all channels at once: the conformance
+  suite's position deviation, strict (a sub-pixel move of a gradient leaves no
+  offset that matches).
+
+Bands of rows carry N rows of halo so the result is the same as on the whole image.
 """
 
 from __future__ import annotations
@@ -22,22 +33,159 @@ from renderer.imagediff import bands
 from renderer.imagediff.io import Image
 
 MAX_SHIFT = 16
+SHIFT_MODES = ("range", "offset")
 
 
-def shifted_map(a: Image, b: Image, c: bands.Common, n: int) -> np.ndarray:
-    """(H, W) position-deviation difference map in the common unit (see the module docstring)."""
+def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range", cut=None) -> np.ndarray:
+    """(H, W) difference map in the common unit under motion tolerance `mode` (SHIFT_MODES); `cut` (the
+    smallest tolerance in the unit, for the range test's shortcut) may be None."""
+    band_fn, cost = (_range_band, 8) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)
+    # The range's curvature allowance needs second differences at the window's rows: one row more of halo.
+    halo = n + 1 if mode == "range" else n
     height, width = a.height, a.width
-    out = np.empty((height, width), dtype=c.dtype)
-    rows = max(c.rows_per_band(width) // ((2 * n + 1) ** 2 // 4 + 1), 4 * n + 1)
+    out = np.empty((height, width), dtype=np.float32 if mode == "range" and c.dtype.kind == "u" else c.dtype)
+    rows = max(c.rows_per_band(width) // cost, 4 * halo + 1)
     for y0 in range(0, height, rows):
         y1 = min(height, y0 + rows)
-        e0, e1 = max(0, y0 - n), min(height, y1 + n)
-        out[y0:y1] = _band(bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1), c, n,
-                           e1 - e0, width)[y0 - e0:y1 - e0]
+        e0, e1 = max(0, y0 - halo), min(height, y1 + halo)
+        extra = {"cut": cut} if mode == "range" else {}
+        out[y0:y1] = band_fn(bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1), c, n,
+                             e1 - e0, width, **extra)[y0 - e0:y1 - e0]
     return out
 
 
-def _band(pa, pb, c: bands.Common, n: int, rows: int, width: int) -> np.ndarray:
+def _window(p: np.ndarray, n: int, fn) -> np.ndarray:
+    """fn (np.minimum or np.maximum) over the (2n+1)^2 window around each pixel, clipped to the plane:
+    n passes of the 3x3 window, each separable, each line of three as two overlapping pairs."""
+    out = p
+    for _ in range(n):
+        out = _lines3(_lines3(out, fn, 0), fn, 1)
+    return out
+
+
+def _lines3(p: np.ndarray, fn, axis: int) -> np.ndarray:
+    """fn over each sample and its two neighbours along `axis` (one at the ends)."""
+    if p.shape[axis] < 2:
+        return p.copy()
+    out = np.empty_like(p)
+    if axis == 0:
+        pairs = fn(p[:-1], p[1:])
+        fn(pairs[:-1], pairs[1:], out=out[1:-1])
+        out[0], out[-1] = pairs[0], pairs[-1]
+    else:
+        pairs = fn(p[:, :-1], p[:, 1:])
+        fn(pairs[:, :-1], pairs[:, 1:], out=out[:, 1:-1])
+        out[:, 0], out[:, -1] = pairs[:, 0], pairs[:, -1]
+    return out
+
+
+def _curvature8(p: np.ndarray, n: int, dtype) -> np.ndarray:
+    """8 x the interpolation allowance of plane p around each pixel: max |second difference along x| +
+    max |along y| over the window (0 on the plane's border), in `dtype` (unsigned with room for 4x p's
+    range, or float64)."""
+    total = None
+    for axis in (0, 1):
+        d2 = np.zeros(p.shape, dtype)
+        if p.shape[axis] >= 3:
+            if axis == 0:
+                lo_, mid_, hi_, inner = p[:-2], p[1:-1], p[2:], d2[1:-1]
+            else:
+                lo_, mid_, hi_, inner = p[:, :-2], p[:, 1:-1], p[:, 2:], d2[:, 1:-1]
+            ends = np.add(lo_, hi_, dtype=dtype)
+            mid = np.multiply(mid_, 2, dtype=dtype)
+            np.maximum(ends, mid, out=inner)
+            inner -= np.minimum(ends, mid)
+        d2 = _window(d2, n, np.maximum)
+        total = d2 if total is None else np.add(total, d2, out=total)
+    return total
+
+
+def _excess(v, lo, hi, dtype: np.dtype) -> np.ndarray:
+    """How far v lies outside [lo, hi] (0 inside), unsigned, without wrapping."""
+    v, lo = np.broadcast_arrays(np.asarray(v, dtype=dtype), lo)
+    below = lo - np.minimum(lo, v)
+    above = np.maximum(v, hi)
+    above -= hi
+    np.maximum(below, above, out=below)
+    return below
+
+
+def _float_outside(v, other, n: int, shape) -> np.ndarray:
+    """Float planes: how far v lies outside the widened window range of `other` (0 inside), float64."""
+    if np.isscalar(other):
+        return np.broadcast_to(bands.absdiff(v, other, np.dtype(np.float64)), shape)
+    v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape)
+    lo = _window(other, n, np.fmin)  # NaNs in the window do not widen or void the range
+    hi = _window(other, n, np.fmax)
+    finite = np.where(np.isfinite(other), other, 0.0)
+    with np.errstate(invalid="ignore", over="ignore"):
+        d = np.where(v < lo, lo - v, 0.0)
+        d = np.maximum(d, np.where(v > hi, v - hi, 0.0))
+        slack = _curvature8(finite, n, np.float64) * 0.125
+        d = np.where(d > slack, d - slack, 0.0)
+    # A NaN matches only a NaN at the same pixel; a window of NaNs matches nothing finite.
+    d[np.isnan(v) & ~np.isnan(other)] = np.inf
+    d[np.isnan(lo) & ~np.isnan(v)] = np.inf
+    return d
+
+
+def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None) -> np.ndarray:
+    """The range map of one band: float32 in eighths of an integer unit, or float64 for float units.
+    `cut`: the largest integer excess that is within every tolerance; at or below it the curvature
+    allowance cannot change the verdict, so it is computed only in the box around the pixels above it
+    (elsewhere the map holds the plain excess, which is within tolerance too)."""
+    shape = (rows, width)
+    if c.dtype.kind == "f":
+        worst = np.zeros(shape, np.float64)
+        for x, y in zip(pa, pb, strict=True):
+            np.maximum(worst, _float_outside(x, y, n, shape), out=worst)
+            np.maximum(worst, _float_outside(y, x, n, shape), out=worst)
+        return worst
+    wide = np.dtype(np.uint16) if c.dtype == np.uint8 else np.dtype(np.uint32)
+    worst8 = np.zeros(shape, wide)  # 8 x the excess beyond the widened range
+    stats = {}
+
+    def window_stats(p):
+        key = id(p)
+        if key not in stats:  # a grey image hands the same plane three times
+            stats[key] = (_window(p, n, np.minimum), _window(p, n, np.maximum))
+        return stats[key]
+
+    curv = {}
+    for x, y in zip(pa, pb, strict=True):
+        if np.isscalar(x) and np.isscalar(y):
+            np.maximum(worst8, wide.type(int(bands.absdiff(x, y, c.dtype).max()) * 8), out=worst8)
+            continue
+        for v, other in ((x, y), (y, x)):
+            if np.isscalar(other):  # a constant window: its range is itself, its curvature 0
+                e = np.left_shift(bands.absdiff(v, other, c.dtype), 3, dtype=wide)
+                np.maximum(worst8, e, out=worst8)
+                continue
+            lo, hi = window_stats(other)
+            e = np.left_shift(_excess(v, lo, hi, c.dtype), 3, dtype=wide)  # widened and x8 in one pass
+            over = e > (0 if cut is None else cut * 8)
+            rows_over, cols_over = np.flatnonzero(over.any(axis=1)), np.flatnonzero(over.any(axis=0))
+            if rows_over.size:
+                # The allowance only where it can change the verdict: the box around those pixels, with the
+                # window and the second differences' reach (n + 1) around it.
+                r0, r1 = max(0, rows_over[0] - n - 1), min(rows, rows_over[-1] + n + 2)
+                c0, c1 = max(0, cols_over[0] - n - 1), min(width, cols_over[-1] + n + 2)
+                key = (id(other), r0, r1, c0, c1)
+                if key not in curv:
+                    curv[key] = _curvature8(other[r0:r1, c0:c1], n, wide)
+                s8 = curv[key]
+                box = e[r0:r1, c0:c1]
+                np.maximum(box, s8, out=box)
+                box -= s8
+                # (Pixels near the box's edge see a clipped allowance; none of them is over the tolerance,
+                # so they stay within it either way.)
+            np.maximum(worst8, e, out=worst8)
+    out = worst8.astype(np.float32)
+    out *= np.float32(0.125)
+    return out
+
+
+def _offset_band(pa, pb, c: bands.Common, n: int, rows: int, width: int) -> np.ndarray:
     worst = np.inf if c.dtype.kind == "f" else np.iinfo(c.dtype).max
     m_ab = np.full((rows, width), worst, dtype=c.dtype)
     m_ba = np.full((rows, width), worst, dtype=c.dtype)
