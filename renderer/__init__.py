@@ -26,7 +26,7 @@ def __getattr__(name: str):
         # The module renderer.compare, which is callable: renderer.compare(scene, **options) is the API's
         # compare (renderer/compare.py makes its module object callable), renderer.compare.compare_scene the
         # stage-by-stage comparison. Importing it also binds the package attribute, so this runs once.
-        return importlib.import_module("renderer.compare")
+        return importlib.import_module("renderer.equivalence")
     if name not in _EXPORTS:
         raise AttributeError(f"module 'renderer' has no attribute '{name}'")
     module, attribute = _EXPORTS[name]

@@ -308,7 +308,7 @@ def cmd_compare(args) -> int:
     import json
 
     from .atomic import write_text_atomic
-    from .compare import check_comparable, compare_scene
+    from .equivalence import check_comparable, compare_scene
     from .output import check_output_path, write_png
 
     report_path = check_output_path(args.report, "--report") if args.report else None

@@ -119,7 +119,7 @@ def render(scene, *, backend: str = "vulkan", validation: bool = False, **option
 def compare(scene, *, validation: bool = False, **options) -> dict:
     """`renderer compare` as a function: lavapipe against the numpy reference, stage by stage. Returns the
     report the CLI writes with --report (`equivalent`, `stages`, `environment`, `figures`, `scene`)."""
-    from .compare import check_comparable, compare_scene
+    from .equivalence import check_comparable, compare_scene
     from .vulkan import VulkanRenderer
 
     resolved = resolve_scene(scene, **options)

@@ -175,7 +175,7 @@ def test_compare_returns_the_report():
     assert report["equivalent"] is True and set(report["stages"]) >= {"vertex", "coverage", "color"}
     assert report["scene"].endswith(HERE)
     # The name is the module too: what was importable stays importable.
-    from renderer.compare import compare_scene
+    from renderer.equivalence import compare_scene
 
     assert renderer.compare.compare_scene is compare_scene
 

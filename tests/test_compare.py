@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer.compare import CAUSE_COLORS, CAUSES, STAGES, compare_scene
+from renderer.equivalence import CAUSE_COLORS, CAUSES, STAGES, compare_scene
 from renderer.scene import load_scene, parse_scene
 from renderer.scene.builder import SceneBuilder
 

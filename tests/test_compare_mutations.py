@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from renderer.compare import compare_scene
+from renderer.equivalence import compare_scene
 from renderer.scene import load_scene
 
 pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)

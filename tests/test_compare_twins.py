@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer.compare import compare_scene
+from renderer.equivalence import compare_scene
 from renderer.scene import load_scene, parse_scene
 
 pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from reference import gallivm
-from renderer.compare import compare_scene
+from renderer.equivalence import compare_scene
 from renderer.scene import parse_scene
 
 pytestmark = [pytest.mark.unit, pytest.mark.parity]  # the test tier (tests/conftest.py: every test has one)

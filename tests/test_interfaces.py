@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from renderer import interfaces
-from renderer.compare import compare_scene
+from renderer.equivalence import compare_scene
 from renderer.scene.builder import SceneBuilder
 from renderer.scene.variant import ProgramKey
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import renderer
-from renderer.compare import compare_scene
+from renderer.equivalence import compare_scene
 from renderer.scene import geometry, load_scene
 from renderer.scene.prepared import PreparedScene, prepare_scene
 

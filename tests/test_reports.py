@@ -271,7 +271,7 @@ def test_compare_page_of_a_wrong_reference(browser, tmp_path, monkeypatch):
 
     import reference.shaders as twins
     from renderer.cli import main
-    from renderer.compare import CAUSE_COLORS, CAUSES, STAGES
+    from renderer.equivalence import CAUSE_COLORS, CAUSES, STAGES
 
     original = twins.mesh_frag
     monkeypatch.setattr(twins, "mesh_frag", lambda *a, **k: original(*a, **k) * np.float32(0.98))
@@ -301,7 +301,7 @@ def test_compare_page_of_a_wrong_reference(browser, tmp_path, monkeypatch):
 
 
 def test_compare_page_reads_the_per_cause_report_form(tmp_path):
-    from renderer.compare import CAUSES
+    from renderer.equivalence import CAUSES
     from renderer.reports.compare_page import compare_html
 
     cause_map = np.zeros((40, 50), np.int8)

@@ -583,7 +583,7 @@ def fragment(u, varyings, *, key, defines):
 
 
 def test_the_65535_iteration_cap_of_mesa_22_is_not_equivalent_to_its_twin(tmp_path, vulkan):
-    from renderer.compare import compare_scene
+    from renderer.equivalence import compare_scene
 
     (tmp_path / "count.frag").write_text(COUNT_FRAG)
     (tmp_path / "count_twin.py").write_text(COUNT_TWIN)

@@ -34,7 +34,7 @@ NOT_FOR_A_WARM_RENDER = {
     "png": "16-bit PNG reading (diff, goldens)",
     "trimesh": "scenes naming a mesh file",
     "reference": "--backend reference, renderer compare",
-    "renderer.compare": "renderer compare",
+    "renderer.equivalence": "renderer compare",
     "renderer.imagediff": "renderer diff",
     "renderer.reports": "the HTML pages",
     "renderer.bench": "renderer bench",

@@ -62,7 +62,7 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
     if task["frames"] > 1:  # as `renderer render --frames N --orbit D --fps F` renders frame i
         scene = scene.at_frame(task["frame"], task["frames"], task["orbit"], task["fps"])
     if task["compare"]:
-        from ..compare import check_comparable
+        from ..equivalence import check_comparable
 
         check_comparable(scene)  # what `renderer compare` refuses (fp16/fp64, no objects) fails the job first
     image, details = _session(task["validation"]).render(scene)
@@ -85,7 +85,7 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
 
 
 def _compare(scene, validation: bool) -> dict:
-    from ..compare import compare_scene
+    from ..equivalence import compare_scene
 
     renderer = getattr(_local, "compare_renderer", None)
     if renderer is None or renderer.ctx.validation != validation:

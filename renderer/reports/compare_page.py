@@ -26,13 +26,13 @@ def _legend(report: dict) -> dict:
     legend = report.get("legend")
     if isinstance(legend, dict) and legend:
         return {str(k): tuple(int(c) for c in v[:3]) for k, v in legend.items()}
-    from renderer.compare import CAUSE_COLORS
+    from renderer.equivalence import CAUSE_COLORS
 
     return dict(CAUSE_COLORS)
 
 
 def _causes() -> tuple:
-    from renderer.compare import CAUSES
+    from renderer.equivalence import CAUSES
 
     return CAUSES
 
@@ -83,10 +83,10 @@ def _cause_table(stages: dict, legend: dict) -> str:
 
 
 def _legend_table(cause_map: np.ndarray, legend: dict) -> str:
-    import renderer.compare
+    import renderer.equivalence
 
     causes = _causes()
-    meaning = getattr(renderer.compare, "CAUSE_MEANING", {})  # the causes' words, where compare has them
+    meaning = getattr(renderer.equivalence, "CAUSE_MEANING", {})  # the causes' words, where compare has them
     counts = np.bincount(np.asarray(cause_map, dtype=np.int64).ravel(), minlength=len(causes) + 1)
     rows = []
     for cause, rgb in legend.items():
