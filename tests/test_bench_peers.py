@@ -14,7 +14,7 @@ import types
 import numpy as np
 import pytest
 
-from renderer.bench import base, cases, cli, harness, peer_moderngl, peer_reference, peer_wgpu, peers, report
+from renderer.bench import base, cases, checks, cli, harness, peer_moderngl, peer_reference, peer_wgpu, peers, report
 from renderer.scene.prepared import PreparedScene
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
@@ -72,42 +72,42 @@ def test_check_images_within_and_beyond_tolerance():
     a = np.full((4, 4, 4), 100, np.uint8)
     b = a.copy()
     b[1, 2, 0] = 102
-    assert harness.check_images(a, b, tolerance=2) == {"agrees": True, "max_diff": 2, "bad_pixels": 0}
+    assert checks.check_images(a, b, tolerance=2) == {"agrees": True, "max_diff": 2, "bad_pixels": 0}
     b[3, 3, 1] = 97
-    result = harness.check_images(a, b, tolerance=2)
+    result = checks.check_images(a, b, tolerance=2)
     assert not result["agrees"] and result["max_diff"] == 3 and result["bad_pixels"] == 1
     assert "1 pixel(s)" in result["reason"]
     # uint8 wrap-around must not hide a difference: 0 vs 255 is 255 levels, not 1.
-    assert harness.check_images(np.zeros((1, 1, 4), np.uint8), np.full((1, 1, 4), 255, np.uint8))["max_diff"] == 255
+    assert checks.check_images(np.zeros((1, 1, 4), np.uint8), np.full((1, 1, 4), 255, np.uint8))["max_diff"] == 255
 
 
 def test_check_images_shape_mismatch_disagrees():
-    result = harness.check_images(np.zeros((4, 4, 4), np.uint8), np.zeros((4, 5, 4), np.uint8))
+    result = checks.check_images(np.zeros((4, 4, 4), np.uint8), np.zeros((4, 5, 4), np.uint8))
     assert not result["agrees"] and "shape" in result["reason"]
 
 
 def test_ratios_pair_by_pair():
-    r = harness.ratios([2.0, 4.0, 6.0], [4.0, 4.0, 3.0])
+    r = checks.ratios([2.0, 4.0, 6.0], [4.0, 4.0, 3.0])
     assert r["per_rep"] == [0.5, 1.0, 2.0]
     assert r["median"] == 1.0
     assert r["ratio_of_medians"] == 1.0
     # Drift between repetitions cancels in the pairwise ratios, not in the ratio of medians.
-    r = harness.ratios([10.0, 20.0, 40.0], [20.0, 40.0, 80.0])
+    r = checks.ratios([10.0, 20.0, 40.0], [20.0, 40.0, 80.0])
     assert r["median"] == 0.5 and r["ratio_of_medians"] == 0.5
-    assert harness.ratios([], [])["median"] is None
+    assert checks.ratios([], [])["median"] is None
 
 
 def test_rotation_alternates_who_goes_first():
     names = ["ours", "moderngl", "wgpu"]
-    firsts = [harness.rotation(names, rep)[0] for rep in range(6)]
+    firsts = [checks.rotation(names, rep)[0] for rep in range(6)]
     assert firsts == ["ours", "moderngl", "wgpu", "ours", "moderngl", "wgpu"]
-    assert sorted(harness.rotation(names, 4)) == sorted(names)
+    assert sorted(checks.rotation(names, 4)) == sorted(names)
 
 
 def test_frames_for_fills_the_budget():
-    assert harness.frames_for(50.0, 400.0) == 8
-    assert harness.frames_for(1000.0, 400.0) == 1
-    assert harness.frames_for(0.01, 400.0, limit=20) == 20
+    assert checks.frames_for(50.0, 400.0) == 8
+    assert checks.frames_for(1000.0, 400.0) == 1
+    assert checks.frames_for(0.01, 400.0, limit=20) == 20
 
 
 def test_disagreeing_peer_gets_no_timing(case):
@@ -267,7 +267,7 @@ def test_real_peer_agrees_with_ours(render, name, module):
     finally:
         peer.close()
     ours = render(SMALL)
-    check = harness.check_images(ours, theirs)
+    check = checks.check_images(ours, theirs)
     assert check["agrees"], check
     assert (ours[..., :3] > 0).any()  # the sphere is there, not just two empty frames agreeing
 

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .base import PEER_SCRIPTS, ROOT, TOLERANCE, Unsupported
-from .harness import check_images, ratios, rotation
+from .checks import check_images, ratios, rotation
 
 TURNTABLE_FRAMES = 40
 TURNTABLE_SIZE = 512
