@@ -14,7 +14,7 @@ import sys
 import time
 
 from .drivers import add_option as add_driver_option
-from .process import started
+from .startup import started
 
 
 def _int(text: str) -> int:
@@ -397,7 +397,7 @@ def main(argv=None) -> int:
 
             select(args.driver)
         if args.func is not cmd_render:
-            started()  # render calls it itself, once its heavy modules are in (renderer/process.py)
+            started()  # render calls it itself, once its heavy modules are in (renderer/startup.py)
         return args.func(args)
     except RendererError as exc:
         _abandon_if_busy(f"error: {one_line(str(exc))}", exc.exit_code)

@@ -5,9 +5,9 @@ are not the command's work, and both are cut here (`renderer render` of the smal
 alternating runs; docs/performance.md, "Start-up", has the figures):
 - the cyclic garbage collector, which the start-up's ~250 imports (numpy, the Vulkan binding) run dozens
   of times although what they make lives to the end, and which the interpreter's exit runs once more over
-  everything: `run` turns collection off, and `started` (called once the command's heavy modules are
-  loaded) freezes everything alive into the permanent generation, never scanned again (that final
-  collection included), and turns collection back on for the command's own work;
+  everything: `run` turns collection off, and `started` (renderer/startup.py, called by the command once
+  its heavy modules are loaded) freezes everything alive into the permanent generation, never scanned
+  again (that final collection included), and turns collection back on for the command's own work;
 - the rest of the interpreter's finalization, which tears down every module one by one just before the
   kernel frees the whole process anyway: once main has returned, the atexit handlers run, stdout and
   stderr are flushed and the process ends with os._exit, unless another (non-daemon) Python thread is
@@ -17,34 +17,20 @@ main() called in-process (the tests, a user's program) goes through neither.
 
 from __future__ import annotations
 
-import gc
 import os
 import sys
 
-_collection_deferred = False  # set by run(): collection is off until started()
+from .startup import defer_collection
 
 
 def run() -> int:
     """The console script's entry: main(), then the quick exit. Returns only when the normal exit must run."""
-    global _collection_deferred
-    if gc.isenabled():
-        gc.disable()
-        _collection_deferred = True
+    defer_collection()
     from .cli import main
 
     code = main()
     _end(code)
     return code
-
-
-def started():
-    """The command's heavy modules are in: freeze what exists and collect again from here on. Once, and
-    only if run() deferred collection."""
-    global _collection_deferred
-    if _collection_deferred:
-        _collection_deferred = False
-        gc.freeze()
-        gc.enable()
 
 
 def _end(code):
