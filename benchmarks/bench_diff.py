@@ -46,14 +46,14 @@ def run(cmd: list[str]) -> tuple[float, float, int, str]:
 
 
 def rendered_pair(size: int, folder: Path) -> tuple[Path, Path]:
-    from renderer.api import render_file
+    from renderer.api import render
     from renderer.output import write_png
 
     scene = ROOT / "scenes" / "teapot.toml"
     over = {"output.width": size, "output.height": size}
     a, b = folder / "teapot_a.png", folder / "teapot_b.png"
-    write_png(a, render_file(scene, overrides=over))
-    write_png(b, render_file(scene, overrides=over | {"camera.fov_y": 35.1}))
+    write_png(a, render(scene, overrides=over))
+    write_png(b, render(scene, overrides=over | {"camera.fov_y": 35.1}))
     return a, b
 
 

@@ -73,7 +73,7 @@ def rss_mib() -> float:
 
 
 def phase(name: str, renders: int, warmup: int) -> dict:
-    from renderer.api import RenderSession
+    from renderer.api import Session
     from renderer.vulkan import pipelines
 
     specular, variants = PHASES[name]
@@ -87,7 +87,7 @@ def phase(name: str, renders: int, warmup: int) -> dict:
         custom = [_custom(folder, f"{v / variants:.3f}") for v in range(variants)]
         samples = []
         t0 = time.perf_counter()
-        with RenderSession("vulkan") as session:
+        with Session("vulkan") as session:
             for i in range(renders):
                 # Alternate: a fixed scene, then the next custom variant.
                 scene = fixed[(i // 2) % len(fixed)] if i % 2 == 0 else custom[(i // 2) % variants]
@@ -116,7 +116,7 @@ def main(argv=None) -> int:
     if args.phase:
         print(json.dumps(phase(args.phase, args.renders, args.warmup)))
         return 0
-    from renderer.api import environment
+    from renderer.environment import environment
 
     env = environment()
     print(f"soak: {args.renders} renders per phase, warm-up {args.warmup}; {env['driver_info']}, "

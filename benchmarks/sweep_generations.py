@@ -67,7 +67,7 @@ def main(argv=None) -> int:
 
     select(args.driver)
     from reference import rules
-    from renderer.api import environment
+    from renderer.environment import environment
     from renderer.parity import compare_backends
     from renderer.vulkan import VulkanRenderer
 

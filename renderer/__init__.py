@@ -1,35 +1,35 @@
 """renderer: offscreen Vulkan/GLSL rendering on lavapipe, with a numpy reference pipeline.
 
-The Python API (documented in docs/api.md): `render(scene, **options) -> numpy array`, `Session` for
-many frames, `compare(scene, **options) -> report dict`, `SceneBuilder` for scenes built in code,
-and the errors `InputError` / `RenderError`. Everything is imported on first use, so `import renderer`
-(and the CLI's start) stays cheap.
+The Python API (renderer/api.py, documented in docs/api.md): `render(scene, **options) -> numpy array`,
+`Session` for many frames, `compare(scene, **options) -> report dict`, `prepare(scene)` for a scene
+prepared once, `SceneBuilder` for scenes built in code, and the errors `InputError` / `RenderError`.
+Each name is imported on first use, so `import renderer` (and the CLI's start) stays cheap.
 """
 
 from __future__ import annotations
 
 _EXPORTS = {
-    "render": ("renderer.public", "render"),
-    "Session": ("renderer.public", "Session"),
-    "SceneBuilder": ("renderer.scene.builder", "SceneBuilder"),
-    "prepare": ("renderer.public", "prepare"),
-    "InputError": ("renderer.errors", "InputError"),
-    "RenderError": ("renderer.errors", "RenderError"),
+    "render": "renderer.api",
+    "Session": "renderer.api",
+    "compare": "renderer.api",
+    "prepare": "renderer.api",
+    "SceneBuilder": "renderer.scene.builder",
+    "InputError": "renderer.errors",
+    "RenderError": "renderer.errors",
 }
-__all__ = [*_EXPORTS, "compare"]
+__all__ = list(_EXPORTS)
 
 
 def __getattr__(name: str):
     import importlib
 
-    if name == "compare":
-        # The module renderer.compare, which is callable: renderer.compare(scene, **options) is the API's
-        # compare (renderer/compare.py makes its module object callable), renderer.compare.compare_scene the
-        # stage-by-stage comparison. Importing it also binds the package attribute, so this runs once.
-        return importlib.import_module("renderer.equivalence")
     if name not in _EXPORTS:
         raise AttributeError(f"module 'renderer' has no attribute '{name}'")
-    module, attribute = _EXPORTS[name]
-    value = getattr(importlib.import_module(module), attribute)
+    value = getattr(importlib.import_module(_EXPORTS[name]), name)
     globals()[name] = value
     return value
+
+
+def __dir__() -> list[str]:
+    # The API's names, before their first use has bound them, and the module's own; help() lists from here.
+    return sorted({*globals(), *__all__})

@@ -1,54 +1,132 @@
-"""Python entry points: render scenes to arrays, and describe the rendering environment.
+"""The Python API (docs/api.md): `render`, `Session`, `compare`, `prepare`; `renderer` re-exports them.
 
-`RenderSession` keeps one backend open across renders (sequences, `renderer watch`,
-the pytest plugin); `render_scene` and `render_file` are the one-shot forms. The
-Vulkan package is imported only when used, and the reference only when asked for.
+Takes a scene as a path to a TOML file, a `SceneBuilder` (a scene built in code), a built `Scene` or a
+`PreparedScene` (`prepare`: its geometry, keys and uniform blocks made once, for many renders), plus the
+command line's options as keyword arguments; hands back numpy arrays (H, W, 4: uint8 for rgba8,
+float16 / float32 for the float formats) or, for `compare`, the comparison's JSON report as a dict. Errors
+are the CLI's: `InputError` (bad input, with file, line and key) and `RenderError`.
+
+`Session` is the one renderer kept open across renders, for users and for the project's own callers (the
+CLI's render and watch, sequences, the pytest plugin, batch workers), which take `render_details` (the
+image and what the render reported) and `render_sequence`. The Vulkan package is imported on the first
+Vulkan render only, the reference on the first reference render only.
 """
 
 from __future__ import annotations
 
+import math
+import os
 import time
-from pathlib import Path
+from collections.abc import Iterator
 
 import numpy as np
 
-from .errors import InputError
-from .scene import Scene, load_scene
-from .scene.prepared import PreparedScene
+from .errors import InputError, RenderError
 
 BACKENDS = ("vulkan", "reference")
 
 
-class RenderSession:
+def _resolve_scene(scene, overrides: dict | None = None, defines: dict | None = None,
+                   include_dirs: list | None = None, width: int | None = None, height: int | None = None,
+                   samples: int | None = None, precision: str | None = None):
+    """A path, a SceneBuilder or a Scene -> a validated Scene, with the options applied as the CLI applies
+    them (--set, -D, -I, --width, --height, --samples, --precision); a PreparedScene is taken as it is."""
+    from .scene import Scene, load_scene
+    from .scene.builder import SceneBuilder
+    from .scene.prepared import PreparedScene
+
+    overrides = dict(overrides or {})
+    for name, value in (("output.width", width), ("output.height", height), ("output.samples", samples),
+                        ("render.precision", precision)):
+        if value is not None:
+            overrides[name] = value
+    if isinstance(scene, str | os.PathLike):
+        return load_scene(scene, overrides, dict(defines or {}), list(include_dirs or []))
+    if isinstance(scene, SceneBuilder):
+        return scene.build(overrides, defines, include_dirs)
+    if isinstance(scene, Scene | PreparedScene):
+        if overrides or defines or include_dirs:
+            raise InputError("a built Scene is already validated: pass the path or the SceneBuilder to change it "
+                             "with overrides, defines, include_dirs, width, height, samples or precision")
+        return scene
+    raise InputError(f"a scene is a path, a SceneBuilder, a Scene or a PreparedScene, not {type(scene).__name__}")
+
+
+def _raise_on_validation_messages(messages: list):
+    if messages:
+        raise RenderError(f"{len(messages)} validation message(s); first: {messages[0]}")
+
+
+def prepare(scene, **options):
+    """The scene (as `render` takes it) prepared once: per object its geometry, pipeline key and packed
+    uniform block, and the frame's key and block (renderer/scene/prepared.py). `render`, `Session.render`
+    and `compare` take it and do not prepare the geometry again."""
+    from .scene.prepared import as_prepared
+
+    return as_prepared(_resolve_scene(scene, **options))
+
+
+class Session:
+    """One renderer kept open for many frames (a device, compiled pipelines, caches).
+
+        with renderer.Session() as session:
+            for image in session.frames("scenes/wobble.toml", 24, orbit=90):
+                ...
+
+    `details` holds what the last render reported: the variant `key`, `stats` (pipelines built, SPIR-V
+    compiled), `ms`, `validation_messages`, `shader_files` and the `prepared` scene. `keep_frame`: keep the
+    last prepared frame and reuse it (rewriting only uniforms) when the next scene, even one loaded again
+    from its files, has the same geometry and variant (renderer watch)."""
+
     def __init__(self, backend: str = "vulkan", validation: bool = False, keep_frame: bool = False):
-        """`keep_frame`: keep the last prepared frame, and reuse it (rewriting only uniforms) when the next
-        scene, even one loaded again from its files, has the same geometry and variant (renderer watch)."""
         if backend not in BACKENDS:
             raise InputError(f"unknown backend '{backend}' (backends: {', '.join(BACKENDS)})")
         self.backend = backend
         self.validation = validation
         self.keep_frame = keep_frame
+        self.details: dict = {}
         self._frame = None
         self._vulkan = None
 
-    def render(self, scene: Scene | PreparedScene) -> tuple[np.ndarray, dict]:
-        """(image, details): details holds the variant key, stats, validation messages, shader files, and
-        the `prepared` scene (renderer/scene/prepared.py) for more work on the same geometry (edge masks)."""
+    def render(self, scene, **options) -> np.ndarray:
+        """The image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene); options as
+        `renderer.render`'s. Any validation message raises RenderError."""
+        image, details = self.render_details(_resolve_scene(scene, **options))
+        _raise_on_validation_messages(details["validation_messages"])
+        self.details = details
+        return image
+
+    def frames(self, scene, frames: int, orbit: float = 0.0, fps: float = 30.0, **options) -> Iterator:
+        """The images of a turntable sequence, frame 0 to frames - 1, as `renderer render --frames N --orbit
+        DEGREES --fps F` renders them (the camera turns by orbit * frame / frames about its up axis)."""
+        if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+            raise InputError(f"frames must be a positive integer, got {frames!r}")
+        for name, value, low in (("orbit", orbit, None), ("fps", fps, 0.0)):
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or (
+                    low is not None and not value > low):
+                raise InputError(f"{name} must be a finite number{'' if low is None else ' > 0'}, got {value!r}")
+        base = _resolve_scene(scene, **options)
+        base = getattr(base, "scene", base)  # a PreparedScene: each frame is another scene (other uniforms)
+        for frame in range(frames):
+            yield self.render(base.at_frame(frame, frames, orbit, fps))
+
+    def render_details(self, scene) -> tuple[np.ndarray, dict]:
+        """(image, details) of a validated `Scene` or `PreparedScene`, validation messages reported in
+        `details` and not raised (the CLI, the pytest plugin and batch workers word them themselves)."""
+        from .scene.prepared import PreparedScene
+
         t0 = time.perf_counter()
         prepared = scene if isinstance(scene, PreparedScene) else None  # its geometry is not prepared again
         scene = prepared.scene if prepared is not None else scene
         if self.backend == "vulkan":
-            if self._vulkan is None:
-                from .vulkan import VulkanRenderer
-
-                self._vulkan = VulkanRenderer(validation=self.validation)
-            before = len(self._vulkan.validation_messages)
+            vulkan = self._open_vulkan()
+            before = len(vulkan.validation_messages)
             frame = self._frame
             if frame is not None and not frame.update(scene, reloaded=True):
                 self._drop_frame()
                 frame = None
             if frame is None:
-                frame = self._vulkan.prepare(prepared or scene)
+                frame = vulkan.prepare(prepared or scene)
             try:
                 result = frame.submit()
             finally:
@@ -57,7 +135,7 @@ class RenderSession:
                 else:
                     frame.destroy()
             details = {"key": result.key, "stats": result.stats,
-                       "validation_messages": self._vulkan.validation_messages[before:],
+                       "validation_messages": vulkan.validation_messages[before:],
                        "shader_files": frame.shader_dependencies, "prepared": frame.prepared}
             image = result.image
         else:
@@ -80,13 +158,9 @@ class RenderSession:
         two in flight; each image is a new array the caller may keep."""
         if self.backend != "vulkan":
             for scene in scenes:
-                yield self.render(scene)
+                yield self.render_details(scene)
             return
-        if self._vulkan is None:
-            from .vulkan import VulkanRenderer
-
-            self._vulkan = VulkanRenderer(validation=self.validation)
-        messages = self._vulkan.validation_messages
+        messages = self._open_vulkan().validation_messages
         t0 = time.perf_counter()
         seen = len(messages)
         for result in self._vulkan.sequence(scenes):
@@ -95,6 +169,13 @@ class RenderSession:
             seen = len(messages)
             t0 = time.perf_counter()
             yield result.image, details
+
+    def _open_vulkan(self):
+        if self._vulkan is None:
+            from .vulkan import VulkanRenderer
+
+            self._vulkan = VulkanRenderer(validation=self.validation)
+        return self._vulkan
 
     def _drop_frame(self):
         frame, self._frame = self._frame, None
@@ -114,54 +195,30 @@ class RenderSession:
         self.close()
 
 
-def render_scene(scene: Scene, backend: str = "vulkan", validation: bool = False):
-    """Render `scene` once; returns (image, details)."""
-    with RenderSession(backend, validation) as session:
-        return session.render(scene)
+def render(scene, *, backend: str = "vulkan", validation: bool = False, **options) -> np.ndarray:
+    """Render once: the (H, W, 4) numpy image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene).
+
+    Options: overrides ({"materials.0.shininess": 64}, as --set), defines ({"BANDS": 4}, as -D),
+    include_dirs (as -I), width, height, samples, precision; backend "vulkan" or "reference";
+    validation (the Vulkan validation layer; any message raises RenderError)."""
+    with Session(backend, validation) as session:
+        return session.render(scene, **options)
 
 
-def render_file(path: str | Path, backend: str = "vulkan", overrides: dict | None = None) -> np.ndarray:
-    """The image of the scene file at `path`: (H, W, 4) uint8 for rgba8, float16/float32 otherwise."""
-    image, _ = render_scene(load_scene(path, overrides), backend)
-    return image
+def compare(scene, *, validation: bool = False, **options) -> dict:
+    """`renderer compare` as a function: lavapipe against the numpy reference, stage by stage. Returns the
+    report the CLI writes with --report (`equivalent`, `stages`, `environment`, `figures`, `scene`).
+    The comparison itself, with its parts (`compare_scene`, `CAUSES`, ...), is renderer/equivalence.py."""
+    from .equivalence import check_comparable, compare_scene
+    from .vulkan import VulkanRenderer
 
-
-def scene_files(scene: Scene) -> set[Path]:
-    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
-    files = {Path(scene.path).resolve()}
-    for obj in scene.objects:
-        if obj.mesh.source is not None:
-            files.add(obj.mesh.source)
-        if obj.shader is not None:
-            files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
-    return files
-
-
-def host_environment() -> dict:
-    """The Python side of where images come from: interpreter, platform, numpy. Recorded beside goldens
-    (with environment() under "renderer") and in benchmark and accuracy reports."""
-    import platform
-    import sys
-
-    return {"python": sys.version.split()[0], "implementation": platform.python_implementation(),
-            "platform": platform.platform(), "machine": platform.machine(), "numpy": np.__version__}
-
-
-def environment(device_info: dict | None = None, *, host: bool = False) -> dict:
-    """Where images come from: device, driver (Mesa and LLVM versions), binding, CPU. Recorded beside
-    goldens and in comparison reports. Pass a context's device_info() to avoid opening another device;
-    `host` adds host_environment()'s keys in front. The project's one environment collector."""
-    import re
-
-    if device_info is None:
-        from .vulkan.context import VulkanContext
-
-        with VulkanContext() as ctx:
-            device_info = ctx.device_info()
-    env = dict(device_info)
-    # "Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)": the upstream version, without the Debian revision.
-    mesa = re.search(r"Mesa (\d+(?:\.\d+)*(?:-devel|-rc\d+)?)", env["driver_info"])
-    llvm = re.search(r"LLVM ([\w.\-]+)", env["driver_info"] + " " + env["device"])
-    env["mesa_version"] = mesa.group(1) if mesa else "unknown"
-    env["llvm_version"] = llvm.group(1) if llvm else "unknown"
-    return {**host_environment(), **env} if host else env
+    resolved = _resolve_scene(scene, **options)
+    check_comparable(getattr(resolved, "scene", resolved))  # a PreparedScene holds its Scene
+    with VulkanRenderer(validation=validation) as vulkan:
+        result = compare_scene(resolved, vulkan)
+        messages = list(vulkan.validation_messages)
+    _raise_on_validation_messages(messages)
+    report = result.report()
+    report["equivalent"] = result.equivalent
+    report["scene"] = getattr(resolved, "scene", resolved).path
+    return report

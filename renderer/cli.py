@@ -99,7 +99,7 @@ def _load(args):
 def _checked_render(session, scene):
     from .errors import RenderError
 
-    image, details = session.render(scene)
+    image, details = session.render_details(scene)
     if details["validation_messages"]:
         first = details["validation_messages"][0]
         raise RenderError(f"{len(details['validation_messages'])} validation message(s); first: {first}")
@@ -207,7 +207,7 @@ def cmd_render(args) -> int:
 
     import numpy as np
 
-    from .api import RenderSession
+    from .api import Session
 
     level = DEFAULT_PNG_LEVEL if args.png_level is None else args.png_level
     t0 = time.perf_counter()
@@ -215,7 +215,7 @@ def cmd_render(args) -> int:
     if args.backend == "vulkan":
         from . import vulkan  # noqa: F401 -- the session's first render would import it: before started()
     started()
-    with RenderSession(args.backend, args.validation) as session:
+    with Session(args.backend, args.validation) as session:
         if sequence:
             from .sequence import render_frames
 
@@ -260,7 +260,7 @@ def cmd_watch(args) -> int:
 
     import watchfiles
 
-    from .api import RenderSession, scene_files
+    from .api import Session
     from .deadline import DeadlineExceeded
     from .errors import RendererError, one_line
     from .output import check_output_path, write_png
@@ -271,11 +271,11 @@ def cmd_watch(args) -> int:
     refuse_overwriting_scene(args.scene, [out])
     files = {Path(args.scene).resolve()}
     renders = 0
-    with RenderSession(args.backend, args.validation, keep_frame=True) as session:
+    with Session(args.backend, args.validation, keep_frame=True) as session:
         while True:
             try:
                 scene = _load(args)
-                files = scene_files(scene)
+                files = _scene_files(scene)
                 image, details = _checked_render(session, scene)
                 files |= details["shader_files"]
                 write_png(out, image)
@@ -297,6 +297,19 @@ def cmd_watch(args) -> int:
             else:
                 return 0
 
+
+
+def _scene_files(scene) -> set:
+    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
+    from pathlib import Path
+
+    files = {Path(scene.path).resolve()}
+    for obj in scene.objects:
+        if obj.mesh.source is not None:
+            files.add(obj.mesh.source)
+        if obj.shader is not None:
+            files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
+    return files
 
 def _variant_summary(p) -> str:
     prog = p.program
@@ -348,8 +361,8 @@ def cmd_compare(args) -> int:
 def cmd_info(args) -> int:
     import json
 
-    from .api import environment
     from .drivers import installed
+    from .environment import environment
 
     env = environment()
     env["project_drivers"] = {name: str(icd) for name, icd in installed().items()}

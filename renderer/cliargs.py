@@ -36,7 +36,7 @@ def version_text(verbose: bool) -> str:
         text = "renderer (not installed)"
     if not verbose:
         return text
-    from .api import environment
+    from .environment import environment
 
     env = environment()
     lines = [text, f"driver: {env['driver_name']} {env['driver_info']} ({env['device']}, Vulkan {env['api_version']})",

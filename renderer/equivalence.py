@@ -31,8 +31,6 @@ and the varyings at the pixel center (where lavapipe evaluates them); color is t
 
 from __future__ import annotations
 
-import sys
-import types
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -245,7 +243,7 @@ def compare_scene(scene: Scene | PreparedScene, renderer=None) -> Comparison:
             captured = frame.read_captures()
         finally:
             frame.destroy()
-        from .api import environment as describe
+        from .environment import environment as describe
 
         environment = describe(renderer.ctx.device_info())
     finally:
@@ -574,16 +572,3 @@ def check_comparable(scene: Scene):
         # The reference is bit-exact in float32 only; fp16 and fp64 are measured against a ground truth instead.
         raise InputError(f"compare judges fp32 scenes; for {scene.render.precision} use renderer bench --ladder",
                          file=scene.path, key="render.precision")
-
-
-class _CallableModule(types.ModuleType):
-    """This module, callable: `renderer.compare(scene, **options)` is the Python API's compare (renderer.public),
-    while `renderer.compare.compare_scene` and the rest stay the module's own."""
-
-    def __call__(self, scene, **options) -> dict:
-        from .public import compare
-
-        return compare(scene, **options)
-
-
-sys.modules[__name__].__class__ = _CallableModule

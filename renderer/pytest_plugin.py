@@ -559,7 +559,7 @@ class GoldenImage:
             scene = load_scene(path, overrides, {str(k): str(v) for k, v in defines.items()}, include_dirs)
             session = self._session(options.get("backend", "vulkan"), options.get("driver"),
                                     bool(options.get("validation", False)))
-            image, details = session.render(scene)
+            image, details = session.render_details(scene)
         except (InputError, RendererError) as exc:
             raise _CheckError(f"error: {exc}") from None
         if details.get("validation_messages"):
@@ -567,14 +567,14 @@ class GoldenImage:
         return image
 
     def _session(self, backend: str, driver: str | None, validation: bool):
-        """One RenderSession per (backend, driver, validation) for the whole test session."""
-        from renderer.api import RenderSession
+        """One renderer.api.Session per (backend, driver, validation) for the whole test session."""
+        from renderer.api import Session
 
         key = (backend, driver, validation)
         if key not in self._state.sessions:
             kwargs = {} if driver is None else {"driver": driver}
             try:
-                self._state.sessions[key] = RenderSession(backend, validation=validation, **kwargs)
+                self._state.sessions[key] = Session(backend, validation=validation, **kwargs)
             except TypeError:
                 raise _CheckError("error: render_options: driver: this renderer cannot choose a driver") from None
         return self._state.sessions[key]
@@ -715,11 +715,11 @@ def _encode(img: Image, stored: np.ndarray) -> bytes:
 
 
 def _environment() -> dict:
-    from renderer import api
+    from renderer import environment
 
-    env = api.host_environment()
+    env = environment.host_environment()
     try:
-        env["renderer"] = api.environment()
+        env["renderer"] = environment.environment()
     except Exception as exc:  # an optional diagnostic must never fail the golden update
         env["renderer_error"] = f"{type(exc).__name__}: {exc}"
     return env

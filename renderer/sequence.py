@@ -1,8 +1,8 @@
 """Sequences on the command line: a turntable's frames rendered, encoded and written, overlapped.
 
-Takes a session (renderer.api.RenderSession), the scene and the sequence's parameters, and the
+Takes a session (renderer.api.Session), the scene and the sequence's parameters, and the
 output patterns (`-o frame_%04d.png`, `--npy frame_%04d.npy`). The session prepares the scene once
-and renders frames two in flight (RenderSession.render_sequence); each finished image goes to one
+and renders frames two in flight (Session.render_sequence); each finished image goes to one
 worker thread that encodes and writes it (zlib and Pillow's encoder release the GIL), so encoding
 frame i overlaps rendering frame i + 1. At most `_QUEUE` images wait for the writer, which bounds
 memory. Hands back the last frame's details (for --explain). A progress bar with frames/s shows on

@@ -14,7 +14,6 @@ import pytest
 
 import renderer
 from renderer.errors import InputError
-from renderer.public import resolve_scene
 from renderer.scene import parse_scene
 from renderer.scene.builder import SceneBuilder
 
@@ -125,10 +124,10 @@ def test_the_same_mistake_gets_the_same_message_from_toml_and_from_code():
 
 def test_overrides_defines_and_size_options_apply_like_the_command_line():
     b = builder_of(tomllib.loads(TOML))
-    scene = resolve_scene(b, overrides={"materials.0.shininess": 64}, width=20, samples=4)
+    scene = renderer.prepare(b, overrides={"materials.0.shininess": 64}, width=20, samples=4).scene
     assert scene.output.width == 20 and scene.output.samples == 4 and scene.materials[0].shininess == 64
     with pytest.raises(InputError) as info:
-        resolve_scene(b, overrides={"output.samples": 3})
+        renderer.prepare(b, overrides={"output.samples": 3})
     assert str(info.value) == "command line: output.samples: '3' is not one of 1, 4"
     with pytest.raises(InputError, match="already validated"):
         renderer.render(b.build(), width=10)
@@ -174,10 +173,24 @@ def test_compare_returns_the_report():
     report = renderer.compare(b, width=16, height=12)
     assert report["equivalent"] is True and set(report["stages"]) >= {"vertex", "coverage", "color"}
     assert report["scene"].endswith(HERE)
-    # The name is the module too: what was importable stays importable.
-    from renderer.equivalence import compare_scene
 
-    assert renderer.compare.compare_scene is compare_scene
+
+def test_the_package_lists_its_api_and_compare_is_a_function():
+    import pydoc
+    import types
+
+    from renderer import api
+
+    assert isinstance(renderer.compare, types.FunctionType) and renderer.compare is api.compare
+    assert not any(type(m) is not types.ModuleType for n, m in sys.modules.items() if n.startswith("renderer"))
+    listed = set(dir(renderer))
+    assert set(renderer.__all__) == {"render", "Session", "compare", "prepare", "SceneBuilder", "InputError",
+                                     "RenderError"} <= listed
+    text = pydoc.render_doc(renderer, renderer=pydoc.plaintext)
+    for name in renderer.__all__:
+        assert re.search(rf"^ {{4}}{name}\b", text, re.M) or re.search(rf"^ {{4}}class {name}\b", text, re.M), name
+    with pytest.raises(AttributeError, match="no attribute 'Renderer'"):
+        renderer.Renderer  # noqa: B018 -- the attribute lookup is the test
 
 
 def test_import_renderer_stays_light():

@@ -144,14 +144,14 @@ def flags(record: dict) -> list[str]:
 
 def sequential_image(record: dict, frames: int | None = None, orbit: float = 0.0) -> np.ndarray:
     """The record's image as `renderer render` makes it, one after the other, in this process."""
-    from renderer.api import RenderSession
+    from renderer.api import Session
     from renderer.scene import load_scene
 
     scene = load_scene(record["scene"], record["set"])
     if frames:
         scene = scene.at_frame(record["frame"], frames, orbit, 30.0)
-    with RenderSession("vulkan", VALIDATION) as session:
-        image, details = session.render(scene)
+    with Session("vulkan", VALIDATION) as session:
+        image, details = session.render_details(scene)
     assert details["validation_messages"] == []
     return image
 

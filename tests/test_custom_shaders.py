@@ -345,14 +345,14 @@ def vertex(u, attributes, *, key, defines):
      "'gl_Position' has shape"),
 ])
 def test_a_vertex_twin_missing_a_varying_names_file_function_and_key(tmp_path, returned, words):
-    from renderer.api import render_scene
+    import renderer
 
     (tmp_path / "v.vert").write_text(_TWIN_VERT)
     (tmp_path / "v_twin.py").write_text(_TWIN.replace("{RETURNED}", returned))
     text = PLANE.replace("[[materials]]", "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n[[materials]]")
     scene = scene_in(tmp_path, {}, 'vertex = "v.vert"\ntwin = "v_twin.py"\nshading = "phong"', text=text)
     with pytest.raises(InputError) as info:
-        render_scene(scene, backend="reference")
+        renderer.render(scene, backend="reference")
     err = info.value
     assert Path(err.file).name == "v_twin.py" and err.line == 5 and err.key == "vertex()"
     assert words in err.message, err.message

@@ -103,8 +103,8 @@ def test_rule_sets_are_chosen_by_version_and_unknown_ones_refused():
 
 
 def test_reports_record_the_driver_and_the_rule_set(vulkan):
-    from renderer.api import environment
     from renderer.bench.peer_ours import OursPeer
+    from renderer.environment import environment
     from renderer.equivalence import compare_scene
 
     env = environment(vulkan.ctx.device_info())

@@ -144,12 +144,12 @@ def test_the_api_compare_prepares_once_and_takes_a_prepared_scene(prepared_objec
 
 @pytest.mark.parametrize("backend", ["vulkan", "reference"])
 def test_an_edge_mask_reuses_the_renders_prepared_scene(backend, prepared_objects):
-    from renderer.api import RenderSession
+    from renderer.api import Session
     from renderer.edges import edge_mask
 
     scene = load_scene(ROOT / "scenes" / "cubes_perspective.toml", SMALL)
-    with RenderSession(backend, validation=False) as session:
-        _, details = session.render(scene)
+    with Session(backend, validation=False) as session:
+        _, details = session.render_details(scene)
     assert details["prepared"].scene is scene
     mask = edge_mask(details["prepared"])
     assert np.array_equal(mask, edge_mask(scene)) and mask.any()

@@ -187,9 +187,9 @@ def test_u16(golden_image):
 
 
 def test_environment_hook_is_recorded_beside_the_golden(pytester, monkeypatch):
-    from renderer import api
+    from renderer import environment
 
-    monkeypatch.setattr(api, "environment", lambda: {"device": "lavapipe (fake)", "vulkan": "1.3"})
+    monkeypatch.setattr(environment, "environment", lambda: {"device": "lavapipe (fake)", "vulkan": "1.3"})
     pytester.makeini("[pytest]\n")
     pytester.makepyfile(test_env="""
 import numpy as np

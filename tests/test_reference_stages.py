@@ -416,11 +416,11 @@ def test_stage_vocabulary_names_the_reference_modules_and_the_compared_stages():
     # exists, and every stage `renderer compare` reports judges one of them, in the pipeline's order.
     import importlib
 
-    from renderer import compare, stages
+    from renderer import equivalence, stages
     for _name, _chapter, where in stages.PIPELINE:
         module, _, attribute = where.partition(".")
         implementation = importlib.import_module(f"reference.{module}")
         assert not attribute or callable(getattr(implementation, attribute)), where
     assert len(set(stages.STAGES)) == len(stages.STAGES) == 10
-    judged = [stages.STAGES.index(compare.STAGE_OF[name]) for name in compare.STAGES]
+    judged = [stages.STAGES.index(equivalence.STAGE_OF[name]) for name in equivalence.STAGES]
     assert sorted(set(judged)) == sorted(judged)  # no pipeline stage judged twice

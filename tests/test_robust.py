@@ -594,7 +594,7 @@ def test_the_65535_iteration_cap_of_mesa_22_is_not_equivalent_to_its_twin(tmp_pa
         scene = parse_scene(text, str(tmp_path / "count.toml"), base_dir=tmp_path, defines={"COUNT": count})
         image = vulkan.render(scene).image
         results[count] = (round(float(image[1, 1, 0]) * 100000), compare_scene(scene, vulkan).equivalent)
-    from renderer.api import environment
+    from renderer.environment import environment
 
     mesa = int(environment(vulkan.ctx.device_info())["mesa_version"].split(".")[0])
     if mesa < 23:

@@ -152,7 +152,7 @@ def test_turntable_frames_match_single_renders(tmp_path):
     turntable = _spin_scene(tmp_path)
     from PIL import Image
 
-    from renderer.api import render_scene
+    import renderer
     from renderer.scene import load_scene
 
     done = run("render", turntable, "--frames", 4, "--orbit", 90, "-o", tmp_path / "f_%02d.png",
@@ -160,7 +160,7 @@ def test_turntable_frames_match_single_renders(tmp_path):
     assert done.returncode == 0, done.stderr
     scene = load_scene(turntable)
     for i in range(4):
-        expected, _ = render_scene(scene.at_frame(i, 4, 90.0))
+        expected = renderer.render(scene.at_frame(i, 4, 90.0))
         assert np.array_equal(np.load(tmp_path / f"f_{i:02d}.npy"), expected), i
         assert np.array_equal(np.asarray(Image.open(tmp_path / f"f_{i:02d}.png")), expected), i
 
@@ -210,14 +210,14 @@ def test_images_read_in_place_outlive_their_frame(vulkan):
 def test_a_kept_frame_is_reused_only_when_uniforms_suffice(tmp_path):
     """renderer watch's session: a scene loaded again with another material value reuses the prepared frame;
     new geometry or an edited shader file prepares anew. Every image is that of a fresh render."""
-    from renderer.api import RenderSession, render_scene
+    import renderer
     from renderer.scene import load_scene
 
     path = tmp_path / "w.toml"
     text = SPECULAR_SCENE.replace('shading = "{shading}"', 'fragment = "flat.frag"')
     shader = tmp_path / "flat.frag"
     shader.write_text("void main() { out_color = vec4(object.diffuse.rgb, 1.0); }\n")
-    with RenderSession(keep_frame=True) as session:
+    with renderer.Session(keep_frame=True) as session:
         steps = [("first", text, None, True),
                  ("material", text.replace("[0.8, 0.3, 0.2]", "[0.1, 0.7, 0.2]"), None, False),
                  ("geometry", text.replace("subdivisions = 8", "subdivisions = 9"), None, True),
@@ -229,10 +229,10 @@ def test_a_kept_frame_is_reused_only_when_uniforms_suffice(tmp_path):
             if shader_text:
                 shader.write_text(shader_text)
             scene = load_scene(path)
-            image, _ = session.render(scene)
+            image = session.render(scene)
             assert (session._frame is not previous) == fresh, name
             previous = session._frame
-            assert np.array_equal(image, render_scene(scene)[0]), name
+            assert np.array_equal(image, renderer.render(scene)), name
 
 
 def test_a_sequence_stops_at_bad_input_and_frees_its_frames(vulkan):

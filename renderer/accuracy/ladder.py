@@ -262,9 +262,9 @@ def feature_costs(renderer, config: LadderConfig = FULL, log=None) -> list[dict]
 
 def environment(renderer) -> dict:
     """The run's host (Python, platform, numpy, date) and the project's device record
-    (renderer.api.environment: device, driver, Mesa and LLVM versions) of the renderer's context."""
-    from ..api import environment as device_environment
-    from ..api import host_environment
+    (renderer.environment.environment: device, driver, Mesa and LLVM versions) of the renderer's context."""
+    from ..environment import environment as device_environment
+    from ..environment import host_environment
 
     env = {**host_environment(), "date": time.strftime("%Y-%m-%d")}
     try:

@@ -7,7 +7,7 @@ distinct content under the worker's local directory, mirroring their absolute cl
 paths, so the scene's relative paths (and `..`) resolve as on the client, and the scene
 is loaded with the loader, named by the path the user wrote: errors are the lines
 `renderer render` prints, with any path into the copy mapped back to the client's.
-Each worker thread keeps one RenderSession (Vulkan instance, device, pipelines, SPIR-V
+Each worker thread keeps one Session (Vulkan instance, device, pipelines, SPIR-V
 cache) across jobs; mesh files are parsed once per content by the loader's cache.
 """
 
@@ -65,7 +65,7 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
         from ..equivalence import check_comparable
 
         check_comparable(scene)  # what `renderer compare` refuses (fp16/fp64, no objects) fails the job first
-    image, details = _session(task["validation"]).render(scene)
+    image, details = _session(task["validation"]).render_details(scene)
     _refuse_validation_messages(details["validation_messages"])
     # Encoded by the very function `renderer render` uses, so the bytes are what it would write.
     png_path = root / "png" / f"{secrets.token_hex(8)}.png"
@@ -118,13 +118,13 @@ def _plain(value):
 
 
 def _session(validation: bool):
-    from ..api import RenderSession
+    from ..api import Session
 
     session = getattr(_local, "session", None)
     if session is None or session.validation != validation:
         if session is not None:
             session.close()
-        session = _local.session = RenderSession("vulkan", validation)
+        session = _local.session = Session("vulkan", validation)
     return session
 
 

@@ -338,7 +338,7 @@ def machine_info() -> dict:
                 break
     except OSError:
         pass
-    from ..api import host_environment
+    from ..environment import host_environment
 
     host = host_environment()
     return {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": cpu, "cores": os.cpu_count(),
