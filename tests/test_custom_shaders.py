@@ -367,13 +367,13 @@ def test_compare_explains_its_define_and_include_options():
     assert "-I DIR an include directory for custom shaders" in text
 
 
-def test_the_readmes_minimal_vertex_twin_matches_its_shader(tmp_path, vulkan):
+def test_the_documented_minimal_vertex_twin_matches_its_shader(tmp_path, vulkan):
     import re
 
     import reference
 
-    readme = (ROOT / "README.md").read_text()
-    twin = re.search(r"A minimal vertex\s+twin.*?```python\n(.*?)```", readme, flags=re.S).group(1)
+    shaders_doc = (ROOT / "docs" / "shaders.md").read_text()
+    twin = re.search(r"A minimal vertex\s+twin.*?```python\n(.*?)```", shaders_doc, flags=re.S).group(1)
     (tmp_path / "lift_twin.py").write_text(twin)
     vert = ("void main() {\n    vec4 p = vec4(position + vec3(0.0, LIFT, 0.0), 1.0);\n"
             "    gl_Position = object.clip_from_object * p;\n    world_position = (object.world_from_object * p).xyz;\n"
