@@ -1,7 +1,7 @@
 """The pipeline's stages in the Vulkan spec's order: one vocabulary for both executors, compare and the docs.
 
 Nothing runs here; the names are what reference/'s modules, `reference.Stages`, the Vulkan backend's
-recording phases (renderer/vulkan/backend.py `Frame._record`) and `renderer compare` (compare.STAGE_OF)
+recording phases (renderer/vulkan/backend.py `Frame._record`) and `renderer compare` (equivalence.STAGE_OF)
 call the stages; reference/ names its modules after them. Each entry: name, the spec's chapter, the
 reference module (or, for the shader stages, the mesh.vert / mesh.frag twin in reference/shaders.py).
 """

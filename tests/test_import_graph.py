@@ -101,6 +101,21 @@ def circles(graph: dict[str, set[str]]) -> list[list[str]]:
     return found
 
 
+def floors(graph: dict[str, set[str]]) -> dict[str, int]:
+    """Each module's floor: 0 for a module that imports no project module, else one above its highest import.
+    Defined only for a graph without circles."""
+    found: dict[str, int] = {}
+
+    def floor(node: str) -> int:
+        if node not in found:
+            found[node] = 1 + max((floor(t) for t in graph.get(node, ())), default=-1)
+        return found[node]
+
+    for node in graph:
+        floor(node)
+    return found
+
+
 def test_no_module_imports_itself_back():
     found = circles(import_graph())
     assert found == [], "import circles: " + "; ".join(" <-> ".join(c) for c in found)
@@ -116,3 +131,12 @@ def test_the_graph_sees_relative_lazy_and_submodule_imports():
     assert "reference" in graph["renderer.equivalence"]  # import reference (in a function)
     assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert circles({"a": {"b"}, "b": set()}) == []
+    assert floors({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == {"a": 2, "b": 1, "c": 0}
+
+
+if __name__ == "__main__":  # python tests/test_import_graph.py: the modules, floor by floor (docs/architecture.md)
+    by_floor: dict[int, list[str]] = {}
+    for name, level in floors(import_graph()).items():
+        by_floor.setdefault(level, []).append(name)
+    for level in sorted(by_floor):
+        print(f"{level:2d}  {' '.join(sorted(by_floor[level]))}")

@@ -2,7 +2,7 @@
 
 Takes what a comparison hands on and nothing else: its `report()` dict, its `diff_image()` (the Vulkan
 render dimmed, each differing pixel in its cause's color) and its `cause_map` ((H, W), index into
-`renderer.compare.CAUSES` + 1, 0 where equal). The report may carry per stage and cause either a bare
+`renderer.equivalence.CAUSES` + 1, 0 where equal). The report may carry per stage and cause either a bare
 count or `{"elements", "max_diff", "budget"}`, a `"legend"` {cause: [r, g, b]} and a `"worst"` list of
 pixels; without them the legend comes from `CAUSE_COLORS` and the worst pixels from the cause map
 (one spot per cause present, unknown first). Hands on one self-contained HTML page (images as data URIs).
