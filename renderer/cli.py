@@ -273,11 +273,16 @@ def cmd_watch(args) -> int:
     renders = 0
     with Session(args.backend, args.validation, keep_frame=True) as session:
         while True:
+            # The files as this render reads them: an edit made while it runs, before the watcher below is
+            # armed, shows in their signatures instead of being lost.
+            read = _signatures(files)
             try:
                 scene = _load(args)
                 files = _scene_files(scene)
+                read |= _signatures(files - read.keys())
                 image, details = _checked_render(session, scene)
                 files |= details["shader_files"]
+                read |= _signatures(files - read.keys())
                 write_png(out, image)
                 pipelines = "; ".join(_variant_summary(p) for p in details["key"].pipelines)
                 print(one_line(f"rendered {out} in {details['ms']:.0f} ms  [{pipelines}]"), flush=True)
@@ -291,12 +296,28 @@ def cmd_watch(args) -> int:
                 return 0
             watched = {str(f) for f in files}
             directories = sorted({str(Path(f).parent) for f in files if Path(f).parent.is_dir()})
-            for _ in watchfiles.watch(*directories, watch_filter=lambda _c, path, watched=watched: path in watched,
-                                      debounce=100, step=20, raise_interrupt=False):
-                break
+            # The watcher is armed by the first value it yields (a change, or an empty set after rust_timeout
+            # ms); from then on it sees every change, and the signatures cover the time before.
+            for changes in watchfiles.watch(*directories, debounce=100, step=20, rust_timeout=250,
+                                            watch_filter=lambda _c, path, watched=watched: path in watched,
+                                            yield_on_timeout=True, raise_interrupt=False):
+                if changes or _signatures(read.keys()) != read:
+                    break
             else:
                 return 0
 
+
+
+def _signatures(paths) -> dict:
+    """Path -> (mtime in ns, size), or None for a file that is not there: what tells an edited file apart."""
+    signatures = {}
+    for path in paths:
+        try:
+            stat = os.stat(path)
+            signatures[path] = (stat.st_mtime_ns, stat.st_size)
+        except OSError:
+            signatures[path] = None
+    return signatures
 
 
 def _scene_files(scene) -> set:

@@ -390,12 +390,12 @@ def dask_cluster(directory: Path, workers: int = 2):
             cwd.mkdir()
             procs.append(subprocess.Popen([BIN / "dask", "worker", "--scheduler-file", scheduler_file, "--host",
                                            "127.0.0.1", "--nthreads", "1", "--no-nanny", "--no-dashboard",
-                                           "--name", f"w{i}", "--death-timeout", "30"], cwd=cwd, env=env,
+                                           "--name", f"w{i}", "--death-timeout", "120"], cwd=cwd, env=env,
                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         from distributed import Client
 
         # The scheduler writes its file in place, so it may exist before it parses: wait for a whole one.
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 120
         address = None
         while address is None:
             assert time.monotonic() < deadline, "dask scheduler did not start"
@@ -403,8 +403,8 @@ def dask_cluster(directory: Path, workers: int = 2):
                 address = json.loads(scheduler_file.read_text())["address"]
             except (OSError, ValueError, KeyError):
                 time.sleep(0.05)
-        with Client(address, timeout=30) as client:
-            client.wait_for_workers(workers, timeout=30)
+        with Client(address, timeout=120) as client:
+            client.wait_for_workers(workers, timeout=120)
             info = client.scheduler_info()["workers"]
             pids = client.run(os.getpid)
         yield address, {w["name"]: (addr, pids[addr]) for addr, w in info.items()}
@@ -481,6 +481,18 @@ fragment = "slow.frag"
 """
 
 
+def _mid_job(client, address: str) -> bool:
+    """True while the worker at `address` executes a job whose start it has logged (the batch's start events,
+    renderer/batch/worker.py): more jobs started there than finished, and one executing now."""
+    def executing_and_finished(dask_worker):
+        return len(dask_worker.state.executing), dask_worker.state.executed_count
+
+    executing, finished = client.run(executing_and_finished, workers=[address])[address]
+    started = sum(event["worker"] == address for topic, events in client.get_events().items()
+                  if topic.startswith("renderer-batch-") for _, event in events)
+    return executing > 0 and started > finished
+
+
 def test_a_worker_killed_mid_batch_loses_nothing(tmp_path):
     project = tmp_path / "p"
     project.mkdir()
@@ -491,18 +503,21 @@ def test_a_worker_killed_mid_batch_loses_nothing(tmp_path):
     (project / "spec.toml").write_text('[[jobs]]\nscene = "slow.toml"\n'
                                        'sweep = { "camera.left" = [-1.0, -1.1, -1.2, -1.3, -1.4, -1.5] }\n')
     out = project / "out"
-    with dask_cluster(tmp_path / "cluster") as (address, workers):
+    from distributed import Client
+
+    with dask_cluster(tmp_path / "cluster") as (address, workers), Client(address, timeout=120) as watcher:
+        killed, pid = workers["w0"]
         proc = subprocess.Popen([BIN / "renderer", "batch", "spec.toml", "-o", out, "--scheduler", address]
                                 + (["--validation"] if VALIDATION else []), cwd=project,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
-            deadline = time.monotonic() + 40
-            while not list(out.glob("*.png")):  # the first job is done: the next ones are running
+            # Killed mid-job, whatever the machine's load: once w0 runs a job whose start it has logged.
+            deadline = time.monotonic() + 300
+            while not _mid_job(watcher, killed):
                 assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
                 time.sleep(0.02)
-            killed, pid = workers["w0"]
             os.kill(pid, signal.SIGKILL)
-            stdout, stderr = proc.communicate(timeout=60)
+            stdout, stderr = proc.communicate(timeout=300)
         finally:
             if proc.poll() is None:
                 proc.kill()

@@ -192,7 +192,7 @@ def test_sequence_needs_a_frame_pattern(tmp_path):
     assert proc.returncode == 2 and "pattern" in proc.stderr and not list(tmp_path.iterdir())
 
 
-def _wait_for(proc, stream_lines, predicate, timeout=60):
+def _wait_for(proc, stream_lines, predicate, timeout=300):
     deadline = time.time() + timeout
     while time.time() < deadline:
         if any(predicate(line) for line in stream_lines):
@@ -201,6 +201,55 @@ def _wait_for(proc, stream_lines, predicate, timeout=60):
             return False
         time.sleep(0.05)
     return False
+
+
+_SLOW_FRAG = """void main() {
+    float a = world_position.x + world_position.z * 0.5;
+    for (int i = 0; i < 30000; i++) { a = fract(a * 1.37 + sin(float(i) * 0.001 + a)); }
+    out_color = vec4(vec3(a), 1.0);
+}
+"""
+
+
+def _threads(pid: int) -> int:
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return 0
+    return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))
+
+
+def test_watch_sees_an_edit_made_during_its_render(tmp_path):
+    """The scene edited after watch has read it but before its render ends, so before the watcher is armed:
+    the edit is rendered, not lost."""
+    import threading
+
+    (tmp_path / "slow.frag").write_text(_SLOW_FRAG)  # a frame of a second or more at 128x128
+    scene = tmp_path / "scene.toml"
+    scene.write_text(PLANE.format(object='fragment = "slow.frag"').replace("width = 16\nheight = 16",
+                                                                          "width = 128\nheight = 128"))
+    out = tmp_path / "o.png"
+    proc = subprocess.Popen([sys.executable, "-m", "renderer", "watch", scene, "-o", out, "--count", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    lines: list[str] = []
+    for stream in (proc.stdout, proc.stderr):
+        threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
+    try:
+        # lavapipe's threads exist once the device is open, which the session does after loading the scene.
+        give_up = time.monotonic() + 300
+        while _threads(proc.pid) < 3:
+            assert proc.poll() is None and time.monotonic() < give_up, lines
+            time.sleep(0.02)
+        scene.write_text(scene.read_text().replace("diffuse = [0.2, 0.4, 0.6]", "diffuse = [0.2, 0.4, 0.7]"))
+        assert not any(x.startswith("rendered") for x in lines), "the first frame ended before the edit"
+        proc.wait(timeout=300)
+        assert proc.returncode == 0, lines
+        assert sum(x.startswith("rendered") for x in lines) == 2, lines
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
 
 
 def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
@@ -219,19 +268,18 @@ def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
         threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
     from PIL import Image
 
+    # Each edit follows the line of the render before it at once: an edit made before the watcher is armed
+    # again is not lost (renderer watch compares the files' signatures with those it read).
     try:
         assert _wait_for(proc, lines, lambda s: s.startswith("rendered")), lines
         assert tuple(np.asarray(Image.open(out))[8, 8]) == (255, 0, 0, 255)
-        time.sleep(0.3)
         shader.write_text("void main() { out_color = vec4(broken); }\n")  # a compile error: keeps watching
         assert _wait_for(proc, lines, lambda s: s.startswith("error:") and "w.frag:1" in s), lines
-        time.sleep(0.3)
         shader.write_text("void main() { out_color = vec4(0.0, 1.0, 0.0, 1.0); }\n")
         assert _wait_for(proc, lines, lambda s: sum(x.startswith("rendered") for x in lines) >= 2), lines
         assert tuple(np.asarray(Image.open(out))[8, 8]) == (0, 255, 0, 255)
-        time.sleep(0.3)
         scene.write_text(scene.read_text().replace("diffuse = [0.2, 0.4, 0.6]", "diffuse = [0.2, 0.4, 0.7]"))
-        proc.wait(timeout=60)  # the scene edit is the fourth render
+        proc.wait(timeout=300)  # the scene edit is the fourth render
         assert proc.returncode == 0
         assert sum(x.startswith("rendered") for x in lines) == 3 and "custom w.frag" in lines[0]
     finally:
