@@ -77,3 +77,12 @@ def backend(request):
         return reference.render(scene, scene.render.precision)
 
     return _render
+
+
+def thread_count(pid: int) -> int:
+    """The threads of process `pid` now (0 once it has ended): lavapipe's exist once its device is open."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return 0
+    return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))

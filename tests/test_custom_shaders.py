@@ -13,6 +13,7 @@ import pytest
 
 from renderer.errors import InputError
 from renderer.scene import load_scene, parse_scene
+from tests.conftest import thread_count
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
@@ -211,12 +212,6 @@ _SLOW_FRAG = """void main() {
 """
 
 
-def _threads(pid: int) -> int:
-    try:
-        status = Path(f"/proc/{pid}/status").read_text()
-    except OSError:
-        return 0
-    return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))
 
 
 def test_watch_sees_an_edit_made_during_its_render(tmp_path):
@@ -238,7 +233,7 @@ def test_watch_sees_an_edit_made_during_its_render(tmp_path):
     try:
         # lavapipe's threads exist once the device is open, which the session does after loading the scene.
         give_up = time.monotonic() + 300
-        while _threads(proc.pid) < 3:
+        while thread_count(proc.pid) < 3:
             assert proc.poll() is None and time.monotonic() < give_up, lines
             time.sleep(0.02)
         scene.write_text(scene.read_text().replace("diffuse = [0.2, 0.4, 0.6]", "diffuse = [0.2, 0.4, 0.7]"))

@@ -22,6 +22,7 @@ import pytest
 from renderer import cli, files, tempfiles
 from renderer.errors import InputError
 from renderer.scene import parse_scene
+from tests.conftest import thread_count
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
@@ -498,12 +499,6 @@ def test_timeout_ends_a_compile_that_does_not_end(tmp_path):
     assert time.monotonic() - t0 < 10.0 and written(tmp_path, "bomb.frag", "bomb.toml") == []
 
 
-def _threads(pid: int) -> int:
-    try:
-        status = Path(f"/proc/{pid}/status").read_text()
-    except OSError:
-        return 0
-    return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))
 
 
 def test_ctrl_c_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
@@ -515,7 +510,7 @@ def test_ctrl_c_ends_a_runaway_shader_within_a_second(tmp_path, heavy):
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     # Into the frame: lavapipe's rasterizer threads exist once the device is open; then the compile and submit.
     give_up = time.monotonic() + 60
-    while _threads(proc.pid) < 3 and proc.poll() is None and time.monotonic() < give_up:
+    while thread_count(proc.pid) < 3 and proc.poll() is None and time.monotonic() < give_up:
         time.sleep(0.05)
     time.sleep(1.5)
     assert proc.poll() is None
