@@ -75,16 +75,16 @@ def row(pair: str, options: str, result: tuple[int, dict | None, str], others: s
 
 class Renders:
     def __init__(self, folder: Path):
-        from renderer.api import RenderSession
+        from renderer.api import Session
 
         self.folder = folder
-        self.session = RenderSession("vulkan")
+        self.session = Session("vulkan")
 
     def png(self, name: str, scene: str, overrides: dict | None = None) -> Path:
         from renderer.imagediff.io import png_bytes
         from renderer.scene import load_scene
 
-        image, _ = self.session.render(load_scene(ROOT / "scenes" / scene, overrides or {}, {}, []))
+        image, _ = self.session.render_details(load_scene(ROOT / "scenes" / scene, overrides or {}, {}, []))
         path = self.folder / f"{name}.png"
         path.write_bytes(png_bytes(np.asarray(image)))
         return path

@@ -127,7 +127,7 @@ def minimize(path: Path) -> Path:
 
     from fuzzing import dumps
 
-    from renderer.compare import compare_scene
+    from renderer.equivalence import compare_scene
     from renderer.errors import InputError
     from renderer.scene import parse_scene
     from renderer.vulkan import VulkanRenderer

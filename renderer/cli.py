@@ -14,7 +14,7 @@ import sys
 import time
 
 from .drivers import add_option as add_driver_option
-from .process import started
+from .startup import started
 
 
 def _int(text: str) -> int:
@@ -99,7 +99,7 @@ def _load(args):
 def _checked_render(session, scene):
     from .errors import RenderError
 
-    image, details = session.render(scene)
+    image, details = session.render_details(scene)
     if details["validation_messages"]:
         first = details["validation_messages"][0]
         raise RenderError(f"{len(details['validation_messages'])} validation message(s); first: {first}")
@@ -210,7 +210,7 @@ def cmd_render(args) -> int:
 
     import numpy as np
 
-    from .api import RenderSession
+    from .api import Session
 
     level = DEFAULT_PNG_LEVEL if args.png_level is None else args.png_level
     t0 = time.perf_counter()
@@ -218,7 +218,7 @@ def cmd_render(args) -> int:
     if args.backend == "vulkan":
         from . import vulkan  # noqa: F401 -- the session's first render would import it: before started()
     started()
-    with RenderSession(args.backend, args.validation) as session:
+    with Session(args.backend, args.validation) as session:
         if sequence:
             from .sequence import render_frames
 
@@ -263,7 +263,7 @@ def cmd_watch(args) -> int:
 
     import watchfiles
 
-    from .api import RenderSession, scene_files
+    from .api import Session
     from .deadline import DeadlineExceeded
     from .errors import RendererError, one_line
     from .output import check_output_path, write_png
@@ -274,13 +274,18 @@ def cmd_watch(args) -> int:
     refuse_overwriting_scene(args.scene, [out])
     files = {Path(args.scene).resolve()}
     renders = 0
-    with RenderSession(args.backend, args.validation, keep_frame=True) as session:
+    with Session(args.backend, args.validation, keep_frame=True) as session:
         while True:
+            # The files as this render reads them: an edit made while it runs, before the watcher below is
+            # armed, shows in their signatures instead of being lost.
+            read = _signatures(files)
             try:
                 scene = _load(args)
-                files = scene_files(scene)
+                files = _scene_files(scene)
+                read |= _signatures(files - read.keys())
                 image, details = _checked_render(session, scene)
                 files |= details["shader_files"]
+                read |= _signatures(files - read.keys())
                 write_png(out, image)
                 pipelines = "; ".join(_variant_summary(p) for p in details["key"].pipelines)
                 print(one_line(f"rendered {out} in {details['ms']:.0f} ms  [{pipelines}]"), flush=True)
@@ -294,12 +299,41 @@ def cmd_watch(args) -> int:
                 return 0
             watched = {str(f) for f in files}
             directories = sorted({str(Path(f).parent) for f in files if Path(f).parent.is_dir()})
-            for _ in watchfiles.watch(*directories, watch_filter=lambda _c, path, watched=watched: path in watched,
-                                      debounce=100, step=20, raise_interrupt=False):
-                break
+            # The watcher is armed by the first value it yields (a change, or an empty set after rust_timeout
+            # ms); from then on it sees every change, and the signatures cover the time before.
+            for changes in watchfiles.watch(*directories, debounce=100, step=20, rust_timeout=250,
+                                            watch_filter=lambda _c, path, watched=watched: path in watched,
+                                            yield_on_timeout=True, raise_interrupt=False):
+                if changes or _signatures(read.keys()) != read:
+                    break
             else:
                 return 0
 
+
+
+def _signatures(paths) -> dict:
+    """Path -> (mtime in ns, size), or None for a file that is not there: what tells an edited file apart."""
+    signatures = {}
+    for path in paths:
+        try:
+            stat = os.stat(path)
+            signatures[path] = (stat.st_mtime_ns, stat.st_size)
+        except OSError:
+            signatures[path] = None
+    return signatures
+
+
+def _scene_files(scene) -> set:
+    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
+    from pathlib import Path
+
+    files = {Path(scene.path).resolve()}
+    for obj in scene.objects:
+        if obj.mesh.source is not None:
+            files.add(obj.mesh.source)
+        if obj.shader is not None:
+            files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
+    return files
 
 def _variant_summary(p) -> str:
     prog = p.program
@@ -311,7 +345,7 @@ def cmd_compare(args) -> int:
     import json
 
     from .atomic import write_text_atomic
-    from .compare import check_comparable, compare_scene
+    from .equivalence import check_comparable, compare_scene
     from .output import check_output_path, write_png
 
     report_path = check_output_path(args.report, "--report") if args.report else None
@@ -351,8 +385,8 @@ def cmd_compare(args) -> int:
 def cmd_info(args) -> int:
     import json
 
-    from .api import environment
     from .drivers import installed
+    from .environment import environment
 
     env = environment()
     env["project_drivers"] = {name: str(icd) for name, icd in installed().items()}
@@ -400,7 +434,7 @@ def main(argv=None) -> int:
 
             select(args.driver)
         if args.func is not cmd_render:
-            started()  # render calls it itself, once its heavy modules are in (renderer/process.py)
+            started()  # render calls it itself, once its heavy modules are in (renderer/startup.py)
         return args.func(args)
     except RendererError as exc:
         _abandon_if_busy(f"error: {one_line(str(exc))}", exc.exit_code)

@@ -20,8 +20,8 @@ import pytest
 
 from reference import rules
 from renderer import calibration
-from renderer.api import environment
-from renderer.compare import compare_scene
+from renderer.environment import environment
+from renderer.equivalence import compare_scene
 from renderer.scene import parse_scene
 
 pytestmark = [pytest.mark.parity]  # the test tier (tests/conftest.py: every test has one)

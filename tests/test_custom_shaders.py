@@ -13,6 +13,7 @@ import pytest
 
 from renderer.errors import InputError
 from renderer.scene import load_scene, parse_scene
+from tests.conftest import thread_count
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
@@ -192,7 +193,7 @@ def test_sequence_needs_a_frame_pattern(tmp_path):
     assert proc.returncode == 2 and "pattern" in proc.stderr and not list(tmp_path.iterdir())
 
 
-def _wait_for(proc, stream_lines, predicate, timeout=60):
+def _wait_for(proc, stream_lines, predicate, timeout=300):
     deadline = time.time() + timeout
     while time.time() < deadline:
         if any(predicate(line) for line in stream_lines):
@@ -201,6 +202,49 @@ def _wait_for(proc, stream_lines, predicate, timeout=60):
             return False
         time.sleep(0.05)
     return False
+
+
+_SLOW_FRAG = """void main() {
+    float a = world_position.x + world_position.z * 0.5;
+    for (int i = 0; i < 30000; i++) { a = fract(a * 1.37 + sin(float(i) * 0.001 + a)); }
+    out_color = vec4(vec3(a), 1.0);
+}
+"""
+
+
+
+
+def test_watch_sees_an_edit_made_during_its_render(tmp_path):
+    """The scene edited after watch has read it but before its render ends, so before the watcher is armed:
+    the edit is rendered, not lost."""
+    import threading
+
+    (tmp_path / "slow.frag").write_text(_SLOW_FRAG)  # a frame of a second or more at 128x128
+    scene = tmp_path / "scene.toml"
+    scene.write_text(PLANE.format(object='fragment = "slow.frag"').replace("width = 16\nheight = 16",
+                                                                          "width = 128\nheight = 128"))
+    out = tmp_path / "o.png"
+    proc = subprocess.Popen([sys.executable, "-m", "renderer", "watch", scene, "-o", out, "--count", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    lines: list[str] = []
+    for stream in (proc.stdout, proc.stderr):
+        threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
+    try:
+        # lavapipe's threads exist once the device is open, which the session does after loading the scene.
+        give_up = time.monotonic() + 300
+        while thread_count(proc.pid) < 3:
+            assert proc.poll() is None and time.monotonic() < give_up, lines
+            time.sleep(0.02)
+        scene.write_text(scene.read_text().replace("diffuse = [0.2, 0.4, 0.6]", "diffuse = [0.2, 0.4, 0.7]"))
+        assert not any(x.startswith("rendered") for x in lines), "the first frame ended before the edit"
+        proc.wait(timeout=300)
+        assert proc.returncode == 0, lines
+        assert sum(x.startswith("rendered") for x in lines) == 2, lines
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
 
 
 def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
@@ -219,19 +263,18 @@ def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
         threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
     from PIL import Image
 
+    # Each edit follows the line of the render before it at once: an edit made before the watcher is armed
+    # again is not lost (renderer watch compares the files' signatures with those it read).
     try:
         assert _wait_for(proc, lines, lambda s: s.startswith("rendered")), lines
         assert tuple(np.asarray(Image.open(out))[8, 8]) == (255, 0, 0, 255)
-        time.sleep(0.3)
         shader.write_text("void main() { out_color = vec4(broken); }\n")  # a compile error: keeps watching
         assert _wait_for(proc, lines, lambda s: s.startswith("error:") and "w.frag:1" in s), lines
-        time.sleep(0.3)
         shader.write_text("void main() { out_color = vec4(0.0, 1.0, 0.0, 1.0); }\n")
         assert _wait_for(proc, lines, lambda s: sum(x.startswith("rendered") for x in lines) >= 2), lines
         assert tuple(np.asarray(Image.open(out))[8, 8]) == (0, 255, 0, 255)
-        time.sleep(0.3)
         scene.write_text(scene.read_text().replace("diffuse = [0.2, 0.4, 0.6]", "diffuse = [0.2, 0.4, 0.7]"))
-        proc.wait(timeout=60)  # the scene edit is the fourth render
+        proc.wait(timeout=300)  # the scene edit is the fourth render
         assert proc.returncode == 0
         assert sum(x.startswith("rendered") for x in lines) == 3 and "custom w.frag" in lines[0]
     finally:
@@ -345,14 +388,14 @@ def vertex(u, attributes, *, key, defines):
      "'gl_Position' has shape"),
 ])
 def test_a_vertex_twin_missing_a_varying_names_file_function_and_key(tmp_path, returned, words):
-    from renderer.api import render_scene
+    import renderer
 
     (tmp_path / "v.vert").write_text(_TWIN_VERT)
     (tmp_path / "v_twin.py").write_text(_TWIN.replace("{RETURNED}", returned))
     text = PLANE.replace("[[materials]]", "[[lights]]\ntype = 'directional'\ndirection = [0, -1, 0]\n[[materials]]")
     scene = scene_in(tmp_path, {}, 'vertex = "v.vert"\ntwin = "v_twin.py"\nshading = "phong"', text=text)
     with pytest.raises(InputError) as info:
-        render_scene(scene, backend="reference")
+        renderer.render(scene, backend="reference")
     err = info.value
     assert Path(err.file).name == "v_twin.py" and err.line == 5 and err.key == "vertex()"
     assert words in err.message, err.message
@@ -367,13 +410,13 @@ def test_compare_explains_its_define_and_include_options():
     assert "-I DIR an include directory for custom shaders" in text
 
 
-def test_the_readmes_minimal_vertex_twin_matches_its_shader(tmp_path, vulkan):
+def test_the_documented_minimal_vertex_twin_matches_its_shader(tmp_path, vulkan):
     import re
 
     import reference
 
-    readme = (ROOT / "README.md").read_text()
-    twin = re.search(r"A minimal vertex\s+twin.*?```python\n(.*?)```", readme, flags=re.S).group(1)
+    shaders_doc = (ROOT / "docs" / "shaders.md").read_text()
+    twin = re.search(r"A minimal vertex\s+twin.*?```python\n(.*?)```", shaders_doc, flags=re.S).group(1)
     (tmp_path / "lift_twin.py").write_text(twin)
     vert = ("void main() {\n    vec4 p = vec4(position + vec3(0.0, LIFT, 0.0), 1.0);\n"
             "    gl_Position = object.clip_from_object * p;\n    world_position = (object.world_from_object * p).xyz;\n"

@@ -216,7 +216,7 @@ class Calibration:
 
 def calibrate(renderer, seeds: int = 2, scenes=(), progress=None) -> Calibration:
     """Render the probes on `renderer`'s lavapipe and try every switch combination on them."""
-    from renderer.api import environment
+    from renderer.environment import environment
 
     t0 = time.perf_counter()
     info = environment(renderer.ctx.device_info())

@@ -39,7 +39,7 @@ def cmd_calibrate(args) -> int:
 
         load_scene(path)  # a bad scene is refused before any probe renders
     with VulkanRenderer() as renderer:
-        from ..api import environment
+        from ..environment import environment
 
         info = environment(renderer.ctx.device_info())
         version = info.get("mesa_version") or info.get("driver_info", "?")
