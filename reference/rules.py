@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import json
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from pathlib import Path
 
 from renderer.errors import InputError
 
@@ -125,14 +127,54 @@ def for_device(device_info: dict) -> RuleSet:
     """The rule set of a Vulkan context's device_info() (or an environment() record): the measured one of its
     generation, else the one `renderer calibrate` recorded for this very driver; refuses otherwise."""
     version = device_info.get("mesa_version") or device_info.get("driver_info", "")
-    found = _measured(version)
-    if found is None:
-        from renderer import calibration
-
-        found = calibration.load(device_info)
+    found = _measured(version) or calibrated(device_info)
     if found is None:
         raise _refusal(version)
     return found
+
+
+def switches() -> list[str]:
+    """The RuleSet fields `renderer calibrate` searches: every boolean switch."""
+    return [f.name for f in fields(RuleSet) if f.type in ("bool", bool)]
+
+
+def calibration_identity(device_info: dict) -> dict:
+    """What makes two lavapipes compute alike: the build (Mesa and LLVM), the vector width, the CPU's flags."""
+    return {key: device_info.get(key) for key in ("driver_name", "driver_info", "device", "cpu", "cpu_flags")}
+
+
+def calibration_key(device_info: dict) -> str:
+    import hashlib
+
+    return hashlib.sha256(json.dumps(calibration_identity(device_info), sort_keys=True).encode()).hexdigest()[:24]
+
+
+def calibrations_dir() -> Path:
+    from renderer.cachedir import cache_dir
+
+    return cache_dir() / "calibrations"
+
+
+def calibrated(device_info: dict) -> RuleSet | None:
+    """The rule set `renderer calibrate` recorded for this exact driver (renderer/calibration), if any; a
+    record that does not parse, or names another identity or other switches, is not used."""
+    key = calibration_key(device_info)
+    try:
+        record = json.loads((calibrations_dir() / f"{key}.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("schema") != 1 or record.get("key") != key:
+        return None
+    values = record.get("rules")
+    if not isinstance(values, dict) or set(values) != set(switches()) or not all(
+            isinstance(v, bool) for v in values.values()):
+        return None
+    parsed = parse_version(device_info.get("mesa_version") or device_info.get("driver_info", ""))
+    series = parsed[:2] if parsed else (0, 0)
+    probes = record.get("probes") if isinstance(record.get("probes"), dict) else {}
+    note = (f"calibrated on this driver from {probes.get('rasterization', '?')} rasterization probes and "
+            f"{probes.get('shader_math', '?')} shader-math probe")
+    return RuleSet(f"calibrated-mesa-{series[0]}.{series[1]}", series, note, calibrated=note, **values)
 
 
 def for_renderer(renderer) -> RuleSet:

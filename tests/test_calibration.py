@@ -92,13 +92,13 @@ def test_a_record_for_another_driver_or_a_damaged_one_is_not_used(vulkan, unmeas
     for damaged in ({**good, "key": "0" * 24}, {**good, "rules": {"line_clip_xy": True}},
                     {**good, "rules": dict.fromkeys(calibration.switches(), 1)}, {**good, "schema": 2}):
         path.write_text(json.dumps(damaged))
-        assert calibration.load(info) is None
+        assert rules.calibrated(info) is None
     path.write_text("{not json")
-    assert calibration.load(info) is None
+    assert rules.calibrated(info) is None
     path.write_text(json.dumps(good))
-    assert calibration.load(info) is not None
+    assert rules.calibrated(info) is not None
     other = dict(info, driver_info=info["driver_info"] + " (another build)")
-    assert calibration.load(other) is None  # keyed by identity: another build has its own record
+    assert rules.calibrated(other) is None  # keyed by identity: another build has its own record
 
 
 def test_a_driver_no_switch_reproduces_is_refused_with_its_probes(vulkan, unmeasured, monkeypatch):

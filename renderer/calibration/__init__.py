@@ -21,12 +21,17 @@ from __future__ import annotations
 import itertools
 import json
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from reference import rules
+
+# The record's reading lives in reference/rules.py (which selects rule sets from it); named here too.
+from reference.rules import calibration_identity as identity
+from reference.rules import calibration_key as identity_key
+from reference.rules import calibrations_dir, switches
 
 HERE = Path(__file__).resolve().parent
 SWEEP_KINDS = {"triangle_list": 3, "triangle_strip": 5, "triangle_fan": 5, "quad": 6, "line_list": 2,
@@ -84,11 +89,6 @@ def math_probe_scene(count: int = 3000, seed: int = 11):
             "[[objects]]\ntopology = 'point_list'\nvertex = 'probe.vert'\nfragment = 'probe.frag'\n"
             f"twin = 'probe_twin.py'\nvertices = {position.tolist()}\nnormals = {normal.tolist()}\n")
     return parse_scene(text, str(HERE / "probe.toml"), base_dir=HERE)
-
-
-def switches() -> list[str]:
-    """The RuleSet fields a calibration searches: every boolean switch."""
-    return [f.name for f in fields(rules.RuleSet) if f.type in ("bool", bool)]
 
 
 def candidates(series: tuple[int, int]) -> list[rules.RuleSet]:
@@ -164,17 +164,6 @@ def math_probe(renderer) -> Probe:
         frame.destroy()
     return Probe("shader math (probe.vert: dot, length, distance, normalize, reflect, pow, exp2, log2)",
                  "vertex", scene, {"prepared": frame.prepared.with_capture(False), "records": records})
-
-
-def identity(device_info: dict) -> dict:
-    """What makes two lavapipes compute alike: the build (Mesa and LLVM), the vector width, the CPU's flags."""
-    return {key: device_info.get(key) for key in ("driver_name", "driver_info", "device", "cpu", "cpu_flags")}
-
-
-def identity_key(device_info: dict) -> str:
-    import hashlib
-
-    return hashlib.sha256(json.dumps(identity(device_info), sort_keys=True).encode()).hexdigest()[:24]
 
 
 def _nearest_measured(series: tuple[int, int]) -> rules.RuleSet:
@@ -253,12 +242,6 @@ def calibrate(renderer, seeds: int = 2, scenes=(), progress=None) -> Calibration
     return Calibration(info, probes, table, chosen, exact, time.perf_counter() - t0)
 
 
-def calibrations_dir() -> Path:
-    from renderer.cachedir import cache_dir
-
-    return cache_dir() / "calibrations"
-
-
 def save(calibration: Calibration) -> Path:
     from renderer.atomic import write_text_atomic
 
@@ -273,23 +256,3 @@ def forget(device_info: dict) -> None:
     path.unlink(missing_ok=True)
 
 
-def load(device_info: dict) -> rules.RuleSet | None:
-    """The calibrated rule set of this exact driver, if `renderer calibrate` recorded one; a record that
-    does not parse, or names another identity or other switches, is not used."""
-    path = calibrations_dir() / f"{identity_key(device_info)}.json"
-    try:
-        record = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    if not isinstance(record, dict) or record.get("schema") != 1 or record.get("key") != identity_key(device_info):
-        return None
-    values = record.get("rules")
-    if not isinstance(values, dict) or set(values) != set(switches()) or not all(
-            isinstance(v, bool) for v in values.values()):
-        return None
-    parsed = rules.parse_version(device_info.get("mesa_version") or device_info.get("driver_info", ""))
-    series = parsed[:2] if parsed else (0, 0)
-    probes = record.get("probes") or {}
-    note = (f"calibrated on this driver from {probes.get('rasterization', '?')} rasterization probes and "
-            f"{probes.get('shader_math', '?')} shader-math probe")
-    return rules.RuleSet(f"calibrated-mesa-{series[0]}.{series[1]}", series, note, calibrated=note, **values)

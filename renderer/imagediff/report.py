@@ -23,6 +23,7 @@ import numpy as np
 from renderer.atomic import write_bytes_atomic, write_text_atomic
 from renderer.imagediff.compare import PEAK_LEVELS, DiffResult
 from renderer.imagediff.io import Image, png_bytes
+from renderer.imagediff.spots import SPOT_SIZE, find_spots
 
 JSON_VERSION = 1
 LEVELS_NOTE = "8-bit levels: |a-b|*255 on values normalised to [0,1]"
@@ -95,50 +96,6 @@ def _heat_band(a: Image, result: DiffResult, y0: int, y1: int) -> np.ndarray:
         out[ignored] = 0.3 * out[ignored]
         out[ignored & stripes] = (20, 20, 70)
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
-
-
-# Spots: the image is cut into SPOT_SIZE x SPOT_SIZE tiles (a crop's window), and every tile holding bad
-# pixels is one spot, so each bad pixel lies in exactly one spot and every spot can be listed and cropped.
-SPOT_SIZE = 24
-
-
-def find_spots(result: DiffResult, size: int = SPOT_SIZE) -> list[dict]:
-    """Every tile with bad pixels: its box, bad-pixel count and worst pixel, the worst tiles first.
-
-    Works on the (H, W) maps in tile rows, so a 4096x4096 map with millions of bad pixels takes well
-    under a second and no float copy of the map."""
-    if not result.comparable or result.bad is None or not result.bad_pixels:
-        return []
-    bad, pm = result.bad, result.pixel_map
-    height, width = bad.shape
-    tiles_x = -(-width // size)
-    padded = tiles_x * size
-    spots = []
-    for y0 in range(0, height, size):
-        y1 = min(height, y0 + size)
-        rows = y1 - y0
-        band = np.zeros((rows, padded), bool)
-        band[:, :width] = bad[y0:y1]
-        counts = band.reshape(rows, tiles_x, size).sum(axis=(0, 2))
-        hit = np.nonzero(counts)[0]
-        if not hit.size:
-            continue
-        values = np.zeros((rows, padded), np.float64)
-        values[:, :width] = np.where(bad[y0:y1], pm[y0:y1], 0)
-        values[np.isnan(values)] = np.inf  # a NaN/inf mismatch is the worst
-        # (tile, pixel in tile) for the tiles hit: row-major inside each tile.
-        per_tile = values.reshape(rows, tiles_x, size).transpose(1, 0, 2)[hit].reshape(hit.size, rows * size)
-        worst = np.argmax(per_tile, axis=1)
-        top = per_tile[np.arange(hit.size), worst]
-        for tx, k, count, value in zip(hit.tolist(), worst.tolist(), counts[hit].tolist(), top.tolist(),
-                                       strict=True):
-            wy, wx = divmod(k, size)
-            x0 = tx * size
-            spots.append({"x": x0, "y": y0, "w": min(width, x0 + size) - x0, "h": rows, "bad_pixels": count,
-                          "worst": [x0 + wx, y0 + wy],
-                          "max_abs": value * result.levels_per_unit})
-    spots.sort(key=lambda s: (-s["max_abs"], -s["bad_pixels"], s["y"], s["x"]))
-    return spots
 
 
 def legend_counts(result: DiffResult) -> dict[str, int]:

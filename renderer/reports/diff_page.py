@@ -4,7 +4,7 @@ Takes the two compared `Image`s, the report dict of `imagediff.report.result_dic
 `DiffResult` (its per-pixel difference, bad, ignored maps choose the crops), the statistics rows and
 the heatmap legend that imagediff/report.py formats. Hands on one self-contained HTML page (images as
 data URIs): the verdict and summary first, A, B and the heatmap side by side, then the spots: every
-tile of the image with bad pixels (imagediff.report.find_spots), the worst first, the first CROPS_SHOWN
+tile of the image with bad pixels (imagediff.spots.find_spots), the worst first, the first CROPS_SHOWN
 as nearest-neighbour crops (8x) of the tile, each with an A/B flip, the heatmap crop with the worst
 pixel outlined and its count of bad pixels, and after them "and N more spots" with the list of every
 spot; with no bad pixel, crops around the largest differences within tolerance. Then the whole image
@@ -105,7 +105,7 @@ def _crop_row(a: Image, b: Image, heat: np.ndarray | None, result, n: int, box, 
 
 def crops_html(a: Image, b: Image, heat: np.ndarray | None, result=None) -> str:
     """The spots section: crops of the worst spots, then every other spot listed; or why there is none."""
-    from renderer.imagediff.report import find_spots
+    from renderer.imagediff.spots import find_spots
 
     if result is None or not result.comparable or result.diff is None:
         reason = result.reason if result is not None else "the comparison result was not handed to the page"
