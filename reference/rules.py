@@ -1,7 +1,7 @@
 """Rule sets: where lavapipe generations rasterize differently, and which generation the reference follows.
 
 Takes a device's driver version (the "Mesa X.Y.Z" of VkPhysicalDeviceDriverProperties.driverInfo, or
-renderer.api.environment()'s mesa_version); hands on a `RuleSet`, the switches that the stages
+renderer.environment.environment()'s mesa_version); hands on a `RuleSet`, the switches that the stages
 (clip.py, rasterize.py, interpolate.py) read through `active()`. Only rules where the generations
 were measured to differ are switches; everything else is common to all of them (see docs/drivers.md for
 each difference, how it was measured and the Mesa source that causes it).
