@@ -143,3 +143,14 @@ def test_specular_power_at_any_shininess(vulkan, shininess):
     text = scene_text(rng, lights=int(rng.integers(1, 4)), models=MODELS, spacing=0.7, shininess=shininess,
                       specular="[0.8, 0.7, 0.6]")
     assert_exact(compare_scene(parse_scene(text), vulkan))
+
+
+@pytest.mark.parametrize("model", ["phong", "blinn", "gouraud", "unlit"])  # flat needs the built-in vertex stage
+def test_wobble_twin_under_every_builtin_fragment_stage(vulkan, model):
+    """The shipped wobble twin hands on every varying wobble.vert writes, vertex_color too (read by the
+    Gouraud and unlit fragment stages)."""
+    from renderer.scene import load_scene
+
+    scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "wobble.toml",
+                       {"output.width": 96, "output.height": 64, "objects.0.shading": model})
+    assert_exact(compare_scene(scene, vulkan))

@@ -20,4 +20,7 @@ def vertex(u, attributes, *, key, defines):
         "gl_Position": mat_vec(u.clip_from_object, p),
         "world_position": mat_vec(u.world_from_object, p)[:, :3],
         "world_normal": mat_vec(u.normal_from_object[:3, :3], normal),
+        # Read by the built-in fragment stage of Gouraud, flat and unlit objects: the shader's plain color.
+        "vertex_color": np.concatenate([np.broadcast_to(u.diffuse[None, :3], (len(p), 3)),
+                                        np.ones((len(p), 1), u.diffuse.dtype)], axis=1),
     }
