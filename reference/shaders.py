@@ -11,7 +11,9 @@ Names and order of operations follow the GLSL line by line so the two can be rea
 value is held in `dtype` (float32 by default, float64 with precision="fp64"); numpy rounds each add and
 multiply like the GPU does. lavapipe fuses nothing in shader code: llvmpipe asks NIR to lower every
 ffma to fmul + fadd (lp_screen.c gallivm_nir_options, lower_ffma32), and gallivm emits no contract
-flags. Matrix products follow Mesa's SPIR-V front end (mat_vec: last column first). What lavapipe
+flags. One reordering Mesa's compiler does make: two products plus a term, x1*y1 + x2*y2 + g, computes
+as (x1*y1 + g) + x2*y2 (NIR's DPH rule; docs/exactness.md), which in lighting.glsl is the sum of two
+lights. Matrix products follow Mesa's SPIR-V front end (mat_vec: last column first). What lavapipe
 computes for the rest, measured by probing it with a custom vertex shader over random arguments
 (every case 100% bit-identical): dot products summed first component first; inversesqrt(x) as 1 / sqrt(x),
 both correctly rounded, and `a * inversesqrt(b)` as that product; GLSL normalize(v) as v / sqrt(dot(v, v))
