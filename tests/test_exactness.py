@@ -1,0 +1,154 @@
+"""Generated scenes judged by renderer compare: the reference exact on the scene space (tier: parity).
+
+Three parts:
+- the generator (tests/scenegen.py) gives valid scenes, the same text for the same seed, over fresh
+  seeds too (a scene it makes that does not load is the generator's bug);
+- a fixed set of generated scenes, seeds 0 .. FIXED_COUNT-1, each judged equivalent by compare on the
+  driver under test; a seed whose scene is in the regression set is judged there instead. A failure
+  writes the scene (and compare's report) under tests/results/exactness/, ready for tests/data/exactness/;
+- the regression set tests/data/exactness/*.toml: every scene that ever failed (the generated ones as
+  seed-N.toml, shrunk ones by `benchmarks/exactness.py --minimize` as CLASS.toml), each judged
+  equivalent. A scene that fails now because of a known reference class is listed in FAILING_NOW with
+  the generations it fails on and the class: it runs as xfail(strict), so it fails the suite the day it
+  starts passing, and its entry is then removed.
+
+Fresh seeds for equivalence are benchmarks/exactness.py's job (the failures it finds come here).
+"""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scenegen import generate
+
+from renderer.compare import compare_scene
+from renderer.scene import load_scene, parse_scene
+
+pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "tests" / "data" / "exactness"
+RESULTS = ROOT / "tests" / "results" / "exactness"
+FIXED_COUNT = 300
+REGRESSIONS = sorted(DATA.glob("*.toml"))
+
+# The classes of difference the reference does not reproduce yet, each with a minimal scene in DATA.
+TWO_LIGHTS = ("vertex: with two or more lights the reference sums ambient + (t0 + t1), lavapipe (ambient + t0) + t1 "
+              "(two-point-lights-gouraud.toml, two-lights-flat.toml; fixed on branch exact)")
+STALE_VARYING = ("varyings: where the winning object has no such varying, the reference's varyings image holds "
+                 "another object's value (unread-varying.toml; fixed on branch exact)")
+LINES_25 = "depth and varyings of lines on Mesa 25.0, a few ulp to 480 ulp (lines-depth-varyings-25.toml)"
+BOTH = ("mesa-22.3", "mesa-25.0")
+
+
+def _known(*groups) -> dict[str, dict[str, str]]:
+    """(class, generations, scenes) groups -> {file name: {generation: class}}; a scene in two groups has both."""
+    table: dict = {}
+    for reason, generations, names in groups:
+        for name in names:
+            for generation in generations:
+                entry = table.setdefault(name if isinstance(name, str) else _name(name), {})
+                entry[generation] = f"{entry[generation]}; {reason}" if generation in entry else reason
+    return table
+
+
+def _name(seed: int) -> str:
+    return f"seed-{seed:06d}.toml"
+
+
+# Which regression scenes fail now, on which generation, and why: xfail(strict) there, so each fails the suite
+# when its class is fixed (then remove it here). Found by `benchmarks/exactness.py --count 300` on both
+# generations; the seeds' classes by which fix makes each equivalent.
+FAILING_NOW = _known(
+    (TWO_LIGHTS, BOTH, ["two-point-lights-gouraud.toml", "two-lights-flat.toml",
+                        1, 4, 69, 117, 162, 204, 281, 152, 168, 173, 223, 298]),
+    (STALE_VARYING, BOTH, ["unread-varying.toml", 152, 168, 173, 223, 298,
+                           2, 3, 5, 6, 17, 18, 19, 20, 23, 25, 32, 33, 34, 36, 38, 43, 46, 50, 56, 62, 67, 68, 78,
+                           79, 85, 87, 88, 93, 99, 107, 114, 115, 122, 123, 130, 138, 142, 147, 151, 157, 164, 169,
+                           172, 175, 176, 187, 188, 190, 192, 200, 207, 213, 225, 228, 233, 234, 236, 239, 240, 248,
+                           259, 260, 263, 264, 267, 269, 271, 276, 277, 280, 285, 293]),
+    (LINES_25, ("mesa-25.0",), ["lines-depth-varyings-25.toml"]),
+)
+
+
+FIXED_SEEDS = [seed for seed in range(FIXED_COUNT) if not (DATA / _name(seed)).exists()]
+
+
+@pytest.mark.unit
+def test_the_generator_gives_valid_scenes_the_same_for_the_same_seed(tmp_path):
+    fresh = random.Random().sample(range(10**6, 10**9), 20)
+    for seed in list(range(0, 1000, 10)) + fresh:
+        text = generate(seed, tmp_path)
+        assert generate(seed, tmp_path) == text, seed
+        parse_scene(text, str(tmp_path / _name(seed)), base_dir=tmp_path)  # an InputError names the seed's file
+
+
+@pytest.mark.unit
+def test_the_generator_covers_the_scene_format(tmp_path):
+    """Over the fixed seeds every kind the format allows appears (so the fixed set judges all of it)."""
+    seen: set = set()
+    for seed in range(FIXED_COUNT):
+        scene = parse_scene(generate(seed, tmp_path), "<gen>", base_dir=tmp_path)
+        out, camera, render = scene.output, scene.camera, scene.render
+        seen |= {("format", out.format), ("samples", out.samples), ("projection", camera.projection),
+                 ("cull", render.cull), ("depth_test", render.depth_test), ("reversed_z", render.reversed_z),
+                 ("camera_relative", render.camera_relative), ("lights", min(len(scene.lights), 4))}
+        seen |= {("light", light.type, light.attenuation) for light in scene.lights}
+        seen |= {("tiny", out.width * out.height == 1), ("large", max(out.width, out.height) > 1024)}
+        for obj in scene.objects:
+            seen |= {("shading", obj.shading), ("topology", obj.mesh.topology),
+                     ("mirrored", bool(np.linalg.det(obj.world_from_object[:3, :3]) < 0)),
+                     ("specular", obj.material.has_specular), ("shininess0", obj.material.shininess == 0),
+                     ("custom", obj.shader is not None and obj.shader.vertex is not None,
+                      obj.shader is not None and obj.shader.fragment is not None)}
+        models = {obj.shading for obj in scene.objects}
+        seen.add(("mixed models", len(models) >= 3))
+    wanted = {("format", f) for f in ("rgba8", "rgba16f", "rgba32f")} | {("samples", 1), ("samples", 4)}
+    wanted |= {("projection", p) for p in ("perspective", "orthographic", "screen")}
+    wanted |= {("cull", c) for c in ("none", "back", "front")} | {("depth_test", False), ("reversed_z", True),
+                                                                  ("camera_relative", True)}
+    wanted |= {("lights", n) for n in range(5)} | {("light", "point", "inverse_square"), ("light", "point", "none"),
+                                                   ("light", "directional", "none")}
+    wanted |= {("tiny", True), ("large", True), ("mirrored", True), ("specular", True), ("specular", False),
+               ("shininess0", True), ("mixed models", True)}
+    wanted |= {("shading", s) for s in ("phong", "blinn", "gouraud", "flat", "unlit")}
+    wanted |= {("topology", t) for t in ("triangle_list", "triangle_strip", "triangle_fan", "line_list",
+                                         "line_strip", "point_list")}
+    wanted |= {("custom", True, False), ("custom", False, True), ("custom", True, True)}
+    assert wanted <= seen, sorted(wanted - seen)
+
+
+def _judge(vulkan, scene, name: str, header: str, text: str):
+    result = compare_scene(scene, vulkan)
+    if not result.equivalent:
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        (RESULTS / name).write_text(header + text, encoding="utf-8")
+        report = json.dumps(result.report(), default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v))
+        (RESULTS / name).with_suffix(".json").write_text(report, encoding="utf-8")
+    assert result.equivalent, f"{name} (kept in {RESULTS}):\n{result.table()}"
+
+
+@pytest.mark.parametrize("seed", FIXED_SEEDS)
+def test_a_generated_scene_is_equivalent(vulkan, seed):
+    # Written for the regression folder, so that the kept file can be moved there as it is.
+    text = generate(seed, DATA)
+    scene = parse_scene(text, str(DATA / _name(seed)), base_dir=DATA)
+    _judge(vulkan, scene, _name(seed), f"# tests/scenegen.py seed {seed}\n", text)
+
+
+@pytest.mark.parametrize("path", REGRESSIONS, ids=[p.stem for p in REGRESSIONS])
+def test_a_scene_that_once_failed_is_equivalent(vulkan, request, path):
+    from reference import rules
+
+    known = FAILING_NOW.get(path.name, {}).get(rules.for_renderer(vulkan).name)
+    if known is not None:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=known))
+    _judge(vulkan, load_scene(path), path.name, "", path.read_text(encoding="utf-8"))
+
+
+def test_regression_entries_name_existing_scenes():
+    assert set(FAILING_NOW) <= {p.name for p in REGRESSIONS}, set(FAILING_NOW) - {p.name for p in REGRESSIONS}
