@@ -36,43 +36,16 @@ RESULTS = ROOT / "tests" / "results" / "exactness"
 FIXED_COUNT = 300
 REGRESSIONS = sorted(DATA.glob("*.toml"))
 
-# The classes of difference the reference does not reproduce yet, each with a minimal scene in DATA.
-TWO_LIGHTS = ("vertex: with two or more lights the reference sums ambient + (t0 + t1), lavapipe (ambient + t0) + t1 "
-              "(two-point-lights-gouraud.toml, two-lights-flat.toml; fixed on branch exact)")
-STALE_VARYING = ("varyings: where the winning object has no such varying, the reference's varyings image holds "
-                 "another object's value (unread-varying.toml; fixed on branch exact)")
-LINES_25 = "depth and varyings of lines on Mesa 25.0, a few ulp to 480 ulp (lines-depth-varyings-25.toml)"
-BOTH = ("mesa-22.3", "mesa-25.0")
-
-
-def _known(*groups) -> dict[str, dict[str, str]]:
-    """(class, generations, scenes) groups -> {file name: {generation: class}}; a scene in two groups has both."""
-    table: dict = {}
-    for reason, generations, names in groups:
-        for name in names:
-            for generation in generations:
-                entry = table.setdefault(name if isinstance(name, str) else _name(name), {})
-                entry[generation] = f"{entry[generation]}; {reason}" if generation in entry else reason
-    return table
-
 
 def _name(seed: int) -> str:
     return f"seed-{seed:06d}.toml"
 
 
-# Which regression scenes fail now, on which generation, and why: xfail(strict) there, so each fails the suite
-# when its class is fixed (then remove it here). Found by `benchmarks/exactness.py --count 300` on both
-# generations; the seeds' classes by which fix makes each equivalent.
-FAILING_NOW = _known(
-    (TWO_LIGHTS, BOTH, ["two-point-lights-gouraud.toml", "two-lights-flat.toml",
-                        1, 4, 69, 117, 162, 204, 281, 152, 168, 173, 223, 298]),
-    (STALE_VARYING, BOTH, ["unread-varying.toml", 152, 168, 173, 223, 298,
-                           2, 3, 5, 6, 17, 18, 19, 20, 23, 25, 32, 33, 34, 36, 38, 43, 46, 50, 56, 62, 67, 68, 78,
-                           79, 85, 87, 88, 93, 99, 107, 114, 115, 122, 123, 130, 138, 142, 147, 151, 157, 164, 169,
-                           172, 175, 176, 187, 188, 190, 192, 200, 207, 213, 225, 228, 233, 234, 236, 239, 240, 248,
-                           259, 260, 263, 264, 267, 269, 271, 276, 277, 280, 285, 293]),
-    (LINES_25, ("mesa-25.0",), ["lines-depth-varyings-25.toml"]),
-)
+# Regression scenes that fail now because of a known class the reference does not reproduce yet, as
+# {file name: {generation: class}} (e.g. {"seed-000032.toml": {"mesa-25.0": "depth of lines: ..."}}): they run
+# as xfail(strict) on that generation, so each fails the suite when its class is fixed; then remove it here.
+# Empty: every scene of tests/data/exactness/ is equivalent on both generations.
+FAILING_NOW: dict[str, dict[str, str]] = {}
 
 
 FIXED_SEEDS = [seed for seed in range(FIXED_COUNT) if not (DATA / _name(seed)).exists()]
