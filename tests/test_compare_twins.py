@@ -143,7 +143,7 @@ def stripes():
 
     module_globals = vars(twin_module(SHADERS / "stripes_twin.py"))
     yield module_globals
-    module_globals["ERROR"] = 0.0
+    module_globals["ERROR"] = module_globals["GREEN_ERROR"] = 0.0
 
 
 def _stripes(vulkan):
@@ -167,6 +167,16 @@ def test_a_fragment_builtin_beyond_its_bound_is_unknown(vulkan, stripes):
     stripes["ERROR"] = 4e-3  # eight times the bound: half a level
     result = _stripes(vulkan)
     assert not result.equivalent and result.stages["color"].count("unknown") > 0, result.table()
+
+
+def test_a_fragment_channel_that_does_not_depend_on_the_builtin_gets_no_budget(vulkan, stripes):
+    """Green one level high in a twin whose sin feeds red only: the sin re-runs do not move green, so its
+    budget is 0 and every green difference is unknown."""
+    stripes["GREEN_ERROR"] = 1.0 / 255
+    result = _stripes(vulkan)
+    assert not result.equivalent, result.table()
+    color = result.stages["color"]
+    assert color.count("unknown") > 0 and color.causes["unknown"].budget == 0, result.table()
 
 
 @pytest.mark.parametrize("mutation, code", [(None, 0), ("diffuse", 1)])
