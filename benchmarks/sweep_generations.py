@@ -34,7 +34,7 @@ def main(argv=None) -> int:
 
     select(args.driver)
     from reference import rules
-    from renderer.calibration import sweep_cases, sweep_scene
+    from renderer.calibration.search import sweep_cases, sweep_scene
     from renderer.environment import environment
     from renderer.parity import compare_backends
     from renderer.vulkan import VulkanRenderer

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from reference import rules
-from renderer import calibration
+from renderer.calibration import search as calibration
 from renderer.environment import environment
 from renderer.equivalence import compare_scene
 from renderer.scene import parse_scene

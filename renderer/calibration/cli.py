@@ -29,7 +29,7 @@ def cmd_calibrate(args) -> int:
     from ..errors import InputError
     from ..output import check_output_path
     from ..vulkan import VulkanRenderer
-    from . import calibrate, forget, save, switches
+    from .search import calibrate, forget, save, switches
 
     if args.seeds < 1:
         raise InputError(f"--seeds: must be >= 1, got {args.seeds}", file="command line")
