@@ -17,13 +17,15 @@ import re
 import stat
 from pathlib import Path
 
-from .errors import InputError
+from .errors import InputError, shown_path
 
 # kind -> (environment variable, default bytes). A scene is text a person writes; meshes are big by nature.
 LIMITS = {
     "scene": ("RENDERER_MAX_SCENE_BYTES", 64 << 20),
     "mesh": ("RENDERER_MAX_MESH_BYTES", 512 << 20),  # a 5-million-face OBJ is ~200 MiB; trimesh peaks ~2x
-    "shader": ("RENDERER_MAX_SHADER_BYTES", 4 << 20),
+    "shader": ("RENDERER_MAX_SHADER_BYTES", 4 << 20),  # also a twin (.py) and every #included file
+    "spec": ("RENDERER_MAX_SPEC_BYTES", 16 << 20),  # a batch SPEC
+    "record": ("RENDERER_MAX_RECORD_BYTES", 256 << 20),  # a batch.json, a SPIR-V cache entry
 }
 
 
@@ -113,6 +115,26 @@ def read_regular(path: str | os.PathLike[str], kind: str) -> bytes:
         os.close(fd)
 
 
+def read_text(path: str | os.PathLike[str], kind: str, what: str) -> str:
+    """The UTF-8 text of a regular file within the `kind` limit, or one InputError at `path`:
+    'cannot read WHAT: REASON' (missing, a FIFO or device, too big, not UTF-8)."""
+    shown = str(path)
+    try:
+        data = read_regular(path, kind)
+    except FileNotFoundError:
+        raise InputError(f"{what} not found", file=shown) from None
+    except OSError as exc:
+        raise InputError(f"cannot read {what}: {refusal(exc)}", file=shown) from None
+    except ValueError as exc:  # a NUL byte in the path
+        raise InputError(f"cannot read {what}: {exc}", file=shown) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise InputError(f"cannot read {what}: not UTF-8 text ({exc.reason} at byte {exc.start})",
+                         file=shown, line=line) from None
+
+
 def refusal(exc: OSError) -> str:
     """The user-facing reason for an OSError from read_regular."""
     if isinstance(exc, _Refused):
@@ -122,25 +144,50 @@ def refusal(exc: OSError) -> str:
     return os_reason(exc)
 
 
-_INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]', re.MULTILINE)
+_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]*[<"]([^>"\n]+)[>"]', re.MULTILINE)
+_COMMENT = re.compile(r"//[^\n]*|/\*.*?(?:\*/|\Z)", re.DOTALL)
+_GUARD = re.compile(r"\A\s*#[ \t]*ifndef[ \t]+(\w+)[ \t]*\n\s*#[ \t]*define[ \t]+\1\b")
 
 
-def check_includes(source: Path, include_dirs: list[Path], seen: set | None = None):
-    """Every file `source` #includes (found as glslang finds it: beside the includer, then in the include
-    folders), recursively, must be a regular file within the shader limit. glslang itself would block
-    forever on a FIFO."""
+def without_comments(text: str) -> str:
+    """`text` with its comments blanked (their newlines kept, so line numbers still hold)."""
+    return _COMMENT.sub(lambda m: "\n" * m.group(0).count("\n") or " ", text)
+
+
+def _within(real: str, roots: list[str]) -> bool:
+    return any(real == root or real.startswith(root.rstrip(os.sep) + os.sep) for root in roots)
+
+
+def check_includes(source: Path, include_dirs: list[Path], seen: set | None = None,
+                   roots: list[Path] | None = None):
+    """Before glslang runs: `source` and every file it #includes (found as glslang finds it: beside the
+    includer and each file that included it, innermost first, then the include folders), recursively, is
+    a regular UTF-8 file within the shader limit, ASCII outside comments, inside one of `roots` (when
+    given; a file outside is named, never read), and no include cycle lacks an include guard (glslang
+    would expand it until the timeout; it has no `#pragma once`). glslang itself would block forever on
+    a FIFO."""
     seen = set() if seen is None else seen
-    if source in seen:
+    real_roots = None if roots is None else [os.path.realpath(r) for r in roots]
+    _check_shader(Path(source), [Path(d) for d in include_dirs], seen, real_roots, [])
+
+
+def _check_shader(source: Path, include_dirs: list[Path], seen: set, roots, chain: list):
+    real = os.path.realpath(source)
+    if real in seen:
         return
-    seen.add(source)
-    try:
-        text = read_regular(source, "shader").decode("utf-8", errors="replace")
-    except OSError as exc:
-        raise InputError(f"cannot read shader: {refusal(exc)}", file=str(source)) from None
-    for match in _INCLUDE.finditer(text):
+    text = read_text(shown_path(source), "shader", "shader")
+    code = without_comments(text)
+    for number, line in enumerate(code.splitlines(), 1):
+        if not line.isascii():
+            ch = next(c for c in line if not c.isascii())
+            raise InputError(f"a non-ASCII character '{ch}' (U+{ord(ch):04X}): GLSL source is ASCII outside "
+                             "comments", file=shown_path(source), line=number)
+    chain.append((real, source, bool(_GUARD.match(code))))
+    for match in _INCLUDE.finditer(code):
         name = match.group(1)
-        line = text.count("\n", 0, match.start()) + 1
-        for folder in [source.parent, *include_dirs]:
+        line = code.count("\n", 0, match.start()) + 1
+        search = [Path(shown).parent for _, shown, _ in reversed(chain)] + include_dirs
+        for folder in search:
             candidate = folder / name
             try:
                 exists = os.path.lexists(candidate)
@@ -148,11 +195,28 @@ def check_includes(source: Path, include_dirs: list[Path], seen: set | None = No
                 exists = False
             if not exists:
                 continue
+            target = os.path.realpath(candidate)
+            if roots is not None and not _within(target, roots):
+                raise InputError(f'#include "{name}": {shown_path(candidate)} is outside the folders shaders may '
+                                 "include from (the scene's folder, the shaders' folders, [shaders] include, -I)",
+                                 file=shown_path(source), line=line)
             reason = problem(candidate, "shader")
             if reason is not None:
-                raise InputError(f'#include "{name}": {candidate}: {reason}', file=str(source), line=line)
-            check_includes(Path(os.path.realpath(candidate)), include_dirs, seen)
+                raise InputError(f'#include "{name}": {shown_path(candidate)}: {reason}', file=shown_path(source),
+                                 line=line)
+            cycle = [i for i, (r, _, _) in enumerate(chain) if r == target]
+            if cycle:
+                loop = chain[cycle[0]:]
+                if not all(guarded for _, _, guarded in loop):
+                    path = " -> ".join(os.path.basename(s) for _, s, _ in loop) + f" -> {Path(candidate).name}"
+                    raise InputError(f'#include "{name}": an include cycle ({path}) with no include guard; '
+                                     "glslang would expand it forever (guard the file: #ifndef NAME / "
+                                     "#define NAME ... #endif)", file=shown_path(source), line=line)
+                break
+            _check_shader(candidate, include_dirs, seen, roots, chain)
             break
+    chain.pop()
+    seen.add(real)
 
 
 def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
+from ..files import read_regular, read_text
 from .spec import Job
 
 _INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^">]+)[">]', re.MULTILINE)
@@ -62,7 +63,8 @@ class InputGatherer:
         for key, target, is_absolute, kind in references:
             if is_absolute:
                 absolute.append((key, target))
-            if kind != "include" and self._add(target, files) and kind in ("vertex", "fragment"):
+            if (kind != "include" and self._add(target, files, "mesh" if kind == "mesh" else "shader")
+                    and kind in ("vertex", "fragment")):
                 self._add_includes(target, files, dirs)
         identity = [text, sorted(files.items()), sorted(dirs), sorted(absolute), job.overrides, job.frame,
                     job.frames, job.orbit, job.fps]
@@ -73,16 +75,19 @@ class InputGatherer:
     def _text(self, shown: str):
         if shown not in self._texts:
             try:
-                self._texts[shown] = Path(shown).read_text(encoding="utf-8")
-            except (OSError, UnicodeDecodeError) as exc:
+                # The loader's guard: a FIFO or /dev/zero named as a scene is refused, never read.
+                self._texts[shown] = read_text(shown, "scene", "scene file")
+            except InputError as exc:
                 self._texts[shown] = exc
         return self._texts[shown]
 
-    def _add(self, path: str, files: dict) -> bool:
+    def _add(self, path: str, found: dict, kind: str = "shader") -> bool:
+        """Gather `path` if it is a regular file within its limit; anything else is left to the worker's
+        loader, which refuses it with the line `renderer render` prints."""
         if path not in self._files:
             try:
-                data = Path(path).read_bytes() if os.path.isfile(path) else None
-            except OSError:
+                data = read_regular(path, kind)
+            except (OSError, ValueError):
                 data = None
             digest = None if data is None else hashlib.sha256(data).hexdigest()
             if digest is not None:
@@ -90,7 +95,7 @@ class InputGatherer:
             self._files[path] = digest
         if self._files[path] is None:
             return False
-        files[path] = self._files[path]
+        found[path] = self._files[path]
         return True
 
     def _add_includes(self, shader: str, files: dict, dirs: set):

@@ -208,11 +208,14 @@ def _task_function():
 
 def _previous(path: Path) -> dict:
     """id -> record of the last run's batch.json (none there: nothing to resume)."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
+    from .. import files
+
+    if not os.path.lexists(path):
         return {}
-    except (OSError, ValueError) as exc:
+    text = files.read_text(path, "record", "batch.json")  # a regular file within RENDERER_MAX_RECORD_BYTES
+    try:
+        data = json.loads(text)
+    except (ValueError, RecursionError) as exc:
         raise InputError(f"cannot resume from it: {exc}", file=str(path)) from None
     jobs = data.get("jobs") if isinstance(data, dict) else None
     if not isinstance(jobs, list) or not all(isinstance(r, dict) and isinstance(r.get("id"), str) for r in jobs):

@@ -10,18 +10,23 @@ every combination, `frames` into one job per frame.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+import math
 import os
 import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .. import files
 from ..errors import InputError
-from ..scene.load import _array, _Context, _Table
+from ..scene.load import _array, _Context, _section, _Table
 from ..scene.locate import KeyLines
 
 _NAME = re.compile(r"[^/\\\x00]+")
+MAX_JOBS = 100_000  # expanded jobs (sweep combinations x frames) of one SPEC; [limits] jobs raises it
+MAX_ID_BYTES = 200  # a job's PNG is <id>.png, and file systems take 255 bytes a name (with room for temporaries)
 
 
 @dataclass(frozen=True)
@@ -43,12 +48,7 @@ class Job:
 
 def load_spec(path: str | os.PathLike) -> list[Job]:
     shown = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("SPEC file not found", file=shown) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read SPEC file: {exc}", file=shown) from None
+    text = files.read_text(path, "spec", "SPEC file")  # a regular file within RENDERER_MAX_SPEC_BYTES
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -59,6 +59,9 @@ def load_spec(path: str | os.PathLike) -> list[Job]:
     lines = KeyLines(text)
     ctx = _Context(shown, lambda path: (shown, lines.line_of(path)), Path(shown).parent)
     top = _Table(ctx, data, ())
+    limits = _section(top, "limits")
+    max_jobs = limits.take("jobs", "int", default=MAX_JOBS, minimum=1)
+    limits.finish()
     raw_jobs = _array(top, "jobs")
     top.finish()
     if not raw_jobs:
@@ -66,7 +69,7 @@ def load_spec(path: str | os.PathLike) -> list[Job]:
     jobs: list[Job] = []
     seen: dict[str, tuple] = {}
     for i, raw in enumerate(raw_jobs):
-        for job in _expand(ctx, raw, ("jobs", i), os.path.dirname(shown), start=len(jobs)):
+        for job in _expand(ctx, raw, ("jobs", i), os.path.dirname(shown), len(jobs), max_jobs):
             if job.id in seen:
                 ctx.error(("jobs", i, "name"), f"job '{job.id}' would overwrite the output of {_where(seen[job.id])}; "
                           "give the jobs distinct names")
@@ -79,7 +82,7 @@ def _where(path: tuple) -> str:
     return f"jobs[{path[1]}]"
 
 
-def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int) -> list[Job]:
+def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int, max_jobs: int) -> list[Job]:
     t = _Table(ctx, raw, path)
     scene = t.take("scene", "str")
     if not scene:
@@ -103,6 +106,15 @@ def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int) -> list[
         ctx.error(path + ("orbit" if orbit is not None else "fps",), "applies to a turntable: add `frames`")
     t.finish()
     shown = str(Path(os.path.join(spec_dir, scene)))
+    reason = files.problem(shown, "scene")
+    if reason is not None and reason != "file not found":  # a missing scene is the job's failure, as render's
+        ctx.error(path + ("scene",), f"{scene}: {reason}")
+    # Counted before anything is built: 10^6 combinations or 10^8 frames must not fill memory first.
+    count = math.prod(len(values) for values in sweep.values()) * (frames or 1)
+    if start + count > max_jobs:
+        ctx.error(path + ("sweep" if sweep else "frames",),
+                  f"the SPEC expands to {start + count:,} jobs, over the limit of {max_jobs:,} "
+                  "(raise it with [limits] jobs = N)")
     combos = list(itertools.product(*sweep.values())) if sweep else [()]
     width = len(str(len(combos) - 1))
     jobs = []
@@ -110,10 +122,19 @@ def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int) -> list[
         merged = dict(overrides) | dict(zip(sweep, values, strict=True))
         base = f"{name}_{c:0{width}d}" if sweep else name
         for frame in range(frames) if frames is not None else [None]:
-            job_id = base if frame is None else f"{base}_{frame:04d}"
+            job_id = _short_id(base if frame is None else f"{base}_{frame:04d}")
             jobs.append(Job(start + len(jobs), job_id, scene, shown, merged, frame, frames or 1,
                             orbit or 0.0, 30.0 if fps is None else fps))
     return jobs
+
+
+def _short_id(job_id: str) -> str:
+    """`job_id` if its PNG's name fits a file system, else its start and a hash of the whole (still unique)."""
+    if len(job_id.encode()) <= MAX_ID_BYTES:
+        return job_id
+    digest = hashlib.sha256(job_id.encode()).hexdigest()[:16]
+    head = job_id.encode()[:MAX_ID_BYTES - 17].decode(errors="ignore")  # whole characters only
+    return f"{head}-{digest}"
 
 
 def _key_paths(ctx: _Context, t: _Table, key: str, path: tuple) -> dict:

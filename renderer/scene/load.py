@@ -110,7 +110,7 @@ def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, 
                 raise InputError(f"-I {d}: not a directory", file="command line")
             dirs.append(Path(d).resolve())
         scene = replace(scene, defines=tuple(sorted(merged.items())), include_dirs=tuple(dirs))
-    _check_shader_includes(scene)
+    _check_shader_includes(scene, base_dir)
     return scene
 
 
@@ -121,14 +121,18 @@ def _is_dir(path: Path) -> bool:
         return False
 
 
-def _check_shader_includes(scene: Scene):
-    # glslang would block forever on a FIFO #included by a custom shader: check what they include first.
+def _check_shader_includes(scene: Scene, base_dir: Path | None):
+    """What custom shaders #include, before glslang reads it: glslang would block forever on a FIFO and
+    expand a cycle until the timeout, and an include may reach only the scene's folder, the shaders' own
+    folders, the include folders ([shaders] include, -I) and the project's headers."""
     project_shaders = Path(__file__).resolve().parent.parent.parent / "shaders"  # as renderer/vulkan/spirv.py
+    sources = [source for obj in scene.objects if obj.shader is not None
+               for source in (obj.shader.vertex, obj.shader.fragment) if source is not None]
+    roots = [Path(base_dir or "."), *scene.include_dirs, project_shaders, *(Path(s).parent for s in sources)]
     checked: set = set()
-    for obj in scene.objects:
-        for source in (obj.shader.vertex, obj.shader.fragment) if obj.shader is not None else ():
-            if source is not None:
-                files.check_includes(source, [*scene.include_dirs, project_shaders], checked)
+    for source in sources:
+        # The search glslang makes: the user's file is included by the wrapper through -I its folder.
+        files.check_includes(source, [Path(source).parent, *scene.include_dirs, project_shaders], checked, roots)
 
 
 def _check_define(name: str, value, ctx_error) -> str:

@@ -15,12 +15,13 @@ from __future__ import annotations
 import _thread
 import hashlib
 import io
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from .. import files
+from .. import errors, files
 
 TOPOLOGIES = ("triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list")
 MESH_FILE_SUFFIXES = (".obj", ".ply", ".stl")
@@ -176,7 +177,29 @@ def _mesh_source(path: Path):
         data.decode("utf-8")
     except UnicodeDecodeError:
         data = data.decode("latin-1").encode("utf-8")
+    _check_obj_vertices(path, data)
     return io.BytesIO(data)
+
+
+_OBJ_VECTOR = re.compile(rb"^[ \t]*(vn?)[ \t]+([^\r\n#]*)", re.MULTILINE)
+
+
+def _check_obj_vertices(path: Path, data: bytes):
+    """Every `v` line has 3 coordinates (x y z, optionally w or r g b) and every `vn` 3 numbers: trimesh
+    takes `v 0 1` as a 2D vertex and the mesh breaks far later (its file and line are known only here)."""
+    for match in _OBJ_VECTOR.finditer(data):
+        fields = match.group(2).split()
+        try:
+            numbers = [float(f) for f in fields]
+        except ValueError:
+            numbers = None
+        normal = match.group(1) == b"vn"
+        if numbers is None or len(numbers) not in ((3,) if normal else (3, 4, 6, 7)):
+            line = data.count(b"\n", 0, match.start()) + 1
+            wanted = "a normal (vn) needs 3 numbers" if normal else \
+                "a vertex (v) needs 3 coordinates (x y z, then optionally w or r g b)"
+            got = f"{len(numbers)}" if numbers is not None else "a value that is not a number"
+            raise MeshFileError(f"mesh {errors.shown_path(path)}:{line}: {wanted}, got {got}")
 
 
 class MeshFileError(Exception):
@@ -200,6 +223,8 @@ def load_mesh_file(path: Path) -> Mesh:
         if isinstance(loaded, trimesh.Scene):  # several objects in one file: draw them as one mesh
             parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
             loaded = trimesh.util.concatenate(parts) if parts else None
+    except MeshFileError:
+        raise
     except Exception as exc:  # trimesh raises many kinds; each means "unreadable"
         raise MeshFileError(f"cannot read mesh {path}: {exc}") from None
     faces = getattr(loaded, "faces", None)
@@ -207,6 +232,8 @@ def load_mesh_file(path: Path) -> Mesh:
     if faces is None or vertices is None or len(faces) == 0 or len(vertices) == 0:
         raise MeshFileError(f"mesh {path} has no triangles")
     positions = np.asarray(vertices, dtype=np.float64)
+    if positions.ndim != 2 or positions.shape[1] != 3:
+        raise MeshFileError(f"mesh {path} has vertices of {positions.shape[-1]} coordinates, not 3 (x, y, z)")
     if not np.all(np.isfinite(positions)):
         raise MeshFileError(f"mesh {path} has NaN or Inf vertex positions")
     indices = np.asarray(faces, dtype=np.int64).ravel()

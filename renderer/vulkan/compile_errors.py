@@ -32,19 +32,24 @@ _STAGE_NAMES = {"vert": "vertex", "frag": "fragment"}
 _BUILTIN_DEFINE = re.compile(r"^(SHADING_|HAS_|CONSUMES_|FLAT_|PRECISION_)|^CAPTURE$")
 
 
-def parse_errors(log: str) -> list[tuple[str, int, str]]:
-    """(file, line, message) of each error glslang reported, in order, without its summary lines."""
+def parse_errors(log: str, real_path: Callable[[str], str] = str) -> list[tuple[str, int, str]]:
+    """(file, line, message) of each error glslang reported, in order, without its summary lines;
+    `real_path` maps a file as glslang named it to the user's (spirv._Aliases)."""
     out = []
     for match in (_ERROR.match(line) for line in log.splitlines()):
         if match and "compilation terminated" not in match.group(3):
-            out.append((match.group(1), int(match.group(2)), match.group(3).strip()))
+            out.append((real_path(match.group(1)), int(match.group(2)), match.group(3).strip()))
     return out
 
 
 def compile_error(stage: str, log: str, user: Path | None, defines: dict, shader_dir: Path,
-                  rerun: Callable[[dict, bool], str] | None = None) -> Exception:
-    errors = parse_errors(log)
+                  rerun: Callable[[dict, bool], str] | None = None, real_path: Callable[[str], str] = str,
+                  include_dirs: list | None = None) -> Exception:
+    errors = parse_errors(log, real_path)
     if not errors:
+        linked = _link_error(stage, log, user, include_dirs or [])
+        if linked is not None:
+            return linked
         return RenderError(f"{stage} shader does not compile:\n{log.strip()}")
     file, line, message = errors[0]
     if user is None and Path(file).resolve().is_relative_to(shader_dir.resolve()):
@@ -52,7 +57,7 @@ def compile_error(stage: str, log: str, user: Path | None, defines: dict, shader
         return RenderError(f"{shown_path(file)}:{line}: the project's own shader does not compile: {message}{more}")
     # Otherwise the user's: their shader, or a file of theirs that an include directory put first.
     if rerun is not None:
-        cascaded = parse_errors(rerun(defines, True))
+        cascaded = parse_errors(rerun(defines, True), real_path)
         if cascaded and cascaded[0] == errors[0]:
             errors = cascaded
     wrapper = f"main.{stage}"
@@ -104,6 +109,62 @@ def _from_expansion(name: str, defines: dict, text: str, file: str, line: int, m
     if rerun is None:
         return False
     # Undecided by the token: the error is the define's when it vanishes with the define expanding to 0.
-    again = parse_errors(rerun({**defines, name: "0"}, False))
+    again = parse_errors(rerun({**defines, name: "0"}, False))  # resolve() below sees through aliases
     return not any(Path(f).resolve() == Path(file).resolve() and n == line and m == message
                    for f, n, m in again)
+
+
+_LINK = re.compile(r"^ERROR: Linking \w+ stage: (.*)$", re.MULTILINE)
+_DEFINITION = re.compile(r"\b(?:void|float|int|uint|bool|[biud]?vec[234]|mat[234](?:x[234])?)\s+(\w+)\s*\(")
+
+
+def _link_error(stage: str, log: str, user: Path | None, include_dirs: list) -> InputError | None:
+    """A link error of the user's program (no main, a function declared and never defined) as an error at
+    the user's file and line; None for anything else (the project's own shaders: a RenderError)."""
+    match = _LINK.search(log)
+    if match is None or user is None:
+        return None
+    import difflib
+
+    message, shown = match.group(1).strip(), _STAGE_NAMES[stage]
+    sources = _sources(user, include_dirs)
+    if message.startswith("Missing entry point"):
+        names = [(m.group(1), path, text.count("\n", 0, m.start()) + 1) for path, text in sources
+                 for m in _DEFINITION.finditer(text)]
+        close = difflib.get_close_matches("main", [n for n, _, _ in names], n=1, cutoff=0.5)
+        if close:
+            _, path, line = next(item for item in names if item[0] == close[0])
+            return InputError(f"{shown} shader does not link: there is no main() (is '{close[0]}' meant to be "
+                               "main?)", file=shown_path(path), line=line)
+        return InputError(f"{shown} shader does not link: there is no main() function", file=shown_path(user))
+    if message.startswith("No function definition (body) found"):
+        rest = log[match.end():].lstrip().splitlines()
+        name = rest[0].strip().partition("(")[0] if rest else ""
+        if name:
+            declared = re.compile(rf"\b{re.escape(name)}\s*\([^)]*\)\s*;")
+            for path, text in sources:
+                found = declared.search(text)
+                if found:
+                    return InputError(f"{shown} shader does not link: '{name}' is declared but never defined "
+                                       "(no body)", file=shown_path(path), line=text.count("\n", 0, found.start()) + 1)
+            return InputError(f"{shown} shader does not link: '{name}' is declared but never defined (no body)",
+                               file=shown_path(user))
+    return InputError(f"{shown} shader does not link: {message}", file=shown_path(user))
+
+
+def _sources(user: Path, include_dirs: list) -> list[tuple[str, str]]:
+    """(path, text without comments) of the user's file and what it includes, as the loader found them."""
+    from .. import files
+
+    seen: set = set()
+    try:
+        files.check_includes(Path(user), [Path(d) for d in include_dirs], seen)
+    except InputError:
+        seen = {str(Path(user).resolve())}
+    out = []
+    for path in sorted(seen, key=lambda p: p != str(Path(user).resolve())):  # the user's file first
+        try:
+            out.append((path, files.without_comments(Path(path).read_text(errors="replace"))))
+        except OSError:
+            continue
+    return out

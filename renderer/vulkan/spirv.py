@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 from collections import OrderedDict
 from pathlib import Path
@@ -148,6 +149,7 @@ class ShaderCompiler:
 
         tempfiles.sweep(tempfile.gettempdir(), tempfiles.COMPILE_DIR)  # folders of killed compiles
         with tempfile.TemporaryDirectory(prefix=tempfiles.compile_prefix()) as tmp:
+            folders = _Aliases(tmp)
             procs = {}
             for stage, (_key, user, text, includes, defines) in pending.items():
                 if user is None:
@@ -158,7 +160,7 @@ class ShaderCompiler:
                 target, depfile = Path(tmp) / f"{stage}.spv", Path(tmp) / f"{stage}.d"
                 cmd = [self._glslang, "-V", "--target-env", "vulkan1.3", "-S", stage, "-o", str(target),
                        "--depfile", str(depfile)]
-                cmd += ["-I" + d for d in includes]
+                cmd += ["-I" + folders.alias(d) for d in includes]
                 cmd += [f"-D{k}={v}" for k, v in sorted(defines.items())]
                 cmd.append(str(source))
                 procs[stage] = (subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -171,7 +173,8 @@ class ShaderCompiler:
                 if proc.returncode != 0:
                     failure = failure or (stage, log, user, defines, procs[stage][0].args)
                     continue
-                deps = [p for p in _parse_depfile(depfile.read_text()) if Path(p).name != f"main.{stage}"]
+                deps = [folders.real(p) for p in _parse_depfile(depfile.read_text(errors="replace"))
+                        if Path(p).name != f"main.{stage}"]
                 if user is not None:
                     deps.append(str(user))
                 deps = sorted({str(Path(p).resolve()) for p in deps})
@@ -181,8 +184,37 @@ class ShaderCompiler:
 
                 stage, log, user, defines, cmd = failure
                 raise compile_error(stage, log, user, defines, self.shader_dir,
-                                    lambda d, cascade, cmd=cmd, tmp=tmp: _rerun(cmd, d, cascade, tmp))
+                                    lambda d, cascade, cmd=cmd, tmp=tmp: _rerun(cmd, d, cascade, tmp),
+                                    real_path=folders.real, include_dirs=pending[stage][3])
             return results
+
+
+class _Aliases:
+    """Include folders as glslang is given them. glslang writes a folder's path unquoted into its own
+    `#line` directives and its depfile, so a name with `"`, `\\`, a newline or a space broke every
+    compile: such a folder is passed as a plain-named symlink in the compile's temporary folder, and
+    `real` maps what glslang reports (errors, dependencies) back to the user's path."""
+
+    _PLAIN = re.compile(r"[A-Za-z0-9_./+@,:=~-]+")
+
+    def __init__(self, tmp: str):
+        self._tmp = tmp
+        self._links: dict[str, str] = {}  # user's folder -> alias
+
+    def alias(self, folder: str) -> str:
+        if self._PLAIN.fullmatch(folder):
+            return folder
+        if folder not in self._links:
+            link = os.path.join(self._tmp, f"include-{len(self._links)}")
+            os.symlink(folder, link)
+            self._links[folder] = link
+        return self._links[folder]
+
+    def real(self, path: str) -> str:
+        for folder, link in self._links.items():
+            if path == link or path.startswith(link + "/"):
+                return folder + path[len(link):]
+        return path
 
 
 def _check_writes_out_color(spirv: bytes, user: Path):
@@ -229,6 +261,6 @@ def _rerun(cmd: list, defines: dict, cascade: bool, cwd: str) -> str:
     cmd = (options[:1] + (["-C"] if cascade else []) + [a for a in options[1:] if not a.startswith("-D")]
            + [f"-D{k}={v}" for k, v in sorted(defines.items())] + [source])
     try:
-        return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=60).stdout
+        return subprocess.run(cmd, capture_output=True, text=True, errors="replace", cwd=cwd, timeout=60).stdout
     except (OSError, subprocess.SubprocessError):
         return ""
