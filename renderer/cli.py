@@ -135,6 +135,8 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     render.add_argument("--fps", type=float, default=30.0, help="frames per second: time = frame / fps")
     render.add_argument("--png-level", type=_int, choices=range(10), default=None, metavar="0-9",
                         help="PNG zlib level: 0 fastest and largest, 9 smallest and slowest (default 1)")
+    render.add_argument("--strict", action="store_true",
+                        help="exit 1, writing nothing, when a frame has NaN or Inf pixels (else a warning)")
     render.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                         help="a sequence's progress bar (frames/s) on stderr; default: only on a terminal")
     render.set_defaults(func=cmd_render)
@@ -187,7 +189,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
 def cmd_render(args) -> int:
     from .cliargs import check_render_options, refuse_overwriting_scene
     from .errors import InputError, one_line
-    from .output import DEFAULT_PNG_LEVEL, check_output_path, write_npy, write_png
+    from .output import DEFAULT_PNG_LEVEL, check_finite, check_output_path, write_npy, write_png
 
     check_render_options(args)
     if not args.output and not args.npy and not args.explain and not args.edges:
@@ -212,6 +214,9 @@ def cmd_render(args) -> int:
     level = DEFAULT_PNG_LEVEL if args.png_level is None else args.png_level
     t0 = time.perf_counter()
     scene = _load(args)
+    from .cliargs import refuse_overwriting_inputs
+
+    refuse_overwriting_inputs(scene, [edges_path, *paths.values()], args.frames)
     if args.backend == "vulkan":
         from . import vulkan  # noqa: F401 -- the session's first render would import it: before started()
     started()
@@ -219,9 +224,11 @@ def cmd_render(args) -> int:
         if sequence:
             from .sequence import render_frames
 
-            details = render_frames(session, scene, args.frames, args.orbit, args.fps, paths, level, args.progress)
+            details = render_frames(session, scene, args.frames, args.orbit, args.fps, paths, level, args.progress,
+                                    args.strict)
         else:
             image, details = _checked_render(session, scene)
+            check_finite(image, args.strict)
             if "-o" in paths:
                 write_png(paths["-o"], image, level)
             if "--npy" in paths:
@@ -266,7 +273,7 @@ def cmd_watch(args) -> int:
     from .output import check_output_path, write_png
 
     out = check_output_path(args.output, "-o")
-    from .cliargs import refuse_overwriting_scene
+    from .cliargs import refuse_overwriting_inputs, refuse_overwriting_scene
 
     refuse_overwriting_scene(args.scene, [out])
     files = {Path(args.scene).resolve()}
@@ -275,6 +282,7 @@ def cmd_watch(args) -> int:
         while True:
             try:
                 scene = _load(args)
+                refuse_overwriting_inputs(scene, [out])
                 files = scene_files(scene)
                 image, details = _checked_render(session, scene)
                 files |= details["shader_files"]
@@ -318,6 +326,9 @@ def cmd_compare(args) -> int:
 
     refuse_overwriting_scene(args.scene, [report_path, diff_path, html_path])
     scene = _load(args)
+    from .cliargs import refuse_overwriting_inputs
+
+    refuse_overwriting_inputs(scene, [report_path, diff_path, html_path])
     check_comparable(scene)
     from .vulkan import VulkanRenderer
 

@@ -81,3 +81,30 @@ def refuse_overwriting_scene(scene: str, outputs):
         if out is not None and same_file(scene, out):
             raise InputError(f"{out}: is the scene file itself; writing it would destroy the input",
                              file="command line")
+
+
+def refuse_overwriting_inputs(scene, outputs, frames: int = 1):
+    """After loading: no output (a sequence's every frame) may be a file the scene reads: a mesh, a custom
+    shader, what it #includes, a twin (`-o toon.frag` would replace the shader with a PNG)."""
+    import os
+    from pathlib import Path
+
+    from .api import scene_files
+    from .files import check_includes
+
+    project_shaders = Path(__file__).resolve().parent.parent / "shaders"
+    inputs = {os.path.realpath(p) for p in scene_files(scene)}
+    for obj in scene.objects:
+        for source in (obj.shader.vertex, obj.shader.fragment) if obj.shader is not None else ():
+            if source is not None:
+                included: set = set()
+                check_includes(source, [Path(source).parent, *scene.include_dirs, project_shaders], included)
+                inputs |= included
+    for out in outputs:
+        if out is None:
+            continue
+        for index in range(frames) if "%" in str(out) and frames > 1 else [None]:
+            path = str(out) if index is None else str(out) % index
+            if os.path.realpath(path) in inputs:
+                raise InputError(f"{path}: is a file the scene reads; writing it would destroy the input",
+                                 file="command line")

@@ -43,7 +43,7 @@ def limit(kind: str) -> int:
     return value
 
 
-def _size_text(n: int) -> str:
+def size_text(n: int) -> str:
     for unit, scale in (("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)):
         if n >= scale:
             return f"{n / scale:.1f} {unit}"
@@ -84,7 +84,7 @@ def _refusal_of(st: os.stat_result, kind: str) -> str | None:
         return f"{_type_name(st.st_mode)}, not a regular file"
     cap = limit(kind)
     if st.st_size > cap:
-        return (f"the file is {_size_text(st.st_size)}, over the {kind} size limit of {_size_text(cap)} "
+        return (f"the file is {size_text(st.st_size)}, over the {kind} size limit of {size_text(cap)} "
                 f"(raise it with {LIMITS[kind][0]})")
     return None
 
@@ -109,7 +109,7 @@ def read_regular(path: str | os.PathLike[str], kind: str) -> bytes:
         with os.fdopen(fd, "rb", closefd=False) as fh:
             data = fh.read(cap + 1)
         if len(data) > cap:  # grew while we read
-            raise _Refused(f"the file grew beyond the {kind} size limit of {_size_text(cap)} while being read")
+            raise _Refused(f"the file grew beyond the {kind} size limit of {size_text(cap)} while being read")
         return data
     finally:
         os.close(fd)

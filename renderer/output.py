@@ -73,6 +73,27 @@ def write_png(path: str | Path, image: np.ndarray, level: int = DEFAULT_PNG_LEVE
         Path(tmp).write_bytes(data)
 
 
+def check_finite(image: np.ndarray, strict: bool = False, frame: int | None = None) -> int:
+    """Count the pixels with a NaN or Inf channel (a float format keeps what the shader wrote; the PNG writes
+    them as 0): one `warning:` line, or with `strict` a RenderError (exit 1) before anything is written.
+    An rgba8 target cannot hold them (the device stores 0), so there is nothing to count there."""
+    import sys
+
+    from .errors import RenderError
+
+    image = np.asarray(image)
+    if image.dtype.kind != "f":
+        return 0
+    count = int(np.count_nonzero(~np.isfinite(image).all(axis=-1)))
+    if count:
+        where = "" if frame is None else f"frame {frame}: "
+        message = f"{where}{count:,} pixel{'s are' if count != 1 else ' is'} NaN or Inf"
+        if strict:
+            raise RenderError(f"{message} (--strict); nothing was written")
+        print(f"warning: {message} (the PNG writes them as 0)", file=sys.stderr, flush=True)
+    return count
+
+
 def write_npy(path: str | Path, image: np.ndarray) -> None:
     with _reported(path), atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.save(f, image)

@@ -18,13 +18,13 @@ _QUEUE = 2  # images waiting for the writer thread: enough to keep it busy, litt
 
 
 def render_frames(session, scene, frames: int, orbit: float, fps: float, paths: dict, png_level: int,
-                  progress: bool | None = None) -> dict:
+                  progress: bool | None = None, strict: bool = False) -> dict:
     from concurrent.futures import ThreadPoolExecutor
 
     from tqdm import tqdm
 
     from .errors import RenderError
-    from .output import write_npy, write_png
+    from .output import check_finite, write_npy, write_png
 
     def write(index, image):
         if "-o" in paths:
@@ -43,6 +43,7 @@ def render_frames(session, scene, frames: int, orbit: float, fps: float, paths: 
                 messages = details["validation_messages"]
                 if messages:
                     raise RenderError(f"{len(messages)} validation message(s); first: {messages[0]}")
+                check_finite(image, strict, index)
                 waiting.append(writer.submit(write, index, image))
                 while len(waiting) > _QUEUE or (waiting and waiting[0].done()):
                     waiting.popleft().result()  # in order; a failed write stops the sequence here

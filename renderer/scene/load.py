@@ -45,6 +45,11 @@ MAX_DIMENSION = 16384  # Vulkan backend re-checks against the device's maxImageD
 MAX_ATTACHMENT_BYTES = 4 << 30  # all render targets of one frame; beyond this is not a sane offscreen render
 _BYTES_PER_PIXEL = {"rgba8": 4, "rgba16f": 8, "rgba32f": 16}
 _MISSING = object()
+# The geometry budget ([limits]): one plane at its maximum subdivisions (2 x 4096^2 triangles) fits, two
+# do not (they took 4.5 GB). Bytes: the meshes' own arrays and what each draw prepares per vertex.
+MAX_TRIANGLES = 1 << 25
+MAX_GEOMETRY_BYTES = 4 << 30
+_PREPARED_BYTES_PER_VERTEX = 2 * 3 * 8  # world positions and normals, float64
 
 
 def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | None = None,
@@ -155,6 +160,28 @@ class _Context:
         self.base_dir = base_dir
         self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
         self._meshes: dict = {}  # one build or read per distinct mesh of the scene
+        self.max_triangles = MAX_TRIANGLES  # [limits] (_build_limits)
+        self.max_geometry_bytes = MAX_GEOMETRY_BYTES
+        self._triangles = 0
+        self._geometry_bytes = 0
+
+    def charge_geometry(self, path: tuple, triangles: int, vertices: int, mesh_bytes: int):
+        """Count one object's geometry against [limits] before it is built: `mesh_bytes` for its mesh
+        (0 when shared with an earlier object), and per object the world-space positions and normals
+        its draw prepares."""
+        self._triangles += triangles
+        self._geometry_bytes += mesh_bytes + vertices * _PREPARED_BYTES_PER_VERTEX
+        if self._triangles > self.max_triangles:
+            self.error(path + ("mesh",), f"the scene's geometry reaches {self._triangles:,} triangles here, over "
+                       f"the limit of {self.max_triangles:,} (raise it with [limits] triangles = N, or "
+                       "--set limits.triangles=N)")
+        if self._geometry_bytes > self.max_geometry_bytes:
+            self.error(path + ("mesh",), f"the scene's geometry reaches {files.size_text(self._geometry_bytes)} "
+                       f"here, over the limit of {files.size_text(self.max_geometry_bytes)} (raise it with "
+                       "[limits] geometry_bytes = N, or --set limits.geometry_bytes=N)")
+
+    def has_mesh(self, key) -> bool:
+        return key in self._meshes
 
     def shared_mesh(self, key, make) -> meshes.Mesh:
         """The mesh `key` names, made once per scene: 34,000 teapots in a 1 MB scene read the OBJ 34,000
@@ -344,6 +371,7 @@ def _build_scene(ctx: _Context, data: dict) -> Scene:
     render = _build_render(ctx, _section(top, "render"))
     if render.reversed_z and camera.projection == "screen":
         ctx.error(("render", "reversed_z"), "the screen projection takes depth as given; reversed_z does not apply")
+    _build_limits(ctx, _section(top, "limits"))
     lights = tuple(_build_light(ctx, t, ("lights", i)) for i, t in enumerate(_array(top, "lights")))
     if len(lights) > MAX_LIGHTS:
         ctx.error(("lights", MAX_LIGHTS), f"{len(lights)} lights; the shaders support at most {MAX_LIGHTS}")
@@ -378,6 +406,13 @@ def _shader_file(ctx: _Context, t: _Table, key: str) -> Path | None:
     if reason is not None:
         ctx.error(t.path + (key,), f"file not found: {value}" if reason == "file not found" else f"{value}: {reason}")
     return path
+
+
+def _build_limits(ctx: _Context, t: _Table):
+    """[limits]: the geometry budget, checked object by object before each mesh is built."""
+    ctx.max_triangles = t.take("triangles", "int", default=MAX_TRIANGLES, minimum=1)
+    ctx.max_geometry_bytes = t.take("geometry_bytes", "int", default=MAX_GEOMETRY_BYTES, minimum=1)
+    t.finish()
 
 
 def _build_shaders(ctx: _Context, t: _Table):
@@ -582,16 +617,24 @@ def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
             params[key] = t.take(key, "int" if kind is int else "float", default=default,
                                  minimum=lo if kind is int else None, maximum=hi,
                                  above=lo if kind is float else None)
-        return ctx.shared_mesh((value, tuple(sorted(params.items()))), lambda: meshes.builtin(value, params))
+        key = (value, tuple(sorted(params.items())))
+        triangles, vertices = meshes.builtin_size(value, params)
+        ctx.charge_geometry(path, triangles, vertices,
+                            0 if ctx.has_mesh(key) else meshes.predicted_bytes(triangles, vertices))
+        return ctx.shared_mesh(key, lambda: meshes.builtin(value, params))
     if Path(value).suffix.lower() not in meshes.MESH_FILE_SUFFIXES:
         ctx.error(path + ("mesh",), f"unknown built-in mesh '{value}' (built-ins: "
                   f"{', '.join(meshes.BUILTIN_PARAMETERS)}; or a path to an .obj, .ply or .stl file)"
                   f"{_suggest(value, list(meshes.BUILTIN_PARAMETERS))}")
     try:
         # Once per scene (34,000 objects naming one file), and across scenes by content (meshes.py).
-        return ctx.shared_mesh(("file", value), lambda: meshes.load_mesh_file_cached(ctx.base_dir / value))
+        shared = ctx.has_mesh(("file", value))
+        mesh = ctx.shared_mesh(("file", value), lambda: meshes.load_mesh_file_cached(ctx.base_dir / value))
     except meshes.MeshFileError as exc:
         ctx.error(path + ("mesh",), str(exc))
+    # A file's size is known only once read (its bytes are within RENDERER_MAX_MESH_BYTES).
+    ctx.charge_geometry(path, mesh.triangle_count, len(mesh.positions), 0 if shared else meshes.mesh_bytes(mesh))
+    return mesh
 
 
 def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:

@@ -60,6 +60,24 @@ BUILTIN_PARAMETERS: dict[str, dict[str, tuple]] = {
 }
 
 
+def builtin_size(name: str, params: dict) -> tuple[int, int]:
+    """(triangles, vertices) `builtin(name, params)` will make, computed without making it."""
+    if name == "teapot":
+        return _TEAPOT_SIZE
+    n = params.get("subdivisions", BUILTIN_PARAMETERS[name]["subdivisions"][1])
+    return {"sphere": (4 * n * (n - 1), (n + 1) * (2 * n + 1)), "cube": (12 * n * n, 6 * (n + 1) ** 2),
+            "plane": (2 * n * n, (n + 1) ** 2), "torus": (4 * n * n, (2 * n + 1) * (n + 1))}[name]
+
+
+_TEAPOT_SIZE = (6320, 3241)  # the bundled OBJ after welding (tests/test_robust.py checks it)
+
+
+def predicted_bytes(triangles: int, vertices: int) -> int:
+    """At least what mesh_bytes will say of a built-in of this size: float64 positions and normals, uint32
+    indices (the teapot has no normals)."""
+    return vertices * 2 * 3 * 8 + triangles * 3 * 4
+
+
 def builtin(name: str, params: dict) -> Mesh:
     return _BUILDERS[name](**params)
 
@@ -303,10 +321,10 @@ def load_mesh_file_cached(path: Path) -> Mesh:
                 array.setflags(write=False)
         with _parsed_lock:
             _PARSED[key] = hit
-            while len(_PARSED) > 1 and sum(_mesh_bytes(m) for m in _PARSED.values()) > _PARSED_MAX_BYTES:
+            while len(_PARSED) > 1 and sum(mesh_bytes(m) for m in _PARSED.values()) > _PARSED_MAX_BYTES:
                 _PARSED.pop(next(iter(_PARSED)))
     return replace(hit, source=path.resolve())
 
 
-def _mesh_bytes(mesh: Mesh) -> int:
+def mesh_bytes(mesh: Mesh) -> int:
     return sum(a.nbytes for a in (mesh.positions, mesh.normals, mesh.colors, mesh.indices) if a is not None)

@@ -44,9 +44,11 @@ def cache_dir() -> Path:
 
 
 def _digest(path: Path) -> str | None:
+    from .. import files
+
     try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
+        return hashlib.sha256(files.read_regular(path, "shader")).hexdigest()  # a FIFO there must not block
+    except (OSError, ValueError):
         return None
 
 

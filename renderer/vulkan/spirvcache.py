@@ -2,11 +2,16 @@
 
 Takes a cache key, the SPIR-V bytes and the compile's dependency list (from
 renderer/vulkan/spirv.py); hands them back on a later run. Each entry is two files,
-`KEY.spv` and `KEY.json` ({"sha256", "size", "deps"}); the SPIR-V is checked
-against its checksum on every read, so a truncated or overwritten file is never
-handed to the driver (a truncated module crashed lavapipe, random bytes gave
-VkErrorUnknown on every run): such an entry is removed and recompiled, and the
-first one of a process is reported on stderr. Reads touch the entry, and a write
+`KEY.spv` and `KEY.json` ({"key", "sha256", "size", "deps"}); the record is
+parsed against a schema (deps: [path, sha256 or null] pairs) and names its own
+key, and the SPIR-V is checked against its checksum on every read, so a truncated,
+overwritten or swapped file is never handed to the driver (a truncated module
+crashed lavapipe, random bytes gave VkErrorUnknown on every run, two swapped
+entries drew the wrong shader): such an entry is removed and recompiled, and the
+first one of a process is reported on stderr. Both files are opened non-blocking
+and must be regular (a FIFO in their place is refused at once). A cache folder
+that cannot be used (a file, /dev/null, read-only) is one warning per process and
+compiling goes on without it. Reads touch the entry, and a write
 that takes the folder over its cap (RENDERER_CACHE_MAX_BYTES, default 32 MiB)
 removes the least recently used entries until it is under 3/4 of the cap.
 """
@@ -17,6 +22,7 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -41,32 +47,93 @@ def _say_once(message: str):
         print(f"warning: {message}", file=sys.stderr, flush=True)
 
 
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+_unusable: dict[str, str | None] = {}  # directory -> why it cannot be used (None: usable), once per process
+
+
+def usable(directory: Path) -> bool:
+    """Whether the cache folder can hold entries (made if missing); the first refusal is one warning."""
+    name = str(directory)
+    if name not in _unusable:
+        reason = None
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            if not directory.is_dir():
+                reason = "not a directory"
+            elif not os.access(directory, os.W_OK | os.X_OK):
+                reason = "not writable"
+        except OSError as exc:
+            reason = exc.strerror or str(exc)
+        _unusable[name] = reason
+        if reason is not None:
+            print(f"warning: the SPIR-V cache folder {directory} cannot be used ({reason}; set RENDERER_CACHE_DIR); "
+                  "shaders are compiled without it", file=sys.stderr, flush=True)
+    return _unusable[name] is None
+
+
+def _record(meta, key: str) -> list[tuple[str, str | None]] | None:
+    """The deps of a record that has the schema and names `key`, else None."""
+    if not (isinstance(meta, dict) and meta.get("key") == key and isinstance(meta.get("size"), int)
+            and isinstance(meta.get("sha256"), str) and isinstance(meta.get("deps"), list)):
+        return None
+    deps = []
+    for dep in meta["deps"]:
+        if not (isinstance(dep, list) and len(dep) == 2 and isinstance(dep[0], str) and dep[0]
+                and (dep[1] is None or (isinstance(dep[1], str) and _SHA256.fullmatch(dep[1])))):
+            return None
+        deps.append((dep[0], dep[1]))
+    return deps
+
+
 def read(directory: Path, key: str) -> tuple[bytes, list] | None:
     """(spv, deps) of a sound entry, else None (missing, unreadable or corrupted: recompile)."""
+    from .. import files
+
+    if not usable(directory):
+        return None
     spv_path, meta_path = directory / f"{key}.spv", directory / f"{key}.json"
     try:
-        meta = json.loads(meta_path.read_bytes())
-        spv = spv_path.read_bytes()
+        meta = json.loads(files.read_regular(meta_path, "record"))
     except FileNotFoundError:
         return None
-    except (OSError, ValueError):
-        meta, spv = None, b""
-    sound = (isinstance(meta, dict) and isinstance(meta.get("deps"), list) and meta.get("size") == len(spv)
-             and meta.get("sha256") == hashlib.sha256(spv).hexdigest())
-    if not sound:
-        _say_once(f"the SPIR-V cache entry {spv_path} is corrupted (checksum mismatch); recompiling it")
+    except (OSError, ValueError, RecursionError):
+        meta = None
+    try:
+        spv = files.read_regular(spv_path, "record")
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        spv = None
+        why = f"the SPIR-V file: {files.refusal(exc)}"
+    if isinstance(meta, dict) and "key" not in meta and "sha256" in meta:
+        remove(directory, key)  # written before records named their key: stale, not corrupted
+        return None
+    deps = _record(meta, key)
+    if deps is None:
+        why = "a record of another entry" if isinstance(meta, dict) and meta.get("key") not in (None, key) \
+            else "a malformed record"
+    elif spv is None:
+        pass
+    elif meta["size"] != len(spv) or meta["sha256"] != hashlib.sha256(spv).hexdigest():
+        why = "checksum mismatch"
+    else:
+        why = None
+    if why is not None:
+        _say_once(f"the SPIR-V cache entry {spv_path} is corrupted ({why}); recompiling it")
         remove(directory, key)
         return None
     with contextlib.suppress(OSError):
         os.utime(meta_path)  # recency, for eviction
-    return spv, [tuple(d) for d in meta["deps"]]
+    return spv, deps
 
 
 def write(directory: Path, key: str, spv: bytes, deps: list):
     """Store an entry (SPIR-V first, then the record that vouches for it), then keep under the cap."""
-    meta = {"sha256": hashlib.sha256(spv).hexdigest(), "size": len(spv), "deps": [list(d) for d in deps]}
+    if not usable(directory):
+        return
+    meta = {"key": key, "sha256": hashlib.sha256(spv).hexdigest(), "size": len(spv),
+            "deps": [list(d) for d in deps]}
     try:
-        directory.mkdir(parents=True, exist_ok=True)
         write_bytes_atomic(directory / f"{key}.spv", spv)
         write_bytes_atomic(directory / f"{key}.json", json.dumps(meta).encode())
     except OSError:
