@@ -211,3 +211,194 @@ def check_outcome(text: str, renderer=None) -> str:
     assert image.shape == (scene.output.height, scene.output.width, 4), image.shape
     assert np.isfinite(image.astype(np.float32)).all()
     return "rendered"
+
+
+# ---------------------------------------------------------------- files a scene reads: meshes, shaders, includes
+
+FILE_SCENE = ('[output]\nwidth = 12\nheight = 12\n[camera]\nprojection = "perspective"\neye = [0, 0, 4]\n'
+              'target = [0, 0, 0]\nfov_y = 40\nnear = 0.1\nfar = 10\n[[lights]]\ntype = "directional"\n'
+              'direction = [0, 0, -1]\n')
+SECRET = "hunter2_SECRET_VALUE"  # in a file beside the scene's folder: no error may ever echo it
+FOLDERS = st.sampled_from(["s", 'we"ird', "back\\slash", "new\nline", "sp ace", "é", "a" * 120])
+_NUMBER = st.sampled_from(["0", "1", "-1", "0.5", "2", "1e39", "nan", "inf", "-0", "1e-300", "x", "", "9" * 400])
+_OBJ_LINE = st.one_of(
+    st.lists(_NUMBER, max_size=8).map(lambda xs: "v " + " ".join(xs)),
+    st.lists(_NUMBER, max_size=4).map(lambda xs: "vn " + " ".join(xs)),
+    st.lists(st.sampled_from(["1", "2", "3", "4", "-1", "0", "99", "1/1/1", "2//2", "x", "1/", "4294967296"]),
+             max_size=5).map(lambda xs: "f " + " ".join(xs)),
+    st.sampled_from(["", "# c", "o obj", "g g", "s 1", "usemtl m", "mtllib nope.mtl", "vt 0 0", "l 1 2", "\x00",
+                     "é", "v", "f", "\r"]),
+    st.text(max_size=16),
+)
+_TRIANGLE = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+
+
+@st.composite
+def mesh_files(draw) -> tuple[str, bytes]:
+    """(suffix, content): an OBJ of hostile lines, a PLY header and body out of step, a binary STL whose
+    triangle count disagrees with its length, or random bytes under any of the three names."""
+    kind = draw(st.sampled_from(["obj", "obj", "ply", "stl", "random"]))
+    if kind == "obj":
+        lines = draw(st.lists(_OBJ_LINE, max_size=10))
+        text = (_TRIANGLE if draw(st.booleans()) else "") + "\n".join(lines) + "\n"
+        return ".obj", text.encode("utf-8")
+    if kind == "ply":
+        count = draw(st.sampled_from([0, 1, 3, 4, 10**9, -1]))
+        faces = draw(st.sampled_from([0, 1, 2, 10**9]))
+        rows = ["0 0 0", "1 0 0", "0 1 0", "3 0 1 2", "3 0 1 9", "x", "1e39 0 0", "nan 0 0", "4 0 1 2 3", ""]
+        body = "\n".join(draw(st.lists(st.sampled_from(rows), max_size=8)))
+        header = (f"ply\nformat {draw(st.sampled_from(['ascii', 'binary_little_endian', 'nonsense']))} 1.0\n"
+                  f"element vertex {count}\nproperty float x\nproperty float y\nproperty float z\n"
+                  f"element face {faces}\nproperty list uchar int vertex_indices\nend_header\n")
+        return ".ply", (header + body + "\n").encode()
+    if kind == "stl":
+        import struct
+
+        triangles = draw(st.integers(0, 3))
+        claimed = draw(st.sampled_from([triangles, 0, 1, 2**32 - 1, triangles + 1]))
+        facets = b"".join(struct.pack("<12fH", *draw(st.lists(st.sampled_from([0.0, 1.0, -1.0, math.nan, 3.4e38,
+                                                                                 math.inf]), min_size=12,
+                                                               max_size=12)), 0) for _ in range(triangles))
+        return ".stl", b"\0" * 80 + struct.pack("<I", claimed) + facets
+    return draw(st.sampled_from([".obj", ".ply", ".stl"])), draw(st.binary(max_size=200))
+
+
+_INCLUDE_NAMES = ["a.glsl", "b.glsl", "m.frag", "lib/c.glsl", "missing.glsl", "../secret.txt", "../../secret.txt",
+                  "/etc/hostname", "lib/../a.glsl", "fifo.glsl"]
+_BODIES = ["", "float f_NAME() { return 1.0; }\n", "float f_NAME();\n", "float \u00e9 = 1.0;\n", "#version 450\n",
+           "// \u00e9 in a comment\n", "#define X(a) X(a) X(a)\n", "void main() { }\n", "}\n"]
+
+
+@st.composite
+def shader_trees(draw) -> dict:
+    """A scene whose custom fragment shader and its includes form a random graph: self and mutual
+    includes with or without guards, names reaching out of the scene's folder, missing files, a FIFO,
+    non-ASCII text, bodies that do not link; the scene's folder sometimes has a hostile name. Returns
+    {"folder", "files": {relative path: bytes}, "scene"} for `write_case`."""
+    files = {}
+    for name in ("m.frag", "a.glsl", "b.glsl", "lib/c.glsl"):
+        if name != "m.frag" and not draw(st.booleans()):
+            continue
+        guard = draw(st.booleans())
+        stem = name.replace("/", "_").replace(".", "_").upper()
+        lines = [f"#ifndef {stem}\n#define {stem}\n"] if guard else []
+        for include in draw(st.lists(st.sampled_from(_INCLUDE_NAMES), max_size=3)):
+            lines.append(f'#include "{include}"\n')
+        lines.append(draw(st.sampled_from(_BODIES)).replace("NAME", stem))
+        if name == "m.frag":
+            lines.append(draw(st.sampled_from(["void main() { out_color = vec4(1.0); }\n",
+                                               "void mian() { out_color = vec4(1.0); }\n",
+                                               "void main() { out_color = vec4(f_M_FRAG()); }\n", ""])))
+        if guard:
+            lines.append("#endif\n")
+        files[name] = "".join(lines).encode()
+    scene = FILE_SCENE + '[[objects]]\nmesh = "sphere"\nsubdivisions = 4\nfragment = "m.frag"\n'
+    if draw(st.booleans()):
+        scene += '[shaders]\ninclude = ["lib"]\n'
+    return {"folder": draw(FOLDERS), "files": files, "scene": scene, "fifo": "fifo.glsl"}
+
+
+@st.composite
+def mesh_scenes(draw) -> dict:
+    """A scene naming one hostile mesh file (mesh_files), or a FIFO or /dev/zero under a mesh's name."""
+    suffix, data = draw(mesh_files())
+    special = draw(st.sampled_from([None, None, None, "fifo", "zero", "dir"]))
+    scene = FILE_SCENE + f'[[objects]]\nmesh = "m{suffix}"\n'
+    return {"folder": draw(FOLDERS), "files": {} if special else {f"m{suffix}": data}, "scene": scene,
+            "fifo": f"m{suffix}" if special == "fifo" else None, "zero": f"m{suffix}" if special == "zero" else None,
+            "dir": f"m{suffix}" if special == "dir" else None}
+
+
+def write_case(case: dict, root) -> str:
+    """Lay a case out under `root` (a fresh folder): its files in case["folder"], the secret beside it;
+    returns the scene's path."""
+    import os
+    from pathlib import Path
+
+    root = Path(root)
+    (root / "secret.txt").write_text(SECRET + "\n")
+    folder = root / case["folder"]
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "secret.txt").unlink(missing_ok=True)
+    for name, data in case["files"].items():
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_bytes(data)
+    (folder / "lib").mkdir(exist_ok=True)
+    if case.get("fifo"):
+        os.mkfifo(folder / case["fifo"])
+    if case.get("zero"):
+        os.symlink("/dev/zero", folder / case["zero"])
+    if case.get("dir"):
+        (folder / case["dir"]).mkdir()
+    (folder / "scene.toml").write_text(case["scene"])
+    return str(folder / "scene.toml")
+
+
+def check_file_case(scene_path: str) -> str:
+    """Loading the scene gives a Scene or one printable InputError line that never echoes the secret."""
+    from renderer.errors import InputError
+    from renderer.scene import load_scene
+
+    try:
+        load_scene(scene_path)
+    except InputError as exc:
+        message = str(exc)
+        assert message and message.isprintable(), repr(message)
+        assert SECRET not in message, message
+        return "refused"
+    return "loaded"
+
+
+# ---------------------------------------------------------------- batch SPECs
+
+
+@st.composite
+def spec_texts(draw) -> str:
+    """A batch SPEC: jobs naming good, missing, device and folder scenes, names long or hostile, sweeps
+    and frames up to 10^8, sometimes a [limits] table. Scenes are relative to the SPEC's folder, which
+    holds `good.toml` (see check_spec)."""
+    doc: dict = {}
+    if draw(st.integers(0, 4)) == 0:
+        doc["limits"] = {"jobs": draw(st.sampled_from([1, 10, 100_000, 0, -1, 200_000]))}
+    jobs = []
+    for _ in range(draw(st.integers(0, 3))):
+        job: dict = {"scene": draw(st.sampled_from(["good.toml", "good.toml", "missing.toml", "/dev/zero", ".",
+                                                    "/dev/null", "fifo.toml", ""]))}
+        if draw(st.booleans()):
+            job["name"] = draw(st.sampled_from(["a" * 300, "é" * 200, "x", "../up", "a/b", ".hidden", "", "n" * 255,
+                                                "\x1b[2J"]))
+        if draw(st.booleans()):
+            width = draw(st.sampled_from([1, 2, 10, 1000]))
+            job["sweep"] = {"output.width": list(range(1, width + 1)),
+                            **({"output.height": list(range(1, width + 1))} if draw(st.booleans()) else {})}
+        if draw(st.booleans()):
+            job["frames"] = draw(st.sampled_from([1, 3, 10**5, 10**8, 0, -1]))
+        if draw(st.booleans()):
+            job["set"] = {"output.width": draw(_wild(st.just(8)))}
+        jobs.append(job)
+    if jobs:
+        doc["jobs"] = jobs
+    return dumps(doc)
+
+
+def check_spec(text: str, folder) -> str:
+    """load_spec gives jobs within the limit whose PNG names fit a file system, or one InputError line."""
+    import os
+    from pathlib import Path
+
+    from renderer.batch.spec import MAX_JOBS, load_spec
+    from renderer.errors import InputError
+
+    folder = Path(folder)
+    (folder / "good.toml").write_text(FILE_SCENE)
+    if not (folder / "fifo.toml").exists():
+        os.mkfifo(folder / "fifo.toml")
+    (folder / "spec.toml").write_text(text, encoding="utf-8")
+    try:
+        jobs = load_spec(folder / "spec.toml")
+    except InputError as exc:
+        assert str(exc) and str(exc).isprintable(), repr(str(exc))
+        return "refused"
+    assert len(jobs) <= max(MAX_JOBS, 200_000)
+    assert all(len(job.output.encode()) <= 255 for job in jobs), [job.output for job in jobs]
+    return "loaded"
