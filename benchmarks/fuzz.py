@@ -8,7 +8,12 @@ and whose exit code 0 or 2. A crash is any other exception or a broken property;
 still loading after 10 s (SIGALRM) or a frame still running after 10 s (--timeout). Then the hostile
 loads of the issue, timed: 1 MB of one kind of content each (goal: well under a second).
 
-Run: .venv/bin/python benchmarks/fuzz.py [--scenes 10000] [--seed 0]
+With --cli N: N cases through the whole CLI in-process (`renderer render`, a quarter each of
+structured scenes, hostile mesh files, custom-shader include graphs, and batch SPECs through the
+SPEC loader), each a fresh draw of its generator: exit 0 or 2 with at most one stderr line, never 1
+on bad input, never past 10 s (a hang), never echoing the secret beside the scene's folder.
+
+Run: .venv/bin/python benchmarks/fuzz.py [--scenes 10000] [--cli 1000] [--seed 0]
 """
 
 from __future__ import annotations
@@ -78,8 +83,13 @@ def hostile_loads() -> list[tuple[str, float, float, str]]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=10_000, help="total scenes (structured + mutated)")
+    parser.add_argument("--cli", type=int, default=0, help="cases through the whole CLI (0: none)")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    if args.cli:
+        cli_cases(args.cli, args.seed)
+    if not args.scenes:
+        return 0
 
     from fuzzing import check_outcome, mutated_scenes, structured_scenes
     from hypothesis import HealthCheck, given, seed, settings
@@ -177,6 +187,114 @@ def main(argv=None) -> int:
     for name, secs, cpu, verdict in hostile_loads():
         print(f"  {name:28s} CPU {cpu * 1e3:5.0f} ms, wall {secs * 1e3:5.0f} ms  {verdict}")
     return 0
+
+
+class CliHang(BaseException):
+    """Past HANG_SECONDS in one CLI case: a BaseException, so the CLI's own handlers cannot take it."""
+
+
+def cli_cases(n: int, seed_value: int):
+    from fuzzing import SECRET, check_spec, mesh_scenes, shader_trees, spec_texts, structured_scenes, write_case
+    from hypothesis import HealthCheck, given, seed, settings
+
+    from renderer import cli
+
+    def on_alarm(_signum, _frame):
+        raise CliHang()
+
+    signal.signal(signal.SIGALRM, on_alarm)
+    codes: Counter = Counter()
+    violations: list[str] = []
+    hangs = [0]
+    tmp = Path(tempfile.mkdtemp(prefix="fuzz-cli-"))
+    count = [0]
+
+    def run(kind, argv, shown):
+        err = io.StringIO()
+        signal.alarm(HANG_SECONDS)
+        try:
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                try:
+                    code = cli.main(argv)
+                except SystemExit as exc:
+                    code = exc.code
+        except CliHang:
+            hangs[0] += 1
+            violations.append(f"HANG ({kind}): {shown[:300]!r}")
+            return
+        finally:
+            signal.alarm(0)
+        lines = err.getvalue().strip("\n").split("\n") if err.getvalue() else []
+        codes[(kind, code)] += 1
+        bad = [line for line in lines if not line.startswith("warning: ")]
+        if code not in (0, 2) or len(bad) > 1 or any(not line.isprintable() for line in lines) \
+                or SECRET in err.getvalue():
+            violations.append(f"{kind}: exit {code}, stderr {err.getvalue()[:300]!r}: {shown[:300]!r}")
+
+    def folder():
+        count[0] += 1
+        path = tmp / f"case{count[0]}"
+        path.mkdir()
+        return path
+
+    common = dict(deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    quarter = n // 4
+
+    @seed(seed_value)
+    @settings(max_examples=n - 3 * quarter, **common)
+    @given(structured_scenes())
+    def scenes(text):
+        path = folder() / "scene.toml"
+        path.write_text(text, encoding="utf-8")
+        run("scene", ["render", str(path), "-o", str(path.parent / "out.png"), "--timeout", "8"], text)
+
+    @seed(seed_value)
+    @settings(max_examples=quarter, **common)
+    @given(mesh_scenes())
+    def meshes(case):
+        scene = write_case(case, folder())
+        run("mesh", ["render", scene, "-o", str(tmp / "out.png"), "--timeout", "8"], repr(case))
+
+    @seed(seed_value)
+    @settings(max_examples=quarter, **common)
+    @given(shader_trees())
+    def shaders(case):
+        scene = write_case(case, folder())
+        run("shader", ["render", scene, "-o", str(tmp / "out.png"), "--timeout", "8"], repr(case))
+
+    @seed(seed_value)
+    @settings(max_examples=quarter, **common)
+    @given(spec_texts())
+    def specs(text):
+        from renderer.errors import InputError
+
+        signal.alarm(HANG_SECONDS)
+        try:
+            codes[("spec", 0 if check_spec(text, folder()) == "loaded" else 2)] += 1
+        except InputError:  # check_spec takes the one-line refusals itself; this would be a broken one
+            codes[("spec", 2)] += 1
+        except CliHang:
+            hangs[0] += 1
+            violations.append(f"HANG (spec): {text[:300]!r}")
+        except Exception:
+            codes[("spec", 1)] += 1
+            violations.append(f"spec: {traceback.format_exc(limit=3)}: {text[:300]!r}")
+        finally:
+            signal.alarm(0)
+
+    t0 = time.perf_counter()
+    for cases in (scenes, meshes, shaders, specs):
+        cases()
+    total = sum(codes.values()) + hangs[0]
+    print(f"fuzz --cli: {total} cases in {time.perf_counter() - t0:.0f} s (seed {seed_value})")
+    for kind in ("scene", "mesh", "shader", "spec"):
+        row = {c: k for (name, c), k in codes.items() if name == kind}
+        print(f"  {kind:7s} exit codes {dict(sorted(row.items()))}")
+    exit_1 = sum(k for (_, c), k in codes.items() if c == 1)
+    print(f"  exit 1: {exit_1}, hangs: {hangs[0]}, violations (exit not 0/2, >1 line, secret echoed): "
+          f"{len(violations)}")
+    for line in violations[:20]:
+        print("  " + line.replace("\n", "\n    "))
 
 
 if __name__ == "__main__":

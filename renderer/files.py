@@ -177,7 +177,7 @@ def _check_shader(source: Path, include_dirs: list[Path], seen: set, roots, chai
         return
     text = read_text(shown_path(source), "shader", "shader")
     code = without_comments(text)
-    for number, line in enumerate(code.splitlines(), 1):
+    for number, line in enumerate(code.split("\n"), 1):  # not splitlines(): U+2028 is a character here
         if not line.isascii():
             ch = next(c for c in line if not c.isascii())
             raise InputError(f"a non-ASCII character '{ch}' (U+{ord(ch):04X}): GLSL source is ASCII outside "

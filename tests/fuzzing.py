@@ -221,7 +221,11 @@ FILE_SCENE = ('[output]\nwidth = 12\nheight = 12\n[camera]\nprojection = "perspe
 SECRET = "hunter2_SECRET_VALUE"  # in a file beside the scene's folder: no error may ever echo it
 FOLDERS = st.sampled_from(["s", 'we"ird', "back\\slash", "new\nline", "sp ace", "é", "a" * 120])
 _NUMBER = st.sampled_from(["0", "1", "-1", "0.5", "2", "1e39", "nan", "inf", "-0", "1e-300", "x", "", "9" * 400])
+_COORD = st.sampled_from(["0", "1", "-1", "0.5", "2", "-0", "1e-3"])
 _OBJ_LINE = st.one_of(
+    st.lists(_COORD, min_size=3, max_size=3).map(lambda xs: "v " + " ".join(xs)),  # mostly sound lines
+    st.lists(st.sampled_from(["1", "2", "3", "4", "5", "-1"]), min_size=3, max_size=4).map(
+        lambda xs: "f " + " ".join(xs)),
     st.lists(_NUMBER, max_size=8).map(lambda xs: "v " + " ".join(xs)),
     st.lists(_NUMBER, max_size=4).map(lambda xs: "vn " + " ".join(xs)),
     st.lists(st.sampled_from(["1", "2", "3", "4", "-1", "0", "99", "1/1/1", "2//2", "x", "1/", "4294967296"]),

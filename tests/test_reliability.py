@@ -1,0 +1,407 @@
+"""Every input path guarded, every budget bounded, every cache record checked (tier: unit).
+
+Each case: the exit code, the ONE `error:` line at the user's file and line, nothing written or
+overwritten. The CLI runs in-process (renderer.cli.main); claims over a space (job names, built-in
+mesh sizes) are tested with generators and fresh seeds.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fuzzing import dumps
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_robust import one_error_line, run_cli
+
+from renderer.batch.spec import MAX_ID_BYTES, load_spec
+from renderer.errors import InputError
+from renderer.scene import load_scene, parse_scene
+from renderer.scene import meshes as scene_meshes
+from renderer.vulkan import spirvcache
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+LIT = """\
+[output]
+width = 16
+height = 16
+[camera]
+projection = "perspective"
+eye = [0, 0, 4]
+target = [0, 0, 0]
+fov_y = 40
+near = 0.1
+far = 10
+[[lights]]
+type = "directional"
+direction = [0, 0, -1]
+"""
+WHITE = "void main() { out_color = vec4(1.0); }\n"
+FRESH = settings(max_examples=100, deadline=None, database=None)  # hypothesis draws a fresh seed each run
+
+
+def shader_scene(folder: Path, shaders: dict, extra: str = "") -> Path:
+    """A scene in `folder` drawing a sphere with the custom fragment shader m.frag; `shaders` maps
+    relative paths to their text."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in shaders.items():
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_text(text)
+    scene = folder / "scene.toml"
+    scene.write_text(LIT + extra + '[[objects]]\nmesh = "sphere"\nsubdivisions = 6\nfragment = "m.frag"\n')
+    return scene
+
+
+# ---------------------------------------------------------------- batch: SPECs and what they name
+
+
+def spec(tmp_path: Path, body: str) -> Path:
+    (tmp_path / "good.toml").write_text(LIT)
+    path = tmp_path / "spec.toml"
+    path.write_text(body)
+    return path
+
+
+@pytest.mark.parametrize("kind", ["device", "fifo", "directory"])
+def test_a_spec_naming_a_scene_that_is_not_a_regular_file_is_refused_at_its_line(tmp_path, kind):
+    target = {"device": "/dev/zero", "fifo": str(tmp_path / "fifo.toml"), "directory": str(tmp_path)}[kind]
+    if kind == "fifo":
+        os.mkfifo(target)
+    path = spec(tmp_path, f'[[jobs]]\nscene = "good.toml"\n[[jobs]]\nscene = "{target}"\n')
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match=r"spec\.toml:4: jobs\[1\]\.scene: .*not a regular file") as info:
+        load_spec(path)
+    assert time.perf_counter() - t0 < 5  # neither read nor blocked on
+    assert str(info.value).count("\n") == 0
+
+
+def test_batch_exits_2_in_one_line_for_a_device_scene(tmp_path, capsys):
+    path = spec(tmp_path, '[[jobs]]\nscene = "/dev/zero"\n')
+    code, _, err = run_cli(capsys, "batch", path, "-o", tmp_path / "out")
+    assert code == 2 and "/dev/zero: a device, not a regular file" in one_error_line(err)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(("job", "count", "key"), [
+    ("frames = 100000000", "100,000,000", "frames"),
+    ("sweep = { 'output.width' = [1,2,3,4,5,6,7,8,9,10], 'output.height' = [1,2,3,4,5,6,7,8,9,10], "
+     "'camera.fov_y' = [1,2,3,4,5,6,7,8,9,10], 'camera.near' = [1,2,3,4,5,6,7,8,9,10], "
+     "'camera.far' = [1,2,3,4,5,6,7,8,9,10], 'lights.0.intensity' = [1,2,3,4,5,6,7,8,9,10] }", "1,000,000", "sweep"),
+])
+def test_a_spec_expanding_past_the_job_limit_is_refused_before_it_expands(tmp_path, job, count, key):
+    path = spec(tmp_path, f'[[jobs]]\nscene = "good.toml"\n{job}\n')
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match=rf"spec\.toml:3: jobs\[0\]\.{key}: the SPEC expands to {count} jobs, "
+                       r"over the limit of 100,000 \(raise it with \[limits\] jobs = N\)"):
+        load_spec(path)
+    assert time.perf_counter() - t0 < 2
+
+
+def test_the_job_limit_counts_every_job_and_can_be_raised(tmp_path):
+    body = '[[jobs]]\nscene = "good.toml"\nframes = 6\n[[jobs]]\nscene = "good.toml"\nname = "b"\nframes = 5\n'
+    with pytest.raises(InputError, match=r"spec\.toml:9: jobs\[1\]\.frames: the SPEC expands to 11 jobs"):
+        load_spec(spec(tmp_path, "[limits]\njobs = 10\n" + body))
+    assert len(load_spec(spec(tmp_path, "[limits]\njobs = 11\n" + body))) == 11
+
+
+@FRESH
+@given(st.lists(st.text(st.characters(blacklist_characters="/\\\x00", blacklist_categories=("Cs",)),
+                        min_size=1, max_size=400).filter(lambda s: not s.startswith(".")),
+                min_size=1, max_size=4, unique=True))
+def test_job_names_of_any_length_give_distinct_png_names_that_fit_a_file_system(tmp_path_factory, names):
+    folder = tmp_path_factory.mktemp("names")
+    body = dumps({"jobs": [{"scene": "good.toml", "name": n} for n in names]})
+    try:
+        jobs = load_spec(spec(folder, body))
+    except InputError as exc:  # two names that shorten alike would be refused, never overwrite each other
+        assert "would overwrite the output" in str(exc)
+        return
+    outputs = [job.output for job in jobs]
+    assert len(set(outputs)) == len(names)
+    assert all(len(o.encode()) <= MAX_ID_BYTES + len(".png") for o in outputs)
+    for job, name in zip(jobs, names, strict=True):
+        assert job.id == name or len(name.encode()) > MAX_ID_BYTES
+
+
+def test_a_batch_json_that_is_a_fifo_is_refused_on_resume(tmp_path, capsys):
+    path = spec(tmp_path, '[[jobs]]\nscene = "good.toml"\n')
+    (tmp_path / "out").mkdir()
+    os.mkfifo(tmp_path / "out" / "batch.json")
+    code, _, err = run_cli(capsys, "batch", path, "-o", tmp_path / "out", "--resume")
+    assert code == 2 and "batch.json: cannot read batch.json: a FIFO (named pipe), not a regular file" in err
+
+
+# ---------------------------------------------------------------- mesh files
+
+
+@pytest.mark.parametrize(("line", "wanted"), [("v 0 1", "a vertex (v) needs 3 coordinates"),
+                                              ("v 0 1 x", "a vertex (v) needs 3 coordinates"),
+                                              ("vn 0 1", "a normal (vn) needs 3 numbers")])
+def test_an_obj_line_with_too_few_numbers_is_an_error_at_the_obj_line(tmp_path, capsys, line, wanted):
+    (tmp_path / "m.obj").write_text(f"v 0 0 0\nv 1 0 0\n{line}\nv 0 1 0\nf 1 2 4\n")
+    (tmp_path / "s.toml").write_text(LIT + '[[objects]]\nmesh = "m.obj"\n')
+    code, _, err = run_cli(capsys, "render", tmp_path / "s.toml", "-o", tmp_path / "o.png")
+    message = one_error_line(err)
+    assert code == 2 and "s.toml:15: objects[0].mesh:" in message and f"m.obj:3: {wanted}" in message
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_obj_vertices_with_w_or_colors_load(tmp_path):
+    (tmp_path / "m.obj").write_text("v 0 0 0 1\nv 1 0 0 1 0 0\nv 0 1 0 0.5 0.5 0.5 1\nf 1 2 3\n")
+    (tmp_path / "s.toml").write_text(LIT + '[[objects]]\nmesh = "m.obj"\n')
+    assert load_scene(tmp_path / "s.toml").objects[0].mesh.triangle_count == 1
+
+
+# ---------------------------------------------------------------- custom shaders: text, includes, links
+
+
+@pytest.mark.parametrize("text", ["void main() {\n    float \u00e9 = 1.0;\n    out_color = vec4(1.0);\n}\n",
+                                  "void main() {\n    out_color = vec4(1.0); \u2028\n}\n"])
+def test_a_non_ascii_character_in_shader_code_is_an_error_at_its_line(tmp_path, capsys, text):
+    scene = shader_scene(tmp_path, {"m.frag": text})
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png")
+    assert code == 2 and "m.frag:2: a non-ASCII character" in one_error_line(err)
+
+
+def test_non_ascii_text_in_comments_is_fine(vulkan, tmp_path):
+    scene = shader_scene(tmp_path, {"m.frag": "// caf\u00e9\n/* \u00fc\n */\n" + WHITE})
+    assert vulkan.render(load_scene(scene)).image.shape == (16, 16, 4)
+
+
+def test_a_shader_that_is_not_utf8_is_an_error_at_its_line(tmp_path):
+    shader_scene(tmp_path, {})
+    (tmp_path / "m.frag").write_bytes(b"void main() {\n  out_color = vec4(1.0); // \xff\n}\n")
+    with pytest.raises(InputError, match=r"m\.frag:2: cannot read shader: not UTF-8 text"):
+        load_scene(tmp_path / "scene.toml")
+
+
+@pytest.mark.parametrize(("text", "line", "wanted"), [
+    ("float f(float x) { return x; }\nvoid mian() {\n    out_color = vec4(1.0);\n}\n", 2,
+     "there is no main() (is 'mian' meant to be main?)"),
+    ("float f(float x);\nvoid main() {\n    out_color = vec4(f(1.0));\n}\n", 1,
+     "'f' is declared but never defined (no body)"),
+])
+def test_link_errors_are_errors_at_the_users_file_and_line(tmp_path, capsys, text, line, wanted):
+    scene = shader_scene(tmp_path, {"m.frag": text})
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png")
+    message = one_error_line(err)
+    assert code == 2 and message == f"error: {tmp_path / 'm.frag'}:{line}: fragment shader does not link: {wanted}"
+
+
+def test_a_declared_but_undefined_function_in_an_include_is_found_there(tmp_path, capsys):
+    scene = shader_scene(tmp_path, {"m.frag": '#include "h.glsl"\nvoid main() { out_color = vec4(g()); }\n',
+                                    "h.glsl": "// helpers\nfloat g();\n"})
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png")
+    assert code == 2 and "h.glsl:2: fragment shader does not link: 'g' is declared" in one_error_line(err)
+
+
+@pytest.mark.parametrize("graph", [
+    {"m.frag": '#include "m.frag"\n' + WHITE},
+    {"m.frag": '#include "a.glsl"\n' + WHITE, "a.glsl": '#include "b.glsl"\n', "b.glsl": '#include "a.glsl"\n'},
+    {"m.frag": '#include "lib/a.glsl"\n' + WHITE, "lib/a.glsl": '#include "../m.frag"\n'},
+])
+def test_an_include_cycle_is_refused_before_glslang_runs(tmp_path, capsys, graph):
+    scene = shader_scene(tmp_path, graph)
+    t0 = time.perf_counter()
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png", "--timeout", "60")
+    assert code == 2 and "an include cycle" in one_error_line(err) and "with no include guard" in err
+    assert time.perf_counter() - t0 < 10  # glslang expanded a cycle until the timeout
+
+
+def test_a_guarded_include_cycle_compiles(vulkan, tmp_path):
+    scene = shader_scene(tmp_path, {
+        "m.frag": '#include "a.glsl"\nvoid main() { out_color = vec4(a() + b()); }\n',
+        "a.glsl": '#ifndef A_GLSL\n#define A_GLSL\n#include "b.glsl"\nfloat a() { return 0.25; }\n#endif\n',
+        "b.glsl": '#ifndef B_GLSL\n#define B_GLSL\n#include "a.glsl"\nfloat b() { return 0.25; }\n#endif\n'})
+    image = vulkan.render(load_scene(scene)).image
+    assert np.isclose(image[8, 8, 0] / 255.0, 0.5, atol=1 / 255)
+
+
+@pytest.mark.parametrize("include", ["../secret.txt", "shaders/../../secret.txt", "SECRET_ABS", "link/secret.txt"])
+def test_an_include_outside_the_scene_folders_is_named_never_read(tmp_path, capsys, include):
+    (tmp_path / "secret.txt").write_text("hunter2_SECRET_VALUE\n")
+    include = include.replace("SECRET_ABS", str(tmp_path / "secret.txt"))
+    folder = tmp_path / "scene"
+    (folder / "shaders").mkdir(parents=True)
+    os.symlink(tmp_path, folder / "link")  # a link inside the folder to outside it is still outside
+    scene = shader_scene(folder, {"m.frag": f'#include "{include}"\n' + WHITE})
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png")
+    message = one_error_line(err)
+    assert code == 2 and "is outside the folders shaders may include from" in message
+    assert "secret.txt" in message and "hunter2" not in message
+
+
+def test_includes_from_the_include_folders_and_the_shaders_folder_are_allowed(vulkan, tmp_path):
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "l.glsl").write_text("float l() { return 1.0; }\n")
+    folder = tmp_path / "scene"
+    scene = shader_scene(folder, {"m.frag": '#include "l.glsl"\nvoid main() { out_color = vec4(l()); }\n'})
+    assert vulkan.render(load_scene(scene, include_dirs=[str(tmp_path / "lib")])).image[8, 8, 0] == 255
+
+
+@pytest.mark.parametrize("name", ['we"ird', "back\\slash", "new\nline", "sp ace", "caf\u00e9", "#hash"])
+def test_custom_shaders_in_a_folder_with_any_name_compile_and_report_its_path(vulkan, tmp_path, name):
+    folder = tmp_path / name
+    scene = shader_scene(folder, {"m.frag": '#include "h.glsl"\n' + WHITE, "h.glsl": "// helper\n"})
+    assert vulkan.render(load_scene(scene)).image[8, 8, 0] == 255
+    (folder / "h.glsl").write_text("// helper\nfloat x = y;\n")
+    with pytest.raises(InputError) as info:
+        vulkan.render(load_scene(scene))
+    assert "h.glsl:2: fragment shader does not compile: 'y' : undeclared identifier" in str(info.value)
+    assert "include-0" not in str(info.value)  # the symlink glslang was given stays out of sight
+
+
+# ---------------------------------------------------------------- outputs never overwrite inputs
+
+
+@pytest.mark.parametrize(("option", "victim"), [("-o", "toon.png"), ("--npy", "inc.npy"), ("--edges", "toon.png")])
+def test_an_output_naming_a_file_the_scene_reads_is_refused(tmp_path, capsys, option, victim):
+    scene = shader_scene(tmp_path, {"toon.png": '#include "inc.npy"\n' + WHITE, "inc.npy": "// helper\n"})
+    scene.write_text(scene.read_text().replace('"m.frag"', '"toon.png"'))
+    before = (tmp_path / victim).read_bytes()
+    code, _, err = run_cli(capsys, "render", scene, option, tmp_path / victim)
+    assert code == 2 and f"{victim}: is a file the scene reads" in one_error_line(err)
+    assert (tmp_path / victim).read_bytes() == before
+
+
+def test_a_sequence_frame_naming_a_file_the_scene_reads_is_refused(tmp_path, capsys):
+    scene = shader_scene(tmp_path, {"f_3.png": WHITE})
+    scene.write_text(scene.read_text().replace('"m.frag"', '"f_3.png"'))
+    code, _, err = run_cli(capsys, "render", scene, "--frames", "5", "-o", tmp_path / "f_%d.png")
+    assert code == 2 and "f_3.png: is a file the scene reads" in one_error_line(err)
+    assert (tmp_path / "f_3.png").read_text() == WHITE and not (tmp_path / "f_0.png").exists()
+
+
+# ---------------------------------------------------------------- the geometry budget
+
+
+def test_two_planes_at_the_largest_subdivisions_are_refused_before_they_are_built(capsys, tmp_path):
+    text = LIT + '[[objects]]\nmesh = "plane"\nsubdivisions = 4096\n' * 2
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match=r"objects\[1\]\.mesh: the scene's geometry reaches 67,108,864 triangles "
+                       r"here, over the limit of 33,554,432 \(raise it with \[limits\] triangles = N"):
+        parse_scene(text.replace("4096", "4096", 1), "two.toml")
+    assert time.perf_counter() - t0 < 60  # the first plane is built (it fits), the second never
+
+
+def test_the_geometry_limits_are_set_in_the_scene_or_on_the_command_line(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text(LIT + '[[objects]]\nmesh = "sphere"\n' * 3)  # 3,968 triangles each
+    code, _, err = run_cli(capsys, "render", path, "-o", tmp_path / "o.png", "--set", "limits.triangles=8000")
+    assert code == 2 and "objects[2].mesh: the scene's geometry reaches 11,904 triangles here" in err
+    code, _, err = run_cli(capsys, "render", path, "-o", tmp_path / "o.png", "--set", "limits.geometry_bytes=1000")
+    assert code == 2 and "over the limit of 1000 bytes (raise it with [limits] geometry_bytes = N" in err
+    path.write_text(LIT + "[limits]\ntriangles = 11904\n" + '[[objects]]\nmesh = "sphere"\n' * 3)
+    assert len(load_scene(path).objects) == 3
+
+
+@FRESH
+@given(st.sampled_from(["sphere", "cube", "plane", "torus", "teapot"]), st.integers(3, 40))
+def test_the_predicted_size_of_a_builtin_is_its_size(name, subdivisions):
+    params = {} if name == "teapot" else {"subdivisions": subdivisions}
+    mesh = scene_meshes.builtin(name, params)
+    triangles, vertices = scene_meshes.builtin_size(name, params)
+    assert (triangles, vertices) == (mesh.triangle_count, len(mesh.positions))
+    assert scene_meshes.predicted_bytes(triangles, vertices) >= scene_meshes.mesh_bytes(mesh)
+
+
+# ---------------------------------------------------------------- the SPIR-V cache
+
+
+@pytest.fixture
+def entry(tmp_path, monkeypatch):
+    """A fresh cache folder with one entry `k1` (and its twin `k2`), and the once-per-process state reset."""
+    monkeypatch.setattr(spirvcache, "_warned", False)
+    monkeypatch.setattr(spirvcache, "_unusable", {})
+    directory = tmp_path / "spirv"
+    dep = tmp_path / "dep.glsl"
+    dep.write_text("x")
+    import hashlib
+
+    digest = hashlib.sha256(b"x").hexdigest()
+    spirvcache.write(directory, "k1", b"\x03\x02\x23\x07one", [(str(dep), digest)])
+    spirvcache.write(directory, "k2", b"\x03\x02\x23\x07two", [(str(dep), digest)])
+    return directory
+
+
+@pytest.mark.parametrize("deps", [[["path"]], [[1, 2]], [5], [["p", "not-a-digest"]], "x", [[None, None]]])
+def test_a_record_with_a_valid_checksum_and_malformed_deps_is_a_miss_once(entry, capsys, deps):
+    meta = json.loads((entry / "k1.json").read_text())
+    (entry / "k1.json").write_text(json.dumps(meta | {"deps": deps}))
+    assert spirvcache.read(entry, "k1") is None
+    assert "corrupted (a malformed record)" in capsys.readouterr().err
+    assert not (entry / "k1.json").exists()  # removed: the next run recompiles and stores a sound one
+    assert spirvcache.read(entry, "k2")[0].endswith(b"two")
+
+
+def test_swapped_entries_are_never_taken_for_each_other(entry, capsys):
+    for suffix in (".spv", ".json"):
+        a, b = entry / f"k1{suffix}", entry / f"k2{suffix}"
+        data = a.read_bytes()
+        a.write_bytes(b.read_bytes())
+        b.write_bytes(data)
+    assert spirvcache.read(entry, "k1") is None and spirvcache.read(entry, "k2") is None
+    assert "a record of another entry" in capsys.readouterr().err
+
+
+def test_a_fifo_in_place_of_an_entry_is_refused_at_once(entry, capsys):
+    (entry / "k1.spv").unlink()
+    os.mkfifo(entry / "k1.spv")
+    t0 = time.perf_counter()
+    assert spirvcache.read(entry, "k1") is None
+    assert time.perf_counter() - t0 < 2 and "a FIFO (named pipe), not a regular file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("where", ["file", "devnull"])
+def test_an_unusable_cache_folder_is_one_warning_not_a_corruption(tmp_path, capsys, monkeypatch, where):
+    monkeypatch.setattr(spirvcache, "_unusable", {})
+    base = tmp_path / "afile" if where == "file" else Path("/dev/null")
+    if where == "file":
+        base.write_text("")
+    for _ in range(3):
+        spirvcache.write(base / "spirv", "k", b"spv", [])
+        assert spirvcache.read(base / "spirv", "k") is None
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot be used (Not a directory" in err and "corrupted" not in err
+
+
+def test_records_without_a_key_are_stale_not_corrupted(entry, capsys):
+    meta = json.loads((entry / "k1.json").read_text())
+    del meta["key"]
+    (entry / "k1.json").write_text(json.dumps(meta))
+    assert spirvcache.read(entry, "k1") is None and capsys.readouterr().err == ""
+
+
+# ---------------------------------------------------------------- non-finite output
+
+
+NAN_FRAG = "void main() {\n    float z = 0.0;\n    out_color = vec4(z / z, 1.0 / z, 0.5, 1.0);\n}\n"
+
+
+@pytest.mark.parametrize("fmt", ["rgba16f", "rgba32f"])
+def test_non_finite_pixels_are_counted_and_warned_and_strict_exits_1(vulkan, tmp_path, capsys, fmt):
+    scene = shader_scene(tmp_path, {"m.frag": NAN_FRAG}, extra="")
+    scene.write_text(scene.read_text().replace("[output]\n", f'[output]\nformat = "{fmt}"\n'))
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png", "--npy", tmp_path / "o.npy")
+    image = np.load(tmp_path / "o.npy")
+    count = int((~np.isfinite(image)).any(axis=-1).sum())
+    assert code == 0 and count > 0
+    assert err == f"warning: {count:,} pixels are NaN or Inf (the PNG writes them as 0)\n"
+    (tmp_path / "o.png").unlink()
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png", "--strict")
+    assert code == 1
+    assert one_error_line(err) == f"error: {count:,} pixels are NaN or Inf (--strict); nothing was written"
+    assert not (tmp_path / "o.png").exists()
+
+
+def test_finite_output_says_nothing(vulkan, tmp_path, capsys):
+    scene = shader_scene(tmp_path, {"m.frag": WHITE})
+    scene.write_text(scene.read_text().replace("[output]\n", '[output]\nformat = "rgba32f"\n'))
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png", "--strict")
+    assert code == 0 and err == ""
