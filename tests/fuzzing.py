@@ -222,10 +222,12 @@ SECRET = "hunter2_SECRET_VALUE"  # in a file beside the scene's folder: no error
 FOLDERS = st.sampled_from(["s", 'we"ird', "back\\slash", "new\nline", "sp ace", "é", "a" * 120])
 _NUMBER = st.sampled_from(["0", "1", "-1", "0.5", "2", "1e39", "nan", "inf", "-0", "1e-300", "x", "", "9" * 400])
 _COORD = st.sampled_from(["0", "1", "-1", "0.5", "2", "-0", "1e-3"])
-_OBJ_LINE = st.one_of(
-    st.lists(_COORD, min_size=3, max_size=3).map(lambda xs: "v " + " ".join(xs)),  # mostly sound lines
+_SOUND_OBJ_LINE = st.one_of(
+    st.lists(_COORD, min_size=3, max_size=3).map(lambda xs: "v " + " ".join(xs)),
     st.lists(st.sampled_from(["1", "2", "3", "4", "5", "-1"]), min_size=3, max_size=4).map(
         lambda xs: "f " + " ".join(xs)),
+)
+_HOSTILE_OBJ_LINE = st.one_of(
     st.lists(_NUMBER, max_size=8).map(lambda xs: "v " + " ".join(xs)),
     st.lists(_NUMBER, max_size=4).map(lambda xs: "vn " + " ".join(xs)),
     st.lists(st.sampled_from(["1", "2", "3", "4", "-1", "0", "99", "1/1/1", "2//2", "x", "1/", "4294967296"]),
@@ -234,6 +236,8 @@ _OBJ_LINE = st.one_of(
                      "é", "v", "f", "\r"]),
     st.text(max_size=16),
 )
+# One line in 12 hostile: most files get far enough for trimesh and the loader's own checks.
+_OBJ_LINE = st.integers(0, 11).flatmap(lambda k: _HOSTILE_OBJ_LINE if k == 5 else _SOUND_OBJ_LINE)
 _TRIANGLE = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 
 
@@ -306,7 +310,7 @@ def shader_trees(draw) -> dict:
 def mesh_scenes(draw) -> dict:
     """A scene naming one hostile mesh file (mesh_files), or a FIFO or /dev/zero under a mesh's name."""
     suffix, data = draw(mesh_files())
-    special = draw(st.sampled_from([None, None, None, "fifo", "zero", "dir"]))
+    special = draw(st.sampled_from([None] * 9 + ["fifo", "zero", "dir"]))
     scene = FILE_SCENE + f'[[objects]]\nmesh = "m{suffix}"\n'
     return {"folder": draw(FOLDERS), "files": {} if special else {f"m{suffix}": data}, "scene": scene,
             "fifo": f"m{suffix}" if special == "fifo" else None, "zero": f"m{suffix}" if special == "zero" else None,

@@ -405,3 +405,18 @@ def test_finite_output_says_nothing(vulkan, tmp_path, capsys):
     scene.write_text(scene.read_text().replace("[output]\n", '[output]\nformat = "rgba32f"\n'))
     code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "o.png", "--strict")
     assert code == 0 and err == ""
+
+
+def test_a_shader_that_discards_everything_is_warned_as_keeping_the_background(vulkan, tmp_path):
+    import warnings
+
+    from renderer.errors import ShaderWarning
+
+    scene = shader_scene(tmp_path, {"m.frag": "void main() {\n    discard;\n}\n"})
+    scene.write_text(scene.read_text().replace("[output]\n", "[output]\nbackground = [0.2, 0.4, 0.6, 1.0]\n"))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        image = vulkan.render(load_scene(scene)).image
+    assert [w.category for w in caught] == [ShaderWarning]
+    assert "the pixels it discards keep the background" in str(caught[0].message)
+    assert (image[8, 8] == np.round(np.array([0.2, 0.4, 0.6, 1.0]) * 255)).all()  # the sphere's middle

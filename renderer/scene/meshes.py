@@ -243,6 +243,9 @@ def load_mesh_file(path: Path) -> Mesh:
             loaded = trimesh.util.concatenate(parts) if parts else None
     except MeshFileError:
         raise
+    except ModuleNotFoundError:  # trimesh guessing the encoding of text that is not UTF-8 (charset_normalizer)
+        raise MeshFileError(f"cannot read mesh {path}: neither a binary {path.suffix[1:].upper()} file nor "
+                            "UTF-8 text") from None
     except Exception as exc:  # trimesh raises many kinds; each means "unreadable"
         raise MeshFileError(f"cannot read mesh {path}: {exc}") from None
     faces = getattr(loaded, "faces", None)

@@ -60,3 +60,11 @@ def writes_output(spirv: bytes, name: str = "out_color") -> bool:
     if not pointers:
         return True
     return any(p in pointers for _, targets in stores for p in targets)
+
+
+_OP_DISCARDS = (252, 4416, 5380)  # OpKill, OpTerminateInvocation, OpDemoteToHelperInvocation
+
+
+def discards(spirv: bytes) -> bool:
+    """True when the module can discard a fragment (GLSL `discard`, `terminateInvocation`, `demote`)."""
+    return any(opcode in _OP_DISCARDS for opcode, _ in _instructions(spirv))

@@ -220,15 +220,18 @@ class _Aliases:
 
 
 def _check_writes_out_color(spirv: bytes, user: Path):
-    from .reflect import writes_output
+    from .reflect import discards, writes_output
 
     if not writes_output(spirv, "out_color"):
         import warnings
 
         from ..errors import ShaderWarning, shown_path
 
-        warnings.warn(ShaderWarning(f"{shown_path(user)}: the fragment shader never writes out_color; "
-                                    "its pixels come out transparent black"), stacklevel=2)
+        # A discarded fragment leaves the attachment as it was (the background), not transparent black.
+        outcome = ("the pixels it discards keep the background, the others come out transparent black"
+                   if discards(spirv) else "its pixels come out transparent black")
+        warnings.warn(ShaderWarning(f"{shown_path(user)}: the fragment shader never writes out_color; {outcome}"),
+                      stacklevel=2)
 
 
 def _communicate(proc, all_procs, shown) -> str:
