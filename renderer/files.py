@@ -135,6 +135,29 @@ def read_text(path: str | os.PathLike[str], kind: str, what: str) -> str:
                          file=shown, line=line) from None
 
 
+def regular_sha256(path: str | os.PathLike[str]) -> str | None:
+    """SHA-256 of a regular file of any size, read in chunks; None for anything else (missing, a FIFO:
+    opened without blocking and never read)."""
+    import hashlib
+
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except (OSError, ValueError):
+        return None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None
+        digest = hashlib.sha256()
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            while chunk := fh.read(1 << 20):
+                digest.update(chunk)
+        return digest.hexdigest()
+    except OSError:
+        return None
+    finally:
+        os.close(fd)
+
+
 def refusal(exc: OSError) -> str:
     """The user-facing reason for an OSError from read_regular."""
     if isinstance(exc, _Refused):

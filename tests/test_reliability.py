@@ -420,3 +420,24 @@ def test_a_shader_that_discards_everything_is_warned_as_keeping_the_background(v
     assert [w.category for w in caught] == [ShaderWarning]
     assert "the pixels it discards keep the background" in str(caught[0].message)
     assert (image[8, 8] == np.round(np.array([0.2, 0.4, 0.6, 1.0]) * 255)).all()  # the sphere's middle
+
+
+def test_resume_does_not_read_a_fifo_in_place_of_a_finished_png(tmp_path):
+    from renderer.batch.inputs import InputGatherer
+    from renderer.batch.run import _reusable
+
+    job = load_spec(spec(tmp_path, '[[jobs]]\nscene = "good.toml"\n'))[0]
+    bundle = InputGatherer().bundle(job)
+    (tmp_path / "out").mkdir()
+    png = tmp_path / "out" / job.output
+    png.write_bytes(b"png")
+    import hashlib
+
+    old = {"status": "ok", "output": job.output, "scene": job.scene, "set": job.overrides, "frame": job.frame,
+           "inputs_sha256": bundle.digest, "sha256": hashlib.sha256(b"png").hexdigest()}
+    assert _reusable(old, job, bundle, tmp_path / "out", compare=False)
+    png.unlink()
+    os.mkfifo(png)
+    t0 = time.perf_counter()
+    assert not _reusable(old, job, bundle, tmp_path / "out", compare=False)
+    assert time.perf_counter() - t0 < 2

@@ -231,10 +231,9 @@ def _reusable(old: dict | None, job: Job, bundle: Bundle, out: Path, compare: bo
         return False
     if old.get("inputs_sha256") != bundle.digest or (compare and "equivalent" not in old):
         return False
-    try:
-        return hashlib.sha256((out / job.output).read_bytes()).hexdigest() == old.get("sha256")
-    except OSError:
-        return False
+    from ..files import regular_sha256
+
+    return regular_sha256(out / job.output) == old.get("sha256")  # a FIFO in its place: re-rendered, not read
 
 
 def _progress(total: int, initial: int, failed: int):
