@@ -441,3 +441,11 @@ def test_resume_does_not_read_a_fifo_in_place_of_a_finished_png(tmp_path):
     t0 = time.perf_counter()
     assert not _reusable(old, job, bundle, tmp_path / "out", compare=False)
     assert time.perf_counter() - t0 < 2
+
+
+@pytest.mark.parametrize("name", ['q"x.frag', "b\\s.frag", "n\nl.frag"])
+def test_a_shader_file_name_the_include_directive_cannot_spell_is_refused(tmp_path, name):
+    scene = shader_scene(tmp_path, {name: WHITE})
+    scene.write_text(scene.read_text().replace('"m.frag"', json.dumps(name)))
+    with pytest.raises(InputError, match=r"objects\[0\]\.fragment: .*a shader's file name cannot hold"):
+        load_scene(scene)

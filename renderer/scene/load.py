@@ -402,6 +402,10 @@ def _shader_file(ctx: _Context, t: _Table, key: str) -> Path | None:
         ctx.error(t.path + (key,), f"{value}: {exc}")
     if key == "twin" and path.suffix != ".py":
         ctx.error(t.path + (key,), "a numpy twin is a Python file (.py)")
+    if key != "twin" and any(ch in path.name for ch in '"\\\n'):
+        # The wrapper #includes the file by name (renderer/vulkan/spirv.py); its folder may hold any character.
+        ctx.error(t.path + (key,), f"{value}: a shader's file name cannot hold '\"', '\\' or a newline "
+                  "(GLSL's #include has no escapes); rename the file")
     reason = files.problem(path, "shader")
     if reason is not None:
         ctx.error(t.path + (key,), f"file not found: {value}" if reason == "file not found" else f"{value}: {reason}")

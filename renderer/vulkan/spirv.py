@@ -192,10 +192,12 @@ class ShaderCompiler:
 
 
 class _Aliases:
-    """Include folders as glslang is given them. glslang writes a folder's path unquoted into its own
-    `#line` directives and its depfile, so a name with `"`, `\\`, a newline or a space broke every
-    compile: such a folder is passed as a plain-named symlink in the compile's temporary folder, and
-    `real` maps what glslang reports (errors, dependencies) back to the user's path."""
+    """Include folders as glslang is given them. glslang writes an included file's path unquoted into the
+    `#line` directives it emits (a `"` in a folder's name is a bogus `#line` error), cannot include from a
+    folder whose name holds `\\` or a newline, and escapes spaces in its depfile: such a folder is passed
+    as a plain-named symlink in the compile's temporary folder, and `real` maps what glslang reports
+    (errors, dependencies) back to the user's path.
+    """
 
     _PLAIN = re.compile(r"[A-Za-z0-9_./+@,:=~-]+")
 
