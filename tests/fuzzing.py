@@ -367,7 +367,7 @@ def spec_texts(draw) -> str:
     holds `good.toml` (see check_spec)."""
     doc: dict = {}
     if draw(st.integers(0, 4)) == 0:
-        doc["limits"] = {"jobs": draw(st.sampled_from([1, 10, 100_000, 0, -1, 200_000]))}
+        doc["limits"] = {"jobs": draw(st.sampled_from([1, 10, 1000, 0, -1]))}
     jobs = []
     for _ in range(draw(st.integers(0, 3))):
         job: dict = {"scene": draw(st.sampled_from(["good.toml", "good.toml", "missing.toml", "/dev/zero", ".",
@@ -380,7 +380,7 @@ def spec_texts(draw) -> str:
             job["sweep"] = {"output.width": list(range(1, width + 1)),
                             **({"output.height": list(range(1, width + 1))} if draw(st.booleans()) else {})}
         if draw(st.booleans()):
-            job["frames"] = draw(st.sampled_from([1, 3, 10**5, 10**8, 0, -1]))
+            job["frames"] = draw(st.sampled_from([1, 3, 100_001, 10**8, 0, -1]))  # 100,001: just over the limit
         if draw(st.booleans()):
             job["set"] = {"output.width": draw(_wild(st.just(8)))}
         jobs.append(job)
@@ -407,6 +407,6 @@ def check_spec(text: str, folder) -> str:
     except InputError as exc:
         assert str(exc) and str(exc).isprintable(), repr(str(exc))
         return "refused"
-    assert len(jobs) <= max(MAX_JOBS, 200_000)
+    assert len(jobs) <= MAX_JOBS
     assert all(len(job.output.encode()) <= 255 for job in jobs), [job.output for job in jobs]
     return "loaded"

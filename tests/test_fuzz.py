@@ -4,7 +4,7 @@ Hypothesis generates (tests/fuzzing.py) scenes, mesh files (OBJ, PLY, STL), cust
 include graphs, and batch SPECs: loading must give a Scene (or jobs) or one InputError, and every
 scene that loads renders on lavapipe to a finite image with no validation message, or is refused with
 an InputError. Each run draws a fresh seed (or RENDERER_FUZZ_SEED), printed with any failure so it
-can be replayed; the example counts are a fixed budget per run (about a minute here). benchmarks/fuzz.py
+can be replayed; the example counts are a fixed budget per run (about a minute and a half here). benchmarks/fuzz.py
 runs the same properties over 10,000 scenes and 1,000 cases through the whole CLI.
 """
 
@@ -94,7 +94,7 @@ def test_shader_include_graphs_load_or_are_refused_without_echoing_outside_files
 
 
 @fresh_seed
-@settings(BOUNDED, max_examples=30)
+@settings(BOUNDED, max_examples=30, deadline=None)  # two glslang runs and the cascade's reruns; --timeout bounds them
 @given(shader_trees())
 def test_shader_include_graphs_that_load_compile_or_are_refused_at_the_users_file(_session_renderer,
                                                                                  tmp_path_factory, case):
