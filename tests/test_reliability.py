@@ -449,3 +449,10 @@ def test_a_shader_file_name_the_include_directive_cannot_spell_is_refused(tmp_pa
     scene.write_text(scene.read_text().replace('"m.frag"', json.dumps(name)))
     with pytest.raises(InputError, match=r"objects\[0\]\.fragment: .*a shader's file name cannot hold"):
         load_scene(scene)
+
+
+@pytest.mark.parametrize(("value", "wanted"), [("9" * 4301, "an integer has more than 4,300 digits"),
+                                               ("[" * 2000 + "]" * 2000, "nested too deeply")])
+def test_a_spec_with_values_python_cannot_convert_is_malformed_toml(tmp_path, value, wanted):
+    with pytest.raises(InputError, match=rf"spec\.toml: malformed TOML: .*{wanted}"):
+        load_spec(spec(tmp_path, f'[[jobs]]\nscene = "good.toml"\nset = {{ "output.width" = {value} }}\n'))

@@ -15,13 +15,11 @@ import itertools
 import math
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import files
-from ..errors import InputError
-from ..scene.load import _array, _Context, _section, _Table
+from ..scene.load import _array, _Context, _section, _Table, parse_toml
 from ..scene.locate import KeyLines
 
 _NAME = re.compile(r"[^/\\\x00]+")
@@ -49,13 +47,7 @@ class Job:
 def load_spec(path: str | os.PathLike) -> list[Job]:
     shown = str(path)
     text = files.read_text(path, "spec", "SPEC file")  # a regular file within RENDERER_MAX_SPEC_BYTES
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        match = re.search(r"\(at line (\d+), column \d+\)", str(exc))
-        message = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
-        line = int(match.group(1)) if match else None
-        raise InputError(f"malformed TOML: {message}", file=shown, line=line) from None
+    data = parse_toml(text, shown)
     lines = KeyLines(text)
     ctx = _Context(shown, lambda path: (shown, lines.line_of(path)), Path(shown).parent)
     top = _Table(ctx, data, ())

@@ -77,8 +77,16 @@ def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | 
 def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
                 overrides: dict | None = None, defines: dict | None = None,
                 include_dirs: list | None = None) -> Scene:
+    data = parse_toml(text, file)
+    lines = KeyLines(text)
+    return validate_scene(data, file, lambda path: (file, lines.line_of(path)), base_dir, overrides, defines,
+                          include_dirs)
+
+
+def parse_toml(text: str, file: str) -> dict:
+    """TOML text -> its tables, or one InputError at `file` and the line tomllib names (scenes, SPECs)."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         message = str(exc)
         match = re.search(r"\(at line (\d+), column \d+\)", message)
@@ -90,9 +98,6 @@ def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
     except ValueError as exc:  # an integer of more than 4,300 digits (Python's conversion limit)
         message = "an integer has more than 4,300 digits" if "digits" in str(exc) else str(exc)
         raise InputError(f"malformed TOML: {message}", file=file) from None
-    lines = KeyLines(text)
-    return validate_scene(data, file, lambda path: (file, lines.line_of(path)), base_dir, overrides, defines,
-                          include_dirs)
 
 
 def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, overrides: dict | None = None,
