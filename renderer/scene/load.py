@@ -45,6 +45,11 @@ MAX_DIMENSION = 16384  # Vulkan backend re-checks against the device's maxImageD
 MAX_ATTACHMENT_BYTES = 4 << 30  # all render targets of one frame; beyond this is not a sane offscreen render
 _BYTES_PER_PIXEL = {"rgba8": 4, "rgba16f": 8, "rgba32f": 16}
 _MISSING = object()
+# The geometry budget ([limits]): one plane at its maximum subdivisions (2 x 4096^2 triangles) fits, two
+# do not (they took 4.5 GB). Bytes: the meshes' own arrays and what each draw prepares per vertex.
+MAX_TRIANGLES = 1 << 25
+MAX_GEOMETRY_BYTES = 4 << 30
+_PREPARED_BYTES_PER_VERTEX = 2 * 3 * 8  # world positions and normals, float64
 
 
 def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | None = None,
@@ -72,8 +77,16 @@ def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | 
 def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
                 overrides: dict | None = None, defines: dict | None = None,
                 include_dirs: list | None = None) -> Scene:
+    data = parse_toml(text, file)
+    lines = KeyLines(text)
+    return validate_scene(data, file, lambda path: (file, lines.line_of(path)), base_dir, overrides, defines,
+                          include_dirs)
+
+
+def parse_toml(text: str, file: str) -> dict:
+    """TOML text -> its tables, or one InputError at `file` and the line tomllib names (scenes, SPECs)."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         message = str(exc)
         match = re.search(r"\(at line (\d+), column \d+\)", message)
@@ -85,9 +98,6 @@ def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
     except ValueError as exc:  # an integer of more than 4,300 digits (Python's conversion limit)
         message = "an integer has more than 4,300 digits" if "digits" in str(exc) else str(exc)
         raise InputError(f"malformed TOML: {message}", file=file) from None
-    lines = KeyLines(text)
-    return validate_scene(data, file, lambda path: (file, lines.line_of(path)), base_dir, overrides, defines,
-                          include_dirs)
 
 
 def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, overrides: dict | None = None,
@@ -110,7 +120,7 @@ def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, 
                 raise InputError(f"-I {d}: not a directory", file="command line")
             dirs.append(Path(d).resolve())
         scene = replace(scene, defines=tuple(sorted(merged.items())), include_dirs=tuple(dirs))
-    _check_shader_includes(scene)
+    _check_shader_includes(scene, base_dir)
     return scene
 
 
@@ -121,14 +131,18 @@ def _is_dir(path: Path) -> bool:
         return False
 
 
-def _check_shader_includes(scene: Scene):
-    # glslang would block forever on a FIFO #included by a custom shader: check what they include first.
+def _check_shader_includes(scene: Scene, base_dir: Path | None):
+    """What custom shaders #include, before glslang reads it: glslang would block forever on a FIFO and
+    expand a cycle until the timeout, and an include may reach only the scene's folder, the shaders' own
+    folders, the include folders ([shaders] include, -I) and the project's headers."""
     project_shaders = Path(__file__).resolve().parent.parent.parent / "shaders"  # as renderer/vulkan/spirv.py
+    sources = [source for obj in scene.objects if obj.shader is not None
+               for source in (obj.shader.vertex, obj.shader.fragment) if source is not None]
+    roots = [Path(base_dir or "."), *scene.include_dirs, project_shaders, *(Path(s).parent for s in sources)]
     checked: set = set()
-    for obj in scene.objects:
-        for source in (obj.shader.vertex, obj.shader.fragment) if obj.shader is not None else ():
-            if source is not None:
-                files.check_includes(source, [*scene.include_dirs, project_shaders], checked)
+    for source in sources:
+        # The search glslang makes: the user's file is included by the wrapper through -I its folder.
+        files.check_includes(source, [Path(source).parent, *scene.include_dirs, project_shaders], checked, roots)
 
 
 def _check_define(name: str, value, ctx_error) -> str:
@@ -151,6 +165,28 @@ class _Context:
         self.base_dir = base_dir
         self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
         self._meshes: dict = {}  # one build or read per distinct mesh of the scene
+        self.max_triangles = MAX_TRIANGLES  # [limits] (_build_limits)
+        self.max_geometry_bytes = MAX_GEOMETRY_BYTES
+        self._triangles = 0
+        self._geometry_bytes = 0
+
+    def charge_geometry(self, path: tuple, triangles: int, vertices: int, mesh_bytes: int):
+        """Count one object's geometry against [limits] before it is built: `mesh_bytes` for its mesh
+        (0 when shared with an earlier object), and per object the world-space positions and normals
+        its draw prepares."""
+        self._triangles += triangles
+        self._geometry_bytes += mesh_bytes + vertices * _PREPARED_BYTES_PER_VERTEX
+        if self._triangles > self.max_triangles:
+            self.error(path + ("mesh",), f"the scene's geometry reaches {self._triangles:,} triangles here, over "
+                       f"the limit of {self.max_triangles:,} (raise it with [limits] triangles = N, or "
+                       "--set limits.triangles=N)")
+        if self._geometry_bytes > self.max_geometry_bytes:
+            self.error(path + ("mesh",), f"the scene's geometry reaches {files.size_text(self._geometry_bytes)} "
+                       f"here, over the limit of {files.size_text(self.max_geometry_bytes)} (raise it with "
+                       "[limits] geometry_bytes = N, or --set limits.geometry_bytes=N)")
+
+    def has_mesh(self, key) -> bool:
+        return key in self._meshes
 
     def shared_mesh(self, key, make) -> meshes.Mesh:
         """The mesh `key` names, made once per scene: 34,000 teapots in a 1 MB scene read the OBJ 34,000
@@ -340,6 +376,7 @@ def _build_scene(ctx: _Context, data: dict) -> Scene:
     render = _build_render(ctx, _section(top, "render"))
     if render.reversed_z and camera.projection == "screen":
         ctx.error(("render", "reversed_z"), "the screen projection takes depth as given; reversed_z does not apply")
+    _build_limits(ctx, _section(top, "limits"))
     lights = tuple(_build_light(ctx, t, ("lights", i)) for i, t in enumerate(_array(top, "lights")))
     if len(lights) > MAX_LIGHTS:
         ctx.error(("lights", MAX_LIGHTS), f"{len(lights)} lights; the shaders support at most {MAX_LIGHTS}")
@@ -370,10 +407,21 @@ def _shader_file(ctx: _Context, t: _Table, key: str) -> Path | None:
         ctx.error(t.path + (key,), f"{value}: {exc}")
     if key == "twin" and path.suffix != ".py":
         ctx.error(t.path + (key,), "a numpy twin is a Python file (.py)")
+    if key != "twin" and any(ch in path.name for ch in '"\\\n'):
+        # The wrapper #includes the file by name (renderer/vulkan/spirv.py); its folder may hold any character.
+        ctx.error(t.path + (key,), f"{value}: a shader's file name cannot hold '\"', '\\' or a newline "
+                  "(GLSL's #include has no escapes); rename the file")
     reason = files.problem(path, "shader")
     if reason is not None:
         ctx.error(t.path + (key,), f"file not found: {value}" if reason == "file not found" else f"{value}: {reason}")
     return path
+
+
+def _build_limits(ctx: _Context, t: _Table):
+    """[limits]: the geometry budget, checked object by object before each mesh is built."""
+    ctx.max_triangles = t.take("triangles", "int", default=MAX_TRIANGLES, minimum=1)
+    ctx.max_geometry_bytes = t.take("geometry_bytes", "int", default=MAX_GEOMETRY_BYTES, minimum=1)
+    t.finish()
 
 
 def _build_shaders(ctx: _Context, t: _Table):
@@ -578,16 +626,24 @@ def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
             params[key] = t.take(key, "int" if kind is int else "float", default=default,
                                  minimum=lo if kind is int else None, maximum=hi,
                                  above=lo if kind is float else None)
-        return ctx.shared_mesh((value, tuple(sorted(params.items()))), lambda: meshes.builtin(value, params))
+        key = (value, tuple(sorted(params.items())))
+        triangles, vertices = meshes.builtin_size(value, params)
+        ctx.charge_geometry(path, triangles, vertices,
+                            0 if ctx.has_mesh(key) else meshes.predicted_bytes(triangles, vertices))
+        return ctx.shared_mesh(key, lambda: meshes.builtin(value, params))
     if Path(value).suffix.lower() not in meshes.MESH_FILE_SUFFIXES:
         ctx.error(path + ("mesh",), f"unknown built-in mesh '{value}' (built-ins: "
                   f"{', '.join(meshes.BUILTIN_PARAMETERS)}; or a path to an .obj, .ply or .stl file)"
                   f"{_suggest(value, list(meshes.BUILTIN_PARAMETERS))}")
     try:
         # Once per scene (34,000 objects naming one file), and across scenes by content (meshes.py).
-        return ctx.shared_mesh(("file", value), lambda: meshes.load_mesh_file_cached(ctx.base_dir / value))
+        shared = ctx.has_mesh(("file", value))
+        mesh = ctx.shared_mesh(("file", value), lambda: meshes.load_mesh_file_cached(ctx.base_dir / value))
     except meshes.MeshFileError as exc:
         ctx.error(path + ("mesh",), str(exc))
+    # A file's size is known only once read (its bytes are within RENDERER_MAX_MESH_BYTES).
+    ctx.charge_geometry(path, mesh.triangle_count, len(mesh.positions), 0 if shared else meshes.mesh_bytes(mesh))
+    return mesh
 
 
 def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:

@@ -15,12 +15,13 @@ from __future__ import annotations
 import _thread
 import hashlib
 import io
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from .. import files
+from .. import errors, files
 
 TOPOLOGIES = ("triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list")
 MESH_FILE_SUFFIXES = (".obj", ".ply", ".stl")
@@ -57,6 +58,24 @@ BUILTIN_PARAMETERS: dict[str, dict[str, tuple]] = {
               "subdivisions": (int, 32, 3, 2048)},
     "teapot": {"size": (float, 1.0, 0.0, None)},
 }
+
+
+def builtin_size(name: str, params: dict) -> tuple[int, int]:
+    """(triangles, vertices) `builtin(name, params)` will make, computed without making it."""
+    if name == "teapot":
+        return _TEAPOT_SIZE
+    n = params.get("subdivisions", BUILTIN_PARAMETERS[name]["subdivisions"][1])
+    return {"sphere": (4 * n * (n - 1), (n + 1) * (2 * n + 1)), "cube": (12 * n * n, 6 * (n + 1) ** 2),
+            "plane": (2 * n * n, (n + 1) ** 2), "torus": (4 * n * n, (2 * n + 1) * (n + 1))}[name]
+
+
+_TEAPOT_SIZE = (6320, 3241)  # the bundled OBJ after welding (tests/test_robust.py checks it)
+
+
+def predicted_bytes(triangles: int, vertices: int) -> int:
+    """At least what mesh_bytes will say of a built-in of this size: float64 positions and normals, uint32
+    indices (the teapot has no normals)."""
+    return vertices * 2 * 3 * 8 + triangles * 3 * 4
 
 
 def builtin(name: str, params: dict) -> Mesh:
@@ -176,7 +195,29 @@ def _mesh_source(path: Path):
         data.decode("utf-8")
     except UnicodeDecodeError:
         data = data.decode("latin-1").encode("utf-8")
+    _check_obj_vertices(path, data)
     return io.BytesIO(data)
+
+
+_OBJ_VECTOR = re.compile(rb"^[ \t]*(vn?)[ \t]+([^\r\n#]*)", re.MULTILINE)
+
+
+def _check_obj_vertices(path: Path, data: bytes):
+    """Every `v` line has 3 coordinates (x y z, optionally w or r g b) and every `vn` 3 numbers: trimesh
+    takes `v 0 1` as a 2D vertex and the mesh breaks far later (its file and line are known only here)."""
+    for match in _OBJ_VECTOR.finditer(data):
+        fields = match.group(2).split()
+        try:
+            numbers = [float(f) for f in fields]
+        except ValueError:
+            numbers = None
+        normal = match.group(1) == b"vn"
+        if numbers is None or len(numbers) not in ((3,) if normal else (3, 4, 6, 7)):
+            line = data.count(b"\n", 0, match.start()) + 1
+            wanted = "a normal (vn) needs 3 numbers" if normal else \
+                "a vertex (v) needs 3 coordinates (x y z, then optionally w or r g b)"
+            got = f"{len(numbers)}" if numbers is not None else "a value that is not a number"
+            raise MeshFileError(f"mesh {errors.shown_path(path)}:{line}: {wanted}, got {got}")
 
 
 class MeshFileError(Exception):
@@ -200,6 +241,11 @@ def load_mesh_file(path: Path) -> Mesh:
         if isinstance(loaded, trimesh.Scene):  # several objects in one file: draw them as one mesh
             parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
             loaded = trimesh.util.concatenate(parts) if parts else None
+    except MeshFileError:
+        raise
+    except ModuleNotFoundError:  # trimesh guessing the encoding of text that is not UTF-8 (charset_normalizer)
+        raise MeshFileError(f"cannot read mesh {path}: neither a binary {path.suffix[1:].upper()} file nor "
+                            "UTF-8 text") from None
     except Exception as exc:  # trimesh raises many kinds; each means "unreadable"
         raise MeshFileError(f"cannot read mesh {path}: {exc}") from None
     faces = getattr(loaded, "faces", None)
@@ -207,6 +253,8 @@ def load_mesh_file(path: Path) -> Mesh:
     if faces is None or vertices is None or len(faces) == 0 or len(vertices) == 0:
         raise MeshFileError(f"mesh {path} has no triangles")
     positions = np.asarray(vertices, dtype=np.float64)
+    if positions.ndim != 2 or positions.shape[1] != 3:
+        raise MeshFileError(f"mesh {path} has vertices of {positions.shape[-1]} coordinates, not 3 (x, y, z)")
     if not np.all(np.isfinite(positions)):
         raise MeshFileError(f"mesh {path} has NaN or Inf vertex positions")
     indices = np.asarray(faces, dtype=np.int64).ravel()
@@ -276,10 +324,10 @@ def load_mesh_file_cached(path: Path) -> Mesh:
                 array.setflags(write=False)
         with _parsed_lock:
             _PARSED[key] = hit
-            while len(_PARSED) > 1 and sum(_mesh_bytes(m) for m in _PARSED.values()) > _PARSED_MAX_BYTES:
+            while len(_PARSED) > 1 and sum(mesh_bytes(m) for m in _PARSED.values()) > _PARSED_MAX_BYTES:
                 _PARSED.pop(next(iter(_PARSED)))
     return replace(hit, source=path.resolve())
 
 
-def _mesh_bytes(mesh: Mesh) -> int:
+def mesh_bytes(mesh: Mesh) -> int:
     return sum(a.nbytes for a in (mesh.positions, mesh.normals, mesh.colors, mesh.indices) if a is not None)
