@@ -13,7 +13,7 @@ once) and at the end; the goal is growth < 5 MB after warm-up. Phases:
 - unbounded (with --unbounded): churn with the bound lifted, i.e. what the cache held before.
 
 Run: .venv/bin/python benchmarks/soak.py [--renders 1000] [--warmup 300] [--unbounded]
-(another driver: VK_ICD_FILENAMES=.drivers/mesa-25.0/lvp_icd.x86_64.json, or RENDERER_DRIVER)
+(another driver: VK_ICD_FILENAMES=.drivers/mesa-25.0/lvp_icd.json, or RENDERER_DRIVER)
 """
 
 from __future__ import annotations
