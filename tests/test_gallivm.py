@@ -14,7 +14,6 @@ import pytest
 
 from reference import gallivm
 from renderer.equivalence import compare_scene
-from renderer.scene import parse_scene
 
 pytestmark = [pytest.mark.unit, pytest.mark.parity]  # the test tier (tests/conftest.py: every test has one)
 
@@ -64,15 +63,9 @@ def test_pow_special_values_and_accuracy():
 
 
 def test_builtins_are_lavapipes_bit_for_bit(vulkan):
-    rng = np.random.default_rng(11)
+    from renderer.calibration.search import math_probe_scene
+
     count = 3000
-    position = np.stack([rng.uniform(0.01, 1, count), rng.uniform(0.01, 1, count), rng.uniform(-20, 20, count)], 1)
-    normal = rng.uniform(-1, 1, (count, 3))
-    text = ("[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = 'orthographic'\neye = [0, 0, 5]\n"
-            "target = [0, 0, 0]\nleft = -1\nright = 1\nbottom = -1\ntop = 1\nnear = 1\nfar = 9\n"
-            "[[lights]]\ntype = 'directional'\ndirection = [0, 0, -1]\n"
-            "[[objects]]\ntopology = 'point_list'\nvertex = 'builtins.vert'\nfragment = 'builtins.frag'\n"
-            f"twin = 'builtins_twin.py'\nvertices = {position.tolist()}\nnormals = {normal.tolist()}\n")
-    result = compare_scene(parse_scene(text, str(SHADERS / "builtins.toml"), base_dir=SHADERS), vulkan)
+    result = compare_scene(math_probe_scene(count, 11, SHADERS, "builtins"), vulkan)
     vertex = result.stages["vertex"]
     assert vertex.elements == count * 14 and vertex.mismatches == 0, result.table()

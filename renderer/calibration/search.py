@@ -76,8 +76,9 @@ def sweep_cases():
                     yield label, kind, samples, depth, clipped
 
 
-def math_probe_scene(count: int = 3000, seed: int = 11):
-    """Points whose custom vertex shader (probe.vert) evaluates the shader built-ins on random arguments."""
+def math_probe_scene(count: int = 3000, seed: int = 11, folder: Path = HERE, stem: str = "probe"):
+    """Points whose custom vertex shader (folder/stem.vert, with stem.frag and stem_twin.py; probe.vert here)
+    evaluates shader built-ins on random per-vertex arguments, for the capture to record."""
     from renderer.scene import parse_scene
 
     rng = np.random.default_rng(seed)
@@ -86,9 +87,9 @@ def math_probe_scene(count: int = 3000, seed: int = 11):
     text = ("[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = 'orthographic'\neye = [0, 0, 5]\n"
             "target = [0, 0, 0]\nleft = -1\nright = 1\nbottom = -1\ntop = 1\nnear = 1\nfar = 9\n"
             "[[lights]]\ntype = 'directional'\ndirection = [0, 0, -1]\n"
-            "[[objects]]\ntopology = 'point_list'\nvertex = 'probe.vert'\nfragment = 'probe.frag'\n"
-            f"twin = 'probe_twin.py'\nvertices = {position.tolist()}\nnormals = {normal.tolist()}\n")
-    return parse_scene(text, str(HERE / "probe.toml"), base_dir=HERE)
+            f"[[objects]]\ntopology = 'point_list'\nvertex = '{stem}.vert'\nfragment = '{stem}.frag'\n"
+            f"twin = '{stem}_twin.py'\nvertices = {position.tolist()}\nnormals = {normal.tolist()}\n")
+    return parse_scene(text, str(folder / f"{stem}.toml"), base_dir=folder)
 
 
 def candidates(series: tuple[int, int]) -> list[rules.RuleSet]:
