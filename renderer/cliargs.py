@@ -83,13 +83,25 @@ def refuse_overwriting_scene(scene: str, outputs):
                              file="command line")
 
 
+def scene_files(scene) -> set:
+    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
+    from pathlib import Path
+
+    files = {Path(scene.path).resolve()}
+    for obj in scene.objects:
+        if obj.mesh.source is not None:
+            files.add(obj.mesh.source)
+        if obj.shader is not None:
+            files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
+    return files
+
+
 def refuse_overwriting_inputs(scene, outputs, frames: int = 1):
     """After loading: no output (a sequence's every frame) may be a file the scene reads: a mesh, a custom
     shader, what it #includes, a twin (`-o toon.frag` would replace the shader with a PNG)."""
     import os
     from pathlib import Path
 
-    from .api import scene_files
     from .files import check_includes
 
     project_shaders = Path(__file__).resolve().parent.parent / "shaders"
