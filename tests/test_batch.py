@@ -487,9 +487,15 @@ def _mid_job(client, address: str) -> bool:
     def executing_and_finished(dask_worker):
         return len(dask_worker.state.executing), dask_worker.state.executed_count
 
+    def batch_topics(dask_scheduler):
+        return [topic for topic in dask_scheduler._broker._topics if topic.startswith("renderer-batch-")]
+
     executing, finished = client.run(executing_and_finished, workers=[address])[address]
-    started = sum(event["worker"] == address for topic, events in client.get_events().items()
-                  if topic.startswith("renderer-batch-") for _, event in events)
+    # The batch's topics by name (from the broker's table: Dask has no public listing): all of the
+    # scheduler's events include its own records, which do not serialize (WorkerState), and asking for
+    # them all closes the connection.
+    started = sum(event["worker"] == address for topic in client.run_on_scheduler(batch_topics)
+                  for _, event in client.get_events(topic))
     return executing > 0 and started > finished
 
 

@@ -131,8 +131,10 @@ class _Batch:
         token = secrets.token_hex(6)
         topic = f"renderer-batch-{token}"
         needed = sorted({digest for job in todo for _, digest in self.bundles[job.index].files})
-        # Each distinct file once, keyed by its content: Dask moves it to a worker once, not per job.
-        scattered = client.scatter({f"renderer-file-{d}": store[d] for d in needed}) if needed else {}
+        # Each distinct file once, keyed by its content, on every worker (broadcast): scattered data cannot be
+        # recomputed, so a killed worker holding the only copy would cancel every job needing it ("already
+        # forgotten"), not move them to another worker.
+        scattered = client.scatter({f"renderer-file-{d}": store[d] for d in needed}, broadcast=True) if needed else {}
         futures = {}
         for job in todo:
             bundle = self.bundles[job.index]
