@@ -276,7 +276,7 @@ def cmd_watch(args) -> int:
     from .output import check_output_path, write_png
 
     out = check_output_path(args.output, "-o")
-    from .cliargs import refuse_overwriting_inputs, refuse_overwriting_scene
+    from .cliargs import refuse_overwriting_inputs, refuse_overwriting_scene, scene_files
 
     refuse_overwriting_scene(args.scene, [out])
     files = {Path(args.scene).resolve()}
@@ -289,7 +289,7 @@ def cmd_watch(args) -> int:
             try:
                 scene = _load(args)
                 refuse_overwriting_inputs(scene, [out])
-                files = _scene_files(scene)
+                files = scene_files(scene)
                 read |= _signatures(files - read.keys())
                 image, details = _checked_render(session, scene)
                 files |= details["shader_files"]
@@ -330,18 +330,6 @@ def _signatures(paths) -> dict:
             signatures[path] = None
     return signatures
 
-
-def _scene_files(scene) -> set:
-    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
-    from pathlib import Path
-
-    files = {Path(scene.path).resolve()}
-    for obj in scene.objects:
-        if obj.mesh.source is not None:
-            files.add(obj.mesh.source)
-        if obj.shader is not None:
-            files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
-    return files
 
 def _variant_summary(p) -> str:
     prog = p.program
