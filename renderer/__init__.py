@@ -2,7 +2,8 @@
 
 The Python API (renderer/api.py, documented in docs/api.md): `render(scene, **options) -> numpy array`,
 `Session` for many frames, `compare(scene, **options) -> report dict`, `prepare(scene)` for a scene
-prepared once, `SceneBuilder` for scenes built in code, and the errors `InputError` / `RenderError`.
+prepared once, `SceneBuilder` for scenes built in code, the errors `InputError` (with its Python kinds
+`InputTypeError`, `InputValueError`) / `RenderError`, and `__version__`.
 Each name is imported on first use, so `import renderer` (and the CLI's start) stays cheap.
 """
 
@@ -17,12 +18,22 @@ _EXPORTS = {
     "InputError": "renderer.errors",
     "RenderError": "renderer.errors",
 }
+_EXPORTS.update(InputTypeError="renderer.errors", InputValueError="renderer.errors")
 __all__ = list(_EXPORTS)
 
 
 def __getattr__(name: str):
     import importlib
 
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            value = version("renderer")
+        except PackageNotFoundError:  # a checkout run without installing it
+            value = "0+unknown"
+        globals()[name] = value
+        return value
     if name not in _EXPORTS:
         raise AttributeError(f"module 'renderer' has no attribute '{name}'")
     value = getattr(importlib.import_module(_EXPORTS[name]), name)
@@ -32,4 +43,4 @@ def __getattr__(name: str):
 
 def __dir__() -> list[str]:
     # The API's names, before their first use has bound them, and the module's own; help() lists from here.
-    return sorted({*globals(), *__all__})
+    return sorted({*globals(), *__all__, "__version__"} - {"annotations"})

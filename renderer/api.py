@@ -21,35 +21,75 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .errors import InputError, RenderError
+from .errors import InputError, RenderError, input_error, python_caller
 
 BACKENDS = ("vulkan", "reference")
+OPTIONS = ("overrides", "defines", "include_dirs", "width", "height", "samples", "precision")
+
+
+def _check_options(function: str, options: dict, allowed=OPTIONS):
+    """Python's unexpected-keyword TypeError, as an InputError at the caller's line with a did-you-mean."""
+    import difflib
+
+    for name in options:
+        if name not in allowed:
+            close = difflib.get_close_matches(name, allowed, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else f" (options: {', '.join(allowed)})"
+            raise input_error(f"{function}() got an unexpected keyword argument '{name}'{hint}", *python_caller(),
+                              python=TypeError)
 
 
 def _resolve_scene(scene, overrides: dict | None = None, defines: dict | None = None,
                    include_dirs: list | None = None, width: int | None = None, height: int | None = None,
                    samples: int | None = None, precision: str | None = None):
     """A path, a SceneBuilder or a Scene -> a validated Scene, with the options applied as the CLI applies
-    them (--set, -D, -I, --width, --height, --samples, --precision); a PreparedScene is taken as it is."""
+    them (--set, -D, -I, --width, --height, --samples, --precision); a PreparedScene is taken as it is.
+    Errors in the options name the user's call (file and line), not the command line."""
     from .scene import Scene, load_scene
-    from .scene.builder import SceneBuilder
+    from .scene.builder import SceneBuilder, options
     from .scene.prepared import PreparedScene
 
-    overrides = dict(overrides or {})
+    origin = python_caller()
+    overrides, defines, include_dirs = options(overrides, defines, include_dirs, origin)
     for name, value in (("output.width", width), ("output.height", height), ("output.samples", samples),
                         ("render.precision", precision)):
         if value is not None:
-            overrides[name] = value
+            overrides[name] = options({name: value}, None, None, origin)[0][name]
     if isinstance(scene, str | os.PathLike):
-        return load_scene(scene, overrides, dict(defines or {}), list(include_dirs or []))
+        return load_scene(scene, overrides, defines, include_dirs, options_origin=origin)
     if isinstance(scene, SceneBuilder):
-        return scene.build(overrides, defines, include_dirs)
+        return scene.build(overrides, defines, include_dirs, _origin=origin)
     if isinstance(scene, Scene | PreparedScene):
         if overrides or defines or include_dirs:
-            raise InputError("a built Scene is already validated: pass the path or the SceneBuilder to change it "
-                             "with overrides, defines, include_dirs, width, height, samples or precision")
+            raise input_error("a built Scene is already validated: pass the path or the SceneBuilder to change "
+                              "it with overrides, defines, include_dirs, width, height, samples or precision",
+                              *origin)
         return scene
-    raise InputError(f"a scene is a path, a SceneBuilder, a Scene or a PreparedScene, not {type(scene).__name__}")
+    raise input_error(f"a scene is a path, a SceneBuilder, a Scene or a PreparedScene, not "
+                      f"{type(scene).__name__}", *origin, key="scene", python=TypeError)
+
+
+_driver_opened: list = []  # the ICD json this process's first Vulkan instance read: one driver per process
+
+
+def _select_driver(driver: str | None):
+    """`driver=` ("system", a project driver's name, an ICD json): chosen before the process's first Vulkan
+    instance; another one later is refused (two lavapipes cannot share a process)."""
+    from . import drivers
+
+    if driver is None:
+        return
+    if not isinstance(driver, str | os.PathLike):
+        raise input_error(f"must be a driver name or an ICD json path, not {type(driver).__name__}",
+                          *python_caller(), key="driver", python=TypeError)
+    try:
+        wanted = drivers.resolve(os.fspath(driver), "driver")
+    except InputError as exc:
+        raise input_error(exc.message.removeprefix("driver: "), *python_caller(), key="driver") from None
+    if _driver_opened and os.path.realpath(_driver_opened[0]) != os.path.realpath(wanted):
+        raise input_error(f"this process already renders with {_driver_opened[0]}; one driver per process "
+                          "(start another process for another driver)", *python_caller(), key="driver")
+    drivers.select(os.fspath(driver), "driver")
 
 
 def _raise_on_validation_messages(messages: list):
@@ -63,6 +103,7 @@ def prepare(scene, **options):
     and `compare` take it and do not prepare the geometry again."""
     from .scene.prepared import as_prepared
 
+    _check_options("prepare", options)
     return as_prepared(_resolve_scene(scene, **options))
 
 
@@ -78,9 +119,12 @@ class Session:
     last prepared frame and reuse it (rewriting only uniforms) when the next scene, even one loaded again
     from its files, has the same geometry and variant (renderer watch)."""
 
-    def __init__(self, backend: str = "vulkan", validation: bool = False, keep_frame: bool = False):
+    def __init__(self, backend: str = "vulkan", validation: bool = False, keep_frame: bool = False,
+                 driver: str | None = None):
         if backend not in BACKENDS:
-            raise InputError(f"unknown backend '{backend}' (backends: {', '.join(BACKENDS)})")
+            raise input_error(f"unknown backend {backend!r} (backends: {', '.join(BACKENDS)})", *python_caller(),
+                              key="backend")
+        _select_driver(driver)
         self.backend = backend
         self.validation = validation
         self.keep_frame = keep_frame
@@ -91,6 +135,7 @@ class Session:
     def render(self, scene, **options) -> np.ndarray:
         """The image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene); options as
         `renderer.render`'s. Any validation message raises RenderError."""
+        _check_options("render", options)
         image, details = self.render_details(_resolve_scene(scene, **options))
         _raise_on_validation_messages(details["validation_messages"])
         self.details = details
@@ -99,12 +144,14 @@ class Session:
     def frames(self, scene, frames: int, orbit: float = 0.0, fps: float = 30.0, **options) -> Iterator:
         """The images of a turntable sequence, frame 0 to frames - 1, as `renderer render --frames N --orbit
         DEGREES --fps F` renders them (the camera turns by orbit * frame / frames about its up axis)."""
+        _check_options("frames", options)
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
-            raise InputError(f"frames must be a positive integer, got {frames!r}")
+            raise input_error(f"frames must be a positive integer, got {frames!r}", *python_caller(), key="frames")
         for name, value, low in (("orbit", orbit, None), ("fps", fps, 0.0)):
             if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or (
                     low is not None and not value > low):
-                raise InputError(f"{name} must be a finite number{'' if low is None else ' > 0'}, got {value!r}")
+                raise input_error(f"{name} must be a finite number{'' if low is None else ' > 0'}, got {value!r}",
+                                  *python_caller(), key=name)
         base = _resolve_scene(scene, **options)
         base = getattr(base, "scene", base)  # a PreparedScene: each frame is another scene (other uniforms)
         for frame in range(frames):
@@ -172,8 +219,11 @@ class Session:
 
     def _open_vulkan(self):
         if self._vulkan is None:
+            from . import drivers
             from .vulkan import VulkanRenderer
 
+            if not _driver_opened:
+                _driver_opened.append(str(drivers.in_use() or "the loader's default driver"))
             self._vulkan = VulkanRenderer(validation=self.validation)
         return self._vulkan
 
@@ -195,20 +245,24 @@ class Session:
         self.close()
 
 
-def render(scene, *, backend: str = "vulkan", validation: bool = False, **options) -> np.ndarray:
+def render(scene, *, backend: str = "vulkan", validation: bool = False, driver: str | None = None,
+           **options) -> np.ndarray:
     """Render once: the (H, W, 4) numpy image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene).
 
     Options: overrides ({"materials.0.shininess": 64}, as --set), defines ({"BANDS": 4}, as -D),
     include_dirs (as -I), width, height, samples, precision; backend "vulkan" or "reference";
-    validation (the Vulkan validation layer; any message raises RenderError)."""
-    with Session(backend, validation) as session:
+    validation (the Vulkan validation layer; any message raises RenderError); driver (as --driver)."""
+    _check_options("render", options)
+    with Session(backend, validation, driver=driver) as session:
         return session.render(scene, **options)
 
 
-def compare(scene, *, validation: bool = False, **options) -> dict:
+def compare(scene, *, validation: bool = False, driver: str | None = None, **options) -> dict:
     """`renderer compare` as a function: lavapipe against the numpy reference, stage by stage. Returns the
     report the CLI writes with --report (`equivalent`, `stages`, `environment`, `figures`, `scene`).
     The comparison itself, with its parts (`compare_scene`, `CAUSES`, ...), is renderer/equivalence.py."""
+    _check_options("compare", options)
+    _select_driver(driver)
     from .equivalence import check_comparable, compare_scene
     from .vulkan import VulkanRenderer
 

@@ -44,6 +44,36 @@ class InputError(RendererError):
         return one_line(f"{where}{key}{self.message}")
 
 
+class InputTypeError(InputError, TypeError):
+    """Bad input of the wrong Python type (a string where a number goes, an unknown keyword argument)."""
+
+
+class InputValueError(InputError, ValueError):
+    """Bad input of the right type and a wrong value (out of range, not one of the choices)."""
+
+
+def input_error(message: str, file: str | None = None, line: int | None = None, key: str | None = None,
+                python: type = ValueError) -> InputError:
+    """The InputError that is also Python's `python` (TypeError or ValueError), for `raise`."""
+    cls = InputTypeError if python is TypeError else InputValueError
+    return cls(message, file=file, line=line, key=key)
+
+
+def python_caller() -> tuple[str, int | None]:
+    """File and line of the first frame outside the renderer package: the user's call into the API."""
+    import os
+    import sys
+
+    package = os.path.normcase(os.path.dirname(os.path.abspath(__file__))) + os.sep
+    frame = sys._getframe(1)
+    while frame is not None and os.path.normcase(os.path.abspath(frame.f_code.co_filename)).startswith(package):
+        frame = frame.f_back
+    if frame is None:
+        return "<code>", None
+    name = frame.f_code.co_filename
+    return (name if name.startswith("<") else shown_path(name)), frame.f_lineno
+
+
 class RenderError(RendererError):
     """The renderer itself failed (Vulkan error, missing tool, internal bug)."""
 

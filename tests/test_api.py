@@ -126,9 +126,13 @@ def test_overrides_defines_and_size_options_apply_like_the_command_line():
     b = builder_of(tomllib.loads(TOML))
     scene = renderer.prepare(b, overrides={"materials.0.shininess": 64}, width=20, samples=4).scene
     assert scene.output.width == 20 and scene.output.samples == 4 and scene.materials[0].shininess == 64
+    line = sys._getframe().f_lineno + 2
     with pytest.raises(InputError) as info:
         renderer.prepare(b, overrides={"output.samples": 3})
-    assert str(info.value) == "command line: output.samples: '3' is not one of 1, 4"
+    # The caller's line, not the command line's; a number shown as a number.
+    assert (Path(info.value.file).name, info.value.line, info.value.key, info.value.message) == (
+        HERE, line, "output.samples", "3 is not one of 1, 4")
+    assert isinstance(info.value, ValueError)
     with pytest.raises(InputError, match="already validated"):
         renderer.render(b.build(), width=10)
     with pytest.raises(InputError, match="not int"):
@@ -185,7 +189,8 @@ def test_the_package_lists_its_api_and_compare_is_a_function():
     assert not any(type(m) is not types.ModuleType for n, m in sys.modules.items() if n.startswith("renderer"))
     listed = set(dir(renderer))
     assert set(renderer.__all__) == {"render", "Session", "compare", "prepare", "SceneBuilder", "InputError",
-                                     "RenderError"} <= listed
+                                     "InputTypeError", "InputValueError", "RenderError"} <= listed
+    assert "__version__" in listed and re.fullmatch(r"\d+\.\d+.*", renderer.__version__)
     text = pydoc.render_doc(renderer, renderer=pydoc.plaintext)
     for name in renderer.__all__:
         assert re.search(rf"^ {{4}}{name}\b", text, re.M) or re.search(rf"^ {{4}}class {name}\b", text, re.M), name

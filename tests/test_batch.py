@@ -436,7 +436,7 @@ def test_real_cluster_batch_with_compare(tmp_path, monkeypatch, capsys):
     assert code == 1, err
     batch = json.loads(Path("out/batch.json").read_text())
     records = {r["id"]: r for r in batch["jobs"]}
-    assert records["bad"]["error"] == "error: command line: output.samples: '3' is not one of 1, 4"
+    assert records["bad"]["error"] == "error: command line: output.samples: 3 is not one of 1, 4"
     assert "bad: error: command line: output.samples" in err
     # What `renderer compare` refuses fails the job with compare's own line.
     code, _, compare_err = cli(["compare", "scenes/sphere.toml", *flags(records["fp64"])], capsys)

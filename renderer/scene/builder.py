@@ -9,19 +9,26 @@ line (the call that set the key) and the key path: `error: demo.py:14: objects[0
 
 numpy arrays, tuples and numpy scalars are accepted where the format takes arrays and numbers; paths
 (mesh files, shaders, twins, include directories) may be `pathlib.Path`s and are relative to
-`base_dir` (default: the current directory when the builder was made).
+`base_dir` (default: the current directory when the builder was made). An object's geometry may be a
+`trimesh.Trimesh` (`mesh=`) or numpy arrays (`vertices`, `normals`, `colors`, `indices`), kept as arrays
+and checked whole, at the call that passed them; integer colors are 0-255, float colors 0-1. A value
+that is none of these (a generator, a set, an object) is refused at its call.
 """
 
 from __future__ import annotations
 
-import copy
+import math
 import os
 import sys
 from pathlib import Path
 
-from ..errors import shown_path
-from .load import validate_scene
+import numpy as np
+
+from ..errors import input_error, shown_path
+from .load import color_array, index_array, number_array, validate_scene
 from .model import Scene
+
+_GEOMETRY_KEYS = ("vertices", "normals", "colors", "indices")
 
 _HERE = os.path.normcase(os.path.abspath(__file__))
 
@@ -37,17 +44,90 @@ def _caller() -> tuple[str, int]:
     return (name if name.startswith("<") else shown_path(name)), frame.f_lineno
 
 
-def _plain(value):
-    """numpy arrays and scalars, tuples and paths -> the types TOML would have produced."""
-    if hasattr(value, "tolist") and not isinstance(value, str | bytes):
-        return _plain(value.tolist())
+class _Refused(Exception):
+    def __init__(self, message: str, where: tuple = ()):
+        self.message, self.where = message, where
+
+
+def _plain(value, where: tuple = ()):
+    """numpy arrays and scalars, tuples and paths -> the types TOML would have produced; any other kind of
+    value (a generator, a set, a complex number) raises _Refused naming where it sits."""
+    if isinstance(value, bool | int | float | str):
+        return value
+    if isinstance(value, np.generic):
+        if isinstance(value, np.bool_):
+            return bool(value)
+        if isinstance(value, np.integer):
+            return int(value)
+        if isinstance(value, np.floating):  # float(longdouble): its .item() and .tolist() are longdoubles
+            with np.errstate(over="ignore"):
+                return float(value)
+        raise _Refused(f"must be a number, not {type(value).__name__}", where)
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind not in "biuf":
+            raise _Refused(f"must be an array of numbers, not of {value.dtype}", where)
+        return [_plain(v, where + (i,)) for i, v in enumerate(value)] if value.ndim else _plain(value[()], where)
     if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
+        return [_plain(v, where + (i,)) for i, v in enumerate(value)]
     if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): _plain(v, where + (str(k),)) for k, v in value.items()}
     if isinstance(value, os.PathLike):
         return os.fspath(value)
+    kind = type(value).__name__
+    hint = "; pass a list" if hasattr(value, "__iter__") else ""
+    raise _Refused(f"must be a number, a string, a boolean, an array or a table, not {kind}{hint}", where)
+
+
+def _copy(value):
+    """The recorded tables copied for one build (validation fills them in); numpy arrays are shared: no
+    step of validation writes them."""
+    if isinstance(value, dict):
+        return {k: _copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_copy(v) for v in value]
     return value
+
+
+def _is_trimesh(value) -> bool:
+    if isinstance(value, str | os.PathLike):
+        return False
+    return type(value).__module__.startswith("trimesh.") or (hasattr(value, "vertices") and hasattr(value, "faces"))
+
+
+def _trimesh_keys(mesh) -> dict:
+    """A trimesh.Trimesh -> vertices, indices, and its normals and colors when it has them: normals it
+    loaded or was given (trimesh keeps those in its cache; none are computed here, the renderer computes
+    its own as for any raw mesh), vertex colors, or face colors (each face's vertices then split)."""
+    if not (hasattr(mesh, "vertices") and hasattr(mesh, "faces") and hasattr(mesh, "visual")):
+        raise _Refused("must be one trimesh.Trimesh (for a trimesh.Scene: scene.dump(concatenate=True))")
+    vertices = np.asarray(mesh.vertices)
+    faces = np.asarray(mesh.faces)
+    cache = getattr(getattr(mesh, "_cache", None), "cache", {})
+    normals = cache.get("vertex_normals")
+    normals = None if normals is None or len(normals) != len(vertices) else np.asarray(normals)
+    kind = getattr(mesh.visual, "kind", None)
+    colors = None
+    if kind == "vertex":
+        colors = np.asarray(mesh.visual.vertex_colors)
+    elif kind == "face":
+        if faces.ndim != 2 or faces.shape[1] != 3:
+            raise _Refused(f"the trimesh's faces must be (F, 3), not of shape {faces.shape}")
+        flat = faces.reshape(-1)
+        if flat.size and (flat.min() < 0 or flat.max() >= len(vertices)):
+            raise _Refused("the trimesh's faces index vertices it does not have")
+        colors = np.repeat(np.asarray(mesh.visual.face_colors), 3, axis=0)
+        vertices = vertices[flat]
+        normals = None if normals is None else normals[flat]
+        faces = np.arange(len(flat)).reshape(-1, 3)
+    elif kind is not None:
+        raise _Refused(f"the trimesh has {kind} visuals, which the renderer does not draw (mesh.visual = "
+                       "mesh.visual.to_color() turns them into vertex colors)")
+    keys = {"vertices": vertices, "indices": faces}
+    if normals is not None:
+        keys["normals"] = normals
+    if colors is not None:
+        keys["colors"] = colors
+    return keys
 
 
 class SceneBuilder:
@@ -100,13 +180,15 @@ class SceneBuilder:
     # ------------------------------------------------------------ building
 
     def build(self, overrides: dict | None = None, defines: dict | None = None,
-              include_dirs: list | None = None) -> Scene:
+              include_dirs: list | None = None, *, _origin: tuple | None = None) -> Scene:
         """The validated Scene. `overrides` sets values by key path (as --set: {"camera.fov_y": 30}),
-        `defines` and `include_dirs` add to the shaders table's (as -D and -I)."""
+        `defines` and `include_dirs` add to the shaders table's (as -D and -I). Errors in these name the
+        line of the call that passed them."""
+        origin = _origin or _caller()
+        overrides, defines, include_dirs = options(overrides, defines, include_dirs, origin)
         file = self._where[()][0]
-        return validate_scene(copy.deepcopy(self._data), file, self._locate, self.base_dir,
-                              {k: _plain(v) for k, v in (overrides or {}).items()}, defines,
-                              [os.fspath(d) for d in include_dirs or []])
+        return validate_scene(_copy(self._data), file, self._locate, self.base_dir, overrides, defines,
+                              include_dirs, origin)
 
     def _locate(self, path: tuple) -> tuple[str, int | None]:
         path = tuple(path)
@@ -117,16 +199,127 @@ class SceneBuilder:
 
     def _table(self, name: str, keys: dict) -> SceneBuilder:
         where = _caller()
+        plain = self._plain_keys(keys, (name,), where)
         table = self._data.setdefault(name, {})
         self._where.setdefault((name,), where)
-        for key, value in keys.items():
-            table[key] = _plain(value)
+        for key, value in plain.items():
+            table[key] = value
             self._where[(name, key)] = where
         return self
 
     def _append(self, name: str, keys: dict) -> SceneBuilder:
         entries = self._data.setdefault(name, [])
         path = (name, len(entries))
-        self._where[path] = _caller()
-        entries.append({key: _plain(value) for key, value in keys.items()})
+        where = _caller()
+        if name == "objects":
+            keys = _object_geometry(keys, path, where)
+        plain = self._plain_keys(keys, path, where)
+        self._where[path] = where
+        entries.append(plain)
         return self
+
+    @staticmethod
+    def _plain_keys(keys: dict, path: tuple, where: tuple) -> dict:
+        plain = {}
+        for key, value in keys.items():
+            if isinstance(value, np.ndarray) and path[0] == "objects" and key in _GEOMETRY_KEYS:
+                plain[key] = value  # checked whole by _object_geometry, validated as an array
+                continue
+            try:
+                plain[key] = _plain(value, (key,))
+            except _Refused as refused:
+                raise input_error(refused.message, *where, _key(path + refused.where), TypeError) from None
+            except RecursionError:
+                raise input_error("nested too deeply", *where, _key(path + (key,))) from None
+        return plain
+
+
+def _key(path: tuple) -> str:
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _object_geometry(keys: dict, path: tuple, where: tuple) -> dict:
+    """An object's trimesh and numpy geometry, converted and checked whole at the call that passed it."""
+    keys = dict(keys)
+
+    def refuse(sub, message, python=ValueError):
+        raise input_error(message, *where, _key(path + tuple(sub)), python)
+
+    if _is_trimesh(keys.get("mesh")):
+        if any(k in keys for k in ("vertices", "indices")):
+            refuse(("vertices",), "an object has either `mesh` or `vertices`, not both")
+        try:
+            geometry = _trimesh_keys(keys.pop("mesh"))
+        except _Refused as refused:
+            refuse(("mesh",), refused.message, TypeError)
+        for key, value in geometry.items():
+            keys.setdefault(key, value)  # the caller's own normals or colors win
+    arrays = {}
+    for key in _GEOMETRY_KEYS:
+        value = keys.get(key)
+        if value is not None and not isinstance(value, list | tuple | str | dict) and hasattr(value, "__array__"):
+            arrays[key] = np.array(value)  # a copy: the caller may go on changing theirs
+    if not arrays:
+        return keys
+    def at(key):
+        return lambda sub, message, python=ValueError: refuse((key, *sub), message, python)
+
+    if "vertices" in arrays:
+        arrays["vertices"] = number_array(arrays["vertices"], (3,), at("vertices"))
+    if "normals" in arrays:
+        arrays["normals"] = number_array(arrays["normals"], (3,), at("normals"))
+    if "colors" in arrays:
+        arrays["colors"] = color_array(arrays["colors"], at("colors"))
+    if "indices" in arrays:
+        topology = keys.get("topology", "triangle_list")
+        width = {"triangle_list": 3, "line_list": 2}.get(topology) if isinstance(topology, str) else None
+        vertices = keys.get("vertices")
+        count = len(vertices) if isinstance(vertices, list | tuple | np.ndarray) else None
+        if count is not None:
+            arrays["indices"] = index_array(arrays["indices"], count, width, at("indices"))
+    keys.update(arrays)
+    return keys
+
+
+def options(overrides, defines, include_dirs, origin: tuple) -> tuple[dict, dict, list]:
+    """The API's and build()'s overrides, defines and include_dirs, checked: a dict, a dict, a list of
+    paths; errors at `origin`, the caller's (file, line)."""
+    def refuse(key, message, python=TypeError):
+        raise input_error(message, *origin, key, python)
+
+    if overrides is None:
+        overrides = {}
+    if not isinstance(overrides, dict):
+        refuse("overrides", f"must be a dict of key path to value ({{'camera.fov_y': 30}}), not "
+               f"{type(overrides).__name__}")
+    plain = {}
+    for name, value in overrides.items():
+        if not isinstance(name, str):
+            refuse("overrides", f"a key path is a string such as 'camera.fov_y', not {type(name).__name__}")
+        try:
+            plain[name] = _plain(value)
+        except _Refused as refused:
+            refuse(f"overrides[{name!r}]", refused.message)
+    if defines is None:
+        defines = {}
+    if not isinstance(defines, dict):
+        refuse("defines", f"must be a dict of macro name to value ({{'BANDS': 4}}), not {type(defines).__name__}")
+    for name, value in defines.items():
+        if not isinstance(name, str):
+            refuse("defines", f"a macro name is a string, not {type(name).__name__}")
+        if isinstance(value, bool) or not isinstance(value, int | float | str) or (
+                isinstance(value, float) and not math.isfinite(value)):
+            refuse(f"defines[{name!r}]", f"must be a string or a finite number, not {value!r}")
+    if include_dirs is None:
+        include_dirs = []
+    if isinstance(include_dirs, str | os.PathLike) or not isinstance(include_dirs, list | tuple):
+        refuse("include_dirs", f"must be a list of folder paths, not {type(include_dirs).__name__}")
+    dirs = []
+    for i, d in enumerate(include_dirs):
+        if not isinstance(d, str | os.PathLike):
+            refuse(f"include_dirs[{i}]", f"must be a path (a string or a pathlib.Path), not {type(d).__name__}")
+        dirs.append(os.fspath(d))
+    return plain, dict(defines), dirs

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import files
-from ..errors import InputError
+from ..errors import InputError, input_error
 from . import meshes, transforms
 from .locate import KeyLines
 from .model import (
@@ -53,11 +53,11 @@ _PREPARED_BYTES_PER_VERTEX = 2 * 3 * 8  # world positions and normals, float64
 
 
 def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | None = None,
-               include_dirs: list | None = None) -> Scene:
+               include_dirs: list | None = None, options_origin: tuple = ("command line", None)) -> Scene:
     """Read and validate the scene at `path`.
 
     `overrides` replaces values by dotted key path (--set); `defines` and `include_dirs` add to the
-    [shaders] table's (-D, -I)."""
+    [shaders] table's (-D, -I); their errors name `options_origin`."""
     path = Path(path)
     shown = str(path)
     try:
@@ -71,16 +71,16 @@ def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | 
         raise InputError(f"cannot read scene file: not UTF-8 text ({exc.reason} at byte {exc.start})",
                          file=shown) from None
     return parse_scene(text, shown, base_dir=path.parent, overrides=overrides, defines=defines,
-                       include_dirs=include_dirs)
+                       include_dirs=include_dirs, options_origin=options_origin)
 
 
 def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
                 overrides: dict | None = None, defines: dict | None = None,
-                include_dirs: list | None = None) -> Scene:
+                include_dirs: list | None = None, options_origin: tuple = ("command line", None)) -> Scene:
     data = parse_toml(text, file)
     lines = KeyLines(text)
     return validate_scene(data, file, lambda path: (file, lines.line_of(path)), base_dir, overrides, defines,
-                          include_dirs)
+                          include_dirs, options_origin)
 
 
 def parse_toml(text: str, file: str) -> dict:
@@ -101,23 +101,26 @@ def parse_toml(text: str, file: str) -> dict:
 
 
 def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, overrides: dict | None = None,
-                   defines: dict | None = None, include_dirs: list | None = None) -> Scene:
+                   defines: dict | None = None, include_dirs: list | None = None,
+                   options_origin: tuple = ("command line", None)) -> Scene:
     """The one validation of every scene, whoever wrote it: `data` holds TOML's types (tables as dicts,
     arrays as lists), `locate(key_path) -> (file, line)` says where each key was written, for errors
     and origins. parse_scene (TOML text) and SceneBuilder (code) are its two clients. `data` is
-    modified by `overrides`: pass a copy you want to keep."""
+    modified by `overrides`: pass a copy you want to keep. `options_origin` is the (file, line) errors in
+    overrides, defines and include_dirs name: the command line, or the Python call that passed them."""
     ctx = _Context(file, locate, base_dir or Path("."))
+    ctx.options_origin = options_origin
     for dotted, value in (overrides or {}).items():
-        ctx.overridden.append(_apply_override(data, dotted, value))
+        ctx.overridden.append(_apply_override(data, dotted, value, options_origin))
     scene = _build_scene(ctx, data)
     if defines or include_dirs:
         merged = dict(scene.defines)
         for name, value in (defines or {}).items():
-            merged[_check_define(name, value, None)] = str(value)
+            merged[_check_define(name, value, None, options_origin)] = str(value)
         dirs = list(scene.include_dirs)
         for d in include_dirs or []:
             if not _is_dir(Path(d)):
-                raise InputError(f"-I {d}: not a directory", file="command line")
+                raise InputError(f"-I {d}: not a directory", *options_origin)
             dirs.append(Path(d).resolve())
         scene = replace(scene, defines=tuple(sorted(merged.items())), include_dirs=tuple(dirs))
     _check_shader_includes(scene, base_dir)
@@ -145,7 +148,7 @@ def _check_shader_includes(scene: Scene, base_dir: Path | None):
         files.check_includes(source, [Path(source).parent, *scene.include_dirs, project_shaders], checked, roots)
 
 
-def _check_define(name: str, value, ctx_error) -> str:
+def _check_define(name: str, value, ctx_error, origin: tuple = ("command line", None)) -> str:
     message = None
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("SHADING_", "HAS_", "GL_")):
         message = f"'{name}' is not a usable macro name (letters, digits, _; not SHADING_*, HAS_*, GL_*)"
@@ -153,7 +156,7 @@ def _check_define(name: str, value, ctx_error) -> str:
         message = f"the value {value!r} is not printable ASCII (GLSL source is ASCII)"
     if message is not None:
         if ctx_error is None:
-            raise InputError(f"-D {name}: {message}", file="command line")
+            raise InputError(f"-D {name}: {message}", *origin)
         ctx_error(message)
     return name
 
@@ -164,6 +167,7 @@ class _Context:
         self.locate = locate  # key path -> (file, line) where it was written
         self.base_dir = base_dir
         self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
+        self.options_origin: tuple = ("command line", None)  # or the Python call that passed the overrides
         self._meshes: dict = {}  # one build or read per distinct mesh of the scene
         self.max_triangles = MAX_TRIANGLES  # [limits] (_build_limits)
         self.max_geometry_bytes = MAX_GEOMETRY_BYTES
@@ -200,12 +204,14 @@ class _Context:
             self._meshes[key] = mesh
         return copy.copy(self._meshes[key])  # a shallow copy: dataclasses.replace costs 5x more
 
-    def error(self, path: tuple, message: str):
+    def error(self, path: tuple, message: str, python: type = ValueError):
+        """Raise the InputError at `path`: also a ValueError, or a TypeError for a value of the wrong type."""
         path = tuple(path)
         if any(path[:len(o)] == o for o in self.overridden):
-            raise InputError(message, file="command line", key=_dotted(path))
-        file, line = self.locate(path)
-        raise InputError(message, file=file, line=line, key=_dotted(path))
+            file, line = self.options_origin
+        else:
+            file, line = self.locate(path)
+        raise input_error(message, file, line, _dotted(path), python)
 
     def origin(self, path: tuple) -> Origin:
         return Origin(*self.locate(path))
@@ -220,27 +226,30 @@ def _dotted(path: tuple) -> str:
     return out
 
 
-def _apply_override(data: dict, dotted: str, value) -> tuple:
+def _apply_override(data: dict, dotted: str, value, origin: tuple = ("command line", None)) -> tuple:
     """Set `value` at the dotted key path (`materials.0.shininess`) before validation; return the path."""
+    if not isinstance(dotted, str):
+        raise input_error(f"an override's key is a dotted key path string, not {_type_name(dotted)}", *origin,
+                          python=TypeError)
     parts: list = [int(p) if p.isdigit() else p for p in dotted.split(".")]
     if not dotted or any(p == "" for p in parts):
-        raise InputError(f"--set {dotted}: not a key path", file="command line")
+        raise input_error(f"--set {dotted}: not a key path", *origin)
     node = data
     for i, part in enumerate(parts[:-1]):
         nxt = parts[i + 1]
         if isinstance(node, list):
             if not isinstance(part, int) or part >= len(node):
-                raise InputError(f"the scene has no element {part} here", file="command line", key=dotted)
+                raise input_error(f"the scene has no element {part} here", *origin, key=dotted)
             node = node[part]
         elif isinstance(node, dict):
             node = node.setdefault(part, [] if isinstance(nxt, int) else {})
         else:
-            raise InputError("this key holds a value, not a table", file="command line", key=dotted)
+            raise input_error("this key holds a value, not a table", *origin, key=dotted)
     last = parts[-1]
     if isinstance(node, list) and (not isinstance(last, int) or last >= len(node)):
-        raise InputError(f"the scene has no element {last} here", file="command line", key=dotted)
+        raise input_error(f"the scene has no element {last} here", *origin, key=dotted)
     if not isinstance(node, list | dict):
-        raise InputError("this key holds a value, not a table", file="command line", key=dotted)
+        raise input_error("this key holds a value, not a table", *origin, key=dotted)
     node[last] = value
     return tuple(parts)
 
@@ -252,7 +261,7 @@ class _Table:
         self.ctx = ctx
         self.path = path
         if not isinstance(data, dict):
-            ctx.error(path, f"must be a table, not {_type_name(data)}")
+            ctx.error(path, f"must be a table, not {_type_name(data)}", TypeError)
         self.data = data
         self.taken: set[str] = set()
 
@@ -276,7 +285,7 @@ class _Table:
         value = _check_kind(self.ctx, path, self.data[key], kind)
         if choices is not None and value not in choices:
             hint = _suggest(value, choices)
-            self.ctx.error(path, f"'{value}' is not one of {', '.join(map(str, choices))}{hint}")
+            self.ctx.error(path, f"{_shown(value)} is not one of {', '.join(map(str, choices))}{hint}")
         for v in np.ravel(value) if kind.startswith("vec") else [value]:
             if minimum is not None and v < minimum:
                 self.ctx.error(path, f"must be >= {minimum}, got {v}")
@@ -297,7 +306,7 @@ class _Table:
         for key in self.data:
             if key not in self.taken:
                 hint = _suggest(key, sorted(self.taken))
-                self.ctx.error(self.path + (key,), f"unknown key{hint}")
+                self.ctx.error(self.path + (key,), f"unknown key{hint}", TypeError)
 
 
 def _suggest(word, choices) -> str:
@@ -307,6 +316,11 @@ def _suggest(word, choices) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
+def _shown(value) -> str:
+    """A value as a message quotes it: a string in quotes, a number as written."""
+    return f"'{value}'" if isinstance(value, str) else str(value)
+
+
 def _type_name(value) -> str:
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
             dict: "a table"}.get(type(value), type(value).__name__)
@@ -314,7 +328,7 @@ def _type_name(value) -> str:
 
 def _check_number(ctx, path, value) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        ctx.error(path, f"must be a number, not {_type_name(value)}")
+        ctx.error(path, f"must be a number, not {_type_name(value)}", TypeError)
     try:
         number = float(value)
     except OverflowError:  # an integer beyond float64's range (~1.8e308)
@@ -327,15 +341,15 @@ def _check_number(ctx, path, value) -> float:
 def _check_kind(ctx: _Context, path: tuple, value, kind: str):
     if kind == "str":
         if not isinstance(value, str):
-            ctx.error(path, f"must be a string, not {_type_name(value)}")
+            ctx.error(path, f"must be a string, not {_type_name(value)}", TypeError)
         return value
     if kind == "bool":
         if not isinstance(value, bool):
-            ctx.error(path, f"must be true or false, not {_type_name(value)}")
+            ctx.error(path, f"must be true or false, not {_type_name(value)}", TypeError)
         return value
     if kind == "int":
         if isinstance(value, bool) or not isinstance(value, int):
-            ctx.error(path, f"must be an integer, not {_type_name(value)}")
+            ctx.error(path, f"must be an integer, not {_type_name(value)}", TypeError)
         return value
     if kind == "float":
         return _check_number(ctx, path, value)
@@ -344,15 +358,81 @@ def _check_kind(ctx: _Context, path: tuple, value, kind: str):
         if not isinstance(value, list) or len(value) != n:
             ctx.error(path, f"must be an array of {n} numbers")
         return tuple(_check_number(ctx, path + (i,), v) for i, v in enumerate(value))
+    if kind == "array":  # a list, or from the builder a numpy array of geometry
+        if not isinstance(value, list | np.ndarray):
+            ctx.error(path, f"must be an array, not {_type_name(value)}", TypeError)
+        return value
     if kind == "list":
         if not isinstance(value, list):
-            ctx.error(path, f"must be an array, not {_type_name(value)}")
+            ctx.error(path, f"must be an array, not {_type_name(value)}", TypeError)
         return value
     raise AssertionError(kind)
 
 
+def number_array(value: np.ndarray, widths: tuple[int, ...], error) -> np.ndarray:
+    """A numpy array of any integer or float dtype, (N, width) -> float64, finite; `error(subpath, message,
+    python)` raises (the scene's error at the key, or the builder's at its call)."""
+    if value.dtype.kind not in "iuf":
+        error((), f"must be an array of numbers, not of {value.dtype}", TypeError)
+    if value.ndim != 2 or value.shape[1] not in widths or len(value) == 0:
+        error((), f"must be a non-empty (N, {' or '.join(map(str, widths))}) array, not of shape {value.shape}")
+    with np.errstate(over="ignore", invalid="ignore"):  # a longdouble beyond float64 becomes inf: refused
+        out = value.astype(np.float64)
+    bad = ~np.isfinite(out)
+    if bad.any():
+        i, j = (int(k) for k in np.argwhere(bad)[0])
+        error((i, j), f"must be finite, got {value[i, j]}")
+    return out
+
+
+def color_array(value: np.ndarray, error) -> np.ndarray:
+    """Colors (N, 3 or 4) -> float64 in 0-1: an integer dtype (uint8, as trimesh keeps colors) is 0-255, a
+    float dtype 0-1; anything outside is refused, not clamped to white."""
+    rows = number_array(value, (3, 4), error)
+    integer = value.dtype.kind in "iu"
+    top = 255.0 if integer else 1.0
+    bad = (rows < 0) | (rows > top)
+    if bad.any():
+        i, j = (int(k) for k in np.argwhere(bad)[0])
+        error((i, j), f"must be within 0 and {top:g} (an array of {value.dtype} holds "
+              f"{'0-255 integers' if integer else '0-1 numbers'}), got {value[i, j]}")
+    return rows / top if integer else rows
+
+
+def index_array(value: np.ndarray, n: int, width: int | None, error) -> np.ndarray:
+    """Indices as a flat (K,) or, for a list topology, a (F, width) numpy array of any integer dtype (or
+    floats holding whole numbers) -> uint32, each checked against the vertex count `n`."""
+    if value.dtype.kind not in "iuf":
+        error((), f"must be an array of integers, not of {value.dtype}", TypeError)
+    if value.ndim == 2 and width is not None and value.shape[1] == width:
+        flat = value.reshape(-1)
+    elif value.ndim == 1:
+        flat = value
+    else:
+        rows = f"(K,) or (F, {width}) array" if width else "(K,) array (rows are for triangle_list and line_list)"
+        error((), f"must be a {rows}, not of shape {value.shape}")
+    where = (lambda k: divmod(int(k), width)) if value.ndim == 2 else (lambda k: (int(k),))
+    if value.dtype.kind == "f":
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(flat) | (flat != np.floor(flat))
+        if bad.any():
+            k = int(np.argmax(bad))
+            error(where(k), f"must be an integer, got {flat[k]}")
+    bad = (flat < 0) | (flat >= n)
+    if bad.any():
+        k = int(np.argmax(bad))
+        error(where(k), f"index {flat[k]} is out of range for {n} vertices")
+    return flat.astype(np.uint32)
+
+
+def _array_error(ctx: _Context, path: tuple):
+    return lambda sub, message, python=ValueError: ctx.error(path + tuple(sub), message, python)
+
+
 def _number_rows(ctx: _Context, path: tuple, rows, widths: tuple[int, ...]) -> np.ndarray:
     """An array of equal-length number arrays -> float64 (N, width); every element checked."""
+    if isinstance(rows, np.ndarray):  # from the builder: numpy arrays are checked whole
+        return number_array(rows, widths, _array_error(ctx, path))
     if not isinstance(rows, list) or not rows:
         ctx.error(path, "must be a non-empty array of arrays")
     width = None
@@ -647,18 +727,28 @@ def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
 
 
 def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
-    positions = _number_rows(ctx, path + ("vertices",), t.take("vertices", "list"), (3,))
+    positions = _number_rows(ctx, path + ("vertices",), t.take("vertices", "array"), (3,))
     n = len(positions)
     topology = t.take("topology", "str", default="triangle_list", choices=meshes.TOPOLOGIES)
+    width = {"triangle_list": 3, "line_list": 2}.get(topology)
     colors = normals = indices = None
     if t.has("colors"):
-        colors = _number_rows(ctx, path + ("colors",), t.take("colors", "list"), (3, 4))
+        raw = t.take("colors", "array")
+        if isinstance(raw, np.ndarray):
+            colors = color_array(raw, _array_error(ctx, path + ("colors",)))
+        else:
+            colors = _number_rows(ctx, path + ("colors",), raw, (3, 4))
+            bad = (colors < 0) | (colors > 1)
+            if bad.any():
+                i, j = (int(k) for k in np.argwhere(bad)[0])
+                ctx.error(path + ("colors", i, j), f"must be within 0 and 1, got {raw[i][j]} (from Python, an "
+                          "integer numpy array such as np.uint8 holds 0-255 colors)")
         if len(colors) != n:
             ctx.error(path + ("colors",), f"{len(colors)} colors for {n} vertices")
         if colors.shape[1] == 3:
             colors = np.concatenate([colors, np.ones((n, 1))], axis=1)
     if t.has("normals"):
-        normals = _number_rows(ctx, path + ("normals",), t.take("normals", "list"), (3,))
+        normals = _number_rows(ctx, path + ("normals",), t.take("normals", "array"), (3,))
         if len(normals) != n:
             ctx.error(path + ("normals",), f"{len(normals)} normals for {n} vertices")
         lengths = np.linalg.norm(normals, axis=1)
@@ -666,13 +756,25 @@ def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
             ctx.error(path + ("normals", int(np.argmin(lengths))), "a normal must be non-zero")
         normals = normals / lengths[:, None]
     if t.has("indices"):
-        raw = t.take("indices", "list")
-        for i, v in enumerate(raw):
-            if isinstance(v, bool) or not isinstance(v, int):
-                ctx.error(path + ("indices", i), f"must be an integer, not {_type_name(v)}")
-            if not 0 <= v < n:
-                ctx.error(path + ("indices", i), f"index {v} is out of range for {n} vertices")
-        indices = np.asarray(raw, dtype=np.uint32)
+        raw = t.take("indices", "array")
+        if isinstance(raw, np.ndarray):
+            indices = index_array(raw, n, width, _array_error(ctx, path + ("indices",)))
+        else:
+            flat = []
+            for i, v in enumerate(raw):
+                if isinstance(v, list) and width is not None:  # rows: [[0, 1, 2], [2, 3, 0]] for a list topology
+                    if len(v) != width:
+                        ctx.error(path + ("indices", i), f"a row of {topology} indices holds {width} integers, "
+                                  f"not {len(v)}")
+                    flat += [((i, j), w) for j, w in enumerate(v)]
+                else:
+                    flat.append(((i,), v))
+            for where, v in flat:
+                if isinstance(v, bool) or not isinstance(v, int):
+                    ctx.error(path + ("indices", *where), f"must be an integer, not {_type_name(v)}", TypeError)
+                if not 0 <= v < n:
+                    ctx.error(path + ("indices", *where), f"index {v} is out of range for {n} vertices")
+            indices = np.asarray([v for _, v in flat], dtype=np.uint32)
     count = len(indices) if indices is not None else n
     need = {"triangle_list": 3, "line_list": 2}.get(topology)
     if need and count % need:
@@ -702,6 +804,12 @@ def _build_transform(ctx: _Context, steps: list, path: tuple) -> np.ndarray:
                 ctx.error(here + (kind,), "a zero scale flattens the object (its normal matrix is singular)")
             result.append(transforms.scale(s))
         elif kind == "rotate":
+            if isinstance(value, list):  # [[x, y, z], degrees] or [degrees, [x, y, z]]: one reading only
+                shapes = [isinstance(v, list) for v in value]
+                if len(value) != 2 or shapes.count(True) != 1:
+                    ctx.error(here + (kind,), "must be a table {axis = [x, y, z], degrees = d} or an array "
+                              "[[x, y, z], d] (an axis and an angle in degrees)", TypeError)
+                value = dict(zip(("axis", "degrees") if shapes[0] else ("degrees", "axis"), value, strict=True))
             r = _Table(ctx, value, here + (kind,))
             axis = r.take("axis", "vec3")
             degrees = r.take("degrees", "float")

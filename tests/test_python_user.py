@@ -1,0 +1,343 @@
+"""What a Python user of trimesh and numpy hands the builder and the API: meshes from trimesh, geometry as
+numpy arrays of any dtype (checked whole, at the call that passed them), colors 0-255 or 0-1, and errors
+that are Python's own kinds (TypeError / ValueError) as well as InputError, at the caller's line
+(tier: unit, a few small renders; one fuzz test over hostile builder values)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given
+from hypothesis import strategies as st
+from test_fuzz import BOUNDED, fresh_seed
+
+import renderer
+from renderer.errors import InputError, InputTypeError, InputValueError
+from renderer.scene.builder import SceneBuilder
+from renderer.scene.model import Scene
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+HERE = Path(__file__).name
+GREY = (102, 102, 102, 255)  # as trimesh stores a color: uint8
+
+
+def base(width: int = 32, height: int = 32) -> SceneBuilder:
+    b = SceneBuilder()
+    b.output(width=width, height=height, background=[0, 0, 0, 1])
+    b.camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40, near=0.1, far=10)
+    b.light(type="point", position=[2, 3, 4])
+    return b
+
+
+def line_below() -> int:
+    """Two lines below the caller's: the call under test, inside the `with pytest.raises` that follows."""
+    return sys._getframe(1).f_lineno + 2
+
+
+def where(err: InputError) -> tuple:
+    return Path(err.file).name, err.line, err.key
+
+
+# ---------------------------------------------------------------- meshes from trimesh and numpy
+
+
+def test_a_trimesh_is_its_vertices_faces_and_uint8_vertex_colors_not_white():
+    box = trimesh.creation.box()
+    box.visual.vertex_colors = GREY
+    b = base().object(mesh=box, shading="unlit")
+    mesh = b.build().objects[0].mesh
+    np.testing.assert_array_equal(mesh.positions, box.vertices)
+    np.testing.assert_array_equal(mesh.indices, box.faces.reshape(-1))
+    np.testing.assert_allclose(mesh.colors, np.tile(np.array(GREY) / 255, (len(box.vertices), 1)))
+    image = renderer.render(b)
+    assert tuple(image[16, 16]) == GREY  # 0-255 integers rendered as themselves (were white)
+    reference = renderer.render(b, backend="reference")
+    assert np.array_equal(reference, image)
+
+
+def test_a_trimesh_with_face_colors_splits_each_faces_vertices():
+    box = trimesh.creation.box()
+    box.visual.face_colors = np.array([[255, 0, 0, 255]] * 6 + [[0, 0, 255, 255]] * 6, dtype=np.uint8)
+    mesh = base().object(mesh=box, shading="unlit").build().objects[0].mesh
+    assert len(mesh.positions) == 3 * len(box.faces)
+    np.testing.assert_array_equal(mesh.positions, box.vertices[box.faces.reshape(-1)])
+    np.testing.assert_array_equal(mesh.colors[:18, :3], np.tile([1.0, 0, 0], (18, 1)))
+    np.testing.assert_array_equal(mesh.colors[18:, :3], np.tile([0, 0, 1.0], (18, 1)))
+
+
+def test_a_trimesh_gives_its_normals_only_when_it_has_them():
+    box = trimesh.creation.box()
+    # Without normals of its own, the renderer computes them as for the same arrays given directly.
+    as_arrays = base().object(vertices=box.vertices, indices=box.faces).build().objects[0].mesh
+    assert base().object(mesh=box).build().objects[0].mesh.normals is as_arrays.normals is None
+    given_normals = np.tile([0.0, 0.0, 1.0], (len(box.vertices), 1))
+    with_normals = trimesh.Trimesh(box.vertices, box.faces, vertex_normals=given_normals, process=False)
+    normals = base().object(mesh=with_normals).build().objects[0].mesh.normals
+    np.testing.assert_allclose(normals, given_normals)
+
+
+def test_a_trimesh_with_what_the_renderer_cannot_draw_is_refused_at_the_call():
+    textured = trimesh.creation.box()
+    textured.visual = trimesh.visual.TextureVisuals(uv=np.zeros((len(textured.vertices), 2)))
+    b = base()
+    line = line_below()
+    with pytest.raises(InputTypeError) as info:
+        b.object(mesh=textured)
+    assert where(info.value) == (HERE, line, "objects[0].mesh") and "to_color()" in info.value.message
+    with pytest.raises(InputTypeError, match="trimesh.Scene"):
+        base().object(mesh=trimesh.Scene([trimesh.creation.box()]))
+    with pytest.raises(InputValueError, match="either `mesh` or `vertices`"):
+        base().object(mesh=trimesh.creation.box(), vertices=np.eye(3))
+
+
+@pytest.mark.parametrize("vertex_dtype", [np.float16, np.float32, np.float64, np.longdouble, np.int8, np.int64,
+                                          np.uint16])
+@pytest.mark.parametrize("face_dtype", [np.int32, np.uint8, np.int64, np.uint64, np.float32])
+def test_numpy_vertices_and_faces_of_any_integer_or_float_dtype(vertex_dtype, face_dtype):
+    vertices = np.array([[0, 0, 0], [2, 0, 0], [2, 2, 0], [0, 2, 0]], dtype=vertex_dtype)
+    faces = np.array([[0, 1, 2], [0, 2, 3]], dtype=face_dtype)
+    mesh = base().object(vertices=vertices, indices=faces).build().objects[0].mesh
+    np.testing.assert_array_equal(mesh.positions, vertices.astype(np.float64))
+    np.testing.assert_array_equal(mesh.indices, [0, 1, 2, 0, 2, 3])
+    assert mesh.indices.dtype == np.uint32
+
+
+def test_face_rows_as_lists_and_line_rows_are_taken_like_numpy_rows():
+    square = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+    rows = base().object(vertices=square, indices=[[0, 1, 2], [0, 2, 3]]).build().objects[0].mesh.indices
+    np.testing.assert_array_equal(rows, [0, 1, 2, 0, 2, 3])
+    lines = base().object(vertices=square, topology="line_list", shading="unlit",
+                          indices=np.array([[0, 1], [2, 3]])).build().objects[0].mesh.indices
+    np.testing.assert_array_equal(lines, [0, 1, 2, 3])
+    with pytest.raises(InputValueError, match=r"objects\[0\]\.indices: must be a \(K,\) array"):
+        base().object(vertices=square, topology="triangle_strip", indices=np.array([[0, 1, 2]]))
+
+
+def test_float_colors_are_0_to_1_and_integer_colors_0_to_255():
+    tri = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], dtype=np.float32)
+    half = base().object(vertices=tri, colors=np.full((3, 3), 0.5, np.float32)).build().objects[0].mesh.colors
+    assert np.allclose(half, [0.5, 0.5, 0.5, 1.0])
+    full = base().object(vertices=tri, colors=np.full((3, 4), 255, np.uint8)).build().objects[0].mesh.colors
+    assert np.array_equal(full, np.ones((3, 4)))
+
+
+@pytest.mark.parametrize("keys, key, python, words", [
+    ({"vertices": np.zeros((3, 2))}, "objects[0].vertices", ValueError, "(N, 3) array, not of shape (3, 2)"),
+    ({"vertices": np.array([[0, 0, np.nan]] * 3)}, "objects[0].vertices[0][2]", ValueError, "finite, got nan"),
+    ({"vertices": np.full((3, 3), np.finfo(np.longdouble).max)}, "objects[0].vertices[0][0]", ValueError,
+     "must be finite"),
+    ({"vertices": np.array([["a", "b", "c"]] * 3)}, "objects[0].vertices", TypeError, "not of <U1"),
+    ({"vertices": np.eye(3, dtype=bool)}, "objects[0].vertices", TypeError, "not of bool"),
+    ({"vertices": np.eye(3) * 1j}, "objects[0].vertices", TypeError, "not of complex128"),
+    ({"vertices": np.eye(3), "indices": np.array([[0, 1, 3]])}, "objects[0].indices[0][2]", ValueError,
+     "index 3 is out of range for 3 vertices"),
+    ({"vertices": np.eye(3), "indices": np.array([0, -1, 2])}, "objects[0].indices[1]", ValueError,
+     "index -1 is out of range"),
+    ({"vertices": np.eye(3), "indices": np.array([0, 1, 1.5])}, "objects[0].indices[2]", ValueError,
+     "must be an integer, got 1.5"),
+    ({"vertices": np.eye(3), "indices": np.array([0, 1, np.inf])}, "objects[0].indices[2]", ValueError,
+     "must be an integer, got inf"),
+    ({"vertices": np.eye(3), "colors": np.full((3, 4), 256)}, "objects[0].colors[0][0]", ValueError,
+     "within 0 and 255"),
+    ({"vertices": np.eye(3), "colors": np.full((3, 4), 102.0)}, "objects[0].colors[0][0]", ValueError,
+     "within 0 and 1"),
+    ({"vertices": np.eye(3), "colors": np.full((3, 4), -1, np.int8)}, "objects[0].colors[0][0]", ValueError,
+     "within 0 and 255"),
+    ({"vertices": np.eye(3), "normals": np.zeros((3, 5))}, "objects[0].normals", ValueError, "(N, 3) array"),
+])
+def test_bad_numpy_geometry_is_refused_at_the_call_that_passed_it(keys, key, python, words):
+    b = base()
+    line = line_below()
+    with pytest.raises(InputError) as info:
+        b.object(**keys)
+    assert isinstance(info.value, python) and words in info.value.message, info.value
+    assert where(info.value) == (HERE, line, key)
+
+
+def test_list_colors_above_1_are_refused_and_named_not_rendered_white():
+    b = base().object(vertices=[[-1, -1, 0], [1, -1, 0], [0, 1, 0]], colors=[list(GREY)] * 3, shading="unlit")
+    with pytest.raises(InputValueError, match=r"colors\[0\]\[0\]: must be within 0 and 1, got 102 .*np.uint8"):
+        b.build()
+
+
+def test_the_callers_array_may_change_after_the_call():
+    vertices = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], dtype=np.float64)
+    b = base().object(vertices=vertices)
+    vertices[:] = np.nan
+    assert np.isfinite(b.build().objects[0].mesh.positions).all()
+
+
+# ---------------------------------------------------------------- Python errors
+
+
+def test_a_misspelled_option_is_a_type_error_with_a_did_you_mean_at_the_callers_line():
+    line = line_below()
+    with pytest.raises(InputTypeError) as info:
+        renderer.render(base(), wdith=100)
+    assert where(info.value)[:2] == (HERE, line)
+    assert "unexpected keyword argument 'wdith' (did you mean 'width'?)" in info.value.message
+    with pytest.raises(TypeError, match="did you mean 'samples'"):
+        renderer.prepare(base(), sampels=4)
+    with pytest.raises(TypeError, match="did you mean 'include_dirs'"), renderer.Session() as session:
+        session.render(base(), include_dir=["."])
+
+
+def test_a_wrong_choice_shows_a_number_as_a_number():
+    line = line_below()
+    with pytest.raises(InputValueError) as info:
+        renderer.prepare(base(), samples=2)
+    assert where(info.value) == (HERE, line, "output.samples") and info.value.message == "2 is not one of 1, 4"
+    with pytest.raises(InputValueError, match="'phongg' is not one of"):
+        base().object(mesh="sphere", shading="phongg").build()
+
+
+@pytest.mark.parametrize("options, key, python", [
+    ({"overrides": [("camera.fov_y", 30)]}, "overrides", TypeError),
+    ({"overrides": {5: 1}}, "overrides", TypeError),
+    ({"overrides": {"camera.fov_y": (x for x in range(2))}}, "overrides['camera.fov_y']", TypeError),
+    ({"overrides": {"objects.7.name": "x"}}, "objects.7.name", ValueError),
+    ({"include_dirs": [5]}, "include_dirs[0]", TypeError),
+    ({"include_dirs": "shaders"}, "include_dirs", TypeError),
+    ({"defines": ["BANDS"]}, "defines", TypeError),
+    ({"defines": {"BANDS": [4]}}, "defines['BANDS']", TypeError),
+])
+def test_options_of_the_wrong_kind_are_documented_errors_at_the_callers_line(options, key, python):
+    line = line_below()
+    with pytest.raises(InputError) as info:
+        renderer.prepare(base(), **options)
+    assert isinstance(info.value, python) and where(info.value) == (HERE, line, key), info.value
+    assert "command line" not in str(info.value)
+
+
+def test_an_override_error_from_python_names_the_python_line_not_the_command_line():
+    line = line_below()
+    with pytest.raises(InputValueError) as info:
+        renderer.prepare(base().object(mesh="sphere"), overrides={"objects.0.shading": "phongg"})
+    assert where(info.value) == (HERE, line, "objects[0].shading")
+
+
+def test_numpy_scalars_of_every_kind_and_longdouble_are_numbers():
+    b = base(width=np.int16(24), height=np.uint64(20))
+    b.camera(fov_y=np.longdouble(35), near=np.float16(0.5))
+    b.object(mesh="sphere", transform=[{"scale": np.longdouble(0.5)}, {"translate": np.array([0, 0, 0.1])}])
+    scene = b.build(overrides={"camera.far": np.longdouble(20)})
+    assert (scene.output.width, scene.output.height, scene.camera.fov_y, scene.camera.far) == (24, 20, 35, 20)
+
+
+@pytest.mark.parametrize("value, words", [
+    ((x for x in range(3)), "not generator; pass a list"),
+    ({1, 2, 3}, "not set; pass a list"),
+    (object(), "not object"),
+    (np.complex128(1j), "must be a number, not complex128"),
+    (np.array(["a"], dtype=object), "not of object"),
+])
+def test_a_value_no_scene_can_hold_is_refused_at_its_call(value, words):
+    b = base()
+    line = line_below()
+    with pytest.raises(InputTypeError) as info:
+        b.camera(eye=[0, 0, value])
+    assert words in info.value.message and where(info.value) == (HERE, line, "camera.eye[2]")
+
+
+def test_rotate_as_an_axis_and_an_angle_list_when_that_is_the_only_reading():
+    table = base().object(mesh="sphere", transform=[{"rotate": {"axis": [0, 1, 0], "degrees": 30}}]).build()
+    for form in ([[0, 1, 0], 30], (30, (0, 1, 0)), [np.array([0, 1, 0]), np.float32(30)]):
+        listed = base().object(mesh="sphere", transform=[{"rotate": form}]).build()
+        np.testing.assert_allclose(listed.objects[0].world_from_object, table.objects[0].world_from_object)
+    for ambiguous in ([0, 1, 0, 30], [[0, 1, 0]], [[0, 1, 0], [30]], [30, 40]):
+        with pytest.raises(InputTypeError, match=r"transform\[0\]\.rotate: must be a table .* or an array"):
+            base().object(mesh="sphere", transform=[{"rotate": ambiguous}]).build()
+
+
+def test_the_driver_argument_chooses_the_driver_and_a_wrong_one_is_refused_at_the_call():
+    line = line_below()
+    with pytest.raises(InputValueError) as info:
+        renderer.render(base().object(mesh="sphere"), driver="no-such-driver")
+    assert where(info.value) == (HERE, line, "driver") and "neither a driver name" in info.value.message
+    with pytest.raises(InputTypeError, match="not int"):
+        renderer.Session(driver=5)
+    image = renderer.render(base().object(mesh="sphere"), driver="system" if not _other_driver() else
+                            _other_driver())
+    assert image.shape == (32, 32, 4)
+
+
+def _other_driver():
+    import os
+
+    return os.environ.get("RENDERER_DRIVER")  # the suite's driver: the process already renders with it
+
+
+def test_version_and_the_listed_names():
+    from importlib.metadata import version
+
+    assert renderer.__version__ == version("renderer")
+    assert {"__version__", "render", "SceneBuilder", "InputTypeError"} <= set(dir(renderer))
+    assert "annotations" not in dir(renderer)
+    assert issubclass(renderer.InputTypeError, TypeError) and issubclass(renderer.InputValueError, ValueError)
+
+
+# ---------------------------------------------------------------- hostile builder values, generated
+
+_hostile_leaf = st.one_of(
+    st.none(), st.booleans(), st.integers(), st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=4),
+    st.complex_numbers(), st.binary(max_size=4),
+    st.sampled_from([np.longdouble(1.5), np.float16(2), np.uint64(7), np.int8(-3), np.bool_(True),
+                     np.complex64(1), np.nan, np.inf, 10 ** 400]),
+    st.builds(lambda n: (x for x in range(n)), st.integers(0, 3)),
+    st.builds(set, st.lists(st.integers(), max_size=3)),
+    st.builds(lambda shape, kind: np.zeros(shape, dtype=kind), st.sampled_from([(3,), (3, 3), (4, 4), (2, 3, 3), ()]),
+              st.sampled_from([np.float64, np.longdouble, np.uint8, np.int64, bool, np.complex128, object])),
+)
+_hostile = st.recursive(_hostile_leaf, lambda inner: st.one_of(
+    st.lists(inner, max_size=4), st.tuples(inner, inner),
+    st.dictionaries(st.sampled_from(["axis", "degrees", "translate", "scale", "rotate", "matrix", 1]), inner,
+                    max_size=2)), max_leaves=8)
+_CALLS = {
+    "output": ["width", "height", "background", "samples", "format"],
+    "camera": ["projection", "eye", "target", "up", "fov_y", "near", "far"],
+    "settings": ["precision", "cull", "depth_test", "reversed_z"],
+    "light": ["type", "position", "direction", "color", "intensity"],
+    "material": ["name", "diffuse", "shininess"],
+    "object": ["mesh", "vertices", "colors", "normals", "indices", "topology", "transform", "shading", "name"],
+}
+
+
+@st.composite
+def hostile_calls(draw):
+    calls = []
+    for _ in range(draw(st.integers(1, 4))):
+        call = draw(st.sampled_from(sorted(_CALLS)))
+        keys = draw(st.lists(st.sampled_from(_CALLS[call]), min_size=1, max_size=3, unique=True))
+        calls.append((call, {k: draw(_hostile) for k in keys}))
+    options = draw(st.fixed_dictionaries({}, optional={
+        "overrides": st.one_of(_hostile, st.dictionaries(st.sampled_from(["camera.fov_y", "objects.0.mesh", "x"]),
+                                                          _hostile, max_size=2)),
+        "include_dirs": _hostile, "defines": _hostile, "width": _hostile, "samples": _hostile}))
+    return calls, options
+
+
+@pytest.mark.fuzz
+@fresh_seed
+@BOUNDED
+@given(hostile_calls())
+def test_any_builder_values_give_a_scene_or_one_documented_error(case):
+    calls, options = case
+    try:
+        b = base()
+        b.object(mesh="sphere", subdivisions=4)
+        for call, keys in calls:
+            getattr(b, call)(**keys)
+        scene = renderer.prepare(b, **options).scene
+    except InputError as exc:
+        assert isinstance(exc, TypeError | ValueError), type(exc)
+        text = str(exc)
+        assert text.isprintable() and "command line" not in text and exc.file is not None
+        return
+    assert isinstance(scene, Scene)
+    assert all(math.isfinite(v) for v in scene.camera.eye)
