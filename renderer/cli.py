@@ -57,6 +57,13 @@ def _scene_inputs(p: argparse.ArgumentParser):
                    help="an include directory for custom shaders (after the scene's [shaders] include)")
 
 
+def _size_options(p: argparse.ArgumentParser):
+    """The size of every command that renders: render, watch, compare, batch."""
+    p.add_argument("--width", type=_int, help="override output.width")
+    p.add_argument("--height", type=_int, help="override output.height")
+    p.add_argument("--samples", type=_int, help="override output.samples (1 or 4)")
+
+
 def _scene_options(p: argparse.ArgumentParser):
     _scene_inputs(p)
     p.add_argument("--backend", choices=("vulkan", "reference"), default="vulkan")
@@ -122,9 +129,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     render.add_argument("--npy", metavar="OUT.npy", help="also write the raw (H, W, 4) array")
     render.add_argument("--edges", metavar="EDGES.png", help="also write the mask of pixels where correct "
                         "rasterizers may differ (an edge within 3 sub-pixels of the center), for diff --mask")
-    render.add_argument("--width", type=_int, help="override output.width")
-    render.add_argument("--height", type=_int, help="override output.height")
-    render.add_argument("--samples", type=_int, help="override output.samples (1 or 4)")
+    _size_options(render)
     render.add_argument("--precision", choices=("fp16", "fp32", "fp64"), help="override render.precision")
     _scene_options(render)
     render.add_argument("--explain", action="store_true", help="print the variant key and what was left out")
@@ -146,6 +151,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     watch.add_argument("-o", "--output", metavar="OUT.png", required=True)
     watch.add_argument("--count", type=_int, default=None,
                        help="stop after N renders (successful or not), for scripts")
+    _size_options(watch)
     _scene_options(watch)
     watch.set_defaults(func=cmd_watch)
 
@@ -156,6 +162,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     compare.add_argument("--diff", metavar="OUT.png", help="write the render dimmed, differing pixels colored by cause")
     compare.add_argument("--html", metavar="OUT.html", help="write a page: stages, causes with budgets, the "
                          "cause-colored image with its legend, crops of the worst pixels")
+    _size_options(compare)
     _scene_inputs(compare)
     compare.add_argument("--validation", action="store_true", help="with the Vulkan validation layer")
     _timeout_option(compare)
@@ -169,7 +176,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
 
     from .batch.cli import add_parser as add_batch_parser
 
-    add_batch_parser(sub)
+    _size_options(add_batch_parser(sub))
     from .calibration.cli import add_parser as add_calibrate_parser
 
     add_calibrate_parser(sub)
@@ -422,6 +429,9 @@ def main(argv=None) -> int:
             print(version_text(verbose))
             return 0
         parser = build_parser(argv)
+        if not argv:  # no command: the help, on stdout, and exit 2 as argparse does for a missing argument
+            parser.print_help()
+            return 2
         args = parser.parse_args(argv)
         if hasattr(args, "timeout"):  # the commands that render
             from .deadline import set_timeout, timeout

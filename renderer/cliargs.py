@@ -20,6 +20,16 @@ class OneLineParser(argparse.ArgumentParser):
     """argparse with the project's error format: one line on stderr, exit 2."""
 
     def error(self, message: str):
+        import re
+
+        choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)$", message)
+        if choice:  # a misspelled command or choice: what it was most likely meant to be
+            import difflib
+
+            options = re.findall(r"'([^']*)'", choice.group(2)) or choice.group(2).split(", ")
+            close = difflib.get_close_matches(choice.group(1), options, n=1)
+            if close:
+                message += f" (did you mean '{close[0]}'?)"
         command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
         where = f"{command}: " if command else ""
         sys.stderr.write(f"error: command line: {where}{one_line(message)}\n")

@@ -341,3 +341,58 @@ def test_any_builder_values_give_a_scene_or_one_documented_error(case):
         return
     assert isinstance(scene, Scene)
     assert all(math.isfinite(v) for v in scene.camera.eye)
+
+
+# ---------------------------------------------------------------- the command line
+
+
+def run_cli(capsys, *args) -> tuple[int, str, str]:
+    from renderer import cli
+
+    capsys.readouterr()
+    try:
+        code = cli.main([str(a) for a in args])
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_bare_renderer_prints_the_help_and_exits_2(capsys):
+    code, out, err = run_cli(capsys)
+    assert code == 2 and err == ""
+    assert out.startswith("usage: renderer") and all(c in out for c in ("render", "watch", "compare", "batch"))
+
+
+@pytest.mark.parametrize("typed, meant", [("rendr", "render"), ("compre", "compare"), ("wach", "watch"),
+                                          ("btach", "batch")])
+def test_a_misspelled_command_gets_a_did_you_mean(capsys, typed, meant):
+    code, _, err = run_cli(capsys, typed, "x.toml")
+    assert code == 2 and err.count("\n") == 1 and err.rstrip().endswith(f"(did you mean '{meant}'?)"), err
+
+
+def test_every_command_that_renders_takes_the_size_options(capsys, tmp_path):
+    from PIL import Image
+
+    scene = Path(__file__).resolve().parent.parent / "scenes" / "teapot.toml"
+    size = ["--width", "24", "--height", "18", "--samples", "4"]
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "r.png", *size)
+    assert code == 0, err
+    assert Image.open(tmp_path / "r.png").size == (24, 18)
+    code, _, err = run_cli(capsys, "watch", scene, "-o", tmp_path / "w.png", "--count", "1", *size)
+    assert code == 0, err
+    assert Image.open(tmp_path / "w.png").size == (24, 18)
+    code, _, err = run_cli(capsys, "compare", scene, "--report", tmp_path / "c.json", *size)
+    assert code == 0, err
+    import json
+
+    report = json.loads((tmp_path / "c.json").read_text())
+    assert report["stages"]["color"]["elements"] == 24 * 18 * 4  # rgba per pixel
+    (tmp_path / "spec.toml").write_text(f'[[jobs]]\nscene = "{scene}"\nname = "t"\nset = {{"output.width" = 64}}\n')
+    code, _, err = run_cli(capsys, "batch", tmp_path / "spec.toml", "-o", tmp_path / "out", "--workers", "1", *size)
+    assert code == 0, err
+    assert Image.open(tmp_path / "out" / "t.png").size == (24, 18)  # the command line wins over the SPEC's set
+    for command in (["render", "-o", tmp_path / "x.png"], ["watch", "--count", "1", "-o", tmp_path / "x.png"],
+                    ["compare"]):  # --samples reaches the scene's validation on each
+        code, _, err = run_cli(capsys, command[0], scene, *command[1:], "--samples", "2")
+        assert "output.samples: 2 is not one of 1, 4" in err, (command, err)  # watch reports it and goes on

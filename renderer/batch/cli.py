@@ -27,10 +27,13 @@ def add_parser(sub):
     # main() selects the driver before anything runs; the local cluster's worker processes inherit it.
     add_driver_option(p)
     p.set_defaults(func=cmd_batch)
+    return p
 
 
 def cmd_batch(args) -> int:
     from .run import run_batch
 
+    size = {f"output.{name}": getattr(args, name) for name in ("width", "height", "samples")
+            if getattr(args, name, None) is not None}
     return run_batch(args.spec, args.output, scheduler=args.scheduler, workers=args.workers, resume=args.resume,
-                     compare=args.compare, validation=args.validation)
+                     compare=args.compare, validation=args.validation, size=size)

@@ -14,6 +14,7 @@ come from the start events the workers log. Exit 0 all ok, 1 any job failed (or,
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import json
 import logging
@@ -33,13 +34,16 @@ WRITE_INTERVAL_S = 1.0  # batch.json is rewritten at most this often while jobs 
 
 
 def run_batch(spec: str, outdir: str, scheduler: str | None = None, workers: int | None = None,
-              resume: bool = False, compare: bool = False, validation: bool = False) -> int:
+              resume: bool = False, compare: bool = False, validation: bool = False, size: dict | None = None) -> int:
+    """`size`: output.width / height / samples for every job (--width, --height, --samples), over the SPEC's."""
     if workers is not None and workers < 1:
         raise InputError(f"--workers {workers}: must be at least 1", file="command line")
     if workers is not None and scheduler:
         raise InputError("--workers sizes the local cluster; an existing cluster (--scheduler) has its own workers",
                          file="command line")
     jobs = load_spec(spec)
+    if size:
+        jobs = [dataclasses.replace(job, overrides=job.overrides | size) for job in jobs]
     out = Path(outdir)
     if out.exists() and not out.is_dir():
         raise InputError(f"-o {outdir}: exists and is not a directory", file="command line")
