@@ -15,6 +15,7 @@ import trimesh
 from hypothesis import given
 from hypothesis import strategies as st
 from test_fuzz import BOUNDED, fresh_seed
+from test_robust import run_cli
 
 import renderer
 from renderer.errors import InputError, InputTypeError, InputValueError
@@ -344,18 +345,6 @@ def test_any_builder_values_give_a_scene_or_one_documented_error(case):
 
 
 # ---------------------------------------------------------------- the command line
-
-
-def run_cli(capsys, *args) -> tuple[int, str, str]:
-    from renderer import cli
-
-    capsys.readouterr()
-    try:
-        code = cli.main([str(a) for a in args])
-    except SystemExit as exc:  # argparse
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_bare_renderer_prints_the_help_and_exits_2(capsys):
