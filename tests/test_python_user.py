@@ -120,10 +120,12 @@ def test_face_rows_as_lists_and_line_rows_are_taken_like_numpy_rows():
         base().object(vertices=square, topology="triangle_strip", indices=np.array([[0, 1, 2]]))
 
 
-def test_float_colors_are_0_to_1_and_integer_colors_0_to_255():
+def test_float_colors_are_taken_as_they_are_and_integer_colors_are_0_to_255():
     tri = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], dtype=np.float32)
     half = base().object(vertices=tri, colors=np.full((3, 3), 0.5, np.float32)).build().objects[0].mesh.colors
     assert np.allclose(half, [0.5, 0.5, 0.5, 1.0])
+    bright = base().object(vertices=tri, colors=np.full((3, 4), 1.7)).build().objects[0].mesh.colors
+    assert np.array_equal(bright, np.full((3, 4), 1.7))  # a float format keeps it (docs/scene-format.md)
     full = base().object(vertices=tri, colors=np.full((3, 4), 255, np.uint8)).build().objects[0].mesh.colors
     assert np.array_equal(full, np.ones((3, 4)))
 
@@ -146,8 +148,6 @@ def test_float_colors_are_0_to_1_and_integer_colors_0_to_255():
      "must be an integer, got inf"),
     ({"vertices": np.eye(3), "colors": np.full((3, 4), 256)}, "objects[0].colors[0][0]", ValueError,
      "within 0 and 255"),
-    ({"vertices": np.eye(3), "colors": np.full((3, 4), 102.0)}, "objects[0].colors[0][0]", ValueError,
-     "within 0 and 1"),
     ({"vertices": np.eye(3), "colors": np.full((3, 4), -1, np.int8)}, "objects[0].colors[0][0]", ValueError,
      "within 0 and 255"),
     ({"vertices": np.eye(3), "normals": np.zeros((3, 5))}, "objects[0].normals", ValueError, "(N, 3) array"),
@@ -159,12 +159,6 @@ def test_bad_numpy_geometry_is_refused_at_the_call_that_passed_it(keys, key, pyt
         b.object(**keys)
     assert isinstance(info.value, python) and words in info.value.message, info.value
     assert where(info.value) == (HERE, line, key)
-
-
-def test_list_colors_above_1_are_refused_and_named_not_rendered_white():
-    b = base().object(vertices=[[-1, -1, 0], [1, -1, 0], [0, 1, 0]], colors=[list(GREY)] * 3, shading="unlit")
-    with pytest.raises(InputValueError, match=r"colors\[0\]\[0\]: must be within 0 and 1, got 102 .*np.uint8"):
-        b.build()
 
 
 def test_the_callers_array_may_change_after_the_call():

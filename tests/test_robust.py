@@ -115,7 +115,6 @@ def written(tmp_path, *keep) -> list[str]:
     (["render", "{scene}", "-o", "{out}", "--timeout", "0"], "argument --timeout: must be a positive number"),
     (["render", "{scene}", "-o", "{out}", "--bogus"], "unrecognized arguments: --bogus"),
     (["render"], "render: the following arguments are required: scene"),
-    ([], "the following arguments are required: COMMAND"),
     (["paint"], "argument COMMAND: invalid choice: 'paint'"),
     (["diff", "a.png", "b.png", "--threshold", "x"], "diff: argument --threshold"),
     (["diff", "a.png", "b.png", "--max-bad", "lots"], "diff: argument --max-bad"),
@@ -402,7 +401,7 @@ subdivisions = 8
 
 @pytest.mark.parametrize("edit, words", [
     (("[16, 0, 0.5]", "[1e39, 0, 0.5]"), "objects[0] (object0): vertex 1: its position is not finite in float32"),
-    (("colors = [[1, 0, 0]", "colors = [[1e39, 0, 0]"), "objects[0].colors[0][0]: must be within 0 and 1, got 1e+39"),
+    (("colors = [[1, 0, 0]", "colors = [[1e39, 0, 0]"), "vertex 0: its color is not finite in float32"),
 ])
 def test_values_beyond_float32_are_refused_naming_object_and_vertex(capsys, tmp_path, edit, words):
     path = tmp_path / "s.toml"

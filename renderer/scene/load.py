@@ -386,17 +386,18 @@ def number_array(value: np.ndarray, widths: tuple[int, ...], error) -> np.ndarra
 
 
 def color_array(value: np.ndarray, error) -> np.ndarray:
-    """Colors (N, 3 or 4) -> float64 in 0-1: an integer dtype (uint8, as trimesh keeps colors) is 0-255, a
-    float dtype 0-1; anything outside is refused, not clamped to white."""
+    """Colors (N, 3 or 4) -> float64: an integer dtype (uint8, as trimesh keeps colors) holds 0-255, refused
+    outside it and scaled to 0-1 (not clamped to white); a float dtype is taken as a list is (the shader's
+    values: 0-1 on rgba8, beyond it on the float formats)."""
     rows = number_array(value, (3, 4), error)
-    integer = value.dtype.kind in "iu"
-    top = 255.0 if integer else 1.0
-    bad = (rows < 0) | (rows > top)
+    if value.dtype.kind not in "iu":
+        return rows
+    bad = (rows < 0) | (rows > 255)
     if bad.any():
         i, j = (int(k) for k in np.argwhere(bad)[0])
-        error((i, j), f"must be within 0 and {top:g} (an array of {value.dtype} holds "
-              f"{'0-255 integers' if integer else '0-1 numbers'}), got {value[i, j]}")
-    return rows / top if integer else rows
+        error((i, j), f"must be within 0 and 255 (an array of {value.dtype} holds 0-255 integers), got "
+              f"{value[i, j]}")
+    return rows / 255.0
 
 
 def index_array(value: np.ndarray, n: int, width: int | None, error) -> np.ndarray:
@@ -736,13 +737,8 @@ def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
         raw = t.take("colors", "array")
         if isinstance(raw, np.ndarray):
             colors = color_array(raw, _array_error(ctx, path + ("colors",)))
-        else:
+        else:  # numbers as the shader gets them (a float format keeps values beyond 0-1)
             colors = _number_rows(ctx, path + ("colors",), raw, (3, 4))
-            bad = (colors < 0) | (colors > 1)
-            if bad.any():
-                i, j = (int(k) for k in np.argwhere(bad)[0])
-                ctx.error(path + ("colors", i, j), f"must be within 0 and 1, got {raw[i][j]} (from Python, an "
-                          "integer numpy array such as np.uint8 holds 0-255 colors)")
         if len(colors) != n:
             ctx.error(path + ("colors",), f"{len(colors)} colors for {n} vertices")
         if colors.shape[1] == 3:
