@@ -303,13 +303,26 @@ _CALLS = {
 }
 
 
+# Values a key takes, in numpy's forms too: most cases mix them with hostile ones, some are all good.
+_GOOD = {"width": np.int32(24), "height": 20, "background": np.array([0, 0, 0, 1.0]), "samples": 4,
+         "format": "rgba16f", "projection": "perspective", "eye": (0, np.float32(1), 4), "target": [0, 0, 0],
+         "up": np.array([0, 1, 0]), "fov_y": np.longdouble(40), "near": 0.1, "far": np.float16(20),
+         "precision": "fp32", "cull": "back", "depth_test": np.bool_(True), "reversed_z": False, "type": "point",
+         "position": [1, 2, 3], "direction": (0, -1, 0), "color": np.ones(3), "intensity": np.uint8(2),
+         "name": "m", "diffuse": [0.5, 0.5, 0.5], "shininess": np.int64(8), "mesh": trimesh.creation.box(),
+         "vertices": np.eye(3, dtype=np.float32), "colors": np.full((3, 4), 200, np.uint8),
+         "normals": np.eye(3), "indices": np.array([[0, 1, 2]], np.uint16), "topology": "triangle_list",
+         "transform": [{"rotate": [np.array([0, 1, 0]), 30]}, {"scale": np.float32(0.5)}], "shading": "unlit"}
+
+
 @st.composite
 def hostile_calls(draw):
     calls = []
+    good = draw(st.floats(0, 1))
     for _ in range(draw(st.integers(1, 4))):
         call = draw(st.sampled_from(sorted(_CALLS)))
         keys = draw(st.lists(st.sampled_from(_CALLS[call]), min_size=1, max_size=3, unique=True))
-        calls.append((call, {k: draw(_hostile) for k in keys}))
+        calls.append((call, {k: _GOOD[k] if draw(st.floats(0, 1)) < good else draw(_hostile) for k in keys}))
     options = draw(st.fixed_dictionaries({}, optional={
         "overrides": st.one_of(_hostile, st.dictionaries(st.sampled_from(["camera.fov_y", "objects.0.mesh", "x"]),
                                                           _hostile, max_size=2)),
