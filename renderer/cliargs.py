@@ -20,6 +20,16 @@ class OneLineParser(argparse.ArgumentParser):
     """argparse with the project's error format: one line on stderr, exit 2."""
 
     def error(self, message: str):
+        import re
+
+        choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)$", message)
+        if choice:  # a misspelled command or choice: what it was most likely meant to be
+            import difflib
+
+            options = re.findall(r"'([^']*)'", choice.group(2)) or choice.group(2).split(", ")
+            close = difflib.get_close_matches(choice.group(1), options, n=1)
+            if close:
+                message += f" (did you mean '{close[0]}'?)"
         command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
         where = f"{command}: " if command else ""
         sys.stderr.write(f"error: command line: {where}{one_line(message)}\n")
@@ -120,3 +130,16 @@ def refuse_overwriting_inputs(scene, outputs, frames: int = 1):
             if os.path.realpath(path) in inputs:
                 raise InputError(f"{path}: is a file the scene reads; writing it would destroy the input",
                                  file="command line")
+
+
+def scene_files(scene) -> set:
+    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
+    from pathlib import Path
+
+    files = {Path(scene.path).resolve()}
+    for obj in scene.objects:
+        if obj.mesh.source is not None:
+            files.add(obj.mesh.source)
+        if obj.shader is not None:
+            files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
+    return files

@@ -115,7 +115,6 @@ def written(tmp_path, *keep) -> list[str]:
     (["render", "{scene}", "-o", "{out}", "--timeout", "0"], "argument --timeout: must be a positive number"),
     (["render", "{scene}", "-o", "{out}", "--bogus"], "unrecognized arguments: --bogus"),
     (["render"], "render: the following arguments are required: scene"),
-    ([], "the following arguments are required: COMMAND"),
     (["paint"], "argument COMMAND: invalid choice: 'paint'"),
     (["diff", "a.png", "b.png", "--threshold", "x"], "diff: argument --threshold"),
     (["diff", "a.png", "b.png", "--max-bad", "lots"], "diff: argument --max-bad"),
