@@ -130,16 +130,3 @@ def refuse_overwriting_inputs(scene, outputs, frames: int = 1):
             if os.path.realpath(path) in inputs:
                 raise InputError(f"{path}: is a file the scene reads; writing it would destroy the input",
                                  file="command line")
-
-
-def scene_files(scene) -> set:
-    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
-    from pathlib import Path
-
-    files = {Path(scene.path).resolve()}
-    for obj in scene.objects:
-        if obj.mesh.source is not None:
-            files.add(obj.mesh.source)
-        if obj.shader is not None:
-            files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
-    return files
