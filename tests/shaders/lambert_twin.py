@@ -1,11 +1,14 @@
 """An independent plain-numpy twin of lambert.vert / lambert.frag (no reference.shaders helpers).
 
 Written from what lavapipe computes: a matrix times a vector summed last column first, each product
-and sum rounded in float32; dot products first component first; normalize(v) = v / sqrt(dot(v, v)).
+and sum rounded in float32; dot products in the generation's order (first component first on Mesa 22.3 and
+25.0, last first on 26.1: reference.rules says which); normalize(v) = v / sqrt(dot(v, v)).
 MUTATION (set by tests/test_compare_twins.py) injects one of the issue's bugs; None is the exact twin.
 """
 
 import numpy as np
+
+from reference import rules
 
 MUTATION = None
 f32 = np.float32
@@ -32,12 +35,18 @@ def vertex(u, attributes, *, key, defines):
             "world_normal": _mat_vec(u.normal_from_object[:3, :3], normal), "vertex_color": colors}
 
 
+def _dot3(a0, a1, a2, b0, b1, b2):
+    if rules.active().dot_last_first:
+        return a0 * b0 + (a1 * b1 + a2 * b2)
+    return (a0 * b0 + a1 * b1) + a2 * b2
+
+
 def fragment(u, varyings, *, key, defines):
     m = varyings["world_normal"]
-    length = np.sqrt(m[:, 0] * m[:, 0] + m[:, 1] * m[:, 1] + m[:, 2] * m[:, 2])
+    length = np.sqrt(_dot3(m[:, 0], m[:, 1], m[:, 2], m[:, 0], m[:, 1], m[:, 2]))
     n = m / length[:, None]
     light = u.light_vector[0]
-    d = np.maximum(n[:, 0] * light[0] + n[:, 1] * light[1] + n[:, 2] * light[2], f32(0))
+    d = np.maximum(_dot3(n[:, 0], n[:, 1], n[:, 2], light[0], light[1], light[2]), f32(0))
     diffuse = u.diffuse[:3] * f32(1.002) if MUTATION == "diffuse" else u.diffuse[:3]
     rgb = u.ambient[None, :3] + diffuse[None, :] * d[:, None]
     if MUTATION == "red":  # +1 level of red on every 10th fragment
