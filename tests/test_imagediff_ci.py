@@ -7,7 +7,6 @@ expected counts are computed independently here, pixel by pixel in float64 or in
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import struct
@@ -19,21 +18,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image as PILImage
 
-from renderer.imagediff import cli
-
 pytestmark = pytest.mark.unit
 
+from test_imagediff import run_diff  # noqa: E402 - the one way these tests run `renderer diff`
+
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-
-
-def run_diff(capsys, *argv) -> tuple[int, str, str]:
-    parser = argparse.ArgumentParser(prog="renderer")
-    sub = parser.add_subparsers(dest="command", required=True)
-    cli.add_parser(sub)
-    args = parser.parse_args(["diff", *[str(a) for a in argv]])
-    rc = args.func(args)
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def diff_json(capsys, folder: Path, a, b, *argv) -> tuple[int, dict]:
