@@ -263,9 +263,12 @@ def test_the_driver_argument_chooses_the_driver_and_a_wrong_one_is_refused_at_th
 
 
 def _other_driver():
-    import os
+    from renderer import drivers
 
-    return os.environ.get("RENDERER_DRIVER")  # the suite's driver: the process already renders with it
+    # The suite's driver, however it was chosen (scripts/test.sh sets VK_ICD_FILENAMES alone): the process
+    # already renders with it, and one process renders with one driver.
+    icd = drivers.in_use()
+    return str(icd) if icd is not None else None
 
 
 def test_version_and_the_listed_names():
