@@ -19,7 +19,7 @@ confirmed by probing lavapipe with a custom vertex shader over 2,000 random argu
 Coefficients are the double constants of lp_bld_arit.c rounded to float32 (lp_build_const_vec).
 
 Driver generations: RULES maps a rule-set name to the constants; `rules_for(driver_version)` picks one
-and `use_rules(name)` selects it (for a driver-version switch). Measured: Mesa 22.3.6 and 25.0.7 agree.
+and `use_rules(name)` selects it (for a driver-version switch). Measured: Mesa 22.3.6, 25.0.7 and 26.1.6 agree.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ RULES = {
     },
 }
 RULES["mesa-25.0"] = RULES["mesa-22.3"]  # measured: 25.0.7 computes pow, exp2, log2 bit-identically
-RULES["mesa-26.1"] = RULES["mesa-22.3"]
+RULES["mesa-26.1"] = RULES["mesa-22.3"]  # measured: 26.1.6 too (tests/test_gallivm.py on that driver)
 DEFAULT_RULES = "mesa-22.3"
 _active = RULES[DEFAULT_RULES]
 
