@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 
@@ -141,21 +141,39 @@ class Session:
         self.details = details
         return image
 
-    def frames(self, scene, frames: int, orbit: float = 0.0, fps: float = 30.0, **options) -> Iterator:
-        """The images of a turntable sequence, frame 0 to frames - 1, as `renderer render --frames N --orbit
-        DEGREES --fps F` renders them (the camera turns by orbit * frame / frames about its up axis)."""
+    def frames(self, scene, frames, orbit: float = 0.0, fps: float = 30.0, **options) -> Iterator:
+        """The images of a sequence, prepared once, only the uniforms rewritten, two frames in flight.
+
+        `frames` an integer N: the turntable `renderer render --frames N --orbit DEGREES --fps F` renders
+        (the camera turns by orbit * frame / frames about its up axis). `frames` an iterable of per-frame
+        updates, each a dict of `PreparedScene.update`'s keywords ({"poses": {"ball": matrix}, "camera":
+        {...}}): frame i is the scene after updates 0 to i (what an update does not name stays as the
+        last one left it; `scene`, if prepared, is not changed). The iterable is read one frame ahead of
+        the images handed out. Each image is a new array the caller may keep."""
         _check_options("frames", options)
-        if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
-            raise input_error(f"frames must be a positive integer, got {frames!r}", *python_caller(), key="frames")
+        if not isinstance(frames, int | Iterable) or isinstance(frames, bool | str | dict) or (
+                isinstance(frames, int) and frames < 1):
+            raise input_error(f"frames must be a positive integer or an iterable of per-frame updates (dicts), "
+                              f"got {frames!r}", *python_caller(), key="frames")
         for name, value, low in (("orbit", orbit, None), ("fps", fps, 0.0)):
             if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or (
                     low is not None and not value > low):
                 raise input_error(f"{name} must be a finite number{'' if low is None else ' > 0'}, got {value!r}",
                                   *python_caller(), key=name)
-        base = _resolve_scene(scene, **options)
-        base = getattr(base, "scene", base)  # a PreparedScene: each frame is another scene (other uniforms)
-        for frame in range(frames):
-            yield self.render(base.at_frame(frame, frames, orbit, fps))
+        from .scene.prepared import as_prepared
+
+        base = as_prepared(_resolve_scene(scene, **options))
+        if isinstance(frames, int):
+            scenes = (base.with_scene(base.scene.at_frame(i, frames, orbit, fps)) for i in range(frames))
+        else:
+            if orbit:
+                raise input_error("orbit turns a turntable of N frames: give frames as an integer, or the camera "
+                                  "in each update", *python_caller(), key="orbit")
+            scenes = _updated_frames(base, frames)
+        for image, details in self.render_sequence(scenes):
+            _raise_on_validation_messages(details["validation_messages"])
+            self.details = details
+            yield image
 
     def render_details(self, scene) -> tuple[np.ndarray, dict]:
         """(image, details) of a validated `Scene` or `PreparedScene`, validation messages reported in
@@ -168,19 +186,20 @@ class Session:
         if self.backend == "vulkan":
             vulkan = self._open_vulkan()
             before = len(vulkan.validation_messages)
-            frame = self._frame
-            if frame is not None and not frame.update(scene, reloaded=True):
-                self._drop_frame()
+            # The last frame is kept: rendering the same scene again, another frame of it (at_frame, a
+            # PreparedScene.update) or, with keep_frame, the scene loaded again rewrites only its uniforms.
+            frame, self._frame = self._frame, None
+            if frame is not None and not frame.update(prepared or scene, reloaded=self.keep_frame):
+                frame.destroy()
                 frame = None
             if frame is None:
                 frame = vulkan.prepare(prepared or scene)
             try:
                 result = frame.submit()
-            finally:
-                if self.keep_frame:
-                    self._frame = frame
-                else:
-                    frame.destroy()
+            except BaseException:
+                frame.destroy()
+                raise
+            self._frame = frame
             details = {"key": result.key, "stats": result.stats,
                        "validation_messages": vulkan.validation_messages[before:],
                        "shader_files": frame.shader_dependencies, "prepared": frame.prepared}
@@ -243,6 +262,20 @@ class Session:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _updated_frames(base, updates) -> Iterator:
+    """The prepared scene of each frame of `updates`, a private copy of `base` updated frame by frame."""
+    import copy
+
+    current = copy.copy(base)
+    for i, update in enumerate(updates):
+        if not isinstance(update, dict):
+            raise input_error(f"frame {i}: an update is a dict of update()'s keywords (camera, poses, frame, "
+                              f"time), not {type(update).__name__}", *python_caller(), key="frames", python=TypeError)
+        _check_options("update", update, ("camera", "poses", "frame", "time"))
+        current.update(**update)
+        yield copy.copy(current)
 
 
 def render(scene, *, backend: str = "vulkan", validation: bool = False, driver: str | None = None,

@@ -163,7 +163,7 @@ class SceneBuilder:
         return self._table("shaders", keys)
 
     def light(self, **keys) -> SceneBuilder:
-        """One [[lights]] entry: type, position or direction, color, intensity, attenuation."""
+        """One [[lights]] entry: type, position or direction, color, intensity, attenuation, name."""
         return self._append("lights", keys)
 
     def material(self, **keys) -> SceneBuilder:

@@ -227,7 +227,8 @@ def _dotted(path: tuple) -> str:
 
 
 def _apply_override(data: dict, dotted: str, value, origin: tuple = ("command line", None)) -> tuple:
-    """Set `value` at the dotted key path (`materials.0.shininess`) before validation; return the path."""
+    """Set `value` at the dotted key path (`materials.0.shininess`, `objects.ball.transform`: an entry of
+    an array of tables by index or by its `name`) before validation; return the path, names as indices."""
     if not isinstance(dotted, str):
         raise input_error(f"an override's key is a dotted key path string, not {_type_name(dotted)}", *origin,
                           python=TypeError)
@@ -238,20 +239,34 @@ def _apply_override(data: dict, dotted: str, value, origin: tuple = ("command li
     for i, part in enumerate(parts[:-1]):
         nxt = parts[i + 1]
         if isinstance(node, list):
-            if not isinstance(part, int) or part >= len(node):
-                raise input_error(f"the scene has no element {part} here", *origin, key=dotted)
+            parts[i] = part = _element_index(node, part, parts[:i], dotted, origin)
             node = node[part]
         elif isinstance(node, dict):
             node = node.setdefault(part, [] if isinstance(nxt, int) else {})
         else:
             raise input_error("this key holds a value, not a table", *origin, key=dotted)
-    last = parts[-1]
-    if isinstance(node, list) and (not isinstance(last, int) or last >= len(node)):
-        raise input_error(f"the scene has no element {last} here", *origin, key=dotted)
+    if isinstance(node, list):
+        parts[-1] = _element_index(node, parts[-1], parts[:-1], dotted, origin)
     if not isinstance(node, list | dict):
         raise input_error("this key holds a value, not a table", *origin, key=dotted)
-    node[last] = value
+    node[parts[-1]] = value
     return tuple(parts)
+
+
+def _element_index(entries: list, part, above: list, dotted: str, origin: tuple) -> int:
+    """The index of the entry `part` (an index, or the `name` an entry was given) of an array of tables."""
+    if isinstance(part, int) or not entries:
+        if not isinstance(part, int) or part >= len(entries):
+            raise input_error(f"the scene has no element {part} here", *origin, key=dotted)
+        return part
+    names = [e.get("name") if isinstance(e, dict) else None for e in entries]
+    if part in names:
+        return names.index(part)
+    section = ".".join(str(p) for p in above) or "this array"
+    known = [n for n in names if isinstance(n, str)]
+    listed = ", ".join(f"'{n}'" for n in known) if known else "none has a name"
+    raise input_error(f"{section} has no entry named '{part}' ({listed}; or an index 0-{len(entries) - 1})"
+                      f"{_suggest(part, known)}", *origin, key=dotted)
 
 
 class _Table:
@@ -470,8 +485,21 @@ def _build_scene(ctx: _Context, data: dict) -> Scene:
         by_name[m.name] = m
     objects = tuple(_build_object(ctx, t, ("objects", i), by_name, camera, i, shader_defaults)
                     for i, t in enumerate(_array(top, "objects")))
+    for section, entries in (("lights", lights), ("objects", objects)):
+        _check_unique_names(ctx, section, [e.name for e in entries])
     top.finish()
     return Scene(ctx.file, output, camera, lights, materials, objects, render, defines, include_dirs)
+
+
+def _check_unique_names(ctx: _Context, section: str, names: list[str]):
+    """Overrides and per-frame updates address lights and objects by name: one name, one entry (an
+    unnamed entry is called light3 / object3 by its index, and a written name may not take that)."""
+    first: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if name in first:
+            ctx.error((section, i, "name"), f"the name '{name}' is taken by {section}[{first[name]}]; "
+                      f"each of the {section} needs a name of its own")
+        first[name] = i
 
 
 _SHADER_KEYS = ("vertex", "fragment", "twin")
@@ -574,9 +602,16 @@ def _build_camera(ctx: _Context, t: _Table) -> Camera:
             t.reject(key, "the screen projection applies no camera transform; remove this key")
         t.finish()
         return Camera("screen")
-    eye = t.take("eye", "vec3")
-    target = t.take("target", "vec3")
-    up = t.take("up", "vec3", default=(0.0, 1.0, 0.0))
+    view = None
+    if t.has("view_from_world"):
+        for key in ("eye", "target", "up"):
+            t.reject(key, "a camera has either view_from_world or eye/target/up, not both")
+        view = _view_matrix(ctx, t.take("view_from_world", "list"), ("camera", "view_from_world"))
+        eye, target, up = Camera.eye, Camera.target, Camera.up
+    else:
+        eye = t.take("eye", "vec3")
+        target = t.take("target", "vec3")
+        up = t.take("up", "vec3", default=(0.0, 1.0, 0.0))
     near = t.take("near", "float", above=0.0 if projection == "perspective" else None)
     far = t.take("far", "float", above=near)
     kwargs = {}
@@ -591,13 +626,32 @@ def _build_camera(ctx: _Context, t: _Table) -> Camera:
         kwargs["bottom"] = t.take("bottom", "float")
         kwargs["top"] = t.take("top", "float", above=kwargs["bottom"])
     t.finish()
-    camera = Camera(projection, eye, target, up, near=near, far=far, **kwargs)
+    camera = Camera(projection, eye, target, up, near=near, far=far, view=view, **kwargs)
     try:
         camera.view_from_world()
     except ValueError as exc:
         key = "target" if "coincide" in str(exc) else "up"
         ctx.error(("camera", key), str(exc))
     return camera
+
+
+def _view_matrix(ctx: _Context, rows, path: tuple) -> tuple:
+    """[camera] view_from_world: 4 rows of 4 finite numbers, an invertible affine map (last row 0 0 0 1)."""
+    m = _number_rows(ctx, path, rows, (4,))
+    return check_view_matrix(m, lambda message: ctx.error(path, message))
+
+
+def check_view_matrix(m: np.ndarray, error) -> tuple:
+    """A view_from_world matrix as the Camera holds it, or error(message) for one no camera can be."""
+    if m.shape != (4, 4):
+        error("must be 4 rows of 4 numbers")
+    if not np.isfinite(m).all():
+        error("must hold finite numbers")
+    if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
+        error("must be an affine map: its last row 0 0 0 1")
+    if abs(np.linalg.det(m[:3, :3])) < 1e-300:
+        error("the upper 3x3 is singular (the eye's position cannot be found)")
+    return tuple(tuple(float(v) for v in row) for row in m)
 
 
 def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
@@ -629,6 +683,7 @@ def _build_light(ctx: _Context, raw, path: tuple) -> Light:
         kwargs["attenuation"] = t.take("attenuation", "str", default="none", choices=("none",))
     kwargs["color"] = t.take("color", "vec3", default=(1.0, 1.0, 1.0), minimum=0.0)
     kwargs["intensity"] = t.take("intensity", "float", default=1.0, minimum=0.0)
+    kwargs["name"] = t.take("name", "str", default=f"light{path[-1]}")
     t.finish()
     return Light(kind, origin=ctx.origin(path), **kwargs)
 

@@ -62,10 +62,14 @@ class Camera:
     top: float = 1.0
     near: float = 0.1
     far: float = 100.0
+    view: tuple[tuple[float, ...], ...] | None = None  # `view_from_world` given as a matrix, in place of
+    # eye/target/up (4 rows; an affine map, last row 0 0 0 1)
 
     def view_from_world(self) -> np.ndarray:
         if self.projection == "screen":
             return np.eye(4)
+        if self.view is not None:
+            return np.array(self.view, dtype=np.float64)
         return transforms.look_at(self.eye, self.target, self.up)
 
     def clip_from_view(self, width: int, height: int) -> np.ndarray:
@@ -77,6 +81,8 @@ class Camera:
 
     def position(self) -> np.ndarray:
         """The eye in world space; for "screen" the viewer looks down +z from z = -inf (unused: unlit only)."""
+        if self.view is not None and self.projection != "screen":
+            return np.linalg.inv(np.array(self.view, dtype=np.float64))[:3, 3]
         return np.asarray(self.eye, dtype=np.float64)
 
 
@@ -91,6 +97,7 @@ class Light:
     intensity: float = 1.0
     attenuation: str = "none"  # "none" | "inverse_square"
     origin: Origin | None = field(default=None, compare=False)
+    name: str = ""  # `name = "key"`, else "light0", "light1", ... by index: overrides and updates address it
 
 
 @dataclass(frozen=True)
@@ -196,6 +203,12 @@ class Scene:
         from . import transforms
 
         camera = self.camera
+        if orbit_degrees and camera.view is not None and camera.projection != "screen":
+            from ..errors import InputError
+
+            raise InputError("an orbit turns the eye about the target: a camera given as view_from_world has "
+                             "neither (give eye, target and up to orbit)", file=self.path,
+                             key="camera.view_from_world")
         if orbit_degrees and camera.projection != "screen":
             turn = transforms.rotate(camera.up, orbit_degrees * frame / frames)
             target = np.asarray(camera.target, dtype=np.float64)

@@ -10,7 +10,7 @@ read the very same arrays and uniform bytes. The refusals of geometry the GPU ca
 The keys of a capture frame (renderer compare) differ from a plain frame's only in `ProgramKey.capture`:
 `with_capture` gives the other set without preparing the geometry again. `with_scene` is another frame of
 the same geometry (a sequence, renderer watch): the uniform blocks and keys are made again, the geometry
-is kept.
+is kept; `update` does the same in place from a camera and object poses (the per-frame API).
 """
 
 from __future__ import annotations
@@ -62,6 +62,20 @@ class PreparedScene:
             return self
         return _build(self.scene, self.geometries, capture, self.frame_block, [o.block for o in self.objects],
                       checked=True)
+
+    def update(self, camera=None, poses=None, frame=None, time=None) -> PreparedScene:
+        """Make this the next frame: another camera (a dict of eye/target/up, or a (4, 4) view_from_world),
+        other poses ({object name or index: (4, 4) world_from_object}), the frame number and time the
+        shaders see. Only the uniform blocks are made again (renderer/scene/updates.py checks the
+        arguments; the scene is not validated again, the geometry not prepared again); a Session that
+        rendered this prepared scene rewrites only its uniforms. Changes this object; returns it."""
+        from .updates import updated_scene
+
+        scene = updated_scene(self.scene, camera, poses, frame, time)
+        if scene is not self.scene:
+            new = prepare_scene(scene, self.capture, self.geometries)
+            self.scene, self.objects, self.frame_block, self.key = new.scene, new.objects, new.frame_block, new.key
+        return self
 
     def with_scene(self, scene: Scene) -> PreparedScene:
         """Another frame of this geometry: `scene` must have objects of the same meshes and shading."""

@@ -133,8 +133,8 @@ class VulkanRenderer:
                               "cannot render again; open a new one")
         return Frame(self, scene, timestamps, capture)
 
-    def sequence(self, scenes: Iterable[Scene], in_flight: int = 2) -> Iterator[RenderResult]:
-        """Render every scene of `scenes`, in order, yielding one result each.
+    def sequence(self, scenes: Iterable[Scene | PreparedScene], in_flight: int = 2) -> Iterator[RenderResult]:
+        """Render every scene (or prepared scene) of `scenes`, in order, yielding one result each.
 
         Scenes that differ from the previous one only in what the uniforms hold (camera, lights'
         positions and colors, materials' values, transforms, frame number and time) reuse its prepared
@@ -155,7 +155,8 @@ class VulkanRenderer:
                     else:  # another scene (new objects, another variant): its frames are of no more use
                         free.pop().destroy()
                 if frame is None:
-                    reusable = previous is not None and previous.scene.objects is scene.objects
+                    objects = scene.scene.objects if isinstance(scene, PreparedScene) else scene.objects
+                    reusable = previous is not None and previous.scene.objects is objects
                     frame = Frame(self, scene, False, prepared=previous if reusable else None)
                     previous = frame.prepared
                 pending.append(frame)  # before start(): whatever fails from here on, `finally` frees it
@@ -630,22 +631,33 @@ class Frame:
 
     # ------------------------------------------------------------ running
 
-    def update(self, scene: Scene, reloaded: bool = False) -> bool:
+    def update(self, scene: Scene | PreparedScene, reloaded: bool = False) -> bool:
         """Make this frame render `scene` by rewriting its uniforms only; False (nothing changed) when
         `scene` needs more than that: other objects or geometry, another variant, another output.
-        `reloaded`: `scene` was loaded again from its files (renderer watch): meshes are compared by
-        content, and the shaders are looked up again, so that an edited shader file is rebuilt.
+        A PreparedScene of this frame's geometry (PreparedScene.update) hands its uniform blocks over as
+        they are. `reloaded`: `scene` was loaded again from its files (renderer watch): meshes are
+        compared by content, and the shaders are looked up again, so that an edited shader file is rebuilt.
         Only between frames: never while a submit of this frame is running."""
         if self._submitted:
             raise RuntimeError("Frame.update while the frame is in flight: finish() it first")
+        t0 = time.perf_counter()
+        prepared = None
+        if isinstance(scene, PreparedScene):
+            prepared, scene = scene, scene.scene
+        # From here on the stats are this render's: no pipeline built, the update's time as the preparation.
+        self.pipelines_built = self.spirv_compiled = 0
+        self.pipeline_ms = 0.0
         if scene is self.scene and not reloaded:
+            self.prepare_ms = 0.0
             return True
         if self.capture or scene.objects is not self.scene.objects and (
                 len(scene.objects) != len(self.scene.objects)
                 or any(not _same_mesh(a.mesh, b.mesh, reloaded) or a.shading != b.shading or a.shader != b.shader
                        for a, b in zip(scene.objects, self.scene.objects, strict=True))):
             return False
-        prepared = self.prepared.with_scene(scene)  # refuses geometry out of range as a new frame would
+        if prepared is None or prepared.capture or any(
+                a is not b for a, b in zip(prepared.geometries, self.prepared.geometries, strict=True)):
+            prepared = self.prepared.with_scene(scene)  # refuses geometry out of range as a new frame would
         if (prepared.key != self.key or scene.output != self.scene.output
                 or scene.render != self.scene.render):
             return False
@@ -658,6 +670,7 @@ class Frame:
         for i, prepared_object in enumerate(prepared.objects):
             self.object_ubo.write(prepared_object.block, offset=i * self.object_stride)
         self.scene, self.prepared = scene, prepared
+        self.prepare_ms = (time.perf_counter() - t0) * 1e3
         return True
 
     def start(self):
