@@ -16,6 +16,7 @@ from renderer.errors import InputError
 from renderer.scene import load_scene, transforms
 from renderer.scene.builder import SceneBuilder
 from renderer.scene.load import parse_scene
+from renderer.scene.prepared import prepare_scene
 
 BALL_SCENE = """
 [output]
@@ -141,28 +142,38 @@ def _pose(rng: random.Random, base: np.ndarray) -> np.ndarray:
 
 
 def _frame_updates(rng: random.Random, scene) -> dict:
+    """A random update: some objects posed (by name or by index), sometimes the camera moved."""
     if scene.camera.projection == "screen":  # no transforms: the frame number and time change alone
         return {"frame": rng.randrange(100), "time": rng.uniform(0, 5)}
-    # Every object posed each frame (by name or by index): what an update leaves out keeps the last frame's
-    # pose, which the scene from scratch would not have.
     poses = {obj.name if rng.random() < 0.5 else i: _pose(rng, obj.world_from_object)
-             for i, obj in enumerate(scene.objects)}
-    eye = np.asarray(scene.camera.eye) + [rng.uniform(-0.3, 0.3) for _ in range(3)]
-    return {"poses": poses, "camera": {"eye": eye}, "frame": rng.randrange(100)}
+             for i, obj in enumerate(scene.objects) if rng.random() < 0.6}
+    update = {"poses": poses, "frame": rng.randrange(100)}
+    if rng.random() < 0.6:
+        update["camera"] = {"eye": np.asarray(scene.camera.eye) + [rng.uniform(-0.3, 0.3) for _ in range(3)]}
+    return update
 
 
-def _from_scratch(text: str, file: str, base_dir, scene, update: dict):
-    """The frame's scene as a file with those values written in, loaded and validated anew."""
+def _from_scratch(text: str, file: str, base_dir, scene, state: dict):
+    """The frame's scene as a file with the values every update so far left written in, loaded anew."""
     overrides = {}
-    for which, pose in update.get("poses", {}).items():
+    for which, pose in state.get("poses", {}).items():
         index = which if isinstance(which, int) else [o.name for o in scene.objects].index(which)
         overrides[f"objects.{index}.transform"] = [{"matrix": pose.tolist()}]
-    if "camera" in update:
-        overrides["camera.eye"] = [float(c) for c in update["camera"]["eye"]]
+    if "camera" in state:
+        overrides["camera.eye"] = [float(c) for c in state["camera"]["eye"]]
     loaded = parse_scene(text, file, base_dir=base_dir, overrides=overrides)
     from dataclasses import replace
 
-    return replace(loaded, frame=update.get("frame", 0), time=update.get("time", loaded.time))
+    return replace(loaded, frame=state.get("frame", 0), time=state.get("time", loaded.time))
+
+
+def _accumulated(state: dict, update: dict, scene) -> dict:
+    """What the frames so far leave set: an update that does not name an object or the camera keeps it."""
+    names = [o.name for o in scene.objects]
+    poses = {**state.get("poses", {})}
+    for which, pose in update.get("poses", {}).items():
+        poses[which if isinstance(which, int) else names.index(which)] = pose
+    return {**state, **update, "poses": poses}
 
 
 @pytest.mark.parity
@@ -182,10 +193,11 @@ def test_an_updated_frame_is_the_frame_rendered_from_scratch_over_generated_scen
             prepared = renderer.prepare(base)
             session.render(prepared)
             rng = random.Random(seed)
+            state: dict = {}
             for _ in range(3):
                 update = _frame_updates(rng, base)
                 try:
-                    scratch = _from_scratch(text, file, tmp_path, base, update)
+                    scratch = _from_scratch(text, file, tmp_path, base, _accumulated(state, update, base))
                     expected = vulkan.render(scratch).image
                 except InputError as exc:  # e.g. a pose taking geometry beyond the clipper's range
                     with pytest.raises(InputError) as refused:
@@ -193,6 +205,12 @@ def test_an_updated_frame_is_the_frame_rendered_from_scratch_over_generated_scen
                     assert refused.value.message.split(":")[0] == exc.message.split(":")[0], seed
                     continue
                 prepared.update(**update)
+                state = _accumulated(state, update, base)
+                fresh_prepared = prepare_scene(scratch)  # what is taken over from the last frame is what is made
+                assert prepared.key == fresh_prepared.key, seed
+                assert [o.block.tobytes() for o in prepared.objects] == [
+                    o.block.tobytes() for o in fresh_prepared.objects], seed
+                assert prepared.frame_block.tobytes() == fresh_prepared.frame_block.tobytes(), seed
                 image = session.render(prepared)
                 assert np.array_equal(image, expected, equal_nan=True), f"seed {seed} (fresh {fresh})"
 

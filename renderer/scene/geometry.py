@@ -148,12 +148,18 @@ def check_float32(scene: Scene, geometries: list[DrawGeometry]):
                              key=f"materials ({material.name})")
 
 
-def check_clip_range(scene: Scene, geometries: list[DrawGeometry]):
+def check_clip_range(scene: Scene, geometries: list[DrawGeometry], objects: set[int] | None = None):
     """Refuse geometry whose clip-space x or y exceeds CLIP_RANGE: both backends would draw wrong pixels.
-    Values beyond float32 are refused first (check_float32)."""
-    check_float32(scene, geometries)
+    Values beyond float32 are refused first (check_float32). `objects`: only these objects moved since
+    a frame that passed (another frame of the same geometry, lights and camera): only they are checked."""
+    if objects is None:
+        check_float32(scene, geometries)
+    elif not objects:
+        return
     clip_from_world = scene.clip_from_world()
     for i, (obj, geometry) in enumerate(zip(scene.objects, geometries, strict=True)):
+        if objects is not None and i not in objects:
+            continue
         m = clip_from_world @ obj.world_from_object
         with np.errstate(over="ignore", invalid="ignore"):
             clip = geometry.positions.astype(np.float64) @ m[:2, :3].T + m[:2, 3]

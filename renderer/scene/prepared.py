@@ -73,13 +73,14 @@ class PreparedScene:
 
         scene = updated_scene(self.scene, camera, poses, frame, time)
         if scene is not self.scene:
-            new = prepare_scene(scene, self.capture, self.geometries)
+            new = self.with_scene(scene)
             self.scene, self.objects, self.frame_block, self.key = new.scene, new.objects, new.frame_block, new.key
         return self
 
     def with_scene(self, scene: Scene) -> PreparedScene:
-        """Another frame of this geometry: `scene` must have objects of the same meshes and shading."""
-        return prepare_scene(scene, self.capture, self.geometries)
+        """Another frame of this geometry: `scene` must have objects of the same meshes and shading. What
+        `scene` shares with this frame (the same objects, lights and view) is taken over, not made again."""
+        return _build(scene, self.geometries, self.capture, previous=self)
 
 
 def prepare_scene(scene: Scene, capture: bool = False,
@@ -92,15 +93,33 @@ def prepare_scene(scene: Scene, capture: bool = False,
 
 
 def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blocks=None,
-           checked: bool = False) -> PreparedScene:
+           checked: bool = False, previous: PreparedScene | None = None) -> PreparedScene:
+    """`previous`: a frame of the same geometry. An object it has as it is (the same SceneObject, lights and
+    settings) keeps its key; under the same view too, its block, and it is not checked again."""
+    same_key = same_block = [False] * len(scene.objects)
+    if previous is not None and previous.capture == capture and len(previous.objects) == len(scene.objects):
+        before = previous.scene
+        if (scene.lights == before.lights and scene.render == before.render and scene.defines == before.defines
+                and scene.include_dirs == before.include_dirs):
+            same_key = [obj is old.source and g is old.geometry
+                        for obj, g, old in zip(scene.objects, geometries, previous.objects, strict=True)]
+            if scene.camera == before.camera and scene.output == before.output:
+                same_block = same_key
     if not checked:
-        _geometry.check_clip_range(scene, geometries)
+        _geometry.check_clip_range(scene, geometries, {i for i, kept in enumerate(same_block) if not kept}
+                                   if any(same_block) else None)
     if frame_block is None:
         frame_block = layouts.pack_frame(scene)
-        object_blocks = [layouts.pack_object(scene, obj) for obj in scene.objects]
-    objects = tuple(PreparedObject(i, obj, g, pipeline_key(scene, obj, g, capture), block)
+        object_blocks = [previous.objects[i].block if same_block[i] else layouts.pack_object(scene, obj)
+                         for i, obj in enumerate(scene.objects)]
+    objects = tuple(PreparedObject(i, obj, g, previous.objects[i].key if same_key[i] else
+                                   pipeline_key(scene, obj, g, capture), block)
                     for i, (obj, g, block) in enumerate(zip(scene.objects, geometries, object_blocks, strict=True)))
-    return PreparedScene(scene, objects, frame_block, frame_key(scene, [o.key for o in objects], capture), capture)
+    if all(same_key) and scene.objects and scene.output == previous.scene.output:
+        key = previous.key
+    else:
+        key = frame_key(scene, [o.key for o in objects], capture)
+    return PreparedScene(scene, objects, frame_block, key, capture)
 
 
 def as_prepared(scene: Scene | PreparedScene, capture: bool = False) -> PreparedScene:
