@@ -136,7 +136,12 @@ class Session:
         """The image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene); options as
         `renderer.render`'s. Any validation message raises RenderError."""
         _check_options("render", options)
-        image, details = self.render_details(_resolve_scene(scene, **options))
+        from .scene import Scene
+        from .scene.prepared import PreparedScene
+
+        if options or not isinstance(scene, Scene | PreparedScene):  # a built scene is taken as it is
+            scene = _resolve_scene(scene, **options)
+        image, details = self.render_details(scene)
         _raise_on_validation_messages(details["validation_messages"])
         self.details = details
         return image

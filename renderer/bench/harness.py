@@ -386,6 +386,12 @@ def evaluate_targets(results: dict) -> list[dict]:
            None if spin is None else spin <= 0.75,
            f"CPU ratio {spin_cpu:.3f}" + _same_png_note(results) if spin_cpu is not None
            else f"moderngl: {spin_status.get('detail', spin_status.get('status', 'not run'))}")
+    for title, row in results.get("per_frame", {}).get("scenes", {}).items():
+        for path in ("harness frame", "Session.frames"):
+            r = row["ratios"].get(path, {}).get("median")
+            status = row["paths"].get("moderngl", {})
+            target(f"{title}, {path}, ours/moderngl loop", "<= 0.95", r, None if r is None else r <= 0.95,
+                   "" if r is not None else f"moderngl: {status.get('detail', status.get('status', 'not run'))}")
     ref = main.get("ratios", {}).get("reference", {}).get("median")
     ref_status = main.get("peers", {}).get("reference", {})
     target("100k Phong frame, reference/ours", "<= 5", None if ref is None else 1 / ref,
@@ -423,7 +429,10 @@ def run_benchmark(names=("ours", *PEER_NAMES, "reference"), quick: bool = False,
             result = measure_case(case, peers, ladder_reps, budget_ms, log=log)
             results["cases"].append(result)
             log(report.format_case(result))
-        from .sequences import measure_objects
+        from .sequences import measure_objects, measure_per_frame
+
+        log("... the fixed cost of a frame: the harness frame, the Python API's many-frame paths, moderngl")
+        results["per_frame"] = measure_per_frame(peers, 5 if quick else 15, log=log)
 
         log("... 64 objects against the same triangles as one object")
         results["objects"] = measure_objects(peers, reps, log=log)

@@ -69,6 +69,8 @@ def format_report(results: dict) -> str:
             lines.append(f"  {name:<10}median {row['median_ms']:.3f} ms, p99 {row['p99_ms']:.3f}, "
                          f"max {row['max_ms']:.2f}, total {row['total_s']:.2f} s; first/last chunk "
                          f"{row['first_chunk_median_ms']:.3f}/{row['last_chunk_median_ms']:.3f} ms{ratio}")
+    if results.get("per_frame"):
+        lines += format_per_frame(results["per_frame"])
     if results.get("objects"):
         lines += format_objects(results["objects"])
     if results.get("turntable"):
@@ -153,6 +155,21 @@ def format_objects(result: dict) -> list[str]:
             continue
         lines.append(f"  {name:<10}many {row['many_cpu_ms']:.1f}, one {row['one_cpu_ms']:.1f}, many/one "
                      f"{row['many_over_one']:.3f}  ({' '.join(f'{x:.2f}' for x in row['per_rep'])})")
+    return lines
+
+
+def format_per_frame(result: dict) -> list[str]:
+    lines = [f"the fixed cost of a frame, ms per frame (median of {result['chunks']} chunks of {result['chunk']} "
+             "frames, the paths alternating), ours/moderngl chunk by chunk:"]
+    for title, row in result["scenes"].items():
+        lines.append(f"  {title}:")
+        for name, path in row["paths"].items():
+            if path["status"] != "ok":
+                lines.append(f"    {name:<22}{path['status']}: {path.get('detail', '')}")
+                continue
+            r = row["ratios"].get(name)
+            ratio = f"  ours/moderngl {r['median']:.3f}" if r and r["median"] else ""
+            lines.append(f"    {name:<22}{path['median_ms']:.3f} ms{ratio}")
     return lines
 
 

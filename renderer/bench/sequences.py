@@ -263,3 +263,108 @@ def turntable_loop(peer_name: str, argv=None) -> int:
         frame.close()
 
     return run_peer_script(peer_name, loop)
+
+
+# The documented many-frame paths `measure_per_frame` times beside a plain moderngl loop; each a function
+# (session, prepared, n) -> the last of the n images, drawn as a user of that path draws them: each image
+# used and let go before the next (kept, every new 4 MB image costs its page faults, ours and moderngl's).
+def _session_frames(session, prepared, n):
+    last = None
+    for image in session.frames(prepared, n):
+        last = image
+    return last
+
+
+def _session_render(session, prepared, n):
+    for _ in range(n):
+        image = session.render(prepared)
+    return image
+
+
+def _session_updates(session, prepared, n):
+    """A pose per frame (the first object turned a little each frame), through update() and render()."""
+    from ..scene import transforms
+
+    base = prepared.scene.objects[0].world_from_object
+    for k in range(n):
+        image = session.render(prepared.update(poses={0: transforms.rotate((0, 1, 0), k % 2) @ base}))
+    return image
+
+
+def _last(render, n):
+    for _ in range(n):
+        image = render()
+    return image
+
+
+PER_FRAME_PATHS = {"Session.frames": _session_frames, "Session.render again": _session_render,
+                   "update + render": _session_updates}
+
+
+def per_frame_scenes() -> dict:
+    from .cases import small_scene, triangle_scene
+
+    return {"one triangle, 1024x1024": triangle_scene(), "lit sphere (1,920 triangles), 128x128": small_scene()}
+
+
+def measure_per_frame(peers: dict, chunks: int, chunk: int = 50, log=print) -> dict:
+    """Per scene: ms per frame of the harness's own frame (one recorded frame resubmitted), of each documented
+    many-frame path of the Python API (PER_FRAME_PATHS, one renderer.Session) and of the moderngl loop (draw +
+    glReadPixels into numpy), in chunks of `chunk` frames, the paths alternating by chunk; the medians and the
+    ratios to moderngl chunk by chunk. Every path's image is checked first: ours exactly, moderngl's within
+    the tolerance."""
+    from .. import api
+
+    out = {"chunks": chunks, "chunk": chunk, "scenes": {}}
+    with api.Session() as session:
+        for title, scene in per_frame_scenes().items():
+            row = out["scenes"][title] = _per_frame_scene(session, peers, title, scene, chunks, chunk)
+            log(f"    {title}: " + ", ".join(f"{n} {r['median_ms']:.3f} ms" for n, r in row["paths"].items()
+                                             if r["status"] == "ok"))
+    return out
+
+
+def _per_frame_scene(session, peers: dict, title: str, scene, chunks: int, chunk: int) -> dict:
+    from .. import api
+
+    frames, images, row = {}, {}, {"paths": {}, "ratios": {}}
+    try:
+        for name in ("ours", "moderngl"):
+            if name in peers:
+                try:
+                    frames[name] = peers[name].prepare(scene)
+                    images[name] = np.array(frames[name].render())
+                except Exception as exc:
+                    if name == "ours":
+                        raise
+                    row["paths"][name] = {"status": "error", "detail": f"{type(exc).__name__}: {exc}"}
+                    frames.pop(name, None)
+        prepared = api.prepare(scene)
+        runs = {"harness frame": lambda n: _last(frames["ours"].render, n)}
+        for path, run in PER_FRAME_PATHS.items():
+            runs[path] = lambda n, run=run: run(session, prepared, n)
+            last = run(session, prepared, 2)
+            if path != "update + render" and not np.array_equal(last, images["ours"]):
+                raise RuntimeError(f"{title}: {path} drew another image than the harness frame")
+        if "moderngl" in frames:
+            check = check_images(images["ours"], images["moderngl"], TOLERANCE)
+            if check["agrees"]:
+                runs["moderngl"] = lambda n: _last(frames["moderngl"].render, n)
+            else:
+                row["paths"]["moderngl"] = {"status": "disagrees", "detail": check["reason"]}
+        times = {name: [] for name in runs}
+        for c in range(chunks):
+            for name in rotation(list(runs), c):
+                t0 = time.perf_counter()
+                runs[name](chunk)
+                times[name].append((time.perf_counter() - t0) * 1e3 / chunk)
+    finally:
+        for f in frames.values():
+            f.close()
+    for name, t in times.items():
+        row["paths"][name] = {"status": "ok", "median_ms": statistics.median(t), "per_chunk": [round(x, 4) for x in t]}
+    if "moderngl" in times:
+        for name in times:
+            if name != "moderngl":
+                row["ratios"][name] = ratios(times[name], times["moderngl"])
+    return row

@@ -8,6 +8,7 @@ them unchanged. Host math is float64; each backend converts once.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -66,11 +67,19 @@ class Camera:
     # eye/target/up (4 rows; an affine map, last row 0 0 0 1)
 
     def view_from_world(self) -> np.ndarray:
+        """Read-only: made once per Camera (every frame of a sequence that does not move it shares it)."""
+        return self._view_from_world
+
+    @cached_property
+    def _view_from_world(self) -> np.ndarray:
         if self.projection == "screen":
-            return np.eye(4)
-        if self.view is not None:
-            return np.array(self.view, dtype=np.float64)
-        return transforms.look_at(self.eye, self.target, self.up)
+            m = np.eye(4)
+        elif self.view is not None:
+            m = np.array(self.view, dtype=np.float64)
+        else:
+            m = transforms.look_at(self.eye, self.target, self.up)
+        m.setflags(write=False)
+        return m
 
     def clip_from_view(self, width: int, height: int) -> np.ndarray:
         if self.projection == "perspective":
@@ -190,10 +199,17 @@ class Scene:
         return np.zeros(3)
 
     def clip_from_world(self) -> np.ndarray:
+        """Read-only: made once per Scene (a frame's clip check and every object's block all need it)."""
+        return self._clip_from_world
+
+    @cached_property
+    def _clip_from_world(self) -> np.ndarray:
         clip_from_view = self.camera.clip_from_view(self.output.width, self.output.height)
         if self.render.reversed_z:
             clip_from_view = REVERSE_Z @ clip_from_view
-        return clip_from_view @ self.view_from_world()
+        m = clip_from_view @ self.view_from_world()
+        m.setflags(write=False)
+        return m
 
     def at_frame(self, frame: int, frames: int, orbit_degrees: float = 0.0, fps: float = 30.0) -> Scene:
         """Frame `frame` of a turntable: the eye turned about `up` through the target by

@@ -97,6 +97,7 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
     """`previous`: a frame of the same geometry. An object it has as it is (the same SceneObject, lights and
     settings) keeps its key; under the same view too, its block, and it is not checked again."""
     same_key = same_block = [False] * len(scene.objects)
+    checked_before = False  # the geometry, lights and materials passed check_float32 in `previous`
     if previous is not None and previous.capture == capture and len(previous.objects) == len(scene.objects):
         before = previous.scene
         if (scene.lights == before.lights and scene.render == before.render and scene.defines == before.defines
@@ -105,9 +106,11 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
                         for obj, g, old in zip(scene.objects, geometries, previous.objects, strict=True)]
             if scene.camera == before.camera and scene.output == before.output:
                 same_block = same_key
+            checked_before = scene.materials == before.materials and all(
+                g is old.geometry for g, old in zip(geometries, previous.objects, strict=True))
     if not checked:
         _geometry.check_clip_range(scene, geometries, {i for i, kept in enumerate(same_block) if not kept}
-                                   if any(same_block) else None)
+                                   if checked_before else None)
     if frame_block is None:
         frame_block = layouts.pack_frame(scene)
         object_blocks = [previous.objects[i].block if same_block[i] else layouts.pack_object(scene, obj)
@@ -115,8 +118,9 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
     objects = tuple(PreparedObject(i, obj, g, previous.objects[i].key if same_key[i] else
                                    pipeline_key(scene, obj, g, capture), block)
                     for i, (obj, g, block) in enumerate(zip(scene.objects, geometries, object_blocks, strict=True)))
-    if all(same_key) and scene.objects and scene.output == previous.scene.output:
-        key = previous.key
+    if previous is not None and scene.objects and scene.output == previous.scene.output and scene.render == (
+            previous.scene.render) and all(a.key == b.key for a, b in zip(objects, previous.objects, strict=True)):
+        key = previous.key  # equal keys: the same frame key, without sorting them again
     else:
         key = frame_key(scene, [o.key for o in objects], capture)
     return PreparedScene(scene, objects, frame_block, key, capture)
