@@ -129,7 +129,7 @@ class Session:
         self.validation = validation
         self.keep_frame = keep_frame
         self.details: dict = {}
-        self._frame = None
+        self._frames: list = []  # recorded frames kept for the next render (at most IN_FLIGHT): VulkanRenderer.sequence
         self._vulkan = None
 
     def render(self, scene, **options) -> np.ndarray:
@@ -193,7 +193,7 @@ class Session:
             before = len(vulkan.validation_messages)
             # The last frame is kept: rendering the same scene again, another frame of it (at_frame, a
             # PreparedScene.update) or, with keep_frame, the scene loaded again rewrites only its uniforms.
-            frame, self._frame = self._frame, None
+            frame = self._frames.pop() if self._frames else None
             if frame is not None and not frame.update(prepared or scene, reloaded=self.keep_frame):
                 frame.destroy()
                 frame = None
@@ -204,7 +204,7 @@ class Session:
             except BaseException:
                 frame.destroy()
                 raise
-            self._frame = frame
+            self._frames.append(frame)
             details = {"key": result.key, "stats": result.stats,
                        "validation_messages": vulkan.validation_messages[before:],
                        "shader_files": frame.shader_dependencies, "prepared": frame.prepared}
@@ -234,7 +234,7 @@ class Session:
         messages = self._open_vulkan().validation_messages
         t0 = time.perf_counter()
         seen = len(messages)
-        for result in self._vulkan.sequence(scenes):
+        for result in self._vulkan.sequence(scenes, pool=self._frames):
             details = {"key": result.key, "stats": result.stats, "validation_messages": messages[seen:],
                        "shader_files": set(), "ms": (time.perf_counter() - t0) * 1e3}
             seen = len(messages)
@@ -252,9 +252,8 @@ class Session:
         return self._vulkan
 
     def _drop_frame(self):
-        frame, self._frame = self._frame, None
-        if frame is not None:
-            frame.destroy()
+        while self._frames:
+            self._frames.pop().destroy()
 
     def close(self):
         self._drop_frame()

@@ -312,3 +312,27 @@ def test_a_bad_update_is_an_error_at_the_callers_line_and_changes_nothing(tmp_pa
     assert exc.value.key == key and words in str(exc.value)
     assert exc.value.file.endswith("test_per_frame.py")
     assert prepared.scene is before
+
+
+@pytest.mark.parity
+def test_a_session_keeps_its_frames_across_calls(tmp_path, monkeypatch):
+    """Session.frames and Session.render of the same prepared scene again, in any order, record no new frame
+    after the first two (a sequence's two in flight), and stopping a sequence early leaves the session usable."""
+    from renderer.vulkan import backend
+
+    recorded = []
+    real = backend.Frame._record
+    monkeypatch.setattr(backend.Frame, "_record", lambda self, *a: (recorded.append(self), real(self, *a))[1])
+    with renderer.Session() as session:
+        prepared = renderer.prepare(_ball(tmp_path))
+        first = session.render(prepared)
+        for image in session.frames(prepared, 6):
+            assert np.array_equal(image, first)
+        assert len(recorded) == 2
+        for _ in range(3):
+            list(session.frames(prepared, 4))
+            assert np.array_equal(session.render(prepared), first)
+        for _ in session.frames(prepared, 10):
+            break  # the frame still in flight is given up, the other kept
+        assert np.array_equal(session.render(prepared), first)
+        assert len(recorded) <= 3

@@ -133,7 +133,8 @@ class VulkanRenderer:
                               "cannot render again; open a new one")
         return Frame(self, scene, timestamps, capture)
 
-    def sequence(self, scenes: Iterable[Scene | PreparedScene], in_flight: int = 2) -> Iterator[RenderResult]:
+    def sequence(self, scenes: Iterable[Scene | PreparedScene], in_flight: int = 2,
+                 pool: list[Frame] | None = None) -> Iterator[RenderResult]:
         """Render every scene (or prepared scene) of `scenes`, in order, yielding one result each.
 
         Scenes that differ from the previous one only in what the uniforms hold (camera, lights'
@@ -141,9 +142,11 @@ class VulkanRenderer:
         frames: geometry, normals, buffers, pipelines and the recorded commands are made once, and a
         frame rewrites only its uniforms. Up to `in_flight` frames are submitted at once, so the device
         renders frame i + 1 while frame i is read back and the caller (a PNG encoder, say) works on it.
-        Each yielded image is a new array, valid for as long as the caller keeps it.
+        Each yielded image is a new array, valid for as long as the caller keeps it. `pool`: frames kept
+        from earlier renders (renderer.Session's), tried first; the sequence leaves up to `in_flight` of
+        its frames there for the next one, finished, instead of destroying them.
         """
-        free: list[Frame] = []
+        free: list[Frame] = pool if pool is not None else []
         pending: deque[Frame] = deque()
         previous = None  # the last new frame's PreparedScene: its geometry serves scenes of the same objects
         try:
@@ -172,8 +175,10 @@ class VulkanRenderer:
                 free.append(done)
                 yield result
         finally:
-            for frame in list(pending) + free:
+            for frame in pending:  # still running only when the caller stopped early or something failed
                 frame.destroy()
+            while len(free) > (0 if pool is None else in_flight):
+                free.pop(0).destroy()
 
     def render(self, scene: Scene, timestamps: bool = False) -> RenderResult:
         frame = self.prepare(scene, timestamps)
