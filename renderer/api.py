@@ -115,9 +115,11 @@ class Session:
                 ...
 
     `details` holds what the last render reported: the variant `key`, `stats` (pipelines built, SPIR-V
-    compiled), `ms`, `validation_messages`, `shader_files` and the `prepared` scene. `keep_frame`: keep the
-    last prepared frame and reuse it (rewriting only uniforms) when the next scene, even one loaded again
-    from its files, has the same geometry and variant (renderer watch)."""
+    compiled), `ms`, `validation_messages`, `shader_files` and the `prepared` scene. The session keeps its
+    last recorded frames (two: a sequence's in flight) and reuses them, rewriting only uniforms, for the
+    next render of the same geometry and variant: the same prepared scene again, `prepared.update(...)`,
+    `scene.at_frame(...)`. `keep_frame`: also for a scene loaded again from its files (meshes compared by
+    content, shaders looked up again: renderer watch)."""
 
     def __init__(self, backend: str = "vulkan", validation: bool = False, keep_frame: bool = False,
                  driver: str | None = None):
