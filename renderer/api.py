@@ -24,6 +24,10 @@ import numpy as np
 from .errors import InputError, RenderError, input_error, python_caller
 
 BACKENDS = ("vulkan", "reference")
+# A Session keeps its last frames for the next render only up to this size of color targets: a frame that
+# large takes long enough to render that rebuilding it costs little, and an idle session should not hold
+# a gigabyte (8192x8192 rgba32f).
+KEEP_FRAME_BYTES = 64 << 20
 OPTIONS = ("overrides", "defines", "include_dirs", "width", "height", "samples", "precision")
 
 
@@ -207,6 +211,7 @@ class Session:
                 frame.destroy()
                 raise
             self._frames.append(frame)
+            self._trim_frames()
             details = {"key": result.key, "stats": result.stats,
                        "validation_messages": vulkan.validation_messages[before:],
                        "shader_files": frame.shader_dependencies, "prepared": frame.prepared}
@@ -242,6 +247,7 @@ class Session:
             seen = len(messages)
             t0 = time.perf_counter()
             yield result.image, details
+        self._trim_frames()
 
     def _open_vulkan(self):
         if self._vulkan is None:
@@ -252,6 +258,12 @@ class Session:
                 _driver_opened.append(str(drivers.in_use() or "the loader's default driver"))
             self._vulkan = VulkanRenderer(validation=self.validation)
         return self._vulkan
+
+    def _trim_frames(self):
+        """Keep frames within KEEP_FRAME_BYTES (renderer watch's keep_frame keeps its frame whatever its size)."""
+        for frame in [f for f in self._frames if not self.keep_frame and f.target_bytes > KEEP_FRAME_BYTES]:
+            self._frames.remove(frame)
+            frame.destroy()
 
     def _drop_frame(self):
         while self._frames:

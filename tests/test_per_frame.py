@@ -336,3 +336,18 @@ def test_a_session_keeps_its_frames_across_calls(tmp_path, monkeypatch):
             break  # the frame still in flight is given up, the other kept
         assert np.array_equal(session.render(prepared), first)
         assert len(recorded) <= 3
+
+
+@pytest.mark.parity
+def test_a_session_keeps_no_frame_beyond_the_size_bound(tmp_path, monkeypatch):
+    from renderer import api
+
+    scene = _ball(tmp_path)
+    with renderer.Session() as session:
+        session.render(scene)
+        assert len(session._frames) == 1
+        monkeypatch.setattr(api, "KEEP_FRAME_BYTES", 48 * 40 * 4 - 1)  # one byte below this scene's target
+        session.render(scene)
+        assert session._frames == []
+        list(session.frames(scene, 3))
+        assert session._frames == []

@@ -634,6 +634,12 @@ class Frame:
                             for a, b in zip(self.record_offsets[:-1], self.record_offsets[1:], strict=True)]
         return stages
 
+    @property
+    def target_bytes(self) -> int:
+        """The bytes of its color targets (the multisampled image and the resolve at 4x)."""
+        out = self.scene.output
+        return out.width * out.height * self.pixel_bytes * (out.samples + (1 if out.samples > 1 else 0))
+
     # ------------------------------------------------------------ running
 
     def update(self, scene: Scene | PreparedScene, reloaded: bool = False) -> bool:
