@@ -260,8 +260,8 @@ class Session:
         return self._vulkan
 
     def _trim_frames(self):
-        """Keep frames within KEEP_FRAME_BYTES (renderer watch's keep_frame keeps its frame whatever its size)."""
-        for frame in [f for f in self._frames if not self.keep_frame and f.target_bytes > KEEP_FRAME_BYTES]:
+        """Keep frames within KEEP_FRAME_BYTES."""
+        for frame in [f for f in self._frames if f.target_bytes > KEEP_FRAME_BYTES]:
             self._frames.remove(frame)
             frame.destroy()
 

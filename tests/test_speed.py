@@ -233,8 +233,8 @@ def test_a_kept_frame_is_reused_only_when_uniforms_suffice(tmp_path):
                 shader.write_text(shader_text)
             scene = load_scene(path)
             image = session.render(scene)
-            assert (session._frame is not previous) == fresh, name
-            previous = session._frame
+            assert (session._frames[-1] is not previous) == fresh, name
+            previous = session._frames[-1]
             assert np.array_equal(image, renderer.render(scene)), name
 
 

@@ -124,7 +124,9 @@ def _session(validation: bool):
     if session is None or session.validation != validation:
         if session is not None:
             session.close()
-        session = _local.session = Session("vulkan", validation)
+        # keep_frame: a job of the same geometry as the last one (another frame, another value of a sweep)
+        # loaded again from its text rewrites only the uniforms of the worker's kept frame.
+        session = _local.session = Session("vulkan", validation, keep_frame=True)
     return session
 
 
