@@ -135,7 +135,7 @@ class Session:
         self.validation = validation
         self.keep_frame = keep_frame
         self.details: dict = {}
-        self._frames: list = []  # recorded frames kept for the next render (at most IN_FLIGHT): VulkanRenderer.sequence
+        self._frames: list = []  # recorded frames kept for the next render (at most two: a sequence's in flight)
         self._vulkan = None
 
     def render(self, scene, **options) -> np.ndarray:
@@ -200,7 +200,12 @@ class Session:
             # The last frame is kept: rendering the same scene again, another frame of it (at_frame, a
             # PreparedScene.update) or, with keep_frame, the scene loaded again rewrites only its uniforms.
             frame = self._frames.pop() if self._frames else None
-            if frame is not None and not frame.update(prepared or scene, reloaded=self.keep_frame):
+            try:
+                reused = frame is not None and frame.update(prepared or scene, reloaded=self.keep_frame)
+            except BaseException:  # the scene refused (geometry out of range): the frame is freed, not lost
+                frame.destroy()
+                raise
+            if frame is not None and not reused:
                 frame.destroy()
                 frame = None
             if frame is None:
