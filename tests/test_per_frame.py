@@ -351,3 +351,24 @@ def test_a_session_keeps_no_frame_beyond_the_size_bound(tmp_path, monkeypatch):
         assert session._frames == []
         list(session.frames(scene, 3))
         assert session._frames == []
+
+
+@pytest.mark.parity
+def test_a_refused_update_frees_the_kept_frame_and_the_session_renders_on(tmp_path, monkeypatch):
+    from renderer.vulkan import backend
+
+    destroyed = []
+    real = backend.Frame.destroy
+    monkeypatch.setattr(backend.Frame, "destroy", lambda self: (destroyed.append(self), real(self))[1])
+    scene = _ball(tmp_path)
+    with renderer.Session() as session:
+        first = session.render(scene)
+        kept = session._frames[-1]
+        from dataclasses import replace
+
+        far = replace(scene, objects=(replace(scene.objects[0], world_from_object=np.diag([1e9, 1e9, 1.0, 1.0])),
+                                      scene.objects[1]))
+        with pytest.raises(InputError, match="clip-space"):
+            session.render(far)
+        assert kept in destroyed and session._frames == []
+        assert np.array_equal(session.render(scene), first)
