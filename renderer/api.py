@@ -132,19 +132,34 @@ class Session:
         self._frame = None
         self._vulkan = None
 
-    def render(self, scene, **options) -> np.ndarray:
-        """The image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene); options as
-        `renderer.render`'s. Any validation message raises RenderError."""
+    def render(self, scene, outputs=None, **options) -> np.ndarray | dict:
+        """The image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene), or with `outputs` the
+        dict of those outputs; options as `renderer.render`'s. Any validation message raises RenderError."""
         _check_options("render", options)
-        image, details = self.render_details(_resolve_scene(scene, **options))
+        if outputs is not None:
+            from .outputs import check_outputs, check_scene
+
+            origin = python_caller()
+            outputs = check_outputs(outputs, origin)
+            resolved = _resolve_scene(scene, **options)
+            check_scene(getattr(resolved, "scene", resolved), outputs, origin)
+            image, details = self.render_details(resolved, outputs)
+        else:
+            image, details = self.render_details(_resolve_scene(scene, **options))
         _raise_on_validation_messages(details["validation_messages"])
         self.details = details
         return image
 
-    def frames(self, scene, frames: int, orbit: float = 0.0, fps: float = 30.0, **options) -> Iterator:
+    def frames(self, scene, frames: int, orbit: float = 0.0, fps: float = 30.0, outputs=None,
+               **options) -> Iterator:
         """The images of a turntable sequence, frame 0 to frames - 1, as `renderer render --frames N --orbit
-        DEGREES --fps F` renders them (the camera turns by orbit * frame / frames about its up axis)."""
+        DEGREES --fps F` renders them (the camera turns by orbit * frame / frames about its up axis); with
+        `outputs`, each frame's dict of outputs."""
         _check_options("frames", options)
+        if outputs is not None:
+            from .outputs import check_outputs
+
+            outputs = check_outputs(outputs, python_caller())
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise input_error(f"frames must be a positive integer, got {frames!r}", *python_caller(), key="frames")
         for name, value, low in (("orbit", orbit, None), ("fps", fps, 0.0)):
@@ -155,17 +170,20 @@ class Session:
         base = _resolve_scene(scene, **options)
         base = getattr(base, "scene", base)  # a PreparedScene: each frame is another scene (other uniforms)
         for frame in range(frames):
-            yield self.render(base.at_frame(frame, frames, orbit, fps))
+            yield self.render(base.at_frame(frame, frames, orbit, fps), outputs)
 
-    def render_details(self, scene) -> tuple[np.ndarray, dict]:
+    def render_details(self, scene, outputs: tuple[str, ...] | None = None) -> tuple[np.ndarray | dict, dict]:
         """(image, details) of a validated `Scene` or `PreparedScene`, validation messages reported in
-        `details` and not raised (the CLI, the pytest plugin and batch workers word them themselves)."""
+        `details` and not raised (the CLI, the pytest plugin and batch workers word them themselves).
+        `outputs` (checked names, renderer/outputs.py): (the dict of those outputs, details)."""
         from .scene.prepared import PreparedScene
 
         t0 = time.perf_counter()
         prepared = scene if isinstance(scene, PreparedScene) else None  # its geometry is not prepared again
         scene = prepared.scene if prepared is not None else scene
-        if self.backend == "vulkan":
+        if outputs is not None:
+            image, details = self._render_outputs(prepared or scene, scene, outputs)
+        elif self.backend == "vulkan":
             vulkan = self._open_vulkan()
             before = len(vulkan.validation_messages)
             frame = self._frame
@@ -198,6 +216,48 @@ class Session:
                        "shader_files": set(), "prepared": prepared}
         details["ms"] = (time.perf_counter() - t0) * 1e3
         return image, details
+
+    def _render_outputs(self, prepared, scene, outputs: tuple[str, ...]) -> tuple[dict, dict]:
+        """The outputs' dict: a frame that keeps only what they need (the depth attachment; the capture
+        variant for ids and normals), made for this render and freed after it."""
+        from . import outputs as outputs_module
+
+        keep_depth, capture = outputs_module.needs(outputs)
+        depth = object_index = normal = None
+        if self.backend == "vulkan":
+            vulkan = self._open_vulkan()
+            before = len(vulkan.validation_messages)
+            frame = vulkan.prepare(prepared, capture=capture, keep_depth=keep_depth)
+            try:
+                result = frame.submit()
+                if capture:
+                    stages = frame.read_captures()
+                    depth = stages.get("depth")
+                    object_index = stages["primitive"][..., 0].astype(np.int64) - 1
+                    normal = stages["world_normal"]
+                elif keep_depth:
+                    depth = frame.read_depth()
+            finally:
+                frame.destroy()
+            image, key, stats = result.image, result.key, result.stats
+            messages, shader_files = vulkan.validation_messages[before:], frame.shader_dependencies
+        else:
+            import reference
+
+            from .scene.prepared import as_prepared
+
+            prepared = as_prepared(prepared).with_capture(False)
+            stages = reference.render_stages(prepared, scene.render.precision, keep=keep_depth or capture)
+            image, key, stats, messages, shader_files = stages.image, prepared.key, {}, [], set()
+            if stages.depth is not None and scene.render.depth_test:
+                depth = stages.depth[..., 0]
+            if capture:
+                object_index = stages.object[..., 0].astype(np.int64)
+                h, w = image.shape[:2]
+                normal = stages.varyings.get("world_normal", np.zeros((h, w, 1, 3), np.float32))[..., 0, :]
+        details = {"key": key, "stats": stats, "validation_messages": messages, "shader_files": shader_files,
+                   "prepared": prepared if self.backend != "vulkan" else frame.prepared}
+        return outputs_module.assemble(scene, outputs, image, depth, object_index, normal), details
 
     def render_sequence(self, scenes):
         """(image, details) for each scene of the iterable `scenes`, in order. On Vulkan, frames of one
@@ -246,15 +306,17 @@ class Session:
 
 
 def render(scene, *, backend: str = "vulkan", validation: bool = False, driver: str | None = None,
-           **options) -> np.ndarray:
-    """Render once: the (H, W, 4) numpy image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene).
+           outputs=None, **options) -> np.ndarray | dict:
+    """Render once: the (H, W, 4) numpy image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene);
+    with `outputs` (names from "color", "depth", "normal", "object_id"), a dict of those arrays and the
+    camera's matrices (docs/api.md).
 
     Options: overrides ({"materials.0.shininess": 64}, as --set), defines ({"BANDS": 4}, as -D),
     include_dirs (as -I), width, height, samples, precision; backend "vulkan" or "reference";
     validation (the Vulkan validation layer; any message raises RenderError); driver (as --driver)."""
     _check_options("render", options)
     with Session(backend, validation, driver=driver) as session:
-        return session.render(scene, **options)
+        return session.render(scene, outputs, **options)
 
 
 def compare(scene, *, validation: bool = False, driver: str | None = None, **options) -> dict:

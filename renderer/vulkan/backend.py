@@ -125,13 +125,15 @@ class VulkanRenderer:
     def validation_messages(self) -> list[str]:
         return self.ctx.messages
 
-    def prepare(self, scene: Scene | PreparedScene, timestamps: bool = False, capture: bool = False) -> Frame:
+    def prepare(self, scene: Scene | PreparedScene, timestamps: bool = False, capture: bool = False,
+                keep_depth: bool = False) -> Frame:
         """A recorded frame of a scene or a prepared scene (renderer/scene/prepared.py; its geometry is not
-        prepared again); `capture` also writes every stage out (renderer compare; costs a lot more)."""
+        prepared again); `capture` also writes every stage out (renderer compare; costs a lot more);
+        `keep_depth` only stores the depth attachment and reads it back (the API's depth output)."""
         if self.ctx.abandoned:
             raise RenderError("this renderer gave up a frame that was still running (timeout or Ctrl-C) and "
                               "cannot render again; open a new one")
-        return Frame(self, scene, timestamps, capture)
+        return Frame(self, scene, timestamps, capture, keep_depth=keep_depth)
 
     def sequence(self, scenes: Iterable[Scene], in_flight: int = 2) -> Iterator[RenderResult]:
         """Render every scene of `scenes`, in order, yielding one result each.
@@ -206,9 +208,10 @@ def _same_mesh(a, b, by_content: bool) -> bool:
 
 class Frame:
     def __init__(self, renderer: VulkanRenderer, scene: Scene | PreparedScene, timestamps: bool,
-                 capture: bool = False, prepared: PreparedScene | None = None):
+                 capture: bool = False, prepared: PreparedScene | None = None, keep_depth: bool = False):
         """`prepared`: a PreparedScene of the same objects' geometry (another frame of a sequence), made
-        again for `scene` without preparing the geometry again."""
+        again for `scene` without preparing the geometry again. `keep_depth`: the depth attachment is
+        stored and read back (a capture frame always does)."""
         if isinstance(scene, PreparedScene):
             prepared, scene = scene, scene.scene
         self.renderer = renderer
@@ -235,6 +238,7 @@ class Frame:
             raise RenderError("this device cannot capture stages (needs geometryShader and "
                               "vertexPipelineStoresAndAtomics)")
         self.capture = capture
+        self.keep_depth = (capture or keep_depth) and scene.render.depth_test
         if prepared is None:
             prepared = as_prepared(scene, capture)
         elif prepared.scene is not scene:
@@ -287,7 +291,7 @@ class Frame:
         depth_usage = vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT
         if self.scene.render.depth_test:
             self.depth = res.image(w, h, DEPTH_FORMAT, depth_usage | (
-                vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT if self.capture and out.samples == 1 else 0),
+                vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT if self.keep_depth and out.samples == 1 else 0),
                 samples=out.samples, aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
         self.pixel_bytes = 4 * np.dtype(self.dtype).itemsize
         self.readback = None if self.linear else res.buffer(w * h * self.pixel_bytes,
@@ -305,11 +309,11 @@ class Frame:
                     image = final = res.image(w, h, fmt_c, color_usage | transfer)
                 buffer = res.buffer(w * h * channels * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
                 self.captures.append((capture, image, final, buffer))
-            if self.depth is not None:
-                if out.samples > 1:
-                    self.depth_resolve = res.image(w, h, DEPTH_FORMAT, depth_usage | transfer,
-                                                   aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
-                self.depth_readback = res.buffer(w * h * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+        if self.keep_depth:
+            if out.samples > 1:
+                self.depth_resolve = res.image(w, h, DEPTH_FORMAT, depth_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                               aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
+            self.depth_readback = res.buffer(w * h * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
 
     def _create_uniforms(self):
         """What the vertex and fragment stages read: the frame and per-object uniform blocks, the vertex
@@ -474,11 +478,11 @@ class Frame:
                 extra = {"resolveMode": vk.VK_RESOLVE_MODE_SAMPLE_ZERO_BIT,
                          "resolveImageView": self.depth_resolve.view,
                          "resolveImageLayout": vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL}
-            # The depth values are needed after the frame only when they are captured.
+            # The depth values are needed after the frame only when they are read back.
             depth_attachment = vk.VkRenderingAttachmentInfo(
                 imageView=self.depth.view, imageLayout=vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                 loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR, storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE
-                if self.capture else vk.VK_ATTACHMENT_STORE_OP_DONT_CARE, clearValue=depth_clear, **extra)
+                if self.keep_depth else vk.VK_ATTACHMENT_STORE_OP_DONT_CARE, clearValue=depth_clear, **extra)
         area = vk.VkRect2D(offset=vk.VkOffset2D(0, 0), extent=vk.VkExtent2D(out.width, out.height))
         rendering = vk.VkRenderingInfo(renderArea=area, layerCount=1, pColorAttachments=color_attachments,
                                        pDepthAttachment=depth_attachment)
@@ -543,6 +547,11 @@ class Frame:
             # The next frame starts from UNDEFINED again.
             self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_GENERAL, color_stage,
                           vk.VK_PIPELINE_STAGE_HOST_BIT, color_write, vk.VK_ACCESS_HOST_READ_BIT)
+            if self.keep_depth:
+                buffer_barriers = []
+                self._record_depth_copy(cb, buffer_barriers)
+                vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT, vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0,
+                                        None, len(buffer_barriers), buffer_barriers, 0, None)
             return
         # Image memory barrier: COLOR_ATTACHMENT_OPTIMAL -> TRANSFER_SRC_OPTIMAL; the copy (transfer stage)
         # waits for the color writes and the resolve.
@@ -556,6 +565,8 @@ class Frame:
         buffer_barriers = [self._host_read_barrier(self.readback, vk.VK_ACCESS_TRANSFER_WRITE_BIT)]
         if self.capture:
             self._record_capture_copies(cb, region, buffer_barriers)
+        elif self.keep_depth:
+            self._record_depth_copy(cb, buffer_barriers)
         # One barrier for every buffer the host reads: transfer writes, and the vertex stage's storage
         # writes of the capture records.
         vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT | vk.VK_PIPELINE_STAGE_VERTEX_SHADER_BIT,
@@ -581,6 +592,12 @@ class Frame:
             regions = [color_region]
             vk.vkCmdCopyImageToBuffer(cb, final.handle, src, buffer.handle, 1, regions)
             buffer_barriers.append(self._host_read_barrier(buffer, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
+        self._record_depth_copy(cb, buffer_barriers)
+        buffer_barriers.append(self._host_read_barrier(self.vertex_records, vk.VK_ACCESS_SHADER_WRITE_BIT))
+
+    def _record_depth_copy(self, cb, buffer_barriers):
+        """The stored depth (its SAMPLE_ZERO resolve at 4x) copied to its readback buffer."""
+        src = vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL
         depth = self.depth_resolve or self.depth
         if depth is not None:
             # Image memory barrier: the depth image DEPTH_ATTACHMENT_OPTIMAL -> TRANSFER_SRC_OPTIMAL. A resolve
@@ -594,7 +611,6 @@ class Frame:
             regions = [self._whole_image(vk.VK_IMAGE_ASPECT_DEPTH_BIT)]
             vk.vkCmdCopyImageToBuffer(cb, depth.handle, src, self.depth_readback.handle, 1, regions)
             buffer_barriers.append(self._host_read_barrier(self.depth_readback, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
-        buffer_barriers.append(self._host_read_barrier(self.vertex_records, vk.VK_ACCESS_SHADER_WRITE_BIT))
 
     def _whole_image(self, aspect):
         """The copy region of a whole framebuffer-sized image into a tightly packed buffer."""
@@ -622,11 +638,16 @@ class Frame:
             words = buffer.read(np.uint32, h * w * capture.channels)
             stages[capture.name] = interfaces.read_attachment(capture, words, h, w)
         if self.depth is not None:
-            stages["depth"] = self.depth_readback.read(np.float32, h * w).reshape(h, w)
+            stages["depth"] = self.read_depth()
         words = self.vertex_records.read(np.float32, self.record_offsets[-1] // 4)
         stages["vertex"] = [interfaces.read_vertex_records(words[a // 4:b // 4])
                             for a, b in zip(self.record_offsets[:-1], self.record_offsets[1:], strict=True)]
         return stages
+
+    def read_depth(self) -> np.ndarray:
+        """After submit() of a frame that keeps its depth: the (H, W) float32 depth attachment (sample 0)."""
+        out = self.scene.output
+        return self.depth_readback.read(np.float32, out.height * out.width).reshape(out.height, out.width)
 
     # ------------------------------------------------------------ running
 
