@@ -103,10 +103,25 @@ def _load(args):
     return load_scene(args.scene, overrides, dict(args.defines), args.include_dirs)
 
 
-def _checked_render(session, scene):
+# `renderer render`'s options for the outputs beyond color (renderer/outputs.py), by the output they write.
+OUTPUT_OPTIONS = {"--depth": "depth", "--linear-depth": "depth", "--normals": "normal", "--ids": "object_id"}
+
+
+def _write_output(path: str, option: str, outputs: dict, level: int):
+    """One of --depth, --linear-depth, --normals, --ids, written atomically (.npy; ids also as 16-bit PNG)."""
+    from .output import write_npy, write_png
+
+    array = outputs["linear_depth" if option == "--linear-depth" else OUTPUT_OPTIONS[option]]
+    if option == "--ids" and path.lower().endswith(".png"):
+        write_png(path, array, level)
+    else:
+        write_npy(path, array)
+
+
+def _checked_render(session, scene, outputs=None):
     from .errors import RenderError
 
-    image, details = session.render_details(scene)
+    image, details = session.render_details(scene, outputs)
     if details["validation_messages"]:
         first = details["validation_messages"][0]
         raise RenderError(f"{len(details['validation_messages'])} validation message(s); first: {first}")
@@ -127,6 +142,12 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     render.add_argument("scene", help="scene file (TOML)")
     render.add_argument("-o", "--output", metavar="OUT.png", help="PNG to write (16-bit for float formats)")
     render.add_argument("--npy", metavar="OUT.npy", help="also write the raw (H, W, 4) array")
+    render.add_argument("--depth", metavar="D.npy", help="also write the window depth, (H, W) float32")
+    render.add_argument("--linear-depth", metavar="L.npy",
+                        help="also write the depth as distance along the view axis, (H, W) float32")
+    render.add_argument("--normals", metavar="N.npy", help="also write the world-space normals, (H, W, 3) float32")
+    render.add_argument("--ids", metavar="I.png", help="also write the object ids (index + 1, 0 = background): "
+                        "a 16-bit grey PNG, or .npy (H, W) uint16")
     render.add_argument("--edges", metavar="EDGES.png", help="also write the mask of pixels where correct "
                         "rasterizers may differ (an edge within 3 sub-pixels of the center), for diff --mask")
     _size_options(render)
@@ -202,14 +223,17 @@ def cmd_render(args) -> int:
     from .output import DEFAULT_PNG_LEVEL, check_finite, check_output_path, write_npy, write_png
 
     check_render_options(args)
-    if not args.output and not args.npy and not args.explain and not args.edges:
+    extra = {option: value for option, value in (("--depth", args.depth), ("--linear-depth", args.linear_depth),
+                                                 ("--normals", args.normals), ("--ids", args.ids)) if value}
+    if not args.output and not args.npy and not args.explain and not args.edges and not extra:
         raise InputError("nothing to write: give -o OUT.png and/or --npy OUT.npy", file="command line")
     edges_path = check_output_path(args.edges, "--edges") if args.edges else None
-    if edges_path is not None and args.frames > 1:
-        raise InputError("--edges applies to a single frame, not a sequence", file="command line")
+    for option in ([] if edges_path is None else ["--edges"]) + list(extra):
+        if args.frames > 1:
+            raise InputError(f"{option} applies to a single frame, not a sequence", file="command line")
     sequence = args.frames > 1
     paths = {}
-    for option, value in (("-o", args.output), ("--npy", args.npy)):
+    for option, value in (("-o", args.output), ("--npy", args.npy), *extra.items()):
         if value:
             if sequence:
                 value = _frame_pattern(value, option)
@@ -237,12 +261,20 @@ def cmd_render(args) -> int:
             details = render_frames(session, scene, args.frames, args.orbit, args.fps, paths, level, args.progress,
                                     args.strict)
         else:
-            image, details = _checked_render(session, scene)
+            from .outputs import check_scene
+
+            for option in extra:
+                check_scene(scene, (OUTPUT_OPTIONS[option],), (scene.path, None), option)
+            wanted = tuple(name for option, name in OUTPUT_OPTIONS.items() if option in extra)
+            image, details = _checked_render(session, scene, ("color", *wanted) if wanted else None)
+            outputs, image = (image, image["color"]) if wanted else ({}, image)
             check_finite(image, args.strict)
             if "-o" in paths:
                 write_png(paths["-o"], image, level)
             if "--npy" in paths:
                 write_npy(paths["--npy"], image)
+            for option in extra:
+                _write_output(paths[option], option, outputs, level)
         if edges_path is not None:
             from .edges import edge_mask
 

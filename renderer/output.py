@@ -35,8 +35,10 @@ def check_output_path(path: str | Path, option: str) -> Path:
     path = Path(path)
     if path.suffix.lower() not in (".png",) and option in ("-o", "--edges"):
         raise InputError(f"{option} {path}: only .png output is supported (use --npy for raw values)")
-    if option == "--npy" and path.suffix.lower() != ".npy":
+    if option in ("--npy", "--depth", "--linear-depth", "--normals") and path.suffix.lower() != ".npy":
         raise InputError(f"{option} {path}: the file name must end in .npy")
+    if option == "--ids" and path.suffix.lower() not in (".png", ".npy"):
+        raise InputError(f"{option} {path}: the file name must end in .png (16-bit grey) or .npy")
     if option == "--report" and path.suffix.lower() != ".json":
         raise InputError(f"{option} {path}: the file name must end in .json")
     parent = path.parent if str(path.parent) else Path(".")
@@ -64,7 +66,7 @@ def write_png(path: str | Path, image: np.ndarray, level: int = DEFAULT_PNG_LEVE
     image = np.asarray(image)
     if image.ndim == 2:
         image = image[..., None]
-    if image.dtype == np.uint8:
+    if image.dtype in (np.uint8, np.uint16):  # the levels as they are (object ids: 16-bit grey)
         data = encode_png(image, level)
     else:
         data = encode_png(np.rint(np.clip(image.astype(np.float32), 0.0, 1.0) * np.float32(65535.0)).astype(">u2"),

@@ -16,9 +16,23 @@ import numpy as np
 from .errors import input_error
 
 OUTPUTS = ("color", "depth", "normal", "object_id")
-# The file options of `renderer render` and the batch job keys that write each output, with the suffixes
-# they take.
-FILE_OUTPUTS = {"depth": (".npy",), "normal": (".npy",), "object_id": (".png", ".npy")}
+# The files a batch job's `outputs` write, per output: (the array's key in the dict, suffix). Ids as a
+# 16-bit grey PNG, the float arrays as .npy.
+OUTPUT_FILES = {"depth": (("depth", ".npy"), ("linear_depth", ".npy")), "normal": (("normal", ".npy"),),
+                "object_id": (("object_id", ".png"),)}
+
+
+def encode(key: str, array: np.ndarray) -> bytes:
+    """An output's file bytes, as `renderer render` writes them: ids a 16-bit grey PNG, the rest .npy."""
+    import io
+
+    if key == "object_id":
+        from .output import encode_png
+
+        return encode_png(array[..., None])
+    buffer = io.BytesIO()
+    np.save(buffer, array)
+    return buffer.getvalue()
 
 
 def check_outputs(outputs, origin: tuple) -> tuple[str, ...]:
@@ -51,14 +65,15 @@ def needs(outputs: tuple[str, ...]) -> tuple[bool, bool]:
     return "depth" in outputs, "normal" in outputs or "object_id" in outputs
 
 
-def check_scene(scene, outputs: tuple[str, ...], origin: tuple = (None, None)):
-    """Refuse an output the scene cannot have: depth without the depth test (there is no depth buffer)."""
+def check_scene(scene, outputs: tuple[str, ...], origin: tuple = (None, None), key: str = "outputs"):
+    """Refuse an output the scene cannot have: depth without the depth test (there is no depth buffer),
+    ids of more objects than uint16 numbers. `key`: what the error names (`outputs`, a CLI option)."""
     if "depth" in outputs and not scene.render.depth_test:
         raise input_error("the depth output needs render.depth_test = true (without the test there is no "
-                          "depth buffer)", *origin, key="outputs")
+                          "depth buffer)", *origin, key=key)
     if "object_id" in outputs and len(scene.objects) >= np.iinfo(np.uint16).max:
         raise input_error(f"object ids are uint16: at most {np.iinfo(np.uint16).max - 1} objects, the scene has "
-                          f"{len(scene.objects)}", *origin, key="outputs")
+                          f"{len(scene.objects)}", *origin, key=key)
 
 
 def camera(scene) -> dict:

@@ -114,6 +114,12 @@ class _Batch:
             write_bytes_atomic(self.out / job.output, png)
             record["output"] = job.output
             record["sha256"] = hashlib.sha256(png).hexdigest()
+        if result.get("files"):  # the job's outputs beyond color, each atomically, after its PNG
+            record["outputs"] = {}
+            for key, data in result["files"].items():
+                name = job.output_files[key]
+                write_bytes_atomic(self.out / name, data)
+                record["outputs"][key] = {"file": name, "sha256": hashlib.sha256(data).hexdigest()}
         for key in ("pipelines_built", "spirv_compiled"):
             if key in result:
                 record[key] = result[key]
@@ -146,7 +152,8 @@ class _Batch:
                     "scene_dir": bundle.scene_dir, "dirs": list(bundle.dirs),
                     "absolute_keys": list(bundle.absolute_keys), "overrides": job.overrides, "frame": job.frame,
                     "frames": job.frames, "orbit": job.orbit,
-                    "fps": job.fps, "compare": self.compare, "validation": validation, "client_cwd": os.getcwd()}
+                    "fps": job.fps, "compare": self.compare, "validation": validation, "client_cwd": os.getcwd(),
+                    "outputs": list(job.outputs), "output_files": job.output_files}
             files = [(path, digest, scattered[f"renderer-file-{digest}"]) for path, digest in bundle.files]
             future = client.submit(run_job, task, files, key=f"{topic}-{job.index}", pure=False)
             futures[future.key] = (future, job)
@@ -239,6 +246,12 @@ def _reusable(old: dict | None, job: Job, bundle: Bundle, out: Path, compare: bo
         return False
     from ..files import regular_sha256
 
+    kept = old.get("outputs") or {}
+    if not isinstance(kept, dict) or not all(isinstance(r, dict) for r in kept.values()):
+        return False
+    if {key: r.get("file") for key, r in kept.items()} != job.output_files or any(
+            regular_sha256(out / name) != kept[key].get("sha256") for key, name in job.output_files.items()):
+        return False
     return regular_sha256(out / job.output) == old.get("sha256")  # a FIFO in its place: re-rendered, not read
 
 

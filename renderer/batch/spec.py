@@ -38,10 +38,18 @@ class Job:
     frames: int = 1
     orbit: float = 0.0
     fps: float = 30.0
+    outputs: tuple[str, ...] = ()  # beyond the color PNG (renderer/outputs.py): "depth", "normal", "object_id"
 
     @property
     def output(self) -> str:
         return f"{self.id}.png"
+
+    @property
+    def output_files(self) -> dict[str, str]:
+        """Each array the job's `outputs` write (the API's key) -> its file name in OUTDIR."""
+        from ..outputs import OUTPUT_FILES
+
+        return {key: f"{self.id}.{key}{suffix}" for name in self.outputs for key, suffix in OUTPUT_FILES[name]}
 
 
 def load_spec(path: str | os.PathLike) -> list[Job]:
@@ -94,6 +102,7 @@ def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int, max_jobs
     frames = t.take("frames", "int", default=None, minimum=1)
     orbit = t.take("orbit", "float", default=None)
     fps = t.take("fps", "float", default=None, above=0.0)
+    outputs = _outputs(ctx, t.take("outputs", "list", default=[]), path + ("outputs",))
     if frames is None and (orbit is not None or fps is not None):
         ctx.error(path + ("orbit" if orbit is not None else "fps",), "applies to a turntable: add `frames`")
     t.finish()
@@ -116,8 +125,24 @@ def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int, max_jobs
         for frame in range(frames) if frames is not None else [None]:
             job_id = _short_id(base if frame is None else f"{base}_{frame:04d}")
             jobs.append(Job(start + len(jobs), job_id, scene, shown, merged, frame, frames or 1,
-                            orbit or 0.0, 30.0 if fps is None else fps))
+                            orbit or 0.0, 30.0 if fps is None else fps, outputs))
     return jobs
+
+
+def _outputs(ctx: _Context, names: list, path: tuple) -> tuple[str, ...]:
+    """`outputs = ["depth", "object_id"]`: the API's output names beyond color, checked as a scene key is."""
+    from ..outputs import OUTPUT_FILES
+
+    for i, name in enumerate(names):
+        if not isinstance(name, str):
+            ctx.error(path + (i,), f"must be a string ({', '.join(OUTPUT_FILES)})", TypeError)
+        if name not in OUTPUT_FILES:
+            import difflib
+
+            close = difflib.get_close_matches(name, OUTPUT_FILES, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            ctx.error(path + (i,), f"'{name}' is not one of {', '.join(OUTPUT_FILES)}{hint}")
+    return tuple(name for name in OUTPUT_FILES if name in names)
 
 
 def _short_id(job_id: str) -> str:

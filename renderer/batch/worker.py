@@ -65,7 +65,15 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
         from ..equivalence import check_comparable
 
         check_comparable(scene)  # what `renderer compare` refuses (fp16/fp64, no objects) fails the job first
-    image, details = _session(task["validation"]).render_details(scene)
+    outputs = tuple(task.get("outputs", ()))
+    if outputs:  # the arrays beyond color (renderer/outputs.py), each file encoded as `renderer render` writes it
+        from ..outputs import check_scene, encode
+
+        check_scene(scene, outputs, (task["shown"], None))
+        arrays, details = _session(task["validation"]).render_details(scene, ("color", *outputs))
+        image = arrays["color"]
+    else:
+        image, details = _session(task["validation"]).render_details(scene)
     _refuse_validation_messages(details["validation_messages"])
     # Encoded by the very function `renderer render` uses, so the bytes are what it would write.
     png_path = root / "png" / f"{secrets.token_hex(8)}.png"
@@ -76,6 +84,8 @@ def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
         out = {"status": "ok", "png": png_path.read_bytes(),
                "pipelines_built": details["stats"].get("pipelines_built"),
                "spirv_compiled": details["stats"].get("spirv_compiled")}
+        if outputs:
+            out["files"] = {key: encode(key, arrays[key]) for key in task["output_files"]}
     finally:
         with contextlib.suppress(OSError):
             png_path.unlink()
