@@ -1,0 +1,334 @@
+"""Render outputs beyond color (renderer/outputs.py): depth, linear depth, normals, object ids, the camera.
+
+Analytic: a plane at a known depth (window and linear depth worked out below, exact in binary), a cube's
+faces as six objects (their ids where each face's center projects). Parity: on shipped and generated
+scenes (tests/scenegen.py, fixed and fresh seeds) the Vulkan outputs equal the reference's bit for bit
+wherever `renderer compare` finds the stage they come from exact. Unit: only what is asked for is
+allocated; the CLI's and batch's files; bad names and extensions. The docs/api.md example runs as written
+and its depth and ids equal the reference's.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import VALIDATION
+from PIL import Image
+from scenegen import generate
+from test_robust import one_error_line, run_cli
+
+import renderer
+from renderer.equivalence import check_comparable, compare_scene
+from renderer.errors import InputError
+from renderer.scene import parse_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+ALL = ("color", "depth", "normal", "object_id")
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return a.view(np.uint32) if a.dtype == np.float32 else a
+
+
+def _plane(projection: str, reversed_z: bool = False, samples: int = 1) -> renderer.SceneBuilder:
+    """A plane z = -2 filling a camera at the origin looking down -z, its normal +z."""
+    scene = renderer.SceneBuilder()
+    scene.output(width=16, height=12, samples=samples)
+    if projection == "perspective":
+        scene.camera(projection="perspective", eye=[0, 0, 0], target=[0, 0, -1], fov_y=60, near=1, far=3)
+    else:
+        scene.camera(projection="orthographic", eye=[0, 0, 0], target=[0, 0, -1], left=-1, right=1, bottom=-1,
+                     top=1, near=1, far=5)
+    scene.settings(reversed_z=reversed_z)
+    scene.light(type="directional", direction=[0, 0, -1])
+    scene.object(name="wall", vertices=[[-9, -9, -2], [9, -9, -2], [9, 9, -2], [-9, 9, -2]],
+                 normals=[[0, 0, 1]] * 4, indices=[0, 1, 2, 0, 2, 3], shading="phong")
+    return scene
+
+
+# Worked out on paper. Perspective, near 1, far 3: clip z = -far/(far-near) z - far near/(far-near) =
+# -1.5 z - 1.5, w = -z; at z = -2: 1.5 / 2 = 0.75. Orthographic, near 1, far 5: depth = (-z - near) /
+# (far - near) = 1/4. Reversed Z: 1 - depth. Every step is exact in float32; linear depth is 2 either way.
+PLANE_DEPTHS = [("perspective", False, 0.75), ("perspective", True, 0.25), ("orthographic", False, 0.25),
+                ("orthographic", True, 0.75)]
+
+
+@pytest.mark.analytic
+@pytest.mark.parametrize("backend", ["vulkan", "reference"])
+@pytest.mark.parametrize("samples", [1, 4])
+@pytest.mark.parametrize(("projection", "reversed_z", "window"), PLANE_DEPTHS)
+def test_a_plane_at_a_known_depth(backend, samples, projection, reversed_z, window):
+    out = renderer.render(_plane(projection, reversed_z, samples), backend=backend, validation=VALIDATION,
+                          outputs=ALL)
+    assert out["depth"].shape == (12, 16) and out["depth"].dtype == np.float32
+    assert np.all(out["depth"] == np.float32(window))
+    assert np.all(out["linear_depth"] == np.float32(2.0))
+    assert np.all(out["object_id"] == 1) and out["object_names"] == {1: "wall"}
+    assert out["normal"].shape == (12, 16, 3) and np.all(out["normal"] == np.float32([0, 0, 1]))
+    assert out["color"].shape == (12, 16, 4)
+    assert np.array_equal(out["viewport"], [0, 0, 16, 12, 0, 1])
+    # The matrices are those the frame used: the plane's corner lands at the depth above.
+    clip = out["clip_from_world"] @ [1.0, 1.0, -2.0, 1.0]
+    assert clip[2] / clip[3] == pytest.approx(window, abs=1e-12)
+    assert np.array_equal(out["clip_from_world"], out["clip_from_view"] @ out["view_from_world"])
+
+
+FACES = {"+x": (0, 1), "-x": (0, -1), "+y": (1, 1), "-y": (1, -1), "+z": (2, 1), "-z": (2, -1)}
+
+
+def _cube_of_faces(eye) -> renderer.SceneBuilder:
+    """A unit cube whose six faces are six objects, named by their outward normal, counter-clockwise."""
+    scene = renderer.SceneBuilder()
+    scene.output(width=64, height=64)
+    scene.camera(projection="perspective", eye=list(eye), target=[0, 0, 0], fov_y=50, near=0.5, far=20)
+    for name, (axis, sign) in FACES.items():
+        u, v = [a for a in range(3) if a != axis]
+        corners = []
+        for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            p = [0.0, 0.0, 0.0]
+            p[axis], p[u], p[v] = sign, du, dv
+            corners.append(p)
+        if sign * np.linalg.det(np.eye(3)[[axis, u, v]]) < 0:
+            corners.reverse()
+        scene.object(name=name, vertices=corners, indices=[0, 1, 2, 0, 2, 3], shading="unlit")
+    return scene
+
+
+@pytest.mark.analytic
+@pytest.mark.parametrize("backend", ["vulkan", "reference"])
+def test_a_cubes_faces_ids_where_their_centers_project(backend):
+    eye = np.array([3.0, 2.5, 4.0])
+    out = renderer.render(_cube_of_faces(eye), backend=backend, validation=VALIDATION, outputs="object_id")
+    ids, names = out["object_id"], out["object_names"]
+    assert names == {i + 1: name for i, name in enumerate(FACES)}
+    visible = {name for name, (axis, sign) in FACES.items() if sign * eye[axis] > 1}  # the eye is outside it
+    assert visible == {"+x", "+y", "+z"}
+    for i, (name, (axis, sign)) in enumerate(FACES.items()):
+        if name not in visible:
+            assert not np.any(ids == i + 1), name
+            continue
+        center = np.zeros(4)
+        center[axis], center[3] = sign, 1.0
+        clip = out["clip_from_world"] @ center
+        x, y = (clip[:2] / clip[3] + 1) / 2 * 64  # Vulkan clip space: y down, so row = y
+        assert ids[int(y), int(x)] == i + 1, name
+    assert set(np.unique(ids)) == {0} | {i + 1 for i, name in enumerate(FACES) if name in visible}
+
+
+def _outputs_both(scene, names=ALL):
+    vk = renderer.render(scene, validation=VALIDATION, outputs=names)
+    ref = renderer.render(scene, backend="reference", outputs=names)
+    return vk, ref
+
+
+def _assert_exact_where_compare_is(scene, vk: dict, ref: dict, label: str):
+    """Each output equal bit for bit, unless compare finds a difference in its stage (then that stage's
+    differences must all be explained: a computed budget, never a category)."""
+    comparison = compare_scene(scene)
+    stage_of = {"depth": "depth", "linear_depth": "depth", "object_id": "coverage", "normal": "varyings",
+                "color": "color"}
+    for key, stage in stage_of.items():
+        if key not in vk:
+            continue
+        result = comparison.stages[stage]
+        if result.mismatches == 0:
+            assert np.array_equal(_bits(vk[key]), _bits(ref[key])), f"{label}: {key}"
+        else:
+            assert result.count("unknown") == 0, f"{label}: {stage}: {result.as_dict()}"
+    assert vk["object_names"] == ref["object_names"]
+    for key in ("clip_from_world", "view_from_world", "clip_from_view", "viewport"):
+        assert np.array_equal(vk[key], ref[key]), f"{label}: {key}"
+
+
+SHIPPED = ["teapot.toml", "cubes_perspective.toml", "cubes_orthographic.toml", "shading_models.toml",
+           "custom_shaders.toml", "lines_points.toml", "near_plane.toml"]
+
+
+@pytest.mark.parity
+@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("samples", [1, 4])
+def test_outputs_of_the_shipped_scenes_equal_the_references(name, samples):
+    from renderer.scene import load_scene
+
+    loaded = load_scene(ROOT / "scenes" / name, {"output.width": 80, "output.height": 60, "output.samples": samples})
+    names = ALL if loaded.render.depth_test else ("color", "normal", "object_id")
+    vk, ref = _outputs_both(loaded, names)
+    _assert_exact_where_compare_is(loaded, vk, ref, name)
+
+
+FIXED = [3, 11, 27, 42, 64, 99]
+
+
+def _generated(seed: int, directory: Path):
+    text = generate(seed, directory)
+    scene = parse_scene(text, str(directory / f"seed-{seed}.toml"), base_dir=directory)
+    try:
+        check_comparable(scene)
+    except InputError:
+        return None
+    if scene.output.width * scene.output.height > 256 * 256:
+        return None
+    return scene
+
+
+@pytest.mark.parity
+def test_outputs_of_generated_scenes_equal_the_references(tmp_path):
+    fresh = random.Random()
+    seeds, judged = FIXED + [fresh.randrange(10**6, 10**9) for _ in range(3)], 0
+    for seed in seeds:
+        scene = _generated(seed, tmp_path)
+        while scene is None:  # a scene compare cannot judge, or a large one: the next seed instead
+            seed += 1
+            scene = _generated(seed, tmp_path)
+        names = ALL if scene.render.depth_test else ("color", "normal", "object_id")
+        vk, ref = _outputs_both(scene, names)
+        _assert_exact_where_compare_is(scene, vk, ref, f"seed {seed}")
+        judged += 1
+    assert judged == len(seeds)
+
+
+@pytest.mark.unit
+def test_only_what_is_asked_for_is_allocated(vulkan):
+    scene = _plane("perspective").build()
+    for kwargs, depth, captures in (({}, False, False), ({"keep_depth": True}, True, False),
+                                    ({"capture": True}, True, True)):
+        frame = vulkan.prepare(scene, **kwargs)
+        try:
+            assert hasattr(frame, "depth_readback") == depth, kwargs
+            assert bool(frame.captures) == captures and frame.key.capture == captures, kwargs
+            frame.submit()
+            if depth:
+                assert np.all(frame.read_depth() == np.float32(0.75))
+        finally:
+            frame.destroy()
+
+
+@pytest.mark.unit
+def test_outputs_agree_however_they_are_asked_for():
+    """Depth alone (the lean frame) equals depth from the capture frame; color equals the plain render."""
+    scene = _plane("perspective", samples=4)
+    alone = renderer.render(scene, validation=VALIDATION, outputs="depth")
+    together = renderer.render(scene, validation=VALIDATION, outputs=ALL)
+    assert set(alone) == {"depth", "linear_depth", "clip_from_world", "view_from_world", "clip_from_view",
+                          "viewport"}
+    assert np.array_equal(alone["depth"], together["depth"])
+    assert np.array_equal(together["color"], renderer.render(scene, validation=VALIDATION))
+    with renderer.Session(validation=VALIDATION) as session:
+        frames = list(session.frames("scenes/wobble.toml", 3, orbit=30, outputs=("color", "object_id"),
+                                     width=40, height=30))
+        plain = list(session.frames("scenes/wobble.toml", 3, orbit=30, width=40, height=30))
+    assert all(np.array_equal(f["color"], p) for f, p in zip(frames, plain, strict=True))
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize(("outputs", "message", "kind"), [
+    (("color", "dpeth"), "outputs: 'dpeth' is not one of color, depth, normal, object_id (did you mean 'depth'?)",
+     ValueError),
+    ((), "outputs: names no output", ValueError),
+    (3, "outputs: must be a tuple of output names", TypeError),
+    ((1,), "outputs: an output name is a string", TypeError),
+])
+def test_bad_outputs_are_errors_at_the_callers_line(outputs, message, kind):
+    with pytest.raises(kind) as caught:
+        renderer.render(_plane("perspective"), outputs=outputs)
+    assert isinstance(caught.value, InputError)
+    assert Path(caught.value.file).resolve() == Path(__file__).resolve() and message in str(caught.value)
+
+
+@pytest.mark.unit
+def test_depth_without_the_depth_test_is_refused():
+    scene = _plane("perspective").settings(depth_test=False)
+    with pytest.raises(InputError, match="outputs: the depth output needs render.depth_test = true"):
+        renderer.render(scene, outputs="depth")
+    assert set(renderer.render(scene, validation=VALIDATION, outputs="object_id")) >= {"object_id"}
+
+
+@pytest.mark.unit
+def test_cli_writes_each_output_file(tmp_path, capsys):
+    scene = ROOT / "scenes" / "cubes_perspective.toml"
+    files = {"-o": "c.png", "--depth": "d.npy", "--linear-depth": "l.npy", "--normals": "n.npy", "--ids": "i.png"}
+    args = [a for option, name in files.items() for a in (option, tmp_path / name)]
+    code, _, err = run_cli(capsys, "render", scene, "--width", 48, "--height", 36, *args)
+    assert code == 0, err
+    expected = renderer.render(scene, backend="reference", outputs=ALL, width=48, height=36)
+    assert np.array_equal(np.load(tmp_path / "d.npy").view(np.uint32), expected["depth"].view(np.uint32))
+    assert np.array_equal(np.load(tmp_path / "l.npy"), expected["linear_depth"])
+    assert np.array_equal(np.load(tmp_path / "n.npy"), expected["normal"])
+    ids = Image.open(tmp_path / "i.png")
+    assert ids.mode.startswith("I") and np.array_equal(np.array(ids), expected["object_id"])
+    assert np.array_equal(np.array(Image.open(tmp_path / "c.png")), expected["color"])
+    code, _, err = run_cli(capsys, "render", scene, "--width", 48, "--height", 36, "--ids", tmp_path / "i.npy")
+    assert code == 0 and np.array_equal(np.load(tmp_path / "i.npy"), expected["object_id"])
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize(("args", "message"), [
+    (["--depth", "D.png"], "error: --depth {dir}/D.png: the file name must end in .npy"),
+    (["--normals", "N.txt"], "error: --normals {dir}/N.txt: the file name must end in .npy"),
+    (["--ids", "I.jpg"], "error: --ids {dir}/I.jpg: the file name must end in .png (16-bit grey) or .npy"),
+    (["--ids", "I%d.png", "--frames", "2", "-o", "f%d.png"],
+     "error: command line: --ids applies to a single frame, not a sequence"),
+    (["--depth", "D.npy", "--set", "render.depth_test=false", "-o", "c.png"],
+     "error: {scene}: --depth: the depth output needs render.depth_test = true"),
+])
+def test_cli_output_errors_are_one_line_exit_2_and_nothing_written(tmp_path, capsys, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    scene = ROOT / "scenes" / "cubes_perspective.toml"
+    args = [str(tmp_path / a) if re.search(r"\.(png|npy|txt|jpg)$", a) else a for a in args]
+    code, _, err = run_cli(capsys, "render", scene, "--width", 32, "--height", 24, *args)
+    assert code == 2
+    assert one_error_line(err).startswith(message.format(dir=tmp_path, scene=scene))
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.unit
+def test_batch_jobs_keep_their_outputs(tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'[[jobs]]\nscene = "{ROOT / "scenes" / "cubes_perspective.toml"}"\nname = "cubes"\n'
+                    'set = { "output.width" = 40, "output.height" = 30 }\noutputs = ["object_id", "depth"]\n')
+    code, _, err = run_cli(capsys, "batch", spec, "-o", tmp_path / "out", "--workers", 1)
+    assert code == 0, err
+    out = tmp_path / "out"
+    expected = renderer.render(ROOT / "scenes" / "cubes_perspective.toml", backend="reference",
+                               outputs=("depth", "object_id"), width=40, height=30)
+    assert np.array_equal(np.load(out / "cubes.depth.npy"), expected["depth"])
+    assert np.array_equal(np.load(out / "cubes.linear_depth.npy"), expected["linear_depth"])
+    assert np.array_equal(np.array(Image.open(out / "cubes.object_id.png")), expected["object_id"])
+    import json
+
+    record = json.loads((out / "batch.json").read_text())["jobs"][0]
+    assert sorted(record["outputs"]) == ["depth", "linear_depth", "object_id"]
+    spec.write_text(spec.read_text().replace('"depth"]', '"dpeth"]'))
+    code, _, err = run_cli(capsys, "batch", spec, "-o", tmp_path / "out2")
+    assert code == 2
+    assert one_error_line(err) == (f"error: {spec}:5: jobs[0].outputs[1]: 'dpeth' is not one of depth, normal, "
+                                   "object_id (did you mean 'depth'?)")
+    assert not (tmp_path / "out2").exists()
+
+
+def _example() -> str:
+    """The pyrender-style example of docs/api.md, as written there."""
+    text = (ROOT / "docs" / "api.md").read_text()
+    section = text.split("## Depth, normals and object ids", 1)[1]
+    return section.split("```python\n", 1)[1].split("```", 1)[0]
+
+
+@pytest.mark.parity
+def test_the_api_docs_example_runs_as_written_and_matches_the_reference(monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    namespace: dict = {"__name__": "docs_example"}
+    exec(compile(_example(), "docs/api.md", "exec"), namespace)  # noqa: S102 -- the documented code, as is
+    printed = capsys.readouterr().out.splitlines()
+    assert printed == ["(72, 96, 4) float32 uint16", "{1: 'ball', 2: 'floor'}", "3.33"]
+    frames, scene, eye = namespace["frames"], namespace["scene"], namespace["eye"]
+    assert len(frames) == 30
+    for frame, out in enumerate(frames):
+        ref = renderer.render(scene, backend="reference", outputs=("depth", "object_id"),
+                              overrides={"camera.eye": eye(frame)})
+        assert np.array_equal(out["depth"].view(np.uint32), ref["depth"].view(np.uint32)), frame
+        assert np.array_equal(out["object_id"], ref["object_id"]), frame
+    assert len({out["object_id"].tobytes() for out in frames}) > 1  # the camera moved
