@@ -218,24 +218,23 @@ class Session:
         return image, details
 
     def _render_outputs(self, prepared, scene, outputs: tuple[str, ...]) -> tuple[dict, dict]:
-        """The outputs' dict: a frame that keeps only what they need (the depth attachment; the capture
-        variant for ids and normals), made for this render and freed after it."""
+        """The outputs' dict: a frame that keeps only what they need (the depth attachment; an attachment
+        each for ids and normals), made for this render and freed after it."""
         from . import outputs as outputs_module
 
-        keep_depth, capture = outputs_module.needs(outputs)
+        keep_depth, attachments = outputs_module.needs(outputs)
         depth = object_index = normal = None
         if self.backend == "vulkan":
             vulkan = self._open_vulkan()
             before = len(vulkan.validation_messages)
-            frame = vulkan.prepare(prepared, capture=capture, keep_depth=keep_depth)
+            frame = vulkan.prepare(prepared, keep_depth=keep_depth, outputs=attachments)
             try:
                 result = frame.submit()
-                if capture:
-                    stages = frame.read_captures()
-                    depth = stages.get("depth")
-                    object_index = stages["primitive"][..., 0].astype(np.int64) - 1
-                    normal = stages["world_normal"]
-                elif keep_depth:
+                written = frame.read_attachments()
+                if "object_id" in written:
+                    object_index = written["object_id"][..., 0].astype(np.int64) - 1
+                normal = written.get("world_normal")
+                if keep_depth:
                     depth = frame.read_depth()
             finally:
                 frame.destroy()
@@ -247,11 +246,11 @@ class Session:
             from .scene.prepared import as_prepared
 
             prepared = as_prepared(prepared).with_capture(False)
-            stages = reference.render_stages(prepared, scene.render.precision, keep=keep_depth or capture)
+            stages = reference.render_stages(prepared, scene.render.precision, keep=keep_depth or bool(attachments))
             image, key, stats, messages, shader_files = stages.image, prepared.key, {}, [], set()
             if stages.depth is not None and scene.render.depth_test:
                 depth = stages.depth[..., 0]
-            if capture:
+            if attachments:
                 object_index = stages.object[..., 0].astype(np.int64)
                 h, w = image.shape[:2]
                 normal = stages.varyings.get("world_normal", np.zeros((h, w, 1, 3), np.float32))[..., 0, :]

@@ -121,6 +121,13 @@ VERTEX_CAPTURE_BINDING = 2  # the record buffer's binding in set 0, after the un
 VERTEX_RECORD_BYTES = 16 * len(VERTEX_RECORDS)
 
 
+# The render outputs beyond color and depth (renderer/outputs.py; the API's outputs=), each written only by a
+# frame that asks for it, at locations 1, 2, ... in this order: the object index + 1 alone, and the
+# world_normal varying raw, as its capture record is.
+OUTPUT_CAPTURES = {"object_id": Capture("object_id", 1, 1, np.uint32),
+                   "normal": next(c for c in CAPTURES if c.name == "world_normal")}
+
+
 def read_vertex_records(words: np.ndarray) -> dict[str, np.ndarray]:
     """One object's vertex records (float32, 4 per record) -> {output name: (N, width)}."""
     records = np.asarray(words, np.float32).reshape(-1, len(VERTEX_RECORDS), 4)
@@ -130,7 +137,7 @@ def read_vertex_records(words: np.ndarray) -> dict[str, np.ndarray]:
 def read_attachment(capture: Capture, words: np.ndarray, height: int, width: int) -> np.ndarray:
     """A capture attachment's bytes -> (H, W, width): the varyings at their own width, as float32."""
     image = np.asarray(words).view(capture.dtype).reshape(height, width, capture.channels)
-    return image if capture.name == "primitive" else image[..., :VARYING[capture.name].width]
+    return image[..., :VARYING[capture.name].width] if capture.name in VARYING else image
 
 
 # ------------------------------------------------------------------ GLSL headers
@@ -245,9 +252,32 @@ def capture_frag() -> str:
     return _GENERATED + "\n".join(lines + ["}"]) + "\n"
 
 
+def outputs_frag() -> str:
+    lines = [
+        "// Render outputs, fragment side (the API's outputs=; compiled in only for a frame that asks for them).",
+        "// Included after interface_frag.glsl. OUTPUT_<NAME> is defined to the output's attachment location",
+        "// (1, 2, ... in the order object_id, normal) for the outputs asked for: the object index + 1, and",
+        "// the raw interpolated world_normal as float bits (as capture_frag.glsl writes it), both in integer",
+        "// attachments, so that 4x MSAA resolves them with SAMPLE_ZERO.",
+    ]
+    for name, c in OUTPUT_CAPTURES.items():
+        upper = name.upper()
+        kind = "uint" if c.channels == 1 else f"uvec{c.channels}"
+        lines += [f"#ifdef OUTPUT_{upper}", f"layout(location = OUTPUT_{upper}) out {kind} output_{name};"]
+        if name == "object_id":
+            lines += ["layout(push_constant) uniform OutputPush {", "    uint object_index;", "} output_push;"]
+        lines.append("#endif")
+    lines += ["", "void write_outputs() {"]
+    for name, c in OUTPUT_CAPTURES.items():
+        value = ("output_push.object_index + 1u" if name == "object_id"
+                 else f"floatBitsToUint({_as_vec4(VARYING[c.name])})")
+        lines += [f"#ifdef OUTPUT_{name.upper()}", f"    output_{name} = {value};", "#endif"]
+    return _GENERATED + "\n".join(lines + ["}"]) + "\n"
+
+
 def _as_vec4(v: Varying) -> str:
     return v.name if v.width == 4 else f"vec4({v.name}{', 0.0' * (4 - v.width)})"
 
 
 HEADERS = {"interface_vert.glsl": interface_vert, "interface_frag.glsl": interface_frag,
-           "capture_vert.glsl": capture_vert, "capture_frag.glsl": capture_frag}
+           "capture_vert.glsl": capture_vert, "capture_frag.glsl": capture_frag, "outputs_frag.glsl": outputs_frag}

@@ -5,8 +5,8 @@ depth attachment (H, W), the winning object's index (H, W; -1 = none) and the in
 varying (H, W, 3; NaN or 0 where none) - and the `Scene`; hands on the dict `renderer.render(scene,
 outputs=...)` returns (docs/api.md). Both executors feed it the very arrays `renderer compare` judges, so
 the outputs agree bit for bit whenever the comparison does. Which stages an executor must keep is
-`needs(outputs)`: the depth attachment alone for depth; the capture variant (ids and varyings) for
-normals and ids. Imports neither executor.
+`needs(outputs)`: the depth attachment for depth; for ids and normals an attachment each, written by a
+variant of the fragment stage compiled for them (shaders/outputs_frag.glsl). Imports neither executor.
 """
 
 from __future__ import annotations
@@ -60,9 +60,11 @@ def check_outputs(outputs, origin: tuple) -> tuple[str, ...]:
     return tuple(name for name in OUTPUTS if name in names)
 
 
-def needs(outputs: tuple[str, ...]) -> tuple[bool, bool]:
-    """(keep the depth attachment, render the capture variant) for these outputs."""
-    return "depth" in outputs, "normal" in outputs or "object_id" in outputs
+def needs(outputs: tuple[str, ...]) -> tuple[bool, tuple[str, ...]]:
+    """(keep the depth attachment, the outputs written to attachments of their own) for these outputs."""
+    from .interfaces import OUTPUT_CAPTURES
+
+    return "depth" in outputs, tuple(name for name in OUTPUT_CAPTURES if name in outputs)
 
 
 def check_scene(scene, outputs: tuple[str, ...], origin: tuple = (None, None), key: str = "outputs"):

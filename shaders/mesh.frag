@@ -11,6 +11,9 @@
 #ifdef CAPTURE
 #include "capture_frag.glsl"
 #endif
+#if defined(OUTPUT_OBJECT_ID) || defined(OUTPUT_NORMAL)
+#include "outputs_frag.glsl"
+#endif
 
 void main() {
 #if defined(SHADING_PHONG) || defined(SHADING_BLINN)
@@ -22,5 +25,8 @@ void main() {
 #endif
 #ifdef CAPTURE
     capture_fragment();
+#endif
+#if defined(OUTPUT_OBJECT_ID) || defined(OUTPUT_NORMAL)
+    write_outputs();
 #endif
 }

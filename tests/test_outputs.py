@@ -192,17 +192,29 @@ def test_outputs_of_generated_scenes_equal_the_references(tmp_path):
 
 
 @pytest.mark.unit
-def test_only_what_is_asked_for_is_allocated(vulkan):
-    scene = _plane("perspective").build()
-    for kwargs, depth, captures in (({}, False, False), ({"keep_depth": True}, True, False),
-                                    ({"capture": True}, True, True)):
+@pytest.mark.parametrize("samples", [1, 4])
+def test_only_what_is_asked_for_is_allocated_and_compiled(vulkan, samples):
+    scene = _plane("perspective", samples=samples).build()
+    for kwargs, depth, attachments in (
+            ({}, False, []), ({"keep_depth": True}, True, []), ({"outputs": ("object_id",)}, False, ["object_id"]),
+            ({"outputs": ("normal",)}, False, ["world_normal"]),
+            ({"keep_depth": True, "outputs": ("object_id", "normal")}, True, ["object_id", "world_normal"])):
         frame = vulkan.prepare(scene, **kwargs)
         try:
             assert hasattr(frame, "depth_readback") == depth, kwargs
-            assert bool(frame.captures) == captures and frame.key.capture == captures, kwargs
+            assert [c.name for c, *_ in frame.captures] == attachments and not frame.key.capture, kwargs
+            defines = frame.key.pipelines[0].program.defines()
+            wanted = {f"OUTPUT_{n.upper()}": str(i) for i, n in enumerate(kwargs.get("outputs", ()), 1)}
+            assert {k: v for k, v in defines.items() if k.startswith("OUTPUT_")} == wanted, kwargs
+            assert "CAPTURE" not in defines
             frame.submit()
             if depth:
                 assert np.all(frame.read_depth() == np.float32(0.75))
+            written = frame.read_attachments()
+            if "object_id" in written:
+                assert np.all(written["object_id"] == 1)
+            if "world_normal" in written:
+                assert np.all(written["world_normal"] == np.float32([0, 0, 1]))
         finally:
             frame.destroy()
 

@@ -8,7 +8,8 @@ read the very same arrays and uniform bytes. The refusals of geometry the GPU ca
 (geometry.check_clip_range) run here, once.
 
 The keys of a capture frame (renderer compare) differ from a plain frame's only in `ProgramKey.capture`:
-`with_capture` gives the other set without preparing the geometry again. `with_scene` is another frame of
+`with_capture` gives the other set without preparing the geometry again; so do those of a frame writing
+render outputs beside the color (`ProgramKey.outputs`, `with_outputs`). `with_scene` is another frame of
 the same geometry (a sequence, renderer watch): the uniform blocks and keys are made again, the geometry
 is kept.
 """
@@ -46,6 +47,7 @@ class PreparedScene:
     frame_block: np.ndarray  # layouts.FRAME_BLOCK, 1-element structured array
     key: FrameKey
     capture: bool = False
+    outputs: tuple[str, ...] = ()  # render outputs beside the color (renderer/outputs.py): object_id, normal
 
     @property
     def geometries(self) -> list[DrawGeometry]:
@@ -58,35 +60,43 @@ class PreparedScene:
     def with_capture(self, capture: bool) -> PreparedScene:
         """The same geometry and uniform blocks (shared, not copied) with the keys of a capture (or a plain)
         frame."""
-        if capture == self.capture:
+        if capture == self.capture and not (capture and self.outputs):
             return self
         return _build(self.scene, self.geometries, capture, self.frame_block, [o.block for o in self.objects],
-                      checked=True)
+                      checked=True, outputs=() if capture else self.outputs)
+
+    def with_outputs(self, outputs: tuple[str, ...]) -> PreparedScene:
+        """The same geometry and uniform blocks with the keys of a plain frame that also writes `outputs`."""
+        if outputs == self.outputs and not self.capture:
+            return self
+        return _build(self.scene, self.geometries, False, self.frame_block, [o.block for o in self.objects],
+                      checked=True, outputs=outputs)
 
     def with_scene(self, scene: Scene) -> PreparedScene:
         """Another frame of this geometry: `scene` must have objects of the same meshes and shading."""
-        return prepare_scene(scene, self.capture, self.geometries)
+        return prepare_scene(scene, self.capture, self.geometries, self.outputs)
 
 
-def prepare_scene(scene: Scene, capture: bool = False,
-                  geometries: list[DrawGeometry] | None = None) -> PreparedScene:
+def prepare_scene(scene: Scene, capture: bool = False, geometries: list[DrawGeometry] | None = None,
+                  outputs: tuple[str, ...] = ()) -> PreparedScene:
     """Prepare `scene` (refusing geometry beyond float32's or the clipper's range); `geometries`: the
     scene's prepared geometry when the caller already has it (another frame of the same meshes)."""
     if geometries is None:
         geometries = [_geometry.prepare(obj) for obj in scene.objects]
-    return _build(scene, geometries, capture)
+    return _build(scene, geometries, capture, outputs=outputs)
 
 
 def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blocks=None,
-           checked: bool = False) -> PreparedScene:
+           checked: bool = False, outputs: tuple[str, ...] = ()) -> PreparedScene:
     if not checked:
         _geometry.check_clip_range(scene, geometries)
     if frame_block is None:
         frame_block = layouts.pack_frame(scene)
         object_blocks = [layouts.pack_object(scene, obj) for obj in scene.objects]
-    objects = tuple(PreparedObject(i, obj, g, pipeline_key(scene, obj, g, capture), block)
+    objects = tuple(PreparedObject(i, obj, g, pipeline_key(scene, obj, g, capture, outputs), block)
                     for i, (obj, g, block) in enumerate(zip(scene.objects, geometries, object_blocks, strict=True)))
-    return PreparedScene(scene, objects, frame_block, frame_key(scene, [o.key for o in objects], capture), capture)
+    return PreparedScene(scene, objects, frame_block, frame_key(scene, [o.key for o in objects], capture, outputs),
+                         capture, outputs)
 
 
 def as_prepared(scene: Scene | PreparedScene, capture: bool = False) -> PreparedScene:

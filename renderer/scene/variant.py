@@ -30,6 +30,7 @@ class ProgramKey:
     include_dirs: tuple[str, ...] = ()
     capture: bool = False  # renderer compare: also write every stage's values out (capture_*.glsl)
     precision: str = "fp32"  # the built-in shaders' arithmetic type (precision.glsl)
+    outputs: tuple[str, ...] = ()  # render outputs written beside the color (outputs_frag.glsl), in order
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
@@ -39,6 +40,7 @@ class ProgramKey:
         d.update(interfaces.varying_defines(*self.varyings()))
         if self.capture:
             d["CAPTURE"] = "1"
+        d.update({"OUTPUT_" + name.upper(): str(location) for location, name in enumerate(self.outputs, 1)})
         if self.precision != "fp32":
             d["PRECISION_" + self.precision.upper()] = "1"
         d.update(self.user_defines)
@@ -76,9 +78,11 @@ class FrameKey:
     pipelines: tuple[PipelineKey, ...]
     capture: bool = False
     reversed_z: bool = False
+    outputs: tuple[str, ...] = ()  # the render outputs the pipelines write beside the color (ProgramKey.outputs)
 
 
-def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False) -> PipelineKey:
+def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False,
+                 outputs: tuple[str, ...] = ()) -> PipelineKey:
     shader = obj.shader
     lit = obj.lit or shader is not None  # a custom shader may light: it gets every light
     program = ProgramKey(
@@ -86,7 +90,8 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         geometry.normals is not None, geometry.colors is not None,
         None if shader is None or shader.vertex is None else str(shader.vertex),
         None if shader is None or shader.fragment is None else str(shader.fragment),
-        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture, scene.render.precision)
+        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture, scene.render.precision,
+        outputs)
     return PipelineKey(
         program=program,
         topology=geometry.topology,
@@ -96,10 +101,10 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
     )
 
 
-def frame_key(scene: Scene, pipelines, capture: bool = False) -> FrameKey:
+def frame_key(scene: Scene, pipelines, capture: bool = False, outputs: tuple[str, ...] = ()) -> FrameKey:
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
                     scene.render.precision, tuple(sorted(set(pipelines), key=_order)), capture,
-                    scene.render.reversed_z)
+                    scene.render.reversed_z, outputs)
 
 
 def _order(key):

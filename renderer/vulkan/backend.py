@@ -126,14 +126,15 @@ class VulkanRenderer:
         return self.ctx.messages
 
     def prepare(self, scene: Scene | PreparedScene, timestamps: bool = False, capture: bool = False,
-                keep_depth: bool = False) -> Frame:
+                keep_depth: bool = False, outputs: tuple[str, ...] = ()) -> Frame:
         """A recorded frame of a scene or a prepared scene (renderer/scene/prepared.py; its geometry is not
         prepared again); `capture` also writes every stage out (renderer compare; costs a lot more);
-        `keep_depth` only stores the depth attachment and reads it back (the API's depth output)."""
+        `keep_depth` stores the depth attachment and reads it back, `outputs` ("object_id", "normal") are
+        written to attachments of their own and read back (the API's outputs)."""
         if self.ctx.abandoned:
             raise RenderError("this renderer gave up a frame that was still running (timeout or Ctrl-C) and "
                               "cannot render again; open a new one")
-        return Frame(self, scene, timestamps, capture, keep_depth=keep_depth)
+        return Frame(self, scene, timestamps, capture, keep_depth=keep_depth, outputs=outputs)
 
     def sequence(self, scenes: Iterable[Scene], in_flight: int = 2) -> Iterator[RenderResult]:
         """Render every scene of `scenes`, in order, yielding one result each.
@@ -208,10 +209,12 @@ def _same_mesh(a, b, by_content: bool) -> bool:
 
 class Frame:
     def __init__(self, renderer: VulkanRenderer, scene: Scene | PreparedScene, timestamps: bool,
-                 capture: bool = False, prepared: PreparedScene | None = None, keep_depth: bool = False):
+                 capture: bool = False, prepared: PreparedScene | None = None, keep_depth: bool = False,
+                 outputs: tuple[str, ...] = ()):
         """`prepared`: a PreparedScene of the same objects' geometry (another frame of a sequence), made
         again for `scene` without preparing the geometry again. `keep_depth`: the depth attachment is
-        stored and read back (a capture frame always does)."""
+        stored and read back (a capture frame always does). `outputs`: the render outputs written beside
+        the color (interfaces.OUTPUT_CAPTURES), in that order."""
         if isinstance(scene, PreparedScene):
             prepared, scene = scene, scene.scene
         self.renderer = renderer
@@ -243,8 +246,9 @@ class Frame:
             prepared = as_prepared(scene, capture)
         elif prepared.scene is not scene:
             prepared = prepared.with_scene(scene)
-        self.prepared = prepared = prepared.with_capture(capture)
+        self.prepared = prepared = prepared.with_capture(True) if capture else prepared.with_outputs(tuple(outputs))
         self.key = prepared.key
+        self.outputs = prepared.outputs
         try:
             with vk_call("building the frame"):
                 pipeline_ms0 = time.perf_counter()
@@ -278,7 +282,7 @@ class Frame:
         # The image the host reads is rendered (or resolved) in linear tiling and read in place: no
         # image-to-buffer copy on the device (llvmpipe keeps render targets linear anyway). Capture
         # frames keep the copies: their stage images are read the same way as always.
-        self.linear = not self.capture and linear_target_supported(
+        self.linear = not self.capture and not self.outputs and linear_target_supported(
             self.ctx, fmt, w, h, 4 * np.dtype(self.dtype).itemsize)
         final_usage = color_usage | (0 if self.linear else vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
         if out.samples > 1:
@@ -297,10 +301,13 @@ class Frame:
         self.readback = None if self.linear else res.buffer(w * h * self.pixel_bytes,
                                                             vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
         # Capture targets (renderer compare): images, their SAMPLE_ZERO resolves at 4x, readback buffers.
+        # The render outputs are captures too: the same attachments, fewer of them.
         self.captures = []  # (interfaces.Capture, attachment image, image read back, buffer)
-        if self.capture:
+        kept = list(zip(interfaces.CAPTURES, CAPTURE_FORMATS, strict=True)) if self.capture else [
+            (c, getattr(vk, "VK_FORMAT_" + c.vk_format)) for c in map(interfaces.OUTPUT_CAPTURES.get, self.outputs)]
+        if kept:
             transfer = vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT
-            for capture, fmt_c in zip(interfaces.CAPTURES, CAPTURE_FORMATS, strict=True):
+            for capture, fmt_c in kept:
                 channels = capture.channels
                 if out.samples > 1:
                     image = res.image(w, h, fmt_c, color_usage, samples=out.samples)
@@ -354,7 +361,7 @@ class Frame:
         self.descriptor_pool = vk.vkCreateDescriptorPool(
             device, vk.VkDescriptorPoolCreateInfo(maxSets=1, pPoolSizes=sizes), None)
         pipelines = self.renderer.pipelines
-        self.layout = pipelines.capture_layouts()[1] if self.capture else pipelines.layout
+        self.layout = pipelines.layout_of(prepared.objects[0].key.program) if prepared.objects else pipelines.layout
         set_layouts = [pipelines.capture_layouts()[0] if self.capture else pipelines.set_layout]
         self.descriptor_set = vk.vkAllocateDescriptorSets(device, vk.VkDescriptorSetAllocateInfo(
             descriptorPool=self.descriptor_pool, pSetLayouts=set_layouts))[0]
@@ -515,7 +522,7 @@ class Frame:
             offsets = [draw.object_offset] + ([self.record_offsets[index]] if self.capture else [])
             vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, 1, sets, len(offsets),
                                        offsets)
-            if self.capture:
+            if self.capture or "object_id" in self.outputs:
                 object_index = np.array([index], np.uint32)
                 vk.vkCmdPushConstants(cb, layout, vk.VK_SHADER_STAGE_FRAGMENT_BIT, 0, 4,
                                       vk.ffi.from_buffer(object_index))
@@ -563,7 +570,7 @@ class Frame:
                                   self.readback.handle, 1, regions)
         # Buffer memory barrier: the copy's transfer writes made visible to the host's reads (after the fence).
         buffer_barriers = [self._host_read_barrier(self.readback, vk.VK_ACCESS_TRANSFER_WRITE_BIT)]
-        if self.capture:
+        if self.captures:
             self._record_capture_copies(cb, region, buffer_barriers)
         elif self.keep_depth:
             self._record_depth_copy(cb, buffer_barriers)
@@ -593,13 +600,14 @@ class Frame:
             vk.vkCmdCopyImageToBuffer(cb, final.handle, src, buffer.handle, 1, regions)
             buffer_barriers.append(self._host_read_barrier(buffer, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
         self._record_depth_copy(cb, buffer_barriers)
-        buffer_barriers.append(self._host_read_barrier(self.vertex_records, vk.VK_ACCESS_SHADER_WRITE_BIT))
+        if self.capture:
+            buffer_barriers.append(self._host_read_barrier(self.vertex_records, vk.VK_ACCESS_SHADER_WRITE_BIT))
 
     def _record_depth_copy(self, cb, buffer_barriers):
         """The stored depth (its SAMPLE_ZERO resolve at 4x) copied to its readback buffer."""
         src = vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL
         depth = self.depth_resolve or self.depth
-        if depth is not None:
+        if self.keep_depth:
             # Image memory barrier: the depth image DEPTH_ATTACHMENT_OPTIMAL -> TRANSFER_SRC_OPTIMAL. A resolve
             # writes in the color-output stage; the depth tests write in the late-test stage.
             self._barrier(cb, depth, vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, src,
@@ -631,17 +639,22 @@ class Frame:
     def read_captures(self) -> dict:
         """After submit(): every stage's values as numpy arrays, named as in renderer/interfaces.py: per
         attachment (H, W, width); "depth" (H, W); "vertex" per object {output name: (N, width)}."""
+        stages = self.read_attachments()
+        if self.depth is not None:
+            stages["depth"] = self.read_depth()
+        words = self.vertex_records.read(np.float32, self.record_offsets[-1] // 4)
+        stages["vertex"] = [interfaces.read_vertex_records(words[a // 4:b // 4])
+                            for a, b in zip(self.record_offsets[:-1], self.record_offsets[1:], strict=True)]
+        return stages
+
+    def read_attachments(self) -> dict:
+        """After submit(): each capture (or render output) attachment, (H, W, width), by its name."""
         out = self.scene.output
         h, w = out.height, out.width
         stages = {}
         for capture, _, _, buffer in self.captures:
             words = buffer.read(np.uint32, h * w * capture.channels)
             stages[capture.name] = interfaces.read_attachment(capture, words, h, w)
-        if self.depth is not None:
-            stages["depth"] = self.read_depth()
-        words = self.vertex_records.read(np.float32, self.record_offsets[-1] // 4)
-        stages["vertex"] = [interfaces.read_vertex_records(words[a // 4:b // 4])
-                            for a, b in zip(self.record_offsets[:-1], self.record_offsets[1:], strict=True)]
         return stages
 
     def read_depth(self) -> np.ndarray:

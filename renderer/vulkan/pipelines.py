@@ -77,6 +77,22 @@ class PipelineCache:
         self.layout = vk.vkCreatePipelineLayout(
             device, vk.VkPipelineLayoutCreateInfo(pSetLayouts=set_layouts), None)
         self._capture_layouts = None
+        self._object_index_layout = None
+
+    def object_index_layout(self):
+        """The pipeline layout of frames writing the object_id output: + the object index (a push constant)."""
+        if self._object_index_layout is None:
+            set_layouts = [self.set_layout]
+            ranges = [vk.VkPushConstantRange(stageFlags=vk.VK_SHADER_STAGE_FRAGMENT_BIT, offset=0, size=4)]
+            self._object_index_layout = vk.vkCreatePipelineLayout(self.ctx.device, vk.VkPipelineLayoutCreateInfo(
+                pSetLayouts=set_layouts, pPushConstantRanges=ranges), None)
+        return self._object_index_layout
+
+    def layout_of(self, program) -> object:
+        """The pipeline layout a program's pipelines are made with and its draws bind with."""
+        if program.capture:
+            return self.capture_layouts()[1]
+        return self.object_index_layout() if "object_id" in program.outputs else self.layout
 
     def capture_layouts(self):
         """(set layout, pipeline layout) of capture pipelines: + the vertex record buffer, + the object index."""
@@ -185,7 +201,8 @@ class PipelineCache:
         blend_attachment = vk.VkPipelineColorBlendAttachmentState(
             blendEnable=vk.VK_FALSE, colorWriteMask=vk.VK_COLOR_COMPONENT_R_BIT | vk.VK_COLOR_COMPONENT_G_BIT
             | vk.VK_COLOR_COMPONENT_B_BIT | vk.VK_COLOR_COMPONENT_A_BIT)
-        color_formats = [FORMATS[frame.color_format][0]] + (CAPTURE_FORMATS if key.program.capture else [])
+        color_formats = [FORMATS[frame.color_format][0]] + (CAPTURE_FORMATS if key.program.capture else []) + [
+            getattr(vk, "VK_FORMAT_" + interfaces.OUTPUT_CAPTURES[name].vk_format) for name in key.program.outputs]
         blend_attachments = [blend_attachment] * len(color_formats)
         blend = vk.VkPipelineColorBlendStateCreateInfo(pAttachments=blend_attachments)
         dynamic_states = [vk.VK_DYNAMIC_STATE_VIEWPORT, vk.VK_DYNAMIC_STATE_SCISSOR]
@@ -197,7 +214,7 @@ class PipelineCache:
             pNext=rendering, pStages=stages, pVertexInputState=vertex_input, pInputAssemblyState=assembly,
             pViewportState=viewport, pRasterizationState=raster, pMultisampleState=multisample,
             pDepthStencilState=depth if frame.depth_test else None, pColorBlendState=blend,
-            pDynamicState=dynamic, layout=self.capture_layouts()[1] if key.program.capture else self.layout,
+            pDynamicState=dynamic, layout=self.layout_of(key.program),
             renderPass=None, subpass=0)
         pipelines = [info]
         return vk.vkCreateGraphicsPipelines(self.ctx.device, None, 1, pipelines, None)[0]
@@ -214,6 +231,9 @@ class PipelineCache:
         self._modules.clear()
         vk.vkDestroyPipelineLayout(device, self.layout, None)
         vk.vkDestroyDescriptorSetLayout(device, self.set_layout, None)
+        if self._object_index_layout is not None:
+            vk.vkDestroyPipelineLayout(device, self._object_index_layout, None)
+            self._object_index_layout = None
         if self._capture_layouts is not None:
             vk.vkDestroyPipelineLayout(device, self._capture_layouts[1], None)
             vk.vkDestroyDescriptorSetLayout(device, self._capture_layouts[0], None)

@@ -78,7 +78,11 @@ class ShaderCompiler:
         user = Path(user)
         wrapper = ("#version 450\n#extension GL_GOOGLE_include_directive : require\n"
                    f'#include "interface_{stage}.glsl"\n')
-        if not program.capture:
+        if program.outputs and stage == "frag":
+            # The user's main() becomes user_main(), run before the outputs' writes.
+            wrapper += f'#include "outputs_frag.glsl"\n#define main user_main\n#include "{user.name}"\n#undef main\n'
+            wrapper += "void main() {\n    user_main();\n    write_outputs();\n}\n"
+        elif not program.capture:
             wrapper += f'#include "{user.name}"\n'
         else:
             # The user's main() becomes user_main(), run before the capture writes.
