@@ -2,7 +2,8 @@
 
 `VulkanRenderer.prepare(scene)` builds a `Frame`: the targets its variant key asks
 for (color; a 4x image and resolve only at 4 samples; D32 depth only with the depth
-test), uniform and vertex buffers, one descriptor set, and a command buffer recorded
+test, read back only when asked for; the render outputs' attachments only for the
+outputs asked for), uniform and vertex buffers, one descriptor set, and a command buffer recorded
 once. `Frame.submit()` runs it and reads the color target back into numpy;
 resubmitting costs one queue submit. `Frame.update(scene)` rewrites only the uniforms
 for another frame of the same scene (a turntable's camera, the frame number), and
@@ -281,7 +282,7 @@ class Frame:
         color_usage = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
         # The image the host reads is rendered (or resolved) in linear tiling and read in place: no
         # image-to-buffer copy on the device (llvmpipe keeps render targets linear anyway). Capture
-        # frames keep the copies: their stage images are read the same way as always.
+        # frames and frames writing render outputs keep the copies: their attachments are read the same way.
         self.linear = not self.capture and not self.outputs and linear_target_supported(
             self.ctx, fmt, w, h, 4 * np.dtype(self.dtype).itemsize)
         final_usage = color_usage | (0 if self.linear else vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
@@ -557,6 +558,7 @@ class Frame:
             if self.keep_depth:
                 buffer_barriers = []
                 self._record_depth_copy(cb, buffer_barriers)
+                # Buffer memory barrier: the depth copy's transfer writes made visible to the host's reads.
                 vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT, vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0,
                                         None, len(buffer_barriers), buffer_barriers, 0, None)
             return
