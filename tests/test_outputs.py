@@ -273,8 +273,10 @@ def test_cli_writes_each_output_file(tmp_path, capsys):
     ids = Image.open(tmp_path / "i.png")
     assert ids.mode.startswith("I") and np.array_equal(np.array(ids), expected["object_id"])
     assert np.array_equal(np.array(Image.open(tmp_path / "c.png")), expected["color"])
-    code, _, err = run_cli(capsys, "render", scene, "--width", 48, "--height", 36, "--ids", tmp_path / "i.npy")
+    code, out, err = run_cli(capsys, "render", scene, "--width", 48, "--height", 36, "--ids", tmp_path / "i.npy",
+                             "--explain")
     assert code == 0 and np.array_equal(np.load(tmp_path / "i.npy"), expected["object_id"])
+    assert "outputs: object_id (an attachment each, beside the color)" in out.splitlines()
 
 
 @pytest.mark.unit

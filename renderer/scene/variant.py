@@ -119,6 +119,8 @@ def explain(key: FrameKey) -> list[str]:
     """The key, then each thing the scene does not need and so is not built."""
     lines = [f"frame: format={key.color_format} samples={key.samples} depth_test={key.depth_test} "
              f"cull={key.cull} precision={key.precision}" + (" reversed_z" if key.reversed_z else "")]
+    if key.outputs:
+        lines.append(f"outputs: {', '.join(key.outputs)} (an attachment each, beside the color)")
     for p in key.pipelines:
         prog = p.program
         custom = "".join(f" {stage}={path}" for stage, path in (("vertex", prog.vertex_shader),
