@@ -252,6 +252,35 @@ def test_bad_outputs_are_errors_at_the_callers_line(outputs, message, kind):
 
 
 @pytest.mark.unit
+def test_any_choice_of_outputs_gives_exactly_its_keys():
+    """Over random selections (any order, repeats, a lone name) and random misspellings, fresh each run."""
+    from renderer.outputs import check_outputs
+
+    rng = random.Random()
+    seed = rng.randrange(10**9)
+    rng = random.Random(seed)
+    keys = {"color": {"color"}, "depth": {"depth", "linear_depth"}, "normal": {"normal"},
+            "object_id": {"object_id", "object_names"}}
+    camera = {"clip_from_world", "view_from_world", "clip_from_view", "viewport"}
+    scene = _plane("orthographic").build()
+    with renderer.Session(validation=VALIDATION) as session:
+        for _ in range(6):
+            chosen = [rng.choice(ALL) for _ in range(rng.randint(1, 6))]
+            asked = chosen[0] if len(chosen) == 1 and rng.random() < 0.5 else tuple(chosen)
+            out = session.render(scene, outputs=asked)
+            assert set(out) == camera.union(*(keys[n] for n in chosen)), (seed, asked)
+    for _ in range(200):
+        name = rng.choice(ALL)
+        i = rng.randrange(len(name))
+        wrong = name[:i] + rng.choice("abcdefghijklmnopqrstuvwxyz_") + name[i + 1:]
+        if wrong in ALL:
+            continue
+        with pytest.raises(InputError, match=f"outputs: '{wrong}' is not one of") as caught:
+            check_outputs([name, wrong], (None, None))
+        assert isinstance(caught.value, ValueError), (seed, wrong)
+
+
+@pytest.mark.unit
 def test_depth_without_the_depth_test_is_refused():
     scene = _plane("perspective").settings(depth_test=False)
     with pytest.raises(InputError, match="outputs: the depth output needs render.depth_test = true"):
