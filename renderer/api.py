@@ -138,21 +138,29 @@ class Session:
         self._frames: list = []  # recorded frames kept for the next render (at most two: a sequence's in flight)
         self._vulkan = None
 
-    def render(self, scene, **options) -> np.ndarray:
-        """The image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene); options as
-        `renderer.render`'s. Any validation message raises RenderError."""
+    def render(self, scene, outputs=None, **options) -> np.ndarray | dict:
+        """The image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene), or with `outputs` the
+        dict of those outputs; options as `renderer.render`'s. Any validation message raises RenderError."""
         _check_options("render", options)
         from .scene import Scene
         from .scene.prepared import PreparedScene
 
+        origin = python_caller()
+        if outputs is not None:
+            from .outputs import check_outputs, check_scene
+
+            outputs = check_outputs(outputs, origin)
         if options or not isinstance(scene, Scene | PreparedScene):  # a built scene is taken as it is
             scene = _resolve_scene(scene, **options)
-        image, details = self.render_details(scene)
+        if outputs is not None:
+            check_scene(getattr(scene, "scene", scene), outputs, origin)
+        image, details = self.render_details(scene, outputs)
         _raise_on_validation_messages(details["validation_messages"])
         self.details = details
         return image
 
-    def frames(self, scene, frames, orbit: float = 0.0, fps: float = 30.0, **options) -> Iterator:
+    def frames(self, scene, frames, orbit: float = 0.0, fps: float = 30.0, outputs=None,
+               **options) -> Iterator:
         """The images of a sequence, prepared once, only the uniforms rewritten, two frames in flight.
 
         `frames` an integer N: the turntable `renderer render --frames N --orbit DEGREES --fps F` renders
@@ -160,8 +168,13 @@ class Session:
         updates, each a dict of `PreparedScene.update`'s keywords ({"poses": {"ball": matrix}, "camera":
         {...}}): frame i is the scene after updates 0 to i (what an update does not name stays as the
         last one left it; `scene`, if prepared, is not changed). The iterable is read one frame ahead of
-        the images handed out. Each image is a new array the caller may keep."""
+        the images handed out. Each image is a new array the caller may keep. With `outputs`, each frame's
+        dict of outputs (renderer.render's), rendered one frame at a time."""
         _check_options("frames", options)
+        if outputs is not None:
+            from .outputs import check_outputs
+
+            outputs = check_outputs(outputs, python_caller())
         if not isinstance(frames, int | Iterable) or isinstance(frames, bool | str | dict) or (
                 isinstance(frames, int) and frames < 1):
             raise input_error(f"frames must be a positive integer or an iterable of per-frame updates (dicts), "
@@ -181,20 +194,27 @@ class Session:
                 raise input_error("orbit turns a turntable of N frames: give frames as an integer, or the camera "
                                   "in each update", *python_caller(), key="orbit")
             scenes = _updated_frames(base, frames)
+        if outputs is not None:  # the outputs' frames are not kept between frames: one render each
+            for prepared in scenes:
+                yield self.render(prepared, outputs)
+            return
         for image, details in self.render_sequence(scenes):
             _raise_on_validation_messages(details["validation_messages"])
             self.details = details
             yield image
 
-    def render_details(self, scene) -> tuple[np.ndarray, dict]:
+    def render_details(self, scene, outputs: tuple[str, ...] | None = None) -> tuple[np.ndarray | dict, dict]:
         """(image, details) of a validated `Scene` or `PreparedScene`, validation messages reported in
-        `details` and not raised (the CLI, the pytest plugin and batch workers word them themselves)."""
+        `details` and not raised (the CLI, the pytest plugin and batch workers word them themselves).
+        `outputs` (checked names, renderer/outputs.py): (the dict of those outputs, details)."""
         from .scene.prepared import PreparedScene
 
         t0 = time.perf_counter()
         prepared = scene if isinstance(scene, PreparedScene) else None  # its geometry is not prepared again
         scene = prepared.scene if prepared is not None else scene
-        if self.backend == "vulkan":
+        if outputs is not None:
+            image, details = self._render_outputs(prepared or scene, scene, outputs)
+        elif self.backend == "vulkan":
             vulkan = self._open_vulkan()
             before = len(vulkan.validation_messages)
             # The last frame is kept: rendering the same scene again, another frame of it (at_frame, a
@@ -234,6 +254,47 @@ class Session:
                        "shader_files": set(), "prepared": prepared}
         details["ms"] = (time.perf_counter() - t0) * 1e3
         return image, details
+
+    def _render_outputs(self, prepared, scene, outputs: tuple[str, ...]) -> tuple[dict, dict]:
+        """The outputs' dict: a frame that keeps only what they need (the depth attachment; an attachment
+        each for ids and normals), made for this render and freed after it."""
+        from . import outputs as outputs_module
+
+        keep_depth, attachments = outputs_module.needs(outputs)
+        depth = object_index = normal = None
+        if self.backend == "vulkan":
+            vulkan = self._open_vulkan()
+            before = len(vulkan.validation_messages)
+            frame = vulkan.prepare(prepared, keep_depth=keep_depth, outputs=attachments)
+            try:
+                result = frame.submit()
+                written = frame.read_attachments()
+                if "object_id" in written:
+                    object_index = written["object_id"][..., 0].astype(np.int64) - 1
+                normal = written.get("world_normal")
+                if keep_depth:
+                    depth = frame.read_depth()
+            finally:
+                frame.destroy()
+            image, key, stats = result.image, result.key, result.stats
+            messages, shader_files = vulkan.validation_messages[before:], frame.shader_dependencies
+        else:
+            import reference
+
+            from .scene.prepared import as_prepared
+
+            prepared = as_prepared(prepared).with_capture(False)
+            stages = reference.render_stages(prepared, scene.render.precision, keep=keep_depth or bool(attachments))
+            image, key, stats, messages, shader_files = stages.image, prepared.key, {}, [], set()
+            if stages.depth is not None and scene.render.depth_test:
+                depth = stages.depth[..., 0]
+            if attachments:
+                object_index = stages.object[..., 0].astype(np.int64)
+                h, w = image.shape[:2]
+                normal = stages.varyings.get("world_normal", np.zeros((h, w, 1, 3), np.float32))[..., 0, :]
+        details = {"key": key, "stats": stats, "validation_messages": messages, "shader_files": shader_files,
+                   "prepared": prepared if self.backend != "vulkan" else frame.prepared}
+        return outputs_module.assemble(scene, outputs, image, depth, object_index, normal), details
 
     def render_sequence(self, scenes):
         """(image, details) for each scene of the iterable `scenes`, in order. On Vulkan, frames of one
@@ -302,15 +363,17 @@ def _updated_frames(base, updates) -> Iterator:
 
 
 def render(scene, *, backend: str = "vulkan", validation: bool = False, driver: str | None = None,
-           **options) -> np.ndarray:
-    """Render once: the (H, W, 4) numpy image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene).
+           outputs=None, **options) -> np.ndarray | dict:
+    """Render once: the (H, W, 4) numpy image of `scene` (a path, a SceneBuilder, a Scene or a PreparedScene);
+    with `outputs` (names from "color", "depth", "normal", "object_id"), a dict of those arrays and the
+    camera's matrices (docs/api.md).
 
     Options: overrides ({"materials.0.shininess": 64}, as --set), defines ({"BANDS": 4}, as -D),
     include_dirs (as -I), width, height, samples, precision; backend "vulkan" or "reference";
     validation (the Vulkan validation layer; any message raises RenderError); driver (as --driver)."""
     _check_options("render", options)
     with Session(backend, validation, driver=driver) as session:
-        return session.render(scene, **options)
+        return session.render(scene, outputs, **options)
 
 
 def compare(scene, *, validation: bool = False, driver: str | None = None, **options) -> dict:

@@ -8,7 +8,8 @@ read the very same arrays and uniform bytes. The refusals of geometry the GPU ca
 (geometry.check_clip_range) run here, once.
 
 The keys of a capture frame (renderer compare) differ from a plain frame's only in `ProgramKey.capture`:
-`with_capture` gives the other set without preparing the geometry again. `with_scene` is another frame of
+`with_capture` gives the other set without preparing the geometry again; so do those of a frame writing
+render outputs beside the color (`ProgramKey.outputs`, `with_outputs`). `with_scene` is another frame of
 the same geometry (a sequence, renderer watch): the uniform blocks and keys are made again, the geometry
 is kept; `update` does the same in place from a camera and object poses (the per-frame API).
 """
@@ -46,6 +47,7 @@ class PreparedScene:
     frame_block: np.ndarray  # layouts.FRAME_BLOCK, 1-element structured array
     key: FrameKey
     capture: bool = False
+    outputs: tuple[str, ...] = ()  # render outputs beside the color (renderer/outputs.py): object_id, normal
 
     @property
     def geometries(self) -> list[DrawGeometry]:
@@ -58,10 +60,17 @@ class PreparedScene:
     def with_capture(self, capture: bool) -> PreparedScene:
         """The same geometry and uniform blocks (shared, not copied) with the keys of a capture (or a plain)
         frame."""
-        if capture == self.capture:
+        if capture == self.capture and not (capture and self.outputs):
             return self
         return _build(self.scene, self.geometries, capture, self.frame_block, [o.block for o in self.objects],
-                      checked=True)
+                      checked=True, outputs=() if capture else self.outputs)
+
+    def with_outputs(self, outputs: tuple[str, ...]) -> PreparedScene:
+        """The same geometry and uniform blocks with the keys of a plain frame that also writes `outputs`."""
+        if outputs == self.outputs and not self.capture:
+            return self
+        return _build(self.scene, self.geometries, False, self.frame_block, [o.block for o in self.objects],
+                      checked=True, outputs=outputs)
 
     def update(self, camera=None, poses=None, frame=None, time=None) -> PreparedScene:
         """Make this the next frame: another camera (a dict of eye/target/up, or a (4, 4) view_from_world),
@@ -80,25 +89,27 @@ class PreparedScene:
     def with_scene(self, scene: Scene) -> PreparedScene:
         """Another frame of this geometry: `scene` must have objects of the same meshes and shading. What
         `scene` shares with this frame (the same objects, lights and view) is taken over, not made again."""
-        return _build(scene, self.geometries, self.capture, previous=self)
+        return _build(scene, self.geometries, self.capture, previous=self, outputs=self.outputs)
 
 
-def prepare_scene(scene: Scene, capture: bool = False,
-                  geometries: list[DrawGeometry] | None = None) -> PreparedScene:
+def prepare_scene(scene: Scene, capture: bool = False, geometries: list[DrawGeometry] | None = None,
+                  outputs: tuple[str, ...] = ()) -> PreparedScene:
     """Prepare `scene` (refusing geometry beyond float32's or the clipper's range); `geometries`: the
     scene's prepared geometry when the caller already has it (another frame of the same meshes)."""
     if geometries is None:
         geometries = [_geometry.prepare(obj) for obj in scene.objects]
-    return _build(scene, geometries, capture)
+    return _build(scene, geometries, capture, outputs=outputs)
 
 
 def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blocks=None,
-           checked: bool = False, previous: PreparedScene | None = None) -> PreparedScene:
+           checked: bool = False, previous: PreparedScene | None = None,
+           outputs: tuple[str, ...] = ()) -> PreparedScene:
     """`previous`: a frame of the same geometry. An object it has as it is (the same SceneObject, lights and
     settings) keeps its key; under the same view too, its block, and it is not checked again."""
     same_key = same_block = [False] * len(scene.objects)
     checked_before = False  # the geometry, lights and materials passed check_float32 in `previous`
-    if previous is not None and previous.capture == capture and len(previous.objects) == len(scene.objects):
+    if previous is not None and previous.capture == capture and previous.outputs == outputs and len(
+            previous.objects) == len(scene.objects):
         before = previous.scene
         if (scene.lights == before.lights and scene.render == before.render and scene.defines == before.defines
                 and scene.include_dirs == before.include_dirs):
@@ -116,14 +127,14 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
         object_blocks = [previous.objects[i].block if same_block[i] else layouts.pack_object(scene, obj)
                          for i, obj in enumerate(scene.objects)]
     objects = tuple(PreparedObject(i, obj, g, previous.objects[i].key if same_key[i] else
-                                   pipeline_key(scene, obj, g, capture), block)
+                                   pipeline_key(scene, obj, g, capture, outputs), block)
                     for i, (obj, g, block) in enumerate(zip(scene.objects, geometries, object_blocks, strict=True)))
     if previous is not None and scene.objects and scene.output == previous.scene.output and scene.render == (
             previous.scene.render) and all(a.key == b.key for a, b in zip(objects, previous.objects, strict=True)):
         key = previous.key  # equal keys: the same frame key, without sorting them again
     else:
-        key = frame_key(scene, [o.key for o in objects], capture)
-    return PreparedScene(scene, objects, frame_block, key, capture)
+        key = frame_key(scene, [o.key for o in objects], capture, outputs)
+    return PreparedScene(scene, objects, frame_block, key, capture, outputs)
 
 
 def as_prepared(scene: Scene | PreparedScene, capture: bool = False) -> PreparedScene:

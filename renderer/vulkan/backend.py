@@ -2,7 +2,8 @@
 
 `VulkanRenderer.prepare(scene)` builds a `Frame`: the targets its variant key asks
 for (color; a 4x image and resolve only at 4 samples; D32 depth only with the depth
-test), uniform and vertex buffers, one descriptor set, and a command buffer recorded
+test, read back only when asked for; the render outputs' attachments only for the
+outputs asked for), uniform and vertex buffers, one descriptor set, and a command buffer recorded
 once. `Frame.submit()` runs it and reads the color target back into numpy;
 resubmitting costs one queue submit. `Frame.update(scene)` rewrites only the uniforms
 for another frame of the same scene (a turntable's camera, the frame number), and
@@ -125,13 +126,16 @@ class VulkanRenderer:
     def validation_messages(self) -> list[str]:
         return self.ctx.messages
 
-    def prepare(self, scene: Scene | PreparedScene, timestamps: bool = False, capture: bool = False) -> Frame:
+    def prepare(self, scene: Scene | PreparedScene, timestamps: bool = False, capture: bool = False,
+                keep_depth: bool = False, outputs: tuple[str, ...] = ()) -> Frame:
         """A recorded frame of a scene or a prepared scene (renderer/scene/prepared.py; its geometry is not
-        prepared again); `capture` also writes every stage out (renderer compare; costs a lot more)."""
+        prepared again); `capture` also writes every stage out (renderer compare; costs a lot more);
+        `keep_depth` stores the depth attachment and reads it back, `outputs` ("object_id", "normal") are
+        written to attachments of their own and read back (the API's outputs)."""
         if self.ctx.abandoned:
             raise RenderError("this renderer gave up a frame that was still running (timeout or Ctrl-C) and "
                               "cannot render again; open a new one")
-        return Frame(self, scene, timestamps, capture)
+        return Frame(self, scene, timestamps, capture, keep_depth=keep_depth, outputs=outputs)
 
     def sequence(self, scenes: Iterable[Scene | PreparedScene], in_flight: int = 2,
                  pool: list[Frame] | None = None) -> Iterator[RenderResult]:
@@ -212,9 +216,12 @@ def _same_mesh(a, b, by_content: bool) -> bool:
 
 class Frame:
     def __init__(self, renderer: VulkanRenderer, scene: Scene | PreparedScene, timestamps: bool,
-                 capture: bool = False, prepared: PreparedScene | None = None):
+                 capture: bool = False, prepared: PreparedScene | None = None, keep_depth: bool = False,
+                 outputs: tuple[str, ...] = ()):
         """`prepared`: a PreparedScene of the same objects' geometry (another frame of a sequence), made
-        again for `scene` without preparing the geometry again."""
+        again for `scene` without preparing the geometry again. `keep_depth`: the depth attachment is
+        stored and read back (a capture frame always does). `outputs`: the render outputs written beside
+        the color (interfaces.OUTPUT_CAPTURES), in that order."""
         if isinstance(scene, PreparedScene):
             prepared, scene = scene, scene.scene
         self.renderer = renderer
@@ -241,12 +248,14 @@ class Frame:
             raise RenderError("this device cannot capture stages (needs geometryShader and "
                               "vertexPipelineStoresAndAtomics)")
         self.capture = capture
+        self.keep_depth = (capture or keep_depth) and scene.render.depth_test
         if prepared is None:
             prepared = as_prepared(scene, capture)
         elif prepared.scene is not scene:
             prepared = prepared.with_scene(scene)
-        self.prepared = prepared = prepared.with_capture(capture)
+        self.prepared = prepared = prepared.with_capture(True) if capture else prepared.with_outputs(tuple(outputs))
         self.key = prepared.key
+        self.outputs = prepared.outputs
         try:
             with vk_call("building the frame"):
                 pipeline_ms0 = time.perf_counter()
@@ -279,8 +288,8 @@ class Frame:
         color_usage = vk.VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT
         # The image the host reads is rendered (or resolved) in linear tiling and read in place: no
         # image-to-buffer copy on the device (llvmpipe keeps render targets linear anyway). Capture
-        # frames keep the copies: their stage images are read the same way as always.
-        self.linear = not self.capture and linear_target_supported(
+        # frames and frames writing render outputs keep the copies: their attachments are read the same way.
+        self.linear = not self.capture and not self.outputs and linear_target_supported(
             self.ctx, fmt, w, h, 4 * np.dtype(self.dtype).itemsize)
         final_usage = color_usage | (0 if self.linear else vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT)
         if out.samples > 1:
@@ -293,16 +302,19 @@ class Frame:
         depth_usage = vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT
         if self.scene.render.depth_test:
             self.depth = res.image(w, h, DEPTH_FORMAT, depth_usage | (
-                vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT if self.capture and out.samples == 1 else 0),
+                vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT if self.keep_depth and out.samples == 1 else 0),
                 samples=out.samples, aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
         self.pixel_bytes = 4 * np.dtype(self.dtype).itemsize
         self.readback = None if self.linear else res.buffer(w * h * self.pixel_bytes,
                                                             vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
         # Capture targets (renderer compare): images, their SAMPLE_ZERO resolves at 4x, readback buffers.
+        # The render outputs are captures too: the same attachments, fewer of them.
         self.captures = []  # (interfaces.Capture, attachment image, image read back, buffer)
-        if self.capture:
+        kept = list(zip(interfaces.CAPTURES, CAPTURE_FORMATS, strict=True)) if self.capture else [
+            (c, getattr(vk, "VK_FORMAT_" + c.vk_format)) for c in map(interfaces.OUTPUT_CAPTURES.get, self.outputs)]
+        if kept:
             transfer = vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT
-            for capture, fmt_c in zip(interfaces.CAPTURES, CAPTURE_FORMATS, strict=True):
+            for capture, fmt_c in kept:
                 channels = capture.channels
                 if out.samples > 1:
                     image = res.image(w, h, fmt_c, color_usage, samples=out.samples)
@@ -311,11 +323,11 @@ class Frame:
                     image = final = res.image(w, h, fmt_c, color_usage | transfer)
                 buffer = res.buffer(w * h * channels * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
                 self.captures.append((capture, image, final, buffer))
-            if self.depth is not None:
-                if out.samples > 1:
-                    self.depth_resolve = res.image(w, h, DEPTH_FORMAT, depth_usage | transfer,
-                                                   aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
-                self.depth_readback = res.buffer(w * h * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
+        if self.keep_depth:
+            if out.samples > 1:
+                self.depth_resolve = res.image(w, h, DEPTH_FORMAT, depth_usage | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                               aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
+            self.depth_readback = res.buffer(w * h * 4, vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT)
 
     def _create_uniforms(self):
         """What the vertex and fragment stages read: the frame and per-object uniform blocks, the vertex
@@ -356,7 +368,7 @@ class Frame:
         self.descriptor_pool = vk.vkCreateDescriptorPool(
             device, vk.VkDescriptorPoolCreateInfo(maxSets=1, pPoolSizes=sizes), None)
         pipelines = self.renderer.pipelines
-        self.layout = pipelines.capture_layouts()[1] if self.capture else pipelines.layout
+        self.layout = pipelines.layout_of(prepared.objects[0].key.program) if prepared.objects else pipelines.layout
         set_layouts = [pipelines.capture_layouts()[0] if self.capture else pipelines.set_layout]
         self.descriptor_set = vk.vkAllocateDescriptorSets(device, vk.VkDescriptorSetAllocateInfo(
             descriptorPool=self.descriptor_pool, pSetLayouts=set_layouts))[0]
@@ -480,11 +492,11 @@ class Frame:
                 extra = {"resolveMode": vk.VK_RESOLVE_MODE_SAMPLE_ZERO_BIT,
                          "resolveImageView": self.depth_resolve.view,
                          "resolveImageLayout": vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL}
-            # The depth values are needed after the frame only when they are captured.
+            # The depth values are needed after the frame only when they are read back.
             depth_attachment = vk.VkRenderingAttachmentInfo(
                 imageView=self.depth.view, imageLayout=vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                 loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR, storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE
-                if self.capture else vk.VK_ATTACHMENT_STORE_OP_DONT_CARE, clearValue=depth_clear, **extra)
+                if self.keep_depth else vk.VK_ATTACHMENT_STORE_OP_DONT_CARE, clearValue=depth_clear, **extra)
         area = vk.VkRect2D(offset=vk.VkOffset2D(0, 0), extent=vk.VkExtent2D(out.width, out.height))
         rendering = vk.VkRenderingInfo(renderArea=area, layerCount=1, pColorAttachments=color_attachments,
                                        pDepthAttachment=depth_attachment)
@@ -517,7 +529,7 @@ class Frame:
             offsets = [draw.object_offset] + ([self.record_offsets[index]] if self.capture else [])
             vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, 1, sets, len(offsets),
                                        offsets)
-            if self.capture:
+            if self.capture or "object_id" in self.outputs:
                 object_index = np.array([index], np.uint32)
                 vk.vkCmdPushConstants(cb, layout, vk.VK_SHADER_STAGE_FRAGMENT_BIT, 0, 4,
                                       vk.ffi.from_buffer(object_index))
@@ -549,6 +561,12 @@ class Frame:
             # The next frame starts from UNDEFINED again.
             self._barrier(cb, final, attachment_layout, vk.VK_IMAGE_LAYOUT_GENERAL, color_stage,
                           vk.VK_PIPELINE_STAGE_HOST_BIT, color_write, vk.VK_ACCESS_HOST_READ_BIT)
+            if self.keep_depth:
+                buffer_barriers = []
+                self._record_depth_copy(cb, buffer_barriers)
+                # Buffer memory barrier: the depth copy's transfer writes made visible to the host's reads.
+                vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT, vk.VK_PIPELINE_STAGE_HOST_BIT, 0, 0,
+                                        None, len(buffer_barriers), buffer_barriers, 0, None)
             return
         # Image memory barrier: COLOR_ATTACHMENT_OPTIMAL -> TRANSFER_SRC_OPTIMAL; the copy (transfer stage)
         # waits for the color writes and the resolve.
@@ -560,8 +578,10 @@ class Frame:
                                   self.readback.handle, 1, regions)
         # Buffer memory barrier: the copy's transfer writes made visible to the host's reads (after the fence).
         buffer_barriers = [self._host_read_barrier(self.readback, vk.VK_ACCESS_TRANSFER_WRITE_BIT)]
-        if self.capture:
+        if self.captures:
             self._record_capture_copies(cb, region, buffer_barriers)
+        elif self.keep_depth:
+            self._record_depth_copy(cb, buffer_barriers)
         # One barrier for every buffer the host reads: transfer writes, and the vertex stage's storage
         # writes of the capture records.
         vk.vkCmdPipelineBarrier(cb, vk.VK_PIPELINE_STAGE_TRANSFER_BIT | vk.VK_PIPELINE_STAGE_VERTEX_SHADER_BIT,
@@ -587,8 +607,15 @@ class Frame:
             regions = [color_region]
             vk.vkCmdCopyImageToBuffer(cb, final.handle, src, buffer.handle, 1, regions)
             buffer_barriers.append(self._host_read_barrier(buffer, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
+        self._record_depth_copy(cb, buffer_barriers)
+        if self.capture:
+            buffer_barriers.append(self._host_read_barrier(self.vertex_records, vk.VK_ACCESS_SHADER_WRITE_BIT))
+
+    def _record_depth_copy(self, cb, buffer_barriers):
+        """The stored depth (its SAMPLE_ZERO resolve at 4x) copied to its readback buffer."""
+        src = vk.VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL
         depth = self.depth_resolve or self.depth
-        if depth is not None:
+        if self.keep_depth:
             # Image memory barrier: the depth image DEPTH_ATTACHMENT_OPTIMAL -> TRANSFER_SRC_OPTIMAL. A resolve
             # writes in the color-output stage; the depth tests write in the late-test stage.
             self._barrier(cb, depth, vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, src,
@@ -600,7 +627,6 @@ class Frame:
             regions = [self._whole_image(vk.VK_IMAGE_ASPECT_DEPTH_BIT)]
             vk.vkCmdCopyImageToBuffer(cb, depth.handle, src, self.depth_readback.handle, 1, regions)
             buffer_barriers.append(self._host_read_barrier(self.depth_readback, vk.VK_ACCESS_TRANSFER_WRITE_BIT))
-        buffer_barriers.append(self._host_read_barrier(self.vertex_records, vk.VK_ACCESS_SHADER_WRITE_BIT))
 
     def _whole_image(self, aspect):
         """The copy region of a whole framebuffer-sized image into a tightly packed buffer."""
@@ -621,17 +647,22 @@ class Frame:
     def read_captures(self) -> dict:
         """After submit(): every stage's values as numpy arrays, named as in renderer/interfaces.py: per
         attachment (H, W, width); "depth" (H, W); "vertex" per object {output name: (N, width)}."""
+        stages = self.read_attachments()
+        if self.depth is not None:
+            stages["depth"] = self.read_depth()
+        words = self.vertex_records.read(np.float32, self.record_offsets[-1] // 4)
+        stages["vertex"] = [interfaces.read_vertex_records(words[a // 4:b // 4])
+                            for a, b in zip(self.record_offsets[:-1], self.record_offsets[1:], strict=True)]
+        return stages
+
+    def read_attachments(self) -> dict:
+        """After submit(): each capture (or render output) attachment, (H, W, width), by its name."""
         out = self.scene.output
         h, w = out.height, out.width
         stages = {}
         for capture, _, _, buffer in self.captures:
             words = buffer.read(np.uint32, h * w * capture.channels)
             stages[capture.name] = interfaces.read_attachment(capture, words, h, w)
-        if self.depth is not None:
-            stages["depth"] = self.depth_readback.read(np.float32, h * w).reshape(h, w)
-        words = self.vertex_records.read(np.float32, self.record_offsets[-1] // 4)
-        stages["vertex"] = [interfaces.read_vertex_records(words[a // 4:b // 4])
-                            for a, b in zip(self.record_offsets[:-1], self.record_offsets[1:], strict=True)]
         return stages
 
     @property
@@ -639,6 +670,11 @@ class Frame:
         """The bytes of its color targets (the multisampled image and the resolve at 4x)."""
         out = self.scene.output
         return out.width * out.height * self.pixel_bytes * (out.samples + (1 if out.samples > 1 else 0))
+
+    def read_depth(self) -> np.ndarray:
+        """After submit() of a frame that keeps its depth: the (H, W) float32 depth attachment (sample 0)."""
+        out = self.scene.output
+        return self.depth_readback.read(np.float32, out.height * out.width).reshape(out.height, out.width)
 
     # ------------------------------------------------------------ running
 
