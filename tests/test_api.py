@@ -94,7 +94,6 @@ def test_numpy_values_are_taken_as_the_format_takes_arrays():
     (lambda b: b.object(mesh="sphere", shading="phongg"), "objects[2].shading", "did you mean 'phong'"),
     (lambda b: b.material(name="red"), "materials[1].name", "defined twice"),
     (lambda b: b.light(type="point", position=[0, 0, float("nan")]), "lights[1].position[2]", "finite"),
-    (lambda b: b.output(widht=3), "output.widht", "unknown key"),
     (lambda b: b.object(mesh="sphere", material="blue"), "objects[2].material", "unknown material 'blue'"),
     (lambda b: b.object(vertices=np.zeros((4, 3)), indices=[0, 1, 9]), "objects[2].indices[2]", "out of range"),
 ])

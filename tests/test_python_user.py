@@ -12,14 +12,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-from hypothesis import given
+from fuzzing import dumps
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_fuzz import BOUNDED, fresh_seed
 from test_robust import run_cli
 
 import renderer
+from renderer.batch.spec import SPEC_KEYS, load_spec
 from renderer.errors import InputError, InputTypeError, InputValueError
 from renderer.scene.builder import SceneBuilder
+from renderer.scene.load import KNOWN_KEYS
+from renderer.scene.load import parse_scene as _parse_scene
 from renderer.scene.model import Scene
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
@@ -120,12 +124,22 @@ def test_face_rows_as_lists_and_line_rows_are_taken_like_numpy_rows():
         base().object(vertices=square, topology="triangle_strip", indices=np.array([[0, 1, 2]]))
 
 
-def test_float_colors_are_taken_as_they_are_and_integer_colors_are_0_to_255():
+def test_float_colors_are_0_to_1_on_rgba8_any_value_on_float_formats_and_integer_colors_are_0_to_255():
     tri = np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], dtype=np.float32)
     half = base().object(vertices=tri, colors=np.full((3, 3), 0.5, np.float32)).build().objects[0].mesh.colors
     assert np.allclose(half, [0.5, 0.5, 0.5, 1.0])
-    bright = base().object(vertices=tri, colors=np.full((3, 4), 1.7)).build().objects[0].mesh.colors
+    b = base().object(vertices=tri, colors=np.full((3, 4), 1.7))
+    bright = b.build(overrides={"output.format": "rgba16f"}).objects[0].mesh.colors
     assert np.array_equal(bright, np.full((3, 4), 1.7))  # a float format keeps it (docs/scene-format.md)
+    line = sys._getframe().f_lineno + 1
+    b = base().object(vertices=tri.tolist(), colors=[[0.5, 0.5, 0.5], [0.5, 102, 0.5], [0.5, 0.5, 0.5]])
+    with pytest.raises(InputValueError, match=r"must be within 0 and 1 on rgba8 output, got 102 .*np\.uint8") as info:
+        b.build()
+    assert where(info.value) == (HERE, line, "objects[0].colors[1][1]")
+    with pytest.raises(InputValueError, match=r"colors\[0\]\[3\]: must be within 0 and 1 on rgba8 output, got -0.5"):
+        _parse_scene(dumps({"output": {"width": 4, "height": 4}, "camera": {"projection": "screen"},
+                            "objects": [{"vertices": [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]],
+                                         "colors": [[1, 0, 0, -0.5]] * 3}]}), "s.toml")
     full = base().object(vertices=tri, colors=np.full((3, 4), 255, np.uint8)).build().objects[0].mesh.colors
     assert np.array_equal(full, np.ones((3, 4)))
 
@@ -395,3 +409,140 @@ def test_every_command_that_renders_takes_the_size_options(capsys, tmp_path):
                     ["compare"]):  # --samples reaches the scene's validation on each
         code, _, err = run_cli(capsys, command[0], scene, *command[1:], "--samples", "2")
         assert "output.samples: 2 is not one of 1, 4" in err, (command, err)  # watch reports it and goes on
+
+
+# ---------------------------------------------------------------- a hint for every misspelled key, generated
+
+_LETTERS = "abcdefghijklmnopqrstuvwxyz_"
+
+
+def _one_edit(word: str) -> set:
+    """Every string one insert, delete, substitution or swap of neighbours away from `word`."""
+    out = set()
+    for i in range(len(word) + 1):
+        out |= {word[:i] + c + word[i:] for c in _LETTERS}
+        if i < len(word):
+            out.add(word[:i] + word[i + 1:])
+            out |= {word[:i] + c + word[i + 1:] for c in _LETTERS}
+        if i + 1 < len(word):
+            out.add(word[:i] + word[i + 1] + word[i] + word[i + 2:])
+    return out - {word}
+
+
+@st.composite
+def misspellings(draw, key: str, taken: tuple) -> str:
+    """One edit of `key` that is no key of its table (and starts with a letter: a TOML bare key as written)."""
+    choices = sorted(m for m in _one_edit(key) if m and m[0].isalpha() and m not in taken)
+    return draw(st.sampled_from(choices))
+
+
+def _scene_doc() -> dict:
+    return {"output": {"width": 8, "height": 8},
+            "camera": {"projection": "perspective", "eye": [0, 0, 4], "target": [0, 0, 0], "fov_y": 40,
+                       "near": 0.1, "far": 10},
+            "lights": [{"type": "point", "position": [1, 2, 3]}], "materials": [{"name": "m"}],
+            "objects": [{"mesh": "cube", "material": "m",
+                         "transform": [{"rotate": {"axis": [0, 1, 0], "degrees": 30}}]}]}
+
+
+def _misspell_in(doc: dict, table: str, key: str, wrong: str) -> tuple[str, dict]:
+    """`key` of a `table` entry of `doc` written as `wrong` (its value kept, 1 for a key it lacked); returns
+    the key path the error must name and the table that holds `wrong`."""
+    if table == "scene":
+        holder, path = doc, wrong
+    elif table in ("lights", "materials", "objects"):
+        holder, path = doc[table][0], f"{table}[0].{wrong}"
+    elif table == "transform":
+        holder, path = {}, f"objects[0].transform[0].{wrong}"
+        doc["objects"][0]["transform"] = [holder]
+    elif table == "rotate":
+        holder, path = doc["objects"][0]["transform"][0]["rotate"], f"objects[0].transform[0].rotate.{wrong}"
+    else:
+        holder, path = doc.setdefault(table, {}), f"{table}.{wrong}"
+    holder[wrong] = holder.pop(key, {} if table == "scene" else [1, 2, 3] if table == "transform" else 1)
+    return path, holder
+
+
+def _check_hint(message: str, key: str, wrong: str, present: set, known: tuple):
+    """The hint names `key`, or, when another absent key of the table is one edit from `wrong` too, one of
+    those: nothing else tells them apart."""
+    near = {k for k in known if k not in present and wrong in _one_edit(k)}
+    assert key in near
+    hinted = message.rsplit("(did you mean '", 1)[-1].removesuffix("'?)") if "did you mean" in message else None
+    assert hinted in near, message
+    if near == {key}:
+        assert hinted == key, message
+
+
+_SCENE_KEYS = [(table, key) for table, keys in KNOWN_KEYS.items() for key in keys]
+
+
+@pytest.mark.parametrize("table, key", _SCENE_KEYS)
+@fresh_seed
+@settings(BOUNDED, max_examples=6)
+@given(st.data())
+def test_every_key_of_every_scene_table_misspelled_in_toml_gets_its_hint(table, key, data):
+    wrong = data.draw(misspellings(key, KNOWN_KEYS[table]))
+    doc = _scene_doc()
+    path, holder = _misspell_in(doc, table, key, wrong)
+    with pytest.raises(InputTypeError) as info:
+        _parse_scene(dumps(doc), "s.toml")
+    assert info.value.key == path, str(info.value)
+    _check_hint(info.value.message, key, wrong, set(holder) - {wrong}, KNOWN_KEYS[table])
+
+
+_BUILDER_CALLS = {"output": "output", "camera": "camera", "render": "settings", "shaders": "shaders",
+                  "lights": "light", "materials": "material", "objects": "object"}
+
+
+@pytest.mark.parametrize("table, key", [(t, k) for t, k in _SCENE_KEYS if t in _BUILDER_CALLS])
+@fresh_seed
+@settings(BOUNDED, max_examples=6)
+@given(st.data())
+def test_every_key_misspelled_in_a_builder_call_is_refused_at_that_call_with_its_hint(table, key, data):
+    wrong = data.draw(misspellings(key, KNOWN_KEYS[table]))
+    others = data.draw(st.lists(st.sampled_from([k for k in KNOWN_KEYS[table] if k != key]), max_size=2,
+                                unique=True))
+    keys = dict.fromkeys(others, 1) | {wrong: 1}
+    call = getattr(SceneBuilder(), _BUILDER_CALLS[table])
+    line = line_below()
+    with pytest.raises(InputTypeError) as info:
+        call(**keys)
+    entry = f"{table}[0]" if table in ("lights", "materials", "objects") else table
+    assert where(info.value) == (HERE, line, f"{entry}.{wrong}"), str(info.value)
+    _check_hint(info.value.message, key, wrong, set(others), KNOWN_KEYS[table])
+
+
+@pytest.mark.parametrize("table, key", [(t, k) for t, keys in SPEC_KEYS.items() for k in keys])
+@fresh_seed
+@settings(BOUNDED, max_examples=6)
+@given(st.data())
+def test_every_key_of_a_spec_misspelled_gets_its_hint(tmp_path, table, key, data):
+    wrong = data.draw(misspellings(key, SPEC_KEYS[table]))
+    doc = {"limits": {"jobs": 10}, "jobs": [{"scene": "a.toml"}]}
+    if table == "spec":
+        doc[wrong] = doc.pop(key, {})
+        holder, path = doc, wrong
+    elif table == "jobs":
+        holder = doc["jobs"][0]
+        holder[wrong] = holder.pop(key, 1)
+        path = f"jobs[0].{wrong}"
+    else:
+        holder = doc["limits"]
+        holder[wrong] = holder.pop(key, 1)
+        path = f"limits.{wrong}"
+    spec = tmp_path / "spec.toml"
+    spec.write_text(dumps(doc))
+    with pytest.raises(InputTypeError) as info:
+        load_spec(spec)
+    assert info.value.key == path, str(info.value)
+    _check_hint(info.value.message, key, wrong, set(holder) - {wrong}, SPEC_KEYS[table])
+
+
+def test_a_key_read_but_missing_from_its_table_of_known_keys_is_a_bug_caught_at_once():
+    from renderer.scene.load import _Context, _Table
+
+    table = _Table(_Context("s.toml", lambda path: ("s.toml", None), Path(".")), {"width": 1}, ("output",),
+                   KNOWN_KEYS["output"])
+    with pytest.raises(AssertionError, match="'depth' is read but not in its table of known keys"):
+        table.has("depth")

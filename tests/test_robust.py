@@ -401,11 +401,12 @@ subdivisions = 8
 
 @pytest.mark.parametrize("edit, words", [
     (("[16, 0, 0.5]", "[1e39, 0, 0.5]"), "objects[0] (object0): vertex 1: its position is not finite in float32"),
+    # rgba32f: a float format takes colors beyond 0-1 (rgba8 refuses them at the key, test_python_user).
     (("colors = [[1, 0, 0]", "colors = [[1e39, 0, 0]"), "vertex 0: its color is not finite in float32"),
 ])
 def test_values_beyond_float32_are_refused_naming_object_and_vertex(capsys, tmp_path, edit, words):
     path = tmp_path / "s.toml"
-    path.write_text(TRIANGLE.replace(*edit))
+    path.write_text(TRIANGLE.replace(*edit).replace("height = 16", 'height = 16\nformat = "rgba32f"'))
     code, _, err = run_cli(capsys, "render", path, "-o", tmp_path / "o.png")
     assert code == 2 and words in one_error_line(err)  # and no numpy RuntimeWarning before it
     code, _, err = run_cli(capsys, "render", path, "-o", tmp_path / "o.png", "--backend", "reference")

@@ -24,6 +24,12 @@ from ..scene.locate import KeyLines
 
 _NAME = re.compile(r"[^/\\\x00]+")
 MAX_JOBS = 100_000  # expanded jobs (sweep combinations x frames) of one SPEC; [limits] jobs raises it
+# The SPEC's tables and their keys (hints for a misspelled one come from here, as for a scene).
+SPEC_KEYS = {
+    "spec": ("limits", "jobs"),
+    "limits": ("jobs",),
+    "jobs": ("scene", "name", "set", "sweep", "frames", "orbit", "fps"),
+}
 MAX_ID_BYTES = 200  # a job's PNG is <id>.png, and file systems take 255 bytes a name (with room for temporaries)
 
 
@@ -50,8 +56,8 @@ def load_spec(path: str | os.PathLike) -> list[Job]:
     data = parse_toml(text, shown)
     lines = KeyLines(text)
     ctx = _Context(shown, lambda path: (shown, lines.line_of(path)), Path(shown).parent)
-    top = _Table(ctx, data, ())
-    limits = _section(top, "limits")
+    top = _Table(ctx, data, (), SPEC_KEYS["spec"])
+    limits = _section(top, "limits", known=SPEC_KEYS["limits"])
     max_jobs = limits.take("jobs", "int", default=MAX_JOBS, minimum=1)
     limits.finish()
     raw_jobs = _array(top, "jobs")
@@ -75,7 +81,7 @@ def _where(path: tuple) -> str:
 
 
 def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int, max_jobs: int) -> list[Job]:
-    t = _Table(ctx, raw, path)
+    t = _Table(ctx, raw, path, SPEC_KEYS["jobs"])
     scene = t.take("scene", "str")
     if not scene:
         ctx.error(path + ("scene",), "must name a scene file")
@@ -131,6 +137,7 @@ def _short_id(job_id: str) -> str:
 
 def _key_paths(ctx: _Context, t: _Table, key: str, path: tuple) -> dict:
     """`set` / `sweep` as key path -> value; dotted bare keys (output.width = 1) nest tables, so flatten them."""
+    t._known(key)
     table = t.data.get(key, {})
     t.taken.add(key)
     if not isinstance(table, dict):

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import input_error, shown_path
-from .load import color_array, index_array, number_array, validate_scene
+from .load import KNOWN_KEYS, closest, color_array, index_array, number_array, validate_scene
 from .model import Scene
 
 _GEOMETRY_KEYS = ("vertices", "normals", "colors", "indices")
@@ -199,6 +199,7 @@ class SceneBuilder:
 
     def _table(self, name: str, keys: dict) -> SceneBuilder:
         where = _caller()
+        _check_names(keys, (name,), name, where)
         plain = self._plain_keys(keys, (name,), where)
         table = self._data.setdefault(name, {})
         self._where.setdefault((name,), where)
@@ -211,6 +212,7 @@ class SceneBuilder:
         entries = self._data.setdefault(name, [])
         path = (name, len(entries))
         where = _caller()
+        _check_names(keys, path, name, where)
         if name == "objects":
             keys = _object_geometry(keys, path, where)
         plain = self._plain_keys(keys, path, where)
@@ -232,6 +234,17 @@ class SceneBuilder:
             except RecursionError:
                 raise input_error("nested too deeply", *where, _key(path + (key,))) from None
         return plain
+
+
+def _check_names(keys: dict, path: tuple, table: str, where: tuple):
+    """A key the scene format does not have is refused at the call that passed it, with the key it most
+    likely misspells (the table's known keys, as a TOML file's are hinted)."""
+    known = KNOWN_KEYS[table]
+    for key in keys:
+        if key not in known:
+            close = closest(key, [k for k in known if k not in keys])
+            hint = f" (did you mean '{close}'?)" if close else f" (keys: {', '.join(known)})"
+            raise input_error(f"unknown key{hint}", *where, _key(path + (key,)), TypeError)
 
 
 def _key(path: tuple) -> str:

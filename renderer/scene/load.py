@@ -51,6 +51,25 @@ MAX_TRIANGLES = 1 << 25
 MAX_GEOMETRY_BYTES = 4 << 30
 _PREPARED_BYTES_PER_VERTEX = 2 * 3 * 8  # world positions and normals, float64
 
+# Every key of every table of the scene format, by table: a misspelled key is hinted from here (not only
+# from the keys this scene's table happened to read), and `_Table.take` refuses to read a key missing here.
+# The builder checks its calls' keys against the same table.
+KNOWN_KEYS: dict[str, tuple[str, ...]] = {
+    "scene": ("output", "camera", "render", "limits", "lights", "materials", "shaders", "objects"),
+    "output": ("width", "height", "background", "samples", "format"),
+    "camera": ("projection", "eye", "target", "up", "fov_y", "near", "far", "left", "right", "bottom", "top"),
+    "render": ("precision", "cull", "depth_test", "reversed_z", "camera_relative"),
+    "limits": ("triangles", "geometry_bytes"),
+    "lights": ("type", "position", "direction", "attenuation", "color", "intensity"),
+    "materials": ("name", "ambient", "diffuse", "specular", "shininess"),
+    "shaders": ("vertex", "fragment", "twin", "defines", "include"),
+    "objects": ("name", "mesh", "vertices", "colors", "normals", "indices", "topology", "shading", "material",
+                "transform", "vertex", "fragment", "twin",
+                *dict.fromkeys(k for params in meshes.BUILTIN_PARAMETERS.values() for k in params)),
+    "transform": ("translate", "rotate", "scale", "matrix"),
+    "rotate": ("axis", "degrees"),
+}
+
 
 def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | None = None,
                include_dirs: list | None = None, options_origin: tuple = ("command line", None)) -> Scene:
@@ -169,6 +188,7 @@ class _Context:
         self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
         self.options_origin: tuple = ("command line", None)  # or the Python call that passed the overrides
         self._meshes: dict = {}  # one build or read per distinct mesh of the scene
+        self.output_format = "rgba8"  # [output] format, once read: what range a vertex color may have
         self.max_triangles = MAX_TRIANGLES  # [limits] (_build_limits)
         self.max_geometry_bytes = MAX_GEOMETRY_BYTES
         self._triangles = 0
@@ -257,29 +277,37 @@ def _apply_override(data: dict, dotted: str, value, origin: tuple = ("command li
 class _Table:
     """One TOML table being validated: `take` each known key, then `finish` rejects the rest."""
 
-    def __init__(self, ctx: _Context, data, path: tuple):
+    def __init__(self, ctx: _Context, data, path: tuple, known: tuple[str, ...]):
         self.ctx = ctx
         self.path = path
+        self.known = known  # every key this kind of table has (KNOWN_KEYS): what a misspelling is hinted from
         if not isinstance(data, dict):
             ctx.error(path, f"must be a table, not {_type_name(data)}", TypeError)
         self.data = data
         self.taken: set[str] = set()
+        # An unknown key first: a misspelled required key (`widht`) or one read with has() (`materal`)
+        # would otherwise be reported as missing, or its table refused for what the key was to say.
+        for key in data:
+            if key not in known:
+                hint = _suggest(key, [k for k in known if k not in data])
+                ctx.error(path + (key,), f"unknown key{hint}", TypeError)
 
     def has(self, key: str) -> bool:
+        self._known(key)
         return key in self.data
+
+    def _known(self, key: str):
+        if key not in self.known:  # a key read but missing from KNOWN_KEYS: it could not be hinted
+            raise AssertionError(f"{_dotted(self.path) or 'the top level'}: '{key}' is read but not in its "
+                                 "table of known keys")
 
     def take(self, key: str, kind: str, default=_MISSING, choices=None, minimum=None, maximum=None,
              above=None, below=None):
+        self._known(key)
         self.taken.add(key)
         path = self.path + (key,)
         if key not in self.data:
             if default is _MISSING:
-                # A misspelling of this key is the likelier story than a forgotten one.
-                import difflib  # only for the message of a refused key
-
-                close = difflib.get_close_matches(key, [str(k) for k in self.data], n=1)
-                if close:
-                    self.ctx.error(self.path + (close[0],), f"unknown key (did you mean '{key}'?)")
                 self.ctx.error(path, "required key is missing")
             return default
         value = _check_kind(self.ctx, path, self.data[key], kind)
@@ -298,22 +326,57 @@ class _Table:
         return value
 
     def reject(self, key: str, why: str):
+        self._known(key)
         if key in self.data:
             self.ctx.error(self.path + (key,), why)
         self.taken.add(key)
 
     def finish(self):
         for key in self.data:
-            if key not in self.taken:
-                hint = _suggest(key, sorted(self.taken))
-                self.ctx.error(self.path + (key,), f"unknown key{hint}", TypeError)
+            if key not in self.taken:  # a key of this table (unknown ones are refused first) that does not apply
+                self.ctx.error(self.path + (key,), "this key does not apply here", TypeError)
+
+
+def closest(word, choices) -> str | None:
+    """The choice `word` most likely misspells, or None: the fewest edits (insert, delete, substitute, swap
+    two neighbours), at most a third of the choice's length (at least 1); ties go to difflib's likeness."""
+    import difflib
+
+    word = str(word)
+    best, best_key = None, None
+    for choice in dict.fromkeys(str(c) for c in choices):
+        edits = edit_distance(word, choice)
+        if edits > max(1, len(choice) // 3):
+            continue
+        key = (edits, -difflib.SequenceMatcher(None, word, choice).ratio())
+        if best_key is None or key < best_key:
+            best, best_key = choice, key
+    if best is None:  # no near spelling: difflib's looser likeness (a word spelled another way)
+        close = difflib.get_close_matches(word, [str(c) for c in choices], n=1)
+        best = close[0] if close else None
+    return best
+
+
+def edit_distance(a: str, b: str) -> int:
+    """Optimal string alignment distance: inserts, deletes, substitutions and swaps of neighbours."""
+    if abs(len(a) - len(b)) > 8:  # far apart: not a misspelling; spare the quadratic table
+        return abs(len(a) - len(b))
+    previous2, previous = None, list(range(len(b) + 1))
+    for i in range(1, len(a) + 1):
+        row = [i] + [0] * len(b)
+        for j in range(1, len(b) + 1):
+            row[j] = min(previous[j] + 1, row[j - 1] + 1, previous[j - 1] + (a[i - 1] != b[j - 1]))
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                row[j] = min(row[j], previous2[j - 2] + 1)
+        previous2, previous = previous, row
+    return previous[-1]
 
 
 def _suggest(word, choices) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    if not isinstance(word, str):  # a number is not a misspelling (3 for samples 1 or 4)
+        return ""
+    close = closest(word, choices)
+    return f" (did you mean '{close}'?)" if close else ""
 
 
 def _shown(value) -> str:
@@ -451,8 +514,9 @@ def _number_rows(ctx: _Context, path: tuple, rows, widths: tuple[int, ...]) -> n
 
 
 def _build_scene(ctx: _Context, data: dict) -> Scene:
-    top = _Table(ctx, data, ())
+    top = _Table(ctx, data, (), KNOWN_KEYS["scene"])
     output = _build_output(ctx, _section(top, "output", required=True))
+    ctx.output_format = output.format
     camera = _build_camera(ctx, _section(top, "camera", required=True))
     render = _build_render(ctx, _section(top, "render"))
     if render.reversed_z and camera.projection == "screen":
@@ -527,6 +591,7 @@ def _build_shaders(ctx: _Context, t: _Table):
 
 
 def _table_value(t: _Table, key: str) -> dict:
+    t._known(key)
     t.taken.add(key)
     value = t.data.get(key, {})
     if not isinstance(value, dict):
@@ -534,16 +599,20 @@ def _table_value(t: _Table, key: str) -> dict:
     return value
 
 
-def _section(top: _Table, key: str, required: bool = False) -> _Table:
+def _section(top: _Table, key: str, required: bool = False, known: tuple[str, ...] | None = None) -> _Table:
+    """The table `top.key` (`known`: its keys; default the scene format's table of that name)."""
+    top._known(key)
     top.taken.add(key)
+    known = KNOWN_KEYS[key] if known is None else known
     if key not in top.data:
         if required:
             top.ctx.error((key,), f"required table [{key}] is missing")
-        return _Table(top.ctx, {}, (key,))
-    return _Table(top.ctx, top.data[key], (key,))
+        return _Table(top.ctx, {}, (key,), known)
+    return _Table(top.ctx, top.data[key], (key,), known)
 
 
 def _array(top: _Table, key: str) -> list[dict]:
+    top._known(key)
     top.taken.add(key)
     value = top.data.get(key, [])
     if not isinstance(value, list):
@@ -613,7 +682,7 @@ def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
 
 
 def _build_light(ctx: _Context, raw, path: tuple) -> Light:
-    t = _Table(ctx, raw, path)
+    t = _Table(ctx, raw, path, KNOWN_KEYS["lights"])
     kind = t.take("type", "str", choices=("point", "directional"))
     kwargs = {}
     if kind == "point":
@@ -634,7 +703,7 @@ def _build_light(ctx: _Context, raw, path: tuple) -> Light:
 
 
 def _build_material(ctx: _Context, raw, path: tuple) -> Material:
-    t = _Table(ctx, raw, path)
+    t = _Table(ctx, raw, path, KNOWN_KEYS["materials"])
     material = Material(
         name=t.take("name", "str"),
         ambient=t.take("ambient", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
@@ -649,7 +718,7 @@ def _build_material(ctx: _Context, raw, path: tuple) -> Material:
 
 def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material], camera: Camera,
                   index: int, shader_defaults: dict) -> SceneObject:
-    t = _Table(ctx, raw, path)
+    t = _Table(ctx, raw, path, KNOWN_KEYS["objects"])
     own = {key: _shader_file(ctx, t, key) for key in _SHADER_KEYS}
     files = {key: own[key] or shader_defaults[key] for key in _SHADER_KEYS}
     shader = CustomShader(**files) if files["vertex"] or files["fragment"] else None
@@ -707,6 +776,8 @@ def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
             params[key] = t.take(key, "int" if kind is int else "float", default=default,
                                  minimum=lo if kind is int else None, maximum=hi,
                                  above=lo if kind is float else None)
+        _reject_parameters(t, f"not a parameter of the built-in {value} (its parameters: "
+                           f"{', '.join(params) or 'none'})", keep=params)
         key = (value, tuple(sorted(params.items())))
         triangles, vertices = meshes.builtin_size(value, params)
         ctx.charge_geometry(path, triangles, vertices,
@@ -716,6 +787,7 @@ def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
         ctx.error(path + ("mesh",), f"unknown built-in mesh '{value}' (built-ins: "
                   f"{', '.join(meshes.BUILTIN_PARAMETERS)}; or a path to an .obj, .ply or .stl file)"
                   f"{_suggest(value, list(meshes.BUILTIN_PARAMETERS))}")
+    _reject_parameters(t, "a mesh file takes no parameters (they belong to the built-in meshes)")
     try:
         # Once per scene (34,000 objects naming one file), and across scenes by content (meshes.py).
         shared = ctx.has_mesh(("file", value))
@@ -727,7 +799,15 @@ def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
     return mesh
 
 
+def _reject_parameters(t: _Table, why: str, keep=()):
+    for params in meshes.BUILTIN_PARAMETERS.values():
+        for key in params:
+            if key not in keep:
+                t.reject(key, why)
+
+
 def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
+    _reject_parameters(t, "raw `vertices` take no parameters (they belong to the built-in meshes)")
     positions = _number_rows(ctx, path + ("vertices",), t.take("vertices", "array"), (3,))
     n = len(positions)
     topology = t.take("topology", "str", default="triangle_list", choices=meshes.TOPOLOGIES)
@@ -741,6 +821,14 @@ def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
             colors = _number_rows(ctx, path + ("colors",), raw, (3, 4))
         if len(colors) != n:
             ctx.error(path + ("colors",), f"{len(colors)} colors for {n} vertices")
+        if ctx.output_format == "rgba8" and not (isinstance(raw, np.ndarray) and raw.dtype.kind in "iu"):
+            # 8-bit output clamps: 102 meant as 0-255 would render white. The float formats keep any value.
+            bad = (colors < 0) | (colors > 1)
+            if bad.any():
+                i, j = (int(k) for k in np.argwhere(bad)[0])
+                ctx.error(path + ("colors", i, j), f"must be within 0 and 1 on rgba8 output, got {colors[i, j]:g} "
+                          "(from Python, an integer numpy array such as np.uint8 holds 0-255 colors; the float "
+                          "formats keep values beyond 0-1)")
         if colors.shape[1] == 3:
             colors = np.concatenate([colors, np.ones((n, 1))], axis=1)
     if t.has("normals"):
@@ -806,7 +894,7 @@ def _build_transform(ctx: _Context, steps: list, path: tuple) -> np.ndarray:
                     ctx.error(here + (kind,), "must be a table {axis = [x, y, z], degrees = d} or an array "
                               "[[x, y, z], d] (an axis and an angle in degrees)", TypeError)
                 value = dict(zip(("axis", "degrees") if shapes[0] else ("degrees", "axis"), value, strict=True))
-            r = _Table(ctx, value, here + (kind,))
+            r = _Table(ctx, value, here + (kind,), KNOWN_KEYS["rotate"])
             axis = r.take("axis", "vec3")
             degrees = r.take("degrees", "float")
             r.finish()
@@ -822,7 +910,7 @@ def _build_transform(ctx: _Context, steps: list, path: tuple) -> np.ndarray:
             result.append(m)
         else:
             ctx.error(here + (kind,), f"unknown transform step '{kind}'"
-                      f"{_suggest(kind, ['translate', 'rotate', 'scale', 'matrix'])}")
+                      f"{_suggest(kind, KNOWN_KEYS['transform'])}", TypeError)
     with np.errstate(over="ignore", invalid="ignore"):
         composed = transforms.compose(*result)
     if not np.isfinite(composed).all():  # 60,000 steps of scale 1.5, or 1e300 twice: inf, then NaN pixels
