@@ -283,10 +283,11 @@ def cmd_watch(args) -> int:
     from .output import check_output_path, write_png
 
     out = check_output_path(args.output, "-o")
-    from .cliargs import refuse_overwriting_inputs, refuse_overwriting_scene, scene_files
+    from .cliargs import included_files, refuse_overwriting_inputs, refuse_overwriting_scene, scene_files
 
     refuse_overwriting_scene(args.scene, [out])
     files = {Path(args.scene).resolve()}
+    last_good: set = set()  # the files of the last render that succeeded
     renders = 0
     with Session(args.backend, args.validation, keep_frame=True) as session:
         while True:
@@ -296,10 +297,13 @@ def cmd_watch(args) -> int:
             try:
                 scene = _load(args)
                 refuse_overwriting_inputs(scene, [out])
-                files = scene_files(scene)
+                # The includes too, read from the sources, and those of the last good render: after a failed
+                # compile the fix may be made in an included file.
+                files = scene_files(scene) | {Path(p) for p in included_files(scene)} | last_good
                 read |= _signatures(files - read.keys())
                 image, details = _checked_render(session, scene)
                 files |= details["shader_files"]
+                last_good = files
                 read |= _signatures(files - read.keys())
                 write_png(out, image)
                 pipelines = "; ".join(_variant_summary(p) for p in details["key"].pipelines)
@@ -316,13 +320,12 @@ def cmd_watch(args) -> int:
             directories = sorted({str(Path(f).parent) for f in files if Path(f).parent.is_dir()})
             # The watcher is armed by the first value it yields (a change, or an empty set after rust_timeout
             # ms); from then on it sees every change, and the signatures cover the time before.
+            # Ctrl-C raises KeyboardInterrupt here as anywhere: main's one line and exit 130.
             for changes in watchfiles.watch(*directories, debounce=100, step=20, rust_timeout=250,
                                             watch_filter=lambda _c, path, watched=watched: path in watched,
-                                            yield_on_timeout=True, raise_interrupt=False):
+                                            yield_on_timeout=True, raise_interrupt=True):
                 if changes or _signatures(read.keys()) != read:
                     break
-            else:
-                return 0
 
 
 

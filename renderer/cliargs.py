@@ -106,22 +106,29 @@ def scene_files(scene) -> set:
     return files
 
 
-def refuse_overwriting_inputs(scene, outputs, frames: int = 1):
-    """After loading: no output (a sequence's every frame) may be a file the scene reads: a mesh, a custom
-    shader, what it #includes, a twin (`-o toon.frag` would replace the shader with a PNG)."""
-    import os
+def included_files(scene) -> set:
+    """The real paths of the custom shaders and every file they #include, as glslang would find them; read
+    from the sources, so known even when a shader does not compile (watch follows them then too)."""
     from pathlib import Path
 
     from .files import check_includes
 
     project_shaders = Path(__file__).resolve().parent.parent / "shaders"
-    inputs = {os.path.realpath(p) for p in scene_files(scene)}
+    included: set = set()
     for obj in scene.objects:
         for source in (obj.shader.vertex, obj.shader.fragment) if obj.shader is not None else ():
             if source is not None:
-                included: set = set()
                 check_includes(source, [Path(source).parent, *scene.include_dirs, project_shaders], included)
-                inputs |= included
+    return included
+
+
+def refuse_overwriting_inputs(scene, outputs, frames: int = 1):
+    """After loading: no output (a sequence's every frame) may be a file the scene reads: a mesh, a custom
+    shader, what it #includes, a twin (`-o toon.frag` would replace the shader with a PNG)."""
+    import os
+
+
+    inputs = {os.path.realpath(p) for p in scene_files(scene)} | included_files(scene)
     for out in outputs:
         if out is None:
             continue

@@ -282,6 +282,77 @@ def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
             proc.kill()
 
 
+def _watch(tmp_path, scene, *extra):
+    import threading
+
+    proc = subprocess.Popen([sys.executable, "-m", "renderer", "watch", scene, "-o", tmp_path / "o.png", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    lines: list[str] = []
+    for stream in (proc.stdout, proc.stderr):
+        threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
+    return proc, lines
+
+
+def test_watch_recovers_when_the_fix_is_made_in_an_included_file(tmp_path):
+    """The compile error is in an #include'd file and so is its fix: watch follows the includes it reads from
+    the sources, even while the shader does not compile, and never needed the main shader touched."""
+    from PIL import Image
+
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    header = lib / "color.glsl"
+    header.write_text("vec4 tint() { return vec4(1.0, 0.0, 0.0, 1.0); }\n")
+    (tmp_path / "w.frag").write_text('#include "lib/color.glsl"\nvoid main() { out_color = tint(); }\n')
+    scene = tmp_path / "scene.toml"
+    scene.write_text(PLANE.format(object='fragment = "w.frag"'))
+    proc, lines = _watch(tmp_path, scene, "--count", "3")
+    try:
+        assert _wait_for(proc, lines, lambda s: s.startswith("rendered")), lines
+        header.write_text("vec4 tint() { return vec4(broken); }\n")
+        assert _wait_for(proc, lines, lambda s: s.startswith("error:") and "color.glsl:1" in s), lines
+        header.write_text("vec4 tint() { return vec4(0.0, 1.0, 0.0, 1.0); }\n")
+        proc.wait(timeout=300)  # the fix of the include is the third render
+        assert proc.returncode == 0, lines
+        assert sum(x.startswith("rendered") for x in lines) == 2, lines
+        assert tuple(np.asarray(Image.open(tmp_path / "o.png"))[8, 8]) == (0, 255, 0, 255)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_watch_broken_from_its_first_render_follows_the_include_that_breaks_it(tmp_path):
+    (tmp_path / "color.glsl").write_text("vec4 tint() { return vec4(broken); }\n")
+    (tmp_path / "w.frag").write_text('#include "color.glsl"\nvoid main() { out_color = tint(); }\n')
+    scene = tmp_path / "scene.toml"
+    scene.write_text(PLANE.format(object='fragment = "w.frag"'))
+    proc, lines = _watch(tmp_path, scene, "--count", "2")
+    try:
+        assert _wait_for(proc, lines, lambda s: s.startswith("error:") and "color.glsl:1" in s), lines
+        (tmp_path / "color.glsl").write_text("vec4 tint() { return vec4(0.0, 0.0, 1.0, 1.0); }\n")
+        proc.wait(timeout=300)
+        assert proc.returncode == 0 and sum(x.startswith("rendered") for x in lines) == 1, lines
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_ctrl_c_ends_watch_with_exit_130(tmp_path):
+    import signal
+
+    scene = tmp_path / "scene.toml"
+    scene.write_text(PLANE.format(object=""))
+    proc, lines = _watch(tmp_path, scene)
+    try:
+        assert _wait_for(proc, lines, lambda s: s.startswith("rendered")), lines
+        proc.send_signal(signal.SIGINT)  # while it waits for a change
+        assert proc.wait(timeout=60) == 130, lines
+        assert not any("Traceback" in x for x in lines), lines
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
 # ---------------------------------------------------------------- errors that point at the right thing
 
 
