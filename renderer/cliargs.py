@@ -127,7 +127,6 @@ def refuse_overwriting_inputs(scene, outputs, frames: int = 1):
     shader, what it #includes, a twin (`-o toon.frag` would replace the shader with a PNG)."""
     import os
 
-
     inputs = {os.path.realpath(p) for p in scene_files(scene)} | included_files(scene)
     for out in outputs:
         if out is None:
