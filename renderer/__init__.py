@@ -2,7 +2,8 @@
 
 The Python API (renderer/api.py, documented in docs/api.md): `render(scene, **options) -> numpy array`,
 `Session` for many frames, `compare(scene, **options) -> report dict`, `prepare(scene)` for a scene
-prepared once, `SceneBuilder` for scenes built in code, the errors `InputError` (with its Python kinds
+prepared once, `batch(spec_or_jobs, **options) -> job records` on Dask, `SceneBuilder` for scenes built in
+code, the errors `InputError` (with its Python kinds
 `InputTypeError`, `InputValueError`) / `RenderError`, and `__version__`.
 Each name is imported on first use, so `import renderer` (and the CLI's start) stays cheap.
 """
@@ -14,6 +15,7 @@ _EXPORTS = {
     "Session": "renderer.api",
     "compare": "renderer.api",
     "prepare": "renderer.api",
+    "batch": None,  # the package renderer.batch, which is callable: renderer.batch(spec_or_jobs, ...)
     "SceneBuilder": "renderer.scene.builder",
     "InputError": "renderer.errors",
     "RenderError": "renderer.errors",
@@ -36,7 +38,10 @@ def __getattr__(name: str):
         return value
     if name not in _EXPORTS:
         raise AttributeError(f"module 'renderer' has no attribute '{name}'")
-    value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    if _EXPORTS[name] is None:
+        value = importlib.import_module(f"renderer.{name}")
+    else:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
     globals()[name] = value
     return value
 

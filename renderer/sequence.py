@@ -36,7 +36,7 @@ def render_frames(session, scene, frames: int, orbit: float, fps: float, paths: 
     details = None
     waiting: deque = deque()
     bar = tqdm(total=frames, desc="rendering", unit="frame", file=sys.stderr,
-               disable=None if progress is None else not progress, **_bar_size())
+               disable=None if progress is None else not progress, **bar_size())
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="renderer-png") as writer:
         try:
             for index, (image, details) in enumerate(session.render_sequence(scenes)):
@@ -58,7 +58,7 @@ def render_frames(session, scene, frames: int, orbit: float, fps: float, paths: 
     return details
 
 
-def _bar_size() -> dict:
+def bar_size() -> dict:
     """The terminal's size for tqdm, with 80x24 for a terminal that reports 0x0 (a pty nobody sized, as
     `script` or a CI runner makes): tqdm draws nothing at 0 rows, which hid the bar on such terminals."""
     import os

@@ -125,7 +125,21 @@ set = { "objects.0.mesh" = "meshes/nowhere.obj", "output.width" = 16 }
 
 [[jobs]]
 scene = "scenes/nowhere.toml"
+
+[[jobs]]
+scene = "scenes/custom.toml"
+name = "defined"
+width = 20
+defines = { TINT = 0.5 }
+include = ["scenes/lib"]
 """
+
+
+def spec_line(name: str, key: str = "set") -> int:
+    """The line of SPEC that sets `key` in the job named `name`."""
+    lines = SPEC.split("\n")
+    start = lines.index(f'name = "{name}"')
+    return next(i for i in range(start, len(lines)) if lines[i].startswith(f"{key} =")) + 1
 
 
 def cli(args, capsys) -> tuple[int, str, str]:
@@ -139,6 +153,10 @@ def flags(record: dict) -> list[str]:
     out = []
     for key, value in record["set"].items():
         out += ["--set", f"{key}={json.dumps(value)}"]
+    for name, value in record.get("defines", {}).items():
+        out += ["-D", f"{name}={value}"]
+    for directory in record.get("include", []):
+        out += ["-I", directory]
     return out
 
 
@@ -184,6 +202,13 @@ def check_records(out: Path, records: list[dict]):
     ("jobs = 3\n", "spec.toml:1: jobs: must be an array of tables"),
     ("[[jobs]]\nscene = = 'a.toml'\n", "spec.toml:2: malformed TOML"),
     ("[job]\nscene = 'a.toml'\n", "spec.toml:1: job: unknown key (did you mean 'jobs'?)"),
+    ("[[jobs]]\nscene = 'a.toml'\nwidth = 0\n", "spec.toml:3: jobs[0].width: must be >= 1, got 0"),
+    ("[[jobs]]\nscene = 'a.toml'\nsamples = 2\n", "spec.toml:3: jobs[0].samples: 2 is not one of 1, 4"),
+    ("[[jobs]]\nscene = 'a.toml'\nwidth = 8\nset = { 'output.width' = 9 }\n",
+     "spec.toml:3: jobs[0].width: the job sets output.width in `set` too"),
+    ("[[jobs]]\nscene = 'a.toml'\ninclude = ['nowhere']\n", "spec.toml:3: jobs[0].include[0]: not a directory"),
+    ("[[jobs]]\nscene = 'a.toml'\ndefines = { 'GL_X' = 1 }\n", "spec.toml:3: jobs[0].defines.GL_X: 'GL_X' is not"),
+    ("[[jobs]]\nscene = 'a.toml'\ndefines = 3\n", "spec.toml:3: jobs[0].defines: must be a table"),
 ])
 def test_invalid_spec_is_one_line_exit_2_and_nothing_written(tmp_path, monkeypatch, capsys, text, where):
     monkeypatch.chdir(tmp_path)
@@ -219,10 +244,40 @@ def test_expansion_names_and_merged_overrides(tmp_path):
                     'sweep = { "a.b" = [1, 2, 3], "c" = ["x", "y"] }\nframes = 2\n')
     jobs = load_spec(spec)
     assert len(jobs) == 12 and len({j.id for j in jobs}) == 12
-    assert jobs[0].id == "t_0_0000" and jobs[-1].id == "t_5_0001"
+    assert jobs[0].id == "t_b-1_c-x_0000" and jobs[-1].id == "t_b-3_c-y_0001"
     assert jobs[7].overrides == {"output.width": 8, "a.b": 2, "c": "y"} and jobs[7].frame == 1
-    assert jobs[7].id == "t_3_0001"
+    assert jobs[7].id == "t_b-2_c-y_0001"
     assert jobs[0].shown == str(tmp_path / "sub" / "scenes" / "t.toml") and jobs[0].scene == "scenes/t.toml"
+    # Each override remembers its SPEC line: a job's error names it, not the command line.
+    assert jobs[0].origins == {"output.width": (str(spec), 3), "a.b": (str(spec), 4), "c": (str(spec), 4)}
+
+
+@pytest.mark.parametrize("sweep, ids", [
+    ('{ "materials.0.shininess" = [8.0, 32.5] }', ["teapot_shininess-8", "teapot_shininess-32.5"]),
+    ('{ "camera.eye.2" = [-1, 2] }', ["teapot_eye2--1", "teapot_eye2-2"]),
+    ('{ "objects.0.shading" = ["flat", "a/b"], "render.depth_test" = [true] }',
+     ["teapot_shading-flat_depth_test-true", "teapot_shading-a_b_depth_test-true"]),
+    ('{ "shaders.defines.STEPS" = [4, 4.0] }', ["teapot_0", "teapot_1"]),  # alike in a name: numbered
+])
+def test_sweep_outputs_are_named_by_their_values(tmp_path, sweep, ids):
+    from renderer.batch.spec import load_spec
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'[[jobs]]\nscene = "teapot.toml"\nsweep = {sweep}\n')
+    assert [j.id for j in load_spec(spec)] == ids
+
+
+def test_a_job_takes_defines_include_and_the_size_as_render_does(tmp_path):
+    from renderer.batch.spec import load_spec
+
+    (tmp_path / "lib").mkdir()
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[[jobs]]\nscene = "s.toml"\nwidth = 64\nheight = 48\nsamples = 4\n'
+                    'defines = { STEPS = 8, MODE = "soft" }\ninclude = ["lib"]\n')
+    job, = load_spec(spec)
+    assert job.overrides == {"output.width": 64, "output.height": 48, "output.samples": 4}
+    assert job.origins["output.height"] == (str(spec), 4)
+    assert job.defines == {"STEPS": "8", "MODE": "soft"} and job.include_dirs == (str(tmp_path / "lib"),)
 
 
 # ------------------------------------------------------------------ shipping
@@ -302,14 +357,17 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
     assert "\r" not in err  # no progress bar when stderr is not a terminal
     batch = json.loads(Path("out/batch.json").read_text())
     records = {r["id"]: r for r in batch["jobs"]}
-    assert list(records) == ["sphere_0", "sphere_1", "sphere_2", "sphere_3", "custom_0000", "custom_0001",
-                             "custom_0002", "float16", "bad_override", "compile_error", "missing_mesh", "nowhere"]
+    sweep = ["sphere_shininess-4_fov_y-30", "sphere_shininess-4_fov_y-50", "sphere_shininess-64_fov_y-30",
+             "sphere_shininess-64_fov_y-50"]
+    assert list(records) == [*sweep, "custom_0000", "custom_0001", "custom_0002", "float16", "bad_override",
+                             "compile_error", "missing_mesh", "nowhere", "defined"]
     for record in batch["jobs"]:
         assert set(record) >= {"id", "scene", "set", "frame", "output", "status", "error", "sha256", "seconds",
                                "worker"}
-    assert records["sphere_3"]["set"] == {"materials.0.shininess": 64.0, "camera.fov_y": 50.0}
-    assert records["custom_0002"]["frame"] == 2 and records["sphere_0"]["frame"] is None
-    assert batch["summary"]["ok"] == 8 and batch["summary"]["failed"] == 4
+    assert records[sweep[3]]["set"] == {"materials.0.shininess": 64.0, "camera.fov_y": 50.0}
+    assert records["defined"]["set"] == {"output.width": 20} and records["defined"]["defines"] == {"TINT": "0.5"}
+    assert records["custom_0002"]["frame"] == 2 and records[sweep[0]]["frame"] is None
+    assert batch["summary"]["ok"] == 9 and batch["summary"]["failed"] == 4
     assert len({r["worker"] for r in batch["jobs"] if r["status"] == "ok"}) == 2  # both workers took jobs
     check_records(Path("out"), batch["jobs"])
     for worker in {r["worker"] for r in batch["jobs"] if r["status"] == "ok"}:
@@ -331,30 +389,36 @@ def test_local_cluster_batch_matches_sequential_renders_and_resumes(tmp_path, mo
             expected = Path("single.png" if record["frame"] is None else f"frame_{record['frame']:04d}.png")
             assert (Path("out") / record["output"]).read_bytes() == expected.read_bytes(), record["id"]
         else:
-            # The very line `renderer render` prints for that scene and those overrides.
+            # The very line `renderer render` prints for that scene and those overrides, an override named
+            # by the SPEC line that set it.
             code, _, render_err = cli(["render", record["scene"], "-o", "x.png", *flags(record)], capsys)
-            assert code == 2 and record["error"] == render_err.strip()
+            expected = render_err.strip()
+            if expected.startswith("error: command line: "):
+                expected = expected.replace("command line", f"spec.toml:{spec_line(record['id'])}", 1)
+            assert code == 2 and record["error"] == expected
             assert record["output"] is None and not Path("out", f"{record['id']}.png").exists()
-    assert "command line: materials[0].shininess: must be >= 0.0" in records["bad_override"]["error"]
+    assert records["bad_override"]["error"] == (f"error: spec.toml:{spec_line('bad_override')}: materials[0]."
+                                                "shininess: must be >= 0.0, got -1.0")
+    assert records["missing_mesh"]["error"].startswith(f"error: spec.toml:{spec_line('missing_mesh')}: ")
     assert records["nowhere"]["error"] == "error: scenes/nowhere.toml: scene file not found"
 
     # --resume: untouched PNGs are kept, a damaged one is rendered again, and so is every job whose inputs
     # changed since, down to a file a shader includes.
-    damaged = Path("out/sphere_1.png")
+    damaged = Path(f"out/{sweep[1]}.png")
     damaged.write_bytes(b"not a png")
-    kept = Path("out/sphere_2.png").stat().st_mtime_ns
+    kept = Path(f"out/{sweep[2]}.png").stat().st_mtime_ns
     Path("scenes/lib/tint.glsl").write_text("vec3 tint(vec3 c) { return c * TINT * 0.5; }\n")
     code, out, err = cli(args + ["--resume"], capsys)
     assert code == 1
     again = {r["id"]: r for r in json.loads(Path("out/batch.json").read_text())["jobs"]}
-    assert again["sphere_2"].get("skipped") and Path("out/sphere_2.png").stat().st_mtime_ns == kept
-    assert not again["sphere_1"].get("skipped") and again["sphere_1"]["sha256"] == records["sphere_1"]["sha256"]
-    assert hashlib.sha256(damaged.read_bytes()).hexdigest() == records["sphere_1"]["sha256"]
+    assert again[sweep[2]].get("skipped") and Path(f"out/{sweep[2]}.png").stat().st_mtime_ns == kept
+    assert not again[sweep[1]].get("skipped") and again[sweep[1]]["sha256"] == records[sweep[1]]["sha256"]
+    assert hashlib.sha256(damaged.read_bytes()).hexdigest() == records[sweep[1]]["sha256"]
     assert not again["bad_override"].get("skipped")
-    for name in ("custom_0000", "custom_0001", "custom_0002"):
+    for name in ("custom_0000", "custom_0001", "custom_0002", "defined"):
         assert not again[name].get("skipped") and again[name]["sha256"] != records[name]["sha256"], name
         assert again[name]["inputs_sha256"] != records[name]["inputs_sha256"]
-    assert sum(bool(r.get("skipped")) for r in again.values()) == 4  # sphere_0, _2, _3 and float16
+    assert sum(bool(r.get("skipped")) for r in again.values()) == 4  # sweep[0], [2], [3] and float16
 
 
 # ------------------------------------------------------------------ a real cluster
@@ -436,14 +500,14 @@ def test_real_cluster_batch_with_compare(tmp_path, monkeypatch, capsys):
     assert code == 1, err
     batch = json.loads(Path("out/batch.json").read_text())
     records = {r["id"]: r for r in batch["jobs"]}
-    assert records["bad"]["error"] == "error: command line: output.samples: 3 is not one of 1, 4"
-    assert "bad: error: command line: output.samples" in err
+    assert records["bad"]["error"] == "error: spec.toml:7: output.samples: 3 is not one of 1, 4"
+    assert "bad: error: spec.toml:7: output.samples" in err
     # What `renderer compare` refuses fails the job with compare's own line.
     code, _, compare_err = cli(["compare", "scenes/sphere.toml", *flags(records["fp64"])], capsys)
     assert code == 2 and records["fp64"]["error"] == compare_err.strip() and records["fp64"]["output"] is None
     check_records(Path("out"), batch["jobs"])
     worker_addresses = {addr for addr, _ in workers.values()}
-    for name in ("sphere_0", "sphere_1", "sphere_2"):
+    for name in ("sphere_shininess-8", "sphere_shininess-32", "sphere_shininess-96"):
         record = records[name]
         assert record["status"] == "ok" and record["worker"] in worker_addresses
         assert np.array_equal(read_png(Path("out") / record["output"]), sequential_image(record))
@@ -538,3 +602,60 @@ def test_a_worker_killed_mid_batch_loses_nothing(tmp_path):
     for record in batch["jobs"]:
         record = dict(record, scene=str(project / record["scene"]))
         assert np.array_equal(read_png(out / record["output"]), sequential_image(record)), record["id"]
+
+
+# ------------------------------------------------------------------ from Python, and what the terminal shows
+
+
+def test_renderer_batch_from_python_returns_the_records_with_the_images(tmp_path, monkeypatch):
+    """renderer.batch over a SPEC file and over job tables with a SceneBuilder: records in order, each image
+    what renderer.render makes of the same scene and overrides, errors at the caller's line."""
+    import renderer
+    from renderer.scene.builder import SceneBuilder
+
+    monkeypatch.chdir(make_project(tmp_path))
+    b = SceneBuilder()
+    b.output(width=20, height=16).camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40,
+                                         near=0.5, far=10)
+    b.light(type="point", position=[2, 3, 4]).material(name="m", specular=[0.5, 0.5, 0.5])
+    b.object(mesh="meshes/tetra.obj", material="m", transform=[{"rotate": [[0, 1, 0], 30]}])
+    b.base_dir = tmp_path / "scenes"
+    line = sys._getframe().f_lineno + 1
+    records = renderer.batch([{"scene": b, "sweep": {"materials.0.shininess": [4.0, 64.0]}, "width": 24},
+                              {"scene": "scenes/sphere.toml", "name": "bad", "set": {"materials.0.shininess": -1}}],
+                             workers=1, validation=VALIDATION)
+    assert [r["id"] for r in records] == ["job0_shininess-4", "job0_shininess-64", "bad"]
+    for record, shininess in zip(records[:2], (4.0, 64.0), strict=True):
+        assert record["status"] == "ok" and "path" not in record
+        expected = renderer.render(b, overrides={"materials.0.shininess": shininess}, width=24)
+        assert np.array_equal(record["image"], expected)
+    from renderer.errors import shown_path
+
+    assert records[2]["error"] == (f"error: {shown_path(__file__)}:{line}: materials[0].shininess: must be >= 0.0, "
+                                   "got -1.0")
+    Path("spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\nsamples = 4\n')
+    kept = renderer.batch("spec.toml", tmp_path / "out", workers=1)
+    assert kept[0]["path"] == str((tmp_path / "out" / "sphere.png").resolve()) and "image" not in kept[0]
+    with pytest.raises(renderer.InputError, match=r"unexpected keyword argument 'wokers' \(did you mean 'workers'"):
+        renderer.batch("spec.toml", wokers=1)
+    with pytest.raises(renderer.InputError, match=r"jobs\[0\]\.swep: unknown key \(did you mean 'sweep'"):
+        renderer.batch([{"scene": b, "swep": {}}])
+
+
+def test_the_terminal_shows_the_bar_the_dashboard_line_and_no_dask_warnings(tmp_path, monkeypatch, capsys):
+    import socket
+
+    monkeypatch.chdir(make_project(tmp_path))
+    Path("spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\nsweep = { "camera.fov_y" = [30, 40] }\n')
+    with socket.socket() as busy:  # Dask's default dashboard port taken, as by another cluster
+        with contextlib.suppress(OSError):
+            busy.bind(("127.0.0.1", 8787))
+            busy.listen()
+        code, out, err = cli(["batch", "spec.toml", "-o", "out", "--workers", "1", "--progress"], capsys)
+    assert code == 0, err
+    assert out.splitlines()[0].startswith("dask dashboard: ") and len(out.splitlines()) == 2, out
+    assert "batch: 100%" in err and "2/2" in err  # --progress: the bar without a terminal too
+    assert all(line.startswith("batch:") for line in err.replace("\r", "\n").split("\n") if line.strip()), err
+    assert "INFO" in Path("out/dask.log").read_text()  # what Dask said went to the log
+    code, out, err = cli(["batch", "spec.toml", "-o", "out2", "--workers", "1", "--no-progress"], capsys)
+    assert code == 0 and err == "", err

@@ -5,6 +5,7 @@ that are Python's own kinds (TypeError / ValueError) as well as InputError, at t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -546,3 +547,81 @@ def test_a_key_read_but_missing_from_its_table_of_known_keys_is_a_bug_caught_at_
                    KNOWN_KEYS["output"])
     with pytest.raises(AssertionError, match="'depth' is read but not in its table of known keys"):
         table.has("depth")
+
+
+# ---------------------------------------------------------------- SceneBuilder.to_toml, round trips generated
+
+
+def _same(a, b, where="scene") -> None:
+    """`a` and `b` are the same scene model: every compared field equal, arrays by dtype and value; the file
+    a scene was read from and the lines of its entries aside."""
+    if dataclasses.is_dataclass(a):
+        assert type(a) is type(b), where
+        for f in dataclasses.fields(a):
+            if f.compare and f.name not in ("path", "origin"):
+                _same(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+    elif isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and np.array_equal(a, b), where
+    elif isinstance(a, tuple | list):
+        assert type(a) is type(b) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _same(x, y, f"{where}[{i}]")
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+def _builder_of(data: dict, base_dir: Path) -> SceneBuilder:
+    b = SceneBuilder(base_dir)
+    calls = {"output": b.output, "camera": b.camera, "render": b.settings, "shaders": b.shaders, "limits": None}
+    for key, value in data.items():
+        if key == "limits":
+            b._table("limits", value)  # no builder call of its own: the key path, as an override would set it
+        elif key in calls:
+            calls[key](**value)
+        else:
+            for entry in value:
+                {"lights": b.light, "materials": b.material, "objects": b.object}[key](**entry)
+    return b
+
+
+@pytest.mark.parametrize("elsewhere", [False, True])
+@fresh_seed
+@settings(BOUNDED, max_examples=25)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_to_toml_loads_back_to_the_same_scene_over_generated_scenes(tmp_path, elsewhere, seed):
+    import tomllib
+
+    from scenegen import generate
+
+    scene_dir = tmp_path / "scenes"
+    scene_dir.mkdir(exist_ok=True)
+    text = generate(seed, scene_dir)
+    original = _parse_scene(text, "gen.toml", base_dir=scene_dir)
+    b = _builder_of(tomllib.loads(text), scene_dir)
+    folder = tmp_path / "elsewhere" / "deeper" if elsewhere else scene_dir  # paths rewritten relative to it
+    folder.mkdir(parents=True, exist_ok=True)
+    saved = folder / "round.toml"
+    saved.write_text(b.to_toml(folder))
+    _same(original, renderer.scene.load_scene(saved))
+
+
+def test_to_toml_writes_numpy_and_trimesh_geometry_exactly():
+    import renderer.scene
+
+    box = trimesh.creation.box()
+    box.visual.vertex_colors = np.tile(np.array([GREY], np.uint8), (len(box.vertices), 1))
+    b = base().object(mesh=box, name='a "box"\x7f\U0001f600', shading="unlit")
+    b.object(vertices=np.random.default_rng(7).normal(size=(6, 3)).astype(np.float32), indices=np.array([[0, 1, 2],
+             [3, 4, 5]], np.uint8), colors=np.linspace(0, 1, 18).reshape(6, 3), shading="unlit")
+    b.shaders(defines={"BANDS": 4, "MODE": "a\\b"})
+    text = b.to_toml()
+    _same(b.build(), renderer.scene.parse_scene(text, "round.toml"))
+    assert "102" not in text.split("[[objects]]")[1].split("colors")[1][:40]  # 0-255 written as the 0-1 it means
+
+
+def test_to_toml_refuses_what_build_refuses_at_the_line_that_set_it():
+    line = sys._getframe().f_lineno + 1
+    b = base().object(mesh="sphere", shading="phongg")
+    with pytest.raises(InputValueError, match="did you mean 'phong'") as info:
+        b.to_toml()
+    assert where(info.value) == (HERE, line, "objects[0].shading")

@@ -9,7 +9,8 @@ from __future__ import annotations
 def add_parser(sub):
     p = sub.add_parser("batch", help="render (and compare) the jobs of a SPEC file on Dask: a local cluster "
                        "or an existing one (exit 0 all ok, 1 a job failed, 2 invalid SPEC)")
-    p.add_argument("spec", metavar="SPEC.toml", help="the jobs: [[jobs]] scene, name, set, sweep, frames, orbit")
+    p.add_argument("spec", metavar="SPEC.toml", help="the jobs: [[jobs]] scene, name, set, sweep, frames, orbit, "
+                   "fps, defines, include, width, height, samples")
     p.add_argument("-o", "--output", metavar="OUTDIR", required=True,
                    help="directory for one PNG per job and batch.json")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster, e.g. tcp://HOST:8786 "
@@ -22,6 +23,10 @@ def add_parser(sub):
                    help="also run renderer compare for each job; records `equivalent` and the stage figures")
     p.add_argument("--validation", action="store_true",
                    help="workers render with the Vulkan validation layer; any message fails the job")
+    import argparse
+
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="the progress bar (jobs done, failed, jobs/s) on stderr; default: only on a terminal")
     from ..drivers import add_option as add_driver_option
 
     # main() selects the driver before anything runs; the local cluster's worker processes inherit it.
@@ -36,4 +41,4 @@ def cmd_batch(args) -> int:
     size = {f"output.{name}": getattr(args, name) for name in ("width", "height", "samples")
             if getattr(args, name, None) is not None}
     return run_batch(args.spec, args.output, scheduler=args.scheduler, workers=args.workers, resume=args.resume,
-                     compare=args.compare, validation=args.validation, size=size)
+                     compare=args.compare, validation=args.validation, size=size, progress=args.progress)

@@ -60,6 +60,7 @@ class InputGatherer:
         references = [(key, os.path.normpath(os.path.join(scene_dir, value)), os.path.isabs(value), kind)
                       for key, value, kind in _references(text, job.overrides)]
         dirs |= {target for _, target, _, kind in references if kind == "include"}  # searched by every shader
+        dirs |= set(job.include_dirs)  # the job's own (`include`, as -I)
         for key, target, is_absolute, kind in references:
             if is_absolute:
                 absolute.append((key, target))
@@ -68,6 +69,8 @@ class InputGatherer:
                 self._add_includes(target, files, dirs)
         identity = [text, sorted(files.items()), sorted(dirs), sorted(absolute), job.overrides, job.frame,
                     job.frames, job.orbit, job.fps]
+        if job.defines:  # only when given: the digests of batches before `defines` stay valid for --resume
+            identity.append(sorted(job.defines.items()))
         digest = hashlib.sha256(json.dumps(identity, default=repr).encode()).hexdigest()
         return Bundle(text, None, scene_dir, tuple(sorted(files.items())), tuple(sorted(dirs)), tuple(absolute),
                       digest)

@@ -33,23 +33,43 @@ CONNECT_TIMEOUT_S = 10
 WRITE_INTERVAL_S = 1.0  # batch.json is rewritten at most this often while jobs complete
 
 
+DASK_LOG = "dask.log"  # in OUTDIR: what Dask logs while the batch runs, out of the user's terminal
+
+
 def run_batch(spec: str, outdir: str, scheduler: str | None = None, workers: int | None = None,
-              resume: bool = False, compare: bool = False, validation: bool = False, size: dict | None = None) -> int:
-    """`size`: output.width / height / samples for every job (--width, --height, --samples), over the SPEC's."""
+              resume: bool = False, compare: bool = False, validation: bool = False, size: dict | None = None,
+              progress: bool | None = None, jobs: list[Job] | None = None, origin: tuple = ("command line", None),
+              quiet: bool = False) -> int:
+    """`size`: output.width / height / samples for every job (--width, --height, --samples), over the SPEC's.
+    `progress`: the bar on stderr (None: on a terminal). `jobs`: already expanded (renderer.batch from Python),
+    then `spec` only names them; `origin` is where the options were given (errors in them name it). `quiet`:
+    no lines on stdout (the dashboard, the summary)."""
+    return batch_records(spec, outdir, scheduler, workers, resume, compare, validation, size, progress, jobs,
+                         origin, quiet)[0]
+
+
+def batch_records(spec, outdir, scheduler=None, workers=None, resume=False, compare=False, validation=False,
+                  size=None, progress=None, jobs=None, origin=("command line", None), quiet=False):
+    """run_batch's work: (exit code, the job records in SPEC order)."""
+    file, line = origin
+    option = "--workers" if file == "command line" else "workers="
     if workers is not None and workers < 1:
-        raise InputError(f"--workers {workers}: must be at least 1", file="command line")
+        raise InputError(f"{option} {workers}: must be at least 1", file, line)
     if workers is not None and scheduler:
-        raise InputError("--workers sizes the local cluster; an existing cluster (--scheduler) has its own workers",
-                         file="command line")
-    jobs = load_spec(spec)
-    if size:
-        jobs = [dataclasses.replace(job, overrides=job.overrides | size) for job in jobs]
+        raise InputError(f"{option} sizes the local cluster; an existing cluster (scheduler) has its own workers",
+                         file, line)
+    if jobs is None:
+        jobs = load_spec(spec)
+    if size:  # from the command line: their errors say so, not the SPEC line they replace
+        jobs = [dataclasses.replace(job, overrides=job.overrides | size,
+                                    origins={k: v for k, v in job.origins.items() if k not in size}) for job in jobs]
     out = Path(outdir)
+    shown = f"-o {outdir}" if file == "command line" else f"outdir {outdir}"
     if out.exists() and not out.is_dir():
-        raise InputError(f"-o {outdir}: exists and is not a directory", file="command line")
+        raise InputError(f"{shown}: exists and is not a directory", file, line)
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
-        raise InputError(f"-o {outdir}: directory {parent} does not exist", file="command line")
+        raise InputError(f"{shown}: directory {parent} does not exist", file, line)
     previous = _previous(out / "batch.json") if resume else {}
 
     t0 = time.perf_counter()
@@ -67,21 +87,97 @@ def run_batch(spec: str, outdir: str, scheduler: str | None = None, workers: int
         else:
             todo.append(job)
     with contextlib.ExitStack() as stack:
+        log = stack.enter_context(_dask_log())
         # The cluster first: an unreachable --scheduler is bad input, and then nothing is written.
-        client = stack.enter_context(_client(scheduler, workers)) if todo else None
+        client = stack.enter_context(_client(scheduler, workers, origin)) if todo else None
         out.mkdir(exist_ok=True)
-        progress = stack.enter_context(_progress(len(jobs), len(jobs) - len(todo), batch.failed))
+        log.write_to(out / DASK_LOG)
+        if client is not None and not quiet:
+            print(_dashboard_line(client, scheduler), flush=True)
+        bar = stack.enter_context(_progress(len(jobs), len(jobs) - len(todo), batch.failed, progress))
         try:
             if client is not None:
                 batch.scheduler = client.scheduler.address
-                batch.run(client, todo, gatherer.store, validation, progress)
+                batch.run(client, todo, gatherer.store, validation, bar)
         except BaseException:
             batch.write(time.perf_counter() - t0, interrupted=True)
             raise
     summary = batch.write(time.perf_counter() - t0)
-    print(f"{summary['jobs']} jobs: {summary['ok']} ok, {summary['failed']} failed, {summary['skipped']} skipped"
-          f"{_compare_note(summary)} in {summary['seconds']:.1f} s -> {out / 'batch.json'}")
-    return 0 if summary["failed"] == 0 and summary.get("not_equivalent", 0) == 0 else 1
+    if not quiet:
+        print(f"{summary['jobs']} jobs: {summary['ok']} ok, {summary['failed']} failed, {summary['skipped']} "
+              f"skipped{_compare_note(summary)} in {summary['seconds']:.1f} s -> {out / 'batch.json'}")
+    code = 0 if summary["failed"] == 0 and summary.get("not_equivalent", 0) == 0 else 1
+    return code, list(batch.records)
+
+
+def _dashboard_line(client, scheduler: str | None) -> str:
+    """One line: where Dask's dashboard is, or why there is none."""
+    import importlib.util
+
+    if scheduler:
+        return f"dask cluster: {scheduler} (its dashboard, if it serves one, is the scheduler's)"
+    if importlib.util.find_spec("bokeh") is None:  # the web server runs, but its pages need bokeh
+        return "dask dashboard: none (pip install 'bokeh>=3.1' for Dask's dashboard)"
+    return f"dask dashboard: {client.dashboard_link}"
+
+
+class _DaskLog(logging.Handler):
+    """Dask's log records (a port already in use, a lost worker, a slow event loop) while a batch runs: held
+    until OUTDIR exists, then written to OUTDIR/dask.log; none reaches the terminal."""
+
+    def __init__(self):
+        super().__init__(logging.INFO)
+        self.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
+        self._held: list[str] = []
+        self._file = None
+
+    def write_to(self, path: Path):
+        self._file = open(path, "a", encoding="utf-8")  # noqa: SIM115 - closed by close()
+        self._file.writelines(line + "\n" for line in self._held)
+        self._file.flush()
+        self._held = []
+
+    def emit(self, record):
+        try:
+            line = self.format(record)
+        except Exception:  # noqa: BLE001 - a record that cannot be formatted is dropped, not raised
+            return
+        if self._file is None:
+            self._held.append(line)
+        else:
+            self._file.write(line + "\n")
+            self._file.flush()
+
+    def close(self):
+        if self._file is not None:
+            self._file.close()
+        super().close()
+
+
+_DASK_LOGGERS = ("distributed", "tornado", "bokeh", "asyncio", "py.warnings")
+
+
+@contextlib.contextmanager
+def _dask_log():
+    import warnings
+
+    handler = _DaskLog()
+    saved = []
+    for name in _DASK_LOGGERS:
+        logger = logging.getLogger(name)
+        saved.append((logger, logger.handlers[:], logger.level, logger.propagate))
+        logger.handlers = [handler]
+        logger.setLevel(logging.INFO)
+        logger.propagate = False
+    logging.captureWarnings(True)  # Dask's warnings.warn (versions, ports) go to the log as well
+    try:
+        with warnings.catch_warnings():
+            yield handler
+    finally:
+        logging.captureWarnings(False)
+        for logger, handlers, level, propagate in saved:
+            logger.handlers, logger.level, logger.propagate = handlers, level, propagate
+        handler.close()
 
 
 def _compare_note(summary: dict) -> str:
@@ -117,6 +213,10 @@ class _Batch:
         for key in ("pipelines_built", "spirv_compiled"):
             if key in result:
                 record[key] = result[key]
+        if job.defines:
+            record["defines"] = job.defines
+        if job.include_dirs:
+            record["include"] = list(job.include_dirs)
         if self.compare and "equivalent" in result:
             record["equivalent"] = result["equivalent"]
             record["compare"] = result["compare"]
@@ -146,7 +246,8 @@ class _Batch:
                     "scene_dir": bundle.scene_dir, "dirs": list(bundle.dirs),
                     "absolute_keys": list(bundle.absolute_keys), "overrides": job.overrides, "frame": job.frame,
                     "frames": job.frames, "orbit": job.orbit,
-                    "fps": job.fps, "compare": self.compare, "validation": validation, "client_cwd": os.getcwd()}
+                    "fps": job.fps, "compare": self.compare, "validation": validation, "client_cwd": os.getcwd(),
+                    "defines": job.defines, "include_dirs": list(job.include_dirs), "origins": job.origins}
             files = [(path, digest, scattered[f"renderer-file-{digest}"]) for path, digest in bundle.files]
             future = client.submit(run_job, task, files, key=f"{topic}-{job.index}", pure=False)
             futures[future.key] = (future, job)
@@ -242,36 +343,39 @@ def _reusable(old: dict | None, job: Job, bundle: Bundle, out: Path, compare: bo
     return regular_sha256(out / job.output) == old.get("sha256")  # a FIFO in its place: re-rendered, not read
 
 
-def _progress(total: int, initial: int, failed: int):
+def _progress(total: int, initial: int, failed: int, progress: bool | None):
     from tqdm import tqdm
 
-    # disable=None: a bar on a terminal only, nothing in logs and pipes.
-    bar = tqdm(total=total, initial=initial, desc="batch", unit="job", file=sys.stderr, disable=None)
+    from ..sequence import bar_size
+
+    # As render --frames: on a terminal (an unsized one too) unless --no-progress, anywhere with --progress.
+    bar = tqdm(total=total, initial=initial, desc="batch", unit="job", file=sys.stderr,
+               disable=None if progress is None else not progress, **bar_size())
     bar.set_postfix(failed=failed, refresh=False)
     return bar  # a context manager: closed when the batch ends
 
 
 @contextlib.contextmanager
-def _client(scheduler: str | None, workers: int | None):
+def _client(scheduler: str | None, workers: int | None, origin: tuple = ("command line", None)):
     from distributed import Client, LocalCluster
 
-    # A lost worker is handled (its job runs again); Dask's own warnings about it are not the user's business.
-    for name in ("distributed", "tornado"):
-        logging.getLogger(name).setLevel(logging.ERROR)
+    option = "--scheduler" if origin[0] == "command line" else "scheduler="
     with contextlib.ExitStack() as stack:
         if scheduler:
             try:
                 client = stack.enter_context(Client(scheduler, timeout=CONNECT_TIMEOUT_S))
             except (OSError, TimeoutError, ValueError) as exc:
-                raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})", file="command line") from None
+                raise InputError(f"{option} {scheduler}: cannot connect ({exc})", *origin) from None
             try:
                 client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
             except TimeoutError:
-                raise InputError(f"--scheduler {scheduler}: the cluster has no workers (waited "
-                                 f"{CONNECT_TIMEOUT_S} s)", file="command line") from None
+                raise InputError(f"{option} {scheduler}: the cluster has no workers (waited "
+                                 f"{CONNECT_TIMEOUT_S} s)", *origin) from None
         else:
+            # The scheduler's web server (the dashboard, with bokeh) on a free port of loopback: never "Port
+            # 8787 is already in use" beside another cluster.
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=logging.ERROR))
+                host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR))
             client = stack.enter_context(Client(cluster))
         yield client

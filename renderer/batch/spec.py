@@ -4,8 +4,10 @@ Validated like a scene file (the loader's own table checks, so errors read
 `error: SPEC:LINE: jobs[1].sweep: ...`); anything wrong with the SPEC itself is one
 InputError (exit 2) before anything runs. What a job's scene and overrides mean is
 not judged here: a bad scene or override is a failed job, reported by the worker with
-the line `renderer render` would print. Each job is one PNG: a `sweep` expands into
-every combination, `frames` into one job per frame.
+the line `renderer render` would print, naming the SPEC line that set the override.
+Each job is one PNG: a `sweep` expands into every combination (named by its values),
+`frames` into one job per frame. `jobs_from_data` takes the same tables from Python
+(`renderer.batch`), with errors at the caller's line.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import files
-from ..scene.load import _array, _Context, _section, _Table, parse_toml
+from ..scene.load import MAX_DIMENSION, _array, _Context, _section, _Table, defines_table, parse_toml
 from ..scene.locate import KeyLines
 
 _NAME = re.compile(r"[^/\\\x00]+")
@@ -28,7 +30,8 @@ MAX_JOBS = 100_000  # expanded jobs (sweep combinations x frames) of one SPEC; [
 SPEC_KEYS = {
     "spec": ("limits", "jobs"),
     "limits": ("jobs",),
-    "jobs": ("scene", "name", "set", "sweep", "frames", "orbit", "fps"),
+    "jobs": ("scene", "name", "set", "sweep", "frames", "orbit", "fps", "defines", "include", "width", "height",
+             "samples"),
 }
 MAX_ID_BYTES = 200  # a job's PNG is <id>.png, and file systems take 255 bytes a name (with room for temporaries)
 
@@ -44,6 +47,9 @@ class Job:
     frames: int = 1
     orbit: float = 0.0
     fps: float = 30.0
+    defines: dict = field(default_factory=dict)  # as render -D: macro name -> value (a string)
+    include_dirs: tuple = ()  # as render -I: absolute client paths
+    origins: dict = field(default_factory=dict)  # override key path -> (SPEC file, line) that set it
 
     @property
     def output(self) -> str:
@@ -55,7 +61,13 @@ def load_spec(path: str | os.PathLike) -> list[Job]:
     text = files.read_text(path, "spec", "SPEC file")  # a regular file within RENDERER_MAX_SPEC_BYTES
     data = parse_toml(text, shown)
     lines = KeyLines(text)
-    ctx = _Context(shown, lambda path: (shown, lines.line_of(path)), Path(shown).parent)
+    return jobs_from_data(data, shown, lambda path: (shown, lines.line_of(path)), os.path.dirname(shown))
+
+
+def jobs_from_data(data: dict, shown: str, locate, spec_dir: str) -> list[Job]:
+    """The SPEC's tables (TOML's types) -> the expanded jobs; `locate(key path) -> (file, line)` for errors and
+    for the origin of each override; paths are relative to `spec_dir`."""
+    ctx = _Context(shown, locate, Path(spec_dir or "."))
     top = _Table(ctx, data, (), SPEC_KEYS["spec"])
     limits = _section(top, "limits", known=SPEC_KEYS["limits"])
     max_jobs = limits.take("jobs", "int", default=MAX_JOBS, minimum=1)
@@ -67,7 +79,7 @@ def load_spec(path: str | os.PathLike) -> list[Job]:
     jobs: list[Job] = []
     seen: dict[str, tuple] = {}
     for i, raw in enumerate(raw_jobs):
-        for job in _expand(ctx, raw, ("jobs", i), os.path.dirname(shown), len(jobs), max_jobs):
+        for job in _expand(ctx, raw, ("jobs", i), spec_dir, len(jobs), max_jobs):
             if job.id in seen:
                 ctx.error(("jobs", i, "name"), f"job '{job.id}' would overwrite the output of {_where(seen[job.id])}; "
                           "give the jobs distinct names")
@@ -102,6 +114,26 @@ def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int, max_jobs
     fps = t.take("fps", "float", default=None, above=0.0)
     if frames is None and (orbit is not None or fps is not None):
         ctx.error(path + ("orbit" if orbit is not None else "fps",), "applies to a turntable: add `frames`")
+    origins = {key: ctx.locate(path + ("set", key)) for key in overrides}
+    origins |= {key: ctx.locate(path + ("sweep", key)) for key in sweep}
+    # As render's --width, --height, --samples: the job's output size, over the scene's.
+    for key, limits in (("width", {"minimum": 1, "maximum": MAX_DIMENSION}),
+                        ("height", {"minimum": 1, "maximum": MAX_DIMENSION}), ("samples", {"choices": (1, 4)})):
+        value = t.take(key, "int", default=None, **limits)
+        if value is not None:
+            dotted = f"output.{key}"
+            if dotted in overrides or dotted in sweep:
+                ctx.error(path + (key,), f"the job sets {dotted} in `{'set' if dotted in overrides else 'sweep'}` "
+                          "too; keep one")
+            overrides[dotted] = value
+            origins[dotted] = ctx.locate(path + (key,))
+    defines = defines_table(ctx, t)  # as render's -D
+    include_dirs = []
+    for k, d in enumerate(t.take("include", "list", default=[])):
+        directory = os.path.normpath(os.path.join(os.path.abspath(spec_dir or "."), d)) if isinstance(d, str) else None
+        if directory is None or not os.path.isdir(directory):
+            ctx.error(path + ("include", k), f"not a directory: {d}")
+        include_dirs.append(directory)
     t.finish()
     shown = str(Path(os.path.join(spec_dir, scene)))
     reason = files.problem(shown, "scene")
@@ -114,16 +146,46 @@ def _expand(ctx: _Context, raw, path: tuple, spec_dir: str, start: int, max_jobs
                   f"the SPEC expands to {start + count:,} jobs, over the limit of {max_jobs:,} "
                   "(raise it with [limits] jobs = N)")
     combos = list(itertools.product(*sweep.values())) if sweep else [()]
-    width = len(str(len(combos) - 1))
+    bases = [name + "".join(f"_{_label(key)}-{_value_text(v)}" for key, v in zip(sweep, values, strict=True))
+             for values in combos]
+    if len(set(bases)) < len(bases):  # values that read the same in a file name (8 and 8.0, "a/b" and "a_b")
+        width = len(str(len(combos) - 1))
+        bases = [f"{name}_{c:0{width}d}" for c in range(len(combos))]
     jobs = []
-    for c, values in enumerate(combos):
+    for base, values in zip(bases, combos, strict=True):
         merged = dict(overrides) | dict(zip(sweep, values, strict=True))
-        base = f"{name}_{c:0{width}d}" if sweep else name
         for frame in range(frames) if frames is not None else [None]:
             job_id = _short_id(base if frame is None else f"{base}_{frame:04d}")
             jobs.append(Job(start + len(jobs), job_id, scene, shown, merged, frame, frames or 1,
-                            orbit or 0.0, 30.0 if fps is None else fps))
+                            orbit or 0.0, 30.0 if fps is None else fps, dict(defines), tuple(include_dirs),
+                            dict(origins)))
     return jobs
+
+
+def _label(key: str) -> str:
+    """A swept key path as a file name shows it: its last name (`materials.0.shininess` -> shininess), with a
+    trailing index joined on (`camera.eye.2` -> eye2)."""
+    parts = key.split(".")
+    names = [p for p in parts if not p.isdigit()] or parts
+    label = names[-1] + (parts[-1] if parts[-1].isdigit() and names[-1] != parts[-1] else "")
+    return _file_safe(label)
+
+
+def _value_text(value) -> str:
+    """A swept value in a file name: a whole float as an integer (8.0 -> 8), true/false, a string as written."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
+        return str(int(value))
+    if isinstance(value, int | float | str):
+        return _file_safe(str(value))
+    import json
+
+    return _file_safe(json.dumps(value, separators=(",", ":"), default=str))
+
+
+def _file_safe(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._+-]", "_", text) or "_"
 
 
 def _short_id(job_id: str) -> str:

@@ -43,7 +43,7 @@ def run_job(task: dict, files: list) -> dict:
         tree = _materialize(root, files, task["dirs"])
         overrides = dict(task["overrides"])
         overrides |= {key: tree + path for key, path in task["absolute_keys"]}
-        result |= _render(task, root, Path(tree + task["scene_dir"]), overrides)
+        result |= _render(task, root, tree, overrides)
     except Exception as exc:  # noqa: BLE001 - every failure becomes the job's one error line
         result["error"] = _error_line(exc, tree, task)
         from ..errors import InputError
@@ -54,11 +54,13 @@ def run_job(task: dict, files: list) -> dict:
     return result
 
 
-def _render(task: dict, root: Path, base_dir: Path, overrides: dict) -> dict:
+def _render(task: dict, root: Path, tree: str, overrides: dict) -> dict:
     from ..output import write_png
     from ..scene import parse_scene
 
-    scene = parse_scene(task["text"], task["shown"], base_dir=base_dir, overrides=overrides)
+    scene = parse_scene(task["text"], task["shown"], base_dir=Path(tree + task["scene_dir"]), overrides=overrides,
+                        defines=task.get("defines"), include_dirs=[tree + d for d in task.get("include_dirs", ())],
+                        override_origins=task.get("origins"))
     if task["frames"] > 1:  # as `renderer render --frames N --orbit D --fps F` renders frame i
         scene = scene.at_frame(task["frame"], task["frames"], task["orbit"], task["fps"])
     if task["compare"]:

@@ -190,6 +190,17 @@ class SceneBuilder:
         return validate_scene(_copy(self._data), file, self._locate, self.base_dir, overrides, defines,
                               include_dirs, origin)
 
+    def to_toml(self, directory: str | Path | None = None) -> str:
+        """The scene as the text of a TOML scene file that loads to the same scene (for a batch SPEC, or to
+        keep). It is validated first (`build()`: what no file could hold is refused here, at this call);
+        numpy geometry is written as arrays of numbers, exactly (a float64 as its shortest repr), integer
+        colors as the 0-1 values they stand for; paths to meshes, shaders, twins and include folders are
+        written relative to `directory`, the folder the file is to be saved in (default: `base_dir`)."""
+        self.build(_origin=_caller())
+        data = _copy(self._data)
+        _relocate(data, self.base_dir, Path(self.base_dir if directory is None else directory))
+        return toml_text(data)
+
     def _locate(self, path: tuple) -> tuple[str, int | None]:
         path = tuple(path)
         for cut in range(len(path), -1, -1):
@@ -234,6 +245,87 @@ class SceneBuilder:
             except RecursionError:
                 raise input_error("nested too deeply", *where, _key(path + (key,))) from None
         return plain
+
+
+_TABLE_ORDER = ("output", "camera", "render", "limits", "shaders", "lights", "materials", "objects")
+_PATH_KEYS = ("vertex", "fragment", "twin")
+
+
+def _relocate(data: dict, base_dir: Path, directory: Path):
+    """Paths in `data` (relative to `base_dir`, or absolute) rewritten relative to `directory`: from the real
+    paths of both, so that `..` in the result walks the folders the loader will walk."""
+    from .meshes import MESH_FILE_SUFFIXES
+
+    target = os.path.realpath(directory)
+
+    def moved(value):
+        if not isinstance(value, str):
+            return value  # refused by build() already; kept as it is
+        return os.path.relpath(os.path.realpath(os.path.join(base_dir, value)), target)
+
+    shaders = data.get("shaders", {})
+    for key in _PATH_KEYS:
+        if key in shaders:
+            shaders[key] = moved(shaders[key])
+    if isinstance(shaders.get("include"), list):
+        shaders["include"] = [moved(d) for d in shaders["include"]]
+    for obj in data.get("objects", []):
+        for key in _PATH_KEYS:
+            if key in obj:
+                obj[key] = moved(obj[key])
+        mesh = obj.get("mesh")
+        if isinstance(mesh, str) and Path(mesh).suffix.lower() in MESH_FILE_SUFFIXES:
+            obj["mesh"] = moved(mesh)
+
+
+def toml_text(data: dict) -> str:
+    """Scene tables (TOML's types, numpy arrays among them) -> TOML text: tables, then arrays of tables."""
+    lines: list[str] = []
+    for name in sorted(data, key=lambda n: _TABLE_ORDER.index(n) if n in _TABLE_ORDER else len(_TABLE_ORDER)):
+        section = data[name]
+        entries = section if isinstance(section, list) else [section]
+        for table in entries:
+            lines.append(f"[[{_toml_key(name)}]]" if isinstance(section, list) else f"[{_toml_key(name)}]")
+            lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in table.items()]
+            lines.append("")
+    return "\n".join(lines)
+
+
+def _toml_key(key: str) -> str:
+    import re
+
+    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else _toml_string(key)
+
+
+def _toml_string(text: str) -> str:
+    import json
+
+    # JSON's escapes are TOML's, but for DEL, which TOML escapes too; astral characters kept as they are
+    # (ensure_ascii would write surrogate pairs, which TOML refuses).
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        text = repr(value)  # the shortest text that reads back as this very float
+        return text if any(c in text for c in ".en") else text + ".0"
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"no TOML form for {type(value).__name__}")  # _plain admits none of these
 
 
 def _check_names(keys: dict, path: tuple, table: str, where: tuple):

@@ -95,11 +95,12 @@ def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | 
 
 def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
                 overrides: dict | None = None, defines: dict | None = None,
-                include_dirs: list | None = None, options_origin: tuple = ("command line", None)) -> Scene:
+                include_dirs: list | None = None, options_origin: tuple = ("command line", None),
+                override_origins: dict | None = None) -> Scene:
     data = parse_toml(text, file)
     lines = KeyLines(text)
     return validate_scene(data, file, lambda path: (file, lines.line_of(path)), base_dir, overrides, defines,
-                          include_dirs, options_origin)
+                          include_dirs, options_origin, override_origins)
 
 
 def parse_toml(text: str, file: str) -> dict:
@@ -121,16 +122,20 @@ def parse_toml(text: str, file: str) -> dict:
 
 def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, overrides: dict | None = None,
                    defines: dict | None = None, include_dirs: list | None = None,
-                   options_origin: tuple = ("command line", None)) -> Scene:
+                   options_origin: tuple = ("command line", None), override_origins: dict | None = None) -> Scene:
     """The one validation of every scene, whoever wrote it: `data` holds TOML's types (tables as dicts,
     arrays as lists), `locate(key_path) -> (file, line)` says where each key was written, for errors
     and origins. parse_scene (TOML text) and SceneBuilder (code) are its two clients. `data` is
     modified by `overrides`: pass a copy you want to keep. `options_origin` is the (file, line) errors in
-    overrides, defines and include_dirs name: the command line, or the Python call that passed them."""
+    overrides, defines and include_dirs name: the command line, or the Python call that passed them;
+    `override_origins` names another for some overrides (dotted key -> (file, line): a batch SPEC's line)."""
     ctx = _Context(file, locate, base_dir or Path("."))
     ctx.options_origin = options_origin
     for dotted, value in (overrides or {}).items():
-        ctx.overridden.append(_apply_override(data, dotted, value, options_origin))
+        origin = tuple((override_origins or {}).get(dotted, options_origin))
+        path = _apply_override(data, dotted, value, origin)
+        ctx.overridden.append(path)
+        ctx.override_origins[path] = origin
     scene = _build_scene(ctx, data)
     if defines or include_dirs:
         merged = dict(scene.defines)
@@ -187,6 +192,7 @@ class _Context:
         self.base_dir = base_dir
         self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
         self.options_origin: tuple = ("command line", None)  # or the Python call that passed the overrides
+        self.override_origins: dict[tuple, tuple] = {}  # key path of an override -> where it was given
         self._meshes: dict = {}  # one build or read per distinct mesh of the scene
         self.output_format = "rgba8"  # [output] format, once read: what range a vertex color may have
         self.max_triangles = MAX_TRIANGLES  # [limits] (_build_limits)
@@ -227,8 +233,9 @@ class _Context:
     def error(self, path: tuple, message: str, python: type = ValueError):
         """Raise the InputError at `path`: also a ValueError, or a TypeError for a value of the wrong type."""
         path = tuple(path)
-        if any(path[:len(o)] == o for o in self.overridden):
-            file, line = self.options_origin
+        given = next((o for o in self.overridden if path[:len(o)] == o), None)
+        if given is not None:
+            file, line = self.override_origins.get(given, self.options_origin)
         else:
             file, line = self.locate(path)
         raise input_error(message, file, line, _dotted(path), python)
@@ -572,14 +579,7 @@ def _build_limits(ctx: _Context, t: _Table):
 def _build_shaders(ctx: _Context, t: _Table):
     """The scene-wide [shaders] table: default custom shaders, #defines, include directories."""
     files = {key: _shader_file(ctx, t, key) for key in _SHADER_KEYS}
-    defines = {}
-    raw = _table_value(t, "defines")
-    for name, value in raw.items():
-        here = t.path + ("defines", name)
-        _check_define(name, value, lambda message, here=here: ctx.error(here, message))
-        if isinstance(value, bool) or not isinstance(value, int | float | str):
-            ctx.error(here, "a define's value is a string or a number")
-        defines[name] = str(value)
+    defines = defines_table(ctx, t)
     include_dirs = []
     for i, d in enumerate(t.take("include", "list", default=[])):
         here = t.path + ("include", i)
@@ -588,6 +588,18 @@ def _build_shaders(ctx: _Context, t: _Table):
         include_dirs.append((ctx.base_dir / d).resolve())
     t.finish()
     return files, tuple(sorted(defines.items())), tuple(include_dirs)
+
+
+def defines_table(ctx: _Context, t: _Table) -> dict[str, str]:
+    """`t.defines` (a scene's [shaders], a SPEC job): macro name -> its value as text, each checked."""
+    defines = {}
+    for name, value in _table_value(t, "defines").items():
+        here = t.path + ("defines", name)
+        _check_define(name, value, lambda message, here=here: ctx.error(here, message))
+        if isinstance(value, bool) or not isinstance(value, int | float | str):
+            ctx.error(here, "a define's value is a string or a number")
+        defines[name] = str(value)
+    return defines
 
 
 def _table_value(t: _Table, key: str) -> dict:
