@@ -15,7 +15,7 @@ _EXPORTS = {
     "Session": "renderer.api",
     "compare": "renderer.api",
     "prepare": "renderer.api",
-    "batch": None,  # the package renderer.batch, which is callable: renderer.batch(spec_or_jobs, ...)
+    "batch": "renderer.batching.python",
     "SceneBuilder": "renderer.scene.builder",
     "InputError": "renderer.errors",
     "RenderError": "renderer.errors",
@@ -38,10 +38,7 @@ def __getattr__(name: str):
         return value
     if name not in _EXPORTS:
         raise AttributeError(f"module 'renderer' has no attribute '{name}'")
-    if _EXPORTS[name] is None:
-        value = importlib.import_module(f"renderer.{name}")
-    else:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    value = getattr(importlib.import_module(_EXPORTS[name]), name)
     globals()[name] = value
     return value
 

@@ -174,7 +174,7 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
     add_driver_option(info)
     info.set_defaults(func=cmd_info)
 
-    from .batch.cli import add_parser as add_batch_parser
+    from .batching.cli import add_parser as add_batch_parser
 
     _size_options(add_batch_parser(sub))
     from .calibration.cli import add_parser as add_calibrate_parser

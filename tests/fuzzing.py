@@ -394,7 +394,7 @@ def check_spec(text: str, folder) -> str:
     import os
     from pathlib import Path
 
-    from renderer.batch.spec import MAX_JOBS, load_spec
+    from renderer.batching.spec import MAX_JOBS, load_spec
     from renderer.errors import InputError
 
     folder = Path(folder)

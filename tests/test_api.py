@@ -187,8 +187,12 @@ def test_the_package_lists_its_api_and_compare_is_a_function():
     assert isinstance(renderer.compare, types.FunctionType) and renderer.compare is api.compare
     assert not any(type(m) is not types.ModuleType for n, m in sys.modules.items() if n.startswith("renderer"))
     listed = set(dir(renderer))
-    assert set(renderer.__all__) == {"render", "Session", "compare", "prepare", "SceneBuilder", "InputError",
-                                     "InputTypeError", "InputValueError", "RenderError"} <= listed
+    assert set(renderer.__all__) == {"render", "Session", "compare", "prepare", "batch", "SceneBuilder",
+                                     "InputError", "InputTypeError", "InputValueError", "RenderError"} <= listed
+    assert isinstance(renderer.batch, types.FunctionType)  # the function, also once its package is imported
+    import renderer.batching.run  # noqa: F401
+
+    assert isinstance(renderer.batch, types.FunctionType)
     assert "__version__" in listed and re.fullmatch(r"\d+\.\d+.*", renderer.__version__)
     text = pydoc.render_doc(renderer, renderer=pydoc.plaintext)
     for name in renderer.__all__:

@@ -236,7 +236,7 @@ def test_bad_command_line_is_one_line_exit_2(tmp_path, monkeypatch, capsys, extr
 
 
 def test_expansion_names_and_merged_overrides(tmp_path):
-    from renderer.batch.spec import load_spec
+    from renderer.batching.spec import load_spec
 
     spec = tmp_path / "sub" / "spec.toml"
     spec.parent.mkdir()
@@ -260,7 +260,7 @@ def test_expansion_names_and_merged_overrides(tmp_path):
     ('{ "shaders.defines.STEPS" = [4, 4.0] }', ["teapot_0", "teapot_1"]),  # alike in a name: numbered
 ])
 def test_sweep_outputs_are_named_by_their_values(tmp_path, sweep, ids):
-    from renderer.batch.spec import load_spec
+    from renderer.batching.spec import load_spec
 
     spec = tmp_path / "spec.toml"
     spec.write_text(f'[[jobs]]\nscene = "teapot.toml"\nsweep = {sweep}\n')
@@ -268,7 +268,7 @@ def test_sweep_outputs_are_named_by_their_values(tmp_path, sweep, ids):
 
 
 def test_a_job_takes_defines_include_and_the_size_as_render_does(tmp_path):
-    from renderer.batch.spec import load_spec
+    from renderer.batching.spec import load_spec
 
     (tmp_path / "lib").mkdir()
     spec = tmp_path / "spec.toml"
@@ -285,9 +285,9 @@ def test_a_job_takes_defines_include_and_the_size_as_render_does(tmp_path):
 
 def test_shipped_inputs_suffice_without_the_users_files(tmp_path, monkeypatch, capsys):
     """The client's bundle is all a worker needs: the job renders (and fails) the same with the files gone."""
-    from renderer.batch.inputs import InputGatherer
-    from renderer.batch.spec import load_spec
-    from renderer.batch.worker import _drop_renderers, run_job
+    from renderer.batching.inputs import InputGatherer
+    from renderer.batching.spec import load_spec
+    from renderer.batching.worker import _drop_renderers, run_job
 
     monkeypatch.chdir(make_project(tmp_path / "p"))
     Path("spec.toml").write_text(SPEC)
@@ -547,7 +547,7 @@ fragment = "slow.frag"
 
 def _mid_job(client, address: str) -> bool:
     """True while the worker at `address` executes a job whose start it has logged (the batch's start events,
-    renderer/batch/worker.py): more jobs started there than finished, and one executing now."""
+    renderer/batching/worker.py): more jobs started there than finished, and one executing now."""
     def executing_and_finished(dask_worker):
         return len(dask_worker.state.executing), dask_worker.state.executed_count
 

@@ -20,7 +20,7 @@ from test_fuzz import BOUNDED, fresh_seed
 from test_robust import run_cli
 
 import renderer
-from renderer.batch.spec import SPEC_KEYS, load_spec
+from renderer.batching.spec import SPEC_KEYS, load_spec
 from renderer.errors import InputError, InputTypeError, InputValueError
 from renderer.scene.builder import SceneBuilder
 from renderer.scene.load import KNOWN_KEYS

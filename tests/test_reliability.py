@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_robust import one_error_line, run_cli
 
-from renderer.batch.spec import MAX_ID_BYTES, load_spec
+from renderer.batching.spec import MAX_ID_BYTES, load_spec
 from renderer.errors import InputError
 from renderer.scene import load_scene, parse_scene
 from renderer.scene import meshes as scene_meshes
@@ -423,8 +423,8 @@ def test_a_shader_that_discards_everything_is_warned_as_keeping_the_background(v
 
 
 def test_resume_does_not_read_a_fifo_in_place_of_a_finished_png(tmp_path):
-    from renderer.batch.inputs import InputGatherer
-    from renderer.batch.run import _reusable
+    from renderer.batching.inputs import InputGatherer
+    from renderer.batching.run import _reusable
 
     job = load_spec(spec(tmp_path, '[[jobs]]\nscene = "good.toml"\n'))[0]
     bundle = InputGatherer().bundle(job)

@@ -308,7 +308,7 @@ def _task_function():
     def renderer_batch_job(task, files):
         import importlib
 
-        return importlib.import_module("renderer.batch.worker").run_job(task, files)
+        return importlib.import_module("renderer.batching.worker").run_job(task, files)
 
     return renderer_batch_job
 
