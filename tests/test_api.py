@@ -179,6 +179,7 @@ def test_compare_returns_the_report():
 
 
 def test_the_package_lists_its_api_and_compare_is_a_function():
+    import importlib
     import pydoc
     import types
 
@@ -190,8 +191,7 @@ def test_the_package_lists_its_api_and_compare_is_a_function():
     assert set(renderer.__all__) == {"render", "Session", "compare", "prepare", "batch", "SceneBuilder",
                                      "InputError", "InputTypeError", "InputValueError", "RenderError"} <= listed
     assert isinstance(renderer.batch, types.FunctionType)  # the function, also once its package is imported
-    import renderer.batching.run  # noqa: F401
-
+    importlib.import_module("renderer.batching.run")
     assert isinstance(renderer.batch, types.FunctionType)
     assert "__version__" in listed and re.fullmatch(r"\d+\.\d+.*", renderer.__version__)
     text = pydoc.render_doc(renderer, renderer=pydoc.plaintext)
