@@ -35,6 +35,10 @@ def batch(spec_or_jobs, outdir: str | os.PathLike | None = None, **options) -> l
         if not isinstance(options.get(name, False), bool):
             raise input_error(f"must be True or False, not {type(options[name]).__name__}", *origin, key=name,
                               python=TypeError)
+    for name, value in (("scheduler", options.get("scheduler")), ("outdir", outdir)):
+        if value is not None and not isinstance(value, str | os.PathLike):
+            raise input_error(f"must be a string{' or a path' if name == 'outdir' else ''}, not "
+                              f"{type(value).__name__}", *origin, key=name, python=TypeError)
     workers = options.get("workers")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
         raise input_error(f"must be an integer, not {type(workers).__name__}", *origin, key="workers",
