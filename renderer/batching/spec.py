@@ -31,7 +31,7 @@ SPEC_KEYS = {
     "spec": ("limits", "jobs"),
     "limits": ("jobs",),
     "jobs": ("scene", "name", "set", "sweep", "frames", "orbit", "fps", "defines", "include", "width", "height",
-             "samples"),
+             "samples", "outputs"),
 }
 MAX_ID_BYTES = 200  # a job's PNG is <id>.png, and file systems take 255 bytes a name (with room for temporaries)
 

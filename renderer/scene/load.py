@@ -57,7 +57,8 @@ _PREPARED_BYTES_PER_VERTEX = 2 * 3 * 8  # world positions and normals, float64
 KNOWN_KEYS: dict[str, tuple[str, ...]] = {
     "scene": ("output", "camera", "render", "limits", "lights", "materials", "shaders", "objects"),
     "output": ("width", "height", "background", "samples", "format"),
-    "camera": ("projection", "eye", "target", "up", "fov_y", "near", "far", "left", "right", "bottom", "top"),
+    "camera": ("projection", "eye", "target", "up", "fov_y", "near", "far", "left", "right", "bottom", "top",
+               "view_from_world"),
     "render": ("precision", "cull", "depth_test", "reversed_z", "camera_relative"),
     "limits": ("triangles", "geometry_bytes"),
     "lights": ("type", "position", "direction", "attenuation", "color", "intensity"),
