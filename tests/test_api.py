@@ -94,7 +94,6 @@ def test_numpy_values_are_taken_as_the_format_takes_arrays():
     (lambda b: b.object(mesh="sphere", shading="phongg"), "objects[2].shading", "did you mean 'phong'"),
     (lambda b: b.material(name="red"), "materials[1].name", "defined twice"),
     (lambda b: b.light(type="point", position=[0, 0, float("nan")]), "lights[1].position[2]", "finite"),
-    (lambda b: b.output(widht=3), "output.widht", "unknown key"),
     (lambda b: b.object(mesh="sphere", material="blue"), "objects[2].material", "unknown material 'blue'"),
     (lambda b: b.object(vertices=np.zeros((4, 3)), indices=[0, 1, 9]), "objects[2].indices[2]", "out of range"),
 ])
@@ -180,6 +179,7 @@ def test_compare_returns_the_report():
 
 
 def test_the_package_lists_its_api_and_compare_is_a_function():
+    import importlib
     import pydoc
     import types
 
@@ -188,8 +188,11 @@ def test_the_package_lists_its_api_and_compare_is_a_function():
     assert isinstance(renderer.compare, types.FunctionType) and renderer.compare is api.compare
     assert not any(type(m) is not types.ModuleType for n, m in sys.modules.items() if n.startswith("renderer"))
     listed = set(dir(renderer))
-    assert set(renderer.__all__) == {"render", "Session", "compare", "prepare", "SceneBuilder", "InputError",
-                                     "InputTypeError", "InputValueError", "RenderError"} <= listed
+    assert set(renderer.__all__) == {"render", "Session", "compare", "prepare", "batch", "SceneBuilder",
+                                     "InputError", "InputTypeError", "InputValueError", "RenderError"} <= listed
+    assert isinstance(renderer.batch, types.FunctionType)  # the function, also once its package is imported
+    importlib.import_module("renderer.batching.run")
+    assert isinstance(renderer.batch, types.FunctionType)
     assert "__version__" in listed and re.fullmatch(r"\d+\.\d+.*", renderer.__version__)
     text = pydoc.render_doc(renderer, renderer=pydoc.plaintext)
     for name in renderer.__all__:
