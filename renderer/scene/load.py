@@ -61,7 +61,7 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
                "view_from_world"),
     "render": ("precision", "cull", "depth_test", "reversed_z", "camera_relative"),
     "limits": ("triangles", "geometry_bytes"),
-    "lights": ("type", "position", "direction", "attenuation", "color", "intensity"),
+    "lights": ("name", "type", "position", "direction", "attenuation", "color", "intensity"),
     "materials": ("name", "ambient", "diffuse", "specular", "shininess"),
     "shaders": ("vertex", "fragment", "twin", "defines", "include"),
     "objects": ("name", "mesh", "vertices", "colors", "normals", "indices", "topology", "shading", "material",
