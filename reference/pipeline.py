@@ -76,7 +76,7 @@ def _check(scene: Scene, precision: str):
     out = scene.output
     output.storage_dtype(out.format)
     rasterize.sample_offsets(out.samples)
-    if scene.render.cull not in ("none", "back", "front"):
+    if scene.render.cull not in ("none", "back", "front", "auto"):
         raise InputError(f"the reference does not model cull mode '{scene.render.cull}'", file=scene.path)
     try:
         return shaders.dtype_of(precision)
@@ -131,7 +131,7 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         # Outcodes and window coordinates are functions of the vertex: computed per vertex, then gathered.
         clipped = clip.triangles(clip_pos, attrs, clip_xy=clip_xy, codes=clip.outcodes(vertex_clip).take(prims))
         clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h, vertex_clip, prims))
-        oriented = rasterize.orient_triangles(clipped.window, scene.render.cull)
+        oriented = rasterize.orient_triangles(clipped.window, key.cull)  # "auto" resolved per object
         keep, flipped = oriented[2], oriented[3]
         window, varyings = clipped.window, clipped.varyings
         if len(keep) < len(window):  # some culled (else keep is 0..P-1)
@@ -159,6 +159,8 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         planes = interpolate.setup_points(clipped.window[edges.prim], clipped.varyings[edges.prim], samples)
     if kind != "triangle":
         tile_rows = _bin(edges.bbox, w, h, tile) if tile else {}
+    if prepared.objects[index].skipped:
+        tile_rows = {}  # outside the view volume (renderer/scene/visibility.py): drawn in no tile
     provoking = prims[:, 0].take(clipped.source.take(edges.prim))
     flat = {name: vertex[name].take(provoking, axis=0) for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)

@@ -162,3 +162,87 @@ def check_clip_range(scene: Scene, geometries: list[DrawGeometry]):
             raise InputError(f"clip-space coordinates reach {worst:.3g}, beyond float32's exact range (2^24): "
                              "the rasterizer's float32 clipping would misplace edges; split or scale the geometry",
                              file=obj.origin.file, line=obj.origin.line, key=f"objects[{i}]")
+
+
+def closed_winding(mesh) -> int:
+    """+1 when `mesh` is a closed surface wound counter-clockwise seen from outside, -1 when wound the other
+    way, 0 when it is not closed (or not a triangle mesh); worked out once per mesh and kept with it.
+
+    Closed and consistently wound: with vertices at the same position taken as one, every edge is used
+    exactly once in each direction, so the triangles (snapped to the same fixed-point vertices on the GPU)
+    cover every sample as often with front faces as with back faces. The sign is each connected part's
+    signed volume; parts that disagree, or enclose no volume (a flat double-sided sheet), give 0."""
+    cached = mesh.__dict__.get("_closed_winding")
+    if cached is not None and cached[0] is mesh.positions and cached[1] is mesh.indices:
+        return cached[2]
+    winding = _closed_winding(mesh) if mesh.topology.startswith("triangle") else 0
+    mesh.__dict__["_closed_winding"] = (mesh.positions, mesh.indices, winding)
+    return winding
+
+
+def _closed_winding(mesh) -> int:
+    positions = np.asarray(mesh.positions, dtype=np.float64)
+    if len(positions) < 4:
+        return 0
+    vertex, first = _same_position(positions)
+    tris = vertex[_triangles(mesh)]
+    # A triangle with two corners at one position has no area: it covers nothing, drawn or not.
+    tris = tris[(tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 2] != tris[:, 0])]
+    if len(tris) < 4:
+        return 0
+    n = int(vertex.max()) + 1
+    start = tris.ravel()
+    end = tris[:, [1, 2, 0]].ravel()
+    directed = start * n + end
+    order = np.sort(directed)
+    if (order[1:] == order[:-1]).any():  # an edge used twice in one direction
+        return 0
+    if not np.array_equal(order, np.sort(end * n + start)):
+        return 0  # an edge with no partner the other way: a border, or inconsistent winding
+    part = _components(n, start, end)[tris[:, 0]]
+    p = positions[first]  # one position per merged vertex
+    p = p - (p.min(axis=0) + p.max(axis=0)) / 2  # the volume's terms stay small beside its rounding
+    a, b, c = p[tris[:, 0]], p[tris[:, 1]], p[tris[:, 2]]
+    six_volume = np.einsum("ij,ij->i", a, np.cross(b, c))
+    size = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1) * np.linalg.norm(c, axis=1)
+    parts = part.max() + 1
+    volume = np.bincount(part, six_volume, minlength=parts)
+    rounding = 1e-12 * np.bincount(part, size, minlength=parts)
+    used = np.bincount(part, minlength=parts) > 0
+    volume, rounding = volume[used], rounding[used]
+    if (np.abs(volume) <= rounding).any():
+        return 0
+    if (volume > 0).all():
+        return 1
+    if (volume < 0).all():
+        return -1
+    return 0
+
+
+def _same_position(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the merged vertex of each vertex, one vertex of each merged one): equal positions merge (-0 = 0)."""
+    order = np.lexsort(positions.T[::-1])
+    ordered = positions[order]
+    new = np.ones(len(order), bool)
+    new[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    vertex = np.empty(len(order), np.int64)
+    vertex[order] = np.cumsum(new) - 1
+    return vertex, order[new]
+
+
+def _components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The connected component (its smallest vertex) of each of n vertices joined by the edges u-v: roots
+    hooked onto the smaller root, then paths halved, until no edge joins two roots."""
+    parent = np.arange(n)
+    while True:
+        pu, pv = parent[u], parent[v]
+        apart = pu != pv
+        if not apart.any():
+            return parent
+        low, high = np.minimum(pu, pv)[apart], np.maximum(pu, pv)[apart]
+        np.minimum.at(parent, high, low)
+        while True:
+            grand = parent[parent]
+            if (grand == parent).all():
+                break
+            parent = grand

@@ -104,7 +104,9 @@ def sphere(radius: float = 1.0, subdivisions: int = 32) -> Mesh:
     quads.append(np.stack([a, b, c], axis=-1)[~bottom])
     quads.append(np.stack([a, c, d], axis=-1)[~top])
     indices = np.concatenate(quads).astype(np.uint32).ravel()
-    return Mesh(normals * radius, normals.copy(), None, indices)
+    positions = (normals * radius).reshape(rings + 1, row, 3)
+    positions[:, -1] = positions[:, 0]  # the seam's two copies at one position: sin(2 pi) is not 0
+    return Mesh(positions.reshape(-1, 3), normals.copy(), None, indices)
 
 
 def cube(size: float = 2.0, subdivisions: int = 1) -> Mesh:
@@ -137,6 +139,7 @@ def torus(major_radius: float = 1.0, minor_radius: float = 0.25, subdivisions: i
     center = np.stack([np.sin(uu), np.zeros_like(uu), np.cos(uu)], axis=-1)
     normal = np.cos(vv)[..., None] * center + np.sin(vv)[..., None] * np.array([0.0, 1.0, 0.0])
     positions = major_radius * center + minor_radius * normal
+    positions[-1], positions[:, -1] = positions[0], positions[:, 0]  # the seams closed: sin(2 pi) is not 0
     row = tube + 1
     i, j = np.meshgrid(np.arange(around), np.arange(tube), indexing="ij")
     a = (i * row + j).ravel()
@@ -157,6 +160,7 @@ def teapot(size: float = 1.0) -> Mesh:
 def _grid(center, u, v, normal, n) -> Mesh:
     """An n x n grid spanning center +- u/2 +- v/2, wound counter-clockwise around `normal`."""
     s = np.linspace(-0.5, 0.5, n + 1)
+    s = (s - s[::-1]) / 2  # exactly antisymmetric, so that neighbouring faces of a cube share edge positions
     a, b = np.meshgrid(s, s, indexing="ij")
     positions = center + a[..., None] * u + b[..., None] * v
     row = n + 1

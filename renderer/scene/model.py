@@ -20,7 +20,7 @@ LIT_SHADINGS = ("phong", "blinn", "gouraud", "flat")
 FORMATS = ("rgba8", "rgba16f", "rgba32f")
 PRECISIONS = ("fp16", "fp32", "fp64")
 IMPLEMENTED_PRECISIONS = ("fp16", "fp32", "fp64")
-CULL_MODES = ("none", "back", "front")
+CULL_MODES = ("none", "back", "front", "auto")  # "auto": per object, renderer/scene/visibility.py
 PROJECTIONS = ("perspective", "orthographic", "screen")
 MAX_LIGHTS = 16
 

@@ -1,7 +1,8 @@
 """The prepared scene: everything both executors derive from a `Scene` before drawing, made once.
 
 Takes a `Scene`; hands on a `PreparedScene`: per object the `DrawGeometry` (geometry.prepare), its
-`PipelineKey` and its packed object uniform block, plus the packed frame block and the `FrameKey`. The
+`PipelineKey` (with the cull mode visibility.decide chose), its packed object uniform block and whether it is
+drawn at all, plus the packed frame block and the `FrameKey`. The
 Vulkan executor (renderer/vulkan), the reference (reference/), `renderer compare`, the edge masks, batch and the
 API all take it, so one `renderer compare` prepares each object's geometry exactly once, and both sides
 read the very same arrays and uniform bytes. The refusals of geometry the GPU cannot draw right
@@ -21,6 +22,7 @@ import numpy as np
 
 from .. import layouts
 from . import geometry as _geometry
+from . import visibility
 from .geometry import DrawGeometry
 from .model import Scene, SceneObject
 from .variant import FrameKey, PipelineKey, frame_key, pipeline_key
@@ -35,6 +37,7 @@ class PreparedObject:
     geometry: DrawGeometry
     key: PipelineKey
     block: np.ndarray  # layouts.OBJECT_BLOCK, 1-element structured array (the bytes the GPU reads)
+    skipped: str | None = None  # why neither executor draws it (visibility.py), or None
 
 
 @dataclass(eq=False)
@@ -84,9 +87,12 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
     if frame_block is None:
         frame_block = layouts.pack_frame(scene)
         object_blocks = [layouts.pack_object(scene, obj) for obj in scene.objects]
-    objects = tuple(PreparedObject(i, obj, g, pipeline_key(scene, obj, g, capture), block)
-                    for i, (obj, g, block) in enumerate(zip(scene.objects, geometries, object_blocks, strict=True)))
-    return PreparedScene(scene, objects, frame_block, frame_key(scene, [o.key for o in objects], capture), capture)
+    draws = [visibility.decide(scene, obj, g, capture) for obj, g in zip(scene.objects, geometries, strict=True)]
+    objects = tuple(PreparedObject(i, obj, g, pipeline_key(scene, obj, g, capture, d.cull), block, d.skipped)
+                    for i, (obj, g, block, d) in enumerate(zip(scene.objects, geometries, object_blocks, draws,
+                                                               strict=True)))
+    return PreparedScene(scene, objects, frame_block, frame_key(scene, [o.key for o in objects], capture, draws),
+                         capture)
 
 
 def as_prepared(scene: Scene | PreparedScene, capture: bool = False) -> PreparedScene:

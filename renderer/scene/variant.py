@@ -15,6 +15,7 @@ from dataclasses import dataclass, fields, is_dataclass
 from .. import interfaces
 from .geometry import DrawGeometry
 from .model import Scene, SceneObject
+from .visibility import Visibility
 
 
 @dataclass(frozen=True, order=True)
@@ -62,6 +63,7 @@ class PipelineKey:
     light_count: int  # specialization constant 0
     has_specular: bool  # specialization constant 1 (HAS_SPECULAR in lighting.glsl)
     indexed: bool
+    cull: str = "none"  # the rasterizer's cull mode: [render] cull, "auto" resolved (visibility.py)
 
 
 @dataclass(frozen=True)
@@ -76,9 +78,11 @@ class FrameKey:
     pipelines: tuple[PipelineKey, ...]
     capture: bool = False
     reversed_z: bool = False
+    draws: tuple[Visibility, ...] = ()  # per object: its cull mode, or why it is not drawn
 
 
-def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False) -> PipelineKey:
+def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False,
+                 cull: str | None = None) -> PipelineKey:
     shader = obj.shader
     lit = obj.lit or shader is not None  # a custom shader may light: it gets every light
     program = ProgramKey(
@@ -93,13 +97,14 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         light_count=len(scene.lights) if lit else 0,
         has_specular=lit and obj.material.has_specular and bool(scene.lights),
         indexed=geometry.indices is not None,
+        cull=scene.render.cull if cull is None else cull,
     )
 
 
-def frame_key(scene: Scene, pipelines, capture: bool = False) -> FrameKey:
+def frame_key(scene: Scene, pipelines, capture: bool = False, draws: tuple[Visibility, ...] = ()) -> FrameKey:
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
                     scene.render.precision, tuple(sorted(set(pipelines), key=_order)), capture,
-                    scene.render.reversed_z)
+                    scene.render.reversed_z, tuple(draws))
 
 
 def _order(key):
@@ -121,7 +126,12 @@ def explain(key: FrameKey) -> list[str]:
         defines = "".join(f" -D{k}={v}" for k, v in prog.user_defines)
         lines.append(f"pipeline: shading={prog.shading} topology={p.topology} normals={prog.vertex_normals} "
                      f"colors={prog.vertex_colors} lights={p.light_count} specular={p.has_specular} "
-                     f"indexed={p.indexed}{custom}{defines}")
+                     f"indexed={p.indexed} cull={p.cull}{custom}{defines}")
+    for i, d in enumerate(key.draws):
+        if key.cull == "auto":
+            lines.append(f"object {i} ({d.name}): cull={d.cull} ({d.why})")
+        if d.skipped:
+            lines.append(f"object {i} ({d.name}): not drawn, {d.skipped}")
     left_out = []
     if not key.depth_test:
         left_out.append("depth buffer (depth_test = false)")

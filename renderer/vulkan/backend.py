@@ -108,6 +108,7 @@ class _Draw:
     buffers: list
     index_buffer: object
     object_offset: int
+    skipped: str | None = None
 
 
 class VulkanRenderer:
@@ -339,7 +340,7 @@ class Frame:
             index_buffer = None
             if geometry.indices is not None:
                 index_buffer = res.array_buffer(geometry.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
-            self.draws.append(_Draw(key, geometry, buffers, index_buffer, i * stride))
+            self.draws.append(_Draw(key, geometry, buffers, index_buffer, i * stride, prepared_object.skipped))
 
         device = ctx.device
         sizes = [vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, descriptorCount=1),
@@ -393,7 +394,8 @@ class Frame:
             self.query_pool = vk.vkCreateQueryPool(device, vk.VkQueryPoolCreateInfo(
                 queryType=vk.VK_QUERY_TYPE_TIMESTAMP, queryCount=2), None)
         # Capture frames stay one batch: they are read stage by stage, not timed.
-        self.pieces = draw_pieces([(d.geometry.vertex_count, d.key.topology,
+        # An object outside the view volume (PreparedObject.skipped) has no pieces: it is not recorded.
+        self.pieces = draw_pieces([(0 if d.skipped else d.geometry.vertex_count, d.key.topology,
                                     d.key.program.vertex_shader is None and d.key.program.fragment_shader is None)
                                    for d in self.draws],
                                   0 if self.capture else flush_primitives(self.scene.output.width,
@@ -500,6 +502,8 @@ class Frame:
         layout = self.layout
         flush_query = 0
         for index, (draw, pieces) in enumerate(zip(self.draws, self.pieces, strict=True)):
+            if draw.skipped:
+                continue
             # The pipeline holds the fixed-function state of every stage: topology (assembly), cull mode
             # (rasterize), the depth test, the sample count; the shaders are the vertex and fragment stages.
             pipeline = self.pipeline_handles[draw.key]

@@ -109,7 +109,7 @@ class PipelineCache:
     def get(self, key: PipelineKey, frame: FrameKey):
         # The SPIR-V is part of the key: an edited shader file (renderer watch) makes a new pipeline.
         spirv = self.compiler.program(key.program)
-        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.reversed_z, frame.cull,
+        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.reversed_z,
                 spirv["vert"], spirv["frag"])
         if full not in self._pipelines:
             pipeline = self._build(key, frame, spirv)
@@ -174,7 +174,7 @@ class PipelineCache:
         viewport = vk.VkPipelineViewportStateCreateInfo(viewportCount=1, scissorCount=1)
         # rasterize, with culling: counter-clockwise is front (reference/rasterize.py).
         raster = vk.VkPipelineRasterizationStateCreateInfo(
-            polygonMode=vk.VK_POLYGON_MODE_FILL, cullMode=CULL[frame.cull],
+            polygonMode=vk.VK_POLYGON_MODE_FILL, cullMode=CULL[key.cull],
             frontFace=vk.VK_FRONT_FACE_COUNTER_CLOCKWISE, lineWidth=1.0)
         multisample = vk.VkPipelineMultisampleStateCreateInfo(rasterizationSamples=frame.samples)
         # depth, the per-sample test (reference/depth.py); no depth state without a depth attachment.
