@@ -6,7 +6,7 @@ ambient, specular zero or not and shininess 0, integer or not, every shading mod
 scene, the built-in meshes and the shipped mesh files, raw vertices of every topology (with colors,
 normals, indices), transforms with non-uniform scale, mirroring and matrices, perspective,
 orthographic and screen cameras, near- and far-plane cuts, sizes from 1x1 to 2048 (mostly small),
-1x/4x, every output format, culling, reversed-Z, camera-relative, no depth test, custom shaders
+1x/4x, every output format, culling ("auto" too), reversed-Z, camera-relative, no depth test, custom shaders
 with their twins. Paths to meshes and shaders are written relative to `scene_dir`, where the scene
 file is to live. The same seed gives the same text. Used by tests/test_exactness.py and
 benchmarks/exactness.py; the scene's cost is kept small on average (a reference render and a
@@ -183,7 +183,7 @@ class _Scene:
     def render(self, projection: str) -> dict:
         render: dict = {}
         if self.chance(0.4):
-            render["cull"] = self.rng.choice(["none", "back", "front"])
+            render["cull"] = self.rng.choice(["none", "back", "front", "auto", "auto"])
         if self.chance(0.15):
             render["depth_test"] = False
         elif self.chance(0.1):

@@ -27,6 +27,7 @@ from scenegen import generate
 
 from renderer.equivalence import compare_scene
 from renderer.scene import load_scene, parse_scene
+from renderer.scene.prepared import prepare_scene
 
 pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
 
@@ -80,9 +81,14 @@ def test_the_generator_covers_the_scene_format(tmp_path):
                       obj.shader is not None and obj.shader.fragment is not None)}
         models = {obj.shading for obj in scene.objects}
         seen.add(("mixed models", len(models) >= 3))
+        draws = prepare_scene(scene).key.draws
+        seen |= {("auto culls", d.cull) for d in draws if render.cull == "auto"} | {("skipped", bool(d.skipped))
+                                                                                   for d in draws}
     wanted = {("format", f) for f in ("rgba8", "rgba16f", "rgba32f")} | {("samples", 1), ("samples", 4)}
     wanted |= {("projection", p) for p in ("perspective", "orthographic", "screen")}
-    wanted |= {("cull", c) for c in ("none", "back", "front")} | {("depth_test", False), ("reversed_z", True),
+    wanted |= {("cull", c) for c in ("none", "back", "front", "auto")} | {("auto culls", c) for c in ("none", "back",
+                                                                                                   "front")}
+    wanted |= {("skipped", True), ("skipped", False)} | {("depth_test", False), ("reversed_z", True),
                                                                   ("camera_relative", True)}
     wanted |= {("lights", n) for n in range(5)} | {("light", "point", "inverse_square"), ("light", "point", "none"),
                                                    ("light", "directional", "none")}
