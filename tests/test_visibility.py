@@ -2,8 +2,9 @@
 
 Closed meshes (sphere, cube, torus, with their winding flipped or not) are scattered around and through
 the view volume under random rotations, non-uniform and mirroring scales, perspective and orthographic
-cameras, reversed-Z and 1x/4x, thin plates whose two sides are a depth rounding apart: off-screen objects, objects cut by the near plane and cameras inside an
-object all occur. Each scene is rendered on lavapipe and by the reference and it is checked that
+cameras, reversed-Z and 1x/4x, thin plates whose two sides are a depth rounding apart: off-screen objects,
+objects cut by the near plane and cameras inside an object all occur. Each scene is rendered on lavapipe and
+by the reference and it is checked that
 
 - skipping changes no pixel: the image equals the one drawn with every object recorded;
 - the reference, following the same decisions, gives lavapipe's image bit for bit;
@@ -20,6 +21,7 @@ import dataclasses
 import os
 import random
 import secrets
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -30,7 +32,9 @@ from reference import rasterize
 from renderer.scene import meshes, parse_scene
 from renderer.scene.geometry import closed_winding
 from renderer.scene.prepared import prepare_scene
+from renderer.scene.variant import frame_key
 
+ROOT = Path(__file__).resolve().parent.parent
 SEED = int(os.environ.get("RENDERER_VISIBILITY_SEED") or secrets.randbits(32))
 SCENES = 16
 
@@ -133,8 +137,9 @@ def test_skip_and_auto_over_generated_scenes(vulkan):
         for variant in (auto, none):
             prepared = prepare_scene(variant)
             image = vulkan.render(prepared).image
-            unskipped = dataclasses.replace(prepared, objects=tuple(dataclasses.replace(o, skipped=None)
-                                                                    for o in prepared.objects))
+            objects = tuple(dataclasses.replace(o, skipped=None) for o in prepared.objects)
+            unskipped = dataclasses.replace(prepared, objects=objects,
+                                            key=frame_key(variant, [o.key for o in objects], False))
             assert np.array_equal(vulkan.render(unskipped).image, image), where
             assert np.array_equal(reference.render(variant), image), where
             skipped += sum(o.skipped is not None for o in prepared.objects)
@@ -147,3 +152,23 @@ def test_skip_and_auto_over_generated_scenes(vulkan):
     print(f"seed {SEED}: {SCENES} scenes, {skipped} objects skipped, {auto_culled} culled by auto, "
           f"{differing} pixels auto != none")
     assert skipped and auto_culled, f"seed {SEED}: the generator made no skipped or auto-culled object"
+
+
+@pytest.mark.unit
+def test_explain_names_each_decision_and_custom_vertex_shaders_are_never_skipped_or_culled():
+    from renderer.scene import load_scene
+    from renderer.scene.variant import explain
+
+    far_right = [{"translate": [40, 0, 0]}]
+    scene = load_scene(ROOT / "scenes" / "wobble.toml", {"render.cull": "auto", "objects.0.transform": far_right})
+    decision = prepare_scene(scene).key.draws[0]
+    assert decision.skipped is None and decision.cull == "none"  # the shader may move it back into view
+    cubes = load_scene(ROOT / "scenes" / "cubes_perspective.toml", {"render.cull": "auto",
+                                                                    "objects.3.transform": far_right})
+    lines = explain(prepare_scene(cubes).key)
+    assert "object 3 (object3): not drawn, outside the view volume: every corner of its bounding box is beyond " \
+           "the right plane" in lines
+    assert "object 0 (object0): cull=back (auto: closed, seen from outside)" in lines
+    mirrored = load_scene(ROOT / "scenes" / "cubes_perspective.toml",
+                          {"render.cull": "auto", "objects.0.transform": [{"scale": [-1, 1, 1]}]})
+    assert prepare_scene(mirrored).key.draws[0].cull == "front"

@@ -91,8 +91,8 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
     objects = tuple(PreparedObject(i, obj, g, pipeline_key(scene, obj, g, capture, d.cull), block, d.skipped)
                     for i, (obj, g, block, d) in enumerate(zip(scene.objects, geometries, object_blocks, draws,
                                                                strict=True)))
-    return PreparedScene(scene, objects, frame_block, frame_key(scene, [o.key for o in objects], capture, draws),
-                         capture)
+    drawn = [o.key for o in objects if not o.skipped]  # a skipped object needs no pipeline
+    return PreparedScene(scene, objects, frame_block, frame_key(scene, drawn, capture, draws), capture)
 
 
 def as_prepared(scene: Scene | PreparedScene, capture: bool = False) -> PreparedScene:

@@ -128,10 +128,10 @@ def explain(key: FrameKey) -> list[str]:
                      f"colors={prog.vertex_colors} lights={p.light_count} specular={p.has_specular} "
                      f"indexed={p.indexed} cull={p.cull}{custom}{defines}")
     for i, d in enumerate(key.draws):
-        if key.cull == "auto":
-            lines.append(f"object {i} ({d.name}): cull={d.cull} ({d.why})")
         if d.skipped:
             lines.append(f"object {i} ({d.name}): not drawn, {d.skipped}")
+        elif key.cull == "auto":
+            lines.append(f"object {i} ({d.name}): cull={d.cull} ({d.why})")
     left_out = []
     if not key.depth_test:
         left_out.append("depth buffer (depth_test = false)")

@@ -336,9 +336,9 @@ class Frame:
             geometry, key = prepared_object.geometry, prepared_object.key
             self.object_ubo.write(prepared_object.block, offset=i * stride)
             buffers = [res.array_buffer(getattr(geometry, a.geometry), vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
-                       for a in attributes_of(key)]
+                       for a in attributes_of(key)] if not prepared_object.skipped else []
             index_buffer = None
-            if geometry.indices is not None:
+            if geometry.indices is not None and not prepared_object.skipped:
                 index_buffer = res.array_buffer(geometry.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
             self.draws.append(_Draw(key, geometry, buffers, index_buffer, i * stride, prepared_object.skipped))
 
