@@ -70,8 +70,8 @@ def _check_supported(scene) -> None:
     out = scene.output
     if out.format != "rgba8" or out.samples != 1:
         raise Unsupported("peers draw rgba8 at 1 sample only")
-    if scene.render.cull != "none":
-        raise Unsupported("peers draw with cull = none only")
+    if scene.render.cull not in ("none", "auto"):  # "auto" culls only faces that never show: peers draw all
+        raise Unsupported("peers draw with cull = none (or auto) only")
     if scene.camera.projection == "screen":
         raise Unsupported("peers draw perspective and orthographic cameras only")
     for obj in scene.objects:

@@ -386,6 +386,13 @@ def evaluate_targets(results: dict) -> list[dict]:
            None if spin is None else spin <= 0.75,
            f"CPU ratio {spin_cpu:.3f}" + _same_png_note(results) if spin_cpu is not None
            else f"moderngl: {spin_status.get('detail', spin_status.get('status', 'not run'))}")
+    closed = results.get("closed", {}).get("ratios", {}).get("moderngl", {})
+    closed_wall, closed_cpu = (closed.get(k, {}).get("median") for k in ("wall", "cpu"))
+    closed_status = results.get("closed", {}).get("peers", {}).get("moderngl", {})
+    target("closed meshes, cull = auto, ours/moderngl drawing every triangle (CPU)", "<= 0.7", closed_cpu,
+           None if closed_cpu is None else closed_cpu <= 0.7,
+           f"wall {closed_wall:.3f}" if closed_wall is not None
+           else f"moderngl: {closed_status.get('detail', closed_status.get('status', 'not run'))}")
     ref = main.get("ratios", {}).get("reference", {}).get("median")
     ref_status = main.get("peers", {}).get("reference", {})
     target("100k Phong frame, reference/ours", "<= 5", None if ref is None else 1 / ref,
@@ -427,6 +434,11 @@ def run_benchmark(names=("ours", *PEER_NAMES, "reference"), quick: bool = False,
 
         log("... 64 objects against the same triangles as one object")
         results["objects"] = measure_objects(peers, reps, log=log)
+        from .sequences import measure_closed
+
+        log("... closed meshes, cull = auto, against every triangle drawn")
+        results["closed"] = measure_closed(peers, 3 if quick else 5, log=log)
+        log("\n".join(report.format_closed(results["closed"])))
         steady_frames = 200 if quick else 1000
         log(f"... steady state: {steady_frames} frames of the small scene")
         results["steady"] = measure_steady(small_scene(), peers, steady_frames)

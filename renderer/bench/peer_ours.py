@@ -45,6 +45,18 @@ class _OursFrame:
         self._out = result.image
         return result.image  # overwritten by the next frame: callers that keep an image copy it
 
+    def update(self, scene):
+        """Another view of the same scene (a turntable's): the uniforms rewritten, or the frame recorded
+        again when the scene needs more (another cull decision, an object leaving the view)."""
+        if not self.frame.update(scene):
+            renderer = self.frame.renderer
+            self.frame.destroy()
+            self.frame = renderer.prepare(scene)
+        if not self.timestamped.update(scene):
+            renderer = self.timestamped.renderer
+            self.timestamped.destroy()
+            self.timestamped = renderer.prepare(scene, timestamps=True)
+
     def device_time(self) -> float:
         """ms of lavapipe's own time for one frame (timestamps around the recorded commands)."""
         result = self.timestamped.submit(out=self._out)

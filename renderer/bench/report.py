@@ -71,6 +71,8 @@ def format_report(results: dict) -> str:
                          f"{row['first_chunk_median_ms']:.3f}/{row['last_chunk_median_ms']:.3f} ms{ratio}")
     if results.get("objects"):
         lines += format_objects(results["objects"])
+    if results.get("closed"):
+        lines += format_closed(results["closed"])
     if results.get("turntable"):
         lines += format_turntable(results["turntable"])
     starts = results.get("starts")
@@ -153,6 +155,18 @@ def format_objects(result: dict) -> list[str]:
             continue
         lines.append(f"  {name:<10}many {row['many_cpu_ms']:.1f}, one {row['one_cpu_ms']:.1f}, many/one "
                      f"{row['many_over_one']:.3f}  ({' '.join(f'{x:.2f}' for x in row['per_rep'])})")
+    return lines
+
+
+def format_closed(result: dict) -> list[str]:
+    lines = [f"{result['scene']}, ms per frame, {result['reps']} reps (ratios: ours with auto / the row):"]
+    for name, row in result["peers"].items():
+        if row["status"] != "ok":
+            lines.append(f"  {name:<10}{row['status']}: {row.get('detail', '')}")
+            continue
+        r = result["ratios"].get(name)
+        ratio = f"  CPU {r['cpu']['median']:.3f}, wall {r['wall']['median']:.3f}" if r else ""
+        lines.append(f"  {name:<10}CPU {row['cpu_ms']:.1f}, wall {row['wall_ms']:.1f}{ratio}")
     return lines
 
 

@@ -263,3 +263,78 @@ def turntable_loop(peer_name: str, argv=None) -> int:
         frame.close()
 
     return run_peer_script(peer_name, loop)
+
+
+CLOSED_FRAMES = 20
+
+
+def closed_scene(cull: str = "auto", size: int = 1024):
+    """Closed meshes for cull = "auto": a sphere (224 subdivisions, 199,808 triangles) and a torus (128,
+    65,536 triangles) side by side, Phong-lit, at size x size; `cull` as [render] cull."""
+    from ..scene.builder import SceneBuilder
+
+    b = (SceneBuilder().output(width=size, height=size)
+         .camera(projection="perspective", eye=[0, 1.2, 4.5], target=[0, 0, 0], fov_y=45, near=0.1, far=20)
+         .settings(cull=cull).light(type="point", position=[3, 4, 5])
+         .material(name="m", diffuse=[0.8, 0.3, 0.2], specular=[0.5, 0.5, 0.5], shininess=32))
+    b.object(mesh="sphere", subdivisions=224, material="m", shading="phong",
+             transform=[{"translate": [-1.1, 0, 0]}])
+    b.object(mesh="torus", major_radius=0.8, minor_radius=0.3, subdivisions=128, material="m", shading="phong",
+             transform=[{"rotate": [[1, 0, 0], 60]}, {"translate": [1.1, 0, 0]}])
+    return b.build()
+
+
+def measure_closed(peers: dict, reps: int, frames: int = CLOSED_FRAMES, log=print) -> dict:
+    """The closed-mesh turntable in this process: ours with cull = "auto", ours with "none", and each peer
+    drawing every triangle (as a moderngl user writes it: no culling enabled). Per repetition and peer,
+    `frames` views (the uniforms rewritten, one frame each, read back), CPU time (all threads) and wall;
+    the first and last view of each peer are checked against ours within the harness tolerance."""
+    auto, none = closed_scene("auto"), closed_scene("none")
+    runs = {"ours": ("ours", auto), "ours_none": ("ours", none)}
+    runs |= {name: (name, auto) for name in peers if name not in ("ours", "reference")}
+    out = {"scene": f"sphere + torus ({sum(o.mesh.triangle_count for o in auto.objects):,} triangles), "
+                    f"{auto.output.width}x{auto.output.height}, {frames}-frame turntable in one process",
+           "frames": frames, "reps": reps, "peers": {}, "ratios": {}}
+    # Each run's views of its own scene: a frame takes another view's uniforms only for the same meshes.
+    views = {run: [scene.at_frame(i, frames, 360.0) for i in range(frames)] for run, (_, scene) in runs.items()}
+    prepared, first = {}, {}
+    try:
+        for run, (name, scene) in runs.items():
+            try:
+                prepared[run] = peers[name].prepare(scene)
+                images = []
+                for view in (views[run][0], views[run][-1]):
+                    prepared[run].update(view)
+                    images.append(np.array(prepared[run].render()))
+            except Unsupported as exc:
+                out["peers"][run] = {"status": "unsupported", "detail": str(exc)}
+                continue
+            if run == "ours":
+                first = images
+                continue
+            for image, ours_image in zip(images, first, strict=True):
+                check = check_images(ours_image, image, TOLERANCE)
+                if not check["agrees"]:
+                    out["peers"][run] = {"status": "disagrees", "detail": check["reason"]}
+                    break
+        active = [n for n in prepared if n not in out["peers"]]
+        cpu = {n: [] for n in active}
+        wall = {n: [] for n in active}
+        for rep in range(reps):
+            for run in rotation(active, rep):
+                frame = prepared[run]
+                c0, t0 = time.process_time(), time.perf_counter()
+                for view in views[run]:
+                    frame.update(view)
+                    frame.render()
+                cpu[run].append((time.process_time() - c0) / frames * 1e3)
+                wall[run].append((time.perf_counter() - t0) / frames * 1e3)
+        for run in active:
+            out["peers"][run] = {"status": "ok", "cpu_ms": statistics.median(cpu[run]),
+                                 "wall_ms": statistics.median(wall[run])}
+            if run != "ours" and "ours" in active:
+                out["ratios"][run] = {"cpu": ratios(cpu["ours"], cpu[run]), "wall": ratios(wall["ours"], wall[run])}
+    finally:
+        for frame in prepared.values():
+            frame.close()
+    return out

@@ -11,6 +11,7 @@ normal per triangle, keeping Vulkan's vertex order for strips and fans.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -21,6 +22,7 @@ from .model import Scene, SceneObject
 # clipper then misplaces the intersection points by whole clip units (measured: a triangle at 3e8 px keeps
 # half its coverage). Refused rather than drawn wrong.
 CLIP_RANGE = float(2**24)
+CORNERS = np.array([[(c >> k) & 1 for k in range(3)] for c in range(8)], bool)  # a box's 8, as lo/hi picks
 
 
 @dataclass(eq=False)
@@ -36,6 +38,25 @@ class DrawGeometry:
     @property
     def vertex_count(self) -> int:
         return len(self.indices) if self.indices is not None else len(self.positions)
+
+    # Worked out once per geometry: a sequence or a turntable prepares every frame again from the same arrays.
+    @cached_property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(lowest, highest) corner of the float32 positions' box, in float64; None without vertices."""
+        if len(self.positions) == 0:
+            return None
+        with np.errstate(invalid="ignore"):
+            return self.positions.min(axis=0).astype(np.float64), self.positions.max(axis=0).astype(np.float64)
+
+    @cached_property
+    def not_finite(self) -> tuple[str, int] | None:
+        """(attribute, first vertex) of the first value that is not finite in float32, or None."""
+        for name, array in (("position", self.positions), ("normal", self.normals), ("color", self.colors)):
+            if array is not None:
+                bad = ~np.isfinite(array).all(axis=1)
+                if bad.any():
+                    return name, int(np.argmax(bad))
+        return None
 
 
 def triangle_vertex_indices(topology: str, count: int) -> np.ndarray:
@@ -120,16 +141,10 @@ def check_float32(scene: Scene, geometries: list[DrawGeometry]):
     """Refuse values that are finite in the scene (float64) but not in the float32 the GPU receives
     (beyond +-3.4e38): a vertex of 1e39 became inf and drew wrong pixels with exit 0."""
     for i, (obj, geometry) in enumerate(zip(scene.objects, geometries, strict=True)):
-        for name, array in (("position", geometry.positions), ("normal", geometry.normals),
-                            ("color", geometry.colors)):
-            if array is None:
-                continue
-            bad = ~np.isfinite(array).all(axis=1)
-            if bad.any():
-                vertex = int(np.argmax(bad))
-                raise InputError(f"vertex {vertex}: its {name} is not finite in float32 (beyond +-3.4e38, the "
-                                 "GPU's range)", file=scene.path, line=obj.origin.line,
-                                 key=f"objects[{i}] ({obj.name})")
+        if geometry.not_finite is not None:
+            name, vertex = geometry.not_finite
+            raise InputError(f"vertex {vertex}: its {name} is not finite in float32 (beyond +-3.4e38, the "
+                             "GPU's range)", file=scene.path, line=obj.origin.line, key=f"objects[{i}] ({obj.name})")
     for i, light in enumerate(scene.lights):
         values = np.array([*light.position, *light.color, light.intensity,
                            *(np.asarray(light.color) * light.intensity)])
@@ -155,6 +170,14 @@ def check_clip_range(scene: Scene, geometries: list[DrawGeometry]):
     clip_from_world = scene.clip_from_world()
     for i, (obj, geometry) in enumerate(zip(scene.objects, geometries, strict=True)):
         m = clip_from_world @ obj.world_from_object
+        if geometry.bounds is not None and np.isfinite(m).all():
+            # Clip x and y are linear in the vertex: no vertex beyond the box's corners' range, so a box
+            # within range spares the per-vertex pass (a turntable's every frame).
+            lo, hi = geometry.bounds
+            with np.errstate(over="ignore", invalid="ignore"):
+                corners = np.where(CORNERS, hi, lo) @ m[:2, :3].T + m[:2, 3]
+                if float(np.abs(corners).max()) <= CLIP_RANGE:
+                    continue
         with np.errstate(over="ignore", invalid="ignore"):
             clip = geometry.positions.astype(np.float64) @ m[:2, :3].T + m[:2, 3]
             worst = float(np.abs(clip).max(initial=0.0))

@@ -87,7 +87,7 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
     if frame_block is None:
         frame_block = layouts.pack_frame(scene)
         object_blocks = [layouts.pack_object(scene, obj) for obj in scene.objects]
-    draws = [visibility.decide(scene, obj, g, capture) for obj, g in zip(scene.objects, geometries, strict=True)]
+    draws = visibility.decide_all(scene, geometries, capture)
     objects = tuple(PreparedObject(i, obj, g, pipeline_key(scene, obj, g, capture, d.cull), block, d.skipped)
                     for i, (obj, g, block, d) in enumerate(zip(scene.objects, geometries, object_blocks, draws,
                                                                strict=True)))

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import DrawGeometry, closed_winding
+from .geometry import CORNERS, DrawGeometry, closed_winding
 from .model import Scene, SceneObject
 
 # The margin of both tests, relative to the size of the terms of each clip coordinate: fp16 built-in
@@ -47,29 +47,39 @@ class Visibility:
     skipped: str | None = None
 
 
-def decide(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False) -> Visibility:
-    """`obj`'s decision in `scene`. A capture frame (renderer compare) draws every object: each stage of
-    each object is compared, and the reference's own skip is then checked against what the GPU drew."""
+def decide_all(scene: Scene, geometries, capture: bool = False) -> list[Visibility]:
+    """Every object's decision in `scene` (its geometries in order). A capture frame (renderer compare) draws
+    every object: each stage of each object is compared, and the reference's own skip is then checked
+    against what the GPU drew."""
+    out = scene.output
+    clip_from_world = scene.clip_from_world()
+    # The near plane without reversed_z's flip: z >= 0 is its far side whichever way depth runs.
+    unreversed = scene.camera.clip_from_view(out.width, out.height) @ scene.view_from_world()
+    return [decide(scene, obj, g, capture, clip_from_world, unreversed)
+            for obj, g in zip(scene.objects, geometries, strict=True)]
+
+
+def decide(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool, clip_from_world: np.ndarray,
+           unreversed: np.ndarray) -> Visibility:
+    """`obj`'s decision; `unreversed`: clip_from_world without reversed_z's flip."""
     setting = scene.render.cull
     custom_vertex = obj.shader is not None and obj.shader.vertex is not None
     corners = _corners(geometry)
     skipped = None
     if not capture and not custom_vertex and corners is not None:
-        skipped = _outside(scene.clip_from_world() @ obj.world_from_object, corners, scene.output)
+        skipped = _outside(clip_from_world @ obj.world_from_object, corners, scene.output)
     if setting != "auto":
         return Visibility(obj.name, setting, "as [render] cull says", skipped)
-    cull, why = _auto(scene, obj, geometry, corners)
+    cull, why = _auto(scene, obj, geometry, corners, unreversed @ obj.world_from_object)
     return Visibility(obj.name, cull, why, skipped)
 
 
 def _corners(geometry: DrawGeometry) -> np.ndarray | None:
     """(8, 4) homogeneous corners of the bounding box of the vertices the GPU reads; None without any."""
-    if len(geometry.positions) == 0:
+    if geometry.bounds is None:
         return None
-    p = geometry.positions
-    lo, hi = p.min(axis=0).astype(np.float64), p.max(axis=0).astype(np.float64)
-    pick = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)], bool)
-    return np.concatenate([np.where(pick, hi, lo), np.ones((8, 1))], axis=1)
+    lo, hi = geometry.bounds
+    return np.concatenate([np.where(CORNERS, hi, lo), np.ones((8, 1))], axis=1)
 
 
 def _clip(clip_from_object: np.ndarray, corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -98,8 +108,10 @@ def _outside(clip_from_object: np.ndarray, corners: np.ndarray, output) -> str |
     return None
 
 
-def _auto(scene: Scene, obj: SceneObject, geometry: DrawGeometry, corners) -> tuple[str, str]:
+def _auto(scene: Scene, obj: SceneObject, geometry: DrawGeometry, corners, clip_from_object) -> tuple[str, str]:
     """cull = "auto": the mode and the reason, "none" unless back faces provably never show."""
+    if corners is None:
+        return "none", "auto: no vertices"
     if not geometry.topology.startswith("triangle"):
         return "none", "auto: not triangles"
     if obj.shader is not None:
@@ -109,10 +121,6 @@ def _auto(scene: Scene, obj: SceneObject, geometry: DrawGeometry, corners) -> tu
     winding = closed_winding(obj.mesh)
     if winding == 0:
         return "none", "auto: the mesh is not closed and consistently wound"
-    # The near plane without reversed_z's flip: z >= 0 is its far side whichever way depth runs.
-    out = scene.output
-    clip_from_object = (scene.camera.clip_from_view(out.width, out.height) @ scene.view_from_world()
-                        @ obj.world_from_object)
     clip, err = _clip(clip_from_object, corners)
     if not ((clip[:, 2] > err[:, 2]) & (clip[:, 3] > err[:, 3])).all():
         return "none", "auto: the near plane may cut its bounding box"
