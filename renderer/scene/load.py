@@ -602,7 +602,7 @@ def _build_camera(ctx: _Context, t: _Table) -> Camera:
 
 def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
     precision = t.take("precision", "str", default="fp32", choices=PRECISIONS)
-    cull = t.take("cull", "str", default="none", choices=CULL_MODES)
+    cull = t.take("cull", "str", default="auto", choices=CULL_MODES)
     depth_test = t.take("depth_test", "bool", default=True)
     reversed_z = t.take("reversed_z", "bool", default=False)
     camera_relative = t.take("camera_relative", "bool", default=False)

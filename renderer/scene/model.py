@@ -145,7 +145,7 @@ class RenderSettings:
     """[render]: arithmetic precision, culling and depth options."""
 
     precision: str = "fp32"
-    cull: str = "none"
+    cull: str = "auto"  # back faces culled only where they can never show (renderer/scene/visibility.py)
     depth_test: bool = True
     reversed_z: bool = False  # near -> depth 1, far -> 0, test GREATER, clear 0: float32 spends its
     # exponent range where 1/z needs it (see docs/extremes.md for the measured gain)
