@@ -33,7 +33,9 @@ def small_scene():
 
 
 def _camera(builder: SceneBuilder, size: int, eye_z: float) -> SceneBuilder:
-    return (builder.output(width=size, height=size)
+    # cull = "none": the same work as the peers, which draw every triangle (the closed-mesh case of
+    # sequences.measure_closed is the one that culls).
+    return (builder.output(width=size, height=size).settings(cull="none")
             .camera(projection="perspective", eye=[0, 0, eye_z], target=[0, 0, 0], fov_y=45, near=0.1, far=10))
 
 

@@ -47,7 +47,8 @@ def grid_scene(count: int = 64, subdivisions: int = 20, size: int = 1024):
     from .cases import small_tables
 
     small = small_tables()
-    b = SceneBuilder().output(**{**small["output"], "width": size, "height": size}).camera(**small["camera"])
+    b = (SceneBuilder().output(**{**small["output"], "width": size, "height": size}).camera(**small["camera"])
+         .settings(**small["render"]))
     for light in small["lights"]:
         b.light(**light)
     for material in small["materials"]:
