@@ -39,6 +39,9 @@ class FakeFrame:
         self.calls += 1
         return self.image_fn(self.calls)
 
+    def update(self, scene):
+        self.scenes = getattr(self, "scenes", []) + [scene]
+
     def close(self):
         self.closed = True
 
@@ -173,7 +176,7 @@ def test_results_are_json_with_the_documented_shape(case):
         back["cases"][0])
     assert back["cases"][0]["triangles"] == 1
     assert back["steady"]["peers"]["p"]["status"] == "ok" and len(back["steady"]["ratios"]["p"]["per_rep"]) == 3
-    assert [t["met"] for t in back["targets"]] == [None] * 8  # nothing of the issue's targets was measured
+    assert [t["met"] for t in back["targets"]] == [None] * 9  # nothing of the issue's targets was measured
     text = report.format_report(results)
     assert "NOT MEASURED" in text and "unavailable (not installed)" in text
 
@@ -184,7 +187,8 @@ def test_targets_compare_measured_ratios():
                                      "reference": {"median": 0.05}}}],
                "starts": {"warm": {"ours": {"median_ms": 300.0, "cpu_ms": 240.0}}},
                "objects": {"peers": {"ours": {"many_over_one": 1.2}}},
-               "turntable": {"ratios": {"moderngl": {"wall": {"median": 0.7}, "cpu": {"median": 1.0}}}}}
+               "turntable": {"ratios": {"moderngl": {"wall": {"median": 0.7}, "cpu": {"median": 1.0}}}},
+               "closed": {"ratios": {"moderngl": {"wall": {"median": 0.6}, "cpu": {"median": 0.72}}}}}
     met = {t["target"]: t["met"] for t in harness.evaluate_targets(results)}
     assert met == {"100k Phong frame, ours/moderngl": True, "100k Phong frame, ours/wgpu": False,
                    "100k Phong frame, ours/moderngl, within noise (issue 14)": True,
@@ -192,6 +196,7 @@ def test_targets_compare_measured_ratios():
                    "warm whole-process render, small scene (CPU ms)": True,
                    "64 objects / the same triangles as one object, ours (CPU)": False,
                    "40-frame turntable, whole process, ours/moderngl (wall)": True,
+                   "closed meshes, cull = auto, ours/moderngl drawing every triangle (CPU)": False,  # 0.72 > 0.7
                    "100k Phong frame, reference/ours": False}  # 1 / 0.05 = 20x slower than lavapipe
 
 
@@ -303,3 +308,18 @@ def test_merged_scene_draws_the_same_world_triangles():
     n = len(g.positions)
     assert np.array_equal(merged.positions[-n:], world.astype(np.float32))
     assert np.array_equal(merged.positions[merged.indices[-len(g.indices):]], world.astype(np.float32)[g.indices])
+
+
+def test_the_closed_mesh_turntable_times_every_view_and_refuses_a_disagreeing_peer():
+    from renderer.bench import sequences
+
+    peers = {"ours": FakePeer(grey(9)), "same": FakePeer(grey(9)), "other": FakePeer(grey(60))}
+    result = sequences.measure_closed(peers, reps=2, frames=3)
+    assert result["peers"]["other"]["status"] == "disagrees"
+    assert {result["peers"][n]["status"] for n in ("ours", "ours_none", "same")} == {"ok"}
+    assert len(result["ratios"]["same"]["cpu"]["per_rep"]) == 2 and set(result["ratios"]) == {"ours_none", "same"}
+    ours_auto, ours_none = peers["ours"].frames  # one frame per run of ours: cull "auto", then "none"
+    assert {s.render.cull for s in ours_auto.scenes} == {"auto"} and {s.render.cull for s in ours_none.scenes} == {
+        "none"}
+    assert len(ours_auto.scenes) == 2 + 2 * 3  # the two checked views, then every view of each repetition
+    assert all(f.closed for p in peers.values() for f in p.frames)
