@@ -6,8 +6,10 @@ against ours before it is timed, repetitions alternating the peers, every triang
 - triangles: one sphere at 1024², 960 to ~1M triangles (--max-triangles; 10M takes minutes per frame set here);
 - pixels: the 100k sphere at 64² to 4096² (--max-size; 8192² is 256 MiB per RGBA8 image, beyond this machine's
   share);
-- objects: 1 to 4,096 spheres on a grid at 1024², ~100k triangles in all at every step;
-- lights: the 100k sphere at 1024² with 0 to 16 point lights.
+- objects: 1 to 4,096 spheres on a grid at 1024², ~100k triangles in all at every step, the grid shrunk to the
+  64-sphere grid's extent so that every sphere is in view (none is skipped);
+- lights: the 100k sphere at 1024² with 0 to 16 point lights (moderngl's peer draws lit spheres with at
+  least one light: at 0 only ours).
 Prints each point (ours, moderngl, ours/moderngl) and the load average, writes the figures as JSON
 (--json) and the plot (--plot, matplotlib from the bench extra).
 
@@ -41,18 +43,18 @@ def ladders(max_triangles: int, max_size: int, quick: bool) -> dict:
     for t in tris:
         s = subdivisions(t)
         out["triangles"].append(Case(f"tris_{t}", f"sphere, {4 * s * s - 4 * s:,} triangles, 1024²",
-                                     sphere_scene(subdivisions=s), "triangles", 4 * s * s - 4 * s))
+                                     sphere_scene(subdivisions=s), "triangles", x=4 * s * s - 4 * s))
     for size in sizes:
         out["pixels"].append(Case(f"pixels_{size}", f"100k sphere at {size}²", sphere_scene(size=size), "pixels",
-                                  size * size))
+                                  x=size * size))
     for count in counts:
         per = max(3, subdivisions(100_000 / count))
-        scene = grid_scene(count, per)  # the small scene's settings: cull = "none"
+        scene = grid_scene(count, per, fit=True)  # the small scene's settings: cull = "none"
         out["objects"].append(Case(f"objects_{count}", f"{count} spheres ({count * (4 * per * per - 4 * per):,} "
-                                   "triangles), 1024²", scene, "objects", count))
+                                   "triangles), 1024²", scene, "objects", x=count))
     for n in lights:
         out["lights"].append(Case(f"lights_{n}", f"100k sphere, {n} lights, 1024²", sphere_scene(lights=n),
-                                  "lights", n))
+                                  "lights", x=n))
     return out
 
 

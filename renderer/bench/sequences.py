@@ -40,9 +40,10 @@ TURNTABLE_SIZE = 512
 TURNTABLE_BAD_SHARE = 1e-4
 
 
-def grid_scene(count: int = 64, subdivisions: int = 20, size: int = 1024):
+def grid_scene(count: int = 64, subdivisions: int = 20, size: int = 1024, fit: bool = False):
     """`count` Phong spheres of 4 s^2 - 4 s triangles each on a square grid (64 x 1,520 = 97,280), under
-    the small scene's camera, light and material."""
+    the small scene's camera, light and material; `fit`: spacing and radius scaled so that the grid keeps
+    the 64-sphere grid's extent (every sphere in view whatever the count)."""
     from ..scene.builder import SceneBuilder
     from .cases import small_tables
 
@@ -54,9 +55,10 @@ def grid_scene(count: int = 64, subdivisions: int = 20, size: int = 1024):
     for material in small["materials"]:
         b.material(**material)
     side = round(count ** 0.5)
+    scale = 8 / side if fit else 1.0
     for i in range(count):
-        x, y = (i % side - (side - 1) / 2) * 0.3, (i // side - (side - 1) / 2) * 0.3
-        b.object(mesh="sphere", radius=0.13, subdivisions=subdivisions, material="m", shading="phong",
+        x, y = (i % side - (side - 1) / 2) * 0.3 * scale, (i // side - (side - 1) / 2) * 0.3 * scale
+        b.object(mesh="sphere", radius=0.13 * scale, subdivisions=subdivisions, material="m", shading="phong",
                  transform=[{"translate": [x, y, 0]}])
     return b.build()
 
