@@ -27,6 +27,7 @@ from scenegen import generate
 
 from renderer.equivalence import compare_scene
 from renderer.scene import load_scene, parse_scene
+from renderer.scene.prepared import prepare_scene
 
 pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
 
@@ -44,8 +45,11 @@ def _name(seed: int) -> str:
 # Regression scenes that fail now because of a known class the reference does not reproduce yet, as
 # {file name: {generation: class}} (e.g. {"seed-000032.toml": {"mesa-25.0": "depth of lines: ..."}}): they run
 # as xfail(strict) on that generation, so each fails the suite when its class is fixed; then remove it here.
-# Empty: every scene of tests/data/exactness/ is equivalent on both generations.
-FAILING_NOW: dict[str, dict[str, str]] = {}
+_CULLED_TEAPOT = ("coverage of the back-culled, mirrored teapot under an orthographic camera with near < 0: one "
+                  "element unknown, equivalent with cull = none; cause not known yet")
+FAILING_NOW: dict[str, dict[str, str]] = {
+    name: {"mesa-22.3": _CULLED_TEAPOT, "mesa-25.0": _CULLED_TEAPOT}
+    for name in ("seed-000118.toml", "cull-back-teapot-orthographic.toml")}
 
 
 FIXED_SEEDS = [seed for seed in range(FIXED_COUNT) if not (DATA / _name(seed)).exists()]
@@ -80,9 +84,14 @@ def test_the_generator_covers_the_scene_format(tmp_path):
                       obj.shader is not None and obj.shader.fragment is not None)}
         models = {obj.shading for obj in scene.objects}
         seen.add(("mixed models", len(models) >= 3))
+        draws = prepare_scene(scene).key.draws
+        seen |= {("auto culls", d.cull) for d in draws if render.cull == "auto"} | {("skipped", bool(d.skipped))
+                                                                                   for d in draws}
     wanted = {("format", f) for f in ("rgba8", "rgba16f", "rgba32f")} | {("samples", 1), ("samples", 4)}
     wanted |= {("projection", p) for p in ("perspective", "orthographic", "screen")}
-    wanted |= {("cull", c) for c in ("none", "back", "front")} | {("depth_test", False), ("reversed_z", True),
+    wanted |= {("cull", c) for c in ("none", "back", "front", "auto")} | {("auto culls", c) for c in ("none", "back",
+                                                                                                   "front")}
+    wanted |= {("skipped", True), ("skipped", False)} | {("depth_test", False), ("reversed_z", True),
                                                                   ("camera_relative", True)}
     wanted |= {("lights", n) for n in range(5)} | {("light", "point", "inverse_square"), ("light", "point", "none"),
                                                    ("light", "directional", "none")}

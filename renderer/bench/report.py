@@ -73,6 +73,8 @@ def format_report(results: dict) -> str:
         lines += format_per_frame(results["per_frame"])
     if results.get("objects"):
         lines += format_objects(results["objects"])
+    if results.get("closed"):
+        lines += format_closed(results["closed"])
     if results.get("turntable"):
         lines += format_turntable(results["turntable"])
     starts = results.get("starts")
@@ -170,6 +172,18 @@ def format_per_frame(result: dict) -> list[str]:
             r = row["ratios"].get(name)
             ratio = f"  ours/moderngl {r['median']:.3f}" if r and r["median"] else ""
             lines.append(f"    {name:<22}{path['median_ms']:.3f} ms{ratio}")
+    return lines
+
+
+def format_closed(result: dict) -> list[str]:
+    lines = [f"{result['scene']}, ms per frame, {result['reps']} reps (ratios: ours with auto / the row):"]
+    for name, row in result["peers"].items():
+        if row["status"] != "ok":
+            lines.append(f"  {name:<10}{row['status']}: {row.get('detail', '')}")
+            continue
+        r = result["ratios"].get(name)
+        ratio = f"  CPU {r['cpu']['median']:.3f}, wall {r['wall']['median']:.3f}" if r else ""
+        lines.append(f"  {name:<10}CPU {row['cpu_ms']:.1f}, wall {row['wall_ms']:.1f}{ratio}")
     return lines
 
 

@@ -11,6 +11,7 @@ normal per triangle, keeping Vulkan's vertex order for strips and fans.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -21,6 +22,7 @@ from .model import Scene, SceneObject
 # clipper then misplaces the intersection points by whole clip units (measured: a triangle at 3e8 px keeps
 # half its coverage). Refused rather than drawn wrong.
 CLIP_RANGE = float(2**24)
+CORNERS = np.array([[(c >> k) & 1 for k in range(3)] for c in range(8)], bool)  # a box's 8, as lo/hi picks
 
 
 @dataclass(eq=False)
@@ -36,6 +38,25 @@ class DrawGeometry:
     @property
     def vertex_count(self) -> int:
         return len(self.indices) if self.indices is not None else len(self.positions)
+
+    # Worked out once per geometry: a sequence or a turntable prepares every frame again from the same arrays.
+    @cached_property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(lowest, highest) corner of the float32 positions' box, in float64; None without vertices."""
+        if len(self.positions) == 0:
+            return None
+        with np.errstate(invalid="ignore"):
+            return self.positions.min(axis=0).astype(np.float64), self.positions.max(axis=0).astype(np.float64)
+
+    @cached_property
+    def not_finite(self) -> tuple[str, int] | None:
+        """(attribute, first vertex) of the first value that is not finite in float32, or None."""
+        for name, array in (("position", self.positions), ("normal", self.normals), ("color", self.colors)):
+            if array is not None:
+                bad = ~np.isfinite(array).all(axis=1)
+                if bad.any():
+                    return name, int(np.argmax(bad))
+        return None
 
 
 def triangle_vertex_indices(topology: str, count: int) -> np.ndarray:
@@ -120,16 +141,10 @@ def check_float32(scene: Scene, geometries: list[DrawGeometry]):
     """Refuse values that are finite in the scene (float64) but not in the float32 the GPU receives
     (beyond +-3.4e38): a vertex of 1e39 became inf and drew wrong pixels with exit 0."""
     for i, (obj, geometry) in enumerate(zip(scene.objects, geometries, strict=True)):
-        for name, array in (("position", geometry.positions), ("normal", geometry.normals),
-                            ("color", geometry.colors)):
-            if array is None:
-                continue
-            bad = ~np.isfinite(array).all(axis=1)
-            if bad.any():
-                vertex = int(np.argmax(bad))
-                raise InputError(f"vertex {vertex}: its {name} is not finite in float32 (beyond +-3.4e38, the "
-                                 "GPU's range)", file=scene.path, line=obj.origin.line,
-                                 key=f"objects[{i}] ({obj.name})")
+        if geometry.not_finite is not None:
+            name, vertex = geometry.not_finite
+            raise InputError(f"vertex {vertex}: its {name} is not finite in float32 (beyond +-3.4e38, the "
+                             "GPU's range)", file=scene.path, line=obj.origin.line, key=f"objects[{i}] ({obj.name})")
     for i, light in enumerate(scene.lights):
         values = np.array([*light.position, *light.color, light.intensity,
                            *(np.asarray(light.color) * light.intensity)])
@@ -161,6 +176,14 @@ def check_clip_range(scene: Scene, geometries: list[DrawGeometry], objects: set[
         if objects is not None and i not in objects:
             continue
         m = clip_from_world @ obj.world_from_object
+        if geometry.bounds is not None and np.isfinite(m).all():
+            # Clip x and y are linear in the vertex: no vertex beyond the box's corners' range, so a box
+            # within range spares the per-vertex pass (a turntable's every frame).
+            lo, hi = geometry.bounds
+            with np.errstate(over="ignore", invalid="ignore"):
+                corners = np.where(CORNERS, hi, lo) @ m[:2, :3].T + m[:2, 3]
+                if float(np.abs(corners).max()) <= CLIP_RANGE:
+                    continue
         with np.errstate(over="ignore", invalid="ignore"):
             clip = geometry.positions.astype(np.float64) @ m[:2, :3].T + m[:2, 3]
             worst = float(np.abs(clip).max(initial=0.0))
@@ -168,3 +191,87 @@ def check_clip_range(scene: Scene, geometries: list[DrawGeometry], objects: set[
             raise InputError(f"clip-space coordinates reach {worst:.3g}, beyond float32's exact range (2^24): "
                              "the rasterizer's float32 clipping would misplace edges; split or scale the geometry",
                              file=obj.origin.file, line=obj.origin.line, key=f"objects[{i}]")
+
+
+def closed_winding(mesh) -> int:
+    """+1 when `mesh` is a closed surface wound counter-clockwise seen from outside, -1 when wound the other
+    way, 0 when it is not closed (or not a triangle mesh); worked out once per mesh and kept with it.
+
+    Closed and consistently wound: with vertices at the same position taken as one, every edge is used
+    exactly once in each direction, so the triangles (snapped to the same fixed-point vertices on the GPU)
+    cover every sample as often with front faces as with back faces. The sign is each connected part's
+    signed volume; parts that disagree, or enclose no volume (a flat double-sided sheet), give 0."""
+    cached = mesh.__dict__.get("_closed_winding")
+    if cached is not None and cached[0] is mesh.positions and cached[1] is mesh.indices:
+        return cached[2]
+    winding = _closed_winding(mesh) if mesh.topology.startswith("triangle") else 0
+    mesh.__dict__["_closed_winding"] = (mesh.positions, mesh.indices, winding)
+    return winding
+
+
+def _closed_winding(mesh) -> int:
+    positions = np.asarray(mesh.positions, dtype=np.float64)
+    if len(positions) < 4:
+        return 0
+    vertex, first = _same_position(positions)
+    tris = vertex[_triangles(mesh)]
+    # A triangle with two corners at one position has no area: it covers nothing, drawn or not.
+    tris = tris[(tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 2] != tris[:, 0])]
+    if len(tris) < 4:
+        return 0
+    n = int(vertex.max()) + 1
+    start = tris.ravel()
+    end = tris[:, [1, 2, 0]].ravel()
+    directed = start * n + end
+    order = np.sort(directed)
+    if (order[1:] == order[:-1]).any():  # an edge used twice in one direction
+        return 0
+    if not np.array_equal(order, np.sort(end * n + start)):
+        return 0  # an edge with no partner the other way: a border, or inconsistent winding
+    part = _components(n, start, end)[tris[:, 0]]
+    p = positions[first]  # one position per merged vertex
+    p = p - (p.min(axis=0) + p.max(axis=0)) / 2  # the volume's terms stay small beside its rounding
+    a, b, c = p[tris[:, 0]], p[tris[:, 1]], p[tris[:, 2]]
+    six_volume = np.einsum("ij,ij->i", a, np.cross(b, c))
+    size = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1) * np.linalg.norm(c, axis=1)
+    parts = part.max() + 1
+    volume = np.bincount(part, six_volume, minlength=parts)
+    rounding = 1e-12 * np.bincount(part, size, minlength=parts)
+    used = np.bincount(part, minlength=parts) > 0
+    volume, rounding = volume[used], rounding[used]
+    if (np.abs(volume) <= rounding).any():
+        return 0
+    if (volume > 0).all():
+        return 1
+    if (volume < 0).all():
+        return -1
+    return 0
+
+
+def _same_position(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the merged vertex of each vertex, one vertex of each merged one): equal positions merge (-0 = 0)."""
+    order = np.lexsort(positions.T[::-1])
+    ordered = positions[order]
+    new = np.ones(len(order), bool)
+    new[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    vertex = np.empty(len(order), np.int64)
+    vertex[order] = np.cumsum(new) - 1
+    return vertex, order[new]
+
+
+def _components(n: int, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The connected component (its smallest vertex) of each of n vertices joined by the edges u-v: roots
+    hooked onto the smaller root, then paths halved, until no edge joins two roots."""
+    parent = np.arange(n)
+    while True:
+        pu, pv = parent[u], parent[v]
+        apart = pu != pv
+        if not apart.any():
+            return parent
+        low, high = np.minimum(pu, pv)[apart], np.maximum(pu, pv)[apart]
+        np.minimum.at(parent, high, low)
+        while True:
+            grand = parent[parent]
+            if (grand == parent).all():
+                break
+            parent = grand

@@ -1,7 +1,8 @@
 """The prepared scene: everything both executors derive from a `Scene` before drawing, made once.
 
 Takes a `Scene`; hands on a `PreparedScene`: per object the `DrawGeometry` (geometry.prepare), its
-`PipelineKey` and its packed object uniform block, plus the packed frame block and the `FrameKey`. The
+`PipelineKey` (with the cull mode visibility.decide chose), its packed object uniform block and whether it is
+drawn at all, plus the packed frame block and the `FrameKey`. The
 Vulkan executor (renderer/vulkan), the reference (reference/), `renderer compare`, the edge masks, batch and the
 API all take it, so one `renderer compare` prepares each object's geometry exactly once, and both sides
 read the very same arrays and uniform bytes. The refusals of geometry the GPU cannot draw right
@@ -22,6 +23,7 @@ import numpy as np
 
 from .. import layouts
 from . import geometry as _geometry
+from . import visibility
 from .geometry import DrawGeometry
 from .model import Scene, SceneObject
 from .variant import FrameKey, PipelineKey, frame_key, pipeline_key
@@ -36,6 +38,7 @@ class PreparedObject:
     geometry: DrawGeometry
     key: PipelineKey
     block: np.ndarray  # layouts.OBJECT_BLOCK, 1-element structured array (the bytes the GPU reads)
+    skipped: str | None = None  # why neither executor draws it (visibility.py), or None
 
 
 @dataclass(eq=False)
@@ -126,14 +129,23 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
         frame_block = layouts.pack_frame(scene)
         object_blocks = [previous.objects[i].block if same_block[i] else layouts.pack_object(scene, obj)
                          for i, obj in enumerate(scene.objects)]
+    # What each object's draw is (its cull mode, or skipped) depends on the view: a key is taken over only
+    # when the decision is the one `previous` made.
+    draws = visibility.decide_all(scene, geometries, capture)
+    before = previous.key.draws if previous is not None else ()
+    same_key = [kept and d == b for kept, d, b in zip(same_key, draws, before, strict=True)] if len(
+        before) == len(draws) else [False] * len(draws)
     objects = tuple(PreparedObject(i, obj, g, previous.objects[i].key if same_key[i] else
-                                   pipeline_key(scene, obj, g, capture, outputs), block)
-                    for i, (obj, g, block) in enumerate(zip(scene.objects, geometries, object_blocks, strict=True)))
+                                   pipeline_key(scene, obj, g, capture, outputs, d.cull), block, d.skipped)
+                    for i, (obj, g, block, d) in enumerate(zip(scene.objects, geometries, object_blocks, draws,
+                                                               strict=True)))
+    drawn = [o.key for o in objects if not o.skipped]  # a skipped object needs no pipeline
     if previous is not None and scene.objects and scene.output == previous.scene.output and scene.render == (
-            previous.scene.render) and all(a.key == b.key for a, b in zip(objects, previous.objects, strict=True)):
-        key = previous.key  # equal keys: the same frame key, without sorting them again
+            previous.scene.render) and tuple(draws) == before and all(
+                a.key == b.key for a, b in zip(objects, previous.objects, strict=True)):
+        key = previous.key  # equal keys and decisions: the same frame key, without sorting them again
     else:
-        key = frame_key(scene, [o.key for o in objects], capture, outputs)
+        key = frame_key(scene, drawn, capture, outputs, draws)
     return PreparedScene(scene, objects, frame_block, key, capture, outputs)
 
 

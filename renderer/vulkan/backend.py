@@ -109,6 +109,7 @@ class _Draw:
     buffers: list
     index_buffer: object
     object_offset: int
+    skipped: str | None = None
 
 
 class VulkanRenderer:
@@ -353,11 +354,11 @@ class Frame:
             geometry, key = prepared_object.geometry, prepared_object.key
             self.object_ubo.write(prepared_object.block, offset=i * stride)
             buffers = [res.array_buffer(getattr(geometry, a.geometry), vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
-                       for a in attributes_of(key)]
+                       for a in attributes_of(key)] if not prepared_object.skipped else []
             index_buffer = None
-            if geometry.indices is not None:
+            if geometry.indices is not None and not prepared_object.skipped:
                 index_buffer = res.array_buffer(geometry.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
-            self.draws.append(_Draw(key, geometry, buffers, index_buffer, i * stride))
+            self.draws.append(_Draw(key, geometry, buffers, index_buffer, i * stride, prepared_object.skipped))
 
         device = ctx.device
         sizes = [vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, descriptorCount=1),
@@ -411,7 +412,8 @@ class Frame:
             self.query_pool = vk.vkCreateQueryPool(device, vk.VkQueryPoolCreateInfo(
                 queryType=vk.VK_QUERY_TYPE_TIMESTAMP, queryCount=2), None)
         # Capture frames stay one batch: they are read stage by stage, not timed.
-        self.pieces = draw_pieces([(d.geometry.vertex_count, d.key.topology,
+        # An object outside the view volume (PreparedObject.skipped) has no pieces: it is not recorded.
+        self.pieces = draw_pieces([(0 if d.skipped else d.geometry.vertex_count, d.key.topology,
                                     d.key.program.vertex_shader is None and d.key.program.fragment_shader is None)
                                    for d in self.draws],
                                   0 if self.capture else flush_primitives(self.scene.output.width,
@@ -518,6 +520,8 @@ class Frame:
         layout = self.layout
         flush_query = 0
         for index, (draw, pieces) in enumerate(zip(self.draws, self.pieces, strict=True)):
+            if draw.skipped:
+                continue
             # The pipeline holds the fixed-function state of every stage: topology (assembly), cull mode
             # (rasterize), the depth test, the sample count; the shaders are the vertex and fragment stages.
             pipeline = self.pipeline_handles[draw.key]
