@@ -129,9 +129,13 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
     if kind == "triangle":
         clip_xy = rules.triangles_clip_xy(scene)
         # Outcodes and window coordinates are functions of the vertex: computed per vertex, then gathered.
-        clipped = clip.triangles(clip_pos, attrs, clip_xy=clip_xy, codes=clip.outcodes(vertex_clip).take(prims))
+        codes = clip.outcodes(vertex_clip).take(prims)
+        clipped = clip.triangles(clip_pos, attrs, clip_xy=clip_xy, codes=codes)
         clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h, vertex_clip, prims))
-        oriented = rasterize.orient_triangles(clipped.window, key.cull)  # "auto" resolved per object
+        # A vertex outside a clipping plane sends the draw through the draw module's pipeline, whose cull
+        # stage judges the float determinant too (rasterize.float_determinant_cull).
+        through_clipper = bool((codes if clip_xy else codes & ~clip.XY_BITS).any())
+        oriented = rasterize.orient_triangles(clipped.window, key.cull, through_clipper)  # "auto": per object
         keep, flipped = oriented[2], oriented[3]
         window, varyings = clipped.window, clipped.varyings
         if len(keep) < len(window):  # some culled (else keep is 0..P-1)

@@ -24,6 +24,13 @@ lavapipe's choices (llvmpipe lp_setup_tri.c, lp_setup_line.c, lp_setup_point.c, 
   fixed-point vertices (its `position.area` equals 2a), per post-clip triangle, and drops area == 0:
   `signed_area_fixed` and `cull_mask`, called by `setup_triangles`. Measured while building the
   reference: culling applies to the triangles the clipper emits, not to the unclipped triangles.
+  A draw that goes through the draw module's pipeline (a vertex outside a clip plane: the clipper runs)
+  is culled a second time before that, by draw_pipe_cull.c on the float window coordinates: det =
+  ex fy - ey fx (e = v0 - v2, f = v1 - v2, float32), det < 0 front-facing, det == 0 dropped. On a sliver
+  of sub-pixel size the float determinant and the snapped area can disagree in sign; such a triangle is
+  then dropped by one of the two (`float_determinant_cull`). Measured: a draw that needs no clipping is
+  not culled by the determinant (its slivers follow the fixed-point area alone). The draw module splits
+  a draw into segments and decides per segment; the reference decides per draw.
 * Lines (strictLines = true, lineWidth 1): lavapipe sets line_rectangular whenever the pipeline has no
   VkPipelineRasterizationLineStateCreateInfoEXT (lvp_pipeline.c), so lp_setup_line.c's rectangular
   branch runs, not its diamond-exit / x-major / y-major branch (that one is for Bresenham lines):
@@ -238,13 +245,31 @@ def triangle_edges(oriented: tuple, samples: int, box_job=None, parallel=None):
     return _edges(*oriented, samples, box_job=box_job, parallel=parallel)
 
 
-def orient_triangles(window: np.ndarray, cull: str) -> tuple:
+def float_determinant_cull(window: np.ndarray, cull: str) -> np.ndarray:
+    """Which triangles draw_pipe_cull.c keeps (a draw that runs the clipper, with culling on): the float32
+    determinant of the window x, y; det < 0 is front-facing (frontFace counter-clockwise), 0 is dropped."""
+    w = window[:, :, :2].astype(np.float32, copy=False)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ex, ey = w[:, 0, 0] - w[:, 2, 0], w[:, 0, 1] - w[:, 2, 1]
+        fx, fy = w[:, 1, 0] - w[:, 2, 0], w[:, 1, 1] - w[:, 2, 1]
+        det = ex * fy - ey * fx
+    if cull == "back":
+        return det < 0
+    if cull == "front":
+        return det > 0
+    return np.ones(len(w), bool)
+
+
+def orient_triangles(window: np.ndarray, cull: str, clipped_draw: bool = False) -> tuple:
     """Snap, cull by the fixed-point area, orient: (xs, ys, keep, flipped, area2) with xs, ys the three
     vertex columns of the kept triangles (v1/v2 swapped where `flipped`: the area is negative) and
-    `keep` the input rows they came from."""
+    `keep` the input rows they came from. `clipped_draw`: the draw went through the clipper, so culling
+    also applies the float determinant first (float_determinant_cull)."""
     x, y = snap(window[:, :, 0]), snap(window[:, :, 1])
     area2 = signed_area_fixed(x, y)
     survive = cull_mask(area2, cull)
+    if clipped_draw and cull != "none":
+        survive &= float_determinant_cull(window, cull)
     if survive.all():
         keep = np.arange(len(area2))
     else:

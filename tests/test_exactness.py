@@ -45,11 +45,7 @@ def _name(seed: int) -> str:
 # Regression scenes that fail now because of a known class the reference does not reproduce yet, as
 # {file name: {generation: class}} (e.g. {"seed-000032.toml": {"mesa-25.0": "depth of lines: ..."}}): they run
 # as xfail(strict) on that generation, so each fails the suite when its class is fixed; then remove it here.
-_CULLED_TEAPOT = ("coverage of the back-culled, mirrored teapot under an orthographic camera with near < 0: one "
-                  "element unknown, equivalent with cull = none; cause not known yet")
-FAILING_NOW: dict[str, dict[str, str]] = {
-    name: {"mesa-22.3": _CULLED_TEAPOT, "mesa-25.0": _CULLED_TEAPOT}
-    for name in ("seed-000118.toml", "cull-back-teapot-orthographic.toml")}
+FAILING_NOW: dict[str, dict[str, str]] = {}
 
 
 FIXED_SEEDS = [seed for seed in range(FIXED_COUNT) if not (DATA / _name(seed)).exists()]
