@@ -52,6 +52,7 @@ class Draw:
     fragment_twin: object = None  # the custom fragment shader's numpy twin, if any
     greater: bool = False  # reversed Z: the depth test is GREATER
     tile_rows: dict = field(default_factory=dict)  # (tile row, tile column) -> the rows to draw there (_bin)
+    diffuse_map: object = None  # the Texture the fragment stage samples (key.program.diffuse_map)
 
 
 @dataclass
@@ -104,7 +105,7 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
             twins[stage] = shaders.load_twin(obj.shader.twin, stage)
     if vertex_outputs is None:
         vertex = shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors,
-                                   twins.get("vertex"))
+                                   twins.get("vertex"), geometry.texcoords)
     else:  # renderer compare: the downstream stages re-run from the other implementation's vertex outputs
         vertex = vertex_outputs
     smooth_names, flat_names = shaders.varying_names(key)
@@ -163,7 +164,8 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
     flat = {name: vertex[name].take(provoking, axis=0) for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
-                twins.get("fragment"), scene.render.reversed_z, tile_rows)
+                twins.get("fragment"), scene.render.reversed_z, tile_rows,
+                obj.material.diffuse_map if key.program.diffuse_map else None)
 
 
 def _tile_size(width: int, height: int) -> int:
@@ -430,7 +432,7 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
     varyings = {name: interpolated[:, c:c + n] for name, c, n in d.smooth}
     for name, values in d.flat.items():
         varyings[name] = values[prim]
-    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin)
+    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, d.diffuse_map)
     encoded = output.encode(color, fmt)
     _scatter_rows(cbuf, win_sample, encoded if inverse is None else encoded[inverse])
     if st is not None:

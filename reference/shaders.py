@@ -43,7 +43,7 @@ from renderer import interfaces, layouts
 from renderer.errors import InputError, shown_path
 from renderer.scene.variant import PipelineKey
 
-from . import gallivm, rules
+from . import gallivm, rules, sample
 
 DTYPES = {"fp32": np.float32, "fp64": np.float64}
 
@@ -244,9 +244,11 @@ def specular_power(cos_angle, shininess):
     return gallivm.pow(base.astype(np.float32), np.float32(shininess)).astype(dt)
 
 
-def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, blinn: bool):
-    """lighting.glsl `shade`: L = clamp(ambient + sum_i (kd max(n.l,0) + ks s) radiance_i att_i, 0, 1)."""
+def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, blinn: bool, diffuse=None):
+    """lighting.glsl `shade`: L = clamp(ambient + sum_i (kd max(n.l,0) + ks s) radiance_i att_i, 0, 1).
+    `diffuse`: kd per fragment (N, 3) (SURFACE_DIFFUSE: the material's times its diffuse_map), else u.diffuse."""
     dt = world_position.dtype
+    kd = u.diffuse[:3, None] if diffuse is None else np.ascontiguousarray(diffuse.T)
     zero = np.asarray(0.0, dt)
     one = np.asarray(1.0, dt)
     v = normalize(u.camera_position[None, :3] - world_position)
@@ -276,7 +278,7 @@ def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, 
                 cos_angle = dot(r, v)
             s = np.where(lit, specular_power(np.where(lit, cos_angle, zero), shininess), zero)
         # Built as (3, N) rows, transposed: per component the same two products and one sum, contiguous.
-        term = (u.diffuse[:3, None] * np.maximum(n_dot_l, zero)[None, :] + u.specular[:3, None] * s[None, :]).T
+        term = (kd * np.maximum(n_dot_l, zero)[None, :] + u.specular[:3, None] * s[None, :]).T
         if i == 0 and light_count == 2:  # the ambient joins first: docs/exactness.md, "Light sum order"
             total = u.ambient[None, :3] + term * radiance[None, :3] * att
             continue
@@ -326,18 +328,36 @@ def vertex(u: Uniforms, attributes: dict, *, key: PipelineKey, defines: dict | N
         out["vertex_color"] = np.concatenate([phong(u, p, n, key=key), one], axis=1)
     elif shading == "unlit" and key.program.vertex_colors:
         out["vertex_color"] = color
+    if key.program.diffuse_map:
+        out[interfaces.UV.name] = attributes["texcoord"]
     return out
 
 
-def fragment(u: Uniforms, varyings: dict, *, key: PipelineKey, defines: dict | None = None):
-    """mesh.frag main(): out_color per fragment row; unlit without colors: one color, (4,), for all."""
+def fragment(u: Uniforms, varyings: dict, *, key: PipelineKey, defines: dict | None = None, diffuse_map=None):
+    """mesh.frag main(): out_color per fragment row; unlit without colors: one color, (4,), for all.
+    `diffuse_map`: the material's Texture when the program samples it (key.program.diffuse_map)."""
     shading = key.program.shading
+    texel = None
+    if key.program.diffuse_map:
+        # texture() returns float32 whatever the shaders' precision: precision.glsl's real is for lighting.
+        texel = sample.texture(diffuse_map, varyings[interfaces.UV.name])[:, :3]
     if shading in ("phong", "blinn"):
         model = blinn if shading == "blinn" else phong
-        rgb = model(u, varyings["world_position"], normalize(varyings["world_normal"]), key=key)
+        kd = None
+        if texel is not None:  # surface_diffuse = object.diffuse.rgb * map, in float (vec3)
+            kd = (u.diffuse[None, :3].astype(np.float32) * texel).astype(u.diffuse.dtype)
+        rgb = shade(u, varyings["world_position"], normalize(varyings["world_normal"]), key.light_count,
+                    key.has_specular, blinn=model is blinn, diffuse=kd)
         return np.concatenate([rgb, np.ones((len(rgb), 1), rgb.dtype)], axis=1)
     if "vertex_color" in varyings:
-        return varyings["vertex_color"]
+        if texel is None:
+            return varyings["vertex_color"]
+        color = varyings["vertex_color"].astype(np.float32, copy=True)
+        color[:, :3] = color[:, :3] * texel
+        return color
+    if texel is not None:
+        rgb = u.diffuse[None, :3].astype(np.float32) * texel
+        return np.concatenate([rgb, np.ones((len(rgb), 1), np.float32)], axis=1)
     return np.concatenate([u.diffuse[:3], np.ones(1, u.diffuse.dtype)])
 
 
@@ -413,12 +433,15 @@ def _checked_vertex_outputs(out, twin, key: PipelineKey, count: int) -> dict[str
     return checked
 
 
-def mesh_vert(key: PipelineKey, u: Uniforms, position, normal=None, color=None, twin=None) -> dict[str, np.ndarray]:
+def mesh_vert(key: PipelineKey, u: Uniforms, position, normal=None, color=None, twin=None,
+              texcoord=None) -> dict[str, np.ndarray]:
     """The vertex stage: the built-in `vertex` twin, or with a custom vertex shader its numpy twin's
     vertex(u, attributes, key=, defines=) (`twin`), whose result is checked. Returns {"gl_Position": (N, 4),
     <varying name>: (N, C)}."""
     dt = u.clip_from_object.dtype
     attributes = {"position": np.asarray(position).astype(dt)}
+    if texcoord is not None:  # a vec2 attribute: float32 as bound, whatever the precision
+        attributes["texcoord"] = np.asarray(texcoord, np.float32)
     if normal is not None:
         attributes["normal"] = np.asarray(normal).astype(dt)
     if color is not None:
@@ -430,13 +453,13 @@ def mesh_vert(key: PipelineKey, u: Uniforms, position, normal=None, color=None, 
 
 
 def mesh_frag(key: PipelineKey, u: Uniforms, varyings: dict[str, np.ndarray], count: int,
-              twin=None) -> np.ndarray:
+              twin=None, diffuse_map=None) -> np.ndarray:
     """The fragment stage: `out_color` (count, 4) from the interpolated (or flat) varyings, by the
     built-in `fragment` twin or, with a custom fragment shader, its numpy twin's fragment(u, varyings,
     key=, defines=) (`twin`)."""
     dt = u.diffuse.dtype
     if key.program.fragment_shader is None:
-        color = fragment(u, varyings, key=key)
+        color = fragment(u, varyings, key=key, diffuse_map=diffuse_map)
         return color if color.ndim == 2 else np.repeat(color.astype(dt)[None], count, axis=0)
     out = np.asarray(_call_twin(twin, "fragment", key, u, varyings), dtype=dt)
     if out.shape != (count, 4):

@@ -26,6 +26,7 @@ LIMITS = {
     "shader": ("RENDERER_MAX_SHADER_BYTES", 4 << 20),  # also a twin (.py) and every #included file
     "spec": ("RENDERER_MAX_SPEC_BYTES", 16 << 20),  # a batch SPEC
     "record": ("RENDERER_MAX_RECORD_BYTES", 256 << 20),  # a batch.json, a SPIR-V cache entry
+    "texture": ("RENDERER_MAX_TEXTURE_BYTES", 256 << 20),  # a PNG; an 8192^2 RGBA8 image decodes to 256 MiB
 }
 
 

@@ -55,30 +55,39 @@ ATTRIBUTES = (
     Attribute("position", 0, 3, None, "positions"),
     Attribute("normal", 1, 3, "HAS_NORMALS", "normals"),
     Attribute("color", 2, 4, "HAS_COLORS", "colors"),
+    Attribute("texcoord", 3, 2, "HAS_TEXCOORDS", "texcoords"),
 )
 VARYINGS = (
     Varying("world_position", 0, 3),
     Varying("world_normal", 1, 3),
     Varying("vertex_color", 2, 4),
 )
+# The texture coordinates the built-in fragment stage samples a diffuse_map at: passed only by programs that
+# sample one (CONSUMES_UV), and neither in the custom shaders' interface nor in the capture records.
+UV = Varying("uv", 3, 2)
 ATTRIBUTE = {a.name: a for a in ATTRIBUTES}
 VARYING = {v.name: v for v in VARYINGS}
 # What every vertex stage hands on: the clip-space position, then the varyings.
 OUTPUT_WIDTH = {"gl_Position": 4, **{v.name: v.width for v in VARYINGS}}
 
 
-def attributes_of(vertex_normals: bool, vertex_colors: bool) -> tuple[Attribute, ...]:
+def attributes_of(vertex_normals: bool, vertex_colors: bool, texcoords: bool = False) -> tuple[Attribute, ...]:
     """The attributes a program reads, in binding order."""
-    present = {None: True, "HAS_NORMALS": vertex_normals, "HAS_COLORS": vertex_colors}
+    present = {None: True, "HAS_NORMALS": vertex_normals, "HAS_COLORS": vertex_colors, "HAS_TEXCOORDS": texcoords}
     return tuple(a for a in ATTRIBUTES if present[a.define])
 
 
-def model_varyings(shading: str, vertex_colors: bool, custom_fragment: bool) -> tuple[tuple[str, ...], tuple[str, ...]]:
+def model_varyings(shading: str, vertex_colors: bool, custom_fragment: bool,
+                   texcoords: bool = False) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """(smooth, flat) varyings the fragment stage reads: a custom one reads them all; for the built-in
     models, Phong and Blinn light per fragment, Gouraud and flat pass the lit vertex color (flat: the
-    provoking vertex's), unlit passes the vertex colors when the object has them."""
+    provoking vertex's), unlit passes the vertex colors when the object has them; a built-in model that
+    samples a diffuse_map reads `uv` too, smooth."""
     if custom_fragment:
         return tuple(v.name for v in VARYINGS), ()
+    if texcoords:
+        smooth, flat = model_varyings(shading, vertex_colors, False)
+        return smooth + (UV.name,), flat
     if shading in ("phong", "blinn"):
         return ("world_position", "world_normal"), ()
     if shading == "gouraud" or (shading == "unlit" and vertex_colors):
@@ -189,14 +198,20 @@ def interface_vert() -> str:
         declaration = f"layout(location = {a.location}) in {a.glsl} {a.name};"
         lines += [declaration] if a.define is None else [f"#ifdef {a.define}", declaration, "#endif"]
     lines += ["", "// Varyings the fragment stage does not read are plain variables: writing them costs nothing."]
-    return _GENERATED + "\n".join(lines + _varying_declarations("out")) + "\n"
+    return _GENERATED + "\n".join(lines + _varying_declarations("out") + _uv_declaration("out")) + "\n"
+
+
+def _uv_declaration(direction: str) -> list[str]:
+    """The built-in programs' texture coordinates, declared only where a diffuse_map is sampled."""
+    return [f"#ifdef CONSUMES_{UV.name.upper()}", f"layout(location = {UV.location}) {direction} {UV.glsl} {UV.name};",
+            "#endif"]
 
 
 def interface_frag() -> str:
     lines = [_FRAG_PROSE.rstrip("\n"), '#include "uniforms.glsl"', '#include "precision.glsl"', ""]
     lines += ["// A custom fragment shader reads every varying; mesh.frag those of its model (CONSUMES_*, flat under",
               "// FLAT_*), the others being plain zero variables."]
-    lines += _varying_declarations("in")
+    lines += _varying_declarations("in") + _uv_declaration("in")
     lines += ["", "layout(location = 0) out vec4 out_color;"]
     return _GENERATED + "\n".join(lines) + "\n"
 

@@ -33,5 +33,8 @@ layout(location = 2) in vec4 vertex_color;
 #else
 vec4 vertex_color = vec4(0.0);
 #endif
+#ifdef CONSUMES_UV
+layout(location = 3) in vec2 uv;
+#endif
 
 layout(location = 0) out vec4 out_color;

@@ -23,6 +23,9 @@ layout(location = 1) in vec3 normal;
 #ifdef HAS_COLORS
 layout(location = 2) in vec4 color;
 #endif
+#ifdef HAS_TEXCOORDS
+layout(location = 3) in vec2 texcoord;
+#endif
 
 // Varyings the fragment stage does not read are plain variables: writing them costs nothing.
 #if defined(CONSUMES_WORLD_POSITION) && defined(FLAT_WORLD_POSITION)
@@ -45,4 +48,7 @@ layout(location = 2) flat out vec4 vertex_color;
 layout(location = 2) out vec4 vertex_color;
 #else
 vec4 vertex_color = vec4(0.0);
+#endif
+#ifdef CONSUMES_UV
+layout(location = 3) out vec2 uv;
 #endif

@@ -11,12 +11,28 @@
 #ifdef CAPTURE
 #include "capture_frag.glsl"
 #endif
+#ifdef HAS_DIFFUSE_MAP
+// The material's diffuse_map (docs/textures.md): Phong and Blinn take diffuse * map as the diffuse
+// coefficient (lighting.glsl SURFACE_DIFFUSE); Gouraud, flat and unlit multiply their color's rgb by it.
+layout(set = 1, binding = 0) uniform sampler2D diffuse_map;
+#endif
 
 void main() {
+#ifdef HAS_DIFFUSE_MAP
+    vec3 map = texture(diffuse_map, uv).rgb;
+#endif
 #if defined(SHADING_PHONG) || defined(SHADING_BLINN)
+#ifdef HAS_DIFFUSE_MAP
+    surface_diffuse = object.diffuse.rgb * map;
+#endif
     out_color = vec4(shade(world_position, normalize(world_normal)), 1.0);
 #elif defined(SHADING_GOURAUD) || defined(SHADING_FLAT) || defined(HAS_COLORS)
     out_color = vertex_color;
+#ifdef HAS_DIFFUSE_MAP
+    out_color.rgb = out_color.rgb * map;
+#endif
+#elif defined(HAS_DIFFUSE_MAP)
+    out_color = vec4(object.diffuse.rgb * map, 1.0);
 #else
     out_color = vec4(object.diffuse.rgb, 1.0);
 #endif

@@ -39,6 +39,9 @@ void main() {
 #elif defined(SHADING_UNLIT) && defined(HAS_COLORS)
     vertex_color = color;
 #endif
+#ifdef CONSUMES_UV
+    uv = texcoord;
+#endif
 #ifdef CAPTURE
     capture_vertex();
 #endif

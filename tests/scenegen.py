@@ -388,3 +388,88 @@ def _ordered(obj: dict) -> dict:
 def _det3(rows) -> float:
     (a, b, c), (d, e, f), (g, h, i) = (r[:3] for r in rows)
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+# ------------------------------------------------------------------ textured scenes
+
+TEXTURE_WRAPS = ("repeat", "clamp", "mirror")
+
+
+def generate_textured(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
+    """The TOML text of textured scene number `seed`: scene `seed` of `generate` (the same draws: its seeds
+    keep their scenes), then from a second generator seeded by the same number, 1-3 procedural checker
+    textures (sizes 1-64 a side, powers of two and not, every wrap mode, sRGB or not) as the diffuse_map
+    of most materials, texture coordinates on raw triangles (within [0, 1], up to +-40 or tiny ranges),
+    and a textured material on most triangle objects (the built-ins' and spot.obj's own coordinates)."""
+    return dumps(generate_textured_document(seed, scene_dir))
+
+
+def generate_textured_document(seed: int, scene_dir: str | os.PathLike = ROOT) -> dict:
+    doc = generate_document(seed, scene_dir)
+    _Textures(random.Random(f"textured-{seed}")).apply(doc)
+    return doc
+
+
+class _Textures:
+    def __init__(self, rng: random.Random):
+        self.rng = rng
+
+    def side(self) -> int:
+        r = self.rng.random()
+        if r < 0.05:
+            return 1
+        if r < 0.5:
+            return 2 ** self.rng.randint(1, 6)
+        return self.rng.randint(2, 64)
+
+    def color(self) -> list[float]:
+        return [round(self.rng.random(), 4) for _ in range(self.rng.choice([3, 4]))]
+
+    def apply(self, doc: dict):
+        rng = self.rng
+        textures = []
+        for i in range(rng.randint(1, 3)):
+            size = [self.side(), self.side()]
+            textures.append({"name": f"t{i}", "procedural": "checker", "size": size,
+                             "squares": rng.randint(1, min(size)), "colors": [self.color(), self.color()],
+                             "wrap": rng.choice(TEXTURE_WRAPS), "srgb": rng.random() < 0.3})
+            if textures[-1]["wrap"] == "repeat" and rng.random() < 0.5:
+                del textures[-1]["wrap"]
+        doc["textures"] = textures
+        materials = doc.setdefault("materials", [])
+        if not materials:
+            materials.append({"name": "textured"})
+        for m in materials:
+            if rng.random() < 0.8:
+                m["diffuse_map"] = rng.choice(textures)["name"]
+        textured = [m["name"] for m in materials if "diffuse_map" in m]
+        screen = doc["camera"]["projection"] == "screen"
+        for obj in doc["objects"]:
+            self.object(obj, textured, [m["name"] for m in materials], screen)
+
+    def object(self, obj: dict, textured: list[str], names: list[str], screen: bool):
+        rng = self.rng
+        triangles = obj.get("mesh") is not None or obj.get("topology", "triangle_list").startswith("triangle")
+        if screen and triangles and textured and rng.random() < 0.8:
+            obj["material"] = rng.choice(textured)
+        elif textured and triangles and "material" not in obj and rng.random() < 0.7:
+            obj["material"] = rng.choice(textured)
+        if obj.get("material") not in textured:
+            return
+        # What samples no map: custom shaders, meshes without texture coordinates, points and lines.
+        mesh = str(obj.get("mesh", ""))
+        if any(k in obj for k in ("vertex", "fragment")) or mesh == "teapot" or mesh.endswith("stanford-bunny.obj") \
+                or not triangles:
+            untextured = [n for n in names if n not in textured]
+            if untextured:
+                obj["material"] = rng.choice(untextured)
+            else:
+                del obj["material"]
+            return
+        if "vertices" in obj:
+            r = rng.random()
+            lo, hi = (0.0, 1.0) if r < 0.4 else (-40.0, 40.0) if r < 0.6 else (-3.0, 3.0)
+            if r > 0.85:  # a tiny range: one texel or two across the whole object
+                centre = rng.uniform(-2.0, 2.0)
+                lo, hi = centre, centre + rng.uniform(1e-4, 1e-2)
+            obj["texcoords"] = [[round(rng.uniform(lo, hi), 6) for _ in range(2)] for _ in obj["vertices"]]

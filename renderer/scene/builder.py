@@ -167,8 +167,14 @@ class SceneBuilder:
         return self._append("lights", keys)
 
     def material(self, **keys) -> SceneBuilder:
-        """One [[materials]] entry: name (required), ambient, diffuse, specular, shininess."""
+        """One [[materials]] entry: name (required), ambient, diffuse, specular, shininess, diffuse_map (a
+        texture's name)."""
         return self._append("materials", keys)
+
+    def texture(self, **keys) -> SceneBuilder:
+        """One [[textures]] entry: name (required); file (a PNG), procedural ("checker": size, squares, colors)
+        or texels (a numpy (H, W, 3 or 4) array: uint8 0-255, or floats 0-1); filter, wrap, srgb."""
+        return self._append("textures", keys)
 
     def object(self, **keys) -> SceneBuilder:
         """One [[objects]] entry: mesh (a built-in or a file) with its parameters, or vertices (with colors,
@@ -222,7 +228,8 @@ class SceneBuilder:
     def _plain_keys(keys: dict, path: tuple, where: tuple) -> dict:
         plain = {}
         for key, value in keys.items():
-            if isinstance(value, np.ndarray) and path[0] == "objects" and key in _GEOMETRY_KEYS:
+            if isinstance(value, np.ndarray) and ((path[0] == "objects" and key in _GEOMETRY_KEYS)
+                                                  or (path[0] == "textures" and key == "texels")):
                 plain[key] = value  # checked whole by _object_geometry, validated as an array
                 continue
             try:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from .meshes import normalize_or_z, smooth_normals
 from .model import Scene, SceneObject
 
 # Beyond 2^24 float32 clip coordinates are no longer exact integers (ulp >= 2): lavapipe's float32
@@ -32,6 +33,7 @@ class DrawGeometry:
     colors: np.ndarray | None  # (N, 4) float32
     indices: np.ndarray | None  # (M,) uint32
     topology: str
+    texcoords: np.ndarray | None = None  # (N, 2) float32, only for objects that sample a diffuse_map
 
     @property
     def vertex_count(self) -> int:
@@ -59,8 +61,9 @@ def prepare(obj: SceneObject) -> DrawGeometry:
     mesh = obj.mesh
     triangles = mesh.topology.startswith("triangle")
     custom = obj.shader is not None  # a custom program gets every attribute the mesh has or can have
+    textured = obj.material.diffuse_map is not None and not custom
     if obj.shading == "flat" and not custom:
-        return _flat(mesh)
+        return _flat(mesh, textured)
     normals = colors = None
     if obj.lit or custom:
         normals = mesh.normals
@@ -74,6 +77,7 @@ def prepare(obj: SceneObject) -> DrawGeometry:
         None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
         None if mesh.indices is None else np.ascontiguousarray(mesh.indices, dtype=np.uint32),
         mesh.topology,
+        np.ascontiguousarray(mesh.texcoords, dtype=np.float32) if textured else None,
     )
 
 
@@ -84,35 +88,17 @@ def _triangles(mesh) -> np.ndarray:
     return mesh.indices[stream] if mesh.indices is not None else stream
 
 
-def smooth_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Per-vertex normals: the area-weighted sum of adjacent face normals, normalized."""
-    p = positions[triangles]
-    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # length = 2 * area
-    normals = np.zeros_like(positions)
-    for corner in range(3):
-        np.add.at(normals, triangles[:, corner], face)
-    return _normalize_or_z(normals)
-
-
-def _normalize_or_z(v: np.ndarray) -> np.ndarray:
-    # A vertex of only degenerate faces has no direction; +z is arbitrary but finite
-    # (normalize(0) would be NaN in GLSL).
-    length = np.linalg.norm(v, axis=1, keepdims=True)
-    out = np.divide(v, length, out=np.zeros_like(v), where=length > 0)
-    out[length[:, 0] == 0] = (0.0, 0.0, 1.0)
-    return out
-
-
-def _flat(mesh) -> DrawGeometry:
+def _flat(mesh, textured: bool = False) -> DrawGeometry:
     tris = _triangles(mesh)
     p = mesh.positions[tris]  # (T, 3, 3)
-    face = _normalize_or_z(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
+    face = normalize_or_z(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
     return DrawGeometry(
         np.ascontiguousarray(p.reshape(-1, 3), dtype=np.float32),
         np.ascontiguousarray(np.repeat(face, 3, axis=0), dtype=np.float32),
         None,
         None,
         "triangle_list",
+        np.ascontiguousarray(mesh.texcoords[tris].reshape(-1, 2), dtype=np.float32) if textured else None,
     )
 
 
@@ -121,7 +107,7 @@ def check_float32(scene: Scene, geometries: list[DrawGeometry]):
     (beyond +-3.4e38): a vertex of 1e39 became inf and drew wrong pixels with exit 0."""
     for i, (obj, geometry) in enumerate(zip(scene.objects, geometries, strict=True)):
         for name, array in (("position", geometry.positions), ("normal", geometry.normals),
-                            ("color", geometry.colors)):
+                            ("color", geometry.colors), ("texture coordinate", geometry.texcoords)):
             if array is None:
                 continue
             bad = ~np.isfinite(array).all(axis=1)

@@ -20,6 +20,7 @@ import numpy as np
 from .. import files
 from ..errors import InputError, input_error
 from . import meshes, transforms
+from . import textures as texture_images
 from .locate import KeyLines
 from .model import (
     CULL_MODES,
@@ -30,6 +31,8 @@ from .model import (
     PRECISIONS,
     PROJECTIONS,
     SHADINGS,
+    TEXTURE_FILTERS,
+    TEXTURE_WRAPS,
     Camera,
     CustomShader,
     Light,
@@ -39,6 +42,7 @@ from .model import (
     RenderSettings,
     Scene,
     SceneObject,
+    Texture,
 )
 
 MAX_DIMENSION = 16384  # Vulkan backend re-checks against the device's maxImageDimension2D
@@ -198,7 +202,7 @@ class _Context:
         object can change another's geometry."""
         if key not in self._meshes:
             mesh = make()
-            for array in (mesh.positions, mesh.normals, mesh.colors, mesh.indices):
+            for array in (mesh.positions, mesh.normals, mesh.colors, mesh.indices, mesh.texcoords):
                 if array is not None:
                     array.setflags(write=False)
             self._meshes[key] = mesh
@@ -461,7 +465,14 @@ def _build_scene(ctx: _Context, data: dict) -> Scene:
     lights = tuple(_build_light(ctx, t, ("lights", i)) for i, t in enumerate(_array(top, "lights")))
     if len(lights) > MAX_LIGHTS:
         ctx.error(("lights", MAX_LIGHTS), f"{len(lights)} lights; the shaders support at most {MAX_LIGHTS}")
-    materials = tuple(_build_material(ctx, t, ("materials", i)) for i, t in enumerate(_array(top, "materials")))
+    texture_list = [_build_texture(ctx, t, ("textures", i)) for i, t in enumerate(_array(top, "textures"))]
+    textures: dict[str, Texture] = {}
+    for i, tex in enumerate(texture_list):
+        if tex.name in textures:
+            ctx.error(("textures", i, "name"), f"texture '{tex.name}' is defined twice")
+        textures[tex.name] = tex
+    materials = tuple(_build_material(ctx, t, ("materials", i), textures)
+                      for i, t in enumerate(_array(top, "materials")))
     shader_defaults, defines, include_dirs = _build_shaders(ctx, _section(top, "shaders"))
     by_name: dict[str, Material] = {}
     for i, m in enumerate(materials):
@@ -633,8 +644,97 @@ def _build_light(ctx: _Context, raw, path: tuple) -> Light:
     return Light(kind, origin=ctx.origin(path), **kwargs)
 
 
-def _build_material(ctx: _Context, raw, path: tuple) -> Material:
+def _build_texture(ctx: _Context, raw, path: tuple) -> Texture:
+    """[[textures]]: a PNG `file`, or `procedural = "checker"` with its size, squares and colors."""
     t = _Table(ctx, raw, path)
+    name = t.take("name", "str")
+    sources = [key for key in ("file", "procedural", "texels") if t.has(key)]
+    if len(sources) > 1:
+        ctx.error(path + (sources[1],), f"a texture has one of `file`, `procedural` or `texels`, not both "
+                  f"`{sources[0]}` and `{sources[1]}`")
+    if t.has("texels"):
+        texels = _texels(ctx, path + ("texels",), t.take("texels", "array"))
+        for key in ("size", "squares", "colors"):
+            t.reject(key, "only a procedural texture takes this key; texels have their own size and colors")
+    elif t.has("file"):
+        value = t.take("file", "str")
+        for key in ("size", "squares", "colors"):
+            t.reject(key, "only a procedural texture takes this key; a file has its own size and colors")
+        try:
+            texels = texture_images.read_png(ctx.base_dir / value)
+        except texture_images.TextureFileError as exc:
+            ctx.error(path + ("file",), str(exc))
+    elif t.has("procedural"):
+        kind = t.take("procedural", "str", choices=texture_images.PROCEDURALS)
+        size = t.take("size", "list", default=[64, 64])
+        if len(size) != 2 or any(isinstance(v, bool) or not isinstance(v, int) for v in size):
+            ctx.error(path + ("size",), "must be an array of 2 integers: [width, height]")
+        for i, v in enumerate(size):
+            if not 1 <= v <= texture_images.MAX_TEXTURE_SIZE:
+                ctx.error(path + ("size", i), f"must be from 1 to {texture_images.MAX_TEXTURE_SIZE}, got {v}")
+        squares = t.take("squares", "int", default=8, minimum=1, maximum=min(size))
+        colors = t.take("colors", "list", default=[[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]])
+        if len(colors) != 2:
+            ctx.error(path + ("colors",), "must be an array of 2 colors")
+        rows = []
+        for i, c in enumerate(colors):
+            if not isinstance(c, list) or len(c) not in (3, 4):
+                ctx.error(path + ("colors", i), "must be an array of 3 or 4 numbers")
+            rows.append(np.asarray([_check_number(ctx, path + ("colors", i, j), v) for j, v in enumerate(c)]))
+        for i, c in enumerate(rows):
+            if c.min() < 0.0 or c.max() > 1.0:
+                ctx.error(path + ("colors", i), "a texture's color components are from 0 to 1")
+        assert kind == "checker"
+        texels = texture_images.checker(size[0], size[1], squares, rows[0], rows[1])
+    else:
+        ctx.error(path, "a texture needs `file` (a PNG), `procedural` (one of "
+                  f"{', '.join(texture_images.PROCEDURALS)}) or `texels` (an array)")
+    texels.setflags(write=False)
+    texture = Texture(name, texels,
+                      filter=t.take("filter", "str", default="nearest", choices=TEXTURE_FILTERS),
+                      wrap=t.take("wrap", "str", default="repeat", choices=TEXTURE_WRAPS),
+                      srgb=t.take("srgb", "bool", default=False), origin=ctx.origin(path))
+    t.finish()
+    return texture
+
+
+def _texels(ctx: _Context, path: tuple, value) -> np.ndarray:
+    """`texels`: (H, W, 3 or 4) numbers, uint8-valued 0-255 integers or 0-1 floats -> (H, W, 4) uint8."""
+    array = np.asarray(value) if isinstance(value, np.ndarray) else None
+    if array is None:
+        try:
+            array = np.asarray(value)  # integers stay integers (0-255), any float makes floats (0-1)
+        except (ValueError, TypeError):
+            ctx.error(path, "must be an (H, W, 3) or (H, W, 4) array of numbers")
+    if array.ndim != 3 or array.shape[2] not in (3, 4) or 0 in array.shape:
+        ctx.error(path, f"must be an (H, W, 3) or (H, W, 4) array, not of shape {array.shape}")
+    if max(array.shape[:2]) > texture_images.MAX_TEXTURE_SIZE:
+        ctx.error(path, f"{array.shape[1]}x{array.shape[0]} texels, over {texture_images.MAX_TEXTURE_SIZE} a side")
+    if array.dtype.kind not in "biuf":
+        ctx.error(path, f"must be an array of numbers, not of {array.dtype}")
+    if array.dtype.kind == "f":
+        if not np.all(np.isfinite(array)) or array.min() < 0.0 or array.max() > 1.0:
+            ctx.error(path, "float texels are from 0 to 1 (integers: 0 to 255)")
+        array = np.rint(array * 255.0)
+    elif array.size and (array.min() < 0 or array.max() > 255):
+        ctx.error(path, "integer texels are from 0 to 255")
+    texels = array.astype(np.uint8)
+    if texels.shape[2] == 3:
+        texels = np.concatenate([texels, np.full(texels.shape[:2] + (1,), 255, np.uint8)], axis=2)
+    return np.ascontiguousarray(texels)
+
+
+def _build_material(ctx: _Context, raw, path: tuple, textures: dict | None = None) -> Material:
+    t = _Table(ctx, raw, path)
+    diffuse_map = None
+    if t.has("diffuse_map"):
+        tname = t.take("diffuse_map", "str")
+        textures = textures or {}
+        if tname not in textures:
+            known = ", ".join(textures) or "none defined"
+            ctx.error(path + ("diffuse_map",), f"unknown texture '{tname}' (textures: {known})"
+                      f"{_suggest(tname, list(textures))}")
+        diffuse_map = textures[tname]
     material = Material(
         name=t.take("name", "str"),
         ambient=t.take("ambient", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
@@ -642,6 +742,7 @@ def _build_material(ctx: _Context, raw, path: tuple) -> Material:
         specular=t.take("specular", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
         shininess=t.take("shininess", "float", default=32.0, minimum=0.0),
         origin=ctx.origin(path),
+        diffuse_map=diffuse_map,
     )
     t.finish()
     return material
@@ -688,6 +789,8 @@ def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material
             ctx.error(path + ("material",), f"unknown material '{mname}' (materials: {known})"
                       f"{_suggest(mname, list(materials))}")
         material = materials[mname]
+    if material.diffuse_map is not None:
+        mesh = _textured_mesh(ctx, path, mesh, material, shader)
 
     world_from_object = np.eye(4)
     if t.has("transform"):
@@ -696,6 +799,22 @@ def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material
         world_from_object = _build_transform(ctx, t.take("transform", "list"), path + ("transform",))
     t.finish()
     return SceneObject(name, mesh, material, shading, world_from_object, ctx.origin(path), shader)
+
+
+def _textured_mesh(ctx: _Context, path: tuple, mesh: meshes.Mesh, material: Material, shader) -> meshes.Mesh:
+    """The object's mesh with texture coordinates (a file's mesh welded keeping them), or a refusal."""
+    if shader is not None:
+        ctx.error(path + ("material",), f"material '{material.name}' has a diffuse_map; the built-in shading "
+                  "models sample it, custom shaders do not yet")
+    if mesh.textured is not None:
+        return copy.copy(mesh.textured)
+    if mesh.texcoords is None:
+        what = f"mesh {mesh.source.name}" if mesh.source is not None else "this mesh"
+        ctx.error(path + ("material",), f"material '{material.name}' has a diffuse_map, but {what} has no "
+                  "texture coordinates (OBJ `vt`, PLY u v, `texcoords` of raw vertices; the teapot has none)")
+    if not mesh.topology.startswith("triangle"):
+        ctx.error(path + ("material",), f"a diffuse_map needs triangles, not {mesh.topology}")
+    return mesh
 
 
 def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
@@ -751,6 +870,11 @@ def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
         if np.any(lengths == 0):
             ctx.error(path + ("normals", int(np.argmin(lengths))), "a normal must be non-zero")
         normals = normals / lengths[:, None]
+    texcoords = None
+    if t.has("texcoords"):
+        texcoords = _number_rows(ctx, path + ("texcoords",), t.take("texcoords", "array"), (2,))
+        if len(texcoords) != n:
+            ctx.error(path + ("texcoords",), f"{len(texcoords)} texture coordinates for {n} vertices")
     if t.has("indices"):
         raw = t.take("indices", "array")
         if isinstance(raw, np.ndarray):
@@ -779,7 +903,7 @@ def _build_raw_geometry(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
     minimum = {"triangle_strip": 3, "triangle_fan": 3, "line_strip": 2, "point_list": 1}.get(topology, need)
     if count < minimum:
         ctx.error(path + ("vertices",), f"{topology} needs at least {minimum} vertices, got {count}")
-    return meshes.Mesh(positions, normals, colors, indices, topology)
+    return meshes.Mesh(positions, normals, colors, indices, topology, texcoords=texcoords)
 
 
 def _build_transform(ctx: _Context, steps: list, path: tuple) -> np.ndarray:

@@ -38,6 +38,8 @@ class Mesh:
     topology: str = "triangle_list"
     source: Path | None = None  # the mesh file, if it came from one
     welded: str | None = None  # what loading welded, for --explain (mesh files only)
+    texcoords: np.ndarray | None = None  # (N, 2) float64 (u, v), v = 0 the texture's first row
+    textured: Mesh | None = None  # a file's mesh welded keeping its texture coordinates (see `weld`)
 
     @property
     def triangle_count(self) -> int:
@@ -73,9 +75,9 @@ _TEAPOT_SIZE = (6320, 3241)  # the bundled OBJ after welding (tests/test_robust.
 
 
 def predicted_bytes(triangles: int, vertices: int) -> int:
-    """At least what mesh_bytes will say of a built-in of this size: float64 positions and normals, uint32
-    indices (the teapot has no normals)."""
-    return vertices * 2 * 3 * 8 + triangles * 3 * 4
+    """At least what mesh_bytes will say of a built-in of this size: float64 positions, normals and texture
+    coordinates, uint32 indices (the teapot has no normals and no texture coordinates)."""
+    return vertices * (2 * 3 + 2) * 8 + triangles * 3 * 4
 
 
 def builtin(name: str, params: dict) -> Mesh:
@@ -83,7 +85,8 @@ def builtin(name: str, params: dict) -> Mesh:
 
 
 def sphere(radius: float = 1.0, subdivisions: int = 32) -> Mesh:
-    """UV sphere: `subdivisions` rings from pole to pole, twice as many segments around y."""
+    """UV sphere: `subdivisions` rings from pole to pole, twice as many segments around y. Every built-in but
+    the teapot has texture coordinates (docs/textures.md)."""
     rings, segments = subdivisions, 2 * subdivisions
     theta = np.linspace(0.0, np.pi, rings + 1)  # from +y down to -y
     phi = np.linspace(0.0, 2 * np.pi, segments + 1)
@@ -104,7 +107,9 @@ def sphere(radius: float = 1.0, subdivisions: int = 32) -> Mesh:
     quads.append(np.stack([a, b, c], axis=-1)[~bottom])
     quads.append(np.stack([a, c, d], axis=-1)[~top])
     indices = np.concatenate(quads).astype(np.uint32).ravel()
-    return Mesh(normals * radius, normals.copy(), None, indices)
+    # u = phi / 2 pi around y from +z, v = theta / pi from the north pole: the seam's u = 0 and 1 are two vertices.
+    texcoords = np.stack([p / (2 * np.pi), t / np.pi], axis=-1).reshape(-1, 2)
+    return Mesh(normals * radius, normals.copy(), None, indices, texcoords=texcoords)
 
 
 def cube(size: float = 2.0, subdivisions: int = 1) -> Mesh:
@@ -142,7 +147,8 @@ def torus(major_radius: float = 1.0, minor_radius: float = 0.25, subdivisions: i
     a = (i * row + j).ravel()
     b, c, d = a + row, a + row + 1, a + 1
     indices = np.stack([a, c, d, a, b, c], axis=-1).astype(np.uint32).ravel()
-    return Mesh(positions.reshape(-1, 3), normal.reshape(-1, 3), None, indices)
+    texcoords = np.stack([uu / (2 * np.pi), vv / (2 * np.pi)], axis=-1).reshape(-1, 2)  # around the ring, the tube
+    return Mesh(positions.reshape(-1, 3), normal.reshape(-1, 3), None, indices, texcoords=texcoords)
 
 
 def teapot(size: float = 1.0) -> Mesh:
@@ -168,15 +174,17 @@ def _grid(center, u, v, normal, n) -> Mesh:
     else:
         tris = np.stack([p0, p2, p1, p0, p3, p2], axis=-1)
     count = row * row
+    texcoords = np.stack([a + 0.5, b + 0.5], axis=-1).reshape(-1, 2)  # (0, 0) at center - u/2 - v/2
     return Mesh(positions.reshape(-1, 3), np.tile(normal, (count, 1)).astype(np.float64), None,
-                tris.astype(np.uint32).ravel())
+                tris.astype(np.uint32).ravel(), texcoords=texcoords)
 
 
 def _concat(meshes: list[Mesh]) -> Mesh:
     offsets = np.cumsum([0] + [len(m.positions) for m in meshes[:-1]])
     return Mesh(np.concatenate([m.positions for m in meshes]),
                 np.concatenate([m.normals for m in meshes]), None,
-                np.concatenate([m.indices + o for m, o in zip(meshes, offsets, strict=True)]).astype(np.uint32))
+                np.concatenate([m.indices + o for m, o in zip(meshes, offsets, strict=True)]).astype(np.uint32),
+                texcoords=np.concatenate([m.texcoords for m in meshes]))
 
 
 _BUILDERS = {"sphere": sphere, "cube": cube, "plane": plane, "torus": torus, "teapot": teapot}
@@ -267,8 +275,26 @@ def load_mesh_file(path: Path) -> Mesh:
         normals = np.asarray(cached, dtype=np.float64)
         if not np.all(np.isfinite(normals)):
             normals = None
+    texcoords = _file_texcoords(loaded, len(positions), path)
     mesh = Mesh(positions, normals, None, indices.astype(np.uint32), source=path.resolve())
-    return weld(mesh, path.name)
+    welded = weld(mesh, path.name)
+    if texcoords is not None:
+        welded.textured = weld_textured(replace(mesh, texcoords=texcoords), path.name)
+    return welded
+
+
+def _file_texcoords(loaded, count: int, path: Path) -> np.ndarray | None:
+    """The file's texture coordinates (OBJ `vt`, PLY u, v) per vertex as (u, 1 - v): the files' v runs up
+    the image, a texture's rows run down from v = 0."""
+    uv = getattr(getattr(loaded, "visual", None), "uv", None)
+    if uv is None:
+        return None
+    uv = np.asarray(uv, dtype=np.float64)
+    if uv.ndim != 2 or uv.shape[0] != count or uv.shape[1] < 2:
+        return None
+    if not np.all(np.isfinite(uv[:, :2])):
+        raise MeshFileError(f"mesh {path} has NaN or Inf texture coordinates")
+    return np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=-1)
 
 
 def weld(mesh: Mesh, name: str) -> Mesh:
@@ -298,6 +324,51 @@ def weld(mesh: Mesh, name: str) -> Mesh:
                 mesh.topology, mesh.source, note)
 
 
+def weld_textured(mesh: Mesh, name: str) -> Mesh:
+    """`weld` for objects that sample a texture: vertices merge only where position, the file's normal (if
+    any) and texture coordinates are all equal, so a seam of the texture atlas stays split. Without file
+    normals, each vertex gets the smooth normal of its position, computed over the position-welded mesh,
+    so the split seam is not creased either."""
+    normals = mesh.normals
+    if normals is None:
+        _, by_position = np.unique(mesh.positions, axis=0, return_inverse=True)
+        by_position = np.ravel(by_position)
+        first = np.zeros(by_position.max(initial=-1) + 1, dtype=np.int64)
+        first[by_position[::-1]] = np.arange(len(by_position))[::-1]
+        group_normals = smooth_normals(mesh.positions[first], by_position[mesh.indices].reshape(-1, 3))
+        normals = group_normals[by_position]
+    keys = np.concatenate([mesh.positions, normals, mesh.texcoords], axis=1)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    kept = first[order]
+    indices = rank[np.ravel(inverse)][mesh.indices].astype(np.uint32)
+    note = (f"{name}: welded {len(keys):,} vertices to {len(kept):,} by position, normal and texture coordinates"
+            if len(kept) < len(keys) else None)
+    return Mesh(mesh.positions[kept], normals[kept], None, indices, mesh.topology, mesh.source, note,
+                mesh.texcoords[kept])
+
+
+def smooth_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Per-vertex normals: the area-weighted sum of adjacent face normals, normalized."""
+    p = positions[triangles]
+    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # length = 2 * area
+    normals = np.zeros_like(positions)
+    for corner in range(3):
+        np.add.at(normals, triangles[:, corner], face)
+    return normalize_or_z(normals)
+
+
+def normalize_or_z(v: np.ndarray) -> np.ndarray:
+    # A vertex of only degenerate faces has no direction; +z is arbitrary but finite
+    # (normalize(0) would be NaN in GLSL).
+    length = np.linalg.norm(v, axis=1, keepdims=True)
+    out = np.divide(v, length, out=np.zeros_like(v), where=length > 0)
+    out[length[:, 0] == 0] = (0.0, 0.0, 1.0)
+    return out
+
+
 # Parsed mesh files by content: a batch worker or `renderer watch` loads the same file again and again,
 # and parsing (trimesh) is what costs. Keyed by the bytes' SHA-256 and the suffix (the format), bounded.
 _PARSED: dict[tuple[str, str], Mesh] = {}
@@ -319,9 +390,11 @@ def load_mesh_file_cached(path: Path) -> Mesh:
             _PARSED[key] = hit  # most recently used last
     if hit is None:
         hit = load_mesh_file(path)
-        for array in (hit.positions, hit.normals, hit.colors, hit.indices):
-            if array is not None:
-                array.setflags(write=False)
+        for part in (hit, hit.textured):
+            for array in () if part is None else (part.positions, part.normals, part.colors, part.indices,
+                                                  part.texcoords):
+                if array is not None:
+                    array.setflags(write=False)
         with _parsed_lock:
             _PARSED[key] = hit
             while len(_PARSED) > 1 and sum(mesh_bytes(m) for m in _PARSED.values()) > _PARSED_MAX_BYTES:
@@ -330,4 +403,6 @@ def load_mesh_file_cached(path: Path) -> Mesh:
 
 
 def mesh_bytes(mesh: Mesh) -> int:
-    return sum(a.nbytes for a in (mesh.positions, mesh.normals, mesh.colors, mesh.indices) if a is not None)
+    own = sum(a.nbytes for a in (mesh.positions, mesh.normals, mesh.colors, mesh.indices, mesh.texcoords)
+              if a is not None)
+    return own + (mesh_bytes(mesh.textured) if mesh.textured is not None else 0)

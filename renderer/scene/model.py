@@ -23,6 +23,8 @@ IMPLEMENTED_PRECISIONS = ("fp16", "fp32", "fp64")
 CULL_MODES = ("none", "back", "front")
 PROJECTIONS = ("perspective", "orthographic", "screen")
 MAX_LIGHTS = 16
+TEXTURE_FILTERS = ("nearest",)
+TEXTURE_WRAPS = ("repeat", "clamp", "mirror")
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,24 @@ class Light:
     origin: Origin | None = field(default=None, compare=False)
 
 
+@dataclass(frozen=True, eq=False)
+class Texture:
+    """One [[textures]] entry: RGBA8 texels (row 0 is v = 0), how they are filtered and wrapped, and whether
+    they are sRGB-encoded. Sampled as docs/textures.md says; both executors read these very bytes."""
+
+    name: str
+    texels: np.ndarray  # (H, W, 4) uint8, read-only
+    filter: str = "nearest"
+    wrap: str = "repeat"
+    srgb: bool = False
+    origin: Origin | None = None
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in texels."""
+        return int(self.texels.shape[1]), int(self.texels.shape[0])
+
+
 @dataclass(frozen=True)
 class Material:
     """One [[materials]] entry: the Phong/Blinn coefficients, referred to by name."""
@@ -103,6 +123,7 @@ class Material:
     specular: tuple[float, float, float] = (0.0, 0.0, 0.0)
     shininess: float = 32.0
     origin: Origin | None = field(default=None, compare=False)
+    diffuse_map: Texture | None = None  # multiplies the diffuse color (docs/textures.md)
 
     @property
     def has_specular(self) -> bool:

@@ -30,10 +30,14 @@ class ProgramKey:
     include_dirs: tuple[str, ...] = ()
     capture: bool = False  # renderer compare: also write every stage's values out (capture_*.glsl)
     precision: str = "fp32"  # the built-in shaders' arithmetic type (precision.glsl)
+    diffuse_map: bool = False  # a built-in model samples a texture (texcoord attribute, uv varying, sampler)
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
-        d.update({a.define: "1" for a in interfaces.attributes_of(self.vertex_normals, self.vertex_colors) if a.define})
+        d.update({a.define: "1" for a in interfaces.attributes_of(self.vertex_normals, self.vertex_colors,
+                                                                  self.diffuse_map) if a.define})
+        if self.diffuse_map:
+            d["HAS_DIFFUSE_MAP"] = "1"
         # Varyings the fragment stage does not read become plain variables in interface_*.glsl (an
         # unconsumed output is a validation warning); flat ones get the qualifier on both sides.
         d.update(interfaces.varying_defines(*self.varyings()))
@@ -46,7 +50,8 @@ class ProgramKey:
 
     def varyings(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """(smooth, flat) varyings the fragment stage reads (renderer/interfaces.py)."""
-        return interfaces.model_varyings(self.shading, self.vertex_colors, self.fragment_shader is not None)
+        return interfaces.model_varyings(self.shading, self.vertex_colors, self.fragment_shader is not None,
+                                         self.diffuse_map)
 
     @property
     def custom(self) -> bool:
@@ -86,7 +91,8 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         geometry.normals is not None, geometry.colors is not None,
         None if shader is None or shader.vertex is None else str(shader.vertex),
         None if shader is None or shader.fragment is None else str(shader.fragment),
-        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture, scene.render.precision)
+        tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture, scene.render.precision,
+        geometry.texcoords is not None)
     return PipelineKey(
         program=program,
         topology=geometry.topology,
@@ -121,7 +127,7 @@ def explain(key: FrameKey) -> list[str]:
         defines = "".join(f" -D{k}={v}" for k, v in prog.user_defines)
         lines.append(f"pipeline: shading={prog.shading} topology={p.topology} normals={prog.vertex_normals} "
                      f"colors={prog.vertex_colors} lights={p.light_count} specular={p.has_specular} "
-                     f"indexed={p.indexed}{custom}{defines}")
+                     f"indexed={p.indexed}{custom}{defines}" + (" diffuse_map" if prog.diffuse_map else ""))
     left_out = []
     if not key.depth_test:
         left_out.append("depth buffer (depth_test = false)")
@@ -137,6 +143,8 @@ def explain(key: FrameKey) -> list[str]:
         left_out.append("specular code (every specular term is zero, or no lights)")
     elif any(not p.has_specular and p.light_count for p in key.pipelines):
         left_out.append("specular code of objects whose specular is zero")
+    if not any(p.program.diffuse_map for p in key.pipelines):
+        left_out.append("texture coordinates, samplers and texture images (no material has a diffuse_map)")
     if all(p.light_count == 0 for p in key.pipelines):
         left_out.append("light loop (no lights or no lit objects)")
     lines += [f"left out: {item}" for item in left_out]

@@ -32,8 +32,9 @@ from ..scene.prepared import PreparedScene, as_prepared
 from ..scene.variant import FrameKey, PipelineKey
 from .context import VulkanContext, vk, vk_call
 from .pipelines import CAPTURE_FORMATS, PipelineCache, attributes_of
-from .resources import DEPTH_FORMAT, FORMATS, Resources, linear_target_supported
+from .resources import DEPTH_FORMAT, FORMATS, Resources, image_barrier, linear_target_supported
 from .spirv import ShaderCompiler
+from .textures import FrameTextures
 from .waits import wait_for_fence
 
 
@@ -201,7 +202,7 @@ def _same_mesh(a, b, by_content: bool) -> bool:
         return False
     return all((x is None and y is None) or (x is not None and y is not None and np.array_equal(x, y))
                for x, y in ((a.positions, b.positions), (a.normals, b.normals), (a.colors, b.colors),
-                            (a.indices, b.indices)))
+                            (a.indices, b.indices), (a.texcoords, b.texcoords)))
 
 
 class Frame:
@@ -220,6 +221,7 @@ class Frame:
         self.flush_pool = None  # the timestamps that only make lavapipe flush (FLUSH_PRIMITIVES)
         self.fence = None
         self.descriptor_pool = None
+        self.textures = None  # FrameTextures, only when some program samples a diffuse_map
         self.command_buffer = None
         t0 = time.perf_counter()
         out = scene.output
@@ -371,14 +373,13 @@ class Frame:
                 dstSet=self.descriptor_set, dstBinding=interfaces.VERTEX_CAPTURE_BINDING, descriptorCount=1,
                 descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC, pBufferInfo=record_info))
         vk.vkUpdateDescriptorSets(device, len(writes), writes, 0, None)
+        if any(d.key.program.diffuse_map for d in self.draws):
+            self.textures = FrameTextures(ctx, res, pipelines.texture_layouts()[0],
+                                          [obj.material.diffuse_map if d.key.program.diffuse_map else None
+                                           for obj, d in zip(scene.objects, self.draws, strict=True)])
 
     def _barrier(self, cb, image, old, new, src_stage, dst_stage, src_access, dst_access):
-        barrier = vk.VkImageMemoryBarrier(
-            srcAccessMask=src_access, dstAccessMask=dst_access, oldLayout=old, newLayout=new,
-            srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
-            image=image.handle, subresourceRange=image.range)
-        barriers = [barrier]
-        vk.vkCmdPipelineBarrier(cb, src_stage, dst_stage, 0, 0, None, 0, None, 1, barriers)
+        image_barrier(cb, image, old, new, src_stage, dst_stage, src_access, dst_access)
 
     def _record(self, timestamps: bool):
         """Record the frame's command buffer once, in phases named after the stages (renderer/stages.py):
@@ -509,8 +510,13 @@ class Frame:
             # Uniforms: the frame block, this object's block (a dynamic offset), its capture records.
             sets = [self.descriptor_set]
             offsets = [draw.object_offset] + ([self.record_offsets[index]] if self.capture else [])
-            vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, 1, sets, len(offsets),
-                                       offsets)
+            if draw.key.program.diffuse_map:  # + set 1: the object's diffuse_map and its sampler
+                layout = self.renderer.pipelines.layout_of(draw.key)
+                sets.append(self.textures.sets[index])
+            else:
+                layout = self.layout
+            vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, len(sets), sets,
+                                       len(offsets), offsets)
             if self.capture:
                 object_index = np.array([index], np.uint32)
                 vk.vkCmdPushConstants(cb, layout, vk.VK_SHADER_STAGE_FRAGMENT_BIT, 0, 4,
@@ -645,6 +651,10 @@ class Frame:
                 or any(not _same_mesh(a.mesh, b.mesh, reloaded) or a.shading != b.shading or a.shader != b.shader
                        for a, b in zip(scene.objects, self.scene.objects, strict=True))):
             return False
+        if self.textures is not None and any(  # the images were uploaded from the textures' texels
+                a.material.diffuse_map is not b.material.diffuse_map
+                for a, b in zip(scene.objects, self.scene.objects, strict=True)):
+            return False
         prepared = self.prepared.with_scene(scene)  # refuses geometry out of range as a new frame would
         if (prepared.key != self.key or scene.output != self.scene.output
                 or scene.render != self.scene.render):
@@ -741,6 +751,9 @@ class Frame:
             if self.descriptor_pool is not None:
                 vk.vkDestroyDescriptorPool(device, self.descriptor_pool, None)
                 self.descriptor_pool = None
+            if self.textures is not None:
+                self.textures.destroy()
+                self.textures = None
             self.resources.destroy()
         except (vk.VkException, vk.VkError) as exc:
             raise RenderError(f"Vulkan failed while freeing a frame: {exc}") from None

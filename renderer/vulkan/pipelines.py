@@ -23,6 +23,7 @@ from ..scene.variant import FrameKey, PipelineKey
 from .context import VulkanContext, vk
 from .resources import DEPTH_FORMAT, FORMATS
 from .spirv import ShaderCompiler
+from .textures import texture_set_layout_binding
 
 TOPOLOGIES = {
     "triangle_list": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST,
@@ -43,7 +44,7 @@ MAX_MODULES = 64
 
 def attributes_of(key: PipelineKey) -> tuple[interfaces.Attribute, ...]:
     """The vertex attributes the program reads, in binding order (one tightly packed buffer each)."""
-    return interfaces.attributes_of(key.program.vertex_normals, key.program.vertex_colors)
+    return interfaces.attributes_of(key.program.vertex_normals, key.program.vertex_colors, key.program.diffuse_map)
 
 
 def _uniform_bindings() -> list:
@@ -77,6 +78,30 @@ class PipelineCache:
         self.layout = vk.vkCreatePipelineLayout(
             device, vk.VkPipelineLayoutCreateInfo(pSetLayouts=set_layouts), None)
         self._capture_layouts = None
+        self._texture_layouts = None
+
+    def texture_layouts(self):
+        """(set-1 layout, pipeline layout, capture pipeline layout) of programs that sample a diffuse_map:
+        set 0 as for every program, set 1 the texture (renderer/vulkan/textures.py). Made on first use."""
+        if self._texture_layouts is None:
+            device = self.ctx.device
+            bindings = [texture_set_layout_binding()]
+            texture_set = vk.vkCreateDescriptorSetLayout(
+                device, vk.VkDescriptorSetLayoutCreateInfo(pBindings=bindings), None)
+            set_layouts = [self.set_layout, texture_set]
+            layout = vk.vkCreatePipelineLayout(device, vk.VkPipelineLayoutCreateInfo(pSetLayouts=set_layouts), None)
+            capture_sets = [self.capture_layouts()[0], texture_set]
+            ranges = [vk.VkPushConstantRange(stageFlags=vk.VK_SHADER_STAGE_FRAGMENT_BIT, offset=0, size=4)]
+            capture = vk.vkCreatePipelineLayout(device, vk.VkPipelineLayoutCreateInfo(
+                pSetLayouts=capture_sets, pPushConstantRanges=ranges), None)
+            self._texture_layouts = (texture_set, layout, capture)
+        return self._texture_layouts
+
+    def layout_of(self, key: PipelineKey):
+        """The pipeline layout a program's pipeline is built with and its descriptor sets are bound with."""
+        if key.program.diffuse_map:
+            return self.texture_layouts()[2 if key.program.capture else 1]
+        return self.capture_layouts()[1] if key.program.capture else self.layout
 
     def capture_layouts(self):
         """(set layout, pipeline layout) of capture pipelines: + the vertex record buffer, + the object index."""
@@ -197,7 +222,7 @@ class PipelineCache:
             pNext=rendering, pStages=stages, pVertexInputState=vertex_input, pInputAssemblyState=assembly,
             pViewportState=viewport, pRasterizationState=raster, pMultisampleState=multisample,
             pDepthStencilState=depth if frame.depth_test else None, pColorBlendState=blend,
-            pDynamicState=dynamic, layout=self.capture_layouts()[1] if key.program.capture else self.layout,
+            pDynamicState=dynamic, layout=self.layout_of(key),
             renderPass=None, subpass=0)
         pipelines = [info]
         return vk.vkCreateGraphicsPipelines(self.ctx.device, None, 1, pipelines, None)[0]
@@ -214,6 +239,11 @@ class PipelineCache:
         self._modules.clear()
         vk.vkDestroyPipelineLayout(device, self.layout, None)
         vk.vkDestroyDescriptorSetLayout(device, self.set_layout, None)
+        if self._texture_layouts is not None:
+            vk.vkDestroyPipelineLayout(device, self._texture_layouts[2], None)
+            vk.vkDestroyPipelineLayout(device, self._texture_layouts[1], None)
+            vk.vkDestroyDescriptorSetLayout(device, self._texture_layouts[0], None)
+            self._texture_layouts = None
         if self._capture_layouts is not None:
             vk.vkDestroyPipelineLayout(device, self._capture_layouts[1], None)
             vk.vkDestroyDescriptorSetLayout(device, self._capture_layouts[0], None)

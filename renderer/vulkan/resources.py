@@ -115,6 +115,16 @@ class Image:
         vk.vkFreeMemory(device, self.memory, None)
 
 
+def image_barrier(cb, image: Image, old, new, src_stage, dst_stage, src_access, dst_access):
+    """Record one image memory barrier over the whole image: layout old -> new, in one queue family."""
+    barrier = vk.VkImageMemoryBarrier(
+        srcAccessMask=src_access, dstAccessMask=dst_access, oldLayout=old, newLayout=new,
+        srcQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED, dstQueueFamilyIndex=vk.VK_QUEUE_FAMILY_IGNORED,
+        image=image.handle, subresourceRange=image.range)
+    barriers = [barrier]
+    vk.vkCmdPipelineBarrier(cb, src_stage, dst_stage, 0, 0, None, 0, None, 1, barriers)
+
+
 class Resources:
     """Owner of a frame's buffers and images."""
 

@@ -1,0 +1,129 @@
+"""Texture images for the fragment stage: a frame's `Texture`s -> sampled images, samplers, descriptor sets.
+
+Made only for frames whose variant samples a diffuse_map (ProgramKey.diffuse_map). Each distinct
+texture becomes one optimal-tiled RGBA8 image (R8G8B8A8_SRGB with srgb = true) of one mip level,
+filled once from a staging buffer by a one-time command buffer, then kept in SHADER_READ_ONLY_OPTIMAL;
+each textured object gets a descriptor set (set 1, binding 0: its material's diffuse_map) with the
+texture's sampler. What the sampler settings mean for the values sampled: docs/textures.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..scene.model import Texture
+from .context import VulkanContext, vk
+from .resources import Resources, image_barrier
+from .waits import wait_for_fence
+
+WRAPS = {"repeat": vk.VK_SAMPLER_ADDRESS_MODE_REPEAT, "clamp": vk.VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE,
+         "mirror": vk.VK_SAMPLER_ADDRESS_MODE_MIRRORED_REPEAT}
+FILTERS = {"nearest": vk.VK_FILTER_NEAREST, "linear": vk.VK_FILTER_LINEAR}
+TEXTURE_BINDING = 0  # in set 1: layout(set = 1, binding = 0) uniform sampler2D diffuse_map (mesh.frag)
+
+
+def texture_set_layout_binding():
+    return vk.VkDescriptorSetLayoutBinding(binding=TEXTURE_BINDING,
+                                           descriptorType=vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                                           descriptorCount=1, stageFlags=vk.VK_SHADER_STAGE_FRAGMENT_BIT)
+
+
+class FrameTextures:
+    """The sampled images and samplers of one frame's textures, and one descriptor set per textured object."""
+
+    def __init__(self, ctx: VulkanContext, resources: Resources, set_layout, textures: list[Texture | None]):
+        """`textures`: per object, the diffuse_map its program samples, or None."""
+        self.ctx = ctx
+        self.samplers = []
+        self.pool = None
+        self._images = {}  # id(texture) -> Image
+        self.sets: list = [None] * len(textures)
+        device = ctx.device
+        distinct = {id(t): t for t in textures if t is not None}
+        for key, texture in distinct.items():
+            self._images[key] = self._upload(resources, texture)
+        count = sum(t is not None for t in textures)
+        sizes = [vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, descriptorCount=count)]
+        self.pool = vk.vkCreateDescriptorPool(device, vk.VkDescriptorPoolCreateInfo(maxSets=count, pPoolSizes=sizes),
+                                              None)
+        samplers = {}
+        for i, texture in enumerate(textures):
+            if texture is None:
+                continue
+            if id(texture) not in samplers:
+                samplers[id(texture)] = self._sampler(texture)
+            layouts = [set_layout]
+            descriptor_set = vk.vkAllocateDescriptorSets(device, vk.VkDescriptorSetAllocateInfo(
+                descriptorPool=self.pool, pSetLayouts=layouts))[0]
+            image_info = [vk.VkDescriptorImageInfo(sampler=samplers[id(texture)],
+                                                   imageView=self._images[id(texture)].view,
+                                                   imageLayout=vk.VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL)]
+            writes = [vk.VkWriteDescriptorSet(dstSet=descriptor_set, dstBinding=TEXTURE_BINDING, descriptorCount=1,
+                                              descriptorType=vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                                              pImageInfo=image_info)]
+            vk.vkUpdateDescriptorSets(device, 1, writes, 0, None)
+            self.sets[i] = descriptor_set
+
+    def _sampler(self, texture: Texture):
+        wrap = WRAPS[texture.wrap]
+        filt = FILTERS[texture.filter]
+        # One mip level and maxLod = VK_LOD_CLAMP_NONE: lavapipe then samples with no mip filter at all.
+        info = vk.VkSamplerCreateInfo(magFilter=filt, minFilter=filt, mipmapMode=vk.VK_SAMPLER_MIPMAP_MODE_NEAREST,
+                                      addressModeU=wrap, addressModeV=wrap, addressModeW=wrap, mipLodBias=0.0,
+                                      anisotropyEnable=vk.VK_FALSE, maxAnisotropy=1.0, compareEnable=vk.VK_FALSE,
+                                      compareOp=vk.VK_COMPARE_OP_ALWAYS, minLod=0.0, maxLod=vk.VK_LOD_CLAMP_NONE,
+                                      borderColor=vk.VK_BORDER_COLOR_FLOAT_TRANSPARENT_BLACK,
+                                      unnormalizedCoordinates=vk.VK_FALSE)
+        sampler = vk.vkCreateSampler(self.ctx.device, info, None)
+        self.samplers.append(sampler)
+        return sampler
+
+    def _upload(self, resources: Resources, texture: Texture):
+        """The texels into a new optimal-tiled image, through a staging buffer, waited for here."""
+        ctx, device = self.ctx, self.ctx.device
+        width, height = texture.size
+        fmt = vk.VK_FORMAT_R8G8B8A8_SRGB if texture.srgb else vk.VK_FORMAT_R8G8B8A8_UNORM
+        image = resources.image(width, height, fmt, vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT)
+        staging = resources.array_buffer(np.ascontiguousarray(texture.texels), vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT)
+        cb = vk.vkAllocateCommandBuffers(device, vk.VkCommandBufferAllocateInfo(
+            commandPool=ctx.command_pool, level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY, commandBufferCount=1))[0]
+        fence = vk.vkCreateFence(device, vk.VkFenceCreateInfo(), None)
+        try:
+            vk.vkBeginCommandBuffer(cb, vk.VkCommandBufferBeginInfo(
+                flags=vk.VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT))
+            # Image memory barrier: UNDEFINED -> TRANSFER_DST_OPTIMAL before the copy writes it.
+            image_barrier(cb, image, vk.VK_IMAGE_LAYOUT_UNDEFINED, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                          vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, vk.VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
+                          vk.VK_ACCESS_TRANSFER_WRITE_BIT)
+            region = vk.VkBufferImageCopy(
+                bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
+                imageSubresource=vk.VkImageSubresourceLayers(aspectMask=vk.VK_IMAGE_ASPECT_COLOR_BIT, mipLevel=0,
+                                                             baseArrayLayer=0, layerCount=1),
+                imageOffset=vk.VkOffset3D(0, 0, 0), imageExtent=vk.VkExtent3D(width, height, 1))
+            regions = [region]
+            vk.vkCmdCopyBufferToImage(cb, staging.handle, image.handle, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                                      1, regions)
+            # Image memory barrier: TRANSFER_DST_OPTIMAL -> SHADER_READ_ONLY_OPTIMAL; every later fragment
+            # shader read (the frames' submits come after this wait) sees the copy's writes.
+            image_barrier(cb, image, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                          vk.VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, vk.VK_PIPELINE_STAGE_TRANSFER_BIT,
+                          vk.VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, vk.VK_ACCESS_TRANSFER_WRITE_BIT,
+                          vk.VK_ACCESS_SHADER_READ_BIT)
+            vk.vkEndCommandBuffer(cb)
+            buffers = [cb]
+            submit = vk.VkSubmitInfo(pCommandBuffers=buffers)
+            vk.vkQueueSubmit(ctx.queue, 1, [submit], fence)
+            wait_for_fence(ctx, fence, "the texture upload")
+        finally:
+            vk.vkDestroyFence(device, fence, None)
+            vk.vkFreeCommandBuffers(device, ctx.command_pool, 1, [cb])
+        return image
+
+    def destroy(self):
+        device = self.ctx.device
+        if self.pool is not None:
+            vk.vkDestroyDescriptorPool(device, self.pool, None)
+            self.pool = None
+        for sampler in self.samplers:
+            vk.vkDestroySampler(device, sampler, None)
+        self.samplers = []
