@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from renderer import interfaces
 from renderer.errors import InputError
 from renderer.scene.model import Scene
 from renderer.scene.prepared import PreparedScene, as_prepared
@@ -108,6 +109,9 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
                                    twins.get("vertex"), geometry.texcoords)
     else:  # renderer compare: the downstream stages re-run from the other implementation's vertex outputs
         vertex = vertex_outputs
+        if key.program.diffuse_map and interfaces.UV.name not in vertex:
+            # Not captured: mesh.vert copies the texcoord attribute to uv unchanged, on both sides.
+            vertex = dict(vertex, **{interfaces.UV.name: geometry.texcoords})
     smooth_names, flat_names = shaders.varying_names(key)
     columns, smooth = [], []
     col = 0

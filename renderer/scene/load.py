@@ -648,7 +648,7 @@ def _build_texture(ctx: _Context, raw, path: tuple) -> Texture:
     """[[textures]]: a PNG `file`, or `procedural = "checker"` with its size, squares and colors."""
     t = _Table(ctx, raw, path)
     name = t.take("name", "str")
-    sources = [key for key in ("file", "procedural", "texels") if t.has(key)]
+    sources = [key for key in t.data if key in ("file", "procedural", "texels")]  # as written: the second is wrong
     if len(sources) > 1:
         ctx.error(path + (sources[1],), f"a texture has one of `file`, `procedural` or `texels`, not both "
                   f"`{sources[0]}` and `{sources[1]}`")
