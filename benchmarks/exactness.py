@@ -13,8 +13,10 @@ header comment), ready for tests/data/exactness/.
 transform steps and optional keys are dropped and the image halved for as long as the first stage with
 unknown elements stays the same; the result is written beside it as SCENE.min.toml.
 
+With --textured the scenes are scenegen.generate_textured's: the same seeds' scenes with textures added.
+
 Run: .venv/bin/python benchmarks/exactness.py --count 300 --seed 0 --driver mesa-25.0 [--out DIR]
-     [--scheduler tcp://HOST:8786] [--workers N] [--validation]
+     [--scheduler tcp://HOST:8786] [--workers N] [--validation] [--textured]
      .venv/bin/python benchmarks/exactness.py --minimize DIR/seed-000012.toml [--driver mesa-25.0]
 """
 
@@ -39,10 +41,17 @@ def scene_name(seed: int) -> str:
     return f"seed-{seed:06d}"
 
 
+GENERATOR = "generate"  # or "generate_textured" (--textured): the scenegen entry point the campaign runs
+
+
+def generate(seed: int, folder: Path) -> str:
+    import scenegen
+
+    return getattr(scenegen, GENERATOR)(seed, folder)
+
+
 def write_campaign(work: Path, seeds) -> Path:
     """One scene file per seed in `work` and the SPEC that runs them; returns the SPEC's path."""
-    from scenegen import generate
-
     jobs = []
     for seed in seeds:
         (work / f"{scene_name(seed)}.toml").write_text(generate(seed, work), encoding="utf-8")
@@ -71,9 +80,7 @@ def describe(record: dict) -> str:
 
 def keep(out: Path, seed: int, record: dict, driver: str):
     """The failing scene, generated again for `out` (its paths relative to it), with what failed."""
-    from scenegen import generate
-
-    header = [f"# tests/scenegen.py seed {seed}, driver {driver}: "
+    header = [f"# tests/scenegen.py {GENERATOR} seed {seed}, driver {driver}: "
               f"{'NOT equivalent' if record.get('status') == 'ok' else 'job failed'}",
               f"# {describe(record)}"]
     (out / f"{scene_name(seed)}.toml").write_text("\n".join(header) + "\n" + generate(seed, out), encoding="utf-8")
@@ -172,7 +179,11 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, help="worker processes of the local cluster")
     parser.add_argument("--validation", action="store_true", help="the workers render with the validation layer")
     parser.add_argument("--minimize", metavar="SCENE.toml", help="shrink this failing scene instead (in process)")
+    parser.add_argument("--textured", action="store_true",
+                        help="textured scenes (scenegen.generate_textured) instead of scenegen.generate's")
     args = parser.parse_args(argv)
+    global GENERATOR
+    GENERATOR = "generate_textured" if args.textured else "generate"
     if args.minimize:
         from renderer import drivers
 
@@ -209,7 +220,8 @@ def main(argv=None) -> int:
     mesa = sorted({str(e.get("mesa_version", "?")) for e in environments.values()}) or ["?"]
     ok = [r for r in records.values() if r.get("status") == "ok"]
     equivalent = [r for r in ok if r.get("equivalent")]
-    print(f"exactness: {len(records)} scenes (seeds {args.seed}-{args.seed + args.count - 1}), driver {args.driver} "
+    kind = "textured scenes" if args.textured else "scenes"
+    print(f"exactness: {len(records)} {kind} (seeds {args.seed}-{args.seed + args.count - 1}), driver {args.driver} "
           f"(Mesa {', '.join(mesa)}), {seconds:.0f} s ({seconds / max(len(records), 1):.2f} s per scene, "
           f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f})")
     print(f"  equivalent: {len(equivalent)} of {len(records)} ({100 * len(equivalent) / max(len(records), 1):.1f}%); "
