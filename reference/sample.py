@@ -26,6 +26,8 @@ import numpy as np
 
 from renderer.scene.model import Texture
 
+from . import rules
+
 F32 = np.float32
 _INT_MIN = -(2 ** 31)
 _BELOW_ONE = F32(1.0 - 2.0 ** -24)  # clamp_fract: the largest float32 below 1
@@ -98,14 +100,172 @@ SRGB_TO_LINEAR = _srgb_table()
 UNORM8_TO_FLOAT = np.arange(256, dtype=np.float32) * UNORM8_SCALE
 
 
+def _decode(tex: Texture, texels: np.ndarray) -> np.ndarray:
+    """RGBA8 bytes (..., 4) -> float32: UNORM, or sRGB for r, g, b."""
+    rgba = UNORM8_TO_FLOAT[texels]
+    if tex.srgb:
+        rgba[..., :3] = SRGB_TO_LINEAR[texels[..., :3]]
+    return rgba
+
+
 def texture(tex: Texture, uv: np.ndarray) -> np.ndarray:
     """GLSL texture(sampler, uv) for rows of uv (N, 2): the RGBA (N, 4) float32 lavapipe returns."""
     uv = np.asarray(uv, np.float32)
     width, height = tex.size
+    if tex.filter == "linear":
+        if eight_bit_path(tex):
+            return _bilinear_8bit(tex, uv)
+        return _bilinear_float(tex, uv)
     x = wrap_nearest(uv[:, 0], width, tex.wrap)
     y = wrap_nearest(uv[:, 1], height, tex.wrap)
-    texels = tex.texels[y, x]  # (N, 4) uint8
-    rgba = UNORM8_TO_FLOAT[texels]
-    if tex.srgb:
-        rgba[:, :3] = SRGB_TO_LINEAR[texels[:, :3]]
-    return rgba
+    return _decode(tex, tex.texels[y, x])
+
+
+# ------------------------------------------------------------------ linear filtering
+
+
+def eight_bit_path(tex: Texture) -> bool:
+    """Whether lavapipe filters in 8-bit fixed point (lp_bld_sample_aos.c): UNORM texels with repeat or
+    clamp; sRGB and mirror take the float path (lp_bld_sample_soa.c)."""
+    return not tex.srgb and tex.wrap in ("repeat", "clamp")
+
+
+def _int32(v: np.ndarray) -> np.ndarray:
+    """Wrap int64 values to int32 as the GPU's 32-bit integer arithmetic does."""
+    return ((np.asarray(v, np.int64) + 2 ** 31) % 2 ** 32) - 2 ** 31
+
+
+def _iround(x: np.ndarray) -> np.ndarray:
+    """float32 -> int32 rounding to nearest even, as cvtps2dq: NaN and out of range give -2^31."""
+    x = np.asarray(x, np.float32)
+    with np.errstate(invalid="ignore"):
+        inside = np.isfinite(x) & (np.abs(x.astype(np.float64)) < 2.0 ** 31)
+        return np.where(inside, np.rint(np.where(inside, x, 0)), _INT_MIN).astype(np.int64)
+
+
+def wrap_linear_8bit(s: np.ndarray, size: int, wrap: str):
+    """(x0, x1, weight 0-255 meaning weight/256) of the 8-bit path along one axis of `size` texels.
+
+    u = rint(s * float(256 W)) - 128 in 8.8 fixed point (a power-of-two W or clamp); x0 = u >> 8,
+    weight = u & 255. Repeat of another W: u from fract(s) * W * 256 (lp_build_coord_repeat_npot_linear_int)."""
+    s = np.asarray(s, np.float32)
+    last = size - 1
+    if wrap == "repeat" and size & last:
+        fract = s - np.floor(s)
+        u = _int32(_iround((fract * F32(size)) * F32(256.0)) - 128)
+        weight = u & 255
+        x0 = u >> 8
+        x0 = np.minimum(np.where(x0 < 0, last, x0), last)
+        return x0, np.where(x0 != last, x0 + 1, 0), weight
+    u = _int32(_iround(s * F32(size * 256)) - 128)
+    weight = u & 255
+    x0 = u >> 8
+    if wrap == "repeat":
+        x0 = x0 & last
+        return x0, np.where(x0 != last, x0 + 1, 0), weight
+    if wrap == "clamp":
+        inside = (x0 >= 0) & (x0 < last)
+        x0 = np.where(x0 >= 0, x0, 0)
+        x0 = np.where(x0 < last, x0, last)
+        return x0, np.where(inside, x0 + 1, x0), weight
+    raise ValueError(f"the 8-bit path has no wrap mode {wrap!r}")
+
+
+def lerp_8bit(weight: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """gallivm's 8-bit lerp with a weight w in 0-255 meaning w/256 (lp_build_lerp_simple, prescaled weights):
+    a + floor((w (b - a) + 128) / 256), pmulhrsw's rounding (SSSE3/AVX2, Mesa 22.3 and 25.x)."""
+    a = a.astype(np.int64)
+    return a + ((weight * (b.astype(np.int64) - a) + 128) >> 8)
+
+
+def _bilinear_8bit(tex: Texture, uv: np.ndarray) -> np.ndarray:
+    width, height = tex.size
+    x0, x1, wx = wrap_linear_8bit(uv[:, 0], width, tex.wrap)
+    y0, y1, wy = wrap_linear_8bit(uv[:, 1], height, tex.wrap)
+    t = tex.texels
+    wx, wy = wx[:, None], wy[:, None]
+    top = lerp_8bit(wx, t[y0, x0], t[y0, x1])
+    bottom = lerp_8bit(wx, t[y1, x0], t[y1, x1])
+    return UNORM8_TO_FLOAT[lerp_8bit(wy, top, bottom)]
+
+
+def wrap_linear_float(s: np.ndarray, size: int, wrap: str):
+    """(x0, x1, weight float32) of the float path along one axis (lp_build_sample_wrap_linear): u per wrap
+    mode, then x0 = floor(u), weight = u - floor(u), each a float32 operation."""
+    s = np.asarray(s, np.float32)
+    length = F32(size)
+    half = F32(0.5)
+    last = size - 1
+    if wrap == "repeat" and not size & last and not repeat_takes_fraction_first():
+        u = s * length - half
+        floor = np.floor(u)
+        x0 = _fptosi(floor)
+        return x0 & last, (x0 + 1) & last, u - floor
+    if wrap == "repeat":
+        u = (s - np.floor(s)) * length - half
+        floor = np.floor(u)
+        with np.errstate(invalid="ignore"):
+            x0 = np.where(u < 0, last, _fptosi(floor))
+        return x0, np.where(x0 != last, x0 + 1, 0), u - floor
+    if wrap == "clamp":
+        u = np.where(np.isnan(s), length, np.minimum(s * length, length)) - half
+        u = np.maximum(u, F32(0.0))
+        floor = np.floor(u)
+        x0 = _fptosi(floor)
+        return x0, np.minimum(x0 + 1, last), u - floor
+    if wrap == "mirror":
+        half_s = s * half
+        fract = half_s - np.rint(half_s)
+        m = np.abs(fract + fract)
+        m = np.where(np.isnan(m), F32(0.0), m)
+        u = m * length - half
+        floor = np.floor(u)
+        x0 = _fptosi(floor)
+        return np.maximum(x0, 0), np.minimum(x0 + 1, last), u - floor
+    raise ValueError(f"unknown wrap mode {wrap!r}")
+
+
+def repeat_takes_fraction_first() -> bool:
+    """The float path's repeat of a power-of-two size: Mesa 22.3 computes s * W - 0.5 and masks the texel
+    indices; 25.0 wraps first as for other sizes, fract(s) * W - 0.5 (measured: tests/test_textures.py's
+    sweep, sRGB repeat 4x4, differs in the weight's last bits otherwise). Read from the active rule set's
+    Mesa series (reference/rules.py): 26.1 was not measured with textures and is taken as 25.0."""
+    return rules.active().series >= (25, 0)
+
+
+def fma32(a, b, c) -> np.ndarray:
+    """float32 a * b + c rounded once (a fused multiply-add), elementwise. a * b is exact in float64; the
+    float64 sum's one rounding can only mislead the float32 rounding at an exact float32 midpoint, where the
+    sum's exact remainder (two-sum) decides the side."""
+    a64, b64, c64 = (np.asarray(v, np.float32).astype(np.float64) for v in (a, b, c))
+    p = a64 * b64
+    r = p + c64
+    bp = r - c64
+    err = (p - bp) + (c64 - (r - bp))  # r + err == p + c exactly
+    f = r.astype(np.float32)
+    fd = f.astype(np.float64)
+    with np.errstate(invalid="ignore"):
+        other = np.nextafter(f, np.where(r > fd, F32(np.inf), F32(-np.inf)).astype(np.float32))
+        tie = (r != fd) & (r == (fd + other.astype(np.float64)) / 2) & (err != 0)
+        toward_other = tie & ((err > 0) == (other.astype(np.float64) > fd))
+        # a tie that rounded away from `other` with err pointing away stays; pointing at `other`, moves there
+        result = np.where(toward_other, other, f)
+        # r not a tie but exactly a float32 with err != 0 cannot mislead: rounding err alone stays within
+        # half an ulp of r.
+    return result.astype(np.float32)
+
+
+def lerp_float(weight, a, b):
+    """lp_build_lerp_simple on floats: fmuladd(weight, b - a, a), fused on FMA hosts."""
+    return fma32(weight, np.asarray(b, np.float32) - np.asarray(a, np.float32), a)
+
+
+def _bilinear_float(tex: Texture, uv: np.ndarray) -> np.ndarray:
+    width, height = tex.size
+    x0, x1, wx = wrap_linear_float(uv[:, 0], width, tex.wrap)
+    y0, y1, wy = wrap_linear_float(uv[:, 1], height, tex.wrap)
+    t = tex.texels
+    wx, wy = wx[:, None], wy[:, None]
+    top = lerp_float(wx, _decode(tex, t[y0, x0]), _decode(tex, t[y0, x1]))
+    bottom = lerp_float(wx, _decode(tex, t[y1, x0]), _decode(tex, t[y1, x1]))
+    return lerp_float(wy, top, bottom)

@@ -398,7 +398,7 @@ TEXTURE_WRAPS = ("repeat", "clamp", "mirror")
 def generate_textured(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
     """The TOML text of textured scene number `seed`: scene `seed` of `generate` (the same draws: its seeds
     keep their scenes), then from a second generator seeded by the same number, 1-3 procedural checker
-    textures (sizes 1-64 a side, powers of two and not, every wrap mode, sRGB or not) as the diffuse_map
+    textures (sizes 1-64 a side, powers of two and not, every wrap mode and filter, sRGB or not) as the diffuse_map
     of most materials, texture coordinates on raw triangles (within [0, 1], up to +-40 or tiny ranges),
     and a textured material on most triangle objects (the built-ins' and spot.obj's own coordinates)."""
     return dumps(generate_textured_document(seed, scene_dir))
@@ -435,6 +435,8 @@ class _Textures:
                              "wrap": rng.choice(TEXTURE_WRAPS), "srgb": rng.random() < 0.3})
             if textures[-1]["wrap"] == "repeat" and rng.random() < 0.5:
                 del textures[-1]["wrap"]
+            if rng.random() < 0.6:
+                textures[-1]["filter"] = rng.choice(["linear", "linear", "nearest"])
         doc["textures"] = textures
         materials = doc.setdefault("materials", [])
         if not materials:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import random
 import sys
 import textwrap
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -340,3 +341,53 @@ def test_a_generated_textured_scene_is_equivalent(vulkan, tmp_path, seed):
                         base_dir=tmp_path)
     result = compare_scene(scene, vulkan)
     assert result.equivalent, f"textured seed {seed}:\n{result.table()}"
+
+
+def _sweep_scene(filt, wrap, srgb, size):
+    seed = zlib.crc32(repr((wrap, srgb, size)).encode())  # str hashes change per process; this does not
+    texels = np.random.default_rng(seed).integers(0, 256, size[::-1] + (4,), dtype=np.uint8)
+    w, h = 512, 64
+    u0, v0, u1, v1 = -1.3, -0.7, 2.1, 1.9
+    return (SceneBuilder().output(width=w, height=h, format="rgba32f").camera(projection="screen")
+            .texture(name="t", texels=texels, filter=filt, wrap=wrap, srgb=srgb)
+            .material(name="m", diffuse=[1, 1, 1], diffuse_map="t")
+            .object(vertices=[[0, 0, 0.5], [w, 0, 0.5], [w, h, 0.5], [0, 0, 0.5], [w, h, 0.5], [0, h, 0.5]],
+                    texcoords=[[u0, v0], [u1, v0], [u1, v1], [u0, v0], [u1, v1], [u0, v1]], material="m")
+            .build())
+
+
+@pytest.mark.parity
+@pytest.mark.parametrize("path, mutation", [
+    ("8-bit", lambda w, a, b: a.astype(np.int64) + ((w * (b.astype(np.int64) - a)) >> 8)),  # no rounding
+    ("8-bit", lambda w, a, b: a.astype(np.int64) + np.rint(w * (b.astype(np.int64) - a) / 256).astype(np.int64)),
+    ("float", lambda w, a, b: (np.float32(a) + np.float32(w) * (np.float32(b) - np.float32(a))).astype(np.float32)),
+])
+def test_the_sweep_tells_other_filter_arithmetic_apart(render, monkeypatch, path, mutation):
+    """The sweep's scenes catch a lerp rounded otherwise: truncated or half-even 8-bit weights (the latter is
+    what Mesa 26.2 does), an unfused float lerp."""
+    import reference
+
+    scene = _sweep_scene("linear", "repeat", path == "float", (4, 4))
+    gpu = render(scene)
+    assert np.array_equal(gpu, reference.render(scene, "fp32"))
+    monkeypatch.setattr(sample, "lerp_8bit" if path == "8-bit" else "lerp_float", mutation)
+    assert not np.array_equal(gpu, reference.render(scene, "fp32"))
+
+
+@pytest.mark.parity
+@pytest.mark.parametrize("filt", ["nearest", "linear"])
+@pytest.mark.parametrize("wrap", ["repeat", "clamp", "mirror"])
+@pytest.mark.parametrize("srgb", [False, True])
+@pytest.mark.parametrize("size", [(4, 4), (3, 5)])
+def test_a_sweep_of_coordinates_samples_as_lavapipe_does(render, filt, wrap, srgb, size):
+    """uv from (-1.3, -0.7) to (2.1, 1.9) over a 512x64 rgba32f image: every pixel a different coordinate, all
+    weights of the 8-bit and the float paths, both sides of every wrap; the reference's floats equal
+    lavapipe's, bit for bit."""
+    import reference
+
+    scene = _sweep_scene(filt, wrap, srgb, size)
+    h, w = scene.output.height, scene.output.width
+    gpu = render(scene)
+    ref = reference.render(scene, "fp32")
+    differ = np.flatnonzero((gpu[..., :3] != ref[..., :3]).any(axis=-1))
+    assert len(differ) == 0, f"{len(differ)} pixels differ, first at {np.unravel_index(differ[:3], (h, w))}"

@@ -23,7 +23,7 @@ IMPLEMENTED_PRECISIONS = ("fp16", "fp32", "fp64")
 CULL_MODES = ("none", "back", "front")
 PROJECTIONS = ("perspective", "orthographic", "screen")
 MAX_LIGHTS = 16
-TEXTURE_FILTERS = ("nearest",)
+TEXTURE_FILTERS = ("nearest", "linear")
 TEXTURE_WRAPS = ("repeat", "clamp", "mirror")
 
 
