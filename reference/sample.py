@@ -113,9 +113,7 @@ def texture(tex: Texture, uv: np.ndarray) -> np.ndarray:
     uv = np.asarray(uv, np.float32)
     width, height = tex.size
     if tex.filter == "linear":
-        if eight_bit_path(tex):
-            return _bilinear_8bit(tex, uv)
-        return _bilinear_float(tex, uv)
+        return _bilinear(tex, uv, eight_bit_path(tex))
     x = wrap_nearest(uv[:, 0], width, tex.wrap)
     y = wrap_nearest(uv[:, 1], height, tex.wrap)
     return _decode(tex, tex.texels[y, x])
@@ -176,17 +174,6 @@ def lerp_8bit(weight: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a + floor((w (b - a) + 128) / 256), pmulhrsw's rounding (SSSE3/AVX2, Mesa 22.3 and 25.x)."""
     a = a.astype(np.int64)
     return a + ((weight * (b.astype(np.int64) - a) + 128) >> 8)
-
-
-def _bilinear_8bit(tex: Texture, uv: np.ndarray) -> np.ndarray:
-    width, height = tex.size
-    x0, x1, wx = wrap_linear_8bit(uv[:, 0], width, tex.wrap)
-    y0, y1, wy = wrap_linear_8bit(uv[:, 1], height, tex.wrap)
-    t = tex.texels
-    wx, wy = wx[:, None], wy[:, None]
-    top = lerp_8bit(wx, t[y0, x0], t[y0, x1])
-    bottom = lerp_8bit(wx, t[y1, x0], t[y1, x1])
-    return UNORM8_TO_FLOAT[lerp_8bit(wy, top, bottom)]
 
 
 def wrap_linear_float(s: np.ndarray, size: int, wrap: str):
@@ -260,12 +247,21 @@ def lerp_float(weight, a, b):
     return fma32(weight, np.asarray(b, np.float32) - np.asarray(a, np.float32), a)
 
 
-def _bilinear_float(tex: Texture, uv: np.ndarray) -> np.ndarray:
+def _bilinear(tex: Texture, uv: np.ndarray, eight_bit: bool) -> np.ndarray:
+    """Four texels blended along u, then v: r0 = L(wu, T[x0, y0], T[x1, y0]), r1 = L(wu, T[x0, y1],
+    T[x1, y1]), L(wv, r0, r1); on the 8-bit path the bytes blend and the result is decoded, on the float
+    path the decoded texels blend."""
     width, height = tex.size
-    x0, x1, wx = wrap_linear_float(uv[:, 0], width, tex.wrap)
-    y0, y1, wy = wrap_linear_float(uv[:, 1], height, tex.wrap)
+    wrap = wrap_linear_8bit if eight_bit else wrap_linear_float
+    lerp = lerp_8bit if eight_bit else lerp_float
+    x0, x1, wx = wrap(uv[:, 0], width, tex.wrap)
+    y0, y1, wy = wrap(uv[:, 1], height, tex.wrap)
     t = tex.texels
+
+    def fetch(y, x):
+        return t[y, x] if eight_bit else _decode(tex, t[y, x])
     wx, wy = wx[:, None], wy[:, None]
-    top = lerp_float(wx, _decode(tex, t[y0, x0]), _decode(tex, t[y0, x1]))
-    bottom = lerp_float(wx, _decode(tex, t[y1, x0]), _decode(tex, t[y1, x1]))
-    return lerp_float(wy, top, bottom)
+    top = lerp(wx, fetch(y0, x0), fetch(y0, x1))
+    bottom = lerp(wx, fetch(y1, x0), fetch(y1, x1))
+    blended = lerp(wy, top, bottom)
+    return UNORM8_TO_FLOAT[blended] if eight_bit else blended
