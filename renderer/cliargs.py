@@ -94,10 +94,12 @@ def refuse_overwriting_scene(scene: str, outputs):
 
 
 def scene_files(scene) -> set:
-    """Every file a scene reads besides shader includes: the scene, its meshes, custom shaders, twins."""
+    """Every file a scene reads besides shader includes: the scene, its meshes, texture files, custom shaders,
+    twins."""
     from pathlib import Path
 
     files = {Path(scene.path).resolve()}
+    files |= {m.diffuse_map.source for m in scene.materials if m.diffuse_map is not None and m.diffuse_map.source}
     for obj in scene.objects:
         if obj.mesh.source is not None:
             files.add(obj.mesh.source)

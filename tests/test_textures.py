@@ -391,3 +391,15 @@ def test_a_sweep_of_coordinates_samples_as_lavapipe_does(render, filt, wrap, srg
     ref = reference.render(scene, "fp32")
     differ = np.flatnonzero((gpu[..., :3] != ref[..., :3]).any(axis=-1))
     assert len(differ) == 0, f"{len(differ)} pixels differ, first at {np.unravel_index(differ[:3], (h, w))}"
+
+
+@pytest.mark.unit
+def test_texture_files_are_inputs_watched_refused_as_outputs_and_shipped(tmp_path):
+    from renderer.batch.inputs import _references
+    from renderer.cliargs import scene_files
+
+    Image.fromarray(np.zeros((2, 2, 3), np.uint8), "RGB").save(tmp_path / "wood.png")
+    text = TEXTURED.replace('procedural = "checker"\nsize = [4, 4]\nsquares = 4', 'file = "wood.png"')
+    scene = parse_scene(text, str(tmp_path / "scene.toml"), base_dir=tmp_path)
+    assert (tmp_path / "wood.png").resolve() in scene_files(scene)
+    assert ("textures.0.file", "wood.png", "texture") in list(_references(text, {}))

@@ -63,7 +63,7 @@ class InputGatherer:
         for key, target, is_absolute, kind in references:
             if is_absolute:
                 absolute.append((key, target))
-            if (kind != "include" and self._add(target, files, "mesh" if kind == "mesh" else "shader")
+            if (kind != "include" and self._add(target, files, kind if kind in ("mesh", "texture") else "shader")
                     and kind in ("vertex", "fragment")):
                 self._add_includes(target, files, dirs)
         identity = [text, sorted(files.items()), sorted(dirs), sorted(absolute), job.overrides, job.frame,
@@ -154,6 +154,10 @@ def _references(text: str, overrides: dict):
         for i, d in enumerate(include if isinstance(include, list) else []):
             if isinstance(d, str):
                 yield f"shaders.include.{i}", d, "include"
+    textures = data.get("textures")
+    for i, texture in enumerate(textures if isinstance(textures, list) else []):
+        if isinstance(texture, dict) and isinstance(texture.get("file"), str):
+            yield f"textures.{i}.file", texture["file"], "texture"
     objects = data.get("objects")
     for i, obj in enumerate(objects if isinstance(objects, list) else []):
         if not isinstance(obj, dict):

@@ -648,6 +648,7 @@ def _build_texture(ctx: _Context, raw, path: tuple) -> Texture:
     """[[textures]]: a PNG `file`, or `procedural = "checker"` with its size, squares and colors."""
     t = _Table(ctx, raw, path)
     name = t.take("name", "str")
+    source = None
     sources = [key for key in t.data if key in ("file", "procedural", "texels")]  # as written: the second is wrong
     if len(sources) > 1:
         ctx.error(path + (sources[1],), f"a texture has one of `file`, `procedural` or `texels`, not both "
@@ -660,6 +661,7 @@ def _build_texture(ctx: _Context, raw, path: tuple) -> Texture:
         value = t.take("file", "str")
         for key in ("size", "squares", "colors"):
             t.reject(key, "only a procedural texture takes this key; a file has its own size and colors")
+        source = (ctx.base_dir / value).resolve()
         try:
             texels = texture_images.read_png(ctx.base_dir / value)
         except texture_images.TextureFileError as exc:
@@ -693,7 +695,7 @@ def _build_texture(ctx: _Context, raw, path: tuple) -> Texture:
     texture = Texture(name, texels,
                       filter=t.take("filter", "str", default="nearest", choices=TEXTURE_FILTERS),
                       wrap=t.take("wrap", "str", default="repeat", choices=TEXTURE_WRAPS),
-                      srgb=t.take("srgb", "bool", default=False), origin=ctx.origin(path))
+                      srgb=t.take("srgb", "bool", default=False), origin=ctx.origin(path), source=source)
     t.finish()
     return texture
 

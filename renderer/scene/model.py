@@ -106,6 +106,7 @@ class Texture:
     wrap: str = "repeat"
     srgb: bool = False
     origin: Origin | None = None
+    source: Path | None = None  # the PNG it was read from, if any (renderer watch, batch shipping)
 
     @property
     def size(self) -> tuple[int, int]:
