@@ -9,13 +9,11 @@
 layout(constant_id = 0) const int LIGHT_COUNT = 0;
 layout(constant_id = 1) const bool HAS_SPECULAR = false;
 
-// The diffuse coefficient: the material's, or with a diffuse_map (mesh.frag, Phong and Blinn) the material's
-// times the map at this fragment, which mesh.frag stores here before it calls shade().
+// With a diffuse_map (mesh.frag, Phong and Blinn) the diffuse coefficient is the material's times the map at
+// this fragment, which mesh.frag stores here before it calls shade().
 #if defined(HAS_DIFFUSE_MAP) && (defined(SHADING_PHONG) || defined(SHADING_BLINN))
+#define SURFACE_DIFFUSE 1
 vec3 surface_diffuse = vec3(0.0);
-#define SURFACE_DIFFUSE surface_diffuse
-#else
-#define SURFACE_DIFFUSE object.diffuse.rgb
 #endif
 
 // s = max(x, 0)^shininess, with pow's undefined case (0^0) defined as 1 and x < 0 never reached.
@@ -57,7 +55,11 @@ vec3 shade_model(vec3 world_position_in, vec3 n_in, bool blinn) {
                 s = specular_power(dot(r, v), real(object.specular.w));
             }
         }
-        sum += (real3(SURFACE_DIFFUSE) * max(n_dot_l, real(0.0)) + real3(object.specular.rgb) * s) * radiance * att;
+#ifdef SURFACE_DIFFUSE
+        sum += (real3(surface_diffuse) * max(n_dot_l, real(0.0)) + real3(object.specular.rgb) * s) * radiance * att;
+#else
+        sum += (real3(object.diffuse.rgb) * max(n_dot_l, real(0.0)) + real3(object.specular.rgb) * s) * radiance * att;
+#endif
     }
     return vec3(clamp(real3(object.ambient.rgb) + sum, real(0.0), real(1.0)));
 }
