@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from renderer import interfaces
 from renderer.errors import InputError
 from renderer.scene.model import Scene
 from renderer.scene.prepared import PreparedScene, as_prepared
@@ -52,6 +53,7 @@ class Draw:
     fragment_twin: object = None  # the custom fragment shader's numpy twin, if any
     greater: bool = False  # reversed Z: the depth test is GREATER
     tile_rows: dict = field(default_factory=dict)  # (tile row, tile column) -> the rows to draw there (_bin)
+    diffuse_map: object = None  # the Texture the fragment stage samples (key.program.diffuse_map)
 
 
 @dataclass
@@ -104,9 +106,12 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
             twins[stage] = shaders.load_twin(obj.shader.twin, stage)
     if vertex_outputs is None:
         vertex = shaders.mesh_vert(key, u, geometry.positions, geometry.normals, geometry.colors,
-                                   twins.get("vertex"))
+                                   twins.get("vertex"), geometry.texcoords)
     else:  # renderer compare: the downstream stages re-run from the other implementation's vertex outputs
         vertex = vertex_outputs
+        if key.program.diffuse_map and interfaces.UV.name not in vertex:
+            # Not captured: mesh.vert copies the texcoord attribute to uv unchanged, on both sides.
+            vertex = dict(vertex, **{interfaces.UV.name: geometry.texcoords})
     smooth_names, flat_names = shaders.varying_names(key)
     columns, smooth = [], []
     col = 0
@@ -169,7 +174,8 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
     flat = {name: vertex[name].take(provoking, axis=0) for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
-                twins.get("fragment"), scene.render.reversed_z, tile_rows)
+                twins.get("fragment"), scene.render.reversed_z, tile_rows,
+                obj.material.diffuse_map if key.program.diffuse_map else None)
 
 
 def _tile_size(width: int, height: int) -> int:
@@ -436,7 +442,7 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
     varyings = {name: interpolated[:, c:c + n] for name, c, n in d.smooth}
     for name, values in d.flat.items():
         varyings[name] = values[prim]
-    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin)
+    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, d.diffuse_map)
     encoded = output.encode(color, fmt)
     _scatter_rows(cbuf, win_sample, encoded if inverse is None else encoded[inverse])
     if st is not None:

@@ -24,6 +24,8 @@ IMPLEMENTED_PRECISIONS = ("fp16", "fp32", "fp64")
 CULL_MODES = ("none", "back", "front", "auto")  # "auto": per object, renderer/scene/visibility.py
 PROJECTIONS = ("perspective", "orthographic", "screen")
 MAX_LIGHTS = 16
+TEXTURE_FILTERS = ("nearest", "linear")
+TEXTURE_WRAPS = ("repeat", "clamp", "mirror")
 
 
 @dataclass(frozen=True)
@@ -109,6 +111,25 @@ class Light:
     name: str = ""  # `name = "key"`, else "light0", "light1", ... by index: overrides and updates address it
 
 
+@dataclass(frozen=True, eq=False)
+class Texture:
+    """One [[textures]] entry: RGBA8 texels (row 0 is v = 0), how they are filtered and wrapped, and whether
+    they are sRGB-encoded. Sampled as docs/textures.md says; both executors read these very bytes."""
+
+    name: str
+    texels: np.ndarray  # (H, W, 4) uint8, read-only
+    filter: str = "nearest"
+    wrap: str = "repeat"
+    srgb: bool = False
+    origin: Origin | None = None
+    source: Path | None = None  # the PNG it was read from, if any (renderer watch, batch shipping)
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in texels."""
+        return int(self.texels.shape[1]), int(self.texels.shape[0])
+
+
 @dataclass(frozen=True)
 class Material:
     """One [[materials]] entry: the Phong/Blinn coefficients, referred to by name."""
@@ -119,6 +140,7 @@ class Material:
     specular: tuple[float, float, float] = (0.0, 0.0, 0.0)
     shininess: float = 32.0
     origin: Origin | None = field(default=None, compare=False)
+    diffuse_map: Texture | None = None  # multiplies the diffuse color (docs/textures.md)
 
     @property
     def has_specular(self) -> bool:

@@ -32,10 +32,14 @@ class ProgramKey:
     capture: bool = False  # renderer compare: also write every stage's values out (capture_*.glsl)
     precision: str = "fp32"  # the built-in shaders' arithmetic type (precision.glsl)
     outputs: tuple[str, ...] = ()  # render outputs written beside the color (outputs_frag.glsl), in order
+    diffuse_map: bool = False  # a built-in model samples a texture (texcoord attribute, uv varying, sampler)
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
-        d.update({a.define: "1" for a in interfaces.attributes_of(self.vertex_normals, self.vertex_colors) if a.define})
+        d.update({a.define: "1" for a in interfaces.attributes_of(self.vertex_normals, self.vertex_colors,
+                                                                  self.diffuse_map) if a.define})
+        if self.diffuse_map:
+            d["HAS_DIFFUSE_MAP"] = "1"
         # Varyings the fragment stage does not read become plain variables in interface_*.glsl (an
         # unconsumed output is a validation warning); flat ones get the qualifier on both sides.
         d.update(interfaces.varying_defines(*self.varyings()))
@@ -49,7 +53,8 @@ class ProgramKey:
 
     def varyings(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """(smooth, flat) varyings the fragment stage reads (renderer/interfaces.py)."""
-        return interfaces.model_varyings(self.shading, self.vertex_colors, self.fragment_shader is not None)
+        return interfaces.model_varyings(self.shading, self.vertex_colors, self.fragment_shader is not None,
+                                         self.diffuse_map)
 
     @property
     def custom(self) -> bool:
@@ -94,7 +99,7 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         None if shader is None or shader.vertex is None else str(shader.vertex),
         None if shader is None or shader.fragment is None else str(shader.fragment),
         tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture, scene.render.precision,
-        outputs)
+        outputs, geometry.texcoords is not None)
     return PipelineKey(
         program=program,
         topology=geometry.topology,
@@ -133,7 +138,8 @@ def explain(key: FrameKey) -> list[str]:
         defines = "".join(f" -D{k}={v}" for k, v in prog.user_defines)
         lines.append(f"pipeline: shading={prog.shading} topology={p.topology} normals={prog.vertex_normals} "
                      f"colors={prog.vertex_colors} lights={p.light_count} specular={p.has_specular} "
-                     f"indexed={p.indexed} cull={p.cull}{custom}{defines}")
+                     f"indexed={p.indexed} cull={p.cull}{custom}{defines}"
+                     + (" diffuse_map" if prog.diffuse_map else ""))
     for i, d in enumerate(key.draws):
         if d.skipped:
             lines.append(f"object {i} ({d.name}): not drawn, {d.skipped}")
@@ -154,6 +160,8 @@ def explain(key: FrameKey) -> list[str]:
         left_out.append("specular code (every specular term is zero, or no lights)")
     elif any(not p.has_specular and p.light_count for p in key.pipelines):
         left_out.append("specular code of objects whose specular is zero")
+    if not any(p.program.diffuse_map for p in key.pipelines):
+        left_out.append("texture coordinates, samplers and texture images (no material has a diffuse_map)")
     if all(p.light_count == 0 for p in key.pipelines):
         left_out.append("light loop (no lights or no lit objects)")
     lines += [f"left out: {item}" for item in left_out]
