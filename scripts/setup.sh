@@ -40,7 +40,7 @@ stamp=.venv/.renderer-installed
 want="$(cat pyproject.toml | sha256sum | cut -c1-16)"
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
     echo "setup: installing the project into .venv"
-    if ! .venv/bin/python -m pip install -e ".[test]" > .venv/pip.log 2>&1; then
+    if ! .venv/bin/python -m pip install -e ".[test,flip]" > .venv/pip.log 2>&1; then
         cat .venv/pip.log
         exit 1
     fi

@@ -151,10 +151,17 @@ def test_render_returns_the_image_of_either_backend(tmp_path):
 
 def test_a_session_renders_a_turntable_like_the_cli(tmp_path):
     b = builder_of(tomllib.loads(TOML))
+    with renderer.Session() as fresh:
+        fresh.render(b, width=16, height=12)
+        first_build = fresh.details["stats"]["pipelines_built"]  # what the scene needs, built from nothing
     with renderer.Session() as session:
-        frames = list(session.frames(b, 3, orbit=90, width=16, height=12))
-        assert session.details["stats"]["pipelines_built"] >= 0
+        frames, built = [], []
+        for frame in session.frames(b, 3, orbit=90, width=16, height=12):
+            frames.append(frame)
+            built.append(session.details["stats"]["pipelines_built"])
         again = session.render(b, width=16, height=12)
+        # The first frame builds every pipeline; an orbit changes only the camera, so the rest reuse them.
+        assert first_build >= 1 and built == [first_build, 0, 0] and session.details["stats"]["pipelines_built"] == 0
     assert len(frames) == 3 and not np.array_equal(frames[0], frames[1])
     np.testing.assert_array_equal(frames[0], again)  # frame 0 of an orbit is the scene itself
     (tmp_path / "s.toml").write_text(TOML.replace("width = 40", "width = 16").replace("height = 30", "height = 12"))

@@ -75,3 +75,45 @@ def test_diff_with_the_edge_mask_accepts_a_sub_pixel_shift(tmp_path):
     masked = run("diff", tmp_path / "a.png", tmp_path / "b.png", "--threshold", "2", "--mask", tmp_path / "edges.png")
     assert plain.returncode == 1, plain.stdout
     assert masked.returncode == 0, masked.stdout + masked.stderr
+
+
+def _grown_by_one(covered: np.ndarray) -> np.ndarray:
+    """The 3x3 neighbourhood of every covered pixel, worked out by shifting a padded copy nine ways."""
+    padded = np.pad(covered, 1)
+    height, width = covered.shape
+    return np.any([padded[1 + dy:1 + dy + height, 1 + dx:1 + dx + width]
+                   for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
+
+
+LINES_AND_POINTS = """
+[output]
+width = 12
+height = 9
+[camera]
+projection = "screen"
+[[objects]]
+topology = "{topology}"
+vertices = {vertices}
+"""
+
+
+@pytest.mark.parametrize("topology, vertices, footprint", [
+    # A horizontal line through the centers of row 2, columns 2..8 (the end pixel's center not reached).
+    ("line_list", [[2.5, 2.5, 0.5], [8.5, 2.5, 0.5]], [(2, x) for x in range(2, 8)]),
+    ("line_strip", [[2.5, 2.5, 0.5], [8.5, 2.5, 0.5], [8.5, 6.5, 0.5]],
+     [(2, x) for x in range(2, 8)] + [(y, 8) for y in range(2, 6)]),
+    ("point_list", [[1.5, 1.5, 0.5], [6.5, 4.5, 0.5], [11.5, 8.5, 0.5]], [(1, 1), (4, 6), (8, 11)]),
+])
+def test_lines_and_points_mark_their_footprint_grown_by_one_pixel(topology, vertices, footprint):
+    import reference
+
+    scene = parse_scene(LINES_AND_POINTS.format(topology=topology, vertices=vertices))
+    stages = reference.render_stages(scene, scene.render.precision)
+    covered = (stages.object == 0).any(axis=-1)
+    assert sorted(zip(*np.nonzero(covered), strict=True)) == sorted(footprint)
+    mask = edge_mask(scene, stages=stages)
+    assert mask.shape == (9, 12)
+    assert (mask == _grown_by_one(covered)).all()
+    # The growth at the frame's borders: a point in a corner marks its 2x2 corner, nothing wraps around.
+    if topology == "point_list":
+        assert mask[7:, 10:].all() and not mask[0, 11] and not mask[8, 0]

@@ -631,23 +631,29 @@ def test_rmse_metric_gates_on_rmse(tmp_path, capsys):
     assert run_diff(capsys, a, b, "--metric", "rmse", "--threshold", "0", "--mask", m)[0] == 0
 
 
-def test_flip_metric_or_clear_error(tmp_path, capsys):
+def test_flip_metric_gives_flip_evaluators_own_figures(tmp_path, capsys):
+    # scripts/setup.sh installs the flip extra with the test set: this runs the real metric, never a fallback.
+    import flip_evaluator
+
     a_arr = base_image(32, 32)
     b_arr = a_arr.copy()
     b_arr[10:14, 10:14] = 255 - b_arr[10:14, 10:14]
     a, b = save_png(tmp_path / "a.png", a_arr), save_png(tmp_path / "b.png", b_arr)
-    try:
-        import flip_evaluator  # noqa: F401
-    except ImportError:
-        rc, _, err = run_diff(capsys, a, b, "--metric", "flip")
-        assert rc == 2 and "install renderer[flip]" in err
-        return
     j = tmp_path / "r.json"
     assert run_diff(capsys, a, a, "--metric", "flip")[0] == 0
-    rc, _, _ = run_diff(capsys, a, b, "--metric", "flip", "--threshold", "25", "--json", j)
+    rc, out, _ = run_diff(capsys, a, b, "--metric", "flip", "--threshold", "25", "--json", j)
     data = read_json(j)
-    assert rc == 1 and data["flip_mean"] > 0 and data["bad_pixels"] > 0
-    assert data["metric"] == "flip"
+    # The same images through flip_evaluator directly (sRGB LDR, A the reference), scaled to levels.
+    error_map, mean, _ = flip_evaluator.evaluate(np.float32(a_arr / 255), np.float32(b_arr / 255), "LDR",
+                                                 applyMagma=False)
+    error_map = np.asarray(error_map, np.float64).reshape(32, 32)
+    expected_bad = int(np.count_nonzero(error_map * 255 > 25))
+    assert 0 < expected_bad < 32 * 32 and 255 * error_map[:5, :5].max() < 1  # a real difference, near the square
+    assert rc == 1 and data["metric"] == "flip" and out.startswith("different")
+    assert data["flip_mean"] == pytest.approx(error_map.mean(), rel=1e-6) == pytest.approx(mean, rel=1e-4)
+    assert data["bad_pixels"] == expected_bad
+    loose = run_diff(capsys, a, b, "--metric", "flip", "--threshold", str(255 * error_map.max()))
+    assert loose[0] == 0  # at the largest error itself every pixel is within the threshold
 
 
 def test_flip_without_package_says_what_to_install(tmp_path, capsys, monkeypatch):

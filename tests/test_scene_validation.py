@@ -94,7 +94,9 @@ def test_unknown_table_and_missing_required():
     assert error_of(BASE + "\n[render2]\ncull = 'back'\n").key == "render2"
     err = error_of(BASE.replace("width = 64\n", ""))
     assert err.key == "output.width" and "missing" in err.message
-    assert error_of(BASE.replace("[output]", "[outptu]")).key in ("output", "outptu")
+    # The required table is reported missing first (the unknown [outptu] would be the next error).
+    misspelled = error_of(BASE.replace("[output]", "[outptu]"))
+    assert misspelled.key == "output" and misspelled.message == "required table [output] is missing"
 
 
 def test_too_many_lights():

@@ -1,0 +1,173 @@
+"""Mutation testing of renderer/, module by module: mutmut 2, in place, in a scratch copy.
+
+Takes module names (keys of MODULES, default all of them); for each one copies the work tree
+(without .git and .venv) to a scratch folder, runs `mutmut run` there on that module alone with
+only the test files that exercise it, and hands on the score: killed / (mutants - equivalent),
+printed, and written as that module's row of the table in docs/testing.md (between the
+`mutation:begin` / `mutation:end` markers). Survivors are printed as diffs and kept in
+tests/results/mutation/MODULE.txt. Prints figures; asserts nothing; not part of CI (minutes a module).
+
+Why mutmut 2 in place rather than mutmut 3: mutmut 3 copies the code to mutants/ and switches
+mutants through trampolines in that copy, but much of the suite runs `python -m renderer` in a
+subprocess, which imports the installed (editable) package, not the copy, so every mutant only a
+subprocess test reaches would survive falsely. mutmut 2 edits the file itself; the scratch copy
+is put first on PYTHONPATH, so both pytest and every `python -m renderer` it starts import the
+mutated file, and the developer's own tree is never touched.
+
+Run: .venv/bin/python benchmarks/mutation.py atomic edges     (needs the `mutation` extra)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DOC = ROOT / "docs" / "testing.md"
+BEGIN, END = "<!-- mutation:begin -->", "<!-- mutation:end -->"
+
+# module -> (paths to mutate, the test files (and -k) that exercise them). Each run takes minutes.
+MODULES = {
+    "atomic": (["renderer/atomic.py"], ["tests/test_atomic.py"]),
+    "edges": (["renderer/edges.py"], ["tests/test_edges.py"]),
+    "files": (["renderer/files.py"], ["tests/test_files.py", "tests/test_robust.py", "-k", "limit or regular or fifo"
+                                      " or size or include or writable or same_file or files"]),
+    "cli": (["renderer/cli.py"], ["tests/test_cli.py", "tests/test_cli_contract.py"]),
+    "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin.py"]),
+    "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
+    "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
+                                   "tests/test_transforms.py", "tests/test_api.py"]),
+    "batch": (["renderer/batch"], ["tests/test_batch.py"]),
+}
+
+# Mutants with no observable change, by module: (text of the mutated line after the change, reason).
+# A mutant is counted equivalent only when its mutated line matches one of these exactly.
+EQUIVALENT: dict[str, list[tuple[str, str]]] = {
+    "atomic": [('parent = dest.parent if str(dest.parent) else Path("XX.XX")',
+                "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead")],
+}
+
+
+def copy_tree(dest: Path) -> None:
+    ignore = shutil.ignore_patterns(".git", ".venv", "__pycache__", "results", ".mutmut-cache", "*.egg-info",
+                                    ".pytest_cache", ".ruff_cache", ".cache", ".drivers", "out")
+    shutil.copytree(ROOT, dest, ignore=ignore, symlinks=True)
+    drivers = ROOT / ".drivers"
+    if drivers.exists():
+        (dest / ".drivers").symlink_to(drivers.resolve())
+
+
+def mutants(scratch: Path) -> list[tuple[int, str, str, int]]:
+    """(id, status, file, line number) of every mutant mutmut recorded."""
+    db = sqlite3.connect(scratch / ".mutmut-cache")
+    rows = db.execute("SELECT Mutant.id, Mutant.status, SourceFile.filename, Line.line_number FROM Mutant"
+                      " JOIN Line ON Mutant.line = Line.id JOIN SourceFile ON Line.sourcefile = SourceFile.id"
+                      " ORDER BY Mutant.id").fetchall()
+    db.close()
+    return rows
+
+
+def mutated_line(diff: str) -> str:
+    added = [line[1:].strip() for line in diff.splitlines() if line.startswith("+") and not line.startswith("+++")]
+    return added[0] if added else ""
+
+
+def run_module(name: str, keep: bool) -> dict:
+    paths, tests = MODULES[name]
+    python = str(ROOT / ".venv" / "bin" / "python")
+    scratch = Path(tempfile.mkdtemp(prefix=f"renderer-mutation-{name}-"))
+    tree = scratch / "tree"
+    copy_tree(tree)
+    env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
+    env.pop("RENDERER_VALIDATION", None)
+    runner = " ".join([python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+                       *(f"'{t}'" if " " in t else t for t in tests)])
+    start = time.monotonic()
+    cmd = [python, "-m", "mutmut", "run", "--paths-to-mutate", ",".join(paths), "--runner", runner,
+           "--tests-dir", "tests/", "--no-progress", "--simple-output"]
+    proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
+    seconds = time.monotonic() - start
+    rows = mutants(tree) if (tree / ".mutmut-cache").exists() else []
+    if not rows:
+        sys.exit(f"mutation: mutmut recorded no mutants for {name} (exit {proc.returncode}):\n"
+                 f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    survivors, equivalent = [], []
+    killed = 0
+    for mutant_id, status, filename, line_number in rows:
+        # A mutant that makes the tests run past mutmut's limit (a loop that never ends) fails the suite too.
+        if status in ("ok_killed", "bad_timeout"):
+            killed += 1
+            continue
+        diff = subprocess.run([python, "-m", "mutmut", "show", str(mutant_id)], cwd=tree, env=env,
+                              capture_output=True, text=True).stdout
+        changed = mutated_line(diff)
+        reason = next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+        entry = (mutant_id, status, filename, line_number + 1, diff.strip(), reason)
+        (equivalent if reason and status == "bad_survived" else survivors).append(entry)
+    total = len(rows)
+    score = killed / max(1, total - len(equivalent))
+    result = {"module": name, "paths": paths, "tests": tests, "total": total, "killed": killed,
+              "equivalent": equivalent, "survivors": survivors, "score": score, "seconds": seconds}
+    out = ROOT / "tests" / "results" / "mutation"
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / f"{name}.txt", "w") as fh:
+        for mutant_id, status, filename, line, diff, reason in survivors + equivalent:
+            fh.write(f"# {mutant_id} {status} {filename}:{line}{' (equivalent: ' + reason + ')' if reason else ''}\n"
+                     f"{diff}\n\n")
+    if keep:
+        print(f"mutation: scratch copy kept at {tree}")
+    else:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return result
+
+
+def write_row(result: dict) -> None:
+    text = DOC.read_text()
+    if BEGIN not in text:
+        sys.exit(f"mutation: {DOC} has no {BEGIN} marker")
+    head, rest = text.split(BEGIN, 1)
+    table, tail = rest.split(END, 1)
+    rows = {}
+    for line in table.strip().splitlines()[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[cells[0].strip("`")] = line
+    name = result["module"]
+    tests = " ".join(t for t in result["tests"] if t.startswith("tests/"))
+    rows[name] = (f"| `{name}` | {result['killed']} / {result['total'] - len(result['equivalent'])} "
+                  f"| {len(result['equivalent'])} | {len(result['survivors'])} | {100 * result['score']:.1f}% "
+                  f"| {result['seconds'] / 60:.0f} min | {tests} |")
+    order = [m for m in MODULES if m in rows]
+    lines = ["| module | killed / mutants | equivalent | survived | score | time | tests run |",
+             "|---|---|---|---|---|---|---|", *(rows[m] for m in order)]
+    DOC.write_text(head + BEGIN + "\n" + "\n".join(lines) + "\n" + END + tail)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("modules", nargs="*", help=f"of {', '.join(MODULES)}; default: all, one after the other")
+    parser.add_argument("--keep", action="store_true", help="keep the scratch copy (to rerun `mutmut show` there)")
+    parser.add_argument("--no-doc", action="store_true", help="print the figures only")
+    args = parser.parse_args()
+    unknown = [m for m in args.modules if m not in MODULES]
+    if unknown:
+        parser.error(f"unknown module {unknown[0]!r}: choose from {', '.join(MODULES)}")
+    for name in args.modules or list(MODULES):
+        result = run_module(name, args.keep)
+        for mutant_id, status, filename, line, diff, _reason in result["survivors"]:
+            print(f"--- {name}: mutant {mutant_id} {status} at {filename}:{line}\n{diff}\n")
+        print(f"mutation: {name}: {result['killed']} killed of {result['total']} mutants, "
+              f"{len(result['equivalent'])} equivalent, {len(result['survivors'])} not killed: "
+              f"score {100 * result['score']:.1f}% in {result['seconds']:.0f} s")
+        if not args.no_doc:
+            write_row(result)
+
+
+if __name__ == "__main__":
+    main()
