@@ -86,3 +86,32 @@ def thread_count(pid: int) -> int:
     except OSError:
         return 0
     return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))
+
+
+# The mutation catalog's catch rate (tests/test_compare_mutations.py), judged where every result arrives: here
+# in a serial run, on the controller under xdist (each worker's reports carry the results as user properties).
+_catalog_results: dict = {}
+
+
+def pytest_runtest_logreport(report):
+    if report.when == "call":
+        for name, value in report.user_properties:
+            if name == "catalog_mutation":
+                _catalog_results[value["id"]] = value
+
+
+def pytest_sessionfinish(session):
+    if hasattr(session.config, "workerinput") or not _catalog_results:
+        return
+    from test_compare_mutations import CATALOG, CATCH_RATE, catalog_summary
+
+    if set(_catalog_results) != {m.id for m in CATALOG}:
+        return  # a part of the catalog ran (-k, a failure under -x): no rate to judge
+    summary = catalog_summary(_catalog_results)
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    line = (f"mutation catalog: {summary['caught']} of {summary['mutations']} caught, "
+            f"catch rate {summary['catch_rate']:.3f} (at least {CATCH_RATE} wanted)")
+    if reporter is not None:
+        reporter.write_line(line, red=summary["catch_rate"] < CATCH_RATE)
+    if summary["catch_rate"] < CATCH_RATE:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED

@@ -221,9 +221,6 @@ def run_mutation(m: Mutation, vulkan, tmp_path: Path):
         return compare_scene(_scene(m.scene), vulkan)
 
 
-_CAUGHT: dict = {}
-
-
 @pytest.mark.parametrize("stem", sorted({m.scene for m in CATALOG}))
 def test_unmutated_small_scenes_have_no_false_alarm(vulkan, stem):
     result = compare_scene(_scene(stem), vulkan)
@@ -231,24 +228,35 @@ def test_unmutated_small_scenes_have_no_false_alarm(vulkan, stem):
 
 
 @pytest.mark.parametrize("mutation", CATALOG, ids=[m.id for m in CATALOG])
-def test_each_mutation_is_caught_as_unknown(vulkan, tmp_path, mutation):
+def test_each_mutation_is_caught_as_unknown(vulkan, tmp_path, mutation, record_property):
     result = run_mutation(mutation, vulkan, tmp_path)
     unknown = {name: s.count("unknown") for name, s in result.stages.items() if s.count("unknown")}
-    _CAUGHT[mutation.id] = {"scene": mutation.scene, "caught": not result.equivalent and bool(unknown),
-                            "unknown": unknown}
+    # Reported to the session's controller (under xdist too): tests/conftest.py judges the catch rate there.
+    record_property("catalog_mutation", {"id": mutation.id, "scene": mutation.scene,
+                                         "caught": not result.equivalent and bool(unknown), "unknown": unknown})
     assert not result.equivalent and unknown, f"{mutation.id} escaped:\n{result.table()}"
 
 
-def test_catalog_catch_rate():
-    """The catch rate the README reports (written to tests/results/mutations.json)."""
-    assert len(CATALOG) >= 30 and len({m.id for m in CATALOG}) == len(CATALOG)
-    if len(_CAUGHT) < len(CATALOG):
-        pytest.skip("the catalog did not run in this session (-k or xdist split)")
-    caught = sum(v["caught"] for v in _CAUGHT.values())
+def catalog_summary(results: dict) -> dict:
+    """The catch rate the README reports, from every mutation's result, written to tests/results/mutations.json."""
+    caught = sum(v["caught"] for v in results.values())
     sides = {side: sum(1 for m in CATALOG if m.side == side) for side in ("glsl", "reference", "twin")}
     summary = {"mutations": len(CATALOG), "caught": caught, "catch_rate": caught / len(CATALOG),
-               "by_side": sides, "per_mutation": _CAUGHT}
+               "by_side": sides, "per_mutation": {m.id: results[m.id] for m in CATALOG if m.id in results}}
     out = ROOT / "tests" / "results"
     out.mkdir(parents=True, exist_ok=True)
     (out / "mutations.json").write_text(json.dumps(summary, indent=2) + "\n")
-    assert summary["catch_rate"] >= 0.95
+    return summary
+
+
+CATCH_RATE = 0.95  # tests/conftest.py fails a run that ran the whole catalog below it, serial or under xdist
+
+
+def test_catalog_catch_rate():
+    """The catalog's shape; its rate is judged where every result arrives (tests/conftest.py)."""
+    assert len(CATALOG) >= 30 and len({m.id for m in CATALOG}) == len(CATALOG)
+    summary = catalog_summary({m.id: {"scene": m.scene, "caught": i % 2 == 0, "unknown": {}}
+                               for i, m in enumerate(CATALOG)})
+    assert summary["caught"] == (len(CATALOG) + 1) // 2 and summary["catch_rate"] == summary["caught"] / len(CATALOG)
+    assert sum(summary["by_side"].values()) == len(CATALOG)
+    (ROOT / "tests" / "results" / "mutations.json").unlink()  # a made-up summary is never left as the figure
