@@ -101,8 +101,9 @@ def run_module(name: str, keep: bool) -> dict:
     survivors, equivalent = [], []
     killed = 0
     for mutant_id, status, filename, line_number in rows:
-        # A mutant that makes the tests run past mutmut's limit (a loop that never ends) fails the suite too.
-        if status in ("ok_killed", "bad_timeout"):
+        # Failed tests are a kill however long they took (mutmut says "suspicious" when slower than usual); a
+        # mutant that makes the tests run past mutmut's limit (a loop that never ends) fails the suite too.
+        if status in ("ok_killed", "ok_suspicious", "bad_timeout"):
             killed += 1
             continue
         diff = subprocess.run([python, "-m", "mutmut", "show", str(mutant_id)], cwd=tree, env=env,

@@ -1,0 +1,306 @@
+"""The scene format's documented contract, generated from docs/scene-format.md's key table (tier: unit).
+
+The table is parsed; every row's default is what the loader gives when the key is left out, every range's
+boundary is accepted exactly at its limit and refused one step beyond, every listed choice is accepted and a
+wrong one refused. A row added to the table without a way to check it here fails the test, so the document
+and the loader cannot drift apart unseen.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderer.errors import InputError
+from renderer.scene import parse_scene
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+ROOT = Path(__file__).resolve().parent.parent
+DOC = ROOT / "docs" / "scene-format.md"
+
+
+@dataclass(frozen=True)
+class Row:
+    section: str  # "output", "camera", "render", "lights", "materials", "shaders", "objects"
+    key: str
+    takes: str
+    default: str
+    required: bool
+
+
+def doc_rows() -> list[Row]:
+    text = DOC.read_text()
+    table = text[text.index("| key | takes | default |"):].split("\n\n", 1)[0].splitlines()[2:]
+    rows, section = [], None
+    for line in table:
+        key_cell, takes, default = (c.strip() for c in line.strip().strip("|").split("|"))
+        header = re.fullmatch(r"\**`\[+(\w+)\]+`\**.*", key_cell)
+        if header:
+            section = header.group(1)
+            continue
+        for key in re.findall(r"`(\w+)`", key_cell):
+            rows.append(Row(section, key, takes, default, key_cell.startswith("**")))
+    return rows
+
+
+ROWS = doc_rows()
+
+BASE = {
+    "output": {"width": 64, "height": 48},
+    "camera": {"projection": "perspective", "eye": [0, 0, 3], "target": [0, 0, 0], "fov_y": 45, "near": 0.1,
+               "far": 10},
+    "lights": [{"type": "point", "position": [1, 1, 1]}],
+    "materials": [{"name": "m"}],
+    "objects": [{"mesh": "sphere", "material": "m"}],
+}
+
+
+def toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + "}"
+    return repr(value)
+
+
+def scene_text(data: dict) -> str:
+    out = []
+    for section, body in data.items():
+        for table in body if isinstance(body, list) else [body]:
+            out.append(f"[[{section}]]" if isinstance(body, list) else f"[{section}]")
+            out.extend(f"{k} = {toml_value(v)}" for k, v in table.items())
+    return "\n".join(out) + "\n"
+
+
+def scene_data(changes: dict | None = None, base: dict | None = None) -> dict:
+    """The base scene's tables with `changes` ({(section, key): value}, None leaves the key out) applied."""
+    data = {s: [dict(t) for t in b] if isinstance(b, list) else dict(b) for s, b in (base or BASE).items()}
+    for (section, key), value in (changes or {}).items():
+        table = data.setdefault(section, [{}] if section in ("lights", "materials", "objects") else {})
+        target = table[0] if isinstance(table, list) else table
+        if value is None:
+            target.pop(key, None)
+        else:
+            target[key] = value
+    return data
+
+
+def load(changes: dict | None = None, base: dict | None = None):
+    return parse_scene(scene_text(scene_data(changes, base)), "scene.toml")
+
+
+def literal(cell: str):
+    """The value of a default cell's first literal (`[0, 0, 0, 1]`, `"rgba8"`, `triangle_list`, 32), else None."""
+    match = re.match(r"`([^`]+)`", cell) or re.fullmatch(r"(-?[\d.]+)", cell)
+    if not match:
+        return None
+    text = match.group(1)
+    if re.fullmatch(r"[a-z_]+", text) and text not in ("true", "false"):
+        return text  # a bare choice name (`triangle_list`)
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return None
+
+
+# (section, key) -> what the loaded scene holds for it.
+READ = {
+    ("output", "background"): lambda s: s.output.background,
+    ("output", "samples"): lambda s: s.output.samples,
+    ("output", "format"): lambda s: s.output.format,
+    ("camera", "up"): lambda s: s.camera.up,
+    ("render", "precision"): lambda s: s.render.precision,
+    ("render", "cull"): lambda s: s.render.cull,
+    ("render", "depth_test"): lambda s: s.render.depth_test,
+    ("render", "reversed_z"): lambda s: s.render.reversed_z,
+    ("render", "camera_relative"): lambda s: s.render.camera_relative,
+    ("lights", "color"): lambda s: s.lights[0].color,
+    ("lights", "intensity"): lambda s: s.lights[0].intensity,
+    ("lights", "attenuation"): lambda s: s.lights[0].attenuation,
+    ("materials", "ambient"): lambda s: s.materials[0].ambient,
+    ("materials", "diffuse"): lambda s: s.materials[0].diffuse,
+    ("materials", "specular"): lambda s: s.materials[0].specular,
+    ("materials", "shininess"): lambda s: s.materials[0].shininess,
+    ("shaders", "defines"): lambda s: dict(s.defines),
+    ("shaders", "include"): lambda s: list(s.include_dirs),
+    ("objects", "topology"): lambda s: s.objects[0].mesh.topology,
+    ("objects", "shading"): lambda s: s.objects[0].shading,
+}
+DEFAULTS = [r for r in ROWS if not r.required and literal(r.default) is not None]
+
+
+def test_the_table_is_read_whole():
+    sections = {r.section for r in ROWS}
+    assert sections == {"output", "camera", "render", "lights", "materials", "shaders", "objects"}
+    assert {("output", "width"), ("camera", "fov_y"), ("materials", "shininess"), ("objects", "transform")} <= {
+        (r.section, r.key) for r in ROWS}
+    assert all((r.section, r.key) in READ for r in DEFAULTS), [r for r in DEFAULTS if (r.section, r.key) not in READ]
+
+
+@pytest.mark.parametrize("row", DEFAULTS, ids=[f"{r.section}.{r.key}" for r in DEFAULTS])
+def test_a_key_left_out_takes_its_documented_default(row):
+    base = BASE
+    if row.section == "objects" and row.key == "topology":
+        base = {**BASE, "objects": [{"vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "material": "m"}]}
+    scene = load({(row.section, row.key): None}, base)
+    value = READ[(row.section, row.key)](scene)
+    expected = literal(row.default)
+    if isinstance(expected, list) and expected and isinstance(expected[0], int | float):
+        np.testing.assert_array_equal(np.asarray(value, float), np.asarray(expected, float))
+    else:
+        assert value == expected
+
+
+def test_the_defaults_the_table_says_in_words():
+    scene = load({("objects", "name"): "kept"})
+    assert scene.objects[0].name == "kept"
+    two = load({("objects", "mesh"): "cube"})
+    assert two.objects[0].name == "object0"
+    plain = load({("objects", "material"): None})
+    grey = plain.objects[0].material
+    assert grey.ambient == (0.1, 0.1, 0.1) and grey.diffuse == (0.8, 0.8, 0.8) and grey.specular == (0, 0, 0)
+    np.testing.assert_array_equal(plain.objects[0].world_from_object, np.eye(4))
+    assert plain.objects[0].shader is None
+    screen = parse_scene("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                         "vertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\n", "scene.toml")
+    assert screen.objects[0].shading == "unlit" and screen.lights == ()
+
+
+# ---- ranges, from the "takes" column: accepted at the limit, refused one step beyond -----------------------
+
+def bound_cases():
+    """(id, changes, accepted) for every documented bound of the table."""
+    cases = []
+    for row in ROWS:
+        where = (row.section, row.key)
+        span = re.match(r"integer (\d+)\.\.(\d+)", row.takes)
+        if span:
+            lo, hi = int(span.group(1)), int(span.group(2))
+            cases += [(f"{row.key}={lo}", {where: lo}, True), (f"{row.key}={hi}", {where: hi}, True),
+                      (f"{row.key}={lo - 1}", {where: lo - 1}, False), (f"{row.key}={hi + 1}", {where: hi + 1}, False)]
+        if re.search(r"(^|, )>= 0", row.takes):
+            value = [0, 0, 0] if row.takes.startswith("rgb") else 0
+            below = [0, -1e-6, 0] if row.takes.startswith("rgb") else -1e-6
+            cases += [(f"{row.section}.{row.key}=0", {where: value}, True),
+                      (f"{row.section}.{row.key}<0", {where: below}, False)]
+        if "0 < fov_y < 180" in row.takes:
+            cases += [("fov_y=0", {where: 0}, False), ("fov_y=180", {where: 180}, False),
+                      ("fov_y=tiny", {where: 1e-3}, True), ("fov_y=179.999", {where: 179.999}, True)]
+        if row.key == "samples":
+            assert row.takes.startswith("1 or 4")
+            cases += [(f"samples={n}", {where: n}, n in (1, 4)) for n in (0, 1, 2, 3, 4, 8)]
+    near, far = ("camera", "near"), ("camera", "far")
+    cases += [("far=near", {near: 1.0, far: 1.0}, False), ("far>near", {near: 1.0, far: 1.0 + 1e-6}, True),
+              ("perspective near=0", {near: 0}, False)]
+    ortho = {("camera", "projection"): "orthographic", ("camera", "fov_y"): None, ("camera", "left"): -1,
+             ("camera", "right"): 1, ("camera", "bottom"): -1, ("camera", "top"): 1}
+    cases += [("ortho", ortho, True), ("ortho near=0", {**ortho, near: 0, far: 1}, True),
+              ("right=left", {**ortho, ("camera", "right"): -1}, False),
+              ("top=bottom", {**ortho, ("camera", "top"): -1}, False)]
+    cases += [("direction=0", {("lights", "type"): "directional", ("lights", "position"): None,
+                               ("lights", "direction"): [0, 0, 0]}, False)]
+    return cases
+
+
+BOUNDS = bound_cases()
+
+
+@pytest.mark.parametrize("changes, accepted", [c[1:] for c in BOUNDS], ids=[c[0] for c in BOUNDS])
+def test_every_documented_bound_holds_exactly_at_its_limit(changes, accepted):
+    text = scene_text(scene_data(changes))
+    changes = {k: v for k, v in changes.items() if v is not None}
+    if accepted:
+        scene = parse_scene(text, "scene.toml")
+        for (section, key), value in changes.items():
+            holder = {"output": scene.output, "camera": scene.camera, "lights": scene.lights[0],
+                      "materials": scene.materials[0]}[section]
+            got = getattr(holder, key)
+            assert (np.asarray(got, float) == np.asarray(value, float)).all() if not isinstance(value, str) \
+                else got == value
+    else:
+        with pytest.raises(InputError) as info:
+            parse_scene(text, "scene.toml")
+        section = next(iter(changes))[0]
+        assert re.match(rf"{section}(\[0\])?\.", info.value.key), info.value
+
+
+def test_at_most_sixteen_lights():
+    light = {"type": "point", "position": [1, 1, 1]}
+    data = {**BASE, "lights": [light] * 16}
+    assert len(parse_scene(scene_text(data), "scene.toml").lights) == 16
+    with pytest.raises(InputError) as info:
+        parse_scene(scene_text({**BASE, "lights": [light] * 17}), "scene.toml")
+    assert info.value.key == "lights[16]" and "at most 16" in info.value.message
+
+
+# ---- choices: every listed one accepted, a wrong one refused with the list ---------------------------------
+
+CHOICE_KEYS = {("output", "format"), ("render", "precision"), ("render", "cull"), ("lights", "attenuation"),
+               ("objects", "shading"), ("objects", "topology")}
+
+
+def choice_cases():
+    cases = []
+    for row in ROWS:
+        if (row.section, row.key) not in CHOICE_KEYS:
+            continue
+        names = re.findall(r'`"?([a-z_0-9]+)"?`', row.takes.removeprefix("with `vertices`:"))
+        assert len(names) >= 2, row
+        cases += [(row, name) for name in names]
+    return cases
+
+
+CHOICES = choice_cases()
+
+
+@pytest.mark.parametrize("row, name", CHOICES, ids=[f"{r.section}.{r.key}={n}" for r, n in CHOICES])
+def test_every_listed_choice_is_accepted(row, name):
+    changes = {(row.section, row.key): name}
+    if row.key == "topology":
+        changes = {("objects", "vertices"): [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 2, 0], [1, 2, 0]],
+                   ("objects", "mesh"): None, ("objects", "topology"): name,
+                   ("objects", "normals"): [[0, 0, 1]] * 6}
+    scene = load(changes)
+    assert READ[(row.section, row.key)](scene) == name
+
+
+@pytest.mark.parametrize("where", sorted(CHOICE_KEYS), ids=lambda w: f"{w[0]}.{w[1]}")
+def test_a_choice_not_listed_is_refused_with_the_list(where):
+    changes = {where: "quads"}
+    if where == ("objects", "topology"):
+        changes.update({("objects", "mesh"): None, ("objects", "vertices"): [[0, 0, 0], [1, 0, 0], [0, 1, 0]]})
+    with pytest.raises(InputError) as info:
+        load(changes)
+    assert info.value.key == f"{where[0]}[0].{where[1]}" if where[0] in ("lights", "objects") else \
+        info.value.key == f"{where[0]}.{where[1]}"
+    assert "not one of" in info.value.message
+
+
+def test_built_in_mesh_parameters_take_their_documented_defaults():
+    # "sphere (radius 1, subdivisions 32: rings pole to pole, twice as many segments)", "cube (size 2)", ...
+    sphere = load().objects[0].mesh
+    radii = np.linalg.norm(np.asarray(sphere.positions, float), axis=1)
+    assert np.allclose(radii, 1.0, atol=1e-6)
+    cube = load({("objects", "mesh"): "cube"}).objects[0].mesh
+    assert np.allclose(np.abs(np.asarray(cube.positions, float)).max(axis=0), 1.0)  # size 2: -1..1
+    plane = load({("objects", "mesh"): "plane"}).objects[0].mesh
+    p = np.asarray(plane.positions, float)
+    assert np.allclose(p[:, 1], 0) and np.allclose(np.abs(p[:, [0, 2]]).max(axis=0), 1.0)
+    torus = load({("objects", "mesh"): "torus"}).objects[0].mesh
+    t = np.asarray(torus.positions, float)
+    ring = np.hypot(t[:, 0], t[:, 2])
+    assert math.isclose(ring.max(), 1.25, abs_tol=1e-6) and math.isclose(ring.min(), 0.75, abs_tol=1e-6)
+    teapot = load({("objects", "mesh"): "teapot"}).objects[0].mesh
+    height = np.ptp(np.asarray(teapot.positions, float)[:, 1])
+    assert math.isclose(height, 1.0, rel_tol=1e-6)
