@@ -1,0 +1,115 @@
+"""The command line's documented defaults and bounds, each read from docs/cli.md and checked against what the
+options do (tier: unit): --timeout and RENDERER_TIMEOUT, a bare -D NAME, --png-level, the size options,
+--backend, the SPIR-V cache's cap."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from renderer import cli, deadline
+from renderer.errors import InputError
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+ROOT = Path(__file__).resolve().parent.parent
+CLI_DOC = (ROOT / "docs" / "cli.md").read_text()
+
+
+def parse(*argv):
+    return cli.build_parser().parse_args([str(a) for a in argv])
+
+
+def documented(pattern: str) -> str:
+    match = re.search(pattern, CLI_DOC)
+    assert match, f"docs/cli.md no longer says {pattern!r}"
+    return match.group(1)
+
+
+@pytest.fixture(autouse=True)
+def _no_timeout_set(monkeypatch):
+    monkeypatch.delenv(deadline.ENV, raising=False)
+    deadline.set_timeout(None)
+    yield
+    deadline.set_timeout(None)
+
+
+def test_the_default_timeout_is_the_documented_one(monkeypatch):
+    assert float(documented(r"--timeout SECONDS` \(default `\$RENDERER_TIMEOUT`, else (\d+) s per")) == \
+        float(documented(r"`RENDERER_TIMEOUT` \| the default `--timeout`, seconds per frame \((\d+)\)")) == \
+        deadline.DEFAULT_TIMEOUT == deadline.timeout() == 60.0
+    monkeypatch.setenv(deadline.ENV, "")
+    assert deadline.timeout() == 60.0  # set but empty: the default
+    monkeypatch.setenv(deadline.ENV, "2.5")
+    assert deadline.timeout() == 2.5
+    deadline.set_timeout(7.0)  # --timeout wins over the environment
+    assert deadline.timeout() == 7.0
+    deadline.set_timeout(None)
+    assert deadline.timeout() == 2.5
+
+
+@pytest.mark.parametrize("raw", ["0", "-1", "nan", "inf", "-inf", "soon", "1e999"])
+def test_a_timeout_that_is_not_a_positive_finite_number_is_refused_where_it_was_given(monkeypatch, raw):
+    monkeypatch.setenv(deadline.ENV, raw)
+    with pytest.raises(InputError) as info:
+        deadline.timeout()
+    assert info.value.file == "environment"
+    assert str(info.value) == f"environment: {deadline.ENV}: must be a positive number of seconds, got '{raw}'"
+    with pytest.raises(InputError) as info:
+        deadline.parse_seconds(raw, "--timeout")
+    assert info.value.file == "command line"
+
+
+@pytest.mark.parametrize("raw, seconds", [("1e-9", 1e-9), ("0.5", 0.5), ("60", 60.0), (" 3 ", 3.0)])
+def test_the_smallest_timeouts_are_accepted(raw, seconds):
+    assert deadline.parse_seconds(raw, "--timeout") == seconds
+
+
+def test_the_commands_that_render_take_the_timeout_with_no_default_of_their_own(tmp_path):
+    scene = tmp_path / "s.toml"
+    for argv in (["render", scene, "-o", tmp_path / "o.png"], ["watch", scene, "-o", tmp_path / "o.png"],
+                 ["compare", scene]):
+        assert parse(*argv).timeout is None  # None: RENDERER_TIMEOUT, else the default, read when it runs
+        assert parse(*argv, "--timeout", "0.25").timeout == 0.25
+        with pytest.raises(SystemExit) as raised:
+            parse(*argv, "--timeout", "0")
+        assert raised.value.code == 2
+
+
+def test_a_bare_define_is_one_and_a_valued_one_keeps_its_text(tmp_path):
+    args = parse("render", tmp_path / "s.toml", "-o", tmp_path / "o.png", "-D", "BANDS", "-D", "COLOR=1.0 +",
+                 "-D", "N=4", "-D", " SPACED=x")
+    assert args.defines == [("BANDS", "1"), ("COLOR", "1.0 +"), ("N", "4"), ("SPACED", "x")]
+    assert parse("render", tmp_path / "s.toml", "-o", tmp_path / "o.png").defines == []
+
+
+def test_the_png_level_default_and_its_range(tmp_path):
+    from renderer.output import DEFAULT_PNG_LEVEL
+
+    assert int(documented(r"`--png-level N`: zlib level 0-9 of the PNGs, default \*\*(\d)\*\*")) == \
+        DEFAULT_PNG_LEVEL == 1
+    base = ["render", tmp_path / "s.toml", "-o", tmp_path / "o.png"]
+    assert parse(*base).png_level is None  # the default applies when it writes
+    for level in range(10):
+        assert parse(*base, "--png-level", str(level)).png_level == level
+    for bad in ("-1", "10", "1.5"):
+        with pytest.raises(SystemExit) as raised:
+            parse(*base, "--png-level", bad)
+        assert raised.value.code == 2
+
+
+def test_the_size_options_and_the_backend_default(tmp_path):
+    args = parse("render", tmp_path / "s.toml", "-o", tmp_path / "o.png")
+    assert (args.width, args.height, args.samples, args.backend) == (None, None, None, "vulkan")
+    args = parse("compare", tmp_path / "s.toml", "--width", "1", "--height", "16384", "--samples", "4")
+    assert (args.width, args.height, args.samples) == (1, 16384, 4)
+    assert parse("render", tmp_path / "s.toml", "-o", "o.png", "--backend", "reference").backend == "reference"
+
+
+def test_the_spirv_cache_cap_is_the_documented_one(monkeypatch):
+    from renderer.vulkan import spirvcache
+
+    assert documented(r"`RENDERER_CACHE_MAX_BYTES` \| the SPIR-V cache's cap \((\d+ MiB)\)") == "32 MiB"
+    assert spirvcache.DEFAULT_MAX_BYTES == 32 << 20
