@@ -1,5 +1,7 @@
 """Host math against worked examples (tier: analytic)."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -104,3 +106,61 @@ def test_normal_matrix_keeps_normals_perpendicular_under_nonuniform_scale():
 def test_zero_rotation_axis_is_rejected():
     with pytest.raises(ValueError):
         T.rotate([0, 0, 0], 10)
+
+
+# Every exact angle: the multiples of 90 degrees, negative and beyond a turn, give matrices of 0 and +-1 only
+# (no 6e-17 noise), the right-handed quarter turns worked out by hand: about z, x goes to y; about x, y to z;
+# about y, z to x.
+QUARTER_TURNS = {0: (1.0, 0.0), 1: (0.0, 1.0), 2: (-1.0, 0.0), 3: (0.0, -1.0)}  # k quarter turns: (cos, sin)
+EXACT_ANGLES = [90 * k for k in range(-9, 10)] + [-0.0, 90.0 * 40, -1e3 * 90]
+
+
+def _by_hand(axis: str, k: int) -> np.ndarray:
+    c, s = QUARTER_TURNS[k % 4]
+    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]  # the plane turned, i towards j
+    m = np.eye(4)
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    return m
+
+
+@pytest.mark.parametrize("degrees", EXACT_ANGLES)
+@pytest.mark.parametrize("axis, fn, vector", [("x", T.rotate_x, (1, 0, 0)), ("y", T.rotate_y, (0, 1, 0)),
+                                              ("z", T.rotate_z, (0, 0, 1))])
+def test_rotations_at_every_exact_angle_are_exact(axis, fn, vector, degrees):
+    k = int(round(degrees / 90))
+    expected = _by_hand(axis, k)
+    assert np.array_equal(fn(degrees), expected)
+    assert np.array_equal(T.rotate(vector, degrees), expected)
+    assert np.array_equal(T.rotate([-v for v in vector], degrees), _by_hand(axis, -k))  # the other way round
+    assert np.array_equal(T.rotate([5 * v for v in vector], degrees), expected)  # the axis' length is no matter
+
+
+def test_quarter_turns_move_the_axes_the_right_handed_way():
+    points = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1]], np.float64)
+    for fn, frm, to in ((T.rotate_z, 0, 1), (T.rotate_x, 1, 2), (T.rotate_y, 2, 0)):
+        assert np.array_equal(T.transform_points(fn(90), points[frm:frm + 1])[0, :3], points[to])
+        assert np.array_equal(T.transform_points(fn(-90), points[to:to + 1])[0, :3], points[frm])
+        assert np.array_equal(T.transform_points(fn(270), points[frm:frm + 1])[0, :3], -points[to])
+
+
+def test_angles_between_the_exact_ones_use_the_circle_functions():
+    rng = np.random.default_rng()
+    for degrees in [45.0, -30.0, 89.999, 90.001, 269.5, *rng.uniform(-1000, 1000, 50)]:
+        r = math.radians(degrees)
+        expected = np.array([[math.cos(r), -math.sin(r)], [math.sin(r), math.cos(r)]])
+        np.testing.assert_allclose(T.rotate_z(degrees)[:2, :2], expected, atol=1e-12)
+        axis = rng.normal(size=3)
+        m = T.rotate(axis, degrees)[:3, :3]
+        np.testing.assert_allclose(m @ m.T, np.eye(3), atol=1e-12)
+        np.testing.assert_allclose(m @ (axis / np.linalg.norm(axis)), axis / np.linalg.norm(axis), atol=1e-12)
+        assert np.linalg.det(m) == pytest.approx(1.0)
+
+
+def test_a_scene_rotation_by_minus_ninety_is_exact():
+    from renderer.scene import parse_scene
+
+    text = ('[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = "perspective"\neye = [0, 0, 3]\n'
+            'target = [0, 0, 0]\nfov_y = 45\nnear = 0.1\nfar = 10\n[[objects]]\nmesh = "cube"\n'
+            "transform = [{rotate = {axis = [0, 0, 1], degrees = -90}}, {rotate = [[1, 0, 0], 270]}]\n")
+    m = parse_scene(text, "s.toml").objects[0].world_from_object
+    assert np.array_equal(m, _by_hand("x", 3) @ _by_hand("z", -1))
