@@ -497,3 +497,24 @@ def test_a_bad_hash_library_is_a_usage_error(pytester):
         result = run(pytester, "--golden-hash-library", library)
         assert result.ret == pytest.ExitCode.USAGE_ERROR
         result.stderr.fnmatch_lines([f"*--golden-hash-library *lib.json: *{said}*"])
+
+
+def test_options_resolve_from_another_folder(pytester, monkeypatch):
+    # The ini's folders are relative to the rootdir (where the ini is), the command line's to where pytest runs.
+    pytester.makeini("[pytest]\ngolden_dir = refs/images\n")
+    sub = pytester.path / "sub"
+    sub.mkdir()
+    (sub / "test_golden.py").write_text(TEST_FILE.replace("THRESHOLD", "0").replace("MAXBAD", "'0'"))
+    (sub / "delta.json").write_text(json.dumps({"pixels": []}))
+    monkeypatch.chdir(sub)
+    run(pytester, "--update-goldens").assert_outcomes(passed=1)
+    assert (pytester.path / "refs" / "images" / "sphere.png").is_file()
+    assert not (sub / "refs").exists() and not (sub / "goldens").exists()
+    (sub / "delta.json").write_text(json.dumps({"pixels": [[3, 3, 1]]}))
+    run(pytester).assert_outcomes(failed=1)
+    assert (pytester.path / "tests" / "results" / "sphere.diff.png").is_file()  # ini golden_results' default
+    assert not (sub / "tests").exists()
+    run(pytester, "--golden-results", "here").assert_outcomes(failed=1)
+    assert (sub / "here" / "sphere.diff.png").is_file()
+    run(pytester, "--golden-dir", "mine", "--update-goldens").assert_outcomes(passed=1)
+    assert (sub / "mine" / "sphere.png").is_file()
