@@ -37,8 +37,8 @@ BEGIN, END = "<!-- mutation:begin -->", "<!-- mutation:end -->"
 MODULES = {
     "atomic": (["renderer/atomic.py"], ["tests/test_atomic.py"]),
     "edges": (["renderer/edges.py"], ["tests/test_edges.py"]),
-    "files": (["renderer/files.py"], ["tests/test_files.py", "tests/test_robust.py", "-k", "limit or regular or fifo"
-                                      " or size or include or writable or same_file or files"]),
+    "files": (["renderer/files.py"], ["tests/test_files.py", "tests/test_robust.py", "-k",
+                                      "test_files or size_limits or fifos"]),
     "cli": (["renderer/cli.py"], ["tests/test_cli.py", "tests/test_cli_contract.py"]),
     "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin.py"]),
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
