@@ -17,7 +17,9 @@ case "$codename" in
        fi ;;
 esac
 
+# libegl1 libegl-mesa0 libgl1-mesa-dri: OpenGL on llvmpipe for moderngl, the peer the tests agree with.
 packages="mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers chromium chromium-driver"
+packages="$packages libegl1 libegl-mesa0 libgl1-mesa-dri"
 # Debian's python3 imports ensurepip without python3-venv but cannot make a venv with it: ask dpkg, where
 # the system python is Debian's; a python3 of its own (pyenv, /usr/local) brings venv and ensurepip itself.
 if [ "$(command -v python3)" = /usr/bin/python3 ]; then packages="$packages python3-venv"
@@ -40,7 +42,7 @@ stamp=.venv/.renderer-installed
 want="$(cat pyproject.toml | sha256sum | cut -c1-16)"
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
     echo "setup: installing the project into .venv"
-    if ! .venv/bin/python -m pip install -e ".[test,flip]" > .venv/pip.log 2>&1; then
+    if ! .venv/bin/python -m pip install -e ".[test,flip,bench]" > .venv/pip.log 2>&1; then
         cat .venv/pip.log
         exit 1
     fi

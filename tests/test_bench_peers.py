@@ -2,12 +2,14 @@
 
 Fake peers check the arithmetic and the rules: a peer whose image disagrees with ours gets no timing,
 the order alternates, ratios are ours/theirs per repetition, the results are JSON. The real peers
-(moderngl, wgpu-py) are optional extras: their tests skip when the package is missing.
+(moderngl on EGL, wgpu-py on lavapipe) are installed with the test set (scripts/setup.sh: the bench extra); a
+peer that cannot open a device here skips with the reason it gave.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import types
 
@@ -253,7 +255,7 @@ SMALL = cases.sphere_scene(subdivisions=12, size=48, lights=2)
 
 @pytest.mark.parametrize("name,module", [("moderngl", "moderngl"), ("wgpu", "wgpu")])
 def test_real_peer_agrees_with_ours(render, name, module):
-    pytest.importorskip(module, reason=f"{module} is an optional bench extra (pip install .[bench])")
+    importlib.import_module(module)  # installed with the test set: missing is a broken set-up, not a skip
     base.prepare_environment()
     peer = peers.PEERS[name]()
     try:

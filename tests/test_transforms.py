@@ -164,3 +164,19 @@ def test_a_scene_rotation_by_minus_ninety_is_exact():
             "transform = [{rotate = {axis = [0, 0, 1], degrees = -90}}, {rotate = [[1, 0, 0], 270]}]\n")
     m = parse_scene(text, "s.toml").objects[0].world_from_object
     assert np.array_equal(m, _by_hand("x", 3) @ _by_hand("z", -1))
+
+
+def test_look_at_keeps_the_world_up_up_and_the_frame_right_handed():
+    # Worked by hand: from +x looking at the origin, the camera's right is world -z, its up world +y, and it
+    # looks down its -z, which is world -x.
+    v = T.look_at([5, 0, 0], [0, 0, 0], [0, 1, 0])
+    assert np.array_equal(v[:3, :3], np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], np.float64))
+    assert np.array_equal(v[:3, 3], [0, 0, -5])
+    rng = np.random.default_rng()
+    for _ in range(50):
+        eye, target, up = rng.normal(size=3) * 4, rng.normal(size=3), rng.normal(size=3)
+        r = T.look_at(eye, target, up)[:3, :3]
+        assert np.linalg.det(r) == pytest.approx(1.0)  # a rotation, not a mirror
+        forward = (target - eye) / np.linalg.norm(target - eye)
+        if abs(np.dot(forward, up)) < 0.99 * np.linalg.norm(up):
+            assert (r @ up)[1] > 0 and abs((r @ up)[0]) < 1e-9 * np.linalg.norm(up) + 1e-12  # up stays up
