@@ -88,6 +88,19 @@ def thread_count(pid: int) -> int:
     return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))
 
 
+def waiting_on_the_device(pid: int) -> bool:
+    """Process `pid`'s main thread asleep (the fence wait) while another of its threads runs (lavapipe
+    rasterizing): a frame is on the device. A JIT compile or an import runs on the main thread itself."""
+    states = {}
+    try:
+        for task in Path(f"/proc/{pid}/task").iterdir():
+            # The state follows the command name's closing parenthesis (the name may hold spaces).
+            states[int(task.name)] = (task / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return states.get(pid) == "S" and any(s == "R" for tid, s in states.items() if tid != pid)
+
+
 # The mutation catalog's catch rate (tests/test_compare_mutations.py), judged where every result arrives: here
 # in a serial run, on the controller under xdist (each worker's reports carry the results as user properties).
 _catalog_results: dict = {}

@@ -22,7 +22,7 @@ import pytest
 from renderer import cli, files, tempfiles
 from renderer.errors import InputError
 from renderer.scene import load_scene, parse_scene
-from tests.conftest import thread_count
+from tests.conftest import waiting_on_the_device
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
@@ -519,12 +519,13 @@ def test_ctrl_c_ends_a_runaway_shader_at_once(tmp_path, heavy):
                             # A job started in the background by a non-interactive shell inherits SIGINT
                             # ignored (POSIX); the user's terminal never does: give the child the default.
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    # Into the frame: lavapipe's rasterizer threads exist once the device is open; then the compile and submit.
-    give_up = time.monotonic() + 60
-    while thread_count(proc.pid) < 3 and proc.poll() is None and time.monotonic() < give_up:
+    # Into the frame: the main thread waits on the fence while lavapipe's threads run the shader, seen in a row
+    # of samples (one could catch a thread between two pieces of other work).
+    give_up, seen = time.monotonic() + 120, 0
+    while seen < 5:
+        assert proc.poll() is None and time.monotonic() < give_up, "the frame never started"
+        seen = seen + 1 if waiting_on_the_device(proc.pid) else 0
         time.sleep(0.05)
-    time.sleep(1.5)
-    assert proc.poll() is None
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)

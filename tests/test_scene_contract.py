@@ -304,3 +304,42 @@ def test_built_in_mesh_parameters_take_their_documented_defaults():
     teapot = load({("objects", "mesh"): "teapot"}).objects[0].mesh
     height = np.ptp(np.asarray(teapot.positions, float)[:, 1])
     assert math.isclose(height, 1.0, rel_tol=1e-6)
+
+
+# ---- topologies: the vertices of each triangle in Vulkan's order (the spec's "Triangle Strips" and "Triangle
+# Fans", provoking vertex first), which the reference and the edge masks take from one function -------------
+
+@pytest.mark.parametrize("count", range(0, 9))
+def test_each_topology_assembles_its_triangles_in_vulkans_order(count):
+    from renderer.scene.geometry import triangle_vertex_indices
+
+    by_hand = {
+        "triangle_list": [[3 * t, 3 * t + 1, 3 * t + 2] for t in range(count // 3)],
+        "triangle_strip": [[i, i + 1, i + 2] if i % 2 == 0 else [i, i + 2, i + 1] for i in range(count - 2)],
+        "triangle_fan": [[i + 1, i + 2, 0] for i in range(count - 2)],
+    }
+    for topology, expected in by_hand.items():
+        got = triangle_vertex_indices(topology, count)
+        assert got.reshape(-1, 3).tolist() == expected, topology
+    for topology in ("line_list", "line_strip", "point_list"):
+        with pytest.raises(ValueError, match=f"{topology} has no triangles"):
+            triangle_vertex_indices(topology, count)
+
+
+@pytest.mark.parametrize("topology", ["triangle_strip", "triangle_fan"])
+def test_every_triangle_of_a_strip_and_a_fan_faces_the_same_way(backend, topology):
+    # Counter-clockwise as seen with back faces culled: every triangle of a well-formed strip or fan is drawn
+    # (a strip's odd triangles reversed would face away and vanish). Screen y points down.
+    strip = [[2, 2, 0.5], [2, 14, 0.5], [10, 2, 0.5], [10, 14, 0.5], [18, 2, 0.5], [18, 14, 0.5]]
+    fan = [[10, 8, 0.5], [18, 8, 0.5], [10, 1, 0.5], [2, 8, 0.5], [10, 15, 0.5], [18, 8, 0.5]]
+    text = ("[output]\nwidth = 20\nheight = 16\n[camera]\nprojection = 'screen'\n[render]\ncull = 'back'\n"
+            f"[[objects]]\ntopology = '{topology}'\nvertices = {strip if topology == 'triangle_strip' else fan}\n"
+            f"colors = {[[1, 1, 1]] * 6}\n")
+    image = backend(text)
+    inside = ([(4, 4), (4, 12), (13, 4), (16, 12)] if topology == "triangle_strip"
+              else [(14, 6), (6, 6), (6, 10), (14, 10)])  # one pixel inside each of the four triangles
+    for x, y in inside:
+        assert tuple(image[y, x]) == (255, 255, 255, 255), (x, y, tuple(image[y, x]))
+    assert tuple(image[0, 19]) == (0, 0, 0, 255)  # outside every triangle: the background
+    flipped = text.replace("cull = 'back'", "cull = 'front'")
+    assert (backend(flipped)[..., :3] == 0).all()  # every triangle faces the camera: culling fronts leaves none
