@@ -117,3 +117,77 @@ def test_lines_and_points_mark_their_footprint_grown_by_one_pixel(topology, vert
     # The growth at the frame's borders: a point in a corner marks its 2x2 corner, nothing wraps around.
     if topology == "point_list":
         assert mask[7:, 10:].all() and not mask[0, 11] and not mask[8, 0]
+
+
+def _brute_force_mask(scene, stages, subpixels=3.0):
+    """The edge mask by its definition, pixel center by pixel center: a center within `subpixels`/256 px of an
+    edge of a triangle piece (clamped to the segment) whose plane there is not behind the stored depth (a
+    piece of no area has no plane: in front); lines and points: their covered pixels grown by one."""
+    height, width = scene.output.height, scene.output.width
+    tolerance = subpixels / 256.0
+    ys, xs = np.mgrid[0:height, 0:width]
+    centers = np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], axis=-1)
+    depth = stages.depth.min(axis=-1) if scene.render.reversed_z else stages.depth.max(axis=-1)
+    mask = np.zeros((height, width), bool)
+    for index, vertex in enumerate(stages.vertex):
+        if vertex["kind"] != "triangle":
+            mask |= _grown_by_one((stages.object == index).any(axis=-1))
+            continue
+        for piece in np.asarray(vertex["window"], np.float64):
+            near = np.zeros(len(centers), bool)
+            for k in range(3):
+                a, b = piece[k, :2], piece[(k + 1) % 3, :2]
+                d = b - a
+                t = np.clip(((centers - a) @ d) / (d @ d), 0, 1) if d @ d > 0 else np.zeros(len(centers))
+                near |= np.hypot(*(centers - a - t[:, None] * d).T) <= tolerance
+            e1, e2 = piece[1, :2] - piece[0, :2], piece[2, :2] - piece[0, :2]
+            if scene.render.depth_test and e1[0] * e2[1] - e1[1] * e2[0] != 0:  # a piece of no area: in front
+                # The piece's plane z = p + q x + r y through its three corners, at each center.
+                solve = np.linalg.solve(np.c_[np.ones(3), piece[:, :2]], piece[:, 2])
+                z = solve[0] + centers @ solve[1:]
+                stored = depth.ravel()
+                near &= (z >= stored - 1e-5) if scene.render.reversed_z else (z <= stored + 1e-5)
+            mask |= near.reshape(height, width)
+    return mask
+
+
+def _random_scene(rng, width=24, height=18):
+    objects = []
+    for _ in range(rng.integers(1, 5)):
+        kind = rng.choice(["triangle_list", "triangle_list", "triangle_strip", "line_list", "point_list"])
+        n = {"triangle_list": 3 * rng.integers(1, 3), "triangle_strip": 4, "line_list": 2, "point_list": 3}[kind]
+        xy = rng.uniform([-3, -3], [width + 3, height + 3], size=(n, 2))
+        if rng.random() < 0.3:
+            xy = np.round(xy) + 0.5  # edges through pixel centers: the ties the mask is for
+        z = rng.uniform(-0.9, 0.9, size=(n, 1))  # sloped planes: the depth test's plane matters
+        # An orthographic box of one unit a pixel (y up in the world, down in the window).
+        vertices = np.round(np.c_[xy[:, 0], height - xy[:, 1], z], 4).tolist()
+        objects.append(f"[[objects]]\ntopology = '{kind}'\nshading = 'unlit'\nvertices = {vertices}\n")
+    depth_test = bool(rng.random() < 0.85)
+    reversed_z = depth_test and bool(rng.random() < 0.4)
+    samples = rng.choice([1, 4])  # at 4x the stored depth is the farthest of the samples: max, or min reversed
+    return parse_scene(f"[output]\nwidth = {width}\nheight = {height}\nsamples = {samples}\n"
+                       f"[camera]\nprojection = 'orthographic'\n"
+                       f"eye = [0, 0, 1]\ntarget = [0, 0, 0]\nnear = 0.05\nfar = 2\nleft = 0\nright = {width}\n"
+                       f"bottom = 0\ntop = {height}\n[render]\ndepth_test = {str(depth_test).lower()}\n"
+                       f"reversed_z = {str(reversed_z).lower()}\n" + "".join(objects))
+
+
+def test_the_mask_is_its_definition_on_random_scenes():
+    """Fresh seeds each run (printed on failure): several objects of every kind, sloped depths, both depth
+    conventions, edges through pixel centers."""
+    import reference
+
+    seed = int(np.random.SeedSequence().entropy % (1 << 32))
+    rng = np.random.default_rng(seed)
+    for case in range(40):
+        scene = _random_scene(rng)
+        stages = reference.render_stages(scene, scene.render.precision)
+        got = edge_mask(scene, stages=stages)
+        expected = _brute_force_mask(scene, stages)
+        assert (got == expected).all(), (f"seed {seed} case {case}: {int((got != expected).sum())} pixels differ",
+                                         np.argwhere(got != expected)[:5].tolist())
+    wide = _random_scene(np.random.default_rng(seed), width=31, height=7)  # odd sizes, wider than tall
+    stages = reference.render_stages(wide, wide.render.precision)
+    assert (edge_mask(wide, stages=stages) == _brute_force_mask(wide, stages)).all(), seed
+    assert (edge_mask(wide, 1.0, stages=stages) == _brute_force_mask(wide, stages, 1.0)).all(), seed
