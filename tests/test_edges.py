@@ -41,6 +41,9 @@ def test_within_three_sub_pixels_counts_and_beyond_does_not():
     assert edge_mask(square(2.5 + 2 / 256, 6.5))[4, 2]
     assert edge_mask(square(2.5 - 3 / 256, 6.5))[4, 2]
     assert not edge_mask(square(2.5 + 4 / 256, 6.5))[4, 2]
+    # The step is 1/256 px: just beyond three of them is out (three of 1/255 would still reach it).
+    assert edge_mask(square(2.5 - 3 / 256 + 1e-6, 6.5))[4, 2]
+    assert not edge_mask(square(2.5 - 3 / 256 - 2e-5, 6.5))[4, 2]
     far = edge_mask(square(2.3, 6.7))  # axis edges 0.2 px from the centers; the diagonal still hits them
     assert not far[4, 2] and not far[2, 4] and not far[4, 6] and far[4, 4]
 

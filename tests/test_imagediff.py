@@ -151,6 +151,34 @@ def test_max_bad_count_and_percent_boundaries(tmp_path, capsys):
     assert run_diff(capsys, a, b, "--threshold", "8.5")[0] == 1
 
 
+def test_a_percent_of_bad_pixels_is_not_lost_to_float_rounding(tmp_path, capsys):
+    from renderer.imagediff import MaxBad
+
+    # 0.7 / 100 * 1000 is 6.999999999999999 in floats: the share allows 7 pixels, as written.
+    assert MaxBad(percent=0.7).allowed(1000) == 7 and MaxBad(percent=0.35).allowed(10000) == 35
+    a_arr = np.zeros((25, 40, 3), np.uint8)  # 1000 pixels
+    b_arr = a_arr.copy()
+    b_arr[0, :7, 1] = 50
+    a, b = save_png(tmp_path / "a.png", a_arr), save_png(tmp_path / "b.png", b_arr)
+    assert run_diff(capsys, a, b, "--max-bad", "0.7%")[0] == 0
+    b_arr[0, 7, 1] = 50
+    assert run_diff(capsys, a, save_png(tmp_path / "c.png", b_arr), "--max-bad", "0.7%")[0] == 1
+
+
+def test_a_16_bit_array_at_full_scale_equals_the_8_bit_one():
+    from renderer.imagediff import compare_images, image_from_array
+
+    levels = np.arange(256, dtype=np.uint8).reshape(16, 16)
+    eight = np.stack([levels, levels[::-1], levels.T, np.full_like(levels, 255)], axis=-1)
+    sixteen = eight.astype(np.uint16) * 257  # 255 -> 65535: the same values
+    result = compare_images(image_from_array(eight), image_from_array(sixteen))
+    assert result.equal and result.max_abs == 0
+    nudged = sixteen.copy()
+    nudged[3, 4, 0] -= 257  # one 8-bit level lower at one pixel
+    result = compare_images(image_from_array(eight), image_from_array(nudged))
+    assert not result.equal and result.bad_pixels == 1 and result.max_abs == pytest.approx(1.0)
+
+
 def test_bad_max_bad_and_rectangle_are_usage_errors(tmp_path, capsys):
     a = save_png(tmp_path / "a.png", base_image())
     for argv in (["--max-bad", "5x"], ["--max-bad", "101%"], ["--ignore", "1,2,3"],

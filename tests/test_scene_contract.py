@@ -292,6 +292,12 @@ def test_built_in_mesh_parameters_take_their_documented_defaults():
     sphere = load().objects[0].mesh
     radii = np.linalg.norm(np.asarray(sphere.positions, float), axis=1)
     assert np.allclose(radii, 1.0, atol=1e-6)
+    # 32 rings pole to pole and 64 segments: the quads less the poles' degenerate halves.
+    assert sphere.triangle_count == 2 * 32 * 64 - 2 * 64
+    rings = load({("objects", "subdivisions"): 5}).objects[0].mesh
+    assert rings.triangle_count == 2 * 5 * 10 - 2 * 10
+    heights = np.unique(np.round(np.asarray(rings.positions, float)[:, 1], 9))
+    assert len(heights) == 5 + 1  # a ring of vertices at each of the 6 heights, poles included
     cube = load({("objects", "mesh"): "cube"}).objects[0].mesh
     assert np.allclose(np.abs(np.asarray(cube.positions, float)).max(axis=0), 1.0)  # size 2: -1..1
     plane = load({("objects", "mesh"): "plane"}).objects[0].mesh
