@@ -36,7 +36,8 @@ BEGIN, END = "<!-- mutation:begin -->", "<!-- mutation:end -->"
 # module -> (paths to mutate, the test files (and -k) that exercise them). Each run takes minutes.
 MODULES = {
     "atomic": (["renderer/atomic.py"], ["tests/test_atomic.py"]),
-    "edges": (["renderer/edges.py"], ["tests/test_edges.py"]),
+    # Without its one CLI test (four subprocesses a mutant): `render --edges` is renderer/cli.py's part.
+    "edges": (["renderer/edges.py"], ["tests/test_edges.py", "-k", "not diff_with_the_edge_mask"]),
     "files": (["renderer/files.py"], ["tests/test_files.py", "tests/test_robust.py", "-k",
                                       "test_files or size_limits or fifos"]),
     "cli": (["renderer/cli.py"], ["tests/test_cli.py", "tests/test_cli_contract.py"]),

@@ -84,7 +84,7 @@ BUGS = [
         ("tests/test_cli_contract.py",)),
     Bug("same-file-by-name", "-o naming the scene file by another path (./s.toml, a link) overwrites it",
         "renderer/cliargs.py", "if out is not None and same_file(scene, out):",
-        "if out is not None and str(scene) == str(out):", ("tests/test_cli.py", "tests/test_robust.py")),
+        "if out is not None and str(scene) == str(out):", ("tests/test_cli_contract.py", "tests/test_robust.py")),
     Bug("fp16-define", "precision = \"fp16\" renders in fp32 (its define dropped)", "renderer/scene/variant.py",
         'if self.precision != "fp32":', 'if self.precision == "fp64":',
         ("tests/test_render_analytic.py",)),

@@ -4,6 +4,7 @@ options do (tier: unit): --timeout and RENDERER_TIMEOUT, a bare -D NAME, --png-l
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -113,3 +114,18 @@ def test_the_spirv_cache_cap_is_the_documented_one(monkeypatch):
 
     assert documented(r"`RENDERER_CACHE_MAX_BYTES` \| the SPIR-V cache's cap \((\d+ MiB)\)") == "32 MiB"
     assert spirvcache.DEFAULT_MAX_BYTES == 32 << 20
+
+
+def test_the_scene_file_is_never_an_output_by_any_of_its_names(tmp_path, monkeypatch):
+    from renderer.cliargs import refuse_overwriting_scene
+
+    scene = tmp_path / "s.toml"
+    scene.write_text("")
+    (tmp_path / "link.png").symlink_to(scene)
+    os.link(scene, tmp_path / "hard.png")
+    monkeypatch.chdir(tmp_path)
+    for name in ("s.toml", str(scene), "./s.toml", "link.png", "hard.png", f"../{tmp_path.name}/s.toml"):
+        with pytest.raises(InputError) as info:
+            refuse_overwriting_scene(str(scene), [None, name])
+        assert str(info.value) == f"command line: {name}: is the scene file itself; writing it would destroy the input"
+    refuse_overwriting_scene(str(scene), [None, "other.png", str(tmp_path / "s.png")])  # other files: fine
