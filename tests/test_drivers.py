@@ -143,7 +143,11 @@ def test_reports_record_the_driver_and_the_rule_set(vulkan):
     from renderer.equivalence import compare_scene
 
     env = environment(vulkan.ctx.device_info())
-    assert env["driver"] in ("system", *drivers.installed(), "custom") and env["driver_icd"]
+    # The one name of the ICD this process renders with: the system's, a project driver's, else custom.
+    icd = drivers.in_use()
+    known = {"system": drivers.system_icd(), **drivers.installed()}
+    names = [name for name, path in known.items() if path is not None and path.resolve() == icd.resolve()]
+    assert env["driver_icd"] == str(icd) and env["driver"] == (names[-1] if names else "custom")
     scene = parse_scene(LINE.format(samples=1, p0=(3.0, 4.0), p1=(20.0, 9.0)), "line.toml")
     result = compare_scene(scene, vulkan)
     own = rules.for_renderer(vulkan)
