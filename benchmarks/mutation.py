@@ -15,6 +15,7 @@ is put first on PYTHONPATH, so both pytest and every `python -m renderer` it sta
 mutated file, and the developer's own tree is never touched.
 
 Run: .venv/bin/python benchmarks/mutation.py atomic edges     (needs the `mutation` extra)
+     .venv/bin/python benchmarks/mutation.py cli --sample 60   (60 mutants drawn at random: an estimate)
 """
 
 from __future__ import annotations
@@ -130,6 +131,69 @@ def run_module(name: str, keep: bool) -> dict:
     return result
 
 
+def run_sample(name: str, count: int, seed: int) -> dict:
+    """`count` of the module's mutants drawn at random (mutmut's own operators, applied with its API), each run
+    against the module's tests like `mutmut run` does: an estimate for a module too big to run whole here."""
+    import difflib
+    import random
+
+    from mutmut import Context, list_mutations, mutate
+
+    paths, tests = MODULES[name]
+    python = str(ROOT / ".venv" / "bin" / "python")
+    scratch = Path(tempfile.mkdtemp(prefix=f"renderer-mutation-{name}-"))
+    tree = scratch / "tree"
+    copy_tree(tree)
+    env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
+    env.pop("RENDERER_VALIDATION", None)
+    command = [python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests]
+    files = sorted(str(p.relative_to(tree)) for path in paths for p in
+                   ([tree / path] if path.endswith(".py") else sorted((tree / path).glob("*.py"))))
+    everyone = [(f, mid) for f in files
+                for mid in list_mutations(Context(source=(tree / f).read_text(), filename=f, dict_synonyms=[]))]
+    chosen = random.Random(seed).sample(everyone, min(count, len(everyone)))
+    start = time.monotonic()
+    baseline = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
+    if baseline.returncode != 0:
+        sys.exit(f"mutation: the tests of {name} fail unmutated:\n{baseline.stdout[-3000:]}")
+    limit = max(60.0, 10 * (time.monotonic() - start))
+    killed, survivors, equivalent = 0, [], []
+    for number, (filename, mutation_id) in enumerate(chosen, 1):
+        path = tree / filename
+        original = path.read_text()
+        mutated, _ = mutate(Context(source=original, mutation_id=mutation_id, filename=filename, dict_synonyms=[]))
+        path.write_text(mutated)
+        try:
+            code = subprocess.run(command, cwd=tree, env=env, capture_output=True, timeout=limit).returncode
+        except subprocess.TimeoutExpired:
+            code = "timeout"
+        finally:
+            path.write_text(original)
+        diff = "".join(difflib.unified_diff(original.splitlines(True), mutated.splitlines(True), filename, filename))
+        if code != 0:
+            killed += 1
+        else:
+            changed = mutated_line(diff)
+            reason = next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+            entry = (number, "bad_survived", filename, mutation_id.line_number + 1, diff.strip(), reason)
+            (equivalent if reason else survivors).append(entry)
+        print(f"mutation: {name}: {number}/{len(chosen)} {'killed' if code != 0 else 'SURVIVED'}", flush=True)
+    shutil.rmtree(scratch, ignore_errors=True)
+    judged = len(chosen) - len(equivalent)
+    return {"module": name, "paths": paths, "tests": tests, "total": len(chosen), "killed": killed,
+            "equivalent": equivalent, "survivors": survivors, "score": killed / max(1, judged),
+            "seconds": time.monotonic() - start, "sample": (len(chosen), len(everyone), seed)}
+
+
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """The 95% Wilson interval of a rate k/n."""
+    if n == 0:
+        return 0.0, 1.0
+    z, p = 1.96, k / n
+    centre, half = p + z * z / (2 * n), z * ((p * (1 - p) + z * z / (4 * n)) / n) ** 0.5
+    return (centre - half) / (1 + z * z / n), (centre + half) / (1 + z * z / n)
+
+
 def write_row(result: dict) -> None:
     text = DOC.read_text()
     if BEGIN not in text:
@@ -142,8 +206,13 @@ def write_row(result: dict) -> None:
         rows[cells[0].strip("`")] = line
     name = result["module"]
     tests = " ".join(t for t in result["tests"] if t.startswith("tests/"))
+    score = f"{100 * result['score']:.1f}%"
+    if "sample" in result:
+        drawn, everyone, seed = result["sample"]
+        low, high = wilson(result["killed"], drawn - len(result["equivalent"]))
+        score += f" (a sample of {drawn} of {everyone} mutants, seed {seed}; 95%: {100 * low:.0f}-{100 * high:.0f}%)"
     rows[name] = (f"| `{name}` | {result['killed']} / {result['total'] - len(result['equivalent'])} "
-                  f"| {len(result['equivalent'])} | {len(result['survivors'])} | {100 * result['score']:.1f}% "
+                  f"| {len(result['equivalent'])} | {len(result['survivors'])} | {score} "
                   f"| {result['seconds'] / 60:.0f} min | {tests} |")
     order = [m for m in MODULES if m in rows]
     lines = ["| module | killed / mutants | equivalent | survived | score | time | tests run |",
@@ -156,12 +225,16 @@ def main() -> None:
     parser.add_argument("modules", nargs="*", help=f"of {', '.join(MODULES)}; default: all, one after the other")
     parser.add_argument("--keep", action="store_true", help="keep the scratch copy (to rerun `mutmut show` there)")
     parser.add_argument("--no-doc", action="store_true", help="print the figures only")
+    parser.add_argument("--sample", type=int, metavar="N",
+                        help="run N mutants drawn at random instead of all of them (an estimate, with its interval)")
+    parser.add_argument("--seed", type=int, help="the draw's seed (default: a fresh one, printed)")
     args = parser.parse_args()
     unknown = [m for m in args.modules if m not in MODULES]
     if unknown:
         parser.error(f"unknown module {unknown[0]!r}: choose from {', '.join(MODULES)}")
+    seed = args.seed if args.seed is not None else int.from_bytes(os.urandom(4), "big")
     for name in args.modules or list(MODULES):
-        result = run_module(name, args.keep)
+        result = run_sample(name, args.sample, seed) if args.sample else run_module(name, args.keep)
         for mutant_id, status, filename, line, diff, _reason in result["survivors"]:
             print(f"--- {name}: mutant {mutant_id} {status} at {filename}:{line}\n{diff}\n")
         print(f"mutation: {name}: {result['killed']} killed of {result['total']} mutants, "
