@@ -230,3 +230,43 @@ def test_an_output_folder_without_space_is_refused(tmp_path, monkeypatch):
     room = os.statvfs_result((4096, 4096, 100, 1, 1, 100, 0, 0, 0, 255))  # one block: exactly 4096 bytes
     monkeypatch.setattr(os, "statvfs", lambda path: room)
     files.check_writable(tmp_path / "o.png", "-o")
+
+
+def test_a_file_that_grows_while_it_is_read_is_refused(tmp_path, monkeypatch):
+    monkeypatch.setenv("RENDERER_MAX_SCENE_BYTES", "100")
+    path = tmp_path / "s.toml"
+    path.write_bytes(b"x" * 150)
+    real_fstat = os.fstat
+
+    def small_at_first(fd):  # the size when it was opened: within the limit
+        st = real_fstat(fd)
+        return os.stat_result((st.st_mode, st.st_ino, st.st_dev, st.st_nlink, st.st_uid, st.st_gid, 50,
+                               st.st_atime, st.st_mtime, st.st_ctime))
+
+    monkeypatch.setattr(os, "fstat", small_at_first)
+    with pytest.raises(OSError) as info:
+        files.read_regular(path, "scene")
+    assert files.refusal(info.value) == "the file grew beyond the scene size limit of 100 bytes while being read"
+
+
+def test_an_include_beside_the_includer_wins_and_a_folder_sharing_a_prefix_is_outside(tmp_path):
+    main = write(tmp_path / "s" / "main.frag", '#include "common.glsl"\n')
+    beside = write(tmp_path / "s" / "common.glsl", "// beside\n")
+    write(tmp_path / "inc" / "common.glsl", "// in the include folder\n")
+    seen: set = set()
+    files.check_includes(main, [tmp_path / "inc"], seen)
+    assert os.path.realpath(beside) in seen and os.path.realpath(tmp_path / "inc" / "common.glsl") not in seen
+    # Nested: a file included from a sub-folder finds its own neighbour before the main file's.
+    write(tmp_path / "s" / "main.frag", '#include "sub/a.glsl"\n')
+    write(tmp_path / "s" / "sub" / "a.glsl", '#include "common.glsl"\n')
+    inner = write(tmp_path / "s" / "sub" / "common.glsl", "// the innermost\n")
+    seen = set()
+    files.check_includes(main, [tmp_path / "inc"], seen)
+    assert os.path.realpath(inner) in seen and os.path.realpath(beside) not in seen
+    # "/x/s" is not inside "/x/s2" nor "/x/s2" inside "/x/s": a root is a folder, not a prefix of a name.
+    write(tmp_path / "s2" / "main.frag", '#include "../s/common.glsl"\n')
+    with pytest.raises(InputError, match="is outside the folders shaders may include from"):
+        files.check_includes(tmp_path / "s2" / "main.frag", [], roots=[tmp_path / "s2"])
+    files.check_includes(tmp_path / "s2" / "main.frag", [], roots=[tmp_path / "s2", tmp_path / "s"])
+    with pytest.raises(InputError, match="is outside"):
+        files.check_includes(tmp_path / "s2" / "main.frag", [], roots=[tmp_path / "s2", tmp_path / "s" / "common"])
