@@ -136,7 +136,8 @@ def test_alpha_ignore_compares_colour_only_and_layout_is_named(tmp_path, capsys)
 
 
 def test_flip_composites_alpha_so_an_invisible_change_scores_zero(tmp_path, capsys):
-    pytest.importorskip("flip_evaluator", reason="FLIP is the optional extra renderer[flip]")
+    import flip_evaluator  # noqa: F401 -- the flip extra, installed with the test set (scripts/setup.sh)
+
     rng = np.random.default_rng(11)
     a_arr = straight_rgba(rng, 40, 40)
     b_arr = a_arr.copy()

@@ -2,7 +2,7 @@
 
 Each test builds a small project with pytester and runs pytest inside it: the
 missing-golden, update, pass and fail paths, the options, the artifacts and
-the index.html summary, and (when pytest-xdist is installed) -n 2 runs. The
+the index.html summary, and -n 2 runs (pytest-xdist, of the test extra). The
 downstream-project tests lay out two test folders, each with a `test_same`
 rendering its own scene, as a project using the plugin would.
 """
@@ -219,7 +219,7 @@ def test_b(golden_image):
 
 
 def test_under_xdist_the_controller_merges_worker_records(pytester, monkeypatch):
-    pytest.importorskip("xdist")
+    import xdist  # noqa: F401 -- pytest-xdist is in the test extra: missing is a broken set-up, not a skip
     pytester.makeini("[pytest]\n")
     pytester.makepyfile(test_many="""
 import os
@@ -312,7 +312,7 @@ def test_downstream_goldens_are_qualified_and_found_beside_each_test(pytester):
 
 
 def test_downstream_under_xdist_updates_are_stable_and_a_clash_is_an_error(pytester, monkeypatch):
-    pytest.importorskip("xdist")
+    import xdist  # noqa: F401 -- pytest-xdist is in the test extra: missing is a broken set-up, not a skip
     tests = downstream(pytester)
     gamma = tests / "gamma"  # two modules of one folder giving the same explicit name
     gamma.mkdir()
