@@ -54,6 +54,18 @@ MODULES = {
 EQUIVALENT: dict[str, list[tuple[str, str]]] = {
     "atomic": [('parent = dest.parent if str(dest.parent) else Path("XX.XX")',
                 "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead")],
+    "edges": [
+        ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",
+         "the fallback is for a segment of no length, whose d is 0: t * d is 0 whatever t is"),
+        ("last = np.clip(np.floor(hi - 0.5), -2, width - 1).astype(np.int64)",
+         "first is >= 0, so a last of -1 or -2 both give no column"),
+        ("last = np.clip(np.floor(hi - 0.5), -1, width + 1).astype(np.int64)",
+         "the pieces are clipped to the frame (x <= width), so floor(hi - 0.5) <= width - 1 already"),
+        ("count = np.maximum(last + first + 1, 0)",
+         "it only adds columns past `last`, beyond the segment's reach: the exact distance check drops them"),
+        ("count = np.maximum(last - first + 1, 1)",
+         "the one column it adds to a segment with none lies outside [lo, hi]: the distance check drops it"),
+    ],
 }
 
 

@@ -194,3 +194,30 @@ def test_the_mask_is_its_definition_on_random_scenes():
     stages = reference.render_stages(wide, wide.render.precision)
     assert (edge_mask(wide, stages=stages) == _brute_force_mask(wide, stages)).all(), seed
     assert (edge_mask(wide, 1.0, stages=stages) == _brute_force_mask(wide, stages, 1.0)).all(), seed
+
+
+def test_an_edge_shorter_than_a_pixel_is_measured_as_a_segment():
+    # A sliver whose bottom edge, half a pixel long, has the center (4.5, 4.5) at its middle.
+    sliver = parse_scene("[output]\nwidth = 10\nheight = 10\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                         "vertices = [[4.25, 4.5, 0.5], [4.75, 4.5, 0.5], [4.5, 4.0, 0.5]]\n")
+    mask = edge_mask(sliver)
+    assert mask[4, 4] and mask.sum() == 1
+
+
+def test_edges_through_centers_just_outside_the_frame_mark_nothing_and_do_not_fail():
+    # Edges along the centers of the column and the row just past each side of the frame (x = 10.5 or -0.5,
+    # y = 8.5 or -0.5), in both directions: no pixel of the frame is near them, and the walk along each edge
+    # must not step outside the frame.
+    outside = parse_scene("[output]\nwidth = 10\nheight = 8\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                          "vertices = [[10.5, 2.5, 0.5], [13.5, 2.5, 0.5], [12, 5, 0.5], "
+                          "[10.5, 1.5, 0.5], [10.5, 6.5, 0.5], [13.5, 6.5, 0.5], "
+                          "[2.5, 8.5, 0.5], [2.5, 11.5, 0.5], [5, 10, 0.5], "
+                          "[1.5, 8.5, 0.5], [7.5, 8.5, 0.5], [4.5, 11.5, 0.5], "
+                          "[-0.5, 1.5, 0.5], [-0.5, 5.5, 0.5], [-3.5, 3.5, 0.5], "
+                          "[1.5, -0.5, 0.5], [6.5, -0.5, 0.5], [4.5, -3.5, 0.5]]\n")
+    assert not edge_mask(outside).any()
+    # An edge through the centers of row 2 running out of the frame on the right: marked up to the last column.
+    across = parse_scene("[output]\nwidth = 10\nheight = 8\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                         "vertices = [[5.5, 2.5, 0.5], [13.5, 2.5, 0.5], [5.5, 0.2, 0.5]]\n")
+    mask = edge_mask(across)
+    assert mask[2, 5:].all() and not mask[3:].any()

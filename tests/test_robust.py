@@ -184,13 +184,17 @@ far = 10
 """
 
 
-def test_a_mesh_named_by_many_objects_is_built_once():
-    # 34,000 teapots in a 1 MB scene read the OBJ 34,000 times: 289 s. Now once; a hang detector, 20x margin.
-    t0 = time.perf_counter()
+def test_a_mesh_named_by_many_objects_is_built_once(monkeypatch):
+    # 34,000 teapots in a 1 MB scene read the OBJ 34,000 times: 289 s. Now once: the reads are counted.
+    from renderer.scene import meshes
+
+    reads = []
+    real = meshes.load_mesh_file
+    monkeypatch.setattr(meshes, "load_mesh_file", lambda path, *a, **k: reads.append(path) or real(path, *a, **k))
     # 126 million triangles: over the default geometry budget, which this test is not about
     scene = parse_scene(LIT + "[limits]\ntriangles = 200_000_000\n" + '[[objects]]\nmesh = "teapot"\n' * 20_000,
                         "many.toml")
-    assert time.perf_counter() - t0 < 10.0
+    assert len(reads) == 1 and reads[0].name == "teapot.obj" and len(scene.objects) == 20_000
     first, last = scene.objects[0].mesh, scene.objects[-1].mesh
     assert first is not last and first.positions is last.positions  # shared arrays, own Mesh objects
     with pytest.raises(ValueError, match="read-only"):
