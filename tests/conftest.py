@@ -7,6 +7,7 @@ on both executors (the analytic tier). Every test has a tier marker (pyproject.t
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -121,6 +122,9 @@ def pytest_sessionfinish(session):
     if set(_catalog_results) != {m.id for m in CATALOG}:
         return  # a part of the catalog ran (-k, a failure under -x): no rate to judge
     summary = catalog_summary(_catalog_results)
+    out = ROOT / "tests" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "mutations.json").write_text(json.dumps(summary, indent=2) + "\n")
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
     line = (f"mutation catalog: {summary['caught']} of {summary['mutations']} caught, "
             f"catch rate {summary['catch_rate']:.3f} (at least {CATCH_RATE} wanted)")

@@ -11,7 +11,6 @@ The catch rate goes to tests/results/mutations.json and the README.
 from __future__ import annotations
 
 import importlib
-import json
 import os
 import shutil
 from dataclasses import dataclass
@@ -238,14 +237,12 @@ def test_each_mutation_is_caught_as_unknown(vulkan, tmp_path, mutation, record_p
 
 
 def catalog_summary(results: dict) -> dict:
-    """The catch rate the README reports, from every mutation's result, written to tests/results/mutations.json."""
+    """The catch rate the README reports, from every mutation's result (tests/conftest.py writes it to
+    tests/results/mutations.json)."""
     caught = sum(v["caught"] for v in results.values())
     sides = {side: sum(1 for m in CATALOG if m.side == side) for side in ("glsl", "reference", "twin")}
     summary = {"mutations": len(CATALOG), "caught": caught, "catch_rate": caught / len(CATALOG),
                "by_side": sides, "per_mutation": {m.id: results[m.id] for m in CATALOG if m.id in results}}
-    out = ROOT / "tests" / "results"
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "mutations.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
 
 
@@ -259,4 +256,3 @@ def test_catalog_catch_rate():
                                for i, m in enumerate(CATALOG)})
     assert summary["caught"] == (len(CATALOG) + 1) // 2 and summary["catch_rate"] == summary["caught"] / len(CATALOG)
     assert sum(summary["by_side"].values()) == len(CATALOG)
-    (ROOT / "tests" / "results" / "mutations.json").unlink()  # a made-up summary is never left as the figure
