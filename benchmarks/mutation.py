@@ -54,6 +54,11 @@ MODULES = {
 EQUIVALENT: dict[str, list[tuple[str, str]]] = {
     "atomic": [('parent = dest.parent if str(dest.parent) else Path("XX.XX")',
                 "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead")],
+    "files": [
+        ("while chunk := fh.read(2 << 20):", "the size of each read does not change the digest of the whole file"),
+        ('parent = path.parent if str(path.parent) else Path("XX.XX")',
+         "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead"),
+    ],
     "edges": [
         ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",
          "the fallback is for a segment of no length, whose d is 0: t * d is 0 whatever t is"),

@@ -8,6 +8,7 @@ import hashlib
 import os
 import re
 import socket
+import stat
 from pathlib import Path
 
 import pytest
@@ -93,6 +94,7 @@ def test_what_is_not_a_regular_file_is_named(tmp_path):
         assert files.problem("/dev/null", "scene") == "a device, not a regular file"
         assert files.problem(sock_path, "scene") == "a socket, not a regular file"
         assert files.problem(tmp_path / "missing", "scene") == "file not found"
+        assert files._type_name(stat.S_IFLNK) == "not a regular file"  # a kind stat never shows: the fallback
         with pytest.raises(InputError) as info:
             files.read_text(fifo, "shader", "shader")  # returns at once: opened without blocking
         assert str(info.value) == f"{fifo}: cannot read shader: a FIFO (named pipe), not a regular file"
@@ -185,8 +187,9 @@ def test_an_include_cycle_needs_its_guards(tmp_path):
     write(tmp_path / "b.glsl", '\n#include "a.glsl"\n')
     with pytest.raises(InputError) as info:
         files.check_includes(tmp_path / "a.glsl", [])
-    assert info.value.line == 2 and "an include cycle (a.glsl -> b.glsl -> a.glsl) with no include guard" in \
-        info.value.message
+    assert info.value.line == 2 and info.value.message == (
+        '#include "a.glsl": an include cycle (a.glsl -> b.glsl -> a.glsl) with no include guard; glslang would '
+        "expand it forever (guard the file: #ifndef NAME / #define NAME ... #endif)")
     write(tmp_path / "a.glsl", '#ifndef A\n#define A\n#include "b.glsl"\n#endif\n')
     write(tmp_path / "b.glsl", '#ifndef B\n#define B\n#include "a.glsl"\n#endif\n')
     files.check_includes(tmp_path / "a.glsl", [])  # guarded both ways: glslang stops the loop itself
