@@ -41,7 +41,7 @@ MODULES = {
     "edges": (["renderer/edges.py"], ["tests/test_edges.py", "-k", "not diff_with_the_edge_mask"]),
     "files": (["renderer/files.py"], ["tests/test_files.py", "tests/test_robust.py", "-k",
                                       "test_files or size_limits or fifos"]),
-    "cli": (["renderer/cli.py"], ["tests/test_cli.py", "tests/test_cli_contract.py"]),
+    "cli": (["renderer/cli.py"], ["tests/test_cli_contract.py", "tests/test_cli.py"]),
     "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin.py"]),
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
     "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",

@@ -63,7 +63,8 @@ BUGS = [
     Bug("sphere-segments", "the sphere has as many segments as rings, not twice", "renderer/scene/meshes.py",
         "rings, segments = subdivisions, 2 * subdivisions", "rings, segments = subdivisions, subdivisions",
         ("tests/test_scene_contract.py", "tests/test_api.py", "tests/test_prepared.py")),
-    Bug("max-bad-slack", "--max-bad 0.1% of 1000 pixels allows 0 (float rounding)", "renderer/imagediff/compare.py",
+    Bug("max-bad-slack", "--max-bad 0.7% of 1000 pixels allows 6, not 7 (float rounding)",
+        "renderer/imagediff/compare.py",
         "int(math.floor(self.percent / 100.0 * compared_pixels + 1e-9))",
         "int(math.floor(self.percent / 100.0 * compared_pixels))",
         ("tests/test_imagediff.py", "tests/test_imagediff_ci.py")),
@@ -94,7 +95,7 @@ BUGS = [
     Bug("no-sweep", "the first write into a folder leaves the temporaries of killed writers",
         "renderer/atomic.py", "    tempfiles.sweep(parent, tempfiles.OUTPUT_TEMP)\n", "\n",
         ("tests/test_atomic.py",)),
-    Bug("mesh-limit-kind", "mesh files checked against the scene's size limit", "renderer/files.py",
+    Bug("mesh-limit-kind", "the mesh size limit 64 MiB, not the documented 512 MiB", "renderer/files.py",
         '"mesh": ("RENDERER_MAX_MESH_BYTES", 512 << 20)', '"mesh": ("RENDERER_MAX_MESH_BYTES", 64 << 20)',
         ("tests/test_files.py", "tests/test_robust.py")),
     Bug("light-color-default", "a light without color is grey (0.8), not white", "renderer/scene/load.py",
@@ -148,7 +149,7 @@ def main() -> None:
     caught = sum(c for _, c, _ in results)
     print(f"seeded: {caught} of {len(results)} caught: {100 * caught / len(results):.0f}%")
     if not args.no_doc and not args.bugs:
-        lines = ["| bug | file | caught by |", "|---|---|---|"]
+        lines = ["| bug | file | test files run: caught |", "|---|---|---|"]
         lines += [f"| {b.what} | `{b.file}` | {' '.join(b.tests) if c else '**escaped**'} |" for b, c, _ in results]
         lines.append(f"\n{caught} of {len(results)} caught ({100 * caught / len(results):.0f}%).")
         text = DOC.read_text()
