@@ -129,3 +129,24 @@ def test_the_scene_file_is_never_an_output_by_any_of_its_names(tmp_path, monkeyp
             refuse_overwriting_scene(str(scene), [None, name])
         assert str(info.value) == f"command line: {name}: is the scene file itself; writing it would destroy the input"
     refuse_overwriting_scene(str(scene), [None, "other.png", str(tmp_path / "s.png")])  # other files: fine
+
+
+def test_option_errors_are_the_documented_lines(tmp_path, capsys):
+    with pytest.raises(SystemExit) as raised:
+        parse("render", tmp_path / "s.toml", "-o", tmp_path / "o.png", "--set", "materials")
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert raised.value.code == 2 and err == "error: command line: render: argument --set: 'materials' is not KEY=VALUE"
+    scene = tmp_path / "s.toml"
+    scene.write_text("")
+    code = cli.main(["render", str(scene), "-o", str(tmp_path / "f_%02d.png"), "--frames", "2",
+                     "--edges", str(tmp_path / "e.png")])
+    assert code == 2
+    assert capsys.readouterr().err.strip() == "error: command line: --edges applies to a single frame, not a sequence"
+
+
+def test_diff_and_bench_are_commands_whatever_comes_first():
+    # Their parsers are added only when asked for (or for the full help): each must be there when named.
+    assert cli.build_parser(["diff", "a.png", "b.png"]).parse_args(["diff", "a.png", "b.png"]).command == "diff"
+    assert cli.build_parser(["bench"]).parse_args(["bench"]).command == "bench"
+    commands = cli.build_parser(None)._subparsers._group_actions[0].choices
+    assert {"render", "watch", "compare", "batch", "diff", "bench", "info"} <= set(commands)
