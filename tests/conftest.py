@@ -7,6 +7,7 @@ on both executors (the analytic tier). Every test has a tier marker (pyproject.t
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -86,3 +87,48 @@ def thread_count(pid: int) -> int:
     except OSError:
         return 0
     return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))
+
+
+def waiting_on_the_device(pid: int) -> bool:
+    """Process `pid`'s main thread asleep (the fence wait) while another of its threads runs (lavapipe
+    rasterizing): a frame is on the device. A JIT compile or an import runs on the main thread itself."""
+    states = {}
+    try:
+        for task in Path(f"/proc/{pid}/task").iterdir():
+            # The state follows the command name's closing parenthesis (the name may hold spaces).
+            states[int(task.name)] = (task / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return states.get(pid) == "S" and any(s == "R" for tid, s in states.items() if tid != pid)
+
+
+# The mutation catalog's catch rate (tests/test_compare_mutations.py), judged where every result arrives: here
+# in a serial run, on the controller under xdist (each worker's reports carry the results as user properties).
+_catalog_results: dict = {}
+
+
+def pytest_runtest_logreport(report):
+    if report.when == "call":
+        for name, value in report.user_properties:
+            if name == "catalog_mutation":
+                _catalog_results[value["id"]] = value
+
+
+def pytest_sessionfinish(session):
+    if hasattr(session.config, "workerinput") or not _catalog_results:
+        return
+    from test_compare_mutations import CATALOG, CATCH_RATE, catalog_summary
+
+    if set(_catalog_results) != {m.id for m in CATALOG}:
+        return  # a part of the catalog ran (-k, a failure under -x): no rate to judge
+    summary = catalog_summary(_catalog_results)
+    out = ROOT / "tests" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "mutations.json").write_text(json.dumps(summary, indent=2) + "\n")
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    line = (f"mutation catalog: {summary['caught']} of {summary['mutations']} caught, "
+            f"catch rate {summary['catch_rate']:.3f} (at least {CATCH_RATE} wanted)")
+    if reporter is not None:
+        reporter.write_line(line, red=summary["catch_rate"] < CATCH_RATE)
+    if summary["catch_rate"] < CATCH_RATE:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED

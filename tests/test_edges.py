@@ -41,6 +41,9 @@ def test_within_three_sub_pixels_counts_and_beyond_does_not():
     assert edge_mask(square(2.5 + 2 / 256, 6.5))[4, 2]
     assert edge_mask(square(2.5 - 3 / 256, 6.5))[4, 2]
     assert not edge_mask(square(2.5 + 4 / 256, 6.5))[4, 2]
+    # The step is 1/256 px: just beyond three of them is out (three of 1/255 would still reach it).
+    assert edge_mask(square(2.5 - 3 / 256 + 1e-6, 6.5))[4, 2]
+    assert not edge_mask(square(2.5 - 3 / 256 - 2e-5, 6.5))[4, 2]
     far = edge_mask(square(2.3, 6.7))  # axis edges 0.2 px from the centers; the diagonal still hits them
     assert not far[4, 2] and not far[2, 4] and not far[4, 6] and far[4, 4]
 
@@ -75,3 +78,146 @@ def test_diff_with_the_edge_mask_accepts_a_sub_pixel_shift(tmp_path):
     masked = run("diff", tmp_path / "a.png", tmp_path / "b.png", "--threshold", "2", "--mask", tmp_path / "edges.png")
     assert plain.returncode == 1, plain.stdout
     assert masked.returncode == 0, masked.stdout + masked.stderr
+
+
+def _grown_by_one(covered: np.ndarray) -> np.ndarray:
+    """The 3x3 neighbourhood of every covered pixel, worked out by shifting a padded copy nine ways."""
+    padded = np.pad(covered, 1)
+    height, width = covered.shape
+    return np.any([padded[1 + dy:1 + dy + height, 1 + dx:1 + dx + width]
+                   for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
+
+
+LINES_AND_POINTS = """
+[output]
+width = 12
+height = 9
+[camera]
+projection = "screen"
+[[objects]]
+topology = "{topology}"
+vertices = {vertices}
+"""
+
+
+@pytest.mark.parametrize("topology, vertices, footprint", [
+    # A horizontal line through the centers of row 2, columns 2..8 (the end pixel's center not reached).
+    ("line_list", [[2.5, 2.5, 0.5], [8.5, 2.5, 0.5]], [(2, x) for x in range(2, 8)]),
+    ("line_strip", [[2.5, 2.5, 0.5], [8.5, 2.5, 0.5], [8.5, 6.5, 0.5]],
+     [(2, x) for x in range(2, 8)] + [(y, 8) for y in range(2, 6)]),
+    ("point_list", [[1.5, 1.5, 0.5], [6.5, 4.5, 0.5], [11.5, 8.5, 0.5]], [(1, 1), (4, 6), (8, 11)]),
+])
+def test_lines_and_points_mark_their_footprint_grown_by_one_pixel(topology, vertices, footprint):
+    import reference
+
+    scene = parse_scene(LINES_AND_POINTS.format(topology=topology, vertices=vertices))
+    stages = reference.render_stages(scene, scene.render.precision)
+    covered = (stages.object == 0).any(axis=-1)
+    assert sorted(zip(*np.nonzero(covered), strict=True)) == sorted(footprint)
+    mask = edge_mask(scene, stages=stages)
+    assert mask.shape == (9, 12)
+    assert (mask == _grown_by_one(covered)).all()
+    # The growth at the frame's borders: a point in a corner marks its 2x2 corner, nothing wraps around.
+    if topology == "point_list":
+        assert mask[7:, 10:].all() and not mask[0, 11] and not mask[8, 0]
+
+
+def _brute_force_mask(scene, stages, subpixels=3.0):
+    """The edge mask by its definition, pixel center by pixel center: a center within `subpixels`/256 px of an
+    edge of a triangle piece (clamped to the segment) whose plane there is not behind the stored depth (a
+    piece of no area has no plane: in front); lines and points: their covered pixels grown by one."""
+    height, width = scene.output.height, scene.output.width
+    tolerance = subpixels / 256.0
+    ys, xs = np.mgrid[0:height, 0:width]
+    centers = np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], axis=-1)
+    depth = stages.depth.min(axis=-1) if scene.render.reversed_z else stages.depth.max(axis=-1)
+    mask = np.zeros((height, width), bool)
+    for index, vertex in enumerate(stages.vertex):
+        if vertex["kind"] != "triangle":
+            mask |= _grown_by_one((stages.object == index).any(axis=-1))
+            continue
+        for piece in np.asarray(vertex["window"], np.float64):
+            near = np.zeros(len(centers), bool)
+            for k in range(3):
+                a, b = piece[k, :2], piece[(k + 1) % 3, :2]
+                d = b - a
+                t = np.clip(((centers - a) @ d) / (d @ d), 0, 1) if d @ d > 0 else np.zeros(len(centers))
+                near |= np.hypot(*(centers - a - t[:, None] * d).T) <= tolerance
+            e1, e2 = piece[1, :2] - piece[0, :2], piece[2, :2] - piece[0, :2]
+            if scene.render.depth_test and e1[0] * e2[1] - e1[1] * e2[0] != 0:  # a piece of no area: in front
+                # The piece's plane z = p + q x + r y through its three corners, at each center.
+                solve = np.linalg.solve(np.c_[np.ones(3), piece[:, :2]], piece[:, 2])
+                z = solve[0] + centers @ solve[1:]
+                stored = depth.ravel()
+                near &= (z >= stored - 1e-5) if scene.render.reversed_z else (z <= stored + 1e-5)
+            mask |= near.reshape(height, width)
+    return mask
+
+
+def _random_scene(rng, width=24, height=18):
+    objects = []
+    for _ in range(rng.integers(1, 5)):
+        kind = rng.choice(["triangle_list", "triangle_list", "triangle_strip", "line_list", "point_list"])
+        n = {"triangle_list": 3 * rng.integers(1, 3), "triangle_strip": 4, "line_list": 2, "point_list": 3}[kind]
+        xy = rng.uniform([-3, -3], [width + 3, height + 3], size=(n, 2))
+        if rng.random() < 0.3:
+            xy = np.round(xy) + 0.5  # edges through pixel centers: the ties the mask is for
+        z = rng.uniform(-0.9, 0.9, size=(n, 1))  # sloped planes: the depth test's plane matters
+        # An orthographic box of one unit a pixel (y up in the world, down in the window).
+        vertices = np.round(np.c_[xy[:, 0], height - xy[:, 1], z], 4).tolist()
+        objects.append(f"[[objects]]\ntopology = '{kind}'\nshading = 'unlit'\nvertices = {vertices}\n")
+    depth_test = bool(rng.random() < 0.85)
+    reversed_z = depth_test and bool(rng.random() < 0.4)
+    samples = rng.choice([1, 4])  # at 4x the stored depth is the farthest of the samples: max, or min reversed
+    return parse_scene(f"[output]\nwidth = {width}\nheight = {height}\nsamples = {samples}\n"
+                       f"[camera]\nprojection = 'orthographic'\n"
+                       f"eye = [0, 0, 1]\ntarget = [0, 0, 0]\nnear = 0.05\nfar = 2\nleft = 0\nright = {width}\n"
+                       f"bottom = 0\ntop = {height}\n[render]\ndepth_test = {str(depth_test).lower()}\n"
+                       f"reversed_z = {str(reversed_z).lower()}\n" + "".join(objects))
+
+
+def test_the_mask_is_its_definition_on_random_scenes():
+    """Fresh seeds each run (printed on failure): several objects of every kind, sloped depths, both depth
+    conventions, edges through pixel centers."""
+    import reference
+
+    seed = int(np.random.SeedSequence().entropy % (1 << 32))
+    rng = np.random.default_rng(seed)
+    for case in range(40):
+        scene = _random_scene(rng)
+        stages = reference.render_stages(scene, scene.render.precision)
+        got = edge_mask(scene, stages=stages)
+        expected = _brute_force_mask(scene, stages)
+        assert (got == expected).all(), (f"seed {seed} case {case}: {int((got != expected).sum())} pixels differ",
+                                         np.argwhere(got != expected)[:5].tolist())
+    wide = _random_scene(np.random.default_rng(seed), width=31, height=7)  # odd sizes, wider than tall
+    stages = reference.render_stages(wide, wide.render.precision)
+    assert (edge_mask(wide, stages=stages) == _brute_force_mask(wide, stages)).all(), seed
+    assert (edge_mask(wide, 1.0, stages=stages) == _brute_force_mask(wide, stages, 1.0)).all(), seed
+
+
+def test_an_edge_shorter_than_a_pixel_is_measured_as_a_segment():
+    # A sliver whose bottom edge, half a pixel long, has the center (4.5, 4.5) at its middle.
+    sliver = parse_scene("[output]\nwidth = 10\nheight = 10\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                         "vertices = [[4.25, 4.5, 0.5], [4.75, 4.5, 0.5], [4.5, 4.0, 0.5]]\n")
+    mask = edge_mask(sliver)
+    assert mask[4, 4] and mask.sum() == 1
+
+
+def test_edges_through_centers_just_outside_the_frame_mark_nothing_and_do_not_fail():
+    # Edges along the centers of the column and the row just past each side of the frame (x = 10.5 or -0.5,
+    # y = 8.5 or -0.5), in both directions: no pixel of the frame is near them, and the walk along each edge
+    # must not step outside the frame.
+    outside = parse_scene("[output]\nwidth = 10\nheight = 8\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                          "vertices = [[10.5, 2.5, 0.5], [13.5, 2.5, 0.5], [12, 5, 0.5], "
+                          "[10.5, 1.5, 0.5], [10.5, 6.5, 0.5], [13.5, 6.5, 0.5], "
+                          "[2.5, 8.5, 0.5], [2.5, 11.5, 0.5], [5, 10, 0.5], "
+                          "[1.5, 8.5, 0.5], [7.5, 8.5, 0.5], [4.5, 11.5, 0.5], "
+                          "[-0.5, 1.5, 0.5], [-0.5, 5.5, 0.5], [-3.5, 3.5, 0.5], "
+                          "[1.5, -0.5, 0.5], [6.5, -0.5, 0.5], [4.5, -3.5, 0.5]]\n")
+    assert not edge_mask(outside).any()
+    # An edge through the centers of row 2 running out of the frame on the right: marked up to the last column.
+    across = parse_scene("[output]\nwidth = 10\nheight = 8\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                         "vertices = [[5.5, 2.5, 0.5], [13.5, 2.5, 0.5], [5.5, 0.2, 0.5]]\n")
+    mask = edge_mask(across)
+    assert mask[2, 5:].all() and not mask[3:].any()

@@ -2,7 +2,7 @@
 
 Each test builds a small project with pytester and runs pytest inside it: the
 missing-golden, update, pass and fail paths, the options, the artifacts and
-the index.html summary, and (when pytest-xdist is installed) -n 2 runs. The
+the index.html summary, and -n 2 runs (pytest-xdist, of the test extra). The
 downstream-project tests lay out two test folders, each with a `test_same`
 rendering its own scene, as a project using the plugin would.
 """
@@ -219,7 +219,7 @@ def test_b(golden_image):
 
 
 def test_under_xdist_the_controller_merges_worker_records(pytester, monkeypatch):
-    pytest.importorskip("xdist")
+    import xdist  # noqa: F401 -- pytest-xdist is in the test extra: missing is a broken set-up, not a skip
     pytester.makeini("[pytest]\n")
     pytester.makepyfile(test_many="""
 import os
@@ -312,7 +312,7 @@ def test_downstream_goldens_are_qualified_and_found_beside_each_test(pytester):
 
 
 def test_downstream_under_xdist_updates_are_stable_and_a_clash_is_an_error(pytester, monkeypatch):
-    pytest.importorskip("xdist")
+    import xdist  # noqa: F401 -- pytest-xdist is in the test extra: missing is a broken set-up, not a skip
     tests = downstream(pytester)
     gamma = tests / "gamma"  # two modules of one folder giving the same explicit name
     gamma.mkdir()
@@ -497,3 +497,24 @@ def test_a_bad_hash_library_is_a_usage_error(pytester):
         result = run(pytester, "--golden-hash-library", library)
         assert result.ret == pytest.ExitCode.USAGE_ERROR
         result.stderr.fnmatch_lines([f"*--golden-hash-library *lib.json: *{said}*"])
+
+
+def test_options_resolve_from_another_folder(pytester, monkeypatch):
+    # The ini's folders are relative to the rootdir (where the ini is), the command line's to where pytest runs.
+    pytester.makeini("[pytest]\ngolden_dir = refs/images\n")
+    sub = pytester.path / "sub"
+    sub.mkdir()
+    (sub / "test_golden.py").write_text(TEST_FILE.replace("THRESHOLD", "0").replace("MAXBAD", "'0'"))
+    (sub / "delta.json").write_text(json.dumps({"pixels": []}))
+    monkeypatch.chdir(sub)
+    run(pytester, "--update-goldens").assert_outcomes(passed=1)
+    assert (pytester.path / "refs" / "images" / "sphere.png").is_file()
+    assert not (sub / "refs").exists() and not (sub / "goldens").exists()
+    (sub / "delta.json").write_text(json.dumps({"pixels": [[3, 3, 1]]}))
+    run(pytester).assert_outcomes(failed=1)
+    assert (pytester.path / "tests" / "results" / "sphere.diff.png").is_file()  # ini golden_results' default
+    assert not (sub / "tests").exists()
+    run(pytester, "--golden-results", "here").assert_outcomes(failed=1)
+    assert (sub / "here" / "sphere.diff.png").is_file()
+    run(pytester, "--golden-dir", "mine", "--update-goldens").assert_outcomes(passed=1)
+    assert (sub / "mine" / "sphere.png").is_file()

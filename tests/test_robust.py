@@ -22,7 +22,7 @@ import pytest
 from renderer import cli, files, tempfiles
 from renderer.errors import InputError
 from renderer.scene import load_scene, parse_scene
-from tests.conftest import thread_count
+from tests.conftest import waiting_on_the_device
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
@@ -184,13 +184,17 @@ far = 10
 """
 
 
-def test_a_mesh_named_by_many_objects_is_built_once():
-    # 34,000 teapots in a 1 MB scene read the OBJ 34,000 times: 289 s. Now once; a hang detector, 20x margin.
-    t0 = time.perf_counter()
+def test_a_mesh_named_by_many_objects_is_built_once(monkeypatch):
+    # 34,000 teapots in a 1 MB scene read the OBJ 34,000 times: 289 s. Now once: the reads are counted.
+    from renderer.scene import meshes
+
+    reads = []
+    real = meshes.load_mesh_file
+    monkeypatch.setattr(meshes, "load_mesh_file", lambda path, *a, **k: reads.append(path) or real(path, *a, **k))
     # 126 million triangles: over the default geometry budget, which this test is not about
     scene = parse_scene(LIT + "[limits]\ntriangles = 200_000_000\n" + '[[objects]]\nmesh = "teapot"\n' * 20_000,
                         "many.toml")
-    assert time.perf_counter() - t0 < 10.0
+    assert len(reads) == 1 and reads[0].name == "teapot.obj" and len(scene.objects) == 20_000
     first, last = scene.objects[0].mesh, scene.objects[-1].mesh
     assert first is not last and first.positions is last.positions  # shared arrays, own Mesh objects
     with pytest.raises(ValueError, match="read-only"):
@@ -520,12 +524,13 @@ def test_ctrl_c_ends_a_runaway_shader_at_once(tmp_path, heavy):
                             # A job started in the background by a non-interactive shell inherits SIGINT
                             # ignored (POSIX); the user's terminal never does: give the child the default.
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    # Into the frame: lavapipe's rasterizer threads exist once the device is open; then the compile and submit.
-    give_up = time.monotonic() + 60
-    while thread_count(proc.pid) < 3 and proc.poll() is None and time.monotonic() < give_up:
+    # Into the frame: the main thread waits on the fence while lavapipe's threads run the shader, seen in a row
+    # of samples (one could catch a thread between two pieces of other work).
+    give_up, seen = time.monotonic() + 120, 0
+    while seen < 5:
+        assert proc.poll() is None and time.monotonic() < give_up, "the frame never started"
+        seen = seen + 1 if waiting_on_the_device(proc.pid) else 0
         time.sleep(0.05)
-    time.sleep(1.5)
-    assert proc.poll() is None
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)

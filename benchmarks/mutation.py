@@ -1,0 +1,265 @@
+"""Mutation testing of renderer/, module by module: mutmut 2, in place, in a scratch copy.
+
+Takes module names (keys of MODULES, default all of them); for each one copies the work tree
+(without .git and .venv) to a scratch folder, runs `mutmut run` there on that module alone with
+only the test files that exercise it, and hands on the score: killed / (mutants - equivalent),
+printed, and written as that module's row of the table in docs/testing.md (between the
+`mutation:begin` / `mutation:end` markers). Survivors are printed as diffs and kept in
+tests/results/mutation/MODULE.txt. Prints figures; asserts nothing; not part of CI (minutes a module).
+
+Why mutmut 2 in place rather than mutmut 3: mutmut 3 copies the code to mutants/ and switches
+mutants through trampolines in that copy, but much of the suite runs `python -m renderer` in a
+subprocess, which imports the installed (editable) package, not the copy, so every mutant only a
+subprocess test reaches would survive falsely. mutmut 2 edits the file itself; the scratch copy
+is put first on PYTHONPATH, so both pytest and every `python -m renderer` it starts import the
+mutated file, and the developer's own tree is never touched.
+
+Run: .venv/bin/python benchmarks/mutation.py atomic edges     (needs the `mutation` extra)
+     .venv/bin/python benchmarks/mutation.py cli --sample 60   (60 mutants drawn at random: an estimate)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DOC = ROOT / "docs" / "testing.md"
+BEGIN, END = "<!-- mutation:begin -->", "<!-- mutation:end -->"
+
+# module -> (paths to mutate, the test files (and -k) that exercise them). Each run takes minutes.
+MODULES = {
+    "atomic": (["renderer/atomic.py"], ["tests/test_atomic.py"]),
+    # Without its one CLI test (four subprocesses a mutant): `render --edges` is renderer/cli.py's part.
+    "edges": (["renderer/edges.py"], ["tests/test_edges.py", "-k", "not diff_with_the_edge_mask"]),
+    "files": (["renderer/files.py"], ["tests/test_files.py", "tests/test_robust.py", "-k",
+                                      "test_files or size_limits or fifos"]),
+    "cli": (["renderer/cli.py"], ["tests/test_cli_contract.py", "tests/test_cli.py"]),
+    "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin.py"]),
+    "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
+    "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
+                                   "tests/test_transforms.py", "tests/test_api.py"]),
+    "batch": (["renderer/batch"], ["tests/test_batch.py"]),
+}
+
+# Mutants with no observable change, by module: (text of the mutated line after the change, reason).
+# A mutant is counted equivalent only when its mutated line matches one of these exactly.
+EQUIVALENT: dict[str, list[tuple[str, str]]] = {
+    "atomic": [('parent = dest.parent if str(dest.parent) else Path("XX.XX")',
+                "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead")],
+    "files": [
+        ("while chunk := fh.read(2 << 20):", "the size of each read does not change the digest of the whole file"),
+        ('parent = path.parent if str(path.parent) else Path("XX.XX")',
+         "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead"),
+    ],
+    "edges": [
+        ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",
+         "the fallback is for a segment of no length, whose d is 0: t * d is 0 whatever t is"),
+        ("last = np.clip(np.floor(hi - 0.5), -2, width - 1).astype(np.int64)",
+         "first is >= 0, so a last of -1 or -2 both give no column"),
+        ("last = np.clip(np.floor(hi - 0.5), -1, width + 1).astype(np.int64)",
+         "the pieces are clipped to the frame (x <= width), so floor(hi - 0.5) <= width - 1 already"),
+        ("count = np.maximum(last + first + 1, 0)",
+         "it only adds columns past `last`, beyond the segment's reach: the exact distance check drops them"),
+        ("count = np.maximum(last - first + 1, 1)",
+         "the one column it adds to a segment with none lies outside [lo, hi]: the distance check drops it"),
+    ],
+}
+
+
+def copy_tree(dest: Path) -> None:
+    ignore = shutil.ignore_patterns(".git", ".venv", "__pycache__", "results", ".mutmut-cache", "*.egg-info",
+                                    ".pytest_cache", ".ruff_cache", ".cache", ".drivers", "out")
+    shutil.copytree(ROOT, dest, ignore=ignore, symlinks=True)
+    drivers = ROOT / ".drivers"
+    if drivers.exists():
+        (dest / ".drivers").symlink_to(drivers.resolve())
+
+
+def mutants(scratch: Path) -> list[tuple[int, str, str, int]]:
+    """(id, status, file, line number) of every mutant mutmut recorded."""
+    db = sqlite3.connect(scratch / ".mutmut-cache")
+    rows = db.execute("SELECT Mutant.id, Mutant.status, SourceFile.filename, Line.line_number FROM Mutant"
+                      " JOIN Line ON Mutant.line = Line.id JOIN SourceFile ON Line.sourcefile = SourceFile.id"
+                      " ORDER BY Mutant.id").fetchall()
+    db.close()
+    return rows
+
+
+def mutated_line(diff: str) -> str:
+    added = [line[1:].strip() for line in diff.splitlines() if line.startswith("+") and not line.startswith("+++")]
+    return added[0] if added else ""
+
+
+def run_module(name: str, keep: bool) -> dict:
+    paths, tests = MODULES[name]
+    python = str(ROOT / ".venv" / "bin" / "python")
+    scratch = Path(tempfile.mkdtemp(prefix=f"renderer-mutation-{name}-"))
+    tree = scratch / "tree"
+    copy_tree(tree)
+    env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
+    env.pop("RENDERER_VALIDATION", None)
+    runner = " ".join([python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+                       *(f"'{t}'" if " " in t else t for t in tests)])
+    start = time.monotonic()
+    cmd = [python, "-m", "mutmut", "run", "--paths-to-mutate", ",".join(paths), "--runner", runner,
+           "--tests-dir", "tests/", "--no-progress", "--simple-output"]
+    proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
+    seconds = time.monotonic() - start
+    rows = mutants(tree) if (tree / ".mutmut-cache").exists() else []
+    if not rows:
+        sys.exit(f"mutation: mutmut recorded no mutants for {name} (exit {proc.returncode}):\n"
+                 f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    survivors, equivalent = [], []
+    killed = 0
+    for mutant_id, status, filename, line_number in rows:
+        # Failed tests are a kill however long they took (mutmut says "suspicious" when slower than usual); a
+        # mutant that makes the tests run past mutmut's limit (a loop that never ends) fails the suite too.
+        if status in ("ok_killed", "ok_suspicious", "bad_timeout"):
+            killed += 1
+            continue
+        diff = subprocess.run([python, "-m", "mutmut", "show", str(mutant_id)], cwd=tree, env=env,
+                              capture_output=True, text=True).stdout
+        changed = mutated_line(diff)
+        reason = next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+        entry = (mutant_id, status, filename, line_number + 1, diff.strip(), reason)
+        (equivalent if reason and status == "bad_survived" else survivors).append(entry)
+    total = len(rows)
+    score = killed / max(1, total - len(equivalent))
+    result = {"module": name, "paths": paths, "tests": tests, "total": total, "killed": killed,
+              "equivalent": equivalent, "survivors": survivors, "score": score, "seconds": seconds}
+    out = ROOT / "tests" / "results" / "mutation"
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / f"{name}.txt", "w") as fh:
+        for mutant_id, status, filename, line, diff, reason in survivors + equivalent:
+            fh.write(f"# {mutant_id} {status} {filename}:{line}{' (equivalent: ' + reason + ')' if reason else ''}\n"
+                     f"{diff}\n\n")
+    if keep:
+        print(f"mutation: scratch copy kept at {tree}")
+    else:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return result
+
+
+def run_sample(name: str, count: int, seed: int) -> dict:
+    """`count` of the module's mutants drawn at random (mutmut's own operators, applied with its API), each run
+    against the module's tests like `mutmut run` does: an estimate for a module too big to run whole here."""
+    import difflib
+    import random
+
+    from mutmut import Context, list_mutations, mutate
+
+    paths, tests = MODULES[name]
+    python = str(ROOT / ".venv" / "bin" / "python")
+    scratch = Path(tempfile.mkdtemp(prefix=f"renderer-mutation-{name}-"))
+    tree = scratch / "tree"
+    copy_tree(tree)
+    env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
+    env.pop("RENDERER_VALIDATION", None)
+    command = [python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests]
+    files = sorted(str(p.relative_to(tree)) for path in paths for p in
+                   ([tree / path] if path.endswith(".py") else sorted((tree / path).glob("*.py"))))
+    everyone = [(f, mid) for f in files
+                for mid in list_mutations(Context(source=(tree / f).read_text(), filename=f, dict_synonyms=[]))]
+    chosen = random.Random(seed).sample(everyone, min(count, len(everyone)))
+    start = time.monotonic()
+    baseline = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
+    if baseline.returncode != 0:
+        sys.exit(f"mutation: the tests of {name} fail unmutated:\n{baseline.stdout[-3000:]}")
+    limit = max(60.0, 10 * (time.monotonic() - start))
+    killed, survivors, equivalent = 0, [], []
+    for number, (filename, mutation_id) in enumerate(chosen, 1):
+        path = tree / filename
+        original = path.read_text()
+        mutated, _ = mutate(Context(source=original, mutation_id=mutation_id, filename=filename, dict_synonyms=[]))
+        path.write_text(mutated)
+        try:
+            code = subprocess.run(command, cwd=tree, env=env, capture_output=True, timeout=limit).returncode
+        except subprocess.TimeoutExpired:
+            code = "timeout"
+        finally:
+            path.write_text(original)
+        diff = "".join(difflib.unified_diff(original.splitlines(True), mutated.splitlines(True), filename, filename))
+        if code != 0:
+            killed += 1
+        else:
+            changed = mutated_line(diff)
+            reason = next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+            entry = (number, "bad_survived", filename, mutation_id.line_number + 1, diff.strip(), reason)
+            (equivalent if reason else survivors).append(entry)
+        print(f"mutation: {name}: {number}/{len(chosen)} {'killed' if code != 0 else 'SURVIVED'}", flush=True)
+    shutil.rmtree(scratch, ignore_errors=True)
+    judged = len(chosen) - len(equivalent)
+    return {"module": name, "paths": paths, "tests": tests, "total": len(chosen), "killed": killed,
+            "equivalent": equivalent, "survivors": survivors, "score": killed / max(1, judged),
+            "seconds": time.monotonic() - start, "sample": (len(chosen), len(everyone), seed)}
+
+
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """The 95% Wilson interval of a rate k/n."""
+    if n == 0:
+        return 0.0, 1.0
+    z, p = 1.96, k / n
+    centre, half = p + z * z / (2 * n), z * ((p * (1 - p) + z * z / (4 * n)) / n) ** 0.5
+    return (centre - half) / (1 + z * z / n), (centre + half) / (1 + z * z / n)
+
+
+def write_row(result: dict) -> None:
+    text = DOC.read_text()
+    if BEGIN not in text:
+        sys.exit(f"mutation: {DOC} has no {BEGIN} marker")
+    head, rest = text.split(BEGIN, 1)
+    table, tail = rest.split(END, 1)
+    rows = {}
+    for line in table.strip().splitlines()[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[cells[0].strip("`")] = line
+    name = result["module"]
+    tests = " ".join(t for t in result["tests"] if t.startswith("tests/"))
+    score = f"{100 * result['score']:.1f}%"
+    if "sample" in result:
+        drawn, everyone, seed = result["sample"]
+        low, high = wilson(result["killed"], drawn - len(result["equivalent"]))
+        score += f" (a sample of {drawn} of {everyone} mutants, seed {seed}; 95%: {100 * low:.0f}-{100 * high:.0f}%)"
+    rows[name] = (f"| `{name}` | {result['killed']} / {result['total'] - len(result['equivalent'])} "
+                  f"| {len(result['equivalent'])} | {len(result['survivors'])} | {score} "
+                  f"| {result['seconds'] / 60:.0f} min | {tests} |")
+    order = [m for m in MODULES if m in rows]
+    lines = ["| module | killed / mutants | equivalent | survived | score | time | tests run |",
+             "|---|---|---|---|---|---|---|", *(rows[m] for m in order)]
+    DOC.write_text(head + BEGIN + "\n" + "\n".join(lines) + "\n" + END + tail)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("modules", nargs="*", help=f"of {', '.join(MODULES)}; default: all, one after the other")
+    parser.add_argument("--keep", action="store_true", help="keep the scratch copy (to rerun `mutmut show` there)")
+    parser.add_argument("--no-doc", action="store_true", help="print the figures only")
+    parser.add_argument("--sample", type=int, metavar="N",
+                        help="run N mutants drawn at random instead of all of them (an estimate, with its interval)")
+    parser.add_argument("--seed", type=int, help="the draw's seed (default: a fresh one, printed)")
+    args = parser.parse_args()
+    unknown = [m for m in args.modules if m not in MODULES]
+    if unknown:
+        parser.error(f"unknown module {unknown[0]!r}: choose from {', '.join(MODULES)}")
+    seed = args.seed if args.seed is not None else int.from_bytes(os.urandom(4), "big")
+    for name in args.modules or list(MODULES):
+        result = run_sample(name, args.sample, seed) if args.sample else run_module(name, args.keep)
+        for mutant_id, status, filename, line, diff, _reason in result["survivors"]:
+            print(f"--- {name}: mutant {mutant_id} {status} at {filename}:{line}\n{diff}\n")
+        print(f"mutation: {name}: {result['killed']} killed of {result['total']} mutants, "
+              f"{len(result['equivalent'])} equivalent, {len(result['survivors'])} not killed: "
+              f"score {100 * result['score']:.1f}% in {result['seconds']:.0f} s")
+        if not args.no_doc:
+            write_row(result)
+
+
+if __name__ == "__main__":
+    main()
