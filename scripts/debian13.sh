@@ -82,6 +82,7 @@ mount_root() {
     mount --rbind /sys "$root/sys"
     mkdir -p "$root/dev/shm"
     trap 'umount_all "$root"' EXIT
+    trap 'exit 143' TERM; trap 'exit 130' INT  # a killed run unmounts too (EXIT runs on exit, not on a signal)
 }
 
 copy_checkout() {

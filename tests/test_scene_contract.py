@@ -86,8 +86,11 @@ def scene_text(data: dict) -> str:
 def scene_data(changes: dict | None = None, base: dict | None = None) -> dict:
     """The base scene's tables with `changes` ({(section, key): value}, None leaves the key out) applied."""
     data = {s: [dict(t) for t in b] if isinstance(b, list) else dict(b) for s, b in (base or BASE).items()}
+    if any(section == "textures" for section, _ in changes or {}) and "textures" not in data:
+        data["textures"] = [{"name": "t", "procedural": "checker"}]  # a texture's keys: one the material uses
+        data["materials"][0]["diffuse_map"] = "t"
     for (section, key), value in (changes or {}).items():
-        table = data.setdefault(section, [{}] if section in ("lights", "materials", "objects") else {})
+        table = data.setdefault(section, [{}] if section in ("lights", "textures", "materials", "objects") else {})
         target = table[0] if isinstance(table, list) else table
         if value is None:
             target.pop(key, None)
@@ -114,6 +117,22 @@ def literal(cell: str):
         return None
 
 
+def _checker_run(texels) -> int:
+    """The width in texels of a checker's first square (where its first row first changes color)."""
+    row = texels[0, :, :3].astype(int)
+    changes = np.flatnonzero((row != row[0]).any(axis=1))
+    return int(changes[0]) if len(changes) else texels.shape[1]
+
+
+def _checker_squares(texels) -> int:
+    return texels.shape[1] // _checker_run(texels)
+
+
+def _checker_colors(texels) -> list:
+    """The checker's two colors, 0-1: its top-left square's and the next square's along the first row."""
+    return [(texels[0, 0, :3] / 255).tolist(), (texels[0, _checker_run(texels), :3] / 255).tolist()]
+
+
 # (section, key) -> what the loaded scene holds for it.
 READ = {
     ("output", "background"): lambda s: s.output.background,
@@ -128,6 +147,12 @@ READ = {
     ("lights", "color"): lambda s: s.lights[0].color,
     ("lights", "intensity"): lambda s: s.lights[0].intensity,
     ("lights", "attenuation"): lambda s: s.lights[0].attenuation,
+    ("textures", "size"): lambda s: list(s.materials[0].diffuse_map.texels.shape[1::-1]),
+    ("textures", "squares"): lambda s: _checker_squares(s.materials[0].diffuse_map.texels),
+    ("textures", "colors"): lambda s: _checker_colors(s.materials[0].diffuse_map.texels),
+    ("textures", "filter"): lambda s: s.materials[0].diffuse_map.filter,
+    ("textures", "wrap"): lambda s: s.materials[0].diffuse_map.wrap,
+    ("textures", "srgb"): lambda s: s.materials[0].diffuse_map.srgb,
     ("materials", "ambient"): lambda s: s.materials[0].ambient,
     ("materials", "diffuse"): lambda s: s.materials[0].diffuse,
     ("materials", "specular"): lambda s: s.materials[0].specular,
@@ -142,7 +167,7 @@ DEFAULTS = [r for r in ROWS if not r.required and literal(r.default) is not None
 
 def test_the_table_is_read_whole():
     sections = {r.section for r in ROWS}
-    assert sections == {"output", "camera", "render", "lights", "materials", "shaders", "objects"}
+    assert sections == {"output", "camera", "render", "lights", "textures", "materials", "shaders", "objects"}
     assert {("output", "width"), ("camera", "fov_y"), ("materials", "shininess"), ("objects", "transform")} <= {
         (r.section, r.key) for r in ROWS}
     assert all((r.section, r.key) in READ for r in DEFAULTS), [r for r in DEFAULTS if (r.section, r.key) not in READ]
@@ -247,7 +272,7 @@ def test_at_most_sixteen_lights():
 # ---- choices: every listed one accepted, a wrong one refused with the list ---------------------------------
 
 CHOICE_KEYS = {("output", "format"), ("render", "precision"), ("render", "cull"), ("lights", "attenuation"),
-               ("objects", "shading"), ("objects", "topology")}
+               ("textures", "filter"), ("textures", "wrap"), ("objects", "shading"), ("objects", "topology")}
 
 
 def choice_cases():
@@ -282,7 +307,7 @@ def test_a_choice_not_listed_is_refused_with_the_list(where):
         changes.update({("objects", "mesh"): None, ("objects", "vertices"): [[0, 0, 0], [1, 0, 0], [0, 1, 0]]})
     with pytest.raises(InputError) as info:
         load(changes)
-    assert info.value.key == f"{where[0]}[0].{where[1]}" if where[0] in ("lights", "objects") else \
+    assert info.value.key == f"{where[0]}[0].{where[1]}" if where[0] in ("lights", "textures", "objects") else \
         info.value.key == f"{where[0]}.{where[1]}"
     assert "not one of" in info.value.message
 

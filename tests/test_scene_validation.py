@@ -95,9 +95,9 @@ def test_unknown_table_and_missing_required():
     assert error_of(BASE + "\n[render2]\ncull = 'back'\n").key == "render2"
     err = error_of(BASE.replace("width = 64\n", ""))
     assert err.key == "output.width" and "missing" in err.message
-    # The required table is reported missing first (the unknown [outptu] would be the next error).
+    # The unknown key is reported first, with the known key it misspells (the missing [output] would be next).
     misspelled = error_of(BASE.replace("[output]", "[outptu]"))
-    assert misspelled.key == "output" and misspelled.message == "required table [output] is missing"
+    assert misspelled.key == "outptu" and misspelled.message == "unknown key (did you mean 'output'?)"
 
 
 def test_too_many_lights():

@@ -79,6 +79,7 @@ class PipelineCache:
             device, vk.VkPipelineLayoutCreateInfo(pSetLayouts=set_layouts), None)
         self._capture_layouts = None
         self._object_index_layout = None
+        self._texture_layouts = None
 
     def object_index_layout(self):
         """The pipeline layout of frames writing the object_id output: + the object index (a push constant)."""
@@ -88,8 +89,6 @@ class PipelineCache:
             self._object_index_layout = vk.vkCreatePipelineLayout(self.ctx.device, vk.VkPipelineLayoutCreateInfo(
                 pSetLayouts=set_layouts, pPushConstantRanges=ranges), None)
         return self._object_index_layout
-
-        self._texture_layouts = None
 
     def texture_layouts(self):
         """(set-1 layout, pipeline layout, capture pipeline layout) of programs that sample a diffuse_map:
