@@ -441,7 +441,8 @@ def _scene_doc() -> dict:
     return {"output": {"width": 8, "height": 8},
             "camera": {"projection": "perspective", "eye": [0, 0, 4], "target": [0, 0, 0], "fov_y": 40,
                        "near": 0.1, "far": 10},
-            "lights": [{"type": "point", "position": [1, 2, 3]}], "materials": [{"name": "m"}],
+            "lights": [{"type": "point", "position": [1, 2, 3]}],
+            "textures": [{"name": "t", "procedural": "checker"}], "materials": [{"name": "m"}],
             "objects": [{"mesh": "cube", "material": "m",
                          "transform": [{"rotate": {"axis": [0, 1, 0], "degrees": 30}}]}]}
 
@@ -451,7 +452,7 @@ def _misspell_in(doc: dict, table: str, key: str, wrong: str) -> tuple[str, dict
     the key path the error must name and the table that holds `wrong`."""
     if table == "scene":
         holder, path = doc, wrong
-    elif table in ("lights", "materials", "objects"):
+    elif table in ("lights", "textures", "materials", "objects"):
         holder, path = doc[table][0], f"{table}[0].{wrong}"
     elif table == "transform":
         holder, path = {}, f"objects[0].transform[0].{wrong}"
@@ -493,7 +494,7 @@ def test_every_key_of_every_scene_table_misspelled_in_toml_gets_its_hint(table, 
 
 
 _BUILDER_CALLS = {"output": "output", "camera": "camera", "render": "settings", "shaders": "shaders",
-                  "lights": "light", "materials": "material", "objects": "object"}
+                  "lights": "light", "textures": "texture", "materials": "material", "objects": "object"}
 
 
 @pytest.mark.parametrize("table, key", [(t, k) for t, k in _SCENE_KEYS if t in _BUILDER_CALLS])
@@ -509,7 +510,7 @@ def test_every_key_misspelled_in_a_builder_call_is_refused_at_that_call_with_its
     line = line_below()
     with pytest.raises(InputTypeError) as info:
         call(**keys)
-    entry = f"{table}[0]" if table in ("lights", "materials", "objects") else table
+    entry = f"{table}[0]" if table in ("lights", "textures", "materials", "objects") else table
     assert where(info.value) == (HERE, line, f"{entry}.{wrong}"), str(info.value)
     _check_hint(info.value.message, key, wrong, set(others), KNOWN_KEYS[table])
 

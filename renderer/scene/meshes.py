@@ -188,7 +188,8 @@ def _concat(meshes: list[Mesh]) -> Mesh:
     return Mesh(np.concatenate([m.positions for m in meshes]),
                 np.concatenate([m.normals for m in meshes]), None,
                 np.concatenate([m.indices + o for m, o in zip(meshes, offsets, strict=True)]).astype(np.uint32),
-                texcoords=np.concatenate([m.texcoords for m in meshes]))
+                texcoords=np.concatenate([m.texcoords for m in meshes])
+                if all(m.texcoords is not None for m in meshes) else None)
 
 
 _BUILDERS = {"sphere": sphere, "cube": cube, "plane": plane, "torus": torus, "teapot": teapot}
