@@ -126,8 +126,9 @@ def read_text(path: str | os.PathLike[str], kind: str, what: str) -> str:
         raise InputError(f"{what} not found", file=shown) from None
     except OSError as exc:
         raise InputError(f"cannot read {what}: {refusal(exc)}", file=shown) from None
-    except ValueError as exc:  # a NUL byte in the path
-        raise InputError(f"cannot read {what}: {exc}", file=shown) from None
+    except ValueError as exc:  # a NUL byte in the path: worded here, as Python's words vary by version
+        reason = "the path holds a NUL byte" if "null" in str(exc) else str(exc)
+        raise InputError(f"cannot read {what}: {reason}", file=shown) from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -114,7 +114,7 @@ def test_read_text_words_each_failure_at_the_path(tmp_path):
     assert info.value.line == 3 and "not UTF-8 text (invalid start byte at byte 17)" in str(info.value)
     with pytest.raises(InputError) as info:
         files.read_text(str(tmp_path / "nul\0.toml"), "scene", "scene")
-    assert "cannot read scene: embedded null byte" in str(info.value)
+    assert str(info.value).endswith(": cannot read scene: the path holds a NUL byte")
     (tmp_path / "ok.toml").write_text("é")
     assert files.read_text(tmp_path / "ok.toml", "scene", "scene") == "é"
 
