@@ -170,10 +170,30 @@ def wrap_linear_8bit(s: np.ndarray, size: int, wrap: str):
 
 
 def lerp_8bit(weight: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """gallivm's 8-bit lerp with a weight w in 0-255 meaning w/256 (lp_build_lerp_simple, prescaled weights):
-    a + floor((w (b - a) + 128) / 256), pmulhrsw's rounding (SSSE3/AVX2, Mesa 22.3 and 25.x)."""
+    """gallivm's 8-bit lerp with a weight w in 0-255 meaning w/256 (lp_build_lerp_simple, prescaled weights),
+    rounded as the active generation rounds it: lerp_8bit_pmulhrsw on Mesa 22.3 and 25.x, lerp_8bit_half_even
+    from 26.1 (measured: the coordinate sweep of tests/test_textures.py on 26.1.6)."""
+    if eight_bit_lerp_rounds_half_even():
+        return lerp_8bit_half_even(weight, a, b)
+    return lerp_8bit_pmulhrsw(weight, a, b)
+
+
+def lerp_8bit_pmulhrsw(weight: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a + floor((w (b - a) + 128) / 256): pmulhrsw's rounding (SSSE3/AVX2)."""
     a = a.astype(np.int64)
     return a + ((weight * (b.astype(np.int64) - a) + 128) >> 8)
+
+
+def lerp_8bit_half_even(weight: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a + round_half_even(w (b - a) / 256)."""
+    a = a.astype(np.int64)
+    return a + np.rint(weight * (b.astype(np.int64) - a) / 256).astype(np.int64)
+
+
+def eight_bit_lerp_rounds_half_even() -> bool:
+    """Mesa 26.1 rounds the 8-bit lerp half to even (so does 26.2, read from its source); 22.3 and 25.x
+    round as pmulhrsw. Read from the active rule set's Mesa series (reference/rules.py)."""
+    return rules.active().series >= (26, 1)
 
 
 def wrap_linear_float(s: np.ndarray, size: int, wrap: str):
@@ -215,9 +235,9 @@ def wrap_linear_float(s: np.ndarray, size: int, wrap: str):
 def repeat_takes_fraction_first() -> bool:
     """The float path's repeat of a power-of-two size: Mesa 22.3 computes s * W - 0.5 and masks the texel
     indices; 25.0 wraps first as for other sizes, fract(s) * W - 0.5 (measured: tests/test_textures.py's
-    sweep, sRGB repeat 4x4, differs in the weight's last bits otherwise). Read from the active rule set's
-    Mesa series (reference/rules.py): 26.1 was not measured with textures and is taken as 25.0."""
-    return rules.active().series >= (25, 0)
+    sweep, sRGB repeat 4x4, differs in the weight's last bits otherwise); 26.1 masks as 22.3 does (measured:
+    the same sweep on 26.1.6). Read from the active rule set's Mesa series (reference/rules.py)."""
+    return (25, 0) <= rules.active().series < (26, 1)
 
 
 def fma32(a, b, c) -> np.ndarray:

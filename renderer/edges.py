@@ -45,7 +45,7 @@ def edge_mask(scene: Scene | PreparedScene, subpixels: float = 3.0, stages=None)
         for transpose in (False, True):
             xs, ys, pieces = _near_centers(a, b, piece, tolerance, transpose, width, height)
             if depth_test:
-                z = _plane_depth(window[pieces], xs + 0.5, ys + 0.5)
+                z = _plane_depth(window[pieces], xs + 0.5, ys + 0.5, scene.render.reversed_z)
                 # Hidden behind the stored depth (with a margin for the plane's own rounding): not a tie.
                 margin = 1e-5
                 visible = (z >= stored[ys, xs] - margin) if scene.render.reversed_z else (
@@ -55,8 +55,9 @@ def edge_mask(scene: Scene | PreparedScene, subpixels: float = 3.0, stages=None)
     return mask
 
 
-def _plane_depth(tri: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Window depth of each triangle's plane at (x, y); degenerate pieces count as in front."""
+def _plane_depth(tri: np.ndarray, x: np.ndarray, y: np.ndarray, reversed_z: bool = False) -> np.ndarray:
+    """Window depth of each triangle's plane at (x, y); degenerate pieces count as in front (nearest: -inf,
+    with reversed Z +inf)."""
     v0, v1, v2 = tri[:, 0], tri[:, 1], tri[:, 2]
     e1, e2 = v1[:, :2] - v0[:, :2], v2[:, :2] - v0[:, :2]
     area2 = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
@@ -65,7 +66,7 @@ def _plane_depth(tri: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         b1 = (dx * e2[:, 1] - dy * e2[:, 0]) / area2
         b2 = (e1[:, 0] * dy - e1[:, 1] * dx) / area2
     z = v0[:, 2] + b1 * (v1[:, 2] - v0[:, 2]) + b2 * (v2[:, 2] - v0[:, 2])
-    return np.where(np.isfinite(z), z, -np.inf)
+    return np.where(np.isfinite(z), z, np.inf if reversed_z else -np.inf)
 
 
 def _near_centers(a, b, piece, tolerance, transpose, width, height):

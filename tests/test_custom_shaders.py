@@ -244,6 +244,7 @@ def test_watch_sees_an_edit_made_during_its_render(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
             proc.wait()
 
 
@@ -280,6 +281,7 @@ def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
 
 
 def _watch(tmp_path, scene, *extra):
@@ -319,6 +321,7 @@ def test_watch_recovers_when_the_fix_is_made_in_an_included_file(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
 
 
 def test_watch_broken_from_its_first_render_follows_the_include_that_breaks_it(tmp_path):
@@ -335,6 +338,7 @@ def test_watch_broken_from_its_first_render_follows_the_include_that_breaks_it(t
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
 
 
 def test_ctrl_c_ends_watch_with_exit_130(tmp_path):
@@ -351,6 +355,7 @@ def test_ctrl_c_ends_watch_with_exit_130(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
 
 
 # ---------------------------------------------------------------- errors that point at the right thing

@@ -359,12 +359,13 @@ def _sweep_scene(filt, wrap, srgb, size):
 @pytest.mark.parity
 @pytest.mark.parametrize("path, mutation", [
     ("8-bit", lambda w, a, b: a.astype(np.int64) + ((w * (b.astype(np.int64) - a)) >> 8)),  # no rounding
-    ("8-bit", lambda w, a, b: a.astype(np.int64) + np.rint(w * (b.astype(np.int64) - a) / 256).astype(np.int64)),
+    ("8-bit", lambda w, a, b: (sample.lerp_8bit_pmulhrsw if sample.eight_bit_lerp_rounds_half_even()
+                               else sample.lerp_8bit_half_even)(w, a, b)),  # the other generations' rounding
     ("float", lambda w, a, b: (np.float32(a) + np.float32(w) * (np.float32(b) - np.float32(a))).astype(np.float32)),
 ])
 def test_the_sweep_tells_other_filter_arithmetic_apart(render, monkeypatch, path, mutation):
-    """The sweep's scenes catch a lerp rounded otherwise: truncated or half-even 8-bit weights (the latter is
-    what Mesa 26.2 does), an unfused float lerp."""
+    """The sweep's scenes catch a lerp rounded otherwise: truncated 8-bit weights, the other generations'
+    rounding (half-even from Mesa 26.1, pmulhrsw's before), an unfused float lerp."""
     import reference
 
     scene = _sweep_scene("linear", "repeat", path == "float", (4, 4))
