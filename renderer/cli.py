@@ -305,6 +305,8 @@ def _frame_pattern(path: str, option: str) -> str:
 
 
 def cmd_watch(args) -> int:
+    import signal
+    import threading
     from pathlib import Path
 
     import watchfiles
@@ -352,12 +354,21 @@ def cmd_watch(args) -> int:
             directories = sorted({str(Path(f).parent) for f in files if Path(f).parent.is_dir()})
             # The watcher is armed by the first value it yields (a change, or an empty set after rust_timeout
             # ms); from then on it sees every change, and the signatures cover the time before.
-            # Ctrl-C raises KeyboardInterrupt here as anywhere: main's one line and exit 130.
-            for changes in watchfiles.watch(*directories, debounce=100, step=20, rust_timeout=250,
-                                            watch_filter=lambda _c, path, watched=watched: path in watched,
-                                            yield_on_timeout=True, raise_interrupt=True):
-                if changes or _signatures(read.keys()) != read:
-                    break
+            # Ctrl-C while waiting only stops the watcher (a KeyboardInterrupt raised inside it, or between two
+            # of its steps, could leave it half closed); once it has ended cleanly, KeyboardInterrupt: main's one
+            # line and exit 130. While rendering, Ctrl-C raises as anywhere.
+            stop = threading.Event()
+            previous = signal.signal(signal.SIGINT, lambda _signum, _frame, stop=stop: stop.set())
+            try:
+                for changes in watchfiles.watch(*directories, debounce=100, step=20, rust_timeout=250,
+                                                watch_filter=lambda _c, path, watched=watched: path in watched,
+                                                yield_on_timeout=True, raise_interrupt=False, stop_event=stop):
+                    if stop.is_set() or changes or _signatures(read.keys()) != read:
+                        break
+            finally:
+                signal.signal(signal.SIGINT, previous)
+            if stop.is_set():
+                raise KeyboardInterrupt
 
 
 
