@@ -98,14 +98,20 @@ def mutated_line(diff: str) -> str:
     return added[0] if added else ""
 
 
-def run_module(name: str, keep: bool) -> dict:
-    paths, tests = MODULES[name]
+def _scratch(name: str):
+    """(python, scratch folder, its copy of the tree, the environment that imports that copy first)."""
     python = str(ROOT / ".venv" / "bin" / "python")
     scratch = Path(tempfile.mkdtemp(prefix=f"renderer-mutation-{name}-"))
     tree = scratch / "tree"
     copy_tree(tree)
     env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
     env.pop("RENDERER_VALIDATION", None)
+    return python, scratch, tree, env
+
+
+def run_module(name: str, keep: bool) -> dict:
+    paths, tests = MODULES[name]
+    python, scratch, tree, env = _scratch(name)
     runner = " ".join([python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
                        *(f"'{t}'" if " " in t else t for t in tests)])
     start = time.monotonic()
@@ -157,12 +163,7 @@ def run_sample(name: str, count: int, seed: int) -> dict:
     from mutmut import Context, list_mutations, mutate
 
     paths, tests = MODULES[name]
-    python = str(ROOT / ".venv" / "bin" / "python")
-    scratch = Path(tempfile.mkdtemp(prefix=f"renderer-mutation-{name}-"))
-    tree = scratch / "tree"
-    copy_tree(tree)
-    env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
-    env.pop("RENDERER_VALIDATION", None)
+    python, scratch, tree, env = _scratch(name)
     command = [python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests]
     files = sorted(str(p.relative_to(tree)) for path in paths for p in
                    ([tree / path] if path.endswith(".py") else sorted((tree / path).glob("*.py"))))
