@@ -34,6 +34,18 @@ def _bits(a: np.ndarray) -> np.ndarray:
     return a.view(np.uint32) if a.dtype == np.float32 else a
 
 
+def _mismatch(label: str, key: str, vk: np.ndarray, ref: np.ndarray) -> str:
+    """Where two outputs differ: the count and the first pixels with both values (a rare failure must say
+    enough to be understood from its log alone)."""
+    if vk.shape != ref.shape:
+        return f"{label}: {key}: shapes {vk.shape} and {ref.shape}"
+    differ = _bits(vk) != _bits(ref)
+    pixels = np.argwhere(differ.reshape(differ.shape[0], differ.shape[1], -1).any(axis=2))
+    shown = "; ".join(f"(y {y}, x {x}) vulkan {vk[y, x].tolist()} reference {ref[y, x].tolist()}"
+                      for y, x in pixels[:6])
+    return f"{label}: {key}: {len(pixels)} pixel(s) differ: {shown}"
+
+
 def _plane(projection: str, reversed_z: bool = False, samples: int = 1) -> renderer.SceneBuilder:
     """A plane z = -2 filling a camera at the origin looking down -z, its normal +z."""
     scene = renderer.SceneBuilder()
@@ -136,7 +148,7 @@ def _assert_exact_where_compare_is(scene, vk: dict, ref: dict, label: str):
             continue
         result = comparison.stages[stage]
         if result.mismatches == 0:
-            assert np.array_equal(_bits(vk[key]), _bits(ref[key])), f"{label}: {key}"
+            assert np.array_equal(_bits(vk[key]), _bits(ref[key])), _mismatch(label, key, vk[key], ref[key])
         else:
             assert result.count("unknown") == 0, f"{label}: {stage}: {result.as_dict()}"
     assert vk["object_names"] == ref["object_names"]
@@ -186,7 +198,13 @@ def test_outputs_of_generated_scenes_equal_the_references(tmp_path):
             scene = _generated(seed, tmp_path)
         names = ALL if scene.render.depth_test else ("color", "normal", "object_id")
         vk, ref = _outputs_both(scene, names)
-        _assert_exact_where_compare_is(scene, vk, ref, f"seed {seed}")
+        try:
+            _assert_exact_where_compare_is(scene, vk, ref, f"seed {seed}")
+        except AssertionError:  # keep the scene: the generator's text, to rerun it alone
+            results = ROOT / "tests" / "results"
+            results.mkdir(exist_ok=True)
+            (results / f"outputs-seed-{seed}.toml").write_text(generate(seed, tmp_path))
+            raise
         judged += 1
     assert judged == len(seeds)
 
