@@ -267,16 +267,21 @@ def test_real_peer_agrees_with_ours(render, name, module):
         peer.open()
     except base.Unavailable as exc:
         pytest.skip(str(exc))
+    turned = SMALL.at_frame(3, 8, 360.0)  # a turntable's view: the peer rewrites its uniforms only
     try:
         frame = peer.prepare(SMALL)
-        theirs = frame.render()
+        theirs = np.array(frame.render())
+        frame.update(turned)
+        theirs_turned = np.array(frame.render())
         frame.close()
     finally:
         peer.close()
-    ours = render(SMALL)
-    check = checks.check_images(ours, theirs)
-    assert check["agrees"], check
+    ours, ours_turned = render(SMALL), render(turned)
+    for mine, peer_image in ((ours, theirs), (ours_turned, theirs_turned)):
+        check = checks.check_images(mine, peer_image)
+        assert check["agrees"], check
     assert (ours[..., :3] > 0).any()  # the sphere is there, not just two empty frames agreeing
+    assert not np.array_equal(ours, ours_turned)  # the lights stay: the turned view looks different
 
 
 def test_objects_figure_times_only_peers_that_agree():

@@ -108,11 +108,13 @@ class _WgpuFrame:
         self.readback = device.create_buffer(size=self.row_bytes * h,
                                              usage=wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.COPY_DST)
         buf = wgpu.BufferUsage
-        frame_ubo = device.create_buffer_with_data(data=frame_block, usage=buf.UNIFORM)
-        self.draws = []
+        frame_ubo = self.frame_ubo = device.create_buffer_with_data(data=frame_block,
+                                                                   usage=buf.UNIFORM | buf.COPY_DST)
+        self.draws, self.object_ubos = [], []
         for obj in objects:
             pipeline = peer.pipeline(obj, scene.render.depth_test)
-            object_ubo = device.create_buffer_with_data(data=obj.block, usage=buf.UNIFORM)
+            object_ubo = device.create_buffer_with_data(data=obj.block, usage=buf.UNIFORM | buf.COPY_DST)
+            self.object_ubos.append(object_ubo)
             bind_group = device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
                 {"binding": 0, "resource": {"buffer": frame_ubo, "offset": 0, "size": len(frame_block)}},
                 {"binding": 1, "resource": {"buffer": object_ubo, "offset": 0, "size": len(obj.block)}}])
@@ -122,6 +124,13 @@ class _WgpuFrame:
             if obj.indices is not None:
                 index = device.create_buffer_with_data(data=obj.indices.tobytes(), usage=buf.INDEX)
             self.draws.append((pipeline, bind_group, vertex, index, obj.vertex_count))
+
+    def update(self, scene):
+        """Another frame of the same scene (a turntable's): rewrite the uniform buffers only."""
+        queue = self.device.queue
+        queue.write_buffer(self.frame_ubo, 0, layouts.pack_frame(scene).tobytes())
+        for ubo, obj in zip(self.object_ubos, scene.objects, strict=True):
+            queue.write_buffer(ubo, 0, layouts.pack_object(scene, obj).tobytes())
 
     def render(self) -> np.ndarray:
         # wgpu cannot resubmit a command buffer: encoding every frame is how wgpu is used, and its cost.
