@@ -7,8 +7,10 @@ pipeline then shades (fragment stage) and writes in the attachment's format (out
 Vulkan spec (fragops.adoc): with the depth test on (D32_SFLOAT, compare LESS, writes on, cleared to 1.0)
 fragments are tested and written in primitive order, so the sample keeps the *first* fragment with the
 smallest depth below the stored one (a later equal depth fails LESS); with the test off (no depth
-attachment) the *last* fragment wins. No blending: the color is the winner's. The D32 buffer stores
-float32, so the comparison is exactly float32's. Reversed Z: GREATER, cleared to 0.
+attachment) the *last* fragment wins; the color is the winner's. A transparent object writes no depth:
+every one of its fragments that passes the test against the stored depth is blended, in primitive order
+(`passing`, then blend.py). The D32 buffer stores float32, so the comparison is exactly float32's.
+Reversed Z: GREATER, cleared to 0.
 """
 
 from __future__ import annotations
@@ -56,3 +58,13 @@ def winners(sample_id: np.ndarray, depth: np.ndarray, order: np.ndarray, stored:
     best = np.full(len(stored), np.iinfo(np.int64).max, np.int64)
     np.minimum.at(best, sample_id, key)
     return np.flatnonzero((best[sample_id] == key) & (depth < stored[sample_id]))
+
+
+def passing(sample_id: np.ndarray, depth: np.ndarray, stored: np.ndarray | None, greater: bool = False):
+    """A transparent draw (depth writes off): the indices of every candidate that passes the test against the
+    stored depth (all of them with the test off), in candidate order. NaN passes neither LESS nor GREATER."""
+    if stored is None:
+        return np.arange(len(sample_id))
+    depth = np.asarray(depth, np.float32)
+    held = stored[sample_id]
+    return np.flatnonzero(depth > held if greater else depth < held)

@@ -30,7 +30,7 @@ from renderer.errors import InputError
 from renderer.scene.model import Scene
 from renderer.scene.prepared import PreparedScene, as_prepared
 
-from . import assembly, clip, depth, interpolate, output, rasterize, resolve, rules, shaders, viewport
+from . import assembly, blend, clip, depth, interpolate, output, rasterize, resolve, rules, shaders, viewport
 
 TILES = (512, 256)  # tile sizes, pixels, largest first: see _tile_size
 
@@ -210,6 +210,9 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
     prepared = as_prepared(prepared or scene)  # the same refusals as the Vulkan side (check_clip_range)
     draws = list(_parallel(lambda i: prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None,
                                                   tile), range(len(scene.objects))))
+    # Scene order, or with transparent objects the opaque ones first, then the rest back to front
+    # (variant.draw_order): the order the Vulkan executor records the draws in.
+    ordered = [draws[i] for i in prepared.key.order] if prepared.key.order else draws
     background = output.encode(np.asarray([out.background], np.float32), fmt)[0]
     image = np.empty((height, width, 4), output.storage_dtype(fmt))
     st = None
@@ -237,7 +240,7 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
         zbuf = np.full(tw * th * samples, far, np.float32) if depth_test else None
         cbuf = np.empty((tw * th * samples, 4), image.dtype)
         _fill_rows(cbuf, background)
-        for d in draws:
+        for d in ordered:
             rows = d.tile_rows.get(index)
             if rows is not None:
                 _draw_tile(d, region, rows, samples, fmt, zbuf, cbuf, st, tile_stats)
@@ -421,12 +424,16 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
         cand_sample = np.concatenate(cand_sample)
         cand_depth = np.concatenate(cand_depth)
         cand_order = frags.prim[cand_frag]
-    win = depth.winners(cand_sample, cand_depth, cand_order, zbuf, d.greater)
+    mode = d.key.blend
+    if mode:  # transparent: every passing fragment is blended in order, none writes depth (blend.py)
+        win = depth.passing(cand_sample, cand_depth, zbuf, d.greater)
+    else:
+        win = depth.winners(cand_sample, cand_depth, cand_order, zbuf, d.greater)
     if not len(win):
         return
     win_frag = win if cand_frag is None else cand_frag[win]
     win_sample = cand_sample[win]
-    if zbuf is not None:
+    if zbuf is not None and not mode:
         zbuf[win_sample] = cand_depth[win]
     # Fragment stage, once per winning pixel (at 1x each winner is its own fragment).
     if cand_frag is None:
@@ -444,7 +451,18 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
         varyings[name] = values[prim]
     color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, d.diffuse_map)
     encoded = output.encode(color, fmt)
-    _scatter_rows(cbuf, win_sample, encoded if inverse is None else encoded[inverse])
+    if mode:
+        source = encoded if inverse is None else encoded[inverse]
+        rounds = blend.in_order(win_sample, cand_order[win])
+        for chosen in rounds:
+            at = win_sample[chosen]
+            cbuf[at] = blend.blend(source[chosen], cbuf[at], mode)
+        # The stage images hold each sample's last blended fragment (what the capture attachments keep).
+        last = _last_of_each(win_sample, rounds)
+        win, win_frag, win_sample = win[last], win_frag[last], win_sample[last]
+        inverse = last if inverse is None else inverse[last]  # the shaded row of each kept candidate
+    else:
+        _scatter_rows(cbuf, win_sample, encoded if inverse is None else encoded[inverse])
     if st is not None:
         if inverse is None:
             inverse = slice(None)
@@ -461,3 +479,11 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
             # A varying this object's program lacks is NaN where it wins ("none"), also over an earlier
             # object's value there: docs/exactness.md, "Varyings of mixed programs".
             arr[yy, xx, s] = varyings[name][inverse].astype(np.float32) if name in varyings else np.nan
+
+
+def _last_of_each(sample_id: np.ndarray, rounds: list) -> np.ndarray:
+    """The indices of each sample's last candidate of `rounds` (blend.in_order)."""
+    last = np.full(int(sample_id.max()) + 1, -1, np.int64)
+    for chosen in rounds:
+        last[sample_id[chosen]] = chosen
+    return last[last >= 0]

@@ -460,7 +460,14 @@ def mesh_frag(key: PipelineKey, u: Uniforms, varyings: dict[str, np.ndarray], co
     dt = u.diffuse.dtype
     if key.program.fragment_shader is None:
         color = fragment(u, varyings, key=key, diffuse_map=diffuse_map)
-        return color if color.ndim == 2 else np.repeat(color.astype(dt)[None], count, axis=0)
+        color = color if color.ndim == 2 else np.repeat(color.astype(dt)[None], count, axis=0)
+        if key.program.opacity:  # mesh.frag HAS_OPACITY: alpha = opacity (times the map's alpha)
+            color = np.array(color, copy=True)
+            alpha = u.diffuse[3]
+            if key.program.diffuse_map:
+                alpha = np.float32(alpha) * sample.texture(diffuse_map, varyings[interfaces.UV.name])[:, 3]
+            color[:, 3] = alpha
+        return color
     out = np.asarray(_call_twin(twin, "fragment", key, u, varyings), dtype=dt)
     if out.shape != (count, 4):
         raise InputError(f"the numpy twin's fragment() returned shape {out.shape}, not ({count}, 4)",

@@ -68,7 +68,7 @@ OBJECT_BLOCK = Block("ObjectUniforms", "object", 1, (
     ("world_from_object", "mat4", 0),
     ("normal_from_object", "mat4", 0),  # inverse transpose of the upper 3x3, in a mat4 for std140 simplicity
     ("ambient", "vec4", 0),
-    ("diffuse", "vec4", 0),
+    ("diffuse", "vec4", 0),  # rgb: diffuse color; w: opacity (read only by transparent programs)
     ("specular", "vec4", 0),  # rgb: specular color; w: shininess
 ))
 
@@ -121,7 +121,7 @@ def pack_object(scene: Scene, obj: SceneObject) -> np.ndarray:
     block["normal_from_object"][0] = _column_major(normal)
     m = obj.material
     block["ambient"][0] = (*m.ambient, 0.0)
-    block["diffuse"][0] = (*m.diffuse, 1.0)
+    block["diffuse"][0] = (*m.diffuse, m.opacity)  # w: the alpha of a transparent material
     block["specular"][0] = (*m.specular, m.shininess)
     return block
 

@@ -88,7 +88,9 @@ mount_root() {
 copy_checkout() {
     mkdir -p "$root/project"
     # The root keeps its own .venv, .drivers and caches; everything else is this checkout as it is now.
-    rsync -a --delete --exclude=/.venv/ --exclude=/.drivers/ --exclude=/.cache/ --exclude=/out/ \
+    # No trailing slash on .venv and .drivers: a worktree's may be symlinks (to the main checkout's), which
+    # a directory-only pattern would copy over the root's own.
+    rsync -a --delete --exclude=/.venv --exclude=/.drivers --exclude=/.cache/ --exclude=/out/ \
         --exclude=/tests/results/ --exclude=__pycache__/ --exclude=/.pytest_cache/ --exclude=/.ruff_cache/ --exclude=*.egg-info/ \
         ./ "$root/project/"
 }

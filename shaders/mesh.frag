@@ -39,6 +39,14 @@ void main() {
 #else
     out_color = vec4(object.diffuse.rgb, 1.0);
 #endif
+#ifdef HAS_OPACITY
+    // A transparent material (docs/transparency.md): its opacity is the alpha, times the map's alpha.
+#ifdef HAS_DIFFUSE_MAP
+    out_color.a = object.diffuse.a * texture(diffuse_map, uv).a;
+#else
+    out_color.a = object.diffuse.a;
+#endif
+#endif
 #ifdef CAPTURE
     capture_fragment();
 #endif

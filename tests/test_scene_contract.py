@@ -157,6 +157,8 @@ READ = {
     ("materials", "diffuse"): lambda s: s.materials[0].diffuse,
     ("materials", "specular"): lambda s: s.materials[0].specular,
     ("materials", "shininess"): lambda s: s.materials[0].shininess,
+    ("materials", "opacity"): lambda s: s.materials[0].opacity,
+    ("materials", "blend"): lambda s: s.materials[0].blend,
     ("shaders", "defines"): lambda s: dict(s.defines),
     ("shaders", "include"): lambda s: list(s.include_dirs),
     ("objects", "topology"): lambda s: s.objects[0].mesh.topology,
@@ -219,6 +221,9 @@ def bound_cases():
             below = [0, -1e-6, 0] if row.takes.startswith("rgb") else -1e-6
             cases += [(f"{row.section}.{row.key}=0", {where: value}, True),
                       (f"{row.section}.{row.key}<0", {where: below}, False)]
+        if row.takes.startswith("0 to 1"):
+            cases += [(f"{row.key}=0", {where: 0.0}, True), (f"{row.key}=1", {where: 1.0}, True),
+                      (f"{row.key}<0", {where: -1e-6}, False), (f"{row.key}>1", {where: 1 + 1e-6}, False)]
         if "0 < fov_y < 180" in row.takes:
             cases += [("fov_y=0", {where: 0}, False), ("fov_y=180", {where: 180}, False),
                       ("fov_y=tiny", {where: 1e-3}, True), ("fov_y=179.999", {where: 179.999}, True)]
@@ -272,7 +277,8 @@ def test_at_most_sixteen_lights():
 # ---- choices: every listed one accepted, a wrong one refused with the list ---------------------------------
 
 CHOICE_KEYS = {("output", "format"), ("render", "precision"), ("render", "cull"), ("lights", "attenuation"),
-               ("textures", "filter"), ("textures", "wrap"), ("objects", "shading"), ("objects", "topology")}
+               ("textures", "filter"), ("textures", "wrap"), ("objects", "shading"), ("objects", "topology"),
+               ("materials", "blend")}
 
 
 def choice_cases():
@@ -307,7 +313,8 @@ def test_a_choice_not_listed_is_refused_with_the_list(where):
         changes.update({("objects", "mesh"): None, ("objects", "vertices"): [[0, 0, 0], [1, 0, 0], [0, 1, 0]]})
     with pytest.raises(InputError) as info:
         load(changes)
-    assert info.value.key == f"{where[0]}[0].{where[1]}" if where[0] in ("lights", "textures", "objects") else \
+    listed = ("lights", "textures", "materials", "objects")
+    assert info.value.key == f"{where[0]}[0].{where[1]}" if where[0] in listed else \
         info.value.key == f"{where[0]}.{where[1]}"
     assert "not one of" in info.value.message
 

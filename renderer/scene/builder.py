@@ -168,7 +168,7 @@ class SceneBuilder:
 
     def material(self, **keys) -> SceneBuilder:
         """One [[materials]] entry: name (required), ambient, diffuse, specular, shininess, diffuse_map (a
-        texture's name)."""
+        texture's name), opacity (0-1), blend ("alpha" or "add")."""
         return self._append("materials", keys)
 
     def texture(self, **keys) -> SceneBuilder:

@@ -23,6 +23,7 @@ from . import meshes, transforms
 from . import textures as texture_images
 from .locate import KeyLines
 from .model import (
+    BLEND_MODES,
     CULL_MODES,
     DEFAULT_MATERIAL,
     FORMATS,
@@ -67,7 +68,7 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
     "limits": ("triangles", "geometry_bytes"),
     "lights": ("name", "type", "position", "direction", "attenuation", "color", "intensity"),
     "textures": ("name", "file", "procedural", "texels", "size", "squares", "colors", "filter", "wrap", "srgb"),
-    "materials": ("name", "ambient", "diffuse", "specular", "shininess", "diffuse_map"),
+    "materials": ("name", "ambient", "diffuse", "specular", "shininess", "diffuse_map", "opacity", "blend"),
     "shaders": ("vertex", "fragment", "twin", "defines", "include"),
     "objects": ("name", "mesh", "vertices", "colors", "normals", "texcoords", "indices", "topology", "shading",
                 "material",
@@ -884,7 +885,14 @@ def _build_material(ctx: _Context, raw, path: tuple, textures: dict | None = Non
         shininess=t.take("shininess", "float", default=32.0, minimum=0.0),
         origin=ctx.origin(path),
         diffuse_map=diffuse_map,
+        opacity=t.take("opacity", "float", default=1.0, minimum=0.0, maximum=1.0),
+        blend=t.take("blend", "str", default="alpha", choices=BLEND_MODES),
     )
+    if material.transparent and ctx.output_format != "rgba8":
+        # lavapipe blends float attachments in float32 (not reproduced by the reference): rgba8 only.
+        key = "opacity" if material.opacity < 1.0 else "blend"
+        ctx.error(path + (key,), f"a transparent material needs output.format = \"rgba8\" (blending is "
+                  f"reproduced in 8-bit UNORM only), not \"{ctx.output_format}\"")
     t.finish()
     return material
 

@@ -26,6 +26,7 @@ PROJECTIONS = ("perspective", "orthographic", "screen")
 MAX_LIGHTS = 16
 TEXTURE_FILTERS = ("nearest", "linear")
 TEXTURE_WRAPS = ("repeat", "clamp", "mirror")
+BLEND_MODES = ("alpha", "add")  # docs/transparency.md
 
 
 @dataclass(frozen=True)
@@ -141,10 +142,17 @@ class Material:
     shininess: float = 32.0
     origin: Origin | None = field(default=None, compare=False)
     diffuse_map: Texture | None = None  # multiplies the diffuse color (docs/textures.md)
+    opacity: float = 1.0  # the alpha the built-in models write when the material is transparent
+    blend: str = "alpha"  # how a transparent material's color meets the image (docs/transparency.md)
 
     @property
     def has_specular(self) -> bool:
         return any(c != 0.0 for c in self.specular)
+
+    @property
+    def transparent(self) -> bool:
+        """Blended into the image, drawn after the opaque objects back to front, without depth writes."""
+        return self.opacity < 1.0 or self.blend == "add"
 
 
 # Used by objects that name no material: a plain matte grey.

@@ -145,7 +145,7 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
                 a.key == b.key for a, b in zip(objects, previous.objects, strict=True)):
         key = previous.key  # equal keys and decisions: the same frame key, without sorting them again
     else:
-        key = frame_key(scene, drawn, capture, outputs, draws)
+        key = frame_key(scene, drawn, capture, outputs, draws, geometries)
     return PreparedScene(scene, objects, frame_block, key, capture, outputs)
 
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, is_dataclass
 
+import numpy as np
+
 from .. import interfaces
 from .geometry import DrawGeometry
 from .model import Scene, SceneObject
@@ -33,6 +35,7 @@ class ProgramKey:
     precision: str = "fp32"  # the built-in shaders' arithmetic type (precision.glsl)
     outputs: tuple[str, ...] = ()  # render outputs written beside the color (outputs_frag.glsl), in order
     diffuse_map: bool = False  # a built-in model samples a texture (texcoord attribute, uv varying, sampler)
+    opacity: bool = False  # a built-in model writes the material's opacity as alpha (a transparent material)
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
@@ -40,6 +43,8 @@ class ProgramKey:
                                                                   self.diffuse_map) if a.define})
         if self.diffuse_map:
             d["HAS_DIFFUSE_MAP"] = "1"
+        if self.opacity:
+            d["HAS_OPACITY"] = "1"
         # Varyings the fragment stage does not read become plain variables in interface_*.glsl (an
         # unconsumed output is a validation warning); flat ones get the qualifier on both sides.
         d.update(interfaces.varying_defines(*self.varyings()))
@@ -71,6 +76,8 @@ class PipelineKey:
     has_specular: bool  # specialization constant 1 (HAS_SPECULAR in lighting.glsl)
     indexed: bool
     cull: str = "none"  # the rasterizer's cull mode: [render] cull, "auto" resolved (visibility.py)
+    blend: str = ""  # a transparent material's blending ("alpha", "add"; docs/transparency.md), depth writes
+    # off; "" for an opaque object: no blend state
 
 
 @dataclass(frozen=True)
@@ -87,6 +94,8 @@ class FrameKey:
     reversed_z: bool = False
     outputs: tuple[str, ...] = ()  # the render outputs the pipelines write beside the color (ProgramKey.outputs)
     draws: tuple[Visibility, ...] = ()  # per object: its cull mode, or why it is not drawn
+    order: tuple[int, ...] = ()  # the objects' indices in drawing order when some are transparent (the
+    # opaque ones in scene order, then the transparent ones back to front: draw_order); () = scene order
 
 
 def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False,
@@ -99,7 +108,8 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         None if shader is None or shader.vertex is None else str(shader.vertex),
         None if shader is None or shader.fragment is None else str(shader.fragment),
         tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture, scene.render.precision,
-        outputs, geometry.texcoords is not None)
+        outputs, geometry.texcoords is not None,
+        obj.material.transparent and (shader is None or shader.fragment is None))
     return PipelineKey(
         program=program,
         topology=geometry.topology,
@@ -107,14 +117,38 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         has_specular=lit and obj.material.has_specular and bool(scene.lights),
         indexed=geometry.indices is not None,
         cull=scene.render.cull if cull is None else cull,
+        blend=obj.material.blend if obj.material.transparent else "",
     )
 
 
 def frame_key(scene: Scene, pipelines, capture: bool = False, outputs: tuple[str, ...] = (),
-              draws: tuple[Visibility, ...] = ()) -> FrameKey:
+              draws: tuple[Visibility, ...] = (), geometries=None) -> FrameKey:
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
                     scene.render.precision, tuple(sorted(set(pipelines), key=_order)), capture,
-                    scene.render.reversed_z, outputs, tuple(draws))
+                    scene.render.reversed_z, outputs, tuple(draws),
+                    draw_order(scene, geometries) if geometries is not None else ())
+
+
+def draw_order(scene: Scene, geometries) -> tuple[int, ...]:
+    """The painter's algorithm, per object: the opaque objects in scene order, then the transparent ones
+    from the farthest to the nearest by the view-space depth of their bounding sphere's centre (the centre
+    of their vertices' bounding box), ties in scene order; () when no object is transparent (scene order).
+    Depth along the view: -z of view space (the camera looks down -z); the screen projection's z."""
+    transparent = [i for i, obj in enumerate(scene.objects) if obj.material.transparent]
+    if not transparent:
+        return ()
+    view_from_world = scene.view_from_world()
+    depth = {}
+    for i in transparent:
+        bounds = geometries[i].bounds
+        centre = np.zeros(3) if bounds is None else (np.asarray(bounds[0], np.float64)
+                                                      + np.asarray(bounds[1], np.float64)) / 2
+        view = view_from_world @ scene.objects[i].world_from_object @ np.append(centre, 1.0)
+        depth[i] = float(view[2] / view[3]) if scene.camera.projection == "screen" else -float(view[2] / view[3])
+    # Farthest first; Python's sort is stable, so equal depths keep scene order.
+    far_first = sorted(transparent, key=lambda i: -depth[i] if np.isfinite(depth[i]) else 0.0)
+    opaque = [i for i, obj in enumerate(scene.objects) if not obj.material.transparent]
+    return tuple(opaque + far_first)
 
 
 def _order(key):
@@ -139,12 +173,16 @@ def explain(key: FrameKey) -> list[str]:
         lines.append(f"pipeline: shading={prog.shading} topology={p.topology} normals={prog.vertex_normals} "
                      f"colors={prog.vertex_colors} lights={p.light_count} specular={p.has_specular} "
                      f"indexed={p.indexed} cull={p.cull}{custom}{defines}"
-                     + (" diffuse_map" if prog.diffuse_map else ""))
+                     + (" diffuse_map" if prog.diffuse_map else "")
+                     + (f" blend={p.blend} depth_writes=off" if p.blend else ""))
     for i, d in enumerate(key.draws):
         if d.skipped:
             lines.append(f"object {i} ({d.name}): not drawn, {d.skipped}")
         elif key.cull == "auto":
             lines.append(f"object {i} ({d.name}): cull={d.cull} ({d.why})")
+    if key.order:
+        lines.append("draw order: " + ", ".join(str(i) for i in key.order)
+                     + " (opaque objects in scene order, then the transparent ones back to front)")
     left_out = []
     if not key.depth_test:
         left_out.append("depth buffer (depth_test = false)")
@@ -162,6 +200,8 @@ def explain(key: FrameKey) -> list[str]:
         left_out.append("specular code of objects whose specular is zero")
     if not any(p.program.diffuse_map for p in key.pipelines):
         left_out.append("texture coordinates, samplers and texture images (no material has a diffuse_map)")
+    if not key.order:
+        left_out.append("blending and the back-to-front sort (no transparent material)")
     if all(p.light_count == 0 for p in key.pipelines):
         left_out.append("light loop (no lights or no lit objects)")
     lines += [f"left out: {item}" for item in left_out]

@@ -17,8 +17,9 @@ transformed in float64 with a margin far beyond float32's (and fp16's) rounding 
   (`geometry.closed_winding`), the depth test is on, the box lies entirely beyond the near plane (so the
   eye, or for an orthographic camera every ray's start on the near plane, is outside the mesh) and the
   object's own program draws it (no custom shader: a vertex shader may move vertices anywhere, a fragment
-  shader may discard). Then every sample a back face covers is covered by a nearer front face too, and
-  only a depth rounding could have let the back face win. "Back" follows the orientation of
+  shader may discard) and its material is not transparent (blended, its back faces show). Then every
+  sample a back face covers is covered by a nearer front face too, and only a depth rounding could have
+  let the back face win. "Back" follows the orientation of
   clip_from_object (a mirroring transform flips the winding) and the mesh's own winding.
 """
 
@@ -116,6 +117,8 @@ def _auto(scene: Scene, obj: SceneObject, geometry: DrawGeometry, corners, clip_
         return "none", "auto: not triangles"
     if obj.shader is not None:
         return "none", "auto: a custom shader draws it (it may move vertices or discard fragments)"
+    if obj.material.transparent:
+        return "none", "auto: transparent (its back faces show through its front faces)"
     if not scene.render.depth_test:
         return "none", "auto: depth_test = false (a back face drawn later would be seen)"
     winding = closed_winding(obj.mesh)

@@ -519,7 +519,9 @@ class Frame:
         vk.vkCmdSetScissor(cb, 0, 1, scissors)
         bound = None
         flush_query = 0
-        for index, (draw, pieces) in enumerate(zip(self.draws, self.pieces, strict=True)):
+        # Scene order, or with transparent objects the opaque ones first, then the rest back to front.
+        for index in self.key.order or range(len(self.draws)):
+            draw, pieces = self.draws[index], self.pieces[index]
             if draw.skipped:
                 continue
             # The pipeline holds the fixed-function state of every stage: topology (assembly), cull mode

@@ -151,7 +151,10 @@ class VulkanContext:
             ("fp64",) if available.shaderFloat64 else ())
         features = vk.VkPhysicalDeviceFeatures(geometryShader=available.geometryShader,
                                                vertexPipelineStoresAndAtomics=available.vertexPipelineStoresAndAtomics,
-                                               shaderFloat64=available.shaderFloat64)
+                                               shaderFloat64=available.shaderFloat64,
+                                               # A transparent object blends its color attachment only,
+                                               # not the capture and output attachments beside it.
+                                               independentBlend=available.independentBlend)
         queue_infos = [queue_info]
         info = vk.VkDeviceCreateInfo(pNext=features13, pQueueCreateInfos=queue_infos, pEnabledFeatures=features)
         self.device = vk.vkCreateDevice(chosen, info, None)

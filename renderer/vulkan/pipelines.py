@@ -60,6 +60,25 @@ def _uniform_bindings() -> list:
     ]
 
 
+ALL_CHANNELS = (vk.VK_COLOR_COMPONENT_R_BIT | vk.VK_COLOR_COMPONENT_G_BIT | vk.VK_COLOR_COMPONENT_B_BIT
+                | vk.VK_COLOR_COMPONENT_A_BIT)
+# The blend stage's factors (reference/blend.py): (rgb source, rgb destination, alpha source, alpha destination).
+BLEND_FACTORS = {
+    "alpha": (vk.VK_BLEND_FACTOR_SRC_ALPHA, vk.VK_BLEND_FACTOR_ONE_MINUS_SRC_ALPHA,
+              vk.VK_BLEND_FACTOR_ONE, vk.VK_BLEND_FACTOR_ONE_MINUS_SRC_ALPHA),
+    "add": (vk.VK_BLEND_FACTOR_SRC_ALPHA, vk.VK_BLEND_FACTOR_ONE, vk.VK_BLEND_FACTOR_ZERO, vk.VK_BLEND_FACTOR_ONE),
+}
+
+
+def blend_state(mode: str):
+    """The color attachment's blend state of a transparent object: `mode` of BLEND_FACTORS, op ADD."""
+    rgb_src, rgb_dst, alpha_src, alpha_dst = BLEND_FACTORS[mode]
+    return vk.VkPipelineColorBlendAttachmentState(
+        blendEnable=vk.VK_TRUE, srcColorBlendFactor=rgb_src, dstColorBlendFactor=rgb_dst,
+        colorBlendOp=vk.VK_BLEND_OP_ADD, srcAlphaBlendFactor=alpha_src, dstAlphaBlendFactor=alpha_dst,
+        alphaBlendOp=vk.VK_BLEND_OP_ADD, colorWriteMask=ALL_CHANNELS)
+
+
 class PipelineCache:
     def __init__(self, ctx: VulkanContext, compiler: ShaderCompiler):
         self.ctx = ctx
@@ -218,8 +237,9 @@ class PipelineCache:
             frontFace=vk.VK_FRONT_FACE_COUNTER_CLOCKWISE, lineWidth=1.0)
         multisample = vk.VkPipelineMultisampleStateCreateInfo(rasterizationSamples=frame.samples)
         # depth, the per-sample test (reference/depth.py); no depth state without a depth attachment.
+        # A transparent object tests depth but does not write it (docs/transparency.md).
         depth = vk.VkPipelineDepthStencilStateCreateInfo(
-            depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_TRUE,
+            depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_FALSE if key.blend else vk.VK_TRUE,
             depthCompareOp=vk.VK_COMPARE_OP_GREATER if frame.reversed_z else vk.VK_COMPARE_OP_LESS)
         # The color write: no blending, the winner's color (then resolve and output: the attachments).
         blend_attachment = vk.VkPipelineColorBlendAttachmentState(
@@ -228,6 +248,8 @@ class PipelineCache:
         color_formats = [FORMATS[frame.color_format][0]] + (CAPTURE_FORMATS if key.program.capture else []) + [
             getattr(vk, "VK_FORMAT_" + interfaces.OUTPUT_CAPTURES[name].vk_format) for name in key.program.outputs]
         blend_attachments = [blend_attachment] * len(color_formats)
+        if key.blend:  # blend: the color attachment only; the capture and output attachments take the value
+            blend_attachments[0] = blend_state(key.blend)
         blend = vk.VkPipelineColorBlendStateCreateInfo(pAttachments=blend_attachments)
         dynamic_states = [vk.VK_DYNAMIC_STATE_VIEWPORT, vk.VK_DYNAMIC_STATE_SCISSOR]
         dynamic = vk.VkPipelineDynamicStateCreateInfo(pDynamicStates=dynamic_states)
