@@ -13,10 +13,11 @@ header comment), ready for tests/data/exactness/.
 transform steps and optional keys are dropped and the image halved for as long as the first stage with
 unknown elements stays the same; the result is written beside it as SCENE.min.toml.
 
-With --textured the scenes are scenegen.generate_textured's: the same seeds' scenes with textures added.
+With --textured the scenes are scenegen.generate_textured's: the same seeds' scenes with textures added;
+with --transparent scenegen.generate_transparent's: the textured ones in rgba8 with transparent materials.
 
 Run: .venv/bin/python benchmarks/exactness.py --count 300 --seed 0 --driver mesa-25.0 [--out DIR]
-     [--scheduler tcp://HOST:8786] [--workers N] [--validation] [--textured]
+     [--scheduler tcp://HOST:8786] [--workers N] [--validation] [--textured | --transparent]
      .venv/bin/python benchmarks/exactness.py --minimize DIR/seed-000012.toml [--driver mesa-25.0]
 """
 
@@ -41,7 +42,8 @@ def scene_name(seed: int) -> str:
     return f"seed-{seed:06d}"
 
 
-GENERATOR = "generate"  # or "generate_textured" (--textured): the scenegen entry point the campaign runs
+GENERATOR = "generate"  # or "generate_textured" (--textured), "generate_transparent" (--transparent): the
+# scenegen entry point the campaign runs
 
 
 def generate(seed: int, folder: Path) -> str:
@@ -181,9 +183,12 @@ def main(argv=None) -> int:
     parser.add_argument("--minimize", metavar="SCENE.toml", help="shrink this failing scene instead (in process)")
     parser.add_argument("--textured", action="store_true",
                         help="textured scenes (scenegen.generate_textured) instead of scenegen.generate's")
+    parser.add_argument("--transparent", action="store_true",
+                        help="transparent scenes (scenegen.generate_transparent) instead of scenegen.generate's")
     args = parser.parse_args(argv)
     global GENERATOR
-    GENERATOR = "generate_textured" if args.textured else "generate"
+    GENERATOR = ("generate_transparent" if args.transparent else "generate_textured" if args.textured
+                 else "generate")
     if args.minimize:
         from renderer import drivers
 
@@ -220,7 +225,7 @@ def main(argv=None) -> int:
     mesa = sorted({str(e.get("mesa_version", "?")) for e in environments.values()}) or ["?"]
     ok = [r for r in records.values() if r.get("status") == "ok"]
     equivalent = [r for r in ok if r.get("equivalent")]
-    kind = "textured scenes" if args.textured else "scenes"
+    kind = "transparent scenes" if args.transparent else "textured scenes" if args.textured else "scenes"
     print(f"exactness: {len(records)} {kind} (seeds {args.seed}-{args.seed + args.count - 1}), driver {args.driver} "
           f"(Mesa {', '.join(mesa)}), {seconds:.0f} s ({seconds / max(len(records), 1):.2f} s per scene, "
           f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f})")

@@ -178,6 +178,12 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
                 obj.material.diffuse_map if key.program.diffuse_map else None)
 
 
+def drawing_order(prepared: PreparedScene, draws: list) -> list:
+    """The draws in the order every tile runs them: scene order, or with transparent objects the opaque ones
+    first, then the rest back to front (variant.draw_order), as the Vulkan executor records them."""
+    return [draws[i] for i in prepared.key.order] if prepared.key.order else draws
+
+
 def _tile_size(width: int, height: int) -> int:
     """The largest of TILES that still gives every thread two tiles (the last size otherwise).
 
@@ -210,9 +216,7 @@ def render_stages(scene: Scene | PreparedScene, precision: str = "fp32", keep: b
     prepared = as_prepared(prepared or scene)  # the same refusals as the Vulkan side (check_clip_range)
     draws = list(_parallel(lambda i: prepare_draw(prepared, i, dtype, vertex_outputs[i] if vertex_outputs else None,
                                                   tile), range(len(scene.objects))))
-    # Scene order, or with transparent objects the opaque ones first, then the rest back to front
-    # (variant.draw_order): the order the Vulkan executor records the draws in.
-    ordered = [draws[i] for i in prepared.key.order] if prepared.key.order else draws
+    ordered = drawing_order(prepared, draws)
     background = output.encode(np.asarray([out.background], np.float32), fmt)[0]
     image = np.empty((height, width, 4), output.storage_dtype(fmt))
     st = None

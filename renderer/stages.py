@@ -17,6 +17,7 @@ PIPELINE = (
     ("interpolate", "Rasterization: barycentric interpolation", "interpolate"),
     ("fragment", "Shaders: fragment shader", "shaders.mesh_frag"),
     ("depth", "Fragment operations: the per-sample depth test and color write", "depth"),
+    ("blend", "Fragment operations: blending, the per-sample color operation of transparent objects", "blend.blend"),
     ("resolve", "Render pass: multisample resolve", "resolve"),
     ("output", "The color attachment's format; the image read back", "output"),
 )

@@ -475,3 +475,37 @@ class _Textures:
                 centre = rng.uniform(-2.0, 2.0)
                 lo, hi = centre, centre + rng.uniform(1e-4, 1e-2)
             obj["texcoords"] = [[round(rng.uniform(lo, hi), 6) for _ in range(2)] for _ in obj["vertices"]]
+
+
+# ------------------------------------------------------------------ transparent scenes
+
+
+def generate_transparent(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
+    """The TOML text of transparent scene number `seed`: textured scene `seed` (generate_textured: the same
+    draws, so its seeds keep their scenes), in rgba8 (blending is offered there only), then from a third
+    generator seeded by the same number: most materials transparent, with opacities from 0 to 1 (0, 1 with
+    blend = "add", and values between), blend "alpha" or "add", and most objects without a material given
+    a transparent one, so that transparent objects overlap each other and the opaque ones."""
+    return dumps(generate_transparent_document(seed, scene_dir))
+
+
+def generate_transparent_document(seed: int, scene_dir: str | os.PathLike = ROOT) -> dict:
+    doc = generate_textured_document(seed, scene_dir)
+    rng = random.Random(f"transparent-{seed}")
+    doc["output"].pop("format", None)  # rgba8, the default
+    materials = doc.setdefault("materials", [])
+    materials.append({"name": "glass", "diffuse": [round(rng.random(), 4) for _ in range(3)],
+                      "opacity": round(rng.uniform(0.05, 0.95), 4)})
+    for m in materials:
+        r = rng.random()
+        if r < 0.7:
+            m["opacity"] = rng.choice([0.0, round(rng.random(), 4), round(rng.random(), 4), 0.5])
+        if rng.random() < 0.25:
+            m["blend"] = "add"
+    # A material with a diffuse_map goes only to objects that can sample it: the others take plain ones.
+    plain = [m["name"] for m in materials if "diffuse_map" not in m and (
+        m.get("opacity", 1.0) < 1.0 or m.get("blend") == "add")]
+    for obj in doc["objects"]:
+        if "material" not in obj and rng.random() < 0.8:
+            obj["material"] = rng.choice(plain)
+    return doc

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scenegen import generate
+from scenegen import generate, generate_transparent
 
 from renderer.equivalence import compare_scene
 from renderer.scene import load_scene, parse_scene
@@ -126,6 +126,36 @@ def test_a_scene_that_once_failed_is_equivalent(vulkan, request, path):
     if known is not None:
         request.applymarker(pytest.mark.xfail(strict=True, reason=known))
     _judge(vulkan, load_scene(path), path.name, "", path.read_text(encoding="utf-8"))
+
+
+@pytest.mark.unit
+def test_the_transparent_generator_gives_valid_scenes_with_transparent_objects(tmp_path):
+    """Fresh seeds too; most scenes have several transparent objects, alpha and add, at 1x and 4x."""
+    fresh = random.Random().sample(range(10**6, 10**9), 20)
+    seen, with_transparent = set(), 0
+    for seed in list(range(0, 200, 10)) + fresh:
+        text = generate_transparent(seed, tmp_path)
+        assert generate_transparent(seed, tmp_path) == text, seed
+        scene = parse_scene(text, str(tmp_path / f"transparent-{seed}.toml"), base_dir=tmp_path)
+        transparent = [o for o in scene.objects if o.material.transparent]
+        with_transparent += bool(transparent)
+        seen |= {("blend", o.material.blend) for o in transparent} | {("samples", scene.output.samples)}
+        seen |= {("several", len(transparent) > 1), ("mapped", any(o.material.diffuse_map for o in transparent))}
+    assert with_transparent >= 0.8 * (20 + len(fresh)), with_transparent
+    assert {("blend", "alpha"), ("blend", "add"), ("samples", 1), ("samples", 4), ("several", True),
+            ("mapped", True)} <= seen, seen
+
+
+FIXED_TRANSPARENT_SEEDS = (0, 1, 3, 6, 10)
+
+
+@pytest.mark.parametrize("seed", list(FIXED_TRANSPARENT_SEEDS) + random.SystemRandom().sample(range(10**6, 10**7), 3))
+def test_a_generated_transparent_scene_is_equivalent(vulkan, seed):
+    """Fixed seeds and fresh ones (their number is in the test id: rerun one with -k)."""
+    text = generate_transparent(seed, DATA)
+    name = f"transparent-{seed:06d}.toml"
+    _judge(vulkan, parse_scene(text, str(DATA / name), base_dir=DATA), name,
+           f"# tests/scenegen.py generate_transparent seed {seed}\n", text)
 
 
 def test_regression_entries_name_existing_scenes():

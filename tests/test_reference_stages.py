@@ -421,6 +421,6 @@ def test_stage_vocabulary_names_the_reference_modules_and_the_compared_stages():
         module, _, attribute = where.partition(".")
         implementation = importlib.import_module(f"reference.{module}")
         assert not attribute or callable(getattr(implementation, attribute)), where
-    assert len(set(stages.STAGES)) == len(stages.STAGES) == 10
+    assert len(set(stages.STAGES)) == len(stages.STAGES) == 11
     judged = [stages.STAGES.index(equivalence.STAGE_OF[name]) for name in equivalence.STAGES]
     assert sorted(set(judged)) == sorted(judged)  # no pipeline stage judged twice

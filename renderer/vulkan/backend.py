@@ -403,8 +403,8 @@ class Frame:
     def _record(self, timestamps: bool):
         """Record the frame's command buffer once, in phases named after the stages (renderer/stages.py):
         the attachments made ready for the per-sample operations and the resolve; the draws, in which
-        lavapipe runs vertex, assembly, clip, viewport, rasterize, interpolate, fragment, the depth test
-        and the resolve; the output made readable by the host."""
+        lavapipe runs vertex, assembly, clip, viewport, rasterize, interpolate, fragment, the depth test,
+        the blend (transparent objects) and the resolve; the output made readable by the host."""
         ctx, device = self.ctx, self.ctx.device
         self.command_buffer = vk.vkAllocateCommandBuffers(device, vk.VkCommandBufferAllocateInfo(
             commandPool=ctx.command_pool, level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY, commandBufferCount=1))[0]

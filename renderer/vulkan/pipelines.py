@@ -241,7 +241,8 @@ class PipelineCache:
         depth = vk.VkPipelineDepthStencilStateCreateInfo(
             depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_FALSE if key.blend else vk.VK_TRUE,
             depthCompareOp=vk.VK_COMPARE_OP_GREATER if frame.reversed_z else vk.VK_COMPARE_OP_LESS)
-        # The color write: no blending, the winner's color (then resolve and output: the attachments).
+        # The color write: an opaque object writes the winner's color; a transparent one's blend stage
+        # (reference/blend.py) meets the stored color. Then resolve and output: the attachments.
         blend_attachment = vk.VkPipelineColorBlendAttachmentState(
             blendEnable=vk.VK_FALSE, colorWriteMask=vk.VK_COLOR_COMPONENT_R_BIT | vk.VK_COLOR_COMPONENT_G_BIT
             | vk.VK_COLOR_COMPONENT_B_BIT | vk.VK_COLOR_COMPONENT_A_BIT)
