@@ -12,7 +12,7 @@ alpha are first converted to UNORM8 (output.encode), then each channel is blende
 out = min(255, M(s, Fs) + M(d, Fd)), a saturating add, where ONE and ZERO skip the multiply and
 ONE_MINUS_SRC_ALPHA is 255 - a. M(a, b) with t = a * b is (t + (t >> 8) + 128) >> 8 on Mesa 22.3 and 25.0,
 which is one below round(t / 255) for 24 ordered pairs ((152, 229) -> 136, exact 137), and the exact
-round(t / 255) on the series `exact_multiply` names.
+round(t / 255), as (t + 128 + ((t + 128) >> 8)) >> 8, on Mesa 26.1 (`exact_multiply`).
 
 Modes (renderer/vulkan/pipelines.py BLEND_FACTORS):
 - "alpha": rgb SRC_ALPHA, ONE_MINUS_SRC_ALPHA; alpha ONE, ONE_MINUS_SRC_ALPHA ("over": the stored alpha
