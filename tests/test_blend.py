@@ -223,3 +223,19 @@ def test_compare_catches_the_draw_order_reversed(vulkan, monkeypatch):
     monkeypatch.setattr(pipeline, "drawing_order", lambda prepared, draws: back_to_front(prepared, draws)[::-1])
     result = compare_scene(scene, vulkan)
     assert not result.equivalent and result.stages["color"].count("unknown") > 0, result.table()
+
+
+@pytest.mark.parity
+def test_a_moved_camera_sorts_the_transparent_objects_again(vulkan):
+    """A per-frame update that turns the view around reverses the order, and the session's recorded frame
+    is recorded again in the new order (its image is a fresh render's)."""
+    from renderer import api
+
+    prepared = as_prepared(_two_quads(True))
+    with api.Session() as session:
+        before = session.render(prepared)
+        prepared.update(camera={"eye": [0, 0, -4], "target": [0, 0, 0], "up": [0, 1, 0]})
+        assert prepared.key.order == (0, 1)  # the near quad of the scene file is now the far one
+        moved = session.render(prepared)
+    np.testing.assert_array_equal(moved, vulkan.render(prepared.scene).image)
+    assert not np.array_equal(moved, before)

@@ -26,7 +26,7 @@ from . import geometry as _geometry
 from . import visibility
 from .geometry import DrawGeometry
 from .model import Scene, SceneObject
-from .variant import FrameKey, PipelineKey, frame_key, pipeline_key
+from .variant import FrameKey, PipelineKey, draw_order, frame_key, pipeline_key
 
 
 @dataclass(eq=False)
@@ -140,12 +140,13 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
                     for i, (obj, g, block, d) in enumerate(zip(scene.objects, geometries, object_blocks, draws,
                                                                strict=True)))
     drawn = [o.key for o in objects if not o.skipped]  # a skipped object needs no pipeline
+    order = draw_order(scene, geometries)  # transparent objects back to front: the view decides it too
     if previous is not None and scene.objects and scene.output == previous.scene.output and scene.render == (
-            previous.scene.render) and tuple(draws) == before and all(
+            previous.scene.render) and tuple(draws) == before and order == previous.key.order and all(
                 a.key == b.key for a, b in zip(objects, previous.objects, strict=True)):
         key = previous.key  # equal keys and decisions: the same frame key, without sorting them again
     else:
-        key = frame_key(scene, drawn, capture, outputs, draws, geometries)
+        key = frame_key(scene, drawn, capture, outputs, draws, order)
     return PreparedScene(scene, objects, frame_block, key, capture, outputs)
 
 

@@ -122,11 +122,11 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
 
 
 def frame_key(scene: Scene, pipelines, capture: bool = False, outputs: tuple[str, ...] = (),
-              draws: tuple[Visibility, ...] = (), geometries=None) -> FrameKey:
+              draws: tuple[Visibility, ...] = (), order: tuple[int, ...] = ()) -> FrameKey:
+    """`order`: draw_order's, for a scene with transparent objects."""
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
                     scene.render.precision, tuple(sorted(set(pipelines), key=_order)), capture,
-                    scene.render.reversed_z, outputs, tuple(draws),
-                    draw_order(scene, geometries) if geometries is not None else ())
+                    scene.render.reversed_z, outputs, tuple(draws), tuple(order))
 
 
 def draw_order(scene: Scene, geometries) -> tuple[int, ...]:
