@@ -239,3 +239,15 @@ def test_a_moved_camera_sorts_the_transparent_objects_again(vulkan):
         moved = session.render(prepared)
     np.testing.assert_array_equal(moved, vulkan.render(prepared.scene).image)
     assert not np.array_equal(moved, before)
+
+
+@pytest.mark.unit
+def test_opacity_and_blend_by_override_and_through_the_builders_toml(tmp_path):
+    scene = load_scene(ROOT / "scenes" / "glass_sphere.toml",
+                       overrides={"materials.glass.opacity": 0.8, "materials.red.blend": "add"})
+    by_name = {m.name: m for m in scene.materials}
+    assert by_name["glass"].opacity == 0.8 and by_name["red"].blend == "add" and by_name["red"].transparent
+    builder = (SceneBuilder().output(width=4, height=4).camera(projection="screen")
+               .material(name="m", opacity=0.25, blend="add").object(vertices=_quad(0.5, 4), material="m"))
+    again = parse_scene(builder.to_toml(tmp_path), str(tmp_path / "scene.toml"), base_dir=tmp_path)
+    assert (again.materials[0].opacity, again.materials[0].blend) == (0.25, "add")
