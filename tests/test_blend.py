@@ -251,3 +251,17 @@ def test_opacity_and_blend_by_override_and_through_the_builders_toml(tmp_path):
                .material(name="m", opacity=0.25, blend="add").object(vertices=_quad(0.5, 4), material="m"))
     again = parse_scene(builder.to_toml(tmp_path), str(tmp_path / "scene.toml"), base_dir=tmp_path)
     assert (again.materials[0].opacity, again.materials[0].blend) == (0.25, "add")
+
+
+@pytest.mark.parity
+def test_render_outputs_under_a_transparent_object():
+    """object_id is the last blended fragment's (the quad in front), depth the opaque one's depth buffer."""
+    scene = (SceneBuilder().output(width=8, height=8).camera(projection="screen")
+             .material(name="glass", opacity=0.5)
+             .object(name="floor", vertices=_quad(0.7), shading="unlit")
+             .object(name="glass", vertices=_quad(0.3), material="glass").build())
+    from renderer import api
+
+    images = api.render(scene, outputs=("color", "depth", "object_id"), validation=True)
+    assert (images["object_id"] == 2).all()
+    np.testing.assert_array_equal(images["depth"], np.float32(0.7))
