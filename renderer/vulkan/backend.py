@@ -403,8 +403,8 @@ class Frame:
     def _record(self, timestamps: bool):
         """Record the frame's command buffer once, in phases named after the stages (renderer/stages.py):
         the attachments made ready for the per-sample operations and the resolve; the draws, in which
-        lavapipe runs vertex, assembly, clip, viewport, rasterize, interpolate, fragment, the depth test
-        and the resolve; the output made readable by the host."""
+        lavapipe runs vertex, assembly, clip, viewport, rasterize, interpolate, fragment, the depth test,
+        the blend (transparent objects) and the resolve; the output made readable by the host."""
         ctx, device = self.ctx, self.ctx.device
         self.command_buffer = vk.vkAllocateCommandBuffers(device, vk.VkCommandBufferAllocateInfo(
             commandPool=ctx.command_pool, level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY, commandBufferCount=1))[0]
@@ -519,7 +519,9 @@ class Frame:
         vk.vkCmdSetScissor(cb, 0, 1, scissors)
         bound = None
         flush_query = 0
-        for index, (draw, pieces) in enumerate(zip(self.draws, self.pieces, strict=True)):
+        # Scene order, or with transparent objects the opaque ones first, then the rest back to front.
+        for index in self.key.order or range(len(self.draws)):
+            draw, pieces = self.draws[index], self.pieces[index]
             if draw.skipped:
                 continue
             # The pipeline holds the fixed-function state of every stage: topology (assembly), cull mode
