@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from renderer.errors import InputError
-from renderer.imagediff import bands, shift
+from renderer.imagediff import bands, netchange, shift
 from renderer.imagediff.bands import ALPHA_MODES
 from renderer.imagediff.io import Image
 from renderer.imagediff.shift import MAX_SHIFT, SHIFT_MODES
@@ -372,6 +372,12 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
         pixel_map = shift.shifted_map(a, b, c, o.shift, o.shift_mode,
                                       cut=_cut(smallest, c) if c.dtype.kind == "u" else None)
         pixel_lpu = lpu
+        if o.shift_mode == "range":
+            # A move conserves what it carries (netchange.py): where a tile's net change is more than
+            # any move explains, a pixel's plain difference counts, not its distance from the window range.
+            moved_off = netchange.unexplained(a, b, c, o.shift, o.threshold / lpu, ignored)
+            if moved_off.any():
+                np.maximum(pixel_map, np.where(moved_off, direct, 0).astype(pixel_map.dtype), out=pixel_map)
         if pixel_map.dtype.kind == "f" and c.dtype.kind == "u":
             # The range test's map holds fractions of a unit (its curvature allowance is in eighths).
             cut_t, cut_m = _cut(o.threshold, c, exact=True), _cut(o.mask_threshold, c, exact=True)
