@@ -1,0 +1,152 @@
+"""`renderer diff --shift`: sub-pixel motion passes, a shading change of a few levels does not.
+
+Synthetic pictures sampled at moved positions (unit), the net-change test on its own (unit), and
+random smooth scenes rendered on lavapipe at two sub-pixel camera positions and with a material
+changed by a few levels (fuzz, fresh seeds each run: the seed is in the failure message): the move is
+never a net change, the material change always fails.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import pytest
+
+from renderer.imagediff import bands, netchange
+from renderer.imagediff.compare import DiffOptions, compare
+from renderer.imagediff.io import image_from_array
+
+
+def picture(fn, h=96, w=128, dx=0.0, dy=0.0) -> np.ndarray:
+    """fn(x, y) -> levels, sampled at the pixel centres moved by (dx, dy), rounded to RGB8."""
+    y, x = np.mgrid[0:h, 0:w].astype(np.float64) + 0.5
+    v = np.clip(np.rint(fn(x + dx, y + dy)), 0, 255).astype(np.uint8)
+    return np.dstack([v, v // 2 + 20, 255 - v])
+
+
+def gaussian(sigma, cx=64.0, cy=48.0, peak=210.0, floor=40.0):
+    return lambda x, y: floor + peak * np.exp(-((x - cx) ** 2 + (y - cy) ** 2) / (2 * sigma * sigma))
+
+
+def verdict(a: np.ndarray, b: np.ndarray, shift=1, threshold=2.0):
+    return compare(image_from_array(a), image_from_array(b), DiffOptions(threshold=threshold, shift=shift))
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("dx,dy", [(0.3, 0.0), (0.0, -0.3), (0.21, 0.21), (-0.45, 0.3)])
+def test_a_smooth_gradient_and_a_highlight_moved_by_a_fraction_of_a_pixel_pass(dx, dy):
+    def gradient(x, y):
+        return 30 + 1.4 * x + 0.9 * y + 12 * np.sin(x / 9.0) * np.cos(y / 7.0)
+
+    for fn in (gradient, gaussian(6.0)):
+        a, b = picture(fn), picture(fn, dx=dx, dy=dy)
+        assert (a != b).any()
+        result = verdict(a, b)
+        assert result.equal, (fn, dx, dy, result.bad_pixels)
+
+
+@pytest.mark.unit
+def test_a_highlight_made_5_percent_narrower_fails_though_each_pixel_lies_in_its_window_range():
+    a, b = picture(gaussian(6.0)), picture(gaussian(6.0 * 0.95))
+    result = verdict(a, b)
+    assert not result.equal and result.bad_pixels > 0
+    # The window range test alone passes it: what catches it is the net change (every flank pixel darker).
+    c = bands.common(image_from_array(a), image_from_array(b))
+    moved_off = netchange.unexplained(image_from_array(a), image_from_array(b), c, 1, 2.0)
+    direct = np.abs(a.astype(int) - b.astype(int)).max(axis=2)
+    assert result.bad_pixels == int((moved_off & (direct > 2)).sum())
+
+
+@pytest.mark.unit
+def test_a_vanished_dot_or_line_fails():
+    a = picture(lambda x, y: 60 + 0.5 * x + 0 * y)
+    for what in ("dot", "line"):
+        b = a.copy()
+        if what == "dot":
+            b[40, 50] = (230, 230, 230)
+        else:
+            b[20:70, 90] = (230, 230, 230)
+        for x, y in ((a, b), (b, a)):
+            result = verdict(x, y)
+            assert not result.equal and result.bad_pixels >= (1 if what == "dot" else 50), what
+
+
+@pytest.mark.unit
+def test_a_change_of_a_few_levels_over_a_moved_region_fails():
+    fn = gaussian(10.0, peak=120.0)
+    a = picture(fn)
+    b = picture(fn, dx=0.3).astype(int)
+    assert verdict(a, b.astype(np.uint8)).equal
+    b[30:66, 40:88] += 5
+    result = verdict(a, np.clip(b, 0, 255).astype(np.uint8))
+    assert not result.equal and result.bad_pixels > 100
+
+
+# ---- rendered: random smooth scenes --------------------------------------------------------------
+
+def smooth_scene(rng: random.Random) -> tuple[str, dict]:
+    """TOML of a few smooth-shaded spheres under one directional light, and the camera it uses."""
+    eye = [rng.uniform(-1.5, 1.5), rng.uniform(-1.0, 1.5), rng.uniform(5.5, 7.5)]
+    camera = {"eye": eye, "target": [0.0, 0.0, 0.0], "fov_y": rng.uniform(28, 40)}
+    lines = ["[output]", "width = 160", "height = 120", f"samples = {rng.choice((1, 4))}",
+             "background = [0.05, 0.05, 0.08, 1.0]", "[camera]", 'projection = "perspective"',
+             f"eye = {eye}", "target = [0.0, 0.0, 0.0]", f"fov_y = {camera['fov_y']}", "near = 0.5", "far = 30",
+             "[[lights]]", 'type = "directional"',
+             f"direction = {[rng.uniform(-0.8, 0.8), rng.uniform(-0.8, 0.2), -1.0]}"]
+    for k in range(rng.randint(1, 3)):
+        lines += ["[[materials]]", f'name = "m{k}"',
+                  f"diffuse = {[round(rng.uniform(0.3, 0.9), 3) for _ in range(3)]}",
+                  f"specular = {[round(rng.uniform(0.2, 0.8), 3)] * 3}", f"shininess = {rng.choice((16, 32, 64))}",
+                  "[[objects]]", 'mesh = "sphere"', f"radius = {rng.uniform(0.6, 1.1):.3f}", "subdivisions = 48",
+                  f'material = "m{k}"', f'shading = "{rng.choice(("phong", "blinn"))}"',
+                  f"transform = [{{translate = [{-1.6 + 1.6 * k + rng.uniform(-0.2, 0.2):.3f}, "
+                  f"{rng.uniform(-0.4, 0.4):.3f}, {rng.uniform(-0.5, 0.5):.3f}]}}]"]
+    return "\n".join(lines) + "\n", camera
+
+
+def moved_camera(camera: dict, pixels: float, angle: float, height: int) -> dict:
+    """Eye and target moved together by `pixels` at the target's depth, in direction `angle` of the view."""
+    eye, target = np.array(camera["eye"]), np.array(camera["target"])
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    view = 2 * np.linalg.norm(target - eye) * math.tan(math.radians(camera["fov_y"]) / 2)
+    offset = (math.cos(angle) * right + math.sin(angle) * up) * pixels * view / height
+    return {"camera.eye": (eye + offset).tolist(), "camera.target": (target + offset).tolist()}
+
+
+def _rounds(vulkan, tmp_path, seed):
+    """(moved pair, material-changed pair, the move) for two random smooth scenes of `seed`."""
+    from renderer.scene import load_scene
+
+    rng = random.Random(seed)
+    for round_ in range(2):
+        text, camera = smooth_scene(rng)
+        path = tmp_path / f"scene{round_}.toml"
+        path.write_text(text)
+
+        def render(overrides, path=path):
+            return image_from_array(np.asarray(vulkan.render(load_scene(path, overrides)).image))
+
+        base = render({})
+        pixels, angle = rng.uniform(0.15, 0.45), rng.uniform(0, 2 * math.pi)
+        moved = render(moved_camera(camera, pixels, angle, 120))
+        # A few levels: the first sphere's diffuse 4% darker (about 4 to 9 levels on its lit side).
+        diffuse = [float(v) for v in text.split("diffuse = [", 1)[1].split("]", 1)[0].split(",")]
+        changed = render({"materials.0.diffuse": [round(v * 0.96, 4) for v in diffuse]})
+        yield (base, moved), (base, changed), f"seed {seed}, round {round_}, {pixels:.2f} px at {angle:.2f} rad"
+
+
+@pytest.mark.fuzz
+def test_random_smooth_scenes_a_sub_pixel_move_is_never_a_net_change_and_a_material_change_fails(
+        tmp_path, vulkan):
+    seed = random.SystemRandom().randrange(2**32)
+    for (a, b), (a2, changed), what in _rounds(vulkan, tmp_path, seed):
+        c = bands.common(a, b)
+        assert compare(a, b, DiffOptions(threshold=2)).bad_pixels > 0, f"{what}: the move changed nothing"
+        assert not netchange.unexplained(a, b, c, 1, 2.0).any(), what
+        result = compare(a2, changed, DiffOptions(threshold=2, shift=1))
+        assert not result.equal, f"{what}: the material change passed"
