@@ -188,12 +188,16 @@ MOVES = (("shading_models.toml", "smooth + specular spheres"), ("shininess_sweep
          ("teapot.toml", "teapot (mesh with gaps)"), ("bunny.toml", "bunny (fine detail)"))
 
 
+# Fractions of a pixel at the target's depth, both signs, both axes.
+MOVE_STEPS = ((0.27, "x"), (0.38, "y"), (-0.45, "x"), (-0.19, "y"))
+
+
 def motion_rows(r: Renders) -> None:
     for scene, what in MOVES:
         for samples in (1, 4):
             base = {"output.samples": samples}
             a = r.png(f"m_{scene}_{samples}_a", scene, base)
-            for pixels, axis in ((0.27, "x"), (0.38, "y")):
+            for pixels, axis in MOVE_STEPS:
                 b = r.png(f"m_{scene}_{samples}_b", scene, camera_move(scene, pixels, axis, base))
                 res = diff(a, b, "--threshold", "2", "--shift", "1")
                 offset = diff(a, b, "--threshold", "2", "--offset-match", "1")
