@@ -156,8 +156,9 @@ def test_flip_composites_alpha_so_an_invisible_change_scores_zero(tmp_path, caps
 
 
 def range_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
-    """Per pixel and channel, how far each image's value lies outside the other's window range widened
-    by the window's largest second differences (along x plus along y) / 8, pixel by pixel."""
+    """Per pixel and channel, how far each image's value lies outside the other's window range (extended
+    by the picture continued one pixel past each neighbour q with its slope from q + u to q, q = p + u)
+    widened by the window's largest second differences (along x plus along y) / 8, pixel by pixel."""
     h, w, _ = a.shape
     a, b = a.astype(int), b.astype(int)
 
@@ -172,7 +173,11 @@ def range_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
             near = [(j, i) for j in range(max(0, y - n), min(h, y + n + 1))
                     for i in range(max(0, x - n), min(w, x + n + 1))]
             for v, other in ((a[y, x], b), (b[y, x], a)):
-                values = np.array([other[j, i] for j, i in near])
+                values = [other[j, i] for j, i in near]
+                values += [2 * other[y + dy, x + dx] - other[y + 2 * dy, x + 2 * dx]
+                           for dy in (-1, 0, 1) for dx in (-1, 0, 1)
+                           if (dy or dx) and 0 <= y + 2 * dy < h and 0 <= x + 2 * dx < w]
+                values = np.array(values)
                 curv = [second(other, j, i) for j, i in near]
                 slack = (np.max([c[0] for c in curv], axis=0) + np.max([c[1] for c in curv], axis=0)) / 8
                 excess = np.maximum(np.maximum(values.min(axis=0) - v, v - values.max(axis=0)) - slack, 0)

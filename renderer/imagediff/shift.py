@@ -117,6 +117,8 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
     v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape)
     lo = _window(other, n, np.fmin)  # NaNs in the window do not widen or void the range
     hi = _window(other, n, np.fmax)
+    ext_lo, ext_hi = _extrapolated_plane(other)
+    lo, hi = np.fmin(lo, ext_lo), np.fmax(hi, ext_hi)
     finite = np.where(np.isfinite(other), other, 0.0)
     with np.errstate(invalid="ignore", over="ignore"):
         d = np.where(v < lo, lo - v, 0.0)
@@ -127,6 +129,52 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
     d[np.isnan(v) & ~np.isnan(other)] = np.inf
     d[np.isnan(lo) & ~np.isnan(v)] = np.inf
     return d
+
+
+def _extrapolated(p: np.ndarray, ry: np.ndarray, rx: np.ndarray, full) -> tuple[np.ndarray, np.ndarray]:
+    """At pixels (ry, rx): the least and greatest of 2 p(q) - p(q + u) over the eight neighbours q = r + u
+    whose next sample q + u along the same line is in the plane (p's own value where none is), clipped to
+    [0, full]: the picture continued one pixel past q with the slope it has from q + u to q."""
+    height, width = p.shape
+    own = p[ry, rx].astype(np.int64)
+    lo, hi = own.copy(), own.copy()
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            if not (dy or dx):
+                continue
+            ok = (ry + 2 * dy >= 0) & (ry + 2 * dy < height) & (rx + 2 * dx >= 0) & (rx + 2 * dx < width)
+            y1, x1 = np.where(ok, ry + dy, ry), np.where(ok, rx + dx, rx)
+            y2, x2 = np.where(ok, ry + 2 * dy, ry), np.where(ok, rx + 2 * dx, rx)
+            ext = 2 * p[y1, x1].astype(np.int64) - p[y2, x2]
+            ext = np.where(ok, ext, own)
+            np.minimum(lo, ext, out=lo)
+            np.maximum(hi, ext, out=hi)
+    top = int(full)
+    return np.clip(lo, 0, top).astype(p.dtype), np.clip(hi, 0, top).astype(p.dtype)
+
+
+def _extrapolated_plane(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """_extrapolated at every pixel of a float plane, unclipped (NaNs do not count)."""
+    height, width = p.shape
+    lo, hi = p.copy(), p.copy()
+    with np.errstate(invalid="ignore", over="ignore"):
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                if not (dy or dx):
+                    continue
+                # Pixels r whose r + 2u is in the plane: rows/cols of r, r + u and r + 2u.
+                ry = slice(max(0, -2 * dy), height - max(0, 2 * dy))
+                rx = slice(max(0, -2 * dx), width - max(0, 2 * dx))
+                if ry.start >= ry.stop or rx.start >= rx.stop:
+                    continue
+                y1 = slice(ry.start + dy, ry.stop + dy)
+                x1 = slice(rx.start + dx, rx.stop + dx)
+                y2 = slice(ry.start + 2 * dy, ry.stop + 2 * dy)
+                x2 = slice(rx.start + 2 * dx, rx.stop + 2 * dx)
+                ext = 2 * p[y1, x1] - p[y2, x2]
+                np.fmin(lo[ry, rx], ext, out=lo[ry, rx])
+                np.fmax(hi[ry, rx], ext, out=hi[ry, rx])
+    return lo, hi
 
 
 def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None) -> np.ndarray:
@@ -164,6 +212,14 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
             lo, hi = window_stats(other)
             e = np.left_shift(_excess(v, lo, hi, c.dtype), 3, dtype=wide)  # widened and x8 in one pass
             over = e > (0 if cut is None else cut * 8)
+            if over.any():
+                # Beyond the window's samples the picture goes on with its slope: only where it matters.
+                ry, rx = np.nonzero(over)
+                ext_lo, ext_hi = _extrapolated(other, ry, rx, c.full)
+                vv = v if np.isscalar(v) else v[ry, rx]
+                e[ry, rx] = np.left_shift(_excess(vv, np.minimum(lo[ry, rx], ext_lo),
+                                                  np.maximum(hi[ry, rx], ext_hi), c.dtype), 3, dtype=wide)
+                over = e > (0 if cut is None else cut * 8)
             rows_over, cols_over = np.flatnonzero(over.any(axis=1)), np.flatnonzero(over.any(axis=0))
             if rows_over.size:
                 # The allowance only where it can change the verdict: the box around those pixels, with the
