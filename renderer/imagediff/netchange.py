@@ -36,9 +36,13 @@ widened by two allowances worked out for the tile:
 A shading change of a few levels, all one way over a region (a material, a
 light, a highlight's width) moves the sum by far more; a move of a
 highlight brightens one side and darkens the other, and its net change is
-what crosses the border. Tiles are TILE x TILE pixels in four tilings offset
-by half a tile, so every region lies whole in some tile; a tile that reaches
-past the image (by N) or holds an ignored pixel is not tested.
+what crosses the border. Tiles are square, TILE pixels and every doubling of
+that up to the image's size, each size in four tilings offset by half a tile, so that
+every region lies whole in some tile whose border runs through background
+(a tile whose border cuts an object's silhouette has a wide interval: a
+whole-pixel move carries a row of the silhouette across it); a tile that
+reaches past the image (by N) or holds an ignored pixel is not tested.
+Sums are read from summed-area tables, one channel at a time.
 """
 
 from __future__ import annotations
@@ -63,8 +67,9 @@ def unexplained(a: Image, b: Image, c: bands.Common, n: int, threshold: float,
     if height < TILE + 2 * n or width < TILE + 2 * n:
         return out
     pa, pb = bands.planes(a, c, 0, height), bands.planes(b, c, 0, height)
-    noise = SIGMAS * math.sqrt(TILE * TILE * (1.0 / 6.0 + threshold * threshold / 3.0))
-    acc = np.float64 if c.dtype.kind == "f" else np.int64
+    blocked = None
+    if ignored is not None and ignored.any():
+        blocked = _table(ignored.astype(np.int64))
     seen = set()
     for x, y in zip(pa, pb, strict=True):
         if np.isscalar(x) and np.isscalar(y):
@@ -76,98 +81,103 @@ def unexplained(a: Image, b: Image, c: bands.Common, n: int, threshold: float,
         ys = np.broadcast_to(np.asarray(y, dtype=c.dtype), (height, width))
         if c.dtype.kind == "f" and not (np.isfinite(xs).all() and np.isfinite(ys).all()):
             continue  # sums of infinities say nothing; the range test judges those pixels
-        for half_y in (0, TILE // 2):
-            for half_x in (0, TILE // 2):
-                _tiling(xs, ys, n, half_y, half_x, noise, acc, ignored, out)
+        _channel(xs, ys, n, threshold, blocked, out)
     return out
 
 
-def _tiling(xs, ys, n, half_y, half_x, noise, acc, ignored, out) -> None:
+def _tiles(height: int, width: int, n: int):
+    """(size, row starts, column starts) of every tiling: sizes TILE, 2 TILE, ... up to the image (its
+    smaller side less the margin n on each side), each at offsets 0 and size/2 along each axis."""
+    size, largest = TILE, min(height, width) - 2 * n
+    sizes = []
+    while size < largest:
+        sizes.append(size)
+        size *= 2
+    sizes.append(largest)
+    for size in sizes:
+        for half_y in {0, size // 2}:
+            for half_x in {0, size // 2}:
+                ys = np.arange(n + half_y, height - n - size + 1, size)
+                xs = np.arange(n + half_x, width - n - size + 1, size)
+                if ys.size and xs.size:
+                    yield size, ys, xs
+
+
+def _channel(xs, ys, n, threshold, blocked, out) -> None:
     height, width = xs.shape
-    y_starts = np.arange(half_y, height - TILE + 1, TILE)
-    x_starts = np.arange(half_x, width - TILE + 1, TILE)
-    y_starts = y_starts[(y_starts >= n) & (y_starts + TILE + n <= height)]
-    x_starts = x_starts[(x_starts >= n) & (x_starts + TILE + n <= width)]
-    if not (y_starts.size and x_starts.size):
-        return
-    for ty in y_starts:
-        rows = slice(ty - n, ty + TILE + n)
-        sums_a = _moved_sums(xs[rows], n, x_starts, acc)  # (2n+1, 2n+1, tiles)
-        sums_b = _moved_sums(ys[rows], n, x_starts, acc)
-        a0, b0 = sums_a[n, n], sums_b[n, n]
-        outside = np.maximum(_beyond(b0, sums_a), _beyond(a0, sums_b))
+    acc = np.float64 if xs.dtype.kind == "f" else np.int64
+    table_a, table_b = _table(xs, acc), _table(ys, acc)
+    allowance = None  # the per-pixel aliasing and step allowances, summed: made when first needed
+    for size, y_starts, x_starts in _tiles(height, width, n):
+        ty, tx = np.meshgrid(y_starts, x_starts, indexing="ij")
+        a0, b0 = _box(table_a, ty, tx, size), _box(table_b, ty, tx, size)
+        moved_a = np.stack([_box(table_a, ty + dy, tx + dx, size) for dy in range(-n, n + 1)
+                            for dx in range(-n, n + 1)])
+        moved_b = np.stack([_box(table_b, ty + dy, tx + dx, size) for dy in range(-n, n + 1)
+                            for dx in range(-n, n + 1)])
+        outside = np.maximum(_beyond(b0, moved_a), _beyond(a0, moved_b))
+        noise = SIGMAS * math.sqrt(size * size * (1.0 / 6.0 + threshold * threshold / 3.0))
         suspect = outside > noise
+        if blocked is not None:
+            suspect &= _box(blocked, ty - n, tx - n, size + 2 * n) == 0
         if not suspect.any():
             continue
-        for k in np.flatnonzero(suspect):
-            tx = x_starts[k]
-            tile = (slice(ty, ty + TILE), slice(tx, tx + TILE))
-            if ignored is not None and ignored[ty - n:ty + TILE + n, tx - n:tx + TILE + n].any():
-                continue
-            aliasing = (_isolated(xs, ty, tx, acc) + _isolated(ys, ty, tx, acc)
-                        + _steps(xs, ys, ty, tx, n) + _steps(ys, xs, ty, tx, n))
-            if outside[k] > noise + aliasing:
-                out[tile] = True
+        if allowance is None:
+            allowance = _table(_isolated(xs) + _isolated(ys) + _steps(xs, ys, n) + _steps(ys, xs, n))
+        failed = suspect & (outside > noise + _box(allowance, ty, tx, size))
+        for y0, x0 in zip(ty[failed], tx[failed], strict=True):
+            out[y0:y0 + size, x0:x0 + size] = True
 
 
-def _moved_sums(rows: np.ndarray, n: int, x_starts: np.ndarray, acc) -> np.ndarray:
-    """Sums over each tile (at x_starts, rows n:n+TILE of `rows`) moved by every offset |o| <= n."""
-    col = np.zeros((rows.shape[0] + 1, rows.shape[1]), dtype=acc)
-    np.cumsum(rows, axis=0, dtype=acc, out=col[1:])
-    out = np.empty((2 * n + 1, 2 * n + 1, x_starts.size), dtype=acc)
-    for dy in range(-n, n + 1):
-        band = col[n + dy + TILE] - col[n + dy]  # each column summed over the moved tile's rows
-        line = np.zeros(band.size + 1, dtype=acc)
-        np.cumsum(band, out=line[1:])
-        for dx in range(-n, n + 1):
-            out[dy + n, dx + n] = line[x_starts + dx + TILE] - line[x_starts + dx]
-    return out
+def _table(p: np.ndarray, acc=np.int64) -> np.ndarray:
+    """Summed-area table: t[y, x] = sum of p[:y, :x]."""
+    t = np.zeros((p.shape[0] + 1, p.shape[1] + 1), dtype=acc)
+    np.cumsum(p, axis=0, dtype=acc, out=t[1:, 1:])
+    np.cumsum(t[1:, 1:], axis=1, out=t[1:, 1:])
+    return t
+
+
+def _box(t: np.ndarray, y0, x0, size: int):
+    """Sums over the squares [y0, y0 + size) x [x0, x0 + size) (arrays of corners, inside the table)."""
+    return t[y0 + size, x0 + size] - t[y0, x0 + size] - t[y0 + size, x0] + t[y0, x0]
 
 
 def _beyond(value: np.ndarray, moved: np.ndarray) -> np.ndarray:
     """How far each tile's `value` lies outside [min, max] of its moved sums (0 inside), float64."""
-    flat = moved.reshape(-1, moved.shape[-1])
-    lo, hi = flat.min(axis=0), flat.max(axis=0)
+    lo, hi = moved.min(axis=0), moved.max(axis=0)
     return np.maximum(np.maximum(lo - value, value - hi), 0).astype(np.float64)
 
 
-def _isolated(p: np.ndarray, ty: int, tx: int, acc) -> float:
-    """Sum over the tile at (ty, tx) of how far each pixel lies outside the range of its eight neighbours
-    (neighbours outside the image left out)."""
+def _isolated(p: np.ndarray) -> np.ndarray:
+    """How far each pixel lies outside the range of its eight neighbours (those inside the plane), float32."""
     height, width = p.shape
-    y0, y1, x0, x1 = max(0, ty - 1), min(height, ty + TILE + 1), max(0, tx - 1), min(width, tx + TILE + 1)
-    q = p[y0:y1, x0:x1].astype(np.float64 if acc is np.float64 else np.int64)
-    cy, cx = ty - y0, tx - x0
-    centre = q[cy:cy + TILE, cx:cx + TILE]
-    lo = np.full(centre.shape, np.inf)
-    hi = np.full(centre.shape, -np.inf)
+    q = p.astype(np.float32)
+    lo = np.full(q.shape, np.inf, np.float32)
+    hi = np.full(q.shape, -np.inf, np.float32)
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
             if not (dy or dx):
                 continue
-            ys0, xs0 = cy + dy, cx + dx
-            # Clip the neighbour view to q; pixels whose neighbour lies outside keep the others.
-            r0, r1 = max(0, -ys0), TILE - max(0, ys0 + TILE - q.shape[0])
-            c0, c1 = max(0, -xs0), TILE - max(0, xs0 + TILE - q.shape[1])
-            nb = q[ys0 + r0:ys0 + r1, xs0 + c0:xs0 + c1]
-            np.minimum(lo[r0:r1, c0:c1], nb, out=lo[r0:r1, c0:c1])
-            np.maximum(hi[r0:r1, c0:c1], nb, out=hi[r0:r1, c0:c1])
-    excess = np.maximum(np.maximum(centre - hi, lo - centre), 0)
-    return float(excess.sum())
+            dst = (slice(max(0, -dy), height - max(0, dy)), slice(max(0, -dx), width - max(0, dx)))
+            src = (slice(max(0, dy), height - max(0, -dy)), slice(max(0, dx), width - max(0, -dx)))
+            np.minimum(lo[dst], q[src], out=lo[dst])
+            np.maximum(hi[dst], q[src], out=hi[dst])
+    lo -= q
+    q -= hi
+    np.maximum(lo, q, out=lo)
+    np.maximum(lo, 0, out=lo)
+    return lo
 
 
-def _steps(p: np.ndarray, q: np.ndarray, ty: int, tx: int, n: int) -> float:
-    """Sum over the tile at (ty, tx) of how much more each pixel changed from p to q than a move of n
-    pixels of p's local slope gives: n x (|central difference along x| + |along y|) / 2 (0 on the border)."""
-    height, width = p.shape
-    y0, y1, x0, x1 = max(0, ty - 1), min(height, ty + TILE + 1), max(0, tx - 1), min(width, tx + TILE + 1)
-    w = p[y0:y1, x0:x1].astype(np.float64)
-    cy, cx = ty - y0, tx - x0
-    centre = w[cy:cy + TILE, cx:cx + TILE]
-    slope = np.zeros(centre.shape)
-    if 0 < cy and cy + TILE < w.shape[0]:
-        slope += np.abs(w[cy + 1:cy + TILE + 1, cx:cx + TILE] - w[cy - 1:cy + TILE - 1, cx:cx + TILE])
-    if 0 < cx and cx + TILE < w.shape[1]:
-        slope += np.abs(w[cy:cy + TILE, cx + 1:cx + TILE + 1] - w[cy:cy + TILE, cx - 1:cx + TILE - 1])
-    change = np.abs(q[ty:ty + TILE, tx:tx + TILE].astype(np.float64) - centre)
-    return float(np.maximum(change - slope * (n / 2.0), 0).sum())
+def _steps(p: np.ndarray, q: np.ndarray, n: int) -> np.ndarray:
+    """How much more each pixel changed from p to q than a move of n pixels of p's local slope gives:
+    n x (|central difference along x| + |along y|) / 2 (a one-sided difference on the border), float32."""
+    f = p.astype(np.float32)
+    slope = np.zeros(f.shape, np.float32)
+    for axis in (0, 1):
+        if f.shape[axis] >= 2:
+            slope += np.abs(np.gradient(f, axis=axis))
+    change = np.abs(q.astype(np.float32) - f)
+    change -= slope * np.float32(n)
+    np.maximum(change, 0, out=change)
+    return change
