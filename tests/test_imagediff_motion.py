@@ -13,6 +13,8 @@ import random
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from renderer.imagediff import bands, netchange
 from renderer.imagediff.compare import DiffOptions, compare
@@ -82,6 +84,76 @@ def test_a_change_of_a_few_levels_over_a_moved_region_fails():
     b[30:66, 40:88] += 5
     result = verdict(a, np.clip(b, 0, 255).astype(np.uint8))
     assert not result.equal and result.bad_pixels > 100
+
+
+def net_change_by_brute_force(a: np.ndarray, b: np.ndarray, n: int, t: float) -> np.ndarray:
+    """docs/diff.md's net-change rule, tile by tile and pixel by pixel with plain slicing and loops."""
+    h, w, _ = a.shape
+    a, b = a.astype(np.int64), b.astype(np.int64)
+    sizes, size = [], 32
+    while size < min(h, w) - 2 * n:
+        sizes.append(size)
+        size *= 2
+    sizes.append(min(h, w) - 2 * n)
+
+    def isolated(img, y, x):
+        near = [img[j, i] for j in range(y - 1, y + 2) for i in range(x - 1, x + 2)
+                if (j, i) != (y, x) and 0 <= j < h and 0 <= i < w]
+        return max(min(near) - img[y, x], img[y, x] - max(near), 0)
+
+    def slope(img, y, x):
+        total = 0.0
+        for dy, dx, size_ in ((1, 0, h), (0, 1, w)):
+            k = y if dy else x
+            ahead = img[y + dy, x + dx] if k + 1 < size_ else img[y, x]
+            behind = img[y - dy, x - dx] if k > 0 else img[y, x]
+            total += abs(ahead - behind) / (2.0 if 0 < k < size_ - 1 else 1.0)
+        return total
+
+    out = np.zeros((h, w), bool)
+    for ch in range(3):
+        p, q = a[..., ch], b[..., ch]
+        allowance = np.zeros((h, w))
+        for y in range(h):
+            for x in range(w):
+                allowance[y, x] = (isolated(p, y, x) + isolated(q, y, x)
+                                   + max(abs(q[y, x] - p[y, x]) - n * slope(p, y, x), 0)
+                                   + max(abs(q[y, x] - p[y, x]) - n * slope(q, y, x), 0))
+        for size in sizes:
+            noise = 6 * math.sqrt(size * size * (1 / 6 + t * t / 3))
+            for y0 in sorted({n, n + size // 2}):
+                for x0 in sorted({n, n + size // 2}):
+                    for ty in range(y0, h - n - size + 1, size):
+                        for tx in range(x0, w - n - size + 1, size):
+                            def total(img, dy=0, dx=0, ty=ty, tx=tx, size=size):
+                                return img[ty + dy:ty + dy + size, tx + dx:tx + dx + size].sum()
+
+                            moved_p = [total(p, dy, dx) for dy in range(-n, n + 1) for dx in range(-n, n + 1)]
+                            moved_q = [total(q, dy, dx) for dy in range(-n, n + 1) for dx in range(-n, n + 1)]
+                            outside = max(min(moved_p) - total(q), total(q) - max(moved_p),
+                                          min(moved_q) - total(p), total(p) - max(moved_q), 0)
+                            if outside > noise + allowance[ty:ty + size, tx:tx + size].sum():
+                                out[ty:ty + size, tx:tx + size] = True
+    return out
+
+
+@pytest.mark.unit
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 2), threshold=st.sampled_from([0.0, 2.0, 5.0]))
+def test_net_change_is_the_documented_tile_rule(seed, n, threshold):
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(36, 72)), int(rng.integers(36, 72))
+    cx, cy, sigma = rng.uniform(10, w - 10), rng.uniform(10, h - 10), rng.uniform(3, 9)
+    a = picture(gaussian(sigma, cx, cy), h, w)
+    b = picture(gaussian(sigma * rng.uniform(0.85, 1.0), cx, cy), h, w, *rng.uniform(-0.5, 0.5, 2))
+    b = b.astype(int)
+    b[int(rng.integers(0, h // 2)):, :int(rng.integers(w // 2, w))] += int(rng.integers(-6, 7))  # a shade
+    noisy = rng.random((h, w)) < 0.003  # and a few dots
+    b[noisy] = rng.integers(0, 256, (int(noisy.sum()), 3))
+    b = np.clip(b, 0, 255).astype(np.uint8)
+    ia, ib = image_from_array(a), image_from_array(b)
+    got = netchange.unexplained(ia, ib, bands.common(ia, ib), n, threshold)
+    assert (got == net_change_by_brute_force(a, b, n, threshold)).all()
 
 
 # ---- rendered: random smooth scenes --------------------------------------------------------------

@@ -123,7 +123,7 @@ def _channel(xs, ys, n, threshold, blocked, out) -> None:
         if not suspect.any():
             continue
         if allowance is None:
-            allowance = _table(_isolated(xs) + _isolated(ys) + _steps(xs, ys, n) + _steps(ys, xs, n))
+            allowance = _table(_isolated(xs) + _isolated(ys) + _steps(xs, ys, n) + _steps(ys, xs, n), np.float64)
         failed = suspect & (outside > noise + _box(allowance, ty, tx, size))
         for y0, x0 in zip(ty[failed], tx[failed], strict=True):
             out[y0:y0 + size, x0:x0 + size] = True
