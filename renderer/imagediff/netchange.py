@@ -105,15 +105,19 @@ def _tiles(height: int, width: int, n: int):
 
 def _channel(xs, ys, n, threshold, blocked, out) -> None:
     height, width = xs.shape
-    acc = np.float64 if xs.dtype.kind == "f" else np.int64
-    table_a, table_b = _table(xs, acc), _table(ys, acc)
-    allowance = None  # the per-pixel aliasing and step allowances, summed: made when first needed
-    for size, y_starts, x_starts in _tiles(height, width, n):
+    tilings = list(_tiles(height, width, n))
+    # Sums are needed only at the tiles' corners moved by up to n: a table at those rows and columns.
+    rows = _corners([(ty, size) for size, ty, _ in tilings], n, height)
+    cols = _corners([(tx, size) for size, _, tx in tilings], n, width)
+    floats = xs.dtype.kind == "f"
+    table_a, table_b = _sparse_table(xs, rows, cols, floats), _sparse_table(ys, rows, cols, floats)
+    allowance2 = None  # twice the per-pixel aliasing and step allowances, summed: made when first needed
+    for size, y_starts, x_starts in tilings:
         ty, tx = np.meshgrid(y_starts, x_starts, indexing="ij")
-        a0, b0 = _box(table_a, ty, tx, size), _box(table_b, ty, tx, size)
-        moved_a = np.stack([_box(table_a, ty + dy, tx + dx, size) for dy in range(-n, n + 1)
+        a0, b0 = table_a.box(ty, tx, size), table_b.box(ty, tx, size)
+        moved_a = np.stack([table_a.box(ty + dy, tx + dx, size) for dy in range(-n, n + 1)
                             for dx in range(-n, n + 1)])
-        moved_b = np.stack([_box(table_b, ty + dy, tx + dx, size) for dy in range(-n, n + 1)
+        moved_b = np.stack([table_b.box(ty + dy, tx + dx, size) for dy in range(-n, n + 1)
                             for dx in range(-n, n + 1)])
         outside = np.maximum(_beyond(b0, moved_a), _beyond(a0, moved_b))
         noise = SIGMAS * math.sqrt(size * size * (1.0 / 6.0 + threshold * threshold / 3.0))
@@ -122,11 +126,56 @@ def _channel(xs, ys, n, threshold, blocked, out) -> None:
             suspect &= _box(blocked, ty - n, tx - n, size + 2 * n) == 0
         if not suspect.any():
             continue
-        if allowance is None:
-            allowance = _table(_isolated(xs) + _isolated(ys) + _steps(xs, ys, n) + _steps(ys, xs, n), np.float64)
-        failed = suspect & (outside > noise + _box(allowance, ty, tx, size))
+        if allowance2 is None:
+            allowance2 = _sparse_table(_allowance2(xs, ys, n), rows, cols, floats)
+        failed = suspect & (2 * outside > 2 * noise + allowance2.box(ty, tx, size))
         for y0, x0 in zip(ty[failed], tx[failed], strict=True):
             out[y0:y0 + size, x0:x0 + size] = True
+
+
+def _corners(starts, n: int, limit: int) -> np.ndarray:
+    """Sorted coordinates s + d and s + size + d (|d| <= n) of every tile start s, within [0, limit]."""
+    spread = np.arange(-n, n + 1)
+    parts = [(s[:, None] + spread).ravel() for s, _ in starts] + [(s[:, None] + size + spread).ravel()
+                                                                    for s, size in starts]
+    coords = np.unique(np.concatenate(parts))
+    return coords[(coords >= 0) & (coords <= limit)]
+
+
+class _sparse_table:
+    """The summed-area table of a plane, t[y, x] = sum of p[:y, :x], at the given rows and columns only."""
+
+    def __init__(self, p: np.ndarray, rows: np.ndarray, cols: np.ndarray, floats: bool):
+        acc = np.float64 if floats else np.int64
+        height, width = p.shape
+        row_ends = np.union1d(rows[rows > 0], [height])
+        col_ends = np.union1d(cols[cols > 0], [width])
+        # Sums of the blocks between consecutive wanted rows and columns (a row strip is a few rows: summed
+        # in int32 when no column of it can overflow that, three times faster than int64), then running
+        # sums of the blocks.
+        longest = int(np.diff(np.concatenate([[0], row_ends])).max())
+        narrow = not floats and longest * float(np.iinfo(p.dtype).max) < 2**31
+        strip = np.empty(width, np.int32 if narrow else acc)
+        blocks = np.empty((row_ends.size, col_ends.size), acc)
+        col_starts = np.concatenate([[0], col_ends[:-1]])
+        start = 0
+        for k, end in enumerate(row_ends):
+            p[start:end].sum(axis=0, dtype=strip.dtype, out=strip)
+            blocks[k] = np.add.reduceat(strip, col_starts, dtype=acc)
+            start = end
+        table = np.zeros((row_ends.size + 1, col_ends.size + 1), acc)
+        np.cumsum(np.cumsum(blocks, axis=0), axis=1, out=table[1:, 1:])
+        self.values = table
+        self.row_at = np.full(height + 1, -1, np.int64)
+        self.row_at[np.concatenate([[0], row_ends])] = np.arange(row_ends.size + 1)
+        self.col_at = np.full(width + 1, -1, np.int64)
+        self.col_at[np.concatenate([[0], col_ends])] = np.arange(col_ends.size + 1)
+
+    def at(self, y, x):
+        return self.values[self.row_at[y], self.col_at[x]]
+
+    def box(self, y0, x0, size: int):
+        return self.at(y0 + size, x0 + size) - self.at(y0, x0 + size) - self.at(y0 + size, x0) + self.at(y0, x0)
 
 
 def _table(p: np.ndarray, acc=np.int64) -> np.ndarray:
@@ -148,36 +197,64 @@ def _beyond(value: np.ndarray, moved: np.ndarray) -> np.ndarray:
     return np.maximum(np.maximum(lo - value, value - hi), 0).astype(np.float64)
 
 
+def _allowance2(xs: np.ndarray, ys: np.ndarray, n: int) -> np.ndarray:
+    """Twice (aliasing of A and of B + steps for A's slopes and for B's) at every pixel: integers for integer
+    planes (exact: the slopes' halves are whole), float64 for float ones; worked out band by band."""
+    height, width = xs.shape
+    # Integer planes: exact in int16 for 8-bit samples (at most 4 x 510), int32 for 16-bit ones.
+    work = np.float64 if xs.dtype.kind == "f" else np.int16 if xs.dtype == np.uint8 else np.int32
+    out = np.empty((height, width), work)
+    rows = max(1, bands.BAND_SAMPLES // max(1, width))
+    for y0 in range(0, height, rows):
+        y1 = min(height, y0 + rows)
+        e0, e1 = max(0, y0 - 1), min(height, y1 + 1)
+        p, q = xs[e0:e1].astype(work), ys[e0:e1].astype(work)
+        inner = slice(y0 - e0, y0 - e0 + (y1 - y0))
+        band = 2 * (_isolated(p) + _isolated(q))
+        change2 = 2 * np.abs(q - p)
+        for slope2 in (_slope2(p, e0 == 0, e1 == height), _slope2(q, e0 == 0, e1 == height)):
+            band += np.maximum(change2 - n * slope2, 0)
+        out[y0:y1] = band[inner]
+    return out
+
+
 def _isolated(p: np.ndarray) -> np.ndarray:
-    """How far each pixel lies outside the range of its eight neighbours (those inside the plane), float32."""
-    height, width = p.shape
-    q = p.astype(np.float32)
-    lo = np.full(q.shape, np.inf, np.float32)
-    hi = np.full(q.shape, -np.inf, np.float32)
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            if not (dy or dx):
-                continue
-            dst = (slice(max(0, -dy), height - max(0, dy)), slice(max(0, -dx), width - max(0, dx)))
-            src = (slice(max(0, dy), height - max(0, -dy)), slice(max(0, dx), width - max(0, -dx)))
-            np.minimum(lo[dst], q[src], out=lo[dst])
-            np.maximum(hi[dst], q[src], out=hi[dst])
-    lo -= q
-    q -= hi
-    np.maximum(lo, q, out=lo)
+    """How far each pixel lies outside the range of its eight neighbours (those inside the plane)."""
+    lo, hi = _ring(p, np.minimum), _ring(p, np.maximum)
+    lo -= p
+    above = p - hi
+    np.maximum(lo, above, out=lo)
     np.maximum(lo, 0, out=lo)
     return lo
 
 
-def _steps(p: np.ndarray, q: np.ndarray, n: int) -> np.ndarray:
-    """How much more each pixel changed from p to q than a move of n pixels of p's local slope gives:
-    n x (|central difference along x| + |along y|) / 2 (a one-sided difference on the border), float32."""
-    f = p.astype(np.float32)
-    slope = np.zeros(f.shape, np.float32)
-    for axis in (0, 1):
-        if f.shape[axis] >= 2:
-            slope += np.abs(np.gradient(f, axis=axis))
-    change = np.abs(q.astype(np.float32) - f)
-    change -= slope * np.float32(n)
-    np.maximum(change, 0, out=change)
-    return change
+def _ring(p: np.ndarray, fn) -> np.ndarray:
+    """fn over the eight neighbours of each pixel (those inside the plane, at least 2 x 2): the pixel's
+    left and right neighbours and the three-wide lines above and below, separably."""
+    out = np.empty_like(p)
+    out[:, 1:-1] = fn(p[:, :-2], p[:, 2:])
+    out[:, 0], out[:, -1] = p[:, 1], p[:, -2]
+    line = p.copy()  # fn over each pixel and its left and right neighbours
+    fn(line[:, 1:], p[:, :-1], out=line[:, 1:])
+    fn(line[:, :-1], p[:, 1:], out=line[:, :-1])
+    fn(out[1:], line[:-1], out=out[1:])
+    fn(out[:-1], line[1:], out=out[:-1])
+    return out
+
+
+def _slope2(p: np.ndarray, top: bool, bottom: bool) -> np.ndarray:
+    """Twice the local slope |v(x+1) - v(x-1)|/2 + |v(y+1) - v(y-1)|/2 (one-sided, 2|v1 - v0|, on the
+    plane's border; `top`/`bottom`: the band's first/last row is the image's)."""
+    height, width = p.shape
+    out = np.zeros(p.shape, p.dtype)
+    if width >= 2:
+        out[:, 1:-1] += np.abs(p[:, 2:] - p[:, :-2])
+        out[:, 0] += 2 * np.abs(p[:, 1] - p[:, 0])
+        out[:, -1] += 2 * np.abs(p[:, -1] - p[:, -2])
+    if height >= 2:
+        out[1:-1] += np.abs(p[2:] - p[:-2])
+        if top:
+            out[0] += 2 * np.abs(p[1] - p[0])
+        if bottom:
+            out[-1] += 2 * np.abs(p[-1] - p[-2])
+    return out

@@ -136,17 +136,24 @@ def _extrapolated(p: np.ndarray, ry: np.ndarray, rx: np.ndarray, full) -> tuple[
     whose next sample q + u along the same line is in the plane (p's own value where none is), clipped to
     [0, full]: the picture continued one pixel past q with the slope it has from q + u to q."""
     height, width = p.shape
-    own = p[ry, rx].astype(np.int64)
+    # 8-bit samples: 2 v - w fits in int16 (a third of int64's memory traffic).
+    work = np.int16 if p.dtype == np.uint8 else np.int64
+    flat = np.ascontiguousarray(p).ravel().astype(work)
+    at = ry * width + rx
+    own = flat[at]
     lo, hi = own.copy(), own.copy()
+    inside = (ry.min() >= 2 and ry.max() < height - 2 and rx.min() >= 2 and rx.max() < width - 2)
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
             if not (dy or dx):
                 continue
-            ok = (ry + 2 * dy >= 0) & (ry + 2 * dy < height) & (rx + 2 * dx >= 0) & (rx + 2 * dx < width)
-            y1, x1 = np.where(ok, ry + dy, ry), np.where(ok, rx + dx, rx)
-            y2, x2 = np.where(ok, ry + 2 * dy, ry), np.where(ok, rx + 2 * dx, rx)
-            ext = 2 * p[y1, x1].astype(np.int64) - p[y2, x2]
-            ext = np.where(ok, ext, own)
+            step = dy * width + dx
+            ext = np.take(flat, at + step, mode="clip")
+            ext *= 2
+            ext -= np.take(flat, at + 2 * step, mode="clip")
+            if not inside:
+                ok = (ry + 2 * dy >= 0) & (ry + 2 * dy < height) & (rx + 2 * dx >= 0) & (rx + 2 * dx < width)
+                ext[~ok] = own[~ok]
             np.minimum(lo, ext, out=lo)
             np.maximum(hi, ext, out=hi)
     top = int(full)
@@ -212,14 +219,6 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
             lo, hi = window_stats(other)
             e = np.left_shift(_excess(v, lo, hi, c.dtype), 3, dtype=wide)  # widened and x8 in one pass
             over = e > (0 if cut is None else cut * 8)
-            if over.any():
-                # Beyond the window's samples the picture goes on with its slope: only where it matters.
-                ry, rx = np.nonzero(over)
-                ext_lo, ext_hi = _extrapolated(other, ry, rx, c.full)
-                vv = v if np.isscalar(v) else v[ry, rx]
-                e[ry, rx] = np.left_shift(_excess(vv, np.minimum(lo[ry, rx], ext_lo),
-                                                  np.maximum(hi[ry, rx], ext_hi), c.dtype), 3, dtype=wide)
-                over = e > (0 if cut is None else cut * 8)
             rows_over, cols_over = np.flatnonzero(over.any(axis=1)), np.flatnonzero(over.any(axis=0))
             if rows_over.size:
                 # The allowance only where it can change the verdict: the box around those pixels, with the
@@ -235,6 +234,18 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
                 box -= s8
                 # (Pixels near the box's edge see a clipped allowance; none of them is over the tolerance,
                 # so they stay within it either way.)
+                # Beyond the window's samples the picture goes on with its slope: the range that holds it
+                # is wider, so it is worked out only where the pixel is still over the tolerance.
+                ry, rx = np.nonzero(e > (0 if cut is None else cut * 8))
+                if ry.size:
+                    ext_lo, ext_hi = _extrapolated(other, ry, rx, c.full)
+                    vv = v if np.isscalar(v) else v[ry, rx]
+                    ext = np.left_shift(_excess(vv, np.minimum(lo[ry, rx], ext_lo),
+                                                np.maximum(hi[ry, rx], ext_hi), c.dtype), 3, dtype=wide)
+                    s_at = s8[ry - r0, rx - c0]
+                    np.maximum(ext, s_at, out=ext)
+                    ext -= s_at
+                    e[ry, rx] = ext
             np.maximum(worst8, e, out=worst8)
     out = worst8.astype(np.float32)
     out *= np.float32(0.125)
