@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import re
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -369,13 +370,18 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
         unshifted_bad = int(np.count_nonzero(_over(direct, masked, judged, cut_t, cut_m)))
         smallest = min([o.threshold] + ([o.mask_threshold] if masked.any() else [])
                        + ([o.fail_above] if o.fail_above is not None else []))
-        pixel_map = shift.shifted_map(a, b, c, o.shift, o.shift_mode,
-                                      cut=_cut(smallest, c) if c.dtype.kind == "u" else None)
+        with ThreadPoolExecutor(1) as pool:
+            # The two tests of --shift read the images independently (numpy releases the GIL): on two
+            # threads a big pair takes about the longer of them rather than their sum.
+            net = (pool.submit(netchange.unexplained, a, b, c, o.shift, o.threshold / lpu, ignored)
+                   if o.shift_mode == "range" else None)
+            pixel_map = shift.shifted_map(a, b, c, o.shift, o.shift_mode,
+                                          cut=_cut(smallest, c) if c.dtype.kind == "u" else None)
+            moved_off = net.result() if net is not None else None
         pixel_lpu = lpu
-        if o.shift_mode == "range":
+        if moved_off is not None:
             # A move conserves what it carries (netchange.py): where a tile's net change is more than
             # any move explains, a pixel's plain difference counts, not its distance from the window range.
-            moved_off = netchange.unexplained(a, b, c, o.shift, o.threshold / lpu, ignored)
             if moved_off.any():
                 np.maximum(pixel_map, np.where(moved_off, direct, 0).astype(pixel_map.dtype), out=pixel_map)
         if pixel_map.dtype.kind == "f" and c.dtype.kind == "u":
