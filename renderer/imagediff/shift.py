@@ -136,8 +136,8 @@ def _extrapolated(p: np.ndarray, ry: np.ndarray, rx: np.ndarray, full) -> tuple[
     whose next sample q + u along the same line is in the plane (p's own value where none is), clipped to
     [0, full]: the picture continued one pixel past q with the slope it has from q + u to q."""
     height, width = p.shape
-    # 8-bit samples: 2 v - w fits in int16 (a third of int64's memory traffic).
-    work = np.int16 if p.dtype == np.uint8 else np.int64
+    # 2 v - w fits in int16 for 8-bit samples, in int32 for 16-bit ones (less memory traffic than int64).
+    work = np.int16 if p.dtype == np.uint8 else np.int32 if p.dtype == np.uint16 else np.int64
     flat = np.ascontiguousarray(p).ravel().astype(work)
     at = ry * width + rx
     own = flat[at]
