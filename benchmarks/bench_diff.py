@@ -12,7 +12,9 @@ process, R times alternating with the other; the best wall time and the peak res
 child's ru_maxrss, from wait4; the pairs are made in another process so that this one is small when it
 forks: a child's ru_maxrss starts from its parent's resident size) are printed side by side, with the
 ratio against ImageMagick and the goals (<= 1.5x its time, <= 1 GB), for `renderer diff` as it is and with
-`--shift 1` (the window range test, which reads every pixel's 3x3 neighbourhood in both images). The
+`--shift 1` (the window range test, which reads every pixel's 3x3 neighbourhood in both images, and the
+net-change test, which sums tiles of every size and, where a tile's sum is beyond what a move carries,
+works out each pixel's aliasing and step allowance). The
 counts are checked too: renderer's bad pixels at threshold 0 must equal ImageMagick's AE, and its RMSE
 (over RGB, both images being opaque) ImageMagick's RMSE.
 """
