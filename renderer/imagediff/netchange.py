@@ -20,29 +20,38 @@ channel and both ways:
 
     sum_T B - sum_T A  must lie within  [min, max] over |o| <= N of (sum_{T+o} A - sum_T A)
 
-widened by two allowances worked out for the tile:
+widened by three allowances worked out for the tile:
 
 * aliasing: a feature narrower than a pixel (a crack, a thin line, a dot)
   is sampled at some pixels and missed at others, so moving it can add or
   remove a whole sample; the allowance is the sum over T of how far each
   pixel of A and of B lies outside the range of its eight neighbours (what an
   isolated sample carries; 0 on smooth shading and on edges);
-* rounding and noise: each stored sample is the picture rounded to the unit
-  (error within +-1/2) plus what the threshold t tolerates (within +-t);
-  taken as independent and uniform over the 2|T| samples of the sum, their
-  sum has standard deviation sqrt(|T| (1/6 + t^2/3)), and the allowance is
+* steps: the sum over T, for A's slopes and for B's, of how much more each
+  pixel changed than N x its slope (|v(x+1) - v(x-1)|/2 + |v(y+1) - v(y-1)|/2,
+  one-sided on the border) gives: an edge crossing a row of sample centres
+  at once flips a whole row where the whole-pixel offsets' sums, each with
+  other parts of the tile moving the other way, do not bracket it;
+* rounding and noise: each stored sample is the picture rounded to its own
+  step (one stored level: s_A and s_B in the common unit, 0 for floats; error
+  within +-s/2) plus what the threshold t tolerates (within +-t); taken as
+  independent and uniform over the tile's samples, the sum has standard
+  deviation sqrt(|T| ((s_A^2 + s_B^2)/12 + t^2/3)), and the allowance is
   SIGMAS of those.
 
 A shading change of a few levels, all one way over a region (a material, a
 light, a highlight's width) moves the sum by far more; a move of a
 highlight brightens one side and darkens the other, and its net change is
 what crosses the border. Tiles are square, TILE pixels and every doubling of
-that up to the image's size, each size in four tilings offset by half a tile, so that
-every region lies whole in some tile whose border runs through background
+that up to the image's smaller side (less N on each side), each size in four
+tilings offset by half a tile, so that every region lies whole in some tile
+whose border runs through background
 (a tile whose border cuts an object's silhouette has a wide interval: a
 whole-pixel move carries a row of the silhouette across it); a tile that
 reaches past the image (by N) or holds an ignored pixel is not tested.
-Sums are read from summed-area tables, one channel at a time.
+Sums are read from summed-area tables kept only at the tiles' corners, one
+channel at a time; the per-pixel allowances are worked out (band by band)
+only when some tile's sum lies beyond its rounding and noise allowance.
 """
 
 from __future__ import annotations
@@ -81,7 +90,10 @@ def unexplained(a: Image, b: Image, c: bands.Common, n: int, threshold: float,
         ys = np.broadcast_to(np.asarray(y, dtype=c.dtype), (height, width))
         if c.dtype.kind == "f" and not (np.isfinite(xs).all() and np.isfinite(ys).all()):
             continue  # sums of infinities say nothing; the range test judges those pixels
-        _channel(xs, ys, n, threshold, blocked, out)
+        # One stored level of each image in the common unit (8-bit in a 16-bit unit: 257), 0 for floats.
+        steps = [img.levels_per_unit / c.levels_per_unit if img.is_integer else 0.0 for img in (a, b)]
+        per_pixel = (steps[0] ** 2 + steps[1] ** 2) / 12.0 + threshold * threshold / 3.0
+        _channel(xs, ys, n, per_pixel, blocked, out)
     return out
 
 
@@ -103,7 +115,8 @@ def _tiles(height: int, width: int, n: int):
                     yield size, ys, xs
 
 
-def _channel(xs, ys, n, threshold, blocked, out) -> None:
+def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
+    """Marks in `out` the tiles of one channel that fail; `per_pixel`: the rounding and noise variance."""
     height, width = xs.shape
     tilings = list(_tiles(height, width, n))
     # Sums are needed only at the tiles' corners moved by up to n: a table at those rows and columns.
@@ -120,7 +133,7 @@ def _channel(xs, ys, n, threshold, blocked, out) -> None:
         moved_b = np.stack([table_b.box(ty + dy, tx + dx, size) for dy in range(-n, n + 1)
                             for dx in range(-n, n + 1)])
         outside = np.maximum(_beyond(b0, moved_a), _beyond(a0, moved_b))
-        noise = SIGMAS * math.sqrt(size * size * (1.0 / 6.0 + threshold * threshold / 3.0))
+        noise = SIGMAS * math.sqrt(size * size * per_pixel)
         suspect = outside > noise
         if blocked is not None:
             suspect &= _box(blocked, ty - n, tx - n, size + 2 * n) == 0
