@@ -13,9 +13,14 @@ a line or dot that vanished (or appeared) does not:
   picture itself differs from that interpolation by at most (|f_xx| + |f_yy|)/8
   (the linear-interpolation error over a unit cell), so s is that bound with
   the second derivatives taken as the largest second differences of B_c in the
-  window. A moved edge, gradient or highlight lies inside; a changed shade, or
-  a dot or line missing from the other image (where the other image is smooth,
-  s is small), lies outside.
+  window. The range also holds, for each of the eight neighbours q = p + u,
+  the picture continued one pixel past q with its slope from q + u to q,
+  2 B_c(q) - B_c(q + u): where a surface ends (a silhouette moved outwards)
+  the moved image samples it nearer its end than any sample of B. A moved
+  edge, gradient or highlight lies inside; a changed shade, or a dot or line
+  missing from the other image (where the other image is smooth, s is small),
+  lies outside. A change that keeps every pixel inside but moves a region's
+  sum is netchange.py's to find.
 * `offset_map` (`--offset-match`): the larger of
     min over |o| <= N of  max_c |A_c(p) - B_c(p + o)|   and the same B against A,
   a match at one whole-pixel offset for all channels at once: the conformance
