@@ -13,9 +13,14 @@ a line or dot that vanished (or appeared) does not:
   picture itself differs from that interpolation by at most (|f_xx| + |f_yy|)/8
   (the linear-interpolation error over a unit cell), so s is that bound with
   the second derivatives taken as the largest second differences of B_c in the
-  window. A moved edge, gradient or highlight lies inside; a changed shade, or
-  a dot or line missing from the other image (where the other image is smooth,
-  s is small), lies outside.
+  window. The range also holds, for each of the eight neighbours q = p + u,
+  the picture continued one pixel past q with its slope from q + u to q,
+  2 B_c(q) - B_c(q + u): where a surface ends (a silhouette moved outwards)
+  the moved image samples it nearer its end than any sample of B. A moved
+  edge, gradient or highlight lies inside; a changed shade, or a dot or line
+  missing from the other image (where the other image is smooth, s is small),
+  lies outside. A change that keeps every pixel inside but moves a region's
+  sum is netchange.py's to find.
 * `offset_map` (`--offset-match`): the larger of
     min over |o| <= N of  max_c |A_c(p) - B_c(p + o)|   and the same B against A,
   a match at one whole-pixel offset for all channels at once: the conformance
@@ -117,6 +122,8 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
     v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape)
     lo = _window(other, n, np.fmin)  # NaNs in the window do not widen or void the range
     hi = _window(other, n, np.fmax)
+    ext_lo, ext_hi = _extrapolated_plane(other)
+    lo, hi = np.fmin(lo, ext_lo), np.fmax(hi, ext_hi)
     finite = np.where(np.isfinite(other), other, 0.0)
     with np.errstate(invalid="ignore", over="ignore"):
         d = np.where(v < lo, lo - v, 0.0)
@@ -127,6 +134,59 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
     d[np.isnan(v) & ~np.isnan(other)] = np.inf
     d[np.isnan(lo) & ~np.isnan(v)] = np.inf
     return d
+
+
+def _extrapolated(p: np.ndarray, ry: np.ndarray, rx: np.ndarray, full) -> tuple[np.ndarray, np.ndarray]:
+    """At pixels (ry, rx): the least and greatest of 2 p(q) - p(q + u) over the eight neighbours q = r + u
+    whose next sample q + u along the same line is in the plane (p's own value where none is), clipped to
+    [0, full]: the picture continued one pixel past q with the slope it has from q + u to q."""
+    height, width = p.shape
+    # 2 v - w fits in int16 for 8-bit samples, in int32 for 16-bit ones (less memory traffic than int64).
+    work = np.int16 if p.dtype == np.uint8 else np.int32 if p.dtype == np.uint16 else np.int64
+    flat = np.ascontiguousarray(p).ravel().astype(work)
+    at = ry * width + rx
+    own = flat[at]
+    lo, hi = own.copy(), own.copy()
+    inside = (ry.min() >= 2 and ry.max() < height - 2 and rx.min() >= 2 and rx.max() < width - 2)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            if not (dy or dx):
+                continue
+            step = dy * width + dx
+            ext = np.take(flat, at + step, mode="clip")
+            ext *= 2
+            ext -= np.take(flat, at + 2 * step, mode="clip")
+            if not inside:
+                ok = (ry + 2 * dy >= 0) & (ry + 2 * dy < height) & (rx + 2 * dx >= 0) & (rx + 2 * dx < width)
+                ext[~ok] = own[~ok]
+            np.minimum(lo, ext, out=lo)
+            np.maximum(hi, ext, out=hi)
+    top = int(full)
+    return np.clip(lo, 0, top).astype(p.dtype), np.clip(hi, 0, top).astype(p.dtype)
+
+
+def _extrapolated_plane(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """_extrapolated at every pixel of a float plane, unclipped (NaNs do not count)."""
+    height, width = p.shape
+    lo, hi = p.copy(), p.copy()
+    with np.errstate(invalid="ignore", over="ignore"):
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                if not (dy or dx):
+                    continue
+                # Pixels r whose r + 2u is in the plane: rows/cols of r, r + u and r + 2u.
+                ry = slice(max(0, -2 * dy), height - max(0, 2 * dy))
+                rx = slice(max(0, -2 * dx), width - max(0, 2 * dx))
+                if ry.start >= ry.stop or rx.start >= rx.stop:
+                    continue
+                y1 = slice(ry.start + dy, ry.stop + dy)
+                x1 = slice(rx.start + dx, rx.stop + dx)
+                y2 = slice(ry.start + 2 * dy, ry.stop + 2 * dy)
+                x2 = slice(rx.start + 2 * dx, rx.stop + 2 * dx)
+                ext = 2 * p[y1, x1] - p[y2, x2]
+                np.fmin(lo[ry, rx], ext, out=lo[ry, rx])
+                np.fmax(hi[ry, rx], ext, out=hi[ry, rx])
+    return lo, hi
 
 
 def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None) -> np.ndarray:
@@ -179,6 +239,18 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
                 box -= s8
                 # (Pixels near the box's edge see a clipped allowance; none of them is over the tolerance,
                 # so they stay within it either way.)
+                # Beyond the window's samples the picture goes on with its slope: the range that holds it
+                # is wider, so it is worked out only where the pixel is still over the tolerance.
+                ry, rx = np.nonzero(e > (0 if cut is None else cut * 8))
+                if ry.size:
+                    ext_lo, ext_hi = _extrapolated(other, ry, rx, c.full)
+                    vv = v if np.isscalar(v) else v[ry, rx]
+                    ext = np.left_shift(_excess(vv, np.minimum(lo[ry, rx], ext_lo),
+                                                np.maximum(hi[ry, rx], ext_hi), c.dtype), 3, dtype=wide)
+                    s_at = s8[ry - r0, rx - c0]
+                    np.maximum(ext, s_at, out=ext)
+                    ext -= s_at
+                    e[ry, rx] = ext
             np.maximum(worst8, e, out=worst8)
     out = worst8.astype(np.float32)
     out *= np.float32(0.125)

@@ -1,0 +1,273 @@
+"""Tolerating motion, the second test: a move carries the picture across a tile, it does not add to it.
+
+Takes two images in a common layout and unit (bands.py), N (`--shift N`), the
+threshold in the unit and the ignored pixels. Hands on an (H, W) boolean map of
+the pixels that lie in a tile whose net change no move of at most N pixels
+explains; the differ counts those of them whose plain difference is over the
+threshold as bad, whatever the window range test (shift.py) says.
+
+Why: the range test lets every pixel find its own move, so a change that
+keeps each pixel between its neighbours passes — a highlight made a little
+wider brightens every pixel of its flanks by a few levels, each of which a
+small move would give. A move is one displacement for the whole
+neighbourhood, and it conserves what it moves: over a tile T, the sum of B
+is the sum of A over T moved by the displacement d, which differs from the
+sum over T only by what crosses T's border. For a whole-pixel d that is
+exactly the sum over T + d; a sub-pixel d samples between, and an edge (a
+half-plane) moved by d covers a set of samples between those covered at the
+whole-pixel offsets around d, so its sum lies between theirs. So, per
+channel and both ways:
+
+    sum_T B - sum_T A  must lie within  [min, max] over |o| <= N of (sum_{T+o} A - sum_T A)
+
+widened by three allowances worked out for the tile:
+
+* aliasing: a feature narrower than a pixel (a crack, a thin line, a dot)
+  is sampled at some pixels and missed at others, so moving it can add or
+  remove a whole sample; the allowance is the sum over T of how far each
+  pixel of A and of B lies outside the range of its eight neighbours (what an
+  isolated sample carries; 0 on smooth shading and on edges);
+* steps: the sum over T, for A's slopes and for B's, of how much more each
+  pixel changed than N x its slope (|v(x+1) - v(x-1)|/2 + |v(y+1) - v(y-1)|/2,
+  one-sided on the border) gives: an edge crossing a row of sample centres
+  at once flips a whole row where the whole-pixel offsets' sums, each with
+  other parts of the tile moving the other way, do not bracket it;
+* rounding and noise: each stored sample is the picture rounded to its own
+  step (one stored level: s_A and s_B in the common unit, 0 for floats; error
+  within +-s/2) plus what the threshold t tolerates (within +-t); taken as
+  independent and uniform over the tile's samples, the sum has standard
+  deviation sqrt(|T| ((s_A^2 + s_B^2)/12 + t^2/3)), and the allowance is
+  SIGMAS of those.
+
+A shading change of a few levels, all one way over a region (a material, a
+light, a highlight's width) moves the sum by far more; a move of a
+highlight brightens one side and darkens the other, and its net change is
+what crosses the border. Tiles are square, TILE pixels and every doubling of
+that up to the image's smaller side (less N on each side), each size in four
+tilings offset by half a tile, so that every region lies whole in some tile
+whose border runs through background
+(a tile whose border cuts an object's silhouette has a wide interval: a
+whole-pixel move carries a row of the silhouette across it); a tile that
+reaches past the image (by N) or holds an ignored pixel is not tested.
+Sums are read from summed-area tables kept only at the tiles' corners, one
+channel at a time; the per-pixel allowances are worked out (band by band)
+only when some tile's sum lies beyond its rounding and noise allowance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from renderer.imagediff import bands
+from renderer.imagediff.io import Image
+
+TILE = 32
+SIGMAS = 6.0
+
+
+def unexplained(a: Image, b: Image, c: bands.Common, n: int, threshold: float,
+                ignored: np.ndarray | None = None) -> np.ndarray:
+    """(H, W) bool: pixels in a tile whose net change no move of at most n pixels explains.
+    `threshold` is in the common unit."""
+    height, width = a.height, a.width
+    out = np.zeros((height, width), dtype=bool)
+    if height < TILE + 2 * n or width < TILE + 2 * n:
+        return out
+    pa, pb = bands.planes(a, c, 0, height), bands.planes(b, c, 0, height)
+    blocked = None
+    if ignored is not None and ignored.any():
+        blocked = _table(ignored.astype(np.int64))
+    seen = set()
+    for x, y in zip(pa, pb, strict=True):
+        if np.isscalar(x) and np.isscalar(y):
+            continue  # two constant planes (opaque alphas): nothing moves
+        if (id(x), id(y)) in seen:  # a grey image hands the same plane three times
+            continue
+        seen.add((id(x), id(y)))
+        xs = np.broadcast_to(np.asarray(x, dtype=c.dtype), (height, width))
+        ys = np.broadcast_to(np.asarray(y, dtype=c.dtype), (height, width))
+        if c.dtype.kind == "f" and not (np.isfinite(xs).all() and np.isfinite(ys).all()):
+            continue  # sums of infinities say nothing; the range test judges those pixels
+        # One stored level of each image in the common unit (8-bit in a 16-bit unit: 257), 0 for floats.
+        steps = [img.levels_per_unit / c.levels_per_unit if img.is_integer else 0.0 for img in (a, b)]
+        per_pixel = (steps[0] ** 2 + steps[1] ** 2) / 12.0 + threshold * threshold / 3.0
+        _channel(xs, ys, n, per_pixel, blocked, out)
+    return out
+
+
+def _tiles(height: int, width: int, n: int):
+    """(size, row starts, column starts) of every tiling: sizes TILE, 2 TILE, ... up to the image (its
+    smaller side less the margin n on each side), each at offsets 0 and size/2 along each axis."""
+    size, largest = TILE, min(height, width) - 2 * n
+    sizes = []
+    while size < largest:
+        sizes.append(size)
+        size *= 2
+    sizes.append(largest)
+    for size in sizes:
+        for half_y in {0, size // 2}:
+            for half_x in {0, size // 2}:
+                ys = np.arange(n + half_y, height - n - size + 1, size)
+                xs = np.arange(n + half_x, width - n - size + 1, size)
+                if ys.size and xs.size:
+                    yield size, ys, xs
+
+
+def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
+    """Marks in `out` the tiles of one channel that fail; `per_pixel`: the rounding and noise variance."""
+    height, width = xs.shape
+    tilings = list(_tiles(height, width, n))
+    # Sums are needed only at the tiles' corners moved by up to n: a table at those rows and columns.
+    rows = _corners([(ty, size) for size, ty, _ in tilings], n, height)
+    cols = _corners([(tx, size) for size, _, tx in tilings], n, width)
+    floats = xs.dtype.kind == "f"
+    table_a, table_b = _sparse_table(xs, rows, cols, floats), _sparse_table(ys, rows, cols, floats)
+    allowance2 = None  # twice the per-pixel aliasing and step allowances, summed: made when first needed
+    for size, y_starts, x_starts in tilings:
+        ty, tx = np.meshgrid(y_starts, x_starts, indexing="ij")
+        a0, b0 = table_a.box(ty, tx, size), table_b.box(ty, tx, size)
+        moved_a = np.stack([table_a.box(ty + dy, tx + dx, size) for dy in range(-n, n + 1)
+                            for dx in range(-n, n + 1)])
+        moved_b = np.stack([table_b.box(ty + dy, tx + dx, size) for dy in range(-n, n + 1)
+                            for dx in range(-n, n + 1)])
+        outside = np.maximum(_beyond(b0, moved_a), _beyond(a0, moved_b))
+        noise = SIGMAS * math.sqrt(size * size * per_pixel)
+        suspect = outside > noise
+        if blocked is not None:
+            suspect &= _box(blocked, ty - n, tx - n, size + 2 * n) == 0
+        if not suspect.any():
+            continue
+        if allowance2 is None:
+            allowance2 = _sparse_table(_allowance2(xs, ys, n), rows, cols, floats)
+        failed = suspect & (2 * outside > 2 * noise + allowance2.box(ty, tx, size))
+        for y0, x0 in zip(ty[failed], tx[failed], strict=True):
+            out[y0:y0 + size, x0:x0 + size] = True
+
+
+def _corners(starts, n: int, limit: int) -> np.ndarray:
+    """Sorted coordinates s + d and s + size + d (|d| <= n) of every tile start s, within [0, limit]."""
+    spread = np.arange(-n, n + 1)
+    parts = [(s[:, None] + spread).ravel() for s, _ in starts] + [(s[:, None] + size + spread).ravel()
+                                                                    for s, size in starts]
+    coords = np.unique(np.concatenate(parts))
+    return coords[(coords >= 0) & (coords <= limit)]
+
+
+class _sparse_table:
+    """The summed-area table of a plane, t[y, x] = sum of p[:y, :x], at the given rows and columns only."""
+
+    def __init__(self, p: np.ndarray, rows: np.ndarray, cols: np.ndarray, floats: bool):
+        acc = np.float64 if floats else np.int64
+        height, width = p.shape
+        row_ends = np.union1d(rows[rows > 0], [height])
+        col_ends = np.union1d(cols[cols > 0], [width])
+        # Sums of the blocks between consecutive wanted rows and columns (a row strip is a few rows: summed
+        # in int32 when no column of it can overflow that, three times faster than int64), then running
+        # sums of the blocks.
+        longest = int(np.diff(np.concatenate([[0], row_ends])).max())
+        narrow = not floats and longest * float(np.iinfo(p.dtype).max) < 2**31
+        strip = np.empty(width, np.int32 if narrow else acc)
+        blocks = np.empty((row_ends.size, col_ends.size), acc)
+        col_starts = np.concatenate([[0], col_ends[:-1]])
+        start = 0
+        for k, end in enumerate(row_ends):
+            p[start:end].sum(axis=0, dtype=strip.dtype, out=strip)
+            blocks[k] = np.add.reduceat(strip, col_starts, dtype=acc)
+            start = end
+        table = np.zeros((row_ends.size + 1, col_ends.size + 1), acc)
+        np.cumsum(np.cumsum(blocks, axis=0), axis=1, out=table[1:, 1:])
+        self.values = table
+        self.row_at = np.full(height + 1, -1, np.int64)
+        self.row_at[np.concatenate([[0], row_ends])] = np.arange(row_ends.size + 1)
+        self.col_at = np.full(width + 1, -1, np.int64)
+        self.col_at[np.concatenate([[0], col_ends])] = np.arange(col_ends.size + 1)
+
+    def at(self, y, x):
+        return self.values[self.row_at[y], self.col_at[x]]
+
+    def box(self, y0, x0, size: int):
+        return self.at(y0 + size, x0 + size) - self.at(y0, x0 + size) - self.at(y0 + size, x0) + self.at(y0, x0)
+
+
+def _table(p: np.ndarray, acc=np.int64) -> np.ndarray:
+    """Summed-area table: t[y, x] = sum of p[:y, :x]."""
+    t = np.zeros((p.shape[0] + 1, p.shape[1] + 1), dtype=acc)
+    np.cumsum(p, axis=0, dtype=acc, out=t[1:, 1:])
+    np.cumsum(t[1:, 1:], axis=1, out=t[1:, 1:])
+    return t
+
+
+def _box(t: np.ndarray, y0, x0, size: int):
+    """Sums over the squares [y0, y0 + size) x [x0, x0 + size) (arrays of corners, inside the table)."""
+    return t[y0 + size, x0 + size] - t[y0, x0 + size] - t[y0 + size, x0] + t[y0, x0]
+
+
+def _beyond(value: np.ndarray, moved: np.ndarray) -> np.ndarray:
+    """How far each tile's `value` lies outside [min, max] of its moved sums (0 inside), float64."""
+    lo, hi = moved.min(axis=0), moved.max(axis=0)
+    return np.maximum(np.maximum(lo - value, value - hi), 0).astype(np.float64)
+
+
+def _allowance2(xs: np.ndarray, ys: np.ndarray, n: int) -> np.ndarray:
+    """Twice (aliasing of A and of B + steps for A's slopes and for B's) at every pixel: integers for integer
+    planes (exact: the slopes' halves are whole), float64 for float ones; worked out band by band."""
+    height, width = xs.shape
+    # Integer planes: exact in int16 for 8-bit samples (at most 4 x 510), int32 for 16-bit ones.
+    work = np.float64 if xs.dtype.kind == "f" else np.int16 if xs.dtype == np.uint8 else np.int32
+    out = np.empty((height, width), work)
+    rows = max(1, bands.BAND_SAMPLES // max(1, width))
+    for y0 in range(0, height, rows):
+        y1 = min(height, y0 + rows)
+        e0, e1 = max(0, y0 - 1), min(height, y1 + 1)
+        p, q = xs[e0:e1].astype(work), ys[e0:e1].astype(work)
+        inner = slice(y0 - e0, y0 - e0 + (y1 - y0))
+        band = 2 * (_isolated(p) + _isolated(q))
+        change2 = 2 * np.abs(q - p)
+        for slope2 in (_slope2(p, e0 == 0, e1 == height), _slope2(q, e0 == 0, e1 == height)):
+            band += np.maximum(change2 - n * slope2, 0)
+        out[y0:y1] = band[inner]
+    return out
+
+
+def _isolated(p: np.ndarray) -> np.ndarray:
+    """How far each pixel lies outside the range of its eight neighbours (those inside the plane)."""
+    lo, hi = _ring(p, np.minimum), _ring(p, np.maximum)
+    lo -= p
+    above = p - hi
+    np.maximum(lo, above, out=lo)
+    np.maximum(lo, 0, out=lo)
+    return lo
+
+
+def _ring(p: np.ndarray, fn) -> np.ndarray:
+    """fn over the eight neighbours of each pixel (those inside the plane, at least 2 x 2): the pixel's
+    left and right neighbours and the three-wide lines above and below, separably."""
+    out = np.empty_like(p)
+    out[:, 1:-1] = fn(p[:, :-2], p[:, 2:])
+    out[:, 0], out[:, -1] = p[:, 1], p[:, -2]
+    line = p.copy()  # fn over each pixel and its left and right neighbours
+    fn(line[:, 1:], p[:, :-1], out=line[:, 1:])
+    fn(line[:, :-1], p[:, 1:], out=line[:, :-1])
+    fn(out[1:], line[:-1], out=out[1:])
+    fn(out[:-1], line[1:], out=out[:-1])
+    return out
+
+
+def _slope2(p: np.ndarray, top: bool, bottom: bool) -> np.ndarray:
+    """Twice the local slope |v(x+1) - v(x-1)|/2 + |v(y+1) - v(y-1)|/2 (one-sided, 2|v1 - v0|, on the
+    plane's border; `top`/`bottom`: the band's first/last row is the image's)."""
+    height, width = p.shape
+    out = np.zeros(p.shape, p.dtype)
+    if width >= 2:
+        out[:, 1:-1] += np.abs(p[:, 2:] - p[:, :-2])
+        out[:, 0] += 2 * np.abs(p[:, 1] - p[:, 0])
+        out[:, -1] += 2 * np.abs(p[:, -1] - p[:, -2])
+    if height >= 2:
+        out[1:-1] += np.abs(p[2:] - p[:-2])
+        if top:
+            out[0] += 2 * np.abs(p[1] - p[0])
+        if bottom:
+            out[-1] += 2 * np.abs(p[-1] - p[-2])
+    return out
