@@ -398,7 +398,7 @@ def cmd_compare(args) -> int:
     from .output import check_output_path, write_png
 
     report_path = check_output_path(args.report, "--report") if args.report else None
-    diff_path = check_output_path(args.diff, "-o") if args.diff else None
+    diff_path = check_output_path(args.diff, "--diff") if args.diff else None
     html_path = check_output_path(args.html, "--html") if args.html else None
     from .cliargs import refuse_overwriting_scene
 

@@ -33,7 +33,7 @@ DEFAULT_PNG_LEVEL = 1  # 3.1x less encoding CPU than level 6 for ~1.2x the bytes
 def check_output_path(path: str | Path, option: str) -> Path:
     """Refuse an output path we could not write, before any rendering starts."""
     path = Path(path)
-    if path.suffix.lower() not in (".png",) and option in ("-o", "--edges"):
+    if path.suffix.lower() not in (".png",) and option in ("-o", "--edges", "--diff"):
         raise InputError(f"{option} {path}: only .png output is supported (use --npy for raw values)")
     if option in ("--npy", "--depth", "--linear-depth", "--normals") and path.suffix.lower() != ".npy":
         raise InputError(f"{option} {path}: the file name must end in .npy")
