@@ -1,0 +1,295 @@
+"""renderer/cli.py's commands as a user meets them, in process (tier: unit): the help without a command, the
+options' documented defaults, the error lines of each refusal, how main() turns every kind of failure into its
+exit code and one line, `--explain`'s build line, `info`, `watch --count` and an edit made during a watch's
+render; and the interface itself (every option of render, watch, compare and info with its help, metavar and
+default) against docs/cli.md's synopsis and against tests/data/cli_interface.json, so that a change to what
+`--help` shows is made on purpose.
+
+Regenerate the interface file after a deliberate change: .venv/bin/python tests/test_cli_commands.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import errno
+import json
+import os
+import re
+import signal
+import sys
+import threading
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderer import cli
+from renderer.errors import InputError
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+ROOT = Path(__file__).resolve().parent.parent
+INTERFACE = ROOT / "tests" / "data" / "cli_interface.json"
+OWN_COMMANDS = ("render", "watch", "compare", "info")  # the parsers renderer/cli.py builds itself
+
+SCENE = """\
+[output]
+width = 24
+height = 16
+[camera]
+projection = "screen"
+[[objects]]
+vertices = [[0, 0, 0.5], [24, 0, 0.5], [0, 16, 0.5]]
+colors = [[{red}, 0.5, 1.0], [{red}, 0.5, 1.0], [{red}, 0.5, 1.0]]
+"""
+
+
+@pytest.fixture
+def scene(tmp_path):
+    path = tmp_path / "tri.toml"
+    path.write_text(SCENE.format(red=0.25))
+    return path
+
+
+@pytest.fixture(autouse=True)
+def _no_debug(monkeypatch):
+    monkeypatch.delenv("RENDERER_DEBUG", raising=False)
+    monkeypatch.delenv("RENDERER_TIMEOUT", raising=False)
+
+
+def main(capsys, *argv):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err.strip()
+
+
+def interface() -> dict:
+    """Each of cli.py's own parsers: its options as --help shows them (names, help, metavar, default, choices)."""
+    parser = cli.build_parser(None)
+    commands = parser._subparsers._group_actions[0].choices
+    shown = {}
+    for name, sub in [("renderer", parser)] + [(c, commands[c]) for c in OWN_COMMANDS]:
+        shown[name] = [{"names": list(a.option_strings) or [a.dest], "help": a.help, "metavar": a.metavar,
+                        "default": repr(a.default), "required": a.required,
+                        "choices": None if a.choices is None or isinstance(a, argparse._SubParsersAction)
+                        else [str(c) for c in a.choices]}
+                       for a in sub._actions if not isinstance(a, argparse._HelpAction)]
+    return shown
+
+
+def test_the_interface_is_the_recorded_one():
+    recorded = json.loads(INTERFACE.read_text())
+    now = interface()
+    for command in now:
+        assert now[command] == recorded.get(command), (
+            f"`renderer {command}`'s options differ from {INTERFACE.name}; if the change is meant, regenerate it "
+            f"with .venv/bin/python tests/test_cli_commands.py (and say it in docs/cli.md)")
+    assert set(now) == set(recorded)
+
+
+def test_the_synopsis_of_docs_cli_md_names_real_options_and_the_docs_every_option():
+    synopsis = (ROOT / "docs" / "cli.md").read_text().split("```", 2)[1]
+    text = "\n".join(p.read_text() for p in sorted((ROOT / "docs").glob("*.md")))
+    for command in OWN_COMMANDS:
+        lines = re.findall(rf"^renderer {command} .*(?:\n {{10,}}.*)*", synopsis, re.M)
+        assert lines, f"docs/cli.md has no synopsis of renderer {command}"
+        entries = [e for e in interface()[command] if e["names"][0].startswith("-")]
+        names = {n for e in entries for n in e["names"]}
+        shown = set(re.findall(r"(?<![\w-])(--?[A-Za-z][\w-]*)", lines[0]))
+        assert shown <= names | {"--no-progress"}, (command, shown - names)
+        for entry in entries:
+            assert any(re.search(rf"(?<![\w-]){re.escape(n)}(?![\w-])", text) for n in entry["names"]), \
+                f"docs/ never mention renderer {command} {entry['names']}"
+
+
+def test_no_command_prints_the_help_on_stdout_and_exits_2(capsys):
+    code, out, err = main(capsys)
+    assert code == 2 and out.startswith("usage: renderer") and err == ""
+    for command in ("render", "watch", "compare", "info", "diff", "batch", "bench"):
+        assert re.search(rf"^\s+{command}\s", out, re.M), command
+
+
+def test_the_render_and_watch_defaults(tmp_path):
+    args = cli.build_parser().parse_args(["render", "s.toml", "-o", "o.png"])
+    assert (args.frames, args.orbit, args.fps, args.progress, args.png_level, args.strict, args.explain) == \
+        (1, 0.0, 30.0, None, None, False, False)
+    assert (args.overrides, args.defines, args.include_dirs, args.validation, args.driver) == ([], [], [], False, None)
+    watch = cli.build_parser().parse_args(["watch", "s.toml", "-o", "o.png"])
+    assert watch.count is None and watch.backend == "vulkan"
+    assert cli.build_parser().parse_args(["info"]).json is False
+
+
+def test_watch_needs_an_output(capsys):
+    with pytest.raises(SystemExit) as raised:
+        cli.main(["watch", "s.toml"])
+    code, err = raised.value.code, capsys.readouterr().err.strip()
+    assert code == 2 and err == "error: command line: watch: the following arguments are required: -o/--output"
+
+
+def test_set_values_are_toml_else_strings(tmp_path):
+    args = cli.build_parser().parse_args(["render", "s.toml", "-o", "o.png", "--set", "a.b=3", "--set",
+                                          "objects.0.shading=blinn", "--set", " c = [1, 2.5]", "--set", "d=x=y"])
+    assert args.overrides == [("a.b", 3), ("objects.0.shading", "blinn"), ("c", [1, 2.5]), ("d", "x=y")]
+
+
+def test_an_integer_option_that_is_not_an_integer_is_named(capsys):
+    with pytest.raises(SystemExit) as raised:
+        cli.main(["render", "s.toml", "-o", "o.png", "--width", "wide"])
+    code, err = raised.value.code, capsys.readouterr().err.strip()
+    assert code == 2 and err == "error: command line: render: argument --width: 'wide' is not an integer"
+
+
+def test_render_with_nothing_to_write_is_refused(capsys, scene, tmp_path):
+    code, out, err = main(capsys, "render", scene)
+    assert code == 2 and out == ""
+    assert err == "error: command line: nothing to write: give -o OUT.png and/or --npy OUT.npy"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tri.toml"]
+
+
+def test_each_output_option_is_named_in_its_refusal(capsys, scene, tmp_path):
+    only_png = "only .png output is supported (use --npy for raw values)"
+    code, _, err = main(capsys, "render", scene, "--edges", tmp_path / "e.jpg")
+    assert code == 2 and err == f"error: --edges {tmp_path / 'e.jpg'}: {only_png}"
+    code, _, err = main(capsys, "compare", scene, "--diff", tmp_path / "d.jpg")
+    assert code == 2 and err == f"error: --diff {tmp_path / 'd.jpg'}: {only_png}"
+    code, _, err = main(capsys, "render", scene, "--frames", "2", "-o", tmp_path / "o.png")
+    assert code == 2 and err == (f"error: command line: -o {tmp_path / 'o.png'}: a sequence needs a frame-number "
+                                 f"pattern such as frame_%04d.png")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tri.toml"]
+
+
+def test_linear_depth_alone_is_written(capsys, scene, tmp_path):
+    code, _, err = main(capsys, "render", scene, "--linear-depth", tmp_path / "l.npy")
+    assert code == 0, err
+    depth = np.load(tmp_path / "l.npy")
+    assert depth.shape == (16, 24) and depth.dtype == np.float32
+
+
+def test_explain_prints_the_build_and_the_render_time_in_ms(capsys, scene, tmp_path, monkeypatch):
+    clock = iter([100.0, 100.25])
+    monkeypatch.setattr(cli, "time", types.SimpleNamespace(perf_counter=lambda: next(clock)))
+    code, out, err = main(capsys, "render", scene, "--explain")
+    assert code == 0, err
+    last = out.strip().splitlines()[-1]
+    assert re.fullmatch(r"built: \d+ pipeline\(s\), \d+ SPIR-V module\(s\) compiled \(others from cache\); "
+                        r"render 250 ms", last), last
+
+
+def test_main_runs_openblas_on_one_thread_unless_the_user_chose(capsys, monkeypatch):
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    assert main(capsys, "--version")[0] == 0
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "1"
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")
+    assert main(capsys, "--version")[0] == 0
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "3"
+
+
+def _failing_info(monkeypatch, exc):
+    def cmd_info(args):
+        raise exc
+
+    monkeypatch.setattr(cli, "cmd_info", cmd_info)
+
+
+@pytest.mark.parametrize("exc, code, line", [
+    (ValueError("boom"), 1,
+     "error: internal failure (ValueError: boom); rerun with RENDERER_DEBUG=1 for a traceback"),
+    (PermissionError(errno.EACCES, "Permission denied"), 1,
+     "error: internal failure (PermissionError: [Errno 13] Permission denied); rerun with RENDERER_DEBUG=1 for "
+     "a traceback"),
+    (OSError(errno.ENOSPC, "No space left on device", "out.png"), 2,
+     "error: out.png: the disk is full (no space left on device); nothing was written"),
+    (KeyboardInterrupt(), 130, "error: interrupted"),
+    (RecursionError(), 2, "error: input nested too deeply"),
+    (InputError("bad\nthing", file="command line"), 2, "error: command line: bad\\nthing"),
+])
+def test_every_failure_is_its_exit_code_and_one_line(capsys, monkeypatch, exc, code, line):
+    _failing_info(monkeypatch, exc)
+    assert main(capsys, "info") == (code, "", line)
+
+
+def test_an_internal_failure_with_renderer_debug_raises(capsys, monkeypatch):
+    _failing_info(monkeypatch, ValueError("boom"))
+    monkeypatch.setenv("RENDERER_DEBUG", "1")
+    with pytest.raises(ValueError, match="boom"):
+        cli.main(["info"])
+
+
+@pytest.mark.parametrize("exc, code, line", [(InputError("too slow", file="command line"), 2,
+                                              "error: command line: too slow"),
+                                             (KeyboardInterrupt(), 130, "error: interrupted")])
+def test_a_frame_still_running_ends_the_process_at_once_with_the_errors_code(capsys, monkeypatch, exc, code, line):
+    # lavapipe still runs an abandoned frame: a normal exit would wait for its threads.
+    _failing_info(monkeypatch, exc)
+    monkeypatch.setitem(sys.modules, "renderer.vulkan.waits", types.SimpleNamespace(abandoned=lambda: True))
+
+    def _exit(status):
+        raise SystemExit(status)
+
+    monkeypatch.setattr(os, "_exit", _exit)
+    with pytest.raises(SystemExit) as ended:
+        cli.main(["info"])
+    assert ended.value.code == code
+    assert capsys.readouterr().err.strip() == line
+
+
+def test_info_lists_every_key_aligned_and_the_project_drivers(capsys, monkeypatch):
+    import renderer.drivers
+
+    monkeypatch.setattr(renderer.drivers, "installed", lambda: {})
+    code, out, _ = main(capsys, "info", "--json")
+    env = json.loads(out)
+    assert code == 0 and env["project_drivers"] == {} and "device" in str(env)
+    code, text, _ = main(capsys, "info")
+    lines = text.splitlines()
+    width = max(len(k) for k in env)
+    assert code == 0 and [line[:width].rstrip() for line in lines] == list(env)
+    assert all(line[width:width + 2] == "  " for line in lines)
+    assert lines[-1] == f"{'project_drivers':<{width}}  none (scripts/drivers.sh installs them)"
+    monkeypatch.setattr(renderer.drivers, "installed", lambda: {"mesa-9.9": Path("/x/lvp_icd.json")})
+    assert main(capsys, "info")[1].splitlines()[-1].endswith("  mesa-9.9 (/x/lvp_icd.json)")
+
+
+def test_watch_count_renders_that_many_times_and_reports_each(capsys, scene, tmp_path):
+    out = tmp_path / "o.png"
+    code, text, err = main(capsys, "watch", scene, "-o", out, "--count", "1")
+    assert code == 0 and err == ""
+    summary = r"\w+ triangle_list lights=\d+ specular=(True|False)"
+    assert re.fullmatch(rf"rendered {re.escape(str(out))} in \d+ ms  \[{summary}\]", text.strip()), text
+    assert out.is_file()
+
+
+def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, scene, tmp_path, monkeypatch):
+    # The edit lands after the scene was read and before the watcher is armed: only the signatures taken as
+    # the render read its files can see it. Without them watch would wait for a change that already happened
+    # (the watchdog's SIGINT then ends it with 130).
+    out = tmp_path / "o.png"
+    real = cli._checked_render
+    calls = []
+
+    def render_then_edit(session, loaded, outputs=None):
+        result = real(session, loaded, outputs)
+        if not calls:
+            scene.write_text(SCENE.format(red=1.0) + "\n")
+        calls.append(loaded)
+        return result
+
+    monkeypatch.setattr(cli, "_checked_render", render_then_edit)
+    watchdog = threading.Timer(60.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    watchdog.start()
+    try:
+        code, text, err = main(capsys, "watch", scene, "-o", out, "--count", "2")
+    finally:
+        watchdog.cancel()
+    assert code == 0, err
+    assert len(text.strip().splitlines()) == 2 and len(calls) == 2
+    from renderer.imagediff.io import read_image
+
+    assert read_image(out).data[12, 2, 0] == 255  # the edited red, not 0.25's 64
+
+
+if __name__ == "__main__":
+    INTERFACE.parent.mkdir(parents=True, exist_ok=True)
+    INTERFACE.write_text(json.dumps(interface(), indent=1) + "\n")
+    print(f"wrote {INTERFACE}")
