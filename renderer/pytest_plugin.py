@@ -771,7 +771,7 @@ def _load_mask(mask) -> np.ndarray | None:
             raise _CheckError(f"error: {exc}") from None
     arr = np.asarray(mask)
     if arr.ndim == 3:
-        return cmp.mask_from_image(image_from_array(arr, "<mask>"))
+        return cmp.mask_from_image(_from_array(arr, "<mask>"))
     return arr != 0
 
 
