@@ -1,7 +1,7 @@
 """renderer/cli.py's commands as a user meets them, in process (tier: unit): the help without a command, the
 options' documented defaults, the error lines of each refusal, how main() turns every kind of failure into its
 exit code and one line, `--explain`'s build line, `info`, `watch --count` and an edit made during a watch's
-render; and the interface itself (every option of render, watch, compare and info with its help, metavar and
+render; and the interface itself (every option of render, watch, compare, info and batch with its help, metavar and
 default) against docs/cli.md's synopsis and against tests/data/cli_interface.json, so that a change to what
 `--help` shows is made on purpose.
 
@@ -31,7 +31,7 @@ pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test ha
 
 ROOT = Path(__file__).resolve().parent.parent
 INTERFACE = ROOT / "tests" / "data" / "cli_interface.json"
-OWN_COMMANDS = ("render", "watch", "compare", "info")  # the parsers renderer/cli.py builds itself
+OWN_COMMANDS = ("render", "watch", "compare", "info", "batch")  # renderer/cli.py's and renderer/batching/cli.py's
 
 SCENE = """\
 [output]

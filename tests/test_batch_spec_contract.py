@@ -1,0 +1,121 @@
+"""renderer batch's SPEC and input contract without a cluster (tier: unit): docs/batch.md's defaults of a job
+(one frame, no orbit, 30 fps), `frames` and `[limits] jobs` at their boundaries, job names from swept values
+(the key's last name, a trailing index joined on; numbered at the width of the largest number when two would
+read the same), the refusals' lines, and what a job ships to a worker: every shader the scene names (in
+[shaders] and per object), what they #include, and absolute paths by their key path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from renderer.batching.inputs import InputGatherer
+from renderer.batching.spec import load_spec
+from renderer.errors import InputError
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+SCENE = """\
+[output]
+width = 8
+height = 8
+[camera]
+projection = "screen"
+[[objects]]
+vertices = [[0, 0, 0.5], [8, 0, 0.5], [0, 8, 0.5]]
+"""
+
+
+@pytest.fixture
+def spec(tmp_path):
+    (tmp_path / "s.toml").write_text(SCENE)
+
+    def write(text: str) -> Path:
+        path = tmp_path / "spec.toml"
+        path.write_text(text)
+        return path
+
+    return write
+
+
+def refusal(path: Path) -> str:
+    with pytest.raises(InputError) as info:
+        load_spec(path)
+    return str(info.value)
+
+
+def test_a_job_renders_one_frame_with_no_orbit_at_30_fps(spec):
+    (job,) = load_spec(spec('[[jobs]]\nscene = "s.toml"\n'))
+    assert (job.id, job.frame, job.frames, job.orbit, job.fps, job.outputs) == ("s", None, 1, 0.0, 30.0, ())
+    jobs = load_spec(spec('[[jobs]]\nscene = "s.toml"\nframes = 2\norbit = 90.0\nfps = 24.0\n'))
+    assert [(j.id, j.frame, j.frames, j.orbit, j.fps) for j in jobs] == [("s_0000", 0, 2, 90.0, 24.0),
+                                                                          ("s_0001", 1, 2, 90.0, 24.0)]
+
+
+def test_frames_from_one(spec):
+    (job,) = load_spec(spec('[[jobs]]\nscene = "s.toml"\nframes = 1\n'))
+    assert (job.id, job.frame, job.frames) == ("s_0000", 0, 1)
+    path = spec('[[jobs]]\nscene = "s.toml"\nframes = 0\n')
+    assert refusal(path) == f"{path}:3: jobs[0].frames: must be >= 1, got 0"
+
+
+def test_the_job_limit_holds_at_its_value(spec):
+    sweep = '[[jobs]]\nscene = "s.toml"\nsweep = { "materials.0.shininess" = [1, 2, 3] }\n'
+    assert len(load_spec(spec(f"[limits]\njobs = 3\n{sweep}"))) == 3
+    path = spec(f"[limits]\njobs = 2\n{sweep}")
+    assert refusal(path) == (f"{path}:5: jobs[0].sweep: the SPEC expands to 3 jobs, over the limit of 2 "
+                             "(raise it with [limits] jobs = N)")
+    frames = '[limits]\njobs = 4\n[[jobs]]\nscene = "s.toml"\nframes = 4\n'
+    assert len(load_spec(spec(frames))) == 4
+    path = spec(frames.replace("jobs = 4", "jobs = 3"))
+    assert refusal(path) == (f"{path}:5: jobs[0].frames: the SPEC expands to 4 jobs, over the limit of 3 "
+                             "(raise it with [limits] jobs = N)")
+
+
+def test_swept_jobs_are_named_by_the_keys_last_name_and_value(spec):
+    jobs = load_spec(spec('[[jobs]]\nscene = "s.toml"\nsweep = { "camera.eye.2" = [1, 2.0], '
+                          '"materials.0.shininess" = [8] }\n'))
+    assert [j.id for j in jobs] == ["s_eye2-1_shininess-8", "s_eye2-2_shininess-8"]
+    assert jobs[1].overrides == {"camera.eye.2": 2.0, "materials.0.shininess": 8}
+
+
+def test_values_that_read_the_same_number_the_jobs_at_one_width(spec):
+    values = ", ".join(["1", "1.0"] + [str(v) for v in range(2, 11)])  # 11 jobs: 00 to 10
+    jobs = load_spec(spec(f'[[jobs]]\nscene = "s.toml"\nsweep = {{ "materials.0.shininess" = [{values}] }}\n'))
+    assert [j.id for j in jobs] == [f"s_{n:02d}" for n in range(11)]
+
+
+def test_a_spec_that_is_not_there_is_named(tmp_path):
+    missing = tmp_path / "nope.toml"
+    assert refusal(missing) == f"{missing}: SPEC file not found"
+
+
+def test_a_scene_that_is_a_folder_is_refused_at_its_line(spec, tmp_path):
+    (tmp_path / "dir.toml").mkdir()
+    path = spec('[[jobs]]\nscene = "dir.toml"\n')
+    assert refusal(path) == f"{path}:2: jobs[0].scene: dir.toml: a directory, not a regular file"
+
+
+def test_a_job_ships_every_shader_the_scene_names_and_their_includes(tmp_path):
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    (lib / "common.glsl").write_text("float shade() { return 1.0; }\n")
+    for name in ("v.vert", "f.frag", "obj.frag"):
+        (tmp_path / name).write_text('#version 450\n #  include "common.glsl"\nvoid main() {}\n')
+    (tmp_path / "twin.py").write_text("")
+    scene = tmp_path / "s.toml"
+    scene.write_text(f'[shaders]\nvertex = "v.vert"\nfragment = "f.frag"\ntwin = "twin.py"\ninclude = ["lib"]\n'
+                     f'{SCENE}fragment = "{tmp_path / "obj.frag"}"\n')
+    (job,) = load_spec(_spec_for(tmp_path, scene))
+    bundle = InputGatherer().bundle(job)
+    shipped = {Path(p).name for p, _ in bundle.files}
+    assert shipped == {"v.vert", "f.frag", "twin.py", "obj.frag", "common.glsl"}
+    assert bundle.absolute_keys == (("objects.0.fragment", str(tmp_path / "obj.frag")),)
+    assert str(lib) in bundle.dirs
+
+
+def _spec_for(folder: Path, scene: Path) -> Path:
+    path = folder / "spec.toml"
+    path.write_text(f'[[jobs]]\nscene = "{scene.name}"\n')
+    return path
