@@ -1,0 +1,57 @@
+"""The built-in meshes' geometry over their whole parameter space, and a loaded scene's frame (tier: unit):
+every vertex of a torus on its tube, of a sphere on its surface, of a cube on its faces, with outward normals
+where the mesh carries them; parameters drawn with a fresh seed each run (printed), as docs/scene-format.md
+describes them: `torus` (major_radius, minor_radius, subdivisions), `sphere` (radius, subdivisions), `cube`
+(size)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from renderer.scene import meshes, parse_scene
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+SEED = int.from_bytes(os.urandom(4), "big")
+CASES = 25
+
+
+def _draws():
+    rng = np.random.default_rng(SEED)
+    for _ in range(CASES):
+        major = float(rng.uniform(0.2, 5.0))
+        yield major, float(rng.uniform(0.01, 0.99) * major), int(rng.integers(3, 48))
+
+
+def test_every_torus_vertex_lies_on_its_tube():
+    print(f"seed {SEED}")
+    for major, minor, subdivisions in _draws():
+        torus = meshes.torus(major, minor, subdivisions)
+        p = np.asarray(torus.positions, np.float64)
+        ring = np.hypot(p[:, 0], p[:, 2])
+        np.testing.assert_allclose((ring - major) ** 2 + p[:, 1] ** 2, minor ** 2, rtol=1e-4, atol=1e-7,
+                                   err_msg=f"seed {SEED}: torus({major}, {minor}, {subdivisions})")
+        if torus.normals is not None:
+            n = np.asarray(torus.normals, np.float64)
+            centre = np.stack([p[:, 0] * major / ring, np.zeros_like(ring), p[:, 2] * major / ring], axis=1)
+            np.testing.assert_allclose(n, (p - centre) / minor, atol=1e-3, err_msg=f"seed {SEED}")
+
+
+def test_every_sphere_and_cube_vertex_lies_on_its_surface():
+    print(f"seed {SEED}")
+    for size, _, subdivisions in _draws():
+        sphere = np.asarray(meshes.sphere(size, subdivisions).positions, np.float64)
+        np.testing.assert_allclose(np.linalg.norm(sphere, axis=1), size, rtol=1e-5, err_msg=f"seed {SEED}")
+        cube = np.asarray(meshes.cube(size).positions, np.float64)
+        np.testing.assert_allclose(np.abs(cube).max(axis=1), size / 2, rtol=1e-6, err_msg=f"seed {SEED}")
+
+
+def test_a_loaded_scene_is_frame_zero_at_time_zero():
+    scene = parse_scene("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                        "vertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\n", "scene.toml")
+    assert scene.frame == 0 and scene.time == 0.0
+    later = scene.at_frame(3, 12, 90.0, 24.0)
+    assert later.frame == 3 and later.time == 3 / 24.0
