@@ -2,8 +2,9 @@
 
 Fake peers check the arithmetic and the rules: a peer whose image disagrees with ours gets no timing,
 the order alternates, ratios are ours/theirs per repetition, the results are JSON. The real peers
-(moderngl on EGL, wgpu-py on lavapipe) are installed with the test set (scripts/setup.sh: the bench extra); a
-peer that cannot open a device here skips with the reason it gave.
+(moderngl on EGL, wgpu-py on lavapipe) are installed with the test set (scripts/setup.sh: the bench extra, and
+the EGL and Mesa packages); a peer that cannot open a device here fails with the reason it gave (a broken
+set-up, never a skip).
 """
 
 from __future__ import annotations
@@ -265,8 +266,8 @@ def test_real_peer_agrees_with_ours(render, name, module):
     peer = peers.PEERS[name]()
     try:
         peer.open()
-    except base.Unavailable as exc:
-        pytest.skip(str(exc))
+    except base.Unavailable as exc:  # scripts/setup.sh installs what each peer needs: a broken set-up
+        pytest.fail(f"{name} cannot open a device: {exc}", pytrace=False)
     try:
         frame = peer.prepare(SMALL)
         theirs = frame.render()
