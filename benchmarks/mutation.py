@@ -41,12 +41,16 @@ MODULES = {
     "edges": (["renderer/edges.py"], ["tests/test_edges.py", "-k", "not diff_with_the_edge_mask"]),
     "files": (["renderer/files.py"], ["tests/test_files.py", "tests/test_robust.py", "-k",
                                       "test_files or size_limits or fifos"]),
-    "cli": (["renderer/cli.py"], ["tests/test_cli_contract.py", "tests/test_cli.py"]),
-    "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin.py"]),
+    "cli": (["renderer/cli.py"], ["tests/test_cli_contract.py", "tests/test_cli.py", "tests/test_cli_commands.py",
+                                  "tests/test_outputs.py::test_cli_writes_each_output_file"]),
+    # The contract file first: with -x most mutants fail in its seconds, before the pytester/xdist runs.
+    "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin_contract.py",
+                                                      "tests/test_pytest_plugin.py"]),
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
     "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
                                    "tests/test_transforms.py", "tests/test_api.py"]),
-    "batch": (["renderer/batch"], ["tests/test_batch.py"]),
+    "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
+                                         "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }
 
 # Mutants with no observable change, by module: (text of the mutated line after the change, reason).
@@ -58,6 +62,20 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ("while chunk := fh.read(2 << 20):", "the size of each read does not change the digest of the whole file"),
         ('parent = path.parent if str(path.parent) else Path("XX.XX")',
          "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead"),
+    ],
+    "cli": [
+        *((f"for changes in watchfiles.watch(*directories, {timing}",
+           "the watcher's debounce, step and timeout in ms: how soon a change is seen, not whether (every change "
+           "is also seen by the files' signatures)")
+          for timing in ("debounce=101, step=20, rust_timeout=250,", "debounce=100, step=21, rust_timeout=250,",
+                         "debounce=100, step=20, rust_timeout=251,")),
+        ("if path % 1 == path % 3:",
+         "a %-conversion of an int either shows the number (1, 2 and 3 all differ) or drops it (%.0s: all equal)"),
+    ],
+    "pytest_plugin": [
+        ('claim = claims / hashlib.sha256(target.encode("utf-8")).hexdigest()[:33]',
+         "a claim's file name is private to the run (.run/claims/ goes at its end): 33 hex digits of the path's "
+         "digest tell the paths apart as 32 do"),
     ],
     "edges": [
         ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",
@@ -154,9 +172,11 @@ def run_module(name: str, keep: bool) -> dict:
     return result
 
 
-def run_sample(name: str, count: int, seed: int) -> dict:
+def run_sample(name: str, count: int, seed: int, only: set[int] | None = None) -> dict:
     """`count` of the module's mutants drawn at random (mutmut's own operators, applied with its API), each run
-    against the module's tests like `mutmut run` does: an estimate for a module too big to run whole here."""
+    against the module's tests like `mutmut run` does: an estimate for a module too big to run whole here.
+    `only`: run just these members of the draw (by their number in it, from 1), e.g. a previous run's survivors
+    after tests were added (a mutant the tests killed stays killed when tests are only added)."""
     import difflib
     import random
 
@@ -177,6 +197,8 @@ def run_sample(name: str, count: int, seed: int) -> dict:
     limit = max(60.0, 10 * (time.monotonic() - start))
     killed, survivors, equivalent = 0, [], []
     for number, (filename, mutation_id) in enumerate(chosen, 1):
+        if only is not None and number not in only:
+            continue
         path = tree / filename
         original = path.read_text()
         mutated, _ = mutate(Context(source=original, mutation_id=mutation_id, filename=filename, dict_synonyms=[]))
@@ -197,8 +219,9 @@ def run_sample(name: str, count: int, seed: int) -> dict:
             (equivalent if reason else survivors).append(entry)
         print(f"mutation: {name}: {number}/{len(chosen)} {'killed' if code != 0 else 'SURVIVED'}", flush=True)
     shutil.rmtree(scratch, ignore_errors=True)
-    judged = len(chosen) - len(equivalent)
-    return {"module": name, "paths": paths, "tests": tests, "total": len(chosen), "killed": killed,
+    ran = len(chosen) if only is None else len(only & set(range(1, len(chosen) + 1)))
+    judged = ran - len(equivalent)
+    return {"module": name, "paths": paths, "tests": tests, "total": ran, "killed": killed,
             "equivalent": equivalent, "survivors": survivors, "score": killed / max(1, judged),
             "seconds": time.monotonic() - start, "sample": (len(chosen), len(everyone), seed)}
 
@@ -246,19 +269,24 @@ def main() -> None:
     parser.add_argument("--sample", type=int, metavar="N",
                         help="run N mutants drawn at random instead of all of them (an estimate, with its interval)")
     parser.add_argument("--seed", type=int, help="the draw's seed (default: a fresh one, printed)")
+    parser.add_argument("--only", metavar="N,M,...", type=lambda text: {int(n) for n in text.split(",")},
+                        help="with --sample and --seed: run only these members of the draw (numbered from 1, as "
+                             "printed), e.g. the survivors of a run before tests were added; prints, writes no row")
     args = parser.parse_args()
     unknown = [m for m in args.modules if m not in MODULES]
     if unknown:
         parser.error(f"unknown module {unknown[0]!r}: choose from {', '.join(MODULES)}")
+    if args.only is not None and (args.sample is None or args.seed is None):
+        parser.error("--only needs --sample and --seed (the draw it picks from)")
     seed = args.seed if args.seed is not None else int.from_bytes(os.urandom(4), "big")
     for name in args.modules or list(MODULES):
-        result = run_sample(name, args.sample, seed) if args.sample else run_module(name, args.keep)
+        result = run_sample(name, args.sample, seed, args.only) if args.sample else run_module(name, args.keep)
         for mutant_id, status, filename, line, diff, _reason in result["survivors"]:
             print(f"--- {name}: mutant {mutant_id} {status} at {filename}:{line}\n{diff}\n")
         print(f"mutation: {name}: {result['killed']} killed of {result['total']} mutants, "
               f"{len(result['equivalent'])} equivalent, {len(result['survivors'])} not killed: "
               f"score {100 * result['score']:.1f}% in {result['seconds']:.0f} s")
-        if not args.no_doc:
+        if not args.no_doc and args.only is None:
             write_row(result)
 
 
