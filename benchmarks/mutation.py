@@ -48,7 +48,8 @@ MODULES = {
                                                       "tests/test_pytest_plugin.py"]),
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
     "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
-                                   "tests/test_transforms.py", "tests/test_api.py"]),
+                                   "tests/test_builtin_meshes.py", "tests/test_transforms.py",
+                                   "tests/test_mesh_welding.py", "tests/test_api.py"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }

@@ -199,6 +199,24 @@ def test_mask(golden_image):
         "test_bad.py::test_mask": "error: <mask>: image array must have shape (H,W) or (H,W,1..4), not (2, 2, 7)"}
 
 
+def test_a_scene_is_rendered_as_renderer_render_renders_it_by_default(pytester):
+    # No render_options: the backend is render's default, Vulkan, and the image is the one `renderer render` writes.
+    import renderer
+
+    (pytester.path / "tri.toml").write_text("[output]\nwidth = 12\nheight = 8\n[camera]\nprojection = 'screen'\n"
+                                            "[[objects]]\nvertices = [[0, 0, 0.5], [12, 0, 0.5], [0, 8, 0.5]]\n"
+                                            "colors = [[1, 0.5, 0.25], [1, 0.5, 0.25], [1, 0.5, 0.25]]\n")
+    pytester.makepyfile(test_scene="""
+def test_scene(golden_image):
+    golden_image.check("tri.toml", name="tri")
+""")
+    assert failures(pytester, "--update-goldens") == {}
+    from renderer.imagediff.io import read_image
+
+    expected = renderer.render(pytester.path / "tri.toml")
+    assert np.array_equal(read_image(pytester.path / "goldens" / "tri.png").data, expected)
+
+
 def test_an_environment_that_cannot_be_read_is_recorded_not_raised(monkeypatch):
     from renderer import environment
 
