@@ -1,11 +1,14 @@
-"""renderer batch's SPEC and input contract without a cluster (tier: unit): docs/batch.md's defaults of a job
-(one frame, no orbit, 30 fps), `frames` and `[limits] jobs` at their boundaries, job names from swept values
-(the key's last name, a trailing index joined on; numbered at the width of the largest number when two would
-read the same), the refusals' lines, and what a job ships to a worker: every shader the scene names (in
-[shaders] and per object), what they #include, and absolute paths by their key path."""
+"""renderer batch's SPEC and input contract, without a cluster but for the last test (tier: unit):
+docs/batch.md's defaults of a job (one frame, no orbit, 30 fps), `frames` and `[limits] jobs` at their
+boundaries, job names from swept values (the key's last name, a trailing index joined on; numbered at the width
+of the largest number when two would read the same), the refusals' lines, and what a job ships to a worker:
+every shader the scene names (in [shaders] and per object), what they #include, and absolute paths by their key
+path; batch.json marked incomplete while jobs complete."""
 
 from __future__ import annotations
 
+import json
+import os
 from pathlib import Path
 
 import pytest
@@ -15,6 +18,8 @@ from renderer.batching.spec import load_spec
 from renderer.errors import InputError
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+VALIDATION = os.environ.get("RENDERER_VALIDATION", "1") != "0"
 
 SCENE = """\
 [output]
@@ -119,3 +124,25 @@ def _spec_for(folder: Path, scene: Path) -> Path:
     path = folder / "spec.toml"
     path.write_text(f'[[jobs]]\nscene = "{scene.name}"\n')
     return path
+
+
+def test_batch_json_says_incomplete_until_the_last_job_is_in(spec, tmp_path, monkeypatch):
+    # docs/batch.md, "Streaming": batch.json is rewritten while jobs complete; only the final one is complete.
+    import renderer
+    from renderer.batching import run
+
+    written = []
+    real = run.write_text_atomic
+
+    def spy(path, text):
+        written.append(json.loads(text)["summary"])
+        return real(path, text)
+
+    monkeypatch.setattr(run, "write_text_atomic", spy)
+    monkeypatch.setattr(run, "WRITE_INTERVAL_S", 0.0)  # a write after every job
+    path = spec('[[jobs]]\nscene = "s.toml"\nsweep = { "output.width" = [4, 5, 6] }\n')
+    records = renderer.batch(str(path), tmp_path / "out", workers=1, validation=VALIDATION)
+    assert [r["status"] for r in records] == ["ok"] * 3
+    *during, final = written
+    assert during and all(s["complete"] is False for s in during) and during[0]["pending"] == 2
+    assert "complete" not in final and final["pending"] == 0 and final["ok"] == 3
