@@ -146,3 +146,32 @@ def test_batch_json_says_incomplete_until_the_last_job_is_in(spec, tmp_path, mon
     *during, final = written
     assert during and all(s["complete"] is False for s in during) and during[0]["pending"] == 2
     assert "complete" not in final and final["pending"] == 0 and final["ok"] == 3
+
+
+def test_the_python_options_of_the_wrong_type_are_named(spec):
+    import renderer
+
+    path = str(spec('[[jobs]]\nscene = "s.toml"\n'))
+    for kwargs, said in (({"outdir": 5}, "outdir: must be a string or a path, not int"),
+                         ({"scheduler": 3}, "scheduler: must be a string, not int"),
+                         ({"resume": "yes"}, "resume: must be True or False, not str"),
+                         ({"workers": 1.5}, "workers: must be an integer, not float")):
+        with pytest.raises(TypeError) as info:
+            renderer.batch(path, **kwargs)
+        assert str(info.value).endswith(said), info.value
+
+
+def test_a_failed_jobs_line_is_render_s_for_a_scene_beside_the_spec(tmp_path, monkeypatch, capsys):
+    # The worker renders a copy of the inputs; the line names the files as the user's `renderer render` does.
+    import renderer
+    from renderer import cli
+
+    (tmp_path / "s.toml").write_text(SCENE.replace("vertices = [[0, 0, 0.5], [8, 0, 0.5], [0, 8, 0.5]]",
+                                                   'mesh = "gone.obj"'))
+    (tmp_path / "spec.toml").write_text('[[jobs]]\nscene = "s.toml"\n')
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["render", "s.toml", "-o", "o.png"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert "gone.obj" in line and str(tmp_path) not in line
+    (record,) = renderer.batch("spec.toml", "out", workers=1, validation=VALIDATION)
+    assert record["status"] == "error" and record["error"] == line
