@@ -48,7 +48,8 @@ MODULES = {
                                                       "tests/test_pytest_plugin.py"]),
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
     "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
-                                   "tests/test_builtin_meshes.py", "tests/test_transforms.py",
+                                   "tests/test_builtin_meshes.py", "tests/test_scene_builder_contract.py",
+                                   "tests/test_transforms.py",
                                    "tests/test_mesh_welding.py", "tests/test_api.py"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
@@ -77,6 +78,10 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('claim = claims / hashlib.sha256(target.encode("utf-8")).hexdigest()[:33]',
          "a claim's file name is private to the run (.run/claims/ goes at its end): 33 hex digits of the path's "
          "digest tell the paths apart as 32 do"),
+    ],
+    "scene": [
+        ('_TABLE_ORDER = ("output", "camera", "render", "XXlimitsXX", "shaders", "lights", "materials", "objects")',
+         "SceneBuilder has no call that writes a [limits] table, so that name's place in the order is never looked up"),
     ],
     "edges": [
         ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",

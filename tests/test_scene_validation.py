@@ -216,3 +216,17 @@ def test_reversed_z_rules():
     scene = parse_scene(BASE + "\n[render]\nreversed_z = true\n")
     near, far = scene.clip_from_world() @ [0, 0, 3 - 0.1, 1], scene.clip_from_world() @ [0, 0, 3 - 10, 1]
     assert near[2] / near[3] == pytest.approx(1.0) and far[2] / far[3] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("indices, key, said", [
+    ("[0, 1, 1.5]", "objects[0].indices[2]", "must be an integer, not a number"),
+    ("[0, 1, true]", "objects[0].indices[2]", "must be an integer, not a boolean"),
+    ("[[0, 1, 2], [0, 1, 9]]", "objects[0].indices[1][2]", "index 9 is out of range for 3 vertices"),
+    ("[[0, 1]]", "objects[0].indices[0]", "a row of triangle_list indices holds 3 integers, not 2"),
+])
+def test_a_bad_index_is_named_by_its_place(indices, key, said):
+    text = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+            f"vertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\nindices = {indices}\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == f"scene.toml:8: {key}: {said}"

@@ -1,0 +1,64 @@
+"""SceneBuilder's documented contract (docs/api.md), beyond what test_api.py checks (tier: unit): numpy arrays
+are taken wherever the format takes an array, in every table, and build the same scene as the lists; reversed_z's
+clip transform; a face-coloured mesh whose faces are not triangles refused with its shape."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from renderer.errors import InputError
+from renderer.scene.builder import SceneBuilder
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+
+def _scene(array):
+    b = SceneBuilder()
+    b.output(width=8, height=8, background=array([0.0, 0.0, 0.0, 1.0]))
+    b.camera(projection="perspective", eye=array([0.0, 0.0, 4.0]), target=array([0.0, 0.0, 0.0]), fov_y=40,
+             near=0.5, far=10)
+    b.light(type="point", position=array([2.0, 3.0, 4.0]), color=array([1.0, 0.9, 0.8]))
+    b.texture(name="c", procedural="checker", size=array([4, 4]), squares=np.int64(2),
+              colors=array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]))
+    b.material(name="m", diffuse=array([0.5, 0.5, 0.5]), diffuse_map="c")
+    b.object(mesh="plane", material="m", transform=[{"translate": array([0.0, 0.5, 0.0])}])
+    return b.build()
+
+
+def test_numpy_arrays_build_the_scene_lists_build():
+    listed, arrays = _scene(list), _scene(np.array)
+    assert arrays.output == listed.output and arrays.lights == listed.lights
+    assert np.array_equal(arrays.objects[0].world_from_object, listed.objects[0].world_from_object)
+    a, b = arrays.objects[0].material, listed.objects[0].material
+    assert (a.diffuse, a.diffuse_map.name, a.diffuse_map.size) == (b.diffuse, "c", (4, 4))
+    assert np.array_equal(a.diffuse_map.texels, b.diffuse_map.texels)
+
+
+def test_reversed_z_maps_each_depth_to_one_minus_it_and_leaves_x_y_w():
+    # docs/scene-format.md: reversed_z = true writes depth 1 - z (near at 1); x, y and w are those of the
+    # normal projection, for a perspective and an orthographic camera.
+    for camera in ({"projection": "perspective", "fov_y": 50, "near": 0.5, "far": 20},
+                   {"projection": "orthographic", "left": -2, "right": 3, "bottom": -1, "top": 2, "near": 0.5,
+                    "far": 20}):
+        def clip(reversed_z, camera=camera):
+            b = SceneBuilder().output(width=16, height=12).settings(reversed_z=reversed_z)
+            b.camera(eye=[1, 2, 5], target=[0, 0, 0], **camera).object(mesh="cube")
+            return b.build().clip_from_world()
+
+        normal, reversed_ = clip(False), clip(True)
+        assert np.array_equal(reversed_[[0, 1, 3]], normal[[0, 1, 3]])
+        np.testing.assert_allclose(reversed_[2], normal[3] - normal[2], rtol=1e-12, atol=1e-15)
+
+
+def test_a_face_coloured_mesh_without_triangles_is_refused_with_its_shape():
+    import types
+
+    for faces in (np.zeros((2, 4), np.int64), np.zeros(6, np.int64)):
+        mesh = types.SimpleNamespace(vertices=np.zeros((4, 3)), faces=faces,
+                                     visual=types.SimpleNamespace(kind="face", face_colors=np.zeros((2, 4))))
+        with pytest.raises(InputError, match=rf"objects\[0\]\.mesh: the trimesh's faces must be \(F, 3\), not of "
+                                             rf"shape {re.escape(str(faces.shape))}$"):
+            SceneBuilder().object(mesh=mesh)
