@@ -1,6 +1,7 @@
 """SceneBuilder's documented contract (docs/api.md), beyond what test_api.py checks (tier: unit): numpy arrays
 are taken wherever the format takes an array, in every table, and build the same scene as the lists; reversed_z's
-clip transform; a face-coloured mesh whose faces are not triangles refused with its shape."""
+clip transform; a face-coloured mesh whose faces are not triangles refused with its shape; float and integer
+texels; a diffuse_map on lines refused at the material."""
 
 from __future__ import annotations
 
@@ -62,3 +63,25 @@ def test_a_face_coloured_mesh_without_triangles_is_refused_with_its_shape():
         with pytest.raises(InputError, match=rf"objects\[0\]\.mesh: the trimesh's faces must be \(F, 3\), not of "
                                              rf"shape {re.escape(str(faces.shape))}$"):
             SceneBuilder().object(mesh=mesh)
+
+
+def test_float_texels_are_the_nearest_bytes_and_integers_are_kept():
+    # docs/api.md: texels are integers 0-255 or floats 0-1.
+    values = np.array([0.0, 0.2, 0.6, 1 / 255, 0.999, 1.0])
+    floats = np.stack([values, values, values], axis=-1)[None]  # (1, 6, 3)
+    b = SceneBuilder().output(width=4, height=4).camera(projection="screen")
+    b.texture(name="f", texels=floats).texture(name="i", texels=np.full((1, 2, 4), 7, np.int64))
+    b.material(name="mf", diffuse_map="f").material(name="mi", diffuse_map="i")
+    for name in ("mf", "mi"):
+        b.object(vertices=[[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]], texcoords=[[0, 0], [1, 0], [0, 1]], material=name)
+    f, i = (o.material.diffuse_map.texels for o in b.build().objects)
+    assert f[0, :, 0].tolist() == [0, 51, 153, 1, 255, 255] and (f[..., 3] == 255).all()
+    assert i.tolist() == [[[7, 7, 7, 7], [7, 7, 7, 7]]]
+
+
+def test_a_diffuse_map_on_lines_is_refused_at_the_material():
+    b = SceneBuilder().output(width=4, height=4).camera(projection="screen")
+    b.texture(name="t", procedural="checker").material(name="m", diffuse_map="t")
+    b.object(vertices=[[0, 0, 0.5], [4, 0, 0.5]], texcoords=[[0, 0], [1, 0]], topology="line_list", material="m")
+    with pytest.raises(InputError, match=r"objects\[0\]\.material: a diffuse_map needs triangles, not line_list$"):
+        b.build()
