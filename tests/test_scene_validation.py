@@ -230,3 +230,14 @@ def test_a_bad_index_is_named_by_its_place(indices, key, said):
     with pytest.raises(InputError) as info:
         parse_scene(text, "scene.toml")
     assert str(info.value) == f"scene.toml:8: {key}: {said}"
+
+
+@pytest.mark.parametrize("up, said", [("[0, 1]", "camera.up: must be an array of 3 numbers"),
+                                      ("5", "camera.up: must be an array of 3 numbers"),
+                                      ('[0, "a", 0]', "camera.up[1]: must be a number, not a string")])
+def test_a_bad_up_vector_is_named(up, said):
+    text = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'perspective'\neye = [0, 0, 3]\n"
+            f"target = [0, 0, 0]\nup = {up}\nfov_y = 40\nnear = 0.1\nfar = 10\n[[objects]]\nmesh = 'cube'\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == f"scene.toml:8: {said}"
