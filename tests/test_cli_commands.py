@@ -133,6 +133,14 @@ def test_set_values_are_toml_else_strings(tmp_path):
     assert args.overrides == [("a.b", 3), ("objects.0.shading", "blinn"), ("c", [1, 2.5]), ("d", "x=y")]
 
 
+def test_a_set_value_nested_too_deeply_is_named_by_its_key(capsys):
+    with pytest.raises(SystemExit) as raised:
+        cli.main(["render", "s.toml", "-o", "o.png", "--set", " deep =" + "[" * 5000 + "]" * 5000])
+    assert raised.value.code == 2
+    assert capsys.readouterr().err.strip() == ("error: command line: render: argument --set: deep: the value is "
+                                               "nested too deeply")
+
+
 def test_an_integer_option_that_is_not_an_integer_is_named(capsys):
     with pytest.raises(SystemExit) as raised:
         cli.main(["render", "s.toml", "-o", "o.png", "--width", "wide"])
@@ -167,13 +175,13 @@ def test_linear_depth_alone_is_written(capsys, scene, tmp_path):
 
 
 def test_explain_prints_the_build_and_the_render_time_in_ms(capsys, scene, tmp_path, monkeypatch):
-    clock = iter([100.0, 100.25])
+    clock = iter([100.0, 101.5])
     monkeypatch.setattr(cli, "time", types.SimpleNamespace(perf_counter=lambda: next(clock)))
     code, out, err = main(capsys, "render", scene, "--explain")
     assert code == 0, err
     last = out.strip().splitlines()[-1]
     assert re.fullmatch(r"built: \d+ pipeline\(s\), \d+ SPIR-V module\(s\) compiled \(others from cache\); "
-                        r"render 250 ms", last), last
+                        r"render 1500 ms", last), last
 
 
 def test_main_runs_openblas_on_one_thread_unless_the_user_chose(capsys, monkeypatch):
@@ -260,18 +268,28 @@ def test_watch_count_renders_that_many_times_and_reports_each(capsys, scene, tmp
     assert out.is_file()
 
 
-def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, scene, tmp_path, monkeypatch):
-    # The edit lands after the scene was read and before the watcher is armed: only the signatures taken as
-    # the render read its files can see it. Without them watch would wait for a change that already happened
-    # (the watchdog's SIGINT then ends it with 130).
-    out = tmp_path / "o.png"
+MESH = "v 0 0 0.5\nv 24 0 0.5\nv 0 16 0.5\nf 1 2 3\n"
+
+
+@pytest.mark.parametrize("edited", ["scene", "mesh"])
+def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, tmp_path, monkeypatch, edited):
+    # The edit lands after the files were read and before the watcher is armed: only the signatures taken as
+    # the render read them can see it, for the scene and for every file it names. Without them watch would wait
+    # for a change that already happened (the watchdog's SIGINT then ends it with 130).
+    scene, mesh, out = tmp_path / "s.toml", tmp_path / "tri.obj", tmp_path / "o.png"
+    mesh.write_text(MESH)
+    scene.write_text("[output]\nwidth = 24\nheight = 16\n[camera]\nprojection = 'screen'\n"
+                     "[[objects]]\nmesh = 'tri.obj'\nshading = 'unlit'\n")
     real = cli._checked_render
     calls = []
 
     def render_then_edit(session, loaded, outputs=None):
         result = real(session, loaded, outputs)
         if not calls:
-            scene.write_text(SCENE.format(red=1.0) + "\n")
+            if edited == "scene":
+                scene.write_text(scene.read_text() + "[[objects]]\nmesh = 'tri.obj'\nshading = 'unlit'\n")
+            else:
+                mesh.write_text(MESH.replace("v 24 0 0.5", "v 12 0 0.5"))
         calls.append(loaded)
         return result
 
@@ -284,9 +302,10 @@ def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, scene, tmp_pa
         watchdog.cancel()
     assert code == 0, err
     assert len(text.strip().splitlines()) == 2 and len(calls) == 2
-    from renderer.imagediff.io import read_image
-
-    assert read_image(out).data[12, 2, 0] == 255  # the edited red, not 0.25's 64
+    if edited == "scene":
+        assert len(calls[1].objects) == 2
+    else:
+        assert np.asarray(calls[1].objects[0].mesh.positions)[1, 0] == 12
 
 
 if __name__ == "__main__":
