@@ -41,8 +41,13 @@ MODULES = {
     "edges": (["renderer/edges.py"], ["tests/test_edges.py", "-k", "not diff_with_the_edge_mask"]),
     "files": (["renderer/files.py"], ["tests/test_files.py", "tests/test_robust.py", "-k",
                                       "test_files or size_limits or fifos"]),
+    # Last, watch's own subprocess tests (tests/test_custom_shaders.py): the includes it follows after an error.
     "cli": (["renderer/cli.py"], ["tests/test_cli_contract.py", "tests/test_cli.py", "tests/test_cli_commands.py",
-                                  "tests/test_outputs.py::test_cli_writes_each_output_file"]),
+                                  "tests/test_outputs.py::test_cli_writes_each_output_file",
+                                  "tests/test_custom_shaders.py::test_watch_recovers_when_the_fix_is_made_in_an_"
+                                  "included_file",
+                                  "tests/test_custom_shaders.py::test_watch_broken_from_its_first_render_follows_"
+                                  "the_include_that_breaks_it"]),
     # The contract file first: with -x most mutants fail in its seconds, before the pytester/xdist runs.
     "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin_contract.py",
                                                       "tests/test_pytest_plugin.py"]),
