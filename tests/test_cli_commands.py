@@ -75,6 +75,8 @@ def interface() -> dict:
                         "choices": None if a.choices is None or isinstance(a, argparse._SubParsersAction)
                         else [str(c) for c in a.choices]}
                        for a in sub._actions if not isinstance(a, argparse._HelpAction)]
+    # The commands as `renderer --help` lists them, each with its one-line summary.
+    shown["commands"] = [[c.dest, c.help] for c in parser._subparsers._group_actions[0]._choices_actions]
     return shown
 
 
