@@ -186,6 +186,23 @@ def test_explain_prints_the_build_and_the_render_time_in_ms(capsys, scene, tmp_p
                         r"render 1500 ms", last), last
 
 
+@pytest.mark.parametrize("messages", [["VUID-one: first"], ["VUID-one: first", "VUID-two: second"]])
+def test_a_validation_message_fails_the_render_naming_the_first_and_writes_nothing(capsys, scene, tmp_path,
+                                                                                 monkeypatch, messages):
+    from renderer import api
+
+    real = api.Session.render_details
+
+    def with_messages(self, *args, **kwargs):
+        image, details = real(self, *args, **kwargs)
+        return image, dict(details, validation_messages=list(messages))
+
+    monkeypatch.setattr(api.Session, "render_details", with_messages)
+    code, _, err = main(capsys, "render", scene, "-o", tmp_path / "o.png")
+    assert code == 1 and err == f"error: {len(messages)} validation message(s); first: VUID-one: first"
+    assert not (tmp_path / "o.png").exists()
+
+
 def test_main_runs_openblas_on_one_thread_unless_the_user_chose(capsys, monkeypatch):
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     assert main(capsys, "--version")[0] == 0
