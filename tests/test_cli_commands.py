@@ -327,6 +327,35 @@ def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, tmp_path, mon
         assert np.asarray(calls[1].objects[0].mesh.positions)[1, 0] == 12
 
 
+def test_watch_ignores_a_file_the_scene_does_not_use(capsys, scene, tmp_path, monkeypatch):
+    # Another file written in the scene's folder once the watcher is armed (its first value) is no change; an
+    # edit of the scene eight watcher steps later is, and is what the second render shows.
+    import watchfiles
+
+    real_watch, out = watchfiles.watch, tmp_path / "o.png"
+    rendered = []
+    real = cli._checked_render
+    monkeypatch.setattr(cli, "_checked_render", lambda *a, **k: rendered.append(a[1]) or real(*a, **k))
+
+    def watch(*args, **kwargs):
+        for step, changes in enumerate(real_watch(*args, **kwargs)):
+            if step == 0:
+                (tmp_path / "notes.txt").write_text("not a scene file\n")
+            elif step == 8:
+                scene.write_text(SCENE.format(red=1.0))
+            yield changes
+
+    monkeypatch.setattr(watchfiles, "watch", watch)
+    watchdog = threading.Timer(60.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    watchdog.start()
+    try:
+        code, _, err = main(capsys, "watch", scene, "-o", out, "--count", "2")
+    finally:
+        watchdog.cancel()
+    assert code == 0, err
+    assert [float(r.objects[0].mesh.colors[0][0]) for r in rendered] == [0.25, 1.0]
+
+
 if __name__ == "__main__":
     INTERFACE.parent.mkdir(parents=True, exist_ok=True)
     INTERFACE.write_text(json.dumps(interface(), indent=1) + "\n")
