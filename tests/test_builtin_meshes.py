@@ -2,7 +2,7 @@
 every vertex of a torus on its tube, of a sphere on its surface, of a cube on its faces, with outward normals
 where the mesh carries them; parameters drawn with a fresh seed each run (printed), as docs/scene-format.md
 describes them: `torus` (major_radius, minor_radius, subdivisions), `sphere` (radius, subdivisions), `cube`
-(size)."""
+(size); a closed mesh wound the same way wherever it sits."""
 
 from __future__ import annotations
 
@@ -55,3 +55,23 @@ def test_a_loaded_scene_is_frame_zero_at_time_zero():
     assert scene.frame == 0 and scene.time == 0.0
     later = scene.at_frame(3, 12, 90.0, 24.0)
     assert later.frame == 3 and later.time == 3 / 24.0
+
+
+def test_a_closed_meshs_winding_does_not_depend_on_where_it_sits():
+    # geometry.closed_winding: the sign of each part's volume, judged against its rounding. A closed mesh
+    # moved far from the origin (by up to 10^5 sizes) is wound as it was, and reversed it is the other way.
+    from dataclasses import replace
+
+    from renderer.scene import geometry
+
+    print(f"seed {SEED}")
+    rng = np.random.default_rng(SEED)
+    for size, _, subdivisions in _draws():
+        for mesh in (meshes.cube(size), meshes.sphere(size / 2, subdivisions)):
+            home = geometry.closed_winding(mesh)
+            assert home != 0
+            offset = rng.uniform(-1, 1, 3) * size * 10 ** rng.uniform(3, 5)
+            moved = replace(mesh, positions=np.asarray(mesh.positions) + offset)
+            assert geometry.closed_winding(moved) == home, f"seed {SEED}: offset {offset}"
+            flipped = replace(moved, indices=np.asarray(mesh.indices).reshape(-1, 3)[:, ::-1].ravel().copy())
+            assert geometry.closed_winding(flipped) == -home, f"seed {SEED}: offset {offset}"
