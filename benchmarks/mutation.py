@@ -54,6 +54,7 @@ MODULES = {
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
     "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
                                    "tests/test_builtin_meshes.py", "tests/test_scene_builder_contract.py",
+                                   "tests/test_scene_explain.py",
                                    "tests/test_transforms.py",
                                    "tests/test_mesh_welding.py", "tests/test_api.py"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
@@ -87,6 +88,11 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
     "scene": [
         ('_TABLE_ORDER = ("output", "camera", "render", "XXlimitsXX", "shaders", "lights", "materials", "objects")',
          "SceneBuilder has no call that writes a [limits] table, so that name's place in the order is never looked up"),
+        ("""raise TextureFileError(f"texture {path} is {image.format or 'XXnot an imageXX'}, not a PNG")""",
+         "PIL sets the format of every file Image.open opens (one it cannot identify raises instead): the fallback "
+         "never shows"),
+        ('return text if any(c in text for c in ".en") else text + "XX.0XX"',
+         "the repr of a finite float always has a '.' or an exponent: the branch that appends '.0' is dead"),
     ],
     "edges": [
         ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",

@@ -146,3 +146,13 @@ def test_explain_says_what_was_welded(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert "mesh: spot: spot.obj: welded 3,225 vertices to 2,930 by position" in proc.stdout
+
+
+def test_an_objs_texture_coordinates_are_kept_as_u_and_one_minus_v(tmp_path):
+    # docs/textures.md: a file's v runs up the image, a texture's rows run down from v = 0.
+    path = tmp_path / "quad.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 0.25 0.75\n"
+                    "f 1/1 2/2 3/3\nf 2/2 4/4 3/3\n")
+    textured = meshes.load_mesh_file(path).textured
+    pairs = {tuple(p[:2]): tuple(t) for p, t in zip(textured.positions, textured.texcoords, strict=True)}
+    assert pairs == {(0, 0): (0, 1), (1, 0): (1, 1), (0, 1): (0, 0), (1, 1): (0.25, 0.25)}

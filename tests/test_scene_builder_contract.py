@@ -85,3 +85,33 @@ def test_a_diffuse_map_on_lines_is_refused_at_the_material():
     b.object(vertices=[[0, 0, 0.5], [4, 0, 0.5]], texcoords=[[0, 0], [1, 0]], topology="line_list", material="m")
     with pytest.raises(InputError, match=r"objects\[0\]\.material: a diffuse_map needs triangles, not line_list$"):
         b.build()
+
+
+def test_every_transform_step_of_the_format_is_taken():
+    # docs/scene-format.md's transform steps, applied in list order (the first acts first on the vertices).
+    b = SceneBuilder().output(width=4, height=4)
+    b.camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40, near=0.5, far=10)
+    b.object(mesh="cube",
+             transform=[{"scale": 2}, {"rotate": {"axis": [0, 0, 1], "degrees": 90}}, {"rotate": [[0, 0, 1], -90]},
+                        {"scale": [1, 3, 1]}, {"translate": [1, 2, 3]},
+                        {"matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}])
+    expected = np.array([[2.0, 0, 0, 1], [0, 6, 0, 2], [0, 0, 2, 3], [0, 0, 0, 1]])
+    assert np.array_equal(b.build().objects[0].world_from_object, expected)
+
+
+def test_to_toml_writes_the_tables_then_the_arrays_of_tables_whatever_the_call_order():
+    import re as _re
+
+    from renderer.scene import parse_scene
+
+    b = SceneBuilder().object(mesh="cube", material="m").material(name="m", diffuse=[0.5, 0.5, 0.5])
+    b.texture(name="t", procedural="checker").light(type="point", position=[1.0, 2.0, 3.0])
+    b.settings(cull="none").camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40, near=0.5,
+                                   far=10).output(width=8, height=8)
+    text = b.to_toml()
+    headers = _re.findall(r"^(\[\[?)([a-z]+)\]", text, _re.M)
+    tables = [name for bracket, name in headers if bracket == "["]
+    arrays = [name for bracket, name in headers if bracket == "[["]
+    assert tables == ["output", "camera", "render"] and set(arrays) == {"lights", "materials", "objects", "textures"}
+    assert max(i for i, h in enumerate(headers) if h[0] == "[") < min(i for i, h in enumerate(headers) if h[0] == "[[")
+    assert parse_scene(text, "built.toml").objects[0].material.diffuse == (0.5, 0.5, 0.5)

@@ -241,3 +241,20 @@ def test_a_bad_up_vector_is_named(up, said):
     with pytest.raises(InputError) as info:
         parse_scene(text, "scene.toml")
     assert str(info.value) == f"scene.toml:8: {said}"
+
+
+@pytest.mark.parametrize("length, shown", [(64, "k" * 64), (65, "k" * 40 + "...(65 characters)")])
+def test_an_unknown_key_is_echoed_whole_up_to_64_characters(length, shown):
+    text = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+            "vertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\n" + "k" * length + " = 1\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == f"scene.toml:8: objects[0].{shown}: unknown key"
+
+
+def test_an_include_folder_that_is_not_there_is_named():
+    text = ("[shaders]\ninclude = ['nope']\n[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n"
+            "[[objects]]\nvertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == "scene.toml:2: shaders.include[0]: not a directory: nope"
