@@ -54,7 +54,7 @@ MODULES = {
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
     "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
                                    "tests/test_builtin_meshes.py", "tests/test_scene_builder_contract.py",
-                                   "tests/test_scene_explain.py",
+                                   "tests/test_scene_preparation.py",
                                    "tests/test_transforms.py",
                                    "tests/test_mesh_welding.py", "tests/test_api.py"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",

@@ -1,9 +1,10 @@
-"""`renderer render --explain`'s frame line (renderer/scene/variant.py): the frame key as `key=value` words,
+"""A scene prepared for drawing (renderer/scene/variant.py, geometry.py, updates.py): `--explain`'s frame line
 with `reversed_z` only when the scene reverses depth; a light beyond float32 refused when the scene is
-prepared, naming it (tier: unit)."""
+prepared, naming it; flat shading's geometry; a camera update of a screen scene refused (tier: unit)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from renderer.scene import parse_scene
@@ -33,3 +34,22 @@ def test_a_light_beyond_float32_is_refused_when_prepared_naming_it():
         prepare_scene(parse_scene(text, "scene.toml"))
     assert str(info.value) == ("scene.toml:17: lights[0]: position, color or color * intensity is not finite in "
                                "float32 (beyond +-3.4e38)")
+
+
+def test_flat_shading_draws_a_triangle_list_with_each_faces_normal():
+    text = TEXT.format(reversed_z="false").replace("shading = 'unlit'", "shading = 'flat'")
+    geometry = prepare_scene(parse_scene(text, "scene.toml")).objects[0].geometry
+    assert geometry.topology == "triangle_list"
+    normals = np.asarray(geometry.normals).reshape(-1, 3, 3)
+    assert (normals == normals[:, :1]).all()  # one normal per triangle, at each of its corners
+
+
+def test_a_camera_update_of_a_screen_scene_is_refused_naming_the_camera():
+    from renderer.errors import InputError
+    from renderer.scene.updates import updated_scene
+
+    screen = parse_scene("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                         "vertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\n", "scene.toml")
+    with pytest.raises(InputError) as info:
+        updated_scene(screen, camera={"eye": [0, 0, 1]})
+    assert str(info.value).endswith("camera: the screen projection applies no camera transform")
