@@ -94,6 +94,13 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('return text if any(c in text for c in ".en") else text + "XX.0XX"',
          "the repr of a finite float always has a '.' or an exponent: the branch that appends '.0' is dead"),
     ],
+    "batching": [
+        ("include_dirs: tuple = None  # as render -I: absolute client paths",
+         "every Job is made by spec._expand, which passes include_dirs: the default is never used"),
+        ('outputs: tuple[str, ...] = None  # beyond the color PNG (renderer/outputs.py): "depth", "normal", '
+         '"object_id"',
+         "every Job is made by spec._expand, which passes outputs: the default is never used"),
+    ],
     "edges": [
         ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",
          "the fallback is for a segment of no length, whose d is 0: t * d is 0 whatever t is"),

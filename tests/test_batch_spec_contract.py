@@ -175,3 +175,58 @@ def test_a_failed_jobs_line_is_render_s_for_a_scene_beside_the_spec(tmp_path, mo
     assert "gone.obj" in line and str(tmp_path) not in line
     (record,) = renderer.batch("spec.toml", "out", workers=1, validation=VALIDATION)
     assert record["status"] == "error" and record["error"] == line
+
+
+def test_the_first_argument_of_batch_must_be_a_spec_or_job_tables():
+    import renderer
+
+    with pytest.raises(TypeError) as info:
+        renderer.batch(5)
+    assert str(info.value).endswith("spec_or_jobs: must be a SPEC file's path or a list of job tables (dicts), not int")
+
+
+def test_a_size_given_twice_names_where_else_it_is_set(spec):
+    for table in ("set", "sweep"):
+        value = "[4]" if table == "sweep" else "4"
+        path = spec(f'[[jobs]]\nscene = "s.toml"\n{table} = {{ "output.width" = {value} }}\nwidth = 4\n')
+        assert refusal(path) == f"{path}:4: jobs[0].width: the job sets output.width in `{table}` too; keep one"
+
+
+def test_a_job_name_that_is_not_a_file_name_is_refused_at_its_key(spec):
+    path = spec('[[jobs]]\nscene = "s.toml"\nname = "a/b"\n')
+    assert refusal(path) == f"{path}:3: jobs[0].name: 'a/b' is not a file name (no '/', not starting with '.')"
+
+
+def test_nested_tables_in_set_are_key_paths(spec):
+    (job,) = load_spec(spec('[[jobs]]\nscene = "s.toml"\n[jobs.set]\noutput = { width = 6 }\n'
+                            'materials.0.shininess = 8\n'))
+    assert job.overrides == {"output.width": 6, "materials.0.shininess": 8}
+
+
+def test_a_texture_file_is_shipped_with_its_job(tmp_path):
+    from PIL import Image
+
+    Image.new("RGB", (2, 2)).save(tmp_path / "t.png")
+    scene = tmp_path / "s.toml"
+    scene.write_text(SCENE + '[[textures]]\nname = "t"\nfile = "t.png"\n')
+    (job,) = load_spec(_spec_for(tmp_path, scene))
+    assert {Path(p).name for p, _ in InputGatherer().bundle(job).files} == {"t.png"}
+
+
+def test_the_dashboard_line_says_where_it_is_or_what_it_needs(monkeypatch):
+    import importlib.util
+    import types
+
+    from renderer.batching import run
+
+    client = types.SimpleNamespace(dashboard_link="http://127.0.0.1:4321/status")
+    real = importlib.util.find_spec
+    for bokeh in (True, False):
+        monkeypatch.setattr(importlib.util, "find_spec",
+                            lambda name, *a, bokeh=bokeh: (object() if bokeh else None) if name == "bokeh"
+                            else real(name, *a))
+        assert run._dashboard_line(client, None) == ("dask dashboard: http://127.0.0.1:4321/status" if bokeh else
+                                                     "dask dashboard: none (pip install 'bokeh>=3.1' for Dask's "
+                                                     "dashboard)")
+    assert run._dashboard_line(client, "tcp://h:8786") == ("dask cluster: tcp://h:8786 (its dashboard, if it serves "
+                                                           "one, is the scheduler's)")
