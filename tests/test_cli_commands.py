@@ -308,7 +308,7 @@ def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, tmp_path, mon
             if edited == "scene":
                 scene.write_text(scene.read_text() + "[[objects]]\nmesh = 'tri.obj'\nshading = 'unlit'\n")
             else:
-                mesh.write_text(MESH.replace("v 24 0 0.5", "v 12 0 0.5"))
+                mesh.write_text(MESH.replace("v 24 0 0.5", "v 12.5 0 0.5"))  # a new size too, not only a new mtime
         calls.append(loaded)
         return result
 
@@ -324,7 +324,7 @@ def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, tmp_path, mon
     if edited == "scene":
         assert len(calls[1].objects) == 2
     else:
-        assert np.asarray(calls[1].objects[0].mesh.positions)[1, 0] == 12
+        assert np.asarray(calls[1].objects[0].mesh.positions)[1, 0] == 12.5
 
 
 def test_watch_ignores_a_file_the_scene_does_not_use(capsys, scene, tmp_path, monkeypatch):
