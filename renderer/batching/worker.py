@@ -204,6 +204,7 @@ def _error_line(exc: Exception, tree: str, task: dict) -> str:
         path = os.path.normpath(os.path.join(os.getcwd(), exc.file))
         if path.startswith(tree + os.sep):
             exc.file = os.path.relpath(path[len(tree):], task["client_cwd"])
+            exc.message = exc.message.replace(path, exc.file)  # a compile error names its file on every line
     text = str(exc)
     if tree:
         parent = str(Path(task["shown"]).parent)
