@@ -174,7 +174,7 @@ def test_a_failed_jobs_line_is_render_s_for_a_scene_beside_the_spec(tmp_path, mo
     line = capsys.readouterr().err.strip()
     assert "gone.obj" in line and str(tmp_path) not in line
     (record,) = renderer.batch("spec.toml", "out", workers=1, validation=VALIDATION)
-    assert record["status"] == "error" and record["error"] == line
+    assert record["status"] == "error" and record["error"] == line, (record["error"], line)
 
 
 def test_the_first_argument_of_batch_must_be_a_spec_or_job_tables():
@@ -230,3 +230,36 @@ def test_the_dashboard_line_says_where_it_is_or_what_it_needs(monkeypatch):
                                                      "dashboard)")
     assert run._dashboard_line(client, "tcp://h:8786") == ("dask cluster: tcp://h:8786 (its dashboard, if it serves "
                                                            "one, is the scheduler's)")
+
+
+def test_resume_renders_again_a_job_whose_output_file_was_changed(spec, tmp_path):
+    # docs/batch.md, --resume: a job is skipped only while every file it wrote still has its recorded sha256.
+    import renderer
+
+    path = str(spec('[[jobs]]\nscene = "s.toml"\noutputs = ["depth"]\n'))
+    out = tmp_path / "out"
+    (first,) = renderer.batch(path, out, workers=1, validation=VALIDATION)
+    depth = out / first["outputs"]["depth"]["file"]
+    kept = depth.read_bytes()
+    (again,) = renderer.batch(path, out, workers=1, resume=True, validation=VALIDATION)
+    assert again.get("skipped")
+    depth.write_bytes(kept[:-4] + b"\0\0\0\0" if kept[-4:] != b"\0\0\0\0" else kept[:-4] + b"\1\1\1\1")
+    (redone,) = renderer.batch(path, out, workers=1, resume=True, validation=VALIDATION)
+    assert not redone.get("skipped") and depth.read_bytes() == kept
+
+
+def test_a_failed_jobs_line_names_a_file_outside_the_scenes_folder_as_render_does(tmp_path, monkeypatch, capsys):
+    import renderer
+    from renderer import cli
+
+    (tmp_path / "shaders").mkdir()
+    (tmp_path / "shaders" / "bad.frag").write_text("void main() {\n    out_color = vec4(nope, 1.0);\n}\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "s.toml").write_text(SCENE + 'fragment = "../shaders/bad.frag"\n')
+    (tmp_path / "spec.toml").write_text('[[jobs]]\nscene = "sub/s.toml"\n')
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["render", "sub/s.toml", "-o", "o.png"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert "bad.frag:2" in line and str(tmp_path) not in line
+    (record,) = renderer.batch("spec.toml", "out", workers=1, validation=VALIDATION)
+    assert record["status"] == "error" and record["error"] == line, (record["error"], line)
