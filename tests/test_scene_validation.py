@@ -258,3 +258,15 @@ def test_an_include_folder_that_is_not_there_is_named():
     with pytest.raises(InputError) as info:
         parse_scene(text, "scene.toml")
     assert str(info.value) == "scene.toml:2: shaders.include[0]: not a directory: nope"
+
+
+@pytest.mark.parametrize("step", ["translate", "rotate", "scale", "matrix"])
+def test_a_misspelled_transform_step_names_the_step_it_misspells(step):
+    typo = step[:-1]
+    text = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'perspective'\neye = [0, 0, 3]\n"
+            f"target = [0, 0, 0]\nfov_y = 40\nnear = 0.1\nfar = 10\n[[objects]]\nmesh = 'cube'\n"
+            f"transform = [{{ {typo} = 1 }}]\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == (f"scene.toml:13: objects[0].transform[0].{typo}: unknown transform step '{typo}' "
+                               f"(did you mean '{step}'?)")
