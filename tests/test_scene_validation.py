@@ -216,3 +216,57 @@ def test_reversed_z_rules():
     scene = parse_scene(BASE + "\n[render]\nreversed_z = true\n")
     near, far = scene.clip_from_world() @ [0, 0, 3 - 0.1, 1], scene.clip_from_world() @ [0, 0, 3 - 10, 1]
     assert near[2] / near[3] == pytest.approx(1.0) and far[2] / far[3] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("indices, key, said", [
+    ("[0, 1, 1.5]", "objects[0].indices[2]", "must be an integer, not a number"),
+    ("[0, 1, true]", "objects[0].indices[2]", "must be an integer, not a boolean"),
+    ("[[0, 1, 2], [0, 1, 9]]", "objects[0].indices[1][2]", "index 9 is out of range for 3 vertices"),
+    ("[[0, 1]]", "objects[0].indices[0]", "a row of triangle_list indices holds 3 integers, not 2"),
+])
+def test_a_bad_index_is_named_by_its_place(indices, key, said):
+    text = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+            f"vertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\nindices = {indices}\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == f"scene.toml:8: {key}: {said}"
+
+
+@pytest.mark.parametrize("up, said", [("[0, 1]", "camera.up: must be an array of 3 numbers"),
+                                      ("5", "camera.up: must be an array of 3 numbers"),
+                                      ('[0, "a", 0]', "camera.up[1]: must be a number, not a string")])
+def test_a_bad_up_vector_is_named(up, said):
+    text = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'perspective'\neye = [0, 0, 3]\n"
+            f"target = [0, 0, 0]\nup = {up}\nfov_y = 40\nnear = 0.1\nfar = 10\n[[objects]]\nmesh = 'cube'\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == f"scene.toml:8: {said}"
+
+
+@pytest.mark.parametrize("length, shown", [(64, "k" * 64), (65, "k" * 40 + "...(65 characters)")])
+def test_an_unknown_key_is_echoed_whole_up_to_64_characters(length, shown):
+    text = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+            "vertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\n" + "k" * length + " = 1\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == f"scene.toml:8: objects[0].{shown}: unknown key"
+
+
+def test_an_include_folder_that_is_not_there_is_named():
+    text = ("[shaders]\ninclude = ['nope']\n[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n"
+            "[[objects]]\nvertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == "scene.toml:2: shaders.include[0]: not a directory: nope"
+
+
+@pytest.mark.parametrize("step", ["translate", "rotate", "scale", "matrix"])
+def test_a_misspelled_transform_step_names_the_step_it_misspells(step):
+    typo = step[:-1]
+    text = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'perspective'\neye = [0, 0, 3]\n"
+            f"target = [0, 0, 0]\nfov_y = 40\nnear = 0.1\nfar = 10\n[[objects]]\nmesh = 'cube'\n"
+            f"transform = [{{ {typo} = 1 }}]\n")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml")
+    assert str(info.value) == (f"scene.toml:13: objects[0].transform[0].{typo}: unknown transform step '{typo}' "
+                               f"(did you mean '{step}'?)")

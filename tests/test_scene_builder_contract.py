@@ -1,0 +1,117 @@
+"""SceneBuilder's documented contract (docs/api.md), beyond what test_api.py checks (tier: unit): numpy arrays
+are taken wherever the format takes an array, in every table, and build the same scene as the lists; reversed_z's
+clip transform; a face-coloured mesh whose faces are not triangles refused with its shape; float and integer
+texels; a diffuse_map on lines refused at the material."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from renderer.errors import InputError
+from renderer.scene.builder import SceneBuilder
+
+pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
+
+
+def _scene(array):
+    b = SceneBuilder()
+    b.output(width=8, height=8, background=array([0.0, 0.0, 0.0, 1.0]))
+    b.camera(projection="perspective", eye=array([0.0, 0.0, 4.0]), target=array([0.0, 0.0, 0.0]), fov_y=40,
+             near=0.5, far=10)
+    b.light(type="point", position=array([2.0, 3.0, 4.0]), color=array([1.0, 0.9, 0.8]))
+    b.texture(name="c", procedural="checker", size=array([4, 4]), squares=np.int64(2),
+              colors=array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]))
+    b.material(name="m", diffuse=array([0.5, 0.5, 0.5]), diffuse_map="c")
+    b.object(mesh="plane", material="m", transform=[{"translate": array([0.0, 0.5, 0.0])}])
+    return b.build()
+
+
+def test_numpy_arrays_build_the_scene_lists_build():
+    listed, arrays = _scene(list), _scene(np.array)
+    assert arrays.output == listed.output and arrays.lights == listed.lights
+    assert np.array_equal(arrays.objects[0].world_from_object, listed.objects[0].world_from_object)
+    a, b = arrays.objects[0].material, listed.objects[0].material
+    assert (a.diffuse, a.diffuse_map.name, a.diffuse_map.size) == (b.diffuse, "c", (4, 4))
+    assert np.array_equal(a.diffuse_map.texels, b.diffuse_map.texels)
+
+
+def test_reversed_z_maps_each_depth_to_one_minus_it_and_leaves_x_y_w():
+    # docs/scene-format.md: reversed_z = true writes depth 1 - z (near at 1); x, y and w are those of the
+    # normal projection, for a perspective and an orthographic camera.
+    for camera in ({"projection": "perspective", "fov_y": 50, "near": 0.5, "far": 20},
+                   {"projection": "orthographic", "left": -2, "right": 3, "bottom": -1, "top": 2, "near": 0.5,
+                    "far": 20}):
+        def clip(reversed_z, camera=camera):
+            b = SceneBuilder().output(width=16, height=12).settings(reversed_z=reversed_z)
+            b.camera(eye=[1, 2, 5], target=[0, 0, 0], **camera).object(mesh="cube")
+            return b.build().clip_from_world()
+
+        normal, reversed_ = clip(False), clip(True)
+        assert np.array_equal(reversed_[[0, 1, 3]], normal[[0, 1, 3]])
+        np.testing.assert_allclose(reversed_[2], normal[3] - normal[2], rtol=1e-12, atol=1e-15)
+
+
+def test_a_face_coloured_mesh_without_triangles_is_refused_with_its_shape():
+    import types
+
+    for faces in (np.zeros((2, 4), np.int64), np.zeros(6, np.int64)):
+        mesh = types.SimpleNamespace(vertices=np.zeros((4, 3)), faces=faces,
+                                     visual=types.SimpleNamespace(kind="face", face_colors=np.zeros((2, 4))))
+        with pytest.raises(InputError, match=rf"objects\[0\]\.mesh: the trimesh's faces must be \(F, 3\), not of "
+                                             rf"shape {re.escape(str(faces.shape))}$"):
+            SceneBuilder().object(mesh=mesh)
+
+
+def test_float_texels_are_the_nearest_bytes_and_integers_are_kept():
+    # docs/api.md: texels are integers 0-255 or floats 0-1.
+    values = np.array([0.0, 0.2, 0.6, 1 / 255, 0.999, 1.0])
+    floats = np.stack([values, values, values], axis=-1)[None]  # (1, 6, 3)
+    b = SceneBuilder().output(width=4, height=4).camera(projection="screen")
+    b.texture(name="f", texels=floats).texture(name="i", texels=np.full((1, 2, 4), 7, np.int64))
+    b.material(name="mf", diffuse_map="f").material(name="mi", diffuse_map="i")
+    for name in ("mf", "mi"):
+        b.object(vertices=[[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]], texcoords=[[0, 0], [1, 0], [0, 1]], material=name)
+    f, i = (o.material.diffuse_map.texels for o in b.build().objects)
+    assert f[0, :, 0].tolist() == [0, 51, 153, 1, 255, 255] and (f[..., 3] == 255).all()
+    assert i.tolist() == [[[7, 7, 7, 7], [7, 7, 7, 7]]]
+
+
+def test_a_diffuse_map_on_lines_is_refused_at_the_material():
+    b = SceneBuilder().output(width=4, height=4).camera(projection="screen")
+    b.texture(name="t", procedural="checker").material(name="m", diffuse_map="t")
+    b.object(vertices=[[0, 0, 0.5], [4, 0, 0.5]], texcoords=[[0, 0], [1, 0]], topology="line_list", material="m")
+    with pytest.raises(InputError, match=r"objects\[0\]\.material: a diffuse_map needs triangles, not line_list$"):
+        b.build()
+
+
+def test_every_transform_step_of_the_format_is_taken():
+    # docs/scene-format.md's transform steps, applied in list order (the first acts first on the vertices).
+    b = SceneBuilder().output(width=4, height=4)
+    b.camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40, near=0.5, far=10)
+    b.object(mesh="cube",
+             transform=[{"scale": 2}, {"rotate": {"axis": [0, 0, 1], "degrees": 90}}, {"rotate": [[0, 0, 1], -90]},
+                        {"scale": [1, 3, 1]}, {"translate": [1, 2, 3]},
+                        {"matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}])
+    expected = np.array([[2.0, 0, 0, 1], [0, 6, 0, 2], [0, 0, 2, 3], [0, 0, 0, 1]])
+    assert np.array_equal(b.build().objects[0].world_from_object, expected)
+
+
+def test_to_toml_writes_the_tables_then_the_arrays_of_tables_whatever_the_call_order():
+    import re as _re
+
+    from renderer.scene import parse_scene
+
+    b = SceneBuilder().object(mesh="cube", material="m").material(name="m", diffuse=[0.5, 0.5, 0.5])
+    b.texture(name="t", procedural="checker").light(type="point", position=[1.0, 2.0, 3.0])
+    b.settings(cull="none").camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40, near=0.5,
+                                   far=10).output(width=8, height=8)
+    text = b.to_toml()
+    headers = _re.findall(r"^(\[\[?)([a-z]+)\]", text, _re.M)
+    tables = [name for bracket, name in headers if bracket == "["]
+    arrays = [name for bracket, name in headers if bracket == "[["]
+    assert tables == ["output", "camera", "render"] and set(arrays) == {"lights", "materials", "objects", "textures"}
+    assert max(i for i, h in enumerate(headers) if h[0] == "[") < min(i for i, h in enumerate(headers) if h[0] == "[[")
+    assert parse_scene(text, "built.toml").objects[0].material.diffuse == (0.5, 0.5, 0.5)
