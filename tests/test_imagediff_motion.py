@@ -227,3 +227,19 @@ def test_random_smooth_scenes_a_sub_pixel_move_is_never_a_net_change_and_a_mater
         assert not netchange.unexplained(a, b, c, 1, 2.0).any(), what
         result = compare(a2, changed, DiffOptions(threshold=2, shift=1))
         assert not result.equal, f"{what}: the material change passed"
+
+
+@pytest.mark.unit
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), sixteen=st.booleans())
+def test_the_continued_slope_by_slices_equals_the_gathered_one_at_every_pixel(seed, sixteen):
+    from renderer.imagediff import shift
+
+    rng = np.random.default_rng(seed)
+    h, w = (int(k) for k in rng.integers(1, 10, 2))
+    full = 65025 if sixteen else 255
+    p = rng.integers(0, full + 1, (h, w)).astype(np.uint16 if sixteen else np.uint8)
+    ry, rx = np.nonzero(np.ones((h, w), bool))
+    lo, hi = shift._extrapolated(p, ry, rx, full)
+    dense_lo, dense_hi = shift._extrapolated_dense(p, full)
+    assert np.array_equal(lo, dense_lo[ry, rx]) and np.array_equal(hi, dense_hi[ry, rx]), (h, w)

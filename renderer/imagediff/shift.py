@@ -165,27 +165,45 @@ def _extrapolated(p: np.ndarray, ry: np.ndarray, rx: np.ndarray, full) -> tuple[
     return np.clip(lo, 0, top).astype(p.dtype), np.clip(hi, 0, top).astype(p.dtype)
 
 
+def _continuations(height: int, width: int):
+    """Per neighbour direction u: slices of the pixels r whose r + 2u is in the plane, of r + u and of
+    r + 2u (as (rows, cols) pairs)."""
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            ry = slice(max(0, -2 * dy), height - max(0, 2 * dy))
+            rx = slice(max(0, -2 * dx), width - max(0, 2 * dx))
+            if not (dy or dx) or ry.start >= ry.stop or rx.start >= rx.stop:
+                continue
+            yield ((ry, rx), (slice(ry.start + dy, ry.stop + dy), slice(rx.start + dx, rx.stop + dx)),
+                   (slice(ry.start + 2 * dy, ry.stop + 2 * dy), slice(rx.start + 2 * dx, rx.stop + 2 * dx)))
+
+
+def _extrapolated_dense(p: np.ndarray, full) -> tuple[np.ndarray, np.ndarray]:
+    """_extrapolated at every pixel of an integer plane, by slices: the same values."""
+    work = np.int16 if p.dtype == np.uint8 else np.int32 if p.dtype == np.uint16 else np.int64
+    q = p.astype(work)
+    lo, hi = q.copy(), q.copy()
+    ext = np.empty_like(q)
+    for r, r1, r2 in _continuations(*p.shape):
+        part = ext[r]
+        np.add(q[r1], q[r1], out=part)
+        part -= q[r2]
+        np.minimum(lo[r], part, out=lo[r])
+        np.maximum(hi[r], part, out=hi[r])
+    top = int(full)
+    np.clip(lo, 0, top, out=lo)
+    np.clip(hi, 0, top, out=hi)
+    return lo.astype(p.dtype), hi.astype(p.dtype)
+
+
 def _extrapolated_plane(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """_extrapolated at every pixel of a float plane, unclipped (NaNs do not count)."""
-    height, width = p.shape
     lo, hi = p.copy(), p.copy()
     with np.errstate(invalid="ignore", over="ignore"):
-        for dy in (-1, 0, 1):
-            for dx in (-1, 0, 1):
-                if not (dy or dx):
-                    continue
-                # Pixels r whose r + 2u is in the plane: rows/cols of r, r + u and r + 2u.
-                ry = slice(max(0, -2 * dy), height - max(0, 2 * dy))
-                rx = slice(max(0, -2 * dx), width - max(0, 2 * dx))
-                if ry.start >= ry.stop or rx.start >= rx.stop:
-                    continue
-                y1 = slice(ry.start + dy, ry.stop + dy)
-                x1 = slice(rx.start + dx, rx.stop + dx)
-                y2 = slice(ry.start + 2 * dy, ry.stop + 2 * dy)
-                x2 = slice(rx.start + 2 * dx, rx.stop + 2 * dx)
-                ext = 2 * p[y1, x1] - p[y2, x2]
-                np.fmin(lo[ry, rx], ext, out=lo[ry, rx])
-                np.fmax(hi[ry, rx], ext, out=hi[ry, rx])
+        for r, r1, r2 in _continuations(*p.shape):
+            ext = 2 * p[r1] - p[r2]
+            np.fmin(lo[r], ext, out=lo[r])
+            np.fmax(hi[r], ext, out=hi[r])
     return lo, hi
 
 
@@ -241,8 +259,23 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
                 # so they stay within it either way.)
                 # Beyond the window's samples the picture goes on with its slope: the range that holds it
                 # is wider, so it is worked out only where the pixel is still over the tolerance.
-                ry, rx = np.nonzero(e > (0 if cut is None else cut * 8))
-                if ry.size:
+                still = box > (0 if cut is None else cut * 8)
+                count = int(np.count_nonzero(still))
+                if count * 8 > still.size:
+                    # Many pixels: slices over the band cost less than gathering each one's neighbours.
+                    ext_lo, ext_hi = _extrapolated_dense(other, c.full)
+                    vv = v if np.isscalar(v) else v[r0:r1, c0:c1]
+                    ext = np.left_shift(_excess(vv, np.minimum(lo[r0:r1, c0:c1], ext_lo[r0:r1, c0:c1]),
+                                                np.maximum(hi[r0:r1, c0:c1], ext_hi[r0:r1, c0:c1]),
+                                                c.dtype), 3, dtype=wide)
+                    np.maximum(ext, s8, out=ext)
+                    ext -= s8
+                    np.copyto(box, ext, where=still)
+                    count = 0
+                ry, rx = np.nonzero(still) if count else (None, None)
+                if count:
+                    ry += r0
+                    rx += c0
                     ext_lo, ext_hi = _extrapolated(other, ry, rx, c.full)
                     vv = v if np.isscalar(v) else v[ry, rx]
                     ext = np.left_shift(_excess(vv, np.minimum(lo[ry, rx], ext_lo),
