@@ -214,31 +214,47 @@ def _allowance2(xs: np.ndarray, ys: np.ndarray, n: int) -> np.ndarray:
     """Twice (aliasing of A and of B + steps for A's slopes and for B's) at every pixel: integers for integer
     planes (exact: the slopes' halves are whole), float64 for float ones; worked out band by band."""
     height, width = xs.shape
-    # Integer planes: exact in int16 for 8-bit samples (at most 4 x 510), int32 for 16-bit ones.
+    # Integer planes: exact in int16 for 8-bit samples (at most 4 x 510), int32 for 16-bit ones. Neighbour
+    # ranges and absolute differences are taken in the planes' own type (unsigned: max - min, never
+    # wrapping), half the memory traffic of the signed one.
     work = np.float64 if xs.dtype.kind == "f" else np.int16 if xs.dtype == np.uint8 else np.int32
     out = np.empty((height, width), work)
     rows = max(1, bands.BAND_SAMPLES // max(1, width))
     for y0 in range(0, height, rows):
         y1 = min(height, y0 + rows)
         e0, e1 = max(0, y0 - 1), min(height, y1 + 1)
-        p, q = xs[e0:e1].astype(work), ys[e0:e1].astype(work)
+        p, q = xs[e0:e1], ys[e0:e1]
         inner = slice(y0 - e0, y0 - e0 + (y1 - y0))
-        band = 2 * (_isolated(p) + _isolated(q))
-        change2 = 2 * np.abs(q - p)
-        for slope2 in (_slope2(p, e0 == 0, e1 == height), _slope2(q, e0 == 0, e1 == height)):
-            band += np.maximum(change2 - n * slope2, 0)
+        band = np.add(_isolated(p), _isolated(q), dtype=work)
+        band *= 2
+        change2 = _absdiff(q, p).astype(work)
+        change2 *= 2
+        for slope2 in (_slope2(p, e0 == 0, e1 == height, work), _slope2(q, e0 == 0, e1 == height, work)):
+            slope2 *= n
+            np.subtract(change2, slope2, out=slope2)
+            np.maximum(slope2, 0, out=slope2)
+            band += slope2
         out[y0:y1] = band[inner]
     return out
 
 
+def _absdiff(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """|u - v| in their own type (unsigned: max - min, never wrapping)."""
+    d = np.maximum(u, v)
+    d -= np.minimum(u, v)
+    return d
+
+
 def _isolated(p: np.ndarray) -> np.ndarray:
-    """How far each pixel lies outside the range of its eight neighbours (those inside the plane)."""
+    """How far each pixel lies outside the range of its eight neighbours (those inside the plane), in p's
+    own type."""
     lo, hi = _ring(p, np.minimum), _ring(p, np.maximum)
-    lo -= p
-    above = p - hi
-    np.maximum(lo, above, out=lo)
-    np.maximum(lo, 0, out=lo)
-    return lo
+    below = np.minimum(lo, p)
+    np.subtract(lo, below, out=below)
+    np.maximum(p, hi, out=lo)
+    lo -= hi
+    np.maximum(below, lo, out=below)
+    return below
 
 
 def _ring(p: np.ndarray, fn) -> np.ndarray:
@@ -255,19 +271,19 @@ def _ring(p: np.ndarray, fn) -> np.ndarray:
     return out
 
 
-def _slope2(p: np.ndarray, top: bool, bottom: bool) -> np.ndarray:
+def _slope2(p: np.ndarray, top: bool, bottom: bool, work) -> np.ndarray:
     """Twice the local slope |v(x+1) - v(x-1)|/2 + |v(y+1) - v(y-1)|/2 (one-sided, 2|v1 - v0|, on the
-    plane's border; `top`/`bottom`: the band's first/last row is the image's)."""
+    plane's border; `top`/`bottom`: the band's first/last row is the image's), in `work`."""
     height, width = p.shape
-    out = np.zeros(p.shape, p.dtype)
+    out = np.zeros(p.shape, work)
     if width >= 2:
-        out[:, 1:-1] += np.abs(p[:, 2:] - p[:, :-2])
-        out[:, 0] += 2 * np.abs(p[:, 1] - p[:, 0])
-        out[:, -1] += 2 * np.abs(p[:, -1] - p[:, -2])
+        out[:, 1:-1] += _absdiff(p[:, 2:], p[:, :-2])
+        out[:, 0] += 2 * _absdiff(p[:, 1], p[:, 0]).astype(work)
+        out[:, -1] += 2 * _absdiff(p[:, -1], p[:, -2]).astype(work)
     if height >= 2:
-        out[1:-1] += np.abs(p[2:] - p[:-2])
+        out[1:-1] += _absdiff(p[2:], p[:-2])
         if top:
-            out[0] += 2 * np.abs(p[1] - p[0])
+            out[0] += 2 * _absdiff(p[1], p[0]).astype(work)
         if bottom:
-            out[-1] += 2 * np.abs(p[-1] - p[-2])
+            out[-1] += 2 * _absdiff(p[-1], p[-2]).astype(work)
     return out
