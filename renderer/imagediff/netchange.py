@@ -124,14 +124,15 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
     cols = _corners([(tx, size) for size, _, tx in tilings], n, width)
     floats = xs.dtype.kind == "f"
     table_a, table_b = _sparse_table(xs, rows, cols, floats), _sparse_table(ys, rows, cols, floats)
+    moves = np.arange(-n, n + 1)
+    moves_y = np.repeat(moves, moves.size)[:, None, None]
+    moves_x = np.tile(moves, moves.size)[:, None, None]
     allowance2 = None  # twice the per-pixel aliasing and step allowances, summed: made when first needed
     for size, y_starts, x_starts in tilings:
         ty, tx = np.meshgrid(y_starts, x_starts, indexing="ij")
         a0, b0 = table_a.box(ty, tx, size), table_b.box(ty, tx, size)
-        moved_a = np.stack([table_a.box(ty + dy, tx + dx, size) for dy in range(-n, n + 1)
-                            for dx in range(-n, n + 1)])
-        moved_b = np.stack([table_b.box(ty + dy, tx + dx, size) for dy in range(-n, n + 1)
-                            for dx in range(-n, n + 1)])
+        my, mx = ty + moves_y, tx + moves_x  # every tile at every move: one gather for all of them
+        moved_a, moved_b = table_a.box(my, mx, size), table_b.box(my, mx, size)
         outside = np.maximum(_beyond(b0, moved_a), _beyond(a0, moved_b))
         noise = SIGMAS * math.sqrt(size * size * per_pixel)
         suspect = outside > noise
