@@ -243,3 +243,34 @@ def test_the_continued_slope_by_slices_equals_the_gathered_one_at_every_pixel(se
     lo, hi = shift._extrapolated(p, ry, rx, full)
     dense_lo, dense_hi = shift._extrapolated_dense(p, full)
     assert np.array_equal(lo, dense_lo[ry, rx]) and np.array_equal(hi, dense_hi[ry, rx]), (h, w)
+
+
+@pytest.mark.unit
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 3), cut=st.sampled_from([0, 2, 5]))
+def test_the_range_map_on_the_changed_columns_is_the_map_on_whole_bands(seed, n, cut):
+    from renderer.imagediff import shift
+
+    rng = np.random.default_rng(seed)
+    h, w = (int(k) for k in rng.integers(8, 48, 2))
+    a = rng.integers(0, 256, (h, w, 3)).astype(np.uint8)
+    b = a.copy()
+    for _ in range(int(rng.integers(0, 4))):  # a few changed rectangles, anywhere, of any size
+        y0, x0 = int(rng.integers(0, h)), int(rng.integers(0, w))
+        y1, x1 = y0 + int(rng.integers(1, 8)), x0 + int(rng.integers(1, 8))
+        b[y0:y1, x0:x1] = rng.integers(0, 256, b[y0:y1, x0:x1].shape)
+    ia, ib = image_from_array(a), image_from_array(b)
+    c = bands.common(ia, ib)
+    old = bands.BAND_SAMPLES
+    try:
+        bands.BAND_SAMPLES = int(rng.choice([1 << 20, 8 * w * 3, 8 * w * 9]))  # one band or several
+        got = shift.shifted_map(ia, ib, c, n, "range", cut)
+        whole = shift._changed_columns
+        shift._changed_columns = lambda pa, pb, width, margin: (0, width)
+        try:
+            want = shift.shifted_map(ia, ib, c, n, "range", cut)
+        finally:
+            shift._changed_columns = whole
+    finally:
+        bands.BAND_SAMPLES = old
+    assert np.array_equal(got, want), seed

@@ -54,9 +54,37 @@ def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range"
         y1 = min(height, y0 + rows)
         e0, e1 = max(0, y0 - halo), min(height, y1 + halo)
         extra = {"cut": cut} if mode == "range" else {}
-        out[y0:y1] = band_fn(bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1), c, n,
-                             e1 - e0, width, **extra)[y0 - e0:y1 - e0]
+        pa, pb = bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1)
+        s0, s1 = 0, width
+        if mode == "range" and c.dtype.kind == "u":
+            s0, s1 = _changed_columns(pa, pb, width, n + 2)
+            out[y0:y1, :s0] = 0
+            out[y0:y1, s1:] = 0
+            if s0 >= s1:
+                continue
+            pa = [p if np.isscalar(p) else p[:, s0:s1] for p in pa]
+            pb = [p if np.isscalar(p) else p[:, s0:s1] for p in pb]
+        out[y0:y1, s0:s1] = band_fn(pa, pb, c, n, e1 - e0, s1 - s0, **extra)[y0 - e0:y1 - e0]
     return out
+
+
+def _changed_columns(pa, pb, width: int, margin: int) -> tuple[int, int]:
+    """The columns [s0, s1) of a band (with its halo) that the range test must see: those where A and B
+    differ, widened by `margin`. Elsewhere the map is exactly 0 (a pixel equal to the other image's lies
+    within every range that holds that image's own sample), and `margin` (the window n, the second
+    differences' reach n + 1 and the continued slope's 2 columns) keeps every differing pixel's window,
+    allowance box and continuation as they are on the whole band."""
+    changed = np.zeros(width, bool)
+    for x, y in zip(pa, pb, strict=True):
+        if np.isscalar(x) and np.isscalar(y):
+            if x != y:
+                return 0, width
+            continue
+        changed |= np.not_equal(x, y).any(axis=0)
+    cols = np.flatnonzero(changed)
+    if not cols.size:
+        return 0, 0
+    return max(0, int(cols[0]) - margin), min(width, int(cols[-1]) + 1 + margin)
 
 
 def _window(p: np.ndarray, n: int, fn) -> np.ndarray:
