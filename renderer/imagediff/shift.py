@@ -54,9 +54,37 @@ def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range"
         y1 = min(height, y0 + rows)
         e0, e1 = max(0, y0 - halo), min(height, y1 + halo)
         extra = {"cut": cut} if mode == "range" else {}
-        out[y0:y1] = band_fn(bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1), c, n,
-                             e1 - e0, width, **extra)[y0 - e0:y1 - e0]
+        pa, pb = bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1)
+        s0, s1 = 0, width
+        if mode == "range" and c.dtype.kind == "u":
+            s0, s1 = _changed_columns(pa, pb, width, n + 2)
+            out[y0:y1, :s0] = 0
+            out[y0:y1, s1:] = 0
+            if s0 >= s1:
+                continue
+            pa = [p if np.isscalar(p) else p[:, s0:s1] for p in pa]
+            pb = [p if np.isscalar(p) else p[:, s0:s1] for p in pb]
+        out[y0:y1, s0:s1] = band_fn(pa, pb, c, n, e1 - e0, s1 - s0, **extra)[y0 - e0:y1 - e0]
     return out
+
+
+def _changed_columns(pa, pb, width: int, margin: int) -> tuple[int, int]:
+    """The columns [s0, s1) of a band (with its halo) that the range test must see: those where A and B
+    differ, widened by `margin`. Elsewhere the map is exactly 0 (a pixel equal to the other image's lies
+    within every range that holds that image's own sample), and `margin` (the window n, the second
+    differences' reach n + 1 and the continued slope's 2 columns) keeps every differing pixel's window,
+    allowance box and continuation as they are on the whole band."""
+    changed = np.zeros(width, bool)
+    for x, y in zip(pa, pb, strict=True):
+        if np.isscalar(x) and np.isscalar(y):
+            if x != y:
+                return 0, width
+            continue
+        changed |= np.not_equal(x, y).any(axis=0)
+    cols = np.flatnonzero(changed)
+    if not cols.size:
+        return 0, 0
+    return max(0, int(cols[0]) - margin), min(width, int(cols[-1]) + 1 + margin)
 
 
 def _window(p: np.ndarray, n: int, fn) -> np.ndarray:
@@ -165,27 +193,45 @@ def _extrapolated(p: np.ndarray, ry: np.ndarray, rx: np.ndarray, full) -> tuple[
     return np.clip(lo, 0, top).astype(p.dtype), np.clip(hi, 0, top).astype(p.dtype)
 
 
+def _continuations(height: int, width: int):
+    """Per neighbour direction u: slices of the pixels r whose r + 2u is in the plane, of r + u and of
+    r + 2u (as (rows, cols) pairs)."""
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            ry = slice(max(0, -2 * dy), height - max(0, 2 * dy))
+            rx = slice(max(0, -2 * dx), width - max(0, 2 * dx))
+            if not (dy or dx) or ry.start >= ry.stop or rx.start >= rx.stop:
+                continue
+            yield ((ry, rx), (slice(ry.start + dy, ry.stop + dy), slice(rx.start + dx, rx.stop + dx)),
+                   (slice(ry.start + 2 * dy, ry.stop + 2 * dy), slice(rx.start + 2 * dx, rx.stop + 2 * dx)))
+
+
+def _extrapolated_dense(p: np.ndarray, full) -> tuple[np.ndarray, np.ndarray]:
+    """_extrapolated at every pixel of an integer plane, by slices: the same values."""
+    work = np.int16 if p.dtype == np.uint8 else np.int32 if p.dtype == np.uint16 else np.int64
+    q = p.astype(work)
+    lo, hi = q.copy(), q.copy()
+    ext = np.empty_like(q)
+    for r, r1, r2 in _continuations(*p.shape):
+        part = ext[r]
+        np.add(q[r1], q[r1], out=part)
+        part -= q[r2]
+        np.minimum(lo[r], part, out=lo[r])
+        np.maximum(hi[r], part, out=hi[r])
+    top = int(full)
+    np.clip(lo, 0, top, out=lo)
+    np.clip(hi, 0, top, out=hi)
+    return lo.astype(p.dtype), hi.astype(p.dtype)
+
+
 def _extrapolated_plane(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """_extrapolated at every pixel of a float plane, unclipped (NaNs do not count)."""
-    height, width = p.shape
     lo, hi = p.copy(), p.copy()
     with np.errstate(invalid="ignore", over="ignore"):
-        for dy in (-1, 0, 1):
-            for dx in (-1, 0, 1):
-                if not (dy or dx):
-                    continue
-                # Pixels r whose r + 2u is in the plane: rows/cols of r, r + u and r + 2u.
-                ry = slice(max(0, -2 * dy), height - max(0, 2 * dy))
-                rx = slice(max(0, -2 * dx), width - max(0, 2 * dx))
-                if ry.start >= ry.stop or rx.start >= rx.stop:
-                    continue
-                y1 = slice(ry.start + dy, ry.stop + dy)
-                x1 = slice(rx.start + dx, rx.stop + dx)
-                y2 = slice(ry.start + 2 * dy, ry.stop + 2 * dy)
-                x2 = slice(rx.start + 2 * dx, rx.stop + 2 * dx)
-                ext = 2 * p[y1, x1] - p[y2, x2]
-                np.fmin(lo[ry, rx], ext, out=lo[ry, rx])
-                np.fmax(hi[ry, rx], ext, out=hi[ry, rx])
+        for r, r1, r2 in _continuations(*p.shape):
+            ext = 2 * p[r1] - p[r2]
+            np.fmin(lo[r], ext, out=lo[r])
+            np.fmax(hi[r], ext, out=hi[r])
     return lo, hi
 
 
@@ -241,8 +287,23 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
                 # so they stay within it either way.)
                 # Beyond the window's samples the picture goes on with its slope: the range that holds it
                 # is wider, so it is worked out only where the pixel is still over the tolerance.
-                ry, rx = np.nonzero(e > (0 if cut is None else cut * 8))
-                if ry.size:
+                still = box > (0 if cut is None else cut * 8)
+                count = int(np.count_nonzero(still))
+                if count * 8 > still.size:
+                    # Many pixels: slices over the band cost less than gathering each one's neighbours.
+                    ext_lo, ext_hi = _extrapolated_dense(other, c.full)
+                    vv = v if np.isscalar(v) else v[r0:r1, c0:c1]
+                    ext = np.left_shift(_excess(vv, np.minimum(lo[r0:r1, c0:c1], ext_lo[r0:r1, c0:c1]),
+                                                np.maximum(hi[r0:r1, c0:c1], ext_hi[r0:r1, c0:c1]),
+                                                c.dtype), 3, dtype=wide)
+                    np.maximum(ext, s8, out=ext)
+                    ext -= s8
+                    np.copyto(box, ext, where=still)
+                    count = 0
+                ry, rx = np.nonzero(still) if count else (None, None)
+                if count:
+                    ry += r0
+                    rx += c0
                     ext_lo, ext_hi = _extrapolated(other, ry, rx, c.full)
                     vv = v if np.isscalar(v) else v[ry, rx]
                     ext = np.left_shift(_excess(vv, np.minimum(lo[ry, rx], ext_lo),
