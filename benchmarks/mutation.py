@@ -51,7 +51,8 @@ MODULES = {
     # The contract file first: with -x most mutants fail in its seconds, before the pytester/xdist runs.
     "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin_contract.py",
                                                       "tests/test_pytest_plugin.py"]),
-    "imagediff": (["renderer/imagediff"], ["tests/test_imagediff.py", "tests/test_imagediff_ci.py"]),
+    "imagediff": (["renderer/imagediff"], ["tests/test_imagediff_contract.py", "tests/test_imagediff.py",
+                                          "tests/test_imagediff_ci.py", "tests/test_imagediff_motion.py"]),
     "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
                                    "tests/test_builtin_meshes.py", "tests/test_scene_builder_contract.py",
                                    "tests/test_scene_preparation.py",
@@ -84,6 +85,12 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('claim = claims / hashlib.sha256(target.encode("utf-8")).hexdigest()[:33]',
          "a claim's file name is private to the run (.run/claims/ goes at its end): 33 hex digits of the path's "
          "digest tell the paths apart as 32 do"),
+    ],
+    "imagediff": [
+        ("rows = max(1, (1 << 21) // width)",
+         "the heatmap's band height: each band is drawn from its own rows alone, so the map is the same for any"),
+        ('return Image(data=self.frames[index - 1], depth=self.depth, source=f"{self.source} frame {index - 1}",',
+         "a frame's own source label is never shown: reports name the two files and the frame by its number"),
     ],
     "scene": [
         ('_TABLE_ORDER = ("output", "camera", "render", "XXlimitsXX", "shaders", "lights", "materials", "objects")',
