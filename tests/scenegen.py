@@ -129,7 +129,7 @@ class _Scene:
         objects = [self.screen_object(width, height) if screen else self.object(names) for _ in range(count)]
         if self.defines or self.chance(0.1):
             doc["shaders"] = {"defines": self.defines or {"UNUSED": 1}}
-        doc["objects"] = objects
+        doc["objects"] = _unique_names(objects)
         return doc
 
     def camera(self, projection: str) -> dict:
@@ -375,6 +375,18 @@ class _Scene:
         if self.chance(0.5):
             obj["shading"] = "unlit"
         return _ordered(obj)
+
+
+def _unique_names(objects: list[dict]) -> list[dict]:
+    """Object names drawn at random may repeat (the loader refuses that): a repeat gets its index appended,
+    with no draw from the generator, so that every other part of a seed's scene stays as it was."""
+    taken: set[str] = set()
+    for i, obj in enumerate(objects):
+        if "name" in obj:
+            if obj["name"] in taken:
+                obj["name"] = f"{obj['name']}_{i}"
+            taken.add(obj["name"])
+    return objects
 
 
 _ORDER = ("name", "mesh", "vertices", "topology", "colors", "normals", "indices")
