@@ -161,20 +161,26 @@ def test_the_python_options_of_the_wrong_type_are_named(spec):
         assert str(info.value).endswith(said), info.value
 
 
-def test_a_failed_jobs_line_is_render_s_for_a_scene_beside_the_spec(tmp_path, monkeypatch, capsys):
-    # The worker renders a copy of the inputs; the line names the files as the user's `renderer render` does.
+def _batch_error_is_the_render_error(capsys, tmp_path, monkeypatch, scene: str, named: str):
+    """spec.toml's one job (`scene`) fails in batch with the very line `renderer render` gives, naming `named`
+    and not the folder the worker copied the inputs to."""
     import renderer
     from renderer import cli
 
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["render", scene, "-o", "o.png"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert named in line and str(tmp_path) not in line
+    (record,) = renderer.batch("spec.toml", "out", workers=1, validation=VALIDATION)
+    assert record["status"] == "error" and record["error"] == line, (record["error"], line)
+
+
+def test_a_failed_jobs_line_is_render_s_for_a_scene_beside_the_spec(tmp_path, monkeypatch, capsys):
+    # The worker renders a copy of the inputs; the line names the files as the user's `renderer render` does.
     (tmp_path / "s.toml").write_text(SCENE.replace("vertices = [[0, 0, 0.5], [8, 0, 0.5], [0, 8, 0.5]]",
                                                    'mesh = "gone.obj"'))
     (tmp_path / "spec.toml").write_text('[[jobs]]\nscene = "s.toml"\n')
-    monkeypatch.chdir(tmp_path)
-    assert cli.main(["render", "s.toml", "-o", "o.png"]) == 2
-    line = capsys.readouterr().err.strip()
-    assert "gone.obj" in line and str(tmp_path) not in line
-    (record,) = renderer.batch("spec.toml", "out", workers=1, validation=VALIDATION)
-    assert record["status"] == "error" and record["error"] == line, (record["error"], line)
+    _batch_error_is_the_render_error(capsys, tmp_path, monkeypatch, "s.toml", "gone.obj")
 
 
 def test_the_first_argument_of_batch_must_be_a_spec_or_job_tables():
@@ -249,17 +255,9 @@ def test_resume_renders_again_a_job_whose_output_file_was_changed(spec, tmp_path
 
 
 def test_a_failed_jobs_line_names_a_file_outside_the_scenes_folder_as_render_does(tmp_path, monkeypatch, capsys):
-    import renderer
-    from renderer import cli
-
     (tmp_path / "shaders").mkdir()
     (tmp_path / "shaders" / "bad.frag").write_text("void main() {\n    out_color = vec4(nope, 1.0);\n}\n")
     (tmp_path / "sub").mkdir()
     (tmp_path / "sub" / "s.toml").write_text(SCENE + 'fragment = "../shaders/bad.frag"\n')
     (tmp_path / "spec.toml").write_text('[[jobs]]\nscene = "sub/s.toml"\n')
-    monkeypatch.chdir(tmp_path)
-    assert cli.main(["render", "sub/s.toml", "-o", "o.png"]) == 2
-    line = capsys.readouterr().err.strip()
-    assert "bad.frag:2" in line and str(tmp_path) not in line
-    (record,) = renderer.batch("spec.toml", "out", workers=1, validation=VALIDATION)
-    assert record["status"] == "error" and record["error"] == line, (record["error"], line)
+    _batch_error_is_the_render_error(capsys, tmp_path, monkeypatch, "sub/s.toml", "bad.frag:2")

@@ -290,6 +290,17 @@ def test_watch_count_renders_that_many_times_and_reports_each(capsys, scene, tmp
 MESH = "v 0 0 0.5\nv 24 0 0.5\nv 0 16 0.5\nf 1 2 3\n"
 
 
+def _watch_twice(capsys, scene, out):
+    """`renderer watch --count 2` in process, under a watchdog: a watcher that never sees its second change
+    is interrupted (exit 130) after a minute instead of hanging the suite."""
+    watchdog = threading.Timer(60.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    watchdog.start()
+    try:
+        return main(capsys, "watch", scene, "-o", out, "--count", "2")
+    finally:
+        watchdog.cancel()
+
+
 @pytest.mark.parametrize("edited", ["scene", "mesh"])
 def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, tmp_path, monkeypatch, edited):
     # The edit lands after the files were read and before the watcher is armed: only the signatures taken as
@@ -313,12 +324,7 @@ def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, tmp_path, mon
         return result
 
     monkeypatch.setattr(cli, "_checked_render", render_then_edit)
-    watchdog = threading.Timer(60.0, lambda: os.kill(os.getpid(), signal.SIGINT))
-    watchdog.start()
-    try:
-        code, text, err = main(capsys, "watch", scene, "-o", out, "--count", "2")
-    finally:
-        watchdog.cancel()
+    code, text, err = _watch_twice(capsys, scene, out)
     assert code == 0, err
     assert len(text.strip().splitlines()) == 2 and len(calls) == 2
     if edited == "scene":
@@ -346,12 +352,7 @@ def test_watch_ignores_a_file_the_scene_does_not_use(capsys, scene, tmp_path, mo
             yield changes
 
     monkeypatch.setattr(watchfiles, "watch", watch)
-    watchdog = threading.Timer(60.0, lambda: os.kill(os.getpid(), signal.SIGINT))
-    watchdog.start()
-    try:
-        code, _, err = main(capsys, "watch", scene, "-o", out, "--count", "2")
-    finally:
-        watchdog.cancel()
+    code, _, err = _watch_twice(capsys, scene, out)
     assert code == 0, err
     assert [float(r.objects[0].mesh.colors[0][0]) for r in rendered] == [0.25, 1.0]
 
