@@ -243,9 +243,8 @@ class PipelineCache:
             depthCompareOp=vk.VK_COMPARE_OP_GREATER if frame.reversed_z else vk.VK_COMPARE_OP_LESS)
         # The color write: an opaque object writes the winner's color; a transparent one's blend stage
         # (reference/blend.py) meets the stored color. Then resolve and output: the attachments.
-        blend_attachment = vk.VkPipelineColorBlendAttachmentState(
-            blendEnable=vk.VK_FALSE, colorWriteMask=vk.VK_COLOR_COMPONENT_R_BIT | vk.VK_COLOR_COMPONENT_G_BIT
-            | vk.VK_COLOR_COMPONENT_B_BIT | vk.VK_COLOR_COMPONENT_A_BIT)
+        blend_attachment = vk.VkPipelineColorBlendAttachmentState(blendEnable=vk.VK_FALSE,
+                                                                  colorWriteMask=ALL_CHANNELS)
         color_formats = [FORMATS[frame.color_format][0]] + (CAPTURE_FORMATS if key.program.capture else []) + [
             getattr(vk, "VK_FORMAT_" + interfaces.OUTPUT_CAPTURES[name].vk_format) for name in key.program.outputs]
         blend_attachments = [blend_attachment] * len(color_formats)
