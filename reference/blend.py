@@ -26,8 +26,6 @@ import numpy as np
 
 from . import rules
 
-MODES = ("alpha", "add")
-
 
 def exact_multiply() -> bool:
     """Whether the active generation's 8-bit multiply rounds t / 255 exactly (measured: docs/transparency.md);

@@ -336,11 +336,20 @@ def vertex(u: Uniforms, attributes: dict, *, key: PipelineKey, defines: dict | N
 def fragment(u: Uniforms, varyings: dict, *, key: PipelineKey, defines: dict | None = None, diffuse_map=None):
     """mesh.frag main(): out_color per fragment row; unlit without colors: one color, (4,), for all.
     `diffuse_map`: the material's Texture when the program samples it (key.program.diffuse_map)."""
-    shading = key.program.shading
     texel = None
     if key.program.diffuse_map:
         # texture() returns float32 whatever the shaders' precision: precision.glsl's real is for lighting.
-        texel = sample.texture(diffuse_map, varyings[interfaces.UV.name])[:, :3]
+        texel = sample.texture(diffuse_map, varyings[interfaces.UV.name])
+    color = _shaded(u, varyings, key, None if texel is None else texel[:, :3])
+    if key.program.opacity:  # HAS_OPACITY: alpha = opacity (times the map's alpha)
+        color = np.array(color, copy=True)
+        color[..., 3] = u.diffuse[3] if texel is None else np.float32(u.diffuse[3]) * texel[:, 3]
+    return color
+
+
+def _shaded(u: Uniforms, varyings: dict, key: PipelineKey, texel):
+    """mesh.frag's color before the opacity: lit, vertex-colored or the material's, times the map's rgb."""
+    shading = key.program.shading
     if shading in ("phong", "blinn"):
         model = blinn if shading == "blinn" else phong
         kd = None
@@ -460,14 +469,7 @@ def mesh_frag(key: PipelineKey, u: Uniforms, varyings: dict[str, np.ndarray], co
     dt = u.diffuse.dtype
     if key.program.fragment_shader is None:
         color = fragment(u, varyings, key=key, diffuse_map=diffuse_map)
-        color = color if color.ndim == 2 else np.repeat(color.astype(dt)[None], count, axis=0)
-        if key.program.opacity:  # mesh.frag HAS_OPACITY: alpha = opacity (times the map's alpha)
-            color = np.array(color, copy=True)
-            alpha = u.diffuse[3]
-            if key.program.diffuse_map:
-                alpha = np.float32(alpha) * sample.texture(diffuse_map, varyings[interfaces.UV.name])[:, 3]
-            color[:, 3] = alpha
-        return color
+        return color if color.ndim == 2 else np.repeat(color.astype(dt)[None], count, axis=0)
     out = np.asarray(_call_twin(twin, "fragment", key, u, varyings), dtype=dt)
     if out.shape != (count, 4):
         raise InputError(f"the numpy twin's fragment() returned shape {out.shape}, not ({count}, 4)",
