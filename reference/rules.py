@@ -45,7 +45,8 @@ class RuleSet:
     # attachment in a format it lists, no depth/stencil attachment, one viewport) gives triangles the
     # guard band: draw clips them in z only and the framebuffer scissor does the rest. 22.3 lists only
     # B8G8R8A8/X8 (never used here); 25.0 adds R8G8B8A8/X8_UNORM, so our plain rgba8 1x renders
-    # without depth test are not clipped in x/y there. A capture render (several attachments) never is.
+    # without depth test are not clipped in x/y there. A render with any other attachment (compare's
+    # capture variant, the outputs' depth, ids and normals) never is.
     linear_rgba8: bool
     # GLSL dot (and so length, distance, normalize, reflect, the lighting): 22.3 and 25.0 sum the
     # products first component first, ((x + y) + z) + w; 26.1 last component first, x + (y + (z + w))
@@ -70,9 +71,11 @@ RULE_SETS = (MESA_22_3, MESA_25_0, MESA_26_1)
 DEFAULT = MESA_22_3
 
 _active: contextvars.ContextVar[RuleSet | None] = contextvars.ContextVar("reference_rules", default=None)
-# True while the reference stands in for a capture render (renderer compare's variant with its extra
-# integer attachments), whose framebuffer never qualifies for llvmpipe's linear mode.
-_capture: contextvars.ContextVar[bool] = contextvars.ContextVar("reference_capture", default=False)
+# True while the reference stands in for a Vulkan render whose framebuffer has attachments beyond the one
+# color attachment (renderer compare's capture variant; the outputs' depth, object ids, normals): such a
+# framebuffer never qualifies for llvmpipe's linear mode.
+_extra_attachments: contextvars.ContextVar[bool] = contextvars.ContextVar("reference_extra_attachments",
+                                                                         default=False)
 
 
 class UnknownGeneration(InputError):
@@ -194,18 +197,30 @@ def triangles_clip_xy(scene) -> bool:
     """Whether the active generation clips this scene's triangles against the x/y planes (see
     RuleSet.linear_rgba8): False only in llvmpipe's linear mode."""
     out = scene.output
-    linear = (active().linear_rgba8 and not _capture.get() and out.format == "rgba8" and out.samples == 1
+    linear = (active().linear_rgba8 and not _extra_attachments.get() and out.format == "rgba8" and out.samples == 1
               and not scene.render.depth_test)
     return not linear
 
 
 @contextlib.contextmanager
-def using(rules: RuleSet, capture: bool = False):
-    """Make `rules` active for the block; `capture`: the Vulkan side is renderer compare's capture variant."""
+def using(rules: RuleSet, extra_attachments: bool = False):
+    """Make `rules` active for the block; `extra_attachments`: the Vulkan framebuffer it stands in for has
+    attachments beyond the color one (renderer compare's capture variant)."""
     token = _active.set(rules)
-    capture_token = _capture.set(capture)
+    extra_token = _extra_attachments.set(extra_attachments)
     try:
         yield rules
     finally:
-        _capture.reset(capture_token)
+        _extra_attachments.reset(extra_token)
         _active.reset(token)
+
+
+@contextlib.contextmanager
+def beside_extra_attachments(extra: bool = True):
+    """The active rules, for a block whose Vulkan framebuffer has (if `extra`) attachments beyond the color
+    one: the outputs' object ids and normals (renderer/api.py)."""
+    token = _extra_attachments.set(extra or _extra_attachments.get())
+    try:
+        yield
+    finally:
+        _extra_attachments.reset(token)

@@ -209,6 +209,41 @@ def test_outputs_of_generated_scenes_equal_the_references(tmp_path):
     assert judged == len(seeds)
 
 
+def _ball_filling_the_frame() -> renderer.SceneBuilder:
+    """rgba8 at 1x without the depth test, a sphere larger than the frame: the frame llvmpipe's linear path
+    takes from 25.0 on (no x/y clipping), were it not for the outputs' attachments."""
+    scene = renderer.SceneBuilder()
+    scene.output(width=48, height=40, format="rgba8", samples=1)
+    scene.camera(projection="perspective", eye=[0.3, 0.2, 1.6], target=[0, 0, 0], fov_y=50, near=0.1, far=10)
+    scene.settings(depth_test=False)
+    scene.light(type="point", position=[2, 3, 4])
+    scene.object(name="ball", mesh="sphere", subdivisions=6, shading="phong")
+    return scene
+
+
+@pytest.mark.parity
+def test_outputs_without_the_depth_test_are_clipped_as_the_vulkan_frame_is():
+    """The ids' and normals' attachments keep llvmpipe off its linear path, so its triangles are clipped in
+    x/y as the reference's must be then; the color alone takes the linear path on 25.0 and later."""
+    import reference
+    from reference import rules
+    from renderer.scene.prepared import prepare_scene
+
+    scene = _ball_filling_the_frame()
+    vk, ref = _outputs_both(scene, ("color", "normal", "object_id"))
+    assert np.array_equal(_bits(vk["normal"]), _bits(ref["normal"])), _mismatch("ball", "normal", vk["normal"],
+                                                                                ref["normal"])
+    assert np.array_equal(vk["color"], ref["color"]) and np.array_equal(vk["object_id"], ref["object_id"])
+    assert np.array_equal(renderer.render(scene, validation=VALIDATION), renderer.render(scene, backend="reference"))
+    # The scene tells the two paths apart: under 25.0's rules, linear (no x/y clip) and clipped normals differ.
+    normals = []
+    for extra in (False, True):
+        with rules.using(rules.MESA_25_0, extra_attachments=extra):
+            stages = reference.render_stages(prepare_scene(scene.build()), "fp32", keep=True)
+        normals.append(stages.varyings["world_normal"].view(np.uint32))
+    assert np.count_nonzero((normals[0] != normals[1]).any(axis=-1)) > 100
+
+
 @pytest.mark.unit
 @pytest.mark.parametrize("samples", [1, 4])
 def test_only_what_is_asked_for_is_allocated_and_compiled(vulkan, samples):

@@ -116,7 +116,7 @@ class Probe:
 
         if self.stage == "vertex":
             prepared = self.vulkan["prepared"]
-            with rules.using(rule_set, capture=True):
+            with rules.using(rule_set, extra_attachments=True):
                 stages = reference.render_stages(prepared, self.scene.render.precision)
             count = 0
             for index, ref in enumerate(stages.vertex):
