@@ -77,18 +77,34 @@ class KeyLines:
         return None
 
 
+def _scan(line: str):
+    """(index, character) of each character of `line` outside its strings, then (index, "#") where a comment
+    starts, if one does: a basic string ("...") ends at an unescaped quote (a backslash escapes the next
+    character), a literal string ('...') at the next single quote."""
+    quote = None
+    escaped = False
+    for i, ch in enumerate(line):
+        if quote:
+            if escaped:
+                escaped = False
+            elif ch == "\\" and quote == '"':
+                escaped = True
+            elif ch == quote:
+                quote = None
+        elif ch in "\"'":
+            quote = ch
+        else:
+            yield i, ch
+            if ch == "#":
+                return
+
+
 def _bracket_balance(text: str) -> int:
     if '"' not in text and "'" not in text:  # no strings: count directly (a 60,000-vertex line is common)
         return text.count("[") + text.count("{") - text.count("]") - text.count("}")
     balance = 0
-    quote = None
-    for ch in text:
-        if quote:
-            if ch == quote:
-                quote = None
-        elif ch in "\"'":
-            quote = ch
-        elif ch in "[{":
+    for _, ch in _scan(text):
+        if ch in "[{":
             balance += 1
         elif ch in "]}":
             balance -= 1
@@ -98,18 +114,7 @@ def _bracket_balance(text: str) -> int:
 def _strip_comment(line: str) -> str:
     if '"' not in line and "'" not in line:
         return line.partition("#")[0]
-    out = []
-    quote = None
-    for ch in line:
-        if quote:
-            out.append(ch)
-            if ch == quote:
-                quote = None
-        elif ch in "\"'":
-            quote = ch
-            out.append(ch)
-        elif ch == "#":
-            break
-        else:
-            out.append(ch)
-    return "".join(out)
+    for i, ch in _scan(line):
+        if ch == "#":
+            return line[:i]
+    return line
