@@ -57,7 +57,8 @@ MODULES = {
                                    "tests/test_builtin_meshes.py", "tests/test_scene_builder_contract.py",
                                    "tests/test_scene_preparation.py",
                                    "tests/test_transforms.py",
-                                   "tests/test_mesh_welding.py", "tests/test_api.py"]),
+                                   "tests/test_mesh_welding.py", "tests/test_api.py", "tests/test_scene_messages.py",
+                                   "tests/test_key_lines.py", "tests/test_prepared.py", "tests/test_visibility.py"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }
@@ -93,6 +94,11 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "a frame's own source label is never shown: reports name the two files and the frame by its number"),
     ],
     "scene": [
+        ("origin: Origin & None = field(default=None, compare=False)",
+         "an annotation: with `from __future__ import annotations` it is a string never evaluated"),
+        ("outputs: tuple[str, ...] = None  # the render outputs the pipelines write beside the color "
+         "(ProgramKey.outputs)",
+         "every FrameKey is made by variant.frame_key, which passes outputs: the default is never used"),
         ('_TABLE_ORDER = ("output", "camera", "render", "XXlimitsXX", "shaders", "lights", "materials", "objects")',
          "SceneBuilder has no call that writes a [limits] table, so that name's place in the order is never looked up"),
         ("""raise TextureFileError(f"texture {path} is {image.format or 'XXnot an imageXX'}, not a PNG")""",

@@ -879,14 +879,15 @@ def _build_material(ctx: _Context, raw, path: tuple, textures: dict | None = Non
         diffuse_map = textures[tname]
     material = Material(
         name=t.take("name", "str"),
-        ambient=t.take("ambient", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
-        diffuse=t.take("diffuse", "vec3", default=(0.8, 0.8, 0.8), minimum=0.0),
-        specular=t.take("specular", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
-        shininess=t.take("shininess", "float", default=32.0, minimum=0.0),
+        # The defaults are the model's (docs/scene-format.md lists the same; test_scene_contract checks it).
+        ambient=t.take("ambient", "vec3", default=Material.ambient, minimum=0.0),
+        diffuse=t.take("diffuse", "vec3", default=Material.diffuse, minimum=0.0),
+        specular=t.take("specular", "vec3", default=Material.specular, minimum=0.0),
+        shininess=t.take("shininess", "float", default=Material.shininess, minimum=0.0),
         origin=ctx.origin(path),
         diffuse_map=diffuse_map,
-        opacity=t.take("opacity", "float", default=1.0, minimum=0.0, maximum=1.0),
-        blend=t.take("blend", "str", default="alpha", choices=BLEND_MODES),
+        opacity=t.take("opacity", "float", default=Material.opacity, minimum=0.0, maximum=1.0),
+        blend=t.take("blend", "str", default=Material.blend, choices=BLEND_MODES),
     )
     if material.transparent and ctx.output_format != "rgba8":
         # lavapipe blends float attachments in float32 (not reproduced by the reference): rgba8 only.

@@ -1,0 +1,178 @@
+"""Scene refusals as a user reads them, whole (tier: unit): the exact line of each, where the wording is the
+contract (the form a value must take, what a key belongs to); the did-you-mean choice among several near
+spellings; the files a scene reads; the built-in meshes' predicted sizes and shapes, and the closed-winding
+cache, over generated parameters (a fresh seed each run, printed)."""
+
+from __future__ import annotations
+
+import os
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_scene_validation import BASE
+
+import renderer
+from renderer.errors import InputError
+from renderer.scene import geometry, load_scene, meshes, parse_scene
+from renderer.scene.load import closest
+
+pytestmark = pytest.mark.unit
+
+SEED = int.from_bytes(os.urandom(4), "big")
+RAW = 'vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]'
+
+
+def _message(text: str, base_dir=None) -> str:
+    with pytest.raises(InputError) as info:
+        parse_scene(textwrap.dedent(text), "scene.toml", base_dir=base_dir)
+    return str(info.value)
+
+
+def test_a_twin_without_a_custom_shader_is_refused_at_its_key(tmp_path):
+    (tmp_path / "t.py").write_text("def vertex(inputs, uniforms):\n    return inputs\n")
+    text = BASE.replace('material = "m"', 'material = "m"\ntwin = "t.py"')
+    assert _message(text, tmp_path) == ("scene.toml:23: objects[0].twin: a numpy twin belongs to a custom `vertex` "
+                                        "or `fragment` shader")
+
+
+@pytest.mark.parametrize("rotate", ["[1, 2]", "[[0, 1, 0], [0, 1, 0]]", "[30, 40]", "[[0, 1, 0], 30, 1]"])
+def test_a_rotation_array_of_another_form_is_told_both_forms(rotate):
+    text = BASE.replace('material = "m"', f'material = "m"\ntransform = [{{rotate = {rotate}}}]')
+    assert _message(text) == ("scene.toml:23: objects[0].transform[0].rotate: must be a table {axis = [x, y, z], "
+                              "degrees = d} or an array [[x, y, z], d] (an axis and an angle in degrees)")
+
+
+def test_indices_of_another_shape_are_told_the_shapes_they_may_have():
+    scene = renderer.SceneBuilder().output(width=8, height=8)
+    with pytest.raises(InputError) as info:
+        scene.object(vertices=[[0, 0, 0], [1, 0, 0], [0, 1, 0]], indices=np.zeros((1, 1, 3), int))
+    assert info.value.message.endswith("must be a (K,) or (F, 3) array, not of shape (1, 1, 3)"), str(info.value)
+
+
+def test_a_map_on_a_mesh_without_coordinates_names_the_mesh():
+    textures = '\n[[textures]]\nname = "t"\nprocedural = "checker"\n'
+    mapped = BASE.replace('name = "m"', 'name = "m"\ndiffuse_map = "t"')
+    raw = _message(mapped.replace('mesh = "sphere"', RAW + "\nindices = [0, 1, 2]") + textures)
+    assert raw.endswith("material 'm' has a diffuse_map, but this mesh has no texture coordinates (OBJ `vt`, PLY u "
+                        "v, `texcoords` of raw vertices; the teapot has none)"), raw
+    teapot = _message(mapped.replace('mesh = "sphere"', 'mesh = "teapot"') + textures)
+    assert "but mesh teapot.obj has no texture coordinates" in teapot, teapot
+
+
+def test_a_texture_file_that_is_not_a_file_says_what_it_is(tmp_path):
+    text = BASE + f'\n[[textures]]\nname = "t"\nfile = "{tmp_path}"\n'
+    assert _message(text) == f"scene.toml:26: textures[0].file: texture {tmp_path}: a directory, not a regular file"
+
+
+def test_an_override_of_a_kind_toml_has_not_is_named_by_its_key():
+    with pytest.raises(InputError) as info:
+        renderer.render(renderer.SceneBuilder().output(width=8, height=8), overrides={"camera.fov_y": {1, 2}})
+    assert info.value.key == "overrides['camera.fov_y']", str(info.value)
+    assert info.value.message == ("must be a number, a string, a boolean, an array or a table, not set; pass a "
+                                  "list")
+
+
+@pytest.mark.parametrize(("word", "choices", "best"), [
+    ("colr", ["color", "cols"], "color"), ("colr", ["cols", "color"], "color"),  # one edit each: the likelier
+    ("widht", ["width", "wide"], "width"), ("widht", ["wide", "width"], "width"),
+    ("samples", ["sample", "samples_x"], "sample"),  # fewer edits wins whatever the order
+    ("hieght", ["weight", "height"], "height"), ("hieght", ["height", "weight"], "height")])
+def test_the_hint_is_the_likeliest_of_several_near_spellings(word, choices, best):
+    assert closest(word, choices) == best
+
+
+def test_a_scene_reads_only_its_own_file_when_its_meshes_are_built_in(tmp_path):
+    from renderer.cliargs import scene_files
+
+    path = tmp_path / "s.toml"
+    path.write_text(BASE.replace('mesh = "sphere"', 'mesh = "plane"') +
+                    f'\n[[objects]]\n{RAW}\nindices = [0, 1, 2]\n')
+    assert scene_files(load_scene(path)) == {path.resolve()}
+
+
+def _parameters(rng, name):
+    n = int(rng.integers(1, 40))
+    return {"sphere": {"subdivisions": max(n, 3), "radius": float(rng.uniform(0.1, 4))},
+            "cube": {"subdivisions": n, "size": float(rng.uniform(0.1, 4))},
+            "plane": {"subdivisions": n, "size": float(rng.uniform(0.1, 4))},
+            "torus": {"subdivisions": max(n, 3), "major_radius": 1.0, "minor_radius": 0.3}}[name]
+
+
+@pytest.mark.parametrize("name", ["sphere", "cube", "plane", "torus", "teapot"])
+def test_a_built_in_meshs_predicted_size_is_its_size(name):
+    """builtin_size (what the limits check before building) against the mesh built."""
+    rng = np.random.default_rng(SEED)
+    print(f"seed {SEED}")
+    for _ in range(1 if name == "teapot" else 8):
+        params = {} if name == "teapot" else _parameters(rng, name)
+        mesh = meshes.builtin(name, params)
+        assert meshes.builtin_size(name, params) == (mesh.triangle_count, len(mesh.positions)), (name, params)
+
+
+def test_the_plane_lies_in_xz_facing_up_across_its_size():
+    rng = np.random.default_rng(SEED)
+    print(f"seed {SEED}")
+    for _ in range(8):
+        params = _parameters(rng, "plane")
+        mesh = meshes.builtin("plane", params)
+        half = params["size"] / 2
+        assert np.all(mesh.positions[:, 1] == 0), params
+        assert np.allclose(np.abs(mesh.positions[:, [0, 2]]).max(axis=0), half), params
+        assert np.all(mesh.normals == [0, 1, 0]), params
+        corners = mesh.positions[mesh.indices.reshape(-1, 3)]
+        faces = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        assert np.all(faces[:, 1] > 0) and np.allclose(faces[:, [0, 2]], 0), params  # wound to face +y
+
+
+def test_the_closed_winding_follows_new_positions():
+    """The winding is cached with the mesh, and recomputed when its positions are other arrays."""
+    mesh = meshes.builtin("sphere", {"subdivisions": 8})
+    outward = geometry.closed_winding(mesh)
+    assert outward != 0 and geometry.closed_winding(mesh) == outward
+    mesh.positions = mesh.positions * np.array([-1.0, 1.0, 1.0])  # mirrored: the same triangles turn inside out
+    assert geometry.closed_winding(mesh) == -outward
+
+
+def test_a_custom_shaders_files_are_in_its_pipeline_key():
+    """The key decides what is compiled: the user's files and "custom" for a replaced fragment shader; a
+    custom shader gets every light."""
+    from renderer.scene.prepared import prepare_scene
+
+    root = Path(__file__).resolve().parent.parent / "scenes"
+    scene = parse_scene(textwrap.dedent(BASE.replace('material = "m"', 'material = "m"\n'
+                                                     'vertex = "shaders/wobble.vert"\n'
+                                                     'fragment = "shaders/toon.frag"')),
+                        "scene.toml", base_dir=root)
+    program = prepare_scene(scene).key.pipelines[0].program
+    assert program.shading == "custom"
+    assert program.vertex_shader == str(scene.objects[0].shader.vertex)
+    assert program.fragment_shader == str(scene.objects[0].shader.fragment)
+    assert prepare_scene(scene).key.pipelines[0].light_count == 1
+
+
+def test_a_key_read_but_missing_from_its_table_is_a_developers_error():
+    """KNOWN_KEYS is what unknown keys are hinted from: a key the loader reads must be listed there."""
+    from renderer.scene import load
+
+    ctx = load._Context("scene.toml", lambda path: ("scene.toml", None), ".")
+    table = load._Table(ctx, {}, ("output",), ("width",))
+    with pytest.raises(AssertionError) as info:
+        table.take("height", "int", default=1)
+    assert str(info.value) == "output: 'height' is read but not in its table of known keys"
+
+
+def test_a_trimesh_with_face_colors_splits_each_faces_vertices():
+    import trimesh
+
+    box = trimesh.creation.box()
+    box.visual.face_colors = np.arange(len(box.faces) * 4).reshape(-1, 4) % 256
+    scene = renderer.SceneBuilder().output(width=8, height=8)
+    scene.camera(projection="perspective", eye=[3, 2, 4], target=[0, 0, 0], fov_y=40, near=0.1, far=10)
+    scene.object(name="box", mesh=box, shading="unlit")
+    mesh = scene.build().objects[0].mesh
+    assert len(mesh.positions) == 3 * len(box.faces)
+    assert np.array_equal(mesh.indices, np.arange(3 * len(box.faces)))
+    assert np.array_equal(mesh.positions, np.asarray(box.vertices)[np.asarray(box.faces).reshape(-1)])
+    assert np.array_equal(mesh.colors * 255, np.repeat(box.visual.face_colors, 3, axis=0))
