@@ -58,7 +58,8 @@ MODULES = {
                                    "tests/test_scene_preparation.py",
                                    "tests/test_transforms.py",
                                    "tests/test_mesh_welding.py", "tests/test_api.py", "tests/test_scene_messages.py",
-                                   "tests/test_key_lines.py", "tests/test_prepared.py", "tests/test_visibility.py"]),
+                                   "tests/test_key_lines.py", "tests/test_prepared.py", "tests/test_visibility.py",
+                                   "tests/test_scene_refusals.py"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }
@@ -94,6 +95,14 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "a frame's own source label is never shown: reports name the two files and the frame by its number"),
     ],
     "scene": [
+        ("if 1e-150 < length < 2e+150:  # |v|^2 is exact enough here: the plain quotient, as it always was",
+         "for 1e150 <= |v| < 2e150 |v|^2 stays below 4e300 (no overflow): both branches give v / |v|, which of the "
+         "two computes it there is not a contract"),
+        ('if array.dtype.kind not in "XXbiufXX":',
+         "'X' is no numpy dtype kind: the same kinds pass"),
+        ('return text if any(c not in text for c in ".en") else text + ".0"',
+         "the repr of a finite float never holds all of '.', 'e' and 'n': the text is returned as before (the "
+         "'.0' branch is dead either way)"),
         ("origin: Origin & None = field(default=None, compare=False)",
          "an annotation: with `from __future__ import annotations` it is a string never evaluated"),
         ("outputs: tuple[str, ...] = None  # the render outputs the pipelines write beside the color "

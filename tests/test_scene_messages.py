@@ -168,11 +168,74 @@ def test_a_trimesh_with_face_colors_splits_each_faces_vertices():
 
     box = trimesh.creation.box()
     box.visual.face_colors = np.arange(len(box.faces) * 4).reshape(-1, 4) % 256
+    normals = np.asarray(box.vertex_normals)  # computed: trimesh keeps them in its cache, which is read
     scene = renderer.SceneBuilder().output(width=8, height=8)
     scene.camera(projection="perspective", eye=[3, 2, 4], target=[0, 0, 0], fov_y=40, near=0.1, far=10)
-    scene.object(name="box", mesh=box, shading="unlit")
+    scene.object(name="box", mesh=box, shading="phong")
     mesh = scene.build().objects[0].mesh
     assert len(mesh.positions) == 3 * len(box.faces)
+    assert np.allclose(mesh.normals, normals[np.asarray(box.faces).reshape(-1)], rtol=0, atol=1e-12)
     assert np.array_equal(mesh.indices, np.arange(3 * len(box.faces)))
     assert np.array_equal(mesh.positions, np.asarray(box.vertices)[np.asarray(box.faces).reshape(-1)])
     assert np.array_equal(mesh.colors * 255, np.repeat(box.visual.face_colors, 3, axis=0))
+
+
+def test_a_cube_faces_coordinates_run_along_the_next_axis_and_the_normal_cross_it():
+    """docs/textures.md: on the face of normal n along axis a, u grows along axis (a + 1) % 3 and v along
+    n x u, each 0-1 across the face."""
+    rng = np.random.default_rng(SEED)
+    print(f"seed {SEED}")
+    for _ in range(4):
+        params = _parameters(rng, "cube")
+        mesh = meshes.builtin("cube", params)
+        per_face = len(mesh.positions) // 6
+        for face in range(6):
+            rows = slice(face * per_face, (face + 1) * per_face)
+            n, p, uv = mesh.normals[rows][0], mesh.positions[rows], mesh.texcoords[rows]
+            axis = int(np.argmax(np.abs(n)))
+            u_dir = np.eye(3)[(axis + 1) % 3]
+            v_dir = np.cross(n, u_dir)
+            assert np.allclose(uv[:, 0], p @ u_dir / params["size"] + 0.5), (face, params)
+            assert np.allclose(uv[:, 1], p @ v_dir / params["size"] + 0.5), (face, params)
+
+
+def test_the_explain_lines_say_which_attributes_are_left_out():
+    from renderer.scene.prepared import prepare_scene
+    from renderer.scene.variant import explain
+
+    def left_out(shadings):
+        text = BASE.split("[[objects]]")[0]
+        text += "".join(f'\n[[objects]]\nmesh = "cube"\nshading = "{s}"\n' for s in shadings)
+        return {line for line in explain(prepare_scene(parse_scene(text, "scene.toml")).key)
+                if line.startswith("left out: normal")}
+
+    assert left_out(["unlit"]) == {"left out: normal attribute (no lit object)"}
+    assert left_out(["unlit", "phong"]) == {"left out: normal attribute of unlit objects"}
+    assert left_out(["phong", "gouraud"]) == set()
+
+
+def test_transparent_objects_are_sorted_by_the_centre_of_their_vertices():
+    """Two transparent triangles with the same transform, one nearer the camera by its vertices alone:
+    the farther is drawn first whatever the scene order."""
+    from renderer.scene.prepared import prepare_scene
+
+    def order(first_z, second_z):
+        scene = renderer.SceneBuilder().output(width=8, height=8)
+        scene.camera(projection="perspective", eye=[0, 0, 5], target=[0, 0, 0], fov_y=40, near=0.1, far=20)
+        scene.material(name="glass", opacity=0.5)
+        for name, z in (("a", first_z), ("b", second_z)):
+            scene.object(name=name, vertices=[[0, 0, z], [1, 0, z], [0, 1, z]], material="glass", shading="unlit")
+        return prepare_scene(scene.build()).key.order
+
+    assert order(-2.0, 1.0) == (0, 1) and order(1.0, -2.0) == (1, 0)
+
+
+def test_a_16_bit_texture_is_refused_naming_its_pixels(tmp_path):
+    from PIL import Image
+
+    path = tmp_path / "deep.png"
+    Image.new("I;16", (4, 4)).save(path)
+    text = BASE + f'\n[[textures]]\nname = "t"\nfile = "{path}"\n'
+    message = _message(text)
+    assert message == (f"scene.toml:26: textures[0].file: texture {path} has I;16 pixels; textures take 8-bit PNGs "
+                       "(grey, grey + alpha, RGB, RGBA or palette)"), message

@@ -93,14 +93,15 @@ def prepare(obj: SceneObject) -> DrawGeometry:
             normals = smooth_normals(mesh.positions, _triangles(mesh))
     if obj.shading == "unlit" or custom:
         colors = mesh.colors
-    return DrawGeometry(
-        np.ascontiguousarray(mesh.positions, dtype=np.float32),
-        None if normals is None else np.ascontiguousarray(normals, dtype=np.float32),
-        None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
-        None if mesh.indices is None else np.ascontiguousarray(mesh.indices, dtype=np.uint32),
-        mesh.topology,
-        np.ascontiguousarray(mesh.texcoords, dtype=np.float32) if textured else None,
-    )
+    with np.errstate(over="ignore"):  # a value beyond float32 becomes inf: refused by name (check_float32)
+        return DrawGeometry(
+            np.ascontiguousarray(mesh.positions, dtype=np.float32),
+            None if normals is None else np.ascontiguousarray(normals, dtype=np.float32),
+            None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
+            None if mesh.indices is None else np.ascontiguousarray(mesh.indices, dtype=np.uint32),
+            mesh.topology,
+            np.ascontiguousarray(mesh.texcoords, dtype=np.float32) if textured else None,
+        )
 
 
 def _triangles(mesh) -> np.ndarray:

@@ -532,8 +532,8 @@ def _number_rows(ctx: _Context, path: tuple, rows, widths: tuple[int, ...]) -> n
     width = None
     for i, row in enumerate(rows):
         if not isinstance(row, list) or len(row) not in widths or (width is not None and len(row) != width):
-            want = " or ".join(str(w) for w in widths) if width is None else str(width)
-            ctx.error(path + (i,), f"must be an array of {want} numbers")
+            want = " or ".join(str(w) for w in widths) if width is None else f"{width} numbers, as row 0 has"
+            ctx.error(path + (i,), f"must be an array of {want}" + (" numbers" if width is None else ""))
         width = len(row)
         for j, v in enumerate(row):
             _check_number(ctx, path + (i, j), v)
@@ -678,9 +678,9 @@ def _array(top: _Table, key: str) -> list[dict]:
 def _build_output(ctx: _Context, t: _Table) -> Output:
     width = t.take("width", "int", minimum=1, maximum=MAX_DIMENSION)
     height = t.take("height", "int", minimum=1, maximum=MAX_DIMENSION)
-    background = t.take("background", "vec4", default=(0.0, 0.0, 0.0, 1.0))
-    samples = t.take("samples", "int", default=1, choices=(1, 4))
-    fmt = t.take("format", "str", default="rgba8", choices=FORMATS)
+    background = t.take("background", "vec4", default=Output.background)  # the model's defaults
+    samples = t.take("samples", "int", default=Output.samples, choices=(1, 4))
+    fmt = t.take("format", "str", default=Output.format, choices=FORMATS)
     t.finish()
     # Color (+ resolve at 4x) and D32 depth, per sample.
     per_pixel = _BYTES_PER_PIXEL[fmt] * (samples + (1 if samples > 1 else 0)) + 4 * samples
