@@ -19,7 +19,8 @@ pytestmark = pytest.mark.unit
 SEED = int.from_bytes(os.urandom(4), "big")
 COMMENTS = ["# a plain remark", "# brackets ] ] } in a comment", "# opens [ [ { here", "# 'quote\" and # again",
             "#", "# [[objects]] looks like a header"]
-STRINGS = ['"plain"', '"a # inside"', '"[ unbalanced"', '"} and ]"', "'single # [quoted]'", '"esc \\" ] #"']
+STRINGS = ['"plain"', '"a # inside"', '"[ unbalanced"', '"} and ]"', "'single # [quoted]'", '"esc \\" ] #"',
+           "'[ open'", "'} close'"]
 
 
 class _Writer:
