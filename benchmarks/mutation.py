@@ -21,6 +21,7 @@ Run: .venv/bin/python benchmarks/mutation.py atomic edges     (needs the `mutati
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import shutil
 import sqlite3
@@ -59,7 +60,7 @@ MODULES = {
                                    "tests/test_transforms.py",
                                    "tests/test_mesh_welding.py", "tests/test_api.py", "tests/test_scene_messages.py",
                                    "tests/test_key_lines.py", "tests/test_prepared.py", "tests/test_visibility.py",
-                                   "tests/test_scene_refusals.py"]),
+                                   "tests/test_scene_refusals.py", "tests/test_explain_record.py"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }
@@ -103,8 +104,6 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('return text if any(c not in text for c in ".en") else text + ".0"',
          "the repr of a finite float never holds all of '.', 'e' and 'n': the text is returned as before (the "
          "'.0' branch is dead either way)"),
-        ("origin: Origin & None = field(default=None, compare=False)",
-         "an annotation: with `from __future__ import annotations` it is a string never evaluated"),
         ("outputs: tuple[str, ...] = None  # the render outputs the pipelines write beside the color "
          "(ProgramKey.outputs)",
          "every FrameKey is made by variant.frame_key, which passes outputs: the default is never used"),
@@ -157,6 +156,36 @@ def mutants(scratch: Path) -> list[tuple[int, str, str, int]]:
     return rows
 
 
+def annotation_only(diff: str) -> bool:
+    """Whether the mutant changes nothing but an annotation: the removed and the added line, each parsed as a
+    statement, are annotated assignments with the same target and value. With `from __future__ import
+    annotations` (every module of renderer/) an annotation is a string that nothing evaluates."""
+    removed = [line[1:].strip() for line in diff.splitlines() if line.startswith("-") and not line.startswith("---")]
+    added = [line[1:].strip() for line in diff.splitlines() if line.startswith("+") and not line.startswith("+++")]
+    files = [line[4:].strip() for line in diff.splitlines() if line.startswith("--- ")]
+    if len(removed) != 1 or len(added) != 1 or not files or not (ROOT / files[-1]).is_file():
+        return False
+    if "from __future__ import annotations" not in (ROOT / files[-1]).read_text():
+        return False  # annotations are evaluated there: a changed one can break the import
+    try:
+        before, after = (ast.parse(text.split("  #")[0]).body for text in (removed[0], added[0]))
+    except SyntaxError:
+        return False
+    if not (len(before) == len(after) == 1 and all(isinstance(s, ast.AnnAssign) for s in before + after)):
+        return False
+    (b,), (a,) = before, after
+    return (ast.dump(b.target) == ast.dump(a.target) and ast.dump(b.value or ast.Constant(None)) ==
+            ast.dump(a.value or ast.Constant(None)) and ast.dump(b.annotation) != ast.dump(a.annotation))
+
+
+def _equivalence(name: str, diff: str) -> str | None:
+    """Why the mutant is equivalent (listed in EQUIVALENT by its line, or an annotation only), else None."""
+    if annotation_only(diff):
+        return "only an annotation changes: a string nothing evaluates (from __future__ import annotations)"
+    changed = mutated_line(diff)
+    return next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+
+
 def mutated_line(diff: str) -> str:
     added = [line[1:].strip() for line in diff.splitlines() if line.startswith("+") and not line.startswith("+++")]
     return added[0] if added else ""
@@ -197,8 +226,7 @@ def run_module(name: str, keep: bool) -> dict:
             continue
         diff = subprocess.run([python, "-m", "mutmut", "show", str(mutant_id)], cwd=tree, env=env,
                               capture_output=True, text=True).stdout
-        changed = mutated_line(diff)
-        reason = next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+        reason = _equivalence(name, diff)
         entry = (mutant_id, status, filename, line_number + 1, diff.strip(), reason)
         (equivalent if reason and status == "bad_survived" else survivors).append(entry)
     total = len(rows)
@@ -259,8 +287,7 @@ def run_sample(name: str, count: int, seed: int, only: set[int] | None = None) -
         if code != 0:
             killed += 1
         else:
-            changed = mutated_line(diff)
-            reason = next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+            reason = _equivalence(name, diff)
             entry = (number, "bad_survived", filename, mutation_id.line_number + 1, diff.strip(), reason)
             (equivalent if reason else survivors).append(entry)
         print(f"mutation: {name}: {number}/{len(chosen)} {'killed' if code != 0 else 'SURVIVED'}", flush=True)
