@@ -30,7 +30,7 @@ from renderer.errors import InputError
 from renderer.scene.model import Scene
 from renderer.scene.prepared import PreparedScene, as_prepared
 
-from . import assembly, blend, clip, depth, interpolate, output, rasterize, resolve, rules, shaders, viewport
+from . import assembly, blend, clip, depth, interpolate, output, rasterize, resolve, rules, sample, shaders, viewport
 
 TILES = (512, 256)  # tile sizes, pixels, largest first: see _tile_size
 
@@ -453,7 +453,7 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
     varyings = {name: interpolated[:, c:c + n] for name, c, n in d.smooth}
     for name, values in d.flat.items():
         varyings[name] = values[prim]
-    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, d.diffuse_map)
+    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, _bound_map(d, prim, x, y))
     encoded = output.encode(color, fmt)
     if mode:
         source = encoded if inverse is None else encoded[inverse]
@@ -483,6 +483,20 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
             # A varying this object's program lacks is NaN where it wins ("none"), also over an earlier
             # object's value there: docs/exactness.md, "Varyings of mixed programs".
             arr[yy, xx, s] = varyings[name][inverse].astype(np.float32) if name in varyings else np.nan
+
+
+def _bound_map(d: Draw, prim, x, y):
+    """The texture the fragment stage samples: with mipmaps, bound with the texture coordinates at the
+    top-left, top-right and bottom-left pixels of each fragment's aligned 2x2 quad, evaluated from the same
+    planes whether or not the primitive covers them (lavapipe runs all four as helpers, sample.AtQuads)."""
+    tex = d.diffuse_map
+    if tex is None or not tex.mipmaps:
+        return tex
+    column = next(c for name, c, n in d.smooth if name == interfaces.UV.name)
+    x0, y0 = x & ~1, y & ~1
+    corners = [interpolate.at_centers(d.planes, prim, qx, qy)[:, column:column + 2]
+               for qx, qy in ((x0, y0), (x0 + 1, y0), (x0, y0 + 1))]
+    return sample.AtQuads(tex, np.stack(corners, axis=1).astype(np.float32, copy=False))
 
 
 def _last_of_each(sample_id: np.ndarray, rounds: list) -> np.ndarray:

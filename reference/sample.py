@@ -20,6 +20,7 @@ step in float32, rounded as the GPU rounds it:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -42,12 +43,18 @@ def _fptosi(x: np.ndarray) -> np.ndarray:
         return np.where(inside, np.trunc(np.where(inside, x, 0)), _INT_MIN).astype(np.int64)
 
 
-def wrap_nearest(s: np.ndarray, size: int, wrap: str) -> np.ndarray:
+def _power_of_two(size: int, pot: bool | None) -> bool:
+    """Whether repeat takes the power-of-two formulas: lavapipe decides by the base level's size (`pot`), so a
+    mip level keeps its texture's choice; without `pot`, by `size`."""
+    return size & (size - 1) == 0 if pot is None else pot
+
+
+def wrap_nearest(s: np.ndarray, size: int, wrap: str, pot: bool | None = None) -> np.ndarray:
     """The texel index along one axis of `size` texels that NEAREST filtering reads at coordinate s."""
     s = np.asarray(s, np.float32)
     length = F32(size)
     if wrap == "repeat":
-        if size & (size - 1) == 0:
+        if _power_of_two(size, pot):
             return _fptosi(np.floor(s * length)) & (size - 1)
         fract = np.minimum(s - np.floor(s), _BELOW_ONE)
         return _fptosi(fract * length)
@@ -108,15 +115,30 @@ def _decode(tex: Texture, texels: np.ndarray) -> np.ndarray:
     return rgba
 
 
-def texture(tex: Texture, uv: np.ndarray) -> np.ndarray:
-    """GLSL texture(sampler, uv) for rows of uv (N, 2): the RGBA (N, 4) float32 lavapipe returns."""
+def texture(tex, uv: np.ndarray) -> np.ndarray:
+    """GLSL texture(sampler, uv) for rows of uv (N, 2): the RGBA (N, 4) float32 lavapipe returns. `tex` is a
+    Texture, or for a mipmapped one `AtQuads` (the texture with the coordinates of each row's 2x2 quad, from
+    which the implicit LOD comes)."""
     uv = np.asarray(uv, np.float32)
-    width, height = tex.size
+    if isinstance(tex, AtQuads):
+        return _mipmapped(tex.texture, uv, tex.quads)
+    if tex.mipmaps:
+        raise ValueError(f"texture {tex.name!r} has mipmaps: it is sampled with its quads' coordinates (AtQuads)")
+    eight_bit = eight_bit_path(tex)
+    rgba = _level(tex, tex.texels, uv, eight_bit, tex.size)
+    return UNORM8_TO_FLOAT[rgba] if eight_bit and tex.filter == "linear" else rgba
+
+
+def _level(tex: Texture, texels: np.ndarray, uv: np.ndarray, eight_bit: bool, base_size) -> np.ndarray:
+    """One mip level's filtered RGBA at rows of uv: bytes (int64) on the 8-bit path of linear filtering,
+    else float32. Repeat takes the power-of-two formulas by the base level's size (`base_size`)."""
+    height, width = texels.shape[:2]
+    pot_x, pot_y = (v & (v - 1) == 0 for v in base_size)
     if tex.filter == "linear":
-        return _bilinear(tex, uv, eight_bit_path(tex))
-    x = wrap_nearest(uv[:, 0], width, tex.wrap)
-    y = wrap_nearest(uv[:, 1], height, tex.wrap)
-    return _decode(tex, tex.texels[y, x])
+        return _bilinear(tex, texels, uv, eight_bit, pot_x, pot_y)
+    x = wrap_nearest(uv[:, 0], width, tex.wrap, pot_x)
+    y = wrap_nearest(uv[:, 1], height, tex.wrap, pot_y)
+    return _decode(tex, texels[y, x])
 
 
 # ------------------------------------------------------------------ linear filtering
@@ -141,14 +163,14 @@ def _iround(x: np.ndarray) -> np.ndarray:
         return np.where(inside, np.rint(np.where(inside, x, 0)), _INT_MIN).astype(np.int64)
 
 
-def wrap_linear_8bit(s: np.ndarray, size: int, wrap: str):
+def wrap_linear_8bit(s: np.ndarray, size: int, wrap: str, pot: bool | None = None):
     """(x0, x1, weight 0-255 meaning weight/256) of the 8-bit path along one axis of `size` texels.
 
     u = rint(s * float(256 W)) - 128 in 8.8 fixed point (a power-of-two W or clamp); x0 = u >> 8,
     weight = u & 255. Repeat of another W: u from fract(s) * W * 256 (lp_build_coord_repeat_npot_linear_int)."""
     s = np.asarray(s, np.float32)
     last = size - 1
-    if wrap == "repeat" and size & last:
+    if wrap == "repeat" and not _power_of_two(size, pot):
         fract = s - np.floor(s)
         u = _int32(_iround((fract * F32(size)) * F32(256.0)) - 128)
         weight = u & 255
@@ -196,14 +218,14 @@ def eight_bit_lerp_rounds_half_even() -> bool:
     return rules.active().series >= (26, 1)
 
 
-def wrap_linear_float(s: np.ndarray, size: int, wrap: str):
+def wrap_linear_float(s: np.ndarray, size: int, wrap: str, pot: bool | None = None):
     """(x0, x1, weight float32) of the float path along one axis (lp_build_sample_wrap_linear): u per wrap
     mode, then x0 = floor(u), weight = u - floor(u), each a float32 operation."""
     s = np.asarray(s, np.float32)
     length = F32(size)
     half = F32(0.5)
     last = size - 1
-    if wrap == "repeat" and not size & last and not repeat_takes_fraction_first():
+    if wrap == "repeat" and _power_of_two(size, pot) and not repeat_takes_fraction_first():
         u = s * length - half
         floor = np.floor(u)
         x0 = _fptosi(floor)
@@ -267,21 +289,121 @@ def lerp_float(weight, a, b):
     return fma32(weight, np.asarray(b, np.float32) - np.asarray(a, np.float32), a)
 
 
-def _bilinear(tex: Texture, uv: np.ndarray, eight_bit: bool) -> np.ndarray:
+def _bilinear(tex: Texture, texels: np.ndarray, uv: np.ndarray, eight_bit: bool, pot_x: bool,
+              pot_y: bool) -> np.ndarray:
     """Four texels blended along u, then v: r0 = L(wu, T[x0, y0], T[x1, y0]), r1 = L(wu, T[x0, y1],
-    T[x1, y1]), L(wv, r0, r1); on the 8-bit path the bytes blend and the result is decoded, on the float
-    path the decoded texels blend."""
-    width, height = tex.size
+    T[x1, y1]), L(wv, r0, r1); on the 8-bit path the bytes blend (and stay bytes: the caller decodes them,
+    after the mip blend if any), on the float path the decoded texels blend."""
+    height, width = texels.shape[:2]
     wrap = wrap_linear_8bit if eight_bit else wrap_linear_float
     lerp = lerp_8bit if eight_bit else lerp_float
-    x0, x1, wx = wrap(uv[:, 0], width, tex.wrap)
-    y0, y1, wy = wrap(uv[:, 1], height, tex.wrap)
-    t = tex.texels
+    x0, x1, wx = wrap(uv[:, 0], width, tex.wrap, pot_x)
+    y0, y1, wy = wrap(uv[:, 1], height, tex.wrap, pot_y)
+    t = texels
 
     def fetch(y, x):
         return t[y, x] if eight_bit else _decode(tex, t[y, x])
     wx, wy = wx[:, None], wy[:, None]
     top = lerp(wx, fetch(y0, x0), fetch(y0, x1))
     bottom = lerp(wx, fetch(y1, x0), fetch(y1, x1))
-    blended = lerp(wy, top, bottom)
-    return UNORM8_TO_FLOAT[blended] if eight_bit else blended
+    return lerp(wy, top, bottom)
+
+
+# ------------------------------------------------------------------ mipmaps: the implicit LOD per quad
+
+
+@dataclass(frozen=True)
+class AtQuads:
+    """A mipmapped texture bound for rows of fragments, with `quads` (N, 3, 2) float32: the texture
+    coordinates at the top-left, top-right and bottom-left pixels of each row's aligned 2x2 framebuffer
+    quad (helper pixels included, from the plane equations): lavapipe's implicit LOD comes from them."""
+
+    texture: Texture
+    quads: np.ndarray
+
+
+def _exponent(x: np.ndarray) -> np.ndarray:
+    """lp_build_extract_exponent(x, 0): the float32's biased exponent bits - 127, for any bits (0, denormals
+    and NaN included: no special cases)."""
+    return ((np.asarray(x, np.float32).view(np.uint32) >> 23) & 0xFF).astype(np.int64) - 127
+
+
+def _mantissa(x: np.ndarray) -> np.ndarray:
+    """lp_build_extract_mantissa: the mantissa bits under exponent 0, a float32 in [1, 2)."""
+    bits = (np.asarray(x, np.float32).view(np.uint32) & np.uint32(0x007FFFFF)) | np.uint32(0x3F800000)
+    return bits.view(np.float32)
+
+
+def rho_squared(size, quads: np.ndarray) -> np.ndarray:
+    """lp_build_rho, per quad, for the base level's (W, H): the TL pixel's differences dsdx = s_TR - s_TL,
+    dsdy = s_BL - s_TL (t likewise) times the size, squared, rho^2 = max(dsdx^2 + dtdx^2, dsdy^2 + dtdy^2),
+    each a float32 operation; the max is maxps's (the second operand unless the first is greater)."""
+    quads = np.asarray(quads, np.float32)
+    scale = np.float32(size)  # (W, H)
+    with np.errstate(invalid="ignore", over="ignore"):
+        along_x = (quads[:, 1] - quads[:, 0]) * scale
+        along_y = (quads[:, 2] - quads[:, 0]) * scale
+        along_x *= along_x
+        along_y *= along_y
+        rho_x = along_x[:, 0] + along_x[:, 1]
+        rho_y = along_y[:, 0] + along_y[:, 1]
+        return np.where(rho_x > rho_y, rho_x, rho_y)
+
+
+def mip_levels(tex: Texture, quads: np.ndarray):
+    """(level0, level1, fraction) per row: lp_build_lod_selector and the mip level selection for our
+    sampler (no bias, minLod 0, maxLod VK_LOD_CLAMP_NONE, per-quad LOD, brilinear off).
+
+    Nearest mip (the fast path, no float LOD): level = (E + 1) >> 1 with E the exponent of rho^2
+    (lp_build_ilog2_sqrt), clamped to [0, last]; fraction 0. Linear mip: lod = (float(E - 1) + m) * 0.5
+    (lp_build_fast_log2 of rho^2, m its mantissa in [1, 2); one float32 add, an exact halving), level0 =
+    floor(lod), fraction = lod - floor(lod); level0 < 0: both levels 0 and fraction 0; level0 >= last:
+    both the last and fraction 0; else level1 = level0 + 1."""
+    last = len(tex.levels) - 1
+    rho2 = rho_squared(tex.size, quads)
+    exponent = _exponent(rho2)
+    if tex.filter == "nearest":
+        level = np.clip((exponent + 1) >> 1, 0, last)
+        return level, level, np.zeros(len(level), np.float32)
+    lod = (np.float32(exponent - 1) + _mantissa(rho2)) * np.float32(0.5)
+    floor = np.floor(lod)
+    level0 = floor.astype(np.int64)
+    fraction = (lod - floor).astype(np.float32)
+    below, above = level0 < 0, level0 >= last
+    level0 = np.clip(level0, 0, last)
+    fraction[below | above] = 0
+    level1 = np.where(below | above, level0, level0 + 1)
+    return level0, level1, fraction
+
+
+def mip_weight_8bit(fraction: np.ndarray) -> np.ndarray:
+    """The 8-bit path's mip blend weight w (meaning w / 256): trunc(fraction * 256)."""
+    return np.trunc(np.asarray(fraction, np.float32) * np.float32(256.0)).astype(np.int64)
+
+
+def _mipmapped(tex: Texture, uv: np.ndarray, quads: np.ndarray) -> np.ndarray:
+    """texture() of a mipmapped texture: each row's level(s) from its quad, filtered with that level's
+    size, then the two levels blended by the fraction: L(trunc(fraction * 256), a, b) on the 8-bit path
+    (then decoded), fma(fraction, b - a, a) on the float path."""
+    eight_bit = eight_bit_path(tex)
+    level0, level1, fraction = mip_levels(tex, quads)
+    bytes_out = eight_bit and tex.filter == "linear"
+    result = np.empty((len(uv), 4), np.int64 if bytes_out else np.float32)
+
+    def filtered(rows, levels):
+        """The rows' samples, each from its level."""
+        out = np.empty((len(rows), 4), result.dtype)
+        for level in np.unique(levels):
+            at = np.flatnonzero(levels == level)
+            out[at] = _level(tex, tex.levels[level], uv[rows[at]], eight_bit, tex.size)
+        return out
+    result[:] = filtered(np.arange(len(uv)), level0)
+    blended = np.flatnonzero(level1 != level0)
+    if len(blended):
+        second = filtered(blended, level1[blended])
+        if bytes_out:
+            weight = mip_weight_8bit(fraction[blended])[:, None]
+            result[blended] = lerp_8bit(weight, result[blended], second)
+        else:
+            result[blended] = lerp_float(fraction[blended][:, None], result[blended], second)
+    return UNORM8_TO_FLOAT[result] if bytes_out else result

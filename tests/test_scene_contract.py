@@ -153,6 +153,7 @@ READ = {
     ("textures", "filter"): lambda s: s.materials[0].diffuse_map.filter,
     ("textures", "wrap"): lambda s: s.materials[0].diffuse_map.wrap,
     ("textures", "srgb"): lambda s: s.materials[0].diffuse_map.srgb,
+    ("textures", "mipmaps"): lambda s: s.materials[0].diffuse_map.mipmaps,
     ("materials", "ambient"): lambda s: s.materials[0].ambient,
     ("materials", "diffuse"): lambda s: s.materials[0].diffuse,
     ("materials", "specular"): lambda s: s.materials[0].specular,

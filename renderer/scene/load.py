@@ -67,7 +67,8 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
     "render": ("precision", "cull", "depth_test", "reversed_z", "camera_relative"),
     "limits": ("triangles", "geometry_bytes"),
     "lights": ("name", "type", "position", "direction", "attenuation", "color", "intensity"),
-    "textures": ("name", "file", "procedural", "texels", "size", "squares", "colors", "filter", "wrap", "srgb"),
+    "textures": ("name", "file", "procedural", "texels", "size", "squares", "colors", "filter", "wrap", "srgb",
+                 "mipmaps"),
     "materials": ("name", "ambient", "diffuse", "specular", "shininess", "diffuse_map", "opacity", "blend"),
     "shaders": ("vertex", "fragment", "twin", "defines", "include"),
     "objects": ("name", "mesh", "vertices", "colors", "normals", "texcoords", "indices", "topology", "shading",
@@ -835,7 +836,8 @@ def _build_texture(ctx: _Context, raw, path: tuple) -> Texture:
     texture = Texture(name, texels,
                       filter=t.take("filter", "str", default="nearest", choices=TEXTURE_FILTERS),
                       wrap=t.take("wrap", "str", default="repeat", choices=TEXTURE_WRAPS),
-                      srgb=t.take("srgb", "bool", default=False), origin=ctx.origin(path), source=source)
+                      srgb=t.take("srgb", "bool", default=False), origin=ctx.origin(path), source=source,
+                      mipmaps=t.take("mipmaps", "bool", default=False))
     t.finish()
     return texture
 

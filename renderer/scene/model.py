@@ -15,6 +15,7 @@ import numpy as np
 
 from . import transforms
 from .meshes import Mesh
+from .textures import mip_chain
 
 SHADINGS = ("phong", "blinn", "gouraud", "flat", "unlit")
 LIT_SHADINGS = ("phong", "blinn", "gouraud", "flat")
@@ -124,11 +125,19 @@ class Texture:
     srgb: bool = False
     origin: Origin | None = None
     source: Path | None = None  # the PNG it was read from, if any (renderer watch, batch shipping)
+    mipmaps: bool = False  # a box-filtered chain down to 1x1 (textures.mip_chain), sampled with an implicit LOD
 
     @property
     def size(self) -> tuple[int, int]:
         """(width, height) in texels."""
         return int(self.texels.shape[1]), int(self.texels.shape[0])
+
+    @cached_property
+    def levels(self) -> tuple[np.ndarray, ...]:
+        """The mip levels' (H, W, 4) uint8 texels, level 0 (`texels`) first: one level without mipmaps."""
+        if not self.mipmaps:
+            return (self.texels,)
+        return mip_chain(self.texels, self.srgb)
 
 
 @dataclass(frozen=True)

@@ -63,3 +63,61 @@ def read_png(path: Path) -> np.ndarray:
     except Exception as exc:  # Pillow raises many kinds; each means "unreadable"
         raise TextureFileError(f"cannot read texture {path}: {exc}") from None
     return np.ascontiguousarray(texels)
+
+
+def _srgb_decoded() -> np.ndarray:
+    """The exact sRGB curve (IEC 61966-2-1) for every byte, float64: the box filter averages light."""
+    c = np.arange(256) / 255.0
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def _srgb_encoded(linear: np.ndarray) -> np.ndarray:
+    """Linear 0-1 (float64) -> sRGB bytes: the exact curve, then round half up of v * 255."""
+    v = np.where(linear <= 0.0031308, linear * 12.92, 1.055 * np.maximum(linear, 0.0) ** (1 / 2.4) - 0.055)
+    return np.floor(np.clip(v, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+
+
+def _box_ranges(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """(first, count) of the texels of a side of `size` that each texel of the next level's side averages:
+    texel i takes 2i and 2i + 1; after an odd side the last takes three (2i, 2i + 1, 2i + 2); a side of 1
+    stays 1."""
+    half = max(1, size // 2)
+    first = np.arange(half) * 2
+    count = np.full(half, min(2, size))
+    count[-1] = size - first[-1]
+    return first, count
+
+
+def mip_level(texels: np.ndarray, srgb: bool) -> np.ndarray:
+    """The next mip level of (H, W, 4) uint8 texels: each side halved (floor, at least 1), each texel the mean
+    of its box (2 x 2; 3 wide or high at the end of an odd side; 1 along a side of 1). UNORM channels and
+    every alpha: round half up of the integer mean. sRGB color channels are decoded by the exact curve,
+    averaged and encoded again (the mean of the light, not of the encoded bytes)."""
+    height, width = texels.shape[:2]
+    xs, nx = _box_ranges(width)
+    ys, ny = _box_ranges(height)
+    # Box sums along x then y, as prefix sums: exact in int64 (and float64 for the decoded light).
+    decoded = _srgb_decoded()[texels[..., :3]] if srgb else None
+
+    def box_sum(values):
+        cx = np.concatenate([np.zeros((height, 1) + values.shape[2:], values.dtype), values.cumsum(axis=1)], axis=1)
+        along_x = cx[:, xs + nx] - cx[:, xs]
+        cy = np.concatenate([np.zeros((1,) + along_x.shape[1:], values.dtype), along_x.cumsum(axis=0)], axis=0)
+        return cy[ys + ny] - cy[ys]
+    count = (ny[:, None] * nx[None, :])[..., None]
+    sums = box_sum(texels.astype(np.int64))
+    out = ((sums + count // 2) // count).astype(np.uint8)  # round half up: (sum + floor(n / 2)) // n
+    if srgb:
+        out[..., :3] = _srgb_encoded(box_sum(decoded) / count)
+    return np.ascontiguousarray(out)
+
+
+def mip_chain(texels: np.ndarray, srgb: bool) -> tuple[np.ndarray, ...]:
+    """Level 0 (these texels) and every level mip_level makes from the one before, down to 1 x 1: floor(log2(
+    max(W, H))) + 1 levels, as Vulkan's full chain has. Each level is read-only."""
+    levels = [texels]
+    while max(levels[-1].shape[:2]) > 1:
+        level = mip_level(levels[-1], srgb)
+        level.setflags(write=False)
+        levels.append(level)
+    return tuple(levels)

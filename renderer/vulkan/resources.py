@@ -70,10 +70,10 @@ def linear_target_supported(ctx: VulkanContext, fmt: int, width: int, height: in
 
 class Image:
     def __init__(self, ctx: VulkanContext, width: int, height: int, fmt: int, usage: int, samples: int,
-                 aspect: int, linear: bool = False):
+                 aspect: int, linear: bool = False, levels: int = 1):
         device = ctx.device
         info = vk.VkImageCreateInfo(
-            imageType=vk.VK_IMAGE_TYPE_2D, format=fmt, extent=vk.VkExtent3D(width, height, 1), mipLevels=1,
+            imageType=vk.VK_IMAGE_TYPE_2D, format=fmt, extent=vk.VkExtent3D(width, height, 1), mipLevels=levels,
             arrayLayers=1, samples=samples, tiling=vk.VK_IMAGE_TILING_LINEAR if linear else vk.VK_IMAGE_TILING_OPTIMAL,
             usage=usage, sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE, initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED)
         self.handle = vk.vkCreateImage(device, info, None)
@@ -90,7 +90,7 @@ class Image:
             self.mapped = vk.vkMapMemory(device, self.memory, 0, req.size, 0)
             self.height = height
         self.aspect = aspect
-        self.range = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=0, levelCount=1,
+        self.range = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=0, levelCount=levels,
                                                 baseArrayLayer=0, layerCount=1)
         self.view = vk.vkCreateImageView(device, vk.VkImageViewCreateInfo(
             image=self.handle, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt, subresourceRange=self.range), None)
@@ -143,8 +143,9 @@ class Resources:
         return b
 
     def image(self, width, height, fmt, usage, samples=1, aspect=vk.VK_IMAGE_ASPECT_COLOR_BIT,
-              linear: bool = False) -> Image:
-        img = Image(self.ctx, width, height, fmt, usage, samples, aspect, linear)
+              linear: bool = False, levels: int = 1) -> Image:
+        """`levels` mip levels, all in the view (and in image_barrier's range)."""
+        img = Image(self.ctx, width, height, fmt, usage, samples, aspect, linear, levels)
         self._owned.append(img)
         return img
 

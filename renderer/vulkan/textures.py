@@ -1,10 +1,11 @@
 """Texture images for the fragment stage: a frame's `Texture`s -> sampled images, samplers, descriptor sets.
 
 Made only for frames whose variant samples a diffuse_map (ProgramKey.diffuse_map). Each distinct
-texture becomes one optimal-tiled RGBA8 image (R8G8B8A8_SRGB with srgb = true) of one mip level,
-filled once from a staging buffer by a one-time command buffer, then kept in SHADER_READ_ONLY_OPTIMAL;
-each textured object gets a descriptor set (set 1, binding 0: its material's diffuse_map) with the
-texture's sampler. What the sampler settings mean for the values sampled: docs/textures.md.
+texture becomes one optimal-tiled RGBA8 image (R8G8B8A8_SRGB with srgb = true) of one mip level, or with
+mipmaps = true of its whole box-filtered chain (Texture.levels, made on the host), filled once from a
+staging buffer by a one-time command buffer, then kept in SHADER_READ_ONLY_OPTIMAL; each textured object
+gets a descriptor set (set 1, binding 0: its material's diffuse_map) with the texture's sampler. What the
+sampler settings mean for the values sampled: docs/textures.md.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from .waits import wait_for_fence
 WRAPS = {"repeat": vk.VK_SAMPLER_ADDRESS_MODE_REPEAT, "clamp": vk.VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE,
          "mirror": vk.VK_SAMPLER_ADDRESS_MODE_MIRRORED_REPEAT}
 FILTERS = {"nearest": vk.VK_FILTER_NEAREST, "linear": vk.VK_FILTER_LINEAR}
+MIPMAP_MODES = {"nearest": vk.VK_SAMPLER_MIPMAP_MODE_NEAREST, "linear": vk.VK_SAMPLER_MIPMAP_MODE_LINEAR}
 TEXTURE_BINDING = 0  # in set 1: layout(set = 1, binding = 0) uniform sampler2D diffuse_map (mesh.frag)
 
 
@@ -68,7 +70,10 @@ class FrameTextures:
         wrap = WRAPS[texture.wrap]
         filt = FILTERS[texture.filter]
         # One mip level and maxLod = VK_LOD_CLAMP_NONE: lavapipe then samples with no mip filter at all.
-        info = vk.VkSamplerCreateInfo(magFilter=filt, minFilter=filt, mipmapMode=vk.VK_SAMPLER_MIPMAP_MODE_NEAREST,
+        # With mipmaps the filter names the mip mode too (linear: trilinear); no bias, no LOD clamp: the
+        # LOD is the implicit one, on lavapipe's fast path for nearest (docs/textures.md).
+        mode = MIPMAP_MODES[texture.filter] if texture.mipmaps else vk.VK_SAMPLER_MIPMAP_MODE_NEAREST
+        info = vk.VkSamplerCreateInfo(magFilter=filt, minFilter=filt, mipmapMode=mode,
                                       addressModeU=wrap, addressModeV=wrap, addressModeW=wrap, mipLodBias=0.0,
                                       anisotropyEnable=vk.VK_FALSE, maxAnisotropy=1.0, compareEnable=vk.VK_FALSE,
                                       compareOp=vk.VK_COMPARE_OP_ALWAYS, minLod=0.0, maxLod=vk.VK_LOD_CLAMP_NONE,
@@ -83,8 +88,13 @@ class FrameTextures:
         ctx, device = self.ctx, self.ctx.device
         width, height = texture.size
         fmt = vk.VK_FORMAT_R8G8B8A8_SRGB if texture.srgb else vk.VK_FORMAT_R8G8B8A8_UNORM
-        image = resources.image(width, height, fmt, vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT)
-        staging = resources.array_buffer(np.ascontiguousarray(texture.texels), vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT)
+        levels = texture.levels
+        image = resources.image(width, height, fmt, vk.VK_IMAGE_USAGE_SAMPLED_BIT | vk.VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                                levels=len(levels))
+        # The levels one after another; each level's bytes start at a multiple of 4 (a texel is 4 bytes),
+        # the offset alignment vkCmdCopyBufferToImage needs for RGBA8.
+        staging = resources.array_buffer(np.concatenate([level.reshape(-1) for level in levels]),
+                                         vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT)
         cb = vk.vkAllocateCommandBuffers(device, vk.VkCommandBufferAllocateInfo(
             commandPool=ctx.command_pool, level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY, commandBufferCount=1))[0]
         fence = vk.vkCreateFence(device, vk.VkFenceCreateInfo(), None)
@@ -95,14 +105,16 @@ class FrameTextures:
             image_barrier(cb, image, vk.VK_IMAGE_LAYOUT_UNDEFINED, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
                           vk.VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, vk.VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
                           vk.VK_ACCESS_TRANSFER_WRITE_BIT)
-            region = vk.VkBufferImageCopy(
-                bufferOffset=0, bufferRowLength=0, bufferImageHeight=0,
-                imageSubresource=vk.VkImageSubresourceLayers(aspectMask=vk.VK_IMAGE_ASPECT_COLOR_BIT, mipLevel=0,
-                                                             baseArrayLayer=0, layerCount=1),
-                imageOffset=vk.VkOffset3D(0, 0, 0), imageExtent=vk.VkExtent3D(width, height, 1))
-            regions = [region]
+            regions, offset = [], 0
+            for mip, level in enumerate(levels):
+                regions.append(vk.VkBufferImageCopy(
+                    bufferOffset=offset, bufferRowLength=0, bufferImageHeight=0,
+                    imageSubresource=vk.VkImageSubresourceLayers(aspectMask=vk.VK_IMAGE_ASPECT_COLOR_BIT,
+                                                                 mipLevel=mip, baseArrayLayer=0, layerCount=1),
+                    imageOffset=vk.VkOffset3D(0, 0, 0), imageExtent=vk.VkExtent3D(level.shape[1], level.shape[0], 1)))
+                offset += level.nbytes
             vk.vkCmdCopyBufferToImage(cb, staging.handle, image.handle, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                                      1, regions)
+                                      len(regions), regions)
             # Image memory barrier: TRANSFER_DST_OPTIMAL -> SHADER_READ_ONLY_OPTIMAL; every later fragment
             # shader read (the frames' submits come after this wait) sees the copy's writes.
             image_barrier(cb, image, vk.VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
