@@ -422,6 +422,22 @@ def generate_textured_document(seed: int, scene_dir: str | os.PathLike = ROOT) -
     return doc
 
 
+def generate_mipmapped(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
+    """The TOML text of mipmapped scene number `seed`: textured scene `seed` (generate_textured: its seeds
+    keep their scenes), then from a third generator seeded by the same number, `mipmaps = true` on each of
+    its textures with probability 0.7 (every filter, wrap and encoding the textured scenes draw)."""
+    return dumps(generate_mipmapped_document(seed, scene_dir))
+
+
+def generate_mipmapped_document(seed: int, scene_dir: str | os.PathLike = ROOT) -> dict:
+    doc = generate_textured_document(seed, scene_dir)
+    rng = random.Random(f"mipmapped-{seed}")
+    for texture in doc.get("textures", []):
+        if rng.random() < 0.7:
+            texture["mipmaps"] = True
+    return doc
+
+
 class _Textures:
     def __init__(self, rng: random.Random):
         self.rng = rng

@@ -85,6 +85,8 @@ CATALOG = [
                "    if (int(gl_FragCoord.x + gl_FragCoord.y) % 13 == 0) out_color.g += 1.0 / 255.0;\n"),)),
     Mutation("Gouraud lit per fragment", "glsl", "shading_models", V + "," + F,
              (GOURAUD_PER_FRAGMENT,)),
+    Mutation("texture LOD bias 1/256", "glsl", "checker_floor", F,
+             (("vec3 map = texture(diffuse_map, uv).rgb;", "vec3 map = texture(diffuse_map, uv, 0.00390625).rgb;"),)),
     # ---- the numpy reference
     Mutation("fill rule flipped", "reference", "triangle_strip_fan", "reference.rasterize",
              (("top_left = (dcdx < 0) | ((dcdx == 0) & (dcdy > 0))",
@@ -152,6 +154,14 @@ CATALOG = [
     Mutation("back-face cull keeps the back faces", "reference", "cubes_perspective", "reference.rasterize",
              (("    if cull == \"back\":\n        return area2 > 0",
                "    if cull == \"back\":\n        return area2 < 0"),)),
+    Mutation("mip LOD biased by 1/256", "reference", "checker_floor", "reference.sample",
+             (("lod = (np.float32(exponent - 1) + _mantissa(rho2)) * np.float32(0.5)",
+               "lod = (np.float32(exponent - 1) + _mantissa(rho2)) * np.float32(0.5) + np.float32(1 / 256)"),)),
+    Mutation("mip texel one to the right", "reference", "checker_floor", "reference.sample",
+             (("        x0 = x0 & last\n", "        x0 = (x0 + 1) & last\n"),)),
+    Mutation("mip weight rounded, not truncated", "reference", "checker_floor", "reference.sample",
+             (("return np.trunc(np.asarray(fraction, np.float32) * np.float32(256.0)).astype(np.int64)",
+               "return np.rint(np.asarray(fraction, np.float32) * np.float32(256.0)).astype(np.int64)"),)),
     # ---- the shipped twins of the custom shaders
     Mutation("toon: one band more", "twin", "custom_shaders", "toon_twin.py",
              (('bands = int(defines.get("BANDS", 3))', 'bands = int(defines.get("BANDS", 3)) + 1'),)),
