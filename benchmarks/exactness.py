@@ -14,10 +14,11 @@ transform steps and optional keys are dropped and the image halved for as long a
 unknown elements stays the same; the result is written beside it as SCENE.min.toml.
 
 With --textured the scenes are scenegen.generate_textured's: the same seeds' scenes with textures added;
-with --transparent scenegen.generate_transparent's: the textured ones in rgba8 with transparent materials.
+with --mipmapped scenegen.generate_mipmapped's: the textured ones with mipmaps on most textures; with
+--transparent scenegen.generate_transparent's: the textured ones in rgba8 with transparent materials.
 
 Run: .venv/bin/python benchmarks/exactness.py --count 300 --seed 0 --driver mesa-25.0 [--out DIR]
-     [--scheduler tcp://HOST:8786] [--workers N] [--validation] [--textured | --transparent]
+     [--scheduler tcp://HOST:8786] [--workers N] [--validation] [--textured | --mipmapped | --transparent]
      .venv/bin/python benchmarks/exactness.py --minimize DIR/seed-000012.toml [--driver mesa-25.0]
 """
 
@@ -42,8 +43,8 @@ def scene_name(seed: int) -> str:
     return f"seed-{seed:06d}"
 
 
-GENERATOR = "generate"  # or "generate_textured" (--textured), "generate_transparent" (--transparent): the
-# scenegen entry point the campaign runs
+GENERATOR = "generate"  # or "generate_textured" (--textured), "generate_mipmapped" (--mipmapped),
+# "generate_transparent" (--transparent): the scenegen entry point the campaign runs
 
 
 def generate(seed: int, folder: Path) -> str:
@@ -183,12 +184,14 @@ def main(argv=None) -> int:
     parser.add_argument("--minimize", metavar="SCENE.toml", help="shrink this failing scene instead (in process)")
     parser.add_argument("--textured", action="store_true",
                         help="textured scenes (scenegen.generate_textured) instead of scenegen.generate's")
+    parser.add_argument("--mipmapped", action="store_true",
+                        help="textured scenes with mipmaps (scenegen.generate_mipmapped)")
     parser.add_argument("--transparent", action="store_true",
                         help="transparent scenes (scenegen.generate_transparent) instead of scenegen.generate's")
     args = parser.parse_args(argv)
     global GENERATOR
-    GENERATOR = ("generate_transparent" if args.transparent else "generate_textured" if args.textured
-                 else "generate")
+    GENERATOR = ("generate_transparent" if args.transparent else "generate_mipmapped" if args.mipmapped
+                 else "generate_textured" if args.textured else "generate")
     if args.minimize:
         from renderer import drivers
 
@@ -225,7 +228,8 @@ def main(argv=None) -> int:
     mesa = sorted({str(e.get("mesa_version", "?")) for e in environments.values()}) or ["?"]
     ok = [r for r in records.values() if r.get("status") == "ok"]
     equivalent = [r for r in ok if r.get("equivalent")]
-    kind = "transparent scenes" if args.transparent else "textured scenes" if args.textured else "scenes"
+    kind = ("transparent scenes" if args.transparent else "mipmapped scenes" if args.mipmapped
+            else "textured scenes" if args.textured else "scenes")
     print(f"exactness: {len(records)} {kind} (seeds {args.seed}-{args.seed + args.count - 1}), driver {args.driver} "
           f"(Mesa {', '.join(mesa)}), {seconds:.0f} s ({seconds / max(len(records), 1):.2f} s per scene, "
           f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f})")

@@ -1,9 +1,11 @@
 """Texture sampling, part of the fragment stage: GLSL texture(sampler, uv) as lavapipe computes it.
 
-Takes a `Texture` (its RGBA8 texels, filter, wrap, srgb) and the fragments' interpolated texture
-coordinates (N, 2) float32; hands the fragment twin (reference/shaders.py) the sampled RGBA (N, 4)
-float32. Only what the scene format offers is modelled: one mip level, filter = "nearest", wrap
-repeat / clamp (CLAMP_TO_EDGE) / mirror (MIRRORED_REPEAT), UNORM and sRGB RGBA8.
+Takes a `Texture` (its RGBA8 texels, filter, wrap, srgb), or a mipmapped one as `AtQuads` (with the
+texture coordinates at each fragment's 2x2 quad, which the pipeline evaluates), and the fragments'
+interpolated texture coordinates (N, 2) float32; hands the fragment twin (reference/shaders.py) the sampled
+RGBA (N, 4) float32. Only what the scene format offers is modelled: filter nearest or linear, mip mode
+the same or none, the implicit LOD only (no bias, no LOD clamp), wrap repeat / clamp (CLAMP_TO_EDGE) /
+mirror (MIRRORED_REPEAT), UNORM and sRGB RGBA8. The mipmap rules: docs/textures.md, "The level of detail".
 
 What lavapipe does, read in Mesa (src/gallium/auxiliary/gallivm: lp_bld_sample_soa.c
 lp_build_sample_wrap_nearest, lp_bld_sample_aos.c lp_build_sample_wrap_nearest_int, lp_bld_arit.c,

@@ -237,3 +237,27 @@ def test_a_generated_mipmapped_scene_is_equivalent(vulkan, tmp_path, seed):
     result = compare_scene(scene, vulkan)
     assert result.equivalent and all(s.mismatches == 0 for s in result.stages.values()), (
         f"mipmapped seed {seed}:\n{result.table()}")
+
+
+# ------------------------------------------------------------------ the filtering trade's ground truth
+
+
+@pytest.mark.analytic
+def test_the_filtering_truth_is_the_nearest_render_where_squares_are_large(render):
+    """One ray per pixel center reads the texel nearest filtering reads: on the near floor (squares many
+    pixels tall) all but the pixels on a square's edge agree exactly, and mipmaps lower the far floor's
+    error against the supersampled truth."""
+    from renderer.accuracy import filtering
+
+    scene = filtering.make_scene("nearest", False, 1, 160, 96)
+    center, distance = filtering.ground_truth(scene, 1)
+    image = render(scene)
+    near = np.isfinite(distance) & (distance < 3.0)
+    same = (image[..., :3] == center[..., :3]).all(axis=-1)
+    assert near.sum() > 2000 and same[near].mean() > 0.99
+    truth, _ = filtering.ground_truth(scene, 4)
+    far = np.isfinite(distance) & (distance > 12.0)
+    mipmapped = render(filtering.make_scene("linear", True, 1, 160, 96))
+    from renderer.accuracy.groundtruth import error_levels
+
+    assert error_levels(mipmapped, truth, far)["rmse"] < 0.5 * error_levels(image, truth, far)["rmse"]
