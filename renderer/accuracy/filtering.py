@@ -34,7 +34,7 @@ class FilteringConfig:
     width: int = 400
     height: int = 240
     repeats: int = 24  # resubmits per point; the median is reported
-    supersample: int = 8  # ground-truth rays per pixel: supersample^2
+    supersample: int = 16  # ground-truth rays per pixel: supersample^2 (32: far RMSE 2 levels lower)
     near_until: float = 3.0  # distance along -z from the eye: nearer, a square is 13+ pixels tall (240 rows)
     far_from: float = 12.0  # farther, a pixel is taller than a square (240 rows)
 
