@@ -77,6 +77,9 @@ def _srgb_encoded(linear: np.ndarray) -> np.ndarray:
     return np.floor(np.clip(v, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
+_ROWS_PER_BLOCK = 256
+
+
 def _box_ranges(size: int) -> tuple[np.ndarray, np.ndarray]:
     """(first, count) of the texels of a side of `size` that each texel of the next level's side averages:
     texel i takes 2i and 2i + 1; after an odd side the last takes three (2i, 2i + 1, 2i + 2); a side of 1
@@ -88,6 +91,11 @@ def _box_ranges(size: int) -> tuple[np.ndarray, np.ndarray]:
     return first, count
 
 
+def _box_sums(values: np.ndarray, xs: np.ndarray, ys: np.ndarray, dtype) -> np.ndarray:
+    """Each box's sum, columns from each xs to the next (or the end), rows likewise: reduceat's runs."""
+    return np.add.reduceat(np.add.reduceat(values, xs, axis=1, dtype=dtype), ys, axis=0, dtype=dtype)
+
+
 def mip_level(texels: np.ndarray, srgb: bool) -> np.ndarray:
     """The next mip level of (H, W, 4) uint8 texels: each side halved (floor, at least 1), each texel the mean
     of its box (2 x 2; 3 wide or high at the end of an odd side; 1 along a side of 1). UNORM channels and
@@ -96,20 +104,19 @@ def mip_level(texels: np.ndarray, srgb: bool) -> np.ndarray:
     height, width = texels.shape[:2]
     xs, nx = _box_ranges(width)
     ys, ny = _box_ranges(height)
-    # Box sums along x then y, as prefix sums: exact in int64 (and float64 for the decoded light).
-    decoded = _srgb_decoded()[texels[..., :3]] if srgb else None
-
-    def box_sum(values):
-        cx = np.concatenate([np.zeros((height, 1) + values.shape[2:], values.dtype), values.cumsum(axis=1)], axis=1)
-        along_x = cx[:, xs + nx] - cx[:, xs]
-        cy = np.concatenate([np.zeros((1,) + along_x.shape[1:], values.dtype), along_x.cumsum(axis=0)], axis=0)
-        return cy[ys + ny] - cy[ys]
-    count = (ny[:, None] * nx[None, :])[..., None]
-    sums = box_sum(texels.astype(np.int64))
-    out = ((sums + count // 2) // count).astype(np.uint8)  # round half up: (sum + floor(n / 2)) // n
-    if srgb:
-        out[..., :3] = _srgb_encoded(box_sum(decoded) / count)
-    return np.ascontiguousarray(out)
+    out = np.empty((len(ys), len(xs), 4), np.uint8)
+    # A block of output rows at a time: an 8192^2 texture's decoded light is 1.6 GB at once, 50 MB a block.
+    for r0 in range(0, len(ys), _ROWS_PER_BLOCK):
+        r1 = min(r0 + _ROWS_PER_BLOCK, len(ys))
+        rows = texels[ys[r0]:ys[r1 - 1] + ny[r1 - 1]]
+        starts = ys[r0:r1] - ys[r0]
+        count = (ny[r0:r1, None] * nx[None, :])[..., None].astype(np.uint32)
+        sums = _box_sums(rows, xs, starts, np.uint32)
+        out[r0:r1] = (sums + count // 2) // count  # round half up: (sum + floor(n / 2)) // n
+        if srgb:
+            light = _box_sums(_srgb_decoded()[rows[..., :3]], xs, starts, np.float64)
+            out[r0:r1, :, :3] = _srgb_encoded(light / count)
+    return out
 
 
 def mip_chain(texels: np.ndarray, srgb: bool) -> tuple[np.ndarray, ...]:
