@@ -175,8 +175,8 @@ def test_swept_uv_scales_pick_the_levels_and_blends_lavapipe_does(render, filt, 
     assert levels_seen == 9 if filt == "nearest" else levels_seen > 100  # all 9 levels; many blends
 
 
-def _perspective_plane(filt):
-    scene = (SceneBuilder().output(width=64, height=48, format="rgba32f")
+def _perspective_plane(filt, samples=1):
+    scene = (SceneBuilder().output(width=64, height=48, format="rgba32f", samples=samples)
              .camera(projection="perspective", eye=[0, 0.5, 2], target=[0.3, 0, -3], fov_y=60, near=0.1, far=50)
              .texture(name="t", texels=np.zeros((128, 128, 4), np.uint8), filter=filt, mipmaps=True)
              .material(name="m", diffuse=[1, 1, 1], diffuse_map="t")
@@ -205,8 +205,10 @@ def test_on_a_perspective_plane_the_level_is_one_per_aligned_quad(render):
 
 
 @pytest.mark.parity
-def test_trilinear_on_a_perspective_plane_matches_the_reference(render):
-    scene = _perspective_plane("linear")
+@pytest.mark.parametrize("samples", [1, 4])
+def test_trilinear_on_a_perspective_plane_matches_the_reference(render, samples):
+    """At 4x the fragment shader runs once per pixel, at its center: the quads are of pixels as at 1x."""
+    scene = _perspective_plane("linear", samples)
     assert np.array_equal(render(scene), reference.render(scene, "fp32"))
 
 
