@@ -173,7 +173,7 @@ class SceneBuilder:
 
     def texture(self, **keys) -> SceneBuilder:
         """One [[textures]] entry: name (required); file (a PNG), procedural ("checker": size, squares, colors)
-        or texels (a numpy (H, W, 3 or 4) array: uint8 0-255, or floats 0-1); filter, wrap, srgb."""
+        or texels (a numpy (H, W, 3 or 4) array: uint8 0-255, or floats 0-1); filter, wrap, srgb, mipmaps."""
         return self._append("textures", keys)
 
     def object(self, **keys) -> SceneBuilder:
