@@ -6,6 +6,7 @@ compare (parity).
 
 from __future__ import annotations
 
+import itertools
 import random
 import sys
 from pathlib import Path
@@ -263,3 +264,24 @@ def test_the_filtering_truth_is_the_nearest_render_where_squares_are_large(rende
     from renderer.accuracy.groundtruth import error_levels
 
     assert error_levels(mipmapped, truth, far)["rmse"] < 0.5 * error_levels(image, truth, far)["rmse"]
+
+
+@pytest.mark.parity
+@pytest.mark.parametrize("size", [1, 8, 13])
+@pytest.mark.parametrize("scale", [1e-6, 1e5, 3e7])
+def test_tiny_and_huge_uv_scales_on_a_receding_plane(render, size, scale):
+    """A 1x1, a power-of-two and an odd texture with uv spans of 1e-6 to 3e7 over a plane to the distance
+    (rho^2 from far below 1, magnified, to far past the last level; coordinates up to 3e7, where float32
+    keeps no fraction): every filter, wrap and encoding bit-identical to the reference."""
+    texels = np.random.default_rng(size).integers(0, 256, (size, size, 4), dtype=np.uint8)
+    for filt, wrap, srgb in itertools.product(["nearest", "linear"], ["repeat", "clamp", "mirror"], [False, True]):
+        scene = (SceneBuilder().output(width=16, height=16, format="rgba32f")
+                 .camera(projection="perspective", eye=[0, 1, 2], target=[0, 0, -3], near=0.1, far=50, fov_y=60)
+                 .texture(name="t", texels=texels, filter=filt, wrap=wrap, srgb=srgb, mipmaps=True)
+                 .material(name="m", diffuse=[1, 1, 1], diffuse_map="t")
+                 .object(vertices=[[-5, 0, 1], [5, 0, 1], [5, 0, -20], [-5, 0, -20]],
+                         texcoords=[[0, 0], [scale, 0], [scale, scale], [0, scale]], indices=[[0, 1, 2], [0, 2, 3]],
+                         material="m", shading="unlit")
+                 .build())
+        gpu, ref = render(scene), reference.render(scene, "fp32")
+        assert np.array_equal(gpu[..., :3], ref[..., :3]), (filt, wrap, srgb)
