@@ -63,3 +63,68 @@ def read_png(path: Path) -> np.ndarray:
     except Exception as exc:  # Pillow raises many kinds; each means "unreadable"
         raise TextureFileError(f"cannot read texture {path}: {exc}") from None
     return np.ascontiguousarray(texels)
+
+
+def _srgb_decoded() -> np.ndarray:
+    """The exact sRGB curve (IEC 61966-2-1) for every byte, float64: the box filter averages light."""
+    c = np.arange(256) / 255.0
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def _srgb_encoded(linear: np.ndarray) -> np.ndarray:
+    """Linear 0-1 (float64) -> sRGB bytes: the exact curve, then round half up of v * 255."""
+    v = np.where(linear <= 0.0031308, linear * 12.92, 1.055 * np.maximum(linear, 0.0) ** (1 / 2.4) - 0.055)
+    return np.floor(np.clip(v, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+
+
+_ROWS_PER_BLOCK = 256
+
+
+def _box_ranges(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """(first, count) of the texels of a side of `size` that each texel of the next level's side averages:
+    texel i takes 2i and 2i + 1; after an odd side the last takes three (2i, 2i + 1, 2i + 2); a side of 1
+    stays 1."""
+    half = max(1, size // 2)
+    first = np.arange(half) * 2
+    count = np.full(half, min(2, size))
+    count[-1] = size - first[-1]
+    return first, count
+
+
+def _box_sums(values: np.ndarray, xs: np.ndarray, ys: np.ndarray, dtype) -> np.ndarray:
+    """Each box's sum, columns from each xs to the next (or the end), rows likewise: reduceat's runs."""
+    return np.add.reduceat(np.add.reduceat(values, xs, axis=1, dtype=dtype), ys, axis=0, dtype=dtype)
+
+
+def mip_level(texels: np.ndarray, srgb: bool) -> np.ndarray:
+    """The next mip level of (H, W, 4) uint8 texels: each side halved (floor, at least 1), each texel the mean
+    of its box (2 x 2; 3 wide or high at the end of an odd side; 1 along a side of 1). UNORM channels and
+    every alpha: round half up of the integer mean. sRGB color channels are decoded by the exact curve,
+    averaged and encoded again (the mean of the light, not of the encoded bytes)."""
+    height, width = texels.shape[:2]
+    xs, nx = _box_ranges(width)
+    ys, ny = _box_ranges(height)
+    out = np.empty((len(ys), len(xs), 4), np.uint8)
+    # A block of output rows at a time: an 8192^2 texture's decoded light is 1.6 GB at once, 50 MB a block.
+    for r0 in range(0, len(ys), _ROWS_PER_BLOCK):
+        r1 = min(r0 + _ROWS_PER_BLOCK, len(ys))
+        rows = texels[ys[r0]:ys[r1 - 1] + ny[r1 - 1]]
+        starts = ys[r0:r1] - ys[r0]
+        count = (ny[r0:r1, None] * nx[None, :])[..., None].astype(np.uint32)
+        sums = _box_sums(rows, xs, starts, np.uint32)
+        out[r0:r1] = (sums + count // 2) // count  # round half up: (sum + floor(n / 2)) // n
+        if srgb:
+            light = _box_sums(_srgb_decoded()[rows[..., :3]], xs, starts, np.float64)
+            out[r0:r1, :, :3] = _srgb_encoded(light / count)
+    return out
+
+
+def mip_chain(texels: np.ndarray, srgb: bool) -> tuple[np.ndarray, ...]:
+    """Level 0 (these texels) and every level mip_level makes from the one before, down to 1 x 1: floor(log2(
+    max(W, H))) + 1 levels, as Vulkan's full chain has. Each level is read-only."""
+    levels = [texels]
+    while max(levels[-1].shape[:2]) > 1:
+        level = mip_level(levels[-1], srgb)
+        level.setflags(write=False)
+        levels.append(level)
+    return tuple(levels)
