@@ -27,6 +27,7 @@ import numpy as np
 
 from renderer import interfaces
 from renderer.errors import InputError
+from renderer.scene import variant
 from renderer.scene.model import Scene
 from renderer.scene.prepared import PreparedScene, as_prepared
 
@@ -53,7 +54,7 @@ class Draw:
     fragment_twin: object = None  # the custom fragment shader's numpy twin, if any
     greater: bool = False  # reversed Z: the depth test is GREATER
     tile_rows: dict = field(default_factory=dict)  # (tile row, tile column) -> the rows to draw there (_bin)
-    diffuse_map: object = None  # the Texture the fragment stage samples (key.program.diffuse_map)
+    textures: tuple = ()  # the Textures the fragment stage samples, in key.program.sampled's order
 
 
 @dataclass
@@ -109,7 +110,7 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
                                    twins.get("vertex"), geometry.texcoords)
     else:  # renderer compare: the downstream stages re-run from the other implementation's vertex outputs
         vertex = vertex_outputs
-        if key.program.diffuse_map and interfaces.UV.name not in vertex:
+        if key.program.texcoords and interfaces.UV.name not in vertex:
             # Not captured: mesh.vert copies the texcoord attribute to uv unchanged, on both sides.
             vertex = dict(vertex, **{interfaces.UV.name: geometry.texcoords})
     smooth_names, flat_names = shaders.varying_names(key)
@@ -175,7 +176,7 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
                 twins.get("fragment"), scene.render.reversed_z, tile_rows,
-                obj.material.diffuse_map if key.program.diffuse_map else None)
+                variant.sampled_textures(obj, key.program))
 
 
 def drawing_order(prepared: PreparedScene, draws: list) -> list:
@@ -453,7 +454,7 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
     varyings = {name: interpolated[:, c:c + n] for name, c, n in d.smooth}
     for name, values in d.flat.items():
         varyings[name] = values[prim]
-    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, d.diffuse_map)
+    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, d.textures)
     encoded = output.encode(color, fmt)
     if mode:
         source = encoded if inverse is None else encoded[inverse]

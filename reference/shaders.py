@@ -244,11 +244,14 @@ def specular_power(cos_angle, shininess):
     return gallivm.pow(base.astype(np.float32), np.float32(shininess)).astype(dt)
 
 
-def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, blinn: bool, diffuse=None):
+def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, blinn: bool, diffuse=None,
+          specular=None):
     """lighting.glsl `shade`: L = clamp(ambient + sum_i (kd max(n.l,0) + ks s) radiance_i att_i, 0, 1).
-    `diffuse`: kd per fragment (N, 3) (SURFACE_DIFFUSE: the material's times its diffuse_map), else u.diffuse."""
+    `diffuse`: kd per fragment (N, 3) (SURFACE_DIFFUSE: the material's times its diffuse_map), else u.diffuse;
+    `specular`: ks per fragment likewise (SURFACE_SPECULAR: times the specular_map), else u.specular."""
     dt = world_position.dtype
     kd = u.diffuse[:3, None] if diffuse is None else np.ascontiguousarray(diffuse.T)
+    ks = u.specular[:3, None] if specular is None else np.ascontiguousarray(specular.T)
     zero = np.asarray(0.0, dt)
     one = np.asarray(1.0, dt)
     v = normalize(u.camera_position[None, :3] - world_position)
@@ -278,7 +281,7 @@ def shade(u: Uniforms, world_position, n, light_count: int, has_specular: bool, 
                 cos_angle = dot(r, v)
             s = np.where(lit, specular_power(np.where(lit, cos_angle, zero), shininess), zero)
         # Built as (3, N) rows, transposed: per component the same two products and one sum, contiguous.
-        term = (kd * np.maximum(n_dot_l, zero)[None, :] + u.specular[:3, None] * s[None, :]).T
+        term = (kd * np.maximum(n_dot_l, zero)[None, :] + ks * s[None, :]).T
         if i == 0 and light_count == 2:  # the ambient joins first: docs/exactness.md, "Light sum order"
             total = u.ambient[None, :3] + term * radiance[None, :3] * att
             continue
@@ -328,35 +331,42 @@ def vertex(u: Uniforms, attributes: dict, *, key: PipelineKey, defines: dict | N
         out["vertex_color"] = np.concatenate([phong(u, p, n, key=key), one], axis=1)
     elif shading == "unlit" and key.program.vertex_colors:
         out["vertex_color"] = color
-    if key.program.diffuse_map:
+    if key.program.texcoords:
         out[interfaces.UV.name] = attributes["texcoord"]
     return out
 
 
-def fragment(u: Uniforms, varyings: dict, *, key: PipelineKey, defines: dict | None = None, diffuse_map=None):
+def fragment(u: Uniforms, varyings: dict, *, key: PipelineKey, defines: dict | None = None, diffuse_map=None,
+             specular_map=None):
     """mesh.frag main(): out_color per fragment row; unlit without colors: one color, (4,), for all.
-    `diffuse_map`: the material's Texture when the program samples it (key.program.diffuse_map)."""
+    `diffuse_map`, `specular_map`: the material's Textures when the program samples them."""
     texel = None
     if key.program.diffuse_map:
         # texture() returns float32 whatever the shaders' precision: precision.glsl's real is for lighting.
         texel = sample.texture(diffuse_map, varyings[interfaces.UV.name])
-    color = _shaded(u, varyings, key, None if texel is None else texel[:, :3])
+    specular = None
+    if key.program.specular_map:
+        specular = sample.texture(specular_map, varyings[interfaces.UV.name])[:, :3]
+    color = _shaded(u, varyings, key, None if texel is None else texel[:, :3], specular)
     if key.program.opacity:  # HAS_OPACITY: alpha = opacity (times the map's alpha)
         color = np.array(color, copy=True)
         color[..., 3] = u.diffuse[3] if texel is None else np.float32(u.diffuse[3]) * texel[:, 3]
     return color
 
 
-def _shaded(u: Uniforms, varyings: dict, key: PipelineKey, texel):
-    """mesh.frag's color before the opacity: lit, vertex-colored or the material's, times the map's rgb."""
+def _shaded(u: Uniforms, varyings: dict, key: PipelineKey, texel, specular=None):
+    """mesh.frag's color before the opacity: lit, vertex-colored or the material's, times the map's rgb;
+    `specular`: the specular_map's rgb (Phong and Blinn only)."""
     shading = key.program.shading
     if shading in ("phong", "blinn"):
         model = blinn if shading == "blinn" else phong
-        kd = None
+        kd = ks = None
         if texel is not None:  # surface_diffuse = object.diffuse.rgb * map, in float (vec3)
             kd = (u.diffuse[None, :3].astype(np.float32) * texel).astype(u.diffuse.dtype)
+        if specular is not None:  # surface_specular = object.specular.rgb * map, likewise
+            ks = (u.specular[None, :3].astype(np.float32) * specular).astype(u.specular.dtype)
         rgb = shade(u, varyings["world_position"], normalize(varyings["world_normal"]), key.light_count,
-                    key.has_specular, blinn=model is blinn, diffuse=kd)
+                    key.has_specular, blinn=model is blinn, diffuse=kd, specular=ks)
         return np.concatenate([rgb, np.ones((len(rgb), 1), rgb.dtype)], axis=1)
     if "vertex_color" in varyings:
         if texel is None:
@@ -409,10 +419,30 @@ _TWINS: dict = {}
 _TWINS_LOCK = threading.RLock()
 
 
-def _call_twin(twin, stage: str, key: PipelineKey, *args):
+# GLSL texture(sampler, uv) for twins: texture(textures["checker"], uv), lavapipe's sampling (reference/sample.py).
+texture = sample.texture
+
+
+class Textures(dict):
+    """A custom fragment twin's `textures`: the shader's declared samplers by GLSL name -> Texture, for
+    `sample(textures["checker"], uv)`. A name the shader does not declare is the twin's error, named so."""
+
+    def __init__(self, named: dict, twin):
+        super().__init__(named)
+        self._twin = twin
+
+    def __missing__(self, name):
+        code = self._twin.__code__
+        declared = ", ".join(self) or "none"
+        raise InputError(f"textures[{name!r}]: the fragment shader declares no `uniform sampler2D {name};` "
+                         f"(it declares: {declared}); a twin samples what its shader declares",
+                         file=shown_path(code.co_filename), line=code.co_firstlineno, key=f"{code.co_name}()")
+
+
+def _call_twin(twin, stage: str, key: PipelineKey, *args, **keywords):
     _STAGE.set(stage)
     try:
-        return twin(*args, key=key, defines=dict(key.program.user_defines))
+        return twin(*args, key=key, defines=dict(key.program.user_defines), **keywords)
     except InputError:
         raise
     except Exception as exc:  # the user's code failed: say where, never a traceback
@@ -462,15 +492,21 @@ def mesh_vert(key: PipelineKey, u: Uniforms, position, normal=None, color=None, 
 
 
 def mesh_frag(key: PipelineKey, u: Uniforms, varyings: dict[str, np.ndarray], count: int,
-              twin=None, diffuse_map=None) -> np.ndarray:
+              twin=None, textures: tuple = ()) -> np.ndarray:
     """The fragment stage: `out_color` (count, 4) from the interpolated (or flat) varyings, by the
     built-in `fragment` twin or, with a custom fragment shader, its numpy twin's fragment(u, varyings,
-    key=, defines=) (`twin`)."""
+    key=, defines=) (`twin`). `textures`: the Textures the program samples, in key.program.sampled's order
+    (a custom twin gets them as its `textures` keyword, by GLSL name)."""
     dt = u.diffuse.dtype
+    named = dict(zip(key.program.sampled, textures, strict=True))
     if key.program.fragment_shader is None:
-        color = fragment(u, varyings, key=key, diffuse_map=diffuse_map)
+        color = fragment(u, varyings, key=key, **named)
         return color if color.ndim == 2 else np.repeat(color.astype(dt)[None], count, axis=0)
-    out = np.asarray(_call_twin(twin, "fragment", key, u, varyings), dtype=dt)
+    if key.program.samplers:
+        out = _call_twin(twin, "fragment", key, u, varyings, textures=Textures(named, twin))
+    else:
+        out = _call_twin(twin, "fragment", key, u, varyings)
+    out = np.asarray(out, dtype=dt)
     if out.shape != (count, 4):
         raise InputError(f"the numpy twin's fragment() returned shape {out.shape}, not ({count}, 4)",
                          file=twin.__code__.co_filename)

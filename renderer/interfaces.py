@@ -62,8 +62,8 @@ VARYINGS = (
     Varying("world_normal", 1, 3),
     Varying("vertex_color", 2, 4),
 )
-# The texture coordinates the built-in fragment stage samples a diffuse_map at: passed only by programs that
-# sample one (CONSUMES_UV), and neither in the custom shaders' interface nor in the capture records.
+# The texture coordinates (the texcoord attribute, copied by mesh.vert): passed only by programs that sample a
+# texture over them (CONSUMES_UV: a material's map, or a custom fragment shader's samplers), not captured.
 UV = Varying("uv", 3, 2)
 ATTRIBUTE = {a.name: a for a in ATTRIBUTES}
 VARYING = {v.name: v for v in VARYINGS}
@@ -82,9 +82,9 @@ def model_varyings(shading: str, vertex_colors: bool, custom_fragment: bool,
     """(smooth, flat) varyings the fragment stage reads: a custom one reads them all; for the built-in
     models, Phong and Blinn light per fragment, Gouraud and flat pass the lit vertex color (flat: the
     provoking vertex's), unlit passes the vertex colors when the object has them; a built-in model that
-    samples a diffuse_map reads `uv` too, smooth."""
+    samples a texture over texture coordinates reads `uv` too, smooth."""
     if custom_fragment:
-        return tuple(v.name for v in VARYINGS), ()
+        return tuple(v.name for v in VARYINGS) + ((UV.name,) if texcoords else ()), ()
     if texcoords:
         smooth, flat = model_varyings(shading, vertex_colors, False)
         return smooth + (UV.name,), flat
@@ -209,7 +209,7 @@ def interface_vert() -> str:
 
 
 def _uv_declaration(direction: str) -> list[str]:
-    """The built-in programs' texture coordinates, declared only where a diffuse_map is sampled."""
+    """The texture coordinates, declared only where a program samples a texture over them."""
     return [f"#ifdef CONSUMES_{UV.name.upper()}", f"layout(location = {UV.location}) {direction} {UV.glsl} {UV.name};",
             "#endif"]
 

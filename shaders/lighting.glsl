@@ -15,6 +15,25 @@ layout(constant_id = 1) const bool HAS_SPECULAR = false;
 #define SURFACE_DIFFUSE 1
 vec3 surface_diffuse = vec3(0.0);
 #endif
+// With a specular_map (Phong and Blinn only: docs/textures.md) the specular coefficient likewise.
+#if defined(HAS_SPECULAR_MAP) && (defined(SHADING_PHONG) || defined(SHADING_BLINN))
+#define SURFACE_SPECULAR 1
+vec3 surface_specular = vec3(0.0);
+#endif
+
+// The coefficients shade_model() reads with a map: the per-fragment products above, else the material's.
+#if defined(SURFACE_DIFFUSE) || defined(SURFACE_SPECULAR)
+#ifdef SURFACE_DIFFUSE
+#define SURFACE_KD real3(surface_diffuse)
+#else
+#define SURFACE_KD real3(object.diffuse.rgb)
+#endif
+#ifdef SURFACE_SPECULAR
+#define SURFACE_KS real3(surface_specular)
+#else
+#define SURFACE_KS real3(object.specular.rgb)
+#endif
+#endif
 
 // s = max(x, 0)^shininess, with pow's undefined case (0^0) defined as 1 and x < 0 never reached.
 real specular_power(real cos_angle, real shininess) {
@@ -55,8 +74,8 @@ vec3 shade_model(vec3 world_position_in, vec3 n_in, bool blinn) {
                 s = specular_power(dot(r, v), real(object.specular.w));
             }
         }
-#ifdef SURFACE_DIFFUSE
-        sum += (real3(surface_diffuse) * max(n_dot_l, real(0.0)) + real3(object.specular.rgb) * s) * radiance * att;
+#if defined(SURFACE_DIFFUSE) || defined(SURFACE_SPECULAR)
+        sum += (SURFACE_KD * max(n_dot_l, real(0.0)) + SURFACE_KS * s) * radiance * att;
 #else
         sum += (real3(object.diffuse.rgb) * max(n_dot_l, real(0.0)) + real3(object.specular.rgb) * s) * radiance * att;
 #endif

@@ -19,6 +19,15 @@
 // coefficient (lighting.glsl SURFACE_DIFFUSE); Gouraud, flat and unlit multiply their color's rgb by it.
 layout(set = 1, binding = 0) uniform sampler2D diffuse_map;
 #endif
+#ifdef HAS_SPECULAR_MAP
+// The material's specular_map: Phong and Blinn take specular * map as the specular coefficient
+// (lighting.glsl SURFACE_SPECULAR). Bound after the diffuse_map, if any: bindings are in ProgramKey.sampled order.
+#ifdef HAS_DIFFUSE_MAP
+layout(set = 1, binding = 1) uniform sampler2D specular_map;
+#else
+layout(set = 1, binding = 0) uniform sampler2D specular_map;
+#endif
+#endif
 
 void main() {
 #ifdef HAS_DIFFUSE_MAP
@@ -27,6 +36,9 @@ void main() {
 #if defined(SHADING_PHONG) || defined(SHADING_BLINN)
 #ifdef HAS_DIFFUSE_MAP
     surface_diffuse = object.diffuse.rgb * map;
+#endif
+#ifdef HAS_SPECULAR_MAP
+    surface_specular = object.specular.rgb * texture(specular_map, uv).rgb;
 #endif
     out_color = vec4(shade(world_position, normalize(world_normal)), 1.0);
 #elif defined(SHADING_GOURAUD) || defined(SHADING_FLAT) || defined(HAS_COLORS)

@@ -412,14 +412,40 @@ def generate_textured(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
     keep their scenes), then from a second generator seeded by the same number, 1-3 procedural checker
     textures (sizes 1-64 a side, powers of two and not, every wrap mode and filter, sRGB or not) as the diffuse_map
     of most materials, texture coordinates on raw triangles (within [0, 1], up to +-40 or tiny ranges),
-    and a textured material on most triangle objects (the built-ins' and spot.obj's own coordinates)."""
+    and a textured material on most triangle objects (the built-ins' and spot.obj's own coordinates); then
+    from a third generator, a specular_map on some of the materials of Phong and Blinn objects."""
     return dumps(generate_textured_document(seed, scene_dir))
 
 
 def generate_textured_document(seed: int, scene_dir: str | os.PathLike = ROOT) -> dict:
     doc = generate_document(seed, scene_dir)
     _Textures(random.Random(f"textured-{seed}")).apply(doc)
+    _specular_maps(random.Random(f"specular-{seed}"), doc)
     return doc
+
+
+def _specular_maps(rng: random.Random, doc: dict):
+    """From a third generator (the draws above keep theirs): a specular_map on some of the textured materials
+    whose every object lights per fragment (Phong or Blinn: the models that take one), beside the
+    diffuse_map or in its place, on a material with a specular color."""
+    default = "unlit" if doc["camera"]["projection"] == "screen" else "phong"
+    shadings: dict[str, set] = {}
+    for obj in doc["objects"]:
+        if "material" in obj:
+            shadings.setdefault(obj["material"], set()).add(obj.get("shading", default))
+    names = [t["name"] for t in doc.get("textures", [])]
+    for m in doc.get("materials", []):
+        if "diffuse_map" not in m or not shadings.get(m["name"], set()) <= {"phong", "blinn"}:
+            continue
+        r = rng.random()
+        if r < 0.5:
+            continue
+        m["specular_map"] = rng.choice(names)
+        if r > 0.8:
+            del m["diffuse_map"]
+        if not any(m.get("specular", [0.0])):
+            m["specular"] = [round(rng.uniform(0.2, 1.0), 4) for _ in range(3)]
+            m.setdefault("shininess", rng.choice([1, 8, 32, 100]))
 
 
 class _Textures:

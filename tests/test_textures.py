@@ -154,7 +154,7 @@ def test_the_teapot_and_custom_shaders_take_no_map():
     shader = teapot.replace('mesh = "teapot"\nshading = "unlit"',
                             f'mesh = "sphere"\nfragment = "{ROOT / "scenes/shaders/toon.frag"}"')
     error = _error(shader)
-    assert error.key == "objects[0].material" and "custom shaders do not" in error.message
+    assert error.key == "objects[0].material" and "a custom shader samples the textures it declares" in error.message
 
 
 @pytest.mark.unit

@@ -167,8 +167,8 @@ class SceneBuilder:
         return self._append("lights", keys)
 
     def material(self, **keys) -> SceneBuilder:
-        """One [[materials]] entry: name (required), ambient, diffuse, specular, shininess, diffuse_map (a
-        texture's name), opacity (0-1), blend ("alpha" or "add")."""
+        """One [[materials]] entry: name (required), ambient, diffuse, specular, shininess, diffuse_map and
+        specular_map (a texture's name), opacity (0-1), blend ("alpha" or "add")."""
         return self._append("materials", keys)
 
     def texture(self, **keys) -> SceneBuilder:

@@ -35,7 +35,7 @@ class DrawGeometry:
     colors: np.ndarray | None  # (N, 4) float32
     indices: np.ndarray | None  # (M,) uint32
     topology: str
-    texcoords: np.ndarray | None = None  # (N, 2) float32, only for objects that sample a diffuse_map
+    texcoords: np.ndarray | None = None  # (N, 2) float32, only for objects that sample a texture
 
     @property
     def vertex_count(self) -> int:
@@ -83,7 +83,10 @@ def prepare(obj: SceneObject) -> DrawGeometry:
     mesh = obj.mesh
     triangles = mesh.topology.startswith("triangle")
     custom = obj.shader is not None  # a custom program gets every attribute the mesh has or can have
-    textured = obj.material.diffuse_map is not None and not custom
+    material = obj.material
+    textured = (material.diffuse_map is not None or material.specular_map is not None) and not custom
+    if custom and obj.shader.textures and obj.shader.vertex is None:
+        textured = mesh.texcoords is not None  # mesh.vert hands a sampling fragment shader `uv`
     if obj.shading == "flat" and not custom:
         return _flat(mesh, textured)
     normals = colors = None

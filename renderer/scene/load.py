@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import files
-from ..errors import InputError, input_error
-from . import meshes, transforms
+from ..errors import InputError, input_error, shown_path
+from . import meshes, samplers, transforms
 from . import textures as texture_images
 from .locate import KeyLines
 from .model import (
@@ -68,7 +68,8 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
     "limits": ("triangles", "geometry_bytes"),
     "lights": ("name", "type", "position", "direction", "attenuation", "color", "intensity"),
     "textures": ("name", "file", "procedural", "texels", "size", "squares", "colors", "filter", "wrap", "srgb"),
-    "materials": ("name", "ambient", "diffuse", "specular", "shininess", "diffuse_map", "opacity", "blend"),
+    "materials": ("name", "ambient", "diffuse", "specular", "shininess", "diffuse_map", "specular_map", "opacity",
+                  "blend"),
     "shaders": ("vertex", "fragment", "twin", "defines", "include"),
     "objects": ("name", "mesh", "vertices", "colors", "normals", "texcoords", "indices", "topology", "shading",
                 "material",
@@ -569,7 +570,7 @@ def _build_scene(ctx: _Context, data: dict) -> Scene:
         if m.name in by_name:
             ctx.error(("materials", i, "name"), f"material '{m.name}' is defined twice")
         by_name[m.name] = m
-    objects = tuple(_build_object(ctx, t, ("objects", i), by_name, camera, i, shader_defaults)
+    objects = tuple(_build_object(ctx, t, ("objects", i), by_name, camera, i, shader_defaults, textures)
                     for i, t in enumerate(_array(top, "objects")))
     for section, entries in (("lights", lights), ("objects", objects)):
         _check_unique_names(ctx, section, [e.name for e in entries])
@@ -868,15 +869,17 @@ def _texels(ctx: _Context, path: tuple, value) -> np.ndarray:
 
 def _build_material(ctx: _Context, raw, path: tuple, textures: dict | None = None) -> Material:
     t = _Table(ctx, raw, path, KNOWN_KEYS["materials"])
-    diffuse_map = None
-    if t.has("diffuse_map"):
-        tname = t.take("diffuse_map", "str")
-        textures = textures or {}
-        if tname not in textures:
-            known = ", ".join(textures) or "none defined"
-            ctx.error(path + ("diffuse_map",), f"unknown texture '{tname}' (textures: {known})"
-                      f"{_suggest(tname, list(textures))}")
-        diffuse_map = textures[tname]
+    maps = {}
+    for key in ("diffuse_map", "specular_map"):
+        maps[key] = None
+        if t.has(key):
+            tname = t.take(key, "str")
+            textures = textures or {}
+            if tname not in textures:
+                known = ", ".join(textures) or "none defined"
+                ctx.error(path + (key,), f"unknown texture '{tname}' (textures: {known})"
+                          f"{_suggest(tname, list(textures))}")
+            maps[key] = textures[tname]
     material = Material(
         name=t.take("name", "str"),
         ambient=t.take("ambient", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
@@ -884,7 +887,8 @@ def _build_material(ctx: _Context, raw, path: tuple, textures: dict | None = Non
         specular=t.take("specular", "vec3", default=(0.0, 0.0, 0.0), minimum=0.0),
         shininess=t.take("shininess", "float", default=32.0, minimum=0.0),
         origin=ctx.origin(path),
-        diffuse_map=diffuse_map,
+        diffuse_map=maps["diffuse_map"],
+        specular_map=maps["specular_map"],
         opacity=t.take("opacity", "float", default=1.0, minimum=0.0, maximum=1.0),
         blend=t.take("blend", "str", default="alpha", choices=BLEND_MODES),
     )
@@ -898,11 +902,16 @@ def _build_material(ctx: _Context, raw, path: tuple, textures: dict | None = Non
 
 
 def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material], camera: Camera,
-                  index: int, shader_defaults: dict) -> SceneObject:
+                  index: int, shader_defaults: dict, textures: dict | None = None) -> SceneObject:
     t = _Table(ctx, raw, path, KNOWN_KEYS["objects"])
     own = {key: _shader_file(ctx, t, key) for key in _SHADER_KEYS}
     files = {key: own[key] or shader_defaults[key] for key in _SHADER_KEYS}
     shader = CustomShader(**files) if files["vertex"] or files["fragment"] else None
+    if shader is not None:
+        sampled = tuple(_declared_textures(files[stage], stage, _dotted(path + (stage,)) if own[stage] else
+                                           f"shaders.{stage}", textures or {})
+                        for stage in ("vertex", "fragment"))
+        shader = replace(shader, textures=sampled[1])
     if files["twin"] and shader is None:
         ctx.error(path + ("twin",), "a numpy twin belongs to a custom `vertex` or `fragment` shader")
     name = t.take("name", "str", default=f"object{index}")
@@ -938,8 +947,11 @@ def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material
             ctx.error(path + ("material",), f"unknown material '{mname}' (materials: {known})"
                       f"{_suggest(mname, list(materials))}")
         material = materials[mname]
-    if material.diffuse_map is not None:
-        mesh = _textured_mesh(ctx, path, mesh, material, shader)
+    if shader is not None and shader.textures and shader.vertex is None and mesh.textured is not None:
+        mesh = copy.copy(mesh.textured)  # a file's mesh welded keeping its coordinates: mesh.vert hands on uv
+    if material.diffuse_map is not None or material.specular_map is not None:
+        mesh = _textured_mesh(ctx, path, mesh, material, shader, shading,
+                              "shading" if t.has("shading") else "material")
 
     world_from_object = np.eye(4)
     if t.has("transform"):
@@ -950,19 +962,53 @@ def _build_object(ctx: _Context, raw, path: tuple, materials: dict[str, Material
     return SceneObject(name, mesh, material, shading, world_from_object, ctx.origin(path), shader)
 
 
-def _textured_mesh(ctx: _Context, path: tuple, mesh: meshes.Mesh, material: Material, shader) -> meshes.Mesh:
-    """The object's mesh with texture coordinates (a file's mesh welded keeping them), or a refusal."""
+def _declared_textures(path: Path | None, stage: str, key: str, textures: dict) -> tuple:
+    """The textures a custom shader file's `uniform sampler2D NAME;` lines name, in order (samplers.py); a
+    name of no [[textures]] entry, or a declaration the renderer cannot bind, names the file and line."""
+    if path is None:
+        return ()
+    try:
+        text = files.read_regular(path, "shader").decode("utf-8", "replace")
+    except OSError as exc:
+        raise InputError(f"cannot read shader: {files.refusal(exc)}", file=shown_path(path), key=key) from None
+    try:
+        declared = samplers.declarations(text, stage)
+    except samplers.SamplerError as exc:
+        raise InputError(str(exc), file=shown_path(path), line=exc.line, key=key) from None
+    found = []
+    for name, line in declared:
+        if name not in textures:
+            known = ", ".join(textures) or "none defined"
+            raise InputError(f"`uniform sampler2D {name};` names no texture (textures: {known})"
+                             f"{_suggest(name, list(textures))}", file=shown_path(path), line=line, key=key)
+        found.append(textures[name])
+    return tuple(found)
+
+
+def _textured_mesh(ctx: _Context, path: tuple, mesh: meshes.Mesh, material: Material, shader,
+                   shading: str, shading_key: str) -> meshes.Mesh:
+    """The object's mesh with texture coordinates (a file's mesh welded keeping them), or a refusal.
+    `shading_key`: the key a refused shading is named by (`shading`, or `material` when it is the default)."""
+    which = "diffuse_map" if material.diffuse_map is not None else "specular_map"
     if shader is not None:
-        ctx.error(path + ("material",), f"material '{material.name}' has a diffuse_map; the built-in shading "
-                  "models sample it, custom shaders do not yet")
+        ctx.error(path + ("material",), f"material '{material.name}' has a {which}; the built-in shading "
+                  "models sample it, a custom shader samples the textures it declares (`uniform sampler2D "
+                  "NAME;`, docs/shaders.md)")
+    if material.specular_map is not None and shading not in ("phong", "blinn"):
+        # Gouraud and flat sum the specular term per vertex, unlit has none: docs/textures.md.
+        why = "has no specular term" if shading == "unlit" else "lights per vertex, where a map would be sampled " \
+            "only at the vertices"
+        ctx.error(path + (shading_key,),
+                  f"material '{material.name}' has a specular_map, which Phong and Blinn apply per fragment; "
+                  f"{shading} shading {why} (use shading = \"phong\" or \"blinn\")")
     if mesh.textured is not None:
         return copy.copy(mesh.textured)
     if mesh.texcoords is None:
         what = f"mesh {mesh.source.name}" if mesh.source is not None else "this mesh"
-        ctx.error(path + ("material",), f"material '{material.name}' has a diffuse_map, but {what} has no "
+        ctx.error(path + ("material",), f"material '{material.name}' has a {which}, but {what} has no "
                   "texture coordinates (OBJ `vt`, PLY u v, `texcoords` of raw vertices; the teapot has none)")
     if not mesh.topology.startswith("triangle"):
-        ctx.error(path + ("material",), f"a diffuse_map needs triangles, not {mesh.topology}")
+        ctx.error(path + ("material",), f"a {which} needs triangles, not {mesh.topology}")
     return mesh
 
 

@@ -142,6 +142,7 @@ class Material:
     shininess: float = 32.0
     origin: Origin | None = field(default=None, compare=False)
     diffuse_map: Texture | None = None  # multiplies the diffuse color (docs/textures.md)
+    specular_map: Texture | None = None  # multiplies the specular color, per fragment (Phong and Blinn)
     opacity: float = 1.0  # the alpha the built-in models write when the material is transparent
     blend: str = "alpha"  # how a transparent material's color meets the image (docs/transparency.md)
 
@@ -167,6 +168,8 @@ class CustomShader:
     vertex: Path | None = None
     fragment: Path | None = None
     twin: Path | None = None  # a Python module with vertex() and/or fragment() over arrays
+    textures: tuple[Texture, ...] = ()  # what the fragment shader's `uniform sampler2D NAME;` lines name,
+    # in their order (renderer/scene/samplers.py): the k-th is bound at set 1, binding k
 
 
 @dataclass(frozen=True, eq=False)

@@ -36,13 +36,18 @@ class ProgramKey:
     outputs: tuple[str, ...] = ()  # render outputs written beside the color (outputs_frag.glsl), in order
     diffuse_map: bool = False  # a built-in model samples a texture (texcoord attribute, uv varying, sampler)
     opacity: bool = False  # a built-in model writes the material's opacity as alpha (a transparent material)
+    specular_map: bool = False  # Phong or Blinn multiplies the specular color by a texture (per fragment)
+    samplers: tuple[str, ...] = ()  # a custom fragment shader's `uniform sampler2D NAME;` names, in order
+    texcoords: bool = False  # the texcoord attribute and the uv varying (a map, or samplers over texcoords)
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
         d.update({a.define: "1" for a in interfaces.attributes_of(self.vertex_normals, self.vertex_colors,
-                                                                  self.diffuse_map) if a.define})
+                                                                  self.texcoords) if a.define})
         if self.diffuse_map:
             d["HAS_DIFFUSE_MAP"] = "1"
+        if self.specular_map:
+            d["HAS_SPECULAR_MAP"] = "1"
         if self.opacity:
             d["HAS_OPACITY"] = "1"
         # Varyings the fragment stage does not read become plain variables in interface_*.glsl (an
@@ -59,11 +64,18 @@ class ProgramKey:
     def varyings(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """(smooth, flat) varyings the fragment stage reads (renderer/interfaces.py)."""
         return interfaces.model_varyings(self.shading, self.vertex_colors, self.fragment_shader is not None,
-                                         self.diffuse_map)
+                                         self.texcoords)
 
     @property
     def custom(self) -> bool:
         return self.vertex_shader is not None or self.fragment_shader is not None
+
+    @property
+    def sampled(self) -> tuple[str, ...]:
+        """The GLSL names of the textures the program samples; the k-th is bound at set 1, binding k."""
+        if self.samplers:
+            return self.samplers
+        return (("diffuse_map",) if self.diffuse_map else ()) + (("specular_map",) if self.specular_map else ())
 
 
 @dataclass(frozen=True, order=True)
@@ -108,8 +120,11 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         None if shader is None or shader.vertex is None else str(shader.vertex),
         None if shader is None or shader.fragment is None else str(shader.fragment),
         tuple(sorted(scene.defines)), tuple(str(d) for d in scene.include_dirs), capture, scene.render.precision,
-        outputs, geometry.texcoords is not None,
-        obj.material.transparent and (shader is None or shader.fragment is None))
+        outputs, obj.material.diffuse_map is not None and shader is None,
+        obj.material.transparent and (shader is None or shader.fragment is None),
+        obj.material.specular_map is not None and shader is None,
+        () if shader is None else tuple(t.name for t in shader.textures),
+        geometry.texcoords is not None)
     return PipelineKey(
         program=program,
         topology=geometry.topology,
@@ -119,6 +134,14 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         cull=scene.render.cull if cull is None else cull,
         blend=obj.material.blend if obj.material.transparent else "",
     )
+
+
+def sampled_textures(obj: SceneObject, program: ProgramKey) -> tuple:
+    """The `Texture` behind each of `program.sampled`, in binding order: a custom shader's declared ones, or
+    the material's diffuse_map and specular_map."""
+    if program.samplers:
+        return obj.shader.textures
+    return tuple(getattr(obj.material, name) for name in program.sampled)
 
 
 def frame_key(scene: Scene, pipelines, capture: bool = False, outputs: tuple[str, ...] = (),
@@ -173,7 +196,7 @@ def explain(key: FrameKey) -> list[str]:
         lines.append(f"pipeline: shading={prog.shading} topology={p.topology} normals={prog.vertex_normals} "
                      f"colors={prog.vertex_colors} lights={p.light_count} specular={p.has_specular} "
                      f"indexed={p.indexed} cull={p.cull}{custom}{defines}"
-                     + (" diffuse_map" if prog.diffuse_map else "")
+                     + "".join(f" {name}" for name in prog.sampled)
                      + (f" blend={p.blend} depth_writes=off" if p.blend else ""))
     for i, d in enumerate(key.draws):
         if d.skipped:
@@ -198,8 +221,9 @@ def explain(key: FrameKey) -> list[str]:
         left_out.append("specular code (every specular term is zero, or no lights)")
     elif any(not p.has_specular and p.light_count for p in key.pipelines):
         left_out.append("specular code of objects whose specular is zero")
-    if not any(p.program.diffuse_map for p in key.pipelines):
-        left_out.append("texture coordinates, samplers and texture images (no material has a diffuse_map)")
+    if not any(p.program.sampled for p in key.pipelines):
+        left_out.append("texture coordinates, samplers and texture images (no material has a diffuse_map, "
+                        "none a specular_map, no shader a sampler)")
     if not key.order:
         left_out.append("blending and the back-to-front sort (no transparent material)")
     if all(p.light_count == 0 for p in key.pipelines):

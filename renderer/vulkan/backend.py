@@ -30,7 +30,7 @@ from ..errors import InputError, RenderError
 from ..scene.geometry import DrawGeometry
 from ..scene.model import Scene
 from ..scene.prepared import PreparedScene, as_prepared
-from ..scene.variant import FrameKey, PipelineKey
+from ..scene.variant import FrameKey, PipelineKey, sampled_textures
 from .context import VulkanContext, vk, vk_call
 from .pipelines import CAPTURE_FORMATS, PipelineCache, attributes_of
 from .resources import DEPTH_FORMAT, FORMATS, Resources, image_barrier, linear_target_supported
@@ -235,7 +235,7 @@ class Frame:
         self.flush_pool = None  # the timestamps that only make lavapipe flush (FLUSH_PRIMITIVES)
         self.fence = None
         self.descriptor_pool = None
-        self.textures = None  # FrameTextures, only when some program samples a diffuse_map
+        self.textures = None  # FrameTextures, only when some program samples a texture
         self.command_buffer = None
         t0 = time.perf_counter()
         out = scene.output
@@ -392,10 +392,11 @@ class Frame:
                 dstSet=self.descriptor_set, dstBinding=interfaces.VERTEX_CAPTURE_BINDING, descriptorCount=1,
                 descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC, pBufferInfo=record_info))
         vk.vkUpdateDescriptorSets(device, len(writes), writes, 0, None)
-        if any(d.key.program.diffuse_map for d in self.draws):
-            self.textures = FrameTextures(ctx, res, pipelines.texture_layouts()[0],
-                                          [obj.material.diffuse_map if d.key.program.diffuse_map else None
-                                           for obj, d in zip(scene.objects, self.draws, strict=True)])
+        if any(d.key.program.sampled for d in self.draws):
+            programs = [d.key.program for d in self.draws]
+            self.textures = FrameTextures(
+                ctx, res, [pipelines.texture_layouts(len(p.sampled))[0] if p.sampled else None for p in programs],
+                [sampled_textures(obj, p) for obj, p in zip(scene.objects, programs, strict=True)])
 
     def _barrier(self, cb, image, old, new, src_stage, dst_stage, src_access, dst_access):
         image_barrier(cb, image, old, new, src_stage, dst_stage, src_access, dst_access)
@@ -534,7 +535,7 @@ class Frame:
             sets = [self.descriptor_set]
             offsets = [draw.object_offset] + ([self.record_offsets[index]] if self.capture else [])
             layout = self.renderer.pipelines.layout_of(draw.key)  # as the pipeline was made with
-            if draw.key.program.diffuse_map:  # + set 1: the object's diffuse_map and its sampler
+            if draw.key.program.sampled:  # + set 1: the object's textures and their samplers
                 sets.append(self.textures.sets[index])
             vk.vkCmdBindDescriptorSets(cb, vk.VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, len(sets), sets,
                                        len(offsets), offsets)
@@ -713,6 +714,7 @@ class Frame:
             return False
         if self.textures is not None and any(  # the images were uploaded from the textures' texels
                 a.material.diffuse_map is not b.material.diffuse_map
+                or a.material.specular_map is not b.material.specular_map
                 for a, b in zip(scene.objects, self.scene.objects, strict=True)):
             return False
         if prepared is None or prepared.capture or any(

@@ -44,7 +44,7 @@ MAX_MODULES = 64
 
 def attributes_of(key: PipelineKey) -> tuple[interfaces.Attribute, ...]:
     """The vertex attributes the program reads, in binding order (one tightly packed buffer each)."""
-    return interfaces.attributes_of(key.program.vertex_normals, key.program.vertex_colors, key.program.diffuse_map)
+    return interfaces.attributes_of(key.program.vertex_normals, key.program.vertex_colors, key.program.texcoords)
 
 
 def _uniform_bindings() -> list:
@@ -98,7 +98,7 @@ class PipelineCache:
             device, vk.VkPipelineLayoutCreateInfo(pSetLayouts=set_layouts), None)
         self._capture_layouts = None
         self._object_index_layout = None
-        self._texture_layouts = None
+        self._texture_layouts = {}  # texture count -> texture_layouts()
 
     def object_index_layout(self):
         """The pipeline layout of frames writing the object_id output: + the object index (a push constant)."""
@@ -109,12 +109,13 @@ class PipelineCache:
                 pSetLayouts=set_layouts, pPushConstantRanges=ranges), None)
         return self._object_index_layout
 
-    def texture_layouts(self):
-        """(set-1 layout, pipeline layout, capture pipeline layout) of programs that sample a diffuse_map:
-        set 0 as for every program, set 1 the texture (renderer/vulkan/textures.py). Made on first use."""
-        if self._texture_layouts is None:
+    def texture_layouts(self, count: int = 1):
+        """(set-1 layout, pipeline layout, capture pipeline layout) of programs that sample `count` textures:
+        set 0 as for every program, set 1 the textures at bindings 0 .. count - 1 (renderer/vulkan/textures.py).
+        Made on first use."""
+        if count not in self._texture_layouts:
             device = self.ctx.device
-            bindings = [texture_set_layout_binding()]
+            bindings = [texture_set_layout_binding(binding) for binding in range(count)]
             texture_set = vk.vkCreateDescriptorSetLayout(
                 device, vk.VkDescriptorSetLayoutCreateInfo(pBindings=bindings), None)
             set_layouts = [self.set_layout, texture_set]
@@ -125,14 +126,14 @@ class PipelineCache:
             capture_sets = [self.capture_layouts()[0], texture_set]
             capture = vk.vkCreatePipelineLayout(device, vk.VkPipelineLayoutCreateInfo(
                 pSetLayouts=capture_sets, pPushConstantRanges=ranges), None)
-            self._texture_layouts = (texture_set, layout, capture)
-        return self._texture_layouts
+            self._texture_layouts[count] = (texture_set, layout, capture)
+        return self._texture_layouts[count]
 
     def layout_of(self, key: PipelineKey):
         """The pipeline layout a program's pipeline is built with and its descriptor sets are bound with."""
         program = key.program
-        if program.diffuse_map:
-            return self.texture_layouts()[2 if program.capture else 1]
+        if program.sampled:
+            return self.texture_layouts(len(program.sampled))[2 if program.capture else 1]
         if program.capture:
             return self.capture_layouts()[1]
         return self.object_index_layout() if "object_id" in program.outputs else self.layout
@@ -280,11 +281,11 @@ class PipelineCache:
         if self._object_index_layout is not None:
             vk.vkDestroyPipelineLayout(device, self._object_index_layout, None)
             self._object_index_layout = None
-        if self._texture_layouts is not None:
-            vk.vkDestroyPipelineLayout(device, self._texture_layouts[2], None)
-            vk.vkDestroyPipelineLayout(device, self._texture_layouts[1], None)
-            vk.vkDestroyDescriptorSetLayout(device, self._texture_layouts[0], None)
-            self._texture_layouts = None
+        for texture_set, layout, capture in self._texture_layouts.values():
+            vk.vkDestroyPipelineLayout(device, capture, None)
+            vk.vkDestroyPipelineLayout(device, layout, None)
+            vk.vkDestroyDescriptorSetLayout(device, texture_set, None)
+        self._texture_layouts = {}
         if self._capture_layouts is not None:
             vk.vkDestroyPipelineLayout(device, self._capture_layouts[1], None)
             vk.vkDestroyDescriptorSetLayout(device, self._capture_layouts[0], None)

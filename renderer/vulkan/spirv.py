@@ -35,6 +35,7 @@ from . import spirvcache
 SHADER_DIR = Path(__file__).resolve().parent.parent.parent / "shaders"
 STAGES = ("vert", "frag")
 MEMORY_ENTRIES = 256  # SPIR-V modules kept in memory per compiler
+BOUND_DIR = "bound"  # in a compile's folder: a fragment shader's copy with its textures' bindings
 
 
 
@@ -69,24 +70,26 @@ class ShaderCompiler:
     # ------------------------------------------------------------ sources
 
     def _stage_plan(self, program: ProgramKey, stage: str) -> tuple[Path | None, str, list[str], dict]:
-        """(user file or None, main source text, include dirs, defines) of one stage."""
+        """(user file or None, main source text, include dirs, defines) of one stage. A fragment shader that
+        declares textures is included as its copy with their bindings (samplers.bound), in BOUND_DIR."""
         user = program.vertex_shader if stage == "vert" else program.fragment_shader
         defines = dict(program.defines())
         includes = [str(d) for d in program.include_dirs] + [str(self.shader_dir)]
         if user is None:
             return None, (self.shader_dir / f"mesh.{stage}").read_text(), includes, defines
         user = Path(user)
+        included = f"{BOUND_DIR}/{user.name}" if program.samplers and stage == "frag" else user.name
         wrapper = ("#version 450\n#extension GL_GOOGLE_include_directive : require\n"
                    f'#include "interface_{stage}.glsl"\n')
         if program.outputs and stage == "frag":
             # The user's main() becomes user_main(), run before the outputs' writes.
-            wrapper += f'#include "outputs_frag.glsl"\n#define main user_main\n#include "{user.name}"\n#undef main\n'
+            wrapper += f'#include "outputs_frag.glsl"\n#define main user_main\n#include "{included}"\n#undef main\n'
             wrapper += "void main() {\n    user_main();\n    write_outputs();\n}\n"
         elif not program.capture:
-            wrapper += f'#include "{user.name}"\n'
+            wrapper += f'#include "{included}"\n'
         else:
             # The user's main() becomes user_main(), run before the capture writes.
-            wrapper += f'#include "capture_{stage}.glsl"\n#define main user_main\n#include "{user.name}"\n#undef main\n'
+            wrapper += f'#include "capture_{stage}.glsl"\n#define main user_main\n#include "{included}"\n#undef main\n'
             capture = "capture_vertex" if stage == "vert" else "capture_fragment"
             wrapper += f"void main() {{\n    user_main();\n    {capture}();\n}}\n"
         return user, wrapper, [str(user.parent)] + includes, defines
@@ -159,6 +162,14 @@ class ShaderCompiler:
                 else:
                     source = Path(tmp) / f"main.{stage}"
                     source.write_text(text)
+                    if f'#include "{BOUND_DIR}/' in text:  # the user's file with its samplers' bindings
+                        copy = Path(tmp) / BOUND_DIR / user.name
+                        copy.parent.mkdir(exist_ok=True)
+                        from .. import files
+                        from ..scene import samplers
+
+                        copy.write_text(samplers.bound(files.read_regular(user, "shader").decode("utf-8", "replace")))
+                        folders.bind(str(copy.parent), str(user.parent))
                 target, depfile = Path(tmp) / f"{stage}.spv", Path(tmp) / f"{stage}.d"
                 cmd = [self._glslang, "-V", "--target-env", "vulkan1.3", "-S", stage, "-o", str(target),
                        "--depfile", str(depfile)]
@@ -204,6 +215,7 @@ class _Aliases:
     def __init__(self, tmp: str):
         self._tmp = tmp
         self._links: dict[str, str] = {}  # user's folder -> alias
+        self._copies: dict[str, str] = {}  # folder of rewritten copies -> the user's folder they stand for
 
     def alias(self, folder: str) -> str:
         if self._PLAIN.fullmatch(folder):
@@ -214,10 +226,17 @@ class _Aliases:
             self._links[folder] = link
         return self._links[folder]
 
+    def bind(self, copies: str, folder: str):
+        """`copies` holds files standing for the same names in `folder`: what glslang reports there is the user's."""
+        self._copies[copies] = folder
+
     def real(self, path: str) -> str:
         for folder, link in self._links.items():
             if path == link or path.startswith(link + "/"):
                 return folder + path[len(link):]
+        for copies, folder in self._copies.items():
+            if path.startswith(copies + "/"):
+                return folder + path[len(copies):]
         return path
 
 

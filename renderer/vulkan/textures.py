@@ -1,10 +1,11 @@
 """Texture images for the fragment stage: a frame's `Texture`s -> sampled images, samplers, descriptor sets.
 
-Made only for frames whose variant samples a diffuse_map (ProgramKey.diffuse_map). Each distinct
-texture becomes one optimal-tiled RGBA8 image (R8G8B8A8_SRGB with srgb = true) of one mip level,
-filled once from a staging buffer by a one-time command buffer, then kept in SHADER_READ_ONLY_OPTIMAL;
-each textured object gets a descriptor set (set 1, binding 0: its material's diffuse_map) with the
-texture's sampler. What the sampler settings mean for the values sampled: docs/textures.md.
+Made only for frames whose variant samples a texture (ProgramKey.sampled: a diffuse_map, a specular_map, a
+custom shader's samplers). Each distinct texture becomes one optimal-tiled RGBA8 image (R8G8B8A8_SRGB with
+srgb = true) of one mip level, filled once from a staging buffer by a one-time command buffer, then kept in
+SHADER_READ_ONLY_OPTIMAL; each textured object gets a descriptor set (set 1, binding k: the k-th texture its
+program samples) with the textures' samplers. What the sampler settings mean for the values sampled:
+docs/textures.md.
 """
 
 from __future__ import annotations
@@ -19,11 +20,11 @@ from .waits import wait_for_fence
 WRAPS = {"repeat": vk.VK_SAMPLER_ADDRESS_MODE_REPEAT, "clamp": vk.VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE,
          "mirror": vk.VK_SAMPLER_ADDRESS_MODE_MIRRORED_REPEAT}
 FILTERS = {"nearest": vk.VK_FILTER_NEAREST, "linear": vk.VK_FILTER_LINEAR}
-TEXTURE_BINDING = 0  # in set 1: layout(set = 1, binding = 0) uniform sampler2D diffuse_map (mesh.frag)
 
 
-def texture_set_layout_binding():
-    return vk.VkDescriptorSetLayoutBinding(binding=TEXTURE_BINDING,
+def texture_set_layout_binding(binding: int = 0):
+    """Set 1, binding k: the k-th texture of ProgramKey.sampled (mesh.frag's diffuse_map is binding 0)."""
+    return vk.VkDescriptorSetLayoutBinding(binding=binding,
                                            descriptorType=vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
                                            descriptorCount=1, stageFlags=vk.VK_SHADER_STAGE_FRAGMENT_BIT)
 
@@ -31,37 +32,41 @@ def texture_set_layout_binding():
 class FrameTextures:
     """The sampled images and samplers of one frame's textures, and one descriptor set per textured object."""
 
-    def __init__(self, ctx: VulkanContext, resources: Resources, set_layout, textures: list[Texture | None]):
-        """`textures`: per object, the diffuse_map its program samples, or None."""
+    def __init__(self, ctx: VulkanContext, resources: Resources, set_layouts: list, textures: list[tuple]):
+        """`textures`: per object, the textures its program samples in binding order (() for none), with
+        `set_layouts`: per object, its set-1 layout (pipelines.texture_layouts), or None."""
         self.ctx = ctx
         self.samplers = []
         self.pool = None
         self._images = {}  # id(texture) -> Image
         self.sets: list = [None] * len(textures)
         device = ctx.device
-        distinct = {id(t): t for t in textures if t is not None}
+        distinct = {id(t): t for sampled in textures for t in sampled}
         for key, texture in distinct.items():
             self._images[key] = self._upload(resources, texture)
-        count = sum(t is not None for t in textures)
-        sizes = [vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, descriptorCount=count)]
+        count = sum(bool(sampled) for sampled in textures)
+        sizes = [vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                                         descriptorCount=sum(len(sampled) for sampled in textures))]
         self.pool = vk.vkCreateDescriptorPool(device, vk.VkDescriptorPoolCreateInfo(maxSets=count, pPoolSizes=sizes),
                                               None)
         samplers = {}
-        for i, texture in enumerate(textures):
-            if texture is None:
+        for i, sampled in enumerate(textures):
+            if not sampled:
                 continue
-            if id(texture) not in samplers:
-                samplers[id(texture)] = self._sampler(texture)
-            layouts = [set_layout]
+            layouts = [set_layouts[i]]
             descriptor_set = vk.vkAllocateDescriptorSets(device, vk.VkDescriptorSetAllocateInfo(
                 descriptorPool=self.pool, pSetLayouts=layouts))[0]
-            image_info = [vk.VkDescriptorImageInfo(sampler=samplers[id(texture)],
-                                                   imageView=self._images[id(texture)].view,
-                                                   imageLayout=vk.VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL)]
-            writes = [vk.VkWriteDescriptorSet(dstSet=descriptor_set, dstBinding=TEXTURE_BINDING, descriptorCount=1,
-                                              descriptorType=vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
-                                              pImageInfo=image_info)]
-            vk.vkUpdateDescriptorSets(device, 1, writes, 0, None)
+            writes = []
+            for binding, texture in enumerate(sampled):
+                if id(texture) not in samplers:
+                    samplers[id(texture)] = self._sampler(texture)
+                image_info = [vk.VkDescriptorImageInfo(sampler=samplers[id(texture)],
+                                                       imageView=self._images[id(texture)].view,
+                                                       imageLayout=vk.VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL)]
+                writes.append(vk.VkWriteDescriptorSet(
+                    dstSet=descriptor_set, dstBinding=binding, descriptorCount=1,
+                    descriptorType=vk.VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, pImageInfo=image_info))
+            vk.vkUpdateDescriptorSets(device, len(writes), writes, 0, None)
             self.sets[i] = descriptor_set
 
     def _sampler(self, texture: Texture):
