@@ -6,7 +6,10 @@
 //
 // Varyings, interpolated perspective-correctly: world_position, world_normal (not normalized; zero
 // for objects without normals), vertex_color (the object's vertex colors, else its material diffuse
-// with alpha 1). Uniforms and lighting functions: as for vertex shaders (see interface_vert.glsl).
+// with alpha 1); uv (the mesh's texture coordinates) when the file declares a texture and the object
+// has them and the built-in vertex stage. Uniforms and lighting functions: as for vertex shaders (see
+// interface_vert.glsl). Textures: `uniform sampler2D NAME;` on a line of its own in the shader file
+// samples the [[textures]] entry NAME; the renderer binds it (docs/shaders.md).
 #include "uniforms.glsl"
 #include "precision.glsl"
 

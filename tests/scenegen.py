@@ -413,7 +413,8 @@ def generate_textured(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
     textures (sizes 1-64 a side, powers of two and not, every wrap mode and filter, sRGB or not) as the diffuse_map
     of most materials, texture coordinates on raw triangles (within [0, 1], up to +-40 or tiny ranges),
     and a textured material on most triangle objects (the built-ins' and spot.obj's own coordinates); then
-    from a third generator, a specular_map on some of the materials of Phong and Blinn objects."""
+    from a third generator, specular maps on copies of some textured materials, for their Phong and Blinn
+    objects."""
     return dumps(generate_textured_document(seed, scene_dir))
 
 
@@ -425,27 +426,31 @@ def generate_textured_document(seed: int, scene_dir: str | os.PathLike = ROOT) -
 
 
 def _specular_maps(rng: random.Random, doc: dict):
-    """From a third generator (the draws above keep theirs): a specular_map on some of the textured materials
-    whose every object lights per fragment (Phong or Blinn: the models that take one), beside the
-    diffuse_map or in its place, on a material with a specular color."""
+    """From a third generator (the draws above keep theirs): for some textured materials, a copy with a
+    specular_map (beside the diffuse_map or in its place, with a specular color) that most of the material's
+    Phong and Blinn objects take instead (the models that apply one; its other objects keep the original)."""
     default = "unlit" if doc["camera"]["projection"] == "screen" else "phong"
-    shadings: dict[str, set] = {}
-    for obj in doc["objects"]:
-        if "material" in obj:
-            shadings.setdefault(obj["material"], set()).add(obj.get("shading", default))
     names = [t["name"] for t in doc.get("textures", [])]
-    for m in doc.get("materials", []):
-        if "diffuse_map" not in m or not shadings.get(m["name"], set()) <= {"phong", "blinn"}:
+    materials = doc.get("materials", [])
+    taken = {m["name"] for m in materials}
+    for m in list(materials):
+        users = [o for o in doc["objects"] if o.get("material") == m["name"]
+                 and o.get("shading", default) in ("phong", "blinn")]
+        if "diffuse_map" not in m or not users or rng.random() < 0.2:
             continue
-        r = rng.random()
-        if r < 0.5:
-            continue
-        m["specular_map"] = rng.choice(names)
-        if r > 0.8:
-            del m["diffuse_map"]
-        if not any(m.get("specular", [0.0])):
-            m["specular"] = [round(rng.uniform(0.2, 1.0), 4) for _ in range(3)]
-            m.setdefault("shininess", rng.choice([1, 8, 32, 100]))
+        copy = dict(m, name=f"{m['name']}_specular", specular_map=rng.choice(names))
+        while copy["name"] in taken:
+            copy["name"] += "_"
+        taken.add(copy["name"])
+        if rng.random() < 0.3:
+            del copy["diffuse_map"]
+        if not any(copy.get("specular", [0.0])):
+            copy["specular"] = [round(rng.uniform(0.2, 1.0), 4) for _ in range(3)]
+            copy["shininess"] = rng.choice([0, 1, 8, 32, 100])
+        materials.append(copy)
+        for obj in users:
+            if rng.random() < 0.8:
+                obj["material"] = copy["name"]
 
 
 class _Textures:
