@@ -373,3 +373,13 @@ def test_diffuse_and_specular_maps_together_are_equivalent(vulkan):
     """)
     result = compare_scene(parse_scene(text, "maps.toml"), vulkan)
     assert result.equivalent and all(stage.mismatches == 0 for stage in result.stages.values()), result.table()
+
+
+@pytest.mark.parity
+def test_a_sampler_declared_in_an_included_file_is_named_there(vulkan, tmp_path):
+    (tmp_path / "lib.glsl").write_text("// helpers\nuniform sampler2D checker;\n")
+    path = _write(tmp_path, FRAG.replace("uniform sampler2D checker;", '#include "lib.glsl"'))
+    with pytest.raises(InputError) as info:
+        vulkan.render(load_scene(path))
+    message = str(info.value)
+    assert "lib.glsl:2:" in message and "not in an included file" in message and "bound/" not in message

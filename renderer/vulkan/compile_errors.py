@@ -13,6 +13,7 @@ the error path only, so a successful compile pays nothing for it.
   the expansion and not written on the line itself, or (a syntax error names no token) the error
   goes away when that define alone expands to `0`.
 - `#version` in a user file: the renderer supplies it with the interface header, so say that.
+- A sampler declared in an included file: the renderer binds only the shader file's own, so say that.
 """
 
 from __future__ import annotations
@@ -85,6 +86,10 @@ def _explain(file: str, line: int | None, message: str, stage: str, defines: dic
     if message.startswith("'#version'"):
         return (f"'#version' : the renderer supplies #version and the interface header "
                 f"(shaders/interface_{stage}.glsl) before this file; remove this line")
+    if message.startswith("'binding' : sampler/texture/image requires layout(binding=X)"):
+        # The renderer binds the samplers it finds in the shader file itself (renderer/scene/samplers.py).
+        return (message + "; the renderer binds a texture declared as `uniform sampler2D NAME;` in the "
+                "fragment shader file itself, not in an included file (docs/shaders.md)")
     if not line:
         return message
     try:
