@@ -99,12 +99,14 @@ def scene_files(scene) -> set:
     from pathlib import Path
 
     files = {Path(scene.path).resolve()}
-    files |= {m.diffuse_map.source for m in scene.materials if m.diffuse_map is not None and m.diffuse_map.source}
+    files |= {t.source for m in scene.materials for t in (m.diffuse_map, m.specular_map)
+              if t is not None and t.source}
     for obj in scene.objects:
         if obj.mesh.source is not None:
             files.add(obj.mesh.source)
         if obj.shader is not None:
             files |= {p for p in (obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}
+            files |= {t.source for t in obj.shader.textures if t.source}
     return files
 
 

@@ -383,3 +383,17 @@ def test_a_sampler_declared_in_an_included_file_is_named_there(vulkan, tmp_path)
         vulkan.render(load_scene(path))
     message = str(info.value)
     assert "lib.glsl:2:" in message and "not in an included file" in message and "bound/" not in message
+
+
+@pytest.mark.unit
+def test_texture_files_sampled_by_a_specular_map_or_a_shader_are_the_scenes_inputs(tmp_path):
+    from PIL import Image
+
+    from renderer.cliargs import scene_files
+
+    Image.fromarray(np.zeros((2, 2, 3), np.uint8), "RGB").save(tmp_path / "wood.png")
+    wood = 'file = "wood.png"'
+    path = _write(tmp_path, scene=SCENE.replace('procedural = "checker"\nsize = [8, 8]\nsquares = 4', wood))
+    assert (tmp_path / "wood.png").resolve() in scene_files(load_scene(path))
+    plane = PLANE.replace('procedural = "checker"\nsize = [2, 2]\nsquares = 2', wood)
+    assert (tmp_path / "wood.png").resolve() in scene_files(parse_scene(plane, str(path), base_dir=tmp_path))
