@@ -1,7 +1,8 @@
 """Pipelines: a `PipelineKey` and the frame's target formats -> a VkPipeline, built once and counted.
 
-One descriptor-set layout serves every program (binding 0: frame block, binding 1:
-object block with a dynamic offset). SPIR-V comes from `spirv.ShaderCompiler` by
+One descriptor-set layout serves every program as set 0 (binding 0: frame block, binding 1:
+object block with a dynamic offset); a program that samples k textures adds set 1 with bindings
+0 .. k - 1 (texture_layouts, one per k). SPIR-V comes from `spirv.ShaderCompiler` by
 the key's `ProgramKey`; light count and specular on/off go in as specialization
 constants. `PipelineCache.built` counts pipelines actually created.
 
