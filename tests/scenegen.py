@@ -525,7 +525,7 @@ class _Textures:
 
 def generate_transparent(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
     """The TOML text of transparent scene number `seed`: textured scene `seed` (generate_textured: the same
-    draws, so its seeds keep their scenes), in rgba8 (blending is offered there only), then from a third
+    draws, so its seeds keep their scenes), in rgba8 (blending is offered there only), then from its own
     generator seeded by the same number: most materials transparent, with opacities from 0 to 1 (0, 1 with
     blend = "add", and values between), blend "alpha" or "add", and most objects without a material given
     a transparent one, so that transparent objects overlap each other and the opaque ones."""
@@ -545,8 +545,8 @@ def generate_transparent_document(seed: int, scene_dir: str | os.PathLike = ROOT
             m["opacity"] = rng.choice([0.0, round(rng.random(), 4), round(rng.random(), 4), 0.5])
         if rng.random() < 0.25:
             m["blend"] = "add"
-    # A material with a diffuse_map goes only to objects that can sample it: the others take plain ones.
-    plain = [m["name"] for m in materials if "diffuse_map" not in m and (
+    # A material with a map goes only to objects that can sample it: the others take plain ones.
+    plain = [m["name"] for m in materials if "diffuse_map" not in m and "specular_map" not in m and (
         m.get("opacity", 1.0) < 1.0 or m.get("blend") == "add")]
     for obj in doc["objects"]:
         if "material" not in obj and rng.random() < 0.8:
