@@ -27,6 +27,7 @@ import numpy as np
 
 from renderer import interfaces
 from renderer.errors import InputError
+from renderer.scene import variant
 from renderer.scene.model import Scene
 from renderer.scene.prepared import PreparedScene, as_prepared
 
@@ -53,7 +54,7 @@ class Draw:
     fragment_twin: object = None  # the custom fragment shader's numpy twin, if any
     greater: bool = False  # reversed Z: the depth test is GREATER
     tile_rows: dict = field(default_factory=dict)  # (tile row, tile column) -> the rows to draw there (_bin)
-    diffuse_map: object = None  # the Texture the fragment stage samples (key.program.diffuse_map)
+    textures: tuple = ()  # the Textures the fragment stage samples, in key.program.sampled's order
 
 
 @dataclass
@@ -109,7 +110,7 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
                                    twins.get("vertex"), geometry.texcoords)
     else:  # renderer compare: the downstream stages re-run from the other implementation's vertex outputs
         vertex = vertex_outputs
-        if key.program.diffuse_map and interfaces.UV.name not in vertex:
+        if key.program.texcoords and interfaces.UV.name not in vertex:
             # Not captured: mesh.vert copies the texcoord attribute to uv unchanged, on both sides.
             vertex = dict(vertex, **{interfaces.UV.name: geometry.texcoords})
     smooth_names, flat_names = shaders.varying_names(key)
@@ -175,7 +176,7 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
                 twins.get("fragment"), scene.render.reversed_z, tile_rows,
-                obj.material.diffuse_map if key.program.diffuse_map else None)
+                variant.sampled_textures(obj, key.program))
 
 
 def drawing_order(prepared: PreparedScene, draws: list) -> list:
@@ -453,7 +454,7 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
     varyings = {name: interpolated[:, c:c + n] for name, c, n in d.smooth}
     for name, values in d.flat.items():
         varyings[name] = values[prim]
-    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, _bound_map(d, prim, x, y))
+    color = shaders.mesh_frag(d.key, d.uniforms, varyings, len(shaded), d.fragment_twin, _bound_textures(d, prim, x, y))
     encoded = output.encode(color, fmt)
     if mode:
         source = encoded if inverse is None else encoded[inverse]
@@ -485,18 +486,26 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
             arr[yy, xx, s] = varyings[name][inverse].astype(np.float32) if name in varyings else np.nan
 
 
-def _bound_map(d: Draw, prim, x, y):
-    """The texture the fragment stage samples: with mipmaps, bound with the texture coordinates at the
-    top-left, top-right and bottom-left pixels of each fragment's aligned 2x2 quad, evaluated from the same
-    planes whether or not the primitive covers them (lavapipe runs all four as helpers, sample.AtQuads)."""
-    tex = d.diffuse_map
-    if tex is None or not tex.mipmaps:
-        return tex
+def _bound_textures(d: Draw, prim, x, y) -> tuple:
+    """The textures the fragment stage samples, in binding order; a mipmapped one sampled by a built-in model
+    at `uv` is bound with the texture coordinates at the top-left, top-right and bottom-left pixels of each
+    fragment's aligned 2x2 quad, evaluated from the same planes whether or not the primitive covers them
+    (lavapipe runs all four as helpers, sample.AtQuads). A custom shader's twin samples at coordinates of its
+    own, which the reference has only at the fragments it shades: a mipmapped texture there is refused."""
+    if not any(tex.mipmaps for tex in d.textures):
+        return d.textures
+    if d.key.program.samplers:
+        named = ", ".join(name for name, tex in zip(d.key.program.sampled, d.textures, strict=True) if tex.mipmaps)
+        raise InputError(f"the reference does not reproduce mipmapped sampling in a custom shader's twin (the "
+                         f"level of detail needs the twin's coordinates at each quad's helper pixels): "
+                         f"texture {named} of object {d.index}; set mipmaps = false to compare, or render "
+                         "on Vulkan only")
     column = next(c for name, c, n in d.smooth if name == interfaces.UV.name)
     x0, y0 = x & ~1, y & ~1
     corners = [interpolate.at_centers(d.planes, prim, qx, qy)[:, column:column + 2]
                for qx, qy in ((x0, y0), (x0 + 1, y0), (x0, y0 + 1))]
-    return sample.AtQuads(tex, np.stack(corners, axis=1).astype(np.float32, copy=False))
+    at_quads = np.stack(corners, axis=1).astype(np.float32, copy=False)
+    return tuple(sample.AtQuads(tex, at_quads) if tex.mipmaps else tex for tex in d.textures)
 
 
 def _last_of_each(sample_id: np.ndarray, rounds: list) -> np.ndarray:

@@ -412,13 +412,16 @@ def generate_textured(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
     keep their scenes), then from a second generator seeded by the same number, 1-3 procedural checker
     textures (sizes 1-64 a side, powers of two and not, every wrap mode and filter, sRGB or not) as the diffuse_map
     of most materials, texture coordinates on raw triangles (within [0, 1], up to +-40 or tiny ranges),
-    and a textured material on most triangle objects (the built-ins' and spot.obj's own coordinates)."""
+    and a textured material on most triangle objects (the built-ins' and spot.obj's own coordinates); then
+    from a third generator, specular maps on copies of some textured materials, for their Phong and Blinn
+    objects."""
     return dumps(generate_textured_document(seed, scene_dir))
 
 
 def generate_textured_document(seed: int, scene_dir: str | os.PathLike = ROOT) -> dict:
     doc = generate_document(seed, scene_dir)
     _Textures(random.Random(f"textured-{seed}")).apply(doc)
+    _specular_maps(random.Random(f"specular-{seed}"), doc)
     return doc
 
 
@@ -436,6 +439,34 @@ def generate_mipmapped_document(seed: int, scene_dir: str | os.PathLike = ROOT) 
         if rng.random() < 0.7:
             texture["mipmaps"] = True
     return doc
+
+
+def _specular_maps(rng: random.Random, doc: dict):
+    """From a third generator (the draws above keep theirs): for some textured materials, a copy with a
+    specular_map (beside the diffuse_map or in its place, with a specular color) that most of the material's
+    Phong and Blinn objects take instead (the models that apply one; its other objects keep the original)."""
+    default = "unlit" if doc["camera"]["projection"] == "screen" else "phong"
+    names = [t["name"] for t in doc.get("textures", [])]
+    materials = doc.get("materials", [])
+    taken = {m["name"] for m in materials}
+    for m in list(materials):
+        users = [o for o in doc["objects"] if o.get("material") == m["name"]
+                 and o.get("shading", default) in ("phong", "blinn")]
+        if "diffuse_map" not in m or not users or rng.random() < 0.2:
+            continue
+        copy = dict(m, name=f"{m['name']}_specular", specular_map=rng.choice(names))
+        while copy["name"] in taken:
+            copy["name"] += "_"
+        taken.add(copy["name"])
+        if rng.random() < 0.3:
+            del copy["diffuse_map"]
+        if not any(copy.get("specular", [0.0])):
+            copy["specular"] = [round(rng.uniform(0.2, 1.0), 4) for _ in range(3)]
+            copy["shininess"] = rng.choice([0, 1, 8, 32, 100])
+        materials.append(copy)
+        for obj in users:
+            if rng.random() < 0.8:
+                obj["material"] = copy["name"]
 
 
 class _Textures:
@@ -510,7 +541,7 @@ class _Textures:
 
 def generate_transparent(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
     """The TOML text of transparent scene number `seed`: textured scene `seed` (generate_textured: the same
-    draws, so its seeds keep their scenes), in rgba8 (blending is offered there only), then from a third
+    draws, so its seeds keep their scenes), in rgba8 (blending is offered there only), then from its own
     generator seeded by the same number: most materials transparent, with opacities from 0 to 1 (0, 1 with
     blend = "add", and values between), blend "alpha" or "add", and most objects without a material given
     a transparent one, so that transparent objects overlap each other and the opaque ones."""
@@ -530,8 +561,8 @@ def generate_transparent_document(seed: int, scene_dir: str | os.PathLike = ROOT
             m["opacity"] = rng.choice([0.0, round(rng.random(), 4), round(rng.random(), 4), 0.5])
         if rng.random() < 0.25:
             m["blend"] = "add"
-    # A material with a diffuse_map goes only to objects that can sample it: the others take plain ones.
-    plain = [m["name"] for m in materials if "diffuse_map" not in m and (
+    # A material with a map goes only to objects that can sample it: the others take plain ones.
+    plain = [m["name"] for m in materials if "diffuse_map" not in m and "specular_map" not in m and (
         m.get("opacity", 1.0) < 1.0 or m.get("blend") == "add")]
     for obj in doc["objects"]:
         if "material" not in obj and rng.random() < 0.8:
