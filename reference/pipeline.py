@@ -495,11 +495,13 @@ def _bound_textures(d: Draw, prim, x, y) -> tuple:
     if not any(tex.mipmaps for tex in d.textures):
         return d.textures
     if d.key.program.samplers:
-        named = ", ".join(name for name, tex in zip(d.key.program.sampled, d.textures, strict=True) if tex.mipmaps)
+        tex = next(tex for tex in d.textures if tex.mipmaps)
+        where = tex.origin or None
         raise InputError(f"the reference does not reproduce mipmapped sampling in a custom shader's twin (the "
-                         f"level of detail needs the twin's coordinates at each quad's helper pixels): "
-                         f"texture {named} of object {d.index}; set mipmaps = false to compare, or render "
-                         "on Vulkan only")
+                         f"level of detail needs the twin's coordinates at each quad's helper pixels): texture "
+                         f"'{tex.name}', sampled by object {d.index}; set mipmaps = false to compare, or render "
+                         "on Vulkan only", file=where.file if where else None, line=where.line if where else None,
+                         key="mipmaps")
     column = next(c for name, c, n in d.smooth if name == interfaces.UV.name)
     x0, y0 = x & ~1, y & ~1
     corners = [interpolate.at_centers(d.planes, prim, qx, qy)[:, column:column + 2]

@@ -285,3 +285,23 @@ def test_tiny_and_huge_uv_scales_on_a_receding_plane(render, size, scale):
                  .build())
         gpu, ref = render(scene), reference.render(scene, "fp32")
         assert np.array_equal(gpu[..., :3], ref[..., :3]), (filt, wrap, srgb)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("command", ["render", "compare"])
+def test_a_custom_shaders_mipmapped_sampler_is_refused_by_the_reference_alone(command, tmp_path, capsys):
+    """The Vulkan render of a custom shader sampling a mipmapped texture is drawn; the reference (and so
+    compare) refuses it in one line naming the texture's file and line, and writes nothing."""
+    from test_robust import one_error_line, run_cli
+
+    scene = Path(__file__).resolve().parent.parent / "scenes" / "two_textures.toml"
+    out = tmp_path / "out.png"
+    code, _, err = run_cli(capsys, "render", scene, "--set", "textures.0.mipmaps=true", "-o", out)
+    assert code == 0 and out.exists(), err
+    out.unlink()
+    args = ["--backend", "reference", "-o", out] if command == "render" else []
+    code, _, err = run_cli(capsys, command, scene, "--set", "textures.0.mipmaps=true", *args)
+    line = one_error_line(err)
+    assert code == 2 and not out.exists(), line
+    assert line.startswith(f"error: {scene}:30: mipmaps: "), line
+    assert "texture 'checker'" in line and "mipmaps = false" in line, line
