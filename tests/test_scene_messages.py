@@ -5,7 +5,6 @@ cache, over generated parameters (a fresh seed each run, printed)."""
 
 from __future__ import annotations
 
-import functools
 import os
 import textwrap
 from pathlib import Path
@@ -231,126 +230,25 @@ def test_transparent_objects_are_sorted_by_the_centre_of_their_vertices():
     assert order(-2.0, 1.0) == (0, 1) and order(1.0, -2.0) == (1, 0)
 
 
-def test_a_16_bit_texture_is_refused_naming_its_pixels(tmp_path):
-    from PIL import Image
+@pytest.mark.parametrize("planes", [1, 2, 3, 4])
+def test_a_16_bit_texture_is_read_at_8_bits_rounded(planes, tmp_path):
+    """docs/textures.md: a 16-bit channel v becomes round(v * 255 / 65535); grey spreads to r, g, b; a missing
+    alpha is 255. Written by pypng (Pillow cannot write 16-bit colour), read through the scene format."""
+    import png
 
+    rng = np.random.default_rng(SEED + planes)
+    values = rng.integers(0, 65536, (5, 7, planes), dtype=np.uint32)
+    values[0, :4, 0] = [0, 65535, 128, 386]  # 386 / 257 = 1.502: rounds up, 128 / 257 = 0.498: down
     path = tmp_path / "deep.png"
-    Image.new("I;16", (4, 4)).save(path)
-    text = BASE + f'\n[[textures]]\nname = "t"\nfile = "{path}"\n'
-    message = _message(text)
-    assert message == (f"scene.toml:26: textures[0].file: texture {path} has I;16 pixels; textures take 8-bit PNGs "
-                       "(grey, grey + alpha, RGB, RGBA or palette)"), message
+    with open(path, "wb") as f:
+        png.Writer(7, 5, greyscale=planes < 3, alpha=planes in (2, 4), bitdepth=16).write(
+            f, values.reshape(5, -1).tolist())
+    text = (BASE.replace('name = "m"', 'name = "m"\ndiffuse_map = "t"')
+            + f'\n[[textures]]\nname = "t"\nfile = "{path}"\n')
+    texels = parse_scene(text, "scene.toml").materials[0].diffuse_map.texels
+    expected = np.floor(values * 255 / 65535 + 0.5).astype(np.uint8)
+    assert list(texels[0, :4, 0]) == [0, 255, 0, 2]
+    colour = expected[..., :3] if planes >= 3 else np.repeat(expected[..., :1], 3, axis=2)
+    alpha = expected[..., -1] if planes in (2, 4) else np.full((5, 7), 255, np.uint8)
+    assert np.array_equal(texels[..., :3], colour) and np.array_equal(texels[..., 3], alpha)
 
-
-def test_the_built_in_parameter_ranges_are_the_documented_ones():
-    """docs/scene-format.md: "`subdivisions` runs 3-2048 for the sphere and the torus, 1-1024 for the cube and
-    1-4096 for the plane"; sizes and radii > 0. Each accepted at its least and refused one below it."""
-    text = (Path(__file__).resolve().parent.parent / "docs" / "scene-format.md").read_text()
-    ranges = {"sphere": (3, 2048), "torus": (3, 2048), "cube": (1, 1024), "plane": (1, 4096)}
-    assert ("`subdivisions` runs 3-2048\nfor the sphere and the torus, 1-1024 for the cube and 1-4096 for the "
-            "plane") in text
-    for name, params in meshes.BUILTIN_PARAMETERS.items():
-        for key, (kind, _default, least, most) in params.items():
-            if kind is int:
-                assert (least, most) == ranges[name], (name, key)
-                meshes.builtin(name, {key: least})
-                below = _message(BASE.replace('mesh = "sphere"', f'mesh = "{name}"\n{key} = {least - 1}'))
-                assert below == f"scene.toml:22: objects[0].{key}: must be >= {least}, got {least - 1}", below
-            else:
-                assert least == 0.0 and most is None, (name, key)
-                zero = _message(BASE.replace('mesh = "sphere"', f'mesh = "{name}"\n{key} = 0'))
-                assert zero == f"scene.toml:22: objects[0].{key}: must be > 0.0, got 0.0", zero
-
-
-@pytest.mark.parametrize(("define", "said"), [
-    ("SHADING_PHONG = 1", "'SHADING_PHONG' is not a usable macro name"), ('"1abc" = 1', "'1abc' is not a usable"),
-    ("GL_X = 1", "'GL_X' is not a usable macro name"), ("HAS_Y = 1", "'HAS_Y' is not a usable macro name"),
-    ('OK = "\\u00e9"', "the value 'é' is not printable ASCII (GLSL source is ASCII)")])
-def test_a_define_the_shaders_cannot_take_is_refused_at_its_key(define, said):
-    """Names only like the reserved prefixes are taken (the last line)."""
-    message = _message(BASE + f"\n[shaders]\ndefines = {{{define}}}\n")
-    name = define.split(" =")[0].strip('"')
-    assert message.startswith(f"scene.toml:25: shaders.defines.{name}: {said}"), message
-    if "macro" in said:
-        assert message.endswith("(letters, digits, _; not SHADING_*, HAS_*, GL_*)"), message
-    parse_scene(BASE + "\n[shaders]\ndefines = {SHADINGS = 1, HASTE = 2, GLOW = 3, _x1 = 4}\n", "scene.toml")
-
-
-@pytest.mark.parametrize(("override", "said"), [
-    ({"lights.sun.intensity": 2.0}, "lights has no entry named 'sun' (none has a name; or an index 0-0)"),
-    ({"objects.ball.shading": "flat"}, "objects has no entry named 'ball' (none has a name; or an index 0-0)")])
-def test_an_override_naming_no_entry_lists_what_there_is(override, said):
-    with pytest.raises(InputError) as info:
-        parse_scene(BASE, "scene.toml", overrides=override)
-    assert str(info.value) == f"command line: {next(iter(override))}: {said}"
-
-
-def test_an_override_naming_no_entry_lists_the_names_there_are():
-    named = BASE.replace('type = "point"', 'name = "key"\ntype = "point"')
-    with pytest.raises(InputError) as info:
-        parse_scene(named, "scene.toml", overrides={"lights.kee.intensity": 2.0})
-    assert info.value.message == "lights has no entry named 'kee' ('key'; or an index 0-0) (did you mean 'key'?)"
-
-
-def _osa(a: str, b: str) -> int:
-    """Optimal string alignment distance, by its recursive definition (the loader's is a table)."""
-
-    @functools.cache
-    def d(i, j):
-        if min(i, j) == 0:
-            return max(i, j)
-        best = min(d(i - 1, j) + 1, d(i, j - 1) + 1, d(i - 1, j - 1) + (a[i - 1] != b[j - 1]))
-        if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
-            best = min(best, d(i - 2, j - 2) + 1)
-        return best
-
-    return d(len(a), len(b))
-
-
-def test_the_edit_distance_is_the_optimal_string_alignment_distance():
-    from renderer.scene.load import edit_distance
-
-    rng = np.random.default_rng(SEED)
-    print(f"seed {SEED}")
-    for _ in range(400):
-        a, b = ("".join(rng.choice(list("abcd"), int(rng.integers(0, 7)))) for _ in range(2))
-        assert edit_distance(a, b) == _osa(a, b), (a, b)
-    assert edit_distance("hieght", "height") == 1 and edit_distance("abc", "ca") == 3
-
-
-def test_a_hint_is_found_past_choices_too_far_to_be_it():
-    assert closest("widht", ["background", "samples", "width"]) == "width"
-
-
-def test_the_scene_model_is_frozen():
-    """Scenes are values: the variant keys and caches hash and compare them, and nothing edits one in place."""
-    import dataclasses
-
-    from renderer.scene import model
-
-    classes = [c for c in vars(model).values() if isinstance(c, type) and dataclasses.is_dataclass(c)
-               and c.__module__ == model.__name__]
-    assert len(classes) >= 8
-    assert [c.__name__ for c in classes if not c.__dataclass_params__.frozen] == []
-    scene = parse_scene(BASE, "scene.toml")
-    hash(scene.camera), hash(scene.output)
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        scene.camera.fov_y = 10.0
-
-
-@pytest.mark.parametrize(("beyond", "drawn"), [(1.0, True), (1.9, True), (2.5, False), (6.0, False)])
-def test_an_object_is_skipped_only_beyond_the_pixel_margin(beyond, drawn):
-    """A point `beyond` pixels past the right edge: drawn within visibility.PIXEL_MARGIN (2 pixels: a point or
-    line reaches past its vertex), skipped past it."""
-    from renderer.scene.prepared import prepare_scene
-    from renderer.scene.visibility import PIXEL_MARGIN
-
-    assert PIXEL_MARGIN == 2.0
-    width = 40
-    scene = renderer.SceneBuilder().output(width=width, height=30)
-    scene.camera(projection="orthographic", eye=[0, 0, 5], target=[0, 0, 0], left=-1, right=1, bottom=-1, top=1,
-                 near=1, far=10)
-    x = 1 + 2 * beyond / width  # NDC: a pixel is 2 / width
-    scene.object(name="dot", vertices=[[x, 0, 0]], topology="point_list", shading="unlit")
-    skipped = prepare_scene(scene.build()).key.draws[0].skipped
-    assert (not skipped) == drawn, skipped

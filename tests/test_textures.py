@@ -158,20 +158,27 @@ def test_the_teapot_and_custom_shaders_take_no_map():
 
 
 @pytest.mark.unit
-def test_png_files_of_every_8_bit_kind_become_rgba8(tmp_path):
+def test_png_files_of_every_kind_become_rgba8(tmp_path):
     rgb = np.random.default_rng(1).integers(0, 256, (3, 5, 3), dtype=np.uint8)
     Image.fromarray(rgb, "RGB").save(tmp_path / "rgb.png")
     Image.fromarray(rgb[..., 0], "L").save(tmp_path / "grey.png")
     Image.fromarray(rgb[..., 0], "L").convert("P").save(tmp_path / "palette.png")
     (tmp_path / "broken.png").write_bytes(b"not a png")
-    Image.new("I;16", (5, 3)).save(tmp_path / "deep.png")
+    Image.new("I;16", (5, 3), 65535).save(tmp_path / "deep.png")  # 16-bit grey: read at 8 bits, rounded
+    deep = bytearray((tmp_path / "deep.png").read_bytes())
+    deep[-20] ^= 0xFF  # inside the IDAT chunk: its CRC no longer holds
+    (tmp_path / "damaged16.png").write_bytes(bytes(deep))
     for name, want in (("rgb", rgb), ("grey", np.repeat(rgb[..., :1], 3, axis=2)),
                        ("palette", np.repeat(rgb[..., :1], 3, axis=2))):
         scene = parse_scene(TEXTURED.replace('procedural = "checker"\nsize = [4, 4]\nsquares = 4',
                                              f'file = "{name}.png"'), "scene.toml", base_dir=tmp_path)
         texels = scene.materials[0].diffuse_map.texels
         assert texels.shape == (3, 5, 4) and np.array_equal(texels[..., :3], want) and (texels[..., 3] == 255).all()
-    for name, words in (("broken", "cannot read texture"), ("deep", "8-bit PNGs"), ("missing", "not found")):
+    scene = parse_scene(TEXTURED.replace('procedural = "checker"\nsize = [4, 4]\nsquares = 4', 'file = "deep.png"'),
+                        "scene.toml", base_dir=tmp_path)
+    assert (scene.materials[0].diffuse_map.texels == 255).all()
+    for name, words in (("broken", "cannot read texture"), ("damaged16", "cannot read texture"),
+                        ("missing", "not found")):
         error = _error(TEXTURED.replace('procedural = "checker"\nsize = [4, 4]\nsquares = 4',
                                         f'file = "{name}.png"'), tmp_path)
         assert error.key == "textures[0].file" and words in error.message, error.message

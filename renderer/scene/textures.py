@@ -40,11 +40,16 @@ def checker(width: int, height: int, squares: int, color_a, color_b) -> np.ndarr
 
 
 def read_png(path: Path) -> np.ndarray:
-    """An 8-bit PNG (grey, grey + alpha, RGB, RGBA or palette) as (H, W, 4) uint8."""
+    """A PNG (grey, grey + alpha, RGB, RGBA or palette; 1-16 bits) as (H, W, 4) uint8. A 16-bit channel v
+    becomes round(v * 255 / 65535), half up (the texture images are RGBA8)."""
     reason = files.problem(path, "texture")
     if reason is not None:
         raise TextureFileError(f"texture file not found: {path}" if reason == "file not found" else
                                f"texture {path}: {reason}")
+    with open(path, "rb") as f:
+        head = f.read(33)
+    if head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR" and head[24] == 16:
+        return _read_png16(path)  # Pillow reads 16-bit RGB(A) as 8 bits by dropping the low byte
     from PIL import Image  # noqa: PLC0415 - only scenes with texture files need it
 
     try:
@@ -63,6 +68,29 @@ def read_png(path: Path) -> np.ndarray:
     except Exception as exc:  # Pillow raises many kinds; each means "unreadable"
         raise TextureFileError(f"cannot read texture {path}: {exc}") from None
     return np.ascontiguousarray(texels)
+
+
+def _read_png16(path: Path) -> np.ndarray:
+    import png  # noqa: PLC0415 - pypng: only 16-bit texture files need it
+
+    try:
+        reader = png.Reader(filename=str(path))
+        width, height, rows, info = reader.asDirect()
+        if max(width, height) > MAX_TEXTURE_SIZE:
+            raise TextureFileError(f"texture {path} is {width}x{height}, over {MAX_TEXTURE_SIZE} texels a side")
+        planes = int(info["planes"])
+        values = np.vstack([np.asarray(row, dtype=np.uint32) for row in rows]).reshape(height, width, planes)
+    except TextureFileError:
+        raise
+    except Exception as exc:  # pypng's ChunkError (a bad CRC), FormatError, zlib errors: "unreadable"
+        raise TextureFileError(f"cannot read texture {path}: {exc}") from None
+    top = 2 ** int(info["bitdepth"]) - 1  # asDirect scales to an sBIT depth when the file gives one
+    bytes8 = ((values * 255 * 2 + top) // (2 * top)).astype(np.uint8)  # round(v * 255 / top), half up
+    grey, alpha = bytes8[..., :1], np.full((height, width, 1), 255, np.uint8)
+    rgba = {1: lambda: np.concatenate([grey, grey, grey, alpha], axis=2),
+            2: lambda: np.concatenate([grey, grey, grey, bytes8[..., 1:2]], axis=2),
+            3: lambda: np.concatenate([bytes8, alpha], axis=2), 4: lambda: bytes8}[planes]()
+    return np.ascontiguousarray(rgba)
 
 
 def _srgb_decoded() -> np.ndarray:
