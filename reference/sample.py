@@ -169,10 +169,14 @@ def wrap_linear_8bit(s: np.ndarray, size: int, wrap: str, pot: bool | None = Non
     """(x0, x1, weight 0-255 meaning weight/256) of the 8-bit path along one axis of `size` texels.
 
     u = rint(s * float(256 W)) - 128 in 8.8 fixed point (a power-of-two W or clamp); x0 = u >> 8,
-    weight = u & 255. Repeat of another W: u from fract(s) * W * 256 (lp_build_coord_repeat_npot_linear_int)."""
+    weight = u & 255. Repeat of another W: u from fract(s) * W * 256 (lp_build_coord_repeat_npot_linear_int).
+    Mesa 25.0 takes the fraction first for a power-of-two W too, as its float path does
+    (repeat_takes_fraction_first): the same texels and weights while s * 256 W fits in int32, but past
+    2^31 (|s| >= 2^23 / W) 22.3's product overflows to -2^31 and 25.0's stays in range (measured:
+    renderer/accuracy/extremes.py case_textures, 1e6 and 1e7 repeats of a 64-texel checker)."""
     s = np.asarray(s, np.float32)
     last = size - 1
-    if wrap == "repeat" and not _power_of_two(size, pot):
+    if wrap == "repeat" and (not _power_of_two(size, pot) or repeat_takes_fraction_first()):
         fract = s - np.floor(s)
         u = _int32(_iround((fract * F32(size)) * F32(256.0)) - 128)
         weight = u & 255

@@ -34,12 +34,14 @@ from .extremes_scenes import (
     TILT,
     depth_scene,
     far_scene,
+    floor_corners,
     limit_scene,
     nan_inf_cases,
     normals_scene,
     plane_scene,
     screen_scene,
     sphere_scene,
+    texture_floor_scene,
     w_crossing_scene,
     zero_zero_scene,
 )
@@ -527,10 +529,96 @@ def case_limits(renderer) -> Case:
 
 
 
+# ------------------------------------------------------------------ textures
+
+ELEVATIONS = (10.0, 1.0, 0.1, 0.01)  # degrees above the floor, the grazing rows
+UV_SCALES = (1e-6, 1e-3, 1.0, 1e3, 1e5, 1e6, 1e7)  # checker repeats across the floor
+FILTERS = (("nearest", False), ("linear", False), ("linear", True))
+TEXTURE_SIZES = ((1, 1, 1), (2, 2, 2), (3, 5, 2), (5, 3, 3))  # (width, height, squares)
+HUGE_TEXTURE = 8192  # once, at HUGE_TEXTURE_OUTPUT px: its mip chain is ~15 s and ~0.5 GB
+
+
+def floor_colors(image: np.ndarray, probe: np.ndarray) -> int:
+    """Distinct colors among the pixels the floor covers (the coverage probe's lit pixels)."""
+    on = np.any(probe[..., :3] > 0, axis=-1)
+    return len(np.unique(image[on][:, :3], axis=0)) if on.any() else 0
+
+
+def floor_interior(probe: np.ndarray) -> np.ndarray:
+    """Pixels the floor covers whose four neighbors it covers too: away from its silhouette, where a
+    supersampled truth mixes in the background."""
+    on = np.any(probe[..., :3] > 0, axis=-1)
+    inner = on.copy()
+    inner[1:] &= on[:-1]
+    inner[:-1] &= on[1:]
+    inner[:, 1:] &= on[:, :-1]
+    inner[:, :-1] &= on[:, 1:]
+    inner[[0, -1]] = False
+    inner[:, [0, -1]] = False
+    return inner
+
+
+def texture_row(renderer, group: str, elevation: float, repeats: float, texture=(64, 64, 2),
+                filt: str = "linear", mipmaps: bool = True, size: int = 48, distance: float = 3.0,
+                half: float = 1.0, supersample: int = 8) -> dict:
+    """One floor (extremes_scenes.texture_floor_scene): Vulkan against the reference, and the Vulkan image
+    against filtering.ground_truth's ray-cast level-0 texels on the floor's interior (supersample^2 rays a
+    pixel; 0: not computed) and the floor's mean color against the texels' mean."""
+    from .filtering import ground_truth as floor_truth  # noqa: PLC0415
+
+    width, height, squares = texture
+    scene = texture_floor_scene(elevation, repeats, (width, height), squares, filt, mipmaps, size, distance, half)
+    r = compare(scene, renderer)
+    # How many texels one float32 ulp of u spans where u is largest: below 1 the texture is resolved, at
+    # `width` or more u has no fractional bits left and every fragment reads the same texel column.
+    ulp_texels = float(np.spacing(np.float32(repeats))) * width
+    row = {"group": group, "elevation deg": elevation, "repeats": repeats, "texture": f"{width}x{height}",
+           "filter": filt, "mipmaps": mipmaps, "uv ulp (texels)": ulp_texels,
+           "coverage mismatches": r["coverage_mismatches"], "max difference vk/ref": r["max_level_difference"],
+           "exact %": 100 * r["fraction_exact"],
+           "floor colors vk": floor_colors(r["vulkan_image"], r["vulkan_probe"]),
+           "floor colors ref": floor_colors(r["reference_image"], r["reference_probe"])}
+    inner = floor_interior(r["vulkan_probe"])
+    # Where a pixel spans many repeats its true value is the area mean of the texture: the texel mean.
+    texel_mean = scene.materials[0].diffuse_map.texels[..., :3].reshape(-1, 3).mean(axis=0)
+    floor_mean = r["vulkan_image"][inner][:, :3].astype(np.float64).mean(axis=0)
+    row["vk floor mean - texel mean"] = float(np.max(np.abs(floor_mean - texel_mean)))
+    if supersample:  # only where supersample^2 rays resolve what a pixel covers (few repeats)
+        truth, _ = floor_truth(scene, supersample, floor_corners(half), repeats)
+        err = error_levels(r["vulkan_image"], truth, inner)
+        row["vk vs truth rmse"], row["vk vs truth max"] = err["rmse"], err["max"]
+    return row
+
+
+def case_textures(renderer, elevations=ELEVATIONS, scales=UV_SCALES, sizes=TEXTURE_SIZES,
+                  huge: int | None = HUGE_TEXTURE) -> Case:
+    rows = []
+    for e in elevations:  # a 200 x 200 floor, 100 repeats, its center 100 away: the horizon at e degrees
+        for filt, mipmaps in FILTERS:
+            rows.append(texture_row(renderer, "grazing", e, 100.0, filt=filt, mipmaps=mipmaps,
+                                    distance=100.0, half=100.0))
+    for repeats in scales:
+        for filt, mipmaps in FILTERS:
+            rows.append(texture_row(renderer, "uv scale", 45.0, repeats, filt=filt, mipmaps=mipmaps,
+                                    supersample=8 if repeats <= 1 else 0))
+    for w, h, squares in sizes:
+        for filt, mipmaps in FILTERS:
+            rows.append(texture_row(renderer, "texture size", 45.0, 3.0, (w, h, squares), filt, mipmaps))
+    if huge:
+        rows.append(texture_row(renderer, "texture size", 45.0, 1.0, (huge, huge, 64), "linear", True, size=16))
+    worst = max(r["max difference vk/ref"] for r in rows)
+    mismatches = sum(r["coverage mismatches"] for r in rows)
+    return Case("textures", "Textures: grazing angles, huge and tiny UV scales, 1x1 to 8192² texels",
+                agree=worst == 0 and mismatches == 0,
+                measured={"rows": len(rows), "worst vk/ref": worst, "coverage mismatches": mismatches,
+                          "all exact": all(r["exact %"] == 100 for r in rows)}, table=rows)
+
+
 # ------------------------------------------------------------------ report
 
 CASES = (case_depth_precision, case_far_coordinates, case_shininess, case_pow_zero_zero, case_grazing,
-         case_point_light_on_surface, case_normals, case_nonuniform_scale, case_geometry, case_limits)
+         case_point_light_on_surface, case_normals, case_nonuniform_scale, case_geometry, case_limits,
+         case_textures)
 
 
 def run_all(renderer, log=None) -> list[Case]:

@@ -165,3 +165,32 @@ def nan_inf_cases() -> dict[str, str]:
         "lights[0].intensity": base.format(eye="[0, 0, 5]")
         + "[[lights]]\ntype = \"point\"\nposition = [1, 1, 1]\nintensity = nan\n",
     }
+
+
+def floor_corners(half: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The (x, z) corners of texture_floor_scene's floor, as filtering.ground_truth takes them."""
+    return (-half, half), (half, -half)
+
+
+def texture_floor_scene(elevation_deg: float, repeats: float, texture_size=(64, 64), squares: int = 2,
+                        filt: str = "linear", mipmaps: bool = True, size: int = 48, distance: float = 3.0,
+                        half: float = 1.0) -> Scene:
+    """A checker floor, unlit (the image is the filtered texture): y = 0 over x, z in [-half, half], u from 0
+    to `repeats` along x and v along z (wrap repeat), seen from `distance` away at `elevation_deg` above it,
+    looking at its center. filtering.ground_truth(scene, n, floor_corners(half), repeats) is its truth."""
+    from .filtering import BACKGROUND, COLORS  # noqa: PLC0415 - the filtering floor's colors, one definition
+
+    a = math.radians(elevation_deg)
+    height = distance * math.sin(a)
+    (x0, z0), (x1, z1) = floor_corners(half)
+    b = SceneBuilder().output(width=size, height=size, background=list(BACKGROUND))
+    b.camera(projection="perspective", eye=[0.0, height, distance * math.cos(a)], target=[0.0, 0.0, 0.0],
+             fov_y=40, near=min(0.1, height / 4), far=4 * half + 2 * distance)
+    b.texture(name="checker", procedural="checker", size=list(texture_size), squares=squares,
+              colors=[list(c) for c in COLORS], filter=filt, mipmaps=mipmaps)
+    b.material(name="floor", diffuse=[1, 1, 1], diffuse_map="checker")
+    r = float(repeats)
+    b.object(vertices=[[x0, 0, z0], [x1, 0, z0], [x1, 0, z1], [x0, 0, z1]],
+             texcoords=[[0, 0], [r, 0], [r, r], [0, r]], indices=[[0, 1, 2], [0, 2, 3]], material="floor",
+             shading="unlit")
+    return b.build()

@@ -69,15 +69,19 @@ def make_scene(filt: str = "linear", mipmaps: bool = True, samples: int = 1, wid
             .build())
 
 
-def ground_truth(scene: Scene, supersample: int) -> tuple[np.ndarray, np.ndarray]:
+def ground_truth(scene: Scene, supersample: int, floor=FLOOR, repeats: float = REPEATS,
+                 background=BACKGROUND) -> tuple[np.ndarray, np.ndarray]:
     """(UNORM8 image, distance along -z from the eye per pixel center, inf off the floor): supersample^2 rays
-    per pixel at (x + (i + 0.5)/n, y + (j + 0.5)/n), each the level-0 texel where it meets the floor."""
+    per pixel at (x + (i + 0.5)/n, y + (j + 0.5)/n), each the level-0 texel where it meets the floor.
+
+    The floor is make_scene's unless given: y = 0 between the (x, z) corners `floor`, u running 0 to
+    `repeats` along x and v along z (wrap repeat), unlit, over `background`."""
     out = scene.output
     w, h, n = out.width, out.height, supersample
-    texels = scene.materials[0].diffuse_map.texels[..., :3].astype(np.float64) / 255.0
-    size = texels.shape[0]
+    texels = scene.materials[0].diffuse_map.texels[..., :3]  # converted per ray: 8192^2 float64 is 1.6 GB
+    texels_high, texels_wide = texels.shape[:2]
     world_from_clip = np.linalg.inv(scene.clip_from_world())
-    (x0, z0), (x1, z1) = FLOOR
+    (x0, z0), (x1, z1) = floor
     offsets = (np.arange(n) + 0.5) / n
     color = np.zeros((h, w, 3))
     for row in range(h):  # a row of pixels at a time bounds the memory
@@ -91,11 +95,11 @@ def ground_truth(scene: Scene, supersample: int) -> tuple[np.ndarray, np.ndarray
             t = -p0[:, 1] / d[:, 1]
         hit = p0 + t[:, None] * d
         on = (t > 0) & (t <= 1) & (hit[:, 0] >= x0) & (hit[:, 0] <= x1) & (hit[:, 2] <= z0) & (hit[:, 2] >= z1)
-        u = (hit[:, 0] - x0) / (x1 - x0) * REPEATS
-        v = (hit[:, 2] - z0) / (z1 - z0) * REPEATS
-        tx = np.floor(np.mod(np.where(on, u, 0), 1.0) * size).astype(int) % size
-        ty = np.floor(np.mod(np.where(on, v, 0), 1.0) * size).astype(int) % size
-        sample = np.where(on[:, None], texels[ty, tx], np.asarray(BACKGROUND[:3]))
+        u = (hit[:, 0] - x0) / (x1 - x0) * repeats
+        v = (hit[:, 2] - z0) / (z1 - z0) * repeats
+        tx = np.floor(np.mod(np.where(on, u, 0), 1.0) * texels_wide).astype(int) % texels_wide
+        ty = np.floor(np.mod(np.where(on, v, 0), 1.0) * texels_high).astype(int) % texels_high
+        sample = np.where(on[:, None], texels[ty, tx] / 255.0, np.asarray(background[:3]))
         # rays ordered (sub-row j, pixel x, sub-column i): mean over j and i
         color[row] = sample.reshape(n, w, n, 3).mean(axis=(0, 2))
     image = to_unorm8(np.concatenate([color, np.ones((h, w, 1))], axis=-1))
