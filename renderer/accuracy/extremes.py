@@ -533,6 +533,7 @@ def case_limits(renderer) -> Case:
 
 ELEVATIONS = (10.0, 1.0, 0.1, 0.01)  # degrees above the floor, the grazing rows
 UV_SCALES = (1e-6, 1e-3, 1.0, 1e3, 1e5, 1e6, 1e7)  # checker repeats across the floor
+WRAP_SCALES = (1e3, 1e6, 1e7)  # the same floor in clamp, mirror and sRGB repeat
 FILTERS = (("nearest", False), ("linear", False), ("linear", True))
 TEXTURE_SIZES = ((1, 1, 1), (2, 2, 2), (3, 5, 2), (5, 3, 3))  # (width, height, squares)
 HUGE_TEXTURE = 8192  # once, at HUGE_TEXTURE_OUTPUT px: its mip chain is ~15 s and ~0.5 GB
@@ -560,20 +561,21 @@ def floor_interior(probe: np.ndarray) -> np.ndarray:
 
 def texture_row(renderer, group: str, elevation: float, repeats: float, texture=(64, 64, 2),
                 filt: str = "linear", mipmaps: bool = True, size: int = 48, distance: float = 3.0,
-                half: float = 1.0, supersample: int = 8) -> dict:
+                half: float = 1.0, supersample: int = 8, wrap: str = "repeat", srgb: bool = False) -> dict:
     """One floor (extremes_scenes.texture_floor_scene): Vulkan against the reference, and the Vulkan image
     against filtering.ground_truth's ray-cast level-0 texels on the floor's interior (supersample^2 rays a
     pixel; 0: not computed) and the floor's mean color against the texels' mean."""
     from .filtering import ground_truth as floor_truth  # noqa: PLC0415
 
     width, height, squares = texture
-    scene = texture_floor_scene(elevation, repeats, (width, height), squares, filt, mipmaps, size, distance, half)
+    scene = texture_floor_scene(elevation, repeats, (width, height), squares, filt, mipmaps, size, distance, half,
+                                wrap, srgb)
     r = compare(scene, renderer)
     # How many texels one float32 ulp of u spans where u is largest: below 1 the texture is resolved, at
     # `width` or more u has no fractional bits left and every fragment reads the same texel column.
     ulp_texels = float(np.spacing(np.float32(repeats))) * width
     row = {"group": group, "elevation deg": elevation, "repeats": repeats, "texture": f"{width}x{height}",
-           "filter": filt, "mipmaps": mipmaps, "uv ulp (texels)": ulp_texels,
+           "filter": filt, "mipmaps": mipmaps, "wrap": wrap + (", sRGB" if srgb else ""), "uv ulp (texels)": ulp_texels,
            "coverage mismatches": r["coverage_mismatches"], "max difference vk/ref": r["max_level_difference"],
            "exact %": 100 * r["fraction_exact"],
            "floor colors vk": floor_colors(r["vulkan_image"], r["vulkan_probe"]),
@@ -590,7 +592,7 @@ def texture_row(renderer, group: str, elevation: float, repeats: float, texture=
     return row
 
 
-def case_textures(renderer, elevations=ELEVATIONS, scales=UV_SCALES, sizes=TEXTURE_SIZES,
+def case_textures(renderer, elevations=ELEVATIONS, scales=UV_SCALES, wrap_scales=WRAP_SCALES, sizes=TEXTURE_SIZES,
                   huge: int | None = HUGE_TEXTURE) -> Case:
     rows = []
     for e in elevations:  # a 200 x 200 floor, 100 repeats, its center 100 away: the horizon at e degrees
@@ -601,6 +603,11 @@ def case_textures(renderer, elevations=ELEVATIONS, scales=UV_SCALES, sizes=TEXTU
         for filt, mipmaps in FILTERS:
             rows.append(texture_row(renderer, "uv scale", 45.0, repeats, filt=filt, mipmaps=mipmaps,
                                     supersample=8 if repeats <= 1 else 0))
+    for repeats in wrap_scales:  # the other addressing paths: clamp and mirror, and sRGB's float path
+        for wrap, srgb in (("clamp", False), ("mirror", False), ("repeat", True)):
+            for filt, mipmaps in FILTERS[:2]:
+                rows.append(texture_row(renderer, "wrap", 45.0, repeats, filt=filt, mipmaps=mipmaps, wrap=wrap,
+                                        srgb=srgb, supersample=0))
     for w, h, squares in sizes:
         for filt, mipmaps in FILTERS:
             rows.append(texture_row(renderer, "texture size", 45.0, 3.0, (w, h, squares), filt, mipmaps))

@@ -174,10 +174,11 @@ def floor_corners(half: float) -> tuple[tuple[float, float], tuple[float, float]
 
 def texture_floor_scene(elevation_deg: float, repeats: float, texture_size=(64, 64), squares: int = 2,
                         filt: str = "linear", mipmaps: bool = True, size: int = 48, distance: float = 3.0,
-                        half: float = 1.0) -> Scene:
+                        half: float = 1.0, wrap: str = "repeat", srgb: bool = False) -> Scene:
     """A checker floor, unlit (the image is the filtered texture): y = 0 over x, z in [-half, half], u from 0
-    to `repeats` along x and v along z (wrap repeat), seen from `distance` away at `elevation_deg` above it,
-    looking at its center. filtering.ground_truth(scene, n, floor_corners(half), repeats) is its truth."""
+    to `repeats` along x and v along z (`wrap`), seen from `distance` away at `elevation_deg` above it,
+    looking at its center. filtering.ground_truth(scene, n, floor_corners(half), repeats) is its truth
+    (for wrap repeat, UNORM texels)."""
     from .filtering import BACKGROUND, COLORS  # noqa: PLC0415 - the filtering floor's colors, one definition
 
     a = math.radians(elevation_deg)
@@ -187,7 +188,7 @@ def texture_floor_scene(elevation_deg: float, repeats: float, texture_size=(64, 
     b.camera(projection="perspective", eye=[0.0, height, distance * math.cos(a)], target=[0.0, 0.0, 0.0],
              fov_y=40, near=min(0.1, height / 4), far=4 * half + 2 * distance)
     b.texture(name="checker", procedural="checker", size=list(texture_size), squares=squares,
-              colors=[list(c) for c in COLORS], filter=filt, mipmaps=mipmaps)
+              colors=[list(c) for c in COLORS], filter=filt, mipmaps=mipmaps, wrap=wrap, srgb=srgb)
     b.material(name="floor", diffuse=[1, 1, 1], diffuse_map="checker")
     r = float(repeats)
     b.object(vertices=[[x0, 0, z0], [x1, 0, z0], [x1, 0, z1], [x0, 0, z1]],
