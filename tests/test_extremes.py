@@ -9,6 +9,8 @@ ways, the test names the cause and pins the measured bound.
 from __future__ import annotations
 
 import math
+import os
+import secrets
 
 import numpy as np
 import pytest
@@ -304,10 +306,130 @@ def test_reversed_z_gains_what_the_theory_says(vulkan):
     assert standard / reversed_dz > 1e5  # measured 4.2e6: the standard mapping keeps 45% of z0 apart
 
 
+# ------------------------------------------------------------------ textures
+
+TEXTURE_SEED = int(os.environ.get("RENDERER_FUZZ_SEED") or secrets.randbits(32))
+
+
+def test_texture_case_agrees_bit_for_bit_on_every_row(vulkan):
+    """Every row of the report's case but the 8192^2 one (test_the_largest_texture_side_agrees reduces it)."""
+    case = ex.case_textures(vulkan, huge=None)
+    assert len(case.table) == 63 and case.agree
+    for row in case.table:
+        assert row["coverage mismatches"] == 0, row
+        assert row["max difference vk/ref"] == 0 and row["exact %"] == 100, row
+        assert row["floor colors vk"] == row["floor colors ref"], row
+
+
+def _floor(vulkan, *args, **keys):
+    """compare() of one texture floor, with its interior pixels' distinct colors (Vulkan)."""
+    r = ex.compare(sc.texture_floor_scene(*args, **keys), vulkan)
+    inner = ex.floor_interior(r["vulkan_probe"])
+    assert inner.sum() > 100
+    return r, np.unique(r["vulkan_image"][inner][:, :3], axis=0)
+
+
+@pytest.mark.parametrize("filt, mipmaps, wrap", [("nearest", False, "repeat"), ("linear", False, "repeat"),
+                                                 ("linear", True, "repeat"), ("linear", False, "mirror"),
+                                                 ("linear", True, "clamp")])
+def test_a_one_by_one_texture_gives_its_one_color(vulkan, filt, mipmaps, wrap):
+    from renderer.accuracy.filtering import COLORS
+    from renderer.scene.textures import unorm8
+
+    r, colors = _floor(vulkan, 30.0, 7.0, (1, 1), 1, filt, mipmaps, wrap=wrap)
+    assert r["max_level_difference"] == 0
+    assert colors.tolist() == [unorm8(COLORS[0])[:3].tolist()]  # every weight of one texel sums to it
+
+
+def test_float32_uv_has_no_fraction_left_at_1e7_repeats(vulkan):
+    """u up to 1e7: from 2^22 to 2^23 its float32 fraction is 0 or 0.5, above 2^23 0. Nearest reads texel 0 or
+    32 of each axis (two cells' colors, alternating as the cells do). Linear's sample lands on a cell edge for
+    either fraction and mixes the two cells' colors; where u is smaller (quarter steps below 2^22) it reads
+    pure cells again on Mesa 25.0, while 22.3's fixed-point s * 256 W has overflowed int32 there (from
+    2^17) and mixes everywhere. Both backends agree on every pixel on either."""
+    from renderer.accuracy.filtering import COLORS
+    from renderer.scene.textures import unorm8
+
+    assert np.spacing(np.float32(1e7)) == 1.0 and np.spacing(np.float32(2.0 ** 22)) == 0.5
+    r, nearest = _floor(vulkan, 45.0, 1e7, filt="nearest", mipmaps=False)
+    assert r["max_level_difference"] == 0
+    assert sorted(nearest.tolist()) == sorted(unorm8(c)[:3].tolist() for c in COLORS)
+    r, linear = _floor(vulkan, 45.0, 1e7, filt="linear", mipmaps=False)
+    assert r["max_level_difference"] == 0
+    mean = (unorm8(COLORS[0])[:3].astype(int) + unorm8(COLORS[1])[:3]) / 2
+    mixed = [c for c in linear.tolist() if np.all(np.abs(np.array(c) - mean) <= 0.5)]
+    pure = [c for c in linear.tolist() if c not in mixed]
+    assert len(mixed) == 1 and all(c in [unorm8(k)[:3].tolist() for k in COLORS] for c in pure)
+
+
+def test_tiny_uv_reads_one_texel_nearest_and_the_wrapped_corner_linear(vulkan):
+    """1e-6 repeats: the floor lies inside texel (0, 0). Nearest reads it; linear at u, v ~ 0 samples the
+    texel corner, a quarter each from (0, 0), (W-1, 0), (0, H-1), (W-1, H-1) with wrap repeat."""
+    from renderer.accuracy.filtering import COLORS
+    from renderer.scene.textures import unorm8
+
+    r, nearest = _floor(vulkan, 45.0, 1e-6, filt="nearest", mipmaps=False)
+    assert r["max_level_difference"] == 0 and nearest.tolist() == [unorm8(COLORS[0])[:3].tolist()]
+    r, linear = _floor(vulkan, 45.0, 1e-6, filt="linear", mipmaps=False)
+    assert r["max_level_difference"] == 0 and len(linear) == 1
+    mean = (unorm8(COLORS[0])[:3].astype(int) + unorm8(COLORS[1])[:3]) / 2  # two cells of each color
+    assert np.all(np.abs(linear[0] - mean) <= 0.5)
+
+
+def test_mipmaps_cut_the_grazing_floor_s_aliasing(vulkan):
+    rows = {(r["filter"], r["mipmaps"]): r for r in
+            (ex.texture_row(vulkan, "grazing", 1.0, 100.0, filt=f, mipmaps=m, distance=100.0, half=100.0)
+             for f, m in ex.FILTERS)}
+    for r in rows.values():
+        assert r["max difference vk/ref"] == 0 and r["coverage mismatches"] == 0
+    # Measured RMSE 70 / 69 / 22 levels against the 8 x 8-ray truth on 22.3 and 25.0.
+    assert rows[("linear", True)]["vk vs truth rmse"] < rows[("nearest", False)]["vk vs truth rmse"] / 2
+    assert rows[("linear", True)]["vk vs truth rmse"] < rows[("linear", False)]["vk vs truth rmse"] / 2
+
+
+def test_the_largest_texture_side_agrees(vulkan):
+    """8192 texels a side (the scene format's limit), reduced to 8192 x 4 so that its 14-level chain is
+    cheap: the 8192^2 row runs in the report only (about 20 s and 1.2 GB)."""
+    row = ex.texture_row(vulkan, "texture size", 45.0, 1.0, (8192, 4, 4), "linear", True, size=24, supersample=0)
+    assert row["coverage mismatches"] == 0 and row["max difference vk/ref"] == 0 and row["exact %"] == 100
+
+
+def test_random_texture_floors_agree_bit_for_bit(vulkan):
+    """The space of the case: elevation 0.01 to 80 degrees, 1e-6 to 1e7 repeats, any texture side 1 to 9 or
+    a power of two to 64, every filter, mip mode, wrap and sRGB; a fresh seed each run."""
+    rng = np.random.default_rng(TEXTURE_SEED)
+    for i in range(16):
+        sides = [int(rng.choice([rng.integers(1, 10), 2 ** rng.integers(0, 7)])) for _ in range(2)]
+        keys = dict(elevation_deg=float(10 ** rng.uniform(-2, math.log10(80))),
+                    repeats=float(10 ** rng.uniform(-6, 7)), texture_size=tuple(sides),
+                    squares=int(rng.integers(1, min(sides) + 1)), filt=str(rng.choice(["nearest", "linear"])),
+                    mipmaps=bool(rng.integers(2)), wrap=str(rng.choice(["repeat", "clamp", "mirror"])),
+                    srgb=bool(rng.integers(2)), size=24)
+        if keys["elevation_deg"] < 5:
+            keys.update(distance=100.0, half=100.0)
+        r = ex.compare(sc.texture_floor_scene(**keys), vulkan)
+        assert r["coverage_mismatches"] == 0 and r["max_level_difference"] == 0, \
+            f"draw {i} {keys}: replay with RENDERER_FUZZ_SEED={TEXTURE_SEED}"
+
+
 # ------------------------------------------------------------------ the report
 
 def _figures(exact=1.0):
     return {"coverage_mismatches": 0, "max_level_difference": 0.0, "fraction_exact": exact}
+
+
+def _texture_figures():
+    def row(repeats, colors, rmse=0.0, mean=0.5, ulp=64.0):
+        return {"repeats": repeats, "floor colors vk": colors, "vk vs truth rmse": rmse,
+                "vk floor mean - texel mean": mean, "uv ulp (texels)": ulp}
+
+    filters = ("nearest", "linear", "mipmapped")
+    return {"rows": 46, "worst vk/ref": 0.0, "coverage mismatches": 0, "all exact": True,
+            "grazing": [{"elevation": 0.01, "nearest": 5.0, "linear": 38.0, "mipmapped": 42.0}],
+            "1x1 colors": 1, "1x1 truth max": 0.0,
+            "tiny": dict(zip(filters, (row(1e-6, 1), row(1e-6, 1, 95.9), row(1e-6, 1, 95.9)), strict=True)),
+            "huge": dict(zip(filters, (row(1e7, 2), row(1e7, 1), row(1e7, 1)), strict=True)),
+            "overflow repeats": 131072.0, "huge texture": None}
 
 
 def test_report_template_places_every_case_s_figures_and_keeps_the_loop_cap():
@@ -334,6 +456,7 @@ def test_report_template_places_every_case_s_figures_and_keeps_the_loop_cap():
         Case("geometry", "Geometry", True, {"refused": ["huge: vertices 1e+08 px off-screen"],
                                             "huge exact up to": 1e7, "disagreeing": []}),
         Case("limits", "Limits", None, {"parity 1x1": _figures(), "parity 16384x1": _figures()}),
+        Case("textures", "Textures", True, _texture_figures()),
     ]
     text = report(cases, {"date": "today", "driver_info": "Mesa 1.2.3", "device": "llvmpipe"})
     for c in cases:
@@ -344,6 +467,8 @@ def test_report_template_places_every_case_s_figures_and_keeps_the_loop_cap():
     assert "50.00% exact" in text and "1306 px" in text and "DIFFERENTLY from" in text
     assert "exact up to 1e+07 px off-screen;" in text.replace("\n", " ")
     assert "naming the object: huge: vertices 1e+08 px off-screen." in text
+    assert "| 0.01 | 5.0 | 38.0 | 42.0 |" in text and "nearest shows 2 colors" in text.replace("\n", " ")
+    assert "An 8192 x 8192" not in text and "leaves int32 from 131072 repeats" in text.replace("\n", " ")
     assert "## Loops: Mesa 22.3's lavapipe stops every loop at 65,535 iterations" in text
     assert "\n\n\n" not in text and text.endswith("limit.\n")
     with open(ROOT / "docs" / "extremes.md") as f:

@@ -615,10 +615,27 @@ def case_textures(renderer, elevations=ELEVATIONS, scales=UV_SCALES, wrap_scales
         rows.append(texture_row(renderer, "texture size", 45.0, 1.0, (huge, huge, 64), "linear", True, size=16))
     worst = max(r["max difference vk/ref"] for r in rows)
     mismatches = sum(r["coverage mismatches"] for r in rows)
+    label = {("nearest", False): "nearest", ("linear", False): "linear", ("linear", True): "mipmapped"}
+
+    def pick(group, key, value, wrap="repeat"):
+        """The rows of one group at one elevation / repeats / texture, by filter label."""
+        return {label[(r["filter"], r["mipmaps"])]: r for r in rows
+                if r["group"] == group and r[key] == value and r["wrap"] == wrap}
+
+    grazing = [{"elevation": e, **{k: r["vk vs truth rmse"] for k, r in pick("grazing", "elevation deg", e).items()}}
+               for e in elevations]
+    sizes_rows = [r for r in rows if r["group"] == "texture size"]
+    one = [r for r in sizes_rows if r["texture"] == "1x1"]
+    measured = {"rows": len(rows), "worst vk/ref": worst, "coverage mismatches": mismatches,
+                "all exact": all(r["exact %"] == 100 for r in rows), "grazing": grazing,
+                "1x1 colors": max((r["floor colors vk"] for r in one), default=None),
+                "1x1 truth max": max((r["vk vs truth max"] for r in one), default=None),
+                "tiny": pick("uv scale", "repeats", min(scales)), "huge": pick("uv scale", "repeats", max(scales)),
+                # s * 256 W leaves int32 at s = 2^23 / W: the 8-bit path's fixed-point coordinate overflows
+                "overflow repeats": 2.0 ** 31 / (256 * 64),
+                "huge texture": next((r for r in sizes_rows if r["texture"] == f"{huge}x{huge}"), None)}
     return Case("textures", "Textures: grazing angles, huge and tiny UV scales, 1x1 to 8192² texels",
-                agree=worst == 0 and mismatches == 0,
-                measured={"rows": len(rows), "worst vk/ref": worst, "coverage mismatches": mismatches,
-                          "all exact": all(r["exact %"] == 100 for r in rows)}, table=rows)
+                agree=worst == 0 and mismatches == 0, measured=measured, table=rows)
 
 
 # ------------------------------------------------------------------ report
