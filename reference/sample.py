@@ -176,18 +176,21 @@ def wrap_linear_8bit(s: np.ndarray, size: int, wrap: str, pot: bool | None = Non
     renderer/accuracy/extremes.py case_textures, 1e6 and 1e7 repeats of a 64-texel checker)."""
     s = np.asarray(s, np.float32)
     last = size - 1
-    if wrap == "repeat" and (not _power_of_two(size, pot) or repeat_takes_fraction_first()):
+    pot_size = _power_of_two(size, pot)
+    if wrap == "repeat" and (not pot_size or repeat_takes_fraction_first()):
         fract = s - np.floor(s)
         u = _int32(_iround((fract * F32(size)) * F32(256.0)) - 128)
-        weight = u & 255
-        x0 = u >> 8
-        x0 = np.minimum(np.where(x0 < 0, last, x0), last)
-        return x0, np.where(x0 != last, x0 + 1, 0), weight
-    u = _int32(_iround(s * F32(size * 256)) - 128)
+    else:
+        u = _int32(_iround(s * F32(size * 256)) - 128)
     weight = u & 255
     x0 = u >> 8
-    if wrap == "repeat":
+    if wrap == "repeat" and pot_size:
+        # From the fraction x0 is in [-1, W - 1] (fract >= 0; a fraction rounded up to 1.0 still gives W - 1):
+        # the mask sends -1 to W - 1 as the other sizes' clamp does, so one line serves both Mesa rules.
         x0 = x0 & last
+        return x0, np.where(x0 != last, x0 + 1, 0), weight
+    if wrap == "repeat":
+        x0 = np.minimum(np.where(x0 < 0, last, x0), last)
         return x0, np.where(x0 != last, x0 + 1, 0), weight
     if wrap == "clamp":
         inside = (x0 >= 0) & (x0 < last)
