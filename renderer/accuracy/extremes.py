@@ -7,7 +7,9 @@ D32 buffer, with and without `[render] reversed_z`), coordinates far from the or
 composition of clip_from_object against an emulated float32 "GPU-style" composition, and
 `camera_relative`), shading singularities (shininess 0 to 1e5 and pow's 0^0, grazing light, a point light
 on the surface, zero and non-unit normals, non-uniform scale), degenerate, sliver, sub-pixel, w = 0
-crossing, on-clip-plane and huge triangles, and the input limits (1x1, 16384 x 1, 16385, NaN and Inf).
+crossing, on-clip-plane and huge triangles, the input limits (1x1, 16384 x 1, 16385, NaN and Inf), and
+textures (a checker floor at grazing elevations, 1e-6 to 1e7 repeats, 1x1 to 8192 x 8192 texels, every
+filter and wrap, against filtering.py's ray-cast truth).
 Each case function hands on a `Case` of data only: its key and title, whether Vulkan and the reference
 agree (renderer.parity.compare_backends), the measured figures and a table of rows. The prose is the
 report template's (extremes.md.j2, rendered by extremes_report.py).

@@ -1,6 +1,7 @@
 """The scenes of the extremes (renderer/accuracy/extremes.py), built in code through SceneBuilder.
 
-Takes each case's parameters (near/far, offsets, shininess, light placement, screen-space vertices);
+Takes each case's parameters (near/far, offsets, shininess, light placement, screen-space vertices, a
+textured floor's elevation, UV scale and texture);
 hands on validated `Scene`s. Three are TOML text on purpose, because what they measure is the scene
 file's own error reporting (`file:line: key: message`): `normals_scene` (a zero normal is refused at
 load), `limit_scene` (16385 pixels) and `nan_inf_cases` (NaN and Inf in one value each).
