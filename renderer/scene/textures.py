@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import files
+from ..errors import InputError
 
 PROCEDURALS = ("checker",)
 MAX_TEXTURE_SIZE = 8192  # per side: lavapipe's maxImageDimension2D is 16384, but 8192^2 RGBA8 is 256 MiB already
@@ -71,25 +72,21 @@ def read_png(path: Path) -> np.ndarray:
 
 
 def _read_png16(path: Path) -> np.ndarray:
-    import png  # noqa: PLC0415 - pypng: only 16-bit texture files need it
+    """A 16-bit PNG through the differ's reader (pypng, every chunk's CRC checked), at 8 bits by its display
+    rounding (to_uint8: rint(v * 255 / 65535), which never meets a half)."""
+    from ..imagediff import io as image_io  # noqa: PLC0415 - only 16-bit texture files need it
 
     try:
-        reader = png.Reader(filename=str(path))
-        width, height, rows, info = reader.asDirect()
-        if max(width, height) > MAX_TEXTURE_SIZE:
-            raise TextureFileError(f"texture {path} is {width}x{height}, over {MAX_TEXTURE_SIZE} texels a side")
-        planes = int(info["planes"])
-        values = np.vstack([np.asarray(row, dtype=np.uint32) for row in rows]).reshape(height, width, planes)
-    except TextureFileError:
-        raise
-    except Exception as exc:  # pypng's ChunkError (a bad CRC), FormatError, zlib errors: "unreadable"
-        raise TextureFileError(f"cannot read texture {path}: {exc}") from None
-    top = 2 ** int(info["bitdepth"]) - 1  # asDirect scales to an sBIT depth when the file gives one
-    bytes8 = ((values * 255 * 2 + top) // (2 * top)).astype(np.uint8)  # round(v * 255 / top), half up
-    grey, alpha = bytes8[..., :1], np.full((height, width, 1), 255, np.uint8)
+        image = image_io.read_image(path)
+    except InputError as exc:
+        raise TextureFileError(f"cannot read texture {path}: {exc.message}") from None
+    if max(image.width, image.height) > MAX_TEXTURE_SIZE:
+        raise TextureFileError(f"texture {path} is {image.width}x{image.height}, over {MAX_TEXTURE_SIZE} texels a side")
+    bytes8 = image_io.to_uint8(image)
+    grey, alpha = bytes8[..., :1], np.full((image.height, image.width, 1), 255, np.uint8)
     rgba = {1: lambda: np.concatenate([grey, grey, grey, alpha], axis=2),
             2: lambda: np.concatenate([grey, grey, grey, bytes8[..., 1:2]], axis=2),
-            3: lambda: np.concatenate([bytes8, alpha], axis=2), 4: lambda: bytes8}[planes]()
+            3: lambda: np.concatenate([bytes8, alpha], axis=2), 4: lambda: bytes8}[image.channels]()
     return np.ascontiguousarray(rgba)
 
 
