@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_textures import CHECKER_FROM_ABOVE
 
 from renderer.equivalence import compare_scene
 from renderer.errors import InputError
@@ -251,29 +252,7 @@ def test_a_compile_error_in_a_sampling_shader_names_the_users_file_and_line(vulk
 
 # ------------------------------------------------------------------ specular maps
 
-PLANE = """\
-[output]
-width = 8
-height = 8
-[camera]
-projection = "orthographic"
-eye = [0, 5, 0]
-target = [0, 0, 0]
-up = [0, 0, -1]
-left = -1
-right = 1
-bottom = -1
-top = 1
-near = 1
-far = 10
-[[lights]]
-type = "directional"
-direction = [0, -1, 0]
-[[textures]]
-name = "c"
-procedural = "checker"
-size = [2, 2]
-squares = 2
+PLANE = CHECKER_FROM_ABOVE + """\
 [[materials]]
 name = "m"
 diffuse = [0, 0, 0]

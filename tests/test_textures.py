@@ -274,33 +274,38 @@ def test_a_checker_lands_texel_by_texel_on_a_screen_aligned_quad(backend, wrap):
     assert np.array_equal(img[..., :3], want) and (img[..., 3] == 255).all()
 
 
+# A 2x2 checker on the plane seen straight from above with a light straight above it (orthographic, 8x8):
+# the start of the scenes whose every pixel is worked out on paper; each adds its material and object.
+CHECKER_FROM_ABOVE = """[output]
+width = 8
+height = 8
+[camera]
+projection = "orthographic"
+eye = [0, 5, 0]
+target = [0, 0, 0]
+up = [0, 0, -1]
+left = -1
+right = 1
+bottom = -1
+top = 1
+near = 1
+far = 10
+[[lights]]
+type = "directional"
+direction = [0, -1, 0]
+[[textures]]
+name = "c"
+procedural = "checker"
+size = [2, 2]
+squares = 2
+"""
+
+
 @pytest.mark.analytic
 def test_a_lit_material_takes_the_map_as_its_diffuse(backend):
     # Looking down at the plane (normal +y) with a light straight above: color = kd * map exactly where
     # the product rounds to the same 8 bits; 0.5 * 1 and 0.5 * 0 are exact.
-    text = """
-    [output]
-    width = 8
-    height = 8
-    [camera]
-    projection = "orthographic"
-    eye = [0, 5, 0]
-    target = [0, 0, 0]
-    up = [0, 0, -1]
-    left = -1
-    right = 1
-    bottom = -1
-    top = 1
-    near = 1
-    far = 10
-    [[lights]]
-    type = "directional"
-    direction = [0, -1, 0]
-    [[textures]]
-    name = "c"
-    procedural = "checker"
-    size = [2, 2]
-    squares = 2
+    text = CHECKER_FROM_ABOVE + textwrap.dedent("""
     [[materials]]
     name = "m"
     diffuse = [0.5, 0.5, 0.5]
@@ -308,8 +313,8 @@ def test_a_lit_material_takes_the_map_as_its_diffuse(backend):
     [[objects]]
     mesh = "plane"
     material = "m"
-    """
-    img = backend(textwrap.dedent(text))
+    """)
+    img = backend(text)
     values = set(np.unique(img[..., 0]).tolist())
     assert values == {0, 128}, values  # 0.5 -> 127.5 -> 128 (half to even); black squares stay black
 
