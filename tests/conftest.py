@@ -12,8 +12,17 @@ import os
 from pathlib import Path
 
 import pytest
+from runseed import ENV as RUN_SEED_ENV
+from runseed import run_seed
 
 ROOT = Path(__file__).resolve().parent.parent
+# Drawn here, in the controller, before pytest-xdist starts its workers: they inherit it and so collect
+# the same fresh seeds (tests/runseed.py).
+RUN_SEED = run_seed()
+
+
+def pytest_report_header():
+    return f"fresh seeds: {RUN_SEED_ENV}={RUN_SEED} (set it to draw this run's seeds again)"
 VALIDATION = os.environ.get("RENDERER_VALIDATION", "1") != "0"
 TIERS = ("unit", "analytic", "parity", "goldens", "fuzz")
 

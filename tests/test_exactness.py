@@ -18,11 +18,11 @@ Fresh seeds for equivalence are benchmarks/exactness.py's job (the failures it f
 from __future__ import annotations
 
 import json
-import random
 from pathlib import Path
 
 import numpy as np
 import pytest
+from runseed import fresh_seeds
 from scenegen import generate, generate_transparent
 
 from renderer.equivalence import compare_scene
@@ -53,7 +53,7 @@ FIXED_SEEDS = [seed for seed in range(FIXED_COUNT) if not (DATA / _name(seed)).e
 
 @pytest.mark.unit
 def test_the_generator_gives_valid_scenes_the_same_for_the_same_seed(tmp_path):
-    fresh = random.Random().sample(range(10**6, 10**9), 20)
+    fresh = fresh_seeds("generator", 20, 10**6, 10**9)
     for seed in list(range(0, 1000, 10)) + fresh:
         text = generate(seed, tmp_path)
         assert generate(seed, tmp_path) == text, seed
@@ -131,7 +131,7 @@ def test_a_scene_that_once_failed_is_equivalent(vulkan, request, path):
 @pytest.mark.unit
 def test_the_transparent_generator_gives_valid_scenes_with_transparent_objects(tmp_path):
     """Fresh seeds too; most scenes have several transparent objects, alpha and add, at 1x and 4x."""
-    fresh = random.Random().sample(range(10**6, 10**9), 20)
+    fresh = fresh_seeds("transparent generator", 20, 10**6, 10**9)
     seen, with_transparent = set(), 0
     for seed in list(range(0, 200, 10)) + fresh:
         text = generate_transparent(seed, tmp_path)
@@ -149,7 +149,7 @@ def test_the_transparent_generator_gives_valid_scenes_with_transparent_objects(t
 FIXED_TRANSPARENT_SEEDS = (0, 1, 3, 6, 10)
 
 
-@pytest.mark.parametrize("seed", list(FIXED_TRANSPARENT_SEEDS) + random.SystemRandom().sample(range(10**6, 10**7), 3))
+@pytest.mark.parametrize("seed", list(FIXED_TRANSPARENT_SEEDS) + fresh_seeds("transparent", 3, 10**6, 10**7))
 def test_a_generated_transparent_scene_is_equivalent(vulkan, seed):
     """Fixed seeds and fresh ones (their number is in the test id: rerun one with -k)."""
     text = generate_transparent(seed, DATA)

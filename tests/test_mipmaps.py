@@ -7,7 +7,6 @@ compare (parity).
 from __future__ import annotations
 
 import itertools
-import random
 import sys
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from renderer.scene.model import Texture
 from renderer.scene.textures import mip_chain, mip_level
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from runseed import fresh_seeds  # noqa: E402
 from scenegen import generate_mipmapped, generate_textured  # noqa: E402
 
 # ------------------------------------------------------------------ unit: the chain
@@ -231,8 +231,7 @@ def test_the_mipmapped_generator_keeps_the_textured_scenes_and_adds_mipmaps():
 
 
 @pytest.mark.parity
-@pytest.mark.parametrize("seed", list(FIXED_SEEDS) + [random.SystemRandom().randrange(10**6, 10**7)
-                                                      for _ in range(3)])
+@pytest.mark.parametrize("seed", list(FIXED_SEEDS) + fresh_seeds("mipmapped", 3, 10**6, 10**7))
 def test_a_generated_mipmapped_scene_is_equivalent(vulkan, tmp_path, seed):
     """Fixed seeds and fresh ones (their number is in the test id: rerun one with -k)."""
     scene = parse_scene(generate_mipmapped(seed, tmp_path), str(tmp_path / f"mipmapped-{seed}.toml"),

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runseed import fresh_seeds
 from test_textures import CHECKER_FROM_ABOVE
 
 from renderer.equivalence import compare_scene
@@ -22,7 +23,6 @@ from renderer.scene import load_scene, parse_scene, samplers
 from renderer.scene.prepared import prepare_scene
 
 ROOT = Path(__file__).resolve().parent.parent
-FRESH = random.SystemRandom()
 
 # ------------------------------------------------------------------ unit: the binding rule
 
@@ -57,7 +57,7 @@ def _shader_file(rng: random.Random) -> tuple[str, list[tuple[str, int]]]:
 
 
 @pytest.mark.unit
-@pytest.mark.parametrize("seed", [FRESH.randrange(10**9) for _ in range(40)])
+@pytest.mark.parametrize("seed", fresh_seeds("sampler declarations", 40, 0, 10**9))
 def test_every_declaration_is_found_and_bound_in_order_on_its_line(seed):
     """The rule over generated files (fresh seeds; the seed is in the test id)."""
     rng = random.Random(seed)

@@ -5,7 +5,6 @@ lavapipe's sRGB decode and generated textured scenes judged equivalent by compar
 
 from __future__ import annotations
 
-import random
 import sys
 import textwrap
 import zlib
@@ -27,6 +26,7 @@ from renderer.scene.prepared import as_prepared
 from renderer.scene.variant import explain
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from runseed import fresh_seeds  # noqa: E402
 from scenegen import generate_textured  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -345,8 +345,7 @@ FIXED_TEXTURED_SEEDS = (0, 3, 7, 12, 21, 33)
 
 
 @pytest.mark.parity
-@pytest.mark.parametrize("seed", list(FIXED_TEXTURED_SEEDS) + [random.SystemRandom().randrange(10**6, 10**7)
-                                                              for _ in range(3)])
+@pytest.mark.parametrize("seed", list(FIXED_TEXTURED_SEEDS) + fresh_seeds("textured", 3, 10**6, 10**7))
 def test_a_generated_textured_scene_is_equivalent(vulkan, tmp_path, seed):
     """Fixed seeds and fresh ones (their number is in the test id: rerun one with -k)."""
     scene = parse_scene(generate_textured(seed, tmp_path), str(tmp_path / f"textured-{seed}.toml"),
