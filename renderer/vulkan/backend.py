@@ -31,7 +31,7 @@ from ..scene.geometry import DrawGeometry
 from ..scene.model import Scene
 from ..scene.prepared import PreparedScene, as_prepared
 from ..scene.variant import FrameKey, PipelineKey, sampled_textures
-from .context import VulkanContext, vk, vk_call
+from .context import VulkanContext, raw_result, vk, vk_call
 from .pipelines import CAPTURE_FORMATS, PipelineCache, attributes_of
 from .resources import DEPTH_FORMAT, FORMATS, Resources, image_barrier, linear_target_supported
 from .spirv import ShaderCompiler
@@ -410,6 +410,7 @@ class Frame:
         self.command_buffer = vk.vkAllocateCommandBuffers(device, vk.VkCommandBufferAllocateInfo(
             commandPool=ctx.command_pool, level=vk.VK_COMMAND_BUFFER_LEVEL_PRIMARY, commandBufferCount=1))[0]
         self.fence = vk.vkCreateFence(device, vk.VkFenceCreateInfo(), None)
+        self._fence_array = vk.ffi.new("VkFence[1]", [self.fence])
         if timestamps:
             self.query_pool = vk.vkCreateQueryPool(device, vk.VkQueryPoolCreateInfo(
                 queryType=vk.VK_QUERY_TYPE_TIMESTAMP, queryCount=2), None)
@@ -604,6 +605,8 @@ class Frame:
         vk.vkEndCommandBuffer(cb)
         self._command_buffers = [cb]
         self._submit_info = vk.VkSubmitInfo(pCommandBuffers=self._command_buffers)
+        # A copy of the struct for the raw vkQueueSubmit; what it points to stays alive with _submit_info.
+        self._submit_array = vk.ffi.new("VkSubmitInfo[1]", [self._submit_info])
 
     def _record_capture_copies(self, cb, color_region, buffer_barriers):
         attachment_layout = vk.VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL
@@ -740,8 +743,8 @@ class Frame:
         device = self.ctx.device
         self._t0 = time.perf_counter()
         with vk_call("rendering"):
-            vk.vkResetFences(device, 1, [self.fence])
-            vk.vkQueueSubmit(self.ctx.queue, 1, [self._submit_info], self.fence)
+            raw_result(vk.lib.vkResetFences(device, 1, self._fence_array))
+            raw_result(vk.lib.vkQueueSubmit(self.ctx.queue, 1, self._submit_array, self.fence))
         self._submitted = True
 
     def submit(self, out: np.ndarray | None = None) -> RenderResult:
@@ -765,7 +768,7 @@ class Frame:
         t0 = self._t0
         with vk_call("rendering"):
             self._submitted = False
-            wait_for_fence(self.ctx, self.fence)  # in slices: --timeout and Ctrl-C end the wait
+            wait_for_fence(self.ctx, self.fence, fences=self._fence_array)  # in slices: --timeout, Ctrl-C end it
         t1 = time.perf_counter()
         if self.linear:
             image = (self.resolve or self.color).read(self.dtype, shape[1], out)

@@ -50,6 +50,16 @@ def vk_call(what: str):
         raise RenderError(f"Vulkan failed while {what}: unknown result code {exc}") from None
 
 
+def raw_result(result: int) -> int:
+    """The result of a call made straight through the binding's cffi library (`vk.lib`): an error code
+    raised as the binding's own exception (so `vk_call` words it), a success code (VK_TIMEOUT) returned.
+    The per-frame calls go this way: the binding's wrappers build their arguments' arrays and look up
+    the function's signature on every call, ~40 us each on this machine against ~3 us straight."""
+    if result < 0:
+        raise vk.exception_codes[result]
+    return result
+
+
 class VulkanContext:
     """One lavapipe device and everything needed to submit work to it."""
 

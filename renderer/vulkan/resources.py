@@ -83,6 +83,7 @@ class Image:
             allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, flags)), None)
         vk.vkBindImageMemory(device, self.handle, self.memory, 0)
         self.mapped = None
+        self._views = {}  # (dtype, width): the (H, W, 4) array over the mapping that read() copies from
         if linear:
             layout = vk.vkGetImageSubresourceLayout(device, self.handle, vk.VkImageSubresource(
                 aspectMask=aspect, mipLevel=0, arrayLayer=0))
@@ -98,16 +99,20 @@ class Image:
     def read(self, dtype, width: int, out: np.ndarray | None = None) -> np.ndarray:
         """A linear image's (H, W, 4) pixels copied out of the mapping (into `out` if given): the array
         handed back owns its memory, so it stays valid after this image is re-rendered or destroyed."""
-        itemsize = np.dtype(dtype).itemsize
-        rows = np.frombuffer(self.mapped, dtype=np.uint8, count=self.row_pitch * self.height, offset=self.offset)
-        view = rows.reshape(self.height, self.row_pitch)[:, :width * 4 * itemsize].view(dtype)
-        view = view.reshape(self.height, width, 4)
+        view = self._views.get((dtype, width))
+        if view is None:  # made once per image: the mapping lives as long as the image
+            itemsize = np.dtype(dtype).itemsize
+            rows = np.frombuffer(self.mapped, dtype=np.uint8, count=self.row_pitch * self.height,
+                                 offset=self.offset)
+            view = rows.reshape(self.height, self.row_pitch)[:, :width * 4 * itemsize].view(dtype)
+            view = self._views[(dtype, width)] = view.reshape(self.height, width, 4)
         if out is None:
             return view.copy()
         np.copyto(out, view)
         return out
 
     def destroy(self, device):
+        self._views = {}
         if self.mapped is not None:
             vk.vkUnmapMemory(device, self.memory)
         vk.vkDestroyImageView(device, self.view, None)

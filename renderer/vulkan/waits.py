@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 
 from .. import deadline
-from .context import vk
+from .context import raw_result, vk
 
 SLICE_NS = 50_000_000  # 50 ms: Ctrl-C and the deadline are seen this quickly
 _abandoned: list = []  # contexts given up in this process
@@ -23,17 +23,16 @@ def abandoned() -> bool:
     return bool(_abandoned)
 
 
-def wait_for_fence(ctx, fence, what: str = "the frame"):
+def wait_for_fence(ctx, fence, what: str = "the frame", fences=None):
+    """`fences`: the fence in a cffi VkFence[1] the caller keeps (a frame waited for every frame)."""
     limit = deadline.timeout()
     start = time.monotonic()
-    fences = [fence]
+    if fences is None:
+        fences = vk.ffi.new("VkFence[1]", [fence])
     try:
         while True:
-            try:
-                vk.vkWaitForFences(ctx.device, 1, fences, vk.VK_TRUE, SLICE_NS)
+            if raw_result(vk.lib.vkWaitForFences(ctx.device, 1, fences, vk.VK_TRUE, SLICE_NS)) != vk.VK_TIMEOUT:
                 return
-            except vk.VkTimeout:
-                pass
             elapsed = time.monotonic() - start
             if elapsed >= limit:
                 raise deadline.DeadlineExceeded(
