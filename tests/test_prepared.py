@@ -91,6 +91,21 @@ def test_the_capture_keys_share_the_geometry_and_blocks():
     assert plain.frame_block is capture.frame_block
 
 
+def test_another_frame_number_under_the_same_view_takes_every_block_and_key_over():
+    """Frames of a still turntable differ in the frame block alone: the objects (blocks, keys, decisions)
+    are the previous frame's, the frame block is packed anew; a turned camera makes the objects again."""
+    scene = load_scene(ROOT / "scenes" / "shading_models.toml", SMALL)
+    first = prepare_scene(scene)
+    later = first.with_scene(scene.at_frame(7, 10, 0.0, 30.0))
+    assert later.objects is first.objects and later.key is first.key
+    assert tuple(later.frame_block["frame_info"][0][:2]) == (7.0, np.float32(7 / 30))
+    assert np.array_equal(later.frame_block, prepare_scene(scene.at_frame(7, 10, 0.0, 30.0)).frame_block)
+    turned = first.with_scene(scene.at_frame(7, 10, 90.0, 30.0))
+    assert turned.objects is not first.objects
+    assert not np.array_equal(turned.frame_block, later.frame_block)
+    assert all(not np.array_equal(a.block, b.block) for a, b in zip(turned.objects, first.objects, strict=True))
+
+
 def test_a_sequence_prepares_the_geometry_once(vulkan, prepared_objects):
     scene = load_scene(ROOT / "scenes" / "shading_models.toml", SMALL)
     frames = [scene.at_frame(i, 4, 90.0, 30.0) for i in range(4)]

@@ -122,6 +122,10 @@ def _build(scene: Scene, geometries, capture: bool, frame_block=None, object_blo
                 same_block = same_key
             checked_before = scene.materials == before.materials and all(
                 g is old.geometry for g, old in zip(geometries, previous.objects, strict=True))
+    if previous is not None and frame_block is None and scene.objects and all(same_block) and checked_before:
+        # The same objects, materials, lights and view (another frame number or time, say): every check,
+        # decision, block and key is the previous frame's; only the frame block is packed again.
+        return PreparedScene(scene, previous.objects, layouts.pack_frame(scene), previous.key, capture, outputs)
     if not checked:
         _geometry.check_clip_range(scene, geometries, {i for i, kept in enumerate(same_block) if not kept}
                                    if checked_before else None)
