@@ -13,6 +13,7 @@ the same float32 values.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,11 @@ from .scene import transforms
 from .scene.model import MAX_LIGHTS, Scene, SceneObject
 
 _STD140 = {"vec4": (16, 16, (4,)), "mat4": (16, 64, (4, 4))}  # alignment, size, numpy shape
+
+
+@functools.cache
+def _block_dtype(block: Block) -> np.dtype:
+    return block._make_dtype()
 
 
 @dataclass(frozen=True)
@@ -33,6 +39,9 @@ class Block:
     members: tuple[tuple[str, str, int], ...]  # (name, glsl type, array length; 0 = not an array)
 
     def dtype(self) -> np.dtype:
+        return _block_dtype(self)  # made once per block: every frame packs its blocks with it
+
+    def _make_dtype(self) -> np.dtype:
         names, formats, offsets = [], [], []
         offset = 0
         for name, kind, count in self.members:
