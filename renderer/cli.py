@@ -42,16 +42,13 @@ def _assignment(text: str) -> tuple[str, object]:
     return key.strip(), value
 
 
-def _define(text: str) -> tuple[str, str]:
-    name, _, value = text.partition("=")
-    return name.strip(), value if value else "1"
-
-
 def _scene_inputs(p: argparse.ArgumentParser):
     """What every command that loads a scene takes besides the file: overrides, defines, include dirs."""
+    from .cliargs import define
+
     p.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[],
                    metavar="KEY=VALUE", help="override any scene value, e.g. materials.0.shininess=64")
-    p.add_argument("-D", dest="defines", action="append", type=_define, default=[], metavar="NAME[=VALUE]",
+    p.add_argument("-D", dest="defines", action="append", type=define, default=[], metavar="NAME[=VALUE]",
                    help="a #define for custom shaders (adds to the scene's [shaders] defines, and wins)")
     p.add_argument("-I", dest="include_dirs", action="append", default=[], metavar="DIR",
                    help="an include directory for custom shaders (after the scene's [shaders] include)")

@@ -140,3 +140,10 @@ def refuse_overwriting_inputs(scene, outputs, frames: int = 1):
             if os.path.realpath(path) in inputs:
                 raise InputError(f"{path}: is a file the scene reads; writing it would destroy the input",
                                  file="command line")
+
+
+def define(text) -> tuple[str, str]:
+    """A `-D NAME[=VALUE]` (or the golden plugin's render_options defines item): a bare NAME is 1, as a C
+    compiler's -D takes it."""
+    name, _, value = str(text).partition("=")
+    return name.strip(), value if value else "1"

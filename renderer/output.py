@@ -116,9 +116,10 @@ def write_bench_outputs(data, json_path: str | None, plot_path: str | None, plot
         print(f"wrote {plot_path}")
 
 
-def encode_png(levels: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> bytes:
+def encode_png(levels: np.ndarray, level: int = DEFAULT_PNG_LEVEL, significant_bits: int | None = None) -> bytes:
     """A PNG from an (H, W, C) array, C = 1 (grey), 2 (grey, alpha), 3 (RGB) or 4 (RGBA): uint8 gives 8 bits,
-    (big-endian) uint16 16 bits."""
+    (big-endian) uint16 16 bits. `significant_bits`: an sBIT chunk saying each channel holds that many (the
+    values scaled to the full depth, as the PNG specification has them), so a reader gets the source back."""
     h, w, c = levels.shape
     color_type = {1: 0, 2: 4, 3: 2, 4: 6}[c]  # grey, grey + alpha, RGB, RGBA
     depth = 8 if levels.dtype == np.uint8 else 16
@@ -132,5 +133,6 @@ def encode_png(levels: np.ndarray, level: int = DEFAULT_PNG_LEVEL) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
     header = struct.pack(">IIBBBBB", w, h, depth, color_type, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+    sbit = b"" if significant_bits is None else chunk(b"sBIT", bytes([significant_bits]) * c)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + sbit
             + chunk(b"IDAT", zlib.compress(raw.tobytes(), level)) + chunk(b"IEND", b""))

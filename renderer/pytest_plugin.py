@@ -37,6 +37,7 @@ from __future__ import annotations
 import datetime
 import hashlib
 import json
+import math
 import os
 import re
 import shutil
@@ -48,6 +49,7 @@ import numpy as np
 import pytest
 
 from renderer.atomic import write_bytes_atomic, write_text_atomic
+from renderer.cliargs import define
 from renderer.errors import InputError, RendererError
 from renderer.imagediff import compare as cmp
 from renderer.imagediff import report
@@ -637,7 +639,7 @@ class GoldenImage:
                     overrides[scene_key] = options[key]
             defines = options.get("defines") or {}
             if not isinstance(defines, dict):
-                defines = dict(_define(d) for d in defines)
+                defines = dict(define(d) for d in defines)
             include_dirs = [str(d) for d in options.get("include_dirs") or ()]
             scene = load_scene(path, overrides, {str(k): str(v) for k, v in defines.items()}, include_dirs)
             session = self._session(options.get("backend", "vulkan"), options.get("driver"),
@@ -712,11 +714,6 @@ def _assignments(items) -> dict:
     return out
 
 
-def _define(item) -> tuple[str, str]:
-    name, _, value = str(item).partition("=")
-    return name.strip(), value or "1"
-
-
 def _tolerance(options: cmp.DiffOptions) -> dict:
     return {"metric": options.metric, "threshold": options.threshold, "max_bad": str(options.max_bad),
             "mask_threshold": options.mask_threshold, "ignore": [str(r) for r in options.ignore],
@@ -779,9 +776,22 @@ def _native(img: Image) -> np.ndarray:
     if img.depth == "bool":
         return img.data != 0
     if img.depth in ("8", "16"):
-        return img.data if img.maxval in (255.0, 65535.0) else np.rint(img.levels * (65535.0 / 255.0)).astype(
-            np.uint16)
+        if img.maxval == _FULL_SCALE[img.depth]:
+            return img.data
+        # Fewer significant bits than the depth (a 16-bit PNG's sBIT): scaled to 16 bits as the PNG
+        # specification scales them; _encode writes the sBIT back, so reading the golden gives these values.
+        return np.rint(img.levels * (65535.0 / 255.0)).astype(np.uint16)
     return (img.levels / 255.0).astype(np.float32)
+
+
+_FULL_SCALE = {"8": 255.0, "16": 65535.0}
+
+
+def _significant_bits(img: Image) -> int | None:
+    """The sBIT a golden of `img` carries: None at the full scale of its depth."""
+    if img.depth not in _FULL_SCALE or img.maxval == _FULL_SCALE[img.depth]:
+        return None
+    return int(round(math.log2(img.maxval + 1)))
 
 
 def _stored(img: Image, native: np.ndarray) -> np.ndarray:
@@ -795,7 +805,7 @@ def _encode(img: Image, stored: np.ndarray) -> bytes:
     """Golden/artifact bytes: PNG for 8/16-bit (and bool, as 0/255), .npy for float."""
     if img.depth == "float":
         return npy_bytes(stored)
-    return png_bytes(stored)
+    return png_bytes(stored, _significant_bits(img))
 
 
 def _environment() -> dict:

@@ -304,9 +304,10 @@ def to_uint8(image: Image) -> np.ndarray:
 PNG_LEVEL = 6
 
 
-def png_bytes(array: np.ndarray) -> bytes:
+def png_bytes(array: np.ndarray, significant_bits: int | None = None) -> bytes:
     """Encode a uint8 or uint16 (H,W[,C]) array as PNG bytes, through the project's one PNG writer
-    (renderer.output.encode_png: 8 or 16 bits, grey, grey+alpha, RGB or RGBA)."""
+    (renderer.output.encode_png: 8 or 16 bits, grey, grey+alpha, RGB or RGBA; an sBIT chunk of
+    `significant_bits` if given)."""
     from renderer.output import encode_png
 
     arr = np.asarray(array)
@@ -314,7 +315,7 @@ def png_bytes(array: np.ndarray) -> bytes:
         arr = arr[:, :, None]
     if arr.dtype not in (np.uint8, np.uint16):
         raise ValueError(f"png_bytes wants uint8 or uint16, not {arr.dtype}")
-    return encode_png(arr, PNG_LEVEL)
+    return encode_png(arr, PNG_LEVEL, significant_bits)
 
 
 def npy_bytes(array: np.ndarray) -> bytes:
