@@ -51,6 +51,7 @@ MODULES = {
                                   "the_include_that_breaks_it"]),
     # The contract file first: with -x most mutants fail in its seconds, before the pytester/xdist runs.
     "pytest_plugin": (["renderer/pytest_plugin.py"], ["tests/test_pytest_plugin_contract.py",
+                                                      "tests/test_pytest_plugin_runs.py",
                                                       "tests/test_pytest_plugin.py"]),
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff_contract.py", "tests/test_imagediff.py",
                                           "tests/test_imagediff_ci.py", "tests/test_imagediff_motion.py"]),
@@ -88,6 +89,11 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('claim = claims / hashlib.sha256(target.encode("utf-8")).hexdigest()[:33]',
          "a claim's file name is private to the run (.run/claims/ goes at its end): 33 hex digits of the path's "
          "digest tell the paths apart as 32 do"),
+        ('self._current: _Place | None = ""  # the check in progress, for its error record',
+         "check() reads _current only after _check has set it (its first statement sets it to None): the value "
+         "given in __init__ is never read"),
+        ('records.sort(key=lambda r: (r.get("status") not in ("failed", "missing", "error"), r.get("nodeid", "XXXX"),',
+         "every record has its nodeid (_record writes it): the default is never used"),
     ],
     "imagediff": [
         ("rows = max(1, (1 << 21) // width)",
