@@ -139,6 +139,11 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "it only adds columns past `last`, beyond the segment's reach: the exact distance check drops them"),
         ("count = np.maximum(last - first + 1, 1)",
          "the one column it adds to a segment with none lies outside [lo, hi]: the distance check drops it"),
+        ("last = np.clip(np.floor(hi - 0.5), +1, width - 1).astype(np.int64)",
+         "it only adds columns to a segment left of column 1; each added center is then measured exactly to the "
+         "segment and dropped, being over a pixel away"),
+        ("b = np.roll(window[..., :2], +1, axis=1).reshape(-1, 2)",
+         "a triangle's three edges are the same segments walked from their other ends: the same distances"),
     ],
 }
 

@@ -204,6 +204,17 @@ def test_an_edge_shorter_than_a_pixel_is_measured_as_a_segment():
     assert mask[4, 4] and mask.sum() == 1
 
 
+def test_a_center_beyond_an_edges_end_is_measured_to_the_end_not_to_the_line():
+    # The edge from (5.49, 5.49) to V runs along the diagonal through the center (10.5, 10.5): beyond V the
+    # center is on the edge's line, but its distance to the edge is its distance to V.
+    def triangle(v: float):
+        return parse_scene("[output]\nwidth = 16\nheight = 16\n[camera]\nprojection = 'screen'\n[[objects]]\n"
+                           f"vertices = [[5.49, 5.49, 0.5], [{v}, {v}, 0.5], [{v}, 5.49, 0.5]]\n")
+
+    assert not edge_mask(triangle(10.49))[10, 10]  # 0.01 * sqrt(2) = 0.0141 px from V, beyond 3/256 = 0.0117
+    assert edge_mask(triangle(10.495))[10, 10]  # 0.0071 px from V
+
+
 def test_edges_through_centers_just_outside_the_frame_mark_nothing_and_do_not_fail():
     # Edges along the centers of the column and the row just past each side of the frame (x = 10.5 or -0.5,
     # y = 8.5 or -0.5), in both directions: no pixel of the frame is near them, and the walk along each edge
