@@ -140,8 +140,8 @@ def net_change_by_brute_force(a: np.ndarray, b: np.ndarray, n: int, t: float) ->
 @pytest.mark.unit
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 2), threshold=st.sampled_from([0.0, 2.0, 5.0]),
-       band_samples=st.sampled_from([1 << 20, 100, 250]))
-def test_net_change_is_the_documented_tile_rule(seed, n, threshold, band_samples):
+       band_samples=st.sampled_from([1 << 20, 100, 250]), sixteen=st.booleans())
+def test_net_change_is_the_documented_tile_rule(seed, n, threshold, band_samples, sixteen):
     rng = np.random.default_rng(seed)
     h, w = int(rng.integers(36, 72)), int(rng.integers(36, 72))
     cx, cy, sigma = rng.uniform(10, w - 10), rng.uniform(10, h - 10), rng.uniform(3, 9)
@@ -152,6 +152,9 @@ def test_net_change_is_the_documented_tile_rule(seed, n, threshold, band_samples
     noisy = rng.random((h, w)) < 0.003  # and a few dots
     b[noisy] = rng.integers(0, 256, (int(noisy.sum()), 3))
     b = np.clip(b, 0, 255).astype(np.uint8)
+    if sixteen:  # 16-bit samples (the int32 allowances), with low bits of their own
+        a, b = (v.astype(np.uint16) * np.uint16(257) + rng.integers(0, 100, v.shape).astype(np.uint16)
+                for v in (a, b))
     ia, ib = image_from_array(a), image_from_array(b)
     old, bands.BAND_SAMPLES = bands.BAND_SAMPLES, band_samples  # one band, or one to four rows a band
     try:

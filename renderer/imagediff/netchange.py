@@ -51,7 +51,12 @@ whole-pixel move carries a row of the silhouette across it); a tile that
 reaches past the image (by N) or holds an ignored pixel is not tested.
 Sums are read from summed-area tables kept only at the tiles' corners, one
 channel at a time; the per-pixel allowances are worked out (band by band)
-only when some tile's sum lies beyond its rounding and noise allowance.
+only when some tile's sum lies beyond its rounding and noise allowance. For
+integer samples the steps come first, only in the columns where the images
+differ (elsewhere they are 0); a tile they cover passes whatever its aliasing
+(which is never negative), and the aliasing is worked out only over the tiles
+left. The sums are exact integers, so the verdicts are those of the whole
+allowance.
 """
 
 from __future__ import annotations
@@ -127,7 +132,8 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
     moves = np.arange(-n, n + 1)
     moves_y = np.repeat(moves, moves.size)[:, None, None]
     moves_x = np.tile(moves, moves.size)[:, None, None]
-    allowance2 = None  # twice the per-pixel aliasing and step allowances, summed: made when first needed
+    first = None  # the allowance summed first (all of it for floats, the steps for integers): when needed
+    undecided = []  # integers: (size, tile rows, tile columns, 2 outside, 2 noise) the steps do not cover
     for size, y_starts, x_starts in tilings:
         ty, tx = np.meshgrid(y_starts, x_starts, indexing="ij")
         a0, b0 = table_a.box(ty, tx, size), table_b.box(ty, tx, size)
@@ -140,11 +146,26 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
             suspect &= _box(blocked, ty - n, tx - n, size + 2 * n) == 0
         if not suspect.any():
             continue
-        if allowance2 is None:
-            allowance2 = _sparse_table(_allowance2(xs, ys, n), rows, cols, floats)
-        failed = suspect & (2 * outside > 2 * noise + allowance2.box(ty, tx, size))
-        for y0, x0 in zip(ty[failed], tx[failed], strict=True):
-            out[y0:y0 + size, x0:x0 + size] = True
+        if first is None:
+            first = _sparse_table(_allowance2(xs, ys, n) if floats else _steps2(xs, ys, n), rows, cols, floats)
+        failed = suspect & (2 * outside > 2 * noise + first.box(ty, tx, size))
+        if floats:
+            _mark(out, size, ty[failed], tx[failed])
+        elif failed.any():
+            undecided.append((size, ty[failed], tx[failed], 2 * outside[failed], 2 * noise))
+    if undecided:
+        # The aliasing allowance is >= 0, so a tile the steps alone cover passes; the rest need it too, and
+        # only over themselves. Integer sums are exact: steps + aliasing is the whole allowance's sum.
+        aliasing = _sparse_table(_aliasing2(xs, ys, undecided), rows, cols, floats)
+        for size, ty, tx, outside2, noise2 in undecided:
+            total = first.box(ty, tx, size) + aliasing.box(ty, tx, size)
+            failed = outside2 > noise2 + total
+            _mark(out, size, ty[failed], tx[failed])
+
+
+def _mark(out: np.ndarray, size: int, ty: np.ndarray, tx: np.ndarray) -> None:
+    for y0, x0 in zip(ty, tx, strict=True):
+        out[y0:y0 + size, x0:x0 + size] = True
 
 
 def _corners(starts, n: int, limit: int) -> np.ndarray:
@@ -219,24 +240,79 @@ def _allowance2(xs: np.ndarray, ys: np.ndarray, n: int) -> np.ndarray:
     # ranges and absolute differences are taken in the planes' own type (unsigned: max - min, never
     # wrapping), half the memory traffic of the signed one.
     work = np.float64 if xs.dtype.kind == "f" else np.int16 if xs.dtype == np.uint8 else np.int32
-    out = np.empty((height, width), work)
+
+    def part(p, q, top, bottom):
+        return _step_part(p, q, n, top, bottom, work, _aliasing_part(p, q, work))
+    return _by_bands(xs, ys, lambda y0, y1: (0, width), part, work)
+
+
+def _steps2(xs: np.ndarray, ys: np.ndarray, n: int) -> np.ndarray:
+    """The step part of _allowance2 of integer planes. It is 0 where A and B are equal, so it is worked out
+    only in the columns where some pixel of the band changed."""
+    work = np.int16 if xs.dtype == np.uint8 else np.int32
+
+    def span(y0, y1):
+        cols = np.flatnonzero(np.not_equal(xs[y0:y1], ys[y0:y1]).any(axis=0))
+        return (int(cols[0]), int(cols[-1]) + 1) if cols.size else None
+    return _by_bands(xs, ys, span, lambda p, q, top, bottom: _step_part(p, q, n, top, bottom, work), work)
+
+
+def _aliasing2(xs: np.ndarray, ys: np.ndarray, tiles) -> np.ndarray:
+    """The aliasing part of _allowance2 of integer planes inside the given tiles ((size, rows, columns, ...)
+    groups) and 0 elsewhere: in each band, the columns the tiles that meet it span."""
+    width = xs.shape[1]
+    work = np.int16 if xs.dtype == np.uint8 else np.int32
+
+    def span(y0, y1):
+        s0, s1 = width, 0
+        for size, ty, tx, *_ in tiles:
+            meet = (ty < y1) & (ty + size > y0)
+            if meet.any():
+                s0, s1 = min(s0, int(tx[meet].min())), max(s1, int(tx[meet].max()) + size)
+        return (s0, s1) if s0 < s1 else None
+    return _by_bands(xs, ys, span, lambda p, q, top, bottom: _aliasing_part(p, q, work), work)
+
+
+def _by_bands(xs: np.ndarray, ys: np.ndarray, span, part, work) -> np.ndarray:
+    """An (H, W) plane, 0 but in the columns span(y0, y1) -> (s0, s1) or None of each band of rows, where it
+    is part(A's, B's samples there with one row and column of halo each side, band starts the plane,
+    band ends it). The halo rows and columns (not the plane's border ones) see fewer neighbours and a
+    one-sided slope: they are dropped."""
+    height, width = xs.shape
+    out = np.zeros((height, width), work)
     rows = max(1, bands.BAND_SAMPLES // max(1, width))
     for y0 in range(0, height, rows):
         y1 = min(height, y0 + rows)
+        cols = span(y0, y1)
+        if cols is None:
+            continue
+        s0, s1 = cols
+        h0, h1 = max(0, s0 - 1), min(width, s1 + 1)
         e0, e1 = max(0, y0 - 1), min(height, y1 + 1)
-        p, q = xs[e0:e1], ys[e0:e1]
-        inner = slice(y0 - e0, y0 - e0 + (y1 - y0))
-        band = np.add(_isolated(p), _isolated(q), dtype=work)
-        band *= 2
-        change2 = _absdiff(q, p).astype(work)
-        change2 *= 2
-        for slope2 in (_slope2(p, e0 == 0, e1 == height, work), _slope2(q, e0 == 0, e1 == height, work)):
-            slope2 *= n
-            np.subtract(change2, slope2, out=slope2)
-            np.maximum(slope2, 0, out=slope2)
-            band += slope2
-        out[y0:y1] = band[inner]
+        band = part(xs[e0:e1, h0:h1], ys[e0:e1, h0:h1], e0 == 0, e1 == height)
+        out[y0:y1, s0:s1] = band[y0 - e0:y1 - e0, s0 - h0:s1 - h0]
     return out
+
+
+def _aliasing_part(p: np.ndarray, q: np.ndarray, work) -> np.ndarray:
+    """Twice A's and B's isolation, in `work`."""
+    band = np.add(_isolated(p), _isolated(q), dtype=work)
+    band *= 2
+    return band
+
+
+def _step_part(p: np.ndarray, q: np.ndarray, n: int, top: bool, bottom: bool, work, band=None) -> np.ndarray:
+    """Twice how much more each pixel changed than n x A's slope gives, plus the same for B's, in `work`,
+    added to `band` when given (in that order: float sums round as they always did)."""
+    change2 = _absdiff(q, p).astype(work)
+    change2 *= 2
+    band = np.zeros(p.shape, work) if band is None else band
+    for slope2 in (_slope2(p, top, bottom, work), _slope2(q, top, bottom, work)):
+        slope2 *= n
+        np.subtract(change2, slope2, out=slope2)
+        np.maximum(slope2, 0, out=slope2)
+        band += slope2
+    return band
 
 
 def _absdiff(u: np.ndarray, v: np.ndarray) -> np.ndarray:
