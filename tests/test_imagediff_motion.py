@@ -239,7 +239,7 @@ def test_the_continued_slope_by_slices_equals_the_gathered_one_at_every_pixel(se
     from renderer.imagediff import shift
 
     rng = np.random.default_rng(seed)
-    h, w = (int(k) for k in rng.integers(1, 10, 2))
+    h, w = (int(k) for k in rng.integers(1, 24, 2))
     full = 65025 if sixteen else 255
     p = rng.integers(0, full + 1, (h, w)).astype(np.uint16 if sixteen else np.uint8)
     ry, rx = np.nonzero(np.ones((h, w), bool))

@@ -307,6 +307,26 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
     judged = ~ignored
     masked = (mask & judged) if mask is not None else np.zeros(shape, dtype=bool)
     n_judged = int(np.count_nonzero(judged))
+    pool = net = None
+    if o.shift and o.metric == "abs":
+        # The tests of --shift read the images independently (numpy releases the GIL): the net change
+        # starts at once, beside the plain differences, and the window range test's bands are shared
+        # between the two threads, so a big pair takes about half their sum on two cores.
+        pool = ThreadPoolExecutor(2)
+        if o.shift_mode == "range":
+            net = pool.submit(netchange.unexplained, a, b, c, o.shift, o.threshold / c.levels_per_unit, ignored)
+    try:
+        return _judge(a, b, o, c, base, shape, ignored, judged, masked, n_judged, mask, mask_source, pool, net)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _judge(a: Image, b: Image, o: DiffOptions, c: bands.Common, base: dict, shape, ignored, judged, masked,
+           n_judged: int, mask, mask_source, pool, net) -> DiffResult:
+    """The plain differences and their statistics, the motion tests' map (`net`: the net change under
+    way on `pool`), the gate."""
+    height, width = shape
 
     # Per compared channel: sum, sum of squares, and the same over masked pixels (for the rmse gate).
     nch = len(c.names)
@@ -370,14 +390,9 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
         unshifted_bad = int(np.count_nonzero(_over(direct, masked, judged, cut_t, cut_m)))
         smallest = min([o.threshold] + ([o.mask_threshold] if masked.any() else [])
                        + ([o.fail_above] if o.fail_above is not None else []))
-        with ThreadPoolExecutor(1) as pool:
-            # The two tests of --shift read the images independently (numpy releases the GIL): on two
-            # threads a big pair takes about the longer of them rather than their sum.
-            net = (pool.submit(netchange.unexplained, a, b, c, o.shift, o.threshold / lpu, ignored)
-                   if o.shift_mode == "range" else None)
-            pixel_map = shift.shifted_map(a, b, c, o.shift, o.shift_mode,
-                                          cut=_cut(smallest, c) if c.dtype.kind == "u" else None)
-            moved_off = net.result() if net is not None else None
+        pixel_map = shift.shifted_map(a, b, c, o.shift, o.shift_mode,
+                                      cut=_cut(smallest, c) if c.dtype.kind == "u" else None, pool=pool)
+        moved_off = net.result() if net is not None else None
         pixel_lpu = lpu
         if moved_off is not None:
             # A move conserves what it carries (netchange.py): where a tile's net change is more than

@@ -41,31 +41,47 @@ MAX_SHIFT = 16
 SHIFT_MODES = ("range", "offset")
 
 
-def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range", cut=None) -> np.ndarray:
+def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range", cut=None,
+                pool=None) -> np.ndarray:
     """(H, W) difference map in the common unit under motion tolerance `mode` (SHIFT_MODES); `cut` (the
-    smallest tolerance in the unit, for the range test's shortcut) may be None."""
+    smallest tolerance in the unit, for the range test's shortcut) may be None. With `pool` (an executor)
+    every other band is worked out there: the bands are independent."""
     band_fn, cost = (_range_band, 8) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)
     # The range's curvature allowance needs second differences at the window's rows: one row more of halo.
     halo = n + 1 if mode == "range" else n
     height, width = a.height, a.width
     out = np.empty((height, width), dtype=np.float32 if mode == "range" and c.dtype.kind == "u" else c.dtype)
     rows = max(c.rows_per_band(width) // cost, 4 * halo + 1)
-    for y0 in range(0, height, rows):
-        y1 = min(height, y0 + rows)
-        e0, e1 = max(0, y0 - halo), min(height, y1 + halo)
-        extra = {"cut": cut} if mode == "range" else {}
-        pa, pb = bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1)
-        s0, s1 = 0, width
-        if mode == "range" and c.dtype.kind == "u":
-            s0, s1 = _changed_columns(pa, pb, width, n + 2)
-            out[y0:y1, :s0] = 0
-            out[y0:y1, s1:] = 0
-            if s0 >= s1:
-                continue
-            pa = [p if np.isscalar(p) else p[:, s0:s1] for p in pa]
-            pb = [p if np.isscalar(p) else p[:, s0:s1] for p in pb]
-        out[y0:y1, s0:s1] = band_fn(pa, pb, c, n, e1 - e0, s1 - s0, **extra)[y0 - e0:y1 - e0]
+
+    def run(starts):
+        for y0 in starts:
+            _band(a, b, c, n, mode, cut, band_fn, halo, rows, y0, out)
+    starts = list(range(0, height, rows))
+    there = pool.submit(run, starts[1::2]) if pool is not None and len(starts) > 1 else None
+    run(starts if there is None else starts[::2])
+    if there is not None:
+        there.result()
     return out
+
+
+def _band(a: Image, b: Image, c: bands.Common, n: int, mode: str, cut, band_fn, halo: int, rows: int, y0: int,
+          out: np.ndarray) -> None:
+    """The map's rows y0 .. y0 + rows, written into `out`."""
+    height, width = a.height, a.width
+    y1 = min(height, y0 + rows)
+    e0, e1 = max(0, y0 - halo), min(height, y1 + halo)
+    extra = {"cut": cut} if mode == "range" else {}
+    pa, pb = bands.planes(a, c, e0, e1), bands.planes(b, c, e0, e1)
+    s0, s1 = 0, width
+    if mode == "range" and c.dtype.kind == "u":
+        s0, s1 = _changed_columns(pa, pb, width, n + 2)
+        out[y0:y1, :s0] = 0
+        out[y0:y1, s1:] = 0
+        if s0 >= s1:
+            return
+        pa = [p if np.isscalar(p) else p[:, s0:s1] for p in pa]
+        pb = [p if np.isscalar(p) else p[:, s0:s1] for p in pb]
+    out[y0:y1, s0:s1] = band_fn(pa, pb, c, n, e1 - e0, s1 - s0, **extra)[y0 - e0:y1 - e0]
 
 
 def _changed_columns(pa, pb, width: int, margin: int) -> tuple[int, int]:
