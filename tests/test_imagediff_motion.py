@@ -277,3 +277,28 @@ def test_the_range_map_on_the_changed_columns_is_the_map_on_whole_bands(seed, n,
     finally:
         bands.BAND_SAMPLES = old
     assert np.array_equal(got, want), seed
+
+
+@pytest.mark.unit
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 3), sixteen=st.booleans())
+def test_the_curvature_allowance_is_the_largest_second_differences_in_the_window(seed, n, sixteen):
+    from renderer.imagediff import shift
+
+    rng = np.random.default_rng(seed)
+    h, w = (int(k) for k in rng.integers(1, 20, 2))
+    full = 65025 if sixteen else 255
+    p = rng.integers(0, full + 1, (h, w)).astype(np.uint16 if sixteen else np.uint8)
+    q = p.astype(np.int64)
+    d2x, d2y = np.zeros((h, w), np.int64), np.zeros((h, w), np.int64)  # 0 on the plane's border
+    for y in range(h):
+        for x in range(w):
+            if 0 < x < w - 1:
+                d2x[y, x] = abs(q[y, x - 1] - 2 * q[y, x] + q[y, x + 1])
+            if 0 < y < h - 1:
+                d2y[y, x] = abs(q[y - 1, x] - 2 * q[y, x] + q[y + 1, x])
+    want = np.array([[d2x[max(0, y - n):y + n + 1, max(0, x - n):x + n + 1].max()
+                      + d2y[max(0, y - n):y + n + 1, max(0, x - n):x + n + 1].max() for x in range(w)]
+                     for y in range(h)])
+    got = shift._curvature8(p, n, np.dtype(np.uint32 if sixteen else np.uint16))
+    assert np.array_equal(got, want), (h, w)

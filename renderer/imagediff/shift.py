@@ -132,6 +132,12 @@ def _curvature8(p: np.ndarray, n: int, dtype) -> np.ndarray:
     """8 x the interpolation allowance of plane p around each pixel: max |second difference along x| +
     max |along y| over the window (0 on the plane's border), in `dtype` (unsigned with room for 4x p's
     range, or float64)."""
+    dtype = np.dtype(dtype)
+    if dtype.kind == "u":
+        # Signed, of the unsigned dtype's width (room for 4x p's range): one conversion, then ufuncs on one
+        # type (mixed types cost numpy a cast per block); the magnitude is read back as `dtype`.
+        signed = np.dtype(dtype.str.replace("u", "i"))
+        p = p.astype(signed)
     total = None
     for axis in (0, 1):
         d2 = np.zeros(p.shape, dtype)
@@ -140,10 +146,17 @@ def _curvature8(p: np.ndarray, n: int, dtype) -> np.ndarray:
                 lo_, mid_, hi_, inner = p[:-2], p[1:-1], p[2:], d2[1:-1]
             else:
                 lo_, mid_, hi_, inner = p[:, :-2], p[:, 1:-1], p[:, 2:], d2[:, 1:-1]
-            ends = np.add(lo_, hi_, dtype=dtype)
-            mid = np.multiply(mid_, 2, dtype=dtype)
-            np.maximum(ends, mid, out=inner)
-            inner -= np.minimum(ends, mid)
+            if dtype.kind == "u":
+                inner = inner.view(signed)
+                np.add(lo_, hi_, out=inner)
+                inner -= mid_
+                inner -= mid_
+                np.abs(inner, out=inner)
+            else:
+                ends = np.add(lo_, hi_, dtype=dtype)
+                mid = np.multiply(mid_, 2, dtype=dtype)
+                np.maximum(ends, mid, out=inner)
+                inner -= np.minimum(ends, mid)
         d2 = _window(d2, n, np.maximum)
         total = d2 if total is None else np.add(total, d2, out=total)
     return total
