@@ -93,11 +93,14 @@ def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
     has_alpha = img.has_alpha and not _opaque(img)
     if c.premultiplied:
         if c.dtype == np.uint16:  # two 8-bit images: c*a and a*255, both exact in uint16
-            alpha = band[:, :, -1] if has_alpha else np.uint16(255)
+            # Widened once, then multiplied in one type (a mixed-type ufunc casts block by block: slower).
+            alpha = band[:, :, -1].astype(np.uint16) if has_alpha else np.uint16(255)
 
             def get(k):
-                return np.multiply(band[:, :, k], alpha, dtype=np.uint16)
-            alpha_plane = np.multiply(band[:, :, -1], 255, dtype=np.uint16) if has_alpha else c.full
+                plane = band[:, :, k].astype(np.uint16)
+                plane *= alpha
+                return plane
+            alpha_plane = alpha * np.uint16(255) if has_alpha else c.full
         else:
             scale = img.levels_per_unit
             alpha_lv = band[:, :, -1].astype(np.float64) * scale if has_alpha else None
