@@ -14,7 +14,8 @@ forks: a child's ru_maxrss starts from its parent's resident size) are printed s
 ratio against ImageMagick and the goals (<= 1.5x its time, <= 1 GB), for `renderer diff` as it is and with
 `--shift 1` (the window range test, which reads every pixel's 3x3 neighbourhood in both images, and the
 net-change test, which sums tiles of every size and, where a tile's sum is beyond what a move carries,
-works out each pixel's aliasing and step allowance). The
+works out the step allowance where the images differ and the aliasing allowance over the tiles the steps
+do not cover). The
 counts are checked too: renderer's bad pixels at threshold 0 must equal ImageMagick's AE, and its RMSE
 (over RGB, both images being opaque) ImageMagick's RMSE.
 """
