@@ -130,15 +130,14 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
     floats = xs.dtype.kind == "f"
     table_a, table_b = _sparse_table(xs, rows, cols, floats), _sparse_table(ys, rows, cols, floats)
     moves = np.arange(-n, n + 1)
-    moves_y = np.repeat(moves, moves.size)[:, None, None]
-    moves_x = np.tile(moves, moves.size)[:, None, None]
     first = None  # the allowance summed first (all of it for floats, the steps for integers): when needed
     undecided = []  # integers: (size, tile rows, tile columns, 2 outside, 2 noise) the steps do not cover
     for size, y_starts, x_starts in tilings:
         ty, tx = np.meshgrid(y_starts, x_starts, indexing="ij")
         a0, b0 = table_a.box(ty, tx, size), table_b.box(ty, tx, size)
-        my, mx = ty + moves_y, tx + moves_x  # every tile at every move: one gather for all of them
-        moved_a, moved_b = table_a.box(my, mx, size), table_b.box(my, mx, size)
+        # Every tile at every move, one gather for all of them.
+        moved_a = table_a.grid(y_starts, x_starts, size, moves)
+        moved_b = table_b.grid(y_starts, x_starts, size, moves)
         outside = np.maximum(_beyond(b0, moved_a), _beyond(a0, moved_b))
         noise = SIGMAS * math.sqrt(size * size * per_pixel)
         suspect = outside > noise
@@ -211,6 +210,19 @@ class _sparse_table:
 
     def box(self, y0, x0, size: int):
         return self.at(y0 + size, x0 + size) - self.at(y0, x0 + size) - self.at(y0 + size, x0) + self.at(y0, x0)
+
+    def grid(self, y_starts: np.ndarray, x_starts: np.ndarray, size: int, moves: np.ndarray) -> np.ndarray:
+        """box() of the tiles at y_starts x x_starts moved by each (dy, dx) of moves x moves, as
+        (moves.size ** 2, rows, columns), dy the slower index: the table's rows and columns are looked up
+        for the short lists of starts, not for every tile (the same sums, a third of the gathers)."""
+        m = moves.size
+        rows0 = self.row_at[y_starts[None, :] + moves[:, None]][:, None, :, None]
+        rows1 = self.row_at[y_starts[None, :] + moves[:, None] + size][:, None, :, None]
+        cols0 = self.col_at[x_starts[None, :] + moves[:, None]][None, :, None, :]
+        cols1 = self.col_at[x_starts[None, :] + moves[:, None] + size][None, :, None, :]
+        v = self.values
+        out = v[rows1, cols1] - v[rows0, cols1] - v[rows1, cols0] + v[rows0, cols0]
+        return out.reshape(m * m, y_starts.size, x_starts.size)
 
 
 def _table(p: np.ndarray, acc=np.int64) -> np.ndarray:
