@@ -140,8 +140,8 @@ def net_change_by_brute_force(a: np.ndarray, b: np.ndarray, n: int, t: float) ->
 @pytest.mark.unit
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 2), threshold=st.sampled_from([0.0, 2.0, 5.0]),
-       band_samples=st.sampled_from([1 << 20, 100, 250]))
-def test_net_change_is_the_documented_tile_rule(seed, n, threshold, band_samples):
+       band_samples=st.sampled_from([1 << 20, 100, 250]), sixteen=st.booleans())
+def test_net_change_is_the_documented_tile_rule(seed, n, threshold, band_samples, sixteen):
     rng = np.random.default_rng(seed)
     h, w = int(rng.integers(36, 72)), int(rng.integers(36, 72))
     cx, cy, sigma = rng.uniform(10, w - 10), rng.uniform(10, h - 10), rng.uniform(3, 9)
@@ -152,6 +152,9 @@ def test_net_change_is_the_documented_tile_rule(seed, n, threshold, band_samples
     noisy = rng.random((h, w)) < 0.003  # and a few dots
     b[noisy] = rng.integers(0, 256, (int(noisy.sum()), 3))
     b = np.clip(b, 0, 255).astype(np.uint8)
+    if sixteen:  # 16-bit samples (the int32 allowances), with low bits of their own
+        a, b = (v.astype(np.uint16) * np.uint16(257) + rng.integers(0, 100, v.shape).astype(np.uint16)
+                for v in (a, b))
     ia, ib = image_from_array(a), image_from_array(b)
     old, bands.BAND_SAMPLES = bands.BAND_SAMPLES, band_samples  # one band, or one to four rows a band
     try:
@@ -236,7 +239,7 @@ def test_the_continued_slope_by_slices_equals_the_gathered_one_at_every_pixel(se
     from renderer.imagediff import shift
 
     rng = np.random.default_rng(seed)
-    h, w = (int(k) for k in rng.integers(1, 10, 2))
+    h, w = (int(k) for k in rng.integers(1, 24, 2))
     full = 65025 if sixteen else 255
     p = rng.integers(0, full + 1, (h, w)).astype(np.uint16 if sixteen else np.uint8)
     ry, rx = np.nonzero(np.ones((h, w), bool))
@@ -274,3 +277,28 @@ def test_the_range_map_on_the_changed_columns_is_the_map_on_whole_bands(seed, n,
     finally:
         bands.BAND_SAMPLES = old
     assert np.array_equal(got, want), seed
+
+
+@pytest.mark.unit
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 3), sixteen=st.booleans())
+def test_the_curvature_allowance_is_the_largest_second_differences_in_the_window(seed, n, sixteen):
+    from renderer.imagediff import shift
+
+    rng = np.random.default_rng(seed)
+    h, w = (int(k) for k in rng.integers(1, 20, 2))
+    full = 65025 if sixteen else 255
+    p = rng.integers(0, full + 1, (h, w)).astype(np.uint16 if sixteen else np.uint8)
+    q = p.astype(np.int64)
+    d2x, d2y = np.zeros((h, w), np.int64), np.zeros((h, w), np.int64)  # 0 on the plane's border
+    for y in range(h):
+        for x in range(w):
+            if 0 < x < w - 1:
+                d2x[y, x] = abs(q[y, x - 1] - 2 * q[y, x] + q[y, x + 1])
+            if 0 < y < h - 1:
+                d2y[y, x] = abs(q[y - 1, x] - 2 * q[y, x] + q[y + 1, x])
+    want = np.array([[d2x[max(0, y - n):y + n + 1, max(0, x - n):x + n + 1].max()
+                      + d2y[max(0, y - n):y + n + 1, max(0, x - n):x + n + 1].max() for x in range(w)]
+                     for y in range(h)])
+    got = shift._curvature8(p, n, np.dtype(np.uint32 if sixteen else np.uint16))
+    assert np.array_equal(got, want), (h, w)
