@@ -213,7 +213,7 @@ def test_trilinear_on_a_perspective_plane_matches_the_reference(render, samples)
     assert np.array_equal(render(scene), reference.render(scene, "fp32"))
 
 
-FIXED_SEEDS = (1, 4, 9, 16, 25)
+FIXED_SEEDS = (1, 4, 9, 16, 25, 2502546)
 
 
 @pytest.mark.unit
@@ -237,8 +237,10 @@ def test_a_generated_mipmapped_scene_is_equivalent(vulkan, tmp_path, seed):
     scene = parse_scene(generate_mipmapped(seed, tmp_path), str(tmp_path / f"mipmapped-{seed}.toml"),
                         base_dir=tmp_path)
     result = compare_scene(scene, vulkan)
-    assert result.equivalent and all(s.mismatches == 0 for s in result.stages.values()), (
-        f"mipmapped seed {seed}:\n{result.table()}")
+    # Equivalent, as compare judges it: a differing element only where a bound worked out for it covers
+    # it (seed 2502546's wobble.vert: its twin's sin within sin's precision on Mesa 25.0, exact on 22.3).
+    assert result.equivalent, f"mipmapped seed {seed}:\n{result.table()}"
+    assert set().union(*(s.causes for s in result.stages.values())) <= {"built-in precision", "upstream difference"}
 
 
 # ------------------------------------------------------------------ the filtering trade's ground truth
