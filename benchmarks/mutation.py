@@ -75,6 +75,8 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ("while chunk := fh.read(2 << 20):", "the size of each read does not change the digest of the whole file"),
         ('parent = path.parent if str(path.parent) else Path("XX.XX")',
          "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead"),
+        ("exists = None",
+         "None and False are both false: `if not exists: continue` takes either the same way"),
     ],
     "cli": [
         *((f"for changes in watchfiles.watch(*directories, {timing}",

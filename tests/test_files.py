@@ -111,7 +111,8 @@ def test_read_text_words_each_failure_at_the_path(tmp_path):
     bad.write_bytes(b"a = 1\nb = 2\nc = '\xff'\n")
     with pytest.raises(InputError) as info:
         files.read_text(bad, "scene", "scene")
-    assert info.value.line == 3 and "not UTF-8 text (invalid start byte at byte 17)" in str(info.value)
+    assert info.value.line == 3
+    assert str(info.value) == f"{bad}:3: cannot read scene: not UTF-8 text (invalid start byte at byte 17)"
     with pytest.raises(InputError) as info:
         files.read_text(str(tmp_path / "nul\0.toml"), "scene", "scene")
     assert str(info.value).endswith(": cannot read scene: the path holds a NUL byte")
@@ -273,3 +274,43 @@ def test_an_include_beside_the_includer_wins_and_a_folder_sharing_a_prefix_is_ou
     files.check_includes(tmp_path / "s2" / "main.frag", [], roots=[tmp_path / "s2", tmp_path / "s"])
     with pytest.raises(InputError, match="is outside"):
         files.check_includes(tmp_path / "s2" / "main.frag", [], roots=[tmp_path / "s2", tmp_path / "s" / "common"])
+
+
+@pytest.mark.parametrize("kind, read", [
+    ("scene", lambda path: __import__("renderer.scene", fromlist=["load_scene"]).load_scene(path)),
+    ("spec", lambda path: __import__("renderer.batching.spec", fromlist=["load_spec"]).load_spec(path)),
+])
+def test_scenes_and_batch_specs_are_read_under_their_own_limits(tmp_path, monkeypatch, kind, read):
+    name = files.LIMITS[kind][0]
+    monkeypatch.setenv(name, "10")
+    path = tmp_path / "input.toml"
+    path.write_text("# eleven b\n")
+    with pytest.raises(InputError) as info:
+        read(path)
+    assert str(info.value).endswith(f"the file is 11 bytes, over the {kind} size limit of 10 bytes (raise it with "
+                                    f"{name})")
+
+
+@pytest.mark.parametrize("euid, free_blocks, writable", [(0, 1, True), (1000, 1, False), (1000, 2, True)])
+def test_root_may_fill_the_blocks_reserved_for_it_and_no_one_else(tmp_path, monkeypatch, euid, free_blocks,
+                                                                   writable):
+    # statvfs: 4096-byte blocks, f_bfree 2 (root's, the reserved ones too), f_bavail what others may use.
+    fs = os.statvfs_result((4096, 4096, 100, 2, free_blocks - 1, 100, 0, 0, 0, 255))
+    monkeypatch.setattr(os, "statvfs", lambda path: fs)
+    monkeypatch.setattr(os, "geteuid", lambda: euid)
+    if writable:
+        files.check_writable(tmp_path / "o.png", "-o")
+    else:
+        with pytest.raises(InputError, match="the disk is full"):
+            files.check_writable(tmp_path / "o.png", "-o")
+
+
+def test_a_folder_with_no_room_for_the_probe_is_refused_at_the_command_line(tmp_path, monkeypatch):
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "open", full)
+    with pytest.raises(InputError) as info:
+        files.check_writable(tmp_path / "o.png", "-o")
+    assert info.value.file == "command line"
+    assert str(info.value) == f"command line: -o {tmp_path / 'o.png'}: the disk is full (no space left on device)"
