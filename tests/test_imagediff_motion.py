@@ -110,6 +110,13 @@ def net_change_by_brute_force(a: np.ndarray, b: np.ndarray, n: int, t: float) ->
             total += abs(ahead - behind) / (2.0 if 0 < k < size_ - 1 else 1.0)
         return total
 
+    def curvature(moved, m):
+        # An eighth of the largest second difference along each axis of the m x m moved sums (dy slower).
+        grid = [[float(moved[j * m + i]) for i in range(m)] for j in range(m)]
+        along_x = max(abs(row[i + 2] - 2 * row[i + 1] + row[i]) for row in grid for i in range(m - 2))
+        along_y = max(abs(grid[j + 2][i] - 2 * grid[j + 1][i] + grid[j][i]) for i in range(m) for j in range(m - 2))
+        return (along_x + along_y) / 8.0
+
     out = np.zeros((h, w), bool)
     for ch in range(3):
         p, q = a[..., ch], b[..., ch]
@@ -130,8 +137,9 @@ def net_change_by_brute_force(a: np.ndarray, b: np.ndarray, n: int, t: float) ->
 
                             moved_p = [total(p, dy, dx) for dy in range(-n, n + 1) for dx in range(-n, n + 1)]
                             moved_q = [total(q, dy, dx) for dy in range(-n, n + 1) for dx in range(-n, n + 1)]
-                            outside = max(min(moved_p) - total(q), total(q) - max(moved_p),
-                                          min(moved_q) - total(p), total(p) - max(moved_q), 0)
+                            bend_p, bend_q = curvature(moved_p, 2 * n + 1), curvature(moved_q, 2 * n + 1)
+                            outside = max(min(moved_p) - bend_p - total(q), total(q) - max(moved_p) - bend_p,
+                                          min(moved_q) - bend_q - total(p), total(p) - max(moved_q) - bend_q, 0)
                             if outside > noise + allowance[ty:ty + size, tx:tx + size].sum():
                                 out[ty:ty + size, tx:tx + size] = True
     return out
@@ -221,9 +229,12 @@ def _rounds(vulkan, tmp_path, seed):
 
 
 @pytest.mark.fuzz
+@pytest.mark.parametrize("seed", [1959386986, None], ids=["a-tile-sum-peaking-between-whole-pixels", "fresh"])
 def test_random_smooth_scenes_a_sub_pixel_move_is_never_a_net_change_and_a_material_change_fails(
-        tmp_path, vulkan):
-    seed = random.SystemRandom().randrange(2**32)
+        tmp_path, vulkan, seed):
+    """Fresh seeds, and one that found a tile whose sum peaks between whole-pixel moves (its second round:
+    a lit sphere's tile, every whole-pixel move of it darker, the 0.28 px move brighter by 329 levels)."""
+    seed = random.SystemRandom().randrange(2**32) if seed is None else seed
     for (a, b), (a2, changed), what in _rounds(vulkan, tmp_path, seed):
         c = bands.common(a, b)
         assert compare(a, b, DiffOptions(threshold=2)).bad_pixels > 0, f"{what}: the move changed nothing"

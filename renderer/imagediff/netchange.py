@@ -20,7 +20,16 @@ channel and both ways:
 
     sum_T B - sum_T A  must lie within  [min, max] over |o| <= N of (sum_{T+o} A - sum_T A)
 
-widened by three allowances worked out for the tile:
+widened by four allowances worked out for the tile:
+
+* curvature: near a move where the sum peaks (a tile holding a bright or
+  dark region whole, its sum largest at no whole-pixel offset) a move
+  between whole pixels passes every whole-pixel sum; by how much, for a sum
+  quadratic in the move, is at most an eighth of its second difference along
+  each axis (the sum leaves the bilinear interpolation of its whole-pixel
+  values, which stays within them, by u (1 - u) / 2 of that difference, u the
+  fraction of a pixel); the largest second differences of the tile's own
+  moved sums are taken, and each end of the interval is widened by them;
 
 * aliasing: a feature narrower than a pixel (a crack, a thin line, a dot)
   is sampled at some pixels and missed at others, so moving it can add or
@@ -138,7 +147,7 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
         # Every tile at every move, one gather for all of them.
         moved_a = table_a.grid(y_starts, x_starts, size, moves)
         moved_b = table_b.grid(y_starts, x_starts, size, moves)
-        outside = np.maximum(_beyond(b0, moved_a), _beyond(a0, moved_b))
+        outside = np.maximum(_beyond(b0, moved_a, moves.size), _beyond(a0, moved_b, moves.size))
         noise = SIGMAS * math.sqrt(size * size * per_pixel)
         suspect = outside > noise
         if blocked is not None:
@@ -238,10 +247,23 @@ def _box(t: np.ndarray, y0, x0, size: int):
     return t[y0 + size, x0 + size] - t[y0, x0 + size] - t[y0 + size, x0] + t[y0, x0]
 
 
-def _beyond(value: np.ndarray, moved: np.ndarray) -> np.ndarray:
-    """How far each tile's `value` lies outside [min, max] of its moved sums (0 inside), float64."""
+def _beyond(value: np.ndarray, moved: np.ndarray, m: int) -> np.ndarray:
+    """How far each tile's `value` lies outside [min, max] of its moved sums, each end widened by their
+    curvature (0 inside), float64; `moved` holds the m x m moves, dy the slower index."""
     lo, hi = moved.min(axis=0), moved.max(axis=0)
-    return np.maximum(np.maximum(lo - value, value - hi), 0).astype(np.float64)
+    bend = _curvature(moved, m)
+    return np.maximum(np.maximum(lo - bend - value, value - hi - bend), 0.0)
+
+
+def _curvature(moved: np.ndarray, m: int) -> np.ndarray:
+    """How far a tile's sum at a move between whole pixels can pass the largest (or smallest) of its sums
+    at whole-pixel moves: an eighth of the largest second difference of those sums along each axis, the
+    two added. Between its samples a quadratic leaves their bilinear interpolation (which stays within
+    them; the cross term it follows exactly) by u (1 - u) / 2 <= 1/8 of its second difference per axis."""
+    g = moved.reshape(m, m, *moved.shape[1:]).astype(np.float64)
+    along_y = np.abs(g[2:] - 2 * g[1:-1] + g[:-2]).max(axis=(0, 1))
+    along_x = np.abs(g[:, 2:] - 2 * g[:, 1:-1] + g[:, :-2]).max(axis=(0, 1))
+    return (along_y + along_x) / 8.0
 
 
 def _allowance2(xs: np.ndarray, ys: np.ndarray, n: int) -> np.ndarray:
