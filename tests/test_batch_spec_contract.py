@@ -85,6 +85,17 @@ def test_swept_jobs_are_named_by_the_keys_last_name_and_value(spec):
     assert jobs[1].overrides == {"camera.eye.2": 2.0, "materials.0.shininess": 8}
 
 
+
+def test_a_swept_string_keeps_letters_digits_and_dot_underscore_plus_minus_in_its_id(spec):
+    # docs/batch.md: "a string with any character but letters, digits and `._+-` as `_`", over every
+    # printable ASCII character (one job each, so ids that read the same are not numbered instead).
+    chars = [chr(c) for c in range(32, 127) if chr(c) != "'"]  # a TOML literal string holds any but '
+    jobs = "".join(f"[[jobs]]\nname = \"j{i}\"\nscene = \"s.toml\"\nsweep = {{ \"objects.0.shading\" = ['a{c}b'] }}\n"
+                   for i, c in enumerate(chars))
+    kept = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._+-")
+    assert [j.id for j in load_spec(spec(jobs))] == [f"j{i}_shading-a{c if c in kept else '_'}b"
+                                                    for i, c in enumerate(chars)]
+
 def test_values_that_read_the_same_number_the_jobs_at_one_width(spec):
     values = ", ".join(["1", "1.0"] + [str(v) for v in range(2, 11)])  # 11 jobs: 00 to 10
     jobs = load_spec(spec(f'[[jobs]]\nscene = "s.toml"\nsweep = {{ "materials.0.shininess" = [{values}] }}\n'))
@@ -147,6 +158,30 @@ def test_batch_json_says_incomplete_until_the_last_job_is_in(spec, tmp_path, mon
     assert during and all(s["complete"] is False for s in during) and during[0]["pending"] == 2
     assert "complete" not in final and final["pending"] == 0 and final["ok"] == 3
 
+
+
+def test_every_file_a_batch_writes_is_written_atomically(spec, tmp_path, monkeypatch):
+    # docs/batch.md, "Streaming": each PNG (and each further output) a temporary renamed into place, and
+    # batch.json rewritten atomically: every file in OUTDIR arrived through the atomic writers.
+    import renderer
+    from renderer.batching import run
+
+    written = set()
+
+    def spied(real):
+        def spy(path, data):
+            written.add(Path(path).name)
+            return real(path, data)
+        return spy
+
+    monkeypatch.setattr(run, "write_bytes_atomic", spied(run.write_bytes_atomic))
+    monkeypatch.setattr(run, "write_text_atomic", spied(run.write_text_atomic))
+    path = spec('[[jobs]]\nscene = "s.toml"\noutputs = ["depth"]\nsweep = { "output.width" = [4, 5] }\n')
+    records = renderer.batch(str(path), tmp_path / "out", workers=1, validation=VALIDATION)
+    assert [r["status"] for r in records] == ["ok"] * 2
+    on_disk = {p.name for p in (tmp_path / "out").iterdir() if p.name != "dask.log"}
+    assert {"s_width-4.png", "s_width-5.png", "batch.json"} <= on_disk
+    assert on_disk == written
 
 def test_the_python_options_of_the_wrong_type_are_named(spec):
     import renderer

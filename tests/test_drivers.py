@@ -110,6 +110,18 @@ def test_info_names_the_driver_and_lists_project_drivers():
     assert info["project_drivers"] == {name: str(icd) for name, icd in drivers.installed().items()}
 
 
+
+@pytest.mark.parametrize("given", [None, "3"])
+def test_lp_num_threads_defaults_to_the_core_count_and_a_users_value_stands(given):
+    # docs/cli.md, "Drivers and threads": LP_NUM_THREADS defaults to the core count.
+    env = {key: value for key, value in os.environ.items() if key not in ("LP_NUM_THREADS", "RENDERER_DRIVER")}
+    if given is not None:
+        env["LP_NUM_THREADS"] = given
+    proc = subprocess.run([sys.executable, "-m", "renderer", "info", "--json"], capture_output=True, text=True,
+                          env=env, cwd=ROOT, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["lp_num_threads"] == (given or str(os.cpu_count()))
+
 @needs_project
 @pytest.mark.parametrize("how", ["--driver", "RENDERER_DRIVER", "VK_ICD_FILENAMES"])
 def test_the_project_driver_is_selected_three_ways(how):

@@ -105,3 +105,31 @@ def test_net_change_sums_of_a_tall_16_bit_plane_do_not_overflow():
     table = _sparse_table(p, np.array([0, height]), np.array([0, 1, 3]), floats=False)
     assert table.at(height, 3) == 65535 * height * 3
     assert table.at(height, 1) == 65535 * height
+
+
+def test_a_masked_pixel_is_judged_at_255_levels_unless_told(tmp_path, capsys):
+    """docs/diff.md: `--mask-threshold` defaults to 255, so a masked pixel of [0, 1] images never counts as
+    bad, even one 255 levels off; at 254 it does."""
+    a = np.zeros((6, 6, 3), np.uint8)
+    b = a.copy()
+    b[2, 3] = 255
+    mask = np.zeros((6, 6), np.uint8)
+    mask[2, 3] = 255
+    paths = save(tmp_path / "a.png", a), save(tmp_path / "b.png", b), save(tmp_path / "m.png", mask)
+    rc, out, err = run_diff(capsys, paths[0], paths[1], "--mask", paths[2])
+    assert rc == 0, out + err
+    rc, out, err = run_diff(capsys, paths[0], paths[1], "--mask", paths[2], "--mask-threshold", "254")
+    assert rc == 1, out + err
+
+
+def test_shift_takes_0_to_16_pixels(tmp_path, capsys):
+    """docs/diff.md: `--shift N`, 0..16; outside, a usage error (exit 2) naming the range."""
+    a = save(tmp_path / "a.png", np.full((40, 40, 3), 90, np.uint8))
+    for n in ("0", "16"):
+        rc, out, err = run_diff(capsys, a, a, "--shift", n)
+        assert rc == 0, out + err
+    for n in ("17", "-1"):
+        with pytest.raises(SystemExit) as exc:
+            run_diff(capsys, a, a, "--shift", n)
+        assert exc.value.code == 2, n
+        assert "from 0 to 16" in capsys.readouterr().err

@@ -372,3 +372,36 @@ def test_a_refused_update_frees_the_kept_frame_and_the_session_renders_on(tmp_pa
             session.render(far)
         assert kept in destroyed and session._frames == []
         assert np.array_equal(session.render(scene), first)
+
+
+@pytest.mark.unit
+def test_frame_i_of_a_turntable_turns_the_eye_by_orbit_times_i_over_n():
+    """docs/cli.md: `--frames N --orbit DEGREES` turns the camera about its up axis through the target; frame
+    i is turned by DEGREES * i / N (so 360 degrees over N frames never repeats frame 0). Over generated
+    cameras (a fresh seed each run): the eye keeps its height along up and its distance from the axis, and
+    the turn between frame 0 and frame i is that angle (its cosine: the sense of the turn is not documented)."""
+    seed = int.from_bytes(os.urandom(4), "little")
+    print(f"seed {seed}")
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        eye, target, up = rng.uniform(-5, 5, (3, 3))
+        axis = up / np.linalg.norm(up)
+        offset = eye - target
+        if np.linalg.norm(offset - (offset @ axis) * axis) < 0.5:
+            continue  # an eye near the axis turns through too small a circle to measure the angle
+        frames, orbit = int(rng.integers(2, 13)), float(rng.uniform(-720, 720))
+        scene = parse_scene("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'perspective'\n"
+                            f"eye = {eye.tolist()}\ntarget = {target.tolist()}\nup = {up.tolist()}\n"
+                            "fov_y = 40\nnear = 0.1\nfar = 50\n", "scene.toml")
+
+        def across(scene_at, target=target, axis=axis):
+            offset = np.asarray(scene_at.camera.eye) - target
+            return offset @ axis, offset - (offset @ axis) * axis
+
+        height, first = across(scene)
+        for i in range(frames):
+            turned_height, turned = across(scene.at_frame(i, frames, orbit))
+            assert turned_height == pytest.approx(height, abs=1e-9), seed
+            assert np.linalg.norm(turned) == pytest.approx(np.linalg.norm(first), rel=1e-9), seed
+            cosine = turned @ first / (np.linalg.norm(turned) * np.linalg.norm(first))
+            assert cosine == pytest.approx(np.cos(np.radians(orbit * i / frames)), abs=1e-9), (seed, i, frames)
