@@ -204,8 +204,9 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
 
     # Commands with heavy parsers are built only when asked for (or for --help), so `render` starts fast.
     wanted = next((a for a in (argv or []) if not a.startswith("-")), None)
-    for name, summary in (("diff", "compare two images (PNG 8/16-bit, .npy) with tolerances"),
-                          ("bench", "benchmarks: against peer renderers (--peers), speed vs accuracy (--ladder)")):
+    # The summaries are the built parsers' own, so `renderer --help render` lists what `renderer --help` does.
+    for name, summary in (("diff", "compare two images (exit 0 equal, 1 different, 2 error)"),
+                          ("bench", "benchmark the renderer (with --peers: against moderngl and wgpu-py, as ratios)")):
         if wanted in (None, name):
             if name == "diff":
                 from .imagediff.cli import add_parser

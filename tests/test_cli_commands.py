@@ -361,3 +361,96 @@ if __name__ == "__main__":
     INTERFACE.parent.mkdir(parents=True, exist_ok=True)
     INTERFACE.write_text(json.dumps(interface(), indent=1) + "\n")
     print(f"wrote {INTERFACE}")
+
+
+def test_watch_names_each_pipeline_of_the_render(capsys, tmp_path):
+    # Two objects of two shadings are two pipelines: the line names each, as for one.
+    path = tmp_path / "two.toml"
+    path.write_text(SCENE.format(red=0.25) + "[[objects]]\nvertices = [[0, 0, 0.5], [8, 0, 0.5], [0, 8, 0.5]]\n")
+    out = tmp_path / "o.png"
+    code, text, err = main(capsys, "watch", path, "-o", out, "--count", "1")
+    assert code == 0 and err == ""
+    summary = r"unlit triangle_list lights=0 specular=False"
+    assert re.fullmatch(rf"rendered {re.escape(str(out))} in \d+ ms  \[{summary}; {summary}\]", text.strip()), text
+
+
+def test_render_edges_writes_the_edge_mask_of_its_render(capsys, scene, tmp_path):
+    # docs/cli.md: --edges writes the mask of pixels where two correct rasterizers may differ, white on black,
+    # for `renderer diff --mask`: the API's edge_mask of the same scene.
+    from PIL import Image
+
+    from renderer.edges import edge_mask
+    from renderer.scene import load_scene
+
+    scene.write_text(SCENE.format(red=0.25).replace("[[0, 0, 0.5], [24, 0, 0.5], [0, 16, 0.5]]",
+                                                    "[[2.3, 1.7, 0.5], [20.6, 3.1, 0.5], [5.2, 14.8, 0.5]]"))
+    code, _, err = main(capsys, "render", scene, "-o", tmp_path / "a.png", "--edges", tmp_path / "e.png")
+    assert code == 0, err
+    mask = edge_mask(load_scene(str(scene)))
+    assert mask.any() and not mask.all()
+    written = np.asarray(Image.open(tmp_path / "e.png").convert("RGBA"))
+    expected = np.dstack([np.where(mask, 255, 0)] * 3 + [np.full(mask.shape, 255)])
+    assert np.array_equal(written, expected)
+
+
+def test_precision_sets_the_scenes_precision(capsys, scene, tmp_path):
+    # docs/cli.md, "Precision": `[render] precision` (or `--precision`).
+    for precision in ("fp16", "fp64"):
+        code, text, err = main(capsys, "render", scene, "-o", tmp_path / "a.png", "--precision", precision,
+                               "--explain")
+        assert code == 0, err
+        assert f" precision={precision}\n" in text.split("pipeline:")[0] + "\n", text
+
+
+def test_compare_writes_its_report_and_html_each_alone(capsys, scene, tmp_path):
+    report, html = tmp_path / "r.json", tmp_path / "r.html"
+    code, text, err = main(capsys, "compare", scene, "--report", report)
+    assert code == 0, err
+    assert json.loads(report.read_text())["scene"] == str(scene) and not html.exists()
+    report.unlink()
+    code, text, err = main(capsys, "compare", scene, "--html", html)
+    assert code == 0, err
+    assert html.read_text().startswith("<!DOCTYPE html>") and not report.exists()
+
+
+def test_compare_refuses_a_scene_it_cannot_judge(capsys, scene, tmp_path):
+    # docs/cli.md: compare judges fp32 scenes; docs/batch.md: it refuses fp16, fp64 and a scene without objects.
+    code, _, err = main(capsys, "compare", scene, "--set", "render.precision=fp16")
+    assert (code, err) == (2, f"error: {scene}: render.precision: compare judges fp32 scenes; for fp16 use "
+                              "renderer bench --ladder")
+    empty = tmp_path / "empty.toml"
+    empty.write_text(SCENE.split("[[objects]]")[0])
+    code, _, err = main(capsys, "compare", empty)
+    assert (code, err) == (2, f"error: {empty}: the scene has no objects: nothing to compare")
+
+
+def test_frames_write_one_png_a_frame_by_the_pattern(capsys, scene, tmp_path):
+    # docs/cli.md: `--frames N --orbit DEGREES -o out/frame_%04d.png`; every frame bit-identical to a render.
+    from PIL import Image
+
+    code, _, err = main(capsys, "render", scene, "--frames", "3", "-o", tmp_path / "f_%02d.png")
+    assert code == 0, err
+    assert sorted(p.name for p in tmp_path.glob("f_*.png")) == ["f_00.png", "f_01.png", "f_02.png"]
+    assert main(capsys, "render", scene, "-o", tmp_path / "one.png")[0] == 0
+    single = np.asarray(Image.open(tmp_path / "one.png"))
+    for n in range(3):
+        assert np.array_equal(np.asarray(Image.open(tmp_path / f"f_{n:02d}.png")), single)
+
+
+def test_the_help_lists_the_same_commands_whatever_command_follows():
+    # The heavy parsers (diff, bench) are built only when asked for; the help lists them the same either way.
+    def listed(argv):
+        return [[c.dest, c.help] for c in cli.build_parser(argv)._subparsers._group_actions[0]._choices_actions]
+
+    every = listed(None)
+    for command in ("render", "diff", "bench", "info"):
+        assert listed([command]) == every, command
+
+
+def test_python_m_renderer_cli_is_the_renderer_command():
+    import subprocess
+
+    runs = [subprocess.run([sys.executable, "-m", module, "--version"], capture_output=True, text=True, cwd=ROOT,
+                           timeout=60) for module in ("renderer", "renderer.cli")]
+    assert runs[0].returncode == 0 and runs[0].stdout.startswith("renderer ")
+    assert [(r.returncode, r.stdout) for r in runs[1:]] == [(runs[0].returncode, runs[0].stdout)]
