@@ -121,6 +121,9 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('outputs: tuple[str, ...] = None  # beyond the color PNG (renderer/outputs.py): "depth", "normal", '
          '"object_id"',
          "every Job is made by spec._expand, which passes outputs: the default is never used"),
+        ('batch.finish(job, {"status": "error", "error": bundle.error, "XXworkerXX": None, "seconds": 0.0})',
+         "finish reads the result's worker with result.get(\"worker\"), None when the key is absent as when it "
+         "is None; only a compared result's worker is indexed, and a job refused before running has none"),
     ],
     "edges": [
         ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",

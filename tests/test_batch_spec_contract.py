@@ -183,6 +183,70 @@ def test_every_file_a_batch_writes_is_written_atomically(spec, tmp_path, monkeyp
     assert {"s_width-4.png", "s_width-5.png", "batch.json"} <= on_disk
     assert on_disk == written
 
+
+def test_a_swept_boolean_reads_true_or_false_in_the_job_id(spec):
+    # docs/batch.md: a swept value in an id is written as written, true/false for booleans.
+    jobs = load_spec(spec('[[jobs]]\nscene = "s.toml"\nsweep = { "render.depth_test" = [true, false] }\n'))
+    assert [j.id for j in jobs] == ["s_depth_test-true", "s_depth_test-false"]
+
+
+def test_a_python_job_value_of_no_toml_type_is_named_by_its_path(spec):
+    import renderer
+
+    path = str(spec('[[jobs]]\nscene = "s.toml"\n').parent / "s.toml")
+    with pytest.raises(TypeError) as info:
+        renderer.batch([{"scene": path, "sweep": {"camera.fov_y": [30, object()]}}])
+    assert str(info.value).endswith(": jobs[0].sweep.camera.fov_y[1]: must be a number, a string, a boolean, an "
+                                    "array or a table, not object"), info.value
+
+
+def test_the_size_options_apply_to_every_job_over_the_specs(spec, tmp_path):
+    # docs/batch.md: --width, --height and --samples (width=, height=, samples= from Python) apply to every
+    # job and win over the SPEC's.
+    import renderer
+
+    path = spec('[[jobs]]\nscene = "s.toml"\nwidth = 4\nheight = 5\n[[jobs]]\nscene = "s.toml"\nname = "t"\n')
+    records = renderer.batch(str(path), tmp_path / "out", workers=1, validation=VALIDATION, width=6, height=3)
+    from PIL import Image
+
+    assert [(r["id"], r["status"], Image.open(r["path"]).size) for r in records] == [("s", "ok", (6, 3)),
+                                                                                      ("t", "ok", (6, 3))]
+
+
+def test_resume_renders_again_a_job_whose_recorded_outputs_are_not_records(spec, tmp_path):
+    # docs/batch.md, --resume: a job is skipped only when batch.json holds its outputs' files and sha256s.
+    import renderer
+
+    path = str(spec('[[jobs]]\nscene = "s.toml"\noutputs = ["depth"]\n'))
+    out = tmp_path / "out"
+    assert renderer.batch(path, out, workers=1, validation=VALIDATION)[0]["status"] == "ok"
+    record = json.loads((out / "batch.json").read_text())
+    assert renderer.batch(path, out, workers=1, validation=VALIDATION, resume=True)[0].get("skipped") is True
+    record["jobs"][0]["outputs"] = {key: "damaged" for key in record["jobs"][0]["outputs"]}
+    (out / "batch.json").write_text(json.dumps(record))
+    again = renderer.batch(path, out, workers=1, validation=VALIDATION, resume=True)[0]
+    assert again["status"] == "ok" and "skipped" not in again
+
+
+def test_a_swept_entry_of_a_list_is_named_by_the_list_and_its_index(spec):
+    # docs/batch.md: the key path's last name with a trailing index joined on, also when the list is the
+    # only name (a whole light swept).
+    jobs = load_spec(spec('[[jobs]]\nscene = "s.toml"\nsweep = { "lights.0" = [{ type = "point", '
+                          'position = [1, 2, 3] }] }\n'))
+    assert [j.id.split("-")[0] for j in jobs] == ["s_lights0"]
+
+
+def test_a_workers_validation_messages_fail_its_job_as_render_says_it():
+    # docs/batch.md: --validation on the workers, any message fails the job, as render --validation does
+    # (tests/test_cli_commands.py: "N validation message(s); first: FIRST").
+    from renderer.batching import worker
+    from renderer.errors import RenderError
+
+    worker._refuse_validation_messages([])
+    with pytest.raises(RenderError) as info:
+        worker._refuse_validation_messages(["VUID-one: first", "VUID-two: second"])
+    assert str(info.value) == "2 validation message(s); first: VUID-one: first"
+
 def test_the_python_options_of_the_wrong_type_are_named(spec):
     import renderer
 
