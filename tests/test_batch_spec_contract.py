@@ -85,6 +85,17 @@ def test_swept_jobs_are_named_by_the_keys_last_name_and_value(spec):
     assert jobs[1].overrides == {"camera.eye.2": 2.0, "materials.0.shininess": 8}
 
 
+
+def test_a_swept_string_keeps_letters_digits_and_dot_underscore_plus_minus_in_its_id(spec):
+    # docs/batch.md: "a string with any character but letters, digits and `._+-` as `_`", over every
+    # printable ASCII character (one job each, so ids that read the same are not numbered instead).
+    chars = [chr(c) for c in range(32, 127) if chr(c) != "'"]  # a TOML literal string holds any but '
+    jobs = "".join(f"[[jobs]]\nname = \"j{i}\"\nscene = \"s.toml\"\nsweep = {{ \"objects.0.shading\" = ['a{c}b'] }}\n"
+                   for i, c in enumerate(chars))
+    kept = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._+-")
+    assert [j.id for j in load_spec(spec(jobs))] == [f"j{i}_shading-a{c if c in kept else '_'}b"
+                                                    for i, c in enumerate(chars)]
+
 def test_values_that_read_the_same_number_the_jobs_at_one_width(spec):
     values = ", ".join(["1", "1.0"] + [str(v) for v in range(2, 11)])  # 11 jobs: 00 to 10
     jobs = load_spec(spec(f'[[jobs]]\nscene = "s.toml"\nsweep = {{ "materials.0.shininess" = [{values}] }}\n'))
@@ -147,6 +158,94 @@ def test_batch_json_says_incomplete_until_the_last_job_is_in(spec, tmp_path, mon
     assert during and all(s["complete"] is False for s in during) and during[0]["pending"] == 2
     assert "complete" not in final and final["pending"] == 0 and final["ok"] == 3
 
+
+
+def test_every_file_a_batch_writes_is_written_atomically(spec, tmp_path, monkeypatch):
+    # docs/batch.md, "Streaming": each PNG (and each further output) a temporary renamed into place, and
+    # batch.json rewritten atomically: every file in OUTDIR arrived through the atomic writers.
+    import renderer
+    from renderer.batching import run
+
+    written = set()
+
+    def spied(real):
+        def spy(path, data):
+            written.add(Path(path).name)
+            return real(path, data)
+        return spy
+
+    monkeypatch.setattr(run, "write_bytes_atomic", spied(run.write_bytes_atomic))
+    monkeypatch.setattr(run, "write_text_atomic", spied(run.write_text_atomic))
+    path = spec('[[jobs]]\nscene = "s.toml"\noutputs = ["depth"]\nsweep = { "output.width" = [4, 5] }\n')
+    records = renderer.batch(str(path), tmp_path / "out", workers=1, validation=VALIDATION)
+    assert [r["status"] for r in records] == ["ok"] * 2
+    on_disk = {p.name for p in (tmp_path / "out").iterdir() if p.name != "dask.log"}
+    assert {"s_width-4.png", "s_width-5.png", "batch.json"} <= on_disk
+    assert on_disk == written
+
+
+def test_a_swept_boolean_reads_true_or_false_in_the_job_id(spec):
+    # docs/batch.md: a swept value in an id is written as written, true/false for booleans.
+    jobs = load_spec(spec('[[jobs]]\nscene = "s.toml"\nsweep = { "render.depth_test" = [true, false] }\n'))
+    assert [j.id for j in jobs] == ["s_depth_test-true", "s_depth_test-false"]
+
+
+def test_a_python_job_value_of_no_toml_type_is_named_by_its_path(spec):
+    import renderer
+
+    path = str(spec('[[jobs]]\nscene = "s.toml"\n').parent / "s.toml")
+    with pytest.raises(TypeError) as info:
+        renderer.batch([{"scene": path, "sweep": {"camera.fov_y": [30, object()]}}])
+    assert str(info.value).endswith(": jobs[0].sweep.camera.fov_y[1]: must be a number, a string, a boolean, an "
+                                    "array or a table, not object"), info.value
+
+
+def test_the_size_options_apply_to_every_job_over_the_specs(spec, tmp_path):
+    # docs/batch.md: --width, --height and --samples (width=, height=, samples= from Python) apply to every
+    # job and win over the SPEC's.
+    import renderer
+
+    path = spec('[[jobs]]\nscene = "s.toml"\nwidth = 4\nheight = 5\n[[jobs]]\nscene = "s.toml"\nname = "t"\n')
+    records = renderer.batch(str(path), tmp_path / "out", workers=1, validation=VALIDATION, width=6, height=3)
+    from PIL import Image
+
+    assert [(r["id"], r["status"], Image.open(r["path"]).size) for r in records] == [("s", "ok", (6, 3)),
+                                                                                      ("t", "ok", (6, 3))]
+
+
+def test_resume_renders_again_a_job_whose_recorded_outputs_are_not_records(spec, tmp_path):
+    # docs/batch.md, --resume: a job is skipped only when batch.json holds its outputs' files and sha256s.
+    import renderer
+
+    path = str(spec('[[jobs]]\nscene = "s.toml"\noutputs = ["depth"]\n'))
+    out = tmp_path / "out"
+    assert renderer.batch(path, out, workers=1, validation=VALIDATION)[0]["status"] == "ok"
+    record = json.loads((out / "batch.json").read_text())
+    assert renderer.batch(path, out, workers=1, validation=VALIDATION, resume=True)[0].get("skipped") is True
+    record["jobs"][0]["outputs"] = {key: "damaged" for key in record["jobs"][0]["outputs"]}
+    (out / "batch.json").write_text(json.dumps(record))
+    again = renderer.batch(path, out, workers=1, validation=VALIDATION, resume=True)[0]
+    assert again["status"] == "ok" and "skipped" not in again
+
+
+def test_a_swept_entry_of_a_list_is_named_by_the_list_and_its_index(spec):
+    # docs/batch.md: the key path's last name with a trailing index joined on, also when the list is the
+    # only name (a whole light swept).
+    jobs = load_spec(spec('[[jobs]]\nscene = "s.toml"\nsweep = { "lights.0" = [{ type = "point", '
+                          'position = [1, 2, 3] }] }\n'))
+    assert [j.id.split("-")[0] for j in jobs] == ["s_lights0"]
+
+
+def test_a_workers_validation_messages_fail_its_job_as_render_says_it():
+    # docs/batch.md: --validation on the workers, any message fails the job, as render --validation does
+    # (tests/test_cli_commands.py: "N validation message(s); first: FIRST").
+    from renderer.batching import worker
+    from renderer.errors import RenderError
+
+    worker._refuse_validation_messages([])
+    with pytest.raises(RenderError) as info:
+        worker._refuse_validation_messages(["VUID-one: first", "VUID-two: second"])
+    assert str(info.value) == "2 validation message(s); first: VUID-one: first"
 
 def test_the_python_options_of_the_wrong_type_are_named(spec):
     import renderer
