@@ -122,6 +122,10 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "never shows"),
         ('return text if any(c in text for c in ".en") else text + "XX.0XX"',
          "the repr of a finite float always has a '.' or an exponent: the branch that appends '.0' is dead"),
+        ("2: lambda: np.concatenate([grey, grey, grey, bytes8[..., 1:3]], axis=2),",
+         "a grey+alpha texture has two channels: [..., 1:3] is [..., 1:2], its alpha"),
+        ('cull: str = None  # the rasterizer\'s cull mode: [render] cull, "auto" resolved (visibility.py)',
+         "every PipelineKey is made by variant.pipeline_key, which passes cull"),
     ],
     "batching": [
         ("include_dirs: tuple = None  # as render -I: absolute client paths",

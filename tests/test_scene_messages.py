@@ -252,3 +252,63 @@ def test_a_16_bit_texture_is_read_at_8_bits_rounded(planes, tmp_path):
     alpha = expected[..., -1] if planes in (2, 4) else np.full((5, 7), 255, np.uint8)
     assert np.array_equal(texels[..., :3], colour) and np.array_equal(texels[..., 3], alpha)
 
+
+
+@pytest.mark.parametrize("name", ["HAS_LIGHT", "SHADING_X", "GL_Y", "9LIVES"])
+def test_a_define_of_a_name_the_renderer_keeps_or_no_macro_can_have_is_refused(name):
+    text = BASE + f"\n[shaders]\ndefines = {{{name} = 1}}\n" if name[0].isalpha() else (
+        BASE + f'\n[shaders]\ndefines = {{"{name}" = 1}}\n')
+    line = text.count("\n")
+    assert _message(text) == (f"scene.toml:{line}: shaders.defines.{name}: '{name}' is not a usable macro name "
+                              "(letters, digits, _; not SHADING_*, HAS_*, GL_*)")
+
+
+@pytest.mark.parametrize("value", ["true", "[1]", "{a = 1}"])
+def test_a_define_whose_value_is_neither_a_string_nor_a_number_is_refused(value):
+    text = BASE + f"\n[shaders]\ndefines = {{A = {value}}}\n"
+    assert _message(text) == (f"scene.toml:{text.count(chr(10))}: shaders.defines.A: a define's value is a string "
+                              "or a number")
+
+
+def test_malformed_toml_is_tomls_own_words_without_its_position_at_the_line():
+    import re
+    import tomllib
+
+    text = BASE + "\nbroken = \n"
+    try:
+        tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        words = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
+    assert words and "line" not in words
+    assert _message(text) == f"scene.toml:{text.count(chr(10))}: malformed TOML: {words}"
+
+
+def test_an_array_of_another_width_is_told_the_widths_it_may_have():
+    from renderer.scene.builder import SceneBuilder
+
+    b = SceneBuilder().camera(projection="screen").output(width=8, height=8)
+    with pytest.raises(InputError) as info:
+        b.object(vertices=[[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]], colors=np.zeros((3, 5))).build()
+    assert str(info.value).endswith("must be a non-empty (N, 3 or 4) array, not of shape (3, 5)")
+
+
+def test_the_default_cull_is_auto():
+    assert parse_scene(BASE, "scene.toml").render.cull == "auto"
+
+
+@pytest.mark.parametrize("samples, fmt, per_pixel", [(1, "rgba32f", 16 + 4), (4, "rgba8", 4 * 5 + 4 * 4),
+                                                     (4, "rgba32f", 16 * 5 + 4 * 4)])
+def test_the_render_targets_limit_counts_color_resolve_and_depth_per_sample(samples, fmt, per_pixel):
+    """Color at each sample and its resolve at 4x, and a 4-byte depth per sample, within 4 GiB: the
+    largest height that fits at the widest width is accepted, one row more refused with the figure."""
+    from renderer.scene.load import MAX_ATTACHMENT_BYTES, MAX_DIMENSION
+
+    height = MAX_ATTACHMENT_BYTES // (MAX_DIMENSION * per_pixel)
+    head = BASE.replace("width = 64\nheight = 48", f"width = {MAX_DIMENSION}\nheight = {{h}}\nsamples = {samples}\n"
+                        f'format = "{fmt}"')
+    assert height < MAX_DIMENSION
+    assert parse_scene(head.format(h=height), "scene.toml").output.height == height
+    message = _message(head.format(h=height + 1))
+    gib = MAX_DIMENSION * (height + 1) * per_pixel / 2**30
+    assert message.endswith(f"output.width: {MAX_DIMENSION}x{height + 1} at {samples} sample(s) of {fmt} needs "
+                            f"{gib:.1f} GiB of render targets (limit 4 GiB)")

@@ -753,11 +753,12 @@ def check_view_matrix(m: np.ndarray, error) -> tuple:
 
 
 def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
-    precision = t.take("precision", "str", default="fp32", choices=PRECISIONS)
-    cull = t.take("cull", "str", default="auto", choices=CULL_MODES)
-    depth_test = t.take("depth_test", "bool", default=True)
-    reversed_z = t.take("reversed_z", "bool", default=False)
-    camera_relative = t.take("camera_relative", "bool", default=False)
+    # The model's defaults, as for [output] and materials.
+    precision = t.take("precision", "str", default=RenderSettings.precision, choices=PRECISIONS)
+    cull = t.take("cull", "str", default=RenderSettings.cull, choices=CULL_MODES)
+    depth_test = t.take("depth_test", "bool", default=RenderSettings.depth_test)
+    reversed_z = t.take("reversed_z", "bool", default=RenderSettings.reversed_z)
+    camera_relative = t.take("camera_relative", "bool", default=RenderSettings.camera_relative)
     if reversed_z and not depth_test:
         ctx.error(("render", "reversed_z"), "reversed_z needs depth_test = true")
     t.finish()
