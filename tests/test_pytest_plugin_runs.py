@@ -10,25 +10,13 @@ import json
 
 import numpy as np
 import pytest
+from test_pytest_plugin_contract import IMAGE, PLUGIN
 
 from renderer import pytest_plugin
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
 pytest_plugins = ["pytester"]
-
-PLUGIN = ["-p", "no:cacheprovider"]  # the plugin is installed (entry point renderer_goldens)
-
-IMAGE = """
-import numpy as np
-
-def image(value=0):
-    a = np.zeros((8, 10, 4), np.uint8)
-    a[..., 3] = 255
-    a[2:6, 3:7, 0] = 200
-    a[0, 0, 1] = value
-    return a
-"""
 
 FOUR_KINDS = IMAGE + """
 import os
