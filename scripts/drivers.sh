@@ -27,7 +27,8 @@ root="$PWD/.drivers"
 dest="$root/$name"
 stamp="$dest/.complete"
 # The ICD json keeps the package's own name (lvp_icd.x86_64.json in Debian 12's, lvp_icd.json in 13's).
-icd="$(find "$dest" -maxdepth 1 -name 'lvp_icd*.json' 2>/dev/null | sort | head -n 1)" || icd=""
+icd="$(find "$dest" -maxdepth 1 -name 'lvp_icd*.json' 2>/dev/null | sort)" || icd=""
+icd="${icd%%$'\n'*}"
 # Complete, and still where its ICD json says (a moved checkout is unpacked again).
 if [ -f "$stamp" ] && [ -n "$icd" ] && [ -f "$(awk -F'"' '/library_path/ { print $4 }' "$icd")" ]; then
     exit 0
@@ -57,7 +58,7 @@ for p in $packages; do
 done
 for p in $release_libs; do
     # Already installed on this machine: the system's copy serves.
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" && continue
+    case "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" in *"install ok installed"*) continue ;; esac
     (cd "$apt_dir/debs" && apt-get "${apt_opts[@]}" download "$p/$codename") \
         > "$apt_dir/download.log" 2>&1 || { cat "$apt_dir/download.log"; exit 1; }
 done
@@ -72,7 +73,7 @@ tmp="$root/.$name.tmp"
 rm -rf "$tmp"
 mkdir -p "$tmp"
 for deb in "$apt_dir/debs/"*.deb; do dpkg -x "$deb" "$tmp/root"; done
-lib="$(find "$tmp/root" -name libvulkan_lvp.so | head -n 1)"
+lib="$(find "$tmp/root" -name libvulkan_lvp.so -print -quit)"
 [ -n "$lib" ] || { echo "drivers: libvulkan_lvp.so not found in the packages"; exit 1; }
 libdir="$(dirname "$lib")"
 final_libdir="$dest/${libdir#"$tmp/"}"
@@ -90,13 +91,19 @@ if [ "$(ls "$apt_dir/debs/"*.deb | wc -l)" -gt 1 ]; then
     fi
     patchelf --set-rpath '$ORIGIN' "$lib"
 fi
-missing="$(ldd "$lib" | awk '/not found/ { print $1 }')"
+# ldd's output is taken whole before it is searched: under pipefail, a reader that stops at its first match
+# (grep -q) can end the pipe while ldd still writes, and ldd's SIGPIPE then fails the check on a loaded machine.
+linked="$(ldd "$lib")"
+missing="$(awk '/not found/ { print $1 }' <<< "$linked")"
 [ -z "$missing" ] || { echo "drivers: $lib needs libraries that are not installed: $missing"; exit 1; }
 case "$packages" in
-    *libdrm2*) ldd "$lib" | grep -q "libdrm.so.2 => $libdir/" ||
-        { echo "drivers: $lib does not pick up the private libdrm"; exit 1; } ;;
+    *libdrm2*) case "$linked" in
+        *"libdrm.so.2 => $libdir/"*) ;;
+        *) echo "drivers: $lib does not pick up the private libdrm:"; echo "$linked"; exit 1 ;;
+    esac ;;
 esac
-package_icd="$(find "$tmp/root" -name 'lvp_icd*.json' | sort | head -n 1)"
+package_icd="$(find "$tmp/root" -name 'lvp_icd*.json' | sort)"
+package_icd="${package_icd%%$'\n'*}"
 [ -n "$package_icd" ] || { echo "drivers: no lvp_icd*.json in the package"; exit 1; }
 api="$(awk -F'"' '/api_version/ { print $4 }' "$package_icd")"
 [ -n "$api" ] || { echo "drivers: no api_version in the package's ICD json"; exit 1; }

@@ -26,7 +26,7 @@ if [ "$(command -v python3)" = /usr/bin/python3 ]; then packages="$packages pyth
 else python3 -c 'import venv, ensurepip' 2>/dev/null || packages="$packages python3-venv"; fi
 missing=""
 for p in $packages; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+    case "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" in *"install ok installed"*) ;; *) missing="$missing $p" ;; esac
 done
 if [ -n "$missing" ] && command -v apt-get > /dev/null; then
     sudo=""
