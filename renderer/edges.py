@@ -65,7 +65,8 @@ def _plane_depth(tri: np.ndarray, x: np.ndarray, y: np.ndarray, reversed_z: bool
     with np.errstate(divide="ignore", invalid="ignore"):
         b1 = (dx * e2[:, 1] - dy * e2[:, 0]) / area2
         b2 = (e1[:, 0] * dy - e1[:, 1] * dx) / area2
-    z = v0[:, 2] + b1 * (v1[:, 2] - v0[:, 2]) + b2 * (v2[:, 2] - v0[:, 2])
+        # A degenerate piece's infinite weights make inf - inf here: not finite, so nearest below.
+        z = v0[:, 2] + b1 * (v1[:, 2] - v0[:, 2]) + b2 * (v2[:, 2] - v0[:, 2])
     return np.where(np.isfinite(z), z, np.inf if reversed_z else -np.inf)
 
 

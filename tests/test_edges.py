@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -232,3 +233,15 @@ def test_edges_through_centers_just_outside_the_frame_mark_nothing_and_do_not_fa
                          "vertices = [[5.5, 2.5, 0.5], [13.5, 2.5, 0.5], [5.5, 0.2, 0.5]]\n")
     mask = edge_mask(across)
     assert mask[2, 5:].all() and not mask[3:].any()
+
+
+@pytest.mark.parametrize("reversed_z, nearest", [(False, -np.inf), (True, np.inf)])
+def test_a_degenerate_piece_counts_as_in_front_without_a_numpy_warning(reversed_z, nearest):
+    # Collinear corners: the plane's weights are infinite and the depth inf - inf. The mask's user sees one
+    # image, not numpy's "invalid value encountered" on stderr.
+    from renderer.edges import _plane_depth
+
+    collinear = np.array([[[0, 0, 0.5, 1], [1, 1, 0.6, 1], [2, 2, 0.7, 1]]], float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert _plane_depth(collinear, np.array([0.5]), np.array([0.2]), reversed_z).tolist() == [nearest]
