@@ -44,9 +44,12 @@ class RuleSet:
     # llvmpipe's "linear" mode (lp_state_derived.c check_linear_rasterizer: one single-sample 2D color
     # attachment in a format it lists, no depth/stencil attachment, one viewport) gives triangles the
     # guard band: draw clips them in z only and the framebuffer scissor does the rest. 22.3 lists only
-    # B8G8R8A8/X8 (never used here); 25.0 adds R8G8B8A8/X8_UNORM, so our plain rgba8 1x renders
-    # without depth test are not clipped in x/y there. A render with any other attachment (compare's
-    # capture variant, the outputs' depth, ids and normals) never is.
+    # B8G8R8A8/X8 (never used here); 25.0 adds R8G8B8A8/X8_UNORM, so a plain rgba8 1x frame without
+    # depth test is not clipped in x/y there. The renderer keeps every frame off that path (a frame
+    # without depth test gets a depth attachment it does not test against, renderer/vulkan/backend.py):
+    # the linear path also rounds some colours otherwise, and compare's capture variant, whose extra
+    # attachments keep it off the path, could not judge them. The rule is still measured, on frames drawn
+    # without that attachment (`using(..., linear_path=True)`: renderer calibrate's probes, the rule tests).
     linear_rgba8: bool
     # GLSL dot (and so length, distance, normalize, reflect, the lighting): 22.3 and 25.0 sum the
     # products first component first, ((x + y) + z) + w; 26.1 last component first, x + (y + (z + w))
@@ -71,11 +74,10 @@ RULE_SETS = (MESA_22_3, MESA_25_0, MESA_26_1)
 DEFAULT = MESA_22_3
 
 _active: contextvars.ContextVar[RuleSet | None] = contextvars.ContextVar("reference_rules", default=None)
-# True while the reference stands in for a Vulkan render whose framebuffer has attachments beyond the one
-# color attachment (renderer compare's capture variant; the outputs' depth, object ids, normals): such a
-# framebuffer never qualifies for llvmpipe's linear mode.
-_extra_attachments: contextvars.ContextVar[bool] = contextvars.ContextVar("reference_extra_attachments",
-                                                                         default=False)
+# True while the reference stands in for a Vulkan frame drawn with its one color attachment alone
+# (VulkanRenderer.render(..., linear_path=True)), which llvmpipe may draw on its linear path. The
+# renderer's own frames never are.
+_linear_path: contextvars.ContextVar[bool] = contextvars.ContextVar("reference_linear_path", default=False)
 
 
 class UnknownGeneration(InputError):
@@ -195,32 +197,22 @@ def active() -> RuleSet:
 
 def triangles_clip_xy(scene) -> bool:
     """Whether the active generation clips this scene's triangles against the x/y planes (see
-    RuleSet.linear_rgba8): False only in llvmpipe's linear mode."""
+    RuleSet.linear_rgba8): False only in llvmpipe's linear mode, which only a frame drawn with
+    `linear_path` can take."""
     out = scene.output
-    linear = (active().linear_rgba8 and not _extra_attachments.get() and out.format == "rgba8" and out.samples == 1
+    linear = (active().linear_rgba8 and _linear_path.get() and out.format == "rgba8" and out.samples == 1
               and not scene.render.depth_test)
     return not linear
 
 
 @contextlib.contextmanager
-def using(rules: RuleSet, extra_attachments: bool = False):
-    """Make `rules` active for the block; `extra_attachments`: the Vulkan framebuffer it stands in for has
-    attachments beyond the color one (renderer compare's capture variant)."""
+def using(rules: RuleSet, linear_path: bool = False):
+    """Make `rules` active for the block; `linear_path`: the Vulkan frame it stands for was drawn with its
+    color attachment alone (VulkanRenderer.render's `linear_path`), as lavapipe's rules are measured."""
     token = _active.set(rules)
-    extra_token = _extra_attachments.set(extra_attachments)
+    linear_token = _linear_path.set(linear_path)
     try:
         yield rules
     finally:
-        _extra_attachments.reset(extra_token)
+        _linear_path.reset(linear_token)
         _active.reset(token)
-
-
-@contextlib.contextmanager
-def beside_extra_attachments(extra: bool = True):
-    """The active rules, for a block whose Vulkan framebuffer has (if `extra`) attachments beyond the color
-    one: the outputs' object ids and normals (renderer/api.py)."""
-    token = _extra_attachments.set(extra or _extra_attachments.get())
-    try:
-        yield
-    finally:
-        _extra_attachments.reset(token)

@@ -280,16 +280,11 @@ class Session:
             messages, shader_files = vulkan.validation_messages[before:], frame.shader_dependencies
         else:
             import reference
-            from reference import rules
 
             from .scene.prepared import as_prepared
 
             prepared = as_prepared(prepared).with_capture(False)
-            # The Vulkan frame's attachments for ids and normals keep llvmpipe off its linear path (a depth
-            # attachment does too, but the linear path already needs the depth test off).
-            with rules.beside_extra_attachments(bool(attachments)):
-                stages = reference.render_stages(prepared, scene.render.precision,
-                                                 keep=keep_depth or bool(attachments))
+            stages = reference.render_stages(prepared, scene.render.precision, keep=keep_depth or bool(attachments))
             image, key, stats, messages, shader_files = stages.image, prepared.key, {}, [], set()
             if stages.depth is not None and scene.render.depth_test:
                 depth = stages.depth[..., 0]

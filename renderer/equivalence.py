@@ -262,15 +262,16 @@ def compare_scene(scene: Scene | PreparedScene, renderer=None) -> Comparison:
 def reference_context(environment: dict):
     """The context all of a comparison's reference runs happen in (the first, and the judge's re-runs):
     the rasterization rules of the device's lavapipe generation, selected from `environment` (the
-    driver version; a generation without measured rules is refused) and recorded in it. The capture
-    variant has several attachments, so llvmpipe never takes its linear path (extra_attachments=True)."""
+    driver version; a generation without measured rules is refused) and recorded in it. No frame the
+    renderer draws takes llvmpipe's linear path (rules.linear_rgba8): the capture variant's and the
+    plain frame's are the same path."""
     from reference import rules
 
     generation = rules.for_device(environment)
     environment["reference_rules"] = generation.name
     if generation.calibrated:
         environment["reference_rules_calibrated"] = generation.calibrated
-    return rules.using(generation, extra_attachments=True)
+    return rules.using(generation)
 
 
 class _Side:

@@ -55,25 +55,28 @@ def compare_images(ref: np.ndarray, vk: np.ndarray) -> dict:
     }
 
 
-def compare_backends(scene: Scene, renderer=None, precision: str = "fp32", generation=None) -> dict:
+def compare_backends(scene: Scene, renderer=None, precision: str = "fp32", generation=None,
+                     linear_path: bool = False) -> dict:
     """Reference vs Vulkan: coverage mismatches (probe pixels that differ), max level difference,
     fraction of exactly equal pixels, and the images themselves under "images". The reference follows
-    the rules of the device's generation, or `generation` (a rules.RuleSet) when given."""
+    the rules of the device's generation, or `generation` (a rules.RuleSet) when given. `linear_path`:
+    both frames drawn with the color attachment alone (VulkanRenderer.render), as lavapipe's rules are
+    measured."""
     own = renderer is None
     if own:
         from renderer.vulkan import VulkanRenderer  # noqa: PLC0415 - only parity needs the GPU side
 
         renderer = VulkanRenderer()
     try:
-        vk = renderer.render(scene).image
+        vk = renderer.render(scene, linear_path=linear_path).image
         probe = coverage_probe(scene)
-        vk_probe = renderer.render(probe).image
+        vk_probe = renderer.render(probe, linear_path=linear_path).image
         if generation is None:
             generation = rules.for_renderer(renderer)  # the reference follows the device's generation
     finally:
         if own:
             renderer.close()
-    with rules.using(generation):
+    with rules.using(generation, linear_path=linear_path):
         ref = render(scene, precision)
         ref_probe = render(probe, precision)
     probe_diff = np.any(ref_probe != vk_probe, axis=-1)

@@ -174,7 +174,7 @@ def test_ladder_json_shape_in_quick_mode(tmp_path, monkeypatch):
 def test_feature_checks_see_unused_features_left_out(vulkan):
     rows = ladder.feature_costs(vulkan, TINY)
     by = {(f["feature"], f["setting"]): f for f in rows}
-    assert by[("depth buffer", "off")]["checks"]["frame.depth is None"] is True
+    assert by[("depth buffer", "off")]["checks"]["no depth buffer tested"] is True
     assert by[("MSAA", "1")]["checks"]["frame.resolve is None"] is True
     assert by[("MSAA", "4")]["checks"]["frame.resolve is None"] is False
     assert by[("specular", "off")]["checks"]["specular (specialization constant)"] is False

@@ -212,15 +212,29 @@ CASES = {
 }
 
 
+def test_no_frame_the_renderer_draws_takes_the_linear_path(vulkan):
+    """The fan's frame alone (rgba8, one sample, no depth test) is drawn on llvmpipe's linear path where
+    this generation has one; the renderer's own frame carries the guard depth attachment and is drawn as
+    the reference draws by default, clipped as compare's capture variant is."""
+    own = rules.for_renderer(vulkan)
+    scene = parse_scene(FAN, "fan.toml")
+    guarded = compare_backends(scene, vulkan, generation=own)
+    assert guarded["coverage_mismatches"] == 0 and guarded["max_level_difference"] == 0
+    alone = vulkan.render(scene, linear_path=True).image
+    assert (alone != guarded["images"]["vulkan"]).any() == own.linear_rgba8
+    assert vulkan.prepare(scene).key.guard_depth and not vulkan.prepare(scene, linear_path=True).key.guard_depth
+
+
 @pytest.mark.parametrize("rule", sorted(CASES))
 def test_each_rule_is_needed_and_right_on_this_driver(vulkan, rule):
     from dataclasses import replace
 
     own = rules.for_renderer(vulkan)
     scene = parse_scene(CASES[rule], f"{rule}.toml")
-    exact = compare_backends(scene, vulkan, generation=own)
+    # Drawn as lavapipe draws a frame alone (no guard against its linear path): the rules describe lavapipe.
+    exact = compare_backends(scene, vulkan, generation=own, linear_path=True)
     assert exact["coverage_mismatches"] == 0 and exact["max_level_difference"] == 0, exact["coverage_mismatch_pixels"]
     flipped = replace(own, **{rule: not getattr(own, rule)})
-    wrong = compare_backends(scene, vulkan, generation=flipped)
+    wrong = compare_backends(scene, vulkan, generation=flipped, linear_path=True)
     assert wrong["coverage_mismatches"] > 0 or wrong["max_level_difference"] > 0, \
         f"{rule} flipped still reproduces {own.name} here"

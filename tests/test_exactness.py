@@ -158,5 +158,21 @@ def test_a_generated_transparent_scene_is_equivalent(vulkan, seed):
            f"# tests/scenegen.py generate_transparent seed {seed}\n", text)
 
 
+@pytest.mark.parametrize("seed", [30105, 30489] + fresh_seeds("plain frame", 4, 10**6, 10**9))
+def test_the_image_render_writes_is_the_one_compare_judges(vulkan, seed):
+    """A generated transparent scene made rgba8, one sample and without depth test (the frames llvmpipe
+    would draw on its linear path, where compare's capture variant never goes): the plain frame's image
+    equals the capture variant's, bit for bit, so compare's verdict holds for what `renderer render` writes.
+    Seeds 30105 and 30489 differ there when the frame is drawn on the linear path (Mesa 25.0: 2 and 3 pixels,
+    one of them by 87 levels)."""
+    text = generate_transparent(seed, DATA)
+    scene = parse_scene(text, str(DATA / f"plain-{seed}.toml"), base_dir=DATA,
+                        overrides={"output.format": "rgba8", "output.samples": 1, "render.depth_test": False,
+                                   "render.reversed_z": False})
+    plain = vulkan.render(scene).image
+    captured = compare_scene(scene, vulkan).vulkan_image
+    assert np.array_equal(plain, captured), f"seed {seed}: {int((plain != captured).any(axis=-1).sum())} pixels"
+
+
 def test_regression_entries_name_existing_scenes():
     assert set(FAILING_NOW) <= {p.name for p in REGRESSIONS}, set(FAILING_NOW) - {p.name for p in REGRESSIONS}

@@ -223,8 +223,8 @@ def _ball_filling_the_frame() -> renderer.SceneBuilder:
 
 @pytest.mark.parity
 def test_outputs_without_the_depth_test_are_clipped_as_the_vulkan_frame_is():
-    """The ids' and normals' attachments keep llvmpipe off its linear path, so its triangles are clipped in
-    x/y as the reference's must be then; the color alone takes the linear path on 25.0 and later."""
+    """The ids' and normals' attachments keep llvmpipe off its linear path, and so does the plain frame's
+    guard depth attachment: every frame's triangles are clipped in x/y, as the reference's are."""
     import reference
     from reference import rules
     from renderer.scene.prepared import prepare_scene
@@ -237,8 +237,8 @@ def test_outputs_without_the_depth_test_are_clipped_as_the_vulkan_frame_is():
     assert np.array_equal(renderer.render(scene, validation=VALIDATION), renderer.render(scene, backend="reference"))
     # The scene tells the two paths apart: under 25.0's rules, linear (no x/y clip) and clipped normals differ.
     normals = []
-    for extra in (False, True):
-        with rules.using(rules.MESA_25_0, extra_attachments=extra):
+    for linear_path in (True, False):
+        with rules.using(rules.MESA_25_0, linear_path=linear_path):
             stages = reference.render_stages(prepare_scene(scene.build()), "fp32", keep=True)
         normals.append(stages.varyings["world_normal"].view(np.uint32))
     assert np.count_nonzero((normals[0] != normals[1]).any(axis=-1)) > 100

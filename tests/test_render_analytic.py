@@ -225,12 +225,21 @@ def test_variant_key_leaves_out_what_the_scene_does_not_use(vulkan):
     unlit = screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)]), depth=False)
     frame = vulkan.prepare(unlit)
     try:
-        assert frame.depth is None and frame.resolve is None
+        # rgba8 at one sample: only the guard against llvmpipe's linear path, never cleared, read nor written.
+        assert frame.key.guard_depth and frame.depth is not None and frame.resolve is None
+        assert not frame.keep_depth and not hasattr(frame, "depth_readback")
         (draw,) = frame.draws
         assert len(draw.buffers) == 2  # position and color; no normal buffer
         assert draw.key.light_count == 0 and not draw.key.has_specular
     finally:
         frame.destroy()
+    for fmt, samples in (("rgba32f", 1), ("rgba8", 4)):  # formats and sample counts the linear path never takes
+        frame = vulkan.prepare(screen(tri([(0, 0, 0.5), (8, 0, 0.5), (0, 8, 0.5)]), fmt=fmt, samples=samples,
+                                      depth=False))
+        try:
+            assert frame.depth is None and not frame.key.guard_depth, fmt
+        finally:
+            frame.destroy()
     lit = lit_plane([{"type": "directional", "direction": [0, -1, 0]}], {"diffuse": [1, 1, 1]}, samples=4)
     frame = vulkan.prepare(lit)
     try:

@@ -105,8 +105,7 @@ def time_frame(renderer, scene: Scene, repeats: int) -> dict:
             result = frame.submit()
             device.append(result.stats["device_ms"])
             wall.append(result.stats["submit_ms"])
-        facts = {"depth_buffer": frame.depth is not None, "resolve": frame.resolve is not None,
-                 "key": frame.key}
+        facts = {"depth_buffer": _tested_depth(frame), "resolve": frame.resolve is not None, "key": frame.key}
     finally:
         frame.destroy()
     return {"frame_ms": statistics.median(device), "wall_ms": statistics.median(wall), "setup_ms": setup_ms,
@@ -205,6 +204,12 @@ def _rounded(err: dict) -> dict:
     return {k: round(v, 4) for k, v in err.items()}
 
 
+def _tested_depth(frame) -> bool:
+    """A depth buffer the frame clears and tests against; not the guard of a frame without depth test
+    (FrameKey.guard_depth: never cleared, read nor written)."""
+    return frame.depth is not None and not frame.key.guard_depth
+
+
 def feature_costs(renderer, config: LadderConfig = FULL, log=None) -> list[dict]:
     """Frame time with one feature switched at a time, and the checks that an unused feature is not built."""
     log = log or (lambda line: None)
@@ -227,7 +232,7 @@ def feature_costs(renderer, config: LadderConfig = FULL, log=None) -> list[dict]
             for frame, _, results in frames:
                 results.append(frame.submit())
         timings = [{"frame_ms": statistics.median(r.stats["device_ms"] for r in results[1:]), "setup_ms": setup,
-                    "depth_buffer": frame.depth is not None, "resolve": frame.resolve is not None, "key": frame.key}
+                    "depth_buffer": _tested_depth(frame), "resolve": frame.resolve is not None, "key": frame.key}
                    for frame, setup, results in frames]
     finally:
         for frame, _, _ in frames:
@@ -236,7 +241,7 @@ def feature_costs(renderer, config: LadderConfig = FULL, log=None) -> list[dict]
     for (feature, setting, _), t in zip(variants, timings, strict=True):
         pipelines = t["key"].pipelines
         if feature == "depth buffer":
-            checks = {"frame.depth is None": not t["depth_buffer"], "key.depth_test": t["key"].depth_test}
+            checks = {"no depth buffer tested": not t["depth_buffer"], "key.depth_test": t["key"].depth_test}
             ok = t["depth_buffer"] == (setting == "on") == t["key"].depth_test
         elif feature == "lights":
             counts = sorted({p.light_count for p in pipelines})

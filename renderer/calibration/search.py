@@ -116,7 +116,7 @@ class Probe:
 
         if self.stage == "vertex":
             prepared = self.vulkan["prepared"]
-            with rules.using(rule_set, extra_attachments=True):
+            with rules.using(rule_set):
                 stages = reference.render_stages(prepared, self.scene.render.precision)
             count = 0
             for index, ref in enumerate(stages.vertex):
@@ -127,7 +127,7 @@ class Probe:
                     vk = self.vulkan["records"][index][name][:, :refv.shape[1]]
                     count += int(np.count_nonzero((vk != refv) & ~(np.isnan(vk) & np.isnan(refv))))
             return count
-        with rules.using(rule_set):
+        with rules.using(rule_set, linear_path=True):  # the probes are drawn as lavapipe draws them alone
             image = reference.render(self.scene, "fp32")
             probe = reference.render(coverage_probe(self.scene), "fp32")
         return (int(np.count_nonzero(np.any(image != self.vulkan["image"], axis=-1)))
@@ -148,8 +148,10 @@ def render_probes(renderer, seeds: int = 2, scenes=()) -> list[Probe]:
 
         probes.append(Probe(f"scene {Path(path).name}", "rasterization", load_scene(path)))
     for probe in probes:
-        probe.vulkan = {"image": renderer.render(probe.scene).image,
-                        "probe": renderer.render(coverage_probe(probe.scene)).image}
+        # With the color attachment alone (no guard against llvmpipe's linear path): the rules describe
+        # lavapipe, linear_rgba8 included, not only the frames the renderer draws.
+        probe.vulkan = {"image": renderer.render(probe.scene, linear_path=True).image,
+                        "probe": renderer.render(coverage_probe(probe.scene), linear_path=True).image}
     probes.append(math_probe(renderer))
     return probes
 

@@ -108,6 +108,11 @@ class FrameKey:
     draws: tuple[Visibility, ...] = ()  # per object: its cull mode, or why it is not drawn
     order: tuple[int, ...] = ()  # the objects' indices in drawing order when some are transparent (the
     # opaque ones in scene order, then the transparent ones back to front: draw_order); () = scene order
+    # A depth attachment the frame does not test against, for a plain rgba8 1x frame without depth test:
+    # alone with its color attachment such a frame qualifies for llvmpipe's linear path (reference/rules.py
+    # linear_rgba8), where lavapipe rounds some colours otherwise and clips triangles otherwise than on the
+    # path of compare's capture variant, which could then not judge the image the user gets.
+    guard_depth: bool = False
 
 
 def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture: bool = False,
@@ -147,9 +152,11 @@ def sampled_textures(obj: SceneObject, program: ProgramKey) -> tuple:
 def frame_key(scene: Scene, pipelines, capture: bool = False, outputs: tuple[str, ...] = (),
               draws: tuple[Visibility, ...] = (), order: tuple[int, ...] = ()) -> FrameKey:
     """`order`: draw_order's, for a scene with transparent objects."""
+    guard = (scene.output.format == "rgba8" and scene.output.samples == 1 and not scene.render.depth_test
+             and not capture and not outputs)  # capture and outputs frames have their extra attachments
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
                     scene.render.precision, tuple(sorted(set(pipelines), key=_order)), capture,
-                    scene.render.reversed_z, outputs, tuple(draws), tuple(order))
+                    scene.render.reversed_z, outputs, tuple(draws), tuple(order), guard)
 
 
 def draw_order(scene: Scene, geometries) -> tuple[int, ...]:
@@ -206,8 +213,11 @@ def explain(key: FrameKey) -> list[str]:
     if key.order:
         lines.append("draw order: " + ", ".join(str(i) for i in key.order)
                      + " (opaque objects in scene order, then the transparent ones back to front)")
+    if key.guard_depth:
+        lines.append("depth: an attachment not tested against (depth_test = false), which keeps llvmpipe off "
+                     "its linear path: the frame is drawn as renderer compare judges it")
     left_out = []
-    if not key.depth_test:
+    if not key.depth_test and not key.guard_depth:
         left_out.append("depth buffer (depth_test = false)")
     if key.samples == 1:
         left_out.append("multisample image and resolve (samples = 1)")

@@ -21,7 +21,7 @@ from __future__ import annotations
 import time
 from collections import deque
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -129,15 +129,18 @@ class VulkanRenderer:
         return self.ctx.messages
 
     def prepare(self, scene: Scene | PreparedScene, timestamps: bool = False, capture: bool = False,
-                keep_depth: bool = False, outputs: tuple[str, ...] = ()) -> Frame:
+                keep_depth: bool = False, outputs: tuple[str, ...] = (), linear_path: bool = False) -> Frame:
         """A recorded frame of a scene or a prepared scene (renderer/scene/prepared.py; its geometry is not
         prepared again); `capture` also writes every stage out (renderer compare; costs a lot more);
         `keep_depth` stores the depth attachment and reads it back, `outputs` ("object_id", "normal") are
-        written to attachments of their own and read back (the API's outputs)."""
+        written to attachments of their own and read back (the API's outputs). `linear_path`: no guard
+        depth attachment (FrameKey.guard_depth), so that llvmpipe may draw the frame on its linear path:
+        for measuring lavapipe's own rules (renderer calibrate, the rule tests), never a user's frame."""
         if self.ctx.abandoned:
             raise RenderError("this renderer gave up a frame that was still running (timeout or Ctrl-C) and "
                               "cannot render again; open a new one")
-        return Frame(self, scene, timestamps, capture, keep_depth=keep_depth, outputs=outputs)
+        return Frame(self, scene, timestamps, capture, keep_depth=keep_depth, outputs=outputs,
+                     linear_path=linear_path)
 
     def sequence(self, scenes: Iterable[Scene | PreparedScene], in_flight: int = 2,
                  pool: list[Frame] | None = None) -> Iterator[RenderResult]:
@@ -186,8 +189,8 @@ class VulkanRenderer:
             while len(free) > (0 if pool is None else in_flight):
                 free.pop(0).destroy()
 
-    def render(self, scene: Scene, timestamps: bool = False) -> RenderResult:
-        frame = self.prepare(scene, timestamps)
+    def render(self, scene: Scene, timestamps: bool = False, linear_path: bool = False) -> RenderResult:
+        frame = self.prepare(scene, timestamps, linear_path=linear_path)
         try:
             return frame.submit()
         finally:
@@ -219,7 +222,7 @@ def _same_mesh(a, b, by_content: bool) -> bool:
 class Frame:
     def __init__(self, renderer: VulkanRenderer, scene: Scene | PreparedScene, timestamps: bool,
                  capture: bool = False, prepared: PreparedScene | None = None, keep_depth: bool = False,
-                 outputs: tuple[str, ...] = ()):
+                 outputs: tuple[str, ...] = (), linear_path: bool = False):
         """`prepared`: a PreparedScene of the same objects' geometry (another frame of a sequence), made
         again for `scene` without preparing the geometry again. `keep_depth`: the depth attachment is
         stored and read back (a capture frame always does). `outputs`: the render outputs written beside
@@ -257,7 +260,7 @@ class Frame:
         elif prepared.scene is not scene:
             prepared = prepared.with_scene(scene)
         self.prepared = prepared = prepared.with_capture(True) if capture else prepared.with_outputs(tuple(outputs))
-        self.key = prepared.key
+        self.key = replace(prepared.key, guard_depth=False) if linear_path else prepared.key
         self.outputs = prepared.outputs
         try:
             with vk_call("building the frame"):
@@ -303,7 +306,7 @@ class Frame:
             self.resolve = None
         self.depth = self.depth_resolve = None
         depth_usage = vk.VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT
-        if self.scene.render.depth_test:
+        if self.scene.render.depth_test or self.key.guard_depth:
             self.depth = res.image(w, h, DEPTH_FORMAT, depth_usage | (
                 vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT if self.keep_depth and out.samples == 1 else 0),
                 samples=out.samples, aspect=vk.VK_IMAGE_ASPECT_DEPTH_BIT)
@@ -497,10 +500,12 @@ class Frame:
                 extra = {"resolveMode": vk.VK_RESOLVE_MODE_SAMPLE_ZERO_BIT,
                          "resolveImageView": self.depth_resolve.view,
                          "resolveImageLayout": vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL}
-            # The depth values are needed after the frame only when they are read back.
+            # The depth values are needed after the frame only when they are read back; a guard attachment
+            # (FrameKey.guard_depth: no depth test) is never read nor written, so not even cleared.
             depth_attachment = vk.VkRenderingAttachmentInfo(
                 imageView=self.depth.view, imageLayout=vk.VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
-                loadOp=vk.VK_ATTACHMENT_LOAD_OP_CLEAR, storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE
+                loadOp=vk.VK_ATTACHMENT_LOAD_OP_DONT_CARE if self.key.guard_depth else vk.VK_ATTACHMENT_LOAD_OP_CLEAR,
+                storeOp=vk.VK_ATTACHMENT_STORE_OP_STORE
                 if self.keep_depth else vk.VK_ATTACHMENT_STORE_OP_DONT_CARE, clearValue=depth_clear, **extra)
         area = vk.VkRect2D(offset=vk.VkOffset2D(0, 0), extent=vk.VkExtent2D(out.width, out.height))
         rendering = vk.VkRenderingInfo(renderArea=area, layerCount=1, pColorAttachments=color_attachments,

@@ -170,7 +170,7 @@ class PipelineCache:
     def get(self, key: PipelineKey, frame: FrameKey):
         # The SPIR-V is part of the key: an edited shader file (renderer watch) makes a new pipeline.
         spirv = self.compiler.program(key.program)
-        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.reversed_z,
+        full = (key, frame.color_format, frame.samples, frame.depth_test, frame.reversed_z, frame.guard_depth,
                 spirv["vert"], spirv["frag"])
         if full not in self._pipelines:
             pipeline = self._build(key, frame, spirv)
@@ -255,13 +255,18 @@ class PipelineCache:
         blend = vk.VkPipelineColorBlendStateCreateInfo(pAttachments=blend_attachments)
         dynamic_states = [vk.VK_DYNAMIC_STATE_VIEWPORT, vk.VK_DYNAMIC_STATE_SCISSOR]
         dynamic = vk.VkPipelineDynamicStateCreateInfo(pDynamicStates=dynamic_states)
+        with_depth = frame.depth_test or frame.guard_depth
+        if not frame.depth_test:
+            # The guard attachment (FrameKey.guard_depth): there, not tested against, not written.
+            depth = vk.VkPipelineDepthStencilStateCreateInfo(depthTestEnable=vk.VK_FALSE, depthWriteEnable=vk.VK_FALSE,
+                                                             depthCompareOp=vk.VK_COMPARE_OP_ALWAYS)
         rendering = vk.VkPipelineRenderingCreateInfo(
             pColorAttachmentFormats=color_formats,
-            depthAttachmentFormat=DEPTH_FORMAT if frame.depth_test else vk.VK_FORMAT_UNDEFINED)
+            depthAttachmentFormat=DEPTH_FORMAT if with_depth else vk.VK_FORMAT_UNDEFINED)
         info = vk.VkGraphicsPipelineCreateInfo(
             pNext=rendering, pStages=stages, pVertexInputState=vertex_input, pInputAssemblyState=assembly,
             pViewportState=viewport, pRasterizationState=raster, pMultisampleState=multisample,
-            pDepthStencilState=depth if frame.depth_test else None, pColorBlendState=blend,
+            pDepthStencilState=depth if with_depth else None, pColorBlendState=blend,
             pDynamicState=dynamic, layout=self.layout_of(key),
             renderPass=None, subpass=0)
         pipelines = [info]
