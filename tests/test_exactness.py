@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from runseed import fresh_seeds
-from scenegen import generate, generate_transparent
+from scenegen import generate, generate_textured, generate_transparent
 
 from renderer.equivalence import compare_scene
 from renderer.scene import load_scene, parse_scene
@@ -172,6 +172,18 @@ def test_the_image_render_writes_is_the_one_compare_judges(vulkan, seed):
     plain = vulkan.render(scene).image
     captured = compare_scene(scene, vulkan).vulkan_image
     assert np.array_equal(plain, captured), f"seed {seed}: {int((plain != captured).any(axis=-1).sum())} pixels"
+
+
+@pytest.mark.parametrize("kind, seed", [("plain", seed) for seed in fresh_seeds("plain frame, any", 3, 10**6, 10**9)]
+                         + [("textured", seed) for seed in fresh_seeds("plain frame, textured", 3, 10**6, 10**9)])
+def test_the_image_render_writes_is_the_one_compare_judges_on_any_generated_scene(vulkan, kind, seed):
+    """Every kind of generated scene as it comes (formats, 4x, custom shaders, textures): the plain frame's
+    image equals the capture variant's bit for bit (NaN for NaN in float formats)."""
+    text = (generate if kind == "plain" else generate_textured)(seed, DATA)
+    scene = parse_scene(text, str(DATA / f"{kind}-{seed}.toml"), base_dir=DATA)
+    plain = vulkan.render(scene).image
+    captured = compare_scene(scene, vulkan).vulkan_image
+    assert np.array_equal(plain, captured, equal_nan=plain.dtype.kind == "f"), f"{kind} seed {seed}"
 
 
 def test_regression_entries_name_existing_scenes():
