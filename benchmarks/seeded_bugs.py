@@ -1,9 +1,11 @@
-"""Hand-made single-point bugs in renderer/, each put into a scratch copy alone, against the suite's tests.
+"""Hand-made single-point bugs in renderer/ and reference/, each put into a scratch copy alone, against the tests.
 
-Takes bug ids (default all of BUGS); copies the work tree (as benchmarks/mutation.py does), runs each bug's
+Takes bug ids (default all of BUGS) or `--set N` (the N-th list, as the comments in BUGS number them);
+copies the work tree (as benchmarks/mutation.py does), runs each bug's
 test files on the copy unmutated once (they must pass), then with the one edit applied, and hands on which
 bugs the tests caught (they failed) and the rate, printed and written to docs/testing.md between the
-`seeded:begin` / `seeded:end` markers. Each bug runs only the test files of the part it breaks: a bug those
+`seeded:begin` / `seeded:end` markers (a run of some of the bugs rewrites only their rows; the total is
+counted over the table). Each bug runs only the test files of the part it breaks: a bug those
 catch is caught by the whole suite too, so the rate is a lower bound of the suite's. The bugs are edits of a
 copy; the tree itself is never changed. Prints figures; asserts nothing; not part of CI (minutes).
 
@@ -11,7 +13,7 @@ These are not the bugs of the issue that asked for the suite to be mended (a mat
 --timeout, a bare -D's value, golden_dir from a subfolder, a minimum, a size limit, the readback, edge
 masks of lines and points, 270 degree rotations, flush and fsync): the classes are the same, the edits new.
 
-Run: .venv/bin/python benchmarks/seeded_bugs.py [ID ...]
+Run: .venv/bin/python benchmarks/seeded_bugs.py [ID ... | --set N]
 """
 
 from __future__ import annotations
@@ -43,7 +45,9 @@ class Bug:
     tests: tuple[str, ...]
 
 
-BUGS = [
+SET_START = None  # in BUGS: where the next list begins
+
+_LISTED = [
     Bug("png16-scale", "16-bit PNGs scaled by 65280, not 65535", "renderer/output.py",
         "np.float32(65535.0)", "np.float32(65280.0)", ("tests/test_cli.py",)),
     Bug("look-at-up", "the camera's up vector flipped (cross product order)", "renderer/scene/transforms.py",
@@ -101,6 +105,7 @@ BUGS = [
     Bug("light-color-default", "a light without color is grey (0.8), not white", "renderer/scene/load.py",
         't.take("color", "vec3", default=(1.0, 1.0, 1.0), minimum=0.0)',
         't.take("color", "vec3", default=(0.8, 0.8, 0.8), minimum=0.0)', ("tests/test_scene_contract.py",)),
+    SET_START,
     # A second set, written from the documents' contracts (scene-format.md, cli.md, diff.md, batch.md) in
     # modules the first set leaves alone, before reading which tests exist; each names the test files a
     # developer of that part would run.
@@ -165,7 +170,101 @@ BUGS = [
         "renderer/scene/locate.py", "index = self._array_counts.get(name, 0)",
         "index = self._array_counts.get(name, 1)",
         ("tests/test_key_lines.py", "tests/test_scene_messages.py")),
+    SET_START,
+    # A third set, written from the documents' contracts (reference.md, transparency.md, reliability.md,
+    # api.md, batch.md, reports.md, scene-format.md) in the reference's stages and the renderer modules the
+    # first two sets leave alone, before reading which tests exist; the test files are the ones that name
+    # the module or its contract, as a developer of that part would find them.
+    Bug("add-blend-alpha", "blend = \"add\" adds the source alpha to the stored alpha (it keeps it)",
+        "reference/blend.py", "        out[:, 3] = stored[:, 3]\n",
+        "        out[:, 3] = np.minimum(255, alpha[:, 0].astype(np.int32) + stored[:, 3])\n",
+        ("tests/test_blend.py",)),
+    Bug("half-to-nearest", "the reference writes rgba16f rounded to nearest, not toward zero", "reference/output.py",
+        "        return to_half_toward_zero(c)\n", "        return c.astype(np.float16)\n",
+        ("tests/test_reference_stages.py", "tests/test_reference_parity.py")),
+    Bug("resolve-divide", "the 4x resolve decodes UNORM8 as k / 255, not k * (1/255)", "reference/resolve.py",
+        "stored.astype(np.float32) * np.float32(1.0 / 255.0)", "stored.astype(np.float32) / np.float32(255.0)",
+        ("tests/test_reference_stages.py", "tests/test_reference_parity.py")),
+    Bug("unorm8-half-up", "the reference's UNORM8 rounds halves up, not to even", "reference/output.py",
+        "np.rint(np.clip(c, np.float32(0), np.float32(1)) * np.float32(255))",
+        "np.floor(np.clip(c, np.float32(0), np.float32(1)) * np.float32(255) + np.float32(0.5))",
+        ("tests/test_reference_stages.py", "tests/test_reference_parity.py")),
+    Bug("line-snap-even", "lines snapped half to even on Mesa 22.3 (its util_iround rounds half away from zero)",
+        "reference/rasterize.py", "return np.trunc(np.where(f >= 0, f + half, f - half)).astype(np.int64)",
+        "return np.rint(f).astype(np.int64)", ("tests/test_reference_stages.py", "tests/test_reference_parity.py")),
+    Bug("ref-threads-uncapped", "the reference's default thread count not capped at 8", "reference/pipeline.py",
+        "return max(1, min(8, cpus))", "return max(1, cpus)", ("tests/test_reference_tiles.py",)),
+    Bug("ref-threads-zero", "RENDERER_REFERENCE_THREADS=0 accepted", "reference/pipeline.py",
+        "        if count < 1:\n", "        if count < 0:\n", ("tests/test_reference_tiles.py",)),
+    Bug("shininess-zero", "shininess = 0 in the reference is pow(x, 0), NaN where x is 0 (the format says 1)",
+        "reference/shaders.py", "    if shininess == 0.0:\n", "    if shininess < 0.0:\n",
+        ("tests/test_reference_stages.py", "tests/test_reference_parity.py", "tests/test_analytic_lighting.py")),
+    Bug("escape-ascii", "an error message's newline or ESC echoed raw (the fast path tests ASCII, not printable)",
+        "renderer/errors.py", "    if text.isprintable():\n", "    if text.isascii():\n",
+        ("tests/test_robust.py", "tests/test_reliability.py")),
+    Bug("main-hint", "a misspelled main ('mian') gets no did-you-mean", "renderer/vulkan/compile_errors.py",
+        'n=1, cutoff=0.5)', 'n=1, cutoff=0.8)', ("tests/test_reliability.py", "tests/test_custom_shaders.py")),
+    Bug("cache-evict-newest", "the SPIR-V disk cache removes the most recently used entries first",
+        "renderer/vulkan/spirvcache.py", "key=lambda record: record[1])", "key=lambda record: -record[1])",
+        ("tests/test_reliability.py", "tests/test_robust.py", "tests/test_cli_contract.py")),
+    Bug("cache-evict-to-cap", "the SPIR-V disk cache trimmed to its cap, not to 3/4 of it",
+        "renderer/vulkan/spirvcache.py", "if total <= cap * 3 // 4:", "if total <= cap:",
+        ("tests/test_reliability.py", "tests/test_robust.py", "tests/test_cli_contract.py")),
+    Bug("pipeline-fifo", "the pipeline cache evicts the oldest built, not the least recently used",
+        "renderer/vulkan/pipelines.py", "        self._pipelines.move_to_end(full)\n", "",
+        ("tests/test_robust.py", "tests/test_api.py")),
+    Bug("lights-limit", "a scene with 16 lights refused (at most 16 are allowed)", "renderer/scene/load.py",
+        "if len(lights) > MAX_LIGHTS:", "if len(lights) >= MAX_LIGHTS:",
+        ("tests/test_scene_validation.py", "tests/test_scene_contract.py")),
+    Bug("triangle-budget", "the default triangle budget 16,777,216, not 33,554,432", "renderer/scene/load.py",
+        "MAX_TRIANGLES = 1 << 25", "MAX_TRIANGLES = 1 << 24",
+        ("tests/test_scene_validation.py", "tests/test_robust.py", "tests/test_reliability.py")),
+    Bug("update-up-reset", "prepared.update(camera={eye}) resets up to [0, 1, 0] (the rest should stay)",
+        "renderer/scene/updates.py", "        values = {}\n", "        values = {\"up\": (0.0, 1.0, 0.0)}\n",
+        ("tests/test_per_frame.py", "tests/test_scene_preparation.py")),
+    Bug("update-frame-zero", "prepared.update(frame=0) refused", "renderer/scene/updates.py",
+        "not isinstance(frame, int | np.integer) or frame < 0:",
+        "not isinstance(frame, int | np.integer) or frame <= 0:",
+        ("tests/test_per_frame.py", "tests/test_scene_preparation.py")),
+    Bug("digest-without-files",
+        "a job's inputs_sha256 leaves out the shipped files (--resume keeps a job whose mesh changed)",
+        "renderer/batching/inputs.py", "identity = [text, sorted(files.items()), sorted(dirs),",
+        "identity = [text, sorted(dirs),", ("tests/test_batch.py", "tests/test_batch_spec_contract.py")),
+    Bug("id-200-bytes", "a job id of exactly 200 bytes shortened (only longer ones are)", "renderer/batching/spec.py",
+        "if len(job_id.encode()) <= MAX_ID_BYTES:", "if len(job_id.encode()) < MAX_ID_BYTES:",
+        ("tests/test_batch_spec_contract.py", "tests/test_reliability.py")),
+    Bug("summary-passed-first", "the golden summary lists passed checks before the failures",
+        "renderer/reports/golden_summary.py",
+        'key=lambda r: (r.get("status") not in BAD,', 'key=lambda r: (r.get("status") in BAD,',
+        ("tests/test_pytest_plugin.py", "tests/test_reports.py")),
+    Bug("crop-zoom", "the reports' crops enlarged 4x, not 8x", "renderer/reports/page.py",
+        "ZOOM = 8 ", "ZOOM = 4 ", ("tests/test_reports.py", "tests/test_imagediff_contract.py")),
 ]
+
+
+SETS = [[]]
+for _entry in _LISTED:
+    if _entry is SET_START:
+        SETS.append([])
+    else:
+        SETS[-1].append(_entry)
+BUGS = [bug for bugs in SETS for bug in bugs]
+
+
+def write_doc(results: list) -> None:
+    """The rows of the bugs run rewritten in the doc's table (new bugs added in BUGS' order), the total
+    counted over every row."""
+    text = DOC.read_text()
+    head, rest = text.split(BEGIN, 1)
+    body, tail = rest.split(END, 1)
+    rows = {line.split(" | ")[0][2:]: line for line in body.splitlines() if line.startswith("| ") and "`" in line}
+    for bug, caught, _ in results:
+        rows[bug.what] = f"| {bug.what} | `{bug.file}` | {' '.join(bug.tests) if caught else '**escaped**'} |"
+    ordered = [rows[b.what] for b in BUGS if b.what in rows]
+    caught = sum(not row.endswith("**escaped** |") for row in ordered)
+    lines = ["| bug | file | test files run: caught |", "|---|---|---|", *ordered,
+             f"\n{caught} of {len(ordered)} caught ({100 * caught / len(ordered):.0f}%)."]
+    DOC.write_text(head + BEGIN + "\n" + "\n".join(lines) + "\n" + END + tail)
 
 
 def run_tests(tree: Path, tests: tuple[str, ...], env: dict) -> int:
@@ -177,9 +276,14 @@ def run_tests(tree: Path, tests: tuple[str, ...], env: dict) -> int:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("bugs", nargs="*", help="bug ids (default: all)")
+    parser.add_argument("--set", type=int, choices=range(1, len(SETS) + 1), help="run the N-th list alone")
     parser.add_argument("--no-doc", action="store_true")
     args = parser.parse_args()
-    chosen = [b for b in BUGS if not args.bugs or b.id in args.bugs]
+    pool = SETS[args.set - 1] if args.set else BUGS
+    unknown = set(args.bugs) - {b.id for b in BUGS}
+    if unknown:
+        sys.exit(f"seeded: no bug {', '.join(sorted(unknown))}")
+    chosen = [b for b in pool if not args.bugs or b.id in args.bugs]
     scratch = Path(tempfile.mkdtemp(prefix="renderer-seeded-"))
     tree = scratch / "tree"
     copy_tree(tree)
@@ -212,15 +316,8 @@ def main() -> None:
         shutil.rmtree(scratch, ignore_errors=True)
     caught = sum(c for _, c, _ in results)
     print(f"seeded: {caught} of {len(results)} caught: {100 * caught / len(results):.0f}%")
-    if not args.no_doc and not args.bugs:
-        lines = ["| bug | file | test files run: caught |", "|---|---|---|"]
-        lines += [f"| {b.what} | `{b.file}` | {' '.join(b.tests) if c else '**escaped**'} |" for b, c, _ in results]
-        lines.append(f"\n{caught} of {len(results)} caught ({100 * caught / len(results):.0f}%).")
-        text = DOC.read_text()
-        head, rest = text.split(BEGIN, 1)
-        tail = rest.split(END, 1)[1]
-        DOC.write_text(head + BEGIN + "\n" + "\n".join(lines) + "\n" + END + tail)
-
+    if not args.no_doc:
+        write_doc(results)
 
 if __name__ == "__main__":
     main()
