@@ -1,8 +1,8 @@
 """renderer/cli.py's commands as a user meets them, in process (tier: unit): the help without a command, the
 options' documented defaults, the error lines of each refusal, how main() turns every kind of failure into its
 exit code and one line, `--explain`'s build line, `info`, `watch --count` and an edit made during a watch's
-render; and the interface itself (every option of render, watch, compare, info and batch with its help, metavar and
-default) against docs/cli.md's synopsis and against tests/data/cli_interface.json, so that a change to what
+render; and the interface itself (every option of render, watch, compare, info, batch and diff with its help, metavar
+and default) against docs/cli.md's synopsis and against tests/data/cli_interface.json, so that a change to what
 `--help` shows is made on purpose.
 
 Regenerate the interface file after a deliberate change: .venv/bin/python tests/test_cli_commands.py
@@ -64,17 +64,27 @@ def main(capsys, *argv):
     return code, out, err.strip()
 
 
+def _options(sub: argparse.ArgumentParser) -> list[dict]:
+    return [{"names": list(a.option_strings) or [a.dest], "help": a.help, "metavar": a.metavar,
+             "default": repr(a.default), "required": a.required,
+             "choices": None if a.choices is None or isinstance(a, argparse._SubParsersAction)
+             else [str(c) for c in a.choices]}
+            for a in sub._actions if not isinstance(a, argparse._HelpAction)]
+
+
+def diff_parser() -> argparse.ArgumentParser:
+    from renderer.imagediff.cli import add_parser
+
+    return add_parser(argparse.ArgumentParser(prog="renderer").add_subparsers())
+
+
 def interface() -> dict:
     """Each of cli.py's own parsers: its options as --help shows them (names, help, metavar, default, choices)."""
     parser = cli.build_parser(None)
     commands = parser._subparsers._group_actions[0].choices
-    shown = {}
-    for name, sub in [("renderer", parser)] + [(c, commands[c]) for c in OWN_COMMANDS]:
-        shown[name] = [{"names": list(a.option_strings) or [a.dest], "help": a.help, "metavar": a.metavar,
-                        "default": repr(a.default), "required": a.required,
-                        "choices": None if a.choices is None or isinstance(a, argparse._SubParsersAction)
-                        else [str(c) for c in a.choices]}
-                       for a in sub._actions if not isinstance(a, argparse._HelpAction)]
+    shown = {name: _options(sub) for name, sub in [("renderer", parser)] + [(c, commands[c]) for c in OWN_COMMANDS]}
+    # `renderer diff` (renderer/imagediff/cli.py, documented in docs/diff.md) as its own parser shows it.
+    shown["diff"] = _options(diff_parser())
     # The commands as `renderer --help` lists them, each with its one-line summary.
     shown["commands"] = [[c.dest, c.help] for c in parser._subparsers._group_actions[0]._choices_actions]
     return shown

@@ -5,12 +5,18 @@ motion row. Expected values are worked out here from the documentation, not read
 
 from __future__ import annotations
 
+import io
 import json
+import math
+import re
 
 import numpy as np
 import pytest
 from PIL import Image as PILImage
+from runseed import fresh_seeds
 from test_imagediff import run_diff
+
+from renderer.imagediff.io import _mode_array, _widen, npy_bytes
 
 pytestmark = pytest.mark.unit
 
@@ -133,3 +139,195 @@ def test_shift_takes_0_to_16_pixels(tmp_path, capsys):
             run_diff(capsys, a, a, "--shift", n)
         assert exc.value.code == 2, n
         assert "from 0 to 16" in capsys.readouterr().err
+
+
+def legend(page: str) -> dict[str, int]:
+    """The HTML report's legend: pixels per heatmap colour."""
+    shown = re.search(r'<p class="legend">heatmap:(.*?)</p>', page).group(1)
+    counts = {}
+    for label, key in (("differs within tolerance", "within"), ("log scale)", "bad"),
+                       ("NaN/inf mismatch", "nonfinite")):
+        found = re.search(re.escape(label) + r" \(([0-9,]+) px\)", shown)
+        counts[key] = int(found.group(1).replace(",", "")) if found else None
+    return counts
+
+
+def bowl_and_dot(tmp_path):
+    """A smooth bowl (second differences 1 along each axis: an interpolation allowance of 2/8 level) and the
+    same bowl with its centre raised 9 levels: one bad pixel under --shift 1, every other pixel equal."""
+    yy, xx = np.mgrid[0:20, 0:20]
+    bowl = (60 + ((xx - 10) ** 2 + (yy - 10) ** 2) // 2).astype(np.uint8)
+    dot = bowl.copy()
+    dot[10, 10] += 9
+    return save(tmp_path / "a.png", bowl), save(tmp_path / "b.png", dot)
+
+
+def test_under_shift_a_pixel_equal_in_both_images_has_no_difference(tmp_path, capsys):
+    """docs/diff.md, Motion: a pixel's difference is how far it lies outside the other image's widened window
+    range; a pixel equal in A and B lies inside it (its own value is in the window), so around a bad dot the
+    heatmap shows no "differs within tolerance", whatever the allowance the dot's neighbourhood has."""
+    a, b = bowl_and_dot(tmp_path)
+    heat, html, js = tmp_path / "h.png", tmp_path / "r.html", tmp_path / "r.json"
+    rc, _, err = run_diff(capsys, a, b, "--shift", "1", "--threshold", "1", "--heatmap", heat, "--html", html,
+                          "--json", js)
+    data = json.loads(js.read_text())
+    assert rc == 1 and data["bad_pixels"] == 1 and data["spots"][0]["worst"] == [10, 10], err
+    assert legend(html.read_text()) == {"within": 0, "bad": 1, "nonfinite": 0}
+    shown = np.asarray(PILImage.open(heat).convert("RGB")).astype(np.int64)
+    grey = np.rint(25.0 + 0.35 * np.asarray(PILImage.open(a).convert("L"), np.float64))
+    equal = np.ones((20, 20), bool)
+    equal[10, 10] = False
+    assert np.abs(shown[equal] - grey[equal][:, None]).max() <= 1  # dim grey A: nothing differs there
+
+
+def test_fail_above_caps_the_difference_the_shift_reports_to_the_fraction(tmp_path, capsys):
+    """--fail-above LEVELS: a pixel more than LEVELS off fails, one at LEVELS does not; under --shift a
+    pixel's difference holds fractions of a level (the allowance is in eighths), and the cap is not rounded."""
+    a, b = bowl_and_dot(tmp_path)
+    js = tmp_path / "r.json"
+    run_diff(capsys, a, b, "--shift", "1", "--json", js)
+    worst = json.loads(js.read_text())["spots"][0]["max_abs"]
+    assert worst % 1 != 0  # the construction gives a fraction
+    for cap, fatal in ((worst, 0), (worst - 0.125, 1), (math.floor(worst) + 0.01, 1)):
+        rc, _, err = run_diff(capsys, a, b, "--shift", "1", "--max-bad", "1", "--fail-above", cap, "--json", js)
+        data = json.loads(js.read_text())
+        assert (data["fail_above_pixels"], rc) == (fatal, fatal), (cap, err)
+
+
+def test_a_tile_holding_an_ignored_pixel_is_not_tested_for_its_net_change(tmp_path, capsys):
+    """docs/diff.md, Motion: two tents whose flanks are darkened by 3 levels keep every pixel within its
+    neighbours' range, but each tile's sum moves by far more than a move explains, so every changed pixel of
+    a tested tile counts with its plain difference. 66x34 at --shift 1 has three tiles (32 square, a 1 pixel
+    margin, at columns 1, 17 and 33); a pixel ignored in the reach of the first leaves that one untested,
+    so its 16 columns no other tile covers are judged by the window range alone, while the others fail."""
+    x = np.arange(66)
+    a = np.repeat(np.where(x < 33, 255 - 6 * np.abs(x - 17), 255 - 6 * np.abs(x - 49))[None, :], 34, axis=0)
+    b = a - 3 * ((x != 17) & (x != 49))
+    pa, pb = save(tmp_path / "a.png", a.astype(np.uint8)), save(tmp_path / "b.png", b.astype(np.uint8))
+    js, heat = tmp_path / "r.json", tmp_path / "h.png"
+
+    def bad_columns(*ignore):
+        run_diff(capsys, pa, pb, "--shift", "1", "--threshold", "1", "--heatmap", heat, "--json", js, *ignore)
+        shown = np.asarray(PILImage.open(heat).convert("RGB")).astype(np.int64)
+        ramp = (shown[..., 0] > 200) & (shown[..., 2] < 100)  # yellow to red: bad
+        return json.loads(js.read_text())["bad_pixels"], ramp[1:33].sum(axis=0)
+
+    tested, columns = bad_columns()
+    assert (columns[1:65] >= 32 * (x[1:65] % 32 != 17)).all()  # every changed pixel of the tiles is bad
+    untested, columns = bad_columns("--ignore", "0,0,1,1")
+    assert (columns[17:65] >= 32 * (x[17:65] % 32 != 17)).all()  # the other two tiles still fail
+    assert columns[1:17].sum() < 32 and untested < tested - 16 * 32 + 32
+
+
+def test_a_nan_mismatch_is_white_on_the_heatmap_and_counted_apart_in_the_legend(tmp_path, capsys):
+    """docs/diff.md, Heatmap: white is a NaN/inf mismatch; the legend gives the pixels of each colour, so a
+    NaN where A is finite is one white pixel, not one of the bad ramp's."""
+    a = np.full((6, 7, 3), 0.5, np.float32)
+    b = a.copy()
+    b[2, 3] = np.nan
+    b[4, 1] = 0.9
+    np.save(tmp_path / "a.npy", a)
+    np.save(tmp_path / "b.npy", b)
+    heat, html = tmp_path / "h.png", tmp_path / "r.html"
+    rc, _, err = run_diff(capsys, tmp_path / "a.npy", tmp_path / "b.npy", "--heatmap", heat, "--html", html)
+    assert rc == 1, err
+    shown = np.asarray(PILImage.open(heat).convert("RGB"))
+    assert shown[2, 3].tolist() == [255, 255, 255] and shown[4, 1].tolist() != [255, 255, 255]
+    assert legend(html.read_text()) == {"within": 0, "bad": 1, "nonfinite": 1}
+
+
+def test_translucent_images_are_judged_by_flip_over_black_and_over_white(tmp_path, capsys):
+    """docs/diff.md, Metrics: FLIP sees colour only, so images with alpha are composited over black and over
+    white and the larger error of the two counts. Worked out here with flip_evaluator on the composites."""
+    import flip_evaluator
+
+    rng = np.random.default_rng(5)
+    a = rng.integers(0, 256, (16, 16, 4), dtype=np.uint8)
+    b = a.copy()
+    b[4:10, 4:10, :3] = 255 - b[4:10, 4:10, :3]
+    b[8:14, 2:6, 3] //= 3
+    worst = None
+    for background in (0.0, 1.0):
+        ra, rb = (np.float32(x[..., :3] / 255 * (x[..., 3:] / 255) + background * (1 - x[..., 3:] / 255))
+                  for x in (a, b))
+        error, _, _ = flip_evaluator.evaluate(ra, rb, "LDR", applyMagma=False)
+        error = np.asarray(error, np.float64).reshape(16, 16)
+        worst = error if worst is None else np.maximum(worst, error)
+    js = tmp_path / "r.json"
+    rc, _, err = run_diff(capsys, save(tmp_path / "a.png", a), save(tmp_path / "b.png", b), "--metric", "flip",
+                          "--threshold", "20", "--json", js)
+    data = json.loads(js.read_text())
+    assert rc == 1, err
+    assert data["flip_mean"] == pytest.approx(worst.mean(), rel=1e-6)
+    assert data["bad_pixels"] == int(np.count_nonzero(worst * 255 > 20))
+
+
+@pytest.mark.parametrize("seed", fresh_seeds("imagediff-allowances", 3, 0, 2**31))
+def test_the_net_change_allowances_are_the_documented_sums_at_every_pixel(seed, monkeypatch):
+    """docs/diff.md, Motion: per pixel, aliasing is how far it lies outside its eight neighbours' range (in A
+    and in B) and steps is how much more it changed than N x its slope (½|v(x+1) − v(x−1)| + ½|v(y+1) − v(y−1)|,
+    one-sided on the image's border) for A's slopes and for B's; the planes the tiles sum (twice these, in
+    integers for integer images) are worked out here over the whole image, border rows and columns
+    included, and the bands the differ works in (made a few rows high) change nothing."""
+    from renderer.imagediff import bands, netchange
+
+    rng = np.random.default_rng(seed)
+
+    def ring(v, reduce):
+        h, w = v.shape
+        padded = np.pad(v, 1, constant_values=np.nan)
+        return reduce(np.stack([padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy in (-1, 0, 1)
+                                for dx in (-1, 0, 1) if (dy, dx) != (0, 0)]), axis=0)
+
+    def slope(v):
+        s = np.zeros_like(v)
+        for axis in (0, 1):
+            u = np.moveaxis(v, axis, 0)
+            t = np.moveaxis(s, axis, 0)
+            t[1:-1] += np.abs(u[2:] - u[:-2]) / 2
+            t[0] += np.abs(u[1] - u[0])
+            t[-1] += np.abs(u[-1] - u[-2])
+        return s
+
+    for dtype, top in ((np.uint8, 255), (np.uint16, 65535), (np.float32, 1.0)):
+        h, w = (int(k) for k in rng.integers(2, 40, 2))
+        n = int(rng.integers(1, 4))
+        if dtype == np.float32:
+            p, q = rng.random((h, w), np.float32), rng.random((h, w), np.float32)
+        else:
+            p = rng.integers(0, top + 1, (h, w)).astype(dtype)
+            q = np.where(rng.random((h, w)) < 0.3, rng.integers(0, top + 1, (h, w)), p).astype(dtype)
+        pf, qf = p.astype(np.float64), q.astype(np.float64)
+        aliasing = sum(np.maximum(0, np.maximum(ring(v, np.nanmin) - v, v - ring(v, np.nanmax))) for v in (pf, qf))
+        steps = sum(np.maximum(0, np.abs(qf - pf) - n * slope(v)) for v in (pf, qf))
+        tolerance = 1e-5 if dtype == np.float32 else 0  # float32 differences, summed in float64
+        for band_samples in (bands.BAND_SAMPLES, 3 * w):
+            monkeypatch.setattr(bands, "BAND_SAMPLES", band_samples)
+            assert np.abs(netchange._allowance2(p, q, n) - 2 * (aliasing + steps)).max() <= tolerance
+            if dtype != np.float32:
+                assert np.array_equal(netchange._steps2(p, q, n), 2 * steps)
+
+
+def test_npy_bytes_are_the_array_as_numpy_saves_it():
+    """A float golden is kept as .npy (docs/diff.md, golden-image tests): its bytes load back bit for bit."""
+    array = np.random.default_rng(3).random((5, 4, 4)).astype(np.float32)
+    array[1, 2] = [np.nan, np.inf, -np.inf, -0.0]
+    loaded = np.load(io.BytesIO(npy_bytes(array)), allow_pickle=False)
+    assert loaded.dtype == array.dtype and loaded.tobytes() == array.tobytes()
+
+
+def test_animation_frames_of_different_layouts_are_widened_by_value():
+    """An animation's frames compared in the widest layout (docs/diff.md, Inputs): grey spread to RGB, no alpha
+    made opaque, an alpha kept as stored; and a palette with alpha read as RGBA by value."""
+    grey = np.arange(12, dtype=np.uint8).reshape(3, 4, 1)
+    grey_alpha = np.concatenate([grey + 100, grey + 7], axis=2)
+    rgb = np.stack([grey[..., 0], grey[..., 0] + 1, grey[..., 0] + 2], axis=2)
+    frame, first, frames = _widen(grey_alpha, rgb, [grey])
+    opaque = np.full((3, 4, 1), 255, np.uint8)
+    assert np.array_equal(first, np.concatenate([rgb, opaque], axis=2))
+    assert np.array_equal(frames[0], np.concatenate([grey.repeat(3, axis=2), opaque], axis=2))
+    assert np.array_equal(frame, np.concatenate([(grey + 100).repeat(3, axis=2), grey + 7], axis=2))
+    palette = PILImage.new("PA", (2, 1))
+    palette.putpalette([10, 20, 30, 200, 100, 50])
+    palette.putdata([(0, 255), (1, 40)])
+    assert _mode_array(palette, "p.png").tolist() == [[[10, 20, 30, 255], [200, 100, 50, 40]]]
