@@ -331,3 +331,23 @@ def test_animation_frames_of_different_layouts_are_widened_by_value():
     palette.putpalette([10, 20, 30, 200, 100, 50])
     palette.putdata([(0, 255), (1, 40)])
     assert _mode_array(palette, "p.png").tolist() == [[[10, 20, 30, 255], [200, 100, 50, 40]]]
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e300, 1e305, 3e305])
+def test_an_infinity_in_one_image_is_bad_under_shift_whatever_the_magnitudes(tmp_path, capsys, scale):
+    """docs/diff.md, Levels: NaN or inf in only one image is an infinite difference, always bad. Near the top
+    of float64 (levels still finite, their second differences not) the window's interpolation allowance
+    overflows to infinity; an infinite pixel stays infinitely far from a finite window all the same."""
+    yy, xx = np.mgrid[0:12, 0:12]
+    a = scale * ((xx % 2) + 0.5 * (yy % 3))[..., None]
+    np.save(tmp_path / "a.npy", a)
+    for value in (-np.inf, np.inf, np.nan):
+        b = a.copy()
+        b[5, 5] = value
+        np.save(tmp_path / "b.npy", b)
+        for motion in ((), ("--shift", "1"), ("--shift", "2"), ("--offset-match", "1")):
+            rc, _, err = run_diff(capsys, tmp_path / "a.npy", tmp_path / "b.npy", *motion, "--json",
+                                  tmp_path / "r.json")
+            data = json.loads((tmp_path / "r.json").read_text())
+            worst = data["spots"][0]["worst"] if data["spots"] else None
+            assert (rc, data["bad_pixels"], worst) == (1, 1, [5, 5]), (value, motion, err)

@@ -179,6 +179,9 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
     v = np.broadcast_to(np.asarray(v, dtype=np.float64), shape)
     lo = _window(other, n, np.fmin)  # NaNs in the window do not widen or void the range
     hi = _window(other, n, np.fmax)
+    # An infinity matches only the same infinity in the window: near the top of float64 the continued
+    # slopes overflow to one, and the curvature allowance too, and neither may excuse it.
+    unmatched = ((v == np.inf) & (hi < np.inf)) | ((v == -np.inf) & (lo > -np.inf))
     ext_lo, ext_hi = _extrapolated_plane(other)
     lo, hi = np.fmin(lo, ext_lo), np.fmax(hi, ext_hi)
     finite = np.where(np.isfinite(other), other, 0.0)
@@ -188,6 +191,7 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
         slack = _curvature8(finite, n, np.float64) * 0.125
         d = np.where(d > slack, d - slack, 0.0)
     # A NaN matches only a NaN at the same pixel; a window of NaNs matches nothing finite.
+    d[unmatched] = np.inf
     d[np.isnan(v) & ~np.isnan(other)] = np.inf
     d[np.isnan(lo) & ~np.isnan(v)] = np.inf
     return d
