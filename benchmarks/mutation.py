@@ -103,6 +103,17 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "the heatmap's band height: each band is drawn from its own rows alone, so the map is the same for any"),
         ('return Image(data=self.frames[index - 1], depth=self.depth, source=f"{self.source} frame {index - 1}",',
          "a frame's own source label is never shown: reports name the two files and the frame by its number"),
+        ("NONFINITE_RGB = (255, 255, 256)",
+         "the heatmap is drawn in float32 and clipped to 0..255 before it is stored, and CSS clamps rgb() "
+         "components to 0..255: the NaN/inf pixels and the legend's swatch are white either way"),
+        ("dtype = np.uint8 if a.maxval < 255 else np.uint16",
+         "two 8-bit images then work in uint16, which holds every 8-bit value: differences, sums and maps are the "
+         "same numbers, and a cut capped at 65535 instead of 255 judges the same, no 8-bit difference being "
+         "over 255 (300 random 8-bit pairs under random options: identical exit codes, lines, JSON, heatmaps)"),
+        ("d = np.where(d >= slack, d - slack, 0.0)",
+         "d is infinite only where v is an infinity the window lacks (set to inf just after, whatever the slack "
+         "gives) or where the window is all infinities (its curvature allowance is 0); elsewhere d == slack is "
+         "finite and d - slack is 0 either way"),
     ],
     "scene": [
         ("if 1e-150 < length < 2e+150:  # |v|^2 is exact enough here: the plain quotient, as it always was",
