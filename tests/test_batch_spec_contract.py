@@ -360,3 +360,21 @@ def test_a_failed_jobs_line_names_a_file_outside_the_scenes_folder_as_render_doe
     (tmp_path / "sub" / "s.toml").write_text(SCENE + 'fragment = "../shaders/bad.frag"\n')
     (tmp_path / "spec.toml").write_text('[[jobs]]\nscene = "sub/s.toml"\n')
     _batch_error_is_the_render_error(capsys, tmp_path, monkeypatch, "sub/s.toml", "bad.frag:2")
+
+
+@pytest.mark.parametrize("name", ["n" * 200, "é" * 100, "n" * 199 + "é"])
+def test_a_job_id_passing_200_bytes_is_shortened_and_one_of_200_is_not(spec, name):
+    """docs/reliability.md: a job whose output name would pass 200 bytes is shortened to its start and a hash
+    of the whole name; one of 200 bytes or fewer keeps its name."""
+    fits = len(name.encode()) <= 200
+    (job,) = load_spec(spec(f'[[jobs]]\nscene = "s.toml"\nname = "{name}"\n'))
+    if fits:
+        assert job.id == name
+    else:
+        head, _, digest = job.id.rpartition("-")
+        assert len(job.id.encode()) <= 200 and name.startswith(head) and len(digest) == 16
+        assert set(digest) <= set("0123456789abcdef") and len(head) > 150
+    (longer,) = load_spec(spec(f'[[jobs]]\nscene = "s.toml"\nname = "{name}x"\n'))
+    head, _, digest = longer.id.rpartition("-")
+    assert len(longer.id.encode()) <= 200 and (name + "x").startswith(head) and len(digest) == 16
+    assert longer.id != job.id  # the hash is of the whole name

@@ -314,6 +314,15 @@ def test_a_bad_update_is_an_error_at_the_callers_line_and_changes_nothing(tmp_pa
     assert prepared.scene is before
 
 
+@pytest.mark.unit
+def test_an_update_takes_every_frame_number_from_0_and_any_finite_time(tmp_path):
+    """docs/api.md: `frame` and `time` are what shaders see as frame.frame_info: the first frame is 0."""
+    prepared = renderer.prepare(_ball(tmp_path))
+    for frame, time in ((5, 2.5), (0, 0.0), (1, -1.5), (np.int64(2**31), np.float32(1e-3))):
+        prepared.update(frame=frame, time=time)
+        assert (prepared.scene.frame, prepared.scene.time) == (int(frame), float(time))
+
+
 @pytest.mark.parity
 def test_a_session_keeps_its_frames_across_calls(tmp_path, monkeypatch):
     """Session.frames and Session.render of the same prepared scene again, in any order, record no new frame

@@ -79,6 +79,17 @@ def test_a_bad_thread_count_is_one_input_error(monkeypatch, value):
         render_stages(_scene())
 
 
+@pytest.mark.parametrize("cpus,expected", [(1, 1), (2, 2), (7, 7), (8, 8), (9, 8), (64, 8)])
+def test_the_default_thread_count_is_the_cpus_this_process_may_use_at_most_8(monkeypatch, cpus, expected):
+    """docs/reference.md: RENDERER_REFERENCE_THREADS, default the CPUs this process may use, at most 8."""
+    monkeypatch.delenv("RENDERER_REFERENCE_THREADS", raising=False)
+    monkeypatch.setattr(pipeline.os, "sched_getaffinity", lambda pid: set(range(cpus)))
+    monkeypatch.setattr(pipeline.os, "cpu_count", lambda: 1000)  # the affinity counts, not the machine's CPUs
+    assert pipeline.threads() == expected
+    monkeypatch.setenv("RENDERER_REFERENCE_THREADS", "12")
+    assert pipeline.threads() == 12  # a count given is taken as it is
+
+
 @pytest.mark.parametrize("width,height,tile", [(100, 70, 16), (512, 512, 256), (37, 300, 64)])
 def test_bins_are_the_per_tile_box_test(width, height, tile):
     rng = np.random.default_rng(width)

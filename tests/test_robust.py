@@ -672,6 +672,29 @@ def test_the_disk_cache_evicts_least_recently_used_entries(tmp_path):
     assert removed == 6 and left == ["k0", "k7", "k8", "k9"] and total <= 6000 * 3 // 4
 
 
+def test_the_pipeline_cache_evicts_the_least_recently_used(vulkan, monkeypatch):
+    """docs/reliability.md: the in-process pipeline cache is an LRU: a pipeline used again is kept over one
+    built after it and not used since."""
+    from renderer.vulkan import pipelines
+
+    monkeypatch.setattr(pipelines, "MAX_PIPELINES", 2)
+    lit = ('[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = "orthographic"\neye = [4, 4, 5]\n'
+           'target = [4, 4, 0]\nleft = -4\nright = 4\nbottom = -4\ntop = 4\nnear = 0.1\nfar = 10\n'
+           '[[objects]]\nvertices = [[0, 0, 0], [8, 0, 0], [0, 8, 0]]\nshading = "gouraud"\n')
+    light = '[[lights]]\ntype = "point"\nposition = [{x}, 4, 4]\nintensity = 0.1\n'
+    # The light count is a specialization constant: one pipeline per count.
+    a, b, c = (parse_scene(lit + "".join(light.format(x=2 * i) for i in range(n))) for n in (1, 2, 3))
+
+    def builds(scene) -> int:
+        before = vulkan.pipelines.built
+        vulkan.render(scene)
+        return vulkan.pipelines.built - before
+
+    builds(a), builds(b)  # the cache now holds a and b alone, whatever it held before
+    assert [builds(a), builds(c)] == [0, 1]  # c evicts one of the two
+    assert [builds(a), builds(b)] == [0, 1]  # a was used after b: b went
+
+
 def test_the_pipeline_cache_is_bounded_and_keeps_what_frames_hold(vulkan, monkeypatch):
     from renderer.vulkan import pipelines
 
