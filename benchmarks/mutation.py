@@ -138,6 +138,12 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "a grey+alpha texture has two channels: [..., 1:3] is [..., 1:2], its alpha"),
         ('cull: str = None  # the rasterizer\'s cull mode: [render] cull, "auto" resolved (visibility.py)',
          "every PipelineKey is made by variant.pipeline_key, which passes cull"),
+        ("array = None",
+         "for a numpy array the fallback branch computes the same np.asarray(value), which cannot raise on an "
+         "array: the texels are the same"),
+        ('depth[i] = float(view[2] * view[3]) if scene.camera.projection == "screen" else -float(view[2] / view[3])',
+         "the screen projection has no camera and no object transforms: both matrices are the identity, so "
+         "view[3] is exactly 1.0 and view[2] * 1.0 == view[2] / 1.0"),
     ],
     "batching": [
         ("include_dirs: tuple = None  # as render -I: absolute client paths",

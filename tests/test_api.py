@@ -236,3 +236,16 @@ def test_the_readmes_scene_examples_are_valid_scenes():
     for text in scenes:
         scene = parse_scene(text, "README.md", base_dir=ROOT / "scenes")
         assert scene.output.width > 0 and scene.objects
+
+
+def test_include_dirs_take_strings_and_paths_as_dash_i_does(tmp_path):
+    """docs/api.md: `include_dirs` (as `-I`): folder paths, a string or a pathlib.Path each."""
+    from test_scene_validation import BASE
+
+    (tmp_path / "s.toml").write_text(BASE)
+    (tmp_path / "inc").mkdir()
+    prepared = renderer.prepare(tmp_path / "s.toml", include_dirs=[tmp_path / "inc", str(tmp_path)])
+    assert prepared.scene.include_dirs == (tmp_path / "inc", tmp_path)
+    with pytest.raises(InputError) as refused:
+        renderer.prepare(tmp_path / "s.toml", include_dirs=[str(tmp_path), 3])
+    assert refused.value.key == "include_dirs[1]" and "must be a path" in refused.value.message

@@ -115,3 +115,21 @@ def test_to_toml_writes_the_tables_then_the_arrays_of_tables_whatever_the_call_o
     assert tables == ["output", "camera", "render"] and set(arrays) == {"lights", "materials", "objects", "textures"}
     assert max(i for i, h in enumerate(headers) if h[0] == "[") < min(i for i, h in enumerate(headers) if h[0] == "[[")
     assert parse_scene(text, "built.toml").objects[0].material.diffuse == (0.5, 0.5, 0.5)
+
+
+@pytest.mark.parametrize("key, bad, message", [
+    ("vertices", [[0, 0], [1, 1], [1, 0]], "must be an array of 3 numbers"),
+    ("normals", [[0, 0], [1, 1], [1, 0]], "must be an array of 3 numbers"),
+    ("colors", [[0, 0], [1, 1], [1, 0]], "must be an array of 3 or 4 numbers"),
+    ("indices", [[0, 1], [1, 2]], "a row of triangle_list indices holds 3 integers, not 2"),
+    ("texcoords", [[0, 0, 0]] * 3, "must be an array of 2 numbers"),
+])
+def test_a_raw_array_of_the_wrong_width_is_refused_at_its_key_and_row(key, bad, message):
+    arrays = {"vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], key: bad}
+    builder = SceneBuilder()
+    builder.output(width=4, height=4)
+    builder.camera(projection="screen")
+    with pytest.raises(InputError) as refused:
+        builder.object(**arrays)
+        builder.build()
+    assert (refused.value.key, refused.value.message) == (f"objects[0].{key}[0]", message)

@@ -312,3 +312,28 @@ def test_the_render_targets_limit_counts_color_resolve_and_depth_per_sample(samp
     gib = MAX_DIMENSION * (height + 1) * per_pixel / 2**30
     assert message.endswith(f"output.width: {MAX_DIMENSION}x{height + 1} at {samples} sample(s) of {fmt} needs "
                             f"{gib:.1f} GiB of render targets (limit 4 GiB)")
+
+
+def test_flat_shading_with_a_custom_vertex_shader_is_refused_at_the_shading_key(tmp_path):
+    (tmp_path / "v.vert").write_text("#version 450\nvoid main() {}\n")
+    text = BASE.replace('material = "m"', 'material = "m"\nvertex = "v.vert"\nshading = "flat"')
+    assert _message(text, tmp_path) == ("scene.toml:24: objects[0].shading: flat shading needs the built-in "
+                                        "vertex shader")
+
+
+@pytest.mark.parametrize("shading, why", [
+    ("unlit", "unlit shading has no specular term"),
+    ("gouraud", "gouraud shading lights per vertex, where a map would be sampled only at the vertices"),
+    ("flat", "flat shading lights per vertex, where a map would be sampled only at the vertices"),
+])
+def test_a_specular_map_off_phong_and_blinn_is_told_why_that_shading_cannot_apply_it(tmp_path, shading, why):
+    """docs/scene-format.md: specular_map is refused on gouraud, flat and unlit objects; the message says why."""
+    from PIL import Image
+
+    Image.fromarray(np.zeros((4, 4, 3), np.uint8)).save(tmp_path / "t.png")
+    text = BASE.replace('[[materials]]\nname = "m"',
+                        '[[textures]]\nname = "t"\nfile = "t.png"\n[[materials]]\nname = "m"\nspecular_map = "t"')
+    text = text.replace('material = "m"', f'material = "m"\nshading = "{shading}"')
+    assert _message(text, tmp_path) == (f"scene.toml:27: objects[0].shading: material 'm' has a specular_map, which "
+                                        f"Phong and Blinn apply per fragment; {why} (use shading = \"phong\" or "
+                                        f"\"blinn\")")

@@ -53,3 +53,12 @@ def test_a_camera_update_of_a_screen_scene_is_refused_naming_the_camera():
     with pytest.raises(InputError) as info:
         updated_scene(screen, camera={"eye": [0, 0, 1]})
     assert str(info.value).endswith("camera: the screen projection applies no camera transform")
+
+
+@pytest.mark.parametrize("outputs", [("depth",), ("depth", "normal", "object_id")])
+def test_the_outputs_line_names_each_attachment_beside_the_color(outputs):
+    """`--explain` (docs/cli.md): the variant key; with --depth, --normals or --ids, the attachments they add."""
+    scene = parse_scene(TEXT.format(reversed_z="false"), "scene.toml")
+    lines = explain(prepare_scene(scene, outputs=outputs).key)
+    assert lines[1] == f"outputs: {', '.join(outputs)} (an attachment each, beside the color)"
+    assert not any(line.startswith("outputs:") for line in explain(prepare_scene(scene).key))
