@@ -117,19 +117,29 @@ def test_to_toml_writes_the_tables_then_the_arrays_of_tables_whatever_the_call_o
     assert parse_scene(text, "built.toml").objects[0].material.diffuse == (0.5, 0.5, 0.5)
 
 
-@pytest.mark.parametrize("key, bad, message", [
-    ("vertices", [[0, 0], [1, 1], [1, 0]], "must be an array of 3 numbers"),
-    ("normals", [[0, 0], [1, 1], [1, 0]], "must be an array of 3 numbers"),
-    ("colors", [[0, 0], [1, 1], [1, 0]], "must be an array of 3 or 4 numbers"),
-    ("indices", [[0, 1], [1, 2]], "a row of triangle_list indices holds 3 integers, not 2"),
-    ("texcoords", [[0, 0, 0]] * 3, "must be an array of 2 numbers"),
+_NARROW = {"vertices": [[0, 0], [1, 1], [1, 0]], "normals": [[0, 0], [1, 1], [1, 0]],
+           "colors": [[0, 0], [1, 1], [1, 0]], "indices": [[0, 1], [1, 2]], "texcoords": [[0, 0, 0]] * 3}
+
+
+@pytest.mark.parametrize("key, form, where, message", [
+    ("vertices", list, "[0]", "must be an array of 3 numbers"),
+    ("normals", list, "[0]", "must be an array of 3 numbers"),
+    ("colors", list, "[0]", "must be an array of 3 or 4 numbers"),
+    ("indices", list, "[0]", "a row of triangle_list indices holds 3 integers, not 2"),
+    ("texcoords", list, "[0]", "must be an array of 2 numbers"),
+    ("vertices", np.array, "", "must be a non-empty (N, 3) array, not of shape (3, 2)"),
+    ("normals", np.array, "", "must be a non-empty (N, 3) array, not of shape (3, 2)"),
+    ("colors", np.array, "", "must be a non-empty (N, 3 or 4) array, not of shape (3, 2)"),
+    ("indices", np.array, "", "must be a (K,) or (F, 3) array, not of shape (2, 2)"),
+    ("texcoords", np.array, "[0]", "must be an array of 2 numbers"),
 ])
-def test_a_raw_array_of_the_wrong_width_is_refused_at_its_key_and_row(key, bad, message):
-    arrays = {"vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], key: bad}
+def test_a_raw_array_of_the_wrong_width_is_refused_at_its_key(key, form, where, message):
+    """Lists are checked row by row (the row named), numpy arrays whole (their shape named)."""
+    arrays = {"vertices": form([[0, 0, 0], [1, 0, 0], [0, 1, 0]]), key: form(_NARROW[key])}
     builder = SceneBuilder()
     builder.output(width=4, height=4)
     builder.camera(projection="screen")
     with pytest.raises(InputError) as refused:
         builder.object(**arrays)
         builder.build()
-    assert (refused.value.key, refused.value.message) == (f"objects[0].{key}[0]", message)
+    assert (refused.value.key, refused.value.message) == (f"objects[0].{key}{where}", message)
