@@ -1,6 +1,9 @@
 """`renderer diff`'s documented contract where the other imagediff tests do not look: a directory given as an
-image, fully transparent images, the heatmap's background (docs/diff.md: A as dim grey), the HTML report's
-motion row. Expected values are worked out here from the documentation, not read from the code.
+image, fully transparent images, the heatmap's background and its NaN/inf white, the legend's counts, the HTML
+report's motion row, the net change's allowances at every pixel (docs/diff.md's sums, fresh seeds), a tile
+reached by an ignored pixel, a pixel equal in both images under --shift, --fail-above at a fraction, an infinity
+against huge finite values, FLIP over black and white, a float golden's .npy bytes, frames of different layouts.
+Expected values are worked out here from the documentation, not read from the code.
 """
 
 from __future__ import annotations
