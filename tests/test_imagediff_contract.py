@@ -12,6 +12,7 @@ import io
 import json
 import math
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ from PIL import Image as PILImage
 from runseed import fresh_seeds
 from test_imagediff import run_diff
 
-from renderer.imagediff.io import _mode_array, _widen, npy_bytes
+from renderer.imagediff.io import _mode_array, _widen, image_from_array, npy_bytes, to_uint8
 
 pytestmark = pytest.mark.unit
 
@@ -354,3 +355,12 @@ def test_an_infinity_in_one_image_is_bad_under_shift_whatever_the_magnitudes(tmp
             data = json.loads((tmp_path / "r.json").read_text())
             worst = data["spots"][0]["worst"] if data["spots"] else None
             assert (rc, data["bad_pixels"], worst) == (1, 1, [5, 5]), (value, motion, err)
+
+
+def test_the_display_of_a_float_image_clips_its_levels_and_shows_nan_as_0():
+    """The reports show A and B as 8-bit pictures: levels rounded and clipped to 0..255, NaN as 0."""
+    values = np.array([[[0.5, np.nan, np.inf], [-np.inf, -0.2, 2.0]]], np.float32)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        shown = to_uint8(image_from_array(values))
+    assert shown.tolist() == [[[128, 0, 255], [0, 0, 255]]]

@@ -294,10 +294,11 @@ def _import_pypng(label: str):
 
 
 def to_uint8(image: Image) -> np.ndarray:
-    """Display version of an image: uint8 (H,W,C), floats clipped to [0,255] levels."""
+    """Display version of an image: uint8 (H,W,C), floats clipped to [0,255] levels, NaN shown as 0."""
     if image.depth in ("8", "bool"):
         return image.data
-    return np.clip(np.rint(image.levels), 0, 255).astype(np.uint8)
+    # Casting NaN to uint8 is undefined (numpy warns); the heatmap marks those pixels, the image shows 0.
+    return np.clip(np.rint(np.nan_to_num(image.levels, nan=0.0)), 0, 255).astype(np.uint8)
 
 
 # Artifacts and goldens are kept and compared for long: Pillow's default zlib level, not the render default.
