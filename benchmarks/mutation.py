@@ -110,6 +110,23 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "two 8-bit images then work in uint16, which holds every 8-bit value: differences, sums and maps are the "
          "same numbers, and a cut capped at 65535 instead of 255 judges the same, no 8-bit difference being "
          "over 255 (300 random 8-bit pairs under random options: identical exit codes, lines, JSON, heatmaps)"),
+        ("rows = max(1, (2 << 20) // width)",
+         "the heatmap's band height: each band is drawn from its own rows alone, so the map is the same for any"),
+        ("for x, y in zip(pa, pb, strict=False):",
+         "both images' planes come from bands.planes with one common layout: always as many, so strict never "
+         "raises"),
+        ('band_fn, cost = (_range_band, 9) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)',
+         "the cost only sets how many rows a band has; each band is worked out with its window's halo, so the "
+         "map is the same for any band height"),
+        ('band_fn, cost = (_range_band, 8) if mode == "range" else (_offset_band, (2 * n + 2) ** 2 // 4 + 1)',
+         "the cost only sets how many rows a band has; each band is worked out with its window's halo, so the "
+         "map is the same for any band height"),
+        ("s0, s1 = width, 1",
+         "every tile is at least 32 wide, so a tile that meets the band ends past 1 (max(1, tx + size) is tx + "
+         "size), and with none s0 = width >= 1 is not below 1 either: the same span or None"),
+        ('if not getattr(args, "quiet", True):',
+         "args always come from diff's own parser, which sets quiet (-q, default False): the default is never "
+         "used"),
         ("d = np.where(d >= slack, d - slack, 0.0)",
          "d is infinite only where v is an infinity the window lacks (set to inf just after, whatever the slack "
          "gives) or where the window is all infinities (its curvature allowance is 0); elsewhere d == slack is "

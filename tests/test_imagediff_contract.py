@@ -364,3 +364,54 @@ def test_the_display_of_a_float_image_clips_its_levels_and_shows_nan_as_0():
         warnings.simplefilter("error")
         shown = to_uint8(image_from_array(values))
     assert shown.tolist() == [[[128, 0, 255], [0, 0, 255]]]
+
+
+def test_a_one_level_change_of_a_tiles_flanks_is_beyond_the_rounding_noise(tmp_path, capsys):
+    """docs/diff.md, Motion: the rounding and noise allowance is 6·√(|T|·((s_A² + s_B²)/12 + t²/3)), 78 levels
+    for a 32x32 tile of two 8-bit images at threshold 0; a tent's flanks darkened by one level move the tile's
+    sum by about 990, so every changed pixel of the one tile of a 34x34 pair at --shift 1 counts."""
+    x = np.arange(34)
+    a = np.repeat((255 - 6 * np.abs(x - 17))[None, :], 34, axis=0)
+    b = a - (x != 17)
+    js = tmp_path / "r.json"
+    run_diff(capsys, save(tmp_path / "a.png", a.astype(np.uint8)), save(tmp_path / "b.png", b.astype(np.uint8)),
+             "--shift", "1", "--json", js)
+    assert json.loads(js.read_text())["bad_pixels"] >= 32 * 31
+
+
+def test_an_image_narrower_than_a_tile_and_its_margins_has_no_net_change_test(tmp_path, capsys):
+    """docs/diff.md, Motion: tiles are 32 pixels square and larger, within the image less N on each side, so a
+    30 pixel wide pair is judged by the window range alone: the flanks' change that a tile would fail passes."""
+    x = np.arange(30)
+    a = np.repeat((255 - 6 * np.abs(x - 15))[None, :], 80, axis=0)
+    b = a - 3 * (x != 15)
+    js = tmp_path / "r.json"
+    run_diff(capsys, save(tmp_path / "a.png", a.astype(np.uint8)), save(tmp_path / "b.png", b.astype(np.uint8)),
+             "--shift", "1", "--threshold", "1", "--json", js)
+    data = json.loads(js.read_text())
+    assert data["unshifted_bad_pixels"] == 80 * 29 and data["bad_pixels"] <= 80 * 2  # the peak's neighbours
+
+
+@pytest.mark.parametrize("motion", [(), ("--shift", "1"), ("--offset-match", "1")])
+def test_an_opaque_image_against_one_with_a_translucent_pixel_differs_there(tmp_path, capsys, motion):
+    """docs/diff.md: a pixel's difference is its largest channel difference, alpha included, with motion
+    tolerance too; an image without alpha is opaque."""
+    rgb = np.full((10, 10, 3), 120, np.uint8)
+    rgba = np.dstack([rgb, np.full((10, 10), 255, np.uint8)])
+    rgba[4, 6, 3] = 200
+    js = tmp_path / "r.json"
+    for a, b in ((rgb, rgba), (rgba, rgb)):
+        rc, _, err = run_diff(capsys, save(tmp_path / "a.png", a), save(tmp_path / "b.png", b), *motion, "--json", js)
+        data = json.loads(js.read_text())
+        assert (rc, data["bad_pixels"], [s["worst"] for s in data["spots"]]) == (1, 1, [[6, 4]]), err
+
+
+@pytest.mark.parametrize("given, shown, allowed", [(None, "0", 0), ("5", "5", 5), ("0.1%", "0.1%", 0),
+                                                   ("12%", "12%", 12)])
+def test_the_json_gives_max_bad_as_given_and_the_count_it_came_to(tmp_path, capsys, given, shown, allowed):
+    """docs/diff.md, JSON fields: thresholds.max_bad as given, allowed_bad the count (100 pixels compared)."""
+    a = save(tmp_path / "a.png", np.zeros((10, 10, 3), np.uint8))
+    js = tmp_path / "r.json"
+    run_diff(capsys, a, a, *(("--max-bad", given) if given else ()), "--json", js)
+    thresholds = json.loads(js.read_text())["thresholds"]
+    assert (thresholds["max_bad"], thresholds["allowed_bad"]) == (shown, allowed)
