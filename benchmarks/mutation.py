@@ -54,7 +54,8 @@ MODULES = {
                                                       "tests/test_pytest_plugin_runs.py",
                                                       "tests/test_pytest_plugin.py"]),
     "imagediff": (["renderer/imagediff"], ["tests/test_imagediff_contract.py", "tests/test_imagediff.py",
-                                          "tests/test_imagediff_ci.py", "tests/test_imagediff_motion.py"]),
+                                          "tests/test_imagediff_ci.py", "tests/test_imagediff_motion.py",
+                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
     "scene": (["renderer/scene"], ["tests/test_scene_validation.py", "tests/test_scene_contract.py",
                                    "tests/test_builtin_meshes.py", "tests/test_scene_builder_contract.py",
                                    "tests/test_scene_preparation.py",
@@ -102,6 +103,34 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "the heatmap's band height: each band is drawn from its own rows alone, so the map is the same for any"),
         ('return Image(data=self.frames[index - 1], depth=self.depth, source=f"{self.source} frame {index - 1}",',
          "a frame's own source label is never shown: reports name the two files and the frame by its number"),
+        ("NONFINITE_RGB = (255, 255, 256)",
+         "the heatmap is drawn in float32 and clipped to 0..255 before it is stored, and CSS clamps rgb() "
+         "components to 0..255: the NaN/inf pixels and the legend's swatch are white either way"),
+        ("dtype = np.uint8 if a.maxval < 255 else np.uint16",
+         "two 8-bit images then work in uint16, which holds every 8-bit value: differences, sums and maps are the "
+         "same numbers, and a cut capped at 65535 instead of 255 judges the same, no 8-bit difference being "
+         "over 255 (300 random 8-bit pairs under random options: identical exit codes, lines, JSON, heatmaps)"),
+        ("rows = max(1, (2 << 20) // width)",
+         "the heatmap's band height: each band is drawn from its own rows alone, so the map is the same for any"),
+        ("for x, y in zip(pa, pb, strict=False):",
+         "both images' planes come from bands.planes with one common layout: always as many, so strict never "
+         "raises"),
+        ('band_fn, cost = (_range_band, 9) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)',
+         "the cost only sets how many rows a band has; each band is worked out with its window's halo, so the "
+         "map is the same for any band height"),
+        ('band_fn, cost = (_range_band, 8) if mode == "range" else (_offset_band, (2 * n + 2) ** 2 // 4 + 1)',
+         "the cost only sets how many rows a band has; each band is worked out with its window's halo, so the "
+         "map is the same for any band height"),
+        ("s0, s1 = width, 1",
+         "every tile is at least 32 wide, so a tile that meets the band ends past 1 (max(1, tx + size) is tx + "
+         "size), and with none s0 = width >= 1 is not below 1 either: the same span or None"),
+        ('if not getattr(args, "quiet", True):',
+         "args always come from diff's own parser, which sets quiet (-q, default False): the default is never "
+         "used"),
+        ("d = np.where(d >= slack, d - slack, 0.0)",
+         "d is infinite only where v is an infinity the window lacks (set to inf just after, whatever the slack "
+         "gives) or where the window is all infinities (its curvature allowance is 0); elsewhere d == slack is "
+         "finite and d - slack is 0 either way"),
     ],
     "scene": [
         ("if 1e-150 < length < 2e+150:  # |v|^2 is exact enough here: the plain quotient, as it always was",
@@ -126,6 +155,12 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "a grey+alpha texture has two channels: [..., 1:3] is [..., 1:2], its alpha"),
         ('cull: str = None  # the rasterizer\'s cull mode: [render] cull, "auto" resolved (visibility.py)',
          "every PipelineKey is made by variant.pipeline_key, which passes cull"),
+        ("array = None",
+         "for a numpy array the fallback branch computes the same np.asarray(value), which cannot raise on an "
+         "array: the texels are the same"),
+        ('depth[i] = float(view[2] * view[3]) if scene.camera.projection == "screen" else -float(view[2] / view[3])',
+         "the screen projection has no camera and no object transforms: both matrices are the identity, so "
+         "view[3] is exactly 1.0 and view[2] * 1.0 == view[2] / 1.0"),
     ],
     "batching": [
         ("include_dirs: tuple = None  # as render -I: absolute client paths",
