@@ -672,10 +672,12 @@ def test_the_disk_cache_evicts_least_recently_used_entries(tmp_path):
     assert removed == 6 and left == ["k0", "k7", "k8", "k9"] and total <= 6000 * 3 // 4
 
 
-def test_the_pipeline_cache_evicts_the_least_recently_used(vulkan, monkeypatch):
+def test_the_pipeline_cache_evicts_the_least_recently_used(monkeypatch):
     """docs/reliability.md: the in-process pipeline cache is an LRU: a pipeline used again is kept over one
-    built after it and not used since."""
-    from renderer.vulkan import pipelines
+    built after it and not used since. A renderer of its own: the session's holds pipelines that other
+    tests' frames still use, which the cache keeps beyond its bound."""
+    from renderer.vulkan import VulkanRenderer, pipelines
+    from tests.conftest import VALIDATION
 
     monkeypatch.setattr(pipelines, "MAX_PIPELINES", 2)
     lit = ('[output]\nwidth = 8\nheight = 8\n[camera]\nprojection = "orthographic"\neye = [4, 4, 5]\n'
@@ -690,9 +692,14 @@ def test_the_pipeline_cache_evicts_the_least_recently_used(vulkan, monkeypatch):
         vulkan.render(scene)
         return vulkan.pipelines.built - before
 
-    builds(a), builds(b)  # the cache now holds a and b alone, whatever it held before
-    assert [builds(a), builds(c)] == [0, 1]  # c evicts one of the two
-    assert [builds(a), builds(b)] == [0, 1]  # a was used after b: b went
+    vulkan = VulkanRenderer(validation=VALIDATION)
+    try:
+        assert [builds(a), builds(b)] == [1, 1]  # the cache now holds a and b alone
+        assert [builds(a), builds(c)] == [0, 1]  # c evicts one of the two
+        assert [builds(a), builds(b)] == [0, 1]  # a was used after b: b went
+        assert vulkan.validation_messages == []
+    finally:
+        vulkan.close()
 
 
 def test_the_pipeline_cache_is_bounded_and_keeps_what_frames_hold(vulkan, monkeypatch):
