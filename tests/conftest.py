@@ -40,8 +40,13 @@ def _session_renderer():
 
     renderer = VulkanRenderer(validation=VALIDATION)
     yield renderer
+    # Every frame a test prepared was destroyed: a frame left behind keeps its pipelines in use, beyond the
+    # cache's bound (and the cache's own tests then see entries they did not make).
+    held = [key[0].program.shading + " " + key[0].topology for key, count in renderer.pipelines._in_use.items()
+            if count]
     renderer.close()
     assert renderer.validation_messages == [], renderer.validation_messages
+    assert held == [], f"pipelines still held by frames no test destroyed: {held}"
 
 
 @pytest.fixture(scope="session", autouse=True)

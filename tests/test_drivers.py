@@ -222,7 +222,12 @@ def test_no_frame_the_renderer_draws_takes_the_linear_path(vulkan):
     assert guarded["coverage_mismatches"] == 0 and guarded["max_level_difference"] == 0
     alone = vulkan.render(scene, linear_path=True).image
     assert (alone != guarded["images"]["vulkan"]).any() == own.linear_rgba8
-    assert vulkan.prepare(scene).key.guard_depth and not vulkan.prepare(scene, linear_path=True).key.guard_depth
+    for linear_path in (False, True):
+        frame = vulkan.prepare(scene, linear_path=linear_path)
+        try:
+            assert frame.key.guard_depth is not linear_path
+        finally:
+            frame.destroy()
 
 
 @pytest.mark.parametrize("rule", sorted(CASES))
