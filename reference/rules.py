@@ -27,6 +27,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from renderer.errors import InputError
+from renderer.scene.variant import linear_path_format
 
 
 @dataclass(frozen=True)
@@ -199,10 +200,7 @@ def triangles_clip_xy(scene) -> bool:
     """Whether the active generation clips this scene's triangles against the x/y planes (see
     RuleSet.linear_rgba8): False only in llvmpipe's linear mode, which only a frame drawn with
     `linear_path` can take."""
-    out = scene.output
-    linear = (active().linear_rgba8 and _linear_path.get() and out.format == "rgba8" and out.samples == 1
-              and not scene.render.depth_test)
-    return not linear
+    return not (active().linear_rgba8 and _linear_path.get() and linear_path_format(scene))
 
 
 @contextlib.contextmanager

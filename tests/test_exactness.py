@@ -169,9 +169,7 @@ def test_the_image_render_writes_is_the_one_compare_judges(vulkan, seed):
     scene = parse_scene(text, str(DATA / f"plain-{seed}.toml"), base_dir=DATA,
                         overrides={"output.format": "rgba8", "output.samples": 1, "render.depth_test": False,
                                    "render.reversed_z": False})
-    plain = vulkan.render(scene).image
-    captured = compare_scene(scene, vulkan).vulkan_image
-    assert np.array_equal(plain, captured), f"seed {seed}: {int((plain != captured).any(axis=-1).sum())} pixels"
+    _assert_plain_frame_is_the_captured_one(vulkan, scene, f"seed {seed}")
 
 
 @pytest.mark.parametrize("kind, seed", [("plain", seed) for seed in fresh_seeds("plain frame, any", 3, 10**6, 10**9)]
@@ -181,9 +179,15 @@ def test_the_image_render_writes_is_the_one_compare_judges_on_any_generated_scen
     image equals the capture variant's bit for bit (NaN for NaN in float formats)."""
     text = (generate if kind == "plain" else generate_textured)(seed, DATA)
     scene = parse_scene(text, str(DATA / f"{kind}-{seed}.toml"), base_dir=DATA)
+    _assert_plain_frame_is_the_captured_one(vulkan, scene, f"{kind} seed {seed}")
+
+
+def _assert_plain_frame_is_the_captured_one(vulkan, scene, label: str):
+    """The image `renderer render` writes against compare's capture variant: bit for bit, NaN for NaN."""
     plain = vulkan.render(scene).image
     captured = compare_scene(scene, vulkan).vulkan_image
-    assert np.array_equal(plain, captured, equal_nan=plain.dtype.kind == "f"), f"{kind} seed {seed}"
+    same = np.array_equal(plain, captured, equal_nan=plain.dtype.kind == "f")
+    assert same, f"{label}: {int((plain != captured).any(axis=-1).sum())} pixels differ"
 
 
 def test_regression_entries_name_existing_scenes():

@@ -149,11 +149,18 @@ def sampled_textures(obj: SceneObject, program: ProgramKey) -> tuple:
     return tuple(getattr(obj.material, name) for name in program.sampled)
 
 
+def linear_path_format(scene: Scene) -> bool:
+    """Whether a frame of this scene drawn with its color attachment alone qualifies for llvmpipe's linear
+    path on a generation that lists R8G8B8A8 (reference/rules.py linear_rgba8): rgba8, one sample, no
+    depth test. The renderer's frames carry a guard against it (FrameKey.guard_depth)."""
+    return scene.output.format == "rgba8" and scene.output.samples == 1 and not scene.render.depth_test
+
+
 def frame_key(scene: Scene, pipelines, capture: bool = False, outputs: tuple[str, ...] = (),
               draws: tuple[Visibility, ...] = (), order: tuple[int, ...] = ()) -> FrameKey:
     """`order`: draw_order's, for a scene with transparent objects."""
-    guard = (scene.output.format == "rgba8" and scene.output.samples == 1 and not scene.render.depth_test
-             and not capture and not outputs)  # capture and outputs frames have their extra attachments
+    # Capture and outputs frames have extra attachments, which keep llvmpipe off the path already.
+    guard = linear_path_format(scene) and not capture and not outputs
     return FrameKey(scene.output.format, scene.output.samples, scene.render.depth_test, scene.render.cull,
                     scene.render.precision, tuple(sorted(set(pipelines), key=_order)), capture,
                     scene.render.reversed_z, outputs, tuple(draws), tuple(order), guard)

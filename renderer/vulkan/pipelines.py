@@ -239,10 +239,17 @@ class PipelineCache:
             frontFace=vk.VK_FRONT_FACE_COUNTER_CLOCKWISE, lineWidth=1.0)
         multisample = vk.VkPipelineMultisampleStateCreateInfo(rasterizationSamples=frame.samples)
         # depth, the per-sample test (reference/depth.py); no depth state without a depth attachment.
-        # A transparent object tests depth but does not write it (docs/transparency.md).
-        depth = vk.VkPipelineDepthStencilStateCreateInfo(
-            depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_FALSE if key.blend else vk.VK_TRUE,
-            depthCompareOp=vk.VK_COMPARE_OP_GREATER if frame.reversed_z else vk.VK_COMPARE_OP_LESS)
+        # A transparent object tests depth but does not write it (docs/transparency.md). The guard
+        # attachment of a frame without depth test (FrameKey.guard_depth) is there, not tested, not written.
+        if frame.depth_test:
+            depth = vk.VkPipelineDepthStencilStateCreateInfo(
+                depthTestEnable=vk.VK_TRUE, depthWriteEnable=vk.VK_FALSE if key.blend else vk.VK_TRUE,
+                depthCompareOp=vk.VK_COMPARE_OP_GREATER if frame.reversed_z else vk.VK_COMPARE_OP_LESS)
+        elif frame.guard_depth:
+            depth = vk.VkPipelineDepthStencilStateCreateInfo(depthTestEnable=vk.VK_FALSE, depthWriteEnable=vk.VK_FALSE,
+                                                             depthCompareOp=vk.VK_COMPARE_OP_ALWAYS)
+        else:
+            depth = None
         # The color write: an opaque object writes the winner's color; a transparent one's blend stage
         # (reference/blend.py) meets the stored color. Then resolve and output: the attachments.
         blend_attachment = vk.VkPipelineColorBlendAttachmentState(blendEnable=vk.VK_FALSE,
@@ -255,18 +262,13 @@ class PipelineCache:
         blend = vk.VkPipelineColorBlendStateCreateInfo(pAttachments=blend_attachments)
         dynamic_states = [vk.VK_DYNAMIC_STATE_VIEWPORT, vk.VK_DYNAMIC_STATE_SCISSOR]
         dynamic = vk.VkPipelineDynamicStateCreateInfo(pDynamicStates=dynamic_states)
-        with_depth = frame.depth_test or frame.guard_depth
-        if not frame.depth_test:
-            # The guard attachment (FrameKey.guard_depth): there, not tested against, not written.
-            depth = vk.VkPipelineDepthStencilStateCreateInfo(depthTestEnable=vk.VK_FALSE, depthWriteEnable=vk.VK_FALSE,
-                                                             depthCompareOp=vk.VK_COMPARE_OP_ALWAYS)
         rendering = vk.VkPipelineRenderingCreateInfo(
             pColorAttachmentFormats=color_formats,
-            depthAttachmentFormat=DEPTH_FORMAT if with_depth else vk.VK_FORMAT_UNDEFINED)
+            depthAttachmentFormat=DEPTH_FORMAT if depth is not None else vk.VK_FORMAT_UNDEFINED)
         info = vk.VkGraphicsPipelineCreateInfo(
             pNext=rendering, pStages=stages, pVertexInputState=vertex_input, pInputAssemblyState=assembly,
             pViewportState=viewport, pRasterizationState=raster, pMultisampleState=multisample,
-            pDepthStencilState=depth if with_depth else None, pColorBlendState=blend,
+            pDepthStencilState=depth, pColorBlendState=blend,
             pDynamicState=dynamic, layout=self.layout_of(key),
             renderPass=None, subpass=0)
         pipelines = [info]
