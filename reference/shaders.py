@@ -154,6 +154,7 @@ def pow(x, y):  # noqa: A001 - the GLSL name
 _PERTURBATION = contextvars.ContextVar("perturbation", default=0)  # the direction (-1, 0, +1) of the bounds
 _CALLED = contextvars.ContextVar("called", default=None)  # set of (stage, built-in) pairs twins called
 _STAGE = contextvars.ContextVar("stage", default="vertex")  # the twin stage running (_call_twin)
+_ULP_MOVES = contextvars.ContextVar("ulp_moves", default=None)  # a moved_by_ulps run (the witness search)
 
 
 def record_calls() -> set:
@@ -168,6 +169,9 @@ def _bounded(name: str, value, bound):
     if called is not None:
         called.add((_STAGE.get(), name))
     value = np.asarray(value)
+    moves = _ULP_MOVES.get()
+    if moves is not None:
+        return moves.move(value, bound)
     direction = _PERTURBATION.get()
     if direction:
         return (value + direction * bound).astype(value.dtype)
@@ -216,6 +220,35 @@ def log2(x):
     with np.errstate(divide="ignore", invalid="ignore"):
         value = np.log2(x)
     return _bounded("log2", value, _log_bound(x, value))
+
+
+class moved_by_ulps:
+    """with moved_by_ulps((k0, k1, ...)) as moves: the i-th bounded built-in call of the run returns its value
+    moved by k_i of its own ulps (the last k repeating for further calls), a candidate result of the
+    built-in that compare's witness search tries. `moves.within` is True where every call's moved value
+    stayed within that call's Vulkan bound at that element (a scalar call counts for every element), and
+    `moves.calls` how many calls the run made."""
+
+    def __init__(self, offsets):
+        self.offsets = tuple(int(k) for k in offsets) or (0,)
+        self.calls = 0
+        self.within = np.True_
+
+    def move(self, value, bound):
+        k = self.offsets[min(self.calls, len(self.offsets) - 1)]
+        self.calls += 1
+        if not k:
+            return value
+        moved = (value.astype(np.float64) + k * np.spacing(np.abs(value)).astype(np.float64)).astype(value.dtype)
+        self.within = self.within & (np.abs(moved.astype(np.float64) - value) <= bound)
+        return moved
+
+    def __enter__(self):
+        self.token = _ULP_MOVES.set(self)
+        return self
+
+    def __exit__(self, *exc):
+        _ULP_MOVES.reset(self.token)
 
 
 class perturbed:

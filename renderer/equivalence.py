@@ -16,7 +16,9 @@ varyings and the final color (reference/shaders.py, reference/gallivm.py) - so a
   such result moved by +bound and by -bound at that element's own arguments; the element is explained
   when the captured value lies within the interval the three runs span (its budget: the interval's
   half-width). An element those re-runs do not move has budget 0, as has every element of a twin
-  with no such call: it must be exact.
+  with no such call: it must be exact. A vertex outside that interval is explained only by a witness:
+  the twin, its built-ins' results moved by a few ulps within their bounds, reproducing every captured
+  output of the vertex bit for bit (_Judge._vertex_witness).
 - "upstream difference": an element of a later stage that differs from the reference but is reproduced
   exactly when the reference's later stages are re-run from lavapipe's own captured vertex outputs.
   Budget 0: the recomputation must match bit for bit. (It explains nothing by itself: the vertex
@@ -32,6 +34,7 @@ and the varyings at the pixel center (where lavapipe evaluates them); color is t
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,6 +60,7 @@ CAUSE_MEANING = {  # the legend's words (README, HTML report)
     "unknown": "no computed budget explains it: the comparison fails",
 }
 WORST = 16  # the report's list of the largest differences
+WITNESS_ULPS = 64  # how far the witness search moves every bounded built-in's result alike, in its ulps
 NOT_A_NUMBER = float(np.finfo(np.float32).max)  # the difference of a NaN or infinity against a number (JSON-safe)
 
 
@@ -341,6 +345,7 @@ class _Judge:
             records = self.captured["vertex"][index]
             window = _pixel(np.asarray(ref["gl_Position"], np.float64)[used], self.scene.output)
             interval = None
+            judged = []
             for name in interfaces.VERTEX_RECORDS:
                 if name not in ref:
                     continue
@@ -364,16 +369,75 @@ class _Judge:
                     lo, hi = interval[0][name][used], interval[1][name][used]
                     within = (vk >= lo) & (vk <= hi)
                     budget = np.maximum(hi - refv, refv - lo)
+                judged.append((differ, diff, within, budget))
+            if not judged:
+                continue
+            outside = np.zeros(len(used), bool)
+            for differ, _, within, _ in judged:
+                outside |= (differ & ~within).any(axis=1)
+            if interval is not None and outside.any():
+                # Outside the interval, a vertex is still explained when the twin reproduces it bit for bit
+                # with its built-ins at results within their bounds (the interval's rounding allowance is an
+                # estimate; a witness is not).
+                witnessed = self._vertex_witness(index, used[outside])
+                rows = np.flatnonzero(outside)[witnessed]
+                for _, diff, within, budget in judged:
+                    within[rows] = True
+                    budget[rows] = np.maximum(budget[rows], diff[rows])  # what the witness's moved results give
+            for differ, diff, within, budget in judged:
                 vi, ci = np.nonzero(differ)
                 wx, wy = window[vi, 0], window[vi, 1]
                 ok = within[vi, ci]
-                r.add("built-in precision", diff[vi, ci][ok], budget[vi, ci][ok], wx[ok], wy[ok], "vertex")
-                r.add("unknown", diff[vi, ci][~ok], budget[vi, ci][~ok], wx[~ok], wy[~ok], "vertex")
+                budget = budget[vi, ci]
+                r.add("built-in precision", diff[vi, ci][ok], budget[ok], wx[ok], wy[ok], "vertex")
+                r.add("unknown", diff[vi, ci][~ok], budget[~ok], wx[~ok], wy[~ok], "vertex")
                 out = self.scene.output
                 on_screen = (wx >= 0) & (wx < out.width) & (wy >= 0) & (wy < out.height)
                 self._mark(wy[on_screen & ok], wx[on_screen & ok], "built-in precision")
                 self._mark(wy[on_screen & ~ok], wx[on_screen & ~ok], "unknown")
         return any_differ
+
+    def _vertex_witness(self, index: int, vertices: np.ndarray) -> np.ndarray:
+        """Per vertex of `vertices`, whether the object's twin, run in float32 with each bounded built-in's
+        result moved by a few of its ulps (all calls alike by up to WITNESS_ULPS, or each call on its own by
+        up to 2 when the twin makes at most 3 calls), every moved result within its Vulkan bound at that
+        vertex, reproduces every captured output of the vertex bit for bit. Such a run is a witness: the
+        GLSL arithmetic with a built-in result the precision table allows gives exactly lavapipe's vertex."""
+        from reference import shaders
+
+        prepared = self.prepared.objects[index]
+        geometry, key = prepared.geometry, prepared.key
+        twin = shaders.load_twin(self.scene.objects[index].shader.twin, "vertex")
+        records = self.captured["vertex"][index]
+        uniforms = shaders.Uniforms.from_blocks(self.prepared.frame_block, prepared.block, np.float32)
+
+        def rows(array, at):
+            return None if array is None else np.asarray(array)[at]
+
+        def reproduces(offsets, at):
+            with shaders.moved_by_ulps(offsets) as moves:
+                out = shaders.mesh_vert(key, uniforms, rows(geometry.positions, at), rows(geometry.normals, at),
+                                        rows(geometry.colors, at), twin)
+            same = np.broadcast_to(np.asarray(moves.within, bool), (len(at),)).copy()
+            for name in interfaces.VERTEX_RECORDS:
+                if name in out:
+                    mine = np.asarray(out[name], np.float32)
+                    same &= ~_differ(records[name][at, :mine.shape[1]], mine).any(axis=1)
+            return same, moves.calls
+
+        found = np.zeros(len(vertices), bool)
+        _, calls = reproduces((0,), vertices[:1])
+        steps = [k for m in range(1, WITNESS_ULPS + 1) for k in (m, -m)]
+        candidates = [(k,) for k in steps]
+        if 1 < calls <= 3:
+            candidates += list(itertools.product(range(-2, 3), repeat=calls))
+        for offsets in candidates:
+            left = np.flatnonzero(~found)
+            if not len(left):
+                break
+            same, _ = reproduces(offsets, vertices[left])
+            found[left[same]] = True
+        return found
 
     def _vertex_interval(self, index: int):
         """(low, high) per output name, or None when the object's vertex twin calls no bounded built-in.

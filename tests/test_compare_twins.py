@@ -248,3 +248,73 @@ def test_the_wobble_twin_with_world_normal_one_ulp_high_is_not_equivalent(vulkan
     assert not result.equivalent, result.table()
     vertex = result.stages["vertex"]
     assert vertex.count("unknown") == vertex.mismatches > 0, result.table()
+
+
+def _wobble_sin_ulps(monkeypatch, ulps: int):
+    """Make the wobble twin's sin `ulps` of its own ulps off numpy's, and compare's vertex interval only
+    the reference's own value: every moved vertex is then judged by the witness search alone."""
+    from reference import shaders
+    from renderer import equivalence
+
+    twin_globals = vars(shaders.twin_module(ROOT / "scenes" / "shaders" / "wobble_twin.py"))
+    real = twin_globals["sin"]
+
+    def moved(x):
+        value = np.asarray(real(x))
+        return (value + ulps * np.spacing(np.abs(value))).astype(value.dtype)
+
+    monkeypatch.setitem(twin_globals, "sin", moved)
+    own_interval = equivalence._Judge._vertex_interval
+
+    def collapsed(self, index):
+        interval = own_interval(self, index)
+        if interval is None:
+            return None
+        nominal = {name: np.asarray(self.a.stages.vertex[index][name], np.float64) for name in interval[0]}
+        return nominal, nominal
+
+    monkeypatch.setattr(equivalence._Judge, "_vertex_interval", collapsed)
+
+
+@pytest.mark.parametrize("ulps", [-1, 3])
+def test_a_vertex_outside_the_interval_is_explained_by_a_witness(vulkan, monkeypatch, ulps):
+    """With the twin's sin a few ulps off and the interval reduced to the reference's value, every moved
+    vertex is explained only because the twin, its sin moved back within its bound, gives lavapipe's
+    vertex bit for bit (the rounding of a sum of products of both signs is not monotonic in the sin: an
+    interval of the results at -bound and +bound can miss a value a sin in between gives)."""
+    _wobble_sin_ulps(monkeypatch, ulps)
+    result = compare_scene(_wobble(), vulkan)
+    assert result.equivalent, result.table()
+    vertex = result.stages["vertex"]
+    assert vertex.mismatches > 0 and set(vertex.causes) == {"built-in precision"}, result.table()
+    stat = vertex.causes["built-in precision"]
+    assert 0 < stat.max_diff <= stat.budget
+
+
+def test_a_vertex_no_witness_within_the_search_reproduces_is_unknown(vulkan, monkeypatch):
+    """The twin's sin 200 ulps off: within sin's bound, but beyond the search's 64 ulps, so no witness
+    is found; with the interval reduced to the reference's value the moved vertices are unknown."""
+    _wobble_sin_ulps(monkeypatch, 200)
+    result = compare_scene(_wobble(), vulkan)
+    assert not result.equivalent
+    assert result.stages["vertex"].count("unknown") > 0, result.table()
+
+
+@pytest.mark.unit
+def test_moved_by_ulps_moves_each_call_and_says_where_the_bound_holds():
+    """The witness search's candidate results: the i-th call moved by its own k_i ulps (the last repeating),
+    and `within` False wherever a moved result left that call's bound."""
+    from reference import shaders
+
+    x = np.array([0.5, 1.0, 3.0], np.float32)
+    with shaders.moved_by_ulps((2, -1)) as moves:
+        first, second, third = shaders.sin(x), shaders.cos(x), shaders.sin(x)
+    assert moves.calls == 3 and bool(np.all(moves.within))
+    assert np.array_equal(first, np.sin(x) + 2 * np.spacing(np.sin(x)))
+    assert np.array_equal(second, np.cos(x) - np.spacing(np.abs(np.cos(x))))
+    assert np.array_equal(third, np.sin(x) - np.spacing(np.sin(x)))
+    # exp's bound is a few ulps of its value: 40 ulps leave it, 1 does not.
+    for k, inside in ((1, True), (40, False)):
+        with shaders.moved_by_ulps((k,)) as moves:
+            shaders.exp(x)
+        assert bool(np.all(moves.within)) is inside
