@@ -225,14 +225,14 @@ def log2(x):
 class moved_by_ulps:
     """with moved_by_ulps((k0, k1, ...)) as moves: the i-th bounded built-in call of the run returns its value
     moved by k_i of its own ulps (the last k repeating for further calls), a candidate result of the
-    built-in that compare's witness search tries. `moves.within` is True where every call's moved value
-    stayed within that call's Vulkan bound at that element (a scalar call counts for every element), and
-    `moves.calls` how many calls the run made."""
+    built-in that compare's witness search tries. `moves.within(n)` says per row of n (vertices) whether every
+    call's moved value stayed within that call's Vulkan bound there (a call on anything but n rows counts
+    for every row), and `moves.calls` how many calls the run made."""
 
     def __init__(self, offsets):
         self.offsets = tuple(int(k) for k in offsets) or (0,)
         self.calls = 0
-        self.within = np.True_
+        self.inside = []  # per moved call, where its result stayed within the bound
 
     def move(self, value, bound):
         k = self.offsets[min(self.calls, len(self.offsets) - 1)]
@@ -240,8 +240,17 @@ class moved_by_ulps:
         if not k:
             return value
         moved = (value.astype(np.float64) + k * np.spacing(np.abs(value)).astype(np.float64)).astype(value.dtype)
-        self.within = self.within & (np.abs(moved.astype(np.float64) - value) <= bound)
+        self.inside.append(np.abs(moved.astype(np.float64) - value) <= bound)
         return moved
+
+    def within(self, rows: int) -> np.ndarray:
+        ok = np.ones(rows, bool)
+        for inside in self.inside:
+            if inside.ndim and inside.shape[0] == rows:
+                ok &= inside.reshape(rows, -1).all(axis=1)
+            else:
+                ok &= bool(np.all(inside))
+        return ok
 
     def __enter__(self):
         self.token = _ULP_MOVES.set(self)

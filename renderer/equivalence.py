@@ -411,17 +411,15 @@ class _Judge:
         records = self.captured["vertex"][index]
         uniforms = shaders.Uniforms.from_blocks(self.prepared.frame_block, prepared.block, np.float32)
 
-        def rows(array, at):
-            return None if array is None else np.asarray(array)[at]
-
         def reproduces(offsets, at):
+            # The twin runs on every vertex, as in the reference's own run (a twin may read a vertex's index
+            # from its position in the arrays, as a shader reads gl_VertexIndex); only `at` is judged.
             with shaders.moved_by_ulps(offsets) as moves:
-                out = shaders.mesh_vert(key, uniforms, rows(geometry.positions, at), rows(geometry.normals, at),
-                                        rows(geometry.colors, at), twin)
-            same = np.broadcast_to(np.asarray(moves.within, bool), (len(at),)).copy()
+                out = shaders.mesh_vert(key, uniforms, geometry.positions, geometry.normals, geometry.colors, twin)
+            same = moves.within(len(geometry.positions))[at]
             for name in interfaces.VERTEX_RECORDS:
                 if name in out:
-                    mine = np.asarray(out[name], np.float32)
+                    mine = np.asarray(out[name], np.float32)[at]
                     same &= ~_differ(records[name][at, :mine.shape[1]], mine).any(axis=1)
             return same, moves.calls
 

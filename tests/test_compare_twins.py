@@ -303,13 +303,14 @@ def test_a_vertex_no_witness_within_the_search_reproduces_is_unknown(vulkan, mon
 @pytest.mark.unit
 def test_moved_by_ulps_moves_each_call_and_says_where_the_bound_holds():
     """The witness search's candidate results: the i-th call moved by its own k_i ulps (the last repeating),
-    and `within` False wherever a moved result left that call's bound."""
+    and `within` False wherever a moved result left that call's bound (per row, or for every row from a call
+    on something else than the rows)."""
     from reference import shaders
 
     x = np.array([0.5, 1.0, 3.0], np.float32)
     with shaders.moved_by_ulps((2, -1)) as moves:
         first, second, third = shaders.sin(x), shaders.cos(x), shaders.sin(x)
-    assert moves.calls == 3 and bool(np.all(moves.within))
+    assert moves.calls == 3 and moves.within(3).all()
     assert np.array_equal(first, np.sin(x) + 2 * np.spacing(np.sin(x)))
     assert np.array_equal(second, np.cos(x) - np.spacing(np.abs(np.cos(x))))
     assert np.array_equal(third, np.sin(x) - np.spacing(np.sin(x)))
@@ -317,4 +318,11 @@ def test_moved_by_ulps_moves_each_call_and_says_where_the_bound_holds():
     for k, inside in ((1, True), (40, False)):
         with shaders.moved_by_ulps((k,)) as moves:
             shaders.exp(x)
-        assert bool(np.all(moves.within)) is inside
+        assert moves.within(3).tolist() == [inside] * 3
+    # Per row: a call on the rows marks only the rows it left; a call on a uniform (one value) every row.
+    with shaders.moved_by_ulps((0, 40)) as moves:  # exp's bound: 4 ulps at 0.5, 63 at 30
+        shaders.sin(x), shaders.exp(np.array([0.5, 30.0, 0.5], np.float32))
+    assert moves.within(3).tolist() == [False, True, False]
+    with shaders.moved_by_ulps((1, 40)) as moves:
+        shaders.sin(x), shaders.exp(np.float32(2.0))
+    assert moves.within(3).tolist() == [False] * 3
