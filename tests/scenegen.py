@@ -40,6 +40,9 @@ CUSTOM_PROGRAMS = (
     (SCENE_SHADERS / "wobble.vert", None, SCENE_SHADERS / "wobble_twin.py"),
     (TEST_SHADERS / "lambert.vert", None, TEST_SHADERS / "lambert_twin.py"),
 )
+# Drawn in wobble's place half the time (so that the scenes of the seeds that draw no wobble stay as they
+# were): two bounded built-ins of one argument, sin and cos, in every output.
+TWIST = (SCENE_SHADERS / "twist.vert", None, SCENE_SHADERS / "twist_twin.py")
 TOPOLOGIES = ("triangle_list", "triangle_strip", "triangle_fan", "line_list", "line_strip", "point_list")
 LIT = ("phong", "blinn", "gouraud", "flat")
 
@@ -334,6 +337,8 @@ class _Scene:
         program = None
         if obj.get("mesh") and self.chance(0.25):
             program = rng.choice(CUSTOM_PROGRAMS)
+            if program[0] is not None and program[0].name == "wobble.vert" and self.chance(0.5):
+                program = TWIST
             vertex, fragment, twin = program
             if vertex is not None:
                 obj["vertex"] = self.path(vertex)
@@ -342,6 +347,8 @@ class _Scene:
             obj["twin"] = self.path(twin)
             if vertex is not None and vertex.name == "wobble.vert":
                 self.defines.setdefault("AMPLITUDE", self.uniform(0.01, 0.2))
+            if vertex is not None and vertex.name == "twist.vert":
+                self.defines.setdefault("TWIST", self.uniform(-12.0, 12.0))
             if fragment is not None and fragment.name == "toon.frag" and self.chance(0.5):
                 self.defines.setdefault("BANDS", rng.randint(2, 6))
             if fragment is not None and fragment.name == "checker.frag" and self.chance(0.5):

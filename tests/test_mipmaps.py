@@ -238,7 +238,8 @@ def test_a_generated_mipmapped_scene_is_equivalent(vulkan, tmp_path, seed):
                         base_dir=tmp_path)
     result = compare_scene(scene, vulkan)
     # Equivalent, as compare judges it: a differing element only where a bound worked out for it covers
-    # it (seed 2502546's wobble.vert: its twin's sin within sin's precision on Mesa 25.0, exact on 22.3).
+    # it (a wobble.vert or twist.vert twin's sin and cos within their precision: Mesa 25.0's differ from
+    # numpy's in the last bit; tests/data/exactness/mipmapped-*.toml keep two such scenes).
     assert result.equivalent, f"mipmapped seed {seed}:\n{result.table()}"
     assert set().union(*(s.causes for s in result.stages.values())) <= {"built-in precision", "upstream difference"}
 
