@@ -346,6 +346,7 @@ class _Judge:
             window = _pixel(np.asarray(ref["gl_Position"], np.float64)[used], self.scene.output)
             interval = None
             judged = []
+            unmovable = np.zeros(len(used), bool)  # vertices where an element no built-in moves differs
             for name in interfaces.VERTEX_RECORDS:
                 if name not in ref:
                     continue
@@ -365,22 +366,26 @@ class _Judge:
                     interval = self._vertex_interval(index)
                 within = np.zeros_like(differ)
                 budget = np.zeros(diff.shape)
+                fixed = np.ones_like(differ)  # elements no bounded built-in moves: never explained
                 if interval is not None and name in interval[0]:
                     lo, hi = interval[0][name][used], interval[1][name][used]
                     within = (vk >= lo) & (vk <= hi)
                     budget = np.maximum(hi - refv, refv - lo)
+                    fixed = lo == hi
                 judged.append((differ, diff, within, budget))
+                unmovable |= (differ & fixed).any(axis=1)
             if not judged:
                 continue
             outside = np.zeros(len(used), bool)
             for differ, _, within, _ in judged:
                 outside |= (differ & ~within).any(axis=1)
-            if interval is not None and outside.any():
-                # Outside the interval, a vertex is still explained when the twin reproduces it bit for bit
-                # with its built-ins at results within their bounds (the interval's rounding allowance is an
-                # estimate; a witness is not).
-                witnessed = self._vertex_witness(index, used[outside])
-                rows = np.flatnonzero(outside)[witnessed]
+            # Outside the interval, a vertex is still explained when the twin reproduces it bit for bit with
+            # its built-ins at results within their bounds (the interval's rounding allowance is an estimate;
+            # a witness is not) - unless an element that no built-in moves differs there (budget 0).
+            searched = outside & ~unmovable
+            if interval is not None and searched.any():
+                witnessed = self._vertex_witness(index, used[searched])
+                rows = np.flatnonzero(searched)[witnessed]
                 for _, diff, within, budget in judged:
                     within[rows] = True
                     budget[rows] = np.maximum(budget[rows], diff[rows])  # what the witness's moved results give

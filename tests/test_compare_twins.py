@@ -251,8 +251,8 @@ def test_the_wobble_twin_with_world_normal_one_ulp_high_is_not_equivalent(vulkan
 
 
 def _wobble_sin_ulps(monkeypatch, ulps: int):
-    """Make the wobble twin's sin `ulps` of its own ulps off numpy's, and compare's vertex interval only
-    the reference's own value: every moved vertex is then judged by the witness search alone."""
+    """Make the wobble twin's sin `ulps` of its own ulps off numpy's, and compare's vertex interval no wider
+    than the reference's own value: every moved vertex is then judged by the witness search alone."""
     from reference import shaders
     from renderer import equivalence
 
@@ -267,11 +267,17 @@ def _wobble_sin_ulps(monkeypatch, ulps: int):
     own_interval = equivalence._Judge._vertex_interval
 
     def collapsed(self, index):
+        # [nominal, nominal]: where no built-in moves the element; up to the next float64 where one does
+        # (still an element the built-ins move, so a witness may explain it; no float32 lies in between).
         interval = own_interval(self, index)
         if interval is None:
             return None
-        nominal = {name: np.asarray(self.a.stages.vertex[index][name], np.float64) for name in interval[0]}
-        return nominal, nominal
+        low, high = {}, {}
+        for name in interval[0]:
+            nominal = np.asarray(self.a.stages.vertex[index][name], np.float32).astype(np.float64)
+            low[name] = nominal
+            high[name] = np.where(interval[0][name] < interval[1][name], np.nextafter(nominal, np.inf), nominal)
+        return low, high
 
     monkeypatch.setattr(equivalence._Judge, "_vertex_interval", collapsed)
 
@@ -326,3 +332,24 @@ def test_moved_by_ulps_moves_each_call_and_says_where_the_bound_holds():
     with shaders.moved_by_ulps((1, 40)) as moves:
         shaders.sin(x), shaders.exp(np.float32(2.0))
     assert moves.within(3).tolist() == [False] * 3
+
+
+def test_a_vertex_whose_unmoved_output_differs_gets_no_witness(vulkan, monkeypatch):
+    """The twin's sin 1 ulp off (a witness reproduces gl_Position and world_position) and world_normal,
+    which no sin moves, 1 ulp high: the vertex's differences are all unknown, the witnessed ones too (an
+    element without budget is never explained, so neither is the vertex it belongs to)."""
+    from reference import shaders
+
+    _wobble_sin_ulps(monkeypatch, 1)
+    twin_globals = vars(shaders.twin_module(ROOT / "scenes" / "shaders" / "wobble_twin.py"))
+    real = twin_globals["vertex"]
+
+    def normal_one_ulp_high(u, attributes, **kwargs):
+        out = real(u, attributes, **kwargs)
+        normal = np.asarray(out["world_normal"])
+        return out | {"world_normal": np.nextafter(normal, np.asarray(np.inf, normal.dtype))}
+
+    monkeypatch.setitem(twin_globals, "vertex", normal_one_ulp_high)
+    result = compare_scene(_wobble(), vulkan)
+    vertex = result.stages["vertex"]
+    assert not result.equivalent and vertex.count("built-in precision") == 0, result.table()
