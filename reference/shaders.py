@@ -151,29 +151,48 @@ def pow(x, y):  # noqa: A001 - the GLSL name
 # covers it. Outside [-pi, pi] Vulkan gives sin and cos no bound; we add the argument's own rounding
 # (|x| ulp) to the 2^-11, so a twin should reduce large arguments itself.
 # Per thread (context variables): comparisons may run side by side (renderer batch).
-_PERTURBATION = contextvars.ContextVar("perturbation", default=0)  # the direction (-1, 0, +1) of the bounds
+# The directions (-1 or +1) of the bounds, per call of a twin invocation (the last repeating); () for none.
+_PERTURBATION = contextvars.ContextVar("perturbation", default=())
 _CALLED = contextvars.ContextVar("called", default=None)  # set of (stage, built-in) pairs twins called
+_CALL_INDEX = contextvars.ContextVar("call_index", default=None)  # [calls so far] of the twin invocation running
 _STAGE = contextvars.ContextVar("stage", default="vertex")  # the twin stage running (_call_twin)
 _ULP_MOVES = contextvars.ContextVar("ulp_moves", default=None)  # a moved_by_ulps run (the witness search)
 
 
-def record_calls() -> set:
+class CalledBuiltins(set):
+    """The (stage, built-in) pairs twins called, and `calls[stage]`: the most bounded calls one invocation of
+    that stage's twin made (compare's interval runs move each call on its own when there are few)."""
+
+    def __init__(self):
+        super().__init__()
+        self.calls: dict[str, int] = {}
+
+
+def record_calls() -> CalledBuiltins:
     """Start recording which bounded built-ins the twins call (in this context); returns the live set."""
-    called = set()
+    called = CalledBuiltins()
     _CALLED.set(called)
     return called
 
 
 def _bounded(name: str, value, bound):
+    counter = _CALL_INDEX.get()
+    index = 0
+    if counter is not None:
+        index = counter[0]
+        counter[0] += 1
     called = _CALLED.get()
     if called is not None:
-        called.add((_STAGE.get(), name))
+        stage = _STAGE.get()
+        called.add((stage, name))
+        called.calls[stage] = max(called.calls.get(stage, 0), index + 1)
     value = np.asarray(value)
     moves = _ULP_MOVES.get()
     if moves is not None:
         return moves.move(value, bound)
-    direction = _PERTURBATION.get()
-    if direction:
+    directions = _PERTURBATION.get()
+    if directions:
+        direction = directions[min(index, len(directions) - 1)]
         return (value + direction * bound).astype(value.dtype)
     return value
 
@@ -261,13 +280,15 @@ class moved_by_ulps:
 
 
 class perturbed:
-    """with perturbed(+1): every bounded built-in returns value + bound (compare's interval runs)."""
+    """with perturbed(+1): every bounded built-in returns value + bound; with perturbed((+1, -1)): the i-th
+    bounded call of each twin invocation value + d_i * bound, the last d repeating (compare's interval runs,
+    at the corners of the box the built-ins' results may lie in)."""
 
-    def __init__(self, direction: int):
-        self.direction = direction
+    def __init__(self, direction):
+        self.directions = (int(direction),) if np.isscalar(direction) else tuple(int(d) for d in direction)
 
     def __enter__(self):
-        self.token = _PERTURBATION.set(self.direction)
+        self.token = _PERTURBATION.set(self.directions)
 
     def __exit__(self, *exc):
         _PERTURBATION.reset(self.token)
@@ -483,6 +504,7 @@ class Textures(dict):
 
 def _call_twin(twin, stage: str, key: PipelineKey, *args, **keywords):
     _STAGE.set(stage)
+    token = _CALL_INDEX.set([0])  # bounded calls are counted per invocation (per thread: a context each)
     try:
         return twin(*args, key=key, defines=dict(key.program.user_defines), **keywords)
     except InputError:
@@ -490,6 +512,8 @@ def _call_twin(twin, stage: str, key: PipelineKey, *args, **keywords):
     except Exception as exc:  # the user's code failed: say where, never a traceback
         raise InputError(f"the numpy twin's {stage}() failed: {type(exc).__name__}: {exc}",
                          file=twin.__code__.co_filename) from None
+    finally:
+        _CALL_INDEX.reset(token)
 
 
 def _checked_vertex_outputs(out, twin, key: PipelineKey, count: int) -> dict[str, np.ndarray]:

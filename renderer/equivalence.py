@@ -12,10 +12,10 @@ varyings and the final color (reference/shaders.py, reference/gallivm.py) - so a
 "unknown", and fails the comparison, unless one of these per-element explanations holds:
 
 - "built-in precision": a custom shader's numpy twin called a GLSL built-in whose Vulkan precision is
-  bounded, not exact (reference.shaders.sin, cos, exp, exp2, log, log2). The twin is re-run with every
-  such result moved by +bound and by -bound at that element's own arguments; the element is explained
-  when the captured value lies within the interval the three runs span (its budget: the interval's
-  half-width). An element those re-runs do not move has budget 0, as has every element of a twin
+  bounded, not exact (reference.shaders.sin, cos, exp, exp2, log, log2). The twin is re-run with such
+  results moved by -bound or +bound at that element's own arguments, each call on its own (_corners); the
+  element is explained when the captured value lies within the interval the runs span (its budget: the
+  interval's half-width). An element those re-runs do not move has budget 0, as has every element of a twin
   with no such call: it must be exact. A vertex outside that interval is explained only by a witness:
   the twin, its built-ins' results moved by a few ulps within their bounds, reproducing every captured
   output of the vertex bit for bit (_Judge._vertex_witness).
@@ -60,6 +60,7 @@ CAUSE_MEANING = {  # the legend's words (README, HTML report)
     "unknown": "no computed budget explains it: the comparison fails",
 }
 WORST = 16  # the report's list of the largest differences
+CORNER_CALLS = 4  # up to this many bounded calls in one twin invocation, each is moved on its own (2^n runs)
 WITNESS_ULPS = 64  # how far the witness search moves every bounded built-in's result alike, in its ulps
 NOT_A_NUMBER = float(np.finfo(np.float32).max)  # the difference of a NaN or infinity against a number (JSON-safe)
 
@@ -302,6 +303,7 @@ class _Judge:
         self.a = _Side(stages)
         self.b = None  # the reference re-run from lavapipe's vertex outputs, when those differ
         self.called = set(called)  # (stage, built-in) pairs the twins used
+        self.calls = dict(getattr(called, "calls", {}))  # per stage, the most bounded calls of one invocation
         self.result = {name: StageResult() for name in STAGES}
         out = self.scene.output
         self.cause_map = np.zeros((out.height, out.width), np.int8)
@@ -402,6 +404,16 @@ class _Judge:
                 self._mark(wy[on_screen & ~ok], wx[on_screen & ~ok], "unknown")
         return any_differ
 
+    def _corners(self, stage: str) -> list[tuple[int, ...]]:
+        """The directions of the interval runs, one per bounded call of an invocation of the stage's twin:
+        every corner of the box the calls' results may lie in when there are at most CORNER_CALLS calls
+        (two calls moved alike can cancel in an output that depends on both: c * z - s * x with z = x),
+        else every call at -bound and every call at +bound."""
+        calls = self.calls.get(stage, 1)
+        if 1 < calls <= CORNER_CALLS:
+            return list(itertools.product((-1, 1), repeat=calls))
+        return [(-1,), (1,)]
+
     def _vertex_witness(self, index: int, vertices: np.ndarray) -> np.ndarray:
         """Per vertex of `vertices`, whether the object's twin, run in float32 with each bounded built-in's
         result moved by a few of its ulps (all calls alike by up to WITNESS_ULPS, or each call on its own by
@@ -445,11 +457,12 @@ class _Judge:
     def _vertex_interval(self, index: int):
         """(low, high) per output name, or None when the object's vertex twin calls no bounded built-in.
 
-        The twin re-run with every bounded built-in at -bound and at +bound spans the values the exact
-        arithmetic can take; the float32 evaluation adds its own rounding, which the re-runs do not
+        The twin re-run with its bounded built-ins at the corners of their bounds (_corners) spans the
+        values the exact arithmetic can take (for an output multilinear in the results, as the shaders'
+        sums of products are); the float32 evaluation adds its own rounding, which the re-runs do not
         span (it is not monotonic at the ulp level): that element's rounding is measured as the
         distance of its float32 result from a float64 run of the same twin, and the interval widened
-        by twice that plus one ulp. An element that the re-runs at -bound and +bound leave where it
+        by twice that plus one ulp. An element that the re-runs at every corner leave where it
         was, in float32 and in float64, does not depend on any bounded built-in: its interval is its
         own value (budget 0), so a twin that is off there is unknown however many built-ins it calls
         elsewhere.
@@ -471,11 +484,12 @@ class _Judge:
                 uniforms = shaders.Uniforms.from_blocks(self.prepared.frame_block, prepared.block, dtype)
                 return shaders.mesh_vert(key, uniforms, geometry.positions, geometry.normals, geometry.colors, twin)
 
-        runs = [self.a.stages.vertex[index], run(np.float32, -1), run(np.float32, 1)]
+        corners = self._corners("vertex")
+        runs = [self.a.stages.vertex[index]] + [run(np.float32, corner) for corner in corners]
         try:
-            exact = [run(np.float64, direction) for direction in (0, -1, 1)]
+            exact = [run(np.float64, 0)] + [run(np.float64, corner) for corner in corners]
         except InputError:  # a twin written for float32 only: no measured rounding, one ulp remains
-            exact = [runs[0]] * 3
+            exact = [runs[0]] * len(runs)
         low, high = {}, {}
         for name in runs[0]:
             if name not in interfaces.OUTPUT_WIDTH:
@@ -483,10 +497,10 @@ class _Judge:
             stack = np.stack([np.asarray(r[name], np.float32) for r in runs]).astype(np.float64)
             nominal = stack[0]
             exact_stack = np.stack([np.asarray(r[name], np.float64) for r in exact])
-            # Moved in float32, or in float64 where float32's rounding happens to hide it at both
-            # bounds (a silhouette vertex's w: the push along the normal cancels to within an ulp).
-            moved = (_differ(stack[1], nominal) | _differ(stack[2], nominal)
-                     | _differ(exact_stack[1], exact_stack[0]) | _differ(exact_stack[2], exact_stack[0]))
+            # Moved in float32, or in float64 where float32's rounding happens to hide it at every
+            # corner (a silhouette vertex's w: the push along the normal cancels to within an ulp).
+            moved = _differ(stack[1:], nominal[None]).any(axis=0) | \
+                _differ(exact_stack[1:], exact_stack[:1]).any(axis=0)
             rounding = 2 * np.abs(nominal - exact_stack[0]) + np.spacing(np.abs(nominal).astype(np.float32))
             low[name] = np.where(moved, stack.min(axis=0) - rounding, nominal)
             high[name] = np.where(moved, stack.max(axis=0) + rounding, nominal)
@@ -605,9 +619,9 @@ class _Judge:
 
         base = self.b if self.b is not None else self.a
         images = [_to_levels(base.image)]
-        for direction in (-1, 1):
+        for corner in self._corners("fragment"):
             # From lavapipe's vertex outputs: the vertex twin's built-ins must not move the geometry here.
-            with shaders.perturbed(direction):
+            with shaders.perturbed(corner):
                 images.append(_to_levels(_rerun(self.prepared, self.captured["vertex"], self.a.stages).image))
         stack = np.stack(images)
         return stack.min(axis=0), stack.max(axis=0)

@@ -353,3 +353,45 @@ def test_a_vertex_whose_unmoved_output_differs_gets_no_witness(vulkan, monkeypat
     result = compare_scene(_wobble(), vulkan)
     vertex = result.stages["vertex"]
     assert not result.equivalent and vertex.count("built-in precision") == 0, result.table()
+
+
+TWIST_TRIANGLES = """
+[output]
+width = 64
+height = 64
+[camera]
+projection = "perspective"
+eye = [0, 0.5, 3]
+target = [0, 0, 0]
+fov_y = 50
+near = 0.5
+far = 20
+[shaders]
+defines = {TWIST = 1.7}
+[[lights]]
+type = "directional"
+direction = [-0.4, -0.6, -1.0]
+[[objects]]
+vertices = [[0.5, 0.3, 0.5], [-0.6, 0.2, -0.6], [0.4, -0.7, 0.4],
+            [-0.3, -0.4, -0.3], [0.8, 0.6, 0.8], [-0.2, 0.9, -0.2]]
+normals = [[0.6, 0.5, 0.6], [-0.5, 0.7, -0.5], [0.3, -0.9, 0.3], [-0.7, 0.1, -0.7], [0.4, 0.8, 0.4], [-0.6, 0.5, -0.6]]
+shading = "phong"
+vertex = "../../scenes/shaders/twist.vert"
+twin = "../../scenes/shaders/twist_twin.py"
+"""
+
+
+def test_two_builtins_that_cancel_when_moved_alike_are_moved_each_on_its_own(vulkan, monkeypatch):
+    """twist.vert's p.z = c * z - s * x at vertices with x = z: moving cos and sin by the same bound leaves
+    it where it was ((c + b) z - (s + b) x), so those two runs would give it no budget; the interval runs
+    at every corner of the (cos, sin) box move it. With the twin's cos 1e-4 off (a fifth of its bound),
+    every difference is explained."""
+    from reference import shaders
+
+    twin_globals = vars(shaders.twin_module(ROOT / "scenes" / "shaders" / "twist_twin.py"))
+    real = twin_globals["cos"]
+    monkeypatch.setitem(twin_globals, "cos", lambda x: real(x) + np.float32(1e-4))
+    result = compare_scene(parse_scene(TWIST_TRIANGLES, str(SHADERS / "twist.toml"), base_dir=SHADERS), vulkan)
+    assert result.equivalent, result.table()
+    vertex = result.stages["vertex"]
+    assert vertex.mismatches > 0 and set(vertex.causes) == {"built-in precision"}, result.table()

@@ -69,7 +69,7 @@ def test_jobs_run_in_the_callers_context(monkeypatch):
     flag.set("caller")
     with shaders.perturbed(+1):
         seen = pipeline._parallel(lambda i: (flag.get(), shaders._PERTURBATION.get()), range(6))
-    assert seen == [("caller", 1)] * 6
+    assert seen == [("caller", (1,))] * 6
 
 
 @pytest.mark.parametrize("value", ["two", "0", "-1"])
