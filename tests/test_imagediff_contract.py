@@ -13,6 +13,7 @@ import json
 import math
 import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -415,3 +416,40 @@ def test_the_json_gives_max_bad_as_given_and_the_count_it_came_to(tmp_path, caps
     run_diff(capsys, a, a, *(("--max-bad", given) if given else ()), "--json", js)
     thresholds = json.loads(js.read_text())["thresholds"]
     assert (thresholds["max_bad"], thresholds["allowed_bad"]) == (shown, allowed)
+
+
+def _json_field_table() -> dict[str, str]:
+    """docs/diff.md's JSON fields table: each field named in a row's first cell -> that row's meaning."""
+    text = (Path(__file__).resolve().parent.parent / "docs" / "diff.md").read_text()
+    section = text.split("### JSON fields", 1)[1].split("\n#", 1)[0]
+    fields = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 2 and cells[0].startswith("`"):
+            for name in re.findall(r"`([a-z_]+)`", cells[0]):
+                fields[name] = cells[1]
+    return fields
+
+
+def test_the_json_has_every_documented_field_and_no_other(tmp_path, capsys):
+    """docs/diff.md, JSON fields: the report's fields are the table's, each object's keys named in its row, the
+    version 1 and the spot size 24 as the table says."""
+    table = _json_field_table()
+    a_arr = np.zeros((30, 40, 4), np.uint8)
+    a_arr[..., 3] = 255
+    b_arr = a_arr.copy()
+    b_arr[5, 7, 0] = 90
+    a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
+    js = tmp_path / "r.json"
+    rc = run_diff(capsys, a, b, "--json", js, "--shift", "1", "--fail-above", "200", "--ignore", "0,0,2,2")[0]
+    data = json.loads(js.read_text())
+    assert rc == 1 and sorted(data) == sorted(table)
+    assert (data["version"], data["spot_size"]) == (1, 24)
+    assert table["version"].endswith(", 1") and table["spot_size"].startswith("24")
+    assert data["spots"], "a difference makes a spot, whose keys are checked below"
+    for name, value in data.items():
+        objects = value if isinstance(value, list) and value and isinstance(value[0], dict) else [value]
+        for obj in objects:
+            if isinstance(obj, dict):
+                undocumented = [k for k in obj if f"`{k}`" not in table[name]]
+                assert not undocumented, f"{name}: {undocumented} not in docs/diff.md's row: {table[name]}"
