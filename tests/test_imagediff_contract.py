@@ -453,3 +453,32 @@ def test_the_json_has_every_documented_field_and_no_other(tmp_path, capsys):
             if isinstance(obj, dict):
                 undocumented = [k for k in obj if f"`{k}`" not in table[name]]
                 assert not undocumented, f"{name}: {undocumented} not in docs/diff.md's row: {table[name]}"
+
+
+
+def save_npy(path, arr):
+    np.save(path, arr)
+    return path
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("metric", ["abs", "rmse", "flip"])
+def test_nan_or_inf_in_one_image_only_is_bad_under_every_metric(tmp_path, capsys, value, metric):
+    """docs/diff.md, Levels: NaN or inf in only one image is an infinite difference, always bad (whatever the
+    metric), and the same value in both at the same place is equal. To FLIP a non-finite value is black
+    (docs/diff.md, Metrics), so against a black pixel it gives its neighbours no FLIP error: that one pixel is
+    bad, no other."""
+    a_arr = np.zeros((16, 16, 3), np.float32)
+    a_arr[8:, :, 1] = 0.5  # not all black: FLIP's filters have something to spread
+    b_arr = a_arr.copy()
+    b_arr[4, 5, 0] = value
+    a, b = save_npy(tmp_path / "a.npy", a_arr), save_npy(tmp_path / "b.npy", b_arr)
+    js = tmp_path / "r.json"
+    rc, out, err = run_diff(capsys, a, b, "--metric", metric, "--threshold", "0", "--json", js)
+    data = json.loads(js.read_text())
+    assert (rc, data["equal"], data["bad_pixels"], data["max_abs"]) == (1, False, 1, None), out + err
+    assert [s["worst"] for s in data["spots"]] == [[5, 4]] and data["spots"][0]["max_abs"] is None
+    if metric == "flip":
+        assert data["flip_mean"] == 0.0  # FLIP itself saw black against black
+    both = save_npy(tmp_path / "both.npy", b_arr)
+    assert run_diff(capsys, b, both, "--metric", metric, "--threshold", "0")[0] == 0

@@ -384,6 +384,10 @@ def _judge(a: Image, b: Image, o: DiffOptions, c: bands.Common, base: dict, shap
     if o.metric == "flip":
         pixel_map = flip_map(a, b, o.alpha)
         flip_mean = float(pixel_map[judged].mean() / PEAK_LEVELS) if n_judged else 0.0
+        if direct.dtype.kind == "f":
+            # FLIP is shown a non-finite value as black; NaN or inf in one image only is still an infinite
+            # difference, bad under every metric.
+            pixel_map = np.where(np.isinf(direct), np.inf, pixel_map)
         pixel_lpu = 1.0
         cut_t, cut_m = o.threshold + EPSILON, o.mask_threshold + EPSILON
     elif o.shift:
