@@ -482,3 +482,26 @@ def test_nan_or_inf_in_one_image_only_is_bad_under_every_metric(tmp_path, capsys
         assert data["flip_mean"] == 0.0  # FLIP itself saw black against black
     both = save_npy(tmp_path / "both.npy", b_arr)
     assert run_diff(capsys, b, both, "--metric", metric, "--threshold", "0")[0] == 0
+
+
+@pytest.mark.parametrize("threshold", [0, 3, 40])
+def test_a_bad_pixels_heatmap_colour_is_the_documented_ramp_at_its_log_magnitude(tmp_path, capsys, threshold):
+    """docs/diff.md, Heatmap: a bad pixel d levels off with tolerance T is at t = (ln(1+d) - ln(1+T)) /
+    (ln 256 - ln(1+T)) on the ramp yellow (t 0) -> orange (1/3) -> red (2/3) -> magenta (1), linear between, to
+    whole levels. Every difference 1..255 once, in grey, so the background does not enter."""
+    d = np.arange(1, 256, dtype=np.uint8)
+    a = np.zeros((1, 255), np.uint8)
+    heat = tmp_path / "heat.png"
+    rc, _, err = run_diff(capsys, save(tmp_path / "a.png", a), save(tmp_path / "b.png", d[None, :]),
+                          "--threshold", str(threshold), "--heatmap", heat)
+    assert rc == 1, err
+    shown = np.asarray(PILImage.open(heat).convert("RGB")).astype(np.int64)[0]
+    bad = d.astype(np.float64) > threshold
+    t = np.clip((np.log1p(d[bad].astype(np.float64)) - math.log1p(threshold))
+                / (math.log(256) - math.log1p(threshold)), 0, 1)
+    stops = [0, 1 / 3, 2 / 3, 1]
+    colours = {"R": [255, 255, 230, 255], "G": [255, 140, 0, 0], "B": [0, 0, 0, 255]}
+    expected = np.stack([np.interp(t, stops, colours[c]) for c in "RGB"], axis=-1)
+    off = np.abs(shown[bad] - expected)
+    assert off.max() <= 0.5 + 1e-9, np.argwhere(off > 0.5 + 1e-9)[:5]  # rounded: a half either way
+    assert tuple(shown[-1]) == (255, 0, 255)  # 255 levels off: magenta, whatever the tolerance
