@@ -127,6 +127,11 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('if not getattr(args, "quiet", True):',
          "args always come from diff's own parser, which sets quiet (-q, default False): the default is never "
          "used"),
+        ("e0, e1 = max(0, y0 - 1), min(height, y1 + 2)",
+         "a second halo row below the band is dropped with the first: every kept row's neighbour range (_ring) and "
+         "slope (_slope2) reach one row away, and `bottom` then differs only for a band ending two rows before the "
+         "image's end, whose one-sided last row is that dropped halo row (900 random planes, bands of 1..200 "
+         "samples: the same allowances)"),
         ("d = np.where(d >= slack, d - slack, 0.0)",
          "d is infinite only where v is an infinity the window lacks (set to inf just after, whatever the slack "
          "gives) or where the window is all infinities (its curvature allowance is 0); elsewhere d == slack is "

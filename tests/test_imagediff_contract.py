@@ -2,7 +2,9 @@
 image, fully transparent images, the heatmap's background and its NaN/inf white, the legend's counts, the HTML
 report's motion row, the net change's allowances at every pixel (docs/diff.md's sums, fresh seeds), a tile
 reached by an ignored pixel, a pixel equal in both images under --shift, --fail-above at a fraction, an infinity
-against huge finite values, FLIP over black and white, a float golden's .npy bytes, frames of different layouts.
+against huge finite values, FLIP over black and white, a float golden's .npy bytes, frames of different layouts,
+the JSON's fields against docs/diff.md's table, the statistics of images that cannot be compared, the heatmap's
+ramp, NaN and inf in one image under every metric.
 Expected values are worked out here from the documentation, not read from the code.
 """
 
@@ -505,3 +507,28 @@ def test_a_bad_pixels_heatmap_colour_is_the_documented_ramp_at_its_log_magnitude
     off = np.abs(shown[bad] - expected)
     assert off.max() <= 0.5 + 1e-9, np.argwhere(off > 0.5 + 1e-9)[:5]  # rounded: a half either way
     assert tuple(shown[-1]) == (255, 0, 255)  # 255 levels off: magenta, whatever the tolerance
+
+
+@pytest.mark.parametrize("mismatch", ["size", "frames"])
+def test_images_that_cannot_be_compared_have_every_statistic_0_or_null(tmp_path, capsys, mismatch):
+    """docs/diff.md, JSON fields: `comparable` is false for a size or frame-count mismatch, and then the
+    statistics are 0/null, whatever the options asked for (an ignore rectangle, --fail-above, --shift)."""
+    still = np.full((10, 12, 4), 255, np.uint8)
+    a = save(tmp_path / "a.png", still)
+    if mismatch == "size":
+        b = save(tmp_path / "b.png", np.full((11, 12, 4), 255, np.uint8))
+    else:
+        frames = [PILImage.fromarray(still), PILImage.fromarray(255 - still)]
+        b = tmp_path / "b.png"
+        frames[0].save(b, save_all=True, append_images=frames[1:], duration=100)
+    js = tmp_path / "r.json"
+    rc, out, err = run_diff(capsys, a, b, "--json", js, "--ignore", "0,0,3,3", "--fail-above", "9", "--shift", "1",
+                            "--max-bad", "10%")
+    data = json.loads(js.read_text())
+    assert (rc, data["comparable"], data["reason"], data["frames"]["compared"]) == (1, False, mismatch, 0), err
+    counts = {k: data[k] for k in ("pixels", "compared_pixels", "ignored_pixels", "masked_pixels", "bad_pixels",
+                                   "bad_fraction", "fail_above_pixels")}
+    assert counts == dict.fromkeys(counts, 0) and data["thresholds"]["allowed_bad"] == 0
+    measures = {k: data[k] for k in ("unshifted_bad_pixels", "max_abs", "mean_abs", "rmse", "psnr", "flip_mean")}
+    assert measures == dict.fromkeys(measures) and data["gate"] == {"value": None, "limit": None}
+    assert (data["spots"], data["compared_channels"], data["frames"]["bad_pixels"]) == ([], [], None)
