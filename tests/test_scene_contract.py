@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runseed import fresh_seeds
 
 from renderer.errors import InputError
 from renderer.scene import parse_scene
@@ -382,3 +383,80 @@ def test_every_triangle_of_a_strip_and_a_fan_faces_the_same_way(backend, topolog
     assert tuple(image[0, 19]) == (0, 0, 0, 255)  # outside every triangle: the background
     flipped = text.replace("cull = 'back'", "cull = 'front'")
     assert (backend(flipped)[..., :3] == 0).all()  # every triangle faces the camera: culling fronts leaves none
+
+
+def test_every_listed_precision_is_one_the_renderer_implements():
+    """The table's precisions are all implemented (shaders/precision.glsl): the accuracy ladder sweeps
+    IMPLEMENTED_PRECISIONS, so a name missing there would drop that precision from it unseen."""
+    from renderer.scene.model import IMPLEMENTED_PRECISIONS
+
+    listed = [name for row, name in CHOICES if (row.section, row.key) == ("render", "precision")]
+    assert sorted(listed) == sorted(IMPLEMENTED_PRECISIONS) == ["fp16", "fp32", "fp64"]
+
+
+# ---- misspelt keys: hinted with the key of the table they most likely misspell (docs/cli.md) ---------------
+
+BUILDER_CALLS = {"output": "output", "camera": "camera", "render": "settings", "shaders": "shaders",
+                 "lights": "light", "materials": "material", "textures": "texture", "objects": "object"}
+
+
+def _swapped(key: str, rng) -> str:
+    """`key` with two different neighbouring letters swapped, at a random place."""
+    places = [i for i in range(len(key) - 1) if key[i] != key[i + 1]]
+    i = places[rng.integers(len(places))]
+    return key[:i] + key[i + 1] + key[i] + key[i + 2:]
+
+
+@pytest.mark.parametrize("front", ["toml", "builder"])
+@pytest.mark.parametrize("seed", fresh_seeds("misspelt_key_hint", 2, 0, 2**31))
+def test_a_misspelt_key_beside_every_other_key_is_hinted_as_the_one_left(front, seed):
+    """docs/cli.md: a key a table does not have is refused first, with the known key it most likely misspells.
+    Here every other key of the table is given too, so the one key left is the only one it can mean, and the
+    hint names it (in a file and from Python alike), whatever the values (unknown keys are refused first)."""
+    import renderer
+
+    rng = np.random.default_rng(seed)
+    for section, call in BUILDER_CALLS.items():
+        keys = [r.key for r in ROWS if r.section == section]
+        meant = keys[rng.integers(len(keys))]
+        typo = _swapped(meant, rng)
+        assert typo not in keys
+        given = {k: 0 for k in keys if k != meant} | {typo: 0}
+        with pytest.raises(InputError) as info:
+            if front == "toml":
+                load({(section, k): v for k, v in given.items()} | {(section, meant): None})
+            else:
+                getattr(renderer.SceneBuilder(), call)(**given)
+        assert info.value.message == f"unknown key (did you mean '{meant}'?)", (section, typo)
+        assert info.value.key.endswith(f".{typo}"), info.value.key
+
+
+@pytest.mark.parametrize("seed", fresh_seeds("edit_distance_edits", 3, 0, 2**31))
+def test_each_documented_edit_is_one_edit(seed):
+    """docs/cli.md: the hint is the known key of the fewest edits, an edit being a letter added, dropped,
+    changed, or two neighbours swapped: each kind is one edit, two far apart are two, and a key is 0 from
+    itself; the count is the same either way round."""
+    from renderer.scene.load import edit_distance
+
+    rng = np.random.default_rng(seed)
+    keys = sorted({r.key for r in ROWS if len(r.key) >= 4})
+    letters = "abcdefghijklmnopqrstuvwxyz_"
+
+    def edit(word, i):
+        kind = rng.integers(4)
+        if kind == 0:
+            return word[:i] + letters[rng.integers(len(letters))] + word[i:]
+        if kind == 1:
+            return word[:i] + word[i + 1:]
+        if kind == 2:
+            return word[:i] + letters[(letters.index(word[i]) + 1 + rng.integers(len(letters) - 1)) % len(letters)] \
+                + word[i + 1:]
+        return word[:i] + word[i + 1] + word[i] + word[i + 2:] if word[i] != word[i + 1] else word[:i] + word[i + 1:]
+
+    for key in keys:
+        assert edit_distance(key, key) == 0
+        once = edit(key, int(rng.integers(len(key) - 1)))
+        assert edit_distance(once, key) == edit_distance(key, once) == 1, (key, once)
+        if len(key) >= 8:
+            twice = edit(edit(key, len(key) - 2), 0)  # the second edit well before the first
+            assert edit_distance(twice, key) == 2, (key, twice)
