@@ -143,3 +143,21 @@ def test_a_raw_array_of_the_wrong_width_is_refused_at_its_key(key, form, where, 
         builder.object(**arrays)
         builder.build()
     assert (refused.value.key, refused.value.message) == (f"objects[0].{key}{where}", message)
+
+
+def test_a_trimesh_scene_and_a_textured_trimesh_are_refused_saying_what_to_pass():
+    """docs/api.md: a trimesh.Scene or a textured mesh is refused (to_color() makes vertex colors), at its key."""
+    import trimesh
+    from PIL import Image
+
+    box = trimesh.creation.box()
+    textured = trimesh.creation.box()
+    textured.visual = trimesh.visual.TextureVisuals(uv=np.zeros((len(textured.vertices), 2)),
+                                                    image=Image.new("RGB", (2, 2)))
+    for mesh, message in [
+            (trimesh.Scene([box]), "must be one trimesh.Trimesh (for a trimesh.Scene: scene.dump(concatenate=True))"),
+            (textured, "the trimesh has texture visuals, which the renderer does not draw (mesh.visual = "
+                       "mesh.visual.to_color() turns them into vertex colors)")]:
+        with pytest.raises(InputError) as info:
+            SceneBuilder().object(mesh=mesh)
+        assert (info.value.key, info.value.message) == ("objects[0].mesh", message)

@@ -337,3 +337,45 @@ def test_a_specular_map_off_phong_and_blinn_is_told_why_that_shading_cannot_appl
     assert _message(text, tmp_path) == (f"scene.toml:27: objects[0].shading: material 'm' has a specular_map, which "
                                         f"Phong and Blinn apply per fragment; {why} (use shading = \"phong\" or "
                                         f"\"blinn\")")
+
+
+@pytest.mark.parametrize("bits", [8, 16])
+def test_a_texture_file_over_8192_texels_a_side_is_refused_with_its_size(tmp_path, bits):
+    """docs/scene-format.md, textures.file: a PNG of at most 8192 texels a side; one past it is refused with its
+    size and the limit, in 8-bit and 16-bit files alike (they are read by different readers)."""
+    from PIL import Image
+
+    def png(width, height):
+        path = tmp_path / f"t{width}x{height}.png"
+        Image.fromarray(np.zeros((height, width), np.uint8 if bits == 8 else np.uint16)).save(path)
+        return path
+
+    def scene(path):
+        return BASE + f'\n[[textures]]\nname = "t"\nfile = "{path}"\n'
+
+    for size in ((8192, 1), (1, 8192)):
+        parse_scene(scene(png(*size)), "scene.toml")
+    for width, height in ((8193, 1), (2, 8193)):
+        path = png(width, height)
+        assert _message(scene(path)) == (f"scene.toml:26: textures[0].file: texture {path} is {width}x{height}, "
+                                         "over 8192 texels a side")
+
+
+@pytest.mark.parametrize("before", ["", "// a comment\n", "#version 450\n\n", "/* a block\n   comment */\n",
+                                    "#include \"lighting.glsl\"\nvec3 f(vec3 v) { return v; }\n\n"])
+def test_a_sampler_refusal_names_the_shader_files_own_line(tmp_path, before):
+    """docs/shaders.md: a `uniform sampler2D NAME;` that names no texture, and a sampler uniform the renderer
+    cannot bind, are refused naming the shader file, its line (1-based, comments and blank lines counted) and
+    the object's key."""
+    line = before.count("\n") + 1
+    frag = tmp_path / "mix.frag"
+    text = BASE.replace('material = "m"', 'material = "m"\nfragment = "mix.frag"')
+    text += '\n[[textures]]\nname = "checker"\nprocedural = "checker"\n'
+    for declaration, message in [
+            ("uniform sampler2D chekcer;", "`uniform sampler2D chekcer;` names no texture (textures: checker) "
+                                           "(did you mean 'checker'?)"),
+            ("layout(binding = 0) uniform sampler2D checker;",
+             "the renderer binds a texture declared as `uniform sampler2D NAME;`, alone on its line and without "
+             "a layout (NAME: a [[textures]] entry)")]:
+        frag.write_text(before + declaration + "\nvoid main() {}\n")
+        assert _message(text, tmp_path) == f"{frag}:{line}: objects[0].fragment: {message}"
