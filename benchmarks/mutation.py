@@ -138,6 +138,13 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "finite and d - slack is 0 either way"),
     ],
     "scene": [
+        ("v = np.where(linear < 0.0031308, linear * 12.92, 1.055 * np.maximum(linear, 0.0) ** (1 / 2.4) - 0.055)",
+         "the two branches differ only at linear == 0.0031308 exactly, where the line gives 10.81473 and the curve "
+         "10.81473 of the byte's half-up rounding (v * 255 + 0.5): byte 10 either way"),
+        ("bottom: float = +1.0",
+         "every orthographic Camera is made by the loader, which passes left, right, bottom and top (all four are "
+         "required there); the perspective and screen projections never read them, and updates replace a "
+         "camera keeping its bounds"),
         ("if 1e-150 < length < 2e+150:  # |v|^2 is exact enough here: the plain quotient, as it always was",
          "for 1e150 <= |v| < 2e150 |v|^2 stays below 4e300 (no overflow): both branches give v / |v|, which of the "
          "two computes it there is not a contract"),

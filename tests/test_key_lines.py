@@ -1,8 +1,8 @@
-"""The source lines behind FILE:LINE errors (renderer/scene/locate.py KeyLines) over generated TOML documents
-(tier: unit): tables, arrays of tables, dotted keys, values spanning lines (nested arrays, inline tables on
-their own lines), comments holding brackets, quotes and '#', strings holding brackets and '#'. Each document
-is written by the generator with the line of every key recorded as it is written, parsed by tomllib (so it
-is valid TOML), and every recorded key is looked up. A fresh seed each run, printed."""
+"""The source lines behind FILE:LINE errors (renderer/scene/locate.py KeyLines) over generated TOML documents (tier:
+unit): keys before the first header, tables, arrays of tables, dotted keys, values spanning lines (nested arrays,
+inline tables on their own lines), comments holding brackets, quotes and '#', strings holding brackets and '#'.
+Each document is written by the generator with the line of every key recorded as it is written, parsed by tomllib
+(so it is valid TOML), and every recorded key is looked up. A fresh seed each run, printed."""
 
 from __future__ import annotations
 
@@ -84,6 +84,8 @@ class _Writer:
             self.expected.setdefault(table + ("shaders", "defines", "AMPLITUDE"), line)
 
     def document(self) -> str:
+        if self.rng.random() < 0.5:  # keys of the root table, before any header
+            self.table_body(())
         for name in self.rng.sample(["output", "camera", "render"], self.rng.randint(1, 3)):
             self.expected[(name,)] = self.emit(f"[{name}]{self.comment()}")
             self.table_body((name,))

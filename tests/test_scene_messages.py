@@ -379,3 +379,11 @@ def test_a_sampler_refusal_names_the_shader_files_own_line(tmp_path, before):
              "a layout (NAME: a [[textures]] entry)")]:
         frag.write_text(before + declaration + "\nvoid main() {}\n")
         assert _message(text, tmp_path) == f"{frag}:{line}: objects[0].fragment: {message}"
+
+
+def test_an_integer_of_more_than_4300_digits_is_malformed_toml_saying_why():
+    """Python reads no integer of more than 4,300 digits: the scene is refused as malformed TOML naming that,
+    not with the conversion's own message; 4,300 digits are read (and then judged as any other number)."""
+    text = BASE.replace("width = 64", "width = 1" + "0" * 4300)
+    assert _message(text) == "scene.toml: malformed TOML: an integer has more than 4,300 digits"
+    assert "malformed" not in _message(BASE.replace("width = 64", "width = 1" + "0" * 4299))

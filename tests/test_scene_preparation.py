@@ -62,3 +62,32 @@ def test_the_outputs_line_names_each_attachment_beside_the_color(outputs):
     lines = explain(prepare_scene(scene, outputs=outputs).key)
     assert lines[1] == f"outputs: {', '.join(outputs)} (an attachment each, beside the color)"
     assert not any(line.startswith("outputs:") for line in explain(prepare_scene(scene).key))
+
+
+VIEW = ("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'perspective'\nfov_y = 40\nnear = 0.1\nfar = 10\n"
+        "view_from_world = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -3], [0, 0, 0, 1]]\n"
+        "[[objects]]\nname = 'box'\nmesh = 'cube'\nshading = 'unlit'\n")
+MATRIX = "must be a 4x4 matrix of numbers (a numpy array or 4 rows of 4), not "
+
+
+@pytest.mark.parametrize("update, key, message", [
+    ({"camera": np.eye(3)}, "camera", MATRIX + "a float64 array of shape (3, 3)"),
+    ({"camera": "eye"}, "camera", MATRIX + "a <U3 array of shape ()"),
+    ({"camera": [[1, 0], [0, 1, 0]]}, "camera", MATRIX + "list"),
+    ({"camera": {"eye": [0, 0, 5]}}, "camera", "this camera was given as view_from_world: give both eye and target"),
+    ({"camera": {"target": [0, 0, 1]}}, "camera",
+     "this camera was given as view_from_world: give both eye and target"),
+    ({"poses": {"box": np.eye(3)}}, "poses['box']", MATRIX + "a float64 array of shape (3, 3)"),
+    ({"poses": {0: np.full((4, 4), True)}}, "poses[0]", MATRIX + "a bool array of shape (4, 4)"),
+])
+def test_a_refused_update_names_its_argument_and_says_what_it_takes(update, key, message):
+    """docs/api.md: update()'s arguments are checked, with errors at the caller's line naming the argument: a
+    camera or pose that is no 4x4 matrix of numbers, and a camera given as view_from_world moved by eye or
+    target alone (eye/target/up would be made up), each refused whole."""
+    from renderer.errors import InputError
+    from renderer.scene.updates import updated_scene
+
+    with pytest.raises(InputError) as info:
+        updated_scene(parse_scene(VIEW, "scene.toml"), **update)
+    assert (info.value.key, info.value.message) == (key, message)
+    assert info.value.file.endswith("test_scene_preparation.py")

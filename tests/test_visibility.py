@@ -59,6 +59,11 @@ def test_closed_winding_of_built_ins_and_their_damage():
             t = rng.randrange(len(triangles))
             one_flipped[t] = one_flipped[t, [0, 2, 1]]
             assert closed_winding(meshes.Mesh(mesh.positions, None, None, one_flipped.ravel().copy())) == 0, SEED
+            # A triangle with two corners at one position has no area: added anywhere, the mesh stays closed.
+            i, j = rng.sample(range(len(mesh.positions)), 2)
+            for degenerate in ([i, i, j], [i, j, j], [j, i, j]):
+                flat = np.concatenate([triangles, [degenerate]]).ravel().copy()
+                assert closed_winding(meshes.Mesh(mesh.positions, None, None, flat)) == 1, (SEED, degenerate)
     plane = meshes.plane()
     assert closed_winding(plane) == 0
     sheet = meshes._concat([plane, _flipped(plane)])  # closed, but encloses nothing
