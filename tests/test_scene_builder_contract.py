@@ -161,3 +161,19 @@ def test_a_trimesh_scene_and_a_textured_trimesh_are_refused_saying_what_to_pass(
         with pytest.raises(InputError) as info:
             SceneBuilder().object(mesh=mesh)
         assert (info.value.key, info.value.message) == ("objects[0].mesh", message)
+
+
+def test_a_call_with_no_python_caller_is_placed_at_code(monkeypatch):
+    """A builder error names the file and line of the call; a call that has no Python frame outside the builder
+    (a method run straight from C, here as the target of _thread) has none to name, and is placed at `<code>`
+    with no line, as Python names code that has no file."""
+    import _thread
+    import sys
+    import threading
+
+    caught, done = [], threading.Event()
+    monkeypatch.setattr(sys, "unraisablehook", lambda unraisable: (caught.append(unraisable.exc_value), done.set()))
+    _thread.start_new_thread(SceneBuilder().output, (), {"wdith": 8})
+    assert done.wait(30)
+    assert isinstance(caught[0], InputError)
+    assert (str(caught[0]), caught[0].line) == ("<code>: output.wdith: unknown key (did you mean 'width'?)", None)
