@@ -532,3 +532,56 @@ def test_images_that_cannot_be_compared_have_every_statistic_0_or_null(tmp_path,
     measures = {k: data[k] for k in ("unshifted_bad_pixels", "max_abs", "mean_abs", "rmse", "psnr", "flip_mean")}
     assert measures == dict.fromkeys(measures) and data["gate"] == {"value": None, "limit": None}
     assert (data["spots"], data["compared_channels"], data["frames"]["bad_pixels"]) == ([], [], None)
+
+
+def test_the_html_report_states_the_figures_with_their_units_and_the_legend_in_words(tmp_path, capsys):
+    """docs/diff.md: the HTML report's statistics are the JSON's figures, each with its unit (levels, dB, six
+    significant digits), and its legend names each colour of the heatmap with its count of pixels."""
+    a_arr = np.zeros((30, 30, 3), np.uint8)
+    b_arr = a_arr.copy()
+    b_arr[3, 4], b_arr[10, 10], b_arr[20, 20, 1] = 9, 200, 1  # two bad at threshold 2, one within
+    html = tmp_path / "r.html"
+    rc, _, err = run_diff(capsys, save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr),
+                          "--threshold", "2", "--heatmap", tmp_path / "h.png", "--html", html)
+    assert rc == 1, err
+    page = html.read_text()
+    rows = dict(re.findall(r"<tr><td>([^<]*)</td><td>([^<]*)</td></tr>", page))
+    d = np.abs(b_arr.astype(np.float64) - a_arr)
+    rmse = math.sqrt(float(np.mean(d ** 2)))
+    assert {k: rows[k] for k in ("threshold", "max bad", "bad pixels", "ignored / masked pixels", "max abs",
+                                 "mean abs", "RMSE", "PSNR")} == {
+        "threshold": "2 levels", "max bad": "0 (= 0 pixels)", "bad pixels": "2 of 900 compared (0.2222%)",
+        "ignored / masked pixels": "0 / 0", "max abs": "200 levels", "mean abs": f"{d.mean():.6g} levels",
+        "RMSE": f"{rmse:.6g} levels", "PSNR": f"{20 * math.log10(255 / rmse):.6g} dB"}
+    shown = re.sub(r"<[^>]*>", "|", re.search(r'<p class="legend">(.*?)</p>', page).group(1))
+    assert [s for s in shown.split("|") if s] == [
+        "heatmap:", "differs within tolerance (1 px)", "masked, within mask tolerance (0 px)",
+        "bad, threshold → 255 levels (log scale) (2 px)", "NaN/inf mismatch (0 px)", "ignored (0 px)"]
+
+
+@pytest.mark.parametrize("options", [(), ("--metric", "rmse"), ("--shift", "1"), ("--offset-match", "2"),
+                                     ("--fail-above", "50"), ("--metric", "flip"), ("--threshold", "250")])
+def test_the_stdout_line_is_the_documented_one_with_the_jsons_figures(tmp_path, capsys, options):
+    """docs/diff.md, Usage: stdout's one line, `equal: ...` or `different: ...`, each part as documented for the
+    options given, with the JSON's figures to four significant digits."""
+    a_arr = np.zeros((30, 30, 3), np.uint8)
+    b_arr = a_arr.copy()
+    b_arr[3, 4], b_arr[10, 10], b_arr[20, 20, 1] = 9, 200, 1
+    a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
+    js = tmp_path / "r.json"
+    rc, out, err = run_diff(capsys, a, b, "--threshold", "2", *options, "--json", js)
+    d = json.loads(js.read_text())
+    th = d["thresholds"]
+    if d["metric"] == "rmse":
+        gate = f"rmse {d['gate']['value']:.4g} levels (limit {th['threshold']:g})"
+    else:
+        motion = f", {'shift' if th['shift_mode'] == 'range' else 'offset-match'} {th['shift']}" if th["shift"] else ""
+        gate = (f"{d['bad_pixels']} bad pixels of {d['compared_pixels']} (allowed {th['allowed_bad']}, threshold "
+                f"{th['threshold']:g} levels{motion})")
+    if th["fail_above"] is not None:
+        gate += f", {d['fail_above_pixels']} above fail-above {th['fail_above']:g}"
+    flip = f", flip mean {d['flip_mean']:.4f}" if d["metric"] == "flip" else ""
+    verdict = "equal" if rc == 0 else "different"
+    assert out == (f"{verdict}: {gate}; max {d['max_abs']:.4g} levels, rmse {d['rmse']:.4g}, psnr {d['psnr']:.4g} "
+                   f"dB{flip}  [{a} vs {b}]\n"), err
+    assert (rc, verdict) == ((0, "equal") if "250" in options else (1, "different"))
