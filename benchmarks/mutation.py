@@ -132,6 +132,20 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "slope (_slope2) reach one row away, and `bottom` then differs only for a band ending two rows before the "
          "image's end, whose one-sided last row is that dropped halo row (900 random planes, bands of 1..200 "
          "samples: the same allowances)"),
+        ("pool.shutdown(wait=False, cancel_futures=True)",
+         "every future of the pool has been awaited when _judge returns (net.result(), the shifted map's bands), "
+         "so waiting only joins idle threads; after an exception inside _judge (Ctrl-C) an unfinished net change "
+         "is joined at the interpreter's exit instead: the same results and exit"),
+        ("self.row_at = np.full(height + 1, -2, np.int64)",
+         "row_at maps the wanted rows (the tiles' starts and ends, moved) to the table's rows; the filler of the "
+         "others is never looked up (were it, -1 would index the last row and be as wrong)"),
+        ("@dataclass(frozen=False)",
+         "imagediff's four frozen dataclasses (Common, the ignore rectangle, MaxBad, DiffOptions) are made and "
+         "then only read: nothing in the project assigns to their fields, hashes one or keeps one in a set or "
+         "as a key"),
+        ('count: int | None = ""',
+         "count is read only as `count or 0` (allowed, str), where '' and None both give 0; no code compares "
+         "MaxBad objects"),
         ("d = np.where(d >= slack, d - slack, 0.0)",
          "d is infinite only where v is an infinity the window lacks (set to inf just after, whatever the slack "
          "gives) or where the window is all infinities (its curvature allowance is 0); elsewhere d == slack is "

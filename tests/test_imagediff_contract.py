@@ -382,17 +382,25 @@ def test_a_one_level_change_of_a_tiles_flanks_is_beyond_the_rounding_noise(tmp_p
     assert json.loads(js.read_text())["bad_pixels"] >= 32 * 31
 
 
-def test_an_image_narrower_than_a_tile_and_its_margins_has_no_net_change_test(tmp_path, capsys):
+@pytest.mark.parametrize("size", [30, 33, 34])
+@pytest.mark.parametrize("transposed", [False, True])
+def test_an_image_narrower_than_a_tile_and_its_margins_has_no_net_change_test(tmp_path, capsys, size, transposed):
     """docs/diff.md, Motion: tiles are 32 pixels square and larger, within the image less N on each side, so a
-    30 pixel wide pair is judged by the window range alone: the flanks' change that a tile would fail passes."""
-    x = np.arange(30)
+    pair under 32 + 2N pixels wide, or as many tall, is judged by the window range alone: the flanks' change
+    that a tile would fail passes; at 32 + 2N a tile fits, and fails it."""
+    x = np.arange(size)
     a = np.repeat((255 - 6 * np.abs(x - 15))[None, :], 80, axis=0)
     b = a - 3 * (x != 15)
+    a, b = (a.T, b.T) if transposed else (a, b)
     js = tmp_path / "r.json"
     run_diff(capsys, save(tmp_path / "a.png", a.astype(np.uint8)), save(tmp_path / "b.png", b.astype(np.uint8)),
              "--shift", "1", "--threshold", "1", "--json", js)
     data = json.loads(js.read_text())
-    assert data["unshifted_bad_pixels"] == 80 * 29 and data["bad_pixels"] <= 80 * 2  # the peak's neighbours
+    assert data["unshifted_bad_pixels"] == 80 * (size - 1)
+    if size < 32 + 2:
+        assert data["bad_pixels"] <= 80 * 2  # the peak's neighbours
+    else:
+        assert data["bad_pixels"] > 80 * 2
 
 
 @pytest.mark.parametrize("motion", [(), ("--shift", "1"), ("--offset-match", "1")])
@@ -585,3 +593,39 @@ def test_the_stdout_line_is_the_documented_one_with_the_jsons_figures(tmp_path, 
     assert out == (f"{verdict}: {gate}; max {d['max_abs']:.4g} levels, rmse {d['rmse']:.4g}, psnr {d['psnr']:.4g} "
                    f"dB{flip}  [{a} vs {b}]\n"), err
     assert (rc, verdict) == ((0, "equal") if "250" in options else (1, "different"))
+
+
+@pytest.mark.parametrize("kind", ["uint8", "uint16", "float32"])
+def test_a_crops_difference_is_in_8_bit_levels_whatever_the_format(tmp_path, capsys, kind):
+    """docs/diff.md, Levels: every difference is in 8-bit levels, whatever the formats: the HTML report's crop
+    of a pixel 10 levels off says 10 levels for an 8-bit, a 16-bit (2570 steps) and a float (10/255) image."""
+    full = {"uint8": 255, "uint16": 65535, "float32": 1.0}[kind]
+    a_arr = np.zeros((30, 30), kind)
+    b_arr = a_arr.copy()
+    b_arr[5, 6] = np.asarray(10 * full / 255, kind)
+    if kind == "float32":
+        a, b = save_npy(tmp_path / "a.npy", a_arr), save_npy(tmp_path / "b.npy", b_arr)
+    else:
+        a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
+    html = tmp_path / "r.html"
+    rc, _, err = run_diff(capsys, a, b, "--html", html)
+    assert rc == 1, err
+    assert re.findall(r"<b>1\. pixel \((\d+), (\d+)\)</b>: ([^ ]+) levels \(bad\)", html.read_text()) == [
+        ("6", "5", "10")]
+
+
+@pytest.mark.parametrize("option, value, key, message", [
+    ("metric", "flop", "metric", "unknown metric 'flop' (choose from abs, rmse, flip)"),
+    ("alpha", "opaque", "alpha", "unknown alpha mode 'opaque' (choose from premultiplied, straight, ignore)"),
+    ("shift_mode", "sideways", "shift", "unknown shift mode 'sideways' (choose from range, offset)"),
+])
+def test_a_comparison_option_no_parser_gives_is_refused_naming_it(option, value, key, message):
+    """Callers other than `diff`'s parser (the golden plugin passes its options through) meet the same refusal
+    as a command line would: the option's key and the choices."""
+    from renderer.errors import InputError
+    from renderer.imagediff import compare as cmp
+
+    image = image_from_array(np.zeros((4, 4, 3), np.uint8), "a")
+    with pytest.raises(InputError) as info:
+        cmp.compare(image, image, cmp.DiffOptions(**{option: value, "shift": 1 if option == "shift_mode" else 0}))
+    assert (info.value.key, info.value.message) == (key, message)
