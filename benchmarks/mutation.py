@@ -62,7 +62,11 @@ MODULES = {
                                    "tests/test_transforms.py",
                                    "tests/test_mesh_welding.py", "tests/test_api.py", "tests/test_scene_messages.py",
                                    "tests/test_key_lines.py", "tests/test_prepared.py", "tests/test_visibility.py",
-                                   "tests/test_scene_refusals.py", "tests/test_explain_record.py"]),
+                                   "tests/test_scene_refusals.py", "tests/test_explain_record.py",
+                                   # The host's mip chain (textures.py): test_mipmaps.py's unit tests, not its renders.
+                                   "tests/test_mipmaps.py::test_an_odd_level_folds_its_last_texel_into_a_box_of_three",
+                                   "tests/test_mipmaps.py::test_the_mean_rounds_half_up_and_srgb_averages_light",
+                                   "tests/test_mipmaps.py::test_the_chain_halves_each_side_down_to_one_texel"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }

@@ -387,3 +387,27 @@ def test_an_integer_of_more_than_4300_digits_is_malformed_toml_saying_why():
     text = BASE.replace("width = 64", "width = 1" + "0" * 4300)
     assert _message(text) == "scene.toml: malformed TOML: an integer has more than 4,300 digits"
     assert "malformed" not in _message(BASE.replace("width = 64", "width = 1" + "0" * 4299))
+
+
+@pytest.mark.parametrize("seed", [SEED, SEED + 1])
+def test_the_geometry_budget_counts_the_documented_bytes_to_the_byte(seed):
+    """docs/reliability.md, Budgets: a built-in mesh counts 64 bytes a vertex and 12 a triangle, once however
+    many objects share it, and every object 48 bytes a vertex: a limit of exactly that is accepted, one byte
+    less refused at the object that passes it (generated built-ins, a fresh seed each run)."""
+    rng = np.random.default_rng(seed)
+    name = ["sphere", "cube", "plane", "torus"][rng.integers(4)]
+    n = int(rng.integers(3, 40))
+    copies = int(rng.integers(1, 4))
+    triangles, vertices = meshes.builtin_size(name, {"subdivisions": n})
+    total = 64 * vertices + 12 * triangles + copies * 48 * vertices
+    objects = f'\n[[objects]]\nmesh = "{name}"\nsubdivisions = {n}\nmaterial = "m"\n' * copies
+
+    def scene(limit):
+        body = BASE.split("[[objects]]")[0] + objects.lstrip("\n")
+        return body + f"\n[limits]\ngeometry_bytes = {limit}\n"
+
+    parse_scene(scene(total), "scene.toml")
+    with pytest.raises(InputError) as info:
+        parse_scene(scene(total - 1), "scene.toml")
+    assert info.value.key == f"objects[{copies - 1}].mesh", (seed, name, n, copies)
+    assert "over the limit of" in info.value.message
