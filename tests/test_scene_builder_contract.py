@@ -177,3 +177,20 @@ def test_a_call_with_no_python_caller_is_placed_at_code(monkeypatch):
     assert done.wait(30)
     assert isinstance(caught[0], InputError)
     assert (str(caught[0]), caught[0].line) == ("<code>: output.wdith: unknown key (did you mean 'width'?)", None)
+
+
+def test_a_bad_value_in_a_table_is_refused_at_the_line_of_the_call_that_gave_it():
+    """docs/api.md: an error names the line of the call that passed the key; a table (output, settings) may be
+    given over several calls, and each key keeps its own call's line, not the table's first."""
+    import inspect
+
+    for call, bad, key in [("output", {"samples": 3}, "output.samples"),
+                           ("output", {"format": "rgb9"}, "output.format"),
+                           ("settings", {"precision": "fp8"}, "render.precision")]:
+        b = SceneBuilder().output(width=8, height=8).settings(cull="none").camera(projection="screen")
+        line = inspect.currentframe().f_lineno + 1
+        getattr(b, call)(**bad)
+        with pytest.raises(InputError) as info:
+            b.build()
+        assert info.value.file.endswith("test_scene_builder_contract.py"), str(info.value)
+        assert (info.value.line, info.value.key) == (line, key), str(info.value)

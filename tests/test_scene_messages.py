@@ -411,3 +411,56 @@ def test_the_geometry_budget_counts_the_documented_bytes_to_the_byte(seed):
         parse_scene(scene(total - 1), "scene.toml")
     assert info.value.key == f"objects[{copies - 1}].mesh", (seed, name, n, copies)
     assert "over the limit of" in info.value.message
+
+
+RAW3 = 'vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]'
+
+
+@pytest.mark.parametrize("edit, line, key", [
+    (('mesh = "sphere"', "vertices = []"), 21, "objects[0].vertices"),
+    (('mesh = "sphere"', RAW3 + "\nnormals = []"), 22, "objects[0].normals"),
+    (('mesh = "sphere"', RAW3 + "\ncolors = []"), 22, "objects[0].colors"),
+    (('mesh = "sphere"', RAW3 + "\ntexcoords = []"), 22, "objects[0].texcoords"),
+    (("eye = [0, 0, 3]\ntarget = [0, 0, 0]\n", "view_from_world = []\n"), 7, "camera.view_from_world"),
+    (('material = "m"', 'material = "m"\ntransform = [{matrix = []}]'), 23, "objects[0].transform[0].matrix"),
+])
+def test_an_empty_array_where_rows_are_taken_is_refused_as_empty(edit, line, key):
+    """Every key that takes rows of numbers (vertices and their attributes, a camera's or a transform's
+    matrix), given an empty array where it applies, is refused as one, not read as no rows."""
+    assert _message(BASE.replace(*edit)) == f"scene.toml:{line}: {key}: must be a non-empty array of arrays"
+
+
+@pytest.mark.parametrize("count", [1, 2, 4])
+def test_an_override_of_an_entry_the_scene_lacks_lists_its_names_and_indices(count):
+    """docs/api.md: overrides address an entry of an array of tables by its name as by its index; a name no
+    entry has is refused listing the names and the indices 0 to count - 1, an index past the last likewise,
+    and the last index is taken."""
+    names = [f"thing{i}" for i in range(count)]
+    text = BASE.replace('[[objects]]\nmesh = "sphere"\nmaterial = "m"\n', "".join(
+        f'[[objects]]\nname = "{n}"\nmesh = "cube"\nmaterial = "m"\n' for n in names))
+    listed = ", ".join(f"'{n}'" for n in names)
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml", overrides={"objects.lamp.shading": "flat"})
+    assert str(info.value) == (f"command line: objects.lamp.shading: objects has no entry named 'lamp' "
+                               f"({listed}; or an index 0-{count - 1})")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml", overrides={f"objects.{count}.shading": "flat"})
+    assert str(info.value) == f"command line: objects.{count}.shading: the scene has no element {count} here"
+    scene = parse_scene(text, "scene.toml", overrides={f"objects.{count - 1}.shading": "flat"})
+    assert scene.objects[count - 1].shading == "flat"
+
+
+@pytest.mark.parametrize("line, words", [
+    ("v 1 2", "a vertex (v) needs 3 coordinates (x y z, then optionally w or r g b), got 2"),
+    ("v 1 2 3 4 5", "a vertex (v) needs 3 coordinates (x y z, then optionally w or r g b), got 5"),
+    ("v 1 x 2", "a vertex (v) needs 3 coordinates (x y z, then optionally w or r g b), got a value that is not a "
+                "number"),
+    ("vn 0 0", "a normal (vn) needs 3 numbers, got 2"),
+    ("vn 0 x 1", "a normal (vn) needs 3 numbers, got a value that is not a number"),
+])
+def test_an_obj_line_of_the_wrong_count_is_refused_with_what_it_has(tmp_path, line, words):
+    """A mesh file's vertex or normal line of the wrong count of numbers, or not numbers, is refused naming the
+    file, its line and what the line has."""
+    (tmp_path / "m.obj").write_text(f"v 0 0 0\nv 1 0 0\nv 0 1 0\n{line}\nf 1 2 3\n")
+    text = BASE.replace('mesh = "sphere"', 'mesh = "m.obj"')
+    assert _message(text, tmp_path) == f"scene.toml:21: objects[0].mesh: mesh {tmp_path / 'm.obj'}:4: {words}"
