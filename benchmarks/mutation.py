@@ -159,6 +159,20 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ("v = np.where(linear < 0.0031308, linear * 12.92, 1.055 * np.maximum(linear, 0.0) ** (1 / 2.4) - 0.055)",
          "the two branches differ only at linear == 0.0031308 exactly, where the line gives 10.81473 and the curve "
          "10.81473 of the byte's half-up rounding (v * 255 + 0.5): byte 10 either way"),
+        ("top: float = None",
+         "as for bottom: every orthographic Camera is made by the loader with all four bounds; no other "
+         "projection reads them"),
+        ("target: tuple[float, float, float] = (1.0, 0.0, -1.0)",
+         "the default target is read only as the stand-in of a camera given as view_from_world, whose view is its "
+         "matrix and whose position is the matrix's inverse; an orbit of it is refused and an update must give "
+         "both eye and target"),
+        ('texcoords: np.ndarray | None = ""  # (N, 2) float32, only for objects that sample a texture',
+         "both DrawGeometry constructors (geometry.py) pass texcoords: the default is never used"),
+        ('mesh = ctx.shared_mesh(("XXfileXX", value), lambda: meshes.load_mesh_file_cached(ctx.base_dir / value))',
+         "the key's first item only tells a file's entry from a built-in's, whose first item is a built-in's "
+         "name and second a tuple: neither 'file' nor 'XXfileXX' is one"),
+        ("row = [i] + [1] * len(b)",
+         "every cell of the row after the first is assigned (row[j] = min(...)) before anything reads it"),
         ("bottom: float = +1.0",
          "every orthographic Camera is made by the loader, which passes left, right, bottom and top (all four are "
          "required there); the perspective and screen projections never read them, and updates replace a "

@@ -194,3 +194,23 @@ def test_a_bad_value_in_a_table_is_refused_at_the_line_of_the_call_that_gave_it(
             b.build()
         assert info.value.file.endswith("test_scene_builder_contract.py"), str(info.value)
         assert (info.value.line, info.value.key) == (line, key), str(info.value)
+
+
+def test_float_indices_are_taken_when_whole_and_refused_naming_the_first_that_is_not():
+    """docs/api.md: indices are taken as numpy arrays of any integer or float dtype; floats must hold whole
+    numbers: the first that does not (a fraction, NaN, an infinity) is refused at its place, flat or by row."""
+    triangle = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5], [4, 4, 0.5]]
+
+    def build(indices):
+        b = SceneBuilder().output(width=8, height=8).camera(projection="screen")
+        return b.object(vertices=triangle, indices=indices).build()
+
+    for whole in (np.array([0.0, 1.0, 2.0, 2.0, 1.0, 3.0]), np.array([[0.0, 1.0, 2.0], [2.0, 1.0, 3.0]], np.float32)):
+        assert build(whole).objects[0].mesh.indices.tolist() == [0, 1, 2, 2, 1, 3]
+    for indices, where, shown in [(np.array([0, 1, 2.5, 2, 1, 3]), "[2]", "2.5"),
+                                  (np.array([0, 1, 2, 2, np.nan, 3]), "[4]", "nan"),
+                                  (np.array([[0, 1, 2], [2, 1, np.inf]]), "[1][2]", "inf")]:
+        with pytest.raises(InputError) as info:
+            build(indices)
+        assert (info.value.key, info.value.message) == (f"objects[0].indices{where}",
+                                                        f"must be an integer, got {shown}")
