@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runseed import fresh_seeds
 from test_scene_validation import BASE
 
 import renderer
@@ -389,7 +390,7 @@ def test_an_integer_of_more_than_4300_digits_is_malformed_toml_saying_why():
     assert "malformed" not in _message(BASE.replace("width = 64", "width = 1" + "0" * 4299))
 
 
-@pytest.mark.parametrize("seed", [SEED, SEED + 1])
+@pytest.mark.parametrize("seed", fresh_seeds("geometry_budget_bytes", 2, 0, 2**31))
 def test_the_geometry_budget_counts_the_documented_bytes_to_the_byte(seed):
     """docs/reliability.md, Budgets: a built-in mesh counts 64 bytes a vertex and 12 a triangle, once however
     many objects share it, and every object 48 bytes a vertex: a limit of exactly that is accepted, one byte
