@@ -62,7 +62,11 @@ MODULES = {
                                    "tests/test_transforms.py",
                                    "tests/test_mesh_welding.py", "tests/test_api.py", "tests/test_scene_messages.py",
                                    "tests/test_key_lines.py", "tests/test_prepared.py", "tests/test_visibility.py",
-                                   "tests/test_scene_refusals.py", "tests/test_explain_record.py"]),
+                                   "tests/test_scene_refusals.py", "tests/test_explain_record.py",
+                                   # The host's mip chain (textures.py): test_mipmaps.py's unit tests, not its renders.
+                                   "tests/test_mipmaps.py::test_an_odd_level_folds_its_last_texel_into_a_box_of_three",
+                                   "tests/test_mipmaps.py::test_the_mean_rounds_half_up_and_srgb_averages_light",
+                                   "tests/test_mipmaps.py::test_the_chain_halves_each_side_down_to_one_texel"]),
     "batching": (["renderer/batching"], ["tests/test_batch.py", "tests/test_batch_spec_contract.py",
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }
@@ -127,12 +131,52 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('if not getattr(args, "quiet", True):',
          "args always come from diff's own parser, which sets quiet (-q, default False): the default is never "
          "used"),
+        ("e0, e1 = max(0, y0 - 1), min(height, y1 + 2)",
+         "a second halo row below the band is dropped with the first: every kept row's neighbour range (_ring) and "
+         "slope (_slope2) reach one row away, and `bottom` then differs only for a band ending two rows before the "
+         "image's end, whose one-sided last row is that dropped halo row (900 random planes, bands of 1..200 "
+         "samples: the same allowances)"),
+        ("pool.shutdown(wait=False, cancel_futures=True)",
+         "every future of the pool has been awaited when _judge returns (net.result(), the shifted map's bands), "
+         "so waiting only joins idle threads; after an exception inside _judge (Ctrl-C) an unfinished net change "
+         "is joined at the interpreter's exit instead: the same results and exit"),
+        ("self.row_at = np.full(height + 1, -2, np.int64)",
+         "row_at maps the wanted rows (the tiles' starts and ends, moved) to the table's rows; the filler of the "
+         "others is never looked up (were it, -1 would index the last row and be as wrong)"),
+        ("@dataclass(frozen=False)",
+         "imagediff's four frozen dataclasses (Common, the ignore rectangle, MaxBad, DiffOptions) are made and "
+         "then only read: nothing in the project assigns to their fields, hashes one or keeps one in a set or "
+         "as a key"),
+        ('count: int | None = ""',
+         "count is read only as `count or 0` (allowed, str), where '' and None both give 0; no code compares "
+         "MaxBad objects"),
         ("d = np.where(d >= slack, d - slack, 0.0)",
          "d is infinite only where v is an infinity the window lacks (set to inf just after, whatever the slack "
          "gives) or where the window is all infinities (its curvature allowance is 0); elsewhere d == slack is "
          "finite and d - slack is 0 either way"),
     ],
     "scene": [
+        ("v = np.where(linear < 0.0031308, linear * 12.92, 1.055 * np.maximum(linear, 0.0) ** (1 / 2.4) - 0.055)",
+         "the two branches differ only at linear == 0.0031308 exactly, where the line gives 10.81473 and the curve "
+         "10.81473 of the byte's half-up rounding (v * 255 + 0.5): byte 10 either way"),
+        ("top: float = None",
+         "as for bottom: every orthographic Camera is made by the loader with all four bounds; no other "
+         "projection reads them"),
+        ("target: tuple[float, float, float] = (1.0, 0.0, -1.0)",
+         "the default target is read only as the stand-in of a camera given as view_from_world, whose view is its "
+         "matrix and whose position is the matrix's inverse; an orbit of it is refused and an update must give "
+         "both eye and target"),
+        ('texcoords: np.ndarray | None = ""  # (N, 2) float32, only for objects that sample a texture',
+         "both DrawGeometry constructors (geometry.py) pass texcoords: the default is never used"),
+        ('mesh = ctx.shared_mesh(("XXfileXX", value), lambda: meshes.load_mesh_file_cached(ctx.base_dir / value))',
+         "the key's first item only tells a file's entry from a built-in's, whose first item is a built-in's "
+         "name and second a tuple: neither 'file' nor 'XXfileXX' is one"),
+        ("row = [i] + [1] * len(b)",
+         "every cell of the row after the first is assigned (row[j] = min(...)) before anything reads it"),
+        ("bottom: float = +1.0",
+         "every orthographic Camera is made by the loader, which passes left, right, bottom and top (all four are "
+         "required there); the perspective and screen projections never read them, and updates replace a "
+         "camera keeping its bounds"),
         ("if 1e-150 < length < 2e+150:  # |v|^2 is exact enough here: the plain quotient, as it always was",
          "for 1e150 <= |v| < 2e150 |v|^2 stays below 4e300 (no overflow): both branches give v / |v|, which of the "
          "two computes it there is not a contract"),

@@ -2,7 +2,9 @@
 image, fully transparent images, the heatmap's background and its NaN/inf white, the legend's counts, the HTML
 report's motion row, the net change's allowances at every pixel (docs/diff.md's sums, fresh seeds), a tile
 reached by an ignored pixel, a pixel equal in both images under --shift, --fail-above at a fraction, an infinity
-against huge finite values, FLIP over black and white, a float golden's .npy bytes, frames of different layouts.
+against huge finite values, FLIP over black and white, a float golden's .npy bytes, frames of different layouts,
+the JSON's fields against docs/diff.md's table, the statistics of images that cannot be compared, the heatmap's
+ramp, NaN and inf in one image under every metric.
 Expected values are worked out here from the documentation, not read from the code.
 """
 
@@ -13,6 +15,7 @@ import json
 import math
 import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -379,17 +382,25 @@ def test_a_one_level_change_of_a_tiles_flanks_is_beyond_the_rounding_noise(tmp_p
     assert json.loads(js.read_text())["bad_pixels"] >= 32 * 31
 
 
-def test_an_image_narrower_than_a_tile_and_its_margins_has_no_net_change_test(tmp_path, capsys):
+@pytest.mark.parametrize("size", [30, 33, 34])
+@pytest.mark.parametrize("transposed", [False, True])
+def test_an_image_narrower_than_a_tile_and_its_margins_has_no_net_change_test(tmp_path, capsys, size, transposed):
     """docs/diff.md, Motion: tiles are 32 pixels square and larger, within the image less N on each side, so a
-    30 pixel wide pair is judged by the window range alone: the flanks' change that a tile would fail passes."""
-    x = np.arange(30)
+    pair under 32 + 2N pixels wide, or as many tall, is judged by the window range alone: the flanks' change
+    that a tile would fail passes; at 32 + 2N a tile fits, and fails it."""
+    x = np.arange(size)
     a = np.repeat((255 - 6 * np.abs(x - 15))[None, :], 80, axis=0)
     b = a - 3 * (x != 15)
+    a, b = (a.T, b.T) if transposed else (a, b)
     js = tmp_path / "r.json"
     run_diff(capsys, save(tmp_path / "a.png", a.astype(np.uint8)), save(tmp_path / "b.png", b.astype(np.uint8)),
              "--shift", "1", "--threshold", "1", "--json", js)
     data = json.loads(js.read_text())
-    assert data["unshifted_bad_pixels"] == 80 * 29 and data["bad_pixels"] <= 80 * 2  # the peak's neighbours
+    assert data["unshifted_bad_pixels"] == 80 * (size - 1)
+    if size < 32 + 2:
+        assert data["bad_pixels"] <= 80 * 2  # the peak's neighbours
+    else:
+        assert data["bad_pixels"] > 80 * 2
 
 
 @pytest.mark.parametrize("motion", [(), ("--shift", "1"), ("--offset-match", "1")])
@@ -415,3 +426,206 @@ def test_the_json_gives_max_bad_as_given_and_the_count_it_came_to(tmp_path, caps
     run_diff(capsys, a, a, *(("--max-bad", given) if given else ()), "--json", js)
     thresholds = json.loads(js.read_text())["thresholds"]
     assert (thresholds["max_bad"], thresholds["allowed_bad"]) == (shown, allowed)
+
+
+def _json_field_table() -> dict[str, str]:
+    """docs/diff.md's JSON fields table: each field named in a row's first cell -> that row's meaning."""
+    text = (Path(__file__).resolve().parent.parent / "docs" / "diff.md").read_text()
+    section = text.split("### JSON fields", 1)[1].split("\n#", 1)[0]
+    fields = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 2 and cells[0].startswith("`"):
+            for name in re.findall(r"`([a-z_]+)`", cells[0]):
+                fields[name] = cells[1]
+    return fields
+
+
+def test_the_json_has_every_documented_field_and_no_other(tmp_path, capsys):
+    """docs/diff.md, JSON fields: the report's fields are the table's, each object's keys named in its row, the
+    version 1 and the spot size 24 as the table says."""
+    table = _json_field_table()
+    a_arr = np.zeros((30, 40, 4), np.uint8)
+    a_arr[..., 3] = 255
+    b_arr = a_arr.copy()
+    b_arr[5, 7, 0] = 90
+    a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
+    js = tmp_path / "r.json"
+    rc = run_diff(capsys, a, b, "--json", js, "--shift", "1", "--fail-above", "200", "--ignore", "0,0,2,2")[0]
+    data = json.loads(js.read_text())
+    assert rc == 1 and sorted(data) == sorted(table)
+    assert (data["version"], data["spot_size"]) == (1, 24)
+    assert table["version"].endswith(", 1") and table["spot_size"].startswith("24")
+    assert data["spots"], "a difference makes a spot, whose keys are checked below"
+    for name, value in data.items():
+        objects = value if isinstance(value, list) and value and isinstance(value[0], dict) else [value]
+        for obj in objects:
+            if isinstance(obj, dict):
+                undocumented = [k for k in obj if f"`{k}`" not in table[name]]
+                assert not undocumented, f"{name}: {undocumented} not in docs/diff.md's row: {table[name]}"
+
+
+
+def save_npy(path, arr):
+    np.save(path, arr)
+    return path
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("metric", ["abs", "rmse", "flip"])
+def test_nan_or_inf_in_one_image_only_is_bad_under_every_metric(tmp_path, capsys, value, metric):
+    """docs/diff.md, Levels: NaN or inf in only one image is an infinite difference, always bad (whatever the
+    metric), and the same value in both at the same place is equal. To FLIP a non-finite value is black
+    (docs/diff.md, Metrics), so against a black pixel it gives its neighbours no FLIP error: that one pixel is
+    bad, no other."""
+    a_arr = np.zeros((16, 16, 3), np.float32)
+    a_arr[8:, :, 1] = 0.5  # not all black: FLIP's filters have something to spread
+    b_arr = a_arr.copy()
+    b_arr[4, 5, 0] = value
+    a, b = save_npy(tmp_path / "a.npy", a_arr), save_npy(tmp_path / "b.npy", b_arr)
+    js = tmp_path / "r.json"
+    rc, out, err = run_diff(capsys, a, b, "--metric", metric, "--threshold", "0", "--json", js)
+    data = json.loads(js.read_text())
+    assert (rc, data["equal"], data["bad_pixels"], data["max_abs"]) == (1, False, 1, None), out + err
+    assert [s["worst"] for s in data["spots"]] == [[5, 4]] and data["spots"][0]["max_abs"] is None
+    if metric == "flip":
+        assert data["flip_mean"] == 0.0  # FLIP itself saw black against black
+    both = save_npy(tmp_path / "both.npy", b_arr)
+    assert run_diff(capsys, b, both, "--metric", metric, "--threshold", "0")[0] == 0
+
+
+@pytest.mark.parametrize("threshold", [0, 3, 40])
+def test_a_bad_pixels_heatmap_colour_is_the_documented_ramp_at_its_log_magnitude(tmp_path, capsys, threshold):
+    """docs/diff.md, Heatmap: a bad pixel d levels off with tolerance T is at t = (ln(1+d) - ln(1+T)) /
+    (ln 256 - ln(1+T)) on the ramp yellow (t 0) -> orange (1/3) -> red (2/3) -> magenta (1), linear between, to
+    whole levels. Every difference 1..255 once, in grey, so the background does not enter."""
+    d = np.arange(1, 256, dtype=np.uint8)
+    a = np.zeros((1, 255), np.uint8)
+    heat = tmp_path / "heat.png"
+    rc, _, err = run_diff(capsys, save(tmp_path / "a.png", a), save(tmp_path / "b.png", d[None, :]),
+                          "--threshold", str(threshold), "--heatmap", heat)
+    assert rc == 1, err
+    shown = np.asarray(PILImage.open(heat).convert("RGB")).astype(np.int64)[0]
+    bad = d.astype(np.float64) > threshold
+    t = np.clip((np.log1p(d[bad].astype(np.float64)) - math.log1p(threshold))
+                / (math.log(256) - math.log1p(threshold)), 0, 1)
+    stops = [0, 1 / 3, 2 / 3, 1]
+    colours = {"R": [255, 255, 230, 255], "G": [255, 140, 0, 0], "B": [0, 0, 0, 255]}
+    expected = np.stack([np.interp(t, stops, colours[c]) for c in "RGB"], axis=-1)
+    off = np.abs(shown[bad] - expected)
+    assert off.max() <= 0.5 + 1e-9, np.argwhere(off > 0.5 + 1e-9)[:5]  # rounded: a half either way
+    assert tuple(shown[-1]) == (255, 0, 255)  # 255 levels off: magenta, whatever the tolerance
+
+
+@pytest.mark.parametrize("mismatch", ["size", "frames"])
+def test_images_that_cannot_be_compared_have_every_statistic_0_or_null(tmp_path, capsys, mismatch):
+    """docs/diff.md, JSON fields: `comparable` is false for a size or frame-count mismatch, and then the
+    statistics are 0/null, whatever the options asked for (an ignore rectangle, --fail-above, --shift)."""
+    still = np.full((10, 12, 4), 255, np.uint8)
+    a = save(tmp_path / "a.png", still)
+    if mismatch == "size":
+        b = save(tmp_path / "b.png", np.full((11, 12, 4), 255, np.uint8))
+    else:
+        frames = [PILImage.fromarray(still), PILImage.fromarray(255 - still)]
+        b = tmp_path / "b.png"
+        frames[0].save(b, save_all=True, append_images=frames[1:], duration=100)
+    js = tmp_path / "r.json"
+    rc, out, err = run_diff(capsys, a, b, "--json", js, "--ignore", "0,0,3,3", "--fail-above", "9", "--shift", "1",
+                            "--max-bad", "10%")
+    data = json.loads(js.read_text())
+    assert (rc, data["comparable"], data["reason"], data["frames"]["compared"]) == (1, False, mismatch, 0), err
+    counts = {k: data[k] for k in ("pixels", "compared_pixels", "ignored_pixels", "masked_pixels", "bad_pixels",
+                                   "bad_fraction", "fail_above_pixels")}
+    assert counts == dict.fromkeys(counts, 0) and data["thresholds"]["allowed_bad"] == 0
+    measures = {k: data[k] for k in ("unshifted_bad_pixels", "max_abs", "mean_abs", "rmse", "psnr", "flip_mean")}
+    assert measures == dict.fromkeys(measures) and data["gate"] == {"value": None, "limit": None}
+    assert (data["spots"], data["compared_channels"], data["frames"]["bad_pixels"]) == ([], [], None)
+
+
+def test_the_html_report_states_the_figures_with_their_units_and_the_legend_in_words(tmp_path, capsys):
+    """docs/diff.md: the HTML report's statistics are the JSON's figures, each with its unit (levels, dB, six
+    significant digits), and its legend names each colour of the heatmap with its count of pixels."""
+    a_arr = np.zeros((30, 30, 3), np.uint8)
+    b_arr = a_arr.copy()
+    b_arr[3, 4], b_arr[10, 10], b_arr[20, 20, 1] = 9, 200, 1  # two bad at threshold 2, one within
+    html = tmp_path / "r.html"
+    rc, _, err = run_diff(capsys, save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr),
+                          "--threshold", "2", "--heatmap", tmp_path / "h.png", "--html", html)
+    assert rc == 1, err
+    page = html.read_text()
+    rows = dict(re.findall(r"<tr><td>([^<]*)</td><td>([^<]*)</td></tr>", page))
+    d = np.abs(b_arr.astype(np.float64) - a_arr)
+    rmse = math.sqrt(float(np.mean(d ** 2)))
+    assert {k: rows[k] for k in ("threshold", "max bad", "bad pixels", "ignored / masked pixels", "max abs",
+                                 "mean abs", "RMSE", "PSNR")} == {
+        "threshold": "2 levels", "max bad": "0 (= 0 pixels)", "bad pixels": "2 of 900 compared (0.2222%)",
+        "ignored / masked pixels": "0 / 0", "max abs": "200 levels", "mean abs": f"{d.mean():.6g} levels",
+        "RMSE": f"{rmse:.6g} levels", "PSNR": f"{20 * math.log10(255 / rmse):.6g} dB"}
+    shown = re.sub(r"<[^>]*>", "|", re.search(r'<p class="legend">(.*?)</p>', page).group(1))
+    assert [s for s in shown.split("|") if s] == [
+        "heatmap:", "differs within tolerance (1 px)", "masked, within mask tolerance (0 px)",
+        "bad, threshold → 255 levels (log scale) (2 px)", "NaN/inf mismatch (0 px)", "ignored (0 px)"]
+
+
+@pytest.mark.parametrize("options", [(), ("--metric", "rmse"), ("--shift", "1"), ("--offset-match", "2"),
+                                     ("--fail-above", "50"), ("--metric", "flip"), ("--threshold", "250")])
+def test_the_stdout_line_is_the_documented_one_with_the_jsons_figures(tmp_path, capsys, options):
+    """docs/diff.md, Usage: stdout's one line, `equal: ...` or `different: ...`, each part as documented for the
+    options given, with the JSON's figures to four significant digits."""
+    a_arr = np.zeros((30, 30, 3), np.uint8)
+    b_arr = a_arr.copy()
+    b_arr[3, 4], b_arr[10, 10], b_arr[20, 20, 1] = 9, 200, 1
+    a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
+    js = tmp_path / "r.json"
+    rc, out, err = run_diff(capsys, a, b, "--threshold", "2", *options, "--json", js)
+    d = json.loads(js.read_text())
+    th = d["thresholds"]
+    if d["metric"] == "rmse":
+        gate = f"rmse {d['gate']['value']:.4g} levels (limit {th['threshold']:g})"
+    else:
+        motion = f", {'shift' if th['shift_mode'] == 'range' else 'offset-match'} {th['shift']}" if th["shift"] else ""
+        gate = (f"{d['bad_pixels']} bad pixels of {d['compared_pixels']} (allowed {th['allowed_bad']}, threshold "
+                f"{th['threshold']:g} levels{motion})")
+    if th["fail_above"] is not None:
+        gate += f", {d['fail_above_pixels']} above fail-above {th['fail_above']:g}"
+    flip = f", flip mean {d['flip_mean']:.4f}" if d["metric"] == "flip" else ""
+    verdict = "equal" if rc == 0 else "different"
+    assert out == (f"{verdict}: {gate}; max {d['max_abs']:.4g} levels, rmse {d['rmse']:.4g}, psnr {d['psnr']:.4g} "
+                   f"dB{flip}  [{a} vs {b}]\n"), err
+    assert (rc, verdict) == ((0, "equal") if "250" in options else (1, "different"))
+
+
+@pytest.mark.parametrize("kind", ["uint8", "uint16", "float32"])
+def test_a_crops_difference_is_in_8_bit_levels_whatever_the_format(tmp_path, capsys, kind):
+    """docs/diff.md, Levels: every difference is in 8-bit levels, whatever the formats: the HTML report's crop
+    of a pixel 10 levels off says 10 levels for an 8-bit, a 16-bit (2570 steps) and a float (10/255) image."""
+    full = {"uint8": 255, "uint16": 65535, "float32": 1.0}[kind]
+    a_arr = np.zeros((30, 30), kind)
+    b_arr = a_arr.copy()
+    b_arr[5, 6] = np.asarray(10 * full / 255, kind)
+    if kind == "float32":
+        a, b = save_npy(tmp_path / "a.npy", a_arr), save_npy(tmp_path / "b.npy", b_arr)
+    else:
+        a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
+    html = tmp_path / "r.html"
+    rc, _, err = run_diff(capsys, a, b, "--html", html)
+    assert rc == 1, err
+    assert re.findall(r"<b>1\. pixel \((\d+), (\d+)\)</b>: ([^ ]+) levels \(bad\)", html.read_text()) == [
+        ("6", "5", "10")]
+
+
+@pytest.mark.parametrize("option, value, key, message", [
+    ("metric", "flop", "metric", "unknown metric 'flop' (choose from abs, rmse, flip)"),
+    ("alpha", "opaque", "alpha", "unknown alpha mode 'opaque' (choose from premultiplied, straight, ignore)"),
+    ("shift_mode", "sideways", "shift", "unknown shift mode 'sideways' (choose from range, offset)"),
+])
+def test_a_comparison_option_no_parser_gives_is_refused_naming_it(option, value, key, message):
+    """Callers other than `diff`'s parser (the golden plugin passes its options through) meet the same refusal
+    as a command line would: the option's key and the choices."""
+    from renderer.errors import InputError
+    from renderer.imagediff import compare as cmp
+
+    image = image_from_array(np.zeros((4, 4, 3), np.uint8), "a")
+    with pytest.raises(InputError) as info:
+        cmp.compare(image, image, cmp.DiffOptions(**{option: value, "shift": 1 if option == "shift_mode" else 0}))
+    assert (info.value.key, info.value.message) == (key, message)

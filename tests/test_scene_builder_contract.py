@@ -143,3 +143,74 @@ def test_a_raw_array_of_the_wrong_width_is_refused_at_its_key(key, form, where, 
         builder.object(**arrays)
         builder.build()
     assert (refused.value.key, refused.value.message) == (f"objects[0].{key}{where}", message)
+
+
+def test_a_trimesh_scene_and_a_textured_trimesh_are_refused_saying_what_to_pass():
+    """docs/api.md: a trimesh.Scene or a textured mesh is refused (to_color() makes vertex colors), at its key."""
+    import trimesh
+    from PIL import Image
+
+    box = trimesh.creation.box()
+    textured = trimesh.creation.box()
+    textured.visual = trimesh.visual.TextureVisuals(uv=np.zeros((len(textured.vertices), 2)),
+                                                    image=Image.new("RGB", (2, 2)))
+    for mesh, message in [
+            (trimesh.Scene([box]), "must be one trimesh.Trimesh (for a trimesh.Scene: scene.dump(concatenate=True))"),
+            (textured, "the trimesh has texture visuals, which the renderer does not draw (mesh.visual = "
+                       "mesh.visual.to_color() turns them into vertex colors)")]:
+        with pytest.raises(InputError) as info:
+            SceneBuilder().object(mesh=mesh)
+        assert (info.value.key, info.value.message) == ("objects[0].mesh", message)
+
+
+def test_a_call_with_no_python_caller_is_placed_at_code(monkeypatch):
+    """A builder error names the file and line of the call; a call that has no Python frame outside the builder
+    (a method run straight from C, here as the target of _thread) has none to name, and is placed at `<code>`
+    with no line, as Python names code that has no file."""
+    import _thread
+    import sys
+    import threading
+
+    caught, done = [], threading.Event()
+    monkeypatch.setattr(sys, "unraisablehook", lambda unraisable: (caught.append(unraisable.exc_value), done.set()))
+    _thread.start_new_thread(SceneBuilder().output, (), {"wdith": 8})
+    assert done.wait(30)
+    assert isinstance(caught[0], InputError)
+    assert (str(caught[0]), caught[0].line) == ("<code>: output.wdith: unknown key (did you mean 'width'?)", None)
+
+
+def test_a_bad_value_in_a_table_is_refused_at_the_line_of_the_call_that_gave_it():
+    """docs/api.md: an error names the line of the call that passed the key; a table (output, settings) may be
+    given over several calls, and each key keeps its own call's line, not the table's first."""
+    import inspect
+
+    for call, bad, key in [("output", {"samples": 3}, "output.samples"),
+                           ("output", {"format": "rgb9"}, "output.format"),
+                           ("settings", {"precision": "fp8"}, "render.precision")]:
+        b = SceneBuilder().output(width=8, height=8).settings(cull="none").camera(projection="screen")
+        line = inspect.currentframe().f_lineno + 1
+        getattr(b, call)(**bad)
+        with pytest.raises(InputError) as info:
+            b.build()
+        assert info.value.file.endswith("test_scene_builder_contract.py"), str(info.value)
+        assert (info.value.line, info.value.key) == (line, key), str(info.value)
+
+
+def test_float_indices_are_taken_when_whole_and_refused_naming_the_first_that_is_not():
+    """docs/api.md: indices are taken as numpy arrays of any integer or float dtype; floats must hold whole
+    numbers: the first that does not (a fraction, NaN, an infinity) is refused at its place, flat or by row."""
+    triangle = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5], [4, 4, 0.5]]
+
+    def build(indices):
+        b = SceneBuilder().output(width=8, height=8).camera(projection="screen")
+        return b.object(vertices=triangle, indices=indices).build()
+
+    for whole in (np.array([0.0, 1.0, 2.0, 2.0, 1.0, 3.0]), np.array([[0.0, 1.0, 2.0], [2.0, 1.0, 3.0]], np.float32)):
+        assert build(whole).objects[0].mesh.indices.tolist() == [0, 1, 2, 2, 1, 3]
+    for indices, where, shown in [(np.array([0, 1, 2.5, 2, 1, 3]), "[2]", "2.5"),
+                                  (np.array([0, 1, 2, 2, np.nan, 3]), "[4]", "nan"),
+                                  (np.array([[0, 1, 2], [2, 1, np.inf]]), "[1][2]", "inf")]:
+        with pytest.raises(InputError) as info:
+            build(indices)
+        assert (info.value.key, info.value.message) == (f"objects[0].indices{where}",
+                                                        f"must be an integer, got {shown}")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runseed import fresh_seeds
 from test_scene_validation import BASE
 
 import renderer
@@ -337,3 +338,130 @@ def test_a_specular_map_off_phong_and_blinn_is_told_why_that_shading_cannot_appl
     assert _message(text, tmp_path) == (f"scene.toml:27: objects[0].shading: material 'm' has a specular_map, which "
                                         f"Phong and Blinn apply per fragment; {why} (use shading = \"phong\" or "
                                         f"\"blinn\")")
+
+
+@pytest.mark.parametrize("bits", [8, 16])
+def test_a_texture_file_over_8192_texels_a_side_is_refused_with_its_size(tmp_path, bits):
+    """docs/scene-format.md, textures.file: a PNG of at most 8192 texels a side; one past it is refused with its
+    size and the limit, in 8-bit and 16-bit files alike (they are read by different readers)."""
+    from PIL import Image
+
+    def png(width, height):
+        path = tmp_path / f"t{width}x{height}.png"
+        Image.fromarray(np.zeros((height, width), np.uint8 if bits == 8 else np.uint16)).save(path)
+        return path
+
+    def scene(path):
+        return BASE + f'\n[[textures]]\nname = "t"\nfile = "{path}"\n'
+
+    for size in ((8192, 1), (1, 8192)):
+        parse_scene(scene(png(*size)), "scene.toml")
+    for width, height in ((8193, 1), (2, 8193)):
+        path = png(width, height)
+        assert _message(scene(path)) == (f"scene.toml:26: textures[0].file: texture {path} is {width}x{height}, "
+                                         "over 8192 texels a side")
+
+
+@pytest.mark.parametrize("before", ["", "// a comment\n", "#version 450\n\n", "/* a block\n   comment */\n",
+                                    "#include \"lighting.glsl\"\nvec3 f(vec3 v) { return v; }\n\n"])
+def test_a_sampler_refusal_names_the_shader_files_own_line(tmp_path, before):
+    """docs/shaders.md: a `uniform sampler2D NAME;` that names no texture, and a sampler uniform the renderer
+    cannot bind, are refused naming the shader file, its line (1-based, comments and blank lines counted) and
+    the object's key."""
+    line = before.count("\n") + 1
+    frag = tmp_path / "mix.frag"
+    text = BASE.replace('material = "m"', 'material = "m"\nfragment = "mix.frag"')
+    text += '\n[[textures]]\nname = "checker"\nprocedural = "checker"\n'
+    for declaration, message in [
+            ("uniform sampler2D chekcer;", "`uniform sampler2D chekcer;` names no texture (textures: checker) "
+                                           "(did you mean 'checker'?)"),
+            ("layout(binding = 0) uniform sampler2D checker;",
+             "the renderer binds a texture declared as `uniform sampler2D NAME;`, alone on its line and without "
+             "a layout (NAME: a [[textures]] entry)")]:
+        frag.write_text(before + declaration + "\nvoid main() {}\n")
+        assert _message(text, tmp_path) == f"{frag}:{line}: objects[0].fragment: {message}"
+
+
+def test_an_integer_of_more_than_4300_digits_is_malformed_toml_saying_why():
+    """Python reads no integer of more than 4,300 digits: the scene is refused as malformed TOML naming that,
+    not with the conversion's own message; 4,300 digits are read (and then judged as any other number)."""
+    text = BASE.replace("width = 64", "width = 1" + "0" * 4300)
+    assert _message(text) == "scene.toml: malformed TOML: an integer has more than 4,300 digits"
+    assert "malformed" not in _message(BASE.replace("width = 64", "width = 1" + "0" * 4299))
+
+
+@pytest.mark.parametrize("seed", fresh_seeds("geometry_budget_bytes", 2, 0, 2**31))
+def test_the_geometry_budget_counts_the_documented_bytes_to_the_byte(seed):
+    """docs/reliability.md, Budgets: a built-in mesh counts 64 bytes a vertex and 12 a triangle, once however
+    many objects share it, and every object 48 bytes a vertex: a limit of exactly that is accepted, one byte
+    less refused at the object that passes it (generated built-ins, a fresh seed each run)."""
+    rng = np.random.default_rng(seed)
+    name = ["sphere", "cube", "plane", "torus"][rng.integers(4)]
+    n = int(rng.integers(3, 40))
+    copies = int(rng.integers(1, 4))
+    triangles, vertices = meshes.builtin_size(name, {"subdivisions": n})
+    total = 64 * vertices + 12 * triangles + copies * 48 * vertices
+    objects = f'\n[[objects]]\nmesh = "{name}"\nsubdivisions = {n}\nmaterial = "m"\n' * copies
+
+    def scene(limit):
+        body = BASE.split("[[objects]]")[0] + objects.lstrip("\n")
+        return body + f"\n[limits]\ngeometry_bytes = {limit}\n"
+
+    parse_scene(scene(total), "scene.toml")
+    with pytest.raises(InputError) as info:
+        parse_scene(scene(total - 1), "scene.toml")
+    assert info.value.key == f"objects[{copies - 1}].mesh", (seed, name, n, copies)
+    assert "over the limit of" in info.value.message
+
+
+RAW3 = 'vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]'
+
+
+@pytest.mark.parametrize("edit, line, key", [
+    (('mesh = "sphere"', "vertices = []"), 21, "objects[0].vertices"),
+    (('mesh = "sphere"', RAW3 + "\nnormals = []"), 22, "objects[0].normals"),
+    (('mesh = "sphere"', RAW3 + "\ncolors = []"), 22, "objects[0].colors"),
+    (('mesh = "sphere"', RAW3 + "\ntexcoords = []"), 22, "objects[0].texcoords"),
+    (("eye = [0, 0, 3]\ntarget = [0, 0, 0]\n", "view_from_world = []\n"), 7, "camera.view_from_world"),
+    (('material = "m"', 'material = "m"\ntransform = [{matrix = []}]'), 23, "objects[0].transform[0].matrix"),
+])
+def test_an_empty_array_where_rows_are_taken_is_refused_as_empty(edit, line, key):
+    """Every key that takes rows of numbers (vertices and their attributes, a camera's or a transform's
+    matrix), given an empty array where it applies, is refused as one, not read as no rows."""
+    assert _message(BASE.replace(*edit)) == f"scene.toml:{line}: {key}: must be a non-empty array of arrays"
+
+
+@pytest.mark.parametrize("count", [1, 2, 4])
+def test_an_override_of_an_entry_the_scene_lacks_lists_its_names_and_indices(count):
+    """docs/api.md: overrides address an entry of an array of tables by its name as by its index; a name no
+    entry has is refused listing the names and the indices 0 to count - 1, an index past the last likewise,
+    and the last index is taken."""
+    names = [f"thing{i}" for i in range(count)]
+    text = BASE.replace('[[objects]]\nmesh = "sphere"\nmaterial = "m"\n', "".join(
+        f'[[objects]]\nname = "{n}"\nmesh = "cube"\nmaterial = "m"\n' for n in names))
+    listed = ", ".join(f"'{n}'" for n in names)
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml", overrides={"objects.lamp.shading": "flat"})
+    assert str(info.value) == (f"command line: objects.lamp.shading: objects has no entry named 'lamp' "
+                               f"({listed}; or an index 0-{count - 1})")
+    with pytest.raises(InputError) as info:
+        parse_scene(text, "scene.toml", overrides={f"objects.{count}.shading": "flat"})
+    assert str(info.value) == f"command line: objects.{count}.shading: the scene has no element {count} here"
+    scene = parse_scene(text, "scene.toml", overrides={f"objects.{count - 1}.shading": "flat"})
+    assert scene.objects[count - 1].shading == "flat"
+
+
+@pytest.mark.parametrize("line, words", [
+    ("v 1 2", "a vertex (v) needs 3 coordinates (x y z, then optionally w or r g b), got 2"),
+    ("v 1 2 3 4 5", "a vertex (v) needs 3 coordinates (x y z, then optionally w or r g b), got 5"),
+    ("v 1 x 2", "a vertex (v) needs 3 coordinates (x y z, then optionally w or r g b), got a value that is not a "
+                "number"),
+    ("vn 0 0", "a normal (vn) needs 3 numbers, got 2"),
+    ("vn 0 x 1", "a normal (vn) needs 3 numbers, got a value that is not a number"),
+])
+def test_an_obj_line_of_the_wrong_count_is_refused_with_what_it_has(tmp_path, line, words):
+    """A mesh file's vertex or normal line of the wrong count of numbers, or not numbers, is refused naming the
+    file, its line and what the line has."""
+    (tmp_path / "m.obj").write_text(f"v 0 0 0\nv 1 0 0\nv 0 1 0\n{line}\nf 1 2 3\n")
+    text = BASE.replace('mesh = "sphere"', 'mesh = "m.obj"')
+    assert _message(text, tmp_path) == f"scene.toml:21: objects[0].mesh: mesh {tmp_path / 'm.obj'}:4: {words}"
