@@ -156,3 +156,22 @@ def test_an_objs_texture_coordinates_are_kept_as_u_and_one_minus_v(tmp_path):
     textured = meshes.load_mesh_file(path).textured
     pairs = {tuple(p[:2]): tuple(t) for p, t in zip(textured.positions, textured.texcoords, strict=True)}
     assert pairs == {(0, 0): (0, 1), (1, 0): (1, 1), (0, 1): (0, 0), (1, 1): (0.25, 0.25)}
+
+
+def test_a_mesh_parsed_once_for_two_files_names_each_file_in_both_welds(tmp_path):
+    """A parse is shared by files of the same bytes (meshes.load_mesh_file_cached), but each mesh names its own
+    file, the weld that keeps texture coordinates too: `renderer watch` follows it, a batch ships it."""
+    obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
+    first, second = tmp_path / "a.obj", tmp_path / "b.obj"
+    first.write_text(obj)
+    second.write_text(obj)
+    for path in (first, second, first):
+        mesh = meshes.load_mesh_file_cached(path)
+        assert mesh.textured is not None
+        assert (mesh.source, mesh.textured.source) == (path.resolve(), path.resolve())
+    scene = parse_scene('[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = "screen"\n'
+                        '[[textures]]\nname = "t"\nprocedural = "checker"\n'
+                        '[[materials]]\nname = "m"\ndiffuse_map = "t"\n'
+                        '[[objects]]\nmesh = "a.obj"\nmaterial = "m"\n[[objects]]\nmesh = "b.obj"\nmaterial = "m"\n',
+                        base_dir=tmp_path)
+    assert [o.mesh.source for o in scene.objects] == [first.resolve(), second.resolve()]

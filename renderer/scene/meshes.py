@@ -404,7 +404,9 @@ def load_mesh_file_cached(path: Path) -> Mesh:
             _PARSED[key] = hit
             while len(_PARSED) > 1 and sum(mesh_bytes(m) for m in _PARSED.values()) > _PARSED_MAX_BYTES:
                 _PARSED.pop(next(iter(_PARSED)))
-    return replace(hit, source=path.resolve())
+    source = path.resolve()  # this path's, for both welds: the parse may be another file's of the same bytes
+    return replace(hit, source=source, textured=None if hit.textured is None else replace(hit.textured,
+                                                                                        source=source))
 
 
 def mesh_bytes(mesh: Mesh) -> int:
