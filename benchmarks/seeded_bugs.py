@@ -261,7 +261,8 @@ _LISTED = [
         ("tests/test_outputs.py", "tests/test_api.py")),
     Bug("sequence-png-level", "--png-level ignored by a sequence's frames (written at the default level)",
         "renderer/sequence.py", 'write_png(paths["-o"] % index, image, png_level)',
-        'write_png(paths["-o"] % index, image)', ("tests/test_per_frame.py", "tests/test_cli_contract.py")),
+        'write_png(paths["-o"] % index, image)',
+        ("tests/test_outputs.py", "tests/test_per_frame.py", "tests/test_cli_contract.py")),
     Bug("timeout-env-wins", "RENDERER_TIMEOUT wins over --timeout", "renderer/deadline.py",
         "    if _timeout is not None:\n        return _timeout\n    raw = os.environ.get(ENV)\n",
         "    raw = os.environ.get(ENV)\n    if _timeout is not None and not raw:\n        return _timeout\n",
@@ -306,7 +307,7 @@ _LISTED = [
     Bug("include-from-cwd", "a [shaders] include folder resolved against the working directory, not the "
         "scene's folder", "renderer/scene/load.py", "include_dirs.append((ctx.base_dir / d).resolve())",
         "include_dirs.append(Path(d).resolve())",
-        ("tests/test_custom_shaders.py", "tests/test_scene_validation.py")),
+        ("tests/test_scene_contract.py", "tests/test_custom_shaders.py", "tests/test_scene_validation.py")),
     Bug("height-16384", "output.height = 16384 refused (the range is 1..16384)", "renderer/scene/load.py",
         'height = t.take("height", "int", minimum=1, maximum=MAX_DIMENSION)',
         'height = t.take("height", "int", minimum=1, maximum=MAX_DIMENSION - 1)',

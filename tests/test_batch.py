@@ -494,9 +494,32 @@ def test_real_cluster_batch_with_compare(tmp_path, monkeypatch, capsys):
                                  'set = { "output.samples" = 3 }\n'
                                  '[[jobs]]\nscene = "scenes/sphere.toml"\nname = "fp64"\n'
                                  'set = { "render.precision" = "fp64" }\n')
+    # batch.md: exit 0 when every job is ok and equivalent, 1 when one is not equivalent though all are ok.
+    (tmp_path / "p" / "scenes" / "shaders" / "flat.frag").write_text("void main() { out_color = vec4(0.25, 0.5, "
+                                                                   "BLUE, 1.0); }\n")
+    (tmp_path / "p" / "scenes" / "shaders" / "flat_twin.py").write_text(
+        "import numpy as np\n\n\ndef fragment(u, varyings, *, key, defines):  # BLUE as the scene has it\n"
+        "    return np.tile(np.array([0.25, 0.5, 0.75, 1.0], np.float32), (len(varyings['world_position']), 1))\n")
+    Path("scenes/flat.toml").write_text(SPHERE.replace('material = "m"', 'fragment = "shaders/flat.frag"\n'
+                                                       'twin = "shaders/flat_twin.py"')
+                                        + "[shaders]\ndefines = { BLUE = 0.75 }\n")
+    Path("equal.toml").write_text('[[jobs]]\nscene = "scenes/flat.toml"\n')
+    Path("unequal.toml").write_text('[[jobs]]\nscene = "scenes/flat.toml"\n[[jobs]]\nscene = "scenes/flat.toml"\n'
+                                    'name = "bluer"\ndefines = { BLUE = 1.0 }\n')
     with dask_cluster(tmp_path / "cluster") as (address, workers):
         code, out, err = cli(["batch", "spec.toml", "-o", "out", "--scheduler", address, "--compare"]
                              + (["--validation"] if VALIDATION else []), capsys)
+        verdicts = {}
+        for spec in ("equal", "unequal"):
+            verdicts[spec] = cli(["batch", f"{spec}.toml", "-o", spec, "--scheduler", address, "--compare"], capsys)
+    for spec, (want_code, want) in {"equal": (0, {"flat": True}),
+                                    "unequal": (1, {"flat": True, "bluer": False})}.items():
+        summary = json.loads(Path(spec, "batch.json").read_text())
+        assert verdicts[spec][0] == want_code, verdicts[spec][2]
+        assert {r["id"]: (r["status"], r["equivalent"]) for r in summary["jobs"]} == {
+            name: ("ok", same) for name, same in want.items()}
+        assert (summary["summary"]["failed"], summary["summary"]["equivalent"],
+                summary["summary"]["not_equivalent"]) == (0, sum(want.values()), len(want) - sum(want.values()))
     assert code == 1, err
     batch = json.loads(Path("out/batch.json").read_text())
     records = {r["id"]: r for r in batch["jobs"]}

@@ -1,6 +1,6 @@
 """The command line's documented defaults and bounds, each read from docs/cli.md and checked against what the
 options do (tier: unit): --timeout and RENDERER_TIMEOUT, a bare -D NAME, --png-level, the size options,
---backend, the SPIR-V cache's cap."""
+--backend, the SPIR-V cache's cap and folder, the sequence options' bounds."""
 
 from __future__ import annotations
 
@@ -150,3 +150,53 @@ def test_diff_and_bench_are_commands_whatever_comes_first():
     assert cli.build_parser(["bench"]).parse_args(["bench"]).command == "bench"
     commands = cli.build_parser(None)._subparsers._group_actions[0].choices
     assert {"render", "watch", "compare", "batch", "diff", "bench", "info"} <= set(commands)
+
+
+def test_the_cache_folder_is_the_documented_one_unless_moved(monkeypatch, tmp_path):
+    from renderer.cachedir import cache_dir
+
+    default = documented(r"`RENDERER_CACHE_DIR` \| the SPIR-V cache's folder \(`([^`]+)`\)")
+    assert default.startswith("~/")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    for unset in ("RENDERER_CACHE_DIR", "XDG_CACHE_HOME"):
+        monkeypatch.delenv(unset, raising=False)
+    assert cache_dir() == tmp_path / "home" / default[2:]
+    monkeypatch.setenv("RENDERER_CACHE_DIR", "")  # set but empty: the default
+    assert cache_dir() == tmp_path / "home" / default[2:]
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))  # the XDG base directory, when the user has one
+    assert cache_dir() == tmp_path / "xdg" / "renderer"
+    monkeypatch.setenv("RENDERER_CACHE_DIR", str(tmp_path / "mine"))
+    assert cache_dir() == tmp_path / "mine"
+
+
+def test_the_sequence_options_at_their_documented_bounds(tmp_path):
+    """reliability.md: `--frames` < 1, `--fps` <= 0 and `--orbit` without a sequence (N >= 2 frames) are refused;
+    each bound itself and the values beside it, on both sides."""
+    from renderer.cliargs import check_render_options
+
+    def verdict(*options):
+        try:
+            check_render_options(parse("render", tmp_path / "s.toml", "-o", tmp_path / "f_%02d.png", *options))
+        except InputError as exc:
+            return str(exc)
+        return "ok"
+
+    assert verdict() == "ok"  # the defaults: one frame, no orbit, 30 fps
+    assert verdict("--frames", "1") == "ok"
+    assert verdict("--frames", "0") == "command line: --frames: must be >= 1, got 0"
+    assert verdict("--frames=-3") == "command line: --frames: must be >= 1, got -3"
+    for fps in ("1e-300", "0.5", "240"):
+        assert verdict("--frames", "3", f"--fps={fps}") == "ok"
+    for fps in ("0", "-0.0", "-1", "nan", "inf"):
+        assert verdict(f"--fps={fps}").startswith("command line: --fps: must be a positive number of frames per second")
+    orbit_refused = ("command line: --orbit turns the camera over a sequence: give --frames N (N >= 2) and an -o "
+                     "pattern such as frame_%04d.png")
+    for frames in ("2", "3", "100"):
+        for orbit in ("360", "-90", "1e-9"):
+            assert verdict("--frames", frames, f"--orbit={orbit}") == "ok"
+    for orbit in ("360", "-90", "1e-9"):
+        assert verdict("--frames", "1", f"--orbit={orbit}") == orbit_refused
+        assert verdict(f"--orbit={orbit}") == orbit_refused
+    assert verdict("--frames", "1", "--orbit", "0") == "ok"  # no turn: a single frame is fine
+    for orbit in ("nan", "inf", "-inf"):
+        assert verdict("--frames", "4", f"--orbit={orbit}").startswith("command line: --orbit: must be a finite number")

@@ -50,6 +50,41 @@ def test_resolve_names_paths_and_folders(tmp_path):
         drivers.resolve("nope")
 
 
+def test_the_option_wins_over_the_environment_and_the_environment_over_the_loaders_variables(tmp_path,
+                                                                                             monkeypatch):
+    """cli.md: `--driver` or `RENDERER_DRIVER` chooses the driver; the loader's own variables stand only when
+    neither is given. An explicit choice (the option, the API's driver=) is the one taken, whatever the
+    environment holds: a RENDERER_DRIVER naming no driver does not matter then."""
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "lvp_icd.x86_64.json").write_text("{}")
+    chosen = str((other / "lvp_icd.x86_64.json").resolve())
+    system = str(drivers.system_icd())
+
+    def selected(spec, environment, loader=None):
+        for name in (*drivers.LOADER_VARIABLES, "RENDERER_DRIVER"):
+            monkeypatch.setenv(name, "")  # recorded, so that what select() sets is undone after the test
+            monkeypatch.delenv(name)
+        if environment is not None:
+            monkeypatch.setenv("RENDERER_DRIVER", environment)
+        if loader is not None:
+            monkeypatch.setenv("VK_ICD_FILENAMES", loader)
+        drivers.select(spec)
+        return {name: os.environ.get(name) for name in (*drivers.LOADER_VARIABLES, "RENDERER_DRIVER")}
+
+    both = dict.fromkeys(drivers.LOADER_VARIABLES, chosen)
+    for environment in (None, "nope", "system"):
+        assert selected(str(other), environment) == {**both, "RENDERER_DRIVER": chosen}
+        assert selected(str(other), environment, loader="/elsewhere.json") == {**both, "RENDERER_DRIVER": chosen}
+    assert selected(None, str(other), loader="/elsewhere.json") == {**both, "RENDERER_DRIVER": chosen}
+    assert selected(None, None, loader="/elsewhere.json") == {"VK_DRIVER_FILES": None,
+                                                              "VK_ICD_FILENAMES": "/elsewhere.json",
+                                                              "RENDERER_DRIVER": None}
+    assert selected(None, None) == {**dict.fromkeys(drivers.LOADER_VARIABLES, system), "RENDERER_DRIVER": None}
+    with pytest.raises(InputError, match="RENDERER_DRIVER: 'nope' is neither a driver name"):
+        selected(None, "nope")
+
+
 @pytest.mark.parametrize("names, found", [
     (["lvp_icd.x86_64.json"], "lvp_icd.x86_64.json"),  # Debian 12's package
     (["lvp_icd.json"], "lvp_icd.json"),  # Debian 13's package

@@ -362,6 +362,64 @@ def test_cli_writes_each_output_file(tmp_path, capsys):
 
 
 @pytest.mark.unit
+def test_the_non_finite_count_is_of_pixels_with_any_non_finite_channel(capsys):
+    """reliability.md: a float image's NaN or Inf pixels are counted and warned about (`--strict`: an error,
+    exit 1); a pixel counts once whichever and however many of its channels are not finite. Over generated
+    images with NaN, +Inf and -Inf put in random channels of random pixels."""
+    from renderer.errors import RenderError
+    from renderer.output import check_finite
+
+    seed = random.getrandbits(32)
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        h, w = (int(n) for n in rng.integers(1, 9, 2))
+        image = rng.random((h, w, 4)).astype(rng.choice([np.float16, np.float32]))
+        hits = rng.random((h, w, 4)) < rng.choice([0.0, 0.05, 0.3])
+        image[hits] = rng.choice([np.nan, np.inf, -np.inf], int(hits.sum()))
+        count = int(hits.any(axis=-1).sum())
+        frame = None if rng.random() < 0.5 else int(rng.integers(0, 100))
+        assert check_finite(image, frame=frame) == count, seed
+        where = "" if frame is None else f"frame {frame}: "
+        said = f"{where}{count:,} {'pixel is' if count == 1 else 'pixels are'} NaN or Inf"
+        assert capsys.readouterr().err == (f"warning: {said} (the PNG writes them as 0)\n" if count else ""), seed
+        if count:
+            with pytest.raises(RenderError) as raised:
+                check_finite(image, strict=True, frame=frame)
+            assert str(raised.value) == f"{said} (--strict); nothing was written" and raised.value.exit_code == 1
+        else:
+            assert check_finite(image, strict=True, frame=frame) == 0
+    assert check_finite(np.zeros((2, 2, 4), np.uint8), strict=True) == 0 and capsys.readouterr().err == ""
+
+
+@pytest.mark.analytic
+def test_every_png_the_cli_writes_is_encoded_at_the_png_level(tmp_path, capsys):
+    """cli.md: `--png-level N`, zlib level 0-9 of the PNGs, default 1: the image of one frame, each frame of a
+    sequence and the ids' PNG are the bytes the encoder gives at that level (levels 0 and 9 both differ from the
+    default's bytes)."""
+    from renderer.output import DEFAULT_PNG_LEVEL, encode_png
+
+    scene = ROOT / "scenes" / "cubes_perspective.toml"
+    size = ["--width", 20, "--height", 15]
+    for level in (None, 0, 9):
+        folder = tmp_path / f"level{level}"
+        folder.mkdir()
+        chosen = [] if level is None else ["--png-level", level]
+        expected_level = DEFAULT_PNG_LEVEL if level is None else level
+        code, _, err = run_cli(capsys, "render", scene, *size, *chosen, "-o", folder / "c.png", "--npy",
+                               folder / "c.npy", "--ids", folder / "i.png")
+        assert code == 0, err
+        code, _, err = run_cli(capsys, "render", scene, *size, *chosen, "--frames", 3, "--orbit", 90, "-o",
+                               folder / "f_%d.png", "--npy", folder / "f_%d.npy")
+        assert code == 0, err
+        written = {"c": np.load(folder / "c.npy"), **{f"f_{i}": np.load(folder / f"f_{i}.npy") for i in range(3)},
+                   "i": np.array(Image.open(folder / "i.png")).astype(np.uint16)[..., None]}
+        for name, levels in written.items():
+            assert (folder / f"{name}.png").read_bytes() == encode_png(levels, expected_level), (level, name)
+            if expected_level != DEFAULT_PNG_LEVEL:
+                assert (folder / f"{name}.png").read_bytes() != encode_png(levels, DEFAULT_PNG_LEVEL), (level, name)
+
+
+@pytest.mark.unit
 @pytest.mark.parametrize(("args", "message"), [
     (["--depth", "D.png"], "error: --depth {dir}/D.png: the file name must end in .npy"),
     (["--normals", "N.txt"], "error: --normals {dir}/N.txt: the file name must end in .npy"),

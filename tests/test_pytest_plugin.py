@@ -518,3 +518,9 @@ def test_options_resolve_from_another_folder(pytester, monkeypatch):
     assert (sub / "here" / "sphere.diff.png").is_file()
     run(pytester, "--golden-dir", "mine", "--update-goldens").assert_outcomes(passed=1)
     assert (sub / "mine" / "sphere.png").is_file()
+    run(pytester, "--golden-generate-hash-library", "lib.json").assert_outcomes(passed=1)
+    assert (sub / "lib.json").is_file() and not (pytester.path / "lib.json").exists()
+    run(pytester, "--golden-hash-library", "lib.json").assert_outcomes(passed=1)  # read from here too
+    tried = {"--golden-dir", "--golden-results", "--golden-generate-hash-library", "--golden-hash-library"}
+    recorded = json.loads((REPO / "tests" / "data" / "pytest_plugin_options.json").read_text())["options"]
+    assert tried == {o["names"][0] for o in recorded if o.get("metavar") in ("'DIR'", "'FILE'")}  # every path option

@@ -382,3 +382,47 @@ def test_every_triangle_of_a_strip_and_a_fan_faces_the_same_way(backend, topolog
     assert tuple(image[0, 19]) == (0, 0, 0, 255)  # outside every triangle: the background
     flipped = text.replace("cull = 'back'", "cull = 'front'")
     assert (backend(flipped)[..., :3] == 0).all()  # every triangle faces the camera: culling fronts leaves none
+
+
+@pytest.mark.parametrize("cwd", ["elsewhere", "scene folder's parent", "scene folder"])
+def test_every_path_in_a_scene_is_relative_to_the_scene_whatever_the_working_directory(tmp_path, monkeypatch,
+                                                                                        cwd):
+    """scene-format.md: a mesh file, a texture's file, vertex, fragment and twin are "relative to the scene",
+    and so is `[shaders] include`; `-I` (the command line's) is relative to where the command runs. Each
+    path kind is given, the scene loaded from another working directory (and from its own), and every path
+    the loaded scene holds checked to be the one beside the scene file."""
+    from renderer.output import encode_png
+    from renderer.scene import load_scene
+
+    folder = tmp_path / "project" / "scenes"
+    for sub in ("meshes", "shaders", "lib", "tex"):
+        (folder / sub).mkdir(parents=True)
+    (folder / "meshes" / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+    (folder / "shaders" / "m.vert").write_text('#include "lighting.glsl"\nvoid main() { gl_Position = '
+                                              "vec4(position, 1.0); }\n")
+    (folder / "shaders" / "m.frag").write_text('#include "here.glsl"\nvoid main() { out_color = vec4(c()); }\n')
+    (folder / "shaders" / "m_twin.py").write_text("")
+    (folder / "lib" / "here.glsl").write_text("vec4 c() { return vec4(1.0); }\n")
+    (folder / "tex" / "t.png").write_bytes(encode_png(np.full((2, 2, 4), 255, np.uint8)))
+    text = ('[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = "screen"\n[shaders]\ninclude = ["lib"]\n'
+            '[[textures]]\nname = "t"\nfile = "tex/t.png"\n'
+            '[[materials]]\nname = "m"\ndiffuse_map = "t"\n'
+            '[[objects]]\nmesh = "meshes/tri.obj"\nmaterial = "m"\n'
+            '[[objects]]\nmesh = "meshes/tri.obj"\nvertex = "shaders/m.vert"\nfragment = "shaders/m.frag"\n'
+            'twin = "shaders/m_twin.py"\n')
+    (folder / "s.toml").write_text(text)
+    run_in = {"elsewhere": tmp_path / "elsewhere", "scene folder's parent": folder.parent, "scene folder": folder}[cwd]
+    run_in.mkdir(exist_ok=True)
+    (run_in / "given").mkdir(exist_ok=True)
+    monkeypatch.chdir(run_in)
+    scene = load_scene(Path("..", *folder.relative_to(tmp_path).parts, "s.toml") if cwd == "elsewhere" else
+                       folder.relative_to(run_in) / "s.toml" if cwd != "scene folder" else Path("s.toml"),
+                       include_dirs=["given"])  # a -I folder, relative to the working directory
+    here = folder.resolve()
+    textured, shaded = scene.objects
+    held = {"include": scene.include_dirs[0], "-I": scene.include_dirs[1], "mesh": textured.mesh.source,
+            "texture": textured.material.diffuse_map.source, "vertex": shaded.shader.vertex,
+            "fragment": shaded.shader.fragment, "twin": shaded.shader.twin}
+    assert held == {"include": here / "lib", "-I": (run_in / "given").resolve(), "mesh": here / "meshes" / "tri.obj",
+                    "texture": here / "tex" / "t.png", "vertex": here / "shaders" / "m.vert",
+                    "fragment": here / "shaders" / "m.frag", "twin": here / "shaders" / "m_twin.py"}
