@@ -97,6 +97,13 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "given in __init__ is never read"),
         ('records.sort(key=lambda r: (r.get("status") not in ("failed", "missing", "error"), r.get("nodeid", "XXXX"),',
          "every record has its nodeid (_record writes it): the default is never used"),
+        ("self._state.names[target] = None",
+         "the process's map of claimed names only spares re-reading the claim file, which holds the same nodeid: "
+         "with no owner in the map the claim file is read and a clash or a rerun told apart by it, with the same "
+         "message"),
+        ('if r.get("pixel_sha256") or r.get("status") != "error"}',
+         "only an error is recorded before the check's image is hashed (_check sets _pixel_hash before any other "
+         "status can be recorded): a record that is not an error always has its pixel_sha256"),
     ],
     "imagediff": [
         ("rows = max(1, (1 << 21) // width)",

@@ -488,6 +488,11 @@ def test_hash_library_decides_and_needs_no_golden_images(pytester):
 
 def test_a_bad_hash_library_is_a_usage_error(pytester):
     make_project(pytester)
+    where = f"--golden-hash-library {pytester.path / 'lib.json'}"
+    messages = {"no such file": f"{where}: no such file (write one with --golden-generate-hash-library)",
+                "not a JSON hash library": f"{where}: not a JSON hash library: Expecting property name enclosed in "
+                                           "double quotes: line 1 column 2 (char 1)",
+                "64-digit sha256": f"{where}: must be one JSON object of golden key -> 64-digit sha256 hex"}
     for content, said in ((None, "no such file"), ("{not json", "not a JSON hash library"),
                           ('{"sphere": "abc"}', "64-digit sha256")):
         library = pytester.path / "lib.json"
@@ -497,6 +502,7 @@ def test_a_bad_hash_library_is_a_usage_error(pytester):
         result = run(pytester, "--golden-hash-library", library)
         assert result.ret == pytest.ExitCode.USAGE_ERROR
         result.stderr.fnmatch_lines([f"*--golden-hash-library *lib.json: *{said}*"])
+        assert [line for line in result.stderr.lines if line.strip()] == [f"ERROR: {messages[said]}"]
 
 
 def test_options_resolve_from_another_folder(pytester, monkeypatch):

@@ -217,6 +217,108 @@ def test_scene(golden_image):
     assert np.array_equal(read_image(pytester.path / "goldens" / "tri.png").data, expected)
 
 
+def test_the_default_names_are_the_documented_ones(pytester):
+    """diff.md, Names: the module and the test (`test_render.test_same`), a class between them, parametrized
+    ids sanitized (`test_img_1` for `test_img[1]`: what is not a letter, digit, `_`, `.` or `-` becomes one `_`,
+    none at either end), a second and third unnamed check adding `_1`, `_2`."""
+    pytester.makepyfile(test_render=IMAGE + """
+import pytest
+
+def test_same(golden_image):
+    golden_image.check(image())
+
+class TestA:
+    def test_x(self, golden_image):
+        golden_image.check(image())
+
+@pytest.mark.parametrize("i", [1, "a b/c", "x-1.5", "[q]"])
+def test_img(golden_image, i):
+    golden_image.check(image())
+
+def test_three(golden_image):
+    for value in (1, 2, 3):
+        golden_image.check(image(value))
+""")
+    assert failures(pytester, "--update-goldens") == {}
+    assert sorted(p.stem for p in (pytester.path / "goldens").glob("*.png")) == sorted([
+        "test_render.test_same", "test_render.TestA.test_x", "test_render.test_img_1", "test_render.test_img_a_b_c",
+        "test_render.test_img_x-1.5", "test_render.test_img_q", "test_render.test_three",
+        "test_render.test_three_1", "test_render.test_three_2"])
+
+
+def test_a_goldens_record_holds_the_documented_fields(pytester):
+    """diff.md, Records: NAME.json records the test, the tolerance, a sha256 of the file and pixel_sha256 of its
+    pixels, the time (`recorded_at`) and the environment (and the name, file and format it describes)."""
+    import hashlib
+
+    pytester.makepyfile(test_t=IMAGE + """
+def test_t(golden_image):
+    golden_image.check(image(), name="t")
+""")
+    assert failures(pytester, "--update-goldens") == {}
+    golden = pytester.path / "goldens" / "t.png"
+    meta = json.loads(golden.with_suffix(".json").read_text())
+    assert set(meta) == {"name", "file", "sha256", "pixel_sha256", "format", "test", "tolerance", "recorded_at",
+                         "environment"}
+    assert meta["sha256"] == hashlib.sha256(golden.read_bytes()).hexdigest()
+    assert re.fullmatch(r"[0-9a-f]{64}", meta["pixel_sha256"]) and meta["pixel_sha256"] != meta["sha256"]
+
+
+def test_ignore_takes_tuples_lists_and_strings_alike(pytester):
+    """diff.md: `ignore` a list of `(x, y, w, h)` or `"x,y,w,h"`: each form ignores the same rectangle (the one
+    changed pixel at 0,0 passes inside it, fails beside it) and is recorded the same."""
+    pytester.makepyfile(test_t=IMAGE + """
+import pathlib
+import numpy as np
+import pytest
+
+INSIDE = [(0, 0, 1, 1), [0, 0, 2, 1], "0,0,1,1", (np.int64(0), np.int16(0), 1, 3)]
+BESIDE = [(1, 0, 1, 1), [0, 1, 1, 1], "1,0,4,4"]
+
+@pytest.mark.parametrize("n", range(len(INSIDE) + len(BESIDE)))
+def test_rect(golden_image, n):
+    value = int((pathlib.Path(__file__).parent / "value.txt").read_text())
+    golden_image.check(image(value), name=f"g{n}", ignore=[(INSIDE + BESIDE)[n]])
+""")
+    (pytester.path / "value.txt").write_text("0")
+    assert failures(pytester, "--update-goldens") == {}
+    recorded = [json.loads((pytester.path / "goldens" / f"g{n}.json").read_text())["tolerance"]["ignore"]
+                for n in range(7)]
+    assert recorded == [["0,0,1,1"], ["0,0,2,1"], ["0,0,1,1"], ["0,0,1,3"], ["1,0,1,1"], ["0,1,1,1"], ["1,0,4,4"]]
+    (pytester.path / "value.txt").write_text("9")
+    failed = failures(pytester)
+    assert sorted(failed) == [f"test_t.py::test_rect[{n}]" for n in (4, 5, 6)], failed
+
+
+def test_each_size_and_precision_option_renders_as_its_cli_option(pytester):
+    """render_options' `width`, `height`, `samples` and `precision` are `--width` ... `--precision`: the image of a
+    check with each is the one renderer.render gives with that option (precision fp16 changes a lit sphere's
+    pixels, so its row can fail)."""
+    import renderer
+    from renderer.imagediff.io import read_image
+
+    (pytester.path / "ball.toml").write_text(
+        "[output]\nwidth = 16\nheight = 12\n[camera]\nprojection = 'perspective'\neye = [0, 0, 3]\n"
+        "target = [0, 0, 0]\nfov_y = 40\nnear = 0.5\nfar = 10\n[[lights]]\ntype = 'directional'\n"
+        "direction = [-0.3, -0.5, -1.0]\n[[materials]]\nname = 'm'\ndiffuse = [0.8, 0.4, 0.2]\n"
+        "specular = [0.5, 0.5, 0.5]\nshininess = 16\n[[objects]]\nmesh = 'sphere'\nsubdivisions = 10\n"
+        "material = 'm'\n")
+    options = {"width": {"width": 10}, "height": {"height": 7}, "samples": {"samples": 4},
+               "precision": {"precision": "fp16"}}
+    pytester.makepyfile(test_opts="import pytest\n\nOPTIONS = " + repr(options) + """
+
+@pytest.mark.parametrize("key", list(OPTIONS))
+def test_option(golden_image, key):
+    golden_image.check("ball.toml", name=key, render_options=OPTIONS[key])
+""")
+    assert failures(pytester, "--update-goldens") == {}
+    plain = renderer.render(pytester.path / "ball.toml")
+    for key, option in options.items():
+        expected = renderer.render(pytester.path / "ball.toml", **option)
+        assert np.array_equal(read_image(pytester.path / "goldens" / f"{key}.png").data, expected), key
+        assert expected.shape != plain.shape or not np.array_equal(expected, plain), key
+
+
 def test_an_environment_that_cannot_be_read_is_recorded_not_raised(monkeypatch):
     from renderer import environment
 
