@@ -277,7 +277,8 @@ def cmd_render(args) -> int:
             from .edges import edge_mask
 
             prepared = scene if sequence else details["prepared"]  # the render's geometry, not prepared again
-            write_png(edges_path, np.where(edge_mask(prepared)[..., None], 255, 0).astype(np.uint8).repeat(3, -1))
+            write_png(edges_path, np.where(edge_mask(prepared)[..., None], 255, 0).astype(np.uint8).repeat(3, -1),
+                      level)
     if args.explain:
         from .scene.variant import explain, explain_meshes
 

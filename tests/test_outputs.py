@@ -394,8 +394,8 @@ def test_the_non_finite_count_is_of_pixels_with_any_non_finite_channel(capsys):
 @pytest.mark.analytic
 def test_every_png_the_cli_writes_is_encoded_at_the_png_level(tmp_path, capsys):
     """cli.md: `--png-level N`, zlib level 0-9 of the PNGs, default 1: the image of one frame, each frame of a
-    sequence and the ids' PNG are the bytes the encoder gives at that level (levels 0 and 9 both differ from the
-    default's bytes)."""
+    sequence, the ids' PNG and the edge mask are the bytes the encoder gives at that level (levels 0 and 9 both
+    differ from the default's bytes)."""
     from renderer.output import DEFAULT_PNG_LEVEL, encode_png
 
     scene = ROOT / "scenes" / "cubes_perspective.toml"
@@ -406,13 +406,14 @@ def test_every_png_the_cli_writes_is_encoded_at_the_png_level(tmp_path, capsys):
         chosen = [] if level is None else ["--png-level", level]
         expected_level = DEFAULT_PNG_LEVEL if level is None else level
         code, _, err = run_cli(capsys, "render", scene, *size, *chosen, "-o", folder / "c.png", "--npy",
-                               folder / "c.npy", "--ids", folder / "i.png")
+                               folder / "c.npy", "--ids", folder / "i.png", "--edges", folder / "e.png")
         assert code == 0, err
         code, _, err = run_cli(capsys, "render", scene, *size, *chosen, "--frames", 3, "--orbit", 90, "-o",
                                folder / "f_%d.png", "--npy", folder / "f_%d.npy")
         assert code == 0, err
         written = {"c": np.load(folder / "c.npy"), **{f"f_{i}": np.load(folder / f"f_{i}.npy") for i in range(3)},
-                   "i": np.array(Image.open(folder / "i.png")).astype(np.uint16)[..., None]}
+                   "i": np.array(Image.open(folder / "i.png")).astype(np.uint16)[..., None],
+                   "e": np.array(Image.open(folder / "e.png"))}
         for name, levels in written.items():
             assert (folder / f"{name}.png").read_bytes() == encode_png(levels, expected_level), (level, name)
             if expected_level != DEFAULT_PNG_LEVEL:
