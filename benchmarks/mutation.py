@@ -67,9 +67,10 @@ MODULES = {
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }
 
-# Mutants with no observable change, by module: (text of the mutated line after the change, reason).
+# Mutants with no observable change, by module: (text of the mutated line after the change, reason), or
+# ((that text, a line the mutant's diff must also hold), reason) for a line that occurs in several places.
 # A mutant is counted equivalent only when its mutated line matches one of these exactly.
-EQUIVALENT: dict[str, list[tuple[str, str]]] = {
+EQUIVALENT: dict[str, list[tuple[str | tuple[str, str], str]]] = {
     "atomic": [('parent = dest.parent if str(dest.parent) else Path("XX.XX")',
                 "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead")],
     "files": [
@@ -178,6 +179,11 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('batch.finish(job, {"status": "error", "error": bundle.error, "XXworkerXX": None, "seconds": 0.0})',
          "finish reads the result's worker with result.get(\"worker\"), None when the key is absent as when it "
          "is None; only a compared result's worker is indexed, and a job refused before running has none"),
+        ("origins: dict = None  # override key path -> (SPEC file, line) that set it",
+         "every Job is made by spec._expand, which passes origins: the default is never used"),
+        (("break", "text = self.store[digest].decode(\"utf-8\", errors=\"replace\")"),
+         "in the include walk only the user's shader itself can lack a stored text (every include is pushed only "
+         "once _add has stored it), and it is then the one pending entry: break and continue both end the walk"),
     ],
     "edges": [
         ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",
@@ -245,7 +251,11 @@ def _equivalence(name: str, diff: str) -> str | None:
     if annotation_only(diff):
         return "only an annotation changes: a string nothing evaluates (from __future__ import annotations)"
     changed = mutated_line(diff)
-    return next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+    for entry, why in EQUIVALENT.get(name, []):
+        text, context = (entry, None) if isinstance(entry, str) else entry
+        if text == changed and (context is None or context in diff):
+            return why
+    return None
 
 
 def mutated_line(diff: str) -> str:

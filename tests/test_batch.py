@@ -8,6 +8,7 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -179,11 +180,21 @@ def read_png(path: Path) -> np.ndarray:
 
 
 def check_records(out: Path, records: list[dict]):
+    """Each record's fields as batch.md's table has them: the PNG's sha256, the error line, the job's seconds on
+    its worker (a job refused before it ran spent none), its attempts, the inputs' digest."""
     for record in records:
+        assert record["status"] in ("ok", "error"), record
+        assert isinstance(record["seconds"], float) and record["seconds"] >= 0, record
+        assert record["attempts"] >= 1 and isinstance(record["lost_workers"], list), record
+        # A job whose scene could not be read has no inputs to digest.
+        assert re.fullmatch(r"[0-9a-f]{64}" if record["status"] == "ok" else r"([0-9a-f]{64})?",
+                            record["inputs_sha256"]), record
         if record["status"] == "ok":
             data = (out / record["output"]).read_bytes()
             assert hashlib.sha256(data).hexdigest() == record["sha256"]
-            assert record["error"] is None and record["worker"]
+            assert record["error"] is None and record["worker"] and record["seconds"] > 0
+        else:
+            assert record["error"].startswith("error: ") and record["output"] is None and record["sha256"] is None
 
 
 # ------------------------------------------------------------------ the SPEC
@@ -657,12 +668,42 @@ def test_renderer_batch_from_python_returns_the_records_with_the_images(tmp_path
     assert records[2]["error"] == (f"error: {shown_path(__file__)}:{line}: materials[0].shininess: must be >= 0.0, "
                                    "got -1.0")
     Path("spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\nsamples = 4\n')
-    kept = renderer.batch("spec.toml", tmp_path / "out", workers=1)
+    kept = renderer.batch("spec.toml", tmp_path / "out", workers=1, compare=True)  # each option as batch's own
     assert kept[0]["path"] == str((tmp_path / "out" / "sphere.png").resolve()) and "image" not in kept[0]
+    assert kept[0]["equivalent"] is True and "color" in kept[0]["compare"]["stages"]
+    again = renderer.batch("spec.toml", tmp_path / "out", workers=1, resume=True)
+    assert again[0]["skipped"] is True and again[0]["sha256"] == kept[0]["sha256"]
     with pytest.raises(renderer.InputError, match=r"unexpected keyword argument 'wokers' \(did you mean 'workers'"):
         renderer.batch("spec.toml", wokers=1)
     with pytest.raises(renderer.InputError, match=r"jobs\[0\]\.swep: unknown key \(did you mean 'sweep'"):
         renderer.batch([{"scene": b, "swep": {}}])
+
+
+def test_the_size_options_apply_to_every_job_and_win_over_the_specs_set(tmp_path, monkeypatch, capsys):
+    """cli.md: `--width`, `--height` and `--samples` are taken by `batch`, where they apply to every job and win
+    over the SPEC's `set`; renderer.batch's keywords of the same names do the same. Each job's record holds them
+    in `set`, and its PNG is the render with them."""
+    import renderer
+    from renderer.imagediff.io import read_image
+
+    monkeypatch.chdir(make_project(tmp_path))
+    Path("spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\n'
+                                 '[[jobs]]\nscene = "scenes/sphere.toml"\nname = "set"\n'
+                                 'set = { "output.width" = 8, "output.samples" = 1, "materials.0.shininess" = 4.0 }\n')
+    code, _, err = cli(["batch", "spec.toml", "-o", "out", "--workers", "1", "--width", "12", "--height", "10",
+                        "--samples", "4"], capsys)
+    assert code == 0, err
+    size = {"output.width": 12, "output.height": 10, "output.samples": 4}
+    records = json.loads(Path("out/batch.json").read_text())["jobs"]
+    from_python = renderer.batch("spec.toml", workers=1, width=12, height=10, samples=4)
+    for record, python_record in zip(records, from_python, strict=True):
+        assert {key: record["set"][key] for key in size} == size, record["set"]
+        assert python_record["set"] == record["set"]
+        expected = renderer.render("scenes/sphere.toml", overrides=record["set"])
+        assert expected.shape == (10, 12, 4)
+        assert np.array_equal(read_image(Path("out") / record["output"]).data, expected)
+        assert np.array_equal(python_record["image"], expected)
+    assert records[1]["set"]["materials.0.shininess"] == 4.0
 
 
 def test_the_terminal_shows_the_bar_the_dashboard_line_and_no_dask_warnings(tmp_path, monkeypatch, capsys):
