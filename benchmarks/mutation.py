@@ -181,6 +181,9 @@ EQUIVALENT: dict[str, list[tuple[str | tuple[str, str], str]]] = {
          "is None; only a compared result's worker is indexed, and a job refused before running has none"),
         ("origins: dict = None  # override key path -> (SPEC file, line) that set it",
          "every Job is made by spec._expand, which passes origins: the default is never used"),
+        ('future = client.submit(run_job, task, files, key=f"XX{topic}-{job.index}XX", pure=False)',
+         "a task's key is private to the batch: unique either way (the topic is the batch's, the index the job's), "
+         "and read back only through future.key, the map's own"),
         (("break", "text = self.store[digest].decode(\"utf-8\", errors=\"replace\")"),
          "in the include walk only the user's shader itself can lack a stored text (every include is pushed only "
          "once _add has stored it), and it is then the one pending entry: break and continue both end the walk"),

@@ -102,6 +102,30 @@ def test_values_that_read_the_same_number_the_jobs_at_one_width(spec):
     assert [j.id for j in jobs] == [f"s_{n:02d}" for n in range(11)]
 
 
+def test_a_misspelled_output_names_the_one_meant(spec):
+    """cli.md: a misspelled choice names the closest one. Each of a job's outputs, misspelled by one edit (a
+    letter added, dropped, changed, two swapped; drawn with a fresh seed), is refused at its line with the
+    outputs there are and the one it misspells."""
+    import random
+    import string
+
+    from renderer.outputs import OUTPUT_FILES
+
+    seed = random.getrandbits(32)
+    rng = random.Random(seed)
+    for name in OUTPUT_FILES:
+        for _ in range(4):
+            i = rng.randrange(len(name))
+            letter = rng.choice(string.ascii_lowercase)
+            typo = rng.choice([name[:i] + letter + name[i:], name[:i] + name[i + 1:], name[:i] + letter + name[i + 1:],
+                               name[:i] + name[i + 1:i + 2] + name[i] + name[i + 2:]])
+            if typo in OUTPUT_FILES:
+                continue
+            path = spec(f'[[jobs]]\nscene = "s.toml"\noutputs = ["{typo}"]\n')
+            assert refusal(path) == (f"{path}:3: jobs[0].outputs[0]: '{typo}' is not one of "
+                                     f"{', '.join(OUTPUT_FILES)} (did you mean '{name}'?)"), seed
+
+
 def test_a_spec_that_is_not_there_is_named(tmp_path):
     missing = tmp_path / "nope.toml"
     assert refusal(missing) == f"{missing}: SPEC file not found"
@@ -158,6 +182,36 @@ def test_batch_json_says_incomplete_until_the_last_job_is_in(spec, tmp_path, mon
     assert during and all(s["complete"] is False for s in during) and during[0]["pending"] == 2
     assert "complete" not in final and final["pending"] == 0 and final["ok"] == 3
 
+
+
+def test_an_interrupted_batch_leaves_the_jobs_done_and_the_time_so_far(spec, tmp_path, monkeypatch):
+    # docs/batch.md, "Streaming": an interrupted batch (Ctrl-C) leaves a batch.json of the jobs done, with
+    # "complete": false in its summary, whose seconds are the batch's wall time up to then.
+    import time
+
+    import renderer
+    from renderer.batching import run
+
+    written = []
+    real = run.write_bytes_atomic
+
+    def interrupted_at_the_second_png(path, data):
+        if written:
+            raise KeyboardInterrupt
+        written.append(path)
+        return real(path, data)
+
+    monkeypatch.setattr(run, "write_bytes_atomic", interrupted_at_the_second_png)
+    path = spec('[[jobs]]\nscene = "s.toml"\nsweep = { "output.width" = [4, 5, 6] }\n')
+    start = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        renderer.batch(str(path), tmp_path / "out", workers=1, validation=VALIDATION)
+    elapsed = time.perf_counter() - start
+    left = json.loads((tmp_path / "out" / "batch.json").read_text())
+    assert [r["id"] for r in left["jobs"]] == [Path(written[0]).stem] and left["jobs"][0]["status"] == "ok"
+    summary = left["summary"]
+    assert summary["complete"] is False and (summary["jobs"], summary["ok"], summary["pending"]) == (3, 1, 2)
+    assert 0 < summary["seconds"] <= elapsed
 
 
 def test_every_file_a_batch_writes_is_written_atomically(spec, tmp_path, monkeypatch):
