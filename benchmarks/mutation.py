@@ -86,6 +86,9 @@ EQUIVALENT: dict[str, list[tuple[str | tuple[str, str], str]]] = {
            "is also seen by the files' signatures)")
           for timing in ("debounce=101, step=20, rust_timeout=250,", "debounce=100, step=21, rust_timeout=250,",
                          "debounce=100, step=20, rust_timeout=251,")),
+        ('return parse_seconds(text, "XX--timeoutXX")',
+         "the name only words the InputError, which _seconds replaces by argparse's own message; it is not the "
+         "environment variable's either way, so the error's file is the command line's"),
         ("if path % 1 == path % 3:",
          "a %-conversion of an int either shows the number (1, 2 and 3 all differ) or drops it (%.0s: all equal)"),
     ],
