@@ -1,6 +1,6 @@
 """The command line's documented defaults and bounds, each read from docs/cli.md and checked against what the
 options do (tier: unit): --timeout and RENDERER_TIMEOUT, a bare -D NAME, --png-level, the size options,
---backend, the SPIR-V cache's cap and folder, the sequence options' bounds."""
+--backend, the SPIR-V cache's cap and folder, the sequence options' bounds, RENDERER_DEBUG and numpy's warnings."""
 
 from __future__ import annotations
 
@@ -200,3 +200,22 @@ def test_the_sequence_options_at_their_documented_bounds(tmp_path):
     assert verdict("--frames", "1", "--orbit", "0") == "ok"  # no turn: a single frame is fine
     for orbit in ("nan", "inf", "-inf"):
         assert verdict("--frames", "4", f"--orbit={orbit}").startswith("command line: --orbit: must be a finite number")
+
+
+@pytest.mark.parametrize("debug", [None, "1"])
+def test_numpys_runtime_warnings_reach_stderr_only_with_renderer_debug(debug):
+    """reliability.md: numpy's RuntimeWarnings stay off stderr; `RENDERER_DEBUG=1` shows them. A command that
+    overflows float32 (info, replaced for the test) run as `renderer` runs, in a process of its own."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np\nfrom renderer import cli\n"
+            "cli.cmd_info = lambda args: int(np.float32(3e38) * np.float32(10) < 0)\n"
+            "sys.exit(cli.main(['info']))\n")
+    env = {k: v for k, v in os.environ.items() if k != "RENDERER_DEBUG"} | ({"RENDERER_DEBUG": debug} if debug else {})
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    assert done.returncode == 0, done.stderr
+    if debug:
+        assert "RuntimeWarning: overflow encountered in" in done.stderr
+    else:
+        assert done.stderr == ""
