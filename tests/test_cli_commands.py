@@ -297,6 +297,61 @@ def test_watch_count_renders_that_many_times_and_reports_each(capsys, scene, tmp
     assert out.is_file()
 
 
+def test_watch_names_the_custom_shaders_of_each_pipeline(capsys, tmp_path):
+    """cli.md: watch prints the pipeline variant of each render; a pipeline of custom shaders is named by them."""
+    (tmp_path / "m.vert").write_text("void main() { gl_Position = vec4(position.xy / vec2(12.0, 8.0) - 1.0, "
+                                     "0.5, 1.0); world_position = position; world_normal = vec3(0.0, 0.0, 1.0); "
+                                     "vertex_color = vec4(1.0); }\n")
+    (tmp_path / "m.frag").write_text("void main() { out_color = vec4(0.25, 0.5, 1.0, 1.0); }\n")
+    scene = tmp_path / "tri.toml"
+    scene.write_text(SCENE.format(red=0.25) + 'vertex = "m.vert"\nfragment = "m.frag"\n')
+    out = tmp_path / "o.png"
+    code, text, err = main(capsys, "watch", scene, "-o", out, "--count", "1")
+    assert code == 0 and err == "", err
+    summary = r"\w+ m\.vert m\.frag triangle_list lights=\d+ specular=(True|False)"
+    assert re.fullmatch(rf"rendered {re.escape(str(out))} in \d+ ms  \[{summary}\]", text.strip()), text
+
+
+def test_every_command_that_takes_driver_selects_it_before_anything_else(capsys, tmp_path):
+    """cli.md: `--driver` (render, watch, compare, bench, info, batch, calibrate) chooses the driver; an unknown
+    one is one line and exit 2 before the command reads anything (the scene and the SPEC named here do not
+    exist)."""
+    commands = cli.build_parser(None)._subparsers._group_actions[0].choices
+    taking = {name for name, sub in commands.items() if any("--driver" in a.option_strings for a in sub._actions)}
+    listed = re.search(r"`--driver system\|mesa-25\.0\|ICD\.json` \(([^)]+)\)", (ROOT / "docs" / "cli.md").read_text())
+    assert taking == set(listed.group(1).split(", ")) == {"render", "watch", "compare", "bench", "info", "batch",
+                                                          "calibrate"}
+    missing = tmp_path / "none.toml"
+    argv = {"render": [missing, "-o", tmp_path / "o.png"], "watch": [missing, "-o", tmp_path / "o.png"],
+            "compare": [missing], "bench": [], "info": [], "batch": [missing, "-o", tmp_path / "out"],
+            "calibrate": ["--json", tmp_path / "o.json"]}
+    for name in sorted(taking):
+        code, out, err = main(capsys, name, *argv[name], "--driver", "no-such-driver")
+        assert (code, out) == (2, ""), (name, err)
+        assert err.startswith("error: command line: --driver: 'no-such-driver' is neither a driver name"), (name, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(("command", "option", "name", "said"), [
+    ("render", "-o", "o.jpg", "only .png output is supported (use --npy for raw values)"),
+    ("render", "--npy", "o.png", "the file name must end in .npy"),
+    ("render", "--edges", "e.npy", "only .png output is supported (use --npy for raw values)"),
+    ("watch", "-o", "o.jpg", "only .png output is supported (use --npy for raw values)"),
+    ("watch", "-o", "nowhere/o.png", "directory {dir}/nowhere does not exist"),
+    ("compare", "--report", "r.txt", "the file name must end in .json"),
+    ("compare", "--diff", "d.npy", "only .png output is supported (use --npy for raw values)"),
+])
+def test_an_output_refused_is_named_by_its_option(capsys, scene, tmp_path, command, option, name, said):
+    """cli.md: bad input is one line naming the key, here the option and the path given to it; nothing is
+    written."""
+    extra = ["-o", tmp_path / "ok.png"] if command == "render" and option != "-o" else []
+    extra += ["--count", "1"] if command == "watch" else []  # an output let through: one render, not forever
+    path = tmp_path / name
+    code, out, err = main(capsys, command, scene, *extra, option, path)
+    assert (code, err) == (2, f"error: {option} {path}: {said.format(dir=tmp_path)}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tri.toml"]
+
+
 MESH = "v 0 0 0.5\nv 24 0 0.5\nv 0 16 0.5\nf 1 2 3\n"
 
 
