@@ -71,9 +71,10 @@ MODULES = {
                                          "tests/test_cli_commands.py::test_the_interface_is_the_recorded_one"]),
 }
 
-# Mutants with no observable change, by module: (text of the mutated line after the change, reason).
+# Mutants with no observable change, by module: (text of the mutated line after the change, reason), or
+# ((that text, a line the mutant's diff must also hold), reason) for a line that occurs in several places.
 # A mutant is counted equivalent only when its mutated line matches one of these exactly.
-EQUIVALENT: dict[str, list[tuple[str, str]]] = {
+EQUIVALENT: dict[str, list[tuple[str | tuple[str, str], str]]] = {
     "atomic": [('parent = dest.parent if str(dest.parent) else Path("XX.XX")',
                 "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead")],
     "files": [
@@ -89,6 +90,9 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
            "is also seen by the files' signatures)")
           for timing in ("debounce=101, step=20, rust_timeout=250,", "debounce=100, step=21, rust_timeout=250,",
                          "debounce=100, step=20, rust_timeout=251,")),
+        ('return parse_seconds(text, "XX--timeoutXX")',
+         "the name only words the InputError, which _seconds replaces by argparse's own message; it is not the "
+         "environment variable's either way, so the error's file is the command line's"),
         ("if path % 1 == path % 3:",
          "a %-conversion of an int either shows the number (1, 2 and 3 all differ) or drops it (%.0s: all equal)"),
     ],
@@ -101,6 +105,13 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
          "given in __init__ is never read"),
         ('records.sort(key=lambda r: (r.get("status") not in ("failed", "missing", "error"), r.get("nodeid", "XXXX"),',
          "every record has its nodeid (_record writes it): the default is never used"),
+        ("self._state.names[target] = None",
+         "the process's map of claimed names only spares re-reading the claim file, which holds the same nodeid: "
+         "with no owner in the map the claim file is read and a clash or a rerun told apart by it, with the same "
+         "message"),
+        ('if r.get("pixel_sha256") or r.get("status") != "error"}',
+         "only an error is recorded before the check's image is hashed (_check sets _pixel_hash before any other "
+         "status can be recorded): a record that is not an error always has its pixel_sha256"),
     ],
     "imagediff": [
         ("rows = max(1, (1 << 21) // width)",
@@ -215,6 +226,14 @@ EQUIVALENT: dict[str, list[tuple[str, str]]] = {
         ('batch.finish(job, {"status": "error", "error": bundle.error, "XXworkerXX": None, "seconds": 0.0})',
          "finish reads the result's worker with result.get(\"worker\"), None when the key is absent as when it "
          "is None; only a compared result's worker is indexed, and a job refused before running has none"),
+        ("origins: dict = None  # override key path -> (SPEC file, line) that set it",
+         "every Job is made by spec._expand, which passes origins: the default is never used"),
+        ('future = client.submit(run_job, task, files, key=f"XX{topic}-{job.index}XX", pure=False)',
+         "a task's key is private to the batch: unique either way (the topic is the batch's, the index the job's), "
+         "and read back only through future.key, the map's own"),
+        (("break", "text = self.store[digest].decode(\"utf-8\", errors=\"replace\")"),
+         "in the include walk only the user's shader itself can lack a stored text (every include is pushed only "
+         "once _add has stored it), and it is then the one pending entry: break and continue both end the walk"),
     ],
     "edges": [
         ("t = np.clip(np.where(length2 > 0, (px * d[seg, 0] + py * d[seg, 1]) / length2, 1.0), 0, 1)",
@@ -282,7 +301,11 @@ def _equivalence(name: str, diff: str) -> str | None:
     if annotation_only(diff):
         return "only an annotation changes: a string nothing evaluates (from __future__ import annotations)"
     changed = mutated_line(diff)
-    return next((why for text, why in EQUIVALENT.get(name, []) if text == changed), None)
+    for entry, why in EQUIVALENT.get(name, []):
+        text, context = (entry, None) if isinstance(entry, str) else entry
+        if text == changed and (context is None or context in diff):
+            return why
+    return None
 
 
 def mutated_line(diff: str) -> str:

@@ -8,6 +8,7 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -179,11 +180,21 @@ def read_png(path: Path) -> np.ndarray:
 
 
 def check_records(out: Path, records: list[dict]):
+    """Each record's fields as batch.md's table has them: the PNG's sha256, the error line, the job's seconds on
+    its worker (a job refused before it ran spent none), its attempts, the inputs' digest."""
     for record in records:
+        assert record["status"] in ("ok", "error"), record
+        assert isinstance(record["seconds"], float) and record["seconds"] >= 0, record
+        assert record["attempts"] >= 1 and isinstance(record["lost_workers"], list), record
+        # A job whose scene could not be read has no inputs to digest.
+        assert re.fullmatch(r"[0-9a-f]{64}" if record["status"] == "ok" else r"([0-9a-f]{64})?",
+                            record["inputs_sha256"]), record
         if record["status"] == "ok":
             data = (out / record["output"]).read_bytes()
             assert hashlib.sha256(data).hexdigest() == record["sha256"]
-            assert record["error"] is None and record["worker"]
+            assert record["error"] is None and record["worker"] and record["seconds"] > 0
+        else:
+            assert record["error"].startswith("error: ") and record["output"] is None and record["sha256"] is None
 
 
 # ------------------------------------------------------------------ the SPEC
@@ -494,9 +505,32 @@ def test_real_cluster_batch_with_compare(tmp_path, monkeypatch, capsys):
                                  'set = { "output.samples" = 3 }\n'
                                  '[[jobs]]\nscene = "scenes/sphere.toml"\nname = "fp64"\n'
                                  'set = { "render.precision" = "fp64" }\n')
+    # batch.md: exit 0 when every job is ok and equivalent, 1 when one is not equivalent though all are ok.
+    (tmp_path / "p" / "scenes" / "shaders" / "flat.frag").write_text("void main() { out_color = vec4(0.25, 0.5, "
+                                                                   "BLUE, 1.0); }\n")
+    (tmp_path / "p" / "scenes" / "shaders" / "flat_twin.py").write_text(
+        "import numpy as np\n\n\ndef fragment(u, varyings, *, key, defines):  # BLUE as the scene has it\n"
+        "    return np.tile(np.array([0.25, 0.5, 0.75, 1.0], np.float32), (len(varyings['world_position']), 1))\n")
+    Path("scenes/flat.toml").write_text(SPHERE.replace('material = "m"', 'fragment = "shaders/flat.frag"\n'
+                                                       'twin = "shaders/flat_twin.py"')
+                                        + "[shaders]\ndefines = { BLUE = 0.75 }\n")
+    Path("equal.toml").write_text('[[jobs]]\nscene = "scenes/flat.toml"\n')
+    Path("unequal.toml").write_text('[[jobs]]\nscene = "scenes/flat.toml"\n[[jobs]]\nscene = "scenes/flat.toml"\n'
+                                    'name = "bluer"\ndefines = { BLUE = 1.0 }\n')
     with dask_cluster(tmp_path / "cluster") as (address, workers):
         code, out, err = cli(["batch", "spec.toml", "-o", "out", "--scheduler", address, "--compare"]
                              + (["--validation"] if VALIDATION else []), capsys)
+        verdicts = {}
+        for spec in ("equal", "unequal"):
+            verdicts[spec] = cli(["batch", f"{spec}.toml", "-o", spec, "--scheduler", address, "--compare"], capsys)
+    for spec, (want_code, want) in {"equal": (0, {"flat": True}),
+                                    "unequal": (1, {"flat": True, "bluer": False})}.items():
+        summary = json.loads(Path(spec, "batch.json").read_text())
+        assert verdicts[spec][0] == want_code, verdicts[spec][2]
+        assert {r["id"]: (r["status"], r["equivalent"]) for r in summary["jobs"]} == {
+            name: ("ok", same) for name, same in want.items()}
+        assert (summary["summary"]["failed"], summary["summary"]["equivalent"],
+                summary["summary"]["not_equivalent"]) == (0, sum(want.values()), len(want) - sum(want.values()))
     assert code == 1, err
     batch = json.loads(Path("out/batch.json").read_text())
     records = {r["id"]: r for r in batch["jobs"]}
@@ -634,12 +668,42 @@ def test_renderer_batch_from_python_returns_the_records_with_the_images(tmp_path
     assert records[2]["error"] == (f"error: {shown_path(__file__)}:{line}: materials[0].shininess: must be >= 0.0, "
                                    "got -1.0")
     Path("spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\nsamples = 4\n')
-    kept = renderer.batch("spec.toml", tmp_path / "out", workers=1)
+    kept = renderer.batch("spec.toml", tmp_path / "out", workers=1, compare=True)  # each option as batch's own
     assert kept[0]["path"] == str((tmp_path / "out" / "sphere.png").resolve()) and "image" not in kept[0]
+    assert kept[0]["equivalent"] is True and "color" in kept[0]["compare"]["stages"]
+    again = renderer.batch("spec.toml", tmp_path / "out", workers=1, resume=True)
+    assert again[0]["skipped"] is True and again[0]["sha256"] == kept[0]["sha256"]
     with pytest.raises(renderer.InputError, match=r"unexpected keyword argument 'wokers' \(did you mean 'workers'"):
         renderer.batch("spec.toml", wokers=1)
     with pytest.raises(renderer.InputError, match=r"jobs\[0\]\.swep: unknown key \(did you mean 'sweep'"):
         renderer.batch([{"scene": b, "swep": {}}])
+
+
+def test_the_size_options_apply_to_every_job_and_win_over_the_specs_set(tmp_path, monkeypatch, capsys):
+    """cli.md: `--width`, `--height` and `--samples` are taken by `batch`, where they apply to every job and win
+    over the SPEC's `set`; renderer.batch's keywords of the same names do the same. Each job's record holds them
+    in `set`, and its PNG is the render with them."""
+    import renderer
+    from renderer.imagediff.io import read_image
+
+    monkeypatch.chdir(make_project(tmp_path))
+    Path("spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\n'
+                                 '[[jobs]]\nscene = "scenes/sphere.toml"\nname = "set"\n'
+                                 'set = { "output.width" = 8, "output.samples" = 1, "materials.0.shininess" = 4.0 }\n')
+    code, _, err = cli(["batch", "spec.toml", "-o", "out", "--workers", "1", "--width", "12", "--height", "10",
+                        "--samples", "4"], capsys)
+    assert code == 0, err
+    size = {"output.width": 12, "output.height": 10, "output.samples": 4}
+    records = json.loads(Path("out/batch.json").read_text())["jobs"]
+    from_python = renderer.batch("spec.toml", workers=1, width=12, height=10, samples=4)
+    for record, python_record in zip(records, from_python, strict=True):
+        assert {key: record["set"][key] for key in size} == size, record["set"]
+        assert python_record["set"] == record["set"]
+        expected = renderer.render("scenes/sphere.toml", overrides=record["set"])
+        assert expected.shape == (10, 12, 4)
+        assert np.array_equal(read_image(Path("out") / record["output"]).data, expected)
+        assert np.array_equal(python_record["image"], expected)
+    assert records[1]["set"]["materials.0.shininess"] == 4.0
 
 
 def test_the_terminal_shows_the_bar_the_dashboard_line_and_no_dask_warnings(tmp_path, monkeypatch, capsys):
