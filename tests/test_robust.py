@@ -738,3 +738,23 @@ shading = "gouraud"
     finally:
         held.destroy()
     assert len(vulkan.pipelines) <= 3
+
+
+@pytest.mark.parametrize("suffix, text", [
+    (".stl", "solid t\nfacet normal 0 0 1\nouter loop\nvertex inf 0 0\nvertex 0 1 0\nvertex 0 0 inf\n"
+             "endloop\nendfacet\nendsolid t\n"),
+    (".obj", "v inf 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\n"),
+])
+def test_a_mesh_file_with_infinite_vertices_is_refused_without_a_warning(tmp_path, suffix, text):
+    """The refusal names the non-finite positions (README: one clear error), and trimesh's arithmetic on them
+    while reading (an STL's face normals) prints no numpy warning to an API user's stderr on the way."""
+    import warnings
+
+    from renderer.scene.meshes import MeshFileError, load_mesh_file
+
+    path = tmp_path / f"inf{suffix}"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MeshFileError, match="has NaN or Inf vertex positions"):
+            load_mesh_file(path)

@@ -248,9 +248,11 @@ def load_mesh_file(path: Path) -> Mesh:
     import trimesh  # noqa: PLC0415 - heavy import, only for scenes that use mesh files
 
     try:
-        # process=False keeps the file's vertices as written; merging would change normals.
-        loaded = trimesh.load(_mesh_source(path), file_type=path.suffix.lower()[1:], process=False,
-                              skip_materials=True)
+        # process=False keeps the file's vertices as written; merging would change normals. trimesh's
+        # own arithmetic on a file's infinities (an STL's face normals) must not warn: they are refused below.
+        with np.errstate(all="ignore"):
+            loaded = trimesh.load(_mesh_source(path), file_type=path.suffix.lower()[1:], process=False,
+                                  skip_materials=True)
         if isinstance(loaded, trimesh.Scene):  # several objects in one file: draw them as one mesh
             parts = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
             loaded = trimesh.util.concatenate(parts) if parts else None
