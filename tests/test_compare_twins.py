@@ -231,8 +231,8 @@ def test_an_output_that_does_not_depend_on_the_builtin_gets_no_budget(vulkan, mo
     assert vertex.causes["unknown"].max_diff > 0
 
 
-def test_the_wobble_twin_with_world_normal_one_ulp_high_is_not_equivalent(vulkan, monkeypatch):
-    """world_normal does not depend on the wobble's sin: no budget, however close."""
+def _wobble_world_normal_one_ulp_high(monkeypatch):
+    """Make the wobble twin's world_normal (which no sin moves) one float32 ulp high at every vertex."""
     from reference import shaders
 
     twin_globals = vars(shaders.twin_module(ROOT / "scenes" / "shaders" / "wobble_twin.py"))
@@ -244,6 +244,11 @@ def test_the_wobble_twin_with_world_normal_one_ulp_high_is_not_equivalent(vulkan
         return out | {"world_normal": np.nextafter(normal, np.asarray(np.inf, normal.dtype))}
 
     monkeypatch.setitem(twin_globals, "vertex", one_ulp_high)
+
+
+def test_the_wobble_twin_with_world_normal_one_ulp_high_is_not_equivalent(vulkan, monkeypatch):
+    """world_normal does not depend on the wobble's sin: no budget, however close."""
+    _wobble_world_normal_one_ulp_high(monkeypatch)
     result = compare_scene(_wobble(), vulkan)
     assert not result.equivalent, result.table()
     vertex = result.stages["vertex"]
@@ -338,18 +343,8 @@ def test_a_vertex_whose_unmoved_output_differs_gets_no_witness(vulkan, monkeypat
     """The twin's sin 1 ulp off (a witness reproduces gl_Position and world_position) and world_normal,
     which no sin moves, 1 ulp high: the vertex's differences are all unknown, the witnessed ones too (an
     element without budget is never explained, so neither is the vertex it belongs to)."""
-    from reference import shaders
-
     _wobble_sin_ulps(monkeypatch, 1)
-    twin_globals = vars(shaders.twin_module(ROOT / "scenes" / "shaders" / "wobble_twin.py"))
-    real = twin_globals["vertex"]
-
-    def normal_one_ulp_high(u, attributes, **kwargs):
-        out = real(u, attributes, **kwargs)
-        normal = np.asarray(out["world_normal"])
-        return out | {"world_normal": np.nextafter(normal, np.asarray(np.inf, normal.dtype))}
-
-    monkeypatch.setitem(twin_globals, "vertex", normal_one_ulp_high)
+    _wobble_world_normal_one_ulp_high(monkeypatch)
     result = compare_scene(_wobble(), vulkan)
     vertex = result.stages["vertex"]
     assert not result.equivalent and vertex.count("built-in precision") == 0, result.table()
