@@ -78,6 +78,9 @@ def describe(record: dict) -> str:
     if record.get("status") != "ok":
         return record.get("error") or "failed"
     parts = [f"{stage} {m} mismatches ({u} unknown, of {e})" for stage, (e, m, u) in stage_rows(record).items() if m]
+    written = record.get("compare", {}).get("written_image_pixels_differ", 0)
+    if written:
+        parts.append(f"the written image differs from the judged capture frame at {written} pixels")
     return "; ".join(parts) or "equivalent"
 
 

@@ -546,6 +546,7 @@ def test_real_cluster_batch_with_compare(tmp_path, monkeypatch, capsys):
         assert record["status"] == "ok" and record["worker"] in worker_addresses
         assert np.array_equal(read_png(Path("out") / record["output"]), sequential_image(record))
         assert record["equivalent"] is True and "color" in record["compare"]["stages"]
+        assert record["compare"]["written_image_pixels_differ"] == 0
     assert batch["summary"]["equivalent"] == 3 and set(batch["summary"]["environments"]) <= worker_addresses
 
 
@@ -723,3 +724,34 @@ def test_the_terminal_shows_the_bar_the_dashboard_line_and_no_dask_warnings(tmp_
     assert "INFO" in Path("out/dask.log").read_text()  # what Dask said went to the log
     code, out, err = cli(["batch", "spec.toml", "-o", "out2", "--workers", "1", "--no-progress"], capsys)
     assert code == 0 and err == "", err
+
+
+@pytest.mark.unit
+def test_a_compared_job_is_equivalent_only_if_its_written_image_is_the_judged_one(monkeypatch):
+    """compare judges its capture frame; a written image that differs from it (here by two pixels, one of
+    them a NaN against a number) makes the job not equivalent, however the stages came out."""
+    from renderer import equivalence
+    from renderer.batching import worker
+
+    judged = np.zeros((4, 5, 4), np.float32)
+    judged[0, 0] = np.nan
+
+    class Verdict:
+        equivalent, vulkan_image = True, judged
+
+        def report(self):
+            return {"equivalent": True, "stages": {}}
+
+    class Renderer:
+        validation_messages = []
+        ctx = type("Ctx", (), {"validation": False})()
+
+    monkeypatch.setattr(equivalence, "compare_scene", lambda scene, renderer: Verdict())
+    monkeypatch.setattr(worker._local, "compare_renderer", Renderer(), raising=False)
+    same = worker._compare(None, False, judged.copy())
+    assert same["equivalent"] is True and same["compare"]["written_image_pixels_differ"] == 0
+    written = judged.copy()
+    written[0, 0, 2], written[3, 4, 1] = 0.0, 1.0
+    other = worker._compare(None, False, written)
+    assert other["equivalent"] is False and other["compare"]["written_image_pixels_differ"] == 2
+    assert worker._compare(None, False, np.zeros((4, 4, 4), np.float32))["compare"]["written_image_pixels_differ"] == 16

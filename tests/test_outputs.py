@@ -487,3 +487,61 @@ def test_the_api_docs_example_runs_as_written_and_matches_the_reference(monkeypa
         assert np.array_equal(out["depth"].view(np.uint32), ref["depth"].view(np.uint32)), frame
         assert np.array_equal(out["object_id"], ref["object_id"]), frame
     assert len({out["object_id"].tobytes() for out in frames}) > 1  # the camera moved
+
+
+def _fans(rng: np.random.Generator) -> renderer.SceneBuilder:
+    """Triangle fans of 4 to 7 vertices (most of 4) around the origin, drawn plain and through an index buffer, some
+    mirrored (clockwise on screen): the shape seed 550866236 met."""
+    scene = renderer.SceneBuilder()
+    scene.output(width=64, height=56)
+    scene.camera(projection="perspective", eye=[2.4, 0.3, 3.0], target=[0, 0, 0], fov_y=59, near=0.8, far=32)
+    scene.light(type="directional", direction=[-0.1, -0.1, -0.95])
+    for count in (4, 4, 4, 5, 6, 7):  # four vertices: the count 26.1 reorders
+        for indexed in (False, True):
+            angles = np.sort(rng.uniform(0.0, 2.6, count - 1)) + rng.uniform(0, 6.3)
+            rim = np.stack([np.cos(angles), np.sin(angles), rng.uniform(-0.4, 0.4, count - 1)], axis=-1)
+            vertices = np.vstack([rng.uniform(-0.2, 0.2, 3), rim * rng.uniform(0.8, 1.6)])
+            keys = {"vertices": vertices.round(4).tolist(), "topology": "triangle_fan", "shading": "unlit",
+                    "normals": rng.uniform(-1, 1, (count, 3)).round(4).tolist(),
+                    "transform": [{"translate": rng.uniform(-0.8, 0.8, 3).round(3).tolist()},
+                                  {"scale": [1.0, 1.0, float(rng.choice([-1.0, 1.0]))]}]}
+            if indexed:  # the same fan through indices (reversed storage, so the indices are not 0..n-1)
+                keys["vertices"], keys["normals"] = keys["vertices"][::-1], keys["normals"][::-1]
+                keys["indices"] = list(range(count - 1, -1, -1))
+            scene.object(**keys)
+    return scene
+
+
+@pytest.mark.parity
+def test_triangle_fans_are_drawn_in_the_specs_triangle_order():
+    """lavapipe 26.1 draws a four-vertex fan as (0, i+1, i+2) when no geometry shader runs (the capture
+    frame has one and draws the spec's (i+1, i+2, 0)): 1-ulp depths and varyings the reference and compare
+    never saw. The backend draws every fan as the list of its spec-order triangles, so each frame - plain,
+    with outputs, captured - rasterizes what the reference does, on every driver. Fresh fans each run."""
+    first = random.randrange(2**32)
+    for seed in (first, first + 1):  # two frames of fans: the old order showed in 5 of 6 single frames
+        scene = _fans(np.random.default_rng(seed)).build()
+        vk, ref = _outputs_both(scene, ("color", "depth", "normal", "object_id"))
+        assert np.count_nonzero(vk["object_id"]) > 300, f"seed {seed}: the fans are in view"
+        _assert_exact_where_compare_is(scene, vk, ref, f"fans, seed {seed}")
+        for key in ("depth", "normal"):
+            assert np.array_equal(_bits(vk[key]), _bits(ref[key])), _mismatch(f"seed {seed}", key, vk[key],
+                                                                               ref[key])
+        plain = renderer.render(scene, validation=VALIDATION)
+        assert np.array_equal(plain, vk["color"]), f"seed {seed}: plain frame"
+
+
+@pytest.mark.unit
+def test_a_fan_is_recorded_as_its_spec_order_list():
+    from renderer.scene.geometry import DrawGeometry
+    from renderer.vulkan.backend import drawn_indices
+
+    positions = np.zeros((5, 3), np.float32)
+    plain = DrawGeometry(positions, None, None, None, "triangle_fan")
+    assert drawn_indices(plain).tolist() == [1, 2, 0, 2, 3, 0, 3, 4, 0]
+    assert drawn_indices(plain).dtype == np.uint32
+    indexed = DrawGeometry(positions, None, None, np.array([4, 3, 2, 1], np.uint32), "triangle_fan")
+    assert drawn_indices(indexed).tolist() == [3, 2, 4, 2, 1, 4]
+    strip = DrawGeometry(positions, None, None, np.array([0, 1, 2, 3], np.uint32), "triangle_strip")
+    assert drawn_indices(strip) is strip.indices
+    assert drawn_indices(DrawGeometry(positions, None, None, None, "triangle_list")) is None

@@ -92,11 +92,23 @@ def _render(task: dict, root: Path, tree: str, overrides: dict) -> dict:
         with contextlib.suppress(OSError):
             png_path.unlink()
     if task["compare"]:
-        out |= _compare(details["prepared"], task["validation"])  # the render's geometry: not prepared again
+        out |= _compare(details["prepared"], task["validation"], image)  # the render's geometry, not prepared again
     return out
 
 
-def _compare(scene, validation: bool) -> dict:
+def _pixels_differ(a, b) -> int:
+    """Pixels where two images differ in any channel (NaN equals NaN); every pixel when the shapes do."""
+    import numpy as np
+
+    if a.shape != b.shape:
+        return int(np.prod(a.shape[:2]))
+    same = a == b
+    if a.dtype.kind == "f":
+        same |= np.isnan(a) & np.isnan(b)
+    return int((~same).reshape(*a.shape[:2], -1).any(-1).sum())
+
+
+def _compare(scene, validation: bool, written) -> dict:
     from ..equivalence import compare_scene
 
     renderer = getattr(_local, "compare_renderer", None)
@@ -111,7 +123,10 @@ def _compare(scene, validation: bool) -> dict:
     _refuse_validation_messages(renderer.validation_messages[before:])
     report = json.loads(json.dumps(result.report(), default=_plain))
     environment = report.pop("environment", None)
-    return {"equivalent": bool(result.equivalent), "compare": report, "environment": environment}
+    # compare judges its capture variant's frame: the verdict is the written image's only if that is the
+    # same image, bit for bit (NaN for NaN).
+    differ = report["written_image_pixels_differ"] = _pixels_differ(written, result.vulkan_image)
+    return {"equivalent": bool(result.equivalent) and not differ, "compare": report, "environment": environment}
 
 
 def _refuse_validation_messages(messages: list):

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import interfaces, layouts
 from ..errors import InputError, RenderError
-from ..scene.geometry import DrawGeometry
+from ..scene.geometry import DrawGeometry, triangle_vertex_indices
 from ..scene.model import Scene
 from ..scene.prepared import PreparedScene, as_prepared
 from ..scene.variant import FrameKey, PipelineKey, sampled_textures
@@ -103,6 +103,20 @@ def draw_pieces(draws: list[tuple[int, str, bool]], per_batch: int) -> list[list
     return pieces
 
 
+def drawn_indices(geometry: DrawGeometry) -> np.ndarray | None:
+    """The index buffer a draw is recorded with (uint32), or None for a plain vkCmdDraw.
+
+    A triangle fan is drawn as the triangle list of its spec order, (i+1, i+2, 0): lavapipe 26.1 draws a
+    four-vertex fan as (0, i+1, i+2) unless a geometry shader runs (measured: 1-ulp depth and varyings
+    differences from the capture frame, which draws the spec's order), and the vertex order of a
+    triangle is its interpolation planes' rounding. A list leaves lavapipe no order to choose, on every
+    frame and every generation: the reference's fans (reference/assembly.py) are these triangles."""
+    if geometry.topology != "triangle_fan":
+        return geometry.indices
+    order = triangle_vertex_indices("triangle_fan", geometry.vertex_count).ravel()
+    return (order if geometry.indices is None else geometry.indices.take(order)).astype(np.uint32)
+
+
 @dataclass
 class _Draw:
     key: PipelineKey
@@ -111,6 +125,11 @@ class _Draw:
     index_buffer: object
     object_offset: int
     skipped: str | None = None
+    count: int = 0  # the vertices or indices the draw records
+
+    @property
+    def drawn_topology(self) -> str:
+        return "triangle_list" if self.key.topology == "triangle_fan" else self.key.topology
 
 
 class VulkanRenderer:
@@ -360,10 +379,12 @@ class Frame:
             self.object_ubo.write(prepared_object.block, offset=i * stride)
             buffers = [res.array_buffer(getattr(geometry, a.geometry), vk.VK_BUFFER_USAGE_VERTEX_BUFFER_BIT)
                        for a in attributes_of(key)] if not prepared_object.skipped else []
-            index_buffer = None
-            if geometry.indices is not None and not prepared_object.skipped:
-                index_buffer = res.array_buffer(geometry.indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
-            self.draws.append(_Draw(key, geometry, buffers, index_buffer, i * stride, prepared_object.skipped))
+            index_buffer, indices = None, drawn_indices(geometry)
+            if indices is not None and not prepared_object.skipped:
+                index_buffer = res.array_buffer(indices, vk.VK_BUFFER_USAGE_INDEX_BUFFER_BIT)
+            count = len(indices) if indices is not None else geometry.vertex_count
+            self.draws.append(_Draw(key, geometry, buffers, index_buffer, i * stride, prepared_object.skipped,
+                                    count))
 
         device = ctx.device
         sizes = [vk.VkDescriptorPoolSize(type=vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, descriptorCount=1),
@@ -419,7 +440,7 @@ class Frame:
                 queryType=vk.VK_QUERY_TYPE_TIMESTAMP, queryCount=2), None)
         # Capture frames stay one batch: they are read stage by stage, not timed.
         # An object outside the view volume (PreparedObject.skipped) has no pieces: it is not recorded.
-        self.pieces = draw_pieces([(0 if d.skipped else d.geometry.vertex_count, d.key.topology,
+        self.pieces = draw_pieces([(0 if d.skipped else d.count, d.drawn_topology,
                                     d.key.program.vertex_shader is None and d.key.program.fragment_shader is None)
                                    for d in self.draws],
                                   0 if self.capture else flush_primitives(self.scene.output.width,

@@ -29,7 +29,7 @@ from .textures import texture_set_layout_binding
 TOPOLOGIES = {
     "triangle_list": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST,
     "triangle_strip": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_STRIP,
-    "triangle_fan": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_FAN,
+    "triangle_fan": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST,  # drawn as its list (backend.drawn_indices)
     "line_list": vk.VK_PRIMITIVE_TOPOLOGY_LINE_LIST,
     "line_strip": vk.VK_PRIMITIVE_TOPOLOGY_LINE_STRIP,
     "point_list": vk.VK_PRIMITIVE_TOPOLOGY_POINT_LIST,
