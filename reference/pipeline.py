@@ -28,6 +28,7 @@ import numpy as np
 from renderer import interfaces
 from renderer.errors import InputError
 from renderer.scene import variant
+from renderer.scene.geometry import draw_segment_triangles
 from renderer.scene.model import Scene
 from renderer.scene.prepared import PreparedScene, as_prepared
 
@@ -138,9 +139,18 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
         codes = clip.outcodes(vertex_clip).take(prims)
         clipped = clip.triangles(clip_pos, attrs, clip_xy=clip_xy, codes=codes)
         clipped = clip.skip_null_fan_triangles(viewport.transform(clipped, w, h, vertex_clip, prims))
-        # A vertex outside a clipping plane sends the draw through the draw module's pipeline, whose cull
-        # stage judges the float determinant too (rasterize.float_determinant_cull).
-        through_clipper = bool((codes if clip_xy else codes & ~clip.XY_BITS).any())
+        # A vertex outside a clipping plane sends its segment of the draw through the draw module's
+        # pipeline, whose cull stage judges the float determinant too (rasterize.float_determinant_cull).
+        outside = (codes if clip_xy else codes & ~clip.XY_BITS).any(axis=1)
+        # The backend draws every triangle topology as a list, strips and fans through indices.
+        segment = draw_segment_triangles(geometry.indices is not None or geometry.topology != "triangle_list",
+                                         3 * len(prims))
+        if segment and outside.any():
+            ids = np.arange(len(prims)) // segment
+            outside = (np.bincount(ids, weights=outside) > 0).take(ids)
+        else:
+            outside = np.full(len(prims), bool(outside.any()))
+        through_clipper = outside.take(clipped.source)
         oriented = rasterize.orient_triangles(clipped.window, key.cull, through_clipper)  # "auto": per object
         keep, flipped = oriented[2], oriented[3]
         window, varyings = clipped.window, clipped.varyings

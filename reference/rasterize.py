@@ -30,7 +30,8 @@ lavapipe's choices (llvmpipe lp_setup_tri.c, lp_setup_line.c, lp_setup_point.c, 
   of sub-pixel size the float determinant and the snapped area can disagree in sign; such a triangle is
   then dropped by one of the two (`float_determinant_cull`). Measured: a draw that needs no clipping is
   not culled by the determinant (its slivers follow the fixed-point area alone). The draw module splits
-  a draw into segments and decides per segment; the reference decides per draw.
+  a draw into segments (341 triangles of an indexed list, 1365 of a plain one:
+  renderer.scene.geometry.draw_segment_triangles) and decides per segment, and so does the reference.
 * Lines (strictLines = true, lineWidth 1): lavapipe sets line_rectangular whenever the pipeline has no
   VkPipelineRasterizationLineStateCreateInfoEXT (lvp_pipeline.c), so lp_setup_line.c's rectangular
   branch runs, not its diamond-exit / x-major / y-major branch (that one is for Bresenham lines):
@@ -260,16 +261,17 @@ def float_determinant_cull(window: np.ndarray, cull: str) -> np.ndarray:
     return np.ones(len(w), bool)
 
 
-def orient_triangles(window: np.ndarray, cull: str, clipped_draw: bool = False) -> tuple:
+def orient_triangles(window: np.ndarray, cull: str, clipped_draw=False) -> tuple:
     """Snap, cull by the fixed-point area, orient: (xs, ys, keep, flipped, area2) with xs, ys the three
     vertex columns of the kept triangles (v1/v2 swapped where `flipped`: the area is negative) and
-    `keep` the input rows they came from. `clipped_draw`: the draw went through the clipper, so culling
-    also applies the float determinant first (float_determinant_cull)."""
+    `keep` the input rows they came from. `clipped_draw` (a bool, or one per row): the triangle's segment
+    of the draw went through the clipper, so culling also applies the float determinant first
+    (float_determinant_cull)."""
     x, y = snap(window[:, :, 0]), snap(window[:, :, 1])
     area2 = signed_area_fixed(x, y)
     survive = cull_mask(area2, cull)
-    if clipped_draw and cull != "none":
-        survive &= float_determinant_cull(window, cull)
+    if np.any(clipped_draw) and cull != "none":
+        survive &= float_determinant_cull(window, cull) | ~np.asarray(clipped_draw, bool)
     if survive.all():
         keep = np.arange(len(area2))
     else:

@@ -83,7 +83,9 @@ def test_pieces_render_the_image_of_whole_draws(vulkan, monkeypatch, scene):
     scene = scene()
     monkeypatch.setattr(backend, "FLUSH_PRIMITIVES", 0)
     whole = vulkan.prepare(scene)
-    monkeypatch.setattr(backend, "FLUSH_PRIMITIVES", 5)
+    # 2: a flush after the strip-and-fan scene's draws of one to four triangles, each one draw-module
+    # segment (so never cut, draw_segment_triangles)
+    monkeypatch.setattr(backend, "FLUSH_PRIMITIVES", 2)
     monkeypatch.setattr(backend, "FLUSH_PRIMITIVES_PER_TILE", 0)
     pieces = vulkan.prepare(scene)
     try:

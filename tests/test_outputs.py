@@ -532,7 +532,7 @@ def test_triangle_fans_are_drawn_in_the_specs_triangle_order():
 
 
 @pytest.mark.unit
-def test_a_fan_is_recorded_as_its_spec_order_list():
+def test_fans_and_strips_are_recorded_as_their_spec_order_lists():
     from renderer.scene.geometry import DrawGeometry
     from renderer.vulkan.backend import drawn_indices
 
@@ -542,6 +542,10 @@ def test_a_fan_is_recorded_as_its_spec_order_list():
     assert drawn_indices(plain).dtype == np.uint32
     indexed = DrawGeometry(positions, None, None, np.array([4, 3, 2, 1], np.uint32), "triangle_fan")
     assert drawn_indices(indexed).tolist() == [3, 2, 4, 2, 1, 4]
-    strip = DrawGeometry(positions, None, None, np.array([0, 1, 2, 3], np.uint32), "triangle_strip")
-    assert drawn_indices(strip) is strip.indices
+    strip = DrawGeometry(positions, None, None, np.array([4, 0, 1, 2], np.uint32), "triangle_strip")
+    assert drawn_indices(strip).tolist() == [4, 0, 1, 0, 2, 1]  # (i, i+1, i+2), then (i, i+2, i+1)
+    assert drawn_indices(DrawGeometry(positions, None, None, None, "triangle_strip")).tolist() == [
+        0, 1, 2, 1, 3, 2, 2, 3, 4]
+    lines = DrawGeometry(positions, None, None, np.array([0, 1, 2, 3], np.uint32), "line_strip")
+    assert drawn_indices(lines) is lines.indices
     assert drawn_indices(DrawGeometry(positions, None, None, None, "triangle_list")) is None

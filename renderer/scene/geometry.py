@@ -26,6 +26,25 @@ CLIP_RANGE = float(2**24)
 CORNERS = np.array([[(c >> k) & 1 for k in range(3)] for c in range(8)], bool)  # a box's 8, as lo/hi picks
 
 
+# lavapipe's draw module shades, clips and culls a draw in segments (gallium/auxiliary/draw,
+# draw_pt_vsplit.c): up to SEGMENT_SIZE = 1024 indices of an indexed draw, up to the llvm middle end's 4096
+# vertices of a plain one, a triangle list cut at the last whole triangle. A segment with a vertex outside a
+# clip plane runs the draw pipeline, whose cull stage also judges the float determinant
+# (reference/rasterize.py float_determinant_cull); the other segments are culled by the fixed-point area
+# alone. Measured with slivers the two tests disagree on, one clipped triangle moved through a list of
+# 3,000: the slivers culled are exactly those of its segment, 341 triangles indexed, 1365 plain, in plain
+# and capture frames alike.
+DRAW_SEGMENT_INDICES = 1024
+DRAW_SEGMENT_VERTICES = 4096
+
+
+def draw_segment_triangles(indexed: bool, count: int) -> int:
+    """Triangles per draw-module segment of a triangle list of `count` indices (`indexed`) or vertices;
+    0 when the whole draw is one segment. (The Vulkan backend draws every triangle topology as a list.)"""
+    limit = DRAW_SEGMENT_INDICES if indexed else DRAW_SEGMENT_VERTICES
+    return 0 if count <= limit else limit // 3
+
+
 @dataclass(eq=False)
 class DrawGeometry:
     """The vertex arrays of one draw, as the backends bind them."""

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import interfaces, layouts
 from ..errors import InputError, RenderError
-from ..scene.geometry import DrawGeometry, triangle_vertex_indices
+from ..scene.geometry import DrawGeometry, draw_segment_triangles, triangle_vertex_indices
 from ..scene.model import Scene
 from ..scene.prepared import PreparedScene, as_prepared
 from ..scene.variant import FrameKey, PipelineKey, sampled_textures
@@ -66,19 +66,24 @@ def flush_primitives(width: int, height: int) -> int:
     return max(FLUSH_PRIMITIVES, FLUSH_PRIMITIVES_PER_TILE * tiles)
 
 
-# A piece must start on a primitive: the vertices per primitive of the list topologies. Strips and fans
-# are drawn whole (a piece of a strip would start a new strip).
+# A piece must start on a primitive: the vertices per primitive of the list topologies (strips and fans are
+# drawn as lists, drawn_indices).
 _LIST_VERTICES = {"triangle_list": 3, "line_list": 2, "point_list": 1}
 
 
-def draw_pieces(draws: list[tuple[int, str, bool]], per_batch: int) -> list[list[tuple[int, int, bool]]]:
-    """Per draw ((vertex count, topology, may be split)), its pieces (first vertex or index, count, flush after).
+def draw_pieces(draws: list[tuple], per_batch: int) -> list[list[tuple[int, int, bool]]]:
+    """Per draw ((vertex count, topology, may be split[, segment])), its pieces (first vertex or index,
+    count, flush after).
 
     A flush follows each ~`per_batch` primitives of the frame, counted across draws, never after the
     last piece. A draw that may not be split (a custom shader may read gl_PrimitiveID, which restarts at
-    every draw) is drawn whole, and a flush may still follow it."""
+    every draw) is drawn whole, and a flush may still follow it. `segment` (primitives, default 1): every
+    piece but a draw's last is a whole number of them, so that lavapipe's draw module, which starts its
+    segments anew at each vkCmdDraw, cuts the pieces where it cuts the whole draw
+    (scene.geometry.draw_segment_triangles)."""
     pieces, since_flush = [], 0
-    for count, topology, splittable in draws:
+    for count, topology, splittable, *rest in draws:
+        segment = rest[0] if rest else 1
         per = _LIST_VERTICES.get(topology, 0)
         primitives = count // per if per else count
         if not per_batch or not splittable or not per:
@@ -89,7 +94,9 @@ def draw_pieces(draws: list[tuple[int, str, bool]], per_batch: int) -> list[list
             continue
         own, first = [], 0
         while first < count:
-            take = min(per_batch - since_flush, (count - first) // per) * per
+            left = (count - first) // per
+            take = min(per_batch - since_flush, left)
+            take = min(max(take // segment, 1) * segment, left) * per
             take = count - first if take <= 0 or count - first - take < per else take
             since_flush += take // per
             flush = since_flush >= per_batch
@@ -106,14 +113,16 @@ def draw_pieces(draws: list[tuple[int, str, bool]], per_batch: int) -> list[list
 def drawn_indices(geometry: DrawGeometry) -> np.ndarray | None:
     """The index buffer a draw is recorded with (uint32), or None for a plain vkCmdDraw.
 
-    A triangle fan is drawn as the triangle list of its spec order, (i+1, i+2, 0): lavapipe 26.1 draws a
-    four-vertex fan as (0, i+1, i+2) unless a geometry shader runs (measured: 1-ulp depth and varyings
-    differences from the capture frame, which draws the spec's order), and the vertex order of a
-    triangle is its interpolation planes' rounding. A list leaves lavapipe no order to choose, on every
-    frame and every generation: the reference's fans (reference/assembly.py) are these triangles."""
-    if geometry.topology != "triangle_fan":
+    Strips and fans are drawn as the triangle lists of their spec order ((i, i+1, i+2) / (i, i+2, i+1),
+    (i+1, i+2, 0)) through an index buffer. lavapipe 26.1 draws a four-vertex fan as (0, i+1, i+2) unless a
+    geometry shader runs (measured: 1-ulp depth and varyings differences from the capture frame, which
+    draws the spec's order), and the vertex order of a triangle is its interpolation planes' rounding; and
+    the draw module cuts a strip into segments of its own (scene.geometry.draw_segment_triangles). A list
+    leaves lavapipe no order to choose and one segment rule, on every frame and every generation: the
+    reference's triangles (reference/assembly.py) are these, in this order."""
+    if geometry.topology not in ("triangle_fan", "triangle_strip"):
         return geometry.indices
-    order = triangle_vertex_indices("triangle_fan", geometry.vertex_count).ravel()
+    order = triangle_vertex_indices(geometry.topology, geometry.vertex_count).ravel()
     return (order if geometry.indices is None else geometry.indices.take(order)).astype(np.uint32)
 
 
@@ -129,7 +138,15 @@ class _Draw:
 
     @property
     def drawn_topology(self) -> str:
-        return "triangle_list" if self.key.topology == "triangle_fan" else self.key.topology
+        return "triangle_list" if self.key.topology.startswith("triangle") else self.key.topology
+
+    @property
+    def segment(self) -> int:
+        """Primitives per draw-module segment (1 where segments do not matter: lines and points)."""
+        if self.drawn_topology != "triangle_list":
+            return 1
+        # A draw of one segment is not split at all: two pieces would be two segments.
+        return draw_segment_triangles(self.index_buffer is not None, self.count) or max(self.count // 3, 1)
 
 
 class VulkanRenderer:
@@ -441,7 +458,8 @@ class Frame:
         # Capture frames stay one batch: they are read stage by stage, not timed.
         # An object outside the view volume (PreparedObject.skipped) has no pieces: it is not recorded.
         self.pieces = draw_pieces([(0 if d.skipped else d.count, d.drawn_topology,
-                                    d.key.program.vertex_shader is None and d.key.program.fragment_shader is None)
+                                    d.key.program.vertex_shader is None and d.key.program.fragment_shader is None,
+                                    d.segment)
                                    for d in self.draws],
                                   0 if self.capture else flush_primitives(self.scene.output.width,
                                                                           self.scene.output.height))

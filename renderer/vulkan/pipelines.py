@@ -28,8 +28,9 @@ from .textures import texture_set_layout_binding
 
 TOPOLOGIES = {
     "triangle_list": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST,
-    "triangle_strip": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_STRIP,
-    "triangle_fan": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST,  # drawn as its list (backend.drawn_indices)
+    # Strips and fans are drawn as their triangle lists (backend.drawn_indices).
+    "triangle_strip": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST,
+    "triangle_fan": vk.VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST,
     "line_list": vk.VK_PRIMITIVE_TOPOLOGY_LINE_LIST,
     "line_strip": vk.VK_PRIMITIVE_TOPOLOGY_LINE_STRIP,
     "point_list": vk.VK_PRIMITIVE_TOPOLOGY_POINT_LIST,
