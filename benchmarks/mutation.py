@@ -83,6 +83,8 @@ EQUIVALENT: dict[str, list[tuple[str | tuple[str, str], str]]] = {
          "a Path's parent is never the empty string (Path('x').parent is '.'): the else branch is dead"),
         ("exists = None",
          "None and False are both false: `if not exists: continue` takes either the same way"),
+        ("data = fh.read(cap + 2)",
+         "any read that returns more than `cap` bytes shows the file grew past the cap: cap + 1 or cap + 2 alike"),
     ],
     "cli": [
         *((f"for changes in watchfiles.watch(*directories, {timing}",
@@ -251,6 +253,12 @@ EQUIVALENT: dict[str, list[tuple[str | tuple[str, str], str]]] = {
          "segment and dropped, being over a pixel away"),
         ("b = np.roll(window[..., :2], +1, axis=1).reshape(-1, 2)",
          "a triangle's three edges are the same segments walked from their other ends: the same distances"),
+        ("a = window[..., :2].reshape(-2, 2)", "numpy reads any negative size as the one size it works out"),
+        ("z < stored[ys, xs] + margin)",
+         "< and <= differ only at an exact float64 tie of a plane's depth with a float32 depth plus 1e-5, "
+         "which the margin (there for the plane's rounding) makes unreachable for geometry"),
+        ("visible = (z > stored[ys, xs] - margin) if scene.render.reversed_z else (",
+         "reversed Z's side of the same tie: > and >= differ only at z == stored - 1e-5 exactly"),
     ],
 }
 
