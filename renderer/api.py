@@ -145,10 +145,11 @@ class Session:
         from .scene import Scene
         from .scene.prepared import PreparedScene
 
-        origin = python_caller()
-        if outputs is not None:
+        origin = None
+        if outputs is not None:  # the caller's line is looked up only for what may refuse (~50 us a frame)
             from .outputs import check_outputs, check_scene
 
+            origin = python_caller()
             outputs = check_outputs(outputs, origin)
         if options or not isinstance(scene, Scene | PreparedScene):  # a built scene is taken as it is
             scene = _resolve_scene(scene, **options)
