@@ -331,6 +331,167 @@ _LISTED = [
     Bug("frames-fps-zero", "Session.frames(fps=0) accepted (fps must be > 0)", "renderer/api.py",
         "low is not None and not value > low):", "low is not None and value < low):",
         ("tests/test_api.py", "tests/test_per_frame.py")),
+    SET_START,
+    # A fifth set, written from the documents' contracts (compare.md, diff.md, reports.md, api.md, batch.md,
+    # shaders.md, drivers.md, cli.md) before the tests were read, in renderer modules the first four lists
+    # leave alone (equivalence, sequences, readback, pieces, calibration, the quick exit, compile errors, the
+    # defines' merge; imagediff's spots, shift, net change, report and bands; the compare page; a batch's
+    # worker and Python entry; the builder, prepared updates, samplers, Session.frames); each names the test
+    # files that name its module or contract.
+    Bug("worst-eight", "compare's report lists at most 8 worst differences, not 16", "renderer/equivalence.py",
+        "WORST = 16  #", "WORST = 8  #", ("tests/test_compare.py",)),
+    # doc: compare.md "worst, up to 16 differences ..., the largest first"
+    Bug("worst-smallest-first", "compare's worst differences listed smallest first", "renderer/equivalence.py",
+        'entries.sort(key=lambda e: (-e["diff"], e["cause"] != "unknown"))',
+        'entries.sort(key=lambda e: (e["diff"], e["cause"] != "unknown"))', ("tests/test_compare.py",)),
+    # doc: compare.md "the largest first"
+    Bug("upstream-colour", "compare --diff colours an upstream difference (0, 255, 200), not cyan (0, 200, 255)",
+        "renderer/equivalence.py", '"upstream difference": (0, 200, 255), "unknown"',
+        '"upstream difference": (0, 255, 200), "unknown"', ("tests/test_compare.py", "tests/test_reports.py")),
+    # doc: compare.md's diff image legend
+    Bug("sequence-npy-or-png", "a sequence given both -o and --npy writes no .npy frames", "renderer/sequence.py",
+        '        if "--npy" in paths:\n', '        elif "--npy" in paths:\n',
+        ("tests/test_outputs.py", "tests/test_per_frame.py", "tests/test_cli.py")),
+    # doc: cli.md, -o and --npy patterns for --frames
+    Bug("linear-read-view", "an image read from a linear target is a view that the next frame overwrites",
+        "renderer/vulkan/resources.py",
+        "        if out is None:\n            return view.copy()\n        np.copyto(out, view)",
+        "        if out is None:\n            return view\n        np.copyto(out, view)",
+        ("tests/test_readback.py", "tests/test_api.py", "tests/test_per_frame.py")),
+    # doc: api.md "Each image is a new array the caller may keep."
+    Bug("piece-first-vertex", "a plain draw recorded in pieces draws its first piece again for every piece",
+        "renderer/vulkan/backend.py", "vk.vkCmdDraw(cb, count, 1, first, 0)", "vk.vkCmdDraw(cb, count, 1, 0, 0)",
+        ("tests/test_flush_pieces.py",)),
+    # doc: performance.md, pieces give the whole draw's image
+    Bug("calibrate-keeps-record", "a calibration that finds no rule set keeps the driver's earlier record",
+        "renderer/calibration/cli.py", "    if result.chosen is None:\n        forget(info)\n",
+        "    if result.chosen is None:\n", ("tests/test_calibration.py",)),
+    # doc: drivers.md "removes any record for the driver; exits 1"
+    Bug("quick-exit-no-atexit", "the command's quick exit skips the atexit handlers", "renderer/process.py",
+        "    atexit._run_exitfuncs()", "    pass", ("tests/test_startup.py", "tests/test_robust.py")),
+    # doc: process.py / performance.md "Start-up": once main has returned, the atexit handlers run
+    Bug("progress-off-on-terminal", "a sequence shows no progress bar on a terminal unless --progress",
+        "renderer/sequence.py", "disable=None if progress is None else not progress",
+        "disable=True if progress is None else not progress",
+        ("tests/test_per_frame.py", "tests/test_cli_contract.py", "tests/test_cli.py", "tests/test_speed.py")),
+    # doc: cli.md "A progress bar with frames/s shows on stderr when it is a terminal"
+    Bug("errors-shown-six", "a compile error line lists the first 6 errors, not 8", "renderer/vulkan/compile_errors.py",
+        "MAX_SHOWN = 8  #", "MAX_SHOWN = 6  #", ("tests/test_reliability.py", "tests/test_custom_shaders.py")),
+    # doc: shaders.md "every error of the stage, each with its file and line (the first 8, then a count)"
+    Bug("define-loses", "a -D NAME=VALUE loses to the scene's [shaders] define of the same name",
+        "renderer/scene/load.py", "merged[_check_define(name, value, None, options_origin)] = str(value)",
+        "merged.setdefault(_check_define(name, value, None, options_origin), str(value))",
+        ("tests/test_custom_shaders.py", "tests/test_scene_contract.py", "tests/test_cli_contract.py")),
+    # doc: shaders.md "-D NAME=VALUE and -I DIR on the command line add to them (and win)"
+    Bug("spots-fewest-first", "diff's spots of equal largest difference listed fewest bad pixels first, not most",
+        "renderer/imagediff/spots.py",
+        'spots.sort(key=lambda s: (-s["max_abs"], -s["bad_pixels"], s["y"], s["x"]))',
+        'spots.sort(key=lambda s: (-s["max_abs"], s["bad_pixels"], s["y"], s["x"]))',
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py")),
+    # doc: docs/diff.md, Spots: "Spots are ordered worst first (largest difference, then most bad pixels)."
+    Bug("offset-match-down", "diff --offset-match N misses a match N pixels below (a sprite moved down fails)",
+        "renderer/imagediff/shift.py",
+        "    for dy in range(-n, n + 1):\n",
+        "    for dy in range(-n, n):\n",
+        ("tests/test_imagediff.py", "tests/test_imagediff_motion.py", "tests/test_imagediff_contract.py")),
+    # doc: docs/diff.md, usage table: "`--offset-match N` | strict position deviation: a pixel passes if one
+    #      pixel of the other image at most N away matches it on every channel within the threshold, checked both ways"
+    Bug("netchange-sigmas", "--shift's rounding-and-noise allowance 3 standard deviations, not the documented 6",
+        "renderer/imagediff/netchange.py",
+        "SIGMAS = 6.0", "SIGMAS = 3.0",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff_contract.py")),
+    # doc: docs/diff.md, Motion: "and *rounding and noise*, 6 standard deviations of the sum of independent
+    #      errors ... 6·√(|T|·((s_A² + s_B²)/12 + t²/3))"
+    Bug("netchange-half-x", "--shift's net-change tiles offset by half a tile along y only (two tilings, not four)",
+        "renderer/imagediff/netchange.py",
+        "            for half_x in {0, size // 2}:\n",
+        "            for half_x in {0}:\n",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff_contract.py")),
+    # doc: docs/diff.md, Motion: "Tiles are 32 pixels square and every doubling of that up to the image's
+    #      smaller side (less N on each side), each size in four tilings offset by half a tile"
+    Bug("json-shift-mode-always", "diff's JSON thresholds.shift_mode is \"range\" without --shift or --offset-match, "
+        "not null", "renderer/imagediff/report.py",
+        '"shift_mode": o.shift_mode if o.shift else None,',
+        '"shift_mode": o.shift_mode,',
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py")),
+    # doc: docs/diff.md, JSON fields: "`shift` (N of `--shift` or `--offset-match`, 0 if neither), `shift_mode`
+    #      (`range`, `offset`, or null)"
+    Bug("alpha-only-both", "diff compares no alpha unless both images store it (a translucent RGBA equals its RGB)",
+        "renderer/imagediff/bands.py",
+        'has_alpha = (a.has_alpha or b.has_alpha) and alpha != "ignore"',
+        'has_alpha = (a.has_alpha and b.has_alpha) and alpha != "ignore"',
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py")),
+    # doc: docs/diff.md, Channel layouts: "no alpha is opaque: an image without alpha against one with alpha is
+    #      compared as if its alpha were full scale everywhere" ... "while a translucent pixel against a file
+    #      without alpha is a difference in alpha (`reason` `layout` when nothing else differs)."
+    Bug("compare-legend-shifted", "the compare page's legend gives each cause the pixel count of the one before "
+        "(the first cause the equal pixels)", "renderer/reports/compare_page.py",
+        "idx = causes.index(cause) + 1 if cause in causes else None",
+        "idx = causes.index(cause) if cause in causes else None",
+        ("tests/test_reports.py",)),
+    # doc: docs/reports.md: "`renderer compare SCENE --html OUT.html`: EQUIVALENT / NOT EQUIVALENT, the
+    #      cause-colored image with its legend (pixels per cause)"
+    Bug("frames-last-unequal", "diff of two animations reports the last unequal frame, not the first",
+        "renderer/imagediff/compare.py",
+        "pick = unequal[0] if unequal else",
+        "pick = unequal[-1] if unequal else",
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py")),
+    # doc: docs/diff.md, Animations: "The statistics, heatmap and report are those of the first unequal frame
+    #      (or, when all are equal, of the frame with the most bad pixels)"
+    Bug("worker-file-from-scene-dir", "a batch job's shader or include error names the file relative to the "
+        "scene's folder (lib/broken.glsl), not as the user sees it (scenes/lib/broken.glsl)",
+        "renderer/batching/worker.py",
+        'exc.file = os.path.relpath(path[len(tree):], task["client_cwd"])',
+        'exc.file = os.path.relpath(path[len(tree):], task["scene_dir"])',
+        ("tests/test_batch.py", "tests/test_batch_spec_contract.py")),
+    # doc: docs/batch.md: "... and a shader error inside an include named by the include's path as the user sees it,
+    #      never a worker's copy" (example: error: scenes/lib/broken.glsl:3: ...)
+    Bug("worker-override-origins", "a batch job's invalid override named `command line:`, not the SPEC line "
+        "that set it", "renderer/batching/worker.py",
+        'override_origins=task.get("origins"))', "override_origins=None)",
+        ("tests/test_batch.py", "tests/test_batch_spec_contract.py")),
+    # doc: docs/batch.md: "except that an invalid override is named by the SPEC line that set it (`spec.toml:7:`) where
+    #      render says `command line:`" (example: error: spec.toml:22: materials[0].shininess: ...)
+    Bug("builder-job-name-from-1", "renderer.batch names a SceneBuilder job job1, job2, ... (job<index> + 1), "
+        "not job0, job1, ...", "renderer/batching/python.py",
+        'path = folder / f"job{i}.toml"', 'path = folder / f"job{i + 1}.toml"',
+        ("tests/test_batch.py", "tests/test_api.py")),
+    # doc: docs/api.md: "where `scene` may also be a `SceneBuilder` (written with `to_toml` to a temporary folder; its
+    #      default name is `job<index>`)" (example: job0_shininess-8 ok (72, 96, 4))
+    Bug("batch-record-path-relative", "renderer.batch(..., outdir=\"out\") records each PNG's path as given "
+        "(out/x.png), not its absolute path", "renderer/batching/python.py",
+        'record["path"] = None if png is None else str(png.resolve())',
+        'record["path"] = None if png is None else str(png)',
+        ("tests/test_batch.py", "tests/test_api.py")),
+    # doc: docs/api.md: "With `outdir`, the PNGs and batch.json are written there and each record has `path`, the PNG's
+    #      absolute path"
+    Bug("to-toml-default-cwd", "SceneBuilder(base_dir=D).to_toml() writes mesh/shader/include paths relative "
+        "to the current directory, not to base_dir", "renderer/scene/builder.py",
+        "Path(self.base_dir if directory is None else directory)",
+        "Path(Path.cwd() if directory is None else directory)",
+        ("tests/test_scene_builder_contract.py", "tests/test_api.py")),
+    # doc: docs/api.md: "paths to meshes, shaders, twins and include folders relative to `directory`, the folder the
+    #      file is to be saved in (default `base_dir`)"
+    Bug("update-frame-info-stale", "prepared.update(frame=, time=) alone (and a turntable without orbit) keeps "
+        "the previous frame block: shaders see the old frame.frame_info", "renderer/scene/prepared.py",
+        "return PreparedScene(scene, previous.objects, layouts.pack_frame(scene), previous.key, capture, outputs)",
+        "return PreparedScene(scene, previous.objects, previous.frame_block, previous.key, capture, outputs)",
+        ("tests/test_prepared.py", "tests/test_per_frame.py", "tests/test_custom_shaders.py")),
+    # doc: docs/api.md: "`frame`, `time`: what shaders see as `frame.frame_info`." and "Each image is bit-identical to
+    #      the image of that frame's scene written out and rendered from scratch"
+    Bug("sampler-trailing-comment", "`uniform sampler2D NAME;  // comment` refused as a sampler the renderer "
+        "cannot bind", "renderer/scene/samplers.py",
+        r'[A-Za-z_][A-Za-z0-9_]*[ \t]*;[ \t]*(//.*)?$")', r'[A-Za-z_][A-Za-z0-9_]*[ \t]*;[ \t]*$")',
+        ("tests/test_samplers.py", "tests/test_custom_shaders.py", "tests/test_textures.py")),
+    # doc: docs/shaders.md: "every line of the shader file that is `uniform sampler2D NAME;` (alone on its line, a
+    #      trailing `//` comment allowed; ...) names the texture NAME" (example: uniform sampler2D checker;   // the
+    #      scene's [[textures]] entry "checker")
+    Bug("frames-updates-in-place", "session.frames(prepared, updates) leaves `prepared` at the last update "
+        "(it updates the caller's scene, not a copy)", "renderer/api.py",
+        "    current = copy.copy(base)\n", "    current = base\n",
+        ("tests/test_api.py", "tests/test_per_frame.py")),
+    # doc: docs/api.md: "`session.frames(prepared, updates)` ... it works on a copy, so `prepared` itself is left as it
+    #      was"
 ]
 
 

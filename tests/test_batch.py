@@ -672,8 +672,9 @@ def test_renderer_batch_from_python_returns_the_records_with_the_images(tmp_path
     kept = renderer.batch("spec.toml", tmp_path / "out", workers=1, compare=True)  # each option as batch's own
     assert kept[0]["path"] == str((tmp_path / "out" / "sphere.png").resolve()) and "image" not in kept[0]
     assert kept[0]["equivalent"] is True and "color" in kept[0]["compare"]["stages"]
-    again = renderer.batch("spec.toml", tmp_path / "out", workers=1, resume=True)
+    again = renderer.batch("spec.toml", "out", workers=1, resume=True)  # a relative outdir: paths still absolute
     assert again[0]["skipped"] is True and again[0]["sha256"] == kept[0]["sha256"]
+    assert again[0]["path"] == kept[0]["path"]
     with pytest.raises(renderer.InputError, match=r"unexpected keyword argument 'wokers' \(did you mean 'workers'"):
         renderer.batch("spec.toml", wokers=1)
     with pytest.raises(renderer.InputError, match=r"jobs\[0\]\.swep: unknown key \(did you mean 'sweep'"):

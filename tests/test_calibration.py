@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from dataclasses import replace
@@ -129,3 +130,45 @@ def test_the_command_line_refuses_bad_options_and_forgets(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "renderer", "calibrate", "--forget"], capture_output=True,
                           text=True, env=env, cwd=ROOT, timeout=120)
     assert proc.returncode == 0 and "no calibration recorded" in proc.stdout, proc.stderr
+
+
+def _calibrate_command(capsys, *args) -> tuple[int, list[str]]:
+    from renderer.cli import main
+
+    code = main(["calibrate", "--seeds", "1", *args])
+    return code, capsys.readouterr().out.splitlines()
+
+
+def test_the_command_records_what_it_finds_and_forgets_what_no_longer_holds(vulkan, unmeasured, monkeypatch,
+                                                                             capsys):
+    # docs/drivers.md: found, the rule set is recorded and compare accepts the driver (exit 0); not found,
+    # the differing probes are printed with their stage and count, any record for the driver is removed
+    # (an earlier calibration no longer holds) and compare keeps refusing it (exit 1).
+    from reference import shaders
+
+    kept = [c for c in calibration.sweep_cases() if c[1] in ("triangle_fan", "line_list", "point_list")]
+    monkeypatch.setattr(calibration, "sweep_cases", lambda: iter(kept))
+    info = environment(vulkan.ctx.device_info())
+    record = calibration.calibrations_dir() / f"{calibration.identity_key(info)}.json"
+    code, lines = _calibrate_command(capsys)
+    assert code == 0 and record.is_file()
+    assert lines[-2].endswith(f"is recorded in {record}")
+    assert lines[-1] == "renderer compare now accepts this driver and says its rules were calibrated"
+    assert rules.for_device(info).calibrated
+
+    def numpy_pow(x, y):
+        with np.errstate(over="ignore"):
+            return np.power(np.asarray(x, np.float32), np.asarray(y, np.float32))
+
+    monkeypatch.setattr(shaders, "pow", numpy_pow)
+    code, lines = _calibrate_command(capsys)
+    assert code == 1 and not record.exists()
+    at = next(i for i, line in enumerate(lines) if "reproduces this driver" in line)
+    assert lines[at].startswith(f"calibrate: no combination of the reference's {len(calibration.switches())} "
+                                "switches reproduces this driver")
+    named = lines[at + 1:-1]
+    assert named and all(re.fullmatch(r"  (rasterization|vertex): .+: [1-9][0-9]* elements", line) for line in named)
+    assert any(line.startswith("  vertex: shader math") for line in named)
+    assert lines[-1] == "renderer compare keeps refusing this driver"
+    with pytest.raises(rules.UnknownGeneration):
+        rules.for_device(info)

@@ -55,6 +55,24 @@ def test_report_shape(vulkan):
     assert "llvmpipe" in env["device"] and env["binding_version"] and env["cpu_flags"]
 
 
+def _documented_legend() -> dict:
+    """compare.md's table of the diff image's colors: {cause: ((r, g, b), meaning)}."""
+    import re
+
+    text = (ROOT / "docs" / "compare.md").read_text()
+    rows = re.findall(r"^\| [a-z]+ \((\d+), (\d+), (\d+)\) \| `([a-z -]+)` \| (.+?) \|$", text, re.M)
+    return {cause: ((int(r), int(g), int(b)), meaning) for r, g, b, cause, meaning in rows}
+
+
+def test_the_legend_is_the_documented_one():
+    from renderer.equivalence import CAUSE_MEANING
+
+    documented = _documented_legend()
+    assert set(documented) == set(CAUSES)
+    assert {c: CAUSE_COLORS[c] for c in CAUSES} == {c: documented[c][0] for c in CAUSES}
+    assert {c: CAUSE_MEANING[c] for c in CAUSES} == {c: documented[c][1] for c in CAUSES}
+
+
 def test_a_wrong_reference_shader_is_caught_as_unknown(vulkan, monkeypatch):
     import reference.shaders as twins
 
@@ -71,7 +89,8 @@ def test_a_wrong_reference_shader_is_caught_as_unknown(vulkan, monkeypatch):
     report = result.report()
     assert report["stages"]["color"]["causes"]["unknown"]["elements"] == unknown.elements
     worst = report["worst"]
-    assert 0 < len(worst) <= 16 and all(set(w) == {"x", "y", "stage", "cause", "diff", "budget"} for w in worst)
+    # compare.md: up to 16, the largest first; over a thousand differ, so exactly 16.
+    assert len(worst) == 16 and all(set(w) == {"x", "y", "stage", "cause", "diff", "budget"} for w in worst)
     assert worst[0]["cause"] == "unknown" and worst[0]["diff"] == unknown.max_diff
     assert [w["diff"] for w in worst] == sorted((w["diff"] for w in worst), reverse=True)
     diff = result.diff_image()

@@ -20,6 +20,7 @@ from PIL import Image as PILImage
 
 pytestmark = pytest.mark.unit
 
+from runseed import fresh_seeds  # noqa: E402
 from test_imagediff import run_diff  # noqa: E402 - the one way these tests run `renderer diff`
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -350,6 +351,30 @@ def test_animated_pngs_are_compared_frame_by_frame(tmp_path, capsys):
     assert "frame 2 of 3" in out
 
 
+@pytest.mark.parametrize("seed", fresh_seeds("animation-report", 4, 0, 2**32))
+def test_an_animations_report_is_its_first_unequal_frame_or_its_worst(tmp_path, capsys, seed):
+    """docs/diff.md, Animations: the statistics and report are the first unequal frame's, or when every frame
+    is equal, the frame with the most bad pixels; the JSON gives every frame's bad pixels."""
+    rng = np.random.default_rng(seed)
+    count = int(rng.integers(3, 7))
+    frames = [np.dstack([rng.integers(0, 256, (12, 14, 3), dtype=np.uint8), np.full((12, 14), 255, np.uint8)])
+              for _ in range(count)]
+    other = [f.copy() for f in frames]
+    changed = [int(rng.integers(0, 2)) * int(rng.integers(1, 30)) for _ in range(count)]
+    changed[int(rng.integers(1, count))] = int(rng.integers(1, 30))  # at least one unequal, not always the first
+    for frame, n in zip(other, changed, strict=True):
+        ys, xs = np.unravel_index(rng.choice(12 * 14, n, replace=False), (12, 14))
+        frame[ys, xs, 0] ^= 0x80
+    a, b = save_apng(tmp_path / "a.png", frames), save_apng(tmp_path / "b.png", other)
+    rc, data = diff_json(capsys, tmp_path, a, b)
+    first = next(i for i, n in enumerate(changed) if n)
+    assert (rc, data["frames"]["bad_pixels"], data["frames"]["reported"]) == (1, changed, first)
+    assert data["bad_pixels"] == changed[first]
+    rc, data = diff_json(capsys, tmp_path, a, b, "--max-bad", "30")  # every frame equal: the worst is reported
+    worst = changed.index(max(changed))
+    assert (rc, data["frames"]["reported"], data["bad_pixels"]) == (0, worst, changed[worst])
+
+
 def test_reason_says_size(tmp_path, capsys):
     a = save(tmp_path / "a.png", np.zeros((4, 5, 3), np.uint8))
     b = save(tmp_path / "b.png", np.zeros((5, 4, 3), np.uint8))
@@ -370,7 +395,9 @@ def test_every_bad_pixel_lies_in_exactly_one_listed_spot(tmp_path, capsys, seed,
     a_arr = np.full((h, w, 3), 90, np.uint8)
     b_arr = a_arr.copy()
     ys, xs = rng.integers(0, h, count), rng.integers(0, w, count)
-    b_arr[ys, xs, rng.integers(0, 3, count)] = rng.integers(100, 256, count)
+    # Half the draws give two levels only, so spots of the same largest difference are ordered by their counts.
+    levels = rng.choice([110, 130], count) if seed % 2 else rng.integers(100, 256, count)
+    b_arr[ys, xs, rng.integers(0, 3, count)] = levels
     a, b = save(tmp_path / "a.png", a_arr), save(tmp_path / "b.png", b_arr)
     html = tmp_path / "r.html"
     _, data = diff_json(capsys, tmp_path, a, b, "--html", html)
@@ -384,7 +411,9 @@ def test_every_bad_pixel_lies_in_exactly_one_listed_spot(tmp_path, capsys, seed,
                                                                          tile.nonzero()[1] + s["x"]].max())
         covered[s["y"]:s["y"] + s["h"], s["x"]:s["x"] + s["w"]] += 1
     assert (covered[bad] == 1).all() and sum(s["bad_pixels"] for s in data["spots"]) == data["bad_pixels"]
-    assert [s["max_abs"] for s in data["spots"]] == sorted((s["max_abs"] for s in data["spots"]), reverse=True)
+    # diff.md: worst first (largest difference, then most bad pixels, then top to bottom, left to right).
+    order = [(-s["max_abs"], -s["bad_pixels"], s["y"], s["x"]) for s in data["spots"]]
+    assert order == sorted(order)
     page = html.read_text()
     shown = min(len(data["spots"]), 24)
     assert page.count('class="crop"') == shown

@@ -382,6 +382,40 @@ def test_a_one_level_change_of_a_tiles_flanks_is_beyond_the_rounding_noise(tmp_p
     assert json.loads(js.read_text())["bad_pixels"] >= 32 * 31
 
 
+@pytest.mark.parametrize("motion, shift, mode", [((), 0, None), (("--shift", "2"), 2, "range"),
+                                                 (("--offset-match", "3"), 3, "offset")])
+def test_the_jsons_motion_thresholds_say_which_test_ran(tmp_path, capsys, motion, shift, mode):
+    """docs/diff.md, JSON fields: `shift` (N of --shift or --offset-match, 0 if neither), `shift_mode` (range,
+    offset, or null)."""
+    image = save(tmp_path / "a.png", np.full((40, 40, 3), 90, np.uint8))
+    js = tmp_path / "r.json"
+    run_diff(capsys, image, image, *motion, "--json", js)
+    thresholds = json.loads(js.read_text())["thresholds"]
+    assert (thresholds["shift"], thresholds["shift_mode"]) == (shift, mode)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_net_change_passes_under_the_rounding_noise_and_fails_over_it(tmp_path, capsys, seed):
+    """docs/diff.md, Motion: 6·√(|T|·((s_A² + s_B²)/12 + t²/3)) levels, 78.4 for the one 32x32 tile of a 34x34
+    8-bit pair at --shift 1 and threshold 0. Under a triangle wave of period 32 along x every moved sum of the
+    tile is the same, and off its apexes no pixel has an allowance of its own (its slope is 6 levels a pixel),
+    so k of those pixels darkened by one level put the tile k outside its moved range: k at three quarters of
+    the allowance passes, at five quarters every one of them counts."""
+    noise = 6 * math.sqrt(32 * 32 * (1 + 1) / 12)
+    x = np.arange(34)
+    a = np.repeat((100 + 6 * np.minimum(x % 32, 32 - x % 32))[None, :], 34, axis=0)
+    places = [(y, i) for y in range(1, 33) for i in range(1, 33) if i % 16]  # the tile, less the apexes
+    rng = np.random.default_rng(seed)
+    for k, bad in ((math.floor(0.75 * noise), 0), (math.ceil(1.25 * noise), None)):
+        b = a.copy()
+        for index in rng.choice(len(places), k, replace=False):
+            b[places[index]] -= 1
+        js = tmp_path / "r.json"
+        run_diff(capsys, save(tmp_path / "a.png", a.astype(np.uint8)), save(tmp_path / "b.png", b.astype(np.uint8)),
+                 "--shift", "1", "--json", js)
+        assert json.loads(js.read_text())["bad_pixels"] == (k if bad is None else bad), k
+
+
 @pytest.mark.parametrize("size", [30, 33, 34])
 @pytest.mark.parametrize("transposed", [False, True])
 def test_an_image_narrower_than_a_tile_and_its_margins_has_no_net_change_test(tmp_path, capsys, size, transposed):

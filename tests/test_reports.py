@@ -319,6 +319,24 @@ def test_compare_page_reads_the_per_cause_report_form(tmp_path):
     assert "stage color" in page
 
 
+def test_compare_pages_legend_counts_the_pixels_of_each_cause():
+    """reports.md: the cause-colored image with its legend (pixels per cause): each cause's row counts the
+    pixels the cause map gives it, whatever the counts and the order the legend lists the causes in."""
+    import re
+
+    from renderer.equivalence import CAUSE_COLORS, CAUSES
+    from renderer.reports.compare_page import compare_html
+
+    rng = np.random.default_rng(7)
+    cause_map = rng.integers(0, len(CAUSES) + 1, (40, 50)).astype(np.int8)
+    for legend_order in (CAUSES, CAUSES[::-1]):
+        report = {"equivalent": False, "scene": "s.toml", "stages": {}, "worst": [],
+                  "legend": {c: list(CAUSE_COLORS[c]) for c in legend_order}}
+        page = compare_html(report, np.zeros((40, 50, 4), np.uint8), cause_map)
+        rows = dict(re.findall(r'</span>([a-z -]+)</td><td class="num">(\d+)</td>', page))
+        assert rows == {c: str(int((cause_map == CAUSES.index(c) + 1).sum())) for c in CAUSES}
+
+
 def test_golden_summary_sets_the_golden_driver_beside_the_run(tmp_path):
     from renderer.reports.golden_summary import summary_html
 

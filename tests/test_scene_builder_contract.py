@@ -117,6 +117,39 @@ def test_to_toml_writes_the_tables_then_the_arrays_of_tables_whatever_the_call_o
     assert parse_scene(text, "built.toml").objects[0].material.diffuse == (0.5, 0.5, 0.5)
 
 
+@pytest.mark.parametrize("saved_in", [None, "base", "sibling", "nested"])
+def test_to_toml_writes_paths_relative_to_the_folder_it_is_saved_in(tmp_path, monkeypatch, saved_in):
+    """docs/api.md: paths to meshes, shaders, twins and include folders are written relative to `directory`
+    (default `base_dir`), so the text saved there loads the same files, from any working directory."""
+    from renderer.scene import load_scene
+
+    project = tmp_path / "project"
+    (project / "meshes").mkdir(parents=True)
+    (project / "glsl" / "lib").mkdir(parents=True)
+    (project / "meshes" / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (project / "glsl" / "lib" / "tint.glsl").write_text("vec3 tint() { return vec3(0.5); }\n")
+    (project / "glsl" / "tint.frag").write_text('#include "tint.glsl"\n'
+                                                'void main() { out_color = vec4(tint(), 1.0); }\n')
+    elsewhere = tmp_path / "x" / "y" / "z"  # at another depth than the project: no relative path fits both
+    elsewhere.mkdir(parents=True)
+    monkeypatch.chdir(elsewhere)  # neither the builder's base_dir nor the folder the file is saved in
+    b = SceneBuilder(base_dir=project)
+    b.output(width=8, height=8).camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40,
+                                      near=0.5, far=10)
+    b.shaders(include=["glsl/lib"])
+    b.object(mesh="meshes/tri.obj", fragment="glsl/tint.frag")
+    folder = {None: project, "base": project, "sibling": tmp_path / "out", "nested": project / "a" / "b"}[saved_in]
+    folder.mkdir(parents=True, exist_ok=True)
+    text = b.to_toml(None if saved_in is None else folder)
+    (folder / "scene.toml").write_text(text)
+    loaded = load_scene(folder / "scene.toml")
+    built = b.build()
+    assert loaded.objects[0].mesh.source.resolve() == (project / "meshes" / "tri.obj").resolve() == \
+        built.objects[0].mesh.source.resolve()
+    assert loaded.objects[0].shader.fragment.resolve() == (project / "glsl" / "tint.frag").resolve()
+    assert [d.resolve() for d in loaded.include_dirs] == [(project / "glsl" / "lib").resolve()]
+
+
 _NARROW = {"vertices": [[0, 0], [1, 1], [1, 0]], "normals": [[0, 0], [1, 1], [1, 0]],
            "colors": [[0, 0], [1, 1], [1, 0]], "indices": [[0, 1], [1, 2]], "texcoords": [[0, 0, 0]] * 3}
 
