@@ -176,15 +176,16 @@ class Session:
             from .outputs import check_outputs
 
             outputs = check_outputs(outputs, python_caller())
-        if not isinstance(frames, int | Iterable) or isinstance(frames, bool | str | dict) or (
-                isinstance(frames, int) and frames < 1):
+        kind_ok = isinstance(frames, int | Iterable) and not isinstance(frames, bool | str | dict)
+        if not kind_ok or (isinstance(frames, int) and frames < 1):
             raise input_error(f"frames must be a positive integer or an iterable of per-frame updates (dicts), "
-                              f"got {frames!r}", *python_caller(), key="frames")
+                              f"got {frames!r}", *python_caller(), key="frames",
+                              python=ValueError if kind_ok else TypeError)
         for name, value, low in (("orbit", orbit, None), ("fps", fps, 0.0)):
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or (
-                    low is not None and not value > low):
+            number = not isinstance(value, bool) and isinstance(value, int | float)
+            if not number or not math.isfinite(value) or (low is not None and not value > low):
                 raise input_error(f"{name} must be a finite number{'' if low is None else ' > 0'}, got {value!r}",
-                                  *python_caller(), key=name)
+                                  *python_caller(), key=name, python=ValueError if number else TypeError)
         from .scene.prepared import as_prepared
 
         base = as_prepared(_resolve_scene(scene, **options))

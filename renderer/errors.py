@@ -28,6 +28,12 @@ class InputError(RendererError):
 
     exit_code = 2
 
+    def __new__(cls, *args, **kwargs):
+        # Every InputError a caller meets is also Python's own kind (docs/api.md): one raised as a plain
+        # InputError (a missing or malformed file, a shader that does not compile, a value out of range) is
+        # an InputValueError; a value of the wrong type is raised as InputTypeError where it is found.
+        return super().__new__(InputValueError if cls is InputError else cls, *args, **kwargs)
+
     def __init__(self, message: str, file: str | None = None, line: int | None = None,
                  key: str | None = None):
         self.message = message

@@ -290,6 +290,9 @@ def _apply_override(data: dict, dotted: str, value, origin: tuple = ("command li
     return tuple(parts)
 
 
+_DEFAULT_NAMES = {("objects",): "object", ("lights",): "light"}  # the names of entries given none (below)
+
+
 def _element_index(entries: list, part, above: list, dotted: str, origin: tuple) -> int:
     """The index of the entry `part` (an index, or the `name` an entry was given) of an array of tables."""
     if isinstance(part, int) or not entries:
@@ -299,6 +302,11 @@ def _element_index(entries: list, part, above: list, dotted: str, origin: tuple)
     names = [e.get("name") if isinstance(e, dict) else None for e in entries]
     if part in names:
         return names.index(part)
+    prefix = _DEFAULT_NAMES.get(tuple(above))
+    if prefix is not None:  # an unnamed entry answers to the name the loader gives it (object0, light1, ...)
+        names = [f"{prefix}{i}" if n is None else n for i, n in enumerate(names)]
+        if part in names:
+            return names.index(part)
     section = ".".join(str(p) for p in above) or "this array"
     known = [n for n in names if isinstance(n, str)]
     listed = ", ".join(f"'{n}'" for n in known) if known else "none has a name"
@@ -321,7 +329,10 @@ class _Table:
         # would otherwise be reported as missing, or its table refused for what the key was to say.
         for key in data:
             if key not in known:
-                hint = _suggest(key, [k for k in known if k not in data])
+                # The likeliest key the table lacks; failing one, a key it holds (`--set output.widht=3` on a
+                # scene that sets width: the key meant is the one already there).
+                hint = (_suggest(key, [k for k in known if k not in data])
+                        or _suggest(key, [k for k in known if k in data]))
                 ctx.error(path + (key,), f"unknown key{hint}", TypeError)
 
     def has(self, key: str) -> bool:

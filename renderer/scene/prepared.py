@@ -75,14 +75,16 @@ class PreparedScene:
         return _build(self.scene, self.geometries, False, self.frame_block, [o.block for o in self.objects],
                       checked=True, outputs=outputs)
 
-    def update(self, camera=None, poses=None, frame=None, time=None) -> PreparedScene:
+    def update(self, camera=None, poses=None, frame=None, time=None, **misspelt) -> PreparedScene:
         """Make this the next frame: another camera (a dict of eye/target/up, or a (4, 4) view_from_world),
         other poses ({object name or index: (4, 4) world_from_object}), the frame number and time the
         shaders see. Only the uniform blocks are made again (renderer/scene/updates.py checks the
         arguments; the scene is not validated again, the geometry not prepared again); a Session that
         rendered this prepared scene rewrites only its uniforms. Changes this object; returns it."""
-        from .updates import updated_scene
+        from .updates import refuse_unknown, updated_scene
 
+        if misspelt:  # Python's TypeError, as an InputError at the caller's line with the likeliest keyword
+            refuse_unknown("update", misspelt)
         scene = updated_scene(self.scene, camera, poses, frame, time)
         if scene is not self.scene:
             new = self.with_scene(scene)

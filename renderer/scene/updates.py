@@ -32,14 +32,27 @@ def updated_scene(scene: Scene, camera=None, poses=None, frame=None, time=None) 
         changes["objects"] = _posed_objects(scene, poses)
     if frame is not None:
         if isinstance(frame, bool) or not isinstance(frame, int | np.integer) or frame < 0:
-            _refuse("frame", f"must be a non-negative integer, not {frame!r}")
+            _refuse("frame", f"must be a non-negative integer, not {frame!r}",
+                    ValueError if isinstance(frame, int | np.integer) and not isinstance(frame, bool) else TypeError)
         changes["frame"] = int(frame)
     if time is not None:
-        if isinstance(time, bool) or not isinstance(time, int | float | np.integer | np.floating) or not (
-                math.isfinite(time)):
-            _refuse("time", f"must be a finite number of seconds, not {time!r}")
+        number = not isinstance(time, bool) and isinstance(time, int | float | np.integer | np.floating)
+        if not number or not math.isfinite(time):
+            _refuse("time", f"must be a finite number of seconds, not {time!r}", ValueError if number else TypeError)
         changes["time"] = float(time)
     return replace(scene, **changes) if changes else scene
+
+
+def refuse_unknown(function: str, given: dict):
+    """An unexpected keyword argument of `function` (update's), refused with the one it likely misspells."""
+    import difflib
+
+    known = ("camera", "poses", "frame", "time")
+    name = next(iter(given))
+    close = difflib.get_close_matches(name, known, n=1)
+    hint = f" (did you mean '{close[0]}'?)" if close else f" (arguments: {', '.join(known)})"
+    raise input_error(f"{function}() got an unexpected keyword argument '{name}'{hint}", *python_caller(),
+                      python=TypeError)
 
 
 def _refuse(key: str, message: str, python: type = ValueError):
@@ -73,16 +86,21 @@ def _camera(scene: Scene, camera):
             if name not in CAMERA_KEYS:
                 close = difflib.get_close_matches(str(name), CAMERA_KEYS, n=1)
                 hint = f" (did you mean '{close[0]}'?)" if close else f" (keys: {', '.join(CAMERA_KEYS)})"
-                _refuse(f"camera[{name!r}]", f"unknown key{hint}")
+                _refuse(f"camera[{name!r}]", f"unknown key{hint}", TypeError)
         if current.view is not None and not {"eye", "target"} <= set(camera):
             _refuse("camera", "this camera was given as view_from_world: give both eye and target")
         values = {}
         for name in CAMERA_KEYS:
             if name not in camera:
                 continue
-            v = np.asarray(camera[name]) if not isinstance(camera[name], str) else None
-            if v is None or v.dtype.kind not in "iuf" or v.shape != (3,) or not np.isfinite(v).all():
-                _refuse(f"camera[{name!r}]", f"must be 3 finite numbers, not {camera[name]!r}")
+            try:
+                v = np.asarray(camera[name]) if not isinstance(camera[name], str) else None
+            except Exception:  # a ragged list and the like
+                v = None
+            numbers = v is not None and v.dtype.kind in "iuf"
+            if not numbers or v.shape != (3,) or not np.isfinite(v).all():
+                _refuse(f"camera[{name!r}]", f"must be 3 finite numbers, not {camera[name]!r}",
+                        ValueError if numbers else TypeError)
             values[name] = tuple(float(c) for c in v)
         updated = replace(current, view=None, **values)
         try:
