@@ -15,7 +15,6 @@ import os
 import sys
 from collections.abc import Sequence
 
-from renderer.atomic import write_bytes_atomic
 from renderer.errors import InputError
 from renderer.imagediff import compare as cmp
 from renderer.imagediff import report
@@ -130,7 +129,9 @@ def _run(args: argparse.Namespace) -> int:
     result = cmp.compare(a, b, options, mask=mask, mask_source=args.mask)
 
     data = report.result_dict(result, a, b, mask_file=args.mask)
-    heat = report.heatmap(a, result) if (args.heatmap or args.html) else None
+    # An animation's heatmap and crops are of the frame its figures are (the first unequal one).
+    shown_a, shown_b = (a.frame(result.frame), b.frame(result.frame)) if result.frames > 1 else (a, b)
+    heat = report.heatmap(shown_a, result) if (args.heatmap or args.html) else None
     # Render everything before writing anything, so a late failure cannot leave a partial set.
     outputs: list[tuple[str, bytes]] = []
     notes: list[str] = []
@@ -142,18 +143,33 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         outputs.append((args.json, report.json_text(data).encode("utf-8")))
     if args.html:
-        outputs.append((args.html, report.html_page(data, a, b, heat, result=result).encode("utf-8")))
-    for path, blob in outputs:
-        try:
-            write_bytes_atomic(path, blob)
-        except OSError as exc:
-            raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
+        outputs.append((args.html, report.html_page(data, shown_a, shown_b, heat, result=result).encode("utf-8")))
+    _write_all(outputs)
 
     if not getattr(args, "quiet", False):
         print(f"{result.summary()}  [{a.source} vs {b.source}]")
     for note in notes:
         print(note, file=sys.stderr)
     return EXIT_EQUAL if result.equal else EXIT_DIFFERENT
+
+
+def _write_all(outputs: list[tuple[str, bytes]]) -> None:
+    """Every output or none: each is written to its temporary beside it first, and only when all of them are
+    written are they renamed into place; a folder that takes no file leaves every destination as it was."""
+    import contextlib
+
+    from renderer.atomic import atomic_path
+
+    with contextlib.ExitStack() as stack:
+        for path, blob in outputs:
+            try:
+                tmp = stack.enter_context(atomic_path(path))
+                with open(tmp, "wb") as fh:
+                    fh.write(blob)
+                    fh.flush()
+                    os.fsync(fh.fileno())
+            except OSError as exc:
+                raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
 
 
 def _read_pair(path_a: str, path_b: str):

@@ -209,7 +209,7 @@ class DiffResult:
             gate += f", {self.fail_above_pixels} above fail-above {o.fail_above:g}"
         extra = f", flip mean {self.flip_mean:.4f}" if self.flip_mean is not None else ""
         return (f"{gate}; max {_fmt(self.max_abs)} levels, rmse {_fmt(self.rmse)}, "
-                f"psnr {_fmt(self.psnr, 'inf')} dB{extra}")
+                f"psnr {_fmt(self.psnr, 'inf' if self.rmse == 0 else 'n/a')} dB{extra}")
 
 
 def _fmt(value: float | None, none: str = "n/a") -> str:
@@ -465,9 +465,7 @@ def _judge(a: Image, b: Image, o: DiffOptions, c: bands.Common, base: dict, shap
 
 def _over(pixel_map: np.ndarray, masked: np.ndarray, judged: np.ndarray, cut, mask_cut) -> np.ndarray:
     """Judged pixels above their tolerance: `cut` outside the mask, `mask_cut` inside it."""
-    over = pixel_map > cut
-    if masked.any():
-        over &= ~masked | (pixel_map > mask_cut)
+    over = np.where(masked, pixel_map > mask_cut, pixel_map > cut) if masked.any() else pixel_map > cut
     over &= judged
     return over
 
