@@ -77,7 +77,7 @@ def write_png(path: str | Path, image: np.ndarray, level: int = DEFAULT_PNG_LEVE
 
 def check_finite(image: np.ndarray, strict: bool = False, frame: int | None = None) -> int:
     """Count the pixels with a NaN or Inf channel (a float format keeps what the shader wrote; the PNG writes
-    them as 0): one `warning:` line, or with `strict` a RenderError (exit 1) before anything is written.
+    them as 0): one `warning:` line, or with `strict` a RenderError (exit 1) before this frame is written.
     An rgba8 target cannot hold them (the device stores 0), so there is nothing to count there."""
     import sys
 
@@ -90,8 +90,10 @@ def check_finite(image: np.ndarray, strict: bool = False, frame: int | None = No
     if count:
         where = "" if frame is None else f"frame {frame}: "
         message = f"{where}{count:,} pixel{'s are' if count != 1 else ' is'} NaN or Inf"
-        if strict:
-            raise RenderError(f"{message} (--strict); nothing was written")
+        if strict:  # a sequence has written the frames before this one (renderer/sequence.py), none after
+            written = ("nothing was written" if not frame else "frame 0 was written, none after it" if frame == 1
+                       else f"frames 0-{frame - 1} were written, none after them")
+            raise RenderError(f"{message} (--strict); {written}")
         print(f"warning: {message} (the PNG writes them as 0)", file=sys.stderr, flush=True)
     return count
 

@@ -52,8 +52,11 @@ def render_frames(session, scene, frames: int, orbit: float, fps: float, paths: 
                 waiting.popleft().result()
                 bar.update(1)
         finally:
+            # The frames before the one that failed are kept whole and all of them written, whatever the
+            # failure (a refused frame, a failed write, Ctrl-C): at most _QUEUE writes, so the set on disk is
+            # frames 0 to k - 1, as the error says; a write's own error is the one already raised.
             for future in waiting:
-                future.cancel()
+                future.exception()
             bar.close()
     return details
 

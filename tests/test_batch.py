@@ -185,7 +185,10 @@ def check_records(out: Path, records: list[dict]):
     for record in records:
         assert record["status"] in ("ok", "error"), record
         assert isinstance(record["seconds"], float) and record["seconds"] >= 0, record
+        # lost_workers: "the workers that started the job and died before finishing it" - never the one that
+        # finished it.
         assert record["attempts"] >= 1 and isinstance(record["lost_workers"], list), record
+        assert record.get("worker") not in record["lost_workers"], record
         # A job whose scene could not be read has no inputs to digest.
         assert re.fullmatch(r"[0-9a-f]{64}" if record["status"] == "ok" else r"([0-9a-f]{64})?",
                             record["inputs_sha256"]), record

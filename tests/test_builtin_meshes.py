@@ -75,3 +75,24 @@ def test_a_closed_meshs_winding_does_not_depend_on_where_it_sits():
             assert geometry.closed_winding(moved) == home, f"seed {SEED}: offset {offset}"
             flipped = replace(moved, indices=np.asarray(mesh.indices).reshape(-1, 3)[:, ::-1].ravel().copy())
             assert geometry.closed_winding(flipped) == -home, f"seed {SEED}: offset {offset}"
+
+
+def test_the_spheres_texture_coordinates_are_longitude_and_latitude_from_the_north_pole():
+    """docs/textures.md: "`sphere`: u = longitude / 360° around +y, starting at +z, v = 0 at the north pole to 1 at
+    the south pole (the seam's two columns of vertices hold u = 0 and u = 1)"."""
+    print(f"seed {SEED}")
+    rng = np.random.default_rng(SEED)
+    for _ in range(CASES):
+        radius, subdivisions = float(rng.uniform(0.1, 10.0)), int(rng.integers(3, 48))
+        sphere = meshes.sphere(radius, subdivisions)
+        p, uv = np.asarray(sphere.positions, np.float64) / radius, np.asarray(sphere.texcoords, np.float64)
+        where = f"seed {SEED}: sphere({radius}, {subdivisions})"
+        np.testing.assert_allclose(uv[:, 1], np.arccos(np.clip(p[:, 1], -1, 1)) / np.pi, atol=1e-6, err_msg=where)
+        north, south = p[:, 1] > 1 - 1e-12, p[:, 1] < -1 + 1e-12
+        assert north.any() and south.any() and (uv[north, 1] == 0).all() and (uv[south, 1] == 1).all(), where
+        off_poles = ~north & ~south
+        longitude = np.arctan2(p[off_poles, 0], p[off_poles, 2]) / (2 * np.pi) % 1.0  # from +z towards +x
+        u = uv[off_poles, 0]
+        seam = np.isclose(longitude, 0.0, atol=1e-9) | np.isclose(longitude, 1.0, atol=1e-9)
+        np.testing.assert_allclose(u[~seam], longitude[~seam], atol=1e-6, err_msg=where)
+        assert set(np.round(u[seam], 12)) == {0.0, 1.0}, where

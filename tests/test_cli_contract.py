@@ -219,3 +219,45 @@ def test_numpys_runtime_warnings_reach_stderr_only_with_renderer_debug(debug):
         assert "RuntimeWarning: overflow encountered in" in done.stderr
     else:
         assert done.stderr == ""
+
+
+NAN_SCENE = """\
+[output]
+width = 8
+height = 6
+format = "rgba32f"
+[camera]
+projection = "screen"
+[[objects]]
+vertices = [[0, 0, 0.5], [8, 0, 0.5], [0, 6, 0.5]]
+fragment = "nan.frag"
+"""
+# frame_info.x is the frame number: z / z is NaN on frame FIRST and on no other, computed on the device.
+NAN_FRAG = "void main() {{ float z = abs(frame.frame_info.x - {first}.0); out_color = vec4(z / z, 0.5, 0.5, 1.0); }}\n"
+
+
+@pytest.mark.parametrize("frames, first", [(1, 0), (4, 0), (4, 1), (4, 2)])
+def test_strict_makes_non_finite_pixels_an_error_with_nothing_written(tmp_path, capsys, frames, first):
+    """reliability.md: with a float format `renderer render` counts NaN or Inf pixels and warns; "`--strict` makes
+    this an error, exit code 1, with nothing written (in a sequence, nothing from that frame on: the frames before
+    it are written whole, and the error says so)"."""
+    (tmp_path / "s.toml").write_text(NAN_SCENE)
+    (tmp_path / "nan.frag").write_text(NAN_FRAG.format(first=first))
+    sequence = ("--frames", str(frames)) if frames > 1 else ()
+    pattern = "f_%d" if sequence else "f"
+    out = [str(tmp_path / f"{pattern}.png"), "--npy", str(tmp_path / f"{pattern}.npy")]
+    code = cli.main(["render", str(tmp_path / "s.toml"), "-o", *out, *sequence, "--strict"])
+    err = capsys.readouterr().err
+    written = ("nothing was written" if not first else "frame 0 was written, none after it" if first == 1
+               else f"frames 0-{first - 1} were written, none after them")
+    where = f"frame {first}: " if sequence else ""
+    covered = sum((x + 0.5) / 8 + (y + 0.5) / 6 < 1 for x in range(8) for y in range(6))  # the pixels drawn
+    assert (code, err) == (1, f"error: {where}{covered} pixels are NaN or Inf (--strict); {written}\n")
+    names = [f"f_{i}{s}" for i in range(first) for s in (".png", ".npy")] if sequence else []
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["nan.frag", "s.toml", *names])
+    code = cli.main(["render", str(tmp_path / "s.toml"), "-o", *out, *sequence])
+    err = capsys.readouterr().err
+    assert code == 0 and err.startswith("warning: ") and "NaN or Inf" in err, err
+    on_disk = sorted(p.name for p in tmp_path.iterdir() if p.suffix in (".png", ".npy"))
+    assert on_disk == (sorted(f"f_{i}{s}" for i in range(frames) for s in (".png", ".npy")) if sequence
+                       else ["f.npy", "f.png"])

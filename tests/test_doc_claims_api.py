@@ -565,8 +565,7 @@ def test_a_process_renders_with_one_driver_and_naming_another_later_is_refused(t
     with renderer.Session(validation=VALIDATION) as session:
         first = session.render(b)
     in_use = drivers.in_use()
-    if in_use is None or not Path(in_use).is_file():
-        pytest.skip("the loader searches for its driver itself: no ICD json to copy")
+    assert in_use is not None and Path(in_use).is_file()  # the renderer names the loader its driver's ICD
     other = tmp_path / "other" / Path(in_use).name
     other.parent.mkdir()
     shutil.copy(in_use, other)

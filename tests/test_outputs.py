@@ -385,7 +385,9 @@ def test_the_non_finite_count_is_of_pixels_with_any_non_finite_channel(capsys):
         if count:
             with pytest.raises(RenderError) as raised:
                 check_finite(image, strict=True, frame=frame)
-            assert str(raised.value) == f"{said} (--strict); nothing was written" and raised.value.exit_code == 1
+            written = ("nothing was written" if not frame else "frame 0 was written, none after it" if frame == 1
+                       else f"frames 0-{frame - 1} were written, none after them")  # a sequence's earlier frames
+            assert str(raised.value) == f"{said} (--strict); {written}" and raised.value.exit_code == 1
         else:
             assert check_finite(image, strict=True, frame=frame) == 0
     assert check_finite(np.zeros((2, 2, 4), np.uint8), strict=True) == 0 and capsys.readouterr().err == ""
