@@ -33,7 +33,8 @@ def unorm8(color) -> np.ndarray:
 
 def checker(width: int, height: int, squares: int, color_a, color_b) -> np.ndarray:
     """`squares` x `squares` cells over width x height texels; color_a at the first (top-left) cell. A cell
-    edge falls between texels at round(k * size / squares), so cells differ by at most one texel."""
+    edge falls before texel ceil(k * size / squares) (texel x is in cell floor(x * squares / size)), so cells differ
+    by at most one texel."""
     xs = (np.arange(width) * squares) // width
     ys = (np.arange(height) * squares) // height
     odd = (ys[:, None] + xs[None, :]) % 2 == 1
