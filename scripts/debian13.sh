@@ -22,11 +22,7 @@ suite=trixie
 make_root() {
     [ -f "$stamp" ] && [ -x "$root/usr/bin/python3" ] && return 0
     [ "$(id -u)" = 0 ] || { echo "debian13: making a root needs root (debootstrap, chroot)"; exit 1; }
-    if ! command -v debootstrap > /dev/null; then
-        echo "debian13: installing the Debian package debootstrap"
-        apt-get install -y -q --no-install-recommends debootstrap > /dev/null 2>&1 ||
-            { apt-get update -q > /dev/null && apt-get install -y -q --no-install-recommends debootstrap; }
-    fi
+    host_package debootstrap
     read -r uri keyring < <(debian_source "$(. /etc/os-release && echo "${VERSION_CODENAME:-}")")
     # A Debian 12 keyring carries trixie's keys (debian-archive-keyring 2023.3 and newer).
     [ "$keyring" != "-" ] || keyring=/usr/share/keyrings/debian-archive-keyring.gpg
@@ -85,7 +81,15 @@ mount_root() {
     trap 'exit 143' TERM; trap 'exit 130' INT  # a killed run unmounts too (EXIT runs on exit, not on a signal)
 }
 
+host_package() {  # a Debian package this script runs on the host, installed when it is missing
+    command -v "$1" > /dev/null && return 0
+    echo "debian13: installing the Debian package $1"
+    apt-get install -y -q --no-install-recommends "$1" > /dev/null 2>&1 ||
+        { apt-get update -q > /dev/null && apt-get install -y -q --no-install-recommends "$1"; }
+}
+
 copy_checkout() {
+    host_package rsync  # not in a minimal Debian install
     mkdir -p "$root/project"
     # The root keeps its own .venv, .drivers and caches; everything else is this checkout as it is now.
     # No trailing slash on .venv and .drivers: a worktree's may be symlinks (to the main checkout's), which

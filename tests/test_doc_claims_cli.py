@@ -283,6 +283,25 @@ def test_an_include_is_found_in_the_scenes_folders_before_the_command_lines(caps
 
 
 @pytest.mark.unit
+def test_the_shader_file_itself_is_the_one_compiled_whatever_the_include_folders_hold(capsys, tmp_path):
+    """shaders.md: the shader file is the object's (paths relative to the scene) and an `#include` is looked for
+    "in the shader file's folder, the scene's folders in order, the `-I` folders": a file of the same name in an
+    include folder, or the project's own `mesh.frag`, is never compiled in its place."""
+    (tmp_path / "inc").mkdir()
+    (tmp_path / "cli").mkdir()
+    for folder, red in ((tmp_path, 0.2), (tmp_path / "inc", 0.4), (tmp_path / "cli", 0.6)):
+        for name in ("t.frag", "mesh.frag"):
+            (folder / name).write_text(f"void main() {{ out_color = vec4({red}, 0.0, 0.0, 1.0); }}\n")
+    scene = tmp_path / "s.toml"
+    for fragment in ("t.frag", "mesh.frag"):
+        scene.write_text(tri(obj=f'fragment = "{fragment}"').replace(
+            "[camera]", '[shaders]\ninclude = ["inc"]\n[camera]'))
+        out = tmp_path / f"{fragment}.npy"
+        code, _, err = run(capsys, "render", scene, "--npy", out, "-I", tmp_path / "cli")
+        assert code == 0 and np.load(out)[1, 1, 0] == round(0.2 * 255), (fragment, err)
+
+
+@pytest.mark.unit
 @pytest.mark.parametrize("typed, meant", [("widht", "width"), ("heigth", "height"), ("formatt", "format")])
 def test_a_misspelled_set_key_beside_the_key_it_misspells_is_hinted_too(capsys, tmp_path, typed, meant):
     """cli.md: a key the table does not have is refused "with the known key it most likely misspells" - also

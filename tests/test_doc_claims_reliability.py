@@ -491,3 +491,46 @@ def test_the_compare_page_says_equivalent_or_not_equivalent_first():
                  html.index("<h2>Stages</h2>"), html.index("<h2>Environment</h2>")]
         assert marks == sorted(marks)
         assert ("NOT EQUIVALENT" in html) is not equivalent
+
+
+@pytest.mark.unit
+def test_a_diff_pages_crop_is_24_pixels_around_the_difference_enlarged_8x(tmp_path):
+    """reports.md: "crops of the largest differences, bad pixels first: 24x24 pixels around each, enlarged 8x
+    nearest-neighbour, so a one-pixel edge of a sub-pixel camera nudge is an 8x8 block"."""
+    import base64
+    import io
+
+    from PIL import Image
+
+    from renderer.imagediff.cli import main as diff_main
+
+    rng = np.random.default_rng(5)
+    a = rng.integers(0, 256, (80, 100, 3), dtype=np.uint8)
+    b = a.copy()
+    b[40, 50] ^= 0x80
+    Image.fromarray(a).save(tmp_path / "a.png")
+    Image.fromarray(b).save(tmp_path / "b.png")
+    for threshold, verdict in (("0", 1), ("200", 0)):  # a bad pixel's spot, and the largest within tolerance
+        page = tmp_path / "r.html"
+        assert diff_main([str(tmp_path / "a.png"), str(tmp_path / "b.png"), "--html", str(page), "-q",
+                          "--threshold", threshold]) == verdict
+        text = page.read_text()
+        assert "each crop is a 24x24-pixel tile at 8x" in text
+        images = [np.asarray(Image.open(io.BytesIO(base64.b64decode(uri))).convert("RGB"))
+                  for uri in re.findall(r"data:image/png;base64,([A-Za-z0-9+/=]+)", text)]
+        crops = [im for im in images if im.shape[:2] == (24 * 8, 24 * 8)]
+        assert crops and _a_window_around(crops, a, b), (threshold, [im.shape for im in images])
+
+
+def _a_window_around(crops, a, b) -> bool:
+    """Some crop is a 24x24 window of A or B holding pixel (50, 40), enlarged 8x nearest-neighbour."""
+
+    def window_of(crop, image):
+        small = crop[::8, ::8]
+        if not np.array_equal(np.kron(small, np.ones((8, 8, 1), np.uint8)), crop):
+            return None  # not nearest-neighbour blocks of 8
+        return next(((y, x) for y in range(17, 41) for x in range(27, 51)
+                     if np.array_equal(image[y:y + 24, x:x + 24], small)), None)
+
+    found = [window_of(crop, image) for crop in crops for image in (a, b)]
+    return any(w is not None and w[0] <= 40 < w[0] + 24 and w[1] <= 50 < w[1] + 24 for w in found)
