@@ -27,6 +27,9 @@ class OneLineParser(argparse.ArgumentParser):
             import difflib
 
             options = re.findall(r"'([^']*)'", choice.group(2)) or choice.group(2).split(", ")
+            # One wording on every Python: 3.12 and newer list the choices without quotes.
+            listed = ", ".join(f"'{o}'" for o in options)
+            message = f"{message[:choice.start()]}invalid choice: '{choice.group(1)}' (choose from {listed})"
             close = difflib.get_close_matches(choice.group(1), options, n=1)
             if close:
                 message += f" (did you mean '{close[0]}'?)"

@@ -758,3 +758,21 @@ def test_overrides_address_unnamed_objects_and_lights_by_the_names_they_are_give
     with pytest.raises(InputValueError, match=r"objects has no entry named 'object1'"):
         renderer.prepare(_small().object(mesh="cube").object(mesh="cube", name="b"),
                          overrides={"objects.object1.shading": "flat"})  # index 1 is named 'b'
+
+
+@pytest.mark.unit
+def test_object_ids_allow_65534_objects_and_refuse_65535():
+    """api.md: `object_id` is "(H, W) uint16: the object index + 1 of the depth test's winner (scene order), 0 for
+    the background (so at most 65,534 objects)": the check at its edge (a stand-in scene: only its count
+    matters, and a real one of 65,535 objects takes minutes to load)."""
+    import types
+
+    from renderer.outputs import check_scene
+
+    def scene_of(n):
+        return types.SimpleNamespace(objects=[None] * n, render=types.SimpleNamespace(depth_test=True))
+
+    check_scene(scene_of(65_534), ("color", "object_id"))
+    check_scene(scene_of(65_535), ("color", "depth"))  # only the ids have the limit
+    with pytest.raises(InputValueError, match="at most 65534 objects, the scene has 65535"):
+        check_scene(scene_of(65_535), ("color", "object_id"))

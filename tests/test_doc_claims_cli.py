@@ -302,6 +302,31 @@ def test_the_shader_file_itself_is_the_one_compiled_whatever_the_include_folders
 
 
 @pytest.mark.unit
+def test_a_header_is_found_at_the_first_place_of_the_documented_order(capsys, tmp_path):
+    """shaders.md: "an `#include` is looked for beside the file that includes it first, then in the shader file's
+    folder, the scene's folders in order, the `-I` folders, and last the project's `shaders/`, where
+    `lighting.glsl` is": a header at every place, taken away from the first place that has it one after the
+    other; and a header of the project's own name in a user's folder is the user's."""
+    places = [tmp_path / "shader", tmp_path / "inc1", tmp_path / "inc2", tmp_path / "cli1", tmp_path / "cli2"]
+    for level, folder in enumerate(places, start=1):
+        folder.mkdir()
+        (folder / "tone.glsl").write_text(f"float tone() {{ return {level / 10 + 0.02}; }}\n")  # no half level
+    (places[0] / "c.frag").write_text('#include "tone.glsl"\nvoid main() { out_color = vec4(tone(), 0, 0, 1); }\n')
+    scene = tmp_path / "s.toml"
+    scene.write_text(tri(obj='fragment = "shader/c.frag"').replace(
+        "[camera]", '[shaders]\ninclude = ["inc1", "inc2"]\n[camera]'))
+    for level, folder in enumerate(places, start=1):
+        out = tmp_path / f"{level}.npy"
+        code, _, err = run(capsys, "render", scene, "--npy", out, "-I", places[3], "-I", places[4])
+        assert code == 0 and np.load(out)[1, 1, 0] == round((level / 10 + 0.02) * 255), (level, err)
+        (folder / "tone.glsl").unlink()
+    (places[1] / "lighting.glsl").write_text("float tone() { return 0.92; }\n")
+    (places[0] / "c.frag").write_text('#include "lighting.glsl"\nvoid main() { out_color = vec4(tone(), 0, 0, 1); }\n')
+    code, _, err = run(capsys, "render", scene, "--npy", tmp_path / "l.npy")
+    assert code == 0 and np.load(tmp_path / "l.npy")[1, 1, 0] == round(0.92 * 255), err
+
+
+@pytest.mark.unit
 @pytest.mark.parametrize("typed, meant", [("widht", "width"), ("heigth", "height"), ("formatt", "format")])
 def test_a_misspelled_set_key_beside_the_key_it_misspells_is_hinted_too(capsys, tmp_path, typed, meant):
     """cli.md: a key the table does not have is refused "with the known key it most likely misspells" - also

@@ -983,3 +983,13 @@ def test_a_nan_mismatch_prints_psnr_n_a_and_identical_images_inf(tmp_path, capsy
     assert rc == 1 and out.split(";")[1].split("[")[0].strip() == "max inf levels, rmse inf, psnr n/a dB"
     rc, out, _ = run_diff(capsys, pa, pa)
     assert rc == 0 and "rmse 0, psnr inf dB" in out
+
+
+@pytest.mark.parametrize("motion, said", [(("--shift", "2"), "shift 2"), (("--offset-match", "3"), "offset-match 3")])
+def test_the_lines_gate_names_the_motion_test_as_its_option(tmp_path, capsys, motion, said):
+    """diff.md: "`--shift N` and `--offset-match N` add `, shift N` or `, offset-match N` inside the
+    parentheses"."""
+    a = np.full((40, 40, 3), 90, np.uint8)
+    pa = save(tmp_path / "a.png", a)
+    rc, out, _ = run_diff(capsys, pa, pa, *motion)
+    assert rc == 0 and out.startswith(f"equal: 0 bad pixels of 1600 (allowed 0, threshold 0 levels, {said}); ")

@@ -547,3 +547,31 @@ def test_flat_shading_uses_each_triangles_face_normal():
                  "indices = [[0, 1, 2], [0, 3, 1]]\nshading = 'flat'\n")
     drawn = geometry.prepare(scene.objects[0])
     np.testing.assert_allclose(drawn.normals, [[0, 0, 1]] * 3 + [[0, 1, 0]] * 3, atol=1e-7)
+
+
+@unit
+@pytest.mark.parametrize("mode", ["L", "LA", "RGB", "RGBA", "P", "I;16", "16-bit RGBA"])
+def test_a_texture_file_of_8192_texels_a_side_is_taken_and_of_8193_refused(tmp_path, mode):
+    """scene-format.md: a texture `file` is "a PNG of 1-16 bits (grey, grey + alpha, RGB, RGBA, palette; 16 bits
+    are rounded to 8), at most 8192 texels a side": the edge itself on every kind of PNG, both ways round."""
+    import png
+    from PIL import Image
+
+    for width, height, ok in ((8192, 1, True), (1, 8192, True), (8193, 1, False), (1, 8193, False)):
+        path = tmp_path / f"t{width}x{height}.png"
+        if mode == "16-bit RGBA":  # pypng: Pillow writes no 16-bit colour PNG
+            with open(path, "wb") as f:
+                png.Writer(width, height, greyscale=False, alpha=True, bitdepth=16).write(
+                    f, [[40000] * (4 * width)] * height)
+        elif mode == "I;16":
+            Image.fromarray(np.full((height, width), 40000, np.uint16)).save(path)
+        else:
+            Image.new(mode, (width, height)).save(path)
+        scene = (f"[[textures]]\nname = 't'\nfile = '{path.name}'\n[[materials]]\nname = 'm'\ndiffuse_map = 't'\n"
+                 "[[objects]]\nmesh = 'plane'\nmaterial = 'm'\n")
+        if ok:
+            texels = load(scene, base_dir=tmp_path).objects[0].material.diffuse_map.texels
+            assert texels.shape[:2] == (height, width), (mode, width, height)
+        else:
+            with pytest.raises(InputError, match=f"{width}x{height}, over 8192 texels a side"):
+                load(scene, base_dir=tmp_path)
