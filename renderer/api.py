@@ -21,7 +21,7 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
-from .errors import InputError, RenderError, input_error, python_caller
+from .errors import InputError, RenderError, input_error, python_caller, refuse_unexpected_keywords
 
 BACKENDS = ("vulkan", "reference")
 # A Session keeps its last frames for the next render only up to this size of color targets: a frame that
@@ -32,15 +32,7 @@ OPTIONS = ("overrides", "defines", "include_dirs", "width", "height", "samples",
 
 
 def _check_options(function: str, options: dict, allowed=OPTIONS):
-    """Python's unexpected-keyword TypeError, as an InputError at the caller's line with a did-you-mean."""
-    import difflib
-
-    for name in options:
-        if name not in allowed:
-            close = difflib.get_close_matches(name, allowed, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else f" (options: {', '.join(allowed)})"
-            raise input_error(f"{function}() got an unexpected keyword argument '{name}'{hint}", *python_caller(),
-                              python=TypeError)
+    refuse_unexpected_keywords(function, options, allowed)
 
 
 def _resolve_scene(scene, overrides: dict | None = None, defines: dict | None = None,

@@ -51,13 +51,18 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise
 
 
+def write_synced(tmp: Path, data: bytes) -> None:
+    """`data` into the temporary `tmp`, flushed to disk: what an atomic write renames into place."""
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:
     """Write `data` to `path` atomically (flushed to disk before the rename)."""
     with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+        write_synced(tmp, data)
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:

@@ -65,6 +65,19 @@ def input_error(message: str, file: str | None = None, line: int | None = None, 
     return cls(message, file=file, line=line, key=key)
 
 
+def refuse_unexpected_keywords(function: str, given, allowed, listed: str = "options"):
+    """Python's unexpected-keyword TypeError, as an InputError at the caller's line with a did-you-mean (or the
+    `listed` ones): for the API's functions that take **options and check them themselves."""
+    import difflib
+
+    for name in given:
+        if name not in allowed:
+            close = difflib.get_close_matches(name, allowed, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else f" ({listed}: {', '.join(allowed)})"
+            raise input_error(f"{function}() got an unexpected keyword argument '{name}'{hint}", *python_caller(),
+                              python=TypeError)
+
+
 def python_caller() -> tuple[str, int | None]:
     """File and line of the first frame outside the renderer package: the user's call into the API."""
     import os

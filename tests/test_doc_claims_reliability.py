@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_batch_spec_contract import refusal  # a SPEC's refusal line
 
 from renderer.batching import run
 from renderer.batching.inputs import InputGatherer
@@ -58,12 +59,6 @@ def write_spec(folder: Path, text: str, scene: str = SCENE, scene_name: str = "s
     path = folder / "spec.toml"
     path.write_text(text)
     return path
-
-
-def refusal(path: Path) -> str:
-    with pytest.raises(InputError) as info:
-        load_spec(path)
-    return str(info.value)
 
 
 # ------------------------------------------------------------------ reliability.md: limits and budgets

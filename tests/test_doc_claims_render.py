@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_textures import CHECKER_FROM_ABOVE  # the checker seen from above, worked out on paper there
 
 from renderer.errors import InputError
 from renderer.scene import meshes, parse_scene
@@ -283,38 +284,9 @@ def test_per_vertex_models_multiply_the_map_per_fragment(backend, shading):
     """textures.md: "Gouraud and flat: the lit color's RGB (lit per vertex as before, interpolated or flat),
     per fragment": a 4 x 4 checker (default colors white, black) on a two-triangle plane lands square by
     square, 2 x 2 pixels each, not interpolated from the plane's four corners."""
-    text = textwrap.dedent(f"""\
-        [output]
-        width = 8
-        height = 8
-        [camera]
-        projection = "orthographic"
-        eye = [0, 5, 0]
-        target = [0, 0, 0]
-        up = [0, 0, -1]
-        left = -1
-        right = 1
-        bottom = -1
-        top = 1
-        near = 1
-        far = 10
-        [[lights]]
-        type = "directional"
-        direction = [0, -1, 0]
-        [[textures]]
-        name = "c"
-        procedural = "checker"
-        size = [4, 4]
-        squares = 4
-        [[materials]]
-        name = "m"
-        diffuse = [0.5, 0.5, 0.5]
-        diffuse_map = "c"
-        [[objects]]
-        mesh = "plane"
-        shading = "{shading}"
-        material = "m"
-        """)
+    text = CHECKER_FROM_ABOVE.replace("size = [2, 2]\nsquares = 2", "size = [4, 4]\nsquares = 4") + (
+        '[[materials]]\nname = "m"\ndiffuse = [0.5, 0.5, 0.5]\ndiffuse_map = "c"\n'
+        f'[[objects]]\nmesh = "plane"\nshading = "{shading}"\nmaterial = "m"\n')
     img = backend(text)
     xs, ys = np.meshgrid(np.arange(8), np.arange(8))
     want = np.where((xs // 2 + ys // 2) % 2 == 0, 128, 0)  # 0.5 * 255 = 127.5 -> 128; black squares black

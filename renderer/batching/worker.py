@@ -97,15 +97,13 @@ def _render(task: dict, root: Path, tree: str, overrides: dict) -> dict:
 
 
 def _pixels_differ(a, b) -> int:
-    """Pixels where two images differ in any channel (NaN equals NaN); every pixel when the shapes do."""
-    import numpy as np
+    """Pixels where two images differ in any channel, by compare's rule (NaN equals NaN); every pixel when the
+    shapes do."""
+    from ..equivalence import _differ
 
     if a.shape != b.shape:
-        return int(np.prod(a.shape[:2]))
-    same = a == b
-    if a.dtype.kind == "f":
-        same |= np.isnan(a) & np.isnan(b)
-    return int((~same).reshape(*a.shape[:2], -1).any(-1).sum())
+        return a.shape[0] * a.shape[1]
+    return int(_differ(a, b).reshape(*a.shape[:2], -1).any(-1).sum())
 
 
 def _compare(scene, validation: bool, written) -> dict:

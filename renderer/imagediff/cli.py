@@ -158,16 +158,12 @@ def _write_all(outputs: list[tuple[str, bytes]]) -> None:
     written are they renamed into place; a folder that takes no file leaves every destination as it was."""
     import contextlib
 
-    from renderer.atomic import atomic_path
+    from renderer.atomic import atomic_path, write_synced
 
     with contextlib.ExitStack() as stack:
         for path, blob in outputs:
             try:
-                tmp = stack.enter_context(atomic_path(path))
-                with open(tmp, "wb") as fh:
-                    fh.write(blob)
-                    fh.flush()
-                    os.fsync(fh.fileno())
+                write_synced(stack.enter_context(atomic_path(path)), blob)
             except OSError as exc:
                 raise InputError(f"cannot write: {exc.strerror or exc}", file=path) from None
 

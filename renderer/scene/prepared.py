@@ -81,10 +81,12 @@ class PreparedScene:
         shaders see. Only the uniform blocks are made again (renderer/scene/updates.py checks the
         arguments; the scene is not validated again, the geometry not prepared again); a Session that
         rendered this prepared scene rewrites only its uniforms. Changes this object; returns it."""
-        from .updates import refuse_unknown, updated_scene
+        from .updates import ARGUMENTS, updated_scene
 
         if misspelt:  # Python's TypeError, as an InputError at the caller's line with the likeliest keyword
-            refuse_unknown("update", misspelt)
+            from ..errors import refuse_unexpected_keywords
+
+            refuse_unexpected_keywords("update", misspelt, ARGUMENTS, "arguments")
         scene = updated_scene(self.scene, camera, poses, frame, time)
         if scene is not self.scene:
             new = self.with_scene(scene)

@@ -21,6 +21,7 @@ from . import transforms
 from .model import Scene
 
 CAMERA_KEYS = ("eye", "target", "up")
+ARGUMENTS = ("camera", "poses", "frame", "time")  # PreparedScene.update's
 
 
 def updated_scene(scene: Scene, camera=None, poses=None, frame=None, time=None) -> Scene:
@@ -31,9 +32,9 @@ def updated_scene(scene: Scene, camera=None, poses=None, frame=None, time=None) 
     if poses is not None:
         changes["objects"] = _posed_objects(scene, poses)
     if frame is not None:
-        if isinstance(frame, bool) or not isinstance(frame, int | np.integer) or frame < 0:
-            _refuse("frame", f"must be a non-negative integer, not {frame!r}",
-                    ValueError if isinstance(frame, int | np.integer) and not isinstance(frame, bool) else TypeError)
+        integer = not isinstance(frame, bool) and isinstance(frame, int | np.integer)
+        if not integer or frame < 0:
+            _refuse("frame", f"must be a non-negative integer, not {frame!r}", ValueError if integer else TypeError)
         changes["frame"] = int(frame)
     if time is not None:
         number = not isinstance(time, bool) and isinstance(time, int | float | np.integer | np.floating)
@@ -41,18 +42,6 @@ def updated_scene(scene: Scene, camera=None, poses=None, frame=None, time=None) 
             _refuse("time", f"must be a finite number of seconds, not {time!r}", ValueError if number else TypeError)
         changes["time"] = float(time)
     return replace(scene, **changes) if changes else scene
-
-
-def refuse_unknown(function: str, given: dict):
-    """An unexpected keyword argument of `function` (update's), refused with the one it likely misspells."""
-    import difflib
-
-    known = ("camera", "poses", "frame", "time")
-    name = next(iter(given))
-    close = difflib.get_close_matches(name, known, n=1)
-    hint = f" (did you mean '{close[0]}'?)" if close else f" (arguments: {', '.join(known)})"
-    raise input_error(f"{function}() got an unexpected keyword argument '{name}'{hint}", *python_caller(),
-                      python=TypeError)
 
 
 def _refuse(key: str, message: str, python: type = ValueError):
