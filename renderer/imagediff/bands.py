@@ -5,7 +5,9 @@ write (grey, grey+alpha, RGB, RGBA; palettes arrive as RGB/RGBA from io.py).
 Hands on a `Common` description — which channels are compared, in which
 integer or float unit — and, per band of rows, one 2-D plane per compared
 channel of each image, so the differ never builds a float64 copy of a whole
-image and never runs numpy along a short channel axis (slow: ~5x).
+image and never runs numpy along a short channel axis (slow: ~5x). In integer
+units each image's planes are made once, whole and contiguous (`Planar`), and
+handed out band by band to every pass that reads them.
 
 Layouts are compared by value: grey is RGB with three equal channels, and an
 image without alpha is opaque. Alpha is handled as the caller says: `premultiplied`
@@ -81,33 +83,67 @@ def _opaque(img: Image) -> bool:
     return img._opaque
 
 
-def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
+class Planar:
+    """An image's compared planes, whole and contiguous, in an integer common unit: worked out once for
+    the passes that read them (the plain differences, the window range, the net change), where `planes`
+    on the `Image` would convert each band again for each pass from samples four bytes apart (numpy runs
+    elementwise loops on such strided planes several times slower than on contiguous ones). Stands in for
+    the `Image` wherever those passes read it."""
+
+    def __init__(self, img: Image, c: Common):
+        self.image = img
+        self.height, self.width = img.height, img.width
+        self.levels_per_unit = img.levels_per_unit
+        self.is_integer = img.is_integer
+        # One copy into channel-major order; a plane in the image's own unit is then a view of it.
+        channels = np.ascontiguousarray(np.moveaxis(img.data, 2, 0))
+        self.planes = _convert(img, c, lambda k: channels[k])
+
+    def rows(self, y0: int, y1: int) -> list[np.ndarray | float]:
+        return [p if np.isscalar(p) else p[y0:y1] for p in self.planes]
+
+
+def planar(img: Image, c: Common) -> Image | Planar:
+    """What the passes of one comparison read: a `Planar` in integer units, the `Image` itself in float
+    units (whose planes are float64, 8 bytes a sample: converted band by band, never whole)."""
+    return Planar(img, c) if c.dtype.kind == "u" else img
+
+
+def planes(img: Image | Planar, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
     """One (rows, W) plane per compared channel of `img`, rows y0:y1, in the common unit.
 
     A grey image gives its one plane three times; a missing alpha is the scalar
     `c.full` (opaque), which numpy broadcasts without building a plane.
     """
+    if isinstance(img, Planar):
+        return img.rows(y0, y1)
     band = img.data[y0:y1]
+    return _convert(img, c, lambda k: band[:, :, k])
+
+
+def _convert(img: Image, c: Common, channel) -> list[np.ndarray | float]:
+    """The compared planes of `img` in the common unit, from `channel(k)` (its k-th stored channel, as a
+    2-D array of some rows)."""
     ncolour = 3 if img.channels >= 3 else 1
     # An alpha that is full scale everywhere is handed on as the scalar: no plane to build or compare.
     has_alpha = img.has_alpha and not _opaque(img)
     if c.premultiplied:
         if c.dtype == np.uint16:  # two 8-bit images: c*a and a*255, both exact in uint16
             # Widened once, then multiplied in one type (a mixed-type ufunc casts block by block: slower).
-            alpha = band[:, :, -1].astype(np.uint16) if has_alpha else np.uint16(255)
+            alpha = channel(img.channels - 1).astype(np.uint16) if has_alpha else np.uint16(255)
 
             def get(k):
-                plane = band[:, :, k].astype(np.uint16)
+                plane = channel(k).astype(np.uint16)
                 plane *= alpha
                 return plane
             alpha_plane = alpha * np.uint16(255) if has_alpha else c.full
         else:
             scale = img.levels_per_unit
-            alpha_lv = band[:, :, -1].astype(np.float64) * scale if has_alpha else None
+            alpha_lv = channel(img.channels - 1).astype(np.float64) * scale if has_alpha else None
             weight = alpha_lv / 255.0 if alpha_lv is not None else 1.0
 
             def get(k):
-                return band[:, :, k].astype(np.float64) * (scale * weight)
+                return channel(k).astype(np.float64) * (scale * weight)
             alpha_plane = alpha_lv if alpha_lv is not None else c.full
         colour = [get(k) for k in range(ncolour)]
         out: list[np.ndarray | float] = colour if ncolour == 3 else colour * c.colour
@@ -117,15 +153,14 @@ def planes(img: Image, c: Common, y0: int, y1: int) -> list[np.ndarray | float]:
         scale = img.levels_per_unit
 
         def get(k):
-            return band[:, :, k].astype(np.float64) * scale
-    elif band.dtype != c.dtype:
+            return channel(k).astype(np.float64) * scale
+    elif img.data.dtype != c.dtype:
         factor = int(round(c.full / img.maxval))  # 257: 8-bit into 16-bit
 
         def get(k):
-            return band[:, :, k].astype(c.dtype) * c.dtype.type(factor)
+            return channel(k).astype(c.dtype) * c.dtype.type(factor)
     else:
-        def get(k):
-            return band[:, :, k]
+        get = channel
 
     if ncolour == 3:
         out = [get(0), get(1), get(2)]

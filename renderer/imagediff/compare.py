@@ -307,23 +307,28 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
     judged = ~ignored
     masked = (mask & judged) if mask is not None else np.zeros(shape, dtype=bool)
     n_judged = int(np.count_nonzero(judged))
+    # What the passes read: in integer units each image's planes whole, converted once (bands.Planar).
+    src_a, src_b = bands.planar(a, c), bands.planar(b, c)
     pool = net = None
     if o.shift and o.metric == "abs":
-        # The tests of --shift read the images independently (numpy releases the GIL): the net change
-        # starts at once, beside the plain differences, and the window range test's bands are shared
-        # between the two threads, so a big pair takes about half their sum on two cores.
-        pool = ThreadPoolExecutor(2)
+        # The tests of --shift read the images independently (numpy releases the GIL): on a second thread
+        # the net change starts at once, beside the plain differences, and then takes the window range
+        # test's bands that this thread has not reached (shift.py); two threads, one a core, so that
+        # neither waits for a core the other holds.
+        pool = ThreadPoolExecutor(1)
         if o.shift_mode == "range":
-            net = pool.submit(netchange.unexplained, a, b, c, o.shift, o.threshold / c.levels_per_unit, ignored)
+            net = pool.submit(netchange.unexplained, src_a, src_b, c, o.shift, o.threshold / c.levels_per_unit,
+                              ignored)
     try:
-        return _judge(a, b, o, c, base, shape, ignored, judged, masked, n_judged, mask, mask_source, pool, net)
+        return _judge(a, b, o, c, base, shape, ignored, judged, masked, n_judged, mask, mask_source, pool, net,
+                      src_a, src_b)
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _judge(a: Image, b: Image, o: DiffOptions, c: bands.Common, base: dict, shape, ignored, judged, masked,
-           n_judged: int, mask, mask_source, pool, net) -> DiffResult:
+           n_judged: int, mask, mask_source, pool, net, src_a, src_b) -> DiffResult:
     """The plain differences and their statistics, the motion tests' map (`net`: the net change under
     way on `pool`), the gate."""
     height, width = shape
@@ -338,7 +343,7 @@ def _judge(a: Image, b: Image, o: DiffOptions, c: bands.Common, base: dict, shap
     direct = np.empty(shape, dtype=c.dtype)
     for y0 in range(0, height, c.rows_per_band(width)):
         y1 = min(height, y0 + c.rows_per_band(width))
-        pa, pb = bands.planes(a, c, y0, y1), bands.planes(b, c, y0, y1)
+        pa, pb = bands.planes(src_a, c, y0, y1), bands.planes(src_b, c, y0, y1)
         pm, diffs = bands.pixel_max(pa, pb, c.dtype)
         direct[y0:y1] = pm
         jb = judged[y0:y1]
@@ -394,15 +399,21 @@ def _judge(a: Image, b: Image, o: DiffOptions, c: bands.Common, base: dict, shap
         unshifted_bad = int(np.count_nonzero(_over(direct, masked, judged, cut_t, cut_m)))
         smallest = min([o.threshold] + ([o.mask_threshold] if masked.any() else [])
                        + ([o.fail_above] if o.fail_above is not None else []))
-        pixel_map = shift.shifted_map(a, b, c, o.shift, o.shift_mode,
+        pixel_map = shift.shifted_map(src_a, src_b, c, o.shift, o.shift_mode,
                                       cut=_cut(smallest, c) if c.dtype.kind == "u" else None, pool=pool)
         moved_off = net.result() if net is not None else None
         pixel_lpu = lpu
         if moved_off is not None:
             # A move conserves what it carries (netchange.py): where a tile's net change is more than
             # any move explains, a pixel's plain difference counts, not its distance from the window range.
-            if moved_off.any():
-                np.maximum(pixel_map, np.where(moved_off, direct, 0).astype(pixel_map.dtype), out=pixel_map)
+            # Band by band: the temporaries stay small and are reused (whole-image ones are fresh memory,
+            # whose first touch costs more than the arithmetic).
+            step = c.rows_per_band(width)
+            for y0 in range(0, height, step):
+                off = moved_off[y0:y0 + step]
+                if off.any():
+                    part = pixel_map[y0:y0 + step]
+                    np.maximum(part, np.where(off, direct[y0:y0 + step], 0).astype(part.dtype), out=part)
         if pixel_map.dtype.kind == "f" and c.dtype.kind == "u":
             # The range test's map holds fractions of a unit (its curvature allowance is in eighths).
             cut_t, cut_m = _cut(o.threshold, c, exact=True), _cut(o.mask_threshold, c, exact=True)

@@ -81,7 +81,7 @@ TILE = 32
 SIGMAS = 6.0
 
 
-def unexplained(a: Image, b: Image, c: bands.Common, n: int, threshold: float,
+def unexplained(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Common, n: int, threshold: float,
                 ignored: np.ndarray | None = None) -> np.ndarray:
     """(H, W) bool: pixels in a tile whose net change no move of at most n pixels explains.
     `threshold` is in the common unit."""

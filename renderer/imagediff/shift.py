@@ -32,6 +32,8 @@ Bands of rows carry N rows of halo so the result is the same as on the whole ima
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from renderer.imagediff import bands
@@ -41,11 +43,12 @@ MAX_SHIFT = 16
 SHIFT_MODES = ("range", "offset")
 
 
-def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range", cut=None,
-                pool=None) -> np.ndarray:
+def shifted_map(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Common, n: int, mode: str = "range",
+                cut=None, pool=None) -> np.ndarray:
     """(H, W) difference map in the common unit under motion tolerance `mode` (SHIFT_MODES); `cut` (the
     smallest tolerance in the unit, for the range test's shortcut) may be None. With `pool` (an executor)
-    every other band is worked out there: the bands are independent."""
+    a task there takes bands too, each thread the next band no thread has taken: the bands are
+    independent, and a pool still busy with other work (the net change) joins in when that is done."""
     band_fn, cost = (_range_band, 8) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)
     # The range's curvature allowance needs second differences at the window's rows: one row more of halo.
     halo = n + 1 if mode == "range" else n
@@ -53,19 +56,25 @@ def shifted_map(a: Image, b: Image, c: bands.Common, n: int, mode: str = "range"
     out = np.empty((height, width), dtype=np.float32 if mode == "range" and c.dtype.kind == "u" else c.dtype)
     rows = max(c.rows_per_band(width) // cost, 4 * halo + 1)
 
-    def run(starts):
-        for y0 in starts:
+    starts = iter(range(0, height, rows))
+    taking = threading.Lock()
+
+    def run():
+        while True:
+            with taking:
+                y0 = next(starts, None)
+            if y0 is None:
+                return
             _band(a, b, c, n, mode, cut, band_fn, halo, rows, y0, out)
-    starts = list(range(0, height, rows))
-    there = pool.submit(run, starts[1::2]) if pool is not None and len(starts) > 1 else None
-    run(starts if there is None else starts[::2])
+    there = pool.submit(run) if pool is not None and height > rows else None
+    run()
     if there is not None:
         there.result()
     return out
 
 
-def _band(a: Image, b: Image, c: bands.Common, n: int, mode: str, cut, band_fn, halo: int, rows: int, y0: int,
-          out: np.ndarray) -> None:
+def _band(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Common, n: int, mode: str, cut, band_fn,
+          halo: int, rows: int, y0: int, out: np.ndarray) -> None:
     """The map's rows y0 .. y0 + rows, written into `out`."""
     height, width = a.height, a.width
     y1 = min(height, y0 + rows)
@@ -244,11 +253,11 @@ def _extrapolated_dense(p: np.ndarray, full) -> tuple[np.ndarray, np.ndarray]:
     work = np.int16 if p.dtype == np.uint8 else np.int32 if p.dtype == np.uint16 else np.int64
     q = p.astype(work)
     lo, hi = q.copy(), q.copy()
+    twice = q + q  # 2 v(q), shared by the eight directions
     ext = np.empty_like(q)
     for r, r1, r2 in _continuations(*p.shape):
         part = ext[r]
-        np.add(q[r1], q[r1], out=part)
-        part -= q[r2]
+        np.subtract(twice[r1], q[r2], out=part)
         np.minimum(lo[r], part, out=lo[r])
         np.maximum(hi[r], part, out=hi[r])
     top = int(full)
