@@ -984,6 +984,235 @@ _LISTED = [
         '"agrees": max_diff <= tolerance',
         '"agrees": max_diff < tolerance',
         ('tests/test_bench_peers.py', 'tests/test_speed.py')),
+    SET_START,
+    # A ninth set, written the same way (blind to the tests, from the documents' claims at their edges:
+    # a limit's exact value, a deeper level of an order, one input kind of several, another folder).
+    # doc: docs/scene-format.md: "| `attenuation` | `"none"`, `"inverse_square"` (point lights only) | `"none"` |"
+    Bug("directional-inverse-square-accepted",
+        'a directional light with attenuation = "inverse_square" is accepted (and dimmed by 1/d^2) instead of '
+        "refused at its key",
+        "renderer/scene/load.py",
+        'kwargs["attenuation"] = t.take("attenuation", "str", default="none", choices=("none",))',
+        'kwargs["attenuation"] = t.take("attenuation", "str", default="none", choices=("none", "inverse_square"))',
+        ("tests/test_scene_validation.py", "tests/test_scene_contract.py", "tests/test_doc_claims_scene.py")),
+    # doc: docs/scene-format.md: "| **`left`**, **`right`**, **`bottom`**, **`top`** | numbers, `right > left`,
+    #      `top > bottom`; orthographic only (required there) | |"
+    Bug("ortho-top-equal-bottom",
+        "an orthographic camera with top = bottom passes validation (no `camera.top: must be > ...` error; the "
+        "render then fails on a zero-height box)",
+        "renderer/scene/load.py",
+        'kwargs["top"] = t.take("top", "float", above=kwargs["bottom"])',
+        'kwargs["top"] = t.take("top", "float", minimum=kwargs["bottom"])',
+        ("tests/test_scene_validation.py", "tests/test_scene_contract.py", "tests/test_doc_claims_scene.py")),
+    # doc: docs/culling.md: "| `depth_test = true` | without it the last face drawn wins, back or front |"
+    Bug("auto-cull-without-depth-test",
+        'cull = "auto" culls the back faces of a closed mesh when depth_test = false (a back face drawn later '
+        "should show)",
+        "renderer/scene/visibility.py",
+        '    if not scene.render.depth_test:\n'
+        '        return "none", "auto: depth_test = false (a back face drawn later would be seen)"\n',
+        "",
+        ("tests/test_visibility.py", "tests/test_explain_record.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/api.md: "| `clip_from_world`, `view_from_world`, `clip_from_view` | always | (4, 4) float64, column
+    #      vectors (`clip = clip_from_world @ [x, y, z, 1]`), reversed Z included; Vulkan clip space: y down, z in
+    #      [0, w] |"
+    Bug("outputs-clip-from-view-unreversed",
+        "with reversed_z = true the outputs' clip_from_view leaves out the reversal (and linear_depth, computed "
+        "through it, is wrong)",
+        "renderer/outputs.py",
+        "    if scene.render.reversed_z:\n        clip_from_view = REVERSE_Z @ clip_from_view\n",
+        "",
+        ("tests/test_outputs.py", "tests/test_api.py", "tests/test_doc_claims_api.py")),
+    # doc: docs/api.md: "`options` are the command line's, by their Python names: `overrides` (a dict of key path
+    #      to value, as `--set`), `defines` (as `-D`), `include_dirs` (as `-I`), `width`, `height`, `samples`,
+    #      `precision`."
+    Bug("api-precision-dropped",
+        'renderer.render(scene, precision="fp64") (and prepare, Session.render) renders at the scene\'s precision',
+        "renderer/api.py",
+        '("output.samples", samples),\n                        ("render.precision", precision)):',
+        '("output.samples", samples)):',
+        ("tests/test_api.py", "tests/test_scene_builder_contract.py", "tests/test_doc_claims_api.py")),
+    # doc: docs/diff.md: "Inside a `--mask` the mask tolerance still covers its pixels when it is the higher of the
+    #      two."
+    Bug("fail-above-ignores-mask",
+        "diff --mask M --fail-above 64 fails on a masked pixel 100 levels off (the mask tolerance 255 no longer "
+        "covers it)",
+        "renderer/imagediff/compare.py",
+        "n_fatal = int(np.count_nonzero(_over(pixel_map, masked, judged, cap, max(cap, cut_m))))",
+        "n_fatal = int(np.count_nonzero(_over(pixel_map, masked, judged, cap, cap)))",
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_imagediff_ci.py",
+         "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "A mask pixel is *on* where any colour channel is nonzero and, if the mask has alpha, alpha
+    #      is nonzero too — so black-and-white masks and painted RGBA masks with a transparent background both work."
+    Bug("mask-alpha-ignored",
+        "an RGBA mask's transparent pixels count as on wherever their colour is nonzero (alpha is not looked at)",
+        "renderer/imagediff/compare.py",
+        "    if mask.has_alpha:\n        on &= lv[:, :, -1] != 0\n",
+        "",
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "Differences up to 1e-4 levels above the threshold count as within it: this absorbs float
+    #      rounding (a float32 image holding k/255 is about 1.5e-5 levels from the 8-bit k)"
+    Bug("diff-epsilon-too-small",
+        "a float32 .npy holding k/255 against the 8-bit PNG of k is different at --threshold 0 (the 1e-4 level "
+        "slack shrunk to 1e-6)",
+        "renderer/imagediff/compare.py",
+        "EPSILON = 1e-4",
+        "EPSILON = 1e-6",
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py", "tests/test_imagediff_contract.py",
+         "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "a grey or RGB PNG with a `tRNS` colour key is grey+alpha or RGBA, that colour transparent"
+    Bug("trns-grey-opaque",
+        "a grey PNG with a tRNS colour key is read as opaque grey (only RGB colour keys become alpha)",
+        "renderer/imagediff/io.py",
+        'elif mode in ("L", "RGB") and "transparency" in im.info:',
+        'elif mode == "RGB" and "transparency" in im.info:',
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py", "tests/test_imagediff_contract.py",
+         "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "16-bit PNGs are read through pypng at full precision (...); a 16-bit PNG with an sBIT
+    #      chunk (say 12 significant bits) is read at that full scale (4095 is full)."
+    Bug("sbit-full-scale-65535",
+        "a 16-bit PNG with a 12-bit sBIT is read against 65535, so its white (4095) is 16 times too dark",
+        "renderer/imagediff/io.py",
+        'maxval = float(2 ** int(info["bitdepth"]) - 1)',
+        "maxval = 65535.0",
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py", "tests/test_pytest_plugin.py",
+         "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "| `frames` | `a`, `b`: frame counts; `compared`: frames compared (0 when the counts
+    #      differ); ..."
+    Bug("json-frames-compared-on-mismatch",
+        "diff --json of a 3-frame against a 2-frame animation gives frames.compared 2, not 0 (and 1 for a size "
+        "mismatch)",
+        "renderer/imagediff/report.py",
+        '"compared": result.frames if result.comparable else 0,',
+        '"compared": result.frames,',
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "Spots are ordered worst first (largest difference, then most bad pixels, then top to
+    #      bottom and left to right)."
+    Bug("spots-left-to-right-first",
+        "diff's spots of equal difference and count are listed left to right before top to bottom",
+        "renderer/imagediff/spots.py",
+        'spots.sort(key=lambda s: (-s["max_abs"], -s["bad_pixels"], s["y"], s["x"]))',
+        'spots.sort(key=lambda s: (-s["max_abs"], -s["bad_pixels"], s["x"], s["y"]))',
+        ("tests/test_imagediff.py", "tests/test_reports.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "| `--update-goldens` | goldens that are missing or out of tolerance are written
+    #      (atomically) and the test passes; goldens still within tolerance, and their records, are left byte for
+    #      byte alone, so re-running never churns files in git |"
+    Bug("update-rewrites-passing-goldens",
+        "pytest --update-goldens rewrites every golden within tolerance too (its NAME.json gets a new time; "
+        "status `updated`, not `passed`)",
+        "renderer/pytest_plugin.py",
+        '                if result.equal:\n                    self._record(place, "passed", result.summary(), golden)',
+        '                if result.equal and not self._state.update:\n'
+        '                    self._record(place, "passed", result.summary(), golden)',
+        ("tests/test_pytest_plugin.py", "tests/test_pytest_plugin_contract.py", "tests/test_pytest_plugin_runs.py",
+         "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "`image`: a numpy array, a PNG/`.npy` path, or a scene `.toml` path, which is rendered with
+    #      `render_options`. A relative path not found from the current directory is looked up beside the test
+    #      file."
+    Bug("check-path-beside-rootdir",
+        "golden_image.check(\"scene.toml\") in tests/sub/test_x.py looks the path up under the rootdir, not beside "
+        "the test file",
+        "renderer/pytest_plugin.py",
+        "beside = Path(self._node.path).parent / path",
+        "beside = self._state.root / path",
+        ("tests/test_pytest_plugin.py", "tests/test_pytest_plugin_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/batch.md: "A key may not be in both `set` and `sweep`, nor `output.width` in `set` or `sweep` beside
+    #      `width` (the same for `height` and `samples`)."
+    Bug("sweep-size-beside-width",
+        "a SPEC job with width = 320 and sweep = { \"output.width\" = [...] } is accepted (the sweep silently wins)",
+        "renderer/batching/spec.py",
+        "            if dotted in overrides or dotted in sweep:\n",
+        "            if dotted in overrides:\n",
+        ("tests/test_batch_spec_contract.py", "tests/test_batch.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/batch.md: "`<value>` the value as written (a whole float as an integer, `true`/`false`, a string with
+    #      any character but letters, digits and `._+-` as `_`)"
+    Bug("sweep-bool-capitalised",
+        "a swept boolean is named True/False in job ids (teapot_reversed_z-True), not true/false",
+        "renderer/batching/spec.py",
+        '        return "true" if value else "false"\n',
+        "        return str(value)\n",
+        ("tests/test_batch_spec_contract.py", "tests/test_batch.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/batch.md: "`--width`, `--height` and `--samples` on the command line apply to every job and win over
+    #      the SPEC's."
+    Bug("batch-size-option-loses",
+        "renderer batch --width 64 loses to a job's own width (or set output.width) in the SPEC",
+        "renderer/batching/run.py",
+        "overrides=job.overrides | size,",
+        "overrides=size | job.overrides,",
+        ("tests/test_batch.py", "tests/test_batch_spec_contract.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/batch.md: "The job's record lists them under `outputs`, each `{"file": ..., "sha256": ...}`;
+    #      `--resume` keeps a job only when each is still on disk unchanged."
+    Bug("resume-outputs-unchecked",
+        "--resume keeps a job whose <id>.depth.npy (or another output array) was edited since the last run",
+        "renderer/batching/run.py",
+        '!= job.output_files or any(\n'
+        '            regular_sha256(out / name) != kept[key].get("sha256") for key, name in job.output_files.items()):',
+        "!= job.output_files:",
+        ("tests/test_batch.py", "tests/test_batch_spec_contract.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/api.md: "Paths in job tables are relative to the current directory."
+    Bug("job-table-paths-from-temp",
+        'renderer.batch([{"scene": "scenes/teapot.toml"}]) looks the scene (and include folders) up in its '
+        "temporary folder, not the current directory: the job fails with scene file not found",
+        "renderer/batching/python.py",
+        "lambda path: origin, os.getcwd())",
+        "lambda path: origin, str(folder))",
+        ("tests/test_batch.py", "tests/test_api.py", "tests/test_doc_claims_api.py")),
+    # doc: docs/shaders.md: "A second declaration of one name is refused as such (`` `uniform sampler2D checker;` is
+    #      declared twice ``)."
+    Bug("sampler-twice-not-refused",
+        "a fragment shader declaring `uniform sampler2D checker;` twice gets glslang's redefinition error instead "
+        "of the renderer's `is declared twice`",
+        "renderer/scene/samplers.py",
+        "if any(name == other for other, _ in found):",
+        "if any(name == other for other, _ in found[:-1]):",
+        ("tests/test_samplers.py", "tests/test_custom_shaders.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/transparency.md: "An object's distance is the view-space depth of its bounding sphere's centre (...).
+    #      Objects at the same depth keep their scene order."
+    Bug("transparent-ties-reversed",
+        "transparent objects at the same depth are drawn in reverse scene order (draw order: 0, 2, 1)",
+        "renderer/scene/variant.py",
+        "far_first = sorted(transparent, key=lambda i: -depth[i] if np.isfinite(depth[i]) else 0.0)",
+        "far_first = sorted(transparent, key=lambda i: depth[i] if np.isfinite(depth[i]) else 0.0)[::-1]",
+        ("tests/test_blend.py", "tests/test_explain_record.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/textures.md: "each `cube` face of normal n along axis a: u from 0 to 1 along axis (a + 1) mod 3 (x to
+    #      y, y to z, z to x), v along n x u"
+    Bug("cube-v-flipped",
+        "a textured built-in cube shows each face's map upside down (v runs along u x n, not n x u)",
+        "renderer/scene/meshes.py",
+        "            v = np.cross(n, u)\n",
+        "            v = np.cross(u, n)\n",
+        ("tests/test_builtin_meshes.py", "tests/test_textures.py", "tests/test_samplers.py",
+         "tests/test_doc_claims_render.py")),
+    # doc: docs/api.md: "relative paths (mesh files, shaders, twins, include directories) resolve against `base_dir`,
+    #      by default the current directory when the builder was made."
+    Bug("builder-base-dir-at-build",
+        "a SceneBuilder made in one folder and built after os.chdir resolves its mesh and shader paths against the "
+        "new current directory",
+        "renderer/scene/builder.py",
+        "self.base_dir = Path.cwd() if base_dir is None else Path(base_dir)",
+        'self.base_dir = Path(".") if base_dir is None else Path(base_dir)',
+        ("tests/test_scene_builder_contract.py", "tests/test_api.py", "tests/test_doc_claims_api.py")),
+    # doc: docs/cli.md: "The reference renders fp32 and fp64; `renderer compare` judges fp32 scenes (its budgets are
+    #      float32's)." (and docs/batch.md: "A job that `renderer compare` refuses (an fp16 or fp64 scene, no
+    #      objects) fails with compare's error line, before it is rendered.")
+    Bug("compare-accepts-fp64",
+        "renderer compare of a precision = \"fp64\" scene runs (and judges it against float32 budgets) instead of "
+        "exit 2 naming render.precision",
+        "renderer/equivalence.py",
+        'if scene.render.precision != "fp32":',
+        'if scene.render.precision == "fp16":',
+        ("tests/test_compare.py", "tests/test_cli_commands.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/reliability.md: "**Outputs never overwrite inputs.** `-o`, `--npy`, `--edges` (every frame of a
+    #      sequence), and `compare`'s `--report`, `--diff`, `--html` may not name the scene or any file it reads
+    #      (meshes, shaders, what they include, twins)."
+    Bug("sequence-last-frame-unchecked",
+        "render --frames 4 -o tex_%04d.png overwrites the scene's texture tex_0003.png (the last frame's name is "
+        "not checked against the inputs)",
+        "renderer/cliargs.py",
+        'for index in range(frames) if "%" in str(out) and frames > 1 else [None]:',
+        'for index in range(frames - 1) if "%" in str(out) and frames > 1 else [None]:',
+        ("tests/test_cli_contract.py", "tests/test_robust.py", "tests/test_per_frame.py",
+         "tests/test_doc_claims_cli.py")),
 ]
 
 
@@ -1012,10 +1241,14 @@ def write_doc(results: list) -> None:
     DOC.write_text(head + BEGIN + "\n" + "\n".join(lines) + "\n" + END + tail)
 
 
-def run_tests(tree: Path, tests: tuple[str, ...], env: dict) -> int:
+def run_tests(tree: Path, tests: tuple[str, ...], env: dict, show: bool = False) -> int:
+    """pytest's exit code for `tests` in `tree`; with `show`, its last lines on a failure (what failed)."""
     python = str(ROOT / ".venv" / "bin" / "python")
-    return subprocess.run([python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests],
-                          cwd=tree, env=env, capture_output=True, text=True).returncode
+    proc = subprocess.run([python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests],
+                          cwd=tree, env=env, capture_output=True, text=True)
+    if show and proc.returncode:
+        print("\n".join((proc.stdout + proc.stderr).splitlines()[-40:]), file=sys.stderr)
+    return proc.returncode
 
 
 def main() -> None:
@@ -1044,7 +1277,7 @@ def main() -> None:
             if original.count(old) != 1:
                 sys.exit(f"seeded: {bug.id}: {old!r} occurs {original.count(old)} times in {bug.file}")
             if bug.tests not in clean:
-                clean[bug.tests] = run_tests(tree, bug.tests, env)
+                clean[bug.tests] = run_tests(tree, bug.tests, env, show=True)
                 if clean[bug.tests] != 0:
                     sys.exit(f"seeded: the tests {' '.join(bug.tests)} fail without any bug (exit {clean[bug.tests]})")
             start = time.monotonic()

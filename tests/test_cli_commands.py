@@ -480,9 +480,12 @@ def test_compare_writes_its_report_and_html_each_alone(capsys, scene, tmp_path):
 
 def test_compare_refuses_a_scene_it_cannot_judge(capsys, scene, tmp_path):
     # docs/cli.md: compare judges fp32 scenes; docs/batch.md: it refuses fp16, fp64 and a scene without objects.
-    code, _, err = main(capsys, "compare", scene, "--set", "render.precision=fp16")
-    assert (code, err) == (2, f"error: {scene}: render.precision: compare judges fp32 scenes; for fp16 use "
-                              "renderer bench --ladder")
+    for precision in ("fp16", "fp64"):  # each precision it does not judge, not only the first
+        code, _, err = main(capsys, "compare", scene, "--set", f"render.precision={precision}")
+        assert (code, err) == (2, f"error: {scene}: render.precision: compare judges fp32 scenes; for {precision} "
+                                  "use renderer bench --ladder")
+    code, _, err = main(capsys, "compare", scene, "--set", "render.precision=fp32")
+    assert code == 0, err
     empty = tmp_path / "empty.toml"
     empty.write_text(SCENE.split("[[objects]]")[0])
     code, _, err = main(capsys, "compare", empty)

@@ -1014,3 +1014,27 @@ def test_a_reference_render_alone_follows_renderer_reference_rules_else_mesa_22_
         code, _, err = run(capsys, "render", scene, "--backend", "reference", "--npy", out)
         assert code == 0, err
         assert np.array_equal(np.load(out), expected[chosen or "mesa-22.3"]), chosen
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("option", ["-o", "--npy"])
+@pytest.mark.parametrize("victim", [0, 2, 3])
+def test_every_frame_of_a_sequence_is_checked_against_the_scenes_inputs(capsys, tmp_path, option, victim):
+    """reliability.md: "`-o` and `--npy` (every frame of a sequence) ... may not name the scene or any file it
+    reads": the first frame's name, one between, and the last's (a shader named like frame N of 4)."""
+    suffix = ".png" if option == "-o" else ".npy"
+    shader = tmp_path / f"f_{victim}{suffix}"  # a shader may have any name
+    shader.write_text(FRAME_INFO)
+    scene = tmp_path / "s.toml"
+    scene.write_text(tri('format = "rgba32f"', f'fragment = "{shader.name}"'))
+    before = shader.read_bytes()
+    code, _, err = run(capsys, "render", scene, "--frames", "4", option, tmp_path / f"f_%d{suffix}")
+    assert code == 2, err
+    assert err == f"error: command line: {shader}: is a file the scene reads; writing it would destroy the input\n"
+    assert shader.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([shader.name, "s.toml"])
+    if victim == 3:  # 3 frames (0..2) do not reach it: the sequence is written
+        code, _, err = run(capsys, "render", scene, "--frames", "3", option, tmp_path / f"f_%d{suffix}")
+        assert code == 0, err
+        assert shader.read_bytes() == before and (tmp_path / f"f_2{suffix}").exists()
+

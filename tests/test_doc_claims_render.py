@@ -241,6 +241,26 @@ def test_torus_coordinates_run_around_the_ring_and_the_tube():
     np.testing.assert_allclose(np.sin(tube), np.sin(2 * np.pi * uv[:, 1]), atol=1e-9)
 
 
+@pytest.mark.unit
+@pytest.mark.parametrize(("size", "subdivisions"), [(2.0, 1), (0.5, 2), (3.7, 5)])
+def test_each_cube_face_runs_u_along_the_next_axis_and_v_along_the_normal_cross_u(size, subdivisions):
+    """textures.md: "each `cube` face of normal n along axis a: u from 0 to 1 along axis (a + 1) mod 3 (x to y,
+    y to z, z to x), v along n x u": the six faces, each vertex's [u, v] from its position."""
+    cube = meshes.cube(size, subdivisions)
+    p, n, uv = (np.asarray(a, np.float64) for a in (cube.positions, cube.normals, cube.texcoords))
+    faces = {tuple(normal) for normal in n}
+    assert faces == {(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)}
+    for face in faces:
+        on = (n == face).all(axis=1)
+        axis = int(np.flatnonzero(face)[0])
+        u_dir = np.eye(3)[(axis + 1) % 3]  # x to y, y to z, z to x
+        v_dir = np.cross(face, u_dir)
+        np.testing.assert_allclose(uv[on, 0], p[on] @ u_dir / size + 0.5, atol=1e-6, err_msg=str(face))
+        np.testing.assert_allclose(uv[on, 1], p[on] @ v_dir / size + 0.5, atol=1e-6, err_msg=str(face))
+        assert uv[on].min() == 0.0 and uv[on].max() == 1.0, face
+        assert len(set(np.round(uv[on, 0] * subdivisions, 6))) == subdivisions + 1, face
+
+
 # ------------------------------------------------------------------ analytic: sampling on both executors
 
 

@@ -181,25 +181,6 @@ def test_a_trimesh_with_face_colors_splits_each_faces_vertices():
     assert np.array_equal(mesh.colors * 255, np.repeat(box.visual.face_colors, 3, axis=0))
 
 
-def test_a_cube_faces_coordinates_run_along_the_next_axis_and_the_normal_cross_it():
-    """docs/textures.md: on the face of normal n along axis a, u grows along axis (a + 1) % 3 and v along
-    n x u, each 0-1 across the face."""
-    rng = np.random.default_rng(SEED)
-    print(f"seed {SEED}")
-    for _ in range(4):
-        params = _parameters(rng, "cube")
-        mesh = meshes.builtin("cube", params)
-        per_face = len(mesh.positions) // 6
-        for face in range(6):
-            rows = slice(face * per_face, (face + 1) * per_face)
-            n, p, uv = mesh.normals[rows][0], mesh.positions[rows], mesh.texcoords[rows]
-            axis = int(np.argmax(np.abs(n)))
-            u_dir = np.eye(3)[(axis + 1) % 3]
-            v_dir = np.cross(n, u_dir)
-            assert np.allclose(uv[:, 0], p @ u_dir / params["size"] + 0.5), (face, params)
-            assert np.allclose(uv[:, 1], p @ v_dir / params["size"] + 0.5), (face, params)
-
-
 def test_the_explain_lines_say_which_attributes_are_left_out():
     from renderer.scene.prepared import prepare_scene
     from renderer.scene.variant import explain
