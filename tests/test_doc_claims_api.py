@@ -287,6 +287,35 @@ def test_the_documented_option_errors_word_for_word_at_the_callers_line():
 
 
 @pytest.mark.unit
+def test_a_refused_define_or_include_folder_names_the_argument_not_the_command_lines_option(tmp_path, capsys):
+    """api.md: the options are the command line's "by their Python names" and "Errors from Python calls name the
+    caller's file and line, the key": a folder that is not one is `include_dirs[i]`, an unusable macro
+    `defines['NAME']` (not `-I DIR` / `-D NAME`), from a path and from a SceneBuilder alike; the command line
+    keeps its own spelling."""
+    from renderer import cli
+
+    scene = tmp_path / "s.toml"
+    scene.write_text('[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = "screen"\n[[objects]]\n'
+                     f'vertices = {TRIANGLE}\n')
+    missing = tmp_path / "nowhere"
+    for source in (scene, _small().object(mesh="sphere")):
+        for call, text in [
+                (lambda source=source: renderer.render(source, include_dirs=[tmp_path, missing]),
+                 f"include_dirs[1]: not a directory: {missing}"),
+                (lambda source=source: renderer.render(source, defines={"OK": 1, "GL_X": 1}),
+                 "defines['GL_X']: 'GL_X' is not a usable macro name (letters, digits, _; not SHADING_*, HAS_*, "
+                 "GL_*)")]:
+            with pytest.raises(InputValueError) as refused:
+                call()
+            assert _here(refused.value), str(refused.value)
+            assert str(refused.value) == f"{refused.value.file}:{call.__code__.co_firstlineno}: {text}"
+    capsys.readouterr()
+    code = cli.main(["render", str(scene), "-o", str(tmp_path / "o.png"), "-I", str(missing)])
+    assert (code, capsys.readouterr().err) == (2, f"error: command line: -I {missing}: not a directory\n")
+    assert not (tmp_path / "o.png").exists()
+
+
+@pytest.mark.unit
 def test_an_unknown_keyword_is_refused_at_the_callers_line_by_every_entry_point(tmp_path):
     """api.md: "Every `InputError` raised is also Python's own kind: `InputTypeError` (a `TypeError`: ... an
     unknown key or keyword argument)"; "Errors from Python calls name the caller's file and line, the key, and

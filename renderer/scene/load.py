@@ -149,11 +149,16 @@ def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, 
     scene = _build_scene(ctx, data)
     if defines or include_dirs:
         merged = dict(scene.defines)
+        # From the command line an option is named as typed (-D NAME, -I DIR); from Python (an origin at the
+        # caller's line) by its argument's key, as the call wrote it.
+        python = tuple(options_origin) != ("command line", None)
         for name, value in (defines or {}).items():
-            merged[_check_define(name, value, None, options_origin)] = str(value)
+            merged[_check_define(name, value, None, options_origin, python)] = str(value)
         dirs = list(scene.include_dirs)
-        for d in include_dirs or []:
+        for i, d in enumerate(include_dirs or []):
             if not _is_dir(Path(d)):
+                if python:
+                    raise InputError(f"not a directory: {d}", *options_origin, key=f"include_dirs[{i}]")
                 raise InputError(f"-I {d}: not a directory", *options_origin)
             dirs.append(Path(d).resolve())
         scene = replace(scene, defines=tuple(sorted(merged.items())), include_dirs=tuple(dirs))
@@ -182,7 +187,7 @@ def _check_shader_includes(scene: Scene, base_dir: Path | None):
         files.check_includes(source, [Path(source).parent, *scene.include_dirs, project_shaders], checked, roots)
 
 
-def _check_define(name: str, value, ctx_error, origin: tuple = ("command line", None)) -> str:
+def _check_define(name: str, value, ctx_error, origin: tuple = ("command line", None), python: bool = False) -> str:
     message = None
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("SHADING_", "HAS_", "GL_")):
         message = f"'{name}' is not a usable macro name (letters, digits, _; not SHADING_*, HAS_*, GL_*)"
@@ -190,6 +195,8 @@ def _check_define(name: str, value, ctx_error, origin: tuple = ("command line", 
         message = f"the value {value!r} is not printable ASCII (GLSL source is ASCII)"
     if message is not None:
         if ctx_error is None:
+            if python:
+                raise InputError(message, *origin, key=f"defines[{name!r}]")
             raise InputError(f"-D {name}: {message}", *origin)
         ctx_error(message)
     return name
