@@ -15,6 +15,7 @@ from __future__ import annotations
 import itertools
 import json
 import re
+import textwrap
 import types
 from pathlib import Path
 
@@ -1038,3 +1039,33 @@ def test_every_frame_of_a_sequence_is_checked_against_the_scenes_inputs(capsys, 
         assert code == 0, err
         assert shader.read_bytes() == before and (tmp_path / f"f_2{suffix}").exists()
 
+
+@pytest.mark.unit
+def test_an_orbit_of_a_camera_given_as_view_from_world_is_refused_at_its_line(capsys, tmp_path):
+    """scene-format.md: "`view_from_world` | ... in place of `eye`/`target`/`up` ...; no `--orbit` with it":
+    exit 2, one line naming the file, the key's line and the key, no frame written; without --orbit the same
+    scene renders its sequence."""
+    scene = tmp_path / "s.toml"
+    scene.write_text(textwrap.dedent("""\
+        [output]
+        width = 8
+        height = 8
+
+        [camera]
+        projection = "perspective"
+        fov_y = 40
+        near = 0.1
+        far = 10
+        view_from_world = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -3], [0, 0, 0, 1]]
+
+        [[objects]]
+        mesh = "sphere"
+        """))
+    code, _, err = run(capsys, "render", scene, "--frames", "3", "--orbit", "90", "-o", tmp_path / "f_%d.png")
+    assert code == 2
+    assert err == (f"error: {scene}:10: camera.view_from_world: an orbit turns the eye about the target: a camera "
+                   "given as view_from_world has neither (give eye, target and up to orbit)\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+    code, _, err = run(capsys, "render", scene, "--frames", "3", "-o", tmp_path / "f_%d.png")
+    assert code == 0, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f_0.png", "f_1.png", "f_2.png", "s.toml"]

@@ -60,6 +60,10 @@ class KeyLines:
                     self._lines.setdefault(value_owner + (inner.group(1),), number)
             depth = max(0, depth + _bracket_balance(rest))
 
+    def written_at(self, path: tuple) -> int | None:
+        """Line of the key at `path` if the document writes that key itself (no ancestor's line)."""
+        return self._lines.get(tuple(path))
+
     def line_of(self, path: tuple) -> int | None:
         """Line of the key at `path`, else of its nearest written ancestor."""
         path = tuple(path)

@@ -266,6 +266,7 @@ class Scene:
 
             raise InputError("an orbit turns the eye about the target: a camera given as view_from_world has "
                              "neither (give eye, target and up to orbit)", file=self.path,
+                             line=_written_line(self.path, ("camera", "view_from_world")),
                              key="camera.view_from_world")
         if orbit_degrees and camera.projection != "screen":
             turn = transforms.rotate(camera.up, orbit_degrees * frame / frames)
@@ -273,3 +274,16 @@ class Scene:
             offset = transforms.transform_directions(turn, [np.asarray(camera.eye) - target])[0]
             camera = replace(camera, eye=tuple(float(c) for c in target + offset))
         return replace(self, camera=camera, frame=frame, time=frame / fps)
+
+
+def _written_line(path: str | None, key: tuple) -> int | None:
+    """The line of `key` in the scene file at `path` when the file writes it (an error found after loading,
+    where the scene no longer has its lines); None for a scene not read from a file, or whose key came from
+    elsewhere (an override, a Python call)."""
+    from .. import files
+    from .locate import KeyLines
+
+    try:
+        return KeyLines(files.read_regular(Path(path), "scene").decode("utf-8")).written_at(key)
+    except (OSError, UnicodeDecodeError, TypeError, ValueError):
+        return None
