@@ -94,6 +94,14 @@ def backend(request):
     return _render
 
 
+def image_size(path) -> tuple[int, int]:
+    """(width, height) of the image file at `path`, the file closed again (Image.open(path).size leaves it open)."""
+    from PIL import Image
+
+    with Image.open(path) as image:
+        return image.size
+
+
 def thread_count(pid: int) -> int:
     """The threads of process `pid` now (0 once it has ended): lavapipe's exist once its device is open."""
     try:

@@ -8,6 +8,7 @@ import signal
 import stat
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -93,7 +94,7 @@ def test_a_crash_between_the_write_and_the_rename_leaves_the_old_file_and_no_tem
     target.write_bytes(b"old")
 
     def crashing_replace(src, dst):
-        assert open(src, "rb").read() == b"new bytes"  # written and closed: the crash is right before the rename
+        assert Path(src).read_bytes() == b"new bytes"  # written and closed: the crash is right before the rename
         raise crash
 
     monkeypatch.setattr(os, "replace", crashing_replace)

@@ -16,6 +16,7 @@ import pytest
 from renderer.batching.inputs import InputGatherer
 from renderer.batching.spec import load_spec
 from renderer.errors import InputError
+from tests.conftest import image_size
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
@@ -261,9 +262,8 @@ def test_the_size_options_apply_to_every_job_over_the_specs(spec, tmp_path):
 
     path = spec('[[jobs]]\nscene = "s.toml"\nwidth = 4\nheight = 5\n[[jobs]]\nscene = "s.toml"\nname = "t"\n')
     records = renderer.batch(str(path), tmp_path / "out", workers=1, validation=VALIDATION, width=6, height=3)
-    from PIL import Image
 
-    assert [(r["id"], r["status"], Image.open(r["path"]).size) for r in records] == [("s", "ok", (6, 3)),
+    assert [(r["id"], r["status"], image_size(r["path"])) for r in records] == [("s", "ok", (6, 3)),
                                                                                       ("t", "ok", (6, 3))]
 
 

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import image_size
+
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -72,9 +74,8 @@ def test_cli_overrides_and_explain(tmp_path, scene):
     proc = run("render", scene, "-o", out, "--width", 48, "--height", 8, "--samples", 4, "--explain",
                "--set", "render.depth_test=false")
     assert proc.returncode == 0, proc.stderr
-    from PIL import Image
 
-    assert Image.open(out).size == (48, 8)
+    assert image_size(out) == (48, 8)
     assert "samples=4" in proc.stdout and "depth buffer (depth_test = false)" in proc.stdout
     assert "left out: normal attribute (no lit object)" in proc.stdout
 

@@ -19,6 +19,7 @@ import pytest
 from renderer.equivalence import CAUSE_COLORS, CAUSES, STAGES, compare_scene
 from renderer.scene import load_scene, parse_scene
 from renderer.scene.builder import SceneBuilder
+from tests.conftest import image_size
 
 pytestmark = pytest.mark.parity  # the test tier (tests/conftest.py: every test has one)
 
@@ -218,9 +219,8 @@ def test_cli_compare_exit_codes_report_and_diff(tmp_path):
     assert "coverage" in proc.stdout and proc.stdout.strip().endswith("equivalent")
     data = json.loads(report.read_text())
     assert data["equivalent"] is True and data["figures"]["coverage_mismatches"] == 0
-    from PIL import Image
 
-    assert Image.open(diff).size == (320, 240)
+    assert image_size(diff) == (320, 240)
     proc = subprocess.run([sys.executable, "-m", "renderer", "compare", tmp_path / "missing.toml"],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and proc.stderr.startswith("error: ")

@@ -228,8 +228,10 @@ def test_watch_sees_an_edit_made_during_its_render(tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(os.environ, PYTHONUNBUFFERED="1"))
     lines: list[str] = []
-    for stream in (proc.stdout, proc.stderr):
-        threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
+    proc.readers = [threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True)
+                    for stream in (proc.stdout, proc.stderr)]
+    for reader in proc.readers:
+        reader.start()
     try:
         # lavapipe's threads exist once the device is open, which the session does after loading the scene.
         give_up = time.monotonic() + 300
@@ -242,10 +244,7 @@ def test_watch_sees_an_edit_made_during_its_render(tmp_path):
         assert proc.returncode == 0, lines
         assert sum(x.startswith("rendered") for x in lines) == 2, lines
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
-            proc.wait()
+        _reap(proc)
 
 
 def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
@@ -260,8 +259,10 @@ def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "renderer", "watch", scene, "-o", out, "--count", "4"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     lines: list[str] = []
-    for stream in (proc.stdout, proc.stderr):
-        threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
+    proc.readers = [threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True)
+                    for stream in (proc.stdout, proc.stderr)]
+    for reader in proc.readers:
+        reader.start()
     from PIL import Image
 
     # Each edit follows the line of the render before it at once: an edit made before the watcher is armed
@@ -279,9 +280,20 @@ def test_watch_rerenders_on_change_and_survives_an_error(tmp_path):
         assert proc.returncode == 0
         assert sum(x.startswith("rendered") for x in lines) == 3 and "custom w.frag" in lines[0]
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
+        _reap(proc)
+
+
+def _reap(proc) -> None:
+    """The watch process ended (killed if still running) and reaped, its readers done, its pipes closed: a
+    Popen left running, or a pipe left open, warns (ResourceWarning) in a later test."""
+    if proc.poll() is None:
+        proc.kill()
+    proc.wait()
+    for reader in getattr(proc, "readers", ()):
+        reader.join(timeout=30)
+    for stream in (proc.stdout, proc.stderr):
+        if stream is not None:
+            stream.close()
 
 
 def _watch(tmp_path, scene, *extra):
@@ -291,8 +303,10 @@ def _watch(tmp_path, scene, *extra):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(os.environ, PYTHONUNBUFFERED="1"))
     lines: list[str] = []
-    for stream in (proc.stdout, proc.stderr):
-        threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True).start()
+    proc.readers = [threading.Thread(target=lambda s=stream: lines.extend(iter(s.readline, "")), daemon=True)
+                    for stream in (proc.stdout, proc.stderr)]
+    for reader in proc.readers:
+        reader.start()
     return proc, lines
 
 
@@ -319,9 +333,7 @@ def test_watch_recovers_when_the_fix_is_made_in_an_included_file(tmp_path):
         assert sum(x.startswith("rendered") for x in lines) == 2, lines
         assert tuple(np.asarray(Image.open(tmp_path / "o.png"))[8, 8]) == (0, 255, 0, 255)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
+        _reap(proc)
 
 
 def test_watch_broken_from_its_first_render_follows_the_include_that_breaks_it(tmp_path):
@@ -336,9 +348,7 @@ def test_watch_broken_from_its_first_render_follows_the_include_that_breaks_it(t
         proc.wait(timeout=300)
         assert proc.returncode == 0 and sum(x.startswith("rendered") for x in lines) == 1, lines
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
+        _reap(proc)
 
 
 def test_ctrl_c_ends_watch_with_exit_130(tmp_path):
@@ -353,9 +363,7 @@ def test_ctrl_c_ends_watch_with_exit_130(tmp_path):
         assert proc.wait(timeout=60) == 130, lines
         assert not any("Traceback" in x for x in lines), lines
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()  # reaped: a Popen left running warns (ResourceWarning) in a later test
+        _reap(proc)
 
 
 # ---------------------------------------------------------------- errors that point at the right thing

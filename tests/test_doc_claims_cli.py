@@ -148,7 +148,7 @@ def test_png_and_npy_per_format(capsys, tmp_path):
         assert code == 0, err
         raw = np.load(tmp_path / f"{fmt}.npy")
         assert raw.shape == (12, 16, 4) and raw.dtype == dtype, (fmt, raw.dtype)
-        width, height, rows, info = png.Reader(filename=str(tmp_path / f"{fmt}.png")).read()
+        width, height, rows, info = png.Reader(bytes=(tmp_path / f"{fmt}.png").read_bytes()).read()
         pixels = np.array([np.asarray(r) for r in rows]).reshape(height, width, -1)
         assert (width, height, pixels.shape[2], info["alpha"]) == (16, 12, 4, True), fmt
         inside = (1, 1)  # a pixel the triangle covers

@@ -531,7 +531,7 @@ def test_a_16_bit_png_with_an_sbit_of_12_is_read_at_that_full_scale(tmp_path, ca
     path = tmp_path / "twelve.png"
     with open(path, "wb") as fh:
         png.Writer(8, 6, greyscale=True, bitdepth=12).write(fh, values.tolist())
-    assert png.Reader(filename=str(path)).read()[3]["bitdepth"] == 16  # stored at 16 bits, sBIT 12
+    assert png.Reader(bytes=path.read_bytes()).read()[3]["bitdepth"] == 16  # stored at 16 bits, sBIT 12
     floats = save_npy(tmp_path / "f.npy", values.astype(np.float64) / 4095)
     rc, _, err, data = diff(capsys, tmp_path, path, floats)
     assert (rc, data["bad_pixels"]) == (0, 0) and data["max_abs"] < 1e-9, err

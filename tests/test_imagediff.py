@@ -371,7 +371,8 @@ def test_what_png_tools_write_for_an_opaque_rgba_compares_equal(tmp_path, capsys
     palette = PILImage.fromarray(index.reshape(few.shape[:2]).astype(np.uint8), mode="P")
     palette.putpalette(colours.astype(np.uint8).ravel().tolist())
     palette.save(tmp_path / "palette.png")
-    assert PILImage.open(tmp_path / "palette.png").mode == "P"
+    with PILImage.open(tmp_path / "palette.png") as palette:
+        assert palette.mode == "P"
     rgb = save_png(tmp_path / "rgb.png", rgba[..., :3])
     rgb16 = tmp_path / "rgb16.png"
     rgb16.write_bytes(png16_by_hand(rgba[..., :3].astype(np.uint16) * 257))

@@ -124,10 +124,10 @@ def test_a_golden_from_a_png_of_fewer_significant_bits_compares_equal_to_it(pyte
         from renderer.output import encode_png
 
         (pytester.path / "few.png").write_bytes(encode_png(scaled[:, :, None], significant_bits=bits))
-    assert png.Reader(filename=str(pytester.path / "few.png")).asDirect()[3]["bitdepth"] == bits
+    assert png.Reader(bytes=(pytester.path / "few.png").read_bytes()).asDirect()[3]["bitdepth"] == bits
     pytester.makepyfile(test_s="def test_s(golden_image):\n    golden_image.check('few.png', name='s')\n")
     pytester.runpytest(*PLUGIN, "--update-goldens").assert_outcomes(passed=1)
-    _, _, rows, info = png.Reader(filename=str(pytester.path / "goldens" / "s.png")).read()
+    _, _, rows, info = png.Reader(bytes=(pytester.path / "goldens" / "s.png").read_bytes()).read()
     assert info["bitdepth"] == 16
     assert np.array_equal(np.vstack([np.asarray(r, np.uint16) for r in rows]).reshape(5, 8), scaled)
     pytester.runpytest(*PLUGIN, "--golden-threshold", "0").assert_outcomes(passed=1)

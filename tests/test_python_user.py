@@ -26,6 +26,7 @@ from renderer.scene.builder import SceneBuilder
 from renderer.scene.load import KNOWN_KEYS
 from renderer.scene.load import parse_scene as _parse_scene
 from renderer.scene.model import Scene
+from tests.conftest import image_size
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
 
@@ -386,16 +387,15 @@ def test_a_misspelled_command_gets_a_did_you_mean(capsys, typed, meant):
 
 
 def test_every_command_that_renders_takes_the_size_options(capsys, tmp_path):
-    from PIL import Image
 
     scene = Path(__file__).resolve().parent.parent / "scenes" / "teapot.toml"
     size = ["--width", "24", "--height", "18", "--samples", "4"]
     code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "r.png", *size)
     assert code == 0, err
-    assert Image.open(tmp_path / "r.png").size == (24, 18)
+    assert image_size(tmp_path / "r.png") == (24, 18)
     code, _, err = run_cli(capsys, "watch", scene, "-o", tmp_path / "w.png", "--count", "1", *size)
     assert code == 0, err
-    assert Image.open(tmp_path / "w.png").size == (24, 18)
+    assert image_size(tmp_path / "w.png") == (24, 18)
     code, _, err = run_cli(capsys, "compare", scene, "--report", tmp_path / "c.json", *size)
     assert code == 0, err
     import json
@@ -405,7 +405,7 @@ def test_every_command_that_renders_takes_the_size_options(capsys, tmp_path):
     (tmp_path / "spec.toml").write_text(f'[[jobs]]\nscene = "{scene}"\nname = "t"\nset = {{"output.width" = 64}}\n')
     code, _, err = run_cli(capsys, "batch", tmp_path / "spec.toml", "-o", tmp_path / "out", "--workers", "1", *size)
     assert code == 0, err
-    assert Image.open(tmp_path / "out" / "t.png").size == (24, 18)  # the command line wins over the SPEC's set
+    assert image_size(tmp_path / "out" / "t.png") == (24, 18)  # the command line wins over the SPEC's set
     for command in (["render", "-o", tmp_path / "x.png"], ["watch", "--count", "1", "-o", tmp_path / "x.png"],
                     ["compare"]):  # --samples reaches the scene's validation on each
         code, _, err = run_cli(capsys, command[0], scene, *command[1:], "--samples", "2")

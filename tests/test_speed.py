@@ -183,7 +183,7 @@ def test_png_writer_round_trips_every_layout(tmp_path):
             assert np.array_equal(np.asarray(Image.open(tmp_path / "a.png")).reshape(shape), image), (shape, level)
     values = rng.random((9, 11, 4)).astype(np.float32) * 1.2 - 0.1
     write_png(tmp_path / "b.png", values)
-    width, height, rows, info = png.Reader(filename=str(tmp_path / "b.png")).read()
+    width, height, rows, info = png.Reader(bytes=(tmp_path / "b.png").read_bytes()).read()
     assert info["bitdepth"] == 16 and (width, height) == (11, 9)
     expected = np.rint(np.clip(values, 0, 1) * np.float32(65535)).astype(np.uint16)
     assert np.array_equal(np.array([np.asarray(r) for r in rows]).reshape(9, 11, 4), expected)
