@@ -629,6 +629,7 @@ class GoldenImage:
             raise _CheckError(f"error: render_options: unknown option {unknown[0]!r} "
                               f"(known: {', '.join(RENDER_OPTIONS)})")
         try:
+            from renderer.errors import python_caller
             from renderer.scene import load_scene
 
             overrides = dict(options.get("overrides") or {})
@@ -641,7 +642,9 @@ class GoldenImage:
             if not isinstance(defines, dict):
                 defines = dict(define(d) for d in defines)
             include_dirs = [str(d) for d in options.get("include_dirs") or ()]
-            scene = load_scene(path, overrides, {str(k): str(v) for k, v in defines.items()}, include_dirs)
+            # Their errors name the test's line that passed them, as the Python API's do (not the command line).
+            scene = load_scene(path, overrides, {str(k): str(v) for k, v in defines.items()}, include_dirs,
+                               options_origin=python_caller())
             session = self._session(options.get("backend", "vulkan"), options.get("driver"),
                                     bool(options.get("validation", False)))
             image, details = session.render_details(scene)

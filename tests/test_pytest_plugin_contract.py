@@ -319,6 +319,36 @@ def test_option(golden_image, key):
         assert expected.shape != plain.shape or not np.array_equal(expected, plain), key
 
 
+def test_a_refused_render_option_names_the_tests_line_and_the_argument(pytester):
+    """render_options are the Python API's options: a define, an include folder or an override they refuse is
+    named as renderer.render names it (the caller's file and line, `defines['GL_X']`, `include_dirs[0]`), the
+    line being the test's call of check(), never the command line's -D or -I."""
+    (pytester.path / "s.toml").write_text("[output]\nwidth = 4\nheight = 4\n[camera]\nprojection = 'screen'\n"
+                                           "[[objects]]\nvertices = [[0, 0, 0.5], [4, 0, 0.5], [0, 4, 0.5]]\n")
+    pytester.makepyfile(test_bad="""
+def test_define(golden_image):
+    golden_image.check("s.toml", name="d", render_options={"defines": {"GL_X": 1}})
+
+
+def test_folder(golden_image):
+    golden_image.check("s.toml", name="i", render_options={"include_dirs": ["nowhere"]})
+
+
+def test_override(golden_image):
+    golden_image.check("s.toml", name="o", render_options={"overrides": {"output.width": 0}})
+""")
+    failed = failures(pytester, "--update-goldens")
+    assert sorted(failed) == ["test_bad.py::test_define", "test_bad.py::test_folder", "test_bad.py::test_override"]
+    # makepyfile drops the text's first newline: the three check() calls are lines 2, 6 and 10.
+    expected = {"test_define": "error: test_bad.py:2: defines['GL_X']: 'GL_X' is not a usable macro name",
+                "test_folder": "error: test_bad.py:6: include_dirs[0]: not a directory: nowhere",
+                "test_override": "error: test_bad.py:10: output.width:"}
+    for name, text in expected.items():
+        assert text in failed[f"test_bad.py::{name}"], failed
+    assert not any("command line" in text for text in failed.values()), failed
+    assert not (pytester.path / "goldens").exists() or not any((pytester.path / "goldens").iterdir())
+
+
 def test_an_environment_that_cannot_be_read_is_recorded_not_raised(monkeypatch):
     from renderer import environment
 
