@@ -87,6 +87,46 @@ def test_the_signatures_have_the_documented_defaults():
         renderer.render(_small(), "reference")  # backend is keyword-only: nothing is rendered
 
 
+@pytest.mark.unit
+def test_the_summarys_signatures_are_the_code_s_in_order_kind_and_default():
+    """api.md's opening summary, read from the document: each `renderer.NAME(...)` and `PreparedScene.update(...)`
+    line lists the callable's parameters in the code's order, keyword-only after `*`, each default as the code
+    has it (a third positional argument of Session is what the summary puts third)."""
+    import ast
+    import re
+
+    from renderer.scene.prepared import PreparedScene
+
+    summary = (Path(__file__).resolve().parent.parent / "docs" / "api.md").read_text().split("```")[1]
+    callables = {"renderer.render": renderer.render, "renderer.Session": renderer.Session,
+                 "PreparedScene.update": PreparedScene.update, "renderer.compare": renderer.compare,
+                 "renderer.prepare": renderer.prepare, "renderer.SceneBuilder": SceneBuilder,
+                 "renderer.batch": renderer.batch}
+    seen = set()
+    for line in summary.splitlines():
+        match = re.match(r"([A-Za-z.]+)\((.*?)\)", line)
+        if not match or match.group(1) not in callables:
+            continue
+        name, written = match.groups()
+        seen.add(name)
+        documented, keyword_only = [], False
+        for item in (part.strip() for part in written.split(",")):
+            if item == "*":
+                keyword_only = True
+            elif item.startswith("**"):
+                documented.append((item[2:], inspect.Parameter.VAR_KEYWORD, inspect.Parameter.empty))
+            else:
+                param, _, default = item.partition("=")
+                kind = inspect.Parameter.KEYWORD_ONLY if keyword_only else inspect.Parameter.POSITIONAL_OR_KEYWORD
+                documented.append((param, kind, ast.literal_eval(default) if default else inspect.Parameter.empty))
+        actual = [(p.name, p.kind, p.default) for p in inspect.signature(callables[name]).parameters.values()
+                  if p.name != "self"]
+        if name == "PreparedScene.update":  # its **misspelt only turns a misspelt keyword into a hint
+            actual = [a for a in actual if a[1] != inspect.Parameter.VAR_KEYWORD]
+        assert documented == actual, name
+    assert seen == set(callables)
+
+
 # ---------------------------------------------------------------- SceneBuilder: base_dir, to_toml, keys, calls
 
 
