@@ -1069,3 +1069,27 @@ def test_an_orbit_of_a_camera_given_as_view_from_world_is_refused_at_its_line(ca
     code, _, err = run(capsys, "render", scene, "--frames", "3", "-o", tmp_path / "f_%d.png")
     assert code == 0, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f_0.png", "f_1.png", "f_2.png", "s.toml"]
+
+
+@pytest.mark.unit
+def test_the_synopsis_lists_every_option_of_every_command_and_no_other():
+    """cli.md's opening synopsis, read from the document: each command's lines name every option its parser
+    takes (one of an option's spellings, -o or --output) and none it does not, and every command is there."""
+    synopsis = (ROOT / "docs" / "cli.md").read_text().split("```")[1]
+    written: dict[str, str] = {}
+    command = None
+    for line in synopsis.splitlines():
+        match = re.match(r"renderer (\w+)", line)
+        if match:
+            command = match.group(1)
+            written[command] = line
+        elif line.startswith(" ") and command:
+            written[command] += " " + line
+    commands = cli.build_parser(None)._subparsers._group_actions[0].choices
+    assert set(written) == set(commands)
+    for name, text in written.items():
+        named = set(re.findall(r"(?<![\w-])(--?[A-Za-z][\w-]*)", text))
+        spellings = [set(a.option_strings) - {"-h", "--help"} for a in commands[name]._actions]
+        spellings = [s for s in spellings if s]
+        assert all(s & named for s in spellings), (name, sorted(min(s) for s in spellings if not s & named))
+        assert named <= set().union(*spellings), (name, sorted(named - set().union(*spellings)))
