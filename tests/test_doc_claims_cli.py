@@ -1071,25 +1071,79 @@ def test_an_orbit_of_a_camera_given_as_view_from_world_is_refused_at_its_line(ca
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f_0.png", "f_1.png", "f_2.png", "s.toml"]
 
 
-@pytest.mark.unit
-def test_the_synopsis_lists_every_option_of_every_command_and_no_other():
-    """cli.md's opening synopsis, read from the document: each command's lines name every option its parser
-    takes (one of an option's spellings, -o or --output) and none it does not, and every command is there."""
-    synopsis = (ROOT / "docs" / "cli.md").read_text().split("```")[1]
+def _options_named(text: str) -> set[str]:
+    return set(re.findall(r"(?<![\w-])(--?[A-Za-z][\w-]*)", text.split("#")[0]))
+
+
+def _spellings(command: str) -> list[set[str]]:
+    """Each option of the command's parser as the set of its spellings (-o and --output), without -h."""
+    parser = cli.build_parser(None)._subparsers._group_actions[0].choices[command]
+    return [s for s in (set(a.option_strings) - {"-h", "--help"} for a in parser._actions) if s]
+
+
+def _assert_every_option_and_no_other(command: str, text: str) -> None:
+    named, spellings = _options_named(text), _spellings(command)
+    assert all(s & named for s in spellings), (command, sorted(min(s) for s in spellings if not s & named))
+    assert named <= set().union(*spellings), (command, sorted(named - set().union(*spellings)))
+
+
+def _synopses(text: str) -> dict[str, str]:
+    """`renderer COMMAND ...` lines of a code block, each with its indented continuation lines."""
     written: dict[str, str] = {}
     command = None
-    for line in synopsis.splitlines():
+    for line in text.splitlines():
         match = re.match(r"renderer (\w+)", line)
         if match:
             command = match.group(1)
             written[command] = line
         elif line.startswith(" ") and command:
             written[command] += " " + line
-    commands = cli.build_parser(None)._subparsers._group_actions[0].choices
-    assert set(written) == set(commands)
+        else:
+            command = None
+    return written
+
+
+@pytest.mark.unit
+def test_the_synopsis_lists_every_option_of_every_command_and_no_other():
+    """cli.md's opening synopsis, read from the document: each command's lines name every option its parser
+    takes (one of an option's spellings, -o or --output) and none it does not, and every command is there."""
+    written = _synopses((ROOT / "docs" / "cli.md").read_text().split("```")[1])
+    assert set(written) == set(cli.build_parser(None)._subparsers._group_actions[0].choices)
     for name, text in written.items():
-        named = set(re.findall(r"(?<![\w-])(--?[A-Za-z][\w-]*)", text))
-        spellings = [set(a.option_strings) - {"-h", "--help"} for a in commands[name]._actions]
-        spellings = [s for s in spellings if s]
-        assert all(s & named for s in spellings), (name, sorted(min(s) for s in spellings if not s & named))
-        assert named <= set().union(*spellings), (name, sorted(named - set().union(*spellings)))
+        _assert_every_option_and_no_other(name, text)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize(("doc", "command"), [("batch.md", "batch"), ("compare.md", "compare"), ("diff.md", "diff"),
+                                              ("drivers.md", "calibrate")])
+def test_each_commands_own_page_opens_with_its_whole_synopsis(doc, command):
+    """The usage a command's own page shows (its first `renderer COMMAND` block) names every option and no
+    other, as cli.md's does."""
+    text = (ROOT / "docs" / doc).read_text()
+    blocks = [_synopses(block) for block in text.split("```")[1::2]]
+    first = next(b[command] for b in blocks if command in b)
+    _assert_every_option_and_no_other(command, first)
+
+
+@pytest.mark.unit
+def test_every_command_line_in_the_documents_uses_options_its_command_has():
+    """Every `renderer COMMAND ...` example in README.md and docs/ (with its continuation lines) names only
+    options COMMAND takes: an example a user copies runs."""
+    commands = cli.build_parser(None)._subparsers._group_actions[0].choices
+    checked = 0
+    for path in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        for block in path.read_text().split("```")[1::2]:
+            lines = block.splitlines()
+            for i, line in enumerate(lines):
+                match = re.match(r"\s*renderer (\w+)(.*)", line)
+                if not match or match.group(1) not in commands:
+                    continue
+                text, j = match.group(2), i
+                while text.rstrip().endswith("\\") and j + 1 < len(lines):
+                    j += 1
+                    text = text.rstrip()[:-1] + " " + lines[j]
+                named = _options_named(text)
+                known = set().union(*_spellings(match.group(1)))
+                assert named <= known, (path.name, line, sorted(named - known))
+                checked += 1
+    assert checked > 20
