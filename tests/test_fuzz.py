@@ -99,10 +99,13 @@ def test_shader_include_graphs_load_or_are_refused_without_echoing_outside_files
 def test_shader_include_graphs_that_load_compile_or_are_refused_at_the_users_file(_session_renderer,
                                                                                  tmp_path_factory, case):
     """What the loader lets through glslang either compiles or is one InputError naming the user's file,
-    never a temporary path and never the text of a file outside the scene's folders."""
+    never a temporary path and never the text of a file outside the scene's folders; a shader that compiles
+    but never writes out_color gets its ShaderWarning, which holds to the same."""
+    import warnings
+
     from fuzzing import SECRET
 
-    from renderer.errors import InputError
+    from renderer.errors import InputError, ShaderWarning
     from renderer.scene import load_scene
 
     root = tmp_path_factory.mktemp("compile")
@@ -111,10 +114,20 @@ def test_shader_include_graphs_that_load_compile_or_are_refused_at_the_users_fil
         scene = load_scene(path)
     except InputError:
         return
-    try:
-        _session_renderer.render(scene)
-    except InputError as exc:
-        message = str(exc)
+    messages = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ShaderWarning)
+        try:
+            _session_renderer.render(scene)
+        except InputError as exc:
+            messages.append(str(exc))
+    for warning in caught:
+        if warning.category is not ShaderWarning:  # not this test's: shown as it would have been
+            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
+            continue
+        assert "never writes out_color" in str(warning.message), warning.message
+        messages.append(str(warning.message))
+    for message in messages:
         assert message.isprintable() and SECRET not in message and "renderer-spv" not in message, message
 
 
