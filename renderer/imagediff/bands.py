@@ -91,7 +91,6 @@ class Planar:
     the `Image` wherever those passes read it."""
 
     def __init__(self, img: Image, c: Common):
-        self.image = img
         self.height, self.width = img.height, img.width
         self.levels_per_unit = img.levels_per_unit
         self.is_integer = img.is_integer

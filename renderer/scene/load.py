@@ -81,8 +81,12 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
 }
 
 
+# The origin of options given on the command line (-D, -I, --set): their errors name it, and the options as typed.
+COMMAND_LINE = ("command line", None)
+
+
 def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | None = None,
-               include_dirs: list | None = None, options_origin: tuple = ("command line", None)) -> Scene:
+               include_dirs: list | None = None, options_origin: tuple = COMMAND_LINE) -> Scene:
     """Read and validate the scene at `path`.
 
     `overrides` replaces values by dotted key path (--set); `defines` and `include_dirs` add to the
@@ -105,7 +109,7 @@ def load_scene(path: str | Path, overrides: dict | None = None, defines: dict | 
 
 def parse_scene(text: str, file: str = "<scene>", base_dir: Path | None = None,
                 overrides: dict | None = None, defines: dict | None = None,
-                include_dirs: list | None = None, options_origin: tuple = ("command line", None),
+                include_dirs: list | None = None, options_origin: tuple = COMMAND_LINE,
                 override_origins: dict | None = None) -> Scene:
     data = parse_toml(text, file)
     lines = KeyLines(text)
@@ -132,7 +136,7 @@ def parse_toml(text: str, file: str) -> dict:
 
 def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, overrides: dict | None = None,
                    defines: dict | None = None, include_dirs: list | None = None,
-                   options_origin: tuple = ("command line", None), override_origins: dict | None = None) -> Scene:
+                   options_origin: tuple = COMMAND_LINE, override_origins: dict | None = None) -> Scene:
     """The one validation of every scene, whoever wrote it: `data` holds TOML's types (tables as dicts,
     arrays as lists), `locate(key_path) -> (file, line)` says where each key was written, for errors
     and origins. parse_scene (TOML text) and SceneBuilder (code) are its two clients. `data` is
@@ -151,7 +155,7 @@ def validate_scene(data: dict, file: str, locate, base_dir: Path | None = None, 
         merged = dict(scene.defines)
         # From the command line an option is named as typed (-D NAME, -I DIR); from Python (an origin at the
         # caller's line) by its argument's key, as the call wrote it.
-        python = tuple(options_origin) != ("command line", None)
+        python = tuple(options_origin) != COMMAND_LINE
         for name, value in (defines or {}).items():
             merged[_check_define(name, value, None, options_origin, python)] = str(value)
         dirs = list(scene.include_dirs)
@@ -187,7 +191,7 @@ def _check_shader_includes(scene: Scene, base_dir: Path | None):
         files.check_includes(source, [Path(source).parent, *scene.include_dirs, project_shaders], checked, roots)
 
 
-def _check_define(name: str, value, ctx_error, origin: tuple = ("command line", None), python: bool = False) -> str:
+def _check_define(name: str, value, ctx_error, origin: tuple = COMMAND_LINE, python: bool = False) -> str:
     message = None
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name.startswith(("SHADING_", "HAS_", "GL_")):
         message = f"'{name}' is not a usable macro name (letters, digits, _; not SHADING_*, HAS_*, GL_*)"
@@ -208,7 +212,7 @@ class _Context:
         self.locate = locate  # key path -> (file, line) where it was written
         self.base_dir = base_dir
         self.overridden: list[tuple] = []  # key paths set on the command line (--set, --width, ...)
-        self.options_origin: tuple = ("command line", None)  # or the Python call that passed the overrides
+        self.options_origin: tuple = COMMAND_LINE  # or the Python call that passed the overrides
         self.override_origins: dict[tuple, tuple] = {}  # key path of an override -> where it was given
         self._meshes: dict = {}  # one build or read per distinct mesh of the scene
         self.output_format = "rgba8"  # [output] format, once read: what range a vertex color may have
@@ -270,7 +274,7 @@ def _dotted(path: tuple) -> str:
     return out
 
 
-def _apply_override(data: dict, dotted: str, value, origin: tuple = ("command line", None)) -> tuple:
+def _apply_override(data: dict, dotted: str, value, origin: tuple = COMMAND_LINE) -> tuple:
     """Set `value` at the dotted key path (`materials.0.shininess`, `objects.ball.transform`: an entry of
     an array of tables by index or by its `name`) before validation; return the path, names as indices."""
     if not isinstance(dotted, str):
