@@ -663,3 +663,40 @@ def test_a_comparison_option_no_parser_gives_is_refused_naming_it(option, value,
     with pytest.raises(InputError) as info:
         cmp.compare(image, image, cmp.DiffOptions(**{option: value, "shift": 1 if option == "shift_mode" else 0}))
     assert (info.value.key, info.value.message) == (key, message)
+
+
+@pytest.mark.parametrize("seed", fresh_seeds("imagediff-planar", 4, 0, 2**31))
+def test_the_whole_planes_a_comparison_reads_are_the_band_by_band_ones(seed):
+    """bands.Planar (each image's compared planes made once, whole and contiguous) hands every pass the same
+    planes as converting each band from the image: over generated pairs of every layout (grey, grey+alpha, RGB,
+    RGBA), 8- and 16-bit and 8 against 16, opaque and translucent alpha, each alpha mode, and bands of any rows."""
+    from renderer.imagediff import bands
+
+    rng = np.random.default_rng(seed)
+    print(f"seed {seed}")
+    for _ in range(12):
+        height, width = int(rng.integers(1, 40)), int(rng.integers(1, 40))
+        images = []
+        for _side in range(2):
+            channels = int(rng.choice([1, 2, 3, 4]))
+            top = int(rng.choice([255, 65535]))
+            data = rng.integers(0, top + 1, (height, width, channels)).astype(np.uint8 if top == 255 else np.uint16)
+            if channels in (2, 4) and rng.random() < 0.4:
+                data[..., -1] = top  # an opaque alpha: handed on as the scalar full scale
+            images.append(image_from_array(data))
+        for alpha in bands.ALPHA_MODES:
+            c = bands.common(*images, alpha)
+            for img in images:
+                source = bands.planar(img, c)
+                if c.dtype.kind == "f":
+                    assert source is img  # float units: band by band, never a whole float64 copy
+                    continue
+                y0 = int(rng.integers(0, height))
+                y1 = int(rng.integers(y0 + 1, height + 1))
+                whole, banded = bands.planes(source, c, y0, y1), bands.planes(img, c, y0, y1)
+                assert len(whole) == len(banded), (seed, alpha)
+                for p, q in zip(whole, banded, strict=True):
+                    assert np.isscalar(p) == np.isscalar(q), (seed, alpha)
+                    assert np.asarray(p).dtype == np.asarray(q).dtype and np.array_equal(p, q), (seed, alpha)
+                    if not np.isscalar(p):
+                        assert p.flags["C_CONTIGUOUS"] or p.shape[0] == 1, (seed, alpha)
