@@ -100,7 +100,11 @@ class RenderError(RendererError):
 
 
 class ShaderWarning(UserWarning):
-    """A shader compiled but will not draw what its author meant (e.g. never writes out_color)."""
+    """A shader compiled but will not draw what its author meant (e.g. never writes out_color). Its text is one
+    printable line, as an InputError's is (a path may hold a newline)."""
+
+    def __init__(self, message: str):
+        super().__init__(one_line(str(message)))
 
 
 def shown_path(path) -> str:
