@@ -115,9 +115,47 @@ def test_net_change_sums_of_a_tall_16_bit_plane_do_not_overflow():
 
     height = 40_000
     p = np.full((height, 3), 65535, np.uint16)
-    table = _sparse_table(p, np.array([0, height]), np.array([0, 1, 3]), floats=False)
-    assert table.at(height, 3) == 65535 * height * 3
-    assert table.at(height, 1) == 65535 * height
+    for table in (_sparse_table(p, np.array([0, height]), np.array([0, 1, 3]), floats=False),
+                  _sparse_table.from_bands([(0, height, 0, 3, p)], np.array([0, height]), np.array([0, 1, 3]),
+                                           height, 3)):
+        assert table.at(height, 3) == 65535 * height * 3
+        assert table.at(height, 1) == 65535 * height
+
+
+@pytest.mark.parametrize("seed", fresh_seeds("imagediff-tables", 3, 0, 2**31))
+def test_a_summed_area_table_made_band_by_band_is_the_one_made_from_the_plane(seed, monkeypatch):
+    """The net change's tables of integer planes are made from bands (the allowances are never whole planes
+    in memory): the same exact sums as from the whole plane, over generated planes of every integer type the
+    net change sums, wanted rows and columns anywhere, and bands of any rows, some with columns left out
+    (0 there)."""
+    from renderer.imagediff import bands, netchange
+
+    rng = np.random.default_rng(seed)
+    print(f"seed {seed}")
+    for _ in range(40):
+        height, width = int(rng.integers(1, 60)), int(rng.integers(1, 60))
+        dtype = rng.choice([np.uint8, np.uint16, np.int16, np.int32])
+        top = min(int(np.iinfo(dtype).max), 2**30)
+        plane = rng.integers(0, top + 1, (height, width)).astype(dtype)
+        if rng.random() < 0.3:
+            plane[:] = top
+        rows = np.unique(rng.integers(0, height + 1, int(rng.integers(1, 8))))
+        cols = np.unique(rng.integers(0, width + 1, int(rng.integers(1, 8))))
+        monkeypatch.setattr(bands, "BAND_SAMPLES", int(rng.choice([1 << 20, rng.integers(1, 4 * width)])))
+        s0 = int(rng.integers(0, width))
+        s1 = int(rng.integers(s0 + 1, width + 1))
+
+        def span(y0, y1, s0=s0, s1=s1):
+            return None if rng.random() < 0.2 else (s0, s1)
+        parts = list(netchange._banded(plane, plane, span, lambda p, q, top, bottom: p))
+        seen = np.zeros_like(plane)
+        for y0, y1, c0, c1, values in parts:
+            seen[y0:y1, c0:c1] = values
+        for made in (netchange._sparse_table.from_bands(parts, rows, cols, height, width),
+                     netchange._sparse_table.from_bands(netchange._whole_bands(seen), rows, cols, height, width)):
+            wanted = netchange._sparse_table(seen, rows, cols, floats=False)
+            assert np.array_equal(made.values, wanted.values), seed
+            assert np.array_equal(made.row_at, wanted.row_at) and np.array_equal(made.col_at, wanted.col_at)
 
 
 def test_a_masked_pixel_is_judged_at_255_levels_unless_told(tmp_path, capsys):
@@ -666,15 +704,17 @@ def test_a_comparison_option_no_parser_gives_is_refused_naming_it(option, value,
 
 
 @pytest.mark.parametrize("seed", fresh_seeds("imagediff-planar", 4, 0, 2**31))
-def test_the_whole_planes_a_comparison_reads_are_the_band_by_band_ones(seed):
+def test_the_whole_planes_a_comparison_reads_are_the_band_by_band_ones(seed, monkeypatch):
     """bands.Planar (each image's compared planes made once, whole and contiguous) hands every pass the same
     planes as converting each band from the image: over generated pairs of every layout (grey, grey+alpha, RGB,
-    RGBA), 8- and 16-bit and 8 against 16, opaque and translucent alpha, each alpha mode, and bands of any rows."""
+    RGBA), 8- and 16-bit and 8 against 16, opaque and translucent alpha, each alpha mode, and bands of any rows
+    (Planar's own pieces too: premultiplied planes are written a few rows at a time)."""
     from renderer.imagediff import bands
 
     rng = np.random.default_rng(seed)
     print(f"seed {seed}")
     for _ in range(12):
+        monkeypatch.setattr(bands, "BAND_SAMPLES", int(rng.choice([1 << 20, rng.integers(1, 2000)])))
         height, width = int(rng.integers(1, 40)), int(rng.integers(1, 40))
         images = []
         for _side in range(2):

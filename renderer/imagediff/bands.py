@@ -94,12 +94,41 @@ class Planar:
         self.height, self.width = img.height, img.width
         self.levels_per_unit = img.levels_per_unit
         self.is_integer = img.is_integer
+        if c.premultiplied and img.has_alpha and not _opaque(img):
+            self.planes = _premultiplied_planes(img, c)
+            return
         # One copy into channel-major order; a plane in the image's own unit is then a view of it.
         channels = np.ascontiguousarray(np.moveaxis(img.data, 2, 0))
         self.planes = _convert(img, c, lambda k: channels[k])
 
     def rows(self, y0: int, y1: int) -> list[np.ndarray | float]:
         return [p if np.isscalar(p) else p[y0:y1] for p in self.planes]
+
+
+def _premultiplied_planes(img: Image, c: Common) -> list[np.ndarray]:
+    """_convert's premultiplied planes of an 8-bit image with alpha (c*a and a*255, uint16), written into
+    one channel-major array a few rows at a time through a small buffer: the same values without the
+    whole-image temporaries (a channel-major copy, each plane widened, then multiplied), whose fresh
+    memory cost more than the arithmetic."""
+    data = img.data
+    height, width = img.height, img.width
+    ncolour = 3 if img.channels >= 3 else 1
+    out = np.empty((ncolour + 1, height, width), np.uint16)
+    rows = max(1, (BAND_SAMPLES >> 4) // max(1, width))  # a buffer of a few cache lines' rows
+    part = np.empty((img.channels, rows, width), data.dtype)
+    for y0 in range(0, height, rows):
+        y1 = min(height, y0 + rows)
+        stored = part[:, :y1 - y0]
+        np.copyto(stored, np.moveaxis(data[y0:y1], 2, 0))
+        alpha = out[ncolour, y0:y1]
+        np.copyto(alpha, stored[-1])
+        for k in range(ncolour):
+            plane = out[k, y0:y1]
+            np.copyto(plane, stored[k])
+            plane *= alpha
+        alpha *= np.uint16(255)
+    colour = list(out[:ncolour])
+    return (colour if ncolour == 3 else colour * c.colour) + [out[ncolour]]
 
 
 def planar(img: Image, c: Common) -> Image | Planar:

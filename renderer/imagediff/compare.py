@@ -307,19 +307,22 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
     judged = ~ignored
     masked = (mask & judged) if mask is not None else np.zeros(shape, dtype=bool)
     n_judged = int(np.count_nonzero(judged))
-    # What the passes read: in integer units each image's planes whole, converted once (bands.Planar).
-    src_a, src_b = bands.planar(a, c), bands.planar(b, c)
-    pool = net = None
-    if o.shift and o.metric == "abs":
-        # The tests of --shift read the images independently (numpy releases the GIL): on a second thread
-        # the net change starts at once, beside the plain differences, and then takes the window range
-        # test's bands that this thread has not reached (shift.py); two threads, one a core, so that
-        # neither waits for a core the other holds.
-        pool = ThreadPoolExecutor(1)
-        if o.shift_mode == "range":
+    shifted = bool(o.shift) and o.metric == "abs"
+    # Two threads, one a core, so that neither waits for a core the other holds: B's planes are made
+    # beside A's (their fresh memory, not their arithmetic, is most of that time), and under --shift the
+    # tests read the images independently (numpy releases the GIL): on the second thread the net change
+    # starts at once, beside the plain differences, and then takes the window range test's bands that
+    # this thread has not reached (shift.py).
+    pool = ThreadPoolExecutor(1) if shifted or height * width >= bands.BAND_SAMPLES else None
+    net = None
+    try:
+        # What the passes read: in integer units each image's planes whole, converted once (bands.Planar).
+        making_b = pool.submit(bands.planar, b, c) if pool is not None else None
+        src_a = bands.planar(a, c)
+        src_b = making_b.result() if making_b is not None else bands.planar(b, c)
+        if shifted and o.shift_mode == "range":
             net = pool.submit(netchange.unexplained, src_a, src_b, c, o.shift, o.threshold / c.levels_per_unit,
                               ignored)
-    try:
         return _judge(a, b, o, c, base, shape, ignored, judged, masked, n_judged, mask, mask_source, pool, net,
                       src_a, src_b)
     finally:

@@ -137,7 +137,10 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
     rows = _corners([(ty, size) for size, ty, _ in tilings], n, height)
     cols = _corners([(tx, size) for size, _, tx in tilings], n, width)
     floats = xs.dtype.kind == "f"
-    table_a, table_b = _sparse_table(xs, rows, cols, floats), _sparse_table(ys, rows, cols, floats)
+    if floats:
+        table_a, table_b = _sparse_table(xs, rows, cols, True), _sparse_table(ys, rows, cols, True)
+    else:  # band by band: a few calls per band where strip by strip is a few calls per strip
+        table_a, table_b = (_sparse_table.from_bands(_whole_bands(p), rows, cols, height, width) for p in (xs, ys))
     moves = np.arange(-n, n + 1)
     first = None  # the allowance summed first (all of it for floats, the steps for integers): when needed
     undecided = []  # integers: (size, tile rows, tile columns, 2 outside, 2 noise) the steps do not cover
@@ -155,7 +158,8 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
         if not suspect.any():
             continue
         if first is None:
-            first = _sparse_table(_allowance2(xs, ys, n) if floats else _steps2(xs, ys, n), rows, cols, floats)
+            first = (_sparse_table(_allowance2(xs, ys, n), rows, cols, True) if floats else
+                     _sparse_table.from_bands(_steps2_bands(xs, ys, n), rows, cols, height, width))
         failed = suspect & (2 * outside > 2 * noise + first.box(ty, tx, size))
         if floats:
             _mark(out, size, ty[failed], tx[failed])
@@ -164,7 +168,7 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
     if undecided:
         # The aliasing allowance is >= 0, so a tile the steps alone cover passes; the rest need it too, and
         # only over themselves. Integer sums are exact: steps + aliasing is the whole allowance's sum.
-        aliasing = _sparse_table(_aliasing2(xs, ys, undecided), rows, cols, floats)
+        aliasing = _sparse_table.from_bands(_aliasing2_bands(xs, ys, undecided), rows, cols, height, width)
         for size, ty, tx, outside2, noise2 in undecided:
             total = first.box(ty, tx, size) + aliasing.box(ty, tx, size)
             failed = outside2 > noise2 + total
@@ -191,8 +195,7 @@ class _sparse_table:
     def __init__(self, p: np.ndarray, rows: np.ndarray, cols: np.ndarray, floats: bool):
         acc = np.float64 if floats else np.int64
         height, width = p.shape
-        row_ends = np.union1d(rows[rows > 0], [height])
-        col_ends = np.union1d(cols[cols > 0], [width])
+        row_ends, col_ends = self._ends(rows, cols, height, width)
         # Sums of the blocks between consecutive wanted rows and columns (a row strip is a few rows: summed
         # in int32 when no column of it can overflow that, three times faster than int64), then running
         # sums of the blocks.
@@ -206,7 +209,40 @@ class _sparse_table:
             p[start:end].sum(axis=0, dtype=strip.dtype, out=strip)
             blocks[k] = np.add.reduceat(strip, col_starts, dtype=acc)
             start = end
-        table = np.zeros((row_ends.size + 1, col_ends.size + 1), acc)
+        self._finish(blocks, row_ends, col_ends, height, width)
+
+    @classmethod
+    def from_bands(cls, parts, rows: np.ndarray, cols: np.ndarray, height: int, width: int) -> _sparse_table:
+        """The table of an integer plane handed on as bands (y0, y1, s0, s1, values): `values` the plane's
+        rows y0:y1 and columns s0:s1, 0 elsewhere. The same exact sums as from the whole plane, which is
+        never in memory: each band's pieces of the strips of rows between wanted rows are summed (in int32
+        when no column of a piece can overflow it), then all of them into the blocks at once."""
+        self = cls.__new__(cls)
+        row_ends, col_ends = cls._ends(rows, cols, height, width)
+        blocks = np.zeros((row_ends.size, col_ends.size), np.int64)
+        col_starts = np.concatenate([[0], col_ends[:-1]])
+        for y0, y1, s0, s1, values in parts:
+            # The pieces: cut where a strip ends inside the band, and at the band's end.
+            cuts = np.concatenate([row_ends[(row_ends > y0) & (row_ends < y1)], [y1]])
+            longest = int(np.diff(cuts, prepend=y0).max())
+            top = np.iinfo(values.dtype).max
+            pieces = np.zeros((cuts.size, width), np.int32 if longest * float(top) < 2**31 else np.int64)
+            start = y0
+            for k, end in enumerate(cuts):
+                values[start - y0:end - y0].sum(axis=0, dtype=pieces.dtype, out=pieces[k, s0:s1])
+                start = end
+            strips = np.searchsorted(row_ends, cuts - 1, side="right")
+            blocks[strips] += np.add.reduceat(pieces, col_starts, axis=1, dtype=np.int64)
+        self._finish(blocks, row_ends, col_ends, height, width)
+        return self
+
+    @staticmethod
+    def _ends(rows: np.ndarray, cols: np.ndarray, height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+        return np.union1d(rows[rows > 0], [height]), np.union1d(cols[cols > 0], [width])
+
+    def _finish(self, blocks: np.ndarray, row_ends: np.ndarray, col_ends: np.ndarray, height: int,
+                width: int) -> None:
+        table = np.zeros((row_ends.size + 1, col_ends.size + 1), blocks.dtype)
         np.cumsum(np.cumsum(blocks, axis=0), axis=1, out=table[1:, 1:])
         self.values = table
         self.row_at = np.full(height + 1, -1, np.int64)
@@ -281,21 +317,26 @@ def _allowance2(xs: np.ndarray, ys: np.ndarray, n: int) -> np.ndarray:
 
 
 def _steps2(xs: np.ndarray, ys: np.ndarray, n: int) -> np.ndarray:
-    """The step part of _allowance2 of integer planes. It is 0 where A and B are equal, so it is worked out
-    only in the columns where some pixel of the band changed."""
-    work = np.int16 if xs.dtype == np.uint8 else np.int32
+    """The step part of _allowance2 of integer planes, as a plane (_steps2_bands put together)."""
+    return _plane(_steps2_bands(xs, ys, n), xs.shape, _int_work(xs))
+
+
+def _steps2_bands(xs: np.ndarray, ys: np.ndarray, n: int):
+    """The step part of _allowance2 of integer planes, as _banded's bands. It is 0 where A and B are equal,
+    so it is worked out only in the columns where some pixel of the band changed."""
+    work = _int_work(xs)
 
     def span(y0, y1):
         cols = np.flatnonzero(np.not_equal(xs[y0:y1], ys[y0:y1]).any(axis=0))
         return (int(cols[0]), int(cols[-1]) + 1) if cols.size else None
-    return _by_bands(xs, ys, span, lambda p, q, top, bottom: _step_part(p, q, n, top, bottom, work), work)
+    return _banded(xs, ys, span, lambda p, q, top, bottom: _step_part(p, q, n, top, bottom, work))
 
 
-def _aliasing2(xs: np.ndarray, ys: np.ndarray, tiles) -> np.ndarray:
+def _aliasing2_bands(xs: np.ndarray, ys: np.ndarray, tiles):
     """The aliasing part of _allowance2 of integer planes inside the given tiles ((size, rows, columns, ...)
-    groups) and 0 elsewhere: in each band, the columns the tiles that meet it span."""
+    groups), as _banded's bands (0 elsewhere): in each band, the columns the tiles that meet it span."""
     width = xs.shape[1]
-    work = np.int16 if xs.dtype == np.uint8 else np.int32
+    work = _int_work(xs)
 
     def span(y0, y1):
         s0, s1 = width, 0
@@ -304,16 +345,42 @@ def _aliasing2(xs: np.ndarray, ys: np.ndarray, tiles) -> np.ndarray:
             if meet.any():
                 s0, s1 = min(s0, int(tx[meet].min())), max(s1, int(tx[meet].max()) + size)
         return (s0, s1) if s0 < s1 else None
-    return _by_bands(xs, ys, span, lambda p, q, top, bottom: _aliasing_part(p, q, work), work)
+    return _banded(xs, ys, span, lambda p, q, top, bottom: _aliasing_part(p, q, work))
+
+
+def _int_work(xs: np.ndarray):
+    """The signed type that holds twice the allowances of integer planes exactly (see _allowance2)."""
+    return np.int16 if xs.dtype == np.uint8 else np.int32
+
+
+def _whole_bands(p: np.ndarray):
+    """A plane as _banded's bands: every row, every column."""
+    height, width = p.shape
+    rows = max(1, bands.BAND_SAMPLES // max(1, width))
+    for y0 in range(0, height, rows):
+        yield y0, min(height, y0 + rows), 0, width, p[y0:y0 + rows]
+
+
+def _plane(parts, shape, work) -> np.ndarray:
+    """_banded's bands put together into an (H, W) plane, 0 outside them."""
+    out = np.zeros(shape, work)
+    for y0, y1, s0, s1, values in parts:
+        out[y0:y1, s0:s1] = values
+    return out
 
 
 def _by_bands(xs: np.ndarray, ys: np.ndarray, span, part, work) -> np.ndarray:
     """An (H, W) plane, 0 but in the columns span(y0, y1) -> (s0, s1) or None of each band of rows, where it
     is part(A's, B's samples there with one row and column of halo each side, band starts the plane,
-    band ends it). The halo rows and columns (not the plane's border ones) see fewer neighbours and a
-    one-sided slope: they are dropped."""
+    band ends it)."""
+    return _plane(_banded(xs, ys, span, part), xs.shape, work)
+
+
+def _banded(xs: np.ndarray, ys: np.ndarray, span, part):
+    """(y0, y1, s0, s1, values) of each band of rows that span(y0, y1) gives columns: part's result on the
+    band with its halo, the halo dropped (the halo rows and columns, not the plane's border ones, see fewer
+    neighbours and a one-sided slope)."""
     height, width = xs.shape
-    out = np.zeros((height, width), work)
     rows = max(1, bands.BAND_SAMPLES // max(1, width))
     for y0 in range(0, height, rows):
         y1 = min(height, y0 + rows)
@@ -324,8 +391,7 @@ def _by_bands(xs: np.ndarray, ys: np.ndarray, span, part, work) -> np.ndarray:
         h0, h1 = max(0, s0 - 1), min(width, s1 + 1)
         e0, e1 = max(0, y0 - 1), min(height, y1 + 1)
         band = part(xs[e0:e1, h0:h1], ys[e0:e1, h0:h1], e0 == 0, e1 == height)
-        out[y0:y1, s0:s1] = band[y0 - e0:y1 - e0, s0 - h0:s1 - h0]
-    return out
+        yield y0, y1, s0, s1, band[y0 - e0:y1 - e0, s0 - h0:s1 - h0]
 
 
 def _aliasing_part(p: np.ndarray, q: np.ndarray, work) -> np.ndarray:
