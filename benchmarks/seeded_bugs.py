@@ -1213,6 +1213,234 @@ _LISTED = [
         'for index in range(frames - 1) if "%" in str(out) and frames > 1 else [None]:',
         ("tests/test_cli_contract.py", "tests/test_robust.py", "tests/test_per_frame.py",
          "tests/test_doc_claims_cli.py")),
+    SET_START,
+    # A tenth set, written the same way (blind to the tests, from the documents' claims at their edges), over
+    # 25 modules, one bug each.
+    # doc: docs/reliability.md: "in a sequence, nothing from that frame on: the frames before it are written whole,
+    #      and the error says so: `frame 2: 24 pixels are NaN or Inf (--strict); frames 0-1 were written, none after
+    #      them`"
+    Bug("strict-written-range-one-over",
+        "render --frames N --strict stopped at frame 2 says `frames 0-2 were written`, not `frames 0-1` (frame 2 was "
+        "not written)",
+        "renderer/output.py",
+        'else f"frames 0-{frame - 1} were written, none after them")',
+        'else f"frames 0-{frame} were written, none after them")',
+        ("tests/test_robust.py", "tests/test_per_frame.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/cli.md: "`renderer render SCENE -o A.png --edges EDGES.png` also writes the mask of pixels where two
+    #      correct rasterizers may legitimately differ (an edge of a primitive visible there passes within 3
+    #      sub-pixel steps of the pixel center, the conformance suite's PARTIAL class), for `renderer diff A.png
+    #      B.png --mask EDGES.png`."
+    Bug("edge-at-three-steps-unmarked",
+        "--edges leaves out a pixel whose center an edge passes at exactly 3 sub-pixel steps (3/256 px): only "
+        "nearer edges mark it",
+        "renderer/edges.py",
+        "    near = distance <= tolerance\n",
+        "    near = distance < tolerance\n",
+        ("tests/test_edges.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/reliability.md: "**Temporaries** are named after their machine and process,
+    #      `.OUT.png.renderer-HOST-PID-XXXXXXXX.tmp.png` beside an output and `renderer-spv-HOST-PID-*` in the temp
+    #      folder; the first write into a folder (and the first compile of a process) removes this machine's whose
+    #      process no longer runs (after `kill -9`)."
+    Bug("sweep-misses-suffixed-temps",
+        "a killed writer's `.out.png.renderer-HOST-PID-XXXXXXXX.tmp.png` is never removed by later writes into the "
+        "folder (only temporaries ending in plain .tmp are recognised)",
+        "renderer/tempfiles.py",
+        r'\.tmp(\.[^.]*)?$")',
+        r'\.tmp$")',
+        ("tests/test_atomic.py", "tests/test_robust.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/reliability.md: "opened without blocking, and refused unless they are a regular file within a size
+    #      limit and (for text) valid UTF-8."
+    Bug("file-at-limit-refused",
+        "a scene (mesh, shader, SPEC...) of exactly RENDERER_MAX_*_BYTES bytes is refused as over the limit",
+        "renderer/files.py",
+        "    if st.st_size > cap:\n",
+        "    if st.st_size >= cap:\n",
+        ("tests/test_files.py", "tests/test_robust.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/api.md: "Objects, lights and materials may carry a `name` (objects without one are `object0`,
+    #      `object1`, ... by index, lights `light0`, ...); overrides address them by name as by index
+    #      (`{"objects.ball.shading": "flat"}`)."
+    Bug("unnamed-light-default-name-unknown",
+        "--set lights.light0.intensity=2 on a scene whose light has no name is refused (`lights has no entry named "
+        "'light0'`); only objects answer to their default names",
+        "renderer/scene/load.py",
+        '_DEFAULT_NAMES = {("objects",): "object", ("lights",): "light"}',
+        '_DEFAULT_NAMES = {("objects",): "object"}',
+        ("tests/test_scene_contract.py", "tests/test_cli_contract.py", "tests/test_api.py",
+         "tests/test_doc_claims_api.py")),
+    # doc: docs/scene-format.md: "| `background` | rgba | `[0, 0, 0, 1]` (opaque black) |"
+    Bug("background-default-transparent",
+        "a scene without output.background renders a transparent black background (alpha 0), not opaque black",
+        "renderer/scene/model.py",
+        "background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)",
+        "background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)",
+        ("tests/test_scene_contract.py", "tests/test_api.py", "tests/test_doc_claims_scene.py")),
+    # doc: docs/textures.md: "**OBJ files**: the `vt` lines, as (u, 1 - v): an OBJ's v runs up its image."
+    Bug("obj-vt-not-flipped",
+        "an OBJ's (or PLY's) texture coordinates are taken as (u, v), not (u, 1 - v): a textured spot.obj shows its "
+        "map upside down",
+        "renderer/scene/meshes.py",
+        "return np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=-1)",
+        "return np.stack([uv[:, 0], uv[:, 1]], axis=-1)",
+        ("tests/test_textures.py", "tests/test_mesh_welding.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/diff.md: "NaN in both images at the same place is equal; NaN or inf in only one is an infinite
+    #      difference, always bad."
+    Bug("nan-both-sides-bad",
+        "diff of two float .npy images with NaN at the same pixel counts that pixel as bad (an infinite difference)",
+        "renderer/imagediff/bands.py",
+        "    same = (x == y) | (np.isnan(x) & np.isnan(y))\n",
+        "    same = x == y\n",
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "**`rmse`**: equal when the RMSE over the compared pixels is at most `--threshold` levels.
+    #      Masked pixels are left out of this RMSE (that is how the mask relaxes it); `--max-bad` is not used;
+    #      `bad_pixels` is still counted per pixel against the thresholds, for the heatmap and the report."
+    Bug("rmse-gate-counts-masked",
+        "diff --metric rmse --mask M sums the masked pixels' squared differences into the gate's RMSE (over the "
+        "unmasked count), so a difference inside the mask fails the comparison",
+        "renderer/imagediff/compare.py",
+        "gate_sq = sum(squares[:stat_ch]) - sum(m_squares[:stat_ch])",
+        "gate_sq = sum(squares[:stat_ch])",
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "| `channels`, `formats` | `a`, `b`: channel counts as stored, and e.g. `"64x64 RGBA
+    #      16-bit"` (`, 3 frames` for animations) |"
+    Bug("formats-frames-one-short",
+        "diff --json of a 3-frame APNG gives formats \"... 8-bit, 2 frames\" (the frames after the first), not "
+        "\", 3 frames\"",
+        "renderer/imagediff/io.py",
+        'frames = f", {self.frame_count} frames" if self.frames else ""',
+        'frames = f", {len(self.frames)} frames" if self.frames else ""',
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "When the images cannot be compared (a size or frame-count mismatch) no heatmap is written
+    #      (said on stderr); the JSON and HTML are still written."
+    Bug("heatmap-note-on-stdout",
+        "diff --heatmap of two sizes prints its `note: ... not written` on stdout (even with -q), not on stderr",
+        "renderer/imagediff/cli.py",
+        "        print(note, file=sys.stderr)\n",
+        "        print(note)\n",
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "| `spots` | every spot, worst first: `x`, `y`, `w`, `h` (the tile), `bad_pixels`, `worst`
+    #      (`[x, y]` of its largest bad difference), `max_abs` (that difference, levels; null for NaN/inf) |"
+    Bug("spot-worst-y-x",
+        "diff --json gives each spot's worst pixel as [y, x], not [x, y]",
+        "renderer/imagediff/spots.py",
+        '"worst": [x0 + wx, y0 + wy],',
+        '"worst": [y0 + wy, x0 + wx],',
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "and then, under **"and N more spots"**, a table of every further spot: its tile, bad
+    #      pixels, worst pixel and its level."
+    Bug("more-spots-counts-all",
+        "the diff page of 42 spots heads its list `and 42 more spots`, not `and 18 more spots` (the 24 cropped ones "
+        "counted again)",
+        "renderer/reports/diff_page.py",
+        "and {len(spots) - CROPS_SHOWN:,} more spots",
+        "and {len(spots):,} more spots",
+        ("tests/test_reports.py", "tests/test_imagediff.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "`test_render.TestA.test_x` inside a class (parametrized ids sanitized, `test_img_1` for
+    #      `test_img[1]`; a second unnamed check in one test adds `_1`, `_2`, ...)."
+    Bug("param-id-trailing-underscore",
+        "the default golden of test_img[1] is named test_render.test_img_1_, not test_render.test_img_1",
+        "renderer/pytest_plugin.py",
+        'return re.sub(r"[^A-Za-z0-9_.\\-]+", "_", text).strip("._")',
+        'return re.sub(r"[^A-Za-z0-9_.\\-]+", "_", text).strip(".")',
+        ("tests/test_pytest_plugin.py", "tests/test_pytest_plugin_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "which is yellow (255, 255, 0) at `t = 0`, orange (255, 140, 0) at 1/3, red (230, 0, 0) at
+    #      2/3 and magenta (255, 0, 255) at 1, linear in between, rounded to whole levels;"
+    Bug("heatmap-orange-165",
+        "the heatmap's ramp passes through (255, 165, 0) at a third, not orange (255, 140, 0): every bad pixel "
+        "between yellow and red is drawn lighter",
+        "renderer/imagediff/report.py",
+        "[255, 140, 0]",
+        "[255, 165, 0]",
+        ("tests/test_imagediff.py", "tests/test_reports.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/batch.md: "an interrupted batch (Ctrl-C, exit 130) leaves a batch.json of the jobs done, with
+    #      `"complete": false` in its summary, so that `--resume` picks up from there."
+    Bug("interrupted-batch-looks-complete",
+        "a batch interrupted by Ctrl-C (exit 130) leaves a batch.json whose summary has no `\"complete\": false`",
+        "renderer/batching/run.py",
+        "        if partial or interrupted:\n",
+        "        if partial:\n",
+        ("tests/test_batch.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/api.md: "its vertex colors, or its face colors (each face's vertices then split so that each face
+    #      has its color)"
+    Bug("trimesh-face-colors-tiled",
+        "object(mesh=trimesh) with face colors gives split vertex k the color of face k mod F, not of its own face "
+        "(faces come out in other faces' colors)",
+        "renderer/scene/builder.py",
+        "colors = np.repeat(np.asarray(mesh.visual.face_colors), 3, axis=0)",
+        "colors = np.tile(np.asarray(mesh.visual.face_colors), (3, 1))",
+        ("tests/test_scene_builder_contract.py", "tests/test_api.py", "tests/test_doc_claims_api.py")),
+    # doc: docs/api.md: "`session.render(prepared)` after `prepared.update(...)` is the same frame by frame."
+    Bug("frames-updates-not-cumulative",
+        "session.frames(prepared, updates) applies each update to the original prepared scene: a pose set in update "
+        "0 and not named in update 1 is gone in frame 1",
+        "renderer/api.py",
+        "        current.update(**update)\n        yield copy.copy(current)\n",
+        "        yield copy.copy(base).update(**update)\n",
+        ("tests/test_api.py", "tests/test_per_frame.py", "tests/test_doc_claims_api.py")),
+    # doc: docs/reliability.md: "Compile and link errors name your file and line: a misspelled `main` (`there is no
+    #      main() (is 'mian' meant to be main?)`), a function declared but never defined (at its declaration)."
+    Bug("undefined-function-line-above",
+        "a function declared but never defined is reported one line above its declaration (`f.frag:2:` for a "
+        "declaration on line 3)",
+        "renderer/vulkan/compile_errors.py",
+        r'line=text.count("\n", 0, found.start()) + 1)',
+        r'line=text.count("\n", 0, found.start()))',
+        ("tests/test_custom_shaders.py", "tests/test_reliability.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/cli.md: "write the API's outputs of the same render ([api.md](api.md), "Depth, normals and object
+    #      ids"), each with `-o` or alone, for one frame (not with `--frames`)."
+    Bug("output-option-alone-refused",
+        "render SCENE --depth D.npy (or --ids, --normals, --linear-depth) without -o is refused with `nothing to "
+        "write`",
+        "renderer/cli.py",
+        "if not args.output and not args.npy and not args.explain and not args.edges and not extra:",
+        "if not args.output and not args.npy and not args.explain and not args.edges:",
+        ("tests/test_outputs.py", "tests/test_cli_contract.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/cli.md: "`watch`: renders, then re-renders whenever the scene, a mesh file, a custom shader,
+    #      anything a shader `#include`s, or a twin changes, printing the time and the pipeline variant each time;"
+    Bug("twin-not-a-scene-file",
+        "renderer watch does not re-render when a twin is edited, and compare --html naming the scene's twin "
+        "overwrites it (the twin is left out of the files the scene reads)",
+        "renderer/cliargs.py",
+        "(obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}",
+        "(obj.shader.vertex, obj.shader.fragment) if p is not None}",
+        ("tests/test_cli_commands.py", "tests/test_robust.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/drivers.md: "Lavapipe ICDs are found by any `lvp_icd*.json` name, this machine's architecture first
+    #      (`renderer/drivers.py`, the one place that knows the names; `python -m renderer.drivers --suite-icds`
+    #      lists the system's and the project's for scripts)."
+    Bug("icd-plain-name-not-found",
+        "a driver folder holding only lvp_icd.json (the 25.0 and 26.1 packages, Debian 13's system) has no ICD: "
+        "--driver mesa-25.0 is `neither a driver name ...`",
+        "renderer/drivers.py",
+        'folder.glob("lvp_icd*.json")',
+        'folder.glob("lvp_icd.*.json")',
+        ("tests/test_drivers.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/cli.md: "shaders see `frame.frame_info` = (frame, frame / fps, width, height), derived from the frame
+    #      number alone, so a sequence is bit-identical when rendered again."
+    Bug("frame-info-height-width",
+        "shaders see frame.frame_info.zw = (height, width), not (width, height): a custom shader dividing "
+        "gl_FragCoord by it is off on a non-square image",
+        "renderer/layouts.py",
+        "(scene.frame, scene.time, scene.output.width, scene.output.height)",
+        "(scene.frame, scene.time, scene.output.height, scene.output.width)",
+        ("tests/test_custom_shaders.py", "tests/test_layouts.py", "tests/test_per_frame.py")),
+    # doc: docs/textures.md: "`procedural = "checker"` makes `squares` x `squares` cells over `size` texels; cell
+    #      column k covers texels x with floor(x * squares / width) = k (rows likewise), the first color at the
+    #      top-left cell."
+    Bug("checker-rows-by-width",
+        "a checker of size [64, 32] has its rows of cells cut by the width (4 rows of 8-texel cells), not squares "
+        "rows over its height",
+        "renderer/scene/textures.py",
+        "    ys = (np.arange(height) * squares) // height\n",
+        "    ys = (np.arange(height) * squares) // width\n",
+        ("tests/test_textures.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/batch.md: "A bar on stderr shows jobs done / total, the failures and jobs/s, as `render --frames`
+    #      does: on a terminal (an unsized one too, as `script` or a CI runner makes), never when stderr is a file or
+    #      a pipe, unless `--progress` (always) or `--no-progress` (never) says otherwise."
+    Bug("unsized-terminal-no-bar",
+        "render --frames N (and batch) on a terminal that reports 0x0 (script, a CI runner) shows no progress bar",
+        "renderer/sequence.py",
+        'return {"ncols": columns or 80, "nrows": lines or 24}',
+        'return {"ncols": columns, "nrows": lines}',
+        ("tests/test_per_frame.py", "tests/test_batch.py", "tests/test_cli_contract.py")),
 ]
 
 
