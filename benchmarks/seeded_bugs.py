@@ -1225,7 +1225,8 @@ _LISTED = [
         "renderer/output.py",
         'else f"frames 0-{frame - 1} were written, none after them")',
         'else f"frames 0-{frame} were written, none after them")',
-        ("tests/test_robust.py", "tests/test_per_frame.py", "tests/test_doc_claims_reliability.py")),
+        ("tests/test_robust.py", "tests/test_per_frame.py", "tests/test_doc_claims_reliability.py",
+         "tests/test_cli_contract.py")),
     # doc: docs/cli.md: "`renderer render SCENE -o A.png --edges EDGES.png` also writes the mask of pixels where two
     #      correct rasterizers may legitimately differ (an edge of a primitive visible there passes within 3
     #      sub-pixel steps of the pixel center, the conformance suite's PARTIAL class), for `renderer diff A.png
@@ -1358,7 +1359,7 @@ _LISTED = [
         "renderer/batching/run.py",
         "        if partial or interrupted:\n",
         "        if partial:\n",
-        ("tests/test_batch.py", "tests/test_doc_claims_reliability.py")),
+        ("tests/test_batch.py", "tests/test_doc_claims_reliability.py", "tests/test_batch_spec_contract.py")),
     # doc: docs/api.md: "its vertex colors, or its face colors (each face's vertices then split so that each face
     #      has its color)"
     Bug("trimesh-face-colors-tiled",
@@ -1367,7 +1368,8 @@ _LISTED = [
         "renderer/scene/builder.py",
         "colors = np.repeat(np.asarray(mesh.visual.face_colors), 3, axis=0)",
         "colors = np.tile(np.asarray(mesh.visual.face_colors), (3, 1))",
-        ("tests/test_scene_builder_contract.py", "tests/test_api.py", "tests/test_doc_claims_api.py")),
+        ("tests/test_scene_builder_contract.py", "tests/test_api.py", "tests/test_doc_claims_api.py",
+         "tests/test_python_user.py")),
     # doc: docs/api.md: "`session.render(prepared)` after `prepared.update(...)` is the same frame by frame."
     Bug("frames-updates-not-cumulative",
         "session.frames(prepared, updates) applies each update to the original prepared scene: a pose set in update "
@@ -1402,7 +1404,8 @@ _LISTED = [
         "renderer/cliargs.py",
         "(obj.shader.vertex, obj.shader.fragment, obj.shader.twin) if p is not None}",
         "(obj.shader.vertex, obj.shader.fragment) if p is not None}",
-        ("tests/test_cli_commands.py", "tests/test_robust.py", "tests/test_doc_claims_cli.py")),
+        ("tests/test_cli_commands.py", "tests/test_robust.py", "tests/test_doc_claims_cli.py",
+         "tests/test_reliability.py")),
     # doc: docs/drivers.md: "Lavapipe ICDs are found by any `lvp_icd*.json` name, this machine's architecture first
     #      (`renderer/drivers.py`, the one place that knows the names; `python -m renderer.drivers --suite-icds`
     #      lists the system's and the project's for scripts)."
@@ -1421,7 +1424,8 @@ _LISTED = [
         "renderer/layouts.py",
         "(scene.frame, scene.time, scene.output.width, scene.output.height)",
         "(scene.frame, scene.time, scene.output.height, scene.output.width)",
-        ("tests/test_custom_shaders.py", "tests/test_layouts.py", "tests/test_per_frame.py")),
+        ("tests/test_custom_shaders.py", "tests/test_layouts.py", "tests/test_per_frame.py",
+         "tests/test_doc_claims_cli.py")),
     # doc: docs/textures.md: "`procedural = "checker"` makes `squares` x `squares` cells over `size` texels; cell
     #      column k covers texels x with floor(x * squares / width) = k (rows likewise), the first color at the
     #      top-left cell."
@@ -1440,7 +1444,7 @@ _LISTED = [
         "renderer/sequence.py",
         'return {"ncols": columns or 80, "nrows": lines or 24}',
         'return {"ncols": columns, "nrows": lines}',
-        ("tests/test_per_frame.py", "tests/test_batch.py", "tests/test_cli_contract.py")),
+        ("tests/test_per_frame.py", "tests/test_batch.py", "tests/test_cli_contract.py", "tests/test_speed.py")),
 ]
 
 

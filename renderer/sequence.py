@@ -63,7 +63,8 @@ def render_frames(session, scene, frames: int, orbit: float, fps: float, paths: 
 
 def bar_size() -> dict:
     """The terminal's size for tqdm, with 80x24 for a terminal that reports 0x0 (a pty nobody sized, as
-    `script` or a CI runner makes): tqdm draws nothing at 0 rows, which hid the bar on such terminals."""
+    `script` or a CI runner makes): told 0 columns, tqdm prints the counts without the bar, which hid the bar
+    on such terminals (0 rows it takes as its default, 20)."""
     import os
 
     try:

@@ -398,6 +398,36 @@ def test_an_edit_made_while_watch_renders_is_rendered_next(capsys, tmp_path, mon
         assert np.asarray(calls[1].objects[0].mesh.positions)[1, 0] == 12.5
 
 
+@pytest.mark.parametrize("edited", ["wood.png", "ramp.png", "m.frag", "w.vert", "inc.glsl", "m_twin.py"])
+def test_watch_renders_again_when_any_file_the_scene_reads_changes(capsys, tmp_path, monkeypatch, edited):
+    """cli.md: "`watch`: renders, then re-renders whenever the scene, a mesh file, a custom shader, anything a
+    shader `#include`s, or a twin changes": a file of each kind (and a texture file of each use) edited after
+    the first render; a watcher that missed it is interrupted by the watchdog (exit 130)."""
+    from test_reliability import every_kind_scene
+
+    scene, out = every_kind_scene(tmp_path), tmp_path / "o.png"
+    real = cli._checked_render
+    calls = []
+
+    def render_then_edit(session, loaded, outputs=None):
+        result = real(session, loaded, outputs)
+        if not calls:
+            path = tmp_path / edited
+            if path.suffix == ".png":
+                from PIL import Image
+
+                Image.fromarray(np.full((3, 3, 3), 10, np.uint8)).save(path)
+            else:
+                path.write_text(path.read_text() + "\n// edited\n" if path.suffix != ".py" else
+                                path.read_text() + "\n# edited\n")
+        calls.append(loaded)
+        return result
+
+    monkeypatch.setattr(cli, "_checked_render", render_then_edit)
+    code, text, err = _watch_twice(capsys, scene, out)
+    assert code == 0 and len(calls) == 2, err
+
+
 def test_watch_ignores_a_file_the_scene_does_not_use(capsys, scene, tmp_path, monkeypatch):
     # Another file written in the scene's folder once the watcher is armed (its first value) is no change; an
     # edit of the scene eight watcher steps later is, and is what the second render shows.

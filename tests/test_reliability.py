@@ -278,6 +278,84 @@ def test_a_sequence_frame_naming_a_file_the_scene_reads_is_refused(tmp_path, cap
     assert (tmp_path / "f_3.png").read_text() == WHITE and not (tmp_path / "f_0.png").exists()
 
 
+EVERY_KIND = {  # a file of each kind a scene reads (reliability.md: meshes, shaders, what they include, twins)
+    "tri.obj": "v 0 0 0.5\nv 16 0 0.5\nv 0 16 0.5\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    "inc.glsl": "float half_of(float x) { return 0.5 * x; }\n",
+    "m.frag": '#include "inc.glsl"\nuniform sampler2D ramp;\n'
+              "void main() { out_color = vec4(texture(ramp, vec2(0.5)).rgb, half_of(2.0)); }\n",
+    "w.vert": "void main() { gl_Position = object.clip_from_object * vec4(position, 1.0); "
+              "world_position = position; world_normal = normal; vertex_color = vec4(1.0); }\n",
+}
+EVERY_KIND_SCENE = """\
+[output]
+width = 16
+height = 16
+[camera]
+projection = "screen"
+[[textures]]
+name = "wood"
+file = "wood.png"
+[[textures]]
+name = "ramp"
+file = "ramp.png"
+[[materials]]
+name = "m"
+diffuse_map = "wood"
+[[objects]]
+mesh = "tri.obj"
+shading = "unlit"
+material = "m"
+[[objects]]
+mesh = "tri.obj"
+fragment = "m.frag"
+twin = "m_twin.py"
+[[objects]]
+mesh = "tri.obj"
+vertex = "w.vert"
+"""
+
+
+def every_kind_scene(folder: Path) -> Path:
+    """A scene in `folder` reading a file of every kind: itself, a mesh, a material's texture, a custom shader's
+    texture, a fragment and a vertex shader, a file a shader includes, a twin."""
+    from PIL import Image
+
+    for name, text in EVERY_KIND.items():
+        (folder / name).write_text(text)
+    shipped_twin = Path(__file__).parent.parent / "scenes" / "shaders" / "toon_twin.py"
+    (folder / "m_twin.py").write_text(shipped_twin.read_text())
+    Image.fromarray(np.full((2, 2, 3), 200, np.uint8)).save(folder / "wood.png")
+    Image.fromarray(np.full((2, 2, 3), 90, np.uint8)).save(folder / "ramp.png")
+    (folder / "s.toml").write_text(EVERY_KIND_SCENE)
+    return folder / "s.toml"
+
+
+EVERY_OUTPUT = [("render", "-o", ".png"), ("render", "--npy", ".npy"), ("render", "--edges", ".png"),
+                ("compare", "--report", ".json"), ("compare", "--diff", ".png"), ("compare", "--html", ".html")]
+
+
+@pytest.mark.parametrize("victim", ["s.toml", "tri.obj", "wood.png", "ramp.png", "m.frag", "w.vert", "inc.glsl",
+                                    "m_twin.py"])
+def test_no_output_may_name_any_file_the_scene_reads(tmp_path, capsys, victim):
+    """reliability.md: "`-o`, `--npy`, `--edges` (every frame of a sequence), and `compare`'s `--report`,
+    `--diff`, `--html` may not name the scene or any file it reads (meshes, shaders, what they include,
+    twins)": every option against a file of every kind, named through a link of the option's suffix (a link
+    is written through: the file it names would be the one replaced), and --html by the file's own name."""
+    scene = every_kind_scene(tmp_path)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    for command, option, suffix in EVERY_OUTPUT:
+        link = tmp_path / f"link{suffix}"
+        link.symlink_to(tmp_path / victim)
+        for named in ([link, tmp_path / victim] if option == "--html" else [link]):
+            extra = ["-o", tmp_path / "ok.png"] if command == "render" and option != "-o" else []
+            code, _, err = run_cli(capsys, command, scene, *extra, option, named)
+            said = "is the scene file itself" if victim == "s.toml" else "is a file the scene reads"
+            assert code == 2 and f"{named}: {said}; writing it would destroy the input" in one_error_line(err), (
+                option, named, err)
+        link.unlink()
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
 # ---------------------------------------------------------------- the geometry budget
 
 

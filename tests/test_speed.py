@@ -132,6 +132,10 @@ def test_progress_bar_on_a_terminal_only_unless_asked(tmp_path):
     finally:
         os.close(leader)
     assert on_tty.returncode == 0 and b"3/3" in shown and b"frame/s" in shown
+    # The bar itself, drawn as wide as a terminal that says nothing (80 columns): tqdm told 0 columns still
+    # prints the counts, with no bar between them.
+    last = shown.decode().replace("\r\n", "").split("\r")[-1]
+    assert "| 3/3" in last and last.count("\u2588") >= 10 and len(last) == 80, repr(last)
 
 
 def test_png_level_changes_bytes_not_pixels(tmp_path):
