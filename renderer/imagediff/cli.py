@@ -126,7 +126,7 @@ def _run(args: argparse.Namespace) -> int:
                               mask_threshold=args.mask_threshold, metric=args.metric,
                               ignore=tuple(args.ignore), fail_above=args.fail_above, shift=shift,
                               shift_mode=shift_mode, alpha=args.alpha)
-    result = cmp.compare(a, b, options, mask=mask, mask_source=args.mask)
+    result = cmp.compare(a, b, options, mask=mask, mask_source=args.mask, processes=True)
 
     data = report.result_dict(result, a, b, mask_file=args.mask)
     # An animation's heatmap and crops are of the frame its figures are (the first unequal one).

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from renderer.errors import InputError
-from renderer.imagediff import bands, netchange, shift
+from renderer.imagediff import bands, forked, netchange, shift
 from renderer.imagediff.bands import ALPHA_MODES
 from renderer.imagediff.io import Image
 from renderer.imagediff.shift import MAX_SHIFT, SHIFT_MODES
@@ -249,9 +249,18 @@ def _cut(levels: float, c: bands.Common, exact: bool = False):
     return min(math.floor(limit), int(np.iinfo(c.dtype).max))
 
 
+def _range_cut(o: DiffOptions, c: bands.Common, masked: np.ndarray):
+    """The range test's shortcut (shift.py): the smallest tolerance any pixel is judged at, in the unit."""
+    smallest = min([o.threshold] + ([o.mask_threshold] if masked.any() else [])
+                   + ([o.fail_above] if o.fail_above is not None else []))
+    return _cut(smallest, c) if c.dtype.kind == "u" else None
+
+
 def compare(a: Image, b: Image, options: DiffOptions | None = None,
-            mask: np.ndarray | None = None, mask_source: str | None = None) -> DiffResult:
-    """Compare A (the reference) with B under `options`; `mask` is boolean (H,W) or None.
+            mask: np.ndarray | None = None, mask_source: str | None = None, processes: bool = False) -> DiffResult:
+    """Compare A (the reference) with B under `options`; `mask` is boolean (H,W) or None. With `processes`
+    (the CLI's choice, a process of its own) the net change of `--shift` on a big image runs in a forked
+    child (forked.py), otherwise on a thread: the same result.
 
     Works band by band in the images' own integer unit when it can (see bands.py);
     floats only for float inputs and for the final statistics. Animated images are
@@ -281,17 +290,18 @@ def compare(a: Image, b: Image, options: DiffOptions | None = None,
         return DiffResult(equal=False, comparable=False, kind="frames", frames=min(a.frame_count, b.frame_count),
                           reason=f"frame count differs: A has {frames(a)}, B has {frames(b)}", **base)
     if a.frame_count > 1:
-        results = [_compare_one(a.frame(i), b.frame(i), o, mask, mask_source) for i in range(a.frame_count)]
+        results = [_compare_one(a.frame(i), b.frame(i), o, mask, mask_source, processes)
+                   for i in range(a.frame_count)]
         unequal = [i for i, r in enumerate(results) if not r.equal]
         pick = unequal[0] if unequal else max(range(len(results)), key=lambda i: results[i].bad_pixels)
         chosen = results[pick]
         chosen.frames, chosen.frame = len(results), pick
         chosen.frame_bad_pixels = tuple(r.bad_pixels for r in results)
         return chosen
-    return _compare_one(a, b, o, mask, mask_source)
+    return _compare_one(a, b, o, mask, mask_source, processes)
 
 
-def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffResult:
+def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source, processes: bool = False) -> DiffResult:
     """One frame of A against the same frame of B (same size)."""
     base = dict(options=o, size_a=(a.width, a.height), size_b=(b.width, b.height),
                 channels_a=a.channels, channels_b=b.channels)
@@ -320,12 +330,21 @@ def _compare_one(a: Image, b: Image, o: DiffOptions, mask, mask_source) -> DiffR
         making_b = pool.submit(bands.planar, b, c) if pool is not None else None
         src_a = bands.planar(a, c)
         src_b = making_b.result() if making_b is not None else bands.planar(b, c)
+        range_pool = pool
         if shifted and o.shift_mode == "range":
-            net = pool.submit(netchange.unexplained, src_a, src_b, c, o.shift, o.threshold / c.levels_per_unit,
-                              ignored)
-        return _judge(a, b, o, c, base, shape, ignored, judged, masked, n_judged, mask, mask_source, pool, net,
-                      src_a, src_b)
+            net_args = (src_a, src_b, c, o.shift, o.threshold / c.levels_per_unit, ignored)
+            if processes and forked.available(height * width):
+                # The net change, then range bands, in a child process (forked.py: no interpreter lock between
+                # the two tests); this process's one thread takes range bands beside it.
+                net = forked.Forked(net_args, _range_cut(o, c, masked))
+                range_pool = None
+            else:
+                net = pool.submit(netchange.unexplained, *net_args)
+        return _judge(a, b, o, c, base, shape, ignored, judged, masked, n_judged, mask, mask_source, range_pool,
+                      net, src_a, src_b)
     finally:
+        if isinstance(net, forked.Forked):
+            net.cancel()
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
 
@@ -400,10 +419,11 @@ def _judge(a: Image, b: Image, o: DiffOptions, c: bands.Common, base: dict, shap
         cut_t, cut_m = o.threshold + EPSILON, o.mask_threshold + EPSILON
     elif o.shift:
         unshifted_bad = int(np.count_nonzero(_over(direct, masked, judged, cut_t, cut_m)))
-        smallest = min([o.threshold] + ([o.mask_threshold] if masked.any() else [])
-                       + ([o.fail_above] if o.fail_above is not None else []))
-        pixel_map = shift.shifted_map(src_a, src_b, c, o.shift, o.shift_mode,
-                                      cut=_cut(smallest, c) if c.dtype.kind == "u" else None, pool=pool)
+        if isinstance(net, forked.Forked):
+            pixel_map = net.range_map()
+        else:
+            pixel_map = shift.shifted_map(src_a, src_b, c, o.shift, o.shift_mode, cut=_range_cut(o, c, masked),
+                                          pool=pool)
         moved_off = net.result() if net is not None else None
         pixel_lpu = lpu
         if moved_off is not None:

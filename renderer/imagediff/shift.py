@@ -49,28 +49,48 @@ def shifted_map(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Commo
     smallest tolerance in the unit, for the range test's shortcut) may be None. With `pool` (an executor)
     a task there takes bands too, each thread the next band no thread has taken: the bands are
     independent, and a pool still busy with other work (the net change) joins in when that is done."""
-    band_fn, cost = (_range_band, 8) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)
-    # The range's curvature allowance needs second differences at the window's rows: one row more of halo.
-    halo = n + 1 if mode == "range" else n
-    height, width = a.height, a.width
-    out = np.empty((height, width), dtype=np.float32 if mode == "range" and c.dtype.kind == "u" else c.dtype)
-    rows = max(c.rows_per_band(width) // cost, 4 * halo + 1)
-
-    starts = iter(range(0, height, rows))
+    out = np.empty((a.height, a.width), dtype=map_dtype(c, mode))
+    starts = iter(band_starts(a, c, n, mode))
     taking = threading.Lock()
 
+    def take():
+        with taking:
+            return next(starts, None)
+
     def run():
-        while True:
-            with taking:
-                y0 = next(starts, None)
-            if y0 is None:
-                return
-            _band(a, b, c, n, mode, cut, band_fn, halo, rows, y0, out)
-    there = pool.submit(run) if pool is not None and height > rows else None
+        fill_bands(a, b, c, n, mode, cut, take, out)
+    there = pool.submit(run) if pool is not None and len(band_starts(a, c, n, mode)) > 1 else None
     run()
     if there is not None:
         there.result()
     return out
+
+
+def map_dtype(c: bands.Common, mode: str) -> np.dtype:
+    """The map's type: float32 eighths of an integer unit for the range test, else the unit's own."""
+    return np.dtype(np.float32 if mode == "range" and c.dtype.kind == "u" else c.dtype)
+
+
+def _shape(mode: str, n: int, c: bands.Common, width: int) -> tuple:
+    """(band function, halo rows, rows per band) of a mode."""
+    band_fn, cost = (_range_band, 8) if mode == "range" else (_offset_band, (2 * n + 1) ** 2 // 4 + 1)
+    # The range's curvature allowance needs second differences at the window's rows: one row more of halo.
+    halo = n + 1 if mode == "range" else n
+    return band_fn, halo, max(c.rows_per_band(width) // cost, 4 * halo + 1)
+
+
+def band_starts(a: Image | bands.Planar, c: bands.Common, n: int, mode: str) -> list[int]:
+    """The first row of each band of the map, in order."""
+    return list(range(0, a.height, _shape(mode, n, c, a.width)[2]))
+
+
+def fill_bands(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Common, n: int, mode: str, cut, take,
+               out: np.ndarray) -> None:
+    """Writes into `out` the bands whose first rows `take()` hands out (one of band_starts), until it hands
+    None: threads of one process, or processes sharing `out`, each take the next band no other has."""
+    band_fn, halo, rows = _shape(mode, n, c, a.width)
+    while (y0 := take()) is not None:
+        _band(a, b, c, n, mode, cut, band_fn, halo, rows, y0, out)
 
 
 def _band(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Common, n: int, mode: str, cut, band_fn,
