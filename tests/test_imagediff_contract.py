@@ -740,3 +740,41 @@ def test_the_whole_planes_a_comparison_reads_are_the_band_by_band_ones(seed, mon
                     assert np.asarray(p).dtype == np.asarray(q).dtype and np.array_equal(p, q), (seed, alpha)
                     if not np.isscalar(p):
                         assert p.flags["C_CONTIGUOUS"] or p.shape[0] == 1, (seed, alpha)
+
+
+@pytest.mark.parametrize("seed", fresh_seeds("imagediff-decode", 2, 0, 2**31))
+def test_png_pixels_decoded_into_an_array_are_pillows(seed, tmp_path, monkeypatch):
+    """An RGBA or grey PNG is decoded straight into the array the differ reads (io.py); every layout reads
+    back as Pillow's own decoding of it, by value (a palette or colour key expanded), whichever way it went."""
+    from PIL import Image as PILImage
+
+    from renderer.imagediff import io as diff_io
+
+    taken = []
+    real = diff_io._decoded_into_array
+    def spy(im):
+        array = real(im)
+        taken.append((im.mode, "transparency" in im.info, array is not None))
+        return array
+    monkeypatch.setattr(diff_io, "_decoded_into_array", spy)
+    rng = np.random.default_rng(seed)
+    print(f"seed {seed}")
+    for mode in ("L", "LA", "RGB", "RGBA", "P", "L+tRNS", "RGB+tRNS"):
+        height, width = int(rng.integers(1, 300)), int(rng.integers(1, 300))
+        base = mode.split("+")[0]
+        channels = {"L": 1, "LA": 2, "RGB": 3, "RGBA": 4, "P": 1}[base]
+        data = rng.integers(0, 256, (height, width, channels)).astype(np.uint8)
+        picture = PILImage.fromarray(data[..., 0] if channels == 1 else data, "L" if base == "P" else base)
+        extra = {}
+        if base == "P":
+            picture = picture.convert("P")
+        if mode.endswith("tRNS"):
+            extra["transparency"] = int(data[0, 0, 0]) if base == "L" else tuple(int(v) for v in data[0, 0])
+        path = tmp_path / f"{mode}.png"
+        picture.save(path, **extra)
+        with PILImage.open(path) as im:
+            expected = diff_io._mode_array(im, str(path))
+        got = diff_io.read_image(path).data
+        assert got.dtype == expected.dtype and np.array_equal(got, expected), (seed, mode)
+    # Straight into the array where Pillow stores the pixels as the array does (RGBA, grey without a key).
+    assert [(mode, keyed) for mode, keyed, direct in taken if direct] == [("L", False), ("RGBA", False)], taken

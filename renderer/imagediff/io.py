@@ -229,8 +229,10 @@ def _read_png8(data: bytes, label: str, animated: bool = False) -> Image:
 
     try:
         with PILImage.open(io.BytesIO(data)) as im:
-            im.load()
-            first = _mode_array(im, label)
+            first = None if animated else _decoded_into_array(im)
+            if first is None:
+                im.load()
+                first = _mode_array(im, label)
             frames = []
             for index in range(1, getattr(im, "n_frames", 1) if animated else 1):
                 im.seek(index)
@@ -247,6 +249,30 @@ def _read_png8(data: bytes, label: str, animated: bool = False) -> Image:
     image = image_from_array(first, source=label)
     image.frames = tuple(frames)
     return image
+
+
+def _decoded_into_array(im) -> np.ndarray | None:
+    """An RGBA or grey PNG's pixels decoded straight into a numpy array (Pillow's image memory made the
+    array's), where load() then np.asarray copies the decoded image once more, into a bytes object: on a
+    big image that copy and its fresh memory cost about as much as decoding. None where Pillow stores the
+    mode otherwise (RGB and grey+alpha take 4 bytes a pixel there), for a colour key, or when Pillow
+    did not decode into the memory given (the caller then loads the usual way)."""
+    from PIL import Image as PILImage
+
+    channels = {"RGBA": 4, "L": 1}.get(im.mode)
+    if channels is None or "transparency" in im.info:
+        return None
+    width, height = im.size
+    array = np.empty((height, width, channels), np.uint8)
+    try:
+        memory = PILImage.frombuffer(im.mode, im.size, array, "raw", im.mode, 0, 1).im
+        im.im = memory
+        im.load()
+        if im.im is not memory:
+            return None
+    except (AttributeError, TypeError):
+        return None
+    return array
 
 
 def _widen(frame: np.ndarray, first: np.ndarray, frames: list[np.ndarray]):
