@@ -90,18 +90,9 @@ class Forked:
     def _fill(self, take) -> None:
         index = {y0: k for k, y0 in enumerate(self._starts)}
 
-        def taken():
-            y0 = take()
-            if y0 is not None:
-                taken.last = y0
-            return y0
-        taken.last = None
-
-        def mark_then_take():
-            if taken.last is not None:
-                self._done[index[taken.last]] = 1
-            return taken()
-        shift.fill_bands(*self._range_args, mark_then_take, self._map)
+        def finished(y0):
+            self._done[index[y0]] = 1
+        shift.fill_bands(*self._range_args, take, self._map, finished)
 
     def _child(self) -> None:
         code = 1

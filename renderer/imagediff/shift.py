@@ -85,12 +85,15 @@ def band_starts(a: Image | bands.Planar, c: bands.Common, n: int, mode: str) -> 
 
 
 def fill_bands(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Common, n: int, mode: str, cut, take,
-               out: np.ndarray) -> None:
+               out: np.ndarray, finished=None) -> None:
     """Writes into `out` the bands whose first rows `take()` hands out (one of band_starts), until it hands
-    None: threads of one process, or processes sharing `out`, each take the next band no other has."""
+    None: threads of one process, or processes sharing `out`, each take the next band no other has.
+    `finished(y0)`, when given, is told of each band once its rows are all written."""
     band_fn, halo, rows = _shape(mode, n, c, a.width)
     while (y0 := take()) is not None:
         _band(a, b, c, n, mode, cut, band_fn, halo, rows, y0, out)
+        if finished is not None:
+            finished(y0)
 
 
 def _band(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Common, n: int, mode: str, cut, band_fn,
