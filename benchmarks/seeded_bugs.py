@@ -1445,6 +1445,242 @@ _LISTED = [
         'return {"ncols": columns or 80, "nrows": lines or 24}',
         'return {"ncols": columns, "nrows": lines}',
         ("tests/test_per_frame.py", "tests/test_batch.py", "tests/test_cli_contract.py", "tests/test_speed.py")),
+    SET_START,
+    # An eleventh set, written the same way (blind to the tests, from the documents' claims at their edges),
+    # over 25 modules, one bug each.
+    # doc: docs/diff.md: "Whatever the child does not finish (it fails, is killed, or cannot be started) the parent
+    #      works out itself, so the verdict never depends on it"
+    Bug("forked-net-change-left-undone",
+        "diff --shift N of a million-pixel pair whose forked child cannot be started (or is killed) skips the net "
+        "change: a highlight made narrower passes, where the same pair through the API fails",
+        "renderer/imagediff/forked.py",
+        "        if not self._done[-1]:\n",
+        "        if not self._done[0]:\n",
+        ("tests/test_imagediff_forked.py", "tests/test_imagediff_motion.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "| `files` | `a`, `b`, `mask` (paths as given; mask null if none) |"
+    Bug("diff-a-b-swapped",
+        "renderer diff A B takes B as the reference: the JSON's files.a is B's path, the stdout line ends "
+        "`[B vs A]`, the heatmap is drawn over B and a size mismatch says `A is` of B's size",
+        "renderer/imagediff/cli.py",
+        "return fa.result(), fb.result()",
+        "return fb.result(), fa.result()",
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py", "tests/test_imagediff_contract.py",
+         "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "**palette** images are expanded to their RGB or RGBA colours (RGBA when the palette has
+    #      transparency)"
+    Bug("palette-transparency-dropped",
+        "a palette PNG with transparent entries is read as opaque RGB (and one without as RGBA): a translucent "
+        "golden rewritten as a palette (optipng) differs from its RGBA original",
+        "renderer/imagediff/io.py",
+        'im = im.convert("RGBA" if "transparency" in im.info else "RGB")',
+        'im = im.convert("RGB" if "transparency" in im.info else "RGBA")',
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "A in dim grey where nothing differs;"
+    Bug("heatmap-equal-pixels-blue-green",
+        "diff --heatmap paints every pixel that does not differ at all blue-green (as `differs, but within "
+        "tolerance`), not A in dim grey",
+        "renderer/imagediff/report.py",
+        "within = (diff > 0) & ~bad & ~ignored",
+        "within = (diff >= 0) & ~bad & ~ignored",
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py", "tests/test_reports.py",
+         "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "A tile reaching past the image (by N) or holding an ignored pixel is not tested."
+    Bug("net-change-tests-ignored-tiles",
+        "diff --shift N --ignore X,Y,W,H tests the net change of tiles holding ignored pixels: a changed overlay "
+        "inside the rectangle fails its tiles, and the moved pixels around it count as bad",
+        "renderer/imagediff/netchange.py",
+        "if ignored is not None and ignored.any():",
+        "if ignored is not None and ignored.all():",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/cli.md: "The size options `--width`, `--height` and `--samples` (override `output.width`,
+    #      `output.height`, `output.samples`) are taken by every command that renders: `render`, `watch`,
+    #      `compare`, and `batch`, where they apply to every job and win over the SPEC's `set`."
+    Bug("batch-samples-option-ignored",
+        "renderer batch SPEC -o OUT --samples 4 renders every job at the scene's own samples (1x); --width and "
+        "--height still apply",
+        "renderer/batching/cli.py",
+        'for name in ("width", "height", "samples")',
+        'for name in ("width", "height")',
+        ("tests/test_batch.py", "tests/test_cli_contract.py", "tests/test_cli_commands.py",
+         "tests/test_doc_claims_cli.py")),
+    # doc: docs/batch.md: "For each job it reads the scene text and, after applying the job's overrides, every file
+    #      the scene names: mesh files, custom vertex and fragment shaders, every file their `#include`s can resolve
+    #      to (...), and twins."
+    Bug("batch-twin-not-shipped",
+        "a batch job whose scene names a numpy twin (scenes/custom_shaders.toml) fails on the worker with "
+        "`...twin: file not found: ...`: the twin is not shipped with the scene's other files",
+        "renderer/batching/inputs.py",
+        '_SHADER_KEYS = ("vertex", "fragment", "twin")',
+        '_SHADER_KEYS = ("vertex", "fragment")',
+        ("tests/test_batch.py", "tests/test_batch_spec_contract.py")),
+    # doc: docs/diff.md: "With `--update-goldens` too, goldens are updated as usual and their hashes go into FILE."
+    Bug("generate-library-skips-update",
+        "pytest --update-goldens --golden-generate-hash-library FILE writes FILE but creates or updates no golden "
+        "(every check is only `hashed`)",
+        "renderer/pytest_plugin.py",
+        "if self._state.generate_hash_library is not None and not self._state.update:",
+        "if self._state.generate_hash_library is not None:",
+        ("tests/test_pytest_plugin.py", "tests/test_pytest_plugin_contract.py", "tests/test_pytest_plugin_runs.py",
+         "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "`renderer render SCENE -o A.png --edges EDGES.png` writes the edge mask of a rendering:
+    #      pixels whose centers a visible edge passes within 3 sub-pixel steps of, where two correct rasterizers may
+    #      break ties differently."
+    Bug("edges-png-inverted",
+        "render --edges EDGES.png writes the mask inverted (edge pixels black, every other pixel white), so "
+        "diff --mask EDGES.png relaxes everything but the edges",
+        "renderer/cli.py",
+        "np.where(edge_mask(prepared)[..., None], 255, 0)",
+        "np.where(edge_mask(prepared)[..., None], 0, 255)",
+        ("tests/test_edges.py", "tests/test_cli.py", "tests/test_doc_claims_cli.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/reliability.md: "**Outputs never overwrite inputs.** `-o` and `--npy` (every frame of a sequence),
+    #      `--edges`, and `compare`'s `--report`, `--diff`, `--html` may not name the scene or any file it reads
+    #      (meshes, shaders, what they include, twins)."
+    Bug("specular-map-file-overwritable",
+        "render -o spec.png where spec.png is a material's specular_map texture overwrites it (a diffuse_map's file "
+        "is still refused), and watch does not re-render when that texture changes",
+        "renderer/cliargs.py",
+        "for t in (m.diffuse_map, m.specular_map)",
+        "for t in (m.diffuse_map,)",
+        ("tests/test_robust.py", "tests/test_cli_commands.py", "tests/test_samplers.py",
+         "tests/test_doc_claims_reliability.py")),
+    # doc: docs/cli.md: "also writes the mask of pixels where two correct rasterizers may legitimately differ (an
+    #      edge of a primitive visible there passes within 3 sub-pixel steps of the pixel center, the conformance
+    #      suite's PARTIAL class)"
+    Bug("edges-steep-edges-unmarked",
+        "--edges marks only edges more horizontal than vertical: a near-vertical triangle edge passing through pixel "
+        "centers leaves its pixels out of the mask",
+        "renderer/edges.py",
+        "for transpose in (False, True):",
+        "for transpose in (False,):",
+        ("tests/test_edges.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/reliability.md: "a file outside the folders a shader may include from: the scene's folder, the
+    #      folders of the shaders the scene names, the `[shaders] include` folders, `-I` folders and the renderer's
+    #      own headers. The error names the path; the file is never read"
+    Bug("include-root-prefix-sibling",
+        '`#include "../scenes-private/x.glsl"` from a shader of scenes/ is read and compiled: a sibling folder whose '
+        "name starts with an allowed folder's name counts as inside it",
+        "renderer/files.py",
+        "real.startswith(root.rstrip(os.sep) + os.sep)",
+        "real.startswith(root.rstrip(os.sep))",
+        ("tests/test_files.py", "tests/test_custom_shaders.py", "tests/test_robust.py",
+         "tests/test_doc_claims_reliability.py")),
+    # doc: docs/reliability.md: "**Temporaries** are named after their machine and process,
+    #      `.OUT.png.renderer-HOST-PID-XXXXXXXX.tmp.png` beside an output and `renderer-spv-HOST-PID-*` in the temp
+    #      folder; the first write into a folder (and the first compile of a process) removes this machine's whose
+    #      process no longer runs (after `kill -9`)."
+    Bug("compile-folders-never-swept",
+        "a killed compile's `renderer-spv-HOST-PID-*` folder stays in the temp folder forever: the first compile of "
+        "later processes no longer recognises it",
+        "renderer/tempfiles.py",
+        r'spv-([A-Za-z0-9]+)-(\d+)-")',
+        r'spv-([A-Za-z0-9]+)-(\d+)$")',
+        ("tests/test_atomic.py", "tests/test_robust.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/compare.md: "per cause `{"elements": int, "max_diff": float, "budget": float}` (the largest difference
+    #      and the largest budget computed for an element of that cause"
+    Bug("cause-max-diff-zero",
+        "compare's report gives every cause's max_diff as 0.0 (and the table `max 0`), however far its elements "
+        "are off, while `worst` lists their differences",
+        "renderer/equivalence.py",
+        "float(np.nanmax(diffs, initial=0.0))",
+        "float(np.nanmin(diffs, initial=0.0))",
+        ("tests/test_compare.py", "tests/test_compare_mutations.py", "tests/test_compare_twins.py")),
+    # doc: docs/reports.md: "failures first, each with expected / actual / heatmap thumbnails (click for the
+    #      full-size file)"
+    Bug("summary-no-heatmap-thumbnail",
+        "the golden summary's failure cards show the expected and actual thumbnails but no heatmap",
+        "renderer/reports/golden_summary.py",
+        '("actual", "actual (this run)"), ("heatmap", "heatmap")))',
+        '("actual", "actual (this run)")))',
+        ("tests/test_reports.py", "tests/test_pytest_plugin.py", "tests/test_pytest_plugin_runs.py")),
+    # doc: docs/shaders.md: "a `-D` define is named only when the error comes from its expansion"
+    Bug("define-blamed-for-its-line",
+        "with -D BANDS=4, an undeclared identifier on a line that also uses BANDS is reported `(in the expansion of "
+        "-D BANDS=4)`, though the define has nothing to do with it",
+        "renderer/vulkan/compile_errors.py",
+        "\n              and _from_expansion(name, defines, text, file, line, message, rerun)]",
+        "]",
+        ("tests/test_custom_shaders.py", "tests/test_robust.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/drivers.md: "PATH is an ICD json or a folder holding one."
+    Bug("driver-folder-needs-complete",
+        "--driver /usr/share/vulkan/icd.d (a folder holding lvp_icd.x86_64.json) is refused as `neither a driver "
+        "name ... nor an ICD json or driver folder`: only folders scripts/drivers.sh marked complete are taken",
+        "renderer/drivers.py",
+        "icd = _icd_in(path) or lavapipe_icd(path)",
+        "icd = _icd_in(path)",
+        ("tests/test_drivers.py", "tests/test_cli_commands.py")),
+    # doc: docs/api.md: "`session.frames(prepared, updates)` takes an iterable of updates (dicts of `update()`'s
+    #      keywords) and yields one image per update"
+    Bug("frames-update-time-refused",
+        "session.frames(prepared, [{\"frame\": 3, \"time\": 0.1}]) is refused (`update() got an unexpected keyword "
+        "argument 'time'`), though prepared.update(time=0.1) takes it",
+        "renderer/api.py",
+        '_check_options("update", update, ("camera", "poses", "frame", "time"))',
+        '_check_options("update", update, ("camera", "poses", "frame"))',
+        ("tests/test_api.py", "tests/test_per_frame.py", "tests/test_doc_claims_api.py")),
+    # doc: docs/drivers.md: "(triangle lists, strips, fans, axis-aligned quads, line lists and strips, points; 1x
+    #      and 4x; depth test on and off; clipped and inside; vertices on pixel centres, edges and sub-pixel ties;
+    #      `--seeds` scenes per case, 56 cases)"
+    Bug("calibrate-no-4x-probes",
+        "renderer calibrate probes 1x only (28 cases, 56 rasterization probes at --seeds 2): msaa_line_plane_slip is "
+        "never told apart, so two combinations reproduce every probe",
+        "renderer/calibration/search.py",
+        "for samples in (1, 4):",
+        "for samples in (1,):",
+        ("tests/test_calibration.py",)),
+    # doc: docs/shaders.md: "The second is any other sampler uniform: with a `layout(...)`, an array, another
+    #      sampler type, two on a line."
+    Bug("integer-sampler-not-refused",
+        "`uniform isampler2D ids;` in a custom fragment shader is not refused by the renderer at its line: glslang's "
+        "`requires layout(binding=X)` compile error comes instead",
+        "renderer/scene/samplers.py",
+        r'_UNIFORM_SAMPLER = re.compile(r"\buniform\b.*\b[iu]?sampler\w*|',
+        r'_UNIFORM_SAMPLER = re.compile(r"\buniform\b.*\bsampler\w*|',
+        ("tests/test_samplers.py", "tests/test_custom_shaders.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/transparency.md: "The built-in shading models write the material's opacity as the fragment's alpha"
+    Bug("opacity-not-in-block",
+        "a material of opacity 0.35 is drawn at alpha 1 (its object.diffuse.a is 1): an \"alpha\" blend covers what "
+        "is behind it as an opaque object would",
+        "renderer/layouts.py",
+        'block["diffuse"][0] = (*m.diffuse, m.opacity)',
+        'block["diffuse"][0] = (*m.diffuse, 1.0)',
+        ("tests/test_blend.py", "tests/test_layouts.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/accuracy.md: "**Error**, in 8-bit levels over RGB: RMSE over every channel value, p99 and max of
+    #      each pixel's worst channel."
+    Bug("p99-over-channels",
+        "bench --ladder's (and --filtering's) p99 error is the 99th percentile of every channel value, not of each "
+        "pixel's worst channel (it comes out lower)",
+        "renderer/accuracy/groundtruth.py",
+        '"p99": float(np.percentile(worst, 99))',
+        '"p99": float(np.percentile(diff, 99))',
+        ("tests/test_accuracy.py",)),
+    # doc: docs/scene-format.md: "| **`fov_y`** | degrees, 0 < fov_y < 180; perspective only (required there) | |"
+    Bug("fov-180-accepted",
+        "a perspective camera with fov_y = 180 passes validation (no `camera.fov_y: must be < 180.0`) and renders "
+        "a degenerate frame; 200 is refused as `must be <= 180.0`",
+        "renderer/scene/load.py",
+        'kwargs["fov_y"] = t.take("fov_y", "float", above=0.0, below=180.0)',
+        'kwargs["fov_y"] = t.take("fov_y", "float", above=0.0, maximum=180.0)',
+        ("tests/test_scene_validation.py", "tests/test_scene_refusals.py", "tests/test_doc_claims_scene.py")),
+    # doc: docs/reliability.md: "A record is parsed against that schema and must name the key it is stored under,
+    #      so a malformed, truncated, swapped or replaced entry (a FIFO in its place included) is removed and
+    #      recompiled, with one warning per process."
+    Bug("cache-record-key-unchecked",
+        "two SPIR-V cache entries swapped on disk (KEY.spv and KEY.json of another key) are used as they are: a "
+        "render draws the other variant's shader, with no warning and no recompile",
+        "renderer/vulkan/spirvcache.py",
+        'isinstance(meta, dict) and meta.get("key") == key and isinstance(meta.get("size"), int)',
+        'isinstance(meta, dict) and isinstance(meta.get("size"), int)',
+        ("tests/test_robust.py", "tests/test_reliability.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/api.md: "`to_toml(directory=None)` writes the builder's scene as the text of a TOML scene file that
+    #      loads to the same scene: validated first (what `build()` refuses, it refuses), numpy and trimesh geometry
+    #      as arrays of numbers written exactly"
+    Bug("to-toml-exponent-float",
+        "SceneBuilder.to_toml() writes a float whose repr has an exponent (1e-05, a trimesh vertex's 1.2e-17) as "
+        "`1e-05.0`, so the text it returns does not load",
+        "renderer/scene/builder.py",
+        'return text if any(c in text for c in ".en") else text + ".0"',
+        'return text if any(c in text for c in ".n") else text + ".0"',
+        ("tests/test_scene_builder_contract.py", "tests/test_api.py", "tests/test_doc_claims_api.py")),
 ]
 
 
