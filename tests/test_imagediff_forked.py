@@ -165,10 +165,20 @@ def test_an_interrupted_comparison_leaves_no_child(small_forks, monkeypatch):
             raise KeyboardInterrupt
         return real(*args, **kwargs)
     monkeypatch.setattr(shift, "fill_bands", interrupted)
+    children = []
+    real_fork = os.fork
+
+    def fork():
+        pid = real_fork()
+        if pid:
+            children.append(pid)
+        return pid
+    monkeypatch.setattr(os, "fork", fork)
     with pytest.raises(KeyboardInterrupt):
         cmp.compare(image_from_array(a), image_from_array(b), cmp.DiffOptions(shift=1), processes=True)
+    assert len(children) == 1
     with pytest.raises(ChildProcessError):
-        os.waitpid(-1, os.WNOHANG)  # no child at all, running or unreaped
+        os.waitpid(children[0], os.WNOHANG)  # neither running nor left unreaped (the suite's other children aside)
 
 
 @pytest.mark.unit
