@@ -1491,7 +1491,8 @@ _LISTED = [
         "renderer/imagediff/netchange.py",
         "if ignored is not None and ignored.any():",
         "if ignored is not None and ignored.all():",
-        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py", "tests/test_doc_claims_diff.py")),
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py", "tests/test_doc_claims_diff.py",
+         "tests/test_imagediff_contract.py")),
     # doc: docs/cli.md: "The size options `--width`, `--height` and `--samples` (override `output.width`,
     #      `output.height`, `output.samples`) are taken by every command that renders: `render`, `watch`,
     #      `compare`, and `batch`, where they apply to every job and win over the SPEC's `set`."
@@ -1613,9 +1614,9 @@ _LISTED = [
     Bug("frames-update-time-refused",
         "session.frames(prepared, [{\"frame\": 3, \"time\": 0.1}]) is refused (`update() got an unexpected keyword "
         "argument 'time'`), though prepared.update(time=0.1) takes it",
-        "renderer/api.py",
-        '_check_options("update", update, ("camera", "poses", "frame", "time"))',
-        '_check_options("update", update, ("camera", "poses", "frame"))',
+        "renderer/scene/updates.py",
+        'ARGUMENTS = ("camera", "poses", "frame", "time")',
+        'ARGUMENTS = ("camera", "poses", "frame")',
         ("tests/test_api.py", "tests/test_per_frame.py", "tests/test_doc_claims_api.py")),
     # doc: docs/drivers.md: "(triangle lists, strips, fans, axis-aligned quads, line lists and strips, points; 1x
     #      and 4x; depth test on and off; clipped and inside; vertices on pixel centres, edges and sub-pixel ties;

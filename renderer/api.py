@@ -346,12 +346,14 @@ def _updated_frames(base, updates) -> Iterator:
     """The prepared scene of each frame of `updates`, a private copy of `base` updated frame by frame."""
     import copy
 
+    from .scene.updates import ARGUMENTS  # update()'s keywords, from the one place that names them
+
     current = copy.copy(base)
     for i, update in enumerate(updates):
         if not isinstance(update, dict):
             raise input_error(f"frame {i}: an update is a dict of update()'s keywords (camera, poses, frame, "
                               f"time), not {type(update).__name__}", *python_caller(), key="frames", python=TypeError)
-        _check_options("update", update, ("camera", "poses", "frame", "time"))
+        _check_options("update", update, ARGUMENTS)
         current.update(**update)
         yield copy.copy(current)
 

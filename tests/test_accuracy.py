@@ -204,3 +204,21 @@ def test_ground_truth_is_the_same_with_reversed_z():
     rev = ladder.make_scene(width=32, height=32, reversed_z=True)
     assert rev.render.reversed_z
     np.testing.assert_array_equal(ground_truth(plain, 2).image, ground_truth(rev, 2).image)
+
+
+def test_the_error_levels_are_the_documented_statistics_worked_out_by_hand():
+    """docs/accuracy.md: error in 8-bit levels over RGB: RMSE over every channel value, p99 and max of each
+    pixel's worst channel. 100 pixels whose red is k levels off (k = 0..99), green and blue exact: the worst
+    channels are 0..99, so p99 = 98.01 (numpy's linear percentile: 99% of the way from 0 to 99), not the 96.01
+    of all 300 channel values; max 99; RMSE sqrt(sum k^2 / 300) = sqrt(1094.5). Masked to the first 50
+    pixels: p99 48.51, max 49, RMSE sqrt(sum_{k<50} k^2 / 150)."""
+    truth = np.zeros((10, 10, 4), np.float64)
+    truth[..., 0] = np.arange(100).reshape(10, 10)
+    image = np.zeros((10, 10, 4), np.uint8)
+    got = error_levels(image, truth)
+    assert got["p99"] == pytest.approx(98.01, abs=1e-9) and got["max"] == 99.0
+    assert got["rmse"] == pytest.approx(math.sqrt(1094.5), abs=1e-12)
+    mask = np.arange(100).reshape(10, 10) < 50
+    got = error_levels(image, truth, mask)
+    assert got["p99"] == pytest.approx(48.51, abs=1e-9) and got["max"] == 49.0
+    assert got["rmse"] == pytest.approx(math.sqrt(sum(k * k for k in range(50)) / 150), abs=1e-12)

@@ -743,15 +743,18 @@ def test_the_whole_planes_a_comparison_reads_are_the_band_by_band_ones(seed, mon
 
 
 @pytest.mark.parametrize("seed", fresh_seeds("imagediff-decode", 2, 0, 2**31))
-def test_png_pixels_decoded_into_an_array_are_pillows(seed, tmp_path, monkeypatch):
-    """An RGBA or grey PNG is decoded straight into the array the differ reads (io.py); every layout reads
-    back as Pillow's own decoding of it, by value (a palette or colour key expanded), whichever way it went."""
+def test_png_pixels_decoded_into_an_array_are_the_pixels_written(seed, tmp_path, monkeypatch):
+    """docs/diff.md: layouts are compared by value: every PNG layout reads back as the values written (grey,
+    grey+alpha, RGB, RGBA), palettes expanded to their RGB colours, or RGBA when the palette has transparency,
+    and a colour key (tRNS) as alpha 0 on the key's pixels, 255 elsewhere. RGBA and grey (without a key) are
+    decoded straight into the array the differ reads (io.py); the others the usual way."""
     from PIL import Image as PILImage
 
     from renderer.imagediff import io as diff_io
 
     taken = []
     real = diff_io._decoded_into_array
+
     def spy(im):
         array = real(im)
         taken.append((im.mode, "transparency" in im.info, array is not None))
@@ -759,22 +762,33 @@ def test_png_pixels_decoded_into_an_array_are_pillows(seed, tmp_path, monkeypatc
     monkeypatch.setattr(diff_io, "_decoded_into_array", spy)
     rng = np.random.default_rng(seed)
     print(f"seed {seed}")
-    for mode in ("L", "LA", "RGB", "RGBA", "P", "L+tRNS", "RGB+tRNS"):
-        height, width = int(rng.integers(1, 300)), int(rng.integers(1, 300))
+    for mode in ("L", "LA", "RGB", "RGBA", "P", "P+tRNS", "L+tRNS", "RGB+tRNS"):
+        height, width = int(rng.integers(2, 300)), int(rng.integers(2, 300))
         base = mode.split("+")[0]
-        channels = {"L": 1, "LA": 2, "RGB": 3, "RGBA": 4, "P": 1}[base]
+        channels = {"L": 1, "LA": 2, "RGB": 3, "RGBA": 4, "P": 3}[base]
         data = rng.integers(0, 256, (height, width, channels)).astype(np.uint8)
-        picture = PILImage.fromarray(data[..., 0] if channels == 1 else data, "L" if base == "P" else base)
         extra = {}
         if base == "P":
-            picture = picture.convert("P")
-        if mode.endswith("tRNS"):
-            extra["transparency"] = int(data[0, 0, 0]) if base == "L" else tuple(int(v) for v in data[0, 0])
+            colours = rng.integers(0, 256, (16, 3)).astype(np.uint8)
+            index = rng.integers(0, 16, (height, width)).astype(np.uint8)
+            picture = PILImage.fromarray(index, "P")
+            picture.putpalette(colours.ravel().tolist())
+            expected = colours[index]
+            if mode.endswith("tRNS"):
+                alphas = rng.integers(0, 256, 16).astype(np.uint8)
+                extra["transparency"] = bytes(alphas)
+                expected = np.dstack([expected, alphas[index]])
+        else:
+            picture = PILImage.fromarray(data[..., 0] if channels == 1 else data, base)
+            expected = data
+            if mode.endswith("tRNS"):
+                key = data[0, 0]
+                extra["transparency"] = int(key[0]) if base == "L" else tuple(int(v) for v in key)
+                alpha = np.where((data == key).all(axis=-1), 0, 255).astype(np.uint8)
+                expected = np.dstack([data, alpha])
         path = tmp_path / f"{mode}.png"
         picture.save(path, **extra)
-        with PILImage.open(path) as im:
-            expected = diff_io._mode_array(im, str(path))
         got = diff_io.read_image(path).data
-        assert got.dtype == expected.dtype and np.array_equal(got, expected), (seed, mode)
+        assert got.dtype == np.uint8 and np.array_equal(got, expected), (seed, mode)
     # Straight into the array where Pillow stores the pixels as the array does (RGBA, grey without a key).
     assert [(mode, keyed) for mode, keyed, direct in taken if direct] == [("L", False), ("RGBA", False)], taken

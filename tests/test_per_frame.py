@@ -259,6 +259,8 @@ def test_frames_with_updates_are_the_updated_frames_one_by_one(tmp_path):
             update["camera"] = {"eye": (rng.uniform(-1, 1), rng.uniform(-1, 1), 3.0)}
         if k == 4:
             update["camera"] = transforms.look_at((0.3, 0.1, 2.5), (0, 0, 0), (0, 1, 0))
+        if k in (1, 5):  # every keyword update() takes (docs/api.md), the frame number and time too
+            update |= {"frame": 10 + k, "time": k / 8}
         updates.append(update)
     with renderer.Session() as session:
         prepared = renderer.prepare(scene)

@@ -453,6 +453,21 @@ def test_render_options_accept_what_the_cli_accepts(pytester):
     assert "unknown option" not in errors[0]  # driver is accepted and handed to the session
 
 
+def test_generating_a_hash_library_with_update_goldens_writes_the_goldens_too(pytester):
+    """docs/diff.md: "With `--update-goldens` too, goldens are updated as usual and their hashes go into FILE":
+    the golden is written (not only hashed), FILE holds its hash, and the golden's own record agrees."""
+    make_project(pytester)
+    library = pytester.path / "hashes.json"
+    run(pytester, "--update-goldens", "--golden-generate-hash-library", library).assert_outcomes(passed=1)
+    golden = pytester.path / "goldens" / "sphere.png"
+    assert golden.is_file()
+    hashes = json.loads(library.read_text())
+    assert list(hashes) == ["sphere"] and len(hashes["sphere"]) == 64
+    record = json.loads(golden.with_suffix(".json").read_text())
+    assert hashes["sphere"] in json.dumps(record)  # the hash FILE holds is the written golden's
+    run(pytester).assert_outcomes(passed=1)  # and the golden passes the tolerance mode afterwards
+
+
 def test_hash_library_decides_and_needs_no_golden_images(pytester):
     make_project(pytester, threshold=2)
     library = pytester.path / "hashes.json"

@@ -85,6 +85,25 @@ def test_a_sampler_the_renderer_cannot_bind_is_refused_at_its_line(line, words):
     assert info.value.line == 3 and words in str(info.value)
 
 
+# Every sampler type GLSL 4.50 declares (float, integer and unsigned; shadow ones for float): none but
+# sampler2D is one the renderer binds.
+SAMPLER_TYPES = [f"{kind}sampler{shape}" for kind in ("", "i", "u")
+                 for shape in ("1D", "2D", "3D", "Cube", "2DRect", "1DArray", "2DArray", "CubeArray", "Buffer",
+                               "2DMS", "2DMSArray")] + [
+    f"sampler{shape}Shadow" for shape in ("1D", "2D", "Cube", "2DRect", "1DArray", "2DArray", "CubeArray")]
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("kind", [t for t in SAMPLER_TYPES if t != "sampler2D"])
+def test_every_other_sampler_type_is_refused_at_its_line(kind):
+    """docs/shaders.md: "The second is any other sampler uniform: with a `layout(...)`, an array, another sampler
+    type, two on a line": each type GLSL has but sampler2D, integer and unsigned ones too, refused by the
+    renderer naming its line (not left to glslang's error about bindings)."""
+    with pytest.raises(samplers.SamplerError) as info:
+        samplers.declarations(f"// head\n\nuniform {kind} ids;\nvoid main() {{}}\n")
+    assert info.value.line == 3 and "alone on its line" in str(info.value)
+
+
 @pytest.mark.unit
 def test_a_sampler_declared_twice_or_in_a_vertex_shader_is_refused():
     with pytest.raises(samplers.SamplerError, match="declared twice") as info:

@@ -5,10 +5,13 @@ texels; a diffuse_map on lines refused at the material."""
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from renderer.errors import InputError
 from renderer.scene.builder import SceneBuilder
@@ -247,3 +250,18 @@ def test_float_indices_are_taken_when_whole_and_refused_naming_the_first_that_is
             build(indices)
         assert (info.value.key, info.value.message) == (f"objects[0].indices{where}",
                                                         f"must be an integer, got {shown}")
+
+
+@settings(max_examples=300, deadline=None, database=None)
+@given(st.floats(allow_nan=False)
+       | st.sampled_from([1e-05, 1.2e-17, 1e16, 1e+22, -0.0, 5e-324, 1.7976931348623157e308]))
+def test_to_toml_writes_every_float_so_that_it_reads_back_as_itself(value):
+    """docs/api.md: to_toml's text loads back to the same scene; each float is written as the shortest text that
+    reads back as the very same float, an exponent's (1e-05, 1e+16, a subnormal) as well as a point's, and
+    whole numbers (1e16, -0.0) as floats, not integers."""
+    import tomllib
+
+    from renderer.scene.builder import _toml_value
+
+    back = tomllib.loads(f"x = {_toml_value(value)}\n")["x"]
+    assert isinstance(back, float) and back == value and math.copysign(1.0, back) == math.copysign(1.0, value)
