@@ -50,7 +50,8 @@ def shifted_map(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Commo
     a task there takes bands too, each thread the next band no thread has taken: the bands are
     independent, and a pool still busy with other work (the net change) joins in when that is done."""
     out = np.empty((a.height, a.width), dtype=map_dtype(c, mode))
-    starts = iter(band_starts(a, c, n, mode))
+    listed = band_starts(a, c, n, mode)
+    starts = iter(listed)
     taking = threading.Lock()
 
     def take():
@@ -59,7 +60,7 @@ def shifted_map(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Commo
 
     def run():
         fill_bands(a, b, c, n, mode, cut, take, out)
-    there = pool.submit(run) if pool is not None and len(band_starts(a, c, n, mode)) > 1 else None
+    there = pool.submit(run) if pool is not None and len(listed) > 1 else None
     run()
     if there is not None:
         there.result()
