@@ -19,6 +19,11 @@ from .errors import InputError, one_line
 class OneLineParser(argparse.ArgumentParser):
     """argparse with the project's error format: one line on stderr, exit 2."""
 
+    def _print_message(self, message, file=None):
+        # argparse drops a failed write: `--help` to a full disk would pass for a help printed.
+        if message:
+            (file or sys.stderr).write(message)
+
     def error(self, message: str):
         import re
 

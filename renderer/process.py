@@ -11,7 +11,8 @@ alternating runs; docs/performance.md, "Start-up", has the figures):
 - the rest of the interpreter's finalization, which tears down every module one by one just before the
   kernel frees the whole process anyway: once main has returned, the atexit handlers run, stdout and
   stderr are flushed and the process ends with os._exit, unless another (non-daemon) Python thread is
-  still running or a flush fails; then the normal exit does what it always did.
+  still running; then the normal exit does what it always did. A flush that fails ends it too: output
+  that cannot be written (a full disk) is one `error:` line and exit 2, a reader gone away exit 141.
 main() called in-process (the tests, a user's program) goes through neither.
 """
 
@@ -28,7 +29,10 @@ def run() -> int:
     defer_collection()
     from .cli import main
 
-    code = main()
+    try:
+        code = main()
+    except SystemExit as exc:  # argparse's --help (0) and usage errors (2): their text is flushed below too
+        code = exc.code
     _end(code)
     return code
 
@@ -45,6 +49,16 @@ def _end(code):
         for stream in (sys.stdout, sys.stderr):
             if stream is not None:  # None: the process was started with that descriptor closed
                 stream.flush()
-    except (OSError, ValueError):
-        return  # the normal exit reports an unflushable stream as it always did
+    except BrokenPipeError:  # the reader went away (`renderer info | head -c 10`): quietly, as main() does
+        os._exit(141)
+    except OSError as exc:  # what was printed cannot be written (a full disk): said as every failed write is
+        from .files import write_failure
+
+        try:
+            os.write(2, f"error: {write_failure('output', exc)}\n".encode())
+        except OSError:
+            pass
+        os._exit(2)
+    except ValueError:
+        return  # a stream closed by the command: the normal exit does what it always did
     os._exit(code)
