@@ -102,6 +102,8 @@ def read_regular(path: str | os.PathLike[str], kind: str) -> bytes:
     """The bytes of a regular file no larger than the `kind` limit. Raises OSError: FileNotFoundError and the
     like from the system, or a refusal (not a regular file, too big); `refusal(exc)` words either for the user."""
     cap = limit(kind)
+    if "\0" in os.fspath(path):  # os.open's ValueError, worded here (Python's words vary by version)
+        raise _Refused("the path holds a NUL byte")
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # a FIFO opens at once instead of waiting for a writer
     try:
         reason = _refusal_of(os.fstat(fd), kind)
@@ -126,9 +128,6 @@ def read_text(path: str | os.PathLike[str], kind: str, what: str) -> str:
         raise InputError(f"{what} not found", file=shown) from None
     except OSError as exc:
         raise InputError(f"cannot read {what}: {refusal(exc)}", file=shown) from None
-    except ValueError as exc:  # a NUL byte in the path: worded here, as Python's words vary by version
-        reason = "the path holds a NUL byte" if "null" in str(exc) else str(exc)
-        raise InputError(f"cannot read {what}: {reason}", file=shown) from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

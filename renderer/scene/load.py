@@ -456,9 +456,11 @@ def _check_number(ctx, path, value) -> float:
 
 
 def _check_kind(ctx: _Context, path: tuple, value, kind: str):
-    if kind == "str":
+    if kind in ("str", "path"):
         if not isinstance(value, str):
             ctx.error(path, f"must be a string, not {_type_name(value)}", TypeError)
+        if kind == "path" and "\0" in value:  # TOML spells it "\u0000"; no file system can
+            ctx.error(path, "a path cannot hold a NUL byte")
         return value
     if kind == "bool":
         if not isinstance(value, bool):
@@ -619,7 +621,7 @@ def _shader_file(ctx: _Context, t: _Table, key: str) -> Path | None:
     if not t.has(key):
         t.taken.add(key)
         return None
-    value = t.take(key, "str")
+    value = t.take(key, "path")
     try:
         path = (ctx.base_dir / value).resolve()
     except (OSError, ValueError, RuntimeError) as exc:
@@ -650,6 +652,8 @@ def _build_shaders(ctx: _Context, t: _Table):
     include_dirs = []
     for i, d in enumerate(t.take("include", "list", default=[])):
         here = t.path + ("include", i)
+        if isinstance(d, str) and "\0" in d:
+            ctx.error(here, "a path cannot hold a NUL byte")
         if not isinstance(d, str) or not _is_dir(ctx.base_dir / d):
             ctx.error(here, f"not a directory: {d}")
         include_dirs.append((ctx.base_dir / d).resolve())
@@ -823,7 +827,7 @@ def _build_texture(ctx: _Context, raw, path: tuple) -> Texture:
         for key in ("size", "squares", "colors"):
             t.reject(key, "only a procedural texture takes this key; texels have their own size and colors")
     elif t.has("file"):
-        value = t.take("file", "str")
+        value = t.take("file", "path")
         for key in ("size", "squares", "colors"):
             t.reject(key, "only a procedural texture takes this key; a file has its own size and colors")
         source = (ctx.base_dir / value).resolve()
@@ -1039,7 +1043,7 @@ def _textured_mesh(ctx: _Context, path: tuple, mesh: meshes.Mesh, material: Mate
 
 
 def _build_mesh(ctx: _Context, t: _Table, path: tuple) -> meshes.Mesh:
-    value = t.take("mesh", "str")
+    value = t.take("mesh", "path")
     t.reject("topology", "`topology` applies to raw `vertices`; meshes are triangle lists")
     if value in meshes.BUILTIN_PARAMETERS:
         params = {}
