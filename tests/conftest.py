@@ -102,6 +102,31 @@ def image_size(path) -> tuple[int, int]:
         return image.size
 
 
+def stderr_on_a_terminal(argv: list, cwd=None, timeout: float = 120) -> tuple[int, str]:
+    """Run `argv` with stderr on a pseudo-terminal nobody sized (0x0, as CI runners and `script` make) and
+    stdout discarded: its exit code and everything it drew there."""
+    import pty
+    import subprocess
+
+    leader, follower = pty.openpty()
+    shown = b""
+    try:
+        done = subprocess.run([str(a) for a in argv], stderr=follower, stdout=subprocess.DEVNULL, cwd=cwd,
+                              timeout=timeout)
+        os.close(follower)
+        while True:
+            try:
+                chunk = os.read(leader, 65536)
+            except OSError:  # EIO: the terminal's other end is closed and everything was read
+                break
+            if not chunk:
+                break
+            shown += chunk
+    finally:
+        os.close(leader)
+    return done.returncode, shown.decode()
+
+
 def thread_count(pid: int) -> int:
     """The threads of process `pid` now (0 once it has ended): lavapipe's exist once its device is open."""
     try:

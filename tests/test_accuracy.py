@@ -222,3 +222,79 @@ def test_the_error_levels_are_the_documented_statistics_worked_out_by_hand():
     got = error_levels(image, truth, mask)
     assert got["p99"] == pytest.approx(48.51, abs=1e-9) and got["max"] == 49.0
     assert got["rmse"] == pytest.approx(math.sqrt(sum(k * k for k in range(50)) / 150), abs=1e-12)
+
+
+def _floor_distance_by_hand(width: int, height: int) -> np.ndarray:
+    """Distance along -z from the eye to where each pixel center's ray meets the floor y = 0 (inf where it
+    does not, or beyond the far plane), from the camera's own terms (eye, target, fov_y 50, far 200)."""
+    from renderer.accuracy import filtering
+
+    eye, target = np.array(filtering.EYE), np.array([0.0, 0.35, -10.0])
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    half = math.tan(math.radians(50) / 2)
+    ys, xs = np.mgrid[0:height, 0:width] + 0.5
+    nx, ny = 2 * xs / width - 1, 2 * ys / height - 1  # Vulkan's y runs down the image
+    d = forward + (nx * half * width / height)[..., None] * right - (ny * half)[..., None] * up
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -eye[1] / d[..., 1]
+    hit = eye + t[..., None] * d
+    depth = (hit - eye) @ forward
+    return np.where((t > 0) & (depth <= 200), eye[2] - hit[..., 2], np.inf)
+
+
+def test_filtering_json_in_quick_mode_names_its_regions_by_their_distances(tmp_path, monkeypatch):
+    """docs/accuracy.md: `--filtering` (`--quick` a smaller version) scores nearest, linear, mipmapped and
+    mipmapped + 4x against a supersampled truth, on the whole image, the far floor (a pixel taller than a
+    square: beyond far_from) and the near floor (before near_until)."""
+    from dataclasses import asdict
+
+    from renderer.accuracy import filtering
+
+    tiny = filtering.FilteringConfig(width=48, height=30, repeats=1, supersample=2)
+    monkeypatch.setattr(filtering, "QUICK", tiny)
+    parser = argparse.ArgumentParser()
+    cli.add_arguments(parser)
+    out = tmp_path / "filtering.json"
+    assert cli.run(parser.parse_args(["--filtering", "--quick", "--json", str(out)])) == 0
+    data = json.loads(out.read_text())
+    assert [(p["name"], p["filter"], p["mipmaps"], p["samples"]) for p in data["points"]] == [
+        ("nearest", "nearest", False, 1), ("linear", "linear", False, 1), ("mipmapped", "linear", True, 1),
+        ("mipmapped + 4x", "linear", True, 4)]
+    distance = _floor_distance_by_hand(tiny.width, tiny.height)
+    floor = np.isfinite(distance)
+    far, near = int((floor & (distance >= tiny.far_from)).sum()), int((distance < tiny.near_until).sum())
+    assert far > 0 and near > 0 and (tiny.near_until, tiny.far_from) == (3.0, 12.0)
+    config = dict(data["config"])
+    assert config.pop("truth_s") >= 0
+    assert config == {**asdict(tiny), "far_pixels": far, "near_pixels": near}
+    for p in data["points"]:
+        assert set(p["error"]) == set(p["error_far"]) == set(p["error_near"]) == {"max", "rmse", "p99"}
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("repeats", [1, 4, 5])
+def test_a_points_frame_time_leaves_out_the_first_submit(repeats):
+    """docs/accuracy.md: frame ms is the median of lavapipe's timestamps over the resubmits of a recorded
+    frame, the first submit (which JIT-compiles the shaders) discarded. A frame whose first submit takes
+    1000 ms and whose resubmits take 1, 2, 3, ... ms (wall: ten times that)."""
+    import types
+
+    submits = []
+
+    def submit():
+        n = len(submits)
+        submits.append(n)
+        device = 1000.0 if n == 0 else float(n)
+        return types.SimpleNamespace(stats={"device_ms": device, "submit_ms": 10 * device}, image=n)
+
+    frame = types.SimpleNamespace(submit=submit, destroy=lambda: None, depth=None, resolve=None, pipeline_ms=7.0,
+                                  key=types.SimpleNamespace(guard_depth=False))
+    renderer = types.SimpleNamespace(prepare=lambda scene, timestamps: frame)
+    timing = ladder.time_frame(renderer, None, repeats)
+    resubmits = [float(n) for n in range(1, repeats + 1)]
+    assert timing["device_samples"] == resubmits and len(submits) == repeats + 1
+    assert timing["frame_ms"] == float(np.median(resubmits)) and timing["wall_ms"] == 10 * timing["frame_ms"]
+    assert timing["first_frame_ms"] == 1000.0 and timing["image"] == repeats  # the last submit's image

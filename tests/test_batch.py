@@ -730,6 +730,23 @@ def test_the_terminal_shows_the_bar_the_dashboard_line_and_no_dask_warnings(tmp_
     assert code == 0 and err == "", err
 
 
+def test_the_bar_is_shown_on_a_terminal_by_default_and_never_with_no_progress(tmp_path):
+    """docs/batch.md: the bar on a terminal (an unsized one too), never when stderr is a file or a pipe, unless
+    --progress or --no-progress says otherwise; the default, on a terminal and off it, as render --frames'."""
+    from tests.conftest import stderr_on_a_terminal
+
+    project = make_project(tmp_path)
+    (project / "spec.toml").write_text('[[jobs]]\nscene = "scenes/sphere.toml"\n'
+                                       'sweep = { "camera.fov_y" = [30, 40] }\n')
+    command = [sys.executable, "-m", "renderer", "batch", "spec.toml", "--workers", "1", "-o"]
+    code, shown = stderr_on_a_terminal([*command, "out"], cwd=project)
+    assert code == 0 and "batch: 100%" in shown and "2/2" in shown, shown
+    code, shown = stderr_on_a_terminal([*command, "out2", "--no-progress"], cwd=project)
+    assert code == 0 and "batch:" not in shown and "2/2" not in shown, shown
+    piped = subprocess.run([*command, "out3"], cwd=project, capture_output=True, text=True, timeout=120)
+    assert piped.returncode == 0 and "batch:" not in piped.stderr, piped.stderr
+
+
 @pytest.mark.unit
 def test_a_compared_job_is_equivalent_only_if_its_written_image_is_the_judged_one(monkeypatch):
     """compare judges its capture frame; a written image that differs from it (here by two pixels, one of

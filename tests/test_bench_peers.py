@@ -13,6 +13,7 @@ import argparse
 import importlib
 import json
 import types
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -245,6 +246,62 @@ def test_cli_adds_bench_and_routes_ladder(monkeypatch):
     assert cli.run(parser.parse_args(["bench", "--ladder", "--quick"])) == 7 and seen == [True]
 
 
+@pytest.mark.parametrize("options, quick, with_peers", [([], False, False), (["--peers"], False, True),
+                                                     (["--quick"], True, False), (["--peers", "--quick"], True, True)])
+def test_the_peers_are_timed_only_when_asked(monkeypatch, options, quick, with_peers):
+    """docs/performance.md: `renderer bench --peers` renders with moderngl and wgpu-py beside ours; without
+    --peers, ours and the reference alone, and --quick passed through either way."""
+    parser = argparse.ArgumentParser()
+    cli.add_parser(parser.add_subparsers(dest="command"))
+    seen = []
+    monkeypatch.setattr(harness, "run_benchmark", lambda names, quick, log: seen.append((names, quick)) or {})
+    monkeypatch.setattr(report, "format_report", lambda results: "")
+    assert cli.run(parser.parse_args(["bench", *options])) == 0
+    assert seen == [(["ours", *(peers.PEER_NAMES if with_peers else ()), "reference"], quick)]
+    assert peers.PEER_NAMES == ("moderngl", "wgpu")
+
+
+@pytest.mark.parametrize("quick", [False, True])
+def test_a_run_times_each_part_as_often_as_documented_and_heads_its_report_with_both_loads(monkeypatch, quick):
+    """docs/performance.md: medians of 7 repetitions for the main cases, 5 for ladders (--quick: fewer); the
+    harness prints the load average at its start and at its end. The measuring is replaced: what is checked
+    is what the run asks of each part and what its report heads the run with."""
+    from renderer.bench import sequences
+
+    loads = iter([0.61, 1.72])
+    monkeypatch.setattr(harness.os, "getloadavg", lambda: (next(loads), 0.0, 0.0))
+    monkeypatch.setattr(harness, "prepare_environment", lambda: None)
+    opened = {n: types.SimpleNamespace(close=lambda: None) for n in ("ours", "moderngl", "reference")}
+    monkeypatch.setattr(harness, "open_peers", lambda names, log: ({n: opened[n] for n in names}, {
+        n: {"device": "d", "api": "a", "version": "v"} for n in names}))
+    ladder = [cases.Case(f"{group}{i}", f"{group} {i}", None, group=group)
+              for group in ("main", "triangles", "pixels") for i in range(2)]
+    monkeypatch.setattr(harness, "build_cases", lambda q: ladder if q == quick else [])
+    asked = {}
+    monkeypatch.setattr(harness, "measure_case", lambda case, peers, reps, budget, log: asked.setdefault(
+        "cases", []).append((case.group, reps)))
+    monkeypatch.setattr(report, "format_case", lambda result: "")
+    monkeypatch.setattr(report, "format_closed", lambda closed: [])
+    for module, name in ((sequences, "measure_per_frame"), (sequences, "measure_objects"),
+                         (sequences, "measure_closed")):
+        monkeypatch.setattr(module, name, lambda peers, n, log, name=name: asked.setdefault(name, n) and {})
+    monkeypatch.setattr(harness, "measure_steady", lambda scene, peers, frames: asked.setdefault("steady", frames)
+                        and {})
+    monkeypatch.setattr(harness, "measure_starts", lambda names, n, log: asked.setdefault("starts", (names, n)))
+    monkeypatch.setattr(sequences, "measure_turntable", lambda names, n, log: asked.setdefault("turntable", n))
+    monkeypatch.setattr(harness, "evaluate_targets", lambda results: [])
+    results = harness.run_benchmark(("ours", "moderngl", "reference"), quick=quick, log=lambda line: None)
+    main, ladders = (3, 3) if quick else (7, 5)
+    assert asked["cases"] == [("main", main)] * 2 + [("triangles", ladders)] * 2 + [("pixels", ladders)] * 2
+    assert (asked["measure_per_frame"], asked["measure_objects"], asked["measure_closed"], asked["steady"],
+            asked["starts"], asked["turntable"]) == ((5, 3, 3, 200, (["moderngl"], 2), 2) if quick else
+                                                     (15, 7, 5, 1000, (["moderngl"], 5), 4))
+    assert (results["reps"], results["mode"]) == (main, "quick" if quick else "full")
+    assert (results["machine"]["load_start"], results["machine"]["load_end"]) == (0.61, 1.72)
+    head = report.format_report({key: results[key] for key in ("machine", "mode", "peers", "cases")}).splitlines()[0]
+    assert head.endswith(f"{results['mode']} run, load average 0.61 at the start, 1.72 at the end"), head
+
+
 def test_peer_shaders_declare_the_project_uniform_blocks():
     from renderer import layouts
 
@@ -331,3 +388,90 @@ def test_the_closed_mesh_turntable_times_every_view_and_refuses_a_disagreeing_pe
         "none"}
     assert len(ours_auto.scenes) == 2 + 2 * 3  # the two checked views, then every view of each repetition
     assert all(f.closed for p in peers.values() for f in p.frames)
+
+
+def _peer_scene(render=None, output=None, camera=None, obj=None):
+    from renderer.scene.builder import SceneBuilder
+
+    b = SceneBuilder().output(width=16, height=16, **(output or {}))
+    b.camera(**(camera or {"projection": "perspective", "eye": [0, 0, 3], "target": [0, 0, 0], "fov_y": 40,
+                           "near": 0.1, "far": 10}))
+    if render:
+        b.settings(**render)
+    b.light(type="point", position=[2, 2, 3]).material(name="m", diffuse=[0.8, 0.3, 0.2])
+    b.object(**{"mesh": "sphere", "material": "m", "shading": "phong", **(obj or {})})
+    return b.build()
+
+
+@pytest.mark.parametrize("edit, refusal", [
+    ({}, None),
+    ({"render": {"cull": "auto"}}, None),  # "auto" culls only faces that never show: the peers draw them all
+    ({"render": {"cull": "none"}}, None),
+    ({"obj": {"shading": "blinn"}}, None),
+    ({"camera": {"projection": "orthographic", "eye": [0, 0, 3], "target": [0, 0, 0], "near": 0.1, "far": 10,
+                 "left": -1, "right": 1, "bottom": -1, "top": 1}}, None),
+    ({"camera": {"projection": "screen"}, "obj": {"shading": "unlit"}},
+     "peers draw perspective and orthographic cameras only"),
+    ({"render": {"cull": "back"}}, "peers draw with cull = none (or auto) only"),
+    ({"render": {"cull": "front"}}, "peers draw with cull = none (or auto) only"),
+    ({"output": {"samples": 4}}, "peers draw rgba8 at 1 sample only"),
+    ({"output": {"format": "rgba16f"}}, "peers draw rgba8 at 1 sample only"),
+    ({"obj": {"shading": "gouraud"}}, "peers implement phong and blinn only, not gouraud"),
+    ({"obj": {"shading": "unlit"}}, "peers implement phong and blinn only, not unlit"),
+])
+def test_what_the_peers_draw_and_what_they_refuse(edit, refusal):
+    """Every render, output and shading choice the peer shaders can or cannot reproduce, at both values of
+    each switch (docs/performance.md: the closed-mesh case runs ours at the default cull = "auto" against
+    the peers drawing every triangle)."""
+    scene = _peer_scene(**edit)
+    if refusal is None:
+        frame_block, objects = base.peer_objects(scene)
+        assert len(objects) == 1 and objects[0].blinn == (scene.objects[0].shading == "blinn")
+    else:
+        with pytest.raises(base.Unsupported) as exc:
+            base.peer_objects(scene)
+        assert str(exc.value) == refusal
+
+
+def test_a_whole_run_at_small_sizes_times_every_part_with_the_real_peers(monkeypatch):
+    """`renderer bench --peers --quick` end to end with moderngl, wgpu-py and the reference, its scenes made
+    small (the whole-process starts and turntable, which spawn processes of the full-size scenes, left out):
+    every peer opens, agrees with ours within the tolerance on every case, the closed meshes drawn by every
+    peer at the default cull = "auto", and the report and targets are made from what was measured."""
+    import functools
+
+    from renderer.bench import sequences
+
+    small = cases.small_scene()
+    monkeypatch.setattr(harness, "build_cases", lambda quick: [
+        cases.Case("phong100k", "a small lit sphere", small, reference=True),
+        cases.Case("tris_small", "the sphere on the triangle ladder", small, group="triangles", x=1920)])
+    monkeypatch.setattr(sequences, "per_frame_scenes", lambda: {"lit sphere": small})
+    monkeypatch.setattr(sequences, "grid_scene", functools.partial(sequences.grid_scene, count=4, subdivisions=4,
+                                                                   size=64))
+    monkeypatch.setattr(sequences, "closed_scene", functools.partial(sequences.closed_scene, size=64))
+    recorded = json.loads((Path(__file__).parent / "data" / "bench_quick.json").read_text())  # in their place
+    monkeypatch.setattr(harness, "measure_starts", lambda names, reps, log: recorded["starts"])
+    monkeypatch.setattr(sequences, "measure_turntable", lambda names, reps, log: recorded["turntable"])
+    lines = []
+    results = harness.run_benchmark(("ours", *peers.PEER_NAMES, "reference"), quick=True, log=lines.append)
+    assert set(results["peers"]) == {"ours", "moderngl", "wgpu", "reference"}
+    assert not any("unavailable" in info for info in results["peers"].values()), results["peers"]
+    for case in results["cases"]:
+        for name, peer in case["peers"].items():
+            if name == "reference" and not case["name"].startswith("phong"):
+                assert peer["status"] == "skipped"  # the reference on the main cases only
+                continue
+            assert peer["status"] == "ok", (case["name"], name, peer)
+            assert name == "ours" or peer["max_diff"] <= harness.TOLERANCE
+            assert len(peer["rep_medians_ms"]) == 3 and min(peer["rep_medians_ms"]) > 0
+    closed = results["closed"]
+    assert {run: closed["peers"][run]["status"] for run in ("ours", "ours_none", "moderngl", "wgpu")} == dict.fromkeys(
+        ("ours", "ours_none", "moderngl", "wgpu"), "ok"), closed["peers"]
+    assert set(results["per_frame"]["scenes"]) == {"lit sphere"} and results["steady"]["scene"]
+    text = report.format_report(results)
+    assert text.startswith("# renderer bench --peers") and "a small lit sphere" in text
+    measured = {t["target"]: t for t in results["targets"]}["100k Phong frame, ours/moderngl"]
+    ours, moderngl = (results["cases"][0]["peers"][n]["rep_medians_ms"] for n in ("ours", "moderngl"))
+    assert measured["measured"] == pytest.approx(float(np.median([a / b for a, b in zip(ours, moderngl,
+                                                                                           strict=True)])), rel=2e-3)

@@ -172,3 +172,15 @@ def test_the_command_records_what_it_finds_and_forgets_what_no_longer_holds(vulk
     assert lines[-1] == "renderer compare keeps refusing this driver"
     with pytest.raises(rules.UnknownGeneration):
         rules.for_device(info)
+
+
+@pytest.mark.parametrize("series, preferred", [((22, 3), (22, 3)), ((25, 0), (25, 0)), ((26, 1), (26, 1)),
+                                               ((24, 2), (22, 3)), ((25, 3), (25, 0)), ((27, 0), (26, 1)),
+                                               ((21, 0), (22, 3)), ((22, 2), (22, 3))])
+def test_among_equally_exact_rule_sets_the_nearest_not_newer_is_preferred(series, preferred):
+    """docs/drivers.md: the calibration prefers the newest measured generation not newer than the device (its
+    own when it is one), else the oldest: at, between, beyond and before the measured ones."""
+    from renderer.calibration.search import _nearest_measured
+
+    assert [r.series for r in rules.measured_rule_sets()] == [(22, 3), (25, 0), (26, 1)]
+    assert _nearest_measured(series).series == preferred

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -124,6 +125,10 @@ def test_info_reports_device_and_versions():
     info = json.loads(proc.stdout)
     assert "llvmpipe" in info["device"] and info["mesa_version"][0].isdigit()
     assert info["llvm_version"][0].isdigit() and info["sub_pixel_precision_bits"] == 8
+    # The whole upstream version of the device's own string (major.minor.patch), not a part of it.
+    upstream = re.search(r"Mesa ([\d.]+)", info["driver_info"]).group(1)
+    assert info["mesa_version"] == upstream and upstream.count(".") == 2, (info["mesa_version"], info["driver_info"])
+    assert re.search(r"LLVM ([\d.]+)", info["driver_info"]).group(1) == info["llvm_version"]
 
 
 def test_help_lists_the_commands():
@@ -138,3 +143,23 @@ def test_every_demo_scene_renders_through_the_cli(tmp_path):
         out = tmp_path / f"{scene.stem}.png"
         proc = run("render", scene, "-o", out, "--validation")
         assert proc.returncode == 0 and out.is_file(), proc.stderr
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
+@pytest.mark.parametrize("buffered", [True, False])
+@pytest.mark.parametrize("command", [("--version",), ("info",), ("info", "--json"), ("--help",), ("render", "--help"),
+                                     ("diff", "--help"), ()])
+def test_output_that_cannot_be_written_is_one_error_line(command, buffered):
+    """Bad output gets one clear error and a non-zero exit: stdout on a full disk, whatever the command
+    printed (its result, the help, the version, the usage of no command at all) and however Python buffers
+    stdout, both entry points."""
+    env = {k: v for k, v in os.environ.items() if k not in ("RENDERER_DEBUG", "PYTHONUNBUFFERED")}
+    if not buffered:
+        env["PYTHONUNBUFFERED"] = "1"
+    script = Path(sys.executable).with_name("renderer")
+    for entry in ([sys.executable, "-m", "renderer"], [str(script)]):
+        with open("/dev/full", "w") as full:
+            proc = subprocess.run([*entry, *command], stdout=full, stderr=subprocess.PIPE, text=True, env=env,
+                                  timeout=120)
+        assert (proc.returncode, proc.stderr) == (
+            2, "error: output: the disk is full (no space left on device); nothing was written\n"), (entry, command)

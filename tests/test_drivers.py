@@ -278,3 +278,20 @@ def test_each_rule_is_needed_and_right_on_this_driver(vulkan, rule):
     wrong = compare_backends(scene, vulkan, generation=flipped, linear_path=True)
     assert wrong["coverage_mismatches"] > 0 or wrong["max_level_difference"] > 0, \
         f"{rule} flipped still reproduces {own.name} here"
+
+
+@pytest.mark.parametrize("driver_info, mesa, llvm", [
+    ("Mesa 22.3.6 (LLVM 15.0.6)", "22.3.6", "15.0.6"),
+    ("Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)", "25.0.7", "15.0.6"),
+    ("Mesa 26.1.6-1~bpo13+1 (LLVM 19.1.7)", "26.1.6", "19.1.7"),
+    ("Mesa 26.2.0-devel (git-1a2b3c4d) (LLVM 20.1.0)", "26.2.0-devel", "20.1.0"),
+    ("Mesa 26.1.0-rc2 (LLVM 19.1.7)", "26.1.0-rc2", "19.1.7"),
+    ("Mesa 25.0 (LLVM 15)", "25.0", "15"),
+])
+def test_the_versions_are_read_whole_from_every_form_of_driver_info(driver_info, mesa, llvm):
+    """docs/drivers.md: `renderer info` prints the device's `driver_info` and `mesa_version` (the upstream
+    version, without the Debian revision; a development or release-candidate build keeps its suffix)."""
+    from renderer.environment import environment
+
+    env = environment({"driver_info": driver_info, "device": "llvmpipe (LLVM x, 256 bits)"})
+    assert (env["mesa_version"], env["llvm_version"]) == (mesa, llvm)

@@ -473,3 +473,27 @@ def test_report_template_places_every_case_s_figures_and_keeps_the_loop_cap():
     assert "\n\n\n" not in text and text.endswith("limit.\n")
     with open(ROOT / "docs" / "extremes.md") as f:
         assert "65,535 iterations" in f.read()  # the generated report carries it
+
+
+@pytest.mark.parametrize("shading", ["phong", "blinn", "gouraud", "flat"])
+@pytest.mark.parametrize("light", [{"type": "directional", "direction": [-0.4, -0.7, -0.6]},
+                                   {"type": "point", "position": [1.5, 2.0, 2.5]},
+                                   {"type": "point", "position": [-1.0, 0.5, 2.0], "attenuation": "inverse_square"}])
+def test_camera_relative_shading_is_the_same_picture_near_the_origin(vulkan, shading, light):
+    """docs/scene-format.md: camera_relative shades in eye-relative coordinates: every light, every built-in
+    shading model, the eye away from the origin on all three axes, two lights of each kind together too, the
+    same image as world-space shading within a level (float32 rounding of the two ways of composing)."""
+    from dataclasses import replace
+
+    from renderer.scene.builder import SceneBuilder
+
+    b = SceneBuilder().output(width=48, height=48)
+    b.camera(projection="perspective", eye=[0.7, 0.9, 3.2], target=[0.1, -0.1, 0], fov_y=45, near=0.5, far=20)
+    b.light(**light).light(type="point", position=[-2.0, 1.0, 1.0])
+    b.material(name="m", ambient=[0.05, 0.05, 0.05], diffuse=[0.6, 0.3, 0.2], specular=[0.6] * 3, shininess=24)
+    b.object(mesh="sphere", subdivisions=24, material="m", shading=shading)
+    scene = b.build()
+    world = vulkan.render(scene).image.astype(int)
+    relative = vulkan.render(replace(scene, render=replace(scene.render, camera_relative=True))).image.astype(int)
+    assert world[..., :3].std() > 10  # lit: the light's position and direction decide the picture
+    assert np.abs(relative - world).max() <= 1

@@ -65,3 +65,56 @@ def test_policy_is_applied_once_and_reported(monkeypatch):
     assert heap.keep_freed_memory() == {"policy": "default", "reason": "RENDERER_MALLOPT=0"}
     monkeypatch.setenv("RENDERER_MALLOPT", "1")
     assert heap.keep_freed_memory()["policy"] == "default"  # decided once per process
+
+
+# What glibc does with each threshold, read back from its own accounting (mallinfo2, glibc 2.33+): a block
+# just under the mmap threshold comes from an arena and one just over it is mapped (hblkhd); freed arena top
+# up to the trim threshold is kept (keepcost) and more is returned. Prints policy, then the four figures.
+_THRESHOLDS = textwrap.dedent("""
+    import ctypes, sys
+    from renderer.vulkan.heap import keep_freed_memory, MMAP_THRESHOLD, TRIM_THRESHOLD
+    class Info(ctypes.Structure):
+        _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks",
+                                                     "fsmblks", "uordblks", "fordblks", "keepcost")]
+    libc = ctypes.CDLL(None)
+    libc.mallinfo2.restype = Info
+    libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, (ctypes.c_size_t,)
+    libc.free.argtypes = (ctypes.c_void_p,)
+    print(keep_freed_memory()["policy"])
+    MiB = 1 << 20
+    def mapped_by(size):
+        before = libc.mallinfo2().hblkhd
+        block = libc.malloc(size)
+        grown = libc.mallinfo2().hblkhd - before
+        libc.free(block)
+        return grown
+    def kept_after_freeing(total):
+        blocks = [libc.malloc(4 * MiB) for _ in range(total // (4 * MiB))]
+        for b in reversed(blocks):
+            libc.free(b)
+        return libc.mallinfo2().keepcost
+    print(mapped_by(MMAP_THRESHOLD - MiB), mapped_by(MMAP_THRESHOLD + MiB),
+          kept_after_freeing(TRIM_THRESHOLD - 8 * MiB), kept_after_freeing(TRIM_THRESHOLD + 64 * MiB))
+""")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's allocator")
+def test_each_threshold_is_the_documented_one_as_glibc_applies_it():
+    """docs/performance.md: mmap threshold 32 MiB, trim threshold 128 MiB. Each figure is checked on both
+    sides of its threshold, so the two values swapped (or either another size) are seen."""
+    import os
+
+    from renderer.vulkan.heap import MMAP_THRESHOLD, TRIM_THRESHOLD
+
+    assert (MMAP_THRESHOLD, TRIM_THRESHOLD) == (32 << 20, 128 << 20)
+    env = dict(os.environ, RENDERER_MALLOPT="1")
+    for name in ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_TOP_PAD_", "GLIBC_TUNABLES"):
+        env.pop(name, None)
+    out = subprocess.run([sys.executable, "-c", _THRESHOLDS], env=env, capture_output=True, text=True,
+                         timeout=60, check=True).stdout.split()
+    policy, under_mmap, over_mmap, under_trim, over_trim = out[0], *map(int, out[1:])
+    assert policy == "kept"
+    assert under_mmap == 0, "a block under the mmap threshold was mapped, not taken from the arena"
+    assert over_mmap >= MMAP_THRESHOLD + (1 << 20), "a block over the mmap threshold came from the arena"
+    assert under_trim >= TRIM_THRESHOLD - (16 << 20), f"freed top under the trim threshold returned: {under_trim}"
+    assert over_trim < TRIM_THRESHOLD, f"freed top over the trim threshold kept: {over_trim}"

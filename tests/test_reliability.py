@@ -534,3 +534,53 @@ def test_a_shader_file_name_the_include_directive_cannot_spell_is_refused(tmp_pa
 def test_a_spec_with_values_python_cannot_convert_is_malformed_toml(tmp_path, value, wanted):
     with pytest.raises(InputError, match=rf"spec\.toml: malformed TOML: .*{wanted}"):
         load_spec(spec(tmp_path, f'[[jobs]]\nscene = "good.toml"\nset = {{ "output.width" = {value} }}\n'))
+
+
+def test_validation_hears_every_warning_and_error_of_the_layer():
+    """docs/cli.md: `--validation` runs with VK_LAYER_KHRONOS_validation and fails on any message. Messages of
+    each severity and type are sent through the layer's own messenger (vkSubmitDebugUtilsMessageEXT): the
+    warnings and errors of every type are recorded, in order; information and verbose chatter is not."""
+    import vulkan as vk
+
+    from renderer.vulkan.context import VulkanContext
+
+    severities = {"warning": vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT,
+                  "error": vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT,
+                  "info": vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_INFO_BIT_EXT,
+                  "verbose": vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_VERBOSE_BIT_EXT}
+    kinds = {"general": vk.VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT,
+             "validation": vk.VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT,
+             "performance": vk.VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT}
+    with VulkanContext(validation=True) as ctx:
+        before = list(ctx.messages)
+        submit = vk.vkGetInstanceProcAddr(ctx.instance, "vkSubmitDebugUtilsMessageEXT")
+        for severity, bit in severities.items():
+            for kind, type_bit in kinds.items():
+                data = vk.VkDebugUtilsMessengerCallbackDataEXT(pMessageIdName="renderer-test", messageIdNumber=0,
+                                                               pMessage=f"{severity} {kind}")
+                submit(ctx.instance, bit, type_bit, data)
+        heard = ctx.messages[len(before):]
+    assert heard == [f"{s} {k}" for s in ("warning", "error") for k in kinds]
+
+
+@pytest.mark.parametrize("named", ["tri.obj", "wood.png", "ramp.png", "m.frag", "w.vert", "m_twin.py"])
+def test_a_nul_byte_in_any_path_a_scene_names_is_one_error_at_its_key(tmp_path, capsys, named):
+    """A path TOML can spell with a NUL (`"tri\\u0000.obj"`) for every kind of file a scene reads: one error
+    line naming the scene's file, line and key, exit 2, no internal failure; from Python, an InputError."""
+    scene = every_kind_scene(tmp_path)
+    text = scene.read_text()
+    where = text.index(f'"{named}"')
+    key = text[:where].rsplit("\n", 1)[1].split("=")[0].strip()
+    scene.write_text(text[:where] + f'"{named[:2]}\\u0000{named[2:]}"' + text[where + len(named) + 2:])
+    line = text[:where].count("\n") + 1
+    code, _, err = run_cli(capsys, "render", scene, "-o", tmp_path / "out.png")
+    error = one_error_line(err)
+    assert code == 2 and error.startswith(f"error: {scene}:{line}: ") and "NUL" in error, err
+    assert f".{key}: " in error and not (tmp_path / "out.png").exists(), err
+    with pytest.raises(InputError, match="NUL"):
+        load_scene(scene)
+
+
+def test_a_nul_byte_in_the_scene_path_itself_is_an_input_error():
+    with pytest.raises(InputError, match="NUL"):
+        load_scene("scenes/sph\0ere.toml")

@@ -361,3 +361,41 @@ def test_compare_html_to_a_missing_directory_is_one_line_and_nothing_rendered(tm
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1 and "--html" in err and "does not exist" in err
     assert not out.parent.exists()
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("shape", [(64, 64), (40, 100), (100, 40), (24, 24), (10, 64), (64, 7), (1, 1)])
+def test_every_crop_is_a_whole_window_inside_the_image_holding_its_pixel(shape):
+    """A crop is CROP_SIZE square (the image's side where the image is smaller), inside the image, holding its
+    pixel, centered on it where the image allows: at every pixel, the corners and edges included."""
+    from renderer.reports.page import CROP_SIZE, crop_box
+
+    h, w = shape
+    sw, sh = min(CROP_SIZE, w), min(CROP_SIZE, h)
+    for y in range(h):
+        for x in range(w):
+            x0, y0, x1, y1 = crop_box(shape, x, y)
+            assert (x1 - x0, y1 - y0) == (sw, sh), (x, y)
+            assert 0 <= x0 <= x < x1 <= w and 0 <= y0 <= y < y1 <= h, (x, y)
+            centered = (x - sw // 2, y - sh // 2)
+            assert x0 == min(max(centered[0], 0), w - sw) and y0 == min(max(centered[1], 0), h - sh)
+            if sw // 2 <= x <= w - sw + sw // 2:
+                assert x0 == x - sw // 2  # away from the edges: centered
+
+
+@pytest.mark.unit
+def test_the_compare_page_crops_the_largest_differences_of_the_worst_list():
+    """docs/reports.md: compare --html shows crops of the worst pixels. The report's `worst` is the largest
+    first (docs/compare.md): the page takes its first MAX_CROPS spots in that order, leaving out one within
+    a crop of a spot already taken and one outside the image, whatever the list's length."""
+    from renderer.reports.compare_page import MAX_CROPS, worst_pixels
+
+    cause_map = np.zeros((64, 96), np.uint8)
+    places = [(5, 5), (40, 5), (80, 5), (7, 9), (5, 40), (40, 40), (200, 3), (80, 40), (20, 60), (60, 60),
+              (90, 60), (45, 25)]
+    worst = [{"x": x, "y": y, "stage": "color", "cause": "unknown", "diff": float(100 - i), "budget": 0.0}
+             for i, (x, y) in enumerate(places)]
+    chosen = worst_pixels({"worst": worst}, cause_map)
+    expected = [p for p in places if p not in ((7, 9), (200, 3))][:MAX_CROPS]
+    assert [(c["x"], c["y"]) for c in chosen] == expected
+    assert [c["diff"] for c in chosen] == sorted((c["diff"] for c in chosen), reverse=True)

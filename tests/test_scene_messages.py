@@ -446,3 +446,76 @@ def test_an_obj_line_of_the_wrong_count_is_refused_with_what_it_has(tmp_path, li
     (tmp_path / "m.obj").write_text(f"v 0 0 0\nv 1 0 0\nv 0 1 0\n{line}\nf 1 2 3\n")
     text = BASE.replace('mesh = "sphere"', 'mesh = "m.obj"')
     assert _message(text, tmp_path) == f"scene.toml:21: objects[0].mesh: mesh {tmp_path / 'm.obj'}:4: {words}"
+
+
+_TEXTURE = '\n[[textures]]\nname = "t"\n'
+_RAW_OBJECT = BASE.replace('mesh = "sphere"', 'vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]')
+_CAMERA_EYE = 'eye = [0, 0, 3]\ntarget = [0, 0, 0]\n'
+
+
+def _object_key(text: str) -> str:
+    return BASE.replace('material = "m"', f'material = "m"\n{text}')
+
+
+def _view(rows: str) -> str:
+    return BASE.replace(_CAMERA_EYE, f"view_from_world = {rows}\n")
+
+
+@pytest.mark.parametrize("text, message", [
+    (BASE + _TEXTURE + 'procedural = "checker"\n' + _TEXTURE + 'procedural = "checker"\n',
+     "scene.toml:29: textures[1].name: texture 't' is defined twice"),
+    (BASE + _TEXTURE, "scene.toml:24: textures[0]: a texture needs `file` (a PNG), `procedural` (one of checker) or "
+                      "`texels` (an array)"),
+    (BASE + _TEXTURE + 'texels = [[[0, 0, 0], [1, 1]]]\n',
+     "scene.toml:26: textures[0].texels: must be an (H, W, 3) or (H, W, 4) array of numbers"),
+    (BASE + _TEXTURE + 'texels = [[0, 0, 0], [1, 1, 1]]\n',
+     "scene.toml:26: textures[0].texels: must be an (H, W, 3) or (H, W, 4) array, not of shape (2, 3)"),
+    (BASE + _TEXTURE + 'texels = [[["a", "b", "c"]]]\n',
+     "scene.toml:26: textures[0].texels: must be an array of numbers, not of <U1"),
+    (BASE + _TEXTURE + 'texels = [[[0, 256, 0]]]\n',
+     "scene.toml:26: textures[0].texels: integer texels are from 0 to 255"),
+    (BASE + _TEXTURE + 'texels = [[[0, -1, 0]]]\n',
+     "scene.toml:26: textures[0].texels: integer texels are from 0 to 255"),
+    (BASE + _TEXTURE + 'texels = [[[0, 1.5, 0]]]\n',
+     "scene.toml:26: textures[0].texels: float texels are from 0 to 1 (integers: 0 to 255)"),
+    (_RAW_OBJECT.replace('material = "m"', 'material = "m"\nnormals = [[0, 0, 1], [0, 0, 1]]'),
+     "scene.toml:23: objects[0].normals: 2 normals for 3 vertices"),
+    (_object_key("transform = [{matrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]}]"),
+     "scene.toml:23: objects[0].transform[0].matrix: must be 4 rows of 4 numbers"),
+    (_object_key("transform = [{matrix = [[0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}]"),
+     "scene.toml:23: objects[0].transform[0].matrix: the upper 3x3 is singular (normals cannot be transformed)"),
+    (_object_key("transform = 3"), "scene.toml:23: objects[0].transform: must be an array, not an integer"),
+    (_view("[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -3]]"),
+     "scene.toml:7: camera.view_from_world: must be 4 rows of 4 numbers"),
+    (_view("[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -3], [0, 0, 1, 1]]"),
+     "scene.toml:7: camera.view_from_world: must be an affine map: its last row 0 0 0 1"),
+    (_view("[[0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -3], [0, 0, 0, 1]]"),
+     "scene.toml:7: camera.view_from_world: the upper 3x3 is singular (the eye's position cannot be found)"),
+    (_view("[[1, 0, 0, inf], [0, 1, 0, 0], [0, 0, 1, -3], [0, 0, 0, 1]]"),
+     "scene.toml:7: camera.view_from_world[0][3]: must be finite, got inf"),
+    (BASE.replace("[output]\nwidth = 64\nheight = 48\n", ""), "scene.toml: output: required table [output] is missing"),
+    (BASE[:BASE.index("[camera]")] + BASE[BASE.index("[[lights]]"):],
+     "scene.toml: camera: required table [camera] is missing"),
+    (BASE.replace("[output]\nwidth = 64\nheight = 48\n", "output = 3\n"),
+     "scene.toml:1: output: must be a table, not an integer"),
+    (BASE.replace('mesh = "sphere"', 'mesh = "a\\u0000b.obj"'), "scene.toml:21: objects[0].mesh: a path cannot hold a "
+                                                                 "NUL byte"),
+], ids=lambda value: value[:40] if isinstance(value, str) and not value.startswith("[") else None)
+def test_every_structural_refusal_of_the_loader_whole(text, message):
+    """The refusals a one-key edit of the record (test_scene_refusals.py) cannot reach: a second entry, a
+    table missing or given as a value, arrays of the wrong shape, kind or range in texels, normals, matrices
+    and view matrices, a path no file system can hold."""
+    assert _message(text) == message
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"output.width.x": 3}, "command line: output.width.x: this key holds a value, not a table"),
+    ({"camera.eye.0.x": 1}, "command line: camera.eye.0.x: this key holds a value, not a table"),
+    ({"output..width": 3}, "command line: --set output..width: not a key path"),
+    ({"": 3}, "command line: --set : not a key path"),
+    ({3: 3}, "command line: an override's key is a dotted key path string, not an integer"),
+])
+def test_an_override_of_a_path_that_cannot_be_set_is_refused_whole(overrides, message):
+    with pytest.raises(InputError) as info:
+        parse_scene(textwrap.dedent(BASE), "scene.toml", overrides=overrides)
+    assert str(info.value) == message

@@ -7,10 +7,7 @@ renders, images handed back stay valid.
 
 from __future__ import annotations
 
-import os
-import pty
 import re
-import subprocess
 import sys
 
 import numpy as np
@@ -18,7 +15,7 @@ import pytest
 
 from renderer.bench.cases import SMALL_SCENE
 from renderer.scene import parse_scene
-from tests.conftest import ROOT
+from tests.conftest import ROOT, stderr_on_a_terminal
 from tests.test_cli import run
 
 pytestmark = pytest.mark.unit  # the test tier (tests/conftest.py: every test has one)
@@ -115,26 +112,11 @@ def test_progress_bar_on_a_terminal_only_unless_asked(tmp_path):
     assert asked.returncode == 0 and "3/3" in asked.stderr and "frame/s" in asked.stderr
     assert run(*args, "--no-progress").stderr == ""
     # A pseudo-terminal nobody sized (0x0, as CI runners and `script` make) still shows the bar.
-    leader, follower = pty.openpty()
-    shown = b""
-    try:
-        on_tty = subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], stderr=follower,
-                                stdout=subprocess.DEVNULL, timeout=120)
-        os.close(follower)
-        while True:
-            try:
-                chunk = os.read(leader, 65536)
-            except OSError:  # EIO: the terminal's other end is closed and everything was read
-                break
-            if not chunk:
-                break
-            shown += chunk
-    finally:
-        os.close(leader)
-    assert on_tty.returncode == 0 and b"3/3" in shown and b"frame/s" in shown
+    code, shown = stderr_on_a_terminal([sys.executable, "-m", "renderer", *args])
+    assert code == 0 and "3/3" in shown and "frame/s" in shown
     # The bar itself, drawn as wide as a terminal that says nothing (80 columns): tqdm told 0 columns still
     # prints the counts, with no bar between them.
-    last = shown.decode().replace("\r\n", "").split("\r")[-1]
+    last = shown.replace("\r\n", "").split("\r")[-1]
     assert "| 3/3" in last and last.count("\u2588") >= 10 and len(last) == 80, repr(last)
 
 

@@ -26,7 +26,7 @@ import os
 M_TRIM_THRESHOLD = -1
 M_MMAP_THRESHOLD = -3
 
-MMAP_THRESHOLD = 32 * 1024 * 1024  # glibc's DEFAULT_MMAP_THRESHOLD_MAX on 64-bit: mallopt refuses more
+MMAP_THRESHOLD = 32 * 1024 * 1024  # glibc's DEFAULT_MMAP_THRESHOLD_MAX on 64-bit: where its sliding one stops
 TRIM_THRESHOLD = 128 * 1024 * 1024  # above a thread heap's 64 MiB: thread arenas are never trimmed
 
 _applied: dict | None = None
