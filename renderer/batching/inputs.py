@@ -102,26 +102,28 @@ class InputGatherer:
         return True
 
     def _add_includes(self, shader: str, files: dict, dirs: set):
-        """Every file an `#include` may resolve to: beside the including file, the user's shader, include dirs.
-        Shipping a candidate too many is harmless; glslang then picks the same one it picks on the client."""
-        pending = [shader]
+        """Every file an `#include` may resolve to, as glslang looks (renderer/files.py check_includes): beside
+        the including file and each file that included it (the user's shader among them), then the include
+        dirs. Shipping a candidate too many is harmless; glslang then picks the same one it picks on the client."""
+        pending = [(shader, ())]  # a file, and the folders of the files that included it, innermost first
         seen = set()
         while pending:
-            current = pending.pop()
-            if current in seen:
+            current, includers = pending.pop()
+            if (current, frozenset(includers)) in seen:
                 continue
-            seen.add(current)
+            seen.add((current, frozenset(includers)))
             digest = self._files.get(current)
             try:
                 text = self.store[digest].decode("utf-8", errors="replace")
             except KeyError:
                 continue
-            search = [os.path.dirname(current), os.path.dirname(shader)] + sorted(d for d in dirs)
+            chain = (os.path.dirname(current), *includers)
+            search = list(dict.fromkeys(chain)) + sorted(d for d in dirs)
             for name in _INCLUDE.findall(text):
                 for directory in search:
                     candidate = os.path.normpath(os.path.join(directory, name))
                     if self._add(candidate, files):
-                        pending.append(candidate)
+                        pending.append((candidate, chain))
 
 
 def _unreadable(job: Job) -> str:
