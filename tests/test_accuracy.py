@@ -298,3 +298,17 @@ def test_a_points_frame_time_leaves_out_the_first_submit(repeats):
     assert timing["device_samples"] == resubmits and len(submits) == repeats + 1
     assert timing["frame_ms"] == float(np.median(resubmits)) and timing["wall_ms"] == 10 * timing["frame_ms"]
     assert timing["first_frame_ms"] == 1000.0 and timing["image"] == repeats  # the last submit's image
+
+
+@pytest.mark.unit
+def test_the_filtering_table_puts_each_figure_in_its_column():
+    """docs/accuracy.md's filtering table: frame ms, RMSE and max over the whole image, RMSE and p99 over the
+    far floor, RMSE over the near floor; every figure of a point distinct, so each must be in its own cell."""
+    from renderer.accuracy import filtering
+
+    point = {"name": "linear", "frame_ms": 1.234, "error": {"rmse": 2.5, "max": 71.0, "p99": 33.0},
+             "error_far": {"rmse": 6.25, "max": 90.0, "p99": 41.0},
+             "error_near": {"rmse": 0.75, "max": 9.0, "p99": 3.0}}
+    lines = filtering.format_table({"points": [point]}).splitlines()
+    assert lines[0] == "| filtering | frame ms | RMSE | max | RMSE far | p99 far | RMSE near |"
+    assert lines[2] == "| linear | 1.23 | 2.50 | 71 | 6.25 | 41 | 0.75 |"

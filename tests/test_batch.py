@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from runseed import fresh_seeds
 
 from renderer.cli import main
 
@@ -340,6 +341,58 @@ def test_shipped_inputs_suffice_without_the_users_files(tmp_path, monkeypatch, c
             assert np.array_equal(read_png(png), expected)
         else:
             assert result["status"] == "error" and result["error"] == expected_lines[name]
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("seed", fresh_seeds("batch_include_graphs", 12, 0, 2**31))
+def test_every_file_an_include_resolves_to_is_shipped(tmp_path, seed):
+    """docs/batch.md: a job ships every file its shaders' `#include`s can resolve to. Include graphs made at
+    random (a fresh seed each run, printed): files in the shader's folder, in subfolders and in an include
+    folder, each `#include` naming its file from one of the places glslang looks (beside the includer, beside
+    any file that included it, an include folder): everything the renderer's own resolution reaches
+    (files.check_includes, as `renderer render` checks it) is in the job's bundle."""
+    import random
+
+    from renderer import files
+    from renderer.batching.inputs import InputGatherer
+    from renderer.batching.spec import load_spec
+
+    rng = random.Random(seed)
+    print(f"seed {seed}")
+    shaders, inc = tmp_path / "scenes" / "shaders", tmp_path / "inc"
+    folders = [shaders, shaders / "lib", shaders / "lib" / "sub", shaders / "other", inc, inc / "deep"]
+    for folder in folders:
+        folder.mkdir(parents=True, exist_ok=True)
+    names = [f"f{i}.glsl" for i in range(rng.randint(3, 7))]
+    placed = {name: rng.choice(folders[1:]) for name in names}  # each helper in one folder
+    body = {name: [] for name in ["main.frag", *names]}
+    where = {"main.frag": shaders, **placed}
+    chains = {"main.frag": [shaders]}  # the folders of a file and of the files that included it
+    order = ["main.frag"]
+    for name in names:  # each helper included by one file included before it (often the last: deep chains)
+        parent = rng.choice(order[-2:] if rng.random() < 0.7 else order)
+        looks = [*chains[parent], inc]  # beside the includer and its includers, then the include folder
+        base = rng.choice(looks)
+        body[parent].append(f'#include "{os.path.relpath(placed[name] / name, base)}"')
+        chains[name] = [placed[name], *chains[parent]]
+        order.append(name)
+    for name, lines in body.items():
+        guard = name.replace(".", "_").upper()
+        text = "\n".join(lines) + "\n"
+        if name == "main.frag":
+            text += "void main() { out_color = vec4(1.0); }\n"
+        else:
+            text = f"#ifndef {guard}\n#define {guard}\n{text}#endif\n"
+        (where[name] / name).write_text(text)
+    (tmp_path / "scenes" / "s.toml").write_text(SPHERE.replace("[[objects]]", '[shaders]\ninclude = ["../inc"]\n'
+                                                               "[[objects]]", 1) + 'fragment = "shaders/main.frag"\n')
+    (tmp_path / "spec.toml").write_text('[[jobs]]\nscene = "scenes/s.toml"\n')
+    resolved: set = set()
+    files.check_includes(shaders / "main.frag", [inc], resolved)
+    assert len(resolved) == len(names) + 1, "the generated includes all resolve where the renderer looks"
+    bundle = InputGatherer().bundle(load_spec(tmp_path / "spec.toml")[0])
+    shipped = {os.path.realpath(p) for p, _ in bundle.files}
+    assert resolved <= shipped, sorted(os.path.relpath(p, tmp_path) for p in resolved - shipped)
 
 
 def test_mesh_files_are_parsed_once_per_content(tmp_path):

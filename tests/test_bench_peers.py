@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import re
 import types
 from pathlib import Path
 
@@ -209,6 +210,10 @@ def test_targets_compare_measured_ratios():
     (1.04, [0.94, 1.35, 0.99, 1.00, 0.81, 1.04, 1.08], True),  # 1 inside the quartiles: within the spread
     (1.09, [1.05, 1.09, 1.12, 1.07, 1.10], False),  # every repetition slower: not noise
     (1.02, [1.02, 1.03], False),  # too few repetitions for quartiles: the median decides
+    # Seven repetitions: the 2nd and 6th order statistics (here 0.99 and 1.08), not quartiles interpolated
+    # between them and their neighbours (1.02 and 1.075): 1 is inside the first and outside the second.
+    (1.06, [1.20, 0.99, 1.06, 1.05, 1.07, 0.90, 1.08], True),
+    (1.06, [1.20, 1.01, 1.06, 1.05, 1.07, 0.90, 1.08], False),  # the 2nd order statistic above 1
 ])
 def test_single_draw_within_noise_is_computed_from_the_repetitions(median, per_rep, met):
     results = {"cases": [{"name": "phong100k", "peers": {"ours": {"status": "ok"}},
@@ -475,3 +480,37 @@ def test_a_whole_run_at_small_sizes_times_every_part_with_the_real_peers(monkeyp
     ours, moderngl = (results["cases"][0]["peers"][n]["rep_medians_ms"] for n in ("ours", "moderngl"))
     assert measured["measured"] == pytest.approx(float(np.median([a / b for a, b in zip(ours, moderngl,
                                                                                            strict=True)])), rel=2e-3)
+
+
+@pytest.mark.parametrize("quick", [False, True])
+def test_the_cases_are_the_documented_ones_and_their_titles_say_what_they_draw(quick):
+    """docs/performance.md: the main cases (the 100k Phong sphere with 1 and 16 lights, one triangle, the bunny
+    at 400x400), the triangle ladder and the resolution ladder (2048² and 4096² in a full run; --quick the
+    smaller points); every title's triangle count and size are the scene's own."""
+    built = cases.build_cases(quick)
+    groups = {g: [c.name for c in built if c.group == g] for g in ("main", "triangles", "pixels")}
+    assert groups["main"] == ["phong100k", "phong100k_16", "triangle", "bunny"]
+    assert groups["pixels"] == [f"pixels_{s}" for s in ((256, 512) if quick else (256, 512, 2048, 4096))]
+    assert len(groups["triangles"]) == (2 if quick else 3)
+    for case in built:
+        out = case.scene.output
+        triangles = sum(o.mesh.triangle_count for o in case.scene.objects)
+        size = re.search(r"(\d+)x(\d+)", case.title)
+        assert size and (int(size.group(1)), int(size.group(2))) == (out.width, out.height), case.title
+        if case.group == "triangles":
+            assert case.title == f"sphere, {triangles:,} triangles, 1024x1024" and case.x == triangles
+        if case.group == "pixels":
+            assert case.x == out.width * out.height and 99_000 < triangles < 100_000
+    assert [sum(o.mesh.triangle_count for o in c.scene.objects) for c in built[:3]] == [99_224, 99_224, 1]
+    assert len(built[1].scene.lights) == 16 and len(built[0].scene.lights) == 1
+
+
+def test_the_closed_mesh_case_is_the_documented_sphere_and_torus():
+    """docs/performance.md: a sphere (199,808 triangles) and a torus (65,536) at 1024², ours at cull = "auto"
+    and "none"."""
+    from renderer.bench import sequences
+
+    for cull in ("auto", "none"):
+        scene = sequences.closed_scene(cull)
+        assert [o.mesh.triangle_count for o in scene.objects] == [199_808, 65_536]
+        assert (scene.output.width, scene.output.height, scene.render.cull) == (1024, 1024, cull)

@@ -78,3 +78,22 @@ def test_the_plot_of_a_run_is_drawn(tmp_path):
 if __name__ == "__main__":
     RECORD.write_text(report.format_report(_run()) + "\n")
     print(f"wrote {RECORD}", file=sys.stderr)
+
+
+def test_bench_writes_the_json_and_the_plot_each_where_asked(tmp_path, monkeypatch, capsys):
+    """docs/cli.md: `renderer bench [--peers] ... [--json OUT.json] [--plot OUT.png]`: the run's figures as JSON
+    at the one, the plot at the other, the report on stdout (the run itself replaced by the recorded one)."""
+    import argparse
+
+    pytest.importorskip("matplotlib", reason="the bench extra")
+    from renderer.bench import cli, harness
+
+    run = _run()
+    monkeypatch.setattr(harness, "run_benchmark", lambda names, quick, log: run)
+    parser = argparse.ArgumentParser()
+    cli.add_parser(parser.add_subparsers(dest="command"))
+    out_json, out_png = tmp_path / "run.json", tmp_path / "run.png"
+    assert cli.run(parser.parse_args(["bench", "--peers", "--json", str(out_json), "--plot", str(out_png)])) == 0
+    assert json.loads(out_json.read_text()) == run
+    assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert report.format_report(run) in capsys.readouterr().out

@@ -184,3 +184,23 @@ def test_among_equally_exact_rule_sets_the_nearest_not_newer_is_preferred(series
 
     assert [r.series for r in rules.measured_rule_sets()] == [(22, 3), (25, 0), (26, 1)]
     assert _nearest_measured(series).series == preferred
+
+
+@pytest.mark.parametrize("options, seeds", [([], 2), (["--seeds", "1"], 1), (["--seeds", "3"], 3)])
+def test_calibrate_runs_two_seeds_per_case_unless_told(monkeypatch, capsys, options, seeds):
+    """docs/drivers.md: the measured figures are 2 seeds, 113 probes: `renderer calibrate` without --seeds
+    runs two scenes per case. The search itself is replaced: what is checked is what the command asks of it."""
+    from renderer.calibration import search
+    from renderer.cli import main
+
+    asked = []
+
+    def calibrate(renderer, seeds, scenes, progress):
+        asked.append((seeds, scenes))
+        raise RuntimeError("stopped here")
+
+    monkeypatch.setattr(search, "calibrate", calibrate)
+    monkeypatch.delenv("RENDERER_DEBUG", raising=False)
+    assert main(["calibrate", *options]) == 1
+    assert asked == [(seeds, [])]
+    assert "stopped here" in capsys.readouterr().err

@@ -163,3 +163,21 @@ def test_output_that_cannot_be_written_is_one_error_line(command, buffered):
                                   timeout=120)
         assert (proc.returncode, proc.stderr) == (
             2, "error: output: the disk is full (no space left on device); nothing was written\n"), (entry, command)
+
+
+@pytest.mark.parametrize("buffered", [True, False])
+@pytest.mark.parametrize("command", [("--version",), ("info",), ("info", "--json"), ("--help",)])
+def test_a_reader_gone_away_ends_the_command_quietly_with_141(command, buffered):
+    """docs/performance.md: a reader that went away (`renderer info | true`) is exit 141 and nothing said, as
+    other command-line tools end; here the pipe's read end is closed before the command writes."""
+    env = {k: v for k, v in os.environ.items() if k not in ("RENDERER_DEBUG", "PYTHONUNBUFFERED")}
+    if not buffered:
+        env["PYTHONUNBUFFERED"] = "1"
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run([sys.executable, "-m", "renderer", *command], stdout=write_end, stderr=subprocess.PIPE,
+                              text=True, env=env, timeout=120)
+    finally:
+        os.close(write_end)
+    assert (proc.returncode, proc.stderr) == (141, ""), command

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import secrets
 
 import numpy as np
@@ -497,3 +498,17 @@ def test_camera_relative_shading_is_the_same_picture_near_the_origin(vulkan, sha
     relative = vulkan.render(replace(scene, render=replace(scene.render, camera_relative=True))).image.astype(int)
     assert world[..., :3].std() > 10  # lit: the light's position and direction decide the picture
     assert np.abs(relative - world).max() <= 1
+
+
+def test_the_limits_case_tries_both_sides_of_the_image_and_every_non_finite_value(vulkan):
+    """docs/extremes.md: 1x1 renders the pixel-center sample; 16384 x 1 renders; 16385 is refused at load
+    naming output.width / output.height; NaN and Inf are refused at load with file:line:key."""
+    case = ex.case_limits(vulkan)
+    errors = {row["case"]: row["error"] for row in case.table if "error" in row}
+    for dim in ("width", "height"):
+        assert re.match(rf"big\.toml:\d+: output\.{dim}: ", errors[f"{dim} 16385"]), errors
+    assert set(errors) == {*ex.nan_inf_cases(), "width 16385", "height 16385"}
+    assert all(re.match(r"bad\.toml:\d+: \S", errors[k]) for k in ex.nan_inf_cases())
+    rows = {row["case"]: row for row in case.table}
+    assert rows["16384 x 1"]["vulkan px covered"] > 0 and rows["16384 x 1"]["coverage mismatches"] == 0
+    assert case.agree

@@ -584,3 +584,32 @@ def test_a_nul_byte_in_any_path_a_scene_names_is_one_error_at_its_key(tmp_path, 
 def test_a_nul_byte_in_the_scene_path_itself_is_an_input_error():
     with pytest.raises(InputError, match="NUL"):
         load_scene("scenes/sph\0ere.toml")
+
+
+def test_the_frames_fence_is_waited_for_in_50_ms_slices_up_to_the_limit(monkeypatch):
+    """docs/reliability.md: the frame's fence is waited for in 50 ms slices; at the limit the wait ends with
+    the timeout (the context abandoned, never waited for again). The device is replaced by one whose fence
+    never signals: every slice asks for 50 ms and the wait ends at the first slice past the limit."""
+    import types
+
+    from renderer import deadline
+    from renderer.vulkan import waits
+
+    clock = [0.0]
+    asked = []
+
+    def wait(device, count, fences, all_of, timeout_ns):
+        asked.append(timeout_ns)
+        clock[0] += timeout_ns / 1e9  # the slice sat out in full: the fence never signals
+        return waits.vk.VK_TIMEOUT
+
+    monkeypatch.setattr(waits, "vk", types.SimpleNamespace(lib=types.SimpleNamespace(vkWaitForFences=wait),
+                                                           ffi=waits.vk.ffi, VK_TRUE=waits.vk.VK_TRUE,
+                                                           VK_TIMEOUT=waits.vk.VK_TIMEOUT))
+    monkeypatch.setattr(waits.time, "monotonic", lambda: clock[0])
+    monkeypatch.setattr(waits, "_abandoned", [])
+    monkeypatch.setattr(deadline, "_timeout", 0.3)
+    ctx = types.SimpleNamespace(device=None, abandoned=False)
+    with pytest.raises(deadline.DeadlineExceeded, match=r"still running after 0\.3 s \(limit 0\.3 s"):
+        waits.wait_for_fence(ctx, None, fences=[None])
+    assert asked == [50_000_000] * 6 and ctx.abandoned and waits.abandoned()

@@ -338,3 +338,25 @@ def test_submit_into_a_reused_array(vulkan):
             frame.submit(out=np.zeros((2, 2, 4), np.uint8))
     finally:
         frame.destroy()
+
+
+@pytest.mark.analytic
+@pytest.mark.parametrize("colors", [False, True])
+def test_a_flat_shaded_triangle_is_one_color_under_a_near_point_light(backend, colors):
+    """docs/scene-format.md: flat shading is lit once per triangle, with the face normal at the provoking
+    (first) vertex. A point light just in front of a large triangle, with a highlight, would shade it with a
+    strong gradient per pixel or per vertex (vertex colors too, when the mesh has them): flat, every covered
+    pixel is one color, the one lit at the first vertex."""
+    b = (SceneBuilder().output(width=48, height=48, background=[0, 0, 0, 0])
+         .camera(projection="orthographic", eye=[0, 0, 3], target=[0, 0, 0], left=-1, right=1, bottom=-1, top=1,
+                 near=0.1, far=10)
+         .light(type="point", position=[0.6, 0.5, 0.4])
+         .material(name="m", ambient=[0.05, 0.05, 0.05], diffuse=[0.7, 0.4, 0.3], specular=[0.5] * 3, shininess=8))
+    vertex_colors = {"colors": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]} if colors else {}
+    b.object(vertices=[[-0.9, -0.9, 0], [0.9, -0.9, 0], [0, 0.9, 0]], normals=[[0, 0, 1], [0.5, 0, 0.87],
+                                                                               [0, 0.5, 0.87]],
+             material="m", shading="flat", **vertex_colors)
+    image = backend(b.build())
+    covered = image[..., 3] > 0
+    assert covered.sum() > 500
+    assert len(np.unique(image[covered].reshape(-1, 4), axis=0)) == 1

@@ -399,3 +399,27 @@ def test_the_compare_page_crops_the_largest_differences_of_the_worst_list():
     expected = [p for p in places if p not in ((7, 9), (200, 3))][:MAX_CROPS]
     assert [(c["x"], c["y"]) for c in chosen] == expected
     assert [c["diff"] for c in chosen] == sorted((c["diff"] for c in chosen), reverse=True)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("with_bad", [False, True])
+def test_the_diff_pages_crops_never_show_ignored_pixels(with_bad):
+    """docs/diff.md: when no pixel is bad, the report crops the largest differences within tolerance instead;
+    ignored pixels (--ignore, a mask) are judged by nothing, so no crop is taken for them, however large their
+    differences, with bad pixels and without."""
+    import types
+
+    from renderer.reports.diff_page import crop_spots
+
+    rng = np.random.default_rng(5)
+    diff = rng.uniform(0, 2, (80, 120))
+    ignored = np.zeros(diff.shape, bool)
+    ignored[10:30, 60:110] = True  # a timestamp overlay
+    diff[ignored] = 200.0
+    bad = np.zeros(diff.shape, bool)
+    if with_bad:
+        bad[70, 5] = bad[40, 40] = True
+        diff[70, 5], diff[40, 40] = 50.0, 60.0
+    spots = crop_spots(types.SimpleNamespace(diff=diff, bad=bad, ignored=ignored))
+    assert spots and not any(ignored[y, x] for x, y, _ in spots)
+    assert [(x, y) for x, y, is_bad in spots if is_bad] == ([(40, 40), (5, 70)] if with_bad else [])

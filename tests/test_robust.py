@@ -450,6 +450,31 @@ def test_stale_temporaries_of_killed_writers_are_removed(tmp_path):
     assert tempfiles.sweep(spv.parent, tempfiles.COMPILE_DIR, force=True) >= 1 and not spv.exists()
 
 
+def test_a_folder_holding_both_kinds_of_temporary_is_swept_for_each_kind(tmp_path, monkeypatch):
+    """docs/reliability.md: the first write into a folder (and the first compile of a process) removes this
+    machine's temporaries whose process no longer runs. One folder holding a dead compile folder and a dead
+    output temporary (the temp folder, where a compile ran before an output is written there): each kind is
+    swept once, the first sweep of one kind leaving the other's turn to come."""
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    host = tempfiles.HOST
+    output = tmp_path / f".o.png.renderer-{host}-{dead.pid}-0123abcd.tmp.png"
+    compiled = tmp_path / f"renderer-spv-{host}-{dead.pid}-abcd"
+    output.write_bytes(b"partial")
+    compiled.mkdir()
+    monkeypatch.setattr(tempfiles, "_swept", set())
+    for first, second, first_left, second_left in ((tempfiles.COMPILE_DIR, tempfiles.OUTPUT_TEMP, compiled, output),
+                                                   (tempfiles.OUTPUT_TEMP, tempfiles.COMPILE_DIR, output, compiled)):
+        if not output.exists():
+            output.write_bytes(b"partial")
+        if not compiled.exists():
+            compiled.mkdir()
+        tempfiles._swept.clear()
+        assert tempfiles.sweep(tmp_path, first) == 1 and not first_left.exists() and second_left.exists()
+        assert tempfiles.sweep(tmp_path, first) == 0  # once per process and kind
+        assert tempfiles.sweep(tmp_path, second) == 1 and not second_left.exists()
+
+
 def test_a_temporary_left_by_kill_9_is_removed_by_the_next_run(tmp_path):
     # A writer killed with SIGKILL in the middle of its write (it kills itself there: no timing games).
     killed = subprocess.run([sys.executable, "-c", f"""
