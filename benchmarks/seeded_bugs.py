@@ -1682,6 +1682,598 @@ _LISTED = [
         'return text if any(c in text for c in ".en") else text + ".0"',
         'return text if any(c in text for c in ".n") else text + ".0"',
         ("tests/test_scene_builder_contract.py", "tests/test_api.py", "tests/test_doc_claims_api.py")),
+    SET_START,
+    # doc: docs/drivers.md: "`renderer compare` chooses from the device it rendered on and prints it on its first
+    #      line, `reference rules: mesa-26.1 (lavapipe Mesa 26.1.6, driver mesa-26.1)`; the report's `environment`
+    #      has `reference_rules`."
+    Bug("mesa-version-no-patch",
+        "renderer info (and every compare report's environment, and compare's first line) gives mesa_version as "
+        "the major.minor alone: `22.3`, not `22.3.6` (`reference rules: mesa-22.3 (lavapipe Mesa 22.3, ...)`)",
+        "renderer/environment.py",
+        'mesa = re.search(r"Mesa (\\d+(?:\\.\\d+)*(?:-devel|-rc\\d+)?)", env["driver_info"])',
+        'mesa = re.search(r"Mesa (\\d+(?:\\.\\d+)?(?:-devel|-rc\\d+)?)", env["driver_info"])',
+        ("tests/test_drivers.py", "tests/test_cli_commands.py", "tests/test_compare.py")),
+    # doc: docs/performance.md: "When a context opens, glibc's mmap and trim thresholds are fixed
+    #      (renderer/vulkan/heap.py: mmap threshold 32 MiB, trim threshold 128 MiB; `RENDERER_MALLOPT=0` keeps
+    #      glibc's defaults)."
+    Bug("mallopt-values-swapped",
+        "the heap policy asks glibc for a 128 MiB mmap threshold and a 32 MiB trim threshold (the two values "
+        "swapped): glibc refuses the first, `renderer info` says heap `default` without RENDERER_MALLOPT=0, and "
+        "resubmitted whole draws fault their freed memory in again",
+        "renderer/vulkan/heap.py",
+        "if mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD) != 1 or mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD) != 1:",
+        "if mallopt(M_MMAP_THRESHOLD, TRIM_THRESHOLD) != 1 or mallopt(M_TRIM_THRESHOLD, MMAP_THRESHOLD) != 1:",
+        ("tests/test_heap.py", "tests/test_speed.py")),
+    # doc: docs/reliability.md: "lavapipe cannot interrupt a running shader; in a Python process that goes on
+    #      (the API), a timed-out renderer refuses further frames and must be replaced."
+    Bug("timeout-not-abandoned",
+        "from Python, after a frame timed out (renderer.deadline.set_timeout, a runaway shader), the same Session "
+        "renders again on the still-busy device instead of refusing with `cannot render again; open a new one`, "
+        "and closing it waits for the runaway shader (vkDeviceWaitIdle)",
+        "renderer/vulkan/waits.py",
+        "        ctx.abandoned = True  # KeyboardInterrupt or the deadline: the device is still busy, never wait "
+        "for it\n",
+        "",
+        ("tests/test_reliability.py", "tests/test_robust.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/shaders.md: "A fragment shader that never writes `out_color` compiles, but its pixels are
+    #      undefined; the renderer reads the SPIR-V and says so (exit 0, the image is written)"
+    Bug("out-color-component-writes-unseen",
+        "a custom fragment shader that writes out_color one component at a time (`out_color.rgb = c; out_color.a "
+        "= 1.0;` ends in a per-component store through OpAccessChain) gets `warning: ...: the fragment shader "
+        "never writes out_color` though it does",
+        "renderer/vulkan/reflect.py",
+        "_OP_ACCESS_CHAINS = (65, 66, 67)",
+        "_OP_ACCESS_CHAINS = (66, 67)",
+        ("tests/test_custom_shaders.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/performance.md: "`renderer` and `python -m renderer` turn cyclic garbage collection off first; once
+    #      the command's heavy modules are loaded, everything alive is frozen into the permanent generation and
+    #      collection turned back on."
+    Bug("collector-left-off",
+        "after `renderer` (or python -m renderer) has loaded its modules the cyclic garbage collector stays off for "
+        "the command's own work (gc.isenabled() is False once startup.started() ran): a long `renderer watch` "
+        "never frees its reference cycles",
+        "renderer/startup.py",
+        "        gc.freeze()\n        gc.enable()",
+        "        gc.freeze()",
+        ("tests/test_startup.py",)),
+    # doc: docs/drivers.md: "`renderer.parity.compare_backends` chooses the same way (or takes `generation=`)."
+    Bug("parity-generation-ignored",
+        "renderer.parity.compare_backends(scene, generation=rules.by_name('mesa-25.0')) on a Mesa 22.3 device runs "
+        "the reference under mesa-22.3's rules anyway (its result's `rules` is the device's): the given "
+        "generation is ignored",
+        "renderer/parity.py",
+        "        if generation is None:\n            generation = rules.for_renderer(renderer)",
+        "        generation = rules.for_renderer(renderer)",
+        ("tests/test_reference_parity.py", "tests/test_parity_scenes.py", "tests/test_drivers.py")),
+    # doc: docs/scene-format.md: "Unlit shows vertex colors, else the material's diffuse color." (docs/api.md:
+    #      "Vertex colors show with `shading="unlit"`.")
+    Bug("unlit-vertex-colors-dropped",
+        "an unlit object with vertex colors (api.md's trimesh box with colors [102, 102, 102, 255]) is drawn in "
+        "its material's diffuse color: image[32, 32] prints [204 204 204 255], not [102 102 102 255], on both "
+        "backends",
+        "renderer/interfaces.py",
+        'if shading == "gouraud" or (shading == "unlit" and vertex_colors):',
+        'if shading == "gouraud":',
+        ("tests/test_interfaces.py", "tests/test_api.py", "tests/test_doc_claims_api.py",
+         "tests/test_render_analytic.py")),
+    # doc: docs/accuracy.md: "Measured with `python -m renderer.accuracy.cli --filtering --json OUT.json --plot
+    #      docs/filtering.png` (renderer/accuracy/filtering.py; `--quick` is a 200 x 120 version)."
+    Bug("filtering-quick-ladder-config",
+        "python -m renderer.accuracy.cli --filtering --quick (and renderer bench --filtering --quick) fails with "
+        "an AttributeError traceback (the ladder's quick configuration, which has no far_from, is handed to the "
+        "filtering run); --filtering alone and --ladder --quick work",
+        "renderer/accuracy/cli.py",
+        "config = module.QUICK if args.quick else module.FULL",
+        "config = ladder.QUICK if args.quick else module.FULL",
+        ("tests/test_accuracy.py",)),
+    # doc: docs/performance.md: "`renderer bench --peers` also runs a sphere (199,808 triangles) and a torus
+    #      (65,536) at 1024², a 20-frame turntable in one process (...), ours with the default `cull = "auto"`
+    #      against ours with `"none"` and against moderngl drawing every triangle"
+    Bug("peers-refuse-cull-auto",
+        "renderer bench --peers gives moderngl and wgpu no timing in the closed-mesh case (`unsupported: peers draw "
+        "with cull = none (or auto) only`) and its closed-mesh target is NOT MEASURED: a scene with cull = \"auto\" "
+        "is refused by the peers",
+        "renderer/bench/base.py",
+        'if scene.render.cull not in ("none", "auto"):',
+        'if scene.render.cull != "none":',
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/performance.md: "Medians of 7 repetitions for the main cases, 5 for ladders."
+    Bug("ladder-reps-four",
+        "renderer bench --peers (full run) times the triangle and pixel ladder cases in 4 repetitions (their "
+        "rep_medians_ms have 4 entries, the line says `x 4 rep(s)`), not 5",
+        "renderer/bench/harness.py",
+        'ladder_reps = reps if case.group == "main" else max(3, reps - 2)',
+        'ladder_reps = reps if case.group == "main" else max(3, reps - 3)',
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/drivers.md: "It runs the reference on every probe under every combination of the rule switches
+    #      above (32), and keeps the combinations that reproduce every probe exactly: images, coverage and vertex
+    #      records, bit for bit."
+    Bug("probe-twin-wrong-component",
+        "renderer calibrate finds no combination on any driver, a measured one included (exit 1, `the closest ... "
+        "differs in: vertex: shader math (probe.vert: ...)`): the probe's twin takes dot(vec4(position, normal.x), "
+        "vec4(normal, position.z)) where probe.vert has position.y",
+        "renderer/calibration/probe_twin.py",
+        "n4 = np.concatenate([n, p[:, 1:2]], axis=1)",
+        "n4 = np.concatenate([n, p[:, 2:3]], axis=1)",
+        ("tests/test_calibration.py",)),
+    # doc: docs/cli.md: "| `RENDERER_CACHE_DIR` | the SPIR-V cache's folder (`~/.cache/renderer`); without it,
+    #      `$XDG_CACHE_HOME/renderer` when that is set |"
+    Bug("xdg-cache-no-subfolder",
+        "with XDG_CACHE_HOME=/x and no RENDERER_CACHE_DIR the SPIR-V cache and the calibrations are written "
+        "straight into /x (/x/KEY.spv, /x/calibrations), not into /x/renderer",
+        "renderer/cachedir.py",
+        'return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "renderer"',
+        'return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache" / "renderer"))',
+        ("tests/test_reliability.py", "tests/test_robust.py", "tests/test_doc_claims_reliability.py",
+         "tests/test_cli_contract.py")),
+    # doc: docs/performance.md: "After main returns: the atexit handlers, a flush of stdout and stderr, then
+    #      `os._exit`, skipping the module-by-module teardown; not when a non-daemon Python thread is still alive
+    #      or a flush fails (then the normal exit)."
+    # (Its first run edited the flush's old handler, `return` -> `pass`: the quick exit taken with status 0. The
+    # handler now says the failure itself and exits 2; the same bug there is its exit skipped.)
+    Bug("quick-exit-after-failed-flush",
+        "`renderer info > /dev/full` (stdout on a full disk, stdout buffered) exits 0: the failed flush of stdout "
+        "is said but the quick exit taken with the command's status, instead of exit 2",
+        "renderer/process.py",
+        "        os._exit(2)\n    except ValueError:",
+        "        pass\n    except ValueError:",
+        ("tests/test_startup.py", "tests/test_cli.py")),
+    # doc: docs/transparency.md: "**Depth**: tested as for every object (with `depth_test = true`), never written:
+    #      a transparent object hides nothing drawn after it."
+    Bug("transparent-writes-depth",
+        "a transparent object (opacity < 1 or blend = \"add\") writes the depth buffer on lavapipe: a transparent "
+        "object drawn after it and behind it is hidden, outputs=\"depth\" holds the glass, and renderer compare of "
+        "scenes/glass_sphere.toml is NOT EQUIVALENT (depth stage)",
+        "renderer/vulkan/pipelines.py",
+        "depthWriteEnable=vk.VK_FALSE if key.blend else vk.VK_TRUE",
+        "depthWriteEnable=vk.VK_TRUE",
+        ("tests/test_blend.py", "tests/test_compare.py", "tests/test_outputs.py")),
+    # doc: docs/reports.md: "then **crops of the largest differences**, bad pixels first: 24x24 pixels around
+    #      each, enlarged 8x nearest-neighbour, so a one-pixel edge of a sub-pixel camera nudge is an 8x8 block"
+    Bug("crop-past-right-edge",
+        "diff --html (and compare --html) of a 64x64 pair whose difference is 4 pixels from the right or bottom "
+        "edge shows a crop cut short (16x24 pixels, 128 px wide), not a 24x24 window moved inside the image",
+        "renderer/reports/page.py",
+        "x0 = min(max(x - sw // 2, 0), w - sw)",
+        "x0 = max(x - sw // 2, 0)",
+        ("tests/test_reports.py", "tests/test_imagediff.py")),
+    # doc: docs/api.md: "Each image is bit-identical to the image of that frame's scene written out and rendered
+    #      from scratch, and `renderer.compare(prepared)` judges an updated frame as any other."
+    Bug("camera-update-keeps-object-blocks",
+        "prepared.update(camera={\"eye\": ...}) then session.render(prepared) draws the objects where the previous "
+        "camera saw them (their blocks, clip_from_object included, are kept when only the camera changed); a "
+        "render --frames N --orbit D sequence does not turn",
+        "renderer/scene/prepared.py",
+        "            if scene.camera == before.camera and scene.output == before.output:",
+        "            if scene.output == before.output:",
+        ("tests/test_prepared.py", "tests/test_per_frame.py", "tests/test_api.py")),
+    # doc: docs/cli.md: "`batch`: see [batch.md](batch.md). A progress bar as `render --frames` has one (on a
+    #      terminal unless `--no-progress`, anywhere with `--progress`); Dask's own messages go to
+    #      `OUTDIR/dask.log`."
+    Bug("batch-progress-default-off",
+        "renderer batch SPEC -o OUT on a terminal shows no progress bar unless --progress is given (the option's "
+        "default is off, not `only on a terminal`)",
+        "renderer/batching/cli.py",
+        'p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,',
+        'p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=False,',
+        ("tests/test_batch.py", "tests/test_doc_claims_cli.py")),
+    # doc: docs/cli.md: "`bench`: `--peers` against moderngl and wgpu-py ([performance.md](performance.md)),
+    #      `--ladder` speed against accuracy, `--filtering` the texture filtering trade"
+    Bug("bench-peers-always",
+        "renderer bench without --peers times moderngl and wgpu-py too (and says `unavailable` where they are not "
+        "installed): the peers are run whether or not --peers is given",
+        "renderer/bench/cli.py",
+        'names = ["ours", *(PEER_NAMES if args.peers else ()), "reference"]',
+        'names = ["ours", *PEER_NAMES, "reference"]',
+        ("tests/test_bench_peers.py", "tests/test_cli_commands.py")),
+    # doc: docs/api.md: "The API is `renderer/api.py`; `import renderer` re-exports its names (`dir(renderer)`,
+    #      `help(renderer)`, `renderer.__all__`), and `renderer.__version__` is the installed package's version."
+    Bug("all-without-error-kinds",
+        "renderer.__all__ (and so `from renderer import *`, and dir(renderer) before first use) leaves out "
+        "InputTypeError and InputValueError, though renderer.InputValueError itself works",
+        "renderer/__init__.py",
+        '_EXPORTS.update(InputTypeError="renderer.errors", InputValueError="renderer.errors")\n'
+        '__all__ = list(_EXPORTS)',
+        '__all__ = list(_EXPORTS)\n'
+        '_EXPORTS.update(InputTypeError="renderer.errors", InputValueError="renderer.errors")',
+        ("tests/test_api.py", "tests/test_doc_claims_api.py", "tests/test_import_graph.py")),
+    # doc: docs/reports.md: "`renderer compare SCENE --html OUT.html`: EQUIVALENT / NOT EQUIVALENT, the
+    #      cause-colored image with its legend (pixels per cause), the per-stage table, ..., crops (8x) of the worst
+    #      pixels, the figures, the environment."
+    Bug("compare-crops-smallest",
+        "renderer compare --html of a NOT EQUIVALENT scene with more than 6 listed differences crops the 6 "
+        "smallest of the report's `worst` list (the last ones), not the largest",
+        "renderer/reports/compare_page.py",
+        "        for item in worst:",
+        "        for item in reversed(worst):",
+        ("tests/test_reports.py", "tests/test_compare.py")),
+    # doc: docs/accuracy.md: "**frame ms**: median of lavapipe's timestamps over 24 resubmits of a recorded frame
+    #      (first submit, which JIT-compiles the shaders, discarded), pooled over 3 sweeps of the whole ladder"
+    Bug("ladder-first-submit-kept",
+        "bench --ladder (and --filtering) pools each point's first submit, which pays LLVM's shader compile, into "
+        "its frame times: device_samples has repeats + 1 entries, the first the JIT frame",
+        "renderer/accuracy/ladder.py",
+        "device, wall = [], []",
+        'device, wall = [first.stats["device_ms"]], [first.stats["submit_ms"]]',
+        ("tests/test_accuracy.py",)),
+    # doc: docs/accuracy.md: "**Regions**: *far* is the floor more than 12 units ahead, where a pixel is taller
+    #      than a square (4,800 pixels); *near* the floor within 3 units, where a square is 13 or more pixels
+    #      tall (29,200 pixels)."
+    Bug("filtering-far-from-near",
+        "bench --filtering's far region starts 3 units ahead (near_until), not 12: config.far_pixels counts "
+        "most of the floor and the `RMSE far` / `p99 far` columns come out lower",
+        "renderer/accuracy/filtering.py",
+        "far = floor & (distance >= config.far_from)",
+        "far = floor & (distance >= config.near_until)",
+        ("tests/test_accuracy.py",)),
+    # doc: docs/cli.md: "`--validation` runs with VK_LAYER_KHRONOS_validation and fails on any message."
+    Bug("validation-warnings-unheard",
+        "render --validation (and batch --validation, the suite's validation switch) records only the layer's "
+        "errors: a validation warning is not a message and the render succeeds",
+        "renderer/vulkan/context.py",
+        "messageSeverity=vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT\n"
+        "                | vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT,",
+        "messageSeverity=vk.VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT,",
+        ("tests/test_reliability.py", "tests/test_cli.py")),
+    # doc: docs/scene-format.md: "| `camera_relative` | shade in eye-relative coordinates composed in float64 on
+    #      the host (far from the origin); custom shaders then see world_position relative to the eye | `false` |"
+    Bug("camera-relative-point-light",
+        "with camera_relative = true a point light is placed at its world position in the eye-relative shading "
+        "space (the eye's offset not subtracted): a scene near the origin lit by a point light renders otherwise "
+        "than with camera_relative = false, on both backends",
+        "renderer/layouts.py",
+        'block["light_vector"][0, i] = (*(np.asarray(light.position, dtype=np.float64) - origin), 1.0)',
+        'block["light_vector"][0, i] = (*np.asarray(light.position, dtype=np.float64), 1.0)',
+        ("tests/test_layouts.py", "tests/test_analytic_lighting.py", "tests/test_extremes.py")),
+    # doc: docs/performance.md: "The harness prints the load average at its start and end."
+    Bug("bench-load-end-is-start",
+        "renderer bench's report heads its run `load average 0.6 at the start, 0.6 at the end`: the figure given "
+        "for the end is the start's load average",
+        "renderer/bench/report.py",
+        "+ (f\", {m['load_end']} at the end\" if \"load_end\" in m else \"\")",
+        "+ (f\", {m['load_start']} at the end\" if \"load_end\" in m else \"\")",
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/performance.md: "Each repetition times a few frames of every peer (enough to fill ~0.4 s), the
+    #      order rotating each repetition; the ratio ours/peer is taken per repetition and its median printed."
+    Bug("ratio-peer-over-ours",
+        "renderer bench prints each ratio and its per-repetition figures as peer/ours (2.0 where ours is twice as "
+        "fast, 0.5 expected), while ratio_of_medians stays ours/peer",
+        "renderer/bench/checks.py",
+        "per_rep = [a / b for a, b in zip(ours, theirs, strict=False) if b > 0]",
+        "per_rep = [b / a for a, b in zip(ours, theirs, strict=False) if b > 0]",
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/textures.md: "The filter names the mip mode too: `filter = \"nearest\"` takes the nearest level
+    #      (VK_SAMPLER_MIPMAP_MODE_NEAREST), `\"linear\"` blends bilinear samples of two levels
+    #      (VK_SAMPLER_MIPMAP_MODE_LINEAR: trilinear)."
+    Bug("nearest-mip-blended",
+        "a texture with filter = \"nearest\" and mipmaps = true blends two mip levels on lavapipe (nearest texels, "
+        "linear mip mode): renderer compare of such a scene is NOT EQUIVALENT in the color stage",
+        "renderer/vulkan/textures.py",
+        'MIPMAP_MODES = {"nearest": vk.VK_SAMPLER_MIPMAP_MODE_NEAREST,',
+        'MIPMAP_MODES = {"nearest": vk.VK_SAMPLER_MIPMAP_MODE_LINEAR,',
+        ("tests/test_mipmaps.py", "tests/test_textures.py", "tests/test_samplers.py")),
+    # doc: docs/transparency.md: "An object's distance is the view-space depth of its bounding sphere's centre (the
+    #      centre of its vertices' bounding box, through its transform): -z in view space, or z for the `screen`
+    #      projection."
+    Bug("transparent-depth-untransformed",
+        "two transparent spheres of the same mesh placed by their transforms at different depths are drawn in "
+        "scene order (`--explain`: draw order: 0, 1, the nearer first), not back to front: each one's depth is "
+        "its mesh's centre taken without its transform",
+        "renderer/scene/variant.py",
+        "view = view_from_world @ scene.objects[i].world_from_object @ np.append(centre, 1.0)",
+        "view = view_from_world @ np.append(centre, 1.0)",
+        ("tests/test_blend.py", "tests/test_explain_record.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/drivers.md: "A combination is out at its first differing probe, and the one nearest the newest
+    #      measured generation not newer than the driver is tried first."
+    Bug("calibrate-prefers-older",
+        "renderer calibrate on Mesa 25.0 prefers mesa-22.3's switches (the record's `preferred` is mesa-22.3, the "
+        "line ends `the one nearest mesa-22.3 is recorded`): a generation equal to the driver's is not taken as "
+        "`not newer`",
+        "renderer/calibration/search.py",
+        "older = [r for r in rules.measured_rule_sets() if r.series <= series]",
+        "older = [r for r in rules.measured_rule_sets() if r.series < series]",
+        ("tests/test_calibration.py",)),
+    # doc: docs/api.md: "Every `InputError` raised is also Python's own kind: `InputTypeError` (a `TypeError`: a
+    #      value of the wrong type, an unknown key or keyword argument) or `InputValueError` (a `ValueError`: a
+    #      value out of range or not one of the choices)."
+    Bug("unknown-keyword-value-error",
+        "renderer.render(scene, wdith=64) (and prepare, Session.render, PreparedScene.update with a misspelt "
+        "keyword) raises InputValueError, a ValueError: `except TypeError` no longer catches an unknown keyword",
+        "renderer/errors.py",
+        "                              python=TypeError)",
+        "                              python=ValueError)",
+        ("tests/test_api.py", "tests/test_doc_claims_api.py", "tests/test_python_user.py")),
+    SET_START,
+    # doc: docs/reports.md: "each crop flips between A and B (button, a click on the crop, or the F key)"
+    Bug("flip-key-shift-only",
+        "on a diff, golden or compare HTML page, pressing f does nothing: only Shift+F (the key 'F') flips "
+        "A and B; the button and a click on a crop still flip",
+        "renderer/reports/page.py",
+        "(e.key==='f'||e.key==='F')",
+        "(e.key==='F')",
+        ("tests/test_reports.py",)),
+    # doc: docs/reliability.md: "The frame's fence is waited for in 50 ms slices; at the limit, or on
+    #      Ctrl-C, the process prints one line and ends at once (`os._exit`: lavapipe's threads end with it;
+    #      no `vkDeviceWaitIdle` sitting out the shader), exit 2 for the timeout, 130 for Ctrl-C."
+    Bug("fence-slice-half-second",
+        "render --timeout 1 of a runaway shader exits about 1.5 s into the frame, not 1.0-1.1 s, and "
+        "Ctrl-C during a long frame takes up to half a second to end it: the fence is waited for in 500 ms "
+        "slices",
+        "renderer/vulkan/waits.py",
+        "SLICE_NS = 50_000_000  #",
+        "SLICE_NS = 500_000_000  #",
+        ("tests/test_robust.py", "tests/test_reliability.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/shaders.md: "A fragment shader that never writes `out_color` compiles, but its pixels are
+    #      undefined; the renderer reads the SPIR-V and says so (exit 0, the image is written)"
+    Bug("out-color-warning-never",
+        "a custom fragment shader that never writes out_color renders its transparent black pixels without "
+        "any `warning: ...: the fragment shader never writes out_color` line (the check looks for the name "
+        "among the Input variables, where it never is)",
+        "renderer/vulkan/reflect.py",
+        "_STORAGE_OUTPUT = 3",
+        "_STORAGE_OUTPUT = 1",
+        ("tests/test_custom_shaders.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/transparency.md: "The painter's algorithm, per object: first the opaque objects in scene
+    #      order, then the transparent ones from the farthest to the nearest."
+    Bug("vulkan-draw-order-ignored",
+        "on lavapipe every object is drawn in scene order, whatever --explain's `draw order:` says: a "
+        "glass sphere listed before the cube behind it is overwritten by the cube, two overlapping "
+        "transparent quads blend differently in the two scene orders, and renderer compare finds such "
+        "scenes NOT EQUIVALENT",
+        "renderer/vulkan/backend.py",
+        "for index in self.key.order or range(len(self.draws)):",
+        "for index in range(len(self.draws)):",
+        ("tests/test_blend.py", "tests/test_flush_pieces.py")),
+    # doc: docs/extremes.md: "a vertex exactly on a clip plane is kept; depth exactly 1.0 fails LESS against
+    #      the 1.0 clear"
+    Bug("depth-less-or-equal",
+        "the depth test passes equal depths (LESS_OR_EQUAL): a screen-space triangle at z = 1 is drawn "
+        "over the 1.0 clear, and of two coplanar surfaces the one drawn last shows instead of the first",
+        "renderer/vulkan/pipelines.py",
+        "else vk.VK_COMPARE_OP_LESS)",
+        "else vk.VK_COMPARE_OP_LESS_OR_EQUAL)",
+        ("tests/test_render_analytic.py", "tests/test_extremes.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/architecture.md: "SPIR-V is cached on disk (...) by the main source, the defines, the
+    #      include path and the compiler, each entry recording the files the compile read (glslang's
+    #      depfile) with their hashes, re-checked on use"
+    Bug("spirv-deps-unchecked",
+        "after editing a file a custom shader #includes (or the shader file itself), renderer render draws "
+        "the old shader again: the cached SPIR-V is used without re-checking the hashes of the files its "
+        "compile read (renderer watch does not show the fix either)",
+        "renderer/vulkan/spirv.py",
+        "        if any(_digest(Path(path)) != digest for path, digest in deps):\n            return None\n",
+        "",
+        ("tests/test_custom_shaders.py", "tests/test_robust.py")),
+    # doc: docs/culling.md: "every connected part encloses a volume of the same sign; a part wound against
+    #      the others, or a flat closed sheet (no volume), counts as not closed"
+    Bug("closed-parts-any-sign",
+        'an object of two closed parts, one of them wound inside out, counts as closed: cull = "auto" '
+        "culls its back faces (--explain: `cull=back (auto: closed, seen from outside)`), and the inverted "
+        "part shows its inside",
+        "renderer/scene/geometry.py",
+        "    if (volume > 0).all():\n",
+        "    if (volume > 0).any():\n",
+        ("tests/test_visibility.py", "tests/test_scene_preparation.py")),
+    # doc: docs/diff.md: "Two tolerances, both checked **both ways** — A's pixel against B's neighbourhood
+    #      and B's pixel against A's — so that something that vanished from B, or appeared in it, still
+    #      fails"
+    Bug("shift-range-one-way",
+        "renderer diff A.png B.png --shift 1 passes (exit 0) when B has a dot or thin line that A has "
+        "nowhere near (8- and 16-bit images): only A's pixels are held against B's window ranges",
+        "renderer/imagediff/shift.py",
+        "for v, other in ((x, y), (y, x)):",
+        "for v, other in ((x, y),):",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/performance.md: "\"Within noise\" is computed by the harness: the median ratio at most 1, or
+    #      1 inside the per-repetition quartiles (for 7 repetitions the 2nd and 6th order statistics: the
+    #      87.5% sign-test confidence interval of the median)."
+    Bug("noise-quartiles-inclusive",
+        "renderer bench --peers's `within noise` target uses interpolated quartiles (between the 2nd and "
+        "3rd, and the 5th and 6th of the 7 per-repetition ratios), so its note and its MET / NOT MET "
+        "verdict differ from the 2nd and 6th order statistics",
+        "renderer/bench/harness.py",
+        "statistics.quantiles(per_rep, n=4)",
+        'statistics.quantiles(per_rep, n=4, method="inclusive")',
+        ("tests/test_bench_peers.py", "tests/test_bench_report.py")),
+    # doc: docs/api.md: "`renderer.batch` is `renderer batch` ([batch.md](batch.md)): `spec_or_jobs` is a
+    #      SPEC file's path or a list of job tables"
+    Bug("batch-export-module",
+        "renderer.batch(...) raises AttributeError (module 'renderer.batching' has no attribute 'batch'): "
+        "the name is looked up in the package, not in renderer.batching.python",
+        "renderer/__init__.py",
+        '"batch": "renderer.batching.python",',
+        '"batch": "renderer.batching",',
+        ("tests/test_api.py", "tests/test_batch.py", "tests/test_doc_claims_api.py")),
+    # doc: docs/scene-format.md: "Gouraud evaluates this per vertex and interpolates the color; Phong and
+    #      Blinn per fragment with the interpolated normal renormalized; flat once per triangle, with the
+    #      face normal at the provoking (first) vertex."
+    Bug("flat-colors-interpolated",
+        'shading = "flat" interpolates the three vertex colors across each triangle: under a point light '
+        "or with a specular term a flat-shaded face shows a gradient instead of one color",
+        "renderer/interfaces.py",
+        '        return (), ("vertex_color",)\n',
+        '        return ("vertex_color",), ()\n',
+        ("tests/test_interfaces.py", "tests/test_analytic_lighting.py", "tests/test_render_analytic.py")),
+    # doc: docs/accuracy.md: "`*` marks the Pareto front over all points (frame ms against whole-image
+    #      RMSE)."
+    Bug("pareto-strict-both",
+        "bench --ladder marks points as Pareto (`*`) that another point beats on time at an equal RMSE "
+        "(the fp64 rows, whose error is fp32's to the digit): a point counts as dominated only when beaten "
+        "on both",
+        "renderer/accuracy/ladder.py",
+        "(cj < ci or ej < ei)",
+        "(cj < ci and ej < ei)",
+        ("tests/test_accuracy.py",)),
+    # doc: docs/performance.md: "the ratio ours/peer is taken per repetition and its median printed."
+    Bug("case-ratio-of-medians",
+        "renderer bench --peers prints, for each case, the ratio of the two medians as the ours/peer "
+        "figure beside the per-repetition ratios, not the median of those per-repetition ratios",
+        "renderer/bench/report.py",
+        'extra = f"  {r[\'median\']:.3f}      (',
+        'extra = f"  {r[\'ratio_of_medians\']:.3f}      (',
+        ("tests/test_bench_report.py",)),
+    # doc: docs/performance.md: "A full run takes a few minutes on 2 cores (`--quick`: fewer repetitions);
+    #      `--json OUT.json` keeps every sample, `--plot OUT.png` draws the ladders and ratios."
+    Bug("bench-json-plot-swapped",
+        "renderer bench --json OUT.json writes no JSON: the run ends trying to draw the plot into OUT.json "
+        "(and --plot OUT.png writes the figures as JSON text into OUT.png)",
+        "renderer/bench/cli.py",
+        "write_bench_outputs(results, args.json, args.plot, report.plot",
+        "write_bench_outputs(results, args.plot, args.json, report.plot",
+        ("tests/test_bench_report.py", "tests/test_cli_commands.py")),
+    # doc: docs/accuracy.md: "nearest and bilinear filtering read one or four texels of level 0 for a pixel
+    #      that covers many squares, so the far floor is moire (RMSE 89 to 94 levels, p99 175 to 180)"
+    Bug("p99-far-whole-image",
+        "bench --filtering's table gives the whole image's p99 in its `p99 far` column, not the far floor's",
+        "renderer/accuracy/filtering.py",
+        'f"{f[\'p99\']:.0f} | {n[\'rmse\']:.2f} |"',
+        'f"{e[\'p99\']:.0f} | {n[\'rmse\']:.2f} |"',
+        ("tests/test_accuracy.py",)),
+    # doc: docs/performance.md: "`renderer bench --peers` also runs a sphere (199,808 triangles) and a torus
+    #      (65,536) at 1024², a 20-frame turntable in one process"
+    Bug("closed-torus-half",
+        "renderer bench --peers's closed-mesh case draws a torus of 16,384 triangles (64 subdivisions), "
+        "not 65,536: its heading reads `sphere + torus (216,192 triangles)`",
+        "renderer/bench/sequences.py",
+        "minor_radius=0.3, subdivisions=128,",
+        "minor_radius=0.3, subdivisions=64,",
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/performance.md: "**Pixel-heavy frames** (16 lights; 2048², 4096²) are fragment-shader bound
+    #      and equal within noise; at 4096² the numpy copy of the 64 MB image out of the mapped target costs
+    #      ~10 ms per frame into a reused array."
+    Bug("pixel-ladder-no-4096",
+        "a full renderer bench --peers run stops the resolution ladder at 2048x2048: no `100k sphere at "
+        "4096x4096` case, row or plot point",
+        "renderer/bench/cases.py",
+        "(256, 512, 2048, 4096)",
+        "(256, 512, 2048)",
+        ("tests/test_bench_peers.py", "tests/test_bench_report.py")),
+    # doc: docs/batch.md: "every file their `#include`s can resolve to (beside the including file, beside
+    #      the user's shader, in the `[shaders] include` directories; all candidates are shipped, so glslang
+    #      picks the same one as on the client)"
+    # (Its first run edited the search list as it was, `[dirname(current), dirname(shader)]`; the search now
+    # also looks beside each file that included the current one, and the same bug there is this edit.)
+    Bug("include-beside-includer-unshipped",
+        "a batch job whose shader includes lib/helper.glsl, which includes common.glsl beside it, fails on "
+        "the worker (common.glsl not found) though renderer render draws it: an include is looked for "
+        "beside the user's shader and in the include folders only, not beside the file that includes it",
+        "renderer/batching/inputs.py",
+        "search = list(dict.fromkeys(chain)) + sorted(d for d in dirs)",
+        "search = [os.path.dirname(shader)] + sorted(d for d in dirs)",
+        ("tests/test_batch.py",)),
+    # doc: README.md: "Bad input of any kind is one line naming file, line and key, exit code 2, and nothing
+    #      is written:"
+    Bug("key-line-without-table",
+        "an error in a key of a table (materials[0].shininess = -4 on line 31) names the line of the "
+        "table's header (`[[materials]]`), not the key's own line: keys are recorded without their table",
+        "renderer/scene/locate.py",
+        "value_owner = table + _split_dotted(key.group(1))",
+        "value_owner = _split_dotted(key.group(1))",
+        ("tests/test_key_lines.py", "tests/test_scene_messages.py", "tests/test_doc_claims_scene.py")),
+    # doc: docs/performance.md: "A flush that fails ends the process too: stdout that cannot be written
+    #      (`renderer info > /dev/full`) is one `error: output: ...` line and exit 2, a reader that went
+    #      away exit 141."
+    Bug("broken-pipe-exit-1",
+        "renderer info | true (a reader that went away before the output was flushed) exits 1, as an "
+        "internal failure, not 141",
+        "renderer/process.py",
+        "os._exit(141)",
+        "os._exit(1)",
+        ("tests/test_startup.py", "tests/test_robust.py", "tests/test_cli_contract.py",
+         "tests/test_cli.py")),
+    # doc: docs/scene-format.md: "`L = ambient + sum (diffuse * max(n.l, 0) + specular * s) * color *
+    #      intensity * att`"
+    Bug("light-intensity-dropped",
+        "a light's intensity is ignored: intensity = 2 (or --set lights.key.intensity=0.2) renders as 1",
+        "renderer/layouts.py",
+        "radiance = np.asarray(light.color, dtype=np.float64) * light.intensity",
+        "radiance = np.asarray(light.color, dtype=np.float64)",
+        ("tests/test_layouts.py", "tests/test_analytic_lighting.py", "tests/test_render_analytic.py")),
+    # doc: docs/performance.md: "`renderer bench --peers` renders the same scenes with this project, with
+    #      **moderngl** (...) and with **wgpu-py** (wgpu-native on its Vulkan backend, pinned to lavapipe by
+    #      `VK_ICD_FILENAMES`), in one process, and prints medians and the ratios **ours/peer**"
+    Bug("peers-without-wgpu",
+        "renderer bench --peers times moderngl alone: wgpu-py (installed) gets no row, no ours/wgpu ratio "
+        "and no whole-process start, and the `ours/wgpu` target says NOT MEASURED",
+        "renderer/bench/peers.py",
+        'PEER_NAMES = ("moderngl", "wgpu")',
+        'PEER_NAMES = ("moderngl",)',
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/scene-format.md: "`{rotate = {axis = [x, y, z], degrees = d}}` (or `{rotate = [[x, y, z],
+    #      d]}`)"
+    Bug("rotate-degrees-as-radians",
+        "a rotate step of 60 degrees turns the object by 60 radians (about 198 degrees); multiples of 90 "
+        "degrees still turn right",
+        "renderer/scene/transforms.py",
+        "    r = math.radians(d)\n",
+        "    r = d\n",
+        ("tests/test_transforms.py", "tests/test_render_analytic.py")),
+    # doc: docs/cli.md: "**Precision.** `[render] precision` (or `--precision`) picks the built-in shaders'
+    #      arithmetic type: `fp32`; `fp64` (`double` throughout, except `pow`, which GLSL has only in
+    #      float32); ..."
+    Bug("fp64-not-offered",
+        'renderer render SCENE --precision fp64 (or precision = "fp64") is refused on lavapipe, which has '
+        "shaderFloat64: `render.precision: this device has no fp64 shader arithmetic (it has fp32, fp16)`",
+        "renderer/vulkan/context.py",
+        '("fp64",) if available.shaderFloat64 else ())',
+        "())",
+        ("tests/test_drivers.py", "tests/test_render_analytic.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/diff.md: "bytes follow IEND (`damaged PNG: 9 bytes of trailing data after IEND`);"
+    Bug("png-trailing-data-accepted",
+        "renderer diff of a PNG with bytes appended after its IEND chunk compares it (exit 0 or 1) instead "
+        "of exit 2 with `damaged PNG: N bytes of trailing data after IEND`",
+        "renderer/imagediff/io.py",
+        "    if pos != len(data):\n",
+        "    if pos > len(data):\n",
+        ("tests/test_imagediff.py", "tests/test_imagediff_ci.py", "tests/test_doc_claims_diff.py")),
+    # doc: docs/diff.md: "When no pixel is bad, the report crops the largest differences within tolerance
+    #      instead."
+    Bug("crops-in-ignored-rectangle",
+        "diff --ignore X,Y,W,H --html of a pair with no bad pixel crops the differences inside the ignored "
+        "rectangle (a timestamp overlay), which are not judged and in no statistic",
+        "renderer/reports/diff_page.py",
+        "np.where(bad | ignored, 0.0, diff)",
+        "np.where(bad, 0.0, diff)",
+        ("tests/test_reports.py", "tests/test_imagediff.py")),
+    # doc: docs/scene-format.md: "| `material` | a material's name | a matte grey (ambient 0.1, diffuse 0.8)
+    #      |"
+    Bug("default-material-no-ambient",
+        "an object that names no material has no ambient term: its side turned away from the lights "
+        "renders black, not 0.1 grey",
+        "renderer/scene/model.py",
+        'DEFAULT_MATERIAL = Material("default", ambient=(0.1, 0.1, 0.1),',
+        'DEFAULT_MATERIAL = Material("default", ambient=(0.0, 0.0, 0.0),',
+        ("tests/test_scene_contract.py", "tests/test_render_analytic.py", "tests/test_doc_claims_scene.py")),
+    # doc: docs/drivers.md: "Measured figures (2 seeds, 113 probes): on Mesa 26.1.6 with its measured rules
+    #      hidden (`RENDERER_RULES_UNMEASURED=mesa-26.1`, which makes a measured generation look new),
+    #      exactly 1 of the 32 combinations reproduces every probe, and it is `mesa-26.1`'s."
+    Bug("calibrate-one-seed-default",
+        "renderer calibrate without --seeds runs one scene per case (57 probes, not 113), and the record "
+        "says `calibrated on this driver from 56 rasterization probes and 1 shader-math probe`",
+        "renderer/calibration/cli.py",
+        '"--seeds", type=int, default=2,',
+        '"--seeds", type=int, default=1,',
+        ("tests/test_calibration.py",)),
+    # doc: docs/extremes.md: "**Vulkan (lavapipe).** 1x1 renders the pixel-center sample; 16384 x 1 renders
+    #      (cheap); 16385 is refused at load naming output.width / output.height; NaN and Inf are refused at
+    #      load with file:line:key."
+    Bug("extremes-no-height-limit-row",
+        "python -m renderer.accuracy.extremes --report writes the limits table without its `height 16385` "
+        "row: the output.height refusal is never tried",
+        "renderer/accuracy/extremes.py",
+        'for dim in ("width", "height"):',
+        'for dim in ("width",):',
+        ("tests/test_extremes.py",)),
+    # doc: docs/reliability.md: "the first write into a folder (and the first compile of a process) removes
+    #      this machine's whose process no longer runs (after `kill -9`)."
+    Bug("sweep-once-per-folder",
+        "a killed writer's `.out.png.renderer-HOST-PID-XXXXXXXX.tmp.png` in the temp folder stays after "
+        "renderer render -o /tmp/out.png when that run compiled a shader first: a folder swept for compile "
+        "folders is not swept again for output temporaries",
+        "renderer/tempfiles.py",
+        "key = (os.path.abspath(folder), pattern.pattern)",
+        "key = (os.path.abspath(folder),)",
+        ("tests/test_robust.py", "tests/test_atomic.py", "tests/test_doc_claims_reliability.py")),
 ]
 
 
