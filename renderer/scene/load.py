@@ -652,8 +652,8 @@ def _build_shaders(ctx: _Context, t: _Table):
     include_dirs = []
     for i, d in enumerate(t.take("include", "list", default=[])):
         here = t.path + ("include", i)
-        if isinstance(d, str) and "\0" in d:
-            ctx.error(here, "a path cannot hold a NUL byte")
+        if isinstance(d, str):
+            _check_kind(ctx, here, d, "path")  # a NUL byte refused as at every other path key
         if not isinstance(d, str) or not _is_dir(ctx.base_dir / d):
             ctx.error(here, f"not a directory: {d}")
         include_dirs.append((ctx.base_dir / d).resolve())
