@@ -434,17 +434,23 @@ def test_the_jsons_motion_thresholds_say_which_test_ran(tmp_path, capsys, motion
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_a_net_change_passes_under_the_rounding_noise_and_fails_over_it(tmp_path, capsys, seed):
-    """docs/diff.md, Motion: 6·√(|T|·((s_A² + s_B²)/12 + t²/3)) levels, 78.4 for the one 32x32 tile of a 34x34
-    8-bit pair at --shift 1 and threshold 0. Under a triangle wave of period 32 along x every moved sum of the
-    tile is the same, and off its apexes no pixel has an allowance of its own (its slope is 6 levels a pixel),
-    so k of those pixels darkened by one level put the tile k outside its moved range: k at three quarters of
-    the allowance passes, at five quarters every one of them counts."""
-    noise = 6 * math.sqrt(32 * 32 * (1 + 1) / 12)
+    """docs/diff.md, Motion: 6·√(|T|·((s_A² + s_B²)/12 + t²/3) + Σ_T (B − A)²) levels, for the one 32x32 tile
+    of a 34x34 8-bit pair at --shift 1 and threshold 0 with k pixels changed by one level 6·√(170.7 + k). Under
+    a triangle wave of period 32 along x every moved sum of the tile is the same, and off its apexes no pixel
+    has an allowance of its own (its slope is 6 levels a pixel), so k of those pixels darkened by one level put
+    the tile k outside its moved range: k at three quarters of its allowance (k = 69) passes, at five quarters
+    (k = 131) every one of them counts."""
+    def noise(k):
+        return 6 * math.sqrt(32 * 32 * (1 + 1) / 12 + k)
+
+    under = max(k for k in range(1, 400) if k <= 0.75 * noise(k))  # the most k at three quarters of noise(k)
+    over = min(k for k in range(1, 400) if k > 1.25 * noise(k))  # the fewest beyond five quarters of it
+    assert (under, over) == (69, 131)
     x = np.arange(34)
     a = np.repeat((100 + 6 * np.minimum(x % 32, 32 - x % 32))[None, :], 34, axis=0)
     places = [(y, i) for y in range(1, 33) for i in range(1, 33) if i % 16]  # the tile, less the apexes
     rng = np.random.default_rng(seed)
-    for k, bad in ((math.floor(0.75 * noise), 0), (math.ceil(1.25 * noise), None)):
+    for k, bad in ((under, 0), (over, None)):
         b = a.copy()
         for index in rng.choice(len(places), k, replace=False):
             b[places[index]] -= 1

@@ -53,6 +53,14 @@ def both_ways(a, b, options):
     return cmp.compare(ia, ib, options, processes=False), cmp.compare(ia, ib, options, processes=True)
 
 
+def nets(a, b, threshold=0.0):
+    """Whether the net change flags a tile of the pair at --shift 1: else a child that skips it is unseen."""
+    from renderer.imagediff import bands
+
+    ia, ib = image_from_array(a), image_from_array(b)
+    return bool(netchange.unexplained(ia, ib, bands.common(ia, ib), 1, threshold).any())
+
+
 def same(r1, r2):
     for name in ("bad_pixels", "unshifted_bad_pixels", "max_abs", "rmse", "mean_abs", "equal"):
         assert getattr(r1, name) == getattr(r2, name), name
@@ -117,6 +125,7 @@ def _child_only(action):
 def test_what_the_child_does_not_finish_the_parent_does(small_forks, monkeypatch, where, how):
     rng = np.random.default_rng(11)
     a, b = moved_pair(rng)
+    assert nets(a, b)
     options = cmp.DiffOptions(shift=1)
     wanted = cmp.compare(image_from_array(a), image_from_array(b), options, processes=False)
 
@@ -136,8 +145,9 @@ def test_what_the_child_does_not_finish_the_parent_does(small_forks, monkeypatch
 @pytest.mark.unit
 @pytest.mark.parametrize("no_child", ["fork refused", "more bands than a pipe holds"])
 def test_without_a_child_the_parent_does_everything(small_forks, monkeypatch, no_child):
-    rng = np.random.default_rng(12)
+    rng = np.random.default_rng(17)
     a, b = moved_pair(rng)
+    assert nets(a, b, 1.0)
     options = cmp.DiffOptions(shift=1, threshold=1)
     wanted = cmp.compare(image_from_array(a), image_from_array(b), options, processes=False)
     if no_child == "fork refused":

@@ -41,31 +41,41 @@ widened by four allowances worked out for the tile:
   one-sided on the border) gives: an edge crossing a row of sample centres
   at once flips a whole row where the whole-pixel offsets' sums, each with
   other parts of the tile moving the other way, do not bracket it;
-* rounding and noise: each stored sample is the picture rounded to its own
-  step (one stored level: s_A and s_B in the common unit, 0 for floats; error
-  within +-s/2) plus what the threshold t tolerates (within +-t); taken as
-  independent and uniform over the tile's samples, the sum has standard
-  deviation sqrt(|T| ((s_A^2 + s_B^2)/12 + t^2/3)), and the allowance is
-  SIGMAS of those.
+* rounding, noise and lattice: each stored sample is the picture rounded to
+  its own step (one stored level: s_A and s_B in the common unit, 0 for
+  floats; error within +-s/2) plus what the threshold t tolerates (within
+  +-t); and a whole-pixel move carries the sample grid with the picture, so
+  a region whole in the tile has the same sum at every whole-pixel move,
+  while a sub-pixel move carries its silhouette across sample centres
+  wherever they fall, what the crossed samples add on one side and take on
+  the other cancelling only on average. Smooth shading moved by d changes
+  by d.g (g the gradient), which one least-squares move of the whole tile
+  takes out; what that move leaves, L_T = min_d sum_T (B - A - d.g)^2, is
+  taken as of either sign at each pixel. All taken as independent, the sum
+  has standard deviation sqrt(|T| ((s_A^2 + s_B^2)/12 + t^2/3) + L_T), and
+  the allowance is SIGMAS of those (a change of c levels all one way over k
+  pixels leaves about k c^2 and moves the sum by k c, against SIGMAS
+  sqrt(k) c).
 
 A shading change of a few levels, all one way over a region (a material, a
 light, a highlight's width) moves the sum by far more; a move of a
 highlight brightens one side and darkens the other, and its net change is
 what crosses the border. Tiles are square, TILE pixels and every doubling of
 that up to the image's smaller side (less N on each side), each size in four
-tilings offset by half a tile, so that every region lies whole in some tile
-whose border runs through background
-(a tile whose border cuts an object's silhouette has a wide interval: a
-whole-pixel move carries a row of the silhouette across it); a tile that
+tilings offset by half a tile and flush with the far ends, and the whole
+image (less N) when it is not square, so that every region lies whole in
+some tile whose border runs through background (a tile whose border cuts
+an object's silhouette has a wide interval: a whole-pixel move carries a
+row of the silhouette across it); a tile that
 reaches past the image (by N) or holds an ignored pixel is not tested.
 Sums are read from summed-area tables kept only at the tiles' corners, one
 channel at a time; the per-pixel allowances are worked out (band by band)
 only when some tile's sum lies beyond its rounding and noise allowance. For
 integer samples the steps come first, only in the columns where the images
 differ (elsewhere they are 0); a tile they cover passes whatever its aliasing
-(which is never negative), and the aliasing is worked out only over the tiles
-left. The sums are exact integers, so the verdicts are those of the whole
-allowance.
+(which is never negative, nor is the lattice term), and the aliasing and the
+lattice term's sums are worked out only over the tiles left. The sums are
+exact integers, so the verdicts are those of the whole allowance.
 """
 
 from __future__ import annotations
@@ -112,8 +122,11 @@ def unexplained(a: Image | bands.Planar, b: Image | bands.Planar, c: bands.Commo
 
 
 def _tiles(height: int, width: int, n: int):
-    """(size, row starts, column starts) of every tiling: sizes TILE, 2 TILE, ... up to the image (its
-    smaller side less the margin n on each side), each at offsets 0 and size/2 along each axis."""
+    """((tile height, tile width), row starts, column starts) of every tiling: squares of TILE, 2 TILE, ...
+    up to the image (its smaller side less the margin n on each side), each at offsets 0 and size/2 along
+    each axis, and the tiles flush with the far ends (the last column and row of tiles, less the margin:
+    without them a region near the right or bottom end lies whole only in tiles smaller than the ones that
+    hold it elsewhere); and, when the image is not square, the whole image less the margin."""
     size, largest = TILE, min(height, width) - 2 * n
     sizes = []
     while size < largest:
@@ -121,12 +134,28 @@ def _tiles(height: int, width: int, n: int):
         size *= 2
     sizes.append(largest)
     for size in sizes:
+        ends = np.array([height - n - size]), np.array([width - n - size])
+        grids = []
         for half_y in {0, size // 2}:
             for half_x in {0, size // 2}:
-                ys = np.arange(n + half_y, height - n - size + 1, size)
-                xs = np.arange(n + half_x, width - n - size + 1, size)
-                if ys.size and xs.size:
-                    yield size, ys, xs
+                grids.append((np.arange(n + half_y, height - n - size + 1, size),
+                              np.arange(n + half_x, width - n - size + 1, size)))
+        rows = np.unique(np.concatenate([ys for ys, _ in grids]))
+        cols = np.unique(np.concatenate([xs for _, xs in grids]))
+        # The far column and row, unless a grid already ends there.
+        if not (cols == ends[1][0]).any():
+            grids.append((rows, ends[1]))
+        if not (rows == ends[0][0]).any():
+            grids.append((ends[0], cols))
+            if not (cols == ends[1][0]).any():
+                grids.append(ends)
+        for ys, xs in grids:
+            if ys.size and xs.size:
+                yield (size, size), ys, xs
+    if min(height, width) - 2 * n < max(height, width) - 2 * n:
+        # The whole image less the margin: the one tile whose border runs through background when objects
+        # touch one another across the image (no square holds them whole).
+        yield (height - 2 * n, width - 2 * n), np.array([n]), np.array([n])
 
 
 def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
@@ -134,8 +163,8 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
     height, width = xs.shape
     tilings = list(_tiles(height, width, n))
     # Sums are needed only at the tiles' corners moved by up to n: a table at those rows and columns.
-    rows = _corners([(ty, size) for size, ty, _ in tilings], n, height)
-    cols = _corners([(tx, size) for size, _, tx in tilings], n, width)
+    rows = _corners([(ty, shape[0]) for shape, ty, _ in tilings], n, height)
+    cols = _corners([(tx, shape[1]) for shape, _, tx in tilings], n, width)
     floats = xs.dtype.kind == "f"
     if floats:
         table_a, table_b = _sparse_table(xs, rows, cols, True), _sparse_table(ys, rows, cols, True)
@@ -143,41 +172,49 @@ def _channel(xs, ys, n, per_pixel, blocked, out) -> None:
         table_a, table_b = (_sparse_table.from_bands(_whole_bands(p), rows, cols, height, width) for p in (xs, ys))
     moves = np.arange(-n, n + 1)
     first = None  # the allowance summed first (all of it for floats, the steps for integers): when needed
-    undecided = []  # integers: (size, tile rows, tile columns, 2 outside, 2 noise) the steps do not cover
-    for size, y_starts, x_starts in tilings:
+    lattice = None  # floats: the tables of the lattice term's sums, with the first allowance
+    undecided = []  # integers: (shape, tile rows, tile columns, 2 outside, rounding) the steps do not cover
+    for shape, y_starts, x_starts in tilings:
         ty, tx = np.meshgrid(y_starts, x_starts, indexing="ij")
-        a0, b0 = table_a.box(ty, tx, size), table_b.box(ty, tx, size)
+        a0, b0 = table_a.box(ty, tx, shape), table_b.box(ty, tx, shape)
         # Every tile at every move, one gather for all of them.
-        moved_a = table_a.grid(y_starts, x_starts, size, moves)
-        moved_b = table_b.grid(y_starts, x_starts, size, moves)
+        moved_a = table_a.grid(y_starts, x_starts, shape, moves)
+        moved_b = table_b.grid(y_starts, x_starts, shape, moves)
         outside = np.maximum(_beyond(b0, moved_a, moves.size), _beyond(a0, moved_b, moves.size))
-        noise = SIGMAS * math.sqrt(size * size * per_pixel)
-        suspect = outside > noise
+        rounding = shape[0] * shape[1] * per_pixel
+        suspect = outside > SIGMAS * math.sqrt(rounding)  # the noise allowance is at least this
         if blocked is not None:
-            suspect &= _box(blocked, ty - n, tx - n, size + 2 * n) == 0
+            suspect &= _box(blocked, ty - n, tx - n, (shape[0] + 2 * n, shape[1] + 2 * n)) == 0
         if not suspect.any():
             continue
-        if first is None:
-            first = (_sparse_table(_allowance2(xs, ys, n), rows, cols, True) if floats else
-                     _sparse_table.from_bands(_steps2_bands(xs, ys, n), rows, cols, height, width))
-        failed = suspect & (2 * outside > 2 * noise + first.box(ty, tx, size))
         if floats:
-            _mark(out, size, ty[failed], tx[failed])
-        elif failed.any():
-            undecided.append((size, ty[failed], tx[failed], 2 * outside[failed], 2 * noise))
+            if first is None:
+                first = _sparse_table(_allowance2(xs, ys, n), rows, cols, True)
+                lattice = [_sparse_table(v, rows, cols, True) for v in _lattice_part(xs, ys, True, True, np.float64)]
+            noise = SIGMAS * np.sqrt(rounding + _lattice(lattice, ty, tx, shape))
+            _mark(out, shape, *(v[suspect & (2 * outside > 2 * noise + first.box(ty, tx, shape))] for v in (ty, tx)))
+            continue
+        if first is None:
+            first = _sparse_table.from_bands(_steps2_bands(xs, ys, n), rows, cols, height, width)
+        failed = suspect & (2 * outside > 2 * SIGMAS * math.sqrt(rounding) + first.box(ty, tx, shape))
+        if failed.any():
+            undecided.append((shape, ty[failed], tx[failed], 2 * outside[failed], rounding))
     if undecided:
-        # The aliasing allowance is >= 0, so a tile the steps alone cover passes; the rest need it too, and
-        # only over themselves. Integer sums are exact: steps + aliasing is the whole allowance's sum.
+        # The aliasing allowance and the lattice term are >= 0, so a tile the steps and the rounding alone
+        # cover passes; the rest need them too, and only over themselves. Integer sums are exact: steps +
+        # aliasing is the whole allowance's sum, and the lattice term's sums are exact too.
         aliasing = _sparse_table.from_bands(_aliasing2_bands(xs, ys, undecided), rows, cols, height, width)
-        for size, ty, tx, outside2, noise2 in undecided:
-            total = first.box(ty, tx, size) + aliasing.box(ty, tx, size)
+        lattice = _sparse_table.many_from_bands(_lattice_bands(xs, ys, undecided), 6, rows, cols, height, width)
+        for shape, ty, tx, outside2, rounding in undecided:
+            total = first.box(ty, tx, shape) + aliasing.box(ty, tx, shape)
+            noise2 = 2 * SIGMAS * np.sqrt(rounding + _lattice(lattice, ty, tx, shape))
             failed = outside2 > noise2 + total
-            _mark(out, size, ty[failed], tx[failed])
+            _mark(out, shape, ty[failed], tx[failed])
 
 
-def _mark(out: np.ndarray, size: int, ty: np.ndarray, tx: np.ndarray) -> None:
+def _mark(out: np.ndarray, shape: tuple[int, int], ty: np.ndarray, tx: np.ndarray) -> None:
     for y0, x0 in zip(ty, tx, strict=True):
-        out[y0:y0 + size, x0:x0 + size] = True
+        out[y0:y0 + shape[0], x0:x0 + shape[1]] = True
 
 
 def _corners(starts, n: int, limit: int) -> np.ndarray:
@@ -217,24 +254,36 @@ class _sparse_table:
         rows y0:y1 and columns s0:s1, 0 elsewhere. The same exact sums as from the whole plane, which is
         never in memory: each band's pieces of the strips of rows between wanted rows are summed (in int32
         when no column of a piece can overflow it), then all of them into the blocks at once."""
-        self = cls.__new__(cls)
+        parts = ((y0, y1, s0, s1, (values,)) for y0, y1, s0, s1, values in parts)
+        return cls.many_from_bands(parts, 1, rows, cols, height, width)[0]
+
+    @classmethod
+    def many_from_bands(cls, parts, count: int, rows: np.ndarray, cols: np.ndarray, height: int,
+                        width: int) -> list[_sparse_table]:
+        """from_bands of `count` planes handed on together, (y0, y1, s0, s1, (values, ...)) a band: one pass
+        over bands that are worked out together."""
         row_ends, col_ends = cls._ends(rows, cols, height, width)
-        blocks = np.zeros((row_ends.size, col_ends.size), np.int64)
+        blocks = [np.zeros((row_ends.size, col_ends.size), np.int64) for _ in range(count)]
         col_starts = np.concatenate([[0], col_ends[:-1]])
-        for y0, y1, s0, s1, values in parts:
+        for y0, y1, s0, s1, planes in parts:
             # The pieces: cut where a strip ends inside the band, and at the band's end.
             cuts = np.concatenate([row_ends[(row_ends > y0) & (row_ends < y1)], [y1]])
             longest = int(np.diff(cuts, prepend=y0).max())
-            top = np.iinfo(values.dtype).max
-            pieces = np.zeros((cuts.size, width), np.int32 if longest * float(top) < 2**31 else np.int64)
-            start = y0
-            for k, end in enumerate(cuts):
-                values[start - y0:end - y0].sum(axis=0, dtype=pieces.dtype, out=pieces[k, s0:s1])
-                start = end
             strips = np.searchsorted(row_ends, cuts - 1, side="right")
-            blocks[strips] += np.add.reduceat(pieces, col_starts, axis=1, dtype=np.int64)
-        self._finish(blocks, row_ends, col_ends, height, width)
-        return self
+            for values, into in zip(planes, blocks, strict=True):
+                top = np.iinfo(values.dtype).max
+                pieces = np.zeros((cuts.size, width), np.int32 if longest * float(top) < 2**31 else np.int64)
+                start = y0
+                for k, end in enumerate(cuts):
+                    values[start - y0:end - y0].sum(axis=0, dtype=pieces.dtype, out=pieces[k, s0:s1])
+                    start = end
+                into[strips] += np.add.reduceat(pieces, col_starts, axis=1, dtype=np.int64)
+        tables = []
+        for into in blocks:
+            table = cls.__new__(cls)
+            table._finish(into, row_ends, col_ends, height, width)
+            tables.append(table)
+        return tables
 
     @staticmethod
     def _ends(rows: np.ndarray, cols: np.ndarray, height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
@@ -253,18 +302,20 @@ class _sparse_table:
     def at(self, y, x):
         return self.values[self.row_at[y], self.col_at[x]]
 
-    def box(self, y0, x0, size: int):
-        return self.at(y0 + size, x0 + size) - self.at(y0, x0 + size) - self.at(y0 + size, x0) + self.at(y0, x0)
+    def box(self, y0, x0, shape: tuple[int, int]):
+        y1, x1 = y0 + shape[0], x0 + shape[1]
+        return self.at(y1, x1) - self.at(y0, x1) - self.at(y1, x0) + self.at(y0, x0)
 
-    def grid(self, y_starts: np.ndarray, x_starts: np.ndarray, size: int, moves: np.ndarray) -> np.ndarray:
+    def grid(self, y_starts: np.ndarray, x_starts: np.ndarray, shape: tuple[int, int],
+             moves: np.ndarray) -> np.ndarray:
         """box() of the tiles at y_starts x x_starts moved by each (dy, dx) of moves x moves, as
         (moves.size ** 2, rows, columns), dy the slower index: the table's rows and columns are looked up
         for the short lists of starts, not for every tile (the same sums, a third of the gathers)."""
         m = moves.size
         rows0 = self.row_at[y_starts[None, :] + moves[:, None]][:, None, :, None]
-        rows1 = self.row_at[y_starts[None, :] + moves[:, None] + size][:, None, :, None]
+        rows1 = self.row_at[y_starts[None, :] + moves[:, None] + shape[0]][:, None, :, None]
         cols0 = self.col_at[x_starts[None, :] + moves[:, None]][None, :, None, :]
-        cols1 = self.col_at[x_starts[None, :] + moves[:, None] + size][None, :, None, :]
+        cols1 = self.col_at[x_starts[None, :] + moves[:, None] + shape[1]][None, :, None, :]
         v = self.values
         out = v[rows1, cols1] - v[rows0, cols1] - v[rows1, cols0] + v[rows0, cols0]
         return out.reshape(m * m, y_starts.size, x_starts.size)
@@ -278,9 +329,10 @@ def _table(p: np.ndarray, acc=np.int64) -> np.ndarray:
     return t
 
 
-def _box(t: np.ndarray, y0, x0, size: int):
-    """Sums over the squares [y0, y0 + size) x [x0, x0 + size) (arrays of corners, inside the table)."""
-    return t[y0 + size, x0 + size] - t[y0, x0 + size] - t[y0 + size, x0] + t[y0, x0]
+def _box(t: np.ndarray, y0, x0, shape: tuple[int, int]):
+    """Sums over the boxes [y0, y0 + height) x [x0, x0 + width) (arrays of corners, inside the table)."""
+    y1, x1 = y0 + shape[0], x0 + shape[1]
+    return t[y1, x1] - t[y0, x1] - t[y1, x0] + t[y0, x0]
 
 
 def _beyond(value: np.ndarray, moved: np.ndarray, m: int) -> np.ndarray:
@@ -325,27 +377,88 @@ def _steps2_bands(xs: np.ndarray, ys: np.ndarray, n: int):
     """The step part of _allowance2 of integer planes, as _banded's bands. It is 0 where A and B are equal,
     so it is worked out only in the columns where some pixel of the band changed."""
     work = _int_work(xs)
-
-    def span(y0, y1):
-        cols = np.flatnonzero(np.not_equal(xs[y0:y1], ys[y0:y1]).any(axis=0))
-        return (int(cols[0]), int(cols[-1]) + 1) if cols.size else None
-    return _banded(xs, ys, span, lambda p, q, top, bottom: _step_part(p, q, n, top, bottom, work))
+    return _banded(xs, ys, _changed_columns(xs, ys),
+                   lambda p, q, top, bottom: _step_part(p, q, n, top, bottom, work))
 
 
 def _aliasing2_bands(xs: np.ndarray, ys: np.ndarray, tiles):
-    """The aliasing part of _allowance2 of integer planes inside the given tiles ((size, rows, columns, ...)
-    groups), as _banded's bands (0 elsewhere): in each band, the columns the tiles that meet it span."""
-    width = xs.shape[1]
+    """The aliasing part of _allowance2 of integer planes inside the given tiles ((shape, rows, columns, ...)
+    groups), as _banded's bands (0 elsewhere)."""
     work = _int_work(xs)
+    return _banded(xs, ys, _tiles_columns(tiles, xs.shape[1]),
+                   lambda p, q, top, bottom: _aliasing_part(p, q, work))
 
+
+def _lattice(tables, ty, tx, shape) -> np.ndarray:
+    """The lattice term of each tile, from the tables of c^2, c gx, c gy, gx^2, gx gy, gy^2 (c = B - A, g the
+    gradient, _lattice_part): what is left of sum_T c^2 by the one move d that explains most of it to first
+    order, min over d of sum_T (c - d.g)^2 = sum c^2 - b' M^-1 b with b = sum c g, M = sum g g'. Where M is
+    singular (the gradients all along one line, or none) the better of the moves along x and along y alone
+    (exact for a line, and never more than the best move explains otherwise)."""
+    cc, cx, cy, xx, xy, yy = (t.box(ty, tx, shape).astype(np.float64) for t in tables)
+    det = xx * yy - xy * xy
+    with np.errstate(divide="ignore", invalid="ignore"):
+        both = np.where(det > 1e-9 * xx * yy, (yy * cx * cx - 2 * xy * cx * cy + xx * cy * cy) / det, np.nan)
+        along = np.maximum(np.where(xx > 0, cx * cx / xx, 0.0), np.where(yy > 0, cy * cy / yy, 0.0))
+    explained = np.where(np.isnan(both), along, both)
+    return np.maximum(cc - explained, 0.0)
+
+
+def _lattice_part(p: np.ndarray, q: np.ndarray, top: bool, bottom: bool, work) -> tuple[np.ndarray, ...]:
+    """c^2, c gx, c gy, gx^2, gx gy, gy^2 at each pixel, in `work`: c = B - A, g = twice the sum of A's and B's
+    central differences (a multiple of their mean gradient: the fit does not depend on the scale; one-sided
+    on the plane's border, `top`/`bottom` as _slope2)."""
+    c = np.subtract(q, p, dtype=work)
+    gx, gy = _gradient2(p, top, bottom, work)
+    for g, h in zip((gx, gy), _gradient2(q, top, bottom, work), strict=True):
+        g += h
+    return c * c, c * gx, c * gy, gx * gx, gx * gy, gy * gy
+
+
+def _lattice_bands(xs: np.ndarray, ys: np.ndarray, tiles):
+    """_lattice_part of integer planes inside the given tiles (as _aliasing2_bands), exact: int32 for 8-bit
+    samples (|c g| <= 255 x 1020), int64 for 16-bit ones."""
+    work = np.int32 if xs.dtype == np.uint8 else np.int64
+    return _banded(xs, ys, _tiles_columns(tiles, xs.shape[1]),
+                   lambda p, q, top, bottom: _lattice_part(p, q, top, bottom, work))
+
+
+def _gradient2(p: np.ndarray, top: bool, bottom: bool, work) -> tuple[np.ndarray, np.ndarray]:
+    """Twice the central differences v(x+1) - v(x-1) and v(y+1) - v(y-1), signed (2 (v1 - v0) one-sided on
+    the plane's border, as _slope2), in `work`."""
+    v = p.astype(work)
+    gx, gy = np.zeros(v.shape, work), np.zeros(v.shape, work)
+    if v.shape[1] >= 2:
+        gx[:, 1:-1] = v[:, 2:] - v[:, :-2]
+        gx[:, 0], gx[:, -1] = 2 * (v[:, 1] - v[:, 0]), 2 * (v[:, -1] - v[:, -2])
+    if v.shape[0] >= 2:
+        gy[1:-1] = v[2:] - v[:-2]
+        if top:
+            gy[0] = 2 * (v[1] - v[0])
+        if bottom:
+            gy[-1] = 2 * (v[-1] - v[-2])
+    return gx, gy
+
+
+def _tiles_columns(tiles, width: int):
+    """A _banded span: in each band, the columns the given tiles ((shape, rows, columns, ...) groups) that
+    meet it span."""
     def span(y0, y1):
         s0, s1 = width, 0
-        for size, ty, tx, *_ in tiles:
-            meet = (ty < y1) & (ty + size > y0)
+        for (tile_height, tile_width), ty, tx, *_ in tiles:
+            meet = (ty < y1) & (ty + tile_height > y0)
             if meet.any():
-                s0, s1 = min(s0, int(tx[meet].min())), max(s1, int(tx[meet].max()) + size)
+                s0, s1 = min(s0, int(tx[meet].min())), max(s1, int(tx[meet].max()) + tile_width)
         return (s0, s1) if s0 < s1 else None
-    return _banded(xs, ys, span, lambda p, q, top, bottom: _aliasing_part(p, q, work))
+    return span
+
+
+def _changed_columns(xs: np.ndarray, ys: np.ndarray):
+    """A _banded span: the columns from the first to the last where some pixel of the band changed."""
+    def span(y0, y1):
+        cols = np.flatnonzero(np.not_equal(xs[y0:y1], ys[y0:y1]).any(axis=0))
+        return (int(cols[0]), int(cols[-1]) + 1) if cols.size else None
+    return span
 
 
 def _int_work(xs: np.ndarray):
@@ -377,9 +490,9 @@ def _by_bands(xs: np.ndarray, ys: np.ndarray, span, part, work) -> np.ndarray:
 
 
 def _banded(xs: np.ndarray, ys: np.ndarray, span, part):
-    """(y0, y1, s0, s1, values) of each band of rows that span(y0, y1) gives columns: part's result on the
-    band with its halo, the halo dropped (the halo rows and columns, not the plane's border ones, see fewer
-    neighbours and a one-sided slope)."""
+    """(y0, y1, s0, s1, values) of each band of rows that span(y0, y1) gives columns: part's result (a plane,
+    or a tuple of planes) on the band with its halo, the halo dropped (the halo rows and columns, not the
+    plane's border ones, see fewer neighbours and a one-sided slope)."""
     height, width = xs.shape
     rows = max(1, bands.BAND_SAMPLES // max(1, width))
     for y0 in range(0, height, rows):
@@ -391,7 +504,8 @@ def _banded(xs: np.ndarray, ys: np.ndarray, span, part):
         h0, h1 = max(0, s0 - 1), min(width, s1 + 1)
         e0, e1 = max(0, y0 - 1), min(height, y1 + 1)
         band = part(xs[e0:e1, h0:h1], ys[e0:e1, h0:h1], e0 == 0, e1 == height)
-        yield y0, y1, s0, s1, band[y0 - e0:y1 - e0, s0 - h0:s1 - h0]
+        kept = np.s_[y0 - e0:y1 - e0, s0 - h0:s1 - h0]
+        yield y0, y1, s0, s1, tuple(v[kept] for v in band) if isinstance(band, tuple) else band[kept]
 
 
 def _aliasing_part(p: np.ndarray, q: np.ndarray, work) -> np.ndarray:
