@@ -400,8 +400,8 @@ _LISTED = [
         "renderer/imagediff/netchange.py",
         "SIGMAS = 6.0", "SIGMAS = 3.0",
         ("tests/test_imagediff_motion.py", "tests/test_imagediff_contract.py")),
-    # doc: docs/diff.md, Motion: "and *rounding and noise*, 6 standard deviations of the sum of independent
-    #      errors ... 6·√(|T|·((s_A² + s_B²)/12 + t²/3))"
+    # doc: docs/diff.md, Motion: "and *rounding, noise and lattice*, 6 standard deviations of the sum of
+    #      independent errors ... 6·√(|T|·((s_A² + s_B²)/12 + t²/3) + Σ_T (B − A)²)"
     Bug("netchange-half-x", "--shift's net-change tiles offset by half a tile along y only (two tilings, not four)",
         "renderer/imagediff/netchange.py",
         "            for half_x in {0, size // 2}:\n",
@@ -2274,6 +2274,335 @@ _LISTED = [
         "key = (os.path.abspath(folder), pattern.pattern)",
         "key = (os.path.abspath(folder),)",
         ("tests/test_robust.py", "tests/test_atomic.py", "tests/test_doc_claims_reliability.py")),
+    SET_START,
+    # The fourteenth list: written blind (its author read none of the tests), one bug in each of 30
+    # renderer modules.
+    # doc: docs/cli.md: "Nothing is written on an error: outputs go to a temporary file renamed into place
+    # only after the render succeeded."
+    Bug("atomic-failure-renames-partial-temp",
+        "a write that fails half-way (full disk, Ctrl-C during encoding) renames the partial temp file over "
+        "the destination instead of removing it, so a truncated PNG/JSON replaces the old file",
+        "renderer/atomic.py",
+        "        with contextlib.suppress(OSError):\n            tmp.unlink()\n        raise",
+        "        with contextlib.suppress(OSError):\n            os.replace(tmp, dest)\n        raise",
+        ("tests/test_atomic.py", "tests/test_robust.py")),
+
+    # doc: docs/cli.md: "`render`, `watch` and `compare` also take `--timeout SECONDS` (default
+    # `$RENDERER_TIMEOUT`, else 60 s per frame; exit 2)"
+    Bug("deadline-env-beats-timeout-option",
+        "with RENDERER_TIMEOUT=60 exported, `renderer render --timeout 1` of a runaway shader still waits "
+        "60 s: the environment variable wins over the command-line option",
+        "renderer/deadline.py",
+        "    if _timeout is not None:\n        return _timeout\n    raw = os.environ.get(ENV)\n"
+        "    return DEFAULT_TIMEOUT if raw in (None, \"\") else parse_seconds(raw, ENV)",
+        "    raw = os.environ.get(ENV)\n    if raw not in (None, \"\"):\n        return "
+        "parse_seconds(raw, ENV)\n"
+        "    return DEFAULT_TIMEOUT if _timeout is None else _timeout",
+        ("tests/test_robust.py", "tests/test_reliability.py", "tests/test_cli.py",
+         "tests/test_cli_contract.py")),
+
+    # doc: docs/reliability.md: "the first write into a folder (and the first compile of a process) removes
+    # this machine's whose process no longer runs (after `kill -9`)."
+    Bug("tempfiles-dead-pid-counts-alive",
+        "after a `renderer render` is killed with SIGKILL, its `.OUT.png.renderer-HOST-PID-*.tmp.png` is "
+        "never swept by later runs: a pid that no longer exists is judged still running",
+        "renderer/tempfiles.py",
+        "    except ProcessLookupError:\n        return False",
+        "    except ProcessLookupError:\n        return True",
+        ("tests/test_atomic.py", "tests/test_robust.py")),
+
+    # doc: docs/cli.md: "(an edge of a primitive visible there passes within 3 sub-pixel steps of the pixel
+    # center, the conformance suite's PARTIAL class)"
+    Bug("edges-default-one-subpixel",
+        "`renderer render scene.toml --edges EDGES.png` marks only pixels whose center is within 1 "
+        "sub-pixel "
+        "step of an edge instead of 3, so `diff --mask EDGES.png` misses legitimate rasterizer differences",
+        "renderer/edges.py",
+        "subpixels: float = 3.0",
+        "subpixels: float = 1.0",
+        ("tests/test_edges.py",)),
+
+    # doc: docs/reliability.md: "an include cycle (a file including itself, or a pair including each other)
+    # unless every file in it has an include guard"
+    Bug("files-include-cycle-one-guard-enough",
+        "a shader pair a.glsl <-> b.glsl where only a.glsl has an include guard is accepted, and glslang "
+        "then expands the cycle until --timeout instead of a one-line include-cycle error",
+        "renderer/files.py",
+        "                if not all(guarded for _, _, guarded in loop):",
+        "                if not any(guarded for _, _, guarded in loop):",
+        ("tests/test_files.py", "tests/test_robust.py", "tests/test_fuzz.py")),
+
+    # doc: docs/reliability.md: "every argparse error of every subcommand (...), `--frames` < 1, `--fps`
+    # <= 0,
+    # `--orbit` without a sequence"
+    Bug("cliargs-fps-zero-accepted",
+        "`renderer render s.toml --frames 4 --orbit 90 --fps 0 -o f_%04d.png` is not refused with a "
+        "one-line "
+        "`--fps: must be a positive number` error (exit 2); it divides by zero later (exit 1)",
+        "renderer/cliargs.py",
+        "    if not math.isfinite(args.fps) or args.fps <= 0:",
+        "    if not math.isfinite(args.fps) or args.fps < 0:",
+        ("tests/test_cli.py", "tests/test_robust.py", "tests/test_cli_contract.py")),
+
+    # doc: docs/cli.md: "`--linear-depth L.npy` (the distance along the view axis)"
+    Bug("cli-linear-depth-writes-window-depth",
+        "`renderer render s.toml --linear-depth L.npy` writes the window depth in [0, 1] (what "
+        "--depth writes) "
+        "instead of the distance along the view axis",
+        "renderer/cli.py",
+        "    array = outputs[\"linear_depth\" if option == \"--linear-depth\" else OUTPUT_OPTIONS[option]]",
+        "    array = outputs[OUTPUT_OPTIONS[option]]",
+        ("tests/test_outputs.py", "tests/test_cli_commands.py")),
+
+    # doc: docs/reliability.md: "With a float format (`rgba16f`, `rgba32f`), a shader that writes NaN or Inf
+    # leaves those values in the image: `renderer render` counts them and warns"
+    Bug("output-inf-pixels-not-counted",
+        "an rgba32f scene whose shader writes +Inf (not NaN) renders without the `pixels are NaN or Inf` "
+        "warning, and `--strict` does not fail: only NaN channels are counted",
+        "renderer/output.py",
+        "    count = int(np.count_nonzero(~np.isfinite(image).all(axis=-1)))",
+        "    count = int(np.count_nonzero(np.isnan(image).any(axis=-1)))",
+        ("tests/test_robust.py", "tests/test_reliability.py", "tests/test_doc_claims_render.py",
+         "tests/test_outputs.py")),
+
+    # doc: docs/api.md: "`object_names` | `\"object_id\"` | {id: the object's `name`}" (example prints
+    # {1: 'ball', 2: 'floor'})
+    Bug("outputs-object-names-by-index",
+        "`renderer.render(scene, outputs=\"object_id\")['object_names']` is {0: 'ball', 1: 'floor'}: keyed "
+        "by the object index, not by the id the object_id array holds (index + 1)",
+        "renderer/outputs.py",
+        "        result[\"object_names\"] = {i + 1: obj.name for i, obj in enumerate(scene.objects)}",
+        "        result[\"object_names\"] = {i: obj.name for i, obj in enumerate(scene.objects)}",
+        ("tests/test_outputs.py", "tests/test_api.py")),
+
+    # doc: docs/scene-format.md: "`direction` | xyz, non-zero, the way the light travels"
+    Bug("layouts-directional-light-reversed",
+        "a directional light with direction = [0, -1, -1] lights the faces turned away from it: the frame "
+        "block packs the travel direction instead of the unit vector towards the light",
+        "renderer/layouts.py",
+        "(*transforms.unit(-np.asarray(light.direction, dtype=np.float64)), 0.0)",
+        "(*transforms.unit(np.asarray(light.direction, dtype=np.float64)), 0.0)",
+        ("tests/test_analytic_lighting.py", "tests/test_render_analytic.py", "tests/test_scenes.py")),
+
+    # doc: docs/api.md: "Every `InputError` raised is also Python's own kind: `InputTypeError` (a `TypeError`
+    # ...) or `InputValueError` (a `ValueError`: a value out of range or not one of the choices)."
+    Bug("errors-plain-inputerror-not-valueerror",
+        "`renderer.render('missing.toml')` raises an InputError that `except ValueError` does not catch: "
+        "errors raised as plain InputError are no longer InputValueError",
+        "renderer/errors.py",
+        "        return super().__new__(InputValueError if cls is InputError else cls, *args, **kwargs)",
+        "        return super().__new__(cls, *args, **kwargs)",
+        ("tests/test_api.py", "tests/test_doc_claims_api.py")),
+
+    # doc: docs/textures.md: "after an odd side the last texel takes three (2i, 2i + 1, 2i + 2), so no texel
+    # is left out"
+    Bug("textures-mip-odd-side-divides-by-two",
+        "a mipmapped texture with an odd side (a 5x3 texels PNG) gets wrong (too bright, wrapped) texels in "
+        "the last column/row of its next level: the 3-texel box is divided as if it held 2",
+        "renderer/scene/textures.py",
+        "    count[-1] = size - first[-1]",
+        "    count[-1] = min(2, size)",
+        ("tests/test_mipmaps.py", "tests/test_textures.py")),
+
+    # doc: docs/scene-format.md: "`transform` | steps applied in list order (the first acts first on the
+    # vertices)"
+    Bug("transforms-compose-reversed",
+        "an object with transform = [{scale = 2}, {translate = [1, 0, 0]}] ends up at x = 2: the steps are "
+        "composed so that the last acts first",
+        "renderer/scene/transforms.py",
+        "    for t in transforms:\n        m = t @ m",
+        "    for t in transforms:\n        m = m @ t",
+        ("tests/test_transforms.py", "tests/test_scene_contract.py")),
+
+    # doc: docs/transparency.md: "`cull = \"auto\"` does not cull a transparent object (its back faces show
+    # through its front faces)"
+    Bug("visibility-auto-culls-transparent",
+        "a glass sphere (opacity 0.5) under the default cull = \"auto\" is drawn with back faces "
+        "culled, so its "
+        "far side no longer shows through; --explain says `cull=back (auto: closed ...)`",
+        "renderer/scene/visibility.py",
+        "    if obj.material.transparent:\n"
+        "        return \"none\", \"auto: transparent (its back faces show through its front faces)\"\n"
+        "    if not scene.render.depth_test:",
+        "    if not scene.render.depth_test:",
+        ("tests/test_visibility.py", "tests/test_blend.py")),
+
+    # doc: docs/scene-format.md: "a wrong type, a missing required key, an unknown or misspelled key, a value
+    # out of range, NaN or Inf anywhere is an error naming file, line and key."
+    Bug("locate-array-of-tables-off-by-one",
+        "a bad key in the second [[objects]] table is reported at a line of the first one (and one in the "
+        "first at its [[objects]] header): array-of-tables entries are numbered from 1",
+        "renderer/scene/locate.py",
+        "                        index = self._array_counts.get(name, 0)",
+        "                        index = self._array_counts.get(name, 1)",
+        ("tests/test_key_lines.py", "tests/test_scene_messages.py")),
+
+    # doc: README.md: "| `[[lights]]` | `point` or `directional`, `name`, `color`, `intensity`, `attenuation`
+    # (at most 16) |"
+    Bug("load-sixteen-lights-refused",
+        "a scene with exactly 16 [[lights]] is refused (`16 lights; the shaders support at most "
+        "16`) instead "
+        "of rendering",
+        "renderer/scene/load.py",
+        "    if len(lights) > MAX_LIGHTS:",
+        "    if len(lights) >= MAX_LIGHTS:",
+        ("tests/test_scene_validation.py", "tests/test_doc_claims_scene.py", "tests/test_scene_contract.py")),
+
+    # doc: docs/textures.md: "**OBJ files**: the `vt` lines, as (u, 1 - v): an OBJ's v runs up its image."
+    Bug("meshes-obj-texcoords-not-flipped",
+        "a textured OBJ (scenes/textured_spot.toml) shows its diffuse_map upside down: the file's vt v is "
+        "taken as the texture row coordinate without 1 - v",
+        "renderer/scene/meshes.py",
+        "    return np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=-1)",
+        "    return np.stack([uv[:, 0], uv[:, 1]], axis=-1)",
+        ("tests/test_textures.py", "tests/test_mesh_welding.py")),
+
+    # doc: docs/scene-format.md: "`blend` | `\"alpha\"` (...) or `\"add\"` (src_alpha, one: light added;
+    # transparent at any opacity)"
+    Bug("model-add-blend-opaque-at-opacity-1",
+        "a material with blend = \"add\" and the default opacity 1.0 is drawn as an opaque object "
+        "(no blending, "
+        "depth writes, scene order) instead of adding its light",
+        "renderer/scene/model.py",
+        "        return self.opacity < 1.0 or self.blend == \"add\"",
+        "        return self.opacity < 1.0",
+        ("tests/test_blend.py", "tests/test_doc_claims_render.py")),
+
+    # doc: docs/diff.md: "`--max-bad N` or `P%` | how many bad pixels are allowed: a count, or a
+    # percentage of
+    # the compared (not ignored) pixels, rounded down"
+    Bug("imagediff-max-bad-percent-of-all-pixels",
+        "`renderer diff a.png b.png --max-bad 1% --ignore 0,0,64,32` allows 1% of every pixel of the image, "
+        "ignored ones included, so allowed_bad is too large and a failing pair passes",
+        "renderer/imagediff/compare.py",
+        "    allowed = o.max_bad.allowed(n_judged)",
+        "    allowed = o.max_bad.allowed(a.width * a.height)",
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_doc_claims_diff.py")),
+
+    # doc: docs/diff.md: "Spots are ordered worst first (largest difference, then most bad pixels, then
+    # top to
+    # bottom and left to right)."
+    Bug("spots-ordered-by-count-first",
+        "`renderer diff --json` lists first the spot with the most bad pixels rather than the one with the "
+        "largest difference, and the HTML crops follow that order",
+        "renderer/imagediff/spots.py",
+        "    spots.sort(key=lambda s: (-s[\"max_abs\"], -s[\"bad_pixels\"], s[\"y\"], s[\"x\"]))",
+        "    spots.sort(key=lambda s: (-s[\"bad_pixels\"], -s[\"max_abs\"], s[\"y\"], s[\"x\"]))",
+        ("tests/test_imagediff.py", "tests/test_reports.py")),
+
+    # doc: docs/diff.md: "bytes follow IEND (`damaged PNG: 9 bytes of trailing data after IEND`);"
+    Bug("imagediff-io-trailing-data-accepted",
+        "`renderer diff golden.png out.png` where golden.png has bytes appended after IEND compares "
+        "(exit 0) "
+        "instead of exit 2 `damaged PNG: N bytes of trailing data after IEND`",
+        "renderer/imagediff/io.py",
+        "    if pos != len(data):",
+        "    if pos > len(data):",
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py", "tests/test_imagediff_ci.py",
+         "tests/test_doc_claims_diff.py")),
+
+    # doc: docs/batch.md: "`<value>` the value as written (a whole float as an integer, `true`/`false`, ...)"
+    # ... "`teapot_shininess-8_fov_y-30`"
+    Bug("spec-whole-float-not-integer-in-id",
+        "a SPEC sweep { \"materials.0.shininess\" = [8.0, 32.5] } names its first job "
+        "`teapot_shininess-8.0` (and its PNG) instead of `teapot_shininess-8`",
+        "renderer/batching/spec.py",
+        "    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:\n"
+        "        return str(int(value))",
+        "    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:\n"
+        "        return str(value)",
+        ("tests/test_batch_spec_contract.py", "tests/test_batch.py")),
+
+    # doc: docs/batch.md: "**`--resume`** skips a job when batch.json holds an ok record of the same id, ...
+    # and the PNG on disk still has the recorded sha256."
+    Bug("run-resume-ignores-png-checksum",
+        "`renderer batch spec.toml -o out --resume` keeps a job whose PNG was overwritten or "
+        "corrupted since "
+        "the last run: only the file's existence is checked, not its recorded sha256",
+        "renderer/batching/run.py",
+        "    return regular_sha256(out / job.output) == old.get(\"sha256\")",
+        "    return regular_sha256(out / job.output) is not None",
+        ("tests/test_batch.py",)),
+
+    # doc: docs/reliability.md: "On disk each SPIR-V entry carries its sha256 and size (...), checked on
+    # every
+    # read: a truncated or overwritten entry (...) is removed, recompiled and reported once on stderr."
+    Bug("spirvcache-checks-size-only",
+        "a SPIR-V cache entry overwritten with other bytes of the same length is handed to lavapipe "
+        "(crash or "
+        "VkErrorUnknown, or the wrong shader) instead of being removed and recompiled with a warning",
+        "renderer/vulkan/spirvcache.py",
+        "    elif meta[\"size\"] != len(spv) or meta[\"sha256\"] != hashlib.sha256(spv).hexdigest():",
+        "    elif meta[\"size\"] != len(spv):",
+        ("tests/test_reliability.py", "tests/test_robust.py")),
+
+    # doc: docs/shaders.md: "every error of the stage, each with its file and line (the first 8, then a
+    # count)"
+    Bug("compile-errors-nine-shown",
+        "a custom fragment shader with 12 errors lists 9 of them in the error line, and the trailing "
+        "`(and N more error(s))` count is one too high",
+        "renderer/vulkan/compile_errors.py",
+        "for f, n, m in shown[1:MAX_SHOWN])",
+        "for f, n, m in shown[1:MAX_SHOWN + 1])",
+        ("tests/test_custom_shaders.py", "tests/test_scene_messages.py")),
+
+    # doc: docs/reports.md: "The golden summary `tests/results/index.html` ...: failures first, each with
+    # expected / actual / heatmap thumbnails"
+    Bug("golden-summary-failures-last",
+        "the golden summary index.html lists the failed and missing checks after every passed one "
+        "instead of "
+        "first, so the failures are not on the first screen",
+        "renderer/reports/golden_summary.py",
+        "    records = sorted(records, key=lambda r: (r.get(\"status\") not in BAD, ",
+        "    records = sorted(records, key=lambda r: (r.get(\"status\") in BAD, ",
+        ("tests/test_reports.py", "tests/test_pytest_plugin.py")),
+
+    # doc: docs/diff.md: "`--update-goldens` | goldens that are missing or out of tolerance are written
+    # (atomically) and the test passes; goldens still within tolerance, and their records, are left byte for
+    # byte alone, so re-running never churns files in git"
+    Bug("pytest-plugin-update-rewrites-passing-goldens",
+        "`pytest --update-goldens` rewrites every golden that is still within tolerance (and its NAME.json "
+        "record, with a new time), status `updated` instead of `passed`",
+        "renderer/pytest_plugin.py",
+        "                if result.equal:\n                    self._record(place, \"passed\", "
+        "result.summary(), "
+        "golden)",
+        "                if result.equal and not self._state.update:\n"
+        "                    self._record(place, \"passed\", result.summary(), golden)",
+        ("tests/test_pytest_plugin.py", "tests/test_pytest_plugin_runs.py",
+         "tests/test_pytest_plugin_contract.py")),
+
+    # doc: docs/performance.md: "(...) in one process, and prints medians and the ratios **ours/peer**"
+    Bug("bench-ratios-inverted",
+        "`renderer bench --peers` reports per-repetition ratios (and their median) as peer/ours, so "
+        "a slower "
+        "renderer shows a ratio below 1 and passes `<= 1.0 within noise`",
+        "renderer/bench/checks.py",
+        "    per_rep = [a / b for a, b in zip(ours, theirs, strict=False) if b > 0]",
+        "    per_rep = [b / a for a, b in zip(ours, theirs, strict=False) if a > 0]",
+        ("tests/test_bench_peers.py", "tests/test_bench_report.py")),
+
+    # doc: docs/drivers.md: "If none reproduces the driver, it prints, for the combination that came closest,
+    # every probe that differs, ...; removes any record for the driver; exits 1; and `renderer compare` keeps
+    # refusing the driver."
+    Bug("calibrate-failure-keeps-old-record",
+        "`renderer calibrate` on a driver no rule combination reproduces exits 1 but leaves an earlier "
+        "calibration record in place, so `renderer compare` goes on accepting the driver",
+        "renderer/calibration/cli.py",
+        "        forget(info)\n        name, row = result.closest()",
+        "        name, row = result.closest()",
+        ("tests/test_calibration.py",)),
+
+    # doc: docs/scene-format.md: "`shininess` | >= 0; 0 makes the specular factor 1 (pow's 0^0 is defined
+    # here)"
+    Bug("groundtruth-shininess-zero-cuts-at-zero",
+        "`renderer bench --ladder` and the analytic ground truth give shininess 0 a specular factor "
+        "of 0 where "
+        "r.v <= 0 (pow(0, 0) as 0), so they disagree with the renders' factor 1",
+        "renderer/accuracy/groundtruth.py",
+        "    if shininess == 0:\n        return np.ones_like(cos_angle)",
+        "    if shininess == 0:\n        return (cos_angle > 0).astype(np.float64)",
+        ("tests/test_accuracy.py", "tests/test_analytic_lighting.py", "tests/test_extremes.py")),
 ]
 
 
@@ -2286,15 +2615,23 @@ for _entry in _LISTED:
 BUGS = [bug for bugs in SETS for bug in bugs]
 
 
+def _cell(text: str) -> str:
+    """Text for a cell of a Markdown table: its pipes escaped."""
+    return text.replace("|", "\\|")
+
+
 def write_doc(results: list) -> None:
     """The rows of the bugs run rewritten in the doc's table (new bugs added in BUGS' order), the total
     counted over every row."""
     text = DOC.read_text()
     head, rest = text.split(BEGIN, 1)
     body, tail = rest.split(END, 1)
-    rows = {line.split(" | ")[0][2:]: line for line in body.splitlines() if line.startswith("| ") and "`" in line}
+    # A row is found by its bug's cell: a bug's words may hold " | " (a shell pipe), escaped in the table.
+    cells = {f"| {_cell(b.what)} | `": b.what for b in BUGS}
+    rows = {cells[line[:line.index(" | `") + 4]]: line for line in body.splitlines()
+            if line.startswith("| ") and " | `" in line and line[:line.index(" | `") + 4] in cells}
     for bug, caught, _ in results:
-        rows[bug.what] = f"| {bug.what} | `{bug.file}` | {' '.join(bug.tests) if caught else '**escaped**'} |"
+        rows[bug.what] = f"| {_cell(bug.what)} | `{bug.file}` | {' '.join(bug.tests) if caught else '**escaped**'} |"
     ordered = [rows[b.what] for b in BUGS if b.what in rows]
     caught = sum(not row.endswith("**escaped** |") for row in ordered)
     lines = ["| bug | file | test files run: caught |", "|---|---|---|", *ordered,

@@ -81,6 +81,25 @@ def test_tilted_light_phong_and_blinn_by_hand(shading):
     np.testing.assert_allclose(truth.linear[1, 1, :3], expected, rtol=0, atol=1e-12)
 
 
+def test_shininess_zero_gives_the_full_specular_wherever_the_light_reaches():
+    """scene-format.md: shininess 0 makes the specular factor 1 (pow's 0^0 is defined): also where the
+    reflection points away from the eye. Head-on light (l = v = +z): on the sphere's outer ring, n_z < 1/sqrt 2,
+    r.v = 2 n_z^2 - 1 is negative while n.l = n_z is not, and every lit pixel is ambient + diffuse n_z + specular."""
+    size = 15
+    truth = ground_truth(parse_scene(SPHERE.format(size=size, half=1.5, lx=0.0, lz=-1.0, mesh="sphere",
+                                                   shading="phong", depth="true").replace("shininess = 8",
+                                                                                          "shininess = 0"),
+                                     "<test>"), supersample=1)
+    centre = -1.5 + (np.arange(size) + 0.5) * 3.0 / size
+    x, y = np.meshgrid(centre, -centre)
+    inside = x * x + y * y < 1.0 - 1e-9  # pixel centres on the limb itself (0.6, 0.8) left out
+    nz = np.sqrt(np.where(inside, 1.0 - x * x - y * y, 0.0))
+    ring = inside & (2 * nz * nz - 1 < 0)
+    assert ring.sum() >= 20
+    expected = 0.1 + np.array([0.5, 0.4, 0.3]) * nz[..., None] + 0.2
+    np.testing.assert_allclose(truth.linear[..., :3][inside], expected[inside], rtol=0, atol=1e-9)
+
+
 def test_supersampling_averages_coverage():
     # One pixel over [-1, 1]^2 and a unit disc: the covered fraction tends to pi / 4.
     truth = ground_truth(sphere(size=1, half=1.0), supersample=64)
