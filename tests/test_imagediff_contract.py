@@ -434,8 +434,10 @@ def test_the_jsons_motion_thresholds_say_which_test_ran(tmp_path, capsys, motion
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_a_net_change_passes_under_the_rounding_noise_and_fails_over_it(tmp_path, capsys, seed):
-    """docs/diff.md, Motion: 6·√(|T|·((s_A² + s_B²)/12 + t²/3) + Σ_T (B − A)²) levels, for the one 32x32 tile
-    of a 34x34 8-bit pair at --shift 1 and threshold 0 with k pixels changed by one level 6·√(170.7 + k). Under
+    """docs/diff.md, Motion: 6·√(|T|·((s_A² + s_B²)/12 + t²/3) + L_T) levels, for the one 32x32 tile of a
+    34x34 8-bit pair at --shift 1 and threshold 0 with k pixels changed by one level about 6·√(170.7 + k): one
+    move along the wave's slopes (±6 levels a pixel, as many pixels each way) takes out of the k changes' Σ c²
+    = k only (k_up − k_down)²/1024, a fraction of a level for the k here. Under
     a triangle wave of period 32 along x every moved sum of the tile is the same, and off its apexes no pixel
     has an allowance of its own (its slope is 6 levels a pixel), so k of those pixels darkened by one level put
     the tile k outside its moved range: k at three quarters of its allowance (k = 69) passes, at five quarters

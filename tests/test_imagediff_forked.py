@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 from runseed import fresh_seeds
 
+from renderer.imagediff import bands, forked, netchange, shift
 from renderer.imagediff import compare as cmp
-from renderer.imagediff import forked, netchange, shift
 from renderer.imagediff.io import image_from_array
 
 
@@ -55,8 +55,6 @@ def both_ways(a, b, options):
 
 def nets(a, b, threshold=0.0):
     """Whether the net change flags a tile of the pair at --shift 1: else a child that skips it is unseen."""
-    from renderer.imagediff import bands
-
     ia, ib = image_from_array(a), image_from_array(b)
     return bool(netchange.unexplained(ia, ib, bands.common(ia, ib), 1, threshold).any())
 
@@ -71,8 +69,6 @@ def same(r1, r2):
 def small_forks(monkeypatch):
     """Forks on images of any size (the CLI's threshold is a million pixels), bands of a few rows."""
     monkeypatch.setattr(forked, "MIN_PIXELS", 1)
-    from renderer.imagediff import bands
-
     monkeypatch.setattr(bands, "BAND_SAMPLES", 4096)
 
 

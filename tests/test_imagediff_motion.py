@@ -1,9 +1,10 @@
 """`renderer diff --shift`: sub-pixel motion passes, a shading change of a few levels does not.
 
 Synthetic pictures sampled at moved positions (unit), the net-change test on its own (unit), and
-random smooth scenes rendered on lavapipe at two sub-pixel camera positions and with a material
-changed by a few levels (fuzz, fresh seeds each run: the seed is in the failure message): the move is
-never a net change, the material change always fails.
+random smooth scenes rendered on lavapipe at two sub-pixel camera positions, and their first sphere
+alone with its material changed by a few levels (fuzz, fresh seeds each run: the seed is in the failure
+message): the move is never a net change, the material change always fails where the image's border does
+not cut what it changed.
 """
 
 from __future__ import annotations
@@ -229,7 +230,8 @@ def moved_camera(camera: dict, pixels: float, angle: float, height: int) -> dict
 
 
 def _rounds(vulkan, tmp_path, seed):
-    """(moved pair, material-changed pair, the move) for two random smooth scenes of `seed`."""
+    """(moved pair, material-changed pair, the move) for two random smooth scenes of `seed`: the material is
+    changed on the scene's first sphere alone."""
     from renderer.scene import load_scene
 
     rng = random.Random(seed)

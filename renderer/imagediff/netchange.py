@@ -564,17 +564,9 @@ def _ring(p: np.ndarray, fn) -> np.ndarray:
 
 def _slope2(p: np.ndarray, top: bool, bottom: bool, work) -> np.ndarray:
     """Twice the local slope |v(x+1) - v(x-1)|/2 + |v(y+1) - v(y-1)|/2 (one-sided, 2|v1 - v0|, on the
-    plane's border; `top`/`bottom`: the band's first/last row is the image's), in `work`."""
-    height, width = p.shape
-    out = np.zeros(p.shape, work)
-    if width >= 2:
-        out[:, 1:-1] += _absdiff(p[:, 2:], p[:, :-2])
-        out[:, 0] += 2 * _absdiff(p[:, 1], p[:, 0]).astype(work)
-        out[:, -1] += 2 * _absdiff(p[:, -1], p[:, -2]).astype(work)
-    if height >= 2:
-        out[1:-1] += _absdiff(p[2:], p[:-2])
-        if top:
-            out[0] += 2 * _absdiff(p[1], p[0]).astype(work)
-        if bottom:
-            out[-1] += 2 * _absdiff(p[-1], p[-2]).astype(work)
-    return out
+    plane's border; `top`/`bottom`: the band's first/last row is the image's), in `work`: the absolute
+    values of _gradient2's differences, added."""
+    along_x, along_y = _gradient2(p, top, bottom, work)
+    np.abs(along_x, out=along_x)
+    along_x += np.abs(along_y, out=along_y)
+    return along_x
