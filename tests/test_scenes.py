@@ -59,7 +59,8 @@ def _rule_change(vulkan, scene, stem: str, image: np.ndarray):
     expected = np.asarray(Image.open(golden).convert("RGBA"), dtype=np.int16)
     if expected.shape != image.shape or np.abs(expected - image).max() <= 1:
         return None
-    recorded = json.loads((GOLDENS / f"{stem}.json").read_text())["environment"]["renderer"]["mesa_version"]
+    environment = json.loads((GOLDENS / f"{stem}.json").read_text())["environment"]["renderer"]
+    recorded = environment.get("mesa_version") or environment["driver_info"]  # records before mesa_version
     theirs, ours = rules.for_version(recorded), rules.for_renderer(vulkan)
     if theirs == ours:
         return None
