@@ -2605,6 +2605,265 @@ _LISTED = [
         "    if shininess == 0:\n        return np.ones_like(cos_angle)",
         "    if shininess == 0:\n        return (cos_angle > 0).astype(np.float64)",
         ("tests/test_accuracy.py", "tests/test_analytic_lighting.py", "tests/test_extremes.py")),
+    SET_START,
+    # The fifteenth list: written blind (its author read none of the tests), 30 bugs in the renderer
+    # modules with the fewest seeded bugs per line so far.
+
+    # doc: docs/extremes.md: "Reversed-Z stores 1 - d instead (near -> 1, far -> 0)"
+    Bug("extremes-theory-reversed-z-inverted",
+        "`python -m renderer.accuracy.extremes` (and theory_separation) computes the standard "
+        "depth theory dz from 1 - d and the reversed-Z one from d, so the theory columns and "
+        "gains are swapped.",
+        "renderer/accuracy/extremes.py",
+        "stored = 1.0 - d if reversed_z else d",
+        "stored = d if reversed_z else 1.0 - d",
+        ("tests/test_extremes.py",)),
+    # doc: renderer/accuracy/extremes.py: "Pixel centers strictly below the first edge (float64 line through"
+    Bug("extremes-expected-coverage-pixel-corner",
+        "The extremes report's expected coverage of the huge triangles samples pixel corners "
+        "instead of pixel centers, so exact lavapipe coverage is reported as differing from the "
+        "expected pixels.",
+        "renderer/accuracy/extremes.py",
+        "    y, x = np.mgrid[0:size, 0:size] + 0.5\n",
+        "    y, x = np.mgrid[0:size, 0:size]\n",
+        ("tests/test_extremes.py",)),
+    # doc: docs/extremes.md: "a gain of ulp(d) / ulp(1 - d) ~ z / (2 n) over the standard mapping"
+    Bug("extremes-reversed-z-gain-inverted",
+        "The depth-precision case reports the reversed-Z measured gain as reversed dz / standard "
+        "dz, so a large gain of reversed-Z comes out as a value below 1.",
+        "renderer/accuracy/extremes.py",
+        'row["reversed-Z measured gain"] = hi / rev_hi',
+        'row["reversed-Z measured gain"] = rev_hi / hi',
+        ("tests/test_extremes.py",)),
+    # doc: renderer/vulkan/backend.py: "other objects or geometry, another variant, another output"
+    Bug("backend-update-ignores-output-change",
+        "Frame.update (Session.render / sequence of the same objects) accepts a scene with "
+        "another [output] (background, size) and resubmits the old recording: the old background,"
+        " or a wrong-sized readback.",
+        "renderer/vulkan/backend.py",
+        "        if (prepared.key != self.key or scene.output != self.scene.output\n",
+        "        if (prepared.key != self.key\n",
+        ("tests/test_per_frame.py", "tests/test_prepared.py", "tests/test_api.py")),
+    # doc: renderer/vulkan/backend.py: "A flush follows each ~`per_batch` primitives of the frame"
+    Bug("backend-draw-pieces-flush-off-by-one",
+        "draw_pieces does not flush a split draw when exactly per_batch primitives have "
+        "accumulated, so the pieces run one batch long and the flushes drift from the documented "
+        "cadence.",
+        "renderer/vulkan/backend.py",
+        "flush = since_flush >= per_batch\n",
+        "flush = since_flush > per_batch\n",
+        ("tests/test_flush_pieces.py", "tests/test_draw_segments.py")),
+    # doc: docs/api.md: "the object index + 1 of the depth test's winner (scene order), 0 for the background"
+    Bug("backend-object-id-push-constant-dropped",
+        "render(..., outputs=(\"object_id\",)) no longer pushes each draw's object index, so every "
+        "object's pixels get the same (undefined) id instead of its own index + 1.",
+        "renderer/vulkan/backend.py",
+        'if self.capture or "object_id" in self.outputs:',
+        "if self.capture:",
+        ("tests/test_outputs.py", "tests/test_api.py")),
+    # doc: renderer/bench/sequences.py: "The same triangles as one object"
+    Bug("sequences-merged-scene-index-base",
+        "renderer bench --peers' 64-objects case merges the spheres with index offsets advanced "
+        "by the index count instead of the vertex count, so the 'one object' scene draws other "
+        "(or out-of-range) triangles.",
+        "renderer/bench/sequences.py",
+        "        base += len(g.positions)\n",
+        "        base += len(g.indices)\n",
+        ("tests/test_bench_peers.py",)),
+    # doc: renderer/bench/sequences.py: "ratio many/one, taken per repetition, median printed"
+    Bug("sequences-many-over-one-swapped",
+        "measure_objects reports many_over_one as the one-object time over the 64-object time "
+        "(the inverse ratio), so the '<= 1.15' target is judged on the wrong figure.",
+        "renderer/bench/sequences.py",
+        'r = ratios(cpu[name]["many"], cpu[name]["one"])',
+        'r = ratios(cpu[name]["one"], cpu[name]["many"])',
+        ("tests/test_bench_peers.py", "tests/test_bench_report.py")),
+    # doc: docs/extremes.md: "big.toml:2: output.width: must be <= 16384, got 16385"
+    Bug("extremes-scenes-limit-scene-swapped",
+        "limit_scene('width', 16385) makes a 1 x 16385 scene, so the extremes' 'width 16385' row "
+        "is refused naming output.height (and the height row naming output.width).",
+        "renderer/accuracy/extremes_scenes.py",
+        'w, h = (value, 1) if dimension == "width" else (1, value)',
+        'w, h = (1, value) if dimension == "width" else (value, 1)',
+        ("tests/test_extremes.py",)),
+    # doc: renderer/bench/harness.py: "A quarter second per frame: five single frames"
+    Bug("harness-reference-reps-off-by-one",
+        "renderer bench's measure_case times the numpy reference in six repetitions instead of "
+        "five (one more rep median than documented).",
+        "renderer/bench/harness.py",
+        'if name == "reference" and rep >= min(reps, 5):',
+        'if name == "reference" and rep > min(reps, 5):',
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/performance.md: "the median ratio at most 1, or 1"
+    Bug("harness-within-noise-and-instead-of-or",
+        "evaluate_targets calls the 100k frame 'within noise' only when the median ratio is <= 1 "
+        "AND 1 lies in the quartiles, so a median below 1 with fewer than 4 reps (or tight "
+        "quartiles) is not met.",
+        "renderer/bench/harness.py",
+        "(r <= 1.0 or (q1 is not None and q1 <= 1.0 <= q3))",
+        "(r <= 1.0 and (q1 is not None and q1 <= 1.0 <= q3))",
+        ("tests/test_bench_peers.py", "tests/test_bench_report.py")),
+    # doc: docs/diff.md: "6·√k·c, so it needs more than 36 such pixels in one tile"
+    Bug("netchange-sigmas-four",
+        "renderer diff --shift N's net-change test allows 4 standard deviations of noise instead "
+        "of 6, so sub-pixel moves of textured or noisy pictures are counted bad.",
+        "renderer/imagediff/netchange.py",
+        "SIGMAS = 6.0",
+        "SIGMAS = 4.0",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py")),
+    # doc: docs/diff.md: "widened by allowances worked out for the tile: *curvature*, at each end"
+    Bug("netchange-curvature-sign-low-end",
+        "renderer diff --shift N narrows the low end of each tile's interval by the curvature "
+        "allowance instead of widening it, so a sub-pixel move whose tile sum dips between whole-"
+        "pixel offsets fails.",
+        "renderer/imagediff/netchange.py",
+        "np.maximum(np.maximum(lo - bend - value, value - hi - bend), 0.0)",
+        "np.maximum(np.maximum(lo + bend - value, value - hi - bend), 0.0)",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py")),
+    # doc: docs/diff.md: "matches it on every channel within the threshold, checked both ways"
+    Bug("shift-offset-match-one-way",
+        "renderer diff --offset-match N keeps the smaller of the A-to-B and B-to-A distances, so "
+        "a dot or line present in only one image passes.",
+        "renderer/imagediff/shift.py",
+        "np.maximum(m_ab, m_ba, out=m_ab)",
+        "np.minimum(m_ab, m_ba, out=m_ab)",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py")),
+    # doc: renderer/imagediff/shift.py: "keeps every differing pixel's window, allowance box"
+    Bug("shift-changed-columns-margin-short",
+        "renderer diff --shift N on integer images crops each band to the changed columns widened"
+        " by N instead of N + 2, so pixels at the span's edge lose their curvature and continued-"
+        "slope allowance.",
+        "renderer/imagediff/shift.py",
+        "s0, s1 = _changed_columns(pa, pb, width, n + 2)",
+        "s0, s1 = _changed_columns(pa, pb, width, n)",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py")),
+    # doc: renderer/accuracy/ladder.py: "A point is dominated when another is no worse on both and strictly"
+    Bug("ladder-pareto-needs-both-strict",
+        "renderer bench --ladder's pareto_front keeps a point that another beats on one axis and "
+        "ties on the other, so dominated points are marked on the Pareto front.",
+        "renderer/accuracy/ladder.py",
+        "(cj < ci or ej < ei)",
+        "(cj < ci and ej < ei)",
+        ("tests/test_accuracy.py",)),
+    # doc: renderer/accuracy/ladder.py: "`features` times the same scene with one feature switched at a time"
+    Bug("ladder-extra-lights-off-by-one",
+        "make_scene(lights=n) for n > 2 adds one light fewer than asked, so the ladder's 4- and "
+        "16-light feature rows render 3 and 15 lights and fail their light-count check.",
+        "renderer/accuracy/ladder.py",
+        "for i in range(len(chosen), lights):",
+        "for i in range(len(chosen) + 1, lights):",
+        ("tests/test_accuracy.py",)),
+    # doc: docs/scene-format.md: "Unlit shows vertex colors, else the material's diffuse color."
+    Bug("interfaces-unlit-vertex-colors-dropped",
+        "An unlit object with vertex colors no longer passes the vertex_color varying, so "
+        "renderer render shows the material's diffuse color instead of its vertex colors.",
+        "renderer/interfaces.py",
+        'if shading == "gouraud" or (shading == "unlit" and vertex_colors):',
+        'if shading == "gouraud":',
+        ("tests/test_interfaces.py", "tests/test_scenes.py", "tests/test_doc_claims_render.py")),
+    # doc: docs/drivers.md: "the one nearest the newest measured generation"
+    Bug("calibration-nearest-measured-strict",
+        "renderer calibrate prefers the measured generation strictly older than the driver, so on"
+        " a measured series (e.g. Mesa 25.0) it reports and tries the previous generation's rules"
+        " first.",
+        "renderer/calibration/search.py",
+        "older = [r for r in rules.measured_rule_sets() if r.series <= series]",
+        "older = [r for r in rules.measured_rule_sets() if r.series < series]",
+        ("tests/test_calibration.py", "tests/test_drivers.py")),
+    # doc: docs/compare.md: "`{\"x\", \"y\", \"stage\", \"cause\", \"diff\", \"budget\"}`, the largest first"
+    Bug("equivalence-worst-smallest-first",
+        "renderer compare --report lists `worst` with the smallest differences first, so the 16 "
+        "kept are the least informative ones.",
+        "renderer/equivalence.py",
+        'entries.sort(key=lambda e: (-e["diff"], e["cause"] != "unknown"))',
+        'entries.sort(key=lambda e: (e["diff"], e["cause"] != "unknown"))',
+        ("tests/test_compare.py", "tests/test_reports.py")),
+    # doc: docs/compare.md: "(a pixel with an unknown difference in any stage is red)"
+    Bug("equivalence-cause-map-first-cause-wins",
+        "renderer compare --diff colors a pixel by the first cause marked there, so an unknown "
+        "difference on a pixel already marked as explained is not shown red.",
+        "renderer/equivalence.py",
+        "np.where((current == 0) | (index == len(CAUSES)), index, current)",
+        "np.where(current == 0, index, current)",
+        ("tests/test_compare.py", "tests/test_compare_mutations.py", "tests/test_reports.py",
+         "tests/test_doc_claims_cli.py")),
+    # doc: renderer/vulkan/backend.py: "the frame and per-object uniform blocks"
+    Bug("resources-buffer-write-ignores-offset",
+        "Buffer.write drops its offset, so every object's uniform block lands in slot 0: in a "
+        "scene of several objects the first is drawn with the last one's transform and material "
+        "and the others read an empty block.",
+        "renderer/vulkan/resources.py",
+        "count=raw.size, offset=offset)[:] = raw",
+        "count=raw.size)[:] = raw",
+        ("tests/test_layouts.py", "tests/test_scenes.py", "tests/test_render_analytic.py")),
+    # doc: docs/diff.md: "**no alpha is opaque**: an image without alpha against one with alpha is"
+    Bug("bands-alpha-needs-both-images",
+        "renderer diff of an RGB image against an RGBA one drops the alpha channel (it is "
+        "compared only when both have alpha), so transparent pixels of the RGBA image pass "
+        "against opaque ones.",
+        "renderer/imagediff/bands.py",
+        'has_alpha = (a.has_alpha or b.has_alpha) and alpha != "ignore"',
+        'has_alpha = (a.has_alpha and b.has_alpha) and alpha != "ignore"',
+        ("tests/test_imagediff.py", "tests/test_imagediff_contract.py")),
+    # doc: docs/batch.md: "**The worker lays them out once per content**"
+    Bug("worker-tree-key-missing-digest",
+        "renderer batch workers key the laid-out file tree by the files' paths only, so a mesh or"
+        " shader edited between batches is rendered from the stale copy.",
+        "renderer/batching/worker.py",
+        "listing = sorted((path, digest) for path, digest, _ in files)",
+        "listing = sorted(path for path, digest, _ in files)",
+        ("tests/test_batch.py", "tests/test_doc_claims_reliability.py")),
+    # doc: docs/extremes.md: "(depth 1 at near, GREATER, cleared to 0)"
+    Bug("pipelines-cache-key-missing-reversed-z",
+        "The pipeline cache key leaves out reversed_z, so a Session that rendered a scene and "
+        "then renders it with [render] reversed_z = true reuses the LESS pipeline against a 0 "
+        "clear (and draws nothing).",
+        "renderer/vulkan/pipelines.py",
+        "frame.depth_test, frame.reversed_z, frame.guard_depth,",
+        "frame.depth_test, frame.guard_depth,",
+        ("tests/test_api.py", "tests/test_per_frame.py", "tests/test_extremes.py")),
+    # doc: renderer/accuracy/groundtruth.py: "with n = 1 that is the pixel center at +0.5"
+    Bug("groundtruth-samples-at-pixel-corner",
+        "ground_truth places its rays at (x + i/n, y + j/n) instead of sub-pixel centers, so the "
+        "1-ray truth samples pixel corners and every accuracy figure is shifted by half a sample.",
+        "renderer/accuracy/groundtruth.py",
+        "offsets = (np.arange(n) + 0.5) / n",
+        "offsets = np.arange(n) / n",
+        ("tests/test_accuracy.py", "tests/test_analytic_lighting.py", "tests/test_extremes.py")),
+    # doc: renderer/vulkan/spirv.py: "a hit re-hashes them, so an edit to any include recompiles"
+    Bug("spirv-cache-ignores-edited-dependencies",
+        "A SPIR-V cache hit is rejected only when a dependency is missing, not when its hash "
+        "changed, so an edited custom shader or include keeps rendering the old SPIR-V (renderer "
+        "render / watch).",
+        "renderer/vulkan/spirv.py",
+        "if any(_digest(Path(path)) != digest for path, digest in deps):",
+        "if any(_digest(Path(path)) is None for path, digest in deps):",
+        ("tests/test_custom_shaders.py", "tests/test_cli_commands.py")),
+    # doc: docs/api.md: "located at the line of the call that set the key"
+    Bug("builder-locate-skips-own-key",
+        "SceneBuilder errors name the line of the table's first call (or the builder's creation) "
+        "instead of the call that set the bad key, e.g. output(height=-1) on a later line.",
+        "renderer/scene/builder.py",
+        "for cut in range(len(path), -1, -1):",
+        "for cut in range(len(path) - 1, -1, -1):",
+        ("tests/test_scene_builder_contract.py", "tests/test_api.py", "tests/test_scene_messages.py")),
+    # doc: docs/culling.md: "follows the mesh's own winding (the sign of each part's volume)"
+    Bug("geometry-closed-winding-cross-swapped",
+        "closed_winding computes each part's volume with the cross product reversed, so cull = "
+        '"auto" takes the built-in sphere, cube and torus as wound clockwise and culls their '
+        "front faces.",
+        "renderer/scene/geometry.py",
+        "np.cross(b, c)",
+        "np.cross(c, b)",
+        ("tests/test_visibility.py", "tests/test_mesh_welding.py", "tests/test_builtin_meshes.py")),
+    # doc: docs/diff.md: "child does not finish (it fails, is killed, or cannot be started) the parent"
+    Bug("forked-range-map-redoes-finished-bands",
+        "When the forked --shift child dies mid-way, range_map redoes the bands that were "
+        "finished and leaves the unfinished ones zero, so their differences pass.",
+        "renderer/imagediff/forked.py",
+        "if not self._done[k]])",
+        "if self._done[k]])",
+        ("tests/test_imagediff_forked.py",)),
 ]
 
 

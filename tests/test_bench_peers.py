@@ -514,3 +514,42 @@ def test_the_closed_mesh_case_is_the_documented_sphere_and_torus():
         scene = sequences.closed_scene(cull)
         assert [o.mesh.triangle_count for o in scene.objects] == [199_808, 65_536]
         assert (scene.output.width, scene.output.height, scene.render.cull) == (1024, 1024, cull)
+
+
+def test_the_reference_is_timed_in_five_single_frames_beside_the_repetitions(case):
+    """harness.measure_case: the numpy reference renders one frame in each of the first five repetitions only
+    (a quarter second a frame), between its image checks; the other peers every repetition."""
+    from dataclasses import replace
+
+    fakes = {"ours": FakePeer(grey(9)), "reference": FakePeer(grey(9))}
+    result = harness.measure_case(replace(case, reference=True), fakes, reps=8, budget_ms=1.0,
+                                  log=lambda line: None)
+    (reference,) = fakes["reference"].frames
+    assert reference.calls == 1 + 5 + 1  # the image check, one frame in each of repetitions 0-4, the last check
+    assert len(result["peers"]["reference"]["rep_medians_ms"]) == 5
+    assert len(result["peers"]["ours"]["rep_medians_ms"]) == 8 and len(result["ratios"]["reference"]["per_rep"]) == 5
+
+
+def test_the_objects_figure_is_the_64_objects_time_over_the_merged_objects_time(monkeypatch):
+    """performance.md's "64 objects / one object" figure: many_over_one is the CPU time of the 64-object frame
+    over that of the same triangles as one object, per repetition, and its median."""
+    from renderer.bench import sequences
+
+    clock = [0.0]
+    monkeypatch.setattr(sequences.time, "process_time", lambda: clock[0])
+
+    class Timed(FakePeer):
+        def prepare(self, scene):  # each frame costs 1 ms of CPU per object drawn
+            frame = super().prepare(scene)
+            render, cost = frame.render, len(scene.objects) * 1e-3
+
+            def timed():
+                clock[0] += cost
+                return render()
+            frame.render = timed
+            return frame
+
+    result = sequences.measure_objects({"ours": Timed(grey(9))}, reps=3, frames=2)
+    row = result["peers"]["ours"]
+    assert row["many_cpu_ms"] == pytest.approx(64.0) and row["one_cpu_ms"] == pytest.approx(1.0)
+    assert row["many_over_one"] == pytest.approx(64.0) and row["per_rep"] == [64.0] * 3

@@ -298,13 +298,20 @@ def test_nan_and_inf_are_refused_at_load(key):
 
 
 def test_reversed_z_gains_what_the_theory_says(vulkan):
+    """The report's depth-precision row at near/far 1e7, z = far/2: the gain is the standard dz over the
+    reversed-Z one (how many times closer reversed-Z tells two surfaces apart), measured and in theory."""
     near, far = 1.0, 1e7
     z0 = far / 2
-    _, standard = ex.min_separation(vulkan, near, far, z0)
-    _, reversed_dz = ex.min_separation(vulkan, near, far, z0, reversed_z=True)
+    (row,) = ex.case_depth_precision(vulkan, ratios=(1e7,), positions=("far/2",), check_reference=False).table
+    standard, reversed_dz = row["measured dz"], row["reversed-Z measured dz"]
+    assert row["z0"] == z0 and (standard, reversed_dz) == (ex.min_separation(vulkan, near, far, z0)[1],
+                                                           ex.min_separation(vulkan, near, far, z0, reversed_z=True)[1])
     theory = ex.theory_separation(near, far, z0, reversed_z=True)
+    assert row["reversed-Z theory dz"] == theory
     assert theory / 4 < reversed_dz < 4 * theory  # measured 1.8x of the one-ulp bound
-    assert standard / reversed_dz > 1e5  # measured 4.2e6: the standard mapping keeps 45% of z0 apart
+    assert row["reversed-Z measured gain"] == standard / reversed_dz > 1e5  # measured 4.2e6: the standard
+    # mapping keeps 45% of z0 apart
+    assert row["reversed-Z theory gain"] == row["theory dz"] / theory > 1e5
 
 
 # ------------------------------------------------------------------ textures

@@ -350,3 +350,16 @@ def test_the_curvature_allowance_is_the_largest_second_differences_in_the_window
                      for y in range(h)])
     got = shift._curvature8(p, n, np.dtype(np.uint32 if sixteen else np.uint16))
     assert np.array_equal(got, want), (h, w)
+
+
+@pytest.mark.analytic
+@pytest.mark.parametrize("value, beyond", [(8.5, 0.0), (8.0, 0.0), (7.0, 1.0), (11.0, 0.0), (19.5, 0.0),
+                                           (20.0, 0.0), (21.0, 1.0)])
+def test_the_curvature_widens_both_ends_of_a_tiles_interval(value, beyond):
+    """diff.md: the interval [min, max] of a tile's sums at whole-pixel moves "is widened by allowances worked
+    out for the tile: *curvature*, at each end an eighth of the largest second difference of those sums along
+    x plus that along y". Sums 10 + 8 dx² over the 3 x 3 moves: min 10, max 18, second difference 16 along x
+    and 0 along y, so the tile's interval is [10 - 2, 18 + 2]; a value is beyond it by its distance outside."""
+    moves = np.array([[10.0 + 8 * dx * dx] for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9 moves, 1 tile)
+    got = netchange._beyond(np.array([value]), moves, 3)
+    assert got.tolist() == [beyond]

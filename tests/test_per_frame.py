@@ -416,3 +416,22 @@ def test_frame_i_of_a_turntable_turns_the_eye_by_orbit_times_i_over_n():
             assert np.linalg.norm(turned) == pytest.approx(np.linalg.norm(first), rel=1e-9), seed
             cosine = turned @ first / (np.linalg.norm(turned) * np.linalg.norm(first))
             assert cosine == pytest.approx(np.cos(np.radians(orbit * i / frames)), abs=1e-9), (seed, i, frames)
+
+
+@pytest.mark.parity
+@pytest.mark.parametrize("output", [{"background": (0.9, 0.1, 0.2, 1.0)}, {"width": 40}, {"height": 36}])
+def test_a_kept_frame_is_not_reused_for_a_scene_with_another_output(tmp_path, output):
+    """api.md: a Session keeps its last frame for "the next render of the same geometry and variant"; the same
+    objects (the very meshes) under another [output] (another background, another size) are rendered with
+    that output, as a fresh session renders them."""
+    from dataclasses import replace
+
+    scene = _ball(tmp_path)
+    other = replace(scene, output=replace(scene.output, **output))
+    with renderer.Session() as session:
+        session.render(scene)
+        got = session.render(other)
+    with renderer.Session() as fresh:
+        want = fresh.render(other)
+    assert got.shape == want.shape == (other.output.height, other.output.width, 4)
+    assert np.array_equal(got, want)
