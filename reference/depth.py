@@ -68,3 +68,43 @@ def passing(sample_id: np.ndarray, depth: np.ndarray, stored: np.ndarray | None,
     depth = np.asarray(depth, np.float32)
     held = stored[sample_id]
     return np.flatnonzero(depth > held if greater else depth < held)
+
+
+def passed_in_order(sample_id: np.ndarray, depth: np.ndarray, order: np.ndarray, stored: np.ndarray | None,
+                    greater: bool = False) -> np.ndarray:
+    """(N,) bool: whether each candidate passed the test when its turn came (an opaque draw: LESS against
+    the stored depth and every earlier candidate of its sample, each written as it passed; GREATER
+    reversed), whether or not a later one then replaced it. lavapipe's early depth test leaves exactly
+    these samples in the coverage that picks a fragment's centroid (lp_state_fs.c stores the post-test
+    mask before the inputs are interpolated). Arguments as for `winners`; the test off: every one."""
+    n = len(sample_id)
+    if stored is None or not n:
+        return np.ones(n, bool)
+    depth = np.asarray(depth, np.float32)
+    # Integer keys that order like the depths (non-negative float32 bits), so the running extreme is exact;
+    # for GREATER the keys are negated. NaN never passes, never writes, so it never sets the running key.
+    key = np.abs(depth).view(np.int32).astype(np.int64)
+    held = np.abs(np.asarray(stored, np.float32)).view(np.int32).astype(np.int64)
+    nan = np.isnan(depth)
+    if greater:
+        key, held = -key, -held
+    key[nan] = np.iinfo(np.int32).max
+    # By sample, then primitive order: one sort of (sample << 31 | order) (order < 2^31, as `winners` has it).
+    by = np.argsort((np.asarray(sample_id, np.int64) << 31) | np.asarray(order, np.int64))
+    s, k = sample_id[by], key[by]
+    # The running minimum within each sample's run of candidates: each run's keys are lowered below every
+    # earlier run's by a multiple of 2^33 (keys lie within +-2^31), so one accumulate never carries a
+    # minimum across runs.
+    start = np.ones(n, bool)
+    start[1:] = s[1:] != s[:-1]
+    run = np.cumsum(start) - 1
+    shift = run.astype(np.int64) << 33
+    running = np.minimum.accumulate(k - shift) + shift
+    before = np.empty(n, np.int64)
+    before[0] = np.iinfo(np.int64).max
+    before[1:] = running[:-1]
+    before[start] = np.iinfo(np.int64).max
+    threshold = np.minimum(before, held[s])
+    out = np.empty(n, bool)
+    out[by] = (k < threshold) & ~nan[by]
+    return out

@@ -27,8 +27,10 @@ lp_bld_interp.c):
   position for depth (lp_state_fs.c re-interpolates z at each sample for the test).
 * Perspective: each vertex value is premultiplied by its 1/w in the setup; the fragment computes
   w = 1 / (1/w)(X, Y) (lp_build_rcp is an IEEE division, not rcpps) and multiplies.
-* Without sample shading the fragment shader runs once per pixel with varyings at the pixel center;
-  depth is evaluated at every covered sample's location.
+* Without sample shading the fragment shader runs once per pixel; depth is evaluated at every covered
+  sample's location. The renderer's shaders read their smooth varyings (but uv) at the centroid with
+  multisampling, each divided by a constant 1.0 read there too (`at_centroids`, renderer/interfaces.py
+  CENTROID_ONE); others, and everything at 1x, at the pixel center (`at_centers`).
 * Lines (lp_setup_line.c, plain C): a = a1 + (da21 dx (x - x1) + da21 dy (y - y1)) / |d|^2 (projection
   on the segment), a0 at the first pixel's center even with multisampling, where the fragment code
   still adds 0.5 (lavapipe's half-pixel slip, see setup_lines). Fragments evaluate as for triangles.
@@ -260,4 +262,46 @@ def at_centers(planes: Planes, prim, x, y) -> np.ndarray:
         np.divide(dt.type(1.0), w, out=w)
         for c in range(2, k):
             np.multiply(gather(c, gather.g), w, out=out[c - 2])
+    return out.T
+
+
+def centroid_offsets(passed: np.ndarray, samples: int) -> np.ndarray:
+    """(F, 2) float64 positions in the pixel where each fragment's centroid varyings are read, from its
+    (F,) bit mask of samples that passed the early depth test (lp_bld_interp.c calc_centroid_offsets):
+    the pixel centre where every sample passed, else the position of the lowest-numbered one that did."""
+    return _centroid_table(samples)[np.asarray(passed, np.int64)]
+
+
+def _centroid_table(samples: int) -> np.ndarray:
+    """(2^samples, 2): centroid_offsets of every mask."""
+    table = np.full((1 << samples, 2), 0.5)
+    for mask in range(1, (1 << samples) - 1):
+        lowest = (mask & -mask).bit_length() - 1
+        table[mask] = SAMPLE_LOCATIONS[samples][lowest]
+    return table
+
+
+def at_centroids(planes: Planes, prim, x, y, offsets: np.ndarray, w_at_center: bool = True) -> np.ndarray:
+    """(F, C) smooth varyings read at each fragment's centroid (`offsets`, centroid_offsets) as the shaders
+    read them (renderer/interfaces.py CENTROID_ONE): lavapipe reads the numerator (a/w)(X, Y) at the
+    centroid and multiplies by w = 1 / (1/w) read at the pixel centre (`w_at_center`; rules.RuleSet
+    centroid_w_at_center), so does the constant 1.0, whose plane is the 1/w plane itself; the fragment
+    stage divides the one by the other (an IEEE float32 division), which cancels that w up to rounding."""
+    dt = planes.a0.dtype
+    xs = np.asarray(x, np.float64) + offsets[:, 0]
+    ys = np.asarray(y, np.float64) + offsets[:, 1]
+    k = planes.a0.shape[1]
+    out = np.empty((k - 2, len(prim)), dt)
+    gather = _Gather(planes, prim, xs, ys)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        one = gather(1)  # (1/w) at the centroid: the numerator of the constant 1.0
+        if w_at_center:
+            w = _Gather(planes, prim, np.asarray(x, np.float64) + 0.5, np.asarray(y, np.float64) + 0.5)(1)
+        else:
+            w = one.copy()
+        np.divide(dt.type(1.0), w, out=w)
+        np.multiply(one, w, out=one)
+        for c in range(2, k):
+            np.multiply(gather(c, gather.g), w, out=out[c - 2])
+            np.divide(out[c - 2], one, out=out[c - 2])
     return out.T

@@ -56,6 +56,10 @@ class Draw:
     greater: bool = False  # reversed Z: the depth test is GREATER
     tile_rows: dict = field(default_factory=dict)  # (tile row, tile column) -> the rows to draw there (_bin)
     textures: tuple = ()  # the Textures the fragment stage samples, in key.program.sampled's order
+    # Multisampled smooth varyings are read at the centroid (key.program.centroid): the columns of the
+    # interpolated block that are (uv stays at the pixel centre), and the generation's centroid rule.
+    centroid_columns: tuple[int, ...] = ()
+    centroid_w_at_center: bool = True
 
 
 @dataclass
@@ -184,9 +188,11 @@ def prepare_draw(prepared: PreparedScene, index: int, dtype, vertex_outputs: dic
     provoking = prims[:, 0].take(clipped.source.take(edges.prim))
     flat = {name: vertex[name].take(provoking, axis=0) for name in flat_names}
     vertex = dict(vertex, kind=kind, primitives=prims, window=clipped.window, source=clipped.source)
+    centroid = tuple(c for name, col, n in smooth if name in interfaces.VARYING for c in range(col, col + n))
     return Draw(index, key, u, kind, vertex, prims, clipped, edges, planes, tuple(smooth), flat,
                 twins.get("fragment"), scene.render.reversed_z, tile_rows,
-                variant.sampled_textures(obj, key.program))
+                variant.sampled_textures(obj, key.program),
+                centroid if key.program.centroid else (), generation.centroid_w_at_center)
 
 
 def drawing_order(prepared: PreparedScene, draws: list) -> list:
@@ -446,6 +452,17 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
         win = depth.winners(cand_sample, cand_depth, cand_order, zbuf, d.greater)
     if not len(win):
         return
+    passed = None
+    if d.centroid_columns and cand_frag is not None:
+        # Each fragment's samples that passed the early depth test when it was drawn: its centroid's choice.
+        ok = np.zeros(len(cand_sample), bool)
+        if mode:
+            ok[win] = True
+        else:
+            ok = depth.passed_in_order(cand_sample, cand_depth, cand_order, zbuf, d.greater)
+        # A fragment is a candidate at most once per sample: the bits add up to its mask.
+        passed = np.bincount(cand_frag[ok], weights=(1 << (cand_sample[ok] % samples)).astype(np.float64),
+                             minlength=len(frags.prim)).astype(np.int64)
     win_frag = win if cand_frag is None else cand_frag[win]
     win_sample = cand_sample[win]
     if zbuf is not None and not mode:
@@ -460,7 +477,16 @@ def _draw_tile(d: Draw, region, rows, samples, fmt, zbuf, cbuf, st, stats):
         inverse = (np.cumsum(won) - 1)[win_frag]
     stats["shaded"] += len(shaded)
     prim, x, y = frags.prim[shaded], frags.x[shaded], frags.y[shaded]
-    interpolated = interpolate.at_centers(d.planes, prim, x, y)
+    if passed is None:
+        interpolated = interpolate.at_centers(d.planes, prim, x, y)
+    else:
+        interpolated = interpolate.at_centroids(d.planes, prim, x, y,
+                                                interpolate.centroid_offsets(passed[shaded], samples),
+                                                d.centroid_w_at_center)
+        if len(d.centroid_columns) < interpolated.shape[1]:  # uv too: read at the pixel centre
+            centers = interpolate.at_centers(d.planes, prim, x, y)
+            rest = [c for c in range(interpolated.shape[1]) if c not in d.centroid_columns]
+            interpolated[:, rest] = centers[:, rest]
     varyings = {name: interpolated[:, c:c + n] for name, c, n in d.smooth}
     for name, values in d.flat.items():
         varyings[name] = values[prim]

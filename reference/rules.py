@@ -59,6 +59,10 @@ class RuleSet:
     # Multisampled lines: 22.3 and 25.0 build the interpolation planes with the 1x pixel offset of 0.5, so
     # at 4x varyings and depth are read half a pixel right and down (interpolate.setup_lines); 26.1 does not.
     msaa_line_plane_slip: bool = True
+    # Centroid varyings (multisampling): the numerator is read at the centroid and multiplied by
+    # 1 / (1/w) read at the pixel centre (lp_bld_interp.c attribs_update_simple: the position's w there),
+    # on 22.3 and 25.0 (interpolate.at_centroids); 26.1 reads that w at the centroid too.
+    centroid_w_at_center: bool = True
     # Set on a rule set that `renderer calibrate` found for a generation that was not measured: what it
     # was calibrated from (shown in compare's first line and report). Not a switch.
     calibrated: str = ""
@@ -70,7 +74,7 @@ MESA_25_0 = RuleSet("mesa-25.0", (25, 0), "Mesa 25.0.7 (Debian 12 backports)",
                     line_clip_xy=False, iround_half_even=True, linear_rgba8=True)
 MESA_26_1 = RuleSet("mesa-26.1", (26, 1), "Mesa 26.1.6 (Debian 13 backports)",
                     line_clip_xy=False, iround_half_even=True, linear_rgba8=True, dot_last_first=True,
-                    msaa_line_plane_slip=False)
+                    msaa_line_plane_slip=False, centroid_w_at_center=False)
 RULE_SETS = (MESA_22_3, MESA_25_0, MESA_26_1)
 DEFAULT = MESA_22_3
 

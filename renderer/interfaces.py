@@ -65,6 +65,14 @@ VARYINGS = (
 # The texture coordinates (the texcoord attribute, copied by mesh.vert): passed only by programs that sample a
 # texture over them (CONSUMES_UV: a material's map, or a custom fragment shader's samplers), not captured.
 UV = Varying("uv", 3, 2)
+# With multisampling the smooth VARYINGS are read at the fragment's centroid (CENTROID_VARYINGS, set by
+# renderer/scene/variant.py when samples > 1): each is declared `centroid` under the name NAME_centroid,
+# beside the constant 1.0 of every vertex, also `centroid`, and the fragment stage divides one by the
+# other into NAME. The quotient is the perspective-correct value at the centroid on every lavapipe: Mesa
+# 22.3 and 25.0 multiply a centroid-read numerator by 1 / (1/w) read at the pixel centre, which the
+# division cancels (reference/interpolate.py at_centroids). `uv` stays at the centre: its derivatives
+# choose mipmap levels.
+CENTROID_ONE = Varying("centroid_one", 4, 1)
 ATTRIBUTE = {a.name: a for a in ATTRIBUTES}
 VARYING = {v.name: v for v in VARYINGS}
 # What every vertex stage hands on: the clip-space position, then the varyings.
@@ -179,7 +187,9 @@ _FRAG_PROSE = """\
 // Varyings, interpolated perspective-correctly: world_position, world_normal (not normalized; zero
 // for objects without normals), vertex_color (the object's vertex colors, else its material diffuse
 // with alpha 1); uv (the mesh's texture coordinates) when the file declares a texture and the object
-// has them and the built-in vertex stage. Uniforms and lighting functions: as for vertex shaders (see
+// has them and the built-in vertex stage. With multisampling the first three are read at the centroid
+// (the first covered sample where a pixel is partly covered) and are plain variables set before main()
+// runs; uv is read at the pixel centre. Uniforms and lighting functions: as for vertex shaders (see
 // interface_vert.glsl). Textures: `uniform sampler2D NAME;` on a line of its own in the shader file
 // samples the [[textures]] entry NAME; the renderer binds it (docs/shaders.md).
 """
@@ -187,18 +197,43 @@ _FRAG_PROSE = """\
 
 def _varying_declarations(direction: str) -> list[str]:
     """Each varying the fragment stage reads (CONSUMES_*) is a located `in`/`out`, flat under FLAT_*;
-    the others are plain zero-initialized variables, so writing or capturing them costs nothing."""
+    the others are plain zero-initialized variables, so writing or capturing them costs nothing. Under
+    CENTROID_VARYINGS a smooth one is read as NAME_centroid, into a plain NAME (centroid_varyings())."""
     lines = []
     for v in VARYINGS:
         upper = v.name.upper()
         lines += [f"#if defined(CONSUMES_{upper}) && defined(FLAT_{upper})",
-                  f"layout(location = {v.location}) flat {direction} {v.glsl} {v.name};",
-                  f"#elif defined(CONSUMES_{upper})",
+                  f"layout(location = {v.location}) flat {direction} {v.glsl} {v.name};"]
+        if direction == "in":
+            lines += [f"#elif defined(CONSUMES_{upper}) && defined(CENTROID_VARYINGS)",
+                      f"layout(location = {v.location}) centroid in {v.glsl} {v.name}_centroid;",
+                      f"{v.glsl} {v.name};",
+                      f"#define CENTROID_{upper} 1"]
+        lines += [f"#elif defined(CONSUMES_{upper})",
                   f"layout(location = {v.location}) {direction} {v.glsl} {v.name};",
                   "#else",
                   f"{v.glsl} {v.name} = {v.glsl}(0.0);",
                   "#endif"]
     return lines
+
+
+def _centroid_declarations(direction: str) -> list[str]:
+    """The constant 1.0 read at the centroid, and the function that reads it (CENTROID_VARYINGS: with
+    multisampling, for a program with smooth varyings): the vertex stage's centroid_vertex() writes it,
+    the fragment stage's centroid_varyings() divides each NAME_centroid by it, before the shader's main."""
+    one = CENTROID_ONE
+    qualifier = "centroid in" if direction == "in" else "out"
+    lines = ["#ifdef CENTROID_VARYINGS",
+             f"layout(location = {one.location}) {qualifier} float {one.name};"]
+    if direction == "out":
+        lines += [f"void centroid_vertex() {{ {one.name} = 1.0; }}"]
+    else:
+        lines += ["void centroid_varyings() {"]
+        for v in VARYINGS:
+            lines += [f"#ifdef CENTROID_{v.name.upper()}", f"    {v.name} = {v.name}_centroid / {one.name};",
+                      "#endif"]
+        lines += ["}"]
+    return lines + ["#endif"]
 
 
 def interface_vert() -> str:
@@ -208,7 +243,8 @@ def interface_vert() -> str:
         declaration = f"layout(location = {a.location}) in {a.glsl} {a.name};"
         lines += [declaration] if a.define is None else [f"#ifdef {a.define}", declaration, "#endif"]
     lines += ["", "// Varyings the fragment stage does not read are plain variables: writing them costs nothing."]
-    return _GENERATED + "\n".join(lines + _varying_declarations("out") + _uv_declaration("out")) + "\n"
+    return _GENERATED + "\n".join(lines + _varying_declarations("out") + _uv_declaration("out")
+                                   + _centroid_declarations("out")) + "\n"
 
 
 def _uv_declaration(direction: str) -> list[str]:
@@ -221,7 +257,7 @@ def interface_frag() -> str:
     lines = [_FRAG_PROSE.rstrip("\n"), '#include "uniforms.glsl"', '#include "precision.glsl"', ""]
     lines += ["// A custom fragment shader reads every varying; mesh.frag those of its model (CONSUMES_*, flat under",
               "// FLAT_*), the others being plain zero variables."]
-    lines += _varying_declarations("in") + _uv_declaration("in")
+    lines += _varying_declarations("in") + _uv_declaration("in") + _centroid_declarations("in")
     lines += ["", "layout(location = 0) out vec4 out_color;"]
     return _GENERATED + "\n".join(lines) + "\n"
 

@@ -7,7 +7,9 @@
 // Varyings, interpolated perspective-correctly: world_position, world_normal (not normalized; zero
 // for objects without normals), vertex_color (the object's vertex colors, else its material diffuse
 // with alpha 1); uv (the mesh's texture coordinates) when the file declares a texture and the object
-// has them and the built-in vertex stage. Uniforms and lighting functions: as for vertex shaders (see
+// has them and the built-in vertex stage. With multisampling the first three are read at the centroid
+// (the first covered sample where a pixel is partly covered) and are plain variables set before main()
+// runs; uv is read at the pixel centre. Uniforms and lighting functions: as for vertex shaders (see
 // interface_vert.glsl). Textures: `uniform sampler2D NAME;` on a line of its own in the shader file
 // samples the [[textures]] entry NAME; the renderer binds it (docs/shaders.md).
 #include "uniforms.glsl"
@@ -17,6 +19,10 @@
 // FLAT_*), the others being plain zero variables.
 #if defined(CONSUMES_WORLD_POSITION) && defined(FLAT_WORLD_POSITION)
 layout(location = 0) flat in vec3 world_position;
+#elif defined(CONSUMES_WORLD_POSITION) && defined(CENTROID_VARYINGS)
+layout(location = 0) centroid in vec3 world_position_centroid;
+vec3 world_position;
+#define CENTROID_WORLD_POSITION 1
 #elif defined(CONSUMES_WORLD_POSITION)
 layout(location = 0) in vec3 world_position;
 #else
@@ -24,6 +30,10 @@ vec3 world_position = vec3(0.0);
 #endif
 #if defined(CONSUMES_WORLD_NORMAL) && defined(FLAT_WORLD_NORMAL)
 layout(location = 1) flat in vec3 world_normal;
+#elif defined(CONSUMES_WORLD_NORMAL) && defined(CENTROID_VARYINGS)
+layout(location = 1) centroid in vec3 world_normal_centroid;
+vec3 world_normal;
+#define CENTROID_WORLD_NORMAL 1
 #elif defined(CONSUMES_WORLD_NORMAL)
 layout(location = 1) in vec3 world_normal;
 #else
@@ -31,6 +41,10 @@ vec3 world_normal = vec3(0.0);
 #endif
 #if defined(CONSUMES_VERTEX_COLOR) && defined(FLAT_VERTEX_COLOR)
 layout(location = 2) flat in vec4 vertex_color;
+#elif defined(CONSUMES_VERTEX_COLOR) && defined(CENTROID_VARYINGS)
+layout(location = 2) centroid in vec4 vertex_color_centroid;
+vec4 vertex_color;
+#define CENTROID_VERTEX_COLOR 1
 #elif defined(CONSUMES_VERTEX_COLOR)
 layout(location = 2) in vec4 vertex_color;
 #else
@@ -38,6 +52,20 @@ vec4 vertex_color = vec4(0.0);
 #endif
 #ifdef CONSUMES_UV
 layout(location = 3) in vec2 uv;
+#endif
+#ifdef CENTROID_VARYINGS
+layout(location = 4) centroid in float centroid_one;
+void centroid_varyings() {
+#ifdef CENTROID_WORLD_POSITION
+    world_position = world_position_centroid / centroid_one;
+#endif
+#ifdef CENTROID_WORLD_NORMAL
+    world_normal = world_normal_centroid / centroid_one;
+#endif
+#ifdef CENTROID_VERTEX_COLOR
+    vertex_color = vertex_color_centroid / centroid_one;
+#endif
+}
 #endif
 
 layout(location = 0) out vec4 out_color;

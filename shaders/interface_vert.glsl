@@ -52,3 +52,7 @@ vec4 vertex_color = vec4(0.0);
 #ifdef CONSUMES_UV
 layout(location = 3) out vec2 uv;
 #endif
+#ifdef CENTROID_VARYINGS
+layout(location = 4) out float centroid_one;
+void centroid_vertex() { centroid_one = 1.0; }
+#endif

@@ -30,6 +30,9 @@ layout(set = 1, binding = 0) uniform sampler2D specular_map;
 #endif
 
 void main() {
+#ifdef CENTROID_VARYINGS
+    centroid_varyings();
+#endif
 #ifdef HAS_DIFFUSE_MAP
     vec3 map = texture(diffuse_map, uv).rgb;
 #endif

@@ -42,6 +42,9 @@ void main() {
 #ifdef CONSUMES_UV
     uv = texcoord;
 #endif
+#ifdef CENTROID_VARYINGS
+    centroid_vertex();
+#endif
 #ifdef CAPTURE
     capture_vertex();
 #endif

@@ -54,7 +54,12 @@ def generate(seed: int, scene_dir: str | os.PathLike = ROOT) -> str:
 
 def generate_document(seed: int, scene_dir: str | os.PathLike = ROOT) -> dict:
     """The scene as TOML's data (tables as dicts), before it is written out."""
-    return _Scene(random.Random(seed), Path(scene_dir)).document()
+    doc = _Scene(random.Random(seed), Path(scene_dir)).document()
+    # A multisampled scene reads its varyings at the pixel centre one time in three: drawn from a stream of
+    # its own, so that the rest of every seed's scene stays what it was.
+    if doc.get("output", {}).get("samples") == 4 and random.Random(f"interpolation {seed}").random() < 1 / 3:
+        doc.setdefault("render", {})["interpolation"] = "center"
+    return doc
 
 
 class _Scene:

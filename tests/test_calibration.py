@@ -188,7 +188,7 @@ def test_among_equally_exact_rule_sets_the_nearest_not_newer_is_preferred(series
 
 @pytest.mark.parametrize("options, seeds", [([], 2), (["--seeds", "1"], 1), (["--seeds", "3"], 3)])
 def test_calibrate_runs_two_seeds_per_case_unless_told(monkeypatch, capsys, options, seeds):
-    """docs/drivers.md: the measured figures are 2 seeds, 113 probes: `renderer calibrate` without --seeds
+    """docs/drivers.md: the measured figures are 2 seeds, 114 probes: `renderer calibrate` without --seeds
     runs two scenes per case. The search itself is replaced: what is checked is what the command asks of it."""
     from renderer.calibration import search
     from renderer.cli import main

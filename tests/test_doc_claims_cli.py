@@ -716,7 +716,8 @@ def test_compare_refuses_an_unmeasured_driver_until_calibrated_and_again_after_f
 
 # ---------------------------------------------------------------- renderer calibrate: probes, search, record
 
-DOC_SWITCHES = {"line_clip_xy", "iround_half_even", "linear_rgba8", "dot_last_first", "msaa_line_plane_slip"}
+DOC_SWITCHES = {"line_clip_xy", "iround_half_even", "linear_rgba8", "dot_last_first", "msaa_line_plane_slip",
+                "centroid_w_at_center"}
 
 
 @pytest.mark.unit
@@ -724,9 +725,9 @@ def test_the_probes_are_56_cases_seeds_each_as_written_and_as_coverage_probe_plu
                                                                                                         monkeypatch):
     """drivers.md: "the generation sweep's random screen-space scenes (triangle lists, strips, fans, axis-aligned
     quads, line lists and strips, points; 1x and 4x; depth test on and off; clipped and inside ...; `--seeds` scenes
-    per case, 56 cases), each as written and as a coverage probe; any `--scene` files the same way; and a shader-math
-    probe"; "Measured figures (2 seeds, 113 probes)", "from 112 rasterization probes and 1 shader-math probe" (the
-    default --seeds)."""
+    per case, 56 cases), each as written and as a coverage probe; a centroid probe ...; any `--scene` files the same
+    way; and a shader-math probe"; "Measured figures (2 seeds, 114 probes)", "from 113 rasterization probes and 1
+    shader-math probe" (the default --seeds)."""
     from renderer.calibration import search
 
     cases = list(search.sweep_cases())
@@ -745,9 +746,12 @@ def test_the_probes_are_56_cases_seeds_each_as_written_and_as_coverage_probe_plu
 
     monkeypatch.setattr(search, "math_probe", lambda renderer: search.Probe("shader math", "vertex", None))
     probes = search.render_probes(Device(), seeds=2)
-    assert len(probes) == 113 and [p.stage for p in probes].count("rasterization") == 112
-    assert [p.stage for p in probes][-1] == "vertex" and len({p.label for p in probes}) == 113
-    assert len(drawn) == 224 and all(linear for _, linear in drawn)
+    assert len(probes) == 114 and [p.stage for p in probes].count("rasterization") == 113
+    assert [p.stage for p in probes][-1] == "vertex" and len({p.label for p in probes}) == 114
+    assert len(drawn) == 226 and all(linear for _, linear in drawn)
+    centroid = next(p.scene for p in probes if p.label.startswith("centroid"))
+    assert centroid.output.samples == 4 and centroid.output.format == "rgba32f"
+    assert centroid.camera.projection == "perspective" and {o.shading for o in centroid.objects} == {"unlit"}
     for (written, _), (probe, _) in zip(drawn[0::2], drawn[1::2], strict=True):  # as written, then its probe
         # The coverage probe (renderer.parity.coverage_probe): the same geometry, unlit, each object its own color.
         assert all(o.mesh.colors is not None for o in written.objects)
@@ -760,7 +764,7 @@ def test_the_probes_are_56_cases_seeds_each_as_written_and_as_coverage_probe_plu
     scene.write_text(tri())
     drawn.clear()
     probes = search.render_probes(Device(), seeds=1, scenes=[str(scene)])
-    assert [p.stage for p in probes].count("rasterization") == 57 and len(drawn) == 114
+    assert [p.stage for p in probes].count("rasterization") == 58 and len(drawn) == 116
     assert drawn[-2][0].path == str(scene)
 
 
@@ -792,7 +796,7 @@ def _flipped(rule_set, names) -> tuple:
                                              ("26.1.6", "mesa-26.1"), ("27.0.1", "mesa-26.1")])
 def test_the_search_starts_at_the_nearest_older_generation_and_records_the_nearest_exact(monkeypatch, mesa,
                                                                                          preferred):
-    """drivers.md: "It runs the reference on every probe under every combination of the rule switches above (32),
+    """drivers.md: "It runs the reference on every probe under every combination of the rule switches above (64),
     and keeps the combinations that reproduce every probe exactly ... A combination is out at its first differing
     probe, and the one nearest the newest measured generation not newer than the driver is tried first"; "If one or
     more reproduce everything, the one nearest that generation is recorded"."""
@@ -800,8 +804,8 @@ def test_the_search_starts_at_the_nearest_older_generation_and_records_the_neare
     from reference import rules
     from renderer.calibration import search
 
-    assert set(rules.switches()) == DOC_SWITCHES and len(search.candidates((25, 1))) == 32
-    assert len({_switches_of(c) for c in search.candidates((25, 1))}) == 32
+    assert set(rules.switches()) == DOC_SWITCHES and len(search.candidates((25, 1))) == 64
+    assert len({_switches_of(c) for c in search.candidates((25, 1))}) == 64
     nearest = rules.by_name(preferred)
     near = _flipped(nearest, {"msaa_line_plane_slip"})  # one switch from the preferred generation
     far = _flipped(nearest, {"line_clip_xy", "iround_half_even", "dot_last_first"})  # three
@@ -815,7 +819,7 @@ def test_the_search_starts_at_the_nearest_older_generation_and_records_the_neare
     tried = []
     result = search.calibrate(types.SimpleNamespace(ctx=types.SimpleNamespace(device_info=dict)), seeds=1,
                               progress=lambda candidate, row: tried.append((_switches_of(candidate), dict(row))))
-    assert len(tried) == 32 and len({t for t, _ in tried}) == 32
+    assert len(tried) == 64 and len({t for t, _ in tried}) == 64
     assert tried[0][0] == _switches_of(nearest)  # the preferred generation's own switches first
     assert result.record()["preferred"] == preferred
     assert sorted(_switches_of(c) for c in result.exact) == sorted([near, far])
@@ -866,7 +870,7 @@ def test_the_calibrate_command_records_the_rules_and_writes_the_whole_search(cap
                                                                            unmeasured):
     """drivers.md: "If one or more reproduce everything, the one nearest that generation is recorded in the cache
     ... Exit 0. `renderer compare` then accepts that driver"; `renderer calibrate ... [--json OUT.json]` ("write the
-    whole search: every candidate's probe counts", renderer calibrate --help), among the 32 combinations."""
+    whole search: every candidate's probe counts", renderer calibrate --help), among the 64 combinations."""
     from reference import rules
     from renderer.calibration import search
 
@@ -880,12 +884,12 @@ def test_the_calibrate_command_records_the_rules_and_writes_the_whole_search(cap
     code, out, err = run(capsys, "calibrate", "--json", out_json)
     assert code == 0, out + err
     written = json.loads(out_json.read_text())
-    assert len(written["candidates"]) == 32
+    assert len(written["candidates"]) == 64
     assert sum(1 for row in written["candidates"].values() if len(row) == 3 and not any(row.values())) == 1
     assert written["record"] == json.loads(record.read_text())
     assert written["record"]["probes"] == {"rasterization": 2, "shader_math": 1}
     assert written["record"]["rules"] == dict(zip(rules.switches(), target, strict=True))
-    assert re.search(r": 1 of 32 combinations reproduce all 3 probes exactly \(\d+ s\); the one nearest \S+ is "
+    assert re.search(r": 1 of 64 combinations reproduce all 3 probes exactly \(\d+ s\); the one nearest \S+ is "
                      rf"recorded in {re.escape(str(record))}$", out, re.M), out
     assert rules.for_device(info).name.startswith("calibrated-mesa-")
 
@@ -917,7 +921,7 @@ def test_when_no_combination_reproduces_the_driver_the_closest_ones_differing_pr
     lines = out.splitlines()
     at = next(i for i, line in enumerate(lines) if "reproduces this driver" in line)
     name = next(c.name for c in search.candidates(own.series) if _switches_of(c) == closest)
-    assert lines[at].startswith("calibrate: no combination of the reference's 5 switches reproduces this driver "
+    assert lines[at].startswith("calibrate: no combination of the reference's 6 switches reproduces this driver "
                                 "(5 probes, ") and lines[at].endswith(f"the closest, {name}, differs in:"), lines[at]
     assert lines[at + 1:] == ["  rasterization: sweep three: 7 elements", "  rasterization: sweep four: 7 elements",
                               "renderer compare keeps refusing this driver"]

@@ -244,6 +244,9 @@ CASES = {
     "iround_half_even": LINE.format(samples=4, p0=(7.078125, 7.259765625), p1=(17.85546875, 18.455078125)),
     # A color ramp along a 4x line: read half a pixel along it, or not (its coverage is the same).
     "msaa_line_plane_slip": LINE.format(samples=4, p0=(3.0, 4.0), p1=(20.0, 9.0)),
+    # Vertex colors of triangles in perspective at 4x, read at partly covered pixels' centroids (rgba32f keeps
+    # the last bit): times a w read at the pixel centre, or at the centroid (renderer calibrate's own probe).
+    "centroid_w_at_center": None,
 }
 
 
@@ -269,8 +272,10 @@ def test_no_frame_the_renderer_draws_takes_the_linear_path(vulkan):
 def test_each_rule_is_needed_and_right_on_this_driver(vulkan, rule):
     from dataclasses import replace
 
+    from renderer.calibration import search
+
     own = rules.for_renderer(vulkan)
-    scene = parse_scene(CASES[rule], f"{rule}.toml")
+    scene = search.centroid_probe_scene() if CASES[rule] is None else parse_scene(CASES[rule], f"{rule}.toml")
     # Drawn as lavapipe draws a frame alone (no guard against its linear path): the rules describe lavapipe.
     exact = compare_backends(scene, vulkan, generation=own, linear_path=True)
     assert exact["coverage_mismatches"] == 0 and exact["max_level_difference"] == 0, exact["coverage_mismatch_pixels"]

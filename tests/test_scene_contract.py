@@ -145,6 +145,7 @@ READ = {
     ("render", "depth_test"): lambda s: s.render.depth_test,
     ("render", "reversed_z"): lambda s: s.render.reversed_z,
     ("render", "camera_relative"): lambda s: s.render.camera_relative,
+    ("render", "interpolation"): lambda s: s.render.interpolation,
     ("lights", "color"): lambda s: s.lights[0].color,
     ("lights", "intensity"): lambda s: s.lights[0].intensity,
     ("lights", "attenuation"): lambda s: s.lights[0].attenuation,

@@ -92,6 +92,22 @@ def math_probe_scene(count: int = 3000, seed: int = 11, folder: Path = HERE, ste
     return parse_scene(text, str(folder / f"{stem}.toml"), base_dir=folder)
 
 
+def centroid_probe_scene(seed: int = 5, n: int = 24, size: int = 32):
+    """Triangles in perspective at 4x, in rgba32f, with vertex colors: each partly covered pixel reads its
+    colors at a centroid, times a w read either there or at the pixel centre (centroid_w_at_center), which
+    the quotient by the constant 1.0 cancels only up to a float32 rounding the float image keeps."""
+    from renderer.scene.builder import SceneBuilder
+
+    rng = np.random.default_rng(seed)
+    b = SceneBuilder().output(width=size, height=size, samples=4, format="rgba32f")
+    b.camera(projection="perspective", eye=[0, 0, 4], target=[0, 0, 0], fov_y=40, near=0.5, far=20)
+    for _ in range(n):
+        center = rng.uniform([-1.2, -1.2, -3], [1.2, 1.2, 1.5])
+        b.object(topology="triangle_list", vertices=(center + rng.uniform(-0.8, 0.8, (3, 3))).tolist(),
+                 colors=rng.uniform(0, 1, (3, 4)).tolist(), shading="unlit")
+    return b.build()
+
+
 def candidates(series: tuple[int, int]) -> list[rules.RuleSet]:
     names = switches()
     out = []
@@ -143,6 +159,8 @@ def render_probes(renderer, seeds: int = 2, scenes=()) -> list[Probe]:
         for seed in range(seeds):
             scene = sweep_scene(kind, samples, depth, clipped, seed)
             probes.append(Probe(f"sweep {label} seed {seed}", "rasterization", scene))
+    probes.append(Probe("centroid (4x perspective triangles, vertex colors, rgba32f)", "rasterization",
+                        centroid_probe_scene()))
     for path in scenes:
         from renderer.scene import load_scene
 

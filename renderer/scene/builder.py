@@ -155,7 +155,7 @@ class SceneBuilder:
         return self._table("camera", keys)
 
     def settings(self, **keys) -> SceneBuilder:
-        """[render]: precision, cull, depth_test, reversed_z, camera_relative."""
+        """[render]: precision, cull, depth_test, reversed_z, camera_relative, interpolation."""
         return self._table("render", keys)
 
     def shaders(self, **keys) -> SceneBuilder:

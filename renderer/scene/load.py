@@ -27,6 +27,7 @@ from .model import (
     CULL_MODES,
     DEFAULT_MATERIAL,
     FORMATS,
+    INTERPOLATIONS,
     LIT_SHADINGS,
     MAX_LIGHTS,
     PRECISIONS,
@@ -64,7 +65,7 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
     "output": ("width", "height", "background", "samples", "format"),
     "camera": ("projection", "eye", "target", "up", "fov_y", "near", "far", "left", "right", "bottom", "top",
                "view_from_world"),
-    "render": ("precision", "cull", "depth_test", "reversed_z", "camera_relative"),
+    "render": ("precision", "cull", "depth_test", "reversed_z", "camera_relative", "interpolation"),
     "limits": ("triangles", "geometry_bytes"),
     "lights": ("name", "type", "position", "direction", "attenuation", "color", "intensity"),
     "textures": ("name", "file", "procedural", "texels", "size", "squares", "colors", "filter", "wrap", "srgb",
@@ -785,10 +786,11 @@ def _build_render(ctx: _Context, t: _Table) -> RenderSettings:
     depth_test = t.take("depth_test", "bool", default=RenderSettings.depth_test)
     reversed_z = t.take("reversed_z", "bool", default=RenderSettings.reversed_z)
     camera_relative = t.take("camera_relative", "bool", default=RenderSettings.camera_relative)
+    interpolation = t.take("interpolation", "str", default=RenderSettings.interpolation, choices=INTERPOLATIONS)
     if reversed_z and not depth_test:
         ctx.error(("render", "reversed_z"), "reversed_z needs depth_test = true")
     t.finish()
-    return RenderSettings(precision, cull, depth_test, reversed_z, camera_relative)
+    return RenderSettings(precision, cull, depth_test, reversed_z, camera_relative, interpolation)
 
 
 def _build_light(ctx: _Context, raw, path: tuple) -> Light:

@@ -23,6 +23,7 @@ FORMATS = ("rgba8", "rgba16f", "rgba32f")
 PRECISIONS = ("fp16", "fp32", "fp64")
 IMPLEMENTED_PRECISIONS = ("fp16", "fp32", "fp64")
 CULL_MODES = ("none", "back", "front", "auto")  # "auto": per object, renderer/scene/visibility.py
+INTERPOLATIONS = ("centroid", "center")  # [render] interpolation: where a multisampled pixel reads its varyings
 PROJECTIONS = ("perspective", "orthographic", "screen")
 MAX_LIGHTS = 16
 TEXTURE_FILTERS = ("nearest", "linear")
@@ -200,7 +201,7 @@ class SceneObject:
 
 @dataclass(frozen=True)
 class RenderSettings:
-    """[render]: arithmetic precision, culling and depth options."""
+    """[render]: arithmetic precision, culling, depth and interpolation options."""
 
     precision: str = "fp32"
     cull: str = "auto"  # back faces culled only where they can never show (renderer/scene/visibility.py)
@@ -209,6 +210,8 @@ class RenderSettings:
     # exponent range where 1/z needs it (see docs/extremes.md for the measured gain)
     camera_relative: bool = False  # shade in world space translated to the eye (composed in float64 on
     # the host): far from the origin float32 world coordinates cannot hold eye - p
+    interpolation: str = "centroid"  # where a multisampled pixel reads the smooth varyings: "centroid"
+    # (a covered sample where the pixel is partly covered) or "center" (GLSL's default)
 
 
 # z' = w - z: depth 1 - d for every point, so the near plane lands on 1 and the far plane on 0.

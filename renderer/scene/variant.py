@@ -10,7 +10,7 @@ words what a scene left out.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, is_dataclass
+from dataclasses import dataclass, fields, is_dataclass, replace
 
 import numpy as np
 
@@ -39,6 +39,10 @@ class ProgramKey:
     specular_map: bool = False  # Phong or Blinn multiplies the specular color by a texture (per fragment)
     samplers: tuple[str, ...] = ()  # a custom fragment shader's `uniform sampler2D NAME;` names, in order
     texcoords: bool = False  # the texcoord attribute and the uv varying (a map, or samplers over texcoords)
+    # With multisampling, a program with smooth varyings reads them at the fragment's centroid, divided by
+    # a constant 1.0 read there too (renderer/interfaces.py CENTROID_ONE): a partly covered pixel's shading
+    # then comes from a point of its primitive, not from the plane extended to the pixel centre.
+    centroid: bool = False
 
     def defines(self) -> dict[str, str]:
         d = {"SHADING_" + self.shading.upper(): "1"}
@@ -53,6 +57,8 @@ class ProgramKey:
         # Varyings the fragment stage does not read become plain variables in interface_*.glsl (an
         # unconsumed output is a validation warning); flat ones get the qualifier on both sides.
         d.update(interfaces.varying_defines(*self.varyings()))
+        if self.centroid:
+            d["CENTROID_VARYINGS"] = "1"
         if self.capture:
             d["CAPTURE"] = "1"
         d.update({"OUTPUT_" + name.upper(): str(location) for location, name in enumerate(self.outputs, 1)})
@@ -130,6 +136,9 @@ def pipeline_key(scene: Scene, obj: SceneObject, geometry: DrawGeometry, capture
         obj.material.specular_map is not None and shader is None,
         () if shader is None else tuple(t.name for t in shader.textures),
         geometry.texcoords is not None)
+    if (scene.output.samples > 1 and scene.render.interpolation == "centroid"
+            and any(name in interfaces.VARYING for name in program.varyings()[0])):
+        program = replace(program, centroid=True)
     return PipelineKey(
         program=program,
         topology=geometry.topology,
@@ -211,7 +220,8 @@ def explain(key: FrameKey) -> list[str]:
                      f"colors={prog.vertex_colors} lights={p.light_count} specular={p.has_specular} "
                      f"indexed={p.indexed} cull={p.cull}{custom}{defines}"
                      + "".join(f" {name}" for name in prog.sampled)
-                     + (f" blend={p.blend} depth_writes=off" if p.blend else ""))
+                     + (f" blend={p.blend} depth_writes=off" if p.blend else "")
+                     + (" varyings=centroid" if prog.centroid else ""))
     for i, d in enumerate(key.draws):
         if d.skipped:
             lines.append(f"object {i} ({d.name}): not drawn, {d.skipped}")

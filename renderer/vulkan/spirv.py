@@ -81,17 +81,23 @@ class ShaderCompiler:
         included = f"{BOUND_DIR}/{user.name}" if program.samplers and stage == "frag" else user.name
         wrapper = ("#version 450\n#extension GL_GOOGLE_include_directive : require\n"
                    f'#include "interface_{stage}.glsl"\n')
+        # The user's main() becomes user_main(), run after the centroid varyings are read (fragment) and
+        # before the centroid constant, the outputs' or the capture writes.
+        before, after = [], []
+        if program.centroid:
+            (before if stage == "frag" else after).append("centroid_varyings" if stage == "frag"
+                                                          else "centroid_vertex")
         if program.outputs and stage == "frag":
-            # The user's main() becomes user_main(), run before the outputs' writes.
-            wrapper += f'#include "outputs_frag.glsl"\n#define main user_main\n#include "{included}"\n#undef main\n'
-            wrapper += "void main() {\n    user_main();\n    write_outputs();\n}\n"
-        elif not program.capture:
+            wrapper += '#include "outputs_frag.glsl"\n'
+            after.append("write_outputs")
+        elif program.capture:
+            wrapper += f'#include "capture_{stage}.glsl"\n'
+            after.append("capture_vertex" if stage == "vert" else "capture_fragment")
+        if not before and not after:
             wrapper += f'#include "{included}"\n'
         else:
-            # The user's main() becomes user_main(), run before the capture writes.
-            wrapper += f'#include "capture_{stage}.glsl"\n#define main user_main\n#include "{included}"\n#undef main\n'
-            capture = "capture_vertex" if stage == "vert" else "capture_fragment"
-            wrapper += f"void main() {{\n    user_main();\n    {capture}();\n}}\n"
+            calls = "".join(f"    {name}();\n" for name in before + ["user_main"] + after)
+            wrapper += f'#define main user_main\n#include "{included}"\n#undef main\nvoid main() {{\n{calls}}}\n'
         return user, wrapper, [str(user.parent)] + includes, defines
 
     def program(self, program: ProgramKey) -> dict[str, bytes]:
