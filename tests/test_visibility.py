@@ -10,7 +10,7 @@ by the reference and it is checked that
 - the reference, following the same decisions, gives lavapipe's image bit for bit;
 - every pixel where "auto" differs from "none" is one where, with "none", the winning fragment of one of
   its samples came from a triangle that "auto" culls (a back face won by a depth rounding): computed per
-  pixel from the reference's coverage stage and the triangle's own snapped area.
+  pixel from the reference's coverage stage and the triangles its draw keeps under each mode.
 
 The seed is fresh each run (RENDERER_VISIBILITY_SEED to repeat one) and printed with any failure.
 """
@@ -28,7 +28,6 @@ import pytest
 
 import reference
 from reference import pipeline as reference_pipeline
-from reference import rasterize
 from renderer.scene import meshes, parse_scene
 from renderer.scene.geometry import closed_winding
 from renderer.scene.prepared import prepare_scene
@@ -111,8 +110,8 @@ def unexplained(prepared_auto, prepared_none, auto_image, none_image) -> tuple[i
     if not len(ys):
         return 0, []
     stages = reference.render_stages(prepared_none)
-    culled = {i: set(_culled_sources(prepared_auto, i).tolist()) for i, o in enumerate(prepared_auto.objects)
-              if o.key.cull != "none"}
+    culled = {i: set(_culled_sources(prepared_auto, i, prepared_none).tolist())
+              for i, o in enumerate(prepared_auto.objects) if o.key.cull != "none"}
     left = []
     for y, x in zip(ys.tolist(), xs.tolist(), strict=True):
         winners = zip(stages.object[y, x].tolist(), stages.coverage[y, x].tolist(), strict=True)
@@ -121,12 +120,16 @@ def unexplained(prepared_auto, prepared_none, auto_image, none_image) -> tuple[i
     return len(ys), left
 
 
-def _culled_sources(prepared, index: int) -> np.ndarray:
-    """The input triangles of object `index` that its "auto" cull mode removes, from their snapped area."""
+def _culled_sources(prepared, index: int, prepared_none=None) -> np.ndarray:
+    """The input triangles of object `index` that its "auto" cull mode removes: those the reference's draw
+    keeps under "none" and not under that mode (by the snapped area, and, for a segment of the draw that
+    went through the clipper, by the float determinant too: rasterize.orient_triangles)."""
     draw = reference_pipeline.prepare_draw(prepared, index, np.float32)
-    _, _, keep, _, area2 = rasterize.orient_triangles(draw.clipped.window, "none")  # kept: area2 != 0
-    culled = area2 < 0 if prepared.objects[index].key.cull == "back" else area2 > 0
-    return np.unique(draw.clipped.source[keep][culled])
+    if prepared_none is None:  # the same draw with nothing culled
+        prepared_none = prepared.with_scene(dataclasses.replace(
+            prepared.scene, render=dataclasses.replace(prepared.scene.render, cull="none")))
+    kept_none = reference_pipeline.prepare_draw(prepared_none, index, np.float32)
+    return np.setdiff1d(kept_none.clipped.source[kept_none.edges.prim], draw.clipped.source[draw.edges.prim])
 
 
 @pytest.mark.parity
