@@ -109,6 +109,10 @@ def test_a_driver_no_switch_reproduces_is_refused_with_its_probes(vulkan, unmeas
 
     cases = list(calibration.sweep_cases())[:2]
     monkeypatch.setattr(calibration, "sweep_cases", lambda: iter(cases))
+    # Every candidate is out at the math probe, so the closest is the preferred generation's switches: the
+    # rasterization probes must be ones every generation draws alike (1x triangles; not the centroid probe,
+    # which tells 26.1 from the 25.0 preferred when 26.1's rules are hidden).
+    monkeypatch.setattr(calibration, "centroid_probe_scene", lambda: calibration.sweep_scene(*cases[0][1:], 1))
     def numpy_pow(x, y):
         with np.errstate(over="ignore"):
             return np.power(np.asarray(x, np.float32), np.asarray(y, np.float32))
