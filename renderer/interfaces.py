@@ -68,10 +68,11 @@ UV = Varying("uv", 3, 2)
 # With multisampling the smooth VARYINGS are read at the fragment's centroid (CENTROID_VARYINGS, set by
 # renderer/scene/variant.py when samples > 1): each is declared `centroid` under the name NAME_centroid,
 # beside the constant 1.0 of every vertex, also `centroid`, and the fragment stage divides one by the
-# other into NAME. The quotient is the perspective-correct value at the centroid on every lavapipe: Mesa
-# 22.3 and 25.0 multiply a centroid-read numerator by 1 / (1/w) read at the pixel centre, which the
-# division cancels (reference/interpolate.py at_centroids). `uv` stays at the centre: its derivatives
-# choose mipmap levels.
+# other into NAME. The quotient is the perspective-correct value at the centroid on the three measured
+# lavapipes (reference/rules.py centroid_w_at_center): Mesa 22.3 and 25.0 multiply a centroid-read
+# numerator by 1 / (1/w) read at the pixel centre, which the division cancels (reference/interpolate.py
+# at_centroids); 26.1 reads that w at the centroid. `uv` stays at the centre: its derivatives choose
+# mipmap levels.
 CENTROID_ONE = Varying("centroid_one", 4, 1)
 ATTRIBUTE = {a.name: a for a in ATTRIBUTES}
 VARYING = {v.name: v for v in VARYINGS}
