@@ -158,8 +158,9 @@ def test_flip_composites_alpha_so_an_invisible_change_scores_zero(tmp_path, caps
 
 def range_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     """Per pixel and channel, how far each image's value lies outside the other's window range (extended
-    by the picture continued one pixel past each neighbour q with its slope from q + u to q, q = p + u)
-    widened by the window's largest second differences (along x plus along y) / 8, pixel by pixel."""
+    by the picture continued one pixel past each neighbour q with its slope from q + u to q, q = p + u, and
+    by the pixel's own continued towards each neighbour, 2 v(p) - v(p - u)) widened by the window's largest
+    second differences (along x plus along y) / 8, pixel by pixel."""
     h, w, _ = a.shape
     a, b = a.astype(int), b.astype(int)
 
@@ -178,6 +179,9 @@ def range_by_brute_force(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
                 values += [2 * other[y + dy, x + dx] - other[y + 2 * dy, x + 2 * dx]
                            for dy in (-1, 0, 1) for dx in (-1, 0, 1)
                            if (dy or dx) and 0 <= y + 2 * dy < h and 0 <= x + 2 * dx < w]
+                values += [2 * other[y, x] - other[y + dy, x + dx]  # the pixel's own picture continued
+                           for dy in (-1, 0, 1) for dx in (-1, 0, 1)
+                           if (dy or dx) and 0 <= y + dy < h and 0 <= x + dx < w]
                 values = np.array(values)
                 curv = [second(other, j, i) for j, i in near]
                 slack = (np.max([c[0] for c in curv], axis=0) + np.max([c[1] for c in curv], axis=0)) / 8

@@ -87,6 +87,91 @@ def test_a_change_of_a_few_levels_over_a_moved_region_fails():
     assert not result.equal and result.bad_pixels > 100
 
 
+def shaded_disc(lx: float, radius=30.0, cx=64.0, cy=48.0, background=40.0):
+    """A sphere seen from far away, lit from the eye's side (and from x by lx): its shading 20 + 200 (0.8 n_z
+    + lx n_x) falls off as the square root of the distance to the limb, to 20, darker than the background."""
+    def fn(x, y):
+        r2 = ((x - cx) ** 2 + (y - cy) ** 2) / (radius * radius)
+        nz = np.sqrt(np.clip(1 - r2, 0, 1))
+        shade = 20 + 200 * np.clip(0.8 * nz + lx * (x - cx) / radius, 0, 1)
+        return np.where(r2 < 1, shade, background)
+    return fn
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("lx", [0.0, 0.5, -0.5])
+@pytest.mark.parametrize("dx,dy", [(0.3, 0.0), (0.0, -0.3), (0.21, 0.21), (-0.45, 0.3)])
+def test_a_sphere_whose_limb_is_darker_than_the_background_moved_by_a_fraction_of_a_pixel_passes(
+        monkeypatch, lx, dx, dy):
+    """The moved image samples the surface nearer its limb than any pixel of the other image, where the shading
+    falls fastest: the pixel's own picture continued towards its neighbour holds it (docs/diff.md)."""
+    from renderer.imagediff import shift
+
+    a, b = picture(shaded_disc(lx)), picture(shaded_disc(lx), dx=dx, dy=dy)
+    assert verdict(a, b).equal and verdict(b, a).equal
+    if lx == 0.0:  # all round the limb: without the pixel's own continuation the limb pixels fail
+        monkeypatch.setattr(shift, "_own_continued", lambda v, w_lo, w_hi, full: (v, v))
+        assert not verdict(a, b).equal
+
+
+@pytest.mark.unit
+def test_a_dot_or_line_vanished_on_the_images_border_still_fails():
+    a = picture(lambda x, y: 60 + 0.5 * x + 0.3 * y)
+    h, w, _ = a.shape
+    for what, where in (("dot", (h - 1, 50)), ("dot", (0, 0)), ("dot", (h - 2, w - 1)), ("line", None)):
+        b = a.copy()
+        if where is None:
+            b[-1, 20:70] = (230, 230, 230)
+        else:
+            b[where] = (230, 230, 230)
+        for x, y in ((a, b), (b, a)):
+            result = verdict(x, y)
+            assert not result.equal and result.bad_pixels >= (1 if what == "dot" else 50), (what, where)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("n", [1, 2])
+def test_an_image_that_holds_exactly_one_tile_gets_the_net_change_test(n):
+    """A highlight 5% narrower, centred in an image of TILE + 2N pixels a side (one whole tile inside the
+    margin): its tile is flagged; one pixel smaller, no tile fits and none is."""
+    for size, flagged in ((netchange.TILE + 2 * n, netchange.TILE ** 2), (netchange.TILE + 2 * n - 1, 0)):
+        a, b = (image_from_array(picture(gaussian(s, cx=size / 2, cy=size / 2), size, size)) for s in (6.0, 5.7))
+        assert int(netchange.unexplained(a, b, bands.common(a, b), n, 2.0).sum()) == flagged, size
+
+
+@pytest.mark.unit
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 3))
+def test_the_range_map_in_bands_of_rows_is_the_map_of_the_whole_image(seed, n):
+    """Bands carry enough rows of halo (the window's n and the second differences' one more) that the map
+    is the whole image's at every pixel, band borders included."""
+    from renderer.imagediff import shift
+
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(20, 60)), int(rng.integers(8, 30))
+    a = np.clip(rng.normal(0, 1, (h, w, 3)).cumsum(axis=0).cumsum(axis=1) * 3 + 128, 0, 255).astype(np.uint8)
+    b = a.copy()
+    moved = rng.random((h, w)) < 0.3
+    b[moved] = np.clip(b[moved].astype(int) + rng.integers(-40, 41, (int(moved.sum()), 3)), 0, 255)
+    pa, pb = image_from_array(a), image_from_array(b)
+    c = bands.common(pa, pb)
+    whole = shift.shifted_map(pa, pb, c, n)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(bands, "BAND_SAMPLES", 1)  # the fewest rows a band may have: 4 halos + 1
+        assert len(shift.band_starts(pa, c, n, "range")) > 1
+        assert np.array_equal(shift.shifted_map(pa, pb, c, n), whole)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("cx,cy", [(30, 92), (92, 30)])
+def test_a_narrower_highlight_by_the_far_end_of_the_image_is_flagged_by_the_tiles_flush_with_it(cx, cy):
+    """A 100-pixel image: the 32 and 64 pixel grids end short of its bottom and right ends, so only the tiles
+    flush with those ends hold a highlight 8 pixels from them whole; one of them flags it narrowed by 3%."""
+    a, b = (image_from_array(picture(gaussian(s, cx=cx, cy=cy), 100, 100)) for s in (4.0, 3.88))
+    flagged = netchange.unexplained(a, b, bands.common(a, b), 1, 2.0)
+    assert flagged[cy, cx] and not flagged.all()
+
+
 def net_change_by_brute_force(a: np.ndarray, b: np.ndarray, n: int, t: float) -> np.ndarray:
     """docs/diff.md's net-change rule, tile by tile and pixel by pixel with plain slicing and loops."""
     h, w, _ = a.shape

@@ -15,11 +15,12 @@ a line or dot that vanished (or appeared) does not:
   the second derivatives taken as the largest second differences of B_c in the
   window. The range also holds, for each of the eight neighbours q = p + u,
   the picture continued one pixel past q with its slope from q + u to q,
-  2 B_c(q) - B_c(q + u): where a surface ends (a silhouette moved outwards)
-  the moved image samples it nearer its end than any sample of B. A moved
-  edge, gradient or highlight lies inside; a changed shade, or a dot or line
-  missing from the other image (where the other image is smooth, s is small),
-  lies outside. A change that keeps every pixel inside but moves a region's
+  2 B_c(q) - B_c(q + u), and p's own continued one pixel towards q,
+  2 B_c(p) - B_c(p - u): where a surface ends between p and q (a silhouette
+  moved) the moved image samples one of the two surfaces nearer its end than
+  any sample of B. A moved edge, gradient or highlight lies inside; a changed
+  shade, or a dot or line missing from the other image (where the other image
+  is smooth, s is small), lies outside. A change that keeps every pixel inside but moves a region's
   sum is netchange.py's to find.
 * `offset_map` (`--offset-match`): the larger of
     min over |o| <= N of  max_c |A_c(p) - B_c(p + o)|   and the same B against A,
@@ -216,7 +217,9 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
     # slopes overflow to one, and the curvature allowance too, and neither may excuse it.
     unmatched = ((v == np.inf) & (hi < np.inf)) | ((v == -np.inf) & (lo > -np.inf))
     ext_lo, ext_hi = _extrapolated_plane(other)
-    lo, hi = np.fmin(lo, ext_lo), np.fmax(hi, ext_hi)
+    lo3, hi3 = (lo, hi) if n == 1 else (_window(other, 1, np.fmin), _window(other, 1, np.fmax))
+    own_lo, own_hi = _own_continued(other, lo3, hi3, None)
+    lo, hi = np.fmin(np.fmin(lo, ext_lo), own_lo), np.fmax(np.fmax(hi, ext_hi), own_hi)
     finite = np.where(np.isfinite(other), other, 0.0)
     with np.errstate(invalid="ignore", over="ignore"):
         d = np.where(v < lo, lo - v, 0.0)
@@ -228,6 +231,21 @@ def _float_outside(v, other, n: int, shape) -> np.ndarray:
     d[np.isnan(v) & ~np.isnan(other)] = np.inf
     d[np.isnan(lo) & ~np.isnan(v)] = np.inf
     return d
+
+
+def _own_continued(v, w_lo, w_hi, full) -> tuple[np.ndarray, np.ndarray]:
+    """The least and greatest of 2 v(p) - v(p + u) over the neighbours p + u in the plane, from the 3x3
+    window's min and max around p (which hold v(p): the window's own term gives v(p), inside the range
+    anyway), clipped to [0, full] (full None: a float plane, unclipped): p's picture continued one pixel
+    past p with the slope it has from each neighbour."""
+    if full is None:
+        with np.errstate(invalid="ignore", over="ignore"):
+            return 2 * v - w_hi, 2 * v - w_lo
+    # Unsigned and without wrapping: w_lo <= v <= w_hi, so v - min(v, w_hi - v) and v + min(full - v, v - w_lo).
+    v = np.asarray(v)
+    lo = v - np.minimum(v, w_hi - v)
+    hi = v + np.minimum(v.dtype.type(full) - v, v - w_lo)
+    return lo, hi
 
 
 def _extrapolated(p: np.ndarray, ry: np.ndarray, rx: np.ndarray, full) -> tuple[np.ndarray, np.ndarray]:
@@ -317,10 +335,10 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
     worst8 = np.zeros(shape, wide)  # 8 x the excess beyond the widened range
     stats = {}
 
-    def window_stats(p):
-        key = id(p)
+    def window_stats(p, m=n):
+        key = (id(p), m)
         if key not in stats:  # a grey image hands the same plane three times
-            stats[key] = (_window(p, n, np.minimum), _window(p, n, np.maximum))
+            stats[key] = (_window(p, m, np.minimum), _window(p, m, np.maximum))
         return stats[key]
 
     curv = {}
@@ -358,9 +376,12 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
                 if count * 8 > still.size:
                     # Many pixels: slices over the band cost less than gathering each one's neighbours.
                     ext_lo, ext_hi = _extrapolated_dense(other, c.full)
-                    vv = v if np.isscalar(v) else v[r0:r1, c0:c1]
-                    ext = np.left_shift(_excess(vv, np.minimum(lo[r0:r1, c0:c1], ext_lo[r0:r1, c0:c1]),
-                                                np.maximum(hi[r0:r1, c0:c1], ext_hi[r0:r1, c0:c1]),
+                    lo3, hi3 = window_stats(other, 1)
+                    at = (slice(r0, r1), slice(c0, c1))
+                    own_lo, own_hi = _own_continued(other[at], lo3[at], hi3[at], c.full)
+                    vv = v if np.isscalar(v) else v[at]
+                    ext = np.left_shift(_excess(vv, np.minimum(np.minimum(lo[at], ext_lo[at]), own_lo),
+                                                np.maximum(np.maximum(hi[at], ext_hi[at]), own_hi),
                                                 c.dtype), 3, dtype=wide)
                     np.maximum(ext, s8, out=ext)
                     ext -= s8
@@ -371,9 +392,12 @@ def _range_band(pa, pb, c: bands.Common, n: int, rows: int, width: int, cut=None
                     ry += r0
                     rx += c0
                     ext_lo, ext_hi = _extrapolated(other, ry, rx, c.full)
+                    lo3, hi3 = window_stats(other, 1)
+                    own_lo, own_hi = _own_continued(other[ry, rx], lo3[ry, rx], hi3[ry, rx], c.full)
                     vv = v if np.isscalar(v) else v[ry, rx]
-                    ext = np.left_shift(_excess(vv, np.minimum(lo[ry, rx], ext_lo),
-                                                np.maximum(hi[ry, rx], ext_hi), c.dtype), 3, dtype=wide)
+                    ext = np.left_shift(_excess(vv, np.minimum(np.minimum(lo[ry, rx], ext_lo), own_lo),
+                                                np.maximum(np.maximum(hi[ry, rx], ext_hi), own_hi), c.dtype),
+                                        3, dtype=wide)
                     s_at = s8[ry - r0, rx - c0]
                     np.maximum(ext, s_at, out=ext)
                     ext -= s_at

@@ -1,0 +1,113 @@
+"""`renderer diff --shift 1` over random smooth scenes: how often a sub-pixel camera move passes, and a
+small material change fails.
+
+Takes a time budget (seconds) and draws fresh seeds until it is spent; each seed gives two scenes of
+tests/test_imagediff_motion.py's generator (one to three smooth-shaded spheres, one directional light,
+160x120, 1 or 4 samples), each rendered on lavapipe at its camera and at the camera moved by 0.15 to 0.45
+px in a random direction, and its first sphere's diffuse made 4% darker, in the scene and with the sphere
+alone in view. Hands on (prints, as JSON) per sample count: the moves judged and passed, the pixels left
+bad on silhouettes (a background pixel within one of them in either image), on the image's border and
+inside, the moves the net-change test flags; and the material change judged and passed, crowded and
+alone, clear of the border and cut by it (within 2 px of it). Asserts nothing; not part of CI (minutes).
+
+Run: .venv/bin/python benchmarks/diff_motion.py [SECONDS]
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+import math
+import random
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+from test_imagediff_motion import moved_camera, smooth_scene  # noqa: E402
+
+from renderer.imagediff import bands, netchange, shift  # noqa: E402
+from renderer.imagediff.compare import DiffOptions, compare  # noqa: E402
+from renderer.imagediff.io import image_from_array  # noqa: E402
+from renderer.scene import load_scene  # noqa: E402
+from renderer.vulkan import VulkanRenderer  # noqa: E402
+
+BACKGROUND = np.array([13, 13, 20])  # the generator's background, 8-bit
+
+
+def _near_background(*images: np.ndarray) -> np.ndarray:
+    """Pixels with a background pixel within one of them, in any of the images."""
+    out = None
+    for im in images:
+        bg = np.abs(im[..., :3].astype(int) - BACKGROUND).max(axis=2) <= 3
+        pad = np.pad(bg, 1)
+        near = np.zeros_like(bg)
+        for dy in range(3):
+            for dx in range(3):
+                near |= pad[dy:dy + bg.shape[0], dx:dx + bg.shape[1]]
+        out = near if out is None else out | near
+    return out
+
+
+def _cut_by_border(x, y) -> bool:
+    touched = np.not_equal(x.data, y.data).any(axis=2)
+    return bool(touched[:2].any() or touched[-2:].any() or touched[:, :2].any() or touched[:, -2:].any())
+
+
+def main() -> int:
+    budget = float(sys.argv[1]) if len(sys.argv) > 1 else 300.0
+    vk = VulkanRenderer()
+    counts = collections.Counter()
+    start = time.monotonic()
+    try:
+        with tempfile.TemporaryDirectory() as folder:
+            while time.monotonic() - start < budget:
+                rng = random.Random(random.SystemRandom().randrange(2**32))
+                for _ in range(2):  # two scenes per seed, as the test draws them
+                    text, camera = smooth_scene(rng)
+                    path, alone = Path(folder) / "scene.toml", Path(folder) / "alone.toml"
+                    path.write_text(text)
+                    alone.write_text("[[materials]]".join(text.split("[[materials]]")[:2]))
+
+                    def render(overrides, p=path):
+                        return image_from_array(np.asarray(vk.render(load_scene(p, overrides)).image))
+
+                    samples = f"{4 if 'samples = 4' in text else 1}x"
+                    base = render({})
+                    moved = render(moved_camera(camera, rng.uniform(0.15, 0.45), rng.uniform(0, 2 * math.pi), 120))
+                    c = bands.common(base, moved)
+                    counts[f"{samples} moves"] += 1
+                    counts[f"{samples} moves flagged by the net change"] += bool(
+                        netchange.unexplained(base, moved, c, 1, 2.0).any())
+                    if compare(base, moved, DiffOptions(threshold=2, shift=1)).equal:
+                        counts[f"{samples} moves passed"] += 1
+                    else:
+                        bad = shift.shifted_map(base, moved, c, 1) > 2
+                        edge = np.zeros_like(bad)
+                        edge[[0, -1]] = edge[:, [0, -1]] = True
+                        silhouette = _near_background(base.data, moved.data) & ~edge
+                        counts[f"{samples} bad pixels on the border"] += int((bad & edge).sum())
+                        counts[f"{samples} bad pixels on silhouettes"] += int((bad & silhouette).sum())
+                        counts[f"{samples} bad pixels inside"] += int((bad & ~edge & ~silhouette).sum())
+                    diffuse = [float(v) for v in text.split("diffuse = [", 1)[1].split("]", 1)[0].split(",")]
+                    darker = {"materials.0.diffuse": [round(v * 0.96, 4) for v in diffuse]}
+                    for kind, p in (("crowded", path), ("alone", alone)):
+                        x, y = render({}, p), render(darker, p)
+                        where = "cut by the border" if _cut_by_border(x, y) else "clear of the border"
+                        counts[f"material change, {kind}, {where}"] += 1
+                        counts[f"material change, {kind}, {where}, passed"] += compare(
+                            x, y, DiffOptions(threshold=2, shift=1)).equal
+    finally:
+        vk.close()
+    print(json.dumps(dict(sorted(counts.items())), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
