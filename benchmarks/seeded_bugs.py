@@ -2864,6 +2864,251 @@ _LISTED = [
         "if not self._done[k]])",
         "if self._done[k]])",
         ("tests/test_imagediff_forked.py",)),
+    SET_START,
+    # The sixteenth list: written blind (its author read none of the tests), 30 bugs in the renderer
+    # modules with the fewest seeded bugs per line so far.
+
+    # doc: renderer/bench/peer_ours.py: "`device_time()` submits a second recording with timestamps"
+    Bug("peer-ours-rerecord-drops-timestamps",
+        "After a turntable view that needs a new recording, the ours peer's device-time frame is recorded "
+        "without timestamps, so device_time() fails (no device_ms) instead of reporting lavapipe's time.",
+        "renderer/bench/peer_ours.py",
+        "self.timestamped = renderer.prepare(scene, timestamps=True)",
+        "self.timestamped = renderer.prepare(scene)",
+        ("tests/test_bench_peers.py",)),
+    # doc: renderer/bench/peer_moderngl.py: "Takes a parsed `Scene` (phong or blinn objects"
+    Bug("peer-moderngl-blinn-define-from-specular",
+        "The moderngl peer's GLSL header defines SHADING_BLINN whenever the object has specular, so a "
+        "Phong scene is drawn with Blinn highlights and disagrees with ours.",
+        "renderer/bench/peer_moderngl.py",
+        'blinn="#define SHADING_BLINN" if blinn else ""',
+        'blinn="#define SHADING_BLINN" if specular else ""',
+        ("tests/test_bench_peers.py",)),
+    # doc: renderer/bench/peer_wgpu.py: "copies need rows aligned to 256 bytes"
+    Bug("peer-wgpu-row-bytes-rounded-down",
+        "The wgpu peer rounds its readback row pitch down instead of up to 256 bytes, so any width that "
+        "is not a multiple of 64 pixels fails the copy (or a 0-byte buffer) instead of rendering.",
+        "renderer/bench/peer_wgpu.py",
+        "self.row_bytes = -(-w * 4 // 256) * 256",
+        "self.row_bytes = w * 4 // 256 * 256",
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/extremes.md: "The far plane (red) is drawn first, the near (green) second"
+    Bug("extremes-scenes-far-plane-at-near-offset",
+        "depth_scene puts the red 'far' plane at -sep/2 too, so both planes sit at the same depth and "
+        "z-fight at every separation: the depth-precision scan never resolves.",
+        "renderer/accuracy/extremes_scenes.py",
+        'b.object(vertices=quad(separation / 2, 1.45, True), material="far", shading="unlit")',
+        'b.object(vertices=quad(-separation / 2, 1.45, True), material="far", shading="unlit")',
+        ("tests/test_extremes.py",)),
+    # doc: docs/extremes.md: "(depth 1 at near, GREATER, cleared to 0)"
+    Bug("backend-reversed-z-clears-depth-to-one",
+        "With [render] reversed_z the depth attachment is cleared to 1 instead of 0, so the GREATER test "
+        "rejects every fragment and the image is background only.",
+        "renderer/vulkan/backend.py",
+        "far = 0.0 if self.scene.render.reversed_z else 1.0",
+        "far = 1.0",
+        ("tests/test_visibility.py", "tests/test_parity_scenes.py")),
+    # doc: renderer/vulkan/backend.py: "leaves up to `in_flight` of its frames there for the next one"
+    Bug("backend-sequence-pool-keeps-one-too-few",
+        "A sequence with a pool (renderer.Session) leaves in_flight - 1 finished frames instead of "
+        "in_flight, so the next render prepares (and records) a frame again instead of reusing one.",
+        "renderer/vulkan/backend.py",
+        "while len(free) > (0 if pool is None else in_flight):",
+        "while len(free) > (0 if pool is None else in_flight - 1):",
+        ("tests/test_per_frame.py", "tests/test_api.py")),
+    # doc: renderer/vulkan/backend.py: "every piece but a draw's last is a whole number of them"
+    Bug("backend-pieces-ignore-draw-segments",
+        "draw_pieces no longer rounds a piece to whole draw-module segments, so big strips and lists are "
+        "cut where lavapipe does not cut the whole draw: images differ by an ulp from the unsplit draw.",
+        "renderer/vulkan/backend.py",
+        "take = min(max(take // segment, 1) * segment, left) * per",
+        "take = min(max(take, 1), left) * per",
+        ("tests/test_flush_pieces.py", "tests/test_draw_segments.py")),
+    # doc: docs/extremes.md: "d(z) = z_c / w_c = f / (f - n) * (1 - n / z)"
+    Bug("extremes-depth01-far-plus-near",
+        "depth01 scales by f/(f+n) instead of f/(f-n): the far plane no longer maps to depth 1 and the "
+        "one-ulp theory dz in the depth-precision table is wrong.",
+        "renderer/accuracy/extremes.py",
+        "return far / (far - near) * (1 - near / z)",
+        "return far / (far + near) * (1 - near / z)",
+        ("tests/test_extremes.py",)),
+    # doc: renderer/accuracy/extremes.py: "Pixels the floor covers whose four neighbors it covers too"
+    Bug("extremes-floor-interior-keeps-last-row",
+        "floor_interior clears only the first image row, so floor pixels on the last row (whose lower "
+        "neighbour is outside the image) count as interior and enter the texture truth figures.",
+        "renderer/accuracy/extremes.py",
+        "inner[[0, -1]] = False",
+        "inner[[0]] = False",
+        ("tests/test_extremes.py",)),
+    # doc: renderer/accuracy/extremes.py: "over the depths z0 (1 +- tilt) they span (the far end"
+    Bug("extremes-theory-drops-far-half",
+        "theory_separation samples depths only from z0 (1 - 2 tilt) to z0, missing the far end where dz "
+        "is largest: the theory dz is too small and measured/theory too large.",
+        "renderer/accuracy/extremes.py",
+        "z = z0 * np.linspace(1 - 2 * tilt, 1 + 2 * tilt, 257)",
+        "z = z0 * np.linspace(1 - 2 * tilt, 1, 257)",
+        ("tests/test_extremes.py",)),
+    # doc: renderer/bench/sequences.py: "run 0 primes every cache (SPIR-V, Mesa's) and gives the images"
+    Bug("sequences-turntable-counts-priming-run",
+        "The turntable figures include the priming run (cold shader caches) among the samples: one "
+        "sample too many and a CPU/wall median biased upwards.",
+        "renderer/bench/sequences.py",
+        "if rep > 0:",
+        "if rep >= 0:",
+        ("tests/test_bench_peers.py", "tests/test_speed.py")),
+    # doc: renderer/bench/sequences.py: "with this project's PNG writer at our default level"
+    Bug("sequences-same-png-without-project-writer",
+        "The moderngl_same_png turntable command loses --writer project, so it writes with Pillow like "
+        "the plain loop and the 'same PNG writer' figure compares nothing new.",
+        "renderer/bench/sequences.py",
+        'commands[same] = [python, str(script), *common, "--writer", "project", "-o",',
+        'commands[same] = [python, str(script), *common, "-o",',
+        ("tests/test_bench_peers.py",)),
+    # doc: docs/performance.md: "wall is within a few percent of lavapipe's own timestamps"
+    Bug("harness-wall-over-device-inverted",
+        "wall_over_device is device/wall instead of wall/device, so it reads below 1 and the "
+        "'ours wall/device <= 1.05' target is always met.",
+        "renderer/bench/harness.py",
+        'row["wall_over_device"] = row["median_ms"] / row["device_ms"]',
+        'row["wall_over_device"] = row["device_ms"] / row["median_ms"]',
+        ("tests/test_bench_report.py", "tests/test_bench_peers.py")),
+    # doc: renderer/bench/harness.py: "[0]: the priming run"
+    Bug("harness-warm-cpu-includes-priming",
+        "The warm whole-process CPU figure takes the median over the priming run too (cold caches), "
+        "overstating the warm-render CPU target's measurement.",
+        "renderer/bench/harness.py",
+        "statistics.median(cpu[name][1:])",
+        "statistics.median(cpu[name])",
+        ("tests/test_bench_peers.py", "tests/test_bench_report.py")),
+    # doc: renderer/imagediff/netchange.py: "Tiles are square, TILE pixels and every doubling of that"
+    Bug("netchange-skips-image-of-exactly-one-tile",
+        "An image exactly TILE + 2N pixels on a side, which holds one whole tile, gets no net-change test: "
+        "a changed shade there passes --shift.",
+        "renderer/imagediff/netchange.py",
+        "if height < TILE + 2 * n or width < TILE + 2 * n:",
+        "if height <= TILE + 2 * n or width <= TILE + 2 * n:",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py")),
+    # doc: renderer/imagediff/netchange.py: "sqrt(|T| ((s_A^2 + s_B^2)/12 + t^2/3) + L_T)"
+    Bug("netchange-rounding-and-threshold-weights-swapped",
+        "The per-pixel noise variance weighs the stored step by 1/3 and the threshold by 1/12: 8-bit "
+        "images get a much wider allowance, and shading changes pass the net-change test.",
+        "renderer/imagediff/netchange.py",
+        "per_pixel = (steps[0] ** 2 + steps[1] ** 2) / 12.0 + threshold * threshold / 3.0",
+        "per_pixel = (steps[0] ** 2 + steps[1] ** 2) / 3.0 + threshold * threshold / 12.0",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py")),
+    # doc: renderer/imagediff/netchange.py: "the tiles flush with the far ends (the last column and row"
+    Bug("netchange-far-row-of-tiles-only-corner",
+        "The tiling flush with the bottom end keeps only its corner tile: a region near the bottom of the "
+        "image lies whole only in smaller tiles, and a net change there can go unflagged.",
+        "renderer/imagediff/netchange.py",
+        "            grids.append((ends[0], cols))",
+        "            grids.append((ends[0], ends[1]))",
+        ("tests/test_imagediff_motion.py",)),
+    # doc: renderer/bench/sequences.py: "64 small spheres (one draw each) against the same ... triangles"
+    Bug("report-objects-many-one-swapped",
+        "The objects line of the bench report prints the one-object CPU time as 'many' and the 64-object "
+        "time as 'one'.",
+        "renderer/bench/report.py",
+        "many {row['many_cpu_ms']:.1f}, one {row['one_cpu_ms']:.1f}",
+        "many {row['one_cpu_ms']:.1f}, one {row['many_cpu_ms']:.1f}",
+        ("tests/test_bench_report.py",)),
+    # doc: renderer/interfaces.py: "a custom one reads them all; ... reads `uv` too"
+    Bug("interfaces-custom-fragment-drops-uv",
+        "A custom fragment shader that samples a texture no longer gets the uv varying (CONSUMES_UV is "
+        "not defined): its texture lookups read uv = 0 and the object shows one texel.",
+        "renderer/interfaces.py",
+        "return tuple(v.name for v in VARYINGS) + ((UV.name,) if texcoords else ()), ()",
+        "return tuple(v.name for v in VARYINGS), ()",
+        ("tests/test_interfaces.py", "tests/test_custom_shaders.py", "tests/test_samplers.py")),
+    # doc: renderer/interfaces.py: "the varyings at their own width, as float32"
+    Bug("interfaces-read-attachment-cuts-to-three",
+        "Captured varying attachments are read back cut to 3 channels, so vertex_color loses its alpha "
+        "in renderer compare's captures.",
+        "renderer/interfaces.py",
+        "return image[..., :VARYING[capture.name].width] if capture.name in VARYING else image",
+        "return image[..., :3] if capture.name in VARYING else image",
+        ("tests/test_interfaces.py", "tests/test_compare.py")),
+    # doc: renderer/imagediff/shift.py: "Bands of rows carry N rows of halo so the result is the same"
+    Bug("shift-range-halo-one-row-short",
+        "The range test's bands carry N rows of halo instead of N + 1, so the curvature allowance at "
+        "band boundaries differs from the whole image's: large images get a different --shift map.",
+        "renderer/imagediff/shift.py",
+        'halo = n + 1 if mode == "range" else n',
+        "halo = n",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py")),
+    # doc: renderer/imagediff/shift.py: "A NaN matches only a NaN at the same pixel"
+    Bug("shift-nan-matches-numbers",
+        "Under --shift on float images a NaN pixel facing a finite one passes (difference 0), while NaN "
+        "against NaN is marked infinite.",
+        "renderer/imagediff/shift.py",
+        "d[np.isnan(v) & ~np.isnan(other)] = np.inf",
+        "d[np.isnan(v) & np.isnan(other)] = np.inf",
+        ("tests/test_imagediff_motion.py", "tests/test_imagediff.py")),
+    # doc: renderer/bench/base.py: "peers draw rgba8 at 1 sample only"
+    Bug("base-peers-accept-float-or-msaa",
+        "A scene in rgba32f at 1 sample, or rgba8 at 4 samples, is no longer refused as Unsupported: "
+        "peers draw it in rgba8 at 1 sample and are reported as disagreeing or compared on other work.",
+        "renderer/bench/base.py",
+        'if out.format != "rgba8" or out.samples != 1:',
+        'if out.format != "rgba8" and out.samples != 1:',
+        ("tests/test_bench_peers.py",)),
+    # doc: renderer/accuracy/filtering.py: "rays per pixel at (x + (i + 0.5)/n, y + (j + 0.5)/n)"
+    Bug("filtering-truth-rays-off-center",
+        "The filtering ground truth's rays start at the pixel corner instead of the sub-pixel centres, "
+        "shifting the truth by half a sub-pixel and inflating every RMSE figure.",
+        "renderer/accuracy/filtering.py",
+        "offsets = (np.arange(n) + 0.5) / n",
+        "offsets = np.arange(n) / n",
+        ("tests/test_accuracy.py", "tests/test_textures.py", "tests/test_mipmaps.py")),
+    # doc: renderer/reports/compare_page.py: "one spot per cause present, unknown first"
+    Bug("compare-page-unknown-spots-last",
+        "Without a report 'worst' list the crops list the explained causes first and the extra round "
+        "goes to the first explained cause, not to the unknown pixels that fail the comparison.",
+        "renderer/reports/compare_page.py",
+        'key=lambda i: causes[i] != "unknown")',
+        'key=lambda i: causes[i] == "unknown")',
+        ("tests/test_reports.py", "tests/test_compare.py")),
+    # doc: renderer/accuracy/ladder.py: "not the guard of a frame without depth test"
+    Bug("ladder-guard-depth-counts-as-depth-buffer",
+        "The feature checks count the guard depth attachment as a tested depth buffer, so 'depth buffer "
+        "off' reports a depth buffer and its check fails.",
+        "renderer/accuracy/ladder.py",
+        "return frame.depth is not None and not frame.key.guard_depth",
+        "return frame.depth is not None",
+        ("tests/test_accuracy.py",)),
+    # doc: renderer/bench/cases.py: "subdivisions 158 is 99,224 triangles (4 s^2 - 4 s)"
+    Bug("cases-ladder-triangle-count-formula",
+        "The triangle-ladder cases are named and placed by 4 s^2 triangles instead of 4 s^2 - 4 s: "
+        "wrong case names, titles and x positions on the plot.",
+        "renderer/bench/cases.py",
+        "tris = 4 * s * s - 4 * s",
+        "tris = 4 * s * s",
+        ("tests/test_bench_peers.py", "tests/test_speed.py")),
+    # doc: renderer/parity.py: "comparing probe images compares coverage and visibility exactly"
+    Bug("parity-coverage-mismatch-needs-all-channels",
+        "A probe pixel counts as a coverage mismatch only when every channel differs, so a pixel where "
+        "only the alpha (coverage) or only the object id differs is reported as matching.",
+        "renderer/parity.py",
+        "probe_diff = np.any(ref_probe != vk_probe, axis=-1)",
+        "probe_diff = np.all(ref_probe != vk_probe, axis=-1)",
+        ("tests/test_reference_parity.py", "tests/test_parity_scenes.py")),
+    # doc: renderer/calibration/search.py: "The preferred generation's own switches first"
+    Bug("search-candidates-farthest-first",
+        "Calibration tries the candidates farthest from the preferred generation first, so among several "
+        "exact ones it records the least likely switches instead of the preferred generation's.",
+        "renderer/calibration/search.py",
+        "pool.sort(key=lambda c: sum(getattr(c, n) != getattr(preferred, n) for n in switches()))",
+        "pool.sort(key=lambda c: sum(getattr(c, n) != getattr(preferred, n) for n in switches()),"
+        " reverse=True)",
+        ("tests/test_calibration.py",)),
+    # doc: renderer/vulkan/context.py: "Device and driver identity, recorded beside goldens and reports"
+    Bug("context-api-version-minor-mask",
+        "device_info's api_version masks the minor version with 12 bits instead of 10, so Vulkan 1.3 "
+        "is recorded as 1.1027 in goldens and reports.",
+        "renderer/vulkan/context.py",
+        '"api_version": f"{api >> 22}.{(api >> 12) & 0x3FF}.{api & 0xFFF}",',
+        '"api_version": f"{api >> 22}.{(api >> 12) & 0xFFF}.{api & 0xFFF}",',
+        ("tests/test_startup.py", "tests/test_drivers.py")),
 ]
 
 
@@ -2945,10 +3190,12 @@ def main() -> None:
                 code = run_tests(tree, bug.tests, env)
             finally:
                 path.write_text(original)
-            if code not in (0, 1, 2):
+            # A run killed by a signal (a peer's native library aborting on the bug) fails CI as a failure does.
+            if code not in (0, 1, 2) and code >= 0:
                 sys.exit(f"seeded: {bug.id}: pytest exit {code} (not a pass or a failure)")
             results.append((bug, code != 0, time.monotonic() - start))
-            print(f"seeded: {bug.id}: {'caught' if code else 'ESCAPED'} ({time.monotonic() - start:.0f} s)", flush=True)
+            verdict = "ESCAPED" if not code else "caught" if code > 0 else f"caught (the run died of signal {-code})"
+            print(f"seeded: {bug.id}: {verdict} ({time.monotonic() - start:.0f} s)", flush=True)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     caught = sum(c for _, c, _ in results)

@@ -168,6 +168,17 @@ def test_unsupported_and_failing_peers_are_reported_not_raised(case):
     assert result["peers"]["x"]["status"] == "error" and "driver fell over" in result["peers"]["x"]["detail"]
 
 
+def test_wall_over_device_is_the_frames_wall_time_over_lavapipes_own(case):
+    """The ours row's wall/device: the frame's median wall time over its device time (a frame that takes at
+    least 3 ms of wall time against a device time of 0.5 ms: at least 6)."""
+    import time
+
+    slow = FakePeer(lambda calls: (time.sleep(0.003), np.full((SIZE, SIZE, 4), 9, np.uint8))[1], device_ms=0.5)
+    row = harness.measure_case(case, {"ours": slow}, reps=2, budget_ms=1.0, log=lambda _: None)["peers"]["ours"]
+    assert row["device_ms"] == 0.5 and row["median_ms"] >= 3.0
+    assert row["wall_over_device"] == pytest.approx(row["median_ms"] / 0.5) and row["wall_over_device"] >= 6
+
+
 def test_results_are_json_with_the_documented_shape(case):
     result = harness.measure_case(case, {"ours": FakePeer(grey(9), device_ms=0.5), "p": FakePeer(grey(9))},
                                 reps=2, budget_ms=1.0, log=lambda _: None)
@@ -553,3 +564,77 @@ def test_the_objects_figure_is_the_64_objects_time_over_the_merged_objects_time(
     row = result["peers"]["ours"]
     assert row["many_cpu_ms"] == pytest.approx(64.0) and row["one_cpu_ms"] == pytest.approx(1.0)
     assert row["many_over_one"] == pytest.approx(64.0) and row["per_rep"] == [64.0] * 3
+
+
+def _fake_process(written, cpu_s=None, log=None):
+    """subprocess.run for the whole-process figures: writes the PNG(s) the command names after -o (every frame
+    of a %04d pattern) and, with `cpu_s` (a list), spends the next CPU seconds of it as the child's."""
+    from PIL import Image
+
+    def run(cmd, **kwargs):
+        out = cmd[cmd.index("-o") + 1]
+        for i in range(written):
+            path = Path(out % i if "%" in out else out)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            Image.fromarray(np.full((4, 4, 4), 90, np.uint8)).save(path)
+        if cpu_s is not None:
+            spent[0] += cpu_s.pop(0)
+        if log is not None:
+            log.append(cmd)
+        return types.SimpleNamespace(returncode=0, stdout="", stderr="")
+
+    spent = [0.0]
+    usage = lambda who: types.SimpleNamespace(ru_utime=spent[0], ru_stime=0.0)  # noqa: E731
+    return run, usage
+
+
+def test_turntable_times_every_run_but_the_priming_one_and_the_same_png_run_uses_our_writer(
+        monkeypatch, tmp_path):
+    from renderer.bench import sequences
+
+    (tmp_path / "fake_turntable.py").write_text("")
+    monkeypatch.setattr(sequences, "PEER_SCRIPTS", tmp_path)
+    runs = []
+    fake, _ = _fake_process(sequences.TURNTABLE_FRAMES, log=runs)
+    monkeypatch.setattr(sequences.subprocess, "run", fake)
+    result = sequences.measure_turntable(["fake"], reps=3, log=lambda _: None)
+    assert set(result["peers"]) == {"ours", "fake", "fake_same_png"} and len(runs) == 4 * 3
+    for name, row in result["peers"].items():
+        assert row["status"] == "ok" and len(row["cpu_samples_ms"]) == 3, name  # run 0 primes the caches
+    commands = sequences.turntable_commands(Path("s.toml"), tmp_path, ["fake"])
+    assert "--writer project" in " ".join(commands["fake_same_png"]) and "--writer" not in commands["fake"]
+
+
+def test_warm_start_cpu_is_the_median_of_the_warm_runs_without_the_priming_one(monkeypatch):
+    import resource
+
+    # The priming run 1 s, three cold runs 0.5 s, three warm runs 0.10, 0.12 and 0.14 s of CPU.
+    fake, usage = _fake_process(1, cpu_s=[1.0, 0.5, 0.5, 0.5, 0.10, 0.12, 0.14])
+    monkeypatch.setattr(harness.subprocess, "run", fake)
+    monkeypatch.setattr(resource, "getrusage", usage)
+    result = harness.measure_starts([], reps=3, log=lambda _: None)
+    assert result["warm"]["ours"]["cpu_ms"] == pytest.approx(120.0)
+    assert len(result["warm"]["ours"]["samples_ms"]) == len(result["cold"]["ours"]["samples_ms"]) == 3
+
+
+@pytest.mark.parity
+def test_the_ours_peer_recorded_again_after_a_view_keeps_its_device_time(vulkan, monkeypatch):
+    """A turntable view the recorded frames cannot take (another cull decision, an object leaving the view)
+    records both again: the timed one and the one with timestamps, whose device time stays lavapipe's."""
+    from renderer.bench.peer_ours import OursPeer
+
+    peer = OursPeer()
+    peer.renderer = vulkan
+    frame = peer.prepare(cases.small_scene())
+    try:
+        first = frame.device_time()
+        old = frame.frame, frame.timestamped
+        for recorded in old:
+            monkeypatch.setattr(recorded, "update", lambda scene: False)
+        frame.update(cases.small_scene().at_frame(1, 4, 90.0))
+        assert frame.frame is not old[0] and frame.timestamped is not old[1]
+        assert first > 0 and frame.device_time() > 0
+        assert np.array_equal(frame.render(), np.asarray(vulkan.render(cases.small_scene().at_frame(1, 4, 90.0))
+                                                         .image))
+    finally:
+        frame.close()

@@ -208,3 +208,31 @@ def test_calibrate_runs_two_seeds_per_case_unless_told(monkeypatch, capsys, opti
     assert main(["calibrate", *options]) == 1
     assert asked == [(seeds, [])]
     assert "stopped here" in capsys.readouterr().err
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("mesa", ["22.3.6", "25.0.7", "26.1.2", "25.3.0"])
+def test_when_every_candidate_reproduces_the_probes_the_preferred_generations_switches_are_chosen(
+        monkeypatch, mesa):
+    """docs/drivers.md: among exact switch combinations the calibration records the preferred generation's
+    (the nearest measured one not newer than the device): the candidates are tried nearest it first."""
+    import types
+
+    from renderer.calibration import search
+
+    class Probe:
+        label, stage = "every candidate alike", "rasterization"
+
+        def mismatches(self, candidate):
+            return 0
+
+    monkeypatch.setattr(search, "render_probes", lambda renderer, seeds, scenes: [Probe()])
+    monkeypatch.setattr("renderer.environment.environment", lambda info: info)
+    device = types.SimpleNamespace(ctx=types.SimpleNamespace(device_info=lambda: {
+        "mesa_version": mesa, "driver_info": f"Mesa {mesa}"}))
+    result = search.calibrate(device, seeds=1)
+    series = tuple(int(v) for v in mesa.split(".")[:2])
+    preferred = search._nearest_measured(series)
+    assert len(result.exact) == len(search.candidates(series)) > 1
+    assert {n: getattr(result.chosen, n) for n in search.switches()} == {
+        n: getattr(preferred, n) for n in search.switches()}

@@ -300,3 +300,10 @@ def test_the_versions_are_read_whole_from_every_form_of_driver_info(driver_info,
 
     env = environment({"driver_info": driver_info, "device": "llvmpipe (LLVM x, 256 bits)"})
     assert (env["mesa_version"], env["llvm_version"]) == (mesa, llvm)
+
+
+def test_the_recorded_api_version_is_major_minor_patch(vulkan):
+    """device_info's api_version (goldens, reports, bench JSON): VK_API_VERSION_MAJOR.MINOR.PATCH of the
+    device, the minor from its 10 bits: lavapipe reports Vulkan 1.3 or 1.4."""
+    major, minor, patch = (int(part) for part in vulkan.ctx.device_info()["api_version"].split("."))
+    assert major == 1 and minor in (3, 4) and 0 < patch < 4096

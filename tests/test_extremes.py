@@ -49,6 +49,31 @@ def test_depth_theory_formula_and_reversed_z_gain():
     assert gain > z / (4 * near)
 
 
+@pytest.mark.analytic
+@pytest.mark.parametrize("far,where", [(1e3, "mid"), (1e7, "far/2"), (1e5, "far/2")])
+def test_depth_theory_is_the_far_end_of_the_tilted_planes(far, where):
+    """dz grows with z (ulp(d) does not shrink, 1 / d'(z) grows as z^2): the largest over the depths the
+    tilted planes span, z0 (1 +- 2 tilt), is the one at z0 (1 + 2 tilt)."""
+    near, tilt = 1.0, 0.05
+    z0 = math.sqrt(near * far) if where == "mid" else far / 2
+    z = z0 * (1 + 2 * tilt)
+    d = np.float32(ex.depth01(np.array([z]), near, far)[0])
+    expected = float(np.spacing(d)) / (far * near / ((far - near) * z * z))
+    assert ex.theory_separation(near, far, z0, tilt=tilt) == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.unit
+def test_floor_interior_is_the_floor_away_from_its_silhouette_and_the_images_border():
+    probe = np.zeros((6, 7, 4), np.float32)
+    probe[..., 0] = 1.0  # the floor everywhere ...
+    probe[2, 3, :3] = 0.0  # ... but one pixel
+    inner = ex.floor_interior(probe)
+    want = np.ones((6, 7), bool)
+    want[[0, -1]] = want[:, [0, -1]] = False  # a neighbour outside the image: not known to be floor
+    want[2, 3] = want[1, 3] = want[3, 3] = want[2, 2] = want[2, 4] = False  # the hole and its four neighbours
+    assert np.array_equal(inner, want)
+
+
 def test_reference_fights_and_resolves_where_lavapipe_does(vulkan):
     near, far, z0 = 1.0, 1e4, 100.0
     lo, hi = ex.min_separation(vulkan, near, far, z0)

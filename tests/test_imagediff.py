@@ -334,6 +334,21 @@ def test_nan_in_one_image_is_a_difference(tmp_path, capsys):
     assert rc == 1 and data["bad_pixels"] == 1 and data["max_abs"] is None  # inf is written as null
 
 
+def test_nan_facing_a_number_is_a_difference_under_shift_too(tmp_path, capsys):
+    """--shift on float images: a NaN matches only a NaN at the same pixel, wherever the window's numbers lie."""
+    y, x = np.mgrid[0:9, 0:9]
+    a = np.dstack([x / 9.0, y / 9.0, (x + y) / 18.0]).astype(np.float32)
+    b = a.copy()
+    b[4, 4, 1] = np.nan
+    np.save(tmp_path / "a.npy", a)
+    np.save(tmp_path / "b.npy", b)
+    for first, second in (("a", "b"), ("b", "a")):
+        j = tmp_path / "r.json"
+        rc, _, _ = run_diff(capsys, tmp_path / f"{first}.npy", tmp_path / f"{second}.npy", "--shift", "1",
+                            "--threshold", "1", "--json", j)
+        assert rc == 1 and read_json(j)["bad_pixels"] == 1, (first, second)
+
+
 # ---- mismatches and bad input --------------------------------------------------
 
 

@@ -172,6 +172,26 @@ def test_a_narrower_highlight_by_the_far_end_of_the_image_is_flagged_by_the_tile
     assert flagged[cy, cx] and not flagged.all()
 
 
+@pytest.mark.unit
+@pytest.mark.parametrize("threshold", [0.0, 2.0, 5.0])
+def test_the_net_changes_noise_is_a_uniform_rounding_per_stored_sample_and_a_uniform_threshold(
+        monkeypatch, threshold):
+    """docs/diff.md: the rounding term per pixel is (s_A^2 + s_B^2)/12 + t^2/3 (uniform within +-s/2 for
+    each stored sample, +-t for the threshold), s one stored level in the common unit: 1 for 8-bit against
+    8-bit, 257 and 1 for 8-bit against 16-bit, 0 for floats."""
+    seen = []
+    monkeypatch.setattr(netchange, "_channel", lambda xs, ys, n, per_pixel, blocked, out: seen.append(per_pixel))
+    rng = np.random.default_rng(1)
+    eight = rng.integers(0, 256, (40, 40, 3)).astype(np.uint8)
+    pairs = {(1, 1): (eight, eight[::-1]), (257, 1): (eight, eight.astype(np.uint16) * 257 + 3),
+             (0, 0): (eight / 255.0, eight[::-1] / 255.0)}
+    for (s_a, s_b), (x, y) in pairs.items():
+        a, b = image_from_array(x), image_from_array(y)
+        seen.clear()
+        netchange.unexplained(a, b, bands.common(a, b), 1, threshold)
+        assert seen and all(v == pytest.approx((s_a ** 2 + s_b ** 2) / 12 + threshold ** 2 / 3) for v in seen)
+
+
 def net_change_by_brute_force(a: np.ndarray, b: np.ndarray, n: int, t: float) -> np.ndarray:
     """docs/diff.md's net-change rule, tile by tile and pixel by pixel with plain slicing and loops."""
     h, w, _ = a.shape

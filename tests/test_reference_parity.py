@@ -159,3 +159,33 @@ def test_line_in_the_last_column_of_a_tile(vulkan):
         scene = _line((x, 2.0), (x, 30.0), samples, width=128)
         from reference import render
         assert np.array_equal(render(scene)[..., 3], vulkan.render(scene).image[..., 3]), (x, samples)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("channel", [0, 1, 2, 3])
+def test_a_probe_pixel_differing_in_any_one_channel_is_a_coverage_mismatch(channel):
+    """The probe's red and green say which object won, its alpha how many samples it covered: a pixel
+    differing in any one of them is a coverage mismatch (a fake device hands back the reference's own color
+    image and its probe with one channel of one pixel changed)."""
+    import types
+
+    from reference import render, rules
+    from renderer.parity import coverage_probe
+
+    scene = parse_scene(LIT.format(shading="phong", cull="none", depth="true", samples=1, format="rgba8"))
+    generation = rules.measured_rule_sets()[0]
+    with rules.using(generation):
+        color, probe = render(scene, "fp32"), render(coverage_probe(scene), "fp32")
+    changed = probe.copy()
+    changed[5, 7, channel] ^= 1
+
+    class Device:
+        def __init__(self):
+            self.images = [color, changed]
+
+        def render(self, what, linear_path=False):
+            return types.SimpleNamespace(image=self.images.pop(0))
+
+    result = compare_backends(scene, Device(), generation=generation)
+    assert result["coverage_mismatches"] == 1 and result["coverage_mismatch_pixels"] == [[5, 7]]
+    assert result["max_level_difference"] == 0

@@ -402,6 +402,24 @@ def test_the_compare_page_crops_the_largest_differences_of_the_worst_list():
 
 
 @pytest.mark.unit
+def test_without_a_worst_list_the_compare_page_crops_the_unknown_pixels_first_and_most():
+    """No `worst` in the report: one spot per cause present, the unknown pixels (those that fail the
+    comparison) first, then the rest of the crops to more unknown spots."""
+    from renderer.equivalence import CAUSES
+    from renderer.reports.compare_page import MAX_CROPS, worst_pixels
+
+    unknown, explained = CAUSES.index("unknown") + 1, CAUSES.index("built-in precision") + 1
+    cause_map = np.zeros((64, 96), np.uint8)
+    for k in range(8):  # separate spots of each, far enough apart to be cropped alone
+        cause_map[4 + 28 * (k // 4), 4 + 24 * (k % 4)] = unknown
+        cause_map[16 + 28 * (k // 4), 16 + 24 * (k % 4)] = explained
+    chosen = worst_pixels({}, cause_map)
+    kinds = [int(cause_map[c["y"], c["x"]]) for c in chosen]
+    assert len(chosen) == MAX_CROPS and kinds[0] == unknown
+    assert kinds.count(explained) == 1 and kinds.count(unknown) == MAX_CROPS - 1
+
+
+@pytest.mark.unit
 @pytest.mark.parametrize("with_bad", [False, True])
 def test_the_diff_pages_crops_never_show_ignored_pixels(with_bad):
     """docs/diff.md: when no pixel is bad, the report crops the largest differences within tolerance instead;
