@@ -20,8 +20,8 @@ a line or dot that vanished (or appeared) does not:
   moved) the moved image samples one of the two surfaces nearer its end than
   any sample of B. A moved edge, gradient or highlight lies inside; a changed
   shade, or a dot or line missing from the other image (where the other image
-  is smooth, s is small), lies outside. A change that keeps every pixel inside but moves a region's
-  sum is netchange.py's to find.
+  is smooth, s is small), lies outside. A change that keeps every pixel inside
+  but moves a region's sum is netchange.py's to find.
 * `offset_map` (`--offset-match`): the larger of
     min over |o| <= N of  max_c |A_c(p) - B_c(p + o)|   and the same B against A,
   a match at one whole-pixel offset for all channels at once: the conformance
