@@ -468,3 +468,35 @@ def test_the_curvature_widens_both_ends_of_a_tiles_interval(value, beyond):
     moves = np.array([[10.0 + 8 * dx * dx] for dy in (-1, 0, 1) for dx in (-1, 0, 1)])  # (9 moves, 1 tile)
     got = netchange._beyond(np.array([value]), moves, 3)
     assert got.tolist() == [beyond]
+
+
+@pytest.mark.parity
+def test_the_random_motion_benchmark_counts_every_scene_it_judges(monkeypatch, capsys):
+    """benchmarks/diff_motion.py (docs/diff.md's random-scene figures) on the smallest budget: one seed, its two
+    scenes, each move and each material change counted once, the passes and bad pixels among them."""
+    import importlib.util
+    import json
+    import sys
+
+    from tests.conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("diff_motion", ROOT / "benchmarks" / "diff_motion.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    monkeypatch.setattr(sys, "argv", ["diff_motion.py", "0.001"])
+    assert bench.main() == 0
+    counts = json.loads(capsys.readouterr().out)
+    moves = {s: counts.get(f"{s} moves", 0) for s in ("1x", "4x")}
+    assert sum(moves.values()) == 2
+    for s, judged in moves.items():
+        assert counts.get(f"{s} moves passed", 0) <= judged
+        assert counts.get(f"{s} moves flagged by the net change", 0) <= judged
+        failed = judged - counts.get(f"{s} moves passed", 0)
+        bad = sum(counts.get(f"{s} bad pixels {k}", 0) for k in ("on the border", "on silhouettes", "inside"))
+        assert bad == 0 or failed > 0  # bad pixels are counted in failed moves (one may fail on the net change alone)
+    for kind in ("crowded", "alone"):
+        judged = sum(counts.get(f"material change, {kind}, {w}", 0) for w in ("clear of the border",
+                                                                                 "cut by the border"))
+        assert judged == 2
+        assert all(counts.get(f"material change, {kind}, {w}, passed", 0) <= counts.get(
+            f"material change, {kind}, {w}", 0) for w in ("clear of the border", "cut by the border"))
