@@ -1,7 +1,7 @@
 """`renderer diff --shift 1` over random smooth scenes: how often a sub-pixel camera move passes, and a
 small material change fails.
 
-Takes a time budget (seconds) and draws fresh seeds until it is spent; each seed gives two scenes of
+Takes a time budget (seconds) and draws fresh seeds until it is spent (one at least); each seed gives two scenes of
 tests/test_imagediff_motion.py's generator (one to three smooth-shaded spheres, one directional light,
 160x120, 1 or 4 samples), each rendered on lavapipe at its camera and at the camera moved by 0.15 to 0.45
 px in a random direction, and its first sphere's diffuse made 4% darker, in the scene and with the sphere
@@ -67,7 +67,7 @@ def main() -> int:
     start = time.monotonic()
     try:
         with tempfile.TemporaryDirectory() as folder:
-            while time.monotonic() - start < budget:
+            while True:  # one seed at least, then seeds until the budget is spent
                 rng = random.Random(random.SystemRandom().randrange(2**32))
                 for _ in range(2):  # two scenes per seed, as the test draws them
                     text, camera = smooth_scene(rng)
@@ -103,6 +103,8 @@ def main() -> int:
                         counts[f"material change, {kind}, {where}"] += 1
                         counts[f"material change, {kind}, {where}, passed"] += compare(
                             x, y, DiffOptions(threshold=2, shift=1)).equal
+                if time.monotonic() - start >= budget:
+                    break
     finally:
         vk.close()
     print(json.dumps(dict(sorted(counts.items())), indent=1))
