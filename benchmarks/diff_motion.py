@@ -1,14 +1,15 @@
 """`renderer diff --shift 1` over random smooth scenes: how often a sub-pixel camera move passes, and a
 small material change fails.
 
-Takes a time budget (seconds) and draws fresh seeds until it is spent (one at least); each seed gives two scenes of
-tests/test_imagediff_motion.py's generator (one to three smooth-shaded spheres, one directional light,
+Takes a time budget (seconds) and draws fresh seeds until it is spent (one at least); each seed gives
+two scenes of tests/test_imagediff_motion.py's generator (one to three smooth-shaded spheres, one directional light,
 160x120, 1 or 4 samples), each rendered on lavapipe at its camera and at the camera moved by 0.15 to 0.45
 px in a random direction, and its first sphere's diffuse made 4% darker, in the scene and with the sphere
 alone in view. Hands on (prints, as JSON) per sample count: the moves judged and passed, the pixels left
 bad on silhouettes (a background pixel within one of them in either image), on the image's border and
 inside, the moves the net-change test flags; and the material change judged and passed, crowded and
-alone, clear of the border and cut by it (within 2 px of it). Asserts nothing; not part of CI (minutes).
+alone, clear of the border and cut by it (within 2 px of it). Asserts nothing; its figures take minutes
+(CI runs it on one seed only, to check its counts).
 
 Run: .venv/bin/python benchmarks/diff_motion.py [SECONDS]
 """
