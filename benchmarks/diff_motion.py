@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from test_imagediff_motion import moved_camera, smooth_scene  # noqa: E402
+from test_imagediff_motion import cut_by_border, moved_camera, smooth_scene  # noqa: E402
 
 from renderer.imagediff import bands, netchange, shift  # noqa: E402
 from renderer.imagediff.compare import DiffOptions, compare  # noqa: E402
@@ -43,22 +43,9 @@ BACKGROUND = np.array([13, 13, 20])  # the generator's background, 8-bit
 
 
 def _near_background(*images: np.ndarray) -> np.ndarray:
-    """Pixels with a background pixel within one of them, in any of the images."""
-    out = None
-    for im in images:
-        bg = np.abs(im[..., :3].astype(int) - BACKGROUND).max(axis=2) <= 3
-        pad = np.pad(bg, 1)
-        near = np.zeros_like(bg)
-        for dy in range(3):
-            for dx in range(3):
-                near |= pad[dy:dy + bg.shape[0], dx:dx + bg.shape[1]]
-        out = near if out is None else out | near
-    return out
-
-
-def _cut_by_border(x, y) -> bool:
-    touched = np.not_equal(x.data, y.data).any(axis=2)
-    return bool(touched[:2].any() or touched[-2:].any() or touched[:, :2].any() or touched[:, -2:].any())
+    """Pixels with a background pixel within one of them (the range test's 3x3 window), in any of the images."""
+    background = [np.abs(im[..., :3].astype(int) - BACKGROUND).max(axis=2) <= 3 for im in images]
+    return np.logical_or.reduce([shift._window(bg, 1, np.maximum) for bg in background])
 
 
 def main() -> int:
@@ -100,7 +87,7 @@ def main() -> int:
                     darker = {"materials.0.diffuse": [round(v * 0.96, 4) for v in diffuse]}
                     for kind, p in (("crowded", path), ("alone", alone)):
                         x, y = render({}, p), render(darker, p)
-                        where = "cut by the border" if _cut_by_border(x, y) else "clear of the border"
+                        where = "cut by the border" if cut_by_border(x, y) else "clear of the border"
                         counts[f"material change, {kind}, {where}"] += 1
                         counts[f"material change, {kind}, {where}, passed"] += compare(
                             x, y, DiffOptions(threshold=2, shift=1)).equal

@@ -334,6 +334,12 @@ def moved_camera(camera: dict, pixels: float, angle: float, height: int) -> dict
     return {"camera.eye": (eye + offset).tolist(), "camera.target": (target + offset).tolist()}
 
 
+def cut_by_border(a, b) -> bool:
+    """Whether what differs between a and b comes within N + 1 = 2 pixels of the image's border."""
+    touched = np.not_equal(a.data, b.data).any(axis=2)
+    return bool(touched[:2].any() or touched[-2:].any() or touched[:, :2].any() or touched[:, -2:].any())
+
+
 def _rounds(vulkan, tmp_path, seed):
     """(moved pair, material-changed pair, the move) for two random smooth scenes of `seed`: the material is
     changed on the scene's first sphere alone."""
@@ -378,9 +384,8 @@ def test_random_smooth_scenes_a_sub_pixel_move_is_never_a_net_change_and_a_mater
         c = bands.common(a, b)
         assert compare(a, b, DiffOptions(threshold=2)).bad_pixels > 0, f"{what}: the move changed nothing"
         assert not netchange.unexplained(a, b, c, 1, 2.0).any(), what
-        touched = np.not_equal(a2.data, changed.data).any(axis=2)
-        if touched[:2].any() or touched[-2:].any() or touched[:, :2].any() or touched[:, -2:].any():
-            continue  # cut by the border (within N + 1 of it): a move may carry the change across
+        if cut_by_border(a2, changed):
+            continue  # a move may carry the change across the border
         result = compare(a2, changed, DiffOptions(threshold=2, shift=1))
         assert not result.equal, f"{what}: the material change passed"
 
